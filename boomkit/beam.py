@@ -1,0 +1,245 @@
+"""Euler–Bernoulli cantilever: deflection, slope, axial shortening and twist.
+
+Pure numpy: this module knows nothing of Pinocchio, URDF or viewers. A beam lies
+along the local x axis from the clamp at x = 0 to the free end at x = L. Local y and
+z are its transverse axes: bending in the x–y plane (deflection v along y, rotation
+about z) uses ``EI``; bending in the x–z plane (deflection w along z, rotation about
+y) uses ``EI_lateral``; ``EA`` gives axial stretch and ``GJ`` twist about x. Any of
+them may be ``inf`` (rigid in that sense).
+
+Small-deflection linear theory: loads are given in the undeformed beam frame and the
+responses superpose. Every formula is the closed form obtained by integrating the
+bending moment of the loads outboard of a section twice, with v(0) = v'(0) = 0:
+
+* uniform load q over [0, L]: v = q x²(6L² − 4Lx + x²)/(24 EI);
+* load rising linearly from 0 at the root to Δ at the tip:
+  v = Δ (L³x² − L²x³/2 + x⁵/20)/(6 L EI), tip 11ΔL⁴/(120 EI);
+* point force P at a: v = P x²(3a − x)/(6 EI) for x ≤ a, P a²(3x − a)/(6 EI) beyond;
+* point moment M (positive when it turns the beam towards +v) at a:
+  v = M x²/(2 EI) for x ≤ a, M a(2x − a)/(2 EI) beyond.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from boomkit.errors import LoadError
+
+__all__ = [
+    "BeamStiffness",
+    "CantileverLoad",
+    "SectionResponse",
+    "response",
+    "root_reaction",
+    "tip_response",
+]
+
+
+@dataclass(frozen=True)
+class BeamStiffness:
+    """Section stiffnesses of a straight, uniform beam.
+
+    Attributes:
+        EI: bending stiffness about local z (deflection along y) in [N·m²].
+        EI_lateral: bending stiffness about local y (deflection along z) in [N·m²].
+        EA: axial stiffness in [N]; ``inf`` for an inextensible beam.
+        GJ: torsional stiffness in [N·m²]; ``inf`` for no twist.
+    """
+
+    EI: float
+    EI_lateral: float
+    EA: float = float("inf")
+    GJ: float = float("inf")
+
+    def __post_init__(self) -> None:
+        for name in ("EI", "EI_lateral", "EA", "GJ"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and value > 0 and not np.isnan(value)):
+                raise LoadError(f"{name} must be a positive number, got {value!r}")
+
+
+def _vec3(value: object, name: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=float).reshape(-1)
+    if arr.shape != (3,):
+        raise LoadError(f"{name} must have 3 components, got shape {np.shape(value)}")
+    return arr
+
+
+def _points(forces: object, positions: object, name: str) -> tuple[np.ndarray, np.ndarray]:
+    f = np.asarray(forces, dtype=float).reshape(-1, 3)
+    a = np.asarray(positions, dtype=float).reshape(-1)
+    if f.shape[0] != a.shape[0]:
+        raise LoadError(f"{name}: {f.shape[0]} vectors but {a.shape[0]} positions")
+    return f, a
+
+
+@dataclass(frozen=True)
+class CantileverLoad:
+    """Loads on a cantilever, all in the beam's local frame (x along the beam).
+
+    Attributes:
+        length: span L from clamp to free end in [m].
+        q_root: distributed load per unit length at x = 0 in [N/m], (3,).
+        q_tip: distributed load per unit length at x = L in [N/m], (3,); the load
+            varies linearly in between.
+        forces: point forces in [N], (k, 3).
+        force_positions: where each point force acts, x in [0, L] in [m], (k,).
+        moments: point moments in [N·m], (m, 3).
+        moment_positions: where each point moment acts, x in [0, L] in [m], (m,).
+    """
+
+    length: float
+    q_root: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    q_tip: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    force_positions: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    moments: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    moment_positions: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.length) and self.length > 0):
+            raise LoadError(f"beam length must be positive and finite, got {self.length!r} m")
+        object.__setattr__(self, "q_root", _vec3(self.q_root, "q_root"))
+        object.__setattr__(self, "q_tip", _vec3(self.q_tip, "q_tip"))
+        f, a = _points(self.forces, self.force_positions, "forces")
+        m, b = _points(self.moments, self.moment_positions, "moments")
+        for pos, name in ((a, "force_positions"), (b, "moment_positions")):
+            if np.any(pos < -1e-9 * self.length) or np.any(pos > self.length * (1 + 1e-9)):
+                raise LoadError(f"{name} must lie in [0, {self.length:.6g}] m, got {pos}")
+        for arr, name in ((f, "forces"), (m, "moments"), (self.q_root, "q_root")):
+            if not np.all(np.isfinite(arr)):
+                raise LoadError(f"{name} must be finite, got {arr}")
+        object.__setattr__(self, "forces", f)
+        object.__setattr__(self, "force_positions", np.clip(a, 0.0, self.length))
+        object.__setattr__(self, "moments", m)
+        object.__setattr__(self, "moment_positions", np.clip(b, 0.0, self.length))
+
+
+@dataclass(frozen=True)
+class SectionResponse:
+    """Displacement and rotation of beam sections, in the beam's local frame.
+
+    Attributes:
+        x: section positions along the undeformed beam in [m], (n,).
+        displacement: (u, v, w) of each section's centre in [m], (n, 3).
+        rotation: small rotation vector of each section in [rad], (n, 3): twist
+            about x, −w' about y, v' about z.
+    """
+
+    x: np.ndarray
+    displacement: np.ndarray
+    rotation: np.ndarray
+
+    def __post_init__(self) -> None:
+        n = np.shape(self.x)[0]
+        if np.shape(self.displacement) != (n, 3) or np.shape(self.rotation) != (n, 3):
+            raise ValueError(
+                f"SectionResponse: x has {n} sections but displacement is "
+                f"{np.shape(self.displacement)} and rotation {np.shape(self.rotation)}"
+            )
+
+
+def _plane(
+    x: np.ndarray,
+    length: float,
+    stiffness: float,
+    q0: float,
+    q1: float,
+    p: np.ndarray,
+    a: np.ndarray,
+    m: np.ndarray,
+    b: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Deflection and slope in one bending plane (closed forms of the module docstring)."""
+    if np.isinf(stiffness):
+        return np.zeros_like(x), np.zeros_like(x)
+    L = length
+    x2 = x * x
+    dq = q1 - q0
+    v = q0 * x2 * (6 * L * L - 4 * L * x + x2) / 24.0
+    s = q0 * x * (3 * L * L - 3 * L * x + x2) / 6.0
+    v = v + dq * (L**3 * x2 - L * L * x2 * x / 2.0 + x2 * x2 * x / 20.0) / (6.0 * L)
+    s = s + dq * (2 * L**3 * x - 1.5 * L * L * x2 + x2 * x2 / 4.0) / (6.0 * L)
+    if p.size:
+        xm = np.minimum(x[:, None], a[None, :])
+        v = v + (p * (xm * xm * (3 * a - xm) / 6.0 + (x[:, None] - xm) * a * a / 2.0)).sum(1)
+        s = s + (p * xm * (2 * a - xm) / 2.0).sum(1)
+    if m.size:
+        xm = np.minimum(x[:, None], b[None, :])
+        v = v + (m * (xm * xm / 2.0 + (x[:, None] - xm) * xm)).sum(1)
+        s = s + (m * xm).sum(1)
+    return v / stiffness, s / stiffness
+
+
+def _axial(
+    x: np.ndarray, length: float, stiffness: float, q0: float, q1: float, p: np.ndarray, a: np.ndarray
+) -> np.ndarray:
+    """Axial displacement u(x) = ∫₀ˣ N/EA, N the tension from the loads outboard."""
+    if np.isinf(stiffness):
+        return np.zeros_like(x)
+    L = length
+    u = q0 * (L * x - x * x / 2.0) + (q1 - q0) * (L * L * x - x**3 / 3.0) / (2.0 * L)
+    if p.size:
+        u = u + (p * np.minimum(x[:, None], a[None, :])).sum(1)
+    return u / stiffness
+
+
+def response(stiffness: BeamStiffness, load: CantileverLoad, x: object) -> SectionResponse:
+    """Displacement and rotation of the sections at ``x`` of a loaded cantilever.
+
+    Args:
+        stiffness: section stiffnesses.
+        load: the loads, in the beam frame.
+        x: section positions in [m], scalar or (n,), each in [0, L].
+
+    Returns:
+        The sections' displacements [m] and small rotation vectors [rad].
+    """
+    xs = np.atleast_1d(np.asarray(x, dtype=float))
+    L = load.length
+    if np.any(xs < -1e-9 * L) or np.any(xs > L * (1 + 1e-9)):
+        raise LoadError(f"section positions must lie in [0, {L:.6g}] m, got {xs}")
+    xs = np.clip(xs, 0.0, L)
+    f, a = load.forces, load.force_positions
+    m, b = load.moments, load.moment_positions
+    # x–y plane: load along y, moment about +z turns the beam towards +y.
+    v, dv = _plane(xs, L, stiffness.EI, load.q_root[1], load.q_tip[1], f[:, 1], a, m[:, 2], b)
+    # x–z plane: load along z, moment about +y turns the beam towards −z.
+    w, dw = _plane(
+        xs, L, stiffness.EI_lateral, load.q_root[2], load.q_tip[2], f[:, 2], a, -m[:, 1], b
+    )
+    u = _axial(xs, L, stiffness.EA, load.q_root[0], load.q_tip[0], f[:, 0], a)
+    if np.isinf(stiffness.GJ) or m.size == 0:
+        twist = np.zeros_like(xs)
+    else:
+        twist = (m[:, 0] * np.minimum(xs[:, None], b[None, :])).sum(1) / stiffness.GJ
+    return SectionResponse(
+        x=xs,
+        displacement=np.stack([u, v, w], axis=1),
+        rotation=np.stack([twist, -dw, dv], axis=1),
+    )
+
+
+def tip_response(stiffness: BeamStiffness, load: CantileverLoad) -> tuple[np.ndarray, np.ndarray]:
+    """Tip displacement [m] and tip rotation vector [rad] of a cantilever, beam frame."""
+    r = response(stiffness, load, load.length)
+    return r.displacement[0], r.rotation[0]
+
+
+def root_reaction(load: CantileverLoad) -> tuple[np.ndarray, np.ndarray]:
+    """Force [N] and moment [N·m] about x = 0 that the clamp exerts on the beam.
+
+    Equilibrium of the whole beam: the reaction balances the resultant of every load.
+    """
+    L = load.length
+    q0, q1 = load.q_root, load.q_tip
+    total = L * (q0 + q1) / 2.0 + load.forces.sum(0)
+    # First moment of a linear load about the root: L²(q0 + 2 q1)/6 acting along x.
+    lever = L * L * (q0 + 2.0 * q1) / 6.0
+    ex = np.array([1.0, 0.0, 0.0])
+    moment = np.cross(ex, lever) + load.moments.sum(0)
+    if load.forces.size:
+        moment = moment + np.cross(load.force_positions[:, None] * ex, load.forces).sum(0)
+    return -total, -moment

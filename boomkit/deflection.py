@@ -1,0 +1,194 @@
+"""The deflected configuration: rigid placements composed with every link's bending.
+
+Each flexible link's beam response moves and turns the sections of its span; every
+joint and frame that rides on the link is carried by the section it sits at (its
+projection onto the span). Writing those section transforms into a copy of the
+Pinocchio model's joint and frame placements lets Pinocchio's own forward kinematics
+compose the whole chain, so that each distal link is carried by the bent proximal
+ones for any tree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from boomkit.beam import CantileverLoad, SectionResponse, response
+from boomkit.model import FlexLink, Load
+from boomkit.statics import LinkTable, LoadCase, StaticsResult
+
+__all__ = ["Deflector", "LinkDeflection", "PoseState", "section_transform"]
+
+
+def section_transform(link: FlexLink, sections: SectionResponse, k: int) -> pin.SE3:
+    """Rigid motion, in the joint frame, of the material attached to section ``k``.
+
+    A point p attached to the section at s maps to R (p − s·e) + s·e + u, with u and
+    R = exp(r) the section's displacement and rotation.
+    """
+    rot = pin.exp3(link.jRb @ sections.rotation[k])
+    centre = sections.x[k] * link.axis
+    shift = centre + link.jRb @ sections.displacement[k] - rot @ centre
+    return pin.SE3(rot, shift)
+
+
+@dataclass(frozen=True)
+class LinkDeflection:
+    """How one flexible link bends at one pose.
+
+    Attributes:
+        name: link name.
+        joint: name of the joint carrying the link.
+        length: span length in [m].
+        load: the cantilever loads on the link, in its beam frame.
+        tip_rigid: tip point of the span in the rigid configuration, base frame [m], (3,).
+        tip_deflected: the same point in the deflected configuration [m], (3,).
+        elastic_tip_displacement: the link's own cantilever tip displacement (relative
+            to the tangent at its joint), in base-frame axes of the rigid link [m], (3,).
+        elastic_tip_rotation: the link's own tip rotation vector, base-frame axes [rad], (3,).
+        tip_rotation: the link's own tip rotation about its joint axis [rad]; negative
+            when the link sags below a joint that luffs up positively.
+    """
+
+    name: str
+    joint: str
+    length: float
+    load: CantileverLoad
+    tip_rigid: np.ndarray
+    tip_deflected: np.ndarray
+    elastic_tip_displacement: np.ndarray
+    elastic_tip_rotation: np.ndarray
+    tip_rotation: float
+
+    def __post_init__(self) -> None:
+        for name in ("tip_rigid", "tip_deflected", "elastic_tip_displacement", "elastic_tip_rotation"):
+            if np.shape(getattr(self, name)) != (3,):
+                raise ValueError(f"LinkDeflection.{name} must have shape (3,)")
+
+    @property
+    def tip_deflection(self) -> np.ndarray:
+        """Tip displacement from its rigid position, base frame, in [m], (3,)."""
+        return self.tip_deflected - self.tip_rigid
+
+
+@dataclass(frozen=True)
+class PoseState:
+    """Rigid and deflected state of a boom at one pose and load case.
+
+    Attributes:
+        q: joint values, one per joint of ``joint_names``, in [rad] ([m] for prismatic).
+        joint_names: names of the joints of q.
+        frame: the endpoint frame.
+        load: the load case.
+        endpoint_rigid: endpoint position, rigid kinematics, base frame [m], (3,).
+        endpoint_deflected: endpoint position with every link bent, base frame [m], (3,).
+        gravity_torque: g(q) [N·m], (nv,).
+        joint_wrench: wrench through each joint in its own frame, (force [N],
+            moment [N·m]), (nv, 6).
+        links: the flexible links' deflections.
+        oMi_rigid: placement of every Pinocchio joint (universe first), (njoints, 4, 4).
+        oMi_deflected: the same in the deflected configuration.
+        oMf_rigid: placement of every Pinocchio frame, (nframes, 4, 4).
+        oMf_deflected: the same in the deflected configuration.
+    """
+
+    q: np.ndarray
+    joint_names: tuple[str, ...]
+    frame: str
+    load: Load
+    endpoint_rigid: np.ndarray
+    endpoint_deflected: np.ndarray
+    gravity_torque: np.ndarray
+    joint_wrench: np.ndarray
+    links: tuple[LinkDeflection, ...]
+    oMi_rigid: np.ndarray
+    oMi_deflected: np.ndarray
+    oMf_rigid: np.ndarray
+    oMf_deflected: np.ndarray
+
+    def __post_init__(self) -> None:
+        n = len(self.joint_names)
+        checks = {
+            "q": (n,),
+            "endpoint_rigid": (3,),
+            "endpoint_deflected": (3,),
+            "gravity_torque": (n,),
+            "joint_wrench": (n, 6),
+            "oMi_rigid": (n + 1, 4, 4),
+            "oMi_deflected": (n + 1, 4, 4),
+            "oMf_deflected": np.shape(self.oMf_rigid),
+        }
+        for name, shape in checks.items():
+            if np.shape(getattr(self, name)) != shape:
+                raise ValueError(
+                    f"PoseState.{name} has shape {np.shape(getattr(self, name))}, expected {shape}"
+                )
+
+    @property
+    def deviation_vector(self) -> np.ndarray:
+        """Endpoint displacement, deflected − rigid, base frame, in [m], (3,)."""
+        return self.endpoint_deflected - self.endpoint_rigid
+
+    @property
+    def deviation(self) -> float:
+        """Endpoint deviation |deflected − rigid| in [m]."""
+        return float(np.linalg.norm(self.deviation_vector))
+
+    def link(self, name: str) -> LinkDeflection:
+        """The deflection of the flexible link ``name``."""
+        for item in self.links:
+            if item.name == name:
+                return item
+        raise KeyError(f"no flexible link '{name}'; flexible links: {[x.name for x in self.links]}")
+
+
+class Deflector:
+    """Composes beam responses into the deflected configuration for one load case."""
+
+    def __init__(self, case: LoadCase) -> None:
+        self.case = case
+        model = case.model
+        self.model = model.copy()
+        self.data = self.model.createData()
+        self._sites: list[tuple[LinkTable, np.ndarray, list[int], list[int]]] = []
+        for t in case.tables:
+            link, j = t.link, t.link.joint_id
+            joints = list(t.child_joints)
+            frames = [
+                i for i, f in enumerate(model.frames) if f.parentJoint == j and f.type != pin.JOINT
+            ]
+            points = [model.jointPlacements[c].translation for c in joints]
+            points += [model.frames[i].placement.translation for i in frames]
+            s = np.clip(np.array(points).reshape(-1, 3) @ link.axis, 0.0, link.length)
+            # The tip section is always evaluated last, for the link's own tip output.
+            self._sites.append((t, np.append(s, link.length), joints, frames))
+
+    def deflect(
+        self, q_pin: np.ndarray, statics: StaticsResult
+    ) -> tuple[np.ndarray, np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
+        """Deflected joint and frame placements at ``q_pin``.
+
+        ``self.case.data`` must hold the rigid kinematics at ``q_pin`` (as left by
+        :func:`boomkit.statics.solve_statics`).
+
+        Returns:
+            oMi (njoints, 4, 4), oMf (nframes, 4, 4), and per flexible link the
+            elastic tip displacement and rotation vector in the joint frame.
+        """
+        base, dmodel = self.case.model, self.model
+        tips = []
+        for (t, s, joints, frames), load in zip(self._sites, statics.beam_loads, strict=True):
+            link = t.link
+            sections = response(t.stiffness, load, s)
+            for k, c in enumerate(joints):
+                dmodel.jointPlacements[c] = section_transform(link, sections, k) * base.jointPlacements[c]
+            for k, i in enumerate(frames, start=len(joints)):
+                dmodel.frames[i].placement = section_transform(link, sections, k) * base.frames[i].placement
+            tips.append((link.jRb @ sections.displacement[-1], link.jRb @ sections.rotation[-1]))
+        pin.forwardKinematics(dmodel, self.data, q_pin)
+        pin.updateFramePlacements(dmodel, self.data)
+        oMi = np.array([m.homogeneous for m in self.data.oMi])
+        oMf = np.array([m.homogeneous for m in self.data.oMf])
+        return oMi, oMf, tips

@@ -1,0 +1,95 @@
+"""Exceptions raised by boomkit.
+
+Every error that user input can cause derives from :class:`BoomkitError`, carries
+the data it is about, and says in its message what would have been valid. The
+command line turns any of them into one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+
+class BoomkitError(Exception):
+    """Base class of every error boomkit raises for bad input."""
+
+
+class URDFError(BoomkitError):
+    """A URDF file is missing, unreadable or malformed."""
+
+    def __init__(self, path: str, reason: str) -> None:
+        self.path = path
+        self.reason = reason
+        super().__init__(f"{path}: {reason}")
+
+
+class BeamPropertyError(BoomkitError):
+    """A ``<beam>`` element or side-file entry has a missing or invalid property."""
+
+    def __init__(self, link: str, reason: str, source: str = "") -> None:
+        self.link = link
+        self.reason = reason
+        self.source = source
+        where = f"{source}: " if source else ""
+        super().__init__(f"{where}beam of link '{link}': {reason}")
+
+
+class SideFileError(BoomkitError):
+    """A ``--beams`` TOML side file is missing or malformed."""
+
+    def __init__(self, path: str, reason: str) -> None:
+        self.path = path
+        self.reason = reason
+        super().__init__(f"{path}: {reason}")
+
+
+def _listing(names: Sequence[str], limit: int = 30) -> str:
+    shown = ", ".join(names[:limit])
+    return shown + (f", ... ({len(names)} in all)" if len(names) > limit else "")
+
+
+class LinkNotFound(BoomkitError):
+    """A link name does not exist in the model."""
+
+    def __init__(self, name: str, available: Sequence[str], source: str = "") -> None:
+        self.name = name
+        self.available = list(available)
+        where = f"{source}: " if source else ""
+        super().__init__(
+            f"{where}no link named '{name}' in the model; links are: {_listing(self.available)}"
+        )
+
+
+class FrameNotFound(BoomkitError):
+    """A frame name does not exist in the model."""
+
+    def __init__(self, name: str, available: Sequence[str]) -> None:
+        self.name = name
+        self.available = list(available)
+        super().__init__(
+            f"no frame named '{name}' in the model; frames are: {_listing(self.available)}"
+        )
+
+
+class PoseError(BoomkitError):
+    """A joint configuration is malformed (wrong length, NaN, infinite)."""
+
+
+class JointLimitError(PoseError):
+    """A joint value lies outside its range."""
+
+    def __init__(self, joint: str, value: float, lower: float, upper: float) -> None:
+        self.joint = joint
+        self.value = value
+        self.lower = lower
+        self.upper = upper
+        super().__init__(
+            f"joint '{joint}' = {value:.6g} rad ({value * 57.29577951308232:.4g} deg) is outside "
+            f"its range [{lower:.6g}, {upper:.6g}] rad "
+            f"([{lower * 57.29577951308232:.4g}, {upper * 57.29577951308232:.4g}] deg); "
+            "pass allow_outside_limits (--allow-outside-limits) to evaluate it anyway"
+        )
+
+
+class LoadError(BoomkitError):
+    """A load case is invalid (negative mass, density without section area, ...)."""
