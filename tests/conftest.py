@@ -1,0 +1,80 @@
+"""Shared fixtures: the bundled boom (loaded once), third-party URDFs, inline URDFs."""
+
+from __future__ import annotations
+
+import importlib.metadata
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+import boomkit
+
+ROOT = Path(__file__).resolve().parents[1]
+BOOM_URDF = ROOT / "urdf" / "boom_24m_3r.urdf"
+DATA = Path(__file__).resolve().parent / "data"
+
+
+def example_robot_data_dir() -> Path:
+    """The robots folder that the example-robot-data wheel installs (no Python module)."""
+    dist = importlib.metadata.distribution("example-robot-data")
+    return Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
+
+
+@pytest.fixture(scope="session")
+def boom() -> boomkit.Boom:
+    """The bundled 24m-3R boom."""
+    return boomkit.load(BOOM_URDF)
+
+
+@pytest.fixture(scope="session")
+def ur5_urdf() -> Path:
+    """The UR5 URDF of example-robot-data."""
+    path = example_robot_data_dir() / "ur_description" / "urdf" / "ur5_robot.urdf"
+    assert path.is_file(), f"example-robot-data is not installed where expected: {path}"
+    return path
+
+
+@pytest.fixture(scope="session")
+def ur5_beams() -> Path:
+    """A side file of made-up beam properties for two UR5 links."""
+    return DATA / "ur5_beams.toml"
+
+
+@pytest.fixture
+def write_urdf(tmp_path: Path) -> Callable[[str], Path]:
+    """Write an inline URDF body (the part inside <robot>) to a file and return its path."""
+
+    def _write(body: str, name: str = "robot.urdf") -> Path:
+        path = tmp_path / name
+        path.write_text(f'<?xml version="1.0"?>\n<robot name="t">\n{body}\n</robot>\n')
+        return path
+
+    return _write
+
+
+@pytest.fixture
+def cantilever_urdf() -> Callable[..., str]:
+    """Factory of inline URDF bodies with one flexible link (see ``_cantilever_urdf``)."""
+    return _cantilever_urdf
+
+
+def _cantilever_urdf(beam: str = 'EI="1e6"', mass: float = 10.0, length: float = 2.0) -> str:
+    """One horizontal link of ``length`` on a joint about −y, with a tip frame."""
+    return f"""
+  <link name="base"/>
+  <joint name="j" type="revolute">
+    <parent link="base"/><child link="arm"/>
+    <origin xyz="0 0 0"/><axis xyz="0 -1 0"/>
+    <limit lower="-1.5" upper="1.5" effort="1" velocity="1"/>
+  </joint>
+  <link name="arm">
+    <inertial><origin xyz="{length / 2} 0 0"/><mass value="{mass}"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+    <beam {beam}/>
+  </link>
+  <joint name="tip_joint" type="fixed">
+    <parent link="arm"/><child link="tip"/><origin xyz="{length} 0 0"/>
+  </joint>
+  <link name="tip"/>
+"""
