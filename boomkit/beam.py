@@ -174,7 +174,13 @@ def _plane(
 
 
 def _axial(
-    x: np.ndarray, length: float, stiffness: float, q0: float, q1: float, p: np.ndarray, a: np.ndarray
+    x: np.ndarray,
+    length: float,
+    stiffness: float,
+    q0: float,
+    q1: float,
+    p: np.ndarray,
+    a: np.ndarray,
 ) -> np.ndarray:
     """Axial displacement u(x) = ∫₀ˣ N/EA, N the tension from the loads outboard."""
     if np.isinf(stiffness):

@@ -227,5 +227,3 @@ def load(path: str | Path, beams: str | Path | None = None) -> Boom:
         The boom.
     """
     return Boom(load_model(path, beams))
-
-

@@ -114,7 +114,9 @@ def cmd_info(args: argparse.Namespace) -> int:
             "upper": float(hi),
             "axis": [float(x) for x in ax],
         }
-        for n, lo, hi, ax in zip(boom.joint_names, boom.lower, boom.upper, bm.joint_axes, strict=True)
+        for n, lo, hi, ax in zip(
+            boom.joint_names, boom.lower, boom.upper, bm.joint_axes, strict=True
+        )
     ]
     link_rows = []
     for name in bm.link_names:
@@ -239,7 +241,12 @@ def cmd_pose(args: argparse.Namespace) -> int:
     print(f"{boom.path.name}: frame '{state.frame}'", end="")
     density = "URDF masses" if args.density is None else f"density {args.density:g} kg/m³"
     print(f"; {density}, payload {args.payload:g} kg, line mass {args.line_mass:g} kg/m")
-    print("q: " + ", ".join(f"{n} {v}" for n, v in zip(boom.joint_names, _to_user(boom, state.q), strict=True)))
+    print(
+        "q: "
+        + ", ".join(
+            f"{n} {v}" for n, v in zip(boom.joint_names, _to_user(boom, state.q), strict=True)
+        )
+    )
     print()
     print(f"{'':<20} {'x [mm]':>11} {'y [mm]':>11} {'z [mm]':>11}")
     for label, vec in (

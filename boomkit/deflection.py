@@ -63,7 +63,12 @@ class LinkDeflection:
     tip_rotation: float
 
     def __post_init__(self) -> None:
-        for name in ("tip_rigid", "tip_deflected", "elastic_tip_displacement", "elastic_tip_rotation"):
+        for name in (
+            "tip_rigid",
+            "tip_deflected",
+            "elastic_tip_displacement",
+            "elastic_tip_rotation",
+        ):
             if np.shape(getattr(self, name)) != (3,):
                 raise ValueError(f"LinkDeflection.{name} must have shape (3,)")
 
@@ -183,9 +188,13 @@ class Deflector:
             link = t.link
             sections = response(t.stiffness, load, s)
             for k, c in enumerate(joints):
-                dmodel.jointPlacements[c] = section_transform(link, sections, k) * base.jointPlacements[c]
+                dmodel.jointPlacements[c] = (
+                    section_transform(link, sections, k) * base.jointPlacements[c]
+                )
             for k, i in enumerate(frames, start=len(joints)):
-                dmodel.frames[i].placement = section_transform(link, sections, k) * base.frames[i].placement
+                dmodel.frames[i].placement = (
+                    section_transform(link, sections, k) * base.frames[i].placement
+                )
             tips.append((link.jRb @ sections.displacement[-1], link.jRb @ sections.rotation[-1]))
         pin.forwardKinematics(dmodel, self.data, q_pin)
         pin.updateFramePlacements(dmodel, self.data)

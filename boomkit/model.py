@@ -186,7 +186,9 @@ def _beam_spec(link: str, attrs: dict[str, object], source: str) -> BeamSpec:
     unknown = sorted(set(attrs) - set(BEAM_KEYS))
     if unknown:
         raise BeamPropertyError(
-            link, f"unknown key(s) {', '.join(unknown)}; valid keys are {', '.join(BEAM_KEYS)}", source
+            link,
+            f"unknown key(s) {', '.join(unknown)}; valid keys are {', '.join(BEAM_KEYS)}",
+            source,
         )
     if "EI" not in attrs:
         raise BeamPropertyError(link, "EI is missing (bending stiffness in N·m²)", source)
@@ -363,9 +365,7 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
     for name, spec in specs.items():
         if name not in link_map:
             raise LinkNotFound(name, list(link_map), source=spec.source)
-        body = next(
-            (f for f in model.frames if f.name == name and f.type == pin.BODY), None
-        )
+        body = next((f for f in model.frames if f.name == name and f.type == pin.BODY), None)
         joint_id = 0 if body is None else body.parentJoint
         if joint_id == 0 or not body.placement.isIdentity(1e-12):
             raise BeamPropertyError(
@@ -392,7 +392,7 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
             if not kids:
                 raise BeamPropertyError(
                     name,
-                    "the link has no child joint, so its span is undefined; give tip=\"FRAME\"",
+                    'the link has no child joint, so its span is undefined; give tip="FRAME"',
                     spec.source,
                 )
             points = [
@@ -405,7 +405,8 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
         if length < MIN_SPAN:
             raise BeamPropertyError(
                 name,
-                f"its span to '{tip_name}' has zero length; name a distant frame with tip=\"FRAME\"",
+                f"its span to '{tip_name}' has zero length; "
+                'name a distant frame with tip="FRAME"',
                 spec.source,
             )
         axis_k = joint_axes[joint_id - 1]
@@ -437,9 +438,7 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
         if f.type == pin.BODY and f.name in link_map and not children_of.get(f.name)
     ]
     if leaves:
-        best = max(
-            enumerate(leaves), key=lambda kv: (_depth(model, kv[1].parentJoint), kv[0])
-        )[1]
+        best = max(enumerate(leaves), key=lambda kv: (_depth(model, kv[1].parentJoint), kv[0]))[1]
         default_frame = best.name
     else:
         default_frame = model.frames[-1].name

@@ -36,6 +36,12 @@ def ur5_urdf() -> Path:
 
 
 @pytest.fixture(scope="session")
+def robots_dir() -> Path:
+    """The example-robot-data robots folder."""
+    return example_robot_data_dir()
+
+
+@pytest.fixture(scope="session")
 def ur5_beams() -> Path:
     """A side file of made-up beam properties for two UR5 links."""
     return DATA / "ur5_beams.toml"

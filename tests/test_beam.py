@@ -133,7 +133,13 @@ def test_axial_and_torsion_closed_forms():
     """Axial tip force stretches PL/EA, uniform axial load qL²/2EA, tip torque twists TL/GJ."""
     u, rot = tip_response(
         STIFF,
-        CantileverLoad(L, forces=[[5e4, 0, 0]], force_positions=[L], moments=[[300, 0, 0]], moment_positions=[L]),
+        CantileverLoad(
+            L,
+            forces=[[5e4, 0, 0]],
+            force_positions=[L],
+            moments=[[300, 0, 0]],
+            moment_positions=[L],
+        ),
     )
     assert u[0] == pytest.approx(5e4 * L / STIFF.EA, rel=1e-12)
     assert rot[0] == pytest.approx(300 * L / STIFF.GJ, rel=1e-12)

@@ -71,9 +71,7 @@ FE_CASES = [
 @pytest.mark.parametrize(("q_deg", "density", "payload"), FE_CASES)
 def test_deviation_matches_fe_frame_model(boom, q_deg, density, payload):
     """The endpoint deviation equals a PyNite frame model's within 1 %, in size and direction."""
-    state = boom.pose(
-        np.radians(q_deg), load=boomkit.Load(density=density, payload=payload)
-    )
+    state = boom.pose(np.radians(q_deg), load=boomkit.Load(density=density, payload=payload))
     fe = fe_endpoint_displacement(boom, q_deg, density, payload)
     assert state.deviation == pytest.approx(np.linalg.norm(fe), rel=0.01)
     assert np.linalg.norm(state.deviation_vector - fe) < 0.01 * np.linalg.norm(fe)

@@ -28,7 +28,12 @@ def paper_T05(q: np.ndarray) -> np.ndarray:
     return np.array(
         [
             [c3 * a - s3 * b, -c3 * b - s3 * a, s0, L2 * a + L3 * (c3 * a - s3 * b) + c0 * c1 * L1],
-            [c3 * c - s3 * d, -c3 * d - s3 * c, -c0, L3 * (c3 * c - s3 * d) + L2 * c + c1 * L1 * s0],
+            [
+                c3 * c - s3 * d,
+                -c3 * d - s3 * c,
+                -c0,
+                L3 * (c3 * c - s3 * d) + L2 * c + c1 * L1 * s0,
+            ],
             [c3 * e + s3 * f, c3 * f - s3 * e, 0.0, L1 * s1 + L3 * (c3 * e + s3 * f) + L2 * e],
             [0, 0, 0, 1],
         ]
@@ -43,7 +48,7 @@ def random_poses(boom: boomkit.Boom, n: int, seed: int) -> np.ndarray:
 
 
 def test_forward_kinematics_matches_paper_T05(boom):
-    """The end_outlet placement equals the paper's ⁰₅T (its frame turned by Rx(−90°)) at random poses."""
+    """end_outlet's placement equals the paper's ⁰₅T, its frame turned by Rx(−90°), at random q."""
     rx = pin.utils.rotate("x", -np.pi / 2)
     for q in random_poses(boom, 50, seed=1):
         state = boom.pose(q)
@@ -54,7 +59,7 @@ def test_forward_kinematics_matches_paper_T05(boom):
 
 
 def test_rigid_endpoint_at_paper_pose(boom):
-    """At (0°, 5°, −5°, 35°) the rigid endpoint is (23.042, 0, 3.834) m, as the paper's notes give."""
+    """At (0°, 5°, −5°, 35°) the rigid endpoint is (23.042, 0, 3.834) m, as the paper says."""
     state = boom.pose(np.radians([0, 5, -5, 35]))
     np.testing.assert_allclose(state.endpoint_rigid, [23.042, 0.0, 3.834], atol=5e-4)
 
@@ -102,7 +107,7 @@ def test_beam_loads_balance_the_rnea_joint_wrench(boom):
 
 
 def test_ur5_gravity_torque_equals_pinocchio(ur5_urdf):
-    """A third-party URDF (UR5) gives the gravity torques of Pinocchio's own computeGeneralizedGravity."""
+    """The UR5 (third-party URDF) gives Pinocchio's own computeGeneralizedGravity torques."""
     boom = boomkit.load(ur5_urdf)
     model = pin.buildModelFromUrdf(str(ur5_urdf))
     data = model.createData()

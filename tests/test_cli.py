@@ -1,0 +1,176 @@
+"""The command line, called through main(argv) as a user would type it."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from conftest import BOOM_URDF
+
+from boomkit.cli import main
+
+BOOM = str(BOOM_URDF)
+
+
+def run(capsys, *argv: str) -> tuple[int, str, str]:
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:  # argparse usage errors
+        code = int(exc.code)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_info_lists_joints_links_and_mass(capsys):
+    """`boomkit info` shows joint ranges in degrees, link beams and the total mass."""
+    code, out, err = run(capsys, "info", BOOM)
+    assert code == 0 and err == ""
+    assert "j3" in out and "40.00°" in out and "-180.00°" in out
+    assert "boom1" in out and "11.204" in out and "2.28e+08" in out
+    assert "total mass 3925.21 kg" in out
+
+
+def test_info_json_is_si(capsys):
+    """`boomkit info --json` gives limits in rad and EI in N·m²."""
+    code, out, _ = run(capsys, "info", BOOM, "--json")
+    data = json.loads(out)
+    j1 = next(j for j in data["joints"] if j["name"] == "j1")
+    assert j1["upper"] == pytest.approx(np.pi / 2)
+    boom1 = next(link for link in data["links"] if link["name"] == "boom1")
+    assert boom1["beam"]["EI"] == 2.28e8 and boom1["length"] == pytest.approx(11.204)
+
+
+def test_pose_json_has_the_documented_keys(capsys):
+    """`boomkit pose --json` prints q, endpoint.rigid/deflected, deviation, torques, links."""
+    code, out, err = run(capsys, "pose", BOOM, "--q", "0", "5", "-5", "35", "--json")
+    assert code == 0 and err == ""
+    data = json.loads(out)
+    np.testing.assert_allclose(data["q"], np.radians([0, 5, -5, 35]))
+    np.testing.assert_allclose(data["endpoint"]["rigid"], [23.042, 0, 3.834], atol=5e-4)
+    dev = np.subtract(data["endpoint"]["deflected"], data["endpoint"]["rigid"])
+    assert data["deviation"] == pytest.approx(np.linalg.norm(dev))
+    assert len(data["gravity_torque"]) == 4
+    assert [link["name"] for link in data["links"]] == ["boom1", "boom2", "boom3"]
+    for link in data["links"]:
+        assert len(link["tip_deflection"]) == 3 and link["tip_rotation"] < 0
+
+
+def test_pose_rad_equals_degrees(capsys):
+    """--rad takes the same pose in radians."""
+    _, deg, _ = run(capsys, "pose", BOOM, "--q", "10", "20", "-30", "15", "--json")
+    rad = np.radians([10, 20, -30, 15]).astype(str)
+    _, out, _ = run(capsys, "pose", BOOM, "--rad", "--json", "--q", *rad)
+    assert json.loads(out)["deviation"] == pytest.approx(json.loads(deg)["deviation"], rel=1e-12)
+
+
+def test_pose_table_is_in_mm_and_degrees(capsys):
+    """The human table gives the endpoint in mm and the deviation near 179 mm."""
+    code, out, _ = run(capsys, "pose", BOOM, "--q", "0", "5", "-5", "35")
+    assert code == 0
+    assert "23042.4" in out and "3834.1" in out
+    assert "deviation                  179.1 mm" in out
+
+
+def test_pose_loads_change_the_deviation(capsys):
+    """--density, --payload and --line-mass each add deflection."""
+    base = ["pose", BOOM, "--q", "0", "5", "-5", "35", "--json"]
+    _, out, _ = run(capsys, *base)
+    dev = json.loads(out)["deviation"]
+    for extra in (["--density", "9000"], ["--payload", "200"], ["--line-mass", "29.5"]):
+        _, out, _ = run(capsys, *base, *extra)
+        assert json.loads(out)["deviation"] > dev * 1.05
+
+
+def test_pose_beams_side_file_on_ur5(capsys, ur5_urdf, ur5_beams):
+    """A third-party URDF deflects through --beams."""
+    code, out, _ = run(
+        capsys,
+        "pose",
+        str(ur5_urdf),
+        "--beams",
+        str(ur5_beams),
+        "--json",
+        "--q",
+        "0",
+        "-60",
+        "60",
+        "0",
+        "0",
+        "0",
+    )
+    assert code == 0 and json.loads(out)["deviation"] > 0
+
+
+def test_pose_allows_outside_limits_when_asked(capsys):
+    """--allow-outside-limits evaluates a pose beyond a joint range."""
+    code, out, _ = run(
+        capsys, "pose", BOOM, "--q", "0", "95", "-5", "35", "--allow-outside-limits", "--json"
+    )
+    assert code == 0 and json.loads(out)["deviation"] > 0
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["pose", "missing.urdf", "--q", "0"], "missing.urdf: no such file"),
+        (["pose", BOOM, "--q", "0", "5", "-5"], "--q needs 4 values (slew, j1, j2, j3), got 3"),
+        (["pose", BOOM, "--q", "0", "5", "-5", "nan"], "joint value of j3 is not a finite number"),
+        (["pose", BOOM, "--q", "0", "5", "inf", "1"], "joint value of j2 is not a finite number"),
+        (
+            ["pose", BOOM, "--q", "0", "95", "-5", "35"],
+            "joint 'j1' = 1.65806 rad (95 deg) is outside",
+        ),
+        (["pose", BOOM, "--q", "0", "5", "-5", "x"], "argument --q: invalid float value: 'x'"),
+        (["pose", BOOM, "--q", "0", "5", "-5", "35", "--frame", "nose"], "no frame named 'nose'"),
+        (
+            ["pose", BOOM, "--q", "0", "5", "-5", "35", "--payload", "-3"],
+            "payload must be a mass ≥ 0",
+        ),
+        (
+            ["pose", BOOM, "--q", "0", "5", "-5", "35", "--density", "0"],
+            "density must be a positive",
+        ),
+        (["info", "missing.urdf"], "missing.urdf: no such file"),
+        (["pose", BOOM], "the following arguments are required: --q"),
+    ],
+)
+def test_bad_input_gives_one_line_and_status_2(capsys, argv, message):
+    """Each bad input: exit status 2, one line on stderr naming the problem, nothing on stdout."""
+    code, out, err = run(capsys, *argv)
+    assert code == 2
+    assert out == ""
+    assert err.count("\n") == 1 and message in err, err
+
+
+@pytest.mark.parametrize(
+    ("replacement", "message"),
+    [
+        ('EI="-2.74e7"', "beam of link 'boom2': EI=-2.74e7 must be a positive number in N·m²"),
+        ('EI="soft"', "beam of link 'boom2': EI='soft' is not a number"),
+    ],
+)
+def test_bad_beam_gives_one_line_and_status_2(capsys, tmp_path, replacement, message):
+    """An invalid EI in the URDF is named with its link."""
+    text = BOOM_URDF.read_text().replace('EI="2.74e+07"', replacement, 1)
+    path = tmp_path / "bad.urdf"
+    path.write_text(text)
+    code, out, err = run(capsys, "pose", str(path), "--q", "0", "5", "-5", "35")
+    assert code == 2 and out == "" and err.count("\n") == 1 and message in err, err
+
+
+def test_malformed_xml_gives_one_line_and_status_2(capsys, tmp_path):
+    """A truncated URDF is reported as malformed XML."""
+    path = tmp_path / "cut.urdf"
+    path.write_text(BOOM_URDF.read_text()[:1500])
+    code, out, err = run(capsys, "info", str(path))
+    assert code == 2 and out == "" and err.count("\n") == 1 and "malformed XML" in err
+
+
+def test_side_file_with_unknown_link_gives_one_line_and_status_2(capsys, tmp_path):
+    """A --beams file naming a link that does not exist lists the links."""
+    side = tmp_path / "b.toml"
+    side.write_text("[jib]\nEI = 1e6\n")
+    code, out, err = run(capsys, "pose", BOOM, "--beams", str(side), "--q", "0", "5", "-5", "35")
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert "no link named 'jib'" in err and "boom1" in err
