@@ -10,13 +10,15 @@ Example:
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from boomkit.deflection import Deflector, LinkDeflection, PoseState
+from boomkit.beam import response
+from boomkit.deflection import Deflector, LinkDeflection, PoseState, Shape
 from boomkit.errors import JointLimitError, PoseError
 from boomkit.model import BoomModel, FlexLink, Load, load_model
 from boomkit.statics import LoadCase, solve_statics
@@ -167,7 +169,9 @@ class Boom:
         pin.updateFramePlacements(lc.model, lc.data)
         oMi_rigid = np.array([m.homogeneous for m in lc.data.oMi])
         oMf_rigid = np.array([m.homogeneous for m in lc.data.oMf])
-        oMi_def, oMf_def, tips = case.deflector.deflect(q_pin, statics)
+        tips = case.deflector.deflect(q_pin, statics)
+        oMi_def = np.array([m.homogeneous for m in case.deflector.data.oMi])
+        oMf_def = np.array([m.homogeneous for m in case.deflector.data.oMf])
         links = []
         for t, load_k, (u_tip, r_tip) in zip(lc.tables, statics.beam_loads, tips, strict=True):
             link = t.link
@@ -178,8 +182,10 @@ class Boom:
                 LinkDeflection(
                     name=link.name,
                     joint=link.joint_name,
+                    joint_id=j,
                     length=link.length,
                     load=load_k,
+                    stiffness=t.stiffness,
                     tip_rigid=oMi_rigid[j][:3, :3] @ tip_local + oMi_rigid[j][:3, 3],
                     tip_deflected=oMi_def[j][:3, :3] @ (tip_local + u_tip) + oMi_def[j][:3, 3],
                     elastic_tip_displacement=rot @ u_tip,
@@ -203,6 +209,53 @@ class Boom:
             oMf_rigid=oMf_rigid,
             oMf_deflected=oMf_def,
         )
+
+    def deflected_frame(
+        self,
+        q: np.ndarray,
+        load: Load | None = None,
+        frame: str | None = None,
+        shapes: Sequence[Shape | None] | None = None,
+    ) -> pin.SE3:
+        """Deflected placement of ``frame`` at joint values ``q`` (no checks, no state).
+
+        The fast path of :meth:`pose` for iterative solvers: afterwards
+        ``self.case(load, frame).deflector`` holds the deflected model and its data.
+        """
+        case = self.case(load, frame)
+        q_pin = self.to_pinocchio(q)
+        statics = solve_statics(case.statics, q_pin)
+        case.deflector.deflect(q_pin, statics, shapes)
+        return case.deflector.data.oMf[case.statics.frame_id]
+
+    def rigid_frame(self, q: np.ndarray, frame: str | None = None) -> pin.SE3:
+        """Rigid placement of ``frame`` at joint values ``q``."""
+        case = self.case(None, frame)
+        model, data = case.statics.model, case.statics.data
+        pin.framesForwardKinematics(model, data, self.to_pinocchio(q))
+        return data.oMf[case.statics.frame_id]
+
+    def centreline(self, state: PoseState, link: str, x: object) -> tuple[np.ndarray, np.ndarray]:
+        """Deflected centreline of a flexible link at ``state``, in the base frame.
+
+        Args:
+            state: a pose state.
+            link: the flexible link's name.
+            x: positions along the undeformed span in [m], (n,).
+
+        Returns:
+            Points [m] and unit tangents, both (n, 3).
+        """
+        item = state.link(link)
+        flex = next(f for f in self.flex_links if f.name == link)
+        sections = response(item.stiffness, item.load, x)
+        oMj = state.oMi_deflected[item.joint_id]
+        local = sections.x[:, None] * flex.axis + sections.displacement @ flex.jRb.T
+        points = local @ oMj[:3, :3].T + oMj[:3, 3]
+        tangents = np.array(
+            [oMj[:3, :3] @ pin.exp3(flex.jRb @ r) @ flex.axis for r in sections.rotation]
+        )
+        return points, tangents
 
     def frame_position(self, state: PoseState, name: str, deflected: bool = True) -> np.ndarray:
         """Position of frame ``name`` in the base frame at ``state`` in [m], (3,)."""

@@ -1,4 +1,4 @@
-"""Command line: ``boomkit info`` and ``boomkit pose``.
+"""Command line: ``boomkit info``, ``pose``, ``sensors`` and ``calibrate``.
 
 A thin layer over the Python API: every subcommand parses its options, calls
 :mod:`boomkit`, and formats the result. Bad input of any kind ends in one line on
@@ -14,11 +14,15 @@ import sys
 from collections.abc import Sequence
 
 import numpy as np
+from tqdm import tqdm
 
 from boomkit.boom import Boom, load
+from boomkit.calibration import calibrate, read_measurements, write_calibrated_urdf
+from boomkit.compensation import METHODS, Compensation, compensate
 from boomkit.deflection import PoseState
 from boomkit.errors import BoomkitError, PoseError
 from boomkit.model import Load
+from boomkit.sensors import Inclinometers, SensorSource, estimate, read
 
 __all__ = ["get_argument_parser", "main"]
 
@@ -38,6 +42,58 @@ def _add_boom_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_load_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--density",
+        type=float,
+        metavar="KG_M3",
+        help="equivalent density of every flexible link [kg/m³] (mass = density × A × L)",
+    )
+    parser.add_argument(
+        "--payload", type=float, default=0.0, metavar="KG", help="point mass at the endpoint [kg]"
+    )
+    parser.add_argument(
+        "--line-mass",
+        type=float,
+        default=0.0,
+        metavar="KG_PER_M",
+        help="mass added along every flexible link [kg/m], e.g. concrete in the pipeline",
+    )
+    parser.add_argument("--frame", metavar="NAME", help="endpoint frame (default: the boom's tip)")
+
+
+def _add_pose_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--q",
+        nargs="+",
+        type=float,
+        required=True,
+        metavar="Q",
+        help="one value per joint, in degrees (metres for prismatic joints)",
+    )
+    parser.add_argument("--rad", action="store_true", help="angles of --q are in radians")
+    _add_load_arguments(parser)
+    parser.add_argument(
+        "--allow-outside-limits", action="store_true", help="evaluate poses outside joint ranges"
+    )
+
+
+def _load_case(args: argparse.Namespace) -> Load:
+    return Load(density=args.density, payload=args.payload, line_mass=args.line_mass)
+
+
+def _joint_values(boom: Boom, args: argparse.Namespace) -> np.ndarray:
+    values = np.asarray(args.q, dtype=float)
+    if values.size != len(boom.joint_names):
+        raise PoseError(
+            f"--q needs {len(boom.joint_names)} values ({', '.join(boom.joint_names)}), "
+            f"got {values.size}"
+        )
+    if not args.rad:
+        values = np.where(_angular(boom), np.radians(values), values)
+    return boom.check_q(values, args.allow_outside_limits)
+
+
 def get_argument_parser() -> argparse.ArgumentParser:
     """The ``boomkit`` argument parser with its subcommands."""
     parser = _Parser(
@@ -51,39 +107,79 @@ def get_argument_parser() -> argparse.ArgumentParser:
     info.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
     info.set_defaults(func=cmd_info)
 
-    pose = sub.add_parser("pose", help="rigid and deflected endpoint at one pose")
+    pose = sub.add_parser("pose", help="rigid, deflected and compensated endpoint at one pose")
     _add_boom_arguments(pose)
+    _add_pose_arguments(pose)
     pose.add_argument(
-        "--q",
+        "--method",
+        choices=METHODS,
+        default="exact",
+        help="compensation method (default: exact)",
+    )
+    pose.add_argument(
+        "--from-sensors",
+        action="store_true",
+        help="compute the compensation from simulated inclinometers (method ③) instead of the model",
+    )
+    pose.add_argument(
+        "--at",
         nargs="+",
         type=float,
-        required=True,
-        metavar="Q",
-        help="one value per joint, in degrees (metres for prismatic joints)",
-    )
-    pose.add_argument("--rad", action="store_true", help="angles of --q are in radians")
-    pose.add_argument(
-        "--density",
-        type=float,
-        metavar="KG_M3",
-        help="equivalent density of every flexible link [kg/m³] (mass = density × A × L)",
-    )
-    pose.add_argument(
-        "--payload", type=float, default=0.0, metavar="KG", help="point mass at the endpoint [kg]"
-    )
-    pose.add_argument(
-        "--line-mass",
-        type=float,
-        default=0.0,
-        metavar="KG_PER_M",
-        help="mass added along every flexible link [kg/m], e.g. concrete in the pipeline",
-    )
-    pose.add_argument("--frame", metavar="NAME", help="endpoint frame (default: the boom's tip)")
-    pose.add_argument(
-        "--allow-outside-limits", action="store_true", help="evaluate poses outside joint ranges"
+        metavar="FRACTION",
+        default=list(Inclinometers().fractions),
+        help="inclinometer positions as fractions of each link's span (default: 1/3 2/3 1)",
     )
     pose.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
     pose.set_defaults(func=cmd_pose)
+
+    sensors = sub.add_parser(
+        "sensors", help="compensation angles from simulated inclinometers, methods ①②③"
+    )
+    _add_boom_arguments(sensors)
+    _add_pose_arguments(sensors)
+    sensors.add_argument(
+        "--at",
+        nargs="+",
+        type=float,
+        metavar="FRACTION",
+        default=list(Inclinometers().fractions),
+        help="sensor positions as fractions of each link's span (default: 1/3 2/3 1)",
+    )
+    sensors.add_argument(
+        "--noise-deg", type=float, default=0.0, metavar="S", help="reading noise σ [deg]"
+    )
+    sensors.add_argument(
+        "--bias-deg",
+        type=float,
+        default=0.0,
+        metavar="B",
+        help="mounting offset of each sensor relative to its link's reference sensor [deg]",
+    )
+    sensors.add_argument(
+        "--trials", type=int, default=200, metavar="N", help="Monte Carlo trials with noise"
+    )
+    sensors.add_argument("--seed", type=int, default=0, metavar="K", help="random seed")
+    sensors.add_argument(
+        "--method",
+        choices=("exact", "paper"),
+        default="exact",
+        help="compensation fed by the sensors in the Monte Carlo (default: exact)",
+    )
+    sensors.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
+    sensors.set_defaults(func=cmd_sensors)
+
+    cal = sub.add_parser(
+        "calibrate", help="fit every flexible link's luffing EI to measured deviations"
+    )
+    _add_boom_arguments(cal)
+    cal.add_argument(
+        "measurements",
+        help="CSV: joint columns in degrees (joint names or q0…qN), then dx, dy, dz in metres",
+    )
+    cal.add_argument("-o", "--output", required=True, metavar="OUT.urdf", help="calibrated URDF")
+    _add_load_arguments(cal)
+    cal.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
+    cal.set_defaults(func=cmd_calibrate)
     return parser
 
 
@@ -219,23 +315,38 @@ def pose_to_dict(state: PoseState) -> dict[str, object]:
     }
 
 
+def compensation_to_dict(comp: Compensation) -> dict[str, object]:
+    """The JSON form of a compensation, in SI units."""
+    return {
+        "method": comp.method,
+        "source": comp.source,
+        "q_command": comp.q_command.tolist(),
+        "dq": comp.dq.tolist(),
+        "residual": comp.residual,
+        "orientation_residual": comp.orientation_residual,
+        "iterations": comp.iterations,
+        "limited": list(comp.limited),
+        "unmet": list(comp.unmet),
+    }
+
+
 def cmd_pose(args: argparse.Namespace) -> int:
-    """``boomkit pose``: rigid and deflected endpoint, deviation, torques."""
+    """``boomkit pose``: rigid, deflected and compensated endpoint, torques."""
     boom = load(args.urdf, args.beams)
-    load_case = Load(density=args.density, payload=args.payload, line_mass=args.line_mass)
-    values = np.asarray(args.q, dtype=float)
-    if values.size != len(boom.joint_names):
-        raise PoseError(
-            f"--q needs {len(boom.joint_names)} values ({', '.join(boom.joint_names)}), "
-            f"got {values.size}"
-        )
-    if not args.rad:
-        values = np.where(_angular(boom), np.radians(values), values)
-    state = boom.pose(
-        values, load=load_case, frame=args.frame, allow_outside_limits=args.allow_outside_limits
+    load_case = _load_case(args)
+    q = _joint_values(boom, args)
+    source = None
+    if args.from_sensors:
+        source = SensorSource(boom, Inclinometers(fractions=tuple(args.at)))
+    state = boom.pose(q, load=load_case, frame=args.frame, allow_outside_limits=True)
+    comp = compensate(
+        boom, q, args.method, load_case, args.frame, source=source, allow_outside_limits=True
     )
     if args.json:
-        print(json.dumps(pose_to_dict(state), indent=2))
+        data = pose_to_dict(state)
+        data["endpoint"]["compensated"] = comp.endpoint_compensated.tolist()  # type: ignore[index]
+        data["compensation"] = compensation_to_dict(comp)
+        print(json.dumps(data, indent=2))
         return 0
     mm = 1000.0
     print(f"{boom.path.name}: frame '{state.frame}'", end="")
@@ -243,19 +354,30 @@ def cmd_pose(args: argparse.Namespace) -> int:
     print(f"; {density}, payload {args.payload:g} kg, line mass {args.line_mass:g} kg/m")
     print(
         "q: "
-        + ", ".join(
-            f"{n} {v}" for n, v in zip(boom.joint_names, _to_user(boom, state.q), strict=True)
-        )
+        + ", ".join(f"{n} {v}" for n, v in zip(boom.joint_names, _to_user(boom, q), strict=True))
     )
     print()
-    print(f"{'':<20} {'x [mm]':>11} {'y [mm]':>11} {'z [mm]':>11}")
+    print(f"{'':<22} {'x [mm]':>11} {'y [mm]':>11} {'z [mm]':>11}")
     for label, vec in (
         ("rigid endpoint", state.endpoint_rigid),
         ("deflected endpoint", state.endpoint_deflected),
         ("deflected − rigid", state.deviation_vector),
+        ("compensated endpoint", comp.endpoint_compensated),
     ):
-        print(f"{label:<20} " + " ".join(f"{v * mm:>11.1f}" for v in vec))
-    print(f"{'deviation':<20} {state.deviation * mm:>11.1f} mm")
+        print(f"{label:<22} " + " ".join(f"{v * mm:>11.1f}" for v in vec))
+    print(f"{'deviation':<22} {state.deviation * mm:>11.1f} mm")
+    where = "inclinometers" if args.from_sensors else "model"
+    print(
+        f"{'residual':<22} {comp.residual * mm:>11.4f} mm after '{comp.method}' compensation "
+        f"(from the {where}; {comp.iterations} iteration(s))"
+    )
+    if comp.limited:
+        print(f"{'':<22} clamped to their range: {', '.join(comp.limited)}")
+    if comp.unmet:
+        print(
+            f"{'':<22} not met: {', '.join(comp.unmet)} "
+            f"(orientation off by {math.degrees(comp.orientation_residual):.4f}°)"
+        )
     print()
     print(
         f"{'link':<16} {'L [m]':>7} {'tip dx [mm]':>12} {'tip dy [mm]':>12} {'tip dz [mm]':>12} "
@@ -268,9 +390,189 @@ def cmd_pose(args: argparse.Namespace) -> int:
             f"{math.degrees(link.tip_rotation):>12.4f}"
         )
     print()
-    print(f"{'joint':<16} {'gravity torque [kN·m]':>22}")
-    for name, tau in zip(state.joint_names, state.gravity_torque, strict=True):
-        print(f"{name:<16} {tau / 1000.0:>22.3f}")
+    print(f"{'joint':<16} {'gravity torque [kN·m]':>22} {'command − target':>18}")
+    for name, tau, dq, ang in zip(
+        state.joint_names, state.gravity_torque, comp.dq, _angular(boom), strict=True
+    ):
+        step = f"{math.degrees(dq):.4f}°" if ang else f"{dq * mm:.2f} mm"
+        print(f"{name:<16} {tau / 1000.0:>22.3f} {step:>18}")
+    return 0
+
+
+SENSOR_METHODS = (
+    ("laser", "① w/L (laser)"),
+    ("eq24", "② eq. (24)"),
+    ("eq24_paper", "② eq. (24), paper's τ"),
+    ("tip_angle", "② Δθ ≈ γ"),
+    ("fit", "③ slope fit"),
+)
+
+
+def cmd_sensors(args: argparse.Namespace) -> int:
+    """``boomkit sensors``: compensation angles from inclinometers, and a noise Monte Carlo."""
+    boom = load(args.urdf, args.beams)
+    load_case = _load_case(args)
+    q = _joint_values(boom, args)
+    if args.trials < 1:
+        raise BoomkitError(f"--trials must be ≥ 1, got {args.trials}")
+    layout = Inclinometers(
+        fractions=tuple(args.at), noise_deg=args.noise_deg, bias_deg=args.bias_deg
+    )
+    noiseless = Inclinometers(fractions=layout.fractions, bias_deg=args.bias_deg)
+    state = boom.pose(q, load=load_case, frame=args.frame, allow_outside_limits=True)
+    readings = read(boom, state, noiseless, noiseless.draw(None, len(boom.flex_links)))
+    estimates = [estimate(item, r) for item, r in zip(state.links, readings, strict=True)]
+    model_comp = compensate(boom, q, args.method, load_case, args.frame, allow_outside_limits=True)
+    monte_carlo = None
+    if args.noise_deg > 0:
+        rng = np.random.default_rng(args.seed)
+        residuals = []
+        for _ in tqdm(
+            range(args.trials),
+            desc="trials",
+            unit="trial",
+            disable=not sys.stderr.isatty(),
+            file=sys.stderr,
+        ):
+            errors = layout.draw(rng, len(boom.flex_links))
+            comp = compensate(
+                boom,
+                q,
+                args.method,
+                load_case,
+                args.frame,
+                source=SensorSource(boom, layout, errors),
+                allow_outside_limits=True,
+            )
+            residuals.append(comp.residual)
+        r = np.array(residuals)
+        monte_carlo = {
+            "trials": args.trials,
+            "seed": args.seed,
+            "mean": float(r.mean()),
+            "p95": float(np.percentile(r, 95)),
+            "max": float(r.max()),
+        }
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "q": q.tolist(),
+                    "fractions": list(layout.fractions),
+                    "noise_deg": args.noise_deg,
+                    "bias_deg": args.bias_deg,
+                    "links": [
+                        {
+                            "name": e.link,
+                            "model": e.model,
+                            **{key: getattr(e, key) for key, _ in SENSOR_METHODS},
+                            "coefficients": e.coefficients.tolist(),
+                            "readings": {
+                                "positions": r.positions.tolist(),
+                                "reference": r.reference,
+                                "angles": r.angles.tolist(),
+                                "tip_angle": r.tip_angle,
+                            },
+                        }
+                        for e, r in zip(estimates, readings, strict=True)
+                    ],
+                    "deviation": state.deviation,
+                    "model_residual": model_comp.residual,
+                    "method": args.method,
+                    "monte_carlo": monte_carlo,
+                },
+                indent=2,
+            )
+        )
+        return 0
+    mm = 1000.0
+    fr = ", ".join(f"{f:g}" for f in layout.fractions)
+    print(
+        f"{boom.path.name}: inclinometers at ({fr}) of each span and a reference at its joint; "
+        f"bias {args.bias_deg:g}°"
+    )
+    print("compensation angle Δθ [°] per link, and error rate (actual − calculated)/actual:")
+    print()
+    header = f"{'method':<24}" + "".join(f"{e.link:>22}" for e in estimates)
+    print(header)
+    print(
+        f"{'model −v(L)/L (actual)':<24}"
+        + "".join(f"{math.degrees(e.model):>22.5f}" for e in estimates)
+    )
+    for key, label in SENSOR_METHODS:
+        cells = "".join(
+            f"{math.degrees(getattr(e, key)):>12.5f} ({100 * e.error_rate(key):>6.2f} %)"
+            for e in estimates
+        )
+        print(f"{label:<24}" + cells)
+    print()
+    print(
+        f"deviation {state.deviation * mm:.1f} mm; residual after model-based '{args.method}' "
+        f"compensation {model_comp.residual * mm:.4f} mm"
+    )
+    if monte_carlo is not None:
+        print(
+            f"with σ = {args.noise_deg:g}° noise, sensor-based '{args.method}' compensation over "
+            f"{args.trials} trials (seed {args.seed}): residual mean {monte_carlo['mean'] * mm:.2f} mm, "
+            f"95th percentile {monte_carlo['p95'] * mm:.2f} mm, max {monte_carlo['max'] * mm:.2f} mm"
+        )
+    return 0
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    """``boomkit calibrate``: fit luffing EIs to measured deviations, write a calibrated URDF."""
+    boom = load(args.urdf, args.beams)
+    measurements = read_measurements(args.measurements, boom)
+    result = calibrate(boom, measurements, load=_load_case(args))
+    out = write_calibrated_urdf(boom, result, args.output)
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "output": str(out),
+                    "links": [
+                        {
+                            "name": name,
+                            "EI_start": float(e0),
+                            "EI": None if math.isinf(e) else float(e),
+                            "rigid": bool(math.isinf(e)),
+                            "EI_relative_std": None if math.isnan(s) else float(s),
+                        }
+                        for name, e0, e, s in zip(
+                            result.links,
+                            result.ei_start,
+                            result.ei_fit,
+                            result.ei_relative_std,
+                            strict=True,
+                        )
+                    ],
+                    "residuals": result.residuals.tolist(),
+                    "rms": result.rms,
+                    "condition": result.condition,
+                    "warnings": list(result.warnings),
+                },
+                indent=2,
+            )
+        )
+        return 0
+    mm = 1000.0
+    print(f"{len(measurements.q)} measured poses; wrote {out}")
+    print()
+    print(f"{'link':<16} {'EI start [N·m²]':>16} {'EI fitted [N·m²]':>17} {'± 1σ':>9}")
+    for name, e0, e, s in zip(
+        result.links, result.ei_start, result.ei_fit, result.ei_relative_std, strict=True
+    ):
+        fitted = "rigid" if math.isinf(e) else f"{e:.4g}"
+        sigma = "—" if math.isnan(s) else f"{100 * s:.2f} %"
+        print(f"{name:<16} {e0:>16.4g} {fitted:>17} {sigma:>9}")
+    print()
+    print(f"{'pose':<6} {'residual dx, dy, dz [mm]':>30} {'|r| [mm]':>10}")
+    for k, r in enumerate(result.residuals, start=1):
+        cells = " ".join(f"{v * mm:>9.3f}" for v in r)
+        print(f"{k:<6} {cells:>30} {np.linalg.norm(r) * mm:>10.3f}")
+    print(f"RMS residual {result.rms * mm:.3f} mm; condition number {result.condition:.3g}")
+    for warning in result.warnings:
+        print(f"warning: {warning}")
     return 0
 
 

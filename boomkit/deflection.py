@@ -10,16 +10,20 @@ ones for any tree.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
-from boomkit.beam import CantileverLoad, SectionResponse, response
+from boomkit.beam import BeamStiffness, CantileverLoad, SectionResponse, response
 from boomkit.model import FlexLink, Load
 from boomkit.statics import LinkTable, LoadCase, StaticsResult
 
-__all__ = ["Deflector", "LinkDeflection", "PoseState", "section_transform"]
+__all__ = ["Deflector", "LinkDeflection", "PoseState", "Shape", "section_transform"]
+
+#: A deflected shape: section positions [m] → their response (see :mod:`boomkit.beam`).
+Shape = Callable[[np.ndarray], SectionResponse]
 
 
 def section_transform(link: FlexLink, sections: SectionResponse, k: int) -> pin.SE3:
@@ -41,8 +45,10 @@ class LinkDeflection:
     Attributes:
         name: link name.
         joint: name of the joint carrying the link.
+        joint_id: Pinocchio id of that joint.
         length: span length in [m].
         load: the cantilever loads on the link, in its beam frame.
+        stiffness: the link's section stiffnesses.
         tip_rigid: tip point of the span in the rigid configuration, base frame [m], (3,).
         tip_deflected: the same point in the deflected configuration [m], (3,).
         elastic_tip_displacement: the link's own cantilever tip displacement (relative
@@ -54,8 +60,10 @@ class LinkDeflection:
 
     name: str
     joint: str
+    joint_id: int
     length: float
     load: CantileverLoad
+    stiffness: BeamStiffness
     tip_rigid: np.ndarray
     tip_deflected: np.ndarray
     elastic_tip_displacement: np.ndarray
@@ -171,22 +179,32 @@ class Deflector:
             self._sites.append((t, np.append(s, link.length), joints, frames))
 
     def deflect(
-        self, q_pin: np.ndarray, statics: StaticsResult
-    ) -> tuple[np.ndarray, np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
-        """Deflected joint and frame placements at ``q_pin``.
+        self,
+        q_pin: np.ndarray,
+        statics: StaticsResult,
+        shapes: Sequence[Shape | None] | None = None,
+    ) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Deflect the chain at ``q_pin``; ``self.data`` then holds its kinematics.
 
-        ``self.case.data`` must hold the rigid kinematics at ``q_pin`` (as left by
-        :func:`boomkit.statics.solve_statics`).
+        Args:
+            q_pin: Pinocchio configuration, (nq,).
+            statics: the statics at ``q_pin`` (for the beam loads).
+            shapes: optional per-link replacements of the beam model: a callable that
+                returns the section response at given positions (for instance a shape
+                estimated from inclinometers); ``None`` entries use the beam model.
 
         Returns:
-            oMi (njoints, 4, 4), oMf (nframes, 4, 4), and per flexible link the
-            elastic tip displacement and rotation vector in the joint frame.
+            Per flexible link, its elastic tip displacement and rotation vector in
+            the joint frame.
         """
         base, dmodel = self.case.model, self.model
         tips = []
-        for (t, s, joints, frames), load in zip(self._sites, statics.beam_loads, strict=True):
+        for k_link, ((t, s, joints, frames), load) in enumerate(
+            zip(self._sites, statics.beam_loads, strict=True)
+        ):
             link = t.link
-            sections = response(t.stiffness, load, s)
+            shape = None if shapes is None else shapes[k_link]
+            sections = response(t.stiffness, load, s) if shape is None else shape(s)
             for k, c in enumerate(joints):
                 dmodel.jointPlacements[c] = (
                     section_transform(link, sections, k) * base.jointPlacements[c]
@@ -198,6 +216,4 @@ class Deflector:
             tips.append((link.jRb @ sections.displacement[-1], link.jRb @ sections.rotation[-1]))
         pin.forwardKinematics(dmodel, self.data, q_pin)
         pin.updateFramePlacements(dmodel, self.data)
-        oMi = np.array([m.homogeneous for m in self.data.oMi])
-        oMf = np.array([m.homogeneous for m in self.data.oMf])
-        return oMi, oMf, tips
+        return tips

@@ -176,7 +176,9 @@ def _float_attr(link: str, key: str, text: str, source: str) -> float:
         raise BeamPropertyError(
             link, f"{key}='{text}' is not a number (expected a value in SI units)", source
         ) from None
-    if not math.isfinite(value) or value <= 0:
+    # "inf" is an explicit rigid direction (calibration writes it for a link it finds
+    # rigid); an area must be finite.
+    if math.isnan(value) or value <= 0 or (key == "A" and math.isinf(value)):
         unit = {"EI": "N·m²", "EI_lateral": "N·m²", "GJ": "N·m²", "EA": "N", "A": "m²"}[key]
         raise BeamPropertyError(link, f"{key}={text} must be a positive number in {unit}", source)
     return value
