@@ -226,14 +226,14 @@ class Boom:
         q_pin = self.to_pinocchio(q)
         statics = solve_statics(case.statics, q_pin)
         case.deflector.deflect(q_pin, statics, shapes)
-        return case.deflector.data.oMf[case.statics.frame_id]
+        return pin.SE3(case.deflector.data.oMf[case.statics.frame_id])
 
     def rigid_frame(self, q: np.ndarray, frame: str | None = None) -> pin.SE3:
         """Rigid placement of ``frame`` at joint values ``q``."""
         case = self.case(None, frame)
         model, data = case.statics.model, case.statics.data
         pin.framesForwardKinematics(model, data, self.to_pinocchio(q))
-        return data.oMf[case.statics.frame_id]
+        return pin.SE3(data.oMf[case.statics.frame_id])
 
     def centreline(self, state: PoseState, link: str, x: object) -> tuple[np.ndarray, np.ndarray]:
         """Deflected centreline of a flexible link at ``state``, in the base frame.

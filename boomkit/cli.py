@@ -119,7 +119,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     pose.add_argument(
         "--from-sensors",
         action="store_true",
-        help="compute the compensation from simulated inclinometers (method ③) instead of the model",
+        help="compensate from simulated inclinometers (method ③) instead of the model",
     )
     pose.add_argument(
         "--at",
@@ -513,8 +513,9 @@ def cmd_sensors(args: argparse.Namespace) -> int:
     if monte_carlo is not None:
         print(
             f"with σ = {args.noise_deg:g}° noise, sensor-based '{args.method}' compensation over "
-            f"{args.trials} trials (seed {args.seed}): residual mean {monte_carlo['mean'] * mm:.2f} mm, "
-            f"95th percentile {monte_carlo['p95'] * mm:.2f} mm, max {monte_carlo['max'] * mm:.2f} mm"
+            f"{args.trials} trials (seed {args.seed}): residual mean "
+            f"{monte_carlo['mean'] * mm:.2f} mm, 95th percentile {monte_carlo['p95'] * mm:.2f} mm, "
+            f"max {monte_carlo['max'] * mm:.2f} mm"
         )
     return 0
 

@@ -178,10 +178,10 @@ def read(
     for k, (flex, item) in enumerate(zip(boom.flex_links, state.links, strict=True)):
         axis = state.oMi_deflected[item.joint_id][:3, :3] @ flex.joint_axis
         if abs(axis @ up) > 1e-6:
+            tilt = math.degrees(math.asin(min(1.0, abs(axis @ up))))
             raise BoomkitError(
                 f"inclinometers on link '{flex.name}' need a horizontal joint axis; "
-                f"joint '{flex.joint_name}' is {math.degrees(math.asin(min(1, abs(axis @ up)))):.1f}° "
-                "off the horizontal at this pose"
+                f"joint '{flex.joint_name}' is {tilt:.1f}° off the horizontal at this pose"
             )
         x = np.concatenate([[0.0], np.asarray(sensors.fractions) * flex.length, [flex.length]])
         _, tangents = boom.centreline(state, flex.name, x)

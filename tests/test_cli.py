@@ -69,7 +69,7 @@ def test_pose_table_is_in_mm_and_degrees(capsys):
     code, out, _ = run(capsys, "pose", BOOM, "--q", "0", "5", "-5", "35")
     assert code == 0
     assert "23042.4" in out and "3834.1" in out
-    assert "deviation                  179.1 mm" in out
+    assert "deviation                    179.1 mm" in out
 
 
 def test_pose_loads_change_the_deviation(capsys):
@@ -174,3 +174,111 @@ def test_side_file_with_unknown_link_gives_one_line_and_status_2(capsys, tmp_pat
     code, out, err = run(capsys, "pose", BOOM, "--beams", str(side), "--q", "0", "5", "-5", "35")
     assert code == 2 and out == "" and err.count("\n") == 1
     assert "no link named 'jib'" in err and "boom1" in err
+
+
+def test_pose_json_has_compensation_keys(capsys):
+    """--method exact (the default) adds endpoint.compensated and the compensation object."""
+    code, out, _ = run(capsys, "pose", BOOM, "--q", "0", "5", "-5", "35", "--json")
+    data = json.loads(out)
+    comp = data["compensation"]
+    assert comp["method"] == "exact" and comp["limited"] == [] and comp["iterations"] >= 1
+    assert comp["residual"] < 1e-6 and len(comp["dq"]) == 4
+    np.testing.assert_allclose(
+        data["endpoint"]["compensated"], data["endpoint"]["rigid"], atol=1e-6
+    )
+
+
+def test_pose_paper_method_and_sensors(capsys):
+    """--method paper leaves tens of mm; --from-sensors gives the same without noise."""
+    base = ["pose", BOOM, "--q", "0", "5", "-5", "35", "--json", "--method", "paper"]
+    _, out, _ = run(capsys, *base)
+    model = json.loads(out)["compensation"]
+    _, out, _ = run(capsys, *base, "--from-sensors", "--at", "0.25", "0.5", "0.75", "1")
+    sensed = json.loads(out)["compensation"]
+    assert 0.01 < model["residual"] < 0.05
+    assert sensed["source"] == "sensors"
+    assert sensed["residual"] == pytest.approx(model["residual"], abs=1e-4)
+
+
+def test_pose_table_reports_clamped_joint(capsys):
+    """The table names a joint clamped at its limit."""
+    code, out, _ = run(capsys, "pose", BOOM, "--q", "0", "5", "-5", "40")
+    assert code == 0 and "clamped to their range: j3" in out
+
+
+def test_sensors_json_and_seeded_monte_carlo(capsys):
+    """`boomkit sensors` gives every method per link, and a reproducible Monte Carlo."""
+    argv = ["sensors", BOOM, "--q", "0", "5", "-5", "35", "--json", "--noise-deg", "0.01"]
+    _, out, _ = run(capsys, *argv, "--trials", "5", "--seed", "7")
+    first = json.loads(out)
+    _, out, _ = run(capsys, *argv, "--trials", "5", "--seed", "7")
+    assert json.loads(out)["monte_carlo"] == first["monte_carlo"]
+    link = first["links"][0]
+    assert {"model", "laser", "eq24", "eq24_paper", "tip_angle", "fit"} <= set(link)
+    assert link["fit"] == pytest.approx(link["model"], rel=1e-3)
+
+
+def test_sensors_table(capsys):
+    """The human table lists the methods in degrees with error rates."""
+    code, out, _ = run(capsys, "sensors", BOOM, "--q", "0", "5", "-5", "35")
+    assert code == 0 and "③ slope fit" in out and "② Δθ ≈ γ" in out and "%" in out
+
+
+def _csv(tmp_path, text: str):
+    path = tmp_path / "m.csv"
+    path.write_text(text)
+    return str(path)
+
+
+def test_calibrate_writes_urdf_and_reports(capsys, tmp_path, boom):
+    """`boomkit calibrate` fits EIs from a CSV, writes OUT.urdf and reports residuals."""
+    lines = ["slew,j1,j2,j3,dx,dy,dz"]
+    for pose in [(0, 5, -5, 35), (0, 37, -5, 35), (0, 53, -73, -49), (0, 20, -120, 10)]:
+        d = boom.pose(np.radians(pose)).deviation_vector
+        lines.append(",".join(str(v) for v in (*pose, *d)))
+    measurements = _csv(tmp_path, "\n".join(lines) + "\n")
+    out = tmp_path / "cal.urdf"
+    code, text, err = run(capsys, "calibrate", BOOM, measurements, "-o", str(out), "--json")
+    assert code == 0 and err == ""
+    data = json.loads(text)
+    assert [link["name"] for link in data["links"]] == ["boom1", "boom2", "boom3"]
+    np.testing.assert_allclose(
+        [link["EI"] for link in data["links"]], [2.28e8, 2.74e7, 1e7], rtol=5e-3
+    )
+    assert len(data["residuals"]) == 4 and data["rms"] < 1e-6 and out.is_file()
+    code, text, _ = run(capsys, "calibrate", BOOM, measurements, "-o", str(out))
+    assert code == 0 and "RMS residual" in text
+
+
+@pytest.mark.parametrize(
+    ("csv_text", "message"),
+    [
+        ("slew,j1,j2,j3,dx,dy\n0,5,-5,35,0,0\n", "missing column(s) dz"),
+        ("slew,j1,j2,j3,dx,dy,dz\n0,5,-5,35,0,0,0\n0,5,x,35,0,0,0\n", "row 3, column 'j2': 'x'"),
+        ("q0,q1,q2,dx,dy,dz\n0,5,-5,0,0,0\n", "3 joint column(s), but the boom has 4 joints"),
+        ("slew,j1,j2,j3,dx,dy,dz\n0,5,-5,35,0,0\n", "row 2 has 6 cells, the header has 7"),
+        ("slew,j1,jib,j3,dx,dy,dz\n0,5,-5,35,0,0,0\n", "unknown column(s) jib"),
+        ("slew,j1,j2,j3,dx,dy,dz\n0,95,-5,35,0,0,0\n", "row 2: joint 'j1'"),
+    ],
+)
+def test_calibrate_raises_if_csv_is_malformed(capsys, tmp_path, csv_text, message):
+    """A malformed measurement CSV names the row and column; exit status 2."""
+    out = tmp_path / "cal.urdf"
+    code, text, err = run(capsys, "calibrate", BOOM, _csv(tmp_path, csv_text), "-o", str(out))
+    assert code == 2 and text == "" and err.count("\n") == 1 and message in err, err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--at", "0", "0.5", "1"], "a sensor at x = 0 coincides with the reference"),
+        (["--at", "0.5", "0.5", "1"], "two sensors share one position"),
+        (["--noise-deg", "-1"], "noise_deg must be a finite number ≥ 0"),
+        (["--trials", "0", "--noise-deg", "0.01"], "--trials must be ≥ 1"),
+    ],
+)
+def test_sensors_bad_layout_gives_one_line_and_status_2(capsys, argv, message):
+    """Bad sensor layouts and options are refused with one line."""
+    code, out, err = run(capsys, "sensors", BOOM, "--q", "0", "5", "-5", "35", *argv)
+    assert code == 2 and out == "" and err.count("\n") == 1 and message in err, err

@@ -1,0 +1,133 @@
+"""Compensation: exact Newton on the deflected chain, the paper's method, joint limits."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import boomkit
+from boomkit.compensation import compensate
+from boomkit.sensors import Inclinometers, SensorSource
+
+PAPER_GRID = list(
+    itertools.product(
+        [5, 21, 37, 53, 69, 85], [-175, -141, -107, -73, -39, -5], [-175, -133, -91, -49, -7, 35]
+    )
+)
+
+
+@pytest.mark.parametrize("density", [7000, 13959, 19646])
+def test_exact_leaves_under_a_micrometre_on_the_paper_grid(boom, density):
+    """Over the 216-pose grid, exact compensation leaves < 0.1 mm (in fact < 1 µm) in ≤ 6 steps."""
+    load = boomkit.Load(density=density)
+    for pose in PAPER_GRID:
+        comp = compensate(boom, np.radians((0, *pose)), "exact", load=load)
+        assert comp.limited == (), pose  # no joint limit intervenes on this grid
+        assert comp.residual < 1e-6, pose
+        assert comp.orientation_residual < 1e-8, pose
+        assert comp.unmet == ()
+        assert 1 <= comp.iterations <= 6, pose
+
+
+@pytest.mark.parametrize("density", [7000, 8272, 11116, 13959, 16803, 19646])
+def test_paper_method_leaves_about_a_fifth_at_every_density(boom, density):
+    """At (5°, −5°, 35°) the paper's method leaves about 20 % of the deviation, as it reports."""
+    q = np.radians([0, 5, -5, 35])
+    load = boomkit.Load(density=density)
+    deviation = boom.pose(q, load=load).deviation
+    comp = compensate(boom, q, "paper", load=load)
+    assert 0.15 < comp.residual / deviation < 0.25
+    if density == 7000:
+        assert 0.170 < deviation < 0.190 and comp.residual < 0.050  # paper: 177 mm → < 50 mm
+
+
+def test_paper_method_leaves_tens_of_millimetres_on_extended_poses(boom):
+    """On the grid's extended poses (θ1 ≤ 21°, θ2 = −5°, θ3 ≥ −49°) the paper leaves 10–50 mm."""
+    for t1, t3 in itertools.product([5, 21], [-49, -7, 35]):
+        comp = compensate(boom, np.radians([0, t1, -5, t3]), "paper")
+        assert 0.010 < comp.residual < 0.050, (t1, t3)
+
+
+def test_paper_dq_is_w_over_l_of_each_link(boom):
+    """The paper's Δθᵢ equals −vᵢ(L)/Lᵢ, the link's own cantilever tip deflection over its span."""
+    q = np.radians([20, 30, -60, 10])
+    state = boom.pose(q)
+    comp = compensate(boom, q, "paper")
+    for item in state.links:
+        own = np.linalg.norm(item.elastic_tip_displacement)
+        assert comp.dq[item.joint_id - 1] == pytest.approx(own / item.length, rel=1e-3)
+    assert comp.dq[0] == 0.0 and comp.iterations == 1
+
+
+def test_single_link_paper_angle_is_qL3_over_8EI(write_urdf, cantilever_urdf):
+    """One horizontal link: Δθ = w/L = qL³/(8EI)."""
+    mass, length, ei = 40.0, 3.0, 2.0e5
+    boom = boomkit.load(write_urdf(cantilever_urdf(f'EI="{ei}"', mass, length)))
+    comp = compensate(boom, [0.0], "paper")
+    q = mass * 9.81 / length
+    assert comp.dq[0] == pytest.approx(q * length**3 / (8 * ei), rel=1e-12)
+
+
+def test_none_leaves_the_deviation(boom):
+    """Method none commands the target: its residual is the deviation."""
+    q = np.radians([0, 37, -5, 35])
+    comp = compensate(boom, q, "none")
+    assert comp.residual == pytest.approx(boom.pose(q).deviation, rel=1e-12)
+    assert np.all(comp.dq == 0) and comp.iterations == 0
+
+
+def test_exact_clamps_at_a_joint_limit_and_says_what_is_unmet(boom):
+    """At θ3 = 40° (its upper limit) j3 is clamped; the others still meet the position."""
+    comp = compensate(boom, np.radians([0, 5, -5, 40]), "exact")
+    assert comp.limited == ("j3",)
+    assert comp.q_command[3] == pytest.approx(np.radians(40))
+    assert comp.residual < 1e-6
+    assert comp.unmet == ("orientation",) and comp.orientation_residual > 1e-4
+
+
+def test_frozen_deflection_jacobian_is_within_two_percent_of_finite_differences(boom):
+    """Pinocchio's Jacobian of the deflected chain is off the full one by ~deviation/length."""
+    q = np.radians([0, 5, -5, 35])
+    case = boom.case()
+    fid = case.statics.frame_id
+    boom.deflected_frame(q)
+    jac = pin.computeFrameJacobian(
+        case.deflector.model,
+        case.deflector.data,
+        boom.to_pinocchio(q),
+        fid,
+        pin.LOCAL_WORLD_ALIGNED,
+    )[:3]
+    h = 1e-6
+    fd = np.column_stack(
+        [
+            (
+                boom.deflected_frame(q + h * e).translation
+                - boom.deflected_frame(q - h * e).translation
+            )
+            / (2 * h)
+            for e in np.eye(4)
+        ]
+    )
+    error = np.linalg.norm(jac - fd) / np.linalg.norm(fd)
+    assert 1e-4 < error < 0.02  # not exact (the deflection changes with q), but close
+
+
+@pytest.mark.parametrize("pose", [(0, 5, -5, 35), (30, 53, -73, -49), (0, 21, -107, -91)])
+def test_noise_free_sensor_exact_matches_model_within_0_1_mm(boom, pose):
+    """Exact compensation fed by noise-free inclinometers (method ③) matches the model's."""
+    q = np.radians(pose)
+    model = compensate(boom, q, "exact")
+    sensed = compensate(boom, q, "exact", source=SensorSource(boom, Inclinometers()))
+    assert sensed.source == "sensors"
+    assert sensed.residual < 1e-4
+    assert np.linalg.norm(sensed.endpoint_compensated - model.endpoint_compensated) < 1e-4
+
+
+def test_compensate_raises_if_method_is_unknown(boom):
+    """An unknown method names the valid ones."""
+    with pytest.raises(boomkit.BoomkitError, match="use one of exact, paper, none"):
+        compensate(boom, np.zeros(4), "magic")
