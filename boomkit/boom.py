@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from boomkit.beam import response
-from boomkit.deflection import Deflector, LinkDeflection, PoseState, Shape
+from boomkit.deflection import Deflector, LinkDeflection, PoseState, Shape, section_transform
 from boomkit.errors import JointLimitError, PoseError
 from boomkit.model import BoomModel, FlexLink, Load, load_model
 from boomkit.statics import LoadCase, solve_statics
@@ -235,6 +235,38 @@ class Boom:
         pin.framesForwardKinematics(model, data, self.to_pinocchio(q))
         return pin.SE3(data.oMf[case.statics.frame_id])
 
+    def section_frames(
+        self, state: PoseState, link: str, x: object, deflected: bool = True
+    ) -> np.ndarray:
+        """Placements of the sections of a flexible link at ``state``, in the base frame.
+
+        Args:
+            state: a pose state.
+            link: the flexible link's name.
+            x: positions along the undeformed span in [m], (n,).
+            deflected: the bent sections, or the rigid ones.
+
+        Returns:
+            (n, 4, 4) placements whose origin is on the centreline and whose axes are
+            the section's beam axes (x along the tangent).
+        """
+        item = state.link(link)
+        flex = next(f for f in self.flex_links if f.name == link)
+        xs = np.atleast_1d(np.asarray(x, dtype=float))
+        out = np.tile(np.eye(4), (xs.size, 1, 1))
+        if deflected:
+            sections = response(item.stiffness, item.load, xs)
+            oMj = state.oMi_deflected[item.joint_id]
+            for k in range(xs.size):
+                jMs = section_transform(flex, sections, k).homogeneous
+                out[k, :3, :3] = jMs[:3, :3] @ flex.jRb
+                out[k, :3, 3] = jMs[:3, :3] @ (xs[k] * flex.axis) + jMs[:3, 3]
+        else:
+            oMj = state.oMi_rigid[item.joint_id]
+            out[:, :3, :3] = flex.jRb
+            out[:, :3, 3] = xs[:, None] * flex.axis
+        return oMj @ out
+
     def centreline(self, state: PoseState, link: str, x: object) -> tuple[np.ndarray, np.ndarray]:
         """Deflected centreline of a flexible link at ``state``, in the base frame.
 
@@ -246,16 +278,8 @@ class Boom:
         Returns:
             Points [m] and unit tangents, both (n, 3).
         """
-        item = state.link(link)
-        flex = next(f for f in self.flex_links if f.name == link)
-        sections = response(item.stiffness, item.load, x)
-        oMj = state.oMi_deflected[item.joint_id]
-        local = sections.x[:, None] * flex.axis + sections.displacement @ flex.jRb.T
-        points = local @ oMj[:3, :3].T + oMj[:3, 3]
-        tangents = np.array(
-            [oMj[:3, :3] @ pin.exp3(flex.jRb @ r) @ flex.axis for r in sections.rotation]
-        )
-        return points, tangents
+        frames = self.section_frames(state, link, x)
+        return frames[:, :3, 3].copy(), frames[:, :3, 0].copy()
 
     def frame_position(self, state: PoseState, name: str, deflected: bool = True) -> np.ndarray:
         """Position of frame ``name`` in the base frame at ``state`` in [m], (3,)."""

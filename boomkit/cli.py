@@ -1,4 +1,4 @@
-"""Command line: ``boomkit info``, ``pose``, ``sensors`` and ``calibrate``.
+"""Command line: ``boomkit info``, ``pose``, ``sensors``, ``view`` and ``calibrate``.
 
 A thin layer over the Python API: every subcommand parses its options, calls
 :mod:`boomkit`, and formats the result. Bad input of any kind ends in one line on
@@ -82,8 +82,10 @@ def _load_case(args: argparse.Namespace) -> Load:
     return Load(density=args.density, payload=args.payload, line_mass=args.line_mass)
 
 
-def _joint_values(boom: Boom, args: argparse.Namespace) -> np.ndarray:
-    values = np.asarray(args.q, dtype=float)
+def _joint_values(
+    boom: Boom, args: argparse.Namespace, values: Sequence[float] | None = None
+) -> np.ndarray:
+    values = np.asarray(args.q if values is None else values, dtype=float)
     if values.size != len(boom.joint_names):
         raise PoseError(
             f"--q needs {len(boom.joint_names)} values ({', '.join(boom.joint_names)}), "
@@ -167,6 +169,38 @@ def get_argument_parser() -> argparse.ArgumentParser:
     )
     sensors.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
     sensors.set_defaults(func=cmd_sensors)
+
+    view = sub.add_parser(
+        "view", help="rigid, deflected and compensated boom in a browser (meshcat)"
+    )
+    _add_boom_arguments(view)
+    view.add_argument(
+        "--q",
+        nargs="+",
+        type=float,
+        action="append",
+        required=True,
+        metavar="Q",
+        help="one value per joint (degrees); repeat --q for an animation, one keyframe per pose",
+    )
+    view.add_argument("--rad", action="store_true", help="angles of --q are in radians")
+    _add_load_arguments(view)
+    view.add_argument(
+        "--allow-outside-limits", action="store_true", help="draw poses outside joint ranges"
+    )
+    view.add_argument(
+        "--method", choices=METHODS, default="exact", help="compensation drawn (default: exact)"
+    )
+    view.add_argument(
+        "--exaggerate",
+        type=float,
+        default=20.0,
+        metavar="K",
+        help="display factor for every displacement from the rigid shape (default 20; 1 = true)",
+    )
+    view.add_argument("--html", metavar="FILE", help="write a self-contained HTML file and exit")
+    view.add_argument("--no-browser", action="store_true", help="do not open a web browser")
+    view.set_defaults(func=cmd_view)
 
     cal = sub.add_parser(
         "calibrate", help="fit every flexible link's luffing EI to measured deviations"
@@ -517,6 +551,65 @@ def cmd_sensors(args: argparse.Namespace) -> int:
             f"{monte_carlo['mean'] * mm:.2f} mm, 95th percentile {monte_carlo['p95'] * mm:.2f} mm, "
             f"max {monte_carlo['max'] * mm:.2f} mm"
         )
+    return 0
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    """``boomkit view``: draw the overlays in meshcat; serve them, or write an HTML file."""
+    import os
+    import signal
+    import webbrowser
+    from pathlib import Path
+
+    from boomkit.scene import build_scene
+    from boomkit.viewer import Viewer
+
+    boom = load(args.urdf, args.beams)
+    load_case = _load_case(args)
+    if not (math.isfinite(args.exaggerate) and args.exaggerate > 0):
+        raise BoomkitError(
+            f"--exaggerate must be a number > 0 (1 is true scale), got {args.exaggerate}"
+        )
+    html = None
+    if args.html is not None:
+        html = Path(args.html)
+        folder = html.parent
+        if html.is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK):
+            raise BoomkitError(
+                f"--html {html}: cannot write there; give a file in a writable folder"
+            )
+    poses = [_joint_values(boom, args, q) for q in args.q]
+    scenes = []
+    for q in poses:
+        state = boom.pose(q, load=load_case, frame=args.frame, allow_outside_limits=True)
+        comp = compensate(boom, q, args.method, load_case, args.frame, allow_outside_limits=True)
+        scenes.append(build_scene(boom, state, comp, args.exaggerate))
+    shown = [list(q) for q in args.q] if not args.rad else None
+    with Viewer() as viewer:
+        if len(scenes) == 1:
+            viewer.show(boom, scenes[0], None if shown is None else shown[0])
+        else:
+            viewer.animate(boom, scenes, shown)
+        if html is not None:
+            try:
+                html.write_text(viewer.static_html())
+            except OSError as exc:
+                raise BoomkitError(f"--html {html}: cannot write ({exc.strerror})") from None
+            print(f"wrote {html}")
+            return 0
+        print(f"{viewer.url}")
+        print(f"meshcat server pid {viewer.server_pid}; press Ctrl-C to stop", flush=True)
+        if not args.no_browser:
+            webbrowser.open(viewer.url, new=2)
+        # Ctrl-C even when started in the background (where SIGINT is inherited as
+        # ignored), and SIGTERM alike, end the wait so the server is stopped too.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
+        try:
+            while True:
+                signal.pause()
+        except KeyboardInterrupt:
+            print("stopped", flush=True)
     return 0
 
 

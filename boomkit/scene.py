@@ -1,0 +1,204 @@
+"""Display geometry: the rigid, deflected and compensated boom, exaggerated for the eye.
+
+A deflection of 0.18 m on a 24 m boom is invisible at true scale. Every displacement
+from the rigid shape at the target angles — deflection and compensation alike — is
+multiplied by the exaggeration K: a point p of the bent boom is drawn at
+p_r + K (p − p_r), p_r the same material point of the rigid boom at the target, and
+an orientation R at exp(K log(R R_rᵀ)) R_r. K = 1 is true scale. The numbers that go
+with a scene (deviation, residual) are always the true ones.
+
+This module computes; :mod:`boomkit.viewer` only places what it computes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from boomkit.boom import Boom
+from boomkit.compensation import Compensation
+from boomkit.deflection import PoseState
+
+__all__ = ["COLORS", "BentLink", "Overlay", "Scene", "build_scene", "exaggerate"]
+
+#: Overlay and marker colours (0xRRGGBB).
+COLORS = {"rigid": 0x8C8C8C, "deflected": 0xD62728, "compensated": 0x2CA02C, "target": 0x1F5FD0}
+#: Segments drawn per flexible link.
+SEGMENTS = 24
+
+
+def exaggerate(rigid: np.ndarray, actual: np.ndarray, k: float) -> np.ndarray:
+    """Placements (n, 4, 4) moved K times as far from ``rigid`` as ``actual`` is."""
+    out = np.array(rigid, dtype=float, copy=True)
+    out[:, :3, 3] = rigid[:, :3, 3] + k * (actual[:, :3, 3] - rigid[:, :3, 3])
+    for i in range(out.shape[0]):
+        turn = actual[i, :3, :3] @ rigid[i, :3, :3].T
+        out[i, :3, :3] = pin.exp3(k * pin.log3(turn)) @ rigid[i, :3, :3]
+    return out
+
+
+@dataclass(frozen=True)
+class BentLink:
+    """A flexible link drawn as a chain of short boxes along its centreline.
+
+    Attributes:
+        name: link name.
+        segment_size: box size along the beam axes (length, width along y, height
+            along z) in [m], (3,).
+        segments: display placements of the boxes' centres, base frame, (n, 4, 4).
+    """
+
+    name: str
+    segment_size: np.ndarray
+    segments: np.ndarray
+
+    def __post_init__(self) -> None:
+        if np.shape(self.segment_size) != (3,) or np.shape(self.segments)[1:] != (4, 4):
+            raise ValueError("BentLink: segment_size must be (3,) and segments (n, 4, 4)")
+
+
+@dataclass(frozen=True)
+class Overlay:
+    """One configuration of the boom, ready to draw.
+
+    Attributes:
+        name: ``rigid``, ``deflected`` or ``compensated``.
+        q: joint values whose rigid kinematics the overlay's URDF geometry would use
+            [rad], (nv,) (for ``rigid``: the target).
+        oMi: display placement of every Pinocchio joint, (njoints, 4, 4).
+        links: the flexible links, bent.
+        endpoint: the endpoint's display position, base frame [m], (3,).
+    """
+
+    name: str
+    q: np.ndarray
+    oMi: np.ndarray
+    links: tuple[BentLink, ...]
+    endpoint: np.ndarray
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Everything the viewer draws for one pose.
+
+    Attributes:
+        exaggeration: the display factor K.
+        method: the compensation method.
+        overlays: rigid, deflected and compensated, in that order.
+        target: the rigid endpoint (the target), base frame [m], (3,).
+        deviation: the true endpoint deviation [m].
+        residual: the true residual after compensation [m].
+        bounds: lower and upper corner of everything drawn [m], (2, 3).
+        view_axis: unit vector from the scene towards a side-on camera, (3,).
+    """
+
+    exaggeration: float
+    method: str
+    overlays: tuple[Overlay, Overlay, Overlay]
+    target: np.ndarray
+    deviation: float
+    residual: float
+    bounds: np.ndarray
+    view_axis: np.ndarray
+
+    def overlay(self, name: str) -> Overlay:
+        """The overlay called ``name``."""
+        return next(o for o in self.overlays if o.name == name)
+
+
+def link_section(boom: Boom, name: str) -> tuple[float, float]:
+    """Width (along beam y) and height (along beam z) of a link's section in [m].
+
+    From the link's first ``<visual>`` box or cylinder; 3 % of the span otherwise.
+    """
+    flex = next(f for f in boom.flex_links if f.name == name)
+    link = boom.boom_model.urdf.link_map[name]
+    for visual in link.visuals or []:
+        geom = visual.geometry
+        rot = np.eye(3) if visual.origin is None else np.asarray(visual.origin)[:3, :3]
+        if geom.box is not None:
+            half = np.asarray(geom.box.size, dtype=float) / 2.0
+            extent = [2 * np.sum(np.abs(flex.jRb[:, k] @ rot) * half) for k in (1, 2)]
+            return float(extent[0]), float(extent[1])
+        if geom.cylinder is not None:
+            return 2 * float(geom.cylinder.radius), 2 * float(geom.cylinder.radius)
+    return 0.03 * flex.length, 0.03 * flex.length
+
+
+def _bent(boom: Boom, rigid: PoseState, actual: PoseState | None, k: float) -> tuple[BentLink, ...]:
+    out = []
+    for flex in boom.flex_links:
+        step = flex.length / SEGMENTS
+        x = (np.arange(SEGMENTS) + 0.5) * step
+        frames_r = boom.section_frames(rigid, flex.name, x, deflected=False)
+        if actual is None:
+            frames = frames_r
+        else:
+            frames = exaggerate(frames_r, boom.section_frames(actual, flex.name, x), k)
+        width, height = link_section(boom, flex.name)
+        # Slightly longer boxes close the gaps that bending opens between them.
+        out.append(BentLink(flex.name, np.array([1.04 * step, width, height]), frames))
+    return tuple(out)
+
+
+def build_scene(
+    boom: Boom, state: PoseState, compensation: Compensation, exaggeration: float = 20.0
+) -> Scene:
+    """The three overlays and markers for one pose, exaggerated K times.
+
+    Args:
+        boom: the boom.
+        state: the pose state at the target angles.
+        compensation: the compensation computed for that pose.
+        exaggeration: display factor K > 0 for every displacement from the rigid shape.
+
+    Returns:
+        The scene.
+    """
+    if not (np.isfinite(exaggeration) and exaggeration > 0):
+        raise ValueError(f"exaggeration must be > 0, got {exaggeration!r}")
+    k = float(exaggeration)
+    commanded = boom.pose(
+        compensation.q_command, load=state.load, frame=state.frame, allow_outside_limits=True
+    )
+    target = state.endpoint_rigid
+    rigid = Overlay("rigid", state.q, state.oMi_rigid, _bent(boom, state, None, k), target)
+    deflected = Overlay(
+        "deflected",
+        state.q,
+        exaggerate(state.oMi_rigid, state.oMi_deflected, k),
+        _bent(boom, state, state, k),
+        target + k * (state.endpoint_deflected - target),
+    )
+    compensated = Overlay(
+        "compensated",
+        compensation.q_command,
+        exaggerate(state.oMi_rigid, commanded.oMi_deflected, k),
+        _bent(boom, state, commanded, k),
+        target + k * (compensation.endpoint_compensated - target),
+    )
+    overlays = (rigid, deflected, compensated)
+    points = [target]
+    for o in overlays:
+        points.extend(o.oMi[:, :3, 3])
+        points.append(o.endpoint)
+        for link in o.links:
+            points.extend(link.segments[:, :3, 3])
+    pts = np.array(points)
+    if boom.flex_links:
+        first = boom.flex_links[0]
+        axis = state.oMi_rigid[first.joint_id][:3, :3] @ first.joint_axis
+    else:
+        axis = np.array([0.0, -1.0, 0.0])
+    return Scene(
+        exaggeration=k,
+        method=compensation.method,
+        overlays=overlays,
+        target=target.copy(),
+        deviation=state.deviation,
+        residual=compensation.residual,
+        bounds=np.array([pts.min(0), pts.max(0)]),
+        view_axis=axis / np.linalg.norm(axis),
+    )

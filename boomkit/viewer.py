@@ -1,0 +1,348 @@
+"""meshcat viewer: rigid, deflected and compensated overlays of a boom, in the browser.
+
+The viewer only places geometry that :mod:`boomkit.scene` computed. The rigid overlay
+is the URDF's visual geometry through Pinocchio's ``MeshcatVisualizer`` (grey,
+semi-transparent); the deflected (red) and compensated (green) overlays reuse the
+URDF geometry of the rigid links, placed at the exaggerated joint placements, and draw
+every flexible link as a chain of short boxes along its bent centreline. Markers: the
+target (blue), the deflected endpoint (red) with a line from the target, the
+compensated endpoint (green). A label states the exaggeration and the true numbers.
+
+meshcat 0.3.2 runs its server as a subprocess that outlives its parent unless killed:
+a :class:`Viewer` that started one kills it in :meth:`Viewer.close` (also on exit).
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import io
+import math
+import subprocess
+import warnings
+from collections.abc import Sequence
+
+import meshcat
+import meshcat.geometry as g
+import meshcat.transformations as tf
+import numpy as np
+import pinocchio as pin
+from meshcat.animation import Animation
+from pinocchio.visualize import MeshcatVisualizer
+
+from boomkit.boom import Boom
+from boomkit.compensation import Compensation, compensate
+from boomkit.deflection import PoseState
+from boomkit.scene import COLORS, Overlay, Scene, build_scene
+
+__all__ = ["Viewer", "show"]
+
+#: Frames per pose in an animation (meshcat's default clip rate is 30 fps).
+FRAMES_PER_POSE = 30
+
+
+def _rgba(color: int, alpha: float) -> list[float]:
+    return [((color >> s) & 0xFF) / 255.0 for s in (16, 8, 0)] + [alpha]
+
+
+def _label_png(lines: Sequence[str]) -> tuple[bytes, float]:
+    """The label as a PNG, and its aspect ratio (width / height)."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    size = 44
+    try:
+        font = ImageFont.load_default(size=size)
+    except TypeError:  # Pillow < 10.1 has one bitmap size only
+        font = ImageFont.load_default()
+    pad, gap = 24, 10
+    measure = ImageDraw.Draw(Image.new("RGB", (1, 1)))
+    boxes = [measure.textbbox((0, 0), line, font=font) for line in lines]
+    width = max(b[2] for b in boxes) + 2 * pad
+    height = sum(b[3] - b[1] for b in boxes) + gap * (len(lines) - 1) + 2 * pad
+    image = Image.new("RGB", (width, height), (255, 255, 255))
+    draw = ImageDraw.Draw(image)
+    y = pad
+    for line, box in zip(lines, boxes, strict=True):
+        draw.text((pad, y - box[1]), line, fill=(20, 20, 20), font=font)
+        y += box[3] - box[1] + gap
+    buffer = io.BytesIO()
+    image.save(buffer, format="PNG")
+    return buffer.getvalue(), width / height
+
+
+def label_lines(boom: Boom, scene: Scene, q_deg: Sequence[float] | None = None) -> list[str]:
+    """The text of a scene's label: exaggeration and true deviation and residual."""
+    pose = ""
+    if q_deg is not None:
+        pose = "  q = (" + ", ".join(f"{v:g}" for v in q_deg) + ")°"
+    k = scene.exaggeration
+    scale = "true scale" if k == 1 else f"displacements exaggerated {k:g} times (true scale: 1)"
+    return [
+        f"{boom.path.name}{pose}",
+        scale,
+        f"true deviation {scene.deviation * 1000:.1f} mm; residual after "
+        f"'{scene.method}' compensation {scene.residual * 1000:.2f} mm",
+        "grey: rigid   red: deflected   green: compensated   blue: target",
+    ]
+
+
+class Viewer:
+    """A meshcat scene of boomkit overlays.
+
+    Args:
+        vis: a running ``meshcat.Visualizer`` to draw into (a notebook's); when
+            ``None``, a meshcat server is started on free local ports and owned by this
+            viewer, which stops it in :meth:`close`.
+    """
+
+    def __init__(self, vis: meshcat.Visualizer | None = None) -> None:
+        self._proc: subprocess.Popen | None = None
+        if vis is None:
+            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
+                vis = meshcat.Visualizer()
+            self._proc = vis.window.server_proc
+            atexit.register(self.close)
+        self.vis = vis
+
+    @property
+    def url(self) -> str:
+        """The viewer's web address."""
+        return self.vis.url()
+
+    @property
+    def server_pid(self) -> int | None:
+        """Process id of the meshcat server this viewer owns, if any."""
+        return None if self._proc is None else self._proc.pid
+
+    def close(self) -> None:
+        """Stop the meshcat server this viewer started (no-op for a borrowed one)."""
+        proc, self._proc = self._proc, None
+        if proc is None:
+            return
+        with contextlib.suppress(Exception):
+            self.vis.window.zmq_socket.close(linger=0)
+        if proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(timeout=5)
+        for pipe in (proc.stdout, proc.stderr, proc.stdin):
+            if pipe is not None:
+                with contextlib.suppress(Exception):
+                    pipe.close()
+
+    def __enter__(self) -> Viewer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def static_html(self) -> str:
+        """The scene as one self-contained HTML page (meshcat's static export)."""
+        return self.vis.static_html()
+
+    # -- drawing ---------------------------------------------------------------------
+    def show(self, boom: Boom, scene: Scene, q_deg: Sequence[float] | None = None) -> None:
+        """Draw one pose's scene (replacing what was drawn)."""
+        self._clear()
+        self._draw(boom, scene, "", q_deg)
+        self._frame_camera([scene])
+
+    def animate(
+        self, boom: Boom, scenes: Sequence[Scene], q_deg: Sequence[Sequence[float]] | None = None
+    ) -> None:
+        """Draw several poses as an animation, one keyframe per pose."""
+        self._clear()
+        anim = Animation()
+        for k, scene in enumerate(scenes):
+            self._draw(boom, scene, f"poses/{k}/", None if q_deg is None else q_deg[k])
+        n = len(scenes)
+        # Pose k shows from frame k·F until (k + 1)·F; the last keyframe holds the last pose.
+        for k in range(n + 1):
+            for j in range(n):
+                with anim.at_frame(self.vis, k * FRAMES_PER_POSE) as frame:
+                    frame[f"poses/{j}"].set_property("visible", "boolean", j == min(k, n - 1))
+        for j in range(1, len(scenes)):
+            self.vis[f"poses/{j}"].set_property("visible", False)
+        self.vis.set_animation(anim, play=True, repetitions=1)
+        self._frame_camera(scenes)
+
+    def _clear(self) -> None:
+        for name in ("rigid", "deflected", "compensated", "markers", "label", "poses"):
+            self.vis[name].delete()
+
+    def _draw(self, boom: Boom, scene: Scene, prefix: str, q_deg: Sequence[float] | None) -> None:
+        model = boom.model
+        flexible = {f.name for f in boom.flex_links}
+        try:
+            visual = pin.buildGeomFromUrdf(model, str(boom.path), pin.GeometryType.VISUAL)
+        except Exception as exc:  # missing meshes and the like: draw the bent links only
+            warnings.warn(f"no URDF visual geometry ({exc}); drawing beams only", stacklevel=2)
+            visual = pin.GeometryModel()
+        for overlay in scene.overlays:
+            rigid_oMi = scene.overlay("rigid").oMi
+            self._draw_overlay(boom, model, visual, flexible, overlay, rigid_oMi, prefix)
+        self._draw_markers(scene, prefix)
+        self._draw_label(boom, scene, prefix, q_deg)
+
+    def _draw_overlay(
+        self,
+        boom: Boom,
+        model: pin.Model,
+        visual: pin.GeometryModel,
+        flexible: set[str],
+        overlay: Overlay,
+        rigid_oMi: np.ndarray,
+        prefix: str,
+    ) -> None:
+        color = COLORS[overlay.name]
+        alpha = 0.4 if overlay.name == "rigid" else 1.0
+        root = prefix + overlay.name
+        viz = MeshcatVisualizer(model, visual_model=visual, collision_model=pin.GeometryModel())
+        viz.initViewer(viewer=self.vis)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            viz.loadViewerModel(rootNodeName=root, visual_color=_rgba(color, alpha))
+        for i in range(model.njoints):
+            viz.data.oMi[i] = pin.SE3(overlay.oMi[i])
+        viz.updatePlacements(pin.GeometryType.VISUAL)
+        if overlay.name == "rigid":
+            return
+        for geom in visual.geometryObjects:
+            # The straight boxes of the flexible links give way to the bent chains, and
+            # parts that do not move from the rigid overlay are drawn there only.
+            still = np.allclose(overlay.oMi[geom.parentJoint], rigid_oMi[geom.parentJoint])
+            if model.frames[geom.parentFrame].name in flexible or still:
+                node = viz.getViewerNodeName(geom, pin.GeometryType.VISUAL)
+                self.vis[node].set_property("visible", False)
+        material = g.MeshLambertMaterial(color=color)
+        for link in overlay.links:
+            box = g.Box(link.segment_size.tolist())
+            for k, placement in enumerate(link.segments):
+                node = self.vis[f"{root}/bent/{link.name}/{k}"]
+                node.set_object(box, material)
+                node.set_transform(placement)
+
+    def _draw_markers(self, scene: Scene, prefix: str) -> None:
+        span = float(np.linalg.norm(scene.bounds[1] - scene.bounds[0]))
+        radius = max(0.012 * span, 1e-3)
+        markers = {
+            "target": (scene.target, COLORS["target"], radius),
+            "deflected": (scene.overlay("deflected").endpoint, COLORS["deflected"], radius),
+            "compensated": (scene.overlay("compensated").endpoint, COLORS["compensated"], radius),
+        }
+        for name, (point, color, r) in markers.items():
+            node = self.vis[f"{prefix}markers/{name}"]
+            if name == "target":
+                # An open ring facing the camera, so that a compensated endpoint on
+                # target stays visible inside it.
+                right = np.cross([0.0, 0.0, 1.0], scene.view_axis)
+                right /= np.linalg.norm(right)
+                up = np.cross(scene.view_axis, right)
+                t = np.linspace(0.0, 2 * np.pi, 48, endpoint=False)
+                ring = 2.2 * r * (np.outer(np.cos(t), right) + np.outer(np.sin(t), up))
+                node.set_object(
+                    g.LineLoop(
+                        g.PointsGeometry(ring.T.astype(np.float32)),
+                        g.LineBasicMaterial(color=color, linewidth=3),
+                    )
+                )
+            else:
+                node.set_object(g.Sphere(r), g.MeshLambertMaterial(color=color))
+            node.set_transform(tf.translation_matrix(point))
+        line = np.array([scene.target, scene.overlay("deflected").endpoint]).T.astype(np.float32)
+        self.vis[f"{prefix}markers/deviation_line"].set_object(
+            g.Line(g.PointsGeometry(line), g.LineBasicMaterial(color=0x202020, linewidth=2))
+        )
+
+    def _draw_label(
+        self, boom: Boom, scene: Scene, prefix: str, q_deg: Sequence[float] | None
+    ) -> None:
+        png, aspect = _label_png(label_lines(boom, scene, q_deg))
+        low, high = scene.bounds
+        up = np.array([0.0, 0.0, 1.0])
+        right = np.cross(up, scene.view_axis)
+        right /= np.linalg.norm(right)
+        width = 0.55 * float(np.linalg.norm(high - low))
+        height = width / aspect
+        centre = (low + high) / 2
+        centre[2] = high[2] + 0.15 * height + height / 2
+        pose = np.eye(4)
+        pose[:3, :3] = np.column_stack([right, up, scene.view_axis])
+        pose[:3, 3] = centre
+        texture = g.ImageTexture(image=g.PngImage(png))
+        material = g.MeshBasicMaterial(map=texture)
+        node = self.vis[f"{prefix}label"]
+        node.set_object(g.Box([width, height, 1e-3 * width]), material)
+        node.set_transform(pose)
+
+    def _frame_camera(self, scenes: Sequence[Scene]) -> None:
+        low = np.min([s.bounds[0] for s in scenes], axis=0)
+        high = np.max([s.bounds[1] for s in scenes], axis=0)
+        label_room = 0.35 * float(np.linalg.norm(high - low))
+        high = high + np.array([0.0, 0.0, label_room])
+        centre = (low + high) / 2
+        axis = scenes[0].view_axis
+        extent = float(np.linalg.norm(high - low))
+        # meshcat's orbit controls always look at the world origin: move the drawing so
+        # that its centre is there. Positions under /meshcat stay the core's own.
+        self.vis["/meshcat"].set_transform(tf.translation_matrix(-centre))
+        # Its camera (fov 75°) hangs under a node that turns y-up into z-up.
+        right = np.cross([0.0, 0.0, 1.0], axis)
+        right /= np.linalg.norm(right)
+        corners = np.array(
+            [
+                [x, y, z]
+                for x in (low[0], high[0])
+                for y in (low[1], high[1])
+                for z in (low[2], high[2])
+            ]
+        )
+        across = float(np.ptp(corners @ right))
+        tall = float(high[2] - low[2])
+        # Fit the taller of height and width (for a window about 1.6 times wider than tall).
+        distance = 0.75 * max(tall, across / 1.6) / math.tan(math.radians(37.5))
+        distance += 0.5 * float(np.ptp(corners @ axis))
+        # Seen from a little above, so that the ground grid reads as a floor.
+        elevation = math.radians(12.0)
+        offset = distance * (
+            math.cos(elevation) * axis + math.sin(elevation) * np.array([0, 0, 1.0])
+        )
+        self.vis["/Cameras/default"].set_transform(np.eye(4))
+        self.vis["/Cameras/default/rotated/<object>"].set_property(
+            "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
+        )
+        ground = float(low[2] - centre[2]) - 0.02 * extent
+        grid = tf.translation_matrix([0.0, 0.0, ground])
+        self.vis["/Grid"].set_transform(grid @ tf.scale_matrix(max(2.0, extent / 15.0)))
+
+
+def show(
+    boom: Boom,
+    state: PoseState,
+    compensation: Compensation | None = None,
+    exaggeration: float = 20.0,
+    vis: meshcat.Visualizer | None = None,
+) -> Viewer:
+    """Draw one pose in a meshcat viewer, e.g. from a notebook.
+
+    Args:
+        boom: the boom.
+        state: its pose state (from :meth:`boomkit.Boom.pose`).
+        compensation: the compensation to draw; ``exact`` is computed when ``None``.
+        exaggeration: display factor for every displacement from the rigid shape.
+        vis: a running ``meshcat.Visualizer``; a new server is started when ``None``
+            (call :meth:`Viewer.close` to stop it).
+
+    Returns:
+        The viewer.
+    """
+    if compensation is None:
+        compensation = compensate(
+            boom, state.q, "exact", state.load, state.frame, allow_outside_limits=True
+        )
+    viewer = Viewer(vis)
+    viewer.show(boom, build_scene(boom, state, compensation, exaggeration))
+    return viewer

@@ -1,0 +1,345 @@
+"""The meshcat viewer, in a real headless Chromium driven by Playwright."""
+
+from __future__ import annotations
+
+import io
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import BOOM_URDF
+
+from boomkit.cli import main
+from boomkit.compensation import compensate
+from boomkit.scene import COLORS, build_scene
+from boomkit.viewer import Viewer
+
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+TIMEOUT_MS = 20_000
+POSE = (0.0, 5.0, -5.0, 35.0)
+K = 20.0
+
+#: Walks meshcat's scene tree: a path of group names under the "meshcat" root.
+FIND = """
+(path) => {
+  let node = viewer.scene.getObjectByName("meshcat");
+  for (const name of path.split("/")) {
+    node = node && node.children.find((c) => c.name === name);
+  }
+  return node;
+}
+"""
+
+INSPECT = f"""
+(path) => {{
+  const find = {FIND};
+  const node = find(path);
+  if (!node) return null;
+  const root = viewer.scene.getObjectByName("meshcat");
+  const world = node.getWorldPosition(node.position.clone());
+  const local = root.worldToLocal(world.clone());
+  const ndc = world.clone().project(viewer.camera);
+  const rect = viewer.renderer.domElement.getBoundingClientRect();
+  let mesh = null;
+  node.traverse((o) => {{ if (!mesh && o.material) mesh = o; }});
+  return {{
+    local: local.toArray(),
+    pixel: [rect.left + (ndc.x + 1) / 2 * rect.width, rect.top + (1 - ndc.y) / 2 * rect.height],
+    color: mesh ? mesh.material.color.getHex() : null,
+    opacity: mesh ? mesh.material.opacity : null,
+    visible: node.visible,
+    children: node.children.length,
+  }};
+}}
+"""
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    """A headless Debian Chromium with a fresh profile (skipped without it, except in CI)."""
+    if not CHROMIUM.exists():
+        message = (
+            f"{CHROMIUM} not found: the viewer tests drive Debian's chromium "
+            "(apt-get install chromium); .ci/run installs it"
+        )
+        if os.environ.get("CI"):
+            pytest.fail(message)
+        pytest.skip(message)
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        context = p.chromium.launch_persistent_context(
+            str(tmp_path_factory.mktemp("chromium-profile")),
+            executable_path=str(CHROMIUM),
+            headless=True,
+            args=CHROMIUM_ARGS,
+            viewport={"width": 1280, "height": 800},
+        )
+        context.set_default_timeout(TIMEOUT_MS)
+        yield context
+        context.close()
+
+
+def open_scene(browser, url: str, expect: str = "markers/deflected"):
+    """Open a viewer page, wait until ``expect`` exists and a frame has rendered."""
+    page = browser.new_page()
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    # Failed loads are judged by their address below (a missing favicon is no error).
+    page.on(
+        "console",
+        lambda msg: (
+            errors.append(msg.text)
+            if msg.type == "error" and not msg.text.startswith("Failed to load resource")
+            else None
+        ),
+    )
+    page.on(
+        "response",
+        lambda r: (
+            errors.append(f"{r.status} {r.url}")
+            if r.status >= 400 and not r.url.endswith("/favicon.ico")
+            else None
+        ),
+    )
+    page.goto(url, timeout=TIMEOUT_MS)
+    page.wait_for_function(
+        f"() => window.viewer && ({FIND})({expect!r}) !== undefined", timeout=TIMEOUT_MS
+    )
+    page.wait_for_function("() => viewer.needs_render === false", timeout=TIMEOUT_MS)
+    page.wait_for_timeout(300)
+    return page, errors
+
+
+@pytest.fixture(scope="module")
+def html_file(tmp_path_factory) -> Path:
+    """`boomkit view --html` of the 24m-3R at (5°, −5°, 35°)."""
+    path = tmp_path_factory.mktemp("view") / "boom.html"
+    q = [str(v) for v in POSE]
+    assert main(["view", str(BOOM_URDF), "--q", *q, "--html", str(path)]) == 0
+    return path
+
+
+@pytest.fixture(scope="module")
+def expected(boom):
+    """The core's numbers for the pose: target and display positions of the endpoints."""
+    q = np.radians(POSE)
+    state = boom.pose(q)
+    comp = compensate(boom, q, "exact")
+    target = state.endpoint_rigid
+    return {
+        "target": target,
+        "deflected": target + K * (state.endpoint_deflected - target),
+        "compensated": target + K * (comp.endpoint_compensated - target),
+    }
+
+
+def test_html_file_has_the_three_overlays_and_markers(browser, html_file):
+    """The HTML export opens from disk: grey rigid, red bent, green bent, markers, no JS error."""
+    page, errors = open_scene(browser, html_file.as_uri())
+    inspect = lambda path: page.evaluate(INSPECT, path)  # noqa: E731
+    rigid = inspect("rigid/visuals/boom1_0")
+    assert rigid["color"] == COLORS["rigid"] and rigid["opacity"] == pytest.approx(0.4)
+    for overlay in ("deflected", "compensated"):
+        for link in ("boom1", "boom2", "boom3"):
+            bent = inspect(f"{overlay}/bent/{link}")
+            assert bent["children"] == 24  # drawn bent, as a chain of segments
+            assert inspect(f"{overlay}/bent/{link}/0")["color"] == COLORS[overlay]
+        # The straight URDF box of a flexible link is hidden in the bent overlays.
+        assert inspect(f"{overlay}/visuals/boom1_0")["visible"] is False
+    assert inspect("markers/target")["color"] == COLORS["target"]
+    assert inspect("markers/deflected")["color"] == COLORS["deflected"]
+    assert inspect("markers/compensated")["color"] == COLORS["compensated"]
+    assert inspect("markers/deviation_line") is not None
+    assert inspect("label") is not None
+    assert errors == []
+    page.close()
+
+
+def test_markers_sit_where_the_core_says(browser, html_file, expected):
+    """Endpoint markers sit at target + K·(endpoint − target) within 1 mm of display units."""
+    page, errors = open_scene(browser, html_file.as_uri())
+    for name in ("target", "deflected", "compensated"):
+        local = np.array(page.evaluate(INSPECT, f"markers/{name}")["local"])
+        np.testing.assert_allclose(local, expected[name], atol=1e-3)
+    # The deflected endpoint is drawn K times as far below the target as it really is.
+    assert expected["target"][2] - expected["deflected"][2] > 3.0
+    assert errors == []
+    page.close()
+
+
+def test_screenshot_shows_each_overlay_colour_at_its_endpoint(browser, html_file):
+    """The rendered pixels at the projected endpoint markers are red and green."""
+    from PIL import Image
+
+    page, errors = open_scene(browser, html_file.as_uri())
+    png = page.screenshot()
+    if os.environ.get("BOOMKIT_SCREENSHOT"):
+        Path(os.environ["BOOMKIT_SCREENSHOT"]).write_bytes(png)
+    image = Image.open(io.BytesIO(png)).convert("RGB")
+    for name, channel in (("deflected", 0), ("compensated", 1)):
+        x, y = page.evaluate(INSPECT, f"markers/{name}")["pixel"]
+        patch = np.array(
+            [
+                image.getpixel((int(round(x)) + dx, int(round(y)) + dy))
+                for dx in (-1, 0, 1)
+                for dy in (-1, 0, 1)
+            ]
+        )
+        colour = np.median(patch, axis=0)
+        others = [c for c in range(3) if c != channel]
+        assert all(colour[channel] > colour[c] + 40 for c in others), (name, colour)
+    assert errors == []
+    page.close()
+
+
+def test_several_poses_make_an_animation_with_a_keyframe_each(browser, tmp_path):
+    """Two --q poses give a meshcat animation whose keyframes show one pose at a time."""
+    path = tmp_path / "anim.html"
+    argv = ["view", str(BOOM_URDF), "--q", *map(str, POSE), "--q", "0", "53", "-73", "-49"]
+    assert main([*argv, "--html", str(path)]) == 0
+    page, errors = open_scene(browser, path.as_uri(), expect="poses/1/markers/deflected")
+    assert page.evaluate("() => viewer.animator.actions.length") > 0
+    visible = lambda k: page.evaluate(INSPECT, f"poses/{k}")["visible"]  # noqa: E731
+    page.evaluate("() => viewer.animator.seek(0.5)")  # pose k shows from k s to k + 1 s
+    assert visible(0) is True and visible(1) is False
+    page.evaluate("() => viewer.animator.seek(1.5)")
+    assert visible(0) is False and visible(1) is True
+    assert errors == []
+    page.close()
+
+
+def test_true_scale_puts_the_marker_at_the_true_deflection(browser, boom, tmp_path):
+    """With --exaggerate 1 the deflected marker is at the deflected endpoint itself."""
+    path = tmp_path / "true.html"
+    assert (
+        main(
+            [
+                "view",
+                str(BOOM_URDF),
+                "--q",
+                *map(str, POSE),
+                "--exaggerate",
+                "1",
+                "--html",
+                str(path),
+            ]
+        )
+        == 0
+    )
+    page, _ = open_scene(browser, path.as_uri())
+    local = np.array(page.evaluate(INSPECT, "markers/deflected")["local"])
+    np.testing.assert_allclose(local, boom.pose(np.radians(POSE)).endpoint_deflected, atol=1e-3)
+    page.close()
+
+
+def _read_line(stream, timeout: float) -> str:
+    box: list[str] = []
+    reader = threading.Thread(target=lambda: box.append(stream.readline()), daemon=True)
+    reader.start()
+    reader.join(timeout)
+    if not box:
+        raise TimeoutError(f"no output within {timeout} s")
+    return box[0]
+
+
+def _gone(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    return False
+
+
+def test_live_viewer_serves_the_scene_and_stops_its_server_on_ctrl_c(browser):
+    """`boomkit view` serves the scene on 127.0.0.1; SIGINT ends it and its meshcat server."""
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "boomkit.cli",
+            "view",
+            str(BOOM_URDF),
+            "--q",
+            *map(str, POSE),
+            "--no-browser",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        url = _read_line(proc.stdout, 60).strip()
+        assert url.startswith("http://127.0.0.1:")
+        pid = int(_read_line(proc.stdout, 10).split("pid ")[1].split(";")[0])
+        page, errors = open_scene(browser, url)
+        assert page.evaluate(INSPECT, "compensated/bent/boom3/0")["color"] == COLORS["compensated"]
+        assert errors == []
+        page.close()
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=15) == 0
+        deadline = time.monotonic() + 10
+        while not _gone(pid) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert _gone(pid), "the meshcat server outlived boomkit view"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+
+
+def test_viewer_context_stops_the_server_it_started(boom):
+    """A Viewer that started a meshcat server kills it when closed."""
+    with Viewer() as viewer:
+        pid = viewer.server_pid
+        assert pid is not None and not _gone(pid)
+        state = boom.pose(np.radians(POSE))
+        viewer.show(boom, build_scene(boom, state, compensate(boom, state.q)))
+    assert _gone(pid)
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--exaggerate", "0"], "--exaggerate must be a number > 0"),
+        (["--exaggerate", "-2"], "--exaggerate must be a number > 0"),
+        (["--html", "/nonexistent-folder/x.html"], "cannot write there"),
+    ],
+)
+def test_view_bad_input_gives_one_line_and_status_2(capsys, extra, message):
+    """Bad --exaggerate or --html: exit status 2 and one line, no server left behind."""
+    code = main(["view", str(BOOM_URDF), "--q", *map(str, POSE), *extra])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and err.count("\n") == 1 and message in err
+
+
+def test_view_bad_pose_gives_one_line_and_status_2(capsys):
+    """A pose outside the joint limits is refused as in `boomkit pose`."""
+    code = main(["view", str(BOOM_URDF), "--q", "0", "95", "-5", "35", "--html", "x.html"])
+    out, err = capsys.readouterr()
+    assert code == 2 and "joint 'j1'" in err and err.count("\n") == 1
+
+
+def test_no_chromium_needed_for_scene_geometry(boom):
+    """The scene's bent links follow the core's centreline (checked without a browser)."""
+    state = boom.pose(np.radians(POSE))
+    scene = build_scene(boom, state, compensate(boom, state.q), exaggeration=1.0)
+    link = scene.overlay("deflected").links[0]
+    x = (np.arange(24) + 0.5) * boom.flex_links[0].length / 24
+    points, _ = boom.centreline(state, "boom1", x)
+    np.testing.assert_allclose(link.segments[:, :3, 3], points, atol=1e-12)
