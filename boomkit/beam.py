@@ -32,6 +32,7 @@ __all__ = [
     "CantileverLoad",
     "SectionResponse",
     "response",
+    "response_batch",
     "root_reaction",
     "tip_response",
 ]
@@ -145,31 +146,38 @@ def _plane(
     x: np.ndarray,
     length: float,
     stiffness: float,
-    q0: float,
-    q1: float,
+    q0: np.ndarray,
+    q1: np.ndarray,
     p: np.ndarray,
     a: np.ndarray,
     m: np.ndarray,
     b: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Deflection and slope in one bending plane (closed forms of the module docstring)."""
+    """Deflection and slope in one bending plane (closed forms of the module docstring).
+
+    Every argument may carry the same leading batch shape: x (..., s), q0 and q1
+    (...,), p and a (..., k), m and b (..., j).
+    """
     if np.isinf(stiffness):
         return np.zeros_like(x), np.zeros_like(x)
     L = length
+    q0 = np.asarray(q0)[..., None]
+    dq = np.asarray(q1)[..., None] - q0
     x2 = x * x
-    dq = q1 - q0
     v = q0 * x2 * (6 * L * L - 4 * L * x + x2) / 24.0
     s = q0 * x * (3 * L * L - 3 * L * x + x2) / 6.0
     v = v + dq * (L**3 * x2 - L * L * x2 * x / 2.0 + x2 * x2 * x / 20.0) / (6.0 * L)
     s = s + dq * (2 * L**3 * x - 1.5 * L * L * x2 + x2 * x2 / 4.0) / (6.0 * L)
-    if p.size:
-        xm = np.minimum(x[:, None], a[None, :])
-        v = v + (p * (xm * xm * (3 * a - xm) / 6.0 + (x[:, None] - xm) * a * a / 2.0)).sum(1)
-        s = s + (p * xm * (2 * a - xm) / 2.0).sum(1)
-    if m.size:
-        xm = np.minimum(x[:, None], b[None, :])
-        v = v + (m * (xm * xm / 2.0 + (x[:, None] - xm) * xm)).sum(1)
-        s = s + (m * xm).sum(1)
+    if p.shape[-1]:
+        xs, aa, pp = x[..., :, None], a[..., None, :], p[..., None, :]
+        xm = np.minimum(xs, aa)
+        v = v + (pp * (xm * xm * (3 * aa - xm) / 6.0 + (xs - xm) * aa * aa / 2.0)).sum(-1)
+        s = s + (pp * xm * (2 * aa - xm) / 2.0).sum(-1)
+    if m.shape[-1]:
+        xs, bb, mm = x[..., :, None], b[..., None, :], m[..., None, :]
+        xm = np.minimum(xs, bb)
+        v = v + (mm * (xm * xm / 2.0 + (xs - xm) * xm)).sum(-1)
+        s = s + (mm * xm).sum(-1)
     return v / stiffness, s / stiffness
 
 
@@ -177,8 +185,8 @@ def _axial(
     x: np.ndarray,
     length: float,
     stiffness: float,
-    q0: float,
-    q1: float,
+    q0: np.ndarray,
+    q1: np.ndarray,
     p: np.ndarray,
     a: np.ndarray,
 ) -> np.ndarray:
@@ -186,10 +194,48 @@ def _axial(
     if np.isinf(stiffness):
         return np.zeros_like(x)
     L = length
-    u = q0 * (L * x - x * x / 2.0) + (q1 - q0) * (L * L * x - x**3 / 3.0) / (2.0 * L)
-    if p.size:
-        u = u + (p * np.minimum(x[:, None], a[None, :])).sum(1)
+    q0 = np.asarray(q0)[..., None]
+    dq = np.asarray(q1)[..., None] - q0
+    u = q0 * (L * x - x * x / 2.0) + dq * (L * L * x - x**3 / 3.0) / (2.0 * L)
+    if p.shape[-1]:
+        u = u + (p[..., None, :] * np.minimum(x[..., :, None], a[..., None, :])).sum(-1)
     return u / stiffness
+
+
+def response_batch(
+    stiffness: BeamStiffness,
+    length: float,
+    q_root: np.ndarray,
+    q_tip: np.ndarray,
+    forces: np.ndarray,
+    force_positions: np.ndarray,
+    moments: np.ndarray,
+    moment_positions: np.ndarray,
+    x: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Section displacements and rotations of many load cases of one cantilever at once.
+
+    The same closed forms as :func:`response`, unchecked, for a leading batch shape
+    (...): q_root and q_tip (..., 3) [N/m], forces (..., k, 3) [N] at force_positions
+    (..., k) [m], moments (..., j, 3) [N·m] at moment_positions (..., j) [m], sections
+    x (..., s) [m] in [0, L].
+
+    Returns:
+        Displacement [m] and rotation vector [rad] of each section, both (..., s, 3).
+    """
+    f, a, m, b = forces, force_positions, moments, moment_positions
+    L = length
+    v, dv = _plane(x, L, stiffness.EI, q_root[..., 1], q_tip[..., 1], f[..., 1], a, m[..., 2], b)
+    w, dw = _plane(
+        x, L, stiffness.EI_lateral, q_root[..., 2], q_tip[..., 2], f[..., 2], a, -m[..., 1], b
+    )
+    u = _axial(x, L, stiffness.EA, q_root[..., 0], q_tip[..., 0], f[..., 0], a)
+    if np.isinf(stiffness.GJ) or m.shape[-2] == 0:
+        twist = np.zeros_like(x)
+    else:
+        twist = (m[..., None, :, 0] * np.minimum(x[..., :, None], b[..., None, :])).sum(-1)
+        twist = twist / stiffness.GJ
+    return np.stack([u, v, w], axis=-1), np.stack([twist, -dw, dv], axis=-1)
 
 
 def response(stiffness: BeamStiffness, load: CantileverLoad, x: object) -> SectionResponse:
@@ -208,24 +254,18 @@ def response(stiffness: BeamStiffness, load: CantileverLoad, x: object) -> Secti
     if np.any(xs < -1e-9 * L) or np.any(xs > L * (1 + 1e-9)):
         raise LoadError(f"section positions must lie in [0, {L:.6g}] m, got {xs}")
     xs = np.clip(xs, 0.0, L)
-    f, a = load.forces, load.force_positions
-    m, b = load.moments, load.moment_positions
-    # x–y plane: load along y, moment about +z turns the beam towards +y.
-    v, dv = _plane(xs, L, stiffness.EI, load.q_root[1], load.q_tip[1], f[:, 1], a, m[:, 2], b)
-    # x–z plane: load along z, moment about +y turns the beam towards −z.
-    w, dw = _plane(
-        xs, L, stiffness.EI_lateral, load.q_root[2], load.q_tip[2], f[:, 2], a, -m[:, 1], b
+    disp, rot = response_batch(
+        stiffness,
+        L,
+        load.q_root,
+        load.q_tip,
+        load.forces,
+        load.force_positions,
+        load.moments,
+        load.moment_positions,
+        xs,
     )
-    u = _axial(xs, L, stiffness.EA, load.q_root[0], load.q_tip[0], f[:, 0], a)
-    if np.isinf(stiffness.GJ) or m.size == 0:
-        twist = np.zeros_like(xs)
-    else:
-        twist = (m[:, 0] * np.minimum(xs[:, None], b[None, :])).sum(1) / stiffness.GJ
-    return SectionResponse(
-        x=xs,
-        displacement=np.stack([u, v, w], axis=1),
-        rotation=np.stack([twist, -dw, dv], axis=1),
-    )
+    return SectionResponse(x=xs, displacement=disp, rotation=rot)
 
 
 def tip_response(stiffness: BeamStiffness, load: CantileverLoad) -> tuple[np.ndarray, np.ndarray]:
