@@ -202,6 +202,49 @@ def get_argument_parser() -> argparse.ArgumentParser:
     view.add_argument("--no-browser", action="store_true", help="do not open a web browser")
     view.set_defaults(func=cmd_view)
 
+    study = sub.add_parser("study", help="a grid or random set of poses × load cases, to CSV")
+    _add_boom_arguments(study)
+    poses = study.add_mutually_exclusive_group(required=True)
+    poses.add_argument(
+        "--grid",
+        metavar="SPEC",
+        help="'paper' (the paper's 216 poses) or JOINT=START:STOP:STEP|JOINT=A|B,… in degrees",
+    )
+    poses.add_argument("--random", type=int, metavar="N", help="N random poses within the ranges")
+    study.add_argument("--seed", type=int, default=0, metavar="K", help="random seed (default 0)")
+    study.add_argument(
+        "--density", type=float, nargs="+", metavar="KG_M3", help="equivalent densities [kg/m³]"
+    )
+    study.add_argument("--payload", type=float, nargs="+", metavar="KG", help="payloads [kg]")
+    study.add_argument(
+        "--line-mass", type=float, default=0.0, metavar="KG_PER_M", help="line mass [kg/m]"
+    )
+    study.add_argument("--frame", metavar="NAME", help="endpoint frame (default: the boom's tip)")
+    study.add_argument(
+        "--method", nargs="+", choices=METHODS, default=["exact"], help="compensation methods"
+    )
+    study.add_argument(
+        "--sensors",
+        action="store_true",
+        help="add method ③ (simulated inclinometers) columns for every flexible link",
+    )
+    study.add_argument(
+        "--at", nargs="+", type=float, metavar="F", help="sensor fractions (default 1/3 2/3 1)"
+    )
+    study.add_argument(
+        "--noise-deg", type=float, default=0.0, metavar="S", help="sensor noise σ [deg]"
+    )
+    study.add_argument("-o", "--output", metavar="FILE", help="CSV file (default: stdout)")
+    study.add_argument("--plots", metavar="DIR", help="write figures (PNG) into DIR")
+    study.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes")
+    study.add_argument(
+        "--allow-outside-limits", action="store_true", help="keep poses outside the joint ranges"
+    )
+    study.add_argument(
+        "--json-summary", action="store_true", help="print a JSON summary on stdout (needs -o)"
+    )
+    study.set_defaults(func=cmd_study)
+
     cal = sub.add_parser(
         "calibrate", help="fit every flexible link's luffing EI to measured deviations"
     )
@@ -610,6 +653,98 @@ def cmd_view(args: argparse.Namespace) -> int:
                 signal.pause()
         except KeyboardInterrupt:
             print("stopped", flush=True)
+    return 0
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    """``boomkit study``: evaluate a pose study, stream its CSV, optionally plot it."""
+    import tempfile
+    from pathlib import Path
+
+    from boomkit.study import Study, load_cases, parse_grid, random_poses, run_study
+
+    boom = load(args.urdf, args.beams)
+    if args.jobs < 1:
+        raise BoomkitError(f"--jobs must be ≥ 1, got {args.jobs}")
+    if args.json_summary and not args.output:
+        raise BoomkitError("--json-summary needs -o FILE (the CSV would share stdout)")
+    poses = parse_grid(args.grid, boom) if args.grid else random_poses(boom, args.random, args.seed)
+    sensors = None
+    if args.sensors:
+        fractions = tuple(args.at) if args.at else Inclinometers().fractions
+        sensors = Inclinometers(fractions=fractions, noise_deg=args.noise_deg)
+    loads = load_cases(args.density, args.payload, args.line_mass)
+    study = Study(
+        urdf=args.urdf,
+        beams=args.beams,
+        loads=loads,
+        methods=tuple(dict.fromkeys(args.method)),
+        frame=args.frame,
+        sensors=sensors,
+        seed=args.seed,
+    )
+    if args.frame:
+        boom.boom_model.frame_id(args.frame)
+    target = Path(args.output) if args.output else None
+    if target is None and args.plots:
+        target = Path(tempfile.mkdtemp(prefix="boomkit-study-")) / "study.csv"
+    if target is not None:
+        try:
+            stream = target.open("w", newline="")
+        except OSError as exc:
+            raise BoomkitError(f"{target}: cannot write the CSV ({exc.strerror})") from None
+    else:
+        stream = sys.stdout
+    try:
+        summary = run_study(
+            study,
+            poses,
+            stream,
+            jobs=args.jobs,
+            progress=sys.stderr.isatty(),
+            allow_outside_limits=args.allow_outside_limits,
+        )
+    finally:
+        if stream is not sys.stdout:
+            stream.close()
+    where = str(target) if target is not None else "stdout"
+    if summary.interrupted:
+        print(
+            f"boomkit: interrupted: {summary.rows} of {summary.total} rows written to {where} "
+            "(a valid CSV)",
+            file=sys.stderr,
+        )
+        return 130
+    rate = summary.rows / summary.seconds if summary.seconds > 0 else math.inf
+    message = (
+        f"{summary.rows} rows ({len(loads)} load case(s)) in {summary.seconds:.2f} s "
+        f"({rate:.0f} rows/s) to {where}; {summary.skipped} pose(s) outside the joint limits "
+        f"skipped; {summary.limited} row(s) with a joint clamped"
+    )
+    print(message, file=sys.stderr)
+    figures = []
+    if args.plots:
+        from boomkit.plots import plot_study
+
+        flexible = [(f.name, f.joint_id - 1) for f in boom.flex_links]
+        figures = plot_study(target, args.plots, boom.path.stem, list(boom.joint_names), flexible)
+        print(f"wrote {len(figures)} figure(s) to {args.plots}", file=sys.stderr)
+    if args.json_summary:
+        print(
+            json.dumps(
+                {
+                    "output": where,
+                    "rows": summary.rows,
+                    "load_cases": len(loads),
+                    "skipped_outside_limits": summary.skipped,
+                    "limited_rows": summary.limited,
+                    "seconds": summary.seconds,
+                    "rows_per_second": rate,
+                    "figures": [str(f) for f in figures],
+                },
+                indent=2,
+            )
+        )
     return 0
 
 

@@ -1,0 +1,424 @@
+"""Pose studies: grids and random sets of poses × load cases, streamed to CSV.
+
+A study is a list of poses (a grid of joint values, or random poses within the joint
+ranges) times a list of load cases (densities × payloads), evaluated by the batched
+kernel in chunks; every chunk's rows are written as soon as they are computed, so a
+study of millions of poses runs in constant memory. With several worker processes the
+chunks are computed in parallel and written in order, so the rows are the same as with
+one.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+import re
+import signal
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO
+
+import numpy as np
+
+from boomkit.batch import BatchKernel
+from boomkit.boom import Boom, load
+from boomkit.compensation import METHODS
+from boomkit.errors import BoomkitError
+from boomkit.model import Load
+from boomkit.sensors import Inclinometers
+
+__all__ = [
+    "PAPER_GRID",
+    "GridError",
+    "Study",
+    "parse_grid",
+    "random_poses",
+    "run_study",
+]
+
+#: The paper's 216-pose grid (section 4.1.1), in degrees; θ0 = 0.
+PAPER_GRID = {
+    1: [5, 21, 37, 53, 69, 85],
+    2: [-175, -141, -107, -73, -39, -5],
+    3: [-175, -133, -91, -49, -7, 35],
+}
+#: Poses per chunk: large enough for numpy to pay off, small enough to stream.
+CHUNK = 1000
+
+
+class GridError(BoomkitError):
+    """A grid specification is malformed."""
+
+    def __init__(self, part: str, reason: str) -> None:
+        self.part = part
+        super().__init__(
+            f"grid part '{part}': {reason}; write JOINT=START:STOP:STEP (degrees, inclusive) "
+            "or JOINT=A|B|C, parts separated by commas, e.g. j1=0:90:5,j3=-49|35"
+        )
+
+
+def _number(part: str, text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise GridError(part, f"'{text}' is not a number") from None
+    if not math.isfinite(value):
+        raise GridError(part, f"'{text}' is not a finite number")
+    return value
+
+
+def parse_grid(spec: str, boom: Boom) -> np.ndarray:
+    """Poses of a grid specification, in [rad], (n, nv); joints not named stay at 0.
+
+    ``paper`` is the paper's grid. Otherwise ``JOINT=START:STOP:STEP`` (inclusive) or
+    ``JOINT=A|B|C`` parts, comma-separated, in degrees; a joint is named by its name or
+    its index in q (``q1``).
+    """
+    names = list(boom.joint_names)
+    if spec.strip() == "paper":
+        if len(names) != 4:
+            raise GridError("paper", f"the paper's grid needs 4 joints, the boom has {len(names)}")
+        axes = {k: np.radians(v) for k, v in PAPER_GRID.items()}
+    else:
+        axes = {}
+        for part in [p.strip() for p in spec.split(",") if p.strip()]:
+            if "=" not in part:
+                raise GridError(part, "missing '='")
+            key, _, values = part.partition("=")
+            key = key.strip()
+            if key in names:
+                index = names.index(key)
+            elif re.fullmatch(r"q\d+", key) and int(key[1:]) < len(names):
+                index = int(key[1:])
+            else:
+                raise GridError(part, f"unknown joint '{key}'; joints are {', '.join(names)}")
+            if index in axes:
+                raise GridError(part, f"joint '{key}' is named twice")
+            if ":" in values:
+                bits = values.split(":")
+                if len(bits) != 3:
+                    raise GridError(part, "a range needs START:STOP:STEP")
+                start, stop, step = (_number(part, b) for b in bits)
+                if step <= 0:
+                    raise GridError(part, f"step must be > 0, got {step:g}")
+                if stop < start:
+                    raise GridError(part, f"stop {stop:g} is before start {start:g}")
+                count = int(math.floor((stop - start) / step + 1e-9)) + 1
+                grid = start + step * np.arange(count)
+            else:
+                grid = np.array([_number(part, v) for v in values.split("|")])
+            axes[index] = np.radians(grid)
+        if not axes:
+            raise GridError(spec, "no joint given")
+    columns = [axes.get(k, np.zeros(1)) for k in range(len(names))]
+    mesh = np.meshgrid(*columns, indexing="ij")
+    return np.stack([m.reshape(-1) for m in mesh], axis=1)
+
+
+def random_poses(boom: Boom, count: int, seed: int) -> np.ndarray:
+    """``count`` poses drawn uniformly within the joint ranges ([−π, π] where unbounded)."""
+    if count < 1:
+        raise BoomkitError(f"--random needs a count ≥ 1, got {count}")
+    rng = np.random.default_rng(seed)
+    low = np.where(np.isfinite(boom.lower), boom.lower, -np.pi)
+    high = np.where(np.isfinite(boom.upper), boom.upper, np.pi)
+    return rng.uniform(low, high, size=(count, low.size))
+
+
+@dataclass(frozen=True)
+class Study:
+    """What to compute.
+
+    Attributes:
+        urdf: the boom URDF.
+        beams: optional beam side file.
+        loads: the load cases.
+        methods: compensation methods, each adding its columns.
+        frame: the endpoint frame (the boom's default when ``None``).
+        sensors: inclinometer layout for the sensor columns (method ③), or ``None``.
+        seed: seed of the sensor noise.
+    """
+
+    urdf: str
+    beams: str | None = None
+    loads: tuple[Load, ...] = (Load(),)
+    methods: tuple[str, ...] = ("exact",)
+    frame: str | None = None
+    sensors: Inclinometers | None = None
+    seed: int = 0
+    _boom: list[Boom] = field(default_factory=list, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        unknown = [m for m in self.methods if m not in METHODS]
+        if unknown:
+            raise BoomkitError(f"unknown method(s) {', '.join(unknown)}; use {', '.join(METHODS)}")
+
+    def __getstate__(self) -> dict:
+        # Worker processes load the boom themselves: Pinocchio models do not pickle.
+        state = dict(self.__dict__)
+        state["_boom"] = []
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+
+    @property
+    def boom(self) -> Boom:
+        """The boom, loaded once per process."""
+        if not self._boom:
+            self._boom.append(load(self.urdf, self.beams))
+        return self._boom[0]
+
+    def header(self) -> list[str]:
+        """CSV column names, units in the names."""
+        boom = self.boom
+        nv = len(boom.joint_names)
+        links = [f.name for f in boom.flex_links]
+        cols = ["pose", "density_kg_m3", "payload_kg", "line_mass_kg_m"]
+        cols += [f"q{k}_deg" for k in range(nv)]
+        cols += [f"rigid_{a}_m" for a in "xyz"] + [f"deflected_{a}_m" for a in "xyz"]
+        cols += ["deviation_m"]
+        for name in links:
+            cols += [f"{name}_w_m", f"{name}_tip_rotation_rad"]
+        cols += [f"tau{k}_Nm" for k in range(nv)]
+        for m in self.methods:
+            cols += [f"{m}_dq{k}_rad" for k in range(nv)]
+            cols += [f"{m}_residual_m", f"{m}_iterations", f"{m}_limited"]
+        if self.sensors is not None:
+            for name in links:
+                cols += [f"{name}_model_dtheta_rad", f"{name}_fit_dtheta_rad", f"{name}_fit_error"]
+        return cols
+
+    def rows(self, case: int, start: int, q: np.ndarray) -> list[list[str]]:
+        """The CSV rows of poses ``q`` (indices from ``start``) under load case ``case``."""
+        boom, load_case = self.boom, self.loads[case]
+        fractions = () if self.sensors is None else self.sensors.fractions
+        kernel = _kernel(boom, load_case, self.frame, fractions)
+        state = kernel.evaluate(q)
+        comps = [kernel.compensate(q, m) for m in self.methods]
+        n = q.shape[0]
+        lengths = np.array([f.length for f in boom.flex_links])
+        density = "" if load_case.density is None else f"{load_case.density:g}"
+        fixed = [density, f"{load_case.payload:g}", f"{load_case.line_mass:g}"]
+        cells = [
+            np.degrees(q),
+            state.endpoint_rigid,
+            state.endpoint_deflected,
+            state.deviation[:, None],
+        ]
+        # The paper's w: the link's own tip deflection, sag positive.
+        w = -state.tip_displacement[:, :, 1]
+        link_cols = np.stack([w, state.tip_rotation], axis=2).reshape(n, -1)
+        cells += [link_cols, state.gravity_torque]
+        numeric = np.concatenate(cells, axis=1)
+        sensor_cols = None
+        if self.sensors is not None:
+            model = w / lengths
+            fit = _fit_dtheta(self.sensors, state.slopes, self.seed, case, start)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                error = (model - fit) / model
+            sensor_cols = np.stack([model, fit, error], axis=2).reshape(n, -1)
+        names = boom.joint_names
+        out = []
+        for i in range(n):
+            row = [str(start + i), *fixed, *(f"{v:.10g}" for v in numeric[i])]
+            for c in comps:
+                row += [f"{v:.10g}" for v in c.dq[i]]
+                row += [
+                    f"{c.residual[i]:.10g}",
+                    str(int(c.iterations[i])),
+                    "|".join(n_ for n_, hit in zip(names, c.limited[i], strict=True) if hit),
+                ]
+            if sensor_cols is not None:
+                row += [f"{v:.10g}" for v in sensor_cols[i]]
+            out.append(row)
+        return out
+
+
+_KERNELS: dict[tuple, BatchKernel] = {}
+
+
+def _kernel(boom: Boom, load_case: Load, frame: str | None, fractions: tuple) -> BatchKernel:
+    key = (id(boom), load_case, frame, tuple(fractions))
+    if key not in _KERNELS:
+        _KERNELS[key] = BatchKernel(boom, load_case, frame, tuple(fractions))
+    return _KERNELS[key]
+
+
+def _fit_dtheta(
+    sensors: Inclinometers, slopes: np.ndarray, seed: int, case: int, start: int
+) -> np.ndarray:
+    """Method ③'s Δθ per pose and link from the own slopes at the sensors, with noise."""
+    n, nl, k = slopes.shape
+    gamma = slopes + np.radians(sensors.bias_deg)
+    if sensors.noise_deg > 0:
+        # Seeded by chunk position, so that any split into workers gives the same draws.
+        rng = np.random.default_rng([seed, case, start])
+        noise = rng.normal(0.0, np.radians(sensors.noise_deg), size=(n, nl, k + 1))
+        gamma = gamma + noise[..., 1:] - noise[..., :1]
+    f = np.asarray(sensors.fractions)
+    a_pinv = np.linalg.pinv(np.column_stack([f**3, f**2, f]))
+    coef = np.tan(gamma) @ a_pinv.T  # scaled coefficients, per unit span fraction
+    # v(L)/L = ∫₀¹ (c₁f³ + c₂f² + c₃f) df = c₁/4 + c₂/3 + c₃/2, and Δθ = −v(L)/L.
+    return -(coef[..., 0] / 4 + coef[..., 1] / 3 + coef[..., 2] / 2)
+
+
+def chunks(
+    poses: np.ndarray, cases: int, size: int = CHUNK
+) -> Iterator[tuple[int, int, np.ndarray]]:
+    """(case, start, poses) work items, case by case, in order."""
+    for case in range(cases):
+        for start in range(0, poses.shape[0], size):
+            yield case, start, poses[start : start + size]
+
+
+_WORKER: list[Study] = []
+
+
+def _init_worker(study: Study) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    _WORKER[:] = [study]
+
+
+def _work(item: tuple[int, int, np.ndarray]) -> list[list[str]]:
+    return _WORKER[0].rows(*item)
+
+
+@dataclass(frozen=True)
+class Summary:
+    """How a study went.
+
+    Attributes:
+        rows: rows written.
+        total: rows planned.
+        skipped: poses skipped for being outside the joint limits (per load case).
+        limited: rows where some method clamped a joint.
+        interrupted: the study was stopped by Ctrl-C.
+        seconds: wall time.
+    """
+
+    rows: int
+    total: int
+    skipped: int
+    limited: int
+    interrupted: bool
+    seconds: float
+
+
+def within_limits(boom: Boom, poses: np.ndarray) -> np.ndarray:
+    """Which poses lie within the joint ranges (with the usual slack), (n,) bool."""
+    slack = 1e-9
+    return np.all((poses >= boom.lower - slack) & (poses <= boom.upper + slack), axis=1)
+
+
+def run_study(
+    study: Study,
+    poses: np.ndarray,
+    out: IO[str],
+    jobs: int = 1,
+    progress: bool = False,
+    allow_outside_limits: bool = False,
+    chunk: int = CHUNK,
+) -> Summary:
+    """Run a study and write its CSV to ``out`` as rows are computed.
+
+    Args:
+        study: what to compute.
+        poses: joint values [rad], (n, nv).
+        out: text stream for the CSV.
+        jobs: worker processes (1: this process).
+        progress: show a progress bar on stderr.
+        allow_outside_limits: keep poses outside the joint ranges instead of skipping them.
+        chunk: poses per work item.
+
+    Returns:
+        The summary; on Ctrl-C the rows written so far form a valid CSV.
+    """
+    import sys
+    import time
+
+    from tqdm import tqdm
+
+    boom = study.boom
+    if poses.ndim != 2 or poses.shape[1] != len(boom.joint_names):
+        raise BoomkitError(f"poses must be (n, {len(boom.joint_names)}), got {poses.shape}")
+    skipped = 0
+    if not allow_outside_limits:
+        inside = within_limits(boom, poses)
+        skipped = int((~inside).sum())
+        poses = poses[inside]
+    total = poses.shape[0] * len(study.loads)
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(study.header())
+    out.flush()
+    started = time.perf_counter()
+    written = limited = 0
+    limited_cols = [k for k, c in enumerate(study.header()) if c.endswith("_limited")]
+    items = list(chunks(poses, len(study.loads), chunk))
+    bar = tqdm(total=total, unit="pose", disable=not progress, file=sys.stderr, smoothing=0.1)
+    pool = None
+    interrupted = False
+    try:
+        if jobs > 1:
+            import multiprocessing
+
+            pool = multiprocessing.get_context("spawn").Pool(
+                jobs, initializer=_init_worker, initargs=(study,)
+            )
+            results = pool.imap(_work, items)
+        else:
+            results = (study.rows(*item) for item in items)
+        for rows in results:
+            writer.writerows(rows)
+            out.flush()
+            written += len(rows)
+            limited += sum(1 for r in rows if any(r[k] for k in limited_cols))
+            bar.update(len(rows))
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        bar.close()
+        if pool is not None:
+            if interrupted:
+                pool.terminate()
+            else:
+                pool.close()
+            pool.join()
+    return Summary(
+        rows=written,
+        total=total,
+        skipped=skipped,
+        limited=limited,
+        interrupted=interrupted,
+        seconds=time.perf_counter() - started,
+    )
+
+
+def load_cases(
+    densities: Sequence[float] | None, payloads: Sequence[float] | None, line_mass: float = 0.0
+) -> tuple[Load, ...]:
+    """Every density × payload combination (URDF masses when no density is given)."""
+    dens: list[float | None] = list(densities) if densities else [None]
+    pays = list(payloads) if payloads else [0.0]
+    return tuple(
+        Load(density=d, payload=p, line_mass=line_mass) for d, p in itertools.product(dens, pays)
+    )
+
+
+def read_csv(path: str | Path) -> tuple[list[str], np.ndarray]:
+    """A study CSV's header and numeric cells (non-numeric cells as NaN)."""
+    with Path(path).open(newline="") as handle:
+        reader = csv.reader(handle)
+        header = next(reader)
+        data = []
+        for row in reader:
+            values = []
+            for cell in row:
+                try:
+                    values.append(float(cell))
+                except ValueError:
+                    values.append(math.nan)
+            data.append(values)
+    return header, np.array(data, dtype=float).reshape(-1, len(header))
