@@ -155,7 +155,7 @@ def plot_study(
                         f"{method}_dq{joint}_rad",
                         180.0 / math.pi,
                         f"Δ{joint_names[joint]} [deg]",
-                        f"{boom_name}: '{method}' compensation angle of {joint_names[joint]}, {where}",
+                        f"{boom_name}: '{method}' compensation of {joint_names[joint]}, {where}",
                         out / f"compensation_{tag}.png",
                         name_of,
                     )

@@ -1,0 +1,273 @@
+"""Pose studies: grids, random poses, load cases, CSV streaming, workers, plots."""
+
+from __future__ import annotations
+
+import csv
+import io
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import BOOM_URDF
+
+import boomkit
+from boomkit.beam import tip_response
+from boomkit.cli import main
+from boomkit.sensors import Inclinometers, estimate, read
+from boomkit.study import GridError, Study, load_cases, parse_grid, random_poses, run_study
+
+BOOM = str(BOOM_URDF)
+
+
+def _rows(path: Path) -> tuple[list[str], list[list[str]]]:
+    with path.open(newline="") as handle:
+        rows = list(csv.reader(handle))
+    return rows[0], rows[1:]
+
+
+def test_paper_grid_has_216_rows_per_load_case(tmp_path, capsys):
+    """--grid paper at two densities gives 2 × 216 rows with unit-carrying columns."""
+    out = tmp_path / "g.csv"
+    code = main(
+        [
+            "study",
+            BOOM,
+            "--grid",
+            "paper",
+            "--density",
+            "7000",
+            "14000",
+            "-o",
+            str(out),
+            "--method",
+            "paper",
+            "exact",
+        ]
+    )
+    assert code == 0
+    header, rows = _rows(out)
+    assert len(rows) == 432
+    for col in (
+        "q1_deg",
+        "deviation_m",
+        "rigid_x_m",
+        "boom1_w_m",
+        "tau1_Nm",
+        "paper_dq1_rad",
+        "exact_residual_m",
+        "exact_limited",
+    ):
+        assert col in header
+    assert {r[header.index("density_kg_m3")] for r in rows} == {"7000", "14000"}
+    q1 = sorted({float(r[header.index("q1_deg")]) for r in rows})
+    np.testing.assert_allclose(q1, [5, 21, 37, 53, 69, 85])
+    assert max(float(r[header.index("exact_residual_m")]) for r in rows) < 1e-6
+    assert "432 rows (2 load case(s))" in capsys.readouterr().err
+
+
+def test_study_rows_match_the_per_pose_api(boom, tmp_path):
+    """A row's numbers are Boom.pose's and compensate's for that pose."""
+    out = tmp_path / "s.csv"
+    assert (
+        main(
+            [
+                "study",
+                BOOM,
+                "--grid",
+                "j1=30,j2=-60,j3=20",
+                "--method",
+                "exact",
+                "--sensors",
+                "-o",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    header, rows = _rows(out)
+    assert len(rows) == 1
+    row = dict(zip(header, rows[0], strict=True))
+    state = boom.pose(np.radians([0, 30, -60, 20]))
+    assert float(row["deviation_m"]) == pytest.approx(state.deviation, rel=1e-9)
+    sag = -tip_response(state.links[0].stiffness, state.links[0].load)[0][1]
+    assert float(row["boom1_w_m"]) == pytest.approx(sag, rel=1e-9)
+    estimates = [
+        estimate(i, r) for i, r in zip(state.links, read(boom, state, Inclinometers()), strict=True)
+    ]
+    assert float(row["boom2_fit_dtheta_rad"]) == pytest.approx(estimates[1].fit, rel=1e-9)
+
+
+def test_spec_grid_is_the_product_of_its_parts(boom):
+    """A SPEC multiplies its joints' values; joints not named stay at 0."""
+    poses = parse_grid("j1=0:90:45,j2=-90|-30", boom)
+    assert poses.shape == (6, 4)
+    np.testing.assert_allclose(np.degrees(poses[:, 1]), [0, 0, 45, 45, 90, 90])
+    np.testing.assert_allclose(np.degrees(poses[:, 2]), [-90, -30] * 3)
+    assert np.all(poses[:, [0, 3]] == 0)
+    np.testing.assert_allclose(np.degrees(parse_grid("q3=-7", boom))[0], [0, 0, 0, -7])
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("jib=0:10:1", "grid part 'jib=0:10:1': unknown joint 'jib'; joints are slew, j1, j2, j3"),
+        ("j1=0:90:0", "step must be > 0"),
+        ("j1=90:0:5", "stop 0 is before start 90"),
+        ("j1=0:ninety:5", "'ninety' is not a number"),
+        ("j1=5|x", "'x' is not a number"),
+        ("j1", "missing '='"),
+        ("j1=0:5", "a range needs START:STOP:STEP"),
+    ],
+)
+def test_bad_spec_gives_one_line_and_status_2(capsys, spec, message):
+    """Bad SPECs are refused, naming the part that is wrong."""
+    code = main(["study", BOOM, "--grid", spec])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and err.count("\n") == 1 and message in err, err
+    with pytest.raises(GridError):
+        parse_grid(spec, boomkit.load(BOOM))
+
+
+def test_random_study_is_reproducible_with_a_seed(tmp_path):
+    """The same seed gives the same CSV; another seed, another."""
+    paths = [tmp_path / f"{k}.csv" for k in range(3)]
+    for path, seed in zip(paths, (5, 5, 6), strict=True):
+        assert main(["study", BOOM, "--random", "50", "--seed", str(seed), "-o", str(path)]) == 0
+    assert paths[0].read_bytes() == paths[1].read_bytes()
+    assert paths[0].read_bytes() != paths[2].read_bytes()
+
+
+def test_two_workers_write_the_same_rows_as_one(boom):
+    """--jobs 2 gives the same rows in the same order as one process (noisy sensors too)."""
+    study = Study(
+        urdf=BOOM,
+        loads=load_cases([7000, 9000], [0, 100]),
+        methods=("paper", "exact"),
+        sensors=Inclinometers(noise_deg=0.01),
+        seed=3,
+    )
+    poses = random_poses(boom, 700, seed=9)
+    one, two = io.StringIO(), io.StringIO()
+    s1 = run_study(study, poses, one, jobs=1, chunk=250)
+    s2 = run_study(study, poses, two, jobs=2, chunk=250)
+    assert s1.rows == s2.rows == 2800
+    assert one.getvalue() == two.getvalue()
+
+
+def test_outside_limits_are_skipped_and_counted(tmp_path, capsys):
+    """Poses outside the ranges are skipped and counted, or kept when asked."""
+    out = tmp_path / "o.csv"
+    assert main(["study", BOOM, "--grid", "j1=-10|10|20", "-o", str(out)]) == 0
+    assert len(_rows(out)[1]) == 2
+    assert "1 pose(s) outside the joint limits skipped" in capsys.readouterr().err
+    assert (
+        main(["study", BOOM, "--grid", "j1=-10|10|20", "--allow-outside-limits", "-o", str(out)])
+        == 0
+    )
+    assert len(_rows(out)[1]) == 3
+
+
+def test_limited_compensation_is_kept_and_flagged(tmp_path, capsys):
+    """A pose where compensation clamps a joint stays in the study, flagged."""
+    out = tmp_path / "l.csv"
+    assert main(["study", BOOM, "--grid", "j1=5,j2=-5,j3=35|40", "-o", str(out)]) == 0
+    header, rows = _rows(out)
+    assert [r[header.index("exact_limited")] for r in rows] == ["", "j3"]
+    assert "1 row(s) with a joint clamped" in capsys.readouterr().err
+
+
+def test_json_summary(tmp_path, capsys):
+    """--json-summary prints rows, skips and the rate."""
+    import json
+
+    out = tmp_path / "j.csv"
+    assert main(["study", BOOM, "--random", "20", "-o", str(out), "--json-summary"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert (
+        data["rows"] == 20 and data["skipped_outside_limits"] == 0 and data["rows_per_second"] > 0
+    )
+
+
+def test_plots_are_written(tmp_path):
+    """A three-joint grid gives deviation, compensation and sensor figures; and a load plot."""
+    pytest.importorskip("matplotlib")
+    plots = tmp_path / "plots"
+    argv = [
+        "study",
+        BOOM,
+        "--grid",
+        "j1=5:85:40,j2=-175:-5:85,j3=-49|35",
+        "--method",
+        "paper",
+        "--sensors",
+    ]
+    assert (
+        main(
+            [
+                *argv,
+                "--density",
+                "7000",
+                "14000",
+                "--plots",
+                str(plots),
+                "-o",
+                str(tmp_path / "p.csv"),
+            ]
+        )
+        == 0
+    )
+    names = sorted(p.name for p in plots.iterdir())
+    assert names == [
+        "compensation_case0.png",
+        "compensation_case1.png",
+        "deviation_case0.png",
+        "deviation_case1.png",
+        "load_density.png",
+        "sensor_error_case0.png",
+        "sensor_error_case1.png",
+    ]
+    for path in plots.iterdir():
+        assert path.stat().st_size > 10_000 and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_interrupted_study_leaves_a_valid_csv(tmp_path):
+    """Ctrl-C leaves the rows done so far as a valid CSV and says how many."""
+    out = tmp_path / "big.csv"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "boomkit.cli",
+            "study",
+            BOOM,
+            "--random",
+            "2000000",
+            "--method",
+            "exact",
+            "-o",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if out.exists() and out.stat().st_size > 50_000:
+                break
+            time.sleep(0.1)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130
+    header, rows = _rows(out)
+    assert 0 < len(rows) < 2_000_000
+    assert all(len(r) == len(header) for r in rows)
+    assert f"interrupted: {len(rows)} of 2000000 rows written to {out}" in err
