@@ -1,0 +1,187 @@
+"""Reproduce section 4 of Qiu et al. (2020) with boomkit on the bundled 24m-3R boom.
+
+Writes CSVs, figures and a Markdown report (default: docs/paper/):
+
+- the 216-pose grid at 7000 kg/m³ with the paper's and the exact compensation and
+  simulated inclinometers (Figs. 6–8 of the paper);
+- the six orientations of Table 2, with the paper's compensation from the model and
+  from inclinometers as the paper uses them (method ③ on link 1, γ on links 2 and 3);
+- the six densities of Table 3 at (5°, −5°, 35°).
+
+Run: ``.venv/bin/python scripts/reproduce_paper.py [--out DIR]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import boomkit
+from boomkit.compensation import compensate
+from boomkit.plots import plot_study
+from boomkit.sensors import Inclinometers, estimate, read
+from boomkit.study import Study, load_cases, parse_grid, run_study
+
+ROOT = Path(__file__).resolve().parents[1]
+URDF = ROOT / "urdf" / "boom_24m_3r.urdf"
+ORIENTATIONS = [
+    (5, -5, 35),
+    (37, -5, 35),
+    (53, -5, 35),
+    (53, -73, -49),
+    (69, -73, -49),
+    (85, -73, -49),
+]
+DENSITIES = [7000, 8272, 11116, 13959, 16803, 19646]
+
+
+def paper_scheme_from_sensors(boom: boomkit.Boom, q: np.ndarray, load=None) -> float:
+    """Residual [m] of the paper's own sensor scheme: ③ on link 1, Δθ ≈ γ on links 2 and 3."""
+    state = boom.pose(q, load=load)
+    estimates = [
+        estimate(item, r)
+        for item, r in zip(state.links, read(boom, state, Inclinometers()), strict=True)
+    ]
+    dq = np.zeros(4)
+    dq[1] = estimates[0].fit
+    dq[2] = estimates[1].tip_angle
+    dq[3] = estimates[2].tip_angle
+    commanded = boom.pose(np.clip(q + dq, boom.lower, boom.upper), load=load)
+    return float(np.linalg.norm(commanded.endpoint_deflected - state.endpoint_rigid))
+
+
+def main() -> int:
+    """Run the reproduction; return the exit status."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default=str(ROOT / "docs" / "paper"), help="output folder")
+    args = parser.parse_args()
+    out = Path(args.out)
+    (out / "figures").mkdir(parents=True, exist_ok=True)
+    boom = boomkit.load(URDF)
+    mm = 1000.0
+
+    # 1. The 216-pose grid.
+    grid_csv = out / "grid.csv"
+    study = Study(urdf=str(URDF), methods=("paper", "exact"), sensors=Inclinometers())
+    with grid_csv.open("w", newline="") as handle:
+        run_study(study, parse_grid("paper", boom), handle)
+    flexible = [(f.name, f.joint_id - 1) for f in boom.flex_links]
+    figures = plot_study(grid_csv, out / "figures", "24m-3R", list(boom.joint_names), flexible)
+    header = grid_csv.read_text().splitlines()[0].split(",")
+    data = np.loadtxt(
+        grid_csv, delimiter=",", skiprows=1, usecols=range(len(header) - 0), dtype=str
+    )
+    col = {name: k for k, name in enumerate(header)}
+    deviation = data[:, col["deviation_m"]].astype(float)
+    paper_res = data[:, col["paper_residual_m"]].astype(float)
+    exact_res = data[:, col["exact_residual_m"]].astype(float)
+    fit_error = data[:, col["boom1_fit_error"]].astype(float)
+
+    # Method ② plain (Δθ ≈ γ) on link 1 over the grid, for the error-rate comparison.
+    plain_errors = []
+    for q in parse_grid("paper", boom):
+        state = boom.pose(q)
+        readings = read(boom, state, Inclinometers())
+        plain_errors.append(estimate(state.links[0], readings[0]).error_rate("tip_angle"))
+    plain_errors = np.array(plain_errors)
+
+    # 2. The six orientations.
+    rows = []
+    for pose in ORIENTATIONS:
+        q = np.radians((0, *pose))
+        state = boom.pose(q)
+        rows.append(
+            (
+                pose,
+                state.deviation,
+                compensate(boom, q, "paper").residual,
+                paper_scheme_from_sensors(boom, q),
+                compensate(boom, q, "exact").residual,
+            )
+        )
+
+    # 3. The six densities at (5, −5, 35).
+    dens_csv = out / "densities.csv"
+    dens_study = Study(
+        urdf=str(URDF), loads=load_cases(DENSITIES, None), methods=("paper", "exact")
+    )
+    with dens_csv.open("w", newline="") as handle:
+        run_study(dens_study, np.radians([[0, 5, -5, 35]]), handle)
+    figures += plot_study(dens_csv, out / "figures", "24m-3R", list(boom.joint_names), flexible)
+    dens_rows = []
+    for rho in DENSITIES:
+        load = boomkit.Load(density=rho)
+        q = np.radians([0, 5, -5, 35])
+        d = boom.pose(q, load=load).deviation
+        p = compensate(boom, q, "paper", load=load).residual
+        s = paper_scheme_from_sensors(boom, q, load)
+        dens_rows.append((rho, d, p, s))
+
+    report = io.StringIO()
+    w = report.write
+    w("# Qiu et al. (2020), section 4, reproduced with boomkit\n\n")
+    w(
+        "Boom: `urdf/boom_24m_3r.urdf` (the paper's 24m-3R, clamped Euler–Bernoulli links). "
+        "Generated by `scripts/reproduce_paper.py`; the paper's Tables 2 and 3 are held out, "
+        "so boomkit's numbers are set against the paper's headline figures.\n\n"
+    )
+    w("## Headline figures\n\n")
+    w("| quantity | paper (ANSYS) | boomkit |\n|---|---|---|\n")
+    first = rows[0]
+    w(f"| deviation at (5°, −5°, 35°), 7000 kg/m³ | 177 mm | {first[1] * mm:.1f} mm |\n")
+    w(
+        f"| after the paper's compensation | under 50 mm | {first[2] * mm:.1f} mm (model), "
+        f"{first[3] * mm:.1f} mm (paper's sensor scheme) |\n"
+    )
+    ratios = [p / d for _, d, p, _ in dens_rows]
+    w(
+        f"| left after compensation, six densities | about 20 % | "
+        f"{min(ratios) * 100:.1f}–{max(ratios) * 100:.1f} % |\n"
+    )
+    w(
+        f"| compensation error rate on link 1, 216 poses | under 14 % (method ③, ANSYS secants) "
+        f"| method ③: {np.nanmax(np.abs(fit_error)) * 100:.4f} % at most; "
+        f"Δθ ≈ γ: {np.abs(plain_errors).min() * 100:.0f}–{np.abs(plain_errors).max() * 100:.0f} % |\n"
+    )
+    w(f"| exact compensation, 216 poses | — | {exact_res.max() * 1e6:.3f} µm at most |\n\n")
+    w("## Six orientations (Table 2), 7000 kg/m³\n\n")
+    w(
+        "| θ1, θ2, θ3 [°] | deviation [mm] | paper, model [mm] | paper, sensors [mm] "
+        "| exact [mm] |\n|---|---|---|---|---|\n"
+    )
+    for pose, d, p, s, e in rows:
+        w(f"| {pose} | {d * mm:.1f} | {p * mm:.1f} | {s * mm:.1f} | {e * mm:.4f} |\n")
+    w(
+        "\n'paper, model': equation (1) with each link's w from the model. 'paper, sensors': the "
+        "paper's own scheme from noise-free inclinometers at 1/3, 2/3 and 1 of each span — "
+        "method ③ on link 1, Δθ ≈ γ on links 2 and 3. γ overestimates w/L by a third to a "
+        "half; that overcompensation of the distal joints happens to offset most of what "
+        "equation (1) leaves (the tip tangents' rotation), so the paper's sensor scheme lands "
+        "closer than equation (1) fed with the model's own w.\n\n"
+    )
+    w("## Six densities (Table 3) at (5°, −5°, 35°)\n\n")
+    w(
+        "| density [kg/m³] | deviation [mm] | paper, model [mm] | left [%] "
+        "| paper, sensors [mm] |\n|---|---|---|---|---|\n"
+    )
+    for rho, d, p, s in dens_rows:
+        w(f"| {rho} | {d * mm:.1f} | {p * mm:.1f} | {p / d * 100:.1f} | {s * mm:.1f} |\n")
+    w("\n## The 216-pose grid (Figs. 6–8)\n\n")
+    w(
+        f"Deviation {deviation.min() * mm:.1f}–{deviation.max() * mm:.1f} mm; the paper's "
+        f"compensation leaves {paper_res.max() * mm:.1f} mm at most "
+        f"({np.mean(paper_res / deviation) * 100:.0f} % of the deviation on average).\n\n"
+    )
+    for fig in figures:
+        w(f"![{fig.stem}](figures/{fig.name})\n\n")
+    (out / "report.md").write_text(report.getvalue())
+    print(report.getvalue())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
