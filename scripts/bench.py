@@ -24,10 +24,11 @@ import pinocchio as pin
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))  # the FE model the tests use
 
+from fe_model import ELEMENTS_PER_LINK, fe_endpoint_displacement  # noqa: E402
+
 import boomkit  # noqa: E402
 from boomkit.batch import BatchKernel  # noqa: E402
 from boomkit.study import PAPER_GRID  # noqa: E402
-from fe_model import ELEMENTS_PER_LINK, fe_endpoint_displacement  # noqa: E402
 
 TARGETS = {"deflection": 10_000, "exact compensation": 2_000}
 
@@ -116,7 +117,8 @@ def main() -> int:
     print(f"deflection speed-up over FE: {deflection_rate / fe_rate:,.0f}× (target ≥ 200×)")
     print(
         f"deviation |boomkit| − |FE| over those poses: max {dev_diff.max() * 1000:.3f} mm, "
-        f"mean {dev_diff.mean() * 1000:.3f} mm; vector difference max {vec_diff.max() * 1000:.3f} mm"
+        f"mean {dev_diff.mean() * 1000:.3f} mm; "
+        f"vector difference max {vec_diff.max() * 1000:.3f} mm"
     )
     if args.json:
         Path(args.json).write_text(

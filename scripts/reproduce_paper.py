@@ -145,7 +145,8 @@ def main() -> int:
     w(
         f"| compensation error rate on link 1, 216 poses | under 14 % (method ③, ANSYS secants) "
         f"| method ③: {np.nanmax(np.abs(fit_error)) * 100:.4f} % at most; "
-        f"Δθ ≈ γ: {np.abs(plain_errors).min() * 100:.0f}–{np.abs(plain_errors).max() * 100:.0f} % |\n"
+        f"Δθ ≈ γ: {np.abs(plain_errors).min() * 100:.0f}–"
+        f"{np.abs(plain_errors).max() * 100:.0f} % |\n"
     )
     w(f"| exact compensation, 216 poses | — | {exact_res.max() * 1e6:.3f} µm at most |\n\n")
     w("## Six orientations (Table 2), 7000 kg/m³\n\n")
