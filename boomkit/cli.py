@@ -245,6 +245,11 @@ def get_argument_parser() -> argparse.ArgumentParser:
     )
     study.set_defaults(func=cmd_study)
 
+    make = sub.add_parser("make-urdf", help="a boom URDF with <beam> elements from a TOML spec")
+    make.add_argument("spec", help="boom spec (TOML): slewing joint, sections, end hose")
+    make.add_argument("-o", "--output", required=True, metavar="OUT.urdf", help="URDF to write")
+    make.set_defaults(func=cmd_make_urdf)
+
     cal = sub.add_parser(
         "calibrate", help="fit every flexible link's luffing EI to measured deviations"
     )
@@ -744,6 +749,26 @@ def cmd_study(args: argparse.Namespace) -> int:
                 },
                 indent=2,
             )
+        )
+    return 0
+
+
+def cmd_make_urdf(args: argparse.Namespace) -> int:
+    """``boomkit make-urdf``: generate a boom URDF from a spec, check it by loading it back."""
+    from boomkit.generator import read_spec, write_urdf
+
+    spec = read_spec(args.spec)
+    boom = write_urdf(spec, args.output)
+    state = boom.pose(np.zeros(len(boom.joint_names)), allow_outside_limits=True)
+    print(
+        f"wrote {args.output}: {len(spec.sections)} sections, reach "
+        f"{sum(s.length for s in spec.sections):.3f} m, total mass {boom.total_mass:.1f} kg; "
+        f"fully extended and horizontal it sags {state.deviation * 1000:.1f} mm"
+    )
+    for s in spec.sections:
+        print(
+            f"  {s.name:<10} L {s.length:6.3f} m  A {s.A:.5f} m²  EI {s.E * s.I:.4g} N·m²  "
+            f"EI_lat {s.E * s.I_lateral:.4g} N·m²  J {s.J:.4g} m⁴  mass {s.mass:.1f} kg"
         )
     return 0
 

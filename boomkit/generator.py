@@ -1,0 +1,370 @@
+"""Boom generator: a boom URDF with ``<beam>`` elements from a short TOML description.
+
+A spec names the slewing joint and N sections. Each section has a length, a welded
+box section (outer height and width, web and flange thickness) or its properties
+directly (A, I, I_lateral, J), a material (E, and a density or an equivalent density),
+a joint range or a fold direction, and optionally an added line mass (the pipeline);
+an end hose hangs at the tip. Section properties of a box, outer height h, width b,
+web (side plate) thickness t_w and flange (top and bottom plate) thickness t_f:
+
+* A = b h − (b − 2t_w)(h − 2t_f);
+* I (luffing, about the horizontal axis) = [b h³ − (b − 2t_w)(h − 2t_f)³]/12;
+* I_lateral (about the vertical axis) = [h b³ − (h − 2t_f)(b − 2t_w)³]/12;
+* J, the torsion constant of a thin-walled closed section (Bredt–Batho):
+  J = 4 A_m² / ∮ ds/t, with A_m = (b − t_w)(h − t_f) the area inside the wall's
+  mid-line and ∮ ds/t = 2(b − t_w)/t_f + 2(h − t_f)/t_w (e.g. Young & Budynas,
+  *Roark's Formulas for Stress and Strain*, 7th ed., table 10.7).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from boomkit.boom import Boom, load
+from boomkit.errors import BoomkitError
+
+__all__ = ["SpecError", "Section", "BoomSpec", "read_spec", "section_properties", "write_urdf"]
+
+#: Shear modulus of steel-like materials as a fraction of E (ν = 0.3: G = E / 2.6).
+G_OVER_E = 1.0 / 2.6
+
+
+class SpecError(BoomkitError):
+    """A boom spec is malformed; the message names the key."""
+
+    def __init__(self, path: str, key: str, reason: str) -> None:
+        self.path = path
+        self.key = key
+        super().__init__(f"{path}: '{key}': {reason}")
+
+
+@dataclass(frozen=True)
+class Section:
+    """One boom section (link) and the joint that carries it.
+
+    Attributes:
+        name: link name.
+        length: joint-to-joint length [m].
+        A: section area [m²].
+        I: second moment of area about the luffing axis [m⁴].
+        I_lateral: second moment of area about the other transverse axis [m⁴].
+        J: torsion constant [m⁴].
+        E: Young's modulus [Pa].
+        density: (equivalent) density of the structure [kg/m³].
+        line_mass: added mass per length, e.g. the pipeline [kg/m].
+        lower: lower joint limit [rad].
+        upper: upper joint limit [rad].
+        height: visual section height [m].
+        width: visual section width [m].
+    """
+
+    name: str
+    length: float
+    A: float
+    I: float  # noqa: E741 — the usual name of a second moment of area
+    I_lateral: float
+    J: float
+    E: float
+    density: float
+    line_mass: float
+    lower: float
+    upper: float
+    height: float
+    width: float
+
+    @property
+    def mass(self) -> float:
+        """Section mass [kg]."""
+        return (self.density * self.A + self.line_mass) * self.length
+
+
+@dataclass(frozen=True)
+class BoomSpec:
+    """A boom description.
+
+    Attributes:
+        name: robot name.
+        slew_lower: slewing range [rad].
+        slew_upper: slewing range [rad].
+        turret_mass: turret mass [kg].
+        sections: the sections, base first.
+        hose_mass: end hose mass [kg], hung at the end outlet.
+        hose_length: end hose length [m] (visual).
+        notes: free text written into the URDF as a comment.
+    """
+
+    name: str
+    slew_lower: float
+    slew_upper: float
+    turret_mass: float
+    sections: tuple[Section, ...]
+    hose_mass: float = 0.0
+    hose_length: float = 0.0
+    notes: str = ""
+
+
+def section_properties(height: float, width: float, web: float, flange: float) -> dict[str, float]:
+    """A, I, I_lateral and J of a welded box (module docstring), in [m²] and [m⁴]."""
+    h, b, tw, tf = height, width, web, flange
+    inner_b, inner_h = b - 2 * tw, h - 2 * tf
+    mid_area = (b - tw) * (h - tf)
+    return {
+        "A": b * h - inner_b * inner_h,
+        "I": (b * h**3 - inner_b * inner_h**3) / 12.0,
+        "I_lateral": (h * b**3 - inner_h * inner_b**3) / 12.0,
+        "J": 4.0 * mid_area**2 / (2 * (b - tw) / tf + 2 * (h - tf) / tw),
+    }
+
+
+_TOP_KEYS = {"name", "notes", "slew", "section", "end_hose"}
+_SLEW_KEYS = {"range_deg", "turret_mass"}
+_SECTION_KEYS = {
+    "name",
+    "length",
+    "box",
+    "properties",
+    "material",
+    "range_deg",
+    "fold",
+    "line_mass",
+}
+_BOX_KEYS = {"height", "width", "web", "flange"}
+_PROPS_KEYS = {"A", "I", "I_lateral", "J", "height", "width"}
+_MATERIAL_KEYS = {"E", "density", "equivalent_density"}
+_HOSE_KEYS = {"mass", "length"}
+#: Default joint ranges by fold direction [deg]: an R-fold section folds back under
+#: the one before it, a Z-fold section over it.
+FOLD_RANGES = {"R": (-180.0, 0.0), "Z": (0.0, 180.0)}
+
+
+def _check_keys(path: str, where: str, table: object, allowed: set[str]) -> dict:
+    if not isinstance(table, dict):
+        raise SpecError(path, where, f"must be a table with keys {', '.join(sorted(allowed))}")
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        key = f"{where}.{unknown[0]}" if where else unknown[0]
+        raise SpecError(path, key, f"unknown key; valid keys are {', '.join(sorted(allowed))}")
+    return table
+
+
+def _positive(path: str, key: str, value: object, allow_zero: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise SpecError(path, key, f"must be a number, got {value!r}")
+    if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
+        raise SpecError(path, key, f"must be {'≥' if allow_zero else '>'} 0, got {value!r}")
+    return float(value)
+
+
+def _range(path: str, key: str, value: object) -> tuple[float, float]:
+    if (
+        not isinstance(value, list)
+        or len(value) != 2
+        or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+    ):
+        raise SpecError(path, key, f"must be [lower, upper] in degrees, got {value!r}")
+    lower, upper = float(value[0]), float(value[1])
+    if not lower < upper:
+        raise SpecError(path, key, f"lower {lower:g} must be below upper {upper:g}")
+    return math.radians(lower), math.radians(upper)
+
+
+def read_spec(path: str | Path) -> BoomSpec:
+    """Read and validate a boom spec TOML file.
+
+    Raises:
+        SpecError: naming the key that is missing, unknown or invalid.
+    """
+    where = str(path)
+    try:
+        data = tomllib.loads(Path(path).read_text())
+    except OSError as exc:
+        raise SpecError(where, "", f"cannot read ({exc.strerror})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(where, "", f"not valid TOML ({exc})") from None
+    _check_keys(where, "", data, _TOP_KEYS)
+    name = data.get("name", Path(path).stem)
+    slew = _check_keys(where, "slew", data.get("slew", {}), _SLEW_KEYS)
+    slew_lower, slew_upper = _range(where, "slew.range_deg", slew.get("range_deg", [-360, 360]))
+    turret = _positive(where, "slew.turret_mass", slew.get("turret_mass", 0.0), allow_zero=True)
+    raw_sections = data.get("section")
+    if not isinstance(raw_sections, list) or not raw_sections:
+        raise SpecError(where, "section", "give at least one [[section]] table")
+    sections = []
+    for k, raw in enumerate(raw_sections, start=1):
+        key = f"section[{k}]"
+        _check_keys(where, key, raw, _SECTION_KEYS)
+        sec_name = raw.get("name", f"boom{k}")
+        length = _positive(where, f"{key}.length", raw.get("length"))
+        material = _check_keys(where, f"{key}.material", raw.get("material", {}), _MATERIAL_KEYS)
+        E = _positive(where, f"{key}.material.E", material.get("E", 2.06e11))
+        if "density" in material and "equivalent_density" in material:
+            raise SpecError(
+                where, f"{key}.material", "give density or equivalent_density, not both"
+            )
+        rho_key = "equivalent_density" if "equivalent_density" in material else "density"
+        density = _positive(where, f"{key}.material.{rho_key}", material.get(rho_key, 7850.0))
+        if ("box" in raw) == ("properties" in raw):
+            raise SpecError(where, key, "give exactly one of box = {...} or properties = {...}")
+        if "box" in raw:
+            box = _check_keys(where, f"{key}.box", raw["box"], _BOX_KEYS)
+            dims = {d: _positive(where, f"{key}.box.{d}", box.get(d)) for d in _BOX_KEYS}
+            if 2 * dims["web"] >= dims["width"]:
+                raise SpecError(
+                    where,
+                    f"{key}.box.web",
+                    "two webs are as wide as the section: the walls "
+                    f"must be thinner than half the width ({dims['width'] / 2:g} m)",
+                )
+            if 2 * dims["flange"] >= dims["height"]:
+                raise SpecError(
+                    where,
+                    f"{key}.box.flange",
+                    "two flanges are as high as the section: the "
+                    f"walls must be thinner than half the height ({dims['height'] / 2:g} m)",
+                )
+            props = section_properties(dims["height"], dims["width"], dims["web"], dims["flange"])
+            height, width = dims["height"], dims["width"]
+        else:
+            given = _check_keys(where, f"{key}.properties", raw["properties"], _PROPS_KEYS)
+            props = {p: _positive(where, f"{key}.properties.{p}", given.get(p)) for p in ("A", "I")}
+            props["I_lateral"] = _positive(
+                where, f"{key}.properties.I_lateral", given.get("I_lateral", props["I"])
+            )
+            props["J"] = _positive(
+                where, f"{key}.properties.J", given.get("J", props["I"] + props["I_lateral"])
+            )
+            side = math.sqrt(props["A"] * 20)
+            height = _positive(where, f"{key}.properties.height", given.get("height", side))
+            width = _positive(where, f"{key}.properties.width", given.get("width", 0.7 * side))
+        if "range_deg" in raw:
+            lower, upper = _range(where, f"{key}.range_deg", raw["range_deg"])
+        else:
+            fold = raw.get("fold", "R" if k > 1 else None)
+            if k == 1 and fold is None:
+                lower, upper = math.radians(-5.0), math.radians(90.0)
+            elif fold not in FOLD_RANGES:
+                raise SpecError(where, f"{key}.fold", f"must be 'R' or 'Z', got {fold!r}")
+            else:
+                lower, upper = (math.radians(v) for v in FOLD_RANGES[fold])
+        line_mass = _positive(where, f"{key}.line_mass", raw.get("line_mass", 0.0), True)
+        sections.append(
+            Section(
+                name=sec_name,
+                length=length,
+                E=E,
+                density=density,
+                line_mass=line_mass,
+                lower=lower,
+                upper=upper,
+                height=height,
+                width=width,
+                **props,
+            )
+        )
+    names = [s.name for s in sections]
+    if len(set(names)) != len(names):
+        raise SpecError(where, "section.name", "two sections share a name")
+    hose = _check_keys(where, "end_hose", data.get("end_hose", {}), _HOSE_KEYS)
+    return BoomSpec(
+        name=name,
+        slew_lower=slew_lower,
+        slew_upper=slew_upper,
+        turret_mass=turret,
+        sections=tuple(sections),
+        hose_mass=_positive(where, "end_hose.mass", hose.get("mass", 0.0), True),
+        hose_length=_positive(where, "end_hose.length", hose.get("length", 0.0), True),
+        notes=str(data.get("notes", "")),
+    )
+
+
+def _inertia(mass: float, length: float, height: float, width: float) -> str:
+    # A slender box about its centre: the span dominates the two bending inertias.
+    ixx = mass * (height**2 + width**2) / 12.0
+    iyy = mass * (length**2 + height**2) / 12.0
+    izz = mass * (length**2 + width**2) / 12.0
+    return f'<inertia ixx="{ixx:.6g}" ixy="0" ixz="0" iyy="{iyy:.6g}" iyz="0" izz="{izz:.6g}"/>'
+
+
+def urdf_text(spec: BoomSpec) -> str:
+    """The URDF of a boom spec."""
+    notes = spec.notes.replace("--", "- -")
+    lines = [
+        '<?xml version="1.0"?>',
+        f"<!-- Generated by boomkit make-urdf. {notes} -->",
+        f'<robot name="{spec.name}">',
+        '  <material name="boom_yellow"><color rgba="0.95 0.75 0.1 1"/></material>',
+        '  <material name="dark_grey"><color rgba="0.3 0.3 0.3 1"/></material>',
+        '  <link name="base_link"/>',
+        '  <joint name="slew" type="revolute">',
+        '    <parent link="base_link"/><child link="turret"/>',
+        '    <origin xyz="0 0 0"/><axis xyz="0 0 1"/>',
+        f'    <limit lower="{spec.slew_lower:.10f}" upper="{spec.slew_upper:.10f}" '
+        'effort="1e7" velocity="0.5"/>',
+        "  </joint>",
+        '  <link name="turret">',
+    ]
+    if spec.turret_mass > 0:
+        m = spec.turret_mass
+        lines.append(
+            f'    <inertial><origin xyz="0 0 -0.8"/><mass value="{m:.6g}"/>'
+            f"{_inertia(m, 1.6, 1.6, 1.6)}</inertial>"
+        )
+    lines += [
+        '    <visual><origin xyz="0 0 -0.8"/><geometry><cylinder radius="0.8" length="1.6"/>'
+        '</geometry><material name="dark_grey"/></visual>',
+        "  </link>",
+    ]
+    parent, offset = "turret", 0.0
+    for k, s in enumerate(spec.sections, start=1):
+        m = s.mass
+        lines += [
+            f'  <joint name="j{k}" type="revolute">',
+            f'    <parent link="{parent}"/><child link="{s.name}"/>',
+            f'    <origin xyz="{offset:.6g} 0 0"/><axis xyz="0 -1 0"/>',
+            f'    <limit lower="{s.lower:.10f}" upper="{s.upper:.10f}" effort="1e7" velocity="0.2"/>',
+            "  </joint>",
+            f'  <link name="{s.name}">',
+            f'    <inertial><origin xyz="{s.length / 2:.6g} 0 0"/><mass value="{m:.6g}"/>'
+            f"{_inertia(m, s.length, s.height, s.width)}</inertial>",
+            f'    <visual><origin xyz="{s.length / 2:.6g} 0 0"/><geometry>'
+            f'<box size="{s.length:.6g} {s.width:.6g} {s.height:.6g}"/></geometry>'
+            '<material name="boom_yellow"/></visual>',
+            f'    <beam EI="{s.E * s.I:.6g}" EI_lateral="{s.E * s.I_lateral:.6g}" '
+            f'EA="{s.E * s.A:.6g}" GJ="{s.E * G_OVER_E * s.J:.6g}" A="{s.A:.6g}"/>',
+            "  </link>",
+        ]
+        parent, offset = s.name, s.length
+    last = spec.sections[-1]
+    lines += [
+        '  <joint name="end_outlet_joint" type="fixed">',
+        f'    <parent link="{parent}"/><child link="end_outlet"/>',
+        f'    <origin xyz="{last.length:.6g} 0 0"/>',
+        "  </joint>",
+        '  <link name="end_outlet">',
+    ]
+    if spec.hose_mass > 0:
+        # The hose hangs from the outlet: its weight acts at the outlet itself.
+        lines.append(
+            f'    <inertial><origin xyz="0 0 0"/><mass value="{spec.hose_mass:.6g}"/>'
+            f'<inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial>'
+        )
+    lines += ["  </link>", "</robot>", ""]
+    return "\n".join(lines)
+
+
+def write_urdf(spec: BoomSpec, out: str | Path) -> Boom:
+    """Write a spec's URDF and load it back (Pinocchio and yourdfpy) to check it."""
+    out = Path(out)
+    try:
+        out.write_text(urdf_text(spec))
+    except OSError as exc:
+        raise BoomkitError(f"{out}: cannot write the URDF ({exc.strerror})") from None
+    boom = load(out)
+    if len(boom.flex_links) != len(spec.sections):
+        raise BoomkitError(
+            f"{out}: wrote {len(spec.sections)} sections, loaded {len(boom.flex_links)}"
+        )
+    return boom
