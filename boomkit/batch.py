@@ -19,9 +19,10 @@ import pinocchio as pin
 
 from boomkit.beam import response_batch
 from boomkit.boom import Boom
-from boomkit.compensation import MAX_ITERATIONS, ORIENTATION_TOL, POSITION_TOL
+from boomkit.compensation import MAX_ITERATIONS, ORIENTATION_TOL, POSITION_TOL, slewing_joints
 from boomkit.errors import BoomkitError
 from boomkit.model import Load
+from boomkit.statics import external_forces
 
 __all__ = ["BatchCompensation", "BatchKernel", "BatchState"]
 
@@ -68,7 +69,8 @@ class BatchState:
         endpoint_deflected: deflected endpoint [m], (n, 3).
         rotation_rigid: rigid endpoint frame orientation, (n, 3, 3).
         rotation_deflected: deflected endpoint frame orientation, (n, 3, 3).
-        gravity_torque: g(q) [N·m], (n, nv).
+        gravity_torque: the holding torques [N·m], (n, nv): g(q), plus the external
+            loads' share when the load case has wind or a tip force.
         oMi_deflected: deflected joint placements, (n, njoints, 4, 4).
         tip_displacement: each flexible link's own cantilever tip displacement in its
             beam frame (axial, luffing, lateral) [m], (n, nlinks, 3).
@@ -172,6 +174,7 @@ class BatchKernel:
         self.joint_axes = boom.boom_model.joint_axes
         joint_map = boom.boom_model.urdf.joint_map
         self.prismatic = np.array([joint_map[n].type == "prismatic" for n in boom.joint_names])
+        self.case = case
         self.tables = case.tables
         self.flex_index = {t.link.joint_id: k for k, t in enumerate(case.tables)}
         frame_obj = model.frames[case.frame_id]
@@ -181,6 +184,7 @@ class BatchKernel:
         self._zero = np.zeros(model.nv)
         self._children = sorted({c for t in case.tables for c in t.child_joints})
         self._continuous = model.nq != model.nv
+        self.slewing = slewing_joints(boom)
 
     # -- rigid part: Pinocchio, pose by pose ---------------------------------------------
     def _rigid(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[int, np.ndarray]]:
@@ -191,9 +195,16 @@ class BatchKernel:
         tau = np.empty((n, self.nv))
         wrench = {c: np.empty((n, 6)) for c in self._children}
         neutral = pin.neutral(model)
+        external = self.load.external
         for k in range(n):
             qk = pin.integrate(model, neutral, q[k]) if self._continuous else q[k]
-            tau[k] = pin.rnea(model, data, qk, zero, zero)
+            if external:
+                pin.forwardKinematics(model, data, qk)
+                rotations = [data.oMi[j].rotation for j in range(self.nj)]
+                fext = external_forces(self.case, rotations)
+                tau[k] = pin.rnea(model, data, qk, zero, zero, fext)
+            else:
+                tau[k] = pin.rnea(model, data, qk, zero, zero)
             for i in range(1, self.nj):
                 liM[k, i] = data.liMi[i].homogeneous
             for c, arr in wrench.items():
@@ -250,6 +261,18 @@ class BatchKernel:
             if t.line_mass > 0:
                 q_root = q_root + t.line_mass * g_j
                 q_tip = q_tip + t.line_mass * g_j
+            wind = self.case.wind
+            if wind.any():
+                rot = oM[:, j, :3, :3]
+                axis_w = rot @ axis
+                normal = wind - (axis_w @ wind)[:, None] * axis_w
+                per_length = np.einsum("nki,nk->ni", rot, normal) * (link.side_area / L)
+                q_root = q_root + per_length
+                q_tip = q_tip + per_length
+            if self.case.tip_force.any() and self.frame_joint == j:
+                forces.append(np.einsum("nki,k->ni", oM[:, j, :3, :3], self.case.tip_force))
+                points.append(np.broadcast_to(self.case.frame_point, (n, 3)))
+                moments.append(np.zeros((n, 3)))
             if forces:
                 f = np.stack(forces, axis=1)
                 p = np.stack(points, axis=1)
@@ -350,6 +373,15 @@ class BatchKernel:
                 col = t.link.joint_id - 1
                 if not self.prismatic[col]:
                     dq[:, col] += -target.tip_displacement[:, k, 1] / t.link.length
+            dev = target.endpoint_deflected - target.endpoint_rigid
+            for col in np.flatnonzero(self.slewing):
+                oMi = target.oMi_deflected[:, col + 1]
+                axis = oMi[:, :3, :3] @ self.joint_axes[col]
+                t = np.cross(axis, target.endpoint_rigid - oMi[:, :3, 3])
+                tt = np.einsum("ni,ni->n", t, t)
+                dq[:, col] += np.where(
+                    tt > 1e-12, -np.einsum("ni,ni->n", dev, t) / np.where(tt > 1e-12, tt, 1.0), 0.0
+                )
             q_c = self._clamp(q_t + dq, free, limited)
             iterations[:] = 1
             final = self.evaluate(q_c)

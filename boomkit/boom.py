@@ -202,6 +202,7 @@ class Boom:
             endpoint_rigid=oMf_rigid[fid][:3, 3].copy(),
             endpoint_deflected=oMf_def[fid][:3, 3].copy(),
             gravity_torque=statics.gravity_torque,
+            static_torque=statics.static_torque,
             joint_wrench=statics.joint_wrench,
             links=tuple(links),
             oMi_rigid=oMi_rigid,

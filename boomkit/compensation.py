@@ -6,7 +6,8 @@ Three methods:
 * ``paper``: the paper's independent joint compensation (equation (1)): every
   flexible link's joint is turned by Δθᵢ = wᵢ/Lᵢ, wᵢ the cantilever deflection of the
   link's tip relative to the tangent at its own base, computed at the target pose and
-  applied once. It re-aims each chord but leaves the rotation of each tip tangent to
+  applied once; a slewing joint takes the sideways deviation (wind, side loads) that
+  the luffing joints cannot, by −(deviation · t)/|t|², t its motion of the endpoint. It re-aims each chord but leaves the rotation of each tip tangent to
   accumulate in the distal links, and ignores that the boom bends differently at the
   commanded angles: both leave a residual.
 * ``exact``: Newton iteration on the deflected chain until its endpoint is the rigid
@@ -138,7 +139,29 @@ def _paper_dq(
         if types[flex.joint_name].type != "prismatic":
             # The joint turns the chord about its axis; re-aim it by −v/L (luff up for a sag).
             dq[flex.joint_id - 1] += -v / flex.length
+    state = boom.pose(q, load=load, frame=frame, allow_outside_limits=True)
+    for col, slew in enumerate(slewing_joints(boom)):
+        if slew:
+            # Luffing joints cannot undo a sideways deviation; the slewing joint turns the
+            # endpoint along t = a × (p − o), so it takes −(deviation · t)/|t|².
+            oMi = state.oMi_rigid[col + 1]
+            axis = oMi[:3, :3] @ boom.boom_model.joint_axes[col]
+            t = np.cross(axis, state.endpoint_rigid - oMi[:3, 3])
+            if t @ t > 1e-12:
+                dq[col] += -(state.deviation_vector @ t) / (t @ t)
     return dq
+
+
+def slewing_joints(boom: Boom) -> np.ndarray:
+    """Revolute joints of q about a vertical axis that carry no flexible link, (nv,) bool."""
+    flexible = {f.joint_id - 1 for f in boom.flex_links}
+    types = boom.boom_model.urdf.joint_map
+    out = np.zeros(len(boom.joint_names), dtype=bool)
+    for col, name in enumerate(boom.joint_names):
+        axis = boom.boom_model.joint_axes[col]
+        # Vertical in the joint's own frame at rest; a slewing joint sits on the base.
+        out[col] = col not in flexible and types[name].type != "prismatic" and abs(axis[2]) > 0.99
+    return out
 
 
 def compensate(

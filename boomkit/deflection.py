@@ -98,6 +98,8 @@ class PoseState:
         endpoint_rigid: endpoint position, rigid kinematics, base frame [m], (3,).
         endpoint_deflected: endpoint position with every link bent, base frame [m], (3,).
         gravity_torque: g(q) [N·m], (nv,).
+        static_torque: holding torques against gravity and the external loads (wind,
+            tip force) [N·m], (nv,); equal to ``gravity_torque`` without them.
         joint_wrench: wrench through each joint in its own frame, (force [N],
             moment [N·m]), (nv, 6).
         links: the flexible links' deflections.
@@ -120,8 +122,11 @@ class PoseState:
     oMi_deflected: np.ndarray
     oMf_rigid: np.ndarray
     oMf_deflected: np.ndarray
+    static_torque: np.ndarray | None = None
 
     def __post_init__(self) -> None:
+        if self.static_torque is None:
+            object.__setattr__(self, "static_torque", self.gravity_torque)
         n = len(self.joint_names)
         checks = {
             "q": (n,),

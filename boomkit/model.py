@@ -30,7 +30,7 @@ from boomkit.errors import (
 __all__ = ["BeamSpec", "FlexLink", "Load", "BoomModel", "load_model", "BEAM_KEYS"]
 
 #: Keys accepted in a ``<beam>`` element and in a side-file table.
-BEAM_KEYS = ("EI", "EI_lateral", "EA", "GJ", "A", "tip")
+BEAM_KEYS = ("EI", "EI_lateral", "EA", "GJ", "A", "side_area", "tip")
 
 #: Spans shorter than this are refused: a link whose joints coincide cannot bend.
 MIN_SPAN = 1e-6  # [m]
@@ -47,6 +47,8 @@ class BeamSpec:
         EA: axial stiffness in [N]; ``inf`` when not given (inextensible).
         GJ: torsional stiffness in [N·m²]; ``inf`` when not given.
         A: cross-section area in [m²], needed by a density load case; ``None`` if absent.
+        side_area: area the link shows to a lateral wind in [m²]; from its visual box when
+            ``None``.
         tip: name of the frame where the span ends, ``None`` for the child joint.
         source: where the properties were read from (for messages).
     """
@@ -56,6 +58,7 @@ class BeamSpec:
     EA: float = math.inf
     GJ: float = math.inf
     A: float | None = None
+    side_area: float | None = None
     tip: str | None = None
     source: str = ""
 
@@ -77,6 +80,8 @@ class FlexLink:
         mass: the link's own URDF mass in [kg].
         com: the link's own centre of mass in the joint frame in [m], (3,).
         inertia: the link's own inertia about its joint origin (Pinocchio), for load cases.
+        section: the link's section extents along beam y and z in [m] (from its visual
+            box or cylinder), or ``None`` when it has no such visual.
     """
 
     name: str
@@ -90,11 +95,19 @@ class FlexLink:
     mass: float
     com: np.ndarray
     inertia: pin.Inertia = field(repr=False)
+    section: tuple[float, float] | None = None
 
     @property
     def axis(self) -> np.ndarray:
         """Unit vector along the span in the joint frame, (3,)."""
         return self.jRb[:, 0]
+
+    @property
+    def side_area(self) -> float | None:
+        """Area shown to a wind along the joint axis [m²]: given, or span × section height."""
+        if self.spec.side_area is not None:
+            return self.spec.side_area
+        return None if self.section is None else self.length * self.section[0]
 
 
 @dataclass(frozen=True)
@@ -107,11 +120,18 @@ class Load:
         payload: point mass hung at the endpoint frame in [kg].
         line_mass: mass added uniformly along every flexible link in [kg/m] (e.g. the
             concrete in the pipeline).
+        wind_pressure: dynamic wind pressure in [Pa] on every flexible link's side area,
+            acting along ``wind_direction``.
+        wind_direction: the wind's direction in the base frame (normalised), (3,).
+        tip_force: a force at the endpoint frame, base frame, in [N], (3,).
     """
 
     density: float | None = None
     payload: float = 0.0
     line_mass: float = 0.0
+    wind_pressure: float = 0.0
+    wind_direction: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    tip_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         if self.density is not None and not (math.isfinite(self.density) and self.density > 0):
@@ -120,6 +140,24 @@ class Load:
             raise LoadError(f"payload must be a mass ≥ 0 in kg, got {self.payload!r}")
         if not (math.isfinite(self.line_mass) and self.line_mass >= 0):
             raise LoadError(f"line mass must be ≥ 0 in kg/m, got {self.line_mass!r}")
+        if not (math.isfinite(self.wind_pressure) and self.wind_pressure >= 0):
+            raise LoadError(f"wind pressure must be ≥ 0 in Pa, got {self.wind_pressure!r}")
+        direction = tuple(float(v) for v in self.wind_direction)
+        norm = math.sqrt(sum(v * v for v in direction)) if len(direction) == 3 else 0.0
+        if not (math.isfinite(norm) and norm > 0):
+            raise LoadError(
+                f"wind direction must be a non-zero 3-vector, got {self.wind_direction!r}"
+            )
+        object.__setattr__(self, "wind_direction", tuple(v / norm for v in direction))
+        tip = tuple(float(v) for v in self.tip_force)
+        if len(tip) != 3 or not all(math.isfinite(v) for v in tip):
+            raise LoadError(f"tip force must be a finite 3-vector in N, got {self.tip_force!r}")
+        object.__setattr__(self, "tip_force", tip)
+
+    @property
+    def external(self) -> bool:
+        """Whether the case has loads other than weights (wind, tip force)."""
+        return self.wind_pressure > 0 or any(self.tip_force)
 
 
 @dataclass(frozen=True)
@@ -178,8 +216,8 @@ def _float_attr(link: str, key: str, text: str, source: str) -> float:
         ) from None
     # "inf" is an explicit rigid direction (calibration writes it for a link it finds
     # rigid); an area must be finite.
-    if math.isnan(value) or value <= 0 or (key == "A" and math.isinf(value)):
-        unit = {"EI": "N·m²", "EI_lateral": "N·m²", "GJ": "N·m²", "EA": "N", "A": "m²"}[key]
+    if math.isnan(value) or value <= 0 or (key in ("A", "side_area") and math.isinf(value)):
+        unit = {"EI": "N·m²", "EI_lateral": "N·m²", "GJ": "N·m²", "EA": "N"}.get(key, "m²")
         raise BeamPropertyError(link, f"{key}={text} must be a positive number in {unit}", source)
     return value
 
@@ -195,7 +233,7 @@ def _beam_spec(link: str, attrs: dict[str, object], source: str) -> BeamSpec:
     if "EI" not in attrs:
         raise BeamPropertyError(link, "EI is missing (bending stiffness in N·m²)", source)
     values: dict[str, float] = {}
-    for key in ("EI", "EI_lateral", "EA", "GJ", "A"):
+    for key in ("EI", "EI_lateral", "EA", "GJ", "A", "side_area"):
         if key in attrs:
             raw = attrs[key]
             if isinstance(raw, bool) or not isinstance(raw, int | float | str):
@@ -210,6 +248,7 @@ def _beam_spec(link: str, attrs: dict[str, object], source: str) -> BeamSpec:
         EA=values.get("EA", math.inf),
         GJ=values.get("GJ", math.inf),
         A=values.get("A"),
+        side_area=values.get("side_area"),
         tip=tip,
         source=source,
     )
@@ -272,6 +311,20 @@ def _beam_frame(axis_x: np.ndarray, joint_axis: np.ndarray) -> np.ndarray:
     z = z / np.linalg.norm(z)
     y = np.cross(z, axis_x)
     return np.column_stack([axis_x, y, z])
+
+
+def visual_section(link: yourdfpy.Link, jRb: np.ndarray) -> tuple[float, float] | None:
+    """Extents [m] along beam y and z of a link's first visual box or cylinder."""
+    for visual in link.visuals or []:
+        geom = visual.geometry
+        rot = np.eye(3) if visual.origin is None else np.asarray(visual.origin)[:3, :3]
+        if geom.box is not None:
+            half = np.asarray(geom.box.size, dtype=float) / 2.0
+            extent = [2 * float(np.sum(np.abs(jRb[:, k] @ rot) * half)) for k in (1, 2)]
+            return extent[0], extent[1]
+        if geom.cylinder is not None:
+            return 2 * float(geom.cylinder.radius), 2 * float(geom.cylinder.radius)
+    return None
 
 
 def _depth(model: pin.Model, joint_id: int) -> int:
@@ -414,6 +467,7 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
         axis_k = joint_axes[joint_id - 1]
         jRb = _beam_frame(tip_point / length, axis_k)
         inertia = _inertia_of(link_map[name])
+        section = visual_section(link_map[name], jRb)
         flex.append(
             FlexLink(
                 name=name,
@@ -427,6 +481,7 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
                 mass=float(inertia.mass),
                 com=np.array(inertia.lever),
                 inertia=inertia,
+                section=section,
             )
         )
     flex.sort(key=lambda f: f.joint_id)

@@ -114,17 +114,7 @@ def link_section(boom: Boom, name: str) -> tuple[float, float]:
     From the link's first ``<visual>`` box or cylinder; 3 % of the span otherwise.
     """
     flex = next(f for f in boom.flex_links if f.name == name)
-    link = boom.boom_model.urdf.link_map[name]
-    for visual in link.visuals or []:
-        geom = visual.geometry
-        rot = np.eye(3) if visual.origin is None else np.asarray(visual.origin)[:3, :3]
-        if geom.box is not None:
-            half = np.asarray(geom.box.size, dtype=float) / 2.0
-            extent = [2 * np.sum(np.abs(flex.jRb[:, k] @ rot) * half) for k in (1, 2)]
-            return float(extent[0]), float(extent[1])
-        if geom.cylinder is not None:
-            return 2 * float(geom.cylinder.radius), 2 * float(geom.cylinder.radius)
-    return 0.03 * flex.length, 0.03 * flex.length
+    return flex.section or (0.03 * flex.length, 0.03 * flex.length)
 
 
 def _bent(boom: Boom, rigid: PoseState, actual: PoseState | None, k: float) -> tuple[BentLink, ...]:

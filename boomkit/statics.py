@@ -153,10 +153,21 @@ class LoadCase:
                             ),
                         }
                     )
+        if load.wind_pressure > 0:
+            bare = [t.link.name for t in tables if t.link.side_area is None]
+            if bare:
+                raise LoadError(
+                    f"wind needs the side area of link(s) {', '.join(bare)}: give a <visual> "
+                    'box or add side_area="..." (m²) to the <beam>'
+                )
         self.model = model
         self.data = model.createData()
         self.tables: tuple[LinkTable, ...] = tuple(tables)
         self._zero = np.zeros(model.nv)
+        self.wind = load.wind_pressure * np.asarray(load.wind_direction)  # [Pa] along d
+        self.tip_force = np.asarray(load.tip_force, dtype=float)  # [N], base frame
+        self.frame_joint = model.frames[frame_id].parentJoint
+        self.frame_point = np.array(model.frames[frame_id].placement.translation)
 
     @property
     def gravity(self) -> np.ndarray:
@@ -171,6 +182,8 @@ class StaticsResult:
     Attributes:
         gravity_torque: g(q), the joint torques [N·m] (forces [N] for prismatic
             joints) that hold the boom against gravity, (nv,).
+        static_torque: the torques that hold it against gravity and the external loads
+            (wind, tip force), (nv,); equal to ``gravity_torque`` without them.
         joint_wrench: wrench each joint transmits to its subtree, in its own frame,
             as (force [N], moment [N·m]) stacked, (njoints − 1, 6).
         beam_loads: the cantilever loads on each flexible link, in its beam frame.
@@ -179,6 +192,7 @@ class StaticsResult:
     gravity_torque: np.ndarray
     joint_wrench: np.ndarray
     beam_loads: tuple[CantileverLoad, ...]
+    static_torque: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = np.shape(self.gravity_torque)[0]
@@ -215,7 +229,14 @@ def solve_statics(case: LoadCase, q: np.ndarray) -> StaticsResult:
     model, data = case.model, case.data
     # RNEA fills liMi and f but not oMi, which the gravity direction per link needs.
     pin.forwardKinematics(model, data, q)
-    tau = pin.rnea(model, data, q, case._zero, case._zero).copy()
+    external = external_forces(case, [data.oMi[j].rotation for j in range(model.njoints)])
+    if external is None:
+        tau = pin.rnea(model, data, q, case._zero, case._zero).copy()
+        static = tau
+    else:
+        gravity_only = pin.computeGeneralizedGravity(model, data, q).copy()
+        static = pin.rnea(model, data, q, case._zero, case._zero, external).copy()
+        tau = gravity_only
     wrench = np.array(
         [np.concatenate([data.f[j].linear, data.f[j].angular]) for j in range(1, model.njoints)]
     ).reshape(-1, 6)
@@ -261,6 +282,14 @@ def solve_statics(case: LoadCase, q: np.ndarray) -> StaticsResult:
         if t.line_mass > 0:
             q_root = q_root + t.line_mass * g_j
             q_tip = q_tip + t.line_mass * g_j
+        if case.wind.any():
+            wind = wind_per_length(link, data.oMi[j].rotation, case.wind)
+            q_root = q_root + wind
+            q_tip = q_tip + wind
+        if case.tip_force.any() and case.frame_joint == j:
+            forces.append(data.oMi[j].rotation.T @ case.tip_force)
+            points.append(case.frame_point)
+            moments.append(np.zeros(3))
         f, s, m = _on_span(link, forces, points, moments)
         bRj = link.jRb.T
         loads.append(
@@ -274,4 +303,39 @@ def solve_statics(case: LoadCase, q: np.ndarray) -> StaticsResult:
                 moment_positions=s,
             )
         )
-    return StaticsResult(gravity_torque=tau, joint_wrench=wrench, beam_loads=tuple(loads))
+    return StaticsResult(
+        gravity_torque=tau, joint_wrench=wrench, beam_loads=tuple(loads), static_torque=static
+    )
+
+
+def wind_per_length(link: FlexLink, rotation: np.ndarray, wind: np.ndarray) -> np.ndarray:
+    """Wind force per length on a link [N/m] in its joint frame.
+
+    ``wind`` is the pressure times the direction, base frame, [Pa]; the part of it normal
+    to the span acts on the link's side area.
+    """
+    axis = rotation @ link.axis
+    normal = wind - (wind @ axis) * axis
+    return rotation.T @ normal * (link.side_area / link.length)
+
+
+def external_forces(case: LoadCase, rotations: list[np.ndarray]) -> list | None:
+    """Pinocchio external forces (local joint frames) of the wind and the tip force.
+
+    ``rotations`` are the joints' orientations in the base frame; ``None`` when the
+    load case has no external load.
+    """
+    if not (case.wind.any() or case.tip_force.any()):
+        return None
+    fext = [pin.Force.Zero() for _ in range(case.model.njoints)]
+    if case.wind.any():
+        for t in case.tables:
+            j = t.link.joint_id
+            force = wind_per_length(t.link, rotations[j], case.wind) * t.link.length
+            centre = t.link.axis * t.link.length / 2.0
+            fext[j] = fext[j] + pin.Force(force, np.cross(centre, force))
+    if case.tip_force.any():
+        j = case.frame_joint
+        force = rotations[j].T @ case.tip_force
+        fext[j] = fext[j] + pin.Force(force, np.cross(case.frame_point, force))
+    return fext
