@@ -19,7 +19,13 @@ import pinocchio as pin
 
 from boomkit.beam import response_batch
 from boomkit.boom import Boom
-from boomkit.compensation import MAX_ITERATIONS, ORIENTATION_TOL, POSITION_TOL, slewing_joints
+from boomkit.compensation import (
+    MAX_ITERATIONS,
+    ORIENTATION_TOL,
+    POSITION_TOL,
+    prioritised_step,
+    slewing_joints,
+)
 from boomkit.errors import BoomkitError
 from boomkit.model import Load
 from boomkit.statics import external_forces
@@ -447,7 +453,7 @@ class BatchKernel:
             sub = _select(state, keep)
             mask = free[active][:, None, :]
             jac = self.jacobian(sub) * mask
-            dq = _prioritised_step(jac[:, :3], jac[:, 3:], e_p, e_o) * free[active]
+            dq = prioritised_step(jac[:, :3], jac[:, 3:], e_p, e_o) * free[active]
             stepped = q[active] + dq
             clipped = np.clip(stepped, self.lower, self.upper)
             hit = (clipped != stepped) & free[active]
@@ -473,33 +479,3 @@ def _select(state: BatchState, keep: np.ndarray) -> BatchState:
         tip_rotation=state.tip_rotation[keep],
         slopes=state.slopes[keep],
     )
-
-
-def _solve(a: np.ndarray, b: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
-    """Minimum-norm least-squares solutions of a x = b for stacks, and each row space.
-
-    Singular values below ``tol`` (absolute) count as zero.
-
-    Returns:
-        x (n, nv), and the projector onto the null space of each a, (n, nv, nv).
-    """
-    u, sv, vt = np.linalg.svd(a, full_matrices=True)
-    keep = sv > tol
-    coef = np.where(
-        keep, np.einsum("nij,ni->nj", u[..., : sv.shape[1]], b) / np.where(keep, sv, 1.0), 0.0
-    )
-    x = np.einsum("nk,nkj->nj", coef, vt[:, : sv.shape[1]])
-    rows = vt[:, : sv.shape[1]] * keep[..., None]
-    null = np.eye(a.shape[2]) - np.einsum("nki,nkj->nij", rows, rows)
-    return x, null
-
-
-def _prioritised_step(
-    jp: np.ndarray, jo: np.ndarray, e_p: np.ndarray, e_o: np.ndarray
-) -> np.ndarray:
-    """Newton step: position first, orientation in the null space it leaves."""
-    scale = max(float(np.abs(jp).max(initial=0.0)), 1.0)
-    dq, null = _solve(jp, e_p, 1e-10 * scale)
-    residual = e_o - np.einsum("nij,nj->ni", jo, dq)
-    z, _ = _solve(jo @ null, residual, 1e-9 * max(float(np.abs(jo).max(initial=0.0)), 1.0))
-    return dq + np.einsum("nij,nj->ni", null, z)

@@ -60,6 +60,33 @@ def _add_load_arguments(parser: argparse.ArgumentParser) -> None:
         help="mass added along every flexible link [kg/m], e.g. concrete in the pipeline",
     )
     parser.add_argument("--frame", metavar="NAME", help="endpoint frame (default: the boom's tip)")
+    _add_external_arguments(parser)
+
+
+def _add_external_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--wind-pressure",
+        type=float,
+        default=0.0,
+        metavar="PA",
+        help="wind pressure on every flexible link's side area [Pa] (250 Pa ≈ 20 m/s)",
+    )
+    parser.add_argument(
+        "--wind-direction",
+        type=float,
+        nargs=3,
+        default=(0.0, 1.0, 0.0),
+        metavar=("X", "Y", "Z"),
+        help="wind direction in the base frame (default 0 1 0)",
+    )
+    parser.add_argument(
+        "--tip-force",
+        type=float,
+        nargs=3,
+        default=(0.0, 0.0, 0.0),
+        metavar=("FX", "FY", "FZ"),
+        help="force at the endpoint, base frame [N]",
+    )
 
 
 def _add_pose_arguments(parser: argparse.ArgumentParser) -> None:
@@ -79,7 +106,14 @@ def _add_pose_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _load_case(args: argparse.Namespace) -> Load:
-    return Load(density=args.density, payload=args.payload, line_mass=args.line_mass)
+    return Load(
+        density=args.density,
+        payload=args.payload,
+        line_mass=args.line_mass,
+        wind_pressure=args.wind_pressure,
+        wind_direction=tuple(args.wind_direction),
+        tip_force=tuple(args.tip_force),
+    )
 
 
 def _joint_values(
@@ -220,6 +254,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
         "--line-mass", type=float, default=0.0, metavar="KG_PER_M", help="line mass [kg/m]"
     )
     study.add_argument("--frame", metavar="NAME", help="endpoint frame (default: the boom's tip)")
+    _add_external_arguments(study)
     study.add_argument(
         "--method", nargs="+", choices=METHODS, default=["exact"], help="compensation methods"
     )
@@ -375,6 +410,9 @@ def pose_to_dict(state: PoseState) -> dict[str, object]:
             "density": state.load.density,
             "payload": state.load.payload,
             "line_mass": state.load.line_mass,
+            "wind_pressure": state.load.wind_pressure,
+            "wind_direction": list(state.load.wind_direction),
+            "tip_force": list(state.load.tip_force),
         },
         "endpoint": {
             "rigid": state.endpoint_rigid.tolist(),
@@ -383,6 +421,7 @@ def pose_to_dict(state: PoseState) -> dict[str, object]:
         "deviation": state.deviation,
         "deviation_vector": state.deviation_vector.tolist(),
         "gravity_torque": state.gravity_torque.tolist(),
+        "static_torque": state.static_torque.tolist(),
         "links": [
             {
                 "name": link.name,
@@ -678,7 +717,14 @@ def cmd_study(args: argparse.Namespace) -> int:
     if args.sensors:
         fractions = tuple(args.at) if args.at else Inclinometers().fractions
         sensors = Inclinometers(fractions=fractions, noise_deg=args.noise_deg)
-    loads = load_cases(args.density, args.payload, args.line_mass)
+    loads = load_cases(
+        args.density,
+        args.payload,
+        args.line_mass,
+        wind_pressure=args.wind_pressure,
+        wind_direction=tuple(args.wind_direction),
+        tip_force=tuple(args.tip_force),
+    )
     study = Study(
         urdf=args.urdf,
         beams=args.beams,

@@ -7,8 +7,9 @@ Three methods:
   flexible link's joint is turned by Δθᵢ = wᵢ/Lᵢ, wᵢ the cantilever deflection of the
   link's tip relative to the tangent at its own base, computed at the target pose and
   applied once; a slewing joint takes the sideways deviation (wind, side loads) that
-  the luffing joints cannot, by −(deviation · t)/|t|², t its motion of the endpoint. It re-aims each chord but leaves the rotation of each tip tangent to
-  accumulate in the distal links, and ignores that the boom bends differently at the
+  the luffing joints cannot, by −(deviation · t)/|t|², t its motion of the endpoint.
+  It re-aims each chord but leaves the rotation of each tip tangent to accumulate in
+  the distal links, and ignores that the boom bends differently at the
   commanded angles: both leave a residual.
 * ``exact``: Newton iteration on the deflected chain until its endpoint is the rigid
   target: the position first, then, in the joints' remaining freedom, the orientation
@@ -38,7 +39,14 @@ from boomkit.deflection import Shape
 from boomkit.errors import BoomkitError
 from boomkit.model import Load
 
-__all__ = ["METHODS", "Compensation", "ShapeSource", "compensate"]
+__all__ = [
+    "METHODS",
+    "Compensation",
+    "ShapeSource",
+    "compensate",
+    "prioritised_step",
+    "slewing_joints",
+]
 
 METHODS = ("exact", "paper", "none")
 
@@ -47,6 +55,8 @@ POSITION_TOL = 1e-7
 #: … and the orientation this close, or no longer reachable [rad].
 ORIENTATION_TOL = 1e-9
 MAX_ITERATIONS = 30
+#: Largest change of any joint in one Newton step [rad].
+MAX_STEP = 0.1
 
 
 class ShapeSource(Protocol):
@@ -260,17 +270,48 @@ def _exact(
             dmodel, ddata, boom.to_pinocchio(q), fid, pin.LOCAL_WORLD_ALIGNED
         )[:, free]
         jp, jo = jac[:3], jac[3:]
-        # Position first; the orientation in the null space the position leaves.
-        u, sv, vt = np.linalg.svd(jp, full_matrices=True)
-        rank = int(np.sum(sv > 1e-10 * max(sv.max(initial=0.0), 1.0)))
-        dq = vt[:rank].T @ ((u[:, :rank].T @ e_p) / sv[:rank])
-        null = vt[rank:].T  # orthonormal basis of the position's null space
-        if null.shape[1]:
-            z, *_ = np.linalg.lstsq(jo @ null, e_o - jo @ dq, rcond=1e-10)
-            dq = dq + null @ z
+        dq = prioritised_step(jp[None], jo[None], e_p[None], e_o[None])[0]
         step = np.zeros_like(q)
         step[free] = dq
         q = _clamp(boom, q + step, free, limited)
         if not free.any():
             return q, iteration
     return q, MAX_ITERATIONS
+
+
+def _solve(a: np.ndarray, b: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Minimum-norm least-squares solutions of a x = b for stacks, and each row space.
+
+    Singular values below ``tol`` (absolute) count as zero.
+
+    Returns:
+        x (n, nv), and the projector onto the null space of each a, (n, nv, nv).
+    """
+    u, sv, vt = np.linalg.svd(a, full_matrices=True)
+    keep = sv > tol
+    coef = np.where(
+        keep, np.einsum("nij,ni->nj", u[..., : sv.shape[1]], b) / np.where(keep, sv, 1.0), 0.0
+    )
+    x = np.einsum("nk,nkj->nj", coef, vt[:, : sv.shape[1]])
+    rows = vt[:, : sv.shape[1]] * keep[..., None]
+    null = np.eye(a.shape[2]) - np.einsum("nki,nkj->nij", rows, rows)
+    return x, null
+
+
+def prioritised_step(
+    jp: np.ndarray, jo: np.ndarray, e_p: np.ndarray, e_o: np.ndarray
+) -> np.ndarray:
+    """Newton steps for stacks: position first, orientation in the null space it leaves.
+
+    Directions that barely move the orientation (singular values of the null-space
+    block under 1e-3 rad per rad) are left out: bending tilts the joint axes slightly,
+    and chasing, say, a roll error with them would take huge joint motions. Each step
+    is capped at 0.1 rad per joint, a trust region for the frozen-deflection Jacobian.
+    """
+    scale = max(float(np.abs(jp).max(initial=0.0)), 1.0)
+    dq, null = _solve(jp, e_p, 1e-10 * scale)
+    residual = e_o - np.einsum("nij,nj->ni", jo, dq)
+    z, _ = _solve(jo @ null, residual, 1e-3)
+    step = dq + np.einsum("nij,nj->ni", null, z)
+    largest = np.abs(step).max(axis=1, keepdims=True)
+    return step * np.minimum(1.0, MAX_STEP / np.maximum(largest, 1e-300))

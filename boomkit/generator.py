@@ -324,7 +324,8 @@ def urdf_text(spec: BoomSpec) -> str:
             f'  <joint name="j{k}" type="revolute">',
             f'    <parent link="{parent}"/><child link="{s.name}"/>',
             f'    <origin xyz="{offset:.6g} 0 0"/><axis xyz="0 -1 0"/>',
-            f'    <limit lower="{s.lower:.10f}" upper="{s.upper:.10f}" effort="1e7" velocity="0.2"/>',
+            f'    <limit lower="{s.lower:.10f}" upper="{s.upper:.10f}" '
+            'effort="1e7" velocity="0.2"/>',
             "  </joint>",
             f'  <link name="{s.name}">',
             f'    <inertial><origin xyz="{s.length / 2:.6g} 0 0"/><mass value="{m:.6g}"/>'

@@ -397,13 +397,20 @@ def run_study(
 
 
 def load_cases(
-    densities: Sequence[float] | None, payloads: Sequence[float] | None, line_mass: float = 0.0
+    densities: Sequence[float] | None,
+    payloads: Sequence[float] | None,
+    line_mass: float = 0.0,
+    **external: object,
 ) -> tuple[Load, ...]:
-    """Every density × payload combination (URDF masses when no density is given)."""
+    """Every density × payload combination (URDF masses when no density is given).
+
+    ``external`` (wind_pressure, wind_direction, tip_force) applies to every case.
+    """
     dens: list[float | None] = list(densities) if densities else [None]
     pays = list(payloads) if payloads else [0.0]
     return tuple(
-        Load(density=d, payload=p, line_mass=line_mass) for d, p in itertools.product(dens, pays)
+        Load(density=d, payload=p, line_mass=line_mass, **external)
+        for d, p in itertools.product(dens, pays)
     )
 
 

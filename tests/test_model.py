@@ -62,7 +62,10 @@ def test_tip_attribute_sets_the_span(write_urdf, cantilever_urdf):
         ('EI="stiff"', "EI='stiff' is not a number"),
         ('EI="1e6" EA="nan"', "EA=nan must be a positive number in N"),
         ('EA="1e9"', "EI is missing"),
-        ('EI="1e6" Ei="2"', "unknown key(s) Ei; valid keys are EI, EI_lateral, EA, GJ, A, side_area, tip"),
+        (
+            'EI="1e6" Ei="2"',
+            "unknown key(s) Ei; valid keys are EI, EI_lateral, EA, GJ, A, side_area, tip",
+        ),
     ],
 )
 def test_load_raises_if_beam_is_invalid(write_urdf, cantilever_urdf, beam, message):
