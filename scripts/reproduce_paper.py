@@ -179,6 +179,38 @@ def main() -> int:
     )
     for fig in figures:
         w(f"![{fig.stem}](figures/{fig.name})\n\n")
+    w("## Universality: every bundled boom, several loads\n\n")
+    w(
+        "The paper claims its method works for booms of different sizes and loads. The "
+        "residual it leaves, as a fraction of the deviation, at a near-extended pose "
+        "(θ1 = 5°, the middle joints −5°, the last 35°):\n\n"
+    )
+    w(
+        "| boom | load | deviation [mm] | paper, model [mm] | left [%] | exact [mm] |\n"
+        "|---|---|---|---|---|---|\n"
+    )
+    for name in ("boom_24m_3r", "boom_36m_4r", "boom_52m_5rz"):
+        other = boomkit.load(ROOT / "urdf" / f"{name}.urdf")
+        n = len(other.joint_names)
+        q = np.radians([0.0, 5.0, *([-5.0] * (n - 3)), 35.0])
+        for label, load in (
+            ("URDF masses", boomkit.Load()),
+            ("+ concrete 29.5 kg/m", boomkit.Load(line_mass=29.5)),
+            ("+ concrete, 300 kg hose", boomkit.Load(line_mass=29.5, payload=300.0)),
+            ("+ concrete, wind 250 Pa", boomkit.Load(line_mass=29.5, wind_pressure=250.0)),
+        ):
+            d = other.pose(q, load=load).deviation
+            p = compensate(other, q, "paper", load=load).residual
+            e = compensate(other, q, "exact", load=load).residual
+            w(
+                f"| {name} | {label} | {d * mm:.1f} | {p * mm:.1f} | {p / d * 100:.1f} "
+                f"| {e * mm:.4f} |\n"
+            )
+    w(
+        "\nThe fraction left by equation (1) is steady across loads on each boom (the "
+        "deflection is linear in the load), but it grows with the number of sections: each "
+        "link's uncompensated tip-tangent rotation is carried by every link beyond it.\n\n"
+    )
     (out / "report.md").write_text(report.getvalue())
     print(report.getvalue())
     return 0
