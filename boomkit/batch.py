@@ -84,6 +84,7 @@ class BatchState:
             (n, nlinks).
         slopes: own luffing slopes v′ at the requested sensor fractions [rad],
             (n, nlinks, k).
+        spans: each flexible link's current span [m], (n, nlinks).
     """
 
     q: np.ndarray
@@ -96,6 +97,7 @@ class BatchState:
     tip_displacement: np.ndarray
     tip_rotation: np.ndarray
     slopes: np.ndarray
+    spans: np.ndarray
 
     def __post_init__(self) -> None:
         n = np.shape(self.q)[0]
@@ -234,9 +236,20 @@ class BatchKernel:
         tip_disp = np.zeros((n, nl, 3))
         tip_rot = np.zeros((n, nl))
         slopes = np.zeros((n, nl, self.sensor_fractions.size))
+        spans = np.zeros((n, nl))
         for k, t in enumerate(self.tables):
             link = t.link
-            j, L, axis, jRb = link.joint_id, link.length, link.axis, link.jRb
+            j, axis, jRb = link.joint_id, link.axis, link.jRb
+            if link.telescopic is None:
+                L = np.full(n, link.length)
+            else:
+                L = liM[:, link.telescopic, :3, 3] @ axis
+                if np.any(L <= 1e-6):
+                    raise BoomkitError(
+                        f"the span of link '{link.name}' collapses at some pose; extend the "
+                        "telescopic joint"
+                    )
+            Lc = L[:, None]
             g_j = np.einsum("nki,k->ni", oM[:, j, :3, :3], self.gravity)
             forces, points, moments = [], [], []
             for c in t.child_joints:
@@ -253,17 +266,17 @@ class BatchKernel:
             weight = t.spread_mass * g_j
             sc = t.spread_com
             if t.spread_mass > 0:
-                if L / 3.0 <= sc <= 2.0 * L / 3.0:
-                    q_root = q_root + (4.0 - 6.0 * sc / L) * weight / L
-                    q_tip = q_tip + (6.0 * sc / L - 2.0) * weight / L
-                    if np.any(t.spread_offset):
-                        forces.append(np.zeros((n, 3)))
-                        points.append(np.broadcast_to(sc * axis, (n, 3)))
-                        moments.append(np.cross(t.spread_offset, weight))
-                else:
-                    forces.append(weight)
-                    points.append(np.broadcast_to(sc * axis + t.spread_offset, (n, 3)))
-                    moments.append(np.zeros((n, 3)))
+                # Linear where the centre of mass is in the span's middle third, else lumped.
+                spread = ((L / 3.0 <= sc) & (sc <= 2.0 * L / 3.0))[:, None]
+                q_root = q_root + np.where(spread, (4.0 - 6.0 * sc / Lc) * weight / Lc, 0.0)
+                q_tip = q_tip + np.where(spread, (6.0 * sc / Lc - 2.0) * weight / Lc, 0.0)
+                forces.append(np.where(spread, 0.0, weight))
+                points.append(np.broadcast_to(sc * axis + t.spread_offset, (n, 3)))
+                moments.append(np.zeros((n, 3)))
+                if np.any(t.spread_offset):
+                    forces.append(np.zeros((n, 3)))
+                    points.append(np.broadcast_to(sc * axis, (n, 3)))
+                    moments.append(np.where(spread, np.cross(t.spread_offset, weight), 0.0))
             if t.line_mass > 0:
                 q_root = q_root + t.line_mass * g_j
                 q_tip = q_tip + t.line_mass * g_j
@@ -272,7 +285,7 @@ class BatchKernel:
                 rot = oM[:, j, :3, :3]
                 axis_w = rot @ axis
                 normal = wind - (axis_w @ wind)[:, None] * axis_w
-                per_length = np.einsum("nki,nk->ni", rot, normal) * (link.side_area / L)
+                per_length = np.einsum("nki,nk->ni", rot, normal) * (link.side_area / link.length)
                 q_root = q_root + per_length
                 q_tip = q_tip + per_length
             if self.case.tip_force.any() and self.frame_joint == j:
@@ -283,7 +296,7 @@ class BatchKernel:
                 f = np.stack(forces, axis=1)
                 p = np.stack(points, axis=1)
                 m = np.stack(moments, axis=1)
-                s = np.clip(p @ axis, 0.0, L)
+                s = np.clip(p @ axis, 0.0, Lc)
                 m = m + np.cross(p - s[..., None] * axis, f)
             else:
                 f = p = m = np.zeros((n, 0, 3))
@@ -293,12 +306,12 @@ class BatchKernel:
             site_x = [np.clip(liM[:, c, :3, 3] @ axis, 0.0, L) for c in t.child_joints]
             if self.frame_joint == j:
                 site_names.append("frame")
-                site_x.append(np.full(n, np.clip(self.frame_placement[:3, 3] @ axis, 0.0, L)))
-            site_x.extend(np.full(n, fr * L) for fr in self.sensor_fractions)
-            site_x.append(np.full(n, L))
+                site_x.append(np.clip(self.frame_placement[:3, 3] @ axis, 0.0, L))
+            site_x.extend(fr * L for fr in self.sensor_fractions)
+            site_x.append(L)
             x = np.stack(site_x, axis=1)
             disp, rot = response_batch(
-                t.stiffness, L, q_root @ jRb, q_tip @ jRb, f @ jRb, s, m @ jRb, s, x
+                t.stiffness, Lc, q_root @ jRb, q_tip @ jRb, f @ jRb, s, m @ jRb, s, x
             )
             # Section transforms in the joint frame: p ↦ R (p − s·e) + s·e + u.
             d_rot = _skew_exp(rot @ jRb.T)
@@ -313,6 +326,7 @@ class BatchKernel:
             if ns:
                 slopes[:, k] = rot[:, len(site_names) : len(site_names) + ns, 2]
             tip_disp[:, k] = disp[:, -1]
+            spans[:, k] = L
             tip_rot[:, k] = (rot[:, -1] @ jRb.T) @ link.joint_axis
         oD = np.empty_like(oM)
         oD[:, 0] = np.eye(4)
@@ -339,6 +353,7 @@ class BatchKernel:
             tip_displacement=tip_disp,
             tip_rotation=tip_rot,
             slopes=slopes,
+            spans=spans,
         )
 
     # -- compensation --------------------------------------------------------------------
@@ -378,7 +393,7 @@ class BatchKernel:
             for k, t in enumerate(self.tables):
                 col = t.link.joint_id - 1
                 if not self.prismatic[col]:
-                    dq[:, col] += -target.tip_displacement[:, k, 1] / t.link.length
+                    dq[:, col] += -target.tip_displacement[:, k, 1] / target.spans[:, k]
             dev = target.endpoint_deflected - target.endpoint_rigid
             for col in np.flatnonzero(self.slewing):
                 oMi = target.oMi_deflected[:, col + 1]
@@ -478,4 +493,5 @@ def _select(state: BatchState, keep: np.ndarray) -> BatchState:
         tip_displacement=state.tip_displacement[keep],
         tip_rotation=state.tip_rotation[keep],
         slopes=state.slopes[keep],
+        spans=state.spans[keep],
     )

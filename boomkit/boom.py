@@ -176,14 +176,14 @@ class Boom:
         for t, load_k, (u_tip, r_tip) in zip(lc.tables, statics.beam_loads, tips, strict=True):
             link = t.link
             j = link.joint_id
-            tip_local = link.axis * link.length
+            tip_local = link.axis * load_k.length
             rot = oMi_rigid[j][:3, :3]
             links.append(
                 LinkDeflection(
                     name=link.name,
                     joint=link.joint_name,
                     joint_id=j,
-                    length=link.length,
+                    length=load_k.length,
                     load=load_k,
                     stiffness=t.stiffness,
                     tip_rigid=oMi_rigid[j][:3, :3] @ tip_local + oMi_rigid[j][:3, 3],

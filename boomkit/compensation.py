@@ -136,20 +136,21 @@ def _paper_dq(
 ) -> np.ndarray:
     """Δθᵢ = wᵢ/Lᵢ on each flexible link's joint, from the model or the sensors."""
     dq = np.zeros(len(boom.joint_names))
+    state = boom.pose(q, load=load, frame=frame, allow_outside_limits=True)
+    spans = [item.length for item in state.links]
     if source is None:
-        state = boom.pose(q, load=load, frame=frame, allow_outside_limits=True)
         v_tips = [tip_response(item.stiffness, item.load)[0][1] for item in state.links]
     else:
+        shapes = source.shapes(q, load, frame)
         v_tips = [
-            shape(np.array([flex.length])).displacement[0, 1]
-            for flex, shape in zip(boom.flex_links, source.shapes(q, load, frame), strict=True)
+            shape(np.array([span])).displacement[0, 1]
+            for shape, span in zip(shapes, spans, strict=True)
         ]
     types = boom.boom_model.urdf.joint_map
-    for flex, v in zip(boom.flex_links, v_tips, strict=True):
+    for flex, v, span in zip(boom.flex_links, v_tips, spans, strict=True):
         if types[flex.joint_name].type != "prismatic":
             # The joint turns the chord about its axis; re-aim it by −v/L (luff up for a sag).
-            dq[flex.joint_id - 1] += -v / flex.length
-    state = boom.pose(q, load=load, frame=frame, allow_outside_limits=True)
+            dq[flex.joint_id - 1] += -v / span
     for col, slew in enumerate(slewing_joints(boom)):
         if slew:
             # Luffing joints cannot undo a sideways deviation; the slewing joint turns the

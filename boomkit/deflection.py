@@ -170,18 +170,15 @@ class Deflector:
         model = case.model
         self.model = model.copy()
         self.data = self.model.createData()
-        self._sites: list[tuple[LinkTable, np.ndarray, list[int], list[int]]] = []
+        self._sites: list[tuple[LinkTable, list[int], list[int], np.ndarray]] = []
         for t in case.tables:
-            link, j = t.link, t.link.joint_id
+            j = t.link.joint_id
             joints = list(t.child_joints)
             frames = [
                 i for i, f in enumerate(model.frames) if f.parentJoint == j and f.type != pin.JOINT
             ]
-            points = [model.jointPlacements[c].translation for c in joints]
-            points += [model.frames[i].placement.translation for i in frames]
-            s = np.clip(np.array(points).reshape(-1, 3) @ link.axis, 0.0, link.length)
-            # The tip section is always evaluated last, for the link's own tip output.
-            self._sites.append((t, np.append(s, link.length), joints, frames))
+            points = np.array([model.frames[i].placement.translation for i in frames])
+            self._sites.append((t, joints, frames, points.reshape(-1, 3) @ t.link.axis))
 
     def deflect(
         self,
@@ -203,11 +200,16 @@ class Deflector:
             the joint frame.
         """
         base, dmodel = self.case.model, self.model
+        liMi = self.case.data.liMi
         tips = []
-        for k_link, ((t, s, joints, frames), load) in enumerate(
+        for k_link, ((t, joints, frames, frame_s), load) in enumerate(
             zip(self._sites, statics.beam_loads, strict=True)
         ):
             link = t.link
+            # Sections at the current origins of the child joints (telescopic ones move),
+            # the frames riding on the link, and the tip, last.
+            child_s = [float(np.asarray(liMi[c].translation) @ link.axis) for c in joints]
+            s = np.clip(np.concatenate([child_s, frame_s, [load.length]]), 0.0, load.length)
             shape = None if shapes is None else shapes[k_link]
             sections = response(t.stiffness, load, s) if shape is None else shape(s)
             for k, c in enumerate(joints):

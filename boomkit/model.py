@@ -82,6 +82,8 @@ class FlexLink:
         inertia: the link's own inertia about its joint origin (Pinocchio), for load cases.
         section: the link's section extents along beam y and z in [m] (from its visual
             box or cylinder), or ``None`` when it has no such visual.
+        telescopic: Pinocchio id of the prismatic child joint the span ends at, whose
+            current origin sets the span at each pose; ``None`` for a fixed span.
     """
 
     name: str
@@ -96,6 +98,7 @@ class FlexLink:
     com: np.ndarray
     inertia: pin.Inertia = field(repr=False)
     section: tuple[float, float] | None = None
+    telescopic: int | None = None
 
     @property
     def axis(self) -> np.ndarray:
@@ -466,6 +469,9 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
             )
         axis_k = joint_axes[joint_id - 1]
         jRb = _beam_frame(tip_point / length, axis_k)
+        telescopic = None
+        if tip_name in joint_map and joint_map[tip_name].type == "prismatic":
+            telescopic = model.getJointId(tip_name)
         inertia = _inertia_of(link_map[name])
         section = visual_section(link_map[name], jRb)
         flex.append(
@@ -482,6 +488,7 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
                 com=np.array(inertia.lever),
                 inertia=inertia,
                 section=section,
+                telescopic=telescopic,
             )
         )
     flex.sort(key=lambda f: f.joint_id)

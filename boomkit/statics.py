@@ -203,7 +203,11 @@ class StaticsResult:
 
 
 def _on_span(
-    link: FlexLink, forces: list[np.ndarray], points: list[np.ndarray], moments: list[np.ndarray]
+    link: FlexLink,
+    forces: list[np.ndarray],
+    points: list[np.ndarray],
+    moments: list[np.ndarray],
+    span: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Move point loads (joint frame) onto the span axis: force plus transfer moment."""
     if not forces:
@@ -211,7 +215,7 @@ def _on_span(
     f = np.array(forces)
     p = np.array(points)
     m = np.array(moments)
-    s = np.clip(p @ link.axis, 0.0, link.length)
+    s = np.clip(p @ link.axis, 0.0, span)
     m = m + np.cross(p - s[:, None] * link.axis, f)
     return f, s, m
 
@@ -246,7 +250,7 @@ def solve_statics(case: LoadCase, q: np.ndarray) -> StaticsResult:
         link = t.link
         j = link.joint_id
         g_j = data.oMi[j].rotation.T @ gravity
-        L = link.length
+        L = current_span(link, data.liMi)
         forces: list[np.ndarray] = []
         points: list[np.ndarray] = []
         moments: list[np.ndarray] = []
@@ -290,7 +294,7 @@ def solve_statics(case: LoadCase, q: np.ndarray) -> StaticsResult:
             forces.append(data.oMi[j].rotation.T @ case.tip_force)
             points.append(case.frame_point)
             moments.append(np.zeros(3))
-        f, s, m = _on_span(link, forces, points, moments)
+        f, s, m = _on_span(link, forces, points, moments, L)
         bRj = link.jRb.T
         loads.append(
             CantileverLoad(
@@ -308,6 +312,19 @@ def solve_statics(case: LoadCase, q: np.ndarray) -> StaticsResult:
     )
 
 
+def current_span(link: FlexLink, liMi) -> float:
+    """Span of a link at the current pose [m]: to its telescopic child's current origin."""
+    if link.telescopic is None:
+        return link.length
+    span = float(np.asarray(liMi[link.telescopic].translation) @ link.axis)
+    if span <= 1e-6:
+        raise LoadError(
+            f"the span of link '{link.name}' collapses at this pose ({span:.3g} m to its "
+            "telescopic joint); extend the joint"
+        )
+    return span
+
+
 def wind_per_length(link: FlexLink, rotation: np.ndarray, wind: np.ndarray) -> np.ndarray:
     """Wind force per length on a link [N/m] in its joint frame.
 
@@ -316,7 +333,7 @@ def wind_per_length(link: FlexLink, rotation: np.ndarray, wind: np.ndarray) -> n
     """
     axis = rotation @ link.axis
     normal = wind - (wind @ axis) * axis
-    return rotation.T @ normal * (link.side_area / link.length)
+    return rotation.T @ normal * (link.side_area / link.length)  # per length of the URDF span
 
 
 def external_forces(case: LoadCase, rotations: list[np.ndarray]) -> list | None:
