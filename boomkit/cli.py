@@ -233,6 +233,13 @@ def get_argument_parser() -> argparse.ArgumentParser:
         help="display factor for every displacement from the rigid shape (default 20; 1 = true)",
     )
     view.add_argument("--html", metavar="FILE", help="write a self-contained HTML file and exit")
+    view.add_argument(
+        "--package-dir",
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="folder where package:// meshes are found (repeatable)",
+    )
     view.add_argument("--no-browser", action="store_true", help="do not open a web browser")
     view.set_defaults(func=cmd_view)
 
@@ -672,7 +679,13 @@ def cmd_view(args: argparse.Namespace) -> int:
         comp = compensate(boom, q, args.method, load_case, args.frame, allow_outside_limits=True)
         scenes.append(build_scene(boom, state, comp, args.exaggerate))
     shown = [list(q) for q in args.q] if not args.rad else None
-    with Viewer() as viewer:
+    import warnings
+
+    def _warn(message, category, filename, lineno, file=None, line=None) -> None:
+        print(f"boomkit: warning: {message}", file=sys.stderr)
+
+    warnings.showwarning = _warn
+    with Viewer(package_dirs=args.package_dir) as viewer:
         if len(scenes) == 1:
             viewer.show(boom, scenes[0], None if shown is None else shown[0])
         else:

@@ -93,10 +93,15 @@ class Viewer:
         vis: a running ``meshcat.Visualizer`` to draw into (a notebook's); when
             ``None``, a meshcat server is started on free local ports and owned by this
             viewer, which stops it in :meth:`close`.
+        package_dirs: folders where ``package://`` meshes are found.
     """
 
-    def __init__(self, vis: meshcat.Visualizer | None = None) -> None:
+    def __init__(
+        self, vis: meshcat.Visualizer | None = None, package_dirs: Sequence[str] = ()
+    ) -> None:
         self._proc: subprocess.Popen | None = None
+        self.package_dirs = [str(d) for d in package_dirs]
+        self._visual: tuple[Boom, pin.GeometryModel] | None = None
         if vis is None:
             with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
                 vis = meshcat.Visualizer()
@@ -176,16 +181,31 @@ class Viewer:
     def _draw(self, boom: Boom, scene: Scene, prefix: str, q_deg: Sequence[float] | None) -> None:
         model = boom.model
         flexible = {f.name for f in boom.flex_links}
-        try:
-            visual = pin.buildGeomFromUrdf(model, str(boom.path), pin.GeometryType.VISUAL)
-        except Exception as exc:  # missing meshes and the like: draw the bent links only
-            warnings.warn(f"no URDF visual geometry ({exc}); drawing beams only", stacklevel=2)
-            visual = pin.GeometryModel()
+        visual = self._visual_model(boom)
         for overlay in scene.overlays:
             rigid_oMi = scene.overlay("rigid").oMi
             self._draw_overlay(boom, model, visual, flexible, overlay, rigid_oMi, prefix)
         self._draw_markers(scene, prefix)
         self._draw_label(boom, scene, prefix, q_deg)
+
+    def _visual_model(self, boom: Boom) -> pin.GeometryModel:
+        """The URDF's visual geometry, or sticks between the joints when meshes are missing."""
+        if self._visual is not None and self._visual[0] is boom:
+            return self._visual[1]
+        model = boom.model
+        try:
+            visual = pin.buildGeomFromUrdf(
+                model, str(boom.path), pin.GeometryType.VISUAL, package_dirs=self.package_dirs
+            )
+        except Exception as exc:  # a mesh that cannot be found, for instance
+            warnings.warn(
+                f"{boom.path.name}: visual geometry not loaded ({exc}); drawing simple "
+                "shapes instead (give the mesh folders with --package-dir)",
+                stacklevel=3,
+            )
+            visual = stick_model(model)
+        self._visual = (boom, visual)
+        return visual
 
     def _draw_overlay(
         self,
@@ -317,6 +337,35 @@ class Viewer:
         ground = float(low[2] - centre[2]) - 0.02 * extent
         grid = tf.translation_matrix([0.0, 0.0, ground])
         self.vis["/Grid"].set_transform(grid @ tf.scale_matrix(max(2.0, extent / 15.0)))
+
+
+def stick_model(model: pin.Model) -> pin.GeometryModel:
+    """Simple shapes for a robot without loadable meshes: a thin cylinder per joint offset."""
+    import coal
+
+    sticks = pin.GeometryModel()
+    lengths = [
+        np.linalg.norm(model.jointPlacements[c].translation) for c in range(1, model.njoints)
+    ]
+    radius = max(0.01 * max(lengths, default=1.0), 1e-3)
+    for c in range(1, model.njoints):
+        offset = np.array(model.jointPlacements[c].translation)
+        length = float(np.linalg.norm(offset))
+        if length < 1e-9:
+            continue
+        # coal's cylinder runs along its z axis: turn z onto the offset, centred halfway.
+        z = offset / length
+        x = np.cross([0.0, 1.0, 0.0] if abs(z[1]) < 0.9 else [1.0, 0.0, 0.0], z)
+        x /= np.linalg.norm(x)
+        placement = pin.SE3(np.column_stack([x, np.cross(z, x), z]), offset / 2)
+        parent = model.parents[c]
+        frame = model.getFrameId(model.names[parent]) if parent else 0
+        stick = pin.GeometryObject(
+            f"stick_{model.names[c]}", parent, frame, placement, coal.Cylinder(radius, length)
+        )
+        stick.meshColor = np.array([0.6, 0.6, 0.6, 1.0])
+        sticks.addGeometryObject(stick)
+    return sticks
 
 
 def show(

@@ -57,11 +57,12 @@ INSPECT = f"""
   const rect = viewer.renderer.domElement.getBoundingClientRect();
   let mesh = null;
   node.traverse((o) => {{ if (!mesh && o.material) mesh = o; }});
+  const material = mesh ? (Array.isArray(mesh.material) ? mesh.material[0] : mesh.material) : null;
   return {{
     local: local.toArray(),
     pixel: [rect.left + (ndc.x + 1) / 2 * rect.width, rect.top + (1 - ndc.y) / 2 * rect.height],
-    color: mesh ? mesh.material.color.getHex() : null,
-    opacity: mesh ? mesh.material.opacity : null,
+    color: material && material.color ? material.color.getHex() : null,
+    opacity: material ? material.opacity : null,
     visible: node.visible,
     children: node.children.length,
   }};
@@ -343,3 +344,36 @@ def test_no_chromium_needed_for_scene_geometry(boom):
     x = (np.arange(24) + 0.5) * boom.flex_links[0].length / 24
     points, _ = boom.centreline(state, "boom1", x)
     np.testing.assert_allclose(link.segments[:, :3, 3], points, atol=1e-12)
+
+
+def test_third_party_meshes_found_with_package_dir_or_sticks_with_a_warning(
+    browser, tmp_path, capsys, ur5_urdf, ur5_beams, robots_dir
+):
+    """UR5: package:// meshes load with --package-dir; without, simple shapes and a warning."""
+    argv = [
+        "view",
+        str(ur5_urdf),
+        "--beams",
+        str(ur5_beams),
+        "--q",
+        "0",
+        "-60",
+        "60",
+        "0",
+        "0",
+        "0",
+    ]
+    plain, meshed = tmp_path / "plain.html", tmp_path / "meshed.html"
+    assert main([*argv, "--html", str(plain)]) == 0
+    assert "drawing simple shapes instead" in capsys.readouterr().err
+    assert main([*argv, "--html", str(meshed), "--package-dir", str(robots_dir.parents[1])]) == 0
+    assert "warning" not in capsys.readouterr().err
+    page, errors = open_scene(browser, plain.as_uri())
+    assert page.evaluate(INSPECT, "rigid/visuals/stick_elbow_joint") is not None
+    assert page.evaluate(INSPECT, "deflected/bent/forearm_link")["children"] == 24
+    assert errors == []
+    page.close()
+    page, errors = open_scene(browser, meshed.as_uri())
+    assert page.evaluate(INSPECT, "rigid/visuals/stick_elbow_joint") is None
+    assert page.evaluate(INSPECT, "rigid/visuals/forearm_link_0") is not None
+    page.close()
