@@ -30,7 +30,9 @@ from boomkit.model import Load
 from boomkit.sensors import Inclinometers
 
 __all__ = [
+    "PAPER_DENSITIES",
     "PAPER_GRID",
+    "PAPER_ORIENTATIONS",
     "GridError",
     "Study",
     "parse_grid",
@@ -44,6 +46,17 @@ PAPER_GRID = {
     2: [-175, -141, -107, -73, -39, -5],
     3: [-175, -133, -91, -49, -7, 35],
 }
+#: The six orientations (θ1, θ2, θ3) of the paper's Table 2, in degrees; θ0 = 0.
+PAPER_ORIENTATIONS = [
+    (5, -5, 35),
+    (37, -5, 35),
+    (53, -5, 35),
+    (53, -73, -49),
+    (69, -73, -49),
+    (85, -73, -49),
+]
+#: The six equivalent densities of the paper's Table 3 [kg/m³].
+PAPER_DENSITIES = [7000, 8272, 11116, 13959, 16803, 19646]
 #: Poses per chunk: large enough for numpy to pay off, small enough to stream.
 CHUNK = 1000
 

@@ -11,17 +11,9 @@ from pathlib import Path
 import numpy as np
 
 import boomkit
+from boomkit.study import PAPER_ORIENTATIONS as PAPER_POSES
 
 ROOT = Path(__file__).resolve().parents[1]
-#: (θ1, θ2, θ3) in degrees, θ0 = 0: the orientations of the paper's Table 2.
-PAPER_POSES = [
-    (5, -5, 35),
-    (37, -5, 35),
-    (53, -5, 35),
-    (53, -73, -49),
-    (69, -73, -49),
-    (85, -73, -49),
-]
 
 
 def main() -> int:

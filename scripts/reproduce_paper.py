@@ -24,19 +24,17 @@ import boomkit
 from boomkit.compensation import compensate
 from boomkit.plots import plot_study
 from boomkit.sensors import Inclinometers, estimate, read
-from boomkit.study import Study, load_cases, parse_grid, run_study
+from boomkit.study import PAPER_DENSITIES as DENSITIES
+from boomkit.study import PAPER_ORIENTATIONS as ORIENTATIONS
+from boomkit.study import (
+    Study,
+    load_cases,
+    parse_grid,
+    run_study,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 URDF = ROOT / "urdf" / "boom_24m_3r.urdf"
-ORIENTATIONS = [
-    (5, -5, 35),
-    (37, -5, 35),
-    (53, -5, 35),
-    (53, -73, -49),
-    (69, -73, -49),
-    (85, -73, -49),
-]
-DENSITIES = [7000, 8272, 11116, 13959, 16803, 19646]
 
 
 def paper_scheme_from_sensors(boom: boomkit.Boom, q: np.ndarray, load=None) -> float:
