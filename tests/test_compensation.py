@@ -29,7 +29,7 @@ def test_exact_leaves_under_a_micrometre_on_the_paper_grid(boom, density):
         assert comp.residual < 1e-6, pose
         assert comp.orientation_residual < 1e-8, pose
         assert comp.unmet == ()
-        assert 1 <= comp.iterations <= 6, pose
+        assert comp.iterations in range(1, 7), pose
 
 
 @pytest.mark.parametrize("density", [7000, 8272, 11116, 13959, 16803, 19646])
