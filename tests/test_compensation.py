@@ -44,11 +44,16 @@ def test_paper_method_leaves_about_a_fifth_at_every_density(boom, density):
         assert 0.170 < deviation < 0.190 and comp.residual < 0.050  # paper: 177 mm → < 50 mm
 
 
-def test_paper_method_leaves_tens_of_millimetres_on_extended_poses(boom):
-    """On the grid's extended poses (θ1 ≤ 21°, θ2 = −5°, θ3 ≥ −49°) the paper leaves 10–50 mm."""
+@pytest.mark.parametrize("density", [7000, 11116, 19646])
+def test_paper_method_leaves_tens_of_millimetres_on_extended_poses(boom, density):
+    """On extended poses the paper leaves 10–35 % at every density, 10–50 mm at 7000 kg/m³."""
+    load = boomkit.Load(density=density)
     for t1, t3 in itertools.product([5, 21], [-49, -7, 35]):
-        comp = compensate(boom, np.radians([0, t1, -5, t3]), "paper")
-        assert 0.010 < comp.residual < 0.050, (t1, t3)
+        q = np.radians([0, t1, -5, t3])
+        comp = compensate(boom, q, "paper", load=load)
+        assert 0.10 < comp.residual / boom.pose(q, load=load).deviation < 0.35, (t1, t3)
+        if density == 7000:
+            assert 0.010 < comp.residual < 0.050, (t1, t3)
 
 
 def test_paper_dq_is_w_over_l_of_each_link(boom):

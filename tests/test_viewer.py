@@ -205,6 +205,37 @@ def test_screenshot_shows_each_overlay_colour_at_its_endpoint(browser, html_file
         colour = np.median(patch, axis=0)
         others = [c for c in range(3) if c != channel]
         assert all(colour[channel] > colour[c] + 40 for c in others), (name, colour)
+    # The target's ring (blue) around the compensated endpoint: look along its radius.
+    ring = page.evaluate(
+        """() => {
+          const root = viewer.scene.getObjectByName("meshcat");
+          const node = root.children.find((c) => c.name === "markers")
+            .children.find((c) => c.name === "target");
+          let line = null;
+          node.traverse((o) => { if (!line && o.geometry) line = o; });
+          const p = line.geometry.attributes.position;
+          const rect = viewer.renderer.domElement.getBoundingClientRect();
+          const out = [];
+          for (const k of [0, 12, 24, 36]) {
+            const v = line.position.clone().set(p.getX(k), p.getY(k), p.getZ(k));
+            line.localToWorld(v).project(viewer.camera);
+            const x = rect.left + (v.x + 1) / 2 * rect.width;
+            out.push([x, rect.top + (1 - v.y) / 2 * rect.height]);
+          }
+          return out;
+        }"""
+    )
+    blue = 0
+    for x, y in ring:
+        patch = np.array(
+            [
+                image.getpixel((int(round(x)) + dx, int(round(y)) + dy))
+                for dx in range(-2, 3)
+                for dy in range(-2, 3)
+            ]
+        )
+        blue += any(px[2] > px[0] + 60 and px[2] > px[1] + 30 for px in patch)
+    assert blue >= 3, ring
     assert errors == []
     page.close()
 
