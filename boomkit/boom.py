@@ -13,6 +13,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -22,6 +23,9 @@ from boomkit.deflection import Deflector, LinkDeflection, PoseState, Shape, sect
 from boomkit.errors import JointLimitError, PoseError
 from boomkit.model import BoomModel, FlexLink, Load, load_model
 from boomkit.statics import LoadCase, solve_statics
+
+if TYPE_CHECKING:
+    from boomkit.batch import BatchCompensation, BatchState
 
 __all__ = ["Boom", "load"]
 
@@ -45,6 +49,7 @@ class Boom:
     def __init__(self, boom_model: BoomModel) -> None:
         self.boom_model = boom_model
         self._cases: dict[tuple[Load, int], _Case] = {}
+        self._kernels: dict[tuple, object] = {}
 
     # -- description -----------------------------------------------------------------
     @property
@@ -281,6 +286,27 @@ class Boom:
         """
         frames = self.section_frames(state, link, x)
         return frames[:, :3, 3].copy(), frames[:, :3, 0].copy()
+
+    def study(
+        self,
+        q: np.ndarray,
+        load: Load | None = None,
+        methods: Sequence[str] = ("exact",),
+        frame: str | None = None,
+    ) -> tuple[BatchState, dict[str, BatchCompensation]]:
+        """Many poses at once: deflection and compensation of an (n, nv) array [rad].
+
+        Returns:
+            The batched state, and each method's batched compensation.
+        """
+        from boomkit.batch import BatchKernel
+
+        key = ("batch", load or Load(), frame)
+        if key not in self._kernels:
+            self._kernels[key] = BatchKernel(self, load, frame)
+        kernel = self._kernels[key]
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        return kernel.evaluate(q), {m: kernel.compensate(q, m) for m in methods}
 
     def frame_position(self, state: PoseState, name: str, deflected: bool = True) -> np.ndarray:
         """Position of frame ``name`` in the base frame at ``state`` in [m], (3,)."""

@@ -92,3 +92,12 @@ def test_batch_slopes_feed_the_same_fit_as_the_sensor_module(boom):
         for i, readings in enumerate(read(boom, ref, sensors)):
             np.testing.assert_allclose(state.slopes[k, i], readings.gamma, atol=1e-12)
             assert estimate(ref.links[i], readings).fit != 0
+
+
+def test_boom_study_is_the_batched_api(boom):
+    """Boom.study returns the kernel's state and each method's compensation."""
+    q = _poses(boom, 12, seed=26)
+    state, comps = boom.study(q, methods=("paper", "exact"))
+    assert state.endpoint_deflected.shape == (12, 3)
+    assert set(comps) == {"paper", "exact"} and comps["exact"].residual.max() < 1e-6
+    np.testing.assert_allclose(state.deviation, [boom.pose(qk).deviation for qk in q], atol=1e-12)
