@@ -141,10 +141,13 @@ def fe_tree_displacement(
     stiff = STIFF_RATIO * max(t.link.spec.EI for t in case.tables)
     fe.add_section("stiff", stiff / E, stiff / E, stiff / E, stiff / E)
     nodes: list[tuple[str, np.ndarray]] = []
+    # Points closer than this share a node: a very stiff member a few micrometres long
+    # would ruin the conditioning of the solve.
+    merge = 1e-3 * max(item.length for item in state.links)
 
     def node_at(point: np.ndarray) -> str:
         for name, where in nodes:
-            if np.linalg.norm(where - point) < 1e-9:
+            if np.linalg.norm(where - point) < merge:
                 return name
         name = f"n{len(nodes)}"
         fe.add_node(name, *point)
