@@ -898,6 +898,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BoomkitError as exc:
         print(f"boomkit: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # The reader went away (`boomkit pose … | head`): not an error of ours.
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":
