@@ -17,12 +17,15 @@ from boomkit.deflection import LinkDeflection, PoseState
 from boomkit.errors import (
     BeamPropertyError,
     BoomkitError,
+    FileError,
     FrameNotFound,
     JointLimitError,
     LinkNotFound,
     LoadError,
+    MeasurementError,
     PoseError,
     SideFileError,
+    SpecError,
     URDFError,
 )
 from boomkit.model import BeamSpec, FlexLink, Load
@@ -36,6 +39,7 @@ __all__ = [
     "Boom",
     "BoomkitError",
     "CantileverLoad",
+    "FileError",
     "FlexLink",
     "FrameNotFound",
     "JointLimitError",
@@ -43,9 +47,11 @@ __all__ = [
     "LinkNotFound",
     "Load",
     "LoadError",
+    "MeasurementError",
     "PoseError",
     "PoseState",
     "SideFileError",
+    "SpecError",
     "URDFError",
     "load",
 ]

@@ -25,7 +25,7 @@ from boomkit.model import BoomModel, FlexLink, Load, load_model
 from boomkit.statics import LoadCase, solve_statics
 
 if TYPE_CHECKING:
-    from boomkit.batch import BatchCompensation, BatchState
+    from boomkit.batch import BatchCompensation, BatchKernel, BatchState
 
 __all__ = ["Boom", "load"]
 
@@ -49,7 +49,7 @@ class Boom:
     def __init__(self, boom_model: BoomModel) -> None:
         self.boom_model = boom_model
         self._cases: dict[tuple[Load, int], _Case] = {}
-        self._kernels: dict[tuple, object] = {}
+        self._kernels: dict[tuple, BatchKernel] = {}
 
     # -- description -----------------------------------------------------------------
     @property
@@ -287,6 +287,20 @@ class Boom:
         frames = self.section_frames(state, link, x)
         return frames[:, :3, 3].copy(), frames[:, :3, 0].copy()
 
+    def kernel(
+        self,
+        load: Load | None = None,
+        frame: str | None = None,
+        sensor_fractions: tuple[float, ...] = (),
+    ) -> BatchKernel:
+        """The (cached) batched kernel of a load case, see :mod:`boomkit.batch`."""
+        from boomkit.batch import BatchKernel
+
+        key = (load or Load(), frame, tuple(sensor_fractions))
+        if key not in self._kernels:
+            self._kernels[key] = BatchKernel(self, load, frame, tuple(sensor_fractions))
+        return self._kernels[key]
+
     def study(
         self,
         q: np.ndarray,
@@ -299,12 +313,7 @@ class Boom:
         Returns:
             The batched state, and each method's batched compensation.
         """
-        from boomkit.batch import BatchKernel
-
-        key = ("batch", load or Load(), frame)
-        if key not in self._kernels:
-            self._kernels[key] = BatchKernel(self, load, frame)
-        kernel = self._kernels[key]
+        kernel = self.kernel(load, frame)
         q = np.atleast_2d(np.asarray(q, dtype=float))
         return kernel.evaluate(q), {m: kernel.compensate(q, m) for m in methods}
 

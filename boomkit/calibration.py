@@ -22,7 +22,7 @@ import numpy as np
 from scipy.optimize import nnls
 
 from boomkit.boom import Boom, load
-from boomkit.errors import BoomkitError, JointLimitError
+from boomkit.errors import BoomkitError, JointLimitError, MeasurementError
 from boomkit.model import Load
 
 __all__ = ["Calibration", "MeasurementError", "Measurements", "calibrate", "read_measurements"]
@@ -31,15 +31,6 @@ __all__ = ["Calibration", "MeasurementError", "Measurements", "calibrate", "read
 MAX_CONDITION = 1e4
 #: Scale of the compliance probe used to build the linear basis (stays in the linear regime).
 PROBE = 1e-3
-
-
-class MeasurementError(BoomkitError):
-    """A measurement file is missing or malformed."""
-
-    def __init__(self, path: str, reason: str) -> None:
-        self.path = path
-        self.reason = reason
-        super().__init__(f"{path}: {reason}")
 
 
 @dataclass(frozen=True)

@@ -89,6 +89,17 @@ def _add_external_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_sensor_positions(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--at",
+        nargs="+",
+        type=float,
+        metavar="FRACTION",
+        default=list(Inclinometers().fractions),
+        help="inclinometer positions as fractions of each link's span (default: 1/3 2/3 1)",
+    )
+
+
 def _add_pose_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--q",
@@ -157,14 +168,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="compensate from simulated inclinometers (method ③) instead of the model",
     )
-    pose.add_argument(
-        "--at",
-        nargs="+",
-        type=float,
-        metavar="FRACTION",
-        default=list(Inclinometers().fractions),
-        help="inclinometer positions as fractions of each link's span (default: 1/3 2/3 1)",
-    )
+    _add_sensor_positions(pose)
     pose.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
     pose.set_defaults(func=cmd_pose)
 
@@ -173,14 +177,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     )
     _add_boom_arguments(sensors)
     _add_pose_arguments(sensors)
-    sensors.add_argument(
-        "--at",
-        nargs="+",
-        type=float,
-        metavar="FRACTION",
-        default=list(Inclinometers().fractions),
-        help="sensor positions as fractions of each link's span (default: 1/3 2/3 1)",
-    )
+    _add_sensor_positions(sensors)
     sensors.add_argument(
         "--noise-deg", type=float, default=0.0, metavar="S", help="reading noise σ [deg]"
     )
@@ -270,9 +267,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="add method ③ (simulated inclinometers) columns for every flexible link",
     )
-    study.add_argument(
-        "--at", nargs="+", type=float, metavar="F", help="sensor fractions (default 1/3 2/3 1)"
-    )
+    _add_sensor_positions(study)
     study.add_argument(
         "--noise-deg", type=float, default=0.0, metavar="S", help="sensor noise σ [deg]"
     )
@@ -728,8 +723,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     poses = parse_grid(args.grid, boom) if args.grid else random_poses(boom, args.random, args.seed)
     sensors = None
     if args.sensors:
-        fractions = tuple(args.at) if args.at else Inclinometers().fractions
-        sensors = Inclinometers(fractions=fractions, noise_deg=args.noise_deg)
+        sensors = Inclinometers(fractions=tuple(args.at), noise_deg=args.noise_deg)
     loads = load_cases(
         args.density,
         args.payload,

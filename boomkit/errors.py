@@ -14,13 +14,17 @@ class BoomkitError(Exception):
     """Base class of every error boomkit raises for bad input."""
 
 
-class URDFError(BoomkitError):
-    """A URDF file is missing, unreadable or malformed."""
+class FileError(BoomkitError):
+    """An input file is missing, unreadable or malformed; the message starts with its path."""
 
     def __init__(self, path: str, reason: str) -> None:
         self.path = path
         self.reason = reason
         super().__init__(f"{path}: {reason}")
+
+
+class URDFError(FileError):
+    """A URDF file is missing, unreadable or malformed."""
 
 
 class BeamPropertyError(BoomkitError):
@@ -34,13 +38,20 @@ class BeamPropertyError(BoomkitError):
         super().__init__(f"{where}beam of link '{link}': {reason}")
 
 
-class SideFileError(BoomkitError):
+class SideFileError(FileError):
     """A ``--beams`` TOML side file is missing or malformed."""
 
-    def __init__(self, path: str, reason: str) -> None:
-        self.path = path
-        self.reason = reason
-        super().__init__(f"{path}: {reason}")
+
+class MeasurementError(FileError):
+    """A measurement CSV is missing or malformed."""
+
+
+class SpecError(FileError):
+    """A boom spec is malformed; the message names the key."""
+
+    def __init__(self, path: str, key: str, reason: str) -> None:
+        self.key = key
+        super().__init__(path, f"'{key}': {reason}")
 
 
 def _listing(names: Sequence[str], limit: int = 30) -> str:

@@ -24,21 +24,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from boomkit.boom import Boom, load
-from boomkit.errors import BoomkitError
+from boomkit.errors import BoomkitError, SpecError
 
 __all__ = ["SpecError", "Section", "BoomSpec", "read_spec", "section_properties", "write_urdf"]
 
 #: Shear modulus of steel-like materials as a fraction of E (ν = 0.3: G = E / 2.6).
 G_OVER_E = 1.0 / 2.6
-
-
-class SpecError(BoomkitError):
-    """A boom spec is malformed; the message names the key."""
-
-    def __init__(self, path: str, key: str, reason: str) -> None:
-        self.path = path
-        self.key = key
-        super().__init__(f"{path}: '{key}': {reason}")
 
 
 @dataclass(frozen=True)
@@ -211,20 +202,15 @@ def read_spec(path: str | Path) -> BoomSpec:
         if "box" in raw:
             box = _check_keys(where, f"{key}.box", raw["box"], _BOX_KEYS)
             dims = {d: _positive(where, f"{key}.box.{d}", box.get(d)) for d in _BOX_KEYS}
-            if 2 * dims["web"] >= dims["width"]:
-                raise SpecError(
-                    where,
-                    f"{key}.box.web",
-                    "two webs are as wide as the section: the walls "
-                    f"must be thinner than half the width ({dims['width'] / 2:g} m)",
-                )
-            if 2 * dims["flange"] >= dims["height"]:
-                raise SpecError(
-                    where,
-                    f"{key}.box.flange",
-                    "two flanges are as high as the section: the "
-                    f"walls must be thinner than half the height ({dims['height'] / 2:g} m)",
-                )
+            for wall, side, word in (("web", "width", "webs"), ("flange", "height", "flanges")):
+                if 2 * dims[wall] >= dims[side]:
+                    raise SpecError(
+                        where,
+                        f"{key}.box.{wall}",
+                        f"two {word} are as {'wide' if side == 'width' else 'high'} as the "
+                        f"section: the walls must be thinner than half the {side} "
+                        f"({dims[side] / 2:g} m)",
+                    )
             props = section_properties(dims["height"], dims["width"], dims["web"], dims["flange"])
             height, width = dims["height"], dims["width"]
         else:

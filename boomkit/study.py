@@ -22,7 +22,6 @@ from typing import IO
 
 import numpy as np
 
-from boomkit.batch import BatchKernel
 from boomkit.boom import Boom, load
 from boomkit.compensation import METHODS
 from boomkit.errors import BoomkitError
@@ -208,7 +207,7 @@ class Study:
         """The CSV rows of poses ``q`` (indices from ``start``) under load case ``case``."""
         boom, load_case = self.boom, self.loads[case]
         fractions = () if self.sensors is None else self.sensors.fractions
-        kernel = _kernel(boom, load_case, self.frame, fractions)
+        kernel = boom.kernel(load_case, self.frame, fractions)
         state = kernel.evaluate(q)
         comps = [kernel.compensate(q, m) for m in self.methods]
         n = q.shape[0]
@@ -248,16 +247,6 @@ class Study:
                 row += [f"{v:.10g}" for v in sensor_cols[i]]
             out.append(row)
         return out
-
-
-_KERNELS: dict[tuple, BatchKernel] = {}
-
-
-def _kernel(boom: Boom, load_case: Load, frame: str | None, fractions: tuple) -> BatchKernel:
-    key = (id(boom), load_case, frame, tuple(fractions))
-    if key not in _KERNELS:
-        _KERNELS[key] = BatchKernel(boom, load_case, frame, tuple(fractions))
-    return _KERNELS[key]
 
 
 def _fit_dtheta(

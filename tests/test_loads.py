@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from checks import assert_beam_loads_balance
 from conftest import ROOT
 from fe_model import fe_boom_displacement
 
 import boomkit
-from boomkit.beam import root_reaction
 from boomkit.compensation import compensate
-from boomkit.statics import solve_statics
 
 BOOMS = ["boom_24m_3r", "boom_36m_4r", "boom_52m_5rz"]
 LOADS = [
@@ -42,17 +41,7 @@ def test_deviation_in_both_planes_matches_fe(name, load):
 def test_beam_loads_balance_rnea_with_external_forces(boom, load):
     """With wind or a tip force, each link's loads still balance its joint's RNEA wrench."""
     q = np.radians([30, 20, -40, 10])
-    case = boom.case(load).statics
-    result = solve_statics(case, boom.to_pinocchio(q))
-    for table, beam_load in zip(case.tables, result.beam_loads, strict=True):
-        force, moment = root_reaction(beam_load)
-        j = table.link.joint_id
-        np.testing.assert_allclose(
-            table.link.jRb @ force, result.joint_wrench[j - 1, :3], atol=1e-7
-        )
-        np.testing.assert_allclose(
-            table.link.jRb @ moment, result.joint_wrench[j - 1, 3:], atol=1e-6
-        )
+    assert_beam_loads_balance(boom, q, load, force_tol={"atol": 1e-7}, moment_tol={"atol": 1e-6})
 
 
 def test_lateral_tip_force_torque_on_the_slewing_joint(boom):

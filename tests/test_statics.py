@@ -5,10 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from checks import assert_beam_loads_balance
 
 import boomkit
-from boomkit.beam import root_reaction
-from boomkit.statics import solve_statics
 
 G = 9.81  # [m/s²], Pinocchio's default gravity
 L1, L2, L3 = 11.204, 7.800, 4.982  # [m]
@@ -84,17 +83,8 @@ def test_gravity_torque_matches_paper_equations_12_to_14(boom):
 
 
 def _beam_root_matches_joint_wrench(boom: boomkit.Boom, q: np.ndarray, load=None) -> None:
-    case = boom.case(load).statics
-    result = solve_statics(case, boom.to_pinocchio(q))
-    for table, beam_load in zip(case.tables, result.beam_loads, strict=True):
-        force_b, moment_b = root_reaction(beam_load)
-        j = table.link.joint_id
-        np.testing.assert_allclose(
-            table.link.jRb @ force_b, result.joint_wrench[j - 1, :3], atol=1e-8, rtol=1e-10
-        )
-        np.testing.assert_allclose(
-            table.link.jRb @ moment_b, result.joint_wrench[j - 1, 3:], atol=1e-8, rtol=1e-10
-        )
+    tol = {"atol": 1e-8, "rtol": 1e-10}
+    assert_beam_loads_balance(boom, q, load, force_tol=tol, moment_tol=tol)
 
 
 def test_beam_loads_balance_the_rnea_joint_wrench(boom):
