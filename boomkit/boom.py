@@ -10,37 +10,101 @@ Example:
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
 from boomkit.beam import response
-from boomkit.deflection import Deflector, LinkDeflection, PoseState, Shape, section_transform
-from boomkit.errors import JointLimitError, PoseError
+from boomkit.compensation import METHODS, BatchCompensation, compensate_batch
+from boomkit.deflection import BatchState, Engine, PoseState, section_placements
+from boomkit.errors import BoomkitError, JointLimitError, PoseError
 from boomkit.model import BoomModel, FlexLink, Load, load_model
-from boomkit.statics import LoadCase, solve_statics
 
-if TYPE_CHECKING:
-    from boomkit.batch import BatchCompensation, BatchKernel, BatchState
-
-__all__ = ["Boom", "load"]
+__all__ = ["Boom", "StudyArrays", "load"]
 
 #: Slack on joint limits, so that a limit typed in degrees still passes [rad].
 LIMIT_SLACK = 1e-9
+#: Poses evaluated at once inside :meth:`Boom.study`: memory stays bounded.
+STUDY_CHUNK = 4096
 
 
 @dataclass(frozen=True)
-class _Case:
-    statics: LoadCase
-    deflector: Deflector
+class StudyArrays:
+    """The per-pose numbers of a study (what :meth:`Boom.study` returns).
+
+    Attributes:
+        q: joint values [rad], (n, nv).
+        endpoint_rigid: rigid endpoint [m], (n, 3).
+        endpoint_deflected: deflected endpoint [m], (n, 3).
+        gravity_torque: g(q) [N·m], (n, nv).
+        static_torque: holding torques with the external loads [N·m], (n, nv).
+        tip_displacement: each flexible link's own tip displacement, beam frame [m],
+            (n, nlinks, 3).
+        tip_rotation: each flexible link's own tip rotation about its joint axis [rad],
+            (n, nlinks).
+        spans: current spans [m], (n, nlinks).
+        slopes: own luffing slopes at the sensor fractions [rad], (n, nlinks, k).
+    """
+
+    q: np.ndarray
+    endpoint_rigid: np.ndarray
+    endpoint_deflected: np.ndarray
+    gravity_torque: np.ndarray
+    static_torque: np.ndarray
+    tip_displacement: np.ndarray
+    tip_rotation: np.ndarray
+    spans: np.ndarray
+    slopes: np.ndarray
+
+    def __post_init__(self) -> None:
+        n = np.shape(self.q)[0]
+        for name in self.__dataclass_fields__:
+            if np.shape(getattr(self, name))[0] != n:
+                raise ValueError(f"StudyArrays.{name} must have {n} rows")
+
+    @classmethod
+    def of(cls, state: BatchState) -> StudyArrays:
+        """The per-pose numbers of an engine state."""
+        return cls(
+            q=state.q,
+            endpoint_rigid=state.endpoint_rigid,
+            endpoint_deflected=state.endpoint_deflected,
+            gravity_torque=state.gravity_torque,
+            static_torque=state.static_torque,
+            tip_displacement=state.tip_displacement,
+            tip_rotation=state.tip_rotation,
+            spans=state.spans,
+            slopes=state.slopes,
+        )
+
+    @property
+    def deviation_vector(self) -> np.ndarray:
+        """Deflected − rigid endpoint [m], (n, 3)."""
+        return self.endpoint_deflected - self.endpoint_rigid
+
+    @property
+    def deviation(self) -> np.ndarray:
+        """|deflected − rigid| endpoint [m], (n,)."""
+        return np.linalg.norm(self.deviation_vector, axis=1)
+
+
+def _concatenate(parts: list, cls: type) -> object:
+    fields = {}
+    for name in cls.__dataclass_fields__:
+        values = [getattr(p, name) for p in parts]
+        fields[name] = values[0] if isinstance(values[0], str) else np.concatenate(values)
+    return cls(**fields)
 
 
 class Boom:
     """A boom loaded from URDF: its model and the poses it can be asked for.
+
+    One ``Boom`` may be used from several threads: its Pinocchio models are never
+    modified, and each thread gets its own scratch data.
 
     Args:
         boom_model: the loaded model (see :func:`load`).
@@ -48,8 +112,8 @@ class Boom:
 
     def __init__(self, boom_model: BoomModel) -> None:
         self.boom_model = boom_model
-        self._cases: dict[tuple[Load, int], _Case] = {}
-        self._kernels: dict[tuple, BatchKernel] = {}
+        self._engines: dict[tuple[Load, int, str], Engine] = {}
+        self._lock = threading.Lock()
 
     # -- description -----------------------------------------------------------------
     @property
@@ -89,10 +153,7 @@ class Boom:
 
     def link_mass(self, name: str) -> float:
         """URDF mass of link ``name`` in [kg] (0 when it has no inertial)."""
-        link = self.boom_model.urdf.link_map[name]
-        if link.inertial is None or link.inertial.mass is None:
-            return 0.0
-        return float(link.inertial.mass)
+        return self.boom_model.link_mass(name)
 
     @property
     def total_mass(self) -> float:
@@ -132,19 +193,65 @@ class Boom:
                     raise JointLimitError(name, float(v), float(lo), float(hi))
         return arr
 
-    def to_pinocchio(self, q: np.ndarray) -> np.ndarray:
-        """Pinocchio configuration vector (nq,) of joint values q (nv,)."""
-        return pin.integrate(self.model, pin.neutral(self.model), q)
+    def check_poses(self, q: object, allow_outside_limits: bool = False) -> np.ndarray:
+        """Validate an (n, nv) array of joint values and return it as floats.
 
-    def case(self, load: Load | None = None, frame: str | None = None) -> _Case:
-        """The (cached) load case for ``load`` with the payload hung on ``frame``."""
+        Raises:
+            PoseError: wrong shape, NaN or infinite values (the first bad pose named).
+            JointLimitError: a value outside its joint's range (the first one).
+        """
+        try:
+            arr = np.asarray(q, dtype=float)
+        except (TypeError, ValueError):
+            raise PoseError(f"joint values must be numbers, got {type(q).__name__}") from None
+        nv = len(self.joint_names)
+        if arr.ndim == 1 and arr.size == nv:
+            arr = arr[None]
+        if arr.ndim != 2 or arr.shape[1] != nv:
+            raise PoseError(
+                f"expected poses of {nv} joint values ({', '.join(self.joint_names)}), "
+                f"got an array of shape {arr.shape}"
+            )
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            row, col = np.argwhere(bad)[0]
+            raise PoseError(
+                f"pose {row}: joint value of {self.joint_names[col]} is not a finite number; "
+                "give every joint a finite angle"
+            )
+        if not allow_outside_limits:
+            outside = (arr < self.lower - LIMIT_SLACK) | (arr > self.upper + LIMIT_SLACK)
+            if outside.any():
+                row, col = np.argwhere(outside)[0]
+                raise JointLimitError(
+                    self.joint_names[col],
+                    float(arr[row, col]),
+                    float(self.lower[col]),
+                    float(self.upper[col]),
+                )
+        return arr
+
+    def engine(
+        self, load: Load | None = None, frame: str | None = None, backend: str = "vector"
+    ) -> Engine:
+        """The (cached) engine of a load case, the payload hung on ``frame``.
+
+        Args:
+            load: the load case; URDF masses when ``None``.
+            frame: the endpoint frame; :attr:`default_frame` when ``None``.
+            backend: ``vector`` (numpy across poses, for studies) or ``pinocchio``
+                (Pinocchio pose by pose: the reference, used by :meth:`pose`).
+        """
         load = load or Load()
         frame_id = self.boom_model.frame_id(frame or self.default_frame)
-        key = (load, frame_id)
-        if key not in self._cases:
-            statics = LoadCase(self.boom_model, load, frame_id)
-            self._cases[key] = _Case(statics=statics, deflector=Deflector(statics))
-        return self._cases[key]
+        key = (load, frame_id, backend)
+        engine = self._engines.get(key)
+        if engine is None:
+            with self._lock:
+                engine = self._engines.get(key)
+                if engine is None:
+                    engine = self._engines[key] = Engine(self.boom_model, load, frame_id, backend)
+        return engine
 
     def pose(
         self,
@@ -153,7 +260,7 @@ class Boom:
         frame: str | None = None,
         allow_outside_limits: bool = False,
     ) -> PoseState:
-        """Rigid statics and deflection at one pose.
+        """Rigid statics and deflection at one pose, with Pinocchio's kinematics.
 
         Args:
             q: joint values, one per joint of :attr:`joint_names`, in [rad] ([m] for
@@ -167,79 +274,9 @@ class Boom:
         """
         frame = frame or self.default_frame
         q = self.check_q(q, allow_outside_limits)
-        case = self.case(load, frame)
-        lc = case.statics
-        q_pin = self.to_pinocchio(q)
-        statics = solve_statics(lc, q_pin)
-        pin.updateFramePlacements(lc.model, lc.data)
-        oMi_rigid = np.array([m.homogeneous for m in lc.data.oMi])
-        oMf_rigid = np.array([m.homogeneous for m in lc.data.oMf])
-        tips = case.deflector.deflect(q_pin, statics)
-        oMi_def = np.array([m.homogeneous for m in case.deflector.data.oMi])
-        oMf_def = np.array([m.homogeneous for m in case.deflector.data.oMf])
-        links = []
-        for t, load_k, (u_tip, r_tip) in zip(lc.tables, statics.beam_loads, tips, strict=True):
-            link = t.link
-            j = link.joint_id
-            tip_local = link.axis * load_k.length
-            rot = oMi_rigid[j][:3, :3]
-            links.append(
-                LinkDeflection(
-                    name=link.name,
-                    joint=link.joint_name,
-                    joint_id=j,
-                    length=load_k.length,
-                    load=load_k,
-                    stiffness=t.stiffness,
-                    tip_rigid=oMi_rigid[j][:3, :3] @ tip_local + oMi_rigid[j][:3, 3],
-                    tip_deflected=oMi_def[j][:3, :3] @ (tip_local + u_tip) + oMi_def[j][:3, 3],
-                    elastic_tip_displacement=rot @ u_tip,
-                    elastic_tip_rotation=rot @ r_tip,
-                    tip_rotation=float(np.dot(r_tip, link.joint_axis)),
-                )
-            )
-        fid = self.boom_model.frame_id(frame)
-        return PoseState(
-            q=q,
-            joint_names=self.joint_names,
-            frame=frame,
-            load=load or Load(),
-            endpoint_rigid=oMf_rigid[fid][:3, 3].copy(),
-            endpoint_deflected=oMf_def[fid][:3, 3].copy(),
-            gravity_torque=statics.gravity_torque,
-            static_torque=statics.static_torque,
-            joint_wrench=statics.joint_wrench,
-            links=tuple(links),
-            oMi_rigid=oMi_rigid,
-            oMi_deflected=oMi_def,
-            oMf_rigid=oMf_rigid,
-            oMf_deflected=oMf_def,
-        )
-
-    def deflected_frame(
-        self,
-        q: np.ndarray,
-        load: Load | None = None,
-        frame: str | None = None,
-        shapes: Sequence[Shape | None] | None = None,
-    ) -> pin.SE3:
-        """Deflected placement of ``frame`` at joint values ``q`` (no checks, no state).
-
-        The fast path of :meth:`pose` for iterative solvers: afterwards
-        ``self.case(load, frame).deflector`` holds the deflected model and its data.
-        """
-        case = self.case(load, frame)
-        q_pin = self.to_pinocchio(q)
-        statics = solve_statics(case.statics, q_pin)
-        case.deflector.deflect(q_pin, statics, shapes)
-        return pin.SE3(case.deflector.data.oMf[case.statics.frame_id])
-
-    def rigid_frame(self, q: np.ndarray, frame: str | None = None) -> pin.SE3:
-        """Rigid placement of ``frame`` at joint values ``q``."""
-        case = self.case(None, frame)
-        model, data = case.statics.model, case.statics.data
-        pin.framesForwardKinematics(model, data, self.to_pinocchio(q))
-        return pin.SE3(data.oMf[case.statics.frame_id])
+        engine = self.engine(load, frame, "pinocchio")
+        state = engine.evaluate(q[None], all_frames=True)
+        return engine.pose_state(state, 0, self.joint_names, frame)
 
     def section_frames(
         self, state: PoseState, link: str, x: object, deflected: bool = True
@@ -263,10 +300,11 @@ class Boom:
         if deflected:
             sections = response(item.stiffness, item.load, xs)
             oMj = state.oMi_deflected[item.joint_id]
-            for k in range(xs.size):
-                jMs = section_transform(flex, sections, k).homogeneous
-                out[k, :3, :3] = jMs[:3, :3] @ flex.jRb
-                out[k, :3, 3] = jMs[:3, :3] @ (xs[k] * flex.axis) + jMs[:3, 3]
+            jMs = section_placements(flex.jRb, xs, sections.displacement, sections.rotation)
+            out[:, :3, :3] = jMs[:, :3, :3] @ flex.jRb
+            out[:, :3, 3] = (
+                np.einsum("kij,kj->ki", jMs[:, :3, :3], xs[:, None] * flex.axis) + jMs[:, :3, 3]
+            )
         else:
             oMj = state.oMi_rigid[item.joint_id]
             out[:, :3, :3] = flex.jRb
@@ -287,35 +325,42 @@ class Boom:
         frames = self.section_frames(state, link, x)
         return frames[:, :3, 3].copy(), frames[:, :3, 0].copy()
 
-    def kernel(
-        self,
-        load: Load | None = None,
-        frame: str | None = None,
-        sensor_fractions: tuple[float, ...] = (),
-    ) -> BatchKernel:
-        """The (cached) batched kernel of a load case, see :mod:`boomkit.batch`."""
-        from boomkit.batch import BatchKernel
-
-        key = (load or Load(), frame, tuple(sensor_fractions))
-        if key not in self._kernels:
-            self._kernels[key] = BatchKernel(self, load, frame, tuple(sensor_fractions))
-        return self._kernels[key]
-
     def study(
         self,
-        q: np.ndarray,
+        q: object,
         load: Load | None = None,
         methods: Sequence[str] = ("exact",),
         frame: str | None = None,
-    ) -> tuple[BatchState, dict[str, BatchCompensation]]:
+        allow_outside_limits: bool = False,
+        sensor_fractions: Sequence[float] = (),
+        chunk: int = STUDY_CHUNK,
+    ) -> tuple[StudyArrays, dict[str, BatchCompensation]]:
         """Many poses at once: deflection and compensation of an (n, nv) array [rad].
 
+        Evaluated in chunks of ``chunk`` poses on the vectorised backend, so memory
+        stays bounded whatever n is; the results are returned as arrays.
+
+        Raises:
+            PoseError, JointLimitError: as :meth:`check_poses`.
+
         Returns:
-            The batched state, and each method's batched compensation.
+            The per-pose numbers, and each method's batched compensation.
         """
-        kernel = self.kernel(load, frame)
-        q = np.atleast_2d(np.asarray(q, dtype=float))
-        return kernel.evaluate(q), {m: kernel.compensate(q, m) for m in methods}
+        unknown = [m for m in methods if m not in METHODS]
+        if unknown:
+            raise BoomkitError(f"unknown method(s) {', '.join(unknown)}; use {', '.join(METHODS)}")
+        poses = self.check_poses(q, allow_outside_limits)
+        engine = self.engine(load, frame)
+        states: list[StudyArrays] = []
+        comps: dict[str, list[BatchCompensation]] = {m: [] for m in methods}
+        for start in range(0, poses.shape[0], chunk):
+            part = poses[start : start + chunk]
+            state = engine.evaluate(part, sensor_fractions=sensor_fractions)
+            states.append(StudyArrays.of(state))
+            for m in methods:
+                comps[m].append(compensate_batch(engine, part, m, target=state))
+        arrays = _concatenate(states, StudyArrays)
+        return arrays, {m: _concatenate(c, BatchCompensation) for m, c in comps.items()}  # type: ignore[return-value]
 
     def frame_position(self, state: PoseState, name: str, deflected: bool = True) -> np.ndarray:
         """Position of frame ``name`` in the base frame at ``state`` in [m], (3,)."""

@@ -19,7 +19,6 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import nnls
 
 from boomkit.boom import Boom, load
 from boomkit.errors import BoomkitError, JointLimitError, MeasurementError
@@ -166,7 +165,7 @@ def with_luffing_stiffness(boom: Boom, ei: np.ndarray) -> Boom:
 
 
 def _deviations(boom: Boom, q: np.ndarray, load: Load | None) -> np.ndarray:
-    return np.array([boom.pose(qk, load=load).deviation_vector for qk in q])
+    return boom.engine(load).evaluate(q).deviation_vector
 
 
 def calibrate(
@@ -184,6 +183,8 @@ def calibrate(
     Returns:
         The calibration.
     """
+    from scipy.optimize import nnls  # only calibration needs SciPy: keep it off `pose`
+
     names = tuple(f.name for f in boom.flex_links)
     if not names:
         raise BoomkitError("the boom has no flexible link to calibrate; add <beam> elements")

@@ -14,15 +14,14 @@ import sys
 from collections.abc import Sequence
 
 import numpy as np
-from tqdm import tqdm
 
 from boomkit.boom import Boom, load
 from boomkit.calibration import calibrate, read_measurements, write_calibrated_urdf
-from boomkit.compensation import METHODS, Compensation, compensate
-from boomkit.deflection import PoseState
+from boomkit.compensation import METHODS, compensate
 from boomkit.errors import BoomkitError, PoseError
 from boomkit.model import Load
 from boomkit.sensors import Inclinometers, SensorSource, estimate, read
+from boomkit.sensors import monte_carlo as run_monte_carlo
 
 __all__ = ["get_argument_parser", "main"]
 
@@ -304,8 +303,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
 
 def _angular(boom: Boom) -> np.ndarray:
     """Which joints of q are angles (revolute, continuous) rather than lengths."""
-    joints = boom.boom_model.urdf.joint_map
-    return np.array([joints[n].type != "prismatic" for n in boom.joint_names])
+    return ~boom.boom_model.prismatic
 
 
 def _to_user(boom: Boom, values: np.ndarray) -> list[str]:
@@ -319,18 +317,17 @@ def cmd_info(args: argparse.Namespace) -> int:
     """``boomkit info``: print the boom's joints, links and beam properties."""
     boom = load(args.urdf, args.beams)
     bm = boom.boom_model
-    joints = bm.urdf.joint_map
     flex = {f.name: f for f in boom.flex_links}
     joint_rows = [
         {
             "name": n,
-            "type": joints[n].type,
+            "type": kind,
             "lower": float(lo),
             "upper": float(hi),
             "axis": [float(x) for x in ax],
         }
-        for n, lo, hi, ax in zip(
-            boom.joint_names, boom.lower, boom.upper, bm.joint_axes, strict=True
+        for n, kind, lo, hi, ax in zip(
+            boom.joint_names, bm.joint_types, boom.lower, boom.upper, bm.joint_axes, strict=True
         )
     ]
     link_rows = []
@@ -369,7 +366,7 @@ def cmd_info(args: argparse.Namespace) -> int:
             )
         )
         return 0
-    print(f"{bm.path}: {bm.urdf.robot.name}, {len(joint_rows)} joints, {len(flex)} flexible links")
+    print(f"{bm.path}: {bm.name}, {len(joint_rows)} joints, {len(flex)} flexible links")
     print()
     print(f"{'joint':<24} {'type':<10} {'lower':>12} {'upper':>12}")
     for r in joint_rows:
@@ -402,57 +399,6 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
-def pose_to_dict(state: PoseState) -> dict[str, object]:
-    """The JSON form of a pose state, in SI units (m, rad, N·m)."""
-    return {
-        "q": state.q.tolist(),
-        "joints": list(state.joint_names),
-        "frame": state.frame,
-        "load": {
-            "density": state.load.density,
-            "payload": state.load.payload,
-            "line_mass": state.load.line_mass,
-            "wind_pressure": state.load.wind_pressure,
-            "wind_direction": list(state.load.wind_direction),
-            "tip_force": list(state.load.tip_force),
-        },
-        "endpoint": {
-            "rigid": state.endpoint_rigid.tolist(),
-            "deflected": state.endpoint_deflected.tolist(),
-        },
-        "deviation": state.deviation,
-        "deviation_vector": state.deviation_vector.tolist(),
-        "gravity_torque": state.gravity_torque.tolist(),
-        "static_torque": state.static_torque.tolist(),
-        "links": [
-            {
-                "name": link.name,
-                "joint": link.joint,
-                "length": link.length,
-                "tip_deflection": link.tip_deflection.tolist(),
-                "tip_rotation": link.tip_rotation,
-                "elastic_tip_displacement": link.elastic_tip_displacement.tolist(),
-            }
-            for link in state.links
-        ],
-    }
-
-
-def compensation_to_dict(comp: Compensation) -> dict[str, object]:
-    """The JSON form of a compensation, in SI units."""
-    return {
-        "method": comp.method,
-        "source": comp.source,
-        "q_command": comp.q_command.tolist(),
-        "dq": comp.dq.tolist(),
-        "residual": comp.residual,
-        "orientation_residual": comp.orientation_residual,
-        "iterations": comp.iterations,
-        "limited": list(comp.limited),
-        "unmet": list(comp.unmet),
-    }
-
-
 def cmd_pose(args: argparse.Namespace) -> int:
     """``boomkit pose``: rigid, deflected and compensated endpoint, torques."""
     boom = load(args.urdf, args.beams)
@@ -460,15 +406,15 @@ def cmd_pose(args: argparse.Namespace) -> int:
     q = _joint_values(boom, args)
     source = None
     if args.from_sensors:
-        source = SensorSource(boom, Inclinometers(fractions=tuple(args.at)))
+        source = SensorSource(Inclinometers(fractions=tuple(args.at)))
     state = boom.pose(q, load=load_case, frame=args.frame, allow_outside_limits=True)
     comp = compensate(
         boom, q, args.method, load_case, args.frame, source=source, allow_outside_limits=True
     )
     if args.json:
-        data = pose_to_dict(state)
+        data = state.to_dict()
         data["endpoint"]["compensated"] = comp.endpoint_compensated.tolist()  # type: ignore[index]
-        data["compensation"] = compensation_to_dict(comp)
+        data["compensation"] = comp.to_dict()
         print(json.dumps(data, indent=2))
         return 0
     mm = 1000.0
@@ -548,34 +494,9 @@ def cmd_sensors(args: argparse.Namespace) -> int:
     model_comp = compensate(boom, q, args.method, load_case, args.frame, allow_outside_limits=True)
     monte_carlo = None
     if args.noise_deg > 0:
-        rng = np.random.default_rng(args.seed)
-        residuals = []
-        for _ in tqdm(
-            range(args.trials),
-            desc="trials",
-            unit="trial",
-            disable=not sys.stderr.isatty(),
-            file=sys.stderr,
-        ):
-            errors = layout.draw(rng, len(boom.flex_links))
-            comp = compensate(
-                boom,
-                q,
-                args.method,
-                load_case,
-                args.frame,
-                source=SensorSource(boom, layout, errors),
-                allow_outside_limits=True,
-            )
-            residuals.append(comp.residual)
-        r = np.array(residuals)
-        monte_carlo = {
-            "trials": args.trials,
-            "seed": args.seed,
-            "mean": float(r.mean()),
-            "p95": float(np.percentile(r, 95)),
-            "max": float(r.max()),
-        }
+        monte_carlo = run_monte_carlo(
+            boom, q, layout, args.trials, args.seed, args.method, load_case, args.frame
+        ).to_dict()
     if args.json:
         print(
             json.dumps(

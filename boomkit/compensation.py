@@ -17,12 +17,16 @@ Three methods:
   the last link in the boom plane, a square problem). The deflection is re-evaluated
   at every iterate.
 
-The Jacobian of the exact method is Pinocchio's frame Jacobian of the *deflected*
-chain with its section transforms held fixed. The neglected part, the change of the
-deflection itself with q, is of the order of deviation / boom length (≈ 1 % for a 24 m
-boom sagging 0.18 m) relative to the rigid Jacobian, so each iteration divides the
-error by about a hundred; four or five iterations reach 0.1 µm. The tests check the
-iteration counts.
+The Jacobian of the exact method is the frame Jacobian of the *deflected* chain with
+its section transforms held fixed (Pinocchio's, on the deflected model; the tests
+compare). The neglected part, the change of the deflection itself with q, is of the
+order of deviation / boom length (≈ 1 % for a 24 m boom sagging 0.18 m) relative to
+the rigid Jacobian, so each iteration divides the error by about a hundred; four or
+five iterations reach 0.1 µm.
+
+Everything here works on n poses at once through :class:`~boomkit.deflection.Engine`;
+:func:`compensate` is the single-pose form. Every threshold is per pose: a pose's
+answer does not depend on the poses that share its batch.
 """
 
 from __future__ import annotations
@@ -31,19 +35,19 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-import pinocchio as pin
 
-from boomkit.beam import tip_response
-from boomkit.boom import Boom
-from boomkit.deflection import Shape
+from boomkit.deflection import BatchState, Engine, Shape
 from boomkit.errors import BoomkitError
-from boomkit.model import Load
+from boomkit.kinematics import log3
+from boomkit.model import BoomModel, Load
 
 __all__ = [
     "METHODS",
+    "BatchCompensation",
     "Compensation",
     "ShapeSource",
     "compensate",
+    "compensate_batch",
     "prioritised_step",
     "slewing_joints",
 ]
@@ -57,14 +61,86 @@ ORIENTATION_TOL = 1e-9
 MAX_ITERATIONS = 30
 #: Largest change of any joint in one Newton step [rad].
 MAX_STEP = 0.1
+#: Singular values of the position Jacobian below this fraction of its largest entry
+#: count as zero (a singular pose) …
+POSITION_RCOND = 1e-10
+#: … and of the orientation block in the position's null space below this [rad/rad]:
+#: bending tilts the joint axes slightly, and chasing, say, a roll error with them
+#: would take huge joint motions.
+ORIENTATION_FLOOR = 1e-3
 
 
 class ShapeSource(Protocol):
     """Where the deflected shapes come from, when not from the beam model."""
 
-    def shapes(self, q: np.ndarray, load: Load | None, frame: str | None) -> list[Shape]:
-        """The shape of every flexible link at joint values ``q``."""
+    def shapes(self, engine: Engine, q: np.ndarray, index: np.ndarray) -> list[Shape]:
+        """The shape of every flexible link at joint values ``q`` (n, nv); ``index``
+        (n,) says which of the poses being compensated these are."""
         ...
+
+
+class _Boom(Protocol):
+    """What :func:`compensate` needs of a :class:`boomkit.Boom`."""
+
+    boom_model: BoomModel
+
+    def check_q(self, q: object, allow_outside_limits: bool = False) -> np.ndarray: ...
+
+    def engine(
+        self, load: Load | None = None, frame: str | None = None, backend: str = "vector"
+    ) -> Engine: ...
+
+
+@dataclass(frozen=True)
+class BatchCompensation:
+    """Compensated commands of n poses (see :class:`Compensation`).
+
+    Attributes:
+        method: ``exact``, ``paper`` or ``none``.
+        q_target: target joint values [rad], (n, nv).
+        q_command: commanded joint values [rad], (n, nv).
+        endpoint_target: rigid endpoint at the target [m], (n, 3).
+        endpoint_compensated: deflected endpoint at the command [m], (n, 3).
+        orientation_residual: endpoint frame orientation error [rad], (n,).
+        iterations: Newton iterations per pose, (n,).
+        limited: joints clamped to their range, (n, nv) bool.
+        unmet_position: the position could not be met, (n,) bool.
+        unmet_orientation: the orientation could not be met, (n,) bool.
+    """
+
+    method: str
+    q_target: np.ndarray
+    q_command: np.ndarray
+    endpoint_target: np.ndarray
+    endpoint_compensated: np.ndarray
+    orientation_residual: np.ndarray
+    iterations: np.ndarray
+    limited: np.ndarray
+    unmet_position: np.ndarray
+    unmet_orientation: np.ndarray
+
+    def __post_init__(self) -> None:
+        n, nv = np.shape(self.q_target)
+        for name, shape in (
+            ("q_command", (n, nv)),
+            ("endpoint_target", (n, 3)),
+            ("endpoint_compensated", (n, 3)),
+            ("orientation_residual", (n,)),
+            ("iterations", (n,)),
+            ("limited", (n, nv)),
+        ):
+            if np.shape(getattr(self, name)) != shape:
+                raise ValueError(f"BatchCompensation.{name} must have shape {shape}")
+
+    @property
+    def dq(self) -> np.ndarray:
+        """Commanded − target [rad], (n, nv)."""
+        return self.q_command - self.q_target
+
+    @property
+    def residual(self) -> np.ndarray:
+        """|compensated − target| [m], (n,)."""
+        return np.linalg.norm(self.endpoint_compensated - self.endpoint_target, axis=1)
 
 
 @dataclass(frozen=True)
@@ -121,62 +197,265 @@ class Compensation:
         """|compensated endpoint − target| [m]."""
         return float(np.linalg.norm(self.endpoint_compensated - self.endpoint_target))
 
+    def to_dict(self) -> dict[str, object]:
+        """The JSON form, SI units."""
+        return {
+            "method": self.method,
+            "source": self.source,
+            "q_command": self.q_command.tolist(),
+            "dq": self.dq.tolist(),
+            "residual": self.residual,
+            "orientation_residual": self.orientation_residual,
+            "iterations": self.iterations,
+            "limited": list(self.limited),
+            "unmet": list(self.unmet),
+        }
 
-def _clamp(boom: Boom, q: np.ndarray, free: np.ndarray, limited: list[str]) -> np.ndarray:
-    low, high = boom.lower, boom.upper
-    out = np.clip(q, low, high)
-    for k in np.flatnonzero((out != q) & free):
-        free[k] = False
-        limited.append(boom.joint_names[k])
+
+def slewing_joints(boom: BoomModel) -> np.ndarray:
+    """Revolute joints of q about a vertical axis that carry no flexible link, (nv,) bool."""
+    flexible = {f.joint_id - 1 for f in boom.flex_links}
+    out = np.zeros(len(boom.joint_names), dtype=bool)
+    for col, kind in enumerate(boom.joint_types):
+        axis = boom.joint_axes[col]
+        # Vertical in the joint's own frame at rest; a slewing joint sits on the base.
+        out[col] = col not in flexible and kind != "prismatic" and abs(axis[2]) > 0.99
     return out
 
 
-def _paper_dq(
-    boom: Boom, q: np.ndarray, load: Load | None, frame: str | None, source
+def _min_norm(
+    a: np.ndarray, b: np.ndarray, tol: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Minimum-norm least-squares solutions of a x = b for stacks, and each null space.
+
+    Singular values of a (n, 3, nv) at or below ``tol`` (n,) count as zero. Through the
+    3 × 3 normal equations: an eigen-decomposition of a aᵀ, whose eigenvalues are the
+    squared singular values. Where a aᵀ is too ill-conditioned for that to resolve
+    ``tol``, those poses alone take an SVD of a.
+
+    Returns:
+        x (n, nv), and the projector onto the null space of each a, (n, nv, nv).
+    """
+    n, _, nv = a.shape
+    gram = a @ np.swapaxes(a, 1, 2)
+    w, u = np.linalg.eigh(gram)
+    top = w[:, -1:]
+    # eigh resolves eigenvalues to about 1e-15 of the largest: below that, use an SVD.
+    unsure = np.any((w > 0) & (w < 1e-12 * top) & (w > 0.01 * tol[:, None] ** 2), axis=1)
+    keep = w > tol[:, None] ** 2
+    inv = np.where(keep, 1.0 / np.where(keep, w, 1.0), 0.0)
+    # Pseudo-inverse aᵀ (a aᵀ)⁺ = aᵀ U diag(1/w) Uᵀ.
+    pinv = np.swapaxes(a, 1, 2) @ (u * inv[:, None, :]) @ np.swapaxes(u, 1, 2)
+    x = np.einsum("nij,nj->ni", pinv, b)
+    null = np.eye(nv) - pinv @ a
+    if unsure.any():
+        sub = np.flatnonzero(unsure)
+        us, sv, vt = np.linalg.svd(a[sub], full_matrices=True)
+        k = sv.shape[1]
+        good = sv > tol[sub, None]
+        coef = np.where(
+            good, np.einsum("nij,ni->nj", us[..., :k], b[sub]) / np.where(good, sv, 1.0), 0.0
+        )
+        x[sub] = np.einsum("nk,nkj->nj", coef, vt[:, :k])
+        rows = vt[:, :k] * good[..., None]
+        null[sub] = np.eye(nv) - np.einsum("nki,nkj->nij", rows, rows)
+    return x, null
+
+
+def prioritised_step(
+    jp: np.ndarray, jo: np.ndarray, e_p: np.ndarray, e_o: np.ndarray
 ) -> np.ndarray:
+    """Newton steps for stacks: position first, orientation in the null space it leaves.
+
+    Directions that barely move the orientation (singular values of the null-space
+    block under :data:`ORIENTATION_FLOOR`) are left out. Each step is capped at
+    :data:`MAX_STEP` per joint, a trust region for the frozen-deflection Jacobian.
+
+    Args:
+        jp: position Jacobians (n, 3, nv) [m/rad].
+        jo: orientation Jacobians (n, 3, nv) [rad/rad].
+        e_p: position errors (n, 3) [m].
+        e_o: orientation errors (n, 3) [rad].
+
+    Returns:
+        Joint steps (n, nv) [rad].
+    """
+    scale = np.maximum(np.abs(jp).max(axis=(1, 2), initial=0.0), 1.0)
+    dq, null = _min_norm(jp, e_p, POSITION_RCOND * scale)
+    residual = e_o - np.einsum("nij,nj->ni", jo, dq)
+    z, _ = _min_norm(jo @ null, residual, np.full(jp.shape[0], ORIENTATION_FLOOR))
+    step = dq + np.einsum("nij,nj->ni", null, z)
+    largest = np.abs(step).max(axis=1, keepdims=True)
+    return step * np.minimum(1.0, MAX_STEP / np.maximum(largest, 1e-300))
+
+
+def _clamp(
+    q: np.ndarray, lower: np.ndarray, upper: np.ndarray, free: np.ndarray, limited: np.ndarray
+) -> np.ndarray:
+    """Clip to the joint ranges; joints that hit a limit are no longer free."""
+    out = np.clip(q, lower, upper)
+    hit = (out != q) & free
+    free[hit] = False
+    limited[hit] = True
+    return out
+
+
+def _evaluate(
+    engine: Engine, q: np.ndarray, source: ShapeSource | None, index: np.ndarray
+) -> BatchState:
+    shapes = None if source is None else source.shapes(engine, q, index)
+    return engine.evaluate(q, shapes=shapes)
+
+
+def _paper_dq(engine: Engine, target: BatchState, source: ShapeSource | None) -> np.ndarray:
     """Δθᵢ = wᵢ/Lᵢ on each flexible link's joint, from the model or the sensors."""
-    dq = np.zeros(len(boom.joint_names))
-    state = boom.pose(q, load=load, frame=frame, allow_outside_limits=True)
-    spans = [item.length for item in state.links]
+    boom = engine.boom
+    dq = np.zeros_like(target.q)
     if source is None:
-        v_tips = [tip_response(item.stiffness, item.load)[0][1] for item in state.links]
+        v_tip = target.tip_displacement[:, :, 1]
     else:
-        shapes = source.shapes(q, load, frame)
-        v_tips = [
-            shape(np.array([span])).displacement[0, 1]
-            for shape, span in zip(shapes, spans, strict=True)
-        ]
-    types = boom.boom_model.urdf.joint_map
-    for flex, v, span in zip(boom.flex_links, v_tips, spans, strict=True):
-        if types[flex.joint_name].type != "prismatic":
+        shapes = source.shapes(engine, target.q, np.arange(target.q.shape[0]))
+        v_tip = np.stack(
+            [shape(target.spans[:, k : k + 1])[0][:, 0, 1] for k, shape in enumerate(shapes)],
+            axis=1,
+        ).reshape(target.spans.shape)
+    prismatic = boom.prismatic
+    for k, t in enumerate(engine.tables):
+        col = t.link.joint_id - 1
+        if not prismatic[col]:
             # The joint turns the chord about its axis; re-aim it by −v/L (luff up for a sag).
-            dq[flex.joint_id - 1] += -v / span
-    for col, slew in enumerate(slewing_joints(boom)):
-        if slew:
-            # Luffing joints cannot undo a sideways deviation; the slewing joint turns the
-            # endpoint along t = a × (p − o), so it takes −(deviation · t)/|t|².
-            oMi = state.oMi_rigid[col + 1]
-            axis = oMi[:3, :3] @ boom.boom_model.joint_axes[col]
-            t = np.cross(axis, state.endpoint_rigid - oMi[:3, 3])
-            if t @ t > 1e-12:
-                dq[col] += -(state.deviation_vector @ t) / (t @ t)
+            dq[:, col] += -v_tip[:, k] / target.spans[:, k]
+    deviation = target.deviation_vector
+    for col in np.flatnonzero(slewing_joints(boom)):
+        # Luffing joints cannot undo a sideways deviation; the slewing joint turns the
+        # endpoint along t = a × (p − o), so it takes −(deviation · t)/|t|².
+        oMi = target.oMi_rigid[:, col + 1]
+        axis = oMi[:, :3, :3] @ boom.joint_axes[col]
+        t = np.cross(axis, target.endpoint_rigid - oMi[:, :3, 3])
+        tt = np.einsum("ni,ni->n", t, t)
+        moving = tt > 1e-12
+        dq[:, col] += np.where(
+            moving, -np.einsum("ni,ni->n", deviation, t) / np.where(moving, tt, 1.0), 0.0
+        )
     return dq
 
 
-def slewing_joints(boom: Boom) -> np.ndarray:
-    """Revolute joints of q about a vertical axis that carry no flexible link, (nv,) bool."""
-    flexible = {f.joint_id - 1 for f in boom.flex_links}
-    types = boom.boom_model.urdf.joint_map
-    out = np.zeros(len(boom.joint_names), dtype=bool)
-    for col, name in enumerate(boom.joint_names):
-        axis = boom.boom_model.joint_axes[col]
-        # Vertical in the joint's own frame at rest; a slewing joint sits on the base.
-        out[col] = col not in flexible and types[name].type != "prismatic" and abs(axis[2]) > 0.99
-    return out
+def _exact(
+    engine: Engine,
+    target: BatchState,
+    source: ShapeSource | None,
+    free: np.ndarray,
+    limited: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Newton on the deflected chain; returns q, iterations and the final endpoint frame."""
+    lower, upper = engine.boom.lower, engine.boom.upper
+    p_t, r_t = target.endpoint_rigid, target.rotation_rigid
+    n = p_t.shape[0]
+    q = target.q.copy()
+    iterations = np.full(n, MAX_ITERATIONS)
+    final_p = np.empty((n, 3))
+    final_r = np.empty((n, 3, 3))
+    previous = np.full(n, np.inf)
+    active = np.arange(n)
+    state = target if source is None else _evaluate(engine, q, source, active)
+    for iteration in range(1, MAX_ITERATIONS + 1):
+        e_p = p_t[active] - state.endpoint_deflected
+        e_o = log3(r_t[active] @ np.swapaxes(state.rotation_deflected, 1, 2))
+        norm_o = np.linalg.norm(e_o, axis=1)
+        done = (np.linalg.norm(e_p, axis=1) < POSITION_TOL) & (
+            (norm_o < ORIENTATION_TOL) | (np.abs(previous[active] - norm_o) < 1e-12)
+        )
+        done |= ~free[active].any(axis=1)
+        finished = active[done]
+        iterations[finished] = iteration - 1
+        final_p[finished] = state.endpoint_deflected[done]
+        final_r[finished] = state.rotation_deflected[done]
+        keep = ~done
+        if not keep.any():
+            return q, iterations, final_p, final_r
+        active, e_p, e_o = active[keep], e_p[keep], e_o[keep]
+        previous[active] = norm_o[keep]
+        mask = free[active][:, None, :]
+        jac = engine.jacobian(state.select(keep)) * mask
+        dq = prioritised_step(jac[:, :3], jac[:, 3:], e_p, e_o) * free[active]
+        stepped = q[active] + dq
+        clipped = np.clip(stepped, lower, upper)
+        hit = (clipped != stepped) & free[active]
+        rows, cols = np.nonzero(hit)
+        free[active[rows], cols] = False
+        limited[active[rows], cols] = True
+        q[active] = clipped
+        state = _evaluate(engine, q[active], source, active)
+    final_p[active] = state.endpoint_deflected
+    final_r[active] = state.rotation_deflected
+    return q, iterations, final_p, final_r
+
+
+def compensate_batch(
+    engine: Engine,
+    q: np.ndarray,
+    method: str = "exact",
+    source: ShapeSource | None = None,
+    target: BatchState | None = None,
+) -> BatchCompensation:
+    """Compensated commands for target joint values ``q`` (n, nv) [rad], unchecked.
+
+    Args:
+        engine: the boom under its load case.
+        q: target joint values, (n, nv).
+        method: ``exact``, ``paper`` or ``none``.
+        source: where the deflection comes from while computing the command
+            (e.g. :class:`boomkit.sensors.SensorSource`); the beam model when ``None``.
+            The result is always evaluated with the beam model.
+        target: ``engine.evaluate(q)`` when the caller has it already.
+    """
+    if method not in METHODS:
+        raise BoomkitError(
+            f"unknown compensation method '{method}'; use one of {', '.join(METHODS)}"
+        )
+    q_t = np.asarray(q, dtype=float)
+    if target is None:
+        target = engine.evaluate(q_t)
+    n, nv = q_t.shape
+    free = np.ones((n, nv), dtype=bool)
+    limited = np.zeros((n, nv), dtype=bool)
+    iterations = np.zeros(n, dtype=int)
+    if method == "none":
+        q_c = q_t.copy()
+        p_c, r_c = target.endpoint_deflected, target.rotation_deflected
+    elif method == "paper":
+        q_c = _clamp(
+            q_t + _paper_dq(engine, target, source), engine.boom.lower, engine.boom.upper,
+            free, limited,
+        )
+        iterations[:] = 1
+        final = engine.evaluate(q_c)
+        p_c, r_c = final.endpoint_deflected, final.rotation_deflected
+    else:
+        q_c, iterations, p_c, r_c = _exact(engine, target, source, free, limited)
+        if source is not None:
+            final = engine.evaluate(q_c)
+            p_c, r_c = final.endpoint_deflected, final.rotation_deflected
+    p_t, r_t = target.endpoint_rigid, target.rotation_rigid
+    orientation = np.linalg.norm(log3(r_t @ np.swapaxes(r_c, 1, 2)), axis=1)
+    position = np.linalg.norm(p_c - p_t, axis=1)
+    exact = method == "exact"
+    return BatchCompensation(
+        method=method,
+        q_target=q_t,
+        q_command=q_c,
+        endpoint_target=p_t,
+        endpoint_compensated=p_c,
+        orientation_residual=orientation,
+        iterations=iterations,
+        limited=limited,
+        unmet_position=exact & (position > 10 * POSITION_TOL),
+        unmet_orientation=exact & (orientation > 1e-6),
+    )
 
 
 def compensate(
-    boom: Boom,
+    boom: _Boom,
     q: object,
     method: str = "exact",
     load: Load | None = None,
@@ -187,7 +466,7 @@ def compensate(
     """Joint values to command so that the deflected endpoint reaches the rigid target.
 
     Args:
-        boom: the boom.
+        boom: the boom (:class:`boomkit.Boom`).
         q: target joint values [rad] ([m] for prismatic joints), (nv,).
         method: ``exact``, ``paper`` or ``none``.
         load: the load case.
@@ -198,121 +477,29 @@ def compensate(
         allow_outside_limits: accept a target outside the joint ranges.
 
     Returns:
-        The compensation.
+        The compensation, computed on the Pinocchio backend.
     """
-    if method not in METHODS:
-        raise BoomkitError(
-            f"unknown compensation method '{method}'; use one of {', '.join(METHODS)}"
-        )
     q_t = boom.check_q(q, allow_outside_limits)
-    frame = frame or boom.default_frame
-    target = boom.rigid_frame(q_t, frame)
-    p_t, R_t = target.translation.copy(), target.rotation.copy()
-    free = np.ones(q_t.size, dtype=bool)
-    limited: list[str] = []
-    iterations = 0
-    if method == "none":
-        q_c = q_t.copy()
-    elif method == "paper":
-        q_c = _clamp(boom, q_t + _paper_dq(boom, q_t, load, frame, source), free, limited)
-        iterations = 1
-    else:
-        q_c, iterations = _exact(boom, q_t, p_t, R_t, load, frame, source, free, limited)
-    final = boom.deflected_frame(q_c, load, frame)
-    orientation = float(np.linalg.norm(pin.log3(R_t @ final.rotation.T)))
-    position = float(np.linalg.norm(final.translation - p_t))
-    unmet = []
-    if method == "exact" and position > 10 * POSITION_TOL:
-        unmet.append("position")
-    if method == "exact" and orientation > 1e-6:
-        unmet.append("orientation")
+    result = compensate_batch(boom.engine(load, frame, "pinocchio"), q_t[None], method, source)
+    names = boom.boom_model.joint_names
+    unmet = [
+        part
+        for part, flag in (
+            ("position", result.unmet_position[0]),
+            ("orientation", result.unmet_orientation[0]),
+        )
+        if flag
+    ]
     return Compensation(
         method=method,
         source="model" if source is None else "sensors",
-        joint_names=boom.joint_names,
+        joint_names=names,
         q_target=q_t,
-        q_command=q_c,
-        endpoint_target=p_t,
-        endpoint_compensated=final.translation.copy(),
-        orientation_residual=orientation,
-        iterations=iterations,
-        limited=tuple(limited),
+        q_command=result.q_command[0],
+        endpoint_target=result.endpoint_target[0],
+        endpoint_compensated=result.endpoint_compensated[0],
+        orientation_residual=float(result.orientation_residual[0]),
+        iterations=int(result.iterations[0]),
+        limited=tuple(n for n, hit in zip(names, result.limited[0], strict=True) if hit),
         unmet=tuple(unmet),
     )
-
-
-def _exact(
-    boom: Boom,
-    q_t: np.ndarray,
-    p_t: np.ndarray,
-    R_t: np.ndarray,
-    load: Load | None,
-    frame: str,
-    source: ShapeSource | None,
-    free: np.ndarray,
-    limited: list[str],
-) -> tuple[np.ndarray, int]:
-    case = boom.case(load, frame)
-    fid = case.statics.frame_id
-    q = q_t.copy()
-    previous = np.inf
-    for iteration in range(1, MAX_ITERATIONS + 1):
-        shapes = None if source is None else source.shapes(q, load, frame)
-        oMf = boom.deflected_frame(q, load, frame, shapes)
-        e_p = p_t - oMf.translation
-        e_o = pin.log3(R_t @ oMf.rotation.T)
-        if np.linalg.norm(e_p) < POSITION_TOL and (
-            np.linalg.norm(e_o) < ORIENTATION_TOL or abs(previous - np.linalg.norm(e_o)) < 1e-12
-        ):
-            return q, iteration - 1
-        previous = float(np.linalg.norm(e_o))
-        dmodel, ddata = case.deflector.model, case.deflector.data
-        jac = pin.computeFrameJacobian(
-            dmodel, ddata, boom.to_pinocchio(q), fid, pin.LOCAL_WORLD_ALIGNED
-        )[:, free]
-        jp, jo = jac[:3], jac[3:]
-        dq = prioritised_step(jp[None], jo[None], e_p[None], e_o[None])[0]
-        step = np.zeros_like(q)
-        step[free] = dq
-        q = _clamp(boom, q + step, free, limited)
-        if not free.any():
-            return q, iteration
-    return q, MAX_ITERATIONS
-
-
-def _solve(a: np.ndarray, b: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
-    """Minimum-norm least-squares solutions of a x = b for stacks, and each row space.
-
-    Singular values below ``tol`` (absolute) count as zero.
-
-    Returns:
-        x (n, nv), and the projector onto the null space of each a, (n, nv, nv).
-    """
-    u, sv, vt = np.linalg.svd(a, full_matrices=True)
-    keep = sv > tol
-    coef = np.where(
-        keep, np.einsum("nij,ni->nj", u[..., : sv.shape[1]], b) / np.where(keep, sv, 1.0), 0.0
-    )
-    x = np.einsum("nk,nkj->nj", coef, vt[:, : sv.shape[1]])
-    rows = vt[:, : sv.shape[1]] * keep[..., None]
-    null = np.eye(a.shape[2]) - np.einsum("nki,nkj->nij", rows, rows)
-    return x, null
-
-
-def prioritised_step(
-    jp: np.ndarray, jo: np.ndarray, e_p: np.ndarray, e_o: np.ndarray
-) -> np.ndarray:
-    """Newton steps for stacks: position first, orientation in the null space it leaves.
-
-    Directions that barely move the orientation (singular values of the null-space
-    block under 1e-3 rad per rad) are left out: bending tilts the joint axes slightly,
-    and chasing, say, a roll error with them would take huge joint motions. Each step
-    is capped at 0.1 rad per joint, a trust region for the frozen-deflection Jacobian.
-    """
-    scale = max(float(np.abs(jp).max(initial=0.0)), 1.0)
-    dq, null = _solve(jp, e_p, 1e-10 * scale)
-    residual = e_o - np.einsum("nij,nj->ni", jo, dq)
-    z, _ = _solve(jo @ null, residual, 1e-3)
-    step = dq + np.einsum("nij,nj->ni", null, z)
-    largest = np.abs(step).max(axis=1, keepdims=True)
-    return step * np.minimum(1.0, MAX_STEP / np.maximum(largest, 1e-300))

@@ -1,11 +1,13 @@
-"""The deflected configuration: rigid placements composed with every link's bending.
+"""The engine: rigid statics, beam loads, beam responses and the deflected chain.
 
-Each flexible link's beam response moves and turns the sections of its span; every
-joint and frame that rides on the link is carried by the section it sits at (its
-projection onto the span). Writing those section transforms into a copy of the
-Pinocchio model's joint and frame placements lets Pinocchio's own forward kinematics
-compose the whole chain, so that each distal link is carried by the bent proximal
-ones for any tree.
+One implementation for one pose and a million alike: every array has a leading pose
+axis. :class:`Engine` takes the rigid-body results of a kinematic backend
+(:mod:`boomkit.kinematics`: Pinocchio pose by pose, or the vectorised evaluation of the
+same model), turns them into each flexible link's cantilever loads
+(:mod:`boomkit.statics`), bends every link (:mod:`boomkit.beam`) and composes the
+deflected chain: every joint and frame that rides on a flexible link is carried by the
+section it sits at (its projection onto the span), so each distal link is carried by
+the bent proximal ones, for any tree.
 """
 
 from __future__ import annotations
@@ -16,26 +18,165 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from boomkit.beam import BeamStiffness, CantileverLoad, SectionResponse, response
-from boomkit.model import FlexLink, Load
-from boomkit.statics import LinkTable, LoadCase, StaticsResult
+from boomkit.beam import BeamStiffness, CantileverLoad, response_batch
+from boomkit.kinematics import (
+    Kinematics,
+    PinocchioKinematics,
+    VectorKinematics,
+    exp3,
+    motion_subspaces,
+)
+from boomkit.model import BoomModel, Load
+from boomkit.statics import LinkLoads, LoadCase, beam_loads, current_spans, external_wrenches
 
-__all__ = ["Deflector", "LinkDeflection", "PoseState", "Shape", "section_transform"]
+__all__ = [
+    "BatchState",
+    "Engine",
+    "LinkDeflection",
+    "PoseState",
+    "Shape",
+    "section_placements",
+]
 
-#: A deflected shape: section positions [m] → their response (see :mod:`boomkit.beam`).
-Shape = Callable[[np.ndarray], SectionResponse]
+#: A deflected shape replacing the beam model on one link: section positions (n, s) [m]
+#: → their displacements [m] and rotation vectors [rad], both (n, s, 3), beam frame.
+Shape = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
-def section_transform(link: FlexLink, sections: SectionResponse, k: int) -> pin.SE3:
-    """Rigid motion, in the joint frame, of the material attached to section ``k``.
+def section_placements(
+    jRb: np.ndarray, x: np.ndarray, displacement: np.ndarray, rotation: np.ndarray
+) -> np.ndarray:
+    """Rigid motions, in the joint frame, of the material attached to sections of a link.
 
     A point p attached to the section at s maps to R (p − s·e) + s·e + u, with u and
-    R = exp(r) the section's displacement and rotation.
+    R = exp(r) the section's displacement and rotation, e the span axis.
+
+    Args:
+        jRb: the link's beam axes in its joint frame, (3, 3).
+        x: section positions [m], (...,).
+        displacement: their displacements in the beam frame [m], (..., 3).
+        rotation: their rotation vectors in the beam frame [rad], (..., 3).
+
+    Returns:
+        Homogeneous transforms, (..., 4, 4).
     """
-    rot = pin.exp3(link.jRb @ sections.rotation[k])
-    centre = sections.x[k] * link.axis
-    shift = centre + link.jRb @ sections.displacement[k] - rot @ centre
-    return pin.SE3(rot, shift)
+    rot = exp3(rotation @ jRb.T)
+    centre = x[..., None] * jRb[:, 0]
+    out = np.zeros(rot.shape[:-2] + (4, 4))
+    out[..., :3, :3] = rot
+    out[..., :3, 3] = centre + displacement @ jRb.T - np.einsum("...ij,...j->...i", rot, centre)
+    out[..., 3, 3] = 1.0
+    return out
+
+
+@dataclass(frozen=True)
+class BatchState:
+    """Rigid and deflected results of n poses under one load case.
+
+    Attributes:
+        q: joint values [rad] ([m] for prismatic joints), (n, nv).
+        endpoint_rigid: rigid endpoint, base frame [m], (n, 3).
+        endpoint_deflected: deflected endpoint [m], (n, 3).
+        rotation_rigid: rigid endpoint frame orientation, (n, 3, 3).
+        rotation_deflected: deflected endpoint frame orientation, (n, 3, 3).
+        gravity_torque: g(q), the torques [N·m] (forces [N] for prismatic joints) that
+            hold the boom against gravity, (n, nv).
+        static_torque: the torques that hold it against gravity and the external loads
+            (wind, tip force), (n, nv); equal to ``gravity_torque`` without them.
+        joint_wrench: wrench each joint transmits to its subtree, in its own frame,
+            (force [N], moment [N·m]), (n, njoints − 1, 6).
+        oMi_rigid: rigid joint placements (universe first), (n, njoints, 4, 4).
+        oMi_deflected: deflected joint placements, (n, njoints, 4, 4).
+        loads: each flexible link's cantilever loads.
+        spans: each flexible link's current span [m], (n, nlinks).
+        tip_displacement: each flexible link's own cantilever tip displacement in its
+            beam frame (axial, luffing, lateral) [m], (n, nlinks, 3).
+        tip_rotation_vector: its own tip rotation vector, beam frame [rad], (n, nlinks, 3).
+        tip_rotation: its own tip rotation about its joint axis [rad], (n, nlinks).
+        sensor_rotation: own section rotation vectors at the requested sensor fractions
+            of each span, beam frame [rad], (n, nlinks, k); its z part is the luffing
+            slope v′.
+        oMf_rigid: rigid placements of every frame, (n, nframes, 4, 4), or ``None``
+            when not asked for.
+        oMf_deflected: the same, deflected.
+    """
+
+    q: np.ndarray
+    endpoint_rigid: np.ndarray
+    endpoint_deflected: np.ndarray
+    rotation_rigid: np.ndarray
+    rotation_deflected: np.ndarray
+    gravity_torque: np.ndarray
+    static_torque: np.ndarray
+    joint_wrench: np.ndarray
+    oMi_rigid: np.ndarray
+    oMi_deflected: np.ndarray
+    loads: tuple[LinkLoads, ...]
+    spans: np.ndarray
+    tip_displacement: np.ndarray
+    tip_rotation_vector: np.ndarray
+    tip_rotation: np.ndarray
+    sensor_rotation: np.ndarray
+    oMf_rigid: np.ndarray | None = None
+    oMf_deflected: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        n, nv = np.shape(self.q)
+        nl = len(self.loads)
+        checks = {
+            "endpoint_rigid": (n, 3),
+            "endpoint_deflected": (n, 3),
+            "rotation_rigid": (n, 3, 3),
+            "rotation_deflected": (n, 3, 3),
+            "gravity_torque": (n, nv),
+            "static_torque": (n, nv),
+            "spans": (n, nl),
+            "tip_displacement": (n, nl, 3),
+            "tip_rotation": (n, nl),
+        }
+        for name, shape in checks.items():
+            if np.shape(getattr(self, name)) != shape:
+                raise ValueError(
+                    f"BatchState.{name} has shape {np.shape(getattr(self, name))}, "
+                    f"expected {shape}"
+                )
+
+    @property
+    def deviation_vector(self) -> np.ndarray:
+        """Deflected − rigid endpoint, base frame [m], (n, 3)."""
+        return self.endpoint_deflected - self.endpoint_rigid
+
+    @property
+    def deviation(self) -> np.ndarray:
+        """|deflected − rigid| endpoint [m], (n,)."""
+        return np.linalg.norm(self.endpoint_deflected - self.endpoint_rigid, axis=1)
+
+    @property
+    def slopes(self) -> np.ndarray:
+        """Own luffing slopes v′ at the sensor fractions [rad], (n, nlinks, k)."""
+        return self.sensor_rotation[..., 2]
+
+    def select(self, keep: np.ndarray) -> BatchState:
+        """The poses ``keep`` (indices or a mask) of this state."""
+        fields = {}
+        for name in self.__dataclass_fields__:
+            value = getattr(self, name)
+            if name == "loads":
+                value = tuple(
+                    LinkLoads(
+                        length=ld.length[keep],
+                        q_root=ld.q_root[keep],
+                        q_tip=ld.q_tip[keep],
+                        forces=ld.forces[keep],
+                        moments=ld.moments[keep],
+                        positions=ld.positions[keep],
+                    )
+                    for ld in value
+                )
+            elif value is not None:
+                value = value[keep]
+            fields[name] = value
+        return BatchState(**fields)
 
 
 @dataclass(frozen=True)
@@ -85,6 +226,17 @@ class LinkDeflection:
         """Tip displacement from its rigid position, base frame, in [m], (3,)."""
         return self.tip_deflected - self.tip_rigid
 
+    def to_dict(self) -> dict[str, object]:
+        """The JSON form, SI units."""
+        return {
+            "name": self.name,
+            "joint": self.joint,
+            "length": self.length,
+            "tip_deflection": self.tip_deflection.tolist(),
+            "tip_rotation": self.tip_rotation,
+            "elastic_tip_displacement": self.elastic_tip_displacement.tolist(),
+        }
+
 
 @dataclass(frozen=True)
 class PoseState:
@@ -116,23 +268,22 @@ class PoseState:
     endpoint_rigid: np.ndarray
     endpoint_deflected: np.ndarray
     gravity_torque: np.ndarray
+    static_torque: np.ndarray
     joint_wrench: np.ndarray
     links: tuple[LinkDeflection, ...]
     oMi_rigid: np.ndarray
     oMi_deflected: np.ndarray
     oMf_rigid: np.ndarray
     oMf_deflected: np.ndarray
-    static_torque: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        if self.static_torque is None:
-            object.__setattr__(self, "static_torque", self.gravity_torque)
         n = len(self.joint_names)
         checks = {
             "q": (n,),
             "endpoint_rigid": (3,),
             "endpoint_deflected": (3,),
             "gravity_torque": (n,),
+            "static_torque": (n,),
             "joint_wrench": (n, 6),
             "oMi_rigid": (n + 1, 4, 4),
             "oMi_deflected": (n + 1, 4, 4),
@@ -161,66 +312,265 @@ class PoseState:
                 return item
         raise KeyError(f"no flexible link '{name}'; flexible links: {[x.name for x in self.links]}")
 
+    def to_dict(self) -> dict[str, object]:
+        """The JSON form, SI units (m, rad, N·m)."""
+        return {
+            "q": self.q.tolist(),
+            "joints": list(self.joint_names),
+            "frame": self.frame,
+            "load": {
+                "density": self.load.density,
+                "payload": self.load.payload,
+                "line_mass": self.load.line_mass,
+                "wind_pressure": self.load.wind_pressure,
+                "wind_direction": list(self.load.wind_direction),
+                "tip_force": list(self.load.tip_force),
+            },
+            "endpoint": {
+                "rigid": self.endpoint_rigid.tolist(),
+                "deflected": self.endpoint_deflected.tolist(),
+            },
+            "deviation": self.deviation,
+            "deviation_vector": self.deviation_vector.tolist(),
+            "gravity_torque": self.gravity_torque.tolist(),
+            "static_torque": self.static_torque.tolist(),
+            "links": [link.to_dict() for link in self.links],
+        }
 
-class Deflector:
-    """Composes beam responses into the deflected configuration for one load case."""
 
-    def __init__(self, case: LoadCase) -> None:
-        self.case = case
-        model = case.model
-        self.model = model.copy()
-        self.data = self.model.createData()
-        self._sites: list[tuple[LinkTable, list[int], list[int], np.ndarray]] = []
-        for t in case.tables:
+@dataclass(frozen=True)
+class _Sites:
+    """Where a flexible link's response is needed: child joints, riding frames."""
+
+    child_joints: tuple[int, ...]
+    frames: tuple[int, ...]
+    frame_x: np.ndarray
+
+
+class Engine:
+    """The physics of one boom under one load case, for n poses at once.
+
+    Args:
+        boom: the loaded boom model.
+        load: the load case.
+        frame_id: Pinocchio id of the endpoint frame (the payload and tip force act there).
+        backend: ``vector`` (numpy across poses) or ``pinocchio`` (pose by pose, the
+            reference).
+    """
+
+    def __init__(
+        self, boom: BoomModel, load: Load, frame_id: int, backend: str = "vector"
+    ) -> None:
+        self.boom = boom
+        self.load = load
+        self.case = LoadCase(boom, load, frame_id)
+        model = self.case.model
+        self.model = model
+        if backend == "vector":
+            self.kinematics: Kinematics = VectorKinematics(model)
+        elif backend == "pinocchio":
+            self.kinematics = PinocchioKinematics(model)
+        else:
+            raise ValueError(f"unknown kinematic backend '{backend}'; use vector or pinocchio")
+        self.backend = backend
+        self.frame_id = frame_id
+        self.nj, self.nv = model.njoints, model.nv
+        self.parents = [int(p) for p in model.parents]
+        self.revolute, self.subspace, self.column = motion_subspaces(model)
+        self.frame_placements = np.array([f.placement.homogeneous for f in model.frames])
+        self.frame_joints = np.array([f.parentJoint for f in model.frames], dtype=int)
+        self.flex_index = {t.link.joint_id: k for k, t in enumerate(self.case.tables)}
+        sites = []
+        for t in self.case.tables:
             j = t.link.joint_id
-            joints = list(t.child_joints)
-            frames = [
+            frames = tuple(
                 i for i, f in enumerate(model.frames) if f.parentJoint == j and f.type != pin.JOINT
-            ]
-            points = np.array([model.frames[i].placement.translation for i in frames])
-            self._sites.append((t, joints, frames, points.reshape(-1, 3) @ t.link.axis))
+            )
+            frame_x = self.frame_placements[list(frames), :3, 3].reshape(-1, 3) @ t.link.axis
+            sites.append(_Sites(t.child_joints, frames, frame_x))
+        self.sites = tuple(sites)
+        # Where each joint and frame sits on its flexible parent: (link index, site index).
+        self._joint_site: dict[int, tuple[int, int]] = {}
+        self._frame_site: dict[int, tuple[int, int]] = {}
+        for k, s in enumerate(self.sites):
+            for i, c in enumerate(s.child_joints):
+                self._joint_site[c] = (k, i)
+            for i, f in enumerate(s.frames):
+                self._frame_site[f] = (k, len(s.child_joints) + i)
 
-    def deflect(
+    @property
+    def tables(self):
+        """The load case's per-link tables."""
+        return self.case.tables
+
+    def evaluate(
         self,
-        q_pin: np.ndarray,
-        statics: StaticsResult,
+        q: np.ndarray,
+        sensor_fractions: Sequence[float] = (),
         shapes: Sequence[Shape | None] | None = None,
-    ) -> list[tuple[np.ndarray, np.ndarray]]:
-        """Deflect the chain at ``q_pin``; ``self.data`` then holds its kinematics.
+        all_frames: bool = False,
+    ) -> BatchState:
+        """Rigid and deflected results at joint values ``q`` (n, nv), unchecked.
 
         Args:
-            q_pin: Pinocchio configuration, (nq,).
-            statics: the statics at ``q_pin`` (for the beam loads).
-            shapes: optional per-link replacements of the beam model: a callable that
-                returns the section response at given positions (for instance a shape
-                estimated from inclinometers); ``None`` entries use the beam model.
-
-        Returns:
-            Per flexible link, its elastic tip displacement and rotation vector in
-            the joint frame.
+            q: joint values [rad] or [m], (n, nv).
+            sensor_fractions: fractions of each span where the own section rotation is
+                also wanted (simulated inclinometers).
+            shapes: optional per-link replacements of the beam model (for instance the
+                shapes estimated from inclinometers); ``None`` entries use the beam model.
+            all_frames: also compose the placements of every frame.
         """
-        base, dmodel = self.case.model, self.model
-        liMi = self.case.data.liMi
-        tips = []
-        for k_link, ((t, joints, frames, frame_s), load) in enumerate(
-            zip(self._sites, statics.beam_loads, strict=True)
-        ):
+        n = q.shape[0]
+        kin, case = self.kinematics, self.case
+        liMi, oMi = kin.placements(q)
+        fext = external_wrenches(case, oMi)
+        gravity, static, wrench = kin.statics(q, liMi, oMi, fext)
+        spans = current_spans(case, liMi)
+        loads = beam_loads(case, liMi, oMi, wrench, spans)
+        fractions = np.asarray(sensor_fractions, dtype=float)
+        nl, ns = len(self.tables), fractions.size
+        tip_disp = np.zeros((n, nl, 3))
+        tip_rotvec = np.zeros((n, nl, 3))
+        sensor_rot = np.zeros((n, nl, ns, 3))
+        transforms: list[np.ndarray] = []
+        for k, (t, site, ld) in enumerate(zip(self.tables, self.sites, loads, strict=True)):
             link = t.link
-            # Sections at the current origins of the child joints (telescopic ones move),
-            # the frames riding on the link, and the tip, last.
-            child_s = [float(np.asarray(liMi[c].translation) @ link.axis) for c in joints]
-            s = np.clip(np.concatenate([child_s, frame_s, [load.length]]), 0.0, load.length)
-            shape = None if shapes is None else shapes[k_link]
-            sections = response(t.stiffness, load, s) if shape is None else shape(s)
-            for k, c in enumerate(joints):
-                dmodel.jointPlacements[c] = (
-                    section_transform(link, sections, k) * base.jointPlacements[c]
+            L = spans[:, k]
+            # Sections: the child joints' current origins (telescopic ones move), the
+            # frames riding on the link, the sensors, and the tip, last.
+            columns = [liMi[:, c, :3, 3] @ link.axis for c in site.child_joints]
+            columns += [np.full(n, x) for x in site.frame_x]
+            columns += [f * L for f in fractions]
+            columns.append(L)
+            x = np.clip(np.stack(columns, axis=1), 0.0, L[:, None])
+            shape = None if shapes is None else shapes[k]
+            if shape is None:
+                disp, rot = response_batch(
+                    t.stiffness,
+                    L[:, None],
+                    ld.q_root,
+                    ld.q_tip,
+                    ld.forces,
+                    ld.positions,
+                    ld.moments,
+                    ld.positions,
+                    x,
                 )
-            for k, i in enumerate(frames, start=len(joints)):
-                dmodel.frames[i].placement = (
-                    section_transform(link, sections, k) * base.frames[i].placement
+            else:
+                disp, rot = shape(x)
+            nsite = len(site.child_joints) + len(site.frames)
+            transforms.append(section_placements(link.jRb, x[:, :nsite], disp[:, :nsite], rot[:, :nsite]))
+            sensor_rot[:, k] = rot[:, nsite : nsite + ns]
+            tip_disp[:, k] = disp[:, -1]
+            tip_rotvec[:, k] = rot[:, -1]
+        oD = np.empty_like(oMi)
+        oD[:, 0] = np.eye(4)
+        for i in range(1, self.nj):
+            parent = self.parents[i]
+            at = self._joint_site.get(i)
+            if at is None:
+                oD[:, i] = oD[:, parent] @ liMi[:, i]
+            else:
+                oD[:, i] = oD[:, parent] @ transforms[at[0]][:, at[1]] @ liMi[:, i]
+        frames = range(len(self.frame_joints)) if all_frames else [self.frame_id]
+        oMf_r = np.empty((n, len(frames), 4, 4))
+        oMf_d = np.empty((n, len(frames), 4, 4))
+        for slot, f in enumerate(frames):
+            j = self.frame_joints[f]
+            placement = self.frame_placements[f]
+            oMf_r[:, slot] = oMi[:, j] @ placement
+            at = self._frame_site.get(f)
+            if at is None:
+                oMf_d[:, slot] = oD[:, j] @ placement
+            else:
+                oMf_d[:, slot] = oD[:, j] @ transforms[at[0]][:, at[1]] @ placement
+        end = self.frame_id if all_frames else 0
+        axes = np.array([t.link.joint_axis for t in self.tables]).reshape(-1, 3)
+        jRbs = np.array([t.link.jRb for t in self.tables]).reshape(-1, 3, 3)
+        tip_rotation = np.einsum("nki,kji,kj->nk", tip_rotvec, jRbs, axes)
+        return BatchState(
+            q=q,
+            endpoint_rigid=oMf_r[:, end, :3, 3],
+            endpoint_deflected=oMf_d[:, end, :3, 3],
+            rotation_rigid=oMf_r[:, end, :3, :3],
+            rotation_deflected=oMf_d[:, end, :3, :3],
+            gravity_torque=gravity,
+            static_torque=static,
+            joint_wrench=wrench[:, 1:],
+            oMi_rigid=oMi,
+            oMi_deflected=oD,
+            loads=loads,
+            spans=spans,
+            tip_displacement=tip_disp,
+            tip_rotation_vector=tip_rotvec,
+            tip_rotation=tip_rotation,
+            sensor_rotation=sensor_rot,
+            oMf_rigid=oMf_r if all_frames else None,
+            oMf_deflected=oMf_d if all_frames else None,
+        )
+
+    def jacobian(self, state: BatchState) -> np.ndarray:
+        """Endpoint frame Jacobian (linear; angular) of the deflected chain with its
+        section transforms held fixed, base-frame axes, (n, 6, nv).
+
+        For 1-DoF joints this is Pinocchio's LOCAL_WORLD_ALIGNED frame Jacobian of the
+        deflected model; the tests compare the two.
+        """
+        n = state.q.shape[0]
+        jac = np.zeros((n, 6, self.nv))
+        p_e = state.endpoint_deflected
+        for i in range(1, self.nj):
+            col = self.column[i]
+            rot = state.oMi_deflected[:, i, :3, :3]
+            if self.revolute[i]:
+                axis = rot @ self.subspace[i, 3:]
+                jac[:, :3, col] = np.cross(axis, p_e - state.oMi_deflected[:, i, :3, 3])
+                jac[:, 3:, col] = axis
+            else:
+                jac[:, :3, col] = rot @ self.subspace[i, :3]
+        return jac
+
+    def pose_state(self, state: BatchState, i: int, joint_names: tuple[str, ...], frame: str) -> PoseState:
+        """Pose ``i`` of a state evaluated with ``all_frames``, as a :class:`PoseState`."""
+        if state.oMf_rigid is None or state.oMf_deflected is None:
+            raise ValueError("pose_state needs a state evaluated with all_frames=True")
+        oMi_r, oMi_d = state.oMi_rigid[i], state.oMi_deflected[i]
+        links = []
+        for k, t in enumerate(self.tables):
+            link = t.link
+            j = link.joint_id
+            u_tip = link.jRb @ state.tip_displacement[i, k]
+            r_tip = link.jRb @ state.tip_rotation_vector[i, k]
+            tip_local = link.axis * state.spans[i, k]
+            rot = oMi_r[j, :3, :3]
+            links.append(
+                LinkDeflection(
+                    name=link.name,
+                    joint=link.joint_name,
+                    joint_id=j,
+                    length=float(state.spans[i, k]),
+                    load=state.loads[k].at(i),
+                    stiffness=t.stiffness,
+                    tip_rigid=rot @ tip_local + oMi_r[j, :3, 3],
+                    tip_deflected=oMi_d[j, :3, :3] @ (tip_local + u_tip) + oMi_d[j, :3, 3],
+                    elastic_tip_displacement=rot @ u_tip,
+                    elastic_tip_rotation=rot @ r_tip,
+                    tip_rotation=float(state.tip_rotation[i, k]),
                 )
-            tips.append((link.jRb @ sections.displacement[-1], link.jRb @ sections.rotation[-1]))
-        pin.forwardKinematics(dmodel, self.data, q_pin)
-        pin.updateFramePlacements(dmodel, self.data)
-        return tips
+            )
+        return PoseState(
+            q=state.q[i].copy(),
+            joint_names=joint_names,
+            frame=frame,
+            load=self.load,
+            endpoint_rigid=state.endpoint_rigid[i].copy(),
+            endpoint_deflected=state.endpoint_deflected[i].copy(),
+            gravity_torque=state.gravity_torque[i],
+            static_torque=state.static_torque[i],
+            joint_wrench=state.joint_wrench[i],
+            links=tuple(links),
+            oMi_rigid=oMi_r,
+            oMi_deflected=oMi_d,
+            oMf_rigid=state.oMf_rigid[i],
+            oMf_deflected=state.oMf_deflected[i],
+        )

@@ -1,9 +1,11 @@
 """Loading a boom: URDF → Pinocchio model, URDF tree and beam properties.
 
 The kinematic and inertial model is Pinocchio's, built from the URDF as it is; the
-URDF tree (links, joints, link inertials) comes from yourdfpy; the ``<beam>``
-elements, which both of them ignore, are read from the XML here, or from a TOML
-side file for URDFs that cannot be edited.
+URDF tree (links with their inertials and first visual, joints with their types,
+origins and axes) and the ``<beam>`` elements, which Pinocchio ignores, are read from
+the same XML here (a few dozen lines, where yourdfpy would cost half a second of
+imports on every command), or the beams from a TOML side file for URDFs that cannot
+be edited.
 """
 
 from __future__ import annotations
@@ -16,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import yourdfpy
 
 from boomkit.errors import (
     BeamPropertyError,
@@ -27,7 +28,16 @@ from boomkit.errors import (
     URDFError,
 )
 
-__all__ = ["BeamSpec", "FlexLink", "Load", "BoomModel", "load_model", "BEAM_KEYS"]
+__all__ = [
+    "BEAM_KEYS",
+    "BeamSpec",
+    "BoomModel",
+    "FlexLink",
+    "Load",
+    "UrdfJoint",
+    "UrdfLink",
+    "load_model",
+]
 
 #: Keys accepted in a ``<beam>`` element and in a side-file table.
 BEAM_KEYS = ("EI", "EI_lateral", "EA", "GJ", "A", "side_area", "tip")
@@ -169,10 +179,14 @@ class BoomModel:
 
     Attributes:
         path: the URDF file.
+        name: the robot's name in the URDF.
         model: the Pinocchio model, as built from the URDF.
-        urdf: the yourdfpy robot (tree and inertials).
+        links: the URDF links by name, in file order.
+        joints: the URDF joints by name, in file order.
         flex_links: the links that bend, in Pinocchio joint order.
         joint_names: names of the joints of q, one value each.
+        joint_types: URDF type of each joint of q (``revolute``, ``continuous``,
+            ``prismatic``).
         joint_axes: unit axis of each joint of q in its own frame, (nv, 3).
         lower: lower joint limits in [rad] or [m], (nv,).
         upper: upper joint limits, (nv,).
@@ -180,10 +194,13 @@ class BoomModel:
     """
 
     path: Path
+    name: str
     model: pin.Model
-    urdf: yourdfpy.URDF
+    links: dict[str, UrdfLink]
+    joints: dict[str, UrdfJoint]
     flex_links: tuple[FlexLink, ...]
     joint_names: tuple[str, ...]
+    joint_types: tuple[str, ...]
     joint_axes: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
@@ -192,7 +209,16 @@ class BoomModel:
     @property
     def link_names(self) -> list[str]:
         """All URDF link names, in file order."""
-        return [link.name for link in self.urdf.robot.links]
+        return list(self.links)
+
+    @property
+    def prismatic(self) -> np.ndarray:
+        """Which joints of q are prismatic (lengths, not angles), (nv,) bool."""
+        return np.array([t == "prismatic" for t in self.joint_types], dtype=bool)
+
+    def link_mass(self, name: str) -> float:
+        """URDF mass of link ``name`` in [kg] (0 when it has no inertial)."""
+        return self.links[name].mass
 
     @property
     def frame_names(self) -> list[str]:
@@ -291,15 +317,158 @@ def read_side_file(path: Path) -> dict[str, BeamSpec]:
     return specs
 
 
-def _inertia_of(link: yourdfpy.Link) -> pin.Inertia:
+@dataclass(frozen=True)
+class UrdfVisual:
+    """A link's visual shape, as far as boomkit draws or measures it.
+
+    Attributes:
+        kind: ``box``, ``cylinder``, ``sphere`` or ``mesh``.
+        size: box edges, (radius, length) of a cylinder, (radius,) of a sphere, or the
+            mesh scale, in [m].
+        origin: placement of the shape in the link frame, (4, 4).
+        filename: the mesh file as written in the URDF (``mesh`` only).
+    """
+
+    kind: str
+    size: tuple[float, ...]
+    origin: np.ndarray
+    filename: str = ""
+
+
+@dataclass(frozen=True)
+class UrdfLink:
+    """A URDF link: its inertial and visuals.
+
+    Attributes:
+        name: link name.
+        mass: mass in [kg] (0 without an inertial).
+        com: centre of mass in the link frame in [m], (3,).
+        inertia: rotational inertia about the centre of mass, link-frame axes [kg·m²], (3, 3).
+        visuals: the visual shapes, in file order.
+    """
+
+    name: str
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+    visuals: tuple[UrdfVisual, ...] = ()
+
+
+@dataclass(frozen=True)
+class UrdfJoint:
+    """A URDF joint.
+
+    Attributes:
+        name: joint name.
+        type: ``revolute``, ``continuous``, ``prismatic``, ``fixed``, …
+        parent: parent link name.
+        child: child link name.
+        origin: placement of the child link frame in the parent's, (4, 4).
+        axis: unit axis in the joint frame, (3,).
+        lower: lower limit in [rad] or [m] (``-inf`` when absent).
+        upper: upper limit (``inf`` when absent).
+    """
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    origin: np.ndarray
+    axis: np.ndarray
+    lower: float = -math.inf
+    upper: float = math.inf
+
+
+def _floats(path: Path, element: ET.Element | None, key: str, count: int, default: str) -> tuple:
+    text = default if element is None else element.get(key, default)
+    try:
+        values = tuple(float(v) for v in text.split())
+    except ValueError:
+        values = ()
+    if len(values) != count or not all(math.isfinite(v) for v in values):
+        raise URDFError(
+            str(path),
+            f"<{element.tag if element is not None else '?'} {key}=\"{text}\">: expected "
+            f"{count} finite number(s)",
+        )
+    return values
+
+
+def _origin(path: Path, element: ET.Element | None) -> np.ndarray:
+    out = np.eye(4)
+    if element is None:
+        return out
+    out[:3, 3] = _floats(path, element, "xyz", 3, "0 0 0")
+    out[:3, :3] = pin.rpy.rpyToMatrix(*_floats(path, element, "rpy", 3, "0 0 0"))
+    return out
+
+
+def _read_link(path: Path, element: ET.Element) -> UrdfLink:
+    name = element.get("name", "")
+    mass, com, inertia = 0.0, np.zeros(3), np.zeros((3, 3))
+    inertial = element.find("inertial")
+    if inertial is not None:
+        origin = _origin(path, inertial.find("origin"))
+        mass = _floats(path, inertial.find("mass"), "value", 1, "0")[0]
+        tensor = inertial.find("inertia")
+        keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+        v = [0.0 if tensor is None else _floats(path, tensor, k, 1, "0")[0] for k in keys]
+        local = np.array([[v[0], v[1], v[2]], [v[1], v[3], v[4]], [v[2], v[4], v[5]]])
+        com = origin[:3, 3].copy()
+        inertia = origin[:3, :3] @ local @ origin[:3, :3].T
+    visuals = []
+    for visual in element.findall("visual"):
+        geometry = visual.find("geometry")
+        shape = None if geometry is None or len(geometry) == 0 else geometry[0]
+        if shape is None:
+            continue
+        origin = _origin(path, visual.find("origin"))
+        if shape.tag == "box":
+            visuals.append(UrdfVisual("box", _floats(path, shape, "size", 3, ""), origin))
+        elif shape.tag == "cylinder":
+            size = (
+                _floats(path, shape, "radius", 1, "")[0],
+                _floats(path, shape, "length", 1, "")[0],
+            )
+            visuals.append(UrdfVisual("cylinder", size, origin))
+        elif shape.tag == "sphere":
+            visuals.append(UrdfVisual("sphere", _floats(path, shape, "radius", 1, ""), origin))
+        elif shape.tag == "mesh":
+            scale = _floats(path, shape, "scale", 3, "1 1 1")
+            visuals.append(UrdfVisual("mesh", scale, origin, shape.get("filename", "")))
+    return UrdfLink(name, mass, com, inertia, tuple(visuals))
+
+
+def _read_joint(path: Path, element: ET.Element) -> UrdfJoint:
+    name = element.get("name", "")
+    parent, child = element.find("parent"), element.find("child")
+    axis = np.array(_floats(path, element.find("axis"), "xyz", 3, "1 0 0"))
+    norm = float(np.linalg.norm(axis))
+    kind = element.get("type", "")
+    if norm == 0 and kind not in ("fixed", "floating"):
+        raise URDFError(str(path), f"joint '{name}': <axis xyz=\"0 0 0\"> has no direction")
+    limit = element.find("limit")
+    lower, upper = -math.inf, math.inf
+    if limit is not None and kind in ("revolute", "prismatic"):
+        if limit.get("lower") is not None:
+            lower = _floats(path, limit, "lower", 1, "")[0]
+        if limit.get("upper") is not None:
+            upper = _floats(path, limit, "upper", 1, "")[0]
+    return UrdfJoint(
+        name=name,
+        type=kind,
+        parent="" if parent is None else parent.get("link", ""),
+        child="" if child is None else child.get("link", ""),
+        origin=_origin(path, element.find("origin")),
+        axis=axis / norm if norm else axis,
+        lower=lower,
+        upper=upper,
+    )
+
+
+def _inertia_of(link: UrdfLink) -> pin.Inertia:
     """A URDF link's inertia about its own frame origin, as Pinocchio holds it."""
-    inertial = link.inertial
-    if inertial is None or inertial.mass is None:
-        return pin.Inertia.Zero()
-    origin = np.eye(4) if inertial.origin is None else np.asarray(inertial.origin)
-    rot = origin[:3, :3]
-    inertia = np.zeros((3, 3)) if inertial.inertia is None else np.asarray(inertial.inertia)
-    return pin.Inertia(float(inertial.mass), origin[:3, 3].copy(), rot @ inertia @ rot.T)
+    return pin.Inertia(link.mass, link.com.copy(), link.inertia.copy())
 
 
 def _beam_frame(axis_x: np.ndarray, joint_axis: np.ndarray) -> np.ndarray:
@@ -316,17 +485,16 @@ def _beam_frame(axis_x: np.ndarray, joint_axis: np.ndarray) -> np.ndarray:
     return np.column_stack([axis_x, y, z])
 
 
-def visual_section(link: yourdfpy.Link, jRb: np.ndarray) -> tuple[float, float] | None:
+def visual_section(link: UrdfLink, jRb: np.ndarray) -> tuple[float, float] | None:
     """Extents [m] along beam y and z of a link's first visual box or cylinder."""
-    for visual in link.visuals or []:
-        geom = visual.geometry
-        rot = np.eye(3) if visual.origin is None else np.asarray(visual.origin)[:3, :3]
-        if geom.box is not None:
-            half = np.asarray(geom.box.size, dtype=float) / 2.0
+    for visual in link.visuals:
+        rot = visual.origin[:3, :3]
+        if visual.kind == "box":
+            half = np.asarray(visual.size, dtype=float) / 2.0
             extent = [2 * float(np.sum(np.abs(jRb[:, k] @ rot) * half)) for k in (1, 2)]
             return extent[0], extent[1]
-        if geom.cylinder is not None:
-            return 2 * float(geom.cylinder.radius), 2 * float(geom.cylinder.radius)
+        if visual.kind == "cylinder":
+            return 2 * float(visual.size[0]), 2 * float(visual.size[0])
     return None
 
 
@@ -367,19 +535,13 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
     if root.tag != "robot":
         raise URDFError(str(path), f"root element is <{root.tag}>, expected <robot>")
     specs = read_beam_elements(path, root)
+    link_map = {e.get("name", ""): _read_link(path, e) for e in root.findall("link")}
+    joint_map = {e.get("name", ""): _read_joint(path, e) for e in root.findall("joint")}
     try:
-        urdf = yourdfpy.URDF.load(
-            str(path),
-            build_scene_graph=False,
-            build_collision_scene_graph=False,
-            load_meshes=False,
-            load_collision_meshes=False,
-        )
         model = pin.buildModelFromUrdf(str(path))
-    except Exception as exc:  # both parsers raise a variety of types for bad URDFs
+    except Exception as exc:  # urdfdom raises a variety of types for bad URDFs
         raise URDFError(str(path), f"not a valid URDF ({type(exc).__name__}: {exc})") from None
 
-    link_map = urdf.link_map
     if beams is not None:
         for name, spec in read_side_file(Path(beams)).items():
             if name not in link_map:
@@ -396,26 +558,14 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
                 "degrees of freedom; boomkit handles revolute, continuous and prismatic joints",
             )
 
-    joint_map = {jt.name: jt for jt in urdf.robot.joints}
     joint_names = tuple(model.names[1:])
-    axes = []
-    for name in joint_names:
-        ax = joint_map[name].axis
-        ax = np.array([1.0, 0.0, 0.0]) if ax is None else np.asarray(ax, dtype=float)
-        axes.append(ax / np.linalg.norm(ax))
-    joint_axes = np.array(axes).reshape(-1, 3)
-    lower = np.empty(model.nv)
-    upper = np.empty(model.nv)
-    for k, name in enumerate(joint_names):
-        jt = joint_map[name]
-        if jt.type == "continuous" or jt.limit is None:
-            lower[k], upper[k] = -math.inf, math.inf
-        else:
-            lower[k] = -math.inf if jt.limit.lower is None else float(jt.limit.lower)
-            upper[k] = math.inf if jt.limit.upper is None else float(jt.limit.upper)
+    joint_axes = np.array([joint_map[name].axis for name in joint_names]).reshape(-1, 3)
+    joint_types = tuple(joint_map[name].type for name in joint_names)
+    lower = np.array([joint_map[name].lower for name in joint_names], dtype=float)
+    upper = np.array([joint_map[name].upper for name in joint_names], dtype=float)
 
-    children_of: dict[str, list[yourdfpy.Joint]] = {}
-    for jt in urdf.robot.joints:
+    children_of: dict[str, list[UrdfJoint]] = {}
+    for jt in joint_map.values():
         children_of.setdefault(jt.parent, []).append(jt)
 
     flex = []
@@ -454,8 +604,7 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
                     spec.source,
                 )
             points = [
-                (np.asarray(jt.origin)[:3, 3] if jt.origin is not None else np.zeros(3), jt.name)
-                for jt in kids
+(jt.origin[:3, 3], jt.name) for jt in kids
             ]
             # Several children (a branch): the span runs to the farthest one.
             tip_point, tip_name = max(points, key=lambda p: float(np.linalg.norm(p[0])))
@@ -509,10 +658,13 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
 
     return BoomModel(
         path=path,
+        name=root.get("name", ""),
         model=model,
-        urdf=urdf,
+        links=link_map,
+        joints=joint_map,
         flex_links=tuple(flex),
         joint_names=joint_names,
+        joint_types=joint_types,
         joint_axes=joint_axes,
         lower=lower,
         upper=upper,

@@ -28,25 +28,45 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
-from boomkit.beam import SectionResponse, response, root_reaction
-from boomkit.boom import Boom
-from boomkit.deflection import LinkDeflection, PoseState, Shape
+from boomkit.beam import response, root_reaction
+from boomkit.compensation import compensate_batch
+from boomkit.deflection import BatchState, Engine, LinkDeflection, PoseState, Shape
 from boomkit.errors import BoomkitError
-from boomkit.model import Load
+from boomkit.kinematics import exp3
+from boomkit.model import BoomModel, Load
 
 __all__ = [
     "Inclinometers",
     "LinkEstimate",
     "LinkReadings",
+    "MonteCarlo",
     "SensorLayoutError",
     "SensorSource",
     "estimate",
+    "fit_coefficients",
+    "fit_dtheta",
     "fit_slope",
+    "inclinations",
+    "monte_carlo",
     "read",
 ]
+
+
+class _Boom(Protocol):
+    """What the functions here need of a :class:`boomkit.Boom`."""
+
+    boom_model: BoomModel
+
+    def check_q(self, q: object, allow_outside_limits: bool = False) -> np.ndarray: ...
+
+    def engine(
+        self, load: Load | None = None, frame: str | None = None, backend: str = "vector"
+    ) -> Engine: ...
+
 
 #: Largest condition number of the scaled system (25) that a layout may have.
 MAX_CONDITION = 1e6
@@ -107,15 +127,23 @@ class Inclinometers:
             if not math.isfinite(value) or (name == "noise_deg" and value < 0):
                 raise BoomkitError(f"{name} must be a finite number ≥ 0, got {value!r}")
 
-    def draw(self, rng: np.random.Generator | None, n_links: int) -> np.ndarray:
-        """Reading errors [rad] of one measurement: (n_links, reference + sensors + tip)."""
-        shape = (n_links, len(self.fractions) + 2)
+    def draw(
+        self, rng: np.random.Generator | None, n_links: int, trials: int | None = None
+    ) -> np.ndarray:
+        """Reading errors [rad] of one measurement: (n_links, reference + sensors + tip).
+
+        With ``trials``, that many measurements at once, (trials, n_links, k + 2), the
+        same draws as ``trials`` calls one after the other.
+        """
+        shape: tuple[int, ...] = (n_links, len(self.fractions) + 2)
+        if trials is not None:
+            shape = (trials, *shape)
         noise = np.zeros(shape)
         if self.noise_deg > 0:
             if rng is None:
                 raise BoomkitError("noisy inclinometers need a random generator (give a seed)")
             noise = rng.normal(0.0, math.radians(self.noise_deg), size=shape)
-        noise[:, 1:] += math.radians(self.bias_deg)
+        noise[..., 1:] += math.radians(self.bias_deg)
         return noise
 
 
@@ -150,15 +178,71 @@ class LinkReadings:
         return self.tip_angle - self.reference
 
 
-def _inclination(tangent: np.ndarray, axis: np.ndarray, up: np.ndarray) -> np.ndarray:
-    """Angle about ``axis`` from the horizontal to each tangent, in [rad]."""
-    horizontal = np.cross(up, axis)
-    horizontal = horizontal / np.linalg.norm(horizontal)
-    return np.arctan2(np.cross(horizontal, tangent) @ axis, tangent @ horizontal)
+def inclinations(
+    engine: Engine, state: BatchState, errors: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Simulated inclinometer readings on every flexible link at n poses.
+
+    A sensor reads the angle, about the link's (horizontal) deflected joint axis, from
+    the horizontal to the bent centreline's tangent where it sits.
+
+    Args:
+        engine: the engine that evaluated ``state``.
+        state: evaluated with the layout's ``sensor_fractions``.
+        errors: reading errors (…, n_links, reference + sensors + tip) [rad] from
+            :meth:`Inclinometers.draw`, broadcast over the poses; none when ``None``.
+
+    Returns:
+        The reference readings at the joints (n, n_links), the sensors' (n, n_links, k)
+        and the tip sensors' (n, n_links), in [rad].
+
+    Raises:
+        BoomkitError: a link's joint axis is not horizontal, so gravity defines no
+            inclination about it.
+    """
+    gravity = engine.case.gravity
+    up = -gravity / np.linalg.norm(gravity)
+    n, nl, k = state.slopes.shape
+    reference = np.zeros((n, nl))
+    angles = np.zeros((n, nl, k))
+    tip = np.zeros((n, nl))
+    for index, t in enumerate(engine.tables):
+        link = t.link
+        rot_j = state.oMi_deflected[:, link.joint_id, :3, :3]
+        axis = rot_j @ link.joint_axis
+        tilt = np.abs(axis @ up)
+        if np.any(tilt > 1e-6):
+            worst = math.degrees(math.asin(min(1.0, float(tilt.max()))))
+            raise BoomkitError(
+                f"inclinometers on link '{link.name}' need a horizontal joint axis; "
+                f"joint '{link.joint_name}' is {worst:.1f}° off the horizontal at this pose"
+            )
+        horizontal = np.cross(up, axis)
+        horizontal /= np.linalg.norm(horizontal, axis=1, keepdims=True)
+        # Tangents at the joint, the sensors and the tip: the span axis turned by each
+        # section's own rotation, then by the joint's deflected placement.
+        rotations = np.concatenate(
+            [
+                np.zeros((n, 1, 3)),
+                state.sensor_rotation[:, index],
+                state.tip_rotation_vector[:, index, None],
+            ],
+            axis=1,
+        )
+        local = exp3(rotations @ link.jRb.T) @ link.axis
+        tangent = np.einsum("nij,nsj->nsi", rot_j, local)
+        across = np.einsum("nsi,ni->ns", np.cross(horizontal[:, None], tangent), axis)
+        read = np.arctan2(across, np.einsum("nsi,ni->ns", tangent, horizontal))
+        if errors is not None:
+            read = read + errors[..., index, :]
+        reference[:, index] = read[:, 0]
+        angles[:, index] = read[:, 1:-1]
+        tip[:, index] = read[:, -1]
+    return reference, angles, tip
 
 
 def read(
-    boom: Boom, state: PoseState, sensors: Inclinometers, errors: np.ndarray | None = None
+    boom: _Boom, state: PoseState, sensors: Inclinometers, errors: np.ndarray | None = None
 ) -> tuple[LinkReadings, ...]:
     """Simulated readings of every flexible link's inclinometers at ``state``.
 
@@ -169,63 +253,65 @@ def read(
         errors: reading errors from :meth:`Inclinometers.draw`; none when ``None``.
 
     Raises:
-        BoomkitError: a link's joint axis is not horizontal, so gravity defines no
-            inclination about it.
+        BoomkitError: a link's joint axis is not horizontal.
     """
-    case = boom.case(state.load, state.frame).statics
-    up = -case.gravity / np.linalg.norm(case.gravity)
-    out = []
-    for k, (flex, item) in enumerate(zip(boom.flex_links, state.links, strict=True)):
-        axis = state.oMi_deflected[item.joint_id][:3, :3] @ flex.joint_axis
-        if abs(axis @ up) > 1e-6:
-            tilt = math.degrees(math.asin(min(1.0, abs(axis @ up))))
-            raise BoomkitError(
-                f"inclinometers on link '{flex.name}' need a horizontal joint axis; "
-                f"joint '{flex.joint_name}' is {tilt:.1f}° off the horizontal at this pose"
-            )
-        x = np.concatenate([[0.0], np.asarray(sensors.fractions) * flex.length, [flex.length]])
-        _, tangents = boom.centreline(state, flex.name, x)
-        angles = _inclination(tangents, axis, up)
-        if errors is not None:
-            angles = angles + errors[k]
-        out.append(
-            LinkReadings(
-                link=flex.name,
-                length=flex.length,
-                positions=x[1:-1],
-                reference=float(angles[0]),
-                angles=angles[1:-1],
-                tip_angle=float(angles[-1]),
-            )
+    engine = boom.engine(state.load, state.frame, "pinocchio")
+    batch = engine.evaluate(state.q[None], sensor_fractions=sensors.fractions)
+    reference, angles, tip = inclinations(engine, batch, errors)
+    fractions = np.asarray(sensors.fractions)
+    return tuple(
+        LinkReadings(
+            link=t.link.name,
+            length=float(batch.spans[0, k]),
+            positions=fractions * batch.spans[0, k],
+            reference=float(reference[0, k]),
+            angles=angles[0, k],
+            tip_angle=float(tip[0, k]),
         )
-    return tuple(out)
+        for k, t in enumerate(engine.tables)
+    )
+
+
+def fit_coefficients(fractions: Sequence[float], gamma: np.ndarray) -> np.ndarray:
+    """Equation (25) in span fractions: tan γ(f) = c₁f³ + c₂f² + c₃f, f = x/L.
+
+    Solved exactly for three sensors, in the least-squares sense for more, for any
+    leading shape: ``gamma`` (…, k) [rad] at ``fractions`` (k,) gives (…, 3).
+    """
+    _check_layout(fractions)
+    f = np.asarray(fractions, dtype=float)
+    return np.tan(gamma) @ np.linalg.pinv(np.column_stack([f**3, f**2, f])).T
+
+
+def fit_dtheta(coefficients: np.ndarray) -> np.ndarray:
+    """Method ③'s compensation angle from :func:`fit_coefficients` (…, 3) [rad].
+
+    v(L)/L = ∫₀¹ (c₁f³ + c₂f² + c₃f) df = c₁/4 + c₂/3 + c₃/2, and Δθ = −v(L)/L.
+    """
+    c = coefficients
+    return -(c[..., 0] / 4 + c[..., 1] / 3 + c[..., 2] / 2)
 
 
 def fit_slope(positions: np.ndarray, gamma: np.ndarray, length: float) -> np.ndarray:
-    """Coefficients (k₁, k₂, k₃) of tan γ(x) = k₁x³ + k₂x² + k₃x, equation (25).
-
-    Solved for three sensors, in the least-squares sense for more; columns are
-    scaled by the span so that the system's conditioning does not depend on units.
-    """
-    _check_layout(np.asarray(positions) / length)
-    f = np.asarray(positions) / length
-    a = np.column_stack([f**3, f**2, f])
-    c, *_ = np.linalg.lstsq(a, np.tan(gamma), rcond=None)
+    """Coefficients (k₁, k₂, k₃) of tan γ(x) = k₁x³ + k₂x² + k₃x, equation (25), [1/m³ …]."""
+    c = fit_coefficients(np.asarray(positions) / length, np.asarray(gamma))
     return c / np.array([length**3, length**2, length])
 
 
 def slope_shape(k: np.ndarray) -> Shape:
-    """The luffing-plane shape whose slope is tan γ(x) = k₁x³ + k₂x² + k₃x."""
+    """The luffing-plane shapes whose slopes are tan γ(x) = k₁x³ + k₂x² + k₃x.
 
-    def shape(x: np.ndarray) -> SectionResponse:
-        x = np.atleast_1d(np.asarray(x, dtype=float))
-        v = k[0] * x**4 / 4 + k[1] * x**3 / 3 + k[2] * x**2 / 2
-        slope = k[0] * x**3 + k[1] * x**2 + k[2] * x
+    ``k`` is (n, 3), one polynomial per pose; the shape takes sections (n, s).
+    """
+
+    def shape(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k1, k2, k3 = k[:, 0:1], k[:, 1:2], k[:, 2:3]
+        v = k1 * x**4 / 4 + k2 * x**3 / 3 + k3 * x**2 / 2
+        slope = k1 * x**3 + k2 * x**2 + k3 * x
         zeros = np.zeros_like(x)
-        return SectionResponse(
-            x=x,
-            displacement=np.column_stack([zeros, v, zeros]),
-            rotation=np.column_stack([zeros, zeros, np.arctan(slope)]),
+        return (
+            np.stack([zeros, v, zeros], axis=-1),
+            np.stack([zeros, zeros, np.arctan(slope)], axis=-1),
         )
 
     return shape
@@ -292,20 +378,79 @@ class SensorSource:
     and returns each link's shape from the slope fit of method ③.
 
     Args:
-        boom: the boom.
         sensors: the layout and error model.
-        errors: reading errors from :meth:`Inclinometers.draw`; none when ``None``.
+        errors: reading errors from :meth:`Inclinometers.draw`, (n_links, k + 2) for
+            every pose alike or (n, n_links, k + 2) one per pose; none when ``None``.
     """
 
-    def __init__(
-        self, boom: Boom, sensors: Inclinometers, errors: np.ndarray | None = None
-    ) -> None:
-        self.boom = boom
+    def __init__(self, sensors: Inclinometers, errors: np.ndarray | None = None) -> None:
         self.sensors = sensors
         self.errors = errors
 
-    def shapes(self, q: np.ndarray, load: Load | None, frame: str | None) -> list[Shape]:
-        """Estimated shape of every flexible link at joint values ``q``."""
-        state = self.boom.pose(q, load=load, frame=frame, allow_outside_limits=True)
-        readings = read(self.boom, state, self.sensors, self.errors)
-        return [slope_shape(fit_slope(r.positions, r.gamma, r.length)) for r in readings]
+    def shapes(self, engine: Engine, q: np.ndarray, index: np.ndarray) -> list[Shape]:
+        """Estimated shape of every flexible link at joint values ``q`` (n, nv).
+
+        ``index`` (n,) says which of the caller's poses these are (the Newton iteration
+        asks for the poses still active), to pick their reading errors.
+        """
+        state = engine.evaluate(q, sensor_fractions=self.sensors.fractions)
+        errors = self.errors
+        if errors is not None and errors.ndim == 3:
+            errors = errors[index]
+        reference, angles, _ = inclinations(engine, state, errors)
+        coef = fit_coefficients(self.sensors.fractions, angles - reference[..., None])
+        scale = np.stack([state.spans**3, state.spans**2, state.spans], axis=-1)
+        k = coef / scale
+        return [slope_shape(k[:, index]) for index in range(k.shape[1])]
+
+
+@dataclass(frozen=True)
+class MonteCarlo:
+    """Endpoint residuals of sensor-based compensation over noisy measurements.
+
+    Attributes:
+        trials: measurements simulated.
+        seed: seed of their noise.
+        residuals: |compensated − target| of each [m], (trials,).
+    """
+
+    trials: int
+    seed: int
+    residuals: np.ndarray
+
+    def to_dict(self) -> dict[str, object]:
+        """The JSON form: mean, 95th percentile and maximum [m]."""
+        r = self.residuals
+        return {
+            "trials": self.trials,
+            "seed": self.seed,
+            "mean": float(r.mean()),
+            "p95": float(np.percentile(r, 95)),
+            "max": float(r.max()),
+        }
+
+
+def monte_carlo(
+    boom: _Boom,
+    q: np.ndarray,
+    sensors: Inclinometers,
+    trials: int,
+    seed: int,
+    method: str = "exact",
+    load: Load | None = None,
+    frame: str | None = None,
+) -> MonteCarlo:
+    """Sensor-based compensation at one pose over ``trials`` noisy measurements at once.
+
+    Each trial draws its own reading errors (seeded; the same draws as one trial after
+    the other) and computes the command from its readings; the residual is evaluated
+    on the beam model.
+    """
+    if trials < 1:
+        raise BoomkitError(f"--trials must be ≥ 1, got {trials}")
+    rng = np.random.default_rng(seed)
+    engine = boom.engine(load, frame)
+    errors = sensors.draw(rng, len(engine.tables), trials)
+    poses = np.repeat(np.asarray(q, dtype=float)[None], trials, axis=0)
+    result = compensate_batch(engine, poses, method, source=SensorSource(sensors, errors))
+    return MonteCarlo(trials=trials, seed=seed, residuals=result.residual)

@@ -1,11 +1,12 @@
-"""Statics through Pinocchio: load cases, gravity torques, joint wrenches, beam loads.
+"""Load cases and the loads on every flexible link, for one pose or many.
 
 A :class:`LoadCase` is the Pinocchio model with a load case applied to its inertias
-(density, line mass, payload), plus the per-link tables that turn one pose's
-Pinocchio results into the loads on each flexible link. Nothing here knows how many
-links a boom has: every flexible link is a cantilever clamped at its joint, loaded
-by its own weight along the span and by the wrench its distal subtree applies,
-which Pinocchio's RNEA (zero velocity and acceleration) gives for any tree.
+(density, line mass, payload), plus the per-link tables that turn the rigid statics of
+a kinematic backend (:mod:`boomkit.kinematics`) into the loads on each flexible link.
+Nothing here knows how many links a boom has: every flexible link is a cantilever
+clamped at its joint, loaded by its own weight along the span and by the wrench its
+distal subtree applies, which RNEA (zero velocity and acceleration) gives for any tree.
+Every function takes a leading pose axis (n poses at once; n = 1 for a single pose).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from boomkit.beam import BeamStiffness, CantileverLoad
 from boomkit.errors import LoadError
 from boomkit.model import BoomModel, FlexLink, Load, _inertia_of
 
-__all__ = ["LinkTable", "LoadCase", "StaticsResult", "solve_statics"]
+__all__ = ["LinkLoads", "LinkTable", "LoadCase", "beam_loads", "external_wrenches"]
 
 
 @dataclass(frozen=True)
@@ -37,6 +38,7 @@ class LinkTable:
         point_masses: masses rigidly attached to the link in [kg], (k,).
         point_positions: their centres in the joint frame in [m], (k, 3).
         child_joints: Pinocchio ids of the joints whose parent is this link's joint.
+        side_area: the area the link shows to wind [m²] (0 when unknown).
     """
 
     link: FlexLink
@@ -48,6 +50,7 @@ class LinkTable:
     point_masses: np.ndarray
     point_positions: np.ndarray
     child_joints: tuple[int, ...]
+    side_area: float = 0.0
 
 
 def _rod_inertia(mass: float, link: FlexLink) -> pin.Inertia:
@@ -74,7 +77,7 @@ class LoadCase:
         self.load = load
         self.frame_id = frame_id
         model = boom.model.copy()
-        link_map = boom.urdf.link_map
+        link_map = boom.links
         tables = []
         for link in boom.flex_links:
             own = link.inertia
@@ -134,6 +137,7 @@ class LoadCase:
                     child_joints=tuple(
                         c for c in range(1, model.njoints) if model.parents[c] == link.joint_id
                     ),
+                    side_area=link.side_area or 0.0,
                 )
             )
         if load.payload > 0:
@@ -161,9 +165,7 @@ class LoadCase:
                     'box or add side_area="..." (m²) to the <beam>'
                 )
         self.model = model
-        self.data = model.createData()
         self.tables: tuple[LinkTable, ...] = tuple(tables)
-        self._zero = np.zeros(model.nv)
         self.wind = load.wind_pressure * np.asarray(load.wind_direction)  # [Pa] along d
         self.tip_force = np.asarray(load.tip_force, dtype=float)  # [N], base frame
         self.frame_joint = model.frames[frame_id].parentJoint
@@ -176,183 +178,202 @@ class LoadCase:
 
 
 @dataclass(frozen=True)
-class StaticsResult:
-    """Rigid statics at one pose.
+class LinkLoads:
+    """The cantilever loads on one flexible link at n poses, in its beam frame.
+
+    Point forces and moments share their positions (a force moved onto the span axis
+    brings its transfer moment along).
 
     Attributes:
-        gravity_torque: g(q), the joint torques [N·m] (forces [N] for prismatic
-            joints) that hold the boom against gravity, (nv,).
-        static_torque: the torques that hold it against gravity and the external loads
-            (wind, tip force), (nv,); equal to ``gravity_torque`` without them.
-        joint_wrench: wrench each joint transmits to its subtree, in its own frame,
-            as (force [N], moment [N·m]) stacked, (njoints − 1, 6).
-        beam_loads: the cantilever loads on each flexible link, in its beam frame.
+        length: current span L [m], (n,).
+        q_root: distributed load per length at x = 0 [N/m], (n, 3).
+        q_tip: distributed load per length at x = L [N/m], (n, 3); linear in between.
+        forces: point forces [N], (n, k, 3).
+        moments: point moments [N·m], (n, k, 3).
+        positions: where they act, in [0, L] [m], (n, k).
     """
 
-    gravity_torque: np.ndarray
-    joint_wrench: np.ndarray
-    beam_loads: tuple[CantileverLoad, ...]
-    static_torque: np.ndarray | None = None
+    length: np.ndarray
+    q_root: np.ndarray
+    q_tip: np.ndarray
+    forces: np.ndarray
+    moments: np.ndarray
+    positions: np.ndarray
 
     def __post_init__(self) -> None:
-        n = np.shape(self.gravity_torque)[0]
-        if np.shape(self.joint_wrench) != (n, 6):
-            raise ValueError(
-                f"joint_wrench has shape {np.shape(self.joint_wrench)}, expected ({n}, 6)"
+        n = np.shape(self.length)[0]
+        k = np.shape(self.positions)[1]
+        for name, shape in (
+            ("q_root", (n, 3)),
+            ("q_tip", (n, 3)),
+            ("forces", (n, k, 3)),
+            ("moments", (n, k, 3)),
+        ):
+            if np.shape(getattr(self, name)) != shape:
+                raise ValueError(f"LinkLoads.{name} has shape {np.shape(getattr(self, name))}")
+
+    def at(self, i: int) -> CantileverLoad:
+        """The loads of pose ``i`` as a :class:`~boomkit.beam.CantileverLoad`."""
+        return CantileverLoad(
+            length=float(self.length[i]),
+            q_root=self.q_root[i],
+            q_tip=self.q_tip[i],
+            forces=self.forces[i],
+            force_positions=self.positions[i],
+            moments=self.moments[i],
+            moment_positions=self.positions[i],
+        )
+
+
+def current_spans(case: LoadCase, liMi: np.ndarray) -> np.ndarray:
+    """Every flexible link's span at n poses [m], (n, nlinks): telescopic ones follow
+    their prismatic child's current origin.
+
+    Raises:
+        LoadError: a telescopic span collapses.
+    """
+    n = liMi.shape[0]
+    out = np.empty((n, len(case.tables)))
+    for k, t in enumerate(case.tables):
+        link = t.link
+        if link.telescopic is None:
+            out[:, k] = link.length
+            continue
+        span = liMi[:, link.telescopic, :3, 3] @ link.axis
+        if np.any(span <= 1e-6):
+            raise LoadError(
+                f"the span of link '{link.name}' collapses at this pose "
+                f"({float(span.min()):.3g} m to its telescopic joint); extend the joint"
             )
+        out[:, k] = span
+    return out
 
 
-def _on_span(
-    link: FlexLink,
-    forces: list[np.ndarray],
-    points: list[np.ndarray],
-    moments: list[np.ndarray],
-    span: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Move point loads (joint frame) onto the span axis: force plus transfer moment."""
-    if not forces:
-        return np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3))
-    f = np.array(forces)
-    p = np.array(points)
-    m = np.array(moments)
-    s = np.clip(p @ link.axis, 0.0, span)
-    m = m + np.cross(p - s[:, None] * link.axis, f)
-    return f, s, m
+def wind_per_length(table: LinkTable, rotation: np.ndarray, wind: np.ndarray) -> np.ndarray:
+    """Wind force per length on a link [N/m] in its joint frame, (n, 3).
+
+    ``rotation`` is the link joint's orientation (n, 3, 3); ``wind`` the pressure times
+    the direction, base frame, [Pa]. The part of it normal to the span acts on the
+    link's side area, spread over the URDF span.
+    """
+    axis = rotation @ table.link.axis
+    normal = wind - (axis @ wind)[:, None] * axis
+    return np.einsum("nki,nk->ni", rotation, normal) * (table.side_area / table.link.length)
 
 
-def solve_statics(case: LoadCase, q: np.ndarray) -> StaticsResult:
-    """Gravity torques, joint wrenches and beam loads at the Pinocchio configuration ``q``.
+def external_wrenches(case: LoadCase, oMi: np.ndarray) -> np.ndarray | None:
+    """External wrenches (wind, tip force) on each joint's body, joint frame, (n, njoints, 6).
+
+    ``None`` when the load case has none.
+    """
+    if not (case.wind.any() or case.tip_force.any()):
+        return None
+    n = oMi.shape[0]
+    fext = np.zeros((n, case.model.njoints, 6))
+    if case.wind.any():
+        for t in case.tables:
+            j = t.link.joint_id
+            force = wind_per_length(t, oMi[:, j, :3, :3], case.wind) * t.link.length
+            centre = t.link.axis * t.link.length / 2.0
+            fext[:, j, :3] += force
+            fext[:, j, 3:] += np.cross(centre, force)
+    if case.tip_force.any():
+        j = case.frame_joint
+        force = np.einsum("nki,k->ni", oMi[:, j, :3, :3], case.tip_force)
+        fext[:, j, :3] += force
+        fext[:, j, 3:] += np.cross(case.frame_point, force)
+    return fext
+
+
+def beam_loads(
+    case: LoadCase, liMi: np.ndarray, oMi: np.ndarray, wrench: np.ndarray, spans: np.ndarray
+) -> tuple[LinkLoads, ...]:
+    """The cantilever loads on every flexible link at n poses.
 
     Args:
         case: the load case.
-        q: Pinocchio configuration vector, (nq,).
+        liMi: joint placements relative to their parents, (n, njoints, 4, 4).
+        oMi: joint placements in the base frame, (n, njoints, 4, 4).
+        wrench: the wrench each joint transmits to its subtree, joint frame, (n,
+            njoints, 6), after RNEA with the load case's external wrenches.
+        spans: current spans, (n, nlinks), from :func:`current_spans`.
 
     Returns:
-        The statics at ``q``; ``case.data`` then holds Pinocchio's kinematics at ``q``.
+        Per flexible link, its loads in its beam frame.
     """
-    model, data = case.model, case.data
-    # RNEA fills liMi and f but not oMi, which the gravity direction per link needs.
-    pin.forwardKinematics(model, data, q)
-    external = external_forces(case, [data.oMi[j].rotation for j in range(model.njoints)])
-    if external is None:
-        tau = pin.rnea(model, data, q, case._zero, case._zero).copy()
-        static = tau
-    else:
-        gravity_only = pin.computeGeneralizedGravity(model, data, q).copy()
-        static = pin.rnea(model, data, q, case._zero, case._zero, external).copy()
-        tau = gravity_only
-    wrench = np.array(
-        [np.concatenate([data.f[j].linear, data.f[j].angular]) for j in range(1, model.njoints)]
-    ).reshape(-1, 6)
-    gravity = case.gravity
-    loads = []
-    for t in case.tables:
+    n = liMi.shape[0]
+    out = []
+    for k, t in enumerate(case.tables):
         link = t.link
-        j = link.joint_id
-        g_j = data.oMi[j].rotation.T @ gravity
-        L = current_span(link, data.liMi)
+        j, axis = link.joint_id, link.axis
+        rot_j = oMi[:, j, :3, :3]
+        L = spans[:, k]
+        Lc = L[:, None]
+        g_j = np.einsum("nki,k->ni", rot_j, case.gravity)
         forces: list[np.ndarray] = []
         points: list[np.ndarray] = []
         moments: list[np.ndarray] = []
+        zero = np.zeros((n, 3))
         # The distal subtree of each child joint pushes on this link with −f[c].
         for c in t.child_joints:
-            rot = data.liMi[c].rotation
-            forces.append(-(rot @ data.f[c].linear))
-            moments.append(-(rot @ data.f[c].angular))
-            points.append(np.array(data.liMi[c].translation))
+            rot = liMi[:, c, :3, :3]
+            forces.append(-np.einsum("nij,nj->ni", rot, wrench[:, c, :3]))
+            moments.append(-np.einsum("nij,nj->ni", rot, wrench[:, c, 3:]))
+            points.append(liMi[:, c, :3, 3])
         for mass, p in zip(t.point_masses, t.point_positions, strict=True):
             forces.append(mass * g_j)
-            points.append(p)
-            moments.append(np.zeros(3))
-        q_root = np.zeros(3)
-        q_tip = np.zeros(3)
+            points.append(np.broadcast_to(p, (n, 3)))
+            moments.append(zero)
+        q_root = np.zeros((n, 3))
+        q_tip = np.zeros((n, 3))
         weight = t.spread_mass * g_j
         sc = t.spread_com
         if t.spread_mass > 0:
-            if L / 3.0 <= sc <= 2.0 * L / 3.0:
-                # Linear distribution with the URDF's mass and axial centre of mass:
-                # ∫q = W and ∫q·s = W·sc give q(0) = (4 − 6 sc/L) W/L, q(L) = (6 sc/L − 2) W/L.
-                q_root = q_root + (4.0 - 6.0 * sc / L) * weight / L
-                q_tip = q_tip + (6.0 * sc / L - 2.0) * weight / L
-                if np.any(t.spread_offset):
-                    forces.append(np.zeros(3))
-                    points.append(sc * link.axis)
-                    moments.append(np.cross(t.spread_offset, weight))
-            else:
-                # No non-negative linear load has this centre of mass: lump it there.
-                forces.append(weight)
-                points.append(sc * link.axis + t.spread_offset)
-                moments.append(np.zeros(3))
+            # Linear distribution with the URDF's mass and axial centre of mass:
+            # ∫q = W and ∫q·s = W·sc give q(0) = (4 − 6 sc/L) W/L, q(L) = (6 sc/L − 2) W/L.
+            # No non-negative linear load has a centre of mass outside the middle third:
+            # it is lumped there instead.
+            spread = ((L / 3.0 <= sc) & (sc <= 2.0 * L / 3.0))[:, None]
+            q_root = q_root + np.where(spread, (4.0 - 6.0 * sc / Lc) * weight / Lc, 0.0)
+            q_tip = q_tip + np.where(spread, (6.0 * sc / Lc - 2.0) * weight / Lc, 0.0)
+            if not spread.all():
+                forces.append(np.where(spread, 0.0, weight))
+                points.append(np.broadcast_to(sc * axis + t.spread_offset, (n, 3)))
+                moments.append(zero)
+            if np.any(t.spread_offset):
+                forces.append(zero)
+                points.append(np.broadcast_to(sc * axis, (n, 3)))
+                moments.append(np.where(spread, np.cross(t.spread_offset, weight), 0.0))
         if t.line_mass > 0:
             q_root = q_root + t.line_mass * g_j
             q_tip = q_tip + t.line_mass * g_j
         if case.wind.any():
-            wind = wind_per_length(link, data.oMi[j].rotation, case.wind)
+            wind = wind_per_length(t, rot_j, case.wind)
             q_root = q_root + wind
             q_tip = q_tip + wind
         if case.tip_force.any() and case.frame_joint == j:
-            forces.append(data.oMi[j].rotation.T @ case.tip_force)
-            points.append(case.frame_point)
-            moments.append(np.zeros(3))
-        f, s, m = _on_span(link, forces, points, moments, L)
-        bRj = link.jRb.T
-        loads.append(
-            CantileverLoad(
+            forces.append(np.einsum("nki,k->ni", rot_j, case.tip_force))
+            points.append(np.broadcast_to(case.frame_point, (n, 3)))
+            moments.append(zero)
+        if forces:
+            f = np.stack(forces, axis=1)
+            p = np.stack(points, axis=1)
+            m = np.stack(moments, axis=1)
+            # Onto the span axis: the force, plus its transfer moment.
+            s = np.clip(p @ axis, 0.0, Lc)
+            m = m + np.cross(p - s[..., None] * axis, f)
+        else:
+            f = m = np.zeros((n, 0, 3))
+            s = np.zeros((n, 0))
+        jRb = link.jRb
+        out.append(
+            LinkLoads(
                 length=L,
-                q_root=bRj @ q_root,
-                q_tip=bRj @ q_tip,
-                forces=f @ link.jRb,
-                force_positions=s,
-                moments=m @ link.jRb,
-                moment_positions=s,
+                q_root=q_root @ jRb,
+                q_tip=q_tip @ jRb,
+                forces=f @ jRb,
+                moments=m @ jRb,
+                positions=s,
             )
         )
-    return StaticsResult(
-        gravity_torque=tau, joint_wrench=wrench, beam_loads=tuple(loads), static_torque=static
-    )
-
-
-def current_span(link: FlexLink, liMi) -> float:
-    """Span of a link at the current pose [m]: to its telescopic child's current origin."""
-    if link.telescopic is None:
-        return link.length
-    span = float(np.asarray(liMi[link.telescopic].translation) @ link.axis)
-    if span <= 1e-6:
-        raise LoadError(
-            f"the span of link '{link.name}' collapses at this pose ({span:.3g} m to its "
-            "telescopic joint); extend the joint"
-        )
-    return span
-
-
-def wind_per_length(link: FlexLink, rotation: np.ndarray, wind: np.ndarray) -> np.ndarray:
-    """Wind force per length on a link [N/m] in its joint frame.
-
-    ``wind`` is the pressure times the direction, base frame, [Pa]; the part of it normal
-    to the span acts on the link's side area.
-    """
-    axis = rotation @ link.axis
-    normal = wind - (wind @ axis) * axis
-    return rotation.T @ normal * (link.side_area / link.length)  # per length of the URDF span
-
-
-def external_forces(case: LoadCase, rotations: list[np.ndarray]) -> list | None:
-    """Pinocchio external forces (local joint frames) of the wind and the tip force.
-
-    ``rotations`` are the joints' orientations in the base frame; ``None`` when the
-    load case has no external load.
-    """
-    if not (case.wind.any() or case.tip_force.any()):
-        return None
-    fext = [pin.Force.Zero() for _ in range(case.model.njoints)]
-    if case.wind.any():
-        for t in case.tables:
-            j = t.link.joint_id
-            force = wind_per_length(t.link, rotations[j], case.wind) * t.link.length
-            centre = t.link.axis * t.link.length / 2.0
-            fext[j] = fext[j] + pin.Force(force, np.cross(centre, force))
-    if case.tip_force.any():
-        j = case.frame_joint
-        force = rotations[j].T @ case.tip_force
-        fext[j] = fext[j] + pin.Force(force, np.cross(case.frame_point, force))
-    return fext
+    return tuple(out)

@@ -23,10 +23,10 @@ from typing import IO
 import numpy as np
 
 from boomkit.boom import Boom, load
-from boomkit.compensation import METHODS
+from boomkit.compensation import METHODS, compensate_batch
 from boomkit.errors import BoomkitError
 from boomkit.model import Load
-from boomkit.sensors import Inclinometers
+from boomkit.sensors import Inclinometers, fit_coefficients, fit_dtheta, inclinations
 
 __all__ = [
     "PAPER_DENSITIES",
@@ -194,7 +194,8 @@ class Study:
         cols += ["deviation_m"]
         for name in links:
             cols += [f"{name}_w_m", f"{name}_tip_rotation_rad"]
-        cols += [f"tau{k}_Nm" for k in range(nv)]
+        cols += [f"gravity_tau{k}_Nm" for k in range(nv)]
+        cols += [f"static_tau{k}_Nm" for k in range(nv)]
         for m in self.methods:
             cols += [f"{m}_dq{k}_rad" for k in range(nv)]
             cols += [f"{m}_residual_m", f"{m}_iterations", f"{m}_limited"]
@@ -203,68 +204,76 @@ class Study:
                 cols += [f"{name}_model_dtheta_rad", f"{name}_fit_dtheta_rad", f"{name}_fit_error"]
         return cols
 
-    def rows(self, case: int, start: int, q: np.ndarray) -> list[list[str]]:
-        """The CSV rows of poses ``q`` (indices from ``start``) under load case ``case``."""
+    def rows(self, case: int, start: int, q: np.ndarray) -> list[str]:
+        """The CSV lines of poses ``q`` (indices from ``start``) under load case ``case``."""
+        return self.chunk(case, start, q)[0]
+
+    def chunk(self, case: int, start: int, q: np.ndarray) -> tuple[list[str], int]:
+        """The CSV lines of poses ``q`` under load case ``case``, and how many have a
+        joint clamped by some method."""
         boom, load_case = self.boom, self.loads[case]
         fractions = () if self.sensors is None else self.sensors.fractions
-        kernel = boom.kernel(load_case, self.frame, fractions)
-        state = kernel.evaluate(q)
-        comps = [kernel.compensate(q, m) for m in self.methods]
+        engine = boom.engine(load_case, self.frame)
+        state = engine.evaluate(q, sensor_fractions=fractions)
+        comps = [compensate_batch(engine, q, m, target=state) for m in self.methods]
         n = q.shape[0]
-        lengths = np.array([f.length for f in boom.flex_links])
         density = "" if load_case.density is None else f"{load_case.density:g}"
-        fixed = [density, f"{load_case.payload:g}", f"{load_case.line_mass:g}"]
-        cells = [
-            np.degrees(q),
-            state.endpoint_rigid,
-            state.endpoint_deflected,
-            state.deviation[:, None],
-        ]
+        fixed = f"{density},{load_case.payload:g},{load_case.line_mass:g}"
         # The paper's w: the link's own tip deflection, sag positive.
         w = -state.tip_displacement[:, :, 1]
         link_cols = np.stack([w, state.tip_rotation], axis=2).reshape(n, -1)
-        cells += [link_cols, state.gravity_torque]
-        numeric = np.concatenate(cells, axis=1)
-        sensor_cols = None
+        blocks: list[list[np.ndarray | list[str]]] = [
+            [
+                np.degrees(q),
+                state.endpoint_rigid,
+                state.endpoint_deflected,
+                state.deviation[:, None],
+                link_cols,
+                state.gravity_torque,
+                state.static_torque,
+            ]
+        ]
+        names = boom.joint_names
+        for c in comps:
+            clamped = [
+                "|".join(n_ for n_, hit in zip(names, row, strict=True) if hit)
+                for row in c.limited
+            ]
+            blocks.append([c.dq, c.residual[:, None], c.iterations[:, None], clamped])
         if self.sensors is not None:
-            model = w / lengths
-            fit = _fit_dtheta(self.sensors, state.slopes, self.seed, case, start)
+            model = w / state.spans
+            fit = self._fit_dtheta(engine, state, case, start)
             with np.errstate(divide="ignore", invalid="ignore"):
                 error = (model - fit) / model
-            sensor_cols = np.stack([model, fit, error], axis=2).reshape(n, -1)
-        names = boom.joint_names
-        out = []
-        for i in range(n):
-            row = [str(start + i), *fixed, *(f"{v:.10g}" for v in numeric[i])]
-            for c in comps:
-                row += [f"{v:.10g}" for v in c.dq[i]]
-                row += [
-                    f"{c.residual[i]:.10g}",
-                    str(int(c.iterations[i])),
-                    "|".join(n_ for n_, hit in zip(names, c.limited[i], strict=True) if hit),
-                ]
-            if sensor_cols is not None:
-                row += [f"{v:.10g}" for v in sensor_cols[i]]
-            out.append(row)
-        return out
+            blocks.append([np.stack([model, fit, error], axis=2).reshape(n, -1)])
+        # One format string per row: formatting cell by cell costs more than the physics.
+        pieces: list[list[str]] = [[f"{start + i},{fixed}" for i in range(n)]]
+        for block in blocks:
+            for part in block:
+                if isinstance(part, list):
+                    pieces.append(part)
+                    continue
+                ints = np.issubdtype(part.dtype, np.integer)
+                fmt = ",".join(["%d" if ints else "%.10g"] * part.shape[1])
+                pieces.append([fmt % tuple(row) for row in part.tolist()])
+        clamped_rows = int(np.any([c.limited.any(axis=1) for c in comps], axis=0).sum()) if comps else 0
+        return [",".join(cells) for cells in zip(*pieces, strict=True)], clamped_rows
 
-
-def _fit_dtheta(
-    sensors: Inclinometers, slopes: np.ndarray, seed: int, case: int, start: int
-) -> np.ndarray:
-    """Method ③'s Δθ per pose and link from the own slopes at the sensors, with noise."""
-    n, nl, k = slopes.shape
-    gamma = slopes + np.radians(sensors.bias_deg)
-    if sensors.noise_deg > 0:
-        # Seeded by chunk position, so that any split into workers gives the same draws.
-        rng = np.random.default_rng([seed, case, start])
-        noise = rng.normal(0.0, np.radians(sensors.noise_deg), size=(n, nl, k + 1))
-        gamma = gamma + noise[..., 1:] - noise[..., :1]
-    f = np.asarray(sensors.fractions)
-    a_pinv = np.linalg.pinv(np.column_stack([f**3, f**2, f]))
-    coef = np.tan(gamma) @ a_pinv.T  # scaled coefficients, per unit span fraction
-    # v(L)/L = ∫₀¹ (c₁f³ + c₂f² + c₃f) df = c₁/4 + c₂/3 + c₃/2, and Δθ = −v(L)/L.
-    return -(coef[..., 0] / 4 + coef[..., 1] / 3 + coef[..., 2] / 2)
+    def _fit_dtheta(self, engine, state, case: int, start: int) -> np.ndarray:
+        """Method ③'s Δθ per pose and link from simulated readings, with noise."""
+        sensors = self.sensors
+        assert sensors is not None
+        n, nl, k = state.slopes.shape
+        errors = np.zeros((n, nl, k + 2))
+        errors[..., 1 : k + 1] = np.radians(sensors.bias_deg)
+        if sensors.noise_deg > 0:
+            # Seeded by chunk position, so that any split into workers gives the same draws.
+            rng = np.random.default_rng([self.seed, case, start])
+            errors[..., : k + 1] += rng.normal(
+                0.0, np.radians(sensors.noise_deg), size=(n, nl, k + 1)
+            )
+        reference, angles, _ = inclinations(engine, state, errors)
+        return fit_dtheta(fit_coefficients(sensors.fractions, angles - reference[..., None]))
 
 
 def chunks(
@@ -284,8 +293,8 @@ def _init_worker(study: Study) -> None:
     _WORKER[:] = [study]
 
 
-def _work(item: tuple[int, int, np.ndarray]) -> list[list[str]]:
-    return _WORKER[0].rows(*item)
+def _work(item: tuple[int, int, np.ndarray]) -> tuple[list[str], int]:
+    return _WORKER[0].chunk(*item)
 
 
 @dataclass(frozen=True)
@@ -357,7 +366,6 @@ def run_study(
     out.flush()
     started = time.perf_counter()
     written = limited = 0
-    limited_cols = [k for k, c in enumerate(study.header()) if c.endswith("_limited")]
     items = list(chunks(poses, len(study.loads), chunk))
     bar = tqdm(total=total, unit="pose", disable=not progress, file=sys.stderr, smoothing=0.1)
     pool = None
@@ -371,12 +379,12 @@ def run_study(
             )
             results = pool.imap(_work, items)
         else:
-            results = (study.rows(*item) for item in items)
-        for rows in results:
-            writer.writerows(rows)
+            results = (study.chunk(*item) for item in items)
+        for rows, clamped in results:
+            out.write("\n".join(rows) + "\n")
             out.flush()
             written += len(rows)
-            limited += sum(1 for r in rows if any(r[k] for k in limited_cols))
+            limited += clamped
             bar.update(len(rows))
     except KeyboardInterrupt:
         interrupted = True

@@ -6,7 +6,6 @@ import numpy as np
 
 import boomkit
 from boomkit.beam import root_reaction
-from boomkit.statics import solve_statics
 
 
 def assert_beam_loads_balance(
@@ -20,14 +19,14 @@ def assert_beam_loads_balance(
 
     ``force_tol`` and ``moment_tol`` are the ``assert_allclose`` tolerances (atol, rtol).
     """
-    case = boom.case(load).statics
-    result = solve_statics(case, boom.to_pinocchio(q))
-    for table, beam_load in zip(case.tables, result.beam_loads, strict=True):
-        force, moment = root_reaction(beam_load)
-        j = table.link.joint_id
+    state = boom.pose(q, load=load, allow_outside_limits=True)
+    for item in state.links:
+        force, moment = root_reaction(item.load)
+        flex = next(f for f in boom.flex_links if f.name == item.name)
+        j = item.joint_id
         np.testing.assert_allclose(
-            table.link.jRb @ force, result.joint_wrench[j - 1, :3], **(force_tol or {})
+            flex.jRb @ force, state.joint_wrench[j - 1, :3], **(force_tol or {})
         )
         np.testing.assert_allclose(
-            table.link.jRb @ moment, result.joint_wrench[j - 1, 3:], **(moment_tol or {})
+            flex.jRb @ moment, state.joint_wrench[j - 1, 3:], **(moment_tol or {})
         )

@@ -63,7 +63,7 @@ def fe_boom_displacement(boom: boomkit.Boom, q: np.ndarray, load: boomkit.Load) 
     carries EI_lateral, J the torsion constant.
     """
     state = boom.pose(q, load=load, allow_outside_limits=True)
-    case = boom.case(load).statics
+    case = boom.engine(load).case
     gravity = case.gravity
     fe = FEModel3D()
     fe.add_material("steel", E, E / 2.6, 0.3, 0.0)
@@ -132,7 +132,7 @@ def fe_tree_displacement(
     """
     load = load or boomkit.Load()
     state = boom.pose(q, load=load, frame=frame, allow_outside_limits=True)
-    case = boom.case(load, frame).statics
+    case = boom.engine(load, frame).case
     model = case.model
     gravity = case.gravity
     fe = FEModel3D()

@@ -1,0 +1,290 @@
+"""Rigid-body kinematics and statics of a Pinocchio model, for one pose or many.
+
+Two backends answer the same questions — each joint's placement relative to its parent
+(``liMi``) and to the base (``oMi``), the joint torques that hold the boom still, and the
+wrench every joint transmits to its subtree — for an (n, nv) array of joint values:
+
+* :class:`PinocchioKinematics` calls Pinocchio pose by pose (forward kinematics and
+  RNEA at zero velocity and acceleration). It is the reference, and what the single-pose
+  API uses.
+* :class:`VectorKinematics` reads the *same* ``pin.Model`` once — joint placements,
+  parents, motion subspaces, inertias, gravity — and evaluates it in numpy across all
+  poses at once, with no per-pose Python loop. Revolute, continuous and prismatic joints
+  on chains and trees.
+
+The tests check that both agree to 1e-10 on every bundled boom and the example-robot-data
+robots. Neither keeps state between calls except Pinocchio's scratch ``Data``, one per
+thread, so a backend may be shared by threads.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Protocol
+
+import numpy as np
+import pinocchio as pin
+
+from boomkit.errors import BoomkitError
+
+__all__ = [
+    "Kinematics",
+    "PinocchioKinematics",
+    "VectorKinematics",
+    "act_force",
+    "exp3",
+    "log3",
+    "motion_subspaces",
+]
+
+
+def exp3(r: np.ndarray) -> np.ndarray:
+    """Rotation matrices exp([r]×) of rotation vectors r (..., 3) (Rodrigues)."""
+    theta2 = np.einsum("...i,...i->...", r, r)[..., None, None]
+    k = np.zeros(r.shape[:-1] + (3, 3))
+    k[..., 0, 1], k[..., 0, 2], k[..., 1, 2] = -r[..., 2], r[..., 1], -r[..., 0]
+    k[..., 1, 0], k[..., 2, 0], k[..., 2, 1] = r[..., 2], -r[..., 1], r[..., 0]
+    small = theta2 < 1e-16
+    theta = np.sqrt(np.where(small, 1.0, theta2))
+    a = np.where(small, 1.0 - theta2 / 6.0, np.sin(theta) / theta)
+    b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(theta)) / (theta * theta))
+    return np.eye(3) + a * k + b * (k @ k)
+
+
+def log3(rot: np.ndarray) -> np.ndarray:
+    """Rotation vectors of rotation matrices (..., 3, 3), angles below π."""
+    cos = np.clip((np.trace(rot, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
+    theta = np.arccos(cos)
+    vee = np.stack(
+        [
+            rot[..., 2, 1] - rot[..., 1, 2],
+            rot[..., 0, 2] - rot[..., 2, 0],
+            rot[..., 1, 0] - rot[..., 0, 1],
+        ],
+        axis=-1,
+    )
+    small = theta < 1e-8
+    factor = np.where(
+        small, 0.5 + theta**2 / 12.0, theta / (2.0 * np.sin(np.where(small, 1.0, theta)))
+    )
+    return factor[..., None] * vee
+
+
+def motion_subspaces(model: pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each joint's motion subspace in its own frame, read from Pinocchio's joint Jacobian.
+
+    Returns:
+        ``revolute`` (njoints,) bool; ``subspace`` (njoints, 6) as (linear, angular),
+        a unit axis in one half; ``column`` (njoints,), the joint's index in q.
+
+    Raises:
+        BoomkitError: a joint is neither a pure rotation nor a pure translation.
+    """
+    nj = model.njoints
+    data = model.createData()
+    pin.computeJointJacobians(model, data, pin.neutral(model))
+    subspace = np.zeros((nj, 6))
+    revolute = np.zeros(nj, dtype=bool)
+    column = np.zeros(nj, dtype=int)
+    for i in range(1, nj):
+        col = model.idx_vs[i]
+        s = pin.getJointJacobian(model, data, i, pin.LOCAL)[:, col]
+        lin, ang = np.linalg.norm(s[:3]), np.linalg.norm(s[3:])
+        if lin < 1e-12 and abs(ang - 1) < 1e-12:
+            revolute[i] = True
+        elif not (ang < 1e-12 and abs(lin - 1) < 1e-12):
+            raise BoomkitError(
+                f"joint '{model.names[i]}' ({model.joints[i].shortname()}) is neither a "
+                "rotation nor a translation; boomkit handles revolute and prismatic joints"
+            )
+        subspace[i] = s
+        column[i] = col
+    return revolute, subspace, column
+
+
+def act_force(placement: np.ndarray, wrench: np.ndarray) -> np.ndarray:
+    """Wrenches (..., 6) = (force, moment) moved by placements (..., 4, 4) to the parent frame."""
+    rot, trans = placement[..., :3, :3], placement[..., :3, 3]
+    force = np.einsum("...ij,...j->...i", rot, wrench[..., :3])
+    moment = np.einsum("...ij,...j->...i", rot, wrench[..., 3:]) + np.cross(trans, force)
+    return np.concatenate([force, moment], axis=-1)
+
+
+class Kinematics(Protocol):
+    """The interface both backends implement."""
+
+    model: pin.Model
+
+    def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``liMi`` and ``oMi`` of every joint (universe first), both (n, njoints, 4, 4)."""
+        ...
+
+    def statics(
+        self, q: np.ndarray, liMi: np.ndarray, oMi: np.ndarray, fext: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Gravity torques g(q), static torques and joint wrenches at ``q`` (n, nv).
+
+        Args:
+            q: joint values [rad] or [m], (n, nv).
+            liMi: the joint placements of :meth:`placements` at ``q``, relative to
+                their parents.
+            oMi: the joint placements relative to the base.
+            fext: external wrenches on each joint's body, in its joint frame, (n,
+                njoints, 6) [N, N·m]; ``None`` for none.
+
+        Returns:
+            g(q) (n, nv) [N·m or N]; the torques holding gravity and ``fext`` (n, nv); and
+            the wrench each joint transmits to its subtree in its own frame, (force,
+            moment), (n, njoints, 6) — Pinocchio's ``data.f`` after RNEA with ``fext``.
+        """
+        ...
+
+
+class PinocchioKinematics:
+    """Pinocchio, pose by pose: the reference backend.
+
+    Args:
+        model: the model (it is never modified).
+    """
+
+    def __init__(self, model: pin.Model) -> None:
+        self.model = model
+        self._local = threading.local()
+        self._zero = np.zeros(model.nv)
+        self._neutral = pin.neutral(model)
+        self._continuous = model.nq != model.nv
+
+    @property
+    def data(self) -> pin.Data:
+        """This thread's scratch data."""
+        data = getattr(self._local, "data", None)
+        if data is None:
+            data = self._local.data = self.model.createData()
+        return data
+
+    def configuration(self, q: np.ndarray) -> np.ndarray:
+        """Pinocchio configuration vector (nq,) of joint values (nv,)."""
+        if self._continuous:
+            return pin.integrate(self.model, self._neutral, q)
+        return np.asarray(q, dtype=float)
+
+    def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``liMi`` and ``oMi``, (n, njoints, 4, 4)."""
+        model, data = self.model, self.data
+        n, nj = q.shape[0], model.njoints
+        liMi = np.empty((n, nj, 4, 4))
+        oMi = np.empty((n, nj, 4, 4))
+        for k in range(n):
+            pin.forwardKinematics(model, data, self.configuration(q[k]))
+            for i in range(nj):
+                liMi[k, i] = data.liMi[i].homogeneous
+                oMi[k, i] = data.oMi[i].homogeneous
+        liMi[:, 0] = np.eye(4)
+        return liMi, oMi
+
+    def statics(
+        self, q: np.ndarray, liMi: np.ndarray, oMi: np.ndarray, fext: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """g(q), static torques and joint wrenches (see :class:`Kinematics`)."""
+        model, data, zero = self.model, self.data, self._zero
+        n, nj = q.shape[0], model.njoints
+        gravity = np.empty((n, model.nv))
+        static = np.empty((n, model.nv))
+        wrench = np.zeros((n, nj, 6))
+        for k in range(n):
+            qk = self.configuration(q[k])
+            if fext is None:
+                gravity[k] = pin.rnea(model, data, qk, zero, zero)
+                static[k] = gravity[k]
+            else:
+                gravity[k] = pin.computeGeneralizedGravity(model, data, qk)
+                forces = [pin.Force(fext[k, i]) for i in range(nj)]
+                static[k] = pin.rnea(model, data, qk, zero, zero, forces)
+            for i in range(1, nj):
+                wrench[k, i] = data.f[i].vector
+        return gravity, static, wrench
+
+
+class VectorKinematics:
+    """The same model evaluated in numpy across poses (see the module docstring).
+
+    Args:
+        model: the model, read once (never modified).
+
+    Raises:
+        BoomkitError: a joint is neither a pure rotation nor a pure translation.
+    """
+
+    def __init__(self, model: pin.Model) -> None:
+        self.model = model
+        self.nj = model.njoints
+        self.nv = model.nv
+        self.parents = [int(p) for p in model.parents]
+        self.placement0 = np.array([m.homogeneous for m in model.jointPlacements])
+        self.gravity = np.array(model.gravity.linear)
+        self.mass = np.array([model.inertias[i].mass for i in range(self.nj)])
+        self.com = np.array([model.inertias[i].lever for i in range(self.nj)])
+        self.revolute, self.subspace, self.column = motion_subspaces(model)
+        self._skew = np.zeros((self.nj, 3, 3))
+        for i in range(1, self.nj):
+            a = self.subspace[i, 3:]
+            self._skew[i] = [[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]]
+
+    def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``liMi`` and ``oMi``, (n, njoints, 4, 4)."""
+        n = q.shape[0]
+        liMi = np.empty((n, self.nj, 4, 4))
+        oMi = np.empty((n, self.nj, 4, 4))
+        liMi[:, 0] = oMi[:, 0] = np.eye(4)
+        for i in range(1, self.nj):
+            value = q[:, self.column[i]]
+            motion = np.zeros((n, 4, 4))
+            motion[:, 3, 3] = 1.0
+            if self.revolute[i]:
+                k = self._skew[i]
+                s, c = np.sin(value), np.cos(value)
+                motion[:, :3, :3] = (
+                    np.eye(3) + s[:, None, None] * k + (1.0 - c)[:, None, None] * (k @ k)
+                )
+            else:
+                motion[:, :3, :3] = np.eye(3)
+                motion[:, :3, 3] = value[:, None] * self.subspace[i, :3]
+            liMi[:, i] = self.placement0[i] @ motion
+            oMi[:, i] = oMi[:, self.parents[i]] @ liMi[:, i]
+        return liMi, oMi
+
+    def _backward(self, wrench: np.ndarray, liMi: np.ndarray) -> np.ndarray:
+        """Accumulate body wrenches (n, nj, 6) from the leaves to the root."""
+        out = wrench.copy()
+        for i in range(self.nj - 1, 0, -1):
+            parent = self.parents[i]
+            if parent > 0:
+                out[:, parent] += act_force(liMi[:, i], out[:, i])
+        return out
+
+    def statics(
+        self, q: np.ndarray, liMi: np.ndarray, oMi: np.ndarray, fext: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """g(q), static torques and joint wrenches (see :class:`Kinematics`)."""
+        n = q.shape[0]
+        # At rest every body "accelerates" upwards at −g (Pinocchio's RNEA convention):
+        # its wrench is (m a, m c × a) with a = −Rᵀ g in its own frame.
+        up = -np.einsum("nji,j->ni", oMi[:, :, :3, :3].reshape(-1, 3, 3), self.gravity)
+        up = up.reshape(n, self.nj, 3)
+        body = np.zeros((n, self.nj, 6))
+        body[..., :3] = self.mass[None, :, None] * up
+        body[..., 3:] = np.cross(self.com[None], body[..., :3])
+        body[:, 0] = 0.0
+        wrench_g = self._backward(body, liMi)
+        gravity = np.zeros((n, self.nv))
+        for i in range(1, self.nj):
+            gravity[:, self.column[i]] = wrench_g[:, i] @ self.subspace[i]
+        if fext is None:
+            return gravity, gravity.copy(), wrench_g
+        applied = np.array(fext, dtype=float, copy=True)
+        applied[:, 0] = 0.0
+        wrench = wrench_g - self._backward(applied, liMi)
+        static = np.zeros((n, self.nv))
+        for i in range(1, self.nj):
+            static[:, self.column[i]] = wrench[:, i] @ self.subspace[i]
+        return gravity, static, wrench
