@@ -74,8 +74,10 @@ class ShapeSource(Protocol):
     """Where the deflected shapes come from, when not from the beam model."""
 
     def shapes(self, engine: Engine, q: np.ndarray, index: np.ndarray) -> list[Shape]:
-        """The shape of every flexible link at joint values ``q`` (n, nv); ``index``
-        (n,) says which of the poses being compensated these are."""
+        """The shape of every flexible link at joint values ``q`` (n, nv).
+
+        ``index`` (n,) says which of the poses being compensated these are.
+        """
         ...
 
 
@@ -223,9 +225,7 @@ def slewing_joints(boom: BoomModel) -> np.ndarray:
     return out
 
 
-def _min_norm(
-    a: np.ndarray, b: np.ndarray, tol: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+def _min_norm(a: np.ndarray, b: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Minimum-norm least-squares solutions of a x = b for stacks, and each null space.
 
     Singular values of a (n, 3, nv) at or below ``tol`` (n,) count as zero. Through the
@@ -425,8 +425,11 @@ def compensate_batch(
         p_c, r_c = target.endpoint_deflected, target.rotation_deflected
     elif method == "paper":
         q_c = _clamp(
-            q_t + _paper_dq(engine, target, source), engine.boom.lower, engine.boom.upper,
-            free, limited,
+            q_t + _paper_dq(engine, target, source),
+            engine.boom.lower,
+            engine.boom.upper,
+            free,
+            limited,
         )
         iterations[:] = 1
         final = engine.evaluate(q_c)

@@ -137,8 +137,7 @@ class BatchState:
         for name, shape in checks.items():
             if np.shape(getattr(self, name)) != shape:
                 raise ValueError(
-                    f"BatchState.{name} has shape {np.shape(getattr(self, name))}, "
-                    f"expected {shape}"
+                    f"BatchState.{name} has shape {np.shape(getattr(self, name))}, expected {shape}"
                 )
 
     @property
@@ -358,9 +357,7 @@ class Engine:
             reference).
     """
 
-    def __init__(
-        self, boom: BoomModel, load: Load, frame_id: int, backend: str = "vector"
-    ) -> None:
+    def __init__(self, boom: BoomModel, load: Load, frame_id: int, backend: str = "vector") -> None:
         self.boom = boom
         self.load = load
         self.case = LoadCase(boom, load, frame_id)
@@ -459,7 +456,9 @@ class Engine:
             else:
                 disp, rot = shape(x)
             nsite = len(site.child_joints) + len(site.frames)
-            transforms.append(section_placements(link.jRb, x[:, :nsite], disp[:, :nsite], rot[:, :nsite]))
+            transforms.append(
+                section_placements(link.jRb, x[:, :nsite], disp[:, :nsite], rot[:, :nsite])
+            )
             sensor_rot[:, k] = rot[:, nsite : nsite + ns]
             tip_disp[:, k] = disp[:, -1]
             tip_rotvec[:, k] = rot[:, -1]
@@ -510,8 +509,9 @@ class Engine:
         )
 
     def jacobian(self, state: BatchState) -> np.ndarray:
-        """Endpoint frame Jacobian (linear; angular) of the deflected chain with its
-        section transforms held fixed, base-frame axes, (n, 6, nv).
+        """Endpoint frame Jacobian of the deflected chain, section transforms held fixed.
+
+        Linear then angular rows, base-frame axes, (n, 6, nv).
 
         For 1-DoF joints this is Pinocchio's LOCAL_WORLD_ALIGNED frame Jacobian of the
         deflected model; the tests compare the two.
@@ -530,7 +530,9 @@ class Engine:
                 jac[:, :3, col] = rot @ self.subspace[i, :3]
         return jac
 
-    def pose_state(self, state: BatchState, i: int, joint_names: tuple[str, ...], frame: str) -> PoseState:
+    def pose_state(
+        self, state: BatchState, i: int, joint_names: tuple[str, ...], frame: str
+    ) -> PoseState:
         """Pose ``i`` of a state evaluated with ``all_frames``, as a :class:`PoseState`."""
         if state.oMf_rigid is None or state.oMf_deflected is None:
             raise ValueError("pose_state needs a state evaluated with all_frames=True")

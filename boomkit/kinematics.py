@@ -88,7 +88,8 @@ def motion_subspaces(model: pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarr
     column = np.zeros(nj, dtype=int)
     for i in range(1, nj):
         col = model.idx_vs[i]
-        s = pin.getJointJacobian(model, data, i, pin.LOCAL)[:, col]
+        # A 6 × 1 Jacobian comes back from Boost.Python as a vector: reshape it.
+        s = np.reshape(pin.getJointJacobian(model, data, i, pin.LOCAL), (6, -1))[:, col]
         lin, ang = np.linalg.norm(s[:3]), np.linalg.norm(s[3:])
         if lin < 1e-12 and abs(ang - 1) < 1e-12:
             revolute[i] = True

@@ -388,7 +388,7 @@ def _floats(path: Path, element: ET.Element | None, key: str, count: int, defaul
     if len(values) != count or not all(math.isfinite(v) for v in values):
         raise URDFError(
             str(path),
-            f"<{element.tag if element is not None else '?'} {key}=\"{text}\">: expected "
+            f'<{element.tag if element is not None else "?"} {key}="{text}">: expected '
             f"{count} finite number(s)",
         )
     return values
@@ -603,9 +603,7 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
                     'the link has no child joint, so its span is undefined; give tip="FRAME"',
                     spec.source,
                 )
-            points = [
-(jt.origin[:3, 3], jt.name) for jt in kids
-            ]
+            points = [(jt.origin[:3, 3], jt.name) for jt in kids]
             # Several children (a branch): the span runs to the farthest one.
             tip_point, tip_name = max(points, key=lambda p: float(np.linalg.norm(p[0])))
         length = float(np.linalg.norm(tip_point))

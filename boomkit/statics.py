@@ -226,8 +226,9 @@ class LinkLoads:
 
 
 def current_spans(case: LoadCase, liMi: np.ndarray) -> np.ndarray:
-    """Every flexible link's span at n poses [m], (n, nlinks): telescopic ones follow
-    their prismatic child's current origin.
+    """Every flexible link's span at n poses [m], (n, nlinks).
+
+    Telescopic spans follow their prismatic child's current origin.
 
     Raises:
         LoadError: a telescopic span collapses.

@@ -209,8 +209,10 @@ class Study:
         return self.chunk(case, start, q)[0]
 
     def chunk(self, case: int, start: int, q: np.ndarray) -> tuple[list[str], int]:
-        """The CSV lines of poses ``q`` under load case ``case``, and how many have a
-        joint clamped by some method."""
+        """The CSV lines of poses ``q`` under load case ``case``.
+
+        Also returns how many of them have a joint clamped by some method.
+        """
         boom, load_case = self.boom, self.loads[case]
         fractions = () if self.sensors is None else self.sensors.fractions
         engine = boom.engine(load_case, self.frame)
@@ -236,8 +238,7 @@ class Study:
         names = boom.joint_names
         for c in comps:
             clamped = [
-                "|".join(n_ for n_, hit in zip(names, row, strict=True) if hit)
-                for row in c.limited
+                "|".join(n_ for n_, hit in zip(names, row, strict=True) if hit) for row in c.limited
             ]
             blocks.append([c.dq, c.residual[:, None], c.iterations[:, None], clamped])
         if self.sensors is not None:
@@ -256,7 +257,9 @@ class Study:
                 ints = np.issubdtype(part.dtype, np.integer)
                 fmt = ",".join(["%d" if ints else "%.10g"] * part.shape[1])
                 pieces.append([fmt % tuple(row) for row in part.tolist()])
-        clamped_rows = int(np.any([c.limited.any(axis=1) for c in comps], axis=0).sum()) if comps else 0
+        clamped_rows = (
+            int(np.any([c.limited.any(axis=1) for c in comps], axis=0).sum()) if comps else 0
+        )
         return [",".join(cells) for cells in zip(*pieces, strict=True)], clamped_rows
 
     def _fit_dtheta(self, engine, state, case: int, start: int) -> np.ndarray:

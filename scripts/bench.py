@@ -24,10 +24,10 @@ import pinocchio as pin
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))  # the FE model the tests use
 
+from boomkit.batch import BatchKernel  # noqa: E402
 from fe_model import ELEMENTS_PER_LINK, fe_endpoint_displacement  # noqa: E402
 
 import boomkit  # noqa: E402
-from boomkit.batch import BatchKernel  # noqa: E402
 from boomkit.study import PAPER_GRID  # noqa: E402
 
 TARGETS = {"deflection": 10_000, "exact compensation": 2_000}

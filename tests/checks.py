@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 import boomkit
-from boomkit.beam import root_reaction
+from boomkit.beam import response, root_reaction
 
 
 def assert_beam_loads_balance(
@@ -30,3 +31,44 @@ def assert_beam_loads_balance(
         np.testing.assert_allclose(
             flex.jRb @ moment, state.joint_wrench[j - 1, 3:], **(moment_tol or {})
         )
+
+
+def deflected_model(boom: boomkit.Boom, state: boomkit.PoseState) -> tuple[pin.Model, pin.Data]:
+    """Pinocchio's own forward kinematics of the bent boom: an independent composition.
+
+    Every joint and frame riding on a flexible link gets the section transform of the
+    point it sits at (from :func:`boomkit.beam.response` of the link's loads) written
+    into a copy of the model's placements; Pinocchio then composes the chain. Returns
+    the model and its data at ``state.q`` (frames updated).
+    """
+    engine = boom.engine(state.load, state.frame, "pinocchio")
+    base = engine.model
+    model = base.copy()
+    for item in state.links:
+        flex = next(f for f in boom.flex_links if f.name == item.name)
+        j = item.joint_id
+        children = [c for c in range(1, base.njoints) if base.parents[c] == j]
+        oMj = state.oMi_rigid[j]
+        for c in children:
+            # The child's current origin on the span (a prismatic child moves along it).
+            origin = oMj[:3, :3].T @ (state.oMi_rigid[c][:3, 3] - oMj[:3, 3])
+            x = min(max(float(origin @ flex.axis), 0.0), item.length)
+            model.jointPlacements[c] = _section(flex, item, x) * base.jointPlacements[c]
+        for i, frame in enumerate(base.frames):
+            if frame.parentJoint == j and frame.type != pin.JOINT:
+                x = float(np.asarray(frame.placement.translation) @ flex.axis)
+                x = min(max(x, 0.0), item.length)
+                model.frames[i].placement = _section(flex, item, x) * base.frames[i].placement
+    data = model.createData()
+    q_pin = pin.integrate(model, pin.neutral(model), state.q)
+    pin.forwardKinematics(model, data, q_pin)
+    pin.updateFramePlacements(model, data)
+    return model, data
+
+
+def _section(flex: boomkit.FlexLink, item: boomkit.LinkDeflection, x: float) -> pin.SE3:
+    """The rigid motion of the section at x, in the joint frame, with Pinocchio's exp3."""
+    sections = response(item.stiffness, item.load, x)
+    rot = pin.exp3(flex.jRb @ sections.rotation[0])
+    centre = x * flex.axis
+    return pin.SE3(rot, centre + flex.jRb @ sections.displacement[0] - rot @ centre)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 import boomkit
@@ -64,7 +63,7 @@ def test_paper_dq_is_w_over_l_of_each_link(boom):
     for item in state.links:
         own = np.linalg.norm(item.elastic_tip_displacement)
         assert comp.dq[item.joint_id - 1] == pytest.approx(own / item.length, rel=1e-3)
-    assert comp.dq[0] == 0.0 and comp.iterations == 1
+    assert abs(comp.dq[0]) < 1e-12 and comp.iterations == 1  # no side load: no slew, to round-off
 
 
 def test_single_link_paper_angle_is_qL3_over_8EI(write_urdf, cantilever_urdf):
@@ -94,25 +93,14 @@ def test_exact_clamps_at_a_joint_limit_and_says_what_is_unmet(boom):
 
 
 def test_frozen_deflection_jacobian_is_within_two_percent_of_finite_differences(boom):
-    """Pinocchio's Jacobian of the deflected chain is off the full one by ~deviation/length."""
+    """The Jacobian of the deflected chain is off the full one by ~deviation/length."""
     q = np.radians([0, 5, -5, 35])
-    case = boom.case()
-    fid = case.statics.frame_id
-    boom.deflected_frame(q)
-    jac = pin.computeFrameJacobian(
-        case.deflector.model,
-        case.deflector.data,
-        boom.to_pinocchio(q),
-        fid,
-        pin.LOCAL_WORLD_ALIGNED,
-    )[:3]
+    engine = boom.engine()
+    jac = engine.jacobian(engine.evaluate(q[None]))[0, :3]
     h = 1e-6
     fd = np.column_stack(
         [
-            (
-                boom.deflected_frame(q + h * e).translation
-                - boom.deflected_frame(q - h * e).translation
-            )
+            (boom.pose(q + h * e).endpoint_deflected - boom.pose(q - h * e).endpoint_deflected)
             / (2 * h)
             for e in np.eye(4)
         ]
@@ -126,7 +114,7 @@ def test_noise_free_sensor_exact_matches_model_within_0_1_mm(boom, pose):
     """Exact compensation fed by noise-free inclinometers (method ③) matches the model's."""
     q = np.radians(pose)
     model = compensate(boom, q, "exact")
-    sensed = compensate(boom, q, "exact", source=SensorSource(boom, Inclinometers()))
+    sensed = compensate(boom, q, "exact", source=SensorSource(Inclinometers()))
     assert sensed.source == "sensors"
     assert sensed.residual < 1e-4
     assert np.linalg.norm(sensed.endpoint_compensated - model.endpoint_compensated) < 1e-4

@@ -70,9 +70,7 @@ def test_noise_is_reproducible_with_a_seed(boom):
     def residuals(seed: int) -> list[float]:
         rng = np.random.default_rng(seed)
         return [
-            compensate(
-                boom, q, "paper", source=SensorSource(boom, layout, layout.draw(rng, 3))
-            ).residual
+            compensate(boom, q, "paper", source=SensorSource(layout, layout.draw(rng, 3))).residual
             for _ in range(5)
         ]
 
@@ -86,9 +84,7 @@ def test_noise_degrades_sensor_compensation(boom):
     layout = Inclinometers(noise_deg=0.01)
     rng = np.random.default_rng(0)
     res = [
-        compensate(
-            boom, q, "exact", source=SensorSource(boom, layout, layout.draw(rng, 3))
-        ).residual
+        compensate(boom, q, "exact", source=SensorSource(layout, layout.draw(rng, 3))).residual
         for _ in range(20)
     ]
     assert 1e-4 < np.mean(res) < 0.03

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import signal
 import subprocess
 import sys
@@ -56,7 +57,8 @@ def test_paper_grid_has_216_rows_per_load_case(tmp_path, capsys):
         "deviation_m",
         "rigid_x_m",
         "boom1_w_m",
-        "tau1_Nm",
+        "gravity_tau1_Nm",
+        "static_tau1_Nm",
         "paper_dq1_rad",
         "exact_residual_m",
         "exact_limited",
@@ -67,6 +69,24 @@ def test_paper_grid_has_216_rows_per_load_case(tmp_path, capsys):
     np.testing.assert_allclose(q1, [5, 21, 37, 53, 69, 85])
     assert max(float(r[header.index("exact_residual_m")]) for r in rows) < 1e-6
     assert "432 rows (2 load case(s))" in capsys.readouterr().err
+
+
+def test_torque_columns_mean_what_pose_json_means(tmp_path, capsys):
+    """gravity_tauK_Nm is g(q) and static_tauK_Nm adds the wind, as in `pose --json`."""
+    out = tmp_path / "w.csv"
+    argv = ["--wind-pressure", "300"]
+    assert main(["study", BOOM, "--grid", "j1=5,j2=-5,j3=35", "-o", str(out), *argv]) == 0
+    header, rows = _rows(out)
+    capsys.readouterr()
+    assert main(["pose", BOOM, "--q", "0", "5", "-5", "35", "--json", *argv]) == 0
+    pose = json.loads(capsys.readouterr().out)
+    for k in range(4):
+        gravity = float(rows[0][header.index(f"gravity_tau{k}_Nm")])
+        static = float(rows[0][header.index(f"static_tau{k}_Nm")])
+        assert gravity == pytest.approx(pose["gravity_torque"][k], rel=1e-9, abs=1e-6)
+        assert static == pytest.approx(pose["static_torque"][k], rel=1e-9, abs=1e-6)
+    # The wind pushes sideways: the slewing joint holds it, gravity alone does not load it.
+    assert abs(pose["gravity_torque"][0]) < 1e-6 and abs(pose["static_torque"][0]) > 1e4
 
 
 def test_study_rows_match_the_per_pose_api(boom, tmp_path):

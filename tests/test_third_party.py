@@ -137,12 +137,10 @@ def test_example_robot_data_robot_matches_pinocchio_and_fe(robots_dir, urdf, bea
 
 
 def test_batch_follows_the_telescopic_span(write_urdf):
-    """The batched kernel gives the per-pose results of a telescopic boom."""
-    from boomkit.batch import BatchKernel
-
+    """The vectorised engine gives the per-pose results of a telescopic boom."""
     boom = boomkit.load(write_urdf(TELESCOPIC))
     q = np.array([[0.2, 0.0], [0.1, 0.7], [-0.3, 1.9]])
-    state = BatchKernel(boom).evaluate(q)
+    state = boom.engine().evaluate(q)
     for k, qk in enumerate(q):
         np.testing.assert_allclose(
             state.endpoint_deflected[k], boom.pose(qk).endpoint_deflected, atol=1e-12

@@ -1,0 +1,105 @@
+"""The vectorised kinematic backend against Pinocchio, pose by pose."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from boomkit.kinematics import PinocchioKinematics, VectorKinematics, exp3, log3
+
+BUNDLED = ["urdf/boom_24m_3r.urdf", "urdf/boom_36m_4r.urdf", "urdf/boom_52m_5rz.urdf"]
+THIRD_PARTY = [
+    "ur_description/urdf/ur5_robot.urdf",
+    "panda_description/urdf/panda.urdf",
+    "solo_description/robots/solo12.urdf",
+    "a1_description/urdf/a1.urdf",
+]
+
+
+def _models(robots_dir):
+    from conftest import ROOT
+
+    for path in BUNDLED:
+        yield path, pin.buildModelFromUrdf(str(ROOT / path))
+    for path in THIRD_PARTY:
+        yield path, pin.buildModelFromUrdf(str(robots_dir / path))
+
+
+def _close(a: np.ndarray, b: np.ndarray, what: str) -> None:
+    """Equal to 1e-10 relative to the largest magnitude of the reference."""
+    scale = max(float(np.abs(b).max()), 1.0)
+    assert np.abs(a - b).max() <= 1e-10 * scale, what
+
+
+def test_vector_backend_equals_pinocchio_on_every_robot(robots_dir):
+    """Placements, g(q), static torques with external wrenches and joint wrenches to 1e-10."""
+    rng = np.random.default_rng(41)
+    for path, model in _models(robots_dir):
+        ref, vec = PinocchioKinematics(model), VectorKinematics(model)
+        q = rng.uniform(-2.5, 2.5, (25, model.nv))
+        fext = rng.normal(0.0, 500.0, (25, model.njoints, 6))
+        li_r, o_r = ref.placements(q)
+        li_v, o_v = vec.placements(q)
+        _close(li_v, li_r, f"{path} liMi")
+        _close(o_v, o_r, f"{path} oMi")
+        for external in (None, fext):
+            g_r, s_r, w_r = ref.statics(q, li_r, o_r, external)
+            g_v, s_v, w_v = vec.statics(q, li_v, o_v, external)
+            _close(g_v, g_r, f"{path} g(q)")
+            _close(s_v, s_r, f"{path} static torque")
+            _close(w_v, w_r, f"{path} joint wrench")
+
+
+def test_pinocchio_backend_is_pinocchio(boom):
+    """The reference backend's g(q) is computeGeneralizedGravity, its oMi Pinocchio's FK."""
+    model = boom.model
+    data = model.createData()
+    q = np.radians([[10, 20, -30, 40]])
+    liMi, oMi = PinocchioKinematics(model).placements(q)
+    gravity, _, _ = PinocchioKinematics(model).statics(q, liMi, oMi, None)
+    pin.forwardKinematics(model, data, q[0])
+    np.testing.assert_allclose(oMi[0, 3], data.oMi[3].homogeneous, atol=1e-15)
+    np.testing.assert_allclose(
+        gravity[0], pin.computeGeneralizedGravity(model, data, q[0]), rtol=1e-14
+    )
+
+
+def test_continuous_joints_take_one_angle(write_urdf):
+    """A continuous joint (nq = 2 in Pinocchio) is one angle in both backends."""
+    path = write_urdf(
+        """
+  <link name="base"/>
+  <joint name="spin" type="continuous"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 0 1"/></joint>
+  <link name="arm"><inertial><origin xyz="1 0 0"/><mass value="3"/>
+    <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <joint name="lift" type="revolute"><parent link="arm"/><child link="fore"/>
+    <origin xyz="2 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+  <link name="fore"><inertial><origin xyz="0.5 0 0"/><mass value="2"/>
+    <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+"""
+    )
+    model = pin.buildModelFromUrdf(str(path))
+    assert model.nq == 3 and model.nv == 2
+    q = np.array([[0.7, -0.4], [3.0, 1.2]])
+    ref, vec = PinocchioKinematics(model), VectorKinematics(model)
+    li_r, o_r = ref.placements(q)
+    li_v, o_v = vec.placements(q)
+    np.testing.assert_allclose(o_v, o_r, atol=1e-12)
+    np.testing.assert_allclose(
+        vec.statics(q, li_v, o_v, None)[0], ref.statics(q, li_r, o_r, None)[0], atol=1e-12
+    )
+
+
+@pytest.mark.parametrize("angle", [0.0, 1e-9, 1e-3, 1.0, 3.0])
+def test_exp3_and_log3_are_pinocchios(angle):
+    """The batched rotation maps equal Pinocchio's exp3 and log3."""
+    rng = np.random.default_rng(42)
+    axes = rng.normal(size=(5, 3))
+    vectors = angle * axes / np.linalg.norm(axes, axis=1, keepdims=True)
+    rotations = exp3(vectors)
+    for v, rot in zip(vectors, rotations, strict=True):
+        np.testing.assert_allclose(rot, pin.exp3(v), atol=1e-15)
+        np.testing.assert_allclose(log3(rot[None])[0], pin.log3(rot), atol=1e-12)
