@@ -60,11 +60,14 @@ def section_placements(
     Returns:
         Homogeneous transforms, (..., 4, 4).
     """
-    rot = exp3(rotation @ jRb.T)
-    centre = x[..., None] * jRb[:, 0]
-    out = np.zeros(rot.shape[:-2] + (4, 4))
+    shape = rotation.shape
+    rot = exp3((rotation.reshape(-1, 3) @ jRb.T).reshape(shape))
+    axis = jRb[:, 0]
+    out = np.zeros(shape[:-1] + (4, 4))
     out[..., :3, :3] = rot
-    out[..., :3, 3] = centre + displacement @ jRb.T - np.einsum("...ij,...j->...i", rot, centre)
+    turned = rot[..., 0] * axis[0] + rot[..., 1] * axis[1] + rot[..., 2] * axis[2]
+    shift = (displacement.reshape(-1, 3) @ jRb.T).reshape(shape)
+    out[..., :3, 3] = x[..., None] * (axis - turned) + shift
     out[..., 3, 3] = 1.0
     return out
 
@@ -394,6 +397,84 @@ class Engine:
                 self._joint_site[c] = (k, i)
             for i, f in enumerate(s.frames):
                 self._frame_site[f] = (k, len(s.child_joints) + i)
+        # Links whose loads act at pose-independent points (no telescopic span, no
+        # prismatic child) respond through a constant influence matrix: the beam
+        # responses are linear in the loads. The load points are read off one pose.
+        self._fixed: dict[int, np.ndarray] = {}
+        self._influence: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
+        fixed = [
+            k
+            for k, t in enumerate(self.tables)
+            if t.link.telescopic is None and all(self.revolute[c] for c in t.child_joints)
+        ]
+        if fixed:
+            q0 = np.zeros((1, self.nv))
+            liMi, oMi = self.kinematics.placements(q0)
+            _, _, wrench = self.kinematics.statics(q0, liMi, oMi, external_wrenches(self.case, oMi))
+            loads = beam_loads(self.case, liMi, oMi, wrench, current_spans(self.case, liMi))
+            for k in fixed:
+                self._fixed[k] = loads[k].positions[0]
+
+    def _sections(self, k: int, fractions: tuple[float, ...]) -> np.ndarray:
+        """Section positions of a fixed-geometry link: children, frames, sensors, tip."""
+        t, site = self.tables[k], self.sites[k]
+        L = t.link.length
+        x = [
+            float(self.model.jointPlacements[c].translation @ t.link.axis)
+            for c in site.child_joints
+        ]
+        x += list(site.frame_x) + [f * L for f in fractions] + [L]
+        return np.clip(np.array(x), 0.0, L)
+
+    def influence(self, k: int, fractions: tuple[float, ...]) -> np.ndarray:
+        """Constant map from the loads of fixed-geometry link ``k`` to its responses.
+
+        Rows: q_root (3), q_tip (3), the point forces (k × 3) and moments (k × 3), in
+        the beam frame; columns: the displacements then the rotation vectors of every
+        section (:meth:`_sections`), (6 + 6k, 6 × sections). Built from the closed forms
+        of :func:`boomkit.beam.response_batch` under unit loads.
+        """
+        key = (k, fractions)
+        matrix = self._influence.get(key)
+        if matrix is None:
+            t = self.tables[k]
+            positions = self._fixed[k]
+            m = positions.size
+            basis = np.eye(6 + 6 * m)
+            x = self._sections(k, fractions)
+            nb = basis.shape[0]
+            disp, rot = response_batch(
+                t.stiffness,
+                t.link.length,
+                basis[:, 0:3],
+                basis[:, 3:6],
+                basis[:, 6 : 6 + 3 * m].reshape(nb, m, 3),
+                np.broadcast_to(positions, (nb, m)),
+                basis[:, 6 + 3 * m :].reshape(nb, m, 3),
+                np.broadcast_to(positions, (nb, m)),
+                np.broadcast_to(x, (nb, x.size)),
+            )
+            matrix = np.concatenate([disp.reshape(nb, -1), rot.reshape(nb, -1)], axis=1)
+            self._influence[key] = matrix
+        return matrix
+
+    def _respond(
+        self, k: int, loads: LinkLoads, x: np.ndarray | None, fractions: tuple[float, ...]
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Responses through the influence matrix, or ``None`` where it does not apply."""
+        ref = self._fixed.get(k)
+        if ref is None or x is not None or loads.positions.shape[1] != ref.size:
+            return None
+        if ref.size and np.abs(loads.positions - ref).max() > 0.0:
+            return None
+        n = loads.length.shape[0]
+        u = np.concatenate(
+            [loads.q_root, loads.q_tip, loads.forces.reshape(n, -1), loads.moments.reshape(n, -1)],
+            axis=1,
+        )
+        out = u @ self.influence(k, fractions)
+        half = out.shape[1] // 2
+        return out[:, :half].reshape(n, -1, 3), out[:, half:].reshape(n, -1, 3)
 
     @property
     def tables(self):
@@ -424,24 +505,34 @@ class Engine:
         gravity, static, wrench = kin.statics(q, liMi, oMi, fext)
         spans = current_spans(case, liMi)
         loads = beam_loads(case, liMi, oMi, wrench, spans)
-        fractions = np.asarray(sensor_fractions, dtype=float)
+        key = tuple(float(f) for f in sensor_fractions)
+        fractions = np.asarray(key)
         nl, ns = len(self.tables), fractions.size
         tip_disp = np.zeros((n, nl, 3))
         tip_rotvec = np.zeros((n, nl, 3))
         sensor_rot = np.zeros((n, nl, ns, 3))
-        transforms: list[np.ndarray] = []
+        # Section transforms only where something rides: the child joints, and the
+        # frames that are asked for.
+        transforms: list[dict[int, np.ndarray]] = []
         for k, (t, site, ld) in enumerate(zip(self.tables, self.sites, loads, strict=True)):
             link = t.link
             L = spans[:, k]
-            # Sections: the child joints' current origins (telescopic ones move), the
-            # frames riding on the link, the sensors, and the tip, last.
-            columns = [liMi[:, c, :3, 3] @ link.axis for c in site.child_joints]
-            columns += [np.full(n, x) for x in site.frame_x]
-            columns += [f * L for f in fractions]
-            columns.append(L)
-            x = np.clip(np.stack(columns, axis=1), 0.0, L[:, None])
             shape = None if shapes is None else shapes[k]
-            if shape is None:
+            fast = None if shape is not None else self._respond(k, ld, None, key)
+            if fast is not None:
+                disp, rot = fast
+                x = np.broadcast_to(self._sections(k, key), (n, disp.shape[1]))
+            else:
+                # Sections: the child joints' current origins (telescopic ones move), the
+                # frames riding on the link, the sensors, and the tip, last.
+                columns = [liMi[:, c, :3, 3] @ link.axis for c in site.child_joints]
+                columns += [np.full(n, x) for x in site.frame_x]
+                columns += [f * L for f in fractions]
+                columns.append(L)
+                x = np.clip(np.stack(columns, axis=1), 0.0, L[:, None])
+            if fast is not None:
+                pass
+            elif shape is None:
                 disp, rot = response_batch(
                     t.stiffness,
                     L[:, None],
@@ -455,10 +546,15 @@ class Engine:
                 )
             else:
                 disp, rot = shape(x)
-            nsite = len(site.child_joints) + len(site.frames)
-            transforms.append(
-                section_placements(link.jRb, x[:, :nsite], disp[:, :nsite], rot[:, :nsite])
+            nc = len(site.child_joints)
+            nsite = nc + len(site.frames)
+            wanted = list(range(nc)) + [
+                nc + i for i, f in enumerate(site.frames) if all_frames or f == self.frame_id
+            ]
+            placed = section_placements(
+                link.jRb, x[:, wanted], disp[:, wanted], rot[:, wanted]
             )
+            transforms.append({w: placed[:, i] for i, w in enumerate(wanted)})
             sensor_rot[:, k] = rot[:, nsite : nsite + ns]
             tip_disp[:, k] = disp[:, -1]
             tip_rotvec[:, k] = rot[:, -1]
@@ -470,7 +566,7 @@ class Engine:
             if at is None:
                 oD[:, i] = oD[:, parent] @ liMi[:, i]
             else:
-                oD[:, i] = oD[:, parent] @ transforms[at[0]][:, at[1]] @ liMi[:, i]
+                oD[:, i] = oD[:, parent] @ transforms[at[0]][at[1]] @ liMi[:, i]
         frames = range(len(self.frame_joints)) if all_frames else [self.frame_id]
         oMf_r = np.empty((n, len(frames), 4, 4))
         oMf_d = np.empty((n, len(frames), 4, 4))
@@ -482,7 +578,7 @@ class Engine:
             if at is None:
                 oMf_d[:, slot] = oD[:, j] @ placement
             else:
-                oMf_d[:, slot] = oD[:, j] @ transforms[at[0]][:, at[1]] @ placement
+                oMf_d[:, slot] = oD[:, j] @ transforms[at[0]][at[1]] @ placement
         end = self.frame_id if all_frames else 0
         axes = np.array([t.link.joint_axis for t in self.tables]).reshape(-1, 3)
         jRbs = np.array([t.link.jRb for t in self.tables]).reshape(-1, 3, 3)

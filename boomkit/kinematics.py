@@ -39,16 +39,31 @@ __all__ = [
 
 
 def exp3(r: np.ndarray) -> np.ndarray:
-    """Rotation matrices exp([r]×) of rotation vectors r (..., 3) (Rodrigues)."""
-    theta2 = np.einsum("...i,...i->...", r, r)[..., None, None]
-    k = np.zeros(r.shape[:-1] + (3, 3))
-    k[..., 0, 1], k[..., 0, 2], k[..., 1, 2] = -r[..., 2], r[..., 1], -r[..., 0]
-    k[..., 1, 0], k[..., 2, 0], k[..., 2, 1] = r[..., 2], -r[..., 1], r[..., 0]
+    """Rotation matrices exp([r]×) of rotation vectors r (..., 3) (Rodrigues).
+
+    R = cos θ I + (sin θ/θ) [r]× + ((1 − cos θ)/θ²) r rᵀ, written entry by entry: for
+    stacks of small matrices that is faster than any matrix product.
+    """
+    x, y, z = r[..., 0], r[..., 1], r[..., 2]
+    theta2 = x * x + y * y + z * z
     small = theta2 < 1e-16
     theta = np.sqrt(np.where(small, 1.0, theta2))
     a = np.where(small, 1.0 - theta2 / 6.0, np.sin(theta) / theta)
     b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(theta)) / (theta * theta))
-    return np.eye(3) + a * k + b * (k @ k)
+    c = 1.0 - b * theta2
+    out = np.empty(r.shape[:-1] + (3, 3))
+    bx, by, bz = b * x, b * y, b * z
+    ax, ay, az = a * x, a * y, a * z
+    out[..., 0, 0] = c + bx * x
+    out[..., 1, 1] = c + by * y
+    out[..., 2, 2] = c + bz * z
+    out[..., 0, 1] = bx * y - az
+    out[..., 1, 0] = bx * y + az
+    out[..., 0, 2] = bx * z + ay
+    out[..., 2, 0] = bx * z - ay
+    out[..., 1, 2] = by * z - ax
+    out[..., 2, 1] = by * z + ax
+    return out
 
 
 def log3(rot: np.ndarray) -> np.ndarray:
