@@ -117,6 +117,18 @@ class CantileverLoad:
         object.__setattr__(self, "moments", m)
         object.__setattr__(self, "moment_positions", np.clip(b, 0.0, self.length))
 
+    @classmethod
+    def trusted(cls, **fields: object) -> CantileverLoad:
+        """A load built from arrays that are already checked, shaped and in range.
+
+        For the engine's own results: the checks of the constructor are for loads a
+        user writes, and cost more than the physics of one pose.
+        """
+        out = object.__new__(cls)
+        for name, value in fields.items():
+            object.__setattr__(out, name, value)
+        return out
+
 
 @dataclass(frozen=True)
 class SectionResponse:

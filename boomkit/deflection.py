@@ -23,6 +23,7 @@ from boomkit.kinematics import (
     Kinematics,
     PinocchioKinematics,
     VectorKinematics,
+    cross3,
     exp3,
     motion_subspaces,
 )
@@ -380,6 +381,9 @@ class Engine:
         self.frame_placements = np.array([f.placement.homogeneous for f in model.frames])
         self.frame_joints = np.array([f.parentJoint for f in model.frames], dtype=int)
         self.flex_index = {t.link.joint_id: k for k, t in enumerate(self.case.tables)}
+        self._axis_in_beam = np.array(
+            [t.link.jRb.T @ t.link.joint_axis for t in self.case.tables]
+        ).reshape(-1, 3)
         sites = []
         for t in self.case.tables:
             j = t.link.joint_id
@@ -397,26 +401,21 @@ class Engine:
                 self._joint_site[c] = (k, i)
             for i, f in enumerate(s.frames):
                 self._frame_site[f] = (k, len(s.child_joints) + i)
-        # Links whose loads act at pose-independent points (no telescopic span, no
-        # prismatic child) respond through a constant influence matrix: the beam
-        # responses are linear in the loads. The load points are read off one pose.
-        self._fixed: dict[int, np.ndarray] = {}
+        # Links whose loads act at pose-independent points (see LoadCase.tabulated)
+        # respond through a constant influence matrix: the beam responses are linear
+        # in the loads.
+        self._fixed = {k: tab.positions for k, tab in self.case.tabulated.items()}
         self._influence: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
-        fixed = [
-            k
-            for k, t in enumerate(self.tables)
-            if t.link.telescopic is None and all(self.revolute[c] for c in t.child_joints)
-        ]
-        if fixed:
-            q0 = np.zeros((1, self.nv))
-            liMi, oMi = self.kinematics.placements(q0)
-            _, _, wrench = self.kinematics.statics(q0, liMi, oMi, external_wrenches(self.case, oMi))
-            loads = beam_loads(self.case, liMi, oMi, wrench, current_spans(self.case, liMi))
-            for k in fixed:
-                self._fixed[k] = loads[k].positions[0]
+        self._section_x: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
 
     def _sections(self, k: int, fractions: tuple[float, ...]) -> np.ndarray:
         """Section positions of a fixed-geometry link: children, frames, sensors, tip."""
+        key = (k, fractions)
+        if key not in self._section_x:
+            self._section_x[key] = self._positions(k, fractions)
+        return self._section_x[key]
+
+    def _positions(self, k: int, fractions: tuple[float, ...]) -> np.ndarray:
         t, site = self.tables[k], self.sites[k]
         L = t.link.length
         x = [
@@ -462,10 +461,7 @@ class Engine:
         self, k: int, loads: LinkLoads, x: np.ndarray | None, fractions: tuple[float, ...]
     ) -> tuple[np.ndarray, np.ndarray] | None:
         """Responses through the influence matrix, or ``None`` where it does not apply."""
-        ref = self._fixed.get(k)
-        if ref is None or x is not None or loads.positions.shape[1] != ref.size:
-            return None
-        if ref.size and np.abs(loads.positions - ref).max() > 0.0:
+        if k not in self._fixed or x is not None:
             return None
         n = loads.length.shape[0]
         u = np.concatenate(
@@ -567,22 +563,24 @@ class Engine:
                 oD[:, i] = oD[:, parent] @ liMi[:, i]
             else:
                 oD[:, i] = oD[:, parent] @ transforms[at[0]][at[1]] @ liMi[:, i]
-        frames = range(len(self.frame_joints)) if all_frames else [self.frame_id]
-        oMf_r = np.empty((n, len(frames), 4, 4))
-        oMf_d = np.empty((n, len(frames), 4, 4))
-        for slot, f in enumerate(frames):
-            j = self.frame_joints[f]
-            placement = self.frame_placements[f]
-            oMf_r[:, slot] = oMi[:, j] @ placement
-            at = self._frame_site.get(f)
-            if at is None:
-                oMf_d[:, slot] = oD[:, j] @ placement
-            else:
-                oMf_d[:, slot] = oD[:, j] @ transforms[at[0]][at[1]] @ placement
+        if all_frames:
+            frames = np.arange(len(self.frame_joints))
+            on = np.tile(np.eye(4), (n, frames.size, 1, 1))
+            for f, (k, i) in self._frame_site.items():
+                on[:, f] = transforms[k][i]
+            placements = self.frame_placements
+            oMf_r = oMi[:, self.frame_joints] @ placements
+            oMf_d = oD[:, self.frame_joints] @ on @ placements
+        else:
+            j = self.frame_joints[self.frame_id]
+            placement = self.frame_placements[self.frame_id]
+            oMf_r = (oMi[:, j] @ placement)[:, None]
+            at = self._frame_site.get(self.frame_id)
+            carried = oD[:, j] if at is None else oD[:, j] @ transforms[at[0]][at[1]]
+            oMf_d = (carried @ placement)[:, None]
         end = self.frame_id if all_frames else 0
-        axes = np.array([t.link.joint_axis for t in self.tables]).reshape(-1, 3)
-        jRbs = np.array([t.link.jRb for t in self.tables]).reshape(-1, 3, 3)
-        tip_rotation = np.einsum("nki,kji,kj->nk", tip_rotvec, jRbs, axes)
+        # The own tip rotation about the joint axis: (jRb r) · a = r · (jRbᵀ a).
+        tip_rotation = (tip_rotvec * self._axis_in_beam).sum(-1)
         return BatchState(
             q=q,
             endpoint_rigid=oMf_r[:, end, :3, 3],
@@ -620,7 +618,7 @@ class Engine:
             rot = state.oMi_deflected[:, i, :3, :3]
             if self.revolute[i]:
                 axis = rot @ self.subspace[i, 3:]
-                jac[:, :3, col] = np.cross(axis, p_e - state.oMi_deflected[:, i, :3, 3])
+                jac[:, :3, col] = cross3(axis, p_e - state.oMi_deflected[:, i, :3, 3])
                 jac[:, 3:, col] = axis
             else:
                 jac[:, :3, col] = rot @ self.subspace[i, :3]

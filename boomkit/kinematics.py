@@ -32,10 +32,18 @@ __all__ = [
     "PinocchioKinematics",
     "VectorKinematics",
     "act_force",
+    "cross3",
     "exp3",
     "log3",
     "motion_subspaces",
 ]
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products of 3-vectors (..., 3), broadcasting (cheaper than ``np.cross``)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def exp3(r: np.ndarray) -> np.ndarray:
@@ -122,7 +130,7 @@ def act_force(placement: np.ndarray, wrench: np.ndarray) -> np.ndarray:
     """Wrenches (..., 6) = (force, moment) moved by placements (..., 4, 4) to the parent frame."""
     rot, trans = placement[..., :3, :3], placement[..., :3, 3]
     force = np.einsum("...ij,...j->...i", rot, wrench[..., :3])
-    moment = np.einsum("...ij,...j->...i", rot, wrench[..., 3:]) + np.cross(trans, force)
+    moment = np.einsum("...ij,...j->...i", rot, wrench[..., 3:]) + cross3(trans, force)
     return np.concatenate([force, moment], axis=-1)
 
 
@@ -289,7 +297,7 @@ class VectorKinematics:
         up = up.reshape(n, self.nj, 3)
         body = np.zeros((n, self.nj, 6))
         body[..., :3] = self.mass[None, :, None] * up
-        body[..., 3:] = np.cross(self.com[None], body[..., :3])
+        body[..., 3:] = cross3(self.com[None], body[..., :3])
         body[:, 0] = 0.0
         wrench_g = self._backward(body, liMi)
         gravity = np.zeros((n, self.nv))

@@ -227,6 +227,12 @@ class BoomModel:
 
     def frame_id(self, name: str) -> int:
         """Pinocchio id of the frame ``name``; raises :class:`FrameNotFound`."""
+        cache = self.__dict__.setdefault("_frame_ids", {})
+        if name not in cache:
+            cache[name] = self._find_frame(name)
+        return cache[name]
+
+    def _find_frame(self, name: str) -> int:
         for i, f in enumerate(self.model.frames):
             if f.name == name and f.type in (pin.BODY, pin.OP_FRAME, pin.FIXED_JOINT):
                 return i

@@ -18,6 +18,7 @@ import pinocchio as pin
 
 from boomkit.beam import BeamStiffness, CantileverLoad
 from boomkit.errors import LoadError
+from boomkit.kinematics import cross3, motion_subspaces
 from boomkit.model import BoomModel, FlexLink, Load, _inertia_of
 
 __all__ = ["LinkLoads", "LinkTable", "LoadCase", "beam_loads", "external_wrenches"]
@@ -170,6 +171,19 @@ class LoadCase:
         self.tip_force = np.asarray(load.tip_force, dtype=float)  # [N], base frame
         self.frame_joint = model.frames[frame_id].parentJoint
         self.frame_point = np.array(model.frames[frame_id].placement.translation)
+        self.has_wind = bool(self.wind.any())
+        self.has_tip_force = bool(self.tip_force.any())
+        # Links whose loads act at pose-independent points — no telescopic span, no
+        # prismatic child — have their loads tabulated once (see _Tabulated).
+        revolute = motion_subspaces(model)[0]
+        prismatic = {i for i in range(1, model.njoints) if not revolute[i]}
+        self.tabulated: dict[int, _Tabulated] = {}
+        for k, t in enumerate(self.tables):
+            if t.link.telescopic is None and not prismatic & set(t.child_joints):
+                points = np.array(
+                    [model.jointPlacements[c].translation for c in t.child_joints]
+                ).reshape(-1, 3)
+                self.tabulated[k] = _Tabulated(self, t, points)
 
     @property
     def gravity(self) -> np.ndarray:
@@ -214,7 +228,7 @@ class LinkLoads:
 
     def at(self, i: int) -> CantileverLoad:
         """The loads of pose ``i`` as a :class:`~boomkit.beam.CantileverLoad`."""
-        return CantileverLoad(
+        return CantileverLoad.trusted(
             length=float(self.length[i]),
             q_root=self.q_root[i],
             q_tip=self.q_tip[i],
@@ -267,23 +281,151 @@ def external_wrenches(case: LoadCase, oMi: np.ndarray) -> np.ndarray | None:
 
     ``None`` when the load case has none.
     """
-    if not (case.wind.any() or case.tip_force.any()):
+    if not (case.has_wind or case.has_tip_force):
         return None
     n = oMi.shape[0]
     fext = np.zeros((n, case.model.njoints, 6))
-    if case.wind.any():
+    if case.has_wind:
         for t in case.tables:
             j = t.link.joint_id
             force = wind_per_length(t, oMi[:, j, :3, :3], case.wind) * t.link.length
             centre = t.link.axis * t.link.length / 2.0
             fext[:, j, :3] += force
-            fext[:, j, 3:] += np.cross(centre, force)
-    if case.tip_force.any():
+            fext[:, j, 3:] += cross3(centre, force)
+    if case.has_tip_force:
         j = case.frame_joint
         force = np.einsum("nki,k->ni", oMi[:, j, :3, :3], case.tip_force)
         fext[:, j, :3] += force
-        fext[:, j, 3:] += np.cross(case.frame_point, force)
+        fext[:, j, 3:] += cross3(case.frame_point, force)
     return fext
+
+
+def _assemble(
+    case: LoadCase,
+    t: LinkTable,
+    L: np.ndarray,
+    g_j: np.ndarray,
+    child: np.ndarray,
+    child_points: np.ndarray,
+    wind: np.ndarray,
+    tip: np.ndarray,
+) -> LinkLoads:
+    """The loads on one link from its pose-dependent inputs, all in its joint frame.
+
+    Linear in ``g_j``, ``child``, ``wind`` and ``tip`` at a given span (which is what lets
+    :class:`LoadCase` tabulate it once for links of fixed geometry).
+
+    Args:
+        case: the load case.
+        t: the link's table.
+        L: its span [m], (n,).
+        g_j: gravity [m/s²], (n, 3).
+        child: the wrench each child joint's subtree applies to the link, (force,
+            moment) at the child's origin [N, N·m], (n, nc, 6).
+        child_points: the child joints' origins [m], (n, nc, 3).
+        wind: wind force per length [N/m], (n, 3).
+        tip: the tip force [N], (n, 3) (zero unless the endpoint frame rides here).
+    """
+    n = L.shape[0]
+    link = t.link
+    axis = link.axis
+    Lc = L[:, None]
+    zero = np.zeros((n, 3))
+    forces = [child[:, i, :3] for i in range(child.shape[1])]
+    moments = [child[:, i, 3:] for i in range(child.shape[1])]
+    points = [child_points[:, i] for i in range(child.shape[1])]
+    for mass, p in zip(t.point_masses, t.point_positions, strict=True):
+        forces.append(mass * g_j)
+        points.append(np.broadcast_to(p, (n, 3)))
+        moments.append(zero)
+    q_root = t.line_mass * g_j + wind
+    q_tip = q_root.copy()
+    weight = t.spread_mass * g_j
+    sc = t.spread_com
+    if t.spread_mass > 0:
+        # Linear distribution with the URDF's mass and axial centre of mass:
+        # ∫q = W and ∫q·s = W·sc give q(0) = (4 − 6 sc/L) W/L, q(L) = (6 sc/L − 2) W/L.
+        # No non-negative linear load has a centre of mass outside the middle third:
+        # it is lumped there instead.
+        spread = ((L / 3.0 <= sc) & (sc <= 2.0 * L / 3.0))[:, None]
+        q_root = q_root + np.where(spread, (4.0 - 6.0 * sc / Lc) * weight / Lc, 0.0)
+        q_tip = q_tip + np.where(spread, (6.0 * sc / Lc - 2.0) * weight / Lc, 0.0)
+        if not spread.all():
+            forces.append(np.where(spread, 0.0, weight))
+            points.append(np.broadcast_to(sc * axis + t.spread_offset, (n, 3)))
+            moments.append(zero)
+        if t.spread_offset.any():
+            forces.append(zero)
+            points.append(np.broadcast_to(sc * axis, (n, 3)))
+            moments.append(np.where(spread, cross3(t.spread_offset, weight), 0.0))
+    if case.has_tip_force and case.frame_joint == link.joint_id:
+        forces.append(tip)
+        points.append(np.broadcast_to(case.frame_point, (n, 3)))
+        moments.append(zero)
+    if forces:
+        f = np.stack(forces, axis=1)
+        p = np.stack(points, axis=1)
+        m = np.stack(moments, axis=1)
+        # Onto the span axis: the force, plus its transfer moment.
+        s = np.clip(p @ axis, 0.0, Lc)
+        m = m + cross3(p - s[..., None] * axis, f)
+    else:
+        f = m = np.zeros((n, 0, 3))
+        s = np.zeros((n, 0))
+    jRb = link.jRb
+    return LinkLoads(
+        length=L, q_root=q_root @ jRb, q_tip=q_tip @ jRb, forces=f @ jRb, moments=m @ jRb,
+        positions=s,
+    )
+
+
+class _Tabulated:
+    """The loads of a link of fixed geometry as one constant linear map of its inputs.
+
+    Inputs, per pose: gravity in the joint frame (3), each child's wrench (6 each), the
+    wind per length (3) and the tip force (3); outputs: q_root, q_tip (3 each), the
+    point forces and moments (3 each per point), beam frame. Built by feeding unit
+    inputs through :func:`_assemble`, so the formula stays in one place.
+    """
+
+    def __init__(self, case: LoadCase, t: LinkTable, points: np.ndarray) -> None:
+        nc = len(t.child_joints)
+        size = 9 + 6 * nc
+        basis = np.eye(size)
+        L = np.full(size, t.link.length)
+        loads = _assemble(
+            case,
+            t,
+            L,
+            basis[:, 0:3],
+            basis[:, 3 : 3 + 6 * nc].reshape(size, nc, 6),
+            np.broadcast_to(points, (size, nc, 3)),
+            basis[:, 3 + 6 * nc : 6 + 6 * nc],
+            basis[:, 6 + 6 * nc :],
+        )
+        self.positions = loads.positions[0].copy()
+        self.count = self.positions.size
+        self.matrix = np.concatenate(
+            [
+                loads.q_root,
+                loads.q_tip,
+                loads.forces.reshape(size, -1),
+                loads.moments.reshape(size, -1),
+            ],
+            axis=1,
+        )
+
+    def loads(self, L: np.ndarray, inputs: np.ndarray) -> LinkLoads:
+        n, k = inputs.shape[0], self.count
+        u = inputs @ self.matrix
+        return LinkLoads(
+            length=L,
+            q_root=u[:, 0:3],
+            q_tip=u[:, 3:6],
+            forces=u[:, 6 : 6 + 3 * k].reshape(n, k, 3),
+            moments=u[:, 6 + 3 * k :].reshape(n, k, 3),
+            positions=np.broadcast_to(self.positions, (n, k)),
+        )
 
 
 def beam_loads(
@@ -305,76 +447,25 @@ def beam_loads(
     n = liMi.shape[0]
     out = []
     for k, t in enumerate(case.tables):
-        link = t.link
-        j, axis = link.joint_id, link.axis
+        j = t.link.joint_id
         rot_j = oMi[:, j, :3, :3]
-        L = spans[:, k]
-        Lc = L[:, None]
-        g_j = np.einsum("nki,k->ni", rot_j, case.gravity)
-        forces: list[np.ndarray] = []
-        points: list[np.ndarray] = []
-        moments: list[np.ndarray] = []
-        zero = np.zeros((n, 3))
+        g_j = case.gravity @ rot_j
+        nc = len(t.child_joints)
+        child = np.empty((n, nc, 6))
         # The distal subtree of each child joint pushes on this link with −f[c].
-        for c in t.child_joints:
+        for i, c in enumerate(t.child_joints):
             rot = liMi[:, c, :3, :3]
-            forces.append(-np.einsum("nij,nj->ni", rot, wrench[:, c, :3]))
-            moments.append(-np.einsum("nij,nj->ni", rot, wrench[:, c, 3:]))
-            points.append(liMi[:, c, :3, 3])
-        for mass, p in zip(t.point_masses, t.point_positions, strict=True):
-            forces.append(mass * g_j)
-            points.append(np.broadcast_to(p, (n, 3)))
-            moments.append(zero)
-        q_root = np.zeros((n, 3))
-        q_tip = np.zeros((n, 3))
-        weight = t.spread_mass * g_j
-        sc = t.spread_com
-        if t.spread_mass > 0:
-            # Linear distribution with the URDF's mass and axial centre of mass:
-            # ∫q = W and ∫q·s = W·sc give q(0) = (4 − 6 sc/L) W/L, q(L) = (6 sc/L − 2) W/L.
-            # No non-negative linear load has a centre of mass outside the middle third:
-            # it is lumped there instead.
-            spread = ((L / 3.0 <= sc) & (sc <= 2.0 * L / 3.0))[:, None]
-            q_root = q_root + np.where(spread, (4.0 - 6.0 * sc / Lc) * weight / Lc, 0.0)
-            q_tip = q_tip + np.where(spread, (6.0 * sc / Lc - 2.0) * weight / Lc, 0.0)
-            if not spread.all():
-                forces.append(np.where(spread, 0.0, weight))
-                points.append(np.broadcast_to(sc * axis + t.spread_offset, (n, 3)))
-                moments.append(zero)
-            if np.any(t.spread_offset):
-                forces.append(zero)
-                points.append(np.broadcast_to(sc * axis, (n, 3)))
-                moments.append(np.where(spread, np.cross(t.spread_offset, weight), 0.0))
-        if t.line_mass > 0:
-            q_root = q_root + t.line_mass * g_j
-            q_tip = q_tip + t.line_mass * g_j
-        if case.wind.any():
-            wind = wind_per_length(t, rot_j, case.wind)
-            q_root = q_root + wind
-            q_tip = q_tip + wind
-        if case.tip_force.any() and case.frame_joint == j:
-            forces.append(np.einsum("nki,k->ni", rot_j, case.tip_force))
-            points.append(np.broadcast_to(case.frame_point, (n, 3)))
-            moments.append(zero)
-        if forces:
-            f = np.stack(forces, axis=1)
-            p = np.stack(points, axis=1)
-            m = np.stack(moments, axis=1)
-            # Onto the span axis: the force, plus its transfer moment.
-            s = np.clip(p @ axis, 0.0, Lc)
-            m = m + np.cross(p - s[..., None] * axis, f)
+            child[:, i, :3] = -(rot @ wrench[:, c, :3, None])[..., 0]
+            child[:, i, 3:] = -(rot @ wrench[:, c, 3:, None])[..., 0]
+        wind = wind_per_length(t, rot_j, case.wind) if case.has_wind else np.zeros((n, 3))
+        tip = np.zeros((n, 3))
+        if case.has_tip_force and case.frame_joint == j:
+            tip = case.tip_force @ rot_j
+        table = case.tabulated.get(k)
+        if table is None:
+            points = liMi[:, list(t.child_joints)][..., :3, 3]
+            out.append(_assemble(case, t, spans[:, k], g_j, child, points, wind, tip))
         else:
-            f = m = np.zeros((n, 0, 3))
-            s = np.zeros((n, 0))
-        jRb = link.jRb
-        out.append(
-            LinkLoads(
-                length=L,
-                q_root=q_root @ jRb,
-                q_tip=q_tip @ jRb,
-                forces=f @ jRb,
-                moments=m @ jRb,
-                positions=s,
-            )
-        )
+            inputs = np.concatenate([g_j, child.reshape(n, -1), wind, tip], axis=1)
+            out.append(table.loads(spans[:, k], inputs))
     return tuple(out)
