@@ -300,7 +300,12 @@ class Boom:
         if deflected:
             sections = response(item.stiffness, item.load, xs)
             oMj = state.oMi_deflected[item.joint_id]
-            jMs = section_placements(flex.jRb, xs, sections.displacement, sections.rotation)
+            jMs = section_placements(
+                flex.axis[None],
+                xs[None],
+                (sections.displacement @ flex.jRb.T)[None],
+                (sections.rotation @ flex.jRb.T)[None],
+            )[0]
             out[:, :3, :3] = jMs[:, :3, :3] @ flex.jRb
             out[:, :3, 3] = (
                 np.einsum("kij,kj->ki", jMs[:, :3, :3], xs[:, None] * flex.axis) + jMs[:, :3, 3]

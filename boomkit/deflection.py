@@ -45,30 +45,28 @@ Shape = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
 def section_placements(
-    jRb: np.ndarray, x: np.ndarray, displacement: np.ndarray, rotation: np.ndarray
+    axis: np.ndarray, x: np.ndarray, displacement: np.ndarray, rotation: np.ndarray
 ) -> np.ndarray:
-    """Rigid motions, in the joint frame, of the material attached to sections of a link.
+    """Rigid motions, in the joint frame, of the material attached to sections of links.
 
     A point p attached to the section at s maps to R (p − s·e) + s·e + u, with u and
     R = exp(r) the section's displacement and rotation, e the span axis.
 
     Args:
-        jRb: the link's beam axes in its joint frame, (3, 3).
-        x: section positions [m], (...,).
-        displacement: their displacements in the beam frame [m], (..., 3).
-        rotation: their rotation vectors in the beam frame [rad], (..., 3).
+        axis: the span axis e of each section's link, in its joint frame, (s, 3).
+        x: section positions [m], (n, s).
+        displacement: their displacements u in the joint frame [m], (n, s, 3).
+        rotation: their rotation vectors r in the joint frame [rad], (n, s, 3).
 
     Returns:
-        Homogeneous transforms, (..., 4, 4).
+        Homogeneous transforms, (n, s, 4, 4).
     """
-    shape = rotation.shape
-    rot = exp3((rotation.reshape(-1, 3) @ jRb.T).reshape(shape))
-    axis = jRb[:, 0]
-    out = np.zeros(shape[:-1] + (4, 4))
+    rot = exp3(rotation)
+    out = np.zeros(rot.shape[:-2] + (4, 4))
     out[..., :3, :3] = rot
-    turned = rot[..., 0] * axis[0] + rot[..., 1] * axis[1] + rot[..., 2] * axis[2]
-    shift = (displacement.reshape(-1, 3) @ jRb.T).reshape(shape)
-    out[..., :3, 3] = x[..., None] * (axis - turned) + shift
+    turned = rot[..., 0] * axis[:, None, 0] + rot[..., 1] * axis[:, None, 1]
+    turned += rot[..., 2] * axis[:, None, 2]
+    out[..., :3, 3] = x[..., None] * (axis - turned) + displacement
     out[..., 3, 3] = 1.0
     return out
 
@@ -508,8 +506,12 @@ class Engine:
         tip_rotvec = np.zeros((n, nl, 3))
         sensor_rot = np.zeros((n, nl, ns, 3))
         # Section transforms only where something rides: the child joints, and the
-        # frames that are asked for.
-        transforms: list[dict[int, np.ndarray]] = []
+        # frames that are asked for; all links' at once.
+        ride_x: list[np.ndarray] = []
+        ride_u: list[np.ndarray] = []
+        ride_r: list[np.ndarray] = []
+        ride_axis: list[np.ndarray] = []
+        ride_key: list[tuple[int, int]] = []
         for k, (t, site, ld) in enumerate(zip(self.tables, self.sites, loads, strict=True)):
             link = t.link
             L = spans[:, k]
@@ -547,13 +549,30 @@ class Engine:
             wanted = list(range(nc)) + [
                 nc + i for i, f in enumerate(site.frames) if all_frames or f == self.frame_id
             ]
-            placed = section_placements(
-                link.jRb, x[:, wanted], disp[:, wanted], rot[:, wanted]
-            )
-            transforms.append({w: placed[:, i] for i, w in enumerate(wanted)})
+            if wanted:
+                jRb = link.jRb
+                m = len(wanted)
+                ride_x.append(x[:, wanted])
+                ride_u.append((disp[:, wanted].reshape(-1, 3) @ jRb.T).reshape(n, m, 3))
+                ride_r.append((rot[:, wanted].reshape(-1, 3) @ jRb.T).reshape(n, m, 3))
+                ride_axis.append(np.broadcast_to(link.axis, (m, 3)))
+                ride_key.extend((k, w) for w in wanted)
             sensor_rot[:, k] = rot[:, nsite : nsite + ns]
             tip_disp[:, k] = disp[:, -1]
             tip_rotvec[:, k] = rot[:, -1]
+        placed = (
+            section_placements(
+                np.concatenate(ride_axis),
+                np.concatenate(ride_x, axis=1),
+                np.concatenate(ride_u, axis=1),
+                np.concatenate(ride_r, axis=1),
+            )
+            if ride_key
+            else np.zeros((n, 0, 4, 4))
+        )
+        transforms: dict[tuple[int, int], np.ndarray] = {
+            key_: placed[:, i] for i, key_ in enumerate(ride_key)
+        }
         oD = np.empty_like(oMi)
         oD[:, 0] = np.eye(4)
         for i in range(1, self.nj):
@@ -562,12 +581,12 @@ class Engine:
             if at is None:
                 oD[:, i] = oD[:, parent] @ liMi[:, i]
             else:
-                oD[:, i] = oD[:, parent] @ transforms[at[0]][at[1]] @ liMi[:, i]
+                oD[:, i] = oD[:, parent] @ transforms[at] @ liMi[:, i]
         if all_frames:
             frames = np.arange(len(self.frame_joints))
             on = np.tile(np.eye(4), (n, frames.size, 1, 1))
-            for f, (k, i) in self._frame_site.items():
-                on[:, f] = transforms[k][i]
+            for f, at in self._frame_site.items():
+                on[:, f] = transforms[at]
             placements = self.frame_placements
             oMf_r = oMi[:, self.frame_joints] @ placements
             oMf_d = oD[:, self.frame_joints] @ on @ placements
@@ -576,7 +595,7 @@ class Engine:
             placement = self.frame_placements[self.frame_id]
             oMf_r = (oMi[:, j] @ placement)[:, None]
             at = self._frame_site.get(self.frame_id)
-            carried = oD[:, j] if at is None else oD[:, j] @ transforms[at[0]][at[1]]
+            carried = oD[:, j] if at is None else oD[:, j] @ transforms[at]
             oMf_d = (carried @ placement)[:, None]
         end = self.frame_id if all_frames else 0
         # The own tip rotation about the joint axis: (jRb r) · a = r · (jRbᵀ a).
