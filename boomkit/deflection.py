@@ -379,6 +379,7 @@ class Engine:
         self.frame_placements = np.array([f.placement.homogeneous for f in model.frames])
         self.frame_joints = np.array([f.parentJoint for f in model.frames], dtype=int)
         self.flex_index = {t.link.joint_id: k for k, t in enumerate(self.case.tables)}
+        self._link_axes = np.array([t.link.axis for t in self.case.tables]).reshape(-1, 3)
         self._axis_in_beam = np.array(
             [t.link.jRb.T @ t.link.joint_axis for t in self.case.tables]
         ).reshape(-1, 3)
@@ -510,7 +511,6 @@ class Engine:
         ride_x: list[np.ndarray] = []
         ride_u: list[np.ndarray] = []
         ride_r: list[np.ndarray] = []
-        ride_axis: list[np.ndarray] = []
         ride_key: list[tuple[int, int]] = []
         for k, (t, site, ld) in enumerate(zip(self.tables, self.sites, loads, strict=True)):
             link = t.link
@@ -519,7 +519,7 @@ class Engine:
             fast = None if shape is not None else self._respond(k, ld, None, key)
             if fast is not None:
                 disp, rot = fast
-                x = np.broadcast_to(self._sections(k, key), (n, disp.shape[1]))
+                x = self._sections(k, key)[None].repeat(n, 0)
             else:
                 # Sections: the child joints' current origins (telescopic ones move), the
                 # frames riding on the link, the sensors, and the tip, last.
@@ -555,14 +555,13 @@ class Engine:
                 ride_x.append(x[:, wanted])
                 ride_u.append((disp[:, wanted].reshape(-1, 3) @ jRb.T).reshape(n, m, 3))
                 ride_r.append((rot[:, wanted].reshape(-1, 3) @ jRb.T).reshape(n, m, 3))
-                ride_axis.append(np.broadcast_to(link.axis, (m, 3)))
                 ride_key.extend((k, w) for w in wanted)
             sensor_rot[:, k] = rot[:, nsite : nsite + ns]
             tip_disp[:, k] = disp[:, -1]
             tip_rotvec[:, k] = rot[:, -1]
         placed = (
             section_placements(
-                np.concatenate(ride_axis),
+                self._link_axes[[k_ for k_, _ in ride_key]],
                 np.concatenate(ride_x, axis=1),
                 np.concatenate(ride_u, axis=1),
                 np.concatenate(ride_r, axis=1),

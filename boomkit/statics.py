@@ -424,7 +424,7 @@ class _Tabulated:
             q_tip=u[:, 3:6],
             forces=u[:, 6 : 6 + 3 * k].reshape(n, k, 3),
             moments=u[:, 6 + 3 * k :].reshape(n, k, 3),
-            positions=np.broadcast_to(self.positions, (n, k)),
+            positions=self.positions[None].repeat(n, 0),
         )
 
 
