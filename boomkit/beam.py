@@ -62,9 +62,10 @@ class BeamStiffness:
 
 
 def _vec3(value: object, name: str) -> np.ndarray:
-    arr = np.asarray(value, dtype=float).reshape(-1)
-    if arr.shape != (3,):
-        raise LoadError(f"{name} must have 3 components, got shape {np.shape(value)}")
+    arr = np.asarray(value, dtype=float)
+    if arr.reshape(-1).shape != (3,):
+        raise LoadError(f"{name} must have 3 components, got shape {arr.shape}")
+    arr = arr.reshape(-1)
     return arr
 
 
@@ -156,7 +157,7 @@ class SectionResponse:
 
 def _plane(
     x: np.ndarray,
-    length: float,
+    length: float | np.ndarray,
     stiffness: float,
     q0: np.ndarray,
     q1: np.ndarray,
@@ -195,7 +196,7 @@ def _plane(
 
 def _axial(
     x: np.ndarray,
-    length: float,
+    length: float | np.ndarray,
     stiffness: float,
     q0: np.ndarray,
     q1: np.ndarray,
@@ -216,7 +217,7 @@ def _axial(
 
 def response_batch(
     stiffness: BeamStiffness,
-    length: float,
+    length: float | np.ndarray,
     q_root: np.ndarray,
     q_tip: np.ndarray,
     forces: np.ndarray,

@@ -14,6 +14,7 @@ import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -92,12 +93,30 @@ class StudyArrays:
         return np.linalg.norm(self.deviation_vector, axis=1)
 
 
-def _concatenate(parts: list, cls: type) -> object:
-    fields = {}
-    for name in cls.__dataclass_fields__:
-        values = [getattr(p, name) for p in parts]
-        fields[name] = values[0] if isinstance(values[0], str) else np.concatenate(values)
-    return cls(**fields)
+class _Collect:
+    """Fills preallocated arrays of a results dataclass chunk by chunk (no copies at the end).
+
+    Fields called ``q`` or ``q_target`` are the poses themselves, shared, not copied.
+    """
+
+    def __init__(self, cls: type[StudyArrays] | type[BatchCompensation], poses: np.ndarray) -> None:
+        self.cls = cls
+        self.poses = poses
+        self.fields: dict[str, Any] = {}
+
+    def add(self, start: int, part: object) -> None:
+        n = self.poses.shape[0]
+        for name in self.cls.__dataclass_fields__:
+            value = getattr(part, name)
+            if name in ("q", "q_target") or isinstance(value, str):
+                self.fields[name] = self.poses if name in ("q", "q_target") else value
+                continue
+            if name not in self.fields:
+                self.fields[name] = np.empty((n, *value.shape[1:]), dtype=value.dtype)
+            self.fields[name][start : start + value.shape[0]] = value  # type: ignore[index]
+
+    def result(self) -> object:
+        return self.cls(**self.fields)
 
 
 class Boom:
@@ -356,16 +375,17 @@ class Boom:
             raise BoomkitError(f"unknown method(s) {', '.join(unknown)}; use {', '.join(METHODS)}")
         poses = self.check_poses(q, allow_outside_limits)
         engine = self.engine(load, frame)
-        states: list[StudyArrays] = []
-        comps: dict[str, list[BatchCompensation]] = {m: [] for m in methods}
+        states = _Collect(StudyArrays, poses)
+        comps = {m: _Collect(BatchCompensation, poses) for m in methods}
         for start in range(0, poses.shape[0], chunk):
             part = poses[start : start + chunk]
             state = engine.evaluate(part, sensor_fractions=sensor_fractions)
-            states.append(StudyArrays.of(state))
+            states.add(start, StudyArrays.of(state))
             for m in methods:
-                comps[m].append(compensate_batch(engine, part, m, target=state))
-        arrays = _concatenate(states, StudyArrays)
-        return arrays, {m: _concatenate(c, BatchCompensation) for m, c in comps.items()}  # type: ignore[return-value]
+                comps[m].add(start, compensate_batch(engine, part, m, target=state))
+            del state
+        arrays: StudyArrays = states.result()  # type: ignore[assignment]
+        return arrays, {m: c.result() for m, c in comps.items()}  # type: ignore[misc]
 
     def frame_position(self, state: PoseState, name: str, deflected: bool = True) -> np.ndarray:
         """Position of frame ``name`` in the base frame at ``state`` in [m], (3,)."""

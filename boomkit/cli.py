@@ -11,6 +11,7 @@ import argparse
 import json
 import math
 import sys
+from typing import IO, Any
 from collections.abc import Sequence
 
 import numpy as np
@@ -129,15 +130,15 @@ def _load_case(args: argparse.Namespace) -> Load:
 def _joint_values(
     boom: Boom, args: argparse.Namespace, values: Sequence[float] | None = None
 ) -> np.ndarray:
-    values = np.asarray(args.q if values is None else values, dtype=float)
-    if values.size != len(boom.joint_names):
+    given = np.asarray(args.q if values is None else values, dtype=float)
+    if given.size != len(boom.joint_names):
         raise PoseError(
             f"--q needs {len(boom.joint_names)} values ({', '.join(boom.joint_names)}), "
-            f"got {values.size}"
+            f"got {given.size}"
         )
     if not args.rad:
-        values = np.where(_angular(boom), np.radians(values), values)
-    return boom.check_q(values, args.allow_outside_limits)
+        given = np.where(_angular(boom), np.radians(given), given)
+    return boom.check_q(given, args.allow_outside_limits)
 
 
 def get_argument_parser() -> argparse.ArgumentParser:
@@ -318,7 +319,7 @@ def cmd_info(args: argparse.Namespace) -> int:
     boom = load(args.urdf, args.beams)
     bm = boom.boom_model
     flex = {f.name: f for f in boom.flex_links}
-    joint_rows = [
+    joint_rows: list[dict[str, Any]] = [
         {
             "name": n,
             "type": kind,
@@ -330,9 +331,9 @@ def cmd_info(args: argparse.Namespace) -> int:
             boom.joint_names, bm.joint_types, boom.lower, boom.upper, bm.joint_axes, strict=True
         )
     ]
-    link_rows = []
+    link_rows: list[dict[str, Any]] = []
     for name in bm.link_names:
-        row: dict[str, object] = {"name": name, "mass": boom.link_mass(name)}
+        row: dict[str, Any] = {"name": name, "mass": boom.link_mass(name)}
         if name in flex:
             f = flex[name]
             spec = f.spec
@@ -492,7 +493,7 @@ def cmd_sensors(args: argparse.Namespace) -> int:
     readings = read(boom, state, noiseless, noiseless.draw(None, len(boom.flex_links)))
     estimates = [estimate(item, r) for item, r in zip(state.links, readings, strict=True)]
     model_comp = compensate(boom, q, args.method, load_case, args.frame, allow_outside_limits=True)
-    monte_carlo = None
+    monte_carlo: dict[str, Any] | None = None
     if args.noise_deg > 0:
         monte_carlo = run_monte_carlo(
             boom, q, layout, args.trials, args.seed, args.method, load_case, args.frame
@@ -667,6 +668,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     target = Path(args.output) if args.output else None
     if target is None and args.plots:
         target = Path(tempfile.mkdtemp(prefix="boomkit-study-")) / "study.csv"
+    stream: IO[str]
     if target is not None:
         try:
             stream = target.open("w", newline="")
@@ -702,7 +704,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     )
     print(message, file=sys.stderr)
     figures = []
-    if args.plots:
+    if args.plots and target is not None:
         from boomkit.plots import plot_study
 
         flexible = [(f.name, f.joint_id - 1) for f in boom.flex_links]

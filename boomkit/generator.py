@@ -211,7 +211,9 @@ def read_spec(path: str | Path) -> BoomSpec:
                         f"section: the walls must be thinner than half the {side} "
                         f"({dims[side] / 2:g} m)",
                     )
-            props = section_properties(dims["height"], dims["width"], dims["web"], dims["flange"])
+            props: dict[str, float] = section_properties(
+                dims["height"], dims["width"], dims["web"], dims["flange"]
+            )
             height, width = dims["height"], dims["width"]
         else:
             given = _check_keys(where, f"{key}.properties", raw["properties"], _PROPS_KEYS)
@@ -222,9 +224,9 @@ def read_spec(path: str | Path) -> BoomSpec:
             props["J"] = _positive(
                 where, f"{key}.properties.J", given.get("J", props["I"] + props["I_lateral"])
             )
-            side = math.sqrt(props["A"] * 20)
-            height = _positive(where, f"{key}.properties.height", given.get("height", side))
-            width = _positive(where, f"{key}.properties.width", given.get("width", 0.7 * side))
+            edge = math.sqrt(props["A"] * 20)
+            height = _positive(where, f"{key}.properties.height", given.get("height", edge))
+            width = _positive(where, f"{key}.properties.width", given.get("width", 0.7 * edge))
         if "range_deg" in raw:
             lower, upper = _range(where, f"{key}.range_deg", raw["range_deg"])
         else:

@@ -581,7 +581,7 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
             raise LinkNotFound(name, list(link_map), source=spec.source)
         body = next((f for f in model.frames if f.name == name and f.type == pin.BODY), None)
         joint_id = 0 if body is None else body.parentJoint
-        if joint_id == 0 or not body.placement.isIdentity(1e-12):
+        if body is None or joint_id == 0 or not body.placement.isIdentity(1e-12):
             raise BeamPropertyError(
                 name,
                 "the link is not moved by a joint of its own (it is the root, or hangs on a "

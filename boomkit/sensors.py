@@ -75,7 +75,7 @@ MAX_CONDITION = 1e6
 class SensorLayoutError(BoomkitError):
     """An inclinometer layout cannot determine the slope polynomial."""
 
-    def __init__(self, fractions: Sequence[float], reason: str) -> None:
+    def __init__(self, fractions: Sequence[float] | np.ndarray, reason: str) -> None:
         self.fractions = tuple(fractions)
         layout = ", ".join(f"{f:g}" for f in self.fractions)
         super().__init__(
@@ -84,7 +84,7 @@ class SensorLayoutError(BoomkitError):
         )
 
 
-def _check_layout(fractions: Sequence[float]) -> None:
+def _check_layout(fractions: Sequence[float] | np.ndarray) -> None:
     f = np.asarray(fractions, dtype=float)
     if f.ndim != 1 or f.size < 3:
         raise SensorLayoutError(fractions, f"method ③ needs at least 3 sensors, got {f.size}")
@@ -272,7 +272,7 @@ def read(
     )
 
 
-def fit_coefficients(fractions: Sequence[float], gamma: np.ndarray) -> np.ndarray:
+def fit_coefficients(fractions: Sequence[float] | np.ndarray, gamma: np.ndarray) -> np.ndarray:
     """Equation (25) in span fractions: tan γ(f) = c₁f³ + c₂f² + c₃f, f = x/L.
 
     Solved exactly for three sensors, in the least-squares sense for more, for any

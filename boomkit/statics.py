@@ -180,10 +180,8 @@ class LoadCase:
         self.tabulated: dict[int, _Tabulated] = {}
         for k, t in enumerate(self.tables):
             if t.link.telescopic is None and not prismatic & set(t.child_joints):
-                points = np.array(
-                    [model.jointPlacements[c].translation for c in t.child_joints]
-                ).reshape(-1, 3)
-                self.tabulated[k] = _Tabulated(self, t, points)
+                origins = [np.array(model.jointPlacements[c].translation) for c in t.child_joints]
+                self.tabulated[k] = _Tabulated(self, t, np.array(origins).reshape(-1, 3))
 
     @property
     def gravity(self) -> np.ndarray:
@@ -374,7 +372,11 @@ def _assemble(
         s = np.zeros((n, 0))
     jRb = link.jRb
     return LinkLoads(
-        length=L, q_root=q_root @ jRb, q_tip=q_tip @ jRb, forces=f @ jRb, moments=m @ jRb,
+        length=L,
+        q_root=q_root @ jRb,
+        q_tip=q_tip @ jRb,
+        forces=f @ jRb,
+        moments=m @ jRb,
         positions=s,
     )
 

@@ -18,7 +18,7 @@ import signal
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 import numpy as np
 
@@ -380,7 +380,7 @@ def run_study(
             pool = multiprocessing.get_context("spawn").Pool(
                 jobs, initializer=_init_worker, initargs=(study,)
             )
-            results = pool.imap(_work, items)
+            results: Iterator[tuple[list[str], int]] = pool.imap(_work, items)
         else:
             results = (study.chunk(*item) for item in items)
         for rows, clamped in results:
@@ -413,7 +413,7 @@ def load_cases(
     densities: Sequence[float] | None,
     payloads: Sequence[float] | None,
     line_mass: float = 0.0,
-    **external: object,
+    **external: Any,
 ) -> tuple[Load, ...]:
     """Every density × payload combination (URDF masses when no density is given).
 

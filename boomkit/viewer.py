@@ -57,14 +57,14 @@ def _label_png(lines: Sequence[str]) -> tuple[bytes, float]:
     pad, gap = 24, 10
     measure = ImageDraw.Draw(Image.new("RGB", (1, 1)))
     boxes = [measure.textbbox((0, 0), line, font=font) for line in lines]
-    width = max(b[2] for b in boxes) + 2 * pad
-    height = sum(b[3] - b[1] for b in boxes) + gap * (len(lines) - 1) + 2 * pad
+    width = int(max(b[2] for b in boxes)) + 2 * pad
+    height = int(sum(b[3] - b[1] for b in boxes)) + gap * (len(lines) - 1) + 2 * pad
     image = Image.new("RGB", (width, height), (255, 255, 255))
     draw = ImageDraw.Draw(image)
     y = pad
     for line, box in zip(lines, boxes, strict=True):
         draw.text((pad, y - box[1]), line, fill=(20, 20, 20), font=font)
-        y += box[3] - box[1] + gap
+        y += int(box[3] - box[1]) + gap
     buffer = io.BytesIO()
     image.save(buffer, format="PNG")
     return buffer.getvalue(), width / height

@@ -1,11 +1,13 @@
-"""Benchmark: poses per second of boomkit's batched path, and against an FE frame model.
+"""Benchmark: boomkit's engine against its targets and against two FE frame models.
 
 Run inside the venv (after ``scripts/test.sh`` has installed the test extras):
 
-    .venv/bin/python scripts/bench.py [--random 10000] [--fe-poses 36] [--json FILE]
+    .venv/bin/python scripts/bench.py [--random 10000] [--fe-poses 36] [--study-rows 1000000]
+                                      [--json FILE]
 
-Single process. Targets on a 2-core machine: deflection ≥ 10,000 poses/s, exact
-compensation ≥ 2,000 poses/s, and ≥ 200× the FE model's rate for the same answer.
+Single process, best of several runs (the machine's other load only ever slows a run
+down). The targets and the figures measured before the engine was written once (the
+README's performance table) are printed beside each result.
 """
 
 from __future__ import annotations
@@ -13,8 +15,11 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import os
 import platform
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -22,37 +27,61 @@ import numpy as np
 import pinocchio as pin
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))  # the FE model the tests use
+sys.path.insert(0, str(ROOT / "tests"))  # the FE models the tests use
 
-from boomkit.batch import BatchKernel  # noqa: E402
 from fe_model import ELEMENTS_PER_LINK, fe_endpoint_displacement  # noqa: E402
+from fe_opensees import opensees_endpoint_displacement  # noqa: E402
 
 import boomkit  # noqa: E402
+from boomkit.compensation import compensate, compensate_batch  # noqa: E402
 from boomkit.study import PAPER_GRID  # noqa: E402
 
-TARGETS = {"deflection": 10_000, "exact compensation": 2_000}
+#: name: (target, unit, figure before the single engine); rates in poses/s, times in µs or s.
+TARGETS = {
+    "deflection": (150_000, "poses/s", 26_300),
+    "paper compensation": (80_000, "poses/s", 13_800),
+    "exact compensation": (20_000, "poses/s", 4_400),
+    "Boom.pose, one pose": (200, "µs", 790),
+    "compensate exact, one pose": (1_000, "µs", 5_100),
+    "boomkit pose, whole process": (0.4, "s", 0.85),
+    "boomkit study --method none": (50_000, "rows/s", None),
+}
 
 
-def rate(func, poses: np.ndarray, repeat: int = 3) -> float:
-    """Best poses per second of ``func(poses)`` over ``repeat`` runs."""
-    best = np.inf
+def best(func, repeat: int) -> float:
+    """Shortest wall time of ``func()`` over ``repeat`` runs [s]."""
+    times = []
     for _ in range(repeat):
         start = time.perf_counter()
-        func(poses)
-        best = min(best, time.perf_counter() - start)
-    return poses.shape[0] / best
+        func()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def verdict(name: str, value: float) -> str:
+    """The target and the earlier figure for a result, and whether it is met."""
+    target, unit, before = TARGETS[name]
+    higher_is_better = unit.endswith("/s")
+    met = value >= target if higher_is_better else value <= target
+    sign = "≥" if higher_is_better else "≤"
+    earlier = "" if before is None else f"; before: {before:,} {unit}"
+    return f"target {sign} {target:,} {unit}: {'met' if met else 'NOT met'}{earlier}"
 
 
 def main() -> int:
     """Run the benchmark and print its table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--random", type=int, default=10_000, help="random poses (default 10000)")
-    parser.add_argument("--fe-poses", type=int, default=36, help="grid poses for the FE model")
+    parser.add_argument("--fe-poses", type=int, default=36, help="grid poses for the FE models")
+    parser.add_argument(
+        "--study-rows", type=int, default=1_000_000, help="rows of the end-to-end study (1e6)"
+    )
     parser.add_argument("--json", help="also write the results as JSON")
     args = parser.parse_args()
 
-    boom = boomkit.load(ROOT / "urdf" / "boom_24m_3r.urdf")
-    kernel = BatchKernel(boom)
+    urdf = ROOT / "urdf" / "boom_24m_3r.urdf"
+    boom = boomkit.load(urdf)
+    engine = boom.engine()
     grid = np.radians([(0, *g) for g in itertools.product(*PAPER_GRID.values())])
     rng = np.random.default_rng(0)
     random = rng.uniform(
@@ -69,70 +98,106 @@ def main() -> int:
             data.oMf[fid].translation.copy()
 
     cases = {
-        "rigid statics (Pinocchio)": rigid,
-        "deflection": kernel.evaluate,
-        "paper compensation": lambda p: kernel.compensate(p, "paper"),
-        "exact compensation": lambda p: kernel.compensate(p, "exact"),
+        "rigid statics (Pinocchio, per pose)": rigid,
+        "deflection": engine.evaluate,
+        "paper compensation": lambda p: compensate_batch(engine, p, "paper"),
+        "exact compensation": lambda p: compensate_batch(engine, p, "exact"),
     }
-    results = {}
+    results: dict[str, object] = {}
+    rates = {}
     for name, func in cases.items():
-        results[name] = {
-            "paper grid (216)": rate(func, grid),
-            f"random ({args.random})": rate(func, random, repeat=1),
+        func(grid)  # warm the caches
+        rates[name] = {
+            "paper grid (216)": len(grid) / best(lambda f=func: f(grid), 20),
+            f"random ({args.random})": args.random / best(lambda f=func: f(random), 5),
         }
+    results["rates"] = rates
 
-    # The FE frame model on a spread of grid poses, and boomkit on the same poses.
+    q1 = np.radians([0, 5, -5, 35])
+    boom.pose(q1)
+    compensate(boom, q1)
+    single = {
+        "Boom.pose, one pose": best(lambda: [boom.pose(q1) for _ in range(200)], 7) / 200 * 1e6,
+        "compensate exact, one pose": best(lambda: [compensate(boom, q1) for _ in range(20)], 7)
+        / 20
+        * 1e6,
+    }
+    exe = Path(sys.executable).with_name("boomkit")
+    command = [str(exe), "pose", str(urdf), "--q", "0", "5", "-5", "35"]
+    process = best(lambda: subprocess.run(command, check=True, capture_output=True), 5)
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "x.csv"
+        study_cmd = [
+            str(exe), "study", str(urdf), "--random", str(args.study_rows), "--method", "none",
+            "-o", str(out),
+        ]  # fmt: skip
+        seconds = best(lambda: subprocess.run(study_cmd, check=True, capture_output=True), 2)
+        rows = sum(1 for _ in out.open()) - 1
+    results["single"] = single
+    results["boomkit pose, whole process"] = process
+    results["boomkit study --method none"] = rows / seconds
+
+    # The FE frame models on a spread of grid poses, and boomkit on the same poses.
     picks = grid[np.linspace(0, len(grid) - 1, args.fe_poses).astype(int)]
+    load = boomkit.Load(density=7000)
     start = time.perf_counter()
     fe = np.array([fe_endpoint_displacement(boom, tuple(np.degrees(q))) for q in picks])
-    fe_rate = len(picks) / (time.perf_counter() - start)
-    ours = kernel.evaluate(picks)
-    ours_vec = ours.endpoint_deflected - ours.endpoint_rigid
+    pynite_rate = len(picks) / (time.perf_counter() - start)
+    start = time.perf_counter()
+    fe_os = np.array([opensees_endpoint_displacement(boom, q, load) for q in picks])
+    opensees_rate = len(picks) / (time.perf_counter() - start)
+    ours = boomkit.load(urdf).engine(load).evaluate(picks)
+    ours_vec = ours.deviation_vector
     dev_diff = np.abs(np.linalg.norm(ours_vec, axis=1) - np.linalg.norm(fe, axis=1))
     vec_diff = np.linalg.norm(ours_vec - fe, axis=1)
-    deflection_rate = results["deflection"]["paper grid (216)"]
+    peers = np.abs(fe_os - fe).max()
+    deflection_rate = rates["deflection"][f"random ({args.random})"]
 
     print(
-        f"boomkit benchmark on {platform.processor() or platform.machine()}, "
-        f"Python {platform.python_version()}, Pinocchio {pin.__version__}, single process"
+        f"boomkit benchmark on {platform.machine()} ({os.cpu_count()} cores), "
+        f"Python {platform.python_version()}, Pinocchio {pin.__version__}, "
+        f"numpy {np.__version__}, single process, best of several runs"
     )
     print()
-    print(
-        f"{'case':<28} {'paper grid [poses/s]':>22} {f'random {args.random} [poses/s]':>26}  target"
-    )
-    for name, row in results.items():
+    print(f"{'case':<38} {'paper grid':>12} {f'random {args.random}':>14}")
+    for name, row in rates.items():
         values = list(row.values())
-        target = TARGETS.get(name)
-        mark = (
-            ""
-            if target is None
-            else f"≥ {target:,}: {'met' if min(values) >= target else 'NOT met'}"
-        )
-        print(f"{name:<28} {values[0]:>22,.0f} {values[1]:>26,.0f}  {mark}")
+        mark = f"  {verdict(name, values[1])}" if name in TARGETS else ""
+        print(f"{name:<38} {values[0]:>12,.0f} {values[1]:>14,.0f}  poses/s{mark}")
+    print()
+    for name, value in single.items():
+        print(f"{name:<38} {value:>12,.0f} µs   {verdict(name, value)}")
     print(
-        f"{'FE frame model (PyNite)':<28} {fe_rate:>22,.1f} {'':>26}  "
-        f"{ELEMENTS_PER_LINK} elements per link, {len(picks)} poses"
+        f"{'boomkit pose, whole process':<38} {process:>12.2f} s    "
+        f"{verdict('boomkit pose, whole process', process)}"
+    )
+    print(
+        f"{f'boomkit study --random {args.study_rows} --method none':<38} "
+        f"{rows / seconds:>12,.0f} rows/s  {verdict('boomkit study --method none', rows / seconds)}"
     )
     print()
-    print(f"deflection speed-up over FE: {deflection_rate / fe_rate:,.0f}× (target ≥ 200×)")
+    print(
+        f"FE frame models, {ELEMENTS_PER_LINK} elements per link, {len(picks)} poses: "
+        f"PyNite {pynite_rate:,.1f} poses/s, OpenSees {opensees_rate:,.1f} poses/s "
+        f"(the two agree to {peers * 1e9:.2f} nm)"
+    )
+    print(
+        f"deflection speed-up: {deflection_rate / pynite_rate:,.0f}× PyNite, "
+        f"{deflection_rate / opensees_rate:,.0f}× OpenSees"
+    )
     print(
         f"deviation |boomkit| − |FE| over those poses: max {dev_diff.max() * 1000:.3f} mm, "
-        f"mean {dev_diff.mean() * 1000:.3f} mm; "
-        f"vector difference max {vec_diff.max() * 1000:.3f} mm"
+        f"mean {dev_diff.mean() * 1000:.3f} mm; vector difference max "
+        f"{vec_diff.max() * 1000:.3f} mm"
     )
     if args.json:
-        Path(args.json).write_text(
-            json.dumps(
-                {
-                    "rates": results,
-                    "fe_rate": fe_rate,
-                    "speedup": deflection_rate / fe_rate,
-                    "deviation_difference_max_m": float(dev_diff.max()),
-                    "vector_difference_max_m": float(vec_diff.max()),
-                },
-                indent=2,
-            )
+        results.update(
+            pynite_rate=pynite_rate,
+            opensees_rate=opensees_rate,
+            deviation_difference_max_m=float(dev_diff.max()),
+            vector_difference_max_m=float(vec_diff.max()),
         )
+        Path(args.json).write_text(json.dumps(results, indent=2))
     return 0
 
 
