@@ -29,8 +29,9 @@ __all__ = ["Boom", "StudyArrays", "load"]
 
 #: Slack on joint limits, so that a limit typed in degrees still passes [rad].
 LIMIT_SLACK = 1e-9
-#: Poses evaluated at once inside :meth:`Boom.study`: memory stays bounded.
-STUDY_CHUNK = 4096
+#: Poses evaluated at once inside :meth:`Boom.study`: memory stays bounded, and the
+#: engine's arrays stay in the processor's cache (measured fastest at about a thousand).
+STUDY_CHUNK = 1024
 
 
 @dataclass(frozen=True)

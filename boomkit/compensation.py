@@ -373,10 +373,13 @@ def _exact(
         keep = ~done
         if not keep.any():
             return q, iterations, final_p, final_r
-        active, e_p, e_o = active[keep], e_p[keep], e_o[keep]
-        previous[active] = norm_o[keep]
+        if not keep.all():
+            active, e_p, e_o = active[keep], e_p[keep], e_o[keep]
+            state = state.select(keep)
+            norm_o = norm_o[keep]
+        previous[active] = norm_o
         mask = free[active][:, None, :]
-        jac = engine.jacobian(state.select(keep)) * mask
+        jac = engine.jacobian(state) * mask
         dq = prioritised_step(jac[:, :3], jac[:, 3:], e_p, e_o) * free[active]
         stepped = q[active] + dq
         clipped = np.clip(stepped, lower, upper)

@@ -213,16 +213,19 @@ class LinkLoads:
     positions: np.ndarray
 
     def __post_init__(self) -> None:
-        n = np.shape(self.length)[0]
-        k = np.shape(self.positions)[1]
-        for name, shape in (
-            ("q_root", (n, 3)),
-            ("q_tip", (n, 3)),
-            ("forces", (n, k, 3)),
-            ("moments", (n, k, 3)),
+        n, k = self.positions.shape
+        if (
+            self.length.shape != (n,)
+            or self.q_root.shape != (n, 3)
+            or self.q_tip.shape != (n, 3)
+            or self.forces.shape != (n, k, 3)
+            or self.moments.shape != (n, k, 3)
         ):
-            if np.shape(getattr(self, name)) != shape:
-                raise ValueError(f"LinkLoads.{name} has shape {np.shape(getattr(self, name))}")
+            raise ValueError(
+                f"LinkLoads: {n} poses and {k} point loads, but length {self.length.shape}, "
+                f"q_root {self.q_root.shape}, q_tip {self.q_tip.shape}, forces "
+                f"{self.forces.shape}, moments {self.moments.shape}"
+            )
 
     def at(self, i: int) -> CantileverLoad:
         """The loads of pose ``i`` as a :class:`~boomkit.beam.CantileverLoad`."""
@@ -451,23 +454,35 @@ def beam_loads(
     for k, t in enumerate(case.tables):
         j = t.link.joint_id
         rot_j = oMi[:, j, :3, :3]
-        g_j = case.gravity @ rot_j
         nc = len(t.child_joints)
-        child = np.empty((n, nc, 6))
+        # The inputs of _assemble side by side: gravity, the child wrenches, wind, tip force.
+        inputs = np.zeros((n, 9 + 6 * nc))
+        inputs[:, 0:3] = case.gravity @ rot_j
         # The distal subtree of each child joint pushes on this link with −f[c].
         for i, c in enumerate(t.child_joints):
             rot = liMi[:, c, :3, :3]
-            child[:, i, :3] = -(rot @ wrench[:, c, :3, None])[..., 0]
-            child[:, i, 3:] = -(rot @ wrench[:, c, 3:, None])[..., 0]
-        wind = wind_per_length(t, rot_j, case.wind) if case.has_wind else np.zeros((n, 3))
-        tip = np.zeros((n, 3))
+            inputs[:, 3 + 6 * i : 6 + 6 * i] = -(rot @ wrench[:, c, :3, None])[..., 0]
+            inputs[:, 6 + 6 * i : 9 + 6 * i] = -(rot @ wrench[:, c, 3:, None])[..., 0]
+        if case.has_wind:
+            inputs[:, 3 + 6 * nc : 6 + 6 * nc] = wind_per_length(t, rot_j, case.wind)
         if case.has_tip_force and case.frame_joint == j:
-            tip = case.tip_force @ rot_j
+            inputs[:, 6 + 6 * nc :] = case.tip_force @ rot_j
         table = case.tabulated.get(k)
         if table is None:
             points = liMi[:, list(t.child_joints)][..., :3, 3]
-            out.append(_assemble(case, t, spans[:, k], g_j, child, points, wind, tip))
+            child = inputs[:, 3 : 3 + 6 * nc].reshape(n, nc, 6)
+            out.append(
+                _assemble(
+                    case,
+                    t,
+                    spans[:, k],
+                    inputs[:, 0:3],
+                    child,
+                    points,
+                    inputs[:, 3 + 6 * nc : 6 + 6 * nc],
+                    inputs[:, 6 + 6 * nc :],
+                )  # fmt: skip
+            )
         else:
-            inputs = np.concatenate([g_j, child.reshape(n, -1), wind, tip], axis=1)
             out.append(table.loads(spans[:, k], inputs))
     return tuple(out)

@@ -33,7 +33,7 @@ from fe_model import ELEMENTS_PER_LINK, fe_endpoint_displacement  # noqa: E402
 from fe_opensees import opensees_endpoint_displacement  # noqa: E402
 
 import boomkit  # noqa: E402
-from boomkit.compensation import compensate, compensate_batch  # noqa: E402
+from boomkit.compensation import compensate  # noqa: E402
 from boomkit.study import PAPER_GRID  # noqa: E402
 
 #: name: (target, unit, figure before the single engine); rates in poses/s, times in µs or s.
@@ -81,7 +81,6 @@ def main() -> int:
 
     urdf = ROOT / "urdf" / "boom_24m_3r.urdf"
     boom = boomkit.load(urdf)
-    engine = boom.engine()
     grid = np.radians([(0, *g) for g in itertools.product(*PAPER_GRID.values())])
     rng = np.random.default_rng(0)
     random = rng.uniform(
@@ -97,11 +96,12 @@ def main() -> int:
             pin.computeGeneralizedGravity(model, data, q)
             data.oMf[fid].translation.copy()
 
+    # The batched API, Boom.study, evaluates in chunks of about a thousand poses.
     cases = {
         "rigid statics (Pinocchio, per pose)": rigid,
-        "deflection": engine.evaluate,
-        "paper compensation": lambda p: compensate_batch(engine, p, "paper"),
-        "exact compensation": lambda p: compensate_batch(engine, p, "exact"),
+        "deflection": lambda p: boom.study(p, methods=()),
+        "paper compensation": lambda p: boom.study(p, methods=("paper",)),
+        "exact compensation": lambda p: boom.study(p, methods=("exact",)),
     }
     results: dict[str, object] = {}
     rates = {}
