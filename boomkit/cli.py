@@ -11,8 +11,8 @@ import argparse
 import json
 import math
 import sys
-from typing import IO, Any
 from collections.abc import Sequence
+from typing import IO, Any
 
 import numpy as np
 
