@@ -472,7 +472,7 @@ def _read_joint(path: Path, element: ET.Element) -> UrdfJoint:
     )
 
 
-def _inertia_of(link: UrdfLink) -> pin.Inertia:
+def inertia_of(link: UrdfLink) -> pin.Inertia:
     """A URDF link's inertia about its own frame origin, as Pinocchio holds it."""
     return pin.Inertia(link.mass, link.com.copy(), link.inertia.copy())
 
@@ -625,7 +625,7 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
         telescopic = None
         if tip_name in joint_map and joint_map[tip_name].type == "prismatic":
             telescopic = model.getJointId(tip_name)
-        inertia = _inertia_of(link_map[name])
+        inertia = inertia_of(link_map[name])
         section = visual_section(link_map[name], jRb)
         flex.append(
             FlexLink(

@@ -19,7 +19,7 @@ import pinocchio as pin
 from boomkit.beam import BeamStiffness, CantileverLoad
 from boomkit.errors import LoadError
 from boomkit.kinematics import cross3, motion_subspaces
-from boomkit.model import BoomModel, FlexLink, Load, _inertia_of
+from boomkit.model import BoomModel, FlexLink, Load, inertia_of
 
 __all__ = ["LinkLoads", "LinkTable", "LoadCase", "beam_loads", "external_wrenches"]
 
@@ -116,7 +116,7 @@ class LoadCase:
                     and f.name != link.name
                     and f.name in link_map
                 ):
-                    inertia = f.placement.act(_inertia_of(link_map[f.name]))
+                    inertia = f.placement.act(inertia_of(link_map[f.name]))
                     if inertia.mass > 0:
                         masses.append(inertia.mass)
                         points.append(np.array(inertia.lever))

@@ -6,4 +6,5 @@ _venv_ready test
 cd "$ROOT"
 "$VENV/bin/ruff" check boomkit tests scripts
 "$VENV/bin/ruff" format --check boomkit tests scripts
+"$VENV/bin/mypy" boomkit
 "$VENV/bin/python" -m pytest "$@"

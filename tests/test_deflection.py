@@ -36,6 +36,26 @@ def test_deviation_matches_fe_frame_model(boom, q_deg, density, payload):
     assert np.linalg.norm(state.deviation_vector - fe) < 0.01 * np.linalg.norm(fe)
 
 
+@pytest.mark.parametrize(("q_deg", "density", "payload"), FE_CASES)
+def test_opensees_frame_model_is_a_second_peer(boom, q_deg, density, payload):
+    """An OpenSees frame of the same boom gives PyNite's answer, and so boomkit's within 1 %.
+
+    The two FE models are built differently (PyNite's follows the paper's closed-form
+    layout with one isotropic section per link, OpenSees's the URDF's rigid pose with
+    both bending stiffnesses); in the boom plane they agree to 1e-6, off it to 0.01 %.
+    """
+    fe_opensees = pytest.importorskip(
+        "fe_opensees", reason="OpenSeesPy needs Debian's libblas3 and liblapack3"
+    )
+    load = boomkit.Load(density=density, payload=payload)
+    q = np.radians(q_deg)
+    peer = fe_opensees.opensees_endpoint_displacement(boom, q, load)
+    pynite = fe_endpoint_displacement(boom, q_deg, density, payload)
+    assert np.linalg.norm(peer - pynite) < 1e-4 * np.linalg.norm(pynite)
+    state = boom.pose(q, load=load)
+    assert np.linalg.norm(state.deviation_vector - peer) < 0.01 * np.linalg.norm(peer)
+
+
 def test_paper_pose_deviation_is_near_the_papers_177_mm(boom):
     """At (5°, −5°, 35°) the clamped Euler–Bernoulli chain gives about 179 mm (paper: 177 mm)."""
     state = boom.pose(np.radians([0, 5, -5, 35]))
