@@ -37,14 +37,16 @@ from boomkit.compensation import compensate  # noqa: E402
 from boomkit.study import PAPER_GRID  # noqa: E402
 
 #: name: (target, unit, figure before the single engine); rates in poses/s, times in µs or s.
+#: The earlier figures are commit e68fe5d measured on the same 2-core machine on 2026-12-14
+#: (10,000 random poses; the study with 100,000 rows).
 TARGETS = {
-    "deflection": (150_000, "poses/s", 26_300),
-    "paper compensation": (80_000, "poses/s", 13_800),
-    "exact compensation": (20_000, "poses/s", 4_400),
-    "Boom.pose, one pose": (200, "µs", 790),
-    "compensate exact, one pose": (1_000, "µs", 5_100),
-    "boomkit pose, whole process": (0.4, "s", 0.85),
-    "boomkit study --method none": (50_000, "rows/s", None),
+    "deflection": (150_000, "poses/s", 34_800),
+    "paper compensation": (80_000, "poses/s", 25_300),
+    "exact compensation": (20_000, "poses/s", 6_060),
+    "Boom.pose, one pose": (200, "µs", 856),
+    "compensate exact, one pose": (1_000, "µs", 6_050),
+    "boomkit pose, whole process": (0.4, "s", 1.03),
+    "boomkit study --method none": (50_000, "rows/s", 10_700),
 }
 
 
