@@ -19,6 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from boomkit.beam import BeamStiffness, CantileverLoad, response_batch
+from boomkit.errors import PoseError
 from boomkit.kinematics import (
     Kinematics,
     PinocchioKinematics,
@@ -483,7 +484,10 @@ class Engine:
         shapes: Sequence[Shape | None] | None = None,
         all_frames: bool = False,
     ) -> BatchState:
-        """Rigid and deflected results at joint values ``q`` (n, nv), unchecked.
+        """Rigid and deflected results at joint values ``q`` (n, nv).
+
+        The shape and finiteness of ``q`` are checked (:class:`~boomkit.PoseError`); the
+        joint ranges are the caller's to check (:meth:`boomkit.Boom.check_poses`).
 
         Args:
             q: joint values [rad] or [m], (n, nv).
@@ -493,6 +497,10 @@ class Engine:
                 shapes estimated from inclinometers); ``None`` entries use the beam model.
             all_frames: also compose the placements of every frame.
         """
+        if q.ndim != 2 or q.shape[1] != self.nv:
+            raise PoseError(f"expected poses of {self.nv} joint values, got shape {q.shape}")
+        if not np.isfinite(q).all():
+            raise PoseError("joint values must be finite numbers; got NaN or infinity")
         n = q.shape[0]
         kin, case = self.kinematics, self.case
         liMi, oMi = kin.placements(q)

@@ -161,6 +161,13 @@ def test_boom_study_refuses_invalid_poses(boom, q, error, message):
         boom.study(q)
 
 
+@pytest.mark.parametrize("q", [np.array([[0.0, 0.1, np.nan, 0.0]]), np.zeros((2, 3))])
+def test_engine_refuses_nan_and_wrong_shapes(boom, q):
+    """The engine itself raises for a NaN or a wrong count instead of returning NaN."""
+    with pytest.raises(boomkit.PoseError):
+        boom.engine().evaluate(q)
+
+
 def test_one_boom_serves_several_threads(boom):
     """Poses evaluated from four threads at once equal the same poses evaluated in turn."""
     from concurrent.futures import ThreadPoolExecutor
