@@ -44,6 +44,7 @@ from boomkit.model import BoomModel, Load
 __all__ = [
     "METHODS",
     "BatchCompensation",
+    "BoomLike",
     "Compensation",
     "ShapeSource",
     "compensate",
@@ -81,16 +82,20 @@ class ShapeSource(Protocol):
         ...
 
 
-class _Boom(Protocol):
-    """What :func:`compensate` needs of a :class:`boomkit.Boom`."""
+class BoomLike(Protocol):
+    """What the functions on single poses need of a :class:`boomkit.Boom`."""
 
     boom_model: BoomModel
 
-    def check_q(self, q: object, allow_outside_limits: bool = False) -> np.ndarray: ...
+    def check_q(self, q: object, allow_outside_limits: bool = False) -> np.ndarray:
+        """Validated joint values (see :meth:`boomkit.Boom.check_q`)."""
+        ...
 
     def engine(
         self, load: Load | None = None, frame: str | None = None, backend: str = "vector"
-    ) -> Engine: ...
+    ) -> Engine:
+        """The engine of a load case (see :meth:`boomkit.Boom.engine`)."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -461,7 +466,7 @@ def compensate_batch(
 
 
 def compensate(
-    boom: _Boom,
+    boom: BoomLike,
     q: object,
     method: str = "exact",
     load: Load | None = None,

@@ -164,17 +164,7 @@ class BatchState:
         for name in self.__dataclass_fields__:
             value = getattr(self, name)
             if name == "loads":
-                value = tuple(
-                    LinkLoads(
-                        length=ld.length[keep],
-                        q_root=ld.q_root[keep],
-                        q_tip=ld.q_tip[keep],
-                        forces=ld.forces[keep],
-                        moments=ld.moments[keep],
-                        positions=ld.positions[keep],
-                    )
-                    for ld in value
-                )
+                value = tuple(ld.select(keep) for ld in value)
             elif value is not None:
                 value = value[keep]
             fields[name] = value

@@ -28,16 +28,15 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 
 from boomkit.beam import response, root_reaction
-from boomkit.compensation import compensate_batch
+from boomkit.compensation import BoomLike, compensate_batch
 from boomkit.deflection import BatchState, Engine, LinkDeflection, PoseState, Shape
 from boomkit.errors import BoomkitError
 from boomkit.kinematics import exp3
-from boomkit.model import BoomModel, Load
+from boomkit.model import Load
 
 __all__ = [
     "Inclinometers",
@@ -54,18 +53,6 @@ __all__ = [
     "monte_carlo",
     "read",
 ]
-
-
-class _Boom(Protocol):
-    """What the functions here need of a :class:`boomkit.Boom`."""
-
-    boom_model: BoomModel
-
-    def check_q(self, q: object, allow_outside_limits: bool = False) -> np.ndarray: ...
-
-    def engine(
-        self, load: Load | None = None, frame: str | None = None, backend: str = "vector"
-    ) -> Engine: ...
 
 
 #: Largest condition number of the scaled system (25) that a layout may have.
@@ -242,7 +229,7 @@ def inclinations(
 
 
 def read(
-    boom: _Boom, state: PoseState, sensors: Inclinometers, errors: np.ndarray | None = None
+    boom: BoomLike, state: PoseState, sensors: Inclinometers, errors: np.ndarray | None = None
 ) -> tuple[LinkReadings, ...]:
     """Simulated readings of every flexible link's inclinometers at ``state``.
 
@@ -431,7 +418,7 @@ class MonteCarlo:
 
 
 def monte_carlo(
-    boom: _Boom,
+    boom: BoomLike,
     q: np.ndarray,
     sensors: Inclinometers,
     trials: int,

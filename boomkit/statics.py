@@ -227,6 +227,17 @@ class LinkLoads:
                 f"{self.forces.shape}, moments {self.moments.shape}"
             )
 
+    def select(self, keep: np.ndarray) -> LinkLoads:
+        """The poses ``keep`` (indices or a mask) of these loads."""
+        return LinkLoads(
+            length=self.length[keep],
+            q_root=self.q_root[keep],
+            q_tip=self.q_tip[keep],
+            forces=self.forces[keep],
+            moments=self.moments[keep],
+            positions=self.positions[keep],
+        )
+
     def at(self, i: int) -> CantileverLoad:
         """The loads of pose ``i`` as a :class:`~boomkit.beam.CantileverLoad`."""
         return CantileverLoad.trusted(
