@@ -14,12 +14,13 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
 from boomkit.beam import BeamStiffness, CantileverLoad, response_batch
-from boomkit.errors import PoseError
+from boomkit.errors import BoomkitError, PoseError
 from boomkit.kinematics import (
     Kinematics,
     PinocchioKinematics,
@@ -102,6 +103,8 @@ class BatchState:
         oMf_rigid: rigid placements of every frame, (n, nframes, 4, 4), or ``None``
             when not asked for.
         oMf_deflected: the same, deflected.
+        iterations: second-order iterations each pose took (0 in linear theory), (n,).
+        theory: ``linear`` or ``second-order``.
     """
 
     q: np.ndarray
@@ -122,8 +125,12 @@ class BatchState:
     sensor_rotation: np.ndarray
     oMf_rigid: np.ndarray | None = None
     oMf_deflected: np.ndarray | None = None
+    iterations: np.ndarray | None = None
+    theory: str = "linear"
 
     def __post_init__(self) -> None:
+        if self.iterations is None:
+            object.__setattr__(self, "iterations", np.zeros(np.shape(self.q)[0], dtype=int))
         n, nv = np.shape(self.q)
         nl = len(self.loads)
         checks = {
@@ -165,7 +172,7 @@ class BatchState:
             value = getattr(self, name)
             if name == "loads":
                 value = tuple(ld.select(keep) for ld in value)
-            elif value is not None:
+            elif name != "theory" and value is not None:
                 value = value[keep]
             fields[name] = value
         return BatchState(**fields)
@@ -339,25 +346,77 @@ class _Sites:
     frame_x: np.ndarray
 
 
+#: The theories the engine knows (see :class:`Engine`).
+THEORIES = ("linear", "second-order")
+#: Gauss–Legendre nodes and weights on [0, 1]: where second-order statics integrates
+#: along each span.
+_GAUSS_F, _GAUSS_W = (lambda x, w: ((x + 1.0) / 2.0, w / 2.0))(*np.polynomial.legendre.leggauss(8))
+#: The slope between the Gauss nodes: the polynomial of degree 7 through them, whose
+#: coefficients (in powers of the span fraction) this matrix gives.
+_GAUSS_FIT = np.linalg.inv(np.vander(_GAUSS_F, _GAUSS_F.size, increasing=True))
+_POWERS = np.add.outer(np.arange(_GAUSS_F.size), np.arange(_GAUSS_F.size)).reshape(-1) + 1
+#: Second-order iteration: stop when no link's tip and no endpoint moves by more than
+#: this between two iterations [m] …
+SECOND_ORDER_TOL = 1e-9
+#: … within this many iterations, or refuse the pose.
+SECOND_ORDER_ITERATIONS = 40
+
+
+class _Response(NamedTuple):
+    """One link's sections and their response: x (n, s), displacement and rotation (n, s, 3)."""
+
+    x: np.ndarray
+    disp: np.ndarray
+    rot: np.ndarray
+
+
 class Engine:
     """The physics of one boom under one load case, for n poses at once.
+
+    Two theories:
+
+    * ``linear`` (first order, the paper's): the loads are computed on the rigid geometry
+      and the cantilever responses superpose.
+    * ``second-order``: the loads in equilibrium on the *deflected* geometry, by
+      fixed-point iteration from the linear answer. Each iteration resolves gravity and
+      the external loads in the bent links' joint frames, runs RNEA on the deflected
+      chain (each child's wrench through its displaced lever arm, and the displaced
+      weight of every flexible link and what rides on it as an extra moment at its
+      joint), and adds to each cantilever the moment ∫ₓᴸ u′(ξ) × V(ξ) dξ that its
+      outboard loads V gain from the deflection u — the beam-column effect, by which a
+      compressed raised link bends more — as couples at Gauss nodes along the span.
 
     Args:
         boom: the loaded boom model.
         load: the load case.
         frame_id: Pinocchio id of the endpoint frame (the payload and tip force act there).
         backend: ``vector`` (numpy across poses) or ``pinocchio`` (pose by pose, the
-            reference).
+            reference) for the rigid kinematics and statics.
+        theory: ``linear`` or ``second-order``.
     """
 
-    def __init__(self, boom: BoomModel, load: Load, frame_id: int, backend: str = "vector") -> None:
+    def __init__(
+        self,
+        boom: BoomModel,
+        load: Load,
+        frame_id: int,
+        backend: str = "vector",
+        theory: str = "linear",
+    ) -> None:
+        if theory not in THEORIES:
+            raise BoomkitError(f"unknown theory '{theory}'; use {' or '.join(THEORIES)}")
         self.boom = boom
         self.load = load
+        self.theory = theory
+        self.second_order = theory == "second-order"
         self.case = LoadCase(boom, load, frame_id)
         model = self.case.model
         self.model = model
+        # The deflected chain's statics are numpy whatever the backend (they take the
+        # bent placements, which no Pinocchio model holds).
+        self._vector = VectorKinematics(model)
         if backend == "vector":
-            self.kinematics: Kinematics = VectorKinematics(model)
+            self.kinematics: Kinematics = self._vector
         elif backend == "pinocchio":
             self.kinematics = PinocchioKinematics(model)
         else:
@@ -393,27 +452,66 @@ class Engine:
                 self._frame_site[f] = (k, len(s.child_joints) + i)
         # Links whose loads act at pose-independent points (see LoadCase.tabulated)
         # respond through a constant influence matrix: the beam responses are linear
-        # in the loads.
-        self._fixed = {k: tab.positions for k, tab in self.case.tabulated.items()}
+        # in the loads. In second order their loads also carry the Gauss-node couples.
+        self._fixed: dict[int, np.ndarray] = {}
+        for k, tab in self.case.tabulated.items():
+            extra = _GAUSS_F * self.tables[k].link.length if self.second_order else []
+            self._fixed[k] = np.concatenate([tab.positions, extra])
         self._influence: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
         self._section_x: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
+        self._shortening_basis: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
+
+    @property
+    def tables(self):
+        """The load case's per-link tables."""
+        return self.case.tables
+
+    # -- where each link's response is wanted ----------------------------------------
+    def _counts(self, k: int, fractions: tuple[float, ...], points: int) -> tuple[int, ...]:
+        """Site counts of link k: children, frames, sensors, Gauss nodes, load points."""
+        site = self.sites[k]
+        nc = len(site.child_joints)
+        second = self.second_order
+        return (
+            nc,
+            len(site.frames),
+            len(fractions),
+            _GAUSS_F.size if second else 0,
+            points - nc if second else 0,
+        )
 
     def _sections(self, k: int, fractions: tuple[float, ...]) -> np.ndarray:
-        """Section positions of a fixed-geometry link: children, frames, sensors, tip."""
+        """Section positions of a fixed-geometry link (see :meth:`_site_x`)."""
         key = (k, fractions)
         if key not in self._section_x:
-            self._section_x[key] = self._positions(k, fractions)
+            t, site = self.tables[k], self.sites[k]
+            L = t.link.length
+            children = [
+                float(self.model.jointPlacements[c].translation @ t.link.axis)
+                for c in site.child_joints
+            ]
+            tab = self.case.tabulated[k].positions
+            extra = [*(_GAUSS_F * L), *tab[len(children) :]] if self.second_order else []
+            x = children + list(site.frame_x) + [f * L for f in fractions] + extra + [L]
+            self._section_x[key] = np.clip(np.array(x), 0.0, L)
         return self._section_x[key]
 
-    def _positions(self, k: int, fractions: tuple[float, ...]) -> np.ndarray:
-        t, site = self.tables[k], self.sites[k]
-        L = t.link.length
-        x = [
-            float(self.model.jointPlacements[c].translation @ t.link.axis)
-            for c in site.child_joints
-        ]
-        x += list(site.frame_x) + [f * L for f in fractions] + [L]
-        return np.clip(np.array(x), 0.0, L)
+    def _site_x(
+        self, k: int, liMi: np.ndarray, L: np.ndarray, fractions: np.ndarray, points: np.ndarray
+    ) -> np.ndarray:
+        """Sections of link k at n poses: its child joints' current origins (telescopic
+        ones move), the frames riding on it, the sensors, in second order the Gauss nodes
+        and its point loads, and the tip, last; (n, s) [m]."""
+        n = L.shape[0]
+        site = self.sites[k]
+        columns = [liMi[:, c, :3, 3] @ self.tables[k].link.axis for c in site.child_joints]
+        columns += [np.full(n, x) for x in site.frame_x]
+        columns += [f * L for f in fractions]
+        if self.second_order:
+            columns += [f * L for f in _GAUSS_F]
+            columns += list(points[:, len(site.child_joints) :].T)
+        columns.append(L)
+        return np.clip(np.stack(columns, axis=1), 0.0, L[:, None])
 
     def influence(self, k: int, fractions: tuple[float, ...]) -> np.ndarray:
         """Constant map from the loads of fixed-geometry link ``k`` to its responses.
@@ -447,88 +545,38 @@ class Engine:
             self._influence[key] = matrix
         return matrix
 
-    def _respond(
-        self, k: int, loads: LinkLoads, x: np.ndarray | None, fractions: tuple[float, ...]
-    ) -> tuple[np.ndarray, np.ndarray] | None:
-        """Responses through the influence matrix, or ``None`` where it does not apply."""
-        if k not in self._fixed or x is not None:
-            return None
-        n = loads.length.shape[0]
-        u = np.concatenate(
-            [loads.q_root, loads.q_tip, loads.forces.reshape(n, -1), loads.moments.reshape(n, -1)],
-            axis=1,
-        )
-        out = u @ self.influence(k, fractions)
-        half = out.shape[1] // 2
-        return out[:, :half].reshape(n, -1, 3), out[:, half:].reshape(n, -1, 3)
-
-    @property
-    def tables(self):
-        """The load case's per-link tables."""
-        return self.case.tables
-
-    def evaluate(
+    # -- the steps of an evaluation ------------------------------------------------------
+    def _responses(
         self,
-        q: np.ndarray,
-        sensor_fractions: Sequence[float] = (),
-        shapes: Sequence[Shape | None] | None = None,
-        all_frames: bool = False,
-    ) -> BatchState:
-        """Rigid and deflected results at joint values ``q`` (n, nv).
-
-        The shape and finiteness of ``q`` are checked (:class:`~boomkit.PoseError`); the
-        joint ranges are the caller's to check (:meth:`boomkit.Boom.check_poses`).
-
-        Args:
-            q: joint values [rad] or [m], (n, nv).
-            sensor_fractions: fractions of each span where the own section rotation is
-                also wanted (simulated inclinometers).
-            shapes: optional per-link replacements of the beam model (for instance the
-                shapes estimated from inclinometers); ``None`` entries use the beam model.
-            all_frames: also compose the placements of every frame.
-        """
-        if q.ndim != 2 or q.shape[1] != self.nv:
-            raise PoseError(f"expected poses of {self.nv} joint values, got shape {q.shape}")
-        if not np.isfinite(q).all():
-            raise PoseError("joint values must be finite numbers; got NaN or infinity")
-        n = q.shape[0]
-        kin, case = self.kinematics, self.case
-        liMi, oMi = kin.placements(q)
-        fext = external_wrenches(case, oMi)
-        gravity, static, wrench = kin.statics(q, liMi, oMi, fext)
-        spans = current_spans(case, liMi)
-        loads = beam_loads(case, liMi, oMi, wrench, spans)
-        key = tuple(float(f) for f in sensor_fractions)
+        loads: Sequence[LinkLoads],
+        points: Sequence[int],
+        spans: np.ndarray,
+        liMi: np.ndarray,
+        key: tuple[float, ...],
+        shapes: Sequence[Shape | None] | None,
+    ) -> list[_Response]:
+        """Every link's sections and responses under its loads (or its given shape)."""
+        n = spans.shape[0]
         fractions = np.asarray(key)
-        nl, ns = len(self.tables), fractions.size
-        tip_disp = np.zeros((n, nl, 3))
-        tip_rotvec = np.zeros((n, nl, 3))
-        sensor_rot = np.zeros((n, nl, ns, 3))
-        # Section transforms only where something rides: the child joints, and the
-        # frames that are asked for; all links' at once.
-        ride_x: list[np.ndarray] = []
-        ride_u: list[np.ndarray] = []
-        ride_r: list[np.ndarray] = []
-        ride_key: list[tuple[int, int]] = []
-        for k, (t, site, ld) in enumerate(zip(self.tables, self.sites, loads, strict=True)):
-            link = t.link
-            L = spans[:, k]
+        out = []
+        for k, (t, ld) in enumerate(zip(self.tables, loads, strict=True)):
             shape = None if shapes is None else shapes[k]
-            fast = None if shape is not None else self._respond(k, ld, None, key)
-            if fast is not None:
-                disp, rot = fast
+            L = spans[:, k]
+            if shape is None and k in self._fixed:
+                u = np.concatenate(
+                    [ld.q_root, ld.q_tip, ld.forces.reshape(n, -1), ld.moments.reshape(n, -1)],
+                    axis=1,
+                )
+                flat = u @ self.influence(k, key)
+                half = flat.shape[1] // 2
                 x = self._sections(k, key)[None].repeat(n, 0)
-            else:
-                # Sections: the child joints' current origins (telescopic ones move), the
-                # frames riding on the link, the sensors, and the tip, last.
-                columns = [liMi[:, c, :3, 3] @ link.axis for c in site.child_joints]
-                columns += [np.full(n, x) for x in site.frame_x]
-                columns += [f * L for f in fractions]
-                columns.append(L)
-                x = np.clip(np.stack(columns, axis=1), 0.0, L[:, None])
-            if fast is not None:
-                pass
-            elif shape is None:
+                disp, rot = flat[:, :half].reshape(n, -1, 3), flat[:, half:].reshape(n, -1, 3)
+                if self.second_order:
+                    disp[..., 0] -= self._shortening(k, key, x, L, rot, fixed=True)
+                out.append(_Response(x, disp, rot))
+                continue
+            x = self._site_x(k, liMi, L, fractions, ld.positions[:, : points[k]])
+            if shape is None:
                 disp, rot = response_batch(
                     t.stiffness,
                     L[:, None],
@@ -540,23 +588,69 @@ class Engine:
                     ld.positions,
                     x,
                 )
+                if self.second_order:
+                    disp[..., 0] -= self._shortening(k, key, x, L, rot, fixed=False)
             else:
                 disp, rot = shape(x)
+            out.append(_Response(x, disp, rot))
+        return out
+
+    def _shortening(
+        self,
+        k: int,
+        key: tuple[float, ...],
+        x: np.ndarray,
+        L: np.ndarray,
+        rot: np.ndarray,
+        fixed: bool,
+    ) -> np.ndarray:
+        """How far each section moves back along the span as the link bends [m], (n, s).
+
+        An inextensible centreline that bends with slopes v′, w′ brings the section at x
+        closer to the root by ½ ∫₀ˣ (v′² + w′²) dξ (second order in the slopes). The slope
+        is the degree-7 polynomial through its values at the Gauss nodes, so the
+        integral is exact for the polynomial slopes of distributed and end loads.
+        """
+        nc, nf, ns, ng, _ = self._counts(k, key, 0)
+        g0 = nc + nf + ns
+        nodes = rot[:, g0 : g0 + ng]
+        coef_v = nodes[..., 2] @ _GAUSS_FIT.T  # (n, 8), powers of the span fraction
+        coef_w = -nodes[..., 1] @ _GAUSS_FIT.T
+        products = (
+            coef_v[:, :, None] * coef_v[:, None, :] + coef_w[:, :, None] * coef_w[:, None, :]
+        ).reshape(x.shape[0], -1)
+        if fixed:
+            basis = self._shortening_basis.get((k, key))
+            if basis is None:
+                f = x[0] / L[0]
+                basis = f[:, None] ** _POWERS / _POWERS
+                self._shortening_basis[(k, key)] = basis
+            return 0.5 * L[:, None] * (products @ basis.T)
+        f = x / L[:, None]
+        basis = f[..., None] ** _POWERS / _POWERS
+        return 0.5 * L[:, None] * np.einsum("nsm,nm->ns", basis, products)
+
+    def _compose(
+        self, responses: Sequence[_Response], liMi: np.ndarray, oMi: np.ndarray, all_frames: bool
+    ) -> tuple[dict[tuple[int, int], np.ndarray], np.ndarray, np.ndarray, np.ndarray]:
+        """Section transforms where something rides, the deflected joints and frames."""
+        n = liMi.shape[0]
+        ride_x: list[np.ndarray] = []
+        ride_u: list[np.ndarray] = []
+        ride_r: list[np.ndarray] = []
+        ride_key: list[tuple[int, int]] = []
+        for k, (t, site, r) in enumerate(zip(self.tables, self.sites, responses, strict=True)):
             nc = len(site.child_joints)
-            nsite = nc + len(site.frames)
             wanted = list(range(nc)) + [
                 nc + i for i, f in enumerate(site.frames) if all_frames or f == self.frame_id
             ]
             if wanted:
-                jRb = link.jRb
+                jRb = t.link.jRb
                 m = len(wanted)
-                ride_x.append(x[:, wanted])
-                ride_u.append((disp[:, wanted].reshape(-1, 3) @ jRb.T).reshape(n, m, 3))
-                ride_r.append((rot[:, wanted].reshape(-1, 3) @ jRb.T).reshape(n, m, 3))
+                ride_x.append(r.x[:, wanted])
+                ride_u.append((r.disp[:, wanted].reshape(-1, 3) @ jRb.T).reshape(n, m, 3))
+                ride_r.append((r.rot[:, wanted].reshape(-1, 3) @ jRb.T).reshape(n, m, 3))
                 ride_key.extend((k, w) for w in wanted)
-            sensor_rot[:, k] = rot[:, nsite : nsite + ns]
-            tip_disp[:, k] = disp[:, -1]
-            tip_rotvec[:, k] = rot[:, -1]
         placed = (
             section_placements(
                 self._link_axes[[k_ for k_, _ in ride_key]],
@@ -567,9 +661,7 @@ class Engine:
             if ride_key
             else np.zeros((n, 0, 4, 4))
         )
-        transforms: dict[tuple[int, int], np.ndarray] = {
-            key_: placed[:, i] for i, key_ in enumerate(ride_key)
-        }
+        transforms = {key_: placed[:, i] for i, key_ in enumerate(ride_key)}
         oD = np.empty_like(oMi)
         oD[:, 0] = np.eye(4)
         for i in range(1, self.nj):
@@ -594,6 +686,182 @@ class Engine:
             at = self._frame_site.get(self.frame_id)
             carried = oD[:, j] if at is None else oD[:, j] @ transforms[at]
             oMf_d = (carried @ placement)[:, None]
+        return transforms, oD, oMf_r, oMf_d
+
+    def _with_couples(
+        self, k: int, loads: LinkLoads, L: np.ndarray, couples: np.ndarray | None
+    ) -> LinkLoads:
+        """The loads of link k with point couples [N·m] (n, nodes, 3) at its Gauss nodes."""
+        n = L.shape[0]
+        nodes = _GAUSS_F.size
+        if couples is None:
+            couples = np.zeros((n, nodes, 3))
+        return LinkLoads(
+            length=loads.length,
+            q_root=loads.q_root,
+            q_tip=loads.q_tip,
+            forces=np.concatenate([loads.forces, np.zeros((n, nodes, 3))], axis=1),
+            moments=np.concatenate([loads.moments, couples], axis=1),
+            positions=np.concatenate([loads.positions, L[:, None] * _GAUSS_F], axis=1),
+        )
+
+    def _second_order(
+        self,
+        q: np.ndarray,
+        liMi: np.ndarray,
+        oMi: np.ndarray,
+        spans: np.ndarray,
+        key: tuple[float, ...],
+        points: Sequence[int],
+        loads: Sequence[LinkLoads],
+        responses: list[_Response],
+        chain: tuple[dict[tuple[int, int], np.ndarray], np.ndarray, np.ndarray, np.ndarray],
+        all_frames: bool,
+    ) -> tuple:
+        """Fixed-point iteration of the loads on the deflected geometry (class docstring)."""
+        n = q.shape[0]
+        case = self.case
+        iterations = np.zeros(n, dtype=int)
+        previous = self._watch(responses, chain)
+        change = np.full(n, np.inf)
+        growing = np.zeros(n, dtype=int)
+        for iteration in range(1, SECOND_ORDER_ITERATIONS + 1):
+            transforms, oD, _, _ = chain
+            bent = liMi.copy()
+            for i, at in self._joint_site.items():
+                bent[:, i] = transforms[at] @ liMi[:, i]
+            # The displaced weight (and wind, tip force) of what rides on each link,
+            # as a moment at its joint; the children's displacement is in `bent`.
+            extra = np.zeros((n, self.nj, 6))
+            for k, (t, ld, r) in enumerate(zip(self.tables, loads, responses, strict=True)):
+                nc, nf, ns, ng, npt = self._counts(k, key, points[k])
+                g0 = nc + nf + ns
+                L = spans[:, k]
+                u_g = r.disp[:, g0 : g0 + ng]
+                q_g = ld.q_root[:, None] + (ld.q_tip - ld.q_root)[:, None] * _GAUSS_F[:, None]
+                weight = (_GAUSS_W * L[:, None])[..., None]
+                moment = (weight * cross3(u_g, q_g)).sum(1)
+                if npt:
+                    u_p = r.disp[:, g0 + ng : g0 + ng + npt]
+                    moment = moment + cross3(u_p, ld.forces[:, nc : points[k]]).sum(1)
+                extra[:, t.link.joint_id, 3:] = moment @ t.link.jRb.T
+            fext = external_wrenches(case, oD)
+            fext = extra if fext is None else fext + extra
+            _, static, wrench = self._vector.statics(q, bent, oD, fext)
+            # Child wrenches turned by the bent sections, applied at their span points.
+            mixed = bent.copy()
+            mixed[..., :3, 3] = liMi[..., :3, 3]
+            base = beam_loads(case, mixed, oD, wrench, spans)
+            loads = [
+                self._with_couples(k, ld, spans[:, k], self._couples(k, ld, r, spans[:, k], key))
+                for k, (ld, r) in enumerate(zip(base, responses, strict=True))
+            ]
+            responses = self._responses(loads, points, spans, liMi, key, None)
+            chain = self._compose(responses, liMi, oMi, all_frames)
+            now = self._watch(responses, chain)
+            step = np.abs(now - previous).max(axis=1)
+            previous = now
+            growing = np.where(step > change, growing + 1, 0)
+            change = step
+            moving = change >= SECOND_ORDER_TOL
+            iterations[~moving & (iterations == 0)] = iteration
+            if not moving.any():
+                return loads, responses, chain, static, wrench, iterations
+            if np.any(growing >= 3) or not np.all(np.isfinite(change)):
+                break
+        bad = int(np.flatnonzero(change >= SECOND_ORDER_TOL)[0])
+        raise BoomkitError(
+            f"second-order statics do not converge at pose {bad} (the endpoint still moves "
+            f"{change[bad]:.3g} m per iteration after {iteration}): the boom is too soft for "
+            "its loads, or near buckling; check the EI values and the loads, or use "
+            "--theory linear"
+        )
+
+    def _couples(
+        self, k: int, loads: LinkLoads, response: _Response, L: np.ndarray, key: tuple
+    ) -> np.ndarray:
+        """Beam-column couples at the Gauss nodes: w L u′(ξ) × V(ξ), beam frame, (n, nodes, 3).
+
+        V(ξ) is the resultant of the loads outboard of ξ: the point forces beyond it and
+        the distributed load from ξ to L; u′ = (0, v′, w′) the slope of the deflection.
+        """
+        nc, nf, ns, ng, _ = self._counts(k, key, loads.positions.shape[1])
+        g0 = nc + nf + ns
+        xi = L[:, None] * _GAUSS_F  # (n, nodes)
+        rot = response.rot[:, g0 : g0 + ng]
+        slope = np.stack([np.zeros_like(xi), rot[..., 2], -rot[..., 1]], axis=-1)
+        beyond = (loads.positions[:, None, :] > xi[..., None]).astype(float)
+        outboard = np.einsum("ngk,nki->ngi", beyond, loads.forces)
+        Lc = L[:, None, None]
+        x3 = xi[..., None]
+        dq = loads.q_tip - loads.q_root
+        outboard = outboard + loads.q_root[:, None] * (Lc - x3)
+        outboard = outboard + dq[:, None] * (Lc * Lc - x3 * x3) / (2.0 * Lc)
+        weight = (_GAUSS_W * L[:, None])[..., None]
+        return weight * cross3(slope, outboard)
+
+    def _watch(self, responses: Sequence[_Response], chain: tuple) -> np.ndarray:
+        """What convergence is judged on: every link's tip and the endpoint, (n, 3 (l + 1))."""
+        frames = chain[3]
+        end = frames[:, 0] if frames.shape[1] == 1 else frames[:, self.frame_id]
+        return np.concatenate([*(r.disp[:, -1] for r in responses), end[:, :3, 3]], axis=1)
+
+    def evaluate(
+        self,
+        q: np.ndarray,
+        sensor_fractions: Sequence[float] = (),
+        shapes: Sequence[Shape | None] | None = None,
+        all_frames: bool = False,
+    ) -> BatchState:
+        """Rigid and deflected results at joint values ``q`` (n, nv).
+
+        The shape and finiteness of ``q`` are checked (:class:`~boomkit.PoseError`); the
+        joint ranges are the caller's to check (:meth:`boomkit.Boom.check_poses`).
+
+        Args:
+            q: joint values [rad] or [m], (n, nv).
+            sensor_fractions: fractions of each span where the own section rotation is
+                also wanted (simulated inclinometers).
+            shapes: optional per-link replacements of the beam model (for instance the
+                shapes estimated from inclinometers); ``None`` entries use the beam model,
+                and given shapes are used as they are, in either theory.
+            all_frames: also compose the placements of every frame.
+
+        Raises:
+            BoomkitError: second-order statics do not converge.
+        """
+        if q.ndim != 2 or q.shape[1] != self.nv:
+            raise PoseError(f"expected poses of {self.nv} joint values, got shape {q.shape}")
+        if not np.isfinite(q).all():
+            raise PoseError("joint values must be finite numbers; got NaN or infinity")
+        n = q.shape[0]
+        kin, case = self.kinematics, self.case
+        liMi, oMi = kin.placements(q)
+        fext = external_wrenches(case, oMi)
+        gravity, static, wrench = kin.statics(q, liMi, oMi, fext)
+        spans = current_spans(case, liMi)
+        loads: Sequence[LinkLoads] = beam_loads(case, liMi, oMi, wrench, spans)
+        points = [ld.positions.shape[1] for ld in loads]
+        key = tuple(float(f) for f in sensor_fractions)
+        second = self.second_order and shapes is None
+        if self.second_order:
+            loads = [self._with_couples(k, ld, spans[:, k], None) for k, ld in enumerate(loads)]
+        responses = self._responses(loads, points, spans, liMi, key, shapes)
+        chain = self._compose(responses, liMi, oMi, all_frames)
+        iterations = np.zeros(n, dtype=int)
+        if second:
+            loads, responses, chain, static, wrench, iterations = self._second_order(
+                q, liMi, oMi, spans, key, points, loads, responses, chain, all_frames
+            )
+        _, oD, oMf_r, oMf_d = chain
+        ns = len(key)
+        nl = len(self.tables)
+        sensor_rot = np.zeros((n, nl, ns, 3))
+        for k, r in enumerate(responses):
+            nc, nf = len(self.sites[k].child_joints), len(self.sites[k].frames)
+            sensor_rot[:, k] = r.rot[:, nc + nf : nc + nf + ns]
+        tip_disp = np.stack([r.disp[:, -1] for r in responses], axis=1).reshape(n, nl, 3)
+        tip_rotvec = np.stack([r.rot[:, -1] for r in responses], axis=1).reshape(n, nl, 3)
         end = self.frame_id if all_frames else 0
         # The own tip rotation about the joint axis: (jRb r) · a = r · (jRbᵀ a).
         tip_rotation = (tip_rotvec * self._axis_in_beam).sum(-1)
@@ -608,7 +876,7 @@ class Engine:
             joint_wrench=wrench[:, 1:],
             oMi_rigid=oMi,
             oMi_deflected=oD,
-            loads=loads,
+            loads=tuple(loads),
             spans=spans,
             tip_displacement=tip_disp,
             tip_rotation_vector=tip_rotvec,
@@ -616,6 +884,8 @@ class Engine:
             sensor_rotation=sensor_rot,
             oMf_rigid=oMf_r if all_frames else None,
             oMf_deflected=oMf_d if all_frames else None,
+            iterations=iterations,
+            theory=self.theory,
         )
 
     def jacobian(self, state: BatchState) -> np.ndarray:

@@ -2,8 +2,9 @@
 
 OpenSeesPy (``openseespy`` on PyPI; its Linux wheel needs Debian's ``libblas3`` and
 ``liblapack3``) is a second FE peer beside PyNite and a faster one: elastic
-beam-column elements with a linear geometric transformation here, the corotational
-one where geometric non-linearity is wanted.
+beam-column elements with a linear geometric transformation for first-order statics,
+or the corotational one for geometric non-linearity (equilibrium on the deflected
+geometry), solved by Newton in load steps.
 """
 
 from __future__ import annotations
@@ -23,26 +24,32 @@ def opensees_endpoint_displacement(
     q: np.ndarray,
     load: boomkit.Load | None = None,
     elements: int = ELEMENTS_PER_LINK,
+    corotational: bool = False,
+    steps: int = 10,
 ) -> np.ndarray:
     """Endpoint displacement [m] of an OpenSees frame of a boom whose flexible links form a chain.
 
     Members are laid out by the rigid kinematics at ``q`` [rad], clamped at the first
-    flexible joint, joints locked (consecutive links share a node); every link carries
-    its weight (URDF or load-case mass, spread uniformly) and the line mass as a uniform
-    load, the masses riding on the last link (end hose, payload) and the tip force act at
-    the endpoint. Luffing bending uses ``EI`` (the local y–x plane contains the joint
+    flexible joint, joints locked (consecutive links share a node). Every link carries
+    its weight (URDF or load-case mass, distributed linearly as boomkit's load model
+    states: matching the link's mass and centre of mass), the line mass and the wind on
+    its side area; the masses riding on the last link (end hose, payload) and the tip
+    force act at the endpoint. All loads are dead loads: nodal forces fixed in the base
+    frame (each element's uniform-load share, with the fixed-end moments of a consistent
+    load vector). Luffing bending uses ``EI`` (the local x–y plane contains the joint
     normal), lateral bending ``EI_lateral``.
     """
     load = load or boomkit.Load()
     state = boom.pose(q, load=load, allow_outside_limits=True)
     case = boom.engine(load).case
     gravity = case.gravity
+    wind = load.wind_pressure * np.asarray(load.wind_direction)
     ops.wipe()
     ops.model("basic", "-ndm", 3, "-ndf", 6)
-    ops.timeSeries("Linear", 1)
-    ops.pattern("Plain", 1, 1)
+    nodal: dict[int, np.ndarray] = {}
     node = 0
     element = 0
+    transform = "Corotational" if corotational else "Linear"
     for k, table in enumerate(case.tables):
         link = table.link
         oMj = state.oMi_rigid[link.joint_id]
@@ -56,10 +63,13 @@ def opensees_endpoint_displacement(
         area = spec.EA / E if np.isfinite(spec.EA) else BIG
         torsion = spec.GJ / (E / 2.6) if np.isfinite(spec.GJ) else BIG
         # Local z along the joint axis: bending in the local x–y plane (Iz) is luffing.
-        ops.geomTransf("Linear", k + 1, *lateral)
-        per_length = (table.spread_mass / link.length + table.line_mass) * gravity
-        local_y = np.cross(lateral, direction)
-        step = link.length / elements
+        ops.geomTransf(transform, k + 1, *lateral)
+        L = link.length
+        mass, sc = table.spread_mass, table.spread_com
+        # The own weight as a linear load with the link's mass and axial centre of mass.
+        root, tip = (4.0 - 6.0 * sc / L) * mass / L, (6.0 * sc / L - 2.0) * mass / L
+        normal_wind = (wind - (wind @ direction) * direction) * (table.side_area / L)
+        step = L / elements
         for e in range(elements):
             ops.node(node + 1, *(start + (e + 1) * step * direction))
             ops.element(
@@ -75,26 +85,37 @@ def opensees_endpoint_displacement(
                 spec.EI / E,
                 k + 1,
             )
-            ops.eleLoad(
-                "-ele",
-                element,
-                "-type",
-                "-beamUniform",
-                float(per_length @ local_y),
-                float(per_length @ lateral),
-                float(per_length @ direction),
-            )
+            middle = (e + 0.5) / elements
+            w = (root + (tip - root) * middle + table.line_mass) * gravity + normal_wind
+            end_moment = step * step / 12.0 * np.cross(direction, w)
+            for nid, sign in ((node, 1.0), (node + 1, -1.0)):
+                share = nodal.setdefault(nid, np.zeros(6))
+                share[:3] += w * step / 2.0
+                share[3:] += sign * end_moment
             node += 1
             element += 1
-    tip = case.tables[-1].point_masses.sum() * gravity + np.asarray(load.tip_force)
-    ops.load(node, *tip, 0.0, 0.0, 0.0)
+    tip_load = nodal.setdefault(node, np.zeros(6))
+    tip_load[:3] += case.tables[-1].point_masses.sum() * gravity + np.asarray(load.tip_force)
+    ops.timeSeries("Linear", 1)
+    ops.pattern("Plain", 1, 1)
+    for nid, value in nodal.items():
+        if nid != 0:
+            ops.load(nid, *value)
     ops.system("BandGeneral")
     ops.numberer("RCM")
     ops.constraints("Plain")
-    ops.integrator("LoadControl", 1.0)
-    ops.algorithm("Linear")
-    ops.analysis("Static")
-    if ops.analyze(1) != 0:
+    if corotational:
+        ops.test("NormDispIncr", 1e-12, 50)
+        ops.algorithm("Newton")
+        ops.integrator("LoadControl", 1.0 / steps)
+        ops.analysis("Static")
+        status = ops.analyze(steps)
+    else:
+        ops.integrator("LoadControl", 1.0)
+        ops.algorithm("Linear")
+        ops.analysis("Static")
+        status = ops.analyze(1)
+    if status != 0:
         raise RuntimeError("OpenSees analysis failed")
     out = np.array(ops.nodeDisp(node)[:3])
     ops.wipe()
