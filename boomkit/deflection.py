@@ -350,7 +350,8 @@ class _Sites:
 THEORIES = ("linear", "second-order")
 #: Gauss–Legendre nodes and weights on [0, 1]: where second-order statics integrates
 #: along each span.
-_GAUSS_F, _GAUSS_W = (lambda x, w: ((x + 1.0) / 2.0, w / 2.0))(*np.polynomial.legendre.leggauss(8))
+_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(8)
+_GAUSS_F, _GAUSS_W = (_NODES + 1.0) / 2.0, _WEIGHTS / 2.0
 #: The slope between the Gauss nodes: the polynomial of degree 7 through them, whose
 #: coefficients (in powers of the span fraction) this matrix gives.
 _GAUSS_FIT = np.linalg.inv(np.vander(_GAUSS_F, _GAUSS_F.size, increasing=True))
@@ -499,9 +500,12 @@ class Engine:
     def _site_x(
         self, k: int, liMi: np.ndarray, L: np.ndarray, fractions: np.ndarray, points: np.ndarray
     ) -> np.ndarray:
-        """Sections of link k at n poses: its child joints' current origins (telescopic
-        ones move), the frames riding on it, the sensors, in second order the Gauss nodes
-        and its point loads, and the tip, last; (n, s) [m]."""
+        """Sections of link k at n poses, (n, s) [m].
+
+        Its child joints' current origins (telescopic ones move), the frames riding on
+        it, the sensors, in second order the Gauss nodes and its point loads, and the
+        tip, last.
+        """
         n = L.shape[0]
         site = self.sites[k]
         columns = [liMi[:, c, :3, 3] @ self.tables[k].link.axis for c in site.child_joints]
@@ -860,8 +864,11 @@ class Engine:
         for k, r in enumerate(responses):
             nc, nf = len(self.sites[k].child_joints), len(self.sites[k].frames)
             sensor_rot[:, k] = r.rot[:, nc + nf : nc + nf + ns]
-        tip_disp = np.stack([r.disp[:, -1] for r in responses], axis=1).reshape(n, nl, 3)
-        tip_rotvec = np.stack([r.rot[:, -1] for r in responses], axis=1).reshape(n, nl, 3)
+        tip_disp = np.zeros((n, nl, 3))
+        tip_rotvec = np.zeros((n, nl, 3))
+        for k, r in enumerate(responses):
+            tip_disp[:, k] = r.disp[:, -1]
+            tip_rotvec[:, k] = r.rot[:, -1]
         end = self.frame_id if all_frames else 0
         # The own tip rotation about the joint axis: (jRb r) · a = r · (jRbᵀ a).
         tip_rotation = (tip_rotvec * self._axis_in_beam).sum(-1)
