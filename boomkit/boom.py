@@ -21,7 +21,13 @@ import pinocchio as pin
 
 from boomkit.beam import response
 from boomkit.compensation import METHODS, BatchCompensation, compensate_batch
-from boomkit.deflection import BatchState, Engine, PoseState, section_placements
+from boomkit.deflection import (
+    DEFAULT_THEORY,
+    BatchState,
+    Engine,
+    PoseState,
+    section_placements,
+)
 from boomkit.errors import BoomkitError, JointLimitError, PoseError
 from boomkit.model import BoomModel, FlexLink, Load, load_model
 
@@ -132,7 +138,7 @@ class Boom:
 
     def __init__(self, boom_model: BoomModel) -> None:
         self.boom_model = boom_model
-        self._engines: dict[tuple[Load, int, str], Engine] = {}
+        self._engines: dict[tuple[Load, int, str, str], Engine] = {}
         self._lock = threading.Lock()
 
     # -- description -----------------------------------------------------------------
@@ -252,7 +258,11 @@ class Boom:
         return arr
 
     def engine(
-        self, load: Load | None = None, frame: str | None = None, backend: str = "vector"
+        self,
+        load: Load | None = None,
+        frame: str | None = None,
+        backend: str = "vector",
+        theory: str = DEFAULT_THEORY,
     ) -> Engine:
         """The (cached) engine of a load case, the payload hung on ``frame``.
 
@@ -261,16 +271,19 @@ class Boom:
             frame: the endpoint frame; :attr:`default_frame` when ``None``.
             backend: ``vector`` (numpy across poses, for studies) or ``pinocchio``
                 (Pinocchio pose by pose: the reference, used by :meth:`pose`).
+            theory: ``linear`` (first order) or ``second-order`` (equilibrium on the
+                bent boom); see :class:`~boomkit.deflection.Engine`.
         """
         load = load or Load()
         frame_id = self.boom_model.frame_id(frame or self.default_frame)
-        key = (load, frame_id, backend)
+        key = (load, frame_id, backend, theory)
         engine = self._engines.get(key)
         if engine is None:
             with self._lock:
                 engine = self._engines.get(key)
                 if engine is None:
-                    engine = self._engines[key] = Engine(self.boom_model, load, frame_id, backend)
+                    engine = Engine(self.boom_model, load, frame_id, backend, theory)
+                    self._engines[key] = engine
         return engine
 
     def pose(
@@ -279,6 +292,7 @@ class Boom:
         load: Load | None = None,
         frame: str | None = None,
         allow_outside_limits: bool = False,
+        theory: str = DEFAULT_THEORY,
     ) -> PoseState:
         """Rigid statics and deflection at one pose, with Pinocchio's kinematics.
 
@@ -288,13 +302,14 @@ class Boom:
             load: the load case; URDF masses and no payload when ``None``.
             frame: the endpoint frame; :attr:`default_frame` when ``None``.
             allow_outside_limits: evaluate poses outside the joint ranges.
+            theory: ``linear`` or ``second-order``.
 
         Returns:
             The pose state.
         """
         frame = frame or self.default_frame
         q = self.check_q(q, allow_outside_limits)
-        engine = self.engine(load, frame, "pinocchio")
+        engine = self.engine(load, frame, "pinocchio", theory)
         state = engine.evaluate(q[None], all_frames=True)
         return engine.pose_state(state, 0, self.joint_names, frame)
 
@@ -359,6 +374,7 @@ class Boom:
         allow_outside_limits: bool = False,
         sensor_fractions: Sequence[float] = (),
         chunk: int = STUDY_CHUNK,
+        theory: str = DEFAULT_THEORY,
     ) -> tuple[StudyArrays, dict[str, BatchCompensation]]:
         """Many poses at once: deflection and compensation of an (n, nv) array [rad].
 
@@ -375,7 +391,7 @@ class Boom:
         if unknown:
             raise BoomkitError(f"unknown method(s) {', '.join(unknown)}; use {', '.join(METHODS)}")
         poses = self.check_poses(q, allow_outside_limits)
-        engine = self.engine(load, frame)
+        engine = self.engine(load, frame, theory=theory)
         states = _Collect(StudyArrays, poses)
         comps = {m: _Collect(BatchCompensation, poses) for m in methods}
         for start in range(0, poses.shape[0], chunk):

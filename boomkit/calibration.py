@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from boomkit.boom import Boom, load
+from boomkit.deflection import DEFAULT_THEORY
 from boomkit.errors import BoomkitError, JointLimitError, MeasurementError
 from boomkit.model import Load
 
@@ -164,12 +165,16 @@ def with_luffing_stiffness(boom: Boom, ei: np.ndarray) -> Boom:
     return Boom(replace(boom.boom_model, flex_links=flex))
 
 
-def _deviations(boom: Boom, q: np.ndarray, load: Load | None) -> np.ndarray:
-    return boom.engine(load).evaluate(q).deviation_vector
+def _deviations(boom: Boom, q: np.ndarray, load: Load | None, theory: str) -> np.ndarray:
+    return boom.engine(load, theory=theory).evaluate(q).deviation_vector
 
 
 def calibrate(
-    boom: Boom, measurements: Measurements, load: Load | None = None, passes: int = 6
+    boom: Boom,
+    measurements: Measurements,
+    load: Load | None = None,
+    passes: int = 6,
+    theory: str = DEFAULT_THEORY,
 ) -> Calibration:
     """Fit every flexible link's luffing EI to measured endpoint deviations.
 
@@ -179,6 +184,7 @@ def calibrate(
         measurements: measured poses and deviations.
         load: the load case the measurements were taken under.
         passes: fixed-point passes against the full (non-linear) model.
+        theory: ``linear`` or ``second-order``: the model the deviations are fitted with.
 
     Returns:
         The calibration.
@@ -191,12 +197,12 @@ def calibrate(
     ei0 = np.array([f.spec.EI for f in boom.flex_links])
     n = len(names)
     q, d = measurements.q, measurements.deviation
-    base = _deviations(with_luffing_stiffness(boom, np.full(n, math.inf)), q, load)
+    base = _deviations(with_luffing_stiffness(boom, np.full(n, math.inf)), q, load, theory)
     basis = np.empty((q.shape[0] * 3, n))
     for i in range(n):
         ei = np.full(n, math.inf)
         ei[i] = ei0[i] / PROBE
-        probe = _deviations(with_luffing_stiffness(boom, ei), q, load)
+        probe = _deviations(with_luffing_stiffness(boom, ei), q, load, theory)
         basis[:, i] = ((probe - base) / (PROBE / ei0[i])).reshape(-1)
     scale = np.linalg.norm(basis, axis=0)
     scale[scale == 0] = 1.0
@@ -208,7 +214,7 @@ def calibrate(
     nonlinear = np.zeros_like(target)
     for _ in range(passes):
         ei_fit = np.where(c > 0, 1.0 / np.where(c > 0, c, 1.0), math.inf)
-        model = _deviations(with_luffing_stiffness(boom, ei_fit), q, load).reshape(-1)
+        model = _deviations(with_luffing_stiffness(boom, ei_fit), q, load, theory).reshape(-1)
         nonlinear = model - base.reshape(-1) - basis @ c
         c_new, _ = nnls(basis, target - nonlinear)
         done = np.allclose(c_new, c, rtol=1e-10, atol=0)
@@ -216,7 +222,7 @@ def calibrate(
         if done:
             break
     ei_fit = np.where(c > 0, 1.0 / np.where(c > 0, c, 1.0), math.inf)
-    model = _deviations(with_luffing_stiffness(boom, ei_fit), q, load)
+    model = _deviations(with_luffing_stiffness(boom, ei_fit), q, load, theory)
     residuals = d - model
     dof = target.size - n
     warnings = []

@@ -19,6 +19,7 @@ import numpy as np
 from boomkit.boom import Boom, load
 from boomkit.calibration import calibrate, read_measurements, write_calibrated_urdf
 from boomkit.compensation import METHODS, compensate
+from boomkit.deflection import DEFAULT_THEORY, THEORIES
 from boomkit.errors import BoomkitError, PoseError
 from boomkit.model import Load
 from boomkit.sensors import Inclinometers, SensorSource, estimate, read
@@ -116,6 +117,16 @@ def _add_pose_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_theory_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--theory",
+        choices=THEORIES,
+        default=DEFAULT_THEORY,
+        help="statics: 'linear' (loads on the rigid geometry, the paper's) or "
+        "'second-order' (equilibrium on the bent boom); default %(default)s",
+    )
+
+
 def _load_case(args: argparse.Namespace) -> Load:
     return Load(
         density=args.density,
@@ -170,6 +181,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     )
     _add_sensor_positions(pose)
     pose.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
+    _add_theory_argument(pose)
     pose.set_defaults(func=cmd_pose)
 
     sensors = sub.add_parser(
@@ -199,6 +211,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
         help="compensation fed by the sensors in the Monte Carlo (default: exact)",
     )
     sensors.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
+    _add_theory_argument(sensors)
     sensors.set_defaults(func=cmd_sensors)
 
     view = sub.add_parser(
@@ -238,6 +251,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
         help="folder where package:// meshes are found (repeatable)",
     )
     view.add_argument("--no-browser", action="store_true", help="do not open a web browser")
+    _add_theory_argument(view)
     view.set_defaults(func=cmd_view)
 
     study = sub.add_parser("study", help="a grid or random set of poses × load cases, to CSV")
@@ -280,6 +294,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     study.add_argument(
         "--json-summary", action="store_true", help="print a JSON summary on stdout (needs -o)"
     )
+    _add_theory_argument(study)
     study.set_defaults(func=cmd_study)
 
     make = sub.add_parser("make-urdf", help="a boom URDF with <beam> elements from a TOML spec")
@@ -298,6 +313,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     cal.add_argument("-o", "--output", required=True, metavar="OUT.urdf", help="calibrated URDF")
     _add_load_arguments(cal)
     cal.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
+    _add_theory_argument(cal)
     cal.set_defaults(func=cmd_calibrate)
     return parser
 
@@ -408,9 +424,18 @@ def cmd_pose(args: argparse.Namespace) -> int:
     source = None
     if args.from_sensors:
         source = SensorSource(Inclinometers(fractions=tuple(args.at)))
-    state = boom.pose(q, load=load_case, frame=args.frame, allow_outside_limits=True)
+    state = boom.pose(
+        q, load=load_case, frame=args.frame, allow_outside_limits=True, theory=args.theory
+    )
     comp = compensate(
-        boom, q, args.method, load_case, args.frame, source=source, allow_outside_limits=True
+        boom,
+        q,
+        args.method,
+        load_case,
+        args.frame,
+        source=source,
+        allow_outside_limits=True,
+        theory=args.theory,
     )
     if args.json:
         data = state.to_dict()
@@ -422,6 +447,10 @@ def cmd_pose(args: argparse.Namespace) -> int:
     print(f"{boom.path.name}: frame '{state.frame}'", end="")
     density = "URDF masses" if args.density is None else f"density {args.density:g} kg/m³"
     print(f"; {density}, payload {args.payload:g} kg, line mass {args.line_mass:g} kg/m")
+    if state.theory == "second-order":
+        print(f"second-order statics (equilibrium on the bent boom, {state.iterations} iterations)")
+    else:
+        print("linear statics (loads on the rigid geometry)")
     print(
         "q: "
         + ", ".join(f"{n} {v}" for n, v in zip(boom.joint_names, _to_user(boom, q), strict=True))
@@ -489,14 +518,26 @@ def cmd_sensors(args: argparse.Namespace) -> int:
         fractions=tuple(args.at), noise_deg=args.noise_deg, bias_deg=args.bias_deg
     )
     noiseless = Inclinometers(fractions=layout.fractions, bias_deg=args.bias_deg)
-    state = boom.pose(q, load=load_case, frame=args.frame, allow_outside_limits=True)
+    state = boom.pose(
+        q, load=load_case, frame=args.frame, allow_outside_limits=True, theory=args.theory
+    )
     readings = read(boom, state, noiseless, noiseless.draw(None, len(boom.flex_links)))
     estimates = [estimate(item, r) for item, r in zip(state.links, readings, strict=True)]
-    model_comp = compensate(boom, q, args.method, load_case, args.frame, allow_outside_limits=True)
+    model_comp = compensate(
+        boom, q, args.method, load_case, args.frame, allow_outside_limits=True, theory=args.theory
+    )
     monte_carlo: dict[str, Any] | None = None
     if args.noise_deg > 0:
         monte_carlo = run_monte_carlo(
-            boom, q, layout, args.trials, args.seed, args.method, load_case, args.frame
+            boom,
+            q,
+            layout,
+            args.trials,
+            args.seed,
+            args.method,
+            load_case,
+            args.frame,
+            theory=args.theory,
         ).to_dict()
     if args.json:
         print(
@@ -592,8 +633,18 @@ def cmd_view(args: argparse.Namespace) -> int:
     poses = [_joint_values(boom, args, q) for q in args.q]
     scenes = []
     for q in poses:
-        state = boom.pose(q, load=load_case, frame=args.frame, allow_outside_limits=True)
-        comp = compensate(boom, q, args.method, load_case, args.frame, allow_outside_limits=True)
+        state = boom.pose(
+            q, load=load_case, frame=args.frame, allow_outside_limits=True, theory=args.theory
+        )
+        comp = compensate(
+            boom,
+            q,
+            args.method,
+            load_case,
+            args.frame,
+            allow_outside_limits=True,
+            theory=args.theory,
+        )
         scenes.append(build_scene(boom, state, comp, args.exaggerate))
     shown = [list(q) for q in args.q] if not args.rad else None
     import warnings
@@ -662,6 +713,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         frame=args.frame,
         sensors=sensors,
         seed=args.seed,
+        theory=args.theory,
     )
     if args.frame:
         boom.boom_model.frame_id(args.frame)
@@ -753,7 +805,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     """``boomkit calibrate``: fit luffing EIs to measured deviations, write a calibrated URDF."""
     boom = load(args.urdf, args.beams)
     measurements = read_measurements(args.measurements, boom)
-    result = calibrate(boom, measurements, load=_load_case(args))
+    result = calibrate(boom, measurements, load=_load_case(args), theory=args.theory)
     out = write_calibrated_urdf(boom, result, args.output)
     if args.json:
         print(

@@ -36,7 +36,7 @@ from typing import Protocol
 
 import numpy as np
 
-from boomkit.deflection import BatchState, Engine, Shape
+from boomkit.deflection import DEFAULT_THEORY, BatchState, Engine, Shape
 from boomkit.errors import BoomkitError
 from boomkit.kinematics import log3
 from boomkit.model import BoomModel, Load
@@ -92,7 +92,11 @@ class BoomLike(Protocol):
         ...
 
     def engine(
-        self, load: Load | None = None, frame: str | None = None, backend: str = "vector"
+        self,
+        load: Load | None = None,
+        frame: str | None = None,
+        backend: str = "vector",
+        theory: str = DEFAULT_THEORY,
     ) -> Engine:
         """The engine of a load case (see :meth:`boomkit.Boom.engine`)."""
         ...
@@ -157,6 +161,7 @@ class Compensation:
     Attributes:
         method: ``exact``, ``paper`` or ``none``.
         source: ``model`` or ``sensors`` (where the deflection used for the command came from).
+        theory: the statics the command was computed on and evaluated with.
         joint_names: names of the joints of q.
         q_target: the target joint values (whose rigid endpoint is the target), (nv,).
         q_command: the commanded joint values, (nv,).
@@ -173,6 +178,7 @@ class Compensation:
 
     method: str
     source: str
+    theory: str
     joint_names: tuple[str, ...]
     q_target: np.ndarray
     q_command: np.ndarray
@@ -209,6 +215,7 @@ class Compensation:
         return {
             "method": self.method,
             "source": self.source,
+            "theory": self.theory,
             "q_command": self.q_command.tolist(),
             "dq": self.dq.tolist(),
             "residual": self.residual,
@@ -473,6 +480,7 @@ def compensate(
     frame: str | None = None,
     source: ShapeSource | None = None,
     allow_outside_limits: bool = False,
+    theory: str = DEFAULT_THEORY,
 ) -> Compensation:
     """Joint values to command so that the deflected endpoint reaches the rigid target.
 
@@ -486,12 +494,15 @@ def compensate(
             (e.g. :class:`boomkit.sensors.SensorSource`); the beam model when ``None``.
             The result is always evaluated with the beam model.
         allow_outside_limits: accept a target outside the joint ranges.
+        theory: ``linear`` or ``second-order``: the model the command is computed on
+            and evaluated with.
 
     Returns:
         The compensation, computed on the Pinocchio backend.
     """
     q_t = boom.check_q(q, allow_outside_limits)
-    result = compensate_batch(boom.engine(load, frame, "pinocchio"), q_t[None], method, source)
+    engine = boom.engine(load, frame, "pinocchio", theory)
+    result = compensate_batch(engine, q_t[None], method, source)
     names = boom.boom_model.joint_names
     unmet = [
         part
@@ -504,6 +515,7 @@ def compensate(
     return Compensation(
         method=method,
         source="model" if source is None else "sensors",
+        theory=engine.theory,
         joint_names=names,
         q_target=q_t,
         q_command=result.q_command[0],

@@ -41,6 +41,10 @@ __all__ = [
     "section_placements",
 ]
 
+#: The theories the engine knows (see :class:`Engine`).
+THEORIES = ("linear", "second-order")
+#: The theory used when none is named (the README says why).
+DEFAULT_THEORY = "linear"
 #: A deflected shape replacing the beam model on one link: section positions (n, s) [m]
 #: → their displacements [m] and rotation vectors [rad], both (n, s, 3), beam frame.
 Shape = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -258,6 +262,8 @@ class PoseState:
         oMi_deflected: the same in the deflected configuration.
         oMf_rigid: placement of every Pinocchio frame, (nframes, 4, 4).
         oMf_deflected: the same in the deflected configuration.
+        theory: ``linear`` or ``second-order``.
+        iterations: the second-order iterations (0 in linear theory).
     """
 
     q: np.ndarray
@@ -274,6 +280,8 @@ class PoseState:
     oMi_deflected: np.ndarray
     oMf_rigid: np.ndarray
     oMf_deflected: np.ndarray
+    theory: str = DEFAULT_THEORY
+    iterations: int = 0
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
@@ -317,6 +325,8 @@ class PoseState:
             "q": self.q.tolist(),
             "joints": list(self.joint_names),
             "frame": self.frame,
+            "theory": self.theory,
+            "iterations": self.iterations,
             "load": {
                 "density": self.load.density,
                 "payload": self.load.payload,
@@ -346,8 +356,6 @@ class _Sites:
     frame_x: np.ndarray
 
 
-#: The theories the engine knows (see :class:`Engine`).
-THEORIES = ("linear", "second-order")
 #: Gauss–Legendre nodes and weights on [0, 1]: where second-order statics integrates
 #: along each span.
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(8)
@@ -402,7 +410,7 @@ class Engine:
         load: Load,
         frame_id: int,
         backend: str = "vector",
-        theory: str = "linear",
+        theory: str = DEFAULT_THEORY,
     ) -> None:
         if theory not in THEORIES:
             raise BoomkitError(f"unknown theory '{theory}'; use {' or '.join(THEORIES)}")
@@ -962,4 +970,6 @@ class Engine:
             oMi_deflected=oMi_d,
             oMf_rigid=state.oMf_rigid[i],
             oMf_deflected=state.oMf_deflected[i],
+            theory=self.theory,
+            iterations=int(state.iterations[i]) if state.iterations is not None else 0,
         )

@@ -151,7 +151,11 @@ def build_scene(
         raise ValueError(f"exaggeration must be > 0, got {exaggeration!r}")
     k = float(exaggeration)
     commanded = boom.pose(
-        compensation.q_command, load=state.load, frame=state.frame, allow_outside_limits=True
+        compensation.q_command,
+        load=state.load,
+        frame=state.frame,
+        allow_outside_limits=True,
+        theory=state.theory,
     )
     target = state.endpoint_rigid
     rigid = Overlay("rigid", state.q, state.oMi_rigid, _bent(boom, state, None, k), target)

@@ -33,7 +33,14 @@ import numpy as np
 
 from boomkit.beam import response, root_reaction
 from boomkit.compensation import BoomLike, compensate_batch
-from boomkit.deflection import BatchState, Engine, LinkDeflection, PoseState, Shape
+from boomkit.deflection import (
+    DEFAULT_THEORY,
+    BatchState,
+    Engine,
+    LinkDeflection,
+    PoseState,
+    Shape,
+)
 from boomkit.errors import BoomkitError
 from boomkit.kinematics import exp3
 from boomkit.model import Load
@@ -242,7 +249,7 @@ def read(
     Raises:
         BoomkitError: a link's joint axis is not horizontal.
     """
-    engine = boom.engine(state.load, state.frame, "pinocchio")
+    engine = boom.engine(state.load, state.frame, "pinocchio", state.theory)
     batch = engine.evaluate(state.q[None], sensor_fractions=sensors.fractions)
     reference, angles, tip = inclinations(engine, batch, errors)
     fractions = np.asarray(sensors.fractions)
@@ -426,6 +433,7 @@ def monte_carlo(
     method: str = "exact",
     load: Load | None = None,
     frame: str | None = None,
+    theory: str = DEFAULT_THEORY,
 ) -> MonteCarlo:
     """Sensor-based compensation at one pose over ``trials`` noisy measurements at once.
 
@@ -436,7 +444,7 @@ def monte_carlo(
     if trials < 1:
         raise BoomkitError(f"--trials must be ≥ 1, got {trials}")
     rng = np.random.default_rng(seed)
-    engine = boom.engine(load, frame)
+    engine = boom.engine(load, frame, theory=theory)
     errors = sensors.draw(rng, len(engine.tables), trials)
     poses = np.repeat(np.asarray(q, dtype=float)[None], trials, axis=0)
     result = compensate_batch(engine, poses, method, source=SensorSource(sensors, errors))

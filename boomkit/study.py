@@ -24,6 +24,7 @@ import numpy as np
 
 from boomkit.boom import Boom, load
 from boomkit.compensation import METHODS, compensate_batch
+from boomkit.deflection import DEFAULT_THEORY, THEORIES
 from boomkit.errors import BoomkitError
 from boomkit.model import Load
 from boomkit.sensors import Inclinometers, fit_coefficients, fit_dtheta, inclinations
@@ -151,6 +152,7 @@ class Study:
         frame: the endpoint frame (the boom's default when ``None``).
         sensors: inclinometer layout for the sensor columns (method ③), or ``None``.
         seed: seed of the sensor noise.
+        theory: ``linear`` or ``second-order`` statics.
     """
 
     urdf: str
@@ -160,12 +162,15 @@ class Study:
     frame: str | None = None
     sensors: Inclinometers | None = None
     seed: int = 0
+    theory: str = DEFAULT_THEORY
     _boom: list[Boom] = field(default_factory=list, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         unknown = [m for m in self.methods if m not in METHODS]
         if unknown:
             raise BoomkitError(f"unknown method(s) {', '.join(unknown)}; use {', '.join(METHODS)}")
+        if self.theory not in THEORIES:
+            raise BoomkitError(f"unknown theory '{self.theory}'; use {' or '.join(THEORIES)}")
 
     def __getstate__(self) -> dict:
         # Worker processes load the boom themselves: Pinocchio models do not pickle.
@@ -215,7 +220,7 @@ class Study:
         """
         boom, load_case = self.boom, self.loads[case]
         fractions = () if self.sensors is None else self.sensors.fractions
-        engine = boom.engine(load_case, self.frame)
+        engine = boom.engine(load_case, self.frame, theory=self.theory)
         state = engine.evaluate(q, sensor_fractions=fractions)
         comps = [compensate_batch(engine, q, m, target=state) for m in self.methods]
         n = q.shape[0]
