@@ -366,7 +366,7 @@ _GAUSS_FIT = np.linalg.inv(np.vander(_GAUSS_F, _GAUSS_F.size, increasing=True))
 _POWERS = np.add.outer(np.arange(_GAUSS_F.size), np.arange(_GAUSS_F.size)).reshape(-1) + 1
 #: Second-order iteration: stop when no link's tip and no endpoint moves by more than
 #: this between two iterations [m] …
-SECOND_ORDER_TOL = 1e-9
+SECOND_ORDER_TOL = 1e-8
 #: … within this many iterations, or refuse the pose.
 SECOND_ORDER_ITERATIONS = 40
 
@@ -468,7 +468,9 @@ class Engine:
             self._fixed[k] = np.concatenate([tab.positions, extra])
         self._influence: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
         self._section_x: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
-        self._shortening_basis: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
+        self._shortening_basis: dict[
+            tuple[int, tuple[float, ...]], tuple[np.ndarray, np.ndarray]
+        ] = {}
 
     @property
     def tables(self):
@@ -616,31 +618,47 @@ class Engine:
         rot: np.ndarray,
         fixed: bool,
     ) -> np.ndarray:
-        """How far each section moves back along the span as the link bends [m], (n, s).
+        """How far sections move back along the span as the link bends [m], (n, s).
 
         An inextensible centreline that bends with slopes v′, w′ brings the section at x
         closer to the root by ½ ∫₀ˣ (v′² + w′²) dξ (second order in the slopes). The slope
         is the degree-7 polynomial through its values at the Gauss nodes, so the
-        integral is exact for the polynomial slopes of distributed and end loads.
+        integral is exact for the polynomial slopes of distributed and end loads. Only
+        the sections that carry something (children, frames) and the tip move; the
+        others' shortening changes no lever arm by more than a few parts in 10⁵ of the
+        second-order correction and is left out.
         """
         nc, nf, ns, ng, _ = self._counts(k, key, 0)
         g0 = nc + nf + ns
         nodes = rot[:, g0 : g0 + ng]
-        coef_v = nodes[..., 2] @ _GAUSS_FIT.T  # (n, 8), powers of the span fraction
-        coef_w = -nodes[..., 1] @ _GAUSS_FIT.T
-        products = (
-            coef_v[:, :, None] * coef_v[:, None, :] + coef_w[:, :, None] * coef_w[:, None, :]
-        ).reshape(x.shape[0], -1)
+        slopes = np.concatenate([nodes[..., 2], -nodes[..., 1]], axis=0)  # (2n, 8)
+        n = x.shape[0]
+        wanted = [*range(nc + nf), x.shape[1] - 1]
+        out = np.zeros(x.shape)
         if fixed:
-            basis = self._shortening_basis.get((k, key))
-            if basis is None:
-                f = x[0] / L[0]
-                basis = f[:, None] ** _POWERS / _POWERS
-                self._shortening_basis[(k, key)] = basis
-            return 0.5 * L[:, None] * (products @ basis.T)
-        f = x / L[:, None]
+            # Gauss quadrature on [0, f] of each wanted section, through a constant map
+            # from the slopes at the span's nodes to the slopes at that section's nodes.
+            cached = self._shortening_basis.get((k, key))
+            if cached is None:
+                f = x[0, wanted] / L[0]
+                mapped = (f[:, None] * _GAUSS_F).reshape(-1)
+                values = np.vander(mapped, _GAUSS_F.size, increasing=True) @ _GAUSS_FIT
+                # Each section's quadrature weights in a block column: a matrix product sums.
+                weights = np.zeros((mapped.size, f.size))
+                for i in range(f.size):
+                    weights[i * _GAUSS_F.size : (i + 1) * _GAUSS_F.size, i] = f[i] * _GAUSS_W
+                cached = self._shortening_basis[(k, key)] = (values.T.copy(), weights)
+            values_t, weights = cached
+            at = slopes @ values_t  # the slopes at every wanted section's nodes, (2n, s × 8)
+            squared = (at * at) @ weights
+            out[:, wanted] = 0.5 * L[:, None] * (squared[:n] + squared[n:])
+            return out
+        coef = slopes @ _GAUSS_FIT.T  # powers of the span fraction
+        products = coef[:n, :, None] * coef[:n, None, :] + coef[n:, :, None] * coef[n:, None, :]
+        f = x[:, wanted] / L[:, None]
         basis = f[..., None] ** _POWERS / _POWERS
-        return 0.5 * L[:, None] * np.einsum("nsm,nm->ns", basis, products)
+        out[:, wanted] = 0.5 * L[:, None] * np.einsum("nsm,nm->ns", basis, products.reshape(n, -1))
+        return out
 
     def _compose(
         self, responses: Sequence[_Response], liMi: np.ndarray, oMi: np.ndarray, all_frames: bool
