@@ -28,7 +28,7 @@ from boomkit.deflection import (
     PoseState,
     section_placements,
 )
-from boomkit.errors import BoomkitError, JointLimitError, PoseError
+from boomkit.errors import BoomkitError, ImplausibleDeflection, JointLimitError, PoseError
 from boomkit.model import BoomModel, FlexLink, Load, load_model
 
 __all__ = ["Boom", "StudyArrays", "load"]
@@ -98,6 +98,19 @@ class StudyArrays:
     def deviation(self) -> np.ndarray:
         """|deflected − rigid| endpoint [m], (n,)."""
         return np.linalg.norm(self.deviation_vector, axis=1)
+
+
+def refuse_implausible(state: BatchState, start: int = 0) -> None:
+    """Raise :class:`ImplausibleDeflection` for the first implausible pose of ``state``."""
+    bad = state.implausible()
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ImplausibleDeflection(
+            float(state.deviation[i]),
+            float(state.reach[i]),
+            float(state.largest_rotation[i]),
+            start + i,
+        )
 
 
 class _Collect:
@@ -293,6 +306,7 @@ class Boom:
         frame: str | None = None,
         allow_outside_limits: bool = False,
         theory: str = DEFAULT_THEORY,
+        allow_large_deflection: bool = False,
     ) -> PoseState:
         """Rigid statics and deflection at one pose, with Pinocchio's kinematics.
 
@@ -303,14 +317,21 @@ class Boom:
             frame: the endpoint frame; :attr:`default_frame` when ``None``.
             allow_outside_limits: evaluate poses outside the joint ranges.
             theory: ``linear`` or ``second-order``.
+            allow_large_deflection: compute a deflection far beyond any boom (a quarter
+                of the reach) instead of refusing it as a likely unit slip.
 
         Returns:
-            The pose state.
+            The pose state; its ``warnings`` say where it leaves the theory's accuracy.
+
+        Raises:
+            ImplausibleDeflection: see ``allow_large_deflection``.
         """
         frame = frame or self.default_frame
         q = self.check_q(q, allow_outside_limits)
         engine = self.engine(load, frame, "pinocchio", theory)
         state = engine.evaluate(q[None], all_frames=True)
+        if not allow_large_deflection:
+            refuse_implausible(state)
         return engine.pose_state(state, 0, self.joint_names, frame)
 
     def section_frames(
@@ -375,6 +396,7 @@ class Boom:
         sensor_fractions: Sequence[float] = (),
         chunk: int = STUDY_CHUNK,
         theory: str = DEFAULT_THEORY,
+        allow_large_deflection: bool = False,
     ) -> tuple[StudyArrays, dict[str, BatchCompensation]]:
         """Many poses at once: deflection and compensation of an (n, nv) array [rad].
 
@@ -383,6 +405,8 @@ class Boom:
 
         Raises:
             PoseError, JointLimitError: as :meth:`check_poses`.
+            ImplausibleDeflection: a pose deflects far beyond any boom, unless
+                ``allow_large_deflection``.
 
         Returns:
             The per-pose numbers, and each method's batched compensation.
@@ -397,6 +421,8 @@ class Boom:
         for start in range(0, poses.shape[0], chunk):
             part = poses[start : start + chunk]
             state = engine.evaluate(part, sensor_fractions=sensor_fractions)
+            if not allow_large_deflection:
+                refuse_implausible(state, start)
             states.add(start, StudyArrays.of(state))
             for m in methods:
                 comps[m].add(start, compensate_batch(engine, part, m, target=state))

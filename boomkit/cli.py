@@ -19,7 +19,7 @@ import numpy as np
 from boomkit.boom import Boom, load
 from boomkit.calibration import calibrate, read_measurements, write_calibrated_urdf
 from boomkit.compensation import METHODS, compensate
-from boomkit.deflection import DEFAULT_THEORY, THEORIES
+from boomkit.deflection import DEFAULT_THEORY, THEORIES, PoseState
 from boomkit.errors import BoomkitError, PoseError
 from boomkit.model import Load
 from boomkit.sensors import Inclinometers, SensorSource, estimate, read
@@ -125,6 +125,18 @@ def _add_theory_argument(parser: argparse.ArgumentParser) -> None:
         help="statics: 'linear' (loads on the rigid geometry, the paper's) or "
         "'second-order' (equilibrium on the bent boom); default %(default)s",
     )
+    parser.add_argument(
+        "--allow-large-deflection",
+        action="store_true",
+        help="compute deflections beyond a quarter of the reach instead of refusing them as a "
+        "likely unit slip",
+    )
+
+
+def _warn_accuracy(state: PoseState) -> None:
+    """Each of a pose's accuracy warnings as one line on stderr."""
+    for line in state.warnings:
+        print(f"boomkit: warning: {line}", file=sys.stderr)
 
 
 def _load_case(args: argparse.Namespace) -> Load:
@@ -425,7 +437,12 @@ def cmd_pose(args: argparse.Namespace) -> int:
     if args.from_sensors:
         source = SensorSource(Inclinometers(fractions=tuple(args.at)))
     state = boom.pose(
-        q, load=load_case, frame=args.frame, allow_outside_limits=True, theory=args.theory
+        q,
+        load=load_case,
+        frame=args.frame,
+        allow_outside_limits=True,
+        theory=args.theory,
+        allow_large_deflection=args.allow_large_deflection,
     )
     comp = compensate(
         boom,
@@ -436,7 +453,9 @@ def cmd_pose(args: argparse.Namespace) -> int:
         source=source,
         allow_outside_limits=True,
         theory=args.theory,
+        allow_large_deflection=args.allow_large_deflection,
     )
+    _warn_accuracy(state)
     if args.json:
         data = state.to_dict()
         data["endpoint"]["compensated"] = comp.endpoint_compensated.tolist()  # type: ignore[index]
@@ -519,12 +538,25 @@ def cmd_sensors(args: argparse.Namespace) -> int:
     )
     noiseless = Inclinometers(fractions=layout.fractions, bias_deg=args.bias_deg)
     state = boom.pose(
-        q, load=load_case, frame=args.frame, allow_outside_limits=True, theory=args.theory
+        q,
+        load=load_case,
+        frame=args.frame,
+        allow_outside_limits=True,
+        theory=args.theory,
+        allow_large_deflection=args.allow_large_deflection,
     )
+    _warn_accuracy(state)
     readings = read(boom, state, noiseless, noiseless.draw(None, len(boom.flex_links)))
     estimates = [estimate(item, r) for item, r in zip(state.links, readings, strict=True)]
     model_comp = compensate(
-        boom, q, args.method, load_case, args.frame, allow_outside_limits=True, theory=args.theory
+        boom,
+        q,
+        args.method,
+        load_case,
+        args.frame,
+        allow_outside_limits=True,
+        theory=args.theory,
+        allow_large_deflection=args.allow_large_deflection,
     )
     monte_carlo: dict[str, Any] | None = None
     if args.noise_deg > 0:
@@ -634,8 +666,14 @@ def cmd_view(args: argparse.Namespace) -> int:
     scenes = []
     for q in poses:
         state = boom.pose(
-            q, load=load_case, frame=args.frame, allow_outside_limits=True, theory=args.theory
+            q,
+            load=load_case,
+            frame=args.frame,
+            allow_outside_limits=True,
+            theory=args.theory,
+            allow_large_deflection=args.allow_large_deflection,
         )
+        _warn_accuracy(state)
         comp = compensate(
             boom,
             q,
@@ -644,6 +682,7 @@ def cmd_view(args: argparse.Namespace) -> int:
             args.frame,
             allow_outside_limits=True,
             theory=args.theory,
+            allow_large_deflection=args.allow_large_deflection,
         )
         scenes.append(build_scene(boom, state, comp, args.exaggerate))
     shown = [list(q) for q in args.q] if not args.rad else None
@@ -714,6 +753,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         sensors=sensors,
         seed=args.seed,
         theory=args.theory,
+        allow_large_deflection=args.allow_large_deflection,
     )
     if args.frame:
         boom.boom_model.frame_id(args.frame)
@@ -754,6 +794,13 @@ def cmd_study(args: argparse.Namespace) -> int:
         f"({rate:.0f} rows/s) to {where}; {summary.skipped} pose(s) outside the joint limits "
         f"skipped; {summary.limited} row(s) with a joint clamped"
     )
+    if summary.refused:
+        message += (
+            f"; {summary.refused} pose(s) left out, deflecting beyond a quarter of the reach "
+            "(a unit slip? --allow-large-deflection keeps them)"
+        )
+    if summary.inaccurate:
+        message += f"; {summary.inaccurate} row(s) beyond the accuracy of {args.theory} statics"
     print(message, file=sys.stderr)
     figures = []
     if args.plots and target is not None:
@@ -771,6 +818,9 @@ def cmd_study(args: argparse.Namespace) -> int:
                     "load_cases": len(loads),
                     "skipped_outside_limits": summary.skipped,
                     "limited_rows": summary.limited,
+                    "theory": args.theory,
+                    "refused_implausible": summary.refused,
+                    "rows_beyond_accuracy": summary.inaccurate,
                     "seconds": summary.seconds,
                     "rows_per_second": rate,
                     "figures": [str(f) for f in figures],

@@ -37,7 +37,7 @@ from typing import Protocol
 import numpy as np
 
 from boomkit.deflection import DEFAULT_THEORY, BatchState, Engine, Shape
-from boomkit.errors import BoomkitError
+from boomkit.errors import BoomkitError, ImplausibleDeflection
 from boomkit.kinematics import log3
 from boomkit.model import BoomModel, Load
 
@@ -481,6 +481,7 @@ def compensate(
     source: ShapeSource | None = None,
     allow_outside_limits: bool = False,
     theory: str = DEFAULT_THEORY,
+    allow_large_deflection: bool = False,
 ) -> Compensation:
     """Joint values to command so that the deflected endpoint reaches the rigid target.
 
@@ -496,13 +497,23 @@ def compensate(
         allow_outside_limits: accept a target outside the joint ranges.
         theory: ``linear`` or ``second-order``: the model the command is computed on
             and evaluated with.
+        allow_large_deflection: compensate a deflection far beyond any boom instead of
+            refusing it (:class:`~boomkit.ImplausibleDeflection`).
 
     Returns:
         The compensation, computed on the Pinocchio backend.
     """
     q_t = boom.check_q(q, allow_outside_limits)
     engine = boom.engine(load, frame, "pinocchio", theory)
-    result = compensate_batch(engine, q_t[None], method, source)
+    target = engine.evaluate(q_t[None])
+    bad = target.implausible()
+    if bad[0] and not allow_large_deflection:
+        raise ImplausibleDeflection(
+            float(target.deviation[0]),
+            float(target.reach[0]),
+            float(target.largest_rotation[0]),
+        )
+    result = compensate_batch(engine, q_t[None], method, source, target=target)
     names = boom.boom_model.joint_names
     unmet = [
         part

@@ -45,6 +45,18 @@ __all__ = [
 THEORIES = ("linear", "second-order")
 #: The theory used when none is named (the README says why).
 DEFAULT_THEORY = "linear"
+#: Where each theory stops being accurate, from the sweep against the corotational FE in
+#: the README: linear statics err by up to about 1.5 × deviation/reach (1 % at 0.7 %
+#: of the reach in raised poses) …
+LINEAR_REACH_LIMIT = 0.01
+#: … second order by under 0.1 % while every link's own tip rotation stays under
+#: 0.07 rad (0.52 % at 0.14 rad) [rad] …
+SECOND_ORDER_ROTATION_LIMIT = 0.07
+#: … and past a deviation of a quarter of the reach, or a link's own tip rotation of
+#: 0.3 rad, a unit slip is likelier than a boom: such poses are refused unless asked for.
+IMPLAUSIBLE_REACH = 0.25
+IMPLAUSIBLE_ROTATION = 0.3
+
 #: A deflected shape replacing the beam model on one link: section positions (n, s) [m]
 #: → their displacements [m] and rotation vectors [rad], both (n, s, 3), beam frame.
 Shape = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -109,6 +121,8 @@ class BatchState:
         oMf_deflected: the same, deflected.
         iterations: second-order iterations each pose took (0 in linear theory), (n,).
         theory: ``linear`` or ``second-order``.
+        root_joint: Pinocchio id of the first flexible link's joint (where the reach is
+            measured from).
     """
 
     q: np.ndarray
@@ -131,6 +145,7 @@ class BatchState:
     oMf_deflected: np.ndarray | None = None
     iterations: np.ndarray | None = None
     theory: str = "linear"
+    root_joint: int = 0
 
     def __post_init__(self) -> None:
         if self.iterations is None:
@@ -169,6 +184,51 @@ class BatchState:
         """Own luffing slopes v′ at the sensor fractions [rad], (n, nlinks, k)."""
         return self.sensor_rotation[..., 2]
 
+    @property
+    def reach(self) -> np.ndarray:
+        """Distance from the first flexible link's joint to the rigid endpoint [m], (n,)."""
+        if not self.loads:
+            return np.full(self.q.shape[0], np.inf)
+        root = self.oMi_rigid[:, self.root_joint, :3, 3]
+        return np.maximum(np.linalg.norm(self.endpoint_rigid - root, axis=1), 1e-9)
+
+    @property
+    def largest_rotation(self) -> np.ndarray:
+        """Largest own tip rotation of any flexible link [rad], (n,)."""
+        if not self.loads:
+            return np.zeros(self.q.shape[0])
+        return np.linalg.norm(self.tip_rotation_vector, axis=2).max(axis=1)
+
+    def implausible(self) -> np.ndarray:
+        """Poses whose deflection is far beyond any boom (see IMPLAUSIBLE_REACH), (n,)."""
+        return (self.deviation > IMPLAUSIBLE_REACH * self.reach) | (
+            self.largest_rotation > IMPLAUSIBLE_ROTATION
+        )
+
+    def inaccurate(self) -> np.ndarray:
+        """Poses outside the accuracy of their theory (module constants), (n,) bool."""
+        if self.theory == "linear":
+            return self.deviation > LINEAR_REACH_LIMIT * self.reach
+        return self.largest_rotation > SECOND_ORDER_ROTATION_LIMIT
+
+    def warnings(self, i: int) -> tuple[str, ...]:
+        """What a user should know about the accuracy of pose ``i``, one line each."""
+        out = []
+        ratio = float(self.deviation[i] / self.reach[i])
+        rotation = float(self.largest_rotation[i])
+        if self.theory == "linear" and ratio > LINEAR_REACH_LIMIT:
+            out.append(
+                f"the deviation is {100 * ratio:.2g} % of the reach: linear statics err by up "
+                f"to about {150 * ratio:.2g} % here (against a corotational FE); use "
+                "--theory second-order"
+            )
+        if self.theory == "second-order" and rotation > SECOND_ORDER_ROTATION_LIMIT:
+            out.append(
+                f"a link's own tip turns {rotation:.3g} rad: second-order statics err by more "
+                "than 0.1 % beyond 0.07 rad (0.5 % at 0.14 rad, against a corotational FE)"
+            )
+        return tuple(out)
+
     def select(self, keep: np.ndarray) -> BatchState:
         """The poses ``keep`` (indices or a mask) of this state."""
         fields = {}
@@ -176,7 +236,7 @@ class BatchState:
             value = getattr(self, name)
             if name == "loads":
                 value = tuple(ld.select(keep) for ld in value)
-            elif name != "theory" and value is not None:
+            elif name not in ("theory", "root_joint") and value is not None:
                 value = value[keep]
             fields[name] = value
         return BatchState(**fields)
@@ -264,6 +324,7 @@ class PoseState:
         oMf_deflected: the same in the deflected configuration.
         theory: ``linear`` or ``second-order``.
         iterations: the second-order iterations (0 in linear theory).
+        warnings: where the result leaves the theory's accuracy, one line each.
     """
 
     q: np.ndarray
@@ -282,6 +343,7 @@ class PoseState:
     oMf_deflected: np.ndarray
     theory: str = DEFAULT_THEORY
     iterations: int = 0
+    warnings: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
@@ -327,6 +389,7 @@ class PoseState:
             "frame": self.frame,
             "theory": self.theory,
             "iterations": self.iterations,
+            "warnings": list(self.warnings),
             "load": {
                 "density": self.load.density,
                 "payload": self.load.payload,
@@ -919,6 +982,7 @@ class Engine:
             oMf_deflected=oMf_d if all_frames else None,
             iterations=iterations,
             theory=self.theory,
+            root_joint=self.tables[0].link.joint_id if self.tables else 0,
         )
 
     def jacobian(self, state: BatchState) -> np.ndarray:
@@ -990,4 +1054,5 @@ class Engine:
             oMf_deflected=state.oMf_deflected[i],
             theory=self.theory,
             iterations=int(state.iterations[i]) if state.iterations is not None else 0,
+            warnings=state.warnings(i),
         )

@@ -104,3 +104,21 @@ class JointLimitError(PoseError):
 
 class LoadError(BoomkitError):
     """A load case is invalid (negative mass, density without section area, ...)."""
+
+
+class ImplausibleDeflection(BoomkitError):
+    """A deflection so large against the boom that a unit slip is likelier than a boom."""
+
+    def __init__(self, deviation: float, reach: float, rotation: float, pose: int = 0) -> None:
+        self.deviation = deviation
+        self.reach = reach
+        self.rotation = rotation
+        self.pose = pose
+        super().__init__(
+            f"pose {pose}: the endpoint deviates {deviation:.4g} m, "
+            f"{100 * deviation / reach:.3g} % of its {reach:.4g} m reach (a link's own tip turns "
+            f"{rotation:.3g} rad): far beyond small-deflection statics, and likelier a unit "
+            "slip (EI in N·mm², a density in g/cm³ or t/m³ where kg/m³ is meant) than a "
+            "boom; check the units, or pass "
+            "allow_large_deflection (--allow-large-deflection) to compute it anyway"
+        )

@@ -153,6 +153,8 @@ class Study:
         sensors: inclinometer layout for the sensor columns (method ③), or ``None``.
         seed: seed of the sensor noise.
         theory: ``linear`` or ``second-order`` statics.
+        allow_large_deflection: keep poses that deflect beyond a quarter of the reach
+            (skipped and counted otherwise, as likely unit slips).
     """
 
     urdf: str
@@ -163,6 +165,7 @@ class Study:
     sensors: Inclinometers | None = None
     seed: int = 0
     theory: str = DEFAULT_THEORY
+    allow_large_deflection: bool = False
     _boom: list[Boom] = field(default_factory=list, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -207,21 +210,28 @@ class Study:
         if self.sensors is not None:
             for name in links:
                 cols += [f"{name}_model_dtheta_rad", f"{name}_fit_dtheta_rad", f"{name}_fit_error"]
+        if self.theory == "second-order":
+            cols += ["second_order_iterations"]
         return cols
 
     def rows(self, case: int, start: int, q: np.ndarray) -> list[str]:
         """The CSV lines of poses ``q`` (indices from ``start``) under load case ``case``."""
-        return self.chunk(case, start, q)[0]
+        return self.chunk(case, start, q).lines
 
-    def chunk(self, case: int, start: int, q: np.ndarray) -> tuple[list[str], int]:
-        """The CSV lines of poses ``q`` under load case ``case``.
-
-        Also returns how many of them have a joint clamped by some method.
-        """
+    def chunk(self, case: int, start: int, q: np.ndarray) -> Chunk:
+        """The CSV lines of poses ``q`` (indices from ``start``) under load case ``case``."""
         boom, load_case = self.boom, self.loads[case]
         fractions = () if self.sensors is None else self.sensors.fractions
         engine = boom.engine(load_case, self.frame, theory=self.theory)
         state = engine.evaluate(q, sensor_fractions=fractions)
+        index = start + np.arange(q.shape[0])
+        refused = 0
+        if not self.allow_large_deflection:
+            bad = state.implausible()
+            refused = int(bad.sum())
+            if refused:
+                state, q, index = state.select(~bad), q[~bad], index[~bad]
+        inaccurate = int(state.inaccurate().sum())
         comps = [compensate_batch(engine, q, m, target=state) for m in self.methods]
         n = q.shape[0]
         density = "" if load_case.density is None else f"{load_case.density:g}"
@@ -253,7 +263,9 @@ class Study:
                 error = (model - fit) / model
             blocks.append([np.stack([model, fit, error], axis=2).reshape(n, -1)])
         # One format string per row: formatting cell by cell costs more than the physics.
-        pieces: list[list[str]] = [[f"{start + i},{fixed}" for i in range(n)]]
+        if self.theory == "second-order":
+            blocks.append([np.asarray(state.iterations)[:, None]])
+        pieces: list[list[str]] = [[f"{i},{fixed}" for i in index.tolist()]]
         for block in blocks:
             for part in block:
                 if isinstance(part, list):
@@ -262,10 +274,9 @@ class Study:
                 ints = np.issubdtype(part.dtype, np.integer)
                 fmt = ",".join(["%d" if ints else "%.10g"] * part.shape[1])
                 pieces.append([fmt % tuple(row) for row in part.tolist()])
-        clamped_rows = (
-            int(np.any([c.limited.any(axis=1) for c in comps], axis=0).sum()) if comps else 0
-        )
-        return [",".join(cells) for cells in zip(*pieces, strict=True)], clamped_rows
+        held = int(np.any([c.limited.any(axis=1) for c in comps], axis=0).sum()) if comps else 0
+        lines = [",".join(cells) for cells in zip(*pieces, strict=True)]
+        return Chunk(lines, held, refused, inaccurate)
 
     def _fit_dtheta(self, engine, state, case: int, start: int) -> np.ndarray:
         """Method ③'s Δθ per pose and link from simulated readings, with noise."""
@@ -301,8 +312,25 @@ def _init_worker(study: Study) -> None:
     _WORKER[:] = [study]
 
 
-def _work(item: tuple[int, int, np.ndarray]) -> tuple[list[str], int]:
+def _work(item: tuple[int, int, np.ndarray]) -> Chunk:
     return _WORKER[0].chunk(*item)
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """The rows of one work item and what the summary counts of them.
+
+    Attributes:
+        lines: the CSV lines.
+        clamped: rows where some method clamped a joint.
+        refused: poses left out as implausible deflections (likely unit slips).
+        inaccurate: rows outside the accuracy of the study's theory.
+    """
+
+    lines: list[str]
+    clamped: int
+    refused: int
+    inaccurate: int
 
 
 @dataclass(frozen=True)
@@ -316,6 +344,8 @@ class Summary:
         limited: rows where some method clamped a joint.
         interrupted: the study was stopped by Ctrl-C.
         seconds: wall time.
+        refused: poses left out as implausible deflections (all load cases).
+        inaccurate: rows outside the accuracy of the study's theory.
     """
 
     rows: int
@@ -324,6 +354,8 @@ class Summary:
     limited: int
     interrupted: bool
     seconds: float
+    refused: int = 0
+    inaccurate: int = 0
 
 
 def within_limits(boom: Boom, poses: np.ndarray) -> np.ndarray:
@@ -373,7 +405,7 @@ def run_study(
     writer.writerow(study.header())
     out.flush()
     started = time.perf_counter()
-    written = limited = 0
+    written = limited = refused = inaccurate = 0
     items = list(chunks(poses, len(study.loads), chunk))
     bar = tqdm(total=total, unit="pose", disable=not progress, file=sys.stderr, smoothing=0.1)
     pool = None
@@ -385,15 +417,18 @@ def run_study(
             pool = multiprocessing.get_context("spawn").Pool(
                 jobs, initializer=_init_worker, initargs=(study,)
             )
-            results: Iterator[tuple[list[str], int]] = pool.imap(_work, items)
+            results: Iterator[Chunk] = pool.imap(_work, items)
         else:
             results = (study.chunk(*item) for item in items)
-        for rows, clamped in results:
-            out.write("\n".join(rows) + "\n")
-            out.flush()
-            written += len(rows)
-            limited += clamped
-            bar.update(len(rows))
+        for piece in results:
+            if piece.lines:
+                out.write("\n".join(piece.lines) + "\n")
+                out.flush()
+            written += len(piece.lines)
+            limited += piece.clamped
+            refused += piece.refused
+            inaccurate += piece.inaccurate
+            bar.update(len(piece.lines) + piece.refused)
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -411,6 +446,8 @@ def run_study(
         limited=limited,
         interrupted=interrupted,
         seconds=time.perf_counter() - started,
+        refused=refused,
+        inaccurate=inaccurate,
     )
 
 
