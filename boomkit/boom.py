@@ -329,7 +329,9 @@ class Boom:
         frame = frame or self.default_frame
         q = self.check_q(q, allow_outside_limits)
         engine = self.engine(load, frame, "pinocchio", theory)
-        state = engine.evaluate(q[None], all_frames=True)
+        state = engine.evaluate(
+            q[None], all_frames=True, skip_implausible=not allow_large_deflection
+        )
         if not allow_large_deflection:
             refuse_implausible(state)
         return engine.pose_state(state, 0, self.joint_names, frame)
@@ -420,7 +422,9 @@ class Boom:
         comps = {m: _Collect(BatchCompensation, poses) for m in methods}
         for start in range(0, poses.shape[0], chunk):
             part = poses[start : start + chunk]
-            state = engine.evaluate(part, sensor_fractions=sensor_fractions)
+            state = engine.evaluate(
+                part, sensor_fractions=sensor_fractions, skip_implausible=not allow_large_deflection
+            )
             if not allow_large_deflection:
                 refuse_implausible(state, start)
             states.add(start, StudyArrays.of(state))

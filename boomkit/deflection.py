@@ -123,6 +123,8 @@ class BatchState:
         theory: ``linear`` or ``second-order``.
         root_joint: Pinocchio id of the first flexible link's joint (where the reach is
             measured from).
+        refused: poses whose linear answer was already implausible, so that second
+            order did not iterate them (their numbers are not an answer), (n,) or ``None``.
     """
 
     q: np.ndarray
@@ -146,6 +148,7 @@ class BatchState:
     iterations: np.ndarray | None = None
     theory: str = "linear"
     root_joint: int = 0
+    refused: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.iterations is None:
@@ -201,9 +204,10 @@ class BatchState:
 
     def implausible(self) -> np.ndarray:
         """Poses whose deflection is far beyond any boom (see IMPLAUSIBLE_REACH), (n,)."""
-        return (self.deviation > IMPLAUSIBLE_REACH * self.reach) | (
+        out = (self.deviation > IMPLAUSIBLE_REACH * self.reach) | (
             self.largest_rotation > IMPLAUSIBLE_ROTATION
         )
+        return out if self.refused is None else out | self.refused
 
     def inaccurate(self) -> np.ndarray:
         """Poses outside the accuracy of their theory (module constants), (n,) bool."""
@@ -810,6 +814,7 @@ class Engine:
         responses: list[_Response],
         chain: tuple[dict[tuple[int, int], np.ndarray], np.ndarray, np.ndarray, np.ndarray],
         all_frames: bool,
+        skip: np.ndarray,
     ) -> tuple:
         """Fixed-point iteration of the loads on the deflected geometry (class docstring)."""
         n = q.shape[0]
@@ -855,7 +860,9 @@ class Engine:
             step = np.abs(now - previous).max(axis=1)
             previous = now
             growing = np.where(step > change, growing + 1, 0)
-            change = step
+            # Poses already refused as implausible are carried along, not waited for.
+            change = np.where(skip, 0.0, step)
+            growing[skip] = 0
             moving = change >= SECOND_ORDER_TOL
             iterations[~moving & (iterations == 0)] = iteration
             if not moving.any():
@@ -905,6 +912,7 @@ class Engine:
         sensor_fractions: Sequence[float] = (),
         shapes: Sequence[Shape | None] | None = None,
         all_frames: bool = False,
+        skip_implausible: bool = True,
     ) -> BatchState:
         """Rigid and deflected results at joint values ``q`` (n, nv).
 
@@ -919,6 +927,9 @@ class Engine:
                 shapes estimated from inclinometers); ``None`` entries use the beam model,
                 and given shapes are used as they are, in either theory.
             all_frames: also compose the placements of every frame.
+            skip_implausible: in second order, poses whose linear answer is implausible
+                (:meth:`BatchState.implausible`) are not iterated but flagged as refused;
+                ``False`` iterates them too (they may then fail to converge).
 
         Raises:
             BoomkitError: second-order statics do not converge.
@@ -942,20 +953,51 @@ class Engine:
         responses = self._responses(loads, points, spans, liMi, key, shapes)
         chain = self._compose(responses, liMi, oMi, all_frames)
         iterations = np.zeros(n, dtype=int)
+        refused = None
         if second:
+            skip = np.zeros(n, dtype=bool)
+            if skip_implausible:
+                linear = self._state(
+                    q, oMi, spans, loads, responses, chain, gravity, static, wrench, key,
+                    all_frames, iterations, None,
+                )  # fmt: skip
+                skip = linear.implausible()
             loads, responses, chain, static, wrench, iterations = self._second_order(
-                q, liMi, oMi, spans, key, points, loads, responses, chain, all_frames
+                q, liMi, oMi, spans, key, points, loads, responses, chain, all_frames, skip
             )
+            refused = skip
+        return self._state(
+            q, oMi, spans, loads, responses, chain, gravity, static, wrench, key, all_frames,
+            iterations, refused,
+        )  # fmt: skip
+
+    def _state(
+        self,
+        q: np.ndarray,
+        oMi: np.ndarray,
+        spans: np.ndarray,
+        loads: Sequence[LinkLoads],
+        responses: Sequence[_Response],
+        chain: tuple,
+        gravity: np.ndarray,
+        static: np.ndarray,
+        wrench: np.ndarray,
+        key: tuple[float, ...],
+        all_frames: bool,
+        iterations: np.ndarray,
+        refused: np.ndarray | None,
+    ) -> BatchState:
+        """The results of an evaluation as a :class:`BatchState`."""
+        n = q.shape[0]
         _, oD, oMf_r, oMf_d = chain
         ns = len(key)
         nl = len(self.tables)
         sensor_rot = np.zeros((n, nl, ns, 3))
-        for k, r in enumerate(responses):
-            nc, nf = len(self.sites[k].child_joints), len(self.sites[k].frames)
-            sensor_rot[:, k] = r.rot[:, nc + nf : nc + nf + ns]
         tip_disp = np.zeros((n, nl, 3))
         tip_rotvec = np.zeros((n, nl, 3))
         for k, r in enumerate(responses):
+            nc, nf = len(self.sites[k].child_joints), len(self.sites[k].frames)
+            sensor_rot[:, k] = r.rot[:, nc + nf : nc + nf + ns]
             tip_disp[:, k] = r.disp[:, -1]
             tip_rotvec[:, k] = r.rot[:, -1]
         end = self.frame_id if all_frames else 0
@@ -983,6 +1025,7 @@ class Engine:
             iterations=iterations,
             theory=self.theory,
             root_joint=self.tables[0].link.joint_id if self.tables else 0,
+            refused=refused,
         )
 
     def jacobian(self, state: BatchState) -> np.ndarray:

@@ -223,7 +223,9 @@ class Study:
         boom, load_case = self.boom, self.loads[case]
         fractions = () if self.sensors is None else self.sensors.fractions
         engine = boom.engine(load_case, self.frame, theory=self.theory)
-        state = engine.evaluate(q, sensor_fractions=fractions)
+        state = engine.evaluate(
+            q, sensor_fractions=fractions, skip_implausible=not self.allow_large_deflection
+        )
         index = start + np.arange(q.shape[0])
         refused = 0
         if not self.allow_large_deflection:
@@ -231,6 +233,8 @@ class Study:
             refused = int(bad.sum())
             if refused:
                 state, q, index = state.select(~bad), q[~bad], index[~bad]
+            if not q.shape[0]:
+                return Chunk([], 0, refused, 0)
         inaccurate = int(state.inaccurate().sum())
         comps = [compensate_batch(engine, q, m, target=state) for m in self.methods]
         n = q.shape[0]

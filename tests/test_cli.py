@@ -41,6 +41,40 @@ def test_info_json_is_si(capsys):
     assert boom1["beam"]["EI"] == 2.28e8 and boom1["length"] == pytest.approx(11.204)
 
 
+@pytest.mark.parametrize("theory", ["linear", "second-order"])
+def test_pose_json_states_its_theory(capsys, theory):
+    """`pose --json --theory` says which statics it used, their iterations and warnings."""
+    argv = ["pose", BOOM, "--q", "0", "53", "-5", "35", "--density", "19646", "--json"]
+    code, out, err = run(capsys, *argv, "--theory", theory)
+    data = json.loads(out)
+    assert code == 0 and data["theory"] == theory and data["compensation"]["theory"] == theory
+    if theory == "linear":
+        # 1.3 % of the reach: linear statics are off by about 1.9 % here (README).
+        assert data["iterations"] == 0 and len(data["warnings"]) == 1
+        assert err.startswith("boomkit: warning: the deviation is 1.3 % of the reach")
+    else:
+        assert data["iterations"] >= 3 and data["warnings"] == [] and err == ""
+        assert data["deviation"] == pytest.approx(0.30246, abs=5e-5)  # corotational FE
+
+
+def test_large_deflection_is_computed_when_asked(capsys):
+    """--allow-large-deflection computes what would be refused, with its warning."""
+    argv = ["pose", BOOM, "--q", "0", "5", "-5", "35", "--density", "1e6", "--json"]
+    code, out, err = run(capsys, *argv, "--allow-large-deflection", "--method", "none")
+    assert code == 0 and json.loads(out)["deviation"] > 20 and "warning" in err
+
+
+def test_second_order_study_has_its_iterations_and_counts_refusals(tmp_path, capsys):
+    """A second-order study adds an iteration column; implausible poses are left out."""
+    out = tmp_path / "s.csv"
+    argv = ["study", BOOM, "--grid", "j1=5,j2=-5,j3=35", "--density", "7000", "1e6"]
+    code, _, err = run(capsys, *argv, "--theory", "second-order", "-o", str(out))
+    lines = out.read_text().splitlines()
+    assert code == 0 and lines[0].endswith("second_order_iterations")
+    assert len(lines) == 2 and int(lines[1].split(",")[-1]) >= 3
+    assert "1 pose(s) left out, deflecting beyond a quarter of the reach" in err
+
+
 def test_pose_json_has_the_documented_keys(capsys):
     """`boomkit pose --json` prints q, endpoint.rigid/deflected, deviation, torques, links."""
     code, out, err = run(capsys, "pose", BOOM, "--q", "0", "5", "-5", "35", "--json")
@@ -133,6 +167,18 @@ def test_pose_allows_outside_limits_when_asked(capsys):
         ),
         (["info", "missing.urdf"], "missing.urdf: no such file"),
         (["pose", BOOM], "the following arguments are required: --q"),
+        (
+            ["pose", BOOM, "--q", "0", "5", "-5", "35", "--theory", "cubic"],
+            "argument --theory: invalid choice: 'cubic'",
+        ),
+        (
+            ["pose", BOOM, "--q", "0", "5", "-5", "35", "--density", "1e6"],
+            "103 % of its 23.36 m reach",
+        ),
+        (
+            ["sensors", BOOM, "--q", "0", "5", "-5", "35", "--density", "1e6"],
+            "likelier a unit slip",
+        ),
     ],
 )
 def test_bad_input_gives_one_line_and_status_2(capsys, argv, message):

@@ -98,16 +98,18 @@ def test_second_order_study_equals_the_single_pose():
 
 def test_a_boom_too_soft_for_second_order_is_refused(write_urdf, cantilever_urdf):
     """Past buckling the iteration diverges and the pose is refused with a clear message."""
-    # A vertical column under a heavy tip mass: far beyond its Euler load.
-    body = cantilever_urdf(beam='EI="50"', mass=1.0, length=2.0)
+    # A column 4° off vertical under a tip mass of 1.6 times its Euler load π²EI/4L²
+    # (6.2 kN): linear statics give a plausible 0.19 m of sway, second order has none.
+    body = cantilever_urdf(beam='EI="1e4"', mass=1.0, length=2.0)
     body += """
   <joint name="hang" type="fixed"><parent link="tip"/><child link="weight"/></joint>
-  <link name="weight"><inertial><mass value="500"/>
+  <link name="weight"><inertial><mass value="1000"/>
     <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
 """
     boom = boomkit.load(write_urdf(body))
+    assert 0.1 < boom.pose([1.5]).deviation < 0.3
     with pytest.raises(boomkit.BoomkitError, match="do not converge"):
-        boom.pose([1.45], theory="second-order")
+        boom.pose([1.5], theory="second-order")
 
 
 def test_unknown_theory_is_refused(boom):
