@@ -99,11 +99,15 @@ def main() -> int:
             data.oMf[fid].translation.copy()
 
     # The batched API, Boom.study, evaluates in chunks of about a thousand poses.
+    second = "second-order"
     cases = {
         "rigid statics (Pinocchio, per pose)": rigid,
         "deflection": lambda p: boom.study(p, methods=()),
         "paper compensation": lambda p: boom.study(p, methods=("paper",)),
         "exact compensation": lambda p: boom.study(p, methods=("exact",)),
+        "second order: deflection": lambda p: boom.study(p, methods=(), theory=second),
+        "second order: paper": lambda p: boom.study(p, methods=("paper",), theory=second),
+        "second order: exact": lambda p: boom.study(p, methods=("exact",), theory=second),
     }
     results: dict[str, object] = {}
     rates = {}
@@ -165,6 +169,13 @@ def main() -> int:
     for name, row in rates.items():
         values = list(row.values())
         mark = f"  {verdict(name, values[1])}" if name in TARGETS else ""
+        if name.startswith("second order"):
+            first = {"deflection": "deflection", "paper": "paper compensation"}.get(
+                name.split(": ")[1], "exact compensation"
+            )
+            cost = list(rates[first].values())[1] / values[1]
+            met = "met" if cost <= 3 else "NOT met"
+            mark = f"  {cost:.1f}× the first-order cost (target ≤ 3×: {met})"
         print(f"{name:<38} {values[0]:>12,.0f} {values[1]:>14,.0f}  poses/s{mark}")
     print()
     for name, value in single.items():
