@@ -107,7 +107,7 @@ def refuse_implausible(state: BatchState, start: int = 0) -> None:
         i = int(np.flatnonzero(bad)[0])
         raise ImplausibleDeflection(
             float(state.deviation[i]),
-            float(state.reach[i]),
+            float(state.boom_length[i]),
             float(state.largest_rotation[i]),
             start + i,
         )
@@ -318,7 +318,7 @@ class Boom:
             allow_outside_limits: evaluate poses outside the joint ranges.
             theory: ``linear`` or ``second-order``.
             allow_large_deflection: compute a deflection far beyond any boom (a quarter
-                of the reach) instead of refusing it as a likely unit slip.
+                of the boom's length) instead of refusing it as a likely unit slip.
 
         Returns:
             The pose state; its ``warnings`` say where it leaves the theory's accuracy.

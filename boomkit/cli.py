@@ -128,8 +128,8 @@ def _add_theory_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--allow-large-deflection",
         action="store_true",
-        help="compute deflections beyond a quarter of the reach instead of refusing them as a "
-        "likely unit slip",
+        help="compute deflections beyond a quarter of the boom's length instead of refusing "
+        "them as a likely unit slip",
     )
 
 
@@ -796,8 +796,8 @@ def cmd_study(args: argparse.Namespace) -> int:
     )
     if summary.refused:
         message += (
-            f"; {summary.refused} pose(s) left out, deflecting beyond a quarter of the reach "
-            "(a unit slip? --allow-large-deflection keeps them)"
+            f"; {summary.refused} pose(s) left out, deflecting beyond a quarter of the boom's "
+            "length (a unit slip? --allow-large-deflection keeps them)"
         )
     if summary.inaccurate:
         message += f"; {summary.inaccurate} row(s) beyond the accuracy of {args.theory} statics"

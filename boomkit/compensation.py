@@ -510,7 +510,7 @@ def compensate(
     if bad[0] and not allow_large_deflection:
         raise ImplausibleDeflection(
             float(target.deviation[0]),
-            float(target.reach[0]),
+            float(target.boom_length[0]),
             float(target.largest_rotation[0]),
         )
     result = compensate_batch(engine, q_t[None], method, source, target=target)

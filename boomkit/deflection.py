@@ -46,15 +46,15 @@ THEORIES = ("linear", "second-order")
 #: The theory used when none is named (the README says why).
 DEFAULT_THEORY = "linear"
 #: Where each theory stops being accurate, from the sweep against the corotational FE in
-#: the README: linear statics err by up to about 1.5 × deviation/reach (1 % at 0.7 %
-#: of the reach in raised poses) …
-LINEAR_REACH_LIMIT = 0.01
+#: the README: linear statics err by up to about 1.5 × deviation / the boom's length
+#: (the flexible spans added up; 1 % at 0.7 % of it in raised poses) …
+LINEAR_FRACTION_LIMIT = 0.01
 #: … second order by under 0.1 % while every link's own tip rotation stays under
 #: 0.07 rad (0.52 % at 0.14 rad) [rad] …
 SECOND_ORDER_ROTATION_LIMIT = 0.07
-#: … and past a deviation of a quarter of the reach, or a link's own tip rotation of
+#: … and past a deviation of a quarter of the boom's length, or a link's own tip rotation of
 #: 0.3 rad, a unit slip is likelier than a boom: such poses are refused unless asked for.
-IMPLAUSIBLE_REACH = 0.25
+IMPLAUSIBLE_FRACTION = 0.25
 IMPLAUSIBLE_ROTATION = 0.3
 
 #: A deflected shape replacing the beam model on one link: section positions (n, s) [m]
@@ -121,8 +121,6 @@ class BatchState:
         oMf_deflected: the same, deflected.
         iterations: second-order iterations each pose took (0 in linear theory), (n,).
         theory: ``linear`` or ``second-order``.
-        root_joint: Pinocchio id of the first flexible link's joint (where the reach is
-            measured from).
         refused: poses whose linear answer was already implausible, so that second
             order did not iterate them (their numbers are not an answer), (n,) or ``None``.
     """
@@ -147,7 +145,6 @@ class BatchState:
     oMf_deflected: np.ndarray | None = None
     iterations: np.ndarray | None = None
     theory: str = "linear"
-    root_joint: int = 0
     refused: np.ndarray | None = None
 
     def __post_init__(self) -> None:
@@ -188,12 +185,11 @@ class BatchState:
         return self.sensor_rotation[..., 2]
 
     @property
-    def reach(self) -> np.ndarray:
-        """Distance from the first flexible link's joint to the rigid endpoint [m], (n,)."""
+    def boom_length(self) -> np.ndarray:
+        """The flexible links' spans added up [m], (n,): the scale deflections are judged by."""
         if not self.loads:
             return np.full(self.q.shape[0], np.inf)
-        root = self.oMi_rigid[:, self.root_joint, :3, 3]
-        return np.maximum(np.linalg.norm(self.endpoint_rigid - root, axis=1), 1e-9)
+        return self.spans.sum(axis=1)
 
     @property
     def largest_rotation(self) -> np.ndarray:
@@ -203,8 +199,8 @@ class BatchState:
         return np.linalg.norm(self.tip_rotation_vector, axis=2).max(axis=1)
 
     def implausible(self) -> np.ndarray:
-        """Poses whose deflection is far beyond any boom (see IMPLAUSIBLE_REACH), (n,)."""
-        out = (self.deviation > IMPLAUSIBLE_REACH * self.reach) | (
+        """Poses whose deflection is far beyond any boom (see IMPLAUSIBLE_FRACTION), (n,)."""
+        out = (self.deviation > IMPLAUSIBLE_FRACTION * self.boom_length) | (
             self.largest_rotation > IMPLAUSIBLE_ROTATION
         )
         return out if self.refused is None else out | self.refused
@@ -212,18 +208,18 @@ class BatchState:
     def inaccurate(self) -> np.ndarray:
         """Poses outside the accuracy of their theory (module constants), (n,) bool."""
         if self.theory == "linear":
-            return self.deviation > LINEAR_REACH_LIMIT * self.reach
+            return self.deviation > LINEAR_FRACTION_LIMIT * self.boom_length
         return self.largest_rotation > SECOND_ORDER_ROTATION_LIMIT
 
     def warnings(self, i: int) -> tuple[str, ...]:
         """What a user should know about the accuracy of pose ``i``, one line each."""
         out = []
-        ratio = float(self.deviation[i] / self.reach[i])
+        ratio = float(self.deviation[i] / self.boom_length[i])
         rotation = float(self.largest_rotation[i])
-        if self.theory == "linear" and ratio > LINEAR_REACH_LIMIT:
+        if self.theory == "linear" and ratio > LINEAR_FRACTION_LIMIT:
             out.append(
-                f"the deviation is {100 * ratio:.2g} % of the reach: linear statics err by up "
-                f"to about {150 * ratio:.2g} % here (against a corotational FE); use "
+                f"the deviation is {100 * ratio:.2g} % of the boom's length: linear statics err "
+                f"by up to about {150 * ratio:.2g} % here (against a corotational FE); use "
                 "--theory second-order"
             )
         if self.theory == "second-order" and rotation > SECOND_ORDER_ROTATION_LIMIT:
@@ -240,7 +236,7 @@ class BatchState:
             value = getattr(self, name)
             if name == "loads":
                 value = tuple(ld.select(keep) for ld in value)
-            elif name not in ("theory", "root_joint") and value is not None:
+            elif name != "theory" and value is not None:
                 value = value[keep]
             fields[name] = value
         return BatchState(**fields)
@@ -1024,7 +1020,6 @@ class Engine:
             oMf_deflected=oMf_d if all_frames else None,
             iterations=iterations,
             theory=self.theory,
-            root_joint=self.tables[0].link.joint_id if self.tables else 0,
             refused=refused,
         )
 

@@ -109,15 +109,15 @@ class LoadError(BoomkitError):
 class ImplausibleDeflection(BoomkitError):
     """A deflection so large against the boom that a unit slip is likelier than a boom."""
 
-    def __init__(self, deviation: float, reach: float, rotation: float, pose: int = 0) -> None:
+    def __init__(self, deviation: float, length: float, rotation: float, pose: int = 0) -> None:
         self.deviation = deviation
-        self.reach = reach
+        self.length = length
         self.rotation = rotation
         self.pose = pose
         super().__init__(
             f"pose {pose}: the endpoint deviates {deviation:.4g} m, "
-            f"{100 * deviation / reach:.3g} % of its {reach:.4g} m reach (a link's own tip turns "
-            f"{rotation:.3g} rad): far beyond small-deflection statics, and likelier a unit "
+            f"{100 * deviation / length:.3g} % of the boom's {length:.4g} m (a link's own tip "
+            f"turns {rotation:.3g} rad): far beyond small-deflection statics, and likelier a unit "
             "slip (EI in N·mm², a density in g/cm³ or t/m³ where kg/m³ is meant) than a "
             "boom; check the units, or pass "
             "allow_large_deflection (--allow-large-deflection) to compute it anyway"

@@ -49,9 +49,9 @@ def test_pose_json_states_its_theory(capsys, theory):
     data = json.loads(out)
     assert code == 0 and data["theory"] == theory and data["compensation"]["theory"] == theory
     if theory == "linear":
-        # 1.3 % of the reach: linear statics are off by about 1.9 % here (README).
+        # 1.2 % of the boom's length: linear statics are off by about 1.9 % here (README).
         assert data["iterations"] == 0 and len(data["warnings"]) == 1
-        assert err.startswith("boomkit: warning: the deviation is 1.3 % of the reach")
+        assert err.startswith("boomkit: warning: the deviation is 1.2 % of the boom's length")
     else:
         assert data["iterations"] >= 3 and data["warnings"] == [] and err == ""
         assert data["deviation"] == pytest.approx(0.30246, abs=5e-5)  # corotational FE
@@ -72,7 +72,7 @@ def test_second_order_study_has_its_iterations_and_counts_refusals(tmp_path, cap
     lines = out.read_text().splitlines()
     assert code == 0 and lines[0].endswith("second_order_iterations")
     assert len(lines) == 2 and int(lines[1].split(",")[-1]) >= 3
-    assert "1 pose(s) left out, deflecting beyond a quarter of the reach" in err
+    assert "1 pose(s) left out, deflecting beyond a quarter of the boom's length" in err
 
 
 def test_pose_json_has_the_documented_keys(capsys):
@@ -173,7 +173,7 @@ def test_pose_allows_outside_limits_when_asked(capsys):
         ),
         (
             ["pose", BOOM, "--q", "0", "5", "-5", "35", "--density", "1e6"],
-            "103 % of its 23.36 m reach",
+            "99.8 % of the boom's 23.99 m",
         ),
         (
             ["sensors", BOOM, "--q", "0", "5", "-5", "35", "--density", "1e6"],
