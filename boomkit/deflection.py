@@ -428,8 +428,9 @@ _GAUSS_F, _GAUSS_W = (_NODES + 1.0) / 2.0, _WEIGHTS / 2.0
 _GAUSS_FIT = np.linalg.inv(np.vander(_GAUSS_F, _GAUSS_F.size, increasing=True))
 _POWERS = np.add.outer(np.arange(_GAUSS_F.size), np.arange(_GAUSS_F.size)).reshape(-1) + 1
 #: Second-order iteration: stop when no link's tip and no endpoint moves by more than
-#: this between two iterations [m] …
-SECOND_ORDER_TOL = 1e-8
+#: this between two iterations [m] (each iteration shrinks the change 20- to 100-fold,
+#: so what is left is a few nanometres) …
+SECOND_ORDER_TOL = 1e-7
 #: … within this many iterations, or refuse the pose.
 SECOND_ORDER_ITERATIONS = 40
 
