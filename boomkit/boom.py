@@ -33,6 +33,8 @@ from boomkit.model import BoomModel, FlexLink, Load, load_model
 
 __all__ = ["Boom", "StudyArrays", "load"]
 
+#: The load case of URDF masses alone, made once (a Load checks itself when made).
+_NO_LOAD = Load()
 #: Slack on joint limits, so that a limit typed in degrees still passes [rad].
 LIMIT_SLACK = 1e-9
 #: Poses evaluated at once inside :meth:`Boom.study`: memory stays bounded, and the
@@ -287,7 +289,7 @@ class Boom:
             theory: ``linear`` (first order) or ``second-order`` (equilibrium on the
                 bent boom); see :class:`~boomkit.deflection.Engine`.
         """
-        load = load or Load()
+        load = load or _NO_LOAD
         frame_id = self.boom_model.frame_id(frame or self.default_frame)
         key = (load, frame_id, backend, theory)
         engine = self._engines.get(key)

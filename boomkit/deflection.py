@@ -22,6 +22,7 @@ import pinocchio as pin
 from boomkit.beam import BeamStiffness, CantileverLoad, response_batch
 from boomkit.errors import BoomkitError, PoseError
 from boomkit.kinematics import (
+    EYE4,
     Kinematics,
     PinocchioKinematics,
     VectorKinematics,
@@ -501,6 +502,7 @@ class Engine:
         self.revolute, self.subspace, self.column = motion_subspaces(model)
         self.frame_placements = np.array([f.placement.homogeneous for f in model.frames])
         self.frame_joints = np.array([f.parentJoint for f in model.frames], dtype=int)
+        self._frame_eyes = np.tile(EYE4, (1, len(model.frames), 1, 1))
         self.flex_index = {t.link.joint_id: k for k, t in enumerate(self.case.tables)}
         self._link_axes = np.array([t.link.axis for t in self.case.tables]).reshape(-1, 3)
         self._axis_in_beam = np.array(
@@ -757,7 +759,7 @@ class Engine:
         )
         transforms = {key_: placed[:, i] for i, key_ in enumerate(ride_key)}
         oD = np.empty_like(oMi)
-        oD[:, 0] = np.eye(4)
+        oD[:, 0] = EYE4
         for i in range(1, self.nj):
             parent = self.parents[i]
             at = self._joint_site.get(i)
@@ -766,8 +768,7 @@ class Engine:
             else:
                 oD[:, i] = oD[:, parent] @ transforms[at] @ liMi[:, i]
         if all_frames:
-            frames = np.arange(len(self.frame_joints))
-            on = np.tile(np.eye(4), (n, frames.size, 1, 1))
+            on = np.repeat(self._frame_eyes, n, axis=0)
             for f, at in self._frame_site.items():
                 on[:, f] = transforms[at]
             placements = self.frame_placements

@@ -39,6 +39,11 @@ __all__ = [
 ]
 
 
+#: The identity placement (numpy's eye() costs microseconds a call).
+EYE4 = np.eye(4)
+EYE4.flags.writeable = False
+
+
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross products of 3-vectors (..., 3), broadcasting (cheaper than ``np.cross``)."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
@@ -203,7 +208,7 @@ class PinocchioKinematics:
             for i in range(nj):
                 liMi[k, i] = data.liMi[i].homogeneous
                 oMi[k, i] = data.oMi[i].homogeneous
-        liMi[:, 0] = np.eye(4)
+        liMi[:, 0] = EYE4
         return liMi, oMi
 
     def statics(
@@ -259,7 +264,7 @@ class VectorKinematics:
         n = q.shape[0]
         liMi = np.empty((n, self.nj, 4, 4))
         oMi = np.empty((n, self.nj, 4, 4))
-        liMi[:, 0] = oMi[:, 0] = np.eye(4)
+        liMi[:, 0] = oMi[:, 0] = EYE4
         for i in range(1, self.nj):
             value = q[:, self.column[i]]
             motion = np.zeros((n, 4, 4))
