@@ -8,8 +8,10 @@ every flexible link as a chain of short boxes along its bent centreline. Markers
 target (blue), the deflected endpoint (red) with a line from the target, the
 compensated endpoint (green). A label states the exaggeration and the true numbers.
 
-meshcat 0.3.2 runs its server as a subprocess that outlives its parent unless killed:
-a :class:`Viewer` that started one kills it in :meth:`Viewer.close` (also on exit).
+meshcat 0.3.2's own server listens on every interface and outlives its parent unless
+killed; a :class:`Viewer` starts :mod:`boomkit.meshcat_server` instead (loopback only,
+ending with its parent whatever kills it) and stops it in :meth:`Viewer.close` (also
+on exit).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import contextlib
 import io
 import math
 import subprocess
+import sys
 import warnings
 from collections.abc import Sequence
 
@@ -33,6 +36,7 @@ from pinocchio.visualize import MeshcatVisualizer
 from boomkit.boom import Boom
 from boomkit.compensation import Compensation, compensate
 from boomkit.deflection import PoseState
+from boomkit.errors import BoomkitError
 from boomkit.scene import COLORS, Overlay, Scene, build_scene
 
 __all__ = ["Viewer", "show"]
@@ -86,6 +90,27 @@ def label_lines(boom: Boom, scene: Scene, q_deg: Sequence[float] | None = None) 
     ]
 
 
+def _start_server() -> tuple[subprocess.Popen, str]:
+    """Start :mod:`boomkit.meshcat_server`; its process and ZMQ address."""
+    proc = subprocess.Popen(
+        [sys.executable, "-u", "-m", "boomkit.meshcat_server"],
+        stdin=subprocess.PIPE,  # the server ends when this pipe closes
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,  # Ctrl-C at the terminal is ours to handle, not its
+    )
+    assert proc.stdout is not None
+    while True:
+        line = proc.stdout.readline().decode("utf-8").strip()
+        if line.startswith("zmq_url="):
+            proc.stdout.readline()  # web_url=…
+            return proc, line.split("=", 1)[1]
+        if proc.poll() is not None:
+            errors = proc.stderr.read().decode("utf-8", "replace") if proc.stderr else ""
+            last = errors.strip().splitlines()[-1] if errors.strip() else "no message"
+            raise BoomkitError(f"the meshcat server could not start ({last})")
+
+
 class Viewer:
     """A meshcat scene of boomkit overlays.
 
@@ -103,10 +128,10 @@ class Viewer:
         self.package_dirs = [str(d) for d in package_dirs]
         self._visual: tuple[Boom, pin.GeometryModel] | None = None
         if vis is None:
-            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
-                vis = meshcat.Visualizer()
-            self._proc = vis.window.server_proc
+            self._proc, zmq_url = _start_server()
             atexit.register(self.close)
+            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
+                vis = meshcat.Visualizer(zmq_url=zmq_url)
         self.vis = vis
 
     @property
@@ -133,7 +158,7 @@ class Viewer:
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait(timeout=5)
-        for pipe in (proc.stdout, proc.stderr, proc.stdin):
+        for pipe in (proc.stdin, proc.stdout, proc.stderr):
             if pipe is not None:
                 with contextlib.suppress(Exception):
                     pipe.close()

@@ -335,6 +335,45 @@ def test_live_viewer_serves_the_scene_and_stops_its_server_on_ctrl_c(browser):
             proc.wait(timeout=10)
 
 
+def test_meshcat_server_listens_on_loopback_only():
+    """Every socket the viewer's meshcat server listens on is bound to 127.0.0.1."""
+    psutil = pytest.importorskip("psutil")
+    with Viewer() as viewer:
+        server = psutil.Process(viewer.server_pid)
+        listening = [c.laddr for c in server.net_connections(kind="inet") if c.status == "LISTEN"]
+        assert len(listening) >= 2  # the web page and the ZMQ socket
+        assert {address.ip for address in listening} == {"127.0.0.1"}, listening
+
+
+@pytest.mark.parametrize("kill", [signal.SIGKILL, signal.SIGHUP])
+def test_meshcat_server_ends_with_its_parent(kill):
+    """A parent killed outright (SIGKILL, or SIGHUP when its terminal closes) takes its
+    meshcat server with it."""
+    parent = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import time; from boomkit.viewer import Viewer; v = Viewer(); "
+            "print(v.server_pid, flush=True); time.sleep(120)",
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        pid = int(_read_line(parent.stdout, 60))
+        assert not _gone(pid)
+        parent.send_signal(kill)
+        parent.wait(timeout=10)
+        deadline = time.monotonic() + 10
+        while not _gone(pid) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert _gone(pid), "the meshcat server outlived its parent"
+    finally:
+        if parent.poll() is None:
+            parent.kill()
+            parent.wait(timeout=10)
+
+
 def test_viewer_context_stops_the_server_it_started(boom):
     """A Viewer that started a meshcat server kills it when closed."""
     with Viewer() as viewer:
