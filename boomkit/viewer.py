@@ -24,6 +24,7 @@ import subprocess
 import sys
 import warnings
 from collections.abc import Sequence
+from pathlib import Path
 
 import meshcat
 import meshcat.geometry as g
@@ -229,8 +230,35 @@ class Viewer:
                 stacklevel=3,
             )
             visual = stick_model(model)
+        self._confine_meshes(boom, visual)
         self._visual = (boom, visual)
         return visual
+
+    def _confine_meshes(self, boom: Boom, visual: pin.GeometryModel) -> None:
+        """Leave out meshes outside the URDF's folder and the package folders.
+
+        A URDF can name any file as a mesh (``/home/…/secret.obj``), and a static HTML
+        export embeds what it reads: only files under the URDF's own folder and the
+        ``--package-dir`` folders are drawn.
+        """
+        roots = [Path(boom.path).resolve().parent, *(Path(d).resolve() for d in self.package_dirs)]
+        outside = []
+        for geom in list(visual.geometryObjects):
+            mesh = getattr(geom, "meshPath", "")
+            if not mesh or not Path(mesh).is_file():
+                continue  # a primitive shape ("BOX", "CYLINDER"): nothing read from disk
+            resolved = Path(mesh).resolve()
+            if not any(resolved.is_relative_to(root) for root in roots):
+                outside.append((geom.name, mesh))
+        for name, _ in outside:
+            visual.removeGeometryObject(name)
+        if outside:
+            warnings.warn(
+                f"{boom.path.name}: mesh {outside[0][1]}"
+                + (f" and {len(outside) - 1} more" if len(outside) > 1 else "")
+                + " lie(s) outside the URDF's folder and the --package-dir folders; not read",
+                stacklevel=4,
+            )
 
     def _draw_overlay(
         self,

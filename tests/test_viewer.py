@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from conftest import BOOM_URDF
 
+import boomkit
 from boomkit.cli import main
 from boomkit.compensation import compensate
 from boomkit.scene import COLORS, build_scene
@@ -347,8 +348,7 @@ def test_meshcat_server_listens_on_loopback_only():
 
 @pytest.mark.parametrize("kill", [signal.SIGKILL, signal.SIGHUP])
 def test_meshcat_server_ends_with_its_parent(kill):
-    """A parent killed outright (SIGKILL, or SIGHUP when its terminal closes) takes its
-    meshcat server with it."""
+    """A parent killed outright (SIGKILL, or SIGHUP when its terminal closes) ends its server."""
     parent = subprocess.Popen(
         [
             sys.executable,
@@ -447,3 +447,55 @@ def test_third_party_meshes_found_with_package_dir_or_sticks_with_a_warning(
     assert page.evaluate(INSPECT, "rigid/visuals/stick_elbow_joint") is None
     assert page.evaluate(INSPECT, "rigid/visuals/forearm_link_0") is not None
     page.close()
+
+
+OBJ = """# a unit tetrahedron
+v 0 0 0
+v 1 0 0
+v 0 1 0
+v 0 0 1
+f 1 2 3
+f 1 2 4
+f 1 3 4
+f 2 3 4
+"""
+
+
+def _meshed_urdf(folder: Path, mesh: str) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "meshed.urdf"
+    path.write_text(
+        f"""<?xml version="1.0"?>
+<robot name="meshed">
+  <link name="base"><visual><geometry><mesh filename="{mesh}"/></geometry></visual></link>
+  <joint name="j" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 -1 0"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <link name="arm"><inertial><origin xyz="1 0 0"/><mass value="10"/>
+    <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+    <beam EI="1e6"/></link>
+  <joint name="tip_joint" type="fixed"><parent link="arm"/><child link="tip"/>
+    <origin xyz="2 0 0"/></joint>
+  <link name="tip"/>
+</robot>
+"""
+    )
+    return path
+
+
+def test_meshes_outside_the_urdf_folder_are_not_read(tmp_path):
+    """A mesh named by a path elsewhere is left out, with a warning; one beside the URDF is kept."""
+    elsewhere = tmp_path / "elsewhere" / "private.obj"
+    elsewhere.parent.mkdir()
+    elsewhere.write_text(OBJ)
+    (tmp_path / "robot").mkdir()
+    (tmp_path / "robot" / "part.obj").write_text(OBJ)
+    for mesh, kept in ((str(elsewhere), False), (str(tmp_path / "robot" / "part.obj"), True)):
+        boom = boomkit.load(_meshed_urdf(tmp_path / "robot", mesh))
+        viewer = Viewer(vis=object())  # type: ignore[arg-type]  # geometry only, no server
+        if kept:
+            visual = viewer._visual_model(boom)
+        else:
+            with pytest.warns(UserWarning, match="outside the URDF's folder"):
+                visual = viewer._visual_model(boom)
+        paths = [geom.meshPath for geom in visual.geometryObjects]
+        assert (mesh in paths) == kept, paths
