@@ -23,6 +23,7 @@ import numpy as np
 from boomkit.boom import Boom, load
 from boomkit.deflection import DEFAULT_THEORY
 from boomkit.errors import BoomkitError, JointLimitError, MeasurementError
+from boomkit.files import write_atomically
 from boomkit.model import Load
 
 __all__ = ["Calibration", "MeasurementError", "Measurements", "calibrate", "read_measurements"]
@@ -304,9 +305,6 @@ def write_calibrated_urdf(boom: Boom, result: Calibration, out: str | Path) -> P
             body = body.rstrip() + "\n    <beam " + " ".join(parts) + "/>\n  "
         text = text[: match.start(3)] + body + text[match.end(3) :]
     out = Path(out)
-    try:
-        out.write_text(text)
-    except OSError as exc:
-        raise BoomkitError(f"{out}: cannot write the calibrated URDF ({exc.strerror})") from None
+    write_atomically(out, text, "the calibrated URDF")
     load(out)
     return out

@@ -8,7 +8,6 @@ stderr and exit status 2.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from collections.abc import Sequence
@@ -21,6 +20,7 @@ from boomkit.calibration import calibrate, read_measurements, write_calibrated_u
 from boomkit.compensation import METHODS, compensate
 from boomkit.deflection import DEFAULT_THEORY, THEORIES, PoseState
 from boomkit.errors import BoomkitError, PoseError
+from boomkit.files import refuse_overwriting_input, to_json, write_atomically
 from boomkit.model import Load
 from boomkit.sensors import Inclinometers, SensorSource, estimate, read
 from boomkit.sensors import monte_carlo as run_monte_carlo
@@ -383,7 +383,7 @@ def cmd_info(args: argparse.Namespace) -> int:
         link_rows.append(row)
     if args.json:
         print(
-            json.dumps(
+            to_json(
                 {
                     "urdf": str(bm.path),
                     "joints": joint_rows,
@@ -391,7 +391,6 @@ def cmd_info(args: argparse.Namespace) -> int:
                     "total_mass": boom.total_mass,
                     "default_frame": boom.default_frame,
                 },
-                indent=2,
             )
         )
         return 0
@@ -460,7 +459,7 @@ def cmd_pose(args: argparse.Namespace) -> int:
         data = state.to_dict()
         data["endpoint"]["compensated"] = comp.endpoint_compensated.tolist()  # type: ignore[index]
         data["compensation"] = comp.to_dict()
-        print(json.dumps(data, indent=2))
+        print(to_json(data))
         return 0
     mm = 1000.0
     print(f"{boom.path.name}: frame '{state.frame}'", end="")
@@ -573,7 +572,7 @@ def cmd_sensors(args: argparse.Namespace) -> int:
         ).to_dict()
     if args.json:
         print(
-            json.dumps(
+            to_json(
                 {
                     "q": q.tolist(),
                     "fractions": list(layout.fractions),
@@ -599,7 +598,6 @@ def cmd_sensors(args: argparse.Namespace) -> int:
                     "method": args.method,
                     "monte_carlo": monte_carlo,
                 },
-                indent=2,
             )
         )
         return 0
@@ -698,10 +696,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         else:
             viewer.animate(boom, scenes, shown)
         if html is not None:
-            try:
-                html.write_text(viewer.static_html())
-            except OSError as exc:
-                raise BoomkitError(f"--html {html}: cannot write ({exc.strerror})") from None
+            write_atomically(html, viewer.static_html(), "the HTML page")
             print(f"wrote {html}")
             return 0
         print(f"{viewer.url}")
@@ -762,6 +757,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         target = Path(tempfile.mkdtemp(prefix="boomkit-study-")) / "study.csv"
     stream: IO[str]
     if target is not None:
+        refuse_overwriting_input(target, args.urdf, args.beams)
         try:
             stream = target.open("w", newline="")
         except OSError as exc:
@@ -811,7 +807,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         print(f"wrote {len(figures)} figure(s) to {args.plots}", file=sys.stderr)
     if args.json_summary:
         print(
-            json.dumps(
+            to_json(
                 {
                     "output": where,
                     "rows": summary.rows,
@@ -825,7 +821,6 @@ def cmd_study(args: argparse.Namespace) -> int:
                     "rows_per_second": rate,
                     "figures": [str(f) for f in figures],
                 },
-                indent=2,
             )
         )
     return 0
@@ -835,6 +830,7 @@ def cmd_make_urdf(args: argparse.Namespace) -> int:
     """``boomkit make-urdf``: generate a boom URDF from a spec, check it by loading it back."""
     from boomkit.generator import read_spec, write_urdf
 
+    refuse_overwriting_input(args.output, args.spec)
     spec = read_spec(args.spec)
     boom = write_urdf(spec, args.output)
     state = boom.pose(np.zeros(len(boom.joint_names)), allow_outside_limits=True)
@@ -853,13 +849,14 @@ def cmd_make_urdf(args: argparse.Namespace) -> int:
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
     """``boomkit calibrate``: fit luffing EIs to measured deviations, write a calibrated URDF."""
+    refuse_overwriting_input(args.output, args.urdf, args.beams, args.measurements)
     boom = load(args.urdf, args.beams)
     measurements = read_measurements(args.measurements, boom)
     result = calibrate(boom, measurements, load=_load_case(args), theory=args.theory)
     out = write_calibrated_urdf(boom, result, args.output)
     if args.json:
         print(
-            json.dumps(
+            to_json(
                 {
                     "output": str(out),
                     "links": [
@@ -883,7 +880,6 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
                     "condition": result.condition,
                     "warnings": list(result.warnings),
                 },
-                indent=2,
             )
         )
         return 0

@@ -25,6 +25,7 @@ from pathlib import Path
 
 from boomkit.boom import Boom, load
 from boomkit.errors import BoomkitError, SpecError
+from boomkit.files import write_atomically
 
 __all__ = ["SpecError", "Section", "BoomSpec", "read_spec", "section_properties", "write_urdf"]
 
@@ -347,10 +348,7 @@ def urdf_text(spec: BoomSpec) -> str:
 def write_urdf(spec: BoomSpec, out: str | Path) -> Boom:
     """Write a spec's URDF and load it back (Pinocchio and yourdfpy) to check it."""
     out = Path(out)
-    try:
-        out.write_text(urdf_text(spec))
-    except OSError as exc:
-        raise BoomkitError(f"{out}: cannot write the URDF ({exc.strerror})") from None
+    write_atomically(out, urdf_text(spec), "the URDF")
     boom = load(out)
     if len(boom.flex_links) != len(spec.sections):
         raise BoomkitError(

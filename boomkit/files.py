@@ -1,0 +1,102 @@
+"""Writing results so that nothing is lost: no input overwritten, no file half-written.
+
+* :func:`refuse_overwriting_input`: an output that is one of the inputs (the same file,
+  by device and inode, whatever the path says) is refused before anything is written.
+* :func:`write_atomically`: a regular file is written to a temporary file in the same
+  folder and renamed over the target, so a full disk or a crash leaves the old file
+  whole; a device (``/dev/null``, ``/dev/full``) is written in place.
+* :func:`to_json`: JSON as RFC 8259 has it, with no ``Infinity`` or ``NaN``: a non-finite
+  number is written as ``null`` (an unbounded joint limit, a rigid ``EI="inf"``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+from boomkit.errors import BoomkitError
+
+__all__ = ["refuse_overwriting_input", "to_json", "write_atomically"]
+
+
+def refuse_overwriting_input(output: str | Path, *inputs: str | Path | None) -> None:
+    """Raise when ``output`` is the same file as one of ``inputs``.
+
+    Raises:
+        BoomkitError: naming the option and the input it would destroy.
+    """
+    try:
+        out = Path(output).stat()
+    except OSError:
+        return  # does not exist yet: cannot be an input
+    for given in inputs:
+        if given is None:
+            continue
+        with contextlib.suppress(OSError):
+            source = Path(given).stat()
+            if (source.st_dev, source.st_ino) == (out.st_dev, out.st_ino):
+                raise BoomkitError(
+                    f"-o {output} is the input {given}: writing it would destroy the input; "
+                    "give another output file"
+                )
+
+
+def write_atomically(path: str | Path, text: str, what: str = "the file") -> None:
+    """Write ``text`` to ``path`` whole or not at all.
+
+    Raises:
+        BoomkitError: the folder is not writable or the disk is full (the old file, if
+            any, is left as it was).
+    """
+    path = Path(path)
+    if path.exists() and not path.is_file():
+        # A device or a pipe: there is nothing to rename over.
+        try:
+            with path.open("w") as handle:
+                handle.write(text)
+        except OSError as exc:
+            raise BoomkitError(f"{path}: cannot write {what} ({exc.strerror})") from None
+        return
+    folder = path.parent if str(path.parent) else Path()
+    try:
+        fd, name = tempfile.mkstemp(prefix=f".{path.name}.", dir=folder)
+    except OSError as exc:
+        raise BoomkitError(f"{path}: cannot write {what} ({exc.strerror})") from None
+    temporary = Path(name)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as stream:
+            stream.write(text)
+            stream.flush()
+            os.fsync(stream.fileno())
+        if path.exists():
+            temporary.chmod(path.stat().st_mode & 0o7777)
+        else:
+            umask = os.umask(0)
+            os.umask(umask)
+            temporary.chmod(0o666 & ~umask)
+        temporary.replace(path)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            temporary.unlink()
+        raise BoomkitError(
+            f"{path}: cannot write {what} ({exc.strerror}); nothing was changed"
+        ) from None
+
+
+def _finite(value: object) -> object:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    return value
+
+
+def to_json(data: object, indent: int | None = 2) -> str:
+    """``data`` as strict JSON: non-finite numbers become ``null``."""
+    return json.dumps(_finite(data), indent=indent, allow_nan=False)

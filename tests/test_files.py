@@ -1,0 +1,111 @@
+"""Writing results: inputs never overwritten, files whole or untouched, strict JSON."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+from conftest import BOOM_URDF, ROOT
+
+from boomkit.cli import main
+from boomkit.errors import BoomkitError
+from boomkit.files import refuse_overwriting_input, to_json, write_atomically
+
+BOOM = str(BOOM_URDF)
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def test_study_refuses_to_write_over_its_own_urdf(tmp_path, capsys):
+    """`study … -o` naming the input URDF (by another path, a link) exits 2 and leaves it whole."""
+    urdf = tmp_path / "boom.urdf"
+    shutil.copy(BOOM, urdf)
+    alias = tmp_path / "alias.urdf"
+    alias.hardlink_to(urdf)
+    before = urdf.read_bytes()
+    code, out, err = _run(capsys, "study", str(urdf), "--grid", "j1=0:90:45", "-o", str(alias))
+    assert code == 2 and out == "" and err.count("\n") == 1 and "would destroy the input" in err
+    assert urdf.read_bytes() == before
+
+
+def test_make_urdf_refuses_to_write_over_its_spec(tmp_path, capsys):
+    """`make-urdf spec -o spec` exits 2 and the spec is untouched."""
+    spec = tmp_path / "spec.toml"
+    shutil.copy(ROOT / "urdf" / "specs" / "boom_36m_4r.toml", spec)
+    before = spec.read_bytes()
+    code, _, err = _run(capsys, "make-urdf", str(spec), "-o", str(spec))
+    assert code == 2 and "would destroy the input" in err and spec.read_bytes() == before
+
+
+def test_calibrate_refuses_to_write_over_its_measurements(tmp_path, capsys):
+    """`calibrate urdf m.csv -o m.csv` exits 2 and the measurements are untouched."""
+    csv = tmp_path / "m.csv"
+    csv.write_text("slew,j1,j2,j3,dx,dy,dz\n0,5,-5,35,0.04,0,-0.17\n")
+    before = csv.read_bytes()
+    code, _, err = _run(capsys, "calibrate", BOOM, str(csv), "-o", str(csv))
+    assert code == 2 and "would destroy the input" in err and csv.read_bytes() == before
+
+
+def test_atomic_write_replaces_whole_and_keeps_the_mode(tmp_path):
+    """A regular file is replaced in one step; no temporary file is left; the mode stays."""
+    path = tmp_path / "out.txt"
+    path.write_text("old")
+    path.chmod(0o640)
+    write_atomically(path, "new")
+    assert path.read_text() == "new" and (path.stat().st_mode & 0o777) == 0o640
+    assert [p.name for p in tmp_path.iterdir()] == ["out.txt"]
+
+
+def test_atomic_write_into_a_missing_folder_says_so_and_writes_nothing(tmp_path):
+    """An unwritable target is one BoomkitError; nothing appears."""
+    with pytest.raises(BoomkitError, match="cannot write the file"):
+        write_atomically(tmp_path / "no" / "such" / "out.txt", "x")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_full_device_is_a_one_line_error():
+    """Writing to /dev/full (a device: written in place, never renamed over) fails cleanly."""
+    with pytest.raises(BoomkitError, match="No space left on device"):
+        write_atomically("/dev/full", "x" * 100_000)
+
+
+def test_json_has_no_infinity(capsys, write_urdf):
+    """`info --json` writes a continuous joint's range and EI="inf" as null (strict JSON)."""
+    urdf = write_urdf(
+        """
+  <link name="base"/>
+  <joint name="spin" type="continuous"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 0 1"/></joint>
+  <link name="arm"><inertial><origin xyz="1 0 0"/><mass value="3"/>
+    <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+    <beam EI="inf" EI_lateral="2e5"/></link>
+  <joint name="tip_joint" type="fixed"><parent link="arm"/><child link="tip"/>
+    <origin xyz="2 0 0"/></joint>
+  <link name="tip"/>
+"""
+    )
+    code, out, _ = _run(capsys, "info", str(urdf), "--json")
+
+    def refuse(constant):
+        raise ValueError(constant)
+
+    assert code == 0
+    data = json.loads(out, parse_constant=refuse)
+    assert data["joints"][0]["lower"] is None and data["links"][1]["beam"]["EI"] is None
+    assert json.loads(to_json({"a": float("inf"), "b": [float("nan"), 1.0]})) == {
+        "a": None,
+        "b": [None, 1.0],
+    }
+
+
+def test_output_that_is_no_input_passes(tmp_path):
+    """A new output file, or one that is a different file, is fine."""
+    refuse_overwriting_input(tmp_path / "new.csv", BOOM)
+    other = tmp_path / "other.csv"
+    other.write_text("x")
+    refuse_overwriting_input(other, BOOM, None)
