@@ -8,6 +8,7 @@ stderr and exit status 2.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 from collections.abc import Sequence
@@ -775,7 +776,8 @@ def cmd_study(args: argparse.Namespace) -> int:
         )
     finally:
         if stream is not sys.stdout:
-            stream.close()
+            with contextlib.suppress(OSError):  # a write error is already being reported
+                stream.close()
     where = str(target) if target is not None else "stdout"
     if summary.interrupted:
         print(
@@ -915,10 +917,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except BrokenPipeError:
         # The reader went away (`boomkit pose … | head`): not an error of ours.
-        import os
-
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        _silence_stdout()
         return 0
+    except OSError as exc:
+        # stdout on a full disk or device (`> /dev/full`): one line, and nothing more.
+        _silence_stdout()
+        print(f"boomkit: error: cannot write the output ({exc.strerror})", file=sys.stderr)
+        return 2
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so that the flush at exit cannot fail again."""
+    import os
+
+    with contextlib.suppress(OSError, ValueError):
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
 
 
 if __name__ == "__main__":

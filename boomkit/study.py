@@ -10,11 +10,15 @@ one.
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import itertools
 import math
+import os
 import re
 import signal
+import stat
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -362,6 +366,49 @@ class Summary:
     inaccurate: int = 0
 
 
+class _WholeRows:
+    """Writes a CSV chunk by chunk so that, whatever fails, it ends after a whole row.
+
+    A full disk mid-chunk would leave half a row: a file is cut back to the end of the
+    last chunk written whole, and the error says how many rows it holds.
+    """
+
+    def __init__(self, out: IO[str]) -> None:
+        self.out = out
+        self.regular = False  # only a regular file can be cut back
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            self.regular = stat.S_ISREG(os.fstat(out.fileno()).st_mode)
+        self.good = out.tell() if self.regular else 0
+        self.started = False
+
+    def write(self, text: str, rows_so_far: int) -> None:
+        try:
+            self.out.write(text)
+            self.out.flush()
+        except OSError as exc:
+            where = getattr(self.out, "name", "the output")
+            if self.regular:
+                with contextlib.suppress(OSError, ValueError):
+                    self.out.seek(self.good)
+                    self.out.truncate()
+            if not self.started:
+                kept = "nothing was written"
+            elif self.regular:
+                kept = f"it holds the header and {rows_so_far} whole row(s)"
+            else:
+                kept = f"after the header and {rows_so_far} row(s)"
+            raise StudyWriteError(
+                f"{where}: cannot write the CSV ({exc.strerror}); {kept}"
+            ) from None
+        self.started = True
+        if self.regular:
+            self.good = self.out.tell()
+
+
+class StudyWriteError(BoomkitError):
+    """The study's output could not be written (a full disk, a closed device)."""
+
+
 def within_limits(boom: Boom, poses: np.ndarray) -> np.ndarray:
     """Which poses lie within the joint ranges (with the usual slack), (n,) bool."""
     slack = 1e-9
@@ -405,9 +452,10 @@ def run_study(
         skipped = int((~inside).sum())
         poses = poses[inside]
     total = poses.shape[0] * len(study.loads)
-    writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(study.header())
-    out.flush()
+    header = io.StringIO()
+    csv.writer(header, lineterminator="\n").writerow(study.header())
+    whole = _WholeRows(out)
+    whole.write(header.getvalue(), 0)
     started = time.perf_counter()
     written = limited = refused = inaccurate = 0
     items = list(chunks(poses, len(study.loads), chunk))
@@ -426,8 +474,7 @@ def run_study(
             results = (study.chunk(*item) for item in items)
         for piece in results:
             if piece.lines:
-                out.write("\n".join(piece.lines) + "\n")
-                out.flush()
+                whole.write("\n".join(piece.lines) + "\n", written)
             written += len(piece.lines)
             limited += piece.clamped
             refused += piece.refused

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import pytest
 from conftest import BOOM_URDF, ROOT
@@ -109,3 +110,65 @@ def test_output_that_is_no_input_passes(tmp_path):
     other = tmp_path / "other.csv"
     other.write_text("x")
     refuse_overwriting_input(other, BOOM, None)
+
+
+class _FillsUp:
+    """A text file that takes ``room`` characters, then fails as a full disk does."""
+
+    def __init__(self, path, room: int) -> None:
+        self.file = path.open("w")
+        self.room = room
+        self.name = str(path)
+
+    def write(self, text: str) -> int:
+        if len(text) > self.room:
+            self.file.write(text[: self.room])  # half a row reaches the disk
+            self.file.flush()
+            self.room = 0
+            raise OSError(28, "No space left on device")
+        self.room -= len(text)
+        return self.file.write(text)
+
+    def __getattr__(self, name):
+        return getattr(self.file, name)
+
+
+def test_a_study_on_a_full_disk_keeps_whole_rows(tmp_path, boom):
+    """When the disk fills, the CSV is cut back to whole rows and the error says how many."""
+    import numpy as np
+
+    from boomkit.study import Study, StudyWriteError, run_study
+
+    path = tmp_path / "s.csv"
+    out = _FillsUp(path, room=20_000)
+    poses = np.radians([[0, 10 + k, -20, 10] for k in range(300)])
+    with pytest.raises(StudyWriteError, match=r"it holds the header and (\d+) whole row") as info:
+        run_study(Study(urdf=BOOM), poses, out, chunk=25)
+    out.file.close()
+    kept = int(info.value.args[0].split("header and ")[1].split(" ")[0])
+    lines = path.read_text().splitlines()
+    assert path.read_text().endswith("\n") and 0 < kept < 300
+    assert len(lines) == kept + 1 and all(
+        len(line.split(",")) == len(lines[0].split(",")) for line in lines
+    )
+
+
+def test_writing_to_a_full_device_is_one_line(capsys):
+    """`pose > /dev/full` and `study -o /dev/full`: one line, status 2, no traceback."""
+    import subprocess
+    import sys
+
+    for argv in (
+        ["pose", BOOM, "--q", "0", "5", "-5", "35"],
+        ["study", BOOM, "--grid", "j1=0:90:45", "-o", "/dev/full"],
+    ):
+        with Path("/dev/full").open("w") as full:
+            done = subprocess.run(
+                [sys.executable, "-m", "boomkit.cli", *argv],
+                stdout=full,
+                stderr=subprocess.PIPE,
+                text=True,
+                timeout=60,
+            )
+        assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+        assert "No space left on device" in done.stderr
