@@ -13,6 +13,7 @@ that re-evaluate the full model at the fitted stiffnesses.
 from __future__ import annotations
 
 import csv
+import io
 import math
 import re
 from dataclasses import dataclass, replace
@@ -23,8 +24,9 @@ import numpy as np
 from boomkit.boom import Boom, load
 from boomkit.deflection import DEFAULT_THEORY
 from boomkit.errors import BoomkitError, JointLimitError, MeasurementError
-from boomkit.files import write_atomically
+from boomkit.files import read_text, write_atomically
 from boomkit.model import Load
+from boomkit.numbers import decimal
 
 __all__ = ["Calibration", "MeasurementError", "Measurements", "calibrate", "read_measurements"]
 
@@ -68,14 +70,19 @@ def read_measurements(path: str | Path, boom: Boom) -> Measurements:
     names = list(boom.joint_names)
     numbered = [f"q{k}" for k in range(len(names))]
     try:
-        with path.open(newline="") as handle:
-            rows = list(csv.reader(handle))
-    except OSError as exc:
-        raise MeasurementError(str(path), f"cannot read ({exc.strerror})") from None
+        text = read_text(path, "the measurement CSV")
+    except BoomkitError as exc:
+        raise MeasurementError(str(path), str(exc).split(": ", 1)[-1]) from None
+    rows = list(csv.reader(io.StringIO(text, newline="")))
     rows = [r for r in rows if any(cell.strip() for cell in r)]
     if not rows:
         raise MeasurementError(str(path), "empty file; expected a header and one row per pose")
     header = [h.strip() for h in rows[0]]
+    repeated = sorted({h for h in header if header.count(h) > 1})
+    if repeated:
+        raise MeasurementError(
+            str(path), f"column(s) {', '.join(repeated)} appear more than once; keep one of each"
+        )
     expected = f"{', '.join(names)} (or {', '.join(numbered)}) and dx, dy, dz"
     joint_cols = [h for h in header if h not in ("dx", "dy", "dz")]
     if set(joint_cols) <= set(names) or set(joint_cols) <= set(numbered):
@@ -108,7 +115,7 @@ def read_measurements(path: str | Path, boom: Boom) -> Measurements:
         for col in [*order, "dx", "dy", "dz"]:
             cell = row[index[col]].strip()
             try:
-                value = float(cell)
+                value = decimal(cell)
             except ValueError:
                 value = math.nan
             if not math.isfinite(value):

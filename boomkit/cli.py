@@ -23,6 +23,7 @@ from boomkit.deflection import DEFAULT_THEORY, THEORIES, PoseState
 from boomkit.errors import BoomkitError, PoseError
 from boomkit.files import refuse_overwriting_input, to_json, write_atomically
 from boomkit.model import Load
+from boomkit.numbers import NEGATIVE, decimal
 from boomkit.sensors import Inclinometers, SensorSource, estimate, read
 from boomkit.sensors import monte_carlo as run_monte_carlo
 
@@ -30,11 +31,26 @@ __all__ = ["get_argument_parser", "main"]
 
 
 class _Parser(argparse.ArgumentParser):
-    """Argument parser whose usage errors are one line and exit status 2."""
+    """Argument parser whose usage errors are one line and exit status 2.
+
+    Negative numbers in e-notation (``--tip-force 0 0 -1e7``) are values, not options.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE
 
     def error(self, message: str) -> None:  # type: ignore[override]
         """Print one line naming the problem and exit with status 2."""
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def number(text: str) -> float:
+    """A command-line number in decimal notation (``1_0`` is not ten)."""
+    try:
+        return decimal(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid number: '{text}'") from None
 
 
 def _add_boom_arguments(parser: argparse.ArgumentParser) -> None:
@@ -47,16 +63,16 @@ def _add_boom_arguments(parser: argparse.ArgumentParser) -> None:
 def _add_load_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--density",
-        type=float,
+        type=number,
         metavar="KG_M3",
         help="equivalent density of every flexible link [kg/m³] (mass = density × A × L)",
     )
     parser.add_argument(
-        "--payload", type=float, default=0.0, metavar="KG", help="point mass at the endpoint [kg]"
+        "--payload", type=number, default=0.0, metavar="KG", help="point mass at the endpoint [kg]"
     )
     parser.add_argument(
         "--line-mass",
-        type=float,
+        type=number,
         default=0.0,
         metavar="KG_PER_M",
         help="mass added along every flexible link [kg/m], e.g. concrete in the pipeline",
@@ -68,14 +84,14 @@ def _add_load_arguments(parser: argparse.ArgumentParser) -> None:
 def _add_external_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--wind-pressure",
-        type=float,
+        type=number,
         default=0.0,
         metavar="PA",
         help="wind pressure on every flexible link's side area [Pa] (250 Pa ≈ 20 m/s)",
     )
     parser.add_argument(
         "--wind-direction",
-        type=float,
+        type=number,
         nargs=3,
         default=(0.0, 1.0, 0.0),
         metavar=("X", "Y", "Z"),
@@ -83,7 +99,7 @@ def _add_external_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--tip-force",
-        type=float,
+        type=number,
         nargs=3,
         default=(0.0, 0.0, 0.0),
         metavar=("FX", "FY", "FZ"),
@@ -95,7 +111,7 @@ def _add_sensor_positions(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--at",
         nargs="+",
-        type=float,
+        type=number,
         metavar="FRACTION",
         default=list(Inclinometers().fractions),
         help="inclinometer positions as fractions of each link's span (default: 1/3 2/3 1)",
@@ -106,7 +122,7 @@ def _add_pose_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--q",
         nargs="+",
-        type=float,
+        type=number,
         required=True,
         metavar="Q",
         help="one value per joint, in degrees (metres for prismatic joints)",
@@ -204,11 +220,11 @@ def get_argument_parser() -> argparse.ArgumentParser:
     _add_pose_arguments(sensors)
     _add_sensor_positions(sensors)
     sensors.add_argument(
-        "--noise-deg", type=float, default=0.0, metavar="S", help="reading noise σ [deg]"
+        "--noise-deg", type=number, default=0.0, metavar="S", help="reading noise σ [deg]"
     )
     sensors.add_argument(
         "--bias-deg",
-        type=float,
+        type=number,
         default=0.0,
         metavar="B",
         help="mounting offset of each sensor relative to its link's reference sensor [deg]",
@@ -234,7 +250,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     view.add_argument(
         "--q",
         nargs="+",
-        type=float,
+        type=number,
         action="append",
         required=True,
         metavar="Q",
@@ -250,7 +266,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     )
     view.add_argument(
         "--exaggerate",
-        type=float,
+        type=number,
         default=20.0,
         metavar="K",
         help="display factor for every displacement from the rigid shape (default 20; 1 = true)",
@@ -278,11 +294,11 @@ def get_argument_parser() -> argparse.ArgumentParser:
     poses.add_argument("--random", type=int, metavar="N", help="N random poses within the ranges")
     study.add_argument("--seed", type=int, default=0, metavar="K", help="random seed (default 0)")
     study.add_argument(
-        "--density", type=float, nargs="+", metavar="KG_M3", help="equivalent densities [kg/m³]"
+        "--density", type=number, nargs="+", metavar="KG_M3", help="equivalent densities [kg/m³]"
     )
-    study.add_argument("--payload", type=float, nargs="+", metavar="KG", help="payloads [kg]")
+    study.add_argument("--payload", type=number, nargs="+", metavar="KG", help="payloads [kg]")
     study.add_argument(
-        "--line-mass", type=float, default=0.0, metavar="KG_PER_M", help="line mass [kg/m]"
+        "--line-mass", type=number, default=0.0, metavar="KG_PER_M", help="line mass [kg/m]"
     )
     study.add_argument("--frame", metavar="NAME", help="endpoint frame (default: the boom's tip)")
     _add_external_arguments(study)
@@ -296,7 +312,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     )
     _add_sensor_positions(study)
     study.add_argument(
-        "--noise-deg", type=float, default=0.0, metavar="S", help="sensor noise σ [deg]"
+        "--noise-deg", type=number, default=0.0, metavar="S", help="sensor noise σ [deg]"
     )
     study.add_argument("-o", "--output", metavar="FILE", help="CSV file (default: stdout)")
     study.add_argument("--plots", metavar="DIR", help="write figures (PNG) into DIR")
@@ -685,12 +701,6 @@ def cmd_view(args: argparse.Namespace) -> int:
         )
         scenes.append(build_scene(boom, state, comp, args.exaggerate))
     shown = [list(q) for q in args.q] if not args.rad else None
-    import warnings
-
-    def _warn(message, category, filename, lineno, file=None, line=None) -> None:
-        print(f"boomkit: warning: {message}", file=sys.stderr)
-
-    warnings.showwarning = _warn
     with Viewer(package_dirs=args.package_dir) as viewer:
         if len(scenes) == 1:
             viewer.show(boom, scenes[0], None if shown is None else shown[0])
@@ -910,6 +920,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``boomkit`` command line; return its exit status."""
     parser = get_argument_parser()
     args = parser.parse_args(argv)
+    import warnings
+
+    def one_line(message, category, filename, lineno, file=None, line=None):  # type: ignore[no-untyped-def]
+        print(f"boomkit: warning: {message}", file=sys.stderr)
+
+    warnings.showwarning = one_line
     try:
         return args.func(args)
     except BoomkitError as exc:

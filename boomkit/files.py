@@ -15,12 +15,64 @@ import contextlib
 import json
 import math
 import os
+import stat
 import tempfile
 from pathlib import Path
 
 from boomkit.errors import BoomkitError
 
-__all__ = ["refuse_overwriting_input", "to_json", "write_atomically"]
+__all__ = [
+    "MAX_INPUT_BYTES",
+    "read_text",
+    "refuse_overwriting_input",
+    "to_json",
+    "write_atomically",
+]
+
+#: Input files larger than this are refused: a boom description is kilobytes; what is
+#: larger is the wrong file (or ``/dev/zero``) and would take minutes and gigabytes.
+MAX_INPUT_BYTES = 20_000_000
+
+
+def check_input_file(path: str | Path, what: str) -> Path:
+    """A regular, readable file of a sane size, or a one-line reason why not.
+
+    Raises:
+        BoomkitError: naming the file and what is wrong with it.
+    """
+    path = Path(path)
+    try:
+        info = path.stat()
+    except OSError as exc:
+        raise BoomkitError(f"{path}: cannot read {what} ({exc.strerror})") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise BoomkitError(f"{path}: not a regular file; give {what} as a file")
+    if info.st_size > MAX_INPUT_BYTES:
+        raise BoomkitError(
+            f"{path}: {info.st_size / 1e6:.0f} MB is too large for {what} (at most "
+            f"{MAX_INPUT_BYTES / 1e6:.0f} MB)"
+        )
+    return path
+
+
+def read_text(path: str | Path, what: str) -> str:
+    """The text of an input file: UTF-8, with or without a byte-order mark.
+
+    Raises:
+        BoomkitError: not a regular file, too large, unreadable, or not UTF-8.
+    """
+    path = check_input_file(path, what)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise BoomkitError(f"{path}: cannot read {what} ({exc.strerror})") from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise BoomkitError(
+            f"{path}: {what} is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
+            f"{exc.start}); save it as UTF-8"
+        ) from None
 
 
 def refuse_overwriting_input(output: str | Path, *inputs: str | Path | None) -> None:

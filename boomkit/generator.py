@@ -25,7 +25,7 @@ from pathlib import Path
 
 from boomkit.boom import Boom, load
 from boomkit.errors import BoomkitError, SpecError
-from boomkit.files import write_atomically
+from boomkit.files import read_text, write_atomically
 
 __all__ = ["SpecError", "Section", "BoomSpec", "read_spec", "section_properties", "write_urdf"]
 
@@ -171,9 +171,9 @@ def read_spec(path: str | Path) -> BoomSpec:
     """
     where = str(path)
     try:
-        data = tomllib.loads(Path(path).read_text())
-    except OSError as exc:
-        raise SpecError(where, "", f"cannot read ({exc.strerror})") from None
+        data = tomllib.loads(read_text(path, "a boom spec (TOML)"))
+    except BoomkitError as exc:
+        raise SpecError(where, "", str(exc).split(": ", 1)[-1]) from None
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(where, "", f"not valid TOML ({exc})") from None
     _check_keys(where, "", data, _TOP_KEYS)

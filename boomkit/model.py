@@ -10,9 +10,14 @@ be edited.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import sys
 import tomllib
+import warnings
 import xml.etree.ElementTree as ET
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,12 +26,15 @@ import pinocchio as pin
 
 from boomkit.errors import (
     BeamPropertyError,
+    BoomkitError,
     FrameNotFound,
     LinkNotFound,
     LoadError,
     SideFileError,
     URDFError,
 )
+from boomkit.files import check_input_file, read_text
+from boomkit.numbers import decimal
 
 __all__ = [
     "BEAM_KEYS",
@@ -244,7 +252,7 @@ class BoomModel:
 
 def _float_attr(link: str, key: str, text: str, source: str) -> float:
     try:
-        value = float(text)
+        value = decimal(text)
     except ValueError:
         raise BeamPropertyError(
             link, f"{key}='{text}' is not a number (expected a value in SI units)", source
@@ -306,9 +314,9 @@ def read_beam_elements(path: Path, root: ET.Element) -> dict[str, BeamSpec]:
 def read_side_file(path: Path) -> dict[str, BeamSpec]:
     """Beam properties from a TOML side file: one ``[link_name]`` table per link."""
     try:
-        text = Path(path).read_text()
-    except OSError as exc:
-        raise SideFileError(str(path), f"cannot read beam side file ({exc.strerror})") from None
+        text = read_text(path, "a beam side file (TOML)")
+    except BoomkitError as exc:
+        raise SideFileError(str(path), str(exc).split(": ", 1)[-1]) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -388,7 +396,7 @@ class UrdfJoint:
 def _floats(path: Path, element: ET.Element | None, key: str, count: int, default: str) -> tuple:
     text = default if element is None else element.get(key, default)
     try:
-        values = tuple(float(v) for v in text.split())
+        values = tuple(decimal(v) for v in text.split())
     except ValueError:
         values = ()
     if len(values) != count or not all(math.isfinite(v) for v in values):
@@ -409,6 +417,50 @@ def _origin(path: Path, element: ET.Element | None) -> np.ndarray:
     return out
 
 
+@contextlib.contextmanager
+def _quiet_stderr() -> Iterator[None]:
+    """Silence what C++ libraries print on file descriptor 2 (urdfdom's "Error" lines)."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:  # noqa: PTH123 (a file descriptor is wanted)
+            os.dup2(null.fileno(), 2)
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+def _check_inertial(path: Path, link: str, mass: float, inertia: np.ndarray) -> None:
+    """Refuse what no body has: a negative mass, or impossible principal moments.
+
+    Moments must be non-negative and keep the triangle inequality (each at most the sum
+    of the other two); rotational inertia needs a mass.
+    """
+    where = f"link '{link}': <inertial>"
+    if mass < 0:
+        raise URDFError(str(path), f"{where} has mass {mass:g} kg; a mass must be ≥ 0")
+    moments = np.linalg.eigvalsh(inertia)
+    scale = max(float(np.abs(moments).max()), 1e-300)
+    if moments.min() < -1e-9 * scale:
+        raise URDFError(
+            str(path),
+            f"{where} has a negative principal moment of inertia ({moments.min():.4g} kg·m²); "
+            "give a positive semi-definite inertia",
+        )
+    a, b, c = moments
+    if c > a + b + 1e-9 * scale:
+        raise URDFError(
+            str(path),
+            f"{where}: principal moments {a:.4g}, {b:.4g}, {c:.4g} kg·m² break the triangle "
+            "inequality (the largest must not exceed the sum of the other two)",
+        )
+    if mass == 0 and scale > 1e-12:
+        raise URDFError(
+            str(path), f"{where} has rotational inertia but no mass; give its mass in kg"
+        )
+
+
 def _read_link(path: Path, element: ET.Element) -> UrdfLink:
     name = element.get("name", "")
     mass, com, inertia = 0.0, np.zeros(3), np.zeros((3, 3))
@@ -420,6 +472,7 @@ def _read_link(path: Path, element: ET.Element) -> UrdfLink:
         keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
         v = [0.0 if tensor is None else _floats(path, tensor, k, 1, "0")[0] for k in keys]
         local = np.array([[v[0], v[1], v[2]], [v[1], v[3], v[4]], [v[2], v[4], v[5]]])
+        _check_inertial(path, name, mass, local)
         com = origin[:3, 3].copy()
         inertia = origin[:3, :3] @ local @ origin[:3, :3].T
     visuals = []
@@ -530,8 +583,12 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
         LinkNotFound: a side file names a link that does not exist.
     """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise URDFError(str(path), "no such file (expected a URDF robot description)")
+    try:
+        check_input_file(path, "a URDF")
+    except BoomkitError as exc:
+        raise URDFError(str(path), str(exc).split(": ", 1)[-1]) from None
     try:
         root = ET.parse(path).getroot()
     except ET.ParseError as exc:
@@ -543,8 +600,16 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
     specs = read_beam_elements(path, root)
     link_map = {e.get("name", ""): _read_link(path, e) for e in root.findall("link")}
     joint_map = {e.get("name", ""): _read_joint(path, e) for e in root.findall("joint")}
+    mimics = [e.get("name", "") for e in root.findall("joint") if e.find("mimic") is not None]
+    if mimics:
+        warnings.warn(
+            f"{path.name}: joint(s) {', '.join(mimics)} mimic another joint; boomkit takes "
+            "every joint of q as independent, so give them the values the coupling implies",
+            stacklevel=2,
+        )
     try:
-        model = pin.buildModelFromUrdf(str(path))
+        with _quiet_stderr():  # urdfdom prints its own lines before raising
+            model = pin.buildModelFromUrdf(str(path))
     except Exception as exc:  # urdfdom raises a variety of types for bad URDFs
         raise URDFError(str(path), f"not a valid URDF ({type(exc).__name__}: {exc})") from None
 

@@ -31,6 +31,7 @@ from boomkit.compensation import METHODS, compensate_batch
 from boomkit.deflection import DEFAULT_THEORY, THEORIES
 from boomkit.errors import BoomkitError
 from boomkit.model import Load
+from boomkit.numbers import decimal
 from boomkit.sensors import Inclinometers, fit_coefficients, fit_dtheta, inclinations
 
 __all__ = [
@@ -78,7 +79,7 @@ class GridError(BoomkitError):
 
 def _number(part: str, text: str) -> float:
     try:
-        value = float(text)
+        value = decimal(text)
     except ValueError:
         raise GridError(part, f"'{text}' is not a number") from None
     if not math.isfinite(value):

@@ -155,7 +155,7 @@ def test_pose_allows_outside_limits_when_asked(capsys):
             ["pose", BOOM, "--q", "0", "95", "-5", "35"],
             "joint 'j1' = 1.65806 rad (95 deg) is outside",
         ),
-        (["pose", BOOM, "--q", "0", "5", "-5", "x"], "argument --q: invalid float value: 'x'"),
+        (["pose", BOOM, "--q", "0", "5", "-5", "x"], "argument --q: invalid number: 'x'"),
         (["pose", BOOM, "--q", "0", "5", "-5", "35", "--frame", "nose"], "no frame named 'nose'"),
         (
             ["pose", BOOM, "--q", "0", "5", "-5", "35", "--payload", "-3"],

@@ -1,0 +1,142 @@
+"""Hostile and careless input: refused in one line, or read correctly — never a wrong number."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+from conftest import BOOM_URDF, DATA
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import boomkit
+from boomkit.cli import main
+from boomkit.numbers import decimal
+
+BOOM = str(BOOM_URDF)
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def _copy(tmp_path, old: str, new: str):
+    path = tmp_path / "boom.urdf"
+    text = BOOM_URDF.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new, 1))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ('EI="2.28e+08"', 'EI="2_28e8"', "EI='2_28e8' is not a number"),
+        ('mass value="1537.1888"', 'mass value="-1537"', "link 'boom1': <inertial> has mass -1537"),
+        ('mass value="1537.1888"', 'mass value="nan"', "expected 1 finite number"),
+        ('mass value="1537.1888"', 'mass value="inf"', "expected 1 finite number"),
+        ('ixx="66.6115"', 'ixx="-66.6115"', "negative principal moment"),
+        ('ixx="66.6115"', 'ixx="66611.5"', "break the triangle inequality"),
+    ],
+)
+def test_impossible_urdf_values_are_refused_naming_the_link(tmp_path, capsys, old, new, message):
+    """Underscored numbers, negative or NaN masses, impossible inertias: one line, status 2."""
+    code, out, err = _run(
+        capsys, "pose", str(_copy(tmp_path, old, new)), "--q", "0", "5", "-5", "35"
+    )
+    assert code == 2 and out == "" and err.count("\n") == 1 and message in err, err
+
+
+def test_urdfdom_says_nothing_of_its_own(tmp_path, capfd):
+    """A URDF Pinocchio cannot parse gives boomkit's one line, not urdfdom's 'Error' lines."""
+    path = _copy(tmp_path, '<child link="boom1"/>', '<child link="nowhere"/>')
+    assert main(["info", str(path)]) == 2
+    err = capfd.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("boomkit: error:"), err
+
+
+def test_a_byte_order_mark_is_fine_and_other_encodings_are_named(tmp_path, capsys):
+    """A UTF-8 BOM (as spreadsheets write) is read; Latin-1 bytes get one line saying so."""
+    beams = tmp_path / "beams.toml"
+    beams.write_bytes(b"\xef\xbb\xbf" + (DATA / "ur5_beams.toml").read_bytes())
+    assert "upper_arm_link" in {spec for spec in boomkit.model.read_side_file(beams)}
+    latin = tmp_path / "latin.toml"
+    latin.write_bytes(b"# r\xe9glage\n[boom1]\nEI = 1e8\n")
+    code, _, err = _run(capsys, "info", BOOM, "--beams", str(latin))
+    assert code == 2 and "is not UTF-8 text (byte 0xe9" in err and err.count("\n") == 1
+
+
+def test_a_device_is_no_side_file(capsys):
+    """`--beams /dev/zero` is refused at once, not read forever."""
+    code, _, err = _run(capsys, "info", BOOM, "--beams", "/dev/zero")
+    assert code == 2 and "not a regular file" in err
+
+
+def test_mimic_joints_are_said_not_ignored(robots_dir, capsys):
+    """The Panda's mimicking finger joint draws a warning: boomkit takes q as independent."""
+    code, _, err = _run(capsys, "info", str(robots_dir / "panda_description/urdf/panda.urdf"))
+    assert code == 0 and "panda_finger_joint2 mimic another joint" in err
+
+
+def test_duplicate_measurement_columns_are_refused(tmp_path, capsys):
+    """A calibration CSV with a column twice is refused, not read with the last one."""
+    csv = tmp_path / "m.csv"
+    csv.write_text("slew,j1,j2,j3,dx,dy,dz,dz\n0,5,-5,35,0.04,0,-0.17,-0.2\n")
+    code, _, err = _run(capsys, "calibrate", BOOM, str(csv), "-o", str(tmp_path / "o.urdf"))
+    assert code == 2 and "dz appear more than once" in err
+    assert not (tmp_path / "o.urdf").exists()
+
+
+def test_negative_numbers_in_e_notation_are_values(capsys):
+    """`--tip-force 0 0 -1e3` is a downward force, not an unknown option."""
+    code, out, _ = _run(
+        capsys, "pose", BOOM, "--q", "0", "5", "-5", "35", "--tip-force", "0", "0", "-1e3", "--json"
+    )
+    assert code == 0 and '"tip_force": [\n      0.0,\n      0.0,\n      -1000.0' in out
+
+
+NUMBER_TEXT = st.one_of(
+    st.floats(allow_nan=False, allow_infinity=False).map(repr),
+    st.text(alphabet="0123456789_.eE+-x ", max_size=8),
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(NUMBER_TEXT)
+def test_decimal_takes_decimal_notation_only(text):
+    """decimal() agrees with float() on decimal notation and refuses everything else."""
+    decimal_like = "_" not in text and "x" not in text
+    try:
+        expected = float(text) if decimal_like else None
+    except ValueError:
+        expected = None
+    if expected is None:
+        with pytest.raises(ValueError):
+            decimal(text)
+    else:
+        assert decimal(text) == expected
+
+
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(st.lists(NUMBER_TEXT, min_size=1, max_size=5))
+def test_pose_gives_a_result_or_one_line(capsys, values):
+    """Any --q values: a result (status 0) or one line with status 2, never a traceback."""
+    try:
+        code = main(["pose", BOOM, "--q", *values, "--json"])
+    except SystemExit as exc:  # argparse exits for usage errors
+        code = exc.code
+    captured = capsys.readouterr()
+    assert code in (0, 2)
+    if code == 2:
+        assert captured.err.count("\n") == 1 and captured.err.startswith("boomkit"), captured.err
+
+
+def test_the_bundled_side_file_copy_still_loads(tmp_path):
+    """A side file copied byte for byte loads as before (the reader changed, not the data)."""
+    copy = tmp_path / "b.toml"
+    shutil.copy(DATA / "ur5_beams.toml", copy)
+    assert set(boomkit.model.read_side_file(copy)) == {"upper_arm_link", "forearm_link"}
