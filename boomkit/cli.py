@@ -26,6 +26,7 @@ from boomkit.model import Load
 from boomkit.numbers import NEGATIVE, decimal
 from boomkit.sensors import Inclinometers, SensorSource, estimate, read
 from boomkit.sensors import monte_carlo as run_monte_carlo
+from boomkit.study import MAX_POSES
 
 __all__ = ["get_argument_parser", "main"]
 
@@ -51,6 +52,17 @@ def number(text: str) -> float:
         return decimal(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"invalid number: '{text}'") from None
+
+
+def seed(text: str) -> int:
+    """A random seed: a whole number ≥ 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"invalid seed: '{text}' (give a whole number ≥ 0)")
+    return value
 
 
 def _add_boom_arguments(parser: argparse.ArgumentParser) -> None:
@@ -232,7 +244,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     sensors.add_argument(
         "--trials", type=int, default=200, metavar="N", help="Monte Carlo trials with noise"
     )
-    sensors.add_argument("--seed", type=int, default=0, metavar="K", help="random seed")
+    sensors.add_argument("--seed", type=seed, default=0, metavar="K", help="random seed (≥ 0)")
     sensors.add_argument(
         "--method",
         choices=("exact", "paper"),
@@ -292,7 +304,9 @@ def get_argument_parser() -> argparse.ArgumentParser:
         help="'paper' (the paper's 216 poses) or JOINT=START:STOP:STEP|JOINT=A|B,… in degrees",
     )
     poses.add_argument("--random", type=int, metavar="N", help="N random poses within the ranges")
-    study.add_argument("--seed", type=int, default=0, metavar="K", help="random seed (default 0)")
+    study.add_argument(
+        "--seed", type=seed, default=0, metavar="K", help="random seed, ≥ 0 (default 0)"
+    )
     study.add_argument(
         "--density", type=number, nargs="+", metavar="KG_M3", help="equivalent densities [kg/m³]"
     )
@@ -316,7 +330,20 @@ def get_argument_parser() -> argparse.ArgumentParser:
     )
     study.add_argument("-o", "--output", metavar="FILE", help="CSV file (default: stdout)")
     study.add_argument("--plots", metavar="DIR", help="write figures (PNG) into DIR")
-    study.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes")
+    study.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        metavar="N",
+        help="worker processes (default 1; at most the number of CPUs)",
+    )
+    study.add_argument(
+        "--max-poses",
+        type=int,
+        default=MAX_POSES,
+        metavar="N",
+        help=f"refuse studies of more poses × load cases than this (default {MAX_POSES:,})",
+    )
     study.add_argument(
         "--allow-outside-limits", action="store_true", help="keep poses outside the joint ranges"
     )
@@ -665,9 +692,12 @@ def cmd_view(args: argparse.Namespace) -> int:
 
     boom = load(args.urdf, args.beams)
     load_case = _load_case(args)
-    if not (math.isfinite(args.exaggerate) and args.exaggerate > 0):
+    from boomkit.scene import MAX_EXAGGERATION
+
+    if not (math.isfinite(args.exaggerate) and 0 < args.exaggerate <= MAX_EXAGGERATION):
         raise BoomkitError(
-            f"--exaggerate must be a number > 0 (1 is true scale), got {args.exaggerate}"
+            f"--exaggerate must be a number in (0, {MAX_EXAGGERATION:g}] (1 is true scale), "
+            f"got {args.exaggerate}"
         )
     html = None
     if args.html is not None:
@@ -728,6 +758,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 def cmd_study(args: argparse.Namespace) -> int:
     """``boomkit study``: evaluate a pose study, stream its CSV, optionally plot it."""
+    import os
     import tempfile
     from pathlib import Path
 
@@ -736,9 +767,26 @@ def cmd_study(args: argparse.Namespace) -> int:
     boom = load(args.urdf, args.beams)
     if args.jobs < 1:
         raise BoomkitError(f"--jobs must be ≥ 1, got {args.jobs}")
+    cpus = os.cpu_count() or 1
+    if args.jobs > cpus:
+        print(f"boomkit: note: --jobs {args.jobs} capped at the {cpus} CPU(s)", file=sys.stderr)
+        args.jobs = cpus
     if args.json_summary and not args.output:
         raise BoomkitError("--json-summary needs -o FILE (the CSV would share stdout)")
-    poses = parse_grid(args.grid, boom) if args.grid else random_poses(boom, args.random, args.seed)
+    if args.plots:
+        plots = Path(args.plots)
+        if plots.exists() and not plots.is_dir():
+            raise BoomkitError(f"--plots {plots}: is a file; give a folder for the figures")
+        if args.output and Path(args.output).exists() and not Path(args.output).is_file():
+            raise BoomkitError(
+                f"--plots reads the CSV back: -o {args.output} is not a regular file"
+            )
+    cases = len(args.density or [None]) * len(args.payload or [None])
+    poses = (
+        parse_grid(args.grid, boom, args.max_poses // max(cases, 1))
+        if args.grid is not None
+        else random_poses(boom, args.random, args.seed, args.max_poses // max(cases, 1))
+    )
     sensors = None
     if args.sensors:
         sensors = Inclinometers(fractions=tuple(args.at), noise_deg=args.noise_deg)
@@ -765,7 +813,12 @@ def cmd_study(args: argparse.Namespace) -> int:
         boom.boom_model.frame_id(args.frame)
     target = Path(args.output) if args.output else None
     if target is None and args.plots:
-        target = Path(tempfile.mkdtemp(prefix="boomkit-study-")) / "study.csv"
+        import atexit
+        import shutil
+
+        scratch = tempfile.mkdtemp(prefix="boomkit-study-")
+        atexit.register(shutil.rmtree, scratch, True)  # however the command ends
+        target = Path(scratch) / "study.csv"
     stream: IO[str]
     if target is not None:
         refuse_overwriting_input(target, args.urdf, args.beams)

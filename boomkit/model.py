@@ -131,6 +131,17 @@ class FlexLink:
         return None if self.section is None else self.length * self.section[0]
 
 
+#: The largest load of each kind taken at all: orders of magnitude beyond any boom (the
+#: deflection check refuses what is merely implausible), so that no number overflows.
+MAX_LOAD = {
+    "density": 1e7,  # [kg/m³], over 400 times steel
+    "payload": 1e8,  # [kg]
+    "line_mass": 1e6,  # [kg/m]
+    "wind_pressure": 1e7,  # [Pa]
+    "tip_force": 1e10,  # [N]
+}
+
+
 @dataclass(frozen=True)
 class Load:
     """A load case.
@@ -155,6 +166,12 @@ class Load:
     tip_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
+        for name in ("density", "payload", "line_mass", "wind_pressure"):
+            value = getattr(self, name)
+            if value is not None and (
+                isinstance(value, bool) or not isinstance(value, int | float)
+            ):
+                raise LoadError(f"{name} must be a number, got {value!r}")
         if self.density is not None and not (math.isfinite(self.density) and self.density > 0):
             raise LoadError(f"density must be a positive number in kg/m³, got {self.density!r}")
         if not (math.isfinite(self.payload) and self.payload >= 0):
@@ -163,16 +180,38 @@ class Load:
             raise LoadError(f"line mass must be ≥ 0 in kg/m, got {self.line_mass!r}")
         if not (math.isfinite(self.wind_pressure) and self.wind_pressure >= 0):
             raise LoadError(f"wind pressure must be ≥ 0 in Pa, got {self.wind_pressure!r}")
-        direction = tuple(float(v) for v in self.wind_direction)
+        for name, value, bound, unit in (
+            ("density", self.density or 0.0, MAX_LOAD["density"], "kg/m³"),
+            ("payload", self.payload, MAX_LOAD["payload"], "kg"),
+            ("line mass", self.line_mass, MAX_LOAD["line_mass"], "kg/m"),
+            ("wind pressure", self.wind_pressure, MAX_LOAD["wind_pressure"], "Pa"),
+        ):
+            if value > bound:
+                raise LoadError(
+                    f"{name} {value:g} {unit} is beyond any boom's load (at most {bound:g} "
+                    f"{unit} is taken); check the unit"
+                )
+        try:
+            direction = tuple(float(v) for v in self.wind_direction)
+            tip = tuple(float(v) for v in self.tip_force)
+        except (TypeError, ValueError):
+            raise LoadError(
+                "wind direction and tip force must be 3-vectors of numbers, got "
+                f"{self.wind_direction!r} and {self.tip_force!r}"
+            ) from None
         norm = math.sqrt(sum(v * v for v in direction)) if len(direction) == 3 else 0.0
         if not (math.isfinite(norm) and norm > 0):
             raise LoadError(
                 f"wind direction must be a non-zero 3-vector, got {self.wind_direction!r}"
             )
         object.__setattr__(self, "wind_direction", tuple(v / norm for v in direction))
-        tip = tuple(float(v) for v in self.tip_force)
         if len(tip) != 3 or not all(math.isfinite(v) for v in tip):
             raise LoadError(f"tip force must be a finite 3-vector in N, got {self.tip_force!r}")
+        if math.sqrt(sum(v * v for v in tip)) > MAX_LOAD["tip_force"]:
+            raise LoadError(
+                f"tip force {tip} N is beyond any boom's load (at most "
+                f"{MAX_LOAD['tip_force']:g} N is taken); check the unit"
+            )
         object.__setattr__(self, "tip_force", tip)
 
     @property

@@ -20,11 +20,14 @@ import pinocchio as pin
 from boomkit.boom import Boom
 from boomkit.compensation import Compensation
 from boomkit.deflection import PoseState
+from boomkit.errors import BoomkitError
 
 __all__ = ["COLORS", "BentLink", "Overlay", "Scene", "build_scene", "exaggerate"]
 
 #: Overlay and marker colours (0xRRGGBB).
 COLORS = {"rigid": 0x8C8C8C, "deflected": 0xD62728, "compensated": 0x2CA02C, "target": 0x1F5FD0}
+#: Largest display factor: beyond it a bent boom is drawn off the screen, or as NaNs.
+MAX_EXAGGERATION = 1e4
 #: Segments drawn per flexible link.
 SEGMENTS = 24
 
@@ -147,8 +150,10 @@ def build_scene(
     Returns:
         The scene.
     """
-    if not (np.isfinite(exaggeration) and exaggeration > 0):
-        raise ValueError(f"exaggeration must be > 0, got {exaggeration!r}")
+    if not (np.isfinite(exaggeration) and 0 < exaggeration <= MAX_EXAGGERATION):
+        raise BoomkitError(
+            f"exaggeration must be in (0, {MAX_EXAGGERATION:g}], got {exaggeration!r}"
+        )
     k = float(exaggeration)
     commanded = boom.pose(
         compensation.q_command,

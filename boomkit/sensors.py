@@ -62,6 +62,8 @@ __all__ = [
 ]
 
 
+#: Most Monte Carlo trials taken in one run (each is a whole sensor-fed compensation).
+MAX_TRIALS = 100_000
 #: Largest condition number of the scaled system (25) that a layout may have.
 MAX_CONDITION = 1e6
 
@@ -441,11 +443,15 @@ def monte_carlo(
     the other) and computes the command from its readings; the residual is evaluated
     on the beam model.
     """
-    if trials < 1:
-        raise BoomkitError(f"--trials must be ≥ 1, got {trials}")
+    if not 1 <= trials <= MAX_TRIALS:
+        raise BoomkitError(f"--trials must be between 1 and {MAX_TRIALS:,}, got {trials}")
     rng = np.random.default_rng(seed)
     engine = boom.engine(load, frame, theory=theory)
     errors = sensors.draw(rng, len(engine.tables), trials)
-    poses = np.repeat(np.asarray(q, dtype=float)[None], trials, axis=0)
-    result = compensate_batch(engine, poses, method, source=SensorSource(sensors, errors))
-    return MonteCarlo(trials=trials, seed=seed, residuals=result.residual)
+    residuals = np.empty(trials)
+    for start in range(0, trials, 1024):  # in chunks, so that memory stays bounded
+        part = errors[start : start + 1024]
+        poses = np.repeat(np.asarray(q, dtype=float)[None], part.shape[0], axis=0)
+        result = compensate_batch(engine, poses, method, source=SensorSource(sensors, part))
+        residuals[start : start + part.shape[0]] = result.residual
+    return MonteCarlo(trials=trials, seed=seed, residuals=residuals)

@@ -62,6 +62,9 @@ PAPER_ORIENTATIONS = [
 ]
 #: The six equivalent densities of the paper's Table 3 [kg/m³].
 PAPER_DENSITIES = [7000, 8272, 11116, 13959, 16803, 19646]
+#: Poses × load cases a study takes unless told otherwise (--max-poses): about
+#: 40 bytes each in flight, minutes of work at the measured rates.
+MAX_POSES = 20_000_000
 #: Poses per chunk: large enough for numpy to pay off, small enough to stream.
 CHUNK = 1000
 
@@ -87,12 +90,24 @@ def _number(part: str, text: str) -> float:
     return value
 
 
-def parse_grid(spec: str, boom: Boom) -> np.ndarray:
+def _too_many(count: float, limit: int, what: str) -> None:
+    if count > limit:
+        raise BoomkitError(
+            f"{what} makes {count:.4g} poses, more than the {limit:,} taken at once; coarsen "
+            "it, or raise --max-poses"
+        )
+
+
+def parse_grid(spec: str, boom: Boom, max_poses: int = MAX_POSES) -> np.ndarray:
     """Poses of a grid specification, in [rad], (n, nv); joints not named stay at 0.
 
     ``paper`` is the paper's grid. Otherwise ``JOINT=START:STOP:STEP`` (inclusive) or
     ``JOINT=A|B|C`` parts, comma-separated, in degrees; a joint is named by its name or
     its index in q (``q1``).
+
+    Raises:
+        GridError: a malformed part.
+        BoomkitError: more than ``max_poses`` poses (counted before any is made).
     """
     names = list(boom.joint_names)
     if spec.strip() == "paper":
@@ -123,22 +138,25 @@ def parse_grid(spec: str, boom: Boom) -> np.ndarray:
                     raise GridError(part, f"step must be > 0, got {step:g}")
                 if stop < start:
                     raise GridError(part, f"stop {stop:g} is before start {start:g}")
-                count = int(math.floor((stop - start) / step + 1e-9)) + 1
-                grid = start + step * np.arange(count)
+                steps = math.floor((stop - start) / step + 1e-9) + 1
+                _too_many(steps, max_poses, f"--grid part '{part}'")
+                grid = start + step * np.arange(int(steps))
             else:
                 grid = np.array([_number(part, v) for v in values.split("|")])
             axes[index] = np.radians(grid)
         if not axes:
             raise GridError(spec, "no joint given")
     columns = [axes.get(k, np.zeros(1)) for k in range(len(names))]
+    _too_many(math.prod(c.size for c in columns), max_poses, f"--grid '{spec}'")
     mesh = np.meshgrid(*columns, indexing="ij")
     return np.stack([m.reshape(-1) for m in mesh], axis=1)
 
 
-def random_poses(boom: Boom, count: int, seed: int) -> np.ndarray:
+def random_poses(boom: Boom, count: int, seed: int, max_poses: int = MAX_POSES) -> np.ndarray:
     """``count`` poses drawn uniformly within the joint ranges ([−π, π] where unbounded)."""
     if count < 1:
         raise BoomkitError(f"--random needs a count ≥ 1, got {count}")
+    _too_many(count, max_poses, f"--random {count}")
     rng = np.random.default_rng(seed)
     low = np.where(np.isfinite(boom.lower), boom.lower, -np.pi)
     high = np.where(np.isfinite(boom.upper), boom.upper, np.pi)

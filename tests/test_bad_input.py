@@ -17,7 +17,10 @@ BOOM = str(BOOM_URDF)
 
 
 def _run(capsys, *argv):
-    code = main(list(argv))
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:  # argparse's usage errors
+        code = exc.code
     captured = capsys.readouterr()
     return code, captured.out, captured.err
 
@@ -140,3 +143,61 @@ def test_the_bundled_side_file_copy_still_loads(tmp_path):
     copy = tmp_path / "b.toml"
     shutil.copy(DATA / "ur5_beams.toml", copy)
     assert set(boomkit.model.read_side_file(copy)) == {"upper_arm_link", "forearm_link"}
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (
+            ["pose", BOOM, "--q", "0", "5", "-5", "35", "--tip-force", "1e300", "0", "0"],
+            "beyond any boom",
+        ),
+        (["pose", BOOM, "--q", "0", "5", "-5", "35", "--density", "1e308"], "beyond any boom"),
+        (["pose", BOOM, "--q", "0", "5", "-5", "35", "--payload", "1e308"], "beyond any boom"),
+        (["study", BOOM, "--grid", "j1=0:90:1e-9"], "makes 9e+10 poses"),
+        (["study", BOOM, "--random", "100000000"], "more than the 20,000,000 taken"),
+        (["study", BOOM, "--random", "10", "--seed", "-1"], "invalid seed: '-1'"),
+        (["study", BOOM, "--grid", ""], "no joint given"),
+        (
+            [
+                "sensors",
+                BOOM,
+                "--q",
+                "0",
+                "5",
+                "-5",
+                "35",
+                "--noise-deg",
+                "0.01",
+                "--trials",
+                "1000000000",
+            ],
+            "--trials must be between 1 and 100,000",
+        ),
+        (
+            ["study", BOOM, "--grid", "j1=0:90:45", "-o", "/dev/null", "--plots", "pl"],
+            "is not a regular file",
+        ),
+    ],
+)
+def test_runaway_and_absurd_requests_are_refused_first(capsys, argv, message):
+    """Work beyond the documented bounds, absurd loads: one line, status 2, before any work."""
+    code, out, err = _run(capsys, *argv)
+    assert code == 2 and out == "" and err.count("\n") == 1 and message in err, err
+
+
+def test_plots_into_a_file_are_refused_and_jobs_are_capped(tmp_path, capsys):
+    """--plots naming a file is refused; --jobs beyond the CPUs is capped with a note."""
+    afile = tmp_path / "f.txt"
+    afile.write_text("x")
+    code, _, err = _run(capsys, "study", BOOM, "--grid", "j1=0:90:45", "--plots", str(afile))
+    assert code == 2 and "is a file; give a folder" in err
+    out = tmp_path / "j.csv"
+    code, _, err = _run(capsys, "study", BOOM, "--random", "4", "--jobs", "999", "-o", str(out))
+    assert code == 0 and "capped at the" in err and len(out.read_text().splitlines()) == 5
+
+
+def test_a_load_of_the_wrong_type_is_a_load_error():
+    """Load(payload='5') is a LoadError naming the field, not a TypeError deep inside."""
+    with pytest.raises(boomkit.LoadError, match="payload must be a number"):
+        boomkit.Load(payload="5")  # type: ignore[arg-type]

@@ -387,8 +387,9 @@ def test_viewer_context_stops_the_server_it_started(boom):
 @pytest.mark.parametrize(
     ("extra", "message"),
     [
-        (["--exaggerate", "0"], "--exaggerate must be a number > 0"),
-        (["--exaggerate", "-2"], "--exaggerate must be a number > 0"),
+        (["--exaggerate", "0"], "--exaggerate must be a number in (0, 10000]"),
+        (["--exaggerate", "-2"], "--exaggerate must be a number in (0, 10000]"),
+        (["--exaggerate", "1e300"], "--exaggerate must be a number in (0, 10000]"),
         (["--html", "/nonexistent-folder/x.html"], "cannot write there"),
     ],
 )
