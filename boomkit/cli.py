@@ -162,6 +162,10 @@ def _add_theory_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
+#: Longest error line printed [characters]: a message quoting a megabyte of input is cut.
+MAX_MESSAGE = 600
+
+
 def _warn_accuracy(state: PoseState) -> None:
     """Each of a pose's accuracy warnings as one line on stderr."""
     for line in state.warnings:
@@ -982,8 +986,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return args.func(args)
     except BoomkitError as exc:
-        print(f"boomkit: error: {exc}", file=sys.stderr)
+        message = " ".join(str(exc).split())  # one line, whatever the message holds
+        if len(message) > MAX_MESSAGE:
+            message = message[: MAX_MESSAGE - 12] + " … (cut)"
+        print(f"boomkit: error: {message}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("boomkit: interrupted", file=sys.stderr)
+        return 130
     except BrokenPipeError:
         # The reader went away (`boomkit pose … | head`): not an error of ours.
         _silence_stdout()

@@ -201,8 +201,12 @@ class BatchState:
 
     def implausible(self) -> np.ndarray:
         """Poses whose deflection is far beyond any boom (see IMPLAUSIBLE_FRACTION), (n,)."""
-        out = (self.deviation > IMPLAUSIBLE_FRACTION * self.boom_length) | (
-            self.largest_rotation > IMPLAUSIBLE_ROTATION
+        deviation, rotation = self.deviation, self.largest_rotation
+        out = (
+            (deviation > IMPLAUSIBLE_FRACTION * self.boom_length)
+            | (rotation > IMPLAUSIBLE_ROTATION)
+            | ~np.isfinite(deviation)
+            | ~np.isfinite(rotation)
         )
         return out if self.refused is None else out | self.refused
 
@@ -932,6 +936,19 @@ class Engine:
         Raises:
             BoomkitError: second-order statics do not converge.
         """
+        # A link absurdly soft overflows; the result is then refused as implausible
+        # (not a finite deflection), so numpy's own warnings would only add noise.
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            return self._evaluate(q, sensor_fractions, shapes, all_frames, skip_implausible)
+
+    def _evaluate(
+        self,
+        q: np.ndarray,
+        sensor_fractions: Sequence[float],
+        shapes: Sequence[Shape | None] | None,
+        all_frames: bool,
+        skip_implausible: bool,
+    ) -> BatchState:
         if q.ndim != 2 or q.shape[1] != self.nv:
             raise PoseError(f"expected poses of {self.nv} joint values, got shape {q.shape}")
         if not np.isfinite(q).all():

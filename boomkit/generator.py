@@ -19,6 +19,7 @@ web (side plate) thickness t_w and flange (top and bottom plate) thickness t_f:
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -112,6 +113,25 @@ def section_properties(height: float, width: float, web: float, flange: float) -
 
 
 _TOP_KEYS = {"name", "notes", "slew", "section", "end_hose"}
+#: Most sections a spec may have.
+MAX_SECTIONS = 50
+#: Young's moduli taken [Pa]: wood and plastics to tungsten carbide; what is outside is
+#: a unit slip (E = 210, GPa meant).
+MIN_MODULUS, MAX_MODULUS = 1e8, 1e12
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.\-]*$")
+
+
+def _name(where: str, key: str, value: object) -> str:
+    """A URDF name: letters, digits, ``_ . -`` (so that the XML stays well-formed)."""
+    if not isinstance(value, str) or not _NAME.match(value):
+        raise SpecError(
+            where,
+            key,
+            f"{value!r} is not a name (letters, digits, _ . -, not starting with a digit)",
+        )
+    return value
+
+
 _SLEW_KEYS = {"range_deg", "turret_mass"}
 _SECTION_KEYS = {
     "name",
@@ -177,21 +197,34 @@ def read_spec(path: str | Path) -> BoomSpec:
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(where, "", f"not valid TOML ({exc})") from None
     _check_keys(where, "", data, _TOP_KEYS)
-    name = data.get("name", Path(path).stem)
+    name = _name(where, "name", data.get("name", Path(path).stem))
     slew = _check_keys(where, "slew", data.get("slew", {}), _SLEW_KEYS)
     slew_lower, slew_upper = _range(where, "slew.range_deg", slew.get("range_deg", [-360, 360]))
     turret = _positive(where, "slew.turret_mass", slew.get("turret_mass", 0.0), allow_zero=True)
     raw_sections = data.get("section")
     if not isinstance(raw_sections, list) or not raw_sections:
         raise SpecError(where, "section", "give at least one [[section]] table")
+    if len(raw_sections) > MAX_SECTIONS:
+        raise SpecError(
+            where,
+            "section",
+            f"{len(raw_sections)} sections, more than the {MAX_SECTIONS} taken (a boom has 2–7)",
+        )
     sections = []
     for k, raw in enumerate(raw_sections, start=1):
         key = f"section[{k}]"
         _check_keys(where, key, raw, _SECTION_KEYS)
-        sec_name = raw.get("name", f"boom{k}")
+        sec_name = _name(where, f"{key}.name", raw.get("name", f"boom{k}"))
         length = _positive(where, f"{key}.length", raw.get("length"))
         material = _check_keys(where, f"{key}.material", raw.get("material", {}), _MATERIAL_KEYS)
         E = _positive(where, f"{key}.material.E", material.get("E", 2.06e11))
+        if not MIN_MODULUS <= E <= MAX_MODULUS:
+            raise SpecError(
+                where,
+                f"{key}.material.E",
+                f"{E:g} Pa is no structural material's Young's modulus (steel 2.06e11, aluminium "
+                f"7e10; taken {MIN_MODULUS:g}–{MAX_MODULUS:g} Pa): GPa or MPa where Pa is meant?",
+            )
         if "density" in material and "equivalent_density" in material:
             raise SpecError(
                 where, f"{key}.material", "give density or equivalent_density, not both"

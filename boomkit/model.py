@@ -50,6 +50,12 @@ __all__ = [
 #: Keys accepted in a ``<beam>`` element and in a side-file table.
 BEAM_KEYS = ("EI", "EI_lateral", "EA", "GJ", "A", "side_area", "tip")
 
+#: Links and joints taken in one URDF: a boom has tens; a tree of thousands is the wrong
+#: file, and Pinocchio's parser recurses into a crash on tens of thousands.
+MAX_ELEMENTS = 4000
+#: Beam properties below this are refused as no number a beam has (and a subnormal
+#: 1e-320 would overflow every deflection) [SI].
+MIN_PROPERTY = 1e-12
 #: Spans shorter than this are refused: a link whose joints coincide cannot bend.
 MIN_SPAN = 1e-6  # [m]
 
@@ -298,9 +304,16 @@ def _float_attr(link: str, key: str, text: str, source: str) -> float:
         ) from None
     # "inf" is an explicit rigid direction (calibration writes it for a link it finds
     # rigid); an area must be finite.
-    if math.isnan(value) or value <= 0 or (key in ("A", "side_area") and math.isinf(value)):
+    if (
+        math.isnan(value)
+        or value < MIN_PROPERTY
+        or (key in ("A", "side_area") and math.isinf(value))
+    ):
         unit = {"EI": "N·m²", "EI_lateral": "N·m²", "GJ": "N·m²", "EA": "N"}.get(key, "m²")
-        raise BeamPropertyError(link, f"{key}={text} must be a positive number in {unit}", source)
+        floor = f" of at least {MIN_PROPERTY:g}" if 0 < value < MIN_PROPERTY else ""
+        raise BeamPropertyError(
+            link, f"{key}={text} must be a positive number{floor} in {unit}", source
+        )
     return value
 
 
@@ -636,6 +649,12 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
         raise URDFError(str(path), f"cannot read ({exc.strerror})") from None
     if root.tag != "robot":
         raise URDFError(str(path), f"root element is <{root.tag}>, expected <robot>")
+    count = len(root.findall("link")) + len(root.findall("joint"))
+    if count > MAX_ELEMENTS:
+        raise URDFError(
+            str(path),
+            f"{count} links and joints, more than the {MAX_ELEMENTS} taken (a boom has tens)",
+        )
     specs = read_beam_elements(path, root)
     link_map = {e.get("name", ""): _read_link(path, e) for e in root.findall("link")}
     joint_map = {e.get("name", ""): _read_joint(path, e) for e in root.findall("joint")}

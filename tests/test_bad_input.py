@@ -201,3 +201,83 @@ def test_a_load_of_the_wrong_type_is_a_load_error():
     """Load(payload='5') is a LoadError naming the field, not a TypeError deep inside."""
     with pytest.raises(boomkit.LoadError, match="payload must be a number"):
         boomkit.Load(payload="5")  # type: ignore[arg-type]
+
+
+def test_tiny_and_unit_slipped_stiffnesses(tmp_path, capsys):
+    """EI="1e-320" is refused as no beam's; EI="1" (N·mm² meant?) as a 9,681 km sag."""
+    code, _, err = _run(
+        capsys,
+        "pose",
+        str(_copy(tmp_path, 'EI="2.28e+08"', 'EI="1e-320"')),
+        "--q",
+        "0",
+        "5",
+        "-5",
+        "35",
+    )
+    assert code == 2 and "must be a positive number of at least 1e-12" in err
+    code, _, err = _run(
+        capsys, "pose", str(_copy(tmp_path, 'EI="2.28e+08"', 'EI="1"')), "--q", "0", "5", "-5", "35"
+    )
+    assert code == 2 and "likelier a unit slip" in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ("E = 2.06e11", "E = 210", "GPa or MPa where Pa is meant?"),
+        ('name = "boom_36m_4r"', 'name = "a&b<"', "is not a name"),
+    ],
+)
+def test_spec_unit_slips_and_unsafe_names_are_refused(tmp_path, capsys, old, new, message):
+    """A modulus in GPa, or a name that would break the XML: refused, nothing written."""
+    from conftest import ROOT
+
+    text = (ROOT / "urdf" / "specs" / "boom_36m_4r.toml").read_text()
+    assert old in text
+    spec = tmp_path / "s.toml"
+    spec.write_text(text.replace(old, new, 1))
+    out = tmp_path / "o.urdf"
+    code, _, err = _run(capsys, "make-urdf", str(spec), "-o", str(out))
+    assert code == 2 and message in err and not out.exists(), err
+
+
+def test_a_urdf_of_thousands_of_links_is_refused_not_crashed_on(tmp_path, capsys):
+    """20,000 fixed links would crash Pinocchio's parser: refused with the count."""
+    links = "".join(
+        f'<link name="l{k}"/><joint name="f{k}" type="fixed"><parent link="l{k}"/>'
+        f'<child link="l{k + 1}"/></joint>'
+        for k in range(20_000)
+    )
+    path = tmp_path / "big.urdf"
+    path.write_text(f'<robot name="big">{links}<link name="l20000"/></robot>')
+    code, _, err = _run(capsys, "info", str(path))
+    assert code == 2 and "40001 links and joints, more than the 4000 taken" in err
+
+
+def test_a_huge_error_message_is_one_short_line(tmp_path, capsys):
+    """A message quoting a megabyte of input is cut to one line of reasonable length."""
+    path = tmp_path / "g.txt"
+    code, _, err = _run(capsys, "study", BOOM, "--grid", "j1=" + "1|" * 300_000 + "x")
+    assert code == 2 and err.count("\n") == 1 and len(err) < 700 and err.rstrip().endswith("(cut)")
+    del path
+
+
+def test_ctrl_c_is_one_line_and_status_130():
+    """Ctrl-C during a long Monte Carlo: 'interrupted', status 130, no traceback."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "boomkit.cli", "sensors", BOOM, "--q", "0", "5", "-5", "35",
+         "--noise-deg", "0.01", "--trials", "100000"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )  # fmt: skip
+    time.sleep(3.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and err == "boomkit: interrupted\n", err
