@@ -18,11 +18,12 @@ import math
 import re
 from dataclasses import dataclass, replace
 from pathlib import Path
+from xml.parsers import expat
 
 import numpy as np
 
 from boomkit.boom import Boom, load
-from boomkit.deflection import DEFAULT_THEORY
+from boomkit.deflection import DEFAULT_THEORY, IMPLAUSIBLE_FRACTION
 from boomkit.errors import BoomkitError, JointLimitError, MeasurementError
 from boomkit.files import read_text, write_atomically
 from boomkit.model import Load
@@ -57,7 +58,9 @@ class Measurements:
             )
 
 
-def read_measurements(path: str | Path, boom: Boom) -> Measurements:
+def read_measurements(
+    path: str | Path, boom: Boom, allow_outside_limits: bool = False
+) -> Measurements:
     """Read a measurement CSV: joint columns in degrees, then ``dx, dy, dz`` in metres.
 
     Joint columns are named by the boom's joint names or ``q0 … qN`` in order.
@@ -125,9 +128,17 @@ def read_measurements(path: str | Path, boom: Boom) -> Measurements:
             values[col] = value
         q = np.radians([values[c] for c in order])
         try:
-            boom.check_q(q)
+            boom.check_q(q, allow_outside_limits)
         except JointLimitError as exc:
             raise MeasurementError(str(path), f"row {line}: {exc}") from None
+        deviation = math.sqrt(values["dx"] ** 2 + values["dy"] ** 2 + values["dz"] ** 2)
+        length = sum(f.length for f in boom.flex_links)
+        if length and deviation > IMPLAUSIBLE_FRACTION * length:
+            raise MeasurementError(
+                str(path),
+                f"row {line}: a deviation of {deviation:g} m is {100 * deviation / length:.3g} % "
+                f"of the boom's {length:.4g} m: millimetres where metres are meant?",
+            )
         q_rows.append(q)
         d_rows.append([values["dx"], values["dy"], values["dz"]])
     if not q_rows:
@@ -148,6 +159,7 @@ class Calibration:
         residuals: measured − modelled deviation at each pose [m], (m, 3).
         condition: condition number of the column-scaled linear system.
         warnings: what the poses leave undetermined, and links found rigid.
+        undetermined: the links whose stiffness the poses do not determine.
     """
 
     links: tuple[str, ...]
@@ -157,6 +169,7 @@ class Calibration:
     residuals: np.ndarray
     condition: float
     warnings: tuple[str, ...]
+    undetermined: tuple[str, ...] = ()
 
     @property
     def rms(self) -> float:
@@ -235,6 +248,7 @@ def calibrate(
     dof = target.size - n
     warnings = []
     rel_std = np.full(n, math.nan)
+    weak: list[str] = []
     if condition > MAX_CONDITION or dof <= 0:
         _, _, vt = np.linalg.svd(scaled)
         weak = sorted({names[k] for k in np.flatnonzero(np.abs(vt[-1]) > 0.3)})
@@ -251,14 +265,17 @@ def calibrate(
     for name, ck in zip(names, c, strict=True):
         if ck == 0:
             warnings.append(f"link '{name}' fits best as rigid in luffing (EI = inf)")
+    # An undetermined stiffness has no uncertainty to give, least of all zero.
+    known = np.array([name not in weak for name in names]) & (c > 0)
     return Calibration(
         links=names,
         ei_start=ei0,
         ei_fit=ei_fit,
-        ei_relative_std=np.where(c > 0, rel_std, math.nan),
+        ei_relative_std=np.where(known, rel_std, math.nan),
         residuals=residuals,
         condition=condition,
         warnings=tuple(warnings),
+        undetermined=tuple(weak),
     )
 
 
@@ -266,34 +283,58 @@ def _format_ei(value: float) -> str:
     return "inf" if math.isinf(value) else f"{value:.6g}"
 
 
+def _element_offsets(data: bytes) -> tuple[dict[str, int], dict[str, int]]:
+    """Byte offsets of each real ``<link>``'s ``<beam>`` start tag and ``</link>`` end tag.
+
+    expat reports elements only, never what a comment holds, so a commented-out copy of
+    a link cannot be mistaken for the link.
+    """
+    parser = expat.ParserCreate()
+    beams: dict[str, int] = {}
+    ends: dict[str, int] = {}
+    stack: list[str] = []
+
+    def start(tag: str, attrs: dict[str, str]) -> None:
+        if tag == "link":
+            stack.append(attrs.get("name", ""))
+        elif tag == "beam" and stack:
+            beams.setdefault(stack[-1], parser.CurrentByteIndex)
+
+    def end(tag: str) -> None:
+        if tag == "link" and stack:
+            ends[stack.pop()] = parser.CurrentByteIndex
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    parser.Parse(data, True)
+    return beams, ends
+
+
 def write_calibrated_urdf(boom: Boom, result: Calibration, out: str | Path) -> Path:
     """Write a copy of the boom's URDF with only the ``<beam>`` EI values changed.
 
-    A link whose beam came from a side file gets a ``<beam>`` element with all of its
-    properties. The written file is loaded back to check it.
+    The elements are found by parsing the XML, not by searching its text: a
+    commented-out copy of a link is left alone, and every other byte of the file stays
+    as it was. A link whose beam came from a side file gets a ``<beam>`` element with
+    all of its properties. The file is written whole or not at all, then loaded back to
+    check it.
     """
-    text = boom.path.read_text()
+    data = read_text(boom.path, "the URDF").encode("utf-8")
+    try:
+        beams, ends = _element_offsets(data)
+    except expat.ExpatError as exc:
+        raise BoomkitError(f"{boom.path}: malformed XML ({exc})") from None
+    edits: list[tuple[int, int, bytes]] = []  # (start, end, replacement), byte offsets
     for flex, ei in zip(boom.flex_links, result.ei_fit, strict=True):
-        link = re.compile(
-            r"(<link\b[^>]*\bname\s*=\s*([\"'])"
-            + re.escape(flex.name)
-            + r"\2[^>]*>)(.*?)(</link>)",
-            re.DOTALL,
-        )
-        match = link.search(text)
-        if match is None:
-            raise BoomkitError(f'cannot find <link name="{flex.name}"> in {boom.path}')
-        body = match.group(3)
-        beam = re.search(r"<beam\b[^>]*/?>", body)
-        if beam is not None:
-            new_beam = re.sub(
-                r"(\bEI\s*=\s*)([\"'])[^\"']*\2",
-                rf'\g<1>"{_format_ei(ei)}"',
-                beam.group(0),
-                count=1,
+        if flex.name in beams:
+            begin = beams[flex.name]
+            close = data.index(b">", begin) + 1
+            tag = data[begin:close].decode("utf-8")
+            new = re.sub(
+                r"(\bEI\s*=\s*)([\"'])[^\"']*\2", rf'\g<1>"{_format_ei(ei)}"', tag, count=1
             )
-            body = body[: beam.start()] + new_beam + body[beam.end() :]
-        else:
+            edits.append((begin, close, new.encode("utf-8")))
+        elif flex.name in ends:
             spec = flex.spec
             attrs = {
                 "EI": ei,
@@ -309,9 +350,13 @@ def write_calibrated_urdf(boom: Boom, result: Calibration, out: str | Path) -> P
             ]
             if spec.tip:
                 parts.append(f'tip="{spec.tip}"')
-            body = body.rstrip() + "\n    <beam " + " ".join(parts) + "/>\n  "
-        text = text[: match.start(3)] + body + text[match.end(3) :]
+            at = ends[flex.name]
+            edits.append((at, at, ("  <beam " + " ".join(parts) + "/>\n  ").encode("utf-8")))
+        else:
+            raise BoomkitError(f'cannot find <link name="{flex.name}"> in {boom.path}')
+    for begin, close, replacement in sorted(edits, reverse=True):
+        data = data[:begin] + replacement + data[close:]
     out = Path(out)
-    write_atomically(out, text, "the calibrated URDF")
+    write_atomically(out, data.decode("utf-8"), "the calibrated URDF")
     load(out)
     return out

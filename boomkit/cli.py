@@ -373,6 +373,16 @@ def get_argument_parser() -> argparse.ArgumentParser:
     cal.add_argument("-o", "--output", required=True, metavar="OUT.urdf", help="calibrated URDF")
     _add_load_arguments(cal)
     cal.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
+    cal.add_argument(
+        "--allow-outside-limits",
+        action="store_true",
+        help="take measured poses outside the joint ranges",
+    )
+    cal.add_argument(
+        "--allow-undetermined",
+        action="store_true",
+        help="write a fit whose poses leave some stiffness undetermined",
+    )
     _add_theory_argument(cal)
     cal.set_defaults(func=cmd_calibrate)
     return parser
@@ -920,8 +930,15 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     """``boomkit calibrate``: fit luffing EIs to measured deviations, write a calibrated URDF."""
     refuse_overwriting_input(args.output, args.urdf, args.beams, args.measurements)
     boom = load(args.urdf, args.beams)
-    measurements = read_measurements(args.measurements, boom)
+    measurements = read_measurements(args.measurements, boom, args.allow_outside_limits)
     result = calibrate(boom, measurements, load=_load_case(args), theory=args.theory)
+    if result.undetermined and not args.allow_undetermined:
+        raise BoomkitError(
+            f"the {len(measurements.q)} measured pose(s) do not determine the stiffness of "
+            f"{', '.join(result.undetermined)} (condition number {result.condition:.3g}); "
+            "measure poses that bend those links differently (extended, folded, at several "
+            "θ1), or pass --allow-undetermined to write the fit anyway; nothing was written"
+        )
     out = write_calibrated_urdf(boom, result, args.output)
     if args.json:
         print(

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -102,3 +104,59 @@ def test_written_urdf_changes_only_the_ei_values(boom, measured, tmp_path):
         assert a.split(' EI="')[1].split('"', 1)[1] == b.split(' EI="')[1].split('"', 1)[1]
     fitted = [f.spec.EI for f in boomkit.load(out).flex_links]
     np.testing.assert_allclose(fitted, TRUE_EI, rtol=5e-3)
+
+
+def test_a_commented_out_link_is_left_alone(boom, measured, tmp_path):
+    """A comment holding a copy of a link keeps its text; the real <beam> gets the fit."""
+    text = boom.path.read_text()
+    copy = '<!-- <link name="boom1"><beam EI="9.99e+99"/></link> -->\n'
+    start = tmp_path / "commented.urdf"
+    start.write_text(
+        text.replace("<robot", copy + "<robot", 1).replace('EI="2.28e+08"', 'EI="1.5e8"', 1)
+    )
+    wrong = boomkit.load(start)
+    out = write_calibrated_urdf(wrong, calibrate(wrong, measured), tmp_path / "cal.urdf")
+    written = out.read_text()
+    assert copy in written
+    np.testing.assert_allclose(boomkit.load(out).flex_links[0].spec.EI, TRUE_EI[0], rtol=5e-3)
+
+
+def test_an_undetermined_fit_is_refused_unless_asked(boom, tmp_path, capsys):
+    """Three identical poses leave links undetermined: exit 2, nothing written; never ±0 %."""
+    from boomkit.cli import main
+
+    csv = tmp_path / "same.csv"
+    state = boom.pose(np.radians([0, 5, -5, 35]))
+    dx, dy, dz = (float(v) for v in state.deviation_vector)
+    csv.write_text("slew,j1,j2,j3,dx,dy,dz\n" + f"0,5,-5,35,{dx!r},{dy!r},{dz!r}\n" * 3)
+    out = tmp_path / "o.urdf"
+    assert main(["calibrate", str(boom.path), str(csv), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "do not determine the stiffness of" in err and "nothing was written" in err
+    assert not out.exists()
+    assert (
+        main(
+            [
+                "calibrate",
+                str(boom.path),
+                str(csv),
+                "-o",
+                str(out),
+                "--allow-undetermined",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    data = json.loads(capsys.readouterr().out)
+    assert all(link["EI_relative_std"] != 0 for link in data["links"])
+
+
+def test_measurements_in_millimetres_are_named(boom, tmp_path, capsys):
+    """A CSV of deviations in mm (179 for 0.179 m) is refused as a likely unit slip."""
+    from boomkit.cli import main
+
+    csv = tmp_path / "mm.csv"
+    csv.write_text("slew,j1,j2,j3,dx,dy,dz\n0,5,-5,35,40,0,-175\n0,53,-73,-49,-43,0,-93\n")
+    assert main(["calibrate", str(boom.path), str(csv), "-o", str(tmp_path / "o.urdf")]) == 2
+    assert "millimetres where metres are meant?" in capsys.readouterr().err
