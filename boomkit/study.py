@@ -336,6 +336,10 @@ _WORKER: list[Study] = []
 
 def _init_worker(study: Study) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    # A worker whose parent is gone (or that the pool ends) leaves quietly: no
+    # BrokenPipeError tracebacks on a terminal the user has moved on from.
+    signal.signal(signal.SIGPIPE, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, lambda *_: os._exit(0))
     _WORKER[:] = [study]
 
 
@@ -404,6 +408,8 @@ class _WholeRows:
         try:
             self.out.write(text)
             self.out.flush()
+        except BrokenPipeError:
+            raise  # the reader went away (`| head`): not a failure to report
         except OSError as exc:
             where = getattr(self.out, "name", "the output")
             if self.regular:
@@ -480,7 +486,7 @@ def run_study(
     items = list(chunks(poses, len(study.loads), chunk))
     bar = tqdm(total=total, unit="pose", disable=not progress, file=sys.stderr, smoothing=0.1)
     pool = None
-    interrupted = False
+    interrupted = failed = False
     try:
         if jobs > 1:
             import multiprocessing
@@ -501,10 +507,15 @@ def run_study(
             bar.update(len(piece.lines) + piece.refused)
     except KeyboardInterrupt:
         interrupted = True
+    except BaseException:
+        # A closed pipe (`| head -1`), a full disk: stop the workers now, not after
+        # they have computed the whole study.
+        failed = True
+        raise
     finally:
         bar.close()
         if pool is not None:
-            if interrupted:
+            if interrupted or failed:
                 pool.terminate()
             else:
                 pool.close()

@@ -291,3 +291,20 @@ def test_interrupted_study_leaves_a_valid_csv(tmp_path):
     assert 0 < len(rows) < 2_000_000
     assert all(len(r) == len(header) for r in rows)
     assert f"interrupted: {len(rows)} of 2000000 rows written to {out}" in err
+
+
+def test_workers_stop_when_the_reader_goes_away():
+    """`study --jobs 2 | head -1` ends when head does, not after the whole study."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "boomkit.cli", "study", BOOM, "--random", "2000000", "--jobs", "2"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    assert proc.stdout is not None
+    proc.stdout.readline()
+    proc.stdout.close()  # what `head -1` does once it has its line
+    started = time.monotonic()
+    code = proc.wait(timeout=120)
+    # The whole study would take well over a minute here; stopping takes seconds.
+    assert time.monotonic() - started < 30
+    assert code == 0 and b"Traceback" not in proc.stderr.read()
