@@ -50,6 +50,8 @@ __all__ = [
 #: Keys accepted in a ``<beam>`` element and in a side-file table.
 BEAM_KEYS = ("EI", "EI_lateral", "EA", "GJ", "A", "side_area", "tip")
 
+#: Moving joints taken in one URDF.
+MAX_JOINTS = 100
 #: Links and joints taken in one URDF: a boom has tens; a tree of thousands is the wrong
 #: file, and Pinocchio's parser recurses into a crash on tens of thousands.
 MAX_ELEMENTS = 4000
@@ -649,6 +651,13 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
         raise URDFError(str(path), f"cannot read ({exc.strerror})") from None
     if root.tag != "robot":
         raise URDFError(str(path), f"root element is <{root.tag}>, expected <robot>")
+    movable = sum(1 for e in root.findall("joint") if e.get("type") not in ("fixed", None))
+    if movable > MAX_JOINTS:
+        raise URDFError(
+            str(path),
+            f"{movable} moving joints, more than the {MAX_JOINTS} taken (a boom has up to 7, a "
+            "legged robot a few dozen); the engine's work grows with the square of their number",
+        )
     count = len(root.findall("link")) + len(root.findall("joint"))
     if count > MAX_ELEMENTS:
         raise URDFError(

@@ -281,3 +281,21 @@ def test_ctrl_c_is_one_line_and_status_130():
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and err == "boomkit: interrupted\n", err
+
+
+def test_a_urdf_of_hundreds_of_joints_is_refused(tmp_path, capsys):
+    """300 flexible links would take gigabytes: refused with the bound."""
+    parts = ['<link name="base"/>']
+    parent = "base"
+    for k in range(300):
+        parts.append(
+            f'<joint name="j{k}" type="revolute"><parent link="{parent}"/><child link="l{k}"/>'
+            '<origin xyz="0.1 0 0"/><axis xyz="0 -1 0"/>'
+            '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+            f'<link name="l{k}"><beam EI="1e6" tip="l{k}"/></link>'
+        )
+        parent = f"l{k}"
+    path = tmp_path / "chain.urdf"
+    path.write_text('<robot name="c">' + "".join(parts) + "</robot>")
+    code, _, err = _run(capsys, "info", str(path))
+    assert code == 2 and "300 moving joints, more than the 100 taken" in err
