@@ -857,11 +857,14 @@ def cmd_study(args: argparse.Namespace) -> int:
                 stream.close()
     where = str(target) if target is not None else "stdout"
     if summary.interrupted:
-        print(
-            f"boomkit: interrupted: {summary.rows} of {summary.total} rows written to {where} "
-            "(a valid CSV)",
-            file=sys.stderr,
-        )
+        if summary.cut:
+            written = (
+                f"{summary.rows} of {summary.total} rows written whole to {where}, and part of "
+                "the next chunk (its last line may be cut)"
+            )
+        else:
+            written = f"{summary.rows} of {summary.total} rows written to {where} (a valid CSV)"
+        print(f"boomkit: interrupted: {written}", file=sys.stderr)
         return 130
     rate = summary.rows / summary.seconds if summary.seconds > 0 else math.inf
     message = (

@@ -302,7 +302,7 @@ def _float_attr(link: str, key: str, text: str, source: str) -> float:
         value = decimal(text)
     except ValueError:
         raise BeamPropertyError(
-            link, f"{key}='{text}' is not a number (expected a value in SI units)", source
+            link, f"{key}={text!r} is not a number (expected a value in SI units)", source
         ) from None
     # "inf" is an explicit rigid direction (calibration writes it for a link it finds
     # rigid); an area must be finite.
@@ -456,7 +456,7 @@ def _floats(path: Path, element: ET.Element | None, key: str, count: int, defaul
     if len(values) != count or not all(math.isfinite(v) for v in values):
         raise URDFError(
             str(path),
-            f'<{element.tag if element is not None else "?"} {key}="{text}">: expected '
+            f"<{element.tag if element is not None else '?'} {key}={text!r}>: expected "
             f"{count} finite number(s)",
         )
     return values

@@ -377,6 +377,8 @@ class Summary:
         seconds: wall time.
         refused: poses left out as implausible deflections (all load cases).
         inaccurate: rows outside the accuracy of the study's theory.
+        cut: Ctrl-C came while a chunk was going down a pipe: part of it was written
+            beyond ``rows``, and the last line may be cut.
     """
 
     rows: int
@@ -387,6 +389,7 @@ class Summary:
     seconds: float
     refused: int = 0
     inaccurate: int = 0
+    cut: bool = False
 
 
 class _WholeRows:
@@ -403,6 +406,7 @@ class _WholeRows:
             self.regular = stat.S_ISREG(os.fstat(out.fileno()).st_mode)
         self.good = out.tell() if self.regular else 0
         self.started = False
+        self.cut = False  # a chunk went out in part (a pipe, interrupted)
 
     def write(self, text: str, rows_so_far: int) -> None:
         try:
@@ -410,6 +414,16 @@ class _WholeRows:
             self.out.flush()
         except BrokenPipeError:
             raise  # the reader went away (`| head`): not a failure to report
+        except KeyboardInterrupt:
+            # Ctrl-C in the middle of a chunk: a file is cut back to whole rows; what
+            # went down a pipe cannot be taken back, and the summary says so.
+            if self.regular:
+                with contextlib.suppress(OSError, ValueError):
+                    self.out.seek(self.good)
+                    self.out.truncate()
+            else:
+                self.cut = True
+            raise
         except OSError as exc:
             where = getattr(self.out, "name", "the output")
             if self.regular:
@@ -529,6 +543,7 @@ def run_study(
         seconds=time.perf_counter() - started,
         refused=refused,
         inaccurate=inaccurate,
+        cut=whole.cut,
     )
 
 

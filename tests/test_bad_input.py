@@ -299,3 +299,44 @@ def test_a_urdf_of_hundreds_of_joints_is_refused(tmp_path, capsys):
     path.write_text('<robot name="c">' + "".join(parts) + "</robot>")
     code, _, err = _run(capsys, "info", str(path))
     assert code == 2 and "300 moving joints, more than the 100 taken" in err
+
+
+SPEC_TEXT = st.text(alphabet="jq0123456789=:|,.-e _x", max_size=24)
+
+
+@settings(max_examples=300, deadline=None)
+@given(SPEC_TEXT)
+def test_grid_spec_gives_poses_or_a_grid_error(spec):
+    """Any SPEC: a finite (n, 4) array of poses, or a BoomkitError — nothing else."""
+    from boomkit.study import parse_grid
+
+    boom = _BOOM[0]
+    try:
+        poses = parse_grid(spec, boom, max_poses=100_000)
+    except boomkit.BoomkitError:
+        return
+    assert poses.ndim == 2 and poses.shape[1] == 4 and poses.size > 0
+    assert bool((poses == poses).all())  # no NaN
+
+
+_BOOM = [boomkit.load(BOOM_URDF)]
+
+
+@settings(
+    max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(st.text(max_size=12))
+def test_a_beam_property_is_a_positive_number_or_refused(tmp_path, value):
+    """Whatever text stands in EI="…": the boom loads with that positive EI, or one error."""
+    from xml.sax.saxutils import quoteattr
+
+    path = tmp_path / "b.urdf"
+    text = BOOM_URDF.read_text().replace('EI="2.28e+08"', f"EI={quoteattr(value)}", 1)
+    path.write_text(text)
+    try:
+        boom = boomkit.load(path)
+    except boomkit.BoomkitError as exc:
+        assert "\n" not in str(exc)
+        return
+    ei = boom.flex_links[0].spec.EI
+    assert ei == decimal(value) and ei >= 1e-12
