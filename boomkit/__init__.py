@@ -9,29 +9,49 @@ bend under their own weight and the loads they carry::
     boom = boomkit.load("urdf/boom_24m_3r.urdf")
     state = boom.pose(np.radians([0, 5, -5, 35]))
     print(state.endpoint_rigid, state.endpoint_deflected, state.deviation)
+
+The names below are loaded on first use, so that ``import boomkit`` (and the start of
+the ``boomkit`` command, which must answer Ctrl-C from its first instant) does not wait
+for numpy and Pinocchio.
 """
 
-from boomkit.beam import BeamStiffness, CantileverLoad
-from boomkit.boom import Boom, load
-from boomkit.deflection import LinkDeflection, PoseState
-from boomkit.errors import (
-    BeamPropertyError,
-    BoomkitError,
-    FileError,
-    FrameNotFound,
-    ImplausibleDeflection,
-    JointLimitError,
-    LinkNotFound,
-    LoadError,
-    MeasurementError,
-    PoseError,
-    SideFileError,
-    SpecError,
-    URDFError,
-)
-from boomkit.model import BeamSpec, FlexLink, Load
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
+
+#: Where each public name lives.
+_HOMES = {
+    "BeamStiffness": "boomkit.beam",
+    "CantileverLoad": "boomkit.beam",
+    "Boom": "boomkit.boom",
+    "load": "boomkit.boom",
+    "LinkDeflection": "boomkit.deflection",
+    "PoseState": "boomkit.deflection",
+    "BeamSpec": "boomkit.model",
+    "FlexLink": "boomkit.model",
+    "Load": "boomkit.model",
+    **{
+        name: "boomkit.errors"
+        for name in (
+            "BeamPropertyError",
+            "BoomkitError",
+            "FileError",
+            "FrameNotFound",
+            "ImplausibleDeflection",
+            "JointLimitError",
+            "LinkNotFound",
+            "LoadError",
+            "MeasurementError",
+            "PoseError",
+            "SideFileError",
+            "SpecError",
+            "URDFError",
+        )
+    },
+}
 
 __all__ = [
     "BeamPropertyError",
@@ -57,3 +77,33 @@ __all__ = [
     "URDFError",
     "load",
 ]
+
+if TYPE_CHECKING:
+    from boomkit.beam import BeamStiffness, CantileverLoad
+    from boomkit.boom import Boom, load
+    from boomkit.deflection import LinkDeflection, PoseState
+    from boomkit.errors import (
+        BeamPropertyError,
+        BoomkitError,
+        FileError,
+        FrameNotFound,
+        ImplausibleDeflection,
+        JointLimitError,
+        LinkNotFound,
+        LoadError,
+        MeasurementError,
+        PoseError,
+        SideFileError,
+        SpecError,
+        URDFError,
+    )
+    from boomkit.model import BeamSpec, FlexLink, Load
+
+
+def __getattr__(name: str) -> Any:
+    home = _HOMES.get(name)
+    if home is None:
+        raise AttributeError(f"module 'boomkit' has no attribute '{name}'")
+    value = getattr(importlib.import_module(home), name)
+    globals()[name] = value
+    return value

@@ -113,6 +113,8 @@ def section_properties(height: float, width: float, web: float, flange: float) -
 
 
 _TOP_KEYS = {"name", "notes", "slew", "section", "end_hose"}
+#: Densities below this are a unit slip (7.85 for steel: g/cm³ meant) [kg/m³].
+MIN_DENSITY = 100.0
 #: Most sections a spec may have.
 MAX_SECTIONS = 50
 #: Young's moduli taken [Pa]: wood and plastics to tungsten carbide; what is outside is
@@ -231,6 +233,13 @@ def read_spec(path: str | Path) -> BoomSpec:
             )
         rho_key = "equivalent_density" if "equivalent_density" in material else "density"
         density = _positive(where, f"{key}.material.{rho_key}", material.get(rho_key, 7850.0))
+        if density < MIN_DENSITY:
+            raise SpecError(
+                where,
+                f"{key}.material.{rho_key}",
+                f"{density:g} kg/m³ is lighter than any boom material (steel 7850, aluminium "
+                "2700): g/cm³ or t/m³ where kg/m³ is meant?",
+            )
         if ("box" in raw) == ("properties" in raw):
             raise SpecError(where, key, "give exactly one of box = {...} or properties = {...}")
         if "box" in raw:

@@ -139,6 +139,8 @@ class FlexLink:
         return None if self.section is None else self.length * self.section[0]
 
 
+#: Equivalent densities below this are a unit slip (7.85 for steel: g/cm³ meant) [kg/m³].
+MIN_DENSITY = 100.0
 #: The largest load of each kind taken at all: orders of magnitude beyond any boom (the
 #: deflection check refuses what is merely implausible), so that no number overflows.
 MAX_LOAD = {
@@ -182,6 +184,11 @@ class Load:
                 raise LoadError(f"{name} must be a number, got {value!r}")
         if self.density is not None and not (math.isfinite(self.density) and self.density > 0):
             raise LoadError(f"density must be a positive number in kg/m³, got {self.density!r}")
+        if self.density is not None and self.density < MIN_DENSITY:
+            raise LoadError(
+                f"density {self.density:g} kg/m³ is lighter than any boom material (steel 7850): "
+                "g/cm³ or t/m³ where kg/m³ is meant?"
+            )
         if not (math.isfinite(self.payload) and self.payload >= 0):
             raise LoadError(f"payload must be a mass ≥ 0 in kg, got {self.payload!r}")
         if not (math.isfinite(self.line_mass) and self.line_mass >= 0):

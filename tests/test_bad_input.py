@@ -340,3 +340,36 @@ def test_a_beam_property_is_a_positive_number_or_refused(tmp_path, value):
         return
     ei = boom.flex_links[0].spec.EI
     assert ei == decimal(value) and ei >= 1e-12
+
+
+def test_a_density_in_grams_per_cubic_centimetre_is_named(capsys):
+    """--density 7.85 (g/cm³ meant) is refused as a unit slip, not computed as feathers."""
+    code, _, err = _run(capsys, "pose", BOOM, "--q", "0", "5", "-5", "35", "--density", "7.85")
+    assert code == 2 and "g/cm³ or t/m³ where kg/m³ is meant?" in err
+
+
+@pytest.mark.parametrize("delay", [0.05, 0.2])
+def test_ctrl_c_while_the_command_starts_is_quiet(delay):
+    """Ctrl-C during the first imports: 'interrupted' and status 130, no traceback."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = (
+        "import sys; from boomkit.entry import run; "
+        "sys.argv = ['boomkit', 'info', sys.argv[1]]; run()"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script, BOOM],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=30)
+    # Either the command finished first, or it was interrupted cleanly.
+    assert (proc.returncode == 0 and "joints" in out) or (
+        proc.returncode == 130 and err == "boomkit: interrupted\n"
+    ), (proc.returncode, err)

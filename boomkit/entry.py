@@ -1,0 +1,24 @@
+"""The ``boomkit`` command's entry point: Ctrl-C is quiet even while the imports load.
+
+Importing numpy and Pinocchio takes a few tenths of a second; a Ctrl-C in that time
+would otherwise end in a traceback, before :func:`boomkit.cli.main` could catch it.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+
+
+def _interrupted(signum: int, frame: object) -> None:
+    print("boomkit: interrupted", file=sys.stderr)
+    sys.exit(130)
+
+
+def run() -> None:
+    """Run the command line with Ctrl-C handled from the first instant."""
+    previous = signal.signal(signal.SIGINT, _interrupted)
+    from boomkit.cli import main  # the slow part
+
+    signal.signal(signal.SIGINT, previous)  # main() handles it from here on
+    sys.exit(main())
