@@ -492,6 +492,67 @@ def _quiet_stderr() -> Iterator[None]:
         os.close(saved)
 
 
+JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+
+
+def _check_tree(path: Path, links: dict[str, UrdfLink], joints: dict[str, UrdfJoint]) -> None:
+    """Say which element is wrong where a parser would only say "not a valid URDF"."""
+
+    def listed(names: list[str]) -> str:
+        shown = ", ".join(names[:8])
+        return shown + (f" and {len(names) - 8} more" if len(names) > 8 else "")
+
+    if not links:
+        raise URDFError(str(path), "no <link> element; a robot needs at least one link")
+    children: dict[str, str] = {}
+    for joint in joints.values():
+        if joint.type not in JOINT_TYPES:
+            raise URDFError(
+                str(path),
+                f"joint '{joint.name}' has type '{joint.type}'; valid types are "
+                f"{', '.join(JOINT_TYPES)}",
+            )
+        for role, link in (("parent", joint.parent), ("child", joint.child)):
+            if link not in links:
+                raise URDFError(
+                    str(path),
+                    f"joint '{joint.name}': {role} link '{link}' is not a link of the URDF "
+                    f"(links: {listed(list(links))})",
+                )
+        if joint.child in children:
+            raise URDFError(
+                str(path),
+                f"link '{joint.child}' is the child of two joints, '{children[joint.child]}' and "
+                f"'{joint.name}'; a URDF is a tree",
+            )
+        children[joint.child] = joint.name
+    roots = [name for name in links if name not in children]
+    if len(roots) != 1:
+        raise URDFError(
+            str(path),
+            f"{len(roots)} links are no joint's child ({listed(roots)}); a URDF is a tree "
+            "with one root link"
+            if roots
+            else "every link is a joint's child: the joints form a loop",
+        )
+    below: dict[str, list[str]] = {}
+    for joint in joints.values():
+        below.setdefault(joint.parent, []).append(joint.child)
+    reached, todo = set(roots), list(roots)
+    while todo:
+        for child in below.get(todo.pop(), []):
+            if child not in reached:
+                reached.add(child)
+                todo.append(child)
+    stray = [name for name in links if name not in reached]
+    if stray:
+        raise URDFError(
+            str(path),
+            f"link(s) {listed(stray)} cannot be reached from the root '{roots[0]}': the joints "
+            "form a loop",
+        )
+
+
 def _check_inertial(path: Path, link: str, mass: float, inertia: np.ndarray) -> None:
     """Refuse what no body has: a negative mass, or impossible principal moments.
 
@@ -674,6 +735,7 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
     specs = read_beam_elements(path, root)
     link_map = {e.get("name", ""): _read_link(path, e) for e in root.findall("link")}
     joint_map = {e.get("name", ""): _read_joint(path, e) for e in root.findall("joint")}
+    _check_tree(path, link_map, joint_map)
     mimics = [e.get("name", "") for e in root.findall("joint") if e.find("mimic") is not None]
     if mimics:
         warnings.warn(

@@ -373,3 +373,21 @@ def test_ctrl_c_while_the_command_starts_is_quiet(delay):
     assert (proc.returncode == 0 and "joints" in out) or (
         proc.returncode == 130 and err == "boomkit: interrupted\n"
     ), (proc.returncode, err)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ('<child link="boom1"/>', '<child link="nowhere"/>', "child link 'nowhere' is not a link"),
+        (
+            '<joint name="j2" type="revolute">',
+            '<joint name="j2" type="revolutee">',
+            "type 'revolutee'",
+        ),
+        ('<parent link="boom2"/>', '<parent link="boom3"/>', "the joints form a loop"),
+    ],
+)
+def test_a_broken_tree_names_the_element(tmp_path, capsys, old, new, message):
+    """Where a parser says only 'not a valid URDF', boomkit names the joint and the link."""
+    code, _, err = _run(capsys, "info", str(_copy(tmp_path, old, new)))
+    assert code == 2 and message in err and err.count("\n") == 1, err
