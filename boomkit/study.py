@@ -19,6 +19,7 @@ import os
 import re
 import signal
 import stat
+import threading
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -499,6 +500,12 @@ def run_study(
     written = limited = refused = inaccurate = 0
     items = list(chunks(poses, len(study.loads), chunk))
     bar = tqdm(total=total, unit="pose", disable=not progress, file=sys.stderr, smoothing=0.1)
+
+    def stop(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt  # SIGTERM ends a study as Ctrl-C does: whole rows, workers gone
+
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous_term = signal.signal(signal.SIGTERM, stop) if main_thread else None
     pool = None
     interrupted = failed = False
     try:
@@ -527,6 +534,8 @@ def run_study(
         failed = True
         raise
     finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous_term)
         bar.close()
         if pool is not None:
             if interrupted or failed:

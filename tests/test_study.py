@@ -308,3 +308,32 @@ def test_workers_stop_when_the_reader_goes_away():
     # The whole study would take well over a minute here; stopping takes seconds.
     assert time.monotonic() - started < 30
     assert code == 0 and b"Traceback" not in proc.stderr.read()
+
+
+def test_sigterm_ends_a_parallel_study_with_whole_rows_and_no_workers_left(tmp_path):
+    """SIGTERM stops a --jobs 2 study as Ctrl-C does: whole rows, status 130, workers gone."""
+    psutil = pytest.importorskip("psutil")
+    out = tmp_path / "term.csv"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "boomkit.cli", "study", BOOM, "--random", "2000000", "--jobs", "2",
+         "-o", str(out)],
+        stderr=subprocess.PIPE,
+        text=True,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 60
+        while (not out.exists() or out.stat().st_size < 10_000) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        workers = psutil.Process(proc.pid).children(recursive=True)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 130 and "a valid CSV" in err, err
+        lines = out.read_text().splitlines()
+        assert len(lines) > 1 and {len(line.split(",")) for line in lines} == {
+            len(lines[0].split(","))
+        }
+        gone = psutil.wait_procs(workers, timeout=10)[1]
+        assert gone == [], f"workers left behind: {gone}"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
