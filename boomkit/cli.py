@@ -18,7 +18,7 @@ import numpy as np
 
 from boomkit.boom import Boom, load
 from boomkit.calibration import calibrate, read_measurements, write_calibrated_urdf
-from boomkit.compensation import METHODS, compensate
+from boomkit.compensation import METHODS, Compensation, compensate
 from boomkit.deflection import DEFAULT_THEORY, THEORIES, PoseState
 from boomkit.errors import BoomkitError, PoseError
 from boomkit.files import refuse_overwriting_input, to_json, write_atomically
@@ -164,6 +164,37 @@ def _add_theory_argument(parser: argparse.ArgumentParser) -> None:
 
 #: Longest error line printed [characters]: a message quoting a megabyte of input is cut.
 MAX_MESSAGE = 600
+
+
+def _pose_and_command(
+    boom: Boom,
+    args: argparse.Namespace,
+    q: np.ndarray,
+    load_case: Load,
+    source: SensorSource | None = None,
+) -> tuple[PoseState, Compensation]:
+    """The pose state and its compensation as the command's options ask (warnings shown)."""
+    state = boom.pose(
+        q,
+        load=load_case,
+        frame=args.frame,
+        allow_outside_limits=True,
+        theory=args.theory,
+        allow_large_deflection=args.allow_large_deflection,
+    )
+    _warn_accuracy(state)
+    comp = compensate(
+        boom,
+        q,
+        args.method,
+        load_case,
+        args.frame,
+        source=source,
+        allow_outside_limits=True,
+        theory=args.theory,
+        allow_large_deflection=args.allow_large_deflection,
+    )
+    return state, comp
 
 
 def _warn_accuracy(state: PoseState) -> None:
@@ -493,26 +524,7 @@ def cmd_pose(args: argparse.Namespace) -> int:
     source = None
     if args.from_sensors:
         source = SensorSource(Inclinometers(fractions=tuple(args.at)))
-    state = boom.pose(
-        q,
-        load=load_case,
-        frame=args.frame,
-        allow_outside_limits=True,
-        theory=args.theory,
-        allow_large_deflection=args.allow_large_deflection,
-    )
-    comp = compensate(
-        boom,
-        q,
-        args.method,
-        load_case,
-        args.frame,
-        source=source,
-        allow_outside_limits=True,
-        theory=args.theory,
-        allow_large_deflection=args.allow_large_deflection,
-    )
-    _warn_accuracy(state)
+    state, comp = _pose_and_command(boom, args, q, load_case, source)
     if args.json:
         data = state.to_dict()
         data["endpoint"]["compensated"] = comp.endpoint_compensated.tolist()  # type: ignore[index]
@@ -594,27 +606,9 @@ def cmd_sensors(args: argparse.Namespace) -> int:
         fractions=tuple(args.at), noise_deg=args.noise_deg, bias_deg=args.bias_deg
     )
     noiseless = Inclinometers(fractions=layout.fractions, bias_deg=args.bias_deg)
-    state = boom.pose(
-        q,
-        load=load_case,
-        frame=args.frame,
-        allow_outside_limits=True,
-        theory=args.theory,
-        allow_large_deflection=args.allow_large_deflection,
-    )
-    _warn_accuracy(state)
+    state, model_comp = _pose_and_command(boom, args, q, load_case)
     readings = read(boom, state, noiseless, noiseless.draw(None, len(boom.flex_links)))
     estimates = [estimate(item, r) for item, r in zip(state.links, readings, strict=True)]
-    model_comp = compensate(
-        boom,
-        q,
-        args.method,
-        load_case,
-        args.frame,
-        allow_outside_limits=True,
-        theory=args.theory,
-        allow_large_deflection=args.allow_large_deflection,
-    )
     monte_carlo: dict[str, Any] | None = None
     if args.noise_deg > 0:
         monte_carlo = run_monte_carlo(
@@ -724,25 +718,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     poses = [_joint_values(boom, args, q) for q in args.q]
     scenes = []
     for q in poses:
-        state = boom.pose(
-            q,
-            load=load_case,
-            frame=args.frame,
-            allow_outside_limits=True,
-            theory=args.theory,
-            allow_large_deflection=args.allow_large_deflection,
-        )
-        _warn_accuracy(state)
-        comp = compensate(
-            boom,
-            q,
-            args.method,
-            load_case,
-            args.frame,
-            allow_outside_limits=True,
-            theory=args.theory,
-            allow_large_deflection=args.allow_large_deflection,
-        )
+        state, comp = _pose_and_command(boom, args, q, load_case)
         scenes.append(build_scene(boom, state, comp, args.exaggerate))
     shown = [list(q) for q in args.q] if not args.rad else None
     with Viewer(package_dirs=args.package_dir) as viewer:
