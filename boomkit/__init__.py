@@ -28,8 +28,8 @@ _HOMES = {
     "CantileverLoad": "boomkit.beam",
     "Boom": "boomkit.boom",
     "load": "boomkit.boom",
-    "LinkDeflection": "boomkit.deflection",
-    "PoseState": "boomkit.deflection",
+    "LinkDeflection": "boomkit.states",
+    "PoseState": "boomkit.states",
     "BeamSpec": "boomkit.model",
     "FlexLink": "boomkit.model",
     "Load": "boomkit.model",
@@ -81,7 +81,6 @@ __all__ = [
 if TYPE_CHECKING:
     from boomkit.beam import BeamStiffness, CantileverLoad
     from boomkit.boom import Boom, load
-    from boomkit.deflection import LinkDeflection, PoseState
     from boomkit.errors import (
         BeamPropertyError,
         BoomkitError,
@@ -98,6 +97,7 @@ if TYPE_CHECKING:
         URDFError,
     )
     from boomkit.model import BeamSpec, FlexLink, Load
+    from boomkit.states import LinkDeflection, PoseState
 
 
 def __getattr__(name: str) -> Any:

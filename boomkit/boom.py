@@ -21,15 +21,10 @@ import pinocchio as pin
 
 from boomkit.beam import response
 from boomkit.compensation import METHODS, BatchCompensation, compensate_batch
-from boomkit.deflection import (
-    DEFAULT_THEORY,
-    BatchState,
-    Engine,
-    PoseState,
-    section_placements,
-)
+from boomkit.deflection import Engine, section_placements
 from boomkit.errors import BoomkitError, ImplausibleDeflection, JointLimitError, PoseError
 from boomkit.model import BoomModel, FlexLink, Load, load_model
+from boomkit.states import DEFAULT_THEORY, BatchState, PoseState
 
 __all__ = ["Boom", "StudyArrays", "load"]
 

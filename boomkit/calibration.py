@@ -23,11 +23,11 @@ from xml.parsers import expat
 import numpy as np
 
 from boomkit.boom import Boom, load
-from boomkit.deflection import DEFAULT_THEORY, IMPLAUSIBLE_FRACTION
 from boomkit.errors import BoomkitError, JointLimitError, MeasurementError
 from boomkit.files import read_text, write_atomically
 from boomkit.model import Load
 from boomkit.numbers import decimal
+from boomkit.states import DEFAULT_THEORY, IMPLAUSIBLE_FRACTION
 
 __all__ = ["Calibration", "MeasurementError", "Measurements", "calibrate", "read_measurements"]
 

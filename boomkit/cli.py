@@ -19,13 +19,13 @@ import numpy as np
 from boomkit.boom import Boom, load
 from boomkit.calibration import calibrate, read_measurements, write_calibrated_urdf
 from boomkit.compensation import METHODS, Compensation, compensate
-from boomkit.deflection import DEFAULT_THEORY, THEORIES, PoseState
 from boomkit.errors import BoomkitError, PoseError
 from boomkit.files import refuse_overwriting_input, to_json, write_atomically
 from boomkit.model import Load
 from boomkit.numbers import NEGATIVE, decimal
 from boomkit.sensors import Inclinometers, SensorSource, estimate, read
 from boomkit.sensors import monte_carlo as run_monte_carlo
+from boomkit.states import DEFAULT_THEORY, THEORIES, PoseState
 from boomkit.study import MAX_POSES
 
 __all__ = ["get_argument_parser", "main"]

@@ -36,10 +36,11 @@ from typing import Protocol
 
 import numpy as np
 
-from boomkit.deflection import DEFAULT_THEORY, BatchState, Engine, Shape
+from boomkit.deflection import Engine, Shape
 from boomkit.errors import BoomkitError, ImplausibleDeflection
 from boomkit.kinematics import log3
 from boomkit.model import BoomModel, Load
+from boomkit.states import DEFAULT_THEORY, BatchState
 
 __all__ = [
     "METHODS",

@@ -19,8 +19,8 @@ import pinocchio as pin
 
 from boomkit.boom import Boom
 from boomkit.compensation import Compensation
-from boomkit.deflection import PoseState
 from boomkit.errors import BoomkitError
+from boomkit.states import PoseState
 
 __all__ = ["COLORS", "BentLink", "Overlay", "Scene", "build_scene", "exaggerate"]
 

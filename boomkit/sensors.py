@@ -33,17 +33,11 @@ import numpy as np
 
 from boomkit.beam import response, root_reaction
 from boomkit.compensation import BoomLike, compensate_batch
-from boomkit.deflection import (
-    DEFAULT_THEORY,
-    BatchState,
-    Engine,
-    LinkDeflection,
-    PoseState,
-    Shape,
-)
+from boomkit.deflection import Engine, Shape
 from boomkit.errors import BoomkitError
 from boomkit.kinematics import exp3
 from boomkit.model import Load
+from boomkit.states import DEFAULT_THEORY, BatchState, LinkDeflection, PoseState
 
 __all__ = [
     "Inclinometers",

@@ -29,11 +29,11 @@ import numpy as np
 
 from boomkit.boom import Boom, load
 from boomkit.compensation import METHODS, compensate_batch
-from boomkit.deflection import DEFAULT_THEORY, THEORIES
 from boomkit.errors import BoomkitError
 from boomkit.model import Load
 from boomkit.numbers import decimal
 from boomkit.sensors import Inclinometers, fit_coefficients, fit_dtheta, inclinations
+from boomkit.states import DEFAULT_THEORY, THEORIES
 
 __all__ = [
     "PAPER_DENSITIES",

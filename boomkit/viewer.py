@@ -36,9 +36,9 @@ from pinocchio.visualize import MeshcatVisualizer
 
 from boomkit.boom import Boom
 from boomkit.compensation import Compensation, compensate
-from boomkit.deflection import PoseState
 from boomkit.errors import BoomkitError
 from boomkit.scene import COLORS, Overlay, Scene, build_scene
+from boomkit.states import PoseState
 
 __all__ = ["Viewer", "show"]
 

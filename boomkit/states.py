@@ -1,0 +1,368 @@
+"""Results of the engine: one pose (:class:`PoseState`), many (:class:`BatchState`).
+
+Small frozen dataclasses that check their shapes and say where their numbers stop being
+accurate; :mod:`boomkit.deflection` computes them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from boomkit.beam import BeamStiffness, CantileverLoad
+from boomkit.model import Load
+from boomkit.statics import LinkLoads
+
+__all__ = [
+    "DEFAULT_THEORY",
+    "IMPLAUSIBLE_FRACTION",
+    "IMPLAUSIBLE_ROTATION",
+    "LINEAR_FRACTION_LIMIT",
+    "SECOND_ORDER_ROTATION_LIMIT",
+    "THEORIES",
+    "BatchState",
+    "LinkDeflection",
+    "PoseState",
+]
+
+#: The theories the engine knows (see :class:`Engine`).
+THEORIES = ("linear", "second-order")
+#: The theory used when none is named (the README says why).
+DEFAULT_THEORY = "linear"
+#: Where each theory stops being accurate, from the sweep against the corotational FE in
+#: the README: linear statics err by up to about 1.5 × deviation / the boom's length
+#: (the flexible spans added up; 1 % at 0.7 % of it in raised poses) …
+LINEAR_FRACTION_LIMIT = 0.01
+#: … second order by under 0.1 % while every link's own tip rotation stays under
+#: 0.07 rad (0.52 % at 0.14 rad) [rad] …
+SECOND_ORDER_ROTATION_LIMIT = 0.07
+#: … and past a deviation of a quarter of the boom's length, or a link's own tip rotation of
+#: 0.3 rad, a unit slip is likelier than a boom: such poses are refused unless asked for.
+IMPLAUSIBLE_FRACTION = 0.25
+IMPLAUSIBLE_ROTATION = 0.3
+
+
+@dataclass(frozen=True)
+class BatchState:
+    """Rigid and deflected results of n poses under one load case.
+
+    Attributes:
+        q: joint values [rad] ([m] for prismatic joints), (n, nv).
+        endpoint_rigid: rigid endpoint, base frame [m], (n, 3).
+        endpoint_deflected: deflected endpoint [m], (n, 3).
+        rotation_rigid: rigid endpoint frame orientation, (n, 3, 3).
+        rotation_deflected: deflected endpoint frame orientation, (n, 3, 3).
+        gravity_torque: g(q), the torques [N·m] (forces [N] for prismatic joints) that
+            hold the boom against gravity, (n, nv).
+        static_torque: the torques that hold it against gravity and the external loads
+            (wind, tip force), (n, nv); equal to ``gravity_torque`` without them.
+        joint_wrench: wrench each joint transmits to its subtree, in its own frame,
+            (force [N], moment [N·m]), (n, njoints − 1, 6).
+        oMi_rigid: rigid joint placements (universe first), (n, njoints, 4, 4).
+        oMi_deflected: deflected joint placements, (n, njoints, 4, 4).
+        loads: each flexible link's cantilever loads.
+        spans: each flexible link's current span [m], (n, nlinks).
+        tip_displacement: each flexible link's own cantilever tip displacement in its
+            beam frame (axial, luffing, lateral) [m], (n, nlinks, 3).
+        tip_rotation_vector: its own tip rotation vector, beam frame [rad], (n, nlinks, 3).
+        tip_rotation: its own tip rotation about its joint axis [rad], (n, nlinks).
+        sensor_rotation: own section rotation vectors at the requested sensor fractions
+            of each span, beam frame [rad], (n, nlinks, k); its z part is the luffing
+            slope v′.
+        oMf_rigid: rigid placements of every frame, (n, nframes, 4, 4), or ``None``
+            when not asked for.
+        oMf_deflected: the same, deflected.
+        iterations: second-order iterations each pose took (0 in linear theory), (n,).
+        theory: ``linear`` or ``second-order``.
+        refused: poses whose linear answer was already implausible, so that second
+            order did not iterate them (their numbers are not an answer), (n,) or ``None``.
+    """
+
+    q: np.ndarray
+    endpoint_rigid: np.ndarray
+    endpoint_deflected: np.ndarray
+    rotation_rigid: np.ndarray
+    rotation_deflected: np.ndarray
+    gravity_torque: np.ndarray
+    static_torque: np.ndarray
+    joint_wrench: np.ndarray
+    oMi_rigid: np.ndarray
+    oMi_deflected: np.ndarray
+    loads: tuple[LinkLoads, ...]
+    spans: np.ndarray
+    tip_displacement: np.ndarray
+    tip_rotation_vector: np.ndarray
+    tip_rotation: np.ndarray
+    sensor_rotation: np.ndarray
+    oMf_rigid: np.ndarray | None = None
+    oMf_deflected: np.ndarray | None = None
+    iterations: np.ndarray | None = None
+    theory: str = "linear"
+    refused: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.iterations is None:
+            object.__setattr__(self, "iterations", np.zeros(np.shape(self.q)[0], dtype=int))
+        n, nv = np.shape(self.q)
+        nl = len(self.loads)
+        checks = {
+            "endpoint_rigid": (n, 3),
+            "endpoint_deflected": (n, 3),
+            "rotation_rigid": (n, 3, 3),
+            "rotation_deflected": (n, 3, 3),
+            "gravity_torque": (n, nv),
+            "static_torque": (n, nv),
+            "spans": (n, nl),
+            "tip_displacement": (n, nl, 3),
+            "tip_rotation": (n, nl),
+        }
+        for name, shape in checks.items():
+            if np.shape(getattr(self, name)) != shape:
+                raise ValueError(
+                    f"BatchState.{name} has shape {np.shape(getattr(self, name))}, expected {shape}"
+                )
+
+    @property
+    def deviation_vector(self) -> np.ndarray:
+        """Deflected − rigid endpoint, base frame [m], (n, 3)."""
+        return self.endpoint_deflected - self.endpoint_rigid
+
+    @property
+    def deviation(self) -> np.ndarray:
+        """|deflected − rigid| endpoint [m], (n,)."""
+        return np.linalg.norm(self.endpoint_deflected - self.endpoint_rigid, axis=1)
+
+    @property
+    def slopes(self) -> np.ndarray:
+        """Own luffing slopes v′ at the sensor fractions [rad], (n, nlinks, k)."""
+        return self.sensor_rotation[..., 2]
+
+    @property
+    def boom_length(self) -> np.ndarray:
+        """The flexible links' spans added up [m], (n,): the scale deflections are judged by."""
+        if not self.loads:
+            return np.full(self.q.shape[0], np.inf)
+        return self.spans.sum(axis=1)
+
+    @property
+    def largest_rotation(self) -> np.ndarray:
+        """Largest own tip rotation of any flexible link [rad], (n,)."""
+        if not self.loads:
+            return np.zeros(self.q.shape[0])
+        return np.linalg.norm(self.tip_rotation_vector, axis=2).max(axis=1)
+
+    def implausible(self) -> np.ndarray:
+        """Poses whose deflection is far beyond any boom (see IMPLAUSIBLE_FRACTION), (n,)."""
+        deviation, rotation = self.deviation, self.largest_rotation
+        out = (
+            (deviation > IMPLAUSIBLE_FRACTION * self.boom_length)
+            | (rotation > IMPLAUSIBLE_ROTATION)
+            | ~np.isfinite(deviation)
+            | ~np.isfinite(rotation)
+        )
+        return out if self.refused is None else out | self.refused
+
+    def inaccurate(self) -> np.ndarray:
+        """Poses outside the accuracy of their theory (module constants), (n,) bool."""
+        if self.theory == "linear":
+            return self.deviation > LINEAR_FRACTION_LIMIT * self.boom_length
+        return self.largest_rotation > SECOND_ORDER_ROTATION_LIMIT
+
+    def warnings(self, i: int) -> tuple[str, ...]:
+        """What a user should know about the accuracy of pose ``i``, one line each."""
+        out = []
+        ratio = float(self.deviation[i] / self.boom_length[i])
+        rotation = float(self.largest_rotation[i])
+        if self.theory == "linear" and ratio > LINEAR_FRACTION_LIMIT:
+            out.append(
+                f"the deviation is {100 * ratio:.2g} % of the boom's length: linear statics err "
+                f"by up to about {150 * ratio:.2g} % here (against a corotational FE); use "
+                "--theory second-order"
+            )
+        if self.theory == "second-order" and rotation > SECOND_ORDER_ROTATION_LIMIT:
+            out.append(
+                f"a link's own tip turns {rotation:.3g} rad: second-order statics err by more "
+                "than 0.1 % beyond 0.07 rad (0.5 % at 0.14 rad, against a corotational FE)"
+            )
+        return tuple(out)
+
+    def select(self, keep: np.ndarray) -> BatchState:
+        """The poses ``keep`` (indices or a mask) of this state."""
+        fields = {}
+        for name in self.__dataclass_fields__:
+            value = getattr(self, name)
+            if name == "loads":
+                value = tuple(ld.select(keep) for ld in value)
+            elif name != "theory" and value is not None:
+                value = value[keep]
+            fields[name] = value
+        return BatchState(**fields)
+
+
+@dataclass(frozen=True)
+class LinkDeflection:
+    """How one flexible link bends at one pose.
+
+    Attributes:
+        name: link name.
+        joint: name of the joint carrying the link.
+        joint_id: Pinocchio id of that joint.
+        length: span length in [m].
+        load: the cantilever loads on the link, in its beam frame.
+        stiffness: the link's section stiffnesses.
+        tip_rigid: tip point of the span in the rigid configuration, base frame [m], (3,).
+        tip_deflected: the same point in the deflected configuration [m], (3,).
+        elastic_tip_displacement: the link's own cantilever tip displacement (relative
+            to the tangent at its joint), in base-frame axes of the rigid link [m], (3,).
+        elastic_tip_rotation: the link's own tip rotation vector, base-frame axes [rad], (3,).
+        tip_rotation: the link's own tip rotation about its joint axis [rad]; negative
+            when the link sags below a joint that luffs up positively.
+    """
+
+    name: str
+    joint: str
+    joint_id: int
+    length: float
+    load: CantileverLoad
+    stiffness: BeamStiffness
+    tip_rigid: np.ndarray
+    tip_deflected: np.ndarray
+    elastic_tip_displacement: np.ndarray
+    elastic_tip_rotation: np.ndarray
+    tip_rotation: float
+
+    def __post_init__(self) -> None:
+        for name in (
+            "tip_rigid",
+            "tip_deflected",
+            "elastic_tip_displacement",
+            "elastic_tip_rotation",
+        ):
+            if np.shape(getattr(self, name)) != (3,):
+                raise ValueError(f"LinkDeflection.{name} must have shape (3,)")
+
+    @property
+    def tip_deflection(self) -> np.ndarray:
+        """Tip displacement from its rigid position, base frame, in [m], (3,)."""
+        return self.tip_deflected - self.tip_rigid
+
+    def to_dict(self) -> dict[str, object]:
+        """The JSON form, SI units."""
+        return {
+            "name": self.name,
+            "joint": self.joint,
+            "length": self.length,
+            "tip_deflection": self.tip_deflection.tolist(),
+            "tip_rotation": self.tip_rotation,
+            "elastic_tip_displacement": self.elastic_tip_displacement.tolist(),
+        }
+
+
+@dataclass(frozen=True)
+class PoseState:
+    """Rigid and deflected state of a boom at one pose and load case.
+
+    Attributes:
+        q: joint values, one per joint of ``joint_names``, in [rad] ([m] for prismatic).
+        joint_names: names of the joints of q.
+        frame: the endpoint frame.
+        load: the load case.
+        endpoint_rigid: endpoint position, rigid kinematics, base frame [m], (3,).
+        endpoint_deflected: endpoint position with every link bent, base frame [m], (3,).
+        gravity_torque: g(q) [N·m], (nv,).
+        static_torque: holding torques against gravity and the external loads (wind,
+            tip force) [N·m], (nv,); equal to ``gravity_torque`` without them.
+        joint_wrench: wrench through each joint in its own frame, (force [N],
+            moment [N·m]), (nv, 6).
+        links: the flexible links' deflections.
+        oMi_rigid: placement of every Pinocchio joint (universe first), (njoints, 4, 4).
+        oMi_deflected: the same in the deflected configuration.
+        oMf_rigid: placement of every Pinocchio frame, (nframes, 4, 4).
+        oMf_deflected: the same in the deflected configuration.
+        theory: ``linear`` or ``second-order``.
+        iterations: the second-order iterations (0 in linear theory).
+        warnings: where the result leaves the theory's accuracy, one line each.
+    """
+
+    q: np.ndarray
+    joint_names: tuple[str, ...]
+    frame: str
+    load: Load
+    endpoint_rigid: np.ndarray
+    endpoint_deflected: np.ndarray
+    gravity_torque: np.ndarray
+    static_torque: np.ndarray
+    joint_wrench: np.ndarray
+    links: tuple[LinkDeflection, ...]
+    oMi_rigid: np.ndarray
+    oMi_deflected: np.ndarray
+    oMf_rigid: np.ndarray
+    oMf_deflected: np.ndarray
+    theory: str = DEFAULT_THEORY
+    iterations: int = 0
+    warnings: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        n = len(self.joint_names)
+        checks = {
+            "q": (n,),
+            "endpoint_rigid": (3,),
+            "endpoint_deflected": (3,),
+            "gravity_torque": (n,),
+            "static_torque": (n,),
+            "joint_wrench": (n, 6),
+            "oMi_rigid": (n + 1, 4, 4),
+            "oMi_deflected": (n + 1, 4, 4),
+            "oMf_deflected": np.shape(self.oMf_rigid),
+        }
+        for name, shape in checks.items():
+            if np.shape(getattr(self, name)) != shape:
+                raise ValueError(
+                    f"PoseState.{name} has shape {np.shape(getattr(self, name))}, expected {shape}"
+                )
+
+    @property
+    def deviation_vector(self) -> np.ndarray:
+        """Endpoint displacement, deflected − rigid, base frame, in [m], (3,)."""
+        return self.endpoint_deflected - self.endpoint_rigid
+
+    @property
+    def deviation(self) -> float:
+        """Endpoint deviation |deflected − rigid| in [m]."""
+        return float(np.linalg.norm(self.deviation_vector))
+
+    def link(self, name: str) -> LinkDeflection:
+        """The deflection of the flexible link ``name``."""
+        for item in self.links:
+            if item.name == name:
+                return item
+        raise KeyError(f"no flexible link '{name}'; flexible links: {[x.name for x in self.links]}")
+
+    def to_dict(self) -> dict[str, object]:
+        """The JSON form, SI units (m, rad, N·m)."""
+        return {
+            "q": self.q.tolist(),
+            "joints": list(self.joint_names),
+            "frame": self.frame,
+            "theory": self.theory,
+            "iterations": self.iterations,
+            "warnings": list(self.warnings),
+            "load": {
+                "density": self.load.density,
+                "payload": self.load.payload,
+                "line_mass": self.load.line_mass,
+                "wind_pressure": self.load.wind_pressure,
+                "wind_direction": list(self.load.wind_direction),
+                "tip_force": list(self.load.tip_force),
+            },
+            "endpoint": {
+                "rigid": self.endpoint_rigid.tolist(),
+                "deflected": self.endpoint_deflected.tolist(),
+            },
+            "deviation": self.deviation,
+            "deviation_vector": self.deviation_vector.tolist(),
+            "gravity_torque": self.gravity_torque.tolist(),
+            "static_torque": self.static_torque.tolist(),
+            "links": [link.to_dict() for link in self.links],
+        }
