@@ -577,12 +577,22 @@ def cmd_pose(args: argparse.Namespace) -> int:
             f"{math.degrees(link.tip_rotation):>12.4f}"
         )
     print()
-    print(f"{'joint':<16} {'gravity torque [kN·m]':>22} {'command − target':>18}")
-    for name, tau, dq, ang in zip(
-        state.joint_names, state.gravity_torque, comp.dq, _angular(boom), strict=True
+    # What a controller is given: the commanded angle, and the change in millidegrees
+    # (the JSON keeps radians).
+    print(f"{'joint':<16} {'gravity torque [kN·m]':>22} {'commanded':>12} {'change':>14}")
+    for name, tau, q_c, dq, ang in zip(
+        state.joint_names,
+        state.gravity_torque,
+        comp.q_command,
+        comp.dq,
+        _angular(boom),
+        strict=True,
     ):
-        step = f"{math.degrees(dq):.4f}°" if ang else f"{dq * mm:.2f} mm"
-        print(f"{name:<16} {tau / 1000.0:>22.3f} {step:>18}")
+        if ang:
+            command, change = f"{math.degrees(q_c):.4f}°", f"{1000 * math.degrees(dq):.2f} mdeg"
+        else:
+            command, change = f"{q_c:.4f} m", f"{dq * mm:.2f} mm"
+        print(f"{name:<16} {tau / 1000.0:>22.3f} {command:>12} {change:>14}")
     return 0
 
 

@@ -106,6 +106,18 @@ def test_pose_table_is_in_mm_and_degrees(capsys):
     assert "deviation                    179.1 mm" in out
 
 
+def test_pose_table_gives_commanded_angles_and_the_change_in_millidegrees(capsys):
+    """Each joint's commanded angle in degrees and its change in mdeg; the JSON keeps rad."""
+    argv = ["pose", BOOM, "--q", "0", "5", "-5", "35"]
+    _, out, _ = run(capsys, *argv)
+    _, data, _ = run(capsys, *argv, "--json")
+    dq = json.loads(data)["compensation"]["dq"]
+    q_command = json.loads(data)["compensation"]["q_command"]
+    j1 = next(line for line in out.splitlines() if line.startswith("j1 "))
+    assert f"{np.degrees(q_command[1]):.4f}°" in j1
+    assert f"{1000 * np.degrees(dq[1]):.2f} mdeg" in j1
+
+
 def test_pose_loads_change_the_deviation(capsys):
     """--density, --payload and --line-mass each add deflection."""
     base = ["pose", BOOM, "--q", "0", "5", "-5", "35", "--json"]
