@@ -82,6 +82,14 @@ def label_lines(boom: Boom, scene: Scene, q_deg: Sequence[float] | None = None) 
         pose = "  q = (" + ", ".join(f"{v:g}" for v in q_deg) + ")°"
     k = scene.exaggeration
     scale = "true scale" if k == 1 else f"displacements exaggerated {k:g} times (true scale: 1)"
+    if scene.method == "none":
+        # Without compensation the green boom would lie exactly on the red one.
+        return [
+            f"{boom.path.name}{pose}",
+            scale,
+            f"true deviation {scene.deviation * 1000:.1f} mm; no compensation (--method none)",
+            "grey: rigid   red: deflected   blue: target",
+        ]
     return [
         f"{boom.path.name}{pose}",
         scale,
@@ -209,6 +217,8 @@ class Viewer:
         flexible = {f.name for f in boom.flex_links}
         visual = self._visual_model(boom)
         for overlay in scene.overlays:
+            if overlay.name == "compensated" and scene.method == "none":
+                continue  # it would hide the red boom exactly
             rigid_oMi = scene.overlay("rigid").oMi
             self._draw_overlay(boom, model, visual, flexible, overlay, rigid_oMi, prefix)
         self._draw_markers(scene, prefix)
@@ -304,8 +314,13 @@ class Viewer:
         markers = {
             "target": (scene.target, COLORS["target"], radius),
             "deflected": (scene.overlay("deflected").endpoint, COLORS["deflected"], radius),
-            "compensated": (scene.overlay("compensated").endpoint, COLORS["compensated"], radius),
         }
+        if scene.method != "none":
+            markers["compensated"] = (
+                scene.overlay("compensated").endpoint,
+                COLORS["compensated"],
+                radius,
+            )
         for name, (point, color, r) in markers.items():
             node = self.vis[f"{prefix}markers/{name}"]
             if name == "target":

@@ -500,3 +500,22 @@ def test_meshes_outside_the_urdf_folder_are_not_read(tmp_path):
                 visual = viewer._visual_model(boom)
         paths = [geom.meshPath for geom in visual.geometryObjects]
         assert (mesh in paths) == kept, paths
+
+
+def test_without_compensation_no_green_is_drawn_and_the_legend_says_so(browser, boom, tmp_path):
+    """`--method none`: no green boom or marker on top of the red one; the legend has no green."""
+    from boomkit.viewer import label_lines
+
+    path = tmp_path / "none.html"
+    q = [str(v) for v in POSE]
+    assert main(["view", str(BOOM_URDF), "--q", *q, "--method", "none", "--html", str(path)]) == 0
+    page, errors = open_scene(browser, path.as_uri())
+    inspect = lambda name: page.evaluate(INSPECT, name)  # noqa: E731
+    assert inspect("deflected/bent/boom3/0")["color"] == COLORS["deflected"]
+    assert inspect("compensated/bent/boom3/0") is None
+    assert inspect("markers/compensated") is None
+    assert errors == []
+    page.close()
+    state = boom.pose(np.radians(POSE))
+    lines = label_lines(boom, build_scene(boom, state, compensate(boom, state.q, "none")))
+    assert "green" not in " ".join(lines) and "no compensation" in lines[2]
