@@ -560,6 +560,11 @@ def cmd_pose(args: argparse.Namespace) -> int:
     )
     if comp.limited:
         print(f"{'':<22} clamped to their range: {', '.join(comp.limited)}")
+    if comp.method == "exact" and not comp.orientation_task:
+        print(
+            f"{'':<22} position only: the {len(boom.joint_names)} joints are all the position "
+            "needs, and leave no freedom for the orientation"
+        )
     if comp.unmet:
         print(
             f"{'':<22} not met: {', '.join(comp.unmet)} "

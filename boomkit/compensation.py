@@ -175,6 +175,8 @@ class Compensation:
         limited: names of joints clamped to their range.
         unmet: parts of the task the joints could not meet (``"position"``,
             ``"orientation"``), empty when all were met.
+        orientation_task: whether the joints leave freedom for the endpoint's orientation
+            beyond its position (more than three joints).
     """
 
     method: str
@@ -189,6 +191,7 @@ class Compensation:
     iterations: int
     limited: tuple[str, ...]
     unmet: tuple[str, ...]
+    orientation_task: bool = True
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
@@ -224,7 +227,13 @@ class Compensation:
             "iterations": self.iterations,
             "limited": list(self.limited),
             "unmet": list(self.unmet),
+            "orientation_task": self.orientation_task,
         }
+
+
+def exact_orientation_task(joints: int) -> bool:
+    """Whether ``exact`` has an orientation task: only beyond the 3 joints of the position."""
+    return joints > 3
 
 
 def slewing_joints(boom: BoomModel) -> np.ndarray:
@@ -469,7 +478,9 @@ def compensate_batch(
         iterations=iterations,
         limited=limited,
         unmet_position=exact & (position > 10 * POSITION_TOL),
-        unmet_orientation=exact & (orientation > 1e-6),
+        # With three joints or fewer the position takes them all: the orientation is no
+        # task then, and cannot be "unmet".
+        unmet_orientation=exact & (orientation > 1e-6) & exact_orientation_task(nv),
     )
 
 
@@ -537,4 +548,5 @@ def compensate(
         iterations=int(result.iterations[0]),
         limited=tuple(n for n, hit in zip(names, result.limited[0], strict=True) if hit),
         unmet=tuple(unmet),
+        orientation_task=exact_orientation_task(len(names)),
     )

@@ -124,3 +124,20 @@ def test_compensate_raises_if_method_is_unknown(boom):
     """An unknown method names the valid ones."""
     with pytest.raises(boomkit.BoomkitError, match="use one of exact, paper, none"):
         compensate(boom, np.zeros(4), "magic")
+
+
+def test_a_two_section_boom_has_no_orientation_task(tmp_path, capsys):
+    """With three joints the position takes them all: no 'not met: orientation', said plainly."""
+    from conftest import DATA
+
+    from boomkit.cli import main
+
+    urdf = tmp_path / "two.urdf"
+    assert main(["make-urdf", str(DATA / "two_section.toml"), "-o", str(urdf)]) == 0
+    boom = boomkit.load(urdf)
+    comp = compensate(boom, np.radians([0, 30, -40]))
+    assert comp.unmet == () and not comp.orientation_task and comp.residual < 1e-6
+    capsys.readouterr()
+    assert main(["pose", str(urdf), "--q", "0", "30", "-40"]) == 0
+    out = capsys.readouterr().out
+    assert "not met" not in out and "position only: the 3 joints" in out
