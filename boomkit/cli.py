@@ -534,7 +534,10 @@ def cmd_pose(args: argparse.Namespace) -> int:
     mm = 1000.0
     print(f"{boom.path.name}: frame '{state.frame}'", end="")
     density = "URDF masses" if args.density is None else f"density {args.density:g} kg/m³"
-    print(f"; {density}, payload {args.payload:g} kg, line mass {args.line_mass:g} kg/m")
+    print(
+        f"; {density}, payload {args.payload:g} kg, line mass added {args.line_mass:g} kg/m "
+        "(beyond the masses the URDF holds)"
+    )
     if state.theory == "second-order":
         print(f"second-order statics (equilibrium on the bent boom, {state.iterations} iterations)")
     else:

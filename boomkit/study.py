@@ -63,6 +63,8 @@ PAPER_ORIENTATIONS = [
 ]
 #: The six equivalent densities of the paper's Table 3 [kg/m³].
 PAPER_DENSITIES = [7000, 8272, 11116, 13959, 16803, 19646]
+#: Numbers smaller than this are written as 0 in a study's CSV [SI].
+ZERO = 1e-12
 #: Poses × load cases a study takes unless told otherwise (--max-poses): about
 #: 40 bytes each in flight, minutes of work at the measured rates.
 MAX_POSES = 20_000_000
@@ -300,6 +302,10 @@ class Study:
                     pieces.append(part)
                     continue
                 ints = np.issubdtype(part.dtype, np.integer)
+                if not ints:
+                    # Round-off below a picometre or a picoradian is written as 0, so that a
+                    # rerun does not flip the sign of 1e-25.
+                    part = np.where(np.abs(part) < ZERO, 0.0, part)
                 fmt = ",".join(["%d" if ints else "%.10g"] * part.shape[1])
                 pieces.append([fmt % tuple(row) for row in part.tolist()])
         held = int(np.any([c.limited.any(axis=1) for c in comps], axis=0).sum()) if comps else 0
