@@ -876,11 +876,18 @@ def cmd_study(args: argparse.Namespace) -> int:
     print(message, file=sys.stderr)
     figures = []
     if args.plots and target is not None:
+        import time
+
         from boomkit.plots import plot_study
 
         flexible = [(f.name, f.joint_id - 1) for f in boom.flex_links]
+        started = time.perf_counter()
         figures = plot_study(target, args.plots, boom.path.stem, list(boom.joint_names), flexible)
-        print(f"wrote {len(figures)} figure(s) to {args.plots}", file=sys.stderr)
+        print(
+            f"wrote {len(figures)} figure(s) to {args.plots} in "
+            f"{time.perf_counter() - started:.2f} s",
+            file=sys.stderr,
+        )
     if args.json_summary:
         print(
             to_json(

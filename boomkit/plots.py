@@ -1,11 +1,21 @@
 """Plots of a study CSV (matplotlib, PNG files, no display needed).
 
-For a grid that varies two joints (and optionally a third): filled contours over the
-first two of the endpoint deviation (the paper's Fig. 6), of the first flexible
-joint's compensation angle (Fig. 7) and, with simulated sensors, of method ③'s error
-rate on the first flexible link (Fig. 8), one panel per value of the third joint and
-one colour scale per figure. For several densities or payloads: deviation and
-residual against the load (the paper's load study).
+What is drawn depends on the study:
+
+* a grid varying two joints (and optionally a third, one panel per value): filled
+  contours over the first two of the endpoint deviation (the paper's Fig. 6), of the
+  first flexible joint's compensation angle (Fig. 7) and, with simulated sensors, of
+  method ③'s error rate on the first flexible link (Fig. 8);
+* a grid varying one joint: the same quantities as lines against it;
+* random poses (or any set that is no grid): the deviation against the endpoint's reach
+  and height (a scatter, or a hexbin of the mean beyond 5,000 poses), and histograms of
+  the deviation and of each method's residual with the mean, the 95th percentile and
+  the maximum marked;
+* several densities or payloads: deviation and residual against the load, mean and
+  maximum, one curve per value of the other load.
+
+Figures have a fixed size whatever the study, colour scales round ticks, and file names
+say what they show (``deviation_density-7000_payload-0.png``).
 """
 
 from __future__ import annotations
@@ -18,6 +28,11 @@ import numpy as np
 from boomkit.study import read_csv
 
 __all__ = ["plot_study"]
+
+#: Most distinct values per axis that still make a grid (more is a scattered set).
+GRID_VALUES = 200
+#: Beyond this many poses a scatter becomes a hexbin.
+SCATTER_POSES = 5000
 
 
 def _pyplot():
@@ -34,45 +49,192 @@ def _load_label(density: float, payload: float) -> str:
     return f"{dens}, payload {payload:g} kg"
 
 
-def _contours(
-    plt, data, header, rows, x, y, panel, value, scale, label, title, path, joint_names
-) -> Path:
-    col = header.index(value)
-    xs, ys = data[rows, header.index(x)], data[rows, header.index(y)]
-    zs = data[rows, col] * scale
-    panels = [None] if panel is None else sorted(set(data[rows, header.index(panel)]))
+def _load_tag(density: float, payload: float) -> str:
+    dens = "urdf-masses" if density < 0 else f"density-{density:g}"
+    return f"{dens}_payload-{payload:g}"
+
+
+def _round_levels(values: np.ndarray) -> np.ndarray | int:
+    """Contour levels on round numbers spanning ``values``."""
+    from matplotlib.ticker import MaxNLocator
+
+    finite = values[np.isfinite(values)]
+    if not finite.size or np.ptp(finite) <= 0:
+        return 15
+    levels = MaxNLocator(nbins=14).tick_values(finite.min(), finite.max())
+    step = levels[1] - levels[0]
+    return np.where(np.abs(levels) < 1e-9 * step, 0.0, levels)
+
+
+class _Study:
+    """A study CSV and what it varies."""
+
+    def __init__(self, csv_path: str | Path, joint_names: list[str]) -> None:
+        self.header, self.data = read_csv(csv_path)
+        self.joint_names = joint_names
+        self.q_cols = [c for c in self.header if c.startswith("q") and c.endswith("_deg")]
+        # URDF masses (an empty density cell) group as density −1.
+        self.density = np.nan_to_num(self.column("density_kg_m3"), nan=-1.0)
+        self.payload = self.column("payload_kg")
+        self.methods = [c[: -len("_residual_m")] for c in self.header if c.endswith("_residual_m")]
+
+    def column(self, name: str, rows: np.ndarray | None = None) -> np.ndarray:
+        values = self.data[:, self.header.index(name)]
+        return values if rows is None else values[rows]
+
+    def name_of(self, column: str) -> str:
+        index = int(column[1:].split("_")[0])
+        return self.joint_names[index] if index < len(self.joint_names) else column
+
+    def cases(self) -> list[tuple[float, float]]:
+        return sorted(
+            {(float(d), float(p)) for d, p in zip(self.density, self.payload, strict=True)}
+        )
+
+    def is_grid(self, rows: np.ndarray, varying: list[str]) -> bool:
+        """Whether the poses of ``rows`` form a full grid over the ``varying`` joints."""
+        counts = [np.unique(self.column(c, rows)).size for c in varying]
+        return all(c <= GRID_VALUES for c in counts) and math.prod(counts) == int(rows.sum())
+
+    def fixed(self, rows: np.ndarray, varying: list[str]) -> str:
+        """The joints the rows hold fixed, for titles (``slew = 0°``)."""
+        parts = []
+        for c in self.q_cols:
+            values = np.unique(self.column(c, rows))
+            if c not in varying and values.size == 1:
+                parts.append(f"{self.name_of(c)} = {values[0]:g}°")
+        return ", ".join(parts)
+
+
+def _contours(plt, study: _Study, rows, x, y, panel, value, scale, label, title, path) -> Path:
+    xs, ys = study.column(x, rows), study.column(y, rows)
+    zs = study.column(value, rows) * scale
+    panels = [None] if panel is None else sorted(set(study.column(panel, rows)))
     ncols = min(3, len(panels))
     nrows = math.ceil(len(panels) / ncols)
     fig, axes = plt.subplots(
         nrows, ncols, figsize=(4.6 * ncols, 3.9 * nrows), squeeze=False, layout="constrained"
     )
-    finite = zs[np.isfinite(zs)]
-    levels = (
-        np.linspace(finite.min(), finite.max(), 15) if finite.size and np.ptp(finite) > 0 else 15
-    )
+    levels = _round_levels(zs)
     image = None
     for ax, value_p in zip(axes.flat, panels, strict=False):
         mask = (
-            np.ones(rows.sum(), dtype=bool)
+            np.ones(xs.size, dtype=bool)
             if value_p is None
-            else data[rows, header.index(panel)] == value_p
+            else study.column(panel, rows) == value_p
         )
         ux, uy = np.unique(xs[mask]), np.unique(ys[mask])
         grid = np.full((uy.size, ux.size), np.nan)
         grid[np.searchsorted(uy, ys[mask]), np.searchsorted(ux, xs[mask])] = zs[mask]
-        if ux.size > 1 and uy.size > 1:
-            image = ax.contourf(ux, uy, grid, levels=levels, cmap="viridis")
-        else:
-            ax.text(0.5, 0.5, "needs two values per axis", ha="center", transform=ax.transAxes)
-        ax.set_xlabel(f"{joint_names(x)} [deg]")
-        ax.set_ylabel(f"{joint_names(y)} [deg]")
+        image = ax.contourf(ux, uy, grid, levels=levels, cmap="viridis")
+        ax.set_xlabel(f"{study.name_of(x)} [deg]")
+        ax.set_ylabel(f"{study.name_of(y)} [deg]")
         if value_p is not None:
-            ax.set_title(f"{joint_names(panel)} = {value_p:g}°", fontsize=10)
+            ax.set_title(f"{study.name_of(panel)} = {value_p:g}°", fontsize=10)
     for ax in list(axes.flat)[len(panels) :]:
         ax.set_visible(False)
     if image is not None:
         fig.colorbar(image, ax=axes, shrink=0.85, label=label)
     fig.suptitle(title, fontsize=11)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _lines(plt, study: _Study, rows, x, series, label, title, path) -> Path:
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
+    order = np.argsort(study.column(x, rows))
+    xs = study.column(x, rows)[order]
+    for column, scale, name in series:
+        ax.plot(xs, study.column(column, rows)[order] * scale, "o-", ms=3, label=name)
+    ax.set_xlabel(f"{study.name_of(x)} [deg]")
+    ax.set_ylabel(label)
+    ax.grid(alpha=0.3)
+    if len(series) > 1:
+        ax.legend()
+    ax.set_title(title, fontsize=10)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _scattered(plt, study: _Study, rows, title, path_map, path_hist) -> list[Path]:
+    """Deviation over reach and height, and histograms with mean, p95 and max."""
+    x = study.column("rigid_x_m", rows)
+    y = study.column("rigid_y_m", rows)
+    reach, height = np.hypot(x, y), study.column("rigid_z_m", rows)
+    deviation = study.column("deviation_m", rows) * 1000.0
+    fig, ax = plt.subplots(figsize=(6.8, 4.8), layout="constrained")
+    if deviation.size > SCATTER_POSES:
+        image = ax.hexbin(reach, height, C=deviation, gridsize=60, cmap="viridis")
+        what = "mean endpoint deviation per cell [mm]"
+    else:
+        image = ax.scatter(reach, height, c=deviation, s=8, cmap="viridis")
+        what = "endpoint deviation [mm]"
+    fig.colorbar(image, ax=ax, label=what)
+    ax.set_xlabel("reach of the endpoint (from the slewing axis) [m]")
+    ax.set_ylabel("height of the endpoint [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(f"{title}: {deviation.size} poses", fontsize=10)
+    fig.savefig(path_map, dpi=110)
+    plt.close(fig)
+    series = [("deviation_m", "deviation")] + [
+        (f"{m}_residual_m", f"residual after '{m}'") for m in study.methods
+    ]
+    fig, axes = plt.subplots(
+        len(series), 1, figsize=(6.8, 2.4 * len(series)), squeeze=False, layout="constrained"
+    )
+    for ax, (column, name) in zip(axes[:, 0], series, strict=True):
+        values = study.column(column, rows) * 1000.0
+        values = values[np.isfinite(values)]
+        ax.hist(values, bins=60, color="0.55")
+        for stat, style, tag in (
+            (values.mean(), "-", "mean"),
+            (np.percentile(values, 95), "--", "95th percentile"),
+            (values.max(), ":", "maximum"),
+        ):
+            ax.axvline(stat, color="k", linestyle=style, label=f"{tag} {stat:.3g} mm")
+        ax.set_xlabel(f"{name} [mm]")
+        ax.set_ylabel("poses")
+        ax.legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    fig.savefig(path_hist, dpi=110)
+    plt.close(fig)
+    return [path_map, path_hist]
+
+
+def _against_load(plt, study: _Study, key: str, boom_name: str, out: Path) -> Path | None:
+    values, other, other_key, unit, other_unit = (
+        (study.density, study.payload, "payload", "kg/m³", "kg")
+        if key == "density"
+        else (study.payload, study.density, "density", "kg", "kg/m³")
+    )
+    levels = np.unique(values[values >= 0])
+    if levels.size < 2:
+        return None
+    fig, ax = plt.subplots(figsize=(7.2, 4.6), layout="constrained")
+    series = [("deviation_m", "deviation")] + [
+        (f"{m}_residual_m", f"residual after '{m}'") for m in study.methods
+    ]
+    for o in np.unique(other):
+        given = "" if np.unique(other).size == 1 else (
+            "URDF masses" if o < 0 else f"{other_key} {o:g} {other_unit}"
+        )  # fmt: skip
+        for column, name in series:
+            groups = [study.column(column, (values == v) & (other == o)) * 1000 for v in levels]
+            mean = [g.mean() if g.size else np.nan for g in groups]
+            top = [g.max() if g.size else np.nan for g in groups]
+            line = ax.plot(
+                levels, mean, "o-", label=f"{name}, mean" + (f" ({given})" if given else "")
+            )
+            ax.plot(levels, top, "^--", color=line[0].get_color(), alpha=0.7, label=f"{name}, max")
+    poses = int(((values == levels[0]) & (other == np.unique(other)[0])).sum())
+    ax.legend(fontsize=7)
+    ax.set_xlabel(f"{key} [{unit}]")
+    ax.set_ylabel("endpoint deviation / residual [mm]")
+    ax.set_title(f"{boom_name}: against {key}, over {poses} pose(s) per point", fontsize=10)
+    ax.grid(alpha=0.3)
+    path = out / f"against_{key}.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
@@ -100,107 +262,73 @@ def plot_study(
     plt = _pyplot()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    header, data = read_csv(csv_path)
-    if data.shape[0] == 0:
+    study = _Study(csv_path, joint_names)
+    if study.data.shape[0] == 0:
         return []
-    q_cols = [c for c in header if c.startswith("q") and c.endswith("_deg")]
-    varying = [c for c in q_cols if np.unique(data[:, header.index(c)]).size > 1]
-
-    def name_of(column: str) -> str:
-        index = int(column[1:].split("_")[0])
-        return joint_names[index] if index < len(joint_names) else column
-
-    methods = [c[: -len("_residual_m")] for c in header if c.endswith("_residual_m")]
-    # URDF masses (an empty density cell) group as density −1.
-    density = np.nan_to_num(data[:, header.index("density_kg_m3")], nan=-1.0)
-    payload = data[:, header.index("payload_kg")]
-    cases = sorted({(float(d), float(p)) for d, p in zip(density, payload, strict=True)})
-    written = []
-    if len(varying) >= 2:
-        x, y = varying[0], varying[1]
-        panel = varying[2] if len(varying) >= 3 else None
-        for n_case, (d, p) in enumerate(cases):
-            rows = (density == d) & (payload == p)
-            tag = f"case{n_case}"
-            where = _load_label(d, p)
-            written.append(
-                _contours(
-                    plt,
-                    data,
-                    header,
-                    rows,
-                    x,
-                    y,
-                    panel,
-                    "deviation_m",
-                    1000.0,
-                    "endpoint deviation [mm]",
-                    f"{boom_name}: endpoint deviation, {where}",
-                    out / f"deviation_{tag}.png",
-                    name_of,
+    written: list[Path] = []
+    for d, p in study.cases():
+        rows = (study.density == d) & (study.payload == p)
+        varying = [c for c in study.q_cols if np.unique(study.column(c, rows)).size > 1]
+        where, tag = _load_label(d, p), _load_tag(d, p)
+        fixed = study.fixed(rows, varying)
+        title = f"{boom_name}, {where}" + (f"; {fixed}" if fixed else "")
+        if not varying:
+            continue
+        if not study.is_grid(rows, varying[:3]) or len(varying) > 3:
+            written += _scattered(
+                plt, study, rows, title, out / f"deviation_map_{tag}.png",
+                out / f"histograms_{tag}.png",
+            )  # fmt: skip
+            continue
+        quantities = [("deviation_m", 1000.0, "endpoint deviation [mm]", "deviation")]
+        if study.methods and flexible:
+            method = "paper" if "paper" in study.methods else study.methods[0]
+            link, joint = flexible[0]
+            quantities.append(
+                (
+                    f"{method}_dq{joint}_rad",
+                    180.0 / math.pi,
+                    f"'{method}' compensation of {joint_names[joint]} [deg]",
+                    f"compensation_{joint_names[joint]}",
                 )
             )
-            if methods and flexible:
-                method = "paper" if "paper" in methods else methods[0]
-                link, joint = flexible[0]
+        if flexible and f"{flexible[0][0]}_fit_error" in study.header:
+            link = flexible[0][0]
+            quantities.append(
+                (
+                    f"{link}_fit_error",
+                    100.0,
+                    f"sensor method ③ error rate on {link} [%]",
+                    f"sensor_error_{link}",
+                )
+            )
+        for column, scale, label, stem in quantities:
+            path = out / f"{stem}_{tag}.png"
+            if len(varying) == 1:
+                written.append(
+                    _lines(
+                        plt, study, rows, varying[0], [(column, scale, label)], label, title, path
+                    )
+                )
+            else:
+                panel = varying[2] if len(varying) == 3 else None
                 written.append(
                     _contours(
                         plt,
-                        data,
-                        header,
+                        study,
                         rows,
-                        x,
-                        y,
+                        varying[0],
+                        varying[1],
                         panel,
-                        f"{method}_dq{joint}_rad",
-                        180.0 / math.pi,
-                        f"Δ{joint_names[joint]} [deg]",
-                        f"{boom_name}: '{method}' compensation of {joint_names[joint]}, {where}",
-                        out / f"compensation_{tag}.png",
-                        name_of,
-                    )
+                        column,
+                        scale,
+                        label,
+                        title,
+                        path,
+                    )  # fmt: skip
                 )
-            if flexible and f"{flexible[0][0]}_fit_error" in header:
-                link = flexible[0][0]
-                written.append(
-                    _contours(
-                        plt,
-                        data,
-                        header,
-                        rows,
-                        x,
-                        y,
-                        panel,
-                        f"{link}_fit_error",
-                        100.0,
-                        "error rate (actual − calculated)/actual [%]",
-                        f"{boom_name}: sensor method ③ error on {link}, {where}",
-                        out / f"sensor_error_{tag}.png",
-                        name_of,
-                    )
-                )
-    for key, values, unit in (("density", density, "kg/m³"), ("payload", payload, "kg")):
-        levels = np.unique(values[values >= 0])
-        if levels.size < 2:
-            continue
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
-        groups = [data[values == v] for v in levels]
-        poses = groups[0].shape[0]
-        what = "" if poses == 1 else f" (mean of {poses} poses)"
-        series = [("deviation_m", "deviation")] + [
-            (f"{m}_residual_m", f"residual after '{m}'") for m in methods
-        ]
-        for column, label in series:
-            mean = [g[:, header.index(column)].mean() * 1000 for g in groups]
-            ax.plot(levels, mean, "o-", label=label + what)
-        ax.legend()
-        ax.set_xlabel(f"{key} [{unit}]")
-        ax.set_ylabel("endpoint deviation / residual [mm]")
-        ax.set_title(f"{boom_name}: deviation and residual against {key}", fontsize=11)
-        ax.grid(alpha=0.3)
-        path = out / f"load_{key}.png"
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+    for key in ("density", "payload"):
+        figure = _against_load(plt, study, key, boom_name, out)
+        if figure is not None:
+            written.append(figure)
     return written

@@ -242,16 +242,49 @@ def test_plots_are_written(tmp_path):
     )
     names = sorted(p.name for p in plots.iterdir())
     assert names == [
-        "compensation_case0.png",
-        "compensation_case1.png",
-        "deviation_case0.png",
-        "deviation_case1.png",
-        "load_density.png",
-        "sensor_error_case0.png",
-        "sensor_error_case1.png",
+        "against_density.png",
+        "compensation_j1_density-14000_payload-0.png",
+        "compensation_j1_density-7000_payload-0.png",
+        "deviation_density-14000_payload-0.png",
+        "deviation_density-7000_payload-0.png",
+        "sensor_error_boom1_density-14000_payload-0.png",
+        "sensor_error_boom1_density-7000_payload-0.png",
     ]
     for path in plots.iterdir():
         assert path.stat().st_size > 10_000 and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_random_studies_get_their_own_bounded_figures(tmp_path, capsys):
+    """Random poses: a deviation map over reach and height and histograms, of a fixed size."""
+    pytest.importorskip("matplotlib")
+    from PIL import Image
+
+    plots = tmp_path / "plots"
+    argv = ["study", BOOM, "--random", "20000", "--method", "paper", "exact", "--plots", str(plots)]
+    assert main([*argv, "-o", str(tmp_path / "r.csv")]) == 0
+    assert "figure(s) to" in capsys.readouterr().err
+    names = sorted(p.name for p in plots.iterdir())
+    assert names == [
+        "deviation_map_urdf-masses_payload-0.png",
+        "histograms_urdf-masses_payload-0.png",
+    ]
+    for path in plots.iterdir():
+        width, height = Image.open(path).size
+        assert width <= 1200 and height <= 1200 and path.stat().st_size < 1_000_000
+
+
+def test_a_one_joint_grid_gets_lines_and_the_load_plot_one_curve_per_payload(tmp_path):
+    """One varying joint: line plots, not 'no figure'; two payloads: a curve for each."""
+    pytest.importorskip("matplotlib")
+    plots = tmp_path / "plots"
+    argv = ["study", BOOM, "--grid", "j1=5:85:20", "--density", "7000", "9000"]
+    assert (
+        main([*argv, "--payload", "0", "200", "--plots", str(plots), "-o", str(tmp_path / "l.csv")])
+        == 0
+    )
+    names = {p.name for p in plots.iterdir()}
+    assert "deviation_density-7000_payload-200.png" in names and "against_density.png" in names
+    assert "against_payload.png" in names
 
 
 def test_interrupted_study_leaves_a_valid_csv(tmp_path):
