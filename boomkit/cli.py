@@ -228,6 +228,50 @@ def _joint_values(
     return boom.check_q(given, args.allow_outside_limits)
 
 
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Help that shows every default and keeps the examples' lines as written."""
+
+
+B = "urdf/boom_24m_3r.urdf"
+#: Worked examples closing each subcommand's --help.
+EXAMPLES = {
+    "info": f"examples:\n  boomkit info {B}\n  boomkit info {B} --json",
+    "pose": (
+        "examples:\n"
+        f"  boomkit pose {B} --q 0 5 -5 35\n"
+        f"  boomkit pose {B} --q 0 5 -5 35 --payload 200 --line-mass 29.5 --json\n"
+        f"  boomkit pose {B} --q 0 53 -5 35 --density 19646 --theory second-order"
+    ),
+    "sensors": (
+        "examples:\n"
+        f"  boomkit sensors {B} --q 0 5 -5 35\n"
+        f"  boomkit sensors {B} --q 0 5 -5 35 --noise-deg 0.01 --trials 200 --seed 0"
+    ),
+    "view": (
+        "examples:\n"
+        f"  boomkit view {B} --q 0 5 -5 35\n"
+        f"  boomkit view {B} --q 0 5 -5 35 --q 0 53 -73 -49 --html poses.html\n"
+        f"  boomkit view {B} --q 0 5 -5 35 --method none --exaggerate 1"
+    ),
+    "study": (
+        "examples:\n"
+        f"  boomkit study {B} --grid paper --method paper exact -o grid.csv --plots figures\n"
+        f"  boomkit study {B} --grid 'j1=0:90:5,j2=-180:0:10,j3=-49|35' -o grid.csv\n"
+        f"  boomkit study {B} --random 100000 --seed 1 --density 7000 19646 -o random.csv"
+    ),
+    "make-urdf": (
+        "examples:\n"
+        "  boomkit make-urdf urdf/specs/boom_36m_4r.toml -o boom_36m.urdf\n"
+        "  boomkit make-urdf my_boom.toml -o my_boom.urdf && boomkit info my_boom.urdf"
+    ),
+    "calibrate": (
+        "examples:\n"
+        f"  boomkit calibrate {B} measured.csv -o calibrated.urdf\n"
+        f"  boomkit calibrate {B} measured.csv -o calibrated.urdf --density 7000 --json"
+    ),
+}
+
+
 def get_argument_parser() -> argparse.ArgumentParser:
     """The ``boomkit`` argument parser with its subcommands."""
     parser = _Parser(
@@ -416,6 +460,9 @@ def get_argument_parser() -> argparse.ArgumentParser:
     )
     _add_theory_argument(cal)
     cal.set_defaults(func=cmd_calibrate)
+    for name, subparser in sub.choices.items():
+        subparser.formatter_class = _HelpFormatter
+        subparser.epilog = EXAMPLES[name]
     return parser
 
 

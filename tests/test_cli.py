@@ -340,3 +340,24 @@ def test_sensors_bad_layout_gives_one_line_and_status_2(capsys, argv, message):
     """Bad sensor layouts and options are refused with one line."""
     code, out, err = run(capsys, "sensors", BOOM, "--q", "0", "5", "-5", "35", *argv)
     assert code == 2 and out == "" and err.count("\n") == 1 and message in err, err
+
+
+@pytest.mark.parametrize(
+    "command", ["info", "pose", "sensors", "view", "study", "make-urdf", "calibrate"]
+)
+def test_help_ends_with_examples_that_parse_and_shows_defaults(capsys, command):
+    """Each --help ends with worked examples (which parse as written) and shows defaults."""
+    import shlex
+
+    from boomkit.cli import EXAMPLES, get_argument_parser
+
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    text = capsys.readouterr().out
+    assert "examples:" in text and text.rstrip().endswith(EXAMPLES[command].splitlines()[-1])
+    if command not in ("info", "make-urdf"):
+        assert "(default: " in text
+    parser = get_argument_parser()
+    for line in EXAMPLES[command].splitlines()[1:]:
+        first = shlex.split(line.split("&&")[0])
+        parser.parse_args(first[1:])
