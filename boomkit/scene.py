@@ -12,7 +12,7 @@ This module computes; :mod:`boomkit.viewer` only places what it computes.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -20,7 +20,8 @@ import pinocchio as pin
 from boomkit.boom import Boom
 from boomkit.compensation import Compensation
 from boomkit.errors import BoomkitError
-from boomkit.states import PoseState
+from boomkit.model import Load
+from boomkit.states import DEFAULT_THEORY, PoseState
 
 __all__ = ["COLORS", "BentLink", "Overlay", "Scene", "build_scene", "exaggerate"]
 
@@ -95,6 +96,8 @@ class Scene:
         residual: the true residual after compensation [m].
         bounds: lower and upper corner of everything drawn [m], (2, 3).
         view_axis: unit vector from the scene towards a side-on camera, (3,).
+        load: the load case.
+        theory: the statics (``linear`` or ``second-order``).
     """
 
     exaggeration: float
@@ -105,6 +108,8 @@ class Scene:
     residual: float
     bounds: np.ndarray
     view_axis: np.ndarray
+    load: Load = field(default_factory=Load)
+    theory: str = DEFAULT_THEORY
 
     def overlay(self, name: str) -> Overlay:
         """The overlay called ``name``."""
@@ -200,4 +205,6 @@ def build_scene(
         residual=compensation.residual,
         bounds=np.array([pts.min(0), pts.max(0)]),
         view_axis=axis / np.linalg.norm(axis),
+        load=state.load,
+        theory=state.theory,
     )

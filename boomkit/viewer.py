@@ -82,6 +82,17 @@ def label_lines(boom: Boom, scene: Scene, q_deg: Sequence[float] | None = None) 
         pose = "  q = (" + ", ".join(f"{v:g}" for v in q_deg) + ")°"
     k = scene.exaggeration
     scale = "true scale" if k == 1 else f"displacements exaggerated {k:g} times (true scale: 1)"
+    load = scene.load
+    parts = ["URDF masses" if load.density is None else f"density {load.density:g} kg/m³"]
+    if load.payload:
+        parts.append(f"payload {load.payload:g} kg")
+    if load.line_mass:
+        parts.append(f"line mass {load.line_mass:g} kg/m")
+    if load.wind_pressure:
+        parts.append(f"wind {load.wind_pressure:g} Pa")
+    if any(load.tip_force):
+        parts.append("tip force (" + ", ".join(f"{v:g}" for v in load.tip_force) + ") N")
+    scale += f"; {', '.join(parts)}; {scene.theory} statics"
     if scene.method == "none":
         # Without compensation the green boom would lie exactly on the red one.
         return [
@@ -405,6 +416,8 @@ class Viewer:
         ground = float(low[2] - centre[2]) - 0.02 * extent
         grid = tf.translation_matrix([0.0, 0.0, ground])
         self.vis["/Grid"].set_transform(grid @ tf.scale_matrix(max(2.0, extent / 15.0)))
+        # meshcat's own axes triad at the origin sits next to the label and means nothing.
+        self.vis["/Axes"].set_property("visible", False)
 
 
 def stick_model(model: pin.Model) -> pin.GeometryModel:

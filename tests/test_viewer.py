@@ -519,3 +519,16 @@ def test_without_compensation_no_green_is_drawn_and_the_legend_says_so(browser, 
     state = boom.pose(np.radians(POSE))
     lines = label_lines(boom, build_scene(boom, state, compensate(boom, state.q, "none")))
     assert "green" not in " ".join(lines) and "no compensation" in lines[2]
+
+
+def test_the_label_states_the_load_case_and_the_theory(boom):
+    """The label says which loads and which statics the picture shows."""
+    from boomkit.viewer import label_lines
+
+    load = boomkit.Load(density=9000, payload=200, line_mass=29.5, wind_pressure=250)
+    state = boom.pose(np.radians(POSE), load=load, theory="second-order")
+    scene = build_scene(boom, state, compensate(boom, state.q, load=load, theory="second-order"))
+    text = " ".join(label_lines(boom, scene))
+    for part in ("density 9000 kg/m³", "payload 200 kg", "line mass 29.5 kg/m", "wind 250 Pa"):
+        assert part in text
+    assert "second-order statics" in text
