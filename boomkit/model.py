@@ -234,6 +234,19 @@ class Load:
         """Whether the case has loads other than weights (wind, tip force)."""
         return self.wind_pressure > 0 or any(self.tip_force)
 
+    def describe(self) -> str:
+        """The load case in a few words, for labels and titles."""
+        parts = ["URDF masses" if self.density is None else f"density {self.density:g} kg/m³"]
+        if self.payload:
+            parts.append(f"payload {self.payload:g} kg")
+        if self.line_mass:
+            parts.append(f"line mass {self.line_mass:g} kg/m")
+        if self.wind_pressure:
+            parts.append(f"wind {self.wind_pressure:g} Pa")
+        if any(self.tip_force):
+            parts.append("tip force (" + ", ".join(f"{v:g}" for v in self.tip_force) + ") N")
+        return ", ".join(parts)
+
 
 @dataclass(frozen=True)
 class BoomModel:

@@ -82,17 +82,7 @@ def label_lines(boom: Boom, scene: Scene, q_deg: Sequence[float] | None = None) 
         pose = "  q = (" + ", ".join(f"{v:g}" for v in q_deg) + ")°"
     k = scene.exaggeration
     scale = "true scale" if k == 1 else f"displacements exaggerated {k:g} times (true scale: 1)"
-    load = scene.load
-    parts = ["URDF masses" if load.density is None else f"density {load.density:g} kg/m³"]
-    if load.payload:
-        parts.append(f"payload {load.payload:g} kg")
-    if load.line_mass:
-        parts.append(f"line mass {load.line_mass:g} kg/m")
-    if load.wind_pressure:
-        parts.append(f"wind {load.wind_pressure:g} Pa")
-    if any(load.tip_force):
-        parts.append("tip force (" + ", ".join(f"{v:g}" for v in load.tip_force) + ") N")
-    scale += f"; {', '.join(parts)}; {scene.theory} statics"
+    scale += f"; {scene.load.describe()}; {scene.theory} statics"
     if scene.method == "none":
         # Without compensation the green boom would lie exactly on the red one.
         return [

@@ -21,18 +21,6 @@ from test_second_order import CASES, ELEMENTS  # noqa: E402
 import boomkit  # noqa: E402
 
 
-def describe(load: boomkit.Load) -> str:
-    """A load case in a few words."""
-    parts = [f"{load.density:g} kg/m³" if load.density else "URDF masses"]
-    if load.line_mass:
-        parts.append(f"concrete {load.line_mass:g} kg/m")
-    if load.payload:
-        parts.append(f"payload {load.payload:g} kg")
-    if load.wind_pressure:
-        parts.append(f"wind {load.wind_pressure:g} Pa")
-    return ", ".join(parts)
-
-
 def main() -> int:
     """Print the table."""
     print(
@@ -56,7 +44,7 @@ def main() -> int:
             ]
         angles = ", ".join(f"{a:g}" for a in q_deg[1:])
         print(
-            f"| {name} | {angles} | {describe(load)} | {size * 1e3:.2f} | "
+            f"| {name} | {angles} | {load.describe()} | {size * 1e3:.2f} | "
             + " | ".join(cells)
             + f" | {second.iterations} |"
         )
