@@ -364,6 +364,11 @@ def get_argument_parser() -> argparse.ArgumentParser:
     )
     view.add_argument("--html", metavar="FILE", help="write a self-contained HTML file and exit")
     view.add_argument(
+        "--png",
+        metavar="FILE",
+        help="render the scene in headless Chromium and write the picture (PNG), then exit",
+    )
+    view.add_argument(
         "--package-dir",
         action="append",
         default=[],
@@ -773,13 +778,17 @@ def cmd_view(args: argparse.Namespace) -> int:
             f"got {args.exaggerate}"
         )
     html = None
+    for option in ("html", "png"):
+        given = getattr(args, option)
+        if given is None:
+            continue
+        folder = Path(given).parent
+        if Path(given).is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK):
+            raise BoomkitError(
+                f"--{option} {given}: cannot write there; give a file in a writable folder"
+            )
     if args.html is not None:
         html = Path(args.html)
-        folder = html.parent
-        if html.is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK):
-            raise BoomkitError(
-                f"--html {html}: cannot write there; give a file in a writable folder"
-            )
     poses = [_joint_values(boom, args, q) for q in args.q]
     scenes = []
     for q in poses:
@@ -791,9 +800,16 @@ def cmd_view(args: argparse.Namespace) -> int:
             viewer.show(boom, scenes[0], None if shown is None else shown[0])
         else:
             viewer.animate(boom, scenes, shown)
-        if html is not None:
-            write_atomically(html, viewer.static_html(), "the HTML page")
-            print(f"wrote {html}")
+        if html is not None or args.png is not None:
+            page = viewer.static_html()
+            if html is not None:
+                write_atomically(html, page, "the HTML page")
+                print(f"wrote {html}")
+            if args.png is not None:
+                from boomkit.snapshot import render_png
+
+                write_atomically(args.png, render_png(page), "the picture")
+                print(f"wrote {args.png}")
             return 0
         print(f"{viewer.url}")
         print(f"meshcat server pid {viewer.server_pid}; press Ctrl-C to stop", flush=True)

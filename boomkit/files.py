@@ -97,8 +97,8 @@ def refuse_overwriting_input(output: str | Path, *inputs: str | Path | None) -> 
                 )
 
 
-def write_atomically(path: str | Path, text: str, what: str = "the file") -> None:
-    """Write ``text`` to ``path`` whole or not at all.
+def write_atomically(path: str | Path, text: str | bytes, what: str = "the file") -> None:
+    """Write ``text`` (or bytes) to ``path`` whole or not at all.
 
     Raises:
         BoomkitError: the folder is not writable or the disk is full (the old file, if
@@ -108,8 +108,8 @@ def write_atomically(path: str | Path, text: str, what: str = "the file") -> Non
     if path.exists() and not path.is_file():
         # A device or a pipe: there is nothing to rename over.
         try:
-            with path.open("w") as handle:
-                handle.write(text)
+            with path.open("wb") as handle:
+                handle.write(text.encode("utf-8") if isinstance(text, str) else text)
         except OSError as exc:
             raise BoomkitError(f"{path}: cannot write {what} ({exc.strerror})") from None
         return
@@ -120,8 +120,8 @@ def write_atomically(path: str | Path, text: str, what: str = "the file") -> Non
         raise BoomkitError(f"{path}: cannot write {what} ({exc.strerror})") from None
     temporary = Path(name)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as stream:
-            stream.write(text)
+        with os.fdopen(fd, "wb") as stream:
+            stream.write(text.encode("utf-8") if isinstance(text, str) else text)
             stream.flush()
             os.fsync(stream.fileno())
         if path.exists():

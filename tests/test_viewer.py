@@ -532,3 +532,48 @@ def test_the_label_states_the_load_case_and_the_theory(boom):
     for part in ("density 9000 kg/m³", "payload 200 kg", "line mass 29.5 kg/m", "wind 250 Pa"):
         assert part in text
     assert "second-order statics" in text
+
+
+def test_png_option_writes_a_picture_with_the_red_deflected_boom(browser, tmp_path):
+    """`view --png` writes a whole PNG of the viewport in which the red deflected boom shows."""
+    from PIL import Image
+
+    path = tmp_path / "pose.png"
+    q = [str(v) for v in POSE]
+    # A process of its own, as a user runs it: Playwright's sync API refuses to nest
+    # inside the module's browser session.
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "boomkit.cli",
+            "view",
+            str(BOOM_URDF),
+            "--q",
+            *q,
+            "--png",
+            str(path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    assert f"wrote {path}" in done.stdout
+    image = Image.open(path)
+    assert image.format == "PNG" and image.size == (1280, 800)
+    pixels = np.asarray(image.convert("RGB"), dtype=int)
+    red = (pixels[..., 0] > pixels[..., 1] + 60) & (pixels[..., 0] > pixels[..., 2] + 60)
+    green = (pixels[..., 1] > pixels[..., 0] + 40) & (pixels[..., 1] > pixels[..., 2] + 40)
+    assert red.sum() > 200 and green.sum() > 200, (red.sum(), green.sum())
+    assert list(tmp_path.iterdir()) == [path]
+
+
+def test_png_into_a_missing_folder_is_refused_before_any_work(capsys, tmp_path):
+    """`--png` into a folder that does not exist: one line, status 2, nothing written."""
+    q = [str(v) for v in POSE]
+    target = tmp_path / "missing" / "pose.png"
+    assert main(["view", str(BOOM_URDF), "--q", *q, "--png", str(target)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--png" in err[0] and "writable folder" in err[0]
+    assert not target.parent.exists()
