@@ -362,6 +362,14 @@ def get_argument_parser() -> argparse.ArgumentParser:
         metavar="K",
         help="display factor for every displacement from the rigid shape (default 20; 1 = true)",
     )
+    view.add_argument(
+        "--view",
+        dest="camera",
+        choices=("side", "front"),
+        default="side",
+        help="camera square to the boom's plane (side, default: sag shows) or in it, "
+        "beyond the tip (front: sideways deflection such as wind shows)",
+    )
     view.add_argument("--html", metavar="FILE", help="write a self-contained HTML file and exit")
     view.add_argument(
         "--png",
@@ -793,7 +801,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     scenes = []
     for q in poses:
         state, comp = _pose_and_command(boom, args, q, load_case)
-        scenes.append(build_scene(boom, state, comp, args.exaggerate))
+        scenes.append(build_scene(boom, state, comp, args.exaggerate, args.camera))
     shown = [list(q) for q in args.q] if not args.rad else None
     with Viewer(package_dirs=args.package_dir) as viewer:
         if len(scenes) == 1:

@@ -29,6 +29,8 @@ __all__ = ["COLORS", "BentLink", "Overlay", "Scene", "build_scene", "exaggerate"
 COLORS = {"rigid": 0x8C8C8C, "deflected": 0xD62728, "compensated": 0x2CA02C, "target": 0x1F5FD0}
 #: Largest display factor: beyond it a bent boom is drawn off the screen, or as NaNs.
 MAX_EXAGGERATION = 1e4
+#: Where the viewer's camera can stand (see :func:`build_scene`).
+VIEWS = ("side", "front")
 #: Segments drawn per flexible link.
 SEGMENTS = 24
 
@@ -142,7 +144,11 @@ def _bent(boom: Boom, rigid: PoseState, actual: PoseState | None, k: float) -> t
 
 
 def build_scene(
-    boom: Boom, state: PoseState, compensation: Compensation, exaggeration: float = 20.0
+    boom: Boom,
+    state: PoseState,
+    compensation: Compensation,
+    exaggeration: float = 20.0,
+    view: str = "side",
 ) -> Scene:
     """The three overlays and markers for one pose, exaggerated K times.
 
@@ -151,10 +157,15 @@ def build_scene(
         state: the pose state at the target angles.
         compensation: the compensation computed for that pose.
         exaggeration: display factor K > 0 for every displacement from the rigid shape.
+        view: where the camera stands: ``side`` (square to the plane the boom luffs in,
+            where its sag shows) or ``front`` (in that plane, beyond the tip looking back
+            at the base, where sideways deflection such as wind shows).
 
     Returns:
         The scene.
     """
+    if view not in VIEWS:
+        raise BoomkitError(f"view must be one of {', '.join(VIEWS)}, got {view!r}")
     if not (np.isfinite(exaggeration) and 0 < exaggeration <= MAX_EXAGGERATION):
         raise BoomkitError(
             f"exaggeration must be in (0, {MAX_EXAGGERATION:g}], got {exaggeration!r}"
@@ -191,11 +202,20 @@ def build_scene(
         for link in o.links:
             points.extend(link.segments[:, :3, 3])
     pts = np.array(points)
+    axis = np.array([0.0, -1.0, 0.0])
     if boom.flex_links:
         first = boom.flex_links[0]
-        axis = state.oMi_rigid[first.joint_id][:3, :3] @ first.joint_axis
-    else:
-        axis = np.array([0.0, -1.0, 0.0])
+        luff = state.oMi_rigid[first.joint_id][:3, :3] @ first.joint_axis
+        luff[2] = 0.0
+        # A first flexible link turned about a vertical axis has no side to be seen from.
+        if np.linalg.norm(luff) > 1e-6:
+            axis = luff
+    axis = axis / np.linalg.norm(axis)
+    if view == "front":
+        axis = np.cross(axis, [0.0, 0.0, 1.0])
+        # Beyond the tip: on the side of the base frame's vertical that the target is.
+        if float(axis[:2] @ target[:2]) < 0:
+            axis = -axis
     return Scene(
         exaggeration=k,
         method=compensation.method,
@@ -204,7 +224,7 @@ def build_scene(
         deviation=state.deviation,
         residual=compensation.residual,
         bounds=np.array([pts.min(0), pts.max(0)]),
-        view_axis=axis / np.linalg.norm(axis),
+        view_axis=axis,
         load=state.load,
         theory=state.theory,
     )

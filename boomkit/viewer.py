@@ -445,6 +445,7 @@ def show(
     compensation: Compensation | None = None,
     exaggeration: float = 20.0,
     vis: meshcat.Visualizer | None = None,
+    view: str = "side",
 ) -> Viewer:
     """Draw one pose in a meshcat viewer, e.g. from a notebook.
 
@@ -455,6 +456,7 @@ def show(
         exaggeration: display factor for every displacement from the rigid shape.
         vis: a running ``meshcat.Visualizer``; a new server is started when ``None``
             (call :meth:`Viewer.close` to stop it).
+        view: ``side`` or ``front`` (see :func:`boomkit.scene.build_scene`).
 
     Returns:
         The viewer.
@@ -464,5 +466,5 @@ def show(
             boom, state.q, "exact", state.load, state.frame, allow_outside_limits=True
         )
     viewer = Viewer(vis)
-    viewer.show(boom, build_scene(boom, state, compensation, exaggeration))
+    viewer.show(boom, build_scene(boom, state, compensation, exaggeration, view))
     return viewer

@@ -577,3 +577,44 @@ def test_png_into_a_missing_folder_is_refused_before_any_work(capsys, tmp_path):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--png" in err[0] and "writable folder" in err[0]
     assert not target.parent.exists()
+
+
+def test_front_view_looks_along_the_boom_plane_from_beyond_the_tip(boom):
+    """`front`: the camera direction is horizontal, square to `side`, on the target's side."""
+    state = boom.pose(np.radians((30.0, 5.0, -5.0, 35.0)))
+    comp = compensate(boom, state.q, "none")
+    side = build_scene(boom, state, comp, view="side").view_axis
+    front = build_scene(boom, state, comp, view="front").view_axis
+    assert abs(front[2]) < 1e-12 and abs(np.linalg.norm(front) - 1) < 1e-12
+    assert abs(front @ side) < 1e-12
+    assert front[:2] @ state.endpoint_rigid[:2] > 0
+
+
+def test_unknown_view_is_refused(boom):
+    """A camera position other than side or front raises a BoomkitError naming both."""
+    state = boom.pose(np.radians(POSE))
+    with pytest.raises(boomkit.BoomkitError, match="side, front"):
+        build_scene(boom, state, compensate(boom, state.q, "none"), view="top")
+
+
+def test_front_view_sees_the_boom_plane_edge_on(browser, tmp_path):
+    """From the front, sag moves the red endpoint up or down, and side wind moves it sideways."""
+    path = tmp_path / "front.html"
+    q = [str(v) for v in (30.0, 5.0, -5.0, 35.0)]
+    assert main(["view", str(BOOM_URDF), "--q", *q, "--view", "front", "--html", str(path)]) == 0
+    page, errors = open_scene(browser, path.as_uri())
+    target = page.evaluate(INSPECT, "markers/target")["pixel"]
+    deflected = page.evaluate(INSPECT, "markers/deflected")["pixel"]
+    assert abs(deflected[0] - target[0]) < 2.0 < abs(deflected[1] - target[1])
+    assert errors == []
+    page.close()
+    # Wind from the side pushes it out of the plane: now it moves sideways on screen.
+    windy = tmp_path / "front_wind.html"
+    argv = ["view", str(BOOM_URDF), "--q", *q, "--view", "front", "--html", str(windy)]
+    assert main([*argv, "--wind-pressure", "250", "--wind-direction", "-0.5", "0.866", "0"]) == 0
+    page, errors = open_scene(browser, windy.as_uri())
+    target = page.evaluate(INSPECT, "markers/target")["pixel"]
+    deflected = page.evaluate(INSPECT, "markers/deflected")["pixel"]
+    assert abs(deflected[0] - target[0]) > 10.0, (target, deflected)
+    assert errors == []
+    page.close()
