@@ -97,9 +97,10 @@ class Scene:
         deviation: the true endpoint deviation [m].
         residual: the true residual after compensation [m].
         bounds: lower and upper corner of everything drawn [m], (2, 3).
-        view_axis: unit vector from the scene towards a side-on camera, (3,).
+        view_axis: unit vector from the scene towards the camera (``side`` or ``front``), (3,).
         load: the load case.
         theory: the statics (``linear`` or ``second-order``).
+        frame: the endpoint frame's name.
     """
 
     exaggeration: float
@@ -112,6 +113,7 @@ class Scene:
     view_axis: np.ndarray
     load: Load = field(default_factory=Load)
     theory: str = DEFAULT_THEORY
+    frame: str = ""
 
     def overlay(self, name: str) -> Overlay:
         """The overlay called ``name``."""
@@ -227,4 +229,5 @@ def build_scene(
         view_axis=axis,
         load=state.load,
         theory=state.theory,
+        frame=state.frame,
     )

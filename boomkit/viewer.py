@@ -44,6 +44,8 @@ __all__ = ["Viewer", "show"]
 
 #: Frames per pose in an animation (meshcat's default clip rate is 30 fps).
 FRAMES_PER_POSE = 30
+#: The rigid boom's axis line and joints, drawn over everything.
+REFERENCE_COLOR = 0x303030
 
 
 def _rgba(color: int, alpha: float) -> list[float]:
@@ -89,14 +91,14 @@ def label_lines(boom: Boom, scene: Scene, q_deg: Sequence[float] | None = None) 
             f"{boom.path.name}{pose}",
             scale,
             f"true deviation {scene.deviation * 1000:.1f} mm; no compensation (--method none)",
-            "grey: rigid   red: deflected   blue: target",
+            "grey: rigid (dark line: its axis)   red: deflected   blue: target",
         ]
     return [
         f"{boom.path.name}{pose}",
         scale,
         f"true deviation {scene.deviation * 1000:.1f} mm; residual after "
         f"'{scene.method}' compensation {scene.residual * 1000:.2f} mm",
-        "grey: rigid   red: deflected   green: compensated   blue: target",
+        "grey: rigid (dark line: its axis)   red: deflected   green: compensated   blue: target",
     ]
 
 
@@ -222,8 +224,36 @@ class Viewer:
                 continue  # it would hide the red boom exactly
             rigid_oMi = scene.overlay("rigid").oMi
             self._draw_overlay(boom, model, visual, flexible, overlay, rigid_oMi, prefix)
+        self._draw_rigid_reference(boom, scene, prefix)
         self._draw_markers(scene, prefix)
         self._draw_label(boom, scene, prefix, q_deg)
+
+    def _draw_rigid_reference(self, boom: Boom, scene: Scene, prefix: str) -> None:
+        # The grey rigid boom nearly coincides with the green compensated one and hides
+        # under it; its axis line and joints are drawn over everything, so all three read.
+        model = boom.model
+        oMi = scene.overlay("rigid").oMi
+        pairs = [(oMi[model.parents[i]], oMi[i]) for i in range(2, model.njoints)]
+        if scene.frame:
+            tip = oMi[model.frames[boom.boom_model.frame_id(scene.frame)].parentJoint]
+            pairs.append((tip, tf.translation_matrix(scene.target)))
+        if not pairs:
+            return
+        ends = np.array([[a[:3, 3], b[:3, 3]] for a, b in pairs]).reshape(-1, 3)
+        on_top = {"depthTest": False, "transparent": True, "opacity": 0.9}
+        self.vis[f"{prefix}rigid/reference/axis"].set_object(
+            g.LineSegments(
+                g.PointsGeometry(ends.T.astype(np.float32)),
+                g.LineBasicMaterial(color=REFERENCE_COLOR, linewidth=2, **on_top),
+            )
+        )
+        span = float(np.linalg.norm(scene.bounds[1] - scene.bounds[0]))
+        joint = g.Sphere(max(0.005 * span, 1e-3))
+        material = g.MeshBasicMaterial(color=REFERENCE_COLOR, **on_top)
+        for i in range(1, model.njoints):
+            node = self.vis[f"{prefix}rigid/reference/joints/{i}"]
+            node.set_object(joint, material)
+            node.set_transform(tf.translation_matrix(oMi[i][:3, 3]))
 
     def _visual_model(self, boom: Boom) -> pin.GeometryModel:
         """The URDF's visual geometry, or sticks between the joints when meshes are missing."""

@@ -618,3 +618,45 @@ def test_front_view_sees_the_boom_plane_edge_on(browser, tmp_path):
     assert abs(deflected[0] - target[0]) > 10.0, (target, deflected)
     assert errors == []
     page.close()
+
+
+def test_rigid_reference_axis_is_drawn_over_the_green_boom(browser, html_file):
+    """The rigid boom's axis and joints draw dark over everything, where green would hide them."""
+    from PIL import Image
+
+    page, errors = open_scene(browser, html_file.as_uri())
+    probe = page.evaluate(
+        """() => {
+          const root = viewer.scene.getObjectByName("meshcat");
+          let axis = null;
+          root.traverse((o) => {
+            if (!axis && o.isLineSegments && o.parent.name === "axis") axis = o;
+          });
+          const p = axis.geometry.attributes.position;
+          const rect = viewer.renderer.domElement.getBoundingClientRect();
+          const out = [];
+          for (let k = 0; k + 1 < p.count; k += 2) {
+            const a = axis.localToWorld(axis.position.clone().set(p.getX(k), p.getY(k), p.getZ(k)));
+            const b = axis.localToWorld(
+              axis.position.clone().set(p.getX(k + 1), p.getY(k + 1), p.getZ(k + 1)));
+            const v = a.add(b).multiplyScalar(0.5).project(viewer.camera);
+            const x = rect.left + (v.x + 1) / 2 * rect.width;
+            out.push([x, rect.top + (1 - v.y) / 2 * rect.height]);
+          }
+          return {depthTest: axis.material.depthTest, pixels: out};
+        }"""
+    )
+    assert probe["depthTest"] is False and len(probe["pixels"]) >= 3
+    image = Image.open(io.BytesIO(page.screenshot())).convert("RGB")
+    dark = 0
+    for x, y in probe["pixels"]:
+        patch = [
+            image.getpixel((int(round(x)) + dx, int(round(y)) + dy))
+            for dx in (-1, 0, 1)
+            for dy in (-1, 0, 1)
+        ]
+        dark += any(max(px) < 90 for px in patch)
+    assert dark == len(probe["pixels"]), probe["pixels"]
+    assert page.evaluate(INSPECT, "rigid/reference/joints/2")["color"] == 0x303030
+    assert errors == []
+    page.close()
