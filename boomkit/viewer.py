@@ -44,6 +44,12 @@ __all__ = ["Viewer", "show"]
 
 #: Frames per pose in an animation (meshcat's default clip rate is 30 fps).
 FRAMES_PER_POSE = 30
+#: meshcat's camera field of view (vertical) [deg], and the window's width / height
+#: that framing assumes.
+FOV = 75.0
+WINDOW_ASPECT = 1.6
+#: The label's share of the window's width.
+LABEL_SHARE = 0.6
 #: The rigid boom's axis line and joints, drawn over everything.
 REFERENCE_COLOR = 0x303030
 
@@ -189,7 +195,7 @@ class Viewer:
     def show(self, boom: Boom, scene: Scene, q_deg: Sequence[float] | None = None) -> None:
         """Draw one pose's scene (replacing what was drawn)."""
         self._clear()
-        self._draw(boom, scene, "", q_deg)
+        self._draw(boom, scene, "", q_deg, _framing([scene])[2])
         self._frame_camera([scene])
 
     def animate(
@@ -198,8 +204,10 @@ class Viewer:
         """Draw several poses as an animation, one keyframe per pose."""
         self._clear()
         anim = Animation()
+        distance = _framing(scenes)[2]
         for k, scene in enumerate(scenes):
-            self._draw(boom, scene, f"poses/{k}/", None if q_deg is None else q_deg[k])
+            shown = None if q_deg is None else q_deg[k]
+            self._draw(boom, scene, f"poses/{k}/", shown, distance)
         n = len(scenes)
         # Pose k shows from frame k·F until (k + 1)·F; the last keyframe holds the last pose.
         for k in range(n + 1):
@@ -215,7 +223,14 @@ class Viewer:
         for name in ("rigid", "deflected", "compensated", "markers", "label", "poses"):
             self.vis[name].delete()
 
-    def _draw(self, boom: Boom, scene: Scene, prefix: str, q_deg: Sequence[float] | None) -> None:
+    def _draw(
+        self,
+        boom: Boom,
+        scene: Scene,
+        prefix: str,
+        q_deg: Sequence[float] | None,
+        distance: float,
+    ) -> None:
         model = boom.model
         flexible = {f.name for f in boom.flex_links}
         visual = self._visual_model(boom)
@@ -226,7 +241,7 @@ class Viewer:
             self._draw_overlay(boom, model, visual, flexible, overlay, rigid_oMi, prefix)
         self._draw_rigid_reference(boom, scene, prefix)
         self._draw_markers(scene, prefix)
-        self._draw_label(boom, scene, prefix, q_deg)
+        self._draw_label(boom, scene, prefix, q_deg, distance)
 
     def _draw_rigid_reference(self, boom: Boom, scene: Scene, prefix: str) -> None:
         # The grey rigid boom nearly coincides with the green compensated one and hides
@@ -377,14 +392,21 @@ class Viewer:
         )
 
     def _draw_label(
-        self, boom: Boom, scene: Scene, prefix: str, q_deg: Sequence[float] | None
+        self,
+        boom: Boom,
+        scene: Scene,
+        prefix: str,
+        q_deg: Sequence[float] | None,
+        distance: float,
     ) -> None:
         png, aspect = _label_png(label_lines(boom, scene, q_deg))
         low, high = scene.bounds
         up = np.array([0.0, 0.0, 1.0])
         right = np.cross(up, scene.view_axis)
         right /= np.linalg.norm(right)
-        width = 0.55 * float(np.linalg.norm(high - low))
+        # A fixed share of the window's width, whatever the boom's size, so that the
+        # text is as legible on a 60 m boom as on a 20 m one.
+        width = LABEL_SHARE * WINDOW_ASPECT * 2 * distance * math.tan(math.radians(FOV / 2))
         height = width / aspect
         centre = (low + high) / 2
         centre[2] = high[2] + 0.15 * height + height / 2
@@ -398,32 +420,11 @@ class Viewer:
         node.set_transform(pose)
 
     def _frame_camera(self, scenes: Sequence[Scene]) -> None:
-        low = np.min([s.bounds[0] for s in scenes], axis=0)
-        high = np.max([s.bounds[1] for s in scenes], axis=0)
-        label_room = 0.35 * float(np.linalg.norm(high - low))
-        high = high + np.array([0.0, 0.0, label_room])
-        centre = (low + high) / 2
+        centre, extent, distance = _framing(scenes)
         axis = scenes[0].view_axis
-        extent = float(np.linalg.norm(high - low))
         # meshcat's orbit controls always look at the world origin: move the drawing so
         # that its centre is there. Positions under /meshcat stay the core's own.
         self.vis["/meshcat"].set_transform(tf.translation_matrix(-centre))
-        # Its camera (fov 75°) hangs under a node that turns y-up into z-up.
-        right = np.cross([0.0, 0.0, 1.0], axis)
-        right /= np.linalg.norm(right)
-        corners = np.array(
-            [
-                [x, y, z]
-                for x in (low[0], high[0])
-                for y in (low[1], high[1])
-                for z in (low[2], high[2])
-            ]
-        )
-        across = float(np.ptp(corners @ right))
-        tall = float(high[2] - low[2])
-        # Fit the taller of height and width (for a window about 1.6 times wider than tall).
-        distance = 0.75 * max(tall, across / 1.6) / math.tan(math.radians(37.5))
-        distance += 0.5 * float(np.ptp(corners @ axis))
         # Seen from a little above, so that the ground grid reads as a floor.
         elevation = math.radians(12.0)
         offset = distance * (
@@ -433,11 +434,40 @@ class Viewer:
         self.vis["/Cameras/default/rotated/<object>"].set_property(
             "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
         )
+        low = np.min([s.bounds[0] for s in scenes], axis=0)
         ground = float(low[2] - centre[2]) - 0.02 * extent
         grid = tf.translation_matrix([0.0, 0.0, ground])
         self.vis["/Grid"].set_transform(grid @ tf.scale_matrix(max(2.0, extent / 15.0)))
         # meshcat's own axes triad at the origin sits next to the label and means nothing.
         self.vis["/Axes"].set_property("visible", False)
+
+
+def _framing(scenes: Sequence[Scene]) -> tuple[np.ndarray, float, float]:
+    """Where the camera looks and how far it stands back to fit every scene and its label.
+
+    Returns:
+        The point looked at [m] (3,), the diagonal of what is drawn [m], and the
+        camera's distance from that point [m].
+    """
+    low = np.min([s.bounds[0] for s in scenes], axis=0)
+    high = np.max([s.bounds[1] for s in scenes], axis=0)
+    label_room = 0.35 * float(np.linalg.norm(high - low))
+    high = high + np.array([0.0, 0.0, label_room])
+    centre = (low + high) / 2
+    axis = scenes[0].view_axis
+    extent = float(np.linalg.norm(high - low))
+    # meshcat's camera (fov 75°) hangs under a node that turns y-up into z-up.
+    right = np.cross([0.0, 0.0, 1.0], axis)
+    right /= np.linalg.norm(right)
+    corners = np.array(
+        [[x, y, z] for x in (low[0], high[0]) for y in (low[1], high[1]) for z in (low[2], high[2])]
+    )
+    across = float(np.ptp(corners @ right))
+    tall = float(high[2] - low[2])
+    # Fit the taller of height and width.
+    distance = 0.75 * max(tall, across / WINDOW_ASPECT) / math.tan(math.radians(FOV / 2))
+    distance += 0.5 * float(np.ptp(corners @ axis))
+    return centre, extent, distance
 
 
 def stick_model(model: pin.Model) -> pin.GeometryModel:

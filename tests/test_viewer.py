@@ -660,3 +660,39 @@ def test_rigid_reference_axis_is_drawn_over_the_green_boom(browser, html_file):
     assert page.evaluate(INSPECT, "rigid/reference/joints/2")["color"] == 0x303030
     assert errors == []
     page.close()
+
+
+LABEL_TEXT_PX = """() => {
+  const root = viewer.scene.getObjectByName("meshcat");
+  let mesh = null;
+  root.children.find((c) => c.name === "label").traverse((o) => {
+    if (!mesh && o.geometry) mesh = o;
+  });
+  const w = mesh.geometry.parameters.width;
+  const rect = viewer.renderer.domElement.getBoundingClientRect();
+  const px = (x) => {
+    const v = mesh.localToWorld(mesh.position.clone().set(x, 0, 0)).project(viewer.camera);
+    return rect.left + (v.x + 1) / 2 * rect.width;
+  };
+  return {width: Math.abs(px(w / 2) - px(-w / 2)), texture: mesh.material.map.image.width};
+}"""
+
+
+@pytest.mark.parametrize(
+    "urdf, q",
+    [
+        ("boom_24m_3r.urdf", (0.0, 5.0, -5.0, 35.0)),
+        ("boom_52m_5rz.urdf", (30, 10, -10, 20, -10, 5)),
+    ],
+)
+def test_label_text_is_legible_on_booms_of_any_size(browser, tmp_path, urdf, q):
+    """The label's 44 px font renders at 14 px or more on a 24 m boom and a 52 m one alike."""
+    path = tmp_path / "label.html"
+    argv = ["view", str(BOOM_URDF.parent / urdf), "--q", *[str(v) for v in q], "--html", str(path)]
+    assert main(argv) == 0
+    page, errors = open_scene(browser, path.as_uri())
+    label = page.evaluate(LABEL_TEXT_PX)
+    assert 44 * label["width"] / label["texture"] >= 14, label
+    assert label["width"] <= 1280, label
+    assert errors == []
+    page.close()
