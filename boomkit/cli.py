@@ -365,10 +365,11 @@ def get_argument_parser() -> argparse.ArgumentParser:
     view.add_argument(
         "--view",
         dest="camera",
-        choices=("side", "front"),
-        default="side",
-        help="camera square to the boom's plane (side, default: sag shows) or in it, "
-        "beyond the tip (front: sideways deflection such as wind shows)",
+        choices=("auto", "side", "front"),
+        default="auto",
+        help="camera square to the boom's plane (side: sag shows) or in it, beyond the tip "
+        "(front: sideways deflection such as wind shows); auto (default) picks the one in "
+        "which the endpoint's deviation looks longer",
     )
     view.add_argument("--html", metavar="FILE", help="write a self-contained HTML file and exit")
     view.add_argument(

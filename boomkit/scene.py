@@ -30,7 +30,7 @@ COLORS = {"rigid": 0x8C8C8C, "deflected": 0xD62728, "compensated": 0x2CA02C, "ta
 #: Largest display factor: beyond it a bent boom is drawn off the screen, or as NaNs.
 MAX_EXAGGERATION = 1e4
 #: Where the viewer's camera can stand (see :func:`build_scene`).
-VIEWS = ("side", "front")
+VIEWS = ("auto", "side", "front")
 #: Segments drawn per flexible link.
 SEGMENTS = 24
 
@@ -101,6 +101,7 @@ class Scene:
         load: the load case.
         theory: the statics (``linear`` or ``second-order``).
         frame: the endpoint frame's name.
+        view: where the camera stands, ``side`` or ``front``.
     """
 
     exaggeration: float
@@ -114,6 +115,7 @@ class Scene:
     load: Load = field(default_factory=Load)
     theory: str = DEFAULT_THEORY
     frame: str = ""
+    view: str = "side"
 
     def overlay(self, name: str) -> Overlay:
         """The overlay called ``name``."""
@@ -150,7 +152,7 @@ def build_scene(
     state: PoseState,
     compensation: Compensation,
     exaggeration: float = 20.0,
-    view: str = "side",
+    view: str = "auto",
 ) -> Scene:
     """The three overlays and markers for one pose, exaggerated K times.
 
@@ -161,7 +163,8 @@ def build_scene(
         exaggeration: display factor K > 0 for every displacement from the rigid shape.
         view: where the camera stands: ``side`` (square to the plane the boom luffs in,
             where its sag shows) or ``front`` (in that plane, beyond the tip looking back
-            at the base, where sideways deflection such as wind shows).
+            at the base, where sideways deflection such as wind shows) or ``auto`` (the
+            one of the two in which the endpoint's deviation looks longer).
 
     Returns:
         The scene.
@@ -212,12 +215,21 @@ def build_scene(
         # A first flexible link turned about a vertical axis has no side to be seen from.
         if np.linalg.norm(luff) > 1e-6:
             axis = luff
-    axis = axis / np.linalg.norm(axis)
-    if view == "front":
-        axis = np.cross(axis, [0.0, 0.0, 1.0])
-        # Beyond the tip: on the side of the base frame's vertical that the target is.
-        if float(axis[:2] @ target[:2]) < 0:
-            axis = -axis
+    side = axis / np.linalg.norm(axis)
+    front = np.cross(side, [0.0, 0.0, 1.0])
+    # Beyond the tip: on the side of the base frame's vertical that the target is.
+    if float(front[:2] @ target[:2]) < 0:
+        front = -front
+    if view == "auto":
+        # The view in which the endpoint's deviation shows the longer on screen (side
+        # on a tie): sag shows in both, sideways deflection only from the front.
+        shift = state.endpoint_deflected - target
+        shown = {
+            a: float(np.linalg.norm(shift - (shift @ v) * v))
+            for a, v in (("side", side), ("front", front))
+        }
+        view = "front" if shown["front"] > shown["side"] * (1 + 1e-9) else "side"
+    axis = front if view == "front" else side
     return Scene(
         exaggeration=k,
         method=compensation.method,
@@ -230,4 +242,5 @@ def build_scene(
         load=state.load,
         theory=state.theory,
         frame=state.frame,
+        view=view,
     )

@@ -88,6 +88,7 @@ def label_lines(boom: Boom, scene: Scene, q_deg: Sequence[float] | None = None) 
     pose = ""
     if q_deg is not None:
         pose = "  q = (" + ", ".join(f"{v:g}" for v in q_deg) + ")°"
+    pose += f"  (seen from the {scene.view})"
     k = scene.exaggeration
     scale = "true scale" if k == 1 else f"displacements exaggerated {k:g} times (true scale: 1)"
     scale += f"; {scene.load.describe()}; {scene.theory} statics"
@@ -505,7 +506,7 @@ def show(
     compensation: Compensation | None = None,
     exaggeration: float = 20.0,
     vis: meshcat.Visualizer | None = None,
-    view: str = "side",
+    view: str = "auto",
 ) -> Viewer:
     """Draw one pose in a meshcat viewer, e.g. from a notebook.
 
@@ -516,7 +517,7 @@ def show(
         exaggeration: display factor for every displacement from the rigid shape.
         vis: a running ``meshcat.Visualizer``; a new server is started when ``None``
             (call :meth:`Viewer.close` to stop it).
-        view: ``side`` or ``front`` (see :func:`boomkit.scene.build_scene`).
+        view: ``auto``, ``side`` or ``front`` (see :func:`boomkit.scene.build_scene`).
 
     Returns:
         The viewer.

@@ -591,9 +591,9 @@ def test_front_view_looks_along_the_boom_plane_from_beyond_the_tip(boom):
 
 
 def test_unknown_view_is_refused(boom):
-    """A camera position other than side or front raises a BoomkitError naming both."""
+    """A camera position other than auto, side or front raises a BoomkitError naming them."""
     state = boom.pose(np.radians(POSE))
-    with pytest.raises(boomkit.BoomkitError, match="side, front"):
+    with pytest.raises(boomkit.BoomkitError, match="auto, side, front"):
         build_scene(boom, state, compensate(boom, state.q, "none"), view="top")
 
 
@@ -696,3 +696,23 @@ def test_label_text_is_legible_on_booms_of_any_size(browser, tmp_path, urdf, q):
     assert label["width"] <= 1280, label
     assert errors == []
     page.close()
+
+
+def test_auto_view_is_side_for_sag_and_front_for_a_strong_side_wind(boom):
+    """`auto` picks the view in which the endpoint's deviation looks longer."""
+    q = np.radians((30.0, 5.0, -5.0, 35.0))
+    calm = boom.pose(q)
+    scene = build_scene(boom, calm, compensate(boom, calm.q, "none"))
+    assert scene.view == "side"
+    assert np.allclose(
+        scene.view_axis,
+        build_scene(boom, calm, compensate(boom, calm.q, "none"), view="side").view_axis,
+    )
+    wind = boomkit.Load(wind_pressure=2000.0, wind_direction=(-0.5, np.sqrt(3) / 2, 0.0))
+    windy = boom.pose(q, load=wind)
+    shift = windy.endpoint_deflected - windy.endpoint_rigid
+    scene = build_scene(boom, windy, compensate(boom, windy.q, "none", load=wind))
+    side = build_scene(boom, windy, compensate(boom, windy.q, "none", load=wind), view="side")
+    seen = lambda a: np.linalg.norm(shift - (shift @ a) * a)  # noqa: E731
+    assert seen(scene.view_axis) > seen(side.view_axis)
+    assert scene.view == "front"
