@@ -365,11 +365,11 @@ def get_argument_parser() -> argparse.ArgumentParser:
     view.add_argument(
         "--view",
         dest="camera",
-        choices=("auto", "side", "front"),
+        choices=("auto", "side", "front", "top"),
         default="auto",
-        help="camera square to the boom's plane (side: sag shows) or in it, beyond the tip "
-        "(front: sideways deflection such as wind shows); auto (default) picks the one in "
-        "which the endpoint's deviation looks longer",
+        help="camera square to the boom's plane (side: sag shows), in it beyond the tip "
+        "(front) or above (top): sideways deflection such as wind shows from the front and "
+        "above; auto (default) picks the one in which the endpoint's deviation looks longest",
     )
     view.add_argument("--html", metavar="FILE", help="write a self-contained HTML file and exit")
     view.add_argument(

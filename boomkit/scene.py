@@ -12,6 +12,7 @@ This module computes; :mod:`boomkit.viewer` only places what it computes.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,14 +24,24 @@ from boomkit.errors import BoomkitError
 from boomkit.model import Load
 from boomkit.states import DEFAULT_THEORY, PoseState
 
-__all__ = ["COLORS", "BentLink", "Overlay", "Scene", "build_scene", "exaggerate"]
+__all__ = [
+    "COLORS",
+    "BentLink",
+    "Overlay",
+    "Scene",
+    "build_scene",
+    "exaggerate",
+    "screen_axes",
+]
 
 #: Overlay and marker colours (0xRRGGBB).
 COLORS = {"rigid": 0x8C8C8C, "deflected": 0xD62728, "compensated": 0x2CA02C, "target": 0x1F5FD0}
 #: Largest display factor: beyond it a bent boom is drawn off the screen, or as NaNs.
 MAX_EXAGGERATION = 1e4
 #: Where the viewer's camera can stand (see :func:`build_scene`).
-VIEWS = ("auto", "side", "front")
+VIEWS = ("auto", "side", "front", "top")
+#: The top view's camera elevation above the horizon [deg].
+TOP_ELEVATION = 80.0
 #: Segments drawn per flexible link.
 SEGMENTS = 24
 
@@ -97,11 +108,11 @@ class Scene:
         deviation: the true endpoint deviation [m].
         residual: the true residual after compensation [m].
         bounds: lower and upper corner of everything drawn [m], (2, 3).
-        view_axis: unit vector from the scene towards the camera (``side`` or ``front``), (3,).
+        view_axis: unit vector from the scene towards the camera, (3,).
         load: the load case.
         theory: the statics (``linear`` or ``second-order``).
         frame: the endpoint frame's name.
-        view: where the camera stands, ``side`` or ``front``.
+        view: where the camera stands, ``side``, ``front`` or ``top``.
     """
 
     exaggeration: float
@@ -147,6 +158,16 @@ def _bent(boom: Boom, rigid: PoseState, actual: PoseState | None, k: float) -> t
     return tuple(out)
 
 
+def screen_axes(view_axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The screen's right and up directions for a camera along ``view_axis``, (3,) each.
+
+    Up is the world's vertical as far as the view allows, as with an orbiting camera.
+    """
+    right = np.cross([0.0, 0.0, 1.0], view_axis)
+    right /= np.linalg.norm(right)
+    return right, np.cross(view_axis, right)
+
+
 def build_scene(
     boom: Boom,
     state: PoseState,
@@ -163,8 +184,9 @@ def build_scene(
         exaggeration: display factor K > 0 for every displacement from the rigid shape.
         view: where the camera stands: ``side`` (square to the plane the boom luffs in,
             where its sag shows) or ``front`` (in that plane, beyond the tip looking back
-            at the base, where sideways deflection such as wind shows) or ``auto`` (the
-            one of the two in which the endpoint's deviation looks longer).
+            at the base, where sideways deflection such as wind shows), ``top`` (from
+            above, 80° up) or ``auto`` (the one in which the endpoint's deviation looks
+            longest).
 
     Returns:
         The scene.
@@ -220,16 +242,19 @@ def build_scene(
     # Beyond the tip: on the side of the base frame's vertical that the target is.
     if float(front[:2] @ target[:2]) < 0:
         front = -front
+    # From above, a little behind the base, so that the boom reaches up the screen
+    # (straight down would leave an orbiting camera no up).
+    top = np.array([0.0, 0.0, 1.0]) - math.tan(math.radians(90.0 - TOP_ELEVATION)) * front
+    axes = {"side": side, "front": front, "top": top / np.linalg.norm(top)}
     if view == "auto":
-        # The view in which the endpoint's deviation shows the longer on screen (side
-        # on a tie): sag shows in both, sideways deflection only from the front.
+        # The view in which the endpoint's deviation shows the longest on screen (the
+        # first of side, front, top on a tie): sag shows from the side and the front,
+        # sideways deflection from the front and above.
         shift = state.endpoint_deflected - target
-        shown = {
-            a: float(np.linalg.norm(shift - (shift @ v) * v))
-            for a, v in (("side", side), ("front", front))
-        }
-        view = "front" if shown["front"] > shown["side"] * (1 + 1e-9) else "side"
-    axis = front if view == "front" else side
+        shown = {a: float(np.linalg.norm(shift - (shift @ v) * v)) for a, v in axes.items()}
+        best = max(shown.values())
+        view = next(a for a in axes if shown[a] >= best * (1 - 1e-9))
+    axis = axes[view]
     return Scene(
         exaggeration=k,
         method=compensation.method,

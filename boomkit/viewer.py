@@ -37,7 +37,7 @@ from pinocchio.visualize import MeshcatVisualizer
 from boomkit.boom import Boom
 from boomkit.compensation import Compensation, compensate
 from boomkit.errors import BoomkitError
-from boomkit.scene import COLORS, Overlay, Scene, build_scene
+from boomkit.scene import COLORS, Overlay, Scene, build_scene, screen_axes
 from boomkit.states import PoseState
 
 __all__ = ["Viewer", "show"]
@@ -373,9 +373,7 @@ class Viewer:
             if name == "target":
                 # An open ring facing the camera, so that a compensated endpoint on
                 # target stays visible inside it.
-                right = np.cross([0.0, 0.0, 1.0], scene.view_axis)
-                right /= np.linalg.norm(right)
-                up = np.cross(scene.view_axis, right)
+                right, up = screen_axes(scene.view_axis)
                 t = np.linspace(0.0, 2 * np.pi, 48, endpoint=False)
                 ring = 2.2 * r * (np.outer(np.cos(t), right) + np.outer(np.sin(t), up))
                 node.set_object(
@@ -402,15 +400,15 @@ class Viewer:
     ) -> None:
         png, aspect = _label_png(label_lines(boom, scene, q_deg))
         low, high = scene.bounds
-        up = np.array([0.0, 0.0, 1.0])
-        right = np.cross(up, scene.view_axis)
-        right /= np.linalg.norm(right)
+        right, up = screen_axes(scene.view_axis)
         # A fixed share of the window's width, whatever the boom's size, so that the
         # text is as legible on a 60 m boom as on a 20 m one.
         width = LABEL_SHARE * WINDOW_ASPECT * 2 * distance * math.tan(math.radians(FOV / 2))
         height = width / aspect
+        # Just above what is drawn, on screen.
         centre = (low + high) / 2
-        centre[2] = high[2] + 0.15 * height + height / 2
+        reach_up = float(np.max(_corners(low, high) @ up) - centre @ up)
+        centre = centre + (reach_up + 0.15 * height + height / 2) * up
         pose = np.eye(4)
         pose[:3, :3] = np.column_stack([right, up, scene.view_axis])
         pose[:3, 3] = centre
@@ -443,6 +441,13 @@ class Viewer:
         self.vis["/Axes"].set_property("visible", False)
 
 
+def _corners(low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """The eight corners of the box from ``low`` to ``high`` [m], (8, 3)."""
+    return np.array(
+        [[x, y, z] for x in (low[0], high[0]) for y in (low[1], high[1]) for z in (low[2], high[2])]
+    )
+
+
 def _framing(scenes: Sequence[Scene]) -> tuple[np.ndarray, float, float]:
     """Where the camera looks and how far it stands back to fit every scene and its label.
 
@@ -452,19 +457,16 @@ def _framing(scenes: Sequence[Scene]) -> tuple[np.ndarray, float, float]:
     """
     low = np.min([s.bounds[0] for s in scenes], axis=0)
     high = np.max([s.bounds[1] for s in scenes], axis=0)
-    label_room = 0.35 * float(np.linalg.norm(high - low))
-    high = high + np.array([0.0, 0.0, label_room])
-    centre = (low + high) / 2
     axis = scenes[0].view_axis
-    extent = float(np.linalg.norm(high - low))
-    # meshcat's camera (fov 75°) hangs under a node that turns y-up into z-up.
-    right = np.cross([0.0, 0.0, 1.0], axis)
-    right /= np.linalg.norm(right)
-    corners = np.array(
-        [[x, y, z] for x in (low[0], high[0]) for y in (low[1], high[1]) for z in (low[2], high[2])]
-    )
+    right, up = screen_axes(axis)
+    corners = _corners(low, high)
+    # Room for the label above the drawing, on screen.
+    label_room = 0.35 * float(np.linalg.norm(high - low))
+    centre = (low + high) / 2 + 0.5 * label_room * up
+    extent = float(np.linalg.norm(high - low + label_room * up))
     across = float(np.ptp(corners @ right))
-    tall = float(high[2] - low[2])
+    tall = float(np.ptp(corners @ up)) + label_room
+    # meshcat's camera (fov 75°) hangs under a node that turns y-up into z-up.
     # Fit the taller of height and width.
     distance = 0.75 * max(tall, across / WINDOW_ASPECT) / math.tan(math.radians(FOV / 2))
     distance += 0.5 * float(np.ptp(corners @ axis))

@@ -591,10 +591,10 @@ def test_front_view_looks_along_the_boom_plane_from_beyond_the_tip(boom):
 
 
 def test_unknown_view_is_refused(boom):
-    """A camera position other than auto, side or front raises a BoomkitError naming them."""
+    """An unknown camera position raises a BoomkitError naming the valid ones."""
     state = boom.pose(np.radians(POSE))
-    with pytest.raises(boomkit.BoomkitError, match="auto, side, front"):
-        build_scene(boom, state, compensate(boom, state.q, "none"), view="top")
+    with pytest.raises(boomkit.BoomkitError, match="auto, side, front, top"):
+        build_scene(boom, state, compensate(boom, state.q, "none"), view="below")
 
 
 def test_front_view_sees_the_boom_plane_edge_on(browser, tmp_path):
@@ -698,21 +698,35 @@ def test_label_text_is_legible_on_booms_of_any_size(browser, tmp_path, urdf, q):
     page.close()
 
 
-def test_auto_view_is_side_for_sag_and_front_for_a_strong_side_wind(boom):
-    """`auto` picks the view in which the endpoint's deviation looks longer."""
+def test_auto_view_is_side_for_sag_and_not_side_for_a_strong_side_wind(boom):
+    """`auto` picks the view in which the endpoint's deviation looks longest."""
     q = np.radians((30.0, 5.0, -5.0, 35.0))
     calm = boom.pose(q)
     scene = build_scene(boom, calm, compensate(boom, calm.q, "none"))
-    assert scene.view == "side"
-    assert np.allclose(
-        scene.view_axis,
-        build_scene(boom, calm, compensate(boom, calm.q, "none"), view="side").view_axis,
-    )
+    side = build_scene(boom, calm, compensate(boom, calm.q, "none"), view="side")
+    assert scene.view == "side" and np.allclose(scene.view_axis, side.view_axis)
     wind = boomkit.Load(wind_pressure=2000.0, wind_direction=(-0.5, np.sqrt(3) / 2, 0.0))
     windy = boom.pose(q, load=wind)
     shift = windy.endpoint_deflected - windy.endpoint_rigid
-    scene = build_scene(boom, windy, compensate(boom, windy.q, "none", load=wind))
-    side = build_scene(boom, windy, compensate(boom, windy.q, "none", load=wind), view="side")
+    comp = compensate(boom, windy.q, "none", load=wind)
+    chosen = build_scene(boom, windy, comp)
     seen = lambda a: np.linalg.norm(shift - (shift @ a) * a)  # noqa: E731
-    assert seen(scene.view_axis) > seen(side.view_axis)
-    assert scene.view == "front"
+    for view in ("side", "front", "top"):
+        assert seen(chosen.view_axis) >= seen(build_scene(boom, windy, comp, view=view).view_axis)
+    assert chosen.view != "side"
+
+
+def test_top_view_shows_side_wind_sideways_and_the_boom_reaching_up(browser, tmp_path):
+    """From above, the boom reaches up the screen and side wind moves its endpoint across."""
+    path = tmp_path / "top.html"
+    q = [str(v) for v in (30.0, 5.0, -5.0, 35.0)]
+    argv = ["view", str(BOOM_URDF), "--q", *q, "--view", "top", "--html", str(path)]
+    assert main([*argv, "--wind-pressure", "250", "--wind-direction", "-0.5", "0.866", "0"]) == 0
+    page, errors = open_scene(browser, path.as_uri())
+    target = page.evaluate(INSPECT, "markers/target")["pixel"]
+    deflected = page.evaluate(INSPECT, "markers/deflected")["pixel"]
+    base = page.evaluate(INSPECT, "rigid/reference/joints/1")["pixel"]
+    assert base[1] - target[1] > 150, (base, target)
+    assert abs(deflected[0] - target[0]) > 10.0, (target, deflected)
+    assert errors == []
+    page.close()
