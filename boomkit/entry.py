@@ -6,13 +6,16 @@ would otherwise end in a traceback, before :func:`boomkit.cli.main` could catch 
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 
 
 def _interrupted(signum: int, frame: object) -> None:
-    print("boomkit: interrupted", file=sys.stderr)
-    sys.exit(130)
+    print("boomkit: interrupted", file=sys.stderr, flush=True)
+    # Not sys.exit: an exception raised inside a C extension's import (numpy's, say)
+    # comes out as an ImportError with a traceback. Nothing is open or half-written yet.
+    os._exit(130)
 
 
 def run() -> None:
@@ -20,5 +23,10 @@ def run() -> None:
     previous = signal.signal(signal.SIGINT, _interrupted)
     from boomkit.cli import main  # the slow part
 
-    signal.signal(signal.SIGINT, previous)  # main() handles it from here on
-    sys.exit(main())
+    signal.signal(signal.SIGINT, previous)  # a KeyboardInterrupt from here on
+    try:
+        code = main()
+    except KeyboardInterrupt:  # while the arguments are parsed, before main's own guard
+        print("boomkit: interrupted", file=sys.stderr)
+        code = 130
+    sys.exit(code)
