@@ -29,4 +29,7 @@ def run() -> None:
     except KeyboardInterrupt:  # while the arguments are parsed, before main's own guard
         print("boomkit: interrupted", file=sys.stderr)
         code = 130
+    # The work is done and written: a Ctrl-C now would only kill the interpreter's
+    # shutdown (Python restores the default handler there) and lose the exit status.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     sys.exit(code)
