@@ -196,8 +196,9 @@ class Viewer:
     def show(self, boom: Boom, scene: Scene, q_deg: Sequence[float] | None = None) -> None:
         """Draw one pose's scene (replacing what was drawn)."""
         self._clear()
-        self._draw(boom, scene, "", q_deg, _framing([scene])[2])
-        self._frame_camera([scene])
+        framing = _framing([scene])
+        self._draw(boom, scene, "", q_deg, framing[2])
+        self._frame_camera([scene], framing)
 
     def animate(
         self, boom: Boom, scenes: Sequence[Scene], q_deg: Sequence[Sequence[float]] | None = None
@@ -205,7 +206,8 @@ class Viewer:
         """Draw several poses as an animation, one keyframe per pose."""
         self._clear()
         anim = Animation()
-        distance = _framing(scenes)[2]
+        framing = _framing(scenes)
+        distance = framing[2]
         for k, scene in enumerate(scenes):
             shown = None if q_deg is None else q_deg[k]
             self._draw(boom, scene, f"poses/{k}/", shown, distance)
@@ -218,7 +220,7 @@ class Viewer:
         for j in range(1, len(scenes)):
             self.vis[f"poses/{j}"].set_property("visible", False)
         self.vis.set_animation(anim, play=True, repetitions=1)
-        self._frame_camera(scenes)
+        self._frame_camera(scenes, framing)
 
     def _clear(self) -> None:
         for name in ("rigid", "deflected", "compensated", "markers", "label", "poses"):
@@ -418,8 +420,10 @@ class Viewer:
         node.set_object(g.Box([width, height, 1e-3 * width]), material)
         node.set_transform(pose)
 
-    def _frame_camera(self, scenes: Sequence[Scene]) -> None:
-        centre, extent, distance = _framing(scenes)
+    def _frame_camera(
+        self, scenes: Sequence[Scene], framing: tuple[np.ndarray, float, float]
+    ) -> None:
+        centre, extent, distance = framing
         axis = scenes[0].view_axis
         # meshcat's orbit controls always look at the world origin: move the drawing so
         # that its centre is there. Positions under /meshcat stay the core's own.

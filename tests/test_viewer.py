@@ -19,18 +19,10 @@ import boomkit
 from boomkit.cli import main
 from boomkit.compensation import compensate
 from boomkit.scene import COLORS, build_scene
+from boomkit.snapshot import CHROMIUM_ARGS
 from boomkit.viewer import Viewer
 
 CHROMIUM = Path("/usr/bin/chromium")
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 TIMEOUT_MS = 20_000
 POSE = (0.0, 5.0, -5.0, 35.0)
 K = 20.0
@@ -299,6 +291,14 @@ def _gone(pid: int) -> bool:
     return False
 
 
+def _wait_gone(pid: int, timeout: float = 10.0) -> bool:
+    """Whether process ``pid`` ends within ``timeout`` [s]."""
+    deadline = time.monotonic() + timeout
+    while not _gone(pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return _gone(pid)
+
+
 def test_live_viewer_serves_the_scene_and_stops_its_server_on_ctrl_c(browser):
     """`boomkit view` serves the scene on 127.0.0.1; SIGINT ends it and its meshcat server."""
     proc = subprocess.Popen(
@@ -326,10 +326,7 @@ def test_live_viewer_serves_the_scene_and_stops_its_server_on_ctrl_c(browser):
         page.close()
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=15) == 0
-        deadline = time.monotonic() + 10
-        while not _gone(pid) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        assert _gone(pid), "the meshcat server outlived boomkit view"
+        assert _wait_gone(pid), "the meshcat server outlived boomkit view"
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -364,10 +361,7 @@ def test_meshcat_server_ends_with_its_parent(kill):
         assert not _gone(pid)
         parent.send_signal(kill)
         parent.wait(timeout=10)
-        deadline = time.monotonic() + 10
-        while not _gone(pid) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        assert _gone(pid), "the meshcat server outlived its parent"
+        assert _wait_gone(pid), "the meshcat server outlived its parent"
     finally:
         if parent.poll() is None:
             parent.kill()
