@@ -13,7 +13,7 @@ import math
 import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
+from pathlib import Path as FilePath
 from typing import Any
 
 import numpy as np
@@ -22,9 +22,16 @@ import pinocchio as pin
 from boomkit.beam import response
 from boomkit.compensation import METHODS, BatchCompensation, compensate_batch
 from boomkit.deflection import Engine, section_placements
-from boomkit.errors import BoomkitError, ImplausibleDeflection, JointLimitError, PoseError
+from boomkit.errors import (
+    BoomkitError,
+    ImplausibleDeflection,
+    JointLimitError,
+    PoseError,
+    UnreachableTarget,
+)
 from boomkit.model import BoomModel, FlexLink, Load, load_model
 from boomkit.states import DEFAULT_THEORY, BatchState, PoseState
+from boomkit.targets import Path, Reach, follow, mid_range, reach_batch, sample_polyline
 
 __all__ = ["Boom", "StudyArrays", "load"]
 
@@ -35,6 +42,8 @@ LIMIT_SLACK = 1e-9
 #: Poses evaluated at once inside :meth:`Boom.study`: memory stays bounded, and the
 #: engine's arrays stay in the processor's cache (measured fastest at about a thousand).
 STUDY_CHUNK = 1024
+#: Most samples a path may have (each costs a few milliseconds).
+MAX_PATH_SAMPLES = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -158,7 +167,7 @@ class Boom:
         return self.boom_model.model
 
     @property
-    def path(self) -> Path:
+    def urdf_path(self) -> FilePath:
         """The URDF file."""
         return self.boom_model.path
 
@@ -431,6 +440,166 @@ class Boom:
         arrays: StudyArrays = states.result()  # type: ignore[assignment]
         return arrays, {m: c.result() for m, c in comps.items()}  # type: ignore[misc]
 
+    def _check_target(self, target: object, pitch: object, count: int | None) -> tuple:
+        """Targets (n, 3) [m] and pitches (n,) [rad] or ``None``, checked."""
+        try:
+            points = np.asarray(target, dtype=float)
+            pitches = None if pitch is None else np.asarray(pitch, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise PoseError("targets and pitches must be numbers [m], [rad]") from None
+        points = points.reshape(1, -1) if points.ndim == 1 else points
+        if points.ndim != 2 or points.shape[1] != 3 or (count and points.shape[0] < count):
+            raise PoseError(f"a target is three coordinates x, y, z [m]; got shape {points.shape}")
+        if not np.isfinite(points).all():
+            raise PoseError("target coordinates must be finite numbers [m]")
+        if pitches is not None:
+            if pitches.size == 1:
+                pitches = np.repeat(pitches, points.shape[0])
+            if pitches.size != points.shape[0] or not np.isfinite(pitches).all():
+                raise PoseError("give one finite pitch [rad] per target")
+            if np.any(np.abs(pitches) > math.pi / 2):
+                raise PoseError(
+                    "a pitch is an inclination from the horizontal, within ±90° (±π/2 rad); "
+                    f"got {math.degrees(float(np.abs(pitches).max())):.4g}°"
+                )
+        return points, pitches
+
+    def _check_weights(self, weights: object) -> np.ndarray | None:
+        if weights is None:
+            return None
+        w = np.asarray(weights, dtype=float).reshape(-1)
+        if w.size != len(self.joint_names) or not np.all(np.isfinite(w)) or np.any(w <= 0):
+            raise PoseError(
+                f"weights must be {len(self.joint_names)} finite numbers > 0, one per joint"
+            )
+        return w
+
+    def reach(
+        self,
+        target: object,
+        pitch: float | None = None,
+        q_from: object = None,
+        load: Load | None = None,
+        frame: str | None = None,
+        theory: str = DEFAULT_THEORY,
+        weights: object = None,
+    ) -> Reach:
+        """Joint commands whose deflected endpoint is on ``target``, within the ranges.
+
+        Redundancy is resolved by a stated rule: with ``pitch``, the last link's
+        inclination is a task too; the joints the tasks leave free are those nearest
+        ``q_from`` in the weighted norm Σ wᵢ (qᵢ − q_fromᵢ)² (see :mod:`boomkit.targets`).
+
+        Args:
+            target: endpoint target, base frame [m], (3,).
+            pitch: the last link's inclination above the horizontal [rad], or none.
+            q_from: the reference pose [rad]; the middle of every range when ``None``.
+            load: the load case.
+            frame: the endpoint frame; :attr:`default_frame` when ``None``.
+            theory: ``linear`` or ``second-order``.
+            weights: wᵢ > 0 per joint; 1/rangeᵢ² when ``None``.
+
+        Raises:
+            UnreachableTarget: no pose within the ranges meets the task; it names the
+                nearest reachable point and its distance.
+        """
+        points, pitches = self._check_target(target, pitch, None)
+        if points.shape[0] != 1:
+            raise PoseError(f"reach takes one target; got {points.shape[0]} (see path)")
+        ref = self.boom_model_mid() if q_from is None else self.check_q(q_from)
+        w = self._check_weights(weights)
+        engine = self.engine(load, frame, theory=theory)
+        bent, rigid = reach_batch(engine, points, pitches, ref, w)
+        if not bent.met[0]:
+            raise UnreachableTarget(
+                points[0], bent.endpoint[0], float(bent.position_error[0]),
+                float(bent.pitch_error[0]),
+            )  # fmt: skip
+        at_rigid = engine.evaluate(rigid.q).endpoint_deflected[0]
+        return Reach(
+            joint_names=self.joint_names,
+            theory=engine.theory,
+            target=points[0],
+            pitch_target=None if pitches is None else float(pitches[0]),
+            q_from=ref,
+            q_command=bent.q[0],
+            endpoint_deflected=bent.endpoint[0],
+            pitch=float(bent.pitch[0]),
+            limited=tuple(
+                n for n, hit in zip(self.joint_names, bent.at_limit[0], strict=True) if hit
+            ),
+            rigid_q=rigid.q[0],
+            rigid_reaches=bool(rigid.met[0]),
+            rigid_endpoint_deflected=at_rigid,
+        )
+
+    def boom_model_mid(self) -> np.ndarray:
+        """The default reference pose of :meth:`reach`: the middle of every range [rad]."""
+        return mid_range(self.lower, self.upper)
+
+    def path(
+        self,
+        waypoints: object,
+        step: float = 0.1,
+        pitch: object = None,
+        q_from: object = None,
+        load: Load | None = None,
+        frame: str | None = None,
+        theory: str = DEFAULT_THEORY,
+        weights: object = None,
+        max_joint_step: float = math.radians(5.0),
+    ) -> Path:
+        """A continuous joint trajectory whose deflected endpoint follows a polyline.
+
+        The polyline is sampled every ``step`` (its vertices kept); the first sample is
+        reached as :meth:`reach` does, each later one from the previous sample's answer
+        and nearest to it, so the trajectory stays on one branch. A sample that cannot
+        be met stops the path: the result holds the samples done and says why.
+
+        Args:
+            waypoints: the polyline [m], (m, 3).
+            step: the largest distance between samples [m].
+            pitch: one pitch per waypoint [rad] (m,) or one for all, or none.
+            q_from: the first sample's reference pose; the middle of the ranges when ``None``.
+            load: the load case.
+            frame: the endpoint frame; :attr:`default_frame` when ``None``.
+            theory: ``linear`` or ``second-order``.
+            weights: wᵢ > 0 per joint (see :meth:`reach`).
+            max_joint_step: the largest change of a joint between samples [rad]; more
+                stops the path (a branch change or a singular pose).
+        """
+        points, pitches = self._check_target(waypoints, pitch, 1)
+        if not (math.isfinite(step) and step > 0):
+            raise PoseError(f"the path's step must be a length > 0 [m], got {step!r}")
+        if not (math.isfinite(max_joint_step) and max_joint_step > 0):
+            raise PoseError(f"max_joint_step must be an angle > 0 [rad], got {max_joint_step!r}")
+        length = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+        if length / step > MAX_PATH_SAMPLES:
+            raise PoseError(
+                f"a {length:.4g} m path sampled every {step:g} m makes "
+                f"{length / step:.3g} samples, more than {MAX_PATH_SAMPLES:,}; take a longer step"
+            )
+        ref = self.boom_model_mid() if q_from is None else self.check_q(q_from)
+        w = self._check_weights(weights)
+        s, samples, sample_pitch = sample_polyline(points, step, pitches)
+        engine = self.engine(load, frame, theory=theory)
+        bent, rigid, stopped = follow(engine, samples, sample_pitch, ref, w, max_joint_step)
+        k = bent.q.shape[0]
+        at_rigid = engine.evaluate(rigid.q).endpoint_deflected if k else np.zeros((0, 3))
+        return Path(
+            joint_names=self.joint_names,
+            theory=engine.theory,
+            s=s[:k],
+            target=samples[:k],
+            pitch_target=None if sample_pitch is None else sample_pitch[:k],
+            q=bent.q,
+            endpoint=bent.endpoint,
+            rigid_q=rigid.q,
+            rigid_endpoint_deflected=at_rigid,
+            planned=samples.shape[0],
+            stopped=stopped,
+        )
+
     def frame_position(self, state: PoseState, name: str, deflected: bool = True) -> np.ndarray:
         """Position of frame ``name`` in the base frame at ``state`` in [m], (3,)."""
         fid = self.boom_model.frame_id(name)
@@ -438,12 +607,12 @@ class Boom:
 
     def __repr__(self) -> str:
         return (
-            f"Boom({str(self.path)!r}, joints={list(self.joint_names)}, "
+            f"Boom({str(self.urdf_path)!r}, joints={list(self.joint_names)}, "
             f"flexible={[f.name for f in self.flex_links]})"
         )
 
 
-def load(path: str | Path, beams: str | Path | None = None) -> Boom:
+def load(path: str | FilePath, beams: str | FilePath | None = None) -> Boom:
     """Load a boom from a URDF file.
 
     Args:

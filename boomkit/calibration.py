@@ -319,11 +319,11 @@ def write_calibrated_urdf(boom: Boom, result: Calibration, out: str | Path) -> P
     all of its properties. The file is written whole or not at all, then loaded back to
     check it.
     """
-    data = read_text(boom.path, "the URDF").encode("utf-8")
+    data = read_text(boom.urdf_path, "the URDF").encode("utf-8")
     try:
         beams, ends = _element_offsets(data)
     except expat.ExpatError as exc:
-        raise BoomkitError(f"{boom.path}: malformed XML ({exc})") from None
+        raise BoomkitError(f"{boom.urdf_path}: malformed XML ({exc})") from None
     edits: list[tuple[int, int, bytes]] = []  # (start, end, replacement), byte offsets
     for flex, ei in zip(boom.flex_links, result.ei_fit, strict=True):
         if flex.name in beams:
@@ -353,7 +353,7 @@ def write_calibrated_urdf(boom: Boom, result: Calibration, out: str | Path) -> P
             at = ends[flex.name]
             edits.append((at, at, ("  <beam " + " ".join(parts) + "/>\n  ").encode("utf-8")))
         else:
-            raise BoomkitError(f'cannot find <link name="{flex.name}"> in {boom.path}')
+            raise BoomkitError(f'cannot find <link name="{flex.name}"> in {boom.urdf_path}')
     for begin, close, replacement in sorted(edits, reverse=True):
         data = data[:begin] + replacement + data[close:]
     out = Path(out)

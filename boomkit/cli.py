@@ -593,7 +593,7 @@ def cmd_pose(args: argparse.Namespace) -> int:
         print(to_json(data))
         return 0
     mm = 1000.0
-    print(f"{boom.path.name}: frame '{state.frame}'", end="")
+    print(f"{boom.urdf_path.name}: frame '{state.frame}'", end="")
     density = "URDF masses" if args.density is None else f"density {args.density:g} kg/m³"
     print(
         f"; {density}, payload {args.payload:g} kg, line mass added {args.line_mass:g} kg/m "
@@ -735,8 +735,8 @@ def cmd_sensors(args: argparse.Namespace) -> int:
     mm = 1000.0
     fr = ", ".join(f"{f:g}" for f in layout.fractions)
     print(
-        f"{boom.path.name}: inclinometers at ({fr}) of each span and a reference at its joint; "
-        f"bias {args.bias_deg:g}°"
+        f"{boom.urdf_path.name}: inclinometers at ({fr}) of each span and a reference at its "
+        f"joint; bias {args.bias_deg:g}°"
     )
     print("compensation angle Δθ [°] per link, and error rate (actual − calculated)/actual:")
     print()
@@ -954,7 +954,9 @@ def cmd_study(args: argparse.Namespace) -> int:
 
         flexible = [(f.name, f.joint_id - 1) for f in boom.flex_links]
         started = time.perf_counter()
-        figures = plot_study(target, args.plots, boom.path.stem, list(boom.joint_names), flexible)
+        figures = plot_study(
+            target, args.plots, boom.urdf_path.stem, list(boom.joint_names), flexible
+        )
         print(
             f"wrote {len(figures)} figure(s) to {args.plots} in "
             f"{time.perf_counter() - started:.2f} s",

@@ -701,23 +701,25 @@ class Engine:
             refused=refused,
         )
 
-    def jacobian(self, state: BatchState) -> np.ndarray:
+    def jacobian(self, state: BatchState, deflected: bool = True) -> np.ndarray:
         """Endpoint frame Jacobian of the deflected chain, section transforms held fixed.
 
-        Linear then angular rows, base-frame axes, (n, 6, nv).
+        Linear then angular rows, base-frame axes, (n, 6, nv). With ``deflected=False``,
+        the rigid chain's.
 
         For 1-DoF joints this is Pinocchio's LOCAL_WORLD_ALIGNED frame Jacobian of the
         deflected model; the tests compare the two.
         """
         n = state.q.shape[0]
         jac = np.zeros((n, 6, self.nv))
-        p_e = state.endpoint_deflected
+        p_e = state.endpoint_deflected if deflected else state.endpoint_rigid
+        oMi = state.oMi_deflected if deflected else state.oMi_rigid
         for i in range(1, self.nj):
             col = self.column[i]
-            rot = state.oMi_deflected[:, i, :3, :3]
+            rot = oMi[:, i, :3, :3]
             if self.revolute[i]:
                 axis = rot @ self.subspace[i, 3:]
-                jac[:, :3, col] = cross3(axis, p_e - state.oMi_deflected[:, i, :3, 3])
+                jac[:, :3, col] = cross3(axis, p_e - oMi[:, i, :3, 3])
                 jac[:, 3:, col] = axis
             else:
                 jac[:, :3, col] = rot @ self.subspace[i, :3]

@@ -122,3 +122,32 @@ class ImplausibleDeflection(BoomkitError):
             "boom; check the units, or pass "
             "allow_large_deflection (--allow-large-deflection) to compute it anyway"
         )
+
+
+class UnreachableTarget(BoomkitError):
+    """No joint values within the ranges put the endpoint on a target."""
+
+    def __init__(
+        self,
+        target: Sequence[float],
+        nearest: Sequence[float],
+        distance: float,
+        pitch_error: float = 0.0,
+        what: str = "the deflected boom",
+    ) -> None:
+        self.target = tuple(float(v) for v in target)
+        self.nearest = tuple(float(v) for v in nearest)
+        self.distance = float(distance)
+        self.pitch_error = float(pitch_error)
+        where = ", ".join(f"{v:.4f}" for v in self.nearest)
+        aim = ", ".join(f"{v:.4f}" for v in self.target)
+        pitch = (
+            f" and its pitch off by {self.pitch_error * 57.29577951308232:.3g} deg"
+            if self.pitch_error > 1e-6
+            else ""
+        )
+        super().__init__(
+            f"target ({aim}) m is out of reach of {what} within the joint ranges: the nearest "
+            f"reachable point is ({where}) m, {self.distance:.4g} m away{pitch}; give a target "
+            "inside the workspace (or another pitch)"
+        )

@@ -95,13 +95,13 @@ def label_lines(boom: Boom, scene: Scene, q_deg: Sequence[float] | None = None) 
     if scene.method == "none":
         # Without compensation the green boom would lie exactly on the red one.
         return [
-            f"{boom.path.name}{pose}",
+            f"{boom.urdf_path.name}{pose}",
             scale,
             f"true deviation {scene.deviation * 1000:.1f} mm; no compensation (--method none)",
             "grey: rigid (dark line: its axis)   red: deflected   blue: target",
         ]
     return [
-        f"{boom.path.name}{pose}",
+        f"{boom.urdf_path.name}{pose}",
         scale,
         f"true deviation {scene.deviation * 1000:.1f} mm; residual after "
         f"'{scene.method}' compensation {scene.residual * 1000:.2f} mm",
@@ -280,11 +280,11 @@ class Viewer:
         model = boom.model
         try:
             visual = pin.buildGeomFromUrdf(
-                model, str(boom.path), pin.GeometryType.VISUAL, package_dirs=self.package_dirs
+                model, str(boom.urdf_path), pin.GeometryType.VISUAL, package_dirs=self.package_dirs
             )
         except Exception as exc:  # a mesh that cannot be found, for instance
             warnings.warn(
-                f"{boom.path.name}: visual geometry not loaded ({exc}); drawing simple "
+                f"{boom.urdf_path.name}: visual geometry not loaded ({exc}); drawing simple "
                 "shapes instead (give the mesh folders with --package-dir)",
                 stacklevel=3,
             )
@@ -300,7 +300,10 @@ class Viewer:
         export embeds what it reads: only files under the URDF's own folder and the
         ``--package-dir`` folders are drawn.
         """
-        roots = [Path(boom.path).resolve().parent, *(Path(d).resolve() for d in self.package_dirs)]
+        roots = [
+            Path(boom.urdf_path).resolve().parent,
+            *(Path(d).resolve() for d in self.package_dirs),
+        ]
         outside = []
         for geom in list(visual.geometryObjects):
             mesh = getattr(geom, "meshPath", "")
@@ -313,7 +316,7 @@ class Viewer:
             visual.removeGeometryObject(name)
         if outside:
             warnings.warn(
-                f"{boom.path.name}: mesh {outside[0][1]}"
+                f"{boom.urdf_path.name}: mesh {outside[0][1]}"
                 + (f" and {len(outside) - 1} more" if len(outside) > 1 else "")
                 + " lie(s) outside the URDF's folder and the --package-dir folders; not read",
                 stacklevel=4,

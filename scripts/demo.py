@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def main() -> int:
     """Print the table; return the exit status."""
     boom = boomkit.load(ROOT / "urdf" / "boom_24m_3r.urdf")
-    print(f"{boom.path.name}: self-weight at the URDF masses (7000 kg/m³ equivalent density)")
+    print(f"{boom.urdf_path.name}: self-weight at the URDF masses (7000 kg/m³ equivalent density)")
     print(
         f"{'θ1, θ2, θ3 [°]':<17} {'rigid x, z [mm]':>19} {'deflected x, z [mm]':>21} "
         f"{'deviation [mm]':>15}"

@@ -86,7 +86,7 @@ def test_a_link_with_no_compliance_becomes_rigid(boom, wrong):
 
 def test_written_urdf_changes_only_the_ei_values(boom, measured, tmp_path):
     """Calibrating a wrong URDF file writes it back with only the <beam> EI values changed."""
-    text = boom.path.read_text()
+    text = boom.urdf_path.read_text()
     for true, bad in (("2.28e+08", "1.5e8"), ("2.74e+07", "5e7"), ('EI="1e+07"', 'EI="2e7"')):
         text = text.replace(true, bad, 1)
     start = tmp_path / "wrong.urdf"
@@ -108,7 +108,7 @@ def test_written_urdf_changes_only_the_ei_values(boom, measured, tmp_path):
 
 def test_a_commented_out_link_is_left_alone(boom, measured, tmp_path):
     """A comment holding a copy of a link keeps its text; the real <beam> gets the fit."""
-    text = boom.path.read_text()
+    text = boom.urdf_path.read_text()
     copy = '<!-- <link name="boom1"><beam EI="9.99e+99"/></link> -->\n'
     start = tmp_path / "commented.urdf"
     start.write_text(
@@ -130,7 +130,7 @@ def test_an_undetermined_fit_is_refused_unless_asked(boom, tmp_path, capsys):
     dx, dy, dz = (float(v) for v in state.deviation_vector)
     csv.write_text("slew,j1,j2,j3,dx,dy,dz\n" + f"0,5,-5,35,{dx!r},{dy!r},{dz!r}\n" * 3)
     out = tmp_path / "o.urdf"
-    assert main(["calibrate", str(boom.path), str(csv), "-o", str(out)]) == 2
+    assert main(["calibrate", str(boom.urdf_path), str(csv), "-o", str(out)]) == 2
     err = capsys.readouterr().err
     assert "do not determine the stiffness of" in err and "nothing was written" in err
     assert not out.exists()
@@ -138,7 +138,7 @@ def test_an_undetermined_fit_is_refused_unless_asked(boom, tmp_path, capsys):
         main(
             [
                 "calibrate",
-                str(boom.path),
+                str(boom.urdf_path),
                 str(csv),
                 "-o",
                 str(out),
@@ -158,5 +158,5 @@ def test_measurements_in_millimetres_are_named(boom, tmp_path, capsys):
 
     csv = tmp_path / "mm.csv"
     csv.write_text("slew,j1,j2,j3,dx,dy,dz\n0,5,-5,35,40,0,-175\n0,53,-73,-49,-43,0,-93\n")
-    assert main(["calibrate", str(boom.path), str(csv), "-o", str(tmp_path / "o.urdf")]) == 2
+    assert main(["calibrate", str(boom.urdf_path), str(csv), "-o", str(tmp_path / "o.urdf")]) == 2
     assert "millimetres where metres are meant?" in capsys.readouterr().err

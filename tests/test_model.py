@@ -118,7 +118,7 @@ def test_load_raises_if_side_file_names_unknown_link(boom, tmp_path):
     side = tmp_path / "b.toml"
     side.write_text("[boom9]\nEI = 1e6\n")
     with pytest.raises(LinkNotFound, match="no link named 'boom9'.*boom1, boom2, boom3"):
-        boomkit.load(boom.path, beams=side)
+        boomkit.load(boom.urdf_path, beams=side)
 
 
 def test_load_raises_if_side_file_is_not_toml(boom, tmp_path):
@@ -126,7 +126,7 @@ def test_load_raises_if_side_file_is_not_toml(boom, tmp_path):
     side = tmp_path / "b.toml"
     side.write_text("[boom1\nEI = 1e6\n")
     with pytest.raises(SideFileError, match="not valid TOML"):
-        boomkit.load(boom.path, beams=side)
+        boomkit.load(boom.urdf_path, beams=side)
 
 
 def test_example_robot_data_robots_load(ur5_urdf, robots_dir):

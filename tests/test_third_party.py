@@ -83,7 +83,7 @@ def test_branched_trunk_sums_the_loads_of_both_branches(write_urdf):
         p, m = mass * G, mass * G * lever
         sag += p * a * a * (3 * L - a) / (6 * ei) + m * a * (2 * L - a) / (2 * ei)
     assert trunk.elastic_tip_displacement[2] == pytest.approx(-sag, rel=1e-12)
-    model = pin.buildModelFromUrdf(str(boom.path))
+    model = pin.buildModelFromUrdf(str(boom.urdf_path))
     expected = pin.computeGeneralizedGravity(model, model.createData(), np.zeros(3))
     np.testing.assert_allclose(state.gravity_torque, expected, rtol=1e-12)
 

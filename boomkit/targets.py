@@ -1,0 +1,706 @@
+"""From an endpoint target to joint commands: reach a point, follow a path, on the bent boom.
+
+:func:`reach_batch` finds joint values whose *deflected* endpoint is on a Cartesian
+target (and, optionally, whose last link has a given inclination, the ``pitch``: how
+the end hose hangs), within the joint ranges. The same solver with the deflection
+switched off is the rigid inverse kinematics that a controller ignoring the bending
+would use; its miss, the deflected endpoint at the rigid answer, is reported beside.
+
+The solver is a Levenberg–Marquardt iteration on the task (position, then pitch scaled
+by the boom's length so that both are metres), with the deflected chain's frame
+Jacobian, section transforms held fixed (as in :mod:`boomkit.compensation`), and the
+deflection re-evaluated at every iterate. Joints the task leaves free are resolved by
+a stated rule: the solution closest to a reference pose ``q_from`` in the weighted norm
+‖q − q_from‖_W, W = diag(wᵢ), wᵢ = 1/rangeᵢ² by default (each joint's motion counted as
+a fraction of its range). Each step is the Newton step of that constrained
+least-distance problem: the task's weighted pseudo-inverse plus the pull towards
+``q_from`` in the task's null space. At a stationary point the task error is minimal
+and the pose is the nearest to ``q_from`` among those that meet it, locally; several
+starts make it global in practice (:func:`reach_batch` takes any number).
+
+A joint at its limit whose step points outward is held there for that step (an active
+set re-decided at every iterate), so a solution can lie on a limit.
+
+Everything works on n targets at once through :class:`~boomkit.deflection.Engine`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from boomkit.deflection import Engine
+from boomkit.errors import BoomkitError
+from boomkit.states import BatchState
+
+__all__ = [
+    "POSITION_TOL",
+    "Path",
+    "Reach",
+    "Solution",
+    "default_weights",
+    "follow",
+    "mid_range",
+    "pitch_axis",
+    "pitches",
+    "reach_batch",
+    "sample_polyline",
+    "solve",
+    "start_poses",
+]
+
+#: The task is met when the endpoint is this close to the target [m] …
+POSITION_TOL = 1e-8
+#: … and the last link's inclination this close to the pitch asked for [rad].
+PITCH_TOL = 1e-9
+#: Stationary when no joint moves more than this in a step [rad].
+STEP_TOL = 1e-10
+MAX_ITERATIONS = 200
+#: Largest change of any joint in one step [rad]: a trust region for the linearisation.
+MAX_STEP = 0.2
+#: Weight of the distance to q_from against the task error (over the boom's length) in
+#: the least-squares phase: small enough that it leaves the task unmet by about η² × the
+#: boom's length (the second phase removes that), large enough to keep the system
+#: conditioned (1/η²).
+ETA2 = 1e-6
+#: Levenberg–Marquardt damping (Marquardt's, relative to the diagonal): least, first,
+#: and the most before a target counts as stationary.
+DAMPING_MIN = 1e-12
+DAMPING_START = 1e-3
+DAMPING_MAX = 1e8
+#: The task-only second phase starts below this error [m] and takes at most this many steps.
+POLISH_FROM = 1e-2
+POLISH_ITERATIONS = 30
+#: Starting poses spread over the ranges that :func:`reach_batch` tries besides q_from.
+STARTS = 32
+
+
+def mid_range(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """The middle of each joint's range, 0 for a joint without limits, (nv,)."""
+    mid = (lower + upper) / 2
+    return np.where(np.isfinite(mid), mid, np.clip(0.0, lower, upper))
+
+
+def default_weights(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """1/range² per joint (2π counted as the range of a joint without limits), (nv,)."""
+    span = upper - lower
+    span = np.where(np.isfinite(span) & (span > 0), span, 2 * math.pi)
+    return 1.0 / span**2
+
+
+def pitch_axis(engine: Engine) -> np.ndarray:
+    """The last link's direction in the endpoint frame's axes, (3,).
+
+    The last link is the one that carries the endpoint frame: its beam axis when it is
+    flexible, else the direction from its joint to the frame.
+
+    Raises:
+        BoomkitError: the frame sits on its joint's origin and its link is not flexible,
+            so no direction defines a pitch.
+    """
+    model = engine.model
+    frame = model.frames[engine.frame_id]
+    joint = frame.parentJoint
+    rot = frame.placement.rotation
+    for t in engine.tables:
+        if t.link.joint_id == joint:
+            return np.asarray(rot.T @ t.link.axis)
+    chord = np.asarray(frame.placement.translation, dtype=float)
+    if np.linalg.norm(chord) < 1e-9:
+        raise BoomkitError(
+            f"frame '{frame.name}' sits on its joint's axis and its link is not flexible: "
+            "no direction of the last link defines a pitch; leave out the pitch"
+        )
+    return np.asarray(rot.T @ (chord / np.linalg.norm(chord)))
+
+
+def _up(engine: Engine) -> np.ndarray:
+    gravity = engine.case.gravity
+    return -gravity / np.linalg.norm(gravity)
+
+
+def pitches(engine: Engine, rotation: np.ndarray) -> np.ndarray:
+    """Inclination of the last link above the horizontal [rad], (n,), from frame rotations."""
+    d = rotation @ pitch_axis(engine)
+    return np.arcsin(np.clip(d @ _up(engine), -1.0, 1.0))
+
+
+@dataclass(frozen=True)
+class Solution:
+    """Joint values found for n targets.
+
+    Attributes:
+        q: joint values [rad] ([m] for prismatic joints), (n, nv).
+        endpoint: the endpoint at ``q`` (deflected or rigid, as solved) [m], (n, 3).
+        pitch: the last link's inclination at ``q`` [rad], (n,).
+        position_error: |target − endpoint| [m], (n,).
+        pitch_error: |pitch asked − pitch| [rad], (n,) (0 without a pitch task).
+        met: whether the task is met (position within :data:`POSITION_TOL`, pitch within
+            :data:`PITCH_TOL`), (n,).
+        iterations: iterations taken, (n,).
+        at_limit: joints on a limit at the end, (n, nv).
+    """
+
+    q: np.ndarray
+    endpoint: np.ndarray
+    pitch: np.ndarray
+    position_error: np.ndarray
+    pitch_error: np.ndarray
+    met: np.ndarray
+    iterations: np.ndarray
+    at_limit: np.ndarray
+
+    def __post_init__(self) -> None:
+        n, nv = np.shape(self.q)
+        for name, shape in (
+            ("endpoint", (n, 3)),
+            ("pitch", (n,)),
+            ("position_error", (n,)),
+            ("pitch_error", (n,)),
+            ("met", (n,)),
+            ("iterations", (n,)),
+            ("at_limit", (n, nv)),
+        ):
+            if np.shape(getattr(self, name)) != shape:
+                raise ValueError(f"Solution.{name} must have shape {shape}")
+
+    def select(self, keep: np.ndarray) -> Solution:
+        """The targets ``keep`` (indices or a mask)."""
+        return Solution(**{name: getattr(self, name)[keep] for name in self.__dataclass_fields__})
+
+
+def _task(
+    engine: Engine,
+    state: BatchState,
+    deflected: np.ndarray,
+    position: np.ndarray,
+    pitch: np.ndarray | None,
+    length: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Task errors (n, m) and Jacobians (n, m, nv), the endpoint and the pitch."""
+    d3 = deflected[:, None]
+    endpoint = np.where(d3, state.endpoint_deflected, state.endpoint_rigid)
+    rotation = np.where(d3[..., None], state.rotation_deflected, state.rotation_rigid)
+    jac = engine.jacobian(state, deflected=True)
+    if not deflected.all():
+        jac = np.where(d3[..., None], jac, engine.jacobian(state, deflected=False))
+    up = _up(engine)
+    d = rotation @ pitch_axis(engine)
+    sin = np.clip(d @ up, -1.0, 1.0)
+    now = np.arcsin(sin)
+    e = position - endpoint
+    a = jac[:, :3]
+    if pitch is not None:
+        # d(sin pitch)/dt = up · (ω × d) = ω · (d × up).
+        cos = np.maximum(np.sqrt(1.0 - sin**2), 1e-9)
+        row = np.einsum("ni,nij->nj", np.cross(d, up) / cos[:, None], jac[:, 3:])
+        e = np.concatenate([e, length * (pitch - now)[:, None]], axis=1)
+        a = np.concatenate([a, length * row[:, None]], axis=1)
+    return e, a, endpoint, now
+
+
+def _task_step(a: np.ndarray, e: np.ndarray, w_inv: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """The least-W-norm joint step that meets the linearised task, (n, nv)."""
+    af = a * free[:, None, :]
+    aw = af * (w_inv * free)[:, None, :]
+    gram = aw @ np.swapaxes(af, 1, 2)
+    m = gram.shape[1]
+    scale = np.trace(gram, axis1=1, axis2=2)[:, None, None] / m + 1e-300
+    lam = np.linalg.solve(gram + 1e-12 * scale * np.eye(m), e[..., None])[..., 0]
+    return np.einsum("nmi,nm->ni", aw, lam)
+
+
+def _lm_step(
+    a: np.ndarray,
+    e: np.ndarray,
+    offset: np.ndarray,
+    w: np.ndarray,
+    free: np.ndarray,
+    damping: np.ndarray,
+) -> np.ndarray:
+    """Levenberg–Marquardt step on ‖e‖²/L² + η²‖q − q_from‖²_W (e, a already over L), (n, nv)."""
+    nv = a.shape[2]
+    af = a * free[:, None, :]
+    h = np.swapaxes(af, 1, 2) @ af + ETA2 * w * np.eye(nv)
+    g = np.einsum("nmi,nm->ni", af, e) - ETA2 * w * offset
+    diag = np.einsum("nii->ni", h)
+    h = h + damping[:, None, None] * (diag[:, :, None] * np.eye(nv))
+    # A held joint keeps its row and column out of the system.
+    held = ~free
+    h = np.where(held[:, :, None] | held[:, None, :], 0.0, h) + held[:, :, None] * np.eye(nv)
+    g = np.where(held, 0.0, g)
+    return np.linalg.solve(h, g[..., None])[..., 0]
+
+
+def _held(q: np.ndarray, dq: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Joints on a limit whose step points outward, (n, nv)."""
+    return ((q <= lower + 1e-12) & (dq < 0)) | ((q >= upper - 1e-12) & (dq > 0))
+
+
+def solve(
+    engine: Engine,
+    position: np.ndarray,
+    q_start: np.ndarray,
+    q_from: np.ndarray,
+    pitch: np.ndarray | None = None,
+    deflected: bool | np.ndarray = True,
+    weights: np.ndarray | None = None,
+    max_iterations: int = MAX_ITERATIONS,
+) -> Solution:
+    """Joint values whose endpoint is on ``position``, nearest to ``q_from``, for n targets.
+
+    Two phases. First a Levenberg–Marquardt least-squares fit of the task and, weighted
+    by η² (:data:`ETA2`), the distance to ``q_from``: its minimum is, to O(η²), the pose
+    nearest to ``q_from`` among those that meet the task, or the pose whose endpoint is
+    nearest the target when none can. Then Newton steps of least W-norm on the task
+    alone remove the O(η²) the weighting left in it.
+
+    Args:
+        engine: the boom under its load case (and theory).
+        position: endpoint targets, base frame [m], (n, 3).
+        q_start: where each iteration starts [rad], (n, nv) (clipped to the ranges).
+        q_from: the reference pose of the redundancy rule, (n, nv) or (nv,).
+        pitch: the last link's inclination asked for [rad], (n,), or no pitch task.
+        deflected: solve on the deflected boom (``True``) or the rigid one, per target
+            (n,) or for all.
+        weights: the joint weights wᵢ of the rule; :func:`default_weights` when ``None``.
+        max_iterations: most iterations per target and phase.
+
+    Returns:
+        The solution, whether or not the task could be met (see ``met``): where it
+        cannot, the endpoint found is the nearest reachable point from these starts.
+    """
+    boom = engine.boom
+    lower, upper = boom.lower, boom.upper
+    position = np.asarray(position, dtype=float)
+    n, nv = position.shape[0], engine.nv
+    flags = np.broadcast_to(np.asarray(deflected, dtype=bool), (n,)).copy()
+    w = default_weights(lower, upper) if weights is None else np.asarray(weights, dtype=float)
+    length = _length(engine)
+    q = np.clip(np.asarray(q_start, dtype=float), lower, upper).copy()
+    q_ref = np.broadcast_to(np.asarray(q_from, dtype=float), (n, nv))
+
+    def task(rows: np.ndarray, state: BatchState) -> tuple[np.ndarray, ...]:
+        return _task(
+            engine, state, flags[rows], position[rows], None if pitch is None else pitch[rows],
+            length,
+        )  # fmt: skip
+
+    # Phase 1: Levenberg–Marquardt with a merit of task error and distance.
+    iterations = np.zeros(n, dtype=int)
+    damping = np.full(n, DAMPING_START)
+    merit = np.full(n, np.inf)
+    q_prev = q.copy()
+    active = np.arange(n)
+    for _ in range(max_iterations):
+        state = engine.evaluate(q[active])
+        e, a, _, _ = task(active, state)
+        e, a = e / length, a / length
+        offset = (q[active] - q_ref[active]) * np.sqrt(w)
+        now = np.einsum("ni,ni->n", e, e) + ETA2 * np.einsum("ni,ni->n", offset, offset)
+        worse = now > merit[active]
+        # A worse step is undone and retried more damped; its start is evaluated again.
+        rows = active[worse]
+        q[rows] = q_prev[rows]
+        damping[rows] *= 10.0
+        good = ~worse
+        sub = active[good]
+        damping[sub] = np.maximum(damping[sub] / 3.0, DAMPING_MIN)
+        merit[sub] = now[good]
+        iterations[active] += 1
+        e, a = e[good], a[good]
+        offset = q[sub] - q_ref[sub]
+        free = np.ones((sub.size, nv), dtype=bool)
+        dq = _lm_step(a, e, offset, w, free, damping[sub])
+        held = _held(q[sub], dq, lower, upper)
+        if held.any():
+            dq = _lm_step(a, e, offset, w, ~held, damping[sub])
+        largest = np.abs(dq).max(axis=1)
+        dq *= np.minimum(1.0, MAX_STEP / np.maximum(largest, 1e-300))[:, None]
+        stepped = np.clip(q[sub] + dq, lower, upper)
+        moved = np.abs(stepped - q[sub]).max(axis=1)
+        # Stationary: nothing left to gain, or no step small enough to gain it.
+        go = (moved > STEP_TOL) & (damping[sub] < DAMPING_MAX)
+        q_prev[sub] = q[sub]
+        q[sub[go]] = stepped[go]
+        active = np.concatenate([sub[go], rows[damping[rows] < DAMPING_MAX]])
+        if not active.size:
+            break
+    # Phase 2: the task alone, steps of least W-norm (from where phase 1 came close).
+    state = engine.evaluate(q)
+    e, a, endpoint, now_pitch = task(np.arange(n), state)
+    active = np.flatnonzero(np.linalg.norm(e, axis=1) < POLISH_FROM)
+    for _ in range(POLISH_ITERATIONS):
+        if not active.size:
+            break
+        e_a, a_a = e[active], a[active]
+        met = _errors(e_a, length, pitch is not None)
+        active = active[~met]
+        if not active.size:
+            break
+        e_a, a_a = e[active], a[active]
+        dq = _task_step(a_a, e_a, 1.0 / w, np.ones((active.size, nv), dtype=bool))
+        held = _held(q[active], dq, lower, upper)
+        if held.any():
+            dq = _task_step(a_a, e_a, 1.0 / w, ~held)
+        q[active] = np.clip(q[active] + dq, lower, upper)
+        iterations[active] += 1
+        sub_state = engine.evaluate(q[active])
+        e_s, a_s, p_s, pitch_s = task(active, sub_state)
+        e[active], a[active], endpoint[active], now_pitch[active] = e_s, a_s, p_s, pitch_s
+    position_error = np.linalg.norm(e[:, :3], axis=1)
+    pitch_error = np.zeros(n) if pitch is None else np.abs(e[:, 3]) / length
+    return Solution(
+        q=q,
+        endpoint=endpoint,
+        pitch=now_pitch,
+        position_error=position_error,
+        pitch_error=pitch_error,
+        met=_errors(e, length, pitch is not None),
+        iterations=iterations,
+        at_limit=(q <= lower + 1e-12) | (q >= upper - 1e-12),
+    )
+
+
+def _errors(e: np.ndarray, length: float, with_pitch: bool) -> np.ndarray:
+    """Whether task errors (n, m) are within :data:`POSITION_TOL` and :data:`PITCH_TOL`."""
+    met = np.linalg.norm(e[:, :3], axis=1) < POSITION_TOL
+    if with_pitch:
+        met &= np.abs(e[:, 3]) / length < PITCH_TOL
+    return met
+
+
+def start_poses(lower: np.ndarray, upper: np.ndarray, count: int) -> np.ndarray:
+    """``count`` starting poses spread over the joint ranges, the same every time, (count, nv).
+
+    A fixed-seed quasi-random set: the answer for a target does not depend on the run.
+    """
+    lo = np.where(np.isfinite(lower), lower, -math.pi)
+    hi = np.where(np.isfinite(upper), upper, math.pi)
+    rng = np.random.default_rng(20201)
+    return lo + rng.random((count, lower.size)) * (hi - lo)
+
+
+def _best(
+    engine: Engine,
+    position: np.ndarray,
+    pitch: np.ndarray | None,
+    ref: np.ndarray,
+    w: np.ndarray,
+    begin: np.ndarray,
+    deflected: bool,
+) -> tuple[Solution, Solution]:
+    """Each of n targets solved from s starts (n, s, nv): the kept answers, and all."""
+    n, s, nv = begin.shape
+    sol = solve(
+        engine,
+        np.repeat(position, s, axis=0),
+        begin.reshape(-1, nv),
+        np.repeat(ref, s, axis=0),
+        None if pitch is None else np.repeat(pitch, s),
+        deflected,
+        w,
+    )
+    distance = (((sol.q - np.repeat(ref, s, axis=0)) ** 2) * w).sum(axis=1).reshape(n, s)
+    miss = (sol.position_error + sol.pitch_error * _length(engine)).reshape(n, s)
+    met = sol.met.reshape(n, s)
+    score = np.where(met, distance, np.inf)
+    best = np.where(met.any(axis=1), score.argmin(axis=1), miss.argmin(axis=1))
+    return sol.select(np.arange(n) * s + best), sol
+
+
+def reach_batch(
+    engine: Engine,
+    position: np.ndarray,
+    pitch: np.ndarray | None = None,
+    q_from: np.ndarray | None = None,
+    weights: np.ndarray | None = None,
+    starts: int = STARTS,
+) -> tuple[Solution, Solution]:
+    """Joint values for n targets on the deflected boom, and the rigid boom's, by the rule.
+
+    Every target is solved on the rigid boom from ``q_from`` and from ``starts`` poses
+    spread over the ranges (:func:`start_poses`), then on the deflected boom from each
+    of those rigid answers. Of the answers that meet the task, the one nearest to
+    ``q_from`` in the W-norm is kept; when none does, the one whose endpoint comes
+    nearest the target.
+
+    Args:
+        engine: the boom under its load case.
+        position: targets [m], (n, 3).
+        pitch: the last link's inclinations asked for [rad], (n,), or none.
+        q_from: reference poses (n, nv) or (nv,); :func:`mid_range` when ``None``.
+        weights: the rule's joint weights; :func:`default_weights` when ``None``.
+        starts: starting poses besides ``q_from``.
+
+    Returns:
+        The deflected boom's solutions and the rigid boom's (its inverse kinematics).
+    """
+    boom = engine.boom
+    lower, upper = boom.lower, boom.upper
+    position = np.asarray(position, dtype=float).reshape(-1, 3)
+    n, nv = position.shape[0], engine.nv
+    ref = mid_range(lower, upper) if q_from is None else np.asarray(q_from, dtype=float)
+    ref = np.broadcast_to(ref, (n, nv))
+    w = default_weights(lower, upper) if weights is None else np.asarray(weights, dtype=float)
+    spread = np.broadcast_to(start_poses(lower, upper, starts), (n, starts, nv))
+    begin = np.concatenate([ref[:, None], spread], axis=1)
+    pitch = None if pitch is None else np.asarray(pitch, dtype=float).reshape(n)
+    rigid, every = _best(engine, position, pitch, ref, w, begin, False)
+    bent, _ = _best(engine, position, pitch, ref, w, every.q.reshape(begin.shape), True)
+    return bent, rigid
+
+
+def _length(engine: Engine) -> float:
+    """The boom's flexible spans added up [m] (1 m without any): the pitch's lever."""
+    return float(sum(t.link.length for t in engine.tables)) or 1.0
+
+
+def sample_polyline(
+    points: np.ndarray, step: float, pitch: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Samples every ``step`` along a polyline, its vertices kept.
+
+    Each segment is cut into ⌈length/step⌉ equal parts, so no sample is further than
+    ``step`` from the next and every waypoint is a sample.
+
+    Args:
+        points: the waypoints [m], (m, 3), m ≥ 2 (or 1: one sample).
+        step: the largest distance between samples [m], > 0.
+        pitch: a pitch per waypoint [rad], (m,), interpolated along each segment.
+
+    Returns:
+        Arc length of each sample [m] (k,), the samples [m] (k, 3), their pitch (k,) or None.
+    """
+    points = np.asarray(points, dtype=float)
+    s_out, p_out, a_out = [np.zeros(1)], [points[:1]], [None if pitch is None else pitch[:1]]
+    done = 0.0
+    for i in range(points.shape[0] - 1):
+        seg = points[i + 1] - points[i]
+        length = float(np.linalg.norm(seg))
+        parts = max(1, math.ceil(length / step - 1e-9))
+        t = np.arange(1, parts + 1) / parts
+        s_out.append(done + t * length)
+        p_out.append(points[i] + t[:, None] * seg)
+        if pitch is not None:
+            a_out.append(pitch[i] + t * (pitch[i + 1] - pitch[i]))
+        done += length
+    return (
+        np.concatenate(s_out),
+        np.concatenate(p_out),
+        None if pitch is None else np.concatenate(a_out),  # type: ignore[arg-type]
+    )
+
+
+def follow(
+    engine: Engine,
+    position: np.ndarray,
+    pitch: np.ndarray | None,
+    q_from: np.ndarray | None,
+    weights: np.ndarray | None,
+    max_joint_step: float,
+) -> tuple[Solution, Solution, str]:
+    """Joint values along a sampled path, each sample starting from the last.
+
+    The first sample is reached by :func:`reach_batch` (the rule, from ``q_from``);
+    every later one on the deflected and the rigid boom at once (a batch of two), each
+    from its own previous answer and nearest to it, so the trajectory stays on one
+    branch. It stops at the first sample the deflected boom cannot meet, or whose
+    answer moves a joint more than ``max_joint_step`` from the previous sample (a
+    branch change or a singular pose).
+
+    Returns:
+        The deflected boom's answers and the rigid boom's for the samples done, and
+        why the path stopped early (empty when it did not).
+    """
+    k_all = position.shape[0]
+    first_pitch = None if pitch is None else pitch[:1]
+    bent, rigid = reach_batch(engine, position[:1], first_pitch, q_from, weights)
+    if not bent.met[0]:
+        return bent.select(slice(0, 0)), rigid.select(slice(0, 0)), _miss_reason(0, bent, position)
+    bents, rigids = [bent], [rigid]
+    reason = ""
+    for k in range(1, k_all):
+        previous = np.stack([bents[-1].q[0], rigids[-1].q[0]])
+        sol = solve(
+            engine,
+            np.repeat(position[k : k + 1], 2, axis=0),
+            previous,
+            previous,
+            None if pitch is None else np.repeat(pitch[k : k + 1], 2),
+            np.array([True, False]),
+            weights,
+        )
+        b, r = sol.select([0]), sol.select([1])
+        if not b.met[0]:
+            reason = _miss_reason(k, b, position)
+            break
+        jump = np.abs(b.q[0] - previous[0])
+        if jump.max() > max_joint_step:
+            col = int(jump.argmax())
+            reason = (
+                f"sample {k}: joint {engine.boom.joint_names[col]} would move "
+                f"{math.degrees(float(jump[col])):.3g}° from the previous sample (more than "
+                f"{math.degrees(max_joint_step):.3g}°): a change of solution branch or a singular "
+                "pose; sample the path finer (step) or move the waypoints away from it"
+            )
+            break
+        bents.append(b)
+        rigids.append(r)
+    return _stack(bents), _stack(rigids), reason
+
+
+def _miss_reason(k: int, sol: Solution, position: np.ndarray) -> str:
+    where = ", ".join(f"{v:.4f}" for v in position[k])
+    text = (
+        f"sample {k} at ({where}) m is out of reach of the deflected boom within the joint "
+        f"ranges: it comes within {sol.position_error[0]:.4g} m"
+    )
+    if sol.pitch_error[0] > PITCH_TOL * 10:
+        text += f" (pitch off by {math.degrees(float(sol.pitch_error[0])):.3g}°)"
+    return text
+
+
+def _stack(parts: list[Solution]) -> Solution:
+    return Solution(
+        **{
+            name: np.concatenate([getattr(p, name) for p in parts])
+            for name in Solution.__dataclass_fields__
+        }
+    )
+
+
+@dataclass(frozen=True)
+class Reach:
+    """Joint commands that put the deflected endpoint on a target.
+
+    Attributes:
+        joint_names: names of the joints of q.
+        theory: the statics the command was computed with.
+        target: the endpoint target, base frame [m], (3,).
+        pitch_target: the last link's inclination asked for [rad], or ``None``.
+        q_from: the reference pose of the redundancy rule [rad], (nv,).
+        q_command: the joint values to command [rad] ([m] for prismatic joints), (nv,).
+        endpoint_deflected: the deflected endpoint at ``q_command`` [m], (3,).
+        pitch: the deflected last link's inclination at ``q_command`` [rad].
+        limited: joints on a limit at ``q_command``.
+        rigid_q: the rigid inverse kinematics' answer for the target (same rule), (nv,).
+        rigid_reaches: whether the rigid boom can reach the target at all.
+        rigid_endpoint_deflected: where the bent boom's endpoint is at ``rigid_q`` [m], (3,).
+    """
+
+    joint_names: tuple[str, ...]
+    theory: str
+    target: np.ndarray
+    pitch_target: float | None
+    q_from: np.ndarray
+    q_command: np.ndarray
+    endpoint_deflected: np.ndarray
+    pitch: float
+    limited: tuple[str, ...]
+    rigid_q: np.ndarray
+    rigid_reaches: bool
+    rigid_endpoint_deflected: np.ndarray
+
+    def __post_init__(self) -> None:
+        nv = len(self.joint_names)
+        for name, shape in (
+            ("target", (3,)),
+            ("q_from", (nv,)),
+            ("q_command", (nv,)),
+            ("endpoint_deflected", (3,)),
+            ("rigid_q", (nv,)),
+            ("rigid_endpoint_deflected", (3,)),
+        ):
+            if np.shape(getattr(self, name)) != shape:
+                raise ValueError(f"Reach.{name} must have shape {shape}")
+
+    @property
+    def residual(self) -> float:
+        """|deflected endpoint − target| at the command [m]."""
+        return float(np.linalg.norm(self.endpoint_deflected - self.target))
+
+    @property
+    def rigid_miss(self) -> float:
+        """|deflected endpoint − target| at the rigid answer [m]: what ignoring bending costs."""
+        return float(np.linalg.norm(self.rigid_endpoint_deflected - self.target))
+
+    def to_dict(self) -> dict[str, object]:
+        """The JSON form, SI units."""
+        return {
+            "theory": self.theory,
+            "target": self.target.tolist(),
+            "pitch_target": self.pitch_target,
+            "q_from": self.q_from.tolist(),
+            "q_command": self.q_command.tolist(),
+            "endpoint": {"deflected": self.endpoint_deflected.tolist()},
+            "pitch": self.pitch,
+            "residual": self.residual,
+            "limited": list(self.limited),
+            "rigid_ik": {
+                "q": self.rigid_q.tolist(),
+                "reaches": self.rigid_reaches,
+                "endpoint_deflected": self.rigid_endpoint_deflected.tolist(),
+                "miss": self.rigid_miss,
+            },
+        }
+
+
+@dataclass(frozen=True)
+class Path:
+    """A joint trajectory whose deflected endpoint follows a sampled polyline.
+
+    Attributes:
+        joint_names: names of the joints of q.
+        theory: the statics the commands were computed with.
+        s: arc length of each sample along the polyline [m], (k,).
+        target: the samples, base frame [m], (k, 3).
+        pitch_target: their pitch [rad], (k,), or ``None``.
+        q: the commands [rad], (k, nv).
+        endpoint: the deflected endpoint at each command [m], (k, 3).
+        rigid_q: the rigid inverse kinematics' answers, followed alike [rad], (k, nv).
+        rigid_endpoint_deflected: the bent boom's endpoint at ``rigid_q`` [m], (k, 3).
+        planned: samples the whole path has (k when it was not stopped).
+        stopped: why the path stopped before its end; empty when it did not.
+    """
+
+    joint_names: tuple[str, ...]
+    theory: str
+    s: np.ndarray
+    target: np.ndarray
+    pitch_target: np.ndarray | None
+    q: np.ndarray
+    endpoint: np.ndarray
+    rigid_q: np.ndarray
+    rigid_endpoint_deflected: np.ndarray
+    planned: int
+    stopped: str = ""
+
+    def __post_init__(self) -> None:
+        k, nv = np.shape(self.s)[0], len(self.joint_names)
+        for name, shape in (
+            ("target", (k, 3)),
+            ("q", (k, nv)),
+            ("endpoint", (k, 3)),
+            ("rigid_q", (k, nv)),
+            ("rigid_endpoint_deflected", (k, 3)),
+        ):
+            if np.shape(getattr(self, name)) != shape:
+                raise ValueError(f"Path.{name} must have shape {shape}")
+
+    @property
+    def miss(self) -> np.ndarray:
+        """|deflected endpoint − sample| [m], (k,)."""
+        return np.linalg.norm(self.endpoint - self.target, axis=1)
+
+    @property
+    def rigid_miss(self) -> np.ndarray:
+        """|bent endpoint at the rigid answer − sample| [m], (k,)."""
+        return np.linalg.norm(self.rigid_endpoint_deflected - self.target, axis=1)
+
+    @property
+    def dq(self) -> np.ndarray:
+        """Each joint's change from the previous sample (0 at the first) [rad], (k, nv)."""
+        return np.diff(self.q, axis=0, prepend=self.q[:1])
