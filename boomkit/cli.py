@@ -1,4 +1,4 @@
-"""Command line: ``boomkit info``, ``pose``, ``sensors``, ``view`` and ``calibrate``.
+"""Command line: ``boomkit`` and its subcommands (``info``, ``pose``, ``reach``, ``path`` …).
 
 A thin layer over the Python API: every subcommand parses its options, calls
 :mod:`boomkit`, and formats the result. Bad input of any kind ends in one line on
@@ -20,7 +20,7 @@ from boomkit.boom import Boom, load
 from boomkit.calibration import calibrate, read_measurements, write_calibrated_urdf
 from boomkit.compensation import METHODS, Compensation, compensate
 from boomkit.errors import BoomkitError, PoseError
-from boomkit.files import refuse_overwriting_input, to_json, write_atomically
+from boomkit.files import check_writable, refuse_overwriting_input, to_json, write_atomically
 from boomkit.model import Load
 from boomkit.numbers import NEGATIVE, decimal
 from boomkit.sensors import Inclinometers, SensorSource, estimate, read
@@ -146,7 +146,23 @@ def _add_pose_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _add_theory_argument(parser: argparse.ArgumentParser) -> None:
+def _add_target_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--pitch", type=number, metavar="DEG",
+        help="also the last link's inclination above the horizontal [deg] (how the end hose "
+        "hangs); for path, it replaces a pitch column of the waypoints",
+    )  # fmt: skip
+    parser.add_argument(
+        "--from", dest="q_from", nargs="+", type=number, metavar="Q",
+        help="reference pose of the redundancy rule (the answer nearest to it), one value per "
+        "joint in degrees (metres for prismatic joints); default: the middle of every range",
+    )  # fmt: skip
+    parser.add_argument("--rad", action="store_true", help="--from and --pitch are in radians")
+    _add_load_arguments(parser)
+    _add_theory_argument(parser, large=False)
+
+
+def _add_theory_argument(parser: argparse.ArgumentParser, large: bool = True) -> None:
     parser.add_argument(
         "--theory",
         choices=THEORIES,
@@ -154,6 +170,8 @@ def _add_theory_argument(parser: argparse.ArgumentParser) -> None:
         help="statics: 'linear' (loads on the rigid geometry, the paper's) or "
         "'second-order' (equilibrium on the bent boom); default %(default)s",
     )
+    if not large:
+        return
     parser.add_argument(
         "--allow-large-deflection",
         action="store_true",
@@ -215,17 +233,20 @@ def _load_case(args: argparse.Namespace) -> Load:
 
 
 def _joint_values(
-    boom: Boom, args: argparse.Namespace, values: Sequence[float] | None = None
+    boom: Boom,
+    args: argparse.Namespace,
+    values: Sequence[float] | None = None,
+    option: str = "--q",
 ) -> np.ndarray:
     given = np.asarray(args.q if values is None else values, dtype=float)
     if given.size != len(boom.joint_names):
         raise PoseError(
-            f"--q needs {len(boom.joint_names)} values ({', '.join(boom.joint_names)}), "
+            f"{option} needs {len(boom.joint_names)} values ({', '.join(boom.joint_names)}), "
             f"got {given.size}"
         )
     if not args.rad:
         given = np.where(_angular(boom), np.radians(given), given)
-    return boom.check_q(given, args.allow_outside_limits)
+    return boom.check_q(given, getattr(args, "allow_outside_limits", False))
 
 
 class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
@@ -258,6 +279,17 @@ EXAMPLES = {
         f"  boomkit study {B} --grid paper --method paper exact -o grid.csv --plots figures\n"
         f"  boomkit study {B} --grid 'j1=0:90:5,j2=-180:0:10,j3=-49|35' -o grid.csv\n"
         f"  boomkit study {B} --random 100000 --seed 1 --density 7000 19646 -o random.csv"
+    ),
+    "reach": (
+        "examples:\n"
+        f"  boomkit reach {B} --target 15 0 8\n"
+        f"  boomkit reach {B} --target 15 0 8 --pitch -60 --line-mass 29.5 --json\n"
+        f"  boomkit reach {B} --target 15 0 8 --from 0 60 -40 -80"
+    ),
+    "path": (
+        "examples:\n"
+        f"  boomkit path {B} --waypoints slab.csv --step 0.1 -o trajectory.csv\n"
+        f"  boomkit path {B} --waypoints slab.csv --pitch -90 --line-mass 29.5 -o traj.csv"
     ),
     "make-urdf": (
         "examples:\n"
@@ -445,6 +477,38 @@ def get_argument_parser() -> argparse.ArgumentParser:
     )
     _add_theory_argument(study)
     study.set_defaults(func=cmd_study)
+
+    reach = sub.add_parser(
+        "reach", help="joint commands that put the deflected endpoint on a target point"
+    )
+    _add_boom_arguments(reach)
+    reach.add_argument(
+        "--target", nargs=3, type=number, required=True, metavar=("X", "Y", "Z"),
+        help="endpoint target in the base frame [m]",
+    )  # fmt: skip
+    _add_target_arguments(reach)
+    reach.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
+    reach.set_defaults(func=cmd_reach)
+
+    path = sub.add_parser(
+        "path", help="a joint trajectory whose deflected endpoint follows a polyline, to CSV"
+    )
+    _add_boom_arguments(path)
+    path.add_argument(
+        "--waypoints", required=True, metavar="FILE.csv",
+        help="CSV of the polyline: columns x, y, z [m], optionally pitch [deg]",
+    )  # fmt: skip
+    path.add_argument(
+        "--step", type=number, default=0.1, metavar="M",
+        help="largest distance between samples along the polyline [m]",
+    )  # fmt: skip
+    path.add_argument(
+        "--max-joint-step", type=number, default=5.0, metavar="DEG",
+        help="stop where a joint would move more than this between samples [deg]",
+    )  # fmt: skip
+    _add_target_arguments(path)
+    path.add_argument("-o", "--output", required=True, metavar="FILE.csv", help="trajectory CSV")
+    path.set_defaults(func=cmd_path)
 
     make = sub.add_parser("make-urdf", help="a boom URDF with <beam> elements from a TOML spec")
     make.add_argument("spec", help="boom spec (TOML): slewing joint, sections, end hose")
@@ -769,7 +833,6 @@ def cmd_sensors(args: argparse.Namespace) -> int:
 
 def cmd_view(args: argparse.Namespace) -> int:
     """``boomkit view``: draw the overlays in meshcat; serve them, or write an HTML file."""
-    import os
     import signal
     import webbrowser
     from pathlib import Path
@@ -789,13 +852,8 @@ def cmd_view(args: argparse.Namespace) -> int:
     html = None
     for option in ("html", "png"):
         given = getattr(args, option)
-        if given is None:
-            continue
-        folder = Path(given).parent
-        if Path(given).is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK):
-            raise BoomkitError(
-                f"--{option} {given}: cannot write there; give a file in a writable folder"
-            )
+        if given is not None:
+            check_writable(given, f"--{option}")
     if args.html is not None:
         html = Path(args.html)
     poses = [_joint_values(boom, args, q) for q in args.q]
@@ -980,6 +1038,100 @@ def cmd_study(args: argparse.Namespace) -> int:
                 },
             )
         )
+    return 0
+
+
+def _target_options(boom: Boom, args: argparse.Namespace) -> tuple[np.ndarray | None, float | None]:
+    """``--from`` and ``--pitch`` in SI units."""
+    q_from = None
+    if args.q_from is not None:
+        q_from = _joint_values(boom, args, args.q_from, option="--from")
+    pitch = None
+    if args.pitch is not None:
+        pitch = args.pitch if args.rad else math.radians(args.pitch)
+    return q_from, pitch
+
+
+def cmd_reach(args: argparse.Namespace) -> int:
+    """``boomkit reach``: joint commands that put the deflected endpoint on a target."""
+    boom = load(args.urdf, args.beams)
+    q_from, pitch = _target_options(boom, args)
+    result = boom.reach(args.target, pitch, q_from, _load_case(args), args.frame, args.theory)
+    if args.json:
+        print(to_json(result.to_dict()))
+        return 0
+    mm = 1000.0
+    aim = ", ".join(f"{v:.4f}" for v in result.target)
+    print(f"{boom.urdf_path.name}: target ({aim}) m", end="")
+    print("" if pitch is None else f", pitch {math.degrees(pitch):.4f}°", end="")
+    print(f"; {result.theory} statics")
+    rule = (
+        "the task takes every joint"
+        if pitch is not None and len(boom.joint_names) <= 4
+        else ("nearest the reference pose " + ", ".join(_to_user(boom, result.q_from)))
+    )
+    print(f"redundancy: {rule}")
+    print()
+    print(f"{'joint':<16} {'command':>12} {'rigid IK':>12} {'difference':>14}")
+    for name, qc, qr, ang in zip(
+        boom.joint_names, result.q_command, result.rigid_q, _angular(boom), strict=True
+    ):
+        if ang:
+            cells = (f"{math.degrees(qc):.4f}°", f"{math.degrees(qr):.4f}°")
+            diff = f"{1000 * math.degrees(qc - qr):.2f} mdeg"
+        else:
+            cells, diff = (f"{qc:.4f} m", f"{qr:.4f} m"), f"{(qc - qr) * mm:.2f} mm"
+        print(f"{name:<16} {cells[0]:>12} {cells[1]:>12} {diff:>14}")
+    print()
+    print(f"residual of the deflected endpoint at the command: {result.residual * mm:.6f} mm")
+    print(f"last link's pitch at the command: {math.degrees(result.pitch):.4f}°")
+    reaches = "" if result.rigid_reaches else " (the rigid boom cannot reach the target)"
+    print(f"rigid IK (deflection ignored) misses by {result.rigid_miss * mm:.1f} mm{reaches}")
+    if result.limited:
+        print(f"on a limit: {', '.join(result.limited)}")
+    return 0
+
+
+def cmd_path(args: argparse.Namespace) -> int:
+    """``boomkit path``: a trajectory along a polyline of endpoint targets, to CSV."""
+    from boomkit.targets import path_csv, read_waypoints
+
+    refuse_overwriting_input(args.output, args.urdf, args.beams, args.waypoints)
+    check_writable(args.output, "-o")
+    boom = load(args.urdf, args.beams)
+    q_from, pitch = _target_options(boom, args)
+    points, pitches = read_waypoints(args.waypoints)
+    if pitch is not None:
+        pitches = np.full(points.shape[0], pitch)
+    max_step = args.max_joint_step if args.rad else math.radians(args.max_joint_step)
+    result = boom.path(
+        points, args.step, pitches, q_from, _load_case(args), args.frame, args.theory,
+        max_joint_step=max_step,
+    )  # fmt: skip
+    done = result.q.shape[0]
+    if done:
+        write_atomically(args.output, path_csv(result, _angular(boom)), "the trajectory")
+    mm = 1000.0
+    if result.stopped:
+        kept = f"the {done} samples done are in {args.output}" if done else "nothing was written"
+        print(
+            f"boomkit: path stopped after {done} of {result.planned} samples: {result.stopped}; "
+            f"{kept}",
+            file=sys.stderr,
+        )
+        return 1
+    print(
+        f"wrote {args.output}: {done} samples over {result.s[-1]:.3f} m; deflected endpoint "
+        f"misses by at most {result.miss.max() * mm:.6f} mm; rigid IK would miss by up to "
+        f"{result.rigid_miss.max() * mm:.1f} mm"
+    )
+    largest = np.abs(result.dq).max(axis=0)
+    print(
+        "largest change between samples: "
+        + ", ".join(
+            f"{n} {v}" for n, v in zip(boom.joint_names, _to_user(boom, largest), strict=True)
+        )
+    )
     return 0
 
 

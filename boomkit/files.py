@@ -152,3 +152,14 @@ def _finite(value: object) -> object:
 def to_json(data: object, indent: int | None = 2) -> str:
     """``data`` as strict JSON: non-finite numbers become ``null``."""
     return json.dumps(_finite(data), indent=indent, allow_nan=False)
+
+
+def check_writable(path: str | Path, option: str) -> None:
+    """Refuse, before any work, an output that cannot be written.
+
+    Raises:
+        BoomkitError: ``path`` is a folder, or its folder is missing or not writable.
+    """
+    folder = Path(path).parent
+    if Path(path).is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK):
+        raise BoomkitError(f"{option} {path}: cannot write there; give a file in a writable folder")

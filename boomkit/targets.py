@@ -26,13 +26,18 @@ Everything works on n targets at once through :class:`~boomkit.deflection.Engine
 
 from __future__ import annotations
 
+import csv
+import io
 import math
+import pathlib
 from dataclasses import dataclass
 
 import numpy as np
 
 from boomkit.deflection import Engine
-from boomkit.errors import BoomkitError
+from boomkit.errors import BoomkitError, FileError
+from boomkit.files import read_text
+from boomkit.numbers import decimal
 from boomkit.states import BatchState
 
 __all__ = [
@@ -44,8 +49,10 @@ __all__ = [
     "follow",
     "mid_range",
     "pitch_axis",
+    "path_csv",
     "pitches",
     "reach_batch",
+    "read_waypoints",
     "sample_polyline",
     "solve",
     "start_poses",
@@ -166,7 +173,7 @@ class Solution:
             if np.shape(getattr(self, name)) != shape:
                 raise ValueError(f"Solution.{name} must have shape {shape}")
 
-    def select(self, keep: np.ndarray) -> Solution:
+    def select(self, keep: np.ndarray | slice | list[int]) -> Solution:
         """The targets ``keep`` (indices or a mask)."""
         return Solution(**{name: getattr(self, name)[keep] for name in self.__dataclass_fields__})
 
@@ -704,3 +711,87 @@ class Path:
     def dq(self) -> np.ndarray:
         """Each joint's change from the previous sample (0 at the first) [rad], (k, nv)."""
         return np.diff(self.q, axis=0, prepend=self.q[:1])
+
+
+def read_waypoints(path: str | pathlib.Path) -> tuple[np.ndarray, np.ndarray | None]:
+    """Read a waypoint CSV: columns ``x, y, z`` in metres and, optionally, ``pitch`` in degrees.
+
+    Returns:
+        The waypoints [m] (m, 3) and their pitch [rad] (m,) or ``None``.
+
+    Raises:
+        FileError: missing file or columns, a cell that is not a finite number, no rows;
+            with row and column.
+    """
+    name = str(path)
+    try:
+        text = read_text(path, "the waypoint CSV")
+    except BoomkitError as exc:
+        raise FileError(name, str(exc).split(": ", 1)[-1]) from None
+    rows = [r for r in csv.reader(io.StringIO(text, newline="")) if any(c.strip() for c in r)]
+    if not rows:
+        raise FileError(name, "empty file; expected a header x,y,z[,pitch] and one row per point")
+    header = [h.strip() for h in rows[0]]
+    known = ("x", "y", "z", "pitch")
+    unknown = [h for h in header if h not in known]
+    repeated = sorted({h for h in header if header.count(h) > 1})
+    missing = [h for h in ("x", "y", "z") if h not in header]
+    if unknown or repeated or missing:
+        what = (
+            f"unknown column(s) {', '.join(unknown)}"
+            if unknown
+            else f"column(s) {', '.join(repeated)} repeated"
+            if repeated
+            else f"missing column(s) {', '.join(missing)}"
+        )
+        raise FileError(name, f"{what}; expected x, y, z [m] and optionally pitch [deg]")
+    cols = [c for c in known if c in header]
+    index = {h: k for k, h in enumerate(header)}
+    values = np.empty((len(rows) - 1, len(cols)))
+    for line, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            raise FileError(name, f"row {line} has {len(row)} cells, the header has {len(header)}")
+        for k, col in enumerate(cols):
+            cell = row[index[col]].strip()
+            try:
+                value = decimal(cell)
+            except ValueError:
+                value = math.nan
+            if not math.isfinite(value):
+                raise FileError(
+                    name, f"row {line}, column '{col}': '{cell}' is not a finite number"
+                )
+            values[line - 2, k] = value
+    if not values.shape[0]:
+        raise FileError(name, "no waypoint rows after the header")
+    pitch = np.radians(values[:, 3]) if "pitch" in cols else None
+    return values[:, :3].copy(), pitch
+
+
+def path_csv(path: Path, angular: np.ndarray) -> str:
+    """The trajectory as CSV text: one row per sample, units in the column names.
+
+    Angles in degrees (lengths in metres for prismatic joints), as a study's columns.
+    """
+    nv = len(path.joint_names)
+    unit = ["deg" if a else "m" for a in angular]
+
+    def user(values: np.ndarray) -> np.ndarray:
+        return np.where(angular, np.degrees(values), values)
+
+    cols = ["sample", "s_m", "target_x_m", "target_y_m", "target_z_m"]
+    blocks = [path.s[:, None], path.target]
+    if path.pitch_target is not None:
+        cols.append("pitch_deg")
+        blocks.append(np.degrees(path.pitch_target)[:, None])
+    cols += [f"q{k}_{unit[k]}" for k in range(nv)]
+    cols += [f"deflected_{a}_m" for a in "xyz"] + ["miss_m"]
+    cols += [f"rigid_q{k}_{unit[k]}" for k in range(nv)] + ["rigid_ik_miss_m"]
+    cols += [f"dq{k}_{unit[k]}" for k in range(nv)]
+    blocks += [user(path.q), path.endpoint, path.miss[:, None], user(path.rigid_q)]
+    blocks += [path.rigid_miss[:, None], user(path.dq)]
+    table = np.concatenate(blocks, axis=1)
+    lines = [",".join(cols)]
+    for k, row in enumerate(table):
+        lines.append(f"{k}," + ",".join(f"{v:.12g}" for v in row))
+    return "\n".join(lines) + "\n"
