@@ -1,0 +1,286 @@
+"""Endpoint targets and paths: checked against Pinocchio, finite differences and the beam model."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import BOOM_URDF
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import boomkit
+from boomkit.cli import main
+from boomkit.errors import FileError, UnreachableTarget
+from boomkit.model import Load
+from boomkit.targets import default_weights, read_waypoints, sample_polyline
+
+BOOM = str(BOOM_URDF)
+TARGET = np.array([15.0, 2.0, 8.0])
+CONCRETE = Load(line_mass=29.5)
+
+
+def _run(capsys, *argv):
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:
+        code = exc.code
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def _rigid_endpoint(boom, q):
+    """The endpoint by Pinocchio's own forward kinematics of the URDF model."""
+    model = boom.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, np.asarray(q))
+    return data.oMf[boom.boom_model.frame_id(boom.default_frame)].translation.copy()
+
+
+@pytest.fixture(scope="module")
+def reached(boom):
+    """The reach of TARGET with concrete in the line."""
+    return boom.reach(TARGET, load=CONCRETE)
+
+
+def test_reach_puts_the_deflected_endpoint_on_target_by_the_pinocchio_backend(boom, reached):
+    """The command, evaluated on the Pinocchio backend, puts the bent endpoint within 0.01 µm."""
+    state = boom.pose(reached.q_command, load=CONCRETE)
+    assert np.linalg.norm(state.endpoint_deflected - TARGET) < 1e-8
+    assert reached.residual < 1e-8
+    assert np.all(reached.q_command >= boom.lower) and np.all(reached.q_command <= boom.upper)
+
+
+def test_rigid_ik_answer_is_on_target_by_pinocchio_fk_and_misses_when_bent(boom, reached):
+    """The rigid IK answer meets the target in Pinocchio's FK; bent, it misses by the sag."""
+    assert np.linalg.norm(_rigid_endpoint(boom, reached.rigid_q) - TARGET) < 1e-8
+    bent = boom.pose(reached.rigid_q, load=CONCRETE).endpoint_deflected
+    assert reached.rigid_miss == pytest.approx(np.linalg.norm(bent - TARGET), rel=1e-9)
+    assert reached.rigid_miss > 0.05  # the 24 m boom sags decimetres under concrete
+
+
+def _null_component(boom, q, q_from, endpoint):
+    """W(q − q_from) along the null space of a finite-difference Jacobian, and its size."""
+    h = 1e-6
+    jac = np.empty((3, q.size))
+    for k in range(q.size):
+        step = np.zeros(q.size)
+        step[k] = h
+        jac[:, k] = (endpoint(q + step) - endpoint(q - step)) / (2 * h)
+    gradient = default_weights(boom.lower, boom.upper) * (q - q_from)
+    along = np.linalg.svd(jac)[2][3:]
+    return float(np.abs(along @ gradient).max()), float(np.abs(gradient).max())
+
+
+def test_rigid_ik_is_the_nearest_solution_to_q_from_by_finite_differences(boom, reached):
+    """Rigid IK: W(q − q_from) lies in the row space of Pinocchio's FK Jacobian (by differences)."""
+    null, size = _null_component(
+        boom, reached.rigid_q, reached.q_from, lambda q: _rigid_endpoint(boom, q)
+    )
+    assert size > 1e-3  # a real pull: q_from is not itself a solution
+    assert null < 1e-7 * size
+
+
+def test_reach_is_the_nearest_solution_to_q_from_within_the_frozen_jacobian(boom, reached):
+    """Bent: stationary to the accuracy of the frozen-deflection Jacobian (≈ sag/length)."""
+    null, size = _null_component(
+        boom,
+        reached.q_command,
+        reached.q_from,
+        lambda q: boom.pose(q, load=CONCRETE).endpoint_deflected,
+    )
+    assert size > 1e-3
+    state = boom.pose(reached.q_command, load=CONCRETE)
+    assert null < state.deviation / sum(f.length for f in boom.flex_links) * size
+
+
+def test_pitch_is_met_on_the_bent_centreline(boom):
+    """With a pitch, the last link's bent tip tangent is inclined by it (beam-model centreline)."""
+    pitch = math.radians(-60.0)
+    result = boom.reach(TARGET, pitch=pitch, load=CONCRETE)
+    state = boom.pose(result.q_command, load=CONCRETE)
+    last = boom.flex_links[-1]
+    _, tangent = boom.centreline(state, last.name, [state.link(last.name).length])
+    assert math.asin(tangent[0, 2]) == pytest.approx(pitch, abs=1e-8)
+    assert np.linalg.norm(state.endpoint_deflected - TARGET) < 1e-8
+
+
+def test_reach_in_second_order_theory(boom):
+    """A second-order reach is on target in second-order statics."""
+    result = boom.reach(TARGET, load=Load(density=19646.0), theory="second-order")
+    state = boom.pose(result.q_command, load=Load(density=19646.0), theory="second-order")
+    assert np.linalg.norm(state.endpoint_deflected - TARGET) < 1e-8
+
+
+def test_reach_recovers_random_poses(boom):
+    """Targets made by the bent boom at random poses are reached (to 0.01 µm)."""
+    rng = np.random.default_rng(7)
+    q = rng.uniform(boom.lower, boom.upper, size=(6, 4))
+    q[:, 1] = rng.uniform(0.2, 1.2, size=6)  # j1 away from the ground
+    for row in q:
+        target = boom.pose(row).endpoint_deflected
+        result = boom.reach(target)
+        assert result.residual < 1e-8
+
+
+def test_unreachable_target_names_the_nearest_reachable_point(boom):
+    """Beyond the reach: the error gives a point the boom does reach, and its distance."""
+    with pytest.raises(UnreachableTarget) as info:
+        boom.reach([40.0, 0.0, 8.0])
+    err = info.value
+    assert err.distance == pytest.approx(np.linalg.norm(np.subtract(err.target, err.nearest)))
+    assert 40.0 - 24.0 < err.distance < 40.0
+    assert boom.reach(err.nearest).residual < 1e-8
+
+
+def test_sampling_keeps_vertices_and_step(boom):
+    """Samples are no further apart than the step, and every waypoint is one."""
+    points = np.array([[10.0, 0, 5], [10.0, 1.05, 5], [8.0, 1.05, 3]])
+    s, samples, _ = sample_polyline(points, 0.1)
+    gaps = np.linalg.norm(np.diff(samples, axis=0), axis=1)
+    assert gaps.max() <= 0.1 + 1e-12
+    for p in points:
+        assert np.min(np.linalg.norm(samples - p, axis=1)) < 1e-12
+    assert s[-1] == pytest.approx(1.05 + math.hypot(2.0, 2.0))
+
+
+def test_path_is_continuous_on_target_and_within_limits(boom):
+    """Every sample's bent endpoint is on it (< 0.1 mm), joints move little and stay in range."""
+    points = np.array([[15.0, -3.0, 8.0], [15.0, 3.0, 8.0], [11.0, 3.0, 4.0]])
+    result = boom.path(points, step=0.25, load=CONCRETE)
+    assert not result.stopped and result.q.shape[0] == result.planned
+    check = boom.study(result.q, load=CONCRETE, methods=())[0]
+    assert np.abs(check.endpoint_deflected - result.target).max() < 1e-7
+    assert np.all(result.q >= boom.lower) and np.all(result.q <= boom.upper)
+    assert np.abs(result.dq).max() < math.radians(2.0)
+    assert result.rigid_miss.min() > 0.05
+    rigid = np.array([_rigid_endpoint(boom, q) for q in result.rigid_q])
+    assert np.abs(rigid - result.target).max() < 1e-7
+
+
+def test_path_stops_at_an_unreachable_sample_with_the_samples_done(boom):
+    """A path that runs out of reach stops there, keeping the samples before it."""
+    result = boom.path(
+        [[20.0, 0.0, 4.0], [30.0, 0.0, 4.0]], step=0.5, max_joint_step=math.radians(90.0)
+    )
+    assert result.stopped.startswith("sample ")
+    assert "out of reach" in result.stopped
+    assert 0 < result.q.shape[0] < result.planned
+    assert result.miss.max() < 1e-7
+
+
+def test_path_stops_at_a_jump(boom):
+    """A joint asked to move more than max_joint_step between samples stops the path."""
+    result = boom.path(
+        [[15.0, 0.0, 8.0], [15.0, 3.0, 8.0]], step=1.0, max_joint_step=math.radians(1.0)
+    )
+    assert "would move" in result.stopped
+    assert result.q.shape[0] == 1
+
+
+def test_cli_reach_json(capsys):
+    """``reach --json`` gives the command, the bent endpoint, the residual and the rigid IK."""
+    import json
+
+    code, out, _ = _run(capsys, "reach", BOOM, "--target", "15", "2", "8", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["residual"] < 1e-8
+    assert len(data["q_command"]) == 4
+    assert np.linalg.norm(np.subtract(data["endpoint"]["deflected"], TARGET)) < 1e-8
+    assert data["rigid_ik"]["miss"] > 0.01
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--target", "40", "0", "8"], "out of reach"),
+        (["--target", "nan", "0", "8"], "must be finite numbers"),
+        (["--target", "15", "0", "8", "--pitch", "120"], "within ±90°"),
+        (["--target", "15", "0", "8", "--from", "0", "10"], "--from needs 4 values"),
+        (["--target", "15", "0", "8", "--from", "0", "100", "0", "0"], "outside"),
+    ],
+)
+def test_cli_reach_refuses_bad_input(capsys, args, message):
+    """Bad targets and options: one line on stderr, status 2."""
+    code, out, err = _run(capsys, "reach", BOOM, *args)
+    assert code == 2
+    assert message in err
+    assert len(err.strip().splitlines()) == 1 and out == ""
+
+
+def test_cli_path_writes_the_trajectory(capsys, tmp_path):
+    """``path`` writes one row per sample with commands, misses and changes."""
+    waypoints = tmp_path / "w.csv"
+    waypoints.write_text("x,y,z,pitch\n15,0,8,-60\n15,2,8,-60\n")
+    out = tmp_path / "t.csv"
+    code, text, _ = _run(
+        capsys, "path", BOOM, "--waypoints", str(waypoints), "--step", "0.5", "-o", str(out)
+    )
+    assert code == 0 and "wrote" in text
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) == 5
+    assert max(float(r["miss_m"]) for r in rows) < 1e-7
+    assert {"q0_deg", "rigid_q3_deg", "rigid_ik_miss_m", "dq2_deg", "pitch_deg"} <= set(rows[0])
+    assert float(rows[-1]["target_y_m"]) == pytest.approx(2.0)
+
+
+def test_cli_path_stopped_keeps_the_samples_done(capsys, tmp_path):
+    """A path that stops writes the samples done, says why in one line, and exits 1."""
+    waypoints = tmp_path / "w.csv"
+    waypoints.write_text("x,y,z\n20,0,4\n30,0,4\n")
+    out = tmp_path / "t.csv"
+    code, _, err = _run(
+        capsys, "path", BOOM, "--waypoints", str(waypoints), "--step", "0.5",
+        "--max-joint-step", "90", "-o", str(out),
+    )  # fmt: skip
+    assert code == 1
+    assert "path stopped after" in err and len(err.strip().splitlines()) == 1
+    rows = list(csv.DictReader(out.open()))
+    assert 0 < len(rows) < 21
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("x,y\n1,2\n", "missing column(s) z"),
+        ("x,y,z,roll\n1,2,3,4\n", "unknown column(s) roll"),
+        ("x,y,z\n1,2,oops\n", "row 2, column 'z'"),
+        ("x,y,z\n", "no waypoint rows"),
+        ("x,x,y,z\n1,1,2,3\n", "repeated"),
+    ],
+)
+def test_cli_path_refuses_bad_waypoints_and_writes_nothing(capsys, tmp_path, text, message):
+    """A bad waypoint file: one line, status 2, no output file."""
+    waypoints = tmp_path / "w.csv"
+    waypoints.write_text(text)
+    out = tmp_path / "t.csv"
+    code, _, err = _run(capsys, "path", BOOM, "--waypoints", str(waypoints), "-o", str(out))
+    assert code == 2 and message in err
+    assert not out.exists()
+
+
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(st.text(alphabet="xyzpitch,.-e0123456789 \n\t\"'", max_size=80))
+def test_waypoint_reader_reads_or_refuses(tmp_path, text):
+    """Any text is either read as finite waypoints or refused with a FileError."""
+    path = tmp_path / "w.csv"
+    path.write_text(text)
+    try:
+        points, pitch = read_waypoints(path)
+    except FileError:
+        return
+    assert points.ndim == 2 and points.shape[1] == 3 and np.isfinite(points).all()
+    assert pitch is None or pitch.shape == (points.shape[0],)
+
+
+def test_boom_path_attribute_is_the_method_and_urdf_path_the_file(boom):
+    """``Boom.path`` is the trajectory method; the URDF file is ``Boom.urdf_path``."""
+    assert boom.urdf_path == BOOM_URDF
+    assert callable(boom.path)
+    assert isinstance(boomkit.load(BOOM_URDF).urdf_path.name, str)
