@@ -1,13 +1,23 @@
-"""Stiffness calibration: the luffing EI of every flexible link from measured deviations.
+"""Stiffness calibration: the luffing EI of every flexible link from measurements.
 
-The endpoint deviation is linear in the links' luffing compliances cᵢ = 1/EIᵢ to first
-order: d(q) = d₀(q) + Σᵢ cᵢ Bᵢ(q), where d₀ is the deviation with every link rigid in
-luffing (lateral bending and axial stretch kept as the starting model has them) and
-Bᵢ the deviation per unit compliance of link i alone. A handful of measured poses gives
-an overdetermined linear system; non-negative least squares solves it (a link whose
-best compliance is zero is rigid). The small geometric non-linearity of the deflected
-chain (second order in the rotations) is then removed by a few fixed-point passes
-that re-evaluate the full model at the fitted stiffnesses.
+Two kinds of measurement, alone or together:
+
+* endpoint deviations (a total station or laser tracker), deflected − rigid [m];
+* inclinometer readings on the links, each relative to its link's reference sensor at
+  the joint (the layout of :mod:`boomkit.sensors`) [rad].
+
+Both are linear in the links' luffing compliances cᵢ = 1/EIᵢ to first order:
+y(q) = y₀(q) + Σᵢ cᵢ Bᵢ(q), where y₀ is the observation with every link rigid in
+luffing (lateral bending and axial stretch kept as the starting model has them) and Bᵢ
+the observation per unit compliance of link i alone. A reading on link i depends on cᵢ
+alone (its own bending), so inclinometers separate the links that endpoint deviations,
+which add every link's bending up, can confuse. Each observation is divided by its
+standard deviation (``position_sigma``, ``angle_sigma``), so that metres and radians
+weigh by how well they are known; the stacked system is overdetermined and
+non-negative least squares solves it (a link whose best compliance is zero is rigid).
+The small geometric non-linearity of the deflected chain (second order in the
+rotations) is then removed by a few fixed-point passes that re-evaluate the full model
+at the fitted stiffnesses. The uncertainties come from the residual scatter.
 """
 
 from __future__ import annotations
@@ -16,7 +26,7 @@ import csv
 import io
 import math
 import re
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from xml.parsers import expat
 
@@ -27,14 +37,28 @@ from boomkit.errors import BoomkitError, JointLimitError, MeasurementError
 from boomkit.files import read_text, write_atomically
 from boomkit.model import Load
 from boomkit.numbers import decimal
+from boomkit.sensors import Inclinometers, inclinations
 from boomkit.states import DEFAULT_THEORY, IMPLAUSIBLE_FRACTION
 
-__all__ = ["Calibration", "MeasurementError", "Measurements", "calibrate", "read_measurements"]
+__all__ = [
+    "Calibration",
+    "MeasurementError",
+    "Measurements",
+    "Readings",
+    "calibrate",
+    "read_measurements",
+    "read_readings",
+]
 
 #: Above this condition number of the (column-scaled) system, a warning is given.
 MAX_CONDITION = 1e4
 #: Scale of the compliance probe used to build the linear basis (stays in the linear regime).
 PROBE = 1e-3
+#: Default standard deviations of the two kinds of measurement: 1 mm for an endpoint
+#: coordinate, 0.01° for a reading relative to its reference. Only their ratio matters,
+#: and only in a combined fit.
+POSITION_SIGMA = 1e-3
+ANGLE_SIGMA = math.radians(0.01)
 
 
 @dataclass(frozen=True)
@@ -58,6 +82,147 @@ class Measurements:
             )
 
 
+@dataclass(frozen=True)
+class Readings:
+    """Inclinometer readings, each relative to its link's reference sensor at the joint.
+
+    Attributes:
+        q: joint values of each pose [rad], (m, nv).
+        fractions: where the sensors sit on every flexible link, fractions of its span, (k,).
+        gamma: reading − reference of sensor j on link i at each pose [rad], (m, nlinks, k).
+    """
+
+    q: np.ndarray
+    fractions: tuple[float, ...]
+    gamma: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "fractions", Inclinometers(self.fractions).fractions)
+        m = np.shape(self.q)[0]
+        if np.ndim(self.q) != 2 or np.ndim(self.gamma) != 3 or np.shape(self.gamma)[0] != m:
+            raise ValueError(
+                f"Readings: q {np.shape(self.q)} and gamma {np.shape(self.gamma)} must be "
+                "(m, nv) and (m, nlinks, k)"
+            )
+        if np.shape(self.gamma)[2] != len(self.fractions):
+            raise ValueError(f"Readings: gamma must have {len(self.fractions)} sensors per link")
+
+
+def _joint_order(header: list[str], names: list[str]) -> list[str] | None:
+    """The joint columns of a header: joint names, ``q0 … qN`` or a study's ``q0_deg …``."""
+    for order in (
+        names,
+        [f"q{k}" for k in range(len(names))],
+        [f"q{k}_deg" for k in range(len(names))],
+    ):
+        if all(c in header for c in order):
+            return order
+    return None
+
+
+def read_readings(
+    path: str | Path,
+    boom: Boom,
+    fractions: tuple[float, ...] | list[float],
+    allow_outside_limits: bool = False,
+) -> Readings:
+    """Read an inclinometer CSV: joint columns in degrees, then ``LINK_gammaJ_deg``.
+
+    Joint columns are named by the boom's joint names, ``q0 … qN`` or ``q0_deg …`` (a
+    study's). Sensor J (1 … k, in the order of ``fractions``) on flexible link LINK
+    reads ``LINK_gammaJ_deg``: its reading minus the link's reference reading, in
+    degrees. Other columns (a study's) are ignored, but a ``…_gamma…_deg`` column that
+    names no link or sensor is refused.
+
+    Raises:
+        MeasurementError: missing file or columns, a cell that is not a number, a pose
+            outside the joint ranges; with row and column.
+    """
+    fractions = Inclinometers(tuple(fractions)).fractions
+    names = list(boom.joint_names)
+    links = [f.name for f in boom.flex_links]
+    k = len(fractions)
+    wanted = [f"{link}_gamma{j}_deg" for link in links for j in range(1, k + 1)]
+    rows, header = _csv_rows(path, "the inclinometer CSV")
+    stray = [h for h in header if re.fullmatch(r".+_gamma\d+_deg", h) and h not in wanted]
+    if stray:
+        raise MeasurementError(
+            str(path),
+            f"column(s) {', '.join(stray)} name no sensor of this layout: expected "
+            f"LINK_gammaJ_deg for links {', '.join(links)} and J = 1 … {k} (--at gives {k} "
+            "fractions)",
+        )
+    order = _joint_order(header, names)
+    missing = [c for c in wanted if c not in header]
+    if order is None or missing:
+        what = ", ".join(missing) if missing else f"the joint columns ({', '.join(names)})"
+        raise MeasurementError(
+            str(path),
+            f"missing {what}; expected joint columns ({', '.join(names)} or q0_deg …) and "
+            f"{', '.join(wanted[:3])}{' …' if len(wanted) > 3 else ''} in degrees",
+        )
+    values = _numbers(path, rows, header, [*order, *wanted])
+    q = np.radians(values[:, : len(names)])
+    _check_poses(path, boom, q, allow_outside_limits)
+    gamma = np.radians(values[:, len(names) :]).reshape(-1, len(links), k)
+    return Readings(q=q, fractions=fractions, gamma=gamma)
+
+
+def _csv_rows(path: str | Path, what: str) -> tuple[list[list[str]], list[str]]:
+    """The non-blank rows of a CSV and its stripped header, repeated columns refused."""
+    try:
+        text = read_text(path, what)
+    except BoomkitError as exc:
+        raise MeasurementError(str(path), str(exc).split(": ", 1)[-1]) from None
+    rows = [r for r in csv.reader(io.StringIO(text, newline="")) if any(c.strip() for c in r)]
+    if not rows:
+        raise MeasurementError(str(path), "empty file; expected a header and one row per pose")
+    header = [h.strip() for h in rows[0]]
+    repeated = sorted({h for h in header if header.count(h) > 1})
+    if repeated:
+        raise MeasurementError(
+            str(path), f"column(s) {', '.join(repeated)} appear more than once; keep one of each"
+        )
+    return rows, header
+
+
+def _numbers(
+    path: str | Path, rows: list[list[str]], header: list[str], columns: list[str]
+) -> np.ndarray:
+    """The finite numbers of ``columns`` in every row after the header, (m, len(columns))."""
+    index = {h: k for k, h in enumerate(header)}
+    out = []
+    for line, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            raise MeasurementError(
+                str(path), f"row {line} has {len(row)} cells, the header has {len(header)}"
+            )
+        values = []
+        for col in columns:
+            cell = row[index[col]].strip()
+            try:
+                value = decimal(cell)
+            except ValueError:
+                value = math.nan
+            if not math.isfinite(value):
+                raise MeasurementError(
+                    str(path), f"row {line}, column '{col}': '{cell}' is not a finite number"
+                )
+            values.append(value)
+        out.append(values)
+    if not out:
+        raise MeasurementError(str(path), "no measurement rows after the header")
+    return np.array(out)
+
+
+def _check_poses(path: str | Path, boom: Boom, q: np.ndarray, allow_outside_limits: bool) -> None:
+    for line, row in enumerate(q, start=2):
+        try:
+            boom.check_q(row, allow_outside_limits)
+        except JointLimitError as exc:
+            raise MeasurementError(str(path), f"row {line}: {exc}") from None
+
+
 def read_measurements(
     path: str | Path, boom: Boom, allow_outside_limits: bool = False
 ) -> Measurements:
@@ -69,28 +234,12 @@ def read_measurements(
         MeasurementError: missing file, missing columns, non-numeric cells, wrong
             number of joints, a pose outside the joint ranges; with row and column.
     """
-    path = Path(path)
     names = list(boom.joint_names)
     numbered = [f"q{k}" for k in range(len(names))]
-    try:
-        text = read_text(path, "the measurement CSV")
-    except BoomkitError as exc:
-        raise MeasurementError(str(path), str(exc).split(": ", 1)[-1]) from None
-    rows = list(csv.reader(io.StringIO(text, newline="")))
-    rows = [r for r in rows if any(cell.strip() for cell in r)]
-    if not rows:
-        raise MeasurementError(str(path), "empty file; expected a header and one row per pose")
-    header = [h.strip() for h in rows[0]]
-    repeated = sorted({h for h in header if header.count(h) > 1})
-    if repeated:
-        raise MeasurementError(
-            str(path), f"column(s) {', '.join(repeated)} appear more than once; keep one of each"
-        )
+    rows, header = _csv_rows(path, "the measurement CSV")
     expected = f"{', '.join(names)} (or {', '.join(numbered)}) and dx, dy, dz"
     joint_cols = [h for h in header if h not in ("dx", "dy", "dz")]
-    if set(joint_cols) <= set(names) or set(joint_cols) <= set(numbered):
-        pass
-    else:
+    if not (set(joint_cols) <= set(names) or set(joint_cols) <= set(numbered)):
         unknown = [h for h in joint_cols if h not in names and h not in numbered]
         raise MeasurementError(
             str(path), f"unknown column(s) {', '.join(unknown)}; expected {expected}"
@@ -107,43 +256,19 @@ def read_measurements(
         raise MeasurementError(
             str(path), f"missing column(s) {', '.join(missing)}; expected {expected}"
         )
-    index = {h: k for k, h in enumerate(header)}
-    q_rows, d_rows = [], []
-    for line, row in enumerate(rows[1:], start=2):
-        if len(row) != len(header):
-            raise MeasurementError(
-                str(path), f"row {line} has {len(row)} cells, the header has {len(header)}"
-            )
-        values = {}
-        for col in [*order, "dx", "dy", "dz"]:
-            cell = row[index[col]].strip()
-            try:
-                value = decimal(cell)
-            except ValueError:
-                value = math.nan
-            if not math.isfinite(value):
-                raise MeasurementError(
-                    str(path), f"row {line}, column '{col}': '{cell}' is not a finite number"
-                )
-            values[col] = value
-        q = np.radians([values[c] for c in order])
-        try:
-            boom.check_q(q, allow_outside_limits)
-        except JointLimitError as exc:
-            raise MeasurementError(str(path), f"row {line}: {exc}") from None
-        deviation = math.sqrt(values["dx"] ** 2 + values["dy"] ** 2 + values["dz"] ** 2)
-        length = sum(f.length for f in boom.flex_links)
-        if length and deviation > IMPLAUSIBLE_FRACTION * length:
+    values = _numbers(path, rows, header, [*order, "dx", "dy", "dz"])
+    q = np.radians(values[:, : len(names)])
+    _check_poses(path, boom, q, allow_outside_limits)
+    deviation = values[:, len(names) :]
+    length = sum(f.length for f in boom.flex_links)
+    for line, d in enumerate(np.linalg.norm(deviation, axis=1), start=2):
+        if length and d > IMPLAUSIBLE_FRACTION * length:
             raise MeasurementError(
                 str(path),
-                f"row {line}: a deviation of {deviation:g} m is {100 * deviation / length:.3g} % "
+                f"row {line}: a deviation of {d:g} m is {100 * d / length:.3g} % "
                 f"of the boom's {length:.4g} m: millimetres where metres are meant?",
             )
-        q_rows.append(q)
-        d_rows.append([values["dx"], values["dy"], values["dz"]])
-    if not q_rows:
-        raise MeasurementError(str(path), "no measurement rows after the header")
-    return Measurements(q=np.array(q_rows), deviation=np.array(d_rows))
+    return Measurements(q=q, deviation=deviation)
 
 
 @dataclass(frozen=True)
@@ -156,10 +281,13 @@ class Calibration:
         ei_fit: fitted luffing EI [N·m²]; ``inf`` for a link found rigid.
         ei_relative_std: one-sigma relative uncertainty of each fitted EI from the
             residual scatter (``nan`` when undetermined).
-        residuals: measured − modelled deviation at each pose [m], (m, 3).
+        residuals: measured − modelled endpoint deviation at each pose [m], (m, 3)
+            ((0, 3) without endpoint measurements).
         condition: condition number of the column-scaled linear system.
         warnings: what the poses leave undetermined, and links found rigid.
         undetermined: the links whose stiffness the poses do not determine.
+        reading_residuals: measured − modelled inclinometer readings [rad],
+            (m_r, nlinks, k) ((0, nlinks, 0) without readings).
     """
 
     links: tuple[str, ...]
@@ -170,11 +298,21 @@ class Calibration:
     condition: float
     warnings: tuple[str, ...]
     undetermined: tuple[str, ...] = ()
+    reading_residuals: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))
 
     @property
     def rms(self) -> float:
-        """RMS of the residual vectors' lengths [m]."""
+        """RMS of the endpoint residual vectors' lengths [m] (``nan`` without any)."""
+        if not self.residuals.size:
+            return math.nan
         return float(np.sqrt(np.mean(np.sum(self.residuals**2, axis=1))))
+
+    @property
+    def reading_rms(self) -> float:
+        """RMS of the reading residuals [rad] (``nan`` without readings)."""
+        if not self.reading_residuals.size:
+            return math.nan
+        return float(np.sqrt(np.mean(self.reading_residuals**2)))
 
 
 def with_luffing_stiffness(boom: Boom, ei: np.ndarray) -> Boom:
@@ -186,26 +324,73 @@ def with_luffing_stiffness(boom: Boom, ei: np.ndarray) -> Boom:
     return Boom(replace(boom.boom_model, flex_links=flex))
 
 
-def _deviations(boom: Boom, q: np.ndarray, load: Load | None, theory: str) -> np.ndarray:
-    return boom.engine(load, theory=theory).evaluate(q).deviation_vector
+@dataclass(frozen=True)
+class _Observations:
+    """What was measured, and how to model it, as one vector in units of its σ."""
+
+    measurements: Measurements | None
+    readings: Readings | None
+    load: Load | None
+    theory: str
+    position_sigma: float
+    angle_sigma: float
+
+    def measured(self) -> np.ndarray:
+        parts = [np.zeros(0)]
+        if self.measurements is not None:
+            parts.append(self.measurements.deviation.reshape(-1) / self.position_sigma)
+        if self.readings is not None:
+            parts.append(self.readings.gamma.reshape(-1) / self.angle_sigma)
+        return np.concatenate(parts)
+
+    def model(self, boom: Boom) -> np.ndarray:
+        engine = boom.engine(self.load, theory=self.theory)
+        parts = [np.zeros(0)]
+        if self.measurements is not None:
+            deviation = engine.evaluate(self.measurements.q).deviation_vector
+            parts.append(deviation.reshape(-1) / self.position_sigma)
+        if self.readings is not None:
+            state = engine.evaluate(self.readings.q, sensor_fractions=self.readings.fractions)
+            reference, angles, _ = inclinations(engine, state)
+            parts.append((angles - reference[..., None]).reshape(-1) / self.angle_sigma)
+        return np.concatenate(parts)
+
+    def split(self, vector: np.ndarray, links: int) -> tuple[np.ndarray, np.ndarray]:
+        """Endpoint (m, 3) [m] and reading (m_r, nlinks, k) [rad] parts of a vector."""
+        m = 0 if self.measurements is None else self.measurements.q.shape[0]
+        endpoint = vector[: 3 * m].reshape(m, 3) * self.position_sigma
+        if self.readings is None:
+            return endpoint, np.zeros((0, links, 0))
+        shape = self.readings.gamma.shape
+        return endpoint, vector[3 * m :].reshape(shape) * self.angle_sigma
+
+    @property
+    def poses(self) -> int:
+        return sum(x.q.shape[0] for x in (self.measurements, self.readings) if x is not None)
 
 
 def calibrate(
     boom: Boom,
-    measurements: Measurements,
+    measurements: Measurements | None,
     load: Load | None = None,
     passes: int = 6,
     theory: str = DEFAULT_THEORY,
+    readings: Readings | None = None,
+    position_sigma: float = POSITION_SIGMA,
+    angle_sigma: float = ANGLE_SIGMA,
 ) -> Calibration:
-    """Fit every flexible link's luffing EI to measured endpoint deviations.
+    """Fit every flexible link's luffing EI to endpoint deviations, readings, or both.
 
     Args:
         boom: the starting model (its EI values set the probe scale; lateral and axial
             stiffnesses are kept).
-        measurements: measured poses and deviations.
+        measurements: measured poses and endpoint deviations, or ``None``.
         load: the load case the measurements were taken under.
         passes: fixed-point passes against the full (non-linear) model.
-        theory: ``linear`` or ``second-order``: the model the deviations are fitted with.
+        theory: ``linear`` or ``second-order``: the model the observations are fitted with.
+        readings: inclinometer readings relative to each link's reference, or ``None``.
+        position_sigma: standard deviation of an endpoint coordinate [m].
+        angle_sigma: standard deviation of a relative reading [rad].
 
     Returns:
         The calibration.
@@ -215,36 +400,38 @@ def calibrate(
     names = tuple(f.name for f in boom.flex_links)
     if not names:
         raise BoomkitError("the boom has no flexible link to calibrate; add <beam> elements")
+    if measurements is None and readings is None:
+        raise BoomkitError("nothing to calibrate from: give endpoint measurements or readings")
+    for name, value in (("position_sigma", position_sigma), ("angle_sigma", angle_sigma)):
+        if not (math.isfinite(value) and value > 0):
+            raise BoomkitError(f"{name} must be a standard deviation > 0, got {value!r}")
+    obs = _Observations(measurements, readings, load, theory, position_sigma, angle_sigma)
     ei0 = np.array([f.spec.EI for f in boom.flex_links])
     n = len(names)
-    q, d = measurements.q, measurements.deviation
-    base = _deviations(with_luffing_stiffness(boom, np.full(n, math.inf)), q, load, theory)
-    basis = np.empty((q.shape[0] * 3, n))
+    base = obs.model(with_luffing_stiffness(boom, np.full(n, math.inf)))
+    basis = np.empty((base.size, n))
     for i in range(n):
         ei = np.full(n, math.inf)
         ei[i] = ei0[i] / PROBE
-        probe = _deviations(with_luffing_stiffness(boom, ei), q, load, theory)
-        basis[:, i] = ((probe - base) / (PROBE / ei0[i])).reshape(-1)
+        probe = obs.model(with_luffing_stiffness(boom, ei))
+        basis[:, i] = (probe - base) / (PROBE / ei0[i])
     scale = np.linalg.norm(basis, axis=0)
     scale[scale == 0] = 1.0
     scaled = basis / scale
     singular = np.linalg.svd(scaled, compute_uv=False)
     condition = float(singular[0] / singular[-1]) if singular[-1] > 0 else math.inf
-    target = (d - base).reshape(-1)
+    target = obs.measured() - base
     c, _ = nnls(basis, target)
-    nonlinear = np.zeros_like(target)
     for _ in range(passes):
         ei_fit = np.where(c > 0, 1.0 / np.where(c > 0, c, 1.0), math.inf)
-        model = _deviations(with_luffing_stiffness(boom, ei_fit), q, load, theory).reshape(-1)
-        nonlinear = model - base.reshape(-1) - basis @ c
+        nonlinear = obs.model(with_luffing_stiffness(boom, ei_fit)) - base - basis @ c
         c_new, _ = nnls(basis, target - nonlinear)
         done = np.allclose(c_new, c, rtol=1e-10, atol=0)
         c = c_new
         if done:
             break
     ei_fit = np.where(c > 0, 1.0 / np.where(c > 0, c, 1.0), math.inf)
-    model = _deviations(with_luffing_stiffness(boom, ei_fit), q, load, theory)
-    residuals = d - model
+    residual = obs.measured() - obs.model(with_luffing_stiffness(boom, ei_fit))
     dof = target.size - n
     warnings = []
     rel_std = np.full(n, math.nan)
@@ -253,12 +440,12 @@ def calibrate(
         _, _, vt = np.linalg.svd(scaled)
         weak = sorted({names[k] for k in np.flatnonzero(np.abs(vt[-1]) > 0.3)})
         warnings.append(
-            f"the {q.shape[0]} measured pose(s) do not determine the stiffness of "
+            f"the {obs.poses} measured pose(s) do not determine the stiffness of "
             f"{', '.join(weak)} (condition number {condition:.3g}); measure more poses "
             "that bend the links differently (links extended, folded, at several θ1)"
         )
     if dof > 0 and math.isfinite(condition):
-        sigma2 = float(residuals.reshape(-1) @ residuals.reshape(-1)) / dof
+        sigma2 = float(residual @ residual) / dof
         cov = sigma2 * np.linalg.pinv(basis.T @ basis)
         with np.errstate(divide="ignore", invalid="ignore"):
             rel_std = np.sqrt(np.clip(np.diag(cov), 0, None)) / c
@@ -267,15 +454,17 @@ def calibrate(
             warnings.append(f"link '{name}' fits best as rigid in luffing (EI = inf)")
     # An undetermined stiffness has no uncertainty to give, least of all zero.
     known = np.array([name not in weak for name in names]) & (c > 0)
+    endpoint, readings_left = obs.split(residual, n)
     return Calibration(
         links=names,
         ei_start=ei0,
         ei_fit=ei_fit,
         ei_relative_std=np.where(known, rel_std, math.nan),
-        residuals=residuals,
+        residuals=endpoint,
         condition=condition,
         warnings=tuple(warnings),
         undetermined=tuple(weak),
+        reading_residuals=readings_left,
     )
 
 

@@ -17,7 +17,14 @@ from typing import IO, Any
 import numpy as np
 
 from boomkit.boom import Boom, load
-from boomkit.calibration import calibrate, read_measurements, write_calibrated_urdf
+from boomkit.calibration import (
+    ANGLE_SIGMA,
+    POSITION_SIGMA,
+    calibrate,
+    read_measurements,
+    read_readings,
+    write_calibrated_urdf,
+)
 from boomkit.compensation import METHODS, Compensation, compensate
 from boomkit.errors import BoomkitError, PoseError
 from boomkit.files import check_writable, refuse_overwriting_input, to_json, write_atomically
@@ -299,7 +306,9 @@ EXAMPLES = {
     "calibrate": (
         "examples:\n"
         f"  boomkit calibrate {B} measured.csv -o calibrated.urdf\n"
-        f"  boomkit calibrate {B} measured.csv -o calibrated.urdf --density 7000 --json"
+        f"  boomkit calibrate {B} measured.csv -o calibrated.urdf --density 7000 --json\n"
+        f"  boomkit calibrate {B} readings.csv --inclinometers --at 0.33 0.67 1 -o cal.urdf\n"
+        f"  boomkit calibrate {B} measured.csv --readings readings.csv -o calibrated.urdf"
     ),
 }
 
@@ -521,8 +530,30 @@ def get_argument_parser() -> argparse.ArgumentParser:
     _add_boom_arguments(cal)
     cal.add_argument(
         "measurements",
-        help="CSV: joint columns in degrees (joint names or q0…qN), then dx, dy, dz in metres",
+        help="CSV: joint columns in degrees (joint names or q0…qN), then dx, dy, dz in metres; "
+        "with --inclinometers, LINK_gammaJ_deg readings instead",
     )
+    cal.add_argument(
+        "--inclinometers",
+        action="store_true",
+        help="the CSV holds inclinometer readings relative to each link's reference sensor "
+        "(columns LINK_gamma1_deg … for the --at positions), not endpoint deviations",
+    )
+    cal.add_argument(
+        "--readings",
+        metavar="FILE.csv",
+        help="an inclinometer CSV to fit together with the endpoint measurements",
+    )
+    _add_sensor_positions(cal)
+    cal.add_argument(
+        "--position-sigma", type=number, default=POSITION_SIGMA * 1000, metavar="MM",
+        help="standard deviation of an endpoint coordinate [mm] (weighs a combined fit)",
+    )  # fmt: skip
+    cal.add_argument(
+        "--angle-sigma", type=number, default=math.degrees(ANGLE_SIGMA), metavar="DEG",
+        help="standard deviation of a reading relative to its reference [deg] (weighs a "
+        "combined fit)",
+    )  # fmt: skip
     cal.add_argument("-o", "--output", required=True, metavar="OUT.urdf", help="calibrated URDF")
     _add_load_arguments(cal)
     cal.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
@@ -1157,14 +1188,34 @@ def cmd_make_urdf(args: argparse.Namespace) -> int:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
-    """``boomkit calibrate``: fit luffing EIs to measured deviations, write a calibrated URDF."""
-    refuse_overwriting_input(args.output, args.urdf, args.beams, args.measurements)
+    """``boomkit calibrate``: fit luffing EIs to measurements, write a calibrated URDF."""
+    refuse_overwriting_input(args.output, args.urdf, args.beams, args.measurements, args.readings)
+    if args.inclinometers and args.readings:
+        raise BoomkitError(
+            "--readings adds inclinometers to endpoint measurements; with --inclinometers the "
+            "first CSV is readings already: give one or the other"
+        )
     boom = load(args.urdf, args.beams)
-    measurements = read_measurements(args.measurements, boom, args.allow_outside_limits)
-    result = calibrate(boom, measurements, load=_load_case(args), theory=args.theory)
+    measurements, readings = None, None
+    if args.inclinometers:
+        readings = read_readings(args.measurements, boom, args.at, args.allow_outside_limits)
+    else:
+        measurements = read_measurements(args.measurements, boom, args.allow_outside_limits)
+        if args.readings:
+            readings = read_readings(args.readings, boom, args.at, args.allow_outside_limits)
+    result = calibrate(
+        boom,
+        measurements,
+        load=_load_case(args),
+        theory=args.theory,
+        readings=readings,
+        position_sigma=args.position_sigma / 1000.0,
+        angle_sigma=math.radians(args.angle_sigma),
+    )
+    poses = sum(len(x.q) for x in (measurements, readings) if x is not None)
     if result.undetermined and not args.allow_undetermined:
         raise BoomkitError(
-            f"the {len(measurements.q)} measured pose(s) do not determine the stiffness of "
+            f"the {poses} measured pose(s) do not determine the stiffness of "
             f"{', '.join(result.undetermined)} (condition number {result.condition:.3g}); "
             "measure poses that bend those links differently (extended, folded, at several "
             "θ1), or pass --allow-undetermined to write the fit anyway; nothing was written"
@@ -1192,7 +1243,9 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
                         )
                     ],
                     "residuals": result.residuals.tolist(),
-                    "rms": result.rms,
+                    "rms": None if math.isnan(result.rms) else result.rms,
+                    "reading_residuals": result.reading_residuals.tolist(),
+                    "reading_rms": None if math.isnan(result.reading_rms) else result.reading_rms,
                     "condition": result.condition,
                     "warnings": list(result.warnings),
                 },
@@ -1200,7 +1253,14 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         )
         return 0
     mm = 1000.0
-    print(f"{len(measurements.q)} measured poses; wrote {out}")
+    kinds = []
+    if measurements is not None:
+        kinds.append(f"{len(measurements.q)} poses of endpoint deviations")
+    if readings is not None:
+        kinds.append(
+            f"{len(readings.q)} poses of inclinometer readings ({len(readings.fractions)} per link)"
+        )
+    print(f"{' and '.join(kinds)}; wrote {out}")
     print()
     print(f"{'link':<16} {'EI start [N·m²]':>16} {'EI fitted [N·m²]':>17} {'± 1σ':>9}")
     for name, e0, e, s in zip(
@@ -1209,12 +1269,21 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         fitted = "rigid" if math.isinf(e) else f"{e:.4g}"
         sigma = "—" if math.isnan(s) else f"{100 * s:.2f} %"
         print(f"{name:<16} {e0:>16.4g} {fitted:>17} {sigma:>9}")
-    print()
-    print(f"{'pose':<6} {'residual dx, dy, dz [mm]':>30} {'|r| [mm]':>10}")
-    for k, r in enumerate(result.residuals, start=1):
-        cells = " ".join(f"{v * mm:>9.3f}" for v in r)
-        print(f"{k:<6} {cells:>30} {np.linalg.norm(r) * mm:>10.3f}")
-    print(f"RMS residual {result.rms * mm:.3f} mm; condition number {result.condition:.3g}")
+    if measurements is not None:
+        print()
+        print(f"{'pose':<6} {'residual dx, dy, dz [mm]':>30} {'|r| [mm]':>10}")
+        for k, r in enumerate(result.residuals, start=1):
+            cells = " ".join(f"{v * mm:>9.3f}" for v in r)
+            print(f"{k:<6} {cells:>30} {np.linalg.norm(r) * mm:>10.3f}")
+        print(f"RMS residual {result.rms * mm:.3f} mm")
+    if readings is not None:
+        print()
+        worst = np.degrees(np.abs(result.reading_residuals).max())
+        print(
+            f"reading residuals: RMS {math.degrees(result.reading_rms):.4f}°, largest "
+            f"{worst:.4f}° (per reading in the JSON)"
+        )
+    print(f"condition number {result.condition:.3g}")
     for warning in result.warnings:
         print(f"warning: {warning}")
     return 0

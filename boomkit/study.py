@@ -236,6 +236,9 @@ class Study:
         if self.sensors is not None:
             for name in links:
                 cols += [f"{name}_model_dtheta_rad", f"{name}_fit_dtheta_rad", f"{name}_fit_error"]
+            # The readings themselves, as `calibrate --inclinometers` reads them.
+            k = len(self.sensors.fractions)
+            cols += [f"{name}_gamma{j}_deg" for name in links for j in range(1, k + 1)]
         if self.theory == "second-order":
             cols += ["second_order_iterations"]
         return cols
@@ -288,10 +291,12 @@ class Study:
             blocks.append([c.dq, c.residual[:, None], c.iterations[:, None], clamped])
         if self.sensors is not None:
             model = w / state.spans
-            fit = self._fit_dtheta(engine, state, case, start)
+            gamma = self._gamma(engine, state, case, start)
+            fit = fit_dtheta(fit_coefficients(self.sensors.fractions, gamma))
             with np.errstate(divide="ignore", invalid="ignore"):
                 error = (model - fit) / model
             blocks.append([np.stack([model, fit, error], axis=2).reshape(n, -1)])
+            blocks.append([np.degrees(gamma).reshape(n, -1)])
         # One format string per row: formatting cell by cell costs more than the physics.
         if self.theory == "second-order":
             blocks.append([np.asarray(state.iterations)[:, None]])
@@ -312,8 +317,8 @@ class Study:
         lines = [",".join(cells) for cells in zip(*pieces, strict=True)]
         return Chunk(lines, held, refused, inaccurate)
 
-    def _fit_dtheta(self, engine, state, case: int, start: int) -> np.ndarray:
-        """Method ③'s Δθ per pose and link from simulated readings, with noise."""
+    def _gamma(self, engine, state, case: int, start: int) -> np.ndarray:
+        """Simulated readings relative to each link's reference, with noise [rad], (n, nl, k)."""
         sensors = self.sensors
         assert sensors is not None
         n, nl, k = state.slopes.shape
@@ -326,7 +331,7 @@ class Study:
                 0.0, np.radians(sensors.noise_deg), size=(n, nl, k + 1)
             )
         reference, angles, _ = inclinations(engine, state, errors)
-        return fit_dtheta(fit_coefficients(sensors.fractions, angles - reference[..., None]))
+        return angles - reference[..., None]
 
 
 def chunks(
