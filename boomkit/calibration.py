@@ -13,7 +13,8 @@ the observation per unit compliance of link i alone. A reading on link i depends
 alone (its own bending), so inclinometers separate the links that endpoint deviations,
 which add every link's bending up, can confuse. Each observation is divided by its
 standard deviation (``position_sigma``, ``angle_sigma``), so that metres and radians
-weigh by how well they are known; the stacked system is overdetermined and
+weigh by how well they are known, and a link's readings are decorrelated (they share the
+reference sensor's error); the stacked system is overdetermined and
 non-negative least squares solves it (a link whose best compliance is zero is rigid).
 The small geometric non-linearity of the deflected chain (second order in the
 rotations) is then removed by a few fixed-point passes that re-evaluate the full model
@@ -37,7 +38,7 @@ from boomkit.errors import BoomkitError, JointLimitError, MeasurementError
 from boomkit.files import read_text, write_atomically
 from boomkit.model import Load
 from boomkit.numbers import decimal
-from boomkit.sensors import Inclinometers, inclinations
+from boomkit.sensors import inclinations
 from boomkit.states import DEFAULT_THEORY, IMPLAUSIBLE_FRACTION
 
 __all__ = [
@@ -55,8 +56,8 @@ MAX_CONDITION = 1e4
 #: Scale of the compliance probe used to build the linear basis (stays in the linear regime).
 PROBE = 1e-3
 #: Default standard deviations of the two kinds of measurement: 1 mm for an endpoint
-#: coordinate, 0.01° for a reading relative to its reference. Only their ratio matters,
-#: and only in a combined fit.
+#: coordinate, 0.01° for one inclinometer's reading (its reference's too). Only their
+#: ratio matters, and only in a combined fit.
 POSITION_SIGMA = 1e-3
 ANGLE_SIGMA = math.radians(0.01)
 
@@ -97,7 +98,7 @@ class Readings:
     gamma: np.ndarray
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "fractions", Inclinometers(self.fractions).fractions)
+        object.__setattr__(self, "fractions", _check_fractions(self.fractions))
         m = np.shape(self.q)[0]
         if np.ndim(self.q) != 2 or np.ndim(self.gamma) != 3 or np.shape(self.gamma)[0] != m:
             raise ValueError(
@@ -106,6 +107,23 @@ class Readings:
             )
         if np.shape(self.gamma)[2] != len(self.fractions):
             raise ValueError(f"Readings: gamma must have {len(self.fractions)} sensors per link")
+
+
+def _check_fractions(fractions: object) -> tuple[float, ...]:
+    """Sensor positions for calibration: one or more distinct fractions in (0, 1].
+
+    (Method ③ of :mod:`boomkit.sensors` needs three; a fit of EI needs only one.)
+    """
+    try:
+        values = tuple(float(f) for f in fractions)  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        raise BoomkitError(f"sensor positions must be numbers, got {fractions!r}") from None
+    if not values or any(not (0.0 < f <= 1.0) for f in values) or len(set(values)) < len(values):
+        raise BoomkitError(
+            f"sensor positions ({', '.join(f'{f:g}' for f in values)}) must be one or more "
+            "distinct fractions of the span in (0, 1], e.g. 0.33 0.67 1"
+        )
+    return values
 
 
 def _joint_order(header: list[str], names: list[str]) -> list[str] | None:
@@ -138,7 +156,7 @@ def read_readings(
         MeasurementError: missing file or columns, a cell that is not a number, a pose
             outside the joint ranges; with row and column.
     """
-    fractions = Inclinometers(tuple(fractions)).fractions
+    fractions = _check_fractions(fractions)
     names = list(boom.joint_names)
     links = [f.name for f in boom.flex_links]
     k = len(fractions)
@@ -335,12 +353,27 @@ class _Observations:
     position_sigma: float
     angle_sigma: float
 
+    def _factor(self) -> np.ndarray:
+        """L with L Lᵀ the covariance of one link's relative readings over σ², (k, k).
+
+        The k readings of a link share its reference sensor's error: γⱼ = aⱼ − a₀ has
+        covariance σ² (I + 1 1ᵀ). Whitening by L⁻¹ makes the fit the best linear one and
+        its uncertainties right (plain least squares would understate them).
+        """
+        assert self.readings is not None
+        k = len(self.readings.fractions)
+        return np.linalg.cholesky(np.eye(k) + np.ones((k, k)))
+
+    def _white(self, gamma: np.ndarray) -> np.ndarray:
+        white = np.linalg.inv(self._factor()) / self.angle_sigma
+        return (gamma @ white.T).reshape(-1)
+
     def measured(self) -> np.ndarray:
         parts = [np.zeros(0)]
         if self.measurements is not None:
             parts.append(self.measurements.deviation.reshape(-1) / self.position_sigma)
         if self.readings is not None:
-            parts.append(self.readings.gamma.reshape(-1) / self.angle_sigma)
+            parts.append(self._white(self.readings.gamma))
         return np.concatenate(parts)
 
     def model(self, boom: Boom) -> np.ndarray:
@@ -352,7 +385,7 @@ class _Observations:
         if self.readings is not None:
             state = engine.evaluate(self.readings.q, sensor_fractions=self.readings.fractions)
             reference, angles, _ = inclinations(engine, state)
-            parts.append((angles - reference[..., None]).reshape(-1) / self.angle_sigma)
+            parts.append(self._white(angles - reference[..., None]))
         return np.concatenate(parts)
 
     def split(self, vector: np.ndarray, links: int) -> tuple[np.ndarray, np.ndarray]:
@@ -361,8 +394,8 @@ class _Observations:
         endpoint = vector[: 3 * m].reshape(m, 3) * self.position_sigma
         if self.readings is None:
             return endpoint, np.zeros((0, links, 0))
-        shape = self.readings.gamma.shape
-        return endpoint, vector[3 * m :].reshape(shape) * self.angle_sigma
+        white = vector[3 * m :].reshape(self.readings.gamma.shape)
+        return endpoint, (white @ self._factor().T) * self.angle_sigma
 
     @property
     def poses(self) -> int:
@@ -390,7 +423,8 @@ def calibrate(
         theory: ``linear`` or ``second-order``: the model the observations are fitted with.
         readings: inclinometer readings relative to each link's reference, or ``None``.
         position_sigma: standard deviation of an endpoint coordinate [m].
-        angle_sigma: standard deviation of a relative reading [rad].
+        angle_sigma: standard deviation of one inclinometer's reading [rad] (a relative
+            reading, the difference of two, has √2 times it).
 
     Returns:
         The calibration.

@@ -551,8 +551,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     cal.add_argument(
         "--angle-sigma", type=number, default=math.degrees(ANGLE_SIGMA), metavar="DEG",
-        help="standard deviation of a reading relative to its reference [deg] (weighs a "
-        "combined fit)",
+        help="standard deviation of one inclinometer's reading [deg] (weighs a combined fit)",
     )  # fmt: skip
     cal.add_argument("-o", "--output", required=True, metavar="OUT.urdf", help="calibrated URDF")
     _add_load_arguments(cal)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -10,6 +11,7 @@ import pytest
 import boomkit
 from boomkit.calibration import (
     Measurements,
+    Readings,
     calibrate,
     with_luffing_stiffness,
     write_calibrated_urdf,
@@ -160,3 +162,104 @@ def test_measurements_in_millimetres_are_named(boom, tmp_path, capsys):
     csv.write_text("slew,j1,j2,j3,dx,dy,dz\n0,5,-5,35,40,0,-175\n0,53,-73,-49,-43,0,-93\n")
     assert main(["calibrate", str(boom.urdf_path), str(csv), "-o", str(tmp_path / "o.urdf")]) == 2
     assert "millimetres where metres are meant?" in capsys.readouterr().err
+
+
+FRACTIONS = (1.0 / 3.0, 2.0 / 3.0, 1.0)
+OTHER_POSES = np.radians([(0, 20, -40, 0), (10, 70, -100, -60), (0, 30, -170, 20)])
+
+
+def _readings(boom, q, seed, noise_deg=0.01):
+    """Readings − reference of the bundled boom (the truth) with Gaussian sensor noise."""
+    from boomkit.sensors import Inclinometers, inclinations
+
+    engine = boom.engine()
+    state = engine.evaluate(q, sensor_fractions=FRACTIONS)
+    errors = Inclinometers(FRACTIONS, noise_deg=noise_deg).draw(
+        np.random.default_rng(seed), len(boom.flex_links), trials=len(q)
+    )
+    reference, angles, _ = inclinations(engine, state, errors)
+    return Readings(q, FRACTIONS, angles - reference[..., None])
+
+
+def test_inclinometers_alone_recover_ei_within_the_reported_uncertainty(boom, wrong):
+    """Eight poses, 0.01° noise: every EI within 3σ, and the calibrated model predicts."""
+    result = calibrate(wrong, None, readings=_readings(boom, POSES, seed=5))
+    error = np.abs(result.ei_fit / TRUE_EI - 1)
+    assert np.all(error < 3 * result.ei_relative_std)
+    assert np.all(result.ei_relative_std < 0.2) and result.warnings == ()
+    truth = boom.study(OTHER_POSES, methods=())[0].deviation_vector
+    before = wrong.study(OTHER_POSES, methods=())[0].deviation_vector
+    after = with_luffing_stiffness(boom, result.ei_fit).study(OTHER_POSES, methods=())[0]
+    miss_before = np.linalg.norm(before - truth, axis=1)
+    miss_after = np.linalg.norm(after.deviation_vector - truth, axis=1)
+    assert np.all(miss_after < 0.25 * miss_before)
+    assert math.degrees(result.reading_rms) == pytest.approx(0.01 * math.sqrt(2), rel=0.35)
+
+
+def test_inclinometer_uncertainty_is_honest_over_many_noise_draws(boom, wrong):
+    """Over 40 noise draws about 68 % of the fitted EIs fall within their reported 1σ."""
+    inside = []
+    for seed in range(40):
+        result = calibrate(wrong, None, readings=_readings(boom, POSES, seed=100 + seed))
+        inside.append(np.abs(result.ei_fit / TRUE_EI - 1) < result.ei_relative_std)
+    share = float(np.mean(inside))
+    assert 0.55 < share < 0.82, share
+
+
+def test_combined_fit_of_endpoints_and_readings(boom, wrong, measured):
+    """Three endpoint poses and five poses of readings fit together, both residuals small."""
+    rng = np.random.default_rng(2)
+    endpoints = Measurements(POSES[:3], measured.deviation[:3] + rng.normal(0, 1e-3, (3, 3)))
+    readings = _readings(boom, POSES[3:], seed=9)
+    result = calibrate(wrong, endpoints, readings=readings)
+    error = np.abs(result.ei_fit / TRUE_EI - 1)
+    assert np.all(error < 3 * result.ei_relative_std)
+    assert result.residuals.shape == (3, 3) and result.reading_residuals.shape == (5, 3, 3)
+    assert result.rms < 4e-3 and math.degrees(result.reading_rms) < 0.03
+
+
+def test_one_pose_of_readings_determines_every_link(boom, wrong):
+    """A reading depends on its own link only: one pose conditions the system perfectly."""
+    result = calibrate(wrong, None, readings=_readings(boom, POSES[:1], seed=1, noise_deg=0.0))
+    assert result.condition == pytest.approx(1.0, abs=1e-6)
+    np.testing.assert_allclose(result.ei_fit, TRUE_EI, rtol=1e-6)
+
+
+def test_cli_calibrates_from_a_study_of_simulated_readings(boom, tmp_path, capsys):
+    """``study --sensors`` writes readings that ``calibrate --inclinometers`` reads back."""
+    from boomkit.cli import main
+
+    readings = tmp_path / "readings.csv"
+    grid = "j1=10:80:35,j2=-150:-30:60,j3=-49|35"
+    args = ["study", str(boom.urdf_path), "--grid", grid, "--sensors", "--noise-deg", "0.01"]
+    assert main([*args, "--method", "none", "-o", str(readings)]) == 0
+    out = tmp_path / "cal.urdf"
+    code = main(
+        ["calibrate", str(boom.urdf_path), str(readings), "--inclinometers", "-o", str(out)]
+    )
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "18 poses of inclinometer readings" in text
+    fitted = boomkit.load(out)
+    ei = np.array([f.spec.EI for f in fitted.flex_links])
+    assert np.all(np.abs(ei / TRUE_EI - 1) < 0.15)
+
+
+@pytest.mark.parametrize(
+    ("header", "message"),
+    [
+        ("q0_deg,q1_deg,q2_deg,q3_deg,boom1_gamma1_deg", "missing boom1_gamma2_deg"),
+        ("q0_deg,q1_deg,q2_deg,q3_deg,boom9_gamma1_deg", "name no sensor of this layout"),
+        ("a,b,boom1_gamma1_deg", "missing"),
+    ],
+)
+def test_cli_refuses_bad_reading_files(boom, tmp_path, capsys, header, message):
+    """A reading CSV without the layout's columns: one line, status 2, nothing written."""
+    from boomkit.cli import main
+
+    path = tmp_path / "r.csv"
+    path.write_text(header + "\n" + ",".join(["1"] * len(header.split(","))) + "\n")
+    out = tmp_path / "o.urdf"
+    code = main(["calibrate", str(boom.urdf_path), str(path), "--inclinometers", "-o", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and not out.exists()
