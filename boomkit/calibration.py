@@ -23,8 +23,6 @@ at the fitted stiffnesses. The uncertainties come from the residual scatter.
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import re
 from dataclasses import dataclass, field, replace
@@ -35,9 +33,8 @@ import numpy as np
 
 from boomkit.boom import Boom, load
 from boomkit.errors import BoomkitError, JointLimitError, MeasurementError
-from boomkit.files import read_text, write_atomically
+from boomkit.files import read_table, read_text, table_numbers, write_atomically
 from boomkit.model import Load
-from boomkit.numbers import decimal
 from boomkit.sensors import inclinations
 from boomkit.states import DEFAULT_THEORY, IMPLAUSIBLE_FRACTION
 
@@ -161,7 +158,7 @@ def read_readings(
     links = [f.name for f in boom.flex_links]
     k = len(fractions)
     wanted = [f"{link}_gamma{j}_deg" for link in links for j in range(1, k + 1)]
-    rows, header = _csv_rows(path, "the inclinometer CSV")
+    header, rows = read_table(path, "the inclinometer CSV", MeasurementError)
     stray = [h for h in header if re.fullmatch(r".+_gamma\d+_deg", h) and h not in wanted]
     if stray:
         raise MeasurementError(
@@ -179,58 +176,11 @@ def read_readings(
             f"missing {what}; expected joint columns ({', '.join(names)} or q0_deg …) and "
             f"{', '.join(wanted[:3])}{' …' if len(wanted) > 3 else ''} in degrees",
         )
-    values = _numbers(path, rows, header, [*order, *wanted])
+    values = table_numbers(path, header, rows, [*order, *wanted], MeasurementError)
     q = np.radians(values[:, : len(names)])
     _check_poses(path, boom, q, allow_outside_limits)
     gamma = np.radians(values[:, len(names) :]).reshape(-1, len(links), k)
     return Readings(q=q, fractions=fractions, gamma=gamma)
-
-
-def _csv_rows(path: str | Path, what: str) -> tuple[list[list[str]], list[str]]:
-    """The non-blank rows of a CSV and its stripped header, repeated columns refused."""
-    try:
-        text = read_text(path, what)
-    except BoomkitError as exc:
-        raise MeasurementError(str(path), str(exc).split(": ", 1)[-1]) from None
-    rows = [r for r in csv.reader(io.StringIO(text, newline="")) if any(c.strip() for c in r)]
-    if not rows:
-        raise MeasurementError(str(path), "empty file; expected a header and one row per pose")
-    header = [h.strip() for h in rows[0]]
-    repeated = sorted({h for h in header if header.count(h) > 1})
-    if repeated:
-        raise MeasurementError(
-            str(path), f"column(s) {', '.join(repeated)} appear more than once; keep one of each"
-        )
-    return rows, header
-
-
-def _numbers(
-    path: str | Path, rows: list[list[str]], header: list[str], columns: list[str]
-) -> np.ndarray:
-    """The finite numbers of ``columns`` in every row after the header, (m, len(columns))."""
-    index = {h: k for k, h in enumerate(header)}
-    out = []
-    for line, row in enumerate(rows[1:], start=2):
-        if len(row) != len(header):
-            raise MeasurementError(
-                str(path), f"row {line} has {len(row)} cells, the header has {len(header)}"
-            )
-        values = []
-        for col in columns:
-            cell = row[index[col]].strip()
-            try:
-                value = decimal(cell)
-            except ValueError:
-                value = math.nan
-            if not math.isfinite(value):
-                raise MeasurementError(
-                    str(path), f"row {line}, column '{col}': '{cell}' is not a finite number"
-                )
-            values.append(value)
-        out.append(values)
-    if not out:
-        raise MeasurementError(str(path), "no measurement rows after the header")
-    return np.array(out)
 
 
 def _check_poses(path: str | Path, boom: Boom, q: np.ndarray, allow_outside_limits: bool) -> None:
@@ -254,7 +204,7 @@ def read_measurements(
     """
     names = list(boom.joint_names)
     numbered = [f"q{k}" for k in range(len(names))]
-    rows, header = _csv_rows(path, "the measurement CSV")
+    header, rows = read_table(path, "the measurement CSV", MeasurementError)
     expected = f"{', '.join(names)} (or {', '.join(numbered)}) and dx, dy, dz"
     joint_cols = [h for h in header if h not in ("dx", "dy", "dz")]
     if not (set(joint_cols) <= set(names) or set(joint_cols) <= set(numbered)):
@@ -274,7 +224,7 @@ def read_measurements(
         raise MeasurementError(
             str(path), f"missing column(s) {', '.join(missing)}; expected {expected}"
         )
-    values = _numbers(path, rows, header, [*order, "dx", "dy", "dz"])
+    values = table_numbers(path, header, rows, [*order, "dx", "dy", "dz"], MeasurementError)
     q = np.radians(values[:, : len(names)])
     _check_poses(path, boom, q, allow_outside_limits)
     deviation = values[:, len(names) :]

@@ -12,6 +12,8 @@
 from __future__ import annotations
 
 import contextlib
+import csv
+import io
 import json
 import math
 import os
@@ -19,7 +21,10 @@ import stat
 import tempfile
 from pathlib import Path
 
-from boomkit.errors import BoomkitError
+import numpy as np
+
+from boomkit.errors import BoomkitError, FileError
+from boomkit.numbers import decimal
 
 __all__ = [
     "MAX_INPUT_BYTES",
@@ -163,3 +168,61 @@ def check_writable(path: str | Path, option: str) -> None:
     folder = Path(path).parent
     if Path(path).is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK):
         raise BoomkitError(f"{option} {path}: cannot write there; give a file in a writable folder")
+
+
+def read_table(
+    path: str | Path, what: str, error: type[FileError] = FileError
+) -> tuple[list[str], list[list[str]]]:
+    """The stripped header and the rows after it of a CSV file; blank lines skipped.
+
+    Raises:
+        FileError (or ``error``): unreadable, empty, or a column named twice.
+    """
+    try:
+        text = read_text(path, what)
+    except BoomkitError as exc:
+        raise error(str(path), str(exc).split(": ", 1)[-1]) from None
+    rows = [r for r in csv.reader(io.StringIO(text, newline="")) if any(c.strip() for c in r)]
+    if not rows:
+        raise error(str(path), f"empty file; expected a header and the rows of {what}")
+    header = [h.strip() for h in rows[0]]
+    repeated = sorted({h for h in header if header.count(h) > 1})
+    if repeated:
+        raise error(
+            str(path), f"column(s) {', '.join(repeated)} appear more than once; keep one of each"
+        )
+    return header, rows[1:]
+
+
+def table_numbers(
+    path: str | Path,
+    header: list[str],
+    rows: list[list[str]],
+    columns: list[str],
+    error: type[FileError] = FileError,
+) -> np.ndarray:
+    """The finite decimal numbers of ``columns`` in every row, (len(rows), len(columns)).
+
+    Raises:
+        FileError (or ``error``): a row of the wrong length, a cell that is not a finite
+            number (with row and column), or no rows.
+    """
+    index = {h: k for k, h in enumerate(header)}
+    out = np.empty((len(rows), len(columns)))
+    for line, row in enumerate(rows, start=2):
+        if len(row) != len(header):
+            raise error(str(path), f"row {line} has {len(row)} cells, the header has {len(header)}")
+        for k, col in enumerate(columns):
+            cell = row[index[col]].strip()
+            try:
+                value = decimal(cell)
+            except ValueError:
+                value = math.nan
+            if not math.isfinite(value):
+                raise error(
+                    str(path), f"row {line}, column '{col}': '{cell}' is not a finite number"
+                )
+            out[line - 2, k] = value
+    if not rows:
+        raise error(str(path), "no rows after the header")
+    return out

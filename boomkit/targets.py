@@ -26,8 +26,6 @@ Everything works on n targets at once through :class:`~boomkit.deflection.Engine
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import pathlib
 from dataclasses import dataclass
@@ -36,8 +34,7 @@ import numpy as np
 
 from boomkit.deflection import Engine
 from boomkit.errors import BoomkitError, FileError
-from boomkit.files import read_text
-from boomkit.numbers import decimal
+from boomkit.files import read_table, table_numbers
 from boomkit.states import BatchState
 
 __all__ = [
@@ -52,6 +49,7 @@ __all__ = [
     "path_csv",
     "pitches",
     "reach_batch",
+    "read_trajectory",
     "read_waypoints",
     "sample_polyline",
     "solve",
@@ -724,46 +722,19 @@ def read_waypoints(path: str | pathlib.Path) -> tuple[np.ndarray, np.ndarray | N
             with row and column.
     """
     name = str(path)
-    try:
-        text = read_text(path, "the waypoint CSV")
-    except BoomkitError as exc:
-        raise FileError(name, str(exc).split(": ", 1)[-1]) from None
-    rows = [r for r in csv.reader(io.StringIO(text, newline="")) if any(c.strip() for c in r)]
-    if not rows:
-        raise FileError(name, "empty file; expected a header x,y,z[,pitch] and one row per point")
-    header = [h.strip() for h in rows[0]]
+    header, rows = read_table(path, "the waypoint CSV")
     known = ("x", "y", "z", "pitch")
     unknown = [h for h in header if h not in known]
-    repeated = sorted({h for h in header if header.count(h) > 1})
     missing = [h for h in ("x", "y", "z") if h not in header]
-    if unknown or repeated or missing:
+    if unknown or missing:
         what = (
             f"unknown column(s) {', '.join(unknown)}"
             if unknown
-            else f"column(s) {', '.join(repeated)} repeated"
-            if repeated
             else f"missing column(s) {', '.join(missing)}"
         )
         raise FileError(name, f"{what}; expected x, y, z [m] and optionally pitch [deg]")
     cols = [c for c in known if c in header]
-    index = {h: k for k, h in enumerate(header)}
-    values = np.empty((len(rows) - 1, len(cols)))
-    for line, row in enumerate(rows[1:], start=2):
-        if len(row) != len(header):
-            raise FileError(name, f"row {line} has {len(row)} cells, the header has {len(header)}")
-        for k, col in enumerate(cols):
-            cell = row[index[col]].strip()
-            try:
-                value = decimal(cell)
-            except ValueError:
-                value = math.nan
-            if not math.isfinite(value):
-                raise FileError(
-                    name, f"row {line}, column '{col}': '{cell}' is not a finite number"
-                )
-            values[line - 2, k] = value
-    if not values.shape[0]:
-        raise FileError(name, "no waypoint rows after the header")
+    values = table_numbers(path, header, rows, cols)
     pitch = np.radians(values[:, 3]) if "pitch" in cols else None
     return values[:, :3].copy(), pitch
 
@@ -795,3 +766,37 @@ def path_csv(path: Path, angular: np.ndarray) -> str:
     for k, row in enumerate(table):
         lines.append(f"{k}," + ",".join(f"{v:.12g}" for v in row))
     return "\n".join(lines) + "\n"
+
+
+def read_trajectory(
+    path: str | pathlib.Path, joint_names: tuple[str, ...], angular: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Read back a trajectory CSV written by :func:`path_csv` (``boomkit path``).
+
+    Returns:
+        The samples [m] (k, 3), the commands (k, nv) and the rigid IK answers (k, nv),
+        in [rad] ([m] for prismatic joints).
+
+    Raises:
+        FileError: not such a file for a boom of these joints.
+    """
+    nv = len(joint_names)
+    unit = ["deg" if a else "m" for a in angular]
+    columns = [f"target_{a}_m" for a in "xyz"]
+    columns += [f"q{k}_{unit[k]}" for k in range(nv)]
+    columns += [f"rigid_q{k}_{unit[k]}" for k in range(nv)]
+    header, rows = read_table(path, "the trajectory CSV")
+    missing = [c for c in columns if c not in header]
+    if missing:
+        raise FileError(
+            str(path),
+            f"missing column(s) {', '.join(missing[:4])}{' …' if len(missing) > 4 else ''}: "
+            f"expected a trajectory written by `boomkit path` for a boom of {nv} joints "
+            f"({', '.join(joint_names)})",
+        )
+    values = table_numbers(path, header, rows, columns)
+
+    def si(block: np.ndarray) -> np.ndarray:
+        return np.where(angular, np.radians(block), block)
+
+    return values[:, :3], si(values[:, 3 : 3 + nv]), si(values[:, 3 + nv :])

@@ -249,8 +249,8 @@ def test_cli_path_stopped_keeps_the_samples_done(capsys, tmp_path):
         ("x,y\n1,2\n", "missing column(s) z"),
         ("x,y,z,roll\n1,2,3,4\n", "unknown column(s) roll"),
         ("x,y,z\n1,2,oops\n", "row 2, column 'z'"),
-        ("x,y,z\n", "no waypoint rows"),
-        ("x,x,y,z\n1,1,2,3\n", "repeated"),
+        ("x,y,z\n", "no rows after the header"),
+        ("x,x,y,z\n1,1,2,3\n", "appear more than once"),
     ],
 )
 def test_cli_path_refuses_bad_waypoints_and_writes_nothing(capsys, tmp_path, text, message):
