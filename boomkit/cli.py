@@ -279,7 +279,8 @@ EXAMPLES = {
         "examples:\n"
         f"  boomkit view {B} --q 0 5 -5 35\n"
         f"  boomkit view {B} --q 0 5 -5 35 --q 0 53 -73 -49 --html poses.html\n"
-        f"  boomkit view {B} --q 0 5 -5 35 --method none --exaggerate 1"
+        f"  boomkit view {B} --q 0 5 -5 35 --method none --exaggerate 1\n"
+        f"  boomkit view {B} --path trajectory.csv --html path.html"
     ),
     "study": (
         "examples:\n"
@@ -379,14 +380,21 @@ def get_argument_parser() -> argparse.ArgumentParser:
         "view", help="rigid, deflected and compensated boom in a browser (meshcat)"
     )
     _add_boom_arguments(view)
-    view.add_argument(
+    shown = view.add_mutually_exclusive_group(required=True)
+    shown.add_argument(
         "--q",
         nargs="+",
         type=number,
         action="append",
-        required=True,
         metavar="Q",
         help="one value per joint (degrees); repeat --q for an animation, one keyframe per pose",
+    )
+    shown.add_argument(
+        "--path",
+        dest="trajectory",
+        metavar="TRAJ.csv",
+        help="animate a trajectory written by `boomkit path` (give the same load options), "
+        "its target polyline drawn",
     )
     view.add_argument("--rad", action="store_true", help="angles of --q are in radians")
     _add_load_arguments(view)
@@ -886,17 +894,33 @@ def cmd_view(args: argparse.Namespace) -> int:
             check_writable(given, f"--{option}")
     if args.html is not None:
         html = Path(args.html)
-    poses = [_joint_values(boom, args, q) for q in args.q]
-    scenes = []
-    for q in poses:
-        state, comp = _pose_and_command(boom, args, q, load_case)
-        scenes.append(build_scene(boom, state, comp, args.exaggerate, args.camera))
-    shown = [list(q) for q in args.q] if not args.rad else None
+    polyline = None
+    if args.trajectory is not None:
+        from boomkit.scene import path_scenes
+        from boomkit.targets import read_trajectory
+
+        polyline, q_path, rigid_path = read_trajectory(
+            args.trajectory, boom.joint_names, _angular(boom)
+        )
+        for row in (*q_path, *rigid_path):
+            boom.check_q(row, args.allow_outside_limits)
+        scenes = path_scenes(
+            boom, polyline, q_path, rigid_path, load_case, args.frame, args.theory,
+            args.exaggerate, args.camera,
+        )  # fmt: skip
+        shown = None
+    else:
+        poses = [_joint_values(boom, args, q) for q in args.q]
+        scenes = []
+        for q in poses:
+            state, comp = _pose_and_command(boom, args, q, load_case)
+            scenes.append(build_scene(boom, state, comp, args.exaggerate, args.camera))
+        shown = [list(q) for q in args.q] if not args.rad else None
     with Viewer(package_dirs=args.package_dir) as viewer:
-        if len(scenes) == 1:
+        if len(scenes) == 1 and polyline is None:
             viewer.show(boom, scenes[0], None if shown is None else shown[0])
         else:
-            viewer.animate(boom, scenes, shown)
+            viewer.animate(boom, scenes, shown, polyline)
         if html is not None or args.png is not None:
             page = viewer.static_html()
             if html is not None:

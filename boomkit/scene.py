@@ -269,3 +269,64 @@ def build_scene(
         frame=state.frame,
         view=view,
     )
+
+
+#: Most poses of a path drawn as keyframes (a longer path is thinned evenly, ends kept).
+MAX_PATH_FRAMES = 24
+
+
+def path_scenes(
+    boom: Boom,
+    target: np.ndarray,
+    q: np.ndarray,
+    rigid_q: np.ndarray,
+    load: Load | None = None,
+    frame: str | None = None,
+    theory: str = DEFAULT_THEORY,
+    exaggeration: float = 20.0,
+    view: str = "auto",
+) -> list[Scene]:
+    """The scenes of a trajectory (``boomkit path``), at most :data:`MAX_PATH_FRAMES`.
+
+    At each drawn sample: grey, the rigid boom at the rigid inverse kinematics' angles
+    (its endpoint on the sample); red, the bent boom at those angles (what a controller
+    ignoring deflection gets); green, the bent boom at the command.
+
+    Args:
+        boom: the boom.
+        target: the samples [m], (k, 3).
+        q: the commands [rad], (k, nv).
+        rigid_q: the rigid inverse kinematics' answers [rad], (k, nv).
+        load: the load case the path was computed for.
+        frame: the endpoint frame.
+        theory: the statics.
+        exaggeration: display factor K.
+        view: as :func:`build_scene`; ``auto`` decides on the first sample for all.
+    """
+    k = target.shape[0]
+    keep = np.unique(np.round(np.linspace(0, k - 1, min(k, MAX_PATH_FRAMES))).astype(int))
+    scenes: list[Scene] = []
+    for i in keep:
+        state = boom.pose(
+            rigid_q[i], load=load, frame=frame, allow_outside_limits=True, theory=theory
+        )
+        commanded = boom.pose(
+            q[i], load=load, frame=frame, allow_outside_limits=True, theory=theory
+        )
+        comp = Compensation(
+            method="path",
+            source="model",
+            theory=state.theory,
+            joint_names=boom.joint_names,
+            q_target=rigid_q[i],
+            q_command=q[i],
+            endpoint_target=target[i],
+            endpoint_compensated=commanded.endpoint_deflected,
+            orientation_residual=0.0,
+            iterations=0,
+            limited=(),
+            unmet=(),
+        )
+        scene = build_scene(boom, state, comp, exaggeration, scenes[0].view if scenes else view)
+        scenes.append(scene)
+    return scenes

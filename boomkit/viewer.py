@@ -92,6 +92,14 @@ def label_lines(boom: Boom, scene: Scene, q_deg: Sequence[float] | None = None) 
     k = scene.exaggeration
     scale = "true scale" if k == 1 else f"displacements exaggerated {k:g} times (true scale: 1)"
     scale += f"; {scene.load.describe()}; {scene.theory} statics"
+    if scene.method == "path":
+        return [
+            f"{boom.urdf_path.name}{pose}",
+            scale,
+            f"misses the path by {scene.residual * 1000:.3f} mm at the command, "
+            f"{scene.deviation * 1000:.1f} mm at rigid IK",
+            "grey: rigid IK   red: bent at rigid IK   green: bent at the command   blue: path",
+        ]
     if scene.method == "none":
         # Without compensation the green boom would lie exactly on the red one.
         return [
@@ -201,10 +209,29 @@ class Viewer:
         self._frame_camera([scene], framing)
 
     def animate(
-        self, boom: Boom, scenes: Sequence[Scene], q_deg: Sequence[Sequence[float]] | None = None
+        self,
+        boom: Boom,
+        scenes: Sequence[Scene],
+        q_deg: Sequence[Sequence[float]] | None = None,
+        polyline: np.ndarray | None = None,
     ) -> None:
-        """Draw several poses as an animation, one keyframe per pose."""
+        """Draw several poses as an animation, one keyframe per pose.
+
+        Args:
+            boom: the boom.
+            scenes: one per keyframe.
+            q_deg: the joint values shown in each label, or none.
+            polyline: points of a path drawn under every keyframe [m], (k, 3), or none.
+        """
         self._clear()
+        if polyline is not None and len(polyline) > 1:
+            points = np.asarray(polyline, dtype=np.float32).T
+            self.vis["path"].set_object(
+                g.Line(
+                    g.PointsGeometry(points),
+                    g.LineBasicMaterial(color=COLORS["target"], linewidth=3),
+                )
+            )
         anim = Animation()
         framing = _framing(scenes)
         distance = framing[2]
@@ -223,7 +250,7 @@ class Viewer:
         self._frame_camera(scenes, framing)
 
     def _clear(self) -> None:
-        for name in ("rigid", "deflected", "compensated", "markers", "label", "poses"):
+        for name in ("rigid", "deflected", "compensated", "markers", "label", "poses", "path"):
             self.vis[name].delete()
 
     def _draw(

@@ -724,3 +724,42 @@ def test_top_view_shows_side_wind_sideways_and_the_boom_reaching_up(browser, tmp
     assert abs(deflected[0] - target[0]) > 10.0, (target, deflected)
     assert errors == []
     page.close()
+
+
+def test_view_path_animates_the_trajectory_over_its_polyline(browser, boom, tmp_path):
+    """`view --path`: one keyframe per sample, the polyline drawn, green on each sample."""
+    waypoints = tmp_path / "w.csv"
+    waypoints.write_text("x,y,z\n15,0,8\n15,1,8\n")
+    traj = tmp_path / "t.csv"
+    assert main(["path", str(BOOM_URDF), "--waypoints", str(waypoints), "--step", "0.5",
+                 "-o", str(traj)]) == 0  # fmt: skip
+    page_file = tmp_path / "path.html"
+    assert main(["view", str(BOOM_URDF), "--path", str(traj), "--html", str(page_file)]) == 0
+    page, errors = open_scene(browser, page_file.as_uri(), expect="poses/2/markers/compensated")
+    line = page.evaluate(
+        f"""() => {{
+          const node = ({FIND})("path");
+          let geometry = null;
+          node.traverse((o) => {{ if (!geometry && o.geometry) geometry = o.geometry; }});
+          return Array.from(geometry.attributes.position.array);
+        }}"""
+    )
+    samples = np.array([[15.0, 0.0, 8.0], [15.0, 0.5, 8.0], [15.0, 1.0, 8.0]])
+    np.testing.assert_allclose(np.reshape(line, (-1, 3)), samples, atol=1e-6)
+    for k, sample in enumerate(samples):
+        local = np.array(page.evaluate(INSPECT, f"poses/{k}/markers/compensated")["local"])
+        np.testing.assert_allclose(local, sample, atol=1e-3)  # on target, even ×20
+        red = np.array(page.evaluate(INSPECT, f"poses/{k}/markers/deflected")["local"])
+        assert sample[2] - red[2] > 1.0  # the rigid IK's miss, exaggerated
+    assert page.evaluate("() => viewer.animator.actions.length") > 0
+    assert errors == []
+    page.close()
+
+
+def test_view_path_refuses_a_file_that_is_no_trajectory(capsys, tmp_path):
+    """A CSV without a trajectory's columns: one line, status 2."""
+    bad = tmp_path / "t.csv"
+    bad.write_text("x,y,z\n1,2,3\n")
+    assert main(["view", str(BOOM_URDF), "--path", str(bad), "--no-browser"]) == 2
+    err = capsys.readouterr().err
+    assert "expected a trajectory written by `boomkit path`" in err
