@@ -61,10 +61,10 @@ POSITION_TOL = 1e-8
 #: … and the last link's inclination this close to the pitch asked for [rad].
 PITCH_TOL = 1e-9
 #: Stationary when no joint moves more than this in a step [rad].
-STEP_TOL = 1e-10
-MAX_ITERATIONS = 200
+STEP_TOL = 1e-9
+MAX_ITERATIONS = 80
 #: Largest change of any joint in one step [rad]: a trust region for the linearisation.
-MAX_STEP = 0.2
+MAX_STEP = 0.5
 #: Weight of the distance to q_from against the task error (over the boom's length) in
 #: the least-squares phase: small enough that it leaves the task unmet by about η² × the
 #: boom's length (the second phase removes that), large enough to keep the system

@@ -139,6 +139,14 @@ def main() -> int:
         ]  # fmt: skip
         seconds = best(lambda: subprocess.run(study_cmd, check=True, capture_output=True), 2)
         rows = sum(1 for _ in out.open()) - 1
+    # Endpoint targets: one reach (33 starts, rigid and bent), and a path per sample
+    # (each warm-started from the last, the rigid IK beside it).
+    target = np.array([15.0, 2.0, 8.0])
+    boom.reach(target)
+    line = np.array([[15.0, -3.0, 8.0], [15.0, 3.0, 8.0], [11.0, 3.0, 4.0]])
+    samples = boom.path(line, step=0.1).q.shape[0]
+    single["Boom.reach, one target"] = best(lambda: boom.reach(target), 5) * 1e6
+    single["Boom.path, per sample"] = best(lambda: boom.path(line, step=0.1), 3) / samples * 1e6
     results["single"] = single
     results["boomkit pose, whole process"] = process
     results["boomkit study --method none"] = rows / seconds
@@ -179,7 +187,8 @@ def main() -> int:
         print(f"{name:<38} {values[0]:>12,.0f} {values[1]:>14,.0f}  poses/s{mark}")
     print()
     for name, value in single.items():
-        print(f"{name:<38} {value:>12,.0f} µs   {verdict(name, value)}")
+        mark = verdict(name, value) if name in TARGETS else "(no target set)"
+        print(f"{name:<38} {value:>12,.0f} µs   {mark}")
     print(
         f"{'boomkit pose, whole process':<38} {process:>12.2f} s    "
         f"{verdict('boomkit pose, whole process', process)}"
