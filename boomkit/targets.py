@@ -73,7 +73,7 @@ ETA2 = 1e-6
 #: Levenberg–Marquardt damping (Marquardt's, relative to the diagonal): least, first,
 #: and the most before a target counts as stationary.
 DAMPING_MIN = 1e-12
-DAMPING_START = 1e-3
+DAMPING_START = 1e-9
 DAMPING_MAX = 1e8
 #: The task-only second phase starts below this error [m] and takes at most this many steps.
 POLISH_FROM = 1e-2
