@@ -42,6 +42,8 @@ LIMIT_SLACK = 1e-9
 #: Poses evaluated at once inside :meth:`Boom.study`: memory stays bounded, and the
 #: engine's arrays stay in the processor's cache (measured fastest at about a thousand).
 STUDY_CHUNK = 1024
+#: Largest target coordinate [m]: beyond it, a unit slip is likelier than a boom.
+MAX_TARGET = 1e4
 #: Most samples a path may have (each costs a few milliseconds).
 MAX_PATH_SAMPLES = 1_000_000
 
@@ -452,6 +454,11 @@ class Boom:
             raise PoseError(f"a target is three coordinates x, y, z [m]; got shape {points.shape}")
         if not np.isfinite(points).all():
             raise PoseError("target coordinates must be finite numbers [m]")
+        if np.abs(points).max() > MAX_TARGET:
+            raise PoseError(
+                f"a target coordinate of {np.abs(points).max():.4g} m is beyond any boom "
+                f"(at most {MAX_TARGET:g} m): millimetres where metres are meant?"
+            )
         if pitches is not None:
             if pitches.size == 1:
                 pitches = np.repeat(pitches, points.shape[0])

@@ -139,8 +139,9 @@ class UnreachableTarget(BoomkitError):
         self.nearest = tuple(float(v) for v in nearest)
         self.distance = float(distance)
         self.pitch_error = float(pitch_error)
-        where = ", ".join(f"{v:.4f}" for v in self.nearest)
-        aim = ", ".join(f"{v:.4f}" for v in self.target)
+        # Round-off below a nanometre is written as 0 (and never as −0).
+        where = ", ".join(f"{round(v, 9) + 0.0:.6g}" for v in self.nearest)
+        aim = ", ".join(f"{round(v, 9) + 0.0:.6g}" for v in self.target)
         pitch = (
             f" and its pitch off by {self.pitch_error * 57.29577951308232:.3g} deg"
             if self.pitch_error > 1e-6

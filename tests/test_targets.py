@@ -284,3 +284,29 @@ def test_boom_path_attribute_is_the_method_and_urdf_path_the_file(boom):
     assert boom.urdf_path == BOOM_URDF
     assert callable(boom.path)
     assert isinstance(boomkit.load(BOOM_URDF).urdf_path.name, str)
+
+
+@settings(
+    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    st.lists(
+        st.one_of(
+            st.floats(allow_nan=True, allow_infinity=True),
+            st.floats(min_value=-40, max_value=40),
+        ),
+        min_size=3,
+        max_size=3,
+    )
+)
+def test_cli_reach_answers_or_refuses_any_target(capsys, xyz):
+    """Any three numbers: a command on target (status 0) or one line and status 2."""
+    args = ["reach", BOOM, "--target", *[repr(v) for v in xyz], "--json"]
+    code, out, err = _run(capsys, *args)
+    if code == 0:
+        import json
+
+        assert json.loads(out)["residual"] < 1e-8
+    else:
+        assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+        assert err.startswith("boomkit: error: ")
