@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path as FilePath
 from typing import Any
@@ -161,6 +161,14 @@ class Boom:
         self.boom_model = boom_model
         self._engines: dict[tuple[Load, int, str, str], Engine] = {}
         self._lock = threading.Lock()
+
+    def __getstate__(self) -> dict[str, Any]:
+        # A Boom travels to other processes (a Dask worker) without its engines, which
+        # it builds again there on first use.
+        return {"boom_model": self.boom_model}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(state["boom_model"])  # type: ignore[misc]
 
     # -- description -----------------------------------------------------------------
     @property
@@ -407,11 +415,15 @@ class Boom:
         chunk: int = STUDY_CHUNK,
         theory: str = DEFAULT_THEORY,
         allow_large_deflection: bool = False,
+        client: Any = None,
     ) -> tuple[StudyArrays, dict[str, BatchCompensation]]:
         """Many poses at once: deflection and compensation of an (n, nv) array [rad].
 
         Evaluated in chunks of ``chunk`` poses on the vectorised backend, so memory
-        stays bounded whatever n is; the results are returned as arrays.
+        stays bounded whatever n is; the results are returned as arrays. With a
+        ``distributed.Client``, the chunks are computed on its Dask cluster (the boom
+        sent to every worker once, poses and results chunk by chunk); the numbers are
+        the same to the last digit.
 
         Raises:
             PoseError, JointLimitError: as :meth:`check_poses`.
@@ -425,22 +437,37 @@ class Boom:
         if unknown:
             raise BoomkitError(f"unknown method(s) {', '.join(unknown)}; use {', '.join(METHODS)}")
         poses = self.check_poses(q, allow_outside_limits)
-        engine = self.engine(load, frame, theory=theory)
         states = _Collect(StudyArrays, poses)
         comps = {m: _Collect(BatchCompensation, poses) for m in methods}
-        for start in range(0, poses.shape[0], chunk):
-            part = poses[start : start + chunk]
-            state = engine.evaluate(
-                part, sensor_fractions=sensor_fractions, skip_implausible=not allow_large_deflection
+        options = (load, tuple(methods), frame, tuple(sensor_fractions), theory)
+        starts = range(0, poses.shape[0], chunk)
+        if client is None:
+            parts: Iterator[tuple[StudyArrays, dict[str, BatchCompensation]]] = (
+                self._study_chunk(poses[s : s + chunk], s, options, allow_large_deflection)
+                for s in starts
             )
-            if not allow_large_deflection:
-                refuse_implausible(state, start)
-            states.add(start, StudyArrays.of(state))
+        else:
+            parts = _on_cluster(client, self, poses, starts, chunk, options, allow_large_deflection)
+        for start, (arrays, comp) in zip(starts, parts, strict=False):
+            states.add(start, arrays)
             for m in methods:
-                comps[m].add(start, compensate_batch(engine, part, m, target=state))
-            del state
-        arrays: StudyArrays = states.result()  # type: ignore[assignment]
-        return arrays, {m: c.result() for m, c in comps.items()}  # type: ignore[misc]
+                comps[m].add(start, comp[m])
+        result: StudyArrays = states.result()  # type: ignore[assignment]
+        return result, {m: c.result() for m, c in comps.items()}  # type: ignore[misc]
+
+    def _study_chunk(
+        self, part: np.ndarray, start: int, options: tuple, allow_large_deflection: bool
+    ) -> tuple[StudyArrays, dict[str, BatchCompensation]]:
+        """One chunk of :meth:`study` (``start`` its first pose's index in the study)."""
+        load, methods, frame, sensor_fractions, theory = options
+        engine = self.engine(load, frame, theory=theory)
+        state = engine.evaluate(
+            part, sensor_fractions=sensor_fractions, skip_implausible=not allow_large_deflection
+        )
+        if not allow_large_deflection:
+            refuse_implausible(state, start)
+        comps = {m: compensate_batch(engine, part, m, target=state) for m in methods}
+        return StudyArrays.of(state), comps
 
     def _check_target(self, target: object, pitch: object, count: int | None) -> tuple:
         """Targets (n, 3) [m] and pitches (n,) [rad] or ``None``, checked."""
@@ -617,6 +644,65 @@ class Boom:
             f"Boom({str(self.urdf_path)!r}, joints={list(self.joint_names)}, "
             f"flexible={[f.name for f in self.flex_links]})"
         )
+
+
+def _remote_study_chunk(
+    boom: Boom, part: np.ndarray, start: int, options: tuple, allow_large_deflection: bool
+) -> tuple[StudyArrays, dict[str, BatchCompensation]]:
+    return boom._study_chunk(part, start, options, allow_large_deflection)
+
+
+#: Chunks in flight per worker thread in a distributed :meth:`Boom.study`.
+IN_FLIGHT = 2
+
+
+def _on_cluster(
+    client: Any,
+    boom: Boom,
+    poses: np.ndarray,
+    starts: range,
+    chunk: int,
+    options: tuple,
+    allow_large_deflection: bool,
+) -> Iterator[tuple[StudyArrays, dict[str, BatchCompensation]]]:
+    """The chunks of :meth:`Boom.study` on a Dask cluster, in order, a few in flight."""
+    from collections import deque
+
+    threads = sum(client.nthreads().values())
+    if not threads:
+        raise BoomkitError("the Dask cluster has no workers")
+    [remote] = client.scatter([boom], broadcast=True, hash=False)
+    futures: deque[Any] = deque()
+    pending = iter(starts)
+
+    def submit() -> None:
+        start = next(pending, None)
+        if start is not None:
+            part = poses[start : start + chunk]
+            futures.append(
+                client.submit(
+                    _remote_study_chunk,
+                    remote,
+                    part,
+                    start,
+                    options,
+                    allow_large_deflection,
+                    retries=3,
+                    pure=False,
+                )  # fmt: skip
+            )
+
+    try:
+        for _ in range(IN_FLIGHT * threads):
+            submit()
+        while futures:
+            result = futures[0].result()
+            futures.popleft()
+            submit()
+            yield result
+    finally:
+        if futures:
+            client.cancel(list(futures))
 
 
 def load(path: str | FilePath, beams: str | FilePath | None = None) -> Boom:

@@ -27,6 +27,7 @@ from boomkit.calibration import (
 )
 from boomkit.compensation import METHODS, Compensation, compensate
 from boomkit.errors import BoomkitError, PoseError
+from boomkit.extras import need
 from boomkit.files import check_writable, refuse_overwriting_input, to_json, write_atomically
 from boomkit.model import Load
 from boomkit.numbers import NEGATIVE, decimal
@@ -314,12 +315,23 @@ EXAMPLES = {
 }
 
 
+def _version() -> str:
+    """The installed boomkit's version (``unknown`` when run from a bare checkout)."""
+    import importlib.metadata
+
+    try:
+        return importlib.metadata.version("boomkit")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown"
+
+
 def get_argument_parser() -> argparse.ArgumentParser:
     """The ``boomkit`` argument parser with its subcommands."""
     parser = _Parser(
         prog="boomkit",
         description="Static deflection of booms with long flexible links, from URDF.",
     )
+    parser.add_argument("--version", action="version", version=f"boomkit {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
     info = sub.add_parser("info", help="joints, links, masses and beam properties of a boom")
@@ -470,7 +482,14 @@ def get_argument_parser() -> argparse.ArgumentParser:
     study.add_argument(
         "--noise-deg", type=number, default=0.0, metavar="S", help="sensor noise σ [deg]"
     )
-    study.add_argument("-o", "--output", metavar="FILE", help="CSV file (default: stdout)")
+    study.add_argument(
+        "-o", "--output", metavar="FILE",
+        help="CSV file (default: stdout), or Parquet by its suffix: FILE.parquet",
+    )  # fmt: skip
+    study.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT",
+        help="run the chunks on a Dask cluster (its scheduler's address) instead of --jobs",
+    )  # fmt: skip
     study.add_argument("--plots", metavar="DIR", help="write figures (PNG) into DIR")
     study.add_argument(
         "--jobs",
@@ -875,6 +894,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     import webbrowser
     from pathlib import Path
 
+    need("meshcat")
     from boomkit.scene import build_scene
     from boomkit.viewer import Viewer
 
@@ -966,6 +986,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     if args.json_summary and not args.output:
         raise BoomkitError("--json-summary needs -o FILE (the CSV would share stdout)")
     if args.plots:
+        need("matplotlib")
         plots = Path(args.plots)
         if plots.exists() and not plots.is_dir():
             raise BoomkitError(f"--plots {plots}: is a file; give a folder for the figures")
@@ -1011,15 +1032,32 @@ def cmd_study(args: argparse.Namespace) -> int:
         scratch = tempfile.mkdtemp(prefix="boomkit-study-")
         atexit.register(shutil.rmtree, scratch, True)  # however the command ends
         target = Path(scratch) / "study.csv"
-    stream: IO[str]
+    from boomkit.parquet import ParquetRows
+
+    stream: IO[str] | ParquetRows
+    parquet = target is not None and target.suffix.lower() == ".parquet"
+    if parquet:
+        need("pyarrow")
     if target is not None:
         refuse_overwriting_input(target, args.urdf, args.beams)
+    client = None
+    if args.scheduler:
+        from boomkit.study import connect
+
+        client = connect(args.scheduler)  # before any output is opened
+    if parquet:
+        assert target is not None
+        if target.exists() and not target.is_file():
+            raise BoomkitError(f"-o {target}: a Parquet file must be a regular file")
+        stream = ParquetRows(target, study.description())
+    elif target is not None:
         try:
             stream = target.open("w", newline="")
         except OSError as exc:
             raise BoomkitError(f"{target}: cannot write the CSV ({exc.strerror})") from None
     else:
         stream = sys.stdout
+    finished = False
     try:
         summary = run_study(
             study,
@@ -1028,9 +1066,21 @@ def cmd_study(args: argparse.Namespace) -> int:
             jobs=args.jobs,
             progress=sys.stderr.isatty(),
             allow_outside_limits=args.allow_outside_limits,
+            scheduler=client,
         )
+        finished = True
     finally:
-        if stream is not sys.stdout:
+        if client is not None:
+            client.close()
+        if parquet:
+            assert isinstance(stream, ParquetRows)
+            # Closed whole on success and on Ctrl-C (the rows done read back); dropped
+            # when the study failed.
+            if finished:
+                stream.close()
+            else:
+                stream.abort()
+        elif stream is not sys.stdout:
             with contextlib.suppress(OSError):  # a write error is already being reported
                 stream.close()
     where = str(target) if target is not None else "stdout"

@@ -109,6 +109,10 @@ class LoadError(BoomkitError):
 class ImplausibleDeflection(BoomkitError):
     """A deflection so large against the boom that a unit slip is likelier than a boom."""
 
+    def __reduce__(self) -> tuple:
+        # Pickled by its data, so that it comes back whole from a worker process.
+        return (type(self), (self.deviation, self.length, self.rotation, self.pose))
+
     def __init__(self, deviation: float, length: float, rotation: float, pose: int = 0) -> None:
         self.deviation = deviation
         self.length = length

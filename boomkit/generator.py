@@ -396,4 +396,28 @@ def write_urdf(spec: BoomSpec, out: str | Path) -> Boom:
         raise BoomkitError(
             f"{out}: wrote {len(spec.sections)} sections, loaded {len(boom.flex_links)}"
         )
+    check_with_yourdfpy(out)
     return boom
+
+
+def check_with_yourdfpy(path: Path) -> None:
+    """Load a URDF with yourdfpy, an independent parser, and let it validate the tree.
+
+    Raises:
+        BoomkitError: yourdfpy cannot read it, or finds it invalid.
+    """
+    import yourdfpy  # only make-urdf needs it: half a second to import
+
+    try:
+        urdf = yourdfpy.URDF.load(
+            str(path),
+            build_scene_graph=False,
+            build_collision_scene_graph=False,
+            load_meshes=False,
+            load_collision_meshes=False,
+        )
+        valid = urdf.validate()
+    except Exception as exc:  # yourdfpy raises whatever its parser does
+        raise BoomkitError(f"{path}: yourdfpy cannot read the URDF written ({exc})") from None
+    if not valid:
+        raise BoomkitError(f"{path}: yourdfpy finds the URDF written invalid")

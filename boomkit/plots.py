@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from boomkit.extras import need
 from boomkit.study import read_csv
 
 __all__ = ["plot_study"]
@@ -36,7 +37,7 @@ SCATTER_POSES = 5000
 
 
 def _pyplot():
-    import matplotlib
+    matplotlib = need("matplotlib")
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

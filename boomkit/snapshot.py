@@ -12,6 +12,7 @@ import tempfile
 from pathlib import Path
 
 from boomkit.errors import BoomkitError
+from boomkit.extras import need
 
 __all__ = ["render_png"]
 
@@ -42,10 +43,9 @@ def render_png(html: str, width: int = 1280, height: int = 800, timeout_ms: int 
     Raises:
         BoomkitError: Playwright or Chromium is missing, or the page does not render.
     """
-    try:
-        from playwright.sync_api import Error, sync_playwright
-    except ImportError:
-        raise BoomkitError("--png needs Playwright (pip install playwright)") from None
+    need("playwright")
+    from playwright.sync_api import Error, sync_playwright
+
     executable = _chromium()
     with tempfile.TemporaryDirectory(prefix="boomkit-png-") as scratch:
         page_file = Path(scratch) / "scene.html"

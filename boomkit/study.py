@@ -19,17 +19,20 @@ import os
 import re
 import signal
 import stat
+import tempfile
 import threading
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, Protocol
 
 import numpy as np
 
 from boomkit.boom import Boom, load
 from boomkit.compensation import METHODS, compensate_batch
 from boomkit.errors import BoomkitError
+from boomkit.extras import need
+from boomkit.files import read_text
 from boomkit.model import Load
 from boomkit.numbers import decimal
 from boomkit.sensors import Inclinometers, fit_coefficients, fit_dtheta, inclinations
@@ -192,6 +195,8 @@ class Study:
     seed: int = 0
     theory: str = DEFAULT_THEORY
     allow_large_deflection: bool = False
+    urdf_text: str | None = field(default=None, repr=False)
+    beams_text: str | None = field(default=None, repr=False)
     _boom: list[Boom] = field(default_factory=list, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -212,10 +217,64 @@ class Study:
 
     @property
     def boom(self) -> Boom:
-        """The boom, loaded once per process."""
+        """The boom, loaded once per process (from the text it carries, if it does)."""
         if not self._boom:
-            self._boom.append(load(self.urdf, self.beams))
+            if self.urdf_text is None:
+                self._boom.append(load(self.urdf, self.beams))
+            else:
+                # On another machine the files are not there: the study brought them.
+                folder = Path(tempfile.mkdtemp(prefix="boomkit-worker-"))
+                urdf = folder / Path(self.urdf).name
+                urdf.write_text(self.urdf_text, encoding="utf-8")
+                beams = None
+                if self.beams_text is not None:
+                    beams = folder / Path(self.beams or "beams.toml").name
+                    beams.write_text(self.beams_text, encoding="utf-8")
+                self._boom.append(load(urdf, beams))
         return self._boom[0]
+
+    def portable(self) -> Study:
+        """This study carrying its URDF (and side file) as text, for workers elsewhere."""
+        return replace(
+            self,
+            urdf_text=read_text(self.urdf, "the URDF"),
+            beams_text=None if self.beams is None else read_text(self.beams, "the beam file"),
+            _boom=[],
+        )
+
+    def description(self) -> dict[str, Any]:
+        """What the study is, for a results file's metadata (SI units)."""
+        import importlib.metadata
+
+        try:
+            version = importlib.metadata.version("boomkit")
+        except importlib.metadata.PackageNotFoundError:
+            version = "unknown"
+        return {
+            "boomkit": version,
+            "urdf": str(self.urdf),
+            "beams": self.beams,
+            "frame": self.frame or self.boom.default_frame,
+            "joints": list(self.boom.joint_names),
+            "theory": self.theory,
+            "methods": list(self.methods),
+            "load_cases": [
+                {
+                    "density_kg_m3": ld.density,
+                    "payload_kg": ld.payload,
+                    "line_mass_kg_m": ld.line_mass,
+                    "wind_pressure_Pa": ld.wind_pressure,
+                    "wind_direction": list(ld.wind_direction),
+                    "tip_force_N": list(ld.tip_force),
+                    "description": ld.describe(),
+                }
+                for ld in self.loads
+            ],
+            "sensors": None
+            if self.sensors is None
+            else {"fractions": list(self.sensors.fractions), "noise_deg": self.sensors.noise_deg},
+            "seed": self.seed,
+        }
 
     def header(self) -> list[str]:
         """CSV column names, units in the names."""
@@ -359,6 +418,91 @@ def _work(item: tuple[int, int, np.ndarray]) -> Chunk:
     return _WORKER[0].chunk(*item)
 
 
+def _remote_chunk(study: Study, case: int, start: int, q: np.ndarray) -> Chunk:
+    """One work item on a Dask worker (the study, scattered once, loads its boom once)."""
+    return study.chunk(case, start, q)
+
+
+#: Retries of a chunk whose task fails on a worker (one that died is rescheduled anyway).
+DASK_RETRIES = 3
+
+
+#: How long to try to reach a Dask scheduler before giving up [s].
+CONNECT_TIMEOUT = 5
+
+
+def connect(address: str) -> Any:
+    """A ``distributed.Client`` of the scheduler at ``address``, with workers.
+
+    Raises:
+        BoomkitError: the scheduler cannot be reached, or has no workers.
+    """
+    distributed = need("distributed")
+    try:
+        client = distributed.Client(address, timeout=f"{CONNECT_TIMEOUT}s", set_as_default=False)
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        raise BoomkitError(
+            f"cannot reach the Dask scheduler at {address} ({exc}); start one with "
+            "`dask scheduler` and workers with `dask worker ADDRESS`"
+        ) from None
+    if not client.nthreads():
+        client.close()
+        raise BoomkitError(
+            f"the Dask scheduler at {address} has no workers; start some with "
+            f"`dask worker {address}`"
+        )
+    return client
+
+
+def on_cluster(
+    study: Study, items: Sequence[tuple[int, int, np.ndarray]], scheduler: Any
+) -> Iterator[Chunk]:
+    """The chunks of ``items`` computed on a Dask cluster, yielded in order.
+
+    The study (with its URDF as text) goes to every worker once; then poses go out and
+    rows come back chunk by chunk, at most two chunks per worker thread in flight, so
+    memory stays bounded. Closing the iterator (Ctrl-C) cancels what is outstanding.
+
+    Args:
+        study: what to compute.
+        items: (case, start, poses) work items.
+        scheduler: the scheduler's address (``tcp://HOST:PORT``) or a
+            ``distributed.Client``.
+    """
+    from collections import deque
+
+    distributed = need("distributed")
+    own = not isinstance(scheduler, distributed.Client)
+    client = connect(scheduler) if own else scheduler
+    futures: deque[Any] = deque()
+    try:
+        threads = sum(client.nthreads().values())
+        if not threads:
+            raise BoomkitError(f"the Dask cluster at {client.scheduler.address} has no workers")
+        [remote] = client.scatter([study.portable()], broadcast=True, hash=False)
+        pending = iter(items)
+
+        def submit() -> None:
+            item = next(pending, None)
+            if item is not None:
+                futures.append(
+                    client.submit(_remote_chunk, remote, *item, retries=DASK_RETRIES, pure=False)
+                )
+
+        for _ in range(2 * threads):
+            submit()
+        while futures:
+            piece = futures[0].result()
+            futures.popleft()
+            submit()
+            yield piece
+    finally:
+        if futures:
+            client.cancel(list(futures))
+        if own:
+            client.close()
+
+
 @dataclass(frozen=True)
 class Chunk:
     """The rows of one work item and what the summary counts of them.
@@ -466,25 +610,39 @@ def within_limits(boom: Boom, poses: np.ndarray) -> np.ndarray:
     return np.all((poses >= boom.lower - slack) & (poses <= boom.upper + slack), axis=1)
 
 
+class RowWriter(Protocol):
+    """Where a study's rows go: CSV text, the header first, then chunk by chunk."""
+
+    cut: bool
+
+    def write(self, text: str, rows_so_far: int) -> None:
+        """Write the header or a chunk of whole lines."""
+        ...
+
+
 def run_study(
     study: Study,
     poses: np.ndarray,
-    out: IO[str],
+    out: IO[str] | RowWriter,
     jobs: int = 1,
     progress: bool = False,
     allow_outside_limits: bool = False,
     chunk: int = CHUNK,
+    scheduler: Any = None,
 ) -> Summary:
     """Run a study and write its CSV to ``out`` as rows are computed.
 
     Args:
         study: what to compute.
         poses: joint values [rad], (n, nv).
-        out: text stream for the CSV.
+        out: text stream for the CSV, or a :class:`RowWriter` (such as
+            :class:`boomkit.parquet.ParquetRows`).
         jobs: worker processes (1: this process).
         progress: show a progress bar on stderr.
         allow_outside_limits: keep poses outside the joint ranges instead of skipping them.
         chunk: poses per work item.
+        scheduler: a Dask scheduler's address or ``distributed.Client``: the chunks are
+            computed on that cluster (``jobs`` is then not used); the rows are the same.
 
     Returns:
         The summary; on Ctrl-C the rows written so far form a valid CSV.
@@ -505,7 +663,8 @@ def run_study(
     total = poses.shape[0] * len(study.loads)
     header = io.StringIO()
     csv.writer(header, lineterminator="\n").writerow(study.header())
-    whole = _WholeRows(out)
+    # A text stream is wrapped to keep it whole-rowed; a RowWriter takes the text itself.
+    whole: RowWriter = _WholeRows(out) if isinstance(out, io.IOBase) else out  # type: ignore[arg-type,assignment]
     whole.write(header.getvalue(), 0)
     started = time.perf_counter()
     written = limited = refused = inaccurate = 0
@@ -519,14 +678,18 @@ def run_study(
     previous_term = signal.signal(signal.SIGTERM, stop) if main_thread else None
     pool = None
     interrupted = failed = False
+    cluster: Iterator[Chunk] | None = None
+    results: Iterator[Chunk]
     try:
-        if jobs > 1:
+        if scheduler is not None:
+            results = cluster = on_cluster(study, items, scheduler)
+        elif jobs > 1:
             import multiprocessing
 
             pool = multiprocessing.get_context("spawn").Pool(
                 jobs, initializer=_init_worker, initargs=(study,)
             )
-            results: Iterator[Chunk] = pool.imap(_work, items)
+            results = pool.imap(_work, items)
         else:
             results = (study.chunk(*item) for item in items)
         for piece in results:
@@ -548,6 +711,8 @@ def run_study(
         if main_thread:
             signal.signal(signal.SIGTERM, previous_term)
         bar.close()
+        if cluster is not None:
+            cluster.close()  # type: ignore[attr-defined]  # cancels what is outstanding
         if pool is not None:
             if interrupted or failed:
                 pool.terminate()
