@@ -438,6 +438,12 @@ def connect(address: str) -> Any:
         BoomkitError: the scheduler cannot be reached, or has no workers.
     """
     distributed = need("distributed")
+    found = re.fullmatch(r"(tcp|tls|ws|wss)://(\[[0-9a-fA-F:]+\]|[^:/\s\[\]]+):(\d+)", address)
+    if not found or not 0 < int(found.group(3)) < 65536:
+        raise BoomkitError(
+            f"--scheduler {address!r} is not a scheduler's address; give tcp://HOST:PORT "
+            "(what `dask scheduler` prints, e.g. tcp://10.0.0.5:8786)"
+        )
     try:
         client = distributed.Client(address, timeout=f"{CONNECT_TIMEOUT}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError, TypeError) as exc:
