@@ -300,6 +300,13 @@ EXAMPLES = {
         f"  boomkit path {B} --waypoints slab.csv --step 0.1 -o trajectory.csv\n"
         f"  boomkit path {B} --waypoints slab.csv --pitch -90 --line-mass 29.5 -o traj.csv"
     ),
+    "sweep": (
+        "examples:\n"
+        "  boomkit sweep urdf/specs/boom_36m_4r.toml --vary section.1.box.height=0.9:1.3:0.1 "
+        "--vary section.2.box.flange=0.010:0.016:0.002 --random 2000 -o designs.csv --plots figs\n"
+        "  boomkit sweep my_boom.toml --vary end_hose.mass=0|120|240 --grid 'j1=0:90:10' "
+        "--density 9000 --scheduler tcp://10.0.0.5:8786 -o designs.csv"
+    ),
     "make-urdf": (
         "examples:\n"
         "  boomkit make-urdf urdf/specs/boom_36m_4r.toml -o boom_36m.urdf\n"
@@ -545,6 +552,38 @@ def get_argument_parser() -> argparse.ArgumentParser:
     _add_target_arguments(path)
     path.add_argument("-o", "--output", required=True, metavar="FILE.csv", help="trajectory CSV")
     path.set_defaults(func=cmd_path)
+
+    sw = sub.add_parser(
+        "sweep", help="many booms from one spec (varied keys), each studied, one row per design"
+    )
+    sw.add_argument("spec", help="boom spec (TOML), as for make-urdf")
+    sw.add_argument(
+        "--vary", action="append", required=True, metavar="KEY=START:STOP:STEP",
+        help="a spec key and its values (inclusive range, or A|B|C); sections count from 1, "
+        "e.g. section.1.box.height=0.9:1.3:0.1; repeat for every combination",
+    )  # fmt: skip
+    sweep_poses = sw.add_mutually_exclusive_group(required=True)
+    sweep_poses.add_argument(
+        "--grid", metavar="SPEC", help="JOINT=START:STOP:STEP|A|B,… in degrees (as study's)"
+    )
+    sweep_poses.add_argument(
+        "--random", type=int, metavar="N", help="N random poses within each design's ranges"
+    )
+    sw.add_argument("--seed", type=seed, default=0, metavar="K", help="random seed, ≥ 0")
+    sw.add_argument(
+        "--density", type=number, nargs="+", metavar="KG_M3", help="equivalent densities [kg/m³]"
+    )
+    sw.add_argument("--payload", type=number, nargs="+", metavar="KG", help="payloads [kg]")
+    sw.add_argument(
+        "--line-mass", type=number, default=0.0, metavar="KG_PER_M", help="line mass [kg/m]"
+    )
+    sw.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT", help="run the designs on a Dask cluster"
+    )
+    sw.add_argument("-o", "--output", required=True, metavar="FILE.csv", help="one row per design")
+    sw.add_argument("--plots", metavar="DIR", help="draw mass against largest deviation into DIR")
+    _add_theory_argument(sw, large=False)
+    sw.set_defaults(func=cmd_sweep)
 
     make = sub.add_parser("make-urdf", help="a boom URDF with <beam> elements from a TOML spec")
     make.add_argument("spec", help="boom spec (TOML): slewing joint, sections, end hose")
@@ -1236,6 +1275,89 @@ def cmd_path(args: argparse.Namespace) -> int:
             f"{n} {v}" for n, v in zip(boom.joint_names, _to_user(boom, largest), strict=True)
         )
     )
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``boomkit sweep``: a study of every design a spec's varied keys make, one row each."""
+    import csv
+    import io
+    import time
+    from pathlib import Path
+
+    from boomkit.generator import read_spec_data
+    from boomkit.study import load_cases
+    from boomkit.sweep import Poses, columns, designs, parse_vary, sweep
+
+    refuse_overwriting_input(args.output, args.spec)
+    check_writable(args.output, "-o")
+    if args.plots:
+        need("matplotlib")
+        if Path(args.plots).exists() and not Path(args.plots).is_dir():
+            raise BoomkitError(f"--plots {args.plots}: is a file; give a folder for the figures")
+    varies = [parse_vary(v) for v in args.vary]
+    repeated = sorted({v.key for v in varies if [w.key for w in varies].count(v.key) > 1})
+    if repeated:
+        raise BoomkitError(f"--vary {', '.join(repeated)} given more than once; give each once")
+    base = read_spec_data(args.spec)
+    cols = columns(base, varies, args.spec)
+    items = designs(base, varies)
+    if args.random is not None and args.random < 1:
+        raise BoomkitError(f"--random needs a count ≥ 1, got {args.random}")
+    poses = Poses(grid=args.grid, random=args.random or 0, seed=args.seed)
+    loads = load_cases(args.density, args.payload, args.line_mass)
+    client = None
+    if args.scheduler:
+        from boomkit.study import connect
+
+        client = connect(args.scheduler)
+    rows: list[dict[str, Any]] = []
+    started = time.perf_counter()
+    interrupted = False
+    try:
+        with Path(args.output).open("w", newline="") as out:
+            writer = csv.DictWriter(out, fieldnames=cols, lineterminator="\n")
+            writer.writeheader()
+            try:
+                for row in sweep(items, poses, loads, args.theory, client):
+                    for key, value in zip(cols[1 : 1 + len(varies)], items[row["design"]].values,
+                                          strict=True):  # fmt: skip
+                        row[key] = value
+                    text = io.StringIO()
+                    csv.DictWriter(text, fieldnames=cols, lineterminator="\n").writerow(
+                        {k: (f"{v:.10g}" if isinstance(v, float) else v) for k, v in row.items()}
+                    )
+                    out.write(text.getvalue())  # one whole row at a time
+                    out.flush()
+                    rows.append(row)
+            except KeyboardInterrupt:
+                interrupted = True
+    except OSError as exc:
+        raise BoomkitError(
+            f"{args.output}: cannot write the sweep ({exc.strerror}); {len(rows)} design(s) "
+            "were written whole"
+        ) from None
+    finally:
+        if client is not None:
+            client.close()
+    refused = sum(r["status"] != "ok" for r in rows)
+    if interrupted:
+        print(
+            f"boomkit: interrupted: {len(rows)} of {len(items)} designs written to "
+            f"{args.output} (whole rows)",
+            file=sys.stderr,
+        )
+        return 130
+    print(
+        f"{len(rows)} designs ({refused} refused, their reasons in 'status') × "
+        f"{len(loads)} load case(s) in {time.perf_counter() - started:.1f} s to {args.output}",
+        file=sys.stderr,
+    )
+    if args.plots:
+        from boomkit.plots import plot_sweep
+
+        figures = plot_sweep(rows, args.plots, Path(args.spec).stem)
+        print(f"wrote {len(figures)} figure(s) to {args.plots}", file=sys.stderr)
     return 0
 
 

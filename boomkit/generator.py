@@ -191,6 +191,15 @@ def read_spec(path: str | Path) -> BoomSpec:
     Raises:
         SpecError: naming the key that is missing, unknown or invalid.
     """
+    return spec_from_data(read_spec_data(path), str(path))
+
+
+def read_spec_data(path: str | Path) -> dict:
+    """The TOML of a boom spec as a dict, unchecked (see :func:`spec_from_data`).
+
+    Raises:
+        SpecError: the file cannot be read or is not TOML.
+    """
     where = str(path)
     try:
         data = tomllib.loads(read_text(path, "a boom spec (TOML)"))
@@ -198,8 +207,22 @@ def read_spec(path: str | Path) -> BoomSpec:
         raise SpecError(where, "", str(exc).split(": ", 1)[-1]) from None
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(where, "", f"not valid TOML ({exc})") from None
+    data.setdefault("name", Path(path).stem)
+    return data
+
+
+def spec_from_data(data: dict, where: str) -> BoomSpec:
+    """Validate a boom spec given as the dict of its TOML.
+
+    Args:
+        data: the spec (as :func:`read_spec_data` reads it).
+        where: what to name in errors (the file).
+
+    Raises:
+        SpecError: naming the key that is missing, unknown or invalid.
+    """
     _check_keys(where, "", data, _TOP_KEYS)
-    name = _name(where, "name", data.get("name", Path(path).stem))
+    name = _name(where, "name", data.get("name", "boom"))
     slew = _check_keys(where, "slew", data.get("slew", {}), _SLEW_KEYS)
     slew_lower, slew_upper = _range(where, "slew.range_deg", slew.get("range_deg", [-360, 360]))
     turret = _positive(where, "slew.turret_mass", slew.get("turret_mass", 0.0), allow_zero=True)

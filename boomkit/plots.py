@@ -333,3 +333,54 @@ def plot_study(
         if figure is not None:
             written.append(figure)
     return written
+
+
+def pareto_front(mass: np.ndarray, deviation: np.ndarray) -> np.ndarray:
+    """Indices of the designs no other beats in both mass and largest deviation, by mass."""
+    order = np.lexsort((deviation, mass))
+    front, best = [], math.inf
+    for i in order:
+        if deviation[i] < best:
+            front.append(int(i))
+            best = deviation[i]
+    return np.array(front, dtype=int)
+
+
+def plot_sweep(rows: list[dict], folder: str | Path, name: str) -> list[Path]:
+    """The trade-off of a design sweep: total mass against largest deviation, front marked.
+
+    Args:
+        rows: the sweep's rows (designs whose ``status`` is not ``ok`` are left out).
+        folder: where to write the figure.
+        name: the spec's name, for the title and the file.
+
+    Returns:
+        The figure written (none when no design was evaluated).
+    """
+    good = [r for r in rows if r.get("status") == "ok"]
+    if not good:
+        return []
+    plt = _pyplot()
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    mass = np.array([r["total_mass_kg"] for r in good]) / 1000.0
+    dev = np.array([r["max_deviation_m"] for r in good]) * 1000.0
+    front = pareto_front(mass, dev)
+    fig, ax = plt.subplots(figsize=(7.5, 5.0), dpi=120)
+    ax.scatter(mass, dev, s=18, color="0.6", label=f"{len(good)} designs")
+    ax.plot(mass[front], dev[front], "-o", color="#d62728", ms=5, label="Pareto front")
+    for i in front:
+        ax.annotate(str(good[i]["design"]), (mass[i], dev[i]), fontsize=7,
+                    xytext=(3, 3), textcoords="offset points")  # fmt: skip
+    ax.set_xlabel("total mass [t]")
+    ax.set_ylabel("largest endpoint deviation [mm]")
+    refused = len(rows) - len(good)
+    note = f"; {refused} refused" if refused else ""
+    ax.set_title(f"{name}: mass against largest deviation{note}")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    path = out / f"{name}_sweep_mass_vs_deviation.png"
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return [path]

@@ -1,0 +1,236 @@
+"""Design sweeps: many candidate booms from one spec, each studied over its workspace.
+
+Every combination of the varied spec keys (``section.1.box.height=0.9:1.3:0.1``) becomes
+a boom through the generator (:mod:`boomkit.generator`); each is studied over the same
+poses (a grid, or the same random draw) under every load case, and summarised in one
+row: its masses, its largest deviation and where, the deviation's 95th percentile, the
+``paper`` method's largest residual, and each joint's largest holding torque. A spec
+the generator refuses, or a boom whose deflection is implausible, is reported in its
+row, not fatal. The designs run one after the other here, or as tasks on a Dask
+cluster; the rows do not depend on where they ran.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import math
+import re
+import tempfile
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from boomkit.boom import load
+from boomkit.errors import BoomkitError, SpecError
+from boomkit.generator import spec_from_data, urdf_text
+from boomkit.model import Load
+from boomkit.numbers import decimal
+from boomkit.states import DEFAULT_THEORY
+from boomkit.study import parse_grid, random_poses
+
+__all__ = ["MAX_DESIGNS", "Design", "Vary", "designs", "evaluate", "parse_vary", "sweep"]
+
+#: Most designs a sweep may have (each is a whole study).
+MAX_DESIGNS = 10_000
+
+
+@dataclass(frozen=True)
+class Vary:
+    """One varied spec key and its values.
+
+    Attributes:
+        key: a dotted path into the spec, sections counted from 1
+            (``section.2.box.flange``, ``end_hose.mass``, ``slew.turret_mass``).
+        values: the values it takes, in the units of the spec.
+    """
+
+    key: str
+    values: tuple[float, ...]
+
+
+def parse_vary(text: str) -> Vary:
+    """``KEY=START:STOP:STEP`` (inclusive) or ``KEY=A|B|C``.
+
+    Raises:
+        BoomkitError: a malformed part, naming what would be valid.
+    """
+    usage = (
+        "write KEY=START:STOP:STEP (inclusive) or KEY=A|B|C, e.g. section.1.box.height=0.9:1.3:0.1"
+    )
+    key, sep, spec = text.partition("=")
+    key = key.strip()
+    if not sep or not re.fullmatch(r"[A-Za-z_]\w*(\.(\d+|[A-Za-z_]\w*))*", key):
+        raise BoomkitError(f"--vary {text!r}: {usage}")
+    try:
+        if ":" in spec:
+            parts = [decimal(v) for v in spec.split(":")]
+            if len(parts) != 3:
+                raise ValueError
+            start, stop, step = parts
+            if not (math.isfinite(start) and math.isfinite(stop) and step > 0 and stop >= start):
+                raise ValueError
+            count = math.floor((stop - start) / step + 1e-9) + 1
+            if count > MAX_DESIGNS:
+                raise BoomkitError(f"--vary {text!r}: {count} values, more than {MAX_DESIGNS:,}")
+            values = tuple(round(start + k * step, 12) for k in range(count))
+        else:
+            values = tuple(decimal(v) for v in spec.split("|"))
+            if not values or not all(math.isfinite(v) for v in values):
+                raise ValueError
+    except ValueError:
+        raise BoomkitError(f"--vary {text!r}: {usage}") from None
+    return Vary(key, values)
+
+
+def set_key(data: dict, key: str, value: float, where: str) -> None:
+    """Set the dotted ``key`` of a spec dict in place (sections counted from 1).
+
+    Raises:
+        SpecError: the key names no section or table of the spec.
+    """
+    node: Any = data
+    parts = key.split(".")
+    for k, part in enumerate(parts[:-1]):
+        if isinstance(node, list):
+            if not part.isdigit() or not 1 <= int(part) <= len(node):
+                raise SpecError(where, key, f"there are {len(node)} of them; count from 1")
+            node = node[int(part) - 1]
+        elif isinstance(node, dict):
+            if part not in node:
+                if k + 1 < len(parts) - 1 and parts[k + 1].isdigit():
+                    raise SpecError(where, key, f"the spec has no '{part}'")
+                node[part] = {}
+            node = node[part]
+        else:
+            raise SpecError(where, key, f"'{'.'.join(parts[:k])}' is a value, not a table")
+    if not isinstance(node, dict):
+        raise SpecError(where, key, "does not end in a table's key")
+    node[parts[-1]] = value
+
+
+@dataclass(frozen=True)
+class Design:
+    """One candidate boom: the values of the varied keys and the spec they make."""
+
+    index: int
+    values: tuple[float, ...]
+    data: dict
+
+
+def designs(base: dict, varies: Sequence[Vary]) -> list[Design]:
+    """Every combination of the varied keys' values applied to ``base``, in order.
+
+    Raises:
+        BoomkitError: more than :data:`MAX_DESIGNS` combinations.
+    """
+    count = math.prod(len(v.values) for v in varies)
+    if count > MAX_DESIGNS:
+        raise BoomkitError(f"the sweep has {count:,} designs, more than {MAX_DESIGNS:,}")
+    out = []
+    for index, values in enumerate(itertools.product(*(v.values for v in varies))):
+        data = copy.deepcopy(base)
+        for vary, value in zip(varies, values, strict=True):
+            set_key(data, vary.key, value, f"design {index}")
+        out.append(Design(index, tuple(values), data))
+    return out
+
+
+@dataclass(frozen=True)
+class Poses:
+    """The poses every design is studied at: a grid spec, or a random draw."""
+
+    grid: str | None = None
+    random: int = 0
+    seed: int = 0
+
+    def of(self, boom: Any) -> np.ndarray:
+        """The poses for ``boom`` [rad] (its joint names and ranges)."""
+        if self.grid is not None:
+            return parse_grid(self.grid, boom)
+        return random_poses(boom, self.random, self.seed)
+
+
+def evaluate(
+    design: Design,
+    poses: Poses,
+    loads: Sequence[Load],
+    theory: str = DEFAULT_THEORY,
+) -> dict[str, Any]:
+    """One design's summary row (``status`` says why the numbers are missing, if they are).
+
+    Raises nothing for a refused design: its row says what was refused.
+    """
+    row: dict[str, Any] = {"design": design.index, "status": "ok"}
+    try:
+        spec = spec_from_data(design.data, f"design {design.index}")
+        with tempfile.TemporaryDirectory(prefix="boomkit-design-") as folder:
+            path = Path(folder) / f"{spec.name}.urdf"
+            path.write_text(urdf_text(spec), encoding="utf-8")
+            boom = load(path)
+        q = poses.of(boom)
+        row["total_mass_kg"] = boom.total_mass
+        for section in spec.sections:
+            row[f"{section.name}_mass_kg"] = boom.link_mass(section.name)
+        deviation, residual, torque = [], [], []
+        for case in loads:
+            arrays, comps = boom.study(q, load=case, methods=("paper",), theory=theory)
+            deviation.append(arrays.deviation)
+            residual.append(comps["paper"].residual)
+            torque.append(np.abs(arrays.static_torque).max(axis=0))
+        dev = np.concatenate(deviation)
+        worst = int(dev.argmax())
+        case, pose = divmod(worst, q.shape[0])
+        row["max_deviation_m"] = float(dev[worst])
+        for k, value in enumerate(np.degrees(q[pose])):
+            row[f"max_deviation_q{k}_deg"] = float(value)
+        row["max_deviation_load"] = loads[case].describe()
+        row["p95_deviation_m"] = float(np.percentile(dev, 95))
+        row["paper_max_residual_m"] = float(np.concatenate(residual).max())
+        for k, value in enumerate(np.max(torque, axis=0)):
+            row[f"max_tau{k}_Nm"] = float(value)
+    except BoomkitError as exc:
+        row = {"design": design.index, "status": " ".join(str(exc).split())}
+    return row
+
+
+def columns(base: dict, varies: Sequence[Vary], where: str) -> list[str]:
+    """The sweep CSV's columns for a spec (its sections and joints), units in the names.
+
+    Raises:
+        SpecError: the base spec itself is refused.
+    """
+    spec = spec_from_data(copy.deepcopy(base), where)
+    nv = 1 + len(spec.sections)  # the slewing joint and one per section
+    cols = ["design", *[v.key for v in varies], "status", "total_mass_kg"]
+    cols += [f"{s.name}_mass_kg" for s in spec.sections]
+    cols += ["max_deviation_m", *[f"max_deviation_q{k}_deg" for k in range(nv)]]
+    cols += ["max_deviation_load", "p95_deviation_m", "paper_max_residual_m"]
+    cols += [f"max_tau{k}_Nm" for k in range(nv)]
+    return cols
+
+
+def sweep(
+    items: Sequence[Design],
+    poses: Poses,
+    loads: Sequence[Load],
+    theory: str = DEFAULT_THEORY,
+    client: Any = None,
+) -> Iterator[dict[str, Any]]:
+    """The designs' rows in order, computed here or on a Dask cluster (``client``)."""
+    if client is None:
+        for design in items:
+            yield evaluate(design, poses, loads, theory)
+        return
+    futures = [
+        client.submit(evaluate, d, poses, tuple(loads), theory, pure=False, retries=3)
+        for d in items
+    ]
+    try:
+        for future in futures:
+            yield future.result()
+    finally:
+        client.cancel([f for f in futures if not f.done()])

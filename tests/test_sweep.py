@@ -1,0 +1,150 @@
+"""Design sweeps: varied spec keys, one studied boom and one row per design."""
+
+from __future__ import annotations
+
+import csv
+import tomllib
+
+import distributed
+import numpy as np
+import pytest
+from conftest import ROOT
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import boomkit
+from boomkit.cli import main
+from boomkit.errors import BoomkitError
+from boomkit.plots import pareto_front
+from boomkit.study import random_poses
+from boomkit.sweep import parse_vary
+
+SPEC = ROOT / "urdf" / "specs" / "boom_36m_4r.toml"
+VARY = ["--vary", "section.1.box.height=0.9:1.0:0.1", "--vary", "section.2.box.flange=0.010|0.014"]
+
+
+def _rows(path):
+    return list(csv.DictReader(path.open()))
+
+
+def test_parse_vary_ranges_are_inclusive_and_lists_kept():
+    """START:STOP:STEP includes STOP; A|B|C keeps its order."""
+    assert parse_vary("section.1.box.height=0.9:1.3:0.1").values == (0.9, 1.0, 1.1, 1.2, 1.3)
+    assert parse_vary("end_hose.mass=240|0|120").values == (240.0, 0.0, 120.0)
+
+
+@pytest.mark.parametrize(
+    "text", ["height", "section.1.box.height=1:0:0.1", "a=1:2", "a=1:2:0", "=1|2", "a.b=x|y"]
+)
+def test_parse_vary_refuses_malformed_parts(text):
+    """A malformed --vary says what would be valid."""
+    with pytest.raises(BoomkitError, match="KEY=START:STOP:STEP"):
+        parse_vary(text)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(alphabet="section.1box=height:|0.5-e", max_size=40))
+def test_parse_vary_reads_or_refuses_any_text(text):
+    """Any text is a key with finite values, or a BoomkitError."""
+    try:
+        vary = parse_vary(text)
+    except BoomkitError:
+        return
+    assert vary.values and all(np.isfinite(vary.values))
+
+
+def test_pareto_front_keeps_the_designs_nothing_beats():
+    """Of (mass, deviation) points, the front is those no other point beats in both."""
+    mass = np.array([1.0, 2.0, 3.0, 2.5, 4.0])
+    deviation = np.array([5.0, 3.0, 1.0, 4.0, 1.0])
+    assert pareto_front(mass, deviation).tolist() == [0, 1, 2]
+
+
+def _design_boom(tmp_path, height, flange):
+    """The design made independently: the spec edited as TOML, then `make-urdf`."""
+    text = SPEC.read_text()
+    data = tomllib.loads(text)
+    assert data["section"][0]["box"]["height"] == 1.10
+    text = text.replace("height = 1.10,", f"height = {height},", 1)
+    text = text.replace("flange = 0.013 }", f"flange = {flange} }}", 1)
+    spec = tmp_path / f"d_{height}_{flange}.toml"
+    spec.write_text(text)
+    urdf = tmp_path / f"d_{height}_{flange}.urdf"
+    assert main(["make-urdf", str(spec), "-o", str(urdf)]) == 0
+    return boomkit.load(urdf)
+
+
+def test_sweep_rows_match_each_design_made_and_studied_by_hand(tmp_path, capsys):
+    """Every row's masses, largest deviation and torques equal make-urdf + Boom.study's."""
+    out = tmp_path / "designs.csv"
+    assert main(["sweep", str(SPEC), *VARY, "--random", "300", "--seed", "2",
+                 "--density", "9000", "-o", str(out)]) == 0  # fmt: skip
+    rows = _rows(out)
+    assert len(rows) == 4 and all(r["status"] == "ok" for r in rows)
+    for row in rows:
+        height = float(row["section.1.box.height"])
+        flange = float(row["section.2.box.flange"])
+        boom = _design_boom(tmp_path, height, flange)
+        assert float(row["total_mass_kg"]) == pytest.approx(boom.total_mass, rel=1e-9)
+        assert float(row["boom1_mass_kg"]) == pytest.approx(boom.link_mass("boom1"), rel=1e-9)
+        arrays, comps = boom.study(
+            random_poses(boom, 300, 2), load=boomkit.Load(density=9000.0), methods=("paper",)
+        )
+        assert float(row["max_deviation_m"]) == pytest.approx(arrays.deviation.max(), rel=1e-9)
+        assert float(row["p95_deviation_m"]) == pytest.approx(
+            np.percentile(arrays.deviation, 95), rel=1e-9
+        )
+        assert float(row["paper_max_residual_m"]) == pytest.approx(
+            comps["paper"].residual.max(), rel=1e-9
+        )
+        torque = np.abs(arrays.static_torque).max(axis=0)
+        assert float(row["max_tau1_Nm"]) == pytest.approx(torque[1], rel=1e-9)
+        worst = arrays.q[arrays.deviation.argmax()]
+        assert float(row["max_deviation_q2_deg"]) == pytest.approx(np.degrees(worst[2]), abs=1e-6)
+    # A taller first section is heavier and sags less.
+    by = {(r["section.1.box.height"], r["section.2.box.flange"]): r for r in rows}
+    assert float(by["0.9", "0.01"]["max_deviation_m"]) > float(by["1", "0.01"]["max_deviation_m"])
+    capsys.readouterr()
+
+
+def test_a_refused_design_is_reported_in_its_row(tmp_path, capsys):
+    """A design the generator refuses keeps its row, with the reason; the others are studied."""
+    out = tmp_path / "designs.csv"
+    argv = ["sweep", str(SPEC), "--vary", "section.1.box.web=0.01|0.4", "--random", "50"]
+    assert main([*argv, "-o", str(out), "--plots", str(tmp_path / "figs")]) == 0
+    rows = _rows(out)
+    assert rows[0]["status"] == "ok"
+    assert "section[1]" in rows[1]["status"] and rows[1]["total_mass_kg"] == ""
+    assert "1 refused" in capsys.readouterr().err
+    assert list((tmp_path / "figs").glob("*_sweep_mass_vs_deviation.png"))
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--vary", "section.9.box.height=1|2"], "there are 4 of them"),
+        (["--vary", "a=1:2"], "KEY=START:STOP:STEP"),
+        (["--vary", "slew.turret_mass=1|2", "--vary", "slew.turret_mass=3"], "more than once"),
+    ],
+)
+def test_sweep_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, argv, message):
+    """A bad --vary: one line, status 2, no output file."""
+    out = tmp_path / "designs.csv"
+    code = main(["sweep", str(SPEC), *argv, "--random", "10", "-o", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_sweep_on_a_cluster_writes_the_rows_of_one_process(tmp_path, capsys):
+    """`sweep --scheduler` gives the same bytes as the sweep run here."""
+    local, remote = tmp_path / "local.csv", tmp_path / "remote.csv"
+    argv = ["sweep", str(SPEC), *VARY, "--random", "200", "--density", "9000", "19646"]
+    assert main([*argv, "-o", str(local)]) == 0
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=":0",
+        silence_logs=50,
+    ) as cluster:  # fmt: skip
+        assert main([*argv, "-o", str(remote), "--scheduler", cluster.scheduler_address]) == 0
+    assert remote.read_bytes() == local.read_bytes()
+    capsys.readouterr()
