@@ -447,7 +447,10 @@ class Boom:
                 for s in starts
             )
         else:
-            parts = _on_cluster(client, self, poses, starts, chunk, options, allow_large_deflection)
+            from boomkit.cluster import ordered_map
+
+            work = ((poses[s : s + chunk], s, options, allow_large_deflection) for s in starts)
+            parts = ordered_map(client, _remote_study_chunk, self, work)
         for start, (arrays, comp) in zip(starts, parts, strict=False):
             states.add(start, arrays)
             for m in methods:
@@ -650,59 +653,6 @@ def _remote_study_chunk(
     boom: Boom, part: np.ndarray, start: int, options: tuple, allow_large_deflection: bool
 ) -> tuple[StudyArrays, dict[str, BatchCompensation]]:
     return boom._study_chunk(part, start, options, allow_large_deflection)
-
-
-#: Chunks in flight per worker thread in a distributed :meth:`Boom.study`.
-IN_FLIGHT = 2
-
-
-def _on_cluster(
-    client: Any,
-    boom: Boom,
-    poses: np.ndarray,
-    starts: range,
-    chunk: int,
-    options: tuple,
-    allow_large_deflection: bool,
-) -> Iterator[tuple[StudyArrays, dict[str, BatchCompensation]]]:
-    """The chunks of :meth:`Boom.study` on a Dask cluster, in order, a few in flight."""
-    from collections import deque
-
-    threads = sum(client.nthreads().values())
-    if not threads:
-        raise BoomkitError("the Dask cluster has no workers")
-    [remote] = client.scatter([boom], broadcast=True, hash=False)
-    futures: deque[Any] = deque()
-    pending = iter(starts)
-
-    def submit() -> None:
-        start = next(pending, None)
-        if start is not None:
-            part = poses[start : start + chunk]
-            futures.append(
-                client.submit(
-                    _remote_study_chunk,
-                    remote,
-                    part,
-                    start,
-                    options,
-                    allow_large_deflection,
-                    retries=3,
-                    pure=False,
-                )  # fmt: skip
-            )
-
-    try:
-        for _ in range(IN_FLIGHT * threads):
-            submit()
-        while futures:
-            result = futures[0].result()
-            futures.popleft()
-            submit()
-            yield result
-    finally:
-        if futures:
-            client.cancel(list(futures))
 
 
 def load(path: str | FilePath, beams: str | FilePath | None = None) -> Boom:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import math
 import sys
 from collections.abc import Sequence
@@ -1081,7 +1082,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         refuse_overwriting_input(target, args.urdf, args.beams)
     client = None
     if args.scheduler:
-        from boomkit.study import connect
+        from boomkit.cluster import connect
 
         client = connect(args.scheduler)  # before any output is opened
     if parquet:
@@ -1117,6 +1118,8 @@ def cmd_study(args: argparse.Namespace) -> int:
             # when the study failed.
             if finished:
                 stream.close()
+                # What the file holds (a chunk taken as Ctrl-C came is in it too).
+                summary = dataclasses.replace(summary, rows=stream.rows)
             else:
                 stream.abort()
         elif stream is not sys.stdout:
@@ -1130,7 +1133,8 @@ def cmd_study(args: argparse.Namespace) -> int:
                 "the next chunk (its last line may be cut)"
             )
         else:
-            written = f"{summary.rows} of {summary.total} rows written to {where} (a valid CSV)"
+            kind = "Parquet file" if parquet else "CSV"
+            written = f"{summary.rows} of {summary.total} rows written to {where} (a valid {kind})"
         print(f"boomkit: interrupted: {written}", file=sys.stderr)
         return 130
     rate = summary.rows / summary.seconds if summary.seconds > 0 else math.inf
@@ -1308,7 +1312,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     loads = load_cases(args.density, args.payload, args.line_mass)
     client = None
     if args.scheduler:
-        from boomkit.study import connect
+        from boomkit.cluster import connect
 
         client = connect(args.scheduler)
     rows: list[dict[str, Any]] = []

@@ -14,7 +14,10 @@ import contextlib
 import io
 import json
 import os
+import signal
 import tempfile
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -52,6 +55,20 @@ def column_type(name: str) -> str:
     return "float64"
 
 
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back (in the main thread) until the block is done."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held = {signal.SIGINT, signal.SIGTERM}
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
 class ParquetRows:
     """A study writer to a Parquet file (the interface of the study's CSV writer).
 
@@ -75,6 +92,8 @@ class ParquetRows:
         self.writer: Any = None
         self.pending: list[Any] = []
         self.pending_rows = 0
+        #: Rows taken so far: what the file holds once closed.
+        self.rows = 0
         folder = self.path.parent
         try:
             handle, name = tempfile.mkstemp(prefix=f".{self.path.name}.", dir=folder)
@@ -104,8 +123,10 @@ class ParquetRows:
                 quoted_strings_can_be_null=False,
             ),
         )
-        self.pending.append(table.cast(self.schema))
-        self.pending_rows += table.num_rows
+        with _signals_deferred():  # the rows are taken, and counted, together
+            self.pending.append(table.cast(self.schema))
+            self.pending_rows += table.num_rows
+            self.rows += table.num_rows
         if self.pending_rows >= ROW_GROUP:
             self._flush(rows_so_far)
 
@@ -117,16 +138,19 @@ class ParquetRows:
     def _flush(self, rows_so_far: int) -> None:
         if not self.pending:
             return
-        try:
-            if self.writer is None:
-                self.writer = self._pq.ParquetWriter(str(self.scratch), self.schema)
-            self.writer.write_table(self.pa.concat_tables(self.pending), row_group_size=ROW_GROUP)
-        except OSError as exc:
-            self.abort()
-            raise BoomkitError(
-                f"{self.path}: cannot write the Parquet file ({exc}); nothing was written"
-            ) from None
-        self.pending, self.pending_rows = [], 0
+        tables, self.pending, self.pending_rows = self.pending, [], 0
+        # A row group is written whole or not at all: Ctrl-C waits until it is out (a
+        # KeyboardInterrupt between writing it and forgetting it would write it twice).
+        with _signals_deferred():
+            try:
+                if self.writer is None:
+                    self.writer = self._pq.ParquetWriter(str(self.scratch), self.schema)
+                self.writer.write_table(self.pa.concat_tables(tables), row_group_size=ROW_GROUP)
+            except OSError as exc:
+                self.abort()
+                raise BoomkitError(
+                    f"{self.path}: cannot write the Parquet file ({exc}); nothing was written"
+                ) from None
 
     def close(self) -> None:
         """Write what is pending, close the file and put it in place."""

@@ -21,14 +21,15 @@ import signal
 import stat
 import tempfile
 import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Generator, Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import IO, Any, Protocol
+from typing import IO, Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from boomkit.boom import Boom, load
+from boomkit.cluster import connect, ordered_map
 from boomkit.compensation import METHODS, compensate_batch
 from boomkit.errors import BoomkitError
 from boomkit.extras import need
@@ -423,51 +424,14 @@ def _remote_chunk(study: Study, case: int, start: int, q: np.ndarray) -> Chunk:
     return study.chunk(case, start, q)
 
 
-#: Retries of a chunk whose task fails on a worker (one that died is rescheduled anyway).
-DASK_RETRIES = 3
-
-
-#: How long to try to reach a Dask scheduler before giving up [s].
-CONNECT_TIMEOUT = 5
-
-
-def connect(address: str) -> Any:
-    """A ``distributed.Client`` of the scheduler at ``address``, with workers.
-
-    Raises:
-        BoomkitError: the scheduler cannot be reached, or has no workers.
-    """
-    distributed = need("distributed")
-    found = re.fullmatch(r"(tcp|tls|ws|wss)://(\[[0-9a-fA-F:]+\]|[^:/\s\[\]]+):(\d+)", address)
-    if not found or not 0 < int(found.group(3)) < 65536:
-        raise BoomkitError(
-            f"--scheduler {address!r} is not a scheduler's address; give tcp://HOST:PORT "
-            "(what `dask scheduler` prints, e.g. tcp://10.0.0.5:8786)"
-        )
-    try:
-        client = distributed.Client(address, timeout=f"{CONNECT_TIMEOUT}s", set_as_default=False)
-    except (OSError, TimeoutError, ValueError, TypeError) as exc:
-        raise BoomkitError(
-            f"cannot reach the Dask scheduler at {address} ({exc}); start one with "
-            "`dask scheduler` and workers with `dask worker ADDRESS`"
-        ) from None
-    if not client.nthreads():
-        client.close()
-        raise BoomkitError(
-            f"the Dask scheduler at {address} has no workers; start some with "
-            f"`dask worker {address}`"
-        )
-    return client
-
-
 def on_cluster(
     study: Study, items: Sequence[tuple[int, int, np.ndarray]], scheduler: Any
-) -> Iterator[Chunk]:
+) -> Generator[Chunk, None, None]:
     """The chunks of ``items`` computed on a Dask cluster, yielded in order.
 
     The study (with its URDF as text) goes to every worker once; then poses go out and
-    rows come back chunk by chunk, at most two chunks per worker thread in flight, so
-    memory stays bounded. Closing the iterator (Ctrl-C) cancels what is outstanding.
+    rows come back chunk by chunk (:func:`boomkit.cluster.ordered_map`). Closing the
+    iterator (Ctrl-C) cancels what is outstanding.
 
     Args:
         study: what to compute.
@@ -475,36 +439,12 @@ def on_cluster(
         scheduler: the scheduler's address (``tcp://HOST:PORT``) or a
             ``distributed.Client``.
     """
-    from collections import deque
-
     distributed = need("distributed")
     own = not isinstance(scheduler, distributed.Client)
     client = connect(scheduler) if own else scheduler
-    futures: deque[Any] = deque()
     try:
-        threads = sum(client.nthreads().values())
-        if not threads:
-            raise BoomkitError(f"the Dask cluster at {client.scheduler.address} has no workers")
-        [remote] = client.scatter([study.portable()], broadcast=True, hash=False)
-        pending = iter(items)
-
-        def submit() -> None:
-            item = next(pending, None)
-            if item is not None:
-                futures.append(
-                    client.submit(_remote_chunk, remote, *item, retries=DASK_RETRIES, pure=False)
-                )
-
-        for _ in range(2 * threads):
-            submit()
-        while futures:
-            piece = futures[0].result()
-            futures.popleft()
-            submit()
-            yield piece
+        yield from ordered_map(client, _remote_chunk, study.portable(), items)
     finally:
-        if futures:
-            client.cancel(list(futures))
         if own:
             client.close()
 
@@ -616,6 +556,7 @@ def within_limits(boom: Boom, poses: np.ndarray) -> np.ndarray:
     return np.all((poses >= boom.lower - slack) & (poses <= boom.upper + slack), axis=1)
 
 
+@runtime_checkable
 class RowWriter(Protocol):
     """Where a study's rows go: CSV text, the header first, then chunk by chunk."""
 
@@ -670,7 +611,7 @@ def run_study(
     header = io.StringIO()
     csv.writer(header, lineterminator="\n").writerow(study.header())
     # A text stream is wrapped to keep it whole-rowed; a RowWriter takes the text itself.
-    whole: RowWriter = _WholeRows(out) if isinstance(out, io.IOBase) else out  # type: ignore[arg-type,assignment]
+    whole = out if isinstance(out, RowWriter) else _WholeRows(out)
     whole.write(header.getvalue(), 0)
     started = time.perf_counter()
     written = limited = refused = inaccurate = 0
@@ -684,7 +625,7 @@ def run_study(
     previous_term = signal.signal(signal.SIGTERM, stop) if main_thread else None
     pool = None
     interrupted = failed = False
-    cluster: Iterator[Chunk] | None = None
+    cluster: Generator[Chunk, None, None] | None = None
     results: Iterator[Chunk]
     try:
         if scheduler is not None:
@@ -718,7 +659,7 @@ def run_study(
             signal.signal(signal.SIGTERM, previous_term)
         bar.close()
         if cluster is not None:
-            cluster.close()  # type: ignore[attr-defined]  # cancels what is outstanding
+            cluster.close()  # cancels what is outstanding
         if pool is not None:
             if interrupted or failed:
                 pool.terminate()

@@ -225,12 +225,13 @@ def sweep(
         for design in items:
             yield evaluate(design, poses, loads, theory)
         return
-    futures = [
-        client.submit(evaluate, d, poses, tuple(loads), theory, pure=False, retries=3)
-        for d in items
-    ]
-    try:
-        for future in futures:
-            yield future.result()
-    finally:
-        client.cancel([f for f in futures if not f.done()])
+    from boomkit.cluster import ordered_map
+
+    yield from ordered_map(
+        client, _remote_evaluate, (poses, tuple(loads), theory), ((d,) for d in items)
+    )
+
+
+def _remote_evaluate(shared: tuple, design: Design) -> dict[str, Any]:
+    poses, loads, theory = shared
+    return evaluate(design, poses, loads, theory)

@@ -212,20 +212,25 @@ def test_parquet_interrupted_reads_back_with_the_rows_done(tmp_path):
     out = tmp_path / "big.parquet"
     exe = str(Path(sys.executable).with_name("boomkit"))
     process = subprocess.Popen(
-        [exe, "study", BOOM, "--random", "3000000", "--method", "exact", "-o", str(out)],
+        [exe, "study", BOOM, "--random", "3000000", "--method", "none", "-o", str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and not list(tmp_path.glob(".big.parquet.*")):
+
+    def row_groups_written() -> bool:
+        return any(p.stat().st_size > 0 for p in tmp_path.glob(".big.parquet.*"))
+
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not row_groups_written():
         time.sleep(0.05)
-    time.sleep(4.0)  # a few row groups
+    assert row_groups_written()
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=60)
     assert process.returncode == 130, err
     table = pq.read_table(out)
     assert 0 < table.num_rows < 3_000_000
+    assert f"{table.num_rows} of 3000000 rows written" in err and "a valid Parquet file" in err
     assert table["pose"].to_pylist() == list(range(table.num_rows))
     assert not list(tmp_path.glob(".big.parquet.*"))
 
