@@ -543,7 +543,7 @@ class Boom:
         points, pitches = self._check_target(target, pitch, None)
         if points.shape[0] != 1:
             raise PoseError(f"reach takes one target; got {points.shape[0]} (see path)")
-        ref = self.boom_model_mid() if q_from is None else self.check_q(q_from)
+        ref = self.mid_range_pose() if q_from is None else self.check_q(q_from)
         w = self._check_weights(weights)
         engine = self.engine(load, frame, theory=theory)
         bent, rigid = reach_batch(engine, points, pitches, ref, w)
@@ -570,7 +570,7 @@ class Boom:
             rigid_endpoint_deflected=at_rigid,
         )
 
-    def boom_model_mid(self) -> np.ndarray:
+    def mid_range_pose(self) -> np.ndarray:
         """The default reference pose of :meth:`reach`: the middle of every range [rad]."""
         return mid_range(self.lower, self.upper)
 
@@ -616,7 +616,7 @@ class Boom:
                 f"a {length:.4g} m path sampled every {step:g} m makes "
                 f"{length / step:.3g} samples, more than {MAX_PATH_SAMPLES:,}; take a longer step"
             )
-        ref = self.boom_model_mid() if q_from is None else self.check_q(q_from)
+        ref = self.mid_range_pose() if q_from is None else self.check_q(q_from)
         w = self._check_weights(weights)
         s, samples, sample_pitch = sample_polyline(points, step, pitches)
         engine = self.engine(load, frame, theory=theory)

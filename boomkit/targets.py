@@ -6,17 +6,19 @@ the end hose hangs), within the joint ranges. The same solver with the deflectio
 switched off is the rigid inverse kinematics that a controller ignoring the bending
 would use; its miss, the deflected endpoint at the rigid answer, is reported beside.
 
-The solver is a Levenberg–Marquardt iteration on the task (position, then pitch scaled
-by the boom's length so that both are metres), with the deflected chain's frame
-Jacobian, section transforms held fixed (as in :mod:`boomkit.compensation`), and the
-deflection re-evaluated at every iterate. Joints the task leaves free are resolved by
-a stated rule: the solution closest to a reference pose ``q_from`` in the weighted norm
-‖q − q_from‖_W, W = diag(wᵢ), wᵢ = 1/rangeᵢ² by default (each joint's motion counted as
-a fraction of its range). Each step is the Newton step of that constrained
-least-distance problem: the task's weighted pseudo-inverse plus the pull towards
-``q_from`` in the task's null space. At a stationary point the task error is minimal
-and the pose is the nearest to ``q_from`` among those that meet it, locally; several
-starts make it global in practice (:func:`reach_batch` takes any number).
+The solver (:func:`solve`) works in two phases. First a Levenberg–Marquardt fit of the
+task — the endpoint position and, with a pitch, the last link's inclination times the
+boom's length, so that both are metres — plus η² times the weighted distance to a
+reference pose, ‖q − q_from‖²_W with W = diag(wᵢ), wᵢ = 1/rangeᵢ² by default (each
+joint's motion counted as a fraction of its range). Its minimum is, to O(η²), the pose
+nearest to ``q_from`` among those that meet the task — the stated rule for the joints
+the task leaves free — or, where none can, the pose whose endpoint comes nearest the
+target. Then Newton steps of least W-norm on the task alone remove what the weighting
+left in it. The Jacobian is the deflected chain's frame Jacobian with the section
+transforms held fixed (as in :mod:`boomkit.compensation`), the deflection re-evaluated
+at every iterate; the stationary point is therefore the rule's to the accuracy of that
+Jacobian (≈ deviation / length, a second-order excess in distance). The solver is
+local; :func:`reach_batch` starts from ``q_from`` and from poses spread over the ranges.
 
 A joint at its limit whose step points outward is held there for that step (an active
 set re-decided at every iterate), so a solution can lie on a limit.
