@@ -1291,7 +1291,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     from boomkit.generator import read_spec_data
     from boomkit.study import load_cases
-    from boomkit.sweep import Poses, columns, designs, parse_vary, sweep
+    from boomkit.sweep import Poses, columns, design_boom, designs, parse_vary, sweep
 
     refuse_overwriting_input(args.output, args.spec)
     check_writable(args.output, "-o")
@@ -1309,6 +1309,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.random is not None and args.random < 1:
         raise BoomkitError(f"--random needs a count ≥ 1, got {args.random}")
     poses = Poses(grid=args.grid, random=args.random or 0, seed=args.seed)
+    poses.of(design_boom(base, args.spec)[1])  # a bad grid is refused now, not in every row
     loads = load_cases(args.density, args.payload, args.line_mass)
     client = None
     if args.scheduler:

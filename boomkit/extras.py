@@ -21,6 +21,7 @@ EXTRAS = {
     "matplotlib": ("plots", "figures (--plots)"),
     "distributed": ("dask", "studies on a Dask cluster (--scheduler, client=)"),
     "pyarrow": ("parquet", "Parquet output (-o FILE.parquet)"),
+    "pyarrow.parquet": ("parquet", "Parquet output (-o FILE.parquet)"),
 }
 
 

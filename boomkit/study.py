@@ -698,7 +698,18 @@ def load_cases(
 
 
 def read_csv(path: str | Path) -> tuple[list[str], np.ndarray]:
-    """A study CSV's header and numeric cells (non-numeric cells as NaN)."""
+    """A study's header and numeric cells (non-numeric cells as NaN), CSV or Parquet."""
+    if Path(path).suffix.lower() == ".parquet":
+        parquet = need("pyarrow.parquet")
+        table = parquet.read_table(str(path))
+        columns = []
+        for name in table.column_names:
+            column = table[name]
+            if column.type == "string":
+                columns.append(np.full(table.num_rows, math.nan))
+            else:
+                columns.append(column.to_numpy(zero_copy_only=False).astype(float))
+        return list(table.column_names), np.column_stack(columns).reshape(-1, len(columns))
     with Path(path).open(newline="") as handle:
         reader = csv.reader(handle)
         header = next(reader)

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from boomkit.boom import load
+from boomkit.boom import Boom, load
 from boomkit.errors import BoomkitError, SpecError
 from boomkit.generator import spec_from_data, urdf_text
 from boomkit.model import Load
@@ -32,7 +32,18 @@ from boomkit.numbers import decimal
 from boomkit.states import DEFAULT_THEORY
 from boomkit.study import parse_grid, random_poses
 
-__all__ = ["MAX_DESIGNS", "Design", "Vary", "designs", "evaluate", "parse_vary", "sweep"]
+__all__ = [
+    "MAX_DESIGNS",
+    "Design",
+    "Poses",
+    "Vary",
+    "columns",
+    "design_boom",
+    "designs",
+    "evaluate",
+    "parse_vary",
+    "sweep",
+]
 
 #: Most designs a sweep may have (each is a whole study).
 MAX_DESIGNS = 10_000
@@ -154,6 +165,19 @@ class Poses:
         return random_poses(boom, self.random, self.seed)
 
 
+def design_boom(data: dict, where: str) -> tuple[Any, Boom]:
+    """The spec and the boom a design's data make (through a URDF in a scratch folder).
+
+    Raises:
+        SpecError: the generator refuses the spec.
+    """
+    spec = spec_from_data(copy.deepcopy(data), where)
+    with tempfile.TemporaryDirectory(prefix="boomkit-design-") as folder:
+        path = Path(folder) / f"{spec.name}.urdf"
+        path.write_text(urdf_text(spec), encoding="utf-8")
+        return spec, load(path)
+
+
 def evaluate(
     design: Design,
     poses: Poses,
@@ -166,11 +190,7 @@ def evaluate(
     """
     row: dict[str, Any] = {"design": design.index, "status": "ok"}
     try:
-        spec = spec_from_data(design.data, f"design {design.index}")
-        with tempfile.TemporaryDirectory(prefix="boomkit-design-") as folder:
-            path = Path(folder) / f"{spec.name}.urdf"
-            path.write_text(urdf_text(spec), encoding="utf-8")
-            boom = load(path)
+        spec, boom = design_boom(design.data, f"design {design.index}")
         q = poses.of(boom)
         row["total_mass_kg"] = boom.total_mass
         for section in spec.sections:

@@ -148,3 +148,21 @@ def test_sweep_on_a_cluster_writes_the_rows_of_one_process(tmp_path, capsys):
         assert main([*argv, "-o", str(remote), "--scheduler", cluster.scheduler_address]) == 0
     assert remote.read_bytes() == local.read_bytes()
     capsys.readouterr()
+
+
+def test_a_bad_grid_is_refused_before_any_design(tmp_path, capsys):
+    """A grid naming no joint of the designs: one line, status 2, nothing written."""
+    out = tmp_path / "designs.csv"
+    code = main(["sweep", str(SPEC), "--vary", "end_hose.mass=0|120", "--grid", "jj=0:10:5",
+                 "-o", str(out)])  # fmt: skip
+    assert code == 2 and "unknown joint 'jj'" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_plots_read_a_parquet_study(tmp_path, capsys):
+    """`--plots` works on a Parquet study as on a CSV one."""
+    out = tmp_path / "s.parquet"
+    argv = ["study", str(ROOT / "urdf" / "boom_24m_3r.urdf"), "--grid", "paper"]
+    assert main([*argv, "-o", str(out), "--plots", str(tmp_path / "figs")]) == 0
+    assert list((tmp_path / "figs").glob("deviation_*.png"))
+    capsys.readouterr()
