@@ -49,6 +49,7 @@ _HOMES = {
             "SideFileError",
             "SpecError",
             "URDFError",
+            "UnreachableTarget",
         )
     },
 }
@@ -75,6 +76,7 @@ __all__ = [
     "SideFileError",
     "SpecError",
     "URDFError",
+    "UnreachableTarget",
     "load",
 ]
 
@@ -94,6 +96,7 @@ if TYPE_CHECKING:
         PoseError,
         SideFileError,
         SpecError,
+        UnreachableTarget,
         URDFError,
     )
     from boomkit.model import BeamSpec, FlexLink, Load
