@@ -64,7 +64,7 @@ POSITION_TOL = 1e-8
 PITCH_TOL = 1e-9
 #: Stationary when no joint moves more than this in a step [rad].
 STEP_TOL = 1e-9
-MAX_ITERATIONS = 80
+MAX_ITERATIONS = 40
 #: Largest change of any joint in one step [rad]: a trust region for the linearisation.
 MAX_STEP = 0.5
 #: Weight of the distance to q_from against the task error (over the boom's length) in
@@ -80,8 +80,10 @@ DAMPING_MAX = 1e8
 #: The task-only second phase starts below this error [m] and takes at most this many steps.
 POLISH_FROM = 1e-2
 POLISH_ITERATIONS = 30
-#: Starting poses spread over the ranges that :func:`reach_batch` tries besides q_from.
+#: Starting poses spread over the ranges that :func:`reach_batch` tries besides q_from …
 STARTS = 32
+#: … and how many of the best rigid answers the bent boom starts from.
+BENT_STARTS = 4
 
 
 def mid_range(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -456,7 +458,15 @@ def reach_batch(
     begin = np.concatenate([ref[:, None], spread], axis=1)
     pitch = None if pitch is None else np.asarray(pitch, dtype=float).reshape(n)
     rigid, every = _best(engine, position, pitch, ref, w, begin, False)
-    bent, _ = _best(engine, position, pitch, ref, w, every.q.reshape(begin.shape), True)
+    # The bent boom's answers lie next to the rigid ones on the same branch: it starts
+    # from the few best rigid answers by the rule (those that meet the task, nearest
+    # q_from first; else those that come nearest), not from every start again.
+    s = begin.shape[1]
+    distance = (((every.q - np.repeat(ref, s, axis=0)) ** 2) * w).sum(axis=1).reshape(n, s)
+    miss = (every.position_error + every.pitch_error * _length(engine)).reshape(n, s)
+    order = np.lexsort((miss, distance, ~every.met.reshape(n, s)), axis=1)[:, :BENT_STARTS]
+    chosen = every.q.reshape(n, s, nv)[np.arange(n)[:, None], order]
+    bent, _ = _best(engine, position, pitch, ref, w, chosen, True)
     return bent, rigid
 
 
