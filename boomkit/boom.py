@@ -520,6 +520,7 @@ class Boom:
         frame: str | None = None,
         theory: str = DEFAULT_THEORY,
         weights: object = None,
+        allow_large_deflection: bool = False,
     ) -> Reach:
         """Joint commands whose deflected endpoint is on ``target``, within the ranges.
 
@@ -535,10 +536,13 @@ class Boom:
             frame: the endpoint frame; :attr:`default_frame` when ``None``.
             theory: ``linear`` or ``second-order``.
             weights: wᵢ > 0 per joint; 1/rangeᵢ² when ``None``.
+            allow_large_deflection: solve for a boom that bends beyond a quarter of its
+                length instead of refusing it as a likely unit slip.
 
         Raises:
             UnreachableTarget: no pose within the ranges meets the task; it names the
                 nearest reachable point and its distance.
+            ImplausibleDeflection: see ``allow_large_deflection``.
         """
         points, pitches = self._check_target(target, pitch, None)
         if points.shape[0] != 1:
@@ -546,7 +550,12 @@ class Boom:
         ref = self.mid_range_pose() if q_from is None else self.check_q(q_from)
         w = self._check_weights(weights)
         engine = self.engine(load, frame, theory=theory)
+        if not allow_large_deflection:
+            refuse_implausible(engine.evaluate(ref[None]))
         bent, rigid = reach_batch(engine, points, pitches, ref, w)
+        if not allow_large_deflection:
+            # Said before any "out of reach", whose nearest point would mean nothing.
+            refuse_implausible(engine.evaluate(bent.q))
         if not bent.met[0]:
             raise UnreachableTarget(
                 points[0], bent.endpoint[0], float(bent.position_error[0]),
@@ -585,6 +594,7 @@ class Boom:
         theory: str = DEFAULT_THEORY,
         weights: object = None,
         max_joint_step: float = math.radians(5.0),
+        allow_large_deflection: bool = False,
     ) -> Path:
         """A continuous joint trajectory whose deflected endpoint follows a polyline.
 
@@ -604,6 +614,10 @@ class Boom:
             weights: wᵢ > 0 per joint (see :meth:`reach`).
             max_joint_step: the largest change of a joint between samples [rad]; more
                 stops the path (a branch change or a singular pose).
+            allow_large_deflection: as :meth:`reach`.
+
+        Raises:
+            ImplausibleDeflection: see ``allow_large_deflection``.
         """
         points, pitches = self._check_target(waypoints, pitch, 1)
         if not (math.isfinite(step) and step > 0):
@@ -620,8 +634,12 @@ class Boom:
         w = self._check_weights(weights)
         s, samples, sample_pitch = sample_polyline(points, step, pitches)
         engine = self.engine(load, frame, theory=theory)
+        if not allow_large_deflection:
+            refuse_implausible(engine.evaluate(ref[None]))  # a unit slip, as in pose
         bent, rigid, stopped = follow(engine, samples, sample_pitch, ref, w, max_joint_step)
         k = bent.q.shape[0]
+        if k and not allow_large_deflection:
+            refuse_implausible(engine.evaluate(bent.q))
         at_rigid = engine.evaluate(rigid.q).endpoint_deflected if k else np.zeros((0, 3))
         return Path(
             joint_names=self.joint_names,

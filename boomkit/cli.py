@@ -168,7 +168,7 @@ def _add_target_arguments(parser: argparse.ArgumentParser) -> None:
     )  # fmt: skip
     parser.add_argument("--rad", action="store_true", help="--from and --pitch are in radians")
     _add_load_arguments(parser)
-    _add_theory_argument(parser, large=False)
+    _add_theory_argument(parser)
 
 
 def _add_theory_argument(parser: argparse.ArgumentParser, large: bool = True) -> None:
@@ -1203,7 +1203,10 @@ def cmd_reach(args: argparse.Namespace) -> int:
     """``boomkit reach``: joint commands that put the deflected endpoint on a target."""
     boom = load(args.urdf, args.beams)
     q_from, pitch = _target_options(boom, args)
-    result = boom.reach(args.target, pitch, q_from, _load_case(args), args.frame, args.theory)
+    result = boom.reach(
+        args.target, pitch, q_from, _load_case(args), args.frame, args.theory,
+        allow_large_deflection=args.allow_large_deflection,
+    )  # fmt: skip
     if args.json:
         print(to_json(result.to_dict()))
         return 0
@@ -1253,7 +1256,7 @@ def cmd_path(args: argparse.Namespace) -> int:
     max_step = args.max_joint_step if args.rad else math.radians(args.max_joint_step)
     result = boom.path(
         points, args.step, pitches, q_from, _load_case(args), args.frame, args.theory,
-        max_joint_step=max_step,
+        max_joint_step=max_step, allow_large_deflection=args.allow_large_deflection,
     )  # fmt: skip
     done = result.q.shape[0]
     if done:

@@ -310,3 +310,19 @@ def test_cli_reach_answers_or_refuses_any_target(capsys, xyz):
     else:
         assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
         assert err.startswith("boomkit: error: ")
+
+
+def test_a_unit_slip_is_refused_not_reported_out_of_reach(capsys, tmp_path):
+    """EI a million times too small: reach and path refuse it as pose does (status 2)."""
+    soft = tmp_path / "soft.urdf"
+    soft.write_text(BOOM_URDF.read_text().replace('EI="2.28e+08"', 'EI="2.28e+02"', 1))
+    waypoints = tmp_path / "w.csv"
+    waypoints.write_text("x,y,z\n15,0,8\n15,1,8\n")
+    out = tmp_path / "t.csv"
+    for argv in (
+        ["reach", str(soft), "--target", "15", "2", "8"],
+        ["path", str(soft), "--waypoints", str(waypoints), "-o", str(out)],
+    ):
+        code, _, err = _run(capsys, *argv)
+        assert code == 2 and "likelier a unit slip" in err and "out of reach" not in err
+    assert not out.exists()
