@@ -35,6 +35,7 @@ from boomkit.boom import Boom, load
 from boomkit.errors import BoomkitError, JointLimitError, MeasurementError
 from boomkit.files import read_table, read_text, table_numbers, write_atomically
 from boomkit.model import Load
+from boomkit.numbers import decimal
 from boomkit.sensors import inclinations
 from boomkit.states import DEFAULT_THEORY, IMPLAUSIBLE_FRACTION
 
@@ -140,6 +141,7 @@ def read_readings(
     boom: Boom,
     fractions: tuple[float, ...] | list[float],
     allow_outside_limits: bool = False,
+    load: Load | None = None,
 ) -> Readings:
     """Read an inclinometer CSV: joint columns in degrees, then ``LINK_gammaJ_deg``.
 
@@ -149,9 +151,13 @@ def read_readings(
     degrees. Other columns (a study's) are ignored, but a ``…_gamma…_deg`` column that
     names no link or sensor is refused.
 
+    A study's load columns (``density_kg_m3``, ``payload_kg``, ``line_mass_kg_m``), when
+    there, must hold the one load case ``load`` the fit is for.
+
     Raises:
         MeasurementError: missing file or columns, a cell that is not a number, a pose
-            outside the joint ranges; with row and column.
+            outside the joint ranges, rows of another or of several load cases; with row
+            and column.
     """
     fractions = _check_fractions(fractions)
     names = list(boom.joint_names)
@@ -176,11 +182,46 @@ def read_readings(
             f"missing {what}; expected joint columns ({', '.join(names)} or q0_deg …) and "
             f"{', '.join(wanted[:3])}{' …' if len(wanted) > 3 else ''} in degrees",
         )
+    _check_load_columns(path, header, rows, load or Load())
     values = table_numbers(path, header, rows, [*order, *wanted], MeasurementError)
     q = np.radians(values[:, : len(names)])
     _check_poses(path, boom, q, allow_outside_limits)
     gamma = np.radians(values[:, len(names) :]).reshape(-1, len(links), k)
     return Readings(q=q, fractions=fractions, gamma=gamma)
+
+
+def _check_load_columns(
+    path: str | Path, header: list[str], rows: list[list[str]], load: Load
+) -> None:
+    """Refuse a study's rows taken under a load case other than the one fitted."""
+    given = {
+        "density_kg_m3": ("--density", load.density),
+        "payload_kg": ("--payload", load.payload),
+        "line_mass_kg_m": ("--line-mass", load.line_mass),
+    }
+    for column, (option, value) in given.items():
+        if column not in header:
+            continue
+        k = header.index(column)
+        cells = {row[k].strip() for row in rows if len(row) == len(header)}
+        found = {None if c == "" else decimal(c) for c in cells}
+        if len(found) > 1:
+            raise MeasurementError(
+                str(path),
+                f"its rows were taken under several load cases ({column} "
+                f"{', '.join(sorted('URDF masses' if v is None else f'{v:g}' for v in found))}): "
+                f"fit one load case at a time, giving its {option}",
+            )
+        (only,) = found or {value}
+        if only != value and not (only is not None and value is not None and
+                                  math.isclose(only, value, rel_tol=1e-9)):  # fmt: skip
+            shown = "URDF masses" if only is None else f"{only:g}"
+            raise MeasurementError(
+                str(path),
+                f"its rows were taken with {column} {shown}, but the fit is for "
+                f"{'URDF masses' if value is None else f'{value:g}'}: give {option} "
+                f"{'' if only is None else f'{only:g}'}".rstrip(),
+            )
 
 
 def _check_poses(path: str | Path, boom: Boom, q: np.ndarray, allow_outside_limits: bool) -> None:

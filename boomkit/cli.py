@@ -1400,16 +1400,21 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         )
     boom = load(args.urdf, args.beams)
     measurements, readings = None, None
+    load_case = _load_case(args)
     if args.inclinometers:
-        readings = read_readings(args.measurements, boom, args.at, args.allow_outside_limits)
+        readings = read_readings(
+            args.measurements, boom, args.at, args.allow_outside_limits, load_case
+        )
     else:
         measurements = read_measurements(args.measurements, boom, args.allow_outside_limits)
         if args.readings:
-            readings = read_readings(args.readings, boom, args.at, args.allow_outside_limits)
+            readings = read_readings(
+                args.readings, boom, args.at, args.allow_outside_limits, load_case
+            )
     result = calibrate(
         boom,
         measurements,
-        load=_load_case(args),
+        load=load_case,
         theory=args.theory,
         readings=readings,
         position_sigma=args.position_sigma / 1000.0,

@@ -263,3 +263,23 @@ def test_cli_refuses_bad_reading_files(boom, tmp_path, capsys, header, message):
     code = main(["calibrate", str(boom.urdf_path), str(path), "--inclinometers", "-o", str(out)])
     err = capsys.readouterr().err
     assert code == 2 and message in err and not out.exists()
+
+
+def test_cli_refuses_readings_of_another_load_case(boom, tmp_path, capsys):
+    """A study's readings under density 7000 are not fitted as URDF masses, nor two cases as one."""
+    from boomkit.cli import main
+
+    grid = "j1=10:80:70,j2=-150:-30:120,j3=-49|35"
+    base = ["study", str(boom.urdf_path), "--grid", grid, "--sensors", "--method", "none"]
+    one, two = tmp_path / "one.csv", tmp_path / "two.csv"
+    assert main([*base, "--density", "7000", "-o", str(one)]) == 0
+    assert main([*base, "--density", "7000", "9000", "-o", str(two)]) == 0
+    capsys.readouterr()
+    out = tmp_path / "o.urdf"
+    cal = ["calibrate", str(boom.urdf_path), "--inclinometers", "-o", str(out)]
+    assert main([*cal, str(one)]) == 2
+    assert "give --density 7000" in capsys.readouterr().err
+    assert main([*cal, str(two)]) == 2
+    assert "several load cases" in capsys.readouterr().err
+    assert not out.exists()
+    assert main([*cal, str(one), "--density", "7000"]) == 0
