@@ -342,11 +342,7 @@ def solve(
     e, a, endpoint, now_pitch = task(np.arange(n), state)
     active = np.flatnonzero(np.linalg.norm(e, axis=1) < POLISH_FROM)
     for _ in range(POLISH_ITERATIONS):
-        if not active.size:
-            break
-        e_a, a_a = e[active], a[active]
-        met = _errors(e_a, length, pitch is not None)
-        active = active[~met]
+        active = active[~_errors(e[active], length, pitch is not None)]
         if not active.size:
             break
         e_a, a_a = e[active], a[active]
@@ -412,12 +408,20 @@ def _best(
         deflected,
         w,
     )
-    distance = (((sol.q - np.repeat(ref, s, axis=0)) ** 2) * w).sum(axis=1).reshape(n, s)
-    miss = (sol.position_error + sol.pitch_error * _length(engine)).reshape(n, s)
-    met = sol.met.reshape(n, s)
+    distance, miss, met = _scores(engine, sol, ref, w, s)
     score = np.where(met, distance, np.inf)
     best = np.where(met.any(axis=1), score.argmin(axis=1), miss.argmin(axis=1))
     return sol.select(np.arange(n) * s + best), sol
+
+
+def _scores(
+    engine: Engine, sol: Solution, ref: np.ndarray, w: np.ndarray, s: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """By target and start (n, s): the rule's distance, the miss [m], whether the task is met."""
+    n = ref.shape[0]
+    distance = (((sol.q - np.repeat(ref, s, axis=0)) ** 2) * w).sum(axis=1).reshape(n, s)
+    miss = (sol.position_error + sol.pitch_error * _length(engine)).reshape(n, s)
+    return distance, miss, sol.met.reshape(n, s)
 
 
 def reach_batch(
@@ -462,9 +466,9 @@ def reach_batch(
     # from the few best rigid answers by the rule (those that meet the task, nearest
     # q_from first; else those that come nearest), not from every start again.
     s = begin.shape[1]
-    distance = (((every.q - np.repeat(ref, s, axis=0)) ** 2) * w).sum(axis=1).reshape(n, s)
-    miss = (every.position_error + every.pitch_error * _length(engine)).reshape(n, s)
-    order = np.lexsort((miss, distance, ~every.met.reshape(n, s)), axis=1)[:, :BENT_STARTS]
+    distance, miss, met = _scores(engine, every, ref, w, s)
+    # Met first, nearest q_from among them; then the rest, nearest the target first.
+    order = np.lexsort((np.where(met, distance, miss), ~met), axis=1)[:, :BENT_STARTS]
     chosen = every.q.reshape(n, s, nv)[np.arange(n)[:, None], order]
     bent, _ = _best(engine, position, pitch, ref, w, chosen, True)
     return bent, rigid
