@@ -326,3 +326,12 @@ def test_a_unit_slip_is_refused_not_reported_out_of_reach(capsys, tmp_path):
         code, _, err = _run(capsys, *argv)
         assert code == 2 and "likelier a unit slip" in err and "out of reach" not in err
     assert not out.exists()
+
+
+def test_a_target_only_the_bent_boom_reaches(boom):
+    """The sagging tip of the extended boom lies outside the rigid workspace: still reached."""
+    target = boom.pose(np.zeros(4)).endpoint_deflected
+    result = boom.reach(target)
+    assert result.residual < 1e-8
+    assert not result.rigid_reaches
+    assert result.rigid_miss > 0.1
