@@ -11,6 +11,7 @@ with the rows done; a failed one leaves no file (and an older one as it was).
 from __future__ import annotations
 
 import contextlib
+import csv
 import io
 import json
 import os
@@ -106,7 +107,7 @@ class ParquetRows:
         """Take the header (the first call) or a chunk of CSV lines."""
         if self.schema is None:
             self.header = text
-            names = next(iter(self._csv_lines(text)))
+            names = next(csv.reader(io.StringIO(text)))
             pa = self.pa
             fields = [
                 pa.field(n, getattr(pa, column_type(n))(), metadata={"unit": column_unit(n)})
@@ -129,11 +130,6 @@ class ParquetRows:
             self.rows += table.num_rows
         if self.pending_rows >= ROW_GROUP:
             self._flush(rows_so_far)
-
-    def _csv_lines(self, text: str):
-        import csv
-
-        return csv.reader(io.StringIO(text))
 
     def _flush(self, rows_so_far: int) -> None:
         if not self.pending:
