@@ -447,10 +447,10 @@ class Boom:
                 for s in starts
             )
         else:
-            from boomkit.cluster import ordered_map
+            from boomkit.cluster import CHUNKS_PER_TASK, ordered_map
 
             work = ((poses[s : s + chunk], s, options, allow_large_deflection) for s in starts)
-            parts = ordered_map(client, _remote_study_chunk, self, work)
+            parts = ordered_map(client, _remote_study_chunk, self, work, CHUNKS_PER_TASK)
         for start, (arrays, comp) in zip(starts, parts, strict=False):
             states.add(start, arrays)
             for m in methods:

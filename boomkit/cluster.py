@@ -10,6 +10,7 @@ retries a task that fails; closing the iterator (Ctrl-C) cancels what is outstan
 
 from __future__ import annotations
 
+import itertools
 import re
 from collections import deque
 from collections.abc import Callable, Generator, Iterable
@@ -18,7 +19,7 @@ from typing import Any
 from boomkit.errors import BoomkitError
 from boomkit.extras import need
 
-__all__ = ["CONNECT_TIMEOUT", "RETRIES", "connect", "ordered_map"]
+__all__ = ["CHUNKS_PER_TASK", "CONNECT_TIMEOUT", "RETRIES", "connect", "ordered_map"]
 
 #: How long to try to reach a scheduler before giving up [s].
 CONNECT_TIMEOUT = 5
@@ -26,6 +27,9 @@ CONNECT_TIMEOUT = 5
 RETRIES = 3
 #: Tasks in flight per worker thread.
 PER_THREAD = 2
+#: Chunks of poses a task takes (a thousand poses cost a worker about what a task costs
+#: the scheduler); the chunks, and so the rows and noise draws, stay those of one process.
+CHUNKS_PER_TASK = 8
 
 
 def connect(address: str) -> Any:
@@ -58,8 +62,17 @@ def connect(address: str) -> Any:
     return client
 
 
+def _run(func: Callable[..., Any], shared: Any, items: list[tuple]) -> list[Any]:
+    """One task: ``func(shared, *item)`` for a few consecutive items."""
+    return [func(shared, *item) for item in items]
+
+
 def ordered_map(
-    client: Any, func: Callable[..., Any], shared: Any, items: Iterable[tuple]
+    client: Any,
+    func: Callable[..., Any],
+    shared: Any,
+    items: Iterable[tuple],
+    per_task: int = 1,
 ) -> Generator[Any, None, None]:
     """``func(shared, *item)`` for every item, on the cluster, yielded in the items' order.
 
@@ -67,7 +80,9 @@ def ordered_map(
         client: a ``distributed.Client``.
         func: a module-level function (the workers import it).
         shared: what every task takes first; sent to every worker once.
-        items: the other arguments of each task.
+        items: the other arguments of each call.
+        per_task: consecutive items one task takes: a task costs the scheduler
+            milliseconds, so cheap items go several to a task.
     """
     threads = sum(client.nthreads().values())
     if not threads:
@@ -77,18 +92,18 @@ def ordered_map(
     pending = iter(items)
 
     def submit() -> None:
-        item = next(pending, None)
-        if item is not None:
-            futures.append(client.submit(func, remote, *item, retries=RETRIES, pure=False))
+        group = list(itertools.islice(pending, per_task))
+        if group:
+            futures.append(client.submit(_run, func, remote, group, retries=RETRIES, pure=False))
 
     try:
         for _ in range(PER_THREAD * threads):
             submit()
         while futures:
-            result = futures[0].result()
+            results = futures[0].result()
             futures.popleft()
             submit()
-            yield result
+            yield from results
     finally:
         if futures:
             client.cancel(list(futures))

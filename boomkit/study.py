@@ -29,7 +29,7 @@ from typing import IO, Any, Protocol, runtime_checkable
 import numpy as np
 
 from boomkit.boom import Boom, load
-from boomkit.cluster import connect, ordered_map
+from boomkit.cluster import CHUNKS_PER_TASK, connect, ordered_map
 from boomkit.compensation import METHODS, compensate_batch
 from boomkit.errors import BoomkitError
 from boomkit.extras import need
@@ -419,15 +419,9 @@ def _work(item: tuple[int, int, np.ndarray]) -> Chunk:
     return _WORKER[0].chunk(*item)
 
 
-def _remote_chunks(study: Study, items: list[tuple[int, int, np.ndarray]]) -> list[Chunk]:
-    """A few consecutive work items on a Dask worker (the study loads its boom once)."""
-    return [study.chunk(*item) for item in items]
-
-
-#: Work items a Dask task takes: a task costs the scheduler milliseconds, a chunk of a
-#: thousand poses about as much, so a task takes several (the chunks, and so the rows
-#: and the noise draws, stay those of one process).
-ITEMS_PER_TASK = 8
+def _remote_chunk(study: Study, case: int, start: int, q: np.ndarray) -> Chunk:
+    """One work item on a Dask worker (the study, scattered once, loads its boom once)."""
+    return study.chunk(case, start, q)
 
 
 def on_cluster(
@@ -449,11 +443,9 @@ def on_cluster(
     own = not isinstance(scheduler, distributed.Client)
     client = connect(scheduler) if own else scheduler
     try:
-        groups = (
-            (list(items[k : k + ITEMS_PER_TASK]),) for k in range(0, len(items), ITEMS_PER_TASK)
+        yield from ordered_map(
+            client, _remote_chunk, study.portable(), items, per_task=CHUNKS_PER_TASK
         )
-        for pieces in ordered_map(client, _remote_chunks, study.portable(), groups):
-            yield from pieces
     finally:
         if own:
             client.close()
