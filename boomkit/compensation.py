@@ -40,7 +40,7 @@ from boomkit.deflection import Engine, Shape
 from boomkit.errors import BoomkitError, ImplausibleDeflection
 from boomkit.kinematics import log3
 from boomkit.model import BoomModel, Load
-from boomkit.states import DEFAULT_THEORY, BatchState
+from boomkit.states import DEFAULT_THEORY, BatchState, check_shapes
 
 __all__ = [
     "METHODS",
@@ -133,16 +133,17 @@ class BatchCompensation:
 
     def __post_init__(self) -> None:
         n, nv = np.shape(self.q_target)
-        for name, shape in (
-            ("q_command", (n, nv)),
-            ("endpoint_target", (n, 3)),
-            ("endpoint_compensated", (n, 3)),
-            ("orientation_residual", (n,)),
-            ("iterations", (n,)),
-            ("limited", (n, nv)),
-        ):
-            if np.shape(getattr(self, name)) != shape:
-                raise ValueError(f"BatchCompensation.{name} must have shape {shape}")
+        check_shapes(
+            self,
+            {
+                "q_command": (n, nv),
+                "endpoint_target": (n, 3),
+                "endpoint_compensated": (n, 3),
+                "orientation_residual": (n,),
+                "iterations": (n,),
+                "limited": (n, nv),
+            },
+        )
 
     @property
     def dq(self) -> np.ndarray:
@@ -195,14 +196,15 @@ class Compensation:
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
-        for name, shape in (
-            ("q_target", (n,)),
-            ("q_command", (n,)),
-            ("endpoint_target", (3,)),
-            ("endpoint_compensated", (3,)),
-        ):
-            if np.shape(getattr(self, name)) != shape:
-                raise ValueError(f"Compensation.{name} must have shape {shape}")
+        check_shapes(
+            self,
+            {
+                "q_target": (n,),
+                "q_command": (n,),
+                "endpoint_target": (3,),
+                "endpoint_compensated": (3,),
+            },
+        )
 
     @property
     def dq(self) -> np.ndarray:

@@ -43,6 +43,19 @@ IMPLAUSIBLE_FRACTION = 0.25
 IMPLAUSIBLE_ROTATION = 0.3
 
 
+def check_shapes(result: object, shapes: dict[str, tuple[int, ...]]) -> None:
+    """Raise ``ValueError`` unless each named field of a result has its shape.
+
+    Args:
+        result: a results dataclass.
+        shapes: field name: the shape it must have.
+    """
+    for name, shape in shapes.items():
+        got = np.shape(getattr(result, name))
+        if got != shape:
+            raise ValueError(f"{type(result).__name__}.{name} has shape {got}, expected {shape}")
+
+
 @dataclass(frozen=True)
 class BatchState:
     """Rigid and deflected results of n poses under one load case.
@@ -117,11 +130,7 @@ class BatchState:
             "tip_displacement": (n, nl, 3),
             "tip_rotation": (n, nl),
         }
-        for name, shape in checks.items():
-            if np.shape(getattr(self, name)) != shape:
-                raise ValueError(
-                    f"BatchState.{name} has shape {np.shape(getattr(self, name))}, expected {shape}"
-                )
+        check_shapes(self, checks)
 
     @property
     def deviation_vector(self) -> np.ndarray:
@@ -233,14 +242,8 @@ class LinkDeflection:
     tip_rotation: float
 
     def __post_init__(self) -> None:
-        for name in (
-            "tip_rigid",
-            "tip_deflected",
-            "elastic_tip_displacement",
-            "elastic_tip_rotation",
-        ):
-            if np.shape(getattr(self, name)) != (3,):
-                raise ValueError(f"LinkDeflection.{name} must have shape (3,)")
+        names = ("tip_rigid", "tip_deflected", "elastic_tip_displacement", "elastic_tip_rotation")
+        check_shapes(self, dict.fromkeys(names, (3,)))
 
     @property
     def tip_deflection(self) -> np.ndarray:
@@ -316,11 +319,7 @@ class PoseState:
             "oMi_deflected": (n + 1, 4, 4),
             "oMf_deflected": np.shape(self.oMf_rigid),
         }
-        for name, shape in checks.items():
-            if np.shape(getattr(self, name)) != shape:
-                raise ValueError(
-                    f"PoseState.{name} has shape {np.shape(getattr(self, name))}, expected {shape}"
-                )
+        check_shapes(self, checks)
 
     @property
     def deviation_vector(self) -> np.ndarray:

@@ -37,7 +37,7 @@ import numpy as np
 from boomkit.deflection import Engine
 from boomkit.errors import BoomkitError, FileError
 from boomkit.files import read_table, table_numbers
-from boomkit.states import BatchState
+from boomkit.states import BatchState, check_shapes
 
 __all__ = [
     "POSITION_TOL",
@@ -163,17 +163,18 @@ class Solution:
 
     def __post_init__(self) -> None:
         n, nv = np.shape(self.q)
-        for name, shape in (
-            ("endpoint", (n, 3)),
-            ("pitch", (n,)),
-            ("position_error", (n,)),
-            ("pitch_error", (n,)),
-            ("met", (n,)),
-            ("iterations", (n,)),
-            ("at_limit", (n, nv)),
-        ):
-            if np.shape(getattr(self, name)) != shape:
-                raise ValueError(f"Solution.{name} must have shape {shape}")
+        check_shapes(
+            self,
+            {
+                "endpoint": (n, 3),
+                "pitch": (n,),
+                "position_error": (n,),
+                "pitch_error": (n,),
+                "met": (n,),
+                "iterations": (n,),
+                "at_limit": (n, nv),
+            },
+        )
 
     def select(self, keep: np.ndarray | slice | list[int]) -> Solution:
         """The targets ``keep`` (indices or a mask)."""
@@ -187,16 +188,22 @@ def _task(
     position: np.ndarray,
     pitch: np.ndarray | None,
     length: float,
+    axis: np.ndarray,
+    up: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Task errors (n, m) and Jacobians (n, m, nv), the endpoint and the pitch."""
+    """Task errors (n, m) and Jacobians (n, m, nv), the endpoint and the pitch.
+
+    ``axis`` is :func:`pitch_axis`, ``up`` the unit vector against gravity.
+    """
     d3 = deflected[:, None]
     endpoint = np.where(d3, state.endpoint_deflected, state.endpoint_rigid)
     rotation = np.where(d3[..., None], state.rotation_deflected, state.rotation_rigid)
-    jac = engine.jacobian(state, deflected=True)
-    if not deflected.all():
-        jac = np.where(d3[..., None], jac, engine.jacobian(state, deflected=False))
-    up = _up(engine)
-    d = rotation @ pitch_axis(engine)
+    if deflected.all() or not deflected.any():
+        jac = engine.jacobian(state, deflected=bool(deflected.all()))
+    else:
+        bent, rigid = engine.jacobian(state), engine.jacobian(state, deflected=False)
+        jac = np.where(d3[..., None], bent, rigid)
+    d = rotation @ axis
     sin = np.clip(d @ up, -1.0, 1.0)
     now = np.arcsin(sin)
     e = position - endpoint
@@ -291,10 +298,12 @@ def solve(
     q = np.clip(np.asarray(q_start, dtype=float), lower, upper).copy()
     q_ref = np.broadcast_to(np.asarray(q_from, dtype=float), (n, nv))
 
+    axis, up = pitch_axis(engine), _up(engine)  # once: they cross into Pinocchio
+
     def task(rows: np.ndarray, state: BatchState) -> tuple[np.ndarray, ...]:
         return _task(
             engine, state, flags[rows], position[rows], None if pitch is None else pitch[rows],
-            length,
+            length, axis, up,
         )  # fmt: skip
 
     # Phase 1: Levenberg–Marquardt with a merit of task error and distance.
@@ -627,16 +636,17 @@ class Reach:
 
     def __post_init__(self) -> None:
         nv = len(self.joint_names)
-        for name, shape in (
-            ("target", (3,)),
-            ("q_from", (nv,)),
-            ("q_command", (nv,)),
-            ("endpoint_deflected", (3,)),
-            ("rigid_q", (nv,)),
-            ("rigid_endpoint_deflected", (3,)),
-        ):
-            if np.shape(getattr(self, name)) != shape:
-                raise ValueError(f"Reach.{name} must have shape {shape}")
+        check_shapes(
+            self,
+            {
+                "target": (3,),
+                "q_from": (nv,),
+                "q_command": (nv,),
+                "endpoint_deflected": (3,),
+                "rigid_q": (nv,),
+                "rigid_endpoint_deflected": (3,),
+            },
+        )
 
     @property
     def residual(self) -> float:
@@ -701,15 +711,16 @@ class Path:
 
     def __post_init__(self) -> None:
         k, nv = np.shape(self.s)[0], len(self.joint_names)
-        for name, shape in (
-            ("target", (k, 3)),
-            ("q", (k, nv)),
-            ("endpoint", (k, 3)),
-            ("rigid_q", (k, nv)),
-            ("rigid_endpoint_deflected", (k, 3)),
-        ):
-            if np.shape(getattr(self, name)) != shape:
-                raise ValueError(f"Path.{name} must have shape {shape}")
+        check_shapes(
+            self,
+            {
+                "target": (k, 3),
+                "q": (k, nv),
+                "endpoint": (k, 3),
+                "rigid_q": (k, nv),
+                "rigid_endpoint_deflected": (k, 3),
+            },
+        )
 
     @property
     def miss(self) -> np.ndarray:
