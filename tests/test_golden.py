@@ -1,0 +1,43 @@
+"""Study rows are byte-identical to those written before the open-model refactor.
+
+The files in ``tests/data/golden`` were written by ``boomkit study`` at commit e3765bb
+(before load terms and the one study pipeline); ``cases.txt`` holds each file's
+arguments. A change that moves a digit of any row fails here.
+"""
+
+from __future__ import annotations
+
+import shlex
+from pathlib import Path
+
+import pytest
+
+from boomkit.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+GOLDEN = ROOT / "tests" / "data" / "golden"
+CASES = [
+    line.split("|", 1) for line in (GOLDEN / "cases.txt").read_text().splitlines() if line.strip()
+]
+
+
+@pytest.mark.parametrize(("name", "args"), CASES, ids=[c[0] for c in CASES])
+def test_study_rows_match_the_golden_file(
+    name: str, args: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Today's options give the very bytes written before the refactor."""
+    monkeypatch.chdir(ROOT)
+    out = tmp_path / f"{name}.csv"
+    assert main(["study", *shlex.split(args), "-o", str(out)]) == 0
+    expected = (GOLDEN / f"{name}.csv").read_bytes()
+    got = out.read_bytes()
+    if got != expected:
+        want_lines, got_lines = expected.splitlines(), got.splitlines()
+        first = next(
+            (i for i, (a, b) in enumerate(zip(want_lines, got_lines, strict=False)) if a != b),
+            min(len(want_lines), len(got_lines)),
+        )
+        pytest.fail(
+            f"{name}: {len(got_lines)} lines against {len(want_lines)}; first difference at "
+            f"line {first + 1}"
+        )
