@@ -29,11 +29,11 @@ from boomkit.errors import (
     BoomkitError,
     FrameNotFound,
     LinkNotFound,
-    LoadError,
     SideFileError,
     URDFError,
 )
 from boomkit.files import check_input_file, read_text
+from boomkit.loads import MIN_DENSITY, Load
 from boomkit.numbers import decimal
 
 __all__ = [
@@ -42,6 +42,7 @@ __all__ = [
     "BoomModel",
     "FlexLink",
     "Load",
+    "MIN_DENSITY",
     "UrdfJoint",
     "UrdfLink",
     "load_model",
@@ -137,115 +138,6 @@ class FlexLink:
         if self.spec.side_area is not None:
             return self.spec.side_area
         return None if self.section is None else self.length * self.section[0]
-
-
-#: Equivalent densities below this are a unit slip (7.85 for steel: g/cm³ meant) [kg/m³].
-MIN_DENSITY = 100.0
-#: The largest load of each kind taken at all: orders of magnitude beyond any boom (the
-#: deflection check refuses what is merely implausible), so that no number overflows.
-MAX_LOAD = {
-    "density": 1e7,  # [kg/m³], over 400 times steel
-    "payload": 1e8,  # [kg]
-    "line_mass": 1e6,  # [kg/m]
-    "wind_pressure": 1e7,  # [Pa]
-    "tip_force": 1e10,  # [N]
-}
-
-
-@dataclass(frozen=True)
-class Load:
-    """A load case.
-
-    Attributes:
-        density: equivalent density of every flexible link in [kg/m³], replacing its
-            URDF mass by density × A × L; ``None`` keeps the URDF masses.
-        payload: point mass hung at the endpoint frame in [kg].
-        line_mass: mass added uniformly along every flexible link in [kg/m] (e.g. the
-            concrete in the pipeline).
-        wind_pressure: dynamic wind pressure in [Pa] on every flexible link's side area,
-            acting along ``wind_direction``.
-        wind_direction: the wind's direction in the base frame (normalised), (3,).
-        tip_force: a force at the endpoint frame, base frame, in [N], (3,).
-    """
-
-    density: float | None = None
-    payload: float = 0.0
-    line_mass: float = 0.0
-    wind_pressure: float = 0.0
-    wind_direction: tuple[float, float, float] = (0.0, 1.0, 0.0)
-    tip_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
-
-    def __post_init__(self) -> None:
-        for name in ("density", "payload", "line_mass", "wind_pressure"):
-            value = getattr(self, name)
-            if value is not None and (
-                isinstance(value, bool) or not isinstance(value, int | float)
-            ):
-                raise LoadError(f"{name} must be a number, got {value!r}")
-        if self.density is not None and not (math.isfinite(self.density) and self.density > 0):
-            raise LoadError(f"density must be a positive number in kg/m³, got {self.density!r}")
-        if self.density is not None and self.density < MIN_DENSITY:
-            raise LoadError(
-                f"density {self.density:g} kg/m³ is lighter than any boom material (steel 7850): "
-                "g/cm³ or t/m³ where kg/m³ is meant?"
-            )
-        if not (math.isfinite(self.payload) and self.payload >= 0):
-            raise LoadError(f"payload must be a mass ≥ 0 in kg, got {self.payload!r}")
-        if not (math.isfinite(self.line_mass) and self.line_mass >= 0):
-            raise LoadError(f"line mass must be ≥ 0 in kg/m, got {self.line_mass!r}")
-        if not (math.isfinite(self.wind_pressure) and self.wind_pressure >= 0):
-            raise LoadError(f"wind pressure must be ≥ 0 in Pa, got {self.wind_pressure!r}")
-        for name, value, bound, unit in (
-            ("density", self.density or 0.0, MAX_LOAD["density"], "kg/m³"),
-            ("payload", self.payload, MAX_LOAD["payload"], "kg"),
-            ("line mass", self.line_mass, MAX_LOAD["line_mass"], "kg/m"),
-            ("wind pressure", self.wind_pressure, MAX_LOAD["wind_pressure"], "Pa"),
-        ):
-            if value > bound:
-                raise LoadError(
-                    f"{name} {value:g} {unit} is beyond any boom's load (at most {bound:g} "
-                    f"{unit} is taken); check the unit"
-                )
-        try:
-            direction = tuple(float(v) for v in self.wind_direction)
-            tip = tuple(float(v) for v in self.tip_force)
-        except (TypeError, ValueError):
-            raise LoadError(
-                "wind direction and tip force must be 3-vectors of numbers, got "
-                f"{self.wind_direction!r} and {self.tip_force!r}"
-            ) from None
-        norm = math.sqrt(sum(v * v for v in direction)) if len(direction) == 3 else 0.0
-        if not (math.isfinite(norm) and norm > 0):
-            raise LoadError(
-                f"wind direction must be a non-zero 3-vector, got {self.wind_direction!r}"
-            )
-        object.__setattr__(self, "wind_direction", tuple(v / norm for v in direction))
-        if len(tip) != 3 or not all(math.isfinite(v) for v in tip):
-            raise LoadError(f"tip force must be a finite 3-vector in N, got {self.tip_force!r}")
-        if math.sqrt(sum(v * v for v in tip)) > MAX_LOAD["tip_force"]:
-            raise LoadError(
-                f"tip force {tip} N is beyond any boom's load (at most "
-                f"{MAX_LOAD['tip_force']:g} N is taken); check the unit"
-            )
-        object.__setattr__(self, "tip_force", tip)
-
-    @property
-    def external(self) -> bool:
-        """Whether the case has loads other than weights (wind, tip force)."""
-        return self.wind_pressure > 0 or any(self.tip_force)
-
-    def describe(self) -> str:
-        """The load case in a few words, for labels and titles."""
-        parts = ["URDF masses" if self.density is None else f"density {self.density:g} kg/m³"]
-        if self.payload:
-            parts.append(f"payload {self.payload:g} kg")
-        if self.line_mass:
-            parts.append(f"line mass {self.line_mass:g} kg/m")
-        if self.wind_pressure:
-            parts.append(f"wind {self.wind_pressure:g} Pa")
-        if any(self.tip_force):
-            parts.append("tip force (" + ", ".join(f"{v:g}" for v in self.tip_force) + ") N")
-        return ", ".join(parts)
 
 
 @dataclass(frozen=True)

@@ -19,9 +19,26 @@ import pinocchio as pin
 from boomkit.beam import BeamStiffness, CantileverLoad
 from boomkit.errors import LoadError
 from boomkit.kinematics import cross3, motion_subspaces
-from boomkit.model import BoomModel, FlexLink, Load, inertia_of
+from boomkit.loads import (
+    Context,
+    ForcePerLength,
+    Load,
+    MassPerLength,
+    OwnMass,
+    PointForceAt,
+    PointMassAt,
+)
+from boomkit.model import BoomModel, FlexLink, inertia_of
 
-__all__ = ["LinkLoads", "LinkTable", "LoadCase", "beam_loads", "external_wrenches"]
+__all__ = [
+    "LinkLoads",
+    "LinkTable",
+    "LoadCase",
+    "beam_loads",
+    "current_spans",
+    "external_wrenches",
+    "per_length",
+]
 
 
 @dataclass(frozen=True)
@@ -39,7 +56,8 @@ class LinkTable:
         point_masses: masses rigidly attached to the link in [kg], (k,).
         point_positions: their centres in the joint frame in [m], (k, 3).
         child_joints: Pinocchio ids of the joints whose parent is this link's joint.
-        side_area: the area the link shows to wind [m²] (0 when unknown).
+        line_forces: the forces per length along the span (wind, …).
+        point_forces: the forces at points of the link (a tip force, …).
     """
 
     link: FlexLink
@@ -51,7 +69,51 @@ class LinkTable:
     point_masses: np.ndarray
     point_positions: np.ndarray
     child_joints: tuple[int, ...]
-    side_area: float = 0.0
+    line_forces: tuple[ForcePerLength, ...] = ()
+    point_forces: tuple[PointForceAt, ...] = ()
+
+    @property
+    def inputs(self) -> _Inputs:
+        """Where each pose-dependent input of the link's loads sits in one input row."""
+        return _Inputs(len(self.child_joints), len(self.point_forces))
+
+
+@dataclass(frozen=True)
+class _Inputs:
+    """The layout of a link's pose-dependent load inputs, one row per pose.
+
+    Gravity in the joint frame (3), each child joint's wrench on the link (6 each), the
+    force per length along the span (3), and each point force (3 each), all in the
+    joint frame: :func:`_assemble` is linear in them at a given span.
+    """
+
+    children: int
+    points: int
+
+    @property
+    def size(self) -> int:
+        """Inputs per pose."""
+        return 6 + 6 * self.children + 3 * self.points
+
+    @property
+    def gravity(self) -> slice:
+        """Gravity [m/s²]."""
+        return slice(0, 3)
+
+    @property
+    def child(self) -> slice:
+        """The child wrenches, (force, moment) each [N, N·m]."""
+        return slice(3, 3 + 6 * self.children)
+
+    @property
+    def line(self) -> slice:
+        """The force per length [N/m]."""
+        return slice(3 + 6 * self.children, 6 + 6 * self.children)
+
+    @property
+    def point(self) -> slice:
+        """The point forces [N]."""
+        return slice(6 + 6 * self.children, self.size)
 
 
 def _rod_inertia(mass: float, link: FlexLink) -> pin.Inertia:
@@ -61,8 +123,28 @@ def _rod_inertia(mass: float, link: FlexLink) -> pin.Inertia:
     return pin.Inertia(mass, link.axis * L / 2.0, rot)
 
 
+def _context(boom: BoomModel, frame_id: int) -> Context:
+    """Where the load terms of a case can act on this boom."""
+    model = boom.model
+    frame = model.frames[frame_id]
+    frames = {}
+    for name in dict.fromkeys(f.name for f in model.frames):
+        f = model.frames[boom.frame_id(name)]
+        frames[name] = (int(f.parentJoint), np.array(f.placement.translation))
+    return Context(
+        links=boom.flex_links,
+        frame_joint=int(frame.parentJoint),
+        frame_point=np.array(frame.placement.translation),
+        frames=frames,
+    )
+
+
 class LoadCase:
     """A boom model under one load case, with the endpoint frame the payload hangs on.
+
+    The load case's terms (:mod:`boomkit.loads`) say what they add through two hooks,
+    masses and forces; this class applies the masses to the Pinocchio model's inertias
+    and to each flexible link's table, and files each force with the link it acts on.
 
     Args:
         boom: the loaded boom model.
@@ -70,45 +152,57 @@ class LoadCase:
         frame_id: Pinocchio id of the endpoint frame.
 
     Raises:
-        LoadError: a density is asked for but a flexible link has no section area.
+        LoadError: a term cannot act on this boom (a density without section area, a
+            wind without side area, a link that does not bend).
     """
 
     def __init__(self, boom: BoomModel, load: Load, frame_id: int) -> None:
         self.boom = boom
         self.load = load
         self.frame_id = frame_id
+        ctx = _context(boom, frame_id)
+        masses = [m for term in load.terms for m in term.masses(ctx)]
+        forces = [f for term in load.terms for f in term.forces(ctx)]
+        own: dict[int, float] = {}
+        for m in masses:
+            if isinstance(m, OwnMass):
+                if m.link in own:
+                    raise LoadError(
+                        f"link '{boom.flex_links[m.link].name}' is given its own mass twice "
+                        "(two densities); give one per link"
+                    )
+                own[m.link] = m.mass
         model = boom.model.copy()
         link_map = boom.links
         tables = []
-        for link in boom.flex_links:
-            own = link.inertia
+        for k, link in enumerate(boom.flex_links):
             spread_mass, spread_com = link.mass, float(np.dot(link.com, link.axis))
-            if load.density is not None:
-                if link.spec.A is None:
-                    raise LoadError(
-                        f"density load case needs the section area of link '{link.name}': "
-                        'add A="..." (m²) to its <beam>'
-                    )
-                spread_mass = load.density * link.spec.A * link.length
+            replaced = k in own
+            if replaced:
+                spread_mass = own[k]
                 if link.mass > 0:
                     # Same distribution as the URDF's, scaled to the new mass.
                     scale = spread_mass / link.mass
-                    new = pin.Inertia(spread_mass, own.lever.copy(), own.inertia * scale)
+                    new = pin.Inertia(
+                        spread_mass, link.inertia.lever.copy(), link.inertia.inertia * scale
+                    )
                 else:
                     new = _rod_inertia(spread_mass, link)
                     spread_com = link.length / 2.0
-                model.inertias[link.joint_id] = model.inertias[link.joint_id] - own + new
-            if load.line_mass > 0:
+                model.inertias[link.joint_id] = model.inertias[link.joint_id] - link.inertia + new
+            line_mass = 0.0
+            for m in masses:
+                if isinstance(m, MassPerLength) and m.link == k:
+                    line_mass += m.per_length
+            if line_mass > 0:
                 model.inertias[link.joint_id] = model.inertias[link.joint_id] + _rod_inertia(
-                    load.line_mass * link.length, link
+                    line_mass * link.length, link
                 )
             com_point = (
-                link.com
-                if (load.density is None or link.mass > 0)
-                else link.axis * link.length / 2.0
+                link.com if (not replaced or link.mass > 0) else link.axis * link.length / 2.0
             )
             offset = com_point - spread_com * link.axis
-            masses, points = [], []
+            point_masses, points = [], []
             for f in boom.model.frames:
                 if (
                     f.type == pin.BODY
@@ -118,8 +212,12 @@ class LoadCase:
                 ):
                     inertia = f.placement.act(inertia_of(link_map[f.name]))
                     if inertia.mass > 0:
-                        masses.append(inertia.mass)
+                        point_masses.append(inertia.mass)
                         points.append(np.array(inertia.lever))
+            for m in masses:
+                if isinstance(m, PointMassAt) and m.joint == link.joint_id:
+                    point_masses.append(m.mass)
+                    points.append(np.asarray(m.point, dtype=float))
             tables.append(
                 LinkTable(
                     link=link,
@@ -132,47 +230,30 @@ class LoadCase:
                     spread_mass=spread_mass,
                     spread_com=spread_com,
                     spread_offset=offset,
-                    line_mass=load.line_mass,
-                    point_masses=np.array(masses),
+                    line_mass=line_mass,
+                    point_masses=np.array(point_masses),
                     point_positions=np.array(points).reshape(-1, 3),
                     child_joints=tuple(
                         c for c in range(1, model.njoints) if model.parents[c] == link.joint_id
                     ),
-                    side_area=link.side_area or 0.0,
+                    line_forces=tuple(
+                        f for f in forces if isinstance(f, ForcePerLength) and f.link == k
+                    ),
+                    point_forces=tuple(
+                        f
+                        for f in forces
+                        if isinstance(f, PointForceAt) and f.joint == link.joint_id
+                    ),
                 )
             )
-        if load.payload > 0:
-            frame = model.frames[frame_id]
-            point = pin.Inertia(load.payload, np.zeros(3), np.zeros((3, 3)))
-            model.inertias[frame.parentJoint] = model.inertias[
-                frame.parentJoint
-            ] + frame.placement.act(point)
-            for k, t in enumerate(tables):
-                if t.link.joint_id == frame.parentJoint:
-                    tables[k] = LinkTable(
-                        **{
-                            **t.__dict__,
-                            "point_masses": np.append(t.point_masses, load.payload),
-                            "point_positions": np.vstack(
-                                [t.point_positions, frame.placement.translation]
-                            ),
-                        }
-                    )
-        if load.wind_pressure > 0:
-            bare = [t.link.name for t in tables if t.link.side_area is None]
-            if bare:
-                raise LoadError(
-                    f"wind needs the side area of link(s) {', '.join(bare)}: give a <visual> "
-                    'box or add side_area="..." (m²) to the <beam>'
-                )
+        for m in masses:
+            if isinstance(m, PointMassAt):
+                point = pin.Inertia(m.mass, np.asarray(m.point, dtype=float), np.zeros((3, 3)))
+                model.inertias[m.joint] = model.inertias[m.joint] + point
         self.model = model
         self.tables: tuple[LinkTable, ...] = tuple(tables)
-        self.wind = load.wind_pressure * np.asarray(load.wind_direction)  # [Pa] along d
-        self.tip_force = np.asarray(load.tip_force, dtype=float)  # [N], base frame
-        self.frame_joint = model.frames[frame_id].parentJoint
-        self.frame_point = np.array(model.frames[frame_id].placement.translation)
-        self.has_wind = bool(self.wind.any())
-        self.has_tip_force = bool(self.tip_force.any())
+        self.line_forces = tuple(f for f in forces if isinstance(f, ForcePerLength))
+        self.point_forces = tuple(f for f in forces if isinstance(f, PointForceAt))
         # Links whose loads act at pose-independent points — no telescopic span, no
         # prismatic child — have their loads tabulated once (see _Tabulated).
         revolute = motion_subspaces(model)[0]
@@ -181,7 +262,7 @@ class LoadCase:
         for k, t in enumerate(self.tables):
             if t.link.telescopic is None and not prismatic & set(t.child_joints):
                 origins = [np.array(model.jointPlacements[c].translation) for c in t.child_joints]
-                self.tabulated[k] = _Tabulated(self, t, np.array(origins).reshape(-1, 3))
+                self.tabulated[k] = _Tabulated(t, np.array(origins).reshape(-1, 3))
 
     @property
     def gravity(self) -> np.ndarray:
@@ -276,81 +357,89 @@ def current_spans(case: LoadCase, liMi: np.ndarray) -> np.ndarray:
     return out
 
 
-def wind_per_length(table: LinkTable, rotation: np.ndarray, wind: np.ndarray) -> np.ndarray:
-    """Wind force per length on a link [N/m] in its joint frame, (n, 3).
+def per_length(table: LinkTable, rotation: np.ndarray, force: ForcePerLength) -> np.ndarray:
+    """A force per length on a link [N/m] in its joint frame, (n, 3).
 
-    ``rotation`` is the link joint's orientation (n, 3, 3); ``wind`` the pressure times
-    the direction, base frame, [Pa]. The part of it normal to the span acts on the
-    link's side area, spread over the URDF span.
+    ``rotation`` is the link joint's orientation (n, 3, 3). A ``normal`` force (a
+    pressure on the link's side) acts with its part normal to the span only.
     """
-    axis = rotation @ table.link.axis
-    normal = wind - (axis @ wind)[:, None] * axis
-    return np.einsum("nki,nk->ni", rotation, normal) * (table.side_area / table.link.length)
+    v = np.asarray(force.vector, dtype=float)
+    if force.normal:
+        axis = rotation @ table.link.axis
+        v = v - (axis @ v)[:, None] * axis
+    else:
+        v = np.broadcast_to(v, (rotation.shape[0], 3))
+    return np.einsum("nki,nk->ni", rotation, v) * force.scale
+
+
+def _line_force(table: LinkTable, rotation: np.ndarray) -> np.ndarray:
+    """The sum of a link's forces per length [N/m], joint frame, (n, 3)."""
+    out = np.zeros((rotation.shape[0], 3))
+    for i, force in enumerate(table.line_forces):
+        q = per_length(table, rotation, force)
+        out = q if i == 0 else out + q
+    return out
 
 
 def external_wrenches(case: LoadCase, oMi: np.ndarray) -> np.ndarray | None:
-    """External wrenches (wind, tip force) on each joint's body, joint frame, (n, njoints, 6).
+    """External wrenches (forces per length, point forces) on each joint's body, joint frame.
 
-    ``None`` when the load case has none.
+    (n, njoints, 6); ``None`` when the load case has none.
     """
-    if not (case.has_wind or case.has_tip_force):
+    if not (case.line_forces or case.point_forces):
         return None
     n = oMi.shape[0]
     fext = np.zeros((n, case.model.njoints, 6))
-    if case.has_wind:
-        for t in case.tables:
-            j = t.link.joint_id
-            force = wind_per_length(t, oMi[:, j, :3, :3], case.wind) * t.link.length
-            centre = t.link.axis * t.link.length / 2.0
-            fext[:, j, :3] += force
-            fext[:, j, 3:] += cross3(centre, force)
-    if case.has_tip_force:
-        j = case.frame_joint
-        force = np.einsum("nki,k->ni", oMi[:, j, :3, :3], case.tip_force)
+    for f in case.line_forces:
+        t = case.tables[f.link]
+        j = t.link.joint_id
+        force = per_length(t, oMi[:, j, :3, :3], f) * t.link.length
+        centre = t.link.axis * t.link.length / 2.0
         fext[:, j, :3] += force
-        fext[:, j, 3:] += cross3(case.frame_point, force)
+        fext[:, j, 3:] += cross3(centre, force)
+    for p in case.point_forces:
+        j = p.joint
+        force = np.einsum("nki,k->ni", oMi[:, j, :3, :3], p.force)
+        fext[:, j, :3] += force
+        fext[:, j, 3:] += cross3(np.asarray(p.point, dtype=float), force)
     return fext
 
 
 def _assemble(
-    case: LoadCase,
     t: LinkTable,
     L: np.ndarray,
-    g_j: np.ndarray,
-    child: np.ndarray,
+    inputs: np.ndarray,
     child_points: np.ndarray,
-    wind: np.ndarray,
-    tip: np.ndarray,
 ) -> LinkLoads:
     """The loads on one link from its pose-dependent inputs, all in its joint frame.
 
-    Linear in ``g_j``, ``child``, ``wind`` and ``tip`` at a given span (which is what lets
-    :class:`LoadCase` tabulate it once for links of fixed geometry).
+    Linear in ``inputs`` at a given span (which is what lets :class:`LoadCase` tabulate
+    it once for links of fixed geometry).
 
     Args:
-        case: the load case.
         t: the link's table.
         L: its span [m], (n,).
-        g_j: gravity [m/s²], (n, 3).
-        child: the wrench each child joint's subtree applies to the link, (force,
-            moment) at the child's origin [N, N·m], (n, nc, 6).
+        inputs: gravity, the child wrenches, the force per length and the point forces
+            of each pose in the link's layout (:attr:`LinkTable.inputs`), (n, size).
         child_points: the child joints' origins [m], (n, nc, 3).
-        wind: wind force per length [N/m], (n, 3).
-        tip: the tip force [N], (n, 3) (zero unless the endpoint frame rides here).
     """
     n = L.shape[0]
+    layout = t.inputs
     link = t.link
     axis = link.axis
     Lc = L[:, None]
     zero = np.zeros((n, 3))
-    forces = [child[:, i, :3] for i in range(child.shape[1])]
-    moments = [child[:, i, 3:] for i in range(child.shape[1])]
-    points = [child_points[:, i] for i in range(child.shape[1])]
+    g_j = inputs[:, layout.gravity]
+    child = inputs[:, layout.child].reshape(n, layout.children, 6)
+    tips = inputs[:, layout.point].reshape(n, layout.points, 3)
+    forces = [child[:, i, :3] for i in range(layout.children)]
+    moments = [child[:, i, 3:] for i in range(layout.children)]
+    points = [child_points[:, i] for i in range(layout.children)]
     for mass, p in zip(t.point_masses, t.point_positions, strict=True):
         forces.append(mass * g_j)
         points.append(np.broadcast_to(p, (n, 3)))
         moments.append(zero)
-    q_root = t.line_mass * g_j + wind
+    q_root = t.line_mass * g_j + inputs[:, layout.line]
     q_tip = q_root.copy()
     weight = t.spread_mass * g_j
     sc = t.spread_com
@@ -370,9 +459,9 @@ def _assemble(
             forces.append(zero)
             points.append(np.broadcast_to(sc * axis, (n, 3)))
             moments.append(np.where(spread, cross3(t.spread_offset, weight), 0.0))
-    if case.has_tip_force and case.frame_joint == link.joint_id:
-        forces.append(tip)
-        points.append(np.broadcast_to(case.frame_point, (n, 3)))
+    for i, p in enumerate(t.point_forces):
+        forces.append(tips[:, i])
+        points.append(np.broadcast_to(np.asarray(p.point, dtype=float), (n, 3)))
         moments.append(zero)
     if forces:
         f = np.stack(forces, axis=1)
@@ -398,26 +487,16 @@ def _assemble(
 class _Tabulated:
     """The loads of a link of fixed geometry as one constant linear map of its inputs.
 
-    Inputs, per pose: gravity in the joint frame (3), each child's wrench (6 each), the
-    wind per length (3) and the tip force (3); outputs: q_root, q_tip (3 each), the
-    point forces and moments (3 each per point), beam frame. Built by feeding unit
-    inputs through :func:`_assemble`, so the formula stays in one place.
+    Inputs, per pose, in the link's layout (:attr:`LinkTable.inputs`); outputs: q_root,
+    q_tip (3 each), the point forces and moments (3 each per point), beam frame. Built by
+    feeding unit inputs through :func:`_assemble`, so the formula stays in one place.
     """
 
-    def __init__(self, case: LoadCase, t: LinkTable, points: np.ndarray) -> None:
-        nc = len(t.child_joints)
-        size = 9 + 6 * nc
-        basis = np.eye(size)
-        L = np.full(size, t.link.length)
+    def __init__(self, t: LinkTable, points: np.ndarray) -> None:
+        size = t.inputs.size
+        nc = t.inputs.children
         loads = _assemble(
-            case,
-            t,
-            L,
-            basis[:, 0:3],
-            basis[:, 3 : 3 + 6 * nc].reshape(size, nc, 6),
-            np.broadcast_to(points, (size, nc, 3)),
-            basis[:, 3 + 6 * nc : 6 + 6 * nc],
-            basis[:, 6 + 6 * nc :],
+            t, np.full(size, t.link.length), np.eye(size), np.broadcast_to(points, (size, nc, 3))
         )
         self.positions = loads.positions[0].copy()
         self.count = self.positions.size
@@ -465,35 +544,24 @@ def beam_loads(
     for k, t in enumerate(case.tables):
         j = t.link.joint_id
         rot_j = oMi[:, j, :3, :3]
-        nc = len(t.child_joints)
-        # The inputs of _assemble side by side: gravity, the child wrenches, wind, tip force.
-        inputs = np.zeros((n, 9 + 6 * nc))
-        inputs[:, 0:3] = case.gravity @ rot_j
+        layout = t.inputs
+        inputs = np.zeros((n, layout.size))
+        inputs[:, layout.gravity] = case.gravity @ rot_j
         # The distal subtree of each child joint pushes on this link with −f[c].
+        child = inputs[:, layout.child].reshape(n, layout.children, 6)
         for i, c in enumerate(t.child_joints):
             rot = liMi[:, c, :3, :3]
-            inputs[:, 3 + 6 * i : 6 + 6 * i] = -(rot @ wrench[:, c, :3, None])[..., 0]
-            inputs[:, 6 + 6 * i : 9 + 6 * i] = -(rot @ wrench[:, c, 3:, None])[..., 0]
-        if case.has_wind:
-            inputs[:, 3 + 6 * nc : 6 + 6 * nc] = wind_per_length(t, rot_j, case.wind)
-        if case.has_tip_force and case.frame_joint == j:
-            inputs[:, 6 + 6 * nc :] = case.tip_force @ rot_j
+            child[:, i, :3] = -(rot @ wrench[:, c, :3, None])[..., 0]
+            child[:, i, 3:] = -(rot @ wrench[:, c, 3:, None])[..., 0]
+        inputs[:, layout.child] = child.reshape(n, -1)
+        if t.line_forces:
+            inputs[:, layout.line] = _line_force(t, rot_j)
+        for i, p in enumerate(t.point_forces):
+            inputs[:, layout.point][:, 3 * i : 3 * i + 3] = p.force @ rot_j
         table = case.tabulated.get(k)
         if table is None:
             points = liMi[:, list(t.child_joints)][..., :3, 3]
-            child = inputs[:, 3 : 3 + 6 * nc].reshape(n, nc, 6)
-            out.append(
-                _assemble(
-                    case,
-                    t,
-                    spans[:, k],
-                    inputs[:, 0:3],
-                    child,
-                    points,
-                    inputs[:, 3 + 6 * nc : 6 + 6 * nc],
-                    inputs[:, 6 + 6 * nc :],
-                )  # fmt: skip
-            )
+            out.append(_assemble(t, spans[:, k], inputs, points))
         else:
             out.append(table.loads(spans[:, k], inputs))
     return tuple(out)

@@ -13,10 +13,35 @@ import numpy as np
 import openseespy.opensees as ops
 
 import boomkit
+from boomkit import loads
 
 E = 2.06e11  # [Pa], only to turn stiffnesses into FE section properties
 ELEMENTS_PER_LINK = 8
 BIG = 1e6  # section property standing in for "rigid" (EA, GJ given as inf)
+
+
+def _in_scope(term: object, name: str) -> bool:
+    links = getattr(term, "links", None)
+    return links is None or name in links
+
+
+def _point_loads(
+    boom: boomkit.Boom, load: boomkit.Load, gravity: np.ndarray
+) -> dict[str, list[tuple[float, np.ndarray]]]:
+    """Point loads (fraction of the span, force [N]) per link name, read from the terms."""
+    out: dict[str, list[tuple[float, np.ndarray]]] = {}
+    for term in load.terms:
+        at = getattr(term, "at", None)
+        if isinstance(term, loads.PointMass):
+            force = term.mass * gravity
+        elif isinstance(term, loads.PointForce):
+            force = np.asarray(term.force, dtype=float)
+        else:
+            continue
+        if at is None or at.link is None:
+            raise NotImplementedError("the FE peer places point loads at LINK:FRACTION only")
+        out.setdefault(at.link, []).append((float(at.fraction), force))
+    return out
 
 
 def opensees_endpoint_displacement(
@@ -32,18 +57,20 @@ def opensees_endpoint_displacement(
     Members are laid out by the rigid kinematics at ``q`` [rad], clamped at the first
     flexible joint, joints locked (consecutive links share a node). Every link carries
     its weight (URDF or load-case mass, distributed linearly as boomkit's load model
-    states: matching the link's mass and centre of mass), the line mass and the wind on
-    its side area; the masses riding on the last link (end hose, payload) and the tip
-    force act at the endpoint. All loads are dead loads: nodal forces fixed in the base
-    frame (each element's uniform-load share, with the fixed-end moments of a consistent
-    load vector). Luffing bending uses ``EI`` (the local x–y plane contains the joint
+    states: matching the link's mass and centre of mass); the load terms are read here,
+    scopes included: each link's line masses and winds (on its side area), the point
+    masses and point forces at their fractions of a span (a node there), and at the
+    endpoint the masses riding on the last link (end hose), the payload and the tip
+    force. All loads are dead loads: nodal forces fixed in the base frame (each
+    element's uniform-load share, with the fixed-end moments of a consistent load
+    vector). Luffing bending uses ``EI`` (the local x–y plane contains the joint
     normal), lateral bending ``EI_lateral``.
     """
     load = load or boomkit.Load()
     state = boom.pose(q, load=load, allow_outside_limits=True)
     case = boom.engine(load).case
     gravity = case.gravity
-    wind = load.wind_pressure * np.asarray(load.wind_direction)
+    points = _point_loads(boom, load, gravity)
     ops.wipe()
     ops.model("basic", "-ndm", 3, "-ndf", 6)
     nodal: dict[int, np.ndarray] = {}
@@ -68,10 +95,18 @@ def opensees_endpoint_displacement(
         mass, sc = table.spread_mass, table.spread_com
         # The own weight as a linear load with the link's mass and axial centre of mass.
         root, tip = (4.0 - 6.0 * sc / L) * mass / L, (6.0 * sc / L - 2.0) * mass / L
-        normal_wind = (wind - (wind @ direction) * direction) * (table.side_area / L)
-        step = L / elements
-        for e in range(elements):
-            ops.node(node + 1, *(start + (e + 1) * step * direction))
+        line_mass = sum(t.per_length for t in load.of(loads.LineMass) if _in_scope(t, link.name))
+        normal_wind = np.zeros(3)
+        for wind_term in load.of(loads.Wind):
+            if _in_scope(wind_term, link.name):
+                wind = wind_term.pressure * np.asarray(wind_term.direction)
+                normal_wind += (wind - (wind @ direction) * direction) * (link.side_area / L)
+        here = points.get(link.name, [])
+        stations = sorted({*np.linspace(0.0, 1.0, elements + 1).round(12), *(f for f, _ in here)})
+        first = node
+        for a, b in zip(stations[:-1], stations[1:], strict=True):
+            step = (b - a) * L
+            ops.node(node + 1, *(start + b * L * direction))
             ops.element(
                 "elasticBeamColumn",
                 element,
@@ -85,8 +120,8 @@ def opensees_endpoint_displacement(
                 spec.EI / E,
                 k + 1,
             )
-            middle = (e + 0.5) / elements
-            w = (root + (tip - root) * middle + table.line_mass) * gravity + normal_wind
+            middle = (a + b) / 2.0
+            w = (root + (tip - root) * middle + line_mass) * gravity + normal_wind
             end_moment = step * step / 12.0 * np.cross(direction, w)
             for nid, sign in ((node, 1.0), (node + 1, -1.0)):
                 share = nodal.setdefault(nid, np.zeros(6))
@@ -94,8 +129,19 @@ def opensees_endpoint_displacement(
                 share[3:] += sign * end_moment
             node += 1
             element += 1
+        for fraction, force in here:
+            at = first + stations.index(fraction)
+            nodal.setdefault(at, np.zeros(6))[:3] += force
+    last = case.tables[-1].link
+    riding = sum(
+        boom.link_mass(f.name)
+        for f in boom.model.frames
+        if f.parentJoint == last.joint_id
+        and f.name != last.name
+        and f.name in boom.boom_model.links
+    )
     tip_load = nodal.setdefault(node, np.zeros(6))
-    tip_load[:3] += case.tables[-1].point_masses.sum() * gravity + np.asarray(load.tip_force)
+    tip_load[:3] += (riding + load.payload) * gravity + np.asarray(load.tip_force)
     ops.timeSeries("Linear", 1)
     ops.pattern("Plain", 1, 1)
     for nid, value in nodal.items():
