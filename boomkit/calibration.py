@@ -34,7 +34,7 @@ import numpy as np
 from boomkit.boom import Boom, load
 from boomkit.errors import BoomkitError, JointLimitError, MeasurementError
 from boomkit.files import read_table, read_text, table_numbers, write_atomically
-from boomkit.model import Load
+from boomkit.loads import Load, column_kind, study_columns
 from boomkit.numbers import decimal
 from boomkit.sensors import inclinations
 from boomkit.states import DEFAULT_THEORY, IMPLAUSIBLE_FRACTION
@@ -193,35 +193,46 @@ def read_readings(
 def _check_load_columns(
     path: str | Path, header: list[str], rows: list[list[str]], load: Load
 ) -> None:
-    """Refuse a study's rows taken under a load case other than the one fitted."""
-    given = {
-        "density_kg_m3": ("--density", load.density),
-        "payload_kg": ("--payload", load.payload),
-        "line_mass_kg_m": ("--line-mass", load.line_mass),
-    }
-    for column, (option, value) in given.items():
-        if column not in header:
-            continue
-        k = header.index(column)
-        cells = {row[k].strip() for row in rows if len(row) == len(header)}
-        found = {None if c == "" else decimal(c) for c in cells}
+    """Refuse a study's rows taken under a load case other than the one fitted.
+
+    Every load column of the file (any kind's, :func:`boomkit.loads.column_kind`) and
+    every column of the fitted load case must hold one value, the fitted case's.
+    """
+    names, values = study_columns([load])
+    expected = dict(zip(names, values[0], strict=True))
+    columns = [c for c in header if column_kind(c) is not None]
+    columns += [c for c in names if c not in header]
+    for column in columns:
+        kind = column_kind(column)
+        assert kind is not None
+        value = expected[column] if column in expected else kind.absent(column)
+        if column in header:
+            k = header.index(column)
+            cells = {row[k].strip() for row in rows if len(row) == len(header)}
+            found = {None if c == "" else decimal(c) for c in cells}
+        else:
+            found = {kind.absent(column)}
+        option = kind.flag or kind.kind
         if len(found) > 1:
             raise MeasurementError(
                 str(path),
                 f"its rows were taken under several load cases ({column} "
-                f"{', '.join(sorted('URDF masses' if v is None else f'{v:g}' for v in found))}): "
+                f"{', '.join(sorted(_shown(v) for v in found))}): "
                 f"fit one load case at a time, giving its {option}",
             )
         (only,) = found or {value}
         if only != value and not (only is not None and value is not None and
                                   math.isclose(only, value, rel_tol=1e-9)):  # fmt: skip
-            shown = "URDF masses" if only is None else f"{only:g}"
             raise MeasurementError(
                 str(path),
-                f"its rows were taken with {column} {shown}, but the fit is for "
-                f"{'URDF masses' if value is None else f'{value:g}'}: give {option} "
-                f"{'' if only is None else f'{only:g}'}".rstrip(),
+                f"its rows were taken with {column} {_shown(only)}, but the fit is for "
+                f"{_shown(value)}: "
+                + (f"leave out {option}" if only is None else f"give {option} {only:g}"),
             )
+
+
+def _shown(value: float | None) -> str:
+    return "URDF masses" if value is None else f"{value:g}"
 
 
 def _check_poses(path: str | Path, boom: Boom, q: np.ndarray, allow_outside_limits: bool) -> None:

@@ -347,14 +347,7 @@ class PoseState:
             "theory": self.theory,
             "iterations": self.iterations,
             "warnings": list(self.warnings),
-            "load": {
-                "density": self.load.density,
-                "payload": self.load.payload,
-                "line_mass": self.load.line_mass,
-                "wind_pressure": self.load.wind_pressure,
-                "wind_direction": list(self.load.wind_direction),
-                "tip_force": list(self.load.tip_force),
-            },
+            "load": self.load.to_dict(),
             "endpoint": {
                 "rigid": self.endpoint_rigid.tolist(),
                 "deflected": self.endpoint_deflected.tolist(),

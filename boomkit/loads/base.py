@@ -242,6 +242,8 @@ class LoadTerm:
         always: columns that lead every study, used or not (the density, payload and
             line mass columns), so that a study's rows keep their shape whatever its
             options; other columns appear only in studies whose load cases use them.
+        prefixes: how this kind's column names begin (a results file's load columns
+            are told from its other columns by them).
     """
 
     kind: ClassVar[str] = ""
@@ -250,6 +252,7 @@ class LoadTerm:
     help: ClassVar[str] = ""
     cases: ClassVar[bool] = False
     always: ClassVar[tuple[str, ...]] = ()
+    prefixes: ClassVar[tuple[str, ...]] = ()
 
     # -- contributions (override what applies) ----------------------------------------
     def masses(self, ctx: Context) -> Iterable[OwnMass | MassPerLength | PointMassAt]:
@@ -272,6 +275,11 @@ class LoadTerm:
     def columns(self) -> dict[str, float | None]:
         """The term's columns in a study (names with units) and their values [SI]."""
         raise NotImplementedError
+
+    @classmethod
+    def owns(cls, column: str) -> bool:
+        """Whether a results file's column is one of this kind's."""
+        return bool(cls.prefixes) and column.startswith(cls.prefixes)
 
     @classmethod
     def absent(cls, column: str) -> float | None:

@@ -23,6 +23,7 @@ __all__ = [
     "TERMS",
     "Load",
     "add_load_arguments",
+    "column_kind",
     "load_cases_from_arguments",
     "register",
     "study_columns",
@@ -226,6 +227,11 @@ def study_columns(loads: Sequence[Load]) -> tuple[list[str], list[list[float | N
         values = ld.columns()
         rows.append([values[n] if n in values else owner[n].absent(n) for n in names])
     return names, rows
+
+
+def column_kind(column: str) -> type[LoadTerm] | None:
+    """The load kind a results file's column belongs to, ``None`` for other columns."""
+    return next((cls for cls in TERMS.values() if cls.owns(column)), None)
 
 
 def add_load_arguments(parser: argparse.ArgumentParser, many: bool = False) -> None:

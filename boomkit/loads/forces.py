@@ -66,6 +66,7 @@ class Wind(LoadTerm):
     kind: ClassVar[str] = "wind"
     flag: ClassVar[str] = "--wind-pressure"
     metavar: ClassVar[str] = "PA[@LINKS]"
+    prefixes: ClassVar[tuple[str, ...]] = ("wind_pressure", "wind_direction")
     help: ClassVar[str] = (
         "wind pressure on the flexible links' side area [Pa] (250 Pa ≈ 20 m/s); "
         "@LINK,LINK for some links only"
@@ -169,6 +170,7 @@ class TipForce(LoadTerm):
     kind: ClassVar[str] = "tip_force"
     flag: ClassVar[str] = "--tip-force"
     metavar: ClassVar[tuple[str, ...]] = ("FX", "FY", "FZ")
+    prefixes: ClassVar[tuple[str, ...]] = ("tip_force_",)
     help: ClassVar[str] = "force at the endpoint, base frame [N]"
 
     def __post_init__(self) -> None:
@@ -220,6 +222,7 @@ class PointForce(LoadTerm):
     kind: ClassVar[str] = "point_force"
     flag: ClassVar[str] = "--point-force"
     metavar: ClassVar[tuple[str, ...]] = ("FX", "FY", "FZ@LINK:FRACTION")
+    prefixes: ClassVar[tuple[str, ...]] = ("point_force@",)
     help: ClassVar[str] = (
         "a force [N], base frame, at a fraction of a flexible link's span or at a frame, "
         "e.g. 0 500 0@boom2:0.5"

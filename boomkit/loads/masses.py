@@ -57,6 +57,7 @@ class Density(LoadTerm):
     )
     cases: ClassVar[bool] = True
     always: ClassVar[tuple[str, ...]] = ("density_kg_m3",)
+    prefixes: ClassVar[tuple[str, ...]] = ("density_", "density@")
 
     def __post_init__(self) -> None:
         value = self.value
@@ -119,6 +120,7 @@ class Payload(LoadTerm):
     help: ClassVar[str] = "point mass at the endpoint [kg]"
     cases: ClassVar[bool] = True
     always: ClassVar[tuple[str, ...]] = ("payload_kg",)
+    prefixes: ClassVar[tuple[str, ...]] = ("payload_kg",)
 
     def __post_init__(self) -> None:
         mass = self.mass
@@ -189,6 +191,7 @@ class LineMass(LoadTerm):
         "@LINK,LINK for some links only"
     )
     always: ClassVar[tuple[str, ...]] = ("line_mass_kg_m",)
+    prefixes: ClassVar[tuple[str, ...]] = ("line_mass_", "line_mass@")
 
     def __post_init__(self) -> None:
         value = self.per_length
@@ -238,6 +241,7 @@ class PointMass(LoadTerm):
     kind: ClassVar[str] = "point_mass"
     flag: ClassVar[str] = "--point-mass"
     metavar: ClassVar[str] = "KG@LINK:FRACTION"
+    prefixes: ClassVar[tuple[str, ...]] = ("point_mass@",)
     help: ClassVar[str] = (
         "a point mass [kg] at a fraction of a flexible link's span (0 at its joint, 1 at its "
         "tip), e.g. 350@boom2:0.5, or at a frame, 350@FRAME"
