@@ -15,7 +15,8 @@ What is drawn depends on the study:
   maximum, one curve per value of the other load.
 
 Figures have a fixed size whatever the study, colour scales round ticks, and file names
-say what they show (``deviation_density-7000_payload-0.png``).
+say what they show, every load term included
+(``deviation_density-7000_payload-0.png``, ``…_line-mass@boom2-29.5.png``).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from boomkit.extras import need
+from boomkit.loads import column_kind
 from boomkit.study import read_csv
 
 __all__ = ["plot_study"]
@@ -45,14 +47,45 @@ def _pyplot():
     return plt
 
 
-def _load_label(density: float, payload: float) -> str:
-    dens = "URDF masses" if density < 0 else f"density {density:g} kg/m³"
-    return f"{dens}, payload {payload:g} kg"
+#: Unit suffixes of load columns, longest first, and how a title writes them.
+_UNITS = (("_kg_m3", "kg/m³"), ("_kg_m", "kg/m"), ("_kg", "kg"), ("_Pa", "Pa"), ("_N", "N"))
 
 
-def _load_tag(density: float, payload: float) -> str:
-    dens = "urdf-masses" if density < 0 else f"density-{density:g}"
-    return f"{dens}_payload-{payload:g}"
+def _load_label(names: list[str], values: tuple[float, ...]) -> str:
+    """A load case from its study columns, every term that loads (scopes included).
+
+    ``density 7000 kg/m³, payload 200 kg, line mass@boom2 29.5 kg/m``; an empty density
+    cell (NaN) is ``URDF masses``; the density and payload are always named.
+    """
+    parts = []
+    for name, value in zip(names, values, strict=True):
+        kind = column_kind(name)
+        if name == "density_kg_m3" and math.isnan(value):
+            parts.append("URDF masses")
+            continue
+        absent = kind.absent(name) if kind is not None else None
+        if name not in ("density_kg_m3", "payload_kg") and (
+            math.isnan(value) or value == (absent if absent is not None else math.nan)
+        ):
+            continue
+        words, unit = name, ""
+        for suffix, shown in _UNITS:
+            if name.endswith(suffix):
+                words, unit = name[: -len(suffix)], f" {shown}"
+                break
+        parts.append(f"{words.replace('_', ' ')} {value:g}{unit}")
+    return ", ".join(parts)
+
+
+def _load_tag(label: str) -> str:
+    """The label for a file name: ``density-7000_payload-200_line-mass@boom2-29.5``."""
+    out = []
+    for part in label.replace("URDF masses", "urdf-masses").split(", "):
+        cleaned = "".join(c if c.isalnum() or c in ".-+@:" else "-" for c in part)
+        cleaned = cleaned.replace("kg-m³", "").replace("kg-m", "").replace("-kg", "")
+        cleaned = cleaned.replace("-Pa", "").replace("-N", "")
+        out.append("-".join(w for w in cleaned.split("-") if w))
+    return "_".join(out)
 
 
 def _round_levels(values: np.ndarray) -> np.ndarray | int:
@@ -77,6 +110,9 @@ class _Study:
         # URDF masses (an empty density cell) group as density −1.
         self.density = np.nan_to_num(self.column("density_kg_m3"), nan=-1.0)
         self.payload = self.column("payload_kg")
+        # Every load column of the study, of any kind: a load case is a row of them.
+        self.load_names = [c for c in self.header if column_kind(c) is not None]
+        self.loads = self.data[:, [self.header.index(c) for c in self.load_names]]
         self.methods = [c[: -len("_residual_m")] for c in self.header if c.endswith("_residual_m")]
 
     def column(self, name: str, rows: np.ndarray | None = None) -> np.ndarray:
@@ -87,10 +123,17 @@ class _Study:
         index = int(column[1:].split("_")[0])
         return self.joint_names[index] if index < len(self.joint_names) else column
 
-    def cases(self) -> list[tuple[float, float]]:
-        return sorted(
-            {(float(d), float(p)) for d, p in zip(self.density, self.payload, strict=True)}
-        )
+    def cases(self) -> list[tuple[float, ...]]:
+        """The study's load cases, as their load columns' values (NaN for an empty cell)."""
+        keyed = np.nan_to_num(self.loads, nan=-math.inf)
+        unique = np.unique(keyed, axis=0) if keyed.size else np.zeros((0, 0))
+        return [tuple(np.where(np.isneginf(row), math.nan, row)) for row in unique]
+
+    def rows_of(self, case: tuple[float, ...]) -> np.ndarray:
+        """The rows of one load case, (n,) bool."""
+        keyed = np.nan_to_num(self.loads, nan=-math.inf)
+        want = np.nan_to_num(np.array(case, dtype=float), nan=-math.inf)
+        return np.all(keyed == want, axis=1)
 
     def is_grid(self, rows: np.ndarray, varying: list[str]) -> bool:
         """Whether the poses of ``rows`` form a full grid over the ``varying`` joints."""
@@ -267,10 +310,11 @@ def plot_study(
     if study.data.shape[0] == 0:
         return []
     written: list[Path] = []
-    for d, p in study.cases():
-        rows = (study.density == d) & (study.payload == p)
+    for case in study.cases():
+        rows = study.rows_of(case)
         varying = [c for c in study.q_cols if np.unique(study.column(c, rows)).size > 1]
-        where, tag = _load_label(d, p), _load_tag(d, p)
+        where = _load_label(study.load_names, case)
+        tag = _load_tag(where)
         fixed = study.fixed(rows, varying)
         title = f"{boom_name}, {where}" + (f"; {fixed}" if fixed else "")
         if not varying:
