@@ -161,6 +161,8 @@ class LoadCase:
         self.load = load
         self.frame_id = frame_id
         ctx = _context(boom, frame_id)
+        #: Where the terms act on this boom (what their hooks were given).
+        self.context = ctx
         masses = [m for term in load.terms for m in term.masses(ctx)]
         forces = [f for term in load.terms for f in term.forces(ctx)]
         own: dict[int, float] = {}

@@ -25,23 +25,62 @@ def _in_scope(term: object, name: str) -> bool:
     return links is None or name in links
 
 
+BUILT_IN = (
+    loads.Density,
+    loads.Payload,
+    loads.LineMass,
+    loads.Wind,
+    loads.TipForce,
+    loads.PointMass,
+    loads.PointForce,
+)
+
+
 def _point_loads(
-    boom: boomkit.Boom, load: boomkit.Load, gravity: np.ndarray
-) -> dict[str, list[tuple[float, np.ndarray]]]:
-    """Point loads (fraction of the span, force [N]) per link name, read from the terms."""
-    out: dict[str, list[tuple[float, np.ndarray]]] = {}
+    boom: boomkit.Boom, load: boomkit.Load, gravity: np.ndarray, case: object
+) -> tuple[dict[str, list[tuple[float, np.ndarray]]], dict[str, np.ndarray]]:
+    """Point loads (fraction of the span, force [N]) and forces per length [N/m], by link.
+
+    The built-in kinds are read from their fields; a kind of the user's (one this
+    module does not know) through its hooks' contributions, placed here on the members.
+    """
+    points: dict[str, list[tuple[float, np.ndarray]]] = {}
+    lines: dict[str, np.ndarray] = {}
+    links = boom.flex_links
     for term in load.terms:
-        at = getattr(term, "at", None)
-        if isinstance(term, loads.PointMass):
-            force = term.mass * gravity
-        elif isinstance(term, loads.PointForce):
-            force = np.asarray(term.force, dtype=float)
-        else:
+        if isinstance(term, loads.PointMass | loads.PointForce):
+            at = term.at
+            if at.link is None:
+                raise NotImplementedError("the FE peer places point loads at LINK:FRACTION only")
+            force = (
+                term.mass * gravity
+                if isinstance(term, loads.PointMass)
+                else np.asarray(term.force, dtype=float)
+            )
+            points.setdefault(at.link, []).append((float(at.fraction), force))
             continue
-        if at is None or at.link is None:
-            raise NotImplementedError("the FE peer places point loads at LINK:FRACTION only")
-        out.setdefault(at.link, []).append((float(at.fraction), force))
-    return out
+        if isinstance(term, BUILT_IN):
+            continue
+        ctx = case.context  # type: ignore[attr-defined]
+        for c in [*term.masses(ctx), *term.forces(ctx)]:
+            if isinstance(c, loads.MassPerLength):
+                name = links[c.link].name
+                lines[name] = lines.get(name, np.zeros(3)) + c.per_length * gravity
+            elif isinstance(c, loads.ForcePerLength) and not c.normal:
+                name = links[c.link].name
+                lines[name] = lines.get(name, np.zeros(3)) + c.scale * np.asarray(c.vector)
+            elif isinstance(c, loads.PointMassAt | loads.PointForceAt):
+                link = next(f for f in links if f.joint_id == c.joint)
+                fraction = round(float(np.asarray(c.point) @ link.axis) / link.length, 12)
+                force = (
+                    c.mass * gravity
+                    if isinstance(c, loads.PointMassAt)
+                    else np.asarray(c.force, dtype=float)
+                )
+                points.setdefault(link.name, []).append((fraction, force))
+            else:
+                raise NotImplementedError(f"the FE peer does not place {c!r}")
+    return points, lines
 
 
 def opensees_endpoint_displacement(
@@ -70,7 +109,7 @@ def opensees_endpoint_displacement(
     state = boom.pose(q, load=load, allow_outside_limits=True)
     case = boom.engine(load).case
     gravity = case.gravity
-    points = _point_loads(boom, load, gravity)
+    points, lines = _point_loads(boom, load, gravity, case)
     ops.wipe()
     ops.model("basic", "-ndm", 3, "-ndf", 6)
     nodal: dict[int, np.ndarray] = {}
@@ -122,6 +161,7 @@ def opensees_endpoint_displacement(
             )
             middle = (a + b) / 2.0
             w = (root + (tip - root) * middle + line_mass) * gravity + normal_wind
+            w = w + lines.get(link.name, np.zeros(3))
             end_moment = step * step / 12.0 * np.cross(direction, w)
             for nid, sign in ((node, 1.0), (node + 1, -1.0)):
                 share = nodal.setdefault(nid, np.zeros(6))
