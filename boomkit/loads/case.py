@@ -171,15 +171,6 @@ class Load:
         parts = [] if every else ["URDF masses"]
         return ", ".join(parts + [t.describe() for t in self.terms])
 
-    def slug(self) -> str:
-        """The load case for a file name (``density-7000_payload-200``), every term in it."""
-        words = self.describe().replace("URDF masses", "urdf-masses")
-        out = []
-        for part in words.split(", "):
-            cleaned = "".join(c if c.isalnum() or c in ".-+:" else "-" for c in part)
-            out.append("-".join(w for w in cleaned.split("-") if w))
-        return "_".join(out)
-
     def columns(self) -> dict[str, float | None]:
         """Every term's study columns and values [SI]."""
         out: dict[str, float | None] = {}
