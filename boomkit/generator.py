@@ -27,6 +27,7 @@ from pathlib import Path
 from boomkit.boom import Boom, load
 from boomkit.errors import BoomkitError, SpecError
 from boomkit.files import read_text, write_atomically
+from boomkit.loads import MIN_DENSITY
 
 __all__ = ["SpecError", "Section", "BoomSpec", "read_spec", "section_properties", "write_urdf"]
 
@@ -113,8 +114,6 @@ def section_properties(height: float, width: float, web: float, flange: float) -
 
 
 _TOP_KEYS = {"name", "notes", "slew", "section", "end_hose"}
-#: Densities below this are a unit slip (7.85 for steel: g/cm³ meant) [kg/m³].
-MIN_DENSITY = 100.0
 #: Most sections a spec may have.
 MAX_SECTIONS = 50
 #: Young's moduli taken [Pa]: wood and plastics to tungsten carbide; what is outside is
