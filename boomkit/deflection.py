@@ -14,13 +14,12 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
 from boomkit.beam import response_batch
-from boomkit.errors import BoomkitError, PoseError
+from boomkit.errors import PoseError
 from boomkit.kinematics import (
     EYE4,
     Kinematics,
@@ -31,14 +30,9 @@ from boomkit.kinematics import (
     motion_subspaces,
 )
 from boomkit.model import BoomModel, Load
-from boomkit.states import (
-    DEFAULT_THEORY,
-    THEORIES,
-    BatchState,
-    LinkDeflection,
-    PoseState,
-)
+from boomkit.states import BatchState, LinkDeflection, PoseState
 from boomkit.statics import LinkLoads, LoadCase, beam_loads, current_spans, external_wrenches
+from boomkit.theories import DEFAULT_THEORY, Chain, Evaluation, Response, Theory, theory_named
 
 __all__ = ["Engine", "Shape", "section_placements"]
 
@@ -83,45 +77,18 @@ class _Sites:
     frame_x: np.ndarray
 
 
-#: Gauss–Legendre nodes and weights on [0, 1]: where second-order statics integrates
-#: along each span.
-_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(8)
-_GAUSS_F, _GAUSS_W = (_NODES + 1.0) / 2.0, _WEIGHTS / 2.0
-#: The slope between the Gauss nodes: the polynomial of degree 7 through them, whose
-#: coefficients (in powers of the span fraction) this matrix gives.
-_GAUSS_FIT = np.linalg.inv(np.vander(_GAUSS_F, _GAUSS_F.size, increasing=True))
-_POWERS = np.add.outer(np.arange(_GAUSS_F.size), np.arange(_GAUSS_F.size)).reshape(-1) + 1
-#: Second-order iteration: stop when no link's tip and no endpoint moves by more than
-#: this between two iterations [m] (each iteration shrinks the change 20- to 100-fold,
-#: so what is left is a few nanometres) …
-SECOND_ORDER_TOL = 1e-7
-#: … within this many iterations, or refuse the pose.
-SECOND_ORDER_ITERATIONS = 40
-
-
-class _Response(NamedTuple):
-    """One link's sections and their response: x (n, s), displacement and rotation (n, s, 3)."""
-
-    x: np.ndarray
-    disp: np.ndarray
-    rot: np.ndarray
-
-
 class Engine:
     """The physics of one boom under one load case, for n poses at once.
 
-    Two theories:
+    The engine runs the steps every theory shares; a :class:`~boomkit.theories.Theory`
+    (registered by name, see :mod:`boomkit.theories`) says what differs. Two are built
+    in:
 
     * ``linear`` (first order, the paper's): the loads are computed on the rigid geometry
-      and the cantilever responses superpose.
+      and the cantilever responses superpose (:mod:`boomkit.theories.linear`).
     * ``second-order``: the loads in equilibrium on the *deflected* geometry, by
-      fixed-point iteration from the linear answer. Each iteration resolves gravity and
-      the external loads in the bent links' joint frames, runs RNEA on the deflected
-      chain (each child's wrench through its displaced lever arm, and the displaced
-      weight of every flexible link and what rides on it as an extra moment at its
-      joint), and adds to each cantilever the moment ∫ₓᴸ u′(ξ) × V(ξ) dξ that its
-      outboard loads V gain from the deflection u — the beam-column effect, by which a
-      compressed raised link bends more — as couples at Gauss nodes along the span.
+      fixed-point iteration from the linear answer, with the beam-column effect
+      (:mod:`boomkit.theories.second_order`).
 
     Args:
         boom: the loaded boom model.
@@ -129,7 +96,11 @@ class Engine:
         frame_id: Pinocchio id of the endpoint frame (the payload and tip force act there).
         backend: ``vector`` (numpy across poses) or ``pinocchio`` (pose by pose, the
             reference) for the rigid kinematics and statics.
-        theory: ``linear`` or ``second-order``.
+        theory: the name of a registered theory: ``linear`` or ``second-order``.
+
+    Attributes:
+        theory: the theory's name.
+        physics: the theory itself, this engine's own instance.
     """
 
     def __init__(
@@ -140,20 +111,18 @@ class Engine:
         backend: str = "vector",
         theory: str = DEFAULT_THEORY,
     ) -> None:
-        if theory not in THEORIES:
-            raise BoomkitError(f"unknown theory '{theory}'; use {' or '.join(THEORIES)}")
+        self.physics: Theory = theory_named(theory)
         self.boom = boom
         self.load = load
         self.theory = theory
-        self.second_order = theory == "second-order"
         self.case = LoadCase(boom, load, frame_id)
         model = self.case.model
         self.model = model
         # The deflected chain's statics are numpy whatever the backend (they take the
         # bent placements, which no Pinocchio model holds).
-        self._vector = VectorKinematics(model)
+        self.vector = VectorKinematics(model)
         if backend == "vector":
-            self.kinematics: Kinematics = self._vector
+            self.kinematics: Kinematics = self.vector
         elif backend == "pinocchio":
             self.kinematics = PinocchioKinematics(model)
         else:
@@ -181,25 +150,22 @@ class Engine:
             sites.append(_Sites(t.child_joints, frames, frame_x))
         self.sites = tuple(sites)
         # Where each joint and frame sits on its flexible parent: (link index, site index).
-        self._joint_site: dict[int, tuple[int, int]] = {}
+        self.joint_site: dict[int, tuple[int, int]] = {}
         self._frame_site: dict[int, tuple[int, int]] = {}
         for k, s in enumerate(self.sites):
             for i, c in enumerate(s.child_joints):
-                self._joint_site[c] = (k, i)
+                self.joint_site[c] = (k, i)
             for i, f in enumerate(s.frames):
                 self._frame_site[f] = (k, len(s.child_joints) + i)
         # Links whose loads act at pose-independent points (see LoadCase.tabulated)
         # respond through a constant influence matrix: the beam responses are linear
-        # in the loads. In second order their loads also carry the Gauss-node couples.
+        # in the loads. Their loads also carry the theory's couples at its nodes.
         self._fixed: dict[int, np.ndarray] = {}
         for k, tab in self.case.tabulated.items():
-            extra = _GAUSS_F * self.tables[k].link.length if self.second_order else []
+            extra = self.physics.nodes * self.tables[k].link.length
             self._fixed[k] = np.concatenate([tab.positions, extra])
         self._influence: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
         self._section_x: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
-        self._shortening_basis: dict[
-            tuple[int, tuple[float, ...]], tuple[np.ndarray, np.ndarray]
-        ] = {}
 
     @property
     def tables(self):
@@ -207,18 +173,16 @@ class Engine:
         return self.case.tables
 
     # -- where each link's response is wanted ----------------------------------------
-    def _counts(self, k: int, fractions: tuple[float, ...], points: int) -> tuple[int, ...]:
-        """Site counts of link k: children, frames, sensors, Gauss nodes, load points."""
+    def counts(
+        self, k: int, fractions: tuple[float, ...], points: int
+    ) -> tuple[int, int, int, int, int]:
+        """Section counts of link k: children, frames, sensors, theory nodes, load points.
+
+        In this order along the sections (:meth:`responses`), the tip last.
+        """
         site = self.sites[k]
         nc = len(site.child_joints)
-        second = self.second_order
-        return (
-            nc,
-            len(site.frames),
-            len(fractions),
-            _GAUSS_F.size if second else 0,
-            points - nc if second else 0,
-        )
+        return (nc, len(site.frames), len(fractions), *self.physics.counts(nc, points))
 
     def _sections(self, k: int, fractions: tuple[float, ...]) -> np.ndarray:
         """Section positions of a fixed-geometry link (see :meth:`_site_x`)."""
@@ -231,7 +195,8 @@ class Engine:
                 for c in site.child_joints
             ]
             tab = self.case.tabulated[k].positions
-            extra = [*(_GAUSS_F * L), *tab[len(children) :]] if self.second_order else []
+            theory = self.physics
+            extra = [*(theory.nodes * L), *(tab[len(children) :] if theory.load_sites else [])]
             x = children + list(site.frame_x) + [f * L for f in fractions] + extra + [L]
             self._section_x[key] = np.clip(np.array(x), 0.0, L)
         return self._section_x[key]
@@ -242,16 +207,16 @@ class Engine:
         """Sections of link k at n poses, (n, s) [m].
 
         Its child joints' current origins (telescopic ones move), the frames riding on
-        it, the sensors, in second order the Gauss nodes and its point loads, and the
-        tip, last.
+        it, the sensors, the theory's nodes and (if it wants them) its point loads, and
+        the tip, last.
         """
         n = L.shape[0]
         site = self.sites[k]
         columns = [liMi[:, c, :3, 3] @ self.tables[k].link.axis for c in site.child_joints]
         columns += [np.full(n, x) for x in site.frame_x]
         columns += [f * L for f in fractions]
-        if self.second_order:
-            columns += [f * L for f in _GAUSS_F]
+        columns += [f * L for f in self.physics.nodes]
+        if self.physics.load_sites:
             columns += list(points[:, len(site.child_joints) :].T)
         columns.append(L)
         return np.clip(np.stack(columns, axis=1), 0.0, L[:, None])
@@ -289,7 +254,7 @@ class Engine:
         return matrix
 
     # -- the steps of an evaluation ------------------------------------------------------
-    def _responses(
+    def responses(
         self,
         loads: Sequence[LinkLoads],
         points: Sequence[int],
@@ -297,8 +262,17 @@ class Engine:
         liMi: np.ndarray,
         key: tuple[float, ...],
         shapes: Sequence[Shape | None] | None,
-    ) -> list[_Response]:
-        """Every link's sections and responses under its loads (or its given shape)."""
+    ) -> list[Response]:
+        """Every link's sections and responses under its loads (or its given shape).
+
+        Args:
+            loads: every link's loads (the theory's couples included).
+            points: how many point loads of every link the load case gives.
+            spans: the current spans [m], (n, links).
+            liMi: rigid joint placements in their parents, (n, joints, 4, 4).
+            key: the sensor fractions.
+            shapes: optional per-link replacements of the beam model.
+        """
         n = spans.shape[0]
         fractions = np.asarray(key)
         out = []
@@ -314,9 +288,10 @@ class Engine:
                 half = flat.shape[1] // 2
                 x = self._sections(k, key)[None].repeat(n, 0)
                 disp, rot = flat[:, :half].reshape(n, -1, 3), flat[:, half:].reshape(n, -1, 3)
-                if self.second_order:
-                    disp[..., 0] -= self._shortening(k, key, x, L, rot, fixed=True)
-                out.append(_Response(x, disp, rot))
+                shortening = self.physics.shortening(self, k, key, x, L, rot, fixed=True)
+                if shortening is not None:
+                    disp[..., 0] -= shortening
+                out.append(Response(x, disp, rot))
                 continue
             x = self._site_x(k, liMi, L, fractions, ld.positions[:, : points[k]])
             if shape is None:
@@ -331,68 +306,25 @@ class Engine:
                     ld.positions,
                     x,
                 )
-                if self.second_order:
-                    disp[..., 0] -= self._shortening(k, key, x, L, rot, fixed=False)
+                shortening = self.physics.shortening(self, k, key, x, L, rot, fixed=False)
+                if shortening is not None:
+                    disp[..., 0] -= shortening
             else:
                 disp, rot = shape(x)
-            out.append(_Response(x, disp, rot))
+            out.append(Response(x, disp, rot))
         return out
 
-    def _shortening(
-        self,
-        k: int,
-        key: tuple[float, ...],
-        x: np.ndarray,
-        L: np.ndarray,
-        rot: np.ndarray,
-        fixed: bool,
-    ) -> np.ndarray:
-        """How far sections move back along the span as the link bends [m], (n, s).
+    def compose(
+        self, responses: Sequence[Response], liMi: np.ndarray, oMi: np.ndarray, all_frames: bool
+    ) -> Chain:
+        """Section transforms where something rides, the deflected joints and frames.
 
-        An inextensible centreline that bends with slopes v′, w′ brings the section at x
-        closer to the root by ½ ∫₀ˣ (v′² + w′²) dξ (second order in the slopes). The slope
-        is the degree-7 polynomial through its values at the Gauss nodes, so the
-        integral is exact for the polynomial slopes of distributed and end loads. Only
-        the sections that carry something (children, frames) and the tip move; the
-        others' shortening changes no lever arm by more than a few parts in 10⁵ of the
-        second-order correction and is left out.
+        Args:
+            responses: every link's sections and response.
+            liMi: rigid joint placements in their parents, (n, joints, 4, 4).
+            oMi: rigid joint placements in the base frame, (n, joints, 4, 4).
+            all_frames: compose every frame, not only the endpoint's.
         """
-        nc, nf, ns, ng, _ = self._counts(k, key, 0)
-        g0 = nc + nf + ns
-        nodes = rot[:, g0 : g0 + ng]
-        slopes = np.concatenate([nodes[..., 2], -nodes[..., 1]], axis=0)  # (2n, 8)
-        n = x.shape[0]
-        wanted = [*range(nc + nf), x.shape[1] - 1]
-        out = np.zeros(x.shape)
-        if fixed:
-            # Gauss quadrature on [0, f] of each wanted section, through a constant map
-            # from the slopes at the span's nodes to the slopes at that section's nodes.
-            cached = self._shortening_basis.get((k, key))
-            if cached is None:
-                f = x[0, wanted] / L[0]
-                mapped = (f[:, None] * _GAUSS_F).reshape(-1)
-                values = np.vander(mapped, _GAUSS_F.size, increasing=True) @ _GAUSS_FIT
-                # Each section's quadrature weights in a block column: a matrix product sums.
-                weights = np.zeros((mapped.size, f.size))
-                for i in range(f.size):
-                    weights[i * _GAUSS_F.size : (i + 1) * _GAUSS_F.size, i] = f[i] * _GAUSS_W
-                cached = self._shortening_basis[(k, key)] = (values.T.copy(), weights)
-            values_t, weights = cached
-            at = slopes @ values_t  # the slopes at every wanted section's nodes, (2n, s × 8)
-            squared = (at * at) @ weights
-            out[:, wanted] = 0.5 * L[:, None] * (squared[:n] + squared[n:])
-            return out
-        coef = slopes @ _GAUSS_FIT.T  # powers of the span fraction
-        products = coef[:n, :, None] * coef[:n, None, :] + coef[n:, :, None] * coef[n:, None, :]
-        f = x[:, wanted] / L[:, None]
-        basis = f[..., None] ** _POWERS / _POWERS
-        out[:, wanted] = 0.5 * L[:, None] * np.einsum("nsm,nm->ns", basis, products.reshape(n, -1))
-        return out
-
-    def _compose(
-        self, responses: Sequence[_Response], liMi: np.ndarray, oMi: np.ndarray, all_frames: bool
-    ) -> tuple[dict[tuple[int, int], np.ndarray], np.ndarray, np.ndarray, np.ndarray]:
-        """Section transforms where something rides, the deflected joints and frames."""
         n = liMi.shape[0]
         ride_x: list[np.ndarray] = []
         ride_u: list[np.ndarray] = []
@@ -425,7 +357,7 @@ class Engine:
         oD[:, 0] = EYE4
         for i in range(1, self.nj):
             parent = self.parents[i]
-            at = self._joint_site.get(i)
+            at = self.joint_site.get(i)
             if at is None:
                 oD[:, i] = oD[:, parent] @ liMi[:, i]
             else:
@@ -445,127 +377,6 @@ class Engine:
             carried = oD[:, j] if at is None else oD[:, j] @ transforms[at]
             oMf_d = (carried @ placement)[:, None]
         return transforms, oD, oMf_r, oMf_d
-
-    def _with_couples(
-        self, k: int, loads: LinkLoads, L: np.ndarray, couples: np.ndarray | None
-    ) -> LinkLoads:
-        """The loads of link k with point couples [N·m] (n, nodes, 3) at its Gauss nodes."""
-        n = L.shape[0]
-        nodes = _GAUSS_F.size
-        if couples is None:
-            couples = np.zeros((n, nodes, 3))
-        return LinkLoads(
-            length=loads.length,
-            q_root=loads.q_root,
-            q_tip=loads.q_tip,
-            forces=np.concatenate([loads.forces, np.zeros((n, nodes, 3))], axis=1),
-            moments=np.concatenate([loads.moments, couples], axis=1),
-            positions=np.concatenate([loads.positions, L[:, None] * _GAUSS_F], axis=1),
-        )
-
-    def _second_order(
-        self,
-        q: np.ndarray,
-        liMi: np.ndarray,
-        oMi: np.ndarray,
-        spans: np.ndarray,
-        key: tuple[float, ...],
-        points: Sequence[int],
-        loads: Sequence[LinkLoads],
-        responses: list[_Response],
-        chain: tuple[dict[tuple[int, int], np.ndarray], np.ndarray, np.ndarray, np.ndarray],
-        all_frames: bool,
-        skip: np.ndarray,
-    ) -> tuple:
-        """Fixed-point iteration of the loads on the deflected geometry (class docstring)."""
-        n = q.shape[0]
-        case = self.case
-        iterations = np.zeros(n, dtype=int)
-        previous = self._watch(responses, chain)
-        change = np.full(n, np.inf)
-        growing = np.zeros(n, dtype=int)
-        for iteration in range(1, SECOND_ORDER_ITERATIONS + 1):
-            transforms, oD, _, _ = chain
-            bent = liMi.copy()
-            for i, at in self._joint_site.items():
-                bent[:, i] = transforms[at] @ liMi[:, i]
-            # The displaced weight (and wind, tip force) of what rides on each link,
-            # as a moment at its joint; the children's displacement is in `bent`.
-            extra = np.zeros((n, self.nj, 6))
-            for k, (t, ld, r) in enumerate(zip(self.tables, loads, responses, strict=True)):
-                nc, nf, ns, ng, npt = self._counts(k, key, points[k])
-                g0 = nc + nf + ns
-                L = spans[:, k]
-                u_g = r.disp[:, g0 : g0 + ng]
-                q_g = ld.q_root[:, None] + (ld.q_tip - ld.q_root)[:, None] * _GAUSS_F[:, None]
-                weight = (_GAUSS_W * L[:, None])[..., None]
-                moment = (weight * cross3(u_g, q_g)).sum(1)
-                if npt:
-                    u_p = r.disp[:, g0 + ng : g0 + ng + npt]
-                    moment = moment + cross3(u_p, ld.forces[:, nc : points[k]]).sum(1)
-                extra[:, t.link.joint_id, 3:] = moment @ t.link.jRb.T
-            fext = external_wrenches(case, oD)
-            fext = extra if fext is None else fext + extra
-            _, static, wrench = self._vector.statics(q, bent, oD, fext)
-            # Child wrenches turned by the bent sections, applied at their span points.
-            mixed = bent.copy()
-            mixed[..., :3, 3] = liMi[..., :3, 3]
-            base = beam_loads(case, mixed, oD, wrench, spans)
-            loads = [
-                self._with_couples(k, ld, spans[:, k], self._couples(k, ld, r, spans[:, k], key))
-                for k, (ld, r) in enumerate(zip(base, responses, strict=True))
-            ]
-            responses = self._responses(loads, points, spans, liMi, key, None)
-            chain = self._compose(responses, liMi, oMi, all_frames)
-            now = self._watch(responses, chain)
-            step = np.abs(now - previous).max(axis=1)
-            previous = now
-            growing = np.where(step > change, growing + 1, 0)
-            # Poses already refused as implausible are carried along, not waited for.
-            change = np.where(skip, 0.0, step)
-            growing[skip] = 0
-            moving = change >= SECOND_ORDER_TOL
-            iterations[~moving & (iterations == 0)] = iteration
-            if not moving.any():
-                return loads, responses, chain, static, wrench, iterations
-            if np.any(growing >= 3) or not np.all(np.isfinite(change)):
-                break
-        bad = int(np.flatnonzero(change >= SECOND_ORDER_TOL)[0])
-        raise BoomkitError(
-            f"second-order statics do not converge at pose {bad} (the endpoint still moves "
-            f"{change[bad]:.3g} m per iteration after {iteration}): the boom is too soft for "
-            "its loads, or near buckling; check the EI values and the loads, or use "
-            "--theory linear"
-        )
-
-    def _couples(
-        self, k: int, loads: LinkLoads, response: _Response, L: np.ndarray, key: tuple
-    ) -> np.ndarray:
-        """Beam-column couples at the Gauss nodes: w L u′(ξ) × V(ξ), beam frame, (n, nodes, 3).
-
-        V(ξ) is the resultant of the loads outboard of ξ: the point forces beyond it and
-        the distributed load from ξ to L; u′ = (0, v′, w′) the slope of the deflection.
-        """
-        nc, nf, ns, ng, _ = self._counts(k, key, loads.positions.shape[1])
-        g0 = nc + nf + ns
-        xi = L[:, None] * _GAUSS_F  # (n, nodes)
-        rot = response.rot[:, g0 : g0 + ng]
-        slope = np.stack([np.zeros_like(xi), rot[..., 2], -rot[..., 1]], axis=-1)
-        beyond = (loads.positions[:, None, :] > xi[..., None]).astype(float)
-        outboard = np.einsum("ngk,nki->ngi", beyond, loads.forces)
-        Lc = L[:, None, None]
-        x3 = xi[..., None]
-        dq = loads.q_tip - loads.q_root
-        outboard = outboard + loads.q_root[:, None] * (Lc - x3)
-        outboard = outboard + dq[:, None] * (Lc * Lc - x3 * x3) / (2.0 * Lc)
-        weight = (_GAUSS_W * L[:, None])[..., None]
-        return weight * cross3(slope, outboard)
-
-    def _watch(self, responses: Sequence[_Response], chain: tuple) -> np.ndarray:
-        """What convergence is judged on: every link's tip and the endpoint, (n, 3 (l + 1))."""
-        frames = chain[3]
-        end = frames[:, 0] if frames.shape[1] == 1 else frames[:, self.frame_id]
-        return np.concatenate([*(r.disp[:, -1] for r in responses), end[:, :3, 3]], axis=1)
 
     def evaluate(
         self,
@@ -621,60 +432,44 @@ class Engine:
         loads: Sequence[LinkLoads] = beam_loads(case, liMi, oMi, wrench, spans)
         points = [ld.positions.shape[1] for ld in loads]
         key = tuple(float(f) for f in sensor_fractions)
-        second = self.second_order and shapes is None
-        if self.second_order:
-            loads = [self._with_couples(k, ld, spans[:, k], None) for k, ld in enumerate(loads)]
-        responses = self._responses(loads, points, spans, liMi, key, shapes)
-        chain = self._compose(responses, liMi, oMi, all_frames)
-        iterations = np.zeros(n, dtype=int)
-        refused = None
-        if second:
-            skip = np.zeros(n, dtype=bool)
-            if skip_implausible:
-                linear = self._state(
-                    q, oMi, spans, loads, responses, chain, gravity, static, wrench, key,
-                    all_frames, iterations, None,
-                )  # fmt: skip
-                skip = linear.implausible()
-            loads, responses, chain, static, wrench, iterations = self._second_order(
-                q, liMi, oMi, spans, key, points, loads, responses, chain, all_frames, skip
-            )
-            refused = skip
-        return self._state(
-            q, oMi, spans, loads, responses, chain, gravity, static, wrench, key, all_frames,
-            iterations, refused,
-        )  # fmt: skip
+        loads = self.physics.prepare(loads, spans)
+        responses = self.responses(loads, points, spans, liMi, key, shapes)
+        first = Evaluation(
+            q=q,
+            liMi=liMi,
+            oMi=oMi,
+            spans=spans,
+            key=key,
+            points=points,
+            all_frames=all_frames,
+            gravity=gravity,
+            static=static,
+            wrench=wrench,
+            loads=loads,
+            responses=responses,
+            chain=self.compose(responses, liMi, oMi, all_frames),
+            iterations=np.zeros(n, dtype=int),
+        )
+        # Given shapes are the answer in any theory.
+        done = first if shapes is not None else self.physics.solve(self, first, skip_implausible)
+        return self.batch_state(done)
 
-    def _state(
-        self,
-        q: np.ndarray,
-        oMi: np.ndarray,
-        spans: np.ndarray,
-        loads: Sequence[LinkLoads],
-        responses: Sequence[_Response],
-        chain: tuple,
-        gravity: np.ndarray,
-        static: np.ndarray,
-        wrench: np.ndarray,
-        key: tuple[float, ...],
-        all_frames: bool,
-        iterations: np.ndarray,
-        refused: np.ndarray | None,
-    ) -> BatchState:
+    def batch_state(self, ev: Evaluation) -> BatchState:
         """The results of an evaluation as a :class:`BatchState`."""
+        q = ev.q
         n = q.shape[0]
-        _, oD, oMf_r, oMf_d = chain
-        ns = len(key)
+        _, oD, oMf_r, oMf_d = ev.chain
+        ns = len(ev.key)
         nl = len(self.tables)
         sensor_rot = np.zeros((n, nl, ns, 3))
         tip_disp = np.zeros((n, nl, 3))
         tip_rotvec = np.zeros((n, nl, 3))
-        for k, r in enumerate(responses):
+        for k, r in enumerate(ev.responses):
             nc, nf = len(self.sites[k].child_joints), len(self.sites[k].frames)
             sensor_rot[:, k] = r.rot[:, nc + nf : nc + nf + ns]
             tip_disp[:, k] = r.disp[:, -1]
             tip_rotvec[:, k] = r.rot[:, -1]
-        end = self.frame_id if all_frames else 0
+        end = self.frame_id if ev.all_frames else 0
         # The own tip rotation about the joint axis: (jRb r) · a = r · (jRbᵀ a).
         tip_rotation = (tip_rotvec * self._axis_in_beam).sum(-1)
         return BatchState(
@@ -683,22 +478,22 @@ class Engine:
             endpoint_deflected=oMf_d[:, end, :3, 3],
             rotation_rigid=oMf_r[:, end, :3, :3],
             rotation_deflected=oMf_d[:, end, :3, :3],
-            gravity_torque=gravity,
-            static_torque=static,
-            joint_wrench=wrench[:, 1:],
-            oMi_rigid=oMi,
+            gravity_torque=ev.gravity,
+            static_torque=ev.static,
+            joint_wrench=ev.wrench[:, 1:],
+            oMi_rigid=ev.oMi,
             oMi_deflected=oD,
-            loads=tuple(loads),
-            spans=spans,
+            loads=tuple(ev.loads),
+            spans=ev.spans,
             tip_displacement=tip_disp,
             tip_rotation_vector=tip_rotvec,
             tip_rotation=tip_rotation,
             sensor_rotation=sensor_rot,
-            oMf_rigid=oMf_r if all_frames else None,
-            oMf_deflected=oMf_d if all_frames else None,
-            iterations=iterations,
+            oMf_rigid=oMf_r if ev.all_frames else None,
+            oMf_deflected=oMf_d if ev.all_frames else None,
+            iterations=ev.iterations,
             theory=self.theory,
-            refused=refused,
+            refused=ev.refused,
         )
 
     def jacobian(self, state: BatchState, deflected: bool = True) -> np.ndarray:

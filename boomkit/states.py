@@ -13,6 +13,7 @@ import numpy as np
 from boomkit.beam import BeamStiffness, CantileverLoad
 from boomkit.model import Load
 from boomkit.statics import LinkLoads
+from boomkit.theories import DEFAULT_THEORY, THEORIES
 
 __all__ = [
     "DEFAULT_THEORY",
@@ -26,10 +27,8 @@ __all__ = [
     "PoseState",
 ]
 
-#: The theories the engine knows (see :class:`Engine`).
-THEORIES = ("linear", "second-order")
-#: The theory used when none is named (the README says why).
-DEFAULT_THEORY = "linear"
+# THEORIES (the names of the registered theories, a live view) and DEFAULT_THEORY come
+# from boomkit.theories.
 #: Where each theory stops being accurate, from the sweep against the corotational FE in
 #: the README: linear statics err by up to about 1.5 × deviation / the boom's length
 #: (the flexible spans added up; 1 % at 0.7 % of it in raised poses) …
