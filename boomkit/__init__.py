@@ -10,9 +10,16 @@ bend under their own weight and the loads they carry::
     state = boom.pose(np.radians([0, 5, -5, 35]))
     print(state.endpoint_rigid, state.endpoint_deflected, state.deviation)
 
-The names below are loaded on first use, so that ``import boomkit`` (and the start of
-the ``boomkit`` command, which must answer Ctrl-C from its first instant) does not wait
-for numpy and Pinocchio.
+Every name a user needs is here (``dir(boomkit)`` lists them): :func:`load` and
+:class:`Boom`, the load case :class:`Load`, :func:`compensate`, :func:`calibrate`,
+:func:`make_urdf`, the results (:class:`PoseState`, :class:`BatchState`,
+:class:`Compensation`, :class:`Reach`, :class:`Trajectory`, :class:`StudyArrays`,
+:class:`Calibration`, ...), the theories and the errors, all deriving from
+:class:`BoomkitError`.
+
+The names are loaded on first use, so that ``import boomkit`` (and the start of the
+``boomkit`` command, which must answer Ctrl-C from its first instant) does not wait for
+numpy and Pinocchio.
 """
 
 from __future__ import annotations
@@ -22,67 +29,134 @@ from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
-#: Where each public name lives.
-_HOMES = {
+_ERRORS = (
+    "BeamPropertyError",
+    "BoomkitError",
+    "FileError",
+    "FrameNotFound",
+    "ImplausibleDeflection",
+    "JointLimitError",
+    "LinkNotFound",
+    "LoadError",
+    "MeasurementError",
+    "NotABoomModel",
+    "PoseError",
+    "SideFileError",
+    "SpecError",
+    "URDFError",
+    "UnreachableTarget",
+)
+
+#: Where each public name lives: its module, or its module and its name there.
+_HOMES: dict[str, str | tuple[str, str]] = {
     "BeamStiffness": "boomkit.beam",
     "CantileverLoad": "boomkit.beam",
     "Boom": "boomkit.boom",
+    "StudyArrays": "boomkit.boom",
     "load": "boomkit.boom",
+    "BatchState": "boomkit.states",
     "LinkDeflection": "boomkit.states",
     "PoseState": "boomkit.states",
     "BeamSpec": "boomkit.model",
     "FlexLink": "boomkit.model",
     "Load": "boomkit.model",
-    **{
-        name: "boomkit.errors"
-        for name in (
-            "BeamPropertyError",
-            "BoomkitError",
-            "FileError",
-            "FrameNotFound",
-            "ImplausibleDeflection",
-            "JointLimitError",
-            "LinkNotFound",
-            "LoadError",
-            "MeasurementError",
-            "PoseError",
-            "SideFileError",
-            "SpecError",
-            "URDFError",
-            "UnreachableTarget",
-        )
-    },
+    "BatchCompensation": "boomkit.compensation",
+    "Compensation": "boomkit.compensation",
+    "compensate": "boomkit.compensation",
+    "Reach": "boomkit.targets",
+    "Trajectory": "boomkit.targets",
+    "Calibration": "boomkit.calibration",
+    "Measurements": "boomkit.calibration",
+    "Readings": "boomkit.calibration",
+    "calibrate": "boomkit.calibration",
+    "read_measurements": "boomkit.calibration",
+    "read_readings": "boomkit.calibration",
+    "BoomSpec": "boomkit.generator",
+    "make_urdf": ("boomkit.generator", "write_urdf"),
+    "read_spec": "boomkit.generator",
+    "Inclinometers": "boomkit.sensors",
+    "MonteCarlo": "boomkit.sensors",
+    "SensorLayoutError": "boomkit.sensors",
+    "Scene": "boomkit.scene",
+    "build_scene": "boomkit.scene",
+    "GridError": "boomkit.study",
+    "StudyWriteError": "boomkit.study",
+    "MissingExtra": "boomkit.extras",
+    "DEFAULT_THEORY": "boomkit.theories",
+    "THEORIES": "boomkit.theories",
+    "Theory": "boomkit.theories",
+    "register_theory": "boomkit.theories",
+    **{name: "boomkit.errors" for name in _ERRORS},
 }
 
+#: Every name above, as a list that tools read (the tests hold the two equal).
 __all__ = [
+    "DEFAULT_THEORY",
+    "THEORIES",
+    "BatchCompensation",
+    "BatchState",
     "BeamPropertyError",
     "BeamSpec",
     "BeamStiffness",
     "Boom",
+    "BoomSpec",
     "BoomkitError",
+    "Calibration",
     "CantileverLoad",
+    "Compensation",
     "FileError",
     "FlexLink",
     "FrameNotFound",
+    "GridError",
     "ImplausibleDeflection",
+    "Inclinometers",
     "JointLimitError",
     "LinkDeflection",
     "LinkNotFound",
     "Load",
     "LoadError",
     "MeasurementError",
+    "Measurements",
+    "MissingExtra",
+    "MonteCarlo",
+    "NotABoomModel",
     "PoseError",
     "PoseState",
+    "Reach",
+    "Readings",
+    "Scene",
+    "SensorLayoutError",
     "SideFileError",
     "SpecError",
+    "StudyArrays",
+    "StudyWriteError",
+    "Theory",
+    "Trajectory",
     "URDFError",
     "UnreachableTarget",
+    "build_scene",
+    "calibrate",
+    "compensate",
     "load",
+    "make_urdf",
+    "read_measurements",
+    "read_readings",
+    "read_spec",
+    "register_theory",
 ]
 
 if TYPE_CHECKING:
     from boomkit.beam import BeamStiffness, CantileverLoad
-    from boomkit.boom import Boom, load
+    from boomkit.boom import Boom, StudyArrays, load
+    from boomkit.calibration import (
+        Calibration,
+        Measurements,
+        Readings,
+        calibrate,
+        read_measurements,
+        read_readings,
+    )
+    from boomkit.compensation import BatchCompensation, Compensation, compensate
     from boomkit.errors import (
         BeamPropertyError,
         BoomkitError,
@@ -93,20 +167,34 @@ if TYPE_CHECKING:
         LinkNotFound,
         LoadError,
         MeasurementError,
+        NotABoomModel,
         PoseError,
         SideFileError,
         SpecError,
         UnreachableTarget,
         URDFError,
     )
+    from boomkit.extras import MissingExtra
+    from boomkit.generator import BoomSpec, read_spec
+    from boomkit.generator import write_urdf as make_urdf
     from boomkit.model import BeamSpec, FlexLink, Load
-    from boomkit.states import LinkDeflection, PoseState
+    from boomkit.scene import Scene, build_scene
+    from boomkit.sensors import Inclinometers, MonteCarlo, SensorLayoutError
+    from boomkit.states import BatchState, LinkDeflection, PoseState
+    from boomkit.study import GridError, StudyWriteError
+    from boomkit.targets import Reach, Trajectory
+    from boomkit.theories import DEFAULT_THEORY, THEORIES, Theory, register_theory
 
 
 def __getattr__(name: str) -> Any:
     home = _HOMES.get(name)
     if home is None:
         raise AttributeError(f"module 'boomkit' has no attribute '{name}'")
-    value = getattr(importlib.import_module(home), name)
+    module, attribute = (home, name) if isinstance(home, str) else home
+    value = getattr(importlib.import_module(module), attribute)
     globals()[name] = value
     return value
+
+
+def __dir__() -> list[str]:
+    return list(__all__)

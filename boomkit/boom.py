@@ -10,6 +10,7 @@ Example:
 from __future__ import annotations
 
 import math
+import os
 import threading
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -20,18 +21,26 @@ import numpy as np
 import pinocchio as pin
 
 from boomkit.beam import response
-from boomkit.compensation import METHODS, BatchCompensation, compensate_batch
+from boomkit.compensation import (
+    METHODS,
+    BatchCompensation,
+    Compensation,
+    ShapeSource,
+    compensate,
+    compensate_batch,
+)
 from boomkit.deflection import Engine, section_placements
 from boomkit.errors import (
     BoomkitError,
     ImplausibleDeflection,
     JointLimitError,
+    NotABoomModel,
     PoseError,
     UnreachableTarget,
 )
 from boomkit.model import BoomModel, FlexLink, Load, load_model
 from boomkit.states import DEFAULT_THEORY, BatchState, PoseState
-from boomkit.targets import Path, Reach, follow, mid_range, reach_batch, sample_polyline
+from boomkit.targets import Reach, Trajectory, follow, mid_range, reach_batch, sample_polyline
 
 __all__ = ["Boom", "StudyArrays", "load"]
 
@@ -154,10 +163,25 @@ class Boom:
     modified, and each thread gets its own scratch data.
 
     Args:
-        boom_model: the loaded model (see :func:`load`).
+        boom_model: the loaded model; :func:`load` reads one from a URDF and makes
+            the ``Boom``.
+
+    Raises:
+        NotABoomModel: ``boom_model`` is not a loaded model (a path says to use
+            :func:`load`).
     """
 
     def __init__(self, boom_model: BoomModel) -> None:
+        if not isinstance(boom_model, BoomModel):
+            if isinstance(boom_model, str | os.PathLike):
+                raise NotABoomModel(
+                    f"Boom() takes a loaded model, not the path {str(boom_model)!r}; "
+                    f"use boomkit.load({str(boom_model)!r})"
+                )
+            raise NotABoomModel(
+                "Boom() takes a loaded model (boomkit.load(path) makes the Boom), got "
+                f"boom_model={type(boom_model).__name__}"
+            )
         self.boom_model = boom_model
         self._engines: dict[tuple[Load, int, str, str], Engine] = {}
         self._lock = threading.Lock()
@@ -351,6 +375,45 @@ class Boom:
         if not allow_large_deflection:
             refuse_implausible(state)
         return engine.pose_state(state, 0, self.joint_names, frame)
+
+    def compensate(
+        self,
+        q: object,
+        method: str = "exact",
+        load: Load | None = None,
+        frame: str | None = None,
+        source: ShapeSource | None = None,
+        allow_outside_limits: bool = False,
+        theory: str = DEFAULT_THEORY,
+        allow_large_deflection: bool = False,
+    ) -> Compensation:
+        """Joint values to command so that the deflected endpoint reaches the rigid target.
+
+        The same as :func:`boomkit.compensate` with this boom.
+
+        Args:
+            q: target joint values [rad] ([m] for prismatic joints), (nv,).
+            method: ``exact``, ``paper`` or ``none``.
+            load: the load case; URDF masses when ``None``.
+            frame: the endpoint frame; :attr:`default_frame` when ``None``.
+            source: where the deflection comes from while computing the command (e.g.
+                :class:`boomkit.sensors.SensorSource`); the beam model when ``None``.
+            allow_outside_limits: accept a target outside the joint ranges.
+            theory: ``linear`` or ``second-order``.
+            allow_large_deflection: compensate a deflection far beyond any boom instead
+                of refusing it (:class:`~boomkit.ImplausibleDeflection`).
+        """
+        return compensate(
+            self,
+            q,
+            method,
+            load=load,
+            frame=frame,
+            source=source,
+            allow_outside_limits=allow_outside_limits,
+            theory=theory,
+            allow_large_deflection=allow_large_deflection,
+        )
 
     def section_frames(
         self, state: PoseState, link: str, x: object, deflected: bool = True
@@ -595,7 +658,7 @@ class Boom:
         weights: object = None,
         max_joint_step: float = math.radians(5.0),
         allow_large_deflection: bool = False,
-    ) -> Path:
+    ) -> Trajectory:
         """A continuous joint trajectory whose deflected endpoint follows a polyline.
 
         The polyline is sampled every ``step`` (its vertices kept); the first sample is
@@ -641,7 +704,7 @@ class Boom:
         if k and not allow_large_deflection:
             refuse_implausible(engine.evaluate(bent.q))
         at_rigid = engine.evaluate(rigid.q).endpoint_deflected if k else np.zeros((0, 3))
-        return Path(
+        return Trajectory(
             joint_names=self.joint_names,
             theory=engine.theory,
             s=s[:k],
@@ -654,11 +717,6 @@ class Boom:
             planned=samples.shape[0],
             stopped=stopped,
         )
-
-    def frame_position(self, state: PoseState, name: str, deflected: bool = True) -> np.ndarray:
-        """Position of frame ``name`` in the base frame at ``state`` in [m], (3,)."""
-        fid = self.boom_model.frame_id(name)
-        return (state.oMf_deflected if deflected else state.oMf_rigid)[fid][:3, 3].copy()
 
     def __repr__(self) -> str:
         return (

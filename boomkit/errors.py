@@ -59,6 +59,10 @@ def _listing(names: Sequence[str], limit: int = 30) -> str:
     return shown + (f", ... ({len(names)} in all)" if len(names) > limit else "")
 
 
+class NotABoomModel(BoomkitError, TypeError):
+    """:class:`boomkit.Boom` was given something other than a loaded model."""
+
+
 class LinkNotFound(BoomkitError):
     """A link name does not exist in the model."""
 

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 import pathlib
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,9 +42,9 @@ from boomkit.states import BatchState, check_shapes
 
 __all__ = [
     "POSITION_TOL",
-    "Path",
     "Reach",
     "Solution",
+    "Trajectory",
     "default_weights",
     "follow",
     "mid_range",
@@ -680,8 +681,11 @@ class Reach:
 
 
 @dataclass(frozen=True)
-class Path:
+class Trajectory:
     """A joint trajectory whose deflected endpoint follows a sampled polyline.
+
+    What :meth:`boomkit.Boom.path` returns (``Path`` before, which shadowed
+    :class:`pathlib.Path`; that name still works, with a deprecation warning).
 
     Attributes:
         joint_names: names of the joints of q.
@@ -766,7 +770,7 @@ def read_waypoints(path: str | pathlib.Path) -> tuple[np.ndarray, np.ndarray | N
     return values[:, :3].copy(), pitch
 
 
-def path_csv(path: Path, angular: np.ndarray) -> str:
+def path_csv(path: Trajectory, angular: np.ndarray) -> str:
     """The trajectory as CSV text: one row per sample, units in the column names.
 
     Angles in degrees (lengths in metres for prismatic joints), as a study's columns.
@@ -827,3 +831,15 @@ def read_trajectory(
         return np.where(angular, np.radians(block), block)
 
     return values[:, :3], si(values[:, 3 : 3 + nv]), si(values[:, 3 + nv :])
+
+
+def __getattr__(name: str) -> object:
+    # The old name of Trajectory, deprecated.
+    if name == "Path":
+        warnings.warn(
+            "boomkit.targets.Path is now boomkit.Trajectory (Path shadowed pathlib.Path)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return Trajectory
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
