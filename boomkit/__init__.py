@@ -11,7 +11,8 @@ bend under their own weight and the loads they carry::
     print(state.endpoint_rigid, state.endpoint_deflected, state.deviation)
 
 Every name a user needs is here (``dir(boomkit)`` lists them): :func:`load` and
-:class:`Boom`, the load case :class:`Load`, :func:`compensate`, :func:`calibrate`,
+:class:`Boom`, the load case :class:`Load` and its terms (:class:`LineMass`,
+:class:`PointMass`, :class:`Wind`, ...), :func:`compensate`, :func:`calibrate`,
 :func:`make_urdf`, the results (:class:`PoseState`, :class:`BatchState`,
 :class:`Compensation`, :class:`Reach`, :class:`Trajectory`, :class:`StudyArrays`,
 :class:`Calibration`, ...), the theories and the errors, all deriving from
@@ -59,7 +60,22 @@ _HOMES: dict[str, str | tuple[str, str]] = {
     "PoseState": "boomkit.states",
     "BeamSpec": "boomkit.model",
     "FlexLink": "boomkit.model",
-    "Load": "boomkit.model",
+    "Load": "boomkit.loads",
+    **{
+        name: "boomkit.loads"
+        for name in (
+            "Density",
+            "LineMass",
+            "LoadTerm",
+            "Payload",
+            "PointForce",
+            "PointMass",
+            "Site",
+            "TipForce",
+            "Wind",
+        )
+    },
+    "register_load": ("boomkit.loads", "register"),
     "BatchCompensation": "boomkit.compensation",
     "Compensation": "boomkit.compensation",
     "compensate": "boomkit.compensation",
@@ -104,6 +120,7 @@ __all__ = [
     "Calibration",
     "CantileverLoad",
     "Compensation",
+    "Density",
     "FileError",
     "FlexLink",
     "FrameNotFound",
@@ -111,15 +128,20 @@ __all__ = [
     "ImplausibleDeflection",
     "Inclinometers",
     "JointLimitError",
+    "LineMass",
     "LinkDeflection",
     "LinkNotFound",
     "Load",
     "LoadError",
+    "LoadTerm",
     "MeasurementError",
     "Measurements",
     "MissingExtra",
     "MonteCarlo",
     "NotABoomModel",
+    "Payload",
+    "PointForce",
+    "PointMass",
     "PoseError",
     "PoseState",
     "Reach",
@@ -127,13 +149,16 @@ __all__ = [
     "Scene",
     "SensorLayoutError",
     "SideFileError",
+    "Site",
     "SpecError",
     "StudyArrays",
     "StudyWriteError",
     "Theory",
+    "TipForce",
     "Trajectory",
     "URDFError",
     "UnreachableTarget",
+    "Wind",
     "build_scene",
     "calibrate",
     "compensate",
@@ -142,6 +167,7 @@ __all__ = [
     "read_measurements",
     "read_readings",
     "read_spec",
+    "register_load",
     "register_theory",
 ]
 
@@ -177,7 +203,20 @@ if TYPE_CHECKING:
     from boomkit.extras import MissingExtra
     from boomkit.generator import BoomSpec, read_spec
     from boomkit.generator import write_urdf as make_urdf
-    from boomkit.model import BeamSpec, FlexLink, Load
+    from boomkit.loads import (
+        Density,
+        LineMass,
+        Load,
+        LoadTerm,
+        Payload,
+        PointForce,
+        PointMass,
+        Site,
+        TipForce,
+        Wind,
+    )
+    from boomkit.loads import register as register_load
+    from boomkit.model import BeamSpec, FlexLink
     from boomkit.scene import Scene, build_scene
     from boomkit.sensors import Inclinometers, MonteCarlo, SensorLayoutError
     from boomkit.states import BatchState, LinkDeflection, PoseState
