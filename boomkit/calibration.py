@@ -27,6 +27,7 @@ import math
 import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 from xml.parsers import expat
 
 import numpy as np
@@ -322,6 +323,33 @@ class Calibration:
         if not self.reading_residuals.size:
             return math.nan
         return float(np.sqrt(np.mean(self.reading_residuals**2)))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form: every link's fitted EI and its uncertainty, and the residuals.
+
+        A link found rigid has ``EI`` ``None`` (and ``rigid`` true); what is undefined
+        (an uncertainty the poses leave open, the RMS of no residuals) is ``None``.
+        """
+        return {
+            "links": [
+                {
+                    "name": name,
+                    "EI_start": float(e0),
+                    "EI": None if math.isinf(e) else float(e),
+                    "rigid": bool(math.isinf(e)),
+                    "EI_relative_std": None if math.isnan(s) else float(s),
+                }
+                for name, e0, e, s in zip(
+                    self.links, self.ei_start, self.ei_fit, self.ei_relative_std, strict=True
+                )
+            ],
+            "residuals": self.residuals.tolist(),
+            "rms": None if math.isnan(self.rms) else self.rms,
+            "reading_residuals": self.reading_residuals.tolist(),
+            "reading_rms": None if math.isnan(self.reading_rms) else self.reading_rms,
+            "condition": self.condition,
+            "warnings": list(self.warnings),
+        }
 
 
 def with_luffing_stiffness(boom: Boom, ei: np.ndarray) -> Boom:

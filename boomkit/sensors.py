@@ -28,16 +28,20 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from boomkit.beam import response, root_reaction
-from boomkit.compensation import BoomLike, compensate_batch
+from boomkit.compensation import BoomLike, Compensation, compensate, compensate_batch
 from boomkit.deflection import Engine, Shape
 from boomkit.errors import BoomkitError
 from boomkit.kinematics import exp3
 from boomkit.model import Load
 from boomkit.states import DEFAULT_THEORY, BatchState, LinkDeflection, PoseState
+
+if TYPE_CHECKING:
+    from boomkit.boom import Boom
 
 __all__ = [
     "Inclinometers",
@@ -45,6 +49,7 @@ __all__ = [
     "LinkReadings",
     "MonteCarlo",
     "SensorLayoutError",
+    "SensorReport",
     "SensorSource",
     "estimate",
     "fit_coefficients",
@@ -53,6 +58,7 @@ __all__ = [
     "inclinations",
     "monte_carlo",
     "read",
+    "report",
 ]
 
 
@@ -166,6 +172,15 @@ class LinkReadings:
     def gamma_tip(self) -> float:
         """Tangential deformation angle at the tip in [rad]."""
         return self.tip_angle - self.reference
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form: positions [m] and absolute inclinations [rad]."""
+        return {
+            "positions": self.positions.tolist(),
+            "reference": self.reference,
+            "angles": self.angles.tolist(),
+            "tip_angle": self.tip_angle,
+        }
 
 
 def inclinations(
@@ -335,6 +350,19 @@ class LinkEstimate:
         """(actual − calculated)/actual of ``method``, as the paper's section 4.1.2 defines it."""
         return (self.model - getattr(self, method)) / self.model if self.model else math.nan
 
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form: every method's Δθ [rad] and the fit's coefficients."""
+        return {
+            "name": self.link,
+            "model": self.model,
+            **{key: getattr(self, key) for key in ESTIMATES},
+            "coefficients": self.coefficients.tolist(),
+        }
+
+
+#: The methods of :class:`LinkEstimate`, as its attributes are named.
+ESTIMATES = ("laser", "eq24", "eq24_paper", "tip_angle", "fit")
+
 
 def estimate(item: LinkDeflection, readings: LinkReadings) -> LinkEstimate:
     """Every method's compensation angle for one link from its readings and model loads."""
@@ -449,3 +477,110 @@ def monte_carlo(
         result = compensate_batch(engine, poses, method, source=SensorSource(sensors, part))
         residuals[start : start + part.shape[0]] = result.residual
     return MonteCarlo(trials=trials, seed=seed, residuals=residuals)
+
+
+@dataclass(frozen=True)
+class SensorReport:
+    """Every method's compensation angle at one pose, and the noise's toll (``boomkit sensors``).
+
+    Attributes:
+        q: the pose [rad] ([m] for prismatic joints), (nv,).
+        sensors: the layout and error model.
+        state: the pose state, the model's deflection.
+        compensation: the model-based compensation of the pose.
+        readings: noise-free readings (with the bias) of every flexible link.
+        estimates: every method's compensation angle of every flexible link.
+        monte_carlo: sensor-based compensation over noisy measurements; ``None``
+            without noise.
+    """
+
+    q: np.ndarray
+    sensors: Inclinometers
+    state: PoseState
+    compensation: Compensation
+    readings: tuple[LinkReadings, ...]
+    estimates: tuple[LinkEstimate, ...]
+    monte_carlo: MonteCarlo | None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form (SI units, radians)."""
+        return {
+            "q": self.q.tolist(),
+            "fractions": list(self.sensors.fractions),
+            "noise_deg": self.sensors.noise_deg,
+            "bias_deg": self.sensors.bias_deg,
+            "links": [
+                {**e.to_dict(), "readings": r.to_dict()}
+                for e, r in zip(self.estimates, self.readings, strict=True)
+            ],
+            "deviation": self.state.deviation,
+            "model_residual": self.compensation.residual,
+            "method": self.compensation.method,
+            "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_dict(),
+        }
+
+
+def report(
+    boom: Boom,
+    q: np.ndarray,
+    sensors: Inclinometers,
+    trials: int = 200,
+    seed: int = 0,
+    method: str = "exact",
+    load: Load | None = None,
+    frame: str | None = None,
+    theory: str = DEFAULT_THEORY,
+    allow_large_deflection: bool = False,
+) -> SensorReport:
+    """Every method's compensation angle from the readings at one pose, and with noise.
+
+    The readings the methods work from are noise-free (but biased, as ``sensors``
+    says); with noise, :func:`monte_carlo` compensates from ``trials`` noisy
+    measurements.
+
+    Args:
+        boom: the boom.
+        q: the pose [rad] ([m] for prismatic joints), (nv,), within its limits or not.
+        sensors: the layout and error model.
+        trials: noisy measurements of the Monte Carlo.
+        seed: seed of their noise.
+        method: the compensation (``exact`` or ``paper``) of the model and the sensors.
+        load: the load case (the URDF masses when ``None``).
+        frame: the endpoint frame (the boom's tip when ``None``).
+        theory: ``linear`` or ``second-order`` statics.
+        allow_large_deflection: compute deflections beyond a quarter of the boom's
+            length instead of refusing them.
+    """
+    state = boom.pose(
+        q,
+        load=load,
+        frame=frame,
+        allow_outside_limits=True,
+        theory=theory,
+        allow_large_deflection=allow_large_deflection,
+    )
+    comp = compensate(
+        boom,
+        q,
+        method,
+        load,
+        frame,
+        allow_outside_limits=True,
+        theory=theory,
+        allow_large_deflection=allow_large_deflection,
+    )
+    noiseless = Inclinometers(fractions=sensors.fractions, bias_deg=sensors.bias_deg)
+    readings = read(boom, state, noiseless, noiseless.draw(None, len(boom.flex_links)))
+    estimates = tuple(estimate(item, r) for item, r in zip(state.links, readings, strict=True))
+    noisy = None
+    if sensors.noise_deg > 0:
+        noisy = monte_carlo(boom, q, sensors, trials, seed, method, load, frame, theory=theory)
+    return SensorReport(
+        q=np.asarray(q, dtype=float),
+        sensors=sensors,
+        state=state,
+        compensation=comp,
+        readings=readings,
+        estimates=estimates,
+        monte_carlo=noisy,
+    )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 
 import numpy as np
@@ -361,3 +362,29 @@ def test_help_ends_with_examples_that_parse_and_shows_defaults(capsys, command):
     for line in EXAMPLES[command].splitlines()[1:]:
         first = shlex.split(line.split("&&")[0])
         parser.parse_args(first[1:])
+
+
+def test_every_subcommand_has_examples_that_parse():
+    """Every subcommand's --help closes with examples of itself, and each parses as written."""
+    import shlex
+
+    from boomkit.cli import get_argument_parser
+
+    parser = get_argument_parser()
+    (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    assert len(sub.choices) >= 10
+    for name, subparser in sub.choices.items():
+        lines = (subparser.epilog or "").splitlines()
+        assert lines[:1] == ["examples:"] and len(lines) > 1, f"'{name}' has no examples"
+        for line in lines[1:]:
+            # `… -o OUT && boomkit info OUT`: each boomkit command of the line parses.
+            commands: list[list[str]] = [[]]
+            for word in shlex.split(line):
+                if word == "&&":
+                    commands.append([])
+                else:
+                    commands[-1].append(word)
+            assert commands[0][:2] == ["boomkit", name], f"{name}: {line!r} is not of it"
+            for argv in commands:
+                if argv[0] == "boomkit":
+                    assert callable(parser.parse_args(argv[1:]).func), line

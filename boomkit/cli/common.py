@@ -1,0 +1,284 @@
+"""What the subcommands share: the parser, number parsers, argument adders, formatting.
+
+Also :func:`run`, the error handling of :func:`boomkit.cli.main`: bad input of any
+kind ends in one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from boomkit.boom import Boom
+from boomkit.compensation import Compensation, compensate
+from boomkit.errors import BoomkitError, PoseError
+from boomkit.model import Load
+from boomkit.numbers import NEGATIVE, decimal
+from boomkit.sensors import Inclinometers, SensorSource
+from boomkit.states import DEFAULT_THEORY, THEORIES, PoseState
+
+#: The boom the examples of every ``--help`` use.
+B = "urdf/boom_24m_3r.urdf"
+
+#: Longest error line printed [characters]: a message quoting a megabyte of input is cut.
+MAX_MESSAGE = 600
+
+
+class Parser(argparse.ArgumentParser):
+    """Argument parser whose usage errors are one line and exit status 2.
+
+    Negative numbers in e-notation (``--tip-force 0 0 -1e7``) are values, not options.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        """Print one line naming the problem and exit with status 2."""
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Help that shows every default and keeps the examples' lines as written."""
+
+
+def add_command(
+    subparsers: Any, name: str, help: str, examples: str, func: Callable[..., int]
+) -> argparse.ArgumentParser:
+    """A subcommand's parser, its examples closing its ``--help``.
+
+    Args:
+        subparsers: what :meth:`argparse.ArgumentParser.add_subparsers` returned.
+        name: the subcommand.
+        help: its one line in ``boomkit --help``.
+        examples: ``examples:`` and one ``boomkit NAME …`` line per example.
+        func: the ``cmd_*`` function that runs it.
+    """
+    parser: argparse.ArgumentParser = subparsers.add_parser(
+        name, help=help, epilog=examples, formatter_class=HelpFormatter
+    )
+    parser.set_defaults(func=func)
+    return parser
+
+
+def number(text: str) -> float:
+    """A command-line number in decimal notation (``1_0`` is not ten)."""
+    try:
+        return decimal(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid number: '{text}'") from None
+
+
+def seed(text: str) -> int:
+    """A random seed: a whole number ≥ 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"invalid seed: '{text}' (give a whole number ≥ 0)")
+    return value
+
+
+def add_boom_arguments(parser: argparse.ArgumentParser) -> None:
+    """The boom: its URDF and ``--beams`` side file."""
+    parser.add_argument("urdf", help="boom URDF file")
+    parser.add_argument(
+        "--beams", metavar="FILE", help="TOML side file of beam properties keyed by link name"
+    )
+
+
+def add_frame_argument(parser: argparse.ArgumentParser) -> None:
+    """``--frame``, the endpoint frame."""
+    parser.add_argument("--frame", metavar="NAME", help="endpoint frame (default: the boom's tip)")
+
+
+def add_sensor_positions(parser: argparse.ArgumentParser) -> None:
+    """``--at``, where the inclinometers sit on every flexible link."""
+    parser.add_argument(
+        "--at",
+        nargs="+",
+        type=number,
+        metavar="FRACTION",
+        default=list(Inclinometers().fractions),
+        help="inclinometer positions as fractions of each link's span (default: 1/3 2/3 1)",
+    )
+
+
+def add_pose_arguments(parser: argparse.ArgumentParser) -> None:
+    """One pose (``--q``, ``--rad``) and the endpoint frame; the load case follows."""
+    parser.add_argument(
+        "--q",
+        nargs="+",
+        type=number,
+        required=True,
+        metavar="Q",
+        help="one value per joint, in degrees (metres for prismatic joints)",
+    )
+    parser.add_argument("--rad", action="store_true", help="angles of --q are in radians")
+    add_frame_argument(parser)
+
+
+def add_limits_argument(parser: argparse.ArgumentParser, help: str) -> None:
+    """``--allow-outside-limits``, whose ``help`` says what it allows."""
+    parser.add_argument("--allow-outside-limits", action="store_true", help=help)
+
+
+def add_target_arguments(parser: argparse.ArgumentParser) -> None:
+    """What ``reach`` and ``path`` share: ``--pitch``, ``--from``, ``--rad``, the frame."""
+    parser.add_argument(
+        "--pitch", type=number, metavar="DEG",
+        help="also the last link's inclination above the horizontal [deg] (how the end hose "
+        "hangs); for path, it replaces a pitch column of the waypoints",
+    )  # fmt: skip
+    parser.add_argument(
+        "--from", dest="q_from", nargs="+", type=number, metavar="Q",
+        help="reference pose of the redundancy rule (the answer nearest to it), one value per "
+        "joint in degrees (metres for prismatic joints); default: the middle of every range",
+    )  # fmt: skip
+    parser.add_argument("--rad", action="store_true", help="--from and --pitch are in radians")
+    add_frame_argument(parser)
+
+
+def add_theory_argument(parser: argparse.ArgumentParser, large: bool = True) -> None:
+    """``--theory``, and unless ``large`` is false ``--allow-large-deflection``."""
+    parser.add_argument(
+        "--theory",
+        choices=THEORIES,
+        default=DEFAULT_THEORY,
+        help="statics: 'linear' (loads on the rigid geometry, the paper's) or "
+        "'second-order' (equilibrium on the bent boom); default %(default)s",
+    )
+    if not large:
+        return
+    parser.add_argument(
+        "--allow-large-deflection",
+        action="store_true",
+        help="compute deflections beyond a quarter of the boom's length instead of refusing "
+        "them as a likely unit slip",
+    )
+
+
+def pose_and_command(
+    boom: Boom,
+    args: argparse.Namespace,
+    q: np.ndarray,
+    load_case: Load,
+    source: SensorSource | None = None,
+) -> tuple[PoseState, Compensation]:
+    """The pose state and its compensation as the command's options ask (warnings shown)."""
+    state = boom.pose(
+        q,
+        load=load_case,
+        frame=args.frame,
+        allow_outside_limits=True,
+        theory=args.theory,
+        allow_large_deflection=args.allow_large_deflection,
+    )
+    warn_accuracy(state)
+    comp = compensate(
+        boom,
+        q,
+        args.method,
+        load_case,
+        args.frame,
+        source=source,
+        allow_outside_limits=True,
+        theory=args.theory,
+        allow_large_deflection=args.allow_large_deflection,
+    )
+    return state, comp
+
+
+def warn_accuracy(state: PoseState) -> None:
+    """Each of a pose's accuracy warnings as one line on stderr."""
+    for line in state.warnings:
+        print(f"boomkit: warning: {line}", file=sys.stderr)
+
+
+def joint_values(
+    boom: Boom,
+    args: argparse.Namespace,
+    values: Sequence[float] | None = None,
+    option: str = "--q",
+) -> np.ndarray:
+    """Joint values as given (``--q`` unless ``values``), in SI units and checked."""
+    given = np.asarray(args.q if values is None else values, dtype=float)
+    if given.size != len(boom.joint_names):
+        raise PoseError(
+            f"{option} needs {len(boom.joint_names)} values ({', '.join(boom.joint_names)}), "
+            f"got {given.size}"
+        )
+    if not args.rad:
+        given = np.where(angular(boom), np.radians(given), given)
+    return boom.check_q(given, getattr(args, "allow_outside_limits", False))
+
+
+def target_options(boom: Boom, args: argparse.Namespace) -> tuple[np.ndarray | None, float | None]:
+    """``--from`` and ``--pitch`` in SI units."""
+    q_from = None
+    if args.q_from is not None:
+        q_from = joint_values(boom, args, args.q_from, option="--from")
+    pitch = None
+    if args.pitch is not None:
+        pitch = args.pitch if args.rad else math.radians(args.pitch)
+    return q_from, pitch
+
+
+def angular(boom: Boom) -> np.ndarray:
+    """Which joints of q are angles (revolute, continuous) rather than lengths."""
+    return ~boom.boom_model.prismatic
+
+
+def to_user(boom: Boom, values: np.ndarray) -> list[str]:
+    """Joint values as a user reads them: degrees, or metres for prismatic joints."""
+    ang = angular(boom)
+    return [
+        f"{math.degrees(v):.3f}°" if a else f"{v:.4f} m" for v, a in zip(values, ang, strict=True)
+    ]
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the parsed command; any failure is one line on stderr and its exit status."""
+    import warnings
+
+    def one_line(message, category, filename, lineno, file=None, line=None):  # type: ignore[no-untyped-def]
+        print(f"boomkit: warning: {message}", file=sys.stderr)
+
+    warnings.showwarning = one_line
+    try:
+        code: int = args.func(args)
+        return code
+    except BoomkitError as exc:
+        message = " ".join(str(exc).split())  # one line, whatever the message holds
+        if len(message) > MAX_MESSAGE:
+            message = message[: MAX_MESSAGE - 12] + " … (cut)"
+        print(f"boomkit: error: {message}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("boomkit: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        # The reader went away (`boomkit pose … | head`): not an error of ours.
+        _silence_stdout()
+        return 0
+    except OSError as exc:
+        # stdout on a full disk or device (`> /dev/full`): one line, and nothing more.
+        _silence_stdout()
+        print(f"boomkit: error: cannot write the output ({exc.strerror})", file=sys.stderr)
+        return 2
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so that the flush at exit cannot fail again."""
+    import os
+
+    with contextlib.suppress(OSError, ValueError):
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

@@ -1,0 +1,93 @@
+"""``boomkit reach``: joint commands that put the deflected endpoint on a target point."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+from boomkit.boom import load
+from boomkit.cli.common import (
+    B,
+    add_boom_arguments,
+    add_command,
+    add_target_arguments,
+    add_theory_argument,
+    angular,
+    number,
+    target_options,
+    to_user,
+)
+from boomkit.cli.loads import add_load_arguments, load_case
+from boomkit.files import to_json
+
+NAME = "reach"
+EXAMPLES = (
+    "examples:\n"
+    f"  boomkit reach {B} --target 15 0 8\n"
+    f"  boomkit reach {B} --target 15 0 8 --pitch -60 --line-mass 29.5 --json\n"
+    f"  boomkit reach {B} --target 15 0 8 --from 0 60 -40 -80"
+)
+
+
+def add_parser(subparsers: Any) -> None:
+    """Add ``reach`` to the ``boomkit`` subcommands."""
+    parser = add_command(
+        subparsers,
+        NAME,
+        "joint commands that put the deflected endpoint on a target point",
+        EXAMPLES,
+        cmd_reach,
+    )
+    add_boom_arguments(parser)
+    parser.add_argument(
+        "--target", nargs=3, type=number, required=True, metavar=("X", "Y", "Z"),
+        help="endpoint target in the base frame [m]",
+    )  # fmt: skip
+    add_target_arguments(parser)
+    add_load_arguments(parser)
+    add_theory_argument(parser)
+    parser.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
+
+
+def cmd_reach(args: argparse.Namespace) -> int:
+    """``boomkit reach``: joint commands that put the deflected endpoint on a target."""
+    boom = load(args.urdf, args.beams)
+    q_from, pitch = target_options(boom, args)
+    result = boom.reach(
+        args.target, pitch, q_from, load_case(args), args.frame, args.theory,
+        allow_large_deflection=args.allow_large_deflection,
+    )  # fmt: skip
+    if args.json:
+        print(to_json(result.to_dict()))
+        return 0
+    mm = 1000.0
+    aim = ", ".join(f"{v:.4f}" for v in result.target)
+    print(f"{boom.urdf_path.name}: target ({aim}) m", end="")
+    print("" if pitch is None else f", pitch {math.degrees(pitch):.4f}°", end="")
+    print(f"; {result.theory} statics")
+    rule = (
+        "the task takes every joint"
+        if pitch is not None and len(boom.joint_names) <= 4
+        else ("nearest the reference pose " + ", ".join(to_user(boom, result.q_from)))
+    )
+    print(f"redundancy: {rule}")
+    print()
+    print(f"{'joint':<16} {'command':>12} {'rigid IK':>12} {'difference':>14}")
+    for name, qc, qr, ang in zip(
+        boom.joint_names, result.q_command, result.rigid_q, angular(boom), strict=True
+    ):
+        if ang:
+            cells = (f"{math.degrees(qc):.4f}°", f"{math.degrees(qr):.4f}°")
+            diff = f"{1000 * math.degrees(qc - qr):.2f} mdeg"
+        else:
+            cells, diff = (f"{qc:.4f} m", f"{qr:.4f} m"), f"{(qc - qr) * mm:.2f} mm"
+        print(f"{name:<16} {cells[0]:>12} {cells[1]:>12} {diff:>14}")
+    print()
+    print(f"residual of the deflected endpoint at the command: {result.residual * mm:.6f} mm")
+    print(f"last link's pitch at the command: {math.degrees(result.pitch):.4f}°")
+    reaches = "" if result.rigid_reaches else " (the rigid boom cannot reach the target)"
+    print(f"rigid IK (deflection ignored) misses by {result.rigid_miss * mm:.1f} mm{reaches}")
+    if result.limited:
+        print(f"on a limit: {', '.join(result.limited)}")
+    return 0

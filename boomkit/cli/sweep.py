@@ -1,0 +1,141 @@
+"""``boomkit sweep``: many booms from one spec (varied keys), each studied, one row per design."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from boomkit.cli.common import add_command, add_theory_argument, seed
+from boomkit.cli.loads import add_load_arguments, load_cases
+from boomkit.errors import BoomkitError
+from boomkit.extras import need
+from boomkit.files import check_writable, refuse_overwriting_input
+
+NAME = "sweep"
+EXAMPLES = (
+    "examples:\n"
+    "  boomkit sweep urdf/specs/boom_36m_4r.toml --vary section.1.box.height=0.9:1.3:0.1 "
+    "--vary section.2.box.flange=0.010:0.016:0.002 --random 2000 -o designs.csv --plots figs\n"
+    "  boomkit sweep my_boom.toml --vary end_hose.mass=0|120|240 --grid 'j1=0:90:10' "
+    "--density 9000 --scheduler tcp://10.0.0.5:8786 -o designs.csv"
+)
+
+
+def add_parser(subparsers: Any) -> None:
+    """Add ``sweep`` to the ``boomkit`` subcommands."""
+    parser = add_command(
+        subparsers,
+        NAME,
+        "many booms from one spec (varied keys), each studied, one row per design",
+        EXAMPLES,
+        cmd_sweep,
+    )
+    parser.add_argument("spec", help="boom spec (TOML), as for make-urdf")
+    parser.add_argument(
+        "--vary", action="append", required=True, metavar="KEY=START:STOP:STEP",
+        help="a spec key and its values (inclusive range, or A|B|C); sections count from 1, "
+        "e.g. section.1.box.height=0.9:1.3:0.1; repeat for every combination",
+    )  # fmt: skip
+    poses = parser.add_mutually_exclusive_group(required=True)
+    poses.add_argument(
+        "--grid", metavar="SPEC", help="JOINT=START:STOP:STEP|A|B,… in degrees (as study's)"
+    )
+    poses.add_argument(
+        "--random", type=int, metavar="N", help="N random poses within each design's ranges"
+    )
+    parser.add_argument("--seed", type=seed, default=0, metavar="K", help="random seed, ≥ 0")
+    add_load_arguments(parser, many=True)
+    parser.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT", help="run the designs on a Dask cluster"
+    )
+    parser.add_argument(
+        "-o", "--output", required=True, metavar="FILE.csv", help="one row per design"
+    )
+    parser.add_argument(
+        "--plots", metavar="DIR", help="draw mass against largest deviation into DIR"
+    )
+    add_theory_argument(parser, large=False)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``boomkit sweep``: a study of every design a spec's varied keys make, one row each."""
+    import csv
+    import io
+    import time
+    from pathlib import Path
+
+    from boomkit.generator import read_spec_data
+    from boomkit.sweep import Poses, columns, design_boom, designs, parse_vary, sweep
+
+    refuse_overwriting_input(args.output, args.spec)
+    check_writable(args.output, "-o")
+    if args.plots:
+        need("matplotlib")
+        if Path(args.plots).exists() and not Path(args.plots).is_dir():
+            raise BoomkitError(f"--plots {args.plots}: is a file; give a folder for the figures")
+    varies = [parse_vary(v) for v in args.vary]
+    repeated = sorted({v.key for v in varies if [w.key for w in varies].count(v.key) > 1})
+    if repeated:
+        raise BoomkitError(f"--vary {', '.join(repeated)} given more than once; give each once")
+    base = read_spec_data(args.spec)
+    cols = columns(base, varies, args.spec)
+    items = designs(base, varies)
+    if args.random is not None and args.random < 1:
+        raise BoomkitError(f"--random needs a count ≥ 1, got {args.random}")
+    poses = Poses(grid=args.grid, random=args.random or 0, seed=args.seed)
+    poses.of(design_boom(base, args.spec)[1])  # a bad grid is refused now, not in every row
+    loads = load_cases(args)
+    client = None
+    if args.scheduler:
+        from boomkit.cluster import connect
+
+        client = connect(args.scheduler)
+    rows: list[dict[str, Any]] = []
+    started = time.perf_counter()
+    interrupted = False
+    try:
+        with Path(args.output).open("w", newline="") as out:
+            writer = csv.DictWriter(out, fieldnames=cols, lineterminator="\n")
+            writer.writeheader()
+            try:
+                for row in sweep(items, poses, loads, args.theory, client):
+                    for key, value in zip(cols[1 : 1 + len(varies)], items[row["design"]].values,
+                                          strict=True):  # fmt: skip
+                        row[key] = value
+                    text = io.StringIO()
+                    csv.DictWriter(text, fieldnames=cols, lineterminator="\n").writerow(
+                        {k: (f"{v:.10g}" if isinstance(v, float) else v) for k, v in row.items()}
+                    )
+                    out.write(text.getvalue())  # one whole row at a time
+                    out.flush()
+                    rows.append(row)
+            except KeyboardInterrupt:
+                interrupted = True
+    except OSError as exc:
+        raise BoomkitError(
+            f"{args.output}: cannot write the sweep ({exc.strerror}); {len(rows)} design(s) "
+            "were written whole"
+        ) from None
+    finally:
+        if client is not None:
+            client.close()
+    refused = sum(r["status"] != "ok" for r in rows)
+    if interrupted:
+        print(
+            f"boomkit: interrupted: {len(rows)} of {len(items)} designs written to "
+            f"{args.output} (whole rows)",
+            file=sys.stderr,
+        )
+        return 130
+    print(
+        f"{len(rows)} designs ({refused} refused, their reasons in 'status') × "
+        f"{len(loads)} load case(s) in {time.perf_counter() - started:.1f} s to {args.output}",
+        file=sys.stderr,
+    )
+    if args.plots:
+        from boomkit.plots import plot_sweep
+
+        figures = plot_sweep(rows, args.plots, Path(args.spec).stem)
+        print(f"wrote {len(figures)} figure(s) to {args.plots}", file=sys.stderr)
+    return 0
