@@ -388,3 +388,17 @@ def test_every_subcommand_has_examples_that_parse():
             for argv in commands:
                 if argv[0] == "boomkit":
                     assert callable(parser.parse_args(argv[1:]).func), line
+
+
+def test_the_load_options_are_read_in_cli_loads_alone():
+    """No command module defines or reads a load flag: boomkit/cli/loads.py owns them all."""
+    import re
+    from pathlib import Path
+
+    import boomkit.cli
+
+    flags = "density|payload|line.mass|wind.pressure|wind.direction|tip.force"
+    use = re.compile(rf"args\.({flags})\b|[\"']--({flags})[\"']")
+    for module in Path(boomkit.cli.__file__).parent.glob("*.py"):
+        if module.name != "loads.py":
+            assert not use.search(module.read_text()), f"{module.name} touches a load flag"

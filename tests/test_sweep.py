@@ -166,3 +166,22 @@ def test_plots_read_a_parquet_study(tmp_path, capsys):
     assert main([*argv, "-o", str(out), "--plots", str(tmp_path / "figs")]) == 0
     assert list((tmp_path / "figs").glob("deviation_*.png"))
     capsys.readouterr()
+
+
+def test_sweep_takes_the_wind_and_tip_force_of_a_study(tmp_path, capsys):
+    """`sweep --wind-pressure --tip-force` studies every design under that load, as study does."""
+    out, urdf = tmp_path / "designs.csv", tmp_path / "base.urdf"
+    loads = ["--wind-pressure", "250", "--tip-force", "0", "0", "-1e3"]
+    argv = ["sweep", str(SPEC), "--vary", "end_hose.mass=120|240", "--random", "50", "--seed", "3"]
+    assert main([*argv, *loads, "-o", str(out)]) == 0
+    assert main(["make-urdf", str(SPEC), "-o", str(urdf)]) == 0  # the spec's own end hose
+    boom = boomkit.load(urdf)
+    arrays, _ = boom.study(
+        random_poses(boom, 50, 3),
+        load=boomkit.Load(wind_pressure=250.0, tip_force=(0.0, 0.0, -1e3)),
+        methods=("paper",),
+    )
+    row = _rows(out)[0]
+    assert float(row["max_deviation_m"]) == pytest.approx(arrays.deviation.max(), rel=1e-9)
+    assert "wind 250 Pa, tip force (0, 0, -1000) N" in row["max_deviation_load"]
+    capsys.readouterr()
