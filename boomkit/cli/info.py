@@ -9,7 +9,6 @@ from typing import Any
 from boomkit.boom import load
 from boomkit.cli.common import B, add_boom_arguments, add_command
 from boomkit.files import to_json
-from boomkit.info import describe
 
 NAME = "info"
 EXAMPLES = f"examples:\n  boomkit info {B}\n  boomkit info {B} --json"
@@ -26,6 +25,8 @@ def add_parser(subparsers: Any) -> None:
 
 def cmd_info(args: argparse.Namespace) -> int:
     """``boomkit info``: print the boom's joints, links and beam properties."""
+    from boomkit.info import describe  # its dataclasses cost every command's start
+
     info = describe(load(args.urdf, args.beams))
     if args.json:
         print(to_json(info.to_dict()))
