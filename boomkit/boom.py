@@ -15,7 +15,7 @@ import threading
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path as FilePath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -41,6 +41,9 @@ from boomkit.errors import (
 from boomkit.model import BoomModel, FlexLink, Load, load_model
 from boomkit.states import DEFAULT_THEORY, BatchState, PoseState
 from boomkit.targets import Reach, Trajectory, follow, mid_range, reach_batch, sample_polyline
+
+if TYPE_CHECKING:
+    from boomkit.info import BoomInfo
 
 __all__ = ["Boom", "StudyArrays", "load"]
 
@@ -717,6 +720,12 @@ class Boom:
             planned=samples.shape[0],
             stopped=stopped,
         )
+
+    def describe(self) -> BoomInfo:
+        """What ``boomkit info`` shows: the joints, the links and their beams (SI units)."""
+        from boomkit.info import describe
+
+        return describe(self)
 
     def __repr__(self) -> str:
         return (
