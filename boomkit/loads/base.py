@@ -305,9 +305,14 @@ class LoadTerm:
         if not cls.flag:
             return
         nargs = len(cls.metavar) if isinstance(cls.metavar, tuple) else None
+        # Not given is no term: no "(default: None)" in the help either.
         if many and cls.cases:
             parser.add_argument(
-                cls.flag, nargs="+", metavar=cls.metavar, help=cls.help + " (several: cases)"
+                cls.flag,
+                nargs="+",
+                metavar=cls.metavar,
+                default=argparse.SUPPRESS,
+                help=cls.help + " (several: one load case each)",
             )
         else:
             parser.add_argument(
@@ -315,6 +320,7 @@ class LoadTerm:
                 action="append",
                 nargs=nargs,
                 metavar=cls.metavar,
+                default=argparse.SUPPRESS,
                 help=cls.help + " (repeatable)",
             )
 
@@ -429,6 +435,14 @@ def parse_site(flag: str, text: str) -> tuple[str, Site]:
             f"from 0 to 1, got '{fraction}'"
         ) from None
     return value, Site(link=link, fraction=f)
+
+
+def argument_number(text: str) -> float:
+    """An argparse type: a number in decimal notation (:func:`boomkit.numbers.decimal`)."""
+    try:
+        return decimal(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid number: '{text}'") from None
 
 
 def parse_number(flag: str, text: str) -> float:

@@ -22,6 +22,7 @@ from boomkit.loads.base import (
     LoadTerm,
     PointForceAt,
     Site,
+    argument_number,
     links_tuple,
     number,
     parse_links,
@@ -128,11 +129,11 @@ class Wind(LoadTerm):
         super().add_arguments(parser, many)
         parser.add_argument(
             "--wind-direction",
-            type=float,
+            type=argument_number,
             nargs=3,
-            default=(0.0, 1.0, 0.0),
             metavar=("X", "Y", "Z"),
-            help="wind direction in the base frame",
+            help="wind direction in the base frame (default 0 1 0)",
+            default=argparse.SUPPRESS,
         )
 
     @classmethod

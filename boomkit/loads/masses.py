@@ -6,6 +6,7 @@ weight each flexible link bends under.
 
 from __future__ import annotations
 
+import argparse
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import ClassVar
@@ -148,17 +149,25 @@ class Payload(LoadTerm):
         return {"payload_kg": self.mass}
 
     @classmethod
-    def add_arguments(cls, parser, many: bool) -> None:  # type: ignore[no-untyped-def]
+    def add_arguments(cls, parser: argparse.ArgumentParser, many: bool) -> None:
         """``--payload KG`` (a study's takes several, one load case each)."""
         if many:
-            parser.add_argument(cls.flag, nargs="+", metavar=cls.metavar, help="payloads [kg]")
+            parser.add_argument(
+                cls.flag,
+                nargs="+",
+                metavar=cls.metavar,
+                default=argparse.SUPPRESS,
+                help="payloads [kg] (several: one load case each)",
+            )
         else:
-            parser.add_argument(cls.flag, metavar=cls.metavar, help=cls.help)
+            parser.add_argument(
+                cls.flag, metavar=cls.metavar, default=argparse.SUPPRESS, help=cls.help
+            )
 
     @classmethod
-    def from_arguments(cls, args, many: bool) -> list[tuple[LoadTerm, ...]]:  # type: ignore[no-untyped-def]
+    def from_arguments(cls, args: argparse.Namespace, many: bool) -> list[tuple[LoadTerm, ...]]:
         """One payload, or a study's several (one load case each)."""
-        values = args.payload
+        values = getattr(args, "payload", None)
         if values is None:
             return [()]
         if not isinstance(values, list):
