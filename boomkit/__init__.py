@@ -17,8 +17,9 @@ for numpy and Pinocchio.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+# typing.TYPE_CHECKING without importing typing, which would take a few milliseconds
+# before the command's Ctrl-C handler is in place (mypy knows the name).
+TYPE_CHECKING = False
 
 __version__ = "0.1.0"
 
@@ -81,6 +82,8 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:
+    from typing import Any
+
     from boomkit.beam import BeamStiffness, CantileverLoad
     from boomkit.boom import Boom, load
     from boomkit.errors import (
@@ -107,6 +110,8 @@ def __getattr__(name: str) -> Any:
     home = _HOMES.get(name)
     if home is None:
         raise AttributeError(f"module 'boomkit' has no attribute '{name}'")
-    value = getattr(importlib.import_module(home), name)
+    from importlib import import_module
+
+    value = getattr(import_module(home), name)
     globals()[name] = value
     return value

@@ -992,15 +992,16 @@ def cmd_view(args: argparse.Namespace) -> int:
                 write_atomically(args.png, render_png(page), "the picture")
                 print(f"wrote {args.png}")
             return 0
-        print(f"{viewer.url}")
-        print(f"meshcat server pid {viewer.server_pid}; press Ctrl-C to stop", flush=True)
-        if not args.no_browser:
-            webbrowser.open(viewer.url, new=2)
         # Ctrl-C even when started in the background (where SIGINT is inherited as
-        # ignored), and SIGTERM alike, end the wait so the server is stopped too.
+        # ignored), and SIGTERM alike, end the wait so the server is stopped too. Both
+        # are in place before the line that says to press Ctrl-C, so the line holds.
         signal.signal(signal.SIGINT, signal.default_int_handler)
         signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
         try:
+            print(f"{viewer.url}")
+            print(f"meshcat server pid {viewer.server_pid}; press Ctrl-C to stop", flush=True)
+            if not args.no_browser:
+                webbrowser.open(viewer.url, new=2)
             while True:
                 signal.pause()
         except KeyboardInterrupt:

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import shutil
+import signal
 
 import pytest
 from conftest import BOOM_URDF, DATA
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from processes import BOOMKIT, HANDLER_IN_PLACE, IMPORTS_DONE, Command, said
 
 import boomkit
 from boomkit.cli import main
@@ -263,24 +265,23 @@ def test_a_huge_error_message_is_one_short_line(tmp_path, capsys):
     del path
 
 
-def test_ctrl_c_is_one_line_and_status_130():
-    """Ctrl-C during a long Monte Carlo: 'interrupted', status 130, no traceback."""
-    import signal
-    import subprocess
-    import sys
-    import time
+#: A command that works for seconds (a Monte Carlo of 100,000 trials) after it starts: a
+#: signal sent as it starts lands while it runs, not after it has ended.
+LONG_COMMAND = ["sensors", BOOM, "--q", "0", "5", "-5", "35", "--noise-deg", "0.01",
+                "--trials", "100000"]  # fmt: skip
 
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "boomkit.cli", "sensors", BOOM, "--q", "0", "5", "-5", "35",
-         "--noise-deg", "0.01", "--trials", "100000"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )  # fmt: skip
-    time.sleep(3.0)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130 and err == "boomkit: interrupted\n", err
+
+def test_ctrl_c_is_one_line_and_status_130():
+    """Ctrl-C after the imports, as a long Monte Carlo starts: 'interrupted', status 130."""
+    with Command([*BOOMKIT, *LONG_COMMAND]) as proc:
+        # Ctrl-C is a KeyboardInterrupt from this line on: caught by the entry point while
+        # the arguments are parsed, by main's guard after (the Monte Carlo says nothing
+        # while it runs, so there is no later point to wait for).
+        proc.wait_for_line(IMPORTS_DONE)
+        proc.send(signal.SIGINT)
+        code = proc.finish()
+        assert code == 130 and said(proc.text()) == ["boomkit: interrupted"], proc.text()
+        assert proc.text("stdout") == ""
 
 
 def test_a_urdf_of_hundreds_of_joints_is_refused(tmp_path, capsys):
@@ -348,31 +349,17 @@ def test_a_density_in_grams_per_cubic_centimetre_is_named(capsys):
     assert code == 2 and "g/cm³ or t/m³ where kg/m³ is meant?" in err
 
 
-@pytest.mark.parametrize("delay", [0.05, 0.2])
-def test_ctrl_c_while_the_command_starts_is_quiet(delay):
-    """Ctrl-C during the first imports: 'interrupted' and status 130, no traceback."""
-    import signal
-    import subprocess
-    import sys
-    import time
-
-    script = (
-        "import sys; from boomkit.entry import run; "
-        "sys.argv = ['boomkit', 'info', sys.argv[1]]; run()"
-    )
-    proc = subprocess.Popen(
-        [sys.executable, "-c", script, BOOM],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    time.sleep(delay)
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=30)
-    # Either the command finished first, or it was interrupted cleanly.
-    assert (proc.returncode == 0 and "joints" in out) or (
-        proc.returncode == 130 and err == "boomkit: interrupted\n"
-    ), (proc.returncode, err)
+def test_ctrl_c_while_the_command_starts_is_quiet():
+    """Ctrl-C once the handler is in place, during the slow imports: one line, status 130."""
+    with Command([*BOOMKIT, *LONG_COMMAND]) as proc:
+        # Said before numpy and Pinocchio load: the signal lands during the imports
+        # (or, sent late on a loaded machine, in the seconds of work after them, with
+        # the same answer), never after the command has ended.
+        proc.wait_for_line(HANDLER_IN_PLACE)
+        proc.send(signal.SIGINT)
+        code = proc.finish()
+        assert code == 130 and said(proc.text()) == ["boomkit: interrupted"], proc.text()
+        assert "Traceback" not in proc.text() and proc.text("stdout") == ""
 
 
 @pytest.mark.parametrize(

@@ -5,8 +5,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -16,6 +14,7 @@ import pyarrow.csv as pc
 import pyarrow.parquet as pq
 import pytest
 from conftest import BOOM_URDF
+from processes import BOOMKIT, PATIENCE, Command
 
 import boomkit
 from boomkit.calibration import with_luffing_stiffness
@@ -139,32 +138,27 @@ def test_a_worker_killed_mid_study_loses_and_repeats_no_row(tmp_path):
         assert rows.text == reference.text
 
 
-def _wait_for_rows(path, rows, timeout=60.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if path.exists() and path.stat().st_size > 0:
-            with path.open() as handle:
-                if sum(1 for _ in handle) > rows:
-                    return
-        time.sleep(0.05)
-    raise AssertionError(f"{path} never had {rows} rows")
+def _rows_written(path: Path) -> int:
+    """Whole lines in the study's CSV so far, its header included."""
+    try:
+        return path.read_text().count("\n")
+    except FileNotFoundError:
+        return 0
 
 
 def test_ctrl_c_cancels_the_cluster_work_and_leaves_whole_rows(cluster, client, tmp_path):
     """SIGINT mid-study: status 130, whole rows equal to the study's start, nothing left."""
     out = tmp_path / "big.csv"
-    exe = str(Path(sys.executable).with_name("boomkit"))
-    argv = [exe, "study", BOOM, "--random", "3000000", "--method", "exact", "-o", str(out)]
-    process = subprocess.Popen(
-        [*argv, "--scheduler", cluster.scheduler_address],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    _wait_for_rows(out, 3000)
-    process.send_signal(signal.SIGINT)
-    _, err = process.communicate(timeout=60)
-    assert process.returncode == 130, err
+    # Minutes of work on the cluster: it ends by the signal (or, if the test fails, the
+    # kill, which drops the client and so its tasks).
+    argv = [*BOOMKIT, "study", BOOM, "--random", "3000000", "--method", "exact", "-o", str(out)]
+    with Command([*argv, "--scheduler", cluster.scheduler_address]) as process:
+        # Rows back from the cluster: the study's Ctrl-C handling is in place.
+        process.wait_until(lambda: _rows_written(out) > 3000, "3000 rows from the cluster")
+        process.send(signal.SIGINT)
+        code = process.finish()
+        err = process.text()
+    assert code == 130, err
     assert "a valid CSV" in err
     lines = out.read_text().splitlines()
     rows = len(lines) - 1
@@ -175,11 +169,11 @@ def test_ctrl_c_cancels_the_cluster_work_and_leaves_whole_rows(cluster, client, 
     expected = _Rows()
     run_study(study, poses, expected)
     assert "\n".join(lines) + "\n" == expected.text
-    # Nothing of the study is left running on the cluster.
-    deadline = time.monotonic() + 20
-    while time.monotonic() < deadline:
+    # Nothing of the study is left running on the cluster (a leak would keep them).
+    deadline = time.monotonic() + PATIENCE
+    while True:
         left = client.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks))
-        if left == 0:
+        if left == 0 or time.monotonic() > deadline:
             break
         time.sleep(0.2)
     assert left == 0
@@ -210,24 +204,22 @@ def test_parquet_reads_back_as_the_csv_with_units_and_load_cases(tmp_path):
 def test_parquet_interrupted_reads_back_with_the_rows_done(tmp_path):
     """SIGINT on a Parquet study: status 130, and the file reads back with whole rows."""
     out = tmp_path / "big.parquet"
-    exe = str(Path(sys.executable).with_name("boomkit"))
-    process = subprocess.Popen(
-        [exe, "study", BOOM, "--random", "3000000", "--method", "none", "-o", str(out)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    # Most of a minute of work: it ends by the signal (or, if the test fails, the kill).
+    argv = [*BOOMKIT, "study", BOOM, "--random", "3000000", "--method", "none", "-o", str(out)]
 
     def row_groups_written() -> bool:
-        return any(p.stat().st_size > 0 for p in tmp_path.glob(".big.parquet.*"))
+        try:
+            return any(p.stat().st_size > 0 for p in tmp_path.glob(".big.parquet.*"))
+        except FileNotFoundError:  # renamed into place between the glob and the stat
+            return False
 
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not row_groups_written():
-        time.sleep(0.05)
-    assert row_groups_written()
-    process.send_signal(signal.SIGINT)
-    _, err = process.communicate(timeout=60)
-    assert process.returncode == 130, err
+    with Command(argv) as process:
+        # A row group on disk: the study runs, with its Ctrl-C handling in place.
+        process.wait_until(row_groups_written, "a first row group in the Parquet file")
+        process.send(signal.SIGINT)
+        code = process.finish()
+        err = process.text()
+    assert code == 130, err
     table = pq.read_table(out)
     assert 0 < table.num_rows < 3_000_000
     assert f"{table.num_rows} of 3000000 rows written" in err and "a valid Parquet file" in err

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import BOOM_URDF
+from processes import BOOMKIT, PATIENCE, Command, kill_group
 
 import boomkit
 from boomkit.beam import tip_response
@@ -287,39 +288,29 @@ def test_a_one_joint_grid_gets_lines_and_the_load_plot_one_curve_per_payload(tmp
     assert "against_payload.png" in names
 
 
+def _a_row_written(path: Path) -> bool:
+    """Whether the study's CSV holds a row after its header.
+
+    The header is written before the study's signal handling is in place, the rows after.
+    """
+    try:
+        with path.open() as handle:
+            return handle.readline().endswith("\n") and handle.readline().endswith("\n")
+    except FileNotFoundError:
+        return False
+
+
 def test_interrupted_study_leaves_a_valid_csv(tmp_path):
     """Ctrl-C leaves the rows done so far as a valid CSV and says how many."""
     out = tmp_path / "big.csv"
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "boomkit.cli",
-            "study",
-            BOOM,
-            "--random",
-            "2000000",
-            "--method",
-            "exact",
-            "-o",
-            str(out),
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            if out.exists() and out.stat().st_size > 50_000:
-                break
-            time.sleep(0.1)
-        proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == 130
+    # A minute of work or more: it ends by the signal (or, if the test fails, the kill).
+    argv = [*BOOMKIT, "study", BOOM, "--random", "2000000", "--method", "exact", "-o", str(out)]
+    with Command(argv) as proc:
+        proc.wait_until(lambda: _a_row_written(out), "a first row in the CSV")
+        proc.send(signal.SIGINT)
+        code = proc.finish()
+        err = proc.text()
+    assert code == 130, err
     header, rows = _rows(out)
     assert 0 < len(rows) < 2_000_000
     assert all(len(r) == len(header) for r in rows)
@@ -332,41 +323,39 @@ def test_workers_stop_when_the_reader_goes_away():
         [sys.executable, "-m", "boomkit.cli", "study", BOOM, "--random", "2000000", "--jobs", "2"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
+        start_new_session=True,  # its own process group, with the workers: killed whole
     )
-    assert proc.stdout is not None
-    proc.stdout.readline()
-    proc.stdout.close()  # what `head -1` does once it has its line
-    started = time.monotonic()
-    code = proc.wait(timeout=120)
-    # The whole study would take well over a minute here; stopping takes seconds.
-    assert time.monotonic() - started < 30
-    assert code == 0 and b"Traceback" not in proc.stderr.read()
+    try:
+        assert proc.stdout is not None and proc.stderr is not None
+        proc.stdout.readline()
+        proc.stdout.close()  # what `head -1` does once it has its line
+        started = time.monotonic()
+        code = proc.wait(timeout=120)
+        # The whole study would take well over a minute here; stopping takes seconds.
+        assert time.monotonic() - started < 30
+        assert code == 0 and b"Traceback" not in proc.stderr.read()
+    finally:
+        kill_group(proc)
+        if proc.stderr is not None:
+            proc.stderr.close()
 
 
 def test_sigterm_ends_a_parallel_study_with_whole_rows_and_no_workers_left(tmp_path):
     """SIGTERM stops a --jobs 2 study as Ctrl-C does: whole rows, status 130, workers gone."""
     psutil = pytest.importorskip("psutil")
     out = tmp_path / "term.csv"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "boomkit.cli", "study", BOOM, "--random", "2000000", "--jobs", "2",
-         "-o", str(out)],
-        stderr=subprocess.PIPE,
-        text=True,
-    )  # fmt: skip
-    try:
-        deadline = time.monotonic() + 60
-        while (not out.exists() or out.stat().st_size < 10_000) and time.monotonic() < deadline:
-            time.sleep(0.2)
+    argv = [*BOOMKIT, "study", BOOM, "--random", "2000000", "--jobs", "2", "-o", str(out)]
+    with Command(argv) as proc:
+        # A row comes from a worker: the pool is up, and SIGTERM is the study's to handle.
+        proc.wait_until(lambda: _a_row_written(out), "a first row in the CSV")
         workers = psutil.Process(proc.pid).children(recursive=True)
-        proc.send_signal(signal.SIGTERM)
-        _, err = proc.communicate(timeout=60)
-        assert proc.returncode == 130 and "a valid CSV" in err, err
+        assert workers
+        proc.send(signal.SIGTERM)
+        code = proc.finish()
+        assert code == 130 and "a valid CSV" in proc.text(), proc.text()
         lines = out.read_text().splitlines()
         assert len(lines) > 1 and {len(line.split(",")) for line in lines} == {
             len(lines[0].split(","))
         }
-        gone = psutil.wait_procs(workers, timeout=10)[1]
+        gone = psutil.wait_procs(workers, timeout=PATIENCE)[1]
         assert gone == [], f"workers left behind: {gone}"
-    finally:
-        if proc.poll() is None:
-            proc.kill()

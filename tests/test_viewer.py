@@ -2,18 +2,19 @@
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 from conftest import BOOM_URDF
+from processes import BOOMKIT, PATIENCE, Command
 
 import boomkit
 from boomkit.cli import main
@@ -273,16 +274,6 @@ def test_true_scale_puts_the_marker_at_the_true_deflection(browser, boom, tmp_pa
     page.close()
 
 
-def _read_line(stream, timeout: float) -> str:
-    box: list[str] = []
-    reader = threading.Thread(target=lambda: box.append(stream.readline()), daemon=True)
-    reader.start()
-    reader.join(timeout)
-    if not box:
-        raise TimeoutError(f"no output within {timeout} s")
-    return box[0]
-
-
 def _gone(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -291,46 +282,45 @@ def _gone(pid: int) -> bool:
     return False
 
 
-def _wait_gone(pid: int, timeout: float = 10.0) -> bool:
-    """Whether process ``pid`` ends within ``timeout`` [s]."""
-    deadline = time.monotonic() + timeout
+def _wait_gone(pid: int) -> bool:
+    """Whether process ``pid`` ends (a generous wait: only a server left running fails)."""
+    deadline = time.monotonic() + PATIENCE
     while not _gone(pid) and time.monotonic() < deadline:
         time.sleep(0.1)
     return _gone(pid)
 
 
+def _kill_server(pid: int | None) -> None:
+    """SIGKILL the meshcat server ``pid`` if it still runs (it has a session of its own)."""
+    if pid is None:
+        return
+    with contextlib.suppress(OSError):  # gone already
+        # Its pid, not another process's that took the number since.
+        if b"boomkit.meshcat_server" in Path(f"/proc/{pid}/cmdline").read_bytes():
+            os.kill(pid, signal.SIGKILL)
+
+
 def test_live_viewer_serves_the_scene_and_stops_its_server_on_ctrl_c(browser):
     """`boomkit view` serves the scene on 127.0.0.1; SIGINT ends it and its meshcat server."""
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "boomkit.cli",
-            "view",
-            str(BOOM_URDF),
-            "--q",
-            *map(str, POSE),
-            "--no-browser",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    argv = [*BOOMKIT, "view", str(BOOM_URDF), "--q", *map(str, POSE), "--no-browser"]
+    pid = None
     try:
-        url = _read_line(proc.stdout, 60).strip()
-        assert url.startswith("http://127.0.0.1:")
-        pid = int(_read_line(proc.stdout, 10).split("pid ")[1].split(";")[0])
-        page, errors = open_scene(browser, url)
-        assert page.evaluate(INSPECT, "compensated/bent/boom3/0")["color"] == COLORS["compensated"]
-        assert errors == []
-        page.close()
-        proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=15) == 0
-        assert _wait_gone(pid), "the meshcat server outlived boomkit view"
+        with Command(argv) as proc:
+            url = proc.wait_for_line("http://", "stdout").strip()
+            assert url.startswith("http://127.0.0.1:")
+            # Said once Ctrl-C is the viewer's to handle.
+            line = proc.wait_for_line("meshcat server pid", "stdout")
+            pid = int(line.split("pid ")[1].split(";")[0])
+            page, errors = open_scene(browser, url)
+            color = page.evaluate(INSPECT, "compensated/bent/boom3/0")["color"]
+            assert color == COLORS["compensated"]
+            assert errors == []
+            page.close()
+            proc.send(signal.SIGINT)
+            assert proc.finish() == 0, proc.text()
+            assert _wait_gone(pid), "the meshcat server outlived boomkit view"
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait(timeout=10)
+        _kill_server(pid)  # after the command's group (killed on leaving the with)
 
 
 def test_meshcat_server_listens_on_loopback_only():
@@ -346,26 +336,21 @@ def test_meshcat_server_listens_on_loopback_only():
 @pytest.mark.parametrize("kill", [signal.SIGKILL, signal.SIGHUP])
 def test_meshcat_server_ends_with_its_parent(kill):
     """A parent killed outright (SIGKILL, or SIGHUP when its terminal closes) ends its server."""
-    parent = subprocess.Popen(
-        [
-            sys.executable,
-            "-c",
-            "import time; from boomkit.viewer import Viewer; v = Viewer(); "
-            "print(v.server_pid, flush=True); time.sleep(120)",
-        ],
-        stdout=subprocess.PIPE,
-        text=True,
+    script = (
+        "import time; from boomkit.viewer import Viewer; v = Viewer(); "
+        "print(v.server_pid, flush=True); time.sleep(120)"
     )
+    pid = None
     try:
-        pid = int(_read_line(parent.stdout, 60))
-        assert not _gone(pid)
-        parent.send_signal(kill)
-        parent.wait(timeout=10)
-        assert _wait_gone(pid), "the meshcat server outlived its parent"
+        with Command([sys.executable, "-c", script]) as parent:
+            # Said once the server is up.
+            pid = int(parent.wait_for_line("", "stdout"))
+            assert not _gone(pid)
+            parent.send(kill)
+            parent.finish()
+            assert _wait_gone(pid), "the meshcat server outlived its parent"
     finally:
-        if parent.poll() is None:
-            parent.kill()
-            parent.wait(timeout=10)
+        _kill_server(pid)
 
 
 def test_viewer_context_stops_the_server_it_started(boom):
