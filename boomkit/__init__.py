@@ -25,8 +25,9 @@ numpy and Pinocchio.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+# typing.TYPE_CHECKING without importing typing, which would take a few milliseconds
+# before the command's Ctrl-C handler is in place (mypy knows the name).
+TYPE_CHECKING = False
 
 __version__ = "0.1.0"
 
@@ -172,6 +173,8 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:
+    from typing import Any
+
     from boomkit.beam import BeamStiffness, CantileverLoad
     from boomkit.boom import Boom, StudyArrays, load
     from boomkit.calibration import (
@@ -230,7 +233,9 @@ def __getattr__(name: str) -> Any:
     if home is None:
         raise AttributeError(f"module 'boomkit' has no attribute '{name}'")
     module, attribute = (home, name) if isinstance(home, str) else home
-    value = getattr(importlib.import_module(module), attribute)
+    from importlib import import_module
+
+    value = getattr(import_module(module), attribute)
     globals()[name] = value
     return value
 
