@@ -11,8 +11,7 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path as FilePath
 from typing import Any
 
@@ -20,16 +19,11 @@ import numpy as np
 import pinocchio as pin
 
 from boomkit.beam import response
-from boomkit.compensation import METHODS, BatchCompensation, compensate_batch
+from boomkit.compensation import BatchCompensation
 from boomkit.deflection import Engine, section_placements
-from boomkit.errors import (
-    BoomkitError,
-    ImplausibleDeflection,
-    JointLimitError,
-    PoseError,
-    UnreachableTarget,
-)
+from boomkit.errors import JointLimitError, PoseError, UnreachableTarget
 from boomkit.model import BoomModel, FlexLink, Load, load_model
+from boomkit.pipeline import BoomChunks, Plan, StudyArrays, chunk_results, chunks, implausible_error
 from boomkit.states import DEFAULT_THEORY, BatchState, PoseState
 from boomkit.targets import Path, Reach, follow, mid_range, reach_batch, sample_polyline
 
@@ -48,77 +42,12 @@ MAX_TARGET = 1e4
 MAX_PATH_SAMPLES = 1_000_000
 
 
-@dataclass(frozen=True)
-class StudyArrays:
-    """The per-pose numbers of a study (what :meth:`Boom.study` returns).
-
-    Attributes:
-        q: joint values [rad], (n, nv).
-        endpoint_rigid: rigid endpoint [m], (n, 3).
-        endpoint_deflected: deflected endpoint [m], (n, 3).
-        gravity_torque: g(q) [N·m], (n, nv).
-        static_torque: holding torques with the external loads [N·m], (n, nv).
-        tip_displacement: each flexible link's own tip displacement, beam frame [m],
-            (n, nlinks, 3).
-        tip_rotation: each flexible link's own tip rotation about its joint axis [rad],
-            (n, nlinks).
-        spans: current spans [m], (n, nlinks).
-        slopes: own luffing slopes at the sensor fractions [rad], (n, nlinks, k).
-    """
-
-    q: np.ndarray
-    endpoint_rigid: np.ndarray
-    endpoint_deflected: np.ndarray
-    gravity_torque: np.ndarray
-    static_torque: np.ndarray
-    tip_displacement: np.ndarray
-    tip_rotation: np.ndarray
-    spans: np.ndarray
-    slopes: np.ndarray
-
-    def __post_init__(self) -> None:
-        n = np.shape(self.q)[0]
-        for name in self.__dataclass_fields__:
-            if np.shape(getattr(self, name))[0] != n:
-                raise ValueError(f"StudyArrays.{name} must have {n} rows")
-
-    @classmethod
-    def of(cls, state: BatchState) -> StudyArrays:
-        """The per-pose numbers of an engine state."""
-        return cls(
-            q=state.q,
-            endpoint_rigid=state.endpoint_rigid,
-            endpoint_deflected=state.endpoint_deflected,
-            gravity_torque=state.gravity_torque,
-            static_torque=state.static_torque,
-            tip_displacement=state.tip_displacement,
-            tip_rotation=state.tip_rotation,
-            spans=state.spans,
-            slopes=state.slopes,
-        )
-
-    @property
-    def deviation_vector(self) -> np.ndarray:
-        """Deflected − rigid endpoint [m], (n, 3)."""
-        return self.endpoint_deflected - self.endpoint_rigid
-
-    @property
-    def deviation(self) -> np.ndarray:
-        """|deflected − rigid| endpoint [m], (n,)."""
-        return np.linalg.norm(self.deviation_vector, axis=1)
-
-
 def refuse_implausible(state: BatchState, start: int = 0) -> None:
     """Raise :class:`ImplausibleDeflection` for the first implausible pose of ``state``."""
     bad = state.implausible()
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ImplausibleDeflection(
-            float(state.deviation[i]),
-            float(state.boom_length[i]),
-            float(state.largest_rotation[i]),
-            start + i,
-        )
+        raise implausible_error(state, i, start + i)
 
 
 class _Collect:
@@ -419,58 +348,54 @@ class Boom:
     ) -> tuple[StudyArrays, dict[str, BatchCompensation]]:
         """Many poses at once: deflection and compensation of an (n, nv) array [rad].
 
-        Evaluated in chunks of ``chunk`` poses on the vectorised backend, so memory
-        stays bounded whatever n is; the results are returned as arrays. With a
+        Evaluated in chunks of ``chunk`` poses on the vectorised backend — the chunks of
+        ``boomkit study`` (:func:`boomkit.pipeline.compute_chunk`), so its rows hold the
+        same numbers — and memory stays bounded whatever n is; the results are returned
+        as arrays, one row per pose of ``q``, in its order. With a
         ``distributed.Client``, the chunks are computed on its Dask cluster (the boom
         sent to every worker once, poses and results chunk by chunk); the numbers are
         the same to the last digit.
 
+        An implausible pose (a deflection beyond a quarter of the boom's length, or a
+        link's own tip rotation beyond 0.3 rad: likely a unit slip) is an error here,
+        as a pose outside the joint limits is: the result answers every pose asked, in
+        order. (``boomkit study`` and :func:`boomkit.study.run_study` leave such poses
+        out of their rows and count them, as they do poses outside the limits.)
+
         Raises:
             PoseError, JointLimitError: as :meth:`check_poses`.
-            ImplausibleDeflection: a pose deflects far beyond any boom, unless
-                ``allow_large_deflection``.
+            ImplausibleDeflection: naming the first implausible pose (its index in
+                ``q``), unless ``allow_large_deflection``.
 
         Returns:
             The per-pose numbers, and each method's batched compensation.
         """
-        unknown = [m for m in methods if m not in METHODS]
-        if unknown:
-            raise BoomkitError(f"unknown method(s) {', '.join(unknown)}; use {', '.join(METHODS)}")
+        plan = Plan(
+            loads=(load or _NO_LOAD,),
+            methods=tuple(methods),
+            frame=frame,
+            fractions=tuple(sensor_fractions),
+            theory=theory,
+            allow_large_deflection=allow_large_deflection,
+            keep=True,
+        )
         poses = self.check_poses(q, allow_outside_limits)
         states = _Collect(StudyArrays, poses)
-        comps = {m: _Collect(BatchCompensation, poses) for m in methods}
-        options = (load, tuple(methods), frame, tuple(sensor_fractions), theory)
-        starts = range(0, poses.shape[0], chunk)
-        if client is None:
-            parts: Iterator[tuple[StudyArrays, dict[str, BatchCompensation]]] = (
-                self._study_chunk(poses[s : s + chunk], s, options, allow_large_deflection)
-                for s in starts
-            )
-        else:
-            from boomkit.cluster import CHUNKS_PER_TASK, ordered_map
-
-            work = ((poses[s : s + chunk], s, options, allow_large_deflection) for s in starts)
-            parts = ordered_map(client, _remote_study_chunk, self, work, CHUNKS_PER_TASK)
-        for start, (arrays, comp) in zip(starts, parts, strict=False):
-            states.add(start, arrays)
-            for m in methods:
-                comps[m].add(start, comp[m])
+        comps = {m: _Collect(BatchCompensation, poses) for m in plan.methods}
+        parts = chunk_results(BoomChunks(self, plan), chunks(poses, 1, chunk), scheduler=client)
+        try:
+            for part in parts:
+                if part.refusal is not None:
+                    raise part.refusal
+                assert part.arrays is not None and part.compensations is not None
+                start = int(part.pose[0])
+                states.add(start, part.arrays)
+                for m in plan.methods:
+                    comps[m].add(start, part.compensations[m])
+        finally:
+            parts.close()  # a refusal cancels what the cluster still has to do
         result: StudyArrays = states.result()  # type: ignore[assignment]
         return result, {m: c.result() for m, c in comps.items()}  # type: ignore[misc]
-
-    def _study_chunk(
-        self, part: np.ndarray, start: int, options: tuple, allow_large_deflection: bool
-    ) -> tuple[StudyArrays, dict[str, BatchCompensation]]:
-        """One chunk of :meth:`study` (``start`` its first pose's index in the study)."""
-        load, methods, frame, sensor_fractions, theory = options
-        engine = self.engine(load, frame, theory=theory)
-        state = engine.evaluate(
-            part, sensor_fractions=sensor_fractions, skip_implausible=not allow_large_deflection
-        )
-        if not allow_large_deflection:
-            refuse_implausible(state, start)
-        comps = {m: compensate_batch(engine, part, m, target=state) for m in methods}
-        return StudyArrays.of(state), comps
 
     def _check_target(self, target: object, pitch: object, count: int | None) -> tuple:
         """Targets (n, 3) [m] and pitches (n,) [rad] or ``None``, checked."""
@@ -665,12 +590,6 @@ class Boom:
             f"Boom({str(self.urdf_path)!r}, joints={list(self.joint_names)}, "
             f"flexible={[f.name for f in self.flex_links]})"
         )
-
-
-def _remote_study_chunk(
-    boom: Boom, part: np.ndarray, start: int, options: tuple, allow_large_deflection: bool
-) -> tuple[StudyArrays, dict[str, BatchCompensation]]:
-    return boom._study_chunk(part, start, options, allow_large_deflection)
 
 
 def load(path: str | FilePath, beams: str | FilePath | None = None) -> Boom:

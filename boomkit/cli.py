@@ -9,11 +9,10 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import dataclasses
 import math
 import sys
 from collections.abc import Sequence
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
 
@@ -1014,7 +1013,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     import tempfile
     from pathlib import Path
 
-    from boomkit.study import Study, load_cases, parse_grid, random_poses, run_study
+    from boomkit.study import Study, load_cases, parse_grid, random_poses, write_study
 
     boom = load(args.urdf, args.beams)
     if args.jobs < 1:
@@ -1072,60 +1071,16 @@ def cmd_study(args: argparse.Namespace) -> int:
         scratch = tempfile.mkdtemp(prefix="boomkit-study-")
         atexit.register(shutil.rmtree, scratch, True)  # however the command ends
         target = Path(scratch) / "study.csv"
-    from boomkit.parquet import ParquetRows
-
-    stream: IO[str] | ParquetRows
-    parquet = target is not None and target.suffix.lower() == ".parquet"
-    if parquet:
-        need("pyarrow")
-    if target is not None:
-        refuse_overwriting_input(target, args.urdf, args.beams)
-    client = None
-    if args.scheduler:
-        from boomkit.cluster import connect
-
-        client = connect(args.scheduler)  # before any output is opened
-    if parquet:
-        assert target is not None
-        if target.exists() and not target.is_file():
-            raise BoomkitError(f"-o {target}: a Parquet file must be a regular file")
-        stream = ParquetRows(target, study.description())
-    elif target is not None:
-        try:
-            stream = target.open("w", newline="")
-        except OSError as exc:
-            raise BoomkitError(f"{target}: cannot write the CSV ({exc.strerror})") from None
-    else:
-        stream = sys.stdout
-    finished = False
-    try:
-        summary = run_study(
-            study,
-            poses,
-            stream,
-            jobs=args.jobs,
-            progress=sys.stderr.isatty(),
-            allow_outside_limits=args.allow_outside_limits,
-            scheduler=client,
-        )
-        finished = True
-    finally:
-        if client is not None:
-            client.close()
-        if parquet:
-            assert isinstance(stream, ParquetRows)
-            # Closed whole on success and on Ctrl-C (the rows done read back); dropped
-            # when the study failed.
-            if finished:
-                stream.close()
-                # What the file holds (a chunk taken as Ctrl-C came is in it too).
-                summary = dataclasses.replace(summary, rows=stream.rows)
-            else:
-                stream.abort()
-        elif stream is not sys.stdout:
-            with contextlib.suppress(OSError):  # a write error is already being reported
-                stream.close()
-    where = str(target) if target is not None else "stdout"
+    summary = write_study(
+        study,
+        poses,
+        target,
+        jobs=args.jobs,
+        scheduler=args.scheduler or None,
+        progress=sys.stderr.isatty(),
+        allow_outside_limits=args.allow_outside_limits,
+    )
+    where = summary.output
     if summary.interrupted:
         if summary.cut:
             written = (
@@ -1133,8 +1088,10 @@ def cmd_study(args: argparse.Namespace) -> int:
                 "the next chunk (its last line may be cut)"
             )
         else:
-            kind = "Parquet file" if parquet else "CSV"
-            written = f"{summary.rows} of {summary.total} rows written to {where} (a valid {kind})"
+            written = (
+                f"{summary.rows} of {summary.total} rows written to {where} (a valid "
+                f"{summary.kind})"
+            )
         print(f"boomkit: interrupted: {written}", file=sys.stderr)
         return 130
     rate = summary.rows / summary.seconds if summary.seconds > 0 else math.inf
@@ -1287,14 +1244,11 @@ def cmd_path(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``boomkit sweep``: a study of every design a spec's varied keys make, one row each."""
-    import csv
-    import io
-    import time
     from pathlib import Path
 
     from boomkit.generator import read_spec_data
     from boomkit.study import load_cases
-    from boomkit.sweep import Poses, columns, design_boom, designs, parse_vary, sweep
+    from boomkit.sweep import Poses, columns, design_boom, designs, parse_vary, write_sweep
 
     refuse_overwriting_input(args.output, args.spec)
     check_writable(args.output, "-o")
@@ -1314,57 +1268,25 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     poses = Poses(grid=args.grid, random=args.random or 0, seed=args.seed)
     poses.of(design_boom(base, args.spec)[1])  # a bad grid is refused now, not in every row
     loads = load_cases(args.density, args.payload, args.line_mass)
-    client = None
-    if args.scheduler:
-        from boomkit.cluster import connect
-
-        client = connect(args.scheduler)
-    rows: list[dict[str, Any]] = []
-    started = time.perf_counter()
-    interrupted = False
-    try:
-        with Path(args.output).open("w", newline="") as out:
-            writer = csv.DictWriter(out, fieldnames=cols, lineterminator="\n")
-            writer.writeheader()
-            try:
-                for row in sweep(items, poses, loads, args.theory, client):
-                    for key, value in zip(cols[1 : 1 + len(varies)], items[row["design"]].values,
-                                          strict=True):  # fmt: skip
-                        row[key] = value
-                    text = io.StringIO()
-                    csv.DictWriter(text, fieldnames=cols, lineterminator="\n").writerow(
-                        {k: (f"{v:.10g}" if isinstance(v, float) else v) for k, v in row.items()}
-                    )
-                    out.write(text.getvalue())  # one whole row at a time
-                    out.flush()
-                    rows.append(row)
-            except KeyboardInterrupt:
-                interrupted = True
-    except OSError as exc:
-        raise BoomkitError(
-            f"{args.output}: cannot write the sweep ({exc.strerror}); {len(rows)} design(s) "
-            "were written whole"
-        ) from None
-    finally:
-        if client is not None:
-            client.close()
-    refused = sum(r["status"] != "ok" for r in rows)
-    if interrupted:
+    summary = write_sweep(
+        items, varies, cols, poses, loads, args.output, args.theory, args.scheduler or None
+    )
+    if summary.interrupted:
         print(
-            f"boomkit: interrupted: {len(rows)} of {len(items)} designs written to "
+            f"boomkit: interrupted: {len(summary.rows)} of {summary.designs} designs written to "
             f"{args.output} (whole rows)",
             file=sys.stderr,
         )
         return 130
     print(
-        f"{len(rows)} designs ({refused} refused, their reasons in 'status') × "
-        f"{len(loads)} load case(s) in {time.perf_counter() - started:.1f} s to {args.output}",
+        f"{len(summary.rows)} designs ({summary.refused} refused, their reasons in 'status') × "
+        f"{len(loads)} load case(s) in {summary.seconds:.1f} s to {args.output}",
         file=sys.stderr,
     )
     if args.plots:
         from boomkit.plots import plot_sweep
 
-        figures = plot_sweep(rows, args.plots, Path(args.spec).stem)
+        figures = plot_sweep(list(summary.rows), args.plots, Path(args.spec).stem)
         print(f"wrote {len(figures)} figure(s) to {args.plots}", file=sys.stderr)
     return 0
 

@@ -1,9 +1,10 @@
 """Parquet output of a study: typed columns, units and load cases in the schema, row groups.
 
-A study hands its writer CSV text chunk by chunk (:func:`boomkit.study.run_study`);
-:class:`ParquetRows` parses each chunk with pyarrow's CSV reader against a fixed schema
-— so a Parquet study holds exactly the numbers its CSV would — and writes them in row
-groups as they come, in constant memory. The file is written beside the target and
+A study hands its writer arrays chunk by chunk (:func:`boomkit.study.run_study`);
+:class:`ParquetRows` builds typed columns from them against a fixed schema — the numbers
+as the CSV writes them (:func:`boomkit.rows.as_written`), so a Parquet study holds
+exactly the numbers its CSV would — and writes them in row groups as they come, in
+constant memory. The file is written beside the target and
 renamed when closed: an interrupted study (Ctrl-C) is closed properly and reads back
 with the rows done; a failed one leaves no file (and an older one as it was).
 """
@@ -11,8 +12,6 @@ with the rows done; a failed one leaves no file (and an older one as it was).
 from __future__ import annotations
 
 import contextlib
-import csv
-import io
 import json
 import os
 import signal
@@ -22,8 +21,12 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from boomkit.errors import BoomkitError
 from boomkit.extras import need
+from boomkit.pipeline import ChunkArrays
+from boomkit.rows import Layout, as_written, load_as_written
 
 __all__ = ["ParquetRows", "column_type", "column_unit"]
 
@@ -71,25 +74,32 @@ def _signals_deferred() -> Iterator[None]:
 
 
 class ParquetRows:
-    """A study writer to a Parquet file (the interface of the study's CSV writer).
+    """A study writer to a Parquet file (a :class:`boomkit.rows.RowWriter`).
 
     Args:
         path: the Parquet file.
         metadata: what the schema carries besides the units (boom, theory, load cases),
             JSON-serialisable.
+        layout: the columns.
     """
 
-    def __init__(self, path: str | Path, metadata: dict[str, Any]) -> None:
+    def __init__(self, path: str | Path, metadata: dict[str, Any], layout: Layout) -> None:
         self.pa = need("pyarrow")
-        import pyarrow.csv
         import pyarrow.parquet
 
-        self._csv, self._pq = pyarrow.csv, pyarrow.parquet
+        self._pq = pyarrow.parquet
+        pa = self.pa
         self.path = Path(path)
-        self.metadata = metadata
+        self.layout = layout
         self.cut = False  # a file, never a pipe: nothing goes out in part
-        self.header = ""
-        self.schema: Any = None
+        fields = [
+            pa.field(n, getattr(pa, column_type(n))(), metadata={"unit": column_unit(n)})
+            for n in layout.header
+        ]
+        meta = {"boomkit": json.dumps(metadata, allow_nan=False)}
+        self.schema = pa.schema(fields, metadata=meta)
+        #: Per load case, the load columns' values as the CSV writes them.
+        self.loads = [[load_as_written(v) for v in values] for values in layout.loads]
         self.writer: Any = None
         self.pending: list[Any] = []
         self.pending_rows = 0
@@ -103,29 +113,35 @@ class ParquetRows:
         os.close(handle)
         self.scratch = Path(name)
 
-    def write(self, text: str, rows_so_far: int) -> None:
-        """Take the header (the first call) or a chunk of CSV lines."""
-        if self.schema is None:
-            self.header = text
-            names = next(csv.reader(io.StringIO(text)))
-            pa = self.pa
-            fields = [
-                pa.field(n, getattr(pa, column_type(n))(), metadata={"unit": column_unit(n)})
-                for n in names
-            ]
-            meta = {"boomkit": json.dumps(self.metadata, allow_nan=False)}
-            self.schema = pa.schema(fields, metadata=meta)
+    def write_header(self) -> None:
+        """Nothing to write: the schema goes with the first row group."""
+
+    def table(self, chunk: ChunkArrays) -> Any:
+        """A chunk's rows as a table of the file's schema."""
+        pa, n = self.pa, chunk.rows
+        columns = [pa.array(chunk.pose, pa.int64())]
+        for value in self.loads[chunk.case]:
+            if value is None:
+                columns.append(pa.nulls(n, pa.float64()))
+            else:
+                columns.append(pa.array(np.full(n, value), pa.float64()))
+        types = self.schema.types[len(columns) :]
+        for column, kind in zip(chunk.columns.values(), types, strict=True):
+            if kind == pa.string():
+                columns.append(pa.array(column, pa.string()))
+            elif kind == pa.int64():
+                columns.append(pa.array(np.asarray(column, dtype=np.int64), pa.int64()))
+            else:
+                columns.append(pa.array(as_written(column), pa.float64()))
+        return pa.Table.from_arrays(columns, schema=self.schema)
+
+    def write(self, chunk: ChunkArrays, rows_so_far: int) -> None:
+        """Take a chunk's rows (written in row groups of :data:`ROW_GROUP`)."""
+        if not chunk.rows:
             return
-        table = self._csv.read_csv(
-            io.BytesIO((self.header + text).encode()),
-            convert_options=self._csv.ConvertOptions(
-                column_types=self.schema,
-                strings_can_be_null=False,
-                quoted_strings_can_be_null=False,
-            ),
-        )
+        table = self.table(chunk)
         with _signals_deferred():  # the rows are taken, and counted, together
-            self.pending.append(table.cast(self.schema))
+            self.pending.append(table)
             self.pending_rows += table.num_rows
             self.rows += table.num_rows
         if self.pending_rows >= ROW_GROUP:

@@ -12,42 +12,47 @@ from __future__ import annotations
 
 import contextlib
 import csv
-import io
 import itertools
 import math
-import os
 import re
 import signal
-import stat
+import sys
 import tempfile
 import threading
-from collections.abc import Generator, Iterator, Sequence
+import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import IO, Any, Protocol, runtime_checkable
+from typing import IO, Any
 
 import numpy as np
 
 from boomkit.boom import Boom, load
-from boomkit.cluster import CHUNKS_PER_TASK, connect, ordered_map
-from boomkit.compensation import METHODS, compensate_batch
 from boomkit.errors import BoomkitError
 from boomkit.extras import need
-from boomkit.files import read_text
+from boomkit.files import read_text, refuse_overwriting_input
 from boomkit.model import Load
 from boomkit.numbers import decimal
-from boomkit.sensors import Inclinometers, fit_coefficients, fit_dtheta, inclinations
-from boomkit.states import DEFAULT_THEORY, THEORIES
+from boomkit.pipeline import ChunkArrays, Plan, chunk_results, chunks, compute_chunk, data_columns
+from boomkit.rows import ZERO, CsvRows, Layout, RowWriter, StudyWriteError
+from boomkit.sensors import Inclinometers
+from boomkit.states import DEFAULT_THEORY
 
 __all__ = [
     "PAPER_DENSITIES",
     "PAPER_GRID",
     "PAPER_ORIENTATIONS",
+    "ZERO",
     "GridError",
+    "RowWriter",
     "Study",
+    "StudyWriteError",
+    "Summary",
+    "load_columns",
     "parse_grid",
     "random_poses",
     "run_study",
+    "write_study",
 ]
 
 #: The paper's 216-pose grid (section 4.1.1), in degrees; θ0 = 0.
@@ -67,8 +72,6 @@ PAPER_ORIENTATIONS = [
 ]
 #: The six equivalent densities of the paper's Table 3 [kg/m³].
 PAPER_DENSITIES = [7000, 8272, 11116, 13959, 16803, 19646]
-#: Numbers smaller than this are written as 0 in a study's CSV [SI].
-ZERO = 1e-12
 #: Poses × load cases a study takes unless told otherwise (--max-poses): about
 #: 40 bytes each in flight, minutes of work at the measured rates.
 MAX_POSES = 20_000_000
@@ -170,6 +173,25 @@ def random_poses(boom: Boom, count: int, seed: int, max_poses: int = MAX_POSES) 
     return rng.uniform(low, high, size=(count, low.size))
 
 
+def load_columns(loads: Sequence[Load]) -> tuple[list[str], list[list[float | None]]]:
+    """The load columns of a study's rows, and their values for each load case.
+
+    The one place that knows which load columns lead a study's rows (after ``pose``):
+    the header, the CSV writer, the Parquet schema and the description all ask here.
+
+    Args:
+        loads: the study's load cases.
+
+    Returns:
+        The columns' names (units in them), and per load case their values in SI units
+        (``None``: no value, an empty CSV cell or a Parquet null — the density of a case
+        on the URDF masses).
+    """
+    names = ["density_kg_m3", "payload_kg", "line_mass_kg_m"]
+    values: list[list[float | None]] = [[ld.density, ld.payload, ld.line_mass] for ld in loads]
+    return names, values
+
+
 @dataclass(frozen=True)
 class Study:
     """What to compute.
@@ -183,8 +205,9 @@ class Study:
         sensors: inclinometer layout for the sensor columns (method ③), or ``None``.
         seed: seed of the sensor noise.
         theory: ``linear`` or ``second-order`` statics.
-        allow_large_deflection: keep poses that deflect beyond a quarter of the reach
-            (skipped and counted otherwise, as likely unit slips).
+        allow_large_deflection: keep poses that deflect beyond a quarter of the boom's
+            length; otherwise they are left out of the rows and counted
+            (:attr:`Summary.refused`), as likely unit slips.
     """
 
     urdf: str
@@ -201,11 +224,7 @@ class Study:
     _boom: list[Boom] = field(default_factory=list, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        unknown = [m for m in self.methods if m not in METHODS]
-        if unknown:
-            raise BoomkitError(f"unknown method(s) {', '.join(unknown)}; use {', '.join(METHODS)}")
-        if self.theory not in THEORIES:
-            raise BoomkitError(f"unknown theory '{self.theory}'; use {' or '.join(THEORIES)}")
+        self.plan  # noqa: B018 -- checks the methods and the theory
 
     def __getstate__(self) -> dict:
         # Worker processes load the boom themselves: Pinocchio models do not pickle.
@@ -215,6 +234,19 @@ class Study:
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
+
+    @property
+    def plan(self) -> Plan:
+        """What every chunk computes."""
+        return Plan(
+            loads=self.loads,
+            methods=self.methods,
+            frame=self.frame,
+            sensors=self.sensors,
+            seed=self.seed,
+            theory=self.theory,
+            allow_large_deflection=self.allow_large_deflection,
+        )
 
     @property
     def boom(self) -> Boom:
@@ -251,6 +283,16 @@ class Study:
             version = importlib.metadata.version("boomkit")
         except importlib.metadata.PackageNotFoundError:
             version = "unknown"
+        names, values = load_columns(self.loads)
+        cases = []
+        for ld, row in zip(self.loads, values, strict=True):
+            case: dict[str, Any] = dict(zip(names, row, strict=True))
+            # The rest of the load case, where no column holds it.
+            case.setdefault("wind_pressure_Pa", ld.wind_pressure)
+            case.setdefault("wind_direction", list(ld.wind_direction))
+            case.setdefault("tip_force_N", list(ld.tip_force))
+            case["description"] = ld.describe()
+            cases.append(case)
         return {
             "boomkit": version,
             "urdf": str(self.urdf),
@@ -259,213 +301,34 @@ class Study:
             "joints": list(self.boom.joint_names),
             "theory": self.theory,
             "methods": list(self.methods),
-            "load_cases": [
-                {
-                    "density_kg_m3": ld.density,
-                    "payload_kg": ld.payload,
-                    "line_mass_kg_m": ld.line_mass,
-                    "wind_pressure_Pa": ld.wind_pressure,
-                    "wind_direction": list(ld.wind_direction),
-                    "tip_force_N": list(ld.tip_force),
-                    "description": ld.describe(),
-                }
-                for ld in self.loads
-            ],
+            "load_cases": cases,
             "sensors": None
             if self.sensors is None
             else {"fractions": list(self.sensors.fractions), "noise_deg": self.sensors.noise_deg},
             "seed": self.seed,
         }
 
+    def layout(self) -> Layout:
+        """The columns of the rows, and the load columns' values of each load case."""
+        names, values = load_columns(self.loads)
+        header = ("pose", *names, *data_columns(self.boom, self.plan))
+        return Layout(header, tuple(tuple(row) for row in values))
+
     def header(self) -> list[str]:
         """CSV column names, units in the names."""
-        boom = self.boom
-        nv = len(boom.joint_names)
-        links = [f.name for f in boom.flex_links]
-        cols = ["pose", "density_kg_m3", "payload_kg", "line_mass_kg_m"]
-        cols += [f"q{k}_deg" for k in range(nv)]
-        cols += [f"rigid_{a}_m" for a in "xyz"] + [f"deflected_{a}_m" for a in "xyz"]
-        cols += ["deviation_m"]
-        for name in links:
-            cols += [f"{name}_w_m", f"{name}_tip_rotation_rad"]
-        cols += [f"gravity_tau{k}_Nm" for k in range(nv)]
-        cols += [f"static_tau{k}_Nm" for k in range(nv)]
-        for m in self.methods:
-            cols += [f"{m}_dq{k}_rad" for k in range(nv)]
-            cols += [f"{m}_residual_m", f"{m}_iterations", f"{m}_limited"]
-        if self.sensors is not None:
-            for name in links:
-                cols += [f"{name}_model_dtheta_rad", f"{name}_fit_dtheta_rad", f"{name}_fit_error"]
-            # The readings themselves, as `calibrate --inclinometers` reads them.
-            k = len(self.sensors.fractions)
-            cols += [f"{name}_gamma{j}_deg" for name in links for j in range(1, k + 1)]
-        if self.theory == "second-order":
-            cols += ["second_order_iterations"]
-        return cols
+        return list(self.layout().header)
 
-    def rows(self, case: int, start: int, q: np.ndarray) -> list[str]:
-        """The CSV lines of poses ``q`` (indices from ``start``) under load case ``case``."""
-        return self.chunk(case, start, q).lines
+    def chunk(self, case: int, start: int, q: np.ndarray) -> ChunkArrays:
+        """The rows of poses ``q`` (indices from ``start``) under load case ``case``.
 
-    def chunk(self, case: int, start: int, q: np.ndarray) -> Chunk:
-        """The CSV lines of poses ``q`` (indices from ``start``) under load case ``case``."""
-        boom, load_case = self.boom, self.loads[case]
-        fractions = () if self.sensors is None else self.sensors.fractions
-        engine = boom.engine(load_case, self.frame, theory=self.theory)
-        state = engine.evaluate(
-            q, sensor_fractions=fractions, skip_implausible=not self.allow_large_deflection
-        )
-        index = start + np.arange(q.shape[0])
-        refused = 0
-        if not self.allow_large_deflection:
-            bad = state.implausible()
-            refused = int(bad.sum())
-            if refused:
-                state, q, index = state.select(~bad), q[~bad], index[~bad]
-            if not q.shape[0]:
-                return Chunk([], 0, refused, 0)
-        inaccurate = int(state.inaccurate().sum())
-        comps = [compensate_batch(engine, q, m, target=state) for m in self.methods]
-        n = q.shape[0]
-        density = "" if load_case.density is None else f"{load_case.density:g}"
-        fixed = f"{density},{load_case.payload:g},{load_case.line_mass:g}"
-        # The paper's w: the link's own tip deflection, sag positive.
-        w = -state.tip_displacement[:, :, 1]
-        link_cols = np.stack([w, state.tip_rotation], axis=2).reshape(n, -1)
-        blocks: list[list[np.ndarray | list[str]]] = [
-            [
-                np.degrees(q),
-                state.endpoint_rigid,
-                state.endpoint_deflected,
-                state.deviation[:, None],
-                link_cols,
-                state.gravity_torque,
-                state.static_torque,
-            ]
-        ]
-        names = boom.joint_names
-        for c in comps:
-            clamped = [
-                "|".join(n_ for n_, hit in zip(names, row, strict=True) if hit) for row in c.limited
-            ]
-            blocks.append([c.dq, c.residual[:, None], c.iterations[:, None], clamped])
-        if self.sensors is not None:
-            model = w / state.spans
-            gamma = self._gamma(engine, state, case, start)
-            fit = fit_dtheta(fit_coefficients(self.sensors.fractions, gamma))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                error = (model - fit) / model
-            blocks.append([np.stack([model, fit, error], axis=2).reshape(n, -1)])
-            blocks.append([np.degrees(gamma).reshape(n, -1)])
-        # One format string per row: formatting cell by cell costs more than the physics.
-        if self.theory == "second-order":
-            blocks.append([np.asarray(state.iterations)[:, None]])
-        pieces: list[list[str]] = [[f"{i},{fixed}" for i in index.tolist()]]
-        for block in blocks:
-            for part in block:
-                if isinstance(part, list):
-                    pieces.append(part)
-                    continue
-                ints = np.issubdtype(part.dtype, np.integer)
-                if not ints:
-                    # Round-off below a picometre or a picoradian is written as 0, so that a
-                    # rerun does not flip the sign of 1e-25.
-                    part = np.where(np.abs(part) < ZERO, 0.0, part)
-                fmt = ",".join(["%d" if ints else "%.10g"] * part.shape[1])
-                pieces.append([fmt % tuple(row) for row in part.tolist()])
-        held = int(np.any([c.limited.any(axis=1) for c in comps], axis=0).sum()) if comps else 0
-        lines = [",".join(cells) for cells in zip(*pieces, strict=True)]
-        return Chunk(lines, held, refused, inaccurate)
-
-    def _gamma(self, engine, state, case: int, start: int) -> np.ndarray:
-        """Simulated readings relative to each link's reference, with noise [rad], (n, nl, k)."""
-        sensors = self.sensors
-        assert sensors is not None
-        n, nl, k = state.slopes.shape
-        errors = np.zeros((n, nl, k + 2))
-        errors[..., 1 : k + 1] = np.radians(sensors.bias_deg)
-        if sensors.noise_deg > 0:
-            # Seeded by chunk position, so that any split into workers gives the same draws.
-            rng = np.random.default_rng([self.seed, case, start])
-            errors[..., : k + 1] += rng.normal(
-                0.0, np.radians(sensors.noise_deg), size=(n, nl, k + 1)
-            )
-        reference, angles, _ = inclinations(engine, state, errors)
-        return angles - reference[..., None]
+        Implausible poses are left out and named in the result, unless
+        :attr:`allow_large_deflection` (see :mod:`boomkit.pipeline`).
+        """
+        return compute_chunk(self.boom, self.plan, case, start, q)
 
 
-def chunks(
-    poses: np.ndarray, cases: int, size: int = CHUNK
-) -> Iterator[tuple[int, int, np.ndarray]]:
-    """(case, start, poses) work items, case by case, in order."""
-    for case in range(cases):
-        for start in range(0, poses.shape[0], size):
-            yield case, start, poses[start : start + size]
-
-
-_WORKER: list[Study] = []
-
-
-def _init_worker(study: Study) -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
-    # A worker whose parent is gone (or that the pool ends) leaves quietly: no
-    # BrokenPipeError tracebacks on a terminal the user has moved on from.
-    signal.signal(signal.SIGPIPE, signal.SIG_DFL)
-    signal.signal(signal.SIGTERM, lambda *_: os._exit(0))
-    _WORKER[:] = [study]
-
-
-def _work(item: tuple[int, int, np.ndarray]) -> Chunk:
-    return _WORKER[0].chunk(*item)
-
-
-def _remote_chunk(study: Study, case: int, start: int, q: np.ndarray) -> Chunk:
-    """One work item on a Dask worker (the study, scattered once, loads its boom once)."""
-    return study.chunk(case, start, q)
-
-
-def on_cluster(
-    study: Study, items: Sequence[tuple[int, int, np.ndarray]], scheduler: Any
-) -> Generator[Chunk, None, None]:
-    """The chunks of ``items`` computed on a Dask cluster, yielded in order.
-
-    The study (with its URDF as text) goes to every worker once; then poses go out and
-    rows come back chunk by chunk (:func:`boomkit.cluster.ordered_map`). Closing the
-    iterator (Ctrl-C) cancels what is outstanding.
-
-    Args:
-        study: what to compute.
-        items: (case, start, poses) work items.
-        scheduler: the scheduler's address (``tcp://HOST:PORT``) or a
-            ``distributed.Client``.
-    """
-    distributed = need("distributed")
-    own = not isinstance(scheduler, distributed.Client)
-    client = connect(scheduler) if own else scheduler
-    try:
-        yield from ordered_map(
-            client, _remote_chunk, study.portable(), items, per_task=CHUNKS_PER_TASK
-        )
-    finally:
-        if own:
-            client.close()
-
-
-@dataclass(frozen=True)
-class Chunk:
-    """The rows of one work item and what the summary counts of them.
-
-    Attributes:
-        lines: the CSV lines.
-        clamped: rows where some method clamped a joint.
-        refused: poses left out as implausible deflections (likely unit slips).
-        inaccurate: rows outside the accuracy of the study's theory.
-    """
-
-    lines: list[str]
-    clamped: int
-    refused: int
-    inaccurate: int
+#: Refused (pose, load case) pairs a summary names (it counts them all).
+REFUSED_NAMED = 10
 
 
 @dataclass(frozen=True)
@@ -478,11 +341,15 @@ class Summary:
         skipped: poses skipped for being outside the joint limits (per load case).
         limited: rows where some method clamped a joint.
         interrupted: the study was stopped by Ctrl-C.
-        seconds: wall time.
-        refused: poses left out as implausible deflections (all load cases).
+        seconds: wall time [s].
+        refused: rows left out as implausible deflections (poses × load cases).
         inaccurate: rows outside the accuracy of the study's theory.
         cut: Ctrl-C came while a chunk was going down a pipe: part of it was written
             beyond ``rows``, and the last line may be cut.
+        first_refused: the first refused rows as (pose, load case) indices, at most
+            :data:`REFUSED_NAMED` of them.
+        output: where the rows went: a path, or ``stdout``.
+        kind: ``CSV`` or ``Parquet file``.
     """
 
     rows: int
@@ -494,79 +361,15 @@ class Summary:
     refused: int = 0
     inaccurate: int = 0
     cut: bool = False
-
-
-class _WholeRows:
-    """Writes a CSV chunk by chunk so that, whatever fails, it ends after a whole row.
-
-    A full disk mid-chunk would leave half a row: a file is cut back to the end of the
-    last chunk written whole, and the error says how many rows it holds.
-    """
-
-    def __init__(self, out: IO[str]) -> None:
-        self.out = out
-        self.regular = False  # only a regular file can be cut back
-        with contextlib.suppress(OSError, ValueError, AttributeError):
-            self.regular = stat.S_ISREG(os.fstat(out.fileno()).st_mode)
-        self.good = out.tell() if self.regular else 0
-        self.started = False
-        self.cut = False  # a chunk went out in part (a pipe, interrupted)
-
-    def write(self, text: str, rows_so_far: int) -> None:
-        try:
-            self.out.write(text)
-            self.out.flush()
-        except BrokenPipeError:
-            raise  # the reader went away (`| head`): not a failure to report
-        except KeyboardInterrupt:
-            # Ctrl-C in the middle of a chunk: a file is cut back to whole rows; what
-            # went down a pipe cannot be taken back, and the summary says so.
-            if self.regular:
-                with contextlib.suppress(OSError, ValueError):
-                    self.out.seek(self.good)
-                    self.out.truncate()
-            else:
-                self.cut = True
-            raise
-        except OSError as exc:
-            where = getattr(self.out, "name", "the output")
-            if self.regular:
-                with contextlib.suppress(OSError, ValueError):
-                    self.out.seek(self.good)
-                    self.out.truncate()
-            if not self.started:
-                kept = "nothing was written"
-            elif self.regular:
-                kept = f"it holds the header and {rows_so_far} whole row(s)"
-            else:
-                kept = f"after the header and {rows_so_far} row(s)"
-            raise StudyWriteError(
-                f"{where}: cannot write the CSV ({exc.strerror}); {kept}"
-            ) from None
-        self.started = True
-        if self.regular:
-            self.good = self.out.tell()
-
-
-class StudyWriteError(BoomkitError):
-    """The study's output could not be written (a full disk, a closed device)."""
+    first_refused: tuple[tuple[int, int], ...] = ()
+    output: str = ""
+    kind: str = "CSV"
 
 
 def within_limits(boom: Boom, poses: np.ndarray) -> np.ndarray:
     """Which poses lie within the joint ranges (with the usual slack), (n,) bool."""
     slack = 1e-9
     return np.all((poses >= boom.lower - slack) & (poses <= boom.upper + slack), axis=1)
-
-
-@runtime_checkable
-class RowWriter(Protocol):
-    """Where a study's rows go: CSV text, the header first, then chunk by chunk."""
-
-    cut: bool
-
-    def write(self, text: str, rows_so_far: int) -> None:
-        """Write the header or a chunk of whole lines."""
-        ...
 
 
 def run_study(
@@ -579,7 +382,11 @@ def run_study(
     chunk: int = CHUNK,
     scheduler: Any = None,
 ) -> Summary:
-    """Run a study and write its CSV to ``out`` as rows are computed.
+    """Run a study and write its rows to ``out`` as they are computed.
+
+    Poses outside the joint ranges are skipped and counted (unless
+    ``allow_outside_limits``); so are implausible poses — a deflection beyond a quarter
+    of the boom's length, a likely unit slip — unless ``study.allow_large_deflection``.
 
     Args:
         study: what to compute.
@@ -594,11 +401,8 @@ def run_study(
             computed on that cluster (``jobs`` is then not used); the rows are the same.
 
     Returns:
-        The summary; on Ctrl-C the rows written so far form a valid CSV.
+        The summary; on Ctrl-C (or SIGTERM) the rows written so far are whole.
     """
-    import sys
-    import time
-
     from tqdm import tqdm
 
     boom = study.boom
@@ -610,14 +414,12 @@ def run_study(
         skipped = int((~inside).sum())
         poses = poses[inside]
     total = poses.shape[0] * len(study.loads)
-    header = io.StringIO()
-    csv.writer(header, lineterminator="\n").writerow(study.header())
-    # A text stream is wrapped to keep it whole-rowed; a RowWriter takes the text itself.
-    whole = out if isinstance(out, RowWriter) else _WholeRows(out)
-    whole.write(header.getvalue(), 0)
+    # A text stream gets the CSV writer; a RowWriter takes the arrays itself.
+    writer = out if isinstance(out, RowWriter) else CsvRows(out, study.layout())
+    writer.write_header()
     started = time.perf_counter()
     written = limited = refused = inaccurate = 0
-    items = list(chunks(poses, len(study.loads), chunk))
+    first_refused: list[tuple[int, int]] = []
     bar = tqdm(total=total, unit="pose", disable=not progress, file=sys.stderr, smoothing=0.1)
 
     def stop(signum: int, frame: object) -> None:
@@ -625,49 +427,28 @@ def run_study(
 
     main_thread = threading.current_thread() is threading.main_thread()
     previous_term = signal.signal(signal.SIGTERM, stop) if main_thread else None
-    pool = None
-    interrupted = failed = False
-    cluster: Generator[Chunk, None, None] | None = None
-    results: Iterator[Chunk]
+    interrupted = False
+    results = chunk_results(study, chunks(poses, len(study.loads), chunk), jobs, scheduler)
     try:
-        if scheduler is not None:
-            results = cluster = on_cluster(study, items, scheduler)
-        elif jobs > 1:
-            import multiprocessing
-
-            pool = multiprocessing.get_context("spawn").Pool(
-                jobs, initializer=_init_worker, initargs=(study,)
-            )
-            results = pool.imap(_work, items)
-        else:
-            results = (study.chunk(*item) for item in items)
         for piece in results:
-            if piece.lines:
-                whole.write("\n".join(piece.lines) + "\n", written)
-            written += len(piece.lines)
+            writer.write(piece, written)
+            written += piece.rows
             limited += piece.clamped
-            refused += piece.refused
+            refused += piece.refused.size
             inaccurate += piece.inaccurate
-            bar.update(len(piece.lines) + piece.refused)
+            if len(first_refused) < REFUSED_NAMED and piece.refused.size:
+                named = piece.refused[: REFUSED_NAMED - len(first_refused)].tolist()
+                first_refused += [(p, piece.case) for p in named]
+            bar.update(piece.rows + piece.refused.size)
     except KeyboardInterrupt:
         interrupted = True
-    except BaseException:
-        # A closed pipe (`| head -1`), a full disk: stop the workers now, not after
-        # they have computed the whole study.
-        failed = True
-        raise
     finally:
         if main_thread:
             signal.signal(signal.SIGTERM, previous_term)
         bar.close()
-        if cluster is not None:
-            cluster.close()  # cancels what is outstanding
-        if pool is not None:
-            if interrupted or failed:
-                pool.terminate()
-            else:
-                pool.close()
-            pool.join()
+        # A closed pipe (`| head -1`), a full disk, Ctrl-C: the workers stop now, not
+        # after they have computed the whole study; the cluster's work is cancelled.
+        results.close()
     return Summary(
         rows=written,
         total=total,
@@ -677,7 +458,103 @@ def run_study(
         seconds=time.perf_counter() - started,
         refused=refused,
         inaccurate=inaccurate,
-        cut=whole.cut,
+        cut=writer.cut,
+        first_refused=tuple(first_refused),
+    )
+
+
+def write_study(
+    study: Study,
+    poses: np.ndarray,
+    output: Path | None,
+    jobs: int = 1,
+    scheduler: Any = None,
+    progress: bool = False,
+    allow_outside_limits: bool = False,
+    chunk: int = CHUNK,
+) -> Summary:
+    """Run a study into a file — CSV, or Parquet by the ``.parquet`` suffix — or stdout.
+
+    The whole lifecycle of the output: an output that is one of the study's inputs is
+    refused; a Dask scheduler given by its address is reached before any output is
+    opened (and left after the study); a Parquet file is closed whole on success and on
+    Ctrl-C (the rows done read back) and dropped when the study fails (an older file
+    stays as it was); a CSV holds whole rows whatever happens (:class:`CsvRows`).
+
+    Args:
+        study: what to compute.
+        poses: joint values [rad], (n, nv).
+        output: the file, or ``None`` for a CSV on stdout.
+        jobs: worker processes (1: this process).
+        scheduler: a Dask scheduler's address (``tcp://HOST:PORT``) or
+            ``distributed.Client``, or ``None``.
+        progress: show a progress bar on stderr.
+        allow_outside_limits: keep poses outside the joint ranges instead of skipping them.
+        chunk: poses per work item.
+
+    Returns:
+        The summary (see :func:`run_study`), with where the rows went.
+
+    Raises:
+        BoomkitError: the output cannot be written, or is an input; the scheduler
+            cannot be reached.
+    """
+    from boomkit.parquet import ParquetRows
+
+    parquet = output is not None and output.suffix.lower() == ".parquet"
+    if output is not None:
+        if parquet:
+            need("pyarrow")
+        refuse_overwriting_input(output, study.urdf, study.beams)
+        if parquet and output.exists() and not output.is_file():
+            raise BoomkitError(f"-o {output}: a Parquet file must be a regular file")
+    client = None
+    if isinstance(scheduler, str):
+        from boomkit.cluster import connect
+
+        client = scheduler = connect(scheduler)  # before any output is opened
+    stream: IO[str] | ParquetRows | None = None
+    finished = False
+    try:
+        if parquet:
+            assert output is not None
+            stream = ParquetRows(output, study.description(), study.layout())
+        elif output is not None:
+            try:
+                stream = output.open("w", newline="")
+            except OSError as exc:
+                raise BoomkitError(f"{output}: cannot write the CSV ({exc.strerror})") from None
+        summary = run_study(
+            study,
+            poses,
+            sys.stdout if stream is None else stream,
+            jobs=jobs,
+            progress=progress,
+            allow_outside_limits=allow_outside_limits,
+            chunk=chunk,
+            scheduler=scheduler,
+        )
+        finished = True
+    finally:
+        if client is not None:
+            client.close()
+        if isinstance(stream, ParquetRows):
+            # Closed whole on success and on Ctrl-C (the rows done read back); dropped
+            # when the study failed.
+            if finished:
+                stream.close()
+            else:
+                stream.abort()
+        elif stream is not None:
+            with contextlib.suppress(OSError):  # a write error is already being reported
+                stream.close()
+    if isinstance(stream, ParquetRows):
+        # What the file holds (a chunk taken as Ctrl-C came is in it too).
+        summary = replace(summary, rows=stream.rows)
+    return replace(
+        summary,
+        output="stdout" if output is None else str(output),
+        kind="Parquet file" if parquet else "CSV",
     )
 
 

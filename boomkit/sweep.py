@@ -13,10 +13,13 @@ cluster; the rows do not depend on where they ran.
 from __future__ import annotations
 
 import copy
+import csv
+import io
 import itertools
 import math
 import re
 import tempfile
+import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,6 +39,7 @@ __all__ = [
     "MAX_DESIGNS",
     "Design",
     "Poses",
+    "SweepSummary",
     "Vary",
     "columns",
     "design_boom",
@@ -43,6 +47,7 @@ __all__ = [
     "evaluate",
     "parse_vary",
     "sweep",
+    "write_sweep",
 ]
 
 #: Most designs a sweep may have (each is a whole study).
@@ -255,3 +260,96 @@ def sweep(
 def _remote_evaluate(shared: tuple, design: Design) -> dict[str, Any]:
     poses, loads, theory = shared
     return evaluate(design, poses, loads, theory)
+
+
+@dataclass(frozen=True)
+class SweepSummary:
+    """How a sweep went.
+
+    Attributes:
+        rows: the rows written, in order (for plots), as :func:`sweep` gives them with
+            the varied keys' values added.
+        designs: designs planned.
+        interrupted: the sweep was stopped by Ctrl-C.
+        seconds: wall time [s].
+    """
+
+    rows: tuple[dict[str, Any], ...]
+    designs: int
+    interrupted: bool
+    seconds: float
+
+    @property
+    def refused(self) -> int:
+        """Designs whose row says why they have no numbers."""
+        return sum(r["status"] != "ok" for r in self.rows)
+
+
+def _cell(value: Any) -> Any:
+    """A sweep CSV cell: floats ``%.10g``, the rest as they are."""
+    return f"{value:.10g}" if isinstance(value, float) else value
+
+
+def write_sweep(
+    items: Sequence[Design],
+    varies: Sequence[Vary],
+    cols: Sequence[str],
+    poses: Poses,
+    loads: Sequence[Load],
+    output: str | Path,
+    theory: str = DEFAULT_THEORY,
+    scheduler: Any = None,
+) -> SweepSummary:
+    """Run a sweep into a CSV, one whole row per design as it is done.
+
+    Args:
+        items: the designs (:func:`designs`).
+        varies: the varied keys, whose values lead each row after ``design``.
+        cols: the CSV's columns (:func:`columns`).
+        poses: the poses every design is studied at.
+        loads: the load cases.
+        output: the CSV file.
+        theory: ``linear`` or ``second-order``.
+        scheduler: a Dask scheduler's address or ``distributed.Client`` (the designs run
+            there; an address is reached first and left after), or ``None``.
+
+    Returns:
+        The summary; on Ctrl-C the file holds the designs done, in whole rows.
+
+    Raises:
+        BoomkitError: the file cannot be written (it then holds whole rows), or the
+            scheduler cannot be reached.
+    """
+    client = None
+    if isinstance(scheduler, str):
+        from boomkit.cluster import connect
+
+        client = scheduler = connect(scheduler)
+    keys = list(cols[1 : 1 + len(varies)])
+    rows: list[dict[str, Any]] = []
+    started = time.perf_counter()
+    interrupted = False
+    try:
+        with Path(output).open("w", newline="") as out:
+            csv.DictWriter(out, fieldnames=cols, lineterminator="\n").writeheader()
+            try:
+                for row in sweep(items, poses, loads, theory, scheduler):
+                    row.update(zip(keys, items[row["design"]].values, strict=True))
+                    text = io.StringIO()
+                    csv.DictWriter(text, fieldnames=cols, lineterminator="\n").writerow(
+                        {k: _cell(v) for k, v in row.items()}
+                    )
+                    out.write(text.getvalue())  # one whole row at a time
+                    out.flush()
+                    rows.append(row)
+            except KeyboardInterrupt:
+                interrupted = True
+    except OSError as exc:
+        raise BoomkitError(
+            f"{output}: cannot write the sweep ({exc.strerror}); {len(rows)} design(s) "
+            "were written whole"
+        ) from None
+    finally:
+        if client is not None:
+            client.close()
+    return SweepSummary(tuple(rows), len(items), interrupted, time.perf_counter() - started)
