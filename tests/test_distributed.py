@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import signal
@@ -21,6 +22,7 @@ import boomkit
 from boomkit.calibration import with_luffing_stiffness
 from boomkit.cli import main
 from boomkit.errors import ImplausibleDeflection
+from boomkit.rows import CsvRows
 from boomkit.sensors import Inclinometers
 from boomkit.study import Study, random_poses, run_study
 
@@ -53,22 +55,32 @@ def client(cluster):
 
 
 class _Rows:
-    """A RowWriter that keeps the text, and calls ``after(k)`` after chunk k."""
+    """A RowWriter that keeps the CSV text, and calls ``after(k)`` after part k (0: header)."""
 
     cut = False
 
-    def __init__(self, after=None):
-        self.parts: list[str] = []
+    def __init__(self, study, after=None):
+        self.buffer = io.StringIO()
+        self.csv = CsvRows(self.buffer, study.layout())
+        self.parts = 0
         self.after = after
 
-    def write(self, text, rows_so_far):
-        self.parts.append(text)
+    def _done(self):
         if self.after is not None:
-            self.after(len(self.parts) - 1)
+            self.after(self.parts)
+        self.parts += 1
+
+    def write_header(self):
+        self.csv.write_header()
+        self._done()
+
+    def write(self, chunk, rows_so_far):
+        self.csv.write(chunk, rows_so_far)
+        self._done()
 
     @property
     def text(self):
-        return "".join(self.parts)
+        return self.buffer.getvalue()
 
 
 def _study():
@@ -122,7 +134,7 @@ def test_a_worker_killed_mid_study_loses_and_repeats_no_row(tmp_path):
     """SIGKILL of a worker after the first chunk: Dask recomputes, the rows are whole."""
     study = _study()
     poses = random_poses(study.boom, 12_000, seed=5)
-    reference = _Rows()
+    reference = _Rows(study)
     run_study(study, poses, reference, chunk=400)
     with _cluster() as cluster, distributed.Client(cluster, set_as_default=False) as client:
         pids = list(client.run(os.getpid).values())
@@ -133,7 +145,7 @@ def test_a_worker_killed_mid_study_loses_and_repeats_no_row(tmp_path):
                 os.kill(pids[0], signal.SIGKILL)
                 killed.append(pids[0])
 
-        rows = _Rows(after=kill)
+        rows = _Rows(study, after=kill)
         summary = run_study(study, poses, rows, chunk=400, scheduler=client)
         assert killed and summary.rows == 2 * 12_000
         assert rows.text == reference.text
@@ -172,7 +184,7 @@ def test_ctrl_c_cancels_the_cluster_work_and_leaves_whole_rows(cluster, client, 
     # The rows written are the study's first rows, computed locally on the same poses.
     study = Study(urdf=BOOM, methods=("exact",))
     poses = random_poses(study.boom, 3_000_000, seed=0)[:rows]
-    expected = _Rows()
+    expected = _Rows(study)
     run_study(study, poses, expected)
     assert "\n".join(lines) + "\n" == expected.text
     # Nothing of the study is left running on the cluster.
