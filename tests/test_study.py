@@ -370,3 +370,156 @@ def test_sigterm_ends_a_parallel_study_with_whole_rows_and_no_workers_left(tmp_p
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+def test_boom_study_and_the_cli_study_give_the_same_numbers_in_every_column(boom, tmp_path):
+    """Every column of `boomkit study` is Boom.study's number for that pose, as written."""
+    from boomkit.rows import as_written
+
+    out = tmp_path / "s.csv"
+    argv = ["study", BOOM, "--random", "300", "--seed", "3", "--method", "none", "paper"]
+    argv += ["exact", "--density", "9000", "--payload", "150", "--line-mass", "12"]
+    assert main([*argv, "-o", str(out)]) == 0
+    header, rows = _rows(out)
+    poses = random_poses(boom, 300, seed=3)
+    load = boomkit.Load(density=9000.0, payload=150.0, line_mass=12.0)
+    arrays, comps = boom.study(poses, load=load, methods=("none", "paper", "exact"), chunk=77)
+    names = [f.name for f in boom.flex_links]
+    expected: dict[str, np.ndarray] = {
+        "pose": np.arange(300),
+        "density_kg_m3": np.full(300, 9000.0),
+        "payload_kg": np.full(300, 150.0),
+        "line_mass_kg_m": np.full(300, 12.0),
+        "deviation_m": arrays.deviation,
+    }
+    for k in range(4):
+        expected[f"q{k}_deg"] = np.degrees(arrays.q[:, k])
+        expected[f"gravity_tau{k}_Nm"] = arrays.gravity_torque[:, k]
+        expected[f"static_tau{k}_Nm"] = arrays.static_torque[:, k]
+    for j, axis in enumerate("xyz"):
+        expected[f"rigid_{axis}_m"] = arrays.endpoint_rigid[:, j]
+        expected[f"deflected_{axis}_m"] = arrays.endpoint_deflected[:, j]
+    for i, name in enumerate(names):
+        expected[f"{name}_w_m"] = -arrays.tip_displacement[:, i, 1]
+        expected[f"{name}_tip_rotation_rad"] = arrays.tip_rotation[:, i]
+    limited: dict[str, list[str]] = {}
+    for m, c in comps.items():
+        for k in range(4):
+            expected[f"{m}_dq{k}_rad"] = c.dq[:, k]
+        expected[f"{m}_residual_m"] = c.residual
+        expected[f"{m}_iterations"] = c.iterations
+        limited[f"{m}_limited"] = [
+            "|".join(n for n, hit in zip(boom.joint_names, row, strict=True) if hit)
+            for row in c.limited
+        ]
+    assert set(header) == set(expected) | set(limited)
+    for name in header:
+        got = [r[header.index(name)] for r in rows]
+        if name in limited:
+            assert got == limited[name], name
+        else:
+            assert np.array_equal(np.array(got, dtype=float), as_written(expected[name])), name
+
+
+def test_an_implausible_pose_is_left_out_and_counted_by_a_study_and_refused_by_boom_study(
+    boom, tmp_path, capsys
+):
+    """One policy: the study writes the other rows and counts; Boom.study raises; both keep."""
+    load = boomkit.Load(density=3e5)  # g/cm³ read as kg/m³, say: some poses sag absurdly
+    poses = random_poses(boom, 200, seed=3)
+    study = Study(urdf=BOOM, loads=(load,), methods=("paper",))
+    text = io.StringIO()
+    summary = run_study(study, poses, text)
+    assert summary.refused == 16 and summary.rows == 200 - 16
+    assert summary.first_refused[:3] == ((3, 0), (38, 0), (67, 0))
+    written = [int(line.split(",")[0]) for line in text.getvalue().splitlines()[1:]]
+    assert 3 not in written and len(written) == 184
+    with pytest.raises(boomkit.ImplausibleDeflection, match="^pose 3: "):
+        boom.study(poses, load=load, methods=("paper",))
+    # The command line says so, and keeps them when asked.
+    out = tmp_path / "s.csv"
+    argv = ["study", BOOM, "--random", "200", "--seed", "3", "--density", "3e5"]
+    assert main([*argv, "--method", "paper", "-o", str(out)]) == 0
+    assert "16 pose(s) left out, deflecting beyond a quarter of the boom's length" in (
+        capsys.readouterr().err
+    )
+    assert main([*argv, "--method", "paper", "--allow-large-deflection", "-o", str(out)]) == 0
+    assert len(_rows(out)[1]) == 200 and "left out" not in capsys.readouterr().err
+    kept, _ = boom.study(poses, load=load, methods=("paper",), allow_large_deflection=True)
+    deviation = np.array([float(r[_rows(out)[0].index("deviation_m")]) for r in _rows(out)[1]])
+    np.testing.assert_allclose(deviation, kept.deviation, rtol=1e-9)
+
+
+def test_write_study_owns_the_output_and_says_where_the_rows_went(tmp_path, capsys):
+    """write_study writes a CSV or, by its suffix, a Parquet file with the same numbers."""
+    pq = pytest.importorskip("pyarrow.parquet")
+    from boomkit.study import read_csv, write_study
+
+    study = Study(urdf=BOOM, loads=load_cases(None, [0, 200]), methods=("paper",))
+    poses = parse_grid("j1=5:85:40,j2=-90|-30", study.boom)
+    csv_path, parquet_path = tmp_path / "s.csv", tmp_path / "s.parquet"
+    one = write_study(study, poses, csv_path)
+    two = write_study(study, poses, parquet_path)
+    assert (one.output, one.kind, one.rows) == (str(csv_path), "CSV", 12)
+    assert (two.output, two.kind, two.rows) == (str(parquet_path), "Parquet file", 12)
+    header, numbers = read_csv(csv_path)
+    assert read_csv(parquet_path)[0] == header
+    np.testing.assert_array_equal(read_csv(parquet_path)[1], numbers)
+    table = pq.read_table(parquet_path)
+    # The empty density cell of the URDF masses is a null; clamped joints are strings.
+    assert table["density_kg_m3"].null_count == 12
+    assert table["paper_limited"].to_pylist() == [r[-1] for r in _rows(csv_path)[1]]
+    assert write_study(study, poses, None).output == "stdout"
+    assert capsys.readouterr().out.splitlines()[0] == ",".join(header)
+
+
+def test_every_use_of_the_load_columns_asks_load_columns(tmp_path, monkeypatch):
+    """A load column added in load_columns reaches the header, both files and the metadata."""
+    pq = pytest.importorskip("pyarrow.parquet")
+    import boomkit.study as study_module
+    from boomkit.study import write_study
+
+    plain = study_module.load_columns
+
+    def with_wind(loads):
+        names, values = plain(loads)
+        return [*names, "wind_pressure_Pa"], [
+            [*v, ld.wind_pressure] for v, ld in zip(values, loads)
+        ]
+
+    monkeypatch.setattr(study_module, "load_columns", with_wind)
+    loads = tuple(boomkit.Load(wind_pressure=p) for p in (0.0, 250.0))
+    study = Study(urdf=BOOM, loads=loads, methods=())
+    poses = parse_grid("j1=5|45", study.boom)
+    write_study(study, poses, tmp_path / "w.csv")
+    write_study(study, poses, tmp_path / "w.parquet")
+    header, rows = _rows(tmp_path / "w.csv")
+    assert header[:5] == [
+        "pose",
+        "density_kg_m3",
+        "payload_kg",
+        "line_mass_kg_m",
+        "wind_pressure_Pa",
+    ]
+    assert [r[4] for r in rows] == ["0", "0", "250", "250"]
+    table = pq.read_table(tmp_path / "w.parquet")
+    assert table["wind_pressure_Pa"].to_pylist() == [0.0, 0.0, 250.0, 250.0]
+    assert table.schema.field("wind_pressure_Pa").metadata[b"unit"] == b""
+    meta = json.loads(table.schema.metadata[b"boomkit"])
+    assert [c["wind_pressure_Pa"] for c in meta["load_cases"]] == [0.0, 250.0]
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_as_written_is_what_the_csv_text_reads_back(seed):
+    """as_written(x) is float('%.10g' % x) for every x, ties and powers of ten too."""
+    from boomkit.rows import ZERO, as_written
+
+    rng = np.random.default_rng(seed)
+    x = rng.standard_normal(200_000) * 10.0 ** rng.uniform(-14, 14, 200_000)
+    ties = np.array([0.5, 2.5, 1.00000000005, 1.23456789125, 9.9999999995, 1e10, 1e-12])
+    edge = [*ties, *-ties, *(10.0 ** np.arange(-12, 16)), 0.0, -0.0, np.nan, np.inf, -np.inf]
+    x = np.concatenate([x, edge, np.nextafter(ties, 0), np.nextafter(ties, 10)])
+    expected = np.array([0.0 if abs(v) < ZERO else float("%.10g" % v) for v in x])  # noqa: UP031 -- the CSV's format
+    got = as_written(x)
+    assert np.array_equal(got, expected, equal_nan=True)
+    assert not np.signbit(got[np.abs(x) < ZERO]).any()
