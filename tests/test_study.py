@@ -483,9 +483,8 @@ def test_every_use_of_the_load_columns_asks_load_columns(tmp_path, monkeypatch):
 
     def with_wind(loads):
         names, values = plain(loads)
-        return [*names, "wind_pressure_Pa"], [
-            [*v, ld.wind_pressure] for v, ld in zip(values, loads)
-        ]
+        rows = [[*v, ld.wind_pressure] for v, ld in zip(values, loads, strict=True)]
+        return [*names, "wind_pressure_Pa"], rows
 
     monkeypatch.setattr(study_module, "load_columns", with_wind)
     loads = tuple(boomkit.Load(wind_pressure=p) for p in (0.0, 250.0))
