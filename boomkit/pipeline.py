@@ -85,8 +85,9 @@ class Plan:
         seed: seed of the sensor noise.
         theory: ``linear`` or ``second-order`` statics.
         allow_large_deflection: keep implausible poses instead of leaving them out.
-        keep: also keep the engine's arrays and the compensations
-            (:attr:`ChunkArrays.arrays`, for :meth:`boomkit.Boom.study`).
+        keep: keep the engine's arrays and the compensations
+            (:attr:`ChunkArrays.arrays`, for :meth:`boomkit.Boom.study`) instead of
+            the columns.
     """
 
     loads: tuple[Load, ...] = (Load(),)
@@ -187,7 +188,8 @@ class ChunkArrays:
         columns: the numeric and string columns after the load columns, in the order
             of the header (:func:`data_columns`): (n,) float64 in the SI unit its name
             states, (n,) int64 for counts, (n,) str (object) for the ``*_limited``
-            columns (the clamped joints, ``|``-separated). Empty when no row is left.
+            columns (the clamped joints, ``|``-separated). Empty when no row is left,
+            or when the plan keeps the arrays instead.
         clamped: rows where some method clamped a joint.
         refused: pose indices left out as implausible deflections, (r,) int64.
         inaccurate: rows outside the accuracy of the study's theory.
@@ -301,6 +303,10 @@ def compute_chunk(
         return ChunkArrays(case, index, {}, 0, refused, 0, refusal)
     inaccurate = int(state.inaccurate().sum())
     comps = {m: compensate_batch(engine, q, m, target=state) for m in plan.methods}
+    clamped = int(np.any([c.limited.any(axis=1) for c in comps.values()], axis=0).sum())
+    if plan.keep:
+        arrays = StudyArrays.of(state)
+        return ChunkArrays(case, index, {}, clamped, refused, inaccurate, refusal, arrays, comps)
     # The paper's w: the link's own tip deflection, sag positive.
     w = -state.tip_displacement[:, :, 1]
     blocks: list[np.ndarray] = [
@@ -329,18 +335,7 @@ def compute_chunk(
     for block in blocks:
         parts.extend([block] if block.ndim == 1 else [block[:, j] for j in range(block.shape[1])])
     columns = dict(zip(data_columns(boom, plan), parts, strict=True))
-    clamped = int(np.any([c.limited.any(axis=1) for c in comps.values()], axis=0).sum())
-    return ChunkArrays(
-        case,
-        index,
-        columns,
-        clamped if comps else 0,
-        refused,
-        inaccurate,
-        refusal,
-        StudyArrays.of(state) if plan.keep else None,
-        comps if plan.keep else None,
-    )
+    return ChunkArrays(case, index, columns, clamped, refused, inaccurate, refusal)
 
 
 def _gamma(plan: Plan, engine: Engine, state: BatchState, case: int, start: int) -> np.ndarray:
