@@ -33,6 +33,7 @@ from boomkit.extras import need
 from boomkit.files import read_text, refuse_overwriting_input
 from boomkit.model import Load
 from boomkit.numbers import decimal
+from boomkit.parquet import ParquetRows
 from boomkit.pipeline import ChunkArrays, Plan, chunk_results, chunks, compute_chunk, data_columns
 from boomkit.rows import ZERO, CsvRows, Layout, RowWriter, StudyWriteError
 from boomkit.sensors import Inclinometers
@@ -499,15 +500,9 @@ def write_study(
         BoomkitError: the output cannot be written, or is an input; the scheduler
             cannot be reached.
     """
-    from boomkit.parquet import ParquetRows
-
     parquet = output is not None and output.suffix.lower() == ".parquet"
     if output is not None:
-        if parquet:
-            need("pyarrow")
-        refuse_overwriting_input(output, study.urdf, study.beams)
-        if parquet and output.exists() and not output.is_file():
-            raise BoomkitError(f"-o {output}: a Parquet file must be a regular file")
+        _check_output(study, output, parquet)
     client = None
     if isinstance(scheduler, str):
         from boomkit.cluster import connect
@@ -516,14 +511,7 @@ def write_study(
     stream: IO[str] | ParquetRows | None = None
     finished = False
     try:
-        if parquet:
-            assert output is not None
-            stream = ParquetRows(output, study.description(), study.layout())
-        elif output is not None:
-            try:
-                stream = output.open("w", newline="")
-            except OSError as exc:
-                raise BoomkitError(f"{output}: cannot write the CSV ({exc.strerror})") from None
+        stream = _open_output(study, output, parquet)
         summary = run_study(
             study,
             poses,
@@ -538,16 +526,7 @@ def write_study(
     finally:
         if client is not None:
             client.close()
-        if isinstance(stream, ParquetRows):
-            # Closed whole on success and on Ctrl-C (the rows done read back); dropped
-            # when the study failed.
-            if finished:
-                stream.close()
-            else:
-                stream.abort()
-        elif stream is not None:
-            with contextlib.suppress(OSError):  # a write error is already being reported
-                stream.close()
+        _close_output(stream, finished)
     if isinstance(stream, ParquetRows):
         # What the file holds (a chunk taken as Ctrl-C came is in it too).
         summary = replace(summary, rows=stream.rows)
@@ -556,6 +535,42 @@ def write_study(
         output="stdout" if output is None else str(output),
         kind="Parquet file" if parquet else "CSV",
     )
+
+
+def _check_output(study: Study, output: Path, parquet: bool) -> None:
+    """Refuse, before any work, an output that is an input or cannot be a Parquet file."""
+    if parquet:
+        need("pyarrow")
+    refuse_overwriting_input(output, study.urdf, study.beams)
+    if parquet and output.exists() and not output.is_file():
+        raise BoomkitError(f"-o {output}: a Parquet file must be a regular file")
+
+
+def _open_output(study: Study, output: Path | None, parquet: bool) -> Any:
+    """The writer of ``output``: a ParquetRows, a CSV file, or ``None`` for stdout."""
+    if output is None:
+        return None
+    if parquet:
+        return ParquetRows(output, study.description(), study.layout())
+    try:
+        return output.open("w", newline="")
+    except OSError as exc:
+        raise BoomkitError(f"{output}: cannot write the CSV ({exc.strerror})") from None
+
+
+def _close_output(stream: Any, finished: bool) -> None:
+    """Close an output; a Parquet file whole when the study finished or was interrupted.
+
+    The rows done of an interrupted study read back; a failed study's file is dropped.
+    """
+    if isinstance(stream, ParquetRows):
+        if finished:
+            stream.close()
+        else:
+            stream.abort()
+    elif stream is not None:
+        with contextlib.suppress(OSError):  # a write error is already being reported
+            stream.close()
 
 
 def load_cases(
