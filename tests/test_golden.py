@@ -3,6 +3,11 @@
 The files in ``tests/data/golden`` were written by ``boomkit study`` at commit e3765bb
 (before load terms and the one study pipeline); ``cases.txt`` holds each file's
 arguments. A change that moves a digit of any row fails here.
+
+Studies whose load cases have wind or a tip force now also carry those terms' columns
+(before, the file could not say what load it was taken under): there, the columns
+added must be load columns, and with them left out the file is the golden one, byte
+for byte. Every other study is byte-identical as it is.
 """
 
 from __future__ import annotations
@@ -13,6 +18,7 @@ from pathlib import Path
 import pytest
 
 from boomkit.cli import main
+from boomkit.loads import column_kind
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "data" / "golden"
@@ -31,6 +37,18 @@ def test_study_rows_match_the_golden_file(
     assert main(["study", *shlex.split(args), "-o", str(out)]) == 0
     expected = (GOLDEN / f"{name}.csv").read_bytes()
     got = out.read_bytes()
+    old = expected.split(b"\n", 1)[0].decode().split(",")
+    new = got.split(b"\n", 1)[0].decode().split(",")
+    added = [c for c in new if c not in old]
+    assert [c for c in new if c in old] == old, f"{name}: the golden columns moved"
+    assert all(column_kind(c) is not None for c in added), f"{name}: {added} are no load columns"
+    if added:
+        keep = [new.index(c) for c in old]
+        got = b"".join(
+            (",".join(line.split(",")[k] for k in keep) + "\n").encode()
+            for line in got.decode().splitlines()
+        )
+        assert name == "wind_52m"  # the one golden study with wind and a tip force
     if got != expected:
         want_lines, got_lines = expected.splitlines(), got.splitlines()
         first = next(

@@ -3,11 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
-import dataclasses
 import math
 import sys
-from typing import IO, Any
+from typing import Any
 
 from boomkit.boom import load
 from boomkit.cli.common import (
@@ -25,7 +23,7 @@ from boomkit.cli.loads import add_load_arguments, load_case_count, load_cases
 from boomkit.compensation import METHODS
 from boomkit.errors import BoomkitError
 from boomkit.extras import need
-from boomkit.files import refuse_overwriting_input, to_json
+from boomkit.files import to_json
 from boomkit.sensors import Inclinometers
 from boomkit.study import MAX_POSES
 
@@ -104,7 +102,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     import tempfile
     from pathlib import Path
 
-    from boomkit.study import Study, parse_grid, random_poses, run_study
+    from boomkit.study import Study, parse_grid, random_poses, write_study
 
     boom = load(args.urdf, args.beams)
     if args.jobs < 1:
@@ -155,60 +153,16 @@ def cmd_study(args: argparse.Namespace) -> int:
         scratch = tempfile.mkdtemp(prefix="boomkit-study-")
         atexit.register(shutil.rmtree, scratch, True)  # however the command ends
         target = Path(scratch) / "study.csv"
-    from boomkit.parquet import ParquetRows
-
-    stream: IO[str] | ParquetRows
-    parquet = target is not None and target.suffix.lower() == ".parquet"
-    if parquet:
-        need("pyarrow")
-    if target is not None:
-        refuse_overwriting_input(target, args.urdf, args.beams)
-    client = None
-    if args.scheduler:
-        from boomkit.cluster import connect
-
-        client = connect(args.scheduler)  # before any output is opened
-    if parquet:
-        assert target is not None
-        if target.exists() and not target.is_file():
-            raise BoomkitError(f"-o {target}: a Parquet file must be a regular file")
-        stream = ParquetRows(target, study.description())
-    elif target is not None:
-        try:
-            stream = target.open("w", newline="")
-        except OSError as exc:
-            raise BoomkitError(f"{target}: cannot write the CSV ({exc.strerror})") from None
-    else:
-        stream = sys.stdout
-    finished = False
-    try:
-        summary = run_study(
-            study,
-            poses,
-            stream,
-            jobs=args.jobs,
-            progress=sys.stderr.isatty(),
-            allow_outside_limits=args.allow_outside_limits,
-            scheduler=client,
-        )
-        finished = True
-    finally:
-        if client is not None:
-            client.close()
-        if parquet:
-            assert isinstance(stream, ParquetRows)
-            # Closed whole on success and on Ctrl-C (the rows done read back); dropped
-            # when the study failed.
-            if finished:
-                stream.close()
-                # What the file holds (a chunk taken as Ctrl-C came is in it too).
-                summary = dataclasses.replace(summary, rows=stream.rows)
-            else:
-                stream.abort()
-        elif stream is not sys.stdout:
-            with contextlib.suppress(OSError):  # a write error is already being reported
-                stream.close()
-    where = str(target) if target is not None else "stdout"
+    summary = write_study(
+        study,
+        poses,
+        target,
+        jobs=args.jobs,
+        scheduler=args.scheduler or None,
+        progress=sys.stderr.isatty(),
+        allow_outside_limits=args.allow_outside_limits,
+    )
+    where = summary.output
     if summary.interrupted:
         if summary.cut:
             written = (
@@ -216,8 +170,10 @@ def cmd_study(args: argparse.Namespace) -> int:
                 "the next chunk (its last line may be cut)"
             )
         else:
-            kind = "Parquet file" if parquet else "CSV"
-            written = f"{summary.rows} of {summary.total} rows written to {where} (a valid {kind})"
+            written = (
+                f"{summary.rows} of {summary.total} rows written to {where} (a valid "
+                f"{summary.kind})"
+            )
         print(f"boomkit: interrupted: {written}", file=sys.stderr)
         return 130
     rate = summary.rows / summary.seconds if summary.seconds > 0 else math.inf

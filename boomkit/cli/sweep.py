@@ -60,13 +60,10 @@ def add_parser(subparsers: Any) -> None:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``boomkit sweep``: a study of every design a spec's varied keys make, one row each."""
-    import csv
-    import io
-    import time
     from pathlib import Path
 
     from boomkit.generator import read_spec_data
-    from boomkit.sweep import Poses, columns, design_boom, designs, parse_vary, sweep
+    from boomkit.sweep import Poses, columns, design_boom, designs, parse_vary, write_sweep
 
     refuse_overwriting_input(args.output, args.spec)
     check_writable(args.output, "-o")
@@ -86,56 +83,24 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     poses = Poses(grid=args.grid, random=args.random or 0, seed=args.seed)
     poses.of(design_boom(base, args.spec)[1])  # a bad grid is refused now, not in every row
     loads = load_cases(args)
-    client = None
-    if args.scheduler:
-        from boomkit.cluster import connect
-
-        client = connect(args.scheduler)
-    rows: list[dict[str, Any]] = []
-    started = time.perf_counter()
-    interrupted = False
-    try:
-        with Path(args.output).open("w", newline="") as out:
-            writer = csv.DictWriter(out, fieldnames=cols, lineterminator="\n")
-            writer.writeheader()
-            try:
-                for row in sweep(items, poses, loads, args.theory, client):
-                    for key, value in zip(cols[1 : 1 + len(varies)], items[row["design"]].values,
-                                          strict=True):  # fmt: skip
-                        row[key] = value
-                    text = io.StringIO()
-                    csv.DictWriter(text, fieldnames=cols, lineterminator="\n").writerow(
-                        {k: (f"{v:.10g}" if isinstance(v, float) else v) for k, v in row.items()}
-                    )
-                    out.write(text.getvalue())  # one whole row at a time
-                    out.flush()
-                    rows.append(row)
-            except KeyboardInterrupt:
-                interrupted = True
-    except OSError as exc:
-        raise BoomkitError(
-            f"{args.output}: cannot write the sweep ({exc.strerror}); {len(rows)} design(s) "
-            "were written whole"
-        ) from None
-    finally:
-        if client is not None:
-            client.close()
-    refused = sum(r["status"] != "ok" for r in rows)
-    if interrupted:
+    summary = write_sweep(
+        items, varies, cols, poses, loads, args.output, args.theory, args.scheduler or None
+    )
+    if summary.interrupted:
         print(
-            f"boomkit: interrupted: {len(rows)} of {len(items)} designs written to "
+            f"boomkit: interrupted: {len(summary.rows)} of {summary.designs} designs written to "
             f"{args.output} (whole rows)",
             file=sys.stderr,
         )
         return 130
     print(
-        f"{len(rows)} designs ({refused} refused, their reasons in 'status') × "
-        f"{len(loads)} load case(s) in {time.perf_counter() - started:.1f} s to {args.output}",
+        f"{len(summary.rows)} designs ({summary.refused} refused, their reasons in 'status') × "
+        f"{len(loads)} load case(s) in {summary.seconds:.1f} s to {args.output}",
         file=sys.stderr,
     )
     if args.plots:
         from boomkit.plots import plot_sweep
 
-        figures = plot_sweep(rows, args.plots, Path(args.spec).stem)
+        figures = plot_sweep(list(summary.rows), args.plots, Path(args.spec).stem)
         print(f"wrote {len(figures)} figure(s) to {args.plots}", file=sys.stderr)
     return 0
