@@ -348,17 +348,20 @@ class LoadTerm:
 
 
 # -- helpers for terms ------------------------------------------------------------------
-def number(name: str, value: object, unit: str, low: float, high: float) -> float:
-    """``value`` as a finite float in [low, high], or a :class:`LoadError` naming it.
+def number(
+    name: str, value: object, unit: str, high: float, what: str = "", positive: bool = False
+) -> float:
+    """``value`` as a finite float ≥ 0 (> 0 if ``positive``) and ≤ ``high``, or a LoadError.
 
-    ``high`` is orders of magnitude beyond any boom (an implausible load is the
+    ``what`` says what the value must be (``a mass ≥ 0 in kg``; ``≥ 0 in UNIT`` by
+    default). ``high`` is orders of magnitude beyond any boom (an implausible load is the
     deflection check's to refuse), so that no number overflows.
     """
     if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
         raise LoadError(f"{name} must be a number, got {value!r}")
     v = float(value)
-    if not math.isfinite(v) or v < low:
-        raise LoadError(f"{name} must be a finite number ≥ {low:g} {unit}, got {value!r}")
+    if not math.isfinite(v) or v < 0 or (positive and v == 0):
+        raise LoadError(f"{name} must be {what or f'≥ 0 in {unit}'}, got {value!r}")
     if v > high:
         raise LoadError(
             f"{name} {v:g} {unit} is beyond any boom's load (at most {high:g} {unit} is taken); "
@@ -443,6 +446,12 @@ def argument_number(text: str) -> float:
         return decimal(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"invalid number: '{text}'") from None
+
+
+def parse_scoped(cls: Any, text: str) -> Any:
+    """The term of a one-number kind with links, from ``VALUE[@LINK,LINK…]``."""
+    value, links = parse_links(cls.flag, text)
+    return cls(parse_number(cls.flag, value), links)
 
 
 def parse_number(flag: str, text: str) -> float:

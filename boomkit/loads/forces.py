@@ -74,12 +74,7 @@ class Wind(LoadTerm):
     )
 
     def __post_init__(self) -> None:
-        p = self.pressure
-        if isinstance(p, bool) or not isinstance(p, int | float):
-            raise LoadError(f"wind_pressure must be a number, got {p!r}")
-        if not (p == p and 0 <= p < float("inf")):
-            raise LoadError(f"wind pressure must be ≥ 0 in Pa, got {p!r}")
-        object.__setattr__(self, "pressure", number("wind pressure", p, "Pa", 0.0, 1e7))
+        object.__setattr__(self, "pressure", number("wind pressure", self.pressure, "Pa", 1e7))
         try:
             d = tuple(float(v) for v in self.direction)
         except (TypeError, ValueError):
@@ -175,15 +170,7 @@ class TipForce(LoadTerm):
     help: ClassVar[str] = "force at the endpoint, base frame [N]"
 
     def __post_init__(self) -> None:
-        try:
-            tip = tuple(float(v) for v in self.force)
-        except (TypeError, ValueError):
-            raise LoadError(
-                f"tip force must be a 3-vector of numbers in N, got {self.force!r}"
-            ) from None
-        if len(tip) != 3 or not all(math.isfinite(v) for v in tip):
-            raise LoadError(f"tip force must be a finite 3-vector in N, got {self.force!r}")
-        object.__setattr__(self, "force", vector("tip force", tip, "N", MAX_FORCE))
+        object.__setattr__(self, "force", vector("tip force", self.force, "N", MAX_FORCE))
 
     def is_null(self) -> bool:
         """No force loads nothing."""

@@ -21,8 +21,8 @@ from boomkit.loads.base import (
     Site,
     links_tuple,
     number,
-    parse_links,
     parse_number,
+    parse_scoped,
     parse_site,
     scope_label,
     scope_words,
@@ -61,17 +61,15 @@ class Density(LoadTerm):
     prefixes: ClassVar[tuple[str, ...]] = ("density_", "density@")
 
     def __post_init__(self) -> None:
-        value = self.value
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise LoadError(f"density must be a number, got {value!r}")
-        if not (value == value and value > 0 and value != float("inf")):
-            raise LoadError(f"density must be a positive number in kg/m³, got {value!r}")
+        value = number(
+            "density", self.value, "kg/m³", 1e7, "a positive number in kg/m³", positive=True
+        )
         if value < MIN_DENSITY:
             raise LoadError(
                 f"density {value:g} kg/m³ is lighter than any boom material (steel 7850): "
                 "g/cm³ or t/m³ where kg/m³ is meant?"
             )
-        object.__setattr__(self, "value", number("density", value, "kg/m³", 0.0, 1e7))
+        object.__setattr__(self, "value", value)
         object.__setattr__(self, "links", links_tuple("density", self.links))
 
     def masses(self, ctx: Context) -> Iterator[OwnMass]:
@@ -101,8 +99,7 @@ class Density(LoadTerm):
     @classmethod
     def parse(cls, text: str) -> Density:
         """``7000`` or ``7000@boom1,boom2``."""
-        value, links = parse_links(cls.flag, text)
-        return cls(parse_number(cls.flag, value), links)
+        return parse_scoped(cls, text)
 
 
 @dataclass(frozen=True)
@@ -124,12 +121,9 @@ class Payload(LoadTerm):
     prefixes: ClassVar[tuple[str, ...]] = ("payload_kg",)
 
     def __post_init__(self) -> None:
-        mass = self.mass
-        if isinstance(mass, bool) or not isinstance(mass, int | float):
-            raise LoadError(f"payload must be a number, got {mass!r}")
-        if not (mass == mass and 0 <= mass < float("inf")):
-            raise LoadError(f"payload must be a mass ≥ 0 in kg, got {mass!r}")
-        object.__setattr__(self, "mass", number("payload", mass, "kg", 0.0, 1e8))
+        object.__setattr__(
+            self, "mass", number("payload", self.mass, "kg", 1e8, "a mass ≥ 0 in kg")
+        )
 
     def is_null(self) -> bool:
         """A zero payload loads nothing."""
@@ -203,12 +197,7 @@ class LineMass(LoadTerm):
     prefixes: ClassVar[tuple[str, ...]] = ("line_mass_", "line_mass@")
 
     def __post_init__(self) -> None:
-        value = self.per_length
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise LoadError(f"line_mass must be a number, got {value!r}")
-        if not (value == value and 0 <= value < float("inf")):
-            raise LoadError(f"line mass must be ≥ 0 in kg/m, got {value!r}")
-        object.__setattr__(self, "per_length", number("line mass", value, "kg/m", 0.0, 1e6))
+        object.__setattr__(self, "per_length", number("line mass", self.per_length, "kg/m", 1e6))
         object.__setattr__(self, "links", links_tuple("line mass", self.links))
 
     def is_null(self) -> bool:
@@ -231,8 +220,7 @@ class LineMass(LoadTerm):
     @classmethod
     def parse(cls, text: str) -> LineMass:
         """``29.5`` or ``29.5@boom1,boom2``."""
-        value, links = parse_links(cls.flag, text)
-        return cls(parse_number(cls.flag, value), links)
+        return parse_scoped(cls, text)
 
 
 @dataclass(frozen=True)
@@ -257,7 +245,7 @@ class PointMass(LoadTerm):
     )
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mass", number("point mass", self.mass, "kg", 0.0, 1e8))
+        object.__setattr__(self, "mass", number("point mass", self.mass, "kg", 1e8))
         if not isinstance(self.at, Site):
             raise LoadError(f"point mass: 'at' must be a Site, got {self.at!r}")
 
