@@ -11,6 +11,7 @@ Every function takes a leading pose axis (n poses at once; n = 1 for a single po
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,7 +73,7 @@ class LinkTable:
     line_forces: tuple[ForcePerLength, ...] = ()
     point_forces: tuple[PointForceAt, ...] = ()
 
-    @property
+    @functools.cached_property
     def inputs(self) -> _Inputs:
         """Where each pose-dependent input of the link's loads sits in one input row."""
         return _Inputs(len(self.child_joints), len(self.point_forces))
