@@ -7,6 +7,7 @@ that Playwright downloads). Both are needed only for ``boomkit view --png``.
 from __future__ import annotations
 
 import os
+import resource
 import shutil
 import tempfile
 from pathlib import Path
@@ -37,6 +38,20 @@ def _chromium() -> str:
     )
 
 
+#: How long Chromium may take to start [ms]. Playwright would wait without end for a
+#: browser that crashed while starting (it does under `ulimit -v` below about 90 GiB:
+#: its JavaScript heaps reserve address space up front).
+LAUNCH_TIMEOUT_MS = 20_000
+
+
+def _address_limit() -> str | None:
+    """This process's address-space limit (`ulimit -v`) in words, or None if unlimited."""
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft == resource.RLIM_INFINITY:
+        return None
+    return f"{soft / 2**30:.3g} GiB"
+
+
 def render_png(html: str, width: int = 1280, height: int = 800, timeout_ms: int = 30_000) -> bytes:
     """The page ``html`` (a meshcat static export) as it renders, in PNG bytes.
 
@@ -58,6 +73,7 @@ def render_png(html: str, width: int = 1280, height: int = 800, timeout_ms: int 
                     headless=True,
                     args=CHROMIUM_ARGS,
                     viewport={"width": width, "height": height},
+                    timeout=LAUNCH_TIMEOUT_MS,
                 )
                 try:
                     page = context.new_page()
@@ -72,4 +88,11 @@ def render_png(html: str, width: int = 1280, height: int = 800, timeout_ms: int 
                     context.close()
         except Error as exc:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else "no message"
+            limit = _address_limit()
+            if limit is not None and "launch" in first:
+                raise BoomkitError(
+                    f"--png: Chromium did not start ({first}); this process may reserve only "
+                    f"{limit} of address space (ulimit -v) and Chromium reserves more: "
+                    "raise the limit (ulimit -v unlimited)"
+                ) from None
             raise BoomkitError(f"--png: Chromium could not render the scene ({first})") from None

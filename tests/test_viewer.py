@@ -748,3 +748,33 @@ def test_view_path_refuses_a_file_that_is_no_trajectory(capsys, tmp_path):
     assert main(["view", str(BOOM_URDF), "--path", str(bad), "--no-browser"]) == 2
     err = capsys.readouterr().err
     assert "expected a trajectory written by `boomkit path`" in err
+
+
+@pytest.mark.parametrize("gib", [16, 64])
+def test_png_under_an_address_space_limit_is_refused_not_hung(browser, tmp_path, gib):
+    """`view --png` under `ulimit -v` too low for Chromium: one line naming the limit, status 2."""
+    import resource
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (gib * 2**30, resource.RLIM_INFINITY))
+
+    path = tmp_path / "pose.png"
+    q = [str(v) for v in POSE]
+    process = subprocess.Popen(
+        [*BOOMKIT, "view", str(BOOM_URDF), "--q", *q, "--png", str(path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=limit,
+        start_new_session=True,
+    )
+    try:
+        out, err = process.communicate(timeout=PATIENCE + 30)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+    lines = err.strip().splitlines()
+    assert process.returncode == 2 and out == "", (process.returncode, out, err)
+    assert len(lines) == 1 and "ulimit -v" in lines[0] and f"{gib} GiB" in lines[0], lines
+    assert not path.exists()
