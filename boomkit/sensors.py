@@ -118,10 +118,15 @@ class Inclinometers:
     def __post_init__(self) -> None:
         object.__setattr__(self, "fractions", tuple(float(f) for f in self.fractions))
         _check_layout(self.fractions)
-        for name in ("noise_deg", "bias_deg"):
-            value = getattr(self, name)
-            if not math.isfinite(value) or (name == "noise_deg" and value < 0):
-                raise BoomkitError(f"{name} must be a finite number ≥ 0, got {value!r}")
+        # A noise is a standard deviation (≥ 0); a mounting bias is an offset, either way.
+        if not (math.isfinite(self.noise_deg) and self.noise_deg >= 0):
+            raise BoomkitError(
+                f"noise_deg must be a standard deviation ≥ 0 in degrees, got {self.noise_deg!r}"
+            )
+        if not math.isfinite(self.bias_deg):
+            raise BoomkitError(
+                f"bias_deg must be a finite offset in degrees (either sign), got {self.bias_deg!r}"
+            )
 
     def draw(
         self, rng: np.random.Generator | None, n_links: int, trials: int | None = None
@@ -238,6 +243,11 @@ def inclinations(
         tangent = np.einsum("nij,nsj->nsi", rot_j, local)
         across = np.einsum("nsi,ni->ns", np.cross(horizontal[:, None], tangent), axis)
         read = np.arctan2(across, np.einsum("nsi,ni->ns", tangent, horizontal))
+        # A link pointing along ±180° reads either side of the cut of arctan2: keep every
+        # sensor within half a turn of its reference, so that reading − reference is the
+        # link's own bending (a few degrees), not that minus a whole turn.
+        ahead = read[:, 1:] - read[:, :1]
+        read[:, 1:] = read[:, :1] + (ahead + math.pi) % (2 * math.pi) - math.pi
         if errors is not None:
             read = read + errors[..., index, :]
         reference[:, index] = read[:, 0]
