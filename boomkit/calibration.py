@@ -33,12 +33,12 @@ from xml.parsers import expat
 import numpy as np
 
 from boomkit.boom import Boom, load
-from boomkit.errors import BoomkitError, JointLimitError, MeasurementError
+from boomkit.errors import BoomkitError, JointLimitError, MeasurementError, ReadingUnitError
 from boomkit.files import read_table, read_text, table_numbers, write_atomically
 from boomkit.loads import Load, column_kind, study_columns
 from boomkit.numbers import decimal
 from boomkit.sensors import inclinations
-from boomkit.states import DEFAULT_THEORY, IMPLAUSIBLE_FRACTION
+from boomkit.states import DEFAULT_THEORY, IMPLAUSIBLE_FRACTION, IMPLAUSIBLE_ROTATION
 
 __all__ = [
     "Calibration",
@@ -59,6 +59,26 @@ PROBE = 1e-3
 #: ratio matters, and only in a combined fit.
 POSITION_SIGMA = 1e-3
 ANGLE_SIGMA = math.radians(0.01)
+#: A sensor column whose readings are outside this ratio to the starting model's (both
+#: ways) is refused: no boom is ten times softer or stiffer than its model, while a unit
+#: slip is 57 (radians) or 1000 (millidegrees) times off.
+MAX_MODEL_RATIO = 10.0
+#: A column is judged against the model only if the model's readings there add up to
+#: this many reading σ (so that noise cannot make the ratio).
+MIN_SIGNAL = 10.0
+#: A fit whose residuals are this many times what the stated σ explains is warned about
+#: (χ²/dof 4; never less than the 99.9th percentile of χ² for the degrees of freedom).
+MAX_MISFIT = 2.0
+#: Units an angle column may have been written in instead of degrees: readings that
+#: many times a degree's.
+ANGLE_UNITS = {
+    "radians": math.pi / 180,
+    "milliradians": 1000 * math.pi / 180,
+    "arcminutes": 60.0,
+    "arcseconds": 3600.0,
+    "millidegrees": 1000.0,
+    "microradians": 1e6 * math.pi / 180,
+}
 
 
 @dataclass(frozen=True)
@@ -90,11 +110,13 @@ class Readings:
         q: joint values of each pose [rad], (m, nv).
         fractions: where the sensors sit on every flexible link, fractions of its span, (k,).
         gamma: reading − reference of sensor j on link i at each pose [rad], (m, nlinks, k).
+        source: where they were read from (named in errors; empty when made in Python).
     """
 
     q: np.ndarray
     fractions: tuple[float, ...]
     gamma: np.ndarray
+    source: str = ""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "fractions", _check_fractions(self.fractions))
@@ -188,7 +210,109 @@ def read_readings(
     q = np.radians(values[:, : len(names)])
     _check_poses(path, boom, q, allow_outside_limits)
     gamma = np.radians(values[:, len(names) :]).reshape(-1, len(links), k)
-    return Readings(q=q, fractions=fractions, gamma=gamma)
+    return Readings(q=q, fractions=fractions, gamma=gamma, source=str(path))
+
+
+def _column(links: tuple[str, ...] | list[str], link: int, sensor: int) -> str:
+    return f"{links[link]}_gamma{sensor + 1}_deg"
+
+
+def _unit(factor: float) -> str:
+    """What readings ``factor`` times the degrees they should be were likely written in."""
+    if factor > 0:
+        name, scale = min(ANGLE_UNITS.items(), key=lambda u: abs(math.log(factor / u[1])))
+        if abs(math.log(factor / scale)) < math.log(2.0):
+            return f"{name} where degrees are meant?"
+    if factor < 0:
+        return "the opposite sign (the paper's, sag positive, or a sensor mounted reversed)?"
+    return "another unit, or the readings of another boom?"
+
+
+def _check_reading_bound(readings: Readings, links: tuple[str, ...] | list[str]) -> None:
+    """Refuse a reading no bent boom gives: a link's own bending beyond 0.3 rad.
+
+    γ = reading − reference is 0 on a rigid link whatever its pose, and a link bends by a
+    few degrees; beyond the unit-slip limit of a link's rotation (the statics refuse
+    that too) the column is in another unit.
+
+    Raises:
+        ReadingUnitError: naming the column, the reading and the likely unit.
+    """
+    where = readings.source or "the readings"
+    limit = math.degrees(IMPLAUSIBLE_ROTATION)
+    gamma = np.degrees(np.abs(readings.gamma))
+    for i, j in np.ndindex(*gamma.shape[1:]):
+        worst = int(np.argmax(gamma[:, i, j]))
+        if gamma[worst, i, j] > limit:
+            value = float(np.degrees(readings.gamma[worst, i, j]))
+            raise ReadingUnitError(
+                where,
+                _column(links, i, j),
+                math.nan,
+                f"a reading of {value:g}° (pose {worst + 1}) is more than any bent boom's "
+                f"(γ = reading − reference is a link's own bending, at most {limit:.1f}° = "
+                f"{IMPLAUSIBLE_ROTATION} rad): millidegrees or another unit where degrees "
+                "are meant? give degrees",
+            )
+
+
+def check_readings(
+    readings: Readings, links: tuple[str, ...], predicted: np.ndarray, angle_sigma: float
+) -> None:
+    """Refuse a sensor column no plausible boom could read (a unit slip, most likely).
+
+    First against the starting model: a column whose readings are far from the model's
+    (:func:`_check_reading_scale`, which names the likely unit); then against the bound
+    that holds whatever the model (:func:`_check_reading_bound`).
+
+    Args:
+        readings: the readings.
+        links: the flexible links, in the order of ``readings.gamma``.
+        predicted: the starting model's readings at the same poses [rad], as ``gamma``.
+        angle_sigma: standard deviation of one reading [rad].
+
+    Raises:
+        ReadingUnitError: naming the column, what is wrong and the likely unit.
+    """
+    _check_reading_scale(readings, links, predicted, angle_sigma)
+    _check_reading_bound(readings, links)
+
+
+def _check_reading_scale(
+    readings: Readings, links: tuple[str, ...], predicted: np.ndarray, angle_sigma: float
+) -> None:
+    """Refuse a sensor column whose readings are far from the starting model's.
+
+    A reading depends on its own link's compliance alone, so each column's least-squares
+    ratio to the starting model's readings at the same poses is that link's EI_start /
+    EI. No boom is :data:`MAX_MODEL_RATIO` times off its model; a column in radians is
+    57 times below it. Columns where the model reads too little to judge against the
+    noise (:data:`MIN_SIGNAL`) are left to the fit.
+
+    Raises:
+        ReadingUnitError: naming the column, the ratio and the likely unit.
+    """
+    where = readings.source or "the readings"
+    noise = math.sqrt(2.0) * angle_sigma  # a relative reading is the difference of two
+    for i, j in np.ndindex(*predicted.shape[1:]):
+        model, read = predicted[:, i, j], readings.gamma[:, i, j]
+        signal = float(np.sqrt(model @ model))
+        if signal < MIN_SIGNAL * noise:
+            continue
+        ratio = float(model @ read) / signal**2
+        if 1.0 / MAX_MODEL_RATIO <= ratio <= MAX_MODEL_RATIO:
+            continue
+        size = f"{ratio:.3g}×" if abs(ratio) >= 1 or ratio <= 0 else f"1/{1 / ratio:.3g} of"
+        raise ReadingUnitError(
+            where,
+            _column(links, i, j),
+            ratio,
+            f"its readings are {size} what the starting model reads at these poses (RMS "
+            f"{math.degrees(float(np.sqrt(np.mean(read**2)))):.3g}° against "
+            f"{math.degrees(signal / math.sqrt(model.size)):.3g}°; no boom is "
+            f"{MAX_MODEL_RATIO:g}× softer or stiffer than its model): {_unit(ratio)} give "
+            'γ = reading − reference in degrees (README "Inclinometers")',
+        )
 
 
 def _check_load_columns(
@@ -309,6 +433,8 @@ class Calibration:
         undetermined: the links whose stiffness the poses do not determine.
         reading_residuals: measured − modelled inclinometer readings [rad],
             (m_r, nlinks, k) ((0, nlinks, 0) without readings).
+        misfits: the warnings (also in ``warnings``) that a kind of measurement has
+            residuals several times what its stated σ explains.
     """
 
     links: tuple[str, ...]
@@ -320,6 +446,7 @@ class Calibration:
     warnings: tuple[str, ...]
     undetermined: tuple[str, ...] = ()
     reading_residuals: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))
+    misfits: tuple[str, ...] = ()
 
     @property
     def rms(self) -> float:
@@ -398,6 +525,14 @@ class _Observations:
         white = np.linalg.inv(self._factor()) / self.angle_sigma
         return (gamma @ white.T).reshape(-1)
 
+    def start_readings(self, boom: Boom) -> np.ndarray:
+        """The readings ``boom`` gives at the readings' poses [rad], (m_r, nlinks, k)."""
+        assert self.readings is not None
+        engine = boom.engine(self.load, theory=self.theory)
+        state = engine.evaluate(self.readings.q, sensor_fractions=self.readings.fractions)
+        reference, angles, _ = inclinations(engine, state)
+        return angles - reference[..., None]
+
     def measured(self) -> np.ndarray:
         parts = [np.zeros(0)]
         if self.measurements is not None:
@@ -468,8 +603,11 @@ def calibrate(
         raise BoomkitError("nothing to calibrate from: give endpoint measurements or readings")
     for name, value in (("position_sigma", position_sigma), ("angle_sigma", angle_sigma)):
         if not (math.isfinite(value) and value > 0):
-            raise BoomkitError(f"{name} must be a standard deviation > 0, got {value!r}")
+            unit = "m" if name == "position_sigma" else "rad"
+            raise BoomkitError(f"{name} must be a standard deviation > 0 in {unit}, got {value!r}")
     obs = _Observations(measurements, readings, load, theory, position_sigma, angle_sigma)
+    if readings is not None:
+        check_readings(readings, names, obs.start_readings(boom), angle_sigma)
     ei0 = np.array([f.spec.EI for f in boom.flex_links])
     n = len(names)
     base = obs.model(with_luffing_stiffness(boom, np.full(n, math.inf)))
@@ -519,6 +657,8 @@ def calibrate(
     # An undetermined stiffness has no uncertainty to give, least of all zero.
     known = np.array([name not in weak for name in names]) & (c > 0)
     endpoint, readings_left = obs.split(residual, n)
+    misfits = _misfits(obs, residual, dof, endpoint, readings_left)
+    warnings += misfits
     return Calibration(
         links=names,
         ei_start=ei0,
@@ -529,7 +669,49 @@ def calibrate(
         warnings=tuple(warnings),
         undetermined=tuple(weak),
         reading_residuals=readings_left,
+        misfits=tuple(misfits),
     )
+
+
+def _misfits(
+    obs: _Observations, residual: np.ndarray, dof: int, endpoint: np.ndarray, left: np.ndarray
+) -> list[str]:
+    """A warning for each kind of measurement whose residuals its stated σ cannot explain.
+
+    ``residual`` is in units of σ (whitened), so that χ² = Σ residual² has ``dof``
+    degrees of freedom; each kind is judged by its share of it, against
+    :data:`MAX_MISFIT` (or the 99.9th percentile of χ²/dof when the degrees of freedom
+    are too few for it to mean much).
+    """
+    from scipy.stats import chi2
+
+    if dof <= 0:
+        return []
+    out = []
+    m = endpoint.shape[0]
+    endpoint_rms = 1000 * float(np.sqrt(np.mean(np.sum(endpoint**2, 1)))) if m else 0.0
+    reading_rms = math.degrees(float(np.sqrt(np.mean(left**2)))) if left.size else 0.0
+    parts = [
+        ("endpoint", residual[: 3 * m], endpoint_rms, " mm", 1000 * obs.position_sigma,
+         "coordinate", "--position-sigma"),
+        ("reading", residual[3 * m :], reading_rms, "°", math.degrees(obs.angle_sigma),
+         "reading", "--angle-sigma"),
+    ]  # fmt: skip
+    for kind, white, rms, unit, sigma, per, option in parts:
+        if not white.size:
+            continue
+        share = dof * white.size / residual.size
+        ratio = math.sqrt(float(white @ white) / share)
+        bound = max(MAX_MISFIT, math.sqrt(float(chi2.ppf(0.999, share)) / share))
+        if ratio > bound and rms > 0:
+            out.append(
+                f"the {kind} residuals (RMS {rms:.3g}{unit}) are {ratio:.2g}× what the "
+                f"stated σ of {sigma:.3g}{unit} per {per} explains "
+                f"({rms / ratio:.3g}{unit}): the fitted EIs are suspect; check for "
+                "measurements of another boom, pose or load case, or state their σ "
+                f"({option})"
+            )
+    return out
 
 
 def _format_ei(value: float) -> str:

@@ -46,6 +46,21 @@ class MeasurementError(FileError):
     """A measurement CSV is missing or malformed."""
 
 
+class ReadingUnitError(MeasurementError):
+    """An inclinometer column that no plausible boom could read: a likely unit slip.
+
+    Attributes:
+        column: the column, ``LINK_gammaJ_deg``.
+        factor: its readings over what a bent boom could read or the starting model
+            gives at its poses (``nan`` when judged against the bound alone).
+    """
+
+    def __init__(self, path: str, column: str, factor: float, reason: str) -> None:
+        self.column = column
+        self.factor = factor
+        super().__init__(path, f"column {column}: {reason}")
+
+
 class SpecError(FileError):
     """A boom spec is malformed; the message names the key."""
 

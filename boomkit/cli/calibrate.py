@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from typing import Any
 
 import numpy as np
@@ -25,7 +26,7 @@ from boomkit.cli.common import (
     add_limits_argument,
     add_sensor_positions,
     add_theory_argument,
-    number,
+    spread,
 )
 from boomkit.cli.loads import add_load_arguments, load_case
 from boomkit.errors import BoomkitError
@@ -69,11 +70,11 @@ def add_parser(subparsers: Any) -> None:
     )
     add_sensor_positions(parser)
     parser.add_argument(
-        "--position-sigma", type=number, default=POSITION_SIGMA * 1000, metavar="MM",
+        "--position-sigma", type=spread("millimetres"), default=POSITION_SIGMA * 1000, metavar="MM",
         help="standard deviation of an endpoint coordinate [mm] (weighs a combined fit)",
     )  # fmt: skip
     parser.add_argument(
-        "--angle-sigma", type=number, default=math.degrees(ANGLE_SIGMA), metavar="DEG",
+        "--angle-sigma", type=spread("degrees"), default=math.degrees(ANGLE_SIGMA), metavar="DEG",
         help="standard deviation of one inclinometer's reading [deg] (weighs a combined fit)",
     )  # fmt: skip
     parser.add_argument("-o", "--output", required=True, metavar="OUT.urdf", help="calibrated URDF")
@@ -124,6 +125,9 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
             "θ1), or pass --allow-undetermined to write the fit anyway; nothing was written"
         )
     out = write_calibrated_urdf(boom, result, args.output)
+    # Written all the same (the σ may be what is wrong), but said where it cannot be missed.
+    for misfit in result.misfits:
+        print(f"boomkit: warning: {misfit}", file=sys.stderr)
     if args.json:
         print(to_json({"output": str(out), **result.to_dict()}))
         return 0
@@ -160,5 +164,6 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         )
     print(f"condition number {result.condition:.3g}")
     for warning in result.warnings:
-        print(f"warning: {warning}")
+        if warning not in result.misfits:
+            print(f"warning: {warning}")
     return 0

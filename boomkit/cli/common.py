@@ -76,6 +76,25 @@ def number(text: str) -> float:
         raise argparse.ArgumentTypeError(f"invalid number: '{text}'") from None
 
 
+def spread(unit: str, zero: bool = False) -> Callable[[str], float]:
+    """A command-line standard deviation in ``unit``: a finite number > 0 (≥ 0 if ``zero``).
+
+    The error is argparse's, so it names the option and the value as given (in its own
+    unit, not the radians or metres the library takes).
+    """
+
+    def parse(text: str) -> float:
+        value = number(text)
+        if not math.isfinite(value) or value < 0 or (value == 0 and not zero):
+            raise argparse.ArgumentTypeError(
+                f"'{text}' is no standard deviation: give a number {'≥' if zero else '>'} 0 "
+                f"in {unit}"
+            )
+        return value
+
+    return parse
+
+
 def seed(text: str) -> int:
     """A random seed: a whole number ≥ 0."""
     try:

@@ -18,6 +18,7 @@ from boomkit.cli.common import (
     joint_values,
     number,
     seed,
+    spread,
     warn_accuracy,
 )
 from boomkit.cli.loads import add_load_arguments, load_case
@@ -42,6 +43,16 @@ SENSOR_METHODS = (
 )
 
 
+def offset(text: str) -> float:
+    """``--bias-deg``: a finite angle [deg], either sign (a sensor is mounted off either way)."""
+    value = number(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(
+            f"'{text}' is no mounting offset: give a finite number of degrees, either sign"
+        )
+    return value
+
+
 def add_parser(subparsers: Any) -> None:
     """Add ``sensors`` to the ``boomkit`` subcommands."""
     parser = add_command(
@@ -57,14 +68,19 @@ def add_parser(subparsers: Any) -> None:
     add_limits_argument(parser, "evaluate poses outside joint ranges")
     add_sensor_positions(parser)
     parser.add_argument(
-        "--noise-deg", type=number, default=0.0, metavar="S", help="reading noise σ [deg]"
+        "--noise-deg",
+        type=spread("degrees", zero=True),
+        default=0.0,
+        metavar="S",
+        help="reading noise σ [deg]",
     )
     parser.add_argument(
         "--bias-deg",
-        type=number,
+        type=offset,
         default=0.0,
         metavar="B",
-        help="mounting offset of each sensor relative to its link's reference sensor [deg]",
+        help="mounting offset of each sensor relative to its link's reference sensor [deg], "
+        "either sign",
     )
     parser.add_argument(
         "--trials", type=int, default=200, metavar="N", help="Monte Carlo trials with noise"

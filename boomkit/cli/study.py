@@ -16,8 +16,8 @@ from boomkit.cli.common import (
     add_limits_argument,
     add_sensor_positions,
     add_theory_argument,
-    number,
     seed,
+    spread,
 )
 from boomkit.cli.loads import add_load_arguments, load_case_count, load_cases
 from boomkit.compensation import METHODS
@@ -64,7 +64,11 @@ def add_parser(subparsers: Any) -> None:
     )
     add_sensor_positions(parser)
     parser.add_argument(
-        "--noise-deg", type=number, default=0.0, metavar="S", help="sensor noise σ [deg]"
+        "--noise-deg",
+        type=spread("degrees", zero=True),
+        default=0.0,
+        metavar="S",
+        help="sensor noise σ [deg]",
     )
     parser.add_argument(
         "-o", "--output", metavar="FILE",
