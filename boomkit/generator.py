@@ -153,6 +153,96 @@ _HOSE_KEYS = {"mass", "length"}
 FOLD_RANGES = {"R": (-180.0, 0.0), "Z": (0.0, 180.0)}
 
 
+@dataclass(frozen=True)
+class Bound:
+    """What values of a spec key a real boom, crane or ladder takes.
+
+    Attributes:
+        low: the smallest [unit].
+        high: the largest [unit].
+        unit: the unit of the spec.
+        what: what the value is, for the message.
+        slip: the likely slip when the value is above ``high`` (below ``low``, the
+            message says to check the unit).
+    """
+
+    low: float
+    high: float
+    unit: str
+    what: str
+    slip: str
+
+
+_MM = "millimetres where metres are meant?"
+_MM2 = "mm² where m² is meant?"
+_MM4 = "mm⁴ where m⁴ is meant?"
+#: The plausibility bounds of every number of a spec (by its key below ``section[k]``,
+#: or its dotted key for the other tables), in the spec's units. Far outside what any
+#: boom, crane or ladder has, so that only a unit slip or a typo leaves them; the one
+#: place make-urdf and sweep check a spec's numbers. Young's modulus: MIN/MAX_MODULUS.
+BOUNDS = {
+    "length": Bound(0.1, 200.0, "m", "section length", _MM),
+    "box.height": Bound(0.01, 10.0, "m", "box height", _MM),
+    "box.width": Bound(0.01, 10.0, "m", "box width", _MM),
+    "box.web": Bound(1e-4, 0.5, "m", "plate thickness", _MM),
+    "box.flange": Bound(1e-4, 0.5, "m", "plate thickness", _MM),
+    "properties.A": Bound(1e-6, 100.0, "m²", "section area", _MM2),
+    "properties.I": Bound(1e-12, 1e3, "m⁴", "second moment of area", _MM4),
+    "properties.I_lateral": Bound(1e-12, 1e3, "m⁴", "second moment of area", _MM4),
+    "properties.J": Bound(1e-12, 1e3, "m⁴", "torsion constant", _MM4),
+    "properties.height": Bound(0.01, 10.0, "m", "section height", _MM),
+    "properties.width": Bound(0.01, 10.0, "m", "section width", _MM),
+    "material.density": Bound(MIN_DENSITY, 1e5, "kg/m³", "density", "g/m³ where kg/m³ is meant?"),
+    "material.equivalent_density": Bound(
+        MIN_DENSITY, 1e5, "kg/m³", "equivalent density", "g/m³ where kg/m³ is meant?"
+    ),
+    "line_mass": Bound(0.0, 1e4, "kg/m", "line mass", "g/m where kg/m is meant?"),
+    "slew.turret_mass": Bound(0.0, 1e7, "kg", "turret mass", "grams where kg are meant?"),
+    "end_hose.mass": Bound(0.0, 1e4, "kg", "end hose mass", "grams where kg are meant?"),
+    "end_hose.length": Bound(0.0, 100.0, "m", "end hose length", _MM),
+}
+
+
+def _plausible(path: str, key: str, value: float, bound: str) -> float:
+    """``value`` (already a number > 0 or ≥ 0) if within its :data:`BOUNDS`, or a SpecError."""
+    b = BOUNDS[bound]
+    if b.low <= value <= b.high:
+        return value
+    hint = b.slip if value > b.high else "a unit slip?"
+    raise SpecError(
+        path,
+        key,
+        f"{b.what} {value:g} {b.unit} is beyond any boom's: {hint} "
+        f"give {b.low:g}–{b.high:g} {b.unit}",
+    )
+
+
+def numeric_keys(data: dict) -> list[str]:
+    """The dotted keys of a spec dict that hold one number (``--vary`` takes these).
+
+    Sections count from 1. A section's ``box`` keys only if it has a box (and its
+    ``properties`` keys only if it has properties); ``material.density`` or
+    ``material.equivalent_density``, not the one its material excludes.
+    """
+    keys = ["slew.turret_mass", "end_hose.mass", "end_hose.length"]
+    sections = data.get("section")
+    for k, raw in enumerate(sections if isinstance(sections, list) else [], start=1):
+        raw = raw if isinstance(raw, dict) else {}
+        material = raw.get("material")
+        material = material if isinstance(material, dict) else {}
+        rho = [
+            r
+            for r in ("density", "equivalent_density")
+            if not ({"density", "equivalent_density"} - {r}) & set(material)
+        ]
+        tables = [("box", _BOX_KEYS)] if "box" in raw else []
+        tables += [("properties", _PROPS_KEYS)] if "properties" in raw else []
+        keys += [f"section.{k}.length", f"section.{k}.line_mass", f"section.{k}.material.E"]
+        keys += [f"section.{k}.material.{r}" for r in rho]
+        keys += [f"section.{k}.{t}.{d}" for t, names in tables for d in sorted(names)]
+    return keys
+
+
 def _check_keys(path: str, where: str, table: object, allowed: set[str]) -> dict:
     if not isinstance(table, dict):
         raise SpecError(path, where, f"must be a table with keys {', '.join(sorted(allowed))}")
@@ -225,6 +315,7 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
     slew = _check_keys(where, "slew", data.get("slew", {}), _SLEW_KEYS)
     slew_lower, slew_upper = _range(where, "slew.range_deg", slew.get("range_deg", [-360, 360]))
     turret = _positive(where, "slew.turret_mass", slew.get("turret_mass", 0.0), allow_zero=True)
+    _plausible(where, "slew.turret_mass", turret, "slew.turret_mass")
     raw_sections = data.get("section")
     if not isinstance(raw_sections, list) or not raw_sections:
         raise SpecError(where, "section", "give at least one [[section]] table")
@@ -239,7 +330,9 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
         key = f"section[{k}]"
         _check_keys(where, key, raw, _SECTION_KEYS)
         sec_name = _name(where, f"{key}.name", raw.get("name", f"boom{k}"))
-        length = _positive(where, f"{key}.length", raw.get("length"))
+        length = _plausible(
+            where, f"{key}.length", _positive(where, f"{key}.length", raw.get("length")), "length"
+        )
         material = _check_keys(where, f"{key}.material", raw.get("material", {}), _MATERIAL_KEYS)
         E = _positive(where, f"{key}.material.E", material.get("E", 2.06e11))
         if not MIN_MODULUS <= E <= MAX_MODULUS:
@@ -262,11 +355,20 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
                 f"{density:g} kg/m³ is lighter than any boom material (steel 7850, aluminium "
                 "2700): g/cm³ or t/m³ where kg/m³ is meant?",
             )
+        _plausible(where, f"{key}.material.{rho_key}", density, f"material.{rho_key}")
         if ("box" in raw) == ("properties" in raw):
             raise SpecError(where, key, "give exactly one of box = {...} or properties = {...}")
         if "box" in raw:
             box = _check_keys(where, f"{key}.box", raw["box"], _BOX_KEYS)
-            dims = {d: _positive(where, f"{key}.box.{d}", box.get(d)) for d in _BOX_KEYS}
+            dims = {
+                d: _plausible(
+                    where,
+                    f"{key}.box.{d}",
+                    _positive(where, f"{key}.box.{d}", box.get(d)),
+                    f"box.{d}",
+                )
+                for d in ("height", "width", "web", "flange")
+            }
             for wall, side, word in (("web", "width", "webs"), ("flange", "height", "flanges")):
                 if 2 * dims[wall] >= dims[side]:
                     raise SpecError(
@@ -289,20 +391,21 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
             props["J"] = _positive(
                 where, f"{key}.properties.J", given.get("J", props["I"] + props["I_lateral"])
             )
+            for p in props:
+                _plausible(where, f"{key}.properties.{p}", props[p], f"properties.{p}")
             edge = math.sqrt(props["A"] * 20)
             height = _positive(where, f"{key}.properties.height", given.get("height", edge))
             width = _positive(where, f"{key}.properties.width", given.get("width", 0.7 * edge))
-        if "range_deg" in raw:
-            lower, upper = _range(where, f"{key}.range_deg", raw["range_deg"])
-        else:
-            fold = raw.get("fold", "R" if k > 1 else None)
-            if k == 1 and fold is None:
-                lower, upper = math.radians(-5.0), math.radians(90.0)
-            elif fold not in FOLD_RANGES:
-                raise SpecError(where, f"{key}.fold", f"must be 'R' or 'Z', got {fold!r}")
-            else:
-                lower, upper = (math.radians(v) for v in FOLD_RANGES[fold])
-        line_mass = _positive(where, f"{key}.line_mass", raw.get("line_mass", 0.0), True)
+            for d in ("height", "width"):
+                if d in given:
+                    _plausible(where, f"{key}.properties.{d}", given[d], f"properties.{d}")
+        lower, upper = _joint_range(where, key, raw, k)
+        line_mass = _plausible(
+            where,
+            f"{key}.line_mass",
+            _positive(where, f"{key}.line_mass", raw.get("line_mass", 0.0), True),
+            "line_mass",
+        )
         sections.append(
             Section(
                 name=sec_name,
@@ -327,10 +430,53 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
         slew_upper=slew_upper,
         turret_mass=turret,
         sections=tuple(sections),
-        hose_mass=_positive(where, "end_hose.mass", hose.get("mass", 0.0), True),
-        hose_length=_positive(where, "end_hose.length", hose.get("length", 0.0), True),
+        hose_mass=_plausible(
+            where,
+            "end_hose.mass",
+            _positive(where, "end_hose.mass", hose.get("mass", 0.0), True),
+            "end_hose.mass",
+        ),
+        hose_length=_plausible(
+            where,
+            "end_hose.length",
+            _positive(where, "end_hose.length", hose.get("length", 0.0), True),
+            "end_hose.length",
+        ),
         notes=str(data.get("notes", "")),
     )
+
+
+def _joint_range(where: str, key: str, raw: dict, k: int) -> tuple[float, float]:
+    """A section's joint range [rad]: its ``range_deg``, or its ``fold`` direction's.
+
+    ``fold`` says which way the section folds (``R`` under the section before it, ``Z``
+    over it); checked whenever given, and next to a ``range_deg`` the range must let
+    the section fold that way.
+    """
+    fold = raw.get("fold")
+    if fold is not None and (not isinstance(fold, str) or fold not in FOLD_RANGES):
+        raise SpecError(
+            where,
+            f"{key}.fold",
+            f"must be 'R' (folds under the section before, range -180…0°) or 'Z' (folds over "
+            f"it, 0…180°), got {fold!r}",
+        )
+    if "range_deg" in raw:
+        lower, upper = _range(where, f"{key}.range_deg", raw["range_deg"])
+        if (fold == "R" and lower >= 0) or (fold == "Z" and upper <= 0):
+            raise SpecError(
+                where,
+                f"{key}.range_deg",
+                f"[{math.degrees(lower):g}, {math.degrees(upper):g}] never folds the section "
+                f"{'under' if fold == 'R' else 'over'} the one before, as fold = '{fold}' says: "
+                f"give a range reaching {'below' if fold == 'R' else 'above'} 0°, or the other "
+                "fold",
+            )
+        return lower, upper
+    if fold is None and k == 1:
+        return math.radians(-5.0), math.radians(90.0)
+    low, high = FOLD_RANGES[fold or "R"]
+    return math.radians(low), math.radians(high)
 
 
 def _inertia(mass: float, length: float, height: float, width: float) -> str:
