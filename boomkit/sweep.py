@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import copy
 import csv
+import difflib
 import io
 import itertools
 import math
@@ -29,7 +30,7 @@ import numpy as np
 
 from boomkit.boom import Boom, load
 from boomkit.errors import BoomkitError, SpecError
-from boomkit.generator import spec_from_data, urdf_text
+from boomkit.generator import numeric_keys, spec_from_data, urdf_text
 from boomkit.model import Load
 from boomkit.numbers import decimal
 from boomkit.states import DEFAULT_THEORY
@@ -41,6 +42,7 @@ __all__ = [
     "Poses",
     "SweepSummary",
     "Vary",
+    "check_keys",
     "columns",
     "design_boom",
     "designs",
@@ -128,6 +130,33 @@ def set_key(data: dict, key: str, value: float, where: str) -> None:
     node[parts[-1]] = value
 
 
+def check_keys(base: dict, varies: Sequence[Vary]) -> None:
+    """Refuse a varied key that names no number of the spec, before any design is made.
+
+    A typo (``box.heigth``), a section beyond the spec's, or a key its section does not
+    use (``box`` on a section given by ``properties``) would otherwise refuse every
+    design, one row at a time.
+
+    Raises:
+        BoomkitError: naming the key, the keys near it and every valid key.
+    """
+    valid = numeric_keys(base)
+    sections = base.get("section")
+    count = len(sections) if isinstance(sections, list) else 0
+    for vary in varies:
+        if vary.key in valid:
+            continue
+        near = difflib.get_close_matches(vary.key, valid, n=2, cutoff=0.8)
+        generic = list(dict.fromkeys(re.sub(r"^section\.\d+\.", "section.N.", k) for k in valid))
+        listed = ", ".join(generic) + (f" (N = 1 … {count})" if count else "")
+        raise BoomkitError(
+            f"--vary {vary.key}: names no number of this spec ({count} section(s), counted "
+            f"from 1)"
+            + (f"; did you mean {' or '.join(near)}?" if near else "")
+            + f"; valid keys: {listed}"
+        )
+
+
 @dataclass(frozen=True)
 class Design:
     """One candidate boom: the values of the varied keys and the spec they make."""
@@ -141,8 +170,10 @@ def designs(base: dict, varies: Sequence[Vary]) -> list[Design]:
     """Every combination of the varied keys' values applied to ``base``, in order.
 
     Raises:
-        BoomkitError: more than :data:`MAX_DESIGNS` combinations.
+        BoomkitError: a key that names no number of the spec (:func:`check_keys`), or
+            more than :data:`MAX_DESIGNS` combinations.
     """
+    check_keys(base, varies)
     count = math.prod(len(v.values) for v in varies)
     if count > MAX_DESIGNS:
         raise BoomkitError(f"the sweep has {count:,} designs, more than {MAX_DESIGNS:,}")

@@ -122,7 +122,7 @@ def test_a_refused_design_is_reported_in_its_row(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--vary", "section.9.box.height=1|2"], "there are 4 of them"),
+        (["--vary", "section.9.box.height=1|2"], "4 section(s)"),
         (["--vary", "a=1:2"], "KEY=START:STOP:STEP"),
         (["--vary", "slew.turret_mass=1|2", "--vary", "slew.turret_mass=3"], "more than once"),
     ],
