@@ -4,15 +4,19 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import boomkit
 from boomkit.calibration import (
     Measurements,
     Readings,
     calibrate,
+    read_readings,
     with_luffing_stiffness,
     write_calibrated_urdf,
 )
@@ -283,3 +287,185 @@ def test_cli_refuses_readings_of_another_load_case(boom, tmp_path, capsys):
     assert "several load cases" in capsys.readouterr().err
     assert not out.exists()
     assert main([*cal, str(one), "--density", "7000"]) == 0
+
+
+# -- readings no plausible boom reads, and fits their σ cannot explain (issue 21) ---------
+def _write_readings(path, readings, scale=1.0, column=None):
+    """A readings CSV (q0_deg … and LINK_gammaJ_deg), one column or every one × ``scale``."""
+    links = ["boom1", "boom2", "boom3"]
+    cols = [f"{link}_gamma{j}_deg" for link in links for j in (1, 2, 3)]
+    gamma = np.degrees(readings.gamma).reshape(len(readings.q), -1)
+    lines = [",".join([f"q{k}_deg" for k in range(4)] + cols)]
+    for q, row in zip(np.degrees(readings.q), gamma, strict=True):
+        cells = [
+            v * (scale if column in (None, c) else 1.0) for c, v in zip(cols, row, strict=True)
+        ]
+        lines.append(",".join(repr(float(v)) for v in [*q, *cells]))
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("scale", "column", "words"),
+    [
+        (1000.0, None, ("boom1_gamma1_deg", "millidegrees where degrees are meant?")),
+        (math.pi / 180, None, ("boom1_gamma1_deg", "radians where degrees are meant?", "1/5")),
+        (math.pi / 180, "boom2_gamma3_deg", ("boom2_gamma3_deg", "radians where degrees")),
+        (-1.0, None, ("boom1_gamma1_deg", "opposite sign")),
+    ],
+)
+def test_readings_in_another_unit_are_refused_naming_the_column(
+    boom, tmp_path, capsys, scale, column, words
+):
+    """Readings in another unit or sign are refused: one line naming the column.
+
+    Millidegrees (EIs 1000× too soft), radians (57× too stiff), one column in radians (one
+    link moved alone), the paper's sign; nothing written.
+    """
+    from boomkit.cli import main
+
+    path = _write_readings(tmp_path / "r.csv", _readings(boom, POSES, seed=5), scale, column)
+    out = tmp_path / "o.urdf"
+    code = main(["calibrate", str(boom.urdf_path), str(path), "--inclinometers", "-o", str(out)])
+    captured = capsys.readouterr()
+    assert code == 2 and not out.exists() and captured.out == ""
+    assert len(captured.err.strip().splitlines()) == 1
+    assert all(w in captured.err for w in words), captured.err
+
+
+def test_a_reading_beyond_any_bending_is_refused_whatever_the_model(boom, wrong):
+    """A reading of 20° where the model reads almost nothing: beyond 0.3 rad of bending."""
+    from boomkit.errors import ReadingUnitError
+
+    readings = _readings(boom, POSES[:2], seed=1, noise_deg=0.0)
+    gamma = readings.gamma.copy()
+    gamma[1, 2, 0] = math.radians(20.0)  # boom3's first sensor reads next to nothing
+    with pytest.raises(ReadingUnitError) as err:
+        calibrate(wrong, None, readings=Readings(readings.q, FRACTIONS, gamma))
+    assert err.value.column == "boom3_gamma1_deg" and "at most 17.2° = 0.3 rad" in str(err.value)
+
+
+def test_readings_of_another_boom_warn_on_stderr_with_both_figures(boom, tmp_path, capsys):
+    """Readings of another boom are fitted and written, with one loud line on stderr.
+
+    The 36 m boom's readings under the 24 m boom's link names; the line gives the
+    residual, the σ and what to check.
+    """
+    from boomkit.cli import main
+
+    other = tmp_path / "r36.csv"
+    grid = "j1=10:80:35,j2=-150:-30:60,j3=-49|-5,j4=0"
+    urdf36 = boom.urdf_path.parent / "boom_36m_4r.urdf"
+    args = ["study", str(urdf36), "--grid", grid, "--sensors", "--noise-deg", "0.01"]
+    assert main([*args, "--method", "none", "-o", str(other)]) == 0
+    lines = other.read_text().splitlines()
+    header = lines[0].split(",")
+    keep = [k for k, h in enumerate(header) if not h.startswith("boom4") and h != "q4_deg"]
+    renamed = tmp_path / "r.csv"
+    renamed.write_text(
+        "\n".join(",".join(line.split(",")[k] for k in keep) for line in lines) + "\n"
+    )
+    capsys.readouterr()
+    out = tmp_path / "o.urdf"
+    cal = ["calibrate", str(boom.urdf_path), str(renamed), "--inclinometers", "-o", str(out)]
+    assert main(cal) == 0 and out.exists()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("boomkit: warning: the reading residuals (RMS")
+    assert "stated σ of 0.01° per reading" in err[0] and "--angle-sigma" in err[0]
+
+
+def test_a_fit_within_its_sigma_says_nothing_on_stderr(boom, wrong, measured):
+    """Readings with 0.01° noise at σ 0.01°, endpoints within 1 mm: no misfit warning."""
+    readings = _readings(boom, POSES, seed=5)
+    rng = np.random.default_rng(4)
+    endpoints = Measurements(measured.q, measured.deviation + rng.normal(0, 1e-3, (8, 3)))
+    result = calibrate(wrong, endpoints, readings=readings)
+    assert result.misfits == () and result.warnings == ()
+
+
+def test_endpoint_residuals_beyond_their_sigma_are_warned_about(wrong, measured):
+    """Deviations with 6 mm noise fitted at the stated 1 mm: a misfit warning with figures."""
+    rng = np.random.default_rng(3)
+    noisy = Measurements(measured.q, measured.deviation + rng.normal(0, 6e-3, (8, 3)))
+    result = calibrate(wrong, noisy)
+    (misfit,) = result.misfits
+    assert misfit in result.warnings
+    assert misfit.startswith("the endpoint residuals (RMS ") and "1 mm per coordinate" in misfit
+    assert calibrate(wrong, noisy, position_sigma=6e-3).misfits == ()
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["--angle-sigma", "-1"], ("argument --angle-sigma: '-1'", "> 0 in degrees")),
+        (["--angle-sigma", "inf"], ("--angle-sigma: 'inf'",)),
+        (["--position-sigma", "0"], ("argument --position-sigma: '0'", "in millimetres")),
+    ],
+)
+def test_a_bad_sigma_is_named_by_its_option_in_its_unit(boom, tmp_path, capsys, argv, words):
+    """`--angle-sigma -1`: the option and the value as given, not angle_sigma in radians."""
+    from boomkit.cli import main
+
+    path = _write_readings(tmp_path / "r.csv", _readings(boom, POSES[:2], seed=5))
+    out = tmp_path / "o.urdf"
+    cal = ["calibrate", str(boom.urdf_path), str(path), "--inclinometers", "-o", str(out)]
+    with pytest.raises(SystemExit) as exit_:  # argparse's usage error
+        main([*cal, *argv])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and len(err.strip().splitlines()) == 1
+    assert all(w in err for w in words) and "angle_sigma" not in err and not out.exists()
+
+
+_HEADER = "q0_deg,q1_deg,q2_deg,q3_deg," + ",".join(
+    f"boom{i}_gamma{j}_deg" for i in (1, 2, 3) for j in (1, 2, 3)
+)
+
+
+def _read_or_refuse(boom, text):
+    """Read a readings CSV of ``text`` and fit it: a Calibration, or a BoomkitError."""
+    import tempfile
+
+    from boomkit.errors import BoomkitError
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "r.csv"
+        path.write_bytes(text.encode("utf-8", "surrogatepass"))
+        try:
+            readings = read_readings(path, boom, FRACTIONS)
+            return calibrate(boom, None, readings=readings, passes=1)
+        except BoomkitError as exc:
+            assert str(exc) and "Traceback" not in str(exc)
+            return exc
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.one_of(st.just(_HEADER), st.text(alphabet="q0123_degamboy,", max_size=60)),
+    st.text(alphabet='0123456789.,-+einfa "\n\r\t;x\ufeff', max_size=120),
+)
+def test_any_readings_text_is_read_or_refused(boom, header, body):
+    """Whatever the CSV holds, the reader and the fit give a result or a BoomkitError."""
+    _read_or_refuse(boom, header + "\n" + body)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.lists(
+        st.floats(allow_nan=False, allow_infinity=False, min_value=-1e300, max_value=1e300),
+        min_size=18,
+        max_size=18,
+    )
+)
+def test_any_reading_values_are_fitted_or_refused(boom, values):
+    """Any finite readings at two valid poses: a fit, or a refusal (never an overflow)."""
+    import warnings
+
+    rows = [
+        ",".join(repr(float(v)) for v in [*np.degrees(q), *values[9 * k : 9 * k + 9]])
+        for k, q in enumerate(POSES[:2])
+    ]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # an overflow warning would be a line on stderr
+        result = _read_or_refuse(boom, _HEADER + "\n" + "\n".join(rows) + "\n")
+    if isinstance(result, boomkit.Calibration):
+        assert np.all(np.abs(result.reading_residuals) < math.radians(20))

@@ -123,3 +123,73 @@ def test_write_urdf_validates_by_loading_back(tmp_path):
     path.write_text(BASE)
     boom = write_urdf(read_spec(path), tmp_path / "o.urdf")
     assert boom.flex_links[0].length == 10
+
+
+SPEC36 = SPECS / "boom_36m_4r.toml"
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key", "message"),
+    [
+        (
+            "height = 1.10, width = 0.60, web = 0.010, flange = 0.015",
+            "height = 1100, width = 600, web = 10, flange = 15",
+            "section[1].box.height",
+            "box height 1100 m is beyond any boom's: millimetres where metres are meant? "
+            "give 0.01–10 m",
+        ),
+        ("length = 9.5", "length = 9500", "section[1].length", "give 0.1–200 m"),
+        ("web = 0.010", "web = 0.6", "section[1].box.web", "plate thickness 0.6 m"),
+        ("height = 1.10", "height = 1e-9", "section[1].box.height", "a unit slip? give 0.01"),
+        (
+            "equivalent_density = 9000 }",
+            "equivalent_density = 9e6 }",
+            "section[1].material.equivalent_density",
+            "g/m³ where kg/m³ is meant?",
+        ),
+        ("line_mass = 20", "line_mass = 20000", "section[1].line_mass", "g/m where kg/m"),
+        ("mass = 120", "mass = 120000", "end_hose.mass", "grams where kg are meant?"),
+        ("turret_mass = 2500", "turret_mass = 2.5e9", "slew.turret_mass", "give 0–1e+07 kg"),
+        ('fold = "R"', "fold = 1", "section[2].fold", "must be 'R' (folds under"),
+        ('fold = "R"', "fold = 2", "section[2].fold", "or 'Z' (folds over it, 0…180°), got 2"),
+        ('fold = "R"', "fold = 'X'", "section[2].fold", "got 'X'"),
+        ('fold = "R"', "fold = [1]", "section[2].fold", "got [1]"),
+        ("range_deg = [-180, 40]", "range_deg = [0, 40]", "section[4].range_deg", "never folds"),
+        ('fold = "R"\nrange_deg = [-180, 40]', 'fold = "Z"\nrange_deg = [-180, 0]',
+         "section[4].range_deg", "over the one before, as fold = 'Z' says"),
+    ],
+)  # fmt: skip
+def test_implausible_spec_values_are_refused_with_the_bounds(
+    tmp_path, capsys, old, new, key, message
+):
+    """A number beyond any boom is refused, naming the key, the bounds and the likely slip.
+
+    A spec in millimetres wrote a 7,900 m², 3e8 kg boom that sagged 0.0 mm. A fold that is
+    no direction, or one its range_deg contradicts, is refused too. Nothing is written.
+    """
+    text = SPEC36.read_text()
+    assert old in text
+    path = tmp_path / "s.toml"
+    path.write_text(text.replace(old, new, 1))
+    with pytest.raises(SpecError) as err:
+        read_spec(path)
+    assert f"'{key}'" in str(err.value) and message in str(err.value), str(err.value)
+    out = tmp_path / "o.urdf"
+    assert main(["make-urdf", str(path), "-o", str(out)]) == 2 and not out.exists()
+    assert message in capsys.readouterr().err
+
+
+def test_properties_in_mm_units_are_refused(tmp_path):
+    """A section's A in mm² (28000 for 0.028 m²) or I in mm⁴ is refused with the slip named."""
+    base = BASE.replace(
+        "box = { height = 0.8, width = 0.5, web = 0.01, flange = 0.012 }",
+        "properties = { A = 0.028, I = 3.7e-3 }",
+    )
+    for old, new, words in (("A = 0.028", "A = 28000", "mm² where m² is meant?"),
+                            ("I = 3.7e-3", "I = 3.7e9", "mm⁴ where m⁴ is meant?")):  # fmt: skip
+        path = tmp_path / "s.toml"
+        path.write_text(base.replace(old, new))
+        with pytest.raises(SpecError, match=words):
+            read_spec(path)
+    path.write_text(base)
+    assert read_spec(path).sections[0].A == 0.028

@@ -114,3 +114,55 @@ def test_read_raises_if_joint_axis_is_not_horizontal(write_urdf, cantilever_urdf
     state = boom.pose([0.2])
     with pytest.raises(boomkit.BoomkitError, match="need a horizontal joint axis"):
         read(boom, state, Inclinometers())
+
+
+def test_a_link_along_180_degrees_reads_its_own_bending_not_a_turn(boom):
+    """A link pointing back horizontally reads its bending, not that minus a turn.
+
+    boom2 at j2 = −180° read γ = −359.8° in study --sensors; every reading stays within
+    half a turn of its reference, continuous across the cut of arctan2.
+    """
+    from boomkit.sensors import inclinations
+
+    engine = boom.engine()
+    q = np.radians([(0, 0, -180, 0), (0, 0, -179.9, 0), (0, 1, -180, 0)])
+    state = engine.evaluate(q, sensor_fractions=Inclinometers().fractions)
+    reference, angles, tip = inclinations(engine, state)
+    gamma = np.degrees(angles - reference[..., None])
+    assert np.all(np.abs(gamma) < 1.0), gamma
+    np.testing.assert_allclose(gamma[0], gamma[1], atol=1e-3)
+    assert np.all(np.abs(np.degrees(tip - reference)) < 1.0)
+
+
+def test_a_bias_has_either_sign_and_a_noise_is_a_standard_deviation(boom):
+    """A mounting offset of −0.01° is a bias like +0.01°.
+
+    An infinite one, or a negative noise, is refused with the unit and what is valid.
+    """
+    assert Inclinometers(bias_deg=-0.01).bias_deg == -0.01
+    with pytest.raises(boomkit.BoomkitError, match=r"finite offset in degrees \(either sign\)"):
+        Inclinometers(bias_deg=float("inf"))
+    with pytest.raises(boomkit.BoomkitError, match="standard deviation ≥ 0 in degrees"):
+        Inclinometers(noise_deg=-1.0)
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["--bias-deg", "inf"], "argument --bias-deg: 'inf' is no mounting offset"),
+        (["--noise-deg", "-1"], "argument --noise-deg: '-1' is no standard deviation"),
+    ],
+)
+def test_sensors_options_are_named_in_their_unit(boom, capsys, argv, words):
+    """`sensors --bias-deg inf`: one line naming the option as given, status 2."""
+    from boomkit.cli import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["sensors", str(boom.urdf_path), "--q", "0", "5", "-5", "35", *argv])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and words in err and len(err.strip().splitlines()) == 1
+    assert (
+        main(["sensors", str(boom.urdf_path), "--q", "0", "5", "-5", "35", "--bias-deg", "-0.01"])
+        == 0
+    )
+    assert "bias -0.01°" in capsys.readouterr().out

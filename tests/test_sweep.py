@@ -185,3 +185,63 @@ def test_sweep_takes_the_wind_and_tip_force_of_a_study(tmp_path, capsys):
     assert float(row["max_deviation_m"]) == pytest.approx(arrays.deviation.max(), rel=1e-9)
     assert "wind 250 Pa, tip force (0, 0, -1000) N" in row["max_deviation_load"]
     capsys.readouterr()
+
+
+def test_a_design_beyond_any_boom_is_refused_in_its_row_not_ok(tmp_path, capsys):
+    """A design beyond the spec bounds is refused in its row, with the bounds and the slip.
+
+    `section.1.box.height=1e-9|1e9` made a 1e9 m box "ok"; the check is make-urdf's; the
+    sound design is studied.
+    """
+    out = tmp_path / "designs.csv"
+    argv = ["sweep", str(SPEC), "--vary", "section.1.box.height=1e-9|1e9|1.1", "--random", "20"]
+    assert main([*argv, "-o", str(out)]) == 0
+    rows = _rows(out)
+    assert [r["status"] == "ok" for r in rows] == [False, False, True]
+    assert "box height 1e+09 m is beyond any boom's: millimetres where metres" in rows[1]["status"]
+    assert "give 0.01–10 m" in rows[0]["status"] and rows[0]["total_mass_kg"] == ""
+    assert "2 refused" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("vary", "words"),
+    [
+        ("section.5.box.heigth=1|2", "names no number of this spec (4 section(s)"),
+        ("section.1.box.heigth=1|2", "did you mean section.1.box.height"),
+        ("section.1.properties.A=1|2", "section.N.box.height"),
+        ("section.1.material.density=7000|8000", "section.N.material.equivalent_density"),
+        ("section.1.range_deg=1|2", "valid keys: slew.turret_mass"),
+        ("slew.range_deg=1", "(N = 1 … 4)"),
+    ],
+)
+def test_a_varied_key_that_names_no_number_is_refused_up_front(tmp_path, capsys, vary, words):
+    """A --vary key naming no number of the spec is refused before any design.
+
+    A typo ran every design to "refused" and exited 0; now one line, status 2, the keys
+    near it and every valid key, and no file.
+    """
+    out = tmp_path / "designs.csv"
+    code = main(["sweep", str(SPEC), "--vary", vary, "--random", "10", "-o", str(out)])
+    captured = capsys.readouterr()
+    assert code == 2 and captured.out == "" and not out.exists()
+    assert len(captured.err.strip().splitlines()) == 1 and words in captured.err, captured.err
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.one_of(st.text(max_size=40), st.sampled_from(["section.1.box.height", "end_hose.mass"])),
+    st.text(alphabet="0123456789.:|-+eE infa", max_size=20),
+)
+def test_any_vary_text_is_a_sweep_or_one_refusal(key, values):
+    """Any --vary text (any key, any values) gives designs of valid keys, or a BoomkitError."""
+    from boomkit.generator import numeric_keys, read_spec_data
+    from boomkit.sweep import designs
+
+    base = read_spec_data(SPEC)
+    try:
+        vary = parse_vary(f"{key}={values}")
+        items = designs(base, [vary])
+    except BoomkitError as exc:
+        assert str(exc)
+        return
+    assert vary.key in numeric_keys(base) and len(items) == len(vary.values)
