@@ -240,8 +240,17 @@ def _check_reading_bound(readings: Readings, links: tuple[str, ...] | list[str])
     """
     where = readings.source or "the readings"
     limit = math.degrees(IMPLAUSIBLE_ROTATION)
-    gamma = np.degrees(np.abs(readings.gamma))
+    with np.errstate(over="ignore"):
+        gamma = np.degrees(np.abs(np.asarray(readings.gamma, dtype=float)))
     for i, j in np.ndindex(*gamma.shape[1:]):
+        bad = np.flatnonzero(~np.isfinite(gamma[:, i, j]))
+        if bad.size:
+            raise ReadingUnitError(
+                where,
+                _column(links, i, j),
+                math.nan,
+                f"the reading of pose {bad[0] + 1} is not a finite number; give degrees",
+            )
         worst = int(np.argmax(gamma[:, i, j]))
         if gamma[worst, i, j] > limit:
             value = float(np.degrees(readings.gamma[worst, i, j]))
@@ -299,16 +308,18 @@ def _check_reading_scale(
         signal = float(np.sqrt(model @ model))
         if signal < MIN_SIGNAL * noise:
             continue
-        ratio = float(model @ read) / signal**2
-        if 1.0 / MAX_MODEL_RATIO <= ratio <= MAX_MODEL_RATIO:
-            continue
+        with np.errstate(over="ignore", invalid="ignore"):
+            ratio = float(model @ read) / signal**2
+            size_read = math.degrees(float(np.sqrt(np.mean(read**2))))
+        if not math.isfinite(ratio) or 1.0 / MAX_MODEL_RATIO <= ratio <= MAX_MODEL_RATIO:
+            continue  # (readings beyond floating point are the bound's to refuse)
         size = f"{ratio:.3g}×" if abs(ratio) >= 1 or ratio <= 0 else f"1/{1 / ratio:.3g} of"
         raise ReadingUnitError(
             where,
             _column(links, i, j),
             ratio,
             f"its readings are {size} what the starting model reads at these poses (RMS "
-            f"{math.degrees(float(np.sqrt(np.mean(read**2)))):.3g}° against "
+            f"{size_read:.3g}° against "
             f"{math.degrees(signal / math.sqrt(model.size)):.3g}°; no boom is "
             f"{MAX_MODEL_RATIO:g}× softer or stiffer than its model): {_unit(ratio)} give "
             'γ = reading − reference in degrees (README "Inclinometers")',
