@@ -246,8 +246,8 @@ def inclinations(
         # A link pointing along ±180° reads either side of the cut of arctan2: keep every
         # sensor within half a turn of its reference, so that reading − reference is the
         # link's own bending (a few degrees), not that minus a whole turn.
-        ahead = read[:, 1:] - read[:, :1]
-        read[:, 1:] = read[:, :1] + (ahead + math.pi) % (2 * math.pi) - math.pi
+        # (Whole turns taken off, so that every other reading keeps its bits.)
+        read[:, 1:] -= 2 * math.pi * np.round((read[:, 1:] - read[:, :1]) / (2 * math.pi))
         if errors is not None:
             read = read + errors[..., index, :]
         reference[:, index] = read[:, 0]
