@@ -333,7 +333,7 @@ def test_calibrate_raises_if_csv_is_malformed(capsys, tmp_path, csv_text, messag
     [
         (["--at", "0", "0.5", "1"], "a sensor at x = 0 coincides with the reference"),
         (["--at", "0.5", "0.5", "1"], "two sensors share one position"),
-        (["--noise-deg", "-1"], "noise_deg must be a finite number ≥ 0"),
+        (["--noise-deg", "-1"], "argument --noise-deg: '-1' is no standard deviation"),
         (["--trials", "0", "--noise-deg", "0.01"], "--trials must be ≥ 1"),
     ],
 )
