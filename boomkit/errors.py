@@ -160,3 +160,44 @@ class UnreachableTarget(BoomkitError):
             f"reachable point is ({where}) m, {self.distance:.4g} m away{pitch}; give a target "
             "inside the workspace (or another pitch)"
         )
+
+
+class SchedulerError(BoomkitError):
+    """A Dask scheduler's address is malformed, or nothing there answers as a scheduler.
+
+    Attributes:
+        address: the address as given.
+        reason: what is wrong, and what would be right (the whole message).
+    """
+
+    def __init__(self, address: str, reason: str) -> None:
+        self.address = address
+        self.reason = reason
+        super().__init__(reason)
+
+
+class ArgumentError(BoomkitError, TypeError, ValueError):
+    """An argument of the Python API has the wrong type or value.
+
+    Also a ``TypeError`` and a ``ValueError``, so that code catching either still works.
+
+    Attributes:
+        argument: the argument's name (``chunk``, ``load``, ...).
+        given: what was given.
+        expected: what would be right, in words.
+    """
+
+    def __reduce__(self) -> tuple:
+        return (type(self), (self.argument, self.given, self.expected, self.where))
+
+    def __init__(self, argument: str, given: object, expected: str, where: str = "") -> None:
+        self.argument = argument
+        self.given = given
+        self.expected = expected
+        self.where = where
+        shown = repr(given)
+        shown = shown if len(shown) <= 60 else shown[:57] + "..."
+        head = f"{where}: " if where else ""
+        super().__init__(
+            f"{head}{argument}={shown} ({type(given).__name__}): {argument} must be {expected}"
+        )

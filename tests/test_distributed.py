@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import os
 import signal
+import socket
+import subprocess
+import threading
 import time
 from pathlib import Path
 
@@ -14,18 +18,22 @@ import numpy as np
 import pyarrow.csv as pc
 import pyarrow.parquet as pq
 import pytest
-from conftest import BOOM_URDF
+from conftest import BOOM_URDF, ROOT
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from processes import BOOMKIT, PATIENCE, Command
 
 import boomkit
 from boomkit.calibration import with_luffing_stiffness
 from boomkit.cli import main
-from boomkit.errors import ImplausibleDeflection
+from boomkit.cluster import CONNECT_TIMEOUT, connect, parse_address, probe
+from boomkit.errors import ImplausibleDeflection, SchedulerError
 from boomkit.rows import CsvRows
 from boomkit.sensors import Inclinometers
 from boomkit.study import Study, random_poses, run_study
 
 BOOM = str(BOOM_URDF)
+SPEC = ROOT / "urdf" / "specs" / "boom_36m_4r.toml"
 
 
 def _cluster():
@@ -257,3 +265,165 @@ def test_scheduler_errors_are_one_line(capsys, tmp_path):
         code = main(["study", BOOM, "--grid", "paper", "-o", str(out), "--scheduler", address])
         err = capsys.readouterr().err
         assert code == 2 and len(err.strip().splitlines()) == 1 and not out.exists()
+
+
+class _Endpoint:
+    """Something that is not Dask, listening on 127.0.0.1 (the tests' only host).
+
+    Kinds: ``http`` (an HTTP server: reads a request, answers 400), ``silent``
+    (accepts and never answers), ``close`` (closes at once), ``garbage`` (sends bytes
+    that are no Dask frame, then holds the connection).
+    """
+
+    def __init__(self, kind):
+        self.kind = kind
+        self.server = socket.create_server(("127.0.0.1", 0))
+        self.server.settimeout(0.1)
+        self.address = f"tcp://127.0.0.1:{self.server.getsockname()[1]}"
+        self.stop = threading.Event()
+        self.held = []
+        self.thread = threading.Thread(target=self._serve, daemon=True)
+
+    def _serve(self):
+        while not self.stop.is_set():
+            try:
+                conn, _ = self.server.accept()
+            except TimeoutError:
+                continue
+            if self.kind == "close":
+                conn.close()
+                continue
+            if self.kind == "http":
+                conn.settimeout(5)
+                with contextlib.suppress(OSError):
+                    conn.recv(65536)
+                    conn.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n")
+            elif self.kind == "garbage":
+                with contextlib.suppress(OSError):
+                    conn.sendall(b"\xff" * 64)
+            self.held.append(conn)
+
+    def __enter__(self):
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.stop.set()
+        self.thread.join()
+        for conn in self.held:
+            conn.close()
+        self.server.close()
+
+
+def _one_line_refusal(argv, capsys, out):
+    started = time.monotonic()
+    code = main(argv)
+    seconds = time.monotonic() - started
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    assert not out.exists()
+    # The design is CONNECT_TIMEOUT (5 s); the bound only catches a hang.
+    assert seconds < 30, seconds
+    return err
+
+
+@pytest.mark.parametrize("kind", ["http", "silent", "close", "garbage"])
+@pytest.mark.parametrize("command", ["study", "sweep"])
+def test_an_endpoint_that_is_not_dask_is_refused_in_one_line(kind, command, capsys, tmp_path):
+    """An HTTP server, a silent listener, one that closes, one that sends garbage: exit 2."""
+    out = tmp_path / "s.csv"
+    with _Endpoint(kind) as endpoint:
+        if command == "study":
+            argv = ["study", BOOM, "--grid", "paper", "-o", str(out)]
+        else:
+            argv = ["sweep", str(SPEC), "--vary", "end_hose.mass=0|120", "--random", "5"]
+            argv += ["-o", str(out)]
+        err = _one_line_refusal([*argv, "--scheduler", endpoint.address], capsys, out)
+    assert endpoint.address in err
+    expected = {
+        "http": "an HTTP server answers there",
+        "silent": "said nothing within",
+        "close": "closed the connection",
+        "garbage": "does not speak Dask's protocol",
+    }
+    assert expected[kind] in err
+
+
+def test_boom_study_given_an_address_of_no_scheduler_raises_a_scheduler_error(boom):
+    """The Python API refuses it the same way, a SchedulerError (a BoomkitError)."""
+    with _Endpoint("http") as endpoint, pytest.raises(SchedulerError, match="HTTP server"):
+        boom.study(np.radians([[0.0, 37.0, -5.0, 35.0]]), client=endpoint.address)
+
+
+def test_a_tls_scheduler_without_certificates_is_one_line_and_no_traceback(tmp_path):
+    """`--scheduler tls://…`: one line naming TLS, status 2, no Client.__del__ traceback."""
+    out = tmp_path / "s.csv"
+    with _Endpoint("silent") as endpoint:
+        address = endpoint.address.replace("tcp://", "tls://")
+        argv = [*BOOMKIT, "study", BOOM, "--grid", "paper", "-o", str(out), "--scheduler", address]
+        done = subprocess.run(argv, capture_output=True, text=True, timeout=PATIENCE)
+    assert done.returncode == 2, done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1, done.stderr
+    assert "TLS" in done.stderr and "Traceback" not in done.stderr and not done.stdout
+    assert not out.exists()
+
+
+def test_a_real_scheduler_passes_the_probe(cluster):
+    """The handshake probe accepts a real scheduler at once."""
+    probe(cluster.scheduler_address, time.monotonic() + CONNECT_TIMEOUT)
+
+
+_LOOPBACK = st.sampled_from(["127.0.0.1", "[::1]"])
+# No digits: a piece after the port cannot make it another (a listening) port.
+_PIECES = st.text(alphabet="tcpslw:/[]@.#? x", max_size=6)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.one_of(st.text(max_size=40), st.binary(max_size=10), st.integers(), st.none()))
+def test_any_scheduler_text_is_parsed_or_refused_in_one_line(address):
+    """Any value: a (scheme, host, port) found in it whole, or a one-line SchedulerError."""
+    try:
+        scheme, host, port = parse_address(address)
+    except SchedulerError as exc:
+        assert "\n" not in str(exc) and "tcp://HOST:PORT" in str(exc)
+        return
+    assert isinstance(address, str) and address.startswith(f"{scheme}://")
+    assert address.endswith(f":{port}") and host in address and 0 < port < 65536
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.sampled_from(["tcp", "tls", "ws", "wss", "TCP", "http", "tcp:/", ""]),
+    _LOOPBACK,
+    st.integers(min_value=-2, max_value=70_000),
+    _PIECES,
+    _PIECES,
+)
+def test_mangled_loopback_addresses_are_refused_or_probe_only_loopback(
+    scheme, host, port, before, after
+):
+    """Mangled loopback addresses: a one-line refusal, and a connection only to loopback.
+
+    The strategy's only hosts are loopback; the socket layer is watched so that any
+    connection elsewhere fails the test instead of leaving the machine.
+    """
+    tried = []
+    real = socket.create_connection
+
+    def watched(where, *args, **kwargs):
+        tried.append(where[0])
+        assert where[0] in ("127.0.0.1", "::1"), where
+        return real(where, *args, **kwargs)
+
+    # Nothing listens on the port a closed listener had: every attempt is refused.
+    closed = socket.create_server(("127.0.0.1", 0))
+    free = closed.getsockname()[1]
+    closed.close()
+    address = f"{before}{scheme}://{host}:{free if 0 < port < 65536 else port}{after}"
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(socket, "create_connection", watched)
+        with pytest.raises(SchedulerError) as info:
+            connect(address)
+    assert "\n" not in str(info.value)
+    assert all(h in ("127.0.0.1", "::1") for h in tried)
