@@ -256,15 +256,16 @@ class Study:
             if self.urdf_text is None:
                 self._boom.append(load(self.urdf, self.beams))
             else:
-                # On another machine the files are not there: the study brought them.
-                folder = Path(tempfile.mkdtemp(prefix="boomkit-worker-"))
-                urdf = folder / Path(self.urdf).name
-                urdf.write_text(self.urdf_text, encoding="utf-8")
-                beams = None
-                if self.beams_text is not None:
-                    beams = folder / Path(self.beams or "beams.toml").name
-                    beams.write_text(self.beams_text, encoding="utf-8")
-                self._boom.append(load(urdf, beams))
+                # On another machine the files are not there: the study brought them,
+                # into a scratch folder gone once they are read (none left on a worker).
+                with tempfile.TemporaryDirectory(prefix="boomkit-worker-") as scratch:
+                    urdf = Path(scratch) / Path(self.urdf).name
+                    urdf.write_text(self.urdf_text, encoding="utf-8")
+                    beams = None
+                    if self.beams_text is not None:
+                        beams = Path(scratch) / Path(self.beams or "beams.toml").name
+                        beams.write_text(self.beams_text, encoding="utf-8")
+                    self._boom.append(load(urdf, beams))
         return self._boom[0]
 
     def portable(self) -> Study:

@@ -427,3 +427,29 @@ def test_mangled_loopback_addresses_are_refused_or_probe_only_loopback(
             connect(address)
     assert "\n" not in str(info.value)
     assert all(h in ("127.0.0.1", "::1") for h in tried)
+
+
+def _set_tempdir(folder):
+    import tempfile
+
+    previous, tempfile.tempdir = tempfile.tempdir, folder
+    return previous
+
+
+def test_a_cluster_study_leaves_no_scratch_folder_on_the_workers(cluster, client, tmp_path):
+    """The URDF a study brings to a worker is read from a scratch folder that goes."""
+    scratch = tmp_path / "worker-tmp"
+    scratch.mkdir()
+    out = tmp_path / "s.csv"
+    # The workers' scratch goes to a folder of this test's alone (nothing else writes there).
+    previous = client.run(_set_tempdir, str(scratch))
+    try:
+        argv = ["study", BOOM, "--grid", "paper", "--sensors", "-o", str(out)]
+        assert main([*argv, "--scheduler", cluster.scheduler_address]) == 0
+        argv = ["study", BOOM, "--random", "3000", "-o", str(out)]
+        assert main([*argv, "--scheduler", cluster.scheduler_address]) == 0
+    finally:
+        for worker, folder in previous.items():
+            client.run(_set_tempdir, folder, workers=[worker])
+    assert out.exists()
+    assert list(scratch.iterdir()) == []
