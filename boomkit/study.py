@@ -101,15 +101,24 @@ def _number(part: str, text: str) -> float:
     return value
 
 
-def _too_many(count: float, limit: int, what: str) -> None:
-    if count > limit:
+def _too_many(count: float, limit: int, what: str, per: tuple[int, str] = (1, "")) -> None:
+    """Refuse ``count`` poses evaluated ``per[0]`` times each beyond ``limit`` evaluations.
+
+    ``per[1]`` says why so many times (load cases, designs); ``limit`` is ``--max-poses``.
+    """
+    times, why = per
+    total = count * max(times, 1)
+    if total > limit:
+        made = f"{count:.4g} poses" + (f" × {why} = {total:.4g} evaluations" if why else "")
         raise BoomkitError(
-            f"{what} makes {count:.4g} poses, more than the {limit:,} taken at once; coarsen "
-            "it, or raise --max-poses"
+            f"{what} makes {made}, more than the {limit:,} taken at once; coarsen it, or "
+            "raise --max-poses"
         )
 
 
-def parse_grid(spec: str, boom: Boom, max_poses: int = MAX_POSES) -> np.ndarray:
+def parse_grid(
+    spec: str, boom: Boom, max_poses: int = MAX_POSES, per: tuple[int, str] = (1, "")
+) -> np.ndarray:
     """Poses of a grid specification, in [rad], (n, nv); joints not named stay at 0.
 
     ``paper`` is the paper's grid. Otherwise ``JOINT=START:STOP:STEP`` (inclusive) or
@@ -118,7 +127,8 @@ def parse_grid(spec: str, boom: Boom, max_poses: int = MAX_POSES) -> np.ndarray:
 
     Raises:
         GridError: a malformed part.
-        BoomkitError: more than ``max_poses`` poses (counted before any is made).
+        BoomkitError: more than ``max_poses`` poses, each counted ``per[0]`` times (the
+            load cases, the designs, which ``per[1]`` names), before any is made.
     """
     names = list(boom.joint_names)
     if spec.strip() == "paper":
@@ -150,7 +160,7 @@ def parse_grid(spec: str, boom: Boom, max_poses: int = MAX_POSES) -> np.ndarray:
                 if stop < start:
                     raise GridError(part, f"stop {stop:g} is before start {start:g}")
                 steps = math.floor((stop - start) / step + 1e-9) + 1
-                _too_many(steps, max_poses, f"--grid part '{part}'")
+                _too_many(steps, max_poses, f"--grid part '{part}'", per)
                 grid = start + step * np.arange(int(steps))
             else:
                 grid = np.array([_number(part, v) for v in values.split("|")])
@@ -158,16 +168,22 @@ def parse_grid(spec: str, boom: Boom, max_poses: int = MAX_POSES) -> np.ndarray:
         if not axes:
             raise GridError(spec, "no joint given")
     columns = [axes.get(k, np.zeros(1)) for k in range(len(names))]
-    _too_many(math.prod(c.size for c in columns), max_poses, f"--grid '{spec}'")
+    _too_many(math.prod(c.size for c in columns), max_poses, f"--grid '{spec}'", per)
     mesh = np.meshgrid(*columns, indexing="ij")
     return np.stack([m.reshape(-1) for m in mesh], axis=1)
 
 
-def random_poses(boom: Boom, count: int, seed: int, max_poses: int = MAX_POSES) -> np.ndarray:
-    """``count`` poses drawn uniformly within the joint ranges ([−π, π] where unbounded)."""
+def random_poses(
+    boom: Boom, count: int, seed: int, max_poses: int = MAX_POSES, per: tuple[int, str] = (1, "")
+) -> np.ndarray:
+    """``count`` poses drawn uniformly within the joint ranges ([−π, π] where unbounded).
+
+    Raises:
+        BoomkitError: a count < 1, or beyond ``max_poses`` (see :func:`parse_grid`).
+    """
     if count < 1:
         raise BoomkitError(f"--random needs a count ≥ 1, got {count}")
-    _too_many(count, max_poses, f"--random {count}")
+    _too_many(count, max_poses, f"--random {count}", per)
     rng = np.random.default_rng(seed)
     low = np.where(np.isfinite(boom.lower), boom.lower, -np.pi)
     high = np.where(np.isfinite(boom.upper), boom.upper, np.pi)

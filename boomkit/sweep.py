@@ -28,12 +28,12 @@ from typing import Any
 import numpy as np
 
 from boomkit.boom import Boom, load
-from boomkit.errors import BoomkitError, SpecError
+from boomkit.errors import BoomkitError, ImplausibleDeflection, SpecError
 from boomkit.generator import spec_from_data, urdf_text
 from boomkit.model import Load
 from boomkit.numbers import decimal
 from boomkit.states import DEFAULT_THEORY
-from boomkit.study import parse_grid, random_poses
+from boomkit.study import MAX_POSES, parse_grid, random_poses
 
 __all__ = [
     "MAX_DESIGNS",
@@ -52,6 +52,9 @@ __all__ = [
 
 #: Most designs a sweep may have (each is a whole study).
 MAX_DESIGNS = 10_000
+#: Poses a design is studied at at once: the memory of a study's arrays stays bounded
+#: (a few hundred bytes a pose), and a multiple of its chunk, so the same chunks.
+BLOCK = 64 * 1024
 
 
 @dataclass(frozen=True)
@@ -157,17 +160,32 @@ def designs(base: dict, varies: Sequence[Vary]) -> list[Design]:
 
 @dataclass(frozen=True)
 class Poses:
-    """The poses every design is studied at: a grid spec, or a random draw."""
+    """The poses every design is studied at: a grid spec, or a random draw.
+
+    Attributes:
+        grid: a grid spec (as ``study``'s), or ``None`` for a random draw.
+        random: how many random poses.
+        seed: the random draw's seed.
+        max_poses: the most pose evaluations the sweep takes (``--max-poses``), counted
+            before any pose is made: poses × ``per[0]`` (designs × load cases).
+        per: how many times each pose is evaluated, and why in words.
+    """
 
     grid: str | None = None
     random: int = 0
     seed: int = 0
+    max_poses: int = MAX_POSES
+    per: tuple[int, str] = (1, "")
 
     def of(self, boom: Any) -> np.ndarray:
-        """The poses for ``boom`` [rad] (its joint names and ranges)."""
+        """The poses for ``boom`` [rad] (its joint names and ranges).
+
+        Raises:
+            BoomkitError: more than :attr:`max_poses` evaluations (before any is made).
+        """
         if self.grid is not None:
-            return parse_grid(self.grid, boom)
-        return random_poses(boom, self.random, self.seed)
+            return parse_grid(self.grid, boom, self.max_poses, self.per)
+        return random_poses(boom, self.random, self.seed, self.max_poses, self.per)
 
 
 def design_boom(data: dict, where: str) -> tuple[Any, Boom]:
@@ -200,22 +218,32 @@ def evaluate(
         row["total_mass_kg"] = boom.total_mass
         for section in spec.sections:
             row[f"{section.name}_mass_kg"] = boom.link_mass(section.name)
-        deviation, residual, torque = [], [], []
-        for case in loads:
-            arrays, comps = boom.study(q, load=case, methods=("paper",), theory=theory)
-            deviation.append(arrays.deviation)
-            residual.append(comps["paper"].residual)
-            torque.append(np.abs(arrays.static_torque).max(axis=0))
-        dev = np.concatenate(deviation)
-        worst = int(dev.argmax())
-        case, pose = divmod(worst, q.shape[0])
-        row["max_deviation_m"] = float(dev[worst])
+        # Block by block: of each pose only its deviation is kept (8 bytes), not a
+        # study's arrays, whatever the number of poses.
+        dev = np.empty((len(loads), q.shape[0]))
+        residual, torque = 0.0, np.zeros(q.shape[1])
+        for c, case in enumerate(loads):
+            for start in range(0, q.shape[0], BLOCK):
+                block = q[start : start + BLOCK]
+                try:
+                    arrays, comps = boom.study(block, load=case, methods=("paper",), theory=theory)
+                except ImplausibleDeflection as exc:  # named by its index in q
+                    raise ImplausibleDeflection(
+                        exc.deviation, exc.length, exc.rotation, exc.pose + start
+                    ) from None
+                dev[c, start : start + block.shape[0]] = arrays.deviation
+                residual = max(residual, float(comps["paper"].residual.max()))
+                torque = np.maximum(torque, np.abs(arrays.static_torque).max(axis=0))
+        flat = dev.reshape(-1)
+        worst = int(flat.argmax())
+        case_index, pose = divmod(worst, q.shape[0])
+        row["max_deviation_m"] = float(flat[worst])
         for k, value in enumerate(np.degrees(q[pose])):
             row[f"max_deviation_q{k}_deg"] = float(value)
-        row["max_deviation_load"] = loads[case].describe()
-        row["p95_deviation_m"] = float(np.percentile(dev, 95))
-        row["paper_max_residual_m"] = float(np.concatenate(residual).max())
-        for k, value in enumerate(np.max(torque, axis=0)):
+        row["max_deviation_load"] = loads[case_index].describe()
+        row["p95_deviation_m"] = float(np.percentile(flat, 95))
+        row["paper_max_residual_m"] = residual
+        for k, value in enumerate(torque):
             row[f"max_tau{k}_Nm"] = float(value)
     except BoomkitError as exc:
         row = {"design": design.index, "status": " ".join(str(exc).split())}

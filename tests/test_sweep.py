@@ -185,3 +185,48 @@ def test_sweep_takes_the_wind_and_tip_force_of_a_study(tmp_path, capsys):
     assert float(row["max_deviation_m"]) == pytest.approx(arrays.deviation.max(), rel=1e-9)
     assert "wind 250 Pa, tip force (0, 0, -1000) N" in row["max_deviation_load"]
     capsys.readouterr()
+
+
+def test_sweep_beyond_the_pose_cap_is_refused_before_any_pose_is_made(tmp_path, capsys):
+    """`--random 20000000` over 2 designs: one line, status 2, nothing written or allocated."""
+    import tracemalloc
+
+    out = tmp_path / "designs.csv"
+    argv = ["sweep", str(SPEC), "--vary", "end_hose.mass=0|120", "--random", "20000000"]
+    tracemalloc.start()
+    try:
+        code = main([*argv, "-o", str(out)])
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1, err
+    assert "2 designs × 1 load cases = 4e+07 evaluations" in err and "--max-poses" in err
+    assert not out.exists()
+    assert peak < 100e6, peak  # 2e7 poses would be 800 MB: none was made
+
+
+def test_sweep_max_poses_counts_poses_designs_and_load_cases(tmp_path, capsys):
+    """30 poses × 2 designs × 2 load cases = 120: refused at --max-poses 119, run at 120."""
+    out = tmp_path / "designs.csv"
+    argv = ["sweep", str(SPEC), "--vary", "end_hose.mass=0|120", "--random", "30"]
+    argv += ["--density", "7000", "9000", "-o", str(out)]
+    assert main([*argv, "--max-poses", "119"]) == 2
+    assert "= 120 evaluations, more than the 119" in capsys.readouterr().err
+    assert not out.exists()
+    assert main([*argv, "--max-poses", "120"]) == 0
+    assert len(_rows(out)) == 2
+    capsys.readouterr()
+
+
+def test_a_design_is_studied_block_by_block_with_the_same_row(tmp_path, capsys, monkeypatch):
+    """Blocks of poses (bounded memory) give the row of one whole study."""
+    import boomkit.sweep as sweep_module
+
+    argv = ["sweep", str(SPEC), *VARY, "--random", "3000", "--density", "7000", "19646"]
+    whole, blocks = tmp_path / "whole.csv", tmp_path / "blocks.csv"
+    assert main([*argv, "-o", str(whole)]) == 0
+    monkeypatch.setattr(sweep_module, "BLOCK", 1024)
+    assert main([*argv, "-o", str(blocks)]) == 0
+    assert blocks.read_bytes() == whole.read_bytes()
+    capsys.readouterr()

@@ -147,6 +147,19 @@ def add_target_arguments(parser: argparse.ArgumentParser) -> None:
     add_frame_argument(parser)
 
 
+def add_max_poses_argument(parser: argparse.ArgumentParser, what: str) -> None:
+    """``--max-poses``: the most pose evaluations (``what`` says of what) a command takes."""
+    from boomkit.study import MAX_POSES
+
+    parser.add_argument(
+        "--max-poses",
+        type=int,
+        default=MAX_POSES,
+        metavar="N",
+        help=f"refuse more {what} than this, counted before any work (default {MAX_POSES:,})",
+    )
+
+
 def add_theory_argument(parser: argparse.ArgumentParser, large: bool = True) -> None:
     """``--theory``, and unless ``large`` is false ``--allow-large-deflection``."""
     parser.add_argument(

@@ -14,6 +14,7 @@ from boomkit.cli.common import (
     add_command,
     add_frame_argument,
     add_limits_argument,
+    add_max_poses_argument,
     add_sensor_positions,
     add_theory_argument,
     number,
@@ -25,7 +26,6 @@ from boomkit.errors import BoomkitError
 from boomkit.extras import need
 from boomkit.files import to_json
 from boomkit.sensors import Inclinometers
-from boomkit.study import MAX_POSES
 
 NAME = "study"
 EXAMPLES = (
@@ -82,13 +82,7 @@ def add_parser(subparsers: Any) -> None:
         metavar="N",
         help="worker processes (default 1; at most the number of CPUs)",
     )
-    parser.add_argument(
-        "--max-poses",
-        type=int,
-        default=MAX_POSES,
-        metavar="N",
-        help=f"refuse studies of more poses × load cases than this (default {MAX_POSES:,})",
-    )
+    add_max_poses_argument(parser, "poses × load cases")
     add_limits_argument(parser, "keep poses outside the joint ranges")
     parser.add_argument(
         "--json-summary", action="store_true", help="print a JSON summary on stdout (needs -o)"
@@ -123,10 +117,11 @@ def cmd_study(args: argparse.Namespace) -> int:
                 f"--plots reads the CSV back: -o {args.output} is not a regular file"
             )
     cases = load_case_count(args)
+    per = (cases, f"{cases} load cases") if cases > 1 else (1, "")
     poses = (
-        parse_grid(args.grid, boom, args.max_poses // max(cases, 1))
+        parse_grid(args.grid, boom, args.max_poses, per)
         if args.grid is not None
-        else random_poses(boom, args.random, args.seed, args.max_poses // max(cases, 1))
+        else random_poses(boom, args.random, args.seed, args.max_poses, per)
     )
     sensors = None
     if args.sensors:

@@ -6,7 +6,7 @@ import argparse
 import sys
 from typing import Any
 
-from boomkit.cli.common import add_command, add_theory_argument, seed
+from boomkit.cli.common import add_command, add_max_poses_argument, add_theory_argument, seed
 from boomkit.cli.loads import add_load_arguments, load_cases
 from boomkit.errors import BoomkitError
 from boomkit.extras import need
@@ -55,6 +55,7 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument(
         "--plots", metavar="DIR", help="draw mass against largest deviation into DIR"
     )
+    add_max_poses_argument(parser, "poses × designs × load cases")
     add_theory_argument(parser, large=False)
 
 
@@ -80,9 +81,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     items = designs(base, varies)
     if args.random is not None and args.random < 1:
         raise BoomkitError(f"--random needs a count ≥ 1, got {args.random}")
-    poses = Poses(grid=args.grid, random=args.random or 0, seed=args.seed)
-    poses.of(design_boom(base, args.spec)[1])  # a bad grid is refused now, not in every row
     loads = load_cases(args)
+    # --max-poses counts every pose evaluation: poses × designs × load cases.
+    per = (len(items) * len(loads), f"{len(items)} designs × {len(loads)} load cases")
+    poses = Poses(args.grid, args.random or 0, args.seed, args.max_poses, per)
+    # A bad grid, or too many poses, is refused now (before any pose is made), not in
+    # every row.
+    poses.of(design_boom(base, args.spec)[1])
     summary = write_sweep(
         items, varies, cols, poses, loads, args.output, args.theory, args.scheduler or None
     )
