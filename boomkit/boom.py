@@ -13,14 +13,18 @@ import math
 import os
 import threading
 from collections.abc import Sequence
+from dataclasses import replace
+from numbers import Real
 from pathlib import Path as FilePath
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
+from boomkit import arguments
 from boomkit.beam import response
 from boomkit.compensation import (
+    METHODS,
     BatchCompensation,
     Compensation,
     ShapeSource,
@@ -28,14 +32,16 @@ from boomkit.compensation import (
 )
 from boomkit.deflection import Engine, section_placements
 from boomkit.errors import (
+    ArgumentError,
     JointLimitError,
+    LinkNotFound,
     NotABoomModel,
     PoseError,
     UnreachableTarget,
 )
 from boomkit.model import BoomModel, FlexLink, Load, load_model
 from boomkit.pipeline import BoomChunks, Plan, StudyArrays, chunk_results, chunks, implausible_error
-from boomkit.states import DEFAULT_THEORY, BatchState, PoseState
+from boomkit.states import DEFAULT_THEORY, THEORIES, BatchState, PoseState
 from boomkit.targets import Reach, Trajectory, follow, mid_range, reach_batch, sample_polyline
 
 if TYPE_CHECKING:
@@ -165,7 +171,14 @@ class Boom:
         return self.boom_model.upper
 
     def link_mass(self, name: str) -> float:
-        """URDF mass of link ``name`` in [kg] (0 when it has no inertial)."""
+        """URDF mass of link ``name`` in [kg] (0 when it has no inertial).
+
+        Raises:
+            LinkNotFound: no link of that name.
+        """
+        names = self.boom_model.link_names
+        if not isinstance(name, str) or name not in names:
+            raise LinkNotFound(str(name), names)
         return self.boom_model.link_mass(name)
 
     @property
@@ -185,10 +198,18 @@ class Boom:
             PoseError: wrong count, NaN or infinite values.
             JointLimitError: a value outside its joint's range.
         """
+        arguments.flag(allow_outside_limits, "allow_outside_limits", "Boom.check_q")
         try:
+            if isinstance(q, str | bytes) or q is None:
+                raise TypeError
             arr = np.asarray(q, dtype=float).reshape(-1)
-        except (TypeError, ValueError):
-            raise PoseError(f"joint values must be numbers, got {q!r}") from None
+        except (TypeError, ValueError, OverflowError):
+            shown = " ".join(repr(q).split())
+            shown = shown if len(shown) <= 60 else shown[:57] + "..."
+            raise PoseError(
+                f"joint values must be numbers, one per joint ({', '.join(self.joint_names)}) "
+                f"[rad], got {shown}"
+            ) from None
         n = len(self.joint_names)
         if arr.shape != (n,):
             raise PoseError(
@@ -213,10 +234,16 @@ class Boom:
             PoseError: wrong shape, NaN or infinite values (the first bad pose named).
             JointLimitError: a value outside its joint's range (the first one).
         """
+        arguments.flag(allow_outside_limits, "allow_outside_limits", "Boom.check_poses")
         try:
+            if isinstance(q, str | bytes) or q is None:
+                raise TypeError
             arr = np.asarray(q, dtype=float)
-        except (TypeError, ValueError):
-            raise PoseError(f"joint values must be numbers, got {type(q).__name__}") from None
+        except (TypeError, ValueError, OverflowError):
+            raise PoseError(
+                f"joint values must be an (n, {len(self.joint_names)}) array of numbers "
+                f"[rad], got {type(q).__name__}"
+            ) from None
         nv = len(self.joint_names)
         if arr.ndim == 1 and arr.size == nv:
             arr = arr[None]
@@ -261,6 +288,8 @@ class Boom:
             theory: ``linear`` (first order) or ``second-order`` (equilibrium on the
                 bent boom); see :class:`~boomkit.deflection.Engine`.
         """
+        self._check_case("Boom.engine", load, frame, theory)
+        backend = arguments.choice(backend, "backend", ("vector", "pinocchio"), "Boom.engine")
         load = load or _NO_LOAD
         frame_id = self.boom_model.frame_id(frame or self.default_frame)
         key = (load, frame_id, backend, theory)
@@ -272,6 +301,22 @@ class Boom:
                     engine = Engine(self.boom_model, load, frame_id, backend, theory)
                     self._engines[key] = engine
         return engine
+
+    def _check_case(self, where: str, load: object, frame: object, theory: object) -> None:
+        """Check the arguments every evaluation takes: the load case, frame and theory.
+
+        Raises:
+            ArgumentError: one of the wrong type, or an unknown theory.
+            FrameNotFound: no such frame.
+        """
+        arguments.load_case(load, where)
+        if arguments.frame(frame, where) is not None:
+            self.boom_model.frame_id(str(frame))
+        arguments.choice(theory, "theory", tuple(THEORIES), where)
+
+    def _check_flags(self, where: str, **flags: object) -> None:
+        for key, value in flags.items():
+            arguments.flag(value, key, where)
 
     def pose(
         self,
@@ -300,6 +345,12 @@ class Boom:
         Raises:
             ImplausibleDeflection: see ``allow_large_deflection``.
         """
+        self._check_case("Boom.pose", load, frame, theory)
+        self._check_flags(
+            "Boom.pose",
+            allow_outside_limits=allow_outside_limits,
+            allow_large_deflection=allow_large_deflection,
+        )
         frame = frame or self.default_frame
         q = self.check_q(q, allow_outside_limits)
         engine = self.engine(load, frame, "pinocchio", theory)
@@ -364,9 +415,18 @@ class Boom:
             (n, 4, 4) placements whose origin is on the centreline and whose axes are
             the section's beam axes (x along the tangent).
         """
+        where = "Boom.section_frames"
+        if not isinstance(state, PoseState):
+            raise ArgumentError("state", state, "a PoseState (what Boom.pose returns)", where)
+        flexible = [f.name for f in self.flex_links]
+        arguments.choice(link, "link", flexible, where)
+        if link not in [i.name for i in state.links]:
+            raise ArgumentError("link", link, "a flexible link of the state's boom", where)
+        arguments.flag(deflected, "deflected", where)
+        # One position, or several along the span.
+        xs = arguments.array([x] if isinstance(x, Real) else x, "x", where, (None,), "m")
         item = state.link(link)
         flex = next(f for f in self.flex_links if f.name == link)
-        xs = np.atleast_1d(np.asarray(x, dtype=float))
         out = np.tile(np.eye(4), (xs.size, 1, 1))
         if deflected:
             sections = response(item.stiffness, item.load, xs)
@@ -438,16 +498,31 @@ class Boom:
         Returns:
             The per-pose numbers, and each method's batched compensation.
         """
+        where = "Boom.study"
+        self._check_case(where, load, frame, theory)
+        self._check_flags(
+            where,
+            allow_outside_limits=allow_outside_limits,
+            allow_large_deflection=allow_large_deflection,
+        )
+        methods = arguments.names(methods, "methods", where, METHODS)
+        fractions = arguments.array(
+            sensor_fractions, "sensor_fractions", where, (None,), "fraction of the span"
+        )
+        chunk = arguments.count(chunk, "chunk", where)
+        client = arguments.scheduler(client, where)
         plan = Plan(
             loads=(load or _NO_LOAD,),
             methods=tuple(methods),
             frame=frame,
-            fractions=tuple(sensor_fractions),
+            fractions=tuple(float(f) for f in fractions),
             theory=theory,
             allow_large_deflection=allow_large_deflection,
             keep=True,
         )
         poses = self.check_poses(q, allow_outside_limits)
+        if poses.shape[0] == 0:
+            return self._empty_study(plan)
         states = _Collect(StudyArrays, poses)
         comps = {m: _Collect(BatchCompensation, poses) for m in plan.methods}
         parts = chunk_results(BoomChunks(self, plan), chunks(poses, 1, chunk), scheduler=client)
@@ -465,12 +540,34 @@ class Boom:
         result: StudyArrays = states.result()  # type: ignore[assignment]
         return result, {m: c.result() for m, c in comps.items()}  # type: ignore[misc]
 
+    def _empty_study(self, plan: Plan) -> tuple[StudyArrays, dict[str, BatchCompensation]]:
+        """The study of no pose: every array with no row, of the shape rows would have.
+
+        Computed as one pose's study (the middle of the ranges, here, whatever it
+        deflects) cut to none of its rows.
+        """
+        one = replace(plan, allow_large_deflection=True)
+        part = BoomChunks(self, one).chunk(0, 0, self.mid_range_pose()[None])
+        assert part.arrays is not None and part.compensations is not None
+
+        def empty(result: Any) -> Any:
+            return type(result)(
+                **{
+                    f: value if isinstance(value, str) else value[:0]
+                    for f, value in ((f, getattr(result, f)) for f in result.__dataclass_fields__)
+                }
+            )
+
+        return empty(part.arrays), {m: empty(c) for m, c in part.compensations.items()}
+
     def _check_target(self, target: object, pitch: object, count: int | None) -> tuple:
         """Targets (n, 3) [m] and pitches (n,) [rad] or ``None``, checked."""
         try:
+            if any(isinstance(v, str | bytes) for v in (target, pitch)):
+                raise TypeError
             points = np.asarray(target, dtype=float)
             pitches = None if pitch is None else np.asarray(pitch, dtype=float).reshape(-1)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise PoseError("targets and pitches must be numbers [m], [rad]") from None
         points = points.reshape(1, -1) if points.ndim == 1 else points
         if points.ndim != 2 or points.shape[1] != 3 or (count and points.shape[0] < count):
@@ -497,7 +594,12 @@ class Boom:
     def _check_weights(self, weights: object) -> np.ndarray | None:
         if weights is None:
             return None
-        w = np.asarray(weights, dtype=float).reshape(-1)
+        try:
+            if isinstance(weights, str | bytes):
+                raise TypeError
+            w = np.asarray(weights, dtype=float).reshape(-1)
+        except (TypeError, ValueError, OverflowError):
+            w = np.zeros(0)
         if w.size != len(self.joint_names) or not np.all(np.isfinite(w)) or np.any(w <= 0):
             raise PoseError(
                 f"weights must be {len(self.joint_names)} finite numbers > 0, one per joint"
@@ -537,6 +639,8 @@ class Boom:
                 nearest reachable point and its distance.
             ImplausibleDeflection: see ``allow_large_deflection``.
         """
+        self._check_case("Boom.reach", load, frame, theory)
+        self._check_flags("Boom.reach", allow_large_deflection=allow_large_deflection)
         points, pitches = self._check_target(target, pitch, None)
         if points.shape[0] != 1:
             raise PoseError(f"reach takes one target; got {points.shape[0]} (see path)")
@@ -612,7 +716,13 @@ class Boom:
         Raises:
             ImplausibleDeflection: see ``allow_large_deflection``.
         """
+        where = "Boom.path"
+        self._check_case(where, load, frame, theory)
+        self._check_flags(where, allow_large_deflection=allow_large_deflection)
         points, pitches = self._check_target(waypoints, pitch, 1)
+        for key, value in (("step", step), ("max_joint_step", max_joint_step)):
+            if not isinstance(value, Real) or isinstance(value, bool):
+                raise ArgumentError(key, value, "a number > 0", where)
         if not (math.isfinite(step) and step > 0):
             raise PoseError(f"the path's step must be a length > 0 [m], got {step!r}")
         if not (math.isfinite(max_joint_step) and max_joint_step > 0):

@@ -36,11 +36,12 @@ from typing import Protocol
 
 import numpy as np
 
+from boomkit import arguments
 from boomkit.deflection import Engine, Shape
-from boomkit.errors import BoomkitError, ImplausibleDeflection
+from boomkit.errors import ArgumentError, BoomkitError, ImplausibleDeflection
 from boomkit.kinematics import log3
 from boomkit.model import BoomModel, Load
-from boomkit.states import DEFAULT_THEORY, BatchState, check_shapes
+from boomkit.states import DEFAULT_THEORY, THEORIES, BatchState, check_shapes
 
 __all__ = [
     "METHODS",
@@ -418,6 +419,14 @@ def _exact(
     return q, iterations, final_p, final_r
 
 
+def check_method(method: object) -> None:
+    """Refuse a method that is none of :data:`METHODS`, naming them."""
+    if not isinstance(method, str) or method not in METHODS:
+        raise BoomkitError(
+            f"unknown compensation method {method!r}; use one of {', '.join(METHODS)}"
+        )
+
+
 def compensate_batch(
     engine: Engine,
     q: np.ndarray,
@@ -436,10 +445,7 @@ def compensate_batch(
             The result is always evaluated with the beam model.
         target: ``engine.evaluate(q)`` when the caller has it already.
     """
-    if method not in METHODS:
-        raise BoomkitError(
-            f"unknown compensation method '{method}'; use one of {', '.join(METHODS)}"
-        )
+    check_method(method)
     q_t = np.asarray(q, dtype=float)
     if target is None:
         target = engine.evaluate(q_t)
@@ -516,7 +522,26 @@ def compensate(
 
     Returns:
         The compensation, computed on the Pinocchio backend.
+
+    Raises:
+        ArgumentError: an argument of the wrong type (each named).
     """
+    where = "boomkit.compensate"
+    if not all(hasattr(boom, a) for a in ("boom_model", "check_q", "engine")):
+        raise ArgumentError("boom", boom, "a boomkit.Boom (boomkit.load(path) makes one)", where)
+    check_method(method)
+    arguments.load_case(load, where)
+    arguments.frame(frame, where)
+    arguments.choice(theory, "theory", tuple(THEORIES), where)
+    for key, value in (
+        ("allow_outside_limits", allow_outside_limits),
+        ("allow_large_deflection", allow_large_deflection),
+    ):
+        arguments.flag(value, key, where)
+    if source is not None and not callable(getattr(source, "shapes", None)):
+        raise ArgumentError(
+            "source", source, "None or a shape source (e.g. boomkit.sensors.SensorSource)", where
+        )
     q_t = boom.check_q(q, allow_outside_limits)
     engine = boom.engine(load, frame, "pinocchio", theory)
     target = engine.evaluate(q_t[None], skip_implausible=not allow_large_deflection)

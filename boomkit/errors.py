@@ -185,19 +185,30 @@ class ArgumentError(BoomkitError, TypeError, ValueError):
         argument: the argument's name (``chunk``, ``load``, ...).
         given: what was given.
         expected: what would be right, in words.
+        where: the function or method (``Boom.study``).
     """
 
     def __reduce__(self) -> tuple:
-        return (type(self), (self.argument, self.given, self.expected, self.where))
+        # Pickled by its message's data (what was given may not pickle), so that it comes
+        # back whole from a worker process.
+        return (type(self), (self.argument, None, self.expected, self.where, self.shown))
 
-    def __init__(self, argument: str, given: object, expected: str, where: str = "") -> None:
+    def __init__(
+        self, argument: str, given: object, expected: str, where: str = "", shown: str = ""
+    ) -> None:
         self.argument = argument
         self.given = given
         self.expected = expected
         self.where = where
-        shown = repr(given)
-        shown = shown if len(shown) <= 60 else shown[:57] + "..."
+        if not shown:
+            try:
+                shown = repr(given)
+            except Exception:  # noqa: BLE001 -- an object whose repr fails is still named
+                shown = f"<{type(given).__name__}>"
+            shown = " ".join(shown.split())
+            shown = shown if len(shown) <= 60 else shown[:57] + "..."
+            if not shown.startswith("<") and given is not None:
+                shown += f" ({type(given).__name__})"
+        self.shown = shown
         head = f"{where}: " if where else ""
-        super().__init__(
-            f"{head}{argument}={shown} ({type(given).__name__}): {argument} must be {expected}"
-        )
+        super().__init__(f"{head}{argument}={shown}: {argument} must be {expected}")

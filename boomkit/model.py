@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from boomkit import arguments
 from boomkit.errors import (
     BeamPropertyError,
     BoomkitError,
@@ -609,7 +610,8 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
         SideFileError: unreadable side file.
         LinkNotFound: a side file names a link that does not exist.
     """
-    path = Path(path)
+    path = arguments.path(path, "path", "boomkit.load")
+    beams = arguments.optional_path(beams, "beams", "boomkit.load")
     if not path.exists():
         raise URDFError(str(path), "no such file (expected a URDF robot description)")
     try:
