@@ -32,6 +32,7 @@ TYPE_CHECKING = False
 __version__ = "0.1.0"
 
 _ERRORS = (
+    "ArgumentError",
     "BeamPropertyError",
     "BoomkitError",
     "FileError",
@@ -43,6 +44,7 @@ _ERRORS = (
     "MeasurementError",
     "NotABoomModel",
     "PoseError",
+    "SchedulerError",
     "SideFileError",
     "SpecError",
     "URDFError",
@@ -110,6 +112,7 @@ _HOMES: dict[str, str | tuple[str, str]] = {
 __all__ = [
     "DEFAULT_THEORY",
     "THEORIES",
+    "ArgumentError",
     "BatchCompensation",
     "BatchState",
     "BeamPropertyError",
@@ -148,6 +151,7 @@ __all__ = [
     "Reach",
     "Readings",
     "Scene",
+    "SchedulerError",
     "SensorLayoutError",
     "SideFileError",
     "Site",
@@ -187,6 +191,7 @@ if TYPE_CHECKING:
     )
     from boomkit.compensation import BatchCompensation, Compensation, compensate
     from boomkit.errors import (
+        ArgumentError,
         BeamPropertyError,
         BoomkitError,
         FileError,
@@ -198,6 +203,7 @@ if TYPE_CHECKING:
         MeasurementError,
         NotABoomModel,
         PoseError,
+        SchedulerError,
         SideFileError,
         SpecError,
         UnreachableTarget,

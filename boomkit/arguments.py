@@ -36,6 +36,7 @@ __all__ = [
     "path",
     "positive",
     "scheduler",
+    "theory",
 ]
 
 
@@ -173,6 +174,15 @@ def array(
             argument, value, f"finite numbers [{unit}]", where, f"<array with {bad} NaN or inf>"
         )
     return out
+
+
+def theory(value: object, where: str) -> str:
+    """A theory's name: one of the registered theories (``linear``, ``second-order``)."""
+    from boomkit.theories import THEORIES
+
+    if isinstance(value, str) and value in THEORIES:
+        return value
+    raise ArgumentError("theory", value, " or ".join(THEORIES), where)
 
 
 def scheduler(value: object, where: str) -> Any:

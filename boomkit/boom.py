@@ -41,7 +41,7 @@ from boomkit.errors import (
 )
 from boomkit.model import BoomModel, FlexLink, Load, load_model
 from boomkit.pipeline import BoomChunks, Plan, StudyArrays, chunk_results, chunks, implausible_error
-from boomkit.states import DEFAULT_THEORY, THEORIES, BatchState, PoseState
+from boomkit.states import DEFAULT_THEORY, BatchState, PoseState
 from boomkit.targets import Reach, Trajectory, follow, mid_range, reach_batch, sample_polyline
 
 if TYPE_CHECKING:
@@ -177,8 +177,10 @@ class Boom:
             LinkNotFound: no link of that name.
         """
         names = self.boom_model.link_names
-        if not isinstance(name, str) or name not in names:
-            raise LinkNotFound(str(name), names)
+        if not isinstance(name, str):
+            raise ArgumentError("name", name, "a link's name (a str)", "Boom.link_mass")
+        if name not in names:
+            raise LinkNotFound(name, names)
         return self.boom_model.link_mass(name)
 
     @property
@@ -312,7 +314,7 @@ class Boom:
         arguments.load_case(load, where)
         if arguments.frame(frame, where) is not None:
             self.boom_model.frame_id(str(frame))
-        arguments.choice(theory, "theory", tuple(THEORIES), where)
+        arguments.theory(theory, where)
 
     def _check_flags(self, where: str, **flags: object) -> None:
         for key, value in flags.items():

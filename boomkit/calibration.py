@@ -32,8 +32,9 @@ from xml.parsers import expat
 
 import numpy as np
 
+from boomkit import arguments
 from boomkit.boom import Boom, load
-from boomkit.errors import BoomkitError, JointLimitError, MeasurementError
+from boomkit.errors import ArgumentError, BoomkitError, JointLimitError, MeasurementError
 from boomkit.files import read_table, read_text, table_numbers, write_atomically
 from boomkit.loads import Load, column_kind, study_columns
 from boomkit.numbers import decimal
@@ -74,12 +75,13 @@ class Measurements:
     deviation: np.ndarray
 
     def __post_init__(self) -> None:
-        m = np.shape(self.q)[0]
-        if np.ndim(self.q) != 2 or np.shape(self.deviation) != (m, 3):
-            raise ValueError(
-                f"Measurements: q {np.shape(self.q)} and deviation {np.shape(self.deviation)} "
-                "must be (m, nv) and (m, 3)"
-            )
+        q = arguments.array(self.q, "q", "Measurements", (None, None), "rad")
+        m = q.shape[0]
+        deviation = arguments.array(
+            self.deviation, "deviation", f"Measurements of {m} poses", (m, 3), "m"
+        )
+        object.__setattr__(self, "q", q)
+        object.__setattr__(self, "deviation", deviation)
 
 
 @dataclass(frozen=True)
@@ -97,15 +99,14 @@ class Readings:
     gamma: np.ndarray
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "fractions", _check_fractions(self.fractions))
-        m = np.shape(self.q)[0]
-        if np.ndim(self.q) != 2 or np.ndim(self.gamma) != 3 or np.shape(self.gamma)[0] != m:
-            raise ValueError(
-                f"Readings: q {np.shape(self.q)} and gamma {np.shape(self.gamma)} must be "
-                "(m, nv) and (m, nlinks, k)"
-            )
-        if np.shape(self.gamma)[2] != len(self.fractions):
-            raise ValueError(f"Readings: gamma must have {len(self.fractions)} sensors per link")
+        fractions = _check_fractions(self.fractions)
+        q = arguments.array(self.q, "q", "Readings", (None, None), "rad")
+        m, k = q.shape[0], len(fractions)
+        where = f"Readings of {m} poses, {k} sensors a link"
+        gamma = arguments.array(self.gamma, "gamma", where, (m, None, k), "rad")
+        object.__setattr__(self, "fractions", fractions)
+        object.__setattr__(self, "q", q)
+        object.__setattr__(self, "gamma", gamma)
 
 
 def _check_fractions(fractions: object) -> tuple[float, ...]:
@@ -114,15 +115,24 @@ def _check_fractions(fractions: object) -> tuple[float, ...]:
     (Method ③ of :mod:`boomkit.sensors` needs three; a fit of EI needs only one.)
     """
     try:
+        if isinstance(fractions, str | bytes):
+            raise TypeError
         values = tuple(float(f) for f in fractions)  # type: ignore[attr-defined]
-    except (TypeError, ValueError):
-        raise BoomkitError(f"sensor positions must be numbers, got {fractions!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise ArgumentError(
+            "fractions", fractions, "sensor positions, fractions of the span in (0, 1]"
+        ) from None
     if not values or any(not (0.0 < f <= 1.0) for f in values) or len(set(values)) < len(values):
         raise BoomkitError(
             f"sensor positions ({', '.join(f'{f:g}' for f in values)}) must be one or more "
             "distinct fractions of the span in (0, 1], e.g. 0.33 0.67 1"
         )
     return values
+
+
+def _check_boom(boom: object, where: str) -> None:
+    if not isinstance(boom, Boom):
+        raise ArgumentError("boom", boom, "a boomkit.Boom (boomkit.load(path) makes one)", where)
 
 
 def _joint_order(header: list[str], names: list[str]) -> list[str] | None:
@@ -160,6 +170,10 @@ def read_readings(
             outside the joint ranges, rows of another or of several load cases; with row
             and column.
     """
+    path = arguments.path(path, "path", "read_readings")
+    _check_boom(boom, "read_readings")
+    arguments.flag(allow_outside_limits, "allow_outside_limits", "read_readings")
+    arguments.load_case(load, "read_readings")
     fractions = _check_fractions(fractions)
     names = list(boom.joint_names)
     links = [f.name for f in boom.flex_links]
@@ -255,6 +269,9 @@ def read_measurements(
         MeasurementError: missing file, missing columns, non-numeric cells, wrong
             number of joints, a pose outside the joint ranges; with row and column.
     """
+    path = arguments.path(path, "path", "read_measurements")
+    _check_boom(boom, "read_measurements")
+    arguments.flag(allow_outside_limits, "allow_outside_limits", "read_measurements")
     names = list(boom.joint_names)
     numbered = [f"q{k}" for k in range(len(names))]
     header, rows = read_table(path, "the measurement CSV", MeasurementError)
@@ -461,14 +478,34 @@ def calibrate(
     """
     from scipy.optimize import nnls  # only calibration needs SciPy: keep it off `pose`
 
+    where = "boomkit.calibrate"
+    _check_boom(boom, where)
+    if measurements is not None and not isinstance(measurements, Measurements):
+        raise ArgumentError("measurements", measurements, "a Measurements or None", where)
+    if readings is not None and not isinstance(readings, Readings):
+        raise ArgumentError("readings", readings, "a Readings or None", where)
+    arguments.load_case(load, where)
+    arguments.count(passes, "passes", where, minimum=0)
+    arguments.theory(theory, where)
+    position_sigma = arguments.positive(position_sigma, "position_sigma", where, "m")
+    angle_sigma = arguments.positive(angle_sigma, "angle_sigma", where, "rad")
+    nv, nl = len(boom.joint_names), len(boom.flex_links)
+    for what, given in (("measurements", measurements), ("readings", readings)):
+        if given is not None and given.q.shape[1] != nv:
+            raise ArgumentError(
+                what, given, f"of poses of {nv} joint values, its q (m, {nv})", where,
+                f"<{type(given).__name__} with q of shape {given.q.shape}>",
+            )  # fmt: skip
+    if readings is not None and readings.gamma.shape[1] != nl:
+        raise ArgumentError(
+            "readings", readings, f"of the boom's {nl} flexible link(s), its gamma (m, {nl}, k)",
+            where, f"<Readings with gamma of shape {readings.gamma.shape}>",
+        )  # fmt: skip
     names = tuple(f.name for f in boom.flex_links)
     if not names:
         raise BoomkitError("the boom has no flexible link to calibrate; add <beam> elements")
     if measurements is None and readings is None:
         raise BoomkitError("nothing to calibrate from: give endpoint measurements or readings")
-    for name, value in (("position_sigma", position_sigma), ("angle_sigma", angle_sigma)):
-        if not (math.isfinite(value) and value > 0):
-            raise BoomkitError(f"{name} must be a standard deviation > 0, got {value!r}")
     obs = _Observations(measurements, readings, load, theory, position_sigma, angle_sigma)
     ei0 = np.array([f.spec.EI for f in boom.flex_links])
     n = len(names)

@@ -41,7 +41,7 @@ from boomkit.deflection import Engine, Shape
 from boomkit.errors import ArgumentError, BoomkitError, ImplausibleDeflection
 from boomkit.kinematics import log3
 from boomkit.model import BoomModel, Load
-from boomkit.states import DEFAULT_THEORY, THEORIES, BatchState, check_shapes
+from boomkit.states import DEFAULT_THEORY, BatchState, check_shapes
 
 __all__ = [
     "METHODS",
@@ -532,7 +532,7 @@ def compensate(
     check_method(method)
     arguments.load_case(load, where)
     arguments.frame(frame, where)
-    arguments.choice(theory, "theory", tuple(THEORIES), where)
+    arguments.theory(theory, where)
     for key, value in (
         ("allow_outside_limits", allow_outside_limits),
         ("allow_large_deflection", allow_large_deflection),

@@ -24,8 +24,9 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from boomkit import arguments
 from boomkit.boom import Boom, load
-from boomkit.errors import BoomkitError, SpecError
+from boomkit.errors import ArgumentError, BoomkitError, SpecError
 from boomkit.files import read_text, write_atomically
 from boomkit.loads import MIN_DENSITY
 
@@ -190,6 +191,7 @@ def read_spec(path: str | Path) -> BoomSpec:
     Raises:
         SpecError: naming the key that is missing, unknown or invalid.
     """
+    path = arguments.path(path, "path", "read_spec")
     return spec_from_data(read_spec_data(path), str(path))
 
 
@@ -410,8 +412,16 @@ def urdf_text(spec: BoomSpec) -> str:
 
 
 def write_urdf(spec: BoomSpec, out: str | Path) -> Boom:
-    """Write a spec's URDF and load it back (Pinocchio and yourdfpy) to check it."""
-    out = Path(out)
+    """Write a spec's URDF and load it back (Pinocchio and yourdfpy) to check it.
+
+    Raises:
+        ArgumentError: ``spec`` is no :class:`BoomSpec`, or ``out`` no path.
+    """
+    if not isinstance(spec, BoomSpec):
+        raise ArgumentError(
+            "spec", spec, "a BoomSpec (what boomkit.read_spec(path) returns)", "make_urdf"
+        )
+    out = arguments.path(out, "out", "make_urdf")
     write_atomically(out, urdf_text(spec), "the URDF")
     boom = load(out)
     if len(boom.flex_links) != len(spec.sections):

@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from numbers import Real
 
 import numpy as np
 import pinocchio as pin
 
 from boomkit.boom import Boom
 from boomkit.compensation import Compensation
-from boomkit.errors import BoomkitError
+from boomkit.errors import ArgumentError, BoomkitError
 from boomkit.model import Load
 from boomkit.states import DEFAULT_THEORY, PoseState
 
@@ -191,8 +192,19 @@ def build_scene(
     Returns:
         The scene.
     """
-    if view not in VIEWS:
+    where = "build_scene"
+    if not isinstance(boom, Boom):
+        raise ArgumentError("boom", boom, "a boomkit.Boom (boomkit.load(path) makes one)", where)
+    if not isinstance(state, PoseState):
+        raise ArgumentError("state", state, "a PoseState (what Boom.pose returns)", where)
+    if not isinstance(compensation, Compensation):
+        raise ArgumentError(
+            "compensation", compensation, "a Compensation (what Boom.compensate returns)", where
+        )
+    if not isinstance(view, str) or view not in VIEWS:
         raise BoomkitError(f"view must be one of {', '.join(VIEWS)}, got {view!r}")
+    if not isinstance(exaggeration, Real) or isinstance(exaggeration, bool):
+        raise ArgumentError("exaggeration", exaggeration, "a number > 0", where)
     if not (np.isfinite(exaggeration) and 0 < exaggeration <= MAX_EXAGGERATION):
         raise BoomkitError(
             f"exaggeration must be in (0, {MAX_EXAGGERATION:g}], got {exaggeration!r}"

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from numbers import Real
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -35,7 +36,7 @@ import numpy as np
 from boomkit.beam import response, root_reaction
 from boomkit.compensation import BoomLike, Compensation, compensate, compensate_batch
 from boomkit.deflection import Engine, Shape
-from boomkit.errors import BoomkitError
+from boomkit.errors import ArgumentError, BoomkitError
 from boomkit.kinematics import exp3
 from boomkit.model import Load
 from boomkit.states import DEFAULT_THEORY, BatchState, LinkDeflection, PoseState
@@ -116,10 +117,21 @@ class Inclinometers:
     bias_deg: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "fractions", tuple(float(f) for f in self.fractions))
+        try:
+            if isinstance(self.fractions, str | bytes):
+                raise TypeError
+            fractions = tuple(float(f) for f in self.fractions)
+        except (TypeError, ValueError, OverflowError):
+            raise ArgumentError(
+                "fractions", self.fractions, "fractions of the span, e.g. (1/3, 2/3, 1)",
+                "Inclinometers",
+            ) from None  # fmt: skip
+        object.__setattr__(self, "fractions", fractions)
         _check_layout(self.fractions)
         for name in ("noise_deg", "bias_deg"):
             value = getattr(self, name)
+            if not isinstance(value, Real) or isinstance(value, bool):
+                raise ArgumentError(name, value, "a number [deg]", "Inclinometers")
             if not math.isfinite(value) or (name == "noise_deg" and value < 0):
                 raise BoomkitError(f"{name} must be a finite number ≥ 0, got {value!r}")
 

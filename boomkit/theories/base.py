@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, ClassVar, NamedTuple, TypeVar
 
 import numpy as np
 
-from boomkit.errors import BoomkitError
+from boomkit.errors import ArgumentError, BoomkitError
 from boomkit.statics import LinkLoads
 
 if TYPE_CHECKING:
@@ -219,8 +219,10 @@ def register_theory(cls: _T) -> _T:
     Raises:
         BoomkitError: the class has no name, or another theory has it.
     """
+    if not (isinstance(cls, type) and issubclass(cls, Theory)):
+        raise ArgumentError("cls", cls, "a Theory subclass with a name", "register_theory")
     name = cls.name
-    if not name:
+    if not isinstance(name, str) or not name:
         raise BoomkitError(f"theory {cls.__name__} has no name")
     if _REGISTRY.get(name, cls) is not cls:
         raise BoomkitError(f"a theory named '{name}' is already registered")
