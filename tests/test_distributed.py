@@ -453,3 +453,32 @@ def test_a_cluster_study_leaves_no_scratch_folder_on_the_workers(cluster, client
             client.run(_set_tempdir, folder, workers=[worker])
     assert out.exists()
     assert list(scratch.iterdir()) == []
+
+
+def test_a_client_that_never_starts_is_refused_by_the_deadline_and_dropped(monkeypatch):
+    """A client whose start hangs: refused past the deadline; made later, it is closed."""
+    import boomkit.cluster as cluster_module
+
+    release, dropped = threading.Event(), threading.Event()
+
+    class Made:
+        def nthreads(self):
+            return {"tcp://127.0.0.1:1": 1}
+
+    made = Made()
+
+    def hanging(distributed, address, timeout):
+        release.wait(PATIENCE)  # until the test has its refusal
+        return made
+
+    monkeypatch.setattr(cluster_module, "CONNECT_TIMEOUT", 0.2)
+    monkeypatch.setattr(cluster_module, "probe", lambda address, deadline: None)
+    monkeypatch.setattr(cluster_module, "_new_client", hanging)
+    monkeypatch.setattr(
+        cluster_module, "_drop", lambda client: dropped.set() if client is made else None
+    )
+    with pytest.raises(SchedulerError, match="did not take a client within"):
+        connect("tcp://127.0.0.1:8786")
+    release.set()
+    # The attempt's own thread closes what it made after the caller gave up on it.
+    assert dropped.wait(PATIENCE)
