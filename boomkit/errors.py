@@ -175,3 +175,55 @@ class UnreachableTarget(BoomkitError):
             f"reachable point is ({where}) m, {self.distance:.4g} m away{pitch}; give a target "
             "inside the workspace (or another pitch)"
         )
+
+
+class SchedulerError(BoomkitError):
+    """A Dask scheduler's address is malformed, or nothing there answers as a scheduler.
+
+    Attributes:
+        address: the address as given.
+        reason: what is wrong, and what would be right (the whole message).
+    """
+
+    def __init__(self, address: str, reason: str) -> None:
+        self.address = address
+        self.reason = reason
+        super().__init__(reason)
+
+
+class ArgumentError(BoomkitError, TypeError, ValueError):
+    """An argument of the Python API has the wrong type or value.
+
+    Also a ``TypeError`` and a ``ValueError``, so that code catching either still works.
+
+    Attributes:
+        argument: the argument's name (``chunk``, ``load``, ...).
+        given: what was given.
+        expected: what would be right, in words.
+        where: the function or method (``Boom.study``).
+    """
+
+    def __reduce__(self) -> tuple:
+        # Pickled by its message's data (what was given may not pickle), so that it comes
+        # back whole from a worker process.
+        return (type(self), (self.argument, None, self.expected, self.where, self.shown))
+
+    def __init__(
+        self, argument: str, given: object, expected: str, where: str = "", shown: str = ""
+    ) -> None:
+        self.argument = argument
+        self.given = given
+        self.expected = expected
+        self.where = where
+        if not shown:
+            try:
+                shown = repr(given)
+            except Exception:  # noqa: BLE001 -- an object whose repr fails is still named
+                shown = f"<{type(given).__name__}>"
+            shown = " ".join(shown.split())
+            shown = shown if len(shown) <= 60 else shown[:57] + "..."
+            if not shown.startswith("<") and given is not None:
+                shown += f" ({type(given).__name__})"
+        self.shown = shown
+        head = f"{where}: " if where else ""
+        super().__init__(f"{head}{argument}={shown}: {argument} must be {expected}")
