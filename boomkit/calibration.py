@@ -34,7 +34,7 @@ import numpy as np
 
 from boomkit.boom import Boom, load
 from boomkit.errors import BoomkitError, JointLimitError, MeasurementError
-from boomkit.files import read_table, read_text, table_numbers, write_atomically
+from boomkit.files import read_table, read_text, table_numbers, write_checked
 from boomkit.loads import Load, column_kind, study_columns
 from boomkit.numbers import decimal
 from boomkit.sensors import inclinations
@@ -610,6 +610,6 @@ def write_calibrated_urdf(boom: Boom, result: Calibration, out: str | Path) -> P
     for begin, close, replacement in sorted(edits, reverse=True):
         data = data[:begin] + replacement + data[close:]
     out = Path(out)
-    write_atomically(out, data.decode("utf-8"), "the calibrated URDF")
-    load(out)
+    # Loaded back before it is written: a fit the loader refuses never replaces `out`.
+    write_checked(out, data.decode("utf-8"), load, "the calibrated URDF")
     return out

@@ -5,6 +5,9 @@
 * :func:`write_atomically`: a regular file is written to a temporary file in the same
   folder and renamed over the target, so a full disk or a crash leaves the old file
   whole; a device (``/dev/null``, ``/dev/full``) is written in place.
+* :func:`write_checked`: the same, for a file that must pass a check (a URDF loaded
+  back) first: the check reads a scratch copy, and only a file that passes replaces
+  the target.
 * :func:`to_json`: JSON as RFC 8259 has it, with no ``Infinity`` or ``NaN``: a non-finite
   number is written as ``null`` (an unbounded joint limit, a rigid ``EI="inf"``).
 """
@@ -19,7 +22,9 @@ import math
 import os
 import stat
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 
@@ -32,11 +37,14 @@ __all__ = [
     "refuse_overwriting_input",
     "to_json",
     "write_atomically",
+    "write_checked",
 ]
 
 #: Input files larger than this are refused: a boom description is kilobytes; what is
 #: larger is the wrong file (or ``/dev/zero``) and would take minutes and gigabytes.
 MAX_INPUT_BYTES = 20_000_000
+
+T = TypeVar("T")
 
 
 def check_input_file(path: str | Path, what: str) -> Path:
@@ -80,12 +88,25 @@ def read_text(path: str | Path, what: str) -> str:
         ) from None
 
 
-def refuse_overwriting_input(output: str | Path, *inputs: str | Path | None) -> None:
+def refuse_overwriting_input(
+    output: str | Path | None, *inputs: str | Path | None, option: str = "-o"
+) -> None:
     """Raise when ``output`` is the same file as one of ``inputs``.
+
+    Every command checks each of its outputs (``-o``, ``--html``, ``--png``) against
+    each of its input files here, before any work: the same file by device and inode,
+    whatever the paths say (a hard link, a symbolic link, ``./x`` for ``x``).
+
+    Args:
+        output: the output file (``None``: not given, nothing to check).
+        inputs: the input files (``None`` for an option not given).
+        option: the output's option, as the message names it.
 
     Raises:
         BoomkitError: naming the option and the input it would destroy.
     """
+    if output is None:
+        return
     try:
         out = Path(output).stat()
     except OSError:
@@ -97,8 +118,8 @@ def refuse_overwriting_input(output: str | Path, *inputs: str | Path | None) -> 
             source = Path(given).stat()
             if (source.st_dev, source.st_ino) == (out.st_dev, out.st_ino):
                 raise BoomkitError(
-                    f"-o {output} is the input {given}: writing it would destroy the input; "
-                    "give another output file"
+                    f"{option} {output} is the input {given}: writing it would destroy the "
+                    "input; give another output file"
                 )
 
 
@@ -142,6 +163,47 @@ def write_atomically(path: str | Path, text: str | bytes, what: str = "the file"
         raise BoomkitError(
             f"{path}: cannot write {what} ({exc.strerror}); nothing was changed"
         ) from None
+
+
+def write_checked(
+    path: str | Path, text: str, check: Callable[[Path], T], what: str = "the file"
+) -> T:
+    """Write ``text`` to ``path`` only if a scratch copy of it passes ``check``.
+
+    The check (loading a URDF back, say) reads a copy of the same name in a temporary
+    folder; what it raises names ``path``, and ``path`` is left as it was. A file that
+    passes is written with :func:`write_atomically`.
+
+    Args:
+        path: the target file.
+        text: what to write.
+        check: called with the scratch copy's path; raises to refuse the text.
+        what: the file, as messages name it.
+
+    Returns:
+        What ``check`` returned.
+
+    Raises:
+        BoomkitError: what ``check`` raised (naming ``path``), or the file cannot be
+            written.
+    """
+    path = Path(path)
+    with tempfile.TemporaryDirectory(prefix="boomkit-check-") as folder:
+        scratch = Path(folder) / (path.name or "file")
+        scratch.write_text(text, encoding="utf-8")
+        try:
+            result = check(scratch)
+        except BoomkitError as exc:
+            # The message (and the error's data) name the file the user asked for.
+            exc.args = tuple(
+                a.replace(str(scratch), str(path)) if isinstance(a, str) else a for a in exc.args
+            )
+            for name, value in vars(exc).items():
+                if isinstance(value, str) and str(scratch) in value:
+                    setattr(exc, name, value.replace(str(scratch), str(path)))
+            raise
+    write_atomically(path, text, what)
+    return result
 
 
 def _finite(value: object) -> object:

@@ -21,12 +21,13 @@ from __future__ import annotations
 import math
 import re
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from boomkit.boom import Boom, load
 from boomkit.errors import BoomkitError, SpecError
-from boomkit.files import read_text, write_atomically
+from boomkit.files import read_text, write_checked
 from boomkit.loads import MIN_DENSITY
 
 __all__ = ["SpecError", "Section", "BoomSpec", "read_spec", "section_properties", "write_urdf"]
@@ -409,17 +410,36 @@ def urdf_text(spec: BoomSpec) -> str:
     return "\n".join(lines)
 
 
-def write_urdf(spec: BoomSpec, out: str | Path) -> Boom:
-    """Write a spec's URDF and load it back (Pinocchio and yourdfpy) to check it."""
+def write_urdf(
+    spec: BoomSpec, out: str | Path, check: Callable[[Boom], object] | None = None
+) -> Boom:
+    """Write a spec's URDF once it loads back (Pinocchio and yourdfpy) and passes ``check``.
+
+    Everything is checked on a scratch copy first: a URDF that is refused never
+    replaces the file at ``out`` (:func:`boomkit.files.write_checked`).
+
+    Args:
+        spec: the boom spec.
+        out: the URDF file to write.
+        check: what else the loaded boom must pass (raises to refuse it).
+
+    Returns:
+        The boom, loaded from ``out``.
+    """
     out = Path(out)
-    write_atomically(out, urdf_text(spec), "the URDF")
-    boom = load(out)
-    if len(boom.flex_links) != len(spec.sections):
-        raise BoomkitError(
-            f"{out}: wrote {len(spec.sections)} sections, loaded {len(boom.flex_links)}"
-        )
-    check_with_yourdfpy(out)
-    return boom
+
+    def passes(path: Path) -> None:
+        boom = load(path)
+        if len(boom.flex_links) != len(spec.sections):
+            raise BoomkitError(
+                f"{path}: wrote {len(spec.sections)} sections, loaded {len(boom.flex_links)}"
+            )
+        check_with_yourdfpy(path)
+        if check is not None:
+            check(boom)
+
+    write_checked(out, urdf_text(spec), passes, "the URDF")
+    return load(out)
 
 
 def check_with_yourdfpy(path: Path) -> None:

@@ -29,6 +29,7 @@ __all__ = [
     "Layout",
     "RowWriter",
     "StudyWriteError",
+    "WholeRows",
     "as_written",
     "load_cell",
 ]
@@ -138,14 +139,79 @@ class StudyWriteError(BoomkitError):
     """The study's output could not be written (a full disk, a closed device)."""
 
 
-class CsvRows:
+class WholeRows:
+    """Text to a stream in whole pieces: whatever fails, a file ends after the last one.
+
+    A full disk mid-write would leave half a row: a regular file is cut back to the end
+    of the last piece written whole, and the error says how many rows it holds. What
+    went down a pipe cannot be taken back; :attr:`cut` then says a piece went out in part.
+
+    Args:
+        out: the text stream (a file, or stdout).
+        what: the output, as the error names it ("the CSV", "the sweep").
+    """
+
+    def __init__(self, out: IO[str], what: str = "the CSV") -> None:
+        self.out = out
+        self.what = what
+        self.regular = False  # only a regular file can be cut back
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            self.regular = stat.S_ISREG(os.fstat(out.fileno()).st_mode)
+        self.good = out.tell() if self.regular else 0
+        self.started = False
+        self.cut = False  # a piece went out in part (a pipe, interrupted)
+
+    def write_text(self, text: str, rows_so_far: int) -> None:
+        """Write ``text`` (whole lines) after ``rows_so_far`` rows, whole or not at all.
+
+        Raises:
+            StudyWriteError: the stream cannot take it (the file then holds the header
+                and ``rows_so_far`` whole rows).
+        """
+        try:
+            self.out.write(text)
+            self.out.flush()
+        except BrokenPipeError:
+            raise  # the reader went away (`| head`): not a failure to report
+        except KeyboardInterrupt:
+            # Ctrl-C in the middle of a piece: a file is cut back to whole rows; what
+            # went down a pipe cannot be taken back, and the summary says so.
+            if self.regular:
+                self._cut_back()
+            else:
+                self.cut = True
+            raise
+        except OSError as exc:
+            where = getattr(self.out, "name", "the output")
+            if self.regular:
+                self._cut_back()
+            if not self.started:
+                kept = "nothing was written"
+            elif self.regular:
+                kept = f"it holds the header and {rows_so_far} whole row(s)"
+            else:
+                kept = f"after the header and {rows_so_far} row(s)"
+            raise StudyWriteError(
+                f"{where}: cannot write {self.what} ({exc.strerror}); {kept}"
+            ) from None
+        self.started = True
+        if self.regular:
+            self.good = self.out.tell()
+
+    def _cut_back(self) -> None:
+        with contextlib.suppress(OSError, ValueError):
+            self.out.seek(self.good)
+            self.out.truncate()
+
+
+class CsvRows(WholeRows):
     """A study's CSV, chunk by chunk, so that whatever fails it ends after a whole row.
 
     Numbers are written ``%.10g``, those below :data:`ZERO` as 0 (so that a rerun does
     not flip the sign of 1e-25), counts ``%d``, the load columns ``{value:g}`` (the
     density empty for URDF masses). A full disk mid-chunk would leave half a row: a file
     is cut back to the end of the last chunk written whole, and the error says how many
-    rows it holds.
+    rows it holds (:class:`WholeRows`).
 
     Args:
         out: the text stream (a file, or stdout).
@@ -153,27 +219,21 @@ class CsvRows:
     """
 
     def __init__(self, out: IO[str], layout: Layout) -> None:
-        self.out = out
+        super().__init__(out, "the CSV")
         self.layout = layout
         # The load cells of each case, after the pose number.
         self.fixed = ["".join("," + load_cell(v) for v in values) for values in layout.loads]
-        self.regular = False  # only a regular file can be cut back
-        with contextlib.suppress(OSError, ValueError, AttributeError):
-            self.regular = stat.S_ISREG(os.fstat(out.fileno()).st_mode)
-        self.good = out.tell() if self.regular else 0
-        self.started = False
-        self.cut = False  # a chunk went out in part (a pipe, interrupted)
 
     def write_header(self) -> None:
         """Write the header line."""
         text = io.StringIO()
         csv.writer(text, lineterminator="\n").writerow(self.layout.header)
-        self._write(text.getvalue(), 0)
+        self.write_text(text.getvalue(), 0)
 
     def write(self, chunk: ChunkArrays, rows_so_far: int) -> None:
         """Write a chunk's rows."""
         if chunk.rows:
-            self._write(self.text(chunk), rows_so_far)
+            self.write_text(self.text(chunk), rows_so_far)
 
     def text(self, chunk: ChunkArrays) -> str:
         """A chunk's CSV lines, each ended by a newline."""
@@ -198,42 +258,6 @@ class CsvRows:
         if run:
             pieces.append(_formatted(run, formats))
         return "".join([",".join(cells) + "\n" for cells in zip(*pieces, strict=True)])
-
-    def _write(self, text: str, rows_so_far: int) -> None:
-        try:
-            self.out.write(text)
-            self.out.flush()
-        except BrokenPipeError:
-            raise  # the reader went away (`| head`): not a failure to report
-        except KeyboardInterrupt:
-            # Ctrl-C in the middle of a chunk: a file is cut back to whole rows; what
-            # went down a pipe cannot be taken back, and the summary says so.
-            if self.regular:
-                self._cut_back()
-            else:
-                self.cut = True
-            raise
-        except OSError as exc:
-            where = getattr(self.out, "name", "the output")
-            if self.regular:
-                self._cut_back()
-            if not self.started:
-                kept = "nothing was written"
-            elif self.regular:
-                kept = f"it holds the header and {rows_so_far} whole row(s)"
-            else:
-                kept = f"after the header and {rows_so_far} row(s)"
-            raise StudyWriteError(
-                f"{where}: cannot write the CSV ({exc.strerror}); {kept}"
-            ) from None
-        self.started = True
-        if self.regular:
-            self.good = self.out.tell()
-
-    def _cut_back(self) -> None:
-        with contextlib.suppress(OSError, ValueError):
-            self.out.seek(self.good)
-            self.out.truncate()
 
 
 def _formatted(run: Sequence[np.ndarray], formats: Sequence[str]) -> list[str]:

@@ -12,6 +12,7 @@ cluster; the rows do not depend on where they ran.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import csv
 import io
@@ -23,7 +24,7 @@ import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
@@ -32,6 +33,7 @@ from boomkit.errors import BoomkitError, SpecError
 from boomkit.generator import spec_from_data, urdf_text
 from boomkit.model import Load
 from boomkit.numbers import decimal
+from boomkit.rows import WholeRows
 from boomkit.states import DEFAULT_THEORY
 from boomkit.study import parse_grid, random_poses
 
@@ -296,7 +298,7 @@ def write_sweep(
     cols: Sequence[str],
     poses: Poses,
     loads: Sequence[Load],
-    output: str | Path,
+    output: str | Path | IO[str],
     theory: str = DEFAULT_THEORY,
     scheduler: Any = None,
 ) -> SweepSummary:
@@ -308,7 +310,7 @@ def write_sweep(
         cols: the CSV's columns (:func:`columns`).
         poses: the poses every design is studied at.
         loads: the load cases.
-        output: the CSV file.
+        output: the CSV file, or a text stream (left open).
         theory: ``linear`` or ``second-order``.
         scheduler: a Dask scheduler's address or ``distributed.Client`` (the designs run
             there; an address is reached first and left after), or ``None``.
@@ -317,8 +319,8 @@ def write_sweep(
         The summary; on Ctrl-C the file holds the designs done, in whole rows.
 
     Raises:
-        BoomkitError: the file cannot be written (it then holds whole rows), or the
-            scheduler cannot be reached.
+        BoomkitError: the file cannot be written (it is then cut back to whole rows, and
+            the message says how many), or the scheduler cannot be reached.
     """
     client = None
     if isinstance(scheduler, str):
@@ -330,8 +332,22 @@ def write_sweep(
     started = time.perf_counter()
     interrupted = False
     try:
-        with Path(output).open("w", newline="") as out:
-            csv.DictWriter(out, fieldnames=cols, lineterminator="\n").writeheader()
+        with contextlib.ExitStack() as stack:
+            if isinstance(output, str | Path):
+                try:
+                    out: IO[str] = stack.enter_context(Path(output).open("w", newline=""))
+                except OSError as exc:
+                    raise BoomkitError(
+                        f"{output}: cannot write the sweep ({exc.strerror}); nothing was written"
+                    ) from None
+            else:
+                out = output
+            # A full disk mid-row cuts the file back to the rows written whole, and
+            # the error counts those (as a study's CSV does).
+            writer = WholeRows(out, "the sweep")
+            text = io.StringIO()
+            csv.DictWriter(text, fieldnames=cols, lineterminator="\n").writeheader()
+            writer.write_text(text.getvalue(), 0)
             try:
                 for row in sweep(items, poses, loads, theory, scheduler):
                     row.update(zip(keys, items[row["design"]].values, strict=True))
@@ -339,16 +355,10 @@ def write_sweep(
                     csv.DictWriter(text, fieldnames=cols, lineterminator="\n").writerow(
                         {k: _cell(v) for k, v in row.items()}
                     )
-                    out.write(text.getvalue())  # one whole row at a time
-                    out.flush()
+                    writer.write_text(text.getvalue(), len(rows))  # one whole row at a time
                     rows.append(row)
             except KeyboardInterrupt:
                 interrupted = True
-    except OSError as exc:
-        raise BoomkitError(
-            f"{output}: cannot write the sweep ({exc.strerror}); {len(rows)} design(s) "
-            "were written whole"
-        ) from None
     finally:
         if client is not None:
             client.close()

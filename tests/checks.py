@@ -1,4 +1,4 @@
-"""Assertions shared by several test modules."""
+"""Assertions and test doubles shared by several test modules."""
 
 from __future__ import annotations
 
@@ -7,6 +7,28 @@ import pinocchio as pin
 
 import boomkit
 from boomkit.beam import response, root_reaction
+
+
+class FillsUp:
+    """A text file that takes ``room`` characters, then fails as a full disk does."""
+
+    def __init__(self, path, room: int) -> None:
+        self.file = path.open("w")
+        self.room = room
+        self.name = str(path)
+
+    def write(self, text: str) -> int:
+        """Write ``text``, or as much of it as there is room for and fail."""
+        if len(text) > self.room:
+            self.file.write(text[: self.room])  # half a row reaches the disk
+            self.file.flush()
+            self.room = 0
+            raise OSError(28, "No space left on device")
+        self.room -= len(text)
+        return self.file.write(text)
+
+    def __getattr__(self, name):
+        return getattr(self.file, name)
 
 
 def assert_beam_loads_balance(

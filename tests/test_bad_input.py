@@ -378,3 +378,86 @@ def test_a_broken_tree_names_the_element(tmp_path, capsys, old, new, message):
     """Where a parser says only 'not a valid URDF', boomkit names the joint and the link."""
     code, _, err = _run(capsys, "info", str(_copy(tmp_path, old, new)))
     assert code == 2 and message in err and err.count("\n") == 1, err
+
+
+_SWEEP = ["--vary", "section.1.box.height=0.9|1.0", "--random", "5"]
+_POSE = ["--q", "0", "5", "-5", "35"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "option", "victim"),
+    [
+        (["view", "U", *_POSE, "--html", "U"], "--html", "U"),
+        (["view", "U", *_POSE, "--png", "U"], "--png", "U"),
+        (["view", "U", "--beams", "B", *_POSE, "--html", "B"], "--html", "B"),
+        (["view", "U", "--path", "T", "--html", "T"], "--html", "T"),
+        (["view", "U", "--path", "T", "--png", "L"], "--png", "T"),  # L: a link to T
+        (["path", "U", "--waypoints", "W", "-o", "W"], "-o", "W"),
+        (["path", "U", "--beams", "B", "--waypoints", "W", "-o", "B"], "-o", "B"),
+        (["path", "U", "--waypoints", "W", "-o", "U"], "-o", "U"),
+        (["study", "U", "--grid", "j1=0:90:45", "-o", "U"], "-o", "U"),
+        (["study", "U", "--beams", "B", "--grid", "j1=0:90:45", "-o", "B"], "-o", "B"),
+        (["sweep", "S", *_SWEEP, "-o", "S"], "-o", "S"),
+        (["calibrate", "U", "M", "-o", "M"], "-o", "M"),
+        (["calibrate", "U", "M", "-o", "U"], "-o", "U"),
+        (["calibrate", "U", "--beams", "B", "M", "-o", "B"], "-o", "B"),
+        (["calibrate", "U", "M", "--readings", "R", "-o", "R"], "-o", "R"),
+        (["make-urdf", "S", "-o", "L"], "-o", "S"),
+    ],
+    ids=lambda value: "-".join(value) if isinstance(value, list) else None,
+)
+def test_no_output_option_overwrites_an_input(tmp_path, capsys, argv, option, victim):
+    """Every output option of every command refuses an input file: one line, status 2."""
+    from conftest import ROOT
+
+    files = {
+        "U": tmp_path / "boom.urdf",
+        "B": tmp_path / "beams.toml",
+        "T": tmp_path / "trajectory.csv",
+        "W": tmp_path / "waypoints.csv",
+        "S": tmp_path / "spec.toml",
+        "M": tmp_path / "measured.csv",
+        "R": tmp_path / "readings.csv",
+    }
+    shutil.copy(BOOM, files["U"])
+    shutil.copy(ROOT / "urdf" / "specs" / "boom_36m_4r.toml", files["S"])
+    files["B"].write_text("[boom1]\nEI = 2.28e8\nEI_lateral = 1.22e8\n")
+    files["T"].write_text("s_m,x_m,y_m,z_m,slew_deg,j1_deg,j2_deg,j3_deg\n0,20,0,5,0,5,-5,35\n")
+    files["W"].write_text("x,y,z\n18,0,6\n19,0,6\n")
+    files["M"].write_text("slew,j1,j2,j3,dx,dy,dz\n0,5,-5,35,0.04,0,-0.17\n")
+    files["R"].write_text("slew,j1,j2,j3,boom1_gamma1_deg\n0,5,-5,35,0.1\n")
+    # L is another name (a hard link) for the victim: the same file, whatever the path.
+    files["L"] = tmp_path / "alias"
+    files["L"].hardlink_to(files[victim])
+    before = {name: path.read_bytes() for name, path in files.items()}
+    code, out, err = _run(capsys, *[str(files.get(a, a)) if a in files else a for a in argv])
+    assert code == 2 and out == "" and err.count("\n") == 1, err
+    assert f"error: {option} " in err and "would destroy the input" in err, err
+    assert {name: path.read_bytes() for name, path in files.items()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in files.values())
+
+
+@pytest.mark.parametrize(
+    ("old", "new"),
+    [
+        ("length = 9.5", "length = 1e-9"),  # the loader refuses a span of zero length
+        ("range_deg = [-5, 90]", "range_deg = [-5, inf]"),  # and an infinite joint limit
+        ("web = 0.010, flange = 0.015", "web = 1e-9, flange = 1e-9"),  # the pose: a unit slip
+    ],
+)
+def test_make_urdf_checks_everything_before_it_replaces_a_good_urdf(tmp_path, capsys, old, new):
+    """A spec refused on loading its URDF back leaves the good URDF at -o byte for byte."""
+    from conftest import ROOT
+
+    text = (ROOT / "urdf" / "specs" / "boom_36m_4r.toml").read_text()
+    assert old in text
+    spec = tmp_path / "s.toml"
+    spec.write_text(text.replace(old, new, 1))
+    out = tmp_path / "good.urdf"
+    shutil.copy(ROOT / "urdf" / "boom_36m_4r.urdf", out)
+    before = out.read_bytes()
+    code, stdout, err = _run(capsys, "make-urdf", str(spec), "-o", str(out))
+    assert code == 2 and stdout == "" and err.count("\n") == 1, err
+    assert out.read_bytes() == before
+    assert "boomkit-check" not in err  # the message names the file asked for, not the scratch
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["good.urdf", "s.toml"]

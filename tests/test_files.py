@@ -7,6 +7,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+from checks import FillsUp
 from conftest import BOOM_URDF, ROOT
 
 from boomkit.cli import main
@@ -112,27 +113,6 @@ def test_output_that_is_no_input_passes(tmp_path):
     refuse_overwriting_input(other, BOOM, None)
 
 
-class _FillsUp:
-    """A text file that takes ``room`` characters, then fails as a full disk does."""
-
-    def __init__(self, path, room: int) -> None:
-        self.file = path.open("w")
-        self.room = room
-        self.name = str(path)
-
-    def write(self, text: str) -> int:
-        if len(text) > self.room:
-            self.file.write(text[: self.room])  # half a row reaches the disk
-            self.file.flush()
-            self.room = 0
-            raise OSError(28, "No space left on device")
-        self.room -= len(text)
-        return self.file.write(text)
-
-    def __getattr__(self, name):
-        return getattr(self.file, name)
-
-
 def test_a_study_on_a_full_disk_keeps_whole_rows(tmp_path, boom):
     """When the disk fills, the CSV is cut back to whole rows and the error says how many."""
     import numpy as np
@@ -140,7 +120,7 @@ def test_a_study_on_a_full_disk_keeps_whole_rows(tmp_path, boom):
     from boomkit.study import Study, StudyWriteError, run_study
 
     path = tmp_path / "s.csv"
-    out = _FillsUp(path, room=20_000)
+    out = FillsUp(path, room=20_000)
     poses = np.radians([[0, 10 + k, -20, 10] for k in range(300)])
     with pytest.raises(StudyWriteError, match=r"it holds the header and (\d+) whole row") as info:
         run_study(Study(urdf=BOOM), poses, out, chunk=25)

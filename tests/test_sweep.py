@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import tomllib
+from pathlib import Path
 
 import distributed
 import numpy as np
@@ -185,3 +186,34 @@ def test_sweep_takes_the_wind_and_tip_force_of_a_study(tmp_path, capsys):
     assert float(row["max_deviation_m"]) == pytest.approx(arrays.deviation.max(), rel=1e-9)
     assert "wind 250 Pa, tip force (0, 0, -1000) N" in row["max_deviation_load"]
     capsys.readouterr()
+
+
+def test_a_sweep_on_a_full_disk_keeps_whole_rows_and_says_how_many(tmp_path, capsys, monkeypatch):
+    """The disk fills mid-row: the CSV is cut back to whole rows, and the one line counts them."""
+    from checks import FillsUp
+
+    import boomkit.sweep
+
+    argv = ["sweep", str(SPEC), *VARY, "--random", "20", "-o"]
+    whole = tmp_path / "whole.csv"
+    assert main([*argv, str(whole)]) == 0
+    lines = whole.read_text().splitlines(keepends=True)
+    assert len(lines) == 5  # the header and four designs
+    room = sum(map(len, lines[:3])) + len(lines[3]) // 2  # the third row is cut halfway
+    real = boomkit.sweep.write_sweep
+
+    def on_a_full_disk(items, varies, cols, poses, loads, output, *rest, **options):
+        stream = FillsUp(Path(output), room)
+        try:
+            return real(items, varies, cols, poses, loads, stream, *rest, **options)
+        finally:
+            stream.file.close()
+
+    monkeypatch.setattr(boomkit.sweep, "write_sweep", on_a_full_disk)
+    capsys.readouterr()
+    out = tmp_path / "s.csv"
+    code = main([*argv, str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    assert "No space left on device" in err and "it holds the header and 2 whole row(s)" in err
+    assert out.read_text() == "".join(lines[:3])

@@ -33,12 +33,20 @@ def add_parser(subparsers: Any) -> None:
 
 def cmd_make_urdf(args: argparse.Namespace) -> int:
     """``boomkit make-urdf``: generate a boom URDF from a spec, check it by loading it back."""
+    from boomkit.boom import Boom
     from boomkit.generator import read_spec, write_urdf
 
     refuse_overwriting_input(args.output, args.spec)
     spec = read_spec(args.spec)
-    boom = write_urdf(spec, args.output)
-    state = boom.pose(np.zeros(len(boom.joint_names)), allow_outside_limits=True)
+    states = []
+
+    def sags(boom: Boom) -> None:
+        # The pose reported below is part of the check: a boom that cannot take it
+        # (a unit slip) is refused before anything is written.
+        states.append(boom.pose(np.zeros(len(boom.joint_names)), allow_outside_limits=True))
+
+    boom = write_urdf(spec, args.output, check=sags)
+    state = states[0]
     print(
         f"wrote {args.output}: {len(spec.sections)} sections, reach "
         f"{sum(s.length for s in spec.sections):.3f} m, total mass {boom.total_mass:.1f} kg; "

@@ -24,7 +24,7 @@ from boomkit.cli.loads import add_load_arguments, load_case
 from boomkit.compensation import METHODS
 from boomkit.errors import BoomkitError
 from boomkit.extras import need
-from boomkit.files import check_writable, write_atomically
+from boomkit.files import check_writable, refuse_overwriting_input, write_atomically
 
 NAME = "view"
 EXAMPLES = (
@@ -108,6 +108,10 @@ def cmd_view(args: argparse.Namespace) -> int:
     import webbrowser
     from pathlib import Path
 
+    for option in ("html", "png"):
+        refuse_overwriting_input(
+            getattr(args, option), args.urdf, args.beams, args.trajectory, option=f"--{option}"
+        )
     need("meshcat")
     from boomkit.scene import build_scene
     from boomkit.viewer import Viewer
