@@ -5,6 +5,8 @@
 * :func:`write_atomically`: a regular file is written to a temporary file in the same
   folder and renamed over the target, so a full disk or a crash leaves the old file
   whole; a device (``/dev/null``, ``/dev/full``) is written in place.
+* :class:`ScratchFile`: the file being written, unnamed until it is put in place
+  (Linux's ``O_TMPFILE``), so that not even a SIGKILL leaves a scratch file behind.
 * :func:`write_checked`: the same, for a file that must pass a check (a URDF loaded
   back) first: the check reads a scratch copy, and only a file that passes replaces
   the target.
@@ -20,6 +22,7 @@ import io
 import json
 import math
 import os
+import secrets
 import stat
 import tempfile
 from collections.abc import Callable
@@ -33,6 +36,7 @@ from boomkit.numbers import decimal
 
 __all__ = [
     "MAX_INPUT_BYTES",
+    "ScratchFile",
     "read_text",
     "refuse_overwriting_input",
     "to_json",
@@ -123,6 +127,97 @@ def refuse_overwriting_input(
                 )
 
 
+class ScratchFile:
+    """A file written beside ``path`` and put in place whole, or dropped: never left over.
+
+    On Linux the file has no name while it is written (``O_TMPFILE``): however the
+    process ends — SIGKILL, a power cut — nothing is left in the folder, and
+    :meth:`place` links it in under a hidden name and renames that over ``path``.
+    Where the system or the filesystem lacks ``O_TMPFILE`` it is a hidden file
+    ``.NAME.XXXXXXXX`` in the same folder, removed by :meth:`drop` (a SIGKILL leaves it).
+
+    Args:
+        path: the file the scratch becomes.
+
+    Attributes:
+        file: the binary stream to write.
+
+    Raises:
+        OSError: the folder is missing or not writable.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.folder = self.path.parent
+        #: The scratch's name in the folder (``None``: unnamed, ``O_TMPFILE``).
+        self.name: Path | None = None
+        fd = None
+        unnamed = getattr(os, "O_TMPFILE", 0)
+        if unnamed and Path("/proc/self/fd").is_dir():  # /proc links it in at the end
+            # Not every filesystem has O_TMPFILE; any failure falls back to a named file,
+            # whose own error (a missing folder) is then the one raised.
+            with contextlib.suppress(OSError):
+                fd = os.open(self.folder, unnamed | os.O_WRONLY | os.O_CLOEXEC, 0o600)
+        if fd is None:
+            fd, name = tempfile.mkstemp(prefix=f".{self.path.name}.", dir=self.folder)
+            self.name = Path(name)
+        self.file = os.fdopen(fd, "wb")
+
+    @property
+    def where(self) -> str:
+        """A path that opens the scratch, for a writer that opens files itself."""
+        return str(self.name) if self.name is not None else f"/proc/self/fd/{self.file.fileno()}"
+
+    def place(self) -> None:
+        """Sync the file and put it at ``path``, replacing what is there.
+
+        It gets the mode of the file it replaces, or the one a new file gets (the umask).
+
+        Raises:
+            OSError: the file cannot be synced, linked in or renamed (then dropped).
+        """
+        try:
+            self.file.flush()
+            os.fsync(self.file.fileno())
+            if self.path.is_file():
+                mode = self.path.stat().st_mode & 0o7777
+            else:
+                umask = os.umask(0)
+                os.umask(umask)
+                mode = 0o666 & ~umask
+            os.fchmod(self.file.fileno(), mode)
+            if self.name is None:
+                name = f".{self.path.name}.{secrets.token_hex(4)}"
+                folder = os.open(self.folder, os.O_DIRECTORY | os.O_RDONLY)
+                try:
+                    # A directory fd makes os.link use linkat() with AT_SYMLINK_FOLLOW,
+                    # which links the open file itself (/proc's link names no file).
+                    os.link(
+                        f"/proc/self/fd/{self.file.fileno()}",
+                        name,
+                        dst_dir_fd=folder,
+                        follow_symlinks=True,
+                    )
+                finally:
+                    os.close(folder)
+                self.name = self.folder / name
+            self.name.replace(self.path)
+            self.name = None
+        except OSError:
+            self.drop()
+            raise
+        self.file.close()
+
+    def drop(self) -> None:
+        """Close and remove the file (``path`` is left as it was)."""
+        with contextlib.suppress(OSError):
+            self.file.close()
+        if self.name is not None:
+            with contextlib.suppress(OSError):
+                self.name.unlink()
+            self.name = None
+
+
 def write_atomically(path: str | Path, text: str | bytes, what: str = "the file") -> None:
     """Write ``text`` (or bytes) to ``path`` whole or not at all.
 
@@ -131,35 +226,24 @@ def write_atomically(path: str | Path, text: str | bytes, what: str = "the file"
             any, is left as it was).
     """
     path = Path(path)
+    data = text.encode("utf-8") if isinstance(text, str) else text
     if path.exists() and not path.is_file():
         # A device or a pipe: there is nothing to rename over.
         try:
             with path.open("wb") as handle:
-                handle.write(text.encode("utf-8") if isinstance(text, str) else text)
+                handle.write(data)
         except OSError as exc:
             raise BoomkitError(f"{path}: cannot write {what} ({exc.strerror})") from None
         return
-    folder = path.parent if str(path.parent) else Path()
     try:
-        fd, name = tempfile.mkstemp(prefix=f".{path.name}.", dir=folder)
+        scratch = ScratchFile(path)
     except OSError as exc:
         raise BoomkitError(f"{path}: cannot write {what} ({exc.strerror})") from None
-    temporary = Path(name)
     try:
-        with os.fdopen(fd, "wb") as stream:
-            stream.write(text.encode("utf-8") if isinstance(text, str) else text)
-            stream.flush()
-            os.fsync(stream.fileno())
-        if path.exists():
-            temporary.chmod(path.stat().st_mode & 0o7777)
-        else:
-            umask = os.umask(0)
-            os.umask(umask)
-            temporary.chmod(0o666 & ~umask)
-        temporary.replace(path)
+        scratch.file.write(data)
+        scratch.place()
     except OSError as exc:
-        with contextlib.suppress(OSError):
-            temporary.unlink()
+        scratch.drop()
         raise BoomkitError(
             f"{path}: cannot write {what} ({exc.strerror}); nothing was changed"
         ) from None

@@ -4,18 +4,17 @@ A study hands its writer arrays chunk by chunk (:func:`boomkit.study.run_study`)
 :class:`ParquetRows` builds typed columns from them against a fixed schema — the numbers
 as the CSV writes them (:func:`boomkit.rows.as_written`), so a Parquet study holds
 exactly the numbers its CSV would — and writes them in row groups as they come, in
-constant memory. The file is written beside the target and
-renamed when closed: an interrupted study (Ctrl-C) is closed properly and reads back
-with the rows done; a failed one leaves no file (and an older one as it was).
+constant memory. The file is written beside the target — unnamed on Linux, so that
+not even a SIGKILL leaves a scratch file — and put in place when closed: an
+interrupted study (Ctrl-C) is closed properly and reads back with the rows done; a
+failed one leaves no file (and an older one as it was).
 """
 
 from __future__ import annotations
 
 import contextlib
 import json
-import os
 import signal
-import tempfile
 import threading
 from collections.abc import Iterator
 from pathlib import Path
@@ -25,6 +24,7 @@ import numpy as np
 
 from boomkit.errors import BoomkitError
 from boomkit.extras import need
+from boomkit.files import ScratchFile
 from boomkit.pipeline import ChunkArrays
 from boomkit.rows import Layout, as_written, load_as_written
 
@@ -105,16 +105,20 @@ class ParquetRows:
         self.pending_rows = 0
         #: Rows taken so far: what the file holds once closed.
         self.rows = 0
-        folder = self.path.parent
         try:
-            handle, name = tempfile.mkstemp(prefix=f".{self.path.name}.", dir=folder)
+            # Unnamed until closed (O_TMPFILE on Linux): a killed study leaves no scratch.
+            self.scratch = ScratchFile(self.path)
         except OSError as exc:
             raise BoomkitError(f"{self.path}: cannot write there ({exc.strerror})") from None
-        os.close(handle)
-        self.scratch = Path(name)
 
     def write_header(self) -> None:
         """Nothing to write: the schema goes with the first row group."""
+
+    def _writer(self) -> Any:
+        # Arrow opens the scratch by its path and writes natively: a Python file object
+        # would run Python code inside a row group's write, where a Ctrl-C (delivered
+        # to another thread, so not held back) would cut the row group short.
+        return self._pq.ParquetWriter(self.scratch.where, self.schema)
 
     def table(self, chunk: ChunkArrays) -> Any:
         """A chunk's rows as a table of the file's schema."""
@@ -156,7 +160,7 @@ class ParquetRows:
         with _signals_deferred():
             try:
                 if self.writer is None:
-                    self.writer = self._pq.ParquetWriter(str(self.scratch), self.schema)
+                    self.writer = self._writer()
                 self.writer.write_table(self.pa.concat_tables(tables), row_group_size=ROW_GROUP)
             except OSError as exc:
                 self.abort()
@@ -169,14 +173,19 @@ class ParquetRows:
         self._flush(0)
         if self.writer is None:
             # No row at all: still a valid file, with the schema.
-            self.writer = self._pq.ParquetWriter(str(self.scratch), self.schema)
-        self.writer.close()
-        self.scratch.replace(self.path)
+            self.writer = self._writer()
+        try:
+            self.writer.close()  # the footer; the scratch's own descriptor stays open
+            self.scratch.place()
+        except OSError as exc:
+            self.abort()
+            raise BoomkitError(
+                f"{self.path}: cannot write the Parquet file ({exc}); nothing was written"
+            ) from None
 
     def abort(self) -> None:
         """Drop the file being written (the target, if any, is left as it was)."""
         if self.writer is not None:
             with contextlib.suppress(Exception):
                 self.writer.close()
-        with contextlib.suppress(OSError):
-            self.scratch.unlink()
+        self.scratch.drop()

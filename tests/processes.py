@@ -18,6 +18,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 from boomkit.entry import ANNOUNCE, HANDLER_IN_PLACE, IMPORTS_DONE
 
@@ -27,7 +28,9 @@ __all__ = [
     "IMPORTS_DONE",
     "PATIENCE",
     "Command",
+    "group_alive",
     "kill_group",
+    "open_in",
     "said",
 ]
 
@@ -177,6 +180,37 @@ class Command:
         for stream in (self.process.stdout, self.process.stderr):
             if stream is not None and not any(r.is_alive() for r in self._readers):
                 stream.close()
+
+
+def open_in(pid: int, folder: str | os.PathLike) -> list[int]:
+    """The sizes [bytes] of the files process ``pid`` has open in ``folder``.
+
+    Named or not: a file opened with ``O_TMPFILE`` (a scratch that gets its name only
+    when done) counts too, so a test can wait for what a process is writing before its
+    file appears.
+    """
+    where = str(Path(folder)) + os.sep
+    sizes = []
+    with contextlib.suppress(OSError):  # the process is gone
+        for fd in Path(f"/proc/{pid}/fd").iterdir():
+            with contextlib.suppress(OSError):  # that descriptor closed meanwhile
+                if str(fd.readlink()).startswith(where):
+                    sizes.append(fd.stat().st_size)
+    return sizes
+
+
+def group_alive(pgid: int) -> list[int]:
+    """The processes still in process group ``pgid`` (zombies, already dead, left out)."""
+    alive = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        with contextlib.suppress(OSError, IndexError, ValueError):
+            # pid (comm) state ppid pgrp …: comm may hold spaces and parentheses.
+            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            if int(fields[2]) == pgid and fields[0] != "Z":
+                alive.append(int(entry.name))
+    return alive
 
 
 def said(text: str) -> list[str]:

@@ -15,7 +15,7 @@ import pyarrow.csv as pc
 import pyarrow.parquet as pq
 import pytest
 from conftest import BOOM_URDF
-from processes import BOOMKIT, PATIENCE, Command
+from processes import BOOMKIT, PATIENCE, Command, open_in
 
 import boomkit
 from boomkit.calibration import with_luffing_stiffness
@@ -219,13 +219,11 @@ def test_parquet_interrupted_reads_back_with_the_rows_done(tmp_path):
     # Most of a minute of work: it ends by the signal (or, if the test fails, the kill).
     argv = [*BOOMKIT, "study", BOOM, "--random", "3000000", "--method", "none", "-o", str(out)]
 
-    def row_groups_written() -> bool:
-        try:
-            return any(p.stat().st_size > 0 for p in tmp_path.glob(".big.parquet.*"))
-        except FileNotFoundError:  # renamed into place between the glob and the stat
-            return False
-
     with Command(argv) as process:
+
+        def row_groups_written() -> bool:  # in the scratch, unnamed on Linux
+            return any(size > 0 for size in open_in(process.pid, tmp_path))
+
         # A row group on disk: the study runs, with its Ctrl-C handling in place.
         process.wait_until(row_groups_written, "a first row group in the Parquet file")
         process.send(signal.SIGINT)
@@ -237,6 +235,19 @@ def test_parquet_interrupted_reads_back_with_the_rows_done(tmp_path):
     assert f"{table.num_rows} of 3000000 rows written" in err and "a valid Parquet file" in err
     assert table["pose"].to_pylist() == list(range(table.num_rows))
     assert not list(tmp_path.glob(".big.parquet.*"))
+
+
+def test_a_killed_parquet_study_leaves_no_scratch_file(tmp_path):
+    """SIGKILL mid-way through a Parquet study: no scratch file is left in the folder."""
+    out = tmp_path / "big.parquet"
+    argv = [*BOOMKIT, "study", BOOM, "--random", "3000000", "--method", "none", "-o", str(out)]
+    with Command(argv) as process:
+        process.wait_until(
+            lambda: any(size > 0 for size in open_in(process.pid, tmp_path)),
+            "a first row group in the Parquet file",
+        )
+        process.kill()  # SIGKILL to the whole group: no handler runs, nothing cleans up
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_parquet_failure_leaves_no_file_and_keeps_an_old_one(tmp_path, capsys):

@@ -152,3 +152,36 @@ def test_writing_to_a_full_device_is_one_line(capsys):
             )
         assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
         assert "No space left on device" in done.stderr
+
+
+def test_a_scratch_file_has_no_name_until_it_is_placed(tmp_path):
+    """On Linux the scratch is unnamed (O_TMPFILE) while written: a kill leaves nothing."""
+    from boomkit.files import ScratchFile
+
+    target = tmp_path / "out.bin"
+    scratch = ScratchFile(target)
+    scratch.file.write(b"data")
+    assert list(tmp_path.iterdir()) == []  # nothing to leave behind, however the process ends
+    scratch.place()
+    assert [p.name for p in tmp_path.iterdir()] == ["out.bin"] and target.read_bytes() == b"data"
+    dropped = ScratchFile(target)
+    dropped.file.write(b"other")
+    dropped.drop()
+    assert [p.name for p in tmp_path.iterdir()] == ["out.bin"] and target.read_bytes() == b"data"
+
+
+def test_without_o_tmpfile_a_scratch_file_is_a_hidden_file_dropped_whole(tmp_path, monkeypatch):
+    """Where O_TMPFILE is missing, the scratch is a hidden file beside the target."""
+    import os
+
+    from boomkit.files import ScratchFile
+
+    monkeypatch.delattr(os, "O_TMPFILE", raising=False)
+    target = tmp_path / "out.bin"
+    scratch = ScratchFile(target)
+    assert [p.name for p in tmp_path.iterdir()] == [scratch.name.name]
+    assert scratch.name.name.startswith(".out.bin.")
+    scratch.drop()
+    assert list(tmp_path.iterdir()) == []
+    write_atomically(target, "whole")
+    assert [p.name for p in tmp_path.iterdir()] == ["out.bin"] and target.read_text() == "whole"
