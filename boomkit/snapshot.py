@@ -58,6 +58,9 @@ def render_png(html: str, width: int = 1280, height: int = 800, timeout_ms: int 
                     headless=True,
                     args=CHROMIUM_ARGS,
                     viewport={"width": width, "height": height},
+                    # Chromium's own temporary files go into the scratch folder too, so
+                    # that one removal takes all, however Chromium was stopped.
+                    env={**os.environ, "TMPDIR": scratch},
                 )
                 try:
                     page = context.new_page()

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import BOOM_URDF
-from processes import BOOMKIT, PATIENCE, Command
+from processes import BOOMKIT, PATIENCE, Command, said
 
 import boomkit
 from boomkit.cli import main
@@ -546,6 +546,34 @@ def test_png_option_writes_a_picture_with_the_red_deflected_boom(browser, tmp_pa
     green = (pixels[..., 1] > pixels[..., 0] + 40) & (pixels[..., 1] > pixels[..., 2] + 40)
     assert red.sum() > 200 and green.sum() > 200, (red.sum(), green.sum())
     assert list(tmp_path.iterdir()) == [path]
+
+
+def test_sigterm_while_a_png_renders_leaves_no_scratch_folder(tmp_path, monkeypatch):
+    """SIGTERM while Chromium renders `view --png`: status 130, no picture, no scratch left."""
+    if not CHROMIUM.exists():
+        (pytest.fail if os.environ.get("CI") else pytest.skip)(f"{CHROMIUM} not found")
+    import shutil
+    import tempfile
+
+    # A short TMPDIR (where the picture's scratch folder goes): Chromium's profile holds
+    # a Unix socket, whose path may not be longer than 107 bytes (pytest's are long).
+    scratch = Path(tempfile.mkdtemp(prefix="bk-", dir="/tmp"))
+    try:
+        monkeypatch.setenv("TMPDIR", str(scratch))
+        path = tmp_path / "pose.png"
+        argv = [*BOOMKIT, "view", str(BOOM_URDF), "--q", *map(str, POSE), "--png", str(path)]
+        with Command(argv) as process:
+            # Chromium has started on its profile in the scratch folder: mid-render.
+            process.wait_until(
+                lambda: any(scratch.glob("boomkit-png-*/profile/*")), "Chromium's profile"
+            )
+            process.send(signal.SIGTERM)
+            code = process.finish()  # also: no Chromium left holding the command's output
+            err = process.text()
+        assert code == 130 and said(err) == ["boomkit: interrupted"], err
+        assert list(scratch.iterdir()) == [] and not path.exists()
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
 
 
 def test_png_into_a_missing_folder_is_refused_before_any_work(capsys, tmp_path):
