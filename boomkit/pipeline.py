@@ -16,8 +16,13 @@ joint limits; :meth:`boomkit.Boom.study`, strict on its input as for joint limit
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import os
 import signal
+import sys
+import threading
+import time
 from collections.abc import Generator, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -396,7 +401,42 @@ def chunks(poses: np.ndarray, cases: int, size: int) -> Iterator[tuple[int, int,
 _WORKER: list[ChunkSource] = []
 
 
-def _init_worker(source: ChunkSource) -> None:
+#: prctl(2)'s option that signals a process when its parent ends (linux/prctl.h).
+PR_SET_PDEATHSIG = 1
+#: How often a worker without PR_SET_PDEATHSIG looks whether its parent is alive [s].
+WATCH_PARENT = 0.5
+
+
+def _die_with_parent(parent: int) -> None:
+    """End this worker the moment its parent (the pid ``parent``) is gone, however it went.
+
+    The pool's queues are pipes every worker holds both ends of: a parent killed with
+    SIGKILL leaves its workers blocked on them (and with them the resource tracker,
+    which waits for every holder of its pipe) for as long as their chunk takes and
+    more. On Linux the kernel kills the worker with its parent (``PR_SET_PDEATHSIG``);
+    elsewhere a thread looks at the parent's pid twice a second.
+    """
+    armed = False
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            libc = ctypes.CDLL(None, use_errno=True)
+            armed = libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0
+    if os.getppid() != parent:  # the parent died before the signal was armed
+        os._exit(0)
+    if armed:
+        return
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(WATCH_PARENT)
+        os._exit(0)
+
+    threading.Thread(target=watch, name="boomkit-watch-parent", daemon=True).start()
+
+
+def _init_worker(source: ChunkSource, parent: int | None = None) -> None:
+    if parent is not None:
+        _die_with_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     # A worker whose parent is gone (or that the pool ends) leaves quietly: no
     # BrokenPipeError tracebacks on a terminal the user has moved on from.
@@ -468,7 +508,7 @@ def chunk_results(
     import multiprocessing
 
     pool = multiprocessing.get_context("spawn").Pool(
-        jobs, initializer=_init_worker, initargs=(source,)
+        jobs, initializer=_init_worker, initargs=(source, os.getpid())
     )
     finished = False
     try:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -14,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import BOOM_URDF
-from processes import BOOMKIT, PATIENCE, Command, kill_group
+from processes import BOOMKIT, PATIENCE, Command, group_alive, kill_group
 
 import boomkit
 from boomkit.beam import tip_response
@@ -359,6 +360,22 @@ def test_sigterm_ends_a_parallel_study_with_whole_rows_and_no_workers_left(tmp_p
         }
         gone = psutil.wait_procs(workers, timeout=PATIENCE)[1]
         assert gone == [], f"workers left behind: {gone}"
+
+
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="--jobs 2 is capped at one CPU")
+def test_a_killed_parallel_study_leaves_no_process_behind(tmp_path):
+    """`kill -9` of `study --jobs 2`: its workers and helpers end within seconds, not a minute."""
+    out = tmp_path / "killed.csv"
+    argv = [*BOOMKIT, "study", BOOM, "--random", "2000000", "--jobs", "2", "-o", str(out)]
+    with Command(argv) as proc:
+        # A row comes from a worker: the pool is up, with its workers and helpers.
+        proc.wait_until(lambda: _a_row_written(out), "a first row in the CSV")
+        assert len(group_alive(proc.pid)) >= 3  # the command, two workers (and a tracker)
+        os.kill(proc.pid, signal.SIGKILL)  # the command alone: no handler, no finally
+        deadline = time.monotonic() + 10.0
+        while (left := group_alive(proc.pid)) and time.monotonic() < deadline:
+            time.sleep(0.05)  # waiting on a condition (processes ending), with a deadline
+        assert left == [], f"left running after the command was killed: {left}"
 
 
 def test_boom_study_and_the_cli_study_give_the_same_numbers_in_every_column(boom, tmp_path):
