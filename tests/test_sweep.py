@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import signal
 import tomllib
 from pathlib import Path
 
@@ -217,3 +218,26 @@ def test_a_sweep_on_a_full_disk_keeps_whole_rows_and_says_how_many(tmp_path, cap
     assert code == 2 and err.count("\n") == 1, err
     assert "No space left on device" in err and "it holds the header and 2 whole row(s)" in err
     assert out.read_text() == "".join(lines[:3])
+
+
+def test_sigterm_ends_a_sweep_as_ctrl_c_does_and_leaves_no_scratch(tmp_path, monkeypatch):
+    """SIGTERM mid-sweep: status 130, whole rows, and no design's scratch folder left."""
+    from processes import BOOMKIT, Command, said
+
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setenv("TMPDIR", str(scratch))  # where each design's URDF is made
+    out = tmp_path / "s.csv"
+    vary = ["--vary", "section.1.box.height=0.9:1.3:0.001"]  # 401 designs: minutes
+    argv = [*BOOMKIT, "sweep", str(SPEC), *vary, "--random", "200", "-o", str(out)]
+    with Command(argv) as process:
+        process.wait_until(lambda: out.exists() and len(_rows(out)) > 0, "a first design's row")
+        process.send(signal.SIGTERM)
+        code = process.finish()
+        err = process.text()
+    rows = _rows(out)
+    assert code == 130 and said(err) == [
+        f"boomkit: interrupted: {len(rows)} of 401 designs written to {out} (whole rows)"
+    ], err
+    assert out.read_text().endswith("\n") and all(r["status"] == "ok" for r in rows)
+    assert list(scratch.iterdir()) == []

@@ -9,7 +9,9 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
+import signal
 import sys
+import threading
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -253,6 +255,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"boomkit: warning: {message}", file=sys.stderr)
 
     warnings.showwarning = one_line
+    previous_term = None
+    if threading.current_thread() is threading.main_thread():
+        # SIGTERM ends a command as Ctrl-C does, through every `finally` on the way:
+        # scratch files and folders removed (view --png's Chromium profile, a sweep's
+        # designs), servers and workers stopped, whole rows kept.
+        previous_term = signal.signal(signal.SIGTERM, _terminated)
     try:
         code: int = args.func(args)
         return code
@@ -274,6 +282,13 @@ def run(args: argparse.Namespace) -> int:
         _silence_stdout()
         print(f"boomkit: error: cannot write the output ({exc.strerror})", file=sys.stderr)
         return 2
+    finally:
+        if previous_term is not None:
+            signal.signal(signal.SIGTERM, previous_term)
+
+
+def _terminated(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt  # handled as Ctrl-C: one line, status 130
 
 
 def _silence_stdout() -> None:

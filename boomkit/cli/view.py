@@ -112,13 +112,8 @@ def cmd_view(args: argparse.Namespace) -> int:
         refuse_overwriting_input(
             getattr(args, option), args.urdf, args.beams, args.trajectory, option=f"--{option}"
         )
-
-    def stop(signum: int, frame: object) -> None:
-        raise KeyboardInterrupt
-
-    # SIGTERM ends the command as Ctrl-C does, through every `finally` on the way: the
-    # meshcat server stopped, Chromium closed, the picture's scratch folder removed.
-    signal.signal(signal.SIGTERM, stop)
+    # SIGTERM ends the command as Ctrl-C does (boomkit.cli.common.run): the meshcat
+    # server is stopped, Chromium closed and the picture's scratch folder removed.
     need("meshcat")
     from boomkit.scene import build_scene
     from boomkit.viewer import Viewer
