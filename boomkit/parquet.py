@@ -61,16 +61,29 @@ def column_type(name: str) -> str:
 
 @contextlib.contextmanager
 def _signals_deferred() -> Iterator[None]:
-    """Hold SIGINT and SIGTERM back (in the main thread) until the block is done."""
+    """Hold SIGINT and SIGTERM back (in the main thread) until the block is done.
+
+    The handlers are swapped for ones that note the signal, which is raised again once
+    the block is done. (Blocking the signals in the main thread would not do: Arrow's
+    threads do not block them, and a signal one of them receives still runs its Python
+    handler in the main thread, in the middle of the block.)
+    """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    held = {signal.SIGINT, signal.SIGTERM}
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    caught: list[int] = []
+
+    def hold(signum: int, frame: object) -> None:
+        caught.append(signum)
+
+    previous = {s: signal.signal(s, hold) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        for noted in dict.fromkeys(caught):
+            signal.raise_signal(noted)  # to the handler that was in place
 
 
 class ParquetRows:
@@ -154,10 +167,11 @@ class ParquetRows:
     def _flush(self, rows_so_far: int) -> None:
         if not self.pending:
             return
-        tables, self.pending, self.pending_rows = self.pending, [], 0
         # A row group is written whole or not at all: Ctrl-C waits until it is out (a
-        # KeyboardInterrupt between writing it and forgetting it would write it twice).
+        # KeyboardInterrupt between writing it and forgetting it would write it twice,
+        # one between forgetting it and writing it would lose it).
         with _signals_deferred():
+            tables, self.pending, self.pending_rows = self.pending, [], 0
             try:
                 if self.writer is None:
                     self.writer = self._writer()

@@ -237,6 +237,28 @@ def test_parquet_interrupted_reads_back_with_the_rows_done(tmp_path):
     assert not list(tmp_path.glob(".big.parquet.*"))
 
 
+def test_a_row_group_is_not_cut_by_a_signal_another_thread_receives():
+    """Ctrl-C waits for the row group even when a thread other than the main one gets it.
+
+    The kernel gives a process's signal to any thread that does not block it (Arrow's,
+    say), and Python then runs the handler in the main thread, mid-block: blocking it in
+    the main thread alone let a Ctrl-C lose the first row group of a study.
+    """
+    import threading
+
+    from boomkit.parquet import _signals_deferred
+
+    finished = []
+    with pytest.raises(KeyboardInterrupt):
+        with _signals_deferred():
+            sender = threading.Thread(target=os.kill, args=(os.getpid(), signal.SIGINT))
+            sender.start()
+            sender.join()
+            sum(range(10_000))  # bytecodes, where a pending handler would run
+            finished.append(True)
+    assert finished == [True]
+
+
 def test_a_killed_parquet_study_leaves_no_scratch_file(tmp_path):
     """SIGKILL mid-way through a Parquet study: no scratch file is left in the folder."""
     out = tmp_path / "big.parquet"
