@@ -378,6 +378,26 @@ def test_a_killed_parallel_study_leaves_no_process_behind(tmp_path):
         assert left == [], f"left running after the command was killed: {left}"
 
 
+def test_without_prctl_a_worker_watches_its_parent_and_dies_with_it():
+    """Where PR_SET_PDEATHSIG is missing, a worker notices its parent gone within a second."""
+    worker = (
+        "import os, sys, time; sys.platform = 'elsewhere'  # no prctl: the watchdog\n"
+        "from boomkit.pipeline import _die_with_parent\n"
+        "_die_with_parent(os.getppid()); print('watching', flush=True); time.sleep(600)"
+    )
+    parent = (
+        "import subprocess, sys, time\n"
+        f"subprocess.Popen([sys.executable, '-c', {worker!r}]); time.sleep(600)"
+    )
+    with Command([sys.executable, "-c", parent]) as proc:
+        proc.wait_for_line("watching", stream="stdout")
+        os.kill(proc.pid, signal.SIGKILL)
+        deadline = time.monotonic() + 10.0
+        while (left := group_alive(proc.pid)) and time.monotonic() < deadline:
+            time.sleep(0.05)  # waiting on a condition (the worker ending), with a deadline
+        assert left == [], f"the worker outlived its parent: {left}"
+
+
 def test_boom_study_and_the_cli_study_give_the_same_numbers_in_every_column(boom, tmp_path):
     """Every column of `boomkit study` is Boom.study's number for that pose, as written."""
     from boomkit.rows import as_written
