@@ -5,6 +5,11 @@
 * :func:`write_atomically`: a regular file is written to a temporary file in the same
   folder and renamed over the target, so a full disk or a crash leaves the old file
   whole; a device (``/dev/null``, ``/dev/full``) is written in place.
+* :class:`ScratchFile`: the file being written, unnamed until it is put in place
+  (Linux's ``O_TMPFILE``), so that not even a SIGKILL leaves a scratch file behind.
+* :func:`write_checked`: the same, for a file that must pass a check (a URDF loaded
+  back) first: the check reads a scratch copy, and only a file that passes replaces
+  the target.
 * :func:`to_json`: JSON as RFC 8259 has it, with no ``Infinity`` or ``NaN``: a non-finite
   number is written as ``null`` (an unbounded joint limit, a rigid ``EI="inf"``).
 """
@@ -17,9 +22,12 @@ import io
 import json
 import math
 import os
+import secrets
 import stat
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 
@@ -28,15 +36,19 @@ from boomkit.numbers import decimal
 
 __all__ = [
     "MAX_INPUT_BYTES",
+    "ScratchFile",
     "read_text",
     "refuse_overwriting_input",
     "to_json",
     "write_atomically",
+    "write_checked",
 ]
 
 #: Input files larger than this are refused: a boom description is kilobytes; what is
 #: larger is the wrong file (or ``/dev/zero``) and would take minutes and gigabytes.
 MAX_INPUT_BYTES = 20_000_000
+
+T = TypeVar("T")
 
 
 def check_input_file(path: str | Path, what: str) -> Path:
@@ -80,12 +92,25 @@ def read_text(path: str | Path, what: str) -> str:
         ) from None
 
 
-def refuse_overwriting_input(output: str | Path, *inputs: str | Path | None) -> None:
+def refuse_overwriting_input(
+    output: str | Path | None, *inputs: str | Path | None, option: str = "-o"
+) -> None:
     """Raise when ``output`` is the same file as one of ``inputs``.
+
+    Every command checks each of its outputs (``-o``, ``--html``, ``--png``) against
+    each of its input files here, before any work: the same file by device and inode,
+    whatever the paths say (a hard link, a symbolic link, ``./x`` for ``x``).
+
+    Args:
+        output: the output file (``None``: not given, nothing to check).
+        inputs: the input files (``None`` for an option not given).
+        option: the output's option, as the message names it.
 
     Raises:
         BoomkitError: naming the option and the input it would destroy.
     """
+    if output is None:
+        return
     try:
         out = Path(output).stat()
     except OSError:
@@ -97,9 +122,100 @@ def refuse_overwriting_input(output: str | Path, *inputs: str | Path | None) -> 
             source = Path(given).stat()
             if (source.st_dev, source.st_ino) == (out.st_dev, out.st_ino):
                 raise BoomkitError(
-                    f"-o {output} is the input {given}: writing it would destroy the input; "
-                    "give another output file"
+                    f"{option} {output} is the input {given}: writing it would destroy the "
+                    "input; give another output file"
                 )
+
+
+class ScratchFile:
+    """A file written beside ``path`` and put in place whole, or dropped: never left over.
+
+    On Linux the file has no name while it is written (``O_TMPFILE``): however the
+    process ends — SIGKILL, a power cut — nothing is left in the folder, and
+    :meth:`place` links it in under a hidden name and renames that over ``path``.
+    Where the system or the filesystem lacks ``O_TMPFILE`` it is a hidden file
+    ``.NAME.XXXXXXXX`` in the same folder, removed by :meth:`drop` (a SIGKILL leaves it).
+
+    Args:
+        path: the file the scratch becomes.
+
+    Attributes:
+        file: the binary stream to write.
+
+    Raises:
+        OSError: the folder is missing or not writable.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.folder = self.path.parent
+        #: The scratch's name in the folder (``None``: unnamed, ``O_TMPFILE``).
+        self.name: Path | None = None
+        fd = None
+        unnamed = getattr(os, "O_TMPFILE", 0)
+        if unnamed and Path("/proc/self/fd").is_dir():  # /proc links it in at the end
+            # Not every filesystem has O_TMPFILE; any failure falls back to a named file,
+            # whose own error (a missing folder) is then the one raised.
+            with contextlib.suppress(OSError):
+                fd = os.open(self.folder, unnamed | os.O_WRONLY | os.O_CLOEXEC, 0o600)
+        if fd is None:
+            fd, name = tempfile.mkstemp(prefix=f".{self.path.name}.", dir=self.folder)
+            self.name = Path(name)
+        self.file = os.fdopen(fd, "wb")
+
+    @property
+    def where(self) -> str:
+        """A path that opens the scratch, for a writer that opens files itself."""
+        return str(self.name) if self.name is not None else f"/proc/self/fd/{self.file.fileno()}"
+
+    def place(self) -> None:
+        """Sync the file and put it at ``path``, replacing what is there.
+
+        It gets the mode of the file it replaces, or the one a new file gets (the umask).
+
+        Raises:
+            OSError: the file cannot be synced, linked in or renamed (then dropped).
+        """
+        try:
+            self.file.flush()
+            os.fsync(self.file.fileno())
+            if self.path.is_file():
+                mode = self.path.stat().st_mode & 0o7777
+            else:
+                umask = os.umask(0)
+                os.umask(umask)
+                mode = 0o666 & ~umask
+            os.fchmod(self.file.fileno(), mode)
+            if self.name is None:
+                name = f".{self.path.name}.{secrets.token_hex(4)}"
+                folder = os.open(self.folder, os.O_DIRECTORY | os.O_RDONLY)
+                try:
+                    # A directory fd makes os.link use linkat() with AT_SYMLINK_FOLLOW,
+                    # which links the open file itself (/proc's link names no file).
+                    os.link(
+                        f"/proc/self/fd/{self.file.fileno()}",
+                        name,
+                        dst_dir_fd=folder,
+                        follow_symlinks=True,
+                    )
+                finally:
+                    os.close(folder)
+                self.name = self.folder / name
+            self.name.replace(self.path)
+            self.name = None
+        except OSError:
+            self.drop()
+            raise
+        self.file.close()
+
+    def drop(self) -> None:
+        """Close and remove the file (``path`` is left as it was)."""
+        with contextlib.suppress(OSError):
+            self.file.close()
+        if self.name is not None:
+            with contextlib.suppress(OSError):
+                self.name.unlink()
+            self.name = None
 
 
 def write_atomically(path: str | Path, text: str | bytes, what: str = "the file") -> None:
@@ -110,38 +226,68 @@ def write_atomically(path: str | Path, text: str | bytes, what: str = "the file"
             any, is left as it was).
     """
     path = Path(path)
+    data = text.encode("utf-8") if isinstance(text, str) else text
     if path.exists() and not path.is_file():
         # A device or a pipe: there is nothing to rename over.
         try:
             with path.open("wb") as handle:
-                handle.write(text.encode("utf-8") if isinstance(text, str) else text)
+                handle.write(data)
         except OSError as exc:
             raise BoomkitError(f"{path}: cannot write {what} ({exc.strerror})") from None
         return
-    folder = path.parent if str(path.parent) else Path()
     try:
-        fd, name = tempfile.mkstemp(prefix=f".{path.name}.", dir=folder)
+        scratch = ScratchFile(path)
     except OSError as exc:
         raise BoomkitError(f"{path}: cannot write {what} ({exc.strerror})") from None
-    temporary = Path(name)
     try:
-        with os.fdopen(fd, "wb") as stream:
-            stream.write(text.encode("utf-8") if isinstance(text, str) else text)
-            stream.flush()
-            os.fsync(stream.fileno())
-        if path.exists():
-            temporary.chmod(path.stat().st_mode & 0o7777)
-        else:
-            umask = os.umask(0)
-            os.umask(umask)
-            temporary.chmod(0o666 & ~umask)
-        temporary.replace(path)
+        scratch.file.write(data)
+        scratch.place()
     except OSError as exc:
-        with contextlib.suppress(OSError):
-            temporary.unlink()
+        scratch.drop()
         raise BoomkitError(
             f"{path}: cannot write {what} ({exc.strerror}); nothing was changed"
         ) from None
+
+
+def write_checked(
+    path: str | Path, text: str, check: Callable[[Path], T], what: str = "the file"
+) -> T:
+    """Write ``text`` to ``path`` only if a scratch copy of it passes ``check``.
+
+    The check (loading a URDF back, say) reads a copy of the same name in a temporary
+    folder; what it raises names ``path``, and ``path`` is left as it was. A file that
+    passes is written with :func:`write_atomically`.
+
+    Args:
+        path: the target file.
+        text: what to write.
+        check: called with the scratch copy's path; raises to refuse the text.
+        what: the file, as messages name it.
+
+    Returns:
+        What ``check`` returned.
+
+    Raises:
+        BoomkitError: what ``check`` raised (naming ``path``), or the file cannot be
+            written.
+    """
+    path = Path(path)
+    with tempfile.TemporaryDirectory(prefix="boomkit-check-") as folder:
+        scratch = Path(folder) / (path.name or "file")
+        scratch.write_text(text, encoding="utf-8")
+        try:
+            result = check(scratch)
+        except BoomkitError as exc:
+            # The message (and the error's data) name the file the user asked for.
+            exc.args = tuple(
+                a.replace(str(scratch), str(path)) if isinstance(a, str) else a for a in exc.args
+            )
+            for name, value in vars(exc).items():
+                if isinstance(value, str) and str(scratch) in value:
+                    setattr(exc, name, value.replace(str(scratch), str(path)))
+            raise
+    write_atomically(path, text, what)
+    return result
 
 
 def _finite(value: object) -> object:

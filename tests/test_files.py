@@ -7,6 +7,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+from checks import FillsUp
 from conftest import BOOM_URDF, ROOT
 
 from boomkit.cli import main
@@ -112,27 +113,6 @@ def test_output_that_is_no_input_passes(tmp_path):
     refuse_overwriting_input(other, BOOM, None)
 
 
-class _FillsUp:
-    """A text file that takes ``room`` characters, then fails as a full disk does."""
-
-    def __init__(self, path, room: int) -> None:
-        self.file = path.open("w")
-        self.room = room
-        self.name = str(path)
-
-    def write(self, text: str) -> int:
-        if len(text) > self.room:
-            self.file.write(text[: self.room])  # half a row reaches the disk
-            self.file.flush()
-            self.room = 0
-            raise OSError(28, "No space left on device")
-        self.room -= len(text)
-        return self.file.write(text)
-
-    def __getattr__(self, name):
-        return getattr(self.file, name)
-
-
 def test_a_study_on_a_full_disk_keeps_whole_rows(tmp_path, boom):
     """When the disk fills, the CSV is cut back to whole rows and the error says how many."""
     import numpy as np
@@ -140,7 +120,7 @@ def test_a_study_on_a_full_disk_keeps_whole_rows(tmp_path, boom):
     from boomkit.study import Study, StudyWriteError, run_study
 
     path = tmp_path / "s.csv"
-    out = _FillsUp(path, room=20_000)
+    out = FillsUp(path, room=20_000)
     poses = np.radians([[0, 10 + k, -20, 10] for k in range(300)])
     with pytest.raises(StudyWriteError, match=r"it holds the header and (\d+) whole row") as info:
         run_study(Study(urdf=BOOM), poses, out, chunk=25)
@@ -172,3 +152,36 @@ def test_writing_to_a_full_device_is_one_line(capsys):
             )
         assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
         assert "No space left on device" in done.stderr
+
+
+def test_a_scratch_file_has_no_name_until_it_is_placed(tmp_path):
+    """On Linux the scratch is unnamed (O_TMPFILE) while written: a kill leaves nothing."""
+    from boomkit.files import ScratchFile
+
+    target = tmp_path / "out.bin"
+    scratch = ScratchFile(target)
+    scratch.file.write(b"data")
+    assert list(tmp_path.iterdir()) == []  # nothing to leave behind, however the process ends
+    scratch.place()
+    assert [p.name for p in tmp_path.iterdir()] == ["out.bin"] and target.read_bytes() == b"data"
+    dropped = ScratchFile(target)
+    dropped.file.write(b"other")
+    dropped.drop()
+    assert [p.name for p in tmp_path.iterdir()] == ["out.bin"] and target.read_bytes() == b"data"
+
+
+def test_without_o_tmpfile_a_scratch_file_is_a_hidden_file_dropped_whole(tmp_path, monkeypatch):
+    """Where O_TMPFILE is missing, the scratch is a hidden file beside the target."""
+    import os
+
+    from boomkit.files import ScratchFile
+
+    monkeypatch.delattr(os, "O_TMPFILE", raising=False)
+    target = tmp_path / "out.bin"
+    scratch = ScratchFile(target)
+    assert [p.name for p in tmp_path.iterdir()] == [scratch.name.name]
+    assert scratch.name.name.startswith(".out.bin.")
+    scratch.drop()
+    assert list(tmp_path.iterdir()) == []
+    write_atomically(target, "whole")
+    assert [p.name for p in tmp_path.iterdir()] == ["out.bin"] and target.read_text() == "whole"

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import csv
+import signal
 import tomllib
+from pathlib import Path
 
 import distributed
 import numpy as np
@@ -290,3 +292,57 @@ def test_a_design_is_studied_block_by_block_with_the_same_row(tmp_path, capsys, 
     assert main([*argv, "-o", str(blocks)]) == 0
     assert blocks.read_bytes() == whole.read_bytes()
     capsys.readouterr()
+
+
+def test_a_sweep_on_a_full_disk_keeps_whole_rows_and_says_how_many(tmp_path, capsys, monkeypatch):
+    """The disk fills mid-row: the CSV is cut back to whole rows, and the one line counts them."""
+    from checks import FillsUp
+
+    import boomkit.sweep
+
+    argv = ["sweep", str(SPEC), *VARY, "--random", "20", "-o"]
+    whole = tmp_path / "whole.csv"
+    assert main([*argv, str(whole)]) == 0
+    lines = whole.read_text().splitlines(keepends=True)
+    assert len(lines) == 5  # the header and four designs
+    room = sum(map(len, lines[:3])) + len(lines[3]) // 2  # the third row is cut halfway
+    real = boomkit.sweep.write_sweep
+
+    def on_a_full_disk(items, varies, cols, poses, loads, output, *rest, **options):
+        stream = FillsUp(Path(output), room)
+        try:
+            return real(items, varies, cols, poses, loads, stream, *rest, **options)
+        finally:
+            stream.file.close()
+
+    monkeypatch.setattr(boomkit.sweep, "write_sweep", on_a_full_disk)
+    capsys.readouterr()
+    out = tmp_path / "s.csv"
+    code = main([*argv, str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    assert "No space left on device" in err and "it holds the header and 2 whole row(s)" in err
+    assert out.read_text() == "".join(lines[:3])
+
+
+def test_sigterm_ends_a_sweep_as_ctrl_c_does_and_leaves_no_scratch(tmp_path, monkeypatch):
+    """SIGTERM mid-sweep: status 130, whole rows, and no design's scratch folder left."""
+    from processes import BOOMKIT, Command, said
+
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setenv("TMPDIR", str(scratch))  # where each design's URDF is made
+    out = tmp_path / "s.csv"
+    vary = ["--vary", "section.1.box.height=0.9:1.3:0.001"]  # 401 designs: minutes
+    argv = [*BOOMKIT, "sweep", str(SPEC), *vary, "--random", "200", "-o", str(out)]
+    with Command(argv) as process:
+        process.wait_until(lambda: out.exists() and len(_rows(out)) > 0, "a first design's row")
+        process.send(signal.SIGTERM)
+        code = process.finish()
+        err = process.text()
+    rows = _rows(out)
+    assert code == 130 and said(err) == [
+        f"boomkit: interrupted: {len(rows)} of 401 designs written to {out} (whole rows)"
+    ], err
+    assert out.read_text().endswith("\n") and all(r["status"] == "ok" for r in rows)
+    assert list(scratch.iterdir()) == []
