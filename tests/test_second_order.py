@@ -108,8 +108,11 @@ def test_a_boom_too_soft_for_second_order_is_refused(write_urdf, cantilever_urdf
 """
     boom = boomkit.load(write_urdf(body))
     assert 0.1 < boom.pose([1.5]).deviation < 0.3
-    with pytest.raises(boomkit.BoomkitError, match="do not converge"):
+    with pytest.raises(boomkit.BoomkitError, match="past buckling.*'arm', carries 1.59 times"):
         boom.pose([1.5], theory="second-order")
+    # Exactly upright it has no sideways load to excite the buckling, and is refused alike.
+    with pytest.raises(boomkit.BoomkitError, match="past buckling.*'arm', carries 1.59 times"):
+        boom.pose([np.pi / 2], theory="second-order", allow_outside_limits=True)
 
 
 def test_unknown_theory_is_refused(boom):

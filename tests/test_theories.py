@@ -70,3 +70,33 @@ def test_a_theory_without_a_name_or_with_a_taken_one_is_refused():
     with pytest.raises(boomkit.BoomkitError, match="already registered"):
         register_theory(type("Other", (Theory,), {"name": "linear"}))
     assert tuple(THEORIES) == ("linear", "second-order")
+
+
+@pytest.mark.parametrize("j1_deg", [90.0, 89.99])
+@pytest.mark.parametrize("density", [5e5, 1e6])
+def test_buckling_is_refused_upright_or_not(boom, j1_deg, density):
+    """The straight upright boom past buckling is refused as the one 0.01° off it is.
+
+    Exactly upright nothing excites the buckling and the iteration used to converge at
+    once (9.5 mm at 1e6 kg/m³); the sideways probe finds it. At 5e5 kg/m³ the boom still
+    stands in its own plane but buckles out of it, about its softer axis.
+    """
+    q = np.radians([0.0, j1_deg, 0.0, 0.0])
+    with pytest.raises(boomkit.BoomkitError, match=r"past buckling.*'boom2', carries") as err:
+        boom.pose(q, load=boomkit.Load(density=density), theory="second-order")
+    assert "\n" not in str(err.value)
+    with pytest.raises(boomkit.BoomkitError, match="past buckling"):
+        boom.study(q[None], load=boomkit.Load(density=density), theory="second-order")
+
+
+def test_a_stable_upright_boom_is_not_refused(boom):
+    """Below buckling the upright boom and the one 0.01° off it are both computed.
+
+    The leaning one sways a little more (its lean, amplified): 1.09 mm against 0.95 mm.
+    """
+    load = boomkit.Load(density=1e5)
+    up, off = (
+        boom.pose(np.radians([0.0, a, 0.0, 0.0]), load=load, theory="second-order")
+        for a in (90.0, 89.99)
+    )
+    assert up.deviation > 9e-4 and abs(up.deviation - off.deviation) < 3e-4

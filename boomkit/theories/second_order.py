@@ -6,7 +6,9 @@ child's wrench through its displaced lever arm, and the displaced weight of ever
 flexible link and what rides on it as an extra moment at its joint), and adds to each
 cantilever the moment ∫ₓᴸ u′(ξ) × V(ξ) dξ that its outboard loads V gain from the
 deflection u — the beam-column effect, by which a compressed raised link bends more — as
-couples at Gauss nodes along the span.
+couples at Gauss nodes along the span. A converged equilibrium is then probed for
+buckling with a sideways disturbance (:meth:`SecondOrder._probe`): the loads alone excite
+no instability where they have no lateral component.
 """
 
 from __future__ import annotations
@@ -42,6 +44,11 @@ _POWERS = np.add.outer(np.arange(_GAUSS_F.size), np.arange(_GAUSS_F.size)).resha
 SECOND_ORDER_TOL = 1e-7
 #: … within this many iterations, or refuse the pose.
 SECOND_ORDER_ITERATIONS = 40
+#: The sideways disturbance of the buckling probe: every link's tip by this fraction of
+#: its span (small enough to stay linear, far above the tolerance).
+_PROBE = 1e-4
+#: The critical total weight of a uniform cantilever column is this many EI/L².
+_SELF_WEIGHT_CRITICAL = 7.837
 
 
 @register_theory
@@ -143,70 +150,185 @@ class SecondOrder(Theory):
     def _iterate(
         self, engine: Engine, first: Evaluation, skip: np.ndarray
     ) -> tuple[Sequence[LinkLoads], Sequence[Response], Chain, np.ndarray, np.ndarray, np.ndarray]:
-        """The iteration: loads, responses, chain, static torques, wrenches, iterations."""
-        q, liMi, oMi, spans = first.q, first.liMi, first.oMi, first.spans
-        key, points, all_frames = first.key, first.points, first.all_frames
+        """The iteration: loads, responses, chain, static torques, wrenches, iterations.
+
+        Raises:
+            BoomkitError: a pose does not converge, or converges to an equilibrium past
+                buckling (:meth:`_probe`).
+        """
         loads, responses, chain = first.loads, first.responses, first.chain
-        n = q.shape[0]
-        case = engine.case
+        n = first.q.shape[0]
         iterations = np.zeros(n, dtype=int)
         previous = self._watch(engine, responses, chain)
         change = np.full(n, np.inf)
+        ratio = np.zeros(n)
         growing = np.zeros(n, dtype=int)
         for iteration in range(1, SECOND_ORDER_ITERATIONS + 1):
-            transforms, oD, _, _ = chain
-            bent = liMi.copy()
-            for i, at in engine.joint_site.items():
-                bent[:, i] = transforms[at] @ liMi[:, i]
-            # The displaced weight (and wind, tip force) of what rides on each link,
-            # as a moment at its joint; the children's displacement is in `bent`.
-            extra = np.zeros((n, engine.nj, 6))
-            for k, (t, ld, r) in enumerate(zip(engine.tables, loads, responses, strict=True)):
-                nc, nf, ns, ng, npt = engine.counts(k, key, points[k])
-                g0 = nc + nf + ns
-                L = spans[:, k]
-                u_g = r.disp[:, g0 : g0 + ng]
-                q_g = ld.q_root[:, None] + (ld.q_tip - ld.q_root)[:, None] * _GAUSS_F[:, None]
-                weight = (_GAUSS_W * L[:, None])[..., None]
-                moment = (weight * cross3(u_g, q_g)).sum(1)
-                if npt:
-                    u_p = r.disp[:, g0 + ng : g0 + ng + npt]
-                    moment = moment + cross3(u_p, ld.forces[:, nc : points[k]]).sum(1)
-                extra[:, t.link.joint_id, 3:] = moment @ t.link.jRb.T
-            fext = external_wrenches(case, oD)
-            fext = extra if fext is None else fext + extra
-            _, static, wrench = engine.vector.statics(q, bent, oD, fext)
-            # Child wrenches turned by the bent sections, applied at their span points.
-            mixed = bent.copy()
-            mixed[..., :3, 3] = liMi[..., :3, 3]
-            base = beam_loads(case, mixed, oD, wrench, spans)
-            loads = [
-                self.with_couples(
-                    ld, spans[:, k], self._couples(engine, k, ld, r, spans[:, k], key)
-                )
-                for k, (ld, r) in enumerate(zip(base, responses, strict=True))
-            ]
-            responses = engine.responses(loads, points, spans, liMi, key, None)
-            chain = engine.compose(responses, liMi, oMi, all_frames)
+            loads, responses, chain, static, wrench = self._step(
+                engine, first, loads, responses, chain
+            )
             now = self._watch(engine, responses, chain)
             step = np.abs(now - previous).max(axis=1)
             previous = now
             growing = np.where(step > change, growing + 1, 0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = np.where(np.isfinite(change) & (change > 0), step / change, 0.0)
             # Poses already refused as implausible are carried along, not waited for.
             change = np.where(skip, 0.0, step)
             growing[skip] = 0
             moving = change >= SECOND_ORDER_TOL
             iterations[~moving & (iterations == 0)] = iteration
             if not moving.any():
+                self._probe(engine, first, skip, loads, responses, chain)
                 return loads, responses, chain, static, wrench, iterations
             if np.any(growing >= 3) or not np.all(np.isfinite(change)):
                 break
         bad = int(np.flatnonzero(change >= SECOND_ORDER_TOL)[0])
+        if growing[bad] >= 3 and np.isfinite(ratio[bad]):
+            raise BoomkitError(self._buckled(engine, loads, bad, ratio[bad]))
         raise BoomkitError(
             f"second-order statics do not converge at pose {bad} (the endpoint still moves "
             f"{change[bad]:.3g} m per iteration after {iteration}): the boom is too soft for "
             "its loads, or near buckling; check the EI values and the loads, or use "
             "--theory linear"
+        )
+
+    def _step(
+        self,
+        engine: Engine,
+        first: Evaluation,
+        loads: Sequence[LinkLoads],
+        responses: Sequence[Response],
+        chain: Chain,
+    ) -> tuple[list[LinkLoads], list[Response], Chain, np.ndarray, np.ndarray]:
+        """One iteration: the loads on the geometry of ``chain``, and their response.
+
+        Returns:
+            The loads, responses and chain, the static torques and the joint wrenches.
+        """
+        q, liMi, spans = first.q, first.liMi, first.spans
+        key, points = first.key, first.points
+        n = q.shape[0]
+        case = engine.case
+        transforms, oD, _, _ = chain
+        bent = liMi.copy()
+        for i, at in engine.joint_site.items():
+            bent[:, i] = transforms[at] @ liMi[:, i]
+        # The displaced weight (and wind, tip force) of what rides on each link,
+        # as a moment at its joint; the children's displacement is in `bent`.
+        extra = np.zeros((n, engine.nj, 6))
+        for k, (t, ld, r) in enumerate(zip(engine.tables, loads, responses, strict=True)):
+            nc, nf, ns, ng, npt = engine.counts(k, key, points[k])
+            g0 = nc + nf + ns
+            L = spans[:, k]
+            u_g = r.disp[:, g0 : g0 + ng]
+            q_g = ld.q_root[:, None] + (ld.q_tip - ld.q_root)[:, None] * _GAUSS_F[:, None]
+            weight = (_GAUSS_W * L[:, None])[..., None]
+            moment = (weight * cross3(u_g, q_g)).sum(1)
+            if npt:
+                u_p = r.disp[:, g0 + ng : g0 + ng + npt]
+                moment = moment + cross3(u_p, ld.forces[:, nc : points[k]]).sum(1)
+            extra[:, t.link.joint_id, 3:] = moment @ t.link.jRb.T
+        fext = external_wrenches(case, oD)
+        fext = extra if fext is None else fext + extra
+        _, static, wrench = engine.vector.statics(q, bent, oD, fext)
+        # Child wrenches turned by the bent sections, applied at their span points.
+        mixed = bent.copy()
+        mixed[..., :3, 3] = liMi[..., :3, 3]
+        base = beam_loads(case, mixed, oD, wrench, spans)
+        new_loads = [
+            self.with_couples(ld, spans[:, k], self._couples(engine, k, ld, r, spans[:, k], key))
+            for k, (ld, r) in enumerate(zip(base, responses, strict=True))
+        ]
+        new_responses = engine.responses(new_loads, points, spans, liMi, key, None)
+        new_chain = engine.compose(new_responses, liMi, first.oMi, first.all_frames)
+        return new_loads, new_responses, new_chain, static, wrench
+
+    def _probe(
+        self,
+        engine: Engine,
+        first: Evaluation,
+        skip: np.ndarray,
+        loads: Sequence[LinkLoads],
+        responses: Sequence[Response],
+        chain: Chain,
+    ) -> None:
+        """Refuse an equilibrium past buckling, whatever the loads excite.
+
+        The iteration only sees the instability its loads excite: a column exactly
+        vertical, or any boom sideways out of the plane its loads act in, has no lateral
+        load, and its unstable straight equilibrium converges at once. So every converged
+        pose with a link in compression is disturbed sideways in both bending directions
+        (a lateral load bending every tip by :data:`_PROBE` of its span), and the
+        disturbance followed for two iterations: it shrinks by the factor ρ per iteration
+        (the compression over the critical load, for the mode it excites most) while
+        the equilibrium is stable, and grows when ρ ≥ 1.
+
+        Raises:
+            BoomkitError: a pose past buckling (ρ ≥ 1).
+        """
+        compressed = (self._compression(engine, loads) > 0.0).any(axis=1) & ~skip
+        if not compressed.any():
+            return
+        spans = first.spans
+        seeded = []
+        for k, (t, ld) in enumerate(zip(engine.tables, loads, strict=True)):
+            L = spans[:, k]
+            # The uniform load q that bends a cantilever's tip by δ is 8 EI δ / L⁴.
+            scale = 8.0 * _PROBE / L**3
+            lateral = np.stack(
+                [np.zeros_like(L), scale * t.stiffness.EI, scale * t.stiffness.EI_lateral], axis=1
+            )
+            lateral[~compressed] = 0.0
+            seeded.append(replace(ld, q_root=ld.q_root + lateral, q_tip=ld.q_tip + lateral))
+        start = self._watch(engine, responses, chain)
+        s_responses = engine.responses(seeded, first.points, spans, first.liMi, first.key, None)
+        s_chain = engine.compose(s_responses, first.liMi, first.oMi, first.all_frames)
+        s_loads: Sequence[LinkLoads] = loads
+        sizes = []
+        for _ in range(2):
+            s_loads, s_responses, s_chain, _, _ = self._step(
+                engine, first, s_loads, s_responses, s_chain
+            )
+            sizes.append(np.abs(self._watch(engine, s_responses, s_chain) - start).max(axis=1))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rho = np.where(compressed, sizes[1] / sizes[0], 0.0)
+        rho = np.where(np.isfinite(rho), rho, np.inf)
+        past = np.flatnonzero(compressed & (rho >= 1.0))
+        if past.size:
+            raise BoomkitError(self._buckled(engine, loads, int(past[0]), float(rho[past[0]])))
+
+    @staticmethod
+    def _compression(engine: Engine, loads: Sequence[LinkLoads]) -> np.ndarray:
+        """Each link's compression over its own Euler load, (n, links).
+
+        The link as a cantilever clamped at its joint, by Dunkerley's sum (a lower bound
+        of the critical load, within a few per cent): every point force pushing towards
+        the root at a from it over π²EI/4a², plus the axial self-weight over 7.84 EI/L²
+        (the critical total weight of a uniform cantilever), EI the smaller of its two.
+        """
+        out = []
+        for t, ld in zip(engine.tables, loads, strict=True):
+            EI = min(t.stiffness.EI, t.stiffness.EI_lateral)
+            L = ld.length
+            push = np.maximum(-ld.forces[..., 0], 0.0)
+            a = ld.positions
+            point = (push * 4.0 * a * a).sum(axis=1) / (np.pi**2 * EI)
+            weight = np.maximum(-(ld.q_root[:, 0] + ld.q_tip[:, 0]) / 2.0 * L, 0.0)
+            out.append(point + weight * L * L / (_SELF_WEIGHT_CRITICAL * EI))
+        return np.stack(out, axis=1)
+
+    def _buckled(self, engine: Engine, loads: Sequence[LinkLoads], pose: int, rho: float) -> str:
+        """The one-line refusal of pose ``pose``, past buckling by the factor ``rho``."""
+        ratios = self._compression(engine, loads)[pose]
+        k = int(np.argmax(ratios))
+        return (
+            f"pose {pose} is past buckling: in second-order statics a small sideways "
+            f"disturbance grows {rho:.3g}-fold per iteration (≥ 1: the compression exceeds "
+            f"the boom's critical load; the most compressed link, "
+            f"'{engine.tables[k].link.name}', carries {ratios[k]:.3g} times the Euler load it "
+            "would have clamped at its joint); lighten the loads or stiffen the "
+            "links (--theory linear ignores buckling)"
         )
 
     def _couples(
