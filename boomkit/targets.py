@@ -85,6 +85,8 @@ POLISH_ITERATIONS = 30
 STARTS = 32
 #: … and how many of the best rigid answers the bent boom starts from.
 BENT_STARTS = 4
+#: Out of reach, the nearest point is sought this many iterations further (see _nearest).
+NEAREST_ITERATIONS = 200
 
 
 def mid_range(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -481,7 +483,44 @@ def reach_batch(
     order = np.lexsort((np.where(met, distance, miss), ~met), axis=1)[:, :BENT_STARTS]
     chosen = every.q.reshape(n, s, nv)[np.arange(n)[:, None], order]
     bent, _ = _best(engine, position, pitch, ref, w, chosen, True)
-    return bent, rigid
+    return _nearest(engine, position, pitch, w, bent), rigid
+
+
+def _nearest(
+    engine: Engine,
+    position: np.ndarray,
+    pitch: np.ndarray | None,
+    w: np.ndarray | None,
+    sol: Solution,
+) -> Solution:
+    """``sol`` with its answers for targets out of reach moved to the nearest point.
+
+    Out of reach, the least-squares phase creeps: the pull towards ``q_from`` and a
+    merit that is flat along the workspace's edge leave it, after its iterations, a few
+    centimetres from the nearest point (off the target's slew plane, say). It goes on
+    from where it stopped, for :data:`NEAREST_ITERATIONS`, with the distance counted
+    from its own answer (so nothing pulls it back), and keeps what comes nearer.
+    """
+    out = np.flatnonzero(~sol.met)
+    if not out.size:
+        return sol
+    more = solve(
+        engine, position[out], sol.q[out], sol.q[out],
+        None if pitch is None else pitch[out], True, w, NEAREST_ITERATIONS,
+    )  # fmt: skip
+    length = _length(engine)
+    before = sol.position_error[out] + sol.pitch_error[out] * length
+    after = more.position_error + more.pitch_error * length
+    better = out[after < before]
+    if not better.size:
+        return sol
+    fields = {name: getattr(sol, name).copy() for name in Solution.__dataclass_fields__}
+    picked = more.select(after < before)
+    for name in fields:
+        fields[name][better] = getattr(picked, name)
+        if name == "iterations":
+            fields[name][better] += sol.iterations[better]
+    return Solution(**fields)
 
 
 def _length(engine: Engine) -> float:

@@ -136,6 +136,37 @@ def test_unreachable_target_names_the_nearest_reachable_point(boom):
     assert boom.reach(err.nearest).residual < 1e-8
 
 
+def test_the_nearest_reachable_point_is_no_farther_than_an_independent_scan(boom):
+    """Out of reach, the point named is as near as any of a dense scan of the slew plane.
+
+    The target (40, 0, 8) is in the plane slew = 0; the scan walks j1, j2, j3 over their
+    ranges there, 1° apart, on the deflected boom, and refines its best by a
+    coordinate search, independent of the solver. (It once named a point 23 mm off the
+    plane, 0.6 mm farther than one in it.)
+    """
+    target = np.array([40.0, 0.0, 8.0])
+    with pytest.raises(UnreachableTarget) as info:
+        boom.reach(target)
+    engine = boom.engine()
+    lower, upper = boom.lower, boom.upper
+    j1, j2, j3 = (np.radians(np.arange(lower[k], upper[k] + 1e-9, 1.0)) for k in (1, 2, 3))
+    grid = np.stack(np.meshgrid(0.0, j1, j2, j3, indexing="ij"), axis=-1).reshape(-1, 4)
+    grid = np.clip(grid, lower, upper)
+    miss = np.linalg.norm(engine.evaluate(grid).endpoint_deflected - target, axis=1)
+    best, q = float(miss.min()), grid[miss.argmin()].copy()
+    for size in np.radians([0.5, 0.1, 0.02, 0.004, 0.001]):
+        for _ in range(20):
+            moves = np.array([q + d * size * np.eye(4)[k] for k in (1, 2, 3) for d in (-1, 1)])
+            moves = np.clip(moves, lower, upper)
+            d = np.linalg.norm(engine.evaluate(moves).endpoint_deflected - target, axis=1)
+            if d.min() >= best:
+                break
+            best, q = float(d.min()), moves[d.argmin()]
+    err = info.value
+    assert err.distance <= best + 1e-7
+    assert abs(err.nearest[1]) < 1e-5  # in the target's slew plane
+
+
 def test_sampling_keeps_vertices_and_step(boom):
     """Samples are no further apart than the step, and every waypoint is one."""
     points = np.array([[10.0, 0, 5], [10.0, 1.05, 5], [8.0, 1.05, 3]])
