@@ -494,6 +494,24 @@ class Boom:
                 )
         return points, pitches
 
+    def _check_movable(self, frame: str | None) -> None:
+        """Refuse a boom without joints, or an endpoint frame no joint moves.
+
+        Raises:
+            PoseError: nothing would move towards a target.
+        """
+        name = frame or self.default_frame
+        if not self.joint_names:
+            raise PoseError(
+                f"{self.urdf_path.name} has no moving joints: no joint values put its frame "
+                f"'{name}' on a target; give a boom's URDF with its joints"
+            )
+        if self.model.frames[self.boom_model.frame_id(name)].parentJoint == 0:
+            raise PoseError(
+                f"frame '{name}' is fixed to the base: no joint moves it to a target; give "
+                f"--frame (frame=) a frame the boom carries, such as '{self.default_frame}'"
+            )
+
     def _check_weights(self, weights: object) -> np.ndarray | None:
         if weights is None:
             return None
@@ -540,6 +558,7 @@ class Boom:
         points, pitches = self._check_target(target, pitch, None)
         if points.shape[0] != 1:
             raise PoseError(f"reach takes one target; got {points.shape[0]} (see path)")
+        self._check_movable(frame)
         ref = self.mid_range_pose() if q_from is None else self.check_q(q_from)
         w = self._check_weights(weights)
         engine = self.engine(load, frame, theory=theory)
@@ -623,6 +642,7 @@ class Boom:
                 f"a {length:.4g} m path sampled every {step:g} m makes "
                 f"{length / step:.3g} samples, more than {MAX_PATH_SAMPLES:,}; take a longer step"
             )
+        self._check_movable(frame)
         ref = self.mid_range_pose() if q_from is None else self.check_q(q_from)
         w = self._check_weights(weights)
         s, samples, sample_pitch = sample_polyline(points, step, pitches)

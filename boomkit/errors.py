@@ -93,7 +93,12 @@ class PoseError(BoomkitError):
 class JointLimitError(PoseError):
     """A joint value lies outside its range."""
 
-    def __init__(self, joint: str, value: float, lower: float, upper: float) -> None:
+    #: What the message advises unless told otherwise.
+    ADVICE = "pass allow_outside_limits (--allow-outside-limits) to evaluate it anyway"
+
+    def __init__(
+        self, joint: str, value: float, lower: float, upper: float, advice: str = ADVICE
+    ) -> None:
         self.joint = joint
         self.value = value
         self.lower = lower
@@ -101,8 +106,7 @@ class JointLimitError(PoseError):
         super().__init__(
             f"joint '{joint}' = {value:.6g} rad ({value * 57.29577951308232:.4g} deg) is outside "
             f"its range [{lower:.6g}, {upper:.6g}] rad "
-            f"([{lower * 57.29577951308232:.4g}, {upper * 57.29577951308232:.4g}] deg); "
-            "pass allow_outside_limits (--allow-outside-limits) to evaluate it anyway"
+            f"([{lower * 57.29577951308232:.4g}, {upper * 57.29577951308232:.4g}] deg); {advice}"
         )
 
 

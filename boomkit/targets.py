@@ -128,6 +128,14 @@ def pitch_axis(engine: Engine) -> np.ndarray:
     return np.asarray(rot.T @ (chord / np.linalg.norm(chord)))
 
 
+def _pitch_axis_or_none(engine: Engine) -> np.ndarray | None:
+    """:func:`pitch_axis`, or ``None`` where no direction defines a pitch."""
+    try:
+        return pitch_axis(engine)
+    except BoomkitError:
+        return None
+
+
 def _up(engine: Engine) -> np.ndarray:
     gravity = engine.case.gravity
     return -gravity / np.linalg.norm(gravity)
@@ -191,12 +199,13 @@ def _task(
     position: np.ndarray,
     pitch: np.ndarray | None,
     length: float,
-    axis: np.ndarray,
+    axis: np.ndarray | None,
     up: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Task errors (n, m) and Jacobians (n, m, nv), the endpoint and the pitch.
 
-    ``axis`` is :func:`pitch_axis`, ``up`` the unit vector against gravity.
+    ``axis`` is :func:`pitch_axis` (``None`` when none exists: then there is no pitch
+    task and the pitch is NaN), ``up`` the unit vector against gravity.
     """
     d3 = deflected[:, None]
     endpoint = np.where(d3, state.endpoint_deflected, state.endpoint_rigid)
@@ -206,11 +215,13 @@ def _task(
     else:
         bent, rigid = engine.jacobian(state), engine.jacobian(state, deflected=False)
         jac = np.where(d3[..., None], bent, rigid)
+    e = position - endpoint
+    a = jac[:, :3]
+    if axis is None:
+        return e, a, endpoint, np.full(endpoint.shape[0], np.nan)
     d = rotation @ axis
     sin = np.clip(d @ up, -1.0, 1.0)
     now = np.arcsin(sin)
-    e = position - endpoint
-    a = jac[:, :3]
     if pitch is not None:
         # d(sin pitch)/dt = up · (ω × d) = ω · (d × up).
         cos = np.maximum(np.sqrt(1.0 - sin**2), 1e-9)
@@ -301,7 +312,10 @@ def solve(
     q = np.clip(np.asarray(q_start, dtype=float), lower, upper).copy()
     q_ref = np.broadcast_to(np.asarray(q_from, dtype=float), (n, nv))
 
-    axis, up = pitch_axis(engine), _up(engine)  # once: they cross into Pinocchio
+    # Once: they cross into Pinocchio. Without a pitch task the pitch is only reported,
+    # and a frame with no direction of its last link (on its joint's axis) has none.
+    axis = pitch_axis(engine) if pitch is not None else _pitch_axis_or_none(engine)
+    up = _up(engine)
 
     def task(rows: np.ndarray, state: BatchState) -> tuple[np.ndarray, ...]:
         return _task(
@@ -654,7 +668,8 @@ class Reach:
         q_from: the reference pose of the redundancy rule [rad], (nv,).
         q_command: the joint values to command [rad] ([m] for prismatic joints), (nv,).
         endpoint_deflected: the deflected endpoint at ``q_command`` [m], (3,).
-        pitch: the deflected last link's inclination at ``q_command`` [rad].
+        pitch: the deflected last link's inclination at ``q_command`` [rad]; NaN for
+            a frame on its joint's axis (no direction of the last link defines one).
         limited: joints on a limit at ``q_command``.
         rigid_q: the rigid inverse kinematics' answer for the target (same rule), (nv,).
         rigid_reaches: whether the rigid boom can reach the target at all.
@@ -707,7 +722,7 @@ class Reach:
             "q_from": self.q_from.tolist(),
             "q_command": self.q_command.tolist(),
             "endpoint": {"deflected": self.endpoint_deflected.tolist()},
-            "pitch": self.pitch,
+            "pitch": None if math.isnan(self.pitch) else self.pitch,
             "residual": self.residual,
             "limited": list(self.limited),
             "rigid_ik": {

@@ -378,3 +378,41 @@ def test_a_broken_tree_names_the_element(tmp_path, capsys, old, new, message):
     """Where a parser says only 'not a valid URDF', boomkit names the joint and the link."""
     code, _, err = _run(capsys, "info", str(_copy(tmp_path, old, new)))
     assert code == 2 and message in err and err.count("\n") == 1, err
+
+
+NO_JOINTS = """<?xml version="1.0"?>
+<robot name="lonely">
+  <link name="base_link"><inertial><mass value="1"/>
+    <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+</robot>
+"""
+
+
+@pytest.mark.parametrize(
+    ("argv", "message", "not_said"),
+    [
+        (["--from", "0", "100", "0", "0"], "give --from within the joint ranges", "allow-outside"),
+        (["--frame", "base_link"], "frame 'base_link' is fixed to the base", "pitch"),
+        (["--frame", "base_link", "--pitch", "10"], "is fixed to the base", "pitch"),
+        (["--urdf-without-joints"], "has no moving joints", "reshape"),
+    ],
+)
+def test_reach_refusals_give_the_right_advice(tmp_path, capsys, argv, message, not_said):
+    """What reach refuses is said with advice reach can take, in one line, status 2."""
+    urdf = BOOM
+    if argv == ["--urdf-without-joints"]:
+        urdf, argv = str(tmp_path / "lonely.urdf"), []
+        (tmp_path / "lonely.urdf").write_text(NO_JOINTS)
+    code, out, err = _run(capsys, "reach", urdf, "--target", "15", "0", "8", *argv)
+    assert code == 2 and out == "" and err.count("\n") == 1 and message in err, err
+    assert not_said not in err
+
+
+def test_reach_to_a_frame_without_a_pitch_direction_needs_no_pitch(capsys):
+    """The turret's frame sits on its joint's axis: fine without a pitch, no pitch line."""
+    code, out, err = _run(capsys, "reach", BOOM, "--target", "0", "0", "0", "--frame", "turret")
+    assert code == 0 and err == "" and "pitch" not in out, err
+    code, out, err = _run(
+        capsys, "reach", BOOM, "--target", "0", "0", "0", "--frame", "turret", "--pitch", "5"
+    )
+    assert code == 2 and "leave out the pitch" in err

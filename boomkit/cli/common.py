@@ -17,7 +17,7 @@ import numpy as np
 
 from boomkit.boom import Boom
 from boomkit.compensation import Compensation, compensate
-from boomkit.errors import BoomkitError, PoseError
+from boomkit.errors import BoomkitError, JointLimitError, PoseError
 from boomkit.model import Load
 from boomkit.numbers import NEGATIVE, decimal
 from boomkit.sensors import Inclinometers, SensorSource
@@ -218,7 +218,15 @@ def joint_values(
         )
     if not args.rad:
         given = np.where(angular(boom), np.radians(given), given)
-    return boom.check_q(given, getattr(args, "allow_outside_limits", False))
+    if hasattr(args, "allow_outside_limits"):
+        return boom.check_q(given, args.allow_outside_limits)
+    try:
+        return boom.check_q(given)
+    except JointLimitError as exc:
+        # A command without --allow-outside-limits advises what it does take.
+        raise JointLimitError(
+            exc.joint, exc.value, exc.lower, exc.upper, f"give {option} within the joint ranges"
+        ) from None
 
 
 def target_options(boom: Boom, args: argparse.Namespace) -> tuple[np.ndarray | None, float | None]:

@@ -85,7 +85,8 @@ def cmd_reach(args: argparse.Namespace) -> int:
         print(f"{name:<16} {cells[0]:>12} {cells[1]:>12} {diff:>14}")
     print()
     print(f"residual of the deflected endpoint at the command: {result.residual * mm:.6f} mm")
-    print(f"last link's pitch at the command: {math.degrees(result.pitch):.4f}°")
+    if not math.isnan(result.pitch):
+        print(f"last link's pitch at the command: {math.degrees(result.pitch):.4f}°")
     reaches = "" if result.rigid_reaches else " (the rigid boom cannot reach the target)"
     print(f"rigid IK (deflection ignored) misses by {result.rigid_miss * mm:.1f} mm{reaches}")
     if result.limited:
