@@ -266,6 +266,24 @@ def _limited(names: Sequence[str], limited: np.ndarray) -> np.ndarray:
     return out
 
 
+def sag_direction(engine: Engine, state: BatchState) -> np.ndarray:
+    """Which way along its beam y axis each link sags: −1 or +1, (n, links).
+
+    A link's ``LINK_w_m`` is its own tip deflection in the luffing plane (along beam y),
+    sag positive: the tip moving to the side of the span that faces the ground. Beam y
+    (z × x, z the joint axis) points up for a link reaching outward, so there sag is −y;
+    a link folded back beyond the vertical has y pointing down, and sag is +y. A link
+    exactly upright (y level) keeps the outward link's sign.
+    """
+    gravity = engine.case.gravity
+    up = -gravity / np.linalg.norm(gravity)
+    y = np.stack(
+        [state.oMi_rigid[:, t.link.joint_id, :3, :3] @ t.link.jRb[:, 1] for t in engine.tables],
+        axis=1,
+    ).reshape(state.q.shape[0], len(engine.tables), 3)
+    return np.where(y @ up >= -1e-9, -1.0, 1.0)
+
+
 def compute_chunk(
     boom: HasEngines, plan: Plan, case: int, start: int, q: np.ndarray
 ) -> ChunkArrays:
@@ -308,7 +326,8 @@ def compute_chunk(
         arrays = StudyArrays.of(state)
         return ChunkArrays(case, index, {}, clamped, refused, inaccurate, refusal, arrays, comps)
     # The paper's w: the link's own tip deflection, sag positive.
-    w = -state.tip_displacement[:, :, 1]
+    down = sag_direction(engine, state)
+    w = down * state.tip_displacement[:, :, 1]
     blocks: list[np.ndarray] = [
         np.degrees(q),
         state.endpoint_rigid,
@@ -322,7 +341,9 @@ def compute_chunk(
         blocks += [c.dq, c.residual[:, None], c.iterations[:, None]]
         blocks.append(_limited(boom.joint_names, c.limited))
     if plan.sensors is not None:
-        model = w / state.spans
+        # The paper's Δθ = w / L in the beam frame's sense (as the readings are fitted),
+        # whichever way the link points.
+        model = -state.tip_displacement[:, :, 1] / state.spans
         gamma = _gamma(plan, engine, state, case, start)
         fit = fit_dtheta(fit_coefficients(plan.sensors.fractions, gamma))
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -8,6 +8,10 @@ Studies whose load cases have wind or a tip force now also carry those terms' co
 (before, the file could not say what load it was taken under): there, the columns
 added must be load columns, and with them left out the file is the golden one, byte
 for byte. Every other study is byte-identical as it is.
+
+One deliberate change since: ``LINK_w_m`` of a link folded back beyond the vertical
+changed sign (issue 21: sag positive whichever way the link points); only those cells
+of the files were flipped.
 """
 
 from __future__ import annotations

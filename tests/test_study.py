@@ -363,6 +363,7 @@ def test_sigterm_ends_a_parallel_study_with_whole_rows_and_no_workers_left(tmp_p
 
 def test_boom_study_and_the_cli_study_give_the_same_numbers_in_every_column(boom, tmp_path):
     """Every column of `boomkit study` is Boom.study's number for that pose, as written."""
+    from boomkit.pipeline import sag_direction
     from boomkit.rows import as_written
 
     out = tmp_path / "s.csv"
@@ -388,8 +389,10 @@ def test_boom_study_and_the_cli_study_give_the_same_numbers_in_every_column(boom
     for j, axis in enumerate("xyz"):
         expected[f"rigid_{axis}_m"] = arrays.endpoint_rigid[:, j]
         expected[f"deflected_{axis}_m"] = arrays.endpoint_deflected[:, j]
+    # Sag positive: along −y of a link reaching outward, +y of one folded back.
+    down = sag_direction(boom.engine(load), boom.engine(load).evaluate(poses))
     for i, name in enumerate(names):
-        expected[f"{name}_w_m"] = -arrays.tip_displacement[:, i, 1]
+        expected[f"{name}_w_m"] = down[:, i] * arrays.tip_displacement[:, i, 1]
         expected[f"{name}_tip_rotation_rad"] = arrays.tip_rotation[:, i]
     limited: dict[str, list[str]] = {}
     for m, c in comps.items():
@@ -505,3 +508,24 @@ def test_as_written_is_what_the_csv_text_reads_back(seed):
     got = as_written(x)
     assert np.array_equal(got, expected, equal_nan=True)
     assert not np.signbit(got[np.abs(x) < ZERO]).any()
+
+
+@pytest.mark.parametrize("q_deg", [(0, 5, -175, 35), (0, 53, -5, 35)], ids=["folded", "raised"])
+def test_a_link_that_sags_has_a_positive_w_whichever_way_it_points(boom, tmp_path, q_deg):
+    """LINK_w_m is sag positive, a link folded back beyond the vertical included.
+
+    At j1 = 5°, j2 = −175° the second link points back and down (−170°): its beam y axis
+    points down, and its sag once came out negative. Sag is the own tip deflection in the
+    luffing plane towards the ground: the tip, moved by its own bending alone, goes down.
+    """
+    out = tmp_path / "s.csv"
+    grid = ",".join(f"j{k}={v}" for k, v in enumerate(q_deg) if k)
+    assert main(["study", BOOM, "--grid", grid, "--method", "none", "-o", str(out)]) == 0
+    header, rows = _rows(out)
+    row = dict(zip(header, rows[0], strict=True))
+    state = boom.pose(np.radians(q_deg))
+    for link in state.links:
+        w = float(row[f"{link.name}_w_m"])
+        down = -link.elastic_tip_displacement[2]  # base-frame z: the tip moving down
+        assert down > 0 and w > 0, (link.name, w, down)
+        assert w == pytest.approx(np.linalg.norm(link.elastic_tip_displacement[[0, 2]]), rel=1e-3)
