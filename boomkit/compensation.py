@@ -328,7 +328,9 @@ def _evaluate(
     engine: Engine, q: np.ndarray, source: ShapeSource | None, index: np.ndarray
 ) -> BatchState:
     shapes = None if source is None else source.shapes(engine, q, index)
-    return engine.evaluate(q, shapes=shapes)
+    # The iterates of a compensation lie mdeg from its target pose, which is probed for
+    # buckling already (Engine.evaluate's check_buckling): not each of them again.
+    return engine.evaluate(q, shapes=shapes, check_buckling=False)
 
 
 def _paper_dq(engine: Engine, target: BatchState, source: ShapeSource | None) -> np.ndarray:

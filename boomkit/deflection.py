@@ -385,6 +385,7 @@ class Engine:
         shapes: Sequence[Shape | None] | None = None,
         all_frames: bool = False,
         skip_implausible: bool = True,
+        check_buckling: bool = True,
     ) -> BatchState:
         """Rigid and deflected results at joint values ``q`` (n, nv).
 
@@ -402,6 +403,9 @@ class Engine:
             skip_implausible: in second order, poses whose linear answer is implausible
                 (:meth:`BatchState.implausible`) are not iterated but flagged as refused;
                 ``False`` iterates them too (they may then fail to converge).
+            check_buckling: in second order, probe every converged pose for buckling
+                its loads do not excite (:meth:`~boomkit.theories.SecondOrder.solve`);
+                a solver's intermediate iterates may skip it when its answer is checked.
 
         Raises:
             BoomkitError: second-order statics do not converge.
@@ -409,7 +413,9 @@ class Engine:
         # A link absurdly soft overflows; the result is then refused as implausible
         # (not a finite deflection), so numpy's own warnings would only add noise.
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            return self._evaluate(q, sensor_fractions, shapes, all_frames, skip_implausible)
+            return self._evaluate(
+                q, sensor_fractions, shapes, all_frames, skip_implausible, check_buckling
+            )
 
     def _evaluate(
         self,
@@ -418,6 +424,7 @@ class Engine:
         shapes: Sequence[Shape | None] | None,
         all_frames: bool,
         skip_implausible: bool,
+        check_buckling: bool = True,
     ) -> BatchState:
         if q.ndim != 2 or q.shape[1] != self.nv:
             raise PoseError(f"expected poses of {self.nv} joint values, got shape {q.shape}")
@@ -449,6 +456,7 @@ class Engine:
             responses=responses,
             chain=self.compose(responses, liMi, oMi, all_frames),
             iterations=np.zeros(n, dtype=int),
+            check_buckling=check_buckling,
         )
         # Given shapes are the answer in any theory.
         done = first if shapes is not None else self.physics.solve(self, first, skip_implausible)

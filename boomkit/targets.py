@@ -301,6 +301,8 @@ def solve(
     Returns:
         The solution, whether or not the task could be met (see ``met``): where it
         cannot, the endpoint found is the nearest reachable point from these starts.
+        Its poses are not probed for buckling (``check_buckling``): the caller
+        evaluates the answer it keeps.
     """
     boom = engine.boom
     lower, upper = boom.lower, boom.upper
@@ -330,7 +332,7 @@ def solve(
     q_prev = q.copy()
     active = np.arange(n)
     for _ in range(max_iterations):
-        state = engine.evaluate(q[active])
+        state = engine.evaluate(q[active], check_buckling=False)
         e, a, _, _ = task(active, state)
         e, a = e / length, a / length
         offset = (q[active] - q_ref[active]) * np.sqrt(w)
@@ -364,7 +366,7 @@ def solve(
         if not active.size:
             break
     # Phase 2: the task alone, steps of least W-norm (from where phase 1 came close).
-    state = engine.evaluate(q)
+    state = engine.evaluate(q, check_buckling=False)
     e, a, endpoint, now_pitch = task(np.arange(n), state)
     active = np.flatnonzero(np.linalg.norm(e, axis=1) < POLISH_FROM)
     for _ in range(POLISH_ITERATIONS):
@@ -378,7 +380,7 @@ def solve(
             dq = _task_step(a_a, e_a, 1.0 / w, ~held)
         q[active] = np.clip(q[active] + dq, lower, upper)
         iterations[active] += 1
-        sub_state = engine.evaluate(q[active])
+        sub_state = engine.evaluate(q[active], check_buckling=False)
         e_s, a_s, p_s, pitch_s = task(active, sub_state)
         e[active], a[active], endpoint[active], now_pitch[active] = e_s, a_s, p_s, pitch_s
     position_error = np.linalg.norm(e[:, :3], axis=1)

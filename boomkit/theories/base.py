@@ -83,6 +83,9 @@ class Evaluation:
         chain: the deflected chain.
         iterations: the theory's iterations per pose, 0 when it does not iterate, (n,).
         refused: poses the theory refused to solve, (n,) bool, or ``None``.
+        check_buckling: whether the theory is to refuse an equilibrium past buckling
+            that the loads do not excite (second order's sideways probe); the
+            intermediate iterates of a solver, whose final answer is checked, skip it.
     """
 
     q: np.ndarray
@@ -100,6 +103,7 @@ class Evaluation:
     chain: Chain
     iterations: np.ndarray
     refused: np.ndarray | None = None
+    check_buckling: bool = True
 
 
 class Theory:

@@ -179,7 +179,8 @@ class SecondOrder(Theory):
             moving = change >= SECOND_ORDER_TOL
             iterations[~moving & (iterations == 0)] = iteration
             if not moving.any():
-                self._probe(engine, first, skip, loads, responses, chain)
+                if first.check_buckling:
+                    self._probe(engine, first, skip, loads, responses, chain)
                 return loads, responses, chain, static, wrench, iterations
             if np.any(growing >= 3) or not np.all(np.isfinite(change)):
                 break
