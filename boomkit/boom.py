@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import os
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path as FilePath
 from typing import TYPE_CHECKING, Any
 
@@ -36,7 +36,17 @@ from boomkit.errors import (
 from boomkit.model import BoomModel, FlexLink, Load, load_model
 from boomkit.pipeline import BoomChunks, Plan, StudyArrays, chunk_results, chunks, implausible_error
 from boomkit.states import DEFAULT_THEORY, BatchState, PoseState
-from boomkit.targets import Reach, Trajectory, follow, mid_range, reach_batch, sample_polyline
+from boomkit.targets import (
+    Reach,
+    Solution,
+    Trajectory,
+    count_samples,
+    follow,
+    mid_range,
+    reach_batch,
+    sample_polyline,
+    stack,
+)
 
 if TYPE_CHECKING:
     from boomkit.info import BoomInfo
@@ -52,8 +62,23 @@ LIMIT_SLACK = 1e-9
 STUDY_CHUNK = 1024
 #: Largest target coordinate [m]: beyond it, a unit slip is likelier than a boom.
 MAX_TARGET = 1e4
-#: Most samples a path may have (each costs a few milliseconds).
-MAX_PATH_SAMPLES = 1_000_000
+#: Most samples a path takes unless told otherwise (``max_samples``, --max-samples):
+#: minutes of work at the rates below.
+MAX_PATH_SAMPLES = 100_000
+#: What a path sample costs [s], as ``scripts/bench.py`` measures it (3.6 ms; second
+#: order 18 ms) with some margin: the time a refused path is said to need.
+PATH_SAMPLE_SECONDS = {"linear": 0.005, "second-order": 0.025}
+#: A path's samples are checked and handed on (``on_rows``) in blocks of this many.
+PATH_BLOCK = 500
+
+
+def _duration(seconds: float) -> str:
+    """A time as a user reads it: seconds, minutes, hours or days."""
+    for unit, size in (("day", 86400.0), ("h", 3600.0), ("min", 60.0)):
+        if seconds >= size:
+            value = seconds / size
+            return f"{value:.2g} {unit}{'s' if unit == 'day' and value >= 2 else ''}"
+    return f"{seconds:.2g} s"
 
 
 def refuse_implausible(state: BatchState, start: int = 0) -> None:
@@ -607,6 +632,9 @@ class Boom:
         weights: object = None,
         max_joint_step: float = math.radians(5.0),
         allow_large_deflection: bool = False,
+        max_samples: int = MAX_PATH_SAMPLES,
+        on_rows: Callable[[Trajectory, int, np.ndarray | None], None] | None = None,
+        progress: Callable[[int, int], None] | None = None,
     ) -> Trajectory:
         """A continuous joint trajectory whose deflected endpoint follows a polyline.
 
@@ -627,8 +655,16 @@ class Boom:
             max_joint_step: the largest change of a joint between samples [rad]; more
                 stops the path (a branch change or a singular pose).
             allow_large_deflection: as :meth:`reach`.
+            max_samples: refuse a path of more samples than this (the waypoints
+                included), counted before any work.
+            on_rows: told of the samples as they are done, in blocks of
+                :data:`PATH_BLOCK` (checked as the whole path is): ``on_rows(block,
+                first, previous)``, ``first`` the number of the block's first sample and
+                ``previous`` the command before it (``None`` for the first block).
+            progress: ``progress(done, planned)`` after every sample.
 
         Raises:
+            PoseError: more samples than ``max_samples``, or a bad argument.
             ImplausibleDeflection: see ``allow_large_deflection``.
         """
         points, pitches = self._check_target(waypoints, pitch, 1)
@@ -636,35 +672,84 @@ class Boom:
             raise PoseError(f"the path's step must be a length > 0 [m], got {step!r}")
         if not (math.isfinite(max_joint_step) and max_joint_step > 0):
             raise PoseError(f"max_joint_step must be an angle > 0 [rad], got {max_joint_step!r}")
-        length = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
-        if length / step > MAX_PATH_SAMPLES:
+        if isinstance(max_samples, bool) or not isinstance(max_samples, int) or max_samples < 1:
+            raise PoseError(f"max_samples must be a whole number ≥ 1, got {max_samples!r}")
+        count = count_samples(points, step)
+        if count > max_samples:
+            length = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+            rate = PATH_SAMPLE_SECONDS.get(theory, PATH_SAMPLE_SECONDS["second-order"])
             raise PoseError(
-                f"a {length:.4g} m path sampled every {step:g} m makes "
-                f"{length / step:.3g} samples, more than {MAX_PATH_SAMPLES:,}; take a longer step"
+                f"a {length:.4g} m path of {points.shape[0]:,} waypoints sampled every "
+                f"{step:g} m makes {count:,.0f} samples (about {_duration(count * rate)} at "
+                f"{rate * 1000:g} ms a sample in {theory} statics), more than the "
+                f"{max_samples:,} taken at once; take a longer step or fewer waypoints, or "
+                "raise max_samples (--max-samples)"
             )
         self._check_movable(frame)
         ref = self.mid_range_pose() if q_from is None else self.check_q(q_from)
         w = self._check_weights(weights)
         s, samples, sample_pitch = sample_polyline(points, step, pitches)
+        planned = samples.shape[0]
         engine = self.engine(load, frame, theory=theory)
         if not allow_large_deflection:
             refuse_implausible(engine.evaluate(ref[None]))  # a unit slip, as in pose
-        bent, rigid, stopped = follow(engine, samples, sample_pitch, ref, w, max_joint_step)
-        k = bent.q.shape[0]
-        if k and not allow_large_deflection:
-            refuse_implausible(engine.evaluate(bent.q))
-        at_rigid = engine.evaluate(rigid.q).endpoint_deflected if k else np.zeros((0, 3))
+        done: list[Trajectory] = []
+        waiting: list[tuple[Solution, Solution]] = []
+
+        def flush() -> None:
+            # The samples waiting, checked and evaluated at their rigid answers at once.
+            if not waiting:
+                return
+            first = sum(t.q.shape[0] for t in done)
+            bent, rigid = stack([b for b, _ in waiting]), stack([r for _, r in waiting])
+            waiting.clear()
+            if not allow_large_deflection:
+                refuse_implausible(engine.evaluate(bent.q), first)
+            k = slice(first, first + bent.q.shape[0])
+            block = Trajectory(
+                joint_names=self.joint_names,
+                theory=engine.theory,
+                s=s[k],
+                target=samples[k],
+                pitch_target=None if sample_pitch is None else sample_pitch[k],
+                q=bent.q,
+                endpoint=bent.endpoint,
+                rigid_q=rigid.q,
+                rigid_endpoint_deflected=engine.evaluate(rigid.q).endpoint_deflected,
+                planned=planned,
+            )
+            if on_rows is not None:
+                on_rows(block, first, done[-1].q[-1] if done else None)
+            done.append(block)
+
+        def on_sample(k: int, bent: Solution, rigid: Solution) -> None:
+            waiting.append((bent, rigid))
+            if progress is not None:
+                progress(k + 1, planned)
+            if len(waiting) >= PATH_BLOCK:
+                flush()
+
+        _, _, stopped = follow(
+            engine, samples, sample_pitch, ref, w, max_joint_step, on_sample=on_sample
+        )
+        flush()
+        k = sum(t.q.shape[0] for t in done)
+        nv = len(self.joint_names)
+
+        def joined(name: str, shape: tuple[int, ...]) -> np.ndarray:
+            return np.concatenate([getattr(t, name) for t in done]) if done else np.zeros(shape)
+
         return Trajectory(
             joint_names=self.joint_names,
             theory=engine.theory,
             s=s[:k],
             target=samples[:k],
             pitch_target=None if sample_pitch is None else sample_pitch[:k],
-            q=bent.q,
-            endpoint=bent.endpoint,
-            rigid_q=rigid.q,
-            rigid_endpoint_deflected=at_rigid,
-            planned=samples.shape[0],
+            q=joined("q", (0, nv)),
+            endpoint=joined("endpoint", (0, 3)),
+            rigid_q=joined("rigid_q", (0, nv)),
+            rigid_endpoint_deflected=joined("rigid_endpoint_deflected", (0, 3)),
+            planned=planned,
             stopped=stopped,
         )
 

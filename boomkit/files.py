@@ -5,6 +5,8 @@
 * :func:`write_atomically`: a regular file is written to a temporary file in the same
   folder and renamed over the target, so a full disk or a crash leaves the old file
   whole; a device (``/dev/null``, ``/dev/full``) is written in place.
+* :func:`atomic_stream`: the same for a file written as it comes (a long trajectory):
+  on an error or Ctrl-C the temporary file goes, and the old file stays.
 * :func:`to_json`: JSON as RFC 8259 has it, with no ``Infinity`` or ``NaN``: a non-finite
   number is written as ``null`` (an unbounded joint limit, a rigid ``EI="inf"``).
 """
@@ -19,7 +21,9 @@ import math
 import os
 import stat
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 
@@ -28,6 +32,8 @@ from boomkit.numbers import decimal
 
 __all__ = [
     "MAX_INPUT_BYTES",
+    "StagedText",
+    "atomic_stream",
     "read_text",
     "refuse_overwriting_input",
     "to_json",
@@ -129,19 +135,86 @@ def write_atomically(path: str | Path, text: str | bytes, what: str = "the file"
             stream.write(text.encode("utf-8") if isinstance(text, str) else text)
             stream.flush()
             os.fsync(stream.fileno())
-        if path.exists():
-            temporary.chmod(path.stat().st_mode & 0o7777)
-        else:
-            umask = os.umask(0)
-            os.umask(umask)
-            temporary.chmod(0o666 & ~umask)
-        temporary.replace(path)
+        _publish(temporary, path)
     except OSError as exc:
         with contextlib.suppress(OSError):
             temporary.unlink()
         raise BoomkitError(
             f"{path}: cannot write {what} ({exc.strerror}); nothing was changed"
         ) from None
+
+
+def _publish(temporary: Path, path: Path) -> None:
+    """Rename a written temporary file over ``path``, keeping the mode ``path`` has."""
+    if path.exists():
+        temporary.chmod(path.stat().st_mode & 0o7777)
+    else:
+        umask = os.umask(0)
+        os.umask(umask)
+        temporary.chmod(0o666 & ~umask)
+    temporary.replace(path)
+
+
+class StagedText:
+    """A text file written as it comes, beside its target (see :func:`atomic_stream`)."""
+
+    def __init__(self, stream: IO[str]) -> None:
+        self._stream = stream
+        #: Whether the file is to be published at the end (:meth:`discard` clears it).
+        self.keep = True
+
+    def write(self, text: str) -> None:
+        """Add ``text`` to the file."""
+        self._stream.write(text)
+
+    def discard(self) -> None:
+        """Publish nothing at the end: the target stays as it was."""
+        self.keep = False
+
+
+@contextlib.contextmanager
+def atomic_stream(path: str | Path, what: str = "the file") -> Iterator[StagedText]:
+    """Write a text file as it comes, and have it appear whole or not at all.
+
+    The text goes to a temporary file in the target's folder; at a normal end it is
+    synced and renamed over ``path`` (unless :meth:`StagedText.discard` was called); on
+    any exception — a refusal, a full disk, Ctrl-C — it is removed and the exception
+    goes on, the old file (if any) left as it was. A device is written in place.
+
+    Raises:
+        BoomkitError: the folder is not writable or the disk is full.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_file():
+        try:
+            with path.open("w", encoding="utf-8") as handle:
+                yield StagedText(handle)
+        except OSError as exc:
+            raise BoomkitError(f"{path}: cannot write {what} ({exc.strerror})") from None
+        return
+    folder = path.parent if str(path.parent) else Path()
+    try:
+        fd, name = tempfile.mkstemp(prefix=f".{path.name}.", dir=folder)
+    except OSError as exc:
+        raise BoomkitError(f"{path}: cannot write {what} ({exc.strerror})") from None
+    temporary = Path(name)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as stream:
+            staged = StagedText(stream)
+            yield staged
+            stream.flush()
+            os.fsync(stream.fileno())
+        if staged.keep:
+            _publish(temporary, path)
+        else:
+            temporary.unlink()
+    except OSError as exc:
+        raise BoomkitError(
+            f"{path}: cannot write {what} ({exc.strerror}); nothing was changed"
+        ) from None
+    finally:
+        with contextlib.suppress(OSError):
+            temporary.unlink()
 
 
 def _finite(value: object) -> object:

@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 import pathlib
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,6 +46,7 @@ __all__ = [
     "Reach",
     "Solution",
     "Trajectory",
+    "count_samples",
     "default_weights",
     "follow",
     "mid_range",
@@ -56,6 +58,7 @@ __all__ = [
     "read_waypoints",
     "sample_polyline",
     "solve",
+    "stack",
     "start_poses",
 ]
 
@@ -544,6 +547,18 @@ def _length(engine: Engine) -> float:
     return float(sum(t.link.length for t in engine.tables)) or 1.0
 
 
+def count_samples(points: np.ndarray, step: float) -> float:
+    """How many samples :func:`sample_polyline` makes, before making any.
+
+    The waypoints included: every segment is one part at least. A float, so that a step
+    too small for any count says ``inf`` rather than overflowing.
+    """
+    lengths = np.linalg.norm(np.diff(np.asarray(points, dtype=float), axis=0), axis=1)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        parts = np.maximum(1.0, np.ceil(lengths / step - 1e-9))
+    return float(1.0 + parts.sum())
+
+
 def sample_polyline(
     points: np.ndarray, step: float, pitch: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
@@ -587,6 +602,7 @@ def follow(
     q_from: np.ndarray | None,
     weights: np.ndarray | None,
     max_joint_step: float,
+    on_sample: Callable[[int, Solution, Solution], None] | None = None,
 ) -> tuple[Solution, Solution, str]:
     """Joint values along a sampled path, each sample starting from the last.
 
@@ -595,7 +611,8 @@ def follow(
     from its own previous answer and nearest to it, so the trajectory stays on one
     branch. It stops at the first sample the deflected boom cannot meet, or whose
     answer moves a joint more than ``max_joint_step`` from the previous sample (a
-    branch change or a singular pose).
+    branch change or a singular pose). ``on_sample(k, bent, rigid)`` is told of every
+    sample as it is done.
 
     Returns:
         The deflected boom's answers and the rigid boom's for the samples done, and
@@ -607,6 +624,8 @@ def follow(
     if not bent.met[0]:
         return bent.select(slice(0, 0)), rigid.select(slice(0, 0)), _miss_reason(0, bent, position)
     bents, rigids = [bent], [rigid]
+    if on_sample is not None:
+        on_sample(0, bent, rigid)
     reason = ""
     for k in range(1, k_all):
         previous = np.stack([bents[-1].q[0], rigids[-1].q[0]])
@@ -635,7 +654,9 @@ def follow(
             break
         bents.append(b)
         rigids.append(r)
-    return _stack(bents), _stack(rigids), reason
+        if on_sample is not None:
+            on_sample(k, b, r)
+    return stack(bents), stack(rigids), reason
 
 
 def _miss_reason(k: int, sol: Solution, position: np.ndarray) -> str:
@@ -649,7 +670,8 @@ def _miss_reason(k: int, sol: Solution, position: np.ndarray) -> str:
     return text
 
 
-def _stack(parts: list[Solution]) -> Solution:
+def stack(parts: list[Solution]) -> Solution:
+    """The solutions ``parts`` one after another."""
     return Solution(
         **{
             name: np.concatenate([getattr(p, name) for p in parts])
@@ -826,10 +848,25 @@ def read_waypoints(path: str | pathlib.Path) -> tuple[np.ndarray, np.ndarray | N
     return values[:, :3].copy(), pitch
 
 
-def path_csv(path: Trajectory, angular: np.ndarray) -> str:
+def path_csv(
+    path: Trajectory,
+    angular: np.ndarray,
+    first: int = 0,
+    previous: np.ndarray | None = None,
+    header: bool = True,
+) -> str:
     """The trajectory as CSV text: one row per sample, units in the column names.
 
     Angles in degrees (lengths in metres for prismatic joints), as a study's columns.
+    A trajectory written block by block gives each block after the first its first
+    sample's number, the command before it (for ``dq``) and no header.
+
+    Args:
+        path: the trajectory, or one block of it.
+        angular: which joints are angles.
+        first: the number of its first sample.
+        previous: the command of the sample before it [rad], (nv,), if any.
+        header: start with the column names.
     """
     nv = len(path.joint_names)
     unit = ["deg" if a else "m" for a in angular]
@@ -847,12 +884,13 @@ def path_csv(path: Trajectory, angular: np.ndarray) -> str:
     cols += [f"rigid_q{k}_{unit[k]}" for k in range(nv)] + ["rigid_ik_miss_m"]
     cols += [f"dq{k}_{unit[k]}" for k in range(nv)]
     blocks += [user(path.q), path.endpoint, path.miss[:, None], user(path.rigid_q)]
-    blocks += [path.rigid_miss[:, None], user(path.dq)]
+    before = path.q[:1] if previous is None else np.asarray(previous, dtype=float)[None]
+    blocks += [path.rigid_miss[:, None], user(np.diff(path.q, axis=0, prepend=before))]
     table = np.concatenate(blocks, axis=1)
-    lines = [",".join(cols)]
-    for k, row in enumerate(table):
+    lines = [",".join(cols)] if header else []
+    for k, row in enumerate(table, start=first):
         lines.append(f"{k}," + ",".join(f"{v:.12g}" for v in row))
-    return "\n".join(lines) + "\n"
+    return "".join(line + "\n" for line in lines)
 
 
 def read_trajectory(

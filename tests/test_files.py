@@ -172,3 +172,27 @@ def test_writing_to_a_full_device_is_one_line(capsys):
             )
         assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
         assert "No space left on device" in done.stderr
+
+
+def test_a_stream_written_as_it_comes_appears_whole_or_not_at_all(tmp_path):
+    """atomic_stream: published at the end; on an error or discarded, the old file stays."""
+    from boomkit.files import atomic_stream
+
+    out = tmp_path / "t.csv"
+    out.write_text("old\n")
+    with pytest.raises(BoomkitError, match="refused on the way"), atomic_stream(out) as s:
+        s.write("a,b\n1,2\n")
+        raise BoomkitError("refused on the way")
+    assert out.read_text() == "old\n" and sorted(tmp_path.iterdir()) == [out]
+    with pytest.raises(KeyboardInterrupt), atomic_stream(out) as s:
+        s.write("a,b\n")
+        raise KeyboardInterrupt
+    assert out.read_text() == "old\n" and sorted(tmp_path.iterdir()) == [out]
+    with atomic_stream(out) as s:
+        s.write("a,b\n")
+        s.discard()
+    assert out.read_text() == "old\n" and sorted(tmp_path.iterdir()) == [out]
+    with atomic_stream(out) as s:
+        s.write("a,b\n")
+        s.write("1,2\n")
+    assert out.read_text() == "a,b\n1,2\n" and sorted(tmp_path.iterdir()) == [out]

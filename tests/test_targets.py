@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+import signal
 
 import numpy as np
 import pinocchio as pin
@@ -11,6 +12,7 @@ import pytest
 from conftest import BOOM_URDF
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from processes import BOOMKIT, Command
 
 import boomkit
 from boomkit.cli import main
@@ -272,6 +274,51 @@ def test_cli_path_stopped_keeps_the_samples_done(capsys, tmp_path):
     assert "path stopped after" in err and len(err.strip().splitlines()) == 1
     rows = list(csv.DictReader(out.open()))
     assert 0 < len(rows) < 21
+
+
+@pytest.mark.parametrize(
+    ("waypoints", "step", "more", "samples"),
+    [
+        # Waypoints 1 µm apart: length over step says 0.02 samples, each one is a sample.
+        ("".join(f"15,{k * 1e-6:.6f},8\n" for k in range(2001)), "0.1", ["--max-samples", "2000"],
+         "2,001 samples"),
+        ("15,0,8\n15,1,8\n", "1e-6", [], "1,000,001 samples"),
+    ],
+)  # fmt: skip
+def test_cli_path_counts_its_samples_and_refuses_too_many(
+    capsys, tmp_path, waypoints, step, more, samples
+):
+    """Samples are counted, waypoints included, before any work: one line, status 2."""
+    path = tmp_path / "w.csv"
+    path.write_text("x,y,z\n" + waypoints)
+    out = tmp_path / "t.csv"
+    argv = ["path", BOOM, "--waypoints", str(path), "--step", step, *more, "-o", str(out)]
+    code, text, err = _run(capsys, *argv)
+    assert code == 2 and text == "" and err.count("\n") == 1, err
+    assert samples in err and "--max-samples" in err and "ms a sample" in err
+    assert not out.exists() and sorted(tmp_path.iterdir()) == [path]
+
+
+def test_ctrl_c_during_a_path_leaves_the_old_output_as_it_was(tmp_path):
+    """The rows stream to a file beside -o; Ctrl-C removes it, and -o is as it was."""
+    path = tmp_path / "w.csv"
+    path.write_text("x,y,z\n15,-3,8\n15,3,8\n")
+    out = tmp_path / "t.csv"
+    out.write_text("old\n")
+    argv = [*BOOMKIT, "path", BOOM, "--waypoints", str(path), "--step", "0.001", "-o", str(out)]
+
+    def rows_streamed() -> bool:
+        # The first block of rows is in the file beside -o: the path is under way.
+        staged = [p for p in tmp_path.iterdir() if p.name.startswith(".t.csv.")]
+        return bool(staged) and staged[0].read_text().count("\n") > 2
+
+    with Command(argv) as proc:
+        proc.wait_until(rows_streamed, "rows in the file beside -o")
+        proc.send(signal.SIGINT)
+        code = proc.finish()
+        err = proc.text()
+    assert code == 130 and "interrupted" in err, err
+    assert out.read_text() == "old\n" and sorted(tmp_path.iterdir()) == [out, path]
 
 
 @pytest.mark.parametrize(

@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from boomkit.boom import load
+from boomkit.boom import MAX_PATH_SAMPLES, load
 from boomkit.cli.common import (
     B,
     add_boom_arguments,
@@ -22,7 +22,10 @@ from boomkit.cli.common import (
     to_user,
 )
 from boomkit.cli.loads import add_load_arguments, load_case
-from boomkit.files import check_writable, refuse_overwriting_input, write_atomically
+from boomkit.files import atomic_stream, check_writable, refuse_overwriting_input
+
+if TYPE_CHECKING:
+    from boomkit.targets import Trajectory
 
 NAME = "path"
 EXAMPLES = (
@@ -54,6 +57,11 @@ def add_parser(subparsers: Any) -> None:
         "--max-joint-step", type=number, default=5.0, metavar="DEG",
         help="stop where a joint would move more than this between samples [deg]",
     )  # fmt: skip
+    parser.add_argument(
+        "--max-samples", type=int, default=MAX_PATH_SAMPLES, metavar="N",
+        help="refuse paths of more samples than this, waypoints included (default "
+        f"{MAX_PATH_SAMPLES:,}: minutes of work)",
+    )  # fmt: skip
     add_target_arguments(parser)
     add_load_arguments(parser)
     add_theory_argument(parser)
@@ -62,6 +70,8 @@ def add_parser(subparsers: Any) -> None:
 
 def cmd_path(args: argparse.Namespace) -> int:
     """``boomkit path``: a trajectory along a polyline of endpoint targets, to CSV."""
+    from tqdm import tqdm
+
     from boomkit.targets import path_csv, read_waypoints
 
     refuse_overwriting_input(args.output, args.urdf, args.beams, args.waypoints)
@@ -72,13 +82,31 @@ def cmd_path(args: argparse.Namespace) -> int:
     if pitch is not None:
         pitches = np.full(points.shape[0], pitch)
     max_step = args.max_joint_step if args.rad else math.radians(args.max_joint_step)
-    result = boom.path(
-        points, args.step, pitches, q_from, load_case(args), args.frame, args.theory,
-        max_joint_step=max_step, allow_large_deflection=args.allow_large_deflection,
-    )  # fmt: skip
-    done = result.q.shape[0]
-    if done:
-        write_atomically(args.output, path_csv(result, angular(boom)), "the trajectory")
+    ang = angular(boom)
+    # The rows go to a file beside -o as they are done, which appears whole at the end;
+    # a refusal, a failure or Ctrl-C on the way removes it and leaves -o as it was.
+    with (
+        atomic_stream(args.output, "the trajectory") as out,
+        tqdm(
+            unit="sample", disable=not sys.stderr.isatty(), file=sys.stderr, mininterval=1.0
+        ) as bar,
+    ):
+
+        def rows(block: Trajectory, first: int, previous: np.ndarray | None) -> None:
+            out.write(path_csv(block, ang, first, previous, header=first == 0))
+
+        def progress(done: int, planned: int) -> None:
+            bar.total = planned
+            bar.update(done - bar.n)
+
+        result = boom.path(
+            points, args.step, pitches, q_from, load_case(args), args.frame, args.theory,
+            max_joint_step=max_step, allow_large_deflection=args.allow_large_deflection,
+            max_samples=args.max_samples, on_rows=rows, progress=progress,
+        )  # fmt: skip
+        done = result.q.shape[0]
+        if not done:
+            out.discard()
     mm = 1000.0
     if result.stopped:
         kept = f"the {done} samples done are in {args.output}" if done else "nothing was written"
