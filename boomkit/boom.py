@@ -717,6 +717,8 @@ class Boom:
                 rigid_q=rigid.q,
                 rigid_endpoint_deflected=engine.evaluate(rigid.q).endpoint_deflected,
                 planned=planned,
+                load=load or _NO_LOAD,
+                boom=str(self.model.name),
             )
             if on_rows is not None:
                 on_rows(block, first, done[-1].q[-1] if done else None)
@@ -751,6 +753,8 @@ class Boom:
             rigid_endpoint_deflected=joined("rigid_endpoint_deflected", (0, 3)),
             planned=planned,
             stopped=stopped,
+            load=load or _NO_LOAD,
+            boom=str(self.model.name),
         )
 
     def describe(self) -> BoomInfo:

@@ -28,8 +28,11 @@ Everything works on n targets at once through :class:`~boomkit.deflection.Engine
 
 from __future__ import annotations
 
+import csv
+import io
 import math
 import pathlib
+import re
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -39,9 +42,12 @@ import numpy as np
 from boomkit.deflection import Engine
 from boomkit.errors import BoomkitError, FileError
 from boomkit.files import read_table, table_numbers
+from boomkit.loads import Load, column_kind, study_columns
+from boomkit.numbers import decimal
 from boomkit.states import BatchState, check_shapes
 
 __all__ = [
+    "ORIGIN_COLUMNS",
     "POSITION_TOL",
     "Reach",
     "Solution",
@@ -777,6 +783,8 @@ class Trajectory:
         rigid_endpoint_deflected: the bent boom's endpoint at ``rigid_q`` [m], (k, 3).
         planned: samples the whole path has (k when it was not stopped).
         stopped: why the path stopped before its end; empty when it did not.
+        load: the load case the commands were computed under (``None``: not known).
+        boom: the name of the boom (its URDF's robot) they were computed for.
     """
 
     joint_names: tuple[str, ...]
@@ -790,6 +798,8 @@ class Trajectory:
     rigid_endpoint_deflected: np.ndarray
     planned: int
     stopped: str = ""
+    load: Load | None = None
+    boom: str = ""
 
     def __post_init__(self) -> None:
         k, nv = np.shape(self.s)[0], len(self.joint_names)
@@ -858,7 +868,10 @@ def path_csv(
     """The trajectory as CSV text: one row per sample, units in the column names.
 
     Angles in degrees (lengths in metres for prismatic joints), as a study's columns.
-    A trajectory written block by block gives each block after the first its first
+    Each row ends with what the commands hold for (:data:`ORIGIN_COLUMNS`): the boom's
+    name, its joints (``|``-separated) and the theory, then the load case's columns as a
+    study has them, so that ``view --path`` can tell a trajectory of another boom or
+    load. A trajectory written block by block gives each block after the first its first
     sample's number, the command before it (for ``dq``) and no header.
 
     Args:
@@ -887,16 +900,43 @@ def path_csv(
     before = path.q[:1] if previous is None else np.asarray(previous, dtype=float)[None]
     blocks += [path.rigid_miss[:, None], user(np.diff(path.q, axis=0, prepend=before))]
     table = np.concatenate(blocks, axis=1)
+    names, values = study_columns([path.load or Load()])
+    cols += [*ORIGIN_COLUMNS, *names]
+    # Text cells: the boom and theory are names, never commas (the URDF and the registry
+    # refuse them in neither, so they are quoted by the csv module's rule if they are).
+    tail = io.StringIO()
+    csv.writer(tail, lineterminator="").writerow(
+        [path.boom, "|".join(path.joint_names), path.theory]
+        + ["" if v is None else f"{v:.12g}" for v in values[0]]
+    )
+    origin = tail.getvalue()
     lines = [",".join(cols)] if header else []
     for k, row in enumerate(table, start=first):
-        lines.append(f"{k}," + ",".join(f"{v:.12g}" for v in row))
+        lines.append(f"{k}," + ",".join(f"{v:.12g}" for v in row) + "," + origin)
     return "".join(line + "\n" for line in lines)
 
 
 def read_trajectory(
-    path: str | pathlib.Path, joint_names: tuple[str, ...], angular: np.ndarray
+    path: str | pathlib.Path,
+    joint_names: tuple[str, ...],
+    angular: np.ndarray,
+    load: Load | None = None,
+    theory: str | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Read back a trajectory CSV written by :func:`path_csv` (``boomkit path``).
+
+    A trajectory of another number of joints, or (where the file names them, as files
+    written since issue 21 do) of other joints, is refused. One computed under another
+    load case or theory than ``load`` and ``theory`` (when given) is read with a warning:
+    the bends drawn for it are not those its commands were computed for. Files without
+    these columns (older ones) are read as they are.
+
+    Args:
+        path: the CSV.
+        joint_names: the boom's joints.
+        angular: which of them are angles.
+        load: the load case it is to be drawn under, checked against the file's.
+        theory: the theory it is to be drawn with, checked against the file's.
 
     Returns:
         The samples [m] (k, 3), the commands (k, nv) and the rigid IK answers (k, nv),
@@ -911,20 +951,116 @@ def read_trajectory(
     columns += [f"q{k}_{unit[k]}" for k in range(nv)]
     columns += [f"rigid_q{k}_{unit[k]}" for k in range(nv)]
     header, rows = read_table(path, "the trajectory CSV")
+    expected = f"a trajectory written by `boomkit path` for a boom of {nv} joints"
+    expected += f" ({', '.join(joint_names)})"
+    joints = sorted({int(m[1]) for h in header if (m := _JOINT_COLUMN.fullmatch(h))})
+    if joints and joints != list(range(nv)):
+        raise FileError(
+            str(path),
+            f"its commands are for {len(joints)} joint(s) (q{joints[0]} … q{joints[-1]}): "
+            f"expected {expected}; view it with the boom it was computed for",
+        )
     missing = [c for c in columns if c not in header]
     if missing:
         raise FileError(
             str(path),
             f"missing column(s) {', '.join(missing[:4])}{' …' if len(missing) > 4 else ''}: "
-            f"expected a trajectory written by `boomkit path` for a boom of {nv} joints "
-            f"({', '.join(joint_names)})",
+            f"expected {expected}",
         )
+    origin = _origin(path, header, rows)
+    if "joints" in origin and origin["joints"] != "|".join(joint_names):
+        raise FileError(
+            str(path),
+            f"its commands are for the joints {origin['joints'].replace('|', ', ')}: "
+            f"expected {expected}; view it with the boom it was computed for",
+        )
+    _check_origin(path, header, rows, origin, load, theory)
     values = table_numbers(path, header, rows, columns)
 
     def si(block: np.ndarray) -> np.ndarray:
         return np.where(angular, np.radians(block), block)
 
     return values[:, :3], si(values[:, 3 : 3 + nv]), si(values[:, 3 + nv :])
+
+
+#: The columns a trajectory ends with, before its load columns: what it was computed for.
+ORIGIN_COLUMNS = ("boom", "joints", "theory")
+#: A command column: ``q3_deg``, ``q0_m`` (not ``rigid_q3_deg`` or ``dq3_deg``).
+_JOINT_COLUMN = re.compile(r"q(\d+)_(deg|m)")
+
+
+def _origin(path: str | pathlib.Path, header: list[str], rows: list[list[str]]) -> dict[str, str]:
+    """The file's one value of each origin column it has (see :data:`ORIGIN_COLUMNS`).
+
+    Raises:
+        FileError: a column with several values (rows of several trajectories).
+    """
+    out = {}
+    for name in ORIGIN_COLUMNS:
+        if name in header:
+            k = header.index(name)
+            found = {row[k].strip() for row in rows if k < len(row)}
+            if len(found) > 1:
+                raise FileError(
+                    str(path),
+                    f"column '{name}' holds {len(found)} values: rows of several trajectories; "
+                    "give one trajectory written by `boomkit path`",
+                )
+            if found:
+                out[name] = found.pop()
+    return out
+
+
+def _check_origin(
+    path: str | pathlib.Path,
+    header: list[str],
+    rows: list[list[str]],
+    origin: dict[str, str],
+    load: Load | None,
+    theory: str | None,
+) -> None:
+    """Warn, in one line, when a trajectory is drawn under another theory or load case."""
+    differ = []
+    if theory is not None and "theory" in origin and origin["theory"] != theory:
+        differ.append(f"--theory {origin['theory']} (drawn with {theory})")
+    if load is not None and "theory" in origin:
+        names, values = study_columns([load])
+        wanted = dict(zip(names, values[0], strict=True))
+        for column in [c for c in header if column_kind(c) is not None] + names:
+            kind = column_kind(column)
+            if kind is None or column in (d.split(" ")[0] for d in differ):
+                continue
+            value = wanted[column] if column in wanted else kind.absent(column)
+            if column in header:
+                k = header.index(column)
+                cells = {row[k].strip() for row in rows if k < len(row)}
+                try:
+                    found = {None if c == "" else decimal(c) for c in cells}
+                except ValueError:
+                    raise FileError(
+                        str(path), f"column '{column}' holds {sorted(cells)[0]!r}, not a number"
+                    ) from None
+            else:
+                found = {kind.absent(column)}
+            if all(_same(f, value) for f in found):
+                continue
+            was = ", ".join("URDF masses" if f is None else f"{f:g}" for f in found)
+            now = "URDF masses" if value is None else f"{value:g}"
+            differ.append(f"{column} {was} (drawn with {now})")
+    if differ:
+        warnings.warn(
+            f"{path}: the trajectory was computed with {'; '.join(differ)}: the bent boom "
+            "drawn is not the one its commands were computed for; give the options it was "
+            "computed with",
+            UserWarning,
+            stacklevel=2,
+        )
+
+
+def _same(a: float | None, b: float | None) -> bool:
+    if a is None or b is None:
+        return a is b
+    return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
 
 
 def __getattr__(name: str) -> object:

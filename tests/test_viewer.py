@@ -748,3 +748,82 @@ def test_view_path_refuses_a_file_that_is_no_trajectory(capsys, tmp_path):
     assert main(["view", str(BOOM_URDF), "--path", str(bad), "--no-browser"]) == 2
     err = capsys.readouterr().err
     assert "expected a trajectory written by `boomkit path`" in err
+
+
+@pytest.fixture(scope="module")
+def trajectories(tmp_path_factory):
+    """Short paths of the 24 m boom (with concrete in the line) and of the 36 m boom."""
+    folder = tmp_path_factory.mktemp("paths")
+    waypoints = folder / "w.csv"
+    waypoints.write_text("x,y,z\n15,0,8\n15,1,8\n")
+    out = {}
+    for name, extra in (("24", ["--line-mass", "29.5"]), ("36", [])):
+        out[name] = folder / f"t{name}.csv"
+        argv = [
+            "path",
+            str(BOOM_URDF.parent / f"boom_{name}m_{'3r' if name == '24' else '4r'}.urdf"),
+        ]
+        argv += ["--waypoints", str(waypoints), "--step", "0.5", *extra, "-o", str(out[name])]
+        assert main(argv) == 0
+    return out
+
+
+def test_view_path_refuses_another_booms_trajectory(capsys, tmp_path, trajectories):
+    """The 36 m boom's five joints are not drawn on the 24 m boom's four: one line, status 2."""
+    capsys.readouterr()
+    html = tmp_path / "v.html"
+    argv = ["view", str(BOOM_URDF), "--path", str(trajectories["36"]), "--html", str(html)]
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1, captured.err
+    assert "5 joint(s)" in captured.err and "4 joints (slew, j1, j2, j3)" in captured.err
+    assert not html.exists()
+    # Same count, other names (the file says which joints it is for): refused too.
+    renamed = tmp_path / "renamed.csv"
+    renamed.write_text(trajectories["24"].read_text().replace("slew|j1|j2|j3", "a|b|c|d"))
+    assert main(["view", str(BOOM_URDF), "--path", str(renamed), "--html", str(html)]) == 2
+    assert "joints a, b, c, d" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("options", "said"),
+    [
+        ([], "line_mass_kg_m 29.5 (drawn with 0)"),
+        (["--line-mass", "29.5", "--theory", "second-order"], "--theory linear"),
+        (["--line-mass", "29.5"], None),
+    ],
+)
+def test_view_path_warns_when_drawn_under_other_loads(
+    capsys, tmp_path, trajectories, options, said
+):
+    """Other load options or theory than the path's: drawn, with one line of warning."""
+    capsys.readouterr()
+    html = tmp_path / "v.html"
+    argv = ["view", str(BOOM_URDF), "--path", str(trajectories["24"]), "--html", str(html)]
+    assert main([*argv, *options]) == 0
+    err = capsys.readouterr().err
+    if said is None:
+        assert err == ""
+    else:
+        assert err.count("\n") == 1 and err.startswith("boomkit: warning: ") and said in err, err
+
+
+def test_view_path_reads_a_trajectory_written_before_it_said_its_origin(tmp_path, trajectories):
+    """An older trajectory (no boom, joints, theory or load columns) is read as it is."""
+    import csv
+    import warnings
+
+    from boomkit.targets import ORIGIN_COLUMNS, read_trajectory
+
+    rows = list(csv.reader(trajectories["24"].open()))
+    keep = rows[0].index(ORIGIN_COLUMNS[0])
+    old = tmp_path / "old.csv"
+    old.write_text("".join(",".join(r[:keep]) + "\n" for r in rows))
+    boom = boomkit.load(BOOM_URDF)
+    angular = np.ones(4, dtype=bool)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        samples, q, rigid = read_trajectory(
+            old, boom.joint_names, angular, boomkit.Load(), "linear"
+        )
+    assert samples.shape == (3, 3) and q.shape == rigid.shape == (3, 4)

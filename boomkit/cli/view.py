@@ -134,7 +134,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         from boomkit.targets import read_trajectory
 
         polyline, q_path, rigid_path = read_trajectory(
-            args.trajectory, boom.joint_names, angular(boom)
+            args.trajectory, boom.joint_names, angular(boom), case, args.theory
         )
         for row in (*q_path, *rigid_path):
             boom.check_q(row, args.allow_outside_limits)
