@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import subprocess
 import tempfile
 from pathlib import Path
 
@@ -28,12 +29,57 @@ CHROMIUM_ARGS = [
 ]
 
 
+#: The environment variable naming the browser to render with.
+CHROMIUM_VARIABLE = "BOOMKIT_CHROMIUM"
+#: How long the browser named there may take to say its version [s].
+VERSION_TIMEOUT = 30.0
+
+
 def _chromium() -> str:
-    for candidate in (os.environ.get("BOOMKIT_CHROMIUM"), "/usr/bin/chromium", "chromium"):
-        if candidate and (found := shutil.which(candidate)):
+    """The browser to render with: the one ``BOOMKIT_CHROMIUM`` names, else the system's.
+
+    A browser named there is the one used, or the command refuses: never another one
+    in its place. It must be an executable that answers ``--version``.
+
+    Raises:
+        BoomkitError: ``BOOMKIT_CHROMIUM`` names no executable, or one that fails at
+            once; or, unset, no Chromium is installed.
+    """
+    given = os.environ.get(CHROMIUM_VARIABLE, "")
+    if given:
+        found = shutil.which(given)
+        if found is None:
+            raise BoomkitError(
+                f"{CHROMIUM_VARIABLE}={given}: no such executable; set it to Chromium's path "
+                "(e.g. /usr/bin/chromium), or unset it to use the system's"
+            )
+        try:
+            done = subprocess.run(
+                [found, "--version"],
+                stdin=subprocess.DEVNULL,
+                capture_output=True,
+                timeout=VERSION_TIMEOUT,
+                check=False,
+            )
+        except subprocess.TimeoutExpired:
+            return found  # slow to answer, but running: the render's own timeouts apply
+        except OSError as exc:
+            raise BoomkitError(
+                f"the browser at {CHROMIUM_VARIABLE} ({found}) cannot be run ({exc.strerror}); "
+                "set it to Chromium's path, or unset it"
+            ) from None
+        if done.returncode != 0:
+            raise BoomkitError(
+                f"the browser at {CHROMIUM_VARIABLE} ({found}) exited at once with status "
+                f"{done.returncode} (asked for its --version); set it to Chromium's path, or "
+                "unset it"
+            )
+        return found
+    for candidate in ("/usr/bin/chromium", "chromium"):
+        if found := shutil.which(candidate):
             return found
     raise BoomkitError(
-        "--png needs Chromium (apt-get install chromium, or set BOOMKIT_CHROMIUM to its path)"
+        f"--png needs Chromium (apt-get install chromium, or set {CHROMIUM_VARIABLE} to its path)"
     )
 
 

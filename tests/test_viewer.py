@@ -827,3 +827,24 @@ def test_view_path_reads_a_trajectory_written_before_it_said_its_origin(tmp_path
             old, boom.joint_names, angular, boomkit.Load(), "linear"
         )
     assert samples.shape == (3, 3) and q.shape == rigid.shape == (3, 4)
+
+
+@pytest.mark.parametrize(
+    ("browser_path", "said"),
+    [
+        ("/nonexistent", "BOOMKIT_CHROMIUM=/nonexistent: no such executable"),
+        ("/bin/false", "the browser at BOOMKIT_CHROMIUM (/bin/false) exited at once with status 1"),
+    ],
+)
+def test_a_browser_named_in_boomkit_chromium_is_used_or_refused(
+    capsys, monkeypatch, tmp_path, browser_path, said
+):
+    """BOOMKIT_CHROMIUM is never silently replaced by the system's Chromium."""
+    pytest.importorskip("playwright")
+    monkeypatch.setenv("BOOMKIT_CHROMIUM", browser_path)
+    png = tmp_path / "v.png"
+    argv = ["view", str(BOOM_URDF), "--q", "0", "5", "-5", "35", "--png", str(png)]
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1 and said in captured.err
+    assert not png.exists()
