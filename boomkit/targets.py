@@ -955,10 +955,16 @@ def read_trajectory(
     expected += f" ({', '.join(joint_names)})"
     joints = sorted({int(m[1]) for h in header if (m := _JOINT_COLUMN.fullmatch(h))})
     if joints and joints != list(range(nv)):
+        which = (
+            f"{len(joints)} joint(s) (q0 … q{joints[-1]})"
+            if joints == list(range(len(joints)))
+            else "the joint columns " + ", ".join(f"q{k}" for k in joints[:8])
+            + (" …" if len(joints) > 8 else "")
+        )  # fmt: skip
         raise FileError(
             str(path),
-            f"its commands are for {len(joints)} joint(s) (q{joints[0]} … q{joints[-1]}): "
-            f"expected {expected}; view it with the boom it was computed for",
+            f"its commands are for {which}: expected {expected}; view it with the boom it "
+            "was computed for",
         )
     missing = [c for c in columns if c not in header]
     if missing:
@@ -1034,12 +1040,14 @@ def _check_origin(
             if column in header:
                 k = header.index(column)
                 cells = {row[k].strip() for row in rows if k < len(row)}
-                try:
-                    found = {None if c == "" else decimal(c) for c in cells}
-                except ValueError:
-                    raise FileError(
-                        str(path), f"column '{column}' holds {sorted(cells)[0]!r}, not a number"
-                    ) from None
+                found = set()
+                for cell in sorted(cells):
+                    try:
+                        found.add(None if cell == "" else decimal(cell))
+                    except ValueError:
+                        raise FileError(
+                            str(path), f"column '{column}' holds {cell!r}, not a number"
+                        ) from None
             else:
                 found = {kind.absent(column)}
             if all(_same(f, value) for f in found):

@@ -357,6 +357,142 @@ def test_waypoint_reader_reads_or_refuses(tmp_path, text):
     assert pitch is None or pitch.shape == (points.shape[0],)
 
 
+#: Cells a careless or hostile CSV holds: numbers, non-numbers, odd spellings, text.
+CELLS = st.one_of(
+    st.sampled_from(["1", "-2.5", "1e3", "nan", "inf", "-inf", "", " ", "x", "1_0", "0x10",
+                     "١", '"1,2"', "1e999", "linear", "slew|j1|j2|j3", "boom_24m_3r"]),
+    st.text(max_size=6),
+)  # fmt: skip
+
+
+@st.composite
+def csv_texts(draw: st.DrawFn, columns: list[str]) -> str:
+    """CSV text whose header mixes known columns (some repeated, some missing) and others."""
+    names = st.one_of(st.sampled_from(columns), st.text(max_size=5))
+    header = draw(st.lists(names, max_size=len(columns) + 2))
+    width = st.integers(0, len(header) + 1)
+    rows = draw(st.lists(width.flatmap(lambda k: st.lists(CELLS, min_size=k, max_size=k)),
+                         max_size=4))  # fmt: skip
+    return "".join(",".join(r) + "\n" for r in [header, *rows])
+
+
+def _one_line_refusal_or(read, path) -> object:
+    """``read(path)``, or None for a BoomkitError of one line; anything else fails."""
+    try:
+        return read(path)
+    except boomkit.BoomkitError as exc:
+        assert "\n" not in str(exc).strip(), str(exc)
+        return None
+
+
+WAYPOINT_COLUMNS = ["x", "y", "z", "pitch"]
+
+
+@settings(
+    max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(st.one_of(st.text(max_size=80), csv_texts(WAYPOINT_COLUMNS), st.binary(max_size=40)))
+def test_any_waypoint_file_is_read_or_refused_in_one_line(tmp_path, text):
+    """Arbitrary text or bytes: finite waypoints, or one line of BoomkitError, nothing else."""
+    path = tmp_path / "w.csv"
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text(text, encoding="utf-8")
+    got = _one_line_refusal_or(read_waypoints, path)
+    if got is not None:
+        points, pitch = got
+        assert points.ndim == 2 and points.shape[1] == 3 and np.isfinite(points).all()
+        assert pitch is None or (pitch.shape == (points.shape[0],) and np.isfinite(pitch).all())
+
+
+TRAJECTORY_COLUMNS = [
+    "sample", "s_m", *(f"target_{a}_m" for a in "xyz"), *(f"q{k}_deg" for k in range(5)),
+    *(f"rigid_q{k}_deg" for k in range(5)), "dq0_deg", "q0_m", "boom", "joints", "theory",
+    "density_kg_m3", "payload_kg", "line_mass_kg_m", "wind_pressure_Pa",
+]  # fmt: skip
+
+
+def _a_trajectory_text() -> str:
+    """A trajectory of three samples as `boomkit path` writes it, for mutating."""
+    from boomkit.targets import Trajectory, path_csv
+
+    q = np.radians([[0.0, 60.0, -50.0, -70.0], [1.0, 60.0, -50.0, -70.0], [2.0, 60, -50, -70]])
+    xyz = np.array([[15.0, 0.0, 8.0], [15.0, 0.3, 8.0], [15.0, 0.6, 8.0]])
+    path = Trajectory(
+        joint_names=("slew", "j1", "j2", "j3"), theory="linear", s=np.array([0.0, 0.3, 0.6]),
+        target=xyz, pitch_target=None, q=q, endpoint=xyz, rigid_q=q,
+        rigid_endpoint_deflected=xyz, planned=3, load=Load(line_mass=29.5), boom="boom_24m_3r",
+    )  # fmt: skip
+    return path_csv(path, np.ones(4, dtype=bool))
+
+
+TRAJECTORY_TEXT = _a_trajectory_text()
+
+
+@st.composite
+def mutated_trajectories(draw: st.DrawFn) -> str:
+    """A written trajectory with some cells replaced, a column dropped, rows cut short."""
+    rows = [line.split(",") for line in TRAJECTORY_TEXT.splitlines()]
+    for _ in range(draw(st.integers(0, 4))):
+        r = draw(st.integers(0, len(rows) - 1))
+        c = draw(st.integers(0, len(rows[r]) - 1))
+        rows[r][c] = draw(CELLS)
+    if draw(st.booleans()):
+        c = draw(st.integers(0, len(rows[0]) - 1))
+        rows = [row[:c] + row[c + 1 :] for row in rows]
+    if draw(st.booleans()):
+        r = draw(st.integers(1, len(rows) - 1))
+        rows[r] = rows[r][: draw(st.integers(0, len(rows[r])))]
+    return "".join(",".join(row) + "\n" for row in rows)
+
+
+def test_the_mutated_trajectories_start_from_a_readable_one(tmp_path):
+    """The unmutated text is read back: the mutations start from a valid trajectory."""
+    from boomkit.targets import read_trajectory
+
+    path = tmp_path / "t.csv"
+    path.write_text(TRAJECTORY_TEXT)
+    samples, q, _ = read_trajectory(path, ("slew", "j1", "j2", "j3"), np.ones(4, dtype=bool))
+    assert samples.shape == (3, 3) and np.degrees(q[2, 0]) == pytest.approx(2.0)
+
+
+@settings(
+    max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    st.one_of(
+        st.text(max_size=80),
+        csv_texts(TRAJECTORY_COLUMNS),
+        st.binary(max_size=40),
+        mutated_trajectories(),
+    )
+)
+def test_any_trajectory_file_is_read_or_refused_in_one_line(tmp_path, text):
+    """`view --path`'s reader: a trajectory, or one line of BoomkitError, nothing else."""
+    import warnings
+
+    from boomkit.targets import read_trajectory
+
+    path = tmp_path / "t.csv"
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text(text, encoding="utf-8")
+    names, angular = ("slew", "j1", "j2", "j3"), np.ones(4, dtype=bool)
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        got = _one_line_refusal_or(
+            lambda p: read_trajectory(p, names, angular, Load(), "linear"), path
+        )
+    assert all("\n" not in str(w.message) for w in said)
+    if got is not None:
+        samples, q, rigid = got
+        k = samples.shape[0]
+        assert samples.shape == (k, 3) and q.shape == rigid.shape == (k, 4)
+        assert np.isfinite(samples).all() and np.isfinite(q).all() and np.isfinite(rigid).all()
+
+
 def test_boom_path_attribute_is_the_method_and_urdf_path_the_file(boom):
     """``Boom.path`` is the trajectory method; the URDF file is ``Boom.urdf_path``."""
     assert boom.urdf_path == BOOM_URDF
