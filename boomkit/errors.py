@@ -151,8 +151,9 @@ class UnreachableTarget(BoomkitError):
         self.nearest = tuple(float(v) for v in nearest)
         self.distance = float(distance)
         self.pitch_error = float(pitch_error)
-        # Round-off below a nanometre is written as 0 (and never as −0).
-        where = ", ".join(f"{round(v, 9) + 0.0:.6g}" for v in self.nearest)
+        # The distance is flat along the workspace's edge, so the nearest point is known
+        # to about a micrometre there: less is written as 0 (and never as −0).
+        where = ", ".join(f"{round(v, 6) + 0.0:.6g}" for v in self.nearest)
         aim = ", ".join(f"{round(v, 9) + 0.0:.6g}" for v in self.target)
         pitch = (
             f" and its pitch off by {self.pitch_error * 57.29577951308232:.3g} deg"
