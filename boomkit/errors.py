@@ -108,7 +108,12 @@ class PoseError(BoomkitError):
 class JointLimitError(PoseError):
     """A joint value lies outside its range."""
 
-    def __init__(self, joint: str, value: float, lower: float, upper: float) -> None:
+    #: What the message advises unless told otherwise.
+    ADVICE = "pass allow_outside_limits (--allow-outside-limits) to evaluate it anyway"
+
+    def __init__(
+        self, joint: str, value: float, lower: float, upper: float, advice: str = ADVICE
+    ) -> None:
         self.joint = joint
         self.value = value
         self.lower = lower
@@ -116,8 +121,7 @@ class JointLimitError(PoseError):
         super().__init__(
             f"joint '{joint}' = {value:.6g} rad ({value * 57.29577951308232:.4g} deg) is outside "
             f"its range [{lower:.6g}, {upper:.6g}] rad "
-            f"([{lower * 57.29577951308232:.4g}, {upper * 57.29577951308232:.4g}] deg); "
-            "pass allow_outside_limits (--allow-outside-limits) to evaluate it anyway"
+            f"([{lower * 57.29577951308232:.4g}, {upper * 57.29577951308232:.4g}] deg); {advice}"
         )
 
 
@@ -162,8 +166,9 @@ class UnreachableTarget(BoomkitError):
         self.nearest = tuple(float(v) for v in nearest)
         self.distance = float(distance)
         self.pitch_error = float(pitch_error)
-        # Round-off below a nanometre is written as 0 (and never as −0).
-        where = ", ".join(f"{round(v, 9) + 0.0:.6g}" for v in self.nearest)
+        # The distance is flat along the workspace's edge, so the nearest point is known
+        # to about a micrometre there: less is written as 0 (and never as −0).
+        where = ", ".join(f"{round(v, 6) + 0.0:.6g}" for v in self.nearest)
         aim = ", ".join(f"{round(v, 9) + 0.0:.6g}" for v in self.target)
         pitch = (
             f" and its pitch off by {self.pitch_error * 57.29577951308232:.3g} deg"

@@ -10,6 +10,8 @@
 * :func:`write_checked`: the same, for a file that must pass a check (a URDF loaded
   back) first: the check reads a scratch copy, and only a file that passes replaces
   the target.
+* :func:`atomic_stream`: the same for a file written as it comes (a long trajectory):
+  on an error or Ctrl-C the temporary file goes, and the old file stays.
 * :func:`to_json`: JSON as RFC 8259 has it, with no ``Infinity`` or ``NaN``: a non-finite
   number is written as ``null`` (an unbounded joint limit, a rigid ``EI="inf"``).
 """
@@ -25,9 +27,9 @@ import os
 import secrets
 import stat
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import TypeVar
+from typing import IO, TypeVar
 
 import numpy as np
 
@@ -37,6 +39,8 @@ from boomkit.numbers import decimal
 __all__ = [
     "MAX_INPUT_BYTES",
     "ScratchFile",
+    "StagedText",
+    "atomic_stream",
     "read_text",
     "refuse_overwriting_input",
     "to_json",
@@ -288,6 +292,65 @@ def write_checked(
             raise
     write_atomically(path, text, what)
     return result
+
+
+class StagedText:
+    """A text file written as it comes, beside its target (see :func:`atomic_stream`)."""
+
+    def __init__(self, stream: IO[str]) -> None:
+        self._stream = stream
+        #: Whether the file is to be published at the end (:meth:`discard` clears it).
+        self.keep = True
+
+    def write(self, text: str) -> None:
+        """Add ``text`` to the file."""
+        self._stream.write(text)
+
+    def discard(self) -> None:
+        """Publish nothing at the end: the target stays as it was."""
+        self.keep = False
+
+
+@contextlib.contextmanager
+def atomic_stream(path: str | Path, what: str = "the file") -> Iterator[StagedText]:
+    """Write a text file as it comes, and have it appear whole or not at all.
+
+    The text goes to a :class:`ScratchFile` beside ``path``; at a normal end it is put
+    in place over ``path`` (unless :meth:`StagedText.discard` was called); on any
+    exception — a refusal, a full disk, Ctrl-C — it is dropped and the exception goes
+    on, the old file (if any) left as it was. A device is written in place.
+
+    Raises:
+        BoomkitError: the folder is not writable or the disk is full.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_file():
+        try:
+            with path.open("w", encoding="utf-8") as handle:
+                yield StagedText(handle)
+        except OSError as exc:
+            raise BoomkitError(f"{path}: cannot write {what} ({exc.strerror})") from None
+        return
+    try:
+        scratch = ScratchFile(path)
+    except OSError as exc:
+        raise BoomkitError(f"{path}: cannot write {what} ({exc.strerror})") from None
+    stream = io.TextIOWrapper(scratch.file, encoding="utf-8", newline="")
+    try:
+        staged = StagedText(stream)
+        yield staged
+        stream.flush()
+        if staged.keep:
+            scratch.place()
+    except OSError as exc:
+        raise BoomkitError(
+            f"{path}: cannot write {what} ({exc.strerror}); nothing was changed"
+        ) from None
+    finally:
+        # The scratch closes its own file; a wrapper left attached would try again.
+        with contextlib.suppress(ValueError):
+            stream.detach()
+        scratch.drop()
 
 
 def _finite(value: object) -> object:

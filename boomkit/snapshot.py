@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import resource
 import shutil
+import subprocess
 import tempfile
 from pathlib import Path
 
@@ -29,12 +30,57 @@ CHROMIUM_ARGS = [
 ]
 
 
+#: The environment variable naming the browser to render with.
+CHROMIUM_VARIABLE = "BOOMKIT_CHROMIUM"
+#: How long the browser named there may take to say its version [s].
+VERSION_TIMEOUT = 30.0
+
+
 def _chromium() -> str:
-    for candidate in (os.environ.get("BOOMKIT_CHROMIUM"), "/usr/bin/chromium", "chromium"):
-        if candidate and (found := shutil.which(candidate)):
+    """The browser to render with: the one ``BOOMKIT_CHROMIUM`` names, else the system's.
+
+    A browser named there is the one used, or the command refuses: never another one
+    in its place. It must be an executable that answers ``--version``.
+
+    Raises:
+        BoomkitError: ``BOOMKIT_CHROMIUM`` names no executable, or one that fails at
+            once; or, unset, no Chromium is installed.
+    """
+    given = os.environ.get(CHROMIUM_VARIABLE, "")
+    if given:
+        found = shutil.which(given)
+        if found is None:
+            raise BoomkitError(
+                f"{CHROMIUM_VARIABLE}={given}: no such executable; set it to Chromium's path "
+                "(e.g. /usr/bin/chromium), or unset it to use the system's"
+            )
+        try:
+            done = subprocess.run(
+                [found, "--version"],
+                stdin=subprocess.DEVNULL,
+                capture_output=True,
+                timeout=VERSION_TIMEOUT,
+                check=False,
+            )
+        except subprocess.TimeoutExpired:
+            return found  # slow to answer, but running: the render's own timeouts apply
+        except OSError as exc:
+            raise BoomkitError(
+                f"the browser at {CHROMIUM_VARIABLE} ({found}) cannot be run ({exc.strerror}); "
+                "set it to Chromium's path, or unset it"
+            ) from None
+        if done.returncode != 0:
+            raise BoomkitError(
+                f"the browser at {CHROMIUM_VARIABLE} ({found}) exited at once with status "
+                f"{done.returncode} (asked for its --version); set it to Chromium's path, or "
+                "unset it"
+            )
+        return found
+    for candidate in ("/usr/bin/chromium", "chromium"):
+        if found := shutil.which(candidate):
             return found
     raise BoomkitError(
-        "--png needs Chromium (apt-get install chromium, or set BOOMKIT_CHROMIUM to its path)"
+        f"--png needs Chromium (apt-get install chromium, or set {CHROMIUM_VARIABLE} to its path)"
     )
 
 
@@ -52,6 +98,23 @@ def _address_limit() -> str | None:
     return f"{soft / 2**30:.3g} GiB"
 
 
+#: The longest temporary folder Chromium's own files go into: it makes sockets there
+#: (``.org.chromium.Chromium.XXXXXX/SingletonSocket``), and a socket's path is at most
+#: 107 bytes; a longer one makes Chromium close at once.
+SHORT_PATH = 60
+
+
+def _scratch_parent() -> str | None:
+    """Where the scratch folder goes: the temporary folder, or ``/tmp`` if that is long."""
+    here = tempfile.gettempdir()
+    if len(here) + len("/boomkit-png-XXXXXXXX") <= SHORT_PATH:
+        return None
+    for short in ("/tmp", "/var/tmp", "/dev/shm"):
+        if os.path.isdir(short) and os.access(short, os.W_OK | os.X_OK):
+            return short
+    return None
+
+
 def render_png(html: str, width: int = 1280, height: int = 800, timeout_ms: int = 30_000) -> bytes:
     """The page ``html`` (a meshcat static export) as it renders, in PNG bytes.
 
@@ -62,7 +125,7 @@ def render_png(html: str, width: int = 1280, height: int = 800, timeout_ms: int 
     from playwright.sync_api import Error, sync_playwright
 
     executable = _chromium()
-    with tempfile.TemporaryDirectory(prefix="boomkit-png-") as scratch:
+    with tempfile.TemporaryDirectory(prefix="boomkit-png-", dir=_scratch_parent()) as scratch:
         page_file = Path(scratch) / "scene.html"
         page_file.write_text(html, encoding="utf-8")
         try:

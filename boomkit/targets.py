@@ -28,9 +28,13 @@ Everything works on n targets at once through :class:`~boomkit.deflection.Engine
 
 from __future__ import annotations
 
+import csv
+import io
 import math
 import pathlib
+import re
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,13 +42,17 @@ import numpy as np
 from boomkit.deflection import Engine
 from boomkit.errors import BoomkitError, FileError
 from boomkit.files import read_table, table_numbers
+from boomkit.loads import Load, column_kind, study_columns
+from boomkit.numbers import decimal
 from boomkit.states import BatchState, check_shapes
 
 __all__ = [
+    "ORIGIN_COLUMNS",
     "POSITION_TOL",
     "Reach",
     "Solution",
     "Trajectory",
+    "count_samples",
     "default_weights",
     "follow",
     "mid_range",
@@ -56,6 +64,7 @@ __all__ = [
     "read_waypoints",
     "sample_polyline",
     "solve",
+    "stack",
     "start_poses",
 ]
 
@@ -85,6 +94,8 @@ POLISH_ITERATIONS = 30
 STARTS = 32
 #: … and how many of the best rigid answers the bent boom starts from.
 BENT_STARTS = 4
+#: Out of reach, the nearest point is sought this many iterations further (see _nearest).
+NEAREST_ITERATIONS = 200
 
 
 def mid_range(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -124,6 +135,14 @@ def pitch_axis(engine: Engine) -> np.ndarray:
             "no direction of the last link defines a pitch; leave out the pitch"
         )
     return np.asarray(rot.T @ (chord / np.linalg.norm(chord)))
+
+
+def _pitch_axis_or_none(engine: Engine) -> np.ndarray | None:
+    """:func:`pitch_axis`, or ``None`` where no direction defines a pitch."""
+    try:
+        return pitch_axis(engine)
+    except BoomkitError:
+        return None
 
 
 def _up(engine: Engine) -> np.ndarray:
@@ -189,12 +208,13 @@ def _task(
     position: np.ndarray,
     pitch: np.ndarray | None,
     length: float,
-    axis: np.ndarray,
+    axis: np.ndarray | None,
     up: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Task errors (n, m) and Jacobians (n, m, nv), the endpoint and the pitch.
 
-    ``axis`` is :func:`pitch_axis`, ``up`` the unit vector against gravity.
+    ``axis`` is :func:`pitch_axis` (``None`` when none exists: then there is no pitch
+    task and the pitch is NaN), ``up`` the unit vector against gravity.
     """
     d3 = deflected[:, None]
     endpoint = np.where(d3, state.endpoint_deflected, state.endpoint_rigid)
@@ -204,11 +224,13 @@ def _task(
     else:
         bent, rigid = engine.jacobian(state), engine.jacobian(state, deflected=False)
         jac = np.where(d3[..., None], bent, rigid)
+    e = position - endpoint
+    a = jac[:, :3]
+    if axis is None:
+        return e, a, endpoint, np.full(endpoint.shape[0], np.nan)
     d = rotation @ axis
     sin = np.clip(d @ up, -1.0, 1.0)
     now = np.arcsin(sin)
-    e = position - endpoint
-    a = jac[:, :3]
     if pitch is not None:
         # d(sin pitch)/dt = up · (ω × d) = ω · (d × up).
         cos = np.maximum(np.sqrt(1.0 - sin**2), 1e-9)
@@ -288,6 +310,8 @@ def solve(
     Returns:
         The solution, whether or not the task could be met (see ``met``): where it
         cannot, the endpoint found is the nearest reachable point from these starts.
+        Its poses are not probed for buckling (``check_buckling``): the caller
+        evaluates the answer it keeps.
     """
     boom = engine.boom
     lower, upper = boom.lower, boom.upper
@@ -299,7 +323,10 @@ def solve(
     q = np.clip(np.asarray(q_start, dtype=float), lower, upper).copy()
     q_ref = np.broadcast_to(np.asarray(q_from, dtype=float), (n, nv))
 
-    axis, up = pitch_axis(engine), _up(engine)  # once: they cross into Pinocchio
+    # Once: they cross into Pinocchio. Without a pitch task the pitch is only reported,
+    # and a frame with no direction of its last link (on its joint's axis) has none.
+    axis = pitch_axis(engine) if pitch is not None else _pitch_axis_or_none(engine)
+    up = _up(engine)
 
     def task(rows: np.ndarray, state: BatchState) -> tuple[np.ndarray, ...]:
         return _task(
@@ -314,7 +341,7 @@ def solve(
     q_prev = q.copy()
     active = np.arange(n)
     for _ in range(max_iterations):
-        state = engine.evaluate(q[active])
+        state = engine.evaluate(q[active], check_buckling=False)
         e, a, _, _ = task(active, state)
         e, a = e / length, a / length
         offset = (q[active] - q_ref[active]) * np.sqrt(w)
@@ -348,7 +375,7 @@ def solve(
         if not active.size:
             break
     # Phase 2: the task alone, steps of least W-norm (from where phase 1 came close).
-    state = engine.evaluate(q)
+    state = engine.evaluate(q, check_buckling=False)
     e, a, endpoint, now_pitch = task(np.arange(n), state)
     active = np.flatnonzero(np.linalg.norm(e, axis=1) < POLISH_FROM)
     for _ in range(POLISH_ITERATIONS):
@@ -362,7 +389,7 @@ def solve(
             dq = _task_step(a_a, e_a, 1.0 / w, ~held)
         q[active] = np.clip(q[active] + dq, lower, upper)
         iterations[active] += 1
-        sub_state = engine.evaluate(q[active])
+        sub_state = engine.evaluate(q[active], check_buckling=False)
         e_s, a_s, p_s, pitch_s = task(active, sub_state)
         e[active], a[active], endpoint[active], now_pitch[active] = e_s, a_s, p_s, pitch_s
     position_error = np.linalg.norm(e[:, :3], axis=1)
@@ -481,12 +508,61 @@ def reach_batch(
     order = np.lexsort((np.where(met, distance, miss), ~met), axis=1)[:, :BENT_STARTS]
     chosen = every.q.reshape(n, s, nv)[np.arange(n)[:, None], order]
     bent, _ = _best(engine, position, pitch, ref, w, chosen, True)
-    return bent, rigid
+    return _nearest(engine, position, pitch, w, bent), rigid
+
+
+def _nearest(
+    engine: Engine,
+    position: np.ndarray,
+    pitch: np.ndarray | None,
+    w: np.ndarray | None,
+    sol: Solution,
+) -> Solution:
+    """``sol`` with its answers for targets out of reach moved to the nearest point.
+
+    Out of reach, the least-squares phase creeps: the pull towards ``q_from`` and a
+    merit that is flat along the workspace's edge leave it, after its iterations, a few
+    centimetres from the nearest point (off the target's slew plane, say). It goes on
+    from where it stopped, for :data:`NEAREST_ITERATIONS`, with the distance counted
+    from its own answer (so nothing pulls it back), and keeps what comes nearer.
+    """
+    out = np.flatnonzero(~sol.met)
+    if not out.size:
+        return sol
+    more = solve(
+        engine, position[out], sol.q[out], sol.q[out],
+        None if pitch is None else pitch[out], True, w, NEAREST_ITERATIONS,
+    )  # fmt: skip
+    length = _length(engine)
+    before = sol.position_error[out] + sol.pitch_error[out] * length
+    after = more.position_error + more.pitch_error * length
+    better = out[after < before]
+    if not better.size:
+        return sol
+    fields = {name: getattr(sol, name).copy() for name in Solution.__dataclass_fields__}
+    picked = more.select(after < before)
+    for name in fields:
+        fields[name][better] = getattr(picked, name)
+        if name == "iterations":
+            fields[name][better] += sol.iterations[better]
+    return Solution(**fields)
 
 
 def _length(engine: Engine) -> float:
     """The boom's flexible spans added up [m] (1 m without any): the pitch's lever."""
     return float(sum(t.link.length for t in engine.tables)) or 1.0
+
+
+def count_samples(points: np.ndarray, step: float) -> float:
+    """How many samples :func:`sample_polyline` makes, before making any.
+
+    The waypoints included: every segment is one part at least. A float, so that a step
+    too small for any count says ``inf`` rather than overflowing.
+    """
+    lengths = np.linalg.norm(np.diff(np.asarray(points, dtype=float), axis=0), axis=1)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        parts = np.maximum(1.0, np.ceil(lengths / step - 1e-9))
+    return float(1.0 + parts.sum())
 
 
 def sample_polyline(
@@ -532,6 +608,7 @@ def follow(
     q_from: np.ndarray | None,
     weights: np.ndarray | None,
     max_joint_step: float,
+    on_sample: Callable[[int, Solution, Solution], None] | None = None,
 ) -> tuple[Solution, Solution, str]:
     """Joint values along a sampled path, each sample starting from the last.
 
@@ -540,7 +617,8 @@ def follow(
     from its own previous answer and nearest to it, so the trajectory stays on one
     branch. It stops at the first sample the deflected boom cannot meet, or whose
     answer moves a joint more than ``max_joint_step`` from the previous sample (a
-    branch change or a singular pose).
+    branch change or a singular pose). ``on_sample(k, bent, rigid)`` is told of every
+    sample as it is done.
 
     Returns:
         The deflected boom's answers and the rigid boom's for the samples done, and
@@ -552,6 +630,8 @@ def follow(
     if not bent.met[0]:
         return bent.select(slice(0, 0)), rigid.select(slice(0, 0)), _miss_reason(0, bent, position)
     bents, rigids = [bent], [rigid]
+    if on_sample is not None:
+        on_sample(0, bent, rigid)
     reason = ""
     for k in range(1, k_all):
         previous = np.stack([bents[-1].q[0], rigids[-1].q[0]])
@@ -580,7 +660,9 @@ def follow(
             break
         bents.append(b)
         rigids.append(r)
-    return _stack(bents), _stack(rigids), reason
+        if on_sample is not None:
+            on_sample(k, b, r)
+    return stack(bents), stack(rigids), reason
 
 
 def _miss_reason(k: int, sol: Solution, position: np.ndarray) -> str:
@@ -594,7 +676,8 @@ def _miss_reason(k: int, sol: Solution, position: np.ndarray) -> str:
     return text
 
 
-def _stack(parts: list[Solution]) -> Solution:
+def stack(parts: list[Solution]) -> Solution:
+    """The solutions ``parts`` one after another."""
     return Solution(
         **{
             name: np.concatenate([getattr(p, name) for p in parts])
@@ -615,7 +698,8 @@ class Reach:
         q_from: the reference pose of the redundancy rule [rad], (nv,).
         q_command: the joint values to command [rad] ([m] for prismatic joints), (nv,).
         endpoint_deflected: the deflected endpoint at ``q_command`` [m], (3,).
-        pitch: the deflected last link's inclination at ``q_command`` [rad].
+        pitch: the deflected last link's inclination at ``q_command`` [rad]; NaN for
+            a frame on its joint's axis (no direction of the last link defines one).
         limited: joints on a limit at ``q_command``.
         rigid_q: the rigid inverse kinematics' answer for the target (same rule), (nv,).
         rigid_reaches: whether the rigid boom can reach the target at all.
@@ -668,7 +752,7 @@ class Reach:
             "q_from": self.q_from.tolist(),
             "q_command": self.q_command.tolist(),
             "endpoint": {"deflected": self.endpoint_deflected.tolist()},
-            "pitch": self.pitch,
+            "pitch": None if math.isnan(self.pitch) else self.pitch,
             "residual": self.residual,
             "limited": list(self.limited),
             "rigid_ik": {
@@ -699,6 +783,8 @@ class Trajectory:
         rigid_endpoint_deflected: the bent boom's endpoint at ``rigid_q`` [m], (k, 3).
         planned: samples the whole path has (k when it was not stopped).
         stopped: why the path stopped before its end; empty when it did not.
+        load: the load case the commands were computed under (``None``: not known).
+        boom: the name of the boom (its URDF's robot) they were computed for.
     """
 
     joint_names: tuple[str, ...]
@@ -712,6 +798,8 @@ class Trajectory:
     rigid_endpoint_deflected: np.ndarray
     planned: int
     stopped: str = ""
+    load: Load | None = None
+    boom: str = ""
 
     def __post_init__(self) -> None:
         k, nv = np.shape(self.s)[0], len(self.joint_names)
@@ -770,10 +858,28 @@ def read_waypoints(path: str | pathlib.Path) -> tuple[np.ndarray, np.ndarray | N
     return values[:, :3].copy(), pitch
 
 
-def path_csv(path: Trajectory, angular: np.ndarray) -> str:
+def path_csv(
+    path: Trajectory,
+    angular: np.ndarray,
+    first: int = 0,
+    previous: np.ndarray | None = None,
+    header: bool = True,
+) -> str:
     """The trajectory as CSV text: one row per sample, units in the column names.
 
     Angles in degrees (lengths in metres for prismatic joints), as a study's columns.
+    Each row ends with what the commands hold for (:data:`ORIGIN_COLUMNS`): the boom's
+    name, its joints (``|``-separated) and the theory, then the load case's columns as a
+    study has them, so that ``view --path`` can tell a trajectory of another boom or
+    load. A trajectory written block by block gives each block after the first its first
+    sample's number, the command before it (for ``dq``) and no header.
+
+    Args:
+        path: the trajectory, or one block of it.
+        angular: which joints are angles.
+        first: the number of its first sample.
+        previous: the command of the sample before it [rad], (nv,), if any.
+        header: start with the column names.
     """
     nv = len(path.joint_names)
     unit = ["deg" if a else "m" for a in angular]
@@ -791,18 +897,46 @@ def path_csv(path: Trajectory, angular: np.ndarray) -> str:
     cols += [f"rigid_q{k}_{unit[k]}" for k in range(nv)] + ["rigid_ik_miss_m"]
     cols += [f"dq{k}_{unit[k]}" for k in range(nv)]
     blocks += [user(path.q), path.endpoint, path.miss[:, None], user(path.rigid_q)]
-    blocks += [path.rigid_miss[:, None], user(path.dq)]
+    before = path.q[:1] if previous is None else np.asarray(previous, dtype=float)[None]
+    blocks += [path.rigid_miss[:, None], user(np.diff(path.q, axis=0, prepend=before))]
     table = np.concatenate(blocks, axis=1)
-    lines = [",".join(cols)]
-    for k, row in enumerate(table):
-        lines.append(f"{k}," + ",".join(f"{v:.12g}" for v in row))
-    return "\n".join(lines) + "\n"
+    names, values = study_columns([path.load or Load()])
+    cols += [*ORIGIN_COLUMNS, *names]
+    # Text cells: the boom and theory are names, never commas (the URDF and the registry
+    # refuse them in neither, so they are quoted by the csv module's rule if they are).
+    tail = io.StringIO()
+    csv.writer(tail, lineterminator="").writerow(
+        [path.boom, "|".join(path.joint_names), path.theory]
+        + ["" if v is None else f"{v:.12g}" for v in values[0]]
+    )
+    origin = tail.getvalue()
+    lines = [",".join(cols)] if header else []
+    for k, row in enumerate(table, start=first):
+        lines.append(f"{k}," + ",".join(f"{v:.12g}" for v in row) + "," + origin)
+    return "".join(line + "\n" for line in lines)
 
 
 def read_trajectory(
-    path: str | pathlib.Path, joint_names: tuple[str, ...], angular: np.ndarray
+    path: str | pathlib.Path,
+    joint_names: tuple[str, ...],
+    angular: np.ndarray,
+    load: Load | None = None,
+    theory: str | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Read back a trajectory CSV written by :func:`path_csv` (``boomkit path``).
+
+    A trajectory of another number of joints, or (where the file names them, as files
+    written since issue 21 do) of other joints, is refused. One computed under another
+    load case or theory than ``load`` and ``theory`` (when given) is read with a warning:
+    the bends drawn for it are not those its commands were computed for. Files without
+    these columns (older ones) are read as they are.
+
+    Args:
+        path: the CSV.
+        joint_names: the boom's joints.
+        angular: which of them are angles.
+        load: the load case it is to be drawn under, checked against the file's.
+        theory: the theory it is to be drawn with, checked against the file's.
 
     Returns:
         The samples [m] (k, 3), the commands (k, nv) and the rigid IK answers (k, nv),
@@ -817,20 +951,124 @@ def read_trajectory(
     columns += [f"q{k}_{unit[k]}" for k in range(nv)]
     columns += [f"rigid_q{k}_{unit[k]}" for k in range(nv)]
     header, rows = read_table(path, "the trajectory CSV")
+    expected = f"a trajectory written by `boomkit path` for a boom of {nv} joints"
+    expected += f" ({', '.join(joint_names)})"
+    joints = sorted({int(m[1]) for h in header if (m := _JOINT_COLUMN.fullmatch(h))})
+    if joints and joints != list(range(nv)):
+        which = (
+            f"{len(joints)} joint(s) (q0 … q{joints[-1]})"
+            if joints == list(range(len(joints)))
+            else "the joint columns " + ", ".join(f"q{k}" for k in joints[:8])
+            + (" …" if len(joints) > 8 else "")
+        )  # fmt: skip
+        raise FileError(
+            str(path),
+            f"its commands are for {which}: expected {expected}; view it with the boom it "
+            "was computed for",
+        )
     missing = [c for c in columns if c not in header]
     if missing:
         raise FileError(
             str(path),
             f"missing column(s) {', '.join(missing[:4])}{' …' if len(missing) > 4 else ''}: "
-            f"expected a trajectory written by `boomkit path` for a boom of {nv} joints "
-            f"({', '.join(joint_names)})",
+            f"expected {expected}",
         )
+    origin = _origin(path, header, rows)
+    if "joints" in origin and origin["joints"] != "|".join(joint_names):
+        raise FileError(
+            str(path),
+            f"its commands are for the joints {origin['joints'].replace('|', ', ')}: "
+            f"expected {expected}; view it with the boom it was computed for",
+        )
+    _check_origin(path, header, rows, origin, load, theory)
     values = table_numbers(path, header, rows, columns)
 
     def si(block: np.ndarray) -> np.ndarray:
         return np.where(angular, np.radians(block), block)
 
     return values[:, :3], si(values[:, 3 : 3 + nv]), si(values[:, 3 + nv :])
+
+
+#: The columns a trajectory ends with, before its load columns: what it was computed for.
+ORIGIN_COLUMNS = ("boom", "joints", "theory")
+#: A command column: ``q3_deg``, ``q0_m`` (not ``rigid_q3_deg`` or ``dq3_deg``).
+_JOINT_COLUMN = re.compile(r"q(\d+)_(deg|m)")
+
+
+def _origin(path: str | pathlib.Path, header: list[str], rows: list[list[str]]) -> dict[str, str]:
+    """The file's one value of each origin column it has (see :data:`ORIGIN_COLUMNS`).
+
+    Raises:
+        FileError: a column with several values (rows of several trajectories).
+    """
+    out = {}
+    for name in ORIGIN_COLUMNS:
+        if name in header:
+            k = header.index(name)
+            found = {row[k].strip() for row in rows if k < len(row)}
+            if len(found) > 1:
+                raise FileError(
+                    str(path),
+                    f"column '{name}' holds {len(found)} values: rows of several trajectories; "
+                    "give one trajectory written by `boomkit path`",
+                )
+            if found:
+                out[name] = found.pop()
+    return out
+
+
+def _check_origin(
+    path: str | pathlib.Path,
+    header: list[str],
+    rows: list[list[str]],
+    origin: dict[str, str],
+    load: Load | None,
+    theory: str | None,
+) -> None:
+    """Warn, in one line, when a trajectory is drawn under another theory or load case."""
+    differ = []
+    if theory is not None and "theory" in origin and origin["theory"] != theory:
+        differ.append(f"--theory {origin['theory']} (drawn with {theory})")
+    if load is not None and "theory" in origin:
+        names, values = study_columns([load])
+        wanted = dict(zip(names, values[0], strict=True))
+        for column in [c for c in header if column_kind(c) is not None] + names:
+            kind = column_kind(column)
+            if kind is None or column in (d.split(" ")[0] for d in differ):
+                continue
+            value = wanted[column] if column in wanted else kind.absent(column)
+            if column in header:
+                k = header.index(column)
+                cells = {row[k].strip() for row in rows if k < len(row)}
+                found = set()
+                for cell in sorted(cells):
+                    try:
+                        found.add(None if cell == "" else decimal(cell))
+                    except ValueError:
+                        raise FileError(
+                            str(path), f"column '{column}' holds {cell!r}, not a number"
+                        ) from None
+            else:
+                found = {kind.absent(column)}
+            if all(_same(f, value) for f in found):
+                continue
+            was = ", ".join("URDF masses" if f is None else f"{f:g}" for f in found)
+            now = "URDF masses" if value is None else f"{value:g}"
+            differ.append(f"{column} {was} (drawn with {now})")
+    if differ:
+        warnings.warn(
+            f"{path}: the trajectory was computed with {'; '.join(differ)}: the bent boom "
+            "drawn is not the one its commands were computed for; give the options it was "
+            "computed with",
+            UserWarning,
+            stacklevel=2,
+        )
+
+
+def _same(a: float | None, b: float | None) -> bool:
+    if a is None or b is None:
+        return a is b
+    return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
 
 
 def __getattr__(name: str) -> object:

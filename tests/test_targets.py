@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+import signal
 
 import numpy as np
 import pinocchio as pin
@@ -11,6 +12,7 @@ import pytest
 from conftest import BOOM_URDF
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from processes import BOOMKIT, Command
 
 import boomkit
 from boomkit.cli import main
@@ -136,6 +138,37 @@ def test_unreachable_target_names_the_nearest_reachable_point(boom):
     assert boom.reach(err.nearest).residual < 1e-8
 
 
+def test_the_nearest_reachable_point_is_no_farther_than_an_independent_scan(boom):
+    """Out of reach, the point named is as near as any of a dense scan of the slew plane.
+
+    The target (40, 0, 8) is in the plane slew = 0; the scan walks j1, j2, j3 over their
+    ranges there, 1° apart, on the deflected boom, and refines its best by a
+    coordinate search, independent of the solver. (It once named a point 23 mm off the
+    plane, 0.6 mm farther than one in it.)
+    """
+    target = np.array([40.0, 0.0, 8.0])
+    with pytest.raises(UnreachableTarget) as info:
+        boom.reach(target)
+    engine = boom.engine()
+    lower, upper = boom.lower, boom.upper
+    j1, j2, j3 = (np.radians(np.arange(lower[k], upper[k] + 1e-9, 1.0)) for k in (1, 2, 3))
+    grid = np.stack(np.meshgrid(0.0, j1, j2, j3, indexing="ij"), axis=-1).reshape(-1, 4)
+    grid = np.clip(grid, lower, upper)
+    miss = np.linalg.norm(engine.evaluate(grid).endpoint_deflected - target, axis=1)
+    best, q = float(miss.min()), grid[miss.argmin()].copy()
+    for size in np.radians([0.5, 0.1, 0.02, 0.004, 0.001]):
+        for _ in range(20):
+            moves = np.array([q + d * size * np.eye(4)[k] for k in (1, 2, 3) for d in (-1, 1)])
+            moves = np.clip(moves, lower, upper)
+            d = np.linalg.norm(engine.evaluate(moves).endpoint_deflected - target, axis=1)
+            if d.min() >= best:
+                break
+            best, q = float(d.min()), moves[d.argmin()]
+    err = info.value
+    assert err.distance <= best + 1e-7
+    assert abs(err.nearest[1]) < 1e-5  # in the target's slew plane
+
+
 def test_sampling_keeps_vertices_and_step(boom):
     """Samples are no further apart than the step, and every waypoint is one."""
     points = np.array([[10.0, 0, 5], [10.0, 1.05, 5], [8.0, 1.05, 3]])
@@ -244,6 +277,51 @@ def test_cli_path_stopped_keeps_the_samples_done(capsys, tmp_path):
 
 
 @pytest.mark.parametrize(
+    ("waypoints", "step", "more", "samples"),
+    [
+        # Waypoints 1 µm apart: length over step says 0.02 samples, each one is a sample.
+        ("".join(f"15,{k * 1e-6:.6f},8\n" for k in range(2001)), "0.1", ["--max-samples", "2000"],
+         "2,001 samples"),
+        ("15,0,8\n15,1,8\n", "1e-6", [], "1,000,001 samples"),
+    ],
+)  # fmt: skip
+def test_cli_path_counts_its_samples_and_refuses_too_many(
+    capsys, tmp_path, waypoints, step, more, samples
+):
+    """Samples are counted, waypoints included, before any work: one line, status 2."""
+    path = tmp_path / "w.csv"
+    path.write_text("x,y,z\n" + waypoints)
+    out = tmp_path / "t.csv"
+    argv = ["path", BOOM, "--waypoints", str(path), "--step", step, *more, "-o", str(out)]
+    code, text, err = _run(capsys, *argv)
+    assert code == 2 and text == "" and err.count("\n") == 1, err
+    assert samples in err and "--max-samples" in err and "ms a sample" in err
+    assert not out.exists() and sorted(tmp_path.iterdir()) == [path]
+
+
+def test_ctrl_c_during_a_path_leaves_the_old_output_as_it_was(tmp_path):
+    """The rows stream to a file beside -o; Ctrl-C removes it, and -o is as it was."""
+    path = tmp_path / "w.csv"
+    path.write_text("x,y,z\n15,-3,8\n15,3,8\n")
+    out = tmp_path / "t.csv"
+    out.write_text("old\n")
+    argv = [*BOOMKIT, "path", BOOM, "--waypoints", str(path), "--step", "0.001", "-o", str(out)]
+
+    def rows_streamed() -> bool:
+        # The first block of rows is in the file beside -o: the path is under way.
+        staged = [p for p in tmp_path.iterdir() if p.name.startswith(".t.csv.")]
+        return bool(staged) and staged[0].read_text().count("\n") > 2
+
+    with Command(argv) as proc:
+        proc.wait_until(rows_streamed, "rows in the file beside -o")
+        proc.send(signal.SIGINT)
+        code = proc.finish()
+        err = proc.text()
+    assert code == 130 and "interrupted" in err, err
+    assert out.read_text() == "old\n" and sorted(tmp_path.iterdir()) == [out, path]
+
+
+@pytest.mark.parametrize(
     ("text", "message"),
     [
         ("x,y\n1,2\n", "missing column(s) z"),
@@ -277,6 +355,142 @@ def test_waypoint_reader_reads_or_refuses(tmp_path, text):
         return
     assert points.ndim == 2 and points.shape[1] == 3 and np.isfinite(points).all()
     assert pitch is None or pitch.shape == (points.shape[0],)
+
+
+#: Cells a careless or hostile CSV holds: numbers, non-numbers, odd spellings, text.
+CELLS = st.one_of(
+    st.sampled_from(["1", "-2.5", "1e3", "nan", "inf", "-inf", "", " ", "x", "1_0", "0x10",
+                     "١", '"1,2"', "1e999", "linear", "slew|j1|j2|j3", "boom_24m_3r"]),
+    st.text(max_size=6),
+)  # fmt: skip
+
+
+@st.composite
+def csv_texts(draw: st.DrawFn, columns: list[str]) -> str:
+    """CSV text whose header mixes known columns (some repeated, some missing) and others."""
+    names = st.one_of(st.sampled_from(columns), st.text(max_size=5))
+    header = draw(st.lists(names, max_size=len(columns) + 2))
+    width = st.integers(0, len(header) + 1)
+    rows = draw(st.lists(width.flatmap(lambda k: st.lists(CELLS, min_size=k, max_size=k)),
+                         max_size=4))  # fmt: skip
+    return "".join(",".join(r) + "\n" for r in [header, *rows])
+
+
+def _one_line_refusal_or(read, path) -> object:
+    """``read(path)``, or None for a BoomkitError of one line; anything else fails."""
+    try:
+        return read(path)
+    except boomkit.BoomkitError as exc:
+        assert "\n" not in str(exc).strip(), str(exc)
+        return None
+
+
+WAYPOINT_COLUMNS = ["x", "y", "z", "pitch"]
+
+
+@settings(
+    max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(st.one_of(st.text(max_size=80), csv_texts(WAYPOINT_COLUMNS), st.binary(max_size=40)))
+def test_any_waypoint_file_is_read_or_refused_in_one_line(tmp_path, text):
+    """Arbitrary text or bytes: finite waypoints, or one line of BoomkitError, nothing else."""
+    path = tmp_path / "w.csv"
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text(text, encoding="utf-8")
+    got = _one_line_refusal_or(read_waypoints, path)
+    if got is not None:
+        points, pitch = got
+        assert points.ndim == 2 and points.shape[1] == 3 and np.isfinite(points).all()
+        assert pitch is None or (pitch.shape == (points.shape[0],) and np.isfinite(pitch).all())
+
+
+TRAJECTORY_COLUMNS = [
+    "sample", "s_m", *(f"target_{a}_m" for a in "xyz"), *(f"q{k}_deg" for k in range(5)),
+    *(f"rigid_q{k}_deg" for k in range(5)), "dq0_deg", "q0_m", "boom", "joints", "theory",
+    "density_kg_m3", "payload_kg", "line_mass_kg_m", "wind_pressure_Pa",
+]  # fmt: skip
+
+
+def _a_trajectory_text() -> str:
+    """A trajectory of three samples as `boomkit path` writes it, for mutating."""
+    from boomkit.targets import Trajectory, path_csv
+
+    q = np.radians([[0.0, 60.0, -50.0, -70.0], [1.0, 60.0, -50.0, -70.0], [2.0, 60, -50, -70]])
+    xyz = np.array([[15.0, 0.0, 8.0], [15.0, 0.3, 8.0], [15.0, 0.6, 8.0]])
+    path = Trajectory(
+        joint_names=("slew", "j1", "j2", "j3"), theory="linear", s=np.array([0.0, 0.3, 0.6]),
+        target=xyz, pitch_target=None, q=q, endpoint=xyz, rigid_q=q,
+        rigid_endpoint_deflected=xyz, planned=3, load=Load(line_mass=29.5), boom="boom_24m_3r",
+    )  # fmt: skip
+    return path_csv(path, np.ones(4, dtype=bool))
+
+
+TRAJECTORY_TEXT = _a_trajectory_text()
+
+
+@st.composite
+def mutated_trajectories(draw: st.DrawFn) -> str:
+    """A written trajectory with some cells replaced, a column dropped, rows cut short."""
+    rows = [line.split(",") for line in TRAJECTORY_TEXT.splitlines()]
+    for _ in range(draw(st.integers(0, 4))):
+        r = draw(st.integers(0, len(rows) - 1))
+        c = draw(st.integers(0, len(rows[r]) - 1))
+        rows[r][c] = draw(CELLS)
+    if draw(st.booleans()):
+        c = draw(st.integers(0, len(rows[0]) - 1))
+        rows = [row[:c] + row[c + 1 :] for row in rows]
+    if draw(st.booleans()):
+        r = draw(st.integers(1, len(rows) - 1))
+        rows[r] = rows[r][: draw(st.integers(0, len(rows[r])))]
+    return "".join(",".join(row) + "\n" for row in rows)
+
+
+def test_the_mutated_trajectories_start_from_a_readable_one(tmp_path):
+    """The unmutated text is read back: the mutations start from a valid trajectory."""
+    from boomkit.targets import read_trajectory
+
+    path = tmp_path / "t.csv"
+    path.write_text(TRAJECTORY_TEXT)
+    samples, q, _ = read_trajectory(path, ("slew", "j1", "j2", "j3"), np.ones(4, dtype=bool))
+    assert samples.shape == (3, 3) and np.degrees(q[2, 0]) == pytest.approx(2.0)
+
+
+@settings(
+    max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    st.one_of(
+        st.text(max_size=80),
+        csv_texts(TRAJECTORY_COLUMNS),
+        st.binary(max_size=40),
+        mutated_trajectories(),
+    )
+)
+def test_any_trajectory_file_is_read_or_refused_in_one_line(tmp_path, text):
+    """`view --path`'s reader: a trajectory, or one line of BoomkitError, nothing else."""
+    import warnings
+
+    from boomkit.targets import read_trajectory
+
+    path = tmp_path / "t.csv"
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text(text, encoding="utf-8")
+    names, angular = ("slew", "j1", "j2", "j3"), np.ones(4, dtype=bool)
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        got = _one_line_refusal_or(
+            lambda p: read_trajectory(p, names, angular, Load(), "linear"), path
+        )
+    assert all("\n" not in str(w.message) for w in said)
+    if got is not None:
+        samples, q, rigid = got
+        k = samples.shape[0]
+        assert samples.shape == (k, 3) and q.shape == rigid.shape == (k, 4)
+        assert np.isfinite(samples).all() and np.isfinite(q).all() and np.isfinite(rigid).all()
 
 
 def test_boom_path_attribute_is_the_method_and_urdf_path_the_file(boom):

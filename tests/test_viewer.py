@@ -576,6 +576,20 @@ def test_sigterm_while_a_png_renders_leaves_no_scratch_folder(tmp_path, monkeypa
         shutil.rmtree(scratch, ignore_errors=True)
 
 
+def test_png_renders_under_a_long_temporary_folder(tmp_path, monkeypatch):
+    """A TMPDIR too long for Chromium's sockets: the picture's scratch goes to /tmp instead."""
+    if not CHROMIUM.exists():
+        (pytest.fail if os.environ.get("CI") else pytest.skip)(f"{CHROMIUM} not found")
+    long = tmp_path / ("t" * 60)
+    long.mkdir()
+    monkeypatch.setenv("TMPDIR", str(long))
+    path = tmp_path / "pose.png"
+    argv = [*BOOMKIT, "view", str(BOOM_URDF), "--q", *map(str, POSE), "--png", str(path)]
+    done = subprocess.run(argv, capture_output=True, text=True, timeout=PATIENCE * 2)
+    assert done.returncode == 0 and f"wrote {path}" in done.stdout, done.stderr
+    assert path.read_bytes().startswith(b"\x89PNG") and list(long.iterdir()) == []
+
+
 def test_png_into_a_missing_folder_is_refused_before_any_work(capsys, tmp_path):
     """`--png` into a folder that does not exist: one line, status 2, nothing written."""
     q = [str(v) for v in POSE]
@@ -806,3 +820,103 @@ def test_png_under_an_address_space_limit_is_refused_not_hung(browser, tmp_path,
     assert process.returncode == 2 and out == "", (process.returncode, out, err)
     assert len(lines) == 1 and "ulimit -v" in lines[0] and f"{gib} GiB" in lines[0], lines
     assert not path.exists()
+
+
+@pytest.fixture(scope="module")
+def trajectories(tmp_path_factory):
+    """Short paths of the 24 m boom (with concrete in the line) and of the 36 m boom."""
+    folder = tmp_path_factory.mktemp("paths")
+    waypoints = folder / "w.csv"
+    waypoints.write_text("x,y,z\n15,0,8\n15,1,8\n")
+    out = {}
+    for name, extra in (("24", ["--line-mass", "29.5"]), ("36", [])):
+        out[name] = folder / f"t{name}.csv"
+        argv = [
+            "path",
+            str(BOOM_URDF.parent / f"boom_{name}m_{'3r' if name == '24' else '4r'}.urdf"),
+        ]
+        argv += ["--waypoints", str(waypoints), "--step", "0.5", *extra, "-o", str(out[name])]
+        assert main(argv) == 0
+    return out
+
+
+def test_view_path_refuses_another_booms_trajectory(capsys, tmp_path, trajectories):
+    """The 36 m boom's five joints are not drawn on the 24 m boom's four: one line, status 2."""
+    capsys.readouterr()
+    html = tmp_path / "v.html"
+    argv = ["view", str(BOOM_URDF), "--path", str(trajectories["36"]), "--html", str(html)]
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1, captured.err
+    assert "5 joint(s)" in captured.err and "4 joints (slew, j1, j2, j3)" in captured.err
+    assert not html.exists()
+    # Same count, other names (the file says which joints it is for): refused too.
+    renamed = tmp_path / "renamed.csv"
+    renamed.write_text(trajectories["24"].read_text().replace("slew|j1|j2|j3", "a|b|c|d"))
+    assert main(["view", str(BOOM_URDF), "--path", str(renamed), "--html", str(html)]) == 2
+    assert "joints a, b, c, d" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("options", "said"),
+    [
+        ([], "line_mass_kg_m 29.5 (drawn with 0)"),
+        (["--line-mass", "29.5", "--theory", "second-order"], "--theory linear"),
+        (["--line-mass", "29.5"], None),
+    ],
+)
+def test_view_path_warns_when_drawn_under_other_loads(
+    capsys, tmp_path, trajectories, options, said
+):
+    """Other load options or theory than the path's: drawn, with one line of warning."""
+    capsys.readouterr()
+    html = tmp_path / "v.html"
+    argv = ["view", str(BOOM_URDF), "--path", str(trajectories["24"]), "--html", str(html)]
+    assert main([*argv, *options]) == 0
+    err = capsys.readouterr().err
+    if said is None:
+        assert err == ""
+    else:
+        assert err.count("\n") == 1 and err.startswith("boomkit: warning: ") and said in err, err
+
+
+def test_view_path_reads_a_trajectory_written_before_it_said_its_origin(tmp_path, trajectories):
+    """An older trajectory (no boom, joints, theory or load columns) is read as it is."""
+    import csv
+    import warnings
+
+    from boomkit.targets import ORIGIN_COLUMNS, read_trajectory
+
+    rows = list(csv.reader(trajectories["24"].open()))
+    keep = rows[0].index(ORIGIN_COLUMNS[0])
+    old = tmp_path / "old.csv"
+    old.write_text("".join(",".join(r[:keep]) + "\n" for r in rows))
+    boom = boomkit.load(BOOM_URDF)
+    angular = np.ones(4, dtype=bool)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        samples, q, rigid = read_trajectory(
+            old, boom.joint_names, angular, boomkit.Load(), "linear"
+        )
+    assert samples.shape == (3, 3) and q.shape == rigid.shape == (3, 4)
+
+
+@pytest.mark.parametrize(
+    ("browser_path", "said"),
+    [
+        ("/nonexistent", "BOOMKIT_CHROMIUM=/nonexistent: no such executable"),
+        ("/bin/false", "the browser at BOOMKIT_CHROMIUM (/bin/false) exited at once with status 1"),
+    ],
+)
+def test_a_browser_named_in_boomkit_chromium_is_used_or_refused(
+    capsys, monkeypatch, tmp_path, browser_path, said
+):
+    """BOOMKIT_CHROMIUM is never silently replaced by the system's Chromium."""
+    pytest.importorskip("playwright")
+    monkeypatch.setenv("BOOMKIT_CHROMIUM", browser_path)
+    png = tmp_path / "v.png"
+    argv = ["view", str(BOOM_URDF), "--q", "0", "5", "-5", "35", "--png", str(png)]
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1 and said in captured.err
+    assert not png.exists()
