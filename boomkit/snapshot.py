@@ -110,7 +110,7 @@ def _scratch_parent() -> str | None:
     if len(here) + len("/boomkit-png-XXXXXXXX") <= SHORT_PATH:
         return None
     for short in ("/tmp", "/var/tmp", "/dev/shm"):
-        if os.path.isdir(short) and os.access(short, os.W_OK | os.X_OK):
+        if Path(short).is_dir() and os.access(short, os.W_OK | os.X_OK):
             return short
     return None
 
