@@ -12,7 +12,7 @@ import pytest
 from conftest import BOOM_URDF
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from processes import BOOMKIT, Command
+from processes import BOOMKIT, Command, open_in
 
 import boomkit
 from boomkit.cli import main
@@ -300,20 +300,20 @@ def test_cli_path_counts_its_samples_and_refuses_too_many(
 
 
 def test_ctrl_c_during_a_path_leaves_the_old_output_as_it_was(tmp_path):
-    """The rows stream to a file beside -o; Ctrl-C removes it, and -o is as it was."""
+    """The rows stream to a scratch beside -o; Ctrl-C drops it, and -o is as it was."""
     path = tmp_path / "w.csv"
     path.write_text("x,y,z\n15,-3,8\n15,3,8\n")
     out = tmp_path / "t.csv"
     out.write_text("old\n")
     argv = [*BOOMKIT, "path", BOOM, "--waypoints", str(path), "--step", "0.001", "-o", str(out)]
 
-    def rows_streamed() -> bool:
-        # The first block of rows is in the file beside -o: the path is under way.
-        staged = [p for p in tmp_path.iterdir() if p.name.startswith(".t.csv.")]
-        return bool(staged) and staged[0].read_text().count("\n") > 2
-
     with Command(argv) as proc:
-        proc.wait_until(rows_streamed, "rows in the file beside -o")
+        # The first block of rows is in the scratch beside -o (unnamed on Linux, so
+        # looked for among what the process has open): the path is under way.
+        proc.wait_until(
+            lambda: any(size > 0 for size in open_in(proc.pid, tmp_path)),
+            "rows in the scratch beside -o",
+        )
         proc.send(signal.SIGINT)
         code = proc.finish()
         err = proc.text()
