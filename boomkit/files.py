@@ -29,7 +29,7 @@ import stat
 import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import IO, TypeVar
+from typing import IO, Any, TypeVar
 
 import numpy as np
 
@@ -229,28 +229,9 @@ def write_atomically(path: str | Path, text: str | bytes, what: str = "the file"
         BoomkitError: the folder is not writable or the disk is full (the old file, if
             any, is left as it was).
     """
-    path = Path(path)
     data = text.encode("utf-8") if isinstance(text, str) else text
-    if path.exists() and not path.is_file():
-        # A device or a pipe: there is nothing to rename over.
-        try:
-            with path.open("wb") as handle:
-                handle.write(data)
-        except OSError as exc:
-            raise BoomkitError(f"{path}: cannot write {what} ({exc.strerror})") from None
-        return
-    try:
-        scratch = ScratchFile(path)
-    except OSError as exc:
-        raise BoomkitError(f"{path}: cannot write {what} ({exc.strerror})") from None
-    try:
-        scratch.file.write(data)
-        scratch.place()
-    except OSError as exc:
-        scratch.drop()
-        raise BoomkitError(
-            f"{path}: cannot write {what} ({exc.strerror}); nothing was changed"
-        ) from None
+    with atomic_stream(path, what, binary=True) as staged:
+        staged.write(data)
 
 
 def write_checked(
@@ -295,16 +276,16 @@ def write_checked(
 
 
 class StagedText:
-    """A text file written as it comes, beside its target (see :func:`atomic_stream`)."""
+    """A file written as it comes, beside its target (see :func:`atomic_stream`)."""
 
-    def __init__(self, stream: IO[str]) -> None:
+    def __init__(self, stream: IO[Any]) -> None:
         self._stream = stream
         #: Whether the file is to be published at the end (:meth:`discard` clears it).
         self.keep = True
 
-    def write(self, text: str) -> None:
-        """Add ``text`` to the file."""
-        self._stream.write(text)
+    def write(self, data: str | bytes) -> None:
+        """Add ``data`` to the file (text, or bytes for a binary one)."""
+        self._stream.write(data)
 
     def discard(self) -> None:
         """Publish nothing at the end: the target stays as it was."""
@@ -312,13 +293,21 @@ class StagedText:
 
 
 @contextlib.contextmanager
-def atomic_stream(path: str | Path, what: str = "the file") -> Iterator[StagedText]:
-    """Write a text file as it comes, and have it appear whole or not at all.
+def atomic_stream(
+    path: str | Path, what: str = "the file", binary: bool = False
+) -> Iterator[StagedText]:
+    """Write a file as it comes, and have it appear whole or not at all.
 
-    The text goes to a :class:`ScratchFile` beside ``path``; at a normal end it is put
-    in place over ``path`` (unless :meth:`StagedText.discard` was called); on any
-    exception — a refusal, a full disk, Ctrl-C — it is dropped and the exception goes
-    on, the old file (if any) left as it was. A device is written in place.
+    The data go to a :class:`ScratchFile` beside ``path``; at a normal end it is put in
+    place over ``path`` (unless :meth:`StagedText.discard` was called); on any exception
+    — a refusal, a full disk, Ctrl-C — it is dropped and the exception goes on, the old
+    file (if any) left as it was. A device (``/dev/null``) or a pipe, with nothing to
+    rename over, is written in place.
+
+    Args:
+        path: the target file.
+        what: the file, as messages name it.
+        binary: bytes are written, not UTF-8 text.
 
     Raises:
         BoomkitError: the folder is not writable or the disk is full.
@@ -326,7 +315,7 @@ def atomic_stream(path: str | Path, what: str = "the file") -> Iterator[StagedTe
     path = Path(path)
     if path.exists() and not path.is_file():
         try:
-            with path.open("w", encoding="utf-8") as handle:
+            with path.open("wb") if binary else path.open("w", encoding="utf-8") as handle:
                 yield StagedText(handle)
         except OSError as exc:
             raise BoomkitError(f"{path}: cannot write {what} ({exc.strerror})") from None
@@ -335,7 +324,9 @@ def atomic_stream(path: str | Path, what: str = "the file") -> Iterator[StagedTe
         scratch = ScratchFile(path)
     except OSError as exc:
         raise BoomkitError(f"{path}: cannot write {what} ({exc.strerror})") from None
-    stream = io.TextIOWrapper(scratch.file, encoding="utf-8", newline="")
+    stream: IO[Any] = (
+        scratch.file if binary else io.TextIOWrapper(scratch.file, encoding="utf-8", newline="")
+    )
     try:
         staged = StagedText(stream)
         yield staged
@@ -347,9 +338,10 @@ def atomic_stream(path: str | Path, what: str = "the file") -> Iterator[StagedTe
             f"{path}: cannot write {what} ({exc.strerror}); nothing was changed"
         ) from None
     finally:
-        # The scratch closes its own file; a wrapper left attached would try again.
-        with contextlib.suppress(ValueError):
-            stream.detach()
+        if isinstance(stream, io.TextIOWrapper):
+            # The scratch closes its own file; a wrapper left attached would try again.
+            with contextlib.suppress(ValueError):
+                stream.detach()
         scratch.drop()
 
 
