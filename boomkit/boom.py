@@ -661,6 +661,7 @@ class Boom:
         theory: str = DEFAULT_THEORY,
         weights: object = None,
         allow_large_deflection: bool = False,
+        progress: Callable[[int, int], None] | None = None,
     ) -> Reach:
         """Joint commands whose deflected endpoint is on ``target``, within the ranges.
 
@@ -678,6 +679,8 @@ class Boom:
             weights: wᵢ > 0 per joint; 1/rangeᵢ² when ``None``.
             allow_large_deflection: solve for a boom that bends beyond a quarter of its
                 length instead of refusing it as a likely unit slip.
+            progress: ``progress(done, planned)`` as the solver's starts are done (see
+                :func:`boomkit.targets.reach_batch`).
 
         Raises:
             UnreachableTarget: no pose within the ranges meets the task; it names the
@@ -695,7 +698,7 @@ class Boom:
         engine = self.engine(load, frame, theory=theory)
         if not allow_large_deflection:
             refuse_implausible(engine.evaluate(ref[None]))
-        bent, rigid = reach_batch(engine, points, pitches, ref, w)
+        bent, rigid = reach_batch(engine, points, pitches, ref, w, progress=progress)
         if not allow_large_deflection:
             # Said before any "out of reach", whose nearest point would mean nothing.
             refuse_implausible(engine.evaluate(bent.q))

@@ -8,11 +8,17 @@ What is drawn depends on the study:
   method ③'s error rate on the first flexible link (Fig. 8);
 * a grid varying one joint: the same quantities as lines against it;
 * random poses (or any set that is no grid): the deviation against the endpoint's reach
-  and height (a scatter, or a hexbin of the mean beyond 5,000 poses), and histograms of
-  the deviation and of each method's residual with the mean, the 95th percentile and
-  the maximum marked;
+  and height (a scatter, or a hexbin of the mean beyond 5,000 poses), a histogram of the
+  deviation and one of each compensating method's residual (none for ``none``, which
+  compensates nothing), with the mean, the 95th percentile and the maximum marked;
 * several densities or payloads: deviation and residual against the load, mean and
   maximum, one curve per value of the other load.
+
+Poses where a compensation was clamped at a joint limit are drawn apart (in
+:data:`CLAMPED_COLOUR`, labelled :data:`CLAMPED`) wherever a residual or a compensation
+is drawn: their residual says where the boom cannot go, not how well the method works,
+and they often hold a random study's largest residual, so the largest among the poses
+clamped nowhere is marked too.
 
 Figures have a fixed size whatever the study, colour scales round ticks, and file names
 say what they show, every load term included
@@ -36,6 +42,9 @@ __all__ = ["plot_study"]
 GRID_VALUES = 200
 #: Beyond this many poses a scatter becomes a hexbin.
 SCATTER_POSES = 5000
+#: The legend entry and the colour of poses whose compensation was clamped at a limit.
+CLAMPED = "clamped at a joint limit"
+CLAMPED_COLOUR = "#d62728"
 
 
 def _pyplot():
@@ -114,10 +123,20 @@ class _Study:
         self.load_names = [c for c in self.header if column_kind(c) is not None]
         self.loads = self.data[:, [self.header.index(c) for c in self.load_names]]
         self.methods = [c[: -len("_residual_m")] for c in self.header if c.endswith("_residual_m")]
+        # 'none' compensates nothing: its "residual" is the deviation, drawn already.
+        self.compensating = [m for m in self.methods if m != "none"]
 
     def column(self, name: str, rows: np.ndarray | None = None) -> np.ndarray:
         values = self.data[:, self.header.index(name)]
         return values if rows is None else values[rows]
+
+    def clamped(self, method: str, rows: np.ndarray | None = None) -> np.ndarray:
+        """Where ``method`` clamped a joint at a limit, (n,) bool (all false if unknown)."""
+        name = f"{method}_limited"
+        if name not in self.header:
+            size = self.data.shape[0] if rows is None else int(np.count_nonzero(rows))
+            return np.zeros(size, dtype=bool)
+        return self.column(name, rows) > 0
 
     def name_of(self, column: str) -> str:
         index = int(column[1:].split("_")[0])
@@ -150,7 +169,9 @@ class _Study:
         return ", ".join(parts)
 
 
-def _contours(plt, study: _Study, rows, x, y, panel, value, scale, label, title, path) -> Path:
+def _contours(
+    plt, study: _Study, rows, x, y, panel, value, scale, label, title, path, marked=None
+) -> Path:
     xs, ys = study.column(x, rows), study.column(y, rows)
     zs = study.column(value, rows) * scale
     panels = [None] if panel is None else sorted(set(study.column(panel, rows)))
@@ -171,6 +192,12 @@ def _contours(plt, study: _Study, rows, x, y, panel, value, scale, label, title,
         grid = np.full((uy.size, ux.size), np.nan)
         grid[np.searchsorted(uy, ys[mask]), np.searchsorted(ux, xs[mask])] = zs[mask]
         image = ax.contourf(ux, uy, grid, levels=levels, cmap="viridis")
+        if marked is not None and marked[mask].any():
+            ax.scatter(
+                xs[mask][marked[mask]], ys[mask][marked[mask]], marker="x", s=18,
+                color=CLAMPED_COLOUR, label=CLAMPED,
+            )  # fmt: skip
+            ax.legend(fontsize=7, loc="upper right")
         ax.set_xlabel(f"{study.name_of(x)} [deg]")
         ax.set_ylabel(f"{study.name_of(y)} [deg]")
         if value_p is not None:
@@ -185,16 +212,20 @@ def _contours(plt, study: _Study, rows, x, y, panel, value, scale, label, title,
     return path
 
 
-def _lines(plt, study: _Study, rows, x, series, label, title, path) -> Path:
+def _lines(plt, study: _Study, rows, x, series, label, title, path, marked=None) -> Path:
     fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
     order = np.argsort(study.column(x, rows))
     xs = study.column(x, rows)[order]
     for column, scale, name in series:
-        ax.plot(xs, study.column(column, rows)[order] * scale, "o-", ms=3, label=name)
+        ys = study.column(column, rows)[order] * scale
+        ax.plot(xs, ys, "o-", ms=3, label=name)
+        if marked is not None and marked.any():
+            hit = marked[order]
+            ax.plot(xs[hit], ys[hit], "x", ms=7, color=CLAMPED_COLOUR, label=CLAMPED)
     ax.set_xlabel(f"{study.name_of(x)} [deg]")
     ax.set_ylabel(label)
     ax.grid(alpha=0.3)
-    if len(series) > 1:
+    if len(series) > 1 or (marked is not None and marked.any()):
         ax.legend()
     ax.set_title(title, fontsize=10)
     fig.savefig(path, dpi=110)
@@ -202,7 +233,7 @@ def _lines(plt, study: _Study, rows, x, series, label, title, path) -> Path:
     return path
 
 
-def _scattered(plt, study: _Study, rows, title, path_map, path_hist) -> list[Path]:
+def _scattered(plt, study: _Study, rows, title, tag: str, out: Path) -> list[Path]:
     """Deviation over reach and height, and histograms with mean, p95 and max."""
     x = study.column("rigid_x_m", rows)
     y = study.column("rigid_y_m", rows)
@@ -220,31 +251,74 @@ def _scattered(plt, study: _Study, rows, title, path_map, path_hist) -> list[Pat
     ax.set_ylabel("height of the endpoint [m]")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_title(f"{title}: {deviation.size} poses", fontsize=10)
+    path_map = out / f"deviation_map_{tag}.png"
     fig.savefig(path_map, dpi=110)
     plt.close(fig)
-    series = [("deviation_m", "deviation")] + [
-        (f"{m}_residual_m", f"residual after '{m}'") for m in study.methods
+    written = [path_map]
+    # The deviation's histogram, then one panel per compensating method's residual
+    # (none for `--method none`: it has no residual of its own).
+    for stem, series in (
+        ("deviation_histogram", [("deviation_m", "deviation", None)]),
+        (
+            "residual_histogram",
+            [
+                (f"{m}_residual_m", f"residual after '{m}'", study.clamped(m, rows))
+                for m in study.compensating
+            ],
+        ),
+    ):
+        if not series:
+            continue
+        fig, axes = plt.subplots(
+            len(series), 1, figsize=(6.8, 2.6 * len(series) + 0.4), squeeze=False,
+            layout="constrained",
+        )  # fmt: skip
+        for ax, (column, name, clamped) in zip(axes[:, 0], series, strict=True):
+            _histogram(ax, study.column(column, rows) * 1000.0, clamped, name)
+        fig.suptitle(title, fontsize=10)
+        path = out / f"{stem}_{tag}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def _histogram(ax, values: np.ndarray, clamped: np.ndarray | None, name: str) -> None:
+    """One histogram [mm], its clamped poses stacked apart, mean, p95 and maxima marked."""
+    keep = np.isfinite(values)
+    values = values[keep]
+    clamped = np.zeros(values.size, dtype=bool) if clamped is None else clamped[keep]
+    if not values.size:
+        ax.set_xlabel(f"{name} [mm]: no finite value")
+        return
+    bins = np.histogram_bin_edges(values, bins=60)
+    if clamped.any():
+        ax.hist(
+            [values[~clamped], values[clamped]], bins=bins, stacked=True,
+            color=["0.55", CLAMPED_COLOUR],
+            label=["_poses", f"{CLAMPED} ({int(clamped.sum())} poses)"],
+        )  # fmt: skip
+        # A tick under each: a few clamped poses in a tall bin would not show otherwise.
+        ax.plot(
+            values[clamped], np.zeros(int(clamped.sum())), linestyle="none", marker="|",
+            ms=14, mew=1.2, color=CLAMPED_COLOUR, clip_on=False, label="_clamped poses",
+        )  # fmt: skip
+    else:
+        ax.hist(values, bins=bins, color="0.55")
+    top = int(values.argmax())
+    stats = [
+        (values.mean(), "-", "mean"),
+        (np.percentile(values, 95), "--", "95th percentile"),
+        (values[top], ":", f"maximum, {CLAMPED}" if clamped[top] else "maximum"),
     ]
-    fig, axes = plt.subplots(
-        len(series), 1, figsize=(6.8, 2.4 * len(series)), squeeze=False, layout="constrained"
-    )
-    for ax, (column, name) in zip(axes[:, 0], series, strict=True):
-        values = study.column(column, rows) * 1000.0
-        values = values[np.isfinite(values)]
-        ax.hist(values, bins=60, color="0.55")
-        for stat, style, tag in (
-            (values.mean(), "-", "mean"),
-            (np.percentile(values, 95), "--", "95th percentile"),
-            (values.max(), ":", "maximum"),
-        ):
-            ax.axvline(stat, color="k", linestyle=style, label=f"{tag} {stat:.3g} mm")
-        ax.set_xlabel(f"{name} [mm]")
-        ax.set_ylabel("poses")
-        ax.legend(fontsize=8)
-    fig.suptitle(title, fontsize=10)
-    fig.savefig(path_hist, dpi=110)
-    plt.close(fig)
-    return [path_map, path_hist]
+    if clamped[top] and not clamped.all():
+        stats.append((values[~clamped].max(), "-.", "maximum where nothing was clamped"))
+    for stat, style, tag in stats:
+        colour = CLAMPED_COLOUR if CLAMPED in tag else "k"
+        ax.axvline(stat, color=colour, linestyle=style, label=f"{tag} {stat:.3g} mm")
+    ax.set_xlabel(f"{name} [mm]")
+    ax.set_ylabel("poses")
+    ax.legend(fontsize=7)
 
 
 def _against_load(plt, study: _Study, key: str, boom_name: str, out: Path) -> Path | None:
@@ -257,21 +331,44 @@ def _against_load(plt, study: _Study, key: str, boom_name: str, out: Path) -> Pa
     if levels.size < 2:
         return None
     fig, ax = plt.subplots(figsize=(7.2, 4.6), layout="constrained")
-    series = [("deviation_m", "deviation")] + [
-        (f"{m}_residual_m", f"residual after '{m}'") for m in study.methods
+    series: list[tuple[str, str, str | None]] = [("deviation_m", "deviation", None)] + [
+        (f"{m}_residual_m", f"residual after '{m}'", m) for m in study.compensating
     ]
+    clamped_shown = False
     for o in np.unique(other):
         given = "" if np.unique(other).size == 1 else (
             "URDF masses" if o < 0 else f"{other_key} {o:g} {other_unit}"
         )  # fmt: skip
-        for column, name in series:
-            groups = [study.column(column, (values == v) & (other == o)) * 1000 for v in levels]
+        for column, name, method in series:
+            masks = [(values == v) & (other == o) for v in levels]
+            groups = [study.column(column, m) * 1000 for m in masks]
+            flags = [
+                study.clamped(method, m) if method else np.zeros(int(m.sum()), dtype=bool)
+                for m in masks
+            ]
             mean = [g.mean() if g.size else np.nan for g in groups]
             top = [g.max() if g.size else np.nan for g in groups]
             line = ax.plot(
                 levels, mean, "o-", label=f"{name}, mean" + (f" ({given})" if given else "")
             )
-            ax.plot(levels, top, "^--", color=line[0].get_color(), alpha=0.7, label=f"{name}, max")
+            colour = line[0].get_color()
+            ax.plot(levels, top, "^--", color=colour, alpha=0.7, label=f"{name}, max")
+            # A maximum at a clamped pose is marked, and the largest clamped nowhere drawn.
+            hit = [bool(g.size and f[int(g.argmax())]) for g, f in zip(groups, flags, strict=True)]
+            if any(hit):
+                free = [
+                    g[~f].max() if (~f).any() else np.nan
+                    for g, f in zip(groups, flags, strict=True)
+                ]
+                ax.plot(
+                    levels, free, "v:", color=colour, alpha=0.7,
+                    label=f"{name}, max where nothing was clamped",
+                )  # fmt: skip
+                ax.plot(
+                    levels[hit], np.array(top)[hit], "x", ms=9, mew=2, color=CLAMPED_COLOUR,
+                    label="_" if clamped_shown else f"max {CLAMPED}",
+                )  # fmt: skip
+                clamped_shown = True
     poses = int(((values == levels[0]) & (other == np.unique(other)[0])).sum())
     ax.legend(fontsize=7)
     ax.set_xlabel(f"{key} [{unit}]")
@@ -320,18 +417,18 @@ def plot_study(
         if not varying:
             continue
         if not study.is_grid(rows, varying[:3]) or len(varying) > 3:
-            written += _scattered(
-                plt, study, rows, title, out / f"deviation_map_{tag}.png",
-                out / f"histograms_{tag}.png",
-            )  # fmt: skip
+            written += _scattered(plt, study, rows, title, tag, out)
             continue
         quantities = [("deviation_m", 1000.0, "endpoint deviation [mm]", "deviation")]
-        if study.methods and flexible:
-            method = "paper" if "paper" in study.methods else study.methods[0]
+        marked: dict[str, np.ndarray] = {}
+        if study.compensating and flexible:
+            method = "paper" if "paper" in study.compensating else study.compensating[0]
             link, joint = flexible[0]
+            column = f"{method}_dq{joint}_rad"
+            marked[column] = study.clamped(method, rows)
             quantities.append(
                 (
-                    f"{method}_dq{joint}_rad",
+                    column,
                     180.0 / math.pi,
                     f"'{method}' compensation of {joint_names[joint]} [deg]",
                     f"compensation_{joint_names[joint]}",
@@ -352,8 +449,16 @@ def plot_study(
             if len(varying) == 1:
                 written.append(
                     _lines(
-                        plt, study, rows, varying[0], [(column, scale, label)], label, title, path
-                    )
+                        plt,
+                        study,
+                        rows,
+                        varying[0],
+                        [(column, scale, label)],
+                        label,
+                        title,
+                        path,
+                        marked.get(column),
+                    )  # fmt: skip
                 )
             else:
                 panel = varying[2] if len(varying) == 3 else None
@@ -370,6 +475,7 @@ def plot_study(
                         label,
                         title,
                         path,
+                        marked.get(column),
                     )  # fmt: skip
                 )
     for key in ("density", "payload"):

@@ -45,6 +45,7 @@ __all__ = [
     "PAPER_ORIENTATIONS",
     "ZERO",
     "GridError",
+    "ResidualMax",
     "RowWriter",
     "Study",
     "StudyWriteError",
@@ -351,6 +352,96 @@ REFUSED_NAMED = 10
 
 
 @dataclass(frozen=True)
+class ResidualMax:
+    """A compensation method's largest residual over a study, and whether a joint was clamped.
+
+    Where a compensation would take a joint beyond its range it is clamped at the
+    limit, and the residual there says where the boom cannot go, not how well the
+    method works: the largest residual of a random study is often such a pose. So the
+    largest among the poses the method clamped nothing at is given too.
+
+    Attributes:
+        method: the compensation method.
+        value: the largest residual [m].
+        pose: the pose index of that row.
+        case: the load case index of that row.
+        clamped: the method clamped a joint at a limit there.
+        unclamped: the largest residual among the rows it clamped no joint at [m] (NaN
+            when it clamped one at every row).
+    """
+
+    method: str
+    value: float
+    pose: int
+    case: int
+    clamped: bool
+    unclamped: float = math.nan
+
+    def merged(self, other: ResidualMax) -> ResidualMax:
+        """The larger of two (of the same method), with the larger unclamped maximum."""
+        top = other if other.value > self.value else self
+        return replace(top, unclamped=float(np.fmax(self.unclamped, other.unclamped)))
+
+    def describe(self) -> str:
+        """``paper 162 mm at a pose clamped at a joint limit (pose 12; 114 mm unclamped)``."""
+        text = f"{self.method} {_mm(self.value)}"
+        if not self.clamped:
+            return text
+        rest = "every pose clamped" if math.isnan(self.unclamped) else _mm(self.unclamped)
+        return (
+            f"{text} at a pose clamped at a joint limit (pose {self.pose}; "
+            f"{rest} where nothing was clamped)"
+        )
+
+    def to_dict(self) -> dict[str, object]:
+        """The JSON summary's entry (SI units; ``unclamped_m`` null when every row was)."""
+        return {
+            "m": self.value,
+            "pose": self.pose,
+            "load_case": self.case,
+            "clamped_at_limit": self.clamped,
+            "unclamped_m": None if math.isnan(self.unclamped) else self.unclamped,
+        }
+
+
+def _mm(value: float) -> str:
+    """A length [m] in millimetres to three figures: ``162 mm``, ``9.06e-05 mm``."""
+    return f"{value * 1000:.3g} mm"
+
+
+def residual_maxima(piece: ChunkArrays, methods: Sequence[str]) -> list[ResidualMax]:
+    """Each compensating method's largest residual in one chunk (``none`` has none)."""
+    out: list[ResidualMax] = []
+    if not piece.rows:
+        return out
+    for m in methods:
+        if m == "none":  # its "residual" is the deviation: nothing was compensated
+            continue
+        clamped: np.ndarray
+        if piece.compensations is not None:
+            residual = piece.compensations[m].residual
+            clamped = np.asarray(piece.compensations[m].limited.any(axis=1), dtype=bool)
+        else:
+            residual = piece.columns[f"{m}_residual_m"]
+            clamped = np.asarray(piece.columns[f"{m}_limited"] != "", dtype=bool)
+        finite = np.where(np.isfinite(residual), residual, -np.inf)
+        i = int(finite.argmax())
+        free = np.where(clamped, -np.inf, finite)
+        top = float(free.max())
+        out.append(
+            ResidualMax(
+                m,
+                float(residual[i]),
+                int(piece.pose[i]),
+                piece.case,
+                bool(clamped[i]),
+                top if np.isfinite(top) else math.nan,
+            )
+        )
+    return out
+
+
+@dataclass(frozen=True)
 class Summary:
     """How a study went.
 
@@ -369,6 +460,7 @@ class Summary:
             :data:`REFUSED_NAMED` of them.
         output: where the rows went: a path, or ``stdout``.
         kind: ``CSV`` or ``Parquet file``.
+        residuals: each compensating method's largest residual (:class:`ResidualMax`).
     """
 
     rows: int
@@ -383,6 +475,7 @@ class Summary:
     first_refused: tuple[tuple[int, int], ...] = ()
     output: str = ""
     kind: str = "CSV"
+    residuals: tuple[ResidualMax, ...] = ()
 
 
 def within_limits(boom: Boom, poses: np.ndarray) -> np.ndarray:
@@ -439,6 +532,7 @@ def run_study(
     started = time.perf_counter()
     written = limited = refused = inaccurate = 0
     first_refused: list[tuple[int, int]] = []
+    residuals: dict[str, ResidualMax] = {}
     bar = tqdm(total=total, unit="pose", disable=not progress, file=sys.stderr, smoothing=0.1)
 
     def stop(signum: int, frame: object) -> None:
@@ -458,6 +552,9 @@ def run_study(
             if len(first_refused) < REFUSED_NAMED and piece.refused.size:
                 named = piece.refused[: REFUSED_NAMED - len(first_refused)].tolist()
                 first_refused += [(p, piece.case) for p in named]
+            for top in residual_maxima(piece, study.methods):
+                known = residuals.get(top.method)
+                residuals[top.method] = top if known is None else known.merged(top)
             bar.update(piece.rows + piece.refused.size)
     except KeyboardInterrupt:
         interrupted = True
@@ -479,6 +576,7 @@ def run_study(
         inaccurate=inaccurate,
         cut=writer.cut,
         first_refused=tuple(first_refused),
+        residuals=tuple(residuals.values()),
     )
 
 
@@ -610,14 +708,21 @@ def load_cases(
 
 
 def read_csv(path: str | Path) -> tuple[list[str], np.ndarray]:
-    """A study's header and numeric cells (non-numeric cells as NaN), CSV or Parquet."""
+    """A study's header and numeric cells, CSV or Parquet.
+
+    A ``METHOD_limited`` column (the joints a method clamped, ``|``-separated) reads as
+    1.0 where some joint was clamped and 0.0 where none was; any other cell that is no
+    number reads as NaN.
+    """
     if Path(path).suffix.lower() == ".parquet":
         parquet = need("pyarrow.parquet")
         table = parquet.read_table(str(path))
         columns = []
         for name in table.column_names:
             column = table[name]
-            if column.type == "string":
+            if name.endswith("_limited"):
+                columns.append(np.array([bool(v) for v in column.to_pylist()], dtype=float))
+            elif column.type == "string":
                 columns.append(np.full(table.num_rows, math.nan))
             else:
                 columns.append(column.to_numpy(zero_copy_only=False).astype(float))
@@ -625,10 +730,14 @@ def read_csv(path: str | Path) -> tuple[list[str], np.ndarray]:
     with Path(path).open(newline="") as handle:
         reader = csv.reader(handle)
         header = next(reader)
+        flags = {k for k, name in enumerate(header) if name.endswith("_limited")}
         data = []
         for row in reader:
             values = []
-            for cell in row:
+            for k, cell in enumerate(row):
+                if k in flags:
+                    values.append(1.0 if cell else 0.0)
+                    continue
                 try:
                     values.append(float(cell))
                 except ValueError:

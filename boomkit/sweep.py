@@ -22,7 +22,7 @@ import math
 import re
 import tempfile
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -360,6 +360,7 @@ def write_sweep(
     output: str | Path | IO[str],
     theory: str = DEFAULT_THEORY,
     scheduler: Any = None,
+    on_row: Callable[[int], None] | None = None,
 ) -> SweepSummary:
     """Run a sweep into a CSV, one whole row per design as it is done.
 
@@ -373,6 +374,8 @@ def write_sweep(
         theory: ``linear`` or ``second-order``.
         scheduler: a Dask scheduler's address or ``distributed.Client`` (the designs run
             there; an address is reached first and left after), or ``None``.
+        on_row: told the number of designs done after each row is written (a
+            progress bar).
 
     Returns:
         The summary; on Ctrl-C the file holds the designs done, in whole rows.
@@ -416,6 +419,8 @@ def write_sweep(
                     )
                     writer.write_text(text.getvalue(), len(rows))  # one whole row at a time
                     rows.append(row)
+                    if on_row is not None:
+                        on_row(len(rows))
             except KeyboardInterrupt:
                 interrupted = True
     finally:

@@ -51,6 +51,7 @@ __all__ = [
     "POSITION_TOL",
     "Reach",
     "Solution",
+    "Tally",
     "Trajectory",
     "count_samples",
     "default_weights",
@@ -278,6 +279,31 @@ def _held(q: np.ndarray, dq: np.ndarray, lower: np.ndarray, upper: np.ndarray) -
     return ((q <= lower + 1e-12) & (dq < 0)) | ((q >= upper - 1e-12) & (dq > 0))
 
 
+class Tally:
+    """Solver rows done out of those planned, told to ``progress(done, planned)``.
+
+    A row is one target from one start; it is done when its least-squares phase ends
+    (the short polishing phase after it is not counted). Reported once per iteration of
+    the whole batch, not per row.
+    """
+
+    def __init__(self, progress: Callable[[int, int], None]) -> None:
+        self.progress = progress
+        self.done = 0
+        self.planned = 0
+
+    def plan(self, rows: int) -> None:
+        """``rows`` more rows to solve."""
+        self.planned += rows
+        self.progress(self.done, self.planned)
+
+    def finish(self, rows: int) -> None:
+        """``rows`` rows done."""
+        if rows:
+            self.done += rows
+            self.progress(self.done, self.planned)
+
+
 def solve(
     engine: Engine,
     position: np.ndarray,
@@ -287,6 +313,7 @@ def solve(
     deflected: bool | np.ndarray = True,
     weights: np.ndarray | None = None,
     max_iterations: int = MAX_ITERATIONS,
+    tally: Tally | None = None,
 ) -> Solution:
     """Joint values whose endpoint is on ``position``, nearest to ``q_from``, for n targets.
 
@@ -306,6 +333,7 @@ def solve(
             (n,) or for all.
         weights: the joint weights wᵢ of the rule; :func:`default_weights` when ``None``.
         max_iterations: most iterations per target and phase.
+        tally: told of the rows as their first phase ends (a progress bar).
 
     Returns:
         The solution, whether or not the task could be met (see ``met``): where it
@@ -371,9 +399,14 @@ def solve(
         go = (moved > STEP_TOL) & (damping[sub] < DAMPING_MAX)
         q_prev[sub] = q[sub]
         q[sub[go]] = stepped[go]
+        before = active.size
         active = np.concatenate([sub[go], rows[damping[rows] < DAMPING_MAX]])
+        if tally is not None:
+            tally.finish(before - active.size)
         if not active.size:
             break
+    if tally is not None:
+        tally.finish(active.size)  # those the iterations ran out on
     # Phase 2: the task alone, steps of least W-norm (from where phase 1 came close).
     state = engine.evaluate(q, check_buckling=False)
     e, a, endpoint, now_pitch = task(np.arange(n), state)
@@ -433,6 +466,7 @@ def _best(
     w: np.ndarray,
     begin: np.ndarray,
     deflected: bool,
+    tally: Tally | None = None,
 ) -> tuple[Solution, Solution]:
     """Each of n targets solved from s starts (n, s, nv): the kept answers, and all."""
     n, s, nv = begin.shape
@@ -444,6 +478,7 @@ def _best(
         None if pitch is None else np.repeat(pitch, s),
         deflected,
         w,
+        tally=tally,
     )
     distance, miss, met = _scores(engine, sol, ref, w, s)
     score = np.where(met, distance, np.inf)
@@ -468,6 +503,7 @@ def reach_batch(
     q_from: np.ndarray | None = None,
     weights: np.ndarray | None = None,
     starts: int = STARTS,
+    progress: Callable[[int, int], None] | None = None,
 ) -> tuple[Solution, Solution]:
     """Joint values for n targets on the deflected boom, and the rigid boom's, by the rule.
 
@@ -484,6 +520,9 @@ def reach_batch(
         q_from: reference poses (n, nv) or (nv,); :func:`mid_range` when ``None``.
         weights: the rule's joint weights; :func:`default_weights` when ``None``.
         starts: starting poses besides ``q_from``.
+        progress: ``progress(done, planned)``, counted in solver rows (a target from
+            one start), once per iteration; ``planned`` grows when targets out of reach
+            are searched further.
 
     Returns:
         The deflected boom's solutions and the rigid boom's (its inverse kinematics).
@@ -498,7 +537,10 @@ def reach_batch(
     spread = np.broadcast_to(start_poses(lower, upper, starts), (n, starts, nv))
     begin = np.concatenate([ref[:, None], spread], axis=1)
     pitch = None if pitch is None else np.asarray(pitch, dtype=float).reshape(n)
-    rigid, every = _best(engine, position, pitch, ref, w, begin, False)
+    tally = None if progress is None else Tally(progress)
+    if tally is not None:
+        tally.plan(n * begin.shape[1] + n * min(BENT_STARTS, begin.shape[1]))
+    rigid, every = _best(engine, position, pitch, ref, w, begin, False, tally)
     # The bent boom's answers lie next to the rigid ones on the same branch: it starts
     # from the few best rigid answers by the rule (those that meet the task, nearest
     # q_from first; else those that come nearest), not from every start again.
@@ -507,8 +549,8 @@ def reach_batch(
     # Met first, nearest q_from among them; then the rest, nearest the target first.
     order = np.lexsort((np.where(met, distance, miss), ~met), axis=1)[:, :BENT_STARTS]
     chosen = every.q.reshape(n, s, nv)[np.arange(n)[:, None], order]
-    bent, _ = _best(engine, position, pitch, ref, w, chosen, True)
-    return _nearest(engine, position, pitch, w, bent), rigid
+    bent, _ = _best(engine, position, pitch, ref, w, chosen, True, tally)
+    return _nearest(engine, position, pitch, w, bent, tally), rigid
 
 
 def _nearest(
@@ -517,6 +559,7 @@ def _nearest(
     pitch: np.ndarray | None,
     w: np.ndarray | None,
     sol: Solution,
+    tally: Tally | None = None,
 ) -> Solution:
     """``sol`` with its answers for targets out of reach moved to the nearest point.
 
@@ -529,9 +572,11 @@ def _nearest(
     out = np.flatnonzero(~sol.met)
     if not out.size:
         return sol
+    if tally is not None:
+        tally.plan(out.size)
     more = solve(
         engine, position[out], sol.q[out], sol.q[out],
-        None if pitch is None else pitch[out], True, w, NEAREST_ITERATIONS,
+        None if pitch is None else pitch[out], True, w, NEAREST_ITERATIONS, tally,
     )  # fmt: skip
     length = _length(engine)
     before = sol.position_error[out] + sol.pitch_error[out] * length

@@ -9,11 +9,12 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
+import re
 import signal
 import sys
 import threading
-from collections.abc import Callable, Sequence
-from typing import Any
+from collections.abc import Callable, Iterator, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -24,6 +25,9 @@ from boomkit.model import Load
 from boomkit.numbers import NEGATIVE, decimal
 from boomkit.sensors import Inclinometers, SensorSource
 from boomkit.states import DEFAULT_THEORY, THEORIES, PoseState
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 #: The boom the examples of every ``--help`` use.
 B = "urdf/boom_24m_3r.urdf"
@@ -47,8 +51,113 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
-class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Help that shows every default and keeps the examples' lines as written."""
+#: A help text that already says its default (``(default: 1/3 2/3 1)``, ``auto (default)``).
+_SAYS_DEFAULT = re.compile(r"\bdefault\b|%\(default\)", re.IGNORECASE)
+
+
+def shown_default(value: object) -> str:
+    """A default as the user would type it: ``5`` not ``5.0``, ``paper exact`` not a list."""
+    if isinstance(value, list | tuple):
+        return " ".join(shown_default(v) for v in value)
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, int) and abs(value) >= 10_000:
+        return f"{value:,}"
+    return str(value)
+
+
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Help that shows each option's default once, as typed, and keeps the examples' lines.
+
+    An option's help ends in ``(default: X)`` unless the help already says its default
+    in the user's terms (``default: 1/3 2/3 1``), the option is required, or the
+    default means "not given" (``None``, an empty list, a flag's ``False``).
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        default = action.default
+        if (
+            action.required
+            or not action.option_strings
+            or default is None
+            or default is argparse.SUPPRESS
+            or isinstance(default, bool)
+            or (isinstance(default, list | tuple) and not default)
+            or _SAYS_DEFAULT.search(text)
+        ):
+            return action.help
+        # Escaped: the text goes through %-formatting with the action's fields.
+        return f"{text} (default: {shown_default(default).replace('%', '%%')})"
+
+    def _split_lines(self, text: str, width: int) -> list[str]:
+        # Never inside a word: 'second-order' is not cut into "'second-" and "order'".
+        import textwrap
+
+        return textwrap.wrap(" ".join(text.split()), width, break_on_hyphens=False)
+
+
+def progress(
+    total: float | None,
+    desc: str,
+    enabled: bool | None = None,
+    unit: str = "it",
+    leave: bool = True,
+) -> tqdm:
+    """A progress bar on stderr when it is a terminal; else one that draws nothing.
+
+    Every long command shows its progress through this (``study``, ``path``, ``sweep``,
+    ``reach``, ``view --png``): on a terminal a tqdm bar, redrawn at most once a second
+    whatever the number of updates; piped or redirected, nothing at all (tqdm's disabled
+    bar, whose ``update`` and ``close`` cost nothing). Use it as a context manager, so
+    that Ctrl-C and errors close it before their one line.
+
+    Args:
+        total: the work planned (``None`` when unknown; ``bar.total`` may be set later).
+        desc: what is being done, the bar's label (``"path"``).
+        enabled: draw it; ``None`` draws it when stderr is a terminal.
+        unit: what is counted (``"sample"``, ``"design"``).
+        leave: keep the finished bar on the screen.
+    """
+    from tqdm import tqdm
+
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    return tqdm(
+        total=total,
+        desc=desc,
+        unit=unit,
+        disable=not enabled,
+        file=sys.stderr,
+        mininterval=1.0,
+        leave=leave,
+        dynamic_ncols=True,
+    )
+
+
+@contextlib.contextmanager
+def ticking(bar: tqdm, every: float = 1.0) -> Iterator[None]:
+    """Redraw ``bar`` every ``every`` seconds while one blocking call runs (its time grows).
+
+    For work that reports nothing until it is done (Chromium rendering a picture): the
+    bar's elapsed time keeps counting, so a slow step is seen to be running.
+    """
+    if bar.disable:
+        yield
+        return
+    stop = threading.Event()
+
+    def redraw() -> None:
+        while not stop.wait(every):
+            bar.refresh()
+
+    thread = threading.Thread(target=redraw, name="boomkit-progress", daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        thread.join()
 
 
 def add_command(
@@ -152,19 +261,27 @@ def add_limits_argument(parser: argparse.ArgumentParser, help: str) -> None:
     parser.add_argument("--allow-outside-limits", action="store_true", help=help)
 
 
-def add_target_arguments(parser: argparse.ArgumentParser) -> None:
-    """What ``reach`` and ``path`` share: ``--pitch``, ``--from``, ``--rad``, the frame."""
+def add_target_arguments(parser: argparse.ArgumentParser, path: bool = False) -> None:
+    """What ``reach`` and ``path`` share: ``--pitch``, ``--from``, ``--rad``, the frame.
+
+    Each command's help speaks of itself: ``path`` (``path=True``) says what its
+    options do to the waypoints and the samples, ``reach`` what they do to the target.
+    """
+    pitch = "also the last link's inclination above the horizontal [deg] (how the end hose hangs)"
     parser.add_argument(
         "--pitch", type=number, metavar="DEG",
-        help="also the last link's inclination above the horizontal [deg] (how the end hose "
-        "hangs); for path, it replaces a pitch column of the waypoints",
+        help=f"{pitch} at every sample, in place of the waypoints' pitch column"
+        if path else f"{pitch} at the target",
     )  # fmt: skip
     parser.add_argument(
         "--from", dest="q_from", nargs="+", type=number, metavar="Q",
-        help="reference pose of the redundancy rule (the answer nearest to it), one value per "
-        "joint in degrees (metres for prismatic joints); default: the middle of every range",
+        help=("the first sample's reference pose (the answer nearest to it; each later sample "
+        "follows the one before)" if path else "reference pose of the redundancy rule (the "
+        "answer nearest to it)") + ", one value per joint in degrees (metres for prismatic "
+        "joints) (default: the middle of every range)",
     )  # fmt: skip
-    parser.add_argument("--rad", action="store_true", help="--from and --pitch are in radians")
+    angles = "--from, --pitch and --max-joint-step" if path else "--from and --pitch"
+    parser.add_argument("--rad", action="store_true", help=f"{angles} are in radians")
     add_frame_argument(parser)
 
 
@@ -177,7 +294,7 @@ def add_max_poses_argument(parser: argparse.ArgumentParser, what: str) -> None:
         type=int,
         default=MAX_POSES,
         metavar="N",
-        help=f"refuse more {what} than this, counted before any work (default {MAX_POSES:,})",
+        help=f"refuse more {what} than this, counted before any work",
     )
 
 
@@ -188,7 +305,7 @@ def add_theory_argument(parser: argparse.ArgumentParser, large: bool = True) -> 
         choices=THEORIES,
         default=DEFAULT_THEORY,
         help="statics: 'linear' (loads on the rigid geometry, the paper's) or "
-        "'second-order' (equilibrium on the bent boom); default %(default)s",
+        "'second-order' (equilibrium on the bent boom)",
     )
     if not large:
         return

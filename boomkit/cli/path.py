@@ -18,6 +18,7 @@ from boomkit.cli.common import (
     add_theory_argument,
     angular,
     number,
+    progress,
     target_options,
     to_user,
 )
@@ -59,10 +60,10 @@ def add_parser(subparsers: Any) -> None:
     )  # fmt: skip
     parser.add_argument(
         "--max-samples", type=int, default=MAX_PATH_SAMPLES, metavar="N",
-        help="refuse paths of more samples than this, waypoints included (default "
-        f"{MAX_PATH_SAMPLES:,}: minutes of work)",
+        help="refuse paths of more samples than this, waypoints included, before any work "
+        f"(default: {MAX_PATH_SAMPLES:,}, minutes of work)",
     )  # fmt: skip
-    add_target_arguments(parser)
+    add_target_arguments(parser, path=True)
     add_load_arguments(parser)
     add_theory_argument(parser)
     parser.add_argument("-o", "--output", required=True, metavar="FILE.csv", help="trajectory CSV")
@@ -70,8 +71,6 @@ def add_parser(subparsers: Any) -> None:
 
 def cmd_path(args: argparse.Namespace) -> int:
     """``boomkit path``: a trajectory along a polyline of endpoint targets, to CSV."""
-    from tqdm import tqdm
-
     from boomkit.targets import path_csv, read_waypoints
 
     refuse_overwriting_input(args.output, args.urdf, args.beams, args.waypoints)
@@ -87,22 +86,21 @@ def cmd_path(args: argparse.Namespace) -> int:
     # a refusal, a failure or Ctrl-C on the way removes it and leaves -o as it was.
     with (
         atomic_stream(args.output, "the trajectory") as out,
-        tqdm(
-            unit="sample", disable=not sys.stderr.isatty(), file=sys.stderr, mininterval=1.0
-        ) as bar,
+        progress(None, "path", unit="sample") as bar,
     ):
 
         def rows(block: Trajectory, first: int, previous: np.ndarray | None) -> None:
             out.write(path_csv(block, ang, first, previous, header=first == 0))
 
-        def progress(done: int, planned: int) -> None:
+        def advance(done: int, planned: int) -> None:
+            # Called per sample (a tenth of a second each); tqdm redraws once a second.
             bar.total = planned
             bar.update(done - bar.n)
 
         result = boom.path(
             points, args.step, pitches, q_from, load_case(args), args.frame, args.theory,
             max_joint_step=max_step, allow_large_deflection=args.allow_large_deflection,
-            max_samples=args.max_samples, on_rows=rows, progress=progress,
+            max_samples=args.max_samples, on_rows=rows, progress=advance,
         )  # fmt: skip
         done = result.q.shape[0]
         if not done:

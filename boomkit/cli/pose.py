@@ -51,7 +51,7 @@ def add_parser(subparsers: Any) -> None:
         "--method",
         choices=METHODS,
         default="exact",
-        help="compensation method (default: exact)",
+        help="compensation method",
     )
     parser.add_argument(
         "--from-sensors",

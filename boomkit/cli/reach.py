@@ -15,6 +15,7 @@ from boomkit.cli.common import (
     add_theory_argument,
     angular,
     number,
+    progress,
     target_options,
     to_user,
 )
@@ -54,10 +55,17 @@ def cmd_reach(args: argparse.Namespace) -> int:
     """``boomkit reach``: joint commands that put the deflected endpoint on a target."""
     boom = load(args.urdf, args.beams)
     q_from, pitch = target_options(boom, args)
-    result = boom.reach(
-        args.target, pitch, q_from, load_case(args), args.frame, args.theory,
-        allow_large_deflection=args.allow_large_deflection,
-    )  # fmt: skip
+    # Cleared when done: the answer's table follows on the same screen.
+    with progress(None, "reach", unit="start", leave=False) as bar:
+
+        def advance(done: int, planned: int) -> None:
+            bar.total = planned
+            bar.update(done - bar.n)
+
+        result = boom.reach(
+            args.target, pitch, q_from, load_case(args), args.frame, args.theory,
+            allow_large_deflection=args.allow_large_deflection, progress=advance,
+        )  # fmt: skip
     if args.json:
         print(to_json(result.to_dict()))
         return 0

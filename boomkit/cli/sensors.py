@@ -90,7 +90,7 @@ def add_parser(subparsers: Any) -> None:
         "--method",
         choices=("exact", "paper"),
         default="exact",
-        help="compensation fed by the sensors in the Monte Carlo (default: exact)",
+        help="compensation fed by the sensors in the Monte Carlo",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
     add_theory_argument(parser)

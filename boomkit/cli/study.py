@@ -49,9 +49,7 @@ def add_parser(subparsers: Any) -> None:
         help="'paper' (the paper's 216 poses) or JOINT=START:STOP:STEP|JOINT=A|B,… in degrees",
     )
     poses.add_argument("--random", type=int, metavar="N", help="N random poses within the ranges")
-    parser.add_argument(
-        "--seed", type=seed, default=0, metavar="K", help="random seed, ≥ 0 (default 0)"
-    )
+    parser.add_argument("--seed", type=seed, default=0, metavar="K", help="random seed, ≥ 0")
     add_frame_argument(parser)
     add_load_arguments(parser, many=True)
     parser.add_argument(
@@ -84,7 +82,7 @@ def add_parser(subparsers: Any) -> None:
         type=int,
         default=1,
         metavar="N",
-        help="worker processes (default 1; at most the number of CPUs)",
+        help="worker processes, at most the number of CPUs",
     )
     add_max_poses_argument(parser, "poses × load cases")
     add_limits_argument(parser, "keep poses outside the joint ranges")
@@ -188,6 +186,9 @@ def cmd_study(args: argparse.Namespace) -> int:
         )
     if summary.inaccurate:
         message += f"; {summary.inaccurate} row(s) beyond the accuracy of {args.theory} statics"
+    if summary.residuals:
+        # A clamped pose's residual is where the boom cannot go, not the method's error.
+        message += "; largest residual: " + ", ".join(r.describe() for r in summary.residuals)
     print(message, file=sys.stderr)
     figures = []
     if args.plots and target is not None:
@@ -217,6 +218,7 @@ def cmd_study(args: argparse.Namespace) -> int:
                     "theory": args.theory,
                     "refused_implausible": summary.refused,
                     "rows_beyond_accuracy": summary.inaccurate,
+                    "max_residual": {r.method: r.to_dict() for r in summary.residuals},
                     "seconds": summary.seconds,
                     "rows_per_second": rate,
                     "figures": [str(f) for f in figures],

@@ -6,7 +6,13 @@ import argparse
 import sys
 from typing import Any
 
-from boomkit.cli.common import add_command, add_max_poses_argument, add_theory_argument, seed
+from boomkit.cli.common import (
+    add_command,
+    add_max_poses_argument,
+    add_theory_argument,
+    progress,
+    seed,
+)
 from boomkit.cli.loads import add_load_arguments, load_cases
 from boomkit.errors import BoomkitError
 from boomkit.extras import need
@@ -88,9 +94,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     # A bad grid, or too many poses, is refused now (before any pose is made), not in
     # every row.
     poses.of(design_boom(base, args.spec)[1])
-    summary = write_sweep(
-        items, varies, cols, poses, loads, args.output, args.theory, args.scheduler or None
-    )
+    with progress(len(items), "sweep", unit="design") as bar:
+        summary = write_sweep(
+            items, varies, cols, poses, loads, args.output, args.theory, args.scheduler or None,
+            on_row=lambda done: bar.update(done - bar.n),
+        )  # fmt: skip
     if summary.interrupted:
         print(
             f"boomkit: interrupted: {len(summary.rows)} of {summary.designs} designs written to "

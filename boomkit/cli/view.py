@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from boomkit.boom import load
 from boomkit.cli.common import (
@@ -19,12 +19,17 @@ from boomkit.cli.common import (
     joint_values,
     number,
     pose_and_command,
+    progress,
+    ticking,
 )
 from boomkit.cli.loads import add_load_arguments, load_case
 from boomkit.compensation import METHODS
 from boomkit.errors import BoomkitError
 from boomkit.extras import need
 from boomkit.files import check_writable, refuse_overwriting_input, write_atomically
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 NAME = "view"
 EXAMPLES = (
@@ -53,7 +58,8 @@ def add_parser(subparsers: Any) -> None:
         type=number,
         action="append",
         metavar="Q",
-        help="one value per joint (degrees); repeat --q for an animation, one keyframe per pose",
+        help="one value per joint, in degrees (metres for prismatic joints); repeat --q for an "
+        "animation, one keyframe per pose",
     )
     shown.add_argument(
         "--path",
@@ -66,15 +72,14 @@ def add_parser(subparsers: Any) -> None:
     add_frame_argument(parser)
     add_load_arguments(parser)
     add_limits_argument(parser, "draw poses outside joint ranges")
-    parser.add_argument(
-        "--method", choices=METHODS, default="exact", help="compensation drawn (default: exact)"
-    )
+    parser.add_argument("--method", choices=METHODS, default="exact", help="compensation drawn")
     parser.add_argument(
         "--exaggerate",
         type=number,
         default=20.0,
         metavar="K",
-        help="display factor for every displacement from the rigid shape (default 20; 1 = true)",
+        help="display factor for every displacement from the rigid shape "
+        "(default: 20; 1 = true scale)",
     )
     parser.add_argument(
         "--view",
@@ -104,6 +109,16 @@ def add_parser(subparsers: Any) -> None:
 
 def cmd_view(args: argparse.Namespace) -> int:
     """``boomkit view``: draw the overlays in meshcat; serve them, or write an HTML file."""
+    # A file made (--html, --png) shows its steps on a terminal: every pose (a path's
+    # poses as one), then the picture; serving shows its address instead.
+    steps = (1 if args.trajectory is not None else len(args.q)) + (args.png is not None)
+    made = args.html is not None or args.png is not None
+    with progress(steps, "view", None if made else False, unit="step", leave=False) as bar:
+        return _view(args, bar)
+
+
+def _view(args: argparse.Namespace, bar: tqdm) -> int:
+    """:func:`cmd_view`, its progress shown on ``bar``."""
     import signal
     import webbrowser
     from pathlib import Path
@@ -148,6 +163,7 @@ def cmd_view(args: argparse.Namespace) -> int:
             boom, polyline, q_path, rigid_path, case, args.frame, args.theory,
             args.exaggerate, args.camera,
         )  # fmt: skip
+        bar.update()
         shown = None
     else:
         poses = [joint_values(boom, args, q) for q in args.q]
@@ -155,6 +171,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         for q in poses:
             state, comp = pose_and_command(boom, args, q, case)
             scenes.append(build_scene(boom, state, comp, args.exaggerate, args.camera))
+            bar.update()
         shown = [list(q) for q in args.q] if not args.rad else None
     with Viewer(package_dirs=args.package_dir) as viewer:
         if len(scenes) == 1 and polyline is None:
@@ -165,11 +182,16 @@ def cmd_view(args: argparse.Namespace) -> int:
             page = viewer.static_html()
             if html is not None:
                 write_atomically(html, page, "the HTML page")
-                print(f"wrote {html}")
+                bar.write(f"wrote {html}", file=sys.stdout)  # the bar cleared first
             if args.png is not None:
                 from boomkit.snapshot import render_png
 
-                write_atomically(args.png, render_png(page), "the picture")
+                bar.set_description("view: rendering in Chromium")
+                with ticking(bar):  # its time counts on while Chromium renders
+                    picture = render_png(page)
+                write_atomically(args.png, picture, "the picture")
+                bar.update()
+                bar.close()
                 print(f"wrote {args.png}")
             return 0
         # Ctrl-C even when started in the background (where SIGINT is inherited as

@@ -127,7 +127,7 @@ class Wind(LoadTerm):
             type=argument_number,
             nargs=3,
             metavar=("X", "Y", "Z"),
-            help="wind direction in the base frame (default 0 1 0)",
+            help="wind direction in the base frame (default: 0 1 0)",
             default=argparse.SUPPRESS,
         )
 
