@@ -402,3 +402,198 @@ def test_the_load_options_are_read_in_cli_loads_alone():
     for module in Path(boomkit.cli.__file__).parent.glob("*.py"):
         if module.name != "loads.py":
             assert not use.search(module.read_text()), f"{module.name} touches a load flag"
+
+
+# --- Progress on a terminal, silence in a pipe ------------------------------------------
+
+CHROMIUM = "/usr/bin/chromium"
+
+
+def _run_with_stderr(argv: list[str], cwd, terminal: bool) -> tuple[int, str, str]:
+    """Run ``boomkit argv``, stderr on a pseudo-terminal (``terminal``) or a pipe.
+
+    Returns the status, stdout and everything written to stderr. The process runs in a
+    session of its own, killed whole if the test fails on the way.
+    """
+    import fcntl
+    import os
+    import struct
+    import subprocess
+    import termios
+    import threading
+
+    from processes import BOOMKIT, PATIENCE, kill_group
+
+    master = slave = -1
+    if terminal:
+        master, slave = os.openpty()
+        # A terminal 100 columns wide (a fresh pty is 0 × 0).
+        fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    process = subprocess.Popen(
+        [*BOOMKIT, *argv],
+        cwd=cwd,
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=slave if terminal else subprocess.PIPE,
+        start_new_session=True,
+    )
+    chunks: list[bytes] = []
+
+    def read_terminal() -> None:
+        while True:
+            try:
+                data = os.read(master, 4096)
+            except OSError:  # EIO: the process closed its end
+                return
+            if not data:
+                return
+            chunks.append(data)
+
+    try:
+        if terminal:
+            os.close(slave)
+            reader = threading.Thread(target=read_terminal, daemon=True)
+            reader.start()
+            out, _ = process.communicate(timeout=PATIENCE)
+            reader.join(timeout=PATIENCE)
+            err = b"".join(chunks).decode(errors="replace")
+        else:
+            out, err_bytes = process.communicate(timeout=PATIENCE)
+            err = err_bytes.decode(errors="replace")
+        return process.returncode, out.decode(), err
+    finally:
+        kill_group(process)
+        if terminal:
+            os.close(master)
+
+
+def _long_commands(tmp_path) -> dict[str, list[str]]:
+    """A small case of every command that shows progress."""
+    from conftest import ROOT
+
+    (tmp_path / "line.csv").write_text("x,y,z\n15,0,8\n16,0,8\n")
+    spec = str(ROOT / "urdf" / "specs" / "boom_36m_4r.toml")
+    return {
+        "path": ["path", BOOM, "--waypoints", "line.csv", "-o", "t.csv"],
+        "sweep": ["sweep", spec, "--vary", "section.1.box.height=0.9|1.0", "--random", "20"]
+        + ["-o", "designs.csv"],
+        "reach": ["reach", BOOM, "--target", "15", "0", "8"],
+        "view --html": ["view", BOOM, "--q", "0", "5", "-5", "35", "--q", "0", "53", "-73"]
+        + ["-49", "--html", "two.html"],
+    }
+
+
+#: What tqdm draws of a bar (a percentage and its bar, or a rate).
+BAR = ("%|", "/s]")
+
+
+@pytest.mark.parametrize("command", ["path", "sweep", "reach", "view --html"])
+def test_long_commands_show_a_bar_on_a_terminal_and_nothing_in_a_pipe(tmp_path, command):
+    """On a terminal stderr holds tqdm's bar; piped, the same command writes none."""
+    argv = _long_commands(tmp_path)[command]
+    code, out, err = _run_with_stderr(argv, tmp_path, terminal=True)
+    assert code == 0, err
+    assert any(mark in err for mark in BAR) and "\r" in err, err
+    assert err.lstrip("\r").startswith(command.split()[0] + ":"), err  # named by its command
+    code, piped_out, piped = _run_with_stderr(argv, tmp_path, terminal=False)
+    assert code == 0, piped
+    assert not any(mark in piped for mark in BAR) and "\r" not in piped, piped
+    assert piped_out == out.replace("\r\n", "\n")
+
+
+def test_view_png_shows_its_steps_and_chromium_rendering_on_a_terminal(tmp_path):
+    """`view --png` on a terminal: the poses, then 'rendering in Chromium', then cleared."""
+    import os
+    from pathlib import Path
+
+    if not Path(CHROMIUM).exists():
+        (pytest.fail if os.environ.get("CI") else pytest.skip)(f"{CHROMIUM} not found")
+    argv = ["view", BOOM, "--q", "0", "5", "-5", "35", "--png", "pose.png"]
+    code, out, err = _run_with_stderr(argv, tmp_path, terminal=True)
+    assert code == 0 and out == "wrote pose.png\n", err
+    assert "view: rendering in Chromium" in err and "%|" in err
+    assert err.endswith("\r"), err  # the bar cleared: the terminal is left as it was
+
+
+def test_the_progress_helper_is_a_silent_bar_when_disabled_and_ticks_while_blocked(capsys):
+    """progress(…, enabled=False) draws nothing; ticking() redraws a live bar meanwhile."""
+    import threading
+
+    from boomkit.cli.common import progress, ticking
+
+    with progress(10, "quiet", enabled=False) as bar, ticking(bar):
+        bar.update(10)
+    assert capsys.readouterr().err == ""
+    redrawn = threading.Event()
+    with progress(3, "busy", enabled=True) as bar:
+        bar.refresh = redrawn.set  # type: ignore[method-assign]
+        with ticking(bar, every=0.01):
+            # Synchronised on the redraw itself: it comes while this block is held.
+            assert redrawn.wait(timeout=30)
+    assert "busy" in capsys.readouterr().err
+
+
+# --- Help ---------------------------------------------------------------------------
+
+
+def _subcommand_parsers():
+    from boomkit.cli import get_argument_parser
+
+    parser = get_argument_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return sub.choices
+
+
+def _option_helps(parser: argparse.ArgumentParser) -> dict[str, str]:
+    """Each option's help as --help prints it (defaults added), on one line."""
+    formatter = parser._get_formatter()
+    return {
+        "/".join(a.option_strings) or a.dest: " ".join(formatter._expand_help(a).split())
+        for a in parser._actions
+        if a.help not in (None, argparse.SUPPRESS)
+    }
+
+
+@pytest.mark.parametrize("name", sorted(_subcommand_parsers()))
+def test_every_default_is_printed_once_as_the_user_types_it(name):
+    """No option's help says its default twice, as a Python list, or as None/False."""
+    parser = _subcommand_parsers()[name]
+    text = parser.format_help()
+    assert "(default: None)" not in text and "(default: False)" not in text
+    assert "[0.333" not in text and "0.3333" not in text and "(default: [" not in text
+    for option, help_text in _option_helps(parser).items():
+        assert help_text.lower().count("default") <= 1, (option, help_text)
+        action = next(a for a in parser._actions if "/".join(a.option_strings) == option or
+                      a.dest == option)  # fmt: skip
+        if action.required:
+            assert "(default:" not in help_text, (option, help_text)
+    # Words are not cut at their hyphens: 'second-order' stays whole.
+    if "--theory" in text:
+        assert "second-order" in " ".join(text.split())
+        assert "'second-\n" not in text
+
+
+def test_help_defaults_read_in_the_users_terms():
+    """Degrees and counts as typed: 5 not 5.0, 1/3 2/3 1, 20,000,000, exact not ['exact']."""
+    parsers = _subcommand_parsers()
+    path = _option_helps(parsers["path"])
+    assert path["--max-joint-step"].endswith("[deg] (default: 5)")
+    assert path["--step"].endswith("(default: 0.1)")
+    study = _option_helps(parsers["study"])
+    assert study["--method"].endswith("(default: exact)")
+    assert study["--at"].endswith("(default: 1/3 2/3 1)")
+    assert study["--max-poses"].endswith("(default: 20,000,000)")
+    assert study["--seed"].endswith("(default: 0)")
+    assert study["--theory"].endswith("(default: linear)")
+    assert "(default" not in study["-o/--output"].replace("(default: stdout)", "")
+    assert "(default" not in _option_helps(parsers["make-urdf"])["-o/--output"]
+
+
+def test_reach_help_speaks_of_reach_and_path_help_of_path():
+    """The --pitch of reach is about its target (no word of path); path's about its samples."""
+    reach = _option_helps(_subcommand_parsers()["reach"])
+    assert "path" not in reach["--pitch"] and "target" in reach["--pitch"]
+    assert "path" not in reach["--from"] and "waypoint" not in reach["--rad"]
+    path = _option_helps(_subcommand_parsers()["path"])
+    assert "waypoints" in path["--pitch"] and "sample" in path["--from"]
+    assert "--max-joint-step" in path["--rad"]

@@ -267,8 +267,9 @@ def test_random_studies_get_their_own_bounded_figures(tmp_path, capsys):
     assert "figure(s) to" in capsys.readouterr().err
     names = sorted(p.name for p in plots.iterdir())
     assert names == [
+        "deviation_histogram_urdf-masses_payload-0.png",
         "deviation_map_urdf-masses_payload-0.png",
-        "histograms_urdf-masses_payload-0.png",
+        "residual_histogram_urdf-masses_payload-0.png",
     ]
     for path in plots.iterdir():
         width, height = Image.open(path).size
@@ -566,3 +567,164 @@ def test_a_link_that_sags_has_a_positive_w_whichever_way_it_points(boom, tmp_pat
         down = -link.elastic_tip_displacement[2]  # base-frame z: the tip moving down
         assert down > 0 and w > 0, (link.name, w, down)
         assert w == pytest.approx(np.linalg.norm(link.elastic_tip_displacement[[0, 2]]), rel=1e-3)
+
+
+# --- Poses clamped at a joint limit, in the plots and the summary ------------------------
+
+#: A random study whose 'paper' residual is largest at a pose clamped at a joint limit.
+CLAMPED_STUDY = ["--random", "3000", "--seed", "1", "--density", "19646"]
+
+
+def _figures(monkeypatch) -> dict[str, object]:
+    """The figures plot_study saves, by file name (kept open for the test to read)."""
+    from matplotlib.figure import Figure
+
+    saved: dict[str, object] = {}
+    save = Figure.savefig
+
+    def keep(fig, path, *args, **kwargs):
+        saved[Path(path).name] = fig
+        return save(fig, path, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", keep)
+    return saved
+
+
+def _clamped_rows(path: Path, method: str) -> tuple[np.ndarray, np.ndarray]:
+    """A method's residuals [mm] and whether it clamped a joint there, from the CSV."""
+    header, rows = _rows(path)
+    residual = np.array([float(r[header.index(f"{method}_residual_m")]) for r in rows]) * 1000
+    return residual, np.array([r[header.index(f"{method}_limited")] != "" for r in rows])
+
+
+def test_residual_histograms_draw_clamped_poses_apart_and_their_maximum_too(
+    tmp_path, capsys, monkeypatch
+):
+    """The clamped poses are a stack of their own, labelled; both maxima are marked."""
+    pytest.importorskip("matplotlib")
+    figures = _figures(monkeypatch)
+    out, plots = tmp_path / "r.csv", tmp_path / "plots"
+    argv = ["study", BOOM, *CLAMPED_STUDY, "--method", "exact", "paper", "-o", str(out)]
+    assert main([*argv, "--plots", str(plots)]) == 0
+    residual, clamped = _clamped_rows(out, "paper")
+    assert clamped[residual.argmax()], "the study no longer has its maximum at a clamped pose"
+    figure = figures["residual_histogram_density-19646_payload-0.png"]
+    axes = {ax.get_xlabel(): ax for ax in figure.axes}
+    ax = axes["residual after 'paper' [mm]"]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert f"clamped at a joint limit ({clamped.sum()} poses)" in labels
+    # The clamped stack holds exactly the clamped poses; the grey one the others.
+    stacks = {c.patches[0].get_label(): c for c in ax.containers if c.patches}
+    counts = {label: sum(p.get_height() for p in c.patches) for label, c in stacks.items()}
+    assert counts == {
+        "_poses": (~clamped).sum(),
+        f"clamped at a joint limit ({clamped.sum()} poses)": clamped.sum(),
+    }
+    red = stacks[f"clamped at a joint limit ({clamped.sum()} poses)"].patches[0]
+    grey = stacks["_poses"].patches[0]
+    assert red.get_facecolor() != grey.get_facecolor()
+    # A tick per clamped pose, at its residual.
+    ticks = [line for line in ax.lines if line.get_marker() == "|"]
+    assert len(ticks) == 1
+    np.testing.assert_allclose(np.sort(ticks[0].get_xdata()), np.sort(residual[clamped]))
+    # The maximum says it is clamped; the largest of the others is drawn beside it.
+    top = next(t for t in labels if t.startswith("maximum, clamped at a joint limit"))
+    assert top.endswith(f"{residual.max():.3g} mm")
+    free = next(t for t in labels if t.startswith("maximum where nothing was clamped"))
+    assert free.endswith(f"{residual[~clamped].max():.3g} mm")
+
+
+def test_a_study_summary_says_when_its_largest_residual_is_at_a_clamped_pose(tmp_path, capsys):
+    """The summary line and --json-summary give the clamped maximum and the unclamped one."""
+    out = tmp_path / "r.csv"
+    argv = ["study", BOOM, *CLAMPED_STUDY, "--method", "paper", "none", "-o", str(out)]
+    assert main([*argv, "--json-summary"]) == 0
+    captured = capsys.readouterr()
+    residual, clamped = _clamped_rows(out, "paper")
+    header, rows = _rows(out)
+    worst = int(rows[int(residual.argmax())][header.index("pose")])
+    assert (
+        f"largest residual: paper {residual.max():.3g} mm at a pose clamped at a joint limit "
+        f"(pose {worst}; {residual[~clamped].max():.3g} mm where nothing was clamped)"
+    ) in captured.err
+    assert "none " not in captured.err.split("largest residual:")[1]  # no residual of its own
+    top = json.loads(captured.out)["max_residual"]
+    assert list(top) == ["paper"]
+    assert top["paper"]["clamped_at_limit"] is True and top["paper"]["pose"] == worst
+    assert top["paper"]["m"] * 1000 == pytest.approx(residual.max(), rel=1e-9)
+    assert top["paper"]["unclamped_m"] * 1000 == pytest.approx(residual[~clamped].max(), rel=1e-9)
+
+
+def test_an_unclamped_maximum_is_said_plainly(tmp_path, capsys):
+    """No clamped pose at the maximum: the residual is given alone, no word of limits."""
+    out = tmp_path / "g.csv"
+    assert main(["study", BOOM, "--grid", "j1=5,j2=-5,j3=30|35", "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "largest residual: exact " in err and "clamped at a joint limit" not in err
+
+
+def test_method_none_draws_no_residual_histogram(tmp_path, monkeypatch):
+    """--method none compensates nothing: the deviation's histogram only, no residual one."""
+    pytest.importorskip("matplotlib")
+    figures = _figures(monkeypatch)
+    plots = tmp_path / "plots"
+    argv = ["study", BOOM, "--random", "200", "--method", "none", "--plots", str(plots)]
+    assert main([*argv, "-o", str(tmp_path / "n.csv")]) == 0
+    names = sorted(p.name for p in plots.iterdir())
+    assert names == [
+        "deviation_histogram_urdf-masses_payload-0.png",
+        "deviation_map_urdf-masses_payload-0.png",
+    ]
+    (figure,) = [f for n, f in figures.items() if "histogram" in n]
+    assert [ax.get_xlabel() for ax in figure.axes] == ["deviation [mm]"]
+
+
+def test_a_compensation_plot_marks_its_clamped_poses(tmp_path, monkeypatch):
+    """Along a one-joint grid, the poses where the compensation clamps a joint are crossed."""
+    pytest.importorskip("matplotlib")
+    figures = _figures(monkeypatch)
+    out, plots = tmp_path / "c.csv", tmp_path / "plots"
+    assert main(["study", BOOM, "--grid", "j1=5,j2=-5,j3=30:40:2", "-o", str(out),
+                 "--plots", str(plots)]) == 0  # fmt: skip
+    header, rows = _rows(out)
+    clamped = [float(r[header.index("q3_deg")]) for r in rows if r[header.index("exact_limited")]]
+    assert clamped, "no pose of the grid is clamped any more"
+    (ax,) = figures["compensation_j1_urdf-masses_payload-0.png"].axes
+    (crosses,) = [line for line in ax.lines if line.get_label() == "clamped at a joint limit"]
+    assert sorted(crosses.get_xdata()) == sorted(clamped)
+    assert "clamped at a joint limit" in [t.get_text() for t in ax.get_legend().get_texts()]
+
+
+def test_read_csv_gives_the_limited_columns_as_flags(tmp_path):
+    """A METHOD_limited cell reads 1 where a joint was clamped, 0 where none (not NaN)."""
+    from boomkit.study import read_csv
+
+    out = tmp_path / "l.csv"
+    assert main(["study", BOOM, "--grid", "j1=5,j2=-5,j3=35|40", "-o", str(out)]) == 0
+    header, data = read_csv(out)
+    assert data[:, header.index("exact_limited")].tolist() == [0.0, 1.0]
+
+
+def test_the_load_plot_crosses_residual_maxima_at_clamped_poses(tmp_path, monkeypatch):
+    """Against the density: a maximum at a clamped pose is crossed, the unclamped one drawn."""
+    pytest.importorskip("matplotlib")
+    figures = _figures(monkeypatch)
+    out, plots = tmp_path / "d.csv", tmp_path / "plots"
+    argv = ["study", BOOM, "--random", "3000", "--seed", "1", "--density", "7000", "19646"]
+    assert main([*argv, "--method", "paper", "-o", str(out), "--plots", str(plots)]) == 0
+    header, rows = _rows(out)
+    residual, clamped = _clamped_rows(out, "paper")
+    density = np.array([float(r[header.index("density_kg_m3")]) for r in rows])
+    expected = []
+    for level in (7000.0, 19646.0):
+        at = density == level
+        if clamped[at][residual[at].argmax()]:
+            expected.append((level, residual[at].max()))
+    assert expected, "no density's largest residual is at a clamped pose any more"
+    (ax,) = figures["against_density.png"].axes
+    (crosses,) = [line for line in ax.lines if line.get_label() == "max clamped at a joint limit"]
+    np.testing.assert_allclose(np.column_stack(crosses.get_data()), expected)
+    (free,) = [line for line in ax.lines if "max where nothing was clamped" in line.get_label()]
+    np.testing.assert_allclose(
+        free.get_ydata(), [residual[(density == d) & ~clamped].max() for d in (7000, 19646)]
+    )
