@@ -533,7 +533,9 @@ def run_study(
     written = limited = refused = inaccurate = 0
     first_refused: list[tuple[int, int]] = []
     residuals: dict[str, ResidualMax] = {}
-    bar = tqdm(total=total, unit="pose", disable=not progress, file=sys.stderr, smoothing=0.1)
+    bar = tqdm(
+        total=total, desc="study", unit="pose", disable=not progress, file=sys.stderr, smoothing=0.1
+    )
 
     def stop(signum: int, frame: object) -> None:
         raise KeyboardInterrupt  # SIGTERM ends a study as Ctrl-C does: whole rows, workers gone

@@ -474,6 +474,7 @@ def _long_commands(tmp_path) -> dict[str, list[str]]:
     (tmp_path / "line.csv").write_text("x,y,z\n15,0,8\n16,0,8\n")
     spec = str(ROOT / "urdf" / "specs" / "boom_36m_4r.toml")
     return {
+        "study": ["study", BOOM, "--random", "200", "-o", "s.csv"],
         "path": ["path", BOOM, "--waypoints", "line.csv", "-o", "t.csv"],
         "sweep": ["sweep", spec, "--vary", "section.1.box.height=0.9|1.0", "--random", "20"]
         + ["-o", "designs.csv"],
@@ -487,7 +488,7 @@ def _long_commands(tmp_path) -> dict[str, list[str]]:
 BAR = ("%|", "/s]")
 
 
-@pytest.mark.parametrize("command", ["path", "sweep", "reach", "view --html"])
+@pytest.mark.parametrize("command", ["study", "path", "sweep", "reach", "view --html"])
 def test_long_commands_show_a_bar_on_a_terminal_and_nothing_in_a_pipe(tmp_path, command):
     """On a terminal stderr holds tqdm's bar; piped, the same command writes none."""
     argv = _long_commands(tmp_path)[command]
