@@ -1,0 +1,112 @@
+"""The scripts of examples/ run, print sane figures, and the manual shows them from the run."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+
+import pytest
+from conftest import ROOT
+
+EXAMPLES = ROOT / "examples"
+NAMES = sorted(p.stem for p in EXAMPLES.glob("*.py"))
+
+
+def _run(name: str) -> str:
+    """What ``python examples/NAME.py`` prints at the repository's root (exit 0)."""
+    env = dict(
+        os.environ,
+        PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])),
+    )
+    done = subprocess.run(
+        [sys.executable, str(EXAMPLES / f"{name}.py")], cwd=ROOT, env=env,
+        capture_output=True, text=True, timeout=300, check=False,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == "", done.stderr
+    return done.stdout
+
+
+def _mm(text: str, before: str) -> float:
+    """The number of millimetres (or µm) printed after ``before``."""
+    match = re.search(re.escape(before) + r"\s*(-?[\d.]+) (?:mm|µm)", text)
+    assert match, (before, text)
+    return float(match.group(1))
+
+
+def test_the_examples_are_the_ones_checked():
+    """Every script of examples/ has its checks below."""
+    assert set(NAMES) == {"pose", "study_dataframe", "compensation_loop", "reach_and_path",
+                          "custom_boom"}  # fmt: skip
+
+
+def test_pose():
+    """The 24 m boom with a 200 kg hose sags more than under its own weight (179.1 mm)."""
+    out = _run("pose")
+    deviation = _mm(out, "deviation:")
+    assert 179.1 < deviation < 400
+    sags = [float(v) for v in re.findall(r"own tip deflection\s+([\d.]+) mm down", out)]
+    assert len(sags) == 3 and all(s > 0 for s in sags)
+    assert "gravity torques [kN·m]: 0.0," in out  # the slew holds nothing against gravity
+
+
+def test_study_dataframe():
+    """The paper's grid: the paper's method leaves about a fifth, exact compensation nothing."""
+    out = _run("study_dataframe")
+    assert out.startswith("216 poses")
+    largest = _mm(out, "largest deviation")
+    paper = _mm(out, "paper's method leaves")
+    exact = _mm(out, "exact compensation leaves")
+    assert 179.1 <= largest < 250
+    assert 0.15 < paper / largest < 0.3
+    assert exact < 1.0  # µm
+    assert "deviation_mm" in out
+
+
+def test_compensation_loop():
+    """Each cycle's exact command meets the target; the paper's leaves 15–30 %."""
+    out = _run("compensation_loop")
+    rows = [line.split() for line in out.splitlines()[1:]]
+    assert len(rows) == 7
+    for row in rows:
+        deviation, paper, exact = (float(v) for v in row[1:4])
+        assert deviation > 100 and 0.15 < paper / deviation < 0.3 and exact < 1e-3
+
+
+def test_reach_and_path():
+    """The bent endpoint meets the target and the path; the rigid IK misses by ~0.1 m."""
+    out = _run("reach_and_path")
+    assert _mm(out, "misses the target by") < 1e-3
+    assert 50 < _mm(out, "would miss by") < 300
+    assert "stopped: no" in out
+    assert _mm(out, "worst miss along it") < 1e-3
+    samples = int(re.search(r"path: (\d+) samples", out).group(1))
+    assert samples > 100
+
+
+def test_custom_boom(tmp_path):
+    """The tutorial's boom: the script's figures are those of the boom the spec makes."""
+    import numpy as np
+
+    import boomkit
+
+    out = _run("custom_boom")
+    spec = boomkit.read_spec(EXAMPLES / "my_boom.toml")
+    boom = boomkit.make_urdf(spec, tmp_path / "my_boom.urdf")
+    assert out.startswith(f"{spec.name}: 4 joints, links boom1, boom2, boom3")
+    mass = float(re.search(r"total mass ([\d.]+) kg", out).group(1))
+    assert mass == pytest.approx(boom.total_mass, abs=0.05)
+    sag = _mm(out, "extended and horizontal: sags")
+    assert 100 < sag < 300
+    assert sag == pytest.approx(boom.pose(np.zeros(4)).deviation * 1000, abs=0.05)
+    assert 0 < _mm(out, "with concrete: deviation") < sag + 100
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_the_manual_shows_the_example_and_its_run(name):
+    """docs/examples.md includes each script and its output from the run, not a copy."""
+    page = (ROOT / "docs" / "examples.md").read_text(encoding="utf-8")
+    assert f'--8<-- "{name}.py"' in page
+    assert f'--8<-- "{name}.txt"' in page
