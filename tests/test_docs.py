@@ -130,3 +130,17 @@ def test_the_pages_include_output_from_runs_only() -> None:
     assert {"demo.txt", "reach-24m.txt", "tutorial-make-urdf.txt"} <= included
     # Every run is shown somewhere: none is computed for nothing.
     assert written <= included
+
+
+def test_the_site_builds_strict_offline_in_ci_and_is_not_committed() -> None:
+    """CI runs scripts/docs.sh, which builds with --strict; nothing fetches; output ignored."""
+    docs_sh = (ROOT / "scripts" / "docs.sh").read_text(encoding="utf-8")
+    assert "mkdocs build --strict" in docs_sh and "scripts/docs_outputs.py" in docs_sh
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    assert ci.index("scripts/test.sh") < ci.index("scripts/docs.sh")
+    config = (ROOT / "mkdocs.yml").read_text(encoding="utf-8")
+    assert re.search(r"^  font: false$", config, re.MULTILINE)  # no web fonts
+    plugins = config.split("\nplugins:\n", 1)[1].split("\n\n", 1)[0]
+    assert not re.search(r"^\s+- (social|privacy|offline|optimize)\b", plugins, re.MULTILINE)
+    ignored = (ROOT / ".gitignore").read_text(encoding="utf-8").split()
+    assert {"site/", "docs/_generated/"} <= set(ignored)
