@@ -66,14 +66,22 @@ _BLOCKS = [
 
 @pytest.mark.parametrize(("page", "k", "code"), _BLOCKS)
 def test_a_python_block_of_the_manual_runs(
-    page: Path, k: int, code: str, monkeypatch: pytest.MonkeyPatch
+    page: Path,
+    k: int,
+    code: str,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
 ) -> None:
     """Every ```python block of the manual runs from the repository's root.
 
-    A block that cannot run here (a notebook's own meshcat) is fenced ``{.python .notest}``.
+    A block that cannot run here (a notebook's own meshcat) is fenced ``{.python .notest}``;
+    a ``print(...)  # TEXT`` line says what it prints: TEXT is in the output.
     """
     monkeypatch.chdir(ROOT)
     exec(compile(code, f"{page.relative_to(ROOT)}[{k}]", "exec"), {"__name__": "docs"})
+    out = capsys.readouterr().out
+    for said in re.findall(r"^print\(.*\)  # (.+)$", code, re.MULTILINE):
+        assert said in out, (said, out)
 
 
 def test_the_manual_has_python_to_run() -> None:

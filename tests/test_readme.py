@@ -37,10 +37,16 @@ def test_the_readme_has_a_python_example():
 @pytest.mark.parametrize(
     ("line", "code"), [pytest.param(line, code, id=f"line{line}") for line, code in _blocks()]
 )
-def test_readme_python_block_runs(line, code, monkeypatch):
-    """One Python block of the README runs from the repository's root."""
+def test_readme_python_block_runs(line, code, monkeypatch, capsys):
+    """One Python block of the README runs from the repository's root.
+
+    A ``print(...)  # TEXT`` line says what it prints: TEXT is in the output.
+    """
     monkeypatch.chdir(ROOT)
     exec(compile(code, f"README.md:{line}", "exec"), {"__name__": "readme"})
+    out = capsys.readouterr().out
+    for said in re.findall(r"^print\(.*\)  # (.+)$", code, re.MULTILINE):
+        assert said in out, (said, out)
 
 
 @pytest.mark.parametrize("command", ["scripts/demo.sh", "scripts/test.sh", "scripts/docs.sh"])
