@@ -342,7 +342,7 @@ def _check_reading_scale(
             f"{size_read:.3g}° against "
             f"{math.degrees(signal / math.sqrt(model.size)):.3g}°; no boom is "
             f"{MAX_MODEL_RATIO:g}× softer or stiffer than its model): {_unit(ratio)} give "
-            'γ = reading − reference in degrees (README "Inclinometers")',
+            'γ = reading − reference in degrees (see the manual, "Inclinometers")',
         )
 
 

@@ -18,7 +18,7 @@ from boomkit.extras import need
 
 __all__ = ["render_png"]
 
-#: Chromium's flags for a headless machine without a network (see the README).
+#: Chromium's flags for a headless machine without a network (see the manual's viewer page).
 CHROMIUM_ARGS = [
     "--no-sandbox",
     "--disable-gpu",

@@ -7,7 +7,7 @@ Run inside the venv (after ``scripts/test.sh`` has installed the test extras):
 
 Single process, best of several runs (the machine's other load only ever slows a run
 down). The targets and the figures measured before the engine was written once (the
-README's performance table) are printed beside each result.
+manual's performance page, docs/background/performance.md) are printed beside each result.
 """
 
 from __future__ import annotations

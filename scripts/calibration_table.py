@@ -1,4 +1,4 @@
-"""What inclinometers buy: EI accuracy by number of poses and sensors (the README's table).
+"""What inclinometers buy: EI accuracy by poses and sensors (the manual's calibration table).
 
 Run inside the venv: ``.venv/bin/python scripts/calibration_table.py``. The truth is the
 bundled 24 m boom; the fit starts from deliberately wrong stiffnesses and sees readings

@@ -1,4 +1,4 @@
-"""Both theories against the corotational OpenSees frame: the README's model table.
+"""Both theories against the corotational OpenSees frame: the manual's model table.
 
 Run inside the venv: ``.venv/bin/python scripts/theory_table.py``. Prints one markdown
 row per case: boomkit's deviation in linear and second-order theory, the FE's, and the
