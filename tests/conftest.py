@@ -3,12 +3,27 @@
 from __future__ import annotations
 
 import importlib.metadata
+import signal
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 
 import boomkit
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Deliver Ctrl-C to the suite and its processes as at a terminal, however it started.
+
+    A shell without job control starts a background command (`cmd &` in a script, a CI
+    runner's step) with SIGINT ignored, and an ignored signal stays ignored in every
+    process it starts: boomkit honours that, as Unix programs do, so every Ctrl-C test
+    would see its signal vanish. The tests stand for a user at a terminal: Python's own
+    handler (a handler, unlike "ignore", is reset to the default at exec) is put back.
+    """
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
 
 ROOT = Path(__file__).resolve().parents[1]
 BOOM_URDF = ROOT / "urdf" / "boom_24m_3r.urdf"
