@@ -100,6 +100,8 @@ _HOMES: dict[str, str | tuple[str, str]] = {
     "build_scene": "boomkit.scene",
     "GridError": "boomkit.study",
     "StudyWriteError": "boomkit.study",
+    "QuantityError": "boomkit.worst",
+    "Worst": "boomkit.worst",
     "MissingExtra": "boomkit.extras",
     "DEFAULT_THEORY": "boomkit.theories",
     "THEORIES": "boomkit.theories",
@@ -148,6 +150,7 @@ __all__ = [
     "PointMass",
     "PoseError",
     "PoseState",
+    "QuantityError",
     "Reach",
     "Readings",
     "Scene",
@@ -164,6 +167,7 @@ __all__ = [
     "URDFError",
     "UnreachableTarget",
     "Wind",
+    "Worst",
     "build_scene",
     "calibrate",
     "compensate",
@@ -232,6 +236,7 @@ if TYPE_CHECKING:
     from boomkit.study import GridError, StudyWriteError
     from boomkit.targets import Reach, Trajectory
     from boomkit.theories import DEFAULT_THEORY, THEORIES, Theory, register_theory
+    from boomkit.worst import QuantityError, Worst
 
 
 def __getattr__(name: str) -> Any:

@@ -53,6 +53,7 @@ from boomkit.targets import (
     sample_polyline,
     stack,
 )
+from boomkit.worst import MAX_SAMPLES, SAMPLES, STARTS, Worst, quantity, search
 
 if TYPE_CHECKING:
     from boomkit.info import BoomInfo
@@ -868,6 +869,65 @@ class Boom:
             load=load or _NO_LOAD,
             boom=str(self.model.name),
         )
+
+    def worst(
+        self,
+        of: str = "deviation",
+        load: Load | None = None,
+        frame: str | None = None,
+        theory: str = DEFAULT_THEORY,
+        samples: int = SAMPLES,
+        starts: int = STARTS,
+        seed: int = 0,
+        allow_large_deflection: bool = False,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> Worst:
+        """The largest value of a quantity over the joint ranges, found by a search.
+
+        A quasi-random sample of the ranges, then a bounded local refinement from its
+        best few poses, both through the engine's batch path (see :mod:`boomkit.worst`):
+        the answer is never below the sample's best, and the same ``seed`` gives the
+        same answer.
+
+        Args:
+            of: ``deviation`` (of the endpoint, [m]), ``residual:METHOD`` (of the
+                ``paper`` or ``exact`` compensation, [m]) or ``torque:JOINT`` (the
+                joint's holding torque magnitude, [N·m]; [N] if prismatic), a joint named
+                by its name or ``qK``.
+            load: the load case; URDF masses when ``None``.
+            frame: the endpoint frame; :attr:`default_frame` when ``None``.
+            theory: ``linear`` or ``second-order``.
+            samples: quasi-random poses of the sample.
+            starts: best poses of the sample refined.
+            seed: the sample's seed.
+            allow_large_deflection: search among poses that deflect beyond a quarter of
+                the boom's length instead of refusing them as a likely unit slip.
+            progress: ``progress(iteration, max_iterations)`` after every iteration.
+
+        Returns:
+            The worst value, its pose, and how it was found.
+
+        Raises:
+            QuantityError: ``of`` names no quantity (the valid ones named), or one not
+                supported yet (``utilisation:LINK``).
+            ImplausibleDeflection: see ``allow_large_deflection``.
+        """
+        where = "Boom.worst"
+        self._check_case(where, load, frame, theory)
+        self._check_flags(where, allow_large_deflection=allow_large_deflection)
+        arguments.name(of, "of", where)
+        samples = arguments.count(samples, "samples", where)
+        if samples > MAX_SAMPLES:
+            raise ArgumentError("samples", samples, f"at most {MAX_SAMPLES:,}", where)
+        starts = arguments.count(starts, "starts", where)
+        seed = arguments.count(seed, "seed", where, minimum=0)
+        what = quantity(self, of)
+        engine = self.engine(load, frame, theory=theory)
+        (found,) = search(
+            engine, [what], self.joint_names, samples, starts, seed,
+            allow_large_deflection=allow_large_deflection, progress=progress,
+        )  # fmt: skip
+        return found
 
     def describe(self) -> BoomInfo:
         """What ``boomkit info`` shows: the joints, the links and their beams (SI units)."""

@@ -369,6 +369,9 @@ class Summary:
             :data:`REFUSED_NAMED` of them.
         output: where the rows went: a path, or ``stdout``.
         kind: ``CSV`` or ``Parquet file``.
+        largest_deviation: the largest deviation of the rows written [m] (NaN when
+            none was).
+        largest_pose: its row's pose index (−1 when none was).
     """
 
     rows: int
@@ -383,6 +386,19 @@ class Summary:
     first_refused: tuple[tuple[int, int], ...] = ()
     output: str = ""
     kind: str = "CSV"
+    largest_deviation: float = math.nan
+    largest_pose: int = -1
+
+    @property
+    def maximum_note(self) -> str:
+        """Where the largest deviation lies: at a sample, not a searched maximum (one line)."""
+        if self.largest_pose < 0:
+            return ""
+        return (
+            f"the largest deviation, {self.largest_deviation * 1000:.1f} mm at pose "
+            f"{self.largest_pose}, is the best of the sample; `boomkit worst` searches for the "
+            "maximum"
+        )
 
 
 def within_limits(boom: Boom, poses: np.ndarray) -> np.ndarray:
@@ -438,6 +454,7 @@ def run_study(
     writer.write_header()
     started = time.perf_counter()
     written = limited = refused = inaccurate = 0
+    largest, largest_pose = math.nan, -1
     first_refused: list[tuple[int, int]] = []
     bar = tqdm(total=total, unit="pose", disable=not progress, file=sys.stderr, smoothing=0.1)
 
@@ -452,6 +469,11 @@ def run_study(
         for piece in results:
             writer.write(piece, written)
             written += piece.rows
+            deviation = piece.columns.get("deviation_m")
+            if deviation is not None and deviation.size:
+                i = int(deviation.argmax())
+                if not deviation[i] <= largest:  # the first row, or a larger one
+                    largest, largest_pose = float(deviation[i]), int(piece.pose[i])
             limited += piece.clamped
             refused += piece.refused.size
             inaccurate += piece.inaccurate
@@ -479,6 +501,8 @@ def run_study(
         inaccurate=inaccurate,
         cut=writer.cut,
         first_refused=tuple(first_refused),
+        largest_deviation=largest,
+        largest_pose=largest_pose,
     )
 
 

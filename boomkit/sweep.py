@@ -37,6 +37,7 @@ from boomkit.numbers import decimal
 from boomkit.rows import WholeRows
 from boomkit.states import DEFAULT_THEORY
 from boomkit.study import MAX_POSES, parse_grid, random_poses
+from boomkit.worst import Leaders, quantity, search
 
 __all__ = [
     "MAX_DESIGNS",
@@ -56,6 +57,10 @@ __all__ = [
 
 #: Most designs a sweep may have (each is a whole study).
 MAX_DESIGNS = 10_000
+#: Quasi-random poses of a design's search for its maxima, beyond the sweep's own.
+SWEEP_SAMPLES = 1024
+#: Best poses refined for each maximum of a design.
+SWEEP_STARTS = 4
 #: Poses a design is studied at at once: the memory of a study's arrays stays bounded
 #: (a few hundred bytes a pose), and a multiple of its chunk, so the same chunks.
 BLOCK = 64 * 1024
@@ -252,10 +257,15 @@ def evaluate(
         for section in spec.sections:
             row[f"{section.name}_mass_kg"] = boom.link_mass(section.name)
         # Block by block: of each pose only its deviation is kept (8 bytes), not a
-        # study's arrays, whatever the number of poses.
+        # study's arrays, whatever the number of poses; of the maxima, the best few
+        # poses, where the search starts.
+        searched = [quantity(boom, "deviation")]
+        searched += [quantity(boom, f"torque:q{k}") for k in range(q.shape[1])]
+        searched.append(quantity(boom, "residual:paper"))
         dev = np.empty((len(loads), q.shape[0]))
-        residual, torque = 0.0, np.zeros(q.shape[1])
+        found = []
         for c, case in enumerate(loads):
+            leaders = Leaders(len(searched), keep=4 * SWEEP_STARTS)
             for start in range(0, q.shape[0], BLOCK):
                 block = q[start : start + BLOCK]
                 try:
@@ -265,19 +275,36 @@ def evaluate(
                         exc.deviation, exc.length, exc.rotation, exc.pose + start
                     ) from None
                 dev[c, start : start + block.shape[0]] = arrays.deviation
-                residual = max(residual, float(comps["paper"].residual.max()))
-                torque = np.maximum(torque, np.abs(arrays.static_torque).max(axis=0))
+                values = np.column_stack(
+                    [arrays.deviation, np.abs(arrays.static_torque), comps["paper"].residual]
+                )
+                leaders.add(block, values)
+            # The maxima over the joint ranges, searched from the best of these poses
+            # and a quasi-random sample of the ranges.
+            engine = boom.engine(case, theory=theory)
+            found.append(
+                search(
+                    engine,
+                    searched,
+                    boom.joint_names,
+                    SWEEP_SAMPLES,
+                    SWEEP_STARTS,
+                    poses.seed,
+                    leaders,
+                )  # fmt: skip
+            )
         flat = dev.reshape(-1)
-        worst = int(flat.argmax())
-        case_index, pose = divmod(worst, q.shape[0])
-        row["max_deviation_m"] = float(flat[worst])
-        for k, value in enumerate(np.degrees(q[pose])):
+        case_index = max(range(len(loads)), key=lambda c: found[c][0].value)
+        deviation = found[case_index][0]
+        row["max_deviation_m"] = deviation.value
+        for k, value in enumerate(np.degrees(deviation.q)):
             row[f"max_deviation_q{k}_deg"] = float(value)
         row["max_deviation_load"] = loads[case_index].describe()
         row["p95_deviation_m"] = float(np.percentile(flat, 95))
-        row["paper_max_residual_m"] = residual
-        for k, value in enumerate(torque):
-            row[f"max_tau{k}_Nm"] = float(value)
+        row["paper_max_residual_m"] = max(f[-1].value for f in found)
+        for k in range(q.shape[1]):
+            row[f"max_tau{k}_Nm"] = max(f[1 + k].value for f in found)
+        row["sample_max_deviation_m"] = float(flat.max())
     except BoomkitError as exc:
         row = {"design": design.index, "status": " ".join(str(exc).split())}
     return row
@@ -296,6 +323,7 @@ def columns(base: dict, varies: Sequence[Vary], where: str) -> list[str]:
     cols += ["max_deviation_m", *[f"max_deviation_q{k}_deg" for k in range(nv)]]
     cols += ["max_deviation_load", "p95_deviation_m", "paper_max_residual_m"]
     cols += [f"max_tau{k}_Nm" for k in range(nv)]
+    cols += ["sample_max_deviation_m"]
     return cols
 
 

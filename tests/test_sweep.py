@@ -77,32 +77,43 @@ def _design_boom(tmp_path, height, flange):
 
 
 def test_sweep_rows_match_each_design_made_and_studied_by_hand(tmp_path, capsys):
-    """Every row's masses, largest deviation and torques equal make-urdf + Boom.study's."""
+    """Every row's masses and p95 equal make-urdf + Boom.study's; its maxima, Boom.worst's.
+
+    The max_* columns are searched over the joint ranges (as `boomkit worst` does) from
+    the sweep's own poses: never below the study's largest values, which the row keeps
+    as sample_max_deviation_m, and the value of the pose it names.
+    """
     out = tmp_path / "designs.csv"
     assert main(["sweep", str(SPEC), *VARY, "--random", "300", "--seed", "2",
                  "--density", "9000", "-o", str(out)]) == 0  # fmt: skip
     rows = _rows(out)
     assert len(rows) == 4 and all(r["status"] == "ok" for r in rows)
+    load = boomkit.Load(density=9000.0)
     for row in rows:
         height = float(row["section.1.box.height"])
         flange = float(row["section.2.box.flange"])
         boom = _design_boom(tmp_path, height, flange)
         assert float(row["total_mass_kg"]) == pytest.approx(boom.total_mass, rel=1e-9)
         assert float(row["boom1_mass_kg"]) == pytest.approx(boom.link_mass("boom1"), rel=1e-9)
-        arrays, comps = boom.study(
-            random_poses(boom, 300, 2), load=boomkit.Load(density=9000.0), methods=("paper",)
-        )
-        assert float(row["max_deviation_m"]) == pytest.approx(arrays.deviation.max(), rel=1e-9)
+        arrays, comps = boom.study(random_poses(boom, 300, 2), load=load, methods=("paper",))
+        sampled = arrays.deviation.max()
+        assert float(row["sample_max_deviation_m"]) == pytest.approx(sampled, rel=1e-9)
         assert float(row["p95_deviation_m"]) == pytest.approx(
             np.percentile(arrays.deviation, 95), rel=1e-9
         )
-        assert float(row["paper_max_residual_m"]) == pytest.approx(
-            comps["paper"].residual.max(), rel=1e-9
-        )
+        # Searched: above the sample, at the top Boom.worst finds from its own sample.
+        deviation = float(row["max_deviation_m"])
+        assert deviation > sampled
+        assert deviation == pytest.approx(boom.worst("deviation", load).value, rel=1e-6)
+        at = np.radians([float(row[f"max_deviation_q{k}_deg"]) for k in range(5)])
+        assert boom.pose(at, load).deviation == pytest.approx(deviation, rel=1e-9)
+        residual = float(row["paper_max_residual_m"])
+        assert residual >= comps["paper"].residual.max()
         torque = np.abs(arrays.static_torque).max(axis=0)
-        assert float(row["max_tau1_Nm"]) == pytest.approx(torque[1], rel=1e-9)
-        worst = arrays.q[arrays.deviation.argmax()]
-        assert float(row["max_deviation_q2_deg"]) == pytest.approx(np.degrees(worst[2]), abs=1e-6)
+        assert float(row["max_tau1_Nm"]) >= torque[1]
+        assert float(row["max_tau1_Nm"]) == pytest.approx(
+            boom.worst("torque:j1", load).value, rel=1e-6
+        )
     # A taller first section is heavier and sags less.
     by = {(r["section.1.box.height"], r["section.2.box.flange"]): r for r in rows}
     assert float(by["0.9", "0.01"]["max_deviation_m"]) > float(by["1", "0.01"]["max_deviation_m"])
@@ -184,7 +195,13 @@ def test_sweep_takes_the_wind_and_tip_force_of_a_study(tmp_path, capsys):
         methods=("paper",),
     )
     row = _rows(out)[0]
-    assert float(row["max_deviation_m"]) == pytest.approx(arrays.deviation.max(), rel=1e-9)
+    assert float(row["sample_max_deviation_m"]) == pytest.approx(arrays.deviation.max(), rel=1e-9)
+    assert float(row["max_deviation_m"]) == pytest.approx(
+        boom.worst(
+            "deviation", boomkit.Load(wind_pressure=250.0, tip_force=(0.0, 0.0, -1e3))
+        ).value,
+        rel=1e-6,
+    )
     assert "wind 250 Pa, tip force (0, 0, -1000) N" in row["max_deviation_load"]
     capsys.readouterr()
 

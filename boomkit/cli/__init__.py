@@ -1,4 +1,4 @@
-"""Command line: ``boomkit`` and its subcommands (``info``, ``pose``, ``reach``, ``path`` …).
+"""Command line: ``boomkit`` and its subcommands (``info``, ``pose``, ``worst``, ``reach`` …).
 
 A thin layer over the Python API: every subcommand parses its options, calls
 :mod:`boomkit`, and formats the result. Bad input of any kind ends in one line on
@@ -28,13 +28,14 @@ from boomkit.cli import (
     study,
     sweep,
     view,
+    worst,
 )
 from boomkit.cli.common import Parser, run
 
 __all__ = ["COMMANDS", "EXAMPLES", "get_argument_parser", "main"]
 
 #: The subcommands' modules, in the order ``boomkit --help`` lists them.
-COMMANDS = (info, pose, sensors, view, study, reach, path, sweep, make_urdf, calibrate)
+COMMANDS = (info, pose, sensors, view, study, worst, reach, path, sweep, make_urdf, calibrate)
 
 #: Worked examples closing each subcommand's --help (empty for one that has none,
 #: which a test refuses).

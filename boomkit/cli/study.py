@@ -189,6 +189,8 @@ def cmd_study(args: argparse.Namespace) -> int:
     if summary.inaccurate:
         message += f"; {summary.inaccurate} row(s) beyond the accuracy of {args.theory} statics"
     print(message, file=sys.stderr)
+    if summary.maximum_note:
+        print(summary.maximum_note, file=sys.stderr)
     figures = []
     if args.plots and target is not None:
         import time
