@@ -566,3 +566,32 @@ def test_a_link_that_sags_has_a_positive_w_whichever_way_it_points(boom, tmp_pat
         down = -link.elastic_tip_displacement[2]  # base-frame z: the tip moving down
         assert down > 0 and w > 0, (link.name, w, down)
         assert w == pytest.approx(np.linalg.norm(link.elastic_tip_displacement[[0, 2]]), rel=1e-3)
+
+
+def test_the_summary_says_its_largest_deviation_is_the_best_of_the_sample(tmp_path, capsys):
+    """A study names its largest deviation and its pose: a sample's, not a searched maximum.
+
+    `boomkit worst`'s is larger; a Parquet study says the same as its CSV.
+    """
+    out = tmp_path / "r.csv"
+    argv = ["study", BOOM, "--random", "500", "--density", "7000", "9000", "-o", str(out)]
+    assert main(argv) == 0
+    err = capsys.readouterr().err.splitlines()
+    header, rows = _rows(out)
+    column, pose = header.index("deviation_m"), header.index("pose")
+    top = max(rows, key=lambda r: float(r[column]))
+    assert err[-1] == (
+        f"the largest deviation, {float(top[column]) * 1000:.1f} mm at pose {top[pose]}, is the "
+        "best of the sample; `boomkit worst` searches for the maximum"
+    )
+    searched = boomkit.load(BOOM).worst("deviation", boomkit.Load(density=9000.0), samples=512)
+    assert searched.value > float(top[column])
+    parquet = tmp_path / "r.parquet"
+    assert main([*argv[:-1], str(parquet)]) == 0
+    assert capsys.readouterr().err.splitlines()[-1] == err[-1]
+    # A study of no row says nothing of a maximum.
+    study = Study(BOOM)
+    summary = run_study(study, random_poses(study.boom, 20, 1), io.StringIO())
+    assert summary.maximum_note.startswith("the largest deviation, ")
+    empty = run_study(study, random_poses(study.boom, 20, 1)[:0], io.StringIO())
+    assert empty.maximum_note == "" and empty.largest_pose == -1
