@@ -8,9 +8,10 @@ the worst pose, rarely on it. :func:`search` looks for the maximum itself:
    any poses the caller already knows the values of (a sweep's own);
 2. from its best few poses, far enough apart to lie on different slopes, a bounded local
    refinement: at every iteration each start probes one step up and down every joint
-   (a pattern that also gives the gradient by central differences) and then a ladder of
-   steps along that gradient, clipped to the joint ranges; it moves to the best pose
-   probed if that one is higher, else halves its step. The probes of every start go
+   (a pattern that also gives the gradient and each joint's curvature by central
+   differences), then a ladder of steps along that gradient and towards the top of each
+   joint's parabola, clipped to the joint ranges; it moves to the best pose probed if
+   that one is higher, else halves its step. The probes of every start go
    through the engine's batch path in one call per phase, so an iteration costs what a
    few hundred poses of a study cost.
 
@@ -73,6 +74,8 @@ FIRST_STEP = 1.0 / 32.0
 #: A start stops once its step is below this fraction of the ranges (1e-9 of a 720°
 #: slew range is 1.3e-8 rad): the value is then known far better than the model is.
 LAST_STEP = 1e-9
+#: Fractions of the step to the top of every joint's parabola tried at once.
+NEWTON = np.array([2.0, 1.0, 0.5, 0.25])
 #: A start also stops once its value rose by less than this fraction in the last
 #: :data:`PATIENCE` iterations: along a kink (a residual where a compensation is clamped)
 #: the pattern would otherwise creep on by ever smaller gains.
@@ -575,9 +578,22 @@ def _climb(
         norm = np.linalg.norm(grad, axis=1)
         direction = np.divide(grad, norm[:, None], out=np.zeros_like(grad), where=norm[:, None] > 0)
         lengths = trust[idx, None] * LADDER[None, :]  # (a, L)
-        ladder = np.clip(here[:, None, :] + lengths[..., None] * direction[:, None, :], 0.0, 1.0)
-        fl = evaluate.unit(ladder.reshape(-1, d), np.repeat(column[idx], LADDER.size))
-        fl = fl.reshape(a, -1)
+        ladder = here[:, None, :] + lengths[..., None] * direction[:, None, :]
+        # And the top of each joint's parabola through the pattern, where it curves
+        # down: joints of very different curvature (a 720° slew, a 40° knuckle) are
+        # climbed at their own pace, where the gradient alone would zigzag.
+        centred = width >= 2 * h[idx, None] * (1 - 1e-12)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            curve = (fp[:, :d] + fp[:, d:] - 2 * f[idx, None]) / (h[idx, None] ** 2)
+            newton = np.where(centred & (curve < 0), -grad / curve, 0.0)
+        newton = np.where(np.isfinite(newton), newton, 0.0)
+        ladder = np.concatenate(
+            [ladder, here[:, None, :] + NEWTON[None, :, None] * newton[:, None, :]], axis=1
+        )
+        ladder = np.clip(ladder, 0.0, 1.0)
+        rungs = ladder.shape[1]
+        fl = evaluate.unit(ladder.reshape(-1, d), np.repeat(column[idx], rungs))
+        fl = fl.reshape(a, rungs)
         candidates = np.concatenate([pattern, ladder], axis=1)
         fc = np.concatenate([fp, fl], axis=1)
         fc = np.where(np.isfinite(fc), fc, -np.inf)
@@ -591,7 +607,7 @@ def _climb(
                 rung = best[k] - 2 * d
                 if rung == 0:
                     trust[i] = min(2 * trust[i], 1.0)  # the longest step was best: go further
-                elif rung > 0:
+                elif 0 < rung < LADDER.size:
                     trust[i] = max(2 * lengths[k, rung], h[i])
             else:
                 h[i] /= 2
