@@ -117,7 +117,7 @@ def test_sweep_rows_match_each_design_made_and_studied_by_hand(tmp_path, capsys)
     # A taller first section is heavier and sags less.
     by = {(r["section.1.box.height"], r["section.2.box.flange"]): r for r in rows}
     assert float(by["0.9", "0.01"]["max_deviation_m"]) > float(by["1", "0.01"]["max_deviation_m"])
-    capsys.readouterr()
+    assert " s a design, its maxima searched) to " in capsys.readouterr().err
 
 
 def test_a_refused_design_is_reported_in_its_row(tmp_path, capsys):

@@ -100,7 +100,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         return 130
     print(
         f"{len(summary.rows)} designs ({summary.refused} refused, their reasons in 'status') × "
-        f"{len(loads)} load case(s) in {summary.seconds:.1f} s to {args.output}",
+        f"{len(loads)} load case(s) in {summary.seconds:.1f} s "
+        f"({summary.seconds / max(len(summary.rows), 1):.2f} s a design, its maxima searched) to "
+        f"{args.output}",
         file=sys.stderr,
     )
     if args.plots:
