@@ -266,3 +266,18 @@ def test_an_implausible_sample_is_refused_as_a_unit_slip(boom):
         allow_large_deflection=True,
     )  # fmt: skip
     assert found.value > 5.0
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["nope.urdf"], "nope.urdf: no such file"),
+        ([BOOM, "--frame", "nope"], "no frame named 'nope'"),
+        ([BOOM, "--payload", "-1"], "payload must be a mass ≥ 0 in kg"),
+        ([BOOM, "--beams", "/dev/null"], "/dev/null: not a regular file"),
+    ],
+)
+def test_worst_bad_input_is_one_line_and_status_2(capsys, argv, words):
+    """The refusals every command makes: one line naming the input, nothing on stdout."""
+    code, out, err = run(capsys, "worst", *argv)
+    assert code == 2 and out == "" and err.count("\n") == 1 and words in err, err
