@@ -57,6 +57,7 @@ __all__ = [
     "Worst",
     "bounds",
     "quantity",
+    "register",
     "search",
 ]
 
@@ -153,14 +154,15 @@ class Kind:
         name: the kind's name.
         argument: what follows the colon (``METHOD``, ``JOINT``, ``LINK``), or ``None``.
         choices: the arguments valid on a boom.
-        make: the quantity of an argument (``None`` without one) on a boom.
-        refusal: why the kind cannot be searched yet (then ``make`` is not called).
+        make: the quantity of an argument (``None`` without one) on a boom; ``None``
+            for a kind not supported yet.
+        refusal: why the kind cannot be searched yet (then ``make`` is ``None``).
     """
 
     name: str
     argument: str | None
     choices: Callable[[HasJoints], Sequence[str]]
-    make: Callable[[HasJoints, str | None], Quantity]
+    make: Callable[[HasJoints, str | None], Quantity] | None
     refusal: str = ""
 
     def written(self, boom: HasJoints) -> str:
@@ -258,7 +260,7 @@ register(
         "utilisation",
         "LINK",
         lambda boom: tuple(f.name for f in boom.boom_model.flex_links),
-        lambda boom, link: Quantity("", "", "", "", _deviation),  # never made: refused
+        None,  # the stresses need each section's modulus W; then σ / σ_allowed
         refusal="needs the links' section moduli (W) for their stresses, which boomkit does "
         "not model yet",
     )
@@ -275,12 +277,12 @@ def quantity(boom: HasJoints, text: object) -> Quantity:
             the valid ones), or a kind not supported yet (saying why).
     """
     text = str(text).strip()
-    valid = [k.written(boom) for k in KINDS.values() if not k.refusal]
+    valid = [k.written(boom) for k in KINDS.values() if k.make is not None]
     name, colon, argument = text.partition(":")
     kind = KINDS.get(name.strip())
     if kind is None:
         raise QuantityError(text, "unknown quantity", valid)
-    if kind.refusal:
+    if kind.make is None:
         raise QuantityError(text, kind.refusal, valid)
     arg = argument.strip() if colon else None
     if kind.argument is None:
@@ -486,12 +488,12 @@ class _Evaluator:
         engine: Engine,
         quantities: Sequence[Quantity],
         low: np.ndarray,
-        span: np.ndarray,
+        high: np.ndarray,
         allow_large_deflection: bool,
     ) -> None:
         self.engine = engine
         self.quantities = quantities
-        self.low, self.span = low, span
+        self.low, self.high, self.span = low, high, high - low
         self.check = not allow_large_deflection
         self.evaluations = 0
 
@@ -527,9 +529,13 @@ class _Evaluator:
         self.evaluations += q.shape[0]
         return out
 
+    def pose(self, u: np.ndarray) -> np.ndarray:
+        """The joint values [rad] of poses ``u`` of the unit box, on the ranges to the bit."""
+        return np.clip(self.low + u * self.span, self.low, self.high)
+
     def unit(self, u: np.ndarray, column: np.ndarray | None = None) -> np.ndarray:
         """Values at poses ``u`` of the unit box (see :meth:`at`)."""
-        return self.at(self.low + u * self.span, column)
+        return self.at(self.pose(u), column)
 
 
 def _climb(
@@ -661,7 +667,7 @@ def search(
     started = time.perf_counter()
     low, high = bounds(engine.boom.lower, engine.boom.upper)
     span = high - low
-    evaluate = _Evaluator(engine, quantities, low, span, allow_large_deflection)
+    evaluate = _Evaluator(engine, quantities, low, high, allow_large_deflection)
     d = low.size
     u = halton(samples, d, seed)
     values = evaluate.unit(u) if samples else np.zeros((0, len(quantities)))
@@ -698,13 +704,13 @@ def search(
                 key=q.key,
                 description=q.description,
                 value=value,
-                q=low + best * span,
+                q=evaluate.pose(best),
                 joint_names=tuple(joint_names),
                 at_limit=tuple(
                     n for n, hit, m in zip(joint_names, limits, span > 0, strict=True) if hit and m
                 ),
                 sample_value=sample_value,
-                sample_q=low + u[first] * span,
+                sample_q=evaluate.pose(u[first]),
                 samples=count,
                 starts=int(mine.sum()),
                 iterations=iterations,
