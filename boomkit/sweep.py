@@ -4,7 +4,11 @@ Every combination of the varied spec keys (``section.1.box.height=0.9:1.3:0.1``)
 a boom through the generator (:mod:`boomkit.generator`); each is studied over the same
 poses (a grid, or the same random draw) under every load case, and summarised in one
 row: its masses, its largest deviation and where, the deviation's 95th percentile, the
-``paper`` method's largest residual, and each joint's largest holding torque. A spec
+``paper`` method's largest residual, and each joint's largest holding torque. The
+largest values are searched over the joint ranges (:func:`boomkit.worst.search`, as
+``boomkit worst`` does), from the best of the study's poses and a quasi-random sample:
+they are never below the study's own (``sample_max_deviation_m`` keeps its largest
+deviation), and a design takes about half a second more for it. A spec
 the generator refuses, or a boom whose deflection is implausible, is reported in its
 row, not fatal. The designs run one after the other here, or as tasks on a Dask
 cluster; the rows do not depend on where they ran.
