@@ -190,6 +190,8 @@ def cmd_study(args: argparse.Namespace) -> int:
         # A clamped pose's residual is where the boom cannot go, not the method's error.
         message += "; largest residual: " + ", ".join(r.describe() for r in summary.residuals)
     print(message, file=sys.stderr)
+    if summary.maximum_note:
+        print(summary.maximum_note, file=sys.stderr)
     figures = []
     if args.plots and target is not None:
         import time
