@@ -20,7 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from boomkit.boom import Boom
-from boomkit.compensation import Compensation
+from boomkit.compensation import Compensation, compensate
 from boomkit.errors import ArgumentError, BoomkitError
 from boomkit.model import Load
 from boomkit.states import DEFAULT_THEORY, PoseState
@@ -31,6 +31,7 @@ __all__ = [
     "Overlay",
     "Scene",
     "build_scene",
+    "command_scene",
     "exaggerate",
     "screen_axes",
 ]
@@ -45,6 +46,9 @@ VIEWS = ("auto", "side", "front", "top")
 TOP_ELEVATION = 80.0
 #: Segments drawn per flexible link.
 SEGMENTS = 24
+#: Least share of the boom's length that ``auto`` leaves on screen: a view in which the
+#: boom is seen more nearly end on than this (a line, or a dot) is not chosen.
+MIN_SPAN_SHOWN = 0.5
 
 
 def exaggerate(rigid: np.ndarray, actual: np.ndarray, k: float) -> np.ndarray:
@@ -114,6 +118,10 @@ class Scene:
         theory: the statics (``linear`` or ``second-order``).
         frame: the endpoint frame's name.
         view: where the camera stands, ``side``, ``front`` or ``top``.
+        aim: a point the endpoint is meant to reach (``boomkit reach``'s target), at
+            its display position (exaggerated as the boom is), base frame [m], (3,);
+            ``None`` when the scene has none. The scene is then the bent boom at a
+            command: ``residual`` is the true distance of its endpoint from the aim.
     """
 
     exaggeration: float
@@ -128,6 +136,7 @@ class Scene:
     theory: str = DEFAULT_THEORY
     frame: str = ""
     view: str = "side"
+    aim: np.ndarray | None = None
 
     def overlay(self, name: str) -> Overlay:
         """The overlay called ``name``."""
@@ -169,12 +178,32 @@ def screen_axes(view_axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return right, np.cross(view_axis, right)
 
 
+def span_shown(joints: np.ndarray, view_axis: np.ndarray) -> float:
+    """The share of a boom's length that a camera along ``view_axis`` sees, in [0, 1].
+
+    Args:
+        joints: the points of the boom's axis, base to endpoint [m], (n, 3).
+        view_axis: unit vector towards the camera, (3,).
+
+    Returns:
+        Σ |dᵢ projected on the screen| / Σ |dᵢ| over the axis's pieces dᵢ (1 when the
+        boom has no length).
+    """
+    pieces = np.diff(np.asarray(joints, dtype=float), axis=0)
+    length = float(np.linalg.norm(pieces, axis=1).sum())
+    if length <= 0.0:
+        return 1.0
+    seen = pieces - np.outer(pieces @ view_axis, view_axis)
+    return float(np.linalg.norm(seen, axis=1).sum()) / length
+
+
 def build_scene(
     boom: Boom,
     state: PoseState,
     compensation: Compensation,
     exaggeration: float = 20.0,
     view: str = "auto",
+    aim: object = None,
 ) -> Scene:
     """The three overlays and markers for one pose, exaggerated K times.
 
@@ -186,8 +215,12 @@ def build_scene(
         view: where the camera stands: ``side`` (square to the plane the boom luffs in,
             where its sag shows) or ``front`` (in that plane, beyond the tip looking back
             at the base, where sideways deflection such as wind shows), ``top`` (from
-            above, 80° up) or ``auto`` (the one in which the endpoint's deviation looks
-            longest).
+            above, 80° up) or ``auto``: of the views that show at least
+            :data:`MIN_SPAN_SHOWN` of the boom's length (see :func:`span_shown`), the one
+            in which the endpoint's deviation looks longest.
+        aim: a point the endpoint is meant to reach [m], (3,) (``boomkit reach``'s
+            target), drawn as the target; ``state`` is then the pose at the command and
+            ``compensation`` its ``none`` compensation. ``None``: no such point.
 
     Returns:
         The scene.
@@ -210,6 +243,11 @@ def build_scene(
             f"exaggeration must be in (0, {MAX_EXAGGERATION:g}], got {exaggeration!r}"
         )
     k = float(exaggeration)
+    goal = None
+    if aim is not None:
+        goal = np.asarray(aim, dtype=float)
+        if goal.shape != (3,) or not np.all(np.isfinite(goal)):
+            raise ArgumentError("aim", aim, "three finite coordinates [m]", where)
     commanded = boom.pose(
         compensation.q_command,
         load=state.load,
@@ -234,7 +272,8 @@ def build_scene(
         target + k * (compensation.endpoint_compensated - target),
     )
     overlays = (rigid, deflected, compensated)
-    points = [target]
+    shown_aim = None if goal is None else target + k * (goal - target)
+    points = [target] if shown_aim is None else [target, shown_aim]
     for o in overlays:
         points.extend(o.oMi[:, :3, 3])
         points.append(o.endpoint)
@@ -261,11 +300,16 @@ def build_scene(
     if view == "auto":
         # The view in which the endpoint's deviation shows the longest on screen (the
         # first of side, front, top on a tie): sag shows from the side and the front,
-        # sideways deflection from the front and above.
+        # sideways deflection from the front and above. But not one that sees the boom
+        # end on (a boom stretched out horizontally is a line from the front): of those
+        # the one that shows the most of it.
+        axis_points = np.vstack([state.oMi_rigid[1:, :3, 3], target])
+        span = {a: span_shown(axis_points, v) for a, v in axes.items()}
         shift = state.endpoint_deflected - target
         shown = {a: float(np.linalg.norm(shift - (shift @ v) * v)) for a, v in axes.items()}
-        best = max(shown.values())
-        view = next(a for a in axes if shown[a] >= best * (1 - 1e-9))
+        fair = [a for a in axes if span[a] >= MIN_SPAN_SHOWN] or [max(span, key=span.__getitem__)]
+        best = max(shown[a] for a in fair)
+        view = next(a for a in fair if shown[a] >= best * (1 - 1e-9))
     axis = axes[view]
     return Scene(
         exaggeration=k,
@@ -273,18 +317,31 @@ def build_scene(
         overlays=overlays,
         target=target.copy(),
         deviation=state.deviation,
-        residual=compensation.residual,
+        residual=(
+            compensation.residual
+            if goal is None
+            else float(np.linalg.norm(state.endpoint_deflected - goal))
+        ),
         bounds=np.array([pts.min(0), pts.max(0)]),
         view_axis=axis,
         load=state.load,
         theory=state.theory,
         frame=state.frame,
         view=view,
+        aim=shown_aim,
     )
 
 
 #: Most poses of a path drawn as keyframes (a longer path is thinned evenly, ends kept).
 MAX_PATH_FRAMES = 24
+
+
+def path_samples(count: int) -> np.ndarray:
+    """The samples of a path of ``count`` that its animation draws, (m,) ints.
+
+    All of them, or :data:`MAX_PATH_FRAMES` evenly spread with both ends kept.
+    """
+    return np.unique(np.round(np.linspace(0, count - 1, min(count, MAX_PATH_FRAMES))).astype(int))
 
 
 def path_scenes(
@@ -297,6 +354,7 @@ def path_scenes(
     theory: str = DEFAULT_THEORY,
     exaggeration: float = 20.0,
     view: str = "auto",
+    samples: object = None,
 ) -> list[Scene]:
     """The scenes of a trajectory (``boomkit path``), at most :data:`MAX_PATH_FRAMES`.
 
@@ -313,10 +371,11 @@ def path_scenes(
         frame: the endpoint frame.
         theory: the statics.
         exaggeration: display factor K.
-        view: as :func:`build_scene`; ``auto`` decides on the first sample for all.
+        view: as :func:`build_scene`; ``auto`` decides on the first drawn sample for all.
+        samples: the indices of the samples to draw (0-based); :func:`path_samples`
+            when ``None``.
     """
-    k = target.shape[0]
-    keep = np.unique(np.round(np.linspace(0, k - 1, min(k, MAX_PATH_FRAMES))).astype(int))
+    keep = path_samples(target.shape[0]) if samples is None else np.asarray(samples, dtype=int)
     scenes: list[Scene] = []
     for i in keep:
         state = boom.pose(
@@ -342,3 +401,54 @@ def path_scenes(
         scene = build_scene(boom, state, comp, exaggeration, scenes[0].view if scenes else view)
         scenes.append(scene)
     return scenes
+
+
+def command_scene(
+    boom: Boom,
+    q_command: object,
+    aim: object,
+    load: Load | None = None,
+    frame: str | None = None,
+    theory: str = DEFAULT_THEORY,
+    exaggeration: float = 20.0,
+    view: str = "auto",
+    allow_large_deflection: bool = False,
+) -> Scene:
+    """The bent boom at a command, and the point it is meant to reach (a reach's result).
+
+    Grey, the rigid boom at the command; red, the bent boom at the command; the target
+    ``aim`` drawn as a blue ring at its display position, exaggerated as the boom is
+    (a command that meets the target puts the red endpoint inside the ring, at any K).
+    ``boomkit view --q … --target X Y Z`` and ``boomkit reach … --view`` draw this.
+
+    Args:
+        boom: the boom.
+        q_command: the joint command [rad] ([m] for prismatic joints), (nv,), unchecked
+            against the ranges (the caller checks).
+        aim: the target, base frame [m], (3,).
+        load: the load case.
+        frame: the endpoint frame.
+        theory: the statics.
+        exaggeration: display factor K.
+        view: as :func:`build_scene`.
+        allow_large_deflection: draw a boom that bends beyond a quarter of its length.
+    """
+    state = boom.pose(
+        q_command,
+        load=load,
+        frame=frame,
+        allow_outside_limits=True,
+        theory=theory,
+        allow_large_deflection=allow_large_deflection,
+    )
+    comp = compensate(
+        boom,
+        state.q,
+        "none",
+        load,
+        frame,
+        allow_outside_limits=True,
+        theory=theory,
+        allow_large_deflection=allow_large_deflection,
+    )
+    return build_scene(boom, state, comp, exaggeration, view, aim=aim)

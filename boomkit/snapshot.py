@@ -11,12 +11,13 @@ import resource
 import shutil
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 
 from boomkit.errors import BoomkitError
 from boomkit.extras import need
 
-__all__ = ["render_png"]
+__all__ = ["render_allowance", "render_png"]
 
 #: Chromium's flags for a headless machine without a network (see the README).
 CHROMIUM_ARGS = [
@@ -115,16 +116,57 @@ def _scratch_parent() -> str | None:
     return None
 
 
-def render_png(html: str, width: int = 1280, height: int = 800, timeout_ms: int = 30_000) -> bytes:
+#: The time a scene may take to render [s]: this much for any page, and ...
+RENDER_BASE_S = 30.0
+#: ... this much more for every megabyte of drawing commands in it (meshcat's viewer
+#: itself, in every page, not counted). A pose of the 24 m boom is 0.4 MB and renders
+#: in about 4 s on two cores; an animation of 24 keyframes is 9 MB and takes 40 s.
+RENDER_PER_MB_S = 10.0
+#: What every meshcat page holds whatever its scene: the viewer's own code [bytes].
+VIEWER_CODE_BYTES = 860_000
+
+
+#: What a render waits for first (its own timeout, LAUNCH_TIMEOUT_MS).
+STARTING = "Chromium to start"
+
+
+def render_allowance(html: str) -> tuple[float, float]:
+    """How long the page ``html`` may take to render [s], and its scene's size [MB]."""
+    scene_mb = max(len(html.encode("utf-8")) - VIEWER_CODE_BYTES, 0) / 1e6
+    return RENDER_BASE_S + RENDER_PER_MB_S * scene_mb, scene_mb
+
+
+def render_png(
+    html: str, width: int = 1280, height: int = 800, allowance_s: float | None = None
+) -> bytes:
     """The page ``html`` (a meshcat static export) as it renders, in PNG bytes.
 
+    Args:
+        html: the page.
+        width: the picture's width [px].
+        height: its height [px].
+        allowance_s: how long loading the page and drawing its first frame may take
+            together [s]; :func:`render_allowance` when ``None`` (it grows with the scene).
+
     Raises:
-        BoomkitError: Playwright or Chromium is missing, or the page does not render.
+        BoomkitError: Playwright or Chromium is missing, or the page does not render
+            (within the allowance: the message says what was waited for, the scene's
+            size and the allowance).
     """
     need("playwright")
     from playwright.sync_api import Error, sync_playwright
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
+    allowed, scene_mb = render_allowance(html)
+    if allowance_s is not None:
+        allowed = allowance_s
     executable = _chromium()
+    stage = STARTING
+    started = time.monotonic()
+
+    def left_ms() -> float:
+        return max(1.0, 1000.0 * (allowed - (time.monotonic() - started)))
+
     with tempfile.TemporaryDirectory(prefix="boomkit-png-", dir=_scratch_parent()) as scratch:
         page_file = Path(scratch) / "scene.html"
         page_file.write_text(html, encoding="utf-8")
@@ -142,17 +184,29 @@ def render_png(html: str, width: int = 1280, height: int = 800, timeout_ms: int 
                     env={**os.environ, "TMPDIR": scratch},
                 )
                 try:
+                    # The allowance is for the page, not for Chromium's start.
+                    started = time.monotonic()
                     page = context.new_page()
-                    page.goto(page_file.as_uri(), timeout=timeout_ms)
+                    stage = "the page to load (its drawing commands to run)"
+                    page.goto(page_file.as_uri(), timeout=left_ms())
+                    stage = "the first frame to be drawn"
                     page.wait_for_function(
                         "() => window.viewer && viewer.needs_render === false",
-                        timeout=timeout_ms,
+                        timeout=left_ms(),
                     )
                     page.wait_for_timeout(300)
-                    return page.screenshot()
+                    stage = "the screenshot"
+                    return page.screenshot(timeout=left_ms())
                 finally:
                     context.close()
         except Error as exc:
+            if isinstance(exc, PlaywrightTimeout) and stage != STARTING:
+                raise BoomkitError(
+                    f"--png: Chromium rendered too slowly: still waiting for {stage} after "
+                    f"{time.monotonic() - started:.0f} s, the allowance for a scene of "
+                    f"{scene_mb:.1f} MB ({allowed:.0f} s: {RENDER_BASE_S:g} s and "
+                    f"{RENDER_PER_MB_S:g} s per MB); try again when the machine is less busy"
+                ) from None
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else "no message"
             limit = _address_limit()
             if limit is not None and "launch" in first:

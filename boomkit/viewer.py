@@ -83,15 +83,33 @@ def _label_png(lines: Sequence[str]) -> tuple[bytes, float]:
     return buffer.getvalue(), width / height
 
 
-def label_lines(boom: Boom, scene: Scene, q_deg: Sequence[float] | None = None) -> list[str]:
-    """The text of a scene's label: exaggeration and true deviation and residual."""
-    pose = ""
+def label_lines(
+    boom: Boom, scene: Scene, q_deg: Sequence[float] | None = None, caption: str = ""
+) -> list[str]:
+    """The text of a scene's label: exaggeration and true deviation and residual.
+
+    Args:
+        boom: the boom.
+        scene: the scene.
+        q_deg: the joint values to state, or none.
+        caption: words for the first line, after the boom's name (``sample 3 of 118``).
+    """
+    pose = f"  {caption}" if caption else ""
     if q_deg is not None:
-        pose = "  q = (" + ", ".join(f"{v:g}" for v in q_deg) + ")°"
+        pose += "  q = (" + ", ".join(f"{v:g}" for v in q_deg) + ")°"
     pose += f"  (seen from the {scene.view})"
     k = scene.exaggeration
     scale = "true scale" if k == 1 else f"displacements exaggerated {k:g} times (true scale: 1)"
     scale += f"; {scene.load.describe()}; {scene.theory} statics"
+    if scene.aim is not None:
+        return [
+            f"{boom.urdf_path.name}{pose}",
+            scale,
+            f"the bent endpoint misses the target by {scene.residual * 1000:.3f} mm; "
+            f"the rigid one (deflection ignored) by {scene.deviation * 1000:.1f} mm",
+            "grey: rigid at the command (dark line: its axis)   red: bent at the command   "
+            "blue ring and cross: target",
+        ]
     if scene.method == "path":
         return [
             f"{boom.urdf_path.name}{pose}",
@@ -201,11 +219,27 @@ class Viewer:
         return self.vis.static_html()
 
     # -- drawing ---------------------------------------------------------------------
-    def show(self, boom: Boom, scene: Scene, q_deg: Sequence[float] | None = None) -> None:
-        """Draw one pose's scene (replacing what was drawn)."""
+    def show(
+        self,
+        boom: Boom,
+        scene: Scene,
+        q_deg: Sequence[float] | None = None,
+        polyline: np.ndarray | None = None,
+        caption: str = "",
+    ) -> None:
+        """Draw one pose's scene (replacing what was drawn).
+
+        Args:
+            boom: the boom.
+            scene: the scene.
+            q_deg: the joint values shown in the label, or none.
+            polyline: points of a path drawn with it [m], (k, 3), or none.
+            caption: words for the label's first line (``sample 3 of 118``).
+        """
         self._clear()
-        framing = _framing([scene])
-        self._draw(boom, scene, "", q_deg, framing[2])
+        self._draw_path(polyline)
+        framing = _framing([scene], polyline)
+        self._draw(boom, scene, "", q_deg, framing[2], caption)
         self._frame_camera([scene], framing)
 
     def animate(
@@ -214,40 +248,54 @@ class Viewer:
         scenes: Sequence[Scene],
         q_deg: Sequence[Sequence[float]] | None = None,
         polyline: np.ndarray | None = None,
+        captions: Sequence[str] | None = None,
     ) -> None:
         """Draw several poses as an animation, one keyframe per pose.
+
+        Every moment of it shows one pose, the first and the last included: played to
+        its end it holds the last pose.
 
         Args:
             boom: the boom.
             scenes: one per keyframe.
             q_deg: the joint values shown in each label, or none.
             polyline: points of a path drawn under every keyframe [m], (k, 3), or none.
+            captions: words for each label's first line (``sample 3 of 118``), or none.
         """
         self._clear()
-        if polyline is not None and len(polyline) > 1:
-            points = np.asarray(polyline, dtype=np.float32).T
-            self.vis["path"].set_object(
-                g.Line(
-                    g.PointsGeometry(points),
-                    g.LineBasicMaterial(color=COLORS["target"], linewidth=3),
-                )
-            )
+        self._draw_path(polyline)
         anim = Animation()
-        framing = _framing(scenes)
+        framing = _framing(scenes, polyline)
         distance = framing[2]
         for k, scene in enumerate(scenes):
             shown = None if q_deg is None else q_deg[k]
-            self._draw(boom, scene, f"poses/{k}/", shown, distance)
+            self._draw(boom, scene, f"poses/{k}/", shown, distance, captions[k] if captions else "")
         n = len(scenes)
         # Pose k shows from frame k·F until (k + 1)·F; the last keyframe holds the last pose.
         for k in range(n + 1):
             for j in range(n):
                 with anim.at_frame(self.vis, k * FRAMES_PER_POSE) as frame:
                     frame[f"poses/{j}"].set_property("visible", "boolean", j == min(k, n - 1))
-        for j in range(1, len(scenes)):
-            self.vis[f"poses/{j}"].set_property("visible", False)
+        # Visibility is the animation's alone: no pose is hidden outside it. three.js
+        # writes an animated value only when it differs from the one it wrote before,
+        # starting from the value the node had when the animation was loaded, which in
+        # meshcat's static export (and for a browser that connects later) comes before
+        # any property of the scene: a pose hidden outside the animation stayed hidden
+        # when the first frame played was already the end (a slow page), and the scene
+        # came out empty.
         self.vis.set_animation(anim, play=True, repetitions=1)
         self._frame_camera(scenes, framing)
+
+    def _draw_path(self, polyline: np.ndarray | None) -> None:
+        if polyline is None or len(polyline) < 2:
+            return
+        points = np.asarray(polyline, dtype=np.float32).T
+        self.vis["path"].set_object(
+            g.Line(
+                g.PointsGeometry(points),
+                g.LineBasicMaterial(color=COLORS["target"], linewidth=3),
+            )
+        )
 
     def _clear(self) -> None:
         for name in ("rigid", "deflected", "compensated", "markers", "label", "poses", "path"):
@@ -260,6 +308,7 @@ class Viewer:
         prefix: str,
         q_deg: Sequence[float] | None,
         distance: float,
+        caption: str = "",
     ) -> None:
         model = boom.model
         flexible = {f.name for f in boom.flex_links}
@@ -271,7 +320,7 @@ class Viewer:
             self._draw_overlay(boom, model, visual, flexible, overlay, rigid_oMi, prefix)
         self._draw_rigid_reference(boom, scene, prefix)
         self._draw_markers(scene, prefix)
-        self._draw_label(boom, scene, prefix, q_deg, distance)
+        self._draw_label(boom, scene, prefix, q_deg, distance, caption)
 
     def _draw_rigid_reference(self, boom: Boom, scene: Scene, prefix: str) -> None:
         # The grey rigid boom nearly coincides with the green compensated one and hides
@@ -390,8 +439,11 @@ class Viewer:
     def _draw_markers(self, scene: Scene, prefix: str) -> None:
         span = float(np.linalg.norm(scene.bounds[1] - scene.bounds[0]))
         radius = max(0.012 * span, 1e-3)
+        # The blue ring: the target, which is the rigid endpoint unless the scene has an
+        # aim of its own (a reach's target; the rigid endpoint is then the grey boom's).
+        aim = scene.target if scene.aim is None else scene.aim
         markers = {
-            "target": (scene.target, COLORS["target"], radius),
+            "target": (aim, COLORS["target"], radius),
             "deflected": (scene.overlay("deflected").endpoint, COLORS["deflected"], radius),
         }
         if scene.method != "none":
@@ -414,10 +466,23 @@ class Viewer:
                         g.LineBasicMaterial(color=color, linewidth=3),
                     )
                 )
+                if scene.aim is not None:
+                    # A reach's target: cross hairs too, over everything, so that it
+                    # reads on the blue sky and behind the red endpoint it should meet.
+                    arms = np.array([-3.3, -1.1, 1.1, 3.3]) * r
+                    hairs = np.vstack([np.outer(arms, right), np.outer(arms, up)])
+                    self.vis[f"{prefix}markers/target/hairs"].set_object(
+                        g.LineSegments(
+                            g.PointsGeometry(hairs.T.astype(np.float32)),
+                            g.LineBasicMaterial(
+                                color=color, linewidth=3, depthTest=False, transparent=True
+                            ),
+                        )
+                    )
             else:
                 node.set_object(g.Sphere(r), g.MeshLambertMaterial(color=color))
             node.set_transform(tf.translation_matrix(point))
-        line = np.array([scene.target, scene.overlay("deflected").endpoint]).T.astype(np.float32)
+        line = np.array([aim, scene.overlay("deflected").endpoint]).T.astype(np.float32)
         self.vis[f"{prefix}markers/deviation_line"].set_object(
             g.Line(g.PointsGeometry(line), g.LineBasicMaterial(color=0x202020, linewidth=2))
         )
@@ -429,8 +494,9 @@ class Viewer:
         prefix: str,
         q_deg: Sequence[float] | None,
         distance: float,
+        caption: str = "",
     ) -> None:
-        png, aspect = _label_png(label_lines(boom, scene, q_deg))
+        png, aspect = _label_png(label_lines(boom, scene, q_deg, caption))
         low, high = scene.bounds
         right, up = screen_axes(scene.view_axis)
         # A fixed share of the window's width, whatever the boom's size, so that the
@@ -482,15 +548,26 @@ def _corners(low: np.ndarray, high: np.ndarray) -> np.ndarray:
     )
 
 
-def _framing(scenes: Sequence[Scene]) -> tuple[np.ndarray, float, float]:
+def _framing(
+    scenes: Sequence[Scene], polyline: np.ndarray | None = None
+) -> tuple[np.ndarray, float, float]:
     """Where the camera looks and how far it stands back to fit every scene and its label.
+
+    Args:
+        scenes: what is drawn.
+        polyline: a path drawn with them [m], (k, 3), or none.
 
     Returns:
         The point looked at [m] (3,), the diagonal of what is drawn [m], and the
         camera's distance from that point [m].
     """
-    low = np.min([s.bounds[0] for s in scenes], axis=0)
-    high = np.max([s.bounds[1] for s in scenes], axis=0)
+    lows = [s.bounds[0] for s in scenes]
+    highs = [s.bounds[1] for s in scenes]
+    if polyline is not None and len(polyline):
+        lows.append(np.min(polyline, axis=0))
+        highs.append(np.max(polyline, axis=0))
+    low = np.min(lows, axis=0)
+    high = np.max(highs, axis=0)
     axis = scenes[0].view_axis
     right, up = screen_axes(axis)
     corners = _corners(low, high)

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import argparse
 import math
-from typing import Any
+import sys
+from typing import TYPE_CHECKING, Any, TextIO
+
+import numpy as np
 
 from boomkit.boom import load
 from boomkit.cli.common import (
@@ -19,7 +22,12 @@ from boomkit.cli.common import (
     to_user,
 )
 from boomkit.cli.loads import add_load_arguments, load_case
+from boomkit.errors import BoomkitError
 from boomkit.files import to_json
+
+if TYPE_CHECKING:
+    from boomkit.boom import Boom
+    from boomkit.targets import Reach
 
 NAME = "reach"
 EXAMPLES = (
@@ -48,10 +56,26 @@ def add_parser(subparsers: Any) -> None:
     add_load_arguments(parser)
     add_theory_argument(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
+    parser.add_argument(
+        "--view", nargs="?", const="", metavar="FILE",
+        help="then draw the answer as `boomkit view --q COMMAND --target X Y Z` does: the bent "
+        "boom at the command and the target (a blue ring). Alone: served and opened in a "
+        "browser, as `boomkit view` (Ctrl-C to stop); FILE.html or FILE.png: written instead",
+    )  # fmt: skip
 
 
 def cmd_reach(args: argparse.Namespace) -> int:
     """``boomkit reach``: joint commands that put the deflected endpoint on a target."""
+    view = args.view
+    if view:
+        from boomkit.files import check_writable, refuse_overwriting_input
+
+        if not view.lower().endswith((".html", ".png")):
+            raise BoomkitError(
+                f"--view {view}: give a file ending in .html or .png, or no file to open a browser"
+            )
+        refuse_overwriting_input(view, args.urdf, args.beams, option="--view")
+        check_writable(view, "--view")
     boom = load(args.urdf, args.beams)
     q_from, pitch = target_options(boom, args)
     result = boom.reach(
@@ -60,7 +84,7 @@ def cmd_reach(args: argparse.Namespace) -> int:
     )  # fmt: skip
     if args.json:
         print(to_json(result.to_dict()))
-        return 0
+        return 0 if view is None else _view(boom, args, result, sys.stderr)
     mm = 1000.0
     aim = ", ".join(f"{v:.4f}" for v in result.target)
     print(f"{boom.urdf_path.name}: target ({aim}) m", end="")
@@ -91,4 +115,24 @@ def cmd_reach(args: argparse.Namespace) -> int:
     print(f"rigid IK (deflection ignored) misses by {result.rigid_miss * mm:.1f} mm{reaches}")
     if result.limited:
         print(f"on a limit: {', '.join(result.limited)}")
-    return 0
+    return 0 if view is None else _view(boom, args, result, sys.stdout)
+
+
+def _view(boom: Boom, args: argparse.Namespace, result: Reach, out: TextIO) -> int:
+    """``--view``: the bent boom at the command and the target, as ``boomkit view`` draws it."""
+    from boomkit.cli.view import Still, publish
+    from boomkit.scene import command_scene
+
+    scene = command_scene(
+        boom, result.q_command, result.target, load_case(args), args.frame, result.theory,
+        allow_large_deflection=args.allow_large_deflection,
+    )  # fmt: skip
+    q = result.q_command
+    shown = [[round(float(v), 4) + 0.0 for v in np.where(angular(boom), np.degrees(q), q)]]
+    view = args.view
+    is_png = view.lower().endswith(".png")
+    return publish(
+        boom, [scene], shown, None, None, Still(scene, shown[0], ""),
+        html=view if view and not is_png else None, png=view if is_png else None,
+        out=out,
+    )  # fmt: skip
