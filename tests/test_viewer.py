@@ -19,7 +19,7 @@ from processes import BOOMKIT, PATIENCE, Command, said
 import boomkit
 from boomkit.cli import main
 from boomkit.compensation import compensate
-from boomkit.scene import COLORS, build_scene
+from boomkit.scene import COLORS, MIN_SPAN_SHOWN, build_scene, span_shown
 from boomkit.snapshot import CHROMIUM_ARGS
 from boomkit.viewer import Viewer
 
@@ -732,8 +732,11 @@ def test_auto_view_is_side_for_sag_and_not_side_for_a_strong_side_wind(boom):
     comp = compensate(boom, windy.q, "none", load=wind)
     chosen = build_scene(boom, windy, comp)
     seen = lambda a: np.linalg.norm(shift - (shift @ a) * a)  # noqa: E731
+    axis = np.vstack([windy.oMi_rigid[1:, :3, 3], windy.endpoint_rigid])
     for view in ("side", "front", "top"):
-        assert seen(chosen.view_axis) >= seen(build_scene(boom, windy, comp, view=view).view_axis)
+        other = build_scene(boom, windy, comp, view=view).view_axis
+        if span_shown(axis, other) >= MIN_SPAN_SHOWN:  # of the views that show the boom
+            assert seen(chosen.view_axis) >= seen(other)
     assert chosen.view != "side"
 
 
@@ -920,3 +923,298 @@ def test_a_browser_named_in_boomkit_chromium_is_used_or_refused(
     captured = capsys.readouterr()
     assert captured.out == "" and captured.err.count("\n") == 1 and said in captured.err
     assert not png.exists()
+
+
+# -- views that never come out empty (issue 22) -------------------------------------------
+
+OTHER = (0.0, 53.0, -73.0, -49.0)
+WIND = ["--wind-pressure", "250", "--wind-direction", "-0.5", "0.866", "0"]
+
+#: Holds every animation frame until released: the page's first frame is then whatever
+#: the test makes it (a slow machine's first frame is the animation's end).
+HOLD_FRAMES = """
+window.__held = [];
+window.__raf = window.requestAnimationFrame.bind(window);
+window.requestAnimationFrame = (cb) => { window.__held.push(cb); return 0; };
+window.__release = () => {
+  window.requestAnimationFrame = window.__raf;
+  for (const cb of window.__held.splice(0)) window.__raf(cb);
+};
+"""
+
+
+def _coloured(png: bytes) -> dict[str, np.ndarray]:
+    """Masks of the red, green and blue (path, target) pixels of a picture."""
+    from PIL import Image
+
+    px = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=int)
+    r, g, b = px[..., 0], px[..., 1], px[..., 2]
+    return {
+        "red": (r > g + 60) & (r > b + 60),
+        "green": (g > r + 40) & (g > b + 40),
+        # The path's and the target's blue (0x1F5FD0), not the sky's paler gradient.
+        "blue": (b > r + 120) & (b > g + 60) & (g > 60),
+        "white": (r > 240) & (g > 240) & (b > 240),  # the label
+    }
+
+
+def _near(mask: np.ndarray, pixel, radius: int) -> int:
+    x, y = (int(round(v)) for v in pixel)
+    return int(mask[max(y - radius, 0) : y + radius + 1, max(x - radius, 0) : x + radius + 1].sum())
+
+
+@pytest.mark.parametrize("kind", ["poses", "path"])
+def test_animation_shows_a_boom_at_its_end_and_its_start(browser, tmp_path, trajectories, kind):
+    """Seeked to its end as its very first frame (a slow page), then to 0: a boom either way.
+
+    three.js writes an animated value only when it changed since it last wrote one; a
+    pose hidden outside the animation stayed hidden at the end and the scene was empty.
+    """
+    path = tmp_path / "anim.html"
+    argv = ["view", str(BOOM_URDF), "--html", str(path)]
+    if kind == "poses":
+        argv += ["--q", *map(str, POSE), "--q", *map(str, OTHER)]
+    else:
+        argv += ["--path", str(trajectories["24"]), "--line-mass", "29.5"]
+    assert main(argv) == 0
+    page = browser.new_page()
+    page.add_init_script(HOLD_FRAMES)
+    page.goto(path.as_uri(), timeout=TIMEOUT_MS)
+    # Every wait polled by a timer: Playwright's default polls on animation frames.
+    page.wait_for_function("() => window.viewer && viewer.animator.actions.length > 0", polling=100)
+    n = page.evaluate("() => viewer.animator.actions.length")
+    visible = lambda: [page.evaluate(INSPECT, f"poses/{k}")["visible"] for k in range(n)]  # noqa: E731
+    end_time = "() => { viewer.animator.pause(); viewer.animator.seek(viewer.animator.duration); }"
+    page.evaluate(end_time)
+    assert visible() == [k == n - 1 for k in range(n)]
+    page.evaluate("() => { viewer.set_dirty(); window.__release(); }")
+    page.wait_for_function("() => viewer.needs_render === false", polling=100)
+    page.wait_for_timeout(300)
+    end = _coloured(page.screenshot())
+    assert end["red"].sum() > 200 and end["green"].sum() > 200 and end["white"].sum() > 5000
+    page.evaluate("() => viewer.animator.seek(0)")
+    assert visible() == [k == 0 for k in range(n)]
+    page.wait_for_function("() => viewer.needs_render === false", polling=100)
+    page.wait_for_timeout(300)
+    start = _coloured(page.screenshot())
+    assert start["red"].sum() > 200 and start["green"].sum() > 200
+    page.close()
+
+
+def _png_page(monkeypatch, argv: list[str]) -> str:
+    """The page `boomkit view … --png` renders (captured in this process, not rendered)."""
+    import boomkit.snapshot
+
+    pages: list[str] = []
+    monkeypatch.setattr(boomkit.snapshot, "render_png", lambda html: pages.append(html) or b"png")
+    assert main(argv) == 0
+    assert len(pages) == 1
+    return pages[0]
+
+
+def test_png_of_several_poses_draws_one_pose_the_first_or_the_keyframe(
+    browser, boom, tmp_path, monkeypatch
+):
+    """--png of two --q poses: the first one alone, still (no animation); --keyframe 1 the other."""
+    argv = ["view", str(BOOM_URDF), "--q", *map(str, POSE), "--q", *map(str, OTHER)]
+    for keyframe, q in ((None, POSE), (1, OTHER), (-2, POSE)):
+        extra = [] if keyframe is None else ["--keyframe", str(keyframe)]
+        html = tmp_path / f"png{keyframe}.html"
+        html.write_text(_png_page(monkeypatch, [*argv, *extra, "--png", str(tmp_path / "x.png")]))
+        page, errors = open_scene(browser, html.as_uri())
+        assert page.evaluate("() => viewer.animator.actions.length") == 0
+        assert page.evaluate(INSPECT, "poses") is None
+        state = boom.pose(np.radians(q))
+        shown = state.endpoint_rigid + K * (state.endpoint_deflected - state.endpoint_rigid)
+        local = np.array(page.evaluate(INSPECT, "markers/deflected")["local"])
+        np.testing.assert_allclose(local, shown, atol=1e-3)
+        colours = _coloured(page.screenshot())
+        assert colours["red"].sum() > 200 and colours["green"].sum() > 200
+        assert colours["white"].sum() > 5000  # the label
+        assert errors == []
+        page.close()
+
+
+def test_png_of_a_path_is_one_light_scene_on_the_whole_polyline(
+    browser, tmp_path, monkeypatch, trajectories
+):
+    """--png of a path: the polyline and the boom at one sample, as light as one pose."""
+    traj = str(trajectories["24"])
+    argv = ["view", str(BOOM_URDF), "--path", traj, "--line-mass", "29.5"]
+    animated = tmp_path / "anim.html"
+    assert main([*argv, "--html", str(animated)]) == 0
+    pose_argv = ["view", str(BOOM_URDF), "--q", *map(str, POSE), "--png", str(tmp_path / "p.png")]
+    pose = _png_page(monkeypatch, pose_argv)
+    for keyframe in ("0", "-1"):
+        page_text = _png_page(
+            monkeypatch, [*argv, "--keyframe", keyframe, "--png", str(tmp_path / "x.png")]
+        )
+        # One boom, not three: the animation's weight is what timed out at 118 samples.
+        assert len(page_text) < 1.2 * len(pose) < animated.stat().st_size, len(page_text)
+        html = tmp_path / f"path{keyframe}.html"
+        html.write_text(page_text)
+        page, errors = open_scene(browser, html.as_uri(), expect="markers/compensated")
+        assert page.evaluate(INSPECT, "path") is not None
+        sample = np.array([[15.0, 0.0, 8.0], [15.0, 1.0, 8.0]][int(keyframe)])
+        local = np.array(page.evaluate(INSPECT, "markers/compensated")["local"])
+        np.testing.assert_allclose(local, sample, atol=1e-3)
+        assert errors == []
+        page.close()
+
+
+def test_png_of_a_path_renders_the_polyline_and_the_last_sample(tmp_path, trajectories):
+    """`view --path … --keyframe -1 --png`, as a user runs it: the boom, the label, the path."""
+    if not CHROMIUM.exists():
+        (pytest.fail if os.environ.get("CI") else pytest.skip)(f"{CHROMIUM} not found")
+    path = tmp_path / "path.png"
+    argv = [*BOOMKIT, "view", str(BOOM_URDF), "--path", str(trajectories["24"])]
+    argv += ["--line-mass", "29.5", "--keyframe", "-1", "--png", str(path)]
+    done = subprocess.run(argv, capture_output=True, text=True, timeout=PATIENCE * 2)
+    assert done.returncode == 0 and done.stdout == f"wrote {path}\n", done.stderr
+    colours = _coloured(path.read_bytes())
+    for colour, least in (("red", 200), ("green", 200), ("blue", 30), ("white", 5000)):
+        assert colours[colour].sum() > least, (colour, colours[colour].sum())
+
+
+def test_render_allowance_grows_with_the_scene_and_a_slow_render_says_why(tmp_path):
+    """The allowance is a base and so much per MB; running out names the wait, size, allowance."""
+    from boomkit.snapshot import RENDER_BASE_S, RENDER_PER_MB_S, render_allowance
+
+    small, small_mb = render_allowance("x" * 1_000_000)
+    large, large_mb = render_allowance("x" * 10_000_000)
+    assert small >= RENDER_BASE_S and large - small == pytest.approx(RENDER_PER_MB_S * 9.0)
+    assert large_mb == pytest.approx(small_mb + 9.0)
+    if not CHROMIUM.exists():
+        (pytest.fail if os.environ.get("CI") else pytest.skip)(f"{CHROMIUM} not found")
+    html = tmp_path / "slow.html"
+    # A page that never finishes its first frame (no meshcat viewer in it).
+    html.write_text("<html><body>" + "<!-- scene -->" * 100_000 + "</body></html>")
+    script = (
+        "import sys; from pathlib import Path; from boomkit.errors import BoomkitError\n"
+        "from boomkit.snapshot import render_png\n"
+        "try: render_png(Path(sys.argv[1]).read_text(), allowance_s=1.0)\n"
+        "except BoomkitError as exc: print(exc)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script, str(html)], capture_output=True, text=True, timeout=120
+    )
+    said_ = done.stdout.strip()
+    assert "rendered too slowly: still waiting for the first frame to be drawn" in said_, done
+    assert "after 1 s, the allowance for a scene of 0.5 MB (1 s:" in said_, said_
+
+
+def test_auto_view_never_sees_the_boom_end_on_with_a_side_wind(boom):
+    """Side wind on a stretched-out boom: not the front view (a line), half its length shown."""
+    q = np.radians((30.0, 5.0, -5.0, 35.0))
+    wind = boomkit.Load(wind_pressure=250.0, wind_direction=(-0.5, 0.866, 0.0))
+    state = boom.pose(q, load=wind)
+    comp = compensate(boom, q, "none", load=wind)
+    axis = np.vstack([state.oMi_rigid[1:, :3, 3], state.endpoint_rigid])
+    front = build_scene(boom, state, comp, view="front")
+    assert span_shown(axis, front.view_axis) < MIN_SPAN_SHOWN  # what was chosen before
+    chosen = build_scene(boom, state, comp)
+    assert span_shown(axis, chosen.view_axis) >= MIN_SPAN_SHOWN, chosen.view
+    # Projected end to end as well: the boom's reach on screen is at least half its own.
+    reach = state.endpoint_rigid - state.oMi_rigid[1, :3, 3]
+    on_screen = reach - (reach @ chosen.view_axis) * chosen.view_axis
+    assert np.linalg.norm(on_screen) >= 0.5 * np.linalg.norm(reach)
+
+
+def test_auto_view_shows_half_the_boom_whatever_the_pose_and_wind(boom):
+    """Over poses and wind directions: `auto` shows ≥ half the boom whenever a view can."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    low, high = boom.model.lowerPositionLimit, boom.model.upperPositionLimit
+
+    @settings(max_examples=15, deadline=None, derandomize=True)
+    @given(
+        st.lists(st.floats(0.0, 1.0), min_size=4, max_size=4),
+        st.floats(0.0, 2 * np.pi),
+    )
+    def check(share, heading):
+        q = low + np.array(share) * (high - low)
+        blowing = (np.cos(heading), np.sin(heading), 0.0)
+        wind = boomkit.Load(wind_pressure=400.0, wind_direction=blowing)
+        state = boom.pose(q, load=wind)
+        comp = compensate(boom, q, "none", load=wind, allow_outside_limits=True)
+        axis = np.vstack([state.oMi_rigid[1:, :3, 3], state.endpoint_rigid])
+        spans = [span_shown(axis, build_scene(boom, state, comp, view=v).view_axis)
+                 for v in ("side", "front", "top")]  # fmt: skip
+        chosen = span_shown(axis, build_scene(boom, state, comp).view_axis)
+        assert chosen >= min(MIN_SPAN_SHOWN, max(spans)) - 1e-12
+
+    check()
+
+
+def test_target_is_drawn_where_the_bent_endpoint_at_the_reach_command_is(browser, boom, tmp_path):
+    """`reach --view FILE.html` and `view --q COMMAND --target`: ring on the red endpoint."""
+    target = ["15", "0", "8"]
+    result = boom.reach(np.array([15.0, 0.0, 8.0]))
+    command = [f"{v:.10f}" for v in np.degrees(result.q_command)]
+    pages = {"reach": tmp_path / "reach.html", "view": tmp_path / "view.html"}
+    argv = ["reach", str(BOOM_URDF), "--target", *target, "--view", str(pages["reach"])]
+    assert main(argv) == 0
+    argv = ["view", str(BOOM_URDF), "--q", *command, "--target", *target]
+    assert main([*argv, "--html", str(pages["view"])]) == 0
+    for name, page_file in pages.items():
+        page, errors = open_scene(browser, page_file.as_uri())
+        ring = page.evaluate(INSPECT, "markers/target")
+        red = page.evaluate(INSPECT, "markers/deflected")
+        assert page.evaluate(INSPECT, "markers/compensated") is None  # at the command: no green
+        assert np.hypot(*np.subtract(ring["pixel"], red["pixel"])) < 3.0, (name, ring, red)
+        # The rigid endpoint at the command is ~95 mm × 20 away: not where the ring is.
+        rigid = boom.pose(result.q_command).endpoint_rigid
+        assert np.linalg.norm(np.array(ring["local"]) - rigid) > 1.0
+        colours = _coloured(page.screenshot())
+        assert _near(colours["red"], red["pixel"], 4) > 10
+        assert _near(colours["blue"], ring["pixel"], 30) > 20, name  # the ring and cross hairs
+        assert errors == []
+        page.close()
+
+
+def test_reach_view_writes_a_picture_with_the_target(tmp_path):
+    """`reach … --view FILE.png`: the answer as usual on stdout, then the picture."""
+    if not CHROMIUM.exists():
+        (pytest.fail if os.environ.get("CI") else pytest.skip)(f"{CHROMIUM} not found")
+    path = tmp_path / "reach.png"
+    argv = [*BOOMKIT, "reach", str(BOOM_URDF), "--target", "15", "0", "8", "--view", str(path)]
+    done = subprocess.run(argv, capture_output=True, text=True, timeout=PATIENCE * 2)
+    assert done.returncode == 0, done.stderr
+    assert "residual of the deflected endpoint" in done.stdout
+    assert done.stdout.endswith(f"wrote {path}\n")
+    colours = _coloured(path.read_bytes())
+    assert colours["red"].sum() > 200 and colours["blue"].sum() > 20
+    assert colours["green"].sum() < 50  # the bent boom at the command only
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--q", *map(str, POSE), "--keyframe", "1"], "--keyframe 1: the view has 1 pose(s)"),
+        (["--q", *map(str, POSE), "--q", *map(str, OTHER), "--keyframe", "-3"], "-2 to -1"),
+        (["--q", *map(str, POSE), "--target", "15", "0", "8", "--method", "exact"],
+         "--method exact does not apply"),
+    ],
+)  # fmt: skip
+def test_view_keyframe_and_target_bad_input(capsys, tmp_path, argv, message):
+    """A keyframe out of range, --target with a compensation: one line, status 2."""
+    html = tmp_path / "v.html"
+    assert main(["view", str(BOOM_URDF), *argv, "--html", str(html)]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and message in err, err
+    assert not html.exists()
+
+
+def test_view_target_with_a_path_and_reach_view_of_another_kind_are_refused(
+    capsys, tmp_path, trajectories
+):
+    """--target with --path, or reach --view to a .txt: one line, status 2, nothing written."""
+    argv = ["view", str(BOOM_URDF), "--path", str(trajectories["24"]), "--target", "1", "2", "3"]
+    assert main([*argv, "--no-browser"]) == 2
+    assert "--target goes with --q" in capsys.readouterr().err
+    bad = tmp_path / "v.txt"
+    argv = ["reach", str(BOOM_URDF), "--target", "15", "0", "8", "--view", str(bad)]
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and ".html or .png" in err and not bad.exists()
