@@ -34,7 +34,8 @@ EXAMPLES = (
     "examples:\n"
     f"  boomkit reach {B} --target 15 0 8\n"
     f"  boomkit reach {B} --target 15 0 8 --pitch -60 --line-mass 29.5 --json\n"
-    f"  boomkit reach {B} --target 15 0 8 --from 0 60 -40 -80"
+    f"  boomkit reach {B} --target 15 0 8 --from 0 60 -40 -80\n"
+    f"  boomkit reach {B} --target 15 0 8 --view reach.png"
 )
 
 
@@ -59,8 +60,8 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument(
         "--view", nargs="?", const="", metavar="FILE",
         help="then draw the answer as `boomkit view --q COMMAND --target X Y Z` does: the bent "
-        "boom at the command and the target (a blue ring). Alone: served and opened in a "
-        "browser, as `boomkit view` (Ctrl-C to stop); FILE.html or FILE.png: written instead",
+        "boom at the command and the target (a blue ring and cross). Alone: served and opened "
+        "in a browser, as `boomkit view` (Ctrl-C to stop); FILE.html or FILE.png: written instead",
     )  # fmt: skip
 
 

@@ -38,7 +38,7 @@ EXAMPLES = (
     f"  boomkit view {B} --q 0 5 -5 35 --method none --exaggerate 1\n"
     f"  boomkit view {B} --path trajectory.csv --html path.html\n"
     f"  boomkit view {B} --path trajectory.csv --keyframe -1 --png end.png\n"
-    f"  boomkit view {B} --q 0 66.12 -52.07 -68.37 --target 15 0 8"
+    f"  boomkit view {B} --q 0 66.1479 -52.0905 -68.368 --target 15 0 8"
 )
 
 
@@ -70,9 +70,9 @@ def add_parser(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--target", nargs=3, type=number, metavar=("X", "Y", "Z"),
-        help="draw this point [m] as the target (a blue ring) and --q as the command that "
-        "should reach it: the bent boom at --q, no compensation (what `boomkit reach` "
-        "answers; `reach --view` draws the same)",
+        help="draw this point [m] as the target (a blue ring and cross) and --q as the "
+        "command that should reach it: the bent boom at --q, no compensation (what "
+        "`boomkit reach` answers; `reach --view` draws the same)",
     )  # fmt: skip
     parser.add_argument(
         "--keyframe", dest="keyframe", type=int, metavar="K",
