@@ -201,11 +201,16 @@ def render_png(
                     context.close()
         except Error as exc:
             if isinstance(exc, PlaywrightTimeout) and stage != STARTING:
+                rule = (
+                    f"{RENDER_BASE_S:g} s and {RENDER_PER_MB_S:g} s per MB"
+                    if allowance_s is None
+                    else "as given"
+                )
                 raise BoomkitError(
                     f"--png: Chromium rendered too slowly: still waiting for {stage} after "
-                    f"{time.monotonic() - started:.0f} s, the allowance for a scene of "
-                    f"{scene_mb:.1f} MB ({allowed:.0f} s: {RENDER_BASE_S:g} s and "
-                    f"{RENDER_PER_MB_S:g} s per MB); try again when the machine is less busy"
+                    f"{time.monotonic() - started:.1f} s, the allowance for a scene of "
+                    f"{scene_mb:.1f} MB ({allowed:.3g} s: {rule}); try again when the machine "
+                    "is less busy"
                 ) from None
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else "no message"
             limit = _address_limit()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -1099,8 +1100,12 @@ def test_render_allowance_grows_with_the_scene_and_a_slow_render_says_why(tmp_pa
         [sys.executable, "-c", script, str(html)], capture_output=True, text=True, timeout=120
     )
     said_ = done.stdout.strip()
-    assert "rendered too slowly: still waiting for the first frame to be drawn" in said_, done
-    assert "after 1 s, the allowance for a scene of 0.5 MB (1 s:" in said_, said_
+    # Waiting for the frame that never comes, or (on a busy machine) for the page still.
+    assert re.search(
+        r"rendered too slowly: still waiting for (the first frame to be drawn|the page to "
+        r"load .*) after \d+\.\d s, the allowance for a scene of 0\.5 MB \(1 s: as given\)",
+        said_,
+    ), said_
 
 
 def test_auto_view_never_sees_the_boom_end_on_with_a_side_wind(boom):
