@@ -367,6 +367,62 @@ def _paper_dq(engine: Engine, target: BatchState, source: ShapeSource | None) ->
     return dq
 
 
+def _bounded_step(
+    jac: np.ndarray,
+    e_p: np.ndarray,
+    e_o: np.ndarray,
+    q: np.ndarray,
+    rows: np.ndarray,
+    free: np.ndarray,
+    limited: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+) -> np.ndarray:
+    """One Newton step within the joint ranges: the joints it would take beyond them stop.
+
+    A joint that the step would take past a limit is moved to the limit and frozen
+    (``free`` and ``limited`` updated at ``rows``), and the step of the others is solved
+    again for what is left of the error once it has moved — not the step computed as if
+    it had gone on. At most one pass per joint.
+
+    Args:
+        jac: the endpoint Jacobians (k, 6, nv) at ``q``.
+        e_p: position errors (k, 3) [m].
+        e_o: orientation errors (k, 3) [rad].
+        q: the current joint values (k, nv) [rad].
+        rows: which poses of ``free`` and ``limited`` these are, (k,).
+        free: the joints still free to move, (n, nv) bool, updated.
+        limited: the joints stopped at a limit, (n, nv) bool, updated.
+        lower: the joint ranges' lower ends (nv,) [rad].
+        upper: their upper ends (nv,) [rad].
+
+    Returns:
+        The new joint values (k, nv), within the ranges.
+    """
+    jp, jo = jac[:, :3], jac[:, 3:]
+    moved = np.zeros_like(q)
+    for _ in range(q.shape[1]):
+        mask = free[rows]
+        left_p = e_p - np.einsum("nij,nj->ni", jp, moved)
+        left_o = e_o - np.einsum("nij,nj->ni", jo, moved)
+        dq = prioritised_step(jp * mask[:, None, :], jo * mask[:, None, :], left_p, left_o)
+        dq = dq * mask
+        stepped = q + moved + dq
+        out = ((stepped < lower) | (stepped > upper)) & mask
+        if not out.any():
+            break
+        # Only the joint the step meets its limit first stops (one per pose and pass):
+        # the others' steps were solved with it moving on, and are solved again.
+        bound = np.where(stepped < lower, lower, upper)
+        reach = np.where(out, (bound - q - moved) / np.where(dq == 0.0, 1.0, dq), np.inf)
+        r = np.flatnonzero(out.any(axis=1))
+        c = np.argmin(reach[r], axis=1)
+        moved[r, c] = bound[r, c] - q[r, c]
+        free[rows[r], c] = False
+        limited[rows[r], c] = True
+    return np.clip(q + moved + dq, lower, upper)
+
+
 def _exact(
     engine: Engine,
     target: BatchState,
@@ -374,7 +430,14 @@ def _exact(
     free: np.ndarray,
     limited: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Newton on the deflected chain; returns q, iterations and the final endpoint frame."""
+    """Newton on the deflected chain; returns q, iterations and the final endpoint frame.
+
+    Each pose's command is the one whose endpoint came nearest the target: a step that
+    a joint limit cut short (the joint clamped, the others stepping as if it had moved)
+    can leave the endpoint farther off than it started, and the iterations from there,
+    with fewer joints, need not come back. Where the last iterate is farther off than
+    the best one by more than :data:`POSITION_TOL`, the best one is the answer.
+    """
     lower, upper = engine.boom.lower, engine.boom.upper
     p_t, r_t = target.endpoint_rigid, target.rotation_rigid
     n = p_t.shape[0]
@@ -385,11 +448,33 @@ def _exact(
     previous = np.full(n, np.inf)
     active = np.arange(n)
     state = target if source is None else _evaluate(engine, q, source, active)
+    best_err = np.full(n, np.inf)
+    best_q, best_p, best_r = q.copy(), np.empty((n, 3)), np.empty((n, 3, 3))
+
+    def remember(rows: np.ndarray, err: np.ndarray, now: BatchState) -> None:
+        better = err < best_err[rows]
+        where = rows[better]
+        best_err[where] = err[better]
+        best_q[where] = q[where]
+        best_p[where] = now.endpoint_deflected[better]
+        best_r[where] = now.rotation_deflected[better]
+
+    def settle(rows: np.ndarray, err: np.ndarray) -> None:
+        worse = rows[err > best_err[rows] + POSITION_TOL]
+        q[worse] = best_q[worse]
+        final_p[worse] = best_p[worse]
+        final_r[worse] = best_r[worse]
+        # A joint clamped only after the best iterate is not at its limit there.
+        at_limit = (best_q[worse] <= lower) | (best_q[worse] >= upper)
+        limited[worse] &= at_limit
+
     for iteration in range(1, MAX_ITERATIONS + 1):
         e_p = p_t[active] - state.endpoint_deflected
+        err = np.linalg.norm(e_p, axis=1)
+        remember(active, err, state)
         e_o = log3(r_t[active] @ np.swapaxes(state.rotation_deflected, 1, 2))
         norm_o = np.linalg.norm(e_o, axis=1)
-        done = (np.linalg.norm(e_p, axis=1) < POSITION_TOL) & (
+        done = (err < POSITION_TOL) & (
             (norm_o < ORIENTATION_TOL) | (np.abs(previous[active] - norm_o) < 1e-12)
         )
         done |= ~free[active].any(axis=1)
@@ -397,6 +482,7 @@ def _exact(
         iterations[finished] = iteration - 1
         final_p[finished] = state.endpoint_deflected[done]
         final_r[finished] = state.rotation_deflected[done]
+        settle(finished, err[done])
         keep = ~done
         if not keep.any():
             return q, iterations, final_p, final_r
@@ -405,19 +491,15 @@ def _exact(
             state = state.select(keep)
             norm_o = norm_o[keep]
         previous[active] = norm_o
-        mask = free[active][:, None, :]
-        jac = engine.jacobian(state) * mask
-        dq = prioritised_step(jac[:, :3], jac[:, 3:], e_p, e_o) * free[active]
-        stepped = q[active] + dq
-        clipped = np.clip(stepped, lower, upper)
-        hit = (clipped != stepped) & free[active]
-        rows, cols = np.nonzero(hit)
-        free[active[rows], cols] = False
-        limited[active[rows], cols] = True
-        q[active] = clipped
+        q[active] = _bounded_step(
+            engine.jacobian(state), e_p, e_o, q[active], active, free, limited, lower, upper
+        )
         state = _evaluate(engine, q[active], source, active)
     final_p[active] = state.endpoint_deflected
     final_r[active] = state.rotation_deflected
+    err = np.linalg.norm(p_t[active] - state.endpoint_deflected, axis=1)
+    remember(active, err, state)
+    settle(active, err)
     return q, iterations, final_p, final_r
 
 

@@ -92,6 +92,30 @@ def test_exact_clamps_at_a_joint_limit_and_says_what_is_unmet(boom):
     assert comp.unmet == ("orientation",) and comp.orientation_residual > 1e-4
 
 
+def test_a_clamped_exact_command_is_never_worse_than_none(boom):
+    """At a joint limit, exact compensation never leaves more than the deviation itself.
+
+    At (171.9°, 0.65°, 0°, −112.6°) with 200 kg, j2 at its limit: the Newton step clamped
+    j1 and j2 together as if both had moved on, and ended 323 mm off where doing nothing
+    leaves 123 mm (``boomkit worst --of residual:exact`` found it). The joint that meets
+    its limit first stops, and the others' step is solved again: the target is met.
+    """
+    load = boomkit.Load(payload=200.0)
+    q = np.radians([171.9146, 0.6547, 0.0, -112.5521])
+    deviation = boom.pose(q, load=load).deviation
+    comp = compensate(boom, q, "exact", load=load)
+    assert deviation > 0.1 and comp.residual < 1e-6 and "j2" in comp.limited
+    # Over random poses near the limits: never worse than no compensation.
+    rng = np.random.default_rng(7)
+    span = boom.upper - boom.lower
+    poses = boom.lower + span * rng.choice([0.0, 0.01, 0.5, 0.99, 1.0], size=(300, 4))
+    poses[:, 0] = rng.uniform(-np.pi, np.pi, 300)
+    arrays, comps = boom.study(poses, load=load, methods=("exact",))
+    clamped = comps["exact"].limited.any(axis=1)
+    assert clamped.sum() > 50
+    assert np.all(comps["exact"].residual <= arrays.deviation + 1e-7)
+
+
 def test_frozen_deflection_jacobian_is_within_two_percent_of_finite_differences(boom):
     """The Jacobian of the deflected chain is off the full one by ~deviation/length."""
     q = np.radians([0, 5, -5, 35])

@@ -9,9 +9,15 @@ Studies whose load cases have wind or a tip force now also carry those terms' co
 added must be load columns, and with them left out the file is the golden one, byte
 for byte. Every other study is byte-identical as it is.
 
-One deliberate change since: ``LINK_w_m`` of a link folded back beyond the vertical
-changed sign (issue 21: sag positive whichever way the link points); only those cells
-of the files were flipped.
+Deliberate changes since:
+
+* ``LINK_w_m`` of a link folded back beyond the vertical changed sign (issue 21: sag
+  positive whichever way the link points); only those cells of the files were flipped.
+* The exact compensation of a pose that meets a joint limit: the joint the Newton step
+  meets its limit first stops, and the others' step is solved again (it had been taken
+  as if that joint moved on). 1 row of ``sensors_36m`` and 14 of ``wind_52m`` changed,
+  all of them clamped poses: the commands (``exact_dq*``), fewer iterations, a residual
+  that was 1.35 mm now 0, the others within the 1e-7 m tolerance as before.
 """
 
 from __future__ import annotations
