@@ -74,6 +74,7 @@ nav:
   - How-to:
       - One pose: howto/pose.md
       - Pose studies and plots: howto/study.md
+      - The worst case: howto/worst.md
       - Compensation: howto/compensation.md
       - Targets and paths: howto/targets.md
       - Viewing a boom: howto/view.md

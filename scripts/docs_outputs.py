@@ -55,6 +55,7 @@ RUNS = [
         ],
         figures="figures",
     ),
+    Run("tutorial-worst", ["boomkit worst my_boom.urdf --of deviation --line-mass 29.5"]),
     Run("tutorial-reach", ["boomkit reach my_boom.urdf --target 18 3 6 --line-mass 29.5"]),
     Run(
         "tutorial-path",
@@ -75,6 +76,16 @@ RUNS = [
         ],
         files={"slab.csv": SLAB_24},
     ),
+    Run(
+        "study-24m-summary",
+        [
+            f"boomkit study {B24} --random 10000 --seed 1 --line-mass 29.5 --method exact paper"
+            " -o study.csv --json-summary"
+        ],
+    ),
+    Run("worst-24m", [f"boomkit worst {B24}"]),
+    Run("worst-torque-json", [f"boomkit worst {B24} --of torque:j1 --payload 200 --json"]),
+    Run("worst-utilisation", [f"boomkit worst {B24} --of utilisation:boom1"], status=2),
     Run(
         "sweep-36m",
         [
