@@ -15,8 +15,11 @@ __all__ = ["decimal"]
 _DECIMAL = re.compile(
     r"^\s*[+-]?(?:(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?|inf(?:inity)?|nan)\s*$", re.IGNORECASE
 )
-#: What argparse should take for a negative number rather than an option (-1e7 included).
-NEGATIVE = re.compile(r"^-(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?$")
+#: What argparse should take for a negative number rather than an option (-1e7 and -inf
+#: included: the option's own check then says whether it may be infinite).
+NEGATIVE = re.compile(
+    r"^-(?:(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?|inf|infinity|nan)$", re.IGNORECASE
+)
 
 
 def decimal(text: str) -> float:

@@ -8,8 +8,16 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 import boomkit
+
+# Property-based tests draw the same examples on every run (a seed per test, no database
+# of past failures): a run on a fresh clone fails exactly where the last one did, never on
+# an example a random draw happened to find. An example found worth keeping goes into
+# its test with @example.
+settings.register_profile("boomkit", derandomize=True, database=None)
+settings.load_profile("boomkit")
 
 
 def pytest_configure(config: pytest.Config) -> None:

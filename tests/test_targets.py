@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import BOOM_URDF
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from processes import BOOMKIT, Command, open_in
 
@@ -513,6 +513,7 @@ def test_boom_path_attribute_is_the_method_and_urdf_path_the_file(boom):
         max_size=3,
     )
 )
+@example([0.0, 0.0, -math.inf])  # "-inf" was taken for an option
 def test_cli_reach_answers_or_refuses_any_target(capsys, xyz):
     """Any three numbers: a command on target (status 0) or one line and status 2."""
     args = ["reach", BOOM, "--target", *[repr(v) for v in xyz], "--json"]
