@@ -21,16 +21,21 @@ settings.load_profile("boomkit")
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    """Deliver Ctrl-C to the suite and its processes as at a terminal, however it started.
+    """Deliver the signals the tests send as at a terminal, however the suite started.
 
     A shell without job control starts a background command (`cmd &` in a script, a CI
-    runner's step) with SIGINT ignored, and an ignored signal stays ignored in every
-    process it starts: boomkit honours that, as Unix programs do, so every Ctrl-C test
-    would see its signal vanish. The tests stand for a user at a terminal: Python's own
-    handler (a handler, unlike "ignore", is reset to the default at exec) is put back.
+    runner's step) with SIGINT ignored, `nohup` with SIGHUP ignored, and an ignored
+    signal stays ignored in every process started from there: boomkit honours that, as
+    Unix programs do, so the Ctrl-C and hang-up tests would see their signals vanish.
+    The tests stand for a user at a terminal: Python's own Ctrl-C handler (a handler,
+    unlike "ignore", is reset at exec) and the default hang-up and termination are put
+    back.
     """
     if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
         signal.signal(signal.SIGINT, signal.default_int_handler)
+    for number in (signal.SIGHUP, signal.SIGTERM):
+        if signal.getsignal(number) is signal.SIG_IGN:
+            signal.signal(number, signal.SIG_DFL)
 
 
 ROOT = Path(__file__).resolve().parents[1]
