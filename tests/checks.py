@@ -9,6 +9,18 @@ import boomkit
 from boomkit.beam import response, root_reaction
 
 
+def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
+    """``boomkit ARGV`` in this process: its exit status, stdout and stderr."""
+    from boomkit.cli import main
+
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:  # argparse's usage errors
+        code = int(exc.code or 0)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
 class FillsUp:
     """A text file that takes ``room`` characters, then fails as a full disk does."""
 

@@ -6,6 +6,7 @@ import shutil
 import signal
 
 import pytest
+from checks import run_cli as _run
 from conftest import BOOM_URDF, DATA
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -16,15 +17,6 @@ from boomkit.cli import main
 from boomkit.numbers import decimal
 
 BOOM = str(BOOM_URDF)
-
-
-def _run(capsys, *argv):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:  # argparse's usage errors
-        code = exc.code
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 def _copy(tmp_path, old: str, new: str):

@@ -7,20 +7,12 @@ import json
 
 import numpy as np
 import pytest
+from checks import run_cli as run
 from conftest import BOOM_URDF
 
 from boomkit.cli import main
 
 BOOM = str(BOOM_URDF)
-
-
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:  # argparse usage errors
-        code = int(exc.code)
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_info_lists_joints_links_and_mass(capsys):

@@ -8,19 +8,13 @@ from pathlib import Path
 
 import pytest
 from checks import FillsUp
+from checks import run_cli as _run
 from conftest import BOOM_URDF, ROOT
 
-from boomkit.cli import main
 from boomkit.errors import BoomkitError
 from boomkit.files import refuse_overwriting_input, to_json, write_atomically
 
 BOOM = str(BOOM_URDF)
-
-
-def _run(capsys, *argv):
-    code = main(list(argv))
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 def test_study_refuses_to_write_over_its_own_urdf(tmp_path, capsys):

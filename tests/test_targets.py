@@ -9,13 +9,13 @@ import signal
 import numpy as np
 import pinocchio as pin
 import pytest
+from checks import run_cli as _run
 from conftest import BOOM_URDF
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from processes import BOOMKIT, Command, open_in
 
 import boomkit
-from boomkit.cli import main
 from boomkit.errors import FileError, UnreachableTarget
 from boomkit.model import Load
 from boomkit.targets import default_weights, read_waypoints, sample_polyline
@@ -23,15 +23,6 @@ from boomkit.targets import default_weights, read_waypoints, sample_polyline
 BOOM = str(BOOM_URDF)
 TARGET = np.array([15.0, 2.0, 8.0])
 CONCRETE = Load(line_mass=29.5)
-
-
-def _run(capsys, *argv):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:
-        code = exc.code
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 def _rigid_endpoint(boom, q):

@@ -6,26 +6,17 @@ import json
 
 import numpy as np
 import pytest
+from checks import run_cli as run
 from conftest import BOOM_URDF, ROOT
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import boomkit
-from boomkit.cli import main
 from boomkit.errors import ArgumentError
 from boomkit.worst import KINDS, Leaders, QuantityError, halton, quantity, search
 
 BOOM = str(BOOM_URDF)
 BOOM_36 = ROOT / "urdf" / "boom_36m_4r.urdf"
-
-
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:  # argparse usage errors
-        code = int(exc.code)
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope="module")
