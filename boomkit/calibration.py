@@ -42,8 +42,7 @@ from boomkit.errors import (
     ReadingUnitError,
 )
 from boomkit.files import read_table, read_text, table_numbers, write_checked
-from boomkit.loads import Load, column_kind, study_columns
-from boomkit.numbers import decimal
+from boomkit.loads import Load, file_load_columns
 from boomkit.sensors import inclinations
 from boomkit.states import DEFAULT_THEORY, IMPLAUSIBLE_FRACTION, IMPLAUSIBLE_ROTATION
 
@@ -354,35 +353,21 @@ def _check_load_columns(
     Every load column of the file (any kind's, :func:`boomkit.loads.column_kind`) and
     every column of the fitted load case must hold one value, the fitted case's.
     """
-    names, values = study_columns([load])
-    expected = dict(zip(names, values[0], strict=True))
-    columns = [c for c in header if column_kind(c) is not None]
-    columns += [c for c in names if c not in header]
-    for column in columns:
-        kind = column_kind(column)
-        assert kind is not None
-        value = expected[column] if column in expected else kind.absent(column)
-        if column in header:
-            k = header.index(column)
-            cells = {row[k].strip() for row in rows if len(row) == len(header)}
-            found = {None if c == "" else decimal(c) for c in cells}
-        else:
-            found = {kind.absent(column)}
-        option = kind.flag or kind.kind
-        if len(found) > 1:
+    for column in file_load_columns(str(path), header, rows, load, MeasurementError):
+        option = column.kind.flag or column.kind.kind
+        if len(column.found) > 1:
             raise MeasurementError(
                 str(path),
-                f"its rows were taken under several load cases ({column} "
-                f"{', '.join(sorted(_shown(v) for v in found))}): "
+                f"its rows were taken under several load cases ({column.name} "
+                f"{', '.join(sorted(_shown(v) for v in column.found))}): "
                 f"fit one load case at a time, giving its {option}",
             )
-        (only,) = found or {value}
-        if only != value and not (only is not None and value is not None and
-                                  math.isclose(only, value, rel_tol=1e-9)):  # fmt: skip
+        if not column.agrees:
+            (only,) = column.found
             raise MeasurementError(
                 str(path),
-                f"its rows were taken with {column} {_shown(only)}, but the fit is for "
-                f"{_shown(value)}: "
+                f"its rows were taken with {column.name} {_shown(only)}, but the fit is for "
+                f"{_shown(column.expected)}: "
                 + (f"leave out {option}" if only is None else f"give {option} {only:g}"),
             )
 

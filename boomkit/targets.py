@@ -42,8 +42,7 @@ import numpy as np
 from boomkit.deflection import Engine
 from boomkit.errors import BoomkitError, FileError
 from boomkit.files import read_table, table_numbers
-from boomkit.loads import Load, column_kind, study_columns
-from boomkit.numbers import decimal
+from boomkit.loads import Load, file_load_columns, study_columns
 from boomkit.states import BatchState, check_shapes
 
 __all__ = [
@@ -1075,31 +1074,15 @@ def _check_origin(
     if theory is not None and "theory" in origin and origin["theory"] != theory:
         differ.append(f"--theory {origin['theory']} (drawn with {theory})")
     if load is not None and "theory" in origin:
-        names, values = study_columns([load])
-        wanted = dict(zip(names, values[0], strict=True))
-        for column in [c for c in header if column_kind(c) is not None] + names:
-            kind = column_kind(column)
-            if kind is None or column in (d.split(" ")[0] for d in differ):
+        for column in file_load_columns(str(path), header, rows, load, FileError):
+            if column.agrees:
                 continue
-            value = wanted[column] if column in wanted else kind.absent(column)
-            if column in header:
-                k = header.index(column)
-                cells = {row[k].strip() for row in rows if k < len(row)}
-                found = set()
-                for cell in sorted(cells):
-                    try:
-                        found.add(None if cell == "" else decimal(cell))
-                    except ValueError:
-                        raise FileError(
-                            str(path), f"column '{column}' holds {cell!r}, not a number"
-                        ) from None
-            else:
-                found = {kind.absent(column)}
-            if all(_same(f, value) for f in found):
-                continue
-            was = ", ".join("URDF masses" if f is None else f"{f:g}" for f in found)
-            now = "URDF masses" if value is None else f"{value:g}"
-            differ.append(f"{column} {was} (drawn with {now})")
+            was = ", ".join(
+                "URDF masses" if f is None else f"{f:g}"
+                for f in sorted(column.found, key=lambda f: (f is not None, f or 0.0))
+            )
+            now = "URDF masses" if column.expected is None else f"{column.expected:g}"
+            differ.append(f"{column.name} {was} (drawn with {now})")
     if differ:
         warnings.warn(
             f"{path}: the trajectory was computed with {'; '.join(differ)}: the bent boom "
@@ -1108,12 +1091,6 @@ def _check_origin(
             UserWarning,
             stacklevel=2,
         )
-
-
-def _same(a: float | None, b: float | None) -> bool:
-    if a is None or b is None:
-        return a is b
-    return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
 
 
 def __getattr__(name: str) -> object:

@@ -11,19 +11,24 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import math
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from boomkit.errors import LoadError
 from boomkit.loads.base import LoadTerm
 from boomkit.loads.forces import PointForce, TipForce, Wind
 from boomkit.loads.masses import Density, LineMass, Payload, PointMass
+from boomkit.numbers import decimal
 
 __all__ = [
     "TERMS",
     "Load",
+    "LoadColumn",
     "add_load_arguments",
     "column_kind",
+    "file_load_columns",
     "load_cases_from_arguments",
     "register",
     "study_columns",
@@ -223,6 +228,75 @@ def study_columns(loads: Sequence[Load]) -> tuple[list[str], list[list[float | N
 def column_kind(column: str) -> type[LoadTerm] | None:
     """The load kind a results file's column belongs to, ``None`` for other columns."""
     return next((cls for cls in TERMS.values() if cls.owns(column)), None)
+
+
+def same_value(a: float | None, b: float | None) -> bool:
+    """Whether two load-column values are the same (``None``, an empty cell, only itself)."""
+    if a is None or b is None:
+        return a is b
+    return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
+
+
+@dataclass(frozen=True)
+class LoadColumn:
+    """A load column of a results file, against a load case.
+
+    Attributes:
+        name: the column.
+        kind: the load kind it belongs to.
+        expected: what the load case puts there (``None``: an empty cell).
+        found: the values the file's rows hold there (the kind's absent value where the
+            file lacks the column).
+    """
+
+    name: str
+    kind: type[LoadTerm]
+    expected: float | None
+    found: frozenset[float | None]
+
+    @property
+    def agrees(self) -> bool:
+        """Every row holds the load case's value."""
+        return all(same_value(f, self.expected) for f in self.found)
+
+
+def file_load_columns(
+    path: str, header: Sequence[str], rows: Sequence[Sequence[str]], load: Load, error: type
+) -> list[LoadColumn]:
+    """Every load column of a file (any kind's) and of ``load``, with what the rows hold.
+
+    The one comparison of a file's load columns with a load case: a study's rows fitted
+    by ``calibrate``, a trajectory drawn by ``view --path``.
+
+    Args:
+        path: the file, as messages name it.
+        header: its column names.
+        rows: its rows of cells.
+        load: the load case to compare with.
+        error: the :class:`~boomkit.errors.FileError` kind raised for a cell that is no
+            number.
+    """
+    names, values = study_columns([load])
+    expected = dict(zip(names, values[0], strict=True))
+    columns = [c for c in header if column_kind(c) is not None]
+    columns += [c for c in names if c not in header]
+    out = []
+    for column in columns:
+        kind = column_kind(column)
+        assert kind is not None
+        found: set[float | None] = set()
+        if column in header:
+            k = header.index(column)
+            for cell in sorted({row[k].strip() for row in rows if k < len(row)}):
+                try:
+                    found.add(None if cell == "" else decimal(cell))
+                except ValueError:
+                    raise error(path, f"column '{column}' holds {cell!r}, not a number") from None
+        else:
+            found.add(kind.absent(column))
+        value = expected[column] if column in expected else kind.absent(column)
+        out.append(LoadColumn(column, kind, value, frozenset(found)))
+    return out
 
 
 def add_load_arguments(parser: argparse.ArgumentParser, many: bool = False) -> None:
