@@ -39,9 +39,13 @@ from boomkit.numbers import decimal
 
 __all__ = [
     "BEAM_KEYS",
+    "STATION_KEYS",
     "BeamSpec",
     "BoomModel",
+    "Compliance",
+    "Cylinder",
     "FlexLink",
+    "Station",
     "Load",
     "MIN_DENSITY",
     "UrdfJoint",
@@ -49,8 +53,24 @@ __all__ = [
     "load_model",
 ]
 
-#: Keys accepted in a ``<beam>`` element and in a side-file table.
-BEAM_KEYS = ("EI", "EI_lateral", "EA", "GJ", "A", "side_area", "tip")
+#: Keys accepted in a ``<beam>`` element and in a side-file table (``stations`` in a
+#: side file is a list of station tables; in a URDF they are ``<station>`` children).
+BEAM_KEYS = ("EI", "EI_lateral", "EA", "GJ", "A", "W", "W_lateral", "f_y", "side_area", "tip")
+#: Section properties a ``<station>`` may give, each varying linearly between the
+#: stations that give it.
+STATION_KEYS = ("EI", "EI_lateral", "EA", "GJ", "A", "W", "W_lateral")
+#: The unit of every beam property, for messages.
+UNITS = {
+    "EI": "N·m²",
+    "EI_lateral": "N·m²",
+    "GJ": "N·m²",
+    "EA": "N",
+    "A": "m²",
+    "side_area": "m²",
+    "W": "m³",
+    "W_lateral": "m³",
+    "f_y": "Pa",
+}
 
 #: Moving joints taken in one URDF.
 MAX_JOINTS = 100
@@ -65,8 +85,31 @@ MIN_SPAN = 1e-6  # [m]
 
 
 @dataclass(frozen=True)
+class Station:
+    """Section properties at one point of a span (a ``<station>`` of a ``<beam>``).
+
+    Attributes:
+        at: where, as a fraction of the span from the joint, in [0, 1].
+        values: the properties it gives, ``(key, value)`` pairs in SI units (keys from
+            :data:`STATION_KEYS`).
+    """
+
+    at: float
+    values: tuple[tuple[str, float], ...]
+
+    def get(self, key: str) -> float | None:
+        """The value of ``key`` here, ``None`` when this station does not give it."""
+        return dict(self.values).get(key)
+
+
+@dataclass(frozen=True)
 class BeamSpec:
     """Beam properties of one flexible link, as written in the URDF or side file.
+
+    A property given by stations varies linearly between them (and is held at the
+    first and last station's value beyond them); :meth:`profile` gives it. The uniform
+    attribute of a property a station gives is the span average of its profile, for
+    what reads one number (messages, bounds, probes).
 
     Attributes:
         EI: bending stiffness about the axis of the joint carrying the link (luffing
@@ -75,10 +118,17 @@ class BeamSpec:
         EA: axial stiffness in [N]; ``inf`` when not given (inextensible).
         GJ: torsional stiffness in [N·m²]; ``inf`` when not given.
         A: cross-section area in [m²], needed by a density load case; ``None`` if absent.
+        W: elastic section modulus for bending in the luffing plane (about the axis of
+            ``EI``) in [m³]; ``None`` if absent.
+        W_lateral: section modulus for lateral bending (about the axis of
+            ``EI_lateral``) in [m³]; ``None`` if absent.
+        f_y: yield strength of the material in [Pa]; ``None`` if absent.
         side_area: area the link shows to a lateral wind in [m²]; from its visual box when
             ``None``.
         tip: name of the frame where the span ends, ``None`` for the child joint.
         source: where the properties were read from (for messages).
+        stations: the sections along the span, by increasing ``at``; empty for a
+            uniform beam.
     """
 
     EI: float
@@ -89,6 +139,46 @@ class BeamSpec:
     side_area: float | None = None
     tip: str | None = None
     source: str = ""
+    W: float | None = None
+    W_lateral: float | None = None
+    f_y: float | None = None
+    stations: tuple[Station, ...] = ()
+
+    def uniform_value(self, key: str) -> float | None:
+        """The ``<beam>`` attribute ``key`` itself (``None`` when absent)."""
+        return getattr(self, key)
+
+    def profile(self, key: str) -> tuple[np.ndarray, np.ndarray] | None:
+        """The stations that give ``key``: their fractions and values, or ``None``.
+
+        ``None`` means the property is uniform (its attribute, which may be ``None``).
+        """
+        points = [(s.at, v) for s in self.stations if (v := s.get(key)) is not None]
+        if not points:
+            return None
+        arr = np.array(points, dtype=float)
+        return arr[:, 0], arr[:, 1]
+
+    def tapered(self, key: str) -> bool:
+        """Whether ``key`` varies along the span (two or more stations give it)."""
+        prof = self.profile(key)
+        return prof is not None and prof[0].size > 1
+
+    def value_at(self, key: str, fractions: object) -> np.ndarray:
+        """``key`` at span fractions ``fractions`` (any shape), piecewise linear.
+
+        Raises:
+            ValueError: the property is given neither uniformly nor by a station.
+        """
+        f = np.asarray(fractions, dtype=float)
+        prof = self.profile(key)
+        if prof is None:
+            value = self.uniform_value(key)
+            if value is None:
+                raise ValueError(f"beam property {key} is not given")
+            return np.full(f.shape, float(value))
+        at, values = prof
+        return np.interp(f, at, values)
 
 
 @dataclass(frozen=True)
@@ -142,6 +232,50 @@ class FlexLink:
 
 
 @dataclass(frozen=True)
+class Cylinder:
+    """A hydraulic cylinder that drives a revolute joint (``<cylinder>`` in ``<robot>``).
+
+    The joint's holding torque is carried by the cylinder's axial force; the pin carries
+    no moment about the joint axis.
+
+    Attributes:
+        joint: the driven joint's name.
+        joint_id: its Pinocchio id.
+        parent_joint: Pinocchio id of the joint whose frame ``parent_point`` is in (the
+            joint before: the driven joint's parent; 0 for the base).
+        parent_point: the cylinder's base attachment, in that joint's frame [m], (3,).
+        child_point: its rod attachment, in the driven joint's frame [m], (3,).
+        stiffness: axial stiffness [N/m]; ``inf`` for a rigid cylinder.
+        parent_link: the URDF link the base is attached to (for messages).
+        child_link: the URDF link the rod is attached to.
+    """
+
+    joint: str
+    joint_id: int
+    parent_joint: int
+    parent_point: np.ndarray
+    child_point: np.ndarray
+    stiffness: float = math.inf
+    parent_link: str = ""
+    child_link: str = ""
+
+
+@dataclass(frozen=True)
+class Compliance:
+    """A joint that gives under its torque (``<compliance joint="J" k="…"/>``).
+
+    Attributes:
+        joint: the joint's name.
+        joint_id: its Pinocchio id.
+        k: rotational stiffness [N·m/rad] (or [N/m] for a prismatic joint).
+    """
+
+    joint: str
+    joint_id: int
+    k: float
+
+
+@dataclass(frozen=True)
 class BoomModel:
     """Everything static about a loaded URDF.
 
@@ -159,6 +293,8 @@ class BoomModel:
         lower: lower joint limits in [rad] or [m], (nv,).
         upper: upper joint limits, (nv,).
         default_frame: the endpoint frame used when none is named.
+        cylinders: the cylinders driving joints, in joint order.
+        compliances: the compliant joints, in joint order.
     """
 
     path: Path
@@ -173,6 +309,8 @@ class BoomModel:
     lower: np.ndarray
     upper: np.ndarray
     default_frame: str
+    cylinders: tuple[Cylinder, ...] = ()
+    compliances: tuple[Compliance, ...] = ()
 
     @property
     def link_names(self) -> list[str]:
@@ -210,29 +348,80 @@ class BoomModel:
         raise FrameNotFound(name, self.frame_names)
 
 
-def _float_attr(link: str, key: str, text: str, source: str) -> float:
+def _float_attr(link: str, key: str, text: str, source: str, where: str = "") -> float:
     try:
         value = decimal(text)
     except ValueError:
         raise BeamPropertyError(
-            link, f"{key}={text!r} is not a number (expected a value in SI units)", source
+            link, f"{where}{key}={text!r} is not a number (expected a value in SI units)", source
         ) from None
     # "inf" is an explicit rigid direction (calibration writes it for a link it finds
     # rigid); an area must be finite.
     if (
         math.isnan(value)
         or value < MIN_PROPERTY
-        or (key in ("A", "side_area") and math.isinf(value))
+        or (key in ("A", "side_area", "W", "W_lateral", "f_y") and math.isinf(value))
     ):
-        unit = {"EI": "N·m²", "EI_lateral": "N·m²", "GJ": "N·m²", "EA": "N"}.get(key, "m²")
+        unit = UNITS.get(key, "m²")
         floor = f" of at least {MIN_PROPERTY:g}" if 0 < value < MIN_PROPERTY else ""
+        finite = " finite" if math.isinf(value) else ""
         raise BeamPropertyError(
-            link, f"{key}={text} must be a positive number{floor} in {unit}", source
+            link, f"{where}{key}={text} must be a positive{finite} number{floor} in {unit}", source
         )
     return value
 
 
-def _beam_spec(link: str, attrs: dict[str, object], source: str) -> BeamSpec:
+def _numbers(
+    link: str, attrs: dict[str, object], keys: tuple[str, ...], source: str, where: str = ""
+) -> dict[str, float]:
+    values: dict[str, float] = {}
+    for key in keys:
+        if key in attrs:
+            raw = attrs[key]
+            if isinstance(raw, bool) or not isinstance(raw, int | float | str):
+                raise BeamPropertyError(link, f"{where}{key}={raw!r} is not a number", source)
+            values[key] = _float_attr(link, key, str(raw), source, where)
+    return values
+
+
+def _station(link: str, attrs: dict[str, object], source: str) -> Station:
+    """One ``<station at="F" …/>`` (or a side file's station table)."""
+    unknown = sorted(set(attrs) - {"at", *STATION_KEYS})
+    if unknown:
+        raise BeamPropertyError(
+            link,
+            f"<station> has unknown key(s) {', '.join(unknown)}; valid keys are at, "
+            f"{', '.join(STATION_KEYS)}",
+            source,
+        )
+    raw = attrs.get("at")
+    try:
+        at = decimal(str(raw)) if raw is not None and not isinstance(raw, bool) else math.nan
+    except ValueError:
+        at = math.nan
+    if not 0.0 <= at <= 1.0:
+        raise BeamPropertyError(
+            link,
+            f"<station at={raw!r}>: 'at' must be a fraction of the span from 0 (the joint) "
+            "to 1 (the tip)",
+            source,
+        )
+    values = _numbers(link, attrs, STATION_KEYS, source, f"<station at={at:g}> ")
+    if not values:
+        raise BeamPropertyError(
+            link,
+            f"<station at={at:g}> gives no property; give one or more of {', '.join(STATION_KEYS)}",
+            source,
+        )
+    return Station(at=at, values=tuple(values.items()))
+
+
+def _beam_spec(
+    link: str,
+    attrs: dict[str, object],
+    source: str,
+    stations: list[dict[str, object]] | None = None,
+) -> BeamSpec:
     unknown = sorted(set(attrs) - set(BEAM_KEYS))
     if unknown:
         raise BeamPropertyError(
@@ -240,15 +429,33 @@ def _beam_spec(link: str, attrs: dict[str, object], source: str) -> BeamSpec:
             f"unknown key(s) {', '.join(unknown)}; valid keys are {', '.join(BEAM_KEYS)}",
             source,
         )
-    if "EI" not in attrs:
+    found = sorted((_station(link, st, source) for st in (stations or [])), key=lambda st: st.at)
+    for a, b in zip(found, found[1:], strict=False):
+        if a.at == b.at:
+            raise BeamPropertyError(
+                link, f"two <station> elements at {a.at:g}; give each fraction once", source
+            )
+    values = _numbers(
+        link,
+        attrs,
+        ("EI", "EI_lateral", "EA", "GJ", "A", "W", "W_lateral", "f_y", "side_area"),
+        source,
+    )
+    spec = BeamSpec(EI=1.0, EI_lateral=1.0, stations=tuple(found), source=source)
+    # What only stations give: the span average of its profile as the uniform value.
+    for key in STATION_KEYS:
+        if spec.profile(key) is not None:
+            values[key] = _span_average(spec, key)
+    if "EI" not in values:
         raise BeamPropertyError(link, "EI is missing (bending stiffness in N·m²)", source)
-    values: dict[str, float] = {}
-    for key in ("EI", "EI_lateral", "EA", "GJ", "A", "side_area"):
-        if key in attrs:
-            raw = attrs[key]
-            if isinstance(raw, bool) or not isinstance(raw, int | float | str):
-                raise BeamPropertyError(link, f"{key}={raw!r} is not a number", source)
-            values[key] = _float_attr(link, key, str(raw), source)
+    if "EI_lateral" not in values and spec.profile("EI") is not None:
+        # The lateral stiffness follows the luffing one where it is not given.
+        found = [
+            Station(st.at, (*st.values, ("EI_lateral", v)))
+            if (v := st.get("EI")) is not None and st.get("EI_lateral") is None
+            else st
+            for st in found
+        ]
     tip = attrs.get("tip")
     if tip is not None and (not isinstance(tip, str) or not tip):
         raise BeamPropertyError(link, f"tip={tip!r} must be a frame name", source)
@@ -261,7 +468,21 @@ def _beam_spec(link: str, attrs: dict[str, object], source: str) -> BeamSpec:
         side_area=values.get("side_area"),
         tip=tip,
         source=source,
+        W=values.get("W"),
+        W_lateral=values.get("W_lateral"),
+        f_y=values.get("f_y"),
+        stations=tuple(found),
     )
+
+
+def _span_average(spec: BeamSpec, key: str) -> float:
+    """The mean over the span of a property's piecewise-linear profile."""
+    prof = spec.profile(key)
+    assert prof is not None
+    at, values = prof
+    f = np.concatenate([[0.0], at, [1.0]])
+    v = np.concatenate([[values[0]], values, [values[-1]]])
+    return float(np.sum((f[1:] - f[:-1]) * (v[1:] + v[:-1]) / 2.0))
 
 
 def read_beam_elements(path: Path, root: ET.Element) -> dict[str, BeamSpec]:
@@ -274,7 +495,15 @@ def read_beam_elements(path: Path, root: ET.Element) -> dict[str, BeamSpec]:
         name = link.get("name", "")
         if len(beams) > 1:
             raise BeamPropertyError(name, "more than one <beam> element", str(path))
-        specs[name] = _beam_spec(name, dict(beams[0].attrib), str(path))
+        unknown = sorted({e.tag for e in beams[0]} - {"station"})
+        if unknown:
+            raise BeamPropertyError(
+                name,
+                f"<beam> has child element(s) <{'>, <'.join(unknown)}>; only <station> is taken",
+                str(path),
+            )
+        stations: list[dict[str, object]] = [dict(e.attrib) for e in beams[0].findall("station")]
+        specs[name] = _beam_spec(name, dict(beams[0].attrib), str(path), stations)
     return specs
 
 
@@ -294,7 +523,15 @@ def read_side_file(path: Path) -> dict[str, BeamSpec]:
             raise SideFileError(
                 str(path), f"'{name}' must be a table [{name}] with keys {', '.join(BEAM_KEYS)}"
             )
-        specs[name] = _beam_spec(name, table, str(path))
+        table = dict(table)
+        stations = table.pop("stations", [])
+        if not (isinstance(stations, list) and all(isinstance(t, dict) for t in stations)):
+            raise SideFileError(
+                str(path),
+                f"'{name}.stations' must be a list of tables "
+                "(stations = [{ at = 0.0, EI = … }, …])",
+            )
+        specs[name] = _beam_spec(name, table, str(path), stations)
     return specs
 
 
@@ -768,6 +1005,8 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
     else:
         default_frame = model.frames[-1].name
 
+    cylinders, compliances = _read_drives(path, root, model, link_map, joint_map)
+
     return BoomModel(
         path=path,
         name=root.get("name", ""),
@@ -781,6 +1020,125 @@ def load_model(path: str | Path, beams: str | Path | None = None) -> BoomModel:
         lower=lower,
         upper=upper,
         default_frame=default_frame,
+        cylinders=cylinders,
+        compliances=compliances,
+    )
+
+
+def _drive_joint(
+    path: Path, model: pin.Model, joint_map: dict[str, UrdfJoint], tag: str, element: ET.Element
+) -> tuple[str, int]:
+    """The joint a ``<cylinder>`` or ``<compliance>`` names: its name and Pinocchio id."""
+    name = element.get("joint")
+    moving = [n for n in model.names[1:]]
+    if name is None or name not in joint_map or name not in moving:
+        shown = ", ".join(moving)
+        raise URDFError(
+            str(path),
+            f"<{tag} joint={name!r}>: name a moving joint of the URDF ({shown})",
+        )
+    return name, int(model.getJointId(name))
+
+
+def _positive(path: Path, tag: str, element: ET.Element, key: str, unit: str) -> float | None:
+    text = element.get(key)
+    if text is None:
+        return None
+    try:
+        value = decimal(text)
+    except ValueError:
+        value = math.nan
+    if not (value > 0 and math.isfinite(value)):
+        raise URDFError(
+            str(path),
+            f"<{tag} joint={element.get('joint')!r} {key}={text!r}>: {key} must be a positive "
+            f"finite number in {unit}",
+        )
+    return value
+
+
+def _read_drives(
+    path: Path,
+    root: ET.Element,
+    model: pin.Model,
+    link_map: dict[str, UrdfLink],
+    joint_map: dict[str, UrdfJoint],
+) -> tuple[tuple[Cylinder, ...], tuple[Compliance, ...]]:
+    """The ``<cylinder>`` and ``<compliance>`` elements of ``<robot>``.
+
+    Raises:
+        URDFError: a drive names no moving joint, a joint has two, a cylinder drives a
+            joint that is not revolute, or its attachments coincide or give no lever arm.
+    """
+    driven: dict[int, str] = {}
+    cylinders, compliances = [], []
+    for element in root.findall("cylinder"):
+        name, j = _drive_joint(path, model, joint_map, "cylinder", element)
+        joint = joint_map[name]
+        if joint.type not in ("revolute", "continuous"):
+            raise URDFError(
+                str(path),
+                f"<cylinder joint='{name}'>: the joint is {joint.type}; a cylinder drives a "
+                "revolute joint",
+            )
+        if j in driven:
+            raise URDFError(str(path), f"joint '{name}' has two drives (<{driven[j]}> twice)")
+        driven[j] = "cylinder"
+        parent_point = np.array(_floats(path, element, "parent_xyz", 3, ""))
+        child_point = np.array(_floats(path, element, "child_xyz", 3, ""))
+        stiffness = _positive(path, "cylinder", element, "stiffness", "N/m")
+        parent_j = int(model.parents[j])
+        # The parent link's frame may sit anywhere on its joint (a fixed joint between):
+        # the attachment is re-expressed in the joint's frame.
+        body = next(
+            (f for f in model.frames if f.name == joint.parent and f.type == pin.BODY), None
+        )
+        placement = np.eye(4) if body is None else body.placement.homogeneous
+        base = placement[:3, :3] @ parent_point + placement[:3, 3]
+        # Rod end in the joint frame: the child link's frame is the joint frame.
+        rod_in_parent = model.jointPlacements[j].homogeneous
+        rod = rod_in_parent[:3, :3] @ child_point + rod_in_parent[:3, 3]
+        length = float(np.linalg.norm(rod - base))
+        axis = rod_in_parent[:3, :3] @ joint.axis
+        lever = float(np.linalg.norm(np.cross(axis, rod - rod_in_parent[:3, 3])))
+        if length < MIN_SPAN or lever < MIN_SPAN:
+            raise URDFError(
+                str(path),
+                f"<cylinder joint='{name}'>: its attachments "
+                + ("coincide" if length < MIN_SPAN else "give no lever arm about the joint")
+                + " at zero joint angle; give parent_xyz in the parent link's frame and "
+                "child_xyz in the child link's, apart",
+            )
+        cylinders.append(
+            Cylinder(
+                joint=name,
+                joint_id=j,
+                parent_joint=parent_j,
+                parent_point=base,
+                child_point=child_point,
+                stiffness=math.inf if stiffness is None else stiffness,
+                parent_link=joint.parent,
+                child_link=joint.child,
+            )
+        )
+    for element in root.findall("compliance"):
+        name, j = _drive_joint(path, model, joint_map, "compliance", element)
+        if j in driven:
+            raise URDFError(
+                str(path),
+                f"joint '{name}' has a <compliance> and a <{driven[j]}>; a cylinder's "
+                "compliance is its stiffness",
+            )
+        driven[j] = "compliance"
+        k = _positive(path, "compliance", element, "k", "N·m/rad")
+        if k is None:
+            raise URDFError(
+                str(path), f"<compliance joint='{name}'>: k is missing (stiffness in N·m/rad)"
+            )
+        compliances.append(Compliance(joint=name, joint_id=j, k=k))
+    return (
+        tuple(sorted(cylinders, key=lambda c: c.joint_id)),
+        tuple(sorted(compliances, key=lambda c: c.joint_id)),
     )
 
 

@@ -64,7 +64,7 @@ def test_tip_attribute_sets_the_span(write_urdf, cantilever_urdf):
         ('EA="1e9"', "EI is missing"),
         (
             'EI="1e6" Ei="2"',
-            "unknown key(s) Ei; valid keys are EI, EI_lateral, EA, GJ, A, side_area, tip",
+            "unknown key(s) Ei; valid keys are EI, EI_lateral, EA, GJ, A, W, W_lateral, f_y, side_area, tip",
         ),
     ],
 )
