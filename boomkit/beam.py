@@ -60,6 +60,39 @@ class BeamStiffness:
             if not (isinstance(value, int | float) and value > 0 and not np.isnan(value)):
                 raise LoadError(f"{name} must be a positive number, got {value!r}")
 
+    def response_batch(
+        self,
+        length: float | np.ndarray,
+        q_root: np.ndarray,
+        q_tip: np.ndarray,
+        forces: np.ndarray,
+        force_positions: np.ndarray,
+        moments: np.ndarray,
+        moment_positions: np.ndarray,
+        x: np.ndarray,
+        ramps: np.ndarray | None = None,
+        ramp_positions: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """This section model's responses: :func:`response_batch`, the closed forms.
+
+        Ramp loads (``ramps`` (..., r, 3) [N/m²] from ``ramp_positions`` (..., r) [m],
+        see :mod:`boomkit.sections`) are integrated as on a constant section
+        (:func:`boomkit.sections.tapered_response_batch`) and added.
+        """
+        disp, rot = response_batch(
+            self, length, q_root, q_tip, forces, force_positions, moments, moment_positions, x
+        )
+        if ramps is not None and ramp_positions is not None and ramps.shape[-2]:
+            from boomkit.sections import tapered_response_batch  # noqa: PLC0415 (cycle)
+
+            zero = np.zeros_like(q_root)
+            none3, none = forces[..., :0, :], force_positions[..., :0]
+            d, r = tapered_response_batch(
+                self, length, zero, zero, none3, none, none3, none, x, ramps, ramp_positions
+            )
+            disp, rot = disp + d, rot + r
+        return disp, rot
+
 
 def _vec3(value: object, name: str) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
@@ -90,6 +123,9 @@ class CantileverLoad:
         force_positions: where each point force acts, x in [0, L] in [m], (k,).
         moments: point moments in [N·m], (m, 3).
         moment_positions: where each point moment acts, x in [0, L] in [m], (m,).
+        ramps: ramp loads c·(x − r)₊ per length in [N/m²], (r, 3), added to the linear
+            load from their starts to the tip (a piecewise-linear distributed load).
+        ramp_positions: where each ramp starts, r in [0, L] in [m], (r,).
     """
 
     length: float
@@ -99,6 +135,8 @@ class CantileverLoad:
     force_positions: np.ndarray = field(default_factory=lambda: np.zeros(0))
     moments: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     moment_positions: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    ramps: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    ramp_positions: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.length) and self.length > 0):
@@ -107,16 +145,19 @@ class CantileverLoad:
         object.__setattr__(self, "q_tip", _vec3(self.q_tip, "q_tip"))
         f, a = _points(self.forces, self.force_positions, "forces")
         m, b = _points(self.moments, self.moment_positions, "moments")
-        for pos, name in ((a, "force_positions"), (b, "moment_positions")):
+        c, r = _points(self.ramps, self.ramp_positions, "ramps")
+        for pos, name in ((a, "force_positions"), (b, "moment_positions"), (r, "ramp_positions")):
             if np.any(pos < -1e-9 * self.length) or np.any(pos > self.length * (1 + 1e-9)):
                 raise LoadError(f"{name} must lie in [0, {self.length:.6g}] m, got {pos}")
-        for arr, name in ((f, "forces"), (m, "moments"), (self.q_root, "q_root")):
+        for arr, name in ((f, "forces"), (m, "moments"), (self.q_root, "q_root"), (c, "ramps")):
             if not np.all(np.isfinite(arr)):
                 raise LoadError(f"{name} must be finite, got {arr}")
         object.__setattr__(self, "forces", f)
         object.__setattr__(self, "force_positions", np.clip(a, 0.0, self.length))
         object.__setattr__(self, "moments", m)
         object.__setattr__(self, "moment_positions", np.clip(b, 0.0, self.length))
+        object.__setattr__(self, "ramps", c)
+        object.__setattr__(self, "ramp_positions", np.clip(r, 0.0, self.length))
 
     @classmethod
     def trusted(cls, **fields: object) -> CantileverLoad:
@@ -126,6 +167,8 @@ class CantileverLoad:
         user writes, and cost more than the physics of one pose.
         """
         out = object.__new__(cls)
+        fields.setdefault("ramps", np.zeros((0, 3)))
+        fields.setdefault("ramp_positions", np.zeros(0))
         for name, value in fields.items():
             object.__setattr__(out, name, value)
         return out
@@ -267,8 +310,7 @@ def response(stiffness: BeamStiffness, load: CantileverLoad, x: object) -> Secti
     if np.any(xs < -1e-9 * L) or np.any(xs > L * (1 + 1e-9)):
         raise LoadError(f"section positions must lie in [0, {L:.6g}] m, got {xs}")
     xs = np.clip(xs, 0.0, L)
-    disp, rot = response_batch(
-        stiffness,
+    disp, rot = stiffness.response_batch(
         L,
         load.q_root,
         load.q_tip,
@@ -277,6 +319,8 @@ def response(stiffness: BeamStiffness, load: CantileverLoad, x: object) -> Secti
         load.moments,
         load.moment_positions,
         xs,
+        load.ramps,
+        load.ramp_positions,
     )
     return SectionResponse(x=xs, displacement=disp, rotation=rot)
 
@@ -301,4 +345,11 @@ def root_reaction(load: CantileverLoad) -> tuple[np.ndarray, np.ndarray]:
     moment = np.cross(ex, lever) + load.moments.sum(0)
     if load.forces.size:
         moment = moment + np.cross(load.force_positions[:, None] * ex, load.forces).sum(0)
+    if load.ramps.size:
+        # A ramp c·(x − r)₊ carries c (L − r)²/2 with its centre at r + 2 (L − r)/3.
+        span = L - load.ramp_positions[:, None]
+        ramp = load.ramps * span * span / 2.0
+        total = total + ramp.sum(0)
+        centre = (load.ramp_positions[:, None] + 2.0 * span / 3.0) * ex
+        moment = moment + np.cross(centre, ramp).sum(0)
     return -total, -moment

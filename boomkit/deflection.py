@@ -18,7 +18,6 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from boomkit.beam import response_batch
 from boomkit.errors import PoseError
 from boomkit.kinematics import (
     EYE4,
@@ -224,10 +223,12 @@ class Engine:
     def influence(self, k: int, fractions: tuple[float, ...]) -> np.ndarray:
         """Constant map from the loads of fixed-geometry link ``k`` to its responses.
 
-        Rows: q_root (3), q_tip (3), the point forces (k × 3) and moments (k × 3), in
-        the beam frame; columns: the displacements then the rotation vectors of every
-        section (:meth:`_sections`), (6 + 6k, 6 × sections). Built from the closed forms
-        of :func:`boomkit.beam.response_batch` under unit loads.
+        Rows: q_root (3), q_tip (3), the point forces (k × 3) and moments (k × 3), then
+        the own weight's ramps (r × 3) of a tapered area, in the beam frame; columns: the
+        displacements then the rotation vectors of every section (:meth:`_sections`),
+        (6 + 6k + 3r, 6 × sections). Built from the link's section model
+        (:mod:`boomkit.sections`; the closed forms of :func:`boomkit.beam.response_batch`
+        for a uniform link) under unit loads.
         """
         key = (k, fractions)
         matrix = self._influence.get(key)
@@ -235,19 +236,24 @@ class Engine:
             t = self.tables[k]
             positions = self._fixed[k]
             m = positions.size
-            basis = np.eye(6 + 6 * m)
+            ramp_at = self.case.tabulated[k].ramp_positions
+            r = ramp_at.size
+            basis = np.eye(6 + 6 * m + 3 * r)
             x = self._sections(k, fractions)
             nb = basis.shape[0]
-            disp, rot = response_batch(
-                t.stiffness,
+            end = 6 + 6 * m
+            # Through the link's section model (uniform: the closed forms).
+            disp, rot = t.stiffness.response_batch(
                 t.link.length,
                 basis[:, 0:3],
                 basis[:, 3:6],
                 basis[:, 6 : 6 + 3 * m].reshape(nb, m, 3),
                 np.broadcast_to(positions, (nb, m)),
-                basis[:, 6 + 3 * m :].reshape(nb, m, 3),
+                basis[:, 6 + 3 * m : end].reshape(nb, m, 3),
                 np.broadcast_to(positions, (nb, m)),
                 np.broadcast_to(x, (nb, x.size)),
+                basis[:, end:].reshape(nb, r, 3),
+                np.broadcast_to(ramp_at, (nb, r)),
             )
             matrix = np.concatenate([disp.reshape(nb, -1), rot.reshape(nb, -1)], axis=1)
             self._influence[key] = matrix
@@ -280,10 +286,10 @@ class Engine:
             shape = None if shapes is None else shapes[k]
             L = spans[:, k]
             if shape is None and k in self._fixed:
-                u = np.concatenate(
-                    [ld.q_root, ld.q_tip, ld.forces.reshape(n, -1), ld.moments.reshape(n, -1)],
-                    axis=1,
-                )
+                parts = [ld.q_root, ld.q_tip, ld.forces.reshape(n, -1), ld.moments.reshape(n, -1)]
+                if ld.ramps.shape[1]:
+                    parts.append(ld.ramps.reshape(n, -1))
+                u = np.concatenate(parts, axis=1)
                 flat = u @ self.influence(k, key)
                 half = flat.shape[1] // 2
                 x = self._sections(k, key)[None].repeat(n, 0)
@@ -295,8 +301,7 @@ class Engine:
                 continue
             x = self._site_x(k, liMi, L, fractions, ld.positions[:, : points[k]])
             if shape is None:
-                disp, rot = response_batch(
-                    t.stiffness,
+                disp, rot = t.stiffness.response_batch(
                     L[:, None],
                     ld.q_root,
                     ld.q_tip,
@@ -305,6 +310,8 @@ class Engine:
                     ld.moments,
                     ld.positions,
                     x,
+                    ld.ramps,
+                    ld.ramp_positions,
                 )
                 shortening = self.physics.shortening(self, k, key, x, L, rot, fixed=False)
                 if shortening is not None:

@@ -29,7 +29,8 @@ from boomkit.loads import (
     PointForceAt,
     PointMassAt,
 )
-from boomkit.model import BoomModel, FlexLink, inertia_of
+from boomkit.model import BeamSpec, BoomModel, FlexLink, inertia_of
+from boomkit.sections import section_model
 
 __all__ = [
     "LinkLoads",
@@ -38,6 +39,8 @@ __all__ = [
     "beam_loads",
     "current_spans",
     "external_wrenches",
+    "line_load",
+    "outboard",
     "per_length",
 ]
 
@@ -59,6 +62,10 @@ class LinkTable:
         child_joints: Pinocchio ids of the joints whose parent is this link's joint.
         line_forces: the forces per length along the span (wind, …).
         point_forces: the forces at points of the link (a tip force, …).
+        area_shape: where stations give the section area A, the spread mass's
+            distribution along the span as the span fractions of its corners and the
+            weight per length there over the mean, ``(at, shape)`` with ∫₀¹ shape = 1;
+            ``None`` spreads it linearly to the URDF's centre of mass.
     """
 
     link: FlexLink
@@ -72,11 +79,55 @@ class LinkTable:
     child_joints: tuple[int, ...]
     line_forces: tuple[ForcePerLength, ...] = ()
     point_forces: tuple[PointForceAt, ...] = ()
+    area_shape: tuple[np.ndarray, np.ndarray] | None = None
 
     @functools.cached_property
     def inputs(self) -> _Inputs:
         """Where each pose-dependent input of the link's loads sits in one input row."""
         return _Inputs(len(self.child_joints), len(self.point_forces))
+
+    @functools.cached_property
+    def ramp_fractions(self) -> np.ndarray:
+        """Span fractions where the own weight's ramps start (:func:`_area_ramps`), (r,)."""
+        if self.area_shape is None or self.spread_mass <= 0:
+            return np.zeros(0)
+        return _area_ramps(self.area_shape)[2]
+
+
+def _area_shape(spec: BeamSpec) -> tuple[np.ndarray, np.ndarray] | None:
+    """The own weight's distribution following A(x) (:attr:`LinkTable.area_shape`)."""
+    if not spec.tapered("A"):
+        return None
+    at = np.unique(np.concatenate([[0.0], spec.profile("A")[0], [1.0]]))  # type: ignore[index]
+    area = spec.value_at("A", at)
+    mean = float(np.sum((area[1:] + area[:-1]) / 2.0 * np.diff(at)))
+    return at, area / mean
+
+
+def _area_com(shape: tuple[np.ndarray, np.ndarray]) -> float:
+    """The centre of a piecewise-linear shape of unit integral on [0, 1], as a fraction."""
+    at, v = shape
+    f0, f1, v0, v1 = at[:-1], at[1:], v[:-1], v[1:]
+    # ∫ f·shape over each segment, exact for a linear shape.
+    return float(np.sum((f1 - f0) * (v0 * (2 * f0 + f1) + v1 * (f0 + 2 * f1)) / 6.0))
+
+
+def _area_ramps(
+    shape: tuple[np.ndarray, np.ndarray],
+) -> tuple[float, float, np.ndarray, np.ndarray]:
+    """A piecewise-linear shape on [0, 1] as a linear part and ramps.
+
+    shape(f) = s₀ + (s₁ − s₀) f + Σ cᵢ (f − fᵢ)₊: returns s₀, s₁, the fractions fᵢ of
+    the inner corners and the changes of slope cᵢ there.
+    """
+    at, values = shape
+    slopes = np.diff(values) / np.diff(at)
+    return (
+        float(values[0]),
+        float(values[0] + slopes[0]),
+        at[1:-1].copy(),
+        np.diff(slopes),
+    )
 
 
 @dataclass(frozen=True)
@@ -224,12 +275,7 @@ class LoadCase:
             tables.append(
                 LinkTable(
                     link=link,
-                    stiffness=BeamStiffness(
-                        EI=link.spec.EI,
-                        EI_lateral=link.spec.EI_lateral,
-                        EA=link.spec.EA,
-                        GJ=link.spec.GJ,
-                    ),
+                    stiffness=section_model(link.spec),
                     spread_mass=spread_mass,
                     spread_com=spread_com,
                     spread_offset=offset,
@@ -247,6 +293,7 @@ class LoadCase:
                         for f in forces
                         if isinstance(f, PointForceAt) and f.joint == link.joint_id
                     ),
+                    area_shape=_area_shape(link.spec),
                 )
             )
         for m in masses:
@@ -287,6 +334,11 @@ class LinkLoads:
         forces: point forces [N], (n, k, 3).
         moments: point moments [N·m], (n, k, 3).
         positions: where they act, in [0, L] [m], (n, k).
+        ramps: ramp loads c·(x − r)₊ per length [N/m²] added to the linear load from
+            their starts r to the tip, (n, r, 3); none by default. With q_root and
+            q_tip they make any piecewise-linear distributed load (the own weight
+            following a tapered area A(x)).
+        ramp_positions: their starts r, in [0, L] [m], (n, r).
     """
 
     length: np.ndarray
@@ -295,9 +347,14 @@ class LinkLoads:
     forces: np.ndarray
     moments: np.ndarray
     positions: np.ndarray
+    ramps: np.ndarray = None  # type: ignore[assignment]
+    ramp_positions: np.ndarray = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         n, k = self.positions.shape
+        if self.ramps is None or self.ramp_positions is None:
+            object.__setattr__(self, "ramps", np.zeros((n, 0, 3)))
+            object.__setattr__(self, "ramp_positions", np.zeros((n, 0)))
         if (
             self.length.shape != (n,)
             or self.q_root.shape != (n, 3)
@@ -320,6 +377,8 @@ class LinkLoads:
             forces=self.forces[keep],
             moments=self.moments[keep],
             positions=self.positions[keep],
+            ramps=self.ramps[keep],
+            ramp_positions=self.ramp_positions[keep],
         )
 
     def at(self, i: int) -> CantileverLoad:
@@ -332,7 +391,41 @@ class LinkLoads:
             force_positions=self.positions[i],
             moments=self.moments[i],
             moment_positions=self.positions[i],
+            ramps=self.ramps[i],
+            ramp_positions=self.ramp_positions[i],
         )
+
+
+def line_load(loads: LinkLoads, x: np.ndarray) -> np.ndarray:
+    """The distributed load per length at sections ``x`` (n, s) [m]: (n, s, 3) [N/m]."""
+    f = (x / loads.length[:, None])[..., None]
+    q = loads.q_root[:, None] + (loads.q_tip - loads.q_root)[:, None] * f
+    if loads.ramps.shape[1]:
+        lever = np.maximum(x[..., None] - loads.ramp_positions[:, None], 0.0)  # (n, s, r)
+        q = q + np.einsum("nsr,nri->nsi", lever, loads.ramps)
+    return q
+
+
+def outboard(loads: LinkLoads, x: np.ndarray, points: bool = True) -> np.ndarray:
+    """The resultant of the loads outboard of sections ``x`` (n, s) [m]: (n, s, 3) [N].
+
+    The distributed load from x to the tip (ramps included) and, with ``points``, the
+    point forces beyond x.
+    """
+    L = loads.length[:, None, None]
+    x3 = x[..., None]
+    dq = loads.q_tip - loads.q_root
+    out = loads.q_root[:, None] * (L - x3) + dq[:, None] * (L * L - x3 * x3) / (2.0 * L)
+    if loads.ramps.shape[1]:
+        # A ramp c·(ξ − r)₊ carries c [(L − r)² − (max(x, r) − r)²]/2 beyond x.
+        r = loads.ramp_positions[:, None]
+        inner = np.maximum(x[..., None] - r, 0.0)
+        share = ((L[..., 0, None] - r) ** 2 - inner * inner) / 2.0  # (n, s, r)
+        out = out + np.einsum("nsr,nri->nsi", share, loads.ramps)
+    if points:
+        beyond = (loads.positions[:, None, :] > x3).astype(float)
+        out = out + np.einsum("nsk,nki->nsi", beyond, loads.forces)
+    return out
 
 
 def current_spans(case: LoadCase, liMi: np.ndarray) -> np.ndarray:
@@ -446,7 +539,23 @@ def _assemble(
     q_tip = q_root.copy()
     weight = t.spread_mass * g_j
     sc = t.spread_com
-    if t.spread_mass > 0:
+    ramps = np.zeros((n, 0, 3))
+    ramp_positions = np.zeros((n, 0))
+    if t.spread_mass > 0 and t.area_shape is not None:
+        # The weight follows the area A(x), piecewise linear: a linear part and ramps at
+        # the inner corners, in fractions of the current span (telescopic spans too).
+        s0, s1, at, kinks = _area_ramps(t.area_shape)
+        per = weight / Lc
+        q_root = q_root + s0 * per
+        q_tip = q_tip + s1 * per
+        ramps = kinks[None, :, None] * (per / Lc)[:, None, :]
+        ramp_positions = at[None, :] * Lc
+        sc = float(_area_com(t.area_shape)) * L
+        if t.spread_offset.any():
+            forces.append(zero)
+            points.append(sc[:, None] * axis)
+            moments.append(cross3(t.spread_offset, weight))
+    elif t.spread_mass > 0:
         # Linear distribution with the URDF's mass and axial centre of mass:
         # ∫q = W and ∫q·s = W·sc give q(0) = (4 − 6 sc/L) W/L, q(L) = (6 sc/L − 2) W/L.
         # No non-negative linear load has a centre of mass outside the middle third:
@@ -484,6 +593,8 @@ def _assemble(
         forces=f @ jRb,
         moments=m @ jRb,
         positions=s,
+        ramps=ramps @ jRb,
+        ramp_positions=ramp_positions,
     )
 
 
@@ -503,12 +614,15 @@ class _Tabulated:
         )
         self.positions = loads.positions[0].copy()
         self.count = self.positions.size
+        #: The own weight's ramps (a tapered area): their starts [m], (r,).
+        self.ramp_positions = loads.ramp_positions[0].copy()
         self.matrix = np.concatenate(
             [
                 loads.q_root,
                 loads.q_tip,
                 loads.forces.reshape(size, -1),
                 loads.moments.reshape(size, -1),
+                loads.ramps.reshape(size, -1),
             ],
             axis=1,
         )
@@ -516,13 +630,17 @@ class _Tabulated:
     def loads(self, L: np.ndarray, inputs: np.ndarray) -> LinkLoads:
         n, k = inputs.shape[0], self.count
         u = inputs @ self.matrix
+        r = self.ramp_positions.size
+        end = 6 + 6 * k
         return LinkLoads(
             length=L,
             q_root=u[:, 0:3],
             q_tip=u[:, 3:6],
             forces=u[:, 6 : 6 + 3 * k].reshape(n, k, 3),
-            moments=u[:, 6 + 3 * k :].reshape(n, k, 3),
+            moments=u[:, 6 + 3 * k : end].reshape(n, k, 3),
             positions=self.positions[None].repeat(n, 0),
+            ramps=u[:, end:].reshape(n, r, 3),
+            ramp_positions=self.ramp_positions[None].repeat(n, 0),
         )
 
 

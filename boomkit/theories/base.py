@@ -153,6 +153,8 @@ class Theory:
             forces=np.concatenate([loads.forces, np.zeros((n, nodes, 3))], axis=1),
             moments=np.concatenate([loads.moments, couples], axis=1),
             positions=np.concatenate([loads.positions, L[:, None] * self.nodes], axis=1),
+            ramps=loads.ramps,
+            ramp_positions=loads.ramp_positions,
         )
 
     def prepare(self, loads: Sequence[LinkLoads], spans: np.ndarray) -> Sequence[LinkLoads]:

@@ -20,7 +20,7 @@ import numpy as np
 
 from boomkit.errors import BoomkitError
 from boomkit.kinematics import cross3
-from boomkit.statics import LinkLoads, beam_loads, external_wrenches
+from boomkit.statics import LinkLoads, beam_loads, external_wrenches, line_load, outboard
 from boomkit.theories.base import Chain, Evaluation, Response, Theory, register_theory
 
 if TYPE_CHECKING:
@@ -223,7 +223,7 @@ class SecondOrder(Theory):
             g0 = nc + nf + ns
             L = spans[:, k]
             u_g = r.disp[:, g0 : g0 + ng]
-            q_g = ld.q_root[:, None] + (ld.q_tip - ld.q_root)[:, None] * _GAUSS_F[:, None]
+            q_g = line_load(ld, L[:, None] * _GAUSS_F)
             weight = (_GAUSS_W * L[:, None])[..., None]
             moment = (weight * cross3(u_g, q_g)).sum(1)
             if npt:
@@ -315,7 +315,8 @@ class SecondOrder(Theory):
             push = np.maximum(-ld.forces[..., 0], 0.0)
             a = ld.positions
             point = (push * 4.0 * a * a).sum(axis=1) / (np.pi**2 * EI)
-            weight = np.maximum(-(ld.q_root[:, 0] + ld.q_tip[:, 0]) / 2.0 * L, 0.0)
+            line = outboard(ld, np.zeros((L.shape[0], 1)), points=False)[:, 0]
+            weight = np.maximum(-line[:, 0], 0.0)
             out.append(point + weight * L * L / (_SELF_WEIGHT_CRITICAL * EI))
         return np.stack(out, axis=1)
 
@@ -351,15 +352,8 @@ class SecondOrder(Theory):
         xi = L[:, None] * _GAUSS_F  # (n, nodes)
         rot = response.rot[:, g0 : g0 + ng]
         slope = np.stack([np.zeros_like(xi), rot[..., 2], -rot[..., 1]], axis=-1)
-        beyond = (loads.positions[:, None, :] > xi[..., None]).astype(float)
-        outboard = np.einsum("ngk,nki->ngi", beyond, loads.forces)
-        Lc = L[:, None, None]
-        x3 = xi[..., None]
-        dq = loads.q_tip - loads.q_root
-        outboard = outboard + loads.q_root[:, None] * (Lc - x3)
-        outboard = outboard + dq[:, None] * (Lc * Lc - x3 * x3) / (2.0 * Lc)
         weight = (_GAUSS_W * L[:, None])[..., None]
-        return weight * cross3(slope, outboard)
+        return weight * cross3(slope, outboard(loads, xi))
 
     def _watch(self, engine: Engine, responses: Sequence[Response], chain: Chain) -> np.ndarray:
         """What convergence is judged on: every link's tip and the endpoint, (n, 3 (l + 1))."""
