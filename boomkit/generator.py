@@ -13,7 +13,15 @@ web (side plate) thickness t_w and flange (top and bottom plate) thickness t_f:
 * J, the torsion constant of a thin-walled closed section (Bredt–Batho):
   J = 4 A_m² / ∮ ds/t, with A_m = (b − t_w)(h − t_f) the area inside the wall's
   mid-line and ∮ ds/t = 2(b − t_w)/t_f + 2(h − t_f)/t_w (e.g. Young & Budynas,
-  *Roark's Formulas for Stress and Strain*, 7th ed., table 10.7).
+  *Roark's Formulas for Stress and Strain*, 7th ed., table 10.7);
+* the elastic section moduli W = I/(h/2) and W_lateral = I_lateral/(b/2).
+
+Any box dimension may be a ``[root, tip]`` pair: it varies linearly along the section,
+and the section's ``<beam>`` gets ``<station>`` elements, equally spaced and as many as
+keep every stiffness, the area and the section moduli, interpolated linearly between
+them, within :data:`STATION_TOLERANCE` of the exact box's (:func:`tapered_stations`);
+the link's mass and centre of mass are the exact box's. ``material.yield_strength``
+[Pa] is written as ``f_y``.
 """
 
 from __future__ import annotations
@@ -25,13 +33,24 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from boomkit import arguments
 from boomkit.boom import Boom, load
 from boomkit.errors import ArgumentError, BoomkitError, SpecError
 from boomkit.files import read_text, write_checked
 from boomkit.loads import MIN_DENSITY
 
-__all__ = ["SpecError", "Section", "BoomSpec", "read_spec", "section_properties", "write_urdf"]
+__all__ = [
+    "STATION_TOLERANCE",
+    "BoomSpec",
+    "Section",
+    "SpecError",
+    "read_spec",
+    "section_properties",
+    "tapered_stations",
+    "write_urdf",
+]
 
 #: Shear modulus of steel-like materials as a fraction of E (ν = 0.3: G = E / 2.6).
 G_OVER_E = 1.0 / 2.6
@@ -55,6 +74,14 @@ class Section:
         upper: upper joint limit [rad].
         height: visual section height [m].
         width: visual section width [m].
+        W: elastic section modulus for luffing bending [m³]; ``None`` when not a box.
+        W_lateral: elastic section modulus for lateral bending [m³]; ``None`` when not a box.
+        f_y: yield strength [Pa]; ``None`` when the spec gives none.
+        stations: for a tapered box, ``(at, properties)`` at span fractions (properties
+            as :func:`section_properties`); empty for a uniform section, whose A, I, … are
+            its own (for a tapered one they are span averages).
+        com: axial position of the section's own centre of mass [m] (mid-span when
+            ``None``).
     """
 
     name: str
@@ -70,6 +97,11 @@ class Section:
     upper: float
     height: float
     width: float
+    W: float | None = None
+    W_lateral: float | None = None
+    f_y: float | None = None
+    stations: tuple[tuple[float, dict[str, float]], ...] = ()
+    com: float | None = None
 
     @property
     def mass(self) -> float:
@@ -107,12 +139,65 @@ def section_properties(height: float, width: float, web: float, flange: float) -
     h, b, tw, tf = height, width, web, flange
     inner_b, inner_h = b - 2 * tw, h - 2 * tf
     mid_area = (b - tw) * (h - tf)
+    I = (b * h**3 - inner_b * inner_h**3) / 12.0  # noqa: E741
+    I_lateral = (h * b**3 - inner_h * inner_b**3) / 12.0
     return {
         "A": b * h - inner_b * inner_h,
-        "I": (b * h**3 - inner_b * inner_h**3) / 12.0,
-        "I_lateral": (h * b**3 - inner_h * inner_b**3) / 12.0,
+        "I": I,
+        "I_lateral": I_lateral,
         "J": 4.0 * mid_area**2 / (2 * (b - tw) / tf + 2 * (h - tf) / tw),
+        "W": I / (h / 2.0),
+        "W_lateral": I_lateral / (b / 2.0),
     }
+
+
+#: How closely the stations make-urdf writes for a tapered box follow the exact box:
+#: every property interpolated linearly between them within this fraction of its exact
+#: value (checked at 8 points of every interval). The deflection is a weighted average
+#: of the compliance along the span, so it is within this much too (well inside 0.1 %).
+STATION_TOLERANCE = 5e-4
+#: Most stations make-urdf writes on one section.
+MAX_STATIONS = 65
+
+
+def _box_at(dims: dict[str, tuple[float, float]], f: float) -> dict[str, float]:
+    """The box properties at span fraction ``f`` of dimensions varying linearly."""
+    at = {d: r + (t - r) * f for d, (r, t) in dims.items()}
+    return section_properties(at["height"], at["width"], at["web"], at["flange"])
+
+
+def tapered_stations(
+    dims: dict[str, tuple[float, float]],
+) -> tuple[tuple[float, dict[str, float]], ...]:
+    """Equally spaced stations along a tapered box, as few as :data:`STATION_TOLERANCE` allows.
+
+    Args:
+        dims: height, width, web and flange [m], each ``(root, tip)``.
+
+    Returns:
+        ``(at, properties)`` at each station, at = 0 … 1.
+    """
+    probe = np.linspace(0.0, 1.0, 8, endpoint=False)[1:]
+    for count in range(2, MAX_STATIONS + 1):
+        at = np.linspace(0.0, 1.0, count)
+        props = [_box_at(dims, float(f)) for f in at]
+        worst = 0.0
+        for i in range(count - 1):
+            for p in probe:
+                f = at[i] + p * (at[i + 1] - at[i])
+                exact = _box_at(dims, float(f))
+                for key, value in exact.items():
+                    line = props[i][key] + p * (props[i + 1][key] - props[i][key])
+                    worst = max(worst, abs(line / value - 1.0))
+        if worst <= STATION_TOLERANCE:
+            break
+    return tuple((float(f), pr) for f, pr in zip(at, props, strict=True))
+
+
+def _box_mass(dims: dict[str, tuple[float, float]]) -> tuple[float, float]:
+    """∫₀¹ A df and ∫₀¹ f·A df of a tapered box, exact (A is quadratic in f: Simpson)."""
+    a0, am, a1 = (_box_at(dims, f)["A"] for f in (0.0, 0.5, 1.0))
+    return (a0 + 4 * am + a1) / 6.0, (4 * 0.5 * am + a1) / 6.0
 
 
 _TOP_KEYS = {"name", "notes", "slew", "section", "end_hose"}
@@ -148,7 +233,7 @@ _SECTION_KEYS = {
 }
 _BOX_KEYS = {"height", "width", "web", "flange"}
 _PROPS_KEYS = {"A", "I", "I_lateral", "J", "height", "width"}
-_MATERIAL_KEYS = {"E", "density", "equivalent_density"}
+_MATERIAL_KEYS = {"E", "density", "equivalent_density", "yield_strength"}
 _HOSE_KEYS = {"mass", "length"}
 #: Default joint ranges by fold direction [deg]: an R-fold section folds back under
 #: the one before it, a Z-fold section over it.
@@ -198,6 +283,8 @@ BOUNDS = {
     "material.equivalent_density": Bound(
         MIN_DENSITY, 1e5, "kg/m³", "equivalent density", "g/m³ where kg/m³ is meant?"
     ),
+    # Yield strengths: soft aluminium and wood (tens of MPa) to the strongest steels.
+    "material.yield_strength": Bound(1e7, 5e9, "Pa", "yield strength", "a unit slip?"),
     "line_mass": Bound(0.0, 1e4, "kg/m", "line mass", "g/m where kg/m is meant?"),
     "slew.turret_mass": Bound(0.0, 1e7, "kg", "turret mass", "grams where kg are meant?"),
     "end_hose.mass": Bound(0.0, 1e4, "kg", "end hose mass", "grams where kg are meant?"),
@@ -241,6 +328,7 @@ def numeric_keys(data: dict) -> list[str]:
         tables += [("properties", _PROPS_KEYS)] if "properties" in raw else []
         keys += [f"section.{k}.length", f"section.{k}.line_mass", f"section.{k}.material.E"]
         keys += [f"section.{k}.material.{r}" for r in rho]
+        keys += [f"section.{k}.material.yield_strength"] if "yield_strength" in material else []
         keys += [f"section.{k}.{t}.{d}" for t, names in tables for d in sorted(names)]
     return keys
 
@@ -361,30 +449,42 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
         _plausible(where, f"{key}.material.{rho_key}", density, f"material.{rho_key}")
         if ("box" in raw) == ("properties" in raw):
             raise SpecError(where, key, "give exactly one of box = {...} or properties = {...}")
+        stations: tuple[tuple[float, dict[str, float]], ...] = ()
+        com = None
         if "box" in raw:
             box = _check_keys(where, f"{key}.box", raw["box"], _BOX_KEYS)
-            dims = {
-                d: _plausible(
-                    where,
-                    f"{key}.box.{d}",
-                    _positive(where, f"{key}.box.{d}", box.get(d)),
-                    f"box.{d}",
-                )
-                for d in ("height", "width", "web", "flange")
-            }
-            for wall, side, word in (("web", "width", "webs"), ("flange", "height", "flanges")):
-                if 2 * dims[wall] >= dims[side]:
-                    raise SpecError(
-                        where,
-                        f"{key}.box.{wall}",
-                        f"two {word} are as {'wide' if side == 'width' else 'high'} as the "
-                        f"section: the walls must be thinner than half the {side} "
-                        f"({dims[side] / 2:g} m)",
+            ends = {d: _box_dimension(where, f"{key}.box.{d}", box.get(d), d) for d in _BOX_ORDER}
+            for end, word in ((0, "root"), (1, "tip")):
+                for wall, side, plates in (
+                    ("web", "width", "webs"),
+                    ("flange", "height", "flanges"),
+                ):
+                    if 2 * ends[wall][end] >= ends[side][end]:
+                        tapered = any(ends[d][0] != ends[d][1] for d in (wall, side))
+                        raise SpecError(
+                            where,
+                            f"{key}.box.{wall}",
+                            f"two {plates} are as {'wide' if side == 'width' else 'high'} as the "
+                            f"section{' at its ' + word if tapered else ''}: the walls must be "
+                            f"thinner than half the {side} ({ends[side][end] / 2:g} m)",
+                        )
+            if all(r == t for r, t in ends.values()):
+                props: dict[str, float] = section_properties(*(ends[d][0] for d in _BOX_ORDER))
+            else:
+                stations = tapered_stations(ends)
+                mean, first = _box_mass(ends)
+                # What reads one number (the summary, the mass): span averages.
+                props = {
+                    p: float(
+                        np.trapezoid([st[1][p] for st in stations], [st[0] for st in stations])
                     )
-            props: dict[str, float] = section_properties(
-                dims["height"], dims["width"], dims["web"], dims["flange"]
-            )
-            height, width = dims["height"], dims["width"]
+                    for p in stations[0][1]
+                }
+                props["A"] = mean
+                # The box's own centre; the line mass's (mid-span) joins it below.
+                com = first / mean * length
+            height = (ends["height"][0] + ends["height"][1]) / 2.0
+            width = (ends["width"][0] + ends["width"][1]) / 2.0
         else:
             given = _check_keys(where, f"{key}.properties", raw["properties"], _PROPS_KEYS)
             props = {p: _positive(where, f"{key}.properties.{p}", given.get(p)) for p in ("A", "I")}
@@ -402,6 +502,14 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
             for d in ("height", "width"):
                 if d in given:
                     _plausible(where, f"{key}.properties.{d}", given[d], f"properties.{d}")
+        f_y = None
+        if "yield_strength" in material:
+            f_y = _plausible(
+                where,
+                f"{key}.material.yield_strength",
+                _positive(where, f"{key}.material.yield_strength", material["yield_strength"]),
+                "material.yield_strength",
+            )
         lower, upper = _joint_range(where, key, raw, k)
         line_mass = _plausible(
             where,
@@ -409,6 +517,11 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
             _positive(where, f"{key}.line_mass", raw.get("line_mass", 0.0), True),
             "line_mass",
         )
+        if com is not None:
+            box_mass = density * props["A"] * length
+            com = (box_mass * com + line_mass * length * length / 2.0) / (
+                box_mass + line_mass * length
+            )
         sections.append(
             Section(
                 name=sec_name,
@@ -420,6 +533,9 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
                 upper=upper,
                 height=height,
                 width=width,
+                f_y=f_y,
+                stations=stations,
+                com=com,
                 **props,
             )
         )
@@ -447,6 +563,22 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
         ),
         notes=str(data.get("notes", "")),
     )
+
+
+_BOX_ORDER = ("height", "width", "web", "flange")
+
+
+def _box_dimension(where: str, key: str, value: object, dim: str) -> tuple[float, float]:
+    """A box dimension [m] at the root and the tip: a number, or a ``[root, tip]`` pair."""
+    if isinstance(value, list):
+        if len(value) != 2:
+            raise SpecError(
+                where, key, f"must be a number or a [root, tip] pair in metres, got {value!r}"
+            )
+        root, tip = (_plausible(where, key, _positive(where, key, v), f"box.{dim}") for v in value)
+        return root, tip
+    one = _plausible(where, key, _positive(where, key, value), f"box.{dim}")
+    return one, one
 
 
 def _joint_range(where: str, key: str, raw: dict, k: int) -> tuple[float, float]:
@@ -490,6 +622,39 @@ def _inertia(mass: float, length: float, height: float, width: float) -> str:
     return f'<inertia ixx="{ixx:.6g}" ixy="0" ixz="0" iyy="{iyy:.6g}" iyz="0" izz="{izz:.6g}"/>'
 
 
+def _section_attributes(s: Section, props: dict[str, float]) -> str:
+    """The stiffnesses, area and section moduli of one section as XML attributes."""
+    text = (
+        f'EI="{s.E * props["I"]:.10g}" EI_lateral="{s.E * props["I_lateral"]:.10g}" '
+        f'EA="{s.E * props["A"]:.10g}" GJ="{s.E * G_OVER_E * props["J"]:.10g}" '
+        f'A="{props["A"]:.10g}"'
+    )
+    if "W" in props:
+        text += f' W="{props["W"]:.10g}" W_lateral="{props["W_lateral"]:.10g}"'
+    return text
+
+
+def _beam_lines(s: Section) -> list[str]:
+    """A section's ``<beam>``: uniform attributes, or its stations for a tapered box."""
+    f_y = "" if s.f_y is None else f' f_y="{s.f_y:.6g}"'
+    if not s.stations:
+        moduli = ""
+        if s.W is not None and s.W_lateral is not None:
+            moduli = f' W="{s.W:.6g}" W_lateral="{s.W_lateral:.6g}"'
+        return [
+            f'    <beam EI="{s.E * s.I:.6g}" EI_lateral="{s.E * s.I_lateral:.6g}" '
+            f'EA="{s.E * s.A:.6g}" GJ="{s.E * G_OVER_E * s.J:.6g}" A="{s.A:.6g}"{moduli}{f_y}/>'
+        ]
+    return [
+        f"    <beam{f_y}>",
+        *(
+            f'      <station at="{at:.10g}" {_section_attributes(s, props)}/>'
+            for at, props in s.stations
+        ),
+        "    </beam>",
+    ]
+
+
 def urdf_text(spec: BoomSpec) -> str:
     """The URDF of a boom spec."""
     notes = spec.notes.replace("--", "- -")
@@ -522,6 +687,7 @@ def urdf_text(spec: BoomSpec) -> str:
     parent, offset = "turret", 0.0
     for k, s in enumerate(spec.sections, start=1):
         m = s.mass
+        com = s.length / 2 if s.com is None else s.com
         lines += [
             f'  <joint name="j{k}" type="revolute">',
             f'    <parent link="{parent}"/><child link="{s.name}"/>',
@@ -530,13 +696,12 @@ def urdf_text(spec: BoomSpec) -> str:
             'effort="1e7" velocity="0.2"/>',
             "  </joint>",
             f'  <link name="{s.name}">',
-            f'    <inertial><origin xyz="{s.length / 2:.6g} 0 0"/><mass value="{m:.6g}"/>'
+            f'    <inertial><origin xyz="{com:.6g} 0 0"/><mass value="{m:.6g}"/>'
             f"{_inertia(m, s.length, s.height, s.width)}</inertial>",
             f'    <visual><origin xyz="{s.length / 2:.6g} 0 0"/><geometry>'
             f'<box size="{s.length:.6g} {s.width:.6g} {s.height:.6g}"/></geometry>'
             '<material name="boom_yellow"/></visual>',
-            f'    <beam EI="{s.E * s.I:.6g}" EI_lateral="{s.E * s.I_lateral:.6g}" '
-            f'EA="{s.E * s.A:.6g}" GJ="{s.E * G_OVER_E * s.J:.6g}" A="{s.A:.6g}"/>',
+            *_beam_lines(s),
             "  </link>",
         ]
         parent, offset = s.name, s.length

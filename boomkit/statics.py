@@ -64,8 +64,9 @@ class LinkTable:
         point_forces: the forces at points of the link (a tip force, …).
         area_shape: where stations give the section area A, the spread mass's
             distribution along the span as the span fractions of its corners and the
-            weight per length there over the mean, ``(at, shape)`` with ∫₀¹ shape = 1;
-            ``None`` spreads it linearly to the URDF's centre of mass.
+            weight per length there over the mean, ``(at, shape)`` with ∫₀¹ shape = 1
+            (mixed with a uniform part to keep the URDF's centre of mass, see
+            :func:`_assemble`); ``None`` spreads it linearly to the URDF's centre of mass.
     """
 
     link: FlexLink
@@ -543,14 +544,21 @@ def _assemble(
     ramp_positions = np.zeros((n, 0))
     if t.spread_mass > 0 and t.area_shape is not None:
         # The weight follows the area A(x), piecewise linear: a linear part and ramps at
-        # the inner corners, in fractions of the current span (telescopic spans too).
+        # the inner corners, in fractions of the current span (telescopic spans too),
+        # mixed with a uniform part (a line mass spread with it, a pipeline) so that
+        # its centre is the URDF's: share α of it follows A(x), centre α c_A + (1 − α)/2.
         s0, s1, at, kinks = _area_ramps(t.area_shape)
+        c_area = _area_com(t.area_shape)
+        if abs(c_area - 0.5) > 1e-9:
+            alpha = np.clip((sc / Lc - 0.5) / (c_area - 0.5), 0.0, 1.0)
+        else:
+            alpha = np.ones_like(Lc)
         per = weight / Lc
-        q_root = q_root + s0 * per
-        q_tip = q_tip + s1 * per
-        ramps = kinks[None, :, None] * (per / Lc)[:, None, :]
+        q_root = q_root + (alpha * s0 + 1.0 - alpha) * per
+        q_tip = q_tip + (alpha * s1 + 1.0 - alpha) * per
+        ramps = kinks[None, :, None] * (alpha * per / Lc)[:, None, :]
         ramp_positions = at[None, :] * Lc
-        sc = float(_area_com(t.area_shape)) * L
+        sc = (alpha[:, 0] * c_area + (1.0 - alpha[:, 0]) / 2.0) * L
         if t.spread_offset.any():
             forces.append(zero)
             points.append(sc[:, None] * axis)

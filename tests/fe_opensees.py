@@ -96,7 +96,9 @@ def opensees_endpoint_displacement(
     Members are laid out by the rigid kinematics at ``q`` [rad], clamped at the first
     flexible joint, joints locked (consecutive links share a node). Every link carries
     its weight (URDF or load-case mass, distributed linearly as boomkit's load model
-    states: matching the link's mass and centre of mass); the load terms are read here,
+    states: matching the link's mass and centre of mass; following the area A(x) where
+    stations give it); each element takes the stations' stiffnesses at its midpoint
+    (pass enough ``elements`` for a tapered link); the load terms are read here,
     scopes included: each link's line masses and winds (on its side area), the point
     masses and point forces at their fractions of a span (a node there), and at the
     endpoint the masses riding on the last link (end hose), the payload and the tip
@@ -126,14 +128,29 @@ def opensees_endpoint_displacement(
             ops.node(node, *start)
             ops.fix(node, 1, 1, 1, 1, 1, 1)
         spec = link.spec
-        area = spec.EA / E if np.isfinite(spec.EA) else BIG
-        torsion = spec.GJ / (E / 2.6) if np.isfinite(spec.GJ) else BIG
         # Local z along the joint axis: bending in the local x–y plane (Iz) is luffing.
         ops.geomTransf(transform, k + 1, *lateral)
         L = link.length
         mass, sc = table.spread_mass, table.spread_com
-        # The own weight as a linear load with the link's mass and axial centre of mass.
+        # The own weight as a linear load with the link's mass and axial centre of mass
+        # or, where stations give the area, following A(x) mixed with a uniform share
+        # (a line mass) to keep that centre.
         root, tip = (4.0 - 6.0 * sc / L) * mass / L, (6.0 * sc / L - 2.0) * mass / L
+        weight_at = None
+        if spec.tapered("A"):
+            knots = np.unique(np.concatenate([[0.0, 1.0], spec.profile("A")[0]]))
+            fine = np.linspace(0.0, 1.0, 20001)
+            a_fine = spec.value_at("A", np.unique(np.concatenate([fine, knots])))
+            f_fine = np.unique(np.concatenate([fine, knots]))
+            mean = np.trapezoid(a_fine, f_fine)
+            centre = np.trapezoid(a_fine * f_fine, f_fine) / mean
+            share = 1.0 if abs(centre - 0.5) < 1e-9 else (sc / L - 0.5) / (centre - 0.5)
+            share = min(max(share, 0.0), 1.0)
+
+            def weight_at(f: float, share: float = share, mean: float = mean) -> float:
+                a = float(spec.value_at("A", f))
+                return mass / L * (share * a / mean + 1.0 - share)
+
         line_mass = sum(t.per_length for t in load.of(loads.LineMass) if _in_scope(t, link.name))
         normal_wind = np.zeros(3)
         for wind_term in load.of(loads.Wind):
@@ -146,6 +163,13 @@ def opensees_endpoint_displacement(
         for a, b in zip(stations[:-1], stations[1:], strict=True):
             step = (b - a) * L
             ops.node(node + 1, *(start + b * L * direction))
+            middle = (a + b) / 2.0
+            # Each element takes the stations' properties at its midpoint.
+            EA, GJ, EI, EI_lateral = (
+                float(spec.value_at(key, middle)) for key in ("EA", "GJ", "EI", "EI_lateral")
+            )
+            area = EA / E if np.isfinite(EA) else BIG
+            torsion = GJ / (E / 2.6) if np.isfinite(GJ) else BIG
             ops.element(
                 "elasticBeamColumn",
                 element,
@@ -155,12 +179,12 @@ def opensees_endpoint_displacement(
                 E,
                 E / 2.6,
                 torsion,
-                spec.EI_lateral / E,
-                spec.EI / E,
+                EI_lateral / E,
+                EI / E,
                 k + 1,
             )
-            middle = (a + b) / 2.0
-            w = (root + (tip - root) * middle + line_mass) * gravity + normal_wind
+            own = root + (tip - root) * middle if weight_at is None else weight_at(middle)
+            w = (own + line_mass) * gravity + normal_wind
             w = w + lines.get(link.name, np.zeros(3))
             end_moment = step * step / 12.0 * np.cross(direction, w)
             for nid, sign in ((node, 1.0), (node + 1, -1.0)):
