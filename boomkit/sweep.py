@@ -121,6 +121,9 @@ def parse_vary(text: str) -> Vary:
 def set_key(data: dict, key: str, value: float, where: str) -> None:
     """Set the dotted ``key`` of a spec dict in place (sections counted from 1).
 
+    A key holding a ``[root, tip]`` pair takes the value at the root, and its tip the
+    same factor.
+
     Raises:
         SpecError: the key names no section or table of the spec.
     """
@@ -141,6 +144,17 @@ def set_key(data: dict, key: str, value: float, where: str) -> None:
             raise SpecError(where, key, f"'{'.'.join(parts[:k])}' is a value, not a table")
     if not isinstance(node, dict):
         raise SpecError(where, key, "does not end in a table's key")
+    old = node.get(parts[-1])
+    if (
+        isinstance(old, list)
+        and len(old) == 2
+        and all(isinstance(v, int | float) and not isinstance(v, bool) for v in old)
+        and old[0] != 0
+    ):
+        # A [root, tip] pair (a tapered box dimension): the value is the root's, and
+        # the tip keeps its ratio to the root (both ends scaled by the same factor).
+        node[parts[-1]] = [value, old[1] * value / old[0]]
+        return
     node[parts[-1]] = value
 
 

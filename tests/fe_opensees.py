@@ -147,9 +147,7 @@ def opensees_endpoint_displacement(
             share = 1.0 if abs(centre - 0.5) < 1e-9 else (sc / L - 0.5) / (centre - 0.5)
             share = min(max(share, 0.0), 1.0)
 
-            def weight_at(f: float, share: float = share, mean: float = mean) -> float:
-                a = float(spec.value_at("A", f))
-                return mass / L * (share * a / mean + 1.0 - share)
+            weight_at = (share, mean)
 
         line_mass = sum(t.per_length for t in load.of(loads.LineMass) if _in_scope(t, link.name))
         normal_wind = np.zeros(3)
@@ -183,7 +181,11 @@ def opensees_endpoint_displacement(
                 EI / E,
                 k + 1,
             )
-            own = root + (tip - root) * middle if weight_at is None else weight_at(middle)
+            if weight_at is None:
+                own = root + (tip - root) * middle
+            else:
+                share, mean = weight_at
+                own = mass / L * (share * float(spec.value_at("A", middle)) / mean + 1.0 - share)
             w = (own + line_mass) * gravity + normal_wind
             w = w + lines.get(link.name, np.zeros(3))
             end_moment = step * step / 12.0 * np.cross(direction, w)

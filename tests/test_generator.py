@@ -193,3 +193,106 @@ def test_properties_in_mm_units_are_refused(tmp_path):
             read_spec(path)
     path.write_text(base)
     assert read_spec(path).sections[0].A == 0.028
+
+
+TAPERED = """
+[[section]]
+name = "arm"
+length = 12
+material = { E = 2.06e11, density = 7850, yield_strength = 355e6 }
+box = { height = [1.10, 0.80], width = [0.60, 0.50], web = 0.010, flange = [0.015, 0.010] }
+line_mass = 30
+[end_hose]
+mass = 200
+"""
+
+
+def _exact_box_sag(length: float, line_mass: float, tip_mass: float, g: float) -> float:
+    """Tip sag of the exactly tapered box of TAPERED, by direct integration (scipy quad)."""
+    from scipy.integrate import quad
+
+    def props(x: float) -> dict[str, float]:
+        f = x / length
+        return section_properties(1.10 - 0.30 * f, 0.60 - 0.10 * f, 0.010, 0.015 - 0.005 * f)
+
+    def w(s: float) -> float:
+        return (7850 * props(s)["A"] + line_mass) * g
+
+    def moment(xi: float) -> float:
+        return quad(lambda s: w(s) * (s - xi), xi, length)[0] + tip_mass * g * (length - xi)
+
+    def integrand(xi: float) -> float:
+        return (length - xi) * moment(xi) / (2.06e11 * props(xi)["I"])
+
+    return quad(integrand, 0, length, epsabs=0, epsrel=1e-11)[0]
+
+
+def test_tapered_box_sags_within_a_tenth_of_a_percent_of_the_exact_box(tmp_path):
+    """make-urdf's stations put the sag of a tapered box within 0.1 % of the exact box's.
+
+    The exact box: every dimension linear along the span, I(x) and A(x) from them at
+    every point, its own weight ρ A(x) g plus the line mass, the end hose at the tip.
+    """
+    path = tmp_path / "t.toml"
+    path.write_text(TAPERED)
+    boom = write_urdf(read_spec(path), tmp_path / "t.urdf")
+    spec = boom.flex_links[0].spec
+    assert 3 <= len(spec.stations) <= 65 and spec.tapered("EI") and spec.tapered("A")
+    g = float(np.linalg.norm(boom.engine(boomkit.Load()).case.gravity))
+    sag = -boom.pose(np.zeros(2)).deviation_vector[2]
+    exact = _exact_box_sag(12.0, 30.0, 200.0, g)
+    assert abs(sag / exact - 1.0) < 1e-3, (sag, exact)
+    # The stations are the exact box's section properties at their fractions.
+    for st in spec.stations:
+        f = st.at
+        want = section_properties(1.10 - 0.30 * f, 0.60 - 0.10 * f, 0.010, 0.015 - 0.005 * f)
+        assert st.get("EI") == pytest.approx(2.06e11 * want["I"], rel=1e-9)
+        assert st.get("W") == pytest.approx(want["I"] / ((1.10 - 0.30 * f) / 2), rel=1e-9)
+        assert st.get("W_lateral") == pytest.approx(
+            want["I_lateral"] / ((0.60 - 0.10 * f) / 2), rel=1e-9
+        )
+    assert spec.f_y == 355e6
+
+
+def test_uniform_box_gets_section_moduli_and_yield_strength(tmp_path):
+    """W = I/(h/2), W_lateral = I_lateral/(b/2) for every box; f_y only when given."""
+    path = tmp_path / "u.toml"
+    path.write_text(BASE.replace("density = 7850", "density = 7850, yield_strength = 4.6e8"))
+    spec = write_urdf(read_spec(path), tmp_path / "u.urdf").flex_links[0].spec
+    props = section_properties(0.8, 0.5, 0.01, 0.012)
+    assert spec.W == pytest.approx(props["I"] / 0.4, rel=1e-5)
+    assert spec.W_lateral == pytest.approx(props["I_lateral"] / 0.25, rel=1e-5)
+    assert spec.f_y == 4.6e8 and not spec.stations
+    path.write_text(BASE)
+    assert write_urdf(read_spec(path), tmp_path / "v.urdf").flex_links[0].spec.f_y is None
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key", "message"),
+    [
+        ("height = 0.8", "height = [0.8]", "section[1].box.height", "[root, tip] pair"),
+        ("height = 0.8", "height = [0.8, 800]", "section[1].box.height", "millimetres"),
+        ("height = 0.8", "height = [0.8, -0.5]", "section[1].box.height", "must be > 0"),
+        ("height = 0.8", "height = [0.8, 'x']", "section[1].box.height", "must be a number"),
+        ("flange = 0.012", "flange = [0.012, 0.45]", "section[1].box.flange", "at its tip"),
+        ("density = 7850", "density = 7850, yield_strength = 355", "section[1].material.yield_strength", "beyond any boom"),
+    ],
+)  # fmt: skip
+def test_bad_tapered_box_or_yield_strength_is_refused(tmp_path, old, new, key, message):
+    """A pair that is no pair, an end beyond the bounds, walls too thick at one end."""
+    path = tmp_path / "s.toml"
+    path.write_text(BASE.replace(old, new))
+    with pytest.raises(SpecError) as err:
+        read_spec(path)
+    assert f"'{key}'" in str(err.value) and message in str(err.value), str(err.value)
+    assert main(["make-urdf", str(path), "-o", str(tmp_path / "o.urdf")]) == 2
+
+
+def test_vary_scales_both_ends_of_a_pair():
+    """--vary on a [root, tip] pair sets the root and keeps the taper ratio."""
+    from boomkit.sweep import set_key
+
+    data = {"section": [{"box": {"height": [1.0, 0.8], "width": 0.5}}]}
+    set_key(data, "section.1.box.height", 1.25, "t")
+    set_key(data, "section.1.box.width", 0.6, "t")
+    assert data["section"][0]["box"] == {"height": [1.25, 1.0], "width": 0.6}

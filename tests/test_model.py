@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import boomkit
+from boomkit.cli import main
 from boomkit.errors import BeamPropertyError, FrameNotFound, LinkNotFound, SideFileError, URDFError
 
 
@@ -138,3 +139,26 @@ def test_example_robot_data_robots_load(ur5_urdf, robots_dir):
         state = boom.pose(q)
         assert state.deviation == 0.0
         assert np.all(np.isfinite(state.gravity_torque))
+
+
+@pytest.mark.parametrize(
+    ("stations", "message"),
+    [
+        ('<station at="1.5" EI="1e6"/>', "'at' must be a fraction of the span from 0"),
+        ('<station at="-0.1" EI="1e6"/>', "'at' must be a fraction of the span from 0"),
+        ('<station EI="1e6"/>', "'at' must be a fraction of the span from 0"),
+        ('<station at="0.5" EI="1e6"/><station at="0.5" EI="2e6"/>', "two <station> elements at 0.5"),
+        ('<station at="0.5" Ei="1e6"/>', "<station> has unknown key(s) Ei; valid keys are at, EI"),
+        ('<station at="0.5" EI="soft"/>', "EI='soft' is not a number"),
+        ('<station at="0.5" A="-1"/>', "A=-1 must be a positive number"),
+        ('<station at="0.5"/>', "gives no property"),
+    ],
+)  # fmt: skip
+def test_load_raises_if_a_station_is_invalid(write_urdf, cantilever_urdf, stations, message):
+    """A bad <station> is refused in one line naming the link and what is wrong."""
+    body = cantilever_urdf().replace('<beam EI="1e6"/>', f'<beam EI="1e6">{stations}</beam>')
+    path = write_urdf(body)
+    with pytest.raises(BeamPropertyError, match="link 'arm'") as err:
+        boomkit.load(path)
+    assert message in str(err.value) and "\n" not in str(err.value), str(err.value)
+    assert main(["info", str(path)]) == 2

@@ -98,7 +98,8 @@ def _reference(load: CantileverLoad, x: float) -> np.ndarray:
 
     def integral(fn) -> float:
         return sum(
-            quad(fn, a, b, epsabs=0, epsrel=1e-12, limit=200)[0] for a, b in zip(knots, knots[1:])
+            quad(fn, a, b, epsabs=0, epsrel=1e-12, limit=200)[0]
+            for a, b in zip(knots, knots[1:], strict=False)
         )
 
     out = [integral(lambda xi: axial(xi) / stiff("EA", xi))]
