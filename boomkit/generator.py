@@ -80,6 +80,8 @@ class Section:
         stations: for a tapered box, ``(at, properties)`` at span fractions (properties
             as :func:`section_properties`); empty for a uniform section, whose A, I, … are
             its own (for a tapered one they are span averages).
+        area_at: the stations (their ``at``) that also give the area A (the own
+            weight's distribution needs fewer than the stiffnesses).
         com: axial position of the section's own centre of mass [m] (mid-span when
             ``None``).
     """
@@ -101,6 +103,7 @@ class Section:
     W_lateral: float | None = None
     f_y: float | None = None
     stations: tuple[tuple[float, dict[str, float]], ...] = ()
+    area_at: tuple[float, ...] = ()
     com: float | None = None
 
     @property
@@ -168,30 +171,51 @@ def _box_at(dims: dict[str, tuple[float, float]], f: float) -> dict[str, float]:
 
 def tapered_stations(
     dims: dict[str, tuple[float, float]],
-) -> tuple[tuple[float, dict[str, float]], ...]:
+) -> tuple[tuple[tuple[float, dict[str, float]], ...], tuple[float, ...]]:
     """Equally spaced stations along a tapered box, as few as :data:`STATION_TOLERANCE` allows.
 
     Args:
         dims: height, width, web and flange [m], each ``(root, tip)``.
 
     Returns:
-        ``(at, properties)`` at each station, at = 0 … 1.
+        ``(at, properties)`` at each station, at = 0 … 1, and the stations (their
+        ``at``) that also give the area A.
     """
-    probe = np.linspace(0.0, 1.0, 8, endpoint=False)[1:]
     for count in range(2, MAX_STATIONS + 1):
         at = np.linspace(0.0, 1.0, count)
         props = [_box_at(dims, float(f)) for f in at]
-        worst = 0.0
-        for i in range(count - 1):
-            for p in probe:
-                f = at[i] + p * (at[i + 1] - at[i])
-                exact = _box_at(dims, float(f))
-                for key, value in exact.items():
-                    line = props[i][key] + p * (props[i + 1][key] - props[i][key])
-                    worst = max(worst, abs(line / value - 1.0))
-        if worst <= STATION_TOLERANCE:
+        if _interpolation_error(dims, at, props, [k for k in props[0] if k != "A"]) <= (
+            STATION_TOLERANCE
+        ):
             break
-    return tuple((float(f), pr) for f, pr in zip(at, props, strict=True))
+    # The area (the own weight's distribution, nearly linear for thin walls) only at
+    # every step-th station, the coarsest that keeps it within the tolerance: fewer
+    # corners in the weight are fewer ramp loads to carry (boomkit.sections).
+    for step in sorted((d for d in range(1, count) if (count - 1) % d == 0), reverse=True):
+        keep = list(range(0, count, step))
+        sub = [props[i] for i in keep]
+        if _interpolation_error(dims, at[keep], sub, ["A"]) <= STATION_TOLERANCE:
+            break
+    return tuple((float(f), pr) for f, pr in zip(at, props, strict=True)), tuple(
+        float(f) for f in at[keep]
+    )
+
+
+def _interpolation_error(
+    dims: dict[str, tuple[float, float]],
+    at: np.ndarray,
+    props: list[dict[str, float]],
+    keys: list[str],
+) -> float:
+    """The largest relative error of ``keys`` interpolated linearly between stations."""
+    worst = 0.0
+    for i in range(len(at) - 1):
+        for p in np.linspace(0.0, 1.0, 8, endpoint=False)[1:]:
+            exact = _box_at(dims, float(at[i] + p * (at[i + 1] - at[i])))
+            for key in keys:
+                line = props[i][key] + p * (props[i + 1][key] - props[i][key])
+                worst = max(worst, abs(line / exact[key] - 1.0))
+    return worst
 
 
 def _box_mass(dims: dict[str, tuple[float, float]]) -> tuple[float, float]:
@@ -450,6 +474,7 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
         if ("box" in raw) == ("properties" in raw):
             raise SpecError(where, key, "give exactly one of box = {...} or properties = {...}")
         stations: tuple[tuple[float, dict[str, float]], ...] = ()
+        area_at: tuple[float, ...] = ()
         com = None
         if "box" in raw:
             box = _check_keys(where, f"{key}.box", raw["box"], _BOX_KEYS)
@@ -471,7 +496,7 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
             if all(r == t for r, t in ends.values()):
                 props: dict[str, float] = section_properties(*(ends[d][0] for d in _BOX_ORDER))
             else:
-                stations = tapered_stations(ends)
+                stations, area_at = tapered_stations(ends)
                 mean, first = _box_mass(ends)
                 # What reads one number (the summary, the mass): span averages.
                 props = {
@@ -535,6 +560,7 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
                 width=width,
                 f_y=f_y,
                 stations=stations,
+                area_at=area_at,
                 com=com,
                 **props,
             )
@@ -622,13 +648,14 @@ def _inertia(mass: float, length: float, height: float, width: float) -> str:
     return f'<inertia ixx="{ixx:.6g}" ixy="0" ixz="0" iyy="{iyy:.6g}" iyz="0" izz="{izz:.6g}"/>'
 
 
-def _section_attributes(s: Section, props: dict[str, float]) -> str:
+def _section_attributes(s: Section, props: dict[str, float], area: bool) -> str:
     """The stiffnesses, area and section moduli of one section as XML attributes."""
     text = (
         f'EI="{s.E * props["I"]:.10g}" EI_lateral="{s.E * props["I_lateral"]:.10g}" '
-        f'EA="{s.E * props["A"]:.10g}" GJ="{s.E * G_OVER_E * props["J"]:.10g}" '
-        f'A="{props["A"]:.10g}"'
+        f'EA="{s.E * props["A"]:.10g}" GJ="{s.E * G_OVER_E * props["J"]:.10g}"'
     )
+    if area:
+        text += f' A="{props["A"]:.10g}"'
     if "W" in props:
         text += f' W="{props["W"]:.10g}" W_lateral="{props["W_lateral"]:.10g}"'
     return text
@@ -648,7 +675,7 @@ def _beam_lines(s: Section) -> list[str]:
     return [
         f"    <beam{f_y}>",
         *(
-            f'      <station at="{at:.10g}" {_section_attributes(s, props)}/>'
+            f'      <station at="{at:.10g}" {_section_attributes(s, props, at in s.area_at)}/>'
             for at, props in s.stations
         ),
         "    </beam>",

@@ -91,7 +91,9 @@ class Compliance:
             raise ValueError("a stiffness given by stations is either rigid everywhere or finite")
         knots = np.unique(np.concatenate([[0.0], at, [1.0]]))
         s_knots = np.interp(knots, at, values)
-        starts, s0, slope = [], [], []
+        starts: list[float] = []
+        s0: list[float] = []
+        slope: list[float] = []
         for f0, f1, e0, e1 in zip(knots[:-1], knots[1:], s_knots[:-1], s_knots[1:], strict=True):
             ratio = max(e0, e1) / min(e0, e1)
             pieces = max(1, math.ceil(math.log(ratio) / math.log(PIECE_RATIO) - 1e-12))

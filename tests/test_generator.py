@@ -275,7 +275,8 @@ def test_uniform_box_gets_section_moduli_and_yield_strength(tmp_path):
         ("height = 0.8", "height = [0.8, -0.5]", "section[1].box.height", "must be > 0"),
         ("height = 0.8", "height = [0.8, 'x']", "section[1].box.height", "must be a number"),
         ("flange = 0.012", "flange = [0.012, 0.45]", "section[1].box.flange", "at its tip"),
-        ("density = 7850", "density = 7850, yield_strength = 355", "section[1].material.yield_strength", "beyond any boom"),
+        ("density = 7850", "density = 7850, yield_strength = 355",
+         "section[1].material.yield_strength", "beyond any boom"),
     ],
 )  # fmt: skip
 def test_bad_tapered_box_or_yield_strength_is_refused(tmp_path, old, new, key, message):

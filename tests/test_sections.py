@@ -248,3 +248,42 @@ def test_section_model_is_uniform_unless_stations_vary_a_stiffness(write_urdf):
     boom = _area_urdf(write_urdf, 2.0, '<station at="0" EI="2e7"/><station at="1" EI="1e7"/>')
     st = section_model(boom.flex_links[0].spec)
     assert isinstance(st, TaperedStiffness) and set(st.profiles) == {"EI", "EI_lateral"}
+
+
+def _reach_urdf(write_urdf, name: str, joint: str, span: float) -> boomkit.Boom:
+    """A horizontal tapered arm whose span ends at a prismatic or a fixed joint at ``span``."""
+    limit = '<limit lower="0" upper="5" effort="1" velocity="1"/><axis xyz="1 0 0"/>'
+    body = f"""
+  <link name="base"/>
+  <joint name="j" type="revolute">
+    <parent link="base"/><child link="arm"/>
+    <origin xyz="0 0 0"/><axis xyz="0 -1 0"/>
+    <limit lower="-1.5" upper="1.5" effort="1" velocity="1"/>
+  </joint>
+  <link name="arm">
+    <beam><station at="0" EI="3e7" EA="4e9"/><station at="0.6" EI="1.5e7"/>
+      <station at="1" EI="1e7" EA="2e9"/></beam>
+  </link>
+  <joint name="ext" type="{joint}">
+    <parent link="arm"/><child link="tele"/><origin xyz="{span!r} 0 0"/>
+    {limit if joint == "prismatic" else ""}
+  </joint>
+  <link name="tele">
+    <inertial><origin xyz="0 0 0"/><mass value="80"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+  </link>
+"""
+    return boomkit.load(write_urdf(body, name))
+
+
+def test_stations_of_a_telescopic_span_are_fractions_of_its_current_span(write_urdf):
+    """Extended by d, the arm bends as a fixed arm of span 3 + d with the same stations."""
+    tele = _reach_urdf(write_urdf, "t.urdf", "prismatic", 3.0)
+    assert tele.flex_links[0].telescopic is not None
+    q = np.array([[0.0, 0.0], [0.0, 1.5], [0.3, 2.5]])
+    got = tele.engine(boomkit.Load()).evaluate(q).tip_displacement[:, 0]
+    for qk, tip in zip(q, got, strict=True):
+        fixed = _reach_urdf(write_urdf, "f.urdf", "fixed", float(3.0 + qk[1]))
+        want = fixed.engine(boomkit.Load()).evaluate(qk[:1][None]).tip_displacement[0, 0]
+        assert np.allclose(tip, want, rtol=1e-12, atol=1e-15 * np.abs(want).max())
+        assert abs(want[1]) > 1e-4  # it bends
