@@ -41,6 +41,7 @@ __all__ = [
     "external_wrenches",
     "line_load",
     "outboard",
+    "outboard_moment",
     "per_length",
 ]
 
@@ -427,6 +428,36 @@ def outboard(loads: LinkLoads, x: np.ndarray, points: bool = True) -> np.ndarray
         beyond = (loads.positions[:, None, :] > x3).astype(float)
         out = out + np.einsum("nsk,nki->nsi", beyond, loads.forces)
     return out
+
+
+def outboard_moment(loads: LinkLoads, x: np.ndarray) -> np.ndarray:
+    """The moment about sections ``x`` (n, s) [m] of the loads outboard of them: (n, s, 3) [N·m].
+
+    Beam frame, about the point x·e on the span axis (e = local x): the distributed load
+    from x to the tip (ramps included), the point forces and moments beyond x. The
+    bending moments of a section are its y and z components (the internal moment the
+    inboard part carries is minus this on the outboard part's cut face).
+    """
+    L = loads.length[:, None, None]
+    x3 = x[..., None]
+    ex = np.array([1.0, 0.0, 0.0])
+    d = L - x3
+    dq = (loads.q_tip - loads.q_root)[:, None]
+    # ∫ₓᴸ (ξ − x) q(ξ) dξ of the linear part, q = q0 + dq ξ/L.
+    lever = loads.q_root[:, None] * d * d / 2.0 + dq / L * (d * d * d / 3.0 + x3 * d * d / 2.0)
+    if loads.ramps.shape[1]:
+        # ∫ (ξ − x) c (ξ − r) dξ from u = max(x, r) to L: with a = L − u, b = u − x,
+        # c = u − r: a³/3 + (b + c) a²/2 + b c a.
+        r = loads.ramp_positions[:, None]
+        u = np.maximum(x[..., None], r)
+        a, b, c = L - u, u - x[..., None], u - r
+        share = a**3 / 3.0 + (b + c) * a * a / 2.0 + b * c * a  # (n, s, r)
+        lever = lever + np.einsum("nsr,nri->nsi", share, loads.ramps)
+    out = np.cross(ex, lever)
+    beyond = (loads.positions[:, None, :] > x3).astype(float)  # (n, s, k)
+    arm = (loads.positions[:, None, :] - x3) * beyond
+    out = out + np.cross(ex, np.einsum("nsk,nki->nsi", arm, loads.forces))
+    return out + np.einsum("nsk,nki->nsi", beyond, loads.moments)
 
 
 def current_spans(case: LoadCase, liMi: np.ndarray) -> np.ndarray:

@@ -287,3 +287,41 @@ def test_stations_of_a_telescopic_span_are_fractions_of_its_current_span(write_u
         want = fixed.engine(boomkit.Load()).evaluate(qk[:1][None]).tip_displacement[0, 0]
         assert np.allclose(tip, want, rtol=1e-12, atol=1e-15 * np.abs(want).max())
         assert abs(want[1]) > 1e-4  # it bends
+
+
+def test_outboard_resultants_of_every_load_kind_match_direct_integration():
+    """outboard and outboard_moment at sections: x = 0 is the root reaction, others by quad."""
+    from boomkit.statics import LinkLoads, outboard, outboard_moment
+
+    ld = LinkLoads(
+        length=np.array([L]),
+        q_root=np.array([[300.0, -2e3, 800.0]]),
+        q_tip=np.array([[-100.0, -500.0, 1200.0]]),
+        forces=np.array([[[1e3, -4e3, 2e3], [-2e3, 1e3, 5e2]]]),
+        moments=np.array([[[2e3, -1e3, 3e3], [-5e2, 4e2, -2e3]]]),
+        positions=np.array([[3.1, L]]),
+        ramps=np.array([[[40.0, -300.0, 150.0], [-20.0, 200.0, -50.0]]]),
+        ramp_positions=np.array([[2.0, 6.5]]),
+    )
+    x = np.array([[0.0, 1.3, 4.7, 7.0]])
+    force, moment = outboard(ld, x)[0], outboard_moment(ld, x)[0]
+    reaction_f, reaction_m = root_reaction(ld.at(0))
+    assert np.allclose(force[0], -reaction_f, rtol=1e-12)
+    assert np.allclose(moment[0], -reaction_m, rtol=1e-12)
+    load = ld.at(0)
+
+    def q(s: float) -> np.ndarray:
+        out = load.q_root + (load.q_tip - load.q_root) * s / L
+        return out + (load.ramps * np.maximum(s - load.ramp_positions, 0.0)[:, None]).sum(0)
+
+    for i, xi in enumerate(x[0]):
+        pts = [2.0, 3.1, 6.5]
+        f = [quad(lambda s, k=k: q(s)[k], xi, L, points=pts)[0] for k in range(3)]
+        lever = [quad(lambda s, k=k: (s - xi) * q(s)[k], xi, L, points=pts)[0] for k in range(3)]
+        m = np.cross([1.0, 0, 0], lever)
+        for fk, a, mk in zip(load.forces, load.force_positions, load.moments, strict=True):
+            if a > xi:
+                f = f + fk
+                m = m + np.cross([a - xi, 0, 0], fk) + mk
+        assert np.allclose(force[i], f, rtol=1e-10), i
+        assert np.allclose(moment[i], m, rtol=1e-10), i
