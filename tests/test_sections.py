@@ -290,7 +290,7 @@ def test_stations_of_a_telescopic_span_are_fractions_of_its_current_span(write_u
 
 
 def test_outboard_resultants_of_every_load_kind_match_direct_integration():
-    """outboard and outboard_moment at sections: x = 0 is the root reaction, others by quad."""
+    """The outboard force and moment at sections: x = 0 is the root reaction, others by quad."""
     from boomkit.statics import LinkLoads, outboard, outboard_moment
 
     ld = LinkLoads(
@@ -317,7 +317,9 @@ def test_outboard_resultants_of_every_load_kind_match_direct_integration():
     for i, xi in enumerate(x[0]):
         pts = [2.0, 3.1, 6.5]
         f = [quad(lambda s, k=k: q(s)[k], xi, L, points=pts)[0] for k in range(3)]
-        lever = [quad(lambda s, k=k: (s - xi) * q(s)[k], xi, L, points=pts)[0] for k in range(3)]
+        lever = [
+            quad(lambda s, k=k, xi=xi: (s - xi) * q(s)[k], xi, L, points=pts)[0] for k in range(3)
+        ]
         m = np.cross([1.0, 0, 0], lever)
         for fk, a, mk in zip(load.forces, load.force_positions, load.moments, strict=True):
             if a > xi:
