@@ -442,6 +442,15 @@ def _beam_spec(
         source,
     )
     spec = BeamSpec(EI=1.0, EI_lateral=1.0, stations=tuple(found), source=source)
+    for key in ("EI", "EI_lateral", "EA", "GJ"):
+        prof = spec.profile(key)
+        if prof is not None and np.isinf(prof[1]).any() and not np.isinf(prof[1]).all():
+            raise BeamPropertyError(
+                link,
+                f"stations give {key} both as inf (rigid) and as numbers; a property is "
+                "rigid all along the span or nowhere",
+                source,
+            )
     # What only stations give: the span average of its profile as the uniform value.
     for key in STATION_KEYS:
         if spec.profile(key) is not None:

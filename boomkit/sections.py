@@ -167,6 +167,10 @@ class TaperedStiffness(BeamStiffness):
 
     profiles: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
 
+    # Two tapered beams are the same only when they are one (their profiles are arrays).
+    __eq__ = object.__eq__
+    __hash__ = object.__hash__
+
     def __post_init__(self) -> None:
         super().__post_init__()
         object.__setattr__(

@@ -153,6 +153,7 @@ def test_example_robot_data_robots_load(ur5_urdf, robots_dir):
         ('<station at="0.5" EI="soft"/>', "EI='soft' is not a number"),
         ('<station at="0.5" A="-1"/>', "A=-1 must be a positive number"),
         ('<station at="0.5"/>', "gives no property"),
+        ('<station at="0" EA="inf"/><station at="1" EA="1e9"/>', "both as inf (rigid) and as"),
     ],
 )  # fmt: skip
 def test_load_raises_if_a_station_is_invalid(write_urdf, cantilever_urdf, stations, message):

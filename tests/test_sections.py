@@ -261,8 +261,10 @@ def _reach_urdf(write_urdf, name: str, joint: str, span: float) -> boomkit.Boom:
     <limit lower="-1.5" upper="1.5" effort="1" velocity="1"/>
   </joint>
   <link name="arm">
-    <beam><station at="0" EI="3e7" EA="4e9"/><station at="0.6" EI="1.5e7"/>
-      <station at="1" EI="1e7" EA="2e9"/></beam>
+    <inertial><origin xyz="1.7 0 0"/><mass value="120"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+    <beam><station at="0" EI="3e7" EA="4e9" A="0.02"/><station at="0.6" EI="1.5e7" A="0.012"/>
+      <station at="1" EI="1e7" EA="2e9" A="0.01"/></beam>
   </link>
   <joint name="ext" type="{joint}">
     <parent link="arm"/><child link="tele"/><origin xyz="{span!r} 0 0"/>
@@ -277,11 +279,18 @@ def _reach_urdf(write_urdf, name: str, joint: str, span: float) -> boomkit.Boom:
 
 
 def test_stations_of_a_telescopic_span_are_fractions_of_its_current_span(write_urdf):
-    """Extended by d, the arm bends as a fixed arm of span 3 + d with the same stations."""
+    """Extended by d, the arm bends as a fixed arm of span 3 + d with the same stations.
+
+    Its stiffnesses and its own weight (following A(x), its corner at 0.6 of the span a
+    ramp load) move with the span: the telescopic link's loads are assembled per pose,
+    the fixed one's through its tabulated map and influence matrix.
+    """
     tele = _reach_urdf(write_urdf, "t.urdf", "prismatic", 3.0)
     assert tele.flex_links[0].telescopic is not None
     q = np.array([[0.0, 0.0], [0.0, 1.5], [0.3, 2.5]])
-    got = tele.engine(boomkit.Load()).evaluate(q).tip_displacement[:, 0]
+    batch = tele.engine(boomkit.Load()).evaluate(q)
+    got = batch.tip_displacement[:, 0]
+    assert np.allclose(batch.loads[0].ramp_positions[:, 0], 0.6 * (3.0 + q[:, 1]))
     for qk, tip in zip(q, got, strict=True):
         fixed = _reach_urdf(write_urdf, "f.urdf", "fixed", float(3.0 + qk[1]))
         want = fixed.engine(boomkit.Load()).evaluate(qk[:1][None]).tip_displacement[0, 0]
