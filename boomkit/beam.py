@@ -17,11 +17,17 @@ bending moment of the loads outboard of a section twice, with v(0) = v'(0) = 0:
 * point force P at a: v = P x²(3a − x)/(6 EI) for x ≤ a, P a²(3x − a)/(6 EI) beyond;
 * point moment M (positive when it turns the beam towards +v) at a:
   v = M x²/(2 EI) for x ≤ a, M a(2x − a)/(2 EI) beyond.
+
+The internal forces of a section (:func:`internal_forces`) are the resultant and the
+moment about the section's centre of the loads outboard of it (equilibrium of the part
+from x to L): N the axial part of the resultant (tension positive), M its moment about
+local z (the ``EI`` axis) and M_lateral about local y (the ``EI_lateral`` axis).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -30,10 +36,15 @@ from boomkit.errors import LoadError
 __all__ = [
     "BeamStiffness",
     "CantileverLoad",
+    "OutboardSums",
+    "SectionForces",
     "SectionResponse",
     "response",
     "response_batch",
     "root_reaction",
+    "internal_forces",
+    "outboard_sums",
+    "section_forces",
     "tip_response",
 ]
 
@@ -302,3 +313,150 @@ def root_reaction(load: CantileverLoad) -> tuple[np.ndarray, np.ndarray]:
     if load.forces.size:
         moment = moment + np.cross(load.force_positions[:, None] * ex, load.forces).sum(0)
     return -total, -moment
+
+
+class SectionForces(NamedTuple):
+    """The internal forces of beam sections: the loads outboard of each, beam frame.
+
+    Attributes:
+        force: resultant of the loads from the section to the free end [N], (..., s, 3).
+        moment: their moment about the section's centre [N·m], (..., s, 3).
+    """
+
+    force: np.ndarray
+    moment: np.ndarray
+
+    @property
+    def N(self) -> np.ndarray:
+        """Axial force, tension positive [N], (..., s)."""
+        return self.force[..., 0]
+
+    @property
+    def M(self) -> np.ndarray:
+        """Bending moment about local z, the ``EI`` (luffing) axis [N·m], (..., s)."""
+        return self.moment[..., 2]
+
+    @property
+    def M_lateral(self) -> np.ndarray:
+        """Bending moment about local y, the ``EI_lateral`` axis [N·m], (..., s)."""
+        return self.moment[..., 1]
+
+    @property
+    def torsion(self) -> np.ndarray:
+        """Twisting moment about the span axis [N·m], (..., s)."""
+        return self.moment[..., 0]
+
+
+class OutboardSums(NamedTuple):
+    """The point loads outboard of sections, summed: what their internal forces need.
+
+    Attributes:
+        force: Σ F_j [N], (..., s, 3).
+        first_moment: Σ a_j F_j [N·m], (..., s, 3).
+        moment: Σ M_j [N·m], (..., s, 3).
+    """
+
+    force: np.ndarray
+    first_moment: np.ndarray
+    moment: np.ndarray
+
+
+def _along_x(v: np.ndarray) -> np.ndarray:
+    """e_x × v, (..., 3)."""
+    out = np.zeros_like(v)
+    out[..., 1] = -v[..., 2]
+    out[..., 2] = v[..., 1]
+    return out
+
+
+def outboard_sums(
+    force_mask: np.ndarray,
+    forces: np.ndarray,
+    force_positions: np.ndarray,
+    moment_mask: np.ndarray,
+    moments: np.ndarray,
+) -> OutboardSums:
+    """The point loads that are outboard of each section, summed.
+
+    Args:
+        force_mask: whether force j is outboard of section i, (..., s, k) bool.
+        forces: point forces [N], (..., k, 3).
+        force_positions: where they act [m], (..., k).
+        moment_mask: whether moment j is outboard of section i, (..., s, j) bool.
+        moments: point moments [N·m], (..., j, 3).
+    """
+    fm = force_mask.astype(float)
+    total = fm @ forces
+    first = fm @ (force_positions[..., None] * forces)
+    return OutboardSums(total, first, moment_mask.astype(float) @ moments)
+
+
+def section_forces(
+    x: np.ndarray,
+    length: float | np.ndarray,
+    q_root: np.ndarray,
+    q_tip: np.ndarray,
+    sums: OutboardSums,
+) -> SectionForces:
+    """Internal forces at sections ``x`` from the outboard point loads' sums and the line load.
+
+    A point force F at a outboard of x adds F and (a − x) e_x × F; the load rising
+    linearly from q0 at the root to q1 at the tip adds, from x to L,
+    ∫q = q0 (L − x) + Δq (L² − x²)/(2L) and e_x × [q0 (L − x)²/2 + Δq (L − x)²(2L + x)/(6L)].
+
+    Args:
+        x: section positions [m], (..., s).
+        length: span L [m], scalar or (...,).
+        q_root: load per length at the root [N/m], (..., 3).
+        q_tip: at the tip [N/m], (..., 3).
+        sums: the outboard point loads of each section (:func:`outboard_sums`).
+    """
+    L = np.asarray(length, dtype=float)[..., None, None]
+    xs = x[..., None]
+    r = L - xs
+    q0 = q_root[..., None, :]
+    dq = q_tip[..., None, :] - q0
+    force = sums.force + q0 * r + dq * ((L * L - xs * xs) / (2.0 * L))
+    lever = sums.first_moment - xs * sums.force
+    lever = lever + q0 * (r * r / 2.0) + dq * (r * r * (2.0 * L + xs) / (6.0 * L))
+    return SectionForces(force, _along_x(lever) + sums.moment)
+
+
+def internal_forces(
+    length: float | np.ndarray,
+    q_root: np.ndarray,
+    q_tip: np.ndarray,
+    forces: np.ndarray,
+    force_positions: np.ndarray,
+    moments: np.ndarray,
+    moment_positions: np.ndarray,
+    x: np.ndarray,
+    inclusive: bool = True,
+) -> SectionForces:
+    """Axial force and bending moments of the sections at ``x`` of loaded cantilevers.
+
+    The loads as in :func:`response_batch`, for a leading batch shape (...). Shear and
+    torsion come along in :attr:`SectionForces.force` and ``moment``.
+
+    Args:
+        length: span L [m], scalar or (...,).
+        q_root: line load at the root [N/m], (..., 3).
+        q_tip: line load at the tip [N/m], (..., 3), linear in between.
+        forces: point forces [N], (..., k, 3).
+        force_positions: where they act [m], (..., k).
+        moments: point moments [N·m], (..., j, 3).
+        moment_positions: where they act [m], (..., j).
+        x: the sections [m], (..., s).
+        inclusive: a point load exactly at a section counts as outboard of it (the
+            section just inboard of the load, as the clamp at x = 0 sees every load);
+            ``False`` gives the section just outboard of it.
+
+    Returns:
+        The internal forces; at x = 0 (inclusive) minus :func:`root_reaction`.
+    """
+    xs = np.asarray(x, dtype=float)[..., :, None]
+    a = np.asarray(force_positions, dtype=float)[..., None, :]
+    b = np.asarray(moment_positions, dtype=float)[..., None, :]
+    fmask, mmask = (a >= xs, b >= xs) if inclusive else (a > xs, b > xs)
+    sums = outboard_sums(fmask, forces, force_positions, mmask, moments)
+    return section_forces(np.asarray(x, dtype=float), length, q_root, q_tip, sums)

@@ -32,6 +32,7 @@ from boomkit.kinematics import (
 from boomkit.model import BoomModel, Load
 from boomkit.states import BatchState, LinkDeflection, PoseState
 from boomkit.statics import LinkLoads, LoadCase, beam_loads, current_spans, external_wrenches
+from boomkit.stress import link_stress
 from boomkit.theories import DEFAULT_THEORY, Chain, Evaluation, Response, Theory, theory_named
 
 __all__ = ["Engine", "Shape", "section_placements"]
@@ -66,6 +67,12 @@ def section_placements(
     out[..., :3, 3] = x[..., None] * (axis - turned) + displacement
     out[..., 3, 3] = 1.0
     return out
+
+
+def _known(value: np.ndarray) -> float | None:
+    """The one value of a one-pose array, ``None`` for NaN (not known)."""
+    v = float(value[0])
+    return None if np.isnan(v) else v
 
 
 @dataclass(frozen=True)
@@ -543,6 +550,7 @@ class Engine:
             r_tip = link.jRb @ state.tip_rotation_vector[i, k]
             tip_local = link.axis * state.spans[i, k]
             rot = oMi_r[j, :3, :3]
+            stress = link_stress(link, state.loads[k].select(np.array([i])))
             links.append(
                 LinkDeflection(
                     name=link.name,
@@ -556,6 +564,9 @@ class Engine:
                     elastic_tip_displacement=rot @ u_tip,
                     elastic_tip_rotation=rot @ r_tip,
                     tip_rotation=float(state.tip_rotation[i, k]),
+                    max_stress=_known(stress.max_stress),
+                    max_stress_at=_known(stress.max_stress_at),
+                    utilisation=_known(stress.utilisation),
                 )
             )
         return PoseState(

@@ -226,6 +226,10 @@ class LinkDeflection:
         elastic_tip_rotation: the link's own tip rotation vector, base-frame axes [rad], (3,).
         tip_rotation: the link's own tip rotation about its joint axis [rad]; negative
             when the link sags below a joint that luffs up positively.
+        max_stress: the largest normal stress over the span, |N|/A + |M|/W +
+            |M_lateral|/W_lateral [Pa] (:mod:`boomkit.stress`); ``None`` without ``W``.
+        max_stress_at: where it is, from the joint [m]; ``None`` without ``W``.
+        utilisation: max_stress / f_y; ``None`` without ``W`` or ``f_y``.
     """
 
     name: str
@@ -239,6 +243,9 @@ class LinkDeflection:
     elastic_tip_displacement: np.ndarray
     elastic_tip_rotation: np.ndarray
     tip_rotation: float
+    max_stress: float | None = None
+    max_stress_at: float | None = None
+    utilisation: float | None = None
 
     def __post_init__(self) -> None:
         names = ("tip_rigid", "tip_deflected", "elastic_tip_displacement", "elastic_tip_rotation")
@@ -258,6 +265,9 @@ class LinkDeflection:
             "tip_deflection": self.tip_deflection.tolist(),
             "tip_rotation": self.tip_rotation,
             "elastic_tip_displacement": self.elastic_tip_displacement.tolist(),
+            "max_stress": self.max_stress,
+            "max_stress_at": self.max_stress_at,
+            "utilisation": self.utilisation,
         }
 
 

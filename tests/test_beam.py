@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from boomkit.beam import BeamStiffness, CantileverLoad, response, root_reaction, tip_response
+from boomkit.beam import (
+    BeamStiffness,
+    CantileverLoad,
+    internal_forces,
+    response,
+    root_reaction,
+    tip_response,
+)
 from boomkit.errors import LoadError
 
 L = 3.0  # [m]
@@ -187,3 +194,108 @@ def test_stiffness_raises_if_not_positive():
         BeamStiffness(EI=0.0, EI_lateral=1.0)
     with pytest.raises(LoadError):
         BeamStiffness(EI=float("nan"), EI_lateral=1.0)
+
+
+# -- internal forces ---------------------------------------------------------------------
+
+
+def _random_load(rng: np.random.Generator, k: int = 4, j: int = 3) -> CantileverLoad:
+    return CantileverLoad(
+        L,
+        q_root=rng.normal(0, 500, 3),
+        q_tip=rng.normal(0, 500, 3),
+        forces=rng.normal(0, 2000, (k, 3)),
+        force_positions=rng.uniform(0, L, k),
+        moments=rng.normal(0, 800, (j, 3)),
+        moment_positions=rng.uniform(0, L, j),
+    )
+
+
+def _forces(load: CantileverLoad, x: object, inclusive: bool = True):
+    return internal_forces(
+        load.length,
+        load.q_root,
+        load.q_tip,
+        load.forces,
+        load.force_positions,
+        load.moments,
+        load.moment_positions,
+        np.atleast_1d(np.asarray(x, dtype=float)),
+        inclusive,
+    )
+
+
+def test_internal_forces_at_the_root_are_minus_the_root_reaction():
+    """At x = 0 the outboard loads are every load: what the clamp holds, reversed."""
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        load = _random_load(rng)
+        f = _forces(load, 0.0)
+        force, moment = root_reaction(load)
+        np.testing.assert_allclose(f.force[0], -force, rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(f.moment[0], -moment, rtol=1e-12, atol=1e-9)
+
+
+def test_internal_forces_balance_the_outboard_part_by_quadrature():
+    """Equilibrium of the part from x to L, its line load integrated numerically."""
+    rng = np.random.default_rng(11)
+    load = _random_load(rng)
+    for x in (0.0, 0.37, 1.5, 2.9):
+        xi = np.linspace(x, L, 200_001)
+        q = load.q_root + np.outer(xi / L, load.q_tip - load.q_root)
+        lever = np.stack([xi - x, 0 * xi, 0 * xi], axis=1)
+        force = np.trapezoid(q, xi, axis=0)
+        moment = np.trapezoid(np.cross(lever, q), xi, axis=0)
+        out = load.force_positions > x
+        force = force + load.forces[out].sum(0)
+        arm = np.zeros((out.sum(), 3))
+        arm[:, 0] = load.force_positions[out] - x
+        moment = moment + np.cross(arm, load.forces[out]).sum(0)
+        moment = moment + load.moments[load.moment_positions > x].sum(0)
+        f = _forces(load, x)
+        np.testing.assert_allclose(f.force[0], force, rtol=1e-9, atol=1e-6)
+        np.testing.assert_allclose(f.moment[0], moment, rtol=1e-9, atol=1e-6)
+
+
+def test_textbook_moments_and_axial_force():
+    """Uniform q: M = q(L − x)²/2; tip force P: M = P(L − x); axial F at a: N = F inboard."""
+    q, p, n = 1200.0, 5000.0, -3000.0
+    x = np.array([0.0, 1.0, 2.5])
+    f = _forces(CantileverLoad(L, q_root=[0, q, 0], q_tip=[0, q, 0]), x)
+    np.testing.assert_allclose(f.M, q * (L - x) ** 2 / 2, rtol=1e-12)
+    np.testing.assert_allclose(f.force[:, 1], q * (L - x), rtol=1e-12)
+    f = _forces(CantileverLoad(L, forces=[[0, 0, p]], force_positions=[L]), x)
+    np.testing.assert_allclose(f.M_lateral, -p * (L - x), rtol=1e-12)
+    f = _forces(CantileverLoad(L, forces=[[n, 0, 0]], force_positions=[2.0]), x)
+    np.testing.assert_allclose(f.N, [n, n, 0.0], rtol=1e-12)
+    assert not f.M.any() and not f.M_lateral.any()
+
+
+def test_a_point_moment_is_a_step_of_the_moment_at_its_section():
+    """Just inboard of a point moment it counts, just outboard it does not."""
+    m = np.array([10.0, -20.0, 30.0])
+    load = CantileverLoad(L, moments=[m], moment_positions=[1.2])
+    inboard = _forces(load, 1.2, inclusive=True).moment[0]
+    outboard = _forces(load, 1.2, inclusive=False).moment[0]
+    np.testing.assert_allclose(inboard - outboard, m, rtol=1e-12)
+
+
+def test_internal_forces_take_a_leading_pose_axis():
+    """Many load cases at once give each one's forces."""
+    rng = np.random.default_rng(3)
+    loads = [_random_load(rng) for _ in range(4)]
+    x = rng.uniform(0, L, (4, 6))
+    batch = internal_forces(
+        L,
+        np.array([ld.q_root for ld in loads]),
+        np.array([ld.q_tip for ld in loads]),
+        np.array([ld.forces for ld in loads]),
+        np.array([ld.force_positions for ld in loads]),
+        np.array([ld.moments for ld in loads]),
+        np.array([ld.moment_positions for ld in loads]),
+        x,
+    )
+    for i, ld in enumerate(loads):
+        one = _forces(ld, x[i])
+        np.testing.assert_allclose(batch.force[i], one.force, rtol=1e-13)
+        np.testing.assert_allclose(batch.moment[i], one.moment, rtol=1e-13)

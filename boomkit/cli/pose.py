@@ -116,16 +116,30 @@ def cmd_pose(args: argparse.Namespace) -> int:
             f"(orientation off by {math.degrees(comp.orientation_residual):.4f}°)"
         )
     print()
+    # The stress columns only where a link gives its section modulus (and f_y).
+    stresses = any(link.max_stress is not None for link in state.links)
+    utilised = any(link.utilisation is not None for link in state.links)
     print(
         f"{'link':<16} {'L [m]':>7} {'tip dx [mm]':>12} {'tip dy [mm]':>12} {'tip dz [mm]':>12} "
         f"{'own rot [°]':>12}"
+        + (f" {'σ max [MPa]':>12} {'at [m]':>7}" if stresses else "")
+        + (f" {'utilisation':>11}" if utilised else "")
     )
     for link in state.links:
         d = link.tip_deflection * mm
-        print(
+        line = (
             f"{link.name:<16} {link.length:>7.3f} {d[0]:>12.1f} {d[1]:>12.1f} {d[2]:>12.1f} "
             f"{math.degrees(link.tip_rotation):>12.4f}"
         )
+        if stresses:
+            if link.max_stress is None or link.max_stress_at is None:
+                line += f" {'—':>12} {'':>7}"
+            else:
+                line += f" {link.max_stress / 1e6:>12.1f} {link.max_stress_at:>7.2f}"
+        if utilised:
+            u = link.utilisation
+            line += f" {'—':>11}" if u is None else f" {u:>11.3f}"
+        print(line)
     print()
     # What a controller is given: the commanded angle, and the change in millidegrees
     # (the JSON keeps radians).

@@ -1,0 +1,201 @@
+"""The largest stress over a span (boomkit.stress) against dense evaluation and closed forms."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import boomkit
+from boomkit.beam import internal_forces
+from boomkit.model import BeamSpec, Station
+from boomkit.stress import SpanLoads, link_stress, span_maximum, stress_at, utilisations
+from tests.stressed_boom import F_Y, stressed_urdf
+
+L = 6.0  # [m]
+
+
+def _spec(**kw: object) -> BeamSpec:
+    base: dict[str, object] = {"EI": 1e8, "EI_lateral": 5e7, "A": 0.02, "W": 2e-3}
+    base["W_lateral"] = 1.5e-3
+    base.update(kw)
+    return BeamSpec(**base)  # type: ignore[arg-type]
+
+
+TAPERED = _spec(
+    stations=(
+        Station(0.0, (("W", 4e-3), ("A", 0.03), ("W_lateral", 3e-3))),
+        Station(0.45, (("W", 1.5e-3),)),
+        Station(1.0, (("W", 0.8e-3), ("A", 0.012), ("W_lateral", 0.6e-3))),
+    )
+)
+
+
+def _random_loads(rng: np.random.Generator, n: int, k: int = 5) -> SpanLoads:
+    positions = rng.uniform(0, L, (n, k))
+    positions[:, 0] = L  # a tip load, as a child joint gives
+    return SpanLoads(
+        length=np.full(n, L),
+        q_root=rng.normal(0, 3e3, (n, 3)),
+        q_tip=rng.normal(0, 3e3, (n, 3)),
+        forces=rng.normal(0, 2e4, (n, k, 3)),
+        force_positions=positions,
+        moments=rng.normal(0, 3e4, (n, k, 3)),
+        moment_positions=positions,
+    )
+
+
+def _dense(spec: BeamSpec, loads: SpanLoads, count: int = 10_000) -> np.ndarray:
+    """σ at ``count`` evenly spaced sections, the stations and the point loads, both sides.
+
+    (The stress jumps at a point load and has a kink at a station of a tapered W: evenly
+    spaced sections alone miss them by the slope times the spacing.)
+    """
+    n = loads.length.shape[0]
+    stations = np.array([s.at * L for s in spec.stations])
+    x = np.concatenate(
+        [
+            np.broadcast_to(np.linspace(0.0, L, count), (n, count)),
+            np.broadcast_to(stations, (n, stations.size)),
+            loads.force_positions,
+            loads.moment_positions,
+        ],
+        axis=1,
+    )
+    out = []
+    for inclusive in (True, False):
+        f = internal_forces(
+            loads.length,
+            loads.q_root,
+            loads.q_tip,
+            loads.forces,
+            loads.force_positions,
+            loads.moments,
+            loads.moment_positions,
+            x,
+            inclusive,
+        )
+        out.append(stress_at(spec, f, x / L))
+    return np.concatenate(out, axis=1)
+
+
+@pytest.mark.parametrize("spec", [_spec(), TAPERED], ids=["uniform", "tapered"])
+def test_span_maximum_matches_ten_thousand_sections(spec: BeamSpec):
+    """Within 1e-6 of a brute-force 10,000-section evaluation, never below it by more."""
+    rng = np.random.default_rng(19)
+    loads = _random_loads(rng, 40)
+    best, at = span_maximum(spec, loads)
+    brute = _dense(spec, loads).max(axis=1)
+    assert np.all(best >= brute * (1 - 1e-6))
+    np.testing.assert_allclose(best, brute, rtol=1e-6)
+    # The maximum is a value of the stress, at the place given (one side or the other).
+    for i in range(5):
+        one = SpanLoads(*(np.asarray(a)[i : i + 1] for a in loads.__dict__.values()))
+        sides = []
+        for inclusive in (True, False):
+            f = internal_forces(
+                one.length, one.q_root, one.q_tip, one.forces, one.force_positions,
+                one.moments, one.moment_positions, np.array([[at[i]]]), inclusive,
+            )  # fmt: skip
+            sides.append(float(stress_at(spec, f, np.array([[at[i] / L]]))[0, 0]))
+        assert max(sides) == pytest.approx(best[i], rel=1e-12)
+
+
+def test_an_interior_maximum_is_found_to_the_closed_form():
+    """Uniform load down, tip force up: |M| = |P(L − x) − q(L − x)²/2| peaks at L − x = P/q."""
+    q, p = 4e3, 1.5e4
+    loads = SpanLoads(
+        length=np.array([L]),
+        q_root=np.array([[0.0, -q, 0.0]]),
+        q_tip=np.array([[0.0, -q, 0.0]]),
+        forces=np.array([[[0.0, p, 0.0]]]),
+        force_positions=np.array([[L]]),
+        moments=np.zeros((1, 1, 3)),
+        moment_positions=np.array([[L]]),
+    )
+    spec = _spec(A=None, W_lateral=None)
+    best, at = span_maximum(spec, loads)
+    peak = p * p / (2 * q)
+    assert best[0] == pytest.approx(peak / spec.W, rel=1e-12)
+    assert at[0] == pytest.approx(L - p / q, abs=1e-6)
+
+
+def test_uniform_cantilever_stress_is_largest_at_the_root():
+    """A load q along y and a tip pull N: σ = N/A + qL²/(2W) + 0, at x = 0."""
+    q, n = 2e3, 5e4
+    loads = SpanLoads(
+        length=np.array([L]),
+        q_root=np.array([[0.0, q, 0.0]]),
+        q_tip=np.array([[0.0, q, 0.0]]),
+        forces=np.array([[[n, 0.0, 0.0]]]),
+        force_positions=np.array([[L]]),
+        moments=np.zeros((1, 1, 3)),
+        moment_positions=np.array([[L]]),
+    )
+    spec = _spec()
+    best, at = span_maximum(spec, loads)
+    assert best[0] == pytest.approx(n / spec.A + q * L * L / 2 / spec.W, rel=1e-12)
+    assert at[0] == 0.0
+
+
+def test_missing_moduli_drop_their_term_or_the_stress():
+    """No W: no stress; no W_lateral or A: that term is left out; no f_y: no utilisation."""
+    rng = np.random.default_rng(5)
+    loads = _random_loads(rng, 6)
+    x = np.broadcast_to(np.linspace(0, L, 7), (6, 7))
+    f = internal_forces(
+        loads.length, loads.q_root, loads.q_tip, loads.forces, loads.force_positions,
+        loads.moments, loads.moment_positions, x,
+    )  # fmt: skip
+    full = stress_at(_spec(), f, x / L)
+    bending = stress_at(_spec(A=None, W_lateral=None), f, x / L)
+    np.testing.assert_allclose(bending, np.abs(f.M) / 2e-3, rtol=1e-13)
+    np.testing.assert_allclose(
+        full, bending + np.abs(f.M_lateral) / 1.5e-3 + np.abs(f.N) / 0.02, rtol=1e-13
+    )
+    with pytest.raises(ValueError, match="W is not given"):
+        stress_at(_spec(W=None), f, x / L)
+
+
+def test_pose_json_and_table_give_stress_and_utilisation(tmp_path: Path, capsys):
+    """`pose --json` links carry max_stress, max_stress_at and utilisation = σ / f_y."""
+    from boomkit.cli import main
+
+    urdf = stressed_urdf(tmp_path)
+    assert main(["pose", str(urdf), "--q", "0", "30", "-60", "-30", "--json"]) == 0
+    links = json.loads(capsys.readouterr().out)["links"]
+    boom = boomkit.load(urdf)
+    state = boom.pose(np.radians([0, 30, -60, -30]))
+    for got, link in zip(links, state.links, strict=True):
+        assert got["max_stress"] == pytest.approx(link.max_stress, rel=1e-12)
+        assert got["utilisation"] == pytest.approx(got["max_stress"] / F_Y, rel=1e-12)
+        assert 0.0 <= got["max_stress_at"] <= got["length"]
+    assert main(["pose", str(urdf), "--q", "0", "30", "-60", "-30"]) == 0
+    table = capsys.readouterr().out
+    assert "σ max [MPa]" in table and "utilisation" in table
+    # Without f_y the stress is there, the utilisation null; without W neither.
+    bare = stressed_urdf(tmp_path, f_y=None)
+    assert main(["pose", str(bare), "--q", "0", "30", "-60", "-30", "--json"]) == 0
+    links = json.loads(capsys.readouterr().out)["links"]
+    assert all(x["max_stress"] > 0 and x["utilisation"] is None for x in links)
+    assert main(["pose", "urdf/boom_24m_3r.urdf", "--q", "0", "30", "-60", "-30", "--json"]) == 0
+    links = json.loads(capsys.readouterr().out)["links"]
+    assert all(x["max_stress"] is None and x["utilisation"] is None for x in links)
+
+
+def test_batch_utilisation_is_the_poses_own(tmp_path: Path):
+    """The batch path gives, pose by pose, what pose_state gives."""
+    boom = boomkit.load(stressed_urdf(tmp_path))
+    engine = boom.engine()
+    rng = np.random.default_rng(2)
+    q = rng.uniform(boom.lower, boom.upper, (16, 4))
+    state = engine.evaluate(q)
+    u = utilisations([t.link for t in engine.tables], state.loads)
+    assert u.shape == (16, 3)
+    for i in (0, 7, 15):
+        one = boom.pose(q[i])
+        np.testing.assert_allclose(u[i], [x.utilisation for x in one.links], rtol=1e-12)
+    ls = link_stress(engine.tables[0].link, state.loads[0])
+    np.testing.assert_allclose(ls.utilisation, ls.max_stress / F_Y, rtol=1e-14)
