@@ -91,6 +91,57 @@ def opensees_endpoint_displacement(
     corotational: bool = False,
     steps: int = 10,
 ) -> np.ndarray:
+    """Endpoint displacement [m] of an OpenSees frame of a boom (see :func:`opensees_solve`)."""
+    return opensees_solve(boom, q, load, elements, corotational, steps)[0]
+
+
+#: Per flexible link, its elements: (x of the element's first node, of its second [m],
+#: the element's end forces in its local frame (N, Vy, Vz, T, My, Mz at each end), (12,)).
+EndForces = dict[str, list[tuple[float, float, np.ndarray]]]
+
+
+def opensees_max_stress(
+    boom: boomkit.Boom,
+    q: np.ndarray,
+    load: boomkit.Load | None = None,
+    elements: int = ELEMENTS_PER_LINK,
+    corotational: bool = False,
+    steps: int = 10,
+) -> dict[str, tuple[float, float]]:
+    """Per flexible link, the FE's largest |N|/A + |M|/W + |M_lat|/W_lat at element ends.
+
+    The section properties of the link's ``<beam>`` (uniform), the moments from the
+    elements' local end forces (local z is the joint axis: Mz luffing, My lateral).
+
+    Returns:
+        Link name: (largest stress [Pa], its distance from the joint [m]).
+    """
+    _, ends = opensees_solve(boom, q, load, elements, corotational, steps)
+    out = {}
+    for link in boom.flex_links:
+        spec = link.spec
+        best = (-1.0, 0.0)
+        for a, b, f in ends[link.name]:
+            for x, end in ((a, f[:6]), (b, f[6:])):
+                sigma = abs(end[5]) / spec.W
+                if spec.W_lateral is not None:
+                    sigma += abs(end[4]) / spec.W_lateral
+                if spec.A is not None:
+                    sigma += abs(end[0]) / spec.A
+                if sigma > best[0]:
+                    best = (sigma, x)
+        out[link.name] = best
+    return out
+
+
+def opensees_solve(
+    boom: boomkit.Boom,
+    q: np.ndarray,
+    load: boomkit.Load | None = None,
+    elements: int = ELEMENTS_PER_LINK,
+    corotational: bool = False,
+    steps: int = 10,
+) -> tuple[np.ndarray, EndForces]:
     """Endpoint displacement [m] of an OpenSees frame of a boom whose flexible links form a chain.
 
     Members are laid out by the rigid kinematics at ``q`` [rad], clamped at the first
@@ -104,6 +155,9 @@ def opensees_endpoint_displacement(
     element's uniform-load share, with the fixed-end moments of a consistent load
     vector). Luffing bending uses ``EI`` (the local x–y plane contains the joint
     normal), lateral bending ``EI_lateral``.
+
+    Returns:
+        The endpoint displacement [m], and every element's end forces (:data:`EndForces`).
     """
     load = load or boomkit.Load()
     state = boom.pose(q, load=load, allow_outside_limits=True)
@@ -113,6 +167,7 @@ def opensees_endpoint_displacement(
     ops.wipe()
     ops.model("basic", "-ndm", 3, "-ndf", 6)
     nodal: dict[int, np.ndarray] = {}
+    members: dict[str, list[tuple[int, float, float, np.ndarray]]] = {}
     node = 0
     element = 0
     transform = "Corotational" if corotational else "Linear"
@@ -163,6 +218,19 @@ def opensees_endpoint_displacement(
             w = (root + (tip - root) * middle + line_mass) * gravity + normal_wind
             w = w + lines.get(link.name, np.zeros(3))
             end_moment = step * step / 12.0 * np.cross(direction, w)
+            # The element's fixed-end forces under its line load, in its (rigid) local
+            # axes: OpenSees' end forces of an element loaded only at its nodes leave them
+            # out (the element's share of the line load is the nodes').
+            axes = np.array([direction, np.cross(lateral, direction), lateral])
+            fixed = np.concatenate(
+                [
+                    axes @ (-w * step / 2),
+                    axes @ -end_moment,
+                    axes @ (-w * step / 2),
+                    axes @ end_moment,
+                ]
+            )
+            members.setdefault(link.name, []).append((element, a * L, b * L, fixed))
             for nid, sign in ((node, 1.0), (node + 1, -1.0)):
                 share = nodal.setdefault(nid, np.zeros(6))
                 share[:3] += w * step / 2.0
@@ -204,5 +272,15 @@ def opensees_endpoint_displacement(
     if status != 0:
         raise RuntimeError("OpenSees analysis failed")
     out = np.array(ops.nodeDisp(node)[:3])
+    # The forces the nodes exert on each element, in its local (for the corotational
+    # transformation, its deformed chord's) frame: at the first node they are the
+    # internal forces of the loads outboard of that section, at the second minus them.
+    ends: EndForces = {
+        name: [
+            (a, b, (np.array(ops.eleResponse(e, "localForce")) + fixed) * np.repeat([1.0, -1.0], 6))
+            for e, a, b, fixed in items
+        ]
+        for name, items in members.items()
+    }
     ops.wipe()
-    return out
+    return out, ends

@@ -199,3 +199,52 @@ def test_batch_utilisation_is_the_poses_own(tmp_path: Path):
         np.testing.assert_allclose(u[i], [x.utilisation for x in one.links], rtol=1e-12)
     ls = link_stress(engine.tables[0].link, state.loads[0])
     np.testing.assert_allclose(ls.utilisation, ls.max_stress / F_Y, rtol=1e-14)
+
+
+#: Extended, raised and folded poses of the 24 m boom [deg], light and heavy.
+FE_POSES = [(0, 5, -5, 35), (0, 53, -5, 35), (0, 53, -73, -49), (0, 37, -5, 35)]
+FE_LOADS = [
+    boomkit.Load(density=7000),
+    boomkit.Load(density=19646, wind_pressure=250),
+    boomkit.Load(density=7000, wind_pressure=250, wind_direction=(0.6, 0.8, 0.0)),
+]
+
+
+@pytest.mark.parametrize("q_deg", FE_POSES)
+@pytest.mark.parametrize("load", FE_LOADS, ids=["still", "heavy-wind", "oblique-wind"])
+def test_max_stress_matches_the_opensees_frame(tmp_path: Path, q_deg, load):
+    """Within 0.2 % of the linear FE in linear theory and of the corotational FE in second order.
+
+    The FE's stress is |N|/A + |M|/W + |M_lat|/W_lat at its element ends (16 elements a
+    link, the point loads at nodes), its moments the corotational frame's own in second
+    order: the P-δ moment of the outboard loads, which linear theory misses (the
+    corotational FE's stresses differ from linear theory's by several per cent here).
+    """
+    fe_opensees = pytest.importorskip(
+        "fe_opensees", reason="OpenSeesPy needs Debian's libblas3 and liblapack3"
+    )
+    boom = boomkit.load(stressed_urdf(tmp_path))
+    q = np.radians(q_deg)
+    for theory, corotational in (("linear", False), ("second-order", True)):
+        state = boom.pose(q, load=load, theory=theory)
+        fe = fe_opensees.opensees_max_stress(boom, q, load, 16, corotational=corotational)
+        for link in state.links:
+            sigma, at = fe[link.name]
+            assert link.max_stress == pytest.approx(sigma, rel=2e-3), (theory, link.name)
+            assert link.max_stress_at == pytest.approx(at, abs=0.02 * link.length)
+
+
+def test_second_order_stress_holds_the_p_delta_moment(tmp_path: Path):
+    """The heavy raised boom: linear theory's stress misses the corotational FE's by > 1 %."""
+    fe_opensees = pytest.importorskip(
+        "fe_opensees", reason="OpenSeesPy needs Debian's libblas3 and liblapack3"
+    )
+    boom = boomkit.load(stressed_urdf(tmp_path))
+    q, load = np.radians((0, 37, -5, 35)), boomkit.Load(density=19646)
+    fe = fe_opensees.opensees_max_stress(boom, q, load, 16, corotational=True)
+    linear = boom.pose(q, load=load).links
+    second = boom.pose(q, load=load, theory="second-order").links
+    miss = [abs(x.max_stress / fe[x.name][0] - 1) for x in linear]
+    assert max(miss) > 1e-2
+    assert all(abs(x.max_stress / fe[x.name][0] - 1) < 2e-3 for x in second)
+    assert all(s.max_stress > x.max_stress for s, x in zip(second, linear, strict=True))
