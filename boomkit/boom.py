@@ -501,6 +501,7 @@ class Boom:
         theory: str = DEFAULT_THEORY,
         allow_large_deflection: bool = False,
         client: Any = None,
+        utilisation: bool = False,
     ) -> tuple[StudyArrays, dict[str, BatchCompensation]]:
         """Many poses at once: deflection and compensation of an (n, nv) array [rad].
 
@@ -518,6 +519,10 @@ class Boom:
         order. (``boomkit study`` and :func:`boomkit.study.run_study` leave such poses
         out of their rows and count them, as they do poses outside the limits.)
 
+        With ``utilisation``, every link's largest stress over its yield strength is
+        computed too (:attr:`StudyArrays.utilisation`, NaN for a link without ``W`` or
+        ``f_y``); without, it is not paid for and NaN.
+
         Raises:
             PoseError, JointLimitError: as :meth:`check_poses`.
             ImplausibleDeflection: naming the first implausible pose (its index in
@@ -532,6 +537,7 @@ class Boom:
             where,
             allow_outside_limits=allow_outside_limits,
             allow_large_deflection=allow_large_deflection,
+            utilisation=utilisation,
         )
         methods = arguments.names(methods, "methods", where, METHODS)
         fractions = arguments.array(
@@ -547,6 +553,7 @@ class Boom:
             theory=theory,
             allow_large_deflection=allow_large_deflection,
             keep=True,
+            utilisation=bool(utilisation),
         )
         poses = self.check_poses(q, allow_outside_limits)
         if poses.shape[0] == 0:

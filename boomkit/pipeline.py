@@ -37,6 +37,7 @@ from boomkit.extras import need
 from boomkit.model import FlexLink, Load
 from boomkit.sensors import Inclinometers, fit_coefficients, fit_dtheta, inclinations
 from boomkit.states import DEFAULT_THEORY, THEORIES, BatchState, check_shapes
+from boomkit.stress import utilisations, utilised
 
 __all__ = [
     "BoomChunks",
@@ -93,6 +94,9 @@ class Plan:
         keep: keep the engine's arrays and the compensations
             (:attr:`ChunkArrays.arrays`, for :meth:`boomkit.Boom.study`) instead of
             the columns.
+        utilisation: with ``keep``, also compute every link's utilisation
+            (:attr:`StudyArrays.utilisation`); the columns have it for every link that
+            gives ``W`` and ``f_y`` whatever this says.
     """
 
     loads: tuple[Load, ...] = (Load(),)
@@ -104,6 +108,7 @@ class Plan:
     theory: str = DEFAULT_THEORY
     allow_large_deflection: bool = False
     keep: bool = False
+    utilisation: bool = False
 
     def __post_init__(self) -> None:
         unknown = [m for m in self.methods if m not in METHODS]
@@ -129,6 +134,8 @@ class StudyArrays:
             (n, nlinks).
         spans: current spans [m], (n, nlinks).
         slopes: own luffing slopes at the sensor fractions [rad], (n, nlinks, k).
+        utilisation: each link's largest stress over f_y, (n, nlinks); NaN unless asked
+            for (``Boom.study(utilisation=True)``) and for links without ``W`` or ``f_y``.
     """
 
     q: np.ndarray
@@ -140,6 +147,7 @@ class StudyArrays:
     tip_rotation: np.ndarray
     spans: np.ndarray
     slopes: np.ndarray
+    utilisation: np.ndarray
 
     def __post_init__(self) -> None:
         n, nv = np.shape(self.q)
@@ -154,12 +162,15 @@ class StudyArrays:
                 "tip_displacement": (n, nl, 3),
                 "tip_rotation": (n, nl),
                 "slopes": (n, nl, np.shape(self.slopes)[2]),
+                "utilisation": (n, nl),
             },
         )
 
     @classmethod
-    def of(cls, state: BatchState) -> StudyArrays:
-        """The per-pose numbers of an engine state."""
+    def of(cls, state: BatchState, utilisation: np.ndarray | None = None) -> StudyArrays:
+        """The per-pose numbers of an engine state (and its utilisations, if computed)."""
+        if utilisation is None:
+            utilisation = np.full(state.spans.shape, np.nan)
         return cls(
             q=state.q,
             endpoint_rigid=state.endpoint_rigid,
@@ -170,6 +181,7 @@ class StudyArrays:
             tip_rotation=state.tip_rotation,
             spans=state.spans,
             slopes=state.slopes,
+            utilisation=utilisation,
         )
 
     @property
@@ -239,6 +251,8 @@ def data_columns(boom: HasEngines, plan: Plan) -> list[str]:
         cols += [f"{name}_w_m", f"{name}_tip_rotation_rad"]
     cols += [f"gravity_tau{k}_Nm" for k in range(nv)]
     cols += [f"static_tau{k}_Nm" for k in range(nv)]
+    # Only links that give W and f_y: the rows of other booms stay as they were.
+    cols += [f"{f.name}_utilisation" for f in boom.flex_links if utilised(f.spec)]
     for m in plan.methods:
         cols += [f"{m}_dq{k}_rad" for k in range(nv)]
         cols += [f"{m}_residual_m", f"{m}_iterations", f"{m}_limited"]
@@ -327,8 +341,9 @@ def compute_chunk(
     inaccurate = int(state.inaccurate().sum())
     comps = {m: compensate_batch(engine, q, m, target=state) for m in plan.methods}
     clamped = int(np.any([c.limited.any(axis=1) for c in comps.values()], axis=0).sum())
+    stressed = [k for k, f in enumerate(boom.flex_links) if utilised(f.spec)]
     if plan.keep:
-        arrays = StudyArrays.of(state)
+        arrays = StudyArrays.of(state, utilisations(engine, state) if plan.utilisation else None)
         return ChunkArrays(case, index, {}, clamped, refused, inaccurate, refusal, arrays, comps)
     # The paper's w: the link's own tip deflection, sag positive.
     down = sag_direction(engine, state)
@@ -342,6 +357,8 @@ def compute_chunk(
         state.gravity_torque,
         state.static_torque,
     ]
+    if stressed:
+        blocks.append(utilisations(engine, state, stressed))
     for c in comps.values():
         blocks += [c.dq, c.residual[:, None], c.iterations[:, None]]
         blocks.append(_limited(boom.joint_names, c.limited))

@@ -34,12 +34,17 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from boomkit.beam import OutboardSums, SectionForces, outboard_sums, section_forces
 from boomkit.model import BeamSpec, FlexLink
 from boomkit.statics import LinkLoads
+
+if TYPE_CHECKING:
+    from boomkit.deflection import Engine
+    from boomkit.states import BatchState
 
 __all__ = [
     "PER_INTERVAL",
@@ -53,6 +58,7 @@ __all__ = [
     "stress_at",
     "stressed",
     "utilisations",
+    "utilised",
 ]
 
 #: Subintervals every interval between breakpoints is first sampled at.
@@ -102,6 +108,11 @@ def span_loads(loads: LinkLoads) -> SpanLoads:
 def stressed(spec: BeamSpec) -> bool:
     """Whether a link's stress is known: its ``W`` is given (uniformly or by a station)."""
     return spec.W is not None or spec.profile("W") is not None
+
+
+def utilised(spec: BeamSpec) -> bool:
+    """Whether a link's utilisation is known: its ``W`` and ``f_y`` are given."""
+    return stressed(spec) and spec.f_y is not None
 
 
 def _given(spec: BeamSpec, key: str) -> bool:
@@ -225,11 +236,20 @@ def link_stress(link: FlexLink, loads: LinkLoads) -> LinkStress:
     return LinkStress(sigma, at, utilisation)
 
 
-def utilisations(links: Sequence[FlexLink], loads: Sequence[LinkLoads]) -> np.ndarray:
-    """Every link's utilisation at n poses, (n, links); NaN where ``W`` or ``f_y`` is missing.
+def utilisations(
+    engine: Engine, state: BatchState, links: Sequence[int] | None = None
+) -> np.ndarray:
+    """The utilisation of links of an engine at the poses of a state, (n, links).
 
-    Only computed when asked: an evaluation of the engine does not pay for it.
+    NaN for a link without ``W`` or ``f_y``. The batch path of studies, sweeps and the
+    worst-case search: computed only when asked, so an evaluation of the engine does
+    not pay for it.
+
+    Args:
+        engine: the engine that evaluated the state.
+        state: its results (their loads are the theory's).
+        links: the links' indices, every link when ``None``.
     """
-    out = [link_stress(link, ld).utilisation for link, ld in zip(links, loads, strict=True)]
-    n = loads[0].length.shape[0] if loads else 0
-    return np.stack(out, axis=1) if out else np.zeros((n, 0))
+    chosen = range(len(engine.tables)) if links is None else links
+    out = [link_stress(engine.tables[k].link, state.loads[k]).utilisation for k in chosen]
+    return np.stack(out, axis=1) if out else np.zeros((state.q.shape[0], 0))

@@ -21,9 +21,9 @@ of the joint ranges or its value has stopped rising (:data:`VALUE_TOLERANCE`); t
 when every start has, or after ``max_iterations``.
 
 What can be searched is a small registry of quantity kinds (:data:`KINDS`), each named
-as ``--of`` names it: ``deviation``, ``residual:METHOD``, ``torque:JOINT``. The
-stresses (``utilisation:LINK``) need the links' section moduli, which the beam model
-does not carry yet: that kind is registered and refused in words.
+as ``--of`` names it: ``deviation``, ``residual:METHOD``, ``torque:JOINT`` and
+``utilisation:LINK`` (the link's largest stress over its yield strength,
+:mod:`boomkit.stress`; refused in words for a link without ``W`` or ``f_y``).
 """
 
 from __future__ import annotations
@@ -42,6 +42,7 @@ from boomkit.deflection import Engine
 from boomkit.errors import BoomkitError
 from boomkit.pipeline import implausible_error
 from boomkit.states import BatchState
+from boomkit.stress import stressed, utilisations
 
 __all__ = [
     "KINDS",
@@ -133,8 +134,8 @@ class Quantity:
 
     Attributes:
         name: as ``--of`` names it (``deviation``, ``residual:paper``, ``torque:j1``).
-        unit: its SI unit as printed (``m``, ``N·m``, ``N``).
-        key: the unit as a JSON key's suffix (``m``, ``Nm``, ``N``).
+        unit: its SI unit as printed (``m``, ``N·m``, ``N``; ``1`` for a ratio).
+        key: the unit as a JSON key's suffix (``m``, ``Nm``, ``N``, ``ratio``).
         description: what it is, in a few words.
         values: its value at every pose of a state.
     """
@@ -255,14 +256,48 @@ def _make_torque(boom: HasJoints, joint: str | None) -> Quantity:
 
 register(Kind("torque", "JOINT", lambda boom: boom.joint_names, _make_torque))
 
+
+def _utilisation(index: int) -> Values:
+    def values(engine: Engine, q: np.ndarray, state: BatchState) -> np.ndarray:
+        return utilisations(engine, state, [index])[:, 0]
+
+    return values
+
+
+def _make_utilisation(boom: HasJoints, link: str | None) -> Quantity:
+    links = boom.boom_model.flex_links
+    index = next(k for k, f in enumerate(links) if f.name == link)
+    spec = links[index].spec
+    missing = [
+        what
+        for what, given in (
+            ("its section modulus W", stressed(spec)),
+            ("its yield strength f_y", spec.f_y is not None),
+        )
+        if not given
+    ]
+    if missing:
+        raise QuantityError(
+            f"utilisation:{link}",
+            f"link '{link}' gives no {' and no '.join(m.removeprefix('its ') for m in missing)} "
+            'in its <beam> (W="m³" f_y="Pa"), which its utilisation needs',
+            [k.written(boom) for k in KINDS.values() if k.make is not None],
+        )
+    return Quantity(
+        f"utilisation:{link}",
+        "1",
+        "ratio",
+        f"utilisation of link {link} (largest |N|/A + |M|/W + |M_lateral|/W_lateral over f_y)",
+        _utilisation(index),
+    )
+
+
 register(
     Kind(
         "utilisation",
         "LINK",
         lambda boom: tuple(f.name for f in boom.boom_model.flex_links),
-        None,  # the stresses need each section's modulus W; then σ / σ_allowed
-        refusal="needs the links' section moduli (W) for their stresses, which boomkit does "
-        "not model yet",
+        _make_utilisation,
     )
 )
 

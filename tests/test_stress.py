@@ -7,12 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from stressed_boom import F_Y, stressed_urdf
 
 import boomkit
 from boomkit.beam import internal_forces
 from boomkit.model import BeamSpec, Station
 from boomkit.stress import SpanLoads, link_stress, span_maximum, stress_at, utilisations
-from tests.stressed_boom import F_Y, stressed_urdf
 
 L = 6.0  # [m]
 
@@ -192,7 +192,7 @@ def test_batch_utilisation_is_the_poses_own(tmp_path: Path):
     rng = np.random.default_rng(2)
     q = rng.uniform(boom.lower, boom.upper, (16, 4))
     state = engine.evaluate(q)
-    u = utilisations([t.link for t in engine.tables], state.loads)
+    u = utilisations(engine, state)
     assert u.shape == (16, 3)
     for i in (0, 7, 15):
         one = boom.pose(q[i])

@@ -757,3 +757,33 @@ def test_the_summary_says_its_largest_deviation_is_the_best_of_the_sample(tmp_pa
     assert summary.maximum_note.startswith("the largest deviation, ")
     empty = run_study(study, random_poses(study.boom, 20, 1)[:0], io.StringIO())
     assert empty.maximum_note == "" and empty.largest_pose == -1
+
+
+def test_a_boom_with_section_moduli_and_f_y_gets_utilisation_columns(tmp_path: Path):
+    """`LINK_utilisation` per link: each row's largest stress over f_y, as `pose` gives it."""
+    from stressed_boom import stressed_urdf
+
+    urdf = stressed_urdf(tmp_path)
+    out = tmp_path / "rows.csv"
+    args = ["study", str(urdf), "--random", "6", "--seed", "3", "--wind-pressure", "150"]
+    assert main([*args, "-o", str(out), "--theory", "second-order"]) == 0
+    rows = list(csv.DictReader(out.open()))
+    boom = boomkit.load(urdf)
+    names = [f.name for f in boom.flex_links]
+    assert [c for c in rows[0] if c.endswith("_utilisation")] == [f"{n}_utilisation" for n in names]
+    load = boomkit.Load(wind_pressure=150)
+    for row in rows[:3]:
+        q = np.radians([float(row[f"q{k}_deg"]) for k in range(len(boom.joint_names))])
+        state = boom.pose(q, load=load, theory="second-order")
+        for link in state.links:
+            assert float(row[f"{link.name}_utilisation"]) == pytest.approx(
+                link.utilisation, rel=1e-9
+            )
+    # Without f_y the boom has no utilisation, and no column: its rows are as before.
+    bare_dir = tmp_path / "bare"
+    bare_dir.mkdir()
+    bare = stressed_urdf(bare_dir, f_y=None)
+    assert main(["study", str(bare), "--random", "6", "--seed", "3", "-o", str(out)]) == 0
+    plain = tmp_path / "plain.csv"
+    assert main(["study", str(BOOM_URDF), "--random", "6", "--seed", "3", "-o", str(plain)]) == 0
+    assert out.read_text().split("\n", 1)[0] == plain.read_text().split("\n", 1)[0]

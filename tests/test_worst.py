@@ -157,9 +157,9 @@ def test_halton_points_fill_the_unit_cube_evenly_and_are_seeded():
 
 
 def test_the_quantities_are_one_registry():
-    """Each kind of --of is one entry; utilisation is registered and refused for now."""
+    """Each kind of --of is one entry, every one of them searchable."""
     assert set(KINDS) == {"deviation", "residual", "torque", "utilisation"}
-    assert KINDS["utilisation"].refusal
+    assert all(k.make is not None for k in KINDS.values())
 
 
 @pytest.mark.parametrize(
@@ -171,8 +171,8 @@ def test_the_quantities_are_one_registry():
         ("torque", "torque needs a joint: torque:slew"),
         ("residual:none", "unknown method 'none'; the methods are exact, paper"),
         ("deviation:boom1", "deviation takes no ':boom1'"),
-        ("utilisation:boom1", "needs the links' section moduli (W)"),
-        ("utilisation:nope", "needs the links' section moduli (W)"),
+        ("utilisation:boom1", "link 'boom1' gives no section modulus W and no yield strength f_y"),
+        ("utilisation:nope", "unknown link 'nope'; the links are boom1, boom2, boom3"),
     ],
 )
 def test_an_unknown_quantity_is_one_line_naming_the_valid_ones(boom, capsys, of, words):
@@ -272,3 +272,29 @@ def test_worst_bad_input_is_one_line_and_status_2(capsys, argv, words):
     """The refusals every command makes: one line naming the input, nothing on stdout."""
     code, out, err = run(capsys, "worst", *argv)
     assert code == 2 and out == "" and err.count("\n") == 1 and words in err, err
+
+
+def test_worst_utilisation_is_a_pose_s_own_and_beats_the_sample(tmp_path, capsys):
+    """`--of utilisation:LINK`: the largest σ/f_y found is the pose's own, ≥ a study's."""
+    from stressed_boom import stressed_urdf
+
+    urdf = stressed_urdf(tmp_path)
+    stressed = boomkit.load(urdf)
+    load = boomkit.Load(density=7000, wind_pressure=150)
+    worst = stressed.worst("utilisation:boom2", load=load, samples=512)
+    state = stressed.pose(worst.q, load=load)
+    assert worst.value == pytest.approx(state.link("boom2").utilisation, rel=1e-12)
+    rng = np.random.default_rng(4)
+    q = rng.uniform(stressed.lower, stressed.upper, (2000, 4))
+    arrays, _ = stressed.study(q, load=load, methods=(), utilisation=True)
+    assert worst.value >= arrays.utilisation[:, 1].max()
+    assert worst.unit == "1" and worst.to_dict()["value_ratio"] == worst.value
+    code, out, err = run(capsys, "worst", str(urdf), "--of", "utilisation:boom2", "--json")
+    assert code == 0 and json.loads(out)["value_ratio"] > 0
+    # A link with W but no f_y: the one line names what is missing.
+    bare_dir = tmp_path / "bare"
+    bare_dir.mkdir()
+    bare = stressed_urdf(bare_dir, f_y=None)
+    code, out, err = run(capsys, "worst", str(bare), "--of", "utilisation:boom1")
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert "link 'boom1' gives no yield strength f_y in its <beam>" in err

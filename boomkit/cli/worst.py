@@ -79,9 +79,11 @@ def add_parser(subparsers: Any) -> None:
 
 
 def value_text(worst: Worst, value: float) -> str:
-    """A value as a user reads it: millimetres, kN·m or kN."""
+    """A value as a user reads it: millimetres, kN·m or kN, or a ratio (a utilisation)."""
     if worst.unit == "m":
         return f"{value * 1000:.4f} mm"
+    if worst.unit == "1":
+        return f"{value:.4f}"
     return f"{value / 1000:.4f} k{worst.unit}"
 
 
