@@ -496,13 +496,20 @@ def pareto_front(mass: np.ndarray, deviation: np.ndarray) -> np.ndarray:
     return np.array(front, dtype=int)
 
 
-def plot_sweep(rows: list[dict], folder: str | Path, name: str) -> list[Path]:
+def plot_sweep(
+    rows: list[dict], folder: str | Path, name: str, max_utilisation: float | None = None
+) -> list[Path]:
     """The trade-off of a design sweep: total mass against largest deviation, front marked.
+
+    With ``max_utilisation``, the designs beyond it (``over_utilisation``) are marked
+    with crosses and left off the Pareto front: a design that overstresses a link is no
+    trade-off.
 
     Args:
         rows: the sweep's rows (designs whose ``status`` is not ``ok`` are left out).
         folder: where to write the figure.
         name: the spec's name, for the title and the file.
+        max_utilisation: the limit the sweep marked designs beyond, or ``None``.
 
     Returns:
         The figure written (none when no design was evaluated).
@@ -515,10 +522,18 @@ def plot_sweep(rows: list[dict], folder: str | Path, name: str) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     mass = np.array([r["total_mass_kg"] for r in good]) / 1000.0
     dev = np.array([r["max_deviation_m"] for r in good]) * 1000.0
-    front = pareto_front(mass, dev)
+    over = np.array([bool(r.get("over_utilisation", 0)) for r in good])
+    within = np.flatnonzero(~over)
+    front = within[pareto_front(mass[within], dev[within])] if within.size else within
     fig, ax = plt.subplots(figsize=(7.5, 5.0), dpi=120)
-    ax.scatter(mass, dev, s=18, color="0.6", label=f"{len(good)} designs")
-    ax.plot(mass[front], dev[front], "-o", color="#d62728", ms=5, label="Pareto front")
+    ax.scatter(mass[~over], dev[~over], s=18, color="0.6", label=f"{within.size} designs")
+    if over.any():
+        ax.scatter(
+            mass[over], dev[over], s=28, marker="x", color="#9467bd",
+            label=f"{int(over.sum())} beyond utilisation {max_utilisation:g}",
+        )  # fmt: skip
+    if front.size:
+        ax.plot(mass[front], dev[front], "-o", color="#d62728", ms=5, label="Pareto front")
     for i in front:
         ax.annotate(str(good[i]["design"]), (mass[i], dev[i]), fontsize=7,
                     xytext=(3, 3), textcoords="offset points")  # fmt: skip

@@ -8,7 +8,9 @@ row: its masses, its largest deviation and where, the deviation's 95th percentil
 largest values are searched over the joint ranges (:func:`boomkit.worst.search`, as
 ``boomkit worst`` does), from the best of the study's poses and a quasi-random sample:
 they are never below the study's own (``sample_max_deviation_m`` keeps its largest
-deviation), and a design takes about half a second more for it. A spec
+deviation), and a design takes about half a second more for it. Booms whose links give
+``W`` and ``f_y`` also get ``max_utilisation`` (the largest of every link's
+``utilisation:LINK``, searched likewise) and, with a limit, ``over_utilisation``. A spec
 the generator refuses, or a boom whose deflection is implausible, is reported in its
 row, not fatal. The designs run one after the other here, or as tasks on a Dask
 cluster; the rows do not depend on where they ran.
@@ -40,12 +42,14 @@ from boomkit.model import Load
 from boomkit.numbers import decimal
 from boomkit.rows import WholeRows
 from boomkit.states import DEFAULT_THEORY
+from boomkit.stress import utilised
 from boomkit.study import MAX_POSES, parse_grid, random_poses
 from boomkit.worst import Leaders, quantity, search
 
 __all__ = [
     "MAX_DESIGNS",
     "Design",
+    "Limit",
     "Poses",
     "SweepSummary",
     "Vary",
@@ -55,6 +59,7 @@ __all__ = [
     "designs",
     "evaluate",
     "parse_vary",
+    "stress_limit",
     "sweep",
     "write_sweep",
 ]
@@ -201,6 +206,45 @@ def designs(base: dict, varies: Sequence[Vary]) -> list[Design]:
 
 
 @dataclass(frozen=True)
+class Limit:
+    """The utilisation a sweep reports: its largest, and the limit designs are marked beyond.
+
+    Attributes:
+        max_utilisation: designs whose largest utilisation passes this are marked
+            (``over_utilisation``); ``None`` marks none.
+    """
+
+    max_utilisation: float | None = None
+
+    def __post_init__(self) -> None:
+        u = self.max_utilisation
+        if u is not None and not (math.isfinite(u) and u > 0):
+            raise BoomkitError(
+                f"--max-utilisation must be a positive number (1 is the yield strength), got {u}"
+            )
+
+
+def stress_limit(boom: Boom, max_utilisation: float | None) -> Limit | None:
+    """The sweep's utilisation columns for designs like ``boom``.
+
+    ``None`` when its links give no ``W`` and ``f_y``: the sweep's columns are then
+    those of a sweep without stresses.
+
+    Raises:
+        BoomkitError: ``max_utilisation`` is given for such a boom, or is not positive.
+    """
+    limit = Limit(max_utilisation)
+    if any(utilised(f.spec) for f in boom.flex_links):
+        return limit
+    if max_utilisation is not None:
+        raise BoomkitError(
+            "--max-utilisation needs links that give a section modulus W and a yield strength "
+            "f_y in their <beam>; the spec's booms give neither"
+        )
+    return None
+
+
+@dataclass(frozen=True)
 class Poses:
     """The poses every design is studied at: a grid spec, or a random draw.
 
@@ -248,8 +292,13 @@ def evaluate(
     poses: Poses,
     loads: Sequence[Load],
     theory: str = DEFAULT_THEORY,
+    limit: Limit | None = None,
 ) -> dict[str, Any]:
     """One design's summary row (``status`` says why the numbers are missing, if they are).
+
+    With ``limit``, also the largest utilisation of any link that gives ``W`` and
+    ``f_y`` over the joint ranges (searched, as the other maxima), and whether it passes
+    the limit's ``max_utilisation``.
 
     Raises nothing for a refused design: its row says what was refused.
     """
@@ -266,6 +315,11 @@ def evaluate(
         searched = [quantity(boom, "deviation")]
         searched += [quantity(boom, f"torque:q{k}") for k in range(q.shape[1])]
         searched.append(quantity(boom, "residual:paper"))
+        stressed = [k for k, f in enumerate(boom.flex_links) if utilised(f.spec)]
+        if limit is not None:
+            names = [boom.flex_links[k].name for k in stressed]
+            searched += [quantity(boom, f"utilisation:{name}") for name in names]
+        stresses = limit is not None and bool(stressed)
         dev = np.empty((len(loads), q.shape[0]))
         found = []
         for c, case in enumerate(loads):
@@ -273,14 +327,21 @@ def evaluate(
             for start in range(0, q.shape[0], BLOCK):
                 block = q[start : start + BLOCK]
                 try:
-                    arrays, comps = boom.study(block, load=case, methods=("paper",), theory=theory)
+                    arrays, comps = boom.study(
+                        block, load=case, methods=("paper",), theory=theory, utilisation=stresses
+                    )
                 except ImplausibleDeflection as exc:  # named by its index in q
                     raise ImplausibleDeflection(
                         exc.deviation, exc.length, exc.rotation, exc.pose + start
                     ) from None
                 dev[c, start : start + block.shape[0]] = arrays.deviation
                 values = np.column_stack(
-                    [arrays.deviation, np.abs(arrays.static_torque), comps["paper"].residual]
+                    [
+                        arrays.deviation,
+                        np.abs(arrays.static_torque),
+                        comps["paper"].residual,
+                        arrays.utilisation[:, stressed if stresses else []],
+                    ]
                 )
                 leaders.add(block, values)
             # The maxima over the joint ranges, searched from the best of these poses
@@ -309,13 +370,24 @@ def evaluate(
         for k in range(q.shape[1]):
             row[f"max_tau{k}_Nm"] = max(f[1 + k].value for f in found)
         row["sample_max_deviation_m"] = float(flat.max())
+        if limit is not None:
+            first = 2 + q.shape[1]  # after the deviation, the torques and the residual
+            top = max((w.value for f in found for w in f[first:]), default=math.nan)
+            row["max_utilisation"] = top
+            if limit.max_utilisation is not None and stresses:
+                row["over_utilisation"] = int(top > limit.max_utilisation)
     except BoomkitError as exc:
         row = {"design": design.index, "status": " ".join(str(exc).split())}
     return row
 
 
-def columns(base: dict, varies: Sequence[Vary], where: str) -> list[str]:
+def columns(
+    base: dict, varies: Sequence[Vary], where: str, limit: Limit | None = None
+) -> list[str]:
     """The sweep CSV's columns for a spec (its sections and joints), units in the names.
+
+    With ``limit`` (a spec whose booms give ``W`` and ``f_y``), ``max_utilisation``,
+    and ``over_utilisation`` (1 beyond ``limit.max_utilisation``, else 0) when it has one.
 
     Raises:
         SpecError: the base spec itself is refused.
@@ -328,6 +400,10 @@ def columns(base: dict, varies: Sequence[Vary], where: str) -> list[str]:
     cols += ["max_deviation_load", "p95_deviation_m", "paper_max_residual_m"]
     cols += [f"max_tau{k}_Nm" for k in range(nv)]
     cols += ["sample_max_deviation_m"]
+    if limit is not None:
+        cols += ["max_utilisation"]
+        if limit.max_utilisation is not None:
+            cols += ["over_utilisation"]
     return cols
 
 
@@ -337,22 +413,23 @@ def sweep(
     loads: Sequence[Load],
     theory: str = DEFAULT_THEORY,
     client: Any = None,
+    limit: Limit | None = None,
 ) -> Iterator[dict[str, Any]]:
     """The designs' rows in order, computed here or on a Dask cluster (``client``)."""
     if client is None:
         for design in items:
-            yield evaluate(design, poses, loads, theory)
+            yield evaluate(design, poses, loads, theory, limit)
         return
     from boomkit.cluster import ordered_map
 
     yield from ordered_map(
-        client, _remote_evaluate, (poses, tuple(loads), theory), ((d,) for d in items)
+        client, _remote_evaluate, (poses, tuple(loads), theory, limit), ((d,) for d in items)
     )
 
 
 def _remote_evaluate(shared: tuple, design: Design) -> dict[str, Any]:
-    poses, loads, theory = shared
-    return evaluate(design, poses, loads, theory)
+    poses, loads, theory, limit = shared
+    return evaluate(design, poses, loads, theory, limit)
 
 
 @dataclass(frozen=True)
@@ -393,6 +470,7 @@ def write_sweep(
     theory: str = DEFAULT_THEORY,
     scheduler: Any = None,
     on_row: Callable[[int], None] | None = None,
+    limit: Limit | None = None,
 ) -> SweepSummary:
     """Run a sweep into a CSV, one whole row per design as it is done.
 
@@ -408,6 +486,7 @@ def write_sweep(
             there; an address is reached first and left after), or ``None``.
         on_row: told the number of designs done after each row is written (a
             progress bar).
+        limit: the utilisation columns (:func:`columns`), or ``None`` for none.
 
     Returns:
         The summary; on Ctrl-C the file holds the designs done, in whole rows.
@@ -443,7 +522,7 @@ def write_sweep(
             csv.DictWriter(text, fieldnames=cols, lineterminator="\n").writeheader()
             writer.write_text(text.getvalue(), 0)
             try:
-                for row in sweep(items, poses, loads, theory, scheduler):
+                for row in sweep(items, poses, loads, theory, scheduler, limit):
                     row.update(zip(keys, items[row["design"]].values, strict=True))
                     text = io.StringIO()
                     csv.DictWriter(text, fieldnames=cols, lineterminator="\n").writerow(

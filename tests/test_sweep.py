@@ -363,3 +363,69 @@ def test_sigterm_ends_a_sweep_as_ctrl_c_does_and_leaves_no_scratch(tmp_path, mon
     ], err
     assert out.read_text().endswith("\n") and all(r["status"] == "ok" for r in rows)
     assert list(scratch.iterdir()) == []
+
+
+def _with_moduli(urdf_text):
+    """make-urdf's text with W, W_lateral and f_y added to every <beam> (a 1 m × 0.6 m box)."""
+    import re
+
+    def text(spec):
+        def add(m):
+            ei, lateral = float(m.group(1)), float(m.group(2))
+            moduli = f'W="{ei / 2.06e11 / 0.5:.6g}" W_lateral="{lateral / 2.06e11 / 0.3:.6g}"'
+            return f'{m.group(0)} {moduli} f_y="7e8"'
+
+        return re.sub(r'<beam EI="([^"]+)" EI_lateral="([^"]+)"', add, urdf_text(spec))
+
+    return text
+
+
+def test_sweep_reports_the_largest_utilisation_and_marks_designs_beyond(
+    tmp_path, capsys, monkeypatch
+):
+    """`max_utilisation`: the largest of Boom.worst's utilisation:LINK; over_utilisation past U."""
+    import boomkit.sweep as sweep_module
+
+    monkeypatch.setattr(sweep_module, "urdf_text", _with_moduli(sweep_module.urdf_text))
+    out = tmp_path / "designs.csv"
+    vary = ["--vary", "section.1.box.height=0.9|1.2"]
+    argv = ["sweep", str(SPEC), *vary, "--random", "200", "--seed", "1", "--density", "9000"]
+    plots = tmp_path / "figs"
+    assert main([*argv, "-o", str(out), "--max-utilisation", "0.05", "--plots", str(plots)]) == 0
+    rows = _rows(out)
+    assert list(rows[0])[-2:] == ["max_utilisation", "over_utilisation"]
+    load = boomkit.Load(density=9000.0)
+    base = tomllib.loads(SPEC.read_text())
+    for row, design in zip(rows, sweep_module.designs(base, [parse_vary(vary[1])]), strict=True):
+        _, boom = sweep_module.design_boom(design.data, "test")
+        top = max(boom.worst(f"utilisation:{f.name}", load).value for f in boom.flex_links)
+        assert float(row["max_utilisation"]) == pytest.approx(top, rel=1e-6)
+        assert row["over_utilisation"] == str(int(top > 0.05))
+    assert list(plots.glob("*_sweep_mass_vs_deviation.png"))
+    # Without --max-utilisation the largest is reported, no design marked.
+    assert main([*argv, "-o", str(out)]) == 0
+    assert list(_rows(out)[0])[-1] == "max_utilisation"
+
+
+@pytest.mark.parametrize("value", ["0", "-0.5", "nan", "x"])
+def test_a_max_utilisation_that_is_not_positive_is_one_line(tmp_path, capsys, value):
+    """--max-utilisation 0, negative or not a number: one line, status 2, nothing written."""
+    from checks import run_cli
+
+    out = tmp_path / "designs.csv"
+    code, _, err = run_cli(capsys, "sweep", str(SPEC), *VARY, "--random", "10", "-o", str(out),
+                           "--max-utilisation", value)  # fmt: skip
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "--max-utilisation" in err
+    assert not out.exists()
+
+
+def test_max_utilisation_on_booms_without_moduli_is_one_line(tmp_path, capsys):
+    """The bundled spec's booms give no W and f_y: --max-utilisation says so; no column else."""
+    out = tmp_path / "designs.csv"
+    argv = ["sweep", str(SPEC), "--vary", "section.1.box.height=0.9", "--random", "10"]
+    code = main([*argv, "-o", str(out), "--max-utilisation", "0.5"])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "needs links that give a section modulus W and a yield strength f_y" in err
+    assert main([*argv, "-o", str(out)]) == 0
+    assert "max_utilisation" not in _rows(out)[0]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from typing import Any
 
@@ -10,6 +11,7 @@ from boomkit.cli.common import (
     add_command,
     add_max_poses_argument,
     add_theory_argument,
+    number,
     progress,
     seed,
 )
@@ -61,8 +63,23 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument(
         "--plots", metavar="DIR", help="draw mass against largest deviation into DIR"
     )
+    parser.add_argument(
+        "--max-utilisation", type=utilisation, metavar="U",
+        help="mark the designs whose largest stress over the yield strength passes U "
+        "(over_utilisation; the Pareto plot leaves them off its front); needs W and f_y",
+    )  # fmt: skip
     add_max_poses_argument(parser, "poses × designs × load cases")
     add_theory_argument(parser, large=False)
+
+
+def utilisation(text: str) -> float:
+    """A utilisation limit: a finite number > 0 (1 is the yield strength)."""
+    value = number(text)
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(
+            f"'{text}' is no utilisation limit: give a number > 0 (1 is the yield strength)"
+        )
+    return value
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -70,7 +87,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from boomkit.generator import read_spec_data
-    from boomkit.sweep import Poses, columns, design_boom, designs, parse_vary, write_sweep
+    from boomkit.sweep import (
+        Poses,
+        columns,
+        design_boom,
+        designs,
+        parse_vary,
+        stress_limit,
+        write_sweep,
+    )
 
     refuse_overwriting_input(args.output, args.spec)
     check_writable(args.output, "-o")
@@ -83,7 +108,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if repeated:
         raise BoomkitError(f"--vary {', '.join(repeated)} given more than once; give each once")
     base = read_spec_data(args.spec)
-    cols = columns(base, varies, args.spec)
+    # The utilisation columns when the spec's booms give W and f_y (else as before).
+    limit = stress_limit(design_boom(base, args.spec)[1], args.max_utilisation)
+    cols = columns(base, varies, args.spec, limit)
     items = designs(base, varies)
     if args.random is not None and args.random < 1:
         raise BoomkitError(f"--random needs a count ≥ 1, got {args.random}")
@@ -97,7 +124,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     with progress(len(items), "sweep", unit="design") as bar:
         summary = write_sweep(
             items, varies, cols, poses, loads, args.output, args.theory, args.scheduler or None,
-            on_row=lambda done: bar.update(done - bar.n),
+            on_row=lambda done: bar.update(done - bar.n), limit=limit,
         )  # fmt: skip
     if summary.interrupted:
         print(
@@ -116,6 +143,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.plots:
         from boomkit.plots import plot_sweep
 
-        figures = plot_sweep(list(summary.rows), args.plots, Path(args.spec).stem)
+        figures = plot_sweep(
+            list(summary.rows), args.plots, Path(args.spec).stem, args.max_utilisation
+        )
         print(f"wrote {len(figures)} figure(s) to {args.plots}", file=sys.stderr)
     return 0
