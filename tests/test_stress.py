@@ -248,3 +248,45 @@ def test_second_order_stress_holds_the_p_delta_moment(tmp_path: Path):
     assert max(miss) > 1e-2
     assert all(abs(x.max_stress / fe[x.name][0] - 1) < 2e-3 for x in second)
     assert all(s.max_stress > x.max_stress for s, x in zip(second, linear, strict=True))
+
+
+#: (theory, FE, tolerance of the luffing and of the lateral moment as fractions of the
+#: link's largest, and the FE's noise out of the luffing plane [N·m], [N]). The FE stands
+#: in for GJ = inf with a huge torsional stiffness: its end forces, from the
+#: displacements, carry rounding noise of about 1 N·m out of the luffing plane (its
+#: torsion, which should be 0, reads 1.4 N·m). In second order the theory lumps the
+#: beam-column moment as couples at 8 Gauss nodes, so between them the internal moment
+#: is a staircase of the smooth P-δ moment (exact at the root): 4e-4 of the largest
+#: luffing and 1.8e-3 of the largest lateral moment measured here.
+ALONG = [("linear", False, (1e-9, 1e-9), 2.0), ("second-order", True, (1e-3, 2.5e-3), 2.0)]
+
+
+@pytest.mark.parametrize(("theory", "corotational", "tol", "noise"), ALONG)
+def test_internal_forces_along_the_span_match_the_fe_element_ends(
+    tmp_path: Path, theory, corotational, tol, noise
+):
+    """M, M_lateral and N at every element end of the FE, not only the largest (ALONG)."""
+    fe_opensees = pytest.importorskip(
+        "fe_opensees", reason="OpenSeesPy needs Debian's libblas3 and liblapack3"
+    )
+    boom = boomkit.load(stressed_urdf(tmp_path))
+    q, load = np.radians((0, 37, -5, 35)), boomkit.Load(density=19646, wind_pressure=250)
+    _, ends = fe_opensees.opensees_solve(boom, q, load, 16, corotational=corotational)
+    engine = boom.engine(load, theory=theory)
+    state = engine.evaluate(q[None])
+    for t, ld in zip(engine.tables, state.loads, strict=True):
+        x = np.array([[a for a, _, _ in ends[t.link.name]]])
+        fe = np.abs(np.array([f[:6] for _, _, f in ends[t.link.name]]))
+        f = internal_forces(
+            ld.length, ld.q_root, ld.q_tip, ld.forces, ld.positions, ld.moments, ld.positions,
+            x, inclusive=False,
+        )  # fmt: skip
+        # In second order the corotational FE's N is along each element's deflected chord,
+        # boomkit's along the link's: they differ by the chord's slope times the shear (up
+        # to 2 % of N here, 0.1 % at the root, whose chord is already turned; 2e-4 of the
+        # stress), so only the moments are compared there.
+        pairs = [(f.M[0], fe[:, 5], tol[0], 0.0), (f.M_lateral[0], fe[:, 4], tol[1], noise)]
+        if theory == "linear":
+            pairs.append((f.N[0], fe[:, 0], tol[1], noise))
+        for got, want, rel, floor in pairs:
+            np.testing.assert_allclose(np.abs(got), want, atol=rel * want.max() + floor, rtol=0)
