@@ -36,12 +36,14 @@ from boomkit.errors import LoadError
 __all__ = [
     "BeamStiffness",
     "CantileverLoad",
+    "ForcePolynomials",
     "OutboardSums",
     "SectionForces",
     "SectionResponse",
     "response",
     "response_batch",
     "root_reaction",
+    "force_polynomials",
     "internal_forces",
     "outboard_sums",
     "section_forces",
@@ -391,6 +393,63 @@ def outboard_sums(
     return OutboardSums(total, first, moment_mask.astype(float) @ moments)
 
 
+class ForcePolynomials(NamedTuple):
+    """Internal forces of sections as polynomials in x, where no point load lies between.
+
+    Attributes:
+        force: coefficients of x⁰, x¹, x² of the outboard resultant [N/mᵏ], (..., 3, 3).
+        moment: coefficients of x⁰ … x³ of its moment about the section [N·m/mᵏ],
+            (..., 4, 3).
+    """
+
+    force: np.ndarray
+    moment: np.ndarray
+
+    def at(self, x: np.ndarray) -> SectionForces:
+        """The forces at sections ``x`` [m], (...) (by Horner's rule)."""
+        xs = x[..., None]
+        f, m = self.force, self.moment
+        force = f[..., 0, :] + xs * (f[..., 1, :] + xs * f[..., 2, :])
+        moment = m[..., 0, :] + xs * (m[..., 1, :] + xs * (m[..., 2, :] + xs * m[..., 3, :]))
+        return SectionForces(force, moment)
+
+
+def force_polynomials(
+    length: float | np.ndarray, q_root: np.ndarray, q_tip: np.ndarray, sums: OutboardSums
+) -> ForcePolynomials:
+    """The internal forces of sections whose outboard point loads are ``sums``, in powers of x.
+
+    A point force F at a outboard of x adds F and (a − x) e_x × F; the load rising
+    linearly from q0 at the root to q1 = q0 + Δq at the tip adds, from x to L,
+    ∫q = q0 (L − x) + Δq (L² − x²)/(2L) and e_x × [q0 (L − x)²/2 + Δq (L − x)²(2L + x)/(6L)],
+    (L − x)²(2L + x) = 2L³ − 3L²x + x³.
+
+    Args:
+        length: span L [m], scalar or (...,).
+        q_root: load per length at the root [N/m], (..., 3).
+        q_tip: at the tip [N/m], (..., 3).
+        sums: the outboard point loads (:func:`outboard_sums`), (..., s, 3) each.
+
+    Returns:
+        The polynomials of every section's interval, (..., s, powers, 3).
+    """
+    L = np.asarray(length, dtype=float)[..., None, None]
+    q0 = q_root[..., None, :]
+    dq = q_tip[..., None, :] - q0
+    force = [sums.force + q0 * L + dq * (L / 2.0), -q0, -dq / (2.0 * L)]
+    lever = [
+        sums.first_moment + q0 * (L * L / 2.0) + dq * (L * L / 3.0),
+        -sums.force - q0 * L - dq * (L / 2.0),
+        q0 / 2.0,
+        dq / (6.0 * L),
+    ]
+    lever[0] = _along_x(lever[0]) + sums.moment
+    lever[1:] = [_along_x(c) for c in lever[1:]]
+    return ForcePolynomials(
+        np.stack(np.broadcast_arrays(*force), -2), np.stack(np.broadcast_arrays(*lever), -2)
+    )
+
+
 def section_forces(
     x: np.ndarray,
     length: float | np.ndarray,
@@ -400,10 +459,6 @@ def section_forces(
 ) -> SectionForces:
     """Internal forces at sections ``x`` from the outboard point loads' sums and the line load.
 
-    A point force F at a outboard of x adds F and (a − x) e_x × F; the load rising
-    linearly from q0 at the root to q1 at the tip adds, from x to L,
-    ∫q = q0 (L − x) + Δq (L² − x²)/(2L) and e_x × [q0 (L − x)²/2 + Δq (L − x)²(2L + x)/(6L)].
-
     Args:
         x: section positions [m], (..., s).
         length: span L [m], scalar or (...,).
@@ -411,15 +466,7 @@ def section_forces(
         q_tip: at the tip [N/m], (..., 3).
         sums: the outboard point loads of each section (:func:`outboard_sums`).
     """
-    L = np.asarray(length, dtype=float)[..., None, None]
-    xs = x[..., None]
-    r = L - xs
-    q0 = q_root[..., None, :]
-    dq = q_tip[..., None, :] - q0
-    force = sums.force + q0 * r + dq * ((L * L - xs * xs) / (2.0 * L))
-    lever = sums.first_moment - xs * sums.force
-    lever = lever + q0 * (r * r / 2.0) + dq * (r * r * (2.0 * L + xs) / (6.0 * L))
-    return SectionForces(force, _along_x(lever) + sums.moment)
+    return force_polynomials(length, q_root, q_tip, sums).at(x)
 
 
 def internal_forces(

@@ -34,11 +34,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from boomkit.beam import OutboardSums, SectionForces, outboard_sums, section_forces
+from boomkit.beam import ForcePolynomials, SectionForces, force_polynomials, outboard_sums
 from boomkit.model import BeamSpec, FlexLink
 from boomkit.statics import LinkLoads
 
@@ -127,17 +127,51 @@ def stress_at(spec: BeamSpec, forces: SectionForces, fractions: np.ndarray) -> n
     Raises:
         ValueError: ``W`` is not given.
     """
-    sigma = np.abs(forces.M) / spec.value_at("W", fractions)
+    return _sigma(spec, forces.N, forces.M, forces.M_lateral, fractions)
+
+
+def _property(spec: BeamSpec, key: str, fractions: np.ndarray) -> np.ndarray | float:
+    """``key`` at ``fractions``: one number where it is uniform (no array to fill)."""
+    if spec.profile(key) is None:
+        return float(spec.value_at(key, 0.0))
+    return spec.value_at(key, fractions)
+
+
+def _sigma(
+    spec: BeamSpec, N: np.ndarray, M: np.ndarray, M_lateral: np.ndarray, fractions: np.ndarray
+) -> np.ndarray:
+    """The stress formula (:func:`stress_at`), of the three internal forces."""
+    sigma = np.abs(M) / _property(spec, "W", fractions)
     if _given(spec, "W_lateral"):
-        sigma = sigma + np.abs(forces.M_lateral) / spec.value_at("W_lateral", fractions)
+        sigma += np.abs(M_lateral) / _property(spec, "W_lateral", fractions)
     if _given(spec, "A"):
-        sigma = sigma + np.abs(forces.N) / spec.value_at("A", fractions)
+        sigma += np.abs(N) / _property(spec, "A", fractions)
     return sigma
 
 
-def _gather(sums: OutboardSums, rows: np.ndarray, columns: np.ndarray) -> OutboardSums:
-    """Interval ``columns[i]`` of pose ``rows[i]``, as one interval per pose."""
-    return OutboardSums(*(a[rows, columns][:, None] for a in sums))
+class _Coefficients(NamedTuple):
+    """N, M and M_lateral of intervals in powers of x, (n, intervals, powers) each."""
+
+    N: np.ndarray
+    M: np.ndarray
+    M_lateral: np.ndarray
+
+    @classmethod
+    def of(cls, p: ForcePolynomials) -> _Coefficients:
+        return cls(p.force[..., 0], p.moment[..., 2], p.moment[..., 1])
+
+    def pick(self, rows: np.ndarray, columns: np.ndarray) -> _Coefficients:
+        """Interval ``columns[i]`` of pose ``rows[i]``, as one interval per pose."""
+        return _Coefficients(*(c[rows, columns][:, None] for c in self))
+
+
+def _horner(c: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Σ c_k x^k of intervals' polynomials c (n, I, P) at their samples x (n, I, S)."""
+    out = c[..., -1, None] * x
+    for k in range(c.shape[-1] - 2, 0, -1):
+        out += c[..., k, None]
+        out *= x
+    return out + c[..., 0, None]
 
 
 def span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndarray]:
@@ -170,15 +204,16 @@ def span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndarr
         loads.moment_positions[:, None, :] > lo[..., None],
         loads.moments,
     )
+    coefficients = _Coefficients.of(force_polynomials(L, loads.q_root, loads.q_tip, sums))
     t = np.linspace(0.0, 1.0, PER_INTERVAL + 1)
     x = lo[..., None] + (hi - lo)[..., None] * t  # (n, intervals, samples)
-    sigma = _stress(spec, loads, x, sums, L)
+    sigma = _stress(spec, coefficients, x, L)
     flat = sigma.reshape(n, -1).argmax(axis=1)
     rows = np.arange(n)
     interval, sample = np.divmod(flat, t.size)
     best = sigma.reshape(n, -1)[rows, flat]
     where = x.reshape(n, -1)[rows, flat]
-    mine = _gather(sums, rows, interval)
+    mine = coefficients.pick(rows, interval)
     a, b = lo[rows, interval], hi[rows, interval]
     step: float | np.ndarray = 1.0 / PER_INTERVAL
     centre = t[sample]
@@ -187,7 +222,7 @@ def span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndarr
         high = np.clip(centre + step, 0.0, 1.0)
         u = low[:, None] + (high - low)[:, None] * np.linspace(0.0, 1.0, ZOOM_POINTS)
         xz = (a + (b - a) * u.T).T[:, None, :]
-        sz = _stress(spec, loads, xz, mine, L)[:, 0]
+        sz = _stress(spec, mine, xz, L)[:, 0]
         k = sz.argmax(axis=1)
         better = sz[rows, k] > best
         best = np.where(better, sz[rows, k], best)
@@ -197,15 +232,10 @@ def span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndarr
     return best, where
 
 
-def _stress(
-    spec: BeamSpec, loads: SpanLoads, x: np.ndarray, sums: OutboardSums, L: np.ndarray
-) -> np.ndarray:
-    """σ at sections x (n, intervals, samples) of intervals whose outboard sums are given."""
-    n, intervals, samples = x.shape
-    expanded = OutboardSums(*(np.repeat(s, samples, axis=1) for s in sums))
-    forces = section_forces(x.reshape(n, -1), L, loads.q_root, loads.q_tip, expanded)
-    fractions = x.reshape(n, -1) / L[:, None]
-    return stress_at(spec, forces, fractions).reshape(n, intervals, samples)
+def _stress(spec: BeamSpec, c: _Coefficients, x: np.ndarray, L: np.ndarray) -> np.ndarray:
+    """σ at sections x (n, intervals, samples) of intervals whose polynomials are ``c``."""
+    fractions = x / L[:, None, None]
+    return _sigma(spec, _horner(c.N, x), _horner(c.M, x), _horner(c.M_lateral, x), fractions)
 
 
 @dataclass(frozen=True)
