@@ -901,9 +901,11 @@ class Boom:
 
         Args:
             of: ``deviation`` (of the endpoint, [m]), ``residual:METHOD`` (of the
-                ``paper`` or ``exact`` compensation, [m]) or ``torque:JOINT`` (the
+                ``paper`` or ``exact`` compensation, [m]), ``torque:JOINT`` (the
                 joint's holding torque magnitude, [N·m]; [N] if prismatic), a joint named
-                by its name or ``qK``.
+                by its name or ``qK``, or ``utilisation:LINK`` (the link's largest
+                stress over its ``f_y``, :mod:`boomkit.stress`; its ``<beam>`` gives
+                ``W`` and ``f_y``).
             load: the load case; URDF masses when ``None``.
             frame: the endpoint frame; :attr:`default_frame` when ``None``.
             theory: ``linear`` or ``second-order``.
@@ -918,8 +920,8 @@ class Boom:
             The worst value, its pose, and how it was found.
 
         Raises:
-            QuantityError: ``of`` names no quantity (the valid ones named), or one not
-                supported yet (``utilisation:LINK``).
+            QuantityError: ``of`` names no quantity (the valid ones named), or the
+                utilisation of a link without ``W`` or ``f_y`` (saying which).
             ImplausibleDeflection: see ``allow_large_deflection``.
         """
         where = "Boom.worst"

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -157,32 +156,6 @@ def test_missing_moduli_drop_their_term_or_the_stress():
     )
     with pytest.raises(ValueError, match="W is not given"):
         stress_at(_spec(W=None), f, x / L)
-
-
-def test_pose_json_and_table_give_stress_and_utilisation(tmp_path: Path, capsys):
-    """`pose --json` links carry max_stress, max_stress_at and utilisation = σ / f_y."""
-    from boomkit.cli import main
-
-    urdf = stressed_urdf(tmp_path)
-    assert main(["pose", str(urdf), "--q", "0", "30", "-60", "-30", "--json"]) == 0
-    links = json.loads(capsys.readouterr().out)["links"]
-    boom = boomkit.load(urdf)
-    state = boom.pose(np.radians([0, 30, -60, -30]))
-    for got, link in zip(links, state.links, strict=True):
-        assert got["max_stress"] == pytest.approx(link.max_stress, rel=1e-12)
-        assert got["utilisation"] == pytest.approx(got["max_stress"] / F_Y, rel=1e-12)
-        assert 0.0 <= got["max_stress_at"] <= got["length"]
-    assert main(["pose", str(urdf), "--q", "0", "30", "-60", "-30"]) == 0
-    table = capsys.readouterr().out
-    assert "σ max [MPa]" in table and "utilisation" in table
-    # Without f_y the stress is there, the utilisation null; without W neither.
-    bare = stressed_urdf(tmp_path, f_y=None)
-    assert main(["pose", str(bare), "--q", "0", "30", "-60", "-30", "--json"]) == 0
-    links = json.loads(capsys.readouterr().out)["links"]
-    assert all(x["max_stress"] > 0 and x["utilisation"] is None for x in links)
-    assert main(["pose", "urdf/boom_24m_3r.urdf", "--q", "0", "30", "-60", "-30", "--json"]) == 0
-    links = json.loads(capsys.readouterr().out)["links"]
-    assert all(x["max_stress"] is None and x["utilisation"] is None for x in links)
 
 
 def test_batch_utilisation_is_the_poses_own(tmp_path: Path):

@@ -52,7 +52,8 @@ def add_parser(subparsers: Any) -> None:
     parser = add_command(
         subparsers,
         NAME,
-        "the largest deviation, residual or torque over the joint ranges, found by a search",
+        "the largest deviation, residual, torque or utilisation over the joint ranges, found by "
+        "a search",
         EXAMPLES,
         cmd_worst,
     )
@@ -61,7 +62,8 @@ def add_parser(subparsers: Any) -> None:
         "--of", default="deviation", metavar="QUANTITY",
         help="what to maximise: deviation (of the endpoint), residual:paper or "
         "residual:exact (after that compensation), torque:JOINT (a joint's holding torque "
-        "magnitude; JOINT its name or qK)",
+        "magnitude; JOINT its name or qK), utilisation:LINK (its largest stress over f_y; "
+        "needs W and f_y in its <beam>)",
     )  # fmt: skip
     add_frame_argument(parser)
     add_load_arguments(parser)
