@@ -17,11 +17,17 @@ bending moment of the loads outboard of a section twice, with v(0) = v'(0) = 0:
 * point force P at a: v = P x²(3a − x)/(6 EI) for x ≤ a, P a²(3x − a)/(6 EI) beyond;
 * point moment M (positive when it turns the beam towards +v) at a:
   v = M x²/(2 EI) for x ≤ a, M a(2x − a)/(2 EI) beyond.
+
+The internal forces of a section (:func:`internal_forces`) are the resultant and the
+moment about the section's centre of the loads outboard of it (equilibrium of the part
+from x to L): N the axial part of the resultant (tension positive), M its moment about
+local z (the ``EI`` axis) and M_lateral about local y (the ``EI_lateral`` axis).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -30,10 +36,17 @@ from boomkit.errors import LoadError
 __all__ = [
     "BeamStiffness",
     "CantileverLoad",
+    "ForcePolynomials",
+    "OutboardSums",
+    "SectionForces",
     "SectionResponse",
     "response",
     "response_batch",
     "root_reaction",
+    "force_polynomials",
+    "internal_forces",
+    "outboard_sums",
+    "section_forces",
     "tip_response",
 ]
 
@@ -353,3 +366,254 @@ def root_reaction(load: CantileverLoad) -> tuple[np.ndarray, np.ndarray]:
         centre = (load.ramp_positions[:, None] + 2.0 * span / 3.0) * ex
         moment = moment + np.cross(centre, ramp).sum(0)
     return -total, -moment
+
+
+class SectionForces(NamedTuple):
+    """The internal forces of beam sections: the loads outboard of each, beam frame.
+
+    Attributes:
+        force: resultant of the loads from the section to the free end [N], (..., s, 3).
+        moment: their moment about the section's centre [N·m], (..., s, 3).
+    """
+
+    force: np.ndarray
+    moment: np.ndarray
+
+    @property
+    def N(self) -> np.ndarray:
+        """Axial force, tension positive [N], (..., s)."""
+        return self.force[..., 0]
+
+    @property
+    def M(self) -> np.ndarray:
+        """Bending moment about local z, the ``EI`` (luffing) axis [N·m], (..., s)."""
+        return self.moment[..., 2]
+
+    @property
+    def M_lateral(self) -> np.ndarray:
+        """Bending moment about local y, the ``EI_lateral`` axis [N·m], (..., s)."""
+        return self.moment[..., 1]
+
+    @property
+    def torsion(self) -> np.ndarray:
+        """Twisting moment about the span axis [N·m], (..., s)."""
+        return self.moment[..., 0]
+
+
+class OutboardSums(NamedTuple):
+    """The point loads outboard of sections, summed: what their internal forces need.
+
+    Attributes:
+        force: Σ F_j [N], (..., s, 3).
+        first_moment: Σ a_j F_j [N·m], (..., s, 3).
+        moment: Σ M_j [N·m], (..., s, 3).
+    """
+
+    force: np.ndarray
+    first_moment: np.ndarray
+    moment: np.ndarray
+
+
+def _along_x(v: np.ndarray) -> np.ndarray:
+    """e_x × v, (..., 3)."""
+    out = np.zeros_like(v)
+    out[..., 1] = -v[..., 2]
+    out[..., 2] = v[..., 1]
+    return out
+
+
+def outboard_sums(
+    force_mask: np.ndarray,
+    forces: np.ndarray,
+    force_positions: np.ndarray,
+    moment_mask: np.ndarray,
+    moments: np.ndarray,
+) -> OutboardSums:
+    """The point loads that are outboard of each section, summed.
+
+    Args:
+        force_mask: whether force j is outboard of section i, (..., s, k) bool.
+        forces: point forces [N], (..., k, 3).
+        force_positions: where they act [m], (..., k).
+        moment_mask: whether moment j is outboard of section i, (..., s, j) bool.
+        moments: point moments [N·m], (..., j, 3).
+    """
+    fm = force_mask.astype(float)
+    total = fm @ forces
+    first = fm @ (force_positions[..., None] * forces)
+    return OutboardSums(total, first, moment_mask.astype(float) @ moments)
+
+
+class ForcePolynomials(NamedTuple):
+    """Internal forces of sections as polynomials in x, where no point load lies between.
+
+    Attributes:
+        force: coefficients of x⁰, x¹, x² of the outboard resultant [N/mᵏ], (..., 3, 3).
+        moment: coefficients of x⁰ … x³ of its moment about the section [N·m/mᵏ],
+            (..., 4, 3).
+    """
+
+    force: np.ndarray
+    moment: np.ndarray
+
+    def at(self, x: np.ndarray) -> SectionForces:
+        """The forces at sections ``x`` [m], (...) (by Horner's rule)."""
+        xs = x[..., None]
+        f, m = self.force, self.moment
+        force = f[..., 0, :] + xs * (f[..., 1, :] + xs * f[..., 2, :])
+        moment = m[..., 0, :] + xs * (m[..., 1, :] + xs * (m[..., 2, :] + xs * m[..., 3, :]))
+        return SectionForces(force, moment)
+
+
+def force_polynomials(
+    length: float | np.ndarray, q_root: np.ndarray, q_tip: np.ndarray, sums: OutboardSums
+) -> ForcePolynomials:
+    """The internal forces of sections whose outboard point loads are ``sums``, in powers of x.
+
+    A point force F at a outboard of x adds F and (a − x) e_x × F; the load rising
+    linearly from q0 at the root to q1 = q0 + Δq at the tip adds, from x to L,
+    ∫q = q0 (L − x) + Δq (L² − x²)/(2L) and e_x × [q0 (L − x)²/2 + Δq (L − x)²(2L + x)/(6L)],
+    (L − x)²(2L + x) = 2L³ − 3L²x + x³.
+
+    Args:
+        length: span L [m], scalar or (...,).
+        q_root: load per length at the root [N/m], (..., 3).
+        q_tip: at the tip [N/m], (..., 3).
+        sums: the outboard point loads (:func:`outboard_sums`), (..., s, 3) each.
+
+    Returns:
+        The polynomials of every section's interval, (..., s, powers, 3).
+    """
+    L = np.asarray(length, dtype=float)[..., None, None]
+    # A line load per section (ramps folded in, :func:`fold_ramps`) or one per span.
+    per_section = q_root.ndim == sums.force.ndim
+    q0 = q_root if per_section else q_root[..., None, :]
+    dq = (q_tip if per_section else q_tip[..., None, :]) - q0
+    force = [sums.force + q0 * L + dq * (L / 2.0), -q0, -dq / (2.0 * L)]
+    lever = [
+        sums.first_moment + q0 * (L * L / 2.0) + dq * (L * L / 3.0),
+        -sums.force - q0 * L - dq * (L / 2.0),
+        q0 / 2.0,
+        dq / (6.0 * L),
+    ]
+    lever[0] = _along_x(lever[0]) + sums.moment
+    lever[1:] = [_along_x(c) for c in lever[1:]]
+    return ForcePolynomials(
+        np.stack(np.broadcast_arrays(*force), -2), np.stack(np.broadcast_arrays(*lever), -2)
+    )
+
+
+def fold_ramps(
+    length: float | np.ndarray,
+    q_root: np.ndarray,
+    q_tip: np.ndarray,
+    sums: OutboardSums,
+    ramps: np.ndarray,
+    ramp_positions: np.ndarray,
+    x: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, OutboardSums]:
+    """Ramp loads c·(ξ − r)₊ folded into each section's line load and outboard sums.
+
+    For the sections ``x`` of an interval that no ramp starts inside: a ramp that has
+    started (r ≤ x) is, from x to the tip, the linear load −c r + c ξ, i.e. the span
+    load rising from −c r at the root to c (L − r) at the tip; a ramp still ahead
+    (r > x) acts on the section as its resultant c (L − r)²/2 at its centre
+    r + 2 (L − r)/3, a point force beyond x.
+
+    Args:
+        length: span L [m], scalar or (...,).
+        q_root: line load at the root [N/m], (..., 3).
+        q_tip: at the tip [N/m], (..., 3).
+        sums: the outboard point loads of each section, (..., s, 3) each.
+        ramps: the ramps' slopes c [N/m²], (..., r, 3).
+        ramp_positions: where they start [m], (..., r).
+        x: the sections (or the starts of their intervals) [m], (..., s).
+
+    Returns:
+        The line load at the root and the tip of each section [N/m], (..., s, 3) each,
+        and the outboard sums with the ramps ahead added.
+    """
+    L = np.asarray(length, dtype=float)[..., None, None]
+    r = ramp_positions[..., None, :]  # (..., 1, r)
+    started = (r <= np.asarray(x)[..., :, None]).astype(float)  # (..., s, r)
+    q0 = q_root[..., None, :] + started @ (-ramp_positions[..., :, None] * ramps)
+    q1 = q_tip[..., None, :] + started @ ((L[..., 0] - ramp_positions)[..., :, None] * ramps)
+    span = (L[..., 0] - ramp_positions)[..., :, None]  # (..., r, 1)
+    resultant = ramps * span * span / 2.0
+    centre = ramp_positions[..., :, None] + 2.0 * span / 3.0
+    ahead = 1.0 - started
+    return (
+        q0,
+        q1,
+        OutboardSums(
+            sums.force + ahead @ resultant,
+            sums.first_moment + ahead @ (centre * resultant),
+            sums.moment,
+        ),
+    )
+
+
+def section_forces(
+    x: np.ndarray,
+    length: float | np.ndarray,
+    q_root: np.ndarray,
+    q_tip: np.ndarray,
+    sums: OutboardSums,
+) -> SectionForces:
+    """Internal forces at sections ``x`` from the outboard point loads' sums and the line load.
+
+    Args:
+        x: section positions [m], (..., s).
+        length: span L [m], scalar or (...,).
+        q_root: load per length at the root [N/m], (..., 3).
+        q_tip: at the tip [N/m], (..., 3).
+        sums: the outboard point loads of each section (:func:`outboard_sums`).
+    """
+    return force_polynomials(length, q_root, q_tip, sums).at(x)
+
+
+def internal_forces(
+    length: float | np.ndarray,
+    q_root: np.ndarray,
+    q_tip: np.ndarray,
+    forces: np.ndarray,
+    force_positions: np.ndarray,
+    moments: np.ndarray,
+    moment_positions: np.ndarray,
+    x: np.ndarray,
+    inclusive: bool = True,
+    ramps: np.ndarray | None = None,
+    ramp_positions: np.ndarray | None = None,
+) -> SectionForces:
+    """Axial force and bending moments of the sections at ``x`` of loaded cantilevers.
+
+    The loads as in :func:`response_batch`, for a leading batch shape (...). Shear and
+    torsion come along in :attr:`SectionForces.force` and ``moment``.
+
+    Args:
+        length: span L [m], scalar or (...,).
+        q_root: line load at the root [N/m], (..., 3).
+        q_tip: line load at the tip [N/m], (..., 3), linear in between.
+        forces: point forces [N], (..., k, 3).
+        force_positions: where they act [m], (..., k).
+        moments: point moments [N·m], (..., j, 3).
+        moment_positions: where they act [m], (..., j).
+        x: the sections [m], (..., s).
+        inclusive: a point load exactly at a section counts as outboard of it (the
+            section just inboard of the load, as the clamp at x = 0 sees every load);
+            ``False`` gives the section just outboard of it.
+        ramps: ramp loads c·(x − r)₊ [N/m²], (..., r, 3), added to the line load.
+        ramp_positions: where they start [m], (..., r).
+
+    Returns:
+        The internal forces; at x = 0 (inclusive) minus :func:`root_reaction`.
+    """
+    xs = np.asarray(x, dtype=float)[..., :, None]
+    a = np.asarray(force_positions, dtype=float)[..., None, :]
+    b = np.asarray(moment_positions, dtype=float)[..., None, :]
+    fmask, mmask = (a >= xs, b >= xs) if inclusive else (a > xs, b > xs)
+    sums = outboard_sums(fmask, forces, force_positions, mmask, moments)
+    xs = np.asarray(x, dtype=float)
+    if ramps is not None and ramp_positions is not None and ramps.shape[-2]:
+        q_root, q_tip, sums = fold_ramps(length, q_root, q_tip, sums, ramps, ramp_positions, xs)
+    return section_forces(xs, length, q_root, q_tip, sums)

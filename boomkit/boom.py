@@ -501,6 +501,7 @@ class Boom:
         theory: str = DEFAULT_THEORY,
         allow_large_deflection: bool = False,
         client: Any = None,
+        utilisation: bool = False,
     ) -> tuple[StudyArrays, dict[str, BatchCompensation]]:
         """Many poses at once: deflection and compensation of an (n, nv) array [rad].
 
@@ -518,6 +519,10 @@ class Boom:
         order. (``boomkit study`` and :func:`boomkit.study.run_study` leave such poses
         out of their rows and count them, as they do poses outside the limits.)
 
+        With ``utilisation``, every link's largest stress over its yield strength is
+        computed too (:attr:`StudyArrays.utilisation`, NaN for a link without ``W`` or
+        ``f_y``); without, it is not paid for and NaN.
+
         Raises:
             PoseError, JointLimitError: as :meth:`check_poses`.
             ImplausibleDeflection: naming the first implausible pose (its index in
@@ -532,6 +537,7 @@ class Boom:
             where,
             allow_outside_limits=allow_outside_limits,
             allow_large_deflection=allow_large_deflection,
+            utilisation=utilisation,
         )
         methods = arguments.names(methods, "methods", where, METHODS)
         fractions = arguments.array(
@@ -547,6 +553,7 @@ class Boom:
             theory=theory,
             allow_large_deflection=allow_large_deflection,
             keep=True,
+            utilisation=bool(utilisation),
         )
         poses = self.check_poses(q, allow_outside_limits)
         if poses.shape[0] == 0:
@@ -894,9 +901,11 @@ class Boom:
 
         Args:
             of: ``deviation`` (of the endpoint, [m]), ``residual:METHOD`` (of the
-                ``paper`` or ``exact`` compensation, [m]) or ``torque:JOINT`` (the
+                ``paper`` or ``exact`` compensation, [m]), ``torque:JOINT`` (the
                 joint's holding torque magnitude, [N·m]; [N] if prismatic), a joint named
-                by its name or ``qK``.
+                by its name or ``qK``, or ``utilisation:LINK`` (the link's largest
+                stress over its ``f_y``, :mod:`boomkit.stress`; its ``<beam>`` gives
+                ``W`` and ``f_y``).
             load: the load case; URDF masses when ``None``.
             frame: the endpoint frame; :attr:`default_frame` when ``None``.
             theory: ``linear`` or ``second-order``.
@@ -911,8 +920,8 @@ class Boom:
             The worst value, its pose, and how it was found.
 
         Raises:
-            QuantityError: ``of`` names no quantity (the valid ones named), or one not
-                supported yet (``utilisation:LINK``).
+            QuantityError: ``of`` names no quantity (the valid ones named), or the
+                utilisation of a link without ``W`` or ``f_y`` (saying which).
             ImplausibleDeflection: see ``allow_large_deflection``.
         """
         where = "Boom.worst"

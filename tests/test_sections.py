@@ -300,7 +300,8 @@ def test_stations_of_a_telescopic_span_are_fractions_of_its_current_span(write_u
 
 def test_outboard_resultants_of_every_load_kind_match_direct_integration():
     """The outboard force and moment at sections: x = 0 is the root reaction, others by quad."""
-    from boomkit.statics import LinkLoads, outboard, outboard_moment
+    from boomkit.beam import internal_forces
+    from boomkit.statics import LinkLoads, outboard
 
     ld = LinkLoads(
         length=np.array([L]),
@@ -313,7 +314,21 @@ def test_outboard_resultants_of_every_load_kind_match_direct_integration():
         ramp_positions=np.array([[2.0, 6.5]]),
     )
     x = np.array([[0.0, 1.3, 4.7, 7.0]])
-    force, moment = outboard(ld, x)[0], outboard_moment(ld, x)[0]
+    inner = internal_forces(
+        ld.length,
+        ld.q_root,
+        ld.q_tip,
+        ld.forces,
+        ld.positions,
+        ld.moments,
+        ld.positions,
+        x,
+        inclusive=False,
+        ramps=ld.ramps,
+        ramp_positions=ld.ramp_positions,
+    )
+    force, moment = outboard(ld, x)[0], inner.moment[0]
+    assert np.allclose(inner.force[0], force, rtol=1e-12)
     reaction_f, reaction_m = root_reaction(ld.at(0))
     assert np.allclose(force[0], -reaction_f, rtol=1e-12)
     assert np.allclose(moment[0], -reaction_m, rtol=1e-12)

@@ -52,7 +52,8 @@ def add_parser(subparsers: Any) -> None:
     parser = add_command(
         subparsers,
         NAME,
-        "the largest deviation, residual or torque over the joint ranges, found by a search",
+        "the largest deviation, residual, torque or utilisation over the joint ranges, found by "
+        "a search",
         EXAMPLES,
         cmd_worst,
     )
@@ -61,7 +62,8 @@ def add_parser(subparsers: Any) -> None:
         "--of", default="deviation", metavar="QUANTITY",
         help="what to maximise: deviation (of the endpoint), residual:paper or "
         "residual:exact (after that compensation), torque:JOINT (a joint's holding torque "
-        "magnitude; JOINT its name or qK)",
+        "magnitude; JOINT its name or qK), utilisation:LINK (its largest stress over f_y; "
+        "needs W and f_y in its <beam>)",
     )  # fmt: skip
     add_frame_argument(parser)
     add_load_arguments(parser)
@@ -79,9 +81,11 @@ def add_parser(subparsers: Any) -> None:
 
 
 def value_text(worst: Worst, value: float) -> str:
-    """A value as a user reads it: millimetres, kN·m or kN."""
+    """A value as a user reads it: millimetres, kN·m or kN, or a ratio (a utilisation)."""
     if worst.unit == "m":
         return f"{value * 1000:.4f} mm"
+    if worst.unit == "1":
+        return f"{value:.4f}"
     return f"{value / 1000:.4f} k{worst.unit}"
 
 
