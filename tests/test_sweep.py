@@ -365,37 +365,41 @@ def test_sigterm_ends_a_sweep_as_ctrl_c_does_and_leaves_no_scratch(tmp_path, mon
     assert list(scratch.iterdir()) == []
 
 
-def _with_moduli(urdf_text):
-    """make-urdf's text with W, W_lateral and f_y added to every <beam> (a 1 m × 0.6 m box)."""
-    import re
-
-    def text(spec):
-        def add(m):
-            ei, lateral = float(m.group(1)), float(m.group(2))
-            moduli = f'W="{ei / 2.06e11 / 0.5:.6g}" W_lateral="{lateral / 2.06e11 / 0.3:.6g}"'
-            return f'{m.group(0)} {moduli} f_y="7e8"'
-
-        return re.sub(r'<beam EI="([^"]+)" EI_lateral="([^"]+)"', add, urdf_text(spec))
-
-    return text
+def _with_yield_strength(tmp_path):
+    """The 36 m spec with a yield strength given to every section's material (S700MC)."""
+    text = SPEC.read_text()
+    if "yield_strength" not in text:
+        text = text.replace(
+            "equivalent_density = 9000 }", "equivalent_density = 9000, yield_strength = 7e8 }"
+        )
+    spec = tmp_path / "spec.toml"
+    spec.write_text(text)
+    return spec
 
 
-def test_sweep_reports_the_largest_utilisation_and_marks_designs_beyond(
-    tmp_path, capsys, monkeypatch
-):
+def test_sweep_reports_the_largest_utilisation_and_marks_designs_beyond(tmp_path, capsys):
     """`max_utilisation`: the largest of Boom.worst's utilisation:LINK; over_utilisation past U."""
     import boomkit.sweep as sweep_module
 
-    monkeypatch.setattr(sweep_module, "urdf_text", _with_moduli(sweep_module.urdf_text))
     out = tmp_path / "designs.csv"
     vary = ["--vary", "section.1.box.height=0.9|1.2"]
-    argv = ["sweep", str(SPEC), *vary, "--random", "200", "--seed", "1", "--density", "9000"]
+    argv = [
+        "sweep",
+        str(_with_yield_strength(tmp_path)),
+        *vary,
+        "--random",
+        "200",
+        "--seed",
+        "1",
+        "--density",
+        "9000",
+    ]
     plots = tmp_path / "figs"
     assert main([*argv, "-o", str(out), "--max-utilisation", "0.05", "--plots", str(plots)]) == 0
     rows = _rows(out)
     assert list(rows[0])[-2:] == ["max_utilisation", "over_utilisation"]
     load = boomkit.Load(density=9000.0)
-    base = tomllib.loads(SPEC.read_text())
+    base = tomllib.loads(_with_yield_strength(tmp_path).read_text())
     for row, design in zip(rows, sweep_module.designs(base, [parse_vary(vary[1])]), strict=True):
         _, boom = sweep_module.design_boom(design.data, "test")
         top = max(boom.worst(f"utilisation:{f.name}", load).value for f in boom.flex_links)
