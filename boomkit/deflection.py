@@ -27,14 +27,29 @@ from boomkit.kinematics import (
     VectorKinematics,
     cross3,
     exp3,
+    log3,
     motion_subspaces,
 )
 from boomkit.model import BoomModel, Load
-from boomkit.states import BatchState, LinkDeflection, PoseState
-from boomkit.statics import LinkLoads, LoadCase, beam_loads, current_spans, external_wrenches
+from boomkit.states import BatchState, CompliantJoint, CylinderState, LinkDeflection, PoseState
+from boomkit.statics import (
+    DriveForces,
+    LinkLoads,
+    LoadCase,
+    beam_loads,
+    current_spans,
+    drive_forces,
+    external_wrenches,
+    rigid_cylinders,
+    rigid_drive_forces,
+)
 from boomkit.theories import DEFAULT_THEORY, Chain, Evaluation, Response, Theory, theory_named
 
 __all__ = ["Engine", "Shape", "section_placements"]
+
+#: Newton steps of a cylinder-driven joint's turn (each squares the relative error of the
+#: length, about δθ ≈ 1e-3 after the first).
+_TURN_STEPS = 3
 
 #: A deflected shape replacing the beam model on one link: section positions (n, s) [m]
 #: → their displacements [m] and rotation vectors [rad], both (n, s, 3), beam frame.
@@ -70,11 +85,21 @@ def section_placements(
 
 @dataclass(frozen=True)
 class _Sites:
-    """Where a flexible link's response is needed: child joints, riding frames."""
+    """Where a flexible link's response is needed: child joints, riding frames, drives.
+
+    The cylinder attachments (:attr:`~boomkit.statics.LinkTable.drive_points`) ride on
+    the link like frames, after them.
+    """
 
     child_joints: tuple[int, ...]
     frames: tuple[int, ...]
     frame_x: np.ndarray
+    drive_x: np.ndarray
+
+    @property
+    def riding(self) -> int:
+        """Frames and drive attachments: the sites after the child joints."""
+        return len(self.frames) + self.drive_x.size
 
 
 class Engine:
@@ -147,16 +172,25 @@ class Engine:
                 i for i, f in enumerate(model.frames) if f.parentJoint == j and f.type != pin.JOINT
             )
             frame_x = self.frame_placements[list(frames), :3, 3].reshape(-1, 3) @ t.link.axis
-            sites.append(_Sites(t.child_joints, frames, frame_x))
+            sites.append(_Sites(t.child_joints, frames, frame_x, t.drive_points @ t.link.axis))
         self.sites = tuple(sites)
         # Where each joint and frame sits on its flexible parent: (link index, site index).
         self.joint_site: dict[int, tuple[int, int]] = {}
         self._frame_site: dict[int, tuple[int, int]] = {}
+        # Where each cylinder's rod end and base ride: (link index, site index), or None
+        # where the link does not bend.
+        self._rod_site: list[tuple[int, int] | None] = [None] * len(self.case.cylinders)
+        self._base_site: list[tuple[int, int] | None] = [None] * len(self.case.cylinders)
         for k, s in enumerate(self.sites):
             for i, c in enumerate(s.child_joints):
                 self.joint_site[c] = (k, i)
             for i, f in enumerate(s.frames):
                 self._frame_site[f] = (k, len(s.child_joints) + i)
+            first = len(s.child_joints) + len(s.frames)
+            for i, (c, rod_end) in enumerate(self.tables[k].drives):
+                (self._rod_site if rod_end else self._base_site)[c] = (k, first + i)
+        self._drive_of = {c.joint_id: i for i, c in enumerate(self.case.cylinders)}
+        self._compliance_of = {c.joint_id: i for i, c in enumerate(self.case.compliances)}
         # Links whose loads act at pose-independent points (see LoadCase.tabulated)
         # respond through a constant influence matrix: the beam responses are linear
         # in the loads. Their loads also carry the theory's couples at its nodes.
@@ -176,13 +210,15 @@ class Engine:
     def counts(
         self, k: int, fractions: tuple[float, ...], points: int
     ) -> tuple[int, int, int, int, int]:
-        """Section counts of link k: children, frames, sensors, theory nodes, load points.
+        """Section counts of link k: children, riders, sensors, theory nodes, load points.
+
+        Riders: the frames, then the cylinder attachments.
 
         In this order along the sections (:meth:`responses`), the tip last.
         """
         site = self.sites[k]
         nc = len(site.child_joints)
-        return (nc, len(site.frames), len(fractions), *self.physics.counts(nc, points))
+        return (nc, site.riding, len(fractions), *self.physics.counts(nc, points))
 
     def _sections(self, k: int, fractions: tuple[float, ...]) -> np.ndarray:
         """Section positions of a fixed-geometry link (see :meth:`_site_x`)."""
@@ -197,7 +233,7 @@ class Engine:
             tab = self.case.tabulated[k].positions
             theory = self.physics
             extra = [*(theory.nodes * L), *(tab[len(children) :] if theory.load_sites else [])]
-            x = children + list(site.frame_x) + [f * L for f in fractions] + extra + [L]
+            x = [*children, *site.frame_x, *site.drive_x, *(f * L for f in fractions), *extra, L]
             self._section_x[key] = np.clip(np.array(x), 0.0, L)
         return self._section_x[key]
 
@@ -206,14 +242,14 @@ class Engine:
     ) -> np.ndarray:
         """Sections of link k at n poses, (n, s) [m].
 
-        Its child joints' current origins (telescopic ones move), the frames riding on
-        it, the sensors, the theory's nodes and (if it wants them) its point loads, and
-        the tip, last.
+        Its child joints' current origins (telescopic ones move), the frames and cylinder
+        attachments riding on it, the sensors, the theory's nodes and (if it wants them)
+        its point loads, and the tip, last.
         """
         n = L.shape[0]
         site = self.sites[k]
         columns = [liMi[:, c, :3, 3] @ self.tables[k].link.axis for c in site.child_joints]
-        columns += [np.full(n, x) for x in site.frame_x]
+        columns += [np.full(n, x) for x in (*site.frame_x, *site.drive_x)]
         columns += [f * L for f in fractions]
         columns += [f * L for f in self.physics.nodes]
         if self.physics.load_sites:
@@ -315,15 +351,25 @@ class Engine:
         return out
 
     def compose(
-        self, responses: Sequence[Response], liMi: np.ndarray, oMi: np.ndarray, all_frames: bool
+        self,
+        responses: Sequence[Response],
+        liMi: np.ndarray,
+        oMi: np.ndarray,
+        all_frames: bool,
+        drives: DriveForces | None = None,
     ) -> Chain:
         """Section transforms where something rides, the deflected joints and frames.
+
+        Every link is a cantilever clamped at its joint; a joint that gives turns on top
+        of that (:meth:`_turn`): oD[i] = oD[parent] · section · liMi[i] · turn(δθ).
 
         Args:
             responses: every link's sections and response.
             liMi: rigid joint placements in their parents, (n, joints, 4, 4).
             oMi: rigid joint placements in the base frame, (n, joints, 4, 4).
             all_frames: compose every frame, not only the endpoint's.
+            drives: the drives' forces (cylinders, compliant joints); ``None``: no joint
+                turns.
         """
         n = liMi.shape[0]
         ride_x: list[np.ndarray] = []
@@ -332,9 +378,11 @@ class Engine:
         ride_key: list[tuple[int, int]] = []
         for k, (t, site, r) in enumerate(zip(self.tables, self.sites, responses, strict=True)):
             nc = len(site.child_joints)
+            nf = len(site.frames)
             wanted = list(range(nc)) + [
                 nc + i for i, f in enumerate(site.frames) if all_frames or f == self.frame_id
             ]
+            wanted += list(range(nc + nf, nc + site.riding))
             if wanted:
                 jRb = t.link.jRb
                 m = len(wanted)
@@ -355,6 +403,8 @@ class Engine:
         transforms = {key_: placed[:, i] for i, key_ in enumerate(ride_key)}
         oD = np.empty_like(oMi)
         oD[:, 0] = EYE4
+        turning = drives is not None and (self.case.cylinders or self.case.compliances)
+        length0 = rigid_cylinders(self.case, liMi)[1] if turning else None
         for i in range(1, self.nj):
             parent = self.parents[i]
             at = self.joint_site.get(i)
@@ -362,6 +412,10 @@ class Engine:
                 oD[:, i] = oD[:, parent] @ liMi[:, i]
             else:
                 oD[:, i] = oD[:, parent] @ transforms[at] @ liMi[:, i]
+            if turning and drives is not None and length0 is not None:
+                turn = self._turn(i, oD, transforms, length0, drives)
+                if turn is not None:
+                    oD[:, i] = oD[:, i] @ turn
         if all_frames:
             on = np.repeat(self._frame_eyes, n, axis=0)
             for f, at in self._frame_site.items():
@@ -377,6 +431,156 @@ class Engine:
             carried = oD[:, j] if at is None else oD[:, j] @ transforms[at]
             oMf_d = (carried @ placement)[:, None]
         return transforms, oD, oMf_r, oMf_d
+
+    # -- the drives: cylinders and compliant joints -----------------------------------
+    def _riding(
+        self, site: tuple[int, int] | None, point: np.ndarray, transforms: dict
+    ) -> np.ndarray:
+        """A point of a link's joint frame carried by the section it rides on, (n, 3) or (3,)."""
+        if site is None:
+            return point
+        t = transforms[site]
+        return (t[:, :3, :3] @ point) + t[:, :3, 3]
+
+    def _attachments(
+        self, m: int, oD: np.ndarray, transforms: dict
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Cylinder m's rod end in its joint's frame and its base in the base frame, (n, 3)."""
+        cyl = self.case.cylinders[m]
+        n = oD.shape[0]
+        rod = np.broadcast_to(self._riding(self._rod_site[m], cyl.child_point, transforms), (n, 3))
+        base = np.broadcast_to(
+            self._riding(self._base_site[m], cyl.parent_point, transforms), (n, 3)
+        )
+        place = oD[:, cyl.parent_joint]
+        return rod, np.einsum("nij,nj->ni", place[:, :3, :3], base) + place[:, :3, 3]
+
+    def _turn(
+        self,
+        i: int,
+        oD: np.ndarray,
+        transforms: dict,
+        length0: np.ndarray,
+        drives: DriveForces,
+    ) -> np.ndarray | None:
+        """The turn δθ of joint i about its axis, as a transform (n, 4, 4); None if it has none.
+
+        A compliant joint turns by δθ = −τ/k (it yields to the torque τ it holds). A
+        cylinder-driven joint turns until the cylinder's length, from its base riding on
+        the bent parent link to its rod end on the bent child link, is its rigid length
+        ℓ₀ less F/K (F compression positive; K = ∞ for a rigid cylinder): Newton's steps
+        δθ += (ℓ_required − ℓ)/(dℓ/dθ), dℓ/dθ = d·(a × (B − J)) on the current geometry.
+        """
+        n = oD.shape[0]
+        m = self._drive_of.get(i)
+        if m is not None:
+            cyl = self.case.cylinders[m]
+            rod, base = self._attachments(m, oD, transforms)
+            required = length0[:, m] - drives.force[:, m] / cyl.stiffness
+            axis = self.case.cylinder_axes[m]
+            rot0, origin = oD[:, i, :3, :3], oD[:, i, :3, 3]
+            axis_w = rot0 @ axis
+            theta = np.zeros(n)
+            for _ in range(_TURN_STEPS):
+                turned = np.einsum("nij,nj->ni", exp3(theta[:, None] * axis), rod)
+                arm = np.einsum("nij,nj->ni", rot0, turned)
+                chord = arm + origin - base
+                length = np.sqrt((chord * chord).sum(-1))
+                lever = (chord * cross3(axis_w, arm)).sum(-1) / length
+                theta = theta + (required - length) / lever
+            out = np.repeat(EYE4[None], n, axis=0)
+            out[:, :3, :3] = exp3(theta[:, None] * axis)
+            return out
+        c = self._compliance_of.get(i)
+        if c is None:
+            return None
+        delta = -drives.torque[:, c] / self.case.compliances[c].k
+        sub = self.case.compliance_subspaces[c]
+        out = np.repeat(EYE4[None], n, axis=0)
+        out[:, :3, :3] = exp3(delta[:, None] * sub[3:])
+        out[:, :3, 3] = delta[:, None] * sub[:3]
+        return out
+
+    def bent_placements(self, chain: Chain, liMi: np.ndarray) -> np.ndarray:
+        """Each joint's deflected placement in its parent's, (n, joints, 4, 4).
+
+        The section it rides on times its rigid placement, and its turn where it gives.
+        """
+        transforms, oD = chain[0], chain[1]
+        bent = liMi.copy()
+        for i, at in self.joint_site.items():
+            bent[:, i] = transforms[at] @ liMi[:, i]
+        for i in (*self._drive_of, *self._compliance_of):
+            parent = oD[:, self.parents[i]]
+            rot = np.swapaxes(parent[:, :3, :3], 1, 2)
+            bent[:, i, :3, :3] = rot @ oD[:, i, :3, :3]
+            bent[:, i, :3, 3] = (rot @ (oD[:, i, :3, 3] - parent[:, :3, 3])[..., None])[..., 0]
+        return bent
+
+    def drives(
+        self, wrench: np.ndarray, liMi: np.ndarray, chain: Chain | None = None
+    ) -> DriveForces | None:
+        """The drives' forces from the joint wrenches; ``None`` for a boom without drives.
+
+        Args:
+            wrench: the joint wrenches (RNEA), (n, joints, 6).
+            liMi: the rigid joint placements, (n, joints, 4, 4).
+            chain: on this deflected chain (second order: each cylinder from its base on
+                the bent parent link to its rod end on the bent child); ``None``: rigid.
+        """
+        case = self.case
+        if not (case.cylinders or case.compliances):
+            return None
+        if chain is None:
+            return rigid_drive_forces(case, liMi, wrench)
+        transforms, oD = chain[0], chain[1]
+        n = wrench.shape[0]
+        m = len(case.cylinders)
+        direction = np.zeros((n, m, 3))
+        rods = np.zeros((n, m, 3))
+        for c, cyl in enumerate(case.cylinders):
+            rod, base = self._attachments(c, oD, transforms)
+            place = oD[:, cyl.joint_id]
+            # The base in the driven joint's frame.
+            local = np.einsum("nji,nj->ni", place[:, :3, :3], base - place[:, :3, 3])
+            chord = rod - local
+            direction[:, c] = chord / np.sqrt((chord * chord).sum(-1))[:, None]
+            rods[:, c] = rod
+        return drive_forces(case, wrench, direction, rods)
+
+    def _drive_report(
+        self, ev: Evaluation
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Cylinder forces, deflected lengths and stroke changes (n, m), joint turns (n, nv)."""
+        n = ev.q.shape[0]
+        case = self.case
+        m = len(case.cylinders)
+        turns = np.zeros((n, self.nv))
+        if ev.drives is None:
+            return np.zeros((n, m)), np.zeros((n, m)), np.zeros((n, m)), turns
+        transforms, oD = ev.chain[0], ev.chain[1]
+        length = np.zeros((n, m))
+        for c, cyl in enumerate(case.cylinders):
+            rod, base = self._attachments(c, oD, transforms)
+            place = oD[:, cyl.joint_id]
+            chord = np.einsum("nij,nj->ni", place[:, :3, :3], rod) + place[:, :3, 3] - base
+            length[:, c] = np.sqrt((chord * chord).sum(-1))
+        bent = self.bent_placements(ev.chain, ev.liMi)
+        for i in (*self._drive_of, *self._compliance_of):
+            at = self.joint_site.get(i)
+            rigid = ev.liMi[:, i] if at is None else transforms[at] @ ev.liMi[:, i]
+            # The turn: the bent placement relative to the clamped one.
+            rel_rot = np.swapaxes(rigid[:, :3, :3], 1, 2) @ bent[:, i, :3, :3]
+            shift = bent[:, i, :3, 3] - rigid[:, :3, 3]
+            sub = self.subspace[i]
+            if self.revolute[i]:
+                turns[:, self.column[i]] = log3(rel_rot) @ sub[3:]
+            else:
+                turns[:, self.column[i]] = (
+                    np.einsum("nji,nj->ni", rigid[:, :3, :3], shift) @ sub[:3]
+                )
+        stroke = length - rigid_cylinders(case, ev.liMi)[1]
+        return ev.drives.force, length, stroke, turns
 
     def evaluate(
         self,
@@ -436,8 +640,13 @@ class Engine:
         fext = external_wrenches(case, oMi)
         gravity, static, wrench = kin.statics(q, liMi, oMi, fext)
         spans = current_spans(case, liMi)
-        loads: Sequence[LinkLoads] = beam_loads(case, liMi, oMi, wrench, spans)
-        points = [ld.positions.shape[1] for ld in loads]
+        drives = self.drives(wrench, liMi)
+        loads: Sequence[LinkLoads] = beam_loads(case, liMi, oMi, wrench, spans, drives)
+        # The point loads the load case gives: the cylinders' forces come after them.
+        points = [
+            ld.positions.shape[1] - t.inputs.drives
+            for ld, t in zip(loads, case.tables, strict=True)
+        ]
         key = tuple(float(f) for f in sensor_fractions)
         loads = self.physics.prepare(loads, spans)
         responses = self.responses(loads, points, spans, liMi, key, shapes)
@@ -454,9 +663,10 @@ class Engine:
             wrench=wrench,
             loads=loads,
             responses=responses,
-            chain=self.compose(responses, liMi, oMi, all_frames),
+            chain=self.compose(responses, liMi, oMi, all_frames, drives),
             iterations=np.zeros(n, dtype=int),
             check_buckling=check_buckling,
+            drives=drives,
         )
         # Given shapes are the answer in any theory.
         done = first if shapes is not None else self.physics.solve(self, first, skip_implausible)
@@ -473,13 +683,14 @@ class Engine:
         tip_disp = np.zeros((n, nl, 3))
         tip_rotvec = np.zeros((n, nl, 3))
         for k, r in enumerate(ev.responses):
-            nc, nf = len(self.sites[k].child_joints), len(self.sites[k].frames)
+            nc, nf = len(self.sites[k].child_joints), self.sites[k].riding
             sensor_rot[:, k] = r.rot[:, nc + nf : nc + nf + ns]
             tip_disp[:, k] = r.disp[:, -1]
             tip_rotvec[:, k] = r.rot[:, -1]
         end = self.frame_id if ev.all_frames else 0
         # The own tip rotation about the joint axis: (jRb r) · a = r · (jRbᵀ a).
         tip_rotation = (tip_rotvec * self._axis_in_beam).sum(-1)
+        force, length, stroke, turns = self._drive_report(ev)
         return BatchState(
             q=q,
             endpoint_rigid=oMf_r[:, end, :3, 3],
@@ -502,6 +713,10 @@ class Engine:
             iterations=ev.iterations,
             theory=self.theory,
             refused=ev.refused,
+            cylinder_force=force,
+            cylinder_length=length,
+            stroke_change=stroke,
+            joint_turn=turns,
         )
 
     def jacobian(self, state: BatchState, deflected: bool = True) -> np.ndarray:
@@ -576,4 +791,33 @@ class Engine:
             theory=self.theory,
             iterations=int(state.iterations[i]) if state.iterations is not None else 0,
             warnings=state.warnings(i),
+            cylinders=self._cylinder_states(state, i),
+            compliances=self._compliant_joints(state, i),
+        )
+
+    def _cylinder_states(self, state: BatchState, i: int) -> tuple[CylinderState, ...]:
+        """Pose ``i``'s cylinders."""
+        assert state.cylinder_force is not None and state.cylinder_length is not None
+        assert state.stroke_change is not None and state.joint_turn is not None
+        return tuple(
+            CylinderState(
+                joint=c.joint,
+                force=float(state.cylinder_force[i, m]),
+                length=float(state.cylinder_length[i, m]),
+                stroke_change=float(state.stroke_change[i, m]),
+                joint_turn=float(state.joint_turn[i, self.column[c.joint_id]]),
+            )
+            for m, c in enumerate(self.case.cylinders)
+        )
+
+    def _compliant_joints(self, state: BatchState, i: int) -> tuple[CompliantJoint, ...]:
+        """Pose ``i``'s compliant joints."""
+        assert state.joint_turn is not None
+        return tuple(
+            CompliantJoint(
+                joint=c.joint,
+                torque=float(state.static_torque[i, self.column[c.joint_id]]),
+                joint_turn=float(state.joint_turn[i, self.column[c.joint_id]]),
+            )
+            for c in self.case.compliances
         )

@@ -1100,7 +1100,11 @@ def _read_drives(
         rod = rod_in_parent[:3, :3] @ child_point + rod_in_parent[:3, 3]
         length = float(np.linalg.norm(rod - base))
         axis = rod_in_parent[:3, :3] @ joint.axis
-        lever = float(np.linalg.norm(np.cross(axis, rod - rod_in_parent[:3, 3])))
+        # The lever arm of the cylinder's force about the joint axis, dℓ/dθ: a rod end
+        # off the axis is not enough (the cylinder may point through the joint).
+        lever = abs(
+            float(np.cross(axis, rod - rod_in_parent[:3, 3]) @ (rod - base)) / max(length, MIN_SPAN)
+        )
         if length < MIN_SPAN or lever < MIN_SPAN:
             raise URDFError(
                 str(path),

@@ -23,6 +23,8 @@ __all__ = [
     "SECOND_ORDER_ROTATION_LIMIT",
     "THEORIES",
     "BatchState",
+    "CompliantJoint",
+    "CylinderState",
     "LinkDeflection",
     "PoseState",
 ]
@@ -89,6 +91,13 @@ class BatchState:
         theory: ``linear`` or ``second-order``.
         refused: poses whose linear answer was already implausible, so that second
             order did not iterate them (their numbers are not an answer), (n,) or ``None``.
+        cylinder_force: each cylinder's axial force [N], compression positive, (n, m),
+            in the order of :attr:`boomkit.model.BoomModel.cylinders`.
+        cylinder_length: its length between its attachments on the bent links [m], (n, m).
+        stroke_change: that length less the rigid boom's [m], (n, m).
+        joint_turn: how far each joint of q turns (moves) beyond its value as its drive
+            gives (a cylinder's stroke, a compliant joint), about its axis [rad] ([m]),
+            (n, nv); zero for the others.
     """
 
     q: np.ndarray
@@ -112,11 +121,20 @@ class BatchState:
     iterations: np.ndarray | None = None
     theory: str = "linear"
     refused: np.ndarray | None = None
+    cylinder_force: np.ndarray | None = None
+    cylinder_length: np.ndarray | None = None
+    stroke_change: np.ndarray | None = None
+    joint_turn: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.iterations is None:
             object.__setattr__(self, "iterations", np.zeros(np.shape(self.q)[0], dtype=int))
         n, nv = np.shape(self.q)
+        for name in ("cylinder_force", "cylinder_length", "stroke_change"):
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, np.zeros((n, 0)))
+        if self.joint_turn is None:
+            object.__setattr__(self, "joint_turn", np.zeros((n, nv)))
         nl = len(self.loads)
         checks = {
             "endpoint_rigid": (n, 3),
@@ -262,6 +280,54 @@ class LinkDeflection:
 
 
 @dataclass(frozen=True)
+class CylinderState:
+    """A cylinder driving a joint, at one pose.
+
+    Attributes:
+        joint: the driven joint.
+        force: its axial force [N], compression positive.
+        length: its length between its attachments on the bent links [m].
+        stroke_change: that length less the rigid boom's [m] (negative: shorter).
+        joint_turn: the joint's turn about its axis that this gives [rad].
+    """
+
+    joint: str
+    force: float
+    length: float
+    stroke_change: float
+    joint_turn: float
+
+    def to_dict(self) -> dict[str, object]:
+        """The JSON form, SI units."""
+        return {
+            "joint": self.joint,
+            "force": self.force,
+            "length": self.length,
+            "stroke_change": self.stroke_change,
+            "joint_turn": self.joint_turn,
+        }
+
+
+@dataclass(frozen=True)
+class CompliantJoint:
+    """A compliant joint at one pose.
+
+    Attributes:
+        joint: the joint.
+        torque: the torque it holds [N·m] ([N] if prismatic).
+        joint_turn: its turn about its axis under that torque, −torque/k [rad] ([m]).
+    """
+
+    joint: str
+    torque: float
+    joint_turn: float
+
+    def to_dict(self) -> dict[str, object]:
+        """The JSON form, SI units."""
+        return {"joint": self.joint, "torque": self.torque, "joint_turn": self.joint_turn}
+
+
+@dataclass(frozen=True)
 class PoseState:
     """Rigid and deflected state of a boom at one pose and load case.
 
@@ -285,6 +351,8 @@ class PoseState:
         theory: ``linear`` or ``second-order``.
         iterations: the second-order iterations (0 in linear theory).
         warnings: where the result leaves the theory's accuracy, one line each.
+        cylinders: the cylinders driving joints.
+        compliances: the compliant joints.
     """
 
     q: np.ndarray
@@ -304,6 +372,8 @@ class PoseState:
     theory: str = DEFAULT_THEORY
     iterations: int = 0
     warnings: tuple[str, ...] = ()
+    cylinders: tuple[CylinderState, ...] = ()
+    compliances: tuple[CompliantJoint, ...] = ()
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
@@ -356,4 +426,6 @@ class PoseState:
             "gravity_torque": self.gravity_torque.tolist(),
             "static_torque": self.static_torque.tolist(),
             "links": [link.to_dict() for link in self.links],
+            "cylinders": [c.to_dict() for c in self.cylinders],
+            "compliances": [c.to_dict() for c in self.compliances],
         }

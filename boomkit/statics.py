@@ -11,6 +11,7 @@ Every function takes a leading pose axis (n poses at once; n = 1 for a single po
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -32,11 +33,13 @@ from boomkit.loads import (
 from boomkit.model import BoomModel, FlexLink, inertia_of
 
 __all__ = [
+    "DriveForces",
     "LinkLoads",
     "LinkTable",
     "LoadCase",
     "beam_loads",
     "current_spans",
+    "drive_forces",
     "external_wrenches",
     "per_length",
 ]
@@ -59,6 +62,11 @@ class LinkTable:
         child_joints: Pinocchio ids of the joints whose parent is this link's joint.
         line_forces: the forces per length along the span (wind, …).
         point_forces: the forces at points of the link (a tip force, …).
+        drive_points: where cylinders push on the link, joint frame [m], (d, 3): the
+            rod ends of the cylinders driving its joint, the bases of those driving its
+            child joints.
+        drives: per drive point, the cylinder's index in :attr:`LoadCase.cylinders` and
+            whether the point is its rod end (``True``) or its base.
     """
 
     link: FlexLink
@@ -72,11 +80,13 @@ class LinkTable:
     child_joints: tuple[int, ...]
     line_forces: tuple[ForcePerLength, ...] = ()
     point_forces: tuple[PointForceAt, ...] = ()
+    drive_points: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 3)))
+    drives: tuple[tuple[int, bool], ...] = ()
 
     @functools.cached_property
     def inputs(self) -> _Inputs:
         """Where each pose-dependent input of the link's loads sits in one input row."""
-        return _Inputs(len(self.child_joints), len(self.point_forces))
+        return _Inputs(len(self.child_joints), len(self.point_forces), len(self.drives))
 
 
 @dataclass(frozen=True)
@@ -84,17 +94,19 @@ class _Inputs:
     """The layout of a link's pose-dependent load inputs, one row per pose.
 
     Gravity in the joint frame (3), each child joint's wrench on the link (6 each), the
-    force per length along the span (3), and each point force (3 each), all in the
-    joint frame: :func:`_assemble` is linear in them at a given span.
+    force per length along the span (3), each point force (3 each) and each cylinder's
+    force at its attachment (3 each), all in the joint frame: :func:`_assemble` is
+    linear in them at a given span.
     """
 
     children: int
     points: int
+    drives: int = 0
 
     @property
     def size(self) -> int:
         """Inputs per pose."""
-        return 6 + 6 * self.children + 3 * self.points
+        return 6 + 6 * self.children + 3 * self.points + 3 * self.drives
 
     @property
     def gravity(self) -> slice:
@@ -114,7 +126,16 @@ class _Inputs:
     @property
     def point(self) -> slice:
         """The point forces [N]."""
-        return slice(6 + 6 * self.children, self.size)
+        return slice(6 + 6 * self.children, 6 + 6 * self.children + 3 * self.points)
+
+    @property
+    def drive(self) -> slice:
+        """The cylinder forces at their attachments [N]."""
+        return slice(6 + 6 * self.children + 3 * self.points, self.size)
+
+
+#: A cylinder whose lever arm about its joint is below this [m] cannot hold it.
+_DEAD_CENTRE = 1e-6
 
 
 def _rod_inertia(mass: float, link: FlexLink) -> pin.Inertia:
@@ -221,6 +242,14 @@ class LoadCase:
                 if isinstance(m, PointMassAt) and m.joint == link.joint_id:
                     point_masses.append(m.mass)
                     points.append(np.asarray(m.point, dtype=float))
+            drives, drive_points = [], []
+            for c, cyl in enumerate(boom.cylinders):
+                if cyl.joint_id == link.joint_id:
+                    drives.append((c, True))
+                    drive_points.append(cyl.child_point)
+                if cyl.parent_joint == link.joint_id:
+                    drives.append((c, False))
+                    drive_points.append(cyl.parent_point)
             tables.append(
                 LinkTable(
                     link=link,
@@ -247,6 +276,8 @@ class LoadCase:
                         for f in forces
                         if isinstance(f, PointForceAt) and f.joint == link.joint_id
                     ),
+                    drive_points=np.array(drive_points, dtype=float).reshape(-1, 3),
+                    drives=tuple(drives),
                 )
             )
         for m in masses:
@@ -259,7 +290,18 @@ class LoadCase:
         self.point_forces = tuple(f for f in forces if isinstance(f, PointForceAt))
         # Links whose loads act at pose-independent points — no telescopic span, no
         # prismatic child — have their loads tabulated once (see _Tabulated).
-        revolute = motion_subspaces(model)[0]
+        revolute, subspace, _ = motion_subspaces(model)
+        #: The cylinders driving joints, and the compliant joints (from the URDF).
+        self.cylinders = boom.cylinders
+        self.compliances = boom.compliances
+        #: Each cylinder's joint axis in its joint's frame, (m, 3).
+        self.cylinder_axes = np.array(
+            [subspace[c.joint_id, 3:] for c in boom.cylinders], dtype=float
+        ).reshape(-1, 3)
+        #: Each compliant joint's motion subspace (linear, angular) in its frame, (mc, 6).
+        self.compliance_subspaces = np.array(
+            [subspace[c.joint_id] for c in boom.compliances], dtype=float
+        ).reshape(-1, 6)
         prismatic = {i for i in range(1, model.njoints) if not revolute[i]}
         self.tabulated: dict[int, _Tabulated] = {}
         for k, t in enumerate(self.tables):
@@ -333,6 +375,105 @@ class LinkLoads:
             moments=self.moments[i],
             moment_positions=self.positions[i],
         )
+
+
+@dataclass(frozen=True)
+class DriveForces:
+    """What the joints' drives carry at n poses: cylinder forces, compliant torques.
+
+    A cylinder pushes its rod end B with F·d and its base A with −F·d, d the unit vector
+    from A to B and F its axial force, compression positive. Holding the driven joint's
+    subtree, F·d·(a × (B − J)) = τ, the joint's holding torque (a its axis, J its
+    origin): F = τ / (dℓ/dθ), the lever arm dℓ/dθ = d·(a × (B − J)) being the rate at
+    which the cylinder lengthens as the joint turns. The pin then carries the rest of the
+    joint's wrench: forces, and moments normal to the joint axis (which a cylinder
+    cannot carry), but none about it.
+
+    Attributes:
+        force: each cylinder's axial force F [N], compression positive, (n, m).
+        direction: its direction d in the driven joint's frame, (n, m, 3).
+        rod: its rod end B in the driven joint's frame [m], (n, m, 3) (on the bent
+            link in second order).
+        lever: dℓ/dθ [m], (n, m).
+        wrench: its wrench on the driven joint's subtree about the joint origin, joint
+            frame, (force [N], moment [N·m]), (n, m, 6).
+        torque: each compliant joint's holding torque [N·m] ([N] if prismatic), (n, mc).
+    """
+
+    force: np.ndarray
+    direction: np.ndarray
+    rod: np.ndarray
+    lever: np.ndarray
+    wrench: np.ndarray
+    torque: np.ndarray
+
+
+def drive_forces(
+    case: LoadCase, wrench: np.ndarray, direction: np.ndarray, rod: np.ndarray
+) -> DriveForces:
+    """The drives' forces from the joint wrenches and the cylinders' geometry.
+
+    Args:
+        case: the load case.
+        wrench: the wrench each joint transmits to its subtree, joint frame, (n,
+            njoints, 6), from RNEA.
+        direction: each cylinder's unit direction (base to rod end) in its joint's frame,
+            (n, m, 3).
+        rod: its rod end in that frame [m], (n, m, 3).
+
+    Raises:
+        LoadError: a cylinder has no lever arm at a pose (it points through its joint).
+    """
+    n = wrench.shape[0]
+    m = len(case.cylinders)
+    ids = [c.joint_id for c in case.cylinders]
+    lever = (direction * cross3(case.cylinder_axes[None], rod)).sum(-1)
+    weak = np.abs(lever) < _DEAD_CENTRE
+    if weak.any():
+        pose, c = (int(v[0]) for v in np.nonzero(weak))
+        raise LoadError(
+            f"the cylinder of joint '{case.cylinders[c].joint}' points through its joint at "
+            f"pose {pose} (lever arm {float(lever[pose, c]):.3g} m): it cannot hold the "
+            "joint there; move its attachments or the joint"
+        )
+    torque = (wrench[:, ids, 3:] * case.cylinder_axes[None]).sum(-1)
+    force = torque / lever
+    push = force[..., None] * direction
+    held = np.concatenate([push, cross3(rod, push)], axis=-1).reshape(n, m, 6)
+    cids = [c.joint_id for c in case.compliances]
+    return DriveForces(
+        force=force,
+        direction=direction,
+        rod=rod,
+        lever=lever,
+        wrench=held,
+        torque=(wrench[:, cids] * case.compliance_subspaces[None]).sum(-1),
+    )
+
+
+def rigid_drive_forces(case: LoadCase, liMi: np.ndarray, wrench: np.ndarray) -> DriveForces:
+    """:func:`drive_forces` with the cylinders on the rigid geometry ``liMi``."""
+    direction, _ = rigid_cylinders(case, liMi)
+    rod = np.broadcast_to(
+        np.array([c.child_point for c in case.cylinders]).reshape(-1, 3), direction.shape
+    )
+    return drive_forces(case, wrench, direction, rod)
+
+
+def rigid_cylinders(case: LoadCase, liMi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each cylinder's direction in its joint's frame (n, m, 3) and length [m] (n, m), rigid."""
+    n = liMi.shape[0]
+    m = len(case.cylinders)
+    direction = np.zeros((n, m, 3))
+    length = np.zeros((n, m))
+    for i, c in enumerate(case.cylinders):
+        place = liMi[:, c.joint_id]
+        rod = place[:, :3, :3] @ c.child_point + place[:, :3, 3]
+        chord = rod - c.parent_point
+        length[:, i] = np.sqrt((chord * chord).sum(-1))
+        # Back into the driven joint's frame: d_c = Rᵀ d_p.
+        direction[:, i] = np.einsum("nji,nj->ni", place[:, :3, :3], chord / length[:, i, None])
+    return direction, length
 
 
 def current_spans(case: LoadCase, liMi: np.ndarray) -> np.ndarray:
@@ -466,6 +607,12 @@ def _assemble(
         forces.append(tips[:, i])
         points.append(np.broadcast_to(np.asarray(p.point, dtype=float), (n, 3)))
         moments.append(zero)
+    # The cylinders' forces last, after what the load case gives (see _Inputs).
+    pushes = inputs[:, layout.drive].reshape(n, layout.drives, 3)
+    for i, p in enumerate(t.drive_points):
+        forces.append(pushes[:, i])
+        points.append(np.broadcast_to(p, (n, 3)))
+        moments.append(zero)
     if forces:
         f = np.stack(forces, axis=1)
         p = np.stack(points, axis=1)
@@ -527,9 +674,19 @@ class _Tabulated:
 
 
 def beam_loads(
-    case: LoadCase, liMi: np.ndarray, oMi: np.ndarray, wrench: np.ndarray, spans: np.ndarray
+    case: LoadCase,
+    liMi: np.ndarray,
+    oMi: np.ndarray,
+    wrench: np.ndarray,
+    spans: np.ndarray,
+    drives: DriveForces | None = None,
 ) -> tuple[LinkLoads, ...]:
     """The cantilever loads on every flexible link at n poses.
+
+    A joint driven by a cylinder passes its subtree's wrench to the parent link partly
+    through the pin (the wrench less the cylinder's) and partly through the cylinder's
+    base; the driven link takes the cylinder's push at its rod end (:class:`DriveForces`).
+    Each cylinder force is the last point load of its link (after the load case's).
 
     Args:
         case: the load case.
@@ -538,11 +695,15 @@ def beam_loads(
         wrench: the wrench each joint transmits to its subtree, joint frame, (n,
             njoints, 6), after RNEA with the load case's external wrenches.
         spans: current spans, (n, nlinks), from :func:`current_spans`.
+        drives: the cylinders' forces; ``None``: on the rigid geometry ``liMi``.
 
     Returns:
         Per flexible link, its loads in its beam frame.
     """
     n = liMi.shape[0]
+    if case.cylinders and drives is None:
+        drives = rigid_drive_forces(case, liMi, wrench)
+    driven = {c.joint_id: i for i, c in enumerate(case.cylinders)}
     out = []
     for k, t in enumerate(case.tables):
         j = t.link.joint_id
@@ -554,9 +715,24 @@ def beam_loads(
         child = inputs[:, layout.child].reshape(n, layout.children, 6)
         for i, c in enumerate(t.child_joints):
             rot = liMi[:, c, :3, :3]
-            child[:, i, :3] = -(rot @ wrench[:, c, :3, None])[..., 0]
-            child[:, i, 3:] = -(rot @ wrench[:, c, 3:, None])[..., 0]
+            through = wrench[:, c]
+            if c in driven and drives is not None:
+                # Through the pin: what the cylinder does not carry.
+                through = through - drives.wrench[:, driven[c]]
+            child[:, i, :3] = -(rot @ through[:, :3, None])[..., 0]
+            child[:, i, 3:] = -(rot @ through[:, 3:, None])[..., 0]
         inputs[:, layout.child] = child.reshape(n, -1)
+        if t.drives and drives is not None:
+            pushes = inputs[:, layout.drive].reshape(n, layout.drives, 3)
+            for i, (c, rod_end) in enumerate(t.drives):
+                push = drives.force[:, c, None] * drives.direction[:, c]
+                if rod_end:
+                    pushes[:, i] = push
+                else:
+                    # The base, in the parent joint's frame, pushed the other way.
+                    rot = liMi[:, case.cylinders[c].joint_id, :3, :3]
+                    pushes[:, i] = -(rot @ push[..., None])[..., 0]
+            inputs[:, layout.drive] = pushes.reshape(n, -1)
         if t.line_forces:
             inputs[:, layout.line] = _line_force(t, rot_j)
         for i, p in enumerate(t.point_forces):

@@ -9,6 +9,8 @@ geometry), solved by Newton in load steps.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 import openseespy.opensees as ops
 
@@ -18,6 +20,18 @@ from boomkit import loads
 E = 2.06e11  # [Pa], only to turn stiffnesses into FE section properties
 ELEMENTS_PER_LINK = 8
 BIG = 1e6  # section property standing in for "rigid" (EA, GJ given as inf)
+#: A rigid cylinder (no ``stiffness``) and a cylinder's stiff offsets from the span axis
+#: to its attachments are this many times stiffer than the stiffest link.
+RIGID = 1e4
+
+
+@dataclass
+class FEResult:
+    """What the FE frame gives: the endpoint's displacement, the cylinders' forces."""
+
+    displacement: np.ndarray
+    #: Axial force of each cylinder [N], compression positive, by driven joint.
+    cylinder_forces: dict[str, float] = field(default_factory=dict)
 
 
 def _in_scope(term: object, name: str) -> bool:
@@ -91,7 +105,27 @@ def opensees_endpoint_displacement(
     corotational: bool = False,
     steps: int = 10,
 ) -> np.ndarray:
-    """Endpoint displacement [m] of an OpenSees frame of a boom whose flexible links form a chain.
+    """Endpoint displacement [m] of an OpenSees frame of a boom (see :func:`opensees_solve`)."""
+    return opensees_solve(boom, q, load, elements, corotational, steps).displacement
+
+
+def _global_dof(axis: np.ndarray) -> int:
+    """The rotational DOF (4, 5, 6) of a joint axis along a base axis."""
+    i = int(np.argmax(np.abs(axis)))
+    if abs(abs(axis[i]) - 1.0) > 1e-9:
+        raise NotImplementedError("the FE peer releases joints about base-frame axes only")
+    return 4 + i
+
+
+def opensees_solve(
+    boom: boomkit.Boom,
+    q: np.ndarray,
+    load: boomkit.Load | None = None,
+    elements: int = ELEMENTS_PER_LINK,
+    corotational: bool = False,
+    steps: int = 10,
+) -> FEResult:
+    """An OpenSees frame of a boom whose flexible links form a chain: endpoint, cylinders.
 
     Members are laid out by the rigid kinematics at ``q`` [rad], clamped at the first
     flexible joint, joints locked (consecutive links share a node). Every link carries
@@ -104,6 +138,14 @@ def opensees_endpoint_displacement(
     element's uniform-load share, with the fixed-end moments of a consistent load
     vector). Luffing bending uses ``EI`` (the local x–y plane contains the joint
     normal), lateral bending ``EI_lateral``.
+
+    Drives (``<cylinder>``, ``<compliance>``): a driven joint is a pin, its two nodes
+    tied in every DOF but the rotation about the joint axis (a base-frame axis here).
+    A cylinder is a truss (corotational in the non-linear analysis) with EA/ℓ = K
+    (:data:`RIGID` times the stiffest link's EA/L for a rigid one) between its
+    attachments, each tied to the span node at its projection by a stiff offset
+    element (or fixed, on a link that does not bend); a compliant joint's pin carries a
+    rotational zeroLength spring of k about its axis.
     """
     load = load or boomkit.Load()
     state = boom.pose(q, load=load, allow_outside_limits=True)
@@ -116,15 +158,44 @@ def opensees_endpoint_displacement(
     node = 0
     element = 0
     transform = "Corotational" if corotational else "Linear"
+    bm = boom.boom_model
+    cylinders = {c.joint_id: c for c in bm.cylinders}
+    springs = {c.joint_id: c.k for c in bm.compliances}
+    # Where each cylinder end sits: (link joint id, fraction of its span, point in frame).
+    ends: dict[int, list[float]] = {}
+    for c in bm.cylinders:
+        for j, point in ((c.joint_id, c.child_point), (c.parent_joint, c.parent_point)):
+            link_of = next((t.link for t in case.tables if t.link.joint_id == j), None)
+            if link_of is not None:
+                at = float(np.clip(point @ link_of.axis / link_of.length, 0.0, 1.0))
+                ends.setdefault(j, []).append(round(at, 12))
+    span_nodes: dict[tuple[int, float], int] = {}
+    stiffest = max(t.link.spec.EA / t.link.length for t in case.tables)
+    stiffest = stiffest if np.isfinite(stiffest) else BIG * E
     for k, table in enumerate(case.tables):
         link = table.link
         oMj = state.oMi_rigid[link.joint_id]
         start = oMj[:3, 3]
         direction = oMj[:3, :3] @ link.axis
         lateral = oMj[:3, :3] @ link.jRb[:, 2]  # the joint axis, normal to the span
-        if k == 0:
-            ops.node(node, *start)
-            ops.fix(node, 1, 1, 1, 1, 1, 1)
+        j_id = link.joint_id
+        if k == 0 or j_id in cylinders or j_id in springs:
+            # A pin (or, for the first link, a clamp) at the joint.
+            held = node
+            if k == 0:
+                ops.node(node, *start)
+                ops.fix(node, 1, 1, 1, 1, 1, 1)
+            if j_id in cylinders or j_id in springs:
+                node += 1
+                ops.node(node, *start)
+                free = _global_dof(oMj[:3, :3] @ boom.boom_model.joint_axes[j_id - 1])
+                ops.equalDOF(held, node, *[d for d in range(1, 7) if d != free])
+                if j_id in springs:
+                    spring = 100 + j_id
+                    ops.uniaxialMaterial("Elastic", spring, springs[j_id])
+                    ops.element(
+                        "zeroLength", 10**6 + j_id, held, node, "-mat", spring, "-dir", free
+                    )
         spec = link.spec
         area = spec.EA / E if np.isfinite(spec.EA) else BIG
         torsion = spec.GJ / (E / 2.6) if np.isfinite(spec.GJ) else BIG
@@ -141,8 +212,16 @@ def opensees_endpoint_displacement(
                 wind = wind_term.pressure * np.asarray(wind_term.direction)
                 normal_wind += (wind - (wind @ direction) * direction) * (link.side_area / L)
         here = points.get(link.name, [])
-        stations = sorted({*np.linspace(0.0, 1.0, elements + 1).round(12), *(f for f, _ in here)})
+        stations = sorted(
+            {
+                *np.linspace(0.0, 1.0, elements + 1).round(12),
+                *(f for f, _ in here),
+                *ends.get(j_id, []),
+            }
+        )
         first = node
+        for fraction in ends.get(j_id, []):
+            span_nodes[(j_id, fraction)] = first + stations.index(fraction)
         for a, b in zip(stations[:-1], stations[1:], strict=True):
             step = (b - a) * L
             ops.node(node + 1, *(start + b * L * direction))
@@ -182,6 +261,9 @@ def opensees_endpoint_displacement(
     )
     tip_load = nodal.setdefault(node, np.zeros(6))
     tip_load[:3] += (riding + load.payload) * gravity + np.asarray(load.tip_force)
+    forces = _cylinders(
+        boom, state, case, span_nodes, node, element, transform, stiffest, corotational
+    )
     ops.timeSeries("Linear", 1)
     ops.pattern("Plain", 1, 1)
     for nid, value in nodal.items():
@@ -189,7 +271,7 @@ def opensees_endpoint_displacement(
             ops.load(nid, *value)
     ops.system("BandGeneral")
     ops.numberer("RCM")
-    ops.constraints("Plain")
+    ops.constraints("Transformation" if forces else "Plain")
     if corotational:
         ops.test("NormDispIncr", 1e-12, 50)
         ops.algorithm("Newton")
@@ -204,5 +286,83 @@ def opensees_endpoint_displacement(
     if status != 0:
         raise RuntimeError("OpenSees analysis failed")
     out = np.array(ops.nodeDisp(node)[:3])
+    cylinder_forces = {name: f() for name, f in forces.items()}
     ops.wipe()
+    return FEResult(out, cylinder_forces)
+
+
+def _cylinders(
+    boom: boomkit.Boom,
+    state: boomkit.PoseState,
+    case: object,
+    span_nodes: dict[tuple[int, float], int],
+    node: int,
+    element: int,
+    transform: str,
+    stiffest: float,
+    corotational: bool,
+) -> dict[str, object]:
+    """Each cylinder's truss and offsets; by joint, a function reading its force."""
+    out: dict[str, object] = {}
+    tables = case.tables  # type: ignore[attr-defined]
+    tag = 1000
+    for m, c in enumerate(boom.boom_model.cylinders):
+        ends = []
+        for j, point in ((c.parent_joint, c.parent_point), (c.joint_id, c.child_point)):
+            place = state.oMi_rigid[j]
+            where = place[:3, :3] @ point + place[:3, 3]
+            node += 1
+            ops.node(node, *where)
+            link = next((t.link for t in tables if t.link.joint_id == j), None)
+            if link is None:
+                ops.fix(node, 1, 1, 1, 1, 1, 1)  # on a link that does not bend
+            else:
+                at = round(float(np.clip(point @ link.axis / link.length, 0.0, 1.0)), 12)
+                on = span_nodes[(j, at)]
+                offset = where - np.array(ops.nodeCoord(on))
+                # A stiff offset from the span node to the attachment.
+                length = float(np.linalg.norm(offset))
+                if length < 1e-9:
+                    ends.append(on)
+                    continue
+                spec = link.spec
+                ei = RIGID * max(spec.EI, spec.EI_lateral)
+                ea = RIGID * stiffest * length
+                tag += 1
+                normal = place[:3, :3] @ link.jRb[:, 2]
+                if abs(normal @ offset) > 0.99 * length:
+                    normal = place[:3, :3] @ link.axis
+                ops.geomTransf(transform, tag, *np.cross(offset, np.cross(normal, offset)))
+                element += 1
+                ops.element(
+                    "elasticBeamColumn",
+                    element,
+                    on,
+                    node,
+                    ea / E,
+                    E,
+                    E / 2.6,
+                    ei / E,
+                    ei / E,
+                    ei / E,
+                    tag,
+                )
+            ends.append(node)
+        a, b = ends
+        xa, xb = np.array(ops.nodeCoord(a)), np.array(ops.nodeCoord(b))
+        length0 = float(np.linalg.norm(xb - xa))
+        stiffness = c.stiffness if np.isfinite(c.stiffness) else RIGID * stiffest
+        ops.uniaxialMaterial("Elastic", 2000 + m, E)
+        element += 1
+        kind = "corotTruss" if corotational else "Truss"
+        ops.element(kind, element, a, b, stiffness * length0 / E, 2000 + m)
+        d0 = (xb - xa) / length0
+
+        def force(a=a, b=b, xa=xa, xb=xb, d0=d0, length0=length0, k=stiffness) -> float:
+            ua, ub = np.array(ops.nodeDisp(a)[:3]), np.array(ops.nodeDisp(b)[:3])
+            if corotational:
+                return float(-k * (np.linalg.norm(xb + ub - xa - ua) - length0))
+            return float(-k * (d0 @ (ub - ua)))
+
+        out[c.joint] = force
     return out

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, ClassVar, NamedTuple, TypeVar
 import numpy as np
 
 from boomkit.errors import ArgumentError, BoomkitError
-from boomkit.statics import LinkLoads
+from boomkit.statics import DriveForces, LinkLoads
 
 if TYPE_CHECKING:
     from boomkit.deflection import Engine
@@ -86,6 +86,8 @@ class Evaluation:
         check_buckling: whether the theory is to refuse an equilibrium past buckling
             that the loads do not excite (second order's sideways probe); the
             intermediate iterates of a solver, whose final answer is checked, skip it.
+        drives: the forces of the joints' drives (cylinders, compliant joints) the chain
+            was composed with, ``None`` for a boom without drives.
     """
 
     q: np.ndarray
@@ -104,6 +106,7 @@ class Evaluation:
     iterations: np.ndarray
     refused: np.ndarray | None = None
     check_buckling: bool = True
+    drives: DriveForces | None = None
 
 
 class Theory:

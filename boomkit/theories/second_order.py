@@ -145,6 +145,7 @@ class SecondOrder(Theory):
             wrench=wrench,
             iterations=iterations,
             refused=skip,
+            drives=engine.drives(wrench, first.liMi, chain),
         )
 
     def _iterate(
@@ -212,9 +213,8 @@ class SecondOrder(Theory):
         n = q.shape[0]
         case = engine.case
         transforms, oD, _, _ = chain
-        bent = liMi.copy()
-        for i, at in engine.joint_site.items():
-            bent[:, i] = transforms[at] @ liMi[:, i]
+        # Each joint on the section it rides on, turned where its drive gives.
+        bent = engine.bent_placements(chain, liMi)
         # The displaced weight (and wind, tip force) of what rides on each link,
         # as a moment at its joint; the children's displacement is in `bent`.
         extra = np.zeros((n, engine.nj, 6))
@@ -233,16 +233,18 @@ class SecondOrder(Theory):
         fext = external_wrenches(case, oD)
         fext = extra if fext is None else fext + extra
         _, static, wrench = engine.vector.statics(q, bent, oD, fext)
+        # The cylinders between their attachments on the bent links.
+        drives = engine.drives(wrench, liMi, chain)
         # Child wrenches turned by the bent sections, applied at their span points.
         mixed = bent.copy()
         mixed[..., :3, 3] = liMi[..., :3, 3]
-        base = beam_loads(case, mixed, oD, wrench, spans)
+        base = beam_loads(case, mixed, oD, wrench, spans, drives)
         new_loads = [
             self.with_couples(ld, spans[:, k], self._couples(engine, k, ld, r, spans[:, k], key))
             for k, (ld, r) in enumerate(zip(base, responses, strict=True))
         ]
         new_responses = engine.responses(new_loads, points, spans, liMi, key, None)
-        new_chain = engine.compose(new_responses, liMi, first.oMi, first.all_frames)
+        new_chain = engine.compose(new_responses, liMi, first.oMi, first.all_frames, drives)
         return new_loads, new_responses, new_chain, static, wrench
 
     def _probe(

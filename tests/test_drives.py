@@ -1,0 +1,375 @@
+"""Cylinder-driven and compliant joints: statics by hand, closed forms, OpenSees FE."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import boomkit
+from boomkit.compensation import compensate
+
+G = 9.81  # [m/s²]
+
+#: (name, span [m], mass [kg], EI, EI_lateral [N·m²], EA [N], GJ [N·m²], height, width [m]).
+SECTIONS = [
+    ("boom1", 8.0, 1758.0, 5.12e8, 2.06e8, 5.03e9, 1.71e8, 0.8, 0.5),
+    ("boom2", 7.0, 942.0, 1.84e8, 7.76e7, 3.08e9, 6.22e7, 0.6, 0.4),
+    ("boom3", 6.0, 520.0, 7.1e7, 3.2e7, 1.9e9, 2.6e7, 0.45, 0.3),
+]
+#: Cylinders: joint, base on the link before (the turret for j1), rod on the joint's own
+#: link, each in that link's frame (x along the span from its joint, z up in the
+#: luffing plane) [m]; oil-column stiffness [N/m] of the compliant variant.
+CYLINDERS = [
+    ("j1", (0.9, 0.0, -1.3), (2.2, 0.0, -0.45), 9.0e7),
+    ("j2", (6.0, 0.0, 0.5), (-0.5, 0.0, 0.45), 4.0e7),
+    ("j3", (5.2, 0.0, 0.4), (-0.45, 0.0, 0.4), 2.5e7),
+]
+
+
+def boom_urdf(
+    cylinders: Sequence[tuple[str, tuple, tuple, float | None]] = (),
+    compliances: Sequence[tuple[str, float]] = (),
+    scale: float = 1.0,
+) -> str:
+    """A three-section planar boom on a rigid slewing turret, with drives.
+
+    ``scale`` multiplies every stiffness (the links', the cylinders', the compliances').
+    """
+    parts = [
+        '<?xml version="1.0"?>\n<robot name="drives">',
+        '<link name="base_link"/>',
+        '<joint name="slew" type="revolute"><parent link="base_link"/><child link="turret"/>'
+        '<origin xyz="0 0 0"/><axis xyz="0 0 1"/>'
+        '<limit lower="-6.3" upper="6.3" effort="1" velocity="1"/></joint>',
+        '<link name="turret"><inertial><origin xyz="0 0 -0.8"/><mass value="1000"/>'
+        '<inertia ixx="400" ixy="0" ixz="0" iyy="400" iyz="0" izz="400"/></inertial></link>',
+    ]
+    parent, at = "turret", 0.0
+    limits = {"j1": (-0.1, 1.6), "j2": (-3.1, 0.0), "j3": (-3.1, 0.0)}
+    for i, (name, L, m, ei, eil, ea, gj, h, w) in enumerate(SECTIONS):
+        joint = f"j{i + 1}"
+        lo, hi = limits[joint]
+        parts.append(
+            f'<joint name="{joint}" type="revolute"><parent link="{parent}"/>'
+            f'<child link="{name}"/><origin xyz="{at} 0 0"/><axis xyz="0 -1 0"/>'
+            f'<limit lower="{lo}" upper="{hi}" effort="1" velocity="1"/></joint>'
+        )
+        parts.append(
+            f'<link name="{name}"><inertial><origin xyz="{L / 2} 0 0"/><mass value="{m}"/>'
+            '<inertia ixx="10" ixy="0" ixz="0" iyy="1000" iyz="0" izz="1000"/></inertial>'
+            f'<visual><origin xyz="{L / 2} 0 0"/><geometry><box size="{L} {w} {h}"/>'
+            "</geometry></visual>"
+            f'<beam EI="{ei * scale}" EI_lateral="{eil * scale}" EA="{ea * scale}" '
+            f'GJ="{gj * scale}"/></link>'
+        )
+        parent, at = name, L
+    parts.append(
+        f'<joint name="tip_joint" type="fixed"><parent link="{parent}"/>'
+        f'<child link="tip"/><origin xyz="{at} 0 0"/></joint><link name="tip"/>'
+    )
+    for joint, base, rod, k in cylinders:
+        stiffness = "" if k is None else f' stiffness="{k * scale}"'
+        parts.append(
+            f'<cylinder joint="{joint}" parent_xyz="{" ".join(map(str, base))}" '
+            f'child_xyz="{" ".join(map(str, rod))}"{stiffness}/>'
+        )
+    for joint, k in compliances:
+        parts.append(f'<compliance joint="{joint}" k="{k * scale}"/>')
+    parts.append("</robot>")
+    return "\n".join(parts)
+
+
+def _load(tmp_path: Path, name: str = "drives.urdf", **kwargs) -> boomkit.Boom:
+    path = tmp_path / name
+    path.write_text(boom_urdf(**kwargs))
+    return boomkit.load(path)
+
+
+RIGID = [(j, a, b, None) for j, a, b, _ in CYLINDERS]
+COMPLIANT = list(CYLINDERS)
+#: Two cylinders and a compliant third joint (a worm drive, say).
+MIXED = (CYLINDERS[:2], [("j3", 4.0e6)])
+
+
+def _rotation_y(angle: float) -> np.ndarray:
+    """A turn about −y by ``angle`` (the URDF's joint axis) on (x, z): x → (cos, sin)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+def _planar(q: Sequence[float]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Each joint j1..j3's origin and its frame's rotation in the (x, z) plane (slew 0)."""
+    out, origin, angle = [], np.zeros(2), 0.0
+    for (_, L, *_rest), qi in zip(SECTIONS, q[1:], strict=True):
+        angle += qi
+        out.append((origin.copy(), _rotation_y(angle)))
+        origin = origin + _rotation_y(angle) @ np.array([L, 0.0])
+    return out
+
+
+def _cross2(a: np.ndarray, b: np.ndarray) -> float:
+    """z-less planar cross product with the −y axis: the moment about −y of force b at a."""
+    # (−y) · (a × b) for a, b in the x–z plane = a_x b_z − a_z b_x.
+    return float(a[0] * b[1] - a[1] * b[0])
+
+
+def test_cylinder_forces_and_pin_by_hand(tmp_path):
+    """F = τ / lever, τ from the links' weights by hand; the pin carries forces only.
+
+    Each link's loads hold no moment about its joint axis (the cylinder carries the
+    torque), and their resultant is the pin's force: the joint's wrench less the push.
+    """
+    boom = _load(tmp_path, cylinders=RIGID)
+    q = np.radians([0.0, 35.0, -50.0, -40.0])
+    state = boom.pose(q)
+    frames = _planar(q)
+    g = np.array([0.0, -G])
+    for i, (joint, base, rod, _) in enumerate(RIGID):
+        origin, rot = frames[i]
+        # τ about −y of the weights outboard of the joint, each at its span's middle.
+        tau = sum(
+            _cross2(o + r @ np.array([SECTIONS[k][1] / 2, 0.0]) - origin, SECTIONS[k][2] * g)
+            for k, (o, r) in enumerate(frames)
+            if k >= i
+        )
+        # The support holds them: the holding torque is minus that.
+        tau = -tau
+        if i == 0:
+            a = np.array([base[0], base[2]])
+        else:
+            po, pr = frames[i - 1]
+            a = po + pr @ np.array([base[0], base[2]])
+        b = origin + rot @ np.array([rod[0], rod[2]])
+        d = (b - a) / np.linalg.norm(b - a)
+        r = b - origin
+        lever = float(d @ np.array([-r[1], r[0]]))  # d · ((−y) × r)
+        cylinder = state.cylinders[i]
+        assert cylinder.joint == joint
+        assert state.static_torque[i + 1] == pytest.approx(tau, rel=1e-9)  # RNEA's, as before
+        assert cylinder.force == pytest.approx(tau / lever, rel=1e-9)
+        assert cylinder.length == pytest.approx(np.linalg.norm(b - a), rel=1e-12)
+    for k, link in enumerate(state.links):
+        force, moment = _resultant(link.load)
+        # In the beam frame z is the joint axis: no moment about it at the pin.
+        assert abs(moment[2]) < 1e-8 * np.abs(force).max() * SECTIONS[k][1]
+        # The pin's force: the joint's wrench less the cylinder's push.
+        cyl = state.cylinders[k]
+        pin_force = state.joint_wrench[k + 1, :3]  # joint frame
+        oMj = state.oMi_rigid[k + 2]
+        jRb = boom.flex_links[k].jRb
+        rod = np.array(CYLINDERS[k][2])
+        place = oMj[:3, :3]
+        # d in the joint frame, from the rigid attachments.
+        base_w = _base_world(state, k, CYLINDERS[k][1])
+        rod_w = place @ rod + oMj[:3, 3]
+        d = place.T @ (rod_w - base_w) / np.linalg.norm(rod_w - base_w)
+        expected = -(pin_force - cyl.force * d) @ jRb
+        assert np.allclose(force, expected, rtol=0, atol=1e-8 * np.abs(expected).max())
+
+
+def _base_world(state, k: int, base) -> np.ndarray:
+    """The base attachment of cylinder k in the base frame (on the link before)."""
+    oM = state.oMi_rigid[k + 1]
+    return oM[:3, :3] @ np.array(base) + oM[:3, 3]
+
+
+def _resultant(load) -> tuple[np.ndarray, np.ndarray]:
+    """Resultant force and moment about the root of a cantilever's loads, beam frame."""
+    L = load.length
+    q0, q1 = load.q_root, load.q_tip
+    force = (q0 + q1) * L / 2 + load.forces.sum(axis=0)
+    # ∫ x q(x) dx of the linear load, and the point forces' moments.
+    first = q0 * L * L / 6 + q1 * L * L / 3
+    axis = np.array([1.0, 0.0, 0.0])
+    moment = np.cross(axis, first) + load.moments.sum(axis=0)
+    for x, f in zip(load.force_positions, load.forces, strict=True):
+        moment = moment + np.cross(x * axis, f)
+    return force, moment
+
+
+def test_without_cylinders_the_clamp_carries_the_joint_torque(tmp_path):
+    """The same check on the moment-driven boom: the loads' moment about the axis is −τ."""
+    boom = _load(tmp_path)
+    q = np.radians([0.0, 35.0, -50.0, -40.0])
+    state = boom.pose(q)
+    for k, link in enumerate(state.links):
+        _, moment = _resultant(link.load)
+        assert moment[2] == pytest.approx(-state.static_torque[k + 1], rel=1e-9)
+
+
+@pytest.mark.parametrize("theory", ["linear", "second-order"])
+def test_cylinder_length_is_its_rigid_length_less_force_over_stiffness(tmp_path, theory):
+    """The joint turns until the cylinder between the bent links is ℓ₀ − F/K (ℓ₀ rigid)."""
+    for cylinders in (RIGID, COMPLIANT):
+        boom = _load(tmp_path, cylinders=cylinders)
+        for q_deg in ((0, 5, -5, -5), (0, 60, -40, -30), (0, 75, -110, -80)):
+            state = boom.pose(np.radians(q_deg), theory=theory)
+            for c, spec in zip(state.cylinders, cylinders, strict=True):
+                k = np.inf if spec[3] is None else spec[3]
+                assert c.stroke_change == pytest.approx(-c.force / k, abs=1e-11)
+                assert c.joint_turn != 0.0
+
+
+def test_compliant_joint_turns_by_torque_over_k_carried_to_the_endpoint(tmp_path):
+    """δθ = −τ/k about the joint axis: the boom beyond turns rigidly about the bent joint."""
+    k = 3.0e7
+    q = np.radians([0.0, 30.0, -45.0, -20.0])
+    plain = _load(tmp_path, "plain.urdf").pose(q)
+    boom = _load(tmp_path, compliances=[("j2", k)])
+    state = boom.pose(q)
+    tau = state.static_torque[2]
+    assert tau == pytest.approx(plain.static_torque[2], rel=1e-12)
+    turn = -tau / k
+    assert state.compliances[0].joint_turn == pytest.approx(turn, rel=1e-12)
+    assert state.compliances[0].torque == pytest.approx(tau, rel=1e-12)
+    oMj = plain.oMi_deflected[3]  # j2's
+    axis = oMj[:3, :3] @ np.array([0.0, -1.0, 0.0])
+    arm = plain.endpoint_deflected - oMj[:3, 3]
+    turned = _turned(arm, axis, turn)
+    assert np.allclose(state.endpoint_deflected, oMj[:3, 3] + turned, rtol=0, atol=1e-12)
+    # To first order δp = δθ · a × (p − J) (centimetres here), to within ½ δθ² |p − J|.
+    first = turn * np.cross(axis, arm)
+    assert np.linalg.norm(first) > 1e-2
+    miss = np.linalg.norm(state.endpoint_deflected - plain.endpoint_deflected - first)
+    assert miss < 0.5 * turn**2 * np.linalg.norm(arm) * (1 + 1e-6)
+
+
+def _turned(arm: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rodrigues: ``arm`` turned by ``angle`` about the unit ``axis``."""
+    return (
+        arm * np.cos(angle)
+        + np.cross(axis, arm) * np.sin(angle)
+        + axis * (axis @ arm) * (1 - np.cos(angle))
+    )
+
+
+def test_slewing_gear_compliance_under_wind(tmp_path):
+    """A compliant slew under a side wind: the bent boom turned by −τ/k about the slew axis."""
+    k = 2.0e7
+    load = boomkit.Load(wind_pressure=250)
+    q = np.radians([0.0, 20.0, -30.0, -10.0])
+    plain = _load(tmp_path, "plain.urdf").pose(q, load=load)
+    state = _load(tmp_path, compliances=[("slew", k)]).pose(q, load=load)
+    turn = -state.static_torque[0] / k
+    assert abs(turn) > 1e-4
+    assert state.compliances[0].joint_turn == pytest.approx(turn, rel=1e-12)
+    expected = _turned(plain.endpoint_deflected, np.array([0.0, 0.0, 1.0]), turn)
+    assert np.allclose(state.endpoint_deflected, expected, rtol=0, atol=1e-12)
+
+
+def test_compliance_turn_by_finite_differences_of_the_flexibility(tmp_path):
+    """The endpoint's rate with the flexibility 1/k of a stiff joint is −τ · a × (p − J).
+
+    By central differences.
+    """
+    q = np.radians([0.0, 50.0, -70.0, -40.0])
+    plain = _load(tmp_path, "plain.urdf").pose(q)
+    tau = plain.static_torque[3]
+    c, h = 1e-9, 2e-10  # flexibility 1/k [rad/(N·m)]
+    ends = [
+        _load(tmp_path, f"f{i}.urdf", compliances=[("j3", 1.0 / f)]).pose(q).endpoint_deflected
+        for i, f in enumerate((c - h, c + h))
+    ]
+    rate = (ends[1] - ends[0]) / (2 * h)
+    oMj = plain.oMi_deflected[4]
+    axis = oMj[:3, :3] @ np.array([0.0, -1.0, 0.0])
+    expected = -tau * np.cross(axis, plain.endpoint_deflected - oMj[:3, 3])
+    assert np.linalg.norm(rate - expected) < 1e-3 * np.linalg.norm(expected)
+
+
+def test_batch_equals_single_poses(tmp_path):
+    """The vectorised engine gives every pose's drives as pose by pose."""
+    cylinders, compliances = MIXED
+    boom = _load(tmp_path, cylinders=cylinders, compliances=compliances)
+    rng = np.random.default_rng(19)
+    q = np.column_stack(
+        [
+            rng.uniform(-1, 1, 6),
+            rng.uniform(0.0, 1.4, 6),
+            rng.uniform(-2.0, -0.1, 6),
+            rng.uniform(-2.0, -0.1, 6),
+        ]
+    )
+    for theory in ("linear", "second-order"):
+        batch = boom.engine(boomkit.Load(), theory=theory).evaluate(q)
+        for i in range(q.shape[0]):
+            one = boom.pose(q[i], theory=theory)
+            assert np.allclose(batch.endpoint_deflected[i], one.endpoint_deflected, atol=1e-9)
+            assert np.allclose(batch.cylinder_force[i], [c.force for c in one.cylinders], rtol=1e-9)
+            turns = [0.0, *(c.joint_turn for c in one.cylinders), one.compliances[0].joint_turn]
+            assert np.allclose(batch.joint_turn[i], turns, rtol=1e-9, atol=1e-15)
+
+
+def test_exact_compensation_converges_with_drives(tmp_path):
+    """Compensation through the engine lands on the target with a cylinder and a compliance."""
+    cylinders, compliances = MIXED
+    boom = _load(tmp_path, cylinders=cylinders, compliances=compliances)
+    q = np.radians([0.0, 40.0, -60.0, -30.0])
+    for theory in ("linear", "second-order"):
+        comp = compensate(boom, q, "exact", theory=theory)
+        assert comp.residual < 1e-6
+        landed = boom.pose(comp.q_command, theory=theory).endpoint_deflected
+        assert np.linalg.norm(landed - boom.pose(q).endpoint_rigid) < 1e-6
+
+
+# -- against the OpenSees frame --------------------------------------------------------
+fe_opensees = pytest.importorskip(
+    "fe_opensees", reason="OpenSeesPy needs Debian's libblas3 and liblapack3"
+)
+
+ELEMENTS = 16
+POSES = {
+    "extended": (0, 5, -5, -5),
+    "raised": (0, 60, -40, -30),
+    "folded": (0, 75, -110, -80),
+}
+DRIVES = {
+    "rigid": (RIGID, []),
+    "compliant": (COMPLIANT, []),
+    "mixed": MIXED,
+}
+LOADS = {"still": boomkit.Load(), "wind": boomkit.Load(wind_pressure=250, line_mass=30)}
+FE_CASES = [(d, p, w) for d in DRIVES for p in POSES for w in LOADS]
+
+
+def _fe_check(state, fe) -> None:
+    miss = np.linalg.norm(state.deviation_vector - fe.displacement)
+    assert miss < 2e-3 * np.linalg.norm(fe.displacement)
+    for c in state.cylinders:
+        assert c.force == pytest.approx(fe.cylinder_forces[c.joint], rel=2e-3)
+
+
+@pytest.mark.parametrize(("drives", "pose", "load"), FE_CASES)
+def test_linear_theory_matches_the_linear_fe(tmp_path, drives, pose, load):
+    """Booms 1000× stiffer (drives too): within 0.2 % of the linear FE, deviation and forces."""
+    cylinders, compliances = DRIVES[drives]
+    boom = _load(tmp_path, cylinders=cylinders, compliances=compliances, scale=1000.0)
+    q = np.radians(POSES[pose])
+    state = boom.pose(q, load=LOADS[load])
+    fe = fe_opensees.opensees_solve(boom, q, LOADS[load], ELEMENTS)
+    _fe_check(state, fe)
+
+
+@pytest.mark.parametrize(("drives", "pose", "load"), FE_CASES)
+def test_second_order_matches_the_corotational_fe(tmp_path, drives, pose, load):
+    """Real stiffness: within 0.2 % of the corotational FE, deviation and cylinder forces."""
+    cylinders, compliances = DRIVES[drives]
+    boom = _load(tmp_path, cylinders=cylinders, compliances=compliances)
+    q = np.radians(POSES[pose])
+    state = boom.pose(q, load=LOADS[load], theory="second-order")
+    fe = fe_opensees.opensees_solve(boom, q, LOADS[load], ELEMENTS, corotational=True)
+    _fe_check(state, fe)
+
+
+def test_the_drives_matter_in_the_fe(tmp_path):
+    """The FE tells the drives apart: moment-driven, rigid and compliant cylinders differ."""
+    q = np.radians(POSES["raised"])
+    out = []
+    for cylinders in ((), RIGID, COMPLIANT):
+        boom = _load(tmp_path, cylinders=cylinders)
+        out.append(fe_opensees.opensees_solve(boom, q, None, ELEMENTS).displacement)
+    assert np.linalg.norm(out[1] - out[0]) > 0.01 * np.linalg.norm(out[0])
+    assert np.linalg.norm(out[2] - out[1]) > 0.1 * np.linalg.norm(out[1])
