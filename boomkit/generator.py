@@ -3,9 +3,11 @@
 A spec names the slewing joint and N sections. Each section has a length, a welded
 box section (outer height and width, web and flange thickness) or its properties
 directly (A, I, I_lateral, J), a material (E, and a density or an equivalent density),
-a joint range or a fold direction, and optionally an added line mass (the pipeline);
-an end hose hangs at the tip. Section properties of a box, outer height h, width b,
-web (side plate) thickness t_w and flange (top and bottom plate) thickness t_f:
+a joint range or a fold direction, and optionally an added line mass (the pipeline)
+and the hydraulic cylinder that drives its joint; an end hose hangs at the tip. The
+luffing pivot sits ``[slew] height`` above the ground frame. Section properties of a
+box, outer height h, width b, web (side plate) thickness t_w and flange (top and
+bottom plate) thickness t_f:
 
 * A = b h − (b − 2t_w)(h − 2t_f);
 * I (luffing, about the horizontal axis) = [b h³ − (b − 2t_w)(h − 2t_f)³]/12;
@@ -31,10 +33,35 @@ from boomkit.errors import ArgumentError, BoomkitError, SpecError
 from boomkit.files import read_text, write_checked
 from boomkit.loads import MIN_DENSITY
 
-__all__ = ["SpecError", "Section", "BoomSpec", "read_spec", "section_properties", "write_urdf"]
+__all__ = [
+    "BoomSpec",
+    "CylinderSpec",
+    "Section",
+    "SpecError",
+    "read_spec",
+    "section_properties",
+    "write_urdf",
+]
 
 #: Shear modulus of steel-like materials as a fraction of E (ν = 0.3: G = E / 2.6).
 G_OVER_E = 1.0 / 2.6
+
+
+@dataclass(frozen=True)
+class CylinderSpec:
+    """The hydraulic cylinder that drives a section's joint (``cylinder = {...}``).
+
+    Attributes:
+        base: its base on the section before (the turret for the first), (x, z) in that
+            link's frame [m]: x along the span from its joint, z across it in the
+            luffing plane (up when the section is level).
+        rod: its rod end on this section, (x, z) in this section's frame [m].
+        stiffness: its axial (oil column) stiffness [N/m]; ``None`` for a rigid one.
+    """
+
+    base: tuple[float, float]
+    rod: tuple[float, float]
+    stiffness: float | None = None
 
 
 @dataclass(frozen=True)
@@ -55,6 +82,7 @@ class Section:
         upper: upper joint limit [rad].
         height: visual section height [m].
         width: visual section width [m].
+        cylinder: the cylinder driving its joint; ``None`` for a joint held by a moment.
     """
 
     name: str
@@ -70,6 +98,7 @@ class Section:
     upper: float
     height: float
     width: float
+    cylinder: CylinderSpec | None = None
 
     @property
     def mass(self) -> float:
@@ -90,6 +119,7 @@ class BoomSpec:
         hose_mass: end hose mass [kg], hung at the end outlet.
         hose_length: end hose length [m] (visual).
         notes: free text written into the URDF as a comment.
+        slew_height: height of the luffing pivot above the ground frame [m].
     """
 
     name: str
@@ -100,6 +130,7 @@ class BoomSpec:
     hose_mass: float = 0.0
     hose_length: float = 0.0
     notes: str = ""
+    slew_height: float = 0.0
 
 
 def section_properties(height: float, width: float, web: float, flange: float) -> dict[str, float]:
@@ -135,7 +166,7 @@ def _name(where: str, key: str, value: object) -> str:
     return value
 
 
-_SLEW_KEYS = {"range_deg", "turret_mass"}
+_SLEW_KEYS = {"range_deg", "turret_mass", "height"}
 _SECTION_KEYS = {
     "name",
     "length",
@@ -145,7 +176,9 @@ _SECTION_KEYS = {
     "range_deg",
     "fold",
     "line_mass",
+    "cylinder",
 }
+_CYLINDER_KEYS = {"base", "rod", "stiffness"}
 _BOX_KEYS = {"height", "width", "web", "flange"}
 _PROPS_KEYS = {"A", "I", "I_lateral", "J", "height", "width"}
 _MATERIAL_KEYS = {"E", "density", "equivalent_density"}
@@ -202,6 +235,13 @@ BOUNDS = {
     "slew.turret_mass": Bound(0.0, 1e7, "kg", "turret mass", "grams where kg are meant?"),
     "end_hose.mass": Bound(0.0, 1e4, "kg", "end hose mass", "grams where kg are meant?"),
     "end_hose.length": Bound(0.0, 100.0, "m", "end hose length", _MM),
+    "slew.height": Bound(0.0, 100.0, "m", "luffing pivot height", _MM),
+    # Of each coordinate's size: an attachment lies within a section's reach of its joint.
+    "cylinder.base": Bound(0.0, 50.0, "m", "cylinder attachment coordinate", _MM),
+    "cylinder.rod": Bound(0.0, 50.0, "m", "cylinder attachment coordinate", _MM),
+    "cylinder.stiffness": Bound(
+        1e4, 1e12, "N/m", "cylinder stiffness", "N/mm or kN/m where N/m is meant?"
+    ),
 }
 
 
@@ -226,7 +266,7 @@ def numeric_keys(data: dict) -> list[str]:
     ``properties`` keys only if it has properties); ``material.density`` or
     ``material.equivalent_density``, not the one its material excludes.
     """
-    keys = ["slew.turret_mass", "end_hose.mass", "end_hose.length"]
+    keys = ["slew.turret_mass", "slew.height", "end_hose.mass", "end_hose.length"]
     sections = data.get("section")
     for k, raw in enumerate(sections if isinstance(sections, list) else [], start=1):
         raw = raw if isinstance(raw, dict) else {}
@@ -242,6 +282,8 @@ def numeric_keys(data: dict) -> list[str]:
         keys += [f"section.{k}.length", f"section.{k}.line_mass", f"section.{k}.material.E"]
         keys += [f"section.{k}.material.{r}" for r in rho]
         keys += [f"section.{k}.{t}.{d}" for t, names in tables for d in sorted(names)]
+        if isinstance(raw.get("cylinder"), dict):
+            keys.append(f"section.{k}.cylinder.stiffness")
     return keys
 
 
@@ -319,6 +361,12 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
     slew_lower, slew_upper = _range(where, "slew.range_deg", slew.get("range_deg", [-360, 360]))
     turret = _positive(where, "slew.turret_mass", slew.get("turret_mass", 0.0), allow_zero=True)
     _plausible(where, "slew.turret_mass", turret, "slew.turret_mass")
+    pivot = _plausible(
+        where,
+        "slew.height",
+        _positive(where, "slew.height", slew.get("height", 0.0), allow_zero=True),
+        "slew.height",
+    )
     raw_sections = data.get("section")
     if not isinstance(raw_sections, list) or not raw_sections:
         raise SpecError(where, "section", "give at least one [[section]] table")
@@ -328,7 +376,7 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
             "section",
             f"{len(raw_sections)} sections, more than the {MAX_SECTIONS} taken (a boom has 2–7)",
         )
-    sections = []
+    sections: list[Section] = []
     for k, raw in enumerate(raw_sections, start=1):
         key = f"section[{k}]"
         _check_keys(where, key, raw, _SECTION_KEYS)
@@ -420,6 +468,7 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
                 upper=upper,
                 height=height,
                 width=width,
+                cylinder=_cylinder(where, key, raw, sections[-1].length if sections else 0.0),
                 **props,
             )
         )
@@ -446,7 +495,63 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
             "end_hose.length",
         ),
         notes=str(data.get("notes", "")),
+        slew_height=pivot,
     )
+
+
+def _cylinder(where: str, key: str, raw: dict, before: float) -> CylinderSpec | None:
+    """A section's ``cylinder = { base = [x, z], rod = [x, z], stiffness = K }``, checked.
+
+    Args:
+        where: the spec file, for errors.
+        key: the section's key (``section[k]``).
+        raw: the section's table.
+        before: the span of the section before [m] (its joint to this one's); 0 for the
+            turret, whose frame is at the luffing pivot.
+
+    Raises:
+        SpecError: a key is missing, unknown or implausible, or the attachments
+            coincide or give no lever arm about the joint at zero angle.
+    """
+    if "cylinder" not in raw:
+        return None
+    table = _check_keys(where, f"{key}.cylinder", raw["cylinder"], _CYLINDER_KEYS)
+    points = []
+    for end in ("base", "rod"):
+        value = table.get(end)
+        name = f"{key}.cylinder.{end}"
+        if (
+            not isinstance(value, list)
+            or len(value) != 2
+            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+            or not all(math.isfinite(v) for v in value)
+        ):
+            raise SpecError(where, name, f"must be [x, z] in metres, got {value!r}")
+        for v in value:
+            _plausible(where, name, abs(float(v)), f"cylinder.{end}")
+        points.append((float(value[0]), float(value[1])))
+    stiffness = None
+    if "stiffness" in table:
+        name = f"{key}.cylinder.stiffness"
+        stiffness = _plausible(
+            where, name, _positive(where, name, table["stiffness"]), "cylinder.stiffness"
+        )
+    (bx, bz), (rx, rz) = points
+    # At zero joint angle, relative to the joint: the base sits `before` behind it.
+    chord = (rx - bx + before, rz - bz)
+    length = math.hypot(*chord)
+    # dℓ/dθ about the joint axis (−y): d · (−y × r) with r = (rx, rz).
+    lever = abs(chord[0] * -rz + chord[1] * rx) / length if length > 1e-6 else 0.0
+    if length <= 1e-6 or lever <= 1e-6:
+        raise SpecError(
+            where,
+            f"{key}.cylinder",
+            "its base and rod end "
+            + ("coincide" if length <= 1e-6 else "line up with the joint (no lever arm)")
+            + " at zero joint angle; base on the section before, rod on this one, each "
+            "[x along the span from its joint, z across it] in metres",
+        )
+    return CylinderSpec(base=points[0], rod=points[1], stiffness=stiffness)
 
 
 def _joint_range(where: str, key: str, raw: dict, k: int) -> tuple[float, float]:
@@ -502,7 +607,7 @@ def urdf_text(spec: BoomSpec) -> str:
         '  <link name="base_link"/>',
         '  <joint name="slew" type="revolute">',
         '    <parent link="base_link"/><child link="turret"/>',
-        '    <origin xyz="0 0 0"/><axis xyz="0 0 1"/>',
+        f'    <origin xyz="0 0 {spec.slew_height:.6g}"/><axis xyz="0 0 1"/>',
         f'    <limit lower="{spec.slew_lower:.10f}" upper="{spec.slew_upper:.10f}" '
         'effort="1e7" velocity="0.5"/>',
         "  </joint>",
@@ -554,8 +659,23 @@ def urdf_text(spec: BoomSpec) -> str:
             f'    <inertial><origin xyz="0 0 0"/><mass value="{spec.hose_mass:.6g}"/>'
             f'<inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial>'
         )
-    lines += ["  </link>", "</robot>", ""]
+    lines += ["  </link>", *_cylinder_lines(spec), "</robot>", ""]
     return "\n".join(lines)
+
+
+def _cylinder_lines(spec: BoomSpec) -> list[str]:
+    """The ``<cylinder>`` elements of a spec's sections (each link's frame: x, 0, z)."""
+    out = []
+    for k, s in enumerate(spec.sections, start=1):
+        c = s.cylinder
+        if c is None:
+            continue
+        stiffness = "" if c.stiffness is None else f' stiffness="{c.stiffness:.6g}"'
+        out.append(
+            f'  <cylinder joint="j{k}" parent_xyz="{c.base[0]:.6g} 0 {c.base[1]:.6g}" '
+            f'child_xyz="{c.rod[0]:.6g} 0 {c.rod[1]:.6g}"{stiffness}/>'
+        )
+    return out
 
 
 def write_urdf(

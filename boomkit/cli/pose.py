@@ -6,6 +6,8 @@ import argparse
 import math
 from typing import Any
 
+import numpy as np
+
 from boomkit.boom import load
 from boomkit.cli.common import (
     B,
@@ -24,6 +26,7 @@ from boomkit.cli.loads import add_load_arguments, load_case, load_summary
 from boomkit.compensation import METHODS
 from boomkit.files import to_json
 from boomkit.sensors import Inclinometers, SensorSource
+from boomkit.states import PoseState
 
 NAME = "pose"
 EXAMPLES = (
@@ -143,4 +146,33 @@ def cmd_pose(args: argparse.Namespace) -> int:
         else:
             command, change = f"{q_c:.4f} m", f"{dq * mm:.2f} mm"
         print(f"{name:<16} {tau / 1000.0:>22.3f} {command:>12} {change:>14}")
+    _print_drives(state, angular(boom))
     return 0
+
+
+def _print_drives(state: PoseState, angular_joints: np.ndarray) -> None:
+    """The cylinders' forces and strokes, the compliant joints' turns (if the boom has any)."""
+    if state.cylinders:
+        print()
+        print(
+            f"{'cylinder':<16} {'force [kN]':>12} {'length [mm]':>12} {'stroke Δ [mm]':>14} "
+            f"{'joint turn':>14}"
+        )
+        for c in state.cylinders:
+            print(
+                f"{c.joint:<16} {c.force / 1000.0:>12.3f} {c.length * 1000.0:>12.1f} "
+                f"{c.stroke_change * 1000.0:>14.3f} "
+                f"{1000 * math.degrees(c.joint_turn):>9.2f} mdeg"
+            )
+        print(f"{'':<16} (force: compression positive; stroke Δ: bent less rigid length)")
+    if state.compliances:
+        print()
+        print(f"{'compliant joint':<16} {'torque [kN·m]':>14} {'joint turn':>14}")
+        for j in state.compliances:
+            if angular_joints[state.joint_names.index(j.joint)]:
+                turn = f"{1000 * math.degrees(j.joint_turn):>9.2f} mdeg"
+                torque = f"{j.torque / 1000.0:>14.3f}"
+            else:
+                turn = f"{1000 * j.joint_turn:>11.3f} mm"
+                torque = f"{j.torque / 1000.0:>11.3f} kN"
+            print(f"{j.joint:<16} {torque} {turn}")
