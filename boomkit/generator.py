@@ -240,7 +240,7 @@ BOUNDS = {
     "cylinder.base": Bound(0.0, 50.0, "m", "cylinder attachment coordinate", _MM),
     "cylinder.rod": Bound(0.0, 50.0, "m", "cylinder attachment coordinate", _MM),
     "cylinder.stiffness": Bound(
-        1e4, 1e12, "N/m", "cylinder stiffness", "N/mm or kN/m where N/m is meant?"
+        1e4, 1e12, "N/m", "cylinder stiffness", "a typo? (an oil column is 1e6–1e9 N/m)"
     ),
 }
 

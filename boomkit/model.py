@@ -1084,6 +1084,13 @@ def _read_drives(
         if j in driven:
             raise URDFError(str(path), f"joint '{name}' has two drives (<{driven[j]}> twice)")
         driven[j] = "cylinder"
+        for key, what in (("parent_xyz", "parent"), ("child_xyz", "child")):
+            if element.get(key) is None:
+                raise URDFError(
+                    str(path),
+                    f"<cylinder joint='{name}'>: {key} is missing (its attachment in the "
+                    f"{what} link's frame: x y z in metres)",
+                )
         parent_point = np.array(_floats(path, element, "parent_xyz", 3, ""))
         child_point = np.array(_floats(path, element, "child_xyz", 3, ""))
         stiffness = _positive(path, "cylinder", element, "stiffness", "N/m")

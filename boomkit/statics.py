@@ -428,7 +428,8 @@ def drive_forces(
     m = len(case.cylinders)
     ids = [c.joint_id for c in case.cylinders]
     lever = (direction * cross3(case.cylinder_axes[None], rod)).sum(-1)
-    weak = np.abs(lever) < _DEAD_CENTRE
+    # NaN too: a cylinder whose two ends meet has no direction.
+    weak = ~(np.abs(lever) >= _DEAD_CENTRE)
     if weak.any():
         pose, c = (int(v[0]) for v in np.nonzero(weak))
         raise LoadError(

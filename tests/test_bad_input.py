@@ -491,3 +491,119 @@ def test_reach_to_a_frame_without_a_pitch_direction_needs_no_pitch(capsys):
         capsys, "reach", BOOM, "--target", "0", "0", "0", "--frame", "turret", "--pitch", "5"
     )
     assert code == 2 and "leave out the pitch" in err
+
+
+_ROD = 'parent_xyz="1 0 -1" child_xyz="2 0 -0.4"'
+
+
+@pytest.mark.parametrize(
+    ("element", "message"),
+    [
+        (
+            f'<cylinder joint="j9" {_ROD}/>',
+            "<cylinder joint='j9'>: name a moving joint of the URDF (slew, j1, j2, j3)",
+        ),
+        (
+            f'<cylinder joint="end_outlet_joint" {_ROD}/>',
+            "name a moving joint of the URDF (slew, j1, j2, j3)",
+        ),
+        (
+            f'<cylinder joint="j1" {_ROD} stiffness="-5"/>',
+            "stiffness must be a positive finite number in N/m",
+        ),
+        (
+            f'<cylinder joint="j1" {_ROD} stiffness="inf"/>',
+            "stiffness must be a positive finite number in N/m",
+        ),
+        (
+            '<cylinder joint="j1" parent_xyz="1 0 -1"/>',
+            "<cylinder joint='j1'>: child_xyz is missing (its attachment in the child link's "
+            "frame: x y z in metres)",
+        ),
+        (
+            '<cylinder joint="j1" parent_xyz="1 0" child_xyz="2 0 -0.4"/>',
+            "expected 3 finite number(s)",
+        ),
+        (
+            '<cylinder joint="j1" parent_xyz="0 0 -1" child_xyz="0 0 -0.4"/>',
+            "its attachments give no lever arm about the joint at zero joint angle",
+        ),
+        (
+            '<cylinder joint="j1" parent_xyz="2 0 -0.4" child_xyz="2 0 -0.4"/>',
+            "its attachments coincide at zero joint angle",
+        ),
+        (
+            f'<cylinder joint="j1" {_ROD}/><cylinder joint="j1" {_ROD}/>',
+            "joint 'j1' has two drives (<cylinder> twice)",
+        ),
+        (
+            f'<cylinder joint="j1" {_ROD}/><compliance joint="j1" k="1e7"/>',
+            "joint 'j1' has a <compliance> and a <cylinder>; a cylinder's compliance is its "
+            "stiffness",
+        ),
+        (
+            '<compliance joint="j2"/>',
+            "<compliance joint='j2'>: k is missing (stiffness in N·m/rad)",
+        ),
+        ('<compliance joint="j2" k="0"/>', "k must be a positive finite number in N·m/rad"),
+        ('<compliance joint="jx" k="1e7"/>', "<compliance joint='jx'>: name a moving joint"),
+    ],
+)
+def test_bad_drives_are_refused_naming_the_element(tmp_path, capsys, element, message):
+    """A <cylinder> or <compliance> that cannot be: one line naming it, status 2."""
+    path = _copy(tmp_path, "</robot>", f"{element}\n</robot>")
+    code, out, err = _run(capsys, "pose", str(path), "--q", "0", "5", "-5", "35")
+    assert code == 2 and out == "" and err.count("\n") == 1 and message in err, err
+    with pytest.raises(boomkit.BoomkitError, match="cylinder|compliance|drives"):
+        boomkit.load(path)
+
+
+def test_a_cylinder_at_dead_centre_is_refused_at_that_pose(tmp_path, capsys):
+    """Where the rod end lines up with the base through the joint, no force holds it."""
+    # Base under the joint, rod end on the span: at j1 = 90° the cylinder points along
+    # the link (no lever arm); at 5° it holds the boom.
+    path = _copy(
+        tmp_path, "</robot>", '<cylinder joint="j1" parent_xyz="0 0 -1" child_xyz="1 0 0"/></robot>'
+    )
+    code, _, _ = _run(capsys, "pose", str(path), "--q", "0", "5", "-5", "35")
+    assert code == 0
+    code, out, err = _run(capsys, "pose", str(path), "--q", "0", "90", "-5", "35")
+    assert code == 2 and out == "" and err.count("\n") == 1, err
+    assert "the cylinder of joint 'j1' points through its joint at pose 0" in err
+
+
+_SPEC = """
+[slew]
+height = 2.5
+[[section]]
+length = 8
+material = { E = 2.06e11, density = 7850 }
+box = { height = 0.8, width = 0.5, web = 0.01, flange = 0.012 }
+cylinder = { base = [0.9, -1.3], rod = [2.2, -0.45], stiffness = 9e7 }
+"""
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key", "message"),
+    [
+        ("height = 2.5", "height = -1", "slew.height", "must be ≥ 0"),
+        ("height = 2.5", "height = 2500", "slew.height", "millimetres where metres are meant?"),
+        ("stiffness = 9e7", "stiffness = 9e13", "section[1].cylinder.stiffness", "an oil column"),
+        ("stiffness = 9e7", "stiffness = 0", "section[1].cylinder.stiffness", "must be > 0"),
+        ("rod = [2.2, -0.45]", "rod = [2200, -450]", "section[1].cylinder.rod", "give 0–50 m"),
+        ("rod = [2.2, -0.45]", "rod = [2.2]", "section[1].cylinder.rod", "must be [x, z] in me"),
+        ("rod = [2.2, -0.45], ", "", "section[1].cylinder.rod", "must be [x, z] in metres"),
+        ("base = [0.9, -1.3]", "base = [2.2, -0.45]", "section[1].cylinder", "coincide"),
+        ("base = [0.9, -1.3]", "base = [4.4, -0.9]", "section[1].cylinder", "no lever arm"),
+        ("stiffness = 9e7", "stiffness = 9e7, bore = 0.2", "section[1].cylinder.bore", "unknown"),
+    ],
+)
+def test_bad_cylinder_specs_are_refused_naming_the_key(tmp_path, capsys, old, new, key, message):
+    """make-urdf's cylinder and pivot height: the key, what is wrong, what would do."""
+    assert old in _SPEC
+    spec = tmp_path / "s.toml"
+    spec.write_text(_SPEC.replace(old, new, 1))
+    out = tmp_path / "o.urdf"
+    code, _, err = _run(capsys, "make-urdf", str(spec), "-o", str(out))
+    assert code == 2 and f"'{key}'" in err and message in err and not out.exists(), err
+    assert err.count("\n") == 1

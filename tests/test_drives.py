@@ -373,3 +373,55 @@ def test_the_drives_matter_in_the_fe(tmp_path):
         out.append(fe_opensees.opensees_solve(boom, q, None, ELEMENTS).displacement)
     assert np.linalg.norm(out[1] - out[0]) > 0.01 * np.linalg.norm(out[0])
     assert np.linalg.norm(out[2] - out[1]) > 0.1 * np.linalg.norm(out[1])
+
+
+# -- make-urdf -------------------------------------------------------------------------
+SPEC = """
+name = "driven"
+[slew]
+turret_mass = 1000
+{height}
+[[section]]
+name = "boom1"
+length = 8.0
+range_deg = [-5, 90]
+material = {{ E = 2.06e11, equivalent_density = 9000 }}
+box = {{ height = 0.8, width = 0.5, web = 0.008, flange = 0.012 }}
+cylinder = {{ base = [0.9, -1.3], rod = [2.2, -0.45] }}
+[[section]]
+name = "boom2"
+length = 7.0
+fold = "R"
+material = {{ E = 2.06e11, equivalent_density = 9000 }}
+box = {{ height = 0.6, width = 0.4, web = 0.006, flange = 0.010 }}
+cylinder = {{ base = [6.0, 0.5], rod = [-0.5, 0.45], stiffness = 4e7 }}
+"""
+
+
+def test_make_urdf_writes_the_cylinders_and_the_pivot_height(tmp_path):
+    """Each section's cylinder in its links' frames; the pivot H above the ground frame."""
+    from boomkit.generator import read_spec, write_urdf
+
+    booms = []
+    for height in ("", "height = 2.5"):
+        spec = tmp_path / "s.toml"
+        spec.write_text(SPEC.format(height=height))
+        booms.append(write_urdf(read_spec(spec), tmp_path / f"b{len(booms)}.urdf"))
+    low, high = booms
+    j1, j2 = high.boom_model.cylinders
+    ids = {n: high.model.getJointId(n) for n in ("slew", "j1", "j2")}
+    assert (j1.joint, j1.joint_id, j1.parent_joint) == ("j1", ids["j1"], ids["slew"])
+    assert np.allclose(j1.parent_point, [0.9, 0, -1.3]) and np.allclose(
+        j1.child_point, [2.2, 0, -0.45]
+    )
+    assert j1.stiffness == np.inf
+    assert (j2.joint_id, j2.parent_joint, j2.stiffness) == (ids["j2"], ids["j1"], 4e7)
+    assert np.allclose(j2.parent_point, [6.0, 0, 0.5]) and np.allclose(
+        j2.child_point, [-0.5, 0, 0.45]
+    )
+    q = np.radians([20.0, 30.0, -40.0])
+    a, b = low.pose(q), high.pose(q)
+    assert np.allclose(b.endpoint_rigid - a.endpoint_rigid, [0, 0, 2.5], atol=1e-12)
+    assert np.allclose(b.deviation_vector, a.deviation_vector, atol=1e-12)
+    assert [c.force for c in b.cylinders] == pytest.approx([c.force for c in a.cylinders])
+    assert b.oMi_rigid[ids["j1"]][2, 3] == pytest.approx(2.5)

@@ -138,3 +138,37 @@ def test_example_robot_data_robots_load(ur5_urdf, robots_dir):
         state = boom.pose(q)
         assert state.deviation == 0.0
         assert np.all(np.isfinite(state.gravity_torque))
+
+
+def test_a_cylinder_base_on_a_bracket_is_read_in_its_joint_frame(write_urdf):
+    """parent_xyz is in the parent link's frame, which a fixed joint may move off the joint."""
+    body = """
+  <link name="base"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/>
+    <origin xyz="0 0 0"/><axis xyz="0 -1 0"/>
+    <limit lower="-1.5" upper="1.5" effort="1" velocity="1"/></joint>
+  <link name="arm"><beam EI="1e8"/>
+    <inertial><origin xyz="4 0 0"/><mass value="100"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <joint name="bracket_joint" type="fixed"><parent link="arm"/><child link="bracket"/>
+    <origin xyz="3 0 0.3"/></joint>
+  <link name="bracket"/>
+  <joint name="j2" type="revolute"><parent link="bracket"/><child link="fly"/>
+    <origin xyz="5 0 -0.3"/><axis xyz="0 -1 0"/>
+    <limit lower="-1.5" upper="1.5" effort="1" velocity="1"/></joint>
+  <link name="fly"><beam EI="1e8"/>
+    <inertial><origin xyz="2 0 0"/><mass value="50"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <joint name="tip_joint" type="fixed"><parent link="fly"/><child link="tip"/>
+    <origin xyz="4 0 0"/></joint>
+  <link name="tip"/>
+  <cylinder joint="j2" parent_xyz="1 0 0.5" child_xyz="-0.5 0 0.4" stiffness="3e7"/>
+  <compliance joint="j1" k="2e8"/>
+"""
+    boom = boomkit.load(write_urdf(body))
+    (cyl,) = boom.boom_model.cylinders
+    (comp,) = boom.boom_model.compliances
+    assert cyl.parent_joint == boom.model.getJointId("j1")
+    assert np.allclose(cyl.parent_point, [4.0, 0.0, 0.8])  # bracket origin + point
+    assert np.allclose(cyl.child_point, [-0.5, 0.0, 0.4]) and cyl.stiffness == 3e7
+    assert (comp.joint, comp.k) == ("j1", 2e8)
