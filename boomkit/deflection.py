@@ -27,7 +27,6 @@ from boomkit.kinematics import (
     VectorKinematics,
     cross3,
     exp3,
-    log3,
     motion_subspaces,
 )
 from boomkit.model import BoomModel, Load
@@ -47,9 +46,9 @@ from boomkit.theories import DEFAULT_THEORY, Chain, Evaluation, Response, Theory
 
 __all__ = ["Engine", "Shape", "section_placements"]
 
-#: Newton steps of a cylinder-driven joint's turn (each squares the relative error of the
-#: length, about δθ ≈ 1e-3 after the first).
-_TURN_STEPS = 3
+#: The key of a cylinder-driven joint's turn δθ [rad], (n,), in a chain's transforms:
+#: (TURN, joint id).
+TURN = -1
 
 #: A deflected shape replacing the beam model on one link: section positions (n, s) [m]
 #: → their displacements [m] and rotation vectors [rad], both (n, s, 3), beam frame.
@@ -177,19 +176,34 @@ class Engine:
         # Where each joint and frame sits on its flexible parent: (link index, site index).
         self.joint_site: dict[int, tuple[int, int]] = {}
         self._frame_site: dict[int, tuple[int, int]] = {}
-        # Where each cylinder's rod end and base ride: (link index, site index), or None
-        # where the link does not bend.
-        self._rod_site: list[tuple[int, int] | None] = [None] * len(self.case.cylinders)
-        self._base_site: list[tuple[int, int] | None] = [None] * len(self.case.cylinders)
         for k, s in enumerate(self.sites):
             for i, c in enumerate(s.child_joints):
                 self.joint_site[c] = (k, i)
             for i, f in enumerate(s.frames):
                 self._frame_site[f] = (k, len(s.child_joints) + i)
-            first = len(s.child_joints) + len(s.frames)
-            for i, (c, rod_end) in enumerate(self.tables[k].drives):
-                (self._rod_site if rod_end else self._base_site)[c] = (k, first + i)
+        # The cylinders' attachments (their sections' responses follow the frames').
         self._drive_of = {c.joint_id: i for i, c in enumerate(self.case.cylinders)}
+        self._rod_points = np.array([c.child_point for c in self.case.cylinders]).reshape(-1, 3)
+        # Every attachment on a bending link, in link order (as _drive_points gathers
+        # them): its point, its link's span axis, and where it goes: (indices into these,
+        # cylinders) for the rod ends and for the bases.
+        flat = [
+            (t.link.axis, point, c, rod_end)
+            for t in self.tables
+            for (c, rod_end), point in zip(t.drives, t.drive_points, strict=True)
+        ]
+        slots = tuple(
+            np.array([(i, f[2]) for i, f in enumerate(flat) if f[3] == end], dtype=int)
+            .reshape(-1, 2)
+            .T
+            for end in (True, False)
+        )
+        self._base_points = np.array([c.parent_point for c in self.case.cylinders]).reshape(-1, 3)
+        self._drive_layout = (
+            np.array([f[1] for f in flat]).reshape(-1, 3),
+            np.array([f[0] for f in flat]).reshape(-1, 3),
+            slots,
+        )
         self._compliance_of = {c.joint_id: i for i, c in enumerate(self.case.compliances)}
         # Links whose loads act at pose-independent points (see LoadCase.tabulated)
         # respond through a constant influence matrix: the beam responses are linear
@@ -378,11 +392,9 @@ class Engine:
         ride_key: list[tuple[int, int]] = []
         for k, (t, site, r) in enumerate(zip(self.tables, self.sites, responses, strict=True)):
             nc = len(site.child_joints)
-            nf = len(site.frames)
             wanted = list(range(nc)) + [
                 nc + i for i, f in enumerate(site.frames) if all_frames or f == self.frame_id
             ]
-            wanted += list(range(nc + nf, nc + site.riding))
             if wanted:
                 jRb = t.link.jRb
                 m = len(wanted)
@@ -404,7 +416,7 @@ class Engine:
         oD = np.empty_like(oMi)
         oD[:, 0] = EYE4
         turning = drives is not None and (self.case.cylinders or self.case.compliances)
-        length0 = rigid_cylinders(self.case, liMi)[1] if turning else None
+        points = self._drive_points(responses) if turning else None
         for i in range(1, self.nj):
             parent = self.parents[i]
             at = self.joint_site.get(i)
@@ -412,10 +424,8 @@ class Engine:
                 oD[:, i] = oD[:, parent] @ liMi[:, i]
             else:
                 oD[:, i] = oD[:, parent] @ transforms[at] @ liMi[:, i]
-            if turning and drives is not None and length0 is not None:
-                turn = self._turn(i, oD, transforms, length0, drives)
-                if turn is not None:
-                    oD[:, i] = oD[:, i] @ turn
+            if points is not None and drives is not None:
+                self._turn(i, oD, transforms, points, drives)
         if all_frames:
             on = np.repeat(self._frame_eyes, n, axis=0)
             for f, at in self._frame_site.items():
@@ -433,73 +443,127 @@ class Engine:
         return transforms, oD, oMf_r, oMf_d
 
     # -- the drives: cylinders and compliant joints -----------------------------------
-    def _riding(
-        self, site: tuple[int, int] | None, point: np.ndarray, transforms: dict
-    ) -> np.ndarray:
-        """A point of a link's joint frame carried by the section it rides on, (n, 3) or (3,)."""
-        if site is None:
-            return point
-        t = transforms[site]
-        return (t[:, :3, :3] @ point) + t[:, :3, 3]
+    def _drive_points(self, responses: Sequence[Response]) -> tuple[np.ndarray, np.ndarray]:
+        """The cylinders' attachments carried by the sections they ride on, (n, m, 3) each.
 
-    def _attachments(
-        self, m: int, oD: np.ndarray, transforms: dict
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Cylinder m's rod end in its joint's frame and its base in the base frame, (n, 3)."""
-        cyl = self.case.cylinders[m]
-        n = oD.shape[0]
-        rod = np.broadcast_to(self._riding(self._rod_site[m], cyl.child_point, transforms), (n, 3))
-        base = np.broadcast_to(
-            self._riding(self._base_site[m], cyl.parent_point, transforms), (n, 3)
-        )
-        place = oD[:, cyl.parent_joint]
-        return rod, np.einsum("nij,nj->ni", place[:, :3, :3], base) + place[:, :3, 3]
+        The rod ends in their driven joints' frames, the bases in their parent joints'.
+        A point p on the section at s moves to p + u + (R − I)(p − s e), R = exp(r)
+        (Rodrigues on the offset, every attachment at once).
+        """
+        m = len(self.case.cylinders)
+        n = responses[0].x.shape[0] if responses else 0
+        rod = np.broadcast_to(self._rod_points, (n, m, 3)).copy()
+        base = np.broadcast_to(self._base_points, (n, m, 3)).copy()
+        us, ws, xs, links = [], [], [], []
+        for k, (t, site, r) in enumerate(zip(self.tables, self.sites, responses, strict=True)):
+            if t.drives:
+                first = len(site.child_joints) + len(site.frames)
+                block = slice(first, first + len(t.drives))
+                us.append(r.disp[:, block] @ t.link.jRb.T)
+                ws.append(r.rot[:, block] @ t.link.jRb.T)
+                xs.append(r.x[:, block])
+                links.append(k)
+        if not links:
+            return rod, base
+        u, w = np.concatenate(us, axis=1), np.concatenate(ws, axis=1)
+        points, axes, slots = self._drive_layout
+        v = points - np.concatenate(xs, axis=1)[..., None] * axes
+        theta2 = (w * w).sum(-1, keepdims=True)
+        small = theta2 < 1e-16
+        theta = np.sqrt(np.where(small, 1.0, theta2))
+        a = np.where(small, 1.0 - theta2 / 6.0, np.sin(theta) / theta)
+        b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(theta)) / (theta * theta))
+        wv = cross3(w, v)
+        carried = points + u + a * wv + b * cross3(w, wv)
+        rods, bases = slots
+        if rods[0].size:
+            rod[:, rods[1]] = carried[:, rods[0]]
+        if bases[0].size:
+            base[:, bases[1]] = carried[:, bases[0]]
+        return rod, base
 
     def _turn(
         self,
         i: int,
         oD: np.ndarray,
         transforms: dict,
-        length0: np.ndarray,
+        points: tuple[np.ndarray, np.ndarray],
         drives: DriveForces,
-    ) -> np.ndarray | None:
-        """The turn δθ of joint i about its axis, as a transform (n, 4, 4); None if it has none.
+    ) -> None:
+        """Turn joint i's placement oD[:, i] (in place) by its δθ about its axis, if it gives.
 
         A compliant joint turns by δθ = −τ/k (it yields to the torque τ it holds). A
         cylinder-driven joint turns until the cylinder's length, from its base riding on
         the bent parent link to its rod end on the bent child link, is its rigid length
-        ℓ₀ less F/K (F compression positive; K = ∞ for a rigid cylinder): Newton's steps
-        δθ += (ℓ_required − ℓ)/(dℓ/dθ), dℓ/dθ = d·(a × (B − J)) on the current geometry.
+        ℓ₀ less F/K (F compression positive; K = ∞ for a rigid cylinder), solved in
+        closed form (the length squared is a sinusoid of the turn); to first order
+        δθ = (ℓ_required − ℓ)/(dℓ/dθ), dℓ/dθ = d·(a × (B − J)) the lever arm.
         """
-        n = oD.shape[0]
         m = self._drive_of.get(i)
         if m is not None:
             cyl = self.case.cylinders[m]
-            rod, base = self._attachments(m, oD, transforms)
-            required = length0[:, m] - drives.force[:, m] / cyl.stiffness
+            rod = points[0][:, m]
+            place = oD[:, cyl.parent_joint]
+            base = np.einsum("nij,nj->ni", place[:, :3, :3], points[1][:, m]) + place[:, :3, 3]
+            required = drives.rigid_length[:, m] - drives.force[:, m] / cyl.stiffness
             axis = self.case.cylinder_axes[m]
             rot0, origin = oD[:, i, :3, :3], oD[:, i, :3, 3]
-            axis_w = rot0 @ axis
-            theta = np.zeros(n)
-            for _ in range(_TURN_STEPS):
-                turned = np.einsum("nij,nj->ni", exp3(theta[:, None] * axis), rod)
-                arm = np.einsum("nij,nj->ni", rot0, turned)
-                chord = arm + origin - base
-                length = np.sqrt((chord * chord).sum(-1))
-                lever = (chord * cross3(axis_w, arm)).sum(-1) / length
-                theta = theta + (required - length) / lever
-            out = np.repeat(EYE4[None], n, axis=0)
-            out[:, :3, :3] = exp3(theta[:, None] * axis)
-            return out
+            # The rod end turned by θ about the axis (Rodrigues, in the joint's frame):
+            # along + cos θ · normal + sin θ · a × normal, then into the base frame; the
+            # chord from the base is fixed + cos θ · normal + sin θ · side, normal ⊥ side,
+            # |normal| = |side|, so ℓ² = C + P cos θ + Q sin θ = ρ cos(θ − φ) + C.
+            along = (rod @ axis)[:, None] * axis
+            # The three into the base frame in one product.
+            parts = rot0 @ np.stack([rod - along, cross3(axis, rod), along], axis=2)
+            normal, side = parts[..., 0], parts[..., 1]
+            fixed = parts[..., 2] + origin - base
+            big_c = (fixed * fixed).sum(-1) + (normal * normal).sum(-1)
+            p, q = 2.0 * (fixed * normal).sum(-1), 2.0 * (fixed * side).sum(-1)
+            phi = np.arctan2(q, p)
+            # Of the two roots φ ± α, the one near θ = 0 (ℓ(0) is within the bending of
+            # the required length); a length out of reach gives NaN, refused later as no
+            # finite deflection.
+            alpha = np.arccos((required * required - big_c) / np.hypot(p, q))
+            theta = phi - np.where(phi >= 0.0, alpha, -alpha)
+            self._axis_turn(oD[:, i], axis, theta)
+            transforms[(TURN, i)] = theta
+            return
         c = self._compliance_of.get(i)
         if c is None:
-            return None
+            return
         delta = -drives.torque[:, c] / self.case.compliances[c].k
         sub = self.case.compliance_subspaces[c]
-        out = np.repeat(EYE4[None], n, axis=0)
-        out[:, :3, :3] = exp3(delta[:, None] * sub[3:])
-        out[:, :3, 3] = delta[:, None] * sub[:3]
-        return out
+        if self.revolute[i]:
+            self._axis_turn(oD[:, i], sub[3:], delta)
+        else:
+            oD[:, i, :3, 3] += np.einsum("nij,j->ni", oD[:, i, :3, :3], sub[:3]) * delta[:, None]
+
+    @staticmethod
+    def _axis_turn(place: np.ndarray, axis: np.ndarray, theta: np.ndarray) -> None:
+        """Turn placements (n, 4, 4) in place by θ (n,) about a unit axis of their frame.
+
+        R · (I + sin θ K + (1 − cos θ) K²), K the axis's cross-product matrix.
+        """
+        along = np.flatnonzero(np.abs(axis) == 1.0)
+        if along.size:
+            # About a frame axis e_k (the usual joint): two columns mix.
+            e = int(along[0])
+            i, j = (e + 1) % 3, (e + 2) % 3
+            cos, sin = np.cos(theta)[:, None], np.sin(theta)[:, None] * axis[e]
+            col_i, col_j = place[:, :3, i].copy(), place[:, :3, j]
+            place[:, :3, i] = cos * col_i + sin * col_j
+            place[:, :3, j] = cos * col_j - sin * col_i
+            return
+        k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+        n = theta.shape[0]
+        rot = place[:, :3, :3]
+        # R K and R K² in one product of the stacked rows.
+        both = (rot.reshape(-1, 3) @ np.concatenate([k, k @ k], axis=1)).reshape(n, 3, 6)
+        place[:, :3, :3] = (
+            rot
+            + np.sin(theta)[:, None, None] * both[..., :3]
+            + (1.0 - np.cos(theta))[:, None, None] * both[..., 3:]
+        )
 
     def bent_placements(self, chain: Chain, liMi: np.ndarray) -> np.ndarray:
         """Each joint's deflected placement in its parent's, (n, joints, 4, 4).
@@ -518,35 +582,46 @@ class Engine:
         return bent
 
     def drives(
-        self, wrench: np.ndarray, liMi: np.ndarray, chain: Chain | None = None
+        self,
+        wrench: np.ndarray,
+        liMi: np.ndarray,
+        chain: Chain | None = None,
+        responses: Sequence[Response] = (),
     ) -> DriveForces | None:
         """The drives' forces from the joint wrenches; ``None`` for a boom without drives.
 
         Args:
             wrench: the joint wrenches (RNEA), (n, joints, 6).
             liMi: the rigid joint placements, (n, joints, 4, 4).
-            chain: on this deflected chain (second order: each cylinder from its base on
-                the bent parent link to its rod end on the bent child); ``None``: rigid.
+            chain: on this deflected chain, composed from ``responses`` (second order:
+                each cylinder from its base on the bent parent link to its rod end on the
+                bent child); ``None``: on the rigid boom.
+            responses: the links' responses the chain was composed from.
         """
         case = self.case
         if not (case.cylinders or case.compliances):
             return None
         if chain is None:
             return rigid_drive_forces(case, liMi, wrench)
-        transforms, oD = chain[0], chain[1]
-        n = wrench.shape[0]
-        m = len(case.cylinders)
-        direction = np.zeros((n, m, 3))
-        rods = np.zeros((n, m, 3))
+        oD = chain[1]
+        rods, bases = self._drive_points(responses)
+        direction = np.zeros(rods.shape)
         for c, cyl in enumerate(case.cylinders):
-            rod, base = self._attachments(c, oD, transforms)
-            place = oD[:, cyl.joint_id]
-            # The base in the driven joint's frame.
-            local = np.einsum("nji,nj->ni", place[:, :3, :3], base - place[:, :3, 3])
-            chord = rod - local
+            # The base in the driven joint's frame: through the parent joint's.
+            rel = self._relative(oD, cyl.joint_id, cyl.parent_joint)
+            local = np.einsum("nij,nj->ni", rel[:, :3, :3], bases[:, c]) + rel[:, :3, 3]
+            chord = rods[:, c] - local
             direction[:, c] = chord / np.sqrt((chord * chord).sum(-1))[:, None]
-            rods[:, c] = rod
-        return drive_forces(case, wrench, direction, rods)
+        return drive_forces(case, wrench, direction, rods, rigid_cylinders(case, liMi)[1])
+
+    @staticmethod
+    def _relative(oD: np.ndarray, i: int, j: int) -> np.ndarray:
+        """Placements of joint j's frame in joint i's, (n, 4, 4)."""
+        rot = np.swapaxes(oD[:, i, :3, :3], 1, 2)
+        out = np.repeat(EYE4[None], oD.shape[0], axis=0)
+        out[:, :3, :3] = rot @ oD[:, j, :3, :3]
+        out[:, :3, 3] = np.einsum("nij,nj->ni", rot, oD[:, j, :3, 3] - oD[:, i, :3, 3])
+        return out
 
     def _drive_report(
         self, ev: Evaluation
@@ -558,28 +633,16 @@ class Engine:
         turns = np.zeros((n, self.nv))
         if ev.drives is None:
             return np.zeros((n, m)), np.zeros((n, m)), np.zeros((n, m)), turns
-        transforms, oD = ev.chain[0], ev.chain[1]
-        length = np.zeros((n, m))
-        for c, cyl in enumerate(case.cylinders):
-            rod, base = self._attachments(c, oD, transforms)
-            place = oD[:, cyl.joint_id]
-            chord = np.einsum("nij,nj->ni", place[:, :3, :3], rod) + place[:, :3, 3] - base
-            length[:, c] = np.sqrt((chord * chord).sum(-1))
-        bent = self.bent_placements(ev.chain, ev.liMi)
-        for i in (*self._drive_of, *self._compliance_of):
-            at = self.joint_site.get(i)
-            rigid = ev.liMi[:, i] if at is None else transforms[at] @ ev.liMi[:, i]
-            # The turn: the bent placement relative to the clamped one.
-            rel_rot = np.swapaxes(rigid[:, :3, :3], 1, 2) @ bent[:, i, :3, :3]
-            shift = bent[:, i, :3, 3] - rigid[:, :3, 3]
-            sub = self.subspace[i]
-            if self.revolute[i]:
-                turns[:, self.column[i]] = log3(rel_rot) @ sub[3:]
-            else:
-                turns[:, self.column[i]] = (
-                    np.einsum("nji,nj->ni", rigid[:, :3, :3], shift) @ sub[:3]
-                )
-        stroke = length - rigid_cylinders(case, ev.liMi)[1]
+        transforms = ev.chain[0]
+        # The joint turned until the cylinder between the bent links is this long
+        # (:meth:`_turn`, exactly).
+        stiffness = np.array([c.stiffness for c in case.cylinders])
+        stroke = -ev.drives.force / stiffness
+        length = ev.drives.rigid_length + stroke
+        for c, comp in enumerate(case.compliances):
+            turns[:, self.column[comp.joint_id]] = -ev.drives.torque[:, c] / comp.k
+        for i in self._drive_of:
+            turns[:, self.column[i]] = transforms[(TURN, i)]
         return ev.drives.force, length, stroke, turns
 
     def evaluate(

@@ -398,6 +398,7 @@ class DriveForces:
         wrench: its wrench on the driven joint's subtree about the joint origin, joint
             frame, (force [N], moment [N·m]), (n, m, 6).
         torque: each compliant joint's holding torque [N·m] ([N] if prismatic), (n, mc).
+        rigid_length: each cylinder's length on the rigid boom [m], (n, m).
     """
 
     force: np.ndarray
@@ -406,10 +407,15 @@ class DriveForces:
     lever: np.ndarray
     wrench: np.ndarray
     torque: np.ndarray
+    rigid_length: np.ndarray
 
 
 def drive_forces(
-    case: LoadCase, wrench: np.ndarray, direction: np.ndarray, rod: np.ndarray
+    case: LoadCase,
+    wrench: np.ndarray,
+    direction: np.ndarray,
+    rod: np.ndarray,
+    rigid_length: np.ndarray,
 ) -> DriveForces:
     """The drives' forces from the joint wrenches and the cylinders' geometry.
 
@@ -420,6 +426,7 @@ def drive_forces(
         direction: each cylinder's unit direction (base to rod end) in its joint's frame,
             (n, m, 3).
         rod: its rod end in that frame [m], (n, m, 3).
+        rigid_length: its length on the rigid boom [m], (n, m) (carried along).
 
     Raises:
         LoadError: a cylinder has no lever arm at a pose (it points through its joint).
@@ -449,16 +456,17 @@ def drive_forces(
         lever=lever,
         wrench=held,
         torque=(wrench[:, cids] * case.compliance_subspaces[None]).sum(-1),
+        rigid_length=rigid_length,
     )
 
 
 def rigid_drive_forces(case: LoadCase, liMi: np.ndarray, wrench: np.ndarray) -> DriveForces:
     """:func:`drive_forces` with the cylinders on the rigid geometry ``liMi``."""
-    direction, _ = rigid_cylinders(case, liMi)
+    direction, length = rigid_cylinders(case, liMi)
     rod = np.broadcast_to(
         np.array([c.child_point for c in case.cylinders]).reshape(-1, 3), direction.shape
     )
-    return drive_forces(case, wrench, direction, rod)
+    return drive_forces(case, wrench, direction, rod, length)
 
 
 def rigid_cylinders(case: LoadCase, liMi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

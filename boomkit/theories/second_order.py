@@ -145,7 +145,7 @@ class SecondOrder(Theory):
             wrench=wrench,
             iterations=iterations,
             refused=skip,
-            drives=engine.drives(wrench, first.liMi, chain),
+            drives=engine.drives(wrench, first.liMi, chain, responses),
         )
 
     def _iterate(
@@ -234,7 +234,7 @@ class SecondOrder(Theory):
         fext = extra if fext is None else fext + extra
         _, static, wrench = engine.vector.statics(q, bent, oD, fext)
         # The cylinders between their attachments on the bent links.
-        drives = engine.drives(wrench, liMi, chain)
+        drives = engine.drives(wrench, liMi, chain, responses)
         # Child wrenches turned by the bent sections, applied at their span points.
         mixed = bent.copy()
         mixed[..., :3, 3] = liMi[..., :3, 3]
