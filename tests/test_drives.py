@@ -200,17 +200,41 @@ def test_without_cylinders_the_clamp_carries_the_joint_torque(tmp_path):
         assert moment[2] == pytest.approx(-state.static_torque[k + 1], rel=1e-9)
 
 
-@pytest.mark.parametrize("theory", ["linear", "second-order"])
-def test_cylinder_length_is_its_rigid_length_less_force_over_stiffness(tmp_path, theory):
-    """The joint turns until the cylinder between the bent links is ℓ₀ − F/K (ℓ₀ rigid)."""
+def _attachment(boom, state, joint_id: int, point) -> np.ndarray:
+    """A point of joint ``joint_id``'s frame on its bent link, base frame (section_frames)."""
+    link = next((f for f in boom.flex_links if f.joint_id == joint_id), None)
+    if link is None:
+        place = state.oMi_deflected[joint_id]
+        return place[:3, :3] @ np.asarray(point) + place[:3, 3]
+    x = float(np.clip(np.asarray(point) @ link.axis, 0.0, link.length))
+    frame = boom.section_frames(state, link.name, x)[0]
+    offset = link.jRb.T @ (np.asarray(point) - x * link.axis)  # in the section's axes
+    return frame[:3, :3] @ offset + frame[:3, 3]
+
+
+def test_cylinder_between_the_bent_links_is_its_rigid_length_less_force_over_k(tmp_path):
+    """The joint turns until the cylinder between the bent links is ℓ₀ − F/K.
+
+    The base on the bent parent link and the rod end on the bent child are placed here
+    by Boom.section_frames, independently of the engine's composition.
+    """
     for cylinders in (RIGID, COMPLIANT):
         boom = _load(tmp_path, cylinders=cylinders)
         for q_deg in ((0, 5, -5, -5), (0, 60, -40, -30), (0, 75, -110, -80)):
-            state = boom.pose(np.radians(q_deg), theory=theory)
-            for c, spec in zip(state.cylinders, cylinders, strict=True):
+            state = boom.pose(np.radians(q_deg))
+            for c, cyl, spec in zip(
+                state.cylinders, boom.boom_model.cylinders, cylinders, strict=True
+            ):
                 k = np.inf if spec[3] is None else spec[3]
-                assert c.stroke_change == pytest.approx(-c.force / k, abs=1e-11)
-                assert c.joint_turn != 0.0
+                rod = _attachment(boom, state, cyl.joint_id, cyl.child_point)
+                base = _attachment(boom, state, cyl.parent_joint, cyl.parent_point)
+                rigid_rod = state.oMi_rigid[cyl.joint_id] @ np.append(cyl.child_point, 1)
+                rigid_base = state.oMi_rigid[cyl.parent_joint] @ np.append(cyl.parent_point, 1)
+                length0 = np.linalg.norm(rigid_rod[:3] - rigid_base[:3])
+                assert np.linalg.norm(rod - base) == pytest.approx(length0 - c.force / k, abs=1e-12)
+                assert c.length == pytest.approx(length0 - c.force / k, abs=1e-12)
+                assert c.stroke_change == pytest.approx(-c.force / k, abs=1e-12)
+                assert abs(c.joint_turn) > 1e-5  # the bending alone turns it
 
 
 def test_compliant_joint_turns_by_torque_over_k_carried_to_the_endpoint(tmp_path):
