@@ -183,12 +183,13 @@ class Engine:
                 self._frame_site[f] = (k, len(s.child_joints) + i)
         # The cylinders' attachments (their sections' responses follow the frames').
         self._drive_of = {c.joint_id: i for i, c in enumerate(self.case.cylinders)}
+        self._cylinder_stiffness = np.array([c.stiffness for c in self.case.cylinders])
         self._rod_points = np.array([c.child_point for c in self.case.cylinders]).reshape(-1, 3)
         # Every attachment on a bending link, in link order (as _drive_points gathers
         # them): its point, its link's span axis, and where it goes: (indices into these,
         # cylinders) for the rod ends and for the bases.
         flat = [
-            (t.link.axis, point, c, rod_end)
+            (t.link.jRb, point, c, rod_end)
             for t in self.tables
             for (c, rod_end), point in zip(t.drives, t.drive_points, strict=True)
         ]
@@ -199,9 +200,12 @@ class Engine:
             for end in (True, False)
         )
         self._base_points = np.array([c.parent_point for c in self.case.cylinders]).reshape(-1, 3)
+        #: Each attachment in its joint frame, (d, 3).
+        self._drive_joint_points = np.array([f[1] for f in flat]).reshape(-1, 3)
         self._drive_layout = (
-            np.array([f[1] for f in flat]).reshape(-1, 3),
-            np.array([f[0] for f in flat]).reshape(-1, 3),
+            # In its link's beam frame, its link's jRb, and where it goes.
+            np.array([f[0].T @ f[1] for f in flat]).reshape(-1, 3),
+            np.array([f[0] for f in flat]).reshape(-1, 3, 3),
             slots,
         )
         self._compliance_of = {c.joint_id: i for i, c in enumerate(self.case.compliances)}
@@ -415,8 +419,7 @@ class Engine:
         transforms = {key_: placed[:, i] for i, key_ in enumerate(ride_key)}
         oD = np.empty_like(oMi)
         oD[:, 0] = EYE4
-        turning = drives is not None and (self.case.cylinders or self.case.compliances)
-        points = self._drive_points(responses) if turning else None
+        turns = {} if drives is None else self._turns(responses, liMi, transforms, drives)
         for i in range(1, self.nj):
             parent = self.parents[i]
             at = self.joint_site.get(i)
@@ -424,8 +427,13 @@ class Engine:
                 oD[:, i] = oD[:, parent] @ liMi[:, i]
             else:
                 oD[:, i] = oD[:, parent] @ transforms[at] @ liMi[:, i]
-            if points is not None and drives is not None:
-                self._turn(i, oD, transforms, points, drives)
+            turn = turns.get(i)
+            if turn is not None:
+                if self.revolute[i]:
+                    self._axis_turn(oD[:, i], self.subspace[i, 3:], turn)
+                else:
+                    shift = np.einsum("nij,j->ni", oD[:, i, :3, :3], self.subspace[i, :3])
+                    oD[:, i, :3, 3] += shift * turn[:, None]
         if all_frames:
             on = np.repeat(self._frame_eyes, n, axis=0)
             for f, at in self._frame_site.items():
@@ -448,33 +456,34 @@ class Engine:
 
         The rod ends in their driven joints' frames, the bases in their parent joints'.
         A point p on the section at s moves to p + u + (R − I)(p − s e), R = exp(r)
-        (Rodrigues on the offset, every attachment at once).
+        (Rodrigues on the offset, in the beam frames, every attachment at once).
         """
         m = len(self.case.cylinders)
         n = responses[0].x.shape[0] if responses else 0
         rod = np.broadcast_to(self._rod_points, (n, m, 3)).copy()
         base = np.broadcast_to(self._base_points, (n, m, 3)).copy()
-        us, ws, xs, links = [], [], [], []
-        for k, (t, site, r) in enumerate(zip(self.tables, self.sites, responses, strict=True)):
+        us, ws, xs = [], [], []
+        for t, site, r in zip(self.tables, self.sites, responses, strict=True):
             if t.drives:
                 first = len(site.child_joints) + len(site.frames)
                 block = slice(first, first + len(t.drives))
-                us.append(r.disp[:, block] @ t.link.jRb.T)
-                ws.append(r.rot[:, block] @ t.link.jRb.T)
+                us.append(r.disp[:, block])
+                ws.append(r.rot[:, block])
                 xs.append(r.x[:, block])
-                links.append(k)
-        if not links:
+        if not xs:
             return rod, base
-        u, w = np.concatenate(us, axis=1), np.concatenate(ws, axis=1)
-        points, axes, slots = self._drive_layout
-        v = points - np.concatenate(xs, axis=1)[..., None] * axes
+        points, jRb, slots = self._drive_layout
+        u, w, x = (np.concatenate(a, axis=1) for a in (us, ws, xs))
+        v = np.broadcast_to(points, u.shape).copy()
+        v[..., 0] -= x  # the offset from the section, beam frame (x along the span)
         theta2 = (w * w).sum(-1, keepdims=True)
         small = theta2 < 1e-16
         theta = np.sqrt(np.where(small, 1.0, theta2))
         a = np.where(small, 1.0 - theta2 / 6.0, np.sin(theta) / theta)
         b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(theta)) / (theta * theta))
         wv = cross3(w, v)
-        carried = points + u + a * wv + b * cross3(w, wv)
+        moved = u + a * wv + b * cross3(w, wv)  # beam frame
+        carried = self._drive_joint_points + np.einsum("dij,ndj->ndi", jRb, moved)
         rods, bases = slots
         if rods[0].size:
             rod[:, rods[1]] = carried[:, rods[0]]
@@ -482,61 +491,61 @@ class Engine:
             base[:, bases[1]] = carried[:, bases[0]]
         return rod, base
 
-    def _turn(
+    def _turns(
         self,
-        i: int,
-        oD: np.ndarray,
+        responses: Sequence[Response],
+        liMi: np.ndarray,
         transforms: dict,
-        points: tuple[np.ndarray, np.ndarray],
         drives: DriveForces,
-    ) -> None:
-        """Turn joint i's placement oD[:, i] (in place) by its δθ about its axis, if it gives.
+    ) -> dict[int, np.ndarray]:
+        """Each giving joint's turn δθ about its axis [rad] ([m] if prismatic), (n,) by joint.
 
         A compliant joint turns by δθ = −τ/k (it yields to the torque τ it holds). A
         cylinder-driven joint turns until the cylinder's length, from its base riding on
         the bent parent link to its rod end on the bent child link, is its rigid length
         ℓ₀ less F/K (F compression positive; K = ∞ for a rigid cylinder), solved in
         closed form (the length squared is a sinusoid of the turn); to first order
-        δθ = (ℓ_required − ℓ)/(dℓ/dθ), dℓ/dθ = d·(a × (B − J)) the lever arm.
+        δθ = (ℓ_required − ℓ)/(dℓ/dθ), dℓ/dθ = d·(a × (B − J)) the lever arm. The
+        turns of other joints move both ends of a cylinder alike, so every cylinder is
+        solved at once in its parent joint's frame. The cylinders' turns are also kept
+        in ``transforms`` under (:data:`TURN`, joint).
         """
-        m = self._drive_of.get(i)
-        if m is not None:
-            cyl = self.case.cylinders[m]
-            rod = points[0][:, m]
-            place = oD[:, cyl.parent_joint]
-            base = np.einsum("nij,nj->ni", place[:, :3, :3], points[1][:, m]) + place[:, :3, 3]
-            required = drives.rigid_length[:, m] - drives.force[:, m] / cyl.stiffness
-            axis = self.case.cylinder_axes[m]
-            rot0, origin = oD[:, i, :3, :3], oD[:, i, :3, 3]
-            # The rod end turned by θ about the axis (Rodrigues, in the joint's frame):
-            # along + cos θ · normal + sin θ · a × normal, then into the base frame; the
-            # chord from the base is fixed + cos θ · normal + sin θ · side, normal ⊥ side,
-            # |normal| = |side|, so ℓ² = C + P cos θ + Q sin θ = ρ cos(θ − φ) + C.
-            along = (rod @ axis)[:, None] * axis
-            # The three into the base frame in one product.
-            parts = rot0 @ np.stack([rod - along, cross3(axis, rod), along], axis=2)
-            normal, side = parts[..., 0], parts[..., 1]
-            fixed = parts[..., 2] + origin - base
-            big_c = (fixed * fixed).sum(-1) + (normal * normal).sum(-1)
-            p, q = 2.0 * (fixed * normal).sum(-1), 2.0 * (fixed * side).sum(-1)
-            phi = np.arctan2(q, p)
-            # Of the two roots φ ± α, the one near θ = 0 (ℓ(0) is within the bending of
-            # the required length); a length out of reach gives NaN, refused later as no
-            # finite deflection.
-            alpha = np.arccos((required * required - big_c) / np.hypot(p, q))
-            theta = phi - np.where(phi >= 0.0, alpha, -alpha)
-            self._axis_turn(oD[:, i], axis, theta)
-            transforms[(TURN, i)] = theta
-            return
-        c = self._compliance_of.get(i)
-        if c is None:
-            return
-        delta = -drives.torque[:, c] / self.case.compliances[c].k
-        sub = self.case.compliance_subspaces[c]
-        if self.revolute[i]:
-            self._axis_turn(oD[:, i], sub[3:], delta)
-        else:
-            oD[:, i, :3, 3] += np.einsum("nij,j->ni", oD[:, i, :3, :3], sub[:3]) * delta[:, None]
+        case = self.case
+        out = {c.joint_id: -drives.torque[:, k] / c.k for k, c in enumerate(case.compliances)}
+        if not case.cylinders:
+            return out
+        rod, base = self._drive_points(responses)
+        # The driven joint's frame in its parent's, on the bent parent link, (n, m, 4, 4).
+        place = np.stack(
+            [
+                liMi[:, c.joint_id]
+                if c.joint_id not in self.joint_site
+                else transforms[self.joint_site[c.joint_id]] @ liMi[:, c.joint_id]
+                for c in case.cylinders
+            ],
+            axis=1,
+        )
+        required = drives.rigid_length - drives.force / self._cylinder_stiffness
+        axis = case.cylinder_axes
+        # The rod end turned by θ about the axis (Rodrigues): along + cos θ · normal +
+        # sin θ · a × normal; the chord from the base is fixed + cos θ · normal + sin θ ·
+        # side with normal ⊥ side and |normal| = |side|, so ℓ² = C + P cos θ + Q sin θ.
+        along = (rod * axis).sum(-1, keepdims=True) * axis
+        parts = place[..., :3, :3] @ np.stack([rod - along, cross3(axis, rod), along], axis=-1)
+        normal, side = parts[..., 0], parts[..., 1]
+        fixed = parts[..., 2] + place[..., :3, 3] - base
+        big_c = (fixed * fixed).sum(-1) + (normal * normal).sum(-1)
+        p, q = 2.0 * (fixed * normal).sum(-1), 2.0 * (fixed * side).sum(-1)
+        phi = np.arctan2(q, p)
+        # Of the two roots φ ± α, the one near θ = 0 (ℓ(0) is within the bending of the
+        # required length); a length out of reach gives NaN, refused later as no finite
+        # deflection.
+        alpha = np.arccos((required * required - big_c) / np.hypot(p, q))
+        theta = phi - np.where(phi >= 0.0, alpha, -alpha)
+        for k, c in enumerate(case.cylinders):
+            out[c.joint_id] = theta[:, k]
+            transforms[(TURN, c.joint_id)] = theta[:, k]
+        return out
 
     @staticmethod
     def _axis_turn(place: np.ndarray, axis: np.ndarray, theta: np.ndarray) -> None:

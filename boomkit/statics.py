@@ -471,17 +471,14 @@ def rigid_drive_forces(case: LoadCase, liMi: np.ndarray, wrench: np.ndarray) -> 
 
 def rigid_cylinders(case: LoadCase, liMi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Each cylinder's direction in its joint's frame (n, m, 3) and length [m] (n, m), rigid."""
-    n = liMi.shape[0]
-    m = len(case.cylinders)
-    direction = np.zeros((n, m, 3))
-    length = np.zeros((n, m))
-    for i, c in enumerate(case.cylinders):
-        place = liMi[:, c.joint_id]
-        rod = place[:, :3, :3] @ c.child_point + place[:, :3, 3]
-        chord = rod - c.parent_point
-        length[:, i] = np.sqrt((chord * chord).sum(-1))
-        # Back into the driven joint's frame: d_c = Rᵀ d_p.
-        direction[:, i] = np.einsum("nji,nj->ni", place[:, :3, :3], chord / length[:, i, None])
+    place = liMi[:, [c.joint_id for c in case.cylinders]]
+    rods = np.array([c.child_point for c in case.cylinders]).reshape(-1, 3)
+    bases = np.array([c.parent_point for c in case.cylinders]).reshape(-1, 3)
+    rot = place[..., :3, :3]
+    chord = np.einsum("nmij,mj->nmi", rot, rods) + place[..., :3, 3] - bases
+    length = np.sqrt((chord * chord).sum(-1))
+    # Back into the driven joint's frame: d_c = Rᵀ d_p.
+    direction = np.einsum("nmji,nmj->nmi", rot, chord / length[..., None])
     return direction, length
 
 
