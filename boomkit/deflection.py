@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from boomkit.beam import response_batch
-from boomkit.errors import PoseError
+from boomkit.errors import LoadError, PoseError
 from boomkit.kinematics import (
     EYE4,
     Kinematics,
@@ -538,10 +538,21 @@ class Engine:
         p, q = 2.0 * (fixed * normal).sum(-1), 2.0 * (fixed * side).sum(-1)
         phi = np.arctan2(q, p)
         # Of the two roots φ ± α, the one near θ = 0 (ℓ(0) is within the bending of the
-        # required length); a length out of reach gives NaN, refused later as no finite
-        # deflection.
+        # required length).
         alpha = np.arccos((required * required - big_c) / np.hypot(p, q))
         theta = phi - np.where(phi >= 0.0, alpha, -alpha)
+        # Out of reach where all is finite: a force so large the cylinder cannot give
+        # that far (the lever arm all but gone). Non-finite bending is refused later.
+        lost = np.isnan(theta) & np.isfinite(big_c) & np.isfinite(required)
+        if lost.any():
+            pose, k = (int(v[0]) for v in np.nonzero(lost))
+            raise LoadError(
+                f"the cylinder of joint '{case.cylinders[k].joint}' cannot shorten to "
+                f"{float(required[pose, k]):.4g} m at pose {pose} (its force "
+                f"{float(drives.force[pose, k]):.4g} N over its stiffness): its lever arm "
+                f"{float(drives.lever[pose, k]):.3g} m is all but gone there; move its "
+                "attachments or stiffen it"
+            )
         for k, c in enumerate(case.cylinders):
             out[c.joint_id] = theta[:, k]
             transforms[(TURN, c.joint_id)] = theta[:, k]

@@ -134,8 +134,9 @@ class _Inputs:
         return slice(6 + 6 * self.children + 3 * self.points, self.size)
 
 
-#: A cylinder whose lever arm about its joint is below this [m] cannot hold it.
-_DEAD_CENTRE = 1e-6
+#: A cylinder whose lever arm about its joint is below this fraction of its length cannot
+#: hold it (a thousandth: a force a hundred times a designed cylinder's).
+_DEAD_CENTRE = 1e-3
 
 
 def _rod_inertia(mass: float, link: FlexLink) -> pin.Inertia:
@@ -436,7 +437,7 @@ def drive_forces(
     ids = [c.joint_id for c in case.cylinders]
     lever = (direction * cross3(case.cylinder_axes[None], rod)).sum(-1)
     # NaN too: a cylinder whose two ends meet has no direction.
-    weak = ~(np.abs(lever) >= _DEAD_CENTRE)
+    weak = ~(np.abs(lever) >= _DEAD_CENTRE * rigid_length)
     if weak.any():
         pose, c = (int(v[0]) for v in np.nonzero(weak))
         raise LoadError(

@@ -48,7 +48,8 @@ def boom_urdf(
         '<inertia ixx="400" ixy="0" ixz="0" iyy="400" iyz="0" izz="400"/></inertial></link>',
     ]
     parent, at = "turret", 0.0
-    limits = {"j1": (-0.1, 1.6), "j2": (-3.1, 0.0), "j3": (-3.1, 0.0)}
+    # Where the cylinders below hold their joints (dead centre near −150° at j2, j3).
+    limits = {"j1": (-0.1, 1.6), "j2": (-2.2, 0.0), "j3": (-2.2, 0.0)}
     for i, (name, L, m, ei, eil, ea, gj, h, w) in enumerate(SECTIONS):
         joint = f"j{i + 1}"
         lo, hi = limits[joint]
@@ -449,3 +450,33 @@ def test_make_urdf_writes_the_cylinders_and_the_pivot_height(tmp_path):
     assert np.allclose(b.deviation_vector, a.deviation_vector, atol=1e-12)
     assert [c.force for c in b.cylinders] == pytest.approx([c.force for c in a.cylinders])
     assert b.oMi_rigid[ids["j1"]][2, 3] == pytest.approx(2.5)
+
+
+def test_pose_lists_the_cylinders_and_compliances(tmp_path, capsys):
+    """`pose --json` lists each cylinder (SI) and compliant joint; the table shows them."""
+    import json
+
+    from checks import run_cli
+
+    cylinders, compliances = MIXED
+    path = tmp_path / "b.urdf"
+    path.write_text(boom_urdf(cylinders=cylinders, compliances=compliances))
+    q = ("0", "40", "-60", "-30")
+    code, out, _ = run_cli(capsys, "pose", str(path), "--q", *q, "--json")
+    assert code == 0
+    data = json.loads(out)
+    state = boomkit.load(path).pose(np.radians([float(v) for v in q]))
+    assert [c["joint"] for c in data["cylinders"]] == ["j1", "j2"]
+    for got, want in zip(data["cylinders"], state.cylinders, strict=True):
+        assert set(got) == {"joint", "force", "length", "stroke_change", "joint_turn"}
+        assert got["force"] == pytest.approx(want.force, rel=1e-12)
+        assert got["stroke_change"] == pytest.approx(want.stroke_change, rel=1e-12)
+    assert data["compliances"][0]["joint"] == "j3"
+    assert data["compliances"][0]["joint_turn"] == pytest.approx(
+        state.compliances[0].joint_turn, rel=1e-12
+    )
+    # The joint torques stay RNEA's.
+    assert data["static_torque"] == pytest.approx(state.static_torque.tolist())
+    code, out, _ = run_cli(capsys, "pose", str(path), "--q", *q)
+    assert code == 0 and "cylinder" in out and "compliant joint" in out
+    assert f"{state.cylinders[1].force / 1000:.3f}" in out
