@@ -7,7 +7,9 @@ same model), turns them into each flexible link's cantilever loads
 (:mod:`boomkit.statics`), bends every link (:mod:`boomkit.beam`) and composes the
 deflected chain: every joint and frame that rides on a flexible link is carried by the
 section it sits at (its projection onto the span), so each distal link is carried by
-the bent proximal ones, for any tree.
+the bent proximal ones, for any tree. A joint whose drive gives (a ``<cylinder>`` that
+must keep its length between the bent links, a ``<compliance>``) turns about its axis on
+top of that (:meth:`Engine.compose`).
 """
 
 from __future__ import annotations
@@ -483,7 +485,9 @@ class Engine:
         b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(theta)) / (theta * theta))
         wv = cross3(w, v)
         moved = u + a * wv + b * cross3(w, wv)  # beam frame
-        carried = self._drive_joint_points + np.einsum("dij,ndj->ndi", jRb, moved)
+        # jRb · moved, column by column (cheaper than einsum for 3 × 3).
+        carried = self._drive_joint_points + jRb[:, :, 0] * moved[..., 0:1]
+        carried += jRb[:, :, 1] * moved[..., 1:2] + jRb[:, :, 2] * moved[..., 2:3]
         rods, bases = slots
         if rods[0].size:
             rod[:, rods[1]] = carried[:, rods[0]]

@@ -6,6 +6,8 @@ a kinematic backend (:mod:`boomkit.kinematics`) into the loads on each flexible 
 Nothing here knows how many links a boom has: every flexible link is a cantilever
 clamped at its joint, loaded by its own weight along the span and by the wrench its
 distal subtree applies, which RNEA (zero velocity and acceleration) gives for any tree.
+A joint driven by a cylinder passes that wrench partly through the cylinder, which
+pushes on both links at its attachments (:class:`DriveForces`).
 Every function takes a leading pose axis (n poses at once; n = 1 for a single pose).
 """
 
@@ -42,6 +44,8 @@ __all__ = [
     "drive_forces",
     "external_wrenches",
     "per_length",
+    "rigid_cylinders",
+    "rigid_drive_forces",
 ]
 
 
@@ -476,10 +480,14 @@ def rigid_cylinders(case: LoadCase, liMi: np.ndarray) -> tuple[np.ndarray, np.nd
     rods = np.array([c.child_point for c in case.cylinders]).reshape(-1, 3)
     bases = np.array([c.parent_point for c in case.cylinders]).reshape(-1, 3)
     rot = place[..., :3, :3]
-    chord = np.einsum("nmij,mj->nmi", rot, rods) + place[..., :3, 3] - bases
+    # Column by column (cheaper than einsum for 3 × 3): R · rod, then Rᵀ d.
+    chord = rot[..., 0] * rods[:, 0:1] + rot[..., 1] * rods[:, 1:2] + rot[..., 2] * rods[:, 2:3]
+    chord += place[..., :3, 3] - bases
     length = np.sqrt((chord * chord).sum(-1))
+    unit = chord / length[..., None]
     # Back into the driven joint's frame: d_c = Rᵀ d_p.
-    direction = np.einsum("nmji,nmj->nmi", rot, chord / length[..., None])
+    direction = rot[..., 0, :] * unit[..., 0:1] + rot[..., 1, :] * unit[..., 1:2]
+    direction += rot[..., 2, :] * unit[..., 2:3]
     return direction, length
 
 
