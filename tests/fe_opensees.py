@@ -169,6 +169,14 @@ def opensees_solve(
             if link_of is not None:
                 at = float(np.clip(point @ link_of.axis / link_of.length, 0.0, 1.0))
                 ends.setdefault(j, []).append(round(at, 12))
+    flexible = {t.link.joint_id for t in case.tables}
+    root = min(flexible)
+    for j in [*cylinders, *springs]:
+        if j not in flexible:
+            raise NotImplementedError("the FE peer gives only joints of flexible links")
+    for c in bm.cylinders:
+        if c.parent_joint not in flexible and c.parent_joint >= root:
+            raise NotImplementedError("the FE peer fixes a cylinder base only before the boom")
     span_nodes: dict[tuple[int, float], int] = {}
     stiffest = max(t.link.spec.EA / t.link.length for t in case.tables)
     stiffest = stiffest if np.isfinite(stiffest) else BIG * E
