@@ -21,7 +21,8 @@ import numpy as np
 import pinocchio as pin
 
 from boomkit.beam import response_batch
-from boomkit.errors import LoadError, PoseError
+from boomkit.drives import Drives, turn_joint
+from boomkit.errors import PoseError
 from boomkit.kinematics import (
     EYE4,
     Kinematics,
@@ -32,25 +33,18 @@ from boomkit.kinematics import (
     motion_subspaces,
 )
 from boomkit.model import BoomModel, Load
-from boomkit.states import BatchState, CompliantJoint, CylinderState, LinkDeflection, PoseState
+from boomkit.states import BatchState, LinkDeflection, PoseState
 from boomkit.statics import (
     DriveForces,
     LinkLoads,
     LoadCase,
     beam_loads,
     current_spans,
-    drive_forces,
     external_wrenches,
-    rigid_cylinders,
-    rigid_drive_forces,
 )
 from boomkit.theories import DEFAULT_THEORY, Chain, Evaluation, Response, Theory, theory_named
 
 __all__ = ["Engine", "Shape", "section_placements"]
-
-#: The key of a cylinder-driven joint's turn δθ [rad], (n,), in a chain's transforms:
-#: (TURN, joint id).
-TURN = -1
 
 #: A deflected shape replacing the beam model on one link: section positions (n, s) [m]
 #: → their displacements [m] and rotation vectors [rad], both (n, s, 3), beam frame.
@@ -183,34 +177,8 @@ class Engine:
                 self.joint_site[c] = (k, i)
             for i, f in enumerate(s.frames):
                 self._frame_site[f] = (k, len(s.child_joints) + i)
-        # The cylinders' attachments (their sections' responses follow the frames').
-        self._drive_of = {c.joint_id: i for i, c in enumerate(self.case.cylinders)}
-        self._cylinder_stiffness = np.array([c.stiffness for c in self.case.cylinders])
-        self._rod_points = np.array([c.child_point for c in self.case.cylinders]).reshape(-1, 3)
-        # Every attachment on a bending link, in link order (as _drive_points gathers
-        # them): its point, its link's span axis, and where it goes: (indices into these,
-        # cylinders) for the rod ends and for the bases.
-        flat = [
-            (t.link.jRb, point, c, rod_end)
-            for t in self.tables
-            for (c, rod_end), point in zip(t.drives, t.drive_points, strict=True)
-        ]
-        slots = tuple(
-            np.array([(i, f[2]) for i, f in enumerate(flat) if f[3] == end], dtype=int)
-            .reshape(-1, 2)
-            .T
-            for end in (True, False)
-        )
-        self._base_points = np.array([c.parent_point for c in self.case.cylinders]).reshape(-1, 3)
-        #: Each attachment in its joint frame, (d, 3).
-        self._drive_joint_points = np.array([f[1] for f in flat]).reshape(-1, 3)
-        self._drive_layout = (
-            # In its link's beam frame, its link's jRb, and where it goes.
-            np.array([f[0].T @ f[1] for f in flat]).reshape(-1, 3),
-            np.array([f[0] for f in flat]).reshape(-1, 3, 3),
-            slots,
-        )
-        self._compliance_of = {c.joint_id: i for i, c in enumerate(self.case.compliances)}
+        #: The joints' drives: where the cylinders ride, how the joints turn.
+        self.drive = Drives(self)
         # Links whose loads act at pose-independent points (see LoadCase.tabulated)
         # respond through a constant influence matrix: the beam responses are linear
         # in the loads. Their loads also carry the theory's couples at its nodes.
@@ -381,7 +349,8 @@ class Engine:
         """Section transforms where something rides, the deflected joints and frames.
 
         Every link is a cantilever clamped at its joint; a joint that gives turns on top
-        of that (:meth:`_turn`): oD[i] = oD[parent] · section · liMi[i] · turn(δθ).
+        of that (:meth:`boomkit.drives.Drives.turns`): oD[i] = oD[parent] · section ·
+        liMi[i] · turn(δθ).
 
         Args:
             responses: every link's sections and response.
@@ -421,7 +390,7 @@ class Engine:
         transforms = {key_: placed[:, i] for i, key_ in enumerate(ride_key)}
         oD = np.empty_like(oMi)
         oD[:, 0] = EYE4
-        turns = {} if drives is None else self._turns(responses, liMi, transforms, drives)
+        turns = {} if drives is None else self.drive.turns(responses, liMi, transforms, drives)
         for i in range(1, self.nj):
             parent = self.parents[i]
             at = self.joint_site.get(i)
@@ -431,11 +400,7 @@ class Engine:
                 oD[:, i] = oD[:, parent] @ transforms[at] @ liMi[:, i]
             turn = turns.get(i)
             if turn is not None:
-                if self.revolute[i]:
-                    self._axis_turn(oD[:, i], self.subspace[i, 3:], turn)
-                else:
-                    shift = np.einsum("nij,j->ni", oD[:, i, :3, :3], self.subspace[i, :3])
-                    oD[:, i, :3, 3] += shift * turn[:, None]
+                turn_joint(oD[:, i], self.subspace[i], turn)
         if all_frames:
             on = np.repeat(self._frame_eyes, n, axis=0)
             for f, at in self._frame_site.items():
@@ -452,143 +417,6 @@ class Engine:
             oMf_d = (carried @ placement)[:, None]
         return transforms, oD, oMf_r, oMf_d
 
-    # -- the drives: cylinders and compliant joints -----------------------------------
-    def _drive_points(self, responses: Sequence[Response]) -> tuple[np.ndarray, np.ndarray]:
-        """The cylinders' attachments carried by the sections they ride on, (n, m, 3) each.
-
-        The rod ends in their driven joints' frames, the bases in their parent joints'.
-        A point p on the section at s moves to p + u + (R − I)(p − s e), R = exp(r)
-        (Rodrigues on the offset, in the beam frames, every attachment at once).
-        """
-        m = len(self.case.cylinders)
-        n = responses[0].x.shape[0] if responses else 0
-        rod = np.broadcast_to(self._rod_points, (n, m, 3)).copy()
-        base = np.broadcast_to(self._base_points, (n, m, 3)).copy()
-        us, ws, xs = [], [], []
-        for t, site, r in zip(self.tables, self.sites, responses, strict=True):
-            if t.drives:
-                first = len(site.child_joints) + len(site.frames)
-                block = slice(first, first + len(t.drives))
-                us.append(r.disp[:, block])
-                ws.append(r.rot[:, block])
-                xs.append(r.x[:, block])
-        if not xs:
-            return rod, base
-        points, jRb, slots = self._drive_layout
-        u, w, x = (np.concatenate(a, axis=1) for a in (us, ws, xs))
-        v = np.broadcast_to(points, u.shape).copy()
-        v[..., 0] -= x  # the offset from the section, beam frame (x along the span)
-        theta2 = (w * w).sum(-1, keepdims=True)
-        small = theta2 < 1e-16
-        theta = np.sqrt(np.where(small, 1.0, theta2))
-        a = np.where(small, 1.0 - theta2 / 6.0, np.sin(theta) / theta)
-        b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(theta)) / (theta * theta))
-        wv = cross3(w, v)
-        moved = u + a * wv + b * cross3(w, wv)  # beam frame
-        # jRb · moved, column by column (cheaper than einsum for 3 × 3).
-        carried = self._drive_joint_points + jRb[:, :, 0] * moved[..., 0:1]
-        carried += jRb[:, :, 1] * moved[..., 1:2] + jRb[:, :, 2] * moved[..., 2:3]
-        rods, bases = slots
-        if rods[0].size:
-            rod[:, rods[1]] = carried[:, rods[0]]
-        if bases[0].size:
-            base[:, bases[1]] = carried[:, bases[0]]
-        return rod, base
-
-    def _turns(
-        self,
-        responses: Sequence[Response],
-        liMi: np.ndarray,
-        transforms: dict,
-        drives: DriveForces,
-    ) -> dict[int, np.ndarray]:
-        """Each giving joint's turn δθ about its axis [rad] ([m] if prismatic), (n,) by joint.
-
-        A compliant joint turns by δθ = −τ/k (it yields to the torque τ it holds). A
-        cylinder-driven joint turns until the cylinder's length, from its base riding on
-        the bent parent link to its rod end on the bent child link, is its rigid length
-        ℓ₀ less F/K (F compression positive; K = ∞ for a rigid cylinder), solved in
-        closed form (the length squared is a sinusoid of the turn); to first order
-        δθ = (ℓ_required − ℓ)/(dℓ/dθ), dℓ/dθ = d·(a × (B − J)) the lever arm. The
-        turns of other joints move both ends of a cylinder alike, so every cylinder is
-        solved at once in its parent joint's frame. The cylinders' turns are also kept
-        in ``transforms`` under (:data:`TURN`, joint).
-        """
-        case = self.case
-        out = {c.joint_id: -drives.torque[:, k] / c.k for k, c in enumerate(case.compliances)}
-        if not case.cylinders:
-            return out
-        rod, base = self._drive_points(responses)
-        # The driven joint's frame in its parent's, on the bent parent link, (n, m, 4, 4).
-        place = np.stack(
-            [
-                liMi[:, c.joint_id]
-                if c.joint_id not in self.joint_site
-                else transforms[self.joint_site[c.joint_id]] @ liMi[:, c.joint_id]
-                for c in case.cylinders
-            ],
-            axis=1,
-        )
-        required = drives.rigid_length - drives.force / self._cylinder_stiffness
-        axis = case.cylinder_axes
-        # The rod end turned by θ about the axis (Rodrigues): along + cos θ · normal +
-        # sin θ · a × normal; the chord from the base is fixed + cos θ · normal + sin θ ·
-        # side with normal ⊥ side and |normal| = |side|, so ℓ² = C + P cos θ + Q sin θ.
-        along = (rod * axis).sum(-1, keepdims=True) * axis
-        parts = place[..., :3, :3] @ np.stack([rod - along, cross3(axis, rod), along], axis=-1)
-        normal, side = parts[..., 0], parts[..., 1]
-        fixed = parts[..., 2] + place[..., :3, 3] - base
-        big_c = (fixed * fixed).sum(-1) + (normal * normal).sum(-1)
-        p, q = 2.0 * (fixed * normal).sum(-1), 2.0 * (fixed * side).sum(-1)
-        phi = np.arctan2(q, p)
-        # Of the two roots φ ± α, the one near θ = 0 (ℓ(0) is within the bending of the
-        # required length).
-        alpha = np.arccos((required * required - big_c) / np.hypot(p, q))
-        theta = phi - np.where(phi >= 0.0, alpha, -alpha)
-        # Out of reach where all is finite: a force so large the cylinder cannot give
-        # that far (the lever arm all but gone). Non-finite bending is refused later.
-        lost = np.isnan(theta) & np.isfinite(big_c) & np.isfinite(required)
-        if lost.any():
-            pose, k = (int(v[0]) for v in np.nonzero(lost))
-            raise LoadError(
-                f"the cylinder of joint '{case.cylinders[k].joint}' cannot shorten to "
-                f"{float(required[pose, k]):.4g} m at pose {pose} (its force "
-                f"{float(drives.force[pose, k]):.4g} N over its stiffness): its lever arm "
-                f"{float(drives.lever[pose, k]):.3g} m is all but gone there; move its "
-                "attachments or stiffen it"
-            )
-        for k, c in enumerate(case.cylinders):
-            out[c.joint_id] = theta[:, k]
-            transforms[(TURN, c.joint_id)] = theta[:, k]
-        return out
-
-    @staticmethod
-    def _axis_turn(place: np.ndarray, axis: np.ndarray, theta: np.ndarray) -> None:
-        """Turn placements (n, 4, 4) in place by θ (n,) about a unit axis of their frame.
-
-        R · (I + sin θ K + (1 − cos θ) K²), K the axis's cross-product matrix.
-        """
-        along = np.flatnonzero(np.abs(axis) == 1.0)
-        if along.size:
-            # About a frame axis e_k (the usual joint): two columns mix.
-            e = int(along[0])
-            i, j = (e + 1) % 3, (e + 2) % 3
-            cos, sin = np.cos(theta)[:, None], np.sin(theta)[:, None] * axis[e]
-            col_i, col_j = place[:, :3, i].copy(), place[:, :3, j]
-            place[:, :3, i] = cos * col_i + sin * col_j
-            place[:, :3, j] = cos * col_j - sin * col_i
-            return
-        k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-        n = theta.shape[0]
-        rot = place[:, :3, :3]
-        # R K and R K² in one product of the stacked rows.
-        both = (rot.reshape(-1, 3) @ np.concatenate([k, k @ k], axis=1)).reshape(n, 3, 6)
-        place[:, :3, :3] = (
-            rot
-            + np.sin(theta)[:, None, None] * both[..., :3]
-            + (1.0 - np.cos(theta))[:, None, None] * both[..., 3:]
-        )
-
     def bent_placements(self, chain: Chain, liMi: np.ndarray) -> np.ndarray:
         """Each joint's deflected placement in its parent's, (n, joints, 4, 4).
 
@@ -598,7 +426,7 @@ class Engine:
         bent = liMi.copy()
         for i, at in self.joint_site.items():
             bent[:, i] = transforms[at] @ liMi[:, i]
-        for i in (*self._drive_of, *self._compliance_of):
+        for i in self.drive.giving:
             parent = oD[:, self.parents[i]]
             rot = np.swapaxes(parent[:, :3, :3], 1, 2)
             bent[:, i, :3, :3] = rot @ oD[:, i, :3, :3]
@@ -612,62 +440,8 @@ class Engine:
         chain: Chain | None = None,
         responses: Sequence[Response] = (),
     ) -> DriveForces | None:
-        """The drives' forces from the joint wrenches; ``None`` for a boom without drives.
-
-        Args:
-            wrench: the joint wrenches (RNEA), (n, joints, 6).
-            liMi: the rigid joint placements, (n, joints, 4, 4).
-            chain: on this deflected chain, composed from ``responses`` (second order:
-                each cylinder from its base on the bent parent link to its rod end on the
-                bent child); ``None``: on the rigid boom.
-            responses: the links' responses the chain was composed from.
-        """
-        case = self.case
-        if not (case.cylinders or case.compliances):
-            return None
-        if chain is None:
-            return rigid_drive_forces(case, liMi, wrench)
-        oD = chain[1]
-        rods, bases = self._drive_points(responses)
-        direction = np.zeros(rods.shape)
-        for c, cyl in enumerate(case.cylinders):
-            # The base in the driven joint's frame: through the parent joint's.
-            rel = self._relative(oD, cyl.joint_id, cyl.parent_joint)
-            local = np.einsum("nij,nj->ni", rel[:, :3, :3], bases[:, c]) + rel[:, :3, 3]
-            chord = rods[:, c] - local
-            direction[:, c] = chord / np.sqrt((chord * chord).sum(-1))[:, None]
-        return drive_forces(case, wrench, direction, rods, rigid_cylinders(case, liMi)[1])
-
-    @staticmethod
-    def _relative(oD: np.ndarray, i: int, j: int) -> np.ndarray:
-        """Placements of joint j's frame in joint i's, (n, 4, 4)."""
-        rot = np.swapaxes(oD[:, i, :3, :3], 1, 2)
-        out = np.repeat(EYE4[None], oD.shape[0], axis=0)
-        out[:, :3, :3] = rot @ oD[:, j, :3, :3]
-        out[:, :3, 3] = np.einsum("nij,nj->ni", rot, oD[:, j, :3, 3] - oD[:, i, :3, 3])
-        return out
-
-    def _drive_report(
-        self, ev: Evaluation
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Cylinder forces, deflected lengths and stroke changes (n, m), joint turns (n, nv)."""
-        n = ev.q.shape[0]
-        case = self.case
-        m = len(case.cylinders)
-        turns = np.zeros((n, self.nv))
-        if ev.drives is None:
-            return np.zeros((n, m)), np.zeros((n, m)), np.zeros((n, m)), turns
-        transforms = ev.chain[0]
-        # The joint turned until the cylinder between the bent links is this long
-        # (:meth:`_turn`, exactly).
-        stiffness = np.array([c.stiffness for c in case.cylinders])
-        stroke = -ev.drives.force / stiffness
-        length = ev.drives.rigid_length + stroke
-        for c, comp in enumerate(case.compliances):
-            turns[:, self.column[comp.joint_id]] = -ev.drives.torque[:, c] / comp.k
-        for i in self._drive_of:
-            turns[:, self.column[i]] = transforms[(TURN, i)]
-        return ev.drives.force, length, stroke, turns
+        """The drives' forces (:meth:`boomkit.drives.Drives.forces`); ``None`` without drives."""
+        return self.drive.forces(wrench, liMi, chain, responses)
 
     def evaluate(
         self,
@@ -777,7 +551,7 @@ class Engine:
         end = self.frame_id if ev.all_frames else 0
         # The own tip rotation about the joint axis: (jRb r) · a = r · (jRbᵀ a).
         tip_rotation = (tip_rotvec * self._axis_in_beam).sum(-1)
-        force, length, stroke, turns = self._drive_report(ev)
+        force, length, stroke, turns = self.drive.report(ev)
         return BatchState(
             q=q,
             endpoint_rigid=oMf_r[:, end, :3, 3],
@@ -878,33 +652,6 @@ class Engine:
             theory=self.theory,
             iterations=int(state.iterations[i]) if state.iterations is not None else 0,
             warnings=state.warnings(i),
-            cylinders=self._cylinder_states(state, i),
-            compliances=self._compliant_joints(state, i),
-        )
-
-    def _cylinder_states(self, state: BatchState, i: int) -> tuple[CylinderState, ...]:
-        """Pose ``i``'s cylinders."""
-        assert state.cylinder_force is not None and state.cylinder_length is not None
-        assert state.stroke_change is not None and state.joint_turn is not None
-        return tuple(
-            CylinderState(
-                joint=c.joint,
-                force=float(state.cylinder_force[i, m]),
-                length=float(state.cylinder_length[i, m]),
-                stroke_change=float(state.stroke_change[i, m]),
-                joint_turn=float(state.joint_turn[i, self.column[c.joint_id]]),
-            )
-            for m, c in enumerate(self.case.cylinders)
-        )
-
-    def _compliant_joints(self, state: BatchState, i: int) -> tuple[CompliantJoint, ...]:
-        """Pose ``i``'s compliant joints."""
-        assert state.joint_turn is not None
-        return tuple(
-            CompliantJoint(
-                joint=c.joint,
-                torque=float(state.static_torque[i, self.column[c.joint_id]]),
-                joint_turn=float(state.joint_turn[i, self.column[c.joint_id]]),
-            )
-            for c in self.case.compliances
+            cylinders=self.drive.cylinder_states(state, i),
+            compliances=self.drive.compliant_joints(state, i),
         )

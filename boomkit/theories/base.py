@@ -57,9 +57,9 @@ class Response(NamedTuple):
 
 
 #: The deflected chain: the section transforms where something rides ((link, site) →
-#: (n, 4, 4); and (−1, joint) → the turn δθ [rad] (n,) of each cylinder-driven joint),
-#: the deflected joint placements (n, joints, 4, 4), and the rigid and deflected frame
-#: placements (n, frames, 4, 4) (only the endpoint's unless all frames).
+#: (n, 4, 4); and (drives.TURN, joint) → the turn δθ [rad] (n,) of each joint a
+#: cylinder drives), the deflected joint placements (n, joints, 4, 4), and the rigid and
+#: deflected frame placements (n, frames, 4, 4) (only the endpoint's unless all frames).
 Chain = tuple[dict[tuple[int, int], np.ndarray], np.ndarray, np.ndarray, np.ndarray]
 
 
