@@ -286,7 +286,7 @@ class SecondOrder(Theory):
             seeded.append(replace(ld, q_root=ld.q_root + lateral, q_tip=ld.q_tip + lateral))
         start = self._watch(engine, responses, chain)
         s_responses = engine.responses(seeded, first.points, spans, first.liMi, first.key, None)
-        s_chain = engine.compose(s_responses, first.liMi, first.oMi, first.all_frames)
+        s_chain = engine.compose(s_responses, first.liMi, first.oMi, first.all_frames, first.drives)
         s_loads: Sequence[LinkLoads] = loads
         sizes = []
         for _ in range(2):
