@@ -480,3 +480,34 @@ def test_pose_lists_the_cylinders_and_compliances(tmp_path, capsys):
     code, out, _ = run_cli(capsys, "pose", str(path), "--q", *q)
     assert code == 0 and "cylinder" in out and "compliant joint" in out
     assert f"{state.cylinders[1].force / 1000:.3f}" in out
+
+
+def test_a_compliant_prismatic_joint_gives_by_force_over_k(write_urdf):
+    """A vertical slide with k [N/m]: the boom above it sinks rigidly by its force / k."""
+    body = """
+  <link name="base"/>
+  <joint name="lift" type="prismatic"><parent link="base"/><child link="carriage"/>
+    <origin xyz="0 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="0" upper="2" effort="1" velocity="1"/></joint>
+  <link name="carriage"><inertial><origin xyz="0 0 0"/><mass value="300"/>
+    <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="carriage"/><child link="arm"/>
+    <origin xyz="0 0 0.5"/><axis xyz="0 -1 0"/>
+    <limit lower="-1.5" upper="1.5" effort="1" velocity="1"/></joint>
+  <link name="arm"><beam EI="5e7"/>
+    <inertial><origin xyz="3 0 0"/><mass value="200"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <joint name="tip_joint" type="fixed"><parent link="arm"/><child link="tip"/>
+    <origin xyz="6 0 0"/></joint>
+  <link name="tip"/>
+"""
+    q = np.array([1.0, 0.4])
+    plain = boomkit.load(write_urdf(body, "plain.urdf")).pose(q)
+    k = 2.0e6
+    soft = body + f'<compliance joint="lift" k="{k}"/>'
+    state = boomkit.load(write_urdf(soft, "soft.urdf")).pose(q)
+    force = state.static_torque[0]
+    assert force == pytest.approx(500 * G, rel=1e-12)  # it holds the whole boom
+    assert state.compliances[0].joint_turn == pytest.approx(-force / k, rel=1e-12)
+    shift = state.endpoint_deflected - plain.endpoint_deflected
+    assert np.allclose(shift, [0.0, 0.0, -force / k], rtol=0, atol=1e-12)
