@@ -7,7 +7,9 @@ same model), turns them into each flexible link's cantilever loads
 (:mod:`boomkit.statics`), bends every link (:mod:`boomkit.beam`) and composes the
 deflected chain: every joint and frame that rides on a flexible link is carried by the
 section it sits at (its projection onto the span), so each distal link is carried by
-the bent proximal ones, for any tree.
+the bent proximal ones, for any tree. A joint whose drive gives (a ``<cylinder>`` that
+must keep its length between the bent links, a ``<compliance>``) turns about its axis on
+top of that (:meth:`Engine.compose`).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from boomkit.drives import Drives, turn_joint
 from boomkit.errors import PoseError
 from boomkit.kinematics import (
     EYE4,
@@ -30,7 +33,14 @@ from boomkit.kinematics import (
 )
 from boomkit.model import BoomModel, Load
 from boomkit.states import BatchState, LinkDeflection, PoseState
-from boomkit.statics import LinkLoads, LoadCase, beam_loads, current_spans, external_wrenches
+from boomkit.statics import (
+    DriveForces,
+    LinkLoads,
+    LoadCase,
+    beam_loads,
+    current_spans,
+    external_wrenches,
+)
 from boomkit.stress import link_stress
 from boomkit.theories import DEFAULT_THEORY, Chain, Evaluation, Response, Theory, theory_named
 
@@ -76,11 +86,21 @@ def _known(value: np.ndarray) -> float | None:
 
 @dataclass(frozen=True)
 class _Sites:
-    """Where a flexible link's response is needed: child joints, riding frames."""
+    """Where a flexible link's response is needed: child joints, riding frames, drives.
+
+    The cylinder attachments (:attr:`~boomkit.statics.LinkTable.drive_points`) ride on
+    the link like frames, after them.
+    """
 
     child_joints: tuple[int, ...]
     frames: tuple[int, ...]
     frame_x: np.ndarray
+    drive_x: np.ndarray
+
+    @property
+    def riding(self) -> int:
+        """Frames and drive attachments: the sites after the child joints."""
+        return len(self.frames) + self.drive_x.size
 
 
 class Engine:
@@ -153,7 +173,7 @@ class Engine:
                 i for i, f in enumerate(model.frames) if f.parentJoint == j and f.type != pin.JOINT
             )
             frame_x = self.frame_placements[list(frames), :3, 3].reshape(-1, 3) @ t.link.axis
-            sites.append(_Sites(t.child_joints, frames, frame_x))
+            sites.append(_Sites(t.child_joints, frames, frame_x, t.drive_points @ t.link.axis))
         self.sites = tuple(sites)
         # Where each joint and frame sits on its flexible parent: (link index, site index).
         self.joint_site: dict[int, tuple[int, int]] = {}
@@ -163,6 +183,8 @@ class Engine:
                 self.joint_site[c] = (k, i)
             for i, f in enumerate(s.frames):
                 self._frame_site[f] = (k, len(s.child_joints) + i)
+        #: The joints' drives: where the cylinders ride, how the joints turn.
+        self.drive = Drives(self)
         # Links whose loads act at pose-independent points (see LoadCase.tabulated)
         # respond through a constant influence matrix: the beam responses are linear
         # in the loads. Their loads also carry the theory's couples at its nodes.
@@ -182,13 +204,15 @@ class Engine:
     def counts(
         self, k: int, fractions: tuple[float, ...], points: int
     ) -> tuple[int, int, int, int, int]:
-        """Section counts of link k: children, frames, sensors, theory nodes, load points.
+        """Section counts of link k: children, riders, sensors, theory nodes, load points.
+
+        Riders: the frames, then the cylinder attachments.
 
         In this order along the sections (:meth:`responses`), the tip last.
         """
         site = self.sites[k]
         nc = len(site.child_joints)
-        return (nc, len(site.frames), len(fractions), *self.physics.counts(nc, points))
+        return (nc, site.riding, len(fractions), *self.physics.counts(nc, points))
 
     def _sections(self, k: int, fractions: tuple[float, ...]) -> np.ndarray:
         """Section positions of a fixed-geometry link (see :meth:`_site_x`)."""
@@ -203,7 +227,7 @@ class Engine:
             tab = self.case.tabulated[k].positions
             theory = self.physics
             extra = [*(theory.nodes * L), *(tab[len(children) :] if theory.load_sites else [])]
-            x = children + list(site.frame_x) + [f * L for f in fractions] + extra + [L]
+            x = [*children, *site.frame_x, *site.drive_x, *(f * L for f in fractions), *extra, L]
             self._section_x[key] = np.clip(np.array(x), 0.0, L)
         return self._section_x[key]
 
@@ -212,14 +236,14 @@ class Engine:
     ) -> np.ndarray:
         """Sections of link k at n poses, (n, s) [m].
 
-        Its child joints' current origins (telescopic ones move), the frames riding on
-        it, the sensors, the theory's nodes and (if it wants them) its point loads, and
-        the tip, last.
+        Its child joints' current origins (telescopic ones move), the frames and cylinder
+        attachments riding on it, the sensors, the theory's nodes and (if it wants them)
+        its point loads, and the tip, last.
         """
         n = L.shape[0]
         site = self.sites[k]
         columns = [liMi[:, c, :3, 3] @ self.tables[k].link.axis for c in site.child_joints]
-        columns += [np.full(n, x) for x in site.frame_x]
+        columns += [np.full(n, x) for x in (*site.frame_x, *site.drive_x)]
         columns += [f * L for f in fractions]
         columns += [f * L for f in self.physics.nodes]
         if self.physics.load_sites:
@@ -329,15 +353,26 @@ class Engine:
         return out
 
     def compose(
-        self, responses: Sequence[Response], liMi: np.ndarray, oMi: np.ndarray, all_frames: bool
+        self,
+        responses: Sequence[Response],
+        liMi: np.ndarray,
+        oMi: np.ndarray,
+        all_frames: bool,
+        drives: DriveForces | None = None,
     ) -> Chain:
         """Section transforms where something rides, the deflected joints and frames.
+
+        Every link is a cantilever clamped at its joint; a joint that gives turns on top
+        of that (:meth:`boomkit.drives.Drives.turns`): oD[i] = oD[parent] · section ·
+        liMi[i] · turn(δθ).
 
         Args:
             responses: every link's sections and response.
             liMi: rigid joint placements in their parents, (n, joints, 4, 4).
             oMi: rigid joint placements in the base frame, (n, joints, 4, 4).
             all_frames: compose every frame, not only the endpoint's.
+            drives: the drives' forces (cylinders, compliant joints); ``None``: no joint
+                turns.
         """
         n = liMi.shape[0]
         ride_x: list[np.ndarray] = []
@@ -369,6 +404,7 @@ class Engine:
         transforms = {key_: placed[:, i] for i, key_ in enumerate(ride_key)}
         oD = np.empty_like(oMi)
         oD[:, 0] = EYE4
+        turns = {} if drives is None else self.drive.turns(responses, liMi, transforms, drives)
         for i in range(1, self.nj):
             parent = self.parents[i]
             at = self.joint_site.get(i)
@@ -376,6 +412,9 @@ class Engine:
                 oD[:, i] = oD[:, parent] @ liMi[:, i]
             else:
                 oD[:, i] = oD[:, parent] @ transforms[at] @ liMi[:, i]
+            turn = turns.get(i)
+            if turn is not None:
+                turn_joint(oD[:, i], self.subspace[i], turn)
         if all_frames:
             on = np.repeat(self._frame_eyes, n, axis=0)
             for f, at in self._frame_site.items():
@@ -391,6 +430,32 @@ class Engine:
             carried = oD[:, j] if at is None else oD[:, j] @ transforms[at]
             oMf_d = (carried @ placement)[:, None]
         return transforms, oD, oMf_r, oMf_d
+
+    def bent_placements(self, chain: Chain, liMi: np.ndarray) -> np.ndarray:
+        """Each joint's deflected placement in its parent's, (n, joints, 4, 4).
+
+        The section it rides on times its rigid placement, and its turn where it gives.
+        """
+        transforms, oD = chain[0], chain[1]
+        bent = liMi.copy()
+        for i, at in self.joint_site.items():
+            bent[:, i] = transforms[at] @ liMi[:, i]
+        for i in self.drive.giving:
+            parent = oD[:, self.parents[i]]
+            rot = np.swapaxes(parent[:, :3, :3], 1, 2)
+            bent[:, i, :3, :3] = rot @ oD[:, i, :3, :3]
+            bent[:, i, :3, 3] = (rot @ (oD[:, i, :3, 3] - parent[:, :3, 3])[..., None])[..., 0]
+        return bent
+
+    def drives(
+        self,
+        wrench: np.ndarray,
+        liMi: np.ndarray,
+        chain: Chain | None = None,
+        responses: Sequence[Response] = (),
+    ) -> DriveForces | None:
+        """The drives' forces (:meth:`boomkit.drives.Drives.forces`); ``None`` without drives."""
+        return self.drive.forces(wrench, liMi, chain, responses)
 
     def evaluate(
         self,
@@ -450,8 +515,13 @@ class Engine:
         fext = external_wrenches(case, oMi)
         gravity, static, wrench = kin.statics(q, liMi, oMi, fext)
         spans = current_spans(case, liMi)
-        loads: Sequence[LinkLoads] = beam_loads(case, liMi, oMi, wrench, spans)
-        points = [ld.positions.shape[1] for ld in loads]
+        drives = self.drives(wrench, liMi)
+        loads: Sequence[LinkLoads] = beam_loads(case, liMi, oMi, wrench, spans, drives)
+        # The point loads the load case gives: the cylinders' forces come after them.
+        points = [
+            ld.positions.shape[1] - t.inputs.drives
+            for ld, t in zip(loads, case.tables, strict=True)
+        ]
         key = tuple(float(f) for f in sensor_fractions)
         loads = self.physics.prepare(loads, spans)
         responses = self.responses(loads, points, spans, liMi, key, shapes)
@@ -468,9 +538,10 @@ class Engine:
             wrench=wrench,
             loads=loads,
             responses=responses,
-            chain=self.compose(responses, liMi, oMi, all_frames),
+            chain=self.compose(responses, liMi, oMi, all_frames, drives),
             iterations=np.zeros(n, dtype=int),
             check_buckling=check_buckling,
+            drives=drives,
         )
         # Given shapes are the answer in any theory.
         done = first if shapes is not None else self.physics.solve(self, first, skip_implausible)
@@ -487,13 +558,14 @@ class Engine:
         tip_disp = np.zeros((n, nl, 3))
         tip_rotvec = np.zeros((n, nl, 3))
         for k, r in enumerate(ev.responses):
-            nc, nf = len(self.sites[k].child_joints), len(self.sites[k].frames)
+            nc, nf = len(self.sites[k].child_joints), self.sites[k].riding
             sensor_rot[:, k] = r.rot[:, nc + nf : nc + nf + ns]
             tip_disp[:, k] = r.disp[:, -1]
             tip_rotvec[:, k] = r.rot[:, -1]
         end = self.frame_id if ev.all_frames else 0
         # The own tip rotation about the joint axis: (jRb r) · a = r · (jRbᵀ a).
         tip_rotation = (tip_rotvec * self._axis_in_beam).sum(-1)
+        force, length, stroke, turns = self.drive.report(ev)
         return BatchState(
             q=q,
             endpoint_rigid=oMf_r[:, end, :3, 3],
@@ -516,6 +588,10 @@ class Engine:
             iterations=ev.iterations,
             theory=self.theory,
             refused=ev.refused,
+            cylinder_force=force,
+            cylinder_length=length,
+            stroke_change=stroke,
+            joint_turn=turns,
         )
 
     def jacobian(self, state: BatchState, deflected: bool = True) -> np.ndarray:
@@ -594,4 +670,6 @@ class Engine:
             theory=self.theory,
             iterations=int(state.iterations[i]) if state.iterations is not None else 0,
             warnings=state.warnings(i),
+            cylinders=self.drive.cylinder_states(state, i),
+            compliances=self.drive.compliant_joints(state, i),
         )

@@ -1093,6 +1093,13 @@ def _read_drives(
         if j in driven:
             raise URDFError(str(path), f"joint '{name}' has two drives (<{driven[j]}> twice)")
         driven[j] = "cylinder"
+        for key, what in (("parent_xyz", "parent"), ("child_xyz", "child")):
+            if element.get(key) is None:
+                raise URDFError(
+                    str(path),
+                    f"<cylinder joint='{name}'>: {key} is missing (its attachment in the "
+                    f"{what} link's frame: x y z in metres)",
+                )
         parent_point = np.array(_floats(path, element, "parent_xyz", 3, ""))
         child_point = np.array(_floats(path, element, "child_xyz", 3, ""))
         stiffness = _positive(path, "cylinder", element, "stiffness", "N/m")
@@ -1109,7 +1116,11 @@ def _read_drives(
         rod = rod_in_parent[:3, :3] @ child_point + rod_in_parent[:3, 3]
         length = float(np.linalg.norm(rod - base))
         axis = rod_in_parent[:3, :3] @ joint.axis
-        lever = float(np.linalg.norm(np.cross(axis, rod - rod_in_parent[:3, 3])))
+        # The lever arm of the cylinder's force about the joint axis, dℓ/dθ: a rod end
+        # off the axis is not enough (the cylinder may point through the joint).
+        lever = abs(
+            float(np.cross(axis, rod - rod_in_parent[:3, 3]) @ (rod - base)) / max(length, MIN_SPAN)
+        )
         if length < MIN_SPAN or lever < MIN_SPAN:
             raise URDFError(
                 str(path),

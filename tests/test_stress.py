@@ -244,7 +244,7 @@ def test_internal_forces_along_the_span_match_the_fe_element_ends(
     )
     boom = boomkit.load(stressed_urdf(tmp_path))
     q, load = np.radians((0, 37, -5, 35)), boomkit.Load(density=19646, wind_pressure=250)
-    _, ends = fe_opensees.opensees_solve(boom, q, load, 16, corotational=corotational)
+    ends = fe_opensees.opensees_solve(boom, q, load, 16, corotational=corotational).ends
     engine = boom.engine(load, theory=theory)
     state = engine.evaluate(q[None])
     for t, ld in zip(engine.tables, state.loads, strict=True):

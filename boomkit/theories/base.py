@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, ClassVar, NamedTuple, TypeVar
 import numpy as np
 
 from boomkit.errors import ArgumentError, BoomkitError
-from boomkit.statics import LinkLoads
+from boomkit.statics import DriveForces, LinkLoads
 
 if TYPE_CHECKING:
     from boomkit.deflection import Engine
@@ -57,7 +57,8 @@ class Response(NamedTuple):
 
 
 #: The deflected chain: the section transforms where something rides ((link, site) →
-#: (n, 4, 4)), the deflected joint placements (n, joints, 4, 4), and the rigid and
+#: (n, 4, 4); and (drives.TURN, joint) → the turn δθ [rad] (n,) of each joint a
+#: cylinder drives), the deflected joint placements (n, joints, 4, 4), and the rigid and
 #: deflected frame placements (n, frames, 4, 4) (only the endpoint's unless all frames).
 Chain = tuple[dict[tuple[int, int], np.ndarray], np.ndarray, np.ndarray, np.ndarray]
 
@@ -86,6 +87,8 @@ class Evaluation:
         check_buckling: whether the theory is to refuse an equilibrium past buckling
             that the loads do not excite (second order's sideways probe); the
             intermediate iterates of a solver, whose final answer is checked, skip it.
+        drives: the forces of the joints' drives (cylinders, compliant joints) the chain
+            was composed with, ``None`` for a boom without drives.
     """
 
     q: np.ndarray
@@ -104,6 +107,7 @@ class Evaluation:
     iterations: np.ndarray
     refused: np.ndarray | None = None
     check_buckling: bool = True
+    drives: DriveForces | None = None
 
 
 class Theory:
