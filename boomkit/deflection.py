@@ -33,6 +33,7 @@ from boomkit.model import BoomModel, Load
 from boomkit.states import BatchState, LinkDeflection, PoseState
 from boomkit.statics import LinkLoads, LoadCase, beam_loads, current_spans, external_wrenches
 from boomkit.theories import DEFAULT_THEORY, Chain, Evaluation, Response, Theory, theory_named
+from boomkit.theories.second_order import euler_ratios
 
 __all__ = ["Engine", "Shape", "section_placements"]
 
@@ -502,6 +503,8 @@ class Engine:
             iterations=ev.iterations,
             theory=self.theory,
             refused=ev.refused,
+            euler_ratio=euler_ratios(self.tables, ev.loads) if self.tables else np.zeros((n, 0)),
+            link_names=tuple(t.link.name for t in self.tables),
         )
 
     def jacobian(self, state: BatchState, deflected: bool = True) -> np.ndarray:

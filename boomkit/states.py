@@ -19,6 +19,7 @@ __all__ = [
     "DEFAULT_THEORY",
     "IMPLAUSIBLE_FRACTION",
     "IMPLAUSIBLE_ROTATION",
+    "LINEAR_EULER_LIMIT",
     "LINEAR_FRACTION_LIMIT",
     "SECOND_ORDER_ROTATION_LIMIT",
     "THEORIES",
@@ -33,6 +34,10 @@ __all__ = [
 #: the README: linear statics err by up to about 1.5 × deviation / the boom's length
 #: (the flexible spans added up; 1 % at 0.7 % of it in raised poses) …
 LINEAR_FRACTION_LIMIT = 0.01
+#: … and by about the compression over the Euler load of a link (its beam-column
+#: effect: 9.9 % at 0.1 of it, a tip-loaded column against the corotational FE), so
+#: beyond this fraction …
+LINEAR_EULER_LIMIT = 0.1
 #: … second order by under 0.1 % while every link's own tip rotation stays under
 #: 0.07 rad (0.52 % at 0.14 rad) [rad] …
 SECOND_ORDER_ROTATION_LIMIT = 0.07
@@ -89,6 +94,9 @@ class BatchState:
         theory: ``linear`` or ``second-order``.
         refused: poses whose linear answer was already implausible, so that second
             order did not iterate them (their numbers are not an answer), (n,) or ``None``.
+        euler_ratio: each flexible link's axial compression over its Euler load as a
+            cantilever clamped at its joint (0 in tension), (n, nlinks), or ``None``.
+        link_names: the flexible links' names, in the order of the link axes.
     """
 
     q: np.ndarray
@@ -112,6 +120,8 @@ class BatchState:
     iterations: np.ndarray | None = None
     theory: str = "linear"
     refused: np.ndarray | None = None
+    euler_ratio: np.ndarray | None = None
+    link_names: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.iterations is None:
@@ -174,8 +184,16 @@ class BatchState:
     def inaccurate(self) -> np.ndarray:
         """Poses outside the accuracy of their theory (module constants), (n,) bool."""
         if self.theory == "linear":
-            return self.deviation > LINEAR_FRACTION_LIMIT * self.boom_length
+            out = self.deviation > LINEAR_FRACTION_LIMIT * self.boom_length
+            return out | (self.largest_euler_ratio > LINEAR_EULER_LIMIT)
         return self.largest_rotation > SECOND_ORDER_ROTATION_LIMIT
+
+    @property
+    def largest_euler_ratio(self) -> np.ndarray:
+        """Largest compression over its Euler load of any flexible link, (n,) (0 unknown)."""
+        if self.euler_ratio is None or not self.euler_ratio.size:
+            return np.zeros(self.q.shape[0])
+        return self.euler_ratio.max(axis=1)
 
     def warnings(self, i: int) -> tuple[str, ...]:
         """What a user should know about the accuracy of pose ``i``, one line each."""
@@ -187,6 +205,15 @@ class BatchState:
                 f"the deviation is {100 * ratio:.2g} % of the boom's length: linear statics err "
                 f"by up to about {150 * ratio:.2g} % here (against a corotational FE); use "
                 "--theory second-order"
+            )
+        euler = float(self.largest_euler_ratio[i])
+        if self.theory == "linear" and euler > LINEAR_EULER_LIMIT:
+            assert self.euler_ratio is not None
+            name = self.link_names[int(np.argmax(self.euler_ratio[i]))]
+            out.append(
+                f"link '{name}' is compressed to {euler:.2g} of its Euler load: linear statics "
+                f"miss its beam-column effect and err by about {100 * euler:.2g} % here "
+                "(against a corotational FE); use --theory second-order"
             )
         if self.theory == "second-order" and rotation > SECOND_ORDER_ROTATION_LIMIT:
             out.append(
@@ -202,7 +229,7 @@ class BatchState:
             value = getattr(self, name)
             if name == "loads":
                 value = tuple(ld.select(keep) for ld in value)
-            elif name != "theory" and value is not None:
+            elif name not in ("theory", "link_names") and value is not None:
                 value = value[keep]
             fields[name] = value
         return BatchState(**fields)

@@ -1,14 +1,19 @@
 """The second-order theory: the loads in equilibrium on the deflected geometry.
 
-By fixed-point iteration from the linear answer. Each iteration resolves gravity and the
-external loads in the bent links' joint frames, runs RNEA on the deflected chain (each
-child's wrench through its displaced lever arm, and the displaced weight of every
-flexible link and what rides on it as an extra moment at its joint), and adds to each
-cantilever the moment ∫ₓᴸ u′(ξ) × V(ξ) dξ that its outboard loads V gain from the
-deflection u — the beam-column effect, by which a compressed raised link bends more — as
-couples at Gauss nodes along the span. A converged equilibrium is then probed for
-buckling with a sideways disturbance (:meth:`SecondOrder._probe`): the loads alone excite
-no instability where they have no lateral component.
+By Anderson-accelerated fixed-point iteration from the linear answer. Each iteration
+resolves gravity and the external loads in the bent links' joint frames, runs RNEA on
+the deflected chain (each child's wrench through its displaced lever arm, and the
+displaced weight of every flexible link and what rides on it as an extra moment at its
+joint), and adds to each cantilever the response to the moment ∫ₓᴸ u′(ξ) × V(ξ) dξ that
+its outboard loads V gain from the deflection u — the beam-column effect, by which a
+compressed raised link bends more — integrated exactly along the span
+(:mod:`boomkit.theories.beam_column`). Plain iteration shrinks the change by the
+compression over the critical load per step (0.95 near buckling: hundreds of steps);
+Anderson's mixing of the last few iterates (:func:`_anderson`) converges in a few
+dozen there and in as few as plain iteration elsewhere. Each pose is iterated until it
+has converged, and no further. A converged equilibrium is then probed for buckling with a
+sideways disturbance (:meth:`SecondOrder._probe`): the loads alone excite no instability
+where they have no lateral component.
 """
 
 from __future__ import annotations
@@ -22,28 +27,33 @@ from boomkit.errors import BoomkitError
 from boomkit.kinematics import cross3
 from boomkit.statics import LinkLoads, beam_loads, external_wrenches
 from boomkit.theories.base import Chain, Evaluation, Response, Theory, register_theory
+from boomkit.theories.beam_column import (
+    GAUSS_F,
+    GAUSS_FIT,
+    GAUSS_W,
+    basis,
+    beam_column_response,
+    slope_polynomial,
+)
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
     from boomkit.deflection import Engine
+    from boomkit.statics import LinkTable
 
-__all__ = ["SECOND_ORDER_ITERATIONS", "SECOND_ORDER_TOL", "SecondOrder"]
+__all__ = ["SECOND_ORDER_ITERATIONS", "SECOND_ORDER_TOL", "SecondOrder", "euler_ratios"]
 
-#: Gauss–Legendre nodes and weights on [0, 1]: where second-order statics integrates
-#: along each span.
-_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(8)
-_GAUSS_F, _GAUSS_W = (_NODES + 1.0) / 2.0, _WEIGHTS / 2.0
-#: The slope between the Gauss nodes: the polynomial of degree 7 through them, whose
-#: coefficients (in powers of the span fraction) this matrix gives.
-_GAUSS_FIT = np.linalg.inv(np.vander(_GAUSS_F, _GAUSS_F.size, increasing=True))
+_GAUSS_F, _GAUSS_W, _GAUSS_FIT = GAUSS_F, GAUSS_W, GAUSS_FIT
 _POWERS = np.add.outer(np.arange(_GAUSS_F.size), np.arange(_GAUSS_F.size)).reshape(-1) + 1
-#: Second-order iteration: stop when no link's tip and no endpoint moves by more than
-#: this between two iterations [m] (each iteration shrinks the change 20- to 100-fold,
-#: so what is left is a few nanometres) …
+#: Second-order iteration: a pose has converged when no link's tip and not the endpoint
+#: moves by more than this in an iteration [m] …
 SECOND_ORDER_TOL = 1e-7
-#: … within this many iterations, or refuse the pose.
-SECOND_ORDER_ITERATIONS = 40
+#: … within this many iterations, or the pose is refused (Anderson's converges in a
+#: few where a plain iteration would, and in about 30 at 0.95 of the buckling load).
+SECOND_ORDER_ITERATIONS = 60
+#: Anderson's memory: the last this many iterates are mixed.
+_MEMORY = 5
 #: The sideways disturbance of the buckling probe: every link's tip by this fraction of
 #: its span (small enough to stay linear, far above the tolerance).
 _PROBE = 1e-4
@@ -51,12 +61,140 @@ _PROBE = 1e-4
 _SELF_WEIGHT_CRITICAL = 7.837
 
 
+def euler_ratios(tables: Sequence[LinkTable], loads: Sequence[LinkLoads]) -> np.ndarray:
+    """Each link's compression over its own Euler load, (n, links).
+
+    The link as a cantilever clamped at its joint, by Dunkerley's sum (a lower bound
+    of the critical load, within a few per cent): every point force pushing towards
+    the root at a from it over π²EI/4a², plus the axial self-weight over 7.84 EI/L²
+    (the critical total weight of a uniform cantilever), EI the smaller of its two.
+    """
+    out = []
+    for t, ld in zip(tables, loads, strict=True):
+        EI = min(t.stiffness.EI, t.stiffness.EI_lateral)
+        L = ld.length
+        push = np.maximum(-ld.forces[..., 0], 0.0)
+        a = ld.positions
+        point = (push * 4.0 * a * a).sum(axis=1) / (np.pi**2 * EI)
+        weight = np.maximum(-(ld.q_root[:, 0] + ld.q_tip[:, 0]) / 2.0 * L, 0.0)
+        out.append(point + weight * L * L / (_SELF_WEIGHT_CRITICAL * EI))
+    return np.stack(out, axis=1)
+
+
+def _flatten(responses: Sequence[Response], n: int) -> np.ndarray:
+    """The iterated state of n poses: every section's displacement and rotation, (n, D)."""
+    parts = [a.reshape(n, a[0].size if n else a.size) for r in responses for a in (r.disp, r.rot)]
+    return np.concatenate([np.zeros((n, 0)), *parts], axis=1)
+
+
+def _unflatten(state: np.ndarray, like: Sequence[Response]) -> list[Response]:
+    """Responses of the sections of ``like`` holding the state ``state`` (:func:`_flatten`)."""
+    out, at = [], 0
+    for r in like:
+        size = r.disp[0].size
+        disp = state[:, at : at + size].reshape(r.disp.shape)
+        rot = state[:, at + size : at + 2 * size].reshape(r.rot.shape)
+        out.append(Response(r.x, disp, rot))
+        at += 2 * size
+    return out
+
+
+def _anderson(
+    mapped: np.ndarray, residual: np.ndarray, d_mapped: np.ndarray, d_residual: np.ndarray
+) -> np.ndarray:
+    """Anderson's next iterate (type II) of each pose from its last few, (n, D).
+
+    The combination of the last iterates whose residual (mapped − iterate) is least in
+    the least-squares sense: x = G − ΔG γ, γ minimising |F − ΔF γ|. Empty columns of
+    the history (all zero) get γ = 0.
+
+    Args:
+        mapped: G(x) of the current iterates, (n, D).
+        residual: F = G(x) − x, (n, D).
+        d_mapped: differences of successive G, (n, m, D).
+        d_residual: differences of successive F, (n, m, D).
+    """
+    gram = np.einsum("nid,njd->nij", d_residual, d_residual)
+    rhs = np.einsum("nid,nd->ni", d_residual, residual)
+    scale = np.trace(gram, axis1=1, axis2=2)
+    # Regularised (by 1e-10 of the trace): nearly parallel differences give no
+    # large γ; empty columns none at all.
+    gram = gram + (1e-10 * scale + 1e-300)[:, None, None] * np.eye(gram.shape[1])
+    gamma = np.linalg.solve(gram, rhs[..., None])[..., 0]
+    return mapped - np.einsum("ni,nid->nd", gamma, d_mapped)
+
+
+def _take_chain(chain: Chain, keep: np.ndarray) -> Chain:
+    transforms, oD, oMf_r, oMf_d = chain
+    return {k: v[keep] for k, v in transforms.items()}, oD[keep], oMf_r[keep], oMf_d[keep]
+
+
+def _take(first: Evaluation, keep: np.ndarray) -> Evaluation:
+    """The poses ``keep`` of an evaluation (what an iteration reads of it)."""
+    return replace(
+        first,
+        q=first.q[keep],
+        liMi=first.liMi[keep],
+        oMi=first.oMi[keep],
+        spans=first.spans[keep],
+        gravity=first.gravity[keep],
+        static=first.static[keep],
+        wrench=first.wrench[keep],
+        loads=[ld.select(keep) for ld in first.loads],
+        responses=[Response(r.x[keep], r.disp[keep], r.rot[keep]) for r in first.responses],
+        chain=_take_chain(first.chain, keep),
+        iterations=first.iterations[keep],
+    )
+
+
+class _Answer:
+    """The converged results of all n poses, filled in as poses converge."""
+
+    def __init__(self, first: Evaluation) -> None:
+        self.loads = [ld.select(np.arange(ld.length.shape[0])) for ld in first.loads]
+        self.responses = [Response(r.x, r.disp.copy(), r.rot.copy()) for r in first.responses]
+        transforms, oD, oMf_r, oMf_d = first.chain
+        self.chain: Chain = (
+            {k: v.copy() for k, v in transforms.items()},
+            oD.copy(),
+            oMf_r,
+            oMf_d.copy(),
+        )
+        self.static = first.static.copy()
+        self.wrench = first.wrench.copy()
+
+    def put(
+        self,
+        at: np.ndarray,
+        loads: Sequence[LinkLoads],
+        responses: Sequence[Response],
+        chain: Chain,
+        static: np.ndarray,
+        wrench: np.ndarray,
+    ) -> None:
+        """Store the results of the poses ``at`` (indices into all n)."""
+        for full, part in zip(self.loads, loads, strict=True):
+            for name in ("q_root", "q_tip", "forces", "moments"):
+                getattr(full, name)[at] = getattr(part, name)
+        for full_r, part_r in zip(self.responses, responses, strict=True):
+            full_r.disp[at] = part_r.disp
+            full_r.rot[at] = part_r.rot
+        for key, value in chain[0].items():
+            self.chain[0][key][at] = value
+        self.chain[1][at] = chain[1]
+        self.chain[3][at] = chain[3]
+        self.static[at] = static
+        self.wrench[at] = wrench
+
+
 @register_theory
 class SecondOrder(Theory):
     """Equilibrium on the bent boom (module docstring).
 
-    Sections at the Gauss nodes (the slopes the couples and the shortening need) and at
-    every point load (their displaced lever arms), couples at the Gauss nodes.
+    Sections at the Gauss nodes (the slopes the beam-column moment and the shortening
+    need) and at every point load (their displaced lever arms). The loads carry zero
+    couples at the nodes: the beam-column moment is no point load but a distributed one
+    whose response the theory adds (:func:`~boomkit.theories.beam_column.beam_column_response`).
     """
 
     name = "second-order"
@@ -69,6 +207,11 @@ class SecondOrder(Theory):
         self._shortening_basis: dict[
             tuple[int, tuple[float, ...]], tuple[np.ndarray, np.ndarray]
         ] = {}
+        #: While set, the engine's responses leave the shortening to the theory (which
+        #: adds it once the beam-column response is in).
+        self._deferred = False
+        #: Per (link, sensor fractions) of a fixed-geometry link: its beam-column basis.
+        self._basis: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
 
     def shortening(
         self,
@@ -79,7 +222,7 @@ class SecondOrder(Theory):
         L: np.ndarray,
         rot: np.ndarray,
         fixed: bool,
-    ) -> np.ndarray:
+    ) -> np.ndarray | None:
         """How far sections move back along the span as the link bends [m], (n, s).
 
         An inextensible centreline that bends with slopes v′, w′ brings the section at x
@@ -88,8 +231,11 @@ class SecondOrder(Theory):
         integral is exact for the polynomial slopes of distributed and end loads. Only
         the sections that carry something (children, frames) and the tip move; the
         others' shortening changes no lever arm by more than a few parts in 10⁵ of the
-        second-order correction and is left out.
+        second-order correction and is left out. ``None`` while the theory computes the
+        responses without it (it adds it after the beam-column response).
         """
+        if self._deferred:
+            return None
         nc, nf, ns, ng, _ = engine.counts(k, key, 0)
         g0 = nc + nf + ns
         nodes = rot[:, g0 : g0 + ng]
@@ -123,10 +269,10 @@ class SecondOrder(Theory):
         return out
 
     def solve(self, engine: Engine, first: Evaluation, skip_implausible: bool) -> Evaluation:
-        """Fixed-point iteration of the loads on the deflected geometry (module docstring).
+        """Iterate the loads on the deflected geometry to equilibrium (module docstring).
 
-        Poses whose linear answer is implausible are, with ``skip_implausible``, carried
-        along without being waited for and flagged as refused.
+        Poses whose linear answer is implausible are, with ``skip_implausible``, not
+        iterated but flagged as refused (their numbers are the linear ones).
 
         Raises:
             BoomkitError: the iteration does not converge.
@@ -135,77 +281,151 @@ class SecondOrder(Theory):
         skip = np.zeros(n, dtype=bool)
         if skip_implausible:
             skip = engine.batch_state(first).implausible()
-        loads, responses, chain, static, wrench, iterations = self._iterate(engine, first, skip)
+        answer, iterations = self._iterate(engine, first, skip)
         return replace(
             first,
-            loads=loads,
-            responses=responses,
-            chain=chain,
-            static=static,
-            wrench=wrench,
+            loads=answer.loads,
+            responses=answer.responses,
+            chain=answer.chain,
+            static=answer.static,
+            wrench=answer.wrench,
             iterations=iterations,
             refused=skip,
         )
 
     def _iterate(
         self, engine: Engine, first: Evaluation, skip: np.ndarray
-    ) -> tuple[Sequence[LinkLoads], Sequence[Response], Chain, np.ndarray, np.ndarray, np.ndarray]:
-        """The iteration: loads, responses, chain, static torques, wrenches, iterations.
+    ) -> tuple[_Answer, np.ndarray]:
+        """The iteration of every pose not skipped, until each has converged.
+
+        The state iterated is every section's displacement and rotation (from which the
+        chain and the loads follow). Each iteration maps the poses still moving
+        (:meth:`_map`); a pose whose tips and endpoint the map moves by less than
+        :data:`SECOND_ORDER_TOL` has converged (its answer is that mapped state, as a
+        plain iteration's would be) and leaves the iteration. The others go on from
+        Anderson's mix of their last iterates, restarted (a plain step) wherever the
+        residual grew.
+
+        Returns:
+            The answer and each pose's iterations.
 
         Raises:
             BoomkitError: a pose does not converge, or converges to an equilibrium past
                 buckling (:meth:`_probe`).
         """
-        loads, responses, chain = first.loads, first.responses, first.chain
         n = first.q.shape[0]
+        answer = _Answer(first)
         iterations = np.zeros(n, dtype=int)
-        previous = self._watch(engine, responses, chain)
-        change = np.full(n, np.inf)
-        ratio = np.zeros(n)
-        growing = np.zeros(n, dtype=int)
+        active = np.flatnonzero(~skip)
+        sub = _take(first, active)
+        loads, state, chain = sub.loads, sub.responses, sub.chain
+        x = _flatten(state, active.size)
+        watch = self._watch(engine, state, chain)
+        last_norm = np.full(active.size, np.inf)
+        growing = np.zeros(active.size, dtype=int)
+        ratio = np.zeros(active.size)
+        d_mapped = np.zeros((active.size, _MEMORY, x.shape[1]))
+        d_residual = np.zeros_like(d_mapped)
+        prev_mapped = prev_residual = None
+        change = np.zeros(active.size)
+        iteration = 0
         for iteration in range(1, SECOND_ORDER_ITERATIONS + 1):
-            loads, responses, chain, static, wrench = self._step(
-                engine, first, loads, responses, chain
-            )
-            now = self._watch(engine, responses, chain)
-            step = np.abs(now - previous).max(axis=1)
-            previous = now
-            growing = np.where(step > change, growing + 1, 0)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ratio = np.where(np.isfinite(change) & (change > 0), step / change, 0.0)
-            # Poses already refused as implausible are carried along, not waited for.
-            change = np.where(skip, 0.0, step)
-            growing[skip] = 0
-            moving = change >= SECOND_ORDER_TOL
-            iterations[~moving & (iterations == 0)] = iteration
-            if not moving.any():
-                if first.check_buckling:
-                    self._probe(engine, first, skip, loads, responses, chain)
-                return loads, responses, chain, static, wrench, iterations
-            if np.any(growing >= 3) or not np.all(np.isfinite(change)):
+            if not active.size:
                 break
-        bad = int(np.flatnonzero(change >= SECOND_ORDER_TOL)[0])
-        if growing[bad] >= 3 and np.isfinite(ratio[bad]):
-            raise BoomkitError(self._buckled(engine, loads, bad, ratio[bad]))
-        raise BoomkitError(
-            f"second-order statics do not converge at pose {bad} (the endpoint still moves "
-            f"{change[bad]:.3g} m per iteration after {iteration}): the boom is too soft for "
-            "its loads, or near buckling; check the EI values and the loads, or use "
-            "--theory linear"
-        )
+            loads, mapped_r, static, wrench = self._map(engine, sub, loads, state, chain)
+            mapped_chain = engine.compose(mapped_r, sub.liMi, sub.oMi, sub.all_frames)
+            mapped_watch = self._watch(engine, mapped_r, mapped_chain)
+            change = np.abs(mapped_watch - watch).max(axis=1)
+            mapped = _flatten(mapped_r, active.size)
+            residual = mapped - x
+            done = change < SECOND_ORDER_TOL
+            if done.any():
+                answer.put(
+                    active[done],
+                    [ld.select(done) for ld in loads],
+                    [Response(r.x, r.disp[done], r.rot[done]) for r in mapped_r],
+                    _take_chain(mapped_chain, done),
+                    static[done],
+                    wrench[done],
+                )
+                iterations[active[done]] = iteration
+            if not np.all(np.isfinite(change)):
+                break
+            norm = np.sqrt((residual * residual).sum(axis=1))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = np.where(np.isfinite(last_norm), norm / last_norm, 0.0)
+            grew = norm > last_norm
+            growing = np.where(grew, growing + 1, 0)
+            if np.any(growing[~done] >= 3):
+                break
+            if done.all():
+                active = active[:0]
+                break
+            # Anderson's history: the differences of successive maps and residuals,
+            # cleared where the residual grew (a plain step from there).
+            if prev_mapped is not None:
+                slot = (iteration - 2) % _MEMORY
+                d_mapped[:, slot] = mapped - prev_mapped
+                d_residual[:, slot] = residual - prev_residual
+            d_mapped[grew] = 0.0
+            d_residual[grew] = 0.0
+            if done.any():
+                keep = ~done
+                active, sub = active[keep], _take(sub, keep)
+                loads = [ld.select(keep) for ld in loads]
+                mapped_r = [Response(r.x[keep], r.disp[keep], r.rot[keep]) for r in mapped_r]
+                mapped_chain, mapped_watch = _take_chain(mapped_chain, keep), mapped_watch[keep]
+                mapped, residual, norm = mapped[keep], residual[keep], norm[keep]
+                d_mapped, d_residual = d_mapped[keep], d_residual[keep]
+                growing, ratio = growing[keep], ratio[keep]
+            prev_mapped, prev_residual, last_norm = mapped, residual, norm
+            mixing = d_residual.any(axis=(1, 2))
+            if mixing.any():
+                x = mapped.copy()
+                x[mixing] = _anderson(
+                    mapped[mixing], residual[mixing], d_mapped[mixing], d_residual[mixing]
+                )
+                state = _unflatten(x, mapped_r)
+                chain = engine.compose(state, sub.liMi, sub.oMi, sub.all_frames)
+                watch = self._watch(engine, state, chain)
+            else:
+                x, state, chain, watch = mapped, mapped_r, mapped_chain, mapped_watch
+        if active.size:
+            bad = int(np.argmax(np.where(np.isfinite(change), change, np.inf)))
+            pose = int(active[bad])
+            if growing[bad] >= 3 and np.isfinite(ratio[bad]):
+                raise BoomkitError(self._buckled(engine, loads, bad, pose, float(ratio[bad])))
+            raise BoomkitError(
+                f"second-order statics do not converge at pose {pose} (the endpoint still "
+                f"moves {change[bad]:.3g} m per iteration after {iteration}): the boom is too "
+                "soft for its loads, or near buckling; check the EI values and the loads, or "
+                "use --theory linear"
+            )
+        if first.check_buckling:
+            self._probe(engine, first, skip, answer)
+        return answer, iterations
 
-    def _step(
+    def _map(
         self,
         engine: Engine,
         first: Evaluation,
         loads: Sequence[LinkLoads],
         responses: Sequence[Response],
         chain: Chain,
-    ) -> tuple[list[LinkLoads], list[Response], Chain, np.ndarray, np.ndarray]:
-        """One iteration: the loads on the geometry of ``chain``, and their response.
+    ) -> tuple[list[LinkLoads], list[Response], np.ndarray, np.ndarray]:
+        """One iteration: the loads on the geometry of ``responses`` (and its ``chain``).
+
+        Args:
+            engine: the engine.
+            first: the poses' evaluation (their rigid geometry).
+            loads: the loads of the last iteration (their displaced weight and
+                point loads give the extra moments at the joints).
+            responses: the deflection to load.
+            chain: its deflected chain.
 
         Returns:
-            The loads, responses and chain, the static torques and the joint wrenches.
+            The loads, their responses (the beam-column effect of ``responses``
+            included), the static torques and the joint wrenches.
         """
         q, liMi, spans = first.q, first.liMi, first.spans
         key, points = first.key, first.points
@@ -237,42 +457,90 @@ class SecondOrder(Theory):
         mixed = bent.copy()
         mixed[..., :3, 3] = liMi[..., :3, 3]
         base = beam_loads(case, mixed, oD, wrench, spans)
-        new_loads = [
-            self.with_couples(ld, spans[:, k], self._couples(engine, k, ld, r, spans[:, k], key))
-            for k, (ld, r) in enumerate(zip(base, responses, strict=True))
+        new_loads = [self.with_couples(ld, spans[:, k]) for k, ld in enumerate(base)]
+        self._deferred = True
+        try:
+            linear = engine.responses(new_loads, points, spans, liMi, key, None)
+        finally:
+            self._deferred = False
+        new_responses = [
+            self._bend(engine, k, key, ld, old, r, spans[:, k], points[k])
+            for k, (ld, old, r) in enumerate(zip(new_loads, responses, linear, strict=True))
         ]
-        new_responses = engine.responses(new_loads, points, spans, liMi, key, None)
-        new_chain = engine.compose(new_responses, liMi, first.oMi, first.all_frames)
-        return new_loads, new_responses, new_chain, static, wrench
+        return new_loads, new_responses, static, wrench
 
-    def _probe(
+    def _bend(
         self,
         engine: Engine,
-        first: Evaluation,
-        skip: np.ndarray,
-        loads: Sequence[LinkLoads],
-        responses: Sequence[Response],
-        chain: Chain,
-    ) -> None:
+        k: int,
+        key: tuple[float, ...],
+        loads: LinkLoads,
+        deflected: Response,
+        linear: Response,
+        L: np.ndarray,
+        points: int,
+    ) -> Response:
+        """Link ``k``'s response: first order's plus the beam-column moment's, shortened.
+
+        Args:
+            engine: the engine.
+            k: the link's index.
+            key: the sensor fractions.
+            loads: its loads.
+            deflected: the deflection whose slopes the loads act through.
+            linear: the first-order response to ``loads``.
+            L: its span [m], (n,).
+            points: its point loads from the load case (the child joints first).
+        """
+        nc, nf, ns, ng, _ = engine.counts(k, key, points)
+        g0 = nc + nf + ns
+        coef = slope_polynomial(deflected.rot[:, g0 : g0 + ng])
+        fixed = k in engine.case.tabulated
+        where = self._basis.get((k, key)) if fixed else None
+        if where is None:
+            # A fixed-geometry link's sections and loads sit where they sit in every pose.
+            f, alpha = linear.x / L[:, None], loads.positions[:, :points] / L[:, None]
+            where = basis(f[0], alpha[0]) if fixed else basis(f, alpha)
+            if fixed:
+                self._basis[(k, key)] = where
+        stiffness = engine.tables[k].stiffness
+        disp, rot = beam_column_response(
+            stiffness, L, coef, loads.q_root, loads.q_tip, loads.forces[:, :points], where
+        )
+        disp += linear.disp
+        rot += linear.rot
+        shortening = self.shortening(engine, k, key, linear.x, L, rot, fixed=fixed)
+        if shortening is not None:
+            disp[..., 0] -= shortening
+        return Response(linear.x, disp, rot)
+
+    def _probe(self, engine: Engine, first: Evaluation, skip: np.ndarray, answer: _Answer) -> None:
         """Refuse an equilibrium past buckling, whatever the loads excite.
 
         The iteration only sees the instability its loads excite: a column exactly
         vertical, or any boom sideways out of the plane its loads act in, has no lateral
-        load, and its unstable straight equilibrium converges at once. So every converged
-        pose with a link in compression is disturbed sideways in both bending directions
-        (a lateral load bending every tip by :data:`_PROBE` of its span), and the
-        disturbance followed for two iterations: it shrinks by the factor ρ per iteration
-        (the compression over the critical load, for the mode it excites most) while
-        the equilibrium is stable, and grows when ρ ≥ 1.
+        load, and its unstable straight equilibrium converges at once (and an
+        accelerated iteration may converge to an unstable equilibrium even where the
+        loads excite it). So every converged pose with a link in compression is disturbed
+        sideways in both bending directions (the response to a lateral load bending every
+        tip by :data:`_PROBE` of its span added to its deflection), and the disturbance
+        followed for two plain iterations: it shrinks by the factor ρ per iteration (the
+        compression over the critical load, for the mode it excites most) while the
+        equilibrium is stable, and grows when ρ ≥ 1.
 
         Raises:
             BoomkitError: a pose past buckling (ρ ≥ 1).
         """
-        compressed = (self._compression(engine, loads) > 0.0).any(axis=1) & ~skip
-        if not compressed.any():
+        loads = answer.loads
+        at = np.flatnonzero((euler_ratios(engine.tables, loads) > 0.0).any(axis=1) & ~skip)
+        if not at.size:
             return
-        spans = first.spans
-        seeded = []
+        sub = _take(first, at)
+        loads = [ld.select(at) for ld in loads]
+        responses = [Response(r.x[at], r.disp[at], r.rot[at]) for r in answer.responses]
+        chain = _take_chain(answer.chain, at)
+        spans = sub.spans
+        lateral_loads = []
         for k, (t, ld) in enumerate(zip(engine.tables, loads, strict=True)):
             L = spans[:, k]
             # The uniform load q that bends a cantilever's tip by δ is 8 EI δ / L⁴.
@@ -280,48 +548,43 @@ class SecondOrder(Theory):
             lateral = np.stack(
                 [np.zeros_like(L), scale * t.stiffness.EI, scale * t.stiffness.EI_lateral], axis=1
             )
-            lateral[~compressed] = 0.0
-            seeded.append(replace(ld, q_root=ld.q_root + lateral, q_tip=ld.q_tip + lateral))
+            zero = np.zeros_like(ld.forces)
+            lateral_loads.append(
+                replace(ld, q_root=lateral, q_tip=lateral, forces=zero, moments=zero)
+            )
+        # The disturbance's response is linear in it (its shortening, of second order
+        # in 1e-4, is left out).
+        self._deferred = True
+        try:
+            bent = engine.responses(lateral_loads, sub.points, spans, sub.liMi, sub.key, None)
+        finally:
+            self._deferred = False
         start = self._watch(engine, responses, chain)
-        s_responses = engine.responses(seeded, first.points, spans, first.liMi, first.key, None)
-        s_chain = engine.compose(s_responses, first.liMi, first.oMi, first.all_frames)
+        s_responses = [
+            Response(r.x, r.disp + b.disp, r.rot + b.rot)
+            for r, b in zip(responses, bent, strict=True)
+        ]
+        s_chain = engine.compose(s_responses, sub.liMi, sub.oMi, sub.all_frames)
         s_loads: Sequence[LinkLoads] = loads
         sizes = []
         for _ in range(2):
-            s_loads, s_responses, s_chain, _, _ = self._step(
-                engine, first, s_loads, s_responses, s_chain
-            )
+            s_loads, s_responses, _, _ = self._map(engine, sub, s_loads, s_responses, s_chain)
+            s_chain = engine.compose(s_responses, sub.liMi, sub.oMi, sub.all_frames)
             sizes.append(np.abs(self._watch(engine, s_responses, s_chain) - start).max(axis=1))
         with np.errstate(divide="ignore", invalid="ignore"):
-            rho = np.where(compressed, sizes[1] / sizes[0], 0.0)
+            rho = sizes[1] / sizes[0]
         rho = np.where(np.isfinite(rho), rho, np.inf)
-        past = np.flatnonzero(compressed & (rho >= 1.0))
+        past = np.flatnonzero(rho >= 1.0)
         if past.size:
-            raise BoomkitError(self._buckled(engine, loads, int(past[0]), float(rho[past[0]])))
+            i = int(past[0])
+            raise BoomkitError(self._buckled(engine, loads, i, int(at[i]), float(rho[i])))
 
     @staticmethod
-    def _compression(engine: Engine, loads: Sequence[LinkLoads]) -> np.ndarray:
-        """Each link's compression over its own Euler load, (n, links).
-
-        The link as a cantilever clamped at its joint, by Dunkerley's sum (a lower bound
-        of the critical load, within a few per cent): every point force pushing towards
-        the root at a from it over π²EI/4a², plus the axial self-weight over 7.84 EI/L²
-        (the critical total weight of a uniform cantilever), EI the smaller of its two.
-        """
-        out = []
-        for t, ld in zip(engine.tables, loads, strict=True):
-            EI = min(t.stiffness.EI, t.stiffness.EI_lateral)
-            L = ld.length
-            push = np.maximum(-ld.forces[..., 0], 0.0)
-            a = ld.positions
-            point = (push * 4.0 * a * a).sum(axis=1) / (np.pi**2 * EI)
-            weight = np.maximum(-(ld.q_root[:, 0] + ld.q_tip[:, 0]) / 2.0 * L, 0.0)
-            out.append(point + weight * L * L / (_SELF_WEIGHT_CRITICAL * EI))
-        return np.stack(out, axis=1)
-
-    def _buckled(self, engine: Engine, loads: Sequence[LinkLoads], pose: int, rho: float) -> str:
-        """The one-line refusal of pose ``pose``, past buckling by the factor ``rho``."""
-        ratios = self._compression(engine, loads)[pose]
+    def _buckled(
+        engine: Engine, loads: Sequence[LinkLoads], index: int, pose: int, rho: float
+    ) -> str:
+        """The one-line refusal of pose ``pose`` (``index`` in ``loads``), past buckling."""
+        ratios = euler_ratios(engine.tables, loads)[index]
         k = int(np.argmax(ratios))
         return (
             f"pose {pose} is past buckling: in second-order statics a small sideways "
@@ -331,35 +594,6 @@ class SecondOrder(Theory):
             "would have clamped at its joint); lighten the loads or stiffen the "
             "links (--theory linear ignores buckling)"
         )
-
-    def _couples(
-        self,
-        engine: Engine,
-        k: int,
-        loads: LinkLoads,
-        response: Response,
-        L: np.ndarray,
-        key: tuple[float, ...],
-    ) -> np.ndarray:
-        """Beam-column couples at the Gauss nodes: w L u′(ξ) × V(ξ), beam frame, (n, nodes, 3).
-
-        V(ξ) is the resultant of the loads outboard of ξ: the point forces beyond it and
-        the distributed load from ξ to L; u′ = (0, v′, w′) the slope of the deflection.
-        """
-        nc, nf, ns, ng, _ = engine.counts(k, key, loads.positions.shape[1])
-        g0 = nc + nf + ns
-        xi = L[:, None] * _GAUSS_F  # (n, nodes)
-        rot = response.rot[:, g0 : g0 + ng]
-        slope = np.stack([np.zeros_like(xi), rot[..., 2], -rot[..., 1]], axis=-1)
-        beyond = (loads.positions[:, None, :] > xi[..., None]).astype(float)
-        outboard = np.einsum("ngk,nki->ngi", beyond, loads.forces)
-        Lc = L[:, None, None]
-        x3 = xi[..., None]
-        dq = loads.q_tip - loads.q_root
-        outboard = outboard + loads.q_root[:, None] * (Lc - x3)
-        outboard = outboard + dq[:, None] * (Lc * Lc - x3 * x3) / (2.0 * Lc)
-        weight = (_GAUSS_W * L[:, None])[..., None]
-        return weight * cross3(slope, outboard)
 
     def _watch(self, engine: Engine, responses: Sequence[Response], chain: Chain) -> np.ndarray:
         """What convergence is judged on: every link's tip and the endpoint, (n, 3 (l + 1))."""

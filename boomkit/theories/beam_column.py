@@ -1,0 +1,149 @@
+"""The beam-column effect of second order, integrated exactly along the span.
+
+A load outboard of the section at x acts at a point the bending has moved by u(ξ) − u(x)
+from where first order puts it, which adds the bending moment
+
+    ΔM(x) = ∫ₓᴸ u′(ξ) × V(ξ) dξ = ∫ₓᴸ (u(ξ) − u(x)) × q(ξ) dξ + Σₐ₍ₐ>ₓ₎ (u(a) − u(x)) × Fₐ,
+
+V(ξ) the resultant of the loads beyond ξ (the distributed load q and the point forces Fₐ),
+u = (0, v, w) the deflection (by which a compressed link bends more, a stretched one
+less). The slope u′ is the polynomial of degree 7 through its values at the 8 Gauss
+nodes of the span (its error there is that of the interpolation, under 1e-8 of the slope
+for the sine of a column near buckling), the distributed resultant a quadratic, so ΔM is
+a piecewise polynomial in x — a polynomial outboard of the last point force and one
+per gap between them — and its response (rotation ∫₀ˣ ΔM/EI, deflection ∫₀ˣ of that) is
+integrated in closed form: no quadrature error, no kink at the nodes (as point couples
+lumped at them had: 1 % at 0.7 of a column's Euler load).
+
+Pure numpy, for a uniform section (one ``EI``, ``EI_lateral``, ``GJ`` along the span).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from boomkit.beam import BeamStiffness
+from boomkit.kinematics import cross3
+
+__all__ = ["GAUSS_F", "GAUSS_W", "basis", "beam_column_response", "slope_polynomial"]
+
+#: Gauss–Legendre nodes and weights on [0, 1]: where second order samples each span.
+_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(8)
+GAUSS_F, GAUSS_W = (_NODES + 1.0) / 2.0, _WEIGHTS / 2.0
+#: Node values → coefficients in powers of the span fraction of the degree-7 polynomial.
+GAUSS_FIT = np.linalg.inv(np.vander(GAUSS_F, GAUSS_F.size, increasing=True))
+_P = np.arange(GAUSS_F.size, dtype=float)  # powers of the slope polynomial
+
+
+def slope_polynomial(node_rot: np.ndarray) -> np.ndarray:
+    """The slope u′ = (0, v′, w′) as a polynomial in the span fraction, (n, 8, 3).
+
+    Args:
+        node_rot: the section rotation vectors at the Gauss nodes, beam frame [rad],
+            (n, 8, 3) (v′ is the z part, w′ minus the y part).
+
+    Returns:
+        Coefficient c_p of f^p, p = 0 … 7, of each component.
+    """
+    slope = np.zeros(node_rot.shape)
+    slope[..., 1] = node_rot[..., 2]
+    slope[..., 2] = -node_rot[..., 1]
+    return GAUSS_FIT @ slope
+
+
+def basis(f: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    """The linear map of the beam-column response of sections at ``f`` and loads at ``alpha``.
+
+    The response is bilinear in the slope polynomial (coefficients c_p) and the loads;
+    the map takes the products c_p × d_j (the distributed part's, d_j of the
+    resultant's quadratic, times L²) and c_p × F_k (the point forces', times L) to the
+    first integral I1 and then the second I2 at every section (:func:`beam_column_response`).
+
+    Args:
+        f: the sections' span fractions, (…, s).
+        alpha: the point loads' span fractions, (…, k).
+
+    Returns:
+        Rows (integral, section), columns (j, p) then (k, p): (…, 2 s, 24 + 8 k).
+    """
+    fr = f[..., None, None]
+    r = _P + np.arange(3.0)[:, None]  # the power p + j of t in the couple density, (3, 8)
+    # Of c_p × d_j t^(p+j): I1 = ∫₀ᶠ∫ₜ¹ τ^r dτ dt, I2 its integral, (…, s, 3, 8).
+    first = (fr - fr ** (r + 2.0) / (r + 2.0)) / (r + 1.0)
+    second = (fr * fr / 2.0 - fr ** (r + 3.0) / ((r + 2.0) * (r + 3.0))) / (r + 1.0)
+    lead, s, k = f.shape[:-1], f.shape[-1], alpha.shape[-1]
+    distributed = np.concatenate(
+        [first.reshape(*lead, s, 24), second.reshape(*lead, s, 24)], axis=-2
+    )
+    # Of c_p × F at α: I1 = ∫₀^g (u(α) − u(t)) dt = g u(α) − U1(g), g = min(f, α), and
+    # I2 = g² u(α)/2 − U2(g) + (f − g) I1, per unit L (u = L Σ c_p t^(p+1)/(p+1)).
+    g = np.minimum(f[..., :, None], alpha[..., None, :])[..., None]  # (…, s, k, 1)
+    at_load = (alpha[..., None] ** (_P + 1.0) / (_P + 1.0))[..., None, :, :]  # (…, 1, k, 8)
+    gp = g ** (_P + 2.0)
+    lever1 = g * at_load - gp / ((_P + 1.0) * (_P + 2.0))
+    lever2 = g * g / 2.0 * at_load - gp * g / ((_P + 1.0) * (_P + 2.0) * (_P + 3.0))
+    lever2 = lever2 + (f[..., :, None, None] - g) * lever1
+    point = np.concatenate(
+        [lever1.reshape(*lead, s, 8 * k), lever2.reshape(*lead, s, 8 * k)], axis=-2
+    )
+    return np.concatenate([distributed, point], axis=-1)
+
+
+def beam_column_response(
+    stiffness: BeamStiffness,
+    L: np.ndarray,
+    coef: np.ndarray,
+    q_root: np.ndarray,
+    q_tip: np.ndarray,
+    forces: np.ndarray,
+    where: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The response of a cantilever to the moment ΔM(x) of the module docstring.
+
+    Args:
+        stiffness: the section stiffnesses (uniform).
+        L: the span [m], (n,).
+        coef: the slope polynomial (:func:`slope_polynomial`), (n, 8, 3).
+        q_root: distributed load at the root, beam frame [N/m], (n, 3).
+        q_tip: at the tip [N/m], (n, 3); linear in between.
+        forces: point forces [N], (n, k, 3).
+        where: the map of the sections and the point forces' places (:func:`basis`).
+
+    Returns:
+        Displacement [m] and rotation vector [rad] of each section, (n, s, 3) each, to be
+        added to first order's.
+    """
+    n, k = coef.shape[0], forces.shape[1]
+    # I1(f) = ∫₀ᶠ ΔM dt and I2(f) = ∫₀ᶠ I1 dt (t the span fraction), as vectors, from
+    # the products of the slope's coefficients with the loads. The distributed part:
+    # V(t) = L [q0 (1 − t) + Δq (1 − t²)/2] = L (d0 + d1 t + d2 t²), the couple density
+    # u′ × V = L Σ c_p × d_j t^(p+j), and ΔM(t) = L ∫ₜ¹ of it.
+    dq = q_tip - q_root
+    d = np.stack([q_root + dq / 2.0, -q_root, -dq / 2.0], axis=1)  # (n, 3, 3)
+    products = [(L * L)[:, None, None] * cross3(coef[:, None], d[:, :, None]).reshape(n, 24, 3)]
+    if k:
+        # A point force F at α: ΔM = (u(α) − u(t)) × F inboard of it, none beyond.
+        products.append(
+            L[:, None, None] * cross3(coef[:, None], forces[:, :, None]).reshape(n, 8 * k, 3)
+        )
+    stacked = np.concatenate(products, axis=1)
+    if where.ndim == 2:
+        # One map for every pose: one matrix product over all of them.
+        columns = stacked.transpose(1, 0, 2).reshape(stacked.shape[1], -1)
+        both = (where @ columns).reshape(where.shape[0], n, 3).transpose(1, 0, 2)
+    else:
+        both = where @ stacked
+    s = both.shape[1] // 2
+    first, second = both[:, :s], both[:, s:]
+    # Rotation ∫₀ˣ ΔM/K = L I1/K per component (twist with GJ, the lateral and luffing
+    # bending with EI_lateral and EI); deflection v = ∫ rot_z, w = −∫ rot_y.
+    rot = np.zeros(first.shape)
+    disp = np.zeros(first.shape)
+    for i, K in enumerate((stiffness.GJ, stiffness.EI_lateral, stiffness.EI)):
+        if np.isfinite(K):
+            rot[..., i] = L[:, None] * first[..., i] / K
+    if np.isfinite(stiffness.EI):
+        disp[..., 1] = (L * L)[:, None] * second[..., 2] / stiffness.EI
+    if np.isfinite(stiffness.EI_lateral):
+        disp[..., 2] = -(L * L)[:, None] * second[..., 1] / stiffness.EI_lateral
+    return disp, rot
