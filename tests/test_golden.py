@@ -18,6 +18,15 @@ Deliberate changes since:
   as if that joint moved on). 1 row of ``sensors_36m`` and 14 of ``wind_52m`` changed,
   all of them clamped poses: the commands (``exact_dq*``), fewer iterations, a residual
   that was 1.35 mm now 0, the others within the 1e-7 m tolerance as before.
+* ``second_24m`` (second order), issue 19: the beam-column moment integrated exactly
+  along each span (it had been point couples at 8 Gauss nodes) and the iteration
+  Anderson-accelerated, each pose until it has converged. The deflected endpoint moved by
+  at most 1.09e-7 m (8.1e-7 of the deviation), the commands ``exact_dq*`` by at most
+  2.4e-7 rad, the static torques by at most 1.2e-3 N·m; against the corotational
+  OpenSees FE (32 and 64 elements per link, Richardson-extrapolated) the new deviation
+  vector is the closer in 59 of the 60 rows (the other moved by 1.6e-9 m, within the
+  tolerance), both 4.8e-5 of the deviation from it at the median (what is left is beyond
+  second order). ``second_order_iterations`` fell from 3.42 to 3.00 on average.
 """
 
 from __future__ import annotations

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from checks import run_cli
 from conftest import ROOT
 
 import boomkit
@@ -119,3 +120,168 @@ def test_unknown_theory_is_refused(boom):
     """An unknown theory names the valid ones."""
     with pytest.raises(boomkit.BoomkitError, match="linear or second-order"):
         boom.pose(np.zeros(4), theory="third-order")
+
+
+# -- a single link under high axial compression (issue 19, item 5) -------------------------
+
+COLUMN_EI, COLUMN_L = 1e6, 4.0  # [N·m²], [m]
+#: The Euler load of a tip-loaded cantilever, π²EI/4L² [N], and the critical total weight
+#: of a uniform cantilever column under its own weight, 7.837 EI/L² [N].
+EULER = np.pi**2 * COLUMN_EI / (4.0 * COLUMN_L**2)
+SELF_WEIGHT_CRITICAL = 7.837 * COLUMN_EI / COLUMN_L**2
+#: The small lateral load that makes the column bend: this fraction of its axial load,
+#: at the tip (the column is upright). At 1e-4 the tip turns under 2.5 mrad up to 0.95 of
+#: the Euler load; at 1e-3 (25 mrad there) the terms beyond second order, amplified as the
+#: beam-column effect is, put second order 0.17 % from the FE.
+LATERAL = 1e-4
+
+
+def _column(write_urdf, mass: float) -> boomkit.Boom:
+    """An upright link (the joint at π/2) of EI 1e6 N·m² and 4 m, of ``mass`` [kg]."""
+    body = f"""
+  <link name="base"/>
+  <joint name="j" type="revolute"><parent link="base"/><child link="arm"/>
+    <origin xyz="0 0 0"/><axis xyz="0 -1 0"/>
+    <limit lower="-1.6" upper="1.6" effort="1" velocity="1"/></joint>
+  <link name="arm"><inertial><origin xyz="{COLUMN_L / 2} 0 0"/><mass value="{mass}"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+    <beam EI="{COLUMN_EI}"/></link>
+  <joint name="tip_joint" type="fixed"><parent link="arm"/><child link="tip"/>
+    <origin xyz="{COLUMN_L} 0 0"/></joint>
+  <link name="tip"/>
+"""
+    return boomkit.load(write_urdf(body))
+
+
+def _compressed(write_urdf, kind: str, ratio: float, lateral: float = LATERAL):
+    """The upright column at ``ratio`` of its critical load, tip-loaded or by its weight."""
+    if kind == "tip":
+        boom = _column(write_urdf, 1e-3)
+        g = float(np.linalg.norm(boom.engine().case.gravity))
+        P = ratio * EULER
+        return boom, boomkit.Load(payload=P / g, tip_force=(lateral * P, 0.0, 0.0))
+    boom = _column(write_urdf, 1.0)
+    g = float(np.linalg.norm(boom.engine().case.gravity))
+    W = ratio * SELF_WEIGHT_CRITICAL
+    boom = _column(write_urdf, W / g)
+    return boom, boomkit.Load(tip_force=(lateral * W, 0.0, 0.0))
+
+
+UPRIGHT = np.array([np.pi / 2])
+
+
+def _converged_fe(boom, load):
+    """The corotational FE's endpoint displacement, and the relative error of its 128 elements.
+
+    Richardson-extrapolated from 64 and 128 elements (its error falls as the square of
+    the element's length).
+    """
+    fe = [
+        fe_opensees.opensees_endpoint_displacement(
+            boom, UPRIGHT, load, elements, corotational=True, steps=20
+        )
+        for elements in (64, 128)
+    ]
+    ref = fe[1] + (fe[1] - fe[0]) / 3.0
+    return ref, np.linalg.norm(fe[1] - ref) / np.linalg.norm(ref)
+
+
+@pytest.mark.parametrize("kind", ["tip", "weight"])
+@pytest.mark.parametrize("ratio", [0.7, 0.8, 0.9, 0.95])
+def test_a_compressed_column_matches_the_corotational_fe(write_urdf, kind, ratio):
+    """Up to 0.95 of the buckling load: accepted, within 0.1 % of the converged FE."""
+    boom, load = _compressed(write_urdf, kind, ratio)
+    state = boom.pose(UPRIGHT, load=load, theory="second-order", allow_outside_limits=True)
+    fe, fe_error = _converged_fe(boom, load)
+    # The FE is itself converged (128 elements within 0.03 % of the extrapolation; 16
+    # would be 4 % off at 0.95 of the Euler load).
+    assert fe_error < 3e-4
+    assert np.linalg.norm(state.deviation_vector - fe) < 1e-3 * np.linalg.norm(fe)
+    # Not a plain iteration's hundreds of steps (Anderson's: 4 to 7 here).
+    assert 2 <= state.iterations <= 12
+
+
+@pytest.mark.parametrize("ratio", [0.1, 0.5, 0.7, 0.9, 0.95, 0.99])
+def test_a_tip_loaded_column_bends_as_the_beam_column_closed_form(write_urdf, ratio):
+    """δ = H (tan kL − kL)/(k P), k² = P/EI: exact integration, converged near buckling too."""
+    boom, load = _compressed(write_urdf, "tip", ratio)
+    state = boom.pose(UPRIGHT, load=load, theory="second-order", allow_outside_limits=True)
+    P = ratio * EULER
+    k = np.sqrt(P / COLUMN_EI)
+    exact = LATERAL * P * (np.tan(k * COLUMN_L) - k * COLUMN_L) / (k * P)
+    # The tolerance bounds what is left of the error (1e-7 m), not the last step alone.
+    assert abs(state.deviation_vector[0] - exact) < max(1.5e-4 * exact, 1e-7)
+
+
+@pytest.mark.parametrize("kind", ["tip", "weight"])
+def test_a_column_past_buckling_is_refused(write_urdf, kind):
+    """At 1.05 of its critical load a column is refused, bent or exactly upright."""
+    boom, load = _compressed(write_urdf, kind, 1.05)
+    message = r"^pose 0 is past buckling: .* grows 1.0\d-fold .*'arm', carries 1.05 times"
+    with pytest.raises(boomkit.BoomkitError, match=message):
+        boom.pose(UPRIGHT, load=load, theory="second-order", allow_outside_limits=True)
+    boom, load = _compressed(write_urdf, kind, 1.05, lateral=0.0)
+    with pytest.raises(boomkit.BoomkitError, match=message):
+        boom.pose(UPRIGHT, load=load, theory="second-order", allow_outside_limits=True)
+    # Exactly upright at 0.95 it stands, straight.
+    boom, load = _compressed(write_urdf, kind, 0.95, lateral=0.0)
+    state = boom.pose(UPRIGHT, load=load, theory="second-order", allow_outside_limits=True)
+    assert state.deviation < 1e-9
+
+
+def test_the_batch_near_buckling_equals_the_single_pose(write_urdf):
+    """Each pose iterates until it has converged: alone or in a batch, the same answer."""
+    boom, load = _compressed(write_urdf, "tip", 0.9)
+    q = np.radians([[90.0], [89.99], [89.95], [89.9], [89.8]])
+    state = boom.engine(load, theory="second-order").evaluate(q)
+    for k, qk in enumerate(q):
+        one = boom.pose(qk, load=load, theory="second-order", allow_outside_limits=True)
+        np.testing.assert_allclose(state.deviation_vector[k], one.deviation_vector, atol=1e-12)
+        assert state.iterations[k] == one.iterations
+    assert len(set(state.iterations.tolist())) > 1  # each pose its own count
+
+
+def test_linear_theory_errs_by_about_the_euler_ratio(write_urdf):
+    """At 0.1 of the Euler load linear statics are 9.9 % low against the corotational FE."""
+    for kind in ("tip", "weight"):
+        boom, load = _compressed(write_urdf, kind, 0.1)
+        fe, _ = _converged_fe(boom, load)
+        linear = boom.pose(UPRIGHT, load=load, allow_outside_limits=True).deviation_vector
+        error = np.linalg.norm(linear - fe) / np.linalg.norm(fe)
+        assert 0.09 < error < 0.11
+
+
+def test_linear_theory_warns_of_a_compressed_link(write_urdf, capsys, tmp_path):
+    """Beyond 0.1 of its Euler load: one line naming the link and the ratio; a study counts."""
+    boom, load = _compressed(write_urdf, "tip", 0.12)
+    state = boom.pose(UPRIGHT, load=load, allow_outside_limits=True)
+    assert (
+        "link 'arm' is compressed to 0.12 of its Euler load: linear statics miss its "
+        "beam-column effect and err by about 12 % here (against a corotational FE); use "
+        "--theory second-order"
+    ) in state.warnings
+    second = boom.pose(UPRIGHT, load=load, theory="second-order", allow_outside_limits=True)
+    assert not any("Euler" in w for w in second.warnings)
+    boom, load = _compressed(write_urdf, "tip", 0.08)
+    assert not any(
+        "Euler" in w for w in boom.pose(UPRIGHT, load=load, allow_outside_limits=True).warnings
+    )
+    # A study says it once, in its summary line, whatever the number of rows.
+    boom, load = _compressed(write_urdf, "tip", 0.12)
+    urdf = tmp_path / "robot.urdf"
+    code, _, err = run_cli(
+        capsys,
+        "study",
+        str(urdf),
+        "--random",
+        "50",
+        "--seed",
+        "1",
+        "--payload",
+        str(load.payload),
+        "--method",
+        "none",
+        "-o",
+        str(tmp_path / "s.csv"),
+    )
+    assert code == 0 and err.count("beyond the accuracy of linear statics") == 1

@@ -324,6 +324,7 @@ class SecondOrder(Theory):
         last_norm = np.full(active.size, np.inf)
         growing = np.zeros(active.size, dtype=int)
         ratio = np.zeros(active.size)
+        left = np.ones(active.size)  # the error left over the last change (see below)
         d_mapped = np.zeros((active.size, _MEMORY, x.shape[1]))
         d_residual = np.zeros_like(d_mapped)
         prev_mapped = prev_residual = None
@@ -338,7 +339,16 @@ class SecondOrder(Theory):
             change = np.abs(mapped_watch - watch).max(axis=1)
             mapped = _flatten(mapped_r, active.size)
             residual = mapped - x
-            done = change < SECOND_ORDER_TOL
+            norm = np.sqrt((residual * residual).sum(axis=1))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = np.where(np.isfinite(last_norm), norm / last_norm, 0.0)
+            if iteration == 2:
+                # The plain iteration's contraction ρ (its second step is plain): what is
+                # left of the error is about ρ/(1 − ρ) times the last change, which the
+                # tolerance bounds near buckling too (ρ → 1), not only where ρ ≪ 1.
+                rho = np.clip(np.nan_to_num(ratio), 0.0, 0.999)
+                left = np.maximum(1.0, rho / (1.0 - rho))
+            done = change * left < SECOND_ORDER_TOL
             if done.any():
                 answer.put(
                     active[done],
@@ -351,9 +361,6 @@ class SecondOrder(Theory):
                 iterations[active[done]] = iteration
             if not np.all(np.isfinite(change)):
                 break
-            norm = np.sqrt((residual * residual).sum(axis=1))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ratio = np.where(np.isfinite(last_norm), norm / last_norm, 0.0)
             grew = norm > last_norm
             growing = np.where(grew, growing + 1, 0)
             if np.any(growing[~done] >= 3):
@@ -377,7 +384,7 @@ class SecondOrder(Theory):
                 mapped_chain, mapped_watch = _take_chain(mapped_chain, keep), mapped_watch[keep]
                 mapped, residual, norm = mapped[keep], residual[keep], norm[keep]
                 d_mapped, d_residual = d_mapped[keep], d_residual[keep]
-                growing, ratio = growing[keep], ratio[keep]
+                growing, ratio, left = growing[keep], ratio[keep], left[keep]
             prev_mapped, prev_residual, last_norm = mapped, residual, norm
             mixing = d_residual.any(axis=(1, 2))
             if mixing.any():
