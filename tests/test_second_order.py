@@ -285,3 +285,77 @@ def test_linear_theory_warns_of_a_compressed_link(write_urdf, capsys, tmp_path):
         str(tmp_path / "s.csv"),
     )
     assert code == 0 and err.count("beyond the accuracy of linear statics") == 1
+
+
+# -- the beam-column integration itself (pure numpy) ----------------------------------------
+
+
+def _random_beam_column(seed: int):
+    """A random slope polynomial, linear load, and point forces inboard and at the tip."""
+    rng = np.random.default_rng(seed)
+    n, L = 3, np.array([2.0, 5.0, 9.0])
+    coef = rng.normal(size=(n, 8, 3)) * 1e-3
+    coef[..., 0] = 0.0  # the slope has no axial part
+    q0, q1 = rng.normal(size=(n, 3)) * 1e3, rng.normal(size=(n, 3)) * 1e3
+    forces = rng.normal(size=(n, 3, 3)) * 1e4
+    positions = L[:, None] * np.array([0.3, 0.71, 1.0])
+    return L, coef, q0, q1, forces, positions
+
+
+def test_the_beam_column_moment_is_the_integral_of_the_slope_times_the_outboard_load():
+    """ΔM(x) = ∫ₓᴸ u′ × V dξ by Gauss quadrature between the point loads (independent)."""
+    from boomkit.theories.beam_column import beam_column_moment
+
+    L, coef, q0, q1, forces, positions = _random_beam_column(3)
+    x = L[:, None] * np.linspace(0.0, 1.0, 23)
+    got = beam_column_moment(L, coef, q0, q1, forces, positions, x)
+    t, w = np.polynomial.legendre.leggauss(30)
+    for i in range(L.size):
+        for s, xs in enumerate(x[i]):
+            cuts = sorted({xs, *(a for a in positions[i] if a > xs), L[i]})
+            total = np.zeros(3)
+            for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+                xi = (a + b) / 2 + (b - a) / 2 * t
+                f = xi / L[i]
+                slope = np.polynomial.polynomial.polyval(f, coef[i]).T  # (m, 3)
+                V = (
+                    q0[i] * (L[i] - xi)[:, None]
+                    + (q1[i] - q0[i]) * ((L[i] ** 2 - xi**2) / (2 * L[i]))[:, None]
+                    + sum(
+                        F * (xi < p)[:, None] for F, p in zip(forces[i], positions[i], strict=True)
+                    )
+                )
+                total += (b - a) / 2 * (w[:, None] * np.cross(slope, V)).sum(axis=0)
+            np.testing.assert_allclose(got[i, s], total, rtol=1e-10, atol=1e-9)
+
+
+def test_the_beam_column_response_integrates_its_moment_twice():
+    """Rotation′ = ΔM/K and deflection′ = the slope, from a clamped root (finite differences)."""
+    from boomkit.beam import BeamStiffness
+    from boomkit.theories.beam_column import basis, beam_column_moment, beam_column_response
+
+    L, coef, q0, q1, forces, positions = _random_beam_column(5)
+    stiffness = BeamStiffness(EI=3e6, EI_lateral=5e6, GJ=2e6)
+    h = 1e-5
+    f = np.concatenate([[0.0], np.linspace(0.04, 0.94, 19)])  # none at a point load (a kink)
+    x = L[:, None] * np.concatenate([f, f - h, f + h])[None]
+    alpha = positions / L[:, None]
+    disp, rot = beam_column_response(
+        stiffness, L, coef, q0, q1, forces, basis(x / L[:, None], alpha)
+    )
+    # One layout for all poses gives the same as a layout per pose.
+    same = beam_column_response(stiffness, L, coef, q0, q1, forces[:, :2], basis(f, alpha[0, :2]))
+    check = beam_column_response(
+        stiffness, L, coef, q0, q1, forces[:, :2], basis(np.tile(f, (3, 1)), alpha[:, :2])
+    )
+    np.testing.assert_allclose(same[0], check[0], rtol=1e-12, atol=1e-18)
+    m = f.size
+    assert np.all(disp[:, 0] == 0.0) and np.all(rot[:, 0] == 0.0)
+    dx = (2 * h * L)[:, None]
+    d_rot = (rot[:, 2 * m :] - rot[:, m : 2 * m]) / dx[..., None]
+    d_disp = (disp[:, 2 * m :] - disp[:, m : 2 * m]) / dx[..., None]
+    moment = beam_column_moment(L, coef, q0, q1, forces, positions, x[:, :m])
+    K = np.array([stiffness.GJ, stiffness.EI_lateral, stiffness.EI])
+    np.testing.assert_allclose(d_rot[:, 1:], (moment / K)[:, 1:], rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(d_disp[:, 1:, 1], rot[:, 1:m, 2], rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(d_disp[:, 1:, 2], -rot[:, 1:m, 1], rtol=1e-6, atol=1e-12)

@@ -25,7 +25,14 @@ import numpy as np
 from boomkit.beam import BeamStiffness
 from boomkit.kinematics import cross3
 
-__all__ = ["GAUSS_F", "GAUSS_W", "basis", "beam_column_response", "slope_polynomial"]
+__all__ = [
+    "GAUSS_F",
+    "GAUSS_W",
+    "basis",
+    "beam_column_moment",
+    "beam_column_response",
+    "slope_polynomial",
+]
 
 #: Gauss–Legendre nodes and weights on [0, 1]: where second order samples each span.
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(8)
@@ -147,3 +154,36 @@ def beam_column_response(
     if np.isfinite(stiffness.EI_lateral):
         disp[..., 2] = -(L * L)[:, None] * second[..., 1] / stiffness.EI_lateral
     return disp, rot
+
+
+def beam_column_moment(
+    L: np.ndarray,
+    coef: np.ndarray,
+    q_root: np.ndarray,
+    q_tip: np.ndarray,
+    forces: np.ndarray,
+    positions: np.ndarray,
+    x: np.ndarray,
+) -> np.ndarray:
+    """The beam-column moment ΔM(x) itself (module docstring), beam frame [N·m], (n, s, 3).
+
+    What second order adds to first order's bending moment at the sections ``x`` [m],
+    (n, s) (for the stresses), from the same slope polynomial and loads as
+    :func:`beam_column_response` (point forces [N] (n, k, 3) at ``positions`` [m] (n, k)).
+    """
+    f = x / L[:, None]
+    dq = q_tip - q_root
+    d = np.stack([q_root + dq / 2.0, -q_root, -dq / 2.0], axis=1)  # (n, 3, 3)
+    r = _P + np.arange(3.0)[:, None]  # (3, 8)
+    # L² Σ c_p × d_j (1 − f^(r+1))/(r+1), r = p + j.
+    weights = (1.0 - f[..., None, None] ** (r + 1.0)) / (r + 1.0)  # (n, s, 3, 8)
+    products = cross3(coef[:, None], d[:, :, None])  # (n, 3, 8, 3)
+    out = (L * L)[:, None, None] * np.einsum("nsjp,njpi->nsi", weights, products)
+    if forces.shape[1]:
+        # (u(α) − u(min(f, α))) × F, u(t) = L Σ c_p t^(p+1)/(p+1).
+        alpha = positions / L[:, None]
+        g = np.minimum(f[..., None], alpha[:, None])  # (n, s, k)
+        u_a = np.einsum("nkp,npi->nki", alpha[..., None] ** (_P + 1.0) / (_P + 1.0), coef)
+        u_g = np.einsum("nskp,npi->nski", g[..., None] ** (_P + 1.0) / (_P + 1.0), coef)
+        out = out + L[:, None, None] * cross3(u_a[:, None] - u_g, forces[:, None]).sum(axis=2)
+    return out
