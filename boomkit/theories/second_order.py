@@ -545,7 +545,6 @@ class SecondOrder(Theory):
         sub = _take(first, at)
         loads = [ld.select(at) for ld in loads]
         responses = [Response(r.x[at], r.disp[at], r.rot[at]) for r in answer.responses]
-        chain = _take_chain(answer.chain, at)
         spans = sub.spans
         lateral_loads = []
         for k, (t, ld) in enumerate(zip(engine.tables, loads, strict=True)):
@@ -566,18 +565,19 @@ class SecondOrder(Theory):
             bent = engine.responses(lateral_loads, sub.points, spans, sub.liMi, sub.key, None)
         finally:
             self._deferred = False
-        start = self._watch(engine, responses, chain)
+        # Judged on the links' own tips (the endpoint moves with them): no chain of the
+        # last map is needed.
+        start = self._tips(responses)
         s_responses = [
             Response(r.x, r.disp + b.disp, r.rot + b.rot)
             for r, b in zip(responses, bent, strict=True)
         ]
         s_chain = engine.compose(s_responses, sub.liMi, sub.oMi, sub.all_frames)
-        s_loads: Sequence[LinkLoads] = loads
-        sizes = []
-        for _ in range(2):
-            s_loads, s_responses, _, _ = self._map(engine, sub, s_loads, s_responses, s_chain)
-            s_chain = engine.compose(s_responses, sub.liMi, sub.oMi, sub.all_frames)
-            sizes.append(np.abs(self._watch(engine, s_responses, s_chain) - start).max(axis=1))
+        s_loads, s_responses, _, _ = self._map(engine, sub, loads, s_responses, s_chain)
+        sizes = [np.abs(self._tips(s_responses) - start).max(axis=1)]
+        s_chain = engine.compose(s_responses, sub.liMi, sub.oMi, sub.all_frames)
+        _, s_responses, _, _ = self._map(engine, sub, s_loads, s_responses, s_chain)
+        sizes.append(np.abs(self._tips(s_responses) - start).max(axis=1))
         with np.errstate(divide="ignore", invalid="ignore"):
             rho = sizes[1] / sizes[0]
         rho = np.where(np.isfinite(rho), rho, np.inf)
@@ -602,8 +602,13 @@ class SecondOrder(Theory):
             "links (--theory linear ignores buckling)"
         )
 
+    @staticmethod
+    def _tips(responses: Sequence[Response]) -> np.ndarray:
+        """Every link's own tip displacement, (n, 3 l)."""
+        return np.concatenate([r.disp[:, -1] for r in responses], axis=1)
+
     def _watch(self, engine: Engine, responses: Sequence[Response], chain: Chain) -> np.ndarray:
         """What convergence is judged on: every link's tip and the endpoint, (n, 3 (l + 1))."""
         frames = chain[3]
         end = frames[:, 0] if frames.shape[1] == 1 else frames[:, engine.frame_id]
-        return np.concatenate([*(r.disp[:, -1] for r in responses), end[:, :3, 3]], axis=1)
+        return np.concatenate([self._tips(responses), end[:, :3, 3]], axis=1)
