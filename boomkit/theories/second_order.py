@@ -53,7 +53,7 @@ SECOND_ORDER_TOL = 1e-7
 #: few where a plain iteration would, and in about 30 at 0.95 of the buckling load).
 SECOND_ORDER_ITERATIONS = 60
 #: Anderson's memory: the last this many iterates are mixed.
-_MEMORY = 5
+_MEMORY = 3
 #: The sideways disturbance of the buckling probe: every link's tip by this fraction of
 #: its span (small enough to stay linear, far above the tolerance).
 _PROBE = 1e-4
@@ -114,14 +114,14 @@ def _anderson(
         d_mapped: differences of successive G, (n, m, D).
         d_residual: differences of successive F, (n, m, D).
     """
-    gram = np.einsum("nid,njd->nij", d_residual, d_residual)
-    rhs = np.einsum("nid,nd->ni", d_residual, residual)
+    gram = d_residual @ d_residual.transpose(0, 2, 1)
+    rhs = (d_residual @ residual[..., None])[..., 0]
     scale = np.trace(gram, axis1=1, axis2=2)
     # Regularised (by 1e-10 of the trace): nearly parallel differences give no
     # large γ; empty columns none at all.
     gram = gram + (1e-10 * scale + 1e-300)[:, None, None] * np.eye(gram.shape[1])
     gamma = np.linalg.solve(gram, rhs[..., None])[..., 0]
-    return mapped - np.einsum("ni,nid->nd", gamma, d_mapped)
+    return mapped - (gamma[:, None, :] @ d_mapped)[:, 0]
 
 
 def _take_chain(chain: Chain, keep: np.ndarray) -> Chain:
@@ -327,6 +327,7 @@ class SecondOrder(Theory):
         left = np.ones(active.size)  # the error left over the last change (see below)
         d_mapped = np.zeros((active.size, _MEMORY, x.shape[1]))
         d_residual = np.zeros_like(d_mapped)
+        history = np.zeros(active.size, dtype=int)  # the columns of it filled
         prev_mapped = prev_residual = None
         change = np.zeros(active.size)
         iteration = 0
@@ -374,8 +375,11 @@ class SecondOrder(Theory):
                 slot = (iteration - 2) % _MEMORY
                 d_mapped[:, slot] = mapped - prev_mapped
                 d_residual[:, slot] = residual - prev_residual
-            d_mapped[grew] = 0.0
-            d_residual[grew] = 0.0
+                history = np.minimum(history + 1, _MEMORY)
+            if grew.any():
+                d_mapped[grew] = 0.0
+                d_residual[grew] = 0.0
+                history[grew] = 0
             if done.any():
                 keep = ~done
                 active, sub = active[keep], _take(sub, keep)
@@ -383,10 +387,10 @@ class SecondOrder(Theory):
                 mapped_r = [Response(r.x[keep], r.disp[keep], r.rot[keep]) for r in mapped_r]
                 mapped_chain, mapped_watch = _take_chain(mapped_chain, keep), mapped_watch[keep]
                 mapped, residual, norm = mapped[keep], residual[keep], norm[keep]
-                d_mapped, d_residual = d_mapped[keep], d_residual[keep]
+                d_mapped, d_residual, history = d_mapped[keep], d_residual[keep], history[keep]
                 growing, ratio, left = growing[keep], ratio[keep], left[keep]
             prev_mapped, prev_residual, last_norm = mapped, residual, norm
-            mixing = d_residual.any(axis=(1, 2))
+            mixing = history > 0
             if mixing.any():
                 x = mapped.copy()
                 x[mixing] = _anderson(
