@@ -26,7 +26,9 @@ Deliberate changes since:
   OpenSees FE (32 and 64 elements per link, Richardson-extrapolated) the new deviation
   vector is the closer in 59 of the 60 rows (the other moved by 1.6e-9 m, within the
   tolerance), both 4.8e-5 of the deviation from it at the median (what is left is beyond
-  second order). ``second_order_iterations`` fell from 3.42 to 3.00 on average.
+  second order). ``second_order_iterations`` fell from 3.42 to 3.00 on average; the
+  compensation's leftover ``exact_residual_m`` (1e-10 to 1e-8 m) moves in its last digits
+  (by 5e-15 m at most) with the order of the floating-point sums.
 """
 
 from __future__ import annotations

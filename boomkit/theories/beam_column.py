@@ -61,39 +61,36 @@ def slope_polynomial(node_rot: np.ndarray) -> np.ndarray:
 def basis(f: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     """The linear map of the beam-column response of sections at ``f`` and loads at ``alpha``.
 
-    The response is bilinear in the slope polynomial (coefficients c_p) and the loads;
-    the map takes the products c_p × d_j (the distributed part's, d_j of the
-    resultant's quadratic, times L²) and c_p × F_k (the point forces', times L) to the
-    first integral I1 and then the second I2 at every section (:func:`beam_column_response`).
+    The response is bilinear in the slope polynomial (coefficients c_p) and the loads
+    (the distributed resultant's quadratic coefficients d_j, the point forces F_k): for
+    each load term m (d_0, d_1, d_2, then F_0 …) the map takes the slope's coefficients
+    to the vectors whose cross product with that term, summed, is the first integral I1
+    and then the second I2 at every section (:func:`beam_column_response`).
 
     Args:
         f: the sections' span fractions, (…, s).
         alpha: the point loads' span fractions, (…, k).
 
     Returns:
-        Rows (integral, section), columns (j, p) then (k, p): (…, 2 s, 24 + 8 k).
+        Rows (term, integral, section), columns the powers p: (…, (3 + k) × 2 s, 8).
     """
-    fr = f[..., None, None]
-    r = _P + np.arange(3.0)[:, None]  # the power p + j of t in the couple density, (3, 8)
-    # Of c_p × d_j t^(p+j): I1 = ∫₀ᶠ∫ₜ¹ τ^r dτ dt, I2 its integral, (…, s, 3, 8).
+    fr = f[..., None, :, None]  # (…, 1, s, 1)
+    r = _P + np.arange(3.0)[:, None, None]  # the power p + j of t in the couple density
+    # Of c_p × d_j t^(p+j): I1 = ∫₀ᶠ∫ₜ¹ τ^r dτ dt, I2 its integral, (…, 3, s, 8).
     first = (fr - fr ** (r + 2.0) / (r + 2.0)) / (r + 1.0)
     second = (fr * fr / 2.0 - fr ** (r + 3.0) / ((r + 2.0) * (r + 3.0))) / (r + 1.0)
-    lead, s, k = f.shape[:-1], f.shape[-1], alpha.shape[-1]
-    distributed = np.concatenate(
-        [first.reshape(*lead, s, 24), second.reshape(*lead, s, 24)], axis=-2
-    )
+    distributed = np.concatenate([first, second], axis=-2)  # (…, 3, 2 s, 8)
     # Of c_p × F at α: I1 = ∫₀^g (u(α) − u(t)) dt = g u(α) − U1(g), g = min(f, α), and
     # I2 = g² u(α)/2 − U2(g) + (f − g) I1, per unit L (u = L Σ c_p t^(p+1)/(p+1)).
-    g = np.minimum(f[..., :, None], alpha[..., None, :])[..., None]  # (…, s, k, 1)
-    at_load = (alpha[..., None] ** (_P + 1.0) / (_P + 1.0))[..., None, :, :]  # (…, 1, k, 8)
+    g = np.minimum(alpha[..., :, None], f[..., None, :])[..., None]  # (…, k, s, 1)
+    at_load = (alpha[..., :, None] ** (_P + 1.0) / (_P + 1.0))[..., None, :]  # (…, k, 1, 8)
     gp = g ** (_P + 2.0)
     lever1 = g * at_load - gp / ((_P + 1.0) * (_P + 2.0))
     lever2 = g * g / 2.0 * at_load - gp * g / ((_P + 1.0) * (_P + 2.0) * (_P + 3.0))
-    lever2 = lever2 + (f[..., :, None, None] - g) * lever1
-    point = np.concatenate(
-        [lever1.reshape(*lead, s, 8 * k), lever2.reshape(*lead, s, 8 * k)], axis=-2
-    )
-    return np.concatenate([distributed, point], axis=-1)
+    lever2 = lever2 + (f[..., None, :, None] - g) * lever1
+    point = np.concatenate([lever1, lever2], axis=-2)  # (…, k, 2 s, 8)
+    out = np.concatenate([distributed, point], axis=-3)
+    return out.reshape(*out.shape[:-3], -1, _P.size)
 
 
 def beam_column_response(
@@ -114,32 +111,45 @@ def beam_column_response(
         q_root: distributed load at the root, beam frame [N/m], (n, 3).
         q_tip: at the tip [N/m], (n, 3); linear in between.
         forces: point forces [N], (n, k, 3).
-        where: the map of the sections and the point forces' places (:func:`basis`).
+        where: the map of the sections and the point forces' places (:func:`basis`),
+            one for all poses or one per pose.
 
     Returns:
         Displacement [m] and rotation vector [rad] of each section, (n, s, 3) each, to be
         added to first order's.
     """
     n, k = coef.shape[0], forces.shape[1]
-    # I1(f) = ∫₀ᶠ ΔM dt and I2(f) = ∫₀ᶠ I1 dt (t the span fraction), as vectors, from
-    # the products of the slope's coefficients with the loads. The distributed part:
-    # V(t) = L [q0 (1 − t) + Δq (1 − t²)/2] = L (d0 + d1 t + d2 t²), the couple density
-    # u′ × V = L Σ c_p × d_j t^(p+j), and ΔM(t) = L ∫ₜ¹ of it.
+    m = 3 + k
+    # I1(f) = ∫₀ᶠ ΔM dt and I2(f) = ∫₀ᶠ I1 dt (t the span fraction), as vectors: the sum
+    # over the load terms w_m of a_m × w_m, a_m the map of the slope's coefficients. The
+    # distributed part: V(t) = L [q0 (1 − t) + Δq (1 − t²)/2] = L (d0 + d1 t + d2 t²), so
+    # u′ × V = L Σ c_p × d_j t^(p+j) and ΔM(t) = L ∫ₜ¹ of it (the terms L² d_j); a point
+    # force F: ΔM = (u(α) − u(t)) × F inboard of it, none beyond (the term L F).
     dq = q_tip - q_root
-    d = np.stack([q_root + dq / 2.0, -q_root, -dq / 2.0], axis=1)  # (n, 3, 3)
-    products = [(L * L)[:, None, None] * cross3(coef[:, None], d[:, :, None]).reshape(n, 24, 3)]
-    if k:
-        # A point force F at α: ΔM = (u(α) − u(t)) × F inboard of it, none beyond.
-        products.append(
-            L[:, None, None] * cross3(coef[:, None], forces[:, :, None]).reshape(n, 8 * k, 3)
-        )
-    stacked = np.concatenate(products, axis=1)
+    terms = np.concatenate(
+        [
+            (L * L)[:, None, None] * np.stack([q_root + dq / 2.0, -q_root, -dq / 2.0], axis=1),
+            L[:, None, None] * forces,
+        ],
+        axis=1,
+    )  # (n, m, 3)
+    # The slope has no axial part: a × w = (a_y w_z − a_z w_y, a_z w_x, −a_y w_x); the
+    # bending takes the axial force only, the twist the lateral ones.
     if where.ndim == 2:
         # One map for every pose: one matrix product over all of them.
-        columns = stacked.transpose(1, 0, 2).reshape(stacked.shape[1], -1)
-        both = (where @ columns).reshape(where.shape[0], n, 3).transpose(1, 0, 2)
+        columns = coef[..., 1:].transpose(1, 0, 2).reshape(_P.size, 2 * n)
+        a = (where @ columns).reshape(m, -1, n, 2)
+        ay, az = a[..., 0], a[..., 1]  # (m, 2 s, n)
+        spec = "msn,nm->ns"
     else:
-        both = where @ stacked
+        a = (where @ coef[..., 1:]).reshape(n, m, -1, 2)
+        ay, az = a[..., 0], a[..., 1]  # (n, m, 2 s)
+        spec = "nms,nm->ns"
+    both = np.zeros((n, where.shape[-2] // m, 3))
+    if np.isfinite(stiffness.GJ):
+        both[..., 0] = np.einsum(spec, ay, terms[..., 2]) - np.einsum(spec, az, terms[..., 1])
+    both[..., 1] = np.einsum(spec, az, terms[..., 0])
+    both[..., 2] = -np.einsum(spec, ay, terms[..., 0])
     s = both.shape[1] // 2
     first, second = both[:, :s], both[:, s:]
     # Rotation ∫₀ˣ ΔM/K = L I1/K per component (twist with GJ, the lateral and luffing
