@@ -317,7 +317,7 @@ class SecondOrder(Theory):
         answer = _Answer(first)
         iterations = np.zeros(n, dtype=int)
         active = np.flatnonzero(~skip)
-        sub = _take(first, active)
+        sub = first if active.size == n else _take(first, active)
         loads, state, chain = sub.loads, sub.responses, sub.chain
         x = _flatten(state, active.size)
         watch = self._watch(engine, state, chain)
@@ -546,9 +546,12 @@ class SecondOrder(Theory):
         at = np.flatnonzero((euler_ratios(engine.tables, loads) > 0.0).any(axis=1) & ~skip)
         if not at.size:
             return
-        sub = _take(first, at)
-        loads = [ld.select(at) for ld in loads]
-        responses = [Response(r.x[at], r.disp[at], r.rot[at]) for r in answer.responses]
+        responses: Sequence[Response] = answer.responses
+        sub = first
+        if at.size < first.q.shape[0]:
+            sub = _take(first, at)
+            loads = [ld.select(at) for ld in loads]
+            responses = [Response(r.x[at], r.disp[at], r.rot[at]) for r in responses]
         spans = sub.spans
         lateral_loads = []
         for k, (t, ld) in enumerate(zip(engine.tables, loads, strict=True)):
