@@ -88,8 +88,8 @@ class Engine:
     * ``linear`` (first order, the paper's): the loads are computed on the rigid geometry
       and the cantilever responses superpose (:mod:`boomkit.theories.linear`).
     * ``second-order``: the loads in equilibrium on the *deflected* geometry, by
-      fixed-point iteration from the linear answer, with the beam-column effect
-      (:mod:`boomkit.theories.second_order`).
+      Anderson-accelerated fixed-point iteration from the linear answer, with the
+      beam-column effect (:mod:`boomkit.theories.second_order`).
 
     Args:
         boom: the loaded boom model.

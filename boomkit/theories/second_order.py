@@ -9,8 +9,8 @@ its outboard loads V gain from the deflection u — the beam-column effect, by w
 compressed raised link bends more — integrated exactly along the span
 (:mod:`boomkit.theories.beam_column`). Plain iteration shrinks the change by the
 compression over the critical load per step (0.95 near buckling: hundreds of steps);
-Anderson's mixing of the last few iterates (:func:`_anderson`) converges in a few
-dozen there and in as few as plain iteration elsewhere. Each pose is iterated until it
+Anderson's mixing of the last few iterates (:func:`_anderson`) converges in under ten
+there (up to 0.99 of the buckling load) and in as few as plain iteration elsewhere. Each pose is iterated until it
 has converged, and no further. A converged equilibrium is then probed for buckling with a
 sideways disturbance (:meth:`SecondOrder._probe`): the loads alone excite no instability
 where they have no lateral component.
@@ -49,8 +49,8 @@ _POWERS = np.add.outer(np.arange(_GAUSS_F.size), np.arange(_GAUSS_F.size)).resha
 #: Second-order iteration: a pose has converged when no link's tip and not the endpoint
 #: moves by more than this in an iteration [m] …
 SECOND_ORDER_TOL = 1e-7
-#: … within this many iterations, or the pose is refused (Anderson's converges in a
-#: few where a plain iteration would, and in about 30 at 0.95 of the buckling load).
+#: … within this many iterations, or the pose is refused (Anderson's converges in 2 to 4
+#: on the bundled booms, in under 10 up to 0.99 of a column's buckling load).
 SECOND_ORDER_ITERATIONS = 60
 #: Anderson's memory: the last this many iterates are mixed.
 _MEMORY = 3
