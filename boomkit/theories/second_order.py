@@ -10,10 +10,10 @@ compressed raised link bends more — integrated exactly along the span
 (:mod:`boomkit.theories.beam_column`). Plain iteration shrinks the change by the
 compression over the critical load per step (0.95 near buckling: hundreds of steps);
 Anderson's mixing of the last few iterates (:func:`_anderson`) converges in under ten
-there (up to 0.99 of the buckling load) and in as few as plain iteration elsewhere. Each pose is iterated until it
-has converged, and no further. A converged equilibrium is then probed for buckling with a
-sideways disturbance (:meth:`SecondOrder._probe`): the loads alone excite no instability
-where they have no lateral component.
+there (up to 0.99 of the buckling load) and in as few as plain iteration elsewhere.
+Each pose is iterated until it has converged, and no further. A converged equilibrium is
+then probed for buckling with a sideways disturbance (:meth:`SecondOrder._probe`): the
+loads alone excite no instability where they have no lateral component.
 """
 
 from __future__ import annotations
