@@ -134,35 +134,39 @@ def beam_column_response(
         axis=1,
     )  # (n, m, 3)
     # The slope has no axial part: a × w = (a_y w_z − a_z w_y, a_z w_x, −a_y w_x); the
-    # bending takes the axial force only, the twist the lateral ones.
+    # bending takes the axial force only, the twist the lateral ones. Each component of
+    # I1 then I2 (rows) at every pose (columns), (2 s, n).
     if where.ndim == 2:
         # One map for every pose: one matrix product over all of them.
-        columns = coef[..., 1:].transpose(1, 0, 2).reshape(_P.size, 2 * n)
-        a = (where @ columns).reshape(m, -1, n, 2)
-        ay, az = a[..., 0], a[..., 1]  # (m, 2 s, n)
-        spec = "msn,nm->ns"
+        columns = np.concatenate([coef[..., 1].T, coef[..., 2].T], axis=1)  # (8, 2 n)
+        a = (where @ columns).reshape(m, -1, 2, n)
+        ay, az = a[:, :, 0], a[:, :, 1]  # (m, 2 s, n)
+        w = terms.transpose(2, 1, 0)[:, :, None, :]  # (3, m, 1, n)
+        bending_y = (az * w[0]).sum(axis=0)
+        bending_z = -(ay * w[0]).sum(axis=0)
+        twist = (ay * w[2] - az * w[1]).sum(axis=0) if np.isfinite(stiffness.GJ) else None
     else:
         a = (where @ coef[..., 1:]).reshape(n, m, -1, 2)
         ay, az = a[..., 0], a[..., 1]  # (n, m, 2 s)
-        spec = "nms,nm->ns"
-    both = np.zeros((n, where.shape[-2] // m, 3))
-    if np.isfinite(stiffness.GJ):
-        both[..., 0] = np.einsum(spec, ay, terms[..., 2]) - np.einsum(spec, az, terms[..., 1])
-    both[..., 1] = np.einsum(spec, az, terms[..., 0])
-    both[..., 2] = -np.einsum(spec, ay, terms[..., 0])
-    s = both.shape[1] // 2
-    first, second = both[:, :s], both[:, s:]
+        bending_y = np.einsum("nms,nm->sn", az, terms[..., 0])
+        bending_z = -np.einsum("nms,nm->sn", ay, terms[..., 0])
+        twist = None
+        if np.isfinite(stiffness.GJ):
+            twist = np.einsum("nms,nm->sn", ay, terms[..., 2])
+            twist = twist - np.einsum("nms,nm->sn", az, terms[..., 1])
+    s = bending_y.shape[0] // 2
     # Rotation ∫₀ˣ ΔM/K = L I1/K per component (twist with GJ, the lateral and luffing
     # bending with EI_lateral and EI); deflection v = ∫ rot_z, w = −∫ rot_y.
-    rot = np.zeros(first.shape)
-    disp = np.zeros(first.shape)
-    for i, K in enumerate((stiffness.GJ, stiffness.EI_lateral, stiffness.EI)):
-        if np.isfinite(K):
-            rot[..., i] = L[:, None] * first[..., i] / K
-    if np.isfinite(stiffness.EI):
-        disp[..., 1] = (L * L)[:, None] * second[..., 2] / stiffness.EI
+    rot = np.zeros((n, s, 3))
+    disp = np.zeros((n, s, 3))
+    if twist is not None:
+        rot[..., 0] = (L * twist[:s] / stiffness.GJ).T
     if np.isfinite(stiffness.EI_lateral):
-        disp[..., 2] = -(L * L)[:, None] * second[..., 1] / stiffness.EI_lateral
+        rot[..., 1] = (L * bending_y[:s] / stiffness.EI_lateral).T
+        disp[..., 2] = -(L * L * bending_y[s:] / stiffness.EI_lateral).T
+    if np.isfinite(stiffness.EI):
+        rot[..., 2] = (L * bending_z[:s] / stiffness.EI).T
+        disp[..., 1] = (L * L * bending_z[s:] / stiffness.EI).T
     return disp, rot
 
 

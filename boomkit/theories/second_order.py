@@ -391,16 +391,19 @@ class SecondOrder(Theory):
                 growing, ratio, left = growing[keep], ratio[keep], left[keep]
             prev_mapped, prev_residual, last_norm = mapped, residual, norm
             mixing = history > 0
-            if mixing.any():
+            if not mixing.any():
+                x, state, chain, watch = mapped, mapped_r, mapped_chain, mapped_watch
+                continue
+            if mixing.all():
+                x = _anderson(mapped, residual, d_mapped, d_residual)
+            else:
                 x = mapped.copy()
                 x[mixing] = _anderson(
                     mapped[mixing], residual[mixing], d_mapped[mixing], d_residual[mixing]
                 )
-                state = _unflatten(x, mapped_r)
-                chain = engine.compose(state, sub.liMi, sub.oMi, sub.all_frames)
-                watch = self._watch(engine, state, chain)
-            else:
-                x, state, chain, watch = mapped, mapped_r, mapped_chain, mapped_watch
+            state = _unflatten(x, mapped_r)
+            chain = engine.compose(state, sub.liMi, sub.oMi, sub.all_frames)
+            watch = self._watch(engine, state, chain)
         if active.size:
             bad = int(np.argmax(np.where(np.isfinite(change), change, np.inf)))
             pose = int(active[bad])
