@@ -43,6 +43,7 @@ from boomkit.statics import (
 )
 from boomkit.stress import link_stress
 from boomkit.theories import DEFAULT_THEORY, Chain, Evaluation, Response, Theory, theory_named
+from boomkit.theories.second_order import euler_ratios
 
 __all__ = ["Engine", "Shape", "section_placements"]
 
@@ -113,8 +114,8 @@ class Engine:
     * ``linear`` (first order, the paper's): the loads are computed on the rigid geometry
       and the cantilever responses superpose (:mod:`boomkit.theories.linear`).
     * ``second-order``: the loads in equilibrium on the *deflected* geometry, by
-      fixed-point iteration from the linear answer, with the beam-column effect
-      (:mod:`boomkit.theories.second_order`).
+      Anderson-accelerated fixed-point iteration from the linear answer, with the
+      beam-column effect (:mod:`boomkit.theories.second_order`).
 
     Args:
         boom: the loaded boom model.
@@ -592,6 +593,8 @@ class Engine:
             cylinder_length=length,
             stroke_change=stroke,
             joint_turn=turns,
+            euler_ratio=euler_ratios(self.tables, ev.loads) if self.tables else np.zeros((n, 0)),
+            link_names=tuple(t.link.name for t in self.tables),
         )
 
     def jacobian(self, state: BatchState, deflected: bool = True) -> np.ndarray:

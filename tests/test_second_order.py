@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from checks import run_cli
 from conftest import ROOT
 
 import boomkit
@@ -119,3 +120,242 @@ def test_unknown_theory_is_refused(boom):
     """An unknown theory names the valid ones."""
     with pytest.raises(boomkit.BoomkitError, match="linear or second-order"):
         boom.pose(np.zeros(4), theory="third-order")
+
+
+# -- a single link under high axial compression (issue 19, item 5) -------------------------
+
+COLUMN_EI, COLUMN_L = 1e6, 4.0  # [N·m²], [m]
+#: The Euler load of a tip-loaded cantilever, π²EI/4L² [N], and the critical total weight
+#: of a uniform cantilever column under its own weight, 7.837 EI/L² [N].
+EULER = np.pi**2 * COLUMN_EI / (4.0 * COLUMN_L**2)
+SELF_WEIGHT_CRITICAL = 7.837 * COLUMN_EI / COLUMN_L**2
+#: The small lateral load that makes the column bend: this fraction of its axial load,
+#: at the tip (the column is upright). At 1e-4 the tip turns under 2.5 mrad up to 0.95 of
+#: the Euler load; at 1e-3 (25 mrad there) the terms beyond second order, amplified as the
+#: beam-column effect is, put second order 0.17 % from the FE.
+LATERAL = 1e-4
+
+
+def _column(write_urdf, mass: float) -> boomkit.Boom:
+    """An upright link (the joint at π/2) of EI 1e6 N·m² and 4 m, of ``mass`` [kg]."""
+    body = f"""
+  <link name="base"/>
+  <joint name="j" type="revolute"><parent link="base"/><child link="arm"/>
+    <origin xyz="0 0 0"/><axis xyz="0 -1 0"/>
+    <limit lower="-1.6" upper="1.6" effort="1" velocity="1"/></joint>
+  <link name="arm"><inertial><origin xyz="{COLUMN_L / 2} 0 0"/><mass value="{mass}"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+    <beam EI="{COLUMN_EI}"/></link>
+  <joint name="tip_joint" type="fixed"><parent link="arm"/><child link="tip"/>
+    <origin xyz="{COLUMN_L} 0 0"/></joint>
+  <link name="tip"/>
+"""
+    return boomkit.load(write_urdf(body))
+
+
+def _compressed(write_urdf, kind: str, ratio: float, lateral: float = LATERAL):
+    """The upright column at ``ratio`` of its critical load, tip-loaded or by its weight."""
+    if kind == "tip":
+        boom = _column(write_urdf, 1e-3)
+        g = float(np.linalg.norm(boom.engine().case.gravity))
+        P = ratio * EULER
+        return boom, boomkit.Load(payload=P / g, tip_force=(lateral * P, 0.0, 0.0))
+    boom = _column(write_urdf, 1.0)
+    g = float(np.linalg.norm(boom.engine().case.gravity))
+    W = ratio * SELF_WEIGHT_CRITICAL
+    boom = _column(write_urdf, W / g)
+    return boom, boomkit.Load(tip_force=(lateral * W, 0.0, 0.0))
+
+
+UPRIGHT = np.array([np.pi / 2])
+
+
+def _converged_fe(boom, load):
+    """The corotational FE's endpoint displacement, and the relative error of its 128 elements.
+
+    Richardson-extrapolated from 64 and 128 elements (its error falls as the square of
+    the element's length).
+    """
+    fe = [
+        fe_opensees.opensees_endpoint_displacement(
+            boom, UPRIGHT, load, elements, corotational=True, steps=20
+        )
+        for elements in (64, 128)
+    ]
+    ref = fe[1] + (fe[1] - fe[0]) / 3.0
+    return ref, np.linalg.norm(fe[1] - ref) / np.linalg.norm(ref)
+
+
+@pytest.mark.parametrize("kind", ["tip", "weight"])
+@pytest.mark.parametrize("ratio", [0.7, 0.8, 0.9, 0.95])
+def test_a_compressed_column_matches_the_corotational_fe(write_urdf, kind, ratio):
+    """Up to 0.95 of the buckling load: accepted, within 0.1 % of the converged FE."""
+    boom, load = _compressed(write_urdf, kind, ratio)
+    state = boom.pose(UPRIGHT, load=load, theory="second-order", allow_outside_limits=True)
+    fe, fe_error = _converged_fe(boom, load)
+    # The FE is itself converged (128 elements within 0.03 % of the extrapolation; 16
+    # would be 4 % off at 0.95 of the Euler load).
+    assert fe_error < 3e-4
+    assert np.linalg.norm(state.deviation_vector - fe) < 1e-3 * np.linalg.norm(fe)
+    # Not a plain iteration's hundreds of steps (Anderson's: 4 to 7 here).
+    assert 2 <= state.iterations <= 12
+
+
+@pytest.mark.parametrize("ratio", [0.1, 0.5, 0.7, 0.9, 0.95, 0.99])
+def test_a_tip_loaded_column_bends_as_the_beam_column_closed_form(write_urdf, ratio):
+    """δ = H (tan kL − kL)/(k P), k² = P/EI: exact integration, converged near buckling too."""
+    boom, load = _compressed(write_urdf, "tip", ratio)
+    state = boom.pose(UPRIGHT, load=load, theory="second-order", allow_outside_limits=True)
+    P = ratio * EULER
+    k = np.sqrt(P / COLUMN_EI)
+    exact = LATERAL * P * (np.tan(k * COLUMN_L) - k * COLUMN_L) / (k * P)
+    # The tolerance bounds what is left of the error (1e-7 m), not the last step alone.
+    assert abs(state.deviation_vector[0] - exact) < max(1.5e-4 * exact, 1e-7)
+
+
+@pytest.mark.parametrize("kind", ["tip", "weight"])
+def test_a_column_past_buckling_is_refused(write_urdf, kind):
+    """At 1.05 of its critical load a column is refused, bent or exactly upright."""
+    boom, load = _compressed(write_urdf, kind, 1.05)
+    message = r"^pose 0 is past buckling: .* grows 1.0\d-fold .*'arm', carries 1.05 times"
+    with pytest.raises(boomkit.BoomkitError, match=message):
+        boom.pose(UPRIGHT, load=load, theory="second-order", allow_outside_limits=True)
+    boom, load = _compressed(write_urdf, kind, 1.05, lateral=0.0)
+    with pytest.raises(boomkit.BoomkitError, match=message):
+        boom.pose(UPRIGHT, load=load, theory="second-order", allow_outside_limits=True)
+    # Exactly upright at 0.95 it stands, straight.
+    boom, load = _compressed(write_urdf, kind, 0.95, lateral=0.0)
+    state = boom.pose(UPRIGHT, load=load, theory="second-order", allow_outside_limits=True)
+    assert state.deviation < 1e-9
+
+
+def test_the_batch_near_buckling_equals_the_single_pose(write_urdf):
+    """Each pose iterates until it has converged: alone or in a batch, the same answer."""
+    boom, load = _compressed(write_urdf, "tip", 0.9)
+    q = np.radians([[90.0], [89.99], [89.95], [89.9], [89.8]])
+    state = boom.engine(load, theory="second-order").evaluate(q)
+    for k, qk in enumerate(q):
+        one = boom.pose(qk, load=load, theory="second-order", allow_outside_limits=True)
+        np.testing.assert_allclose(state.deviation_vector[k], one.deviation_vector, atol=1e-12)
+        assert state.iterations[k] == one.iterations
+    assert len(set(state.iterations.tolist())) > 1  # each pose its own count
+
+
+def test_linear_theory_errs_by_about_the_euler_ratio(write_urdf):
+    """At 0.1 of the Euler load linear statics are 9.9 % low against the corotational FE."""
+    for kind in ("tip", "weight"):
+        boom, load = _compressed(write_urdf, kind, 0.1)
+        fe, _ = _converged_fe(boom, load)
+        linear = boom.pose(UPRIGHT, load=load, allow_outside_limits=True).deviation_vector
+        error = np.linalg.norm(linear - fe) / np.linalg.norm(fe)
+        assert 0.09 < error < 0.11
+
+
+def test_linear_theory_warns_of_a_compressed_link(write_urdf, capsys, tmp_path):
+    """Beyond 0.1 of its Euler load: one line naming the link and the ratio; a study counts."""
+    boom, load = _compressed(write_urdf, "tip", 0.12)
+    state = boom.pose(UPRIGHT, load=load, allow_outside_limits=True)
+    assert (
+        "link 'arm' is compressed to 0.12 of its Euler load: linear statics miss its "
+        "beam-column effect and err by about 12 % here (against a corotational FE); use "
+        "--theory second-order"
+    ) in state.warnings
+    second = boom.pose(UPRIGHT, load=load, theory="second-order", allow_outside_limits=True)
+    assert not any("Euler" in w for w in second.warnings)
+    boom, load = _compressed(write_urdf, "tip", 0.08)
+    assert not any(
+        "Euler" in w for w in boom.pose(UPRIGHT, load=load, allow_outside_limits=True).warnings
+    )
+    # A study says it once, in its summary line, whatever the number of rows.
+    boom, load = _compressed(write_urdf, "tip", 0.12)
+    urdf = tmp_path / "robot.urdf"
+    code, _, err = run_cli(
+        capsys,
+        "study",
+        str(urdf),
+        "--random",
+        "50",
+        "--seed",
+        "1",
+        "--payload",
+        str(load.payload),
+        "--method",
+        "none",
+        "-o",
+        str(tmp_path / "s.csv"),
+    )
+    assert code == 0 and err.count("beyond the accuracy of linear statics") == 1
+
+
+# -- the beam-column integration itself (pure numpy) ----------------------------------------
+
+
+def _random_beam_column(seed: int):
+    """A random slope polynomial, linear load, and point forces inboard and at the tip."""
+    rng = np.random.default_rng(seed)
+    n, L = 3, np.array([2.0, 5.0, 9.0])
+    coef = rng.normal(size=(n, 8, 3)) * 1e-3
+    coef[..., 0] = 0.0  # the slope has no axial part
+    q0, q1 = rng.normal(size=(n, 3)) * 1e3, rng.normal(size=(n, 3)) * 1e3
+    forces = rng.normal(size=(n, 3, 3)) * 1e4
+    positions = L[:, None] * np.array([0.3, 0.71, 1.0])
+    return L, coef, q0, q1, forces, positions
+
+
+def test_the_beam_column_moment_is_the_integral_of_the_slope_times_the_outboard_load():
+    """ΔM(x) = ∫ₓᴸ u′ × V dξ by Gauss quadrature between the point loads (independent)."""
+    from boomkit.theories.beam_column import beam_column_moment
+
+    L, coef, q0, q1, forces, positions = _random_beam_column(3)
+    x = L[:, None] * np.linspace(0.0, 1.0, 23)
+    got = beam_column_moment(L, coef, q0, q1, forces, positions, x)
+    t, w = np.polynomial.legendre.leggauss(30)
+    for i in range(L.size):
+        for s, xs in enumerate(x[i]):
+            cuts = sorted({xs, *(a for a in positions[i] if a > xs), L[i]})
+            total = np.zeros(3)
+            for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+                xi = (a + b) / 2 + (b - a) / 2 * t
+                f = xi / L[i]
+                slope = np.polynomial.polynomial.polyval(f, coef[i]).T  # (m, 3)
+                V = (
+                    q0[i] * (L[i] - xi)[:, None]
+                    + (q1[i] - q0[i]) * ((L[i] ** 2 - xi**2) / (2 * L[i]))[:, None]
+                    + sum(
+                        F * (xi < p)[:, None] for F, p in zip(forces[i], positions[i], strict=True)
+                    )
+                )
+                total += (b - a) / 2 * (w[:, None] * np.cross(slope, V)).sum(axis=0)
+            np.testing.assert_allclose(got[i, s], total, rtol=1e-10, atol=1e-9)
+
+
+def test_the_beam_column_response_integrates_its_moment_twice():
+    """Rotation′ = ΔM/K and deflection′ = the slope, from a clamped root (finite differences)."""
+    from boomkit.beam import BeamStiffness
+    from boomkit.theories.beam_column import basis, beam_column_moment, beam_column_response
+
+    L, coef, q0, q1, forces, positions = _random_beam_column(5)
+    stiffness = BeamStiffness(EI=3e6, EI_lateral=5e6, GJ=2e6)
+    h = 1e-5
+    f = np.concatenate([[0.0], np.linspace(0.04, 0.94, 19)])  # none at a point load (a kink)
+    x = L[:, None] * np.concatenate([f, f - h, f + h])[None]
+    alpha = positions / L[:, None]
+    disp, rot = beam_column_response(
+        stiffness, L, coef, q0, q1, forces, basis(x / L[:, None], alpha)
+    )
+    # One layout for all poses gives the same as a layout per pose.
+    same = beam_column_response(stiffness, L, coef, q0, q1, forces[:, :2], basis(f, alpha[0, :2]))
+    check = beam_column_response(
+        stiffness, L, coef, q0, q1, forces[:, :2], basis(np.tile(f, (3, 1)), alpha[:, :2])
+    )
+    np.testing.assert_allclose(same[0], check[0], rtol=1e-12, atol=1e-18)
+    m = f.size
+    assert np.all(disp[:, 0] == 0.0) and np.all(rot[:, 0] == 0.0)
+    dx = (2 * h * L)[:, None]
+    d_rot = (rot[:, 2 * m :] - rot[:, m : 2 * m]) / dx[..., None]
+    d_disp = (disp[:, 2 * m :] - disp[:, m : 2 * m]) / dx[..., None]
+    moment = beam_column_moment(L, coef, q0, q1, forces, positions, x[:, :m])
+    K = np.array([stiffness.GJ, stiffness.EI_lateral, stiffness.EI])
+    np.testing.assert_allclose(d_rot[:, 1:], (moment / K)[:, 1:], rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(d_disp[:, 1:, 1], rot[:, 1:m, 2], rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(d_disp[:, 1:, 2], -rot[:, 1:m, 1], rtol=1e-6, atol=1e-12)

@@ -1,0 +1,203 @@
+"""The beam-column effect of second order, integrated exactly along the span.
+
+A load outboard of the section at x acts at a point the bending has moved by u(ξ) − u(x)
+from where first order puts it, which adds the bending moment
+
+    ΔM(x) = ∫ₓᴸ u′(ξ) × V(ξ) dξ = ∫ₓᴸ (u(ξ) − u(x)) × q(ξ) dξ + Σₐ₍ₐ>ₓ₎ (u(a) − u(x)) × Fₐ,
+
+V(ξ) the resultant of the loads beyond ξ (the distributed load q and the point forces Fₐ),
+u = (0, v, w) the deflection (by which a compressed link bends more, a stretched one
+less). The slope u′ is the polynomial of degree 7 through its values at the 8 Gauss
+nodes of the span (its error there is that of the interpolation, under 1e-8 of the slope
+for the sine of a column near buckling), the distributed resultant a quadratic, so ΔM is
+a piecewise polynomial in x — a polynomial outboard of the last point force and one
+per gap between them — and its response (rotation ∫₀ˣ ΔM/EI, deflection ∫₀ˣ of that) is
+integrated in closed form: no quadrature error, no kink at the nodes (as point couples
+lumped at them had: 1 % at 0.7 of a column's Euler load).
+
+Pure numpy, for a uniform section (one ``EI``, ``EI_lateral``, ``GJ`` along the span).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from boomkit.beam import BeamStiffness
+from boomkit.kinematics import cross3
+
+__all__ = [
+    "GAUSS_F",
+    "GAUSS_W",
+    "basis",
+    "beam_column_moment",
+    "beam_column_response",
+    "slope_polynomial",
+]
+
+#: Gauss–Legendre nodes and weights on [0, 1]: where second order samples each span.
+_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(8)
+GAUSS_F, GAUSS_W = (_NODES + 1.0) / 2.0, _WEIGHTS / 2.0
+#: Node values → coefficients in powers of the span fraction of the degree-7 polynomial.
+GAUSS_FIT = np.linalg.inv(np.vander(GAUSS_F, GAUSS_F.size, increasing=True))
+_P = np.arange(GAUSS_F.size, dtype=float)  # powers of the slope polynomial
+
+
+def slope_polynomial(node_rot: np.ndarray) -> np.ndarray:
+    """The slope u′ = (0, v′, w′) as a polynomial in the span fraction, (n, 8, 3).
+
+    Args:
+        node_rot: the section rotation vectors at the Gauss nodes, beam frame [rad],
+            (n, 8, 3) (v′ is the z part, w′ minus the y part).
+
+    Returns:
+        Coefficient c_p of f^p, p = 0 … 7, of each component.
+    """
+    slope = np.zeros(node_rot.shape)
+    slope[..., 1] = node_rot[..., 2]
+    slope[..., 2] = -node_rot[..., 1]
+    return GAUSS_FIT @ slope
+
+
+def basis(f: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    """The linear map of the beam-column response of sections at ``f`` and loads at ``alpha``.
+
+    The response is bilinear in the slope polynomial (coefficients c_p) and the loads
+    (the distributed resultant's quadratic coefficients d_j, the point forces F_k): for
+    each load term m (d_0, d_1, d_2, then F_0 …) the map takes the slope's coefficients
+    to the vectors whose cross product with that term, summed, is the first integral I1
+    and then the second I2 at every section (:func:`beam_column_response`).
+
+    Args:
+        f: the sections' span fractions, (…, s).
+        alpha: the point loads' span fractions, (…, k).
+
+    Returns:
+        Rows (term, integral, section), columns the powers p: (…, (3 + k) × 2 s, 8).
+    """
+    fr = f[..., None, :, None]  # (…, 1, s, 1)
+    r = _P + np.arange(3.0)[:, None, None]  # the power p + j of t in the couple density
+    # Of c_p × d_j t^(p+j): I1 = ∫₀ᶠ∫ₜ¹ τ^r dτ dt, I2 its integral, (…, 3, s, 8).
+    first = (fr - fr ** (r + 2.0) / (r + 2.0)) / (r + 1.0)
+    second = (fr * fr / 2.0 - fr ** (r + 3.0) / ((r + 2.0) * (r + 3.0))) / (r + 1.0)
+    distributed = np.concatenate([first, second], axis=-2)  # (…, 3, 2 s, 8)
+    # Of c_p × F at α: I1 = ∫₀^g (u(α) − u(t)) dt = g u(α) − U1(g), g = min(f, α), and
+    # I2 = g² u(α)/2 − U2(g) + (f − g) I1, per unit L (u = L Σ c_p t^(p+1)/(p+1)).
+    g = np.minimum(alpha[..., :, None], f[..., None, :])[..., None]  # (…, k, s, 1)
+    at_load = (alpha[..., :, None] ** (_P + 1.0) / (_P + 1.0))[..., None, :]  # (…, k, 1, 8)
+    gp = g ** (_P + 2.0)
+    lever1 = g * at_load - gp / ((_P + 1.0) * (_P + 2.0))
+    lever2 = g * g / 2.0 * at_load - gp * g / ((_P + 1.0) * (_P + 2.0) * (_P + 3.0))
+    lever2 = lever2 + (f[..., None, :, None] - g) * lever1
+    point = np.concatenate([lever1, lever2], axis=-2)  # (…, k, 2 s, 8)
+    out = np.concatenate([distributed, point], axis=-3)
+    return out.reshape(*out.shape[:-3], -1, _P.size)
+
+
+def beam_column_response(
+    stiffness: BeamStiffness,
+    L: np.ndarray,
+    coef: np.ndarray,
+    q_root: np.ndarray,
+    q_tip: np.ndarray,
+    forces: np.ndarray,
+    where: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The response of a cantilever to the moment ΔM(x) of the module docstring.
+
+    Args:
+        stiffness: the section stiffnesses (uniform).
+        L: the span [m], (n,).
+        coef: the slope polynomial (:func:`slope_polynomial`), (n, 8, 3).
+        q_root: distributed load at the root, beam frame [N/m], (n, 3).
+        q_tip: at the tip [N/m], (n, 3); linear in between.
+        forces: point forces [N], (n, k, 3).
+        where: the map of the sections and the point forces' places (:func:`basis`),
+            one for all poses or one per pose.
+
+    Returns:
+        Displacement [m] and rotation vector [rad] of each section, (n, s, 3) each, to be
+        added to first order's.
+    """
+    n, k = coef.shape[0], forces.shape[1]
+    m = 3 + k
+    # I1(f) = ∫₀ᶠ ΔM dt and I2(f) = ∫₀ᶠ I1 dt (t the span fraction), as vectors: the sum
+    # over the load terms w_m of a_m × w_m, a_m the map of the slope's coefficients. The
+    # distributed part: V(t) = L [q0 (1 − t) + Δq (1 − t²)/2] = L (d0 + d1 t + d2 t²), so
+    # u′ × V = L Σ c_p × d_j t^(p+j) and ΔM(t) = L ∫ₜ¹ of it (the terms L² d_j); a point
+    # force F: ΔM = (u(α) − u(t)) × F inboard of it, none beyond (the term L F).
+    dq = q_tip - q_root
+    terms = np.concatenate(
+        [
+            (L * L)[:, None, None] * np.stack([q_root + dq / 2.0, -q_root, -dq / 2.0], axis=1),
+            L[:, None, None] * forces,
+        ],
+        axis=1,
+    )  # (n, m, 3)
+    # The slope has no axial part: a × w = (a_y w_z − a_z w_y, a_z w_x, −a_y w_x); the
+    # bending takes the axial force only, the twist the lateral ones. Each component of
+    # I1 then I2 (rows) at every pose (columns), (2 s, n).
+    if where.ndim == 2:
+        # One map for every pose: one matrix product over all of them.
+        columns = np.concatenate([coef[..., 1].T, coef[..., 2].T], axis=1)  # (8, 2 n)
+        a = (where @ columns).reshape(m, -1, 2, n)
+        ay, az = a[:, :, 0], a[:, :, 1]  # (m, 2 s, n)
+        w = terms.transpose(2, 1, 0)[:, :, None, :]  # (3, m, 1, n)
+        bending_y = (az * w[0]).sum(axis=0)
+        bending_z = -(ay * w[0]).sum(axis=0)
+        twist = (ay * w[2] - az * w[1]).sum(axis=0) if np.isfinite(stiffness.GJ) else None
+    else:
+        a = (where @ coef[..., 1:]).reshape(n, m, -1, 2)
+        ay, az = a[..., 0], a[..., 1]  # (n, m, 2 s)
+        bending_y = np.einsum("nms,nm->sn", az, terms[..., 0])
+        bending_z = -np.einsum("nms,nm->sn", ay, terms[..., 0])
+        twist = None
+        if np.isfinite(stiffness.GJ):
+            twist = np.einsum("nms,nm->sn", ay, terms[..., 2])
+            twist = twist - np.einsum("nms,nm->sn", az, terms[..., 1])
+    s = bending_y.shape[0] // 2
+    # Rotation ∫₀ˣ ΔM/K = L I1/K per component (twist with GJ, the lateral and luffing
+    # bending with EI_lateral and EI); deflection v = ∫ rot_z, w = −∫ rot_y.
+    rot = np.zeros((n, s, 3))
+    disp = np.zeros((n, s, 3))
+    if twist is not None:
+        rot[..., 0] = (L * twist[:s] / stiffness.GJ).T
+    if np.isfinite(stiffness.EI_lateral):
+        rot[..., 1] = (L * bending_y[:s] / stiffness.EI_lateral).T
+        disp[..., 2] = -(L * L * bending_y[s:] / stiffness.EI_lateral).T
+    if np.isfinite(stiffness.EI):
+        rot[..., 2] = (L * bending_z[:s] / stiffness.EI).T
+        disp[..., 1] = (L * L * bending_z[s:] / stiffness.EI).T
+    return disp, rot
+
+
+def beam_column_moment(
+    L: np.ndarray,
+    coef: np.ndarray,
+    q_root: np.ndarray,
+    q_tip: np.ndarray,
+    forces: np.ndarray,
+    positions: np.ndarray,
+    x: np.ndarray,
+) -> np.ndarray:
+    """The beam-column moment ΔM(x) itself (module docstring), beam frame [N·m], (n, s, 3).
+
+    What second order adds to first order's bending moment at the sections ``x`` [m],
+    (n, s) (for the stresses), from the same slope polynomial and loads as
+    :func:`beam_column_response` (point forces [N] (n, k, 3) at ``positions`` [m] (n, k)).
+    """
+    f = x / L[:, None]
+    dq = q_tip - q_root
+    d = np.stack([q_root + dq / 2.0, -q_root, -dq / 2.0], axis=1)  # (n, 3, 3)
+    r = _P + np.arange(3.0)[:, None]  # (3, 8)
+    # L² Σ c_p × d_j (1 − f^(r+1))/(r+1), r = p + j.
+    weights = (1.0 - f[..., None, None] ** (r + 1.0)) / (r + 1.0)  # (n, s, 3, 8)
+    products = cross3(coef[:, None], d[:, :, None])  # (n, 3, 8, 3)
+    out = (L * L)[:, None, None] * np.einsum("nsjp,njpi->nsi", weights, products)
+    if forces.shape[1]:
+        # (u(α) − u(min(f, α))) × F, u(t) = L Σ c_p t^(p+1)/(p+1).
+        alpha = positions / L[:, None]
+        g = np.minimum(f[..., None], alpha[:, None])  # (n, s, k)
+        u_a = np.einsum("nkp,npi->nki", alpha[..., None] ** (_P + 1.0) / (_P + 1.0), coef)
+        u_g = np.einsum("nskp,npi->nski", g[..., None] ** (_P + 1.0) / (_P + 1.0), coef)
+        out = out + L[:, None, None] * cross3(u_a[:, None] - u_g, forces[:, None]).sum(axis=2)
+    return out
