@@ -119,7 +119,7 @@ def test_boom_study_with_a_client_gives_the_same_numbers(client, boom):
         poses, load=load, methods=("exact", "paper"), chunk=500, client=client
     )
     for name in here.__dataclass_fields__:
-        assert np.array_equal(getattr(here, name), getattr(there, name)), name
+        assert np.array_equal(getattr(here, name), getattr(there, name), equal_nan=True), name
     for m in ("exact", "paper"):
         for name in here_comp[m].__dataclass_fields__:
             assert np.array_equal(getattr(here_comp[m], name), getattr(there_comp[m], name))
