@@ -127,6 +127,7 @@ class Section:
     area_at: tuple[float, ...] = ()
     com: float | None = None
     cylinder: CylinderSpec | None = None
+    joint_stiffness: float | None = None
 
     @property
     def mass(self) -> float:
@@ -279,6 +280,7 @@ _SECTION_KEYS = {
     "fold",
     "line_mass",
     "cylinder",
+    "joint_stiffness",
 }
 _CYLINDER_KEYS = {"base", "rod", "stiffness"}
 _BOX_KEYS = {"height", "width", "web", "flange"}
@@ -346,6 +348,9 @@ BOUNDS = {
     "cylinder.stiffness": Bound(
         1e4, 1e12, "N/m", "cylinder stiffness", "a typo? (an oil column is 1e6–1e9 N/m)"
     ),
+    "joint_stiffness": Bound(
+        1e4, 1e13, "N·m/rad", "joint stiffness", "a typo? (a boom's joint is 1e6–1e10 N·m/rad)"
+    ),
 }
 
 
@@ -389,6 +394,7 @@ def numeric_keys(data: dict) -> list[str]:
         keys += [f"section.{k}.{t}.{d}" for t, names in tables for d in sorted(names)]
         if isinstance(raw.get("cylinder"), dict):
             keys.append(f"section.{k}.cylinder.stiffness")
+        keys += [f"section.{k}.joint_stiffness"] if "joint_stiffness" in raw else []
     return keys
 
 
@@ -604,6 +610,7 @@ def spec_from_data(data: dict, where: str) -> BoomSpec:
                 area_at=area_at,
                 com=com,
                 cylinder=_cylinder(where, key, raw, sections[-1].length if sections else 0.0),
+                joint_stiffness=_joint_stiffness(where, key, raw),
                 **props,
             )
         )
@@ -848,10 +855,40 @@ def urdf_text(spec: BoomSpec) -> str:
     return "\n".join(lines)
 
 
+def _joint_stiffness(where: str, key: str, raw: dict) -> float | None:
+    """A section's ``joint_stiffness = k`` [N·m/rad] (its joint gives by τ/k), checked.
+
+    For a joint driven through a linkage, which ``cylinder`` (a cylinder pinned straight
+    between the two sections) cannot describe: the oil column's stiffness over the
+    linkage's lever arm squared.
+
+    Raises:
+        SpecError: not a positive, plausible number, or given beside a ``cylinder``
+            (whose ``stiffness`` is its compliance).
+    """
+    if "joint_stiffness" not in raw:
+        return None
+    name = f"{key}.joint_stiffness"
+    if "cylinder" in raw:
+        raise SpecError(
+            where,
+            name,
+            "give a cylinder's compliance as cylinder.stiffness [N/m], not beside it",
+        )
+    return _plausible(
+        where, name, _positive(where, name, raw["joint_stiffness"]), "joint_stiffness"
+    )
+
+
 def _cylinder_lines(spec: BoomSpec) -> list[str]:
-    """The ``<cylinder>`` elements of a spec's sections (each link's frame: x, 0, z)."""
+    """The ``<cylinder>`` and ``<compliance>`` elements of a spec's sections.
+
+    Cylinder attachments are in each link's frame: (x, 0, z).
+    """
     out = []
     for k, s in enumerate(spec.sections, start=1):
+        if s.joint_stiffness is not None:
+            out.append(f'  <compliance joint="j{k}" k="{s.joint_stiffness:.6g}"/>')
         c = s.cylinder
         if c is None:
             continue

@@ -38,7 +38,9 @@ def main() -> int:
             q = np.radians(q_deg)
             before = old.pose(q).deviation
             state = new.pose(q)
-            oil = np.linalg.norm(state.deviation_vector - new.pose(q, rigid_drives=True).deviation_vector)
+            oil = np.linalg.norm(
+                state.deviation_vector - new.pose(q, rigid_drives=True).deviation_vector
+            )
             angles = ", ".join(f"{a:g}" for a in q_deg[1:])
             print(
                 f"| {name} | {angles} | {before * 1e3:.1f} | {state.deviation * 1e3:.1f} | "

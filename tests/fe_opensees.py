@@ -126,8 +126,9 @@ def opensees_max_stress(
 ) -> dict[str, tuple[float, float]]:
     """Per flexible link, the FE's largest |N|/A + |M|/W + |M_lat|/W_lat at element ends.
 
-    The section properties of the link's ``<beam>`` (uniform), the moments from the
-    elements' local end forces (local z is the joint axis: Mz luffing, My lateral).
+    The section properties of the link's ``<beam>`` or its stations at each element end,
+    the moments from the elements' local end forces (local z is the joint axis: Mz
+    luffing, My lateral).
 
     Returns:
         Link name: (largest stress [Pa], its distance from the joint [m]).
@@ -137,13 +138,18 @@ def opensees_max_stress(
     for link in boom.flex_links:
         spec = link.spec
         best = (-1.0, 0.0)
+        L = link.length
+
+        def given(key: str) -> bool:
+            return spec.uniform_value(key) is not None or spec.profile(key) is not None
+
         for a, b, f in ends[link.name]:
             for x, end in ((a, f[:6]), (b, f[6:])):
-                sigma = abs(end[5]) / spec.W
-                if spec.W_lateral is not None:
-                    sigma += abs(end[4]) / spec.W_lateral
-                if spec.A is not None:
-                    sigma += abs(end[0]) / spec.A
+                sigma = abs(end[5]) / float(spec.value_at("W", x / L))
+                if given("W_lateral"):
+                    sigma += abs(end[4]) / float(spec.value_at("W_lateral", x / L))
+                if given("A"):
+                    sigma += abs(end[0]) / float(spec.value_at("A", x / L))
                 if sigma > best[0]:
                     best = (sigma, x)
         out[link.name] = best

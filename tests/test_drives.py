@@ -511,3 +511,29 @@ def test_a_compliant_prismatic_joint_gives_by_force_over_k(write_urdf):
     assert state.compliances[0].joint_turn == pytest.approx(-force / k, rel=1e-12)
     shift = state.endpoint_deflected - plain.endpoint_deflected
     assert np.allclose(shift, [0.0, 0.0, -force / k], rtol=0, atol=1e-12)
+
+
+def test_make_urdf_writes_a_joint_stiffness_as_a_compliance(tmp_path):
+    """`joint_stiffness = k` gives <compliance joint k>; beside a cylinder, or implausible, refused."""
+    from boomkit.errors import SpecError
+    from boomkit.generator import read_spec, write_urdf
+
+    base = SPEC.format(height="")
+    spec = tmp_path / "s.toml"
+    # The second section's cylinder replaced by the stiffness of a linkage-driven joint.
+    text = base.replace('name = "boom2"', 'name = "boom2"\njoint_stiffness = 3.0e7', 1)
+    lines = [ln for ln in text.splitlines() if not ln.startswith("cylinder") or "6.0" not in ln]
+    spec.write_text("\n".join(lines) + "\n")
+    boom = write_urdf(read_spec(spec), tmp_path / "b.urdf")
+    (comp,) = boom.boom_model.compliances
+    assert (comp.joint, comp.k) == ("j2", 3.0e7)
+    q = np.radians([0.0, 30.0, -40.0])
+    state = boom.pose(q)
+    (joint,) = state.compliances
+    assert joint.joint_turn == pytest.approx(-state.static_torque[2] / 3.0e7, rel=1e-12)
+    spec.write_text(base.replace('name = "boom2"', 'name = "boom2"\njoint_stiffness = 3.0e7', 1))
+    with pytest.raises(SpecError, match="not beside it"):
+        read_spec(spec)
+    spec.write_text("\n".join(lines).replace("3.0e7", "3.0e16") + "\n")
+    with pytest.raises(SpecError, match="joint stiffness 3e\\+16 N·m/rad is beyond"):
+        read_spec(spec)

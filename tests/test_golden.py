@@ -29,6 +29,13 @@ Deliberate changes since:
   second order). ``second_order_iterations`` fell from 3.42 to 3.00 on average; the
   compensation's leftover ``exact_residual_m`` (1e-10 to 1e-8 m) moves in its last digits
   (by 5e-15 m at most) with the order of the floating-point sums.
+* The bundled 36 m and 52 m booms became tapered, cylinder-driven and compliant
+  (issue 19): ``sensors_36m`` and ``wind_52m`` are now studies of the booms as bundled
+  before (``tests/data/legacy/``, uniform and moment-driven), their files unchanged;
+  ``drives_36m`` and ``second_52m`` were written by this commit's ``boomkit study`` of the
+  booms bundled now, the first references of tapered sections, cylinders and compliant
+  joints (their physics is judged against OpenSees in ``test_drives``,
+  ``test_tapered_fe`` and ``test_bundled_fe``; these files only hold it still).
 """
 
 from __future__ import annotations
