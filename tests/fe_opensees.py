@@ -16,6 +16,7 @@ import openseespy.opensees as ops
 
 import boomkit
 from boomkit import loads
+from boomkit.model import BeamSpec
 
 E = 2.06e11  # [Pa], only to turn stiffnesses into FE section properties
 ELEMENTS_PER_LINK = 8
@@ -140,7 +141,7 @@ def opensees_max_stress(
         best = (-1.0, 0.0)
         L = link.length
 
-        def given(key: str) -> bool:
+        def given(key: str, spec: BeamSpec = spec) -> bool:
             return spec.uniform_value(key) is not None or spec.profile(key) is not None
 
         for a, b, f in ends[link.name]:

@@ -514,7 +514,7 @@ def test_a_compliant_prismatic_joint_gives_by_force_over_k(write_urdf):
 
 
 def test_make_urdf_writes_a_joint_stiffness_as_a_compliance(tmp_path):
-    """`joint_stiffness = k` gives <compliance joint k>; beside a cylinder, or implausible, refused."""
+    """`joint_stiffness = k` writes a <compliance>; beside a cylinder or implausible: refused."""
     from boomkit.errors import SpecError
     from boomkit.generator import read_spec, write_urdf
 
