@@ -41,6 +41,9 @@ from boomkit.study import PAPER_GRID  # noqa: E402
 #: (10,000 random poses; the study with 100,000 rows).
 TARGETS = {
     "deflection": (150_000, "poses/s", 34_800),
+    # Issue 19: the bundled 36 m boom, tapered (stations), boom 1 cylinder-driven and
+    # the knuckles compliant, first order.
+    "deflection, 36 m (stations, cylinder, compliance)": (100_000, "poses/s", None),
     "paper compensation": (80_000, "poses/s", 25_300),
     "exact compensation": (20_000, "poses/s", 6_060),
     "Boom.pose, one pose": (200, "µs", 856),
@@ -117,6 +120,15 @@ def main() -> int:
             "paper grid (216)": len(grid) / best(lambda f=func: f(grid), 20),
             f"random ({args.random})": args.random / best(lambda f=func: f(random), 5),
         }
+    # The real boom of issue 19: tapered sections, a cylinder, compliant joints.
+    boom36 = boomkit.load(ROOT / "urdf" / "boom_36m_4r.urdf")
+    random36 = np.random.default_rng(1).uniform(
+        np.maximum(boom36.lower, -np.pi), np.minimum(boom36.upper, np.pi), (args.random, 5)
+    )
+    boom36.study(random36[:1000], methods=())  # warm the caches
+    name36 = "deflection, 36 m (stations, cylinder, compliance)"
+    rate36 = args.random / best(lambda: boom36.study(random36, methods=()), 5)
+    rates[name36] = {"paper grid (216)": float("nan"), f"random ({args.random})": rate36}
     results["rates"] = rates
 
     q1 = np.radians([0, 5, -5, 35])
@@ -177,6 +189,9 @@ def main() -> int:
     for name, row in rates.items():
         values = list(row.values())
         mark = f"  {verdict(name, values[1])}" if name in TARGETS else ""
+        if name == name36:
+            anchor = list(rates["rigid statics (Pinocchio, per pose)"].values())[1]
+            mark += f" ({values[1] / anchor:.2f}× the rigid statics rate)"
         if name.startswith("second order"):
             first = {"deflection": "deflection", "paper": "paper compensation"}.get(
                 name.split(": ")[1], "exact compensation"
