@@ -441,7 +441,7 @@ def test_make_urdf_checks_everything_before_it_replaces_a_good_urdf(tmp_path, ca
     """A spec refused on loading its URDF back leaves the good URDF at -o byte for byte."""
     from conftest import ROOT
 
-    text = (ROOT / "urdf" / "specs" / "boom_36m_4r.toml").read_text()
+    text = (ROOT / "tests" / "data" / "legacy" / "boom_36m_4r_uniform.toml").read_text()
     assert old in text
     spec = tmp_path / "s.toml"
     spec.write_text(text.replace(old, new, 1))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from conftest import ROOT
@@ -43,13 +45,21 @@ def test_bundled_booms_are_generated_from_their_specs(name):
 @pytest.mark.parametrize(
     ("name", "sections", "reach"), [("boom_36m_4r", 4, 36.0), ("boom_52m_5rz", 5, 52.0)]
 )
-def test_bundled_booms_sag_a_few_hundred_millimetres(name, sections, reach):
-    """Fully extended and horizontal, the bundled booms sag 0.2–0.5 m, and compensate exactly."""
+def test_bundled_booms_sag_a_few_hundred_millimetres(tmp_path, name, sections, reach):
+    """Extended and horizontal, the bundled booms bend 0.2–0.5 m, and as much again by the oil."""
     boom = boomkit.load(ROOT / "urdf" / f"{name}.urdf")
     assert len(boom.flex_links) == sections
     state = boom.pose(np.zeros(sections + 1))
     assert state.endpoint_rigid[0] == pytest.approx(reach)
-    assert 0.2 < state.deviation < 0.5
+    assert 0.2 < state.deviation < 1.0
+    # Rigid cylinders and joints: the links' own bending.
+    text = (ROOT / "urdf" / f"{name}.urdf").read_text()
+    rigid = re.sub(r' stiffness="[^"]*"', "", re.sub(r"\s*<compliance [^>]*/>", "", text))
+    assert "<compliance" not in rigid and ' stiffness="' not in rigid
+    path = tmp_path / f"{name}_rigid.urdf"
+    path.write_text(rigid)
+    bending = boomkit.load(path).pose(np.zeros(sections + 1)).deviation
+    assert 0.2 < bending < 0.5 and 0.3 < (state.deviation - bending) / bending < 1.5
     spec = read_spec(SPECS / f"{name}.toml")
     for flex, section in zip(boom.flex_links, spec.sections, strict=True):
         assert flex.mass == pytest.approx(section.mass, rel=1e-5)
@@ -125,7 +135,8 @@ def test_write_urdf_validates_by_loading_back(tmp_path):
     assert boom.flex_links[0].length == 10
 
 
-SPEC36 = SPECS / "boom_36m_4r.toml"
+#: The 36 m spec as bundled before issue 19 (uniform boxes, which the cases patch).
+SPEC36 = ROOT / "tests" / "data" / "legacy" / "boom_36m_4r_uniform.toml"
 
 
 @pytest.mark.parametrize(

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from checks import assert_beam_loads_balance
@@ -19,6 +21,16 @@ LOADS = [
 ]
 
 
+def _urdf(name: str) -> Path:
+    """A bundled boom's URDF; the 36 m and 52 m booms as bundled before issue 19.
+
+    The PyNite peer models uniform, moment-driven booms: the booms bundled now (tapered,
+    cylinder-driven, compliant) are judged against OpenSees in test_bundled_fe.
+    """
+    legacy = ROOT / "tests" / "data" / "legacy" / f"{name}_uniform.urdf"
+    return legacy if legacy.exists() else ROOT / "urdf" / f"{name}.urdf"
+
+
 def _pose(boom: boomkit.Boom, luff: float) -> np.ndarray:
     n = len(boom.joint_names)
     return np.radians([0.0, luff, *([-20.0] * (n - 3)), 25.0])
@@ -28,7 +40,7 @@ def _pose(boom: boomkit.Boom, luff: float) -> np.ndarray:
 @pytest.mark.parametrize("load", LOADS)
 def test_deviation_in_both_planes_matches_fe(name, load):
     """Deviation under gravity plus wind or a lateral tip force equals the FE model's within 1 %."""
-    boom = boomkit.load(ROOT / "urdf" / f"{name}.urdf")
+    boom = boomkit.load(_urdf(name))
     for luff in (10.0, 50.0):
         q = _pose(boom, luff)
         state = boom.pose(q, load=load)

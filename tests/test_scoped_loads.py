@@ -57,9 +57,24 @@ CASES = [
 ]
 
 
+def _urdf(name: str) -> Path:
+    """A bundled boom's URDF; the 36 m and 52 m booms as bundled before issue 19.
+
+    These tests are of the load terms; the booms bundled now (tapered, cylinder-driven,
+    compliant) are judged against OpenSees in test_bundled_fe.
+    """
+    legacy = ROOT / "tests" / "data" / "legacy" / f"{name}_uniform.urdf"
+    return legacy if legacy.exists() else ROOT / "urdf" / f"{name}.urdf"
+
+
 def _stiffened(name: str, tmp_path: Path, factor: float = 1000.0) -> boomkit.Boom:
-    """The bundled boom with every stiffness multiplied by ``factor`` (a beam side file)."""
-    boom = boomkit.load(ROOT / "urdf" / f"{name}.urdf")
+    """The bundled boom with every stiffness multiplied by ``factor`` (a beam side file).
+
+    The 36 m boom as bundled before issue 19 (uniform, moment-driven): its drives'
+    stiffness is no beam property a side file scales (test_bundled_fe judges the boom
+    bundled now).
+    """
+    boom = boomkit.load(_urdf(name))
     lines = []
     for link in boom.flex_links:
         s = link.spec
@@ -72,7 +87,7 @@ def _stiffened(name: str, tmp_path: Path, factor: float = 1000.0) -> boomkit.Boo
                 lines.append(f"{key} = {value * factor!r}")
     side = tmp_path / f"{name}_stiff.toml"
     side.write_text("\n".join(lines) + "\n")
-    return boomkit.load(ROOT / "urdf" / f"{name}.urdf", side)
+    return boomkit.load(_urdf(name), side)
 
 
 @pytest.mark.parametrize(("name", "q_deg", "load"), CASES)
@@ -100,8 +115,12 @@ def test_scoped_loads_match_the_corotational_fe_in_second_order(name, q_deg, loa
 
 @pytest.mark.parametrize(("name", "q_deg", "load"), CASES)
 def test_scoped_loads_balance_rnea(name, q_deg, load):
-    """Each link's cantilever loads balance its joint's RNEA wrench, scoped loads included."""
-    boom = boomkit.load(ROOT / "urdf" / f"{name}.urdf")
+    """Each link's cantilever loads balance its joint's RNEA wrench, scoped loads included.
+
+    Of moment-driven booms (where a cylinder drives a joint, the link's loads balance what
+    the pin carries: test_drives).
+    """
+    boom = boomkit.load(_urdf(name))
     assert_beam_loads_balance(
         boom, np.radians(q_deg), load, force_tol={"atol": 1e-6}, moment_tol={"atol": 1e-5}
     )

@@ -21,7 +21,8 @@ from boomkit.plots import pareto_front
 from boomkit.study import random_poses
 from boomkit.sweep import parse_vary
 
-SPEC = ROOT / "urdf" / "specs" / "boom_36m_4r.toml"
+#: The 36 m spec as bundled before issue 19 (uniform boxes: the tests vary and patch them).
+SPEC = ROOT / "tests" / "data" / "legacy" / "boom_36m_4r_uniform.toml"
 VARY = ["--vary", "section.1.box.height=0.9:1.0:0.1", "--vary", "section.2.box.flange=0.010|0.014"]
 
 

@@ -16,7 +16,9 @@ from boomkit.errors import ArgumentError
 from boomkit.worst import KINDS, Leaders, QuantityError, halton, quantity, search
 
 BOOM = str(BOOM_URDF)
-BOOM_36 = ROOT / "urdf" / "boom_36m_4r.urdf"
+#: The 36 m boom as bundled before issue 19 (uniform, moment-driven): its worst case is
+#: the extended horizontal pose, which the tests know in closed form.
+BOOM_36 = ROOT / "tests" / "data" / "legacy" / "boom_36m_4r_uniform.urdf"
 
 
 @pytest.fixture(scope="module")
