@@ -41,6 +41,7 @@ class Run:
     files: dict[str, str] = field(default_factory=dict)  # written into the scratch first
     status: int = 0  # the exit status the last step must have
     figures: str = ""  # a folder of the scratch whose PNGs are kept as NAME-*.png
+    bare: bool = False  # only the last step's output (a markdown table for the page itself)
 
 
 RUNS = [
@@ -83,6 +84,8 @@ RUNS = [
             " -o study.csv --json-summary"
         ],
     ),
+    Run("spec-change", ["python scripts/spec_change.py"], bare=True),
+    Run("pose-36m", ["boomkit pose urdf/boom_36m_4r.urdf --q 0 45 -10 -10 -10 --line-mass 29.5"]),
     Run("worst-24m", [f"boomkit worst {B24}"]),
     Run("worst-torque-json", [f"boomkit worst {B24} --of torque:j1 --payload 200 --json"]),
     Run("worst-utilisation", [f"boomkit worst {B24} --of utilisation:boom1"], status=2),
@@ -145,7 +148,7 @@ def run_command(run: Run, scratch: Path) -> str:
         want = run.status if k == len(run.steps) - 1 else 0
         if status != want:
             raise SystemExit(f"docs_outputs: '{step}' exited {status}, not {want}:\n{text}")
-        lines += [f"$ {step}", text.rstrip("\n")]
+        lines += [text.rstrip("\n")] if run.bare else [f"$ {step}", text.rstrip("\n")]
     if run.figures:
         for png in sorted((scratch / run.figures).glob("*.png")):
             shutil.copyfile(png, OUT / f"{run.name}-{png.name}")
