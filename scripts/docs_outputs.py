@@ -90,11 +90,15 @@ RUNS = [
     Run("worst-torque-json", [f"boomkit worst {B24} --of torque:j1 --payload 200 --json"]),
     Run("worst-utilisation", [f"boomkit worst {B24} --of utilisation:boom1"], status=2),
     Run(
+        "worst-utilisation-36m",
+        ["boomkit worst urdf/boom_36m_4r.urdf --of utilisation:boom1 --line-mass 29.5"],
+    ),
+    Run(
         "sweep-36m",
         [
             "boomkit sweep urdf/specs/boom_36m_4r.toml --vary section.1.box.height=0.9:1.3:0.1"
-            " --vary section.2.box.flange=0.010:0.016:0.002 --random 2000 -o designs.csv"
-            " --plots figures"
+            " --vary section.2.box.flange=0.010:0.016:0.002 --random 2000 --max-utilisation 0.12"
+            " -o designs.csv --plots figures"
         ],
         figures="figures",
     ),
