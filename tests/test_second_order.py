@@ -359,3 +359,220 @@ def test_the_beam_column_response_integrates_its_moment_twice():
     np.testing.assert_allclose(d_rot[:, 1:], (moment / K)[:, 1:], rtol=1e-6, atol=1e-12)
     np.testing.assert_allclose(d_disp[:, 1:, 1], rot[:, 1:m, 2], rtol=1e-6, atol=1e-12)
     np.testing.assert_allclose(d_disp[:, 1:, 2], -rot[:, 1:m, 1], rtol=1e-6, atol=1e-12)
+
+
+def _ramped(seed: int):
+    """:func:`_random_beam_column` with ramp loads inboard and a tapered section."""
+    from boomkit.sections import TaperedStiffness
+
+    L, coef, q0, q1, forces, positions = _random_beam_column(seed)
+    rng = np.random.default_rng(seed + 100)
+    ramps = rng.normal(size=(L.size, 2, 3)) * 1e3
+    ramp_positions = L[:, None] * np.array([0.2, 0.55])
+    at = np.array([0.0, 0.4, 1.0])
+    stiffness = TaperedStiffness(
+        EI=2e6,
+        EI_lateral=3e6,
+        GJ=1e6,
+        profiles={
+            "EI": (at, np.array([4e6, 2.5e6, 1e6])),
+            "EI_lateral": (at[[0, 2]], np.array([6e6, 1.5e6])),
+            "GJ": (at, np.array([2e6, 1e6, 0.7e6])),
+        },
+    )
+    return L, coef, q0, q1, forces, positions, ramps, ramp_positions, stiffness
+
+
+def _outboard_by_hand(L, xi, q0, q1, forces, positions, ramps, ramp_positions):
+    """V(ξ), the resultant of the loads beyond ξ, summed term by term (independent)."""
+    V = q0 * (L - xi)[:, None] + (q1 - q0) * ((L**2 - xi**2) / (2 * L))[:, None]
+    V = V + sum(F * (xi < p)[:, None] for F, p in zip(forces, positions, strict=True))
+    for c, r in zip(ramps, ramp_positions, strict=True):
+        V = V + c * (((L - r) ** 2 - (np.maximum(xi, r) - r) ** 2) / 2.0)[:, None]
+    return V
+
+
+def test_the_beam_column_moment_with_ramps_is_the_integral_of_the_slope_times_the_outboard_load():
+    """ΔM(x) = ∫ₓᴸ u′ × V dξ, ramps in V, by Gauss quadrature between the breaks (independent)."""
+    from boomkit.theories.beam_column import beam_column_moment
+
+    L, coef, q0, q1, forces, positions, ramps, rpos, _ = _ramped(7)
+    x = L[:, None] * np.linspace(0.0, 1.0, 23)
+    got = beam_column_moment(L, coef, q0, q1, forces, positions, x, ramps, rpos)
+    t, w = np.polynomial.legendre.leggauss(30)
+    for i in range(L.size):
+        for s, xs in enumerate(x[i]):
+            cuts = sorted({xs, *(a for a in (*positions[i], *rpos[i]) if a > xs), L[i]})
+            total = np.zeros(3)
+            for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+                xi = (a + b) / 2 + (b - a) / 2 * t
+                slope = np.polynomial.polynomial.polyval(xi / L[i], coef[i]).T  # (m, 3)
+                V = _outboard_by_hand(
+                    L[i], xi, q0[i], q1[i], forces[i], positions[i], ramps[i], rpos[i]
+                )
+                total += (b - a) / 2 * (w[:, None] * np.cross(slope, V)).sum(axis=0)
+            np.testing.assert_allclose(got[i, s], total, rtol=1e-10, atol=1e-9)
+
+
+def test_the_tapered_beam_column_response_is_the_double_integral_of_its_moment():
+    """The rotation is ∫₀ˣ ΔM/K(ξ) dξ, the deflection ∫₀ˣ of it: by dense direct quadrature."""
+    from boomkit.theories.beam_column import (
+        beam_column_moment,
+        beam_column_response,
+        tapered_basis,
+    )
+
+    L, coef, q0, q1, forces, positions, ramps, rpos, stiffness = _ramped(11)
+    f = np.array([0.0, 0.1, 0.3, 0.4, 0.5, 0.77, 1.0])
+    alpha, rho = positions / L[:, None], rpos / L[:, None]
+    where = tapered_basis(stiffness, f, alpha[0], rho[0])
+    disp, rot = beam_column_response(stiffness, L, coef, q0, q1, forces, where, ramps)
+    # A map per pose gives the same.
+    per_pose = tapered_basis(stiffness, np.tile(f, (3, 1)), alpha, rho)
+    again = beam_column_response(stiffness, L, coef, q0, q1, forces, per_pose, ramps)
+    np.testing.assert_allclose(again[0], disp, rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(again[1], rot, rtol=1e-12, atol=1e-18)
+    # Direct: 400 equal pieces of 6 Gauss points on [0, f], cut at the loads and stations.
+    t, w = np.polynomial.legendre.leggauss(6)
+    for i in range(L.size):
+        for s, fs in enumerate(f[1:], start=1):
+            breaks = np.concatenate([alpha[i], rho[i], [0.4]])
+            edges = np.unique(np.concatenate([np.linspace(0.0, fs, 401), breaks[breaks < fs]]))
+            lo, hi = edges[:-1, None], edges[1:, None]
+            tt = (lo + (hi - lo) * (t + 1) / 2).reshape(-1)
+            ww = ((hi - lo) / 2 * w).reshape(-1)
+            moment = beam_column_moment(
+                L[i : i + 1], coef[i : i + 1], q0[i : i + 1], q1[i : i + 1],
+                forces[i : i + 1], positions[i : i + 1], L[i] * tt[None],
+                ramps[i : i + 1], rpos[i : i + 1],
+            )[0]  # fmt: skip
+            K = np.stack(
+                [np.interp(tt, *stiffness.profiles[k]) for k in ("GJ", "EI_lateral", "EI")], axis=1
+            )
+            rot_ref = L[i] * (ww[:, None] * moment / K).sum(axis=0)
+            bend = L[i] ** 2 * ((ww * (fs - tt))[:, None] * moment / K).sum(axis=0)
+            np.testing.assert_allclose(rot[i, s], rot_ref, rtol=1e-10, atol=1e-18)
+            np.testing.assert_allclose(disp[i, s, 1:], [bend[2], -bend[1]], rtol=1e-10, atol=1e-18)
+            assert disp[i, s, 0] == 0.0
+    assert np.all(disp[:, 0] == 0.0) and np.all(rot[:, 0] == 0.0)
+
+
+def test_the_tapered_map_of_a_uniform_section_is_the_closed_form():
+    """With one stiffness and no ramps the quadrature gives the closed form's map over K."""
+    from boomkit.beam import BeamStiffness
+    from boomkit.theories.beam_column import basis, tapered_basis
+
+    stiffness = BeamStiffness(EI=3e6, EI_lateral=5e6, GJ=2e6)
+    f, alpha = np.array([0.0, 0.2, 0.6, 1.0]), np.array([0.3, 1.0])
+    closed = basis(f, alpha)
+    maps = tapered_basis(stiffness, f, alpha, np.zeros(0)).maps
+    for c, K in enumerate((stiffness.GJ, stiffness.EI_lateral, stiffness.EI)):
+        np.testing.assert_allclose(maps[c] * K, closed, rtol=1e-12, atol=1e-15)
+
+
+# -- a tapered column: the beam-column moment integrated along the stations -----------------
+
+#: EI from twice to once COLUMN_EI, root to tip (both bending planes); the area, whose
+#: shape the own weight follows, from 2 to 1.2 at mid-span to 1 (a ramp load at 0.5).
+TAPER_EI = (2.0 * COLUMN_EI, COLUMN_EI)
+TAPER_A = ((0.0, 2.0), (0.5, 1.2), (1.0, 1.0))
+
+
+def _area_centre() -> float:
+    """The centre of the area's span [fraction], ∫ f A / ∫ A (piecewise linear, exact)."""
+    total = moment = 0.0
+    for (f0, a), (f1, b) in zip(TAPER_A[:-1], TAPER_A[1:], strict=True):
+        total += (a + b) / 2.0 * (f1 - f0)
+        moment += (f1 - f0) * (a * (2.0 * f0 + f1) + b * (f0 + 2.0 * f1)) / 6.0
+    return moment / total
+
+
+def _tapered_column(write_urdf, mass: float) -> boomkit.Boom:
+    """The upright column of :func:`_column`, tapered by stations.
+
+    Its centre of mass is the area's: all its own weight follows A(x).
+    """
+    (e0, e1), mid = TAPER_EI, TAPER_A[1]
+    stations = (
+        f'<station at="0" EI="{e0}" EI_lateral="{e0}" A="{TAPER_A[0][1]}"/>'
+        f'<station at="{mid[0]}" A="{mid[1]}"/>'
+        f'<station at="1" EI="{e1}" EI_lateral="{e1}" A="{TAPER_A[2][1]}"/>'
+    )
+    body = f"""
+  <link name="base"/>
+  <joint name="j" type="revolute"><parent link="base"/><child link="arm"/>
+    <origin xyz="0 0 0"/><axis xyz="0 -1 0"/>
+    <limit lower="-1.6" upper="1.6" effort="1" velocity="1"/></joint>
+  <link name="arm"><inertial><origin xyz="{COLUMN_L * _area_centre()} 0 0"/>
+      <mass value="{mass}"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/>
+    </inertial><beam>{stations}</beam></link>
+  <joint name="tip_joint" type="fixed"><parent link="arm"/><child link="tip"/>
+    <origin xyz="{COLUMN_L} 0 0"/></joint>
+  <link name="tip"/>
+"""
+    return boomkit.load(write_urdf(body))
+
+
+def _tapered_critical(kind: str) -> float:
+    """The tapered column's critical tip load or total weight [N], by shooting (independent).
+
+    (EI θ′)′ + N(x) θ = 0 with θ(0) = 0 and no moment at the tip, N the compression
+    (the tip load, or the weight outboard of x following the area): the least load at
+    which the moment EI θ′ that a unit root moment leaves at the tip vanishes.
+    """
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import brentq
+
+    def EI(x):
+        return np.interp(x / COLUMN_L, [0.0, 1.0], TAPER_EI)
+
+    at, area = np.array(TAPER_A).T
+    # The weight beyond x per total weight: ∫ₓᴸ A / ∫₀ᴸ A (A piecewise linear).
+    fine = np.linspace(0.0, 1.0, 20001)
+    a = np.interp(fine, at, area)
+    beyond = np.concatenate([[0.0], np.cumsum((a[1:] + a[:-1]) / 2.0 * np.diff(fine))])
+    beyond = (beyond[-1] - beyond) / beyond[-1]
+
+    def tip_moment(load: float) -> float:
+        def rhs(x, y):
+            N = load if kind == "tip" else load * np.interp(x / COLUMN_L, fine, beyond)
+            return [y[1] / EI(x), -N * y[0]]
+
+        sol = solve_ivp(rhs, (0.0, COLUMN_L), [0.0, 1.0], rtol=1e-12, atol=1e-14)
+        return float(sol.y[1, -1])
+
+    guess = EULER if kind == "tip" else SELF_WEIGHT_CRITICAL
+    return float(brentq(tip_moment, 0.8 * guess, 3.0 * guess, xtol=1e-10 * guess))
+
+
+@pytest.mark.parametrize(
+    ("kind", "ratio"), [("tip", 0.7), ("tip", 0.9), ("weight", 0.7), ("weight", 0.9)]
+)
+def test_a_tapered_column_matches_the_corotational_fe(write_urdf, kind, ratio):
+    """EI 2:1 root to tip (and the weight following a tapered area): within 0.1 % of the FE."""
+    critical = _tapered_critical(kind)
+    g = float(np.linalg.norm(_tapered_column(write_urdf, 1.0).engine().case.gravity))
+    P = ratio * critical
+    boom = _tapered_column(write_urdf, 1e-3 if kind == "tip" else P / g)
+    load = boomkit.Load(payload=P / g if kind == "tip" else 0.0, tip_force=(LATERAL * P, 0, 0))
+    state = boom.pose(UPRIGHT, load=load, theory="second-order", allow_outside_limits=True)
+    fe, fe_error = _converged_fe(boom, load)
+    assert fe_error < 3e-4
+    assert np.linalg.norm(state.deviation_vector - fe) < 1e-3 * np.linalg.norm(fe)
+    assert 2 <= state.iterations <= 12
+
+
+@pytest.mark.parametrize("kind", ["tip", "weight"])
+def test_a_tapered_column_buckles_at_its_critical_load(write_urdf, kind):
+    """Stands at 0.98 of the shooting's critical load, is refused at 1.02 of it."""
+    critical = _tapered_critical(kind)
+    g = float(np.linalg.norm(_tapered_column(write_urdf, 1.0).engine().case.gravity))
+    for ratio, stands in ((0.98, True), (1.02, False)):
+        P = ratio * critical
+        boom = _tapered_column(write_urdf, 1e-3 if kind == "tip" else P / g)
+        load = boomkit.Load(payload=P / g if kind == "tip" else 0.0, tip_force=(LATERAL * P, 0, 0))
+        if stands:
+            boom.pose(UPRIGHT, load=load, theory="second-order", allow_outside_limits=True)
+        else:
+            with pytest.raises(boomkit.BoomkitError, match="past buckling"):
+                boom.pose(UPRIGHT, load=load, theory="second-order", allow_outside_limits=True)

@@ -15,23 +15,38 @@ per gap between them — and its response (rotation ∫₀ˣ ΔM/EI, deflection 
 integrated in closed form: no quadrature error, no kink at the nodes (as point couples
 lumped at them had: 1 % at 0.7 of a column's Euler load).
 
-Pure numpy, for a uniform section (one ``EI``, ``EI_lateral``, ``GJ`` along the span).
+Pure numpy. For a uniform section (one ``EI``, ``EI_lateral``, ``GJ`` along the span)
+under a linear distributed load the response is in closed form (:func:`basis`). A tapered
+section (:class:`~boomkit.sections.TaperedStiffness`) or ramp loads (an own weight
+following a tapered area: q += c (ξ − r)₊, which adds c L³ [(1 − ρ)² − (max(t, ρ) − ρ)²]/2
+to V, a quadratic breaking at ρ = r/L) take :func:`tapered_basis`: ΔM is still exact (a
+polynomial of degree ≤ 10 between the point loads and ramp starts), and its response
+∫₀ᶠ ΔM/K and ∫₀ᶠ (f − t) ΔM/K is integrated by 12-point Gauss–Legendre on the pieces
+between those breaks, the sections and the compliance pieces of
+:class:`~boomkit.sections.Compliance` (each stiffness changing by at most 1.5 over a
+piece): a polynomial of degree ≤ 11 times an analytic compliance, integrated to rounding.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from boomkit.beam import BeamStiffness
 from boomkit.kinematics import cross3
+from boomkit.sections import TaperedStiffness
 
 __all__ = [
     "GAUSS_F",
     "GAUSS_W",
+    "TaperedBasis",
     "basis",
     "beam_column_moment",
     "beam_column_response",
+    "moment_basis",
     "slope_polynomial",
+    "tapered_basis",
 ]
 
 #: Gauss–Legendre nodes and weights on [0, 1]: where second order samples each span.
@@ -93,6 +108,108 @@ def basis(f: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     return out.reshape(*out.shape[:-3], -1, _P.size)
 
 
+#: The quadrature of the tapered response: Gauss–Legendre points per piece, on [0, 1].
+_QUAD_T, _QUAD_W = np.polynomial.legendre.leggauss(12)
+_QUAD_T, _QUAD_W = (_QUAD_T + 1.0) / 2.0, _QUAD_W / 2.0
+#: The stiffnesses of the twist, the lateral and the luffing bending, in that order.
+_KEYS = ("GJ", "EI_lateral", "EI")
+
+
+@dataclass(frozen=True)
+class TaperedBasis:
+    """The linear map of the beam-column response with the compliance inside.
+
+    Attributes:
+        maps: per stiffness of :data:`_KEYS` (GJ, EI_lateral, EI) the map of
+            :func:`basis`, but of ∫₀ᶠ ΔM/K and ∫₀ᶠ (f − t) ΔM/K [1/(N·m²)], with ramp
+            terms after the point forces: (3, rows, 8) for all poses or (n, 3, rows, 8).
+    """
+
+    maps: np.ndarray
+
+
+def moment_basis(t: np.ndarray, alpha: np.ndarray, rho: np.ndarray) -> np.ndarray:
+    """ΔM at the span fractions ``t`` per load term and power of the slope, (…, m, J, 8).
+
+    ΔM(t) = Σₘ (Σₚ φₘₚ(t) cₚ) × wₘ, the terms wₘ those of :func:`beam_column_response`:
+    L² dⱼ of the distributed resultant (φ = (1 − t^(p+j+1))/(p+j+1)), L F of a point
+    force at α (φ = (α^(p+1) − min(t, α)^(p+1))/(p+1)) and L³ c of a ramp at ρ
+    (φ = ∫ₜ¹ τᵖ [(1 − ρ)² − (max(τ, ρ) − ρ)²]/2 dτ).
+
+    Args:
+        t: span fractions, (…, J).
+        alpha: the point forces' fractions, (…, k).
+        rho: the ramps' starts, (…, r).
+    """
+    tt = t[..., None, :, None]  # (…, 1, J, 1)
+    r = _P + np.arange(3.0)[:, None, None]  # (3, 1, 8)
+    distributed = (1.0 - tt ** (r + 1.0)) / (r + 1.0)  # (…, 3, J, 8)
+    a = alpha[..., :, None, None]  # (…, k, 1, 1)
+    point = (a ** (_P + 1.0) - np.minimum(tt, a) ** (_P + 1.0)) / (_P + 1.0)
+    c = rho[..., :, None, None]  # (…, r, 1, 1)
+    g = np.maximum(tt, c)
+
+    def antiderivative(x: np.ndarray) -> np.ndarray:
+        # ∫ τᵖ (τ − ρ)² dτ.
+        return (
+            x ** (_P + 3.0) / (_P + 3.0)
+            - 2.0 * c * x ** (_P + 2.0) / (_P + 2.0)
+            + c * c * x ** (_P + 1.0) / (_P + 1.0)
+        )
+
+    ramp = (1.0 - c) ** 2 / 2.0 * (1.0 - tt ** (_P + 1.0)) / (_P + 1.0)
+    ramp = ramp - (antiderivative(np.ones_like(g)) - antiderivative(g)) / 2.0
+    lead = np.broadcast_shapes(t.shape[:-1], alpha.shape[:-1], rho.shape[:-1])
+    parts = [np.broadcast_to(x, (*lead, *x.shape[-3:])) for x in (distributed, point, ramp)]
+    return np.concatenate(parts, axis=-3)
+
+
+def _compliance(stiffness: BeamStiffness, key: str, t: np.ndarray) -> np.ndarray:
+    """1/K at the span fractions ``t`` (zero for a rigid K) [1/(N·m²)], like ``t``."""
+    prof = stiffness.profiles.get(key) if isinstance(stiffness, TaperedStiffness) else None
+    if prof is None:
+        return np.full(t.shape, 1.0 / float(getattr(stiffness, key)))
+    return 1.0 / np.interp(t, prof[0], prof[1])
+
+
+def tapered_basis(
+    stiffness: BeamStiffness, f: np.ndarray, alpha: np.ndarray, rho: np.ndarray
+) -> TaperedBasis:
+    """The map of the beam-column response of a tapered link, or under ramps (module docstring).
+
+    Args:
+        stiffness: the section model (tapered or uniform).
+        f: the sections' span fractions, (…, s).
+        alpha: the point forces' fractions, (…, k).
+        rho: the ramps' starts, (…, r).
+    """
+    lead = np.broadcast_shapes(f.shape[:-1], alpha.shape[:-1], rho.shape[:-1])
+    cuts = [np.zeros((*lead, 1)), np.ones((*lead, 1))]
+    cuts += [np.broadcast_to(np.clip(x, 0.0, 1.0), (*lead, x.shape[-1])) for x in (f, alpha, rho)]
+    if isinstance(stiffness, TaperedStiffness):
+        for key in _KEYS:
+            starts = stiffness.compliance(key).starts if key in stiffness.profiles else None
+            if starts is not None:
+                cuts.append(np.broadcast_to(starts, (*lead, starts.size)))
+    breaks = np.sort(np.concatenate(cuts, axis=-1), axis=-1)
+    lo, hi = breaks[..., :-1], breaks[..., 1:]
+    t = (lo[..., None] + (hi - lo)[..., None] * _QUAD_T).reshape(*lead, -1)  # (…, J)
+    w = ((hi - lo)[..., None] * _QUAD_W).reshape(*lead, -1)
+    mid = np.repeat((lo + hi) / 2.0, _QUAD_T.size, axis=-1)
+    fs = np.broadcast_to(f, (*lead, f.shape[-1]))[..., :, None]  # (…, s, 1)
+    # Each section integrates the pieces inboard of it (its fraction is a break).
+    inside = np.where(mid[..., None, :] < fs, w[..., None, :], 0.0)  # (…, s, J)
+    phi = moment_basis(t, alpha, rho)  # (…, m, J, 8)
+    maps = []
+    for key in _KEYS:
+        g1 = inside * _compliance(stiffness, key, t)[..., None, :]
+        g2 = g1 * (fs - t[..., None, :])
+        both = np.concatenate([g1, g2], axis=-2)  # (…, 2 s, J)
+        out = np.einsum("...sj,...mjp->...msp", both, phi)
+        maps.append(out.reshape(*out.shape[:-3], -1, _P.size))
+    return TaperedBasis(np.stack(maps, axis=-3))
+
+
 def beam_column_response(
     stiffness: BeamStiffness,
     L: np.ndarray,
@@ -100,7 +217,8 @@ def beam_column_response(
     q_root: np.ndarray,
     q_tip: np.ndarray,
     forces: np.ndarray,
-    where: np.ndarray,
+    where: np.ndarray | TaperedBasis,
+    ramps: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The response of a cantilever to the moment ΔM(x) of the module docstring.
 
@@ -112,14 +230,18 @@ def beam_column_response(
         q_tip: at the tip [N/m], (n, 3); linear in between.
         forces: point forces [N], (n, k, 3).
         where: the map of the sections and the point forces' places (:func:`basis`),
-            one for all poses or one per pose.
+            one for all poses or one per pose; for a tapered link or one under ramps,
+            :func:`tapered_basis` (the ramps' places too).
+        ramps: ramp loads [N/m²], (n, r, 3), with a :class:`TaperedBasis` only.
 
     Returns:
         Displacement [m] and rotation vector [rad] of each section, (n, s, 3) each, to be
         added to first order's.
     """
     n, k = coef.shape[0], forces.shape[1]
-    m = 3 + k
+    if ramps is None:
+        ramps = np.zeros((n, 0, 3))
+    m = 3 + k + ramps.shape[1]
     # I1(f) = ∫₀ᶠ ΔM dt and I2(f) = ∫₀ᶠ I1 dt (t the span fraction), as vectors: the sum
     # over the load terms w_m of a_m × w_m, a_m the map of the slope's coefficients. The
     # distributed part: V(t) = L [q0 (1 − t) + Δq (1 − t²)/2] = L (d0 + d1 t + d2 t²), so
@@ -130,9 +252,12 @@ def beam_column_response(
         [
             (L * L)[:, None, None] * np.stack([q_root + dq / 2.0, -q_root, -dq / 2.0], axis=1),
             L[:, None, None] * forces,
+            (L * L * L)[:, None, None] * ramps,
         ],
         axis=1,
     )  # (n, m, 3)
+    if isinstance(where, TaperedBasis):
+        return _tapered_response(where, L, coef, terms)
     # The slope has no axial part: a × w = (a_y w_z − a_z w_y, a_z w_x, −a_y w_x); the
     # bending takes the axial force only, the twist the lateral ones. Each component of
     # I1 then I2 (rows) at every pose (columns), (2 s, n).
@@ -170,6 +295,40 @@ def beam_column_response(
     return disp, rot
 
 
+def _tapered_response(
+    where: TaperedBasis, L: np.ndarray, coef: np.ndarray, terms: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`beam_column_response` through a map with the compliance inside."""
+    n, m = coef.shape[0], terms.shape[1]
+    maps = where.maps
+    if maps.ndim == 3:
+        # One map for every pose: one matrix product over all of them.
+        columns = np.concatenate([coef[..., 1].T, coef[..., 2].T], axis=1)  # (8, 2 n)
+        a = (maps.reshape(-1, _P.size) @ columns).reshape(3, m, -1, 2, n)
+        ay, az = a[:, :, :, 0], a[:, :, :, 1]  # (3, m, 2 s, n)
+        w = terms.transpose(2, 1, 0)[:, :, None, :]  # (3, m, 1, n)
+        twist = (ay[0] * w[2] - az[0] * w[1]).sum(axis=0)
+        bending_y = (az[1] * w[0]).sum(axis=0)
+        bending_z = -(ay[2] * w[0]).sum(axis=0)
+    else:
+        a = (maps @ coef[:, None, :, 1:]).reshape(n, 3, m, -1, 2)
+        ay, az = a[..., 0], a[..., 1]  # (n, 3, m, 2 s)
+        twist = np.einsum("nms,nm->sn", ay[:, 0], terms[..., 2])
+        twist = twist - np.einsum("nms,nm->sn", az[:, 0], terms[..., 1])
+        bending_y = np.einsum("nms,nm->sn", az[:, 1], terms[..., 0])
+        bending_z = -np.einsum("nms,nm->sn", ay[:, 2], terms[..., 0])
+    s = bending_y.shape[0] // 2
+    # Rotation L ∫₀ᶠ ΔM/K, deflection L² ∫₀ᶠ (f − t) ΔM/K (v = ∫ rot_z, w = −∫ rot_y).
+    rot = np.zeros((n, s, 3))
+    disp = np.zeros((n, s, 3))
+    rot[..., 0] = (L * twist[:s]).T
+    rot[..., 1] = (L * bending_y[:s]).T
+    disp[..., 2] = -(L * L * bending_y[s:]).T
+    rot[..., 2] = (L * bending_z[:s]).T
+    disp[..., 1] = (L * L * bending_z[s:]).T
+    return disp, rot
+
+
 def beam_column_moment(
     L: np.ndarray,
     coef: np.ndarray,
@@ -178,12 +337,15 @@ def beam_column_moment(
     forces: np.ndarray,
     positions: np.ndarray,
     x: np.ndarray,
+    ramps: np.ndarray | None = None,
+    ramp_positions: np.ndarray | None = None,
 ) -> np.ndarray:
     """The beam-column moment ΔM(x) itself (module docstring), beam frame [N·m], (n, s, 3).
 
     What second order adds to first order's bending moment at the sections ``x`` [m],
-    (n, s) (for the stresses), from the same slope polynomial and loads as
-    :func:`beam_column_response` (point forces [N] (n, k, 3) at ``positions`` [m] (n, k)).
+    (n, s), from the same slope polynomial and loads as :func:`beam_column_response`
+    (point forces [N] (n, k, 3) at ``positions`` [m] (n, k), ramps [N/m²] (n, r, 3)
+    starting at ``ramp_positions`` [m] (n, r)).
     """
     f = x / L[:, None]
     dq = q_tip - q_root
@@ -200,4 +362,8 @@ def beam_column_moment(
         u_a = np.einsum("nkp,npi->nki", alpha[..., None] ** (_P + 1.0) / (_P + 1.0), coef)
         u_g = np.einsum("nskp,npi->nski", g[..., None] ** (_P + 1.0) / (_P + 1.0), coef)
         out = out + L[:, None, None] * cross3(u_a[:, None] - u_g, forces[:, None]).sum(axis=2)
+    if ramps is not None and ramp_positions is not None and ramps.shape[1]:
+        phi = moment_basis(f, np.zeros((f.shape[0], 0)), ramp_positions / L[:, None])[:, 3:]
+        a = np.einsum("nrsp,npi->nrsi", phi, coef)
+        out = out + (L**3)[:, None, None] * cross3(a, ramps[:, :, None]).sum(axis=1)
     return out

@@ -39,14 +39,17 @@ from boomkit.theories.beam_column import (
     GAUSS_F,
     GAUSS_FIT,
     GAUSS_W,
+    TaperedBasis,
     basis,
     beam_column_response,
     slope_polynomial,
+    tapered_basis,
 )
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
+    from boomkit.beam import BeamStiffness
     from boomkit.deflection import Engine
     from boomkit.statics import LinkTable
 
@@ -65,6 +68,8 @@ _MEMORY = 3
 #: The sideways disturbance of the buckling probe: every link's tip by this fraction of
 #: its span (small enough to stay linear, far above the tolerance).
 _PROBE = 1e-4
+#: Poses per chunk of a moving link's tapered beam-column map (:meth:`SecondOrder._tapered_basis`).
+_CHUNK = 64
 #: The critical total weight of a uniform cantilever column is this many EI/L².
 _SELF_WEIGHT_CRITICAL = 7.837
 
@@ -228,7 +233,7 @@ class SecondOrder(Theory):
         #: adds it once the beam-column response is in).
         self._deferred = False
         #: Per (link, sensor fractions) of a fixed-geometry link: its beam-column basis.
-        self._basis: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
+        self._basis: dict[tuple[int, tuple[float, ...]], np.ndarray | TaperedBasis] = {}
 
     def shortening(
         self,
@@ -493,18 +498,8 @@ class SecondOrder(Theory):
         mixed = bent.copy()
         mixed[..., :3, 3] = liMi[..., :3, 3]
         base = beam_loads(case, mixed, oD, wrench, spans, drives)
-        # Where the exact integration does not hold (a tapered section, a load following a
-        # tapered area), the beam-column moment as couples at the Gauss nodes.
-        new_loads = [
-            self.with_couples(
-                ld,
-                spans[:, k],
-                self._couples(engine, k, ld, r, spans[:, k], key)
-                if self._lumped(engine, k, ld)
-                else None,
-            )
-            for k, (ld, r) in enumerate(zip(base, responses, strict=True))
-        ]
+        # Zero couples at the nodes: the beam-column moment is integrated (:meth:`_bend`).
+        new_loads = [self.with_couples(ld, spans[:, k]) for k, ld in enumerate(base)]
         self._deferred = True
         try:
             linear = engine.responses(new_loads, points, spans, liMi, key, None)
@@ -519,28 +514,14 @@ class SecondOrder(Theory):
     def _report_couples(self, engine: Engine, first: Evaluation, answer: _Answer) -> None:
         """The beam-column moment as couples at the nodes of the answer's loads.
 
-        Of the links whose response integrates it exactly (their loads carry zero
-        couples while iterating): what reads the loads — the stresses, the reported
-        loads — sees the beam-column moment as the same quadrature as a lumped link's.
+        Their loads carry zero couples while iterating (the response integrates the
+        moment): what reads the loads — the stresses, the reported loads — sees the
+        beam-column moment as its quadrature at the nodes (:meth:`_couples`).
         """
         ng = self.nodes.size
         for k, (ld, r) in enumerate(zip(answer.loads, answer.responses, strict=True)):
-            if self._lumped(engine, k, ld):
-                continue
             L = first.spans[:, k]
             ld.moments[:, -ng:] = self._couples(engine, k, ld, r, L, first.key)
-
-    @staticmethod
-    def _lumped(engine: Engine, k: int, loads: LinkLoads) -> bool:
-        """Whether link ``k``'s beam-column moment is lumped (:meth:`_couples`), not exact.
-
-        :func:`~boomkit.theories.beam_column.beam_column_response` integrates a uniform
-        section under a linear distributed load; a tapered section's stiffness or a
-        ramp load (own weight following a tapered area) is outside it.
-        """
-        return isinstance(engine.tables[k].stiffness, TaperedStiffness) or bool(
-            loads.ramps.shape[1]
-        )
 
     def _couples(
         self,
@@ -591,27 +572,39 @@ class SecondOrder(Theory):
             points: its point loads from the load case (the child joints first).
         """
         fixed = k in engine.case.tabulated
-        if self._lumped(engine, k, loads):
-            # Its couples are in the loads (:meth:`_map`): first order bends it.
-            shortening = self.shortening(engine, k, key, linear.x, L, linear.rot, fixed=fixed)
-            if shortening is not None:
-                linear.disp[..., 0] -= shortening
-            return linear
         nc, nf, ns, ng, _ = engine.counts(k, key, points)
         g0 = nc + nf + ns
         coef = slope_polynomial(deflected.rot[:, g0 : g0 + ng])
         # The load case's point loads and the cylinders' forces (also displaced).
         loaded = points + engine.tables[k].inputs.drives
+        stiffness = engine.tables[k].stiffness
+        # A tapered section or a load following a tapered area: the map with the
+        # compliance inside, by quadrature (:func:`tapered_basis`).
+        tapered = isinstance(stiffness, TaperedStiffness) or bool(loads.ramps.shape[1])
         where = self._basis.get((k, key)) if fixed else None
         if where is None:
             # A fixed-geometry link's sections and loads sit where they sit in every pose.
             f, alpha = linear.x / L[:, None], loads.positions[:, :loaded] / L[:, None]
-            where = basis(f[0], alpha[0]) if fixed else basis(f, alpha)
+            rho = loads.ramp_positions / L[:, None]
+            if tapered:
+                where = (
+                    tapered_basis(stiffness, f[0], alpha[0], rho[0])
+                    if fixed
+                    else self._tapered_basis(stiffness, f, alpha, rho)
+                )
+            else:
+                where = basis(f[0], alpha[0]) if fixed else basis(f, alpha)
             if fixed:
                 self._basis[(k, key)] = where
-        stiffness = engine.tables[k].stiffness
         disp, rot = beam_column_response(
-            stiffness, L, coef, loads.q_root, loads.q_tip, loads.forces[:, :loaded], where
+            stiffness,
+            L,
+            coef,
+            loads.q_root,
+            loads.q_tip,
+            loads.forces[:, :loaded],
+            where,
+            loads.ramps if tapered else None,
         )
         disp += linear.disp
         rot += linear.rot
@@ -619,6 +612,21 @@ class SecondOrder(Theory):
         if shortening is not None:
             disp[..., 0] -= shortening
         return Response(linear.x, disp, rot)
+
+    @staticmethod
+    def _tapered_basis(
+        stiffness: BeamStiffness, f: np.ndarray, alpha: np.ndarray, rho: np.ndarray
+    ) -> TaperedBasis:
+        """:func:`tapered_basis` per pose (a link whose geometry moves), in chunks.
+
+        The quadrature's arrays are a few hundred nodes per term and section: chunks of
+        :data:`_CHUNK` poses bound the memory.
+        """
+        parts = [
+            tapered_basis(stiffness, f[i : i + _CHUNK], alpha[i : i + _CHUNK], rho[i : i + _CHUNK])
+            for i in range(0, f.shape[0], _CHUNK)
+        ]
+        return TaperedBasis(np.concatenate([p.maps for p in parts]))
 
     def _probe(self, engine: Engine, first: Evaluation, skip: np.ndarray, answer: _Answer) -> None:
         """Refuse an equilibrium past buckling, whatever the loads excite.
