@@ -302,14 +302,20 @@ def _tapered_response(
     n, m = coef.shape[0], terms.shape[1]
     maps = where.maps
     if maps.ndim == 3:
-        # One map for every pose: one matrix product over all of them.
-        columns = np.concatenate([coef[..., 1].T, coef[..., 2].T], axis=1)  # (8, 2 n)
-        a = (maps.reshape(-1, _P.size) @ columns).reshape(3, m, -1, 2, n)
-        ay, az = a[:, :, :, 0], a[:, :, :, 1]  # (3, m, 2 s, n)
-        w = terms.transpose(2, 1, 0)[:, :, None, :]  # (3, m, 1, n)
-        twist = (ay[0] * w[2] - az[0] * w[1]).sum(axis=0)
-        bending_y = (az[1] * w[0]).sum(axis=0)
-        bending_z = -(ay[2] * w[0]).sum(axis=0)
+        # One map for every pose: the products of the slope's coefficients and the load
+        # terms first (m × 8 per pose), then one matrix product per stiffness.
+        flat = maps.reshape(3, m, -1, _P.size).transpose(0, 2, 1, 3).reshape(3, -1, m * _P.size)
+        # C-ordered operands: a strided one would take numpy's slow matmul loop.
+        cy = np.ascontiguousarray(coef[..., 1].T)[None]  # (1, 8, n)
+        cz = np.ascontiguousarray(coef[..., 2].T)[None]
+        w = np.ascontiguousarray(terms.transpose(2, 1, 0))[:, :, None, :]  # (3, m, 1, n)
+
+        def paired(wi: np.ndarray, c: np.ndarray) -> np.ndarray:
+            return np.multiply(wi, c, order="C").reshape(m * _P.size, n)
+
+        twist = flat[0] @ (paired(w[2], cy) - paired(w[1], cz))
+        bending_y = flat[1] @ paired(w[0], cz)
+        bending_z = -(flat[2] @ paired(w[0], cy))
     else:
         a = (maps @ coef[:, None, :, 1:]).reshape(n, 3, m, -1, 2)
         ay, az = a[..., 0], a[..., 1]  # (n, 3, m, 2 s)
