@@ -36,6 +36,17 @@ Deliberate changes since:
   booms bundled now, the first references of tapered sections, cylinders and compliant
   joints (their physics is judged against OpenSees in ``test_drives``,
   ``test_tapered_fe`` and ``test_bundled_fe``; these files only hold it still).
+* ``second_52m`` (second order on the tapered 52 m boom), issue 19: the beam-column
+  moment of tapered links and ramp loads integrated exactly too (it had been couples at
+  the 8 Gauss nodes there). The deflected endpoint moved by at most 2.2e-7 m (4.2e-7 of
+  the deviation), ``LINK_w_m`` by 3.3e-7 m, ``exact_dq*`` by 3.2e-9 rad, the static
+  torques by 3e-3 N·m, utilisations by 5e-10; iterations unchanged. Against the
+  corotational OpenSees FE (slew 0; 96 and 192 elements per link, Richardson-extrapolated,
+  converged to 1e-9 m) on the 12 rows of largest deviation both are 2e-7 to 8e-7 m off
+  (what is left is beyond the beam-column integration); the new rows are the closer in 7
+  of the 12 and in each of the 3 that moved by more than 1e-7 m (the others moved by
+  7e-9 to 5e-8 m, below what that residual resolves). The decisive check is the tapered
+  column of ``test_second_order`` (1–10 % off before, 3e-5 now).
 """
 
 from __future__ import annotations

@@ -536,9 +536,9 @@ class SecondOrder(Theory):
 
         V(ξ) is the resultant of the loads outboard of ξ (ramps included): the point
         forces beyond it and the distributed load from ξ to L; u′ = (0, v′, w′) the slope
-        of the deflection. The quadrature of the beam-column moment by point couples
-        (the response of a distributed couple lumped at 8 points: exact at the tip,
-        within about 1 % at 0.7 of a column's Euler load, 1e-5 on the bundled booms).
+        of the deflection. The quadrature of the beam-column moment by point couples,
+        for what reads the loads (:meth:`_report_couples`); the response integrates the
+        moment itself (:meth:`_bend`).
         """
         nc, nf, ns, ng, _ = engine.counts(k, key, loads.positions.shape[1])
         g0 = nc + nf + ns
