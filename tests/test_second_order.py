@@ -576,3 +576,18 @@ def test_a_tapered_column_buckles_at_its_critical_load(write_urdf, kind):
         else:
             with pytest.raises(boomkit.BoomkitError, match="past buckling"):
                 boom.pose(UPRIGHT, load=load, theory="second-order", allow_outside_limits=True)
+
+
+def test_a_telescopic_tapered_arm_in_second_order_is_the_fixed_arm_of_its_span(write_urdf):
+    """Its beam-column map is built per pose (in chunks), the fixed arm's once: the same."""
+    from test_sections import _reach_urdf
+
+    tele = _reach_urdf(write_urdf, "t.urdf", "prismatic", 3.0)
+    q = np.tile(np.array([[0.0, 0.0], [0.0, 1.5], [0.3, 2.5]]), (30, 1))  # 90: two chunks
+    batch = tele.engine(boomkit.Load(payload=500.0), theory="second-order").evaluate(q)
+    for k, qk in enumerate(q[:3]):
+        fixed = _reach_urdf(write_urdf, "f.urdf", "fixed", float(3.0 + qk[1]))
+        engine = fixed.engine(boomkit.Load(payload=500.0), theory="second-order")
+        want = engine.evaluate(qk[:1][None]).tip_displacement[0, 0]
+        for got in batch.tip_displacement[k::3, 0]:
+            np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.abs(want).max())
