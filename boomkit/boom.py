@@ -385,6 +385,7 @@ class Boom:
         state = engine.evaluate(
             q[None], all_frames=True, skip_implausible=not allow_large_deflection
         )
+        engine.drive.refuse(state)  # a cylinder at dead centre: one line, this pose
         if not allow_large_deflection:
             refuse_implausible(state)
         return engine.pose_state(state, 0, self.joint_names, frame)
@@ -704,12 +705,16 @@ class Boom:
         ref = self.mid_range_pose() if q_from is None else self.check_q(q_from)
         w = self._check_weights(weights)
         engine = self.engine(load, frame, theory=theory)
+        origin = engine.evaluate(ref[None])
+        engine.drive.refuse(origin)
         if not allow_large_deflection:
-            refuse_implausible(engine.evaluate(ref[None]))
+            refuse_implausible(origin)
         bent, rigid = reach_batch(engine, points, pitches, ref, w, progress=progress)
+        # Said before any "out of reach", whose nearest point would mean nothing.
+        reached = engine.evaluate(bent.q)
+        engine.drive.refuse(reached)
         if not allow_large_deflection:
-            # Said before any "out of reach", whose nearest point would mean nothing.
-            refuse_implausible(engine.evaluate(bent.q))
+            refuse_implausible(reached)
         if not bent.met[0]:
             raise UnreachableTarget(
                 points[0], bent.endpoint[0], float(bent.position_error[0]),
@@ -814,8 +819,10 @@ class Boom:
         s, samples, sample_pitch = sample_polyline(points, step, pitches)
         planned = samples.shape[0]
         engine = self.engine(load, frame, theory=theory)
+        origin = engine.evaluate(ref[None])
+        engine.drive.refuse(origin)
         if not allow_large_deflection:
-            refuse_implausible(engine.evaluate(ref[None]))  # a unit slip, as in pose
+            refuse_implausible(origin)  # a unit slip, as in pose
         done: list[Trajectory] = []
         waiting: list[tuple[Solution, Solution]] = []
 
@@ -826,8 +833,10 @@ class Boom:
             first = sum(t.q.shape[0] for t in done)
             bent, rigid = stack([b for b, _ in waiting]), stack([r for _, r in waiting])
             waiting.clear()
+            reached = engine.evaluate(bent.q)
+            engine.drive.refuse(reached, first)
             if not allow_large_deflection:
-                refuse_implausible(engine.evaluate(bent.q), first)
+                refuse_implausible(reached, first)
             k = slice(first, first + bent.q.shape[0])
             block = Trajectory(
                 joint_names=self.joint_names,

@@ -629,6 +629,7 @@ def compensate(
     q_t = boom.check_q(q, allow_outside_limits)
     engine = boom.engine(load, frame, "pinocchio", theory)
     target = engine.evaluate(q_t[None], skip_implausible=not allow_large_deflection)
+    engine.drive.refuse(target)  # a cylinder at dead centre: one line naming it
     bad = target.implausible()
     if bad[0] and not allow_large_deflection:
         raise ImplausibleDeflection(

@@ -566,7 +566,7 @@ class Engine:
         end = self.frame_id if ev.all_frames else 0
         # The own tip rotation about the joint axis: (jRb r) · a = r · (jRbᵀ a).
         tip_rotation = (tip_rotvec * self._axis_in_beam).sum(-1)
-        force, length, stroke, turns = self.drive.report(ev)
+        force, length, stroke, turns, lever, codes = self.drive.report(ev)
         return BatchState(
             q=q,
             endpoint_rigid=oMf_r[:, end, :3, 3],
@@ -593,6 +593,8 @@ class Engine:
             cylinder_length=length,
             stroke_change=stroke,
             joint_turn=turns,
+            cylinder_lever=lever,
+            cylinder_refusal=codes,
             euler_ratio=euler_ratios(self.tables, ev.loads) if self.tables else np.zeros((n, 0)),
             link_names=tuple(t.link.name for t in self.tables),
         )

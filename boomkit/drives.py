@@ -31,11 +31,16 @@ if TYPE_CHECKING:
     from boomkit.deflection import Engine
     from boomkit.theories.base import Chain, Evaluation, Response
 
-__all__ = ["TURN", "Drives", "turn_joint"]
+__all__ = ["DEAD_CENTRE", "HELD", "LOST", "OUT_OF_REACH", "TURN", "Drives", "turn_joint"]
 
 #: The key of a cylinder-driven joint's turn δθ [rad], (n,), in a chain's transforms:
 #: (TURN, joint id).
 TURN = -1
+#: The key of where a cylinder cannot reach the length its force needs, (n,) bool (as
+#: 0/1), in a chain's transforms: (LOST, joint id).
+LOST = -2
+#: Why a pose's cylinder cannot hold it (:attr:`boomkit.states.BatchState.cylinder_refusal`).
+HELD, DEAD_CENTRE, OUT_OF_REACH = 0, 1, 2
 
 
 def turn_joint(place: np.ndarray, subspace: np.ndarray, turn: np.ndarray) -> None:
@@ -180,11 +185,9 @@ class Drives:
         dℓ/dθ = d·(a × (B − J)) the lever arm. The turns of other joints move both ends
         of a cylinder alike, so every cylinder is solved at once in its parent joint's
         frame. The cylinders' turns are also kept in ``transforms`` under (:data:`TURN`,
-        joint).
-
-        Raises:
-            LoadError: a cylinder cannot reach the length its force needs (its lever arm
-                all but gone).
+        joint), and where a cylinder cannot reach the length its force needs (its lever
+        arm all but gone) under (:data:`LOST`, joint): that pose's turn is a placeholder
+        zero and the pose is refused, not the batch.
         """
         case = self.case
         out = {c.joint_id: -forces.torque[:, k] / c.k for k, c in enumerate(case.compliances)}
@@ -221,19 +224,55 @@ class Drives:
         # Out of reach where all is finite: a force so large the cylinder cannot give
         # that far. Non-finite bending is refused later, as no finite deflection.
         lost = np.isnan(theta) & np.isfinite(big_c) & np.isfinite(required)
-        if lost.any():
-            pose, k = (int(v[0]) for v in np.nonzero(lost))
-            raise LoadError(
-                f"the cylinder of joint '{case.cylinders[k].joint}' cannot shorten to "
-                f"{float(required[pose, k]):.4g} m at pose {pose} (its force "
-                f"{float(forces.force[pose, k]):.4g} N over its stiffness): its lever arm "
-                f"{float(forces.lever[pose, k]):.3g} m is all but gone there; move its "
-                "attachments or stiffen it"
-            )
+        # A cylinder at dead centre or out of reach holds nothing: its pose is refused.
+        theta = np.where(lost | forces.dead, 0.0, theta)
         for k, c in enumerate(case.cylinders):
             out[c.joint_id] = theta[:, k]
             transforms[(TURN, c.joint_id)] = theta[:, k]
+            transforms[(LOST, c.joint_id)] = lost[:, k]
         return out
+
+    def refusal(self, state: BatchState, i: int, pose: int) -> LoadError | None:
+        """The one-line error of pose ``i`` of ``state`` if a cylinder cannot hold it.
+
+        Args:
+            state: the evaluated poses.
+            i: the pose's index in ``state``.
+            pose: its index where the caller names it.
+        """
+        codes = state.cylinder_refusal
+        if codes is None or not codes.size or not codes[i].any():
+            return None
+        k = int(np.flatnonzero(codes[i])[0])
+        joint = self.case.cylinders[k].joint
+        lever = float(state.cylinder_lever[i, k]) if state.cylinder_lever is not None else 0.0
+        if codes[i, k] == DEAD_CENTRE:
+            return LoadError(
+                f"the cylinder of joint '{joint}' points through its joint at pose {pose} "
+                f"(lever arm {lever:.3g} m, dead centre): it cannot hold the joint there; "
+                "move its attachments or the joint"
+            )
+        assert state.cylinder_force is not None and state.cylinder_length is not None
+        return LoadError(
+            f"the cylinder of joint '{joint}' cannot shorten to "
+            f"{float(state.cylinder_length[i, k]):.4g} m at pose {pose} (its force "
+            f"{float(state.cylinder_force[i, k]):.4g} N over its stiffness): its lever arm "
+            f"{lever:.3g} m is all but gone there; move its attachments or stiffen it"
+        )
+
+    def refuse(self, state: BatchState, start: int = 0) -> None:
+        """Raise :meth:`refusal` for the first pose of ``state`` a cylinder cannot hold.
+
+        Raises:
+            LoadError: naming the joint and the pose (``start`` plus its index).
+        """
+        codes = state.cylinder_refusal
+        if codes is None or not codes.any():
+            return
+        i = int(np.flatnonzero(codes.any(axis=1))[0])
+        error = self.refusal(state, i, start + i)
+        assert error is not None
+        raise error
 
     def forces(
         self,
@@ -268,25 +307,35 @@ class Drives:
             direction[:, c] = chord / np.sqrt((chord * chord).sum(-1))[:, None]
         return drive_forces(case, wrench, direction, rods, rigid_cylinders(case, liMi)[1])
 
-    def report(self, ev: Evaluation) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def report(self, ev: Evaluation) -> tuple[np.ndarray, ...]:
         """Cylinder forces, deflected lengths and stroke changes (n, m), joint turns (n, nv).
 
         The length is ℓ₀ − F/K: the joint turned until the cylinder between the bent
-        links is that long (:meth:`turns`, exactly).
+        links is that long (:meth:`turns`, exactly). Then the cylinders' lever arms [m]
+        and why each cannot hold its pose (:data:`HELD`, :data:`DEAD_CENTRE`,
+        :data:`OUT_OF_REACH`), (n, m).
         """
         engine = self.engine
         n = ev.q.shape[0]
         m = len(self.case.cylinders)
         turns = np.zeros((n, engine.nv))
+        codes = np.zeros((n, m), dtype=np.int8)
         if ev.drives is None:
-            return np.zeros((n, m)), np.zeros((n, m)), np.zeros((n, m)), turns
+            zero = np.zeros((n, m))
+            return zero, zero, zero, turns, zero, codes
+        transforms = ev.chain[0]
+        for c, cyl in enumerate(self.case.cylinders):
+            lost = transforms.get((LOST, cyl.joint_id))
+            if lost is not None:
+                codes[:, c] = np.where(lost, OUT_OF_REACH, HELD)
+        codes[ev.drives.dead] = DEAD_CENTRE
         stroke = -ev.drives.force / self._stiffness
         length = ev.drives.rigid_length + stroke
         for c, comp in enumerate(self.case.compliances):
             turns[:, engine.column[comp.joint_id]] = -ev.drives.torque[:, c] / comp.k
         for cyl in self.case.cylinders:
             turns[:, engine.column[cyl.joint_id]] = ev.chain[0][(TURN, cyl.joint_id)]
-        return ev.drives.force, length, stroke, turns
+        return ev.drives.force, length, stroke, turns, ev.drives.lever, codes
 
     def cylinder_states(self, state: BatchState, i: int) -> tuple[CylinderState, ...]:
         """Pose ``i``'s cylinders."""

@@ -136,6 +136,8 @@ class StudyArrays:
         slopes: own luffing slopes at the sensor fractions [rad], (n, nlinks, k).
         utilisation: each link's largest stress over f_y, (n, nlinks); NaN unless asked
             for (``Boom.study(utilisation=True)``) and for links without ``W`` or ``f_y``.
+        refused: poses a cylinder cannot hold (at dead centre, or out of its reach),
+            (n,) bool: their numbers are placeholders, not an answer.
     """
 
     q: np.ndarray
@@ -148,9 +150,12 @@ class StudyArrays:
     spans: np.ndarray
     slopes: np.ndarray
     utilisation: np.ndarray
+    refused: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n, nv = np.shape(self.q)
+        if self.refused is None:
+            object.__setattr__(self, "refused", np.zeros(n, dtype=bool))
         nl = np.shape(self.spans)[1]
         check_shapes(
             self,
@@ -163,6 +168,7 @@ class StudyArrays:
                 "tip_rotation": (n, nl),
                 "slopes": (n, nl, np.shape(self.slopes)[2]),
                 "utilisation": (n, nl),
+                "refused": (n,),
             },
         )
 
@@ -182,6 +188,7 @@ class StudyArrays:
             spans=state.spans,
             slopes=state.slopes,
             utilisation=utilisation,
+            refused=state.dead_centre,
         )
 
     @property
@@ -213,6 +220,9 @@ class ChunkArrays:
         refusal: the error of the first refused pose (``None`` when none was refused).
         arrays: the engine's numbers of the rows, when the plan keeps them.
         compensations: each method's compensation of the rows, when the plan keeps them.
+        dead_centre: poses a cylinder cannot hold (at dead centre, or out of its
+            reach): left out of the rows, or, when the plan keeps the arrays, kept
+            with placeholder numbers and flagged (:attr:`StudyArrays.refused`).
     """
 
     case: int
@@ -224,6 +234,7 @@ class ChunkArrays:
     refusal: ImplausibleDeflection | None = None
     arrays: StudyArrays | None = field(default=None, repr=False)
     compensations: dict[str, BatchCompensation] | None = field(default=None, repr=False)
+    dead_centre: int = 0
 
     def __post_init__(self) -> None:
         n = np.shape(self.pose)[0]
@@ -327,24 +338,42 @@ def compute_chunk(
     index = start + np.arange(q.shape[0], dtype=np.int64)
     refused = index[:0]
     refusal = None
+    # Poses a cylinder cannot hold: left out of the rows (counted), or kept flagged with
+    # placeholder numbers in the arrays a plan keeps; never an error for the batch.
+    unheld = state.dead_centre
+    dead = int(unheld.sum())
     if check:
-        bad = state.implausible()
+        bad = state.implausible() & ~unheld
         if bad.any():
             first = int(np.flatnonzero(bad)[0])
             refusal = implausible_error(state, first, int(index[first]))
             refused = index[bad]
             keep = ~bad
-            state, q, index = state.select(keep), q[keep], index[keep]
+            state, q, index, unheld = state.select(keep), q[keep], index[keep], unheld[keep]
+    if dead and not plan.keep:
+        held = ~unheld
+        state, q, index = state.select(held), q[held], index[held]
     n = q.shape[0]
     if not n:
-        return ChunkArrays(case, index, {}, 0, refused, 0, refusal)
-    inaccurate = int(state.inaccurate().sum())
-    comps = {m: compensate_batch(engine, q, m, target=state) for m in plan.methods}
+        return ChunkArrays(case, index, {}, 0, refused, 0, refusal, dead_centre=dead)
+    if plan.keep and unheld.any():
+        held = ~unheld
+        live = state.select(held)
+        inaccurate = int(live.inaccurate().sum())
+        comps = {
+            m: _spread(compensate_batch(engine, q[held], m, target=live), held, q)
+            for m in plan.methods
+        }
+    else:
+        inaccurate = int(state.inaccurate().sum())
+        comps = {m: compensate_batch(engine, q, m, target=state) for m in plan.methods}
     clamped = int(np.any([c.limited.any(axis=1) for c in comps.values()], axis=0).sum())
     stressed = [k for k, f in enumerate(boom.flex_links) if utilised(f.spec)]
     if plan.keep:
         arrays = StudyArrays.of(state, utilisations(engine, state) if plan.utilisation else None)
-        return ChunkArrays(case, index, {}, clamped, refused, inaccurate, refusal, arrays, comps)
+        return ChunkArrays(
+            case, index, {}, clamped, refused, inaccurate, refusal, arrays, comps, dead
+        )
     # The paper's w: the link's own tip deflection, sag positive.
     down = sag_direction(engine, state)
     w = down * state.tip_displacement[:, :, 1]
@@ -378,7 +407,29 @@ def compute_chunk(
     for block in blocks:
         parts.extend([block] if block.ndim == 1 else [block[:, j] for j in range(block.shape[1])])
     columns = dict(zip(data_columns(boom, plan), parts, strict=True))
-    return ChunkArrays(case, index, columns, clamped, refused, inaccurate, refusal)
+    return ChunkArrays(
+        case, index, columns, clamped, refused, inaccurate, refusal, dead_centre=dead
+    )
+
+
+def _spread(comp: BatchCompensation, held: np.ndarray, q: np.ndarray) -> BatchCompensation:
+    """A compensation of the poses ``held`` only, as one of all poses ``q`` (n, nv).
+
+    The poses not held (a cylinder at dead centre) get placeholders: no command change,
+    zero elsewhere.
+    """
+    n = q.shape[0]
+    fields: dict[str, Any] = {}
+    for name in comp.__dataclass_fields__:
+        value = getattr(comp, name)
+        if isinstance(value, np.ndarray):
+            full = q.copy() if name in ("q_target", "q_command") else None
+            if full is None:
+                full = np.zeros((n, *value.shape[1:]), dtype=value.dtype)
+            full[held] = value
+            value = full
+        fields[name] = value
+    return type(comp)(**fields)
 
 
 def _gamma(plan: Plan, engine: Engine, state: BatchState, case: int, start: int) -> np.ndarray:

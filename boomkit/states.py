@@ -105,6 +105,11 @@ class BatchState:
             (n, nv); zero for the others.
         euler_ratio: each flexible link's axial compression over its Euler load as a
             cantilever clamped at its joint (0 in tension), (n, nlinks), or ``None``.
+        cylinder_lever: each cylinder's lever arm dℓ/dθ about its joint [m], (n, m).
+        cylinder_refusal: why each cylinder cannot hold its pose, (n, m) int8: 0 it
+            holds it, 1 at dead centre (no lever arm), 2 out of its reach (it cannot
+            give the length its force needs) (:mod:`boomkit.drives`); such a pose's
+            numbers are finite placeholders, and it is refused (:attr:`dead_centre`).
         link_names: the flexible links' names, in the order of the link axes.
     """
 
@@ -134,15 +139,19 @@ class BatchState:
     stroke_change: np.ndarray | None = None
     joint_turn: np.ndarray | None = None
     euler_ratio: np.ndarray | None = None
+    cylinder_lever: np.ndarray | None = None
+    cylinder_refusal: np.ndarray | None = None
     link_names: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.iterations is None:
             object.__setattr__(self, "iterations", np.zeros(np.shape(self.q)[0], dtype=int))
         n, nv = np.shape(self.q)
-        for name in ("cylinder_force", "cylinder_length", "stroke_change"):
+        for name in ("cylinder_force", "cylinder_length", "stroke_change", "cylinder_lever"):
             if getattr(self, name) is None:
                 object.__setattr__(self, name, np.zeros((n, 0)))
+        if self.cylinder_refusal is None:
+            object.__setattr__(self, "cylinder_refusal", np.zeros((n, 0), dtype=np.int8))
         if self.joint_turn is None:
             object.__setattr__(self, "joint_turn", np.zeros((n, nv)))
         nl = len(self.loads)
@@ -188,14 +197,29 @@ class BatchState:
             return np.zeros(self.q.shape[0])
         return np.linalg.norm(self.tip_rotation_vector, axis=2).max(axis=1)
 
+    @property
+    def dead_centre(self) -> np.ndarray:
+        """Poses a cylinder cannot hold (dead centre, or out of its reach), (n,) bool.
+
+        Refused whatever the deflection allowed: no force holds the joint there.
+        """
+        codes = self.cylinder_refusal
+        if codes is None or not codes.size:
+            return np.zeros(self.q.shape[0], dtype=bool)
+        return np.asarray(codes.any(axis=1))
+
     def implausible(self) -> np.ndarray:
-        """Poses whose deflection is far beyond any boom (see IMPLAUSIBLE_FRACTION), (n,)."""
+        """Poses whose deflection is far beyond any boom (see IMPLAUSIBLE_FRACTION), (n,).
+
+        Poses a cylinder cannot hold (:attr:`dead_centre`) are among them.
+        """
         deviation, rotation = self.deviation, self.largest_rotation
         out = (
             (deviation > IMPLAUSIBLE_FRACTION * self.boom_length)
             | (rotation > IMPLAUSIBLE_ROTATION)
             | ~np.isfinite(deviation)
             | ~np.isfinite(rotation)
+            | self.dead_centre
         )
         return out if self.refused is None else out | self.refused
 

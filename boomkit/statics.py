@@ -498,6 +498,9 @@ class DriveForces:
             frame, (force [N], moment [N·m]), (n, m, 6).
         torque: each compliant joint's holding torque [N·m] ([N] if prismatic), (n, mc).
         rigid_length: each cylinder's length on the rigid boom [m], (n, m).
+        dead: where a cylinder is at dead centre (no lever arm: it cannot hold its
+            joint), (n, m) bool; its force there is a placeholder zero and its pose is
+            refused (:attr:`boomkit.states.BatchState.dead_centre`).
     """
 
     force: np.ndarray
@@ -507,6 +510,7 @@ class DriveForces:
     wrench: np.ndarray
     torque: np.ndarray
     rigid_length: np.ndarray
+    dead: np.ndarray
 
 
 def drive_forces(
@@ -527,8 +531,9 @@ def drive_forces(
         rod: its rod end in that frame [m], (n, m, 3).
         rigid_length: its length on the rigid boom [m], (n, m) (carried along).
 
-    Raises:
-        LoadError: a cylinder has no lever arm at a pose (it points through its joint).
+    A cylinder with no lever arm at a pose (it points through its joint) carries a
+    placeholder zero force there and is flagged in :attr:`DriveForces.dead`: the pose
+    is refused, not the batch.
     """
     n = wrench.shape[0]
     m = len(case.cylinders)
@@ -536,15 +541,9 @@ def drive_forces(
     lever = (direction * cross3(case.cylinder_axes[None], rod)).sum(-1)
     # NaN too: a cylinder whose two ends meet has no direction.
     weak = ~(np.abs(lever) >= _DEAD_CENTRE * rigid_length)
-    if weak.any():
-        pose, c = (int(v[0]) for v in np.nonzero(weak))
-        raise LoadError(
-            f"the cylinder of joint '{case.cylinders[c].joint}' points through its joint at "
-            f"pose {pose} (lever arm {float(lever[pose, c]):.3g} m): it cannot hold the "
-            "joint there; move its attachments or the joint"
-        )
     torque = (wrench[:, ids, 3:] * case.cylinder_axes[None]).sum(-1)
-    force = torque / lever
+    # One pose at dead centre is refused on its own (finite placeholders), not the batch.
+    force = np.where(weak, 0.0, torque / np.where(weak, 1.0, lever))
     push = force[..., None] * direction
     held = np.concatenate([push, cross3(rod, push)], axis=-1).reshape(n, m, 6)
     cids = [c.joint_id for c in case.compliances]
@@ -556,6 +555,7 @@ def drive_forces(
         wrench=held,
         torque=(wrench[:, cids] * case.compliance_subspaces[None]).sum(-1),
         rigid_length=rigid_length,
+        dead=weak,
     )
 
 

@@ -458,6 +458,8 @@ class Summary:
             beyond ``rows``, and the last line may be cut.
         first_refused: the first refused rows as (pose, load case) indices, at most
             :data:`REFUSED_NAMED` of them.
+        dead_centre: rows left out because a cylinder cannot hold the pose (at dead
+            centre, or out of its reach) (poses × load cases).
         output: where the rows went: a path, or ``stdout``.
         kind: ``CSV`` or ``Parquet file``.
         residuals: each compensating method's largest residual (:class:`ResidualMax`).
@@ -480,6 +482,7 @@ class Summary:
     kind: str = "CSV"
     residuals: tuple[ResidualMax, ...] = ()
     largest_deviation: float = math.nan
+    dead_centre: int = 0
     largest_pose: int = -1
 
     @property
@@ -546,7 +549,7 @@ def run_study(
     writer = out if isinstance(out, RowWriter) else CsvRows(out, study.layout())
     writer.write_header()
     started = time.perf_counter()
-    written = limited = refused = inaccurate = 0
+    written = limited = refused = inaccurate = dead = 0
     largest, largest_pose = math.nan, -1
     first_refused: list[tuple[int, int]] = []
     residuals: dict[str, ResidualMax] = {}
@@ -573,13 +576,14 @@ def run_study(
             limited += piece.clamped
             refused += piece.refused.size
             inaccurate += piece.inaccurate
+            dead += piece.dead_centre
             if len(first_refused) < REFUSED_NAMED and piece.refused.size:
                 named = piece.refused[: REFUSED_NAMED - len(first_refused)].tolist()
                 first_refused += [(p, piece.case) for p in named]
             for top in residual_maxima(piece, study.methods):
                 known = residuals.get(top.method)
                 residuals[top.method] = top if known is None else known.merged(top)
-            bar.update(piece.rows + piece.refused.size)
+            bar.update(piece.rows + piece.refused.size + piece.dead_centre)
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -603,6 +607,7 @@ def run_study(
         residuals=tuple(residuals.values()),
         largest_deviation=largest,
         largest_pose=largest_pose,
+        dead_centre=dead,
     )
 
 

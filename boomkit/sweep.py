@@ -348,7 +348,9 @@ def evaluate(
                     raise ImplausibleDeflection(
                         exc.deviation, exc.length, exc.rotation, exc.pose + start
                     ) from None
-                dev[c, start : start + block.shape[0]] = arrays.deviation
+                # A pose a cylinder cannot hold (dead centre) has no deviation to count.
+                held = ~np.asarray(arrays.refused)
+                dev[c, start : start + block.shape[0]] = np.where(held, arrays.deviation, np.nan)
                 values = np.column_stack(
                     [
                         arrays.deviation,
@@ -357,7 +359,7 @@ def evaluate(
                         arrays.utilisation[:, stressed if stresses else []],
                     ]
                 )
-                leaders.add(block, values)
+                leaders.add(block, np.where(held[:, None], values, np.nan))
             # The maxima over the joint ranges, searched from the best of these poses
             # and a quasi-random sample of the ranges.
             engine = boom.engine(case, theory=theory)
@@ -373,6 +375,7 @@ def evaluate(
                 )  # fmt: skip
             )
         flat = dev.reshape(-1)
+        flat = flat[np.isfinite(flat)] if np.isfinite(flat).any() else np.zeros(1)
         case_index = max(range(len(loads)), key=lambda c: found[c][0].value)
         deviation = found[case_index][0]
         row["max_deviation_m"] = deviation.value

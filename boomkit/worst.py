@@ -542,8 +542,11 @@ class _Evaluator:
         for start in range(0, q.shape[0], BATCH):
             block = q[start : start + BATCH]
             state = self.engine.evaluate(block, skip_implausible=self.check)
+            # A pose a cylinder cannot hold is no candidate (NaN): the search does not
+            # climb into dead centre, and one such pose does not stop it.
+            unheld = state.dead_centre
             if self.check:
-                bad = state.implausible()
+                bad = state.implausible() & ~unheld
                 if bad.any():
                     i = int(np.flatnonzero(bad)[0])
                     # Named by its number among the poses the search evaluated.
@@ -561,6 +564,8 @@ class _Evaluator:
                 elif mine.size:
                     part = quantity.values(self.engine, block[mine], state.select(mine))
                     out[start + mine] = part
+            if unheld.any():
+                out[start + np.flatnonzero(unheld)] = np.nan
         self.evaluations += q.shape[0]
         return out
 

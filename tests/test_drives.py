@@ -537,3 +537,147 @@ def test_make_urdf_writes_a_joint_stiffness_as_a_compliance(tmp_path):
     spec.write_text("\n".join(lines).replace("3.0e7", "3.0e16") + "\n")
     with pytest.raises(SpecError, match="joint stiffness 3e\\+16 N·m/rad is beyond"):
         read_spec(spec)
+
+
+#: j2's dead centre (rigid): its rod end, the joint and its base on one line, the base
+#: beyond the joint (the joint's rod angle turned onto the base's, less half a turn).
+_BASE_J2 = np.array(CYLINDERS[1][1])[[0, 2]] - np.array([SECTIONS[0][1], 0.0])
+_ROD_J2 = np.array(CYLINDERS[1][2])[[0, 2]]
+DEAD_J2 = float(np.arctan2(_BASE_J2[1], _BASE_J2[0]) - np.arctan2(_ROD_J2[1], _ROD_J2[0]) - np.pi)
+
+
+def _through_dead_centre(tmp_path: Path) -> boomkit.Boom:
+    """The rigid-cylinder boom with j2's range down to −172°, past its dead centre."""
+    assert -2.8 < DEAD_J2 < -2.2  # near −152°
+    text = boom_urdf(cylinders=RIGID)
+    old = '<limit lower="-2.2" upper="0.0" effort="1" velocity="1"/></joint>'
+    assert text.count(old) == 2
+    path = tmp_path / "dead.urdf"
+    path.write_text(text.replace(old, old.replace("-2.2", "-3.0"), 1))
+    return boomkit.load(path)
+
+
+def _dead_poses() -> np.ndarray:
+    """Poses over j2's range, thick about its dead centre (some at it, most not)."""
+    # Before it, the links bent by the cylinder's force move its ends out of its reach;
+    # at it, no lever arm; beyond it, the force falls off as the lever arm grows.
+    near = DEAD_J2 + np.array([-0.1, -0.05, -0.01, -1e-3, 0.0, 1e-3, 0.05, 0.3])
+    q2 = np.concatenate([np.linspace(-3.0, 0.0, 8), near])
+    return np.column_stack([np.zeros_like(q2), np.full_like(q2, 0.6), q2, np.full_like(q2, -0.3)])
+
+
+def _single(boom: boomkit.Boom, q: np.ndarray, theory: str) -> boomkit.PoseState | None:
+    """The pose alone, or ``None`` where it is refused for its cylinder (naming j2)."""
+    try:
+        return boom.pose(q, theory=theory)
+    except boomkit.LoadError as exc:
+        assert "the cylinder of joint 'j2'" in str(exc) and "at pose 0" in str(exc), exc
+        return None
+
+
+@pytest.mark.parametrize("theory", ["linear", "second-order"])
+def test_a_study_through_dead_centre_refuses_those_poses_only(tmp_path, theory):
+    """One pose at dead centre no longer fails the batch: it is flagged, the rest as alone."""
+    boom = _through_dead_centre(tmp_path)
+    q = _dead_poses()
+    arrays, comps = boom.study(q, methods=("paper",), theory=theory)
+    singles = [_single(boom, qi, theory) for qi in q]
+    refused = np.array([s is None for s in singles])
+    assert np.array_equal(arrays.refused, refused)
+    assert 0 < refused.sum() < 6 and refused[12] and not refused[:8].any()  # at it, not away
+    # Placeholders, finite; the engine's own flags agree.
+    assert np.isfinite(arrays.endpoint_deflected).all() and np.isfinite(comps["paper"].dq).all()
+    state = boom.engine(boomkit.Load(), theory=theory).evaluate(q)
+    assert np.array_equal(state.dead_centre, refused) and state.implausible()[refused].all()
+    for i, one in enumerate(singles):
+        if one is None:
+            continue
+        assert np.allclose(arrays.endpoint_deflected[i], one.endpoint_deflected, rtol=0, atol=1e-9)
+        assert np.allclose(arrays.static_torque[i], one.static_torque, rtol=1e-9, atol=1e-6)
+        paper = compensate(boom, q[i], "paper", theory=theory)
+        assert np.allclose(comps["paper"].dq[i], paper.dq, rtol=0, atol=1e-9)
+
+
+def test_both_refusals_name_the_joint_and_the_pose(tmp_path):
+    """At dead centre, and just beside it where the oil cannot give that far: two reasons."""
+    boom = _through_dead_centre(tmp_path)
+    q = _dead_poses()
+    state = boom.engine(boomkit.Load()).evaluate(q)
+    codes = state.cylinder_refusal[:, 1]
+    assert codes[12] == 1 and (codes == 2).any()  # no lever arm; out of reach
+    assert not state.cylinder_refusal[:, [0, 2]].any()
+    lever = np.abs(state.cylinder_lever[:, 1])
+    length = boom.engine(boomkit.Load()).evaluate(q).cylinder_length[:, 1]
+    # Dead centre exactly where the lever arm is below a thousandth of the length.
+    assert np.array_equal(codes == 1, lever < 1e-3 * (length - state.stroke_change[:, 1]))
+    for i in np.flatnonzero(codes == 2):
+        with pytest.raises(boomkit.LoadError, match="'j2' cannot shorten to .* at pose 0"):
+            boom.pose(q[i])
+    with pytest.raises(boomkit.LoadError, match="'j2' points through its joint at pose 0"):
+        compensate(boom, q[12], "exact")
+
+
+def test_cli_study_through_dead_centre_counts_the_refused_rows(tmp_path, capsys):
+    """`boomkit study` writes the other rows, as poses alone give them, and says how many."""
+    import json
+
+    from boomkit.cli import main
+
+    boom = _through_dead_centre(tmp_path)
+    q = _dead_poses()
+    grid = ",".join(
+        f"{name}={'|'.join(repr(float(v)) for v in np.unique(np.degrees(q[:, k])))}"
+        for k, name in enumerate(boom.joint_names)
+    )
+    out = tmp_path / "rows.csv"
+    path = str(tmp_path / "dead.urdf")
+    assert main(["study", path, "--grid", grid, "-o", str(out), "--json-summary"]) == 0
+    printed, err = capsys.readouterr()
+    rows = np.genfromtxt(out, delimiter=",", names=True)
+    poses = np.radians(np.column_stack([rows[f"q{k}_deg"] for k in range(4)]))
+    refused = [i for i, qi in enumerate(q) if _single(boom, qi, "linear") is None]
+    assert len(refused) and poses.shape[0] == q.shape[0] - len(refused)
+    assert f"; {len(refused)} pose(s) with a cylinder at dead centre" in err
+    summary = json.loads(printed)
+    assert summary["refused_dead_centre"] == len(refused) and summary["rows"] == poses.shape[0]
+    for row, qi in zip(rows, poses, strict=True):
+        # The pose as given (the CSV's degrees are rounded), its deviation as written.
+        (i,) = np.flatnonzero(np.abs(q - qi).max(axis=1) < 1e-9)
+        assert i not in refused
+        one = boom.pose(q[i])
+        assert row["deviation_m"] == pytest.approx(one.deviation, rel=1e-9, abs=1e-12)
+    code = main(["pose", path, "--q", *(repr(float(v)) for v in np.degrees(q[12]))])
+    out_text, err = capsys.readouterr()
+    assert code == 2 and out_text == "" and err.count("\n") == 1, err
+    assert "the cylinder of joint 'j2' points through its joint at pose 0" in err
+
+
+def test_worst_does_not_climb_into_dead_centre(tmp_path, monkeypatch):
+    """The search over a range through dead centre finds a pose the cylinder holds.
+
+    It meets poses at dead centre on its way (the deviation grows towards it) and
+    passes them over.
+    """
+    from boomkit.deflection import Engine
+
+    boom = _through_dead_centre(tmp_path)
+    met = []
+    evaluate = Engine.evaluate
+
+    def counted(self, q, *args, **kwargs):
+        state = evaluate(self, q, *args, **kwargs)
+        met.append(int(state.dead_centre.sum()))
+        return state
+
+    monkeypatch.setattr(Engine, "evaluate", counted)
+    worst = boom.worst("deviation", samples=256, starts=4)
+    monkeypatch.undo()
+    assert sum(met) > 0
+    one = boom.pose(worst.q)  # held: no LoadError
+    assert worst.value == pytest.approx(one.deviation, rel=1e-9)
+    # No sampled pose the cylinder holds deviates more.
+    rng = np.random.default_rng(19)
+    q = boom.lower + rng.uniform(size=(2000, 4)) * (boom.upper - boom.lower)
+    state = boom.engine(boomkit.Load()).evaluate(q)
+    held = ~state.dead_centre
+    assert state.deviation[held].max() <= worst.value * (1 + 1e-9)

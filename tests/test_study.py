@@ -787,3 +787,37 @@ def test_a_boom_with_section_moduli_and_f_y_gets_utilisation_columns(tmp_path: P
     plain = tmp_path / "plain.csv"
     assert main(["study", str(BOOM_URDF), "--random", "6", "--seed", "3", "-o", str(plain)]) == 0
     assert out.read_text().split("\n", 1)[0] == plain.read_text().split("\n", 1)[0]
+
+
+@pytest.mark.parametrize("argv", [[], ["--theory", "second-order", "--jobs", "2"]])
+def test_a_study_through_a_cylinders_dead_centre_leaves_those_poses_out(tmp_path, capsys, argv):
+    """One pose a cylinder cannot hold is left out and counted, not the end of the study.
+
+    The bundled boom's j1 driven by a cylinder from under the slewing joint to the span:
+    at 90° it points through the joint (tests/test_drives.py has the physics).
+    """
+    path = tmp_path / "cyl.urdf"
+    cylinder = '<cylinder joint="j1" parent_xyz="0 0 -1" child_xyz="1 0 0"/></robot>'
+    path.write_text(BOOM_URDF.read_text().replace("</robot>", cylinder, 1))
+    boom = boomkit.load(path)
+    angles = [30.0, 60.0, 89.0, 89.9, 89.99, 90.0]
+    out = tmp_path / "rows.csv"
+    grid = f"j1={'|'.join(map(str, angles))},j2=-5,j3=35"
+    assert main(["study", str(path), "--grid", grid, "-o", str(out), "--json-summary", *argv]) == 0
+    printed, err = capsys.readouterr()
+    theory = argv[1] if argv else "linear"
+    held = []
+    for a in angles:
+        try:
+            held.append(boom.pose(np.radians([0.0, a, -5.0, 35.0]), theory=theory))
+        except boomkit.LoadError as exc:
+            assert str(exc).startswith("the cylinder of joint 'j1'"), exc
+    dead = len(angles) - len(held)
+    assert 0 < dead < len(angles)
+    assert f"; {dead} pose(s) with a cylinder at dead centre or beyond its reach left out" in err
+    assert json.loads(printed)["refused_dead_centre"] == dead
+    header, rows = _rows(out)
+    assert len(rows) == len(held)
+    column = header.index("deviation_m")
+    for row, one in zip(rows, held, strict=True):
+        assert float(row[column]) == pytest.approx(one.deviation, rel=1e-9)

@@ -184,6 +184,11 @@ def cmd_study(args: argparse.Namespace) -> int:
             f"; {summary.refused} pose(s) left out, deflecting beyond a quarter of the boom's "
             "length (a unit slip? --allow-large-deflection keeps them)"
         )
+    if summary.dead_centre:
+        message += (
+            f"; {summary.dead_centre} pose(s) with a cylinder at dead centre or beyond its "
+            "reach left out (no force holds the joint there)"
+        )
     if summary.inaccurate:
         message += f"; {summary.inaccurate} row(s) beyond the accuracy of {args.theory} statics"
     if summary.residuals:
@@ -219,6 +224,7 @@ def cmd_study(args: argparse.Namespace) -> int:
                     "limited_rows": summary.limited,
                     "theory": args.theory,
                     "refused_implausible": summary.refused,
+                    "refused_dead_centre": summary.dead_centre,
                     "rows_beyond_accuracy": summary.inaccurate,
                     "max_residual": {r.method: r.to_dict() for r in summary.residuals},
                     "seconds": summary.seconds,

@@ -289,15 +289,16 @@ class SecondOrder(Theory):
         """Iterate the loads on the deflected geometry to equilibrium (module docstring).
 
         Poses whose linear answer is implausible are, with ``skip_implausible``, not
-        iterated but flagged as refused (their numbers are the linear ones).
+        iterated but flagged as refused (their numbers are the linear ones); so are,
+        always, poses a cylinder cannot hold (:attr:`BatchState.dead_centre`).
 
         Raises:
             BoomkitError: the iteration does not converge.
         """
-        n = first.q.shape[0]
-        skip = np.zeros(n, dtype=bool)
-        if skip_implausible:
-            skip = engine.batch_state(first).implausible()
+        # Poses a cylinder cannot hold are refused in any case (their numbers are
+        # placeholders); implausible ones unless asked for.
+        linear = engine.batch_state(first)
+        skip = linear.implausible() if skip_implausible else linear.dead_centre
         answer, iterations = self._iterate(engine, first, skip)
         self._report_couples(engine, first, answer)
         return replace(
