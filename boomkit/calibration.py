@@ -549,6 +549,7 @@ class _Observations:
         assert self.readings is not None
         engine = boom.engine(self.load, theory=self.theory)
         state = engine.evaluate(self.readings.q, sensor_fractions=self.readings.fractions)
+        engine.drive.refuse(state)  # a reading at dead centre: as its pose alone would
         reference, angles, _ = inclinations(engine, state)
         return angles - reference[..., None]
 
@@ -564,10 +565,13 @@ class _Observations:
         engine = boom.engine(self.load, theory=self.theory)
         parts = [np.zeros(0)]
         if self.measurements is not None:
-            deviation = engine.evaluate(self.measurements.q).deviation_vector
+            measured = engine.evaluate(self.measurements.q)
+            engine.drive.refuse(measured)  # no number to fit where no cylinder holds it
+            deviation = measured.deviation_vector
             parts.append(deviation.reshape(-1) / self.position_sigma)
         if self.readings is not None:
             state = engine.evaluate(self.readings.q, sensor_fractions=self.readings.fractions)
+            engine.drive.refuse(state)
             reference, angles, _ = inclinations(engine, state)
             parts.append(self._white(angles - reference[..., None]))
         return np.concatenate(parts)
