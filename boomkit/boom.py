@@ -518,7 +518,11 @@ class Boom:
         link's own tip rotation beyond 0.3 rad: likely a unit slip) is an error here,
         as a pose outside the joint limits is: the result answers every pose asked, in
         order. (``boomkit study`` and :func:`boomkit.study.run_study` leave such poses
-        out of their rows and count them, as they do poses outside the limits.)
+        out of their rows and count them, as they do poses outside the limits.) A pose
+        a cylinder cannot hold (at its dead centre, or where it cannot reach the length
+        its force needs) is not: no input is wrong there, only the boom. It keeps its
+        row, flagged in :attr:`StudyArrays.refused`, with placeholder numbers (finite,
+        no compensation), while :meth:`pose` refuses it naming the joint.
 
         With ``utilisation``, every link's largest stress over its yield strength is
         computed too (:attr:`StudyArrays.utilisation`, NaN for a link without ``W`` or

@@ -12,6 +12,12 @@ chunk, which names it (:attr:`ChunkArrays.refused`, :attr:`ChunkArrays.refusal`)
 the plan allows large deflections. What a caller does with that is one rule: a study
 writes the other rows and counts the refused poses, as it counts the poses outside the
 joint limits; :meth:`boomkit.Boom.study`, strict on its input as for joint limits, raises.
+
+A pose a cylinder cannot hold (at its dead centre, or where it cannot reach the length its
+force needs: :attr:`boomkit.states.BatchState.dead_centre`) is no input's fault but one
+pose's: a study leaves it out of its rows and counts it (:attr:`ChunkArrays.dead_centre`),
+:meth:`boomkit.Boom.study` keeps it flagged (:attr:`StudyArrays.refused`), never an error
+for the batch.
 """
 
 from __future__ import annotations
