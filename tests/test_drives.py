@@ -615,6 +615,10 @@ def test_both_refusals_name_the_joint_and_the_pose(tmp_path):
             boom.pose(q[i])
     with pytest.raises(boomkit.LoadError, match="'j2' points through its joint at pose 0"):
         compensate(boom, q[12], "exact")
+    # Reach from there: refused before the search, in one line.
+    target = boom.pose(q[0]).endpoint_rigid
+    with pytest.raises(boomkit.LoadError, match="'j2' points through its joint at pose 0"):
+        boom.reach(target, q_from=q[12])
 
 
 def test_cli_study_through_dead_centre_counts_the_refused_rows(tmp_path, capsys):
