@@ -89,8 +89,12 @@ def euler_ratios(tables: Sequence[LinkTable], loads: Sequence[LinkLoads]) -> np.
         push = np.maximum(-ld.forces[..., 0], 0.0)
         a = ld.positions
         point = (push * 4.0 * a * a).sum(axis=1) / (np.pi**2 * EI)
-        line = outboard(ld, np.zeros((L.shape[0], 1)), points=False)[:, 0]
-        weight = np.maximum(-line[:, 0], 0.0)
+        # The axial part of the distributed load's resultant (its ramps' too).
+        axial = L * (ld.q_root[:, 0] + ld.q_tip[:, 0]) / 2.0
+        if ld.ramps.shape[1]:
+            span = L[:, None] - ld.ramp_positions
+            axial = axial + (ld.ramps[..., 0] * span * span).sum(axis=1) / 2.0
+        weight = np.maximum(-axial, 0.0)
         out.append(point + weight * L * L / (_SELF_WEIGHT_CRITICAL * EI))
     return np.stack(out, axis=1)
 
