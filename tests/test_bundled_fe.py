@@ -49,9 +49,16 @@ CASES = [(b, p, w) for b in POSES for p in POSES[b] for w in LOADS]
 TOLERANCE = 2e-3
 
 
-def _boom(tmp_path: Path, name: str, stiffer: float) -> boomkit.Boom:
-    """A bundled boom, every stiffness (stations, cylinders, joints) times ``stiffer``."""
+def _boom(tmp_path: Path, name: str, stiffer: float, rigid: bool = False) -> boomkit.Boom:
+    """A bundled boom, every stiffness (stations, cylinders, joints) times ``stiffer``.
+
+    With ``rigid``, its cylinder rigid and its knuckles held by moments (no compliance).
+    """
     text = (ROOT / "urdf" / f"{name}.urdf").read_text()
+    if rigid:
+        text = re.sub(r"\s*<compliance [^>]*/>", "", text)
+        text = re.sub(r'(<cylinder [^>]*?) stiffness="[^"]*"', r"\1", text)
+        assert "<compliance" not in text and "<cylinder" in text
     if stiffer != 1.0:
         text = re.sub(
             r'\b(EI|EI_lateral|EA|GJ|stiffness|k)="([^"]+)"',
@@ -102,3 +109,13 @@ def test_the_bundled_booms_are_tapered_driven_and_compliant():
         ]
         for link in model.flex_links:
             assert link.spec.tapered("EI") and link.spec.tapered("W") and link.spec.f_y == 7e8
+
+
+@pytest.mark.parametrize("theory", ["linear", "second-order"])
+@pytest.mark.parametrize("pose", ["extended", "raised", "folded"])
+def test_a_rigid_cylinder_on_the_tapered_boom_matches_the_fe(tmp_path, theory, pose):
+    """The tapered 36 m boom with its cylinder rigid: linear (×1000) and second order."""
+    name = "boom_36m_4r"
+    boom = _boom(tmp_path, name, 1000.0 if theory == "linear" else 1.0, rigid=True)
+    assert boom.boom_model.cylinders[0].stiffness == np.inf
+    _check(boom, np.radians(POSES[name][pose]), LOADS["wind"], theory)
