@@ -53,6 +53,22 @@ TARGETS = {
 }
 
 
+#: Issue 20's targets, as ratios to the anchor measured in the same run: one Pinocchio
+#: rigid-statics call (forwardKinematics + rnea at zero velocity and acceleration) for
+#: the per-pose figures, ``python -c "import numpy, pinocchio"`` for the whole process.
+#: name: (largest ratio, what it is a ratio to).
+RATIO_TARGETS = {
+    "Boom.pose, one pose": (25.0, "rigid statics call"),
+    "compensate exact, one pose": (100.0, "rigid statics call"),
+    "Boom.reach, one target": (2000.0, "rigid statics call"),
+    "Boom.path, per sample": (200.0, "rigid statics call"),
+    "second order, one pose": (3.0, "first-order Boom.pose"),
+    "deflection, per pose in a batch": (3.5, "rigid statics call"),
+    "exact compensation, per pose in a batch": (31.0, "rigid statics call"),
+    "boomkit pose, whole process": (2.0, "python -c 'import numpy, pinocchio'"),
+}
+
+
 def best(func, repeat: int) -> float:
     """Shortest wall time of ``func()`` over ``repeat`` runs [s]."""
     times = []
@@ -160,7 +176,36 @@ def main() -> int:
     single["Boom.reach, one target"] = best(lambda: boom.reach(target), 5) * 1e6
     single["Boom.path, per sample"] = best(lambda: boom.path(line, step=0.1), 3) / samples * 1e6
     results["single"] = single
+    # The anchors of the ratios (issue 20): one rigid-statics call, and the imports alone.
+    v0 = np.zeros(model.nv)
+
+    def statics_calls(count: int = 2000) -> None:
+        for _ in range(count):
+            pin.forwardKinematics(model, data, q1)
+            pin.rnea(model, data, q1, v0, v0)
+
+    statics_calls(200)
+    anchor_us = best(statics_calls, 7) / 2000 * 1e6
+    imports = [sys.executable, "-c", "import numpy, pinocchio"]
+    import_s = best(lambda: subprocess.run(imports, check=True, capture_output=True), 5)
+    second_one = (
+        best(lambda: [boom.pose(q1, theory="second-order") for _ in range(50)], 5) / 50 * 1e6
+    )
+    ratios = {
+        name: single[name] / anchor_us
+        for name in ("Boom.pose, one pose", "compensate exact, one pose")
+    }
+    ratios["Boom.reach, one target"] = single["Boom.reach, one target"] / anchor_us
+    ratios["Boom.path, per sample"] = single["Boom.path, per sample"] / anchor_us
+    ratios["second order, one pose"] = second_one / single["Boom.pose, one pose"]
+    per_pose = {k: 1e6 / list(v.values())[1] for k, v in rates.items()}
+    ratios["deflection, per pose in a batch"] = per_pose["deflection"] / anchor_us
+    ratios["exact compensation, per pose in a batch"] = per_pose["exact compensation"] / anchor_us
+    results["anchors"] = {"rigid statics call [µs]": anchor_us, "imports [s]": import_s}
+    results["second order, one pose [µs]"] = second_one
     results["boomkit pose, whole process"] = process
+    ratios["boomkit pose, whole process"] = process / import_s
+    results["ratios"] = ratios
     results["boomkit study --method none"] = rows / seconds
 
     # The FE frame models on a spread of grid poses, and boomkit on the same poses.
@@ -212,6 +257,15 @@ def main() -> int:
         f"{f'boomkit study --random {args.study_rows} --method none':<38} "
         f"{rows / seconds:>12,.0f} rows/s  {verdict('boomkit study --method none', rows / seconds)}"
     )
+    print()
+    print(
+        f"As ratios (issue 20's targets) to one rigid-statics call, {anchor_us:.2f} µs in "
+        f"this run, and to the imports of numpy and pinocchio, {import_s:.2f} s:"
+    )
+    for name, ratio in ratios.items():
+        limit, anchor = RATIO_TARGETS[name]
+        met = "met" if ratio <= limit else "NOT met"
+        print(f"{name:<44} {ratio:>10,.1f}×  target ≤ {limit:,g}× the {anchor}: {met}")
     print()
     print(
         f"FE frame models, {ELEMENTS_PER_LINK} elements per link, {len(picks)} poses: "
