@@ -93,8 +93,20 @@ def cantilever_urdf() -> Callable[..., str]:
     return _cantilever_urdf
 
 
-def _cantilever_urdf(beam: str = 'EI="1e6"', mass: float = 10.0, length: float = 2.0) -> str:
-    """One horizontal link of ``length`` on a joint about −y, with a tip frame."""
+def _cantilever_urdf(
+    beam: str = 'EI="1e6"',
+    mass: float = 10.0,
+    length: float = 2.0,
+    com: float | None = None,
+    stations: str = "",
+) -> str:
+    """One horizontal link of ``length`` on a joint about −y, with a tip frame.
+
+    Its centre of mass at ``com`` along the span (mid-span when ``None``); ``stations``
+    are the ``<beam>``'s children.
+    """
+    centre = length / 2 if com is None else com
+    element = f"<beam {beam}>{stations}</beam>" if stations else f"<beam {beam}/>"
     return f"""
   <link name="base"/>
   <joint name="j" type="revolute">
@@ -103,9 +115,9 @@ def _cantilever_urdf(beam: str = 'EI="1e6"', mass: float = 10.0, length: float =
     <limit lower="-1.5" upper="1.5" effort="1" velocity="1"/>
   </joint>
   <link name="arm">
-    <inertial><origin xyz="{length / 2} 0 0"/><mass value="{mass}"/>
+    <inertial><origin xyz="{centre!r} 0 0"/><mass value="{mass}"/>
       <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
-    <beam {beam}/>
+    {element}
   </link>
   <joint name="tip_joint" type="fixed">
     <parent link="arm"/><child link="tip"/><origin xyz="{length} 0 0"/>

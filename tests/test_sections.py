@@ -176,24 +176,10 @@ def test_steep_taper_is_split_into_pieces_of_bounded_ratio():
 
 
 def _area_urdf(write_urdf, com: float, beam: str) -> boomkit.Boom:
-    body = f"""
-  <link name="base"/>
-  <joint name="j" type="revolute">
-    <parent link="base"/><child link="arm"/>
-    <origin xyz="0 0 0"/><axis xyz="0 -1 0"/>
-    <limit lower="-1.5" upper="1.5" effort="1" velocity="1"/>
-  </joint>
-  <link name="arm">
-    <inertial><origin xyz="{com!r} 0 0"/><mass value="500"/>
-      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
-    <beam EI="1e7">{beam}</beam>
-  </link>
-  <joint name="tip_joint" type="fixed">
-    <parent link="arm"/><child link="tip"/><origin xyz="4 0 0"/>
-  </joint>
-  <link name="tip"/>
-"""
-    return boomkit.load(write_urdf(body))
+    """A 4 m, 500 kg arm whose centre of mass is at ``com``, its <beam> holding ``beam``."""
+    from conftest import _cantilever_urdf
+
+    return boomkit.load(write_urdf(_cantilever_urdf('EI="1e7"', 500, 4.0, com, beam)))
 
 
 AREA = '<station at="0" A="0.04"/><station at="0.25" A="0.035"/><station at="0.8" A="0.01"/>'
