@@ -39,11 +39,11 @@ from boomkit.statics import (
     LoadCase,
     beam_loads,
     current_spans,
+    euler_ratios,
     external_wrenches,
 )
 from boomkit.stress import link_stress
 from boomkit.theories import DEFAULT_THEORY, Chain, Evaluation, Response, Theory, theory_named
-from boomkit.theories.second_order import euler_ratios
 
 __all__ = ["Engine", "Shape", "section_placements"]
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,6 +43,7 @@ __all__ = [
     "LoadCase",
     "beam_loads",
     "current_spans",
+    "euler_ratios",
     "drive_forces",
     "external_wrenches",
     "line_load",
@@ -583,6 +585,35 @@ def rigid_cylinders(case: LoadCase, liMi: np.ndarray) -> tuple[np.ndarray, np.nd
     direction = rot[..., 0, :] * unit[..., 0:1] + rot[..., 1, :] * unit[..., 1:2]
     direction += rot[..., 2, :] * unit[..., 2:3]
     return direction, length
+
+
+#: The critical total weight of a uniform cantilever column is this many EI/L².
+_SELF_WEIGHT_CRITICAL = 7.837
+
+
+def euler_ratios(tables: Sequence[LinkTable], loads: Sequence[LinkLoads]) -> np.ndarray:
+    """Each link's compression over its own Euler load, (n, links).
+
+    The link as a cantilever clamped at its joint, by Dunkerley's sum (a lower bound
+    of the critical load, within a few per cent): every point force pushing towards
+    the root at a from it over π²EI/4a², plus the axial self-weight over 7.84 EI/L²
+    (the critical total weight of a uniform cantilever), EI the smaller of its two.
+    """
+    out = []
+    for t, ld in zip(tables, loads, strict=True):
+        EI = min(t.stiffness.EI, t.stiffness.EI_lateral)
+        L = ld.length
+        push = np.maximum(-ld.forces[..., 0], 0.0)
+        a = ld.positions
+        point = (push * 4.0 * a * a).sum(axis=1) / (np.pi**2 * EI)
+        # The axial part of the distributed load's resultant (its ramps' too).
+        axial = L * (ld.q_root[:, 0] + ld.q_tip[:, 0]) / 2.0
+        if ld.ramps.shape[1]:
+            span = L[:, None] - ld.ramp_positions
+            axial = axial + (ld.ramps[..., 0] * span * span).sum(axis=1) / 2.0
+        weight = np.maximum(-axial, 0.0)
+        out.append(point + weight * L * L / (_SELF_WEIGHT_CRITICAL * EI))
+    return np.stack(out, axis=1)
 
 
 def current_spans(case: LoadCase, liMi: np.ndarray) -> np.ndarray:

@@ -30,6 +30,7 @@ from boomkit.statics import (
     DriveForces,
     LinkLoads,
     beam_loads,
+    euler_ratios,
     external_wrenches,
     line_load,
     outboard,
@@ -51,9 +52,8 @@ if TYPE_CHECKING:
 
     from boomkit.beam import BeamStiffness
     from boomkit.deflection import Engine
-    from boomkit.statics import LinkTable
 
-__all__ = ["SECOND_ORDER_ITERATIONS", "SECOND_ORDER_TOL", "SecondOrder", "euler_ratios"]
+__all__ = ["SECOND_ORDER_ITERATIONS", "SECOND_ORDER_TOL", "SecondOrder"]
 
 _GAUSS_F, _GAUSS_W, _GAUSS_FIT = GAUSS_F, GAUSS_W, GAUSS_FIT
 _POWERS = np.add.outer(np.arange(_GAUSS_F.size), np.arange(_GAUSS_F.size)).reshape(-1) + 1
@@ -70,33 +70,6 @@ _MEMORY = 3
 _PROBE = 1e-4
 #: Poses per chunk of a moving link's tapered beam-column map (:meth:`SecondOrder._tapered_basis`).
 _CHUNK = 64
-#: The critical total weight of a uniform cantilever column is this many EI/L².
-_SELF_WEIGHT_CRITICAL = 7.837
-
-
-def euler_ratios(tables: Sequence[LinkTable], loads: Sequence[LinkLoads]) -> np.ndarray:
-    """Each link's compression over its own Euler load, (n, links).
-
-    The link as a cantilever clamped at its joint, by Dunkerley's sum (a lower bound
-    of the critical load, within a few per cent): every point force pushing towards
-    the root at a from it over π²EI/4a², plus the axial self-weight over 7.84 EI/L²
-    (the critical total weight of a uniform cantilever), EI the smaller of its two.
-    """
-    out = []
-    for t, ld in zip(tables, loads, strict=True):
-        EI = min(t.stiffness.EI, t.stiffness.EI_lateral)
-        L = ld.length
-        push = np.maximum(-ld.forces[..., 0], 0.0)
-        a = ld.positions
-        point = (push * 4.0 * a * a).sum(axis=1) / (np.pi**2 * EI)
-        # The axial part of the distributed load's resultant (its ramps' too).
-        axial = L * (ld.q_root[:, 0] + ld.q_tip[:, 0]) / 2.0
-        if ld.ramps.shape[1]:
-            span = L[:, None] - ld.ramp_positions
-            axial = axial + (ld.ramps[..., 0] * span * span).sum(axis=1) / 2.0
-        weight = np.maximum(-axial, 0.0)
-        out.append(point + weight * L * L / (_SELF_WEIGHT_CRITICAL * EI))
-    return np.stack(out, axis=1)
 
 
 def _flatten(responses: Sequence[Response], n: int) -> np.ndarray:
