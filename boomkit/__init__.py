@@ -82,6 +82,9 @@ _HOMES: dict[str, str | tuple[str, str]] = {
     "BatchCompensation": "boomkit.compensation",
     "Compensation": "boomkit.compensation",
     "compensate": "boomkit.compensation",
+    "Compensator": "boomkit.compensator",
+    "ControlStep": "boomkit.compensator",
+    "TargetCompensator": "boomkit.compensator",
     "Reach": "boomkit.targets",
     "Trajectory": "boomkit.targets",
     "Calibration": "boomkit.calibration",
@@ -126,6 +129,8 @@ __all__ = [
     "Calibration",
     "CantileverLoad",
     "Compensation",
+    "Compensator",
+    "ControlStep",
     "Density",
     "FileError",
     "FlexLink",
@@ -161,6 +166,7 @@ __all__ = [
     "SpecError",
     "StudyArrays",
     "StudyWriteError",
+    "TargetCompensator",
     "Theory",
     "TipForce",
     "Trajectory",
@@ -194,6 +200,7 @@ if TYPE_CHECKING:
         read_readings,
     )
     from boomkit.compensation import BatchCompensation, Compensation, compensate
+    from boomkit.compensator import Compensator, ControlStep, TargetCompensator
     from boomkit.errors import (
         ArgumentError,
         BeamPropertyError,

@@ -24,12 +24,14 @@ import pinocchio as pin
 from boomkit import arguments
 from boomkit.beam import response
 from boomkit.compensation import (
+    MAX_ITERATIONS,
     METHODS,
     BatchCompensation,
     Compensation,
     ShapeSource,
     compensate,
 )
+from boomkit.compensator import Compensator, TargetCompensator
 from boomkit.deflection import Engine, section_placements
 from boomkit.errors import (
     ArgumentError,
@@ -427,6 +429,63 @@ class Boom:
             allow_outside_limits=allow_outside_limits,
             theory=theory,
             allow_large_deflection=allow_large_deflection,
+        )
+
+    def compensator(
+        self,
+        load: Load | None = None,
+        frame: str | None = None,
+        theory: str = DEFAULT_THEORY,
+        method: str = "exact",
+        max_steps: int = MAX_ITERATIONS,
+        allow_outside_limits: bool = False,
+        allow_large_deflection: bool = False,
+    ) -> Compensator:
+        """A compensator for a control loop: ``comp(q_desired)`` a cycle.
+
+        Each call returns the :class:`~boomkit.compensator.ControlStep` whose command
+        puts the deflected endpoint where the rigid endpoint of ``q_desired`` is
+        (:meth:`compensate`'s answer), warm-started from the last call's correction.
+
+        Args:
+            load: the load case; URDF masses when ``None``.
+            frame: the endpoint frame; :attr:`default_frame` when ``None``.
+            theory: ``linear`` or ``second-order``.
+            method: ``exact`` (Newton) or ``paper`` (the paper's one-shot correction).
+            max_steps: the most Newton steps a call takes.
+            allow_outside_limits: accept desired joints outside their ranges.
+            allow_large_deflection: as :meth:`compensate`.
+        """
+        self._check_case("Boom.compensator", load, frame, theory)
+        return Compensator(
+            self, load, frame, theory, method, max_steps, allow_outside_limits,
+            allow_large_deflection,
+        )  # fmt: skip
+
+    def target_compensator(
+        self,
+        load: Load | None = None,
+        frame: str | None = None,
+        theory: str = DEFAULT_THEORY,
+        weights: object = None,
+        q_from: object = None,
+        allow_large_deflection: bool = False,
+    ) -> TargetCompensator:
+        """A compensator of Cartesian targets for a control loop: ``tc(xyz, pitch)`` a cycle.
+
+        The first call solves as :meth:`reach` (from ``q_from``), every later one as
+        :meth:`path`'s next sample (from the previous command, nearest to it).
+
+        Args:
+            load: the load case; URDF masses when ``None``.
+            frame: the endpoint frame; :attr:`default_frame` when ``None``.
+            theory: ``linear`` or ``second-order``.
+            weights: wᵢ > 0 per joint (see :meth:`reach`).
+            q_from: the first call's reference pose; the middle of the ranges when ``None``.
+            allow_large_deflection: as :meth:`reach`.
+        """
+        return TargetCompensator(
+            self, load, frame, theory, weights, q_from, allow_large_deflection
         )
 
     def section_frames(

@@ -51,6 +51,8 @@ __all__ = [
     "ShapeSource",
     "compensate",
     "compensate_batch",
+    "compensation_result",
+    "exact_newton",
     "prioritised_step",
     "slewing_joints",
 ]
@@ -430,24 +432,62 @@ def _exact(
     free: np.ndarray,
     limited: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Newton on the deflected chain; returns q, iterations and the final endpoint frame.
+    """Newton on the deflected chain from the target; see :func:`exact_newton`."""
+    q = target.q.copy()
+    state = target if source is None else _evaluate(engine, q, source, np.arange(q.shape[0]))
+    q, iterations, final_p, final_r, _ = exact_newton(
+        engine, target.endpoint_rigid, target.rotation_rigid, q, state, source, free, limited
+    )
+    return q, iterations, final_p, final_r
+
+
+def exact_newton(
+    engine: Engine,
+    p_t: np.ndarray,
+    r_t: np.ndarray,
+    q: np.ndarray,
+    state: BatchState,
+    source: ShapeSource | None,
+    free: np.ndarray,
+    limited: np.ndarray,
+    max_iterations: int = MAX_ITERATIONS,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, BatchState | None]:
+    """Newton on the deflected chain from ``q``.
+
+    :func:`compensate_batch` starts it from the target; a control loop's
+    :class:`~boomkit.compensator.Compensator` from its last answer (a warm start).
 
     Each pose's command is the one whose endpoint came nearest the target: a step that
     a joint limit cut short (the joint clamped, the others stepping as if it had moved)
     can leave the endpoint farther off than it started, and the iterations from there,
     with fewer joints, need not come back. Where the last iterate is farther off than
     the best one by more than :data:`POSITION_TOL`, the best one is the answer.
+
+    Args:
+        engine: the boom under its load case.
+        p_t: the rigid target endpoints [m], (n, 3).
+        r_t: the rigid target endpoint rotations, (n, 3, 3).
+        q: where the iterations start [rad], (n, nv), within the ranges; updated.
+        state: ``q`` evaluated (with the shapes of ``source``, if any).
+        source: where the deflection comes from; the beam model when ``None``.
+        free: the joints free to move, (n, nv) bool, updated.
+        limited: the joints stopped at a limit, (n, nv) bool, updated.
+        max_iterations: the most Newton steps; a pose still short of the tolerances
+            after them reports that many.
+
+    Returns:
+        The commands q (n, nv), the Newton steps taken (n,), the deflected endpoint
+        frames at q (n, 3) and (n, 3, 3), and the state at q when every pose ended on
+        its last iterate in the same evaluation (a warm start's next starting state;
+        ``None`` otherwise).
     """
     lower, upper = engine.boom.lower, engine.boom.upper
-    p_t, r_t = target.endpoint_rigid, target.rotation_rigid
     n = p_t.shape[0]
-    q = target.q.copy()
-    iterations = np.full(n, MAX_ITERATIONS)
+    iterations = np.full(n, max_iterations)
     final_p = np.empty((n, 3))
     final_r = np.empty((n, 3, 3))
     previous = np.full(n, np.inf)
     active = np.arange(n)
-    state = target if source is None else _evaluate(engine, q, source, active)
     best_err = np.full(n, np.inf)
     best_q, best_p, best_r = q.copy(), np.empty((n, 3)), np.empty((n, 3, 3))
 
@@ -468,7 +508,7 @@ def _exact(
         at_limit = (best_q[worse] <= lower) | (best_q[worse] >= upper)
         limited[worse] &= at_limit
 
-    for iteration in range(1, MAX_ITERATIONS + 1):
+    for iteration in range(1, max_iterations + 1):
         e_p = p_t[active] - state.endpoint_deflected
         err = np.linalg.norm(e_p, axis=1)
         remember(active, err, state)
@@ -485,7 +525,7 @@ def _exact(
         settle(finished, err[done])
         keep = ~done
         if not keep.any():
-            return q, iterations, final_p, final_r
+            return q, iterations, final_p, final_r, _whole(state, n, q, active)
         if not keep.all():
             active, e_p, e_o = active[keep], e_p[keep], e_o[keep]
             state = state.select(keep)
@@ -500,7 +540,12 @@ def _exact(
     err = np.linalg.norm(p_t[active] - state.endpoint_deflected, axis=1)
     remember(active, err, state)
     settle(active, err)
-    return q, iterations, final_p, final_r
+    return q, iterations, final_p, final_r, _whole(state, n, q, active)
+
+
+def _whole(state: BatchState, n: int, q: np.ndarray, active: np.ndarray) -> BatchState | None:
+    """``state`` when it is of all n poses and at their answers ``q``, else ``None``."""
+    return state if active.size == n and np.array_equal(state.q, q) else None
 
 
 def check_method(method: object) -> None:
@@ -556,7 +601,28 @@ def compensate_batch(
         if source is not None:
             final = engine.evaluate(q_c)
             p_c, r_c = final.endpoint_deflected, final.rotation_deflected
-    p_t, r_t = target.endpoint_rigid, target.rotation_rigid
+    return compensation_result(
+        method, q_t, target.endpoint_rigid, target.rotation_rigid, q_c, p_c, r_c, iterations,
+        limited,
+    )  # fmt: skip
+
+
+def compensation_result(
+    method: str,
+    q_t: np.ndarray,
+    p_t: np.ndarray,
+    r_t: np.ndarray,
+    q_c: np.ndarray,
+    p_c: np.ndarray,
+    r_c: np.ndarray,
+    iterations: np.ndarray,
+    limited: np.ndarray,
+) -> BatchCompensation:
+    """The commands ``q_c`` (n, nv) for targets ``q_t``, judged: residuals, unmet tasks.
+
+    ``p_t``, ``r_t`` are the rigid target endpoint frames, ``p_c``, ``r_c`` the
+    deflected ones at the commands.
+    """
     orientation = np.linalg.norm(log3(r_t @ np.swapaxes(r_c, 1, 2)), axis=1)
     position = np.linalg.norm(p_c - p_t, axis=1)
     exact = method == "exact"
@@ -572,7 +638,7 @@ def compensate_batch(
         unmet_position=exact & (position > 10 * POSITION_TOL),
         # With three joints or fewer the position takes them all: the orientation is no
         # task then, and cannot be "unmet".
-        unmet_orientation=exact & (orientation > 1e-6) & exact_orientation_task(nv),
+        unmet_orientation=exact & (orientation > 1e-6) & exact_orientation_task(q_t.shape[1]),
     )
 
 

@@ -1,0 +1,346 @@
+"""Compensation in a control loop: one call a cycle, warm-started from the last answer.
+
+A boom's endpoint controller asks, every cycle, which joint values to command so that
+the bent boom's endpoint is where it should be. :meth:`boomkit.Boom.compensator`
+answers for a desired joint vector (the rigid command: the deflected endpoint is to be
+where the rigid endpoint of the desired joints is), :meth:`boomkit.Boom.target_compensator`
+for a Cartesian target. Both are the solvers of :mod:`boomkit.compensation` and
+:mod:`boomkit.targets` — the same answers as :meth:`~boomkit.Boom.compensate` and
+:meth:`~boomkit.Boom.reach` / :meth:`~boomkit.Boom.path` — started from the previous
+cycle's answer, so that along a smooth trajectory a cycle takes one or two Newton
+steps. Each call returns a :class:`ControlStep`; the object keeps only the last one
+(nothing grows with the number of calls).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from boomkit import arguments
+from boomkit.compensation import (
+    MAX_ITERATIONS,
+    ORIENTATION_TOL,
+    POSITION_TOL,
+    BatchCompensation,
+    compensate_batch,
+    compensation_result,
+    exact_newton,
+    exact_orientation_task,
+)
+from boomkit.deflection import Engine
+from boomkit.errors import ImplausibleDeflection
+from boomkit.model import Load
+from boomkit.states import DEFAULT_THEORY, BatchState
+from boomkit.targets import reach_batch, solve
+
+if TYPE_CHECKING:
+    from boomkit.boom import Boom
+
+__all__ = ["CONTROL_METHODS", "Compensator", "ControlStep", "TargetCompensator"]
+
+#: The methods of :class:`Compensator`: Newton to the target, or the paper's one shot.
+CONTROL_METHODS = ("exact", "paper")
+
+
+@dataclass(frozen=True, slots=True)
+class ControlStep:
+    """One cycle's command and what it achieves.
+
+    Attributes:
+        q_command: the joint values to command [rad] ([m] for prismatic joints), (nv,).
+        target: where the deflected endpoint is to be, base frame [m], (3,): the rigid
+            endpoint of the desired joints, or the Cartesian target.
+        endpoint: the deflected endpoint at ``q_command`` [m], (3,).
+        residual: |endpoint − target| [m].
+        steps: solver iterations this cycle took (Newton steps; 1 for ``paper``).
+        converged: the solver met its tolerances (``exact``: the endpoint within
+            0.1 µm and, with more than three joints, its orientation; a target: within
+            10 nm and the pitch asked for). ``paper`` is one shot: always ``True``.
+        limited: the joints held at a limit of their range by the command.
+        orientation_residual: angle between the endpoint frame's rigid target
+            orientation and the compensated one [rad]; NaN for a Cartesian target.
+    """
+
+    q_command: np.ndarray
+    target: np.ndarray
+    endpoint: np.ndarray
+    residual: float
+    steps: int
+    converged: bool
+    limited: tuple[str, ...]
+    orientation_residual: float = math.nan
+
+    @property
+    def clamped(self) -> bool:
+        """Whether a joint met its limit."""
+        return bool(self.limited)
+
+    def to_dict(self) -> dict[str, object]:
+        """The JSON form, SI units."""
+        return {
+            "q_command": self.q_command.tolist(),
+            "target": self.target.tolist(),
+            "endpoint": self.endpoint.tolist(),
+            "residual": self.residual,
+            "steps": self.steps,
+            "converged": self.converged,
+            "clamped": self.clamped,
+            "limited": list(self.limited),
+            "orientation_residual": (
+                None if math.isnan(self.orientation_residual) else self.orientation_residual
+            ),
+        }
+
+
+def _refuse(engine: Engine, state: BatchState, allow_large_deflection: bool) -> None:
+    """As :meth:`boomkit.Boom.compensate`: a cylinder at dead centre, a unit slip."""
+    engine.drive.refuse(state)
+    if not allow_large_deflection and state.implausible()[0]:
+        raise ImplausibleDeflection(
+            float(state.deviation[0]),
+            float(state.boom_length[0]),
+            float(state.largest_rotation[0]),
+        )
+
+
+class Compensator:
+    """Desired joint values in, compensated joint command out, one call a control cycle.
+
+    Made by :meth:`boomkit.Boom.compensator`. ``comp(q_desired)`` returns the
+    :class:`ControlStep` whose command puts the deflected endpoint where the rigid
+    endpoint of ``q_desired`` is: :func:`boomkit.compensate`'s answer (to 1e-9 rad
+    where both converge), its Newton iterations started from ``q_desired`` plus the
+    last cycle's correction instead of from ``q_desired``.
+
+    Args:
+        boom: the boom.
+        load: the load case; URDF masses when ``None``.
+        frame: the endpoint frame; the boom's default when ``None``.
+        theory: ``linear`` or ``second-order``.
+        method: ``exact`` (Newton) or ``paper`` (the paper's one-shot correction).
+        max_steps: the most Newton steps a cycle takes (``exact``); a cycle that runs
+            out of them returns its last iterate, ``converged`` False.
+        allow_outside_limits: accept desired joints outside their ranges.
+        allow_large_deflection: as :meth:`boomkit.Boom.compensate`.
+
+    Attributes:
+        last: the last cycle's step; ``None`` before the first and after :meth:`reset`.
+    """
+
+    def __init__(
+        self,
+        boom: Boom,
+        load: Load | None = None,
+        frame: str | None = None,
+        theory: str = DEFAULT_THEORY,
+        method: str = "exact",
+        max_steps: int = MAX_ITERATIONS,
+        allow_outside_limits: bool = False,
+        allow_large_deflection: bool = False,
+    ) -> None:
+        where = "Boom.compensator"
+        arguments.load_case(load, where)
+        arguments.frame(frame, where)
+        arguments.theory(theory, where)
+        self.method = arguments.choice(method, "method", CONTROL_METHODS, where)
+        self.max_steps = arguments.count(max_steps, "max_steps", where)
+        self.allow_outside_limits = arguments.flag(
+            allow_outside_limits, "allow_outside_limits", where
+        )
+        self.allow_large_deflection = arguments.flag(
+            allow_large_deflection, "allow_large_deflection", where
+        )
+        self._boom = boom
+        # The Pinocchio backend, as boomkit.compensate: the same engine, the same answer.
+        self.engine = boom.engine(load, frame, "pinocchio", theory)
+        self._names = boom.boom_model.joint_names
+        self._lower, self._upper = self.engine.boom.lower, self.engine.boom.upper
+        self._orientation = exact_orientation_task(len(self._names))
+        self.last: ControlStep | None = None
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the warm start: the next call starts from its desired joints."""
+        # The last two corrections (command − desired), (1, nv), and the last state.
+        self._dq = self._dq_before = np.zeros((1, len(self._names)))
+        self._state: BatchState | None = None
+        self._limited = np.zeros(0, dtype=bool)
+        self.last = None
+
+    def __call__(self, q_desired: object) -> ControlStep:
+        """The command for desired joint values [rad] ([m] for prismatic joints), (nv,).
+
+        Raises:
+            PoseError: not one finite number per joint.
+            JointLimitError: a desired value outside its range (unless allowed).
+            ImplausibleDeflection: see ``allow_large_deflection``.
+        """
+        q_t = self._boom.check_q(q_desired, self.allow_outside_limits)[None]
+        engine, large = self.engine, self.allow_large_deflection
+        if self.method == "paper" or self._state is None:
+            # Cold, as boomkit.compensate: the target evaluated, Newton from it.
+            target = engine.evaluate(q_t, skip_implausible=not large)
+            _refuse(engine, target, large)
+            if self.method == "paper":
+                result = compensate_batch(engine, q_t, "paper", target=target)
+                return self._keep(result, None, np.zeros(0, dtype=bool))
+            p_t, r_t = target.endpoint_rigid, target.rotation_rigid
+            q_0, state = q_t.copy(), target
+        else:
+            # Warm: the target needs only the rigid kinematics of q_desired, and Newton
+            # starts from q_desired plus the correction extrapolated from the last two
+            # (it changes slowly with q: along a smooth path the start is met already,
+            # or after one step).
+            p_t, r_t = rigid_frame(engine, q_t)
+            q_0 = np.clip(q_t + 2 * self._dq - self._dq_before, self._lower, self._upper)
+            state = engine.evaluate(q_0, skip_implausible=not large)
+        free = np.ones(q_t.shape, dtype=bool)
+        limited = np.zeros(q_t.shape, dtype=bool)
+        q_c, steps, p_c, r_c, last = exact_newton(
+            engine, p_t, r_t, q_0, state, None, free, limited, self.max_steps
+        )
+        if last is None:
+            last = engine.evaluate(q_c)
+        # The answer's deflection is checked as compensate checks the target's.
+        _refuse(engine, last, large)
+        if self._limited.size:
+            # A joint the last command held at its limit, still there, is still held.
+            at = (q_c[0] <= self._lower) | (q_c[0] >= self._upper)
+            limited[0] |= self._limited & at
+        result = compensation_result("exact", q_t, p_t, r_t, q_c, p_c, r_c, steps, limited)
+        return self._keep(result, last, limited[0])
+
+    def _keep(
+        self, result: BatchCompensation, state: BatchState | None, limited: np.ndarray
+    ) -> ControlStep:
+        """The step of ``result`` (one pose), kept as the warm start with its state."""
+        residual = float(result.residual[0])
+        orientation = float(result.orientation_residual[0])
+        steps = int(result.iterations[0])
+        met = not (result.unmet_position[0] or result.unmet_orientation[0])
+        if self.method == "exact":
+            # Out of steps, the last iterate may still be within the tolerances.
+            tight = residual < POSITION_TOL and (
+                orientation < ORIENTATION_TOL or not self._orientation
+            )
+            met = met and (steps < self.max_steps or tight)
+        step = ControlStep(
+            q_command=result.q_command[0],
+            target=result.endpoint_target[0],
+            endpoint=result.endpoint_compensated[0],
+            residual=residual,
+            steps=steps,
+            converged=bool(met),
+            limited=tuple(n for n, hit in zip(self._names, result.limited[0], strict=True) if hit),
+            orientation_residual=orientation,
+        )
+        dq = result.dq
+        self._dq_before = self._dq if self._state is not None else dq
+        self._dq, self._state, self._limited = dq, state, limited
+        self.last = step
+        return step
+
+
+def rigid_frame(engine: Engine, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rigid endpoint frame at ``q`` (n, nv): positions (n, 3) [m], rotations (n, 3, 3).
+
+    The rigid kinematics alone, as :meth:`~boomkit.deflection.Engine.compose` places
+    the rigid frame (``oMi[parent] · placement``), without the statics and deflection.
+    """
+    _, oMi = engine.kinematics.placements(q)
+    frame = engine.frame_placements[engine.frame_id]
+    oMf = oMi[:, engine.frame_joints[engine.frame_id]] @ frame
+    return oMf[:, :3, 3], oMf[:, :3, :3]
+
+
+class TargetCompensator:
+    """Cartesian target in, joint command out, one target a control cycle.
+
+    Made by :meth:`boomkit.Boom.target_compensator`. The first call (or the first
+    after :meth:`reset`) is :meth:`boomkit.Boom.reach`'s solution (from ``q_from`` and
+    poses spread over the ranges); every later one is :meth:`boomkit.Boom.path`'s next
+    sample: :func:`boomkit.targets.solve` from the previous command and nearest to it,
+    so the commands stay on one branch. A target that cannot be met is no exception:
+    the step says so (``converged`` False) and commands the nearest pose found.
+
+    Args:
+        boom: the boom.
+        load: the load case; URDF masses when ``None``.
+        frame: the endpoint frame; the boom's default when ``None``.
+        theory: ``linear`` or ``second-order``.
+        weights: the redundancy rule's weights wᵢ > 0 per joint; 1/rangeᵢ² when ``None``.
+        q_from: the first call's reference pose [rad]; the middle of the ranges when ``None``.
+        allow_large_deflection: as :meth:`boomkit.Boom.reach` (checked at ``q_from``).
+
+    Attributes:
+        last: the last cycle's step; ``None`` before the first and after :meth:`reset`.
+    """
+
+    def __init__(
+        self,
+        boom: Boom,
+        load: Load | None = None,
+        frame: str | None = None,
+        theory: str = DEFAULT_THEORY,
+        weights: object = None,
+        q_from: object = None,
+        allow_large_deflection: bool = False,
+    ) -> None:
+        where = "Boom.target_compensator"
+        boom._check_case(where, load, frame, theory)
+        arguments.flag(allow_large_deflection, "allow_large_deflection", where)
+        boom._check_movable(frame)
+        self._boom = boom
+        self.q_from = boom.mid_range_pose() if q_from is None else boom.check_q(q_from)
+        self.weights = boom._check_weights(weights)
+        # The backend of Boom.reach and Boom.path, so that the answers are theirs.
+        self.engine = boom.engine(load, frame, theory=theory)
+        _refuse(self.engine, self.engine.evaluate(self.q_from[None]), allow_large_deflection)
+        self._names = boom.joint_names
+        self._q: np.ndarray | None = None
+        self.last: ControlStep | None = None
+
+    def reset(self) -> None:
+        """Forget the previous command: the next call solves as :meth:`boomkit.Boom.reach`."""
+        self._q = None
+        self.last = None
+
+    def __call__(self, target: object, pitch: float | None = None) -> ControlStep:
+        """The command whose deflected endpoint is on ``target`` [m], (3,).
+
+        Args:
+            target: the endpoint target, base frame [m], (3,).
+            pitch: the last link's inclination above the horizontal [rad], or none.
+
+        Raises:
+            PoseError: not three finite coordinates, or a pitch beyond ±90°.
+        """
+        points, pitches = self._boom._check_target(target, pitch, None)
+        if points.shape[0] != 1:
+            raise arguments.ArgumentError(
+                "target", target, "one point x, y, z [m] a call", "TargetCompensator"
+            )
+        engine = self.engine
+        if self._q is None:
+            sol, _ = reach_batch(engine, points, pitches, self.q_from, self.weights)
+        else:
+            previous = self._q[None]
+            sol = solve(engine, points, previous, previous, pitches, True, self.weights)
+        q_c = sol.q[0]
+        step = ControlStep(
+            q_command=q_c,
+            target=points[0],
+            endpoint=sol.endpoint[0],
+            residual=float(sol.position_error[0]),
+            steps=int(sol.iterations[0]),
+            converged=bool(sol.met[0]),
+            limited=tuple(n for n, hit in zip(self._names, sol.at_limit[0], strict=True) if hit),
+        )
+        self._q = q_c
+        self.last = step
+        return step
+
