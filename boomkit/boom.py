@@ -440,12 +440,14 @@ class Boom:
         max_steps: int = MAX_ITERATIONS,
         allow_outside_limits: bool = False,
         allow_large_deflection: bool = False,
+        warm: bool = True,
     ) -> Compensator:
         """A compensator for a control loop: ``comp(q_desired)`` a cycle.
 
         Each call returns the :class:`~boomkit.compensator.ControlStep` whose command
         puts the deflected endpoint where the rigid endpoint of ``q_desired`` is
-        (:meth:`compensate`'s answer), warm-started from the last call's correction.
+        (:meth:`compensate`'s Newton iteration), warm-started from the last calls'
+        corrections.
 
         Args:
             load: the load case; URDF masses when ``None``.
@@ -455,11 +457,14 @@ class Boom:
             max_steps: the most Newton steps a call takes.
             allow_outside_limits: accept desired joints outside their ranges.
             allow_large_deflection: as :meth:`compensate`.
+            warm: start each call from the last answer (see
+                :class:`~boomkit.compensator.Compensator`); ``False``: from
+                ``q_desired``, as :meth:`compensate` does.
         """
         self._check_case("Boom.compensator", load, frame, theory)
         return Compensator(
             self, load, frame, theory, method, max_steps, allow_outside_limits,
-            allow_large_deflection,
+            allow_large_deflection, warm,
         )  # fmt: skip
 
     def target_compensator(
@@ -484,9 +489,7 @@ class Boom:
             q_from: the first call's reference pose; the middle of the ranges when ``None``.
             allow_large_deflection: as :meth:`reach`.
         """
-        return TargetCompensator(
-            self, load, frame, theory, weights, q_from, allow_large_deflection
-        )
+        return TargetCompensator(self, load, frame, theory, weights, q_from, allow_large_deflection)
 
     def section_frames(
         self, state: PoseState, link: str, x: object, deflected: bool = True

@@ -53,6 +53,7 @@ __all__ = [
     "compensate_batch",
     "compensation_result",
     "exact_newton",
+    "free_directions",
     "prioritised_step",
     "slewing_joints",
 ]
@@ -314,6 +315,27 @@ def prioritised_step(
     step = dq + np.einsum("nij,nj->ni", null, z)
     largest = np.abs(step).max(axis=1, keepdims=True)
     return step * np.minimum(1.0, MAX_STEP / np.maximum(largest, 1e-300))
+
+
+def free_directions(jac: np.ndarray) -> np.ndarray:
+    """Projectors onto the joint motions :func:`prioritised_step` leaves free, (n, nv, nv).
+
+    Those that move neither the position nor (beyond :data:`ORIENTATION_FLOOR`) the
+    orientation: the redundancy of a boom with more luffing joints than the position
+    and the pitch of its last link take (none for a slew and three luffing joints).
+
+    Args:
+        jac: the endpoint Jacobians (n, 6, nv).
+    """
+    jp, jo = jac[:, :3], jac[:, 3:]
+    n = jac.shape[0]
+    scale = np.maximum(np.abs(jp).max(axis=(1, 2), initial=0.0), 1.0)
+    zero = np.zeros((n, 3))
+    _, null = _min_norm(jp, zero, POSITION_RCOND * scale)
+    _, left = _min_norm(jo @ null, zero, np.full(n, ORIENTATION_FLOOR))
+    # ``left`` keeps the position's row space as well: the free motions are its part in
+    # the position's null space.
+    return null @ left @ null
 
 
 def _clamp(

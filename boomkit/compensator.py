@@ -30,6 +30,7 @@ from boomkit.compensation import (
     compensation_result,
     exact_newton,
     exact_orientation_task,
+    free_directions,
 )
 from boomkit.deflection import Engine
 from boomkit.errors import ImplausibleDeflection
@@ -112,9 +113,20 @@ class Compensator:
 
     Made by :meth:`boomkit.Boom.compensator`. ``comp(q_desired)`` returns the
     :class:`ControlStep` whose command puts the deflected endpoint where the rigid
-    endpoint of ``q_desired`` is: :func:`boomkit.compensate`'s answer (to 1e-9 rad
-    where both converge), its Newton iterations started from ``q_desired`` plus the
-    last cycle's correction instead of from ``q_desired``.
+    endpoint of ``q_desired`` is, by :func:`boomkit.compensate`'s Newton iteration
+    (``exact``) started from ``q_desired`` plus the correction extrapolated from the
+    last two calls instead of from ``q_desired``: along a smooth path the start meets
+    the tolerances already or after one step. The first call (and the first after
+    :meth:`reset`) starts from ``q_desired``, as compensate does: its very numbers.
+
+    Where the task leaves joint motions free — a boom with more than three luffing
+    joints: the position and the last link's pitch take three — the warm start's
+    correction has no part in them (the free motions of the last command), so that the
+    command is a function of ``q_desired`` and does not drift along them from cycle to
+    cycle. Compensate's own choice there is an accident of its iterates (from
+    ``q_desired``, to within about 1e-6 rad on the 36 m boom and 2e-4 rad on the 52 m
+    one); ``warm=False`` gives it, in its number of steps. With a slew and three
+    luffing joints (the 24 m boom) the answer is unique: compensate's, to 1e-9 rad.
 
     Args:
         boom: the boom.
@@ -126,6 +138,8 @@ class Compensator:
             out of them returns its last iterate, ``converged`` False.
         allow_outside_limits: accept desired joints outside their ranges.
         allow_large_deflection: as :meth:`boomkit.Boom.compensate`.
+        warm: start each call from the last answer; ``False``: from ``q_desired``, as
+            :func:`boomkit.compensate` does (its very numbers, in more steps).
 
     Attributes:
         last: the last cycle's step; ``None`` before the first and after :meth:`reset`.
@@ -141,8 +155,10 @@ class Compensator:
         max_steps: int = MAX_ITERATIONS,
         allow_outside_limits: bool = False,
         allow_large_deflection: bool = False,
+        warm: bool = True,
     ) -> None:
         where = "Boom.compensator"
+        self.warm = arguments.flag(warm, "warm", where)
         arguments.load_case(load, where)
         arguments.frame(frame, where)
         arguments.theory(theory, where)
@@ -160,13 +176,19 @@ class Compensator:
         self._names = boom.boom_model.joint_names
         self._lower, self._upper = self.engine.boom.lower, self.engine.boom.upper
         self._orientation = exact_orientation_task(len(self._names))
+        # A slew and three luffing joints are what the position and the last link's
+        # pitch take; a fourth luffing joint and more are free, to be pinned.
+        self._redundant = len(self._names) > 4
         self.last: ControlStep | None = None
         self.reset()
 
     def reset(self) -> None:
         """Forget the warm start: the next call starts from its desired joints."""
         # The last two corrections (command − desired), (1, nv), and the last state.
-        self._dq = self._dq_before = np.zeros((1, len(self._names)))
+        nv = len(self._names)
+        self._dq = self._dq_before = np.zeros((1, nv))
+        # The motions the task leaves free at the last command (none: zeros), (1, nv, nv).
+        self._free = np.zeros((1, nv, nv))
         self._state: BatchState | None = None
         self._limited = np.zeros(0, dtype=bool)
         self.last = None
@@ -181,7 +203,7 @@ class Compensator:
         """
         q_t = self._boom.check_q(q_desired, self.allow_outside_limits)[None]
         engine, large = self.engine, self.allow_large_deflection
-        if self.method == "paper" or self._state is None:
+        if self.method == "paper" or self._state is None or not self.warm:
             # Cold, as boomkit.compensate: the target evaluated, Newton from it.
             target = engine.evaluate(q_t, skip_implausible=not large)
             _refuse(engine, target, large)
@@ -196,7 +218,12 @@ class Compensator:
             # (it changes slowly with q: along a smooth path the start is met already,
             # or after one step).
             p_t, r_t = rigid_frame(engine, q_t)
-            q_0 = np.clip(q_t + 2 * self._dq - self._dq_before, self._lower, self._upper)
+            predicted = 2 * self._dq - self._dq_before
+            # Where the joints leave motions free (more luffing joints than the task
+            # takes), the correction has none of them: a function of q_desired, which
+            # the Newton steps (in the task's row space) keep, not a history that drifts.
+            predicted = predicted - np.einsum("nij,nj->ni", self._free, predicted)
+            q_0 = np.clip(q_t + predicted, self._lower, self._upper)
             state = engine.evaluate(q_0, skip_implausible=not large)
         free = np.ones(q_t.shape, dtype=bool)
         limited = np.zeros(q_t.shape, dtype=bool)
@@ -212,6 +239,8 @@ class Compensator:
             at = (q_c[0] <= self._lower) | (q_c[0] >= self._upper)
             limited[0] |= self._limited & at
         result = compensation_result("exact", q_t, p_t, r_t, q_c, p_c, r_c, steps, limited)
+        if self._redundant:
+            self._free = free_directions(engine.jacobian(last))
         return self._keep(result, last, limited[0])
 
     def _keep(
@@ -343,4 +372,3 @@ class TargetCompensator:
         self._q = q_c
         self.last = step
         return step
-
