@@ -14,14 +14,14 @@ EXAMPLES = ROOT / "examples"
 NAMES = sorted(p.stem for p in EXAMPLES.glob("*.py"))
 
 
-def _run(name: str) -> str:
-    """What ``python examples/NAME.py`` prints at the repository's root (exit 0)."""
+def _run(name: str, *args: str) -> str:
+    """What ``python examples/NAME.py ARGS`` prints at the repository's root (exit 0)."""
     env = dict(
         os.environ,
         PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])),
     )
     done = subprocess.run(
-        [sys.executable, str(EXAMPLES / f"{name}.py")], cwd=ROOT, env=env,
+        [sys.executable, str(EXAMPLES / f"{name}.py"), *args], cwd=ROOT, env=env,
         capture_output=True, text=True, timeout=300, check=False,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
@@ -39,7 +39,7 @@ def _mm(text: str, before: str) -> float:
 def test_the_examples_are_the_ones_checked():
     """Every script of examples/ has its checks below."""
     assert set(NAMES) == {"pose", "study_dataframe", "compensation_loop", "reach_and_path",
-                          "custom_boom"}  # fmt: skip
+                          "custom_boom", "control_loop"}  # fmt: skip
 
 
 def test_pose():
@@ -73,6 +73,32 @@ def test_compensation_loop():
     for row in rows:
         deviation, paper, exact = (float(v) for v in row[1:4])
         assert deviation > 100 and 0.15 < paper / deviation < 0.3 and exact < 1e-3
+
+
+def test_control_loop():
+    """The latency table: both booms and both compensators, every command converged.
+
+    The figures are timings, so only their form is checked (never their size), and that
+    no call retained memory that grows: the bytes retained per call are printed, small.
+    """
+    out = _run("control_loop", "--steps", "40")
+    lines = out.splitlines()
+    head = next(k for k, line in enumerate(lines) if line.startswith("boom "))
+    assert lines[head].split()[:5] == ["boom", "compensator", "p50", "µs", "p99"]
+    assert "retained B/call" in lines[head] and "peak B/call" in lines[head]
+    rows = [line.split() for line in lines[head + 1 : head + 5]]
+    assert [(r[0] + r[1], r[2]) for r in rows] == [
+        ("24m", "joints"), ("24m", "target"), ("52m", "joints"), ("52m", "target"),
+    ]  # fmt: skip
+    for row in rows:
+        p50, p99, most = (float(v) for v in row[3:6])
+        assert 0 < p50 <= p99 <= most
+        assert [float(v) > 0 for v in row[6:9]] == [True] * 3  # the ratios to the anchor
+        assert row[11] == "40/40"  # every command converged
+        if row[2] == "joints":
+            assert int(row[10]) <= 2  # Newton steps a call along the smooth path
+    assert re.search(r"rigid-statics call .*: 24 m [\d.]+ µs, 52 m [\d.]+ µs", out)
+    assert "first call (cold start)" in out
 
 
 def test_reach_and_path():
