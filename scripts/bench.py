@@ -3,7 +3,7 @@
 Run inside the venv (after ``scripts/test.sh`` has installed the test extras):
 
     .venv/bin/python scripts/bench.py [--random 10000] [--fe-poses 36] [--study-rows 1000000]
-                                      [--json FILE]
+                                      [--loop-steps 10000] [--json FILE]
 
 Single process, best of several runs (the machine's other load only ever slows a run
 down). The targets and the figures measured before the engine was written once (the
@@ -29,6 +29,9 @@ import pinocchio as pin
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))  # the FE models the tests use
 
+sys.path.insert(0, str(ROOT / "examples"))  # the control loop's measurement
+from control_loop import BOOMS as LOOP_BOOMS  # noqa: E402
+from control_loop import measure as measure_loop  # noqa: E402
 from fe_model import ELEMENTS_PER_LINK, fe_endpoint_displacement  # noqa: E402
 from fe_opensees import opensees_endpoint_displacement  # noqa: E402
 
@@ -57,7 +60,7 @@ TARGETS = {
 #: rigid-statics call (forwardKinematics + rnea at zero velocity and acceleration) for
 #: the per-pose figures, ``python -c "import numpy, pinocchio"`` for the whole process.
 #: name: (largest ratio, what it is a ratio to).
-RATIO_TARGETS = {
+RATIO_TARGETS: dict[str, tuple[float | None, str]] = {
     "Boom.pose, one pose": (25.0, "rigid statics call"),
     "compensate exact, one pose": (100.0, "rigid statics call"),
     "Boom.reach, one target": (2000.0, "rigid statics call"),
@@ -66,6 +69,13 @@ RATIO_TARGETS = {
     "deflection, per pose in a batch": (3.5, "rigid statics call"),
     "exact compensation, per pose in a batch": (31.0, "rigid statics call"),
     "boomkit pose, whole process": (2.0, "python -c 'import numpy, pinocchio'"),
+    # The 1 kHz loop of examples/control_loop.py (a smooth path, 10,000 cycles): p99 of
+    # a call, as a ratio to one rigid-statics call of the same boom.
+    "compensator, 1 kHz loop p99, 24 m": (150.0, "rigid statics call of the boom"),
+    "compensator, 1 kHz loop p99, 52 m": (150.0, "rigid statics call of the boom"),
+    # Issue 20 sets no target for the target compensator: its ratio is printed only.
+    "target compensator, 1 kHz loop p99, 24 m": (None, "rigid statics call of the boom"),
+    "target compensator, 1 kHz loop p99, 52 m": (None, "rigid statics call of the boom"),
 }
 
 
@@ -96,6 +106,9 @@ def main() -> int:
     parser.add_argument("--fe-poses", type=int, default=36, help="grid poses for the FE models")
     parser.add_argument(
         "--study-rows", type=int, default=1_000_000, help="rows of the end-to-end study (1e6)"
+    )
+    parser.add_argument(
+        "--loop-steps", type=int, default=10_000, help="cycles of the 1 kHz loops (10000)"
     )
     parser.add_argument("--json", help="also write the results as JSON")
     args = parser.parse_args()
@@ -205,6 +218,17 @@ def main() -> int:
     results["second order, one pose [µs]"] = second_one
     results["boomkit pose, whole process"] = process
     ratios["boomkit pose, whole process"] = process / import_s
+    # The compensators in a 1 kHz loop, measured as examples/control_loop.py measures
+    # them (each call's latency, the first, cold one apart), each against one
+    # rigid-statics call of its own boom measured beside it.
+    loops = {}
+    for size, (loop_urdf, centre, amplitude) in LOOP_BOOMS.items():
+        loop_boom = boomkit.load(ROOT / loop_urdf)
+        for which, label in (("compensator", "compensator"), ("target", "target compensator")):
+            row = measure_loop(loop_boom, centre, amplitude, args.loop_steps, which, 200)
+            loops[f"{label}, {size}"] = row
+            ratios[f"{label}, 1 kHz loop p99, {size}"] = row["p99_us"] / row["anchor_us"]
+    results["control loops"] = loops
     results["ratios"] = ratios
     results["boomkit study --method none"] = rows / seconds
 
@@ -264,8 +288,22 @@ def main() -> int:
     )
     for name, ratio in ratios.items():
         limit, anchor = RATIO_TARGETS[name]
+        if limit is None:
+            print(f"{name:<44} {ratio:>10,.1f}×  the {anchor} (no target in issue 20)")
+            continue
         met = "met" if ratio <= limit else "NOT met"
         print(f"{name:<44} {ratio:>10,.1f}×  target ≤ {limit:,g}× the {anchor}: {met}")
+    print()
+    print(f"1 kHz loops, {args.loop_steps} cycles of a smooth path (examples/control_loop.py):")
+    for name, row in loops.items():
+        print(
+            f"{name:<30} p50 {row['p50_us']:>8,.0f} µs  p99 {row['p99_us']:>8,.0f} µs  "
+            f"max {row['max_us']:>8,.0f} µs  ({row['p50_us'] / row['anchor_us']:,.0f}× / "
+            f"{row['p99_us'] / row['anchor_us']:,.0f}× / {row['max_us'] / row['anchor_us']:,.0f}× "
+            f"{row['anchor_us']:.2f} µs); {row['mean_steps']:.2f} steps a call, "
+            f"{row['converged']}/{row['calls']} converged, "
+            f"{row['retained_b']:.1f} B retained a call"
+        )
     print()
     print(
         f"FE frame models, {ELEMENTS_PER_LINK} elements per link, {len(picks)} poses: "
