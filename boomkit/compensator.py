@@ -5,11 +5,11 @@ the bent boom's endpoint is where it should be. :meth:`boomkit.Boom.compensator`
 answers for a desired joint vector (the rigid command: the deflected endpoint is to be
 where the rigid endpoint of the desired joints is), :meth:`boomkit.Boom.target_compensator`
 for a Cartesian target. Both are the solvers of :mod:`boomkit.compensation` and
-:mod:`boomkit.targets` — the same answers as :meth:`~boomkit.Boom.compensate` and
-:meth:`~boomkit.Boom.reach` / :meth:`~boomkit.Boom.path` — started from the previous
-cycle's answer, so that along a smooth trajectory a cycle takes one or two Newton
-steps. Each call returns a :class:`ControlStep`; the object keeps only the last one
-(nothing grows with the number of calls).
+:mod:`boomkit.targets` (:meth:`~boomkit.Boom.compensate`'s Newton iteration;
+:meth:`~boomkit.Boom.reach`, then :meth:`~boomkit.Boom.path`'s next sample) started from
+the previous cycle's answer, so that along a smooth trajectory a cycle takes one or two
+Newton steps. Each call returns a :class:`ControlStep`; the object keeps only the last
+one and the state its warm start needs (nothing grows with the number of calls).
 """
 
 from __future__ import annotations

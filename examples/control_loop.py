@@ -6,8 +6,9 @@ targets, to ``boom.target_compensator()``, on the 24 m and 52 m booms. The loop 
 each cycle as soon as the last is done (no sleeping: the figure wanted is the latency
 of a call) and prints p50, p99 and the largest latency, in µs and as ratios to one
 Pinocchio rigid-statics call (``forwardKinematics`` + ``rnea``) measured in the same
-run, the Newton steps per call, and the memory: what N calls leave allocated (nothing
-should grow) and the most one call allocates at once (tracemalloc).
+run, the Newton steps per call, and the memory: what N calls (1000) leave allocated, in
+all and of boomkit's own (nothing of its should grow), and the most one call
+allocates at once (tracemalloc).
 
 Run from the repository's root: ``python examples/control_loop.py [--steps 10000]``.
 """
@@ -19,6 +20,7 @@ import gc
 import time
 import tracemalloc
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -92,16 +94,35 @@ def run_loop(call: Callable[[Any], Any], inputs: np.ndarray) -> dict[str, Any]:
     }
 
 
-def memory(call: Callable[[Any], Any], inputs: np.ndarray) -> tuple[float, float]:
-    """Bytes left allocated per call after ``len(inputs)`` calls, and the largest peak of one.
+def _owned(snapshot: tracemalloc.Snapshot) -> int:
+    """Bytes allocated where boomkit's own code is the innermost frame (not numpy's caches)."""
+    package = str(Path(boomkit.__file__).parent)
+    return sum(
+        s.size
+        for s in snapshot.statistics("traceback")
+        if s.traceback[0].filename.startswith(package)
+    )
 
-    Measured under tracemalloc (which slows every call: not during the timing).
+
+def memory(call: Callable[[Any], Any], inputs: np.ndarray) -> tuple[float, float, float]:
+    """What ``len(inputs)`` calls leave allocated: per call, boomkit's own, and one call's peak.
+
+    Measured under tracemalloc (which slows every call: not during the timing). The
+    whole process's retained bytes include numpy's internal caches filling (a few kB
+    over thousands of calls, bounded); boomkit's own are the bytes allocated by its code
+    and still held (the last step and state it keeps, replaced each call).
+
+    Returns:
+        Bytes retained per call, boomkit's retained bytes after the calls less before
+        them (0: nothing of its grows), and the most bytes one call held at once.
     """
     call(inputs[0])  # the caches a first call fills are not growth
-    gc.collect()
-    tracemalloc.start()
+    tracemalloc.start(1)
     try:
-        before = tracemalloc.get_traced_memory()[0]
+        for x in inputs[:10]:
+            call(x)  # what is held from call to call is then held under tracemalloc
+        gc.collect()
+        before, owned = tracemalloc.get_traced_memory()[0], _owned(tracemalloc.take_snapshot())
         peak = 0
         for x in inputs:
             now = tracemalloc.get_traced_memory()[0]
@@ -110,9 +131,10 @@ def memory(call: Callable[[Any], Any], inputs: np.ndarray) -> tuple[float, float
             peak = max(peak, tracemalloc.get_traced_memory()[1] - now)
         gc.collect()
         after = tracemalloc.get_traced_memory()[0]
+        owned = _owned(tracemalloc.take_snapshot()) - owned
     finally:
         tracemalloc.stop()
-    return (after - before) / len(inputs), float(peak)
+    return (after - before) / len(inputs), float(owned), float(peak)
 
 
 def measure(
@@ -135,7 +157,9 @@ def measure(
     row = run_loop(make(), inputs)
     row["anchor_us"] = rigid_statics_us(boom, path[0])
     mem = make()
-    row["retained_b"], row["peak_b"] = memory(mem, inputs[: min(memory_calls, steps)])
+    row["retained_b"], row["owned_b"], row["peak_b"] = memory(
+        mem, inputs[: min(memory_calls, steps)]
+    )
     return row
 
 
@@ -144,7 +168,7 @@ def table(rows: dict[tuple[str, str], dict[str, Any]]) -> str:
     head = (
         f"{'boom':<5} {'compensator':<12} {'p50 µs':>8} {'p99 µs':>8} {'max µs':>8} "
         f"{'p50 ×':>7} {'p99 ×':>7} {'max ×':>7} {'steps':>6} {'most':>5} "
-        f"{'converged':>11} {'retained B/call':>16} {'peak B/call':>12}"
+        f"{'converged':>11} {'retained B/call':>16} {'boomkit B':>10} {'peak B/call':>12}"
     )
     lines = [head]
     for (name, which), r in rows.items():
@@ -153,7 +177,8 @@ def table(rows: dict[tuple[str, str], dict[str, Any]]) -> str:
             f"{name:<5} {which:<12} {r['p50_us']:>8.0f} {r['p99_us']:>8.0f} {r['max_us']:>8.0f} "
             f"{r['p50_us'] / a:>7.0f} {r['p99_us'] / a:>7.0f} {r['max_us'] / a:>7.0f} "
             f"{r['mean_steps']:>6.2f} {r['max_steps']:>5d} "
-            f"{r['converged']:>5d}/{r['calls']:<5d} {r['retained_b']:>16.1f} {r['peak_b']:>12,.0f}"
+            f"{r['converged']:>5d}/{r['calls']:<5d} {r['retained_b']:>16.1f} "
+            f"{r['owned_b']:>10,.0f} {r['peak_b']:>12,.0f}"
         )
     return "\n".join(lines)
 
@@ -174,7 +199,11 @@ def main() -> None:
         f"ratios (×) to one Pinocchio rigid-statics call (forwardKinematics + rnea): {anchors}"
     )
     print("joints: boom.compensator() (exact); target: boom.target_compensator()")
-    print("latency after the first (cold) call; steps: Newton steps per call (mean, most)")
+    print(
+        "latency after the first (cold) call; steps: solver steps per call (mean, most); "
+        f"memory over {min(1000, args.steps)} calls (boomkit B: boomkit's own bytes still "
+        "held after them, less before)"
+    )
     print(table(rows))
     first = ", ".join(f"{k[0]} {k[1]} {r['first_us'] / 1000:.1f} ms" for k, r in rows.items())
     print(f"first call (cold start): {first}")

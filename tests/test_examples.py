@@ -79,7 +79,7 @@ def test_control_loop():
     """The latency table: both booms and both compensators, every command converged.
 
     The figures are timings, so only their form is checked (never their size), and that
-    no call retained memory that grows: the bytes retained per call are printed, small.
+    boomkit's own memory did not grow over the calls (the bytes it held after them).
     """
     out = _run("control_loop", "--steps", "40")
     lines = out.splitlines()
@@ -95,6 +95,7 @@ def test_control_loop():
         assert 0 < p50 <= p99 <= most
         assert [float(v) > 0 for v in row[6:9]] == [True] * 3  # the ratios to the anchor
         assert row[11] == "40/40"  # every command converged
+        assert float(row[13].replace(",", "")) < 2048  # boomkit holds no more after the calls
         if row[2] == "joints":
             assert int(row[10]) <= 2  # Newton steps a call along the smooth path
     assert re.search(r"rigid-statics call .*: 24 m [\d.]+ µs, 52 m [\d.]+ µs", out)
