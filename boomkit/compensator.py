@@ -176,9 +176,6 @@ class Compensator:
         self._names = boom.boom_model.joint_names
         self._lower, self._upper = self.engine.boom.lower, self.engine.boom.upper
         self._orientation = exact_orientation_task(len(self._names))
-        # A slew and three luffing joints are what the position and the last link's
-        # pitch take; a fourth luffing joint and more are free, to be pinned.
-        self._redundant = len(self._names) > 4
         self.last: ControlStep | None = None
         self.reset()
 
@@ -191,6 +188,8 @@ class Compensator:
         self._free = np.zeros((1, nv, nv))
         self._state: BatchState | None = None
         self._limited = np.zeros(0, dtype=bool)
+        # Whether the task leaves joint motions free (None: not known before an answer).
+        self._redundant: bool | None = None
         self.last = None
 
     def __call__(self, q_desired: object) -> ControlStep:
@@ -239,8 +238,12 @@ class Compensator:
             at = (q_c[0] <= self._lower) | (q_c[0] >= self._upper)
             limited[0] |= self._limited & at
         result = compensation_result("exact", q_t, p_t, r_t, q_c, p_c, r_c, steps, limited)
-        if self._redundant:
+        if self._redundant is not False:
+            # Whether the task leaves motions free is known from the first answer (a
+            # slew and three luffing joints leave none); then they are followed.
             self._free = free_directions(engine.jacobian(last))
+            if self._redundant is None:
+                self._redundant = bool(np.trace(self._free[0]) > 0.5)
         return self._keep(result, last, limited[0])
 
     def _keep(

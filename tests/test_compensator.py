@@ -243,6 +243,7 @@ def test_bad_input_is_one_line(boom):
         ({"max_steps": 0}, "max_steps"),
         ({"theory": "third"}, "theory"),
         ({"load": 3}, "load"),
+        ({"warm": "yes"}, "warm"),
     ):
         with pytest.raises(ArgumentError, match=words) as err:
             boom.compensator(**kwargs)
