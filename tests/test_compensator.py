@@ -300,3 +300,21 @@ def test_an_unreachable_target_is_a_flag(boom):
     tc([15.0, 2.0, 8.0])
     step = tc([60.0, 0.0, 5.0])
     assert not step.converged and step.residual > 1.0
+
+
+@pytest.mark.parametrize(
+    ("name", "free"), [("boom_24m_3r", 0), ("boom_36m_4r", 1), ("boom_52m_5rz", 2)]
+)
+def test_free_directions_are_the_motions_the_task_leaves(booms, name, free):
+    """A projector (P² = P) of rank luffing joints − 3, moving neither position nor orientation."""
+    from boomkit.compensation import free_directions
+
+    boom = booms[name]
+    engine = boom.engine(CONCRETE, backend="pinocchio")
+    jac = engine.jacobian(engine.evaluate(_random_poses(boom, 3, seed=7)))
+    p = free_directions(jac)
+    for k in range(3):
+        assert np.trace(p[k]) == pytest.approx(free, abs=1e-9)
+        np.testing.assert_allclose(p[k] @ p[k], p[k], atol=1e-12)
+        np.testing.assert_allclose(p[k], p[k].T, atol=1e-12)
+        np.testing.assert_allclose(jac[k] @ p[k], 0.0, atol=1e-12)
