@@ -114,6 +114,9 @@ RUNS = [
 
 #: The runnable examples: each ``examples/NAME.py`` prints NAME.txt.
 EXAMPLES = sorted(p.stem for p in (ROOT / "examples").glob("*.py"))
+#: Arguments of an example's run for the manual: the control loop's 1,000 cycles (its
+#: default 10,000, scripts/bench.py's figure, would take minutes of every build).
+EXAMPLE_ARGS = {"control_loop": ["--steps", "1000"]}
 
 
 def _env() -> dict[str, str]:
@@ -162,8 +165,9 @@ def run_command(run: Run, scratch: Path) -> str:
 
 def run_example(name: str) -> str:
     """What ``python examples/NAME.py`` prints, run from the repository's root."""
+    script = [sys.executable, str(ROOT / "examples" / f"{name}.py"), *EXAMPLE_ARGS.get(name, [])]
     done = subprocess.run(
-        [sys.executable, str(ROOT / "examples" / f"{name}.py")], cwd=ROOT, env=_env(),
+        script, cwd=ROOT, env=_env(),
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300, check=False,
     )  # fmt: skip
     if done.returncode != 0:
