@@ -44,13 +44,7 @@ EXAMPLES = (
 
 def add_parser(subparsers: Any) -> None:
     """Add ``calibrate`` to the ``boomkit`` subcommands."""
-    parser = add_command(
-        subparsers,
-        NAME,
-        "fit every flexible link's luffing EI to measured deviations",
-        EXAMPLES,
-        cmd_calibrate,
-    )
+    parser = add_command(subparsers, NAME, EXAMPLES, cmd_calibrate)
     add_boom_arguments(parser)
     parser.add_argument(
         "measurements",

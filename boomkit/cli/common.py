@@ -161,19 +161,21 @@ def ticking(bar: tqdm, every: float = 1.0) -> Iterator[None]:
 
 
 def add_command(
-    subparsers: Any, name: str, help: str, examples: str, func: Callable[..., int]
+    subparsers: Any, name: str, examples: str, func: Callable[..., int]
 ) -> argparse.ArgumentParser:
     """A subcommand's parser, its examples closing its ``--help``.
 
     Args:
         subparsers: what :meth:`argparse.ArgumentParser.add_subparsers` returned.
-        name: the subcommand.
-        help: its one line in ``boomkit --help``.
+        name: the subcommand; its one line in ``boomkit --help`` is
+            :data:`boomkit.cli.SUMMARIES`'s.
         examples: ``examples:`` and one ``boomkit NAME …`` line per example.
         func: the ``cmd_*`` function that runs it.
     """
+    from boomkit.cli import SUMMARIES  # the package is loaded before any of its modules
+
     parser: argparse.ArgumentParser = subparsers.add_parser(
-        name, help=help, epilog=examples, formatter_class=HelpFormatter
+        name, help=SUMMARIES[name], epilog=examples, formatter_class=HelpFormatter
     )
     parser.set_defaults(func=func)
     return parser

@@ -16,9 +16,7 @@ EXAMPLES = f"examples:\n  boomkit info {B}\n  boomkit info {B} --json"
 
 def add_parser(subparsers: Any) -> None:
     """Add ``info`` to the ``boomkit`` subcommands."""
-    parser = add_command(
-        subparsers, NAME, "joints, links, masses and beam properties of a boom", EXAMPLES, cmd_info
-    )
+    parser = add_command(subparsers, NAME, EXAMPLES, cmd_info)
     add_boom_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
 

@@ -20,13 +20,7 @@ EXAMPLES = (
 
 def add_parser(subparsers: Any) -> None:
     """Add ``make-urdf`` to the ``boomkit`` subcommands."""
-    parser = add_command(
-        subparsers,
-        NAME,
-        "a boom URDF with <beam> elements from a TOML spec",
-        EXAMPLES,
-        cmd_make_urdf,
-    )
+    parser = add_command(subparsers, NAME, EXAMPLES, cmd_make_urdf)
     parser.add_argument("spec", help="boom spec (TOML): slewing joint, sections, end hose")
     parser.add_argument("-o", "--output", required=True, metavar="OUT.urdf", help="URDF to write")
 

@@ -38,13 +38,7 @@ EXAMPLES = (
 
 def add_parser(subparsers: Any) -> None:
     """Add ``path`` to the ``boomkit`` subcommands."""
-    parser = add_command(
-        subparsers,
-        NAME,
-        "a joint trajectory whose deflected endpoint follows a polyline, to CSV",
-        EXAMPLES,
-        cmd_path,
-    )
+    parser = add_command(subparsers, NAME, EXAMPLES, cmd_path)
     add_boom_arguments(parser)
     parser.add_argument(
         "--waypoints", required=True, metavar="FILE.csv",

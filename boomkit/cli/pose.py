@@ -39,13 +39,7 @@ EXAMPLES = (
 
 def add_parser(subparsers: Any) -> None:
     """Add ``pose`` to the ``boomkit`` subcommands."""
-    parser = add_command(
-        subparsers,
-        NAME,
-        "rigid, deflected and compensated endpoint at one pose",
-        EXAMPLES,
-        cmd_pose,
-    )
+    parser = add_command(subparsers, NAME, EXAMPLES, cmd_pose)
     add_boom_arguments(parser)
     add_pose_arguments(parser)
     add_load_arguments(parser)

@@ -42,13 +42,7 @@ EXAMPLES = (
 
 def add_parser(subparsers: Any) -> None:
     """Add ``reach`` to the ``boomkit`` subcommands."""
-    parser = add_command(
-        subparsers,
-        NAME,
-        "joint commands that put the deflected endpoint on a target point",
-        EXAMPLES,
-        cmd_reach,
-    )
+    parser = add_command(subparsers, NAME, EXAMPLES, cmd_reach)
     add_boom_arguments(parser)
     parser.add_argument(
         "--target", nargs=3, type=number, required=True, metavar=("X", "Y", "Z"),

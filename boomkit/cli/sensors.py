@@ -55,13 +55,7 @@ def offset(text: str) -> float:
 
 def add_parser(subparsers: Any) -> None:
     """Add ``sensors`` to the ``boomkit`` subcommands."""
-    parser = add_command(
-        subparsers,
-        NAME,
-        "compensation angles from simulated inclinometers, methods ①②③",
-        EXAMPLES,
-        cmd_sensors,
-    )
+    parser = add_command(subparsers, NAME, EXAMPLES, cmd_sensors)
     add_boom_arguments(parser)
     add_pose_arguments(parser)
     add_load_arguments(parser)

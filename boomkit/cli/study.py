@@ -38,9 +38,7 @@ EXAMPLES = (
 
 def add_parser(subparsers: Any) -> None:
     """Add ``study`` to the ``boomkit`` subcommands."""
-    parser = add_command(
-        subparsers, NAME, "a grid or random set of poses × load cases, to CSV", EXAMPLES, cmd_study
-    )
+    parser = add_command(subparsers, NAME, EXAMPLES, cmd_study)
     add_boom_arguments(parser)
     poses = parser.add_mutually_exclusive_group(required=True)
     poses.add_argument(

@@ -32,13 +32,7 @@ EXAMPLES = (
 
 def add_parser(subparsers: Any) -> None:
     """Add ``sweep`` to the ``boomkit`` subcommands."""
-    parser = add_command(
-        subparsers,
-        NAME,
-        "many booms from one spec (varied keys), each studied, one row per design",
-        EXAMPLES,
-        cmd_sweep,
-    )
+    parser = add_command(subparsers, NAME, EXAMPLES, cmd_sweep)
     parser.add_argument("spec", help="boom spec (TOML), as for make-urdf")
     parser.add_argument(
         "--vary", action="append", required=True, metavar="KEY=START:STOP:STEP",

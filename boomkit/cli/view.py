@@ -49,13 +49,7 @@ EXAMPLES = (
 
 def add_parser(subparsers: Any) -> None:
     """Add ``view`` to the ``boomkit`` subcommands."""
-    parser = add_command(
-        subparsers,
-        NAME,
-        "rigid, deflected and compensated boom in a browser (meshcat)",
-        EXAMPLES,
-        cmd_view,
-    )
+    parser = add_command(subparsers, NAME, EXAMPLES, cmd_view)
     add_boom_arguments(parser)
     shown = parser.add_mutually_exclusive_group(required=True)
     shown.add_argument(

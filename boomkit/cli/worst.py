@@ -49,14 +49,7 @@ def whole(minimum: int, maximum: int) -> Any:
 
 def add_parser(subparsers: Any) -> None:
     """Add ``worst`` to the ``boomkit`` subcommands."""
-    parser = add_command(
-        subparsers,
-        NAME,
-        "the largest deviation, residual, torque or utilisation over the joint ranges, found by "
-        "a search",
-        EXAMPLES,
-        cmd_worst,
-    )
+    parser = add_command(subparsers, NAME, EXAMPLES, cmd_worst)
     add_boom_arguments(parser)
     parser.add_argument(
         "--of", default="deviation", metavar="QUANTITY",
