@@ -40,23 +40,16 @@ from boomkit.errors import (
     UnreachableTarget,
 )
 from boomkit.model import BoomModel, FlexLink, Load, load_model
-from boomkit.pipeline import BoomChunks, Plan, StudyArrays, chunk_results, chunks, implausible_error
 from boomkit.states import DEFAULT_THEORY, BatchState, PoseState
-from boomkit.targets import (
-    Reach,
-    Solution,
-    Trajectory,
-    count_samples,
-    follow,
-    mid_range,
-    reach_batch,
-    sample_polyline,
-    stack,
-)
 from boomkit.worst import MAX_SAMPLES, SAMPLES, STARTS, Worst, quantity, search
 
+# The study's pipeline (with the Dask client and the sensors) and the endpoint solvers
+# are imported by the methods that use them: `boomkit pose` and a controller's
+# `Boom.pose` do not wait for them (:data:`StudyArrays` loads on first use).
 if TYPE_CHECKING:
     from boomkit.info import BoomInfo
+    from boomkit.pipeline import Plan, StudyArrays
+    from boomkit.targets import Reach, Solution, Trajectory
 
 __all__ = ["Boom", "StudyArrays", "load"]
 
@@ -92,6 +85,8 @@ def refuse_implausible(state: BatchState, start: int = 0) -> None:
     """Raise :class:`ImplausibleDeflection` for the first implausible pose of ``state``."""
     bad = state.implausible()
     if bad.any():
+        from boomkit.pipeline import implausible_error
+
         i = int(np.flatnonzero(bad)[0])
         raise implausible_error(state, i, start + i)
 
@@ -536,6 +531,8 @@ class Boom:
         Returns:
             The per-pose numbers, and each method's batched compensation.
         """
+        from boomkit.pipeline import BoomChunks, Plan, StudyArrays, chunk_results, chunks
+
         where = "Boom.study"
         self._check_case(where, load, frame, theory)
         self._check_flags(
@@ -586,6 +583,8 @@ class Boom:
         Computed as one pose's study (the middle of the ranges, here, whatever it
         deflects) cut to none of its rows.
         """
+        from boomkit.pipeline import BoomChunks
+
         one = replace(plan, allow_large_deflection=True)
         part = BoomChunks(self, one).chunk(0, 0, self.mid_range_pose()[None])
         assert part.arrays is not None and part.compensations is not None
@@ -700,6 +699,8 @@ class Boom:
                 nearest reachable point and its distance.
             ImplausibleDeflection: see ``allow_large_deflection``.
         """
+        from boomkit.targets import Reach, reach_batch
+
         self._check_case("Boom.reach", load, frame, theory)
         self._check_flags("Boom.reach", allow_large_deflection=allow_large_deflection)
         points, pitches = self._check_target(target, pitch, None)
@@ -744,6 +745,8 @@ class Boom:
 
     def mid_range_pose(self) -> np.ndarray:
         """The default reference pose of :meth:`reach`: the middle of every range [rad]."""
+        from boomkit.targets import mid_range
+
         return mid_range(self.lower, self.upper)
 
     def path(
@@ -793,6 +796,8 @@ class Boom:
             PoseError: more samples than ``max_samples``, or a bad argument.
             ImplausibleDeflection: see ``allow_large_deflection``.
         """
+        from boomkit.targets import Trajectory, count_samples, follow, sample_polyline, stack
+
         where = "Boom.path"
         self._check_case(where, load, frame, theory)
         self._check_flags(where, allow_large_deflection=allow_large_deflection)
@@ -965,6 +970,15 @@ class Boom:
             f"Boom({str(self.urdf_path)!r}, joints={list(self.joint_names)}, "
             f"flexible={[f.name for f in self.flex_links]})"
         )
+
+
+def __getattr__(name: str) -> Any:
+    # StudyArrays is the pipeline's: exported here, loaded on first use (see the imports).
+    if name == "StudyArrays":
+        from boomkit.pipeline import StudyArrays
+
+        return StudyArrays
+    raise AttributeError(f"module 'boomkit.boom' has no attribute '{name}'")
 
 
 def load(path: str | FilePath, beams: str | FilePath | None = None) -> Boom:

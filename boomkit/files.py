@@ -24,9 +24,7 @@ import io
 import json
 import math
 import os
-import secrets
 import stat
-import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, Any, TypeVar
@@ -163,6 +161,8 @@ class ScratchFile:
             with contextlib.suppress(OSError):
                 fd = os.open(self.folder, unnamed | os.O_WRONLY | os.O_CLOEXEC, 0o600)
         if fd is None:
+            import tempfile  # here: tempfile takes milliseconds to import
+
             fd, name = tempfile.mkstemp(prefix=f".{self.path.name}.", dir=self.folder)
             self.name = Path(name)
         self.file = os.fdopen(fd, "wb")
@@ -191,6 +191,8 @@ class ScratchFile:
                 mode = 0o666 & ~umask
             os.fchmod(self.file.fileno(), mode)
             if self.name is None:
+                import secrets
+
                 name = f".{self.path.name}.{secrets.token_hex(4)}"
                 folder = os.open(self.folder, os.O_DIRECTORY | os.O_RDONLY)
                 try:
@@ -256,6 +258,8 @@ def write_checked(
         BoomkitError: what ``check`` raised (naming ``path``), or the file cannot be
             written.
     """
+    import tempfile
+
     path = Path(path)
     with tempfile.TemporaryDirectory(prefix="boomkit-check-") as folder:
         scratch = Path(folder) / (path.name or "file")

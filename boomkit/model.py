@@ -14,7 +14,6 @@ import contextlib
 import math
 import os
 import sys
-import tomllib
 import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
@@ -522,6 +521,8 @@ def read_side_file(path: Path) -> dict[str, BeamSpec]:
         text = read_text(path, "a beam side file (TOML)")
     except BoomkitError as exc:
         raise SideFileError(str(path), str(exc).split(": ", 1)[-1]) from None
+    import tomllib  # here: only a side file needs it, and it takes milliseconds to import
+
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -40,7 +40,6 @@ import numpy as np
 from boomkit.compensation import METHODS, compensate_batch
 from boomkit.deflection import Engine
 from boomkit.errors import BoomkitError
-from boomkit.pipeline import implausible_error
 from boomkit.states import BatchState
 from boomkit.stress import stressed, utilisations
 
@@ -548,6 +547,10 @@ class _Evaluator:
             if self.check:
                 bad = state.implausible() & ~unheld
                 if bad.any():
+                    # The study's pipeline (the Dask client with it) loads only here:
+                    # importing boomkit.boom, which imports this module, stays quick.
+                    from boomkit.pipeline import implausible_error
+
                     i = int(np.flatnonzero(bad)[0])
                     # Named by its number among the poses the search evaluated.
                     raise implausible_error(state, i, self.evaluations + start + i)

@@ -239,7 +239,9 @@ def add_sensor_positions(parser: argparse.ArgumentParser) -> None:
         nargs="+",
         type=number,
         metavar="FRACTION",
-        default=list(Inclinometers().fractions),
+        # The layout's default as declared, not Inclinometers(): its check of the layout
+        # would import numpy.ma (np.unique) for every command that has --at.
+        default=list(Inclinometers.__dataclass_fields__["fractions"].default),
         help="inclinometer positions as fractions of each link's span (default: 1/3 2/3 1)",
     )
 
