@@ -45,6 +45,7 @@ if TYPE_CHECKING:
     from boomkit.boom import Boom
 
 __all__ = [
+    "DEFAULT_FRACTIONS",
     "Inclinometers",
     "LinkEstimate",
     "LinkReadings",
@@ -67,6 +68,8 @@ __all__ = [
 MAX_TRIALS = 100_000
 #: Largest condition number of the scaled system (25) that a layout may have.
 MAX_CONDITION = 1e6
+#: Where the measuring sensors sit unless told: at the thirds and the tip of every span.
+DEFAULT_FRACTIONS = (1.0 / 3.0, 2.0 / 3.0, 1.0)
 
 
 class SensorLayoutError(BoomkitError):
@@ -112,7 +115,7 @@ class Inclinometers:
             reference sensor in [deg].
     """
 
-    fractions: tuple[float, ...] = (1.0 / 3.0, 2.0 / 3.0, 1.0)
+    fractions: tuple[float, ...] = DEFAULT_FRACTIONS
     noise_deg: float = 0.0
     bias_deg: float = 0.0
 

@@ -23,7 +23,7 @@ from boomkit.compensation import Compensation, compensate
 from boomkit.errors import BoomkitError, JointLimitError, PoseError
 from boomkit.model import Load
 from boomkit.numbers import NEGATIVE, decimal
-from boomkit.sensors import Inclinometers, SensorSource
+from boomkit.sensors import DEFAULT_FRACTIONS, SensorSource
 from boomkit.states import DEFAULT_THEORY, THEORIES, PoseState
 
 if TYPE_CHECKING:
@@ -239,9 +239,9 @@ def add_sensor_positions(parser: argparse.ArgumentParser) -> None:
         nargs="+",
         type=number,
         metavar="FRACTION",
-        # The layout's default as declared, not Inclinometers(): its check of the layout
-        # would import numpy.ma (np.unique) for every command that has --at.
-        default=list(Inclinometers.__dataclass_fields__["fractions"].default),
+        # Not Inclinometers().fractions: its check of the layout would import numpy.ma
+        # (np.unique) for every command that has --at.
+        default=list(DEFAULT_FRACTIONS),
         help="inclinometer positions as fractions of each link's span (default: 1/3 2/3 1)",
     )
 

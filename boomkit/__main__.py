@@ -1,0 +1,5 @@
+"""``python -m boomkit``: the ``boomkit`` command, Ctrl-C handled as the console script's."""
+
+from boomkit.entry import run
+
+run()
