@@ -19,9 +19,7 @@
 from __future__ import annotations
 
 import contextlib
-import csv
 import io
-import json
 import math
 import os
 import stat
@@ -361,6 +359,8 @@ def _finite(value: object) -> object:
 
 def to_json(data: object, indent: int | None = 2) -> str:
     """``data`` as strict JSON: non-finite numbers become ``null``."""
+    import json  # here, as csv below: a command that writes neither does not load them
+
     return json.dumps(_finite(data), indent=indent, allow_nan=False)
 
 
@@ -387,6 +387,8 @@ def read_table(
         text = read_text(path, what)
     except BoomkitError as exc:
         raise error(str(path), str(exc).split(": ", 1)[-1]) from None
+    import csv
+
     rows = [r for r in csv.reader(io.StringIO(text, newline="")) if any(c.strip() for c in r)]
     if not rows:
         raise error(str(path), f"empty file; expected a header and the rows of {what}")
