@@ -30,6 +30,7 @@ from boomkit.compensation import (
     ShapeSource,
     compensate,
 )
+from boomkit.defaults import MAX_SAMPLES, SAMPLES, STARTS
 from boomkit.deflection import Engine, section_placements
 from boomkit.errors import (
     ArgumentError,
@@ -41,15 +42,15 @@ from boomkit.errors import (
 )
 from boomkit.model import BoomModel, FlexLink, Load, load_model
 from boomkit.states import DEFAULT_THEORY, BatchState, PoseState
-from boomkit.worst import MAX_SAMPLES, SAMPLES, STARTS, Worst, quantity, search
 
-# The study's pipeline (with the Dask client and the sensors) and the endpoint solvers
-# are imported by the methods that use them: `boomkit pose` and a controller's
-# `Boom.pose` do not wait for them (:data:`StudyArrays` loads on first use).
+# The study's pipeline (with the Dask client and the sensors), the endpoint solvers and
+# the worst-case search are imported by the methods that use them: `boomkit pose` and a
+# controller's `Boom.pose` do not wait for them (:data:`StudyArrays` loads on first use).
 if TYPE_CHECKING:
     from boomkit.info import BoomInfo
     from boomkit.pipeline import Plan, StudyArrays
     from boomkit.targets import Reach, Solution, Trajectory
+    from boomkit.worst import Worst
 
 __all__ = ["Boom", "StudyArrays", "load"]
 
@@ -942,6 +943,8 @@ class Boom:
                 utilisation of a link without ``W`` or ``f_y`` (saying which).
             ImplausibleDeflection: see ``allow_large_deflection``.
         """
+        from boomkit.worst import quantity, search
+
         where = "Boom.worst"
         self._check_case(where, load, frame, theory)
         self._check_flags(where, allow_large_deflection=allow_large_deflection)

@@ -35,6 +35,7 @@ import numpy as np
 
 from boomkit.beam import response, root_reaction
 from boomkit.compensation import BoomLike, Compensation, compensate, compensate_batch
+from boomkit.defaults import DEFAULT_FRACTIONS
 from boomkit.deflection import Engine, Shape
 from boomkit.errors import ArgumentError, BoomkitError
 from boomkit.kinematics import exp3
@@ -68,8 +69,6 @@ __all__ = [
 MAX_TRIALS = 100_000
 #: Largest condition number of the scaled system (25) that a layout may have.
 MAX_CONDITION = 1e6
-#: Where the measuring sensors sit unless told: at the thirds and the tip of every span.
-DEFAULT_FRACTIONS = (1.0 / 3.0, 2.0 / 3.0, 1.0)
 
 
 class SensorLayoutError(BoomkitError):

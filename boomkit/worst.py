@@ -38,6 +38,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from boomkit.compensation import METHODS, compensate_batch
+from boomkit.defaults import MAX_SAMPLES, SAMPLES, STARTS
 from boomkit.deflection import Engine
 from boomkit.errors import BoomkitError
 from boomkit.states import BatchState
@@ -61,12 +62,6 @@ __all__ = [
     "search",
 ]
 
-#: Quasi-random poses the search samples unless told otherwise.
-SAMPLES = 4096
-#: Most poses of a sample: a minute of work, and its poses and values in memory.
-MAX_SAMPLES = 2_000_000
-#: Best poses of the sample refined unless told otherwise.
-STARTS = 6
 #: Most refinement iterations: far more than the search takes on the bundled booms
 #: (30–80), a bound on the time of one that creeps along a flat ridge.
 MAX_ITERATIONS = 300

@@ -28,7 +28,8 @@ UNUSED = (
     "boomkit.calibration", "boomkit.study", "boomkit.parquet", "boomkit.rows",
     "boomkit.cluster", "boomkit.pipeline", "boomkit.targets", "boomkit.sweep",
     "boomkit.generator", "boomkit.viewer", "boomkit.scene", "boomkit.plots",
-    "boomkit.meshcat_server", "boomkit.snapshot", "boomkit.info",
+    "boomkit.meshcat_server", "boomkit.snapshot", "boomkit.info", "boomkit.worst",
+    "boomkit.sensors",
     *(f"boomkit.cli.{name.replace('-', '_')}" for name in SUMMARIES if name != "pose"),
     "socket", "tempfile", "tomllib", "numpy.ma", "importlib.metadata",
 )  # fmt: skip

@@ -20,14 +20,16 @@ import numpy as np
 
 from boomkit.boom import Boom
 from boomkit.compensation import Compensation, compensate
+from boomkit.defaults import DEFAULT_FRACTIONS
 from boomkit.errors import BoomkitError, JointLimitError, PoseError
 from boomkit.model import Load
 from boomkit.numbers import NEGATIVE, decimal
-from boomkit.sensors import DEFAULT_FRACTIONS, SensorSource
 from boomkit.states import DEFAULT_THEORY, THEORIES, PoseState
 
 if TYPE_CHECKING:
     from tqdm import tqdm
+
+    from boomkit.sensors import SensorSource
 
 #: The boom the examples of every ``--help`` use.
 B = "urdf/boom_24m_3r.urdf"

@@ -25,7 +25,6 @@ from boomkit.cli.common import (
 from boomkit.cli.loads import add_load_arguments, load_case, load_summary
 from boomkit.compensation import METHODS
 from boomkit.files import to_json
-from boomkit.sensors import Inclinometers, SensorSource
 from boomkit.states import PoseState
 
 NAME = "pose"
@@ -67,6 +66,8 @@ def cmd_pose(args: argparse.Namespace) -> int:
     q = joint_values(boom, args)
     source = None
     if args.from_sensors:
+        from boomkit.sensors import Inclinometers, SensorSource  # only for method ③
+
         source = SensorSource(Inclinometers(fractions=tuple(args.at)))
     state, comp = pose_and_command(boom, args, q, case, source)
     if args.json:
