@@ -22,6 +22,7 @@ handled quietly.
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Sequence
 from types import ModuleType
 from typing import Any
@@ -55,13 +56,12 @@ def _module(name: str) -> ModuleType:
 
 
 def __getattr__(name: str) -> Any:
-    # COMMANDS and EXAMPLES import every command module: built on first use only.
+    # Both import every command module, so they are made on first use: COMMANDS, the
+    # subcommands' modules in the order `boomkit --help` lists them; EXAMPLES, the worked
+    # examples closing each one's --help (empty for one that has none, which a test refuses).
     if name == "COMMANDS":
-        #: The subcommands' modules, in the order ``boomkit --help`` lists them.
         value: Any = tuple(_module(command) for command in SUMMARIES)
     elif name == "EXAMPLES":
-        #: Worked examples closing each subcommand's --help (empty for one that has none,
-        #: which a test refuses).
         value = {m.NAME: getattr(m, "EXAMPLES", "") for m in __getattr__("COMMANDS")}
     else:
         raise AttributeError(f"module 'boomkit.cli' has no attribute '{name}'")
@@ -111,8 +111,6 @@ def get_argument_parser(only: str | None = None) -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``boomkit`` command line; return its exit status."""
-    import sys
-
     argv = list(sys.argv[1:] if argv is None else argv)
     # The subcommand is the first word that is no option (none of boomkit's own options
     # takes a value); a word that names none builds no subcommand's options.
