@@ -19,14 +19,10 @@
 from __future__ import annotations
 
 import contextlib
-import csv
 import io
-import json
 import math
 import os
-import secrets
 import stat
-import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, Any, TypeVar
@@ -163,6 +159,8 @@ class ScratchFile:
             with contextlib.suppress(OSError):
                 fd = os.open(self.folder, unnamed | os.O_WRONLY | os.O_CLOEXEC, 0o600)
         if fd is None:
+            import tempfile  # here: tempfile takes milliseconds to import
+
             fd, name = tempfile.mkstemp(prefix=f".{self.path.name}.", dir=self.folder)
             self.name = Path(name)
         self.file = os.fdopen(fd, "wb")
@@ -191,6 +189,8 @@ class ScratchFile:
                 mode = 0o666 & ~umask
             os.fchmod(self.file.fileno(), mode)
             if self.name is None:
+                import secrets
+
                 name = f".{self.path.name}.{secrets.token_hex(4)}"
                 folder = os.open(self.folder, os.O_DIRECTORY | os.O_RDONLY)
                 try:
@@ -256,6 +256,8 @@ def write_checked(
         BoomkitError: what ``check`` raised (naming ``path``), or the file cannot be
             written.
     """
+    import tempfile
+
     path = Path(path)
     with tempfile.TemporaryDirectory(prefix="boomkit-check-") as folder:
         scratch = Path(folder) / (path.name or "file")
@@ -357,6 +359,8 @@ def _finite(value: object) -> object:
 
 def to_json(data: object, indent: int | None = 2) -> str:
     """``data`` as strict JSON: non-finite numbers become ``null``."""
+    import json  # here, as csv below: a command that writes neither does not load them
+
     return json.dumps(_finite(data), indent=indent, allow_nan=False)
 
 
@@ -383,6 +387,8 @@ def read_table(
         text = read_text(path, what)
     except BoomkitError as exc:
         raise error(str(path), str(exc).split(": ", 1)[-1]) from None
+    import csv
+
     rows = [r for r in csv.reader(io.StringIO(text, newline="")) if any(c.strip() for c in r)]
     if not rows:
         raise error(str(path), f"empty file; expected a header and the rows of {what}")

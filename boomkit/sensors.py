@@ -35,6 +35,7 @@ import numpy as np
 
 from boomkit.beam import response, root_reaction
 from boomkit.compensation import BoomLike, Compensation, compensate, compensate_batch
+from boomkit.defaults import DEFAULT_FRACTIONS
 from boomkit.deflection import Engine, Shape
 from boomkit.errors import ArgumentError, BoomkitError
 from boomkit.kinematics import exp3
@@ -45,6 +46,7 @@ if TYPE_CHECKING:
     from boomkit.boom import Boom
 
 __all__ = [
+    "DEFAULT_FRACTIONS",
     "Inclinometers",
     "LinkEstimate",
     "LinkReadings",
@@ -112,7 +114,7 @@ class Inclinometers:
             reference sensor in [deg].
     """
 
-    fractions: tuple[float, ...] = (1.0 / 3.0, 2.0 / 3.0, 1.0)
+    fractions: tuple[float, ...] = DEFAULT_FRACTIONS
     noise_deg: float = 0.0
     bias_deg: float = 0.0
 

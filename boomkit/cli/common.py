@@ -20,14 +20,16 @@ import numpy as np
 
 from boomkit.boom import Boom
 from boomkit.compensation import Compensation, compensate
+from boomkit.defaults import DEFAULT_FRACTIONS
 from boomkit.errors import BoomkitError, JointLimitError, PoseError
 from boomkit.model import Load
 from boomkit.numbers import NEGATIVE, decimal
-from boomkit.sensors import Inclinometers, SensorSource
 from boomkit.states import DEFAULT_THEORY, THEORIES, PoseState
 
 if TYPE_CHECKING:
     from tqdm import tqdm
+
+    from boomkit.sensors import SensorSource
 
 #: The boom the examples of every ``--help`` use.
 B = "urdf/boom_24m_3r.urdf"
@@ -161,19 +163,21 @@ def ticking(bar: tqdm, every: float = 1.0) -> Iterator[None]:
 
 
 def add_command(
-    subparsers: Any, name: str, help: str, examples: str, func: Callable[..., int]
+    subparsers: Any, name: str, examples: str, func: Callable[..., int]
 ) -> argparse.ArgumentParser:
     """A subcommand's parser, its examples closing its ``--help``.
 
     Args:
         subparsers: what :meth:`argparse.ArgumentParser.add_subparsers` returned.
-        name: the subcommand.
-        help: its one line in ``boomkit --help``.
+        name: the subcommand; its one line in ``boomkit --help`` is
+            :data:`boomkit.cli.SUMMARIES`'s.
         examples: ``examples:`` and one ``boomkit NAME …`` line per example.
         func: the ``cmd_*`` function that runs it.
     """
+    from boomkit.cli import SUMMARIES  # the package is loaded before any of its modules
+
     parser: argparse.ArgumentParser = subparsers.add_parser(
-        name, help=help, epilog=examples, formatter_class=HelpFormatter
+        name, help=SUMMARIES[name], epilog=examples, formatter_class=HelpFormatter
     )
     parser.set_defaults(func=func)
     return parser
@@ -237,7 +241,9 @@ def add_sensor_positions(parser: argparse.ArgumentParser) -> None:
         nargs="+",
         type=number,
         metavar="FRACTION",
-        default=list(Inclinometers().fractions),
+        # Not Inclinometers().fractions: its check of the layout would import numpy.ma
+        # (np.unique) for every command that has --at.
+        default=list(DEFAULT_FRACTIONS),
         help="inclinometer positions as fractions of each link's span (default: 1/3 2/3 1)",
     )
 
