@@ -195,6 +195,7 @@ class Engine:
             self._fixed[k] = np.concatenate([tab.positions, extra])
         self._influence: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
         self._section_x: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
+        self._plans: dict[bool, tuple] = {}
 
     @property
     def tables(self):
@@ -353,6 +354,38 @@ class Engine:
             out.append(Response(x, disp, rot))
         return out
 
+    def _ride_plan(self, all_frames: bool) -> tuple:
+        """What :meth:`compose` takes from the responses, worked out once per engine.
+
+        Returns:
+            per link with something riding (link index, its sites — a slice where they
+            are the first ones —, jRbᵀ, how many); the (link, site) keys of the section
+            transforms, in that order; their links' span axes, (s, 3); and, with every
+            frame, the frames riding on a link and their indices among the transforms.
+        """
+        plan = self._plans.get(all_frames)
+        if plan is None:
+            ride: list[tuple[int, slice | np.ndarray, np.ndarray, int]] = []
+            ride_key: list[tuple[int, int]] = []
+            for k, (t, site) in enumerate(zip(self.tables, self.sites, strict=True)):
+                nc = len(site.child_joints)
+                wanted = list(range(nc)) + [
+                    nc + i for i, f in enumerate(site.frames) if all_frames or f == self.frame_id
+                ]
+                if wanted:
+                    m = len(wanted)
+                    w = slice(0, m) if wanted == list(range(m)) else np.array(wanted)
+                    ride.append((k, w, t.link.jRb.T, m))
+                    ride_key.extend((k, i) for i in wanted)
+            axes = self._link_axes[[k for k, _ in ride_key]]
+            index = {key: i for i, key in enumerate(ride_key)}
+            frame_on = np.array(list(self._frame_site), dtype=int)
+            frame_from = np.array(
+                [index.get(at, 0) for at in self._frame_site.values()], dtype=int
+            )
+            plan = self._plans[all_frames] = (ride, ride_key, axes, frame_on, frame_from)
+        return plan
+
     def compose(
         self,
         responses: Sequence[Response],
@@ -376,28 +409,25 @@ class Engine:
                 turns.
         """
         n = liMi.shape[0]
-        ride_x: list[np.ndarray] = []
-        ride_u: list[np.ndarray] = []
-        ride_r: list[np.ndarray] = []
-        ride_key: list[tuple[int, int]] = []
-        for k, (t, site, r) in enumerate(zip(self.tables, self.sites, responses, strict=True)):
-            nc = len(site.child_joints)
-            wanted = list(range(nc)) + [
-                nc + i for i, f in enumerate(site.frames) if all_frames or f == self.frame_id
-            ]
-            if wanted:
-                jRb = t.link.jRb
-                m = len(wanted)
-                ride_x.append(r.x[:, wanted])
-                ride_u.append((r.disp[:, wanted].reshape(-1, 3) @ jRb.T).reshape(n, m, 3))
-                ride_r.append((r.rot[:, wanted].reshape(-1, 3) @ jRb.T).reshape(n, m, 3))
-                ride_key.extend((k, w) for w in wanted)
+        ride, ride_key, axes, frame_on, frame_from = self._ride_plan(all_frames)
         placed = (
             section_placements(
-                self._link_axes[[k_ for k_, _ in ride_key]],
-                np.concatenate(ride_x, axis=1),
-                np.concatenate(ride_u, axis=1),
-                np.concatenate(ride_r, axis=1),
+                axes,
+                np.concatenate([responses[k].x[:, w] for k, w, _, _ in ride], axis=1),
+                np.concatenate(
+                    [
+                        (responses[k].disp[:, w].reshape(-1, 3) @ jRbT).reshape(n, m, 3)
+                        for k, w, jRbT, m in ride
+                    ],
+                    axis=1,
+                ),
+                np.concatenate(
+                    [
+                        (responses[k].rot[:, w].reshape(-1, 3) @ jRbT).reshape(n, m, 3)
+                        for k, w, jRbT, m in ride
+                    ],
+                    axis=1,
+                ),
             )
             if ride_key
             else np.zeros((n, 0, 4, 4))
@@ -418,8 +448,7 @@ class Engine:
                 turn_joint(oD[:, i], self.subspace[i], turn)
         if all_frames:
             on = np.repeat(self._frame_eyes, n, axis=0)
-            for f, at in self._frame_site.items():
-                on[:, f] = transforms[at]
+            on[:, frame_on] = placed[:, frame_from]
             placements = self.frame_placements
             oMf_r = oMi[:, self.frame_joints] @ placements
             oMf_d = oD[:, self.frame_joints] @ on @ placements
