@@ -196,6 +196,8 @@ class Engine:
         self._influence: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
         self._section_x: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
         self._plans: dict[bool, tuple] = {}
+        # Where each link's sensor sections start: after its child joints and riders.
+        self._sensor_at = [len(s.child_joints) + s.riding for s in self.sites]
 
     @property
     def tables(self):
@@ -584,19 +586,23 @@ class Engine:
         _, oD, oMf_r, oMf_d = ev.chain
         ns = len(ev.key)
         nl = len(self.tables)
-        sensor_rot = np.zeros((n, nl, ns, 3))
-        tip_disp = np.zeros((n, nl, 3))
-        tip_rotvec = np.zeros((n, nl, 3))
-        for k, r in enumerate(ev.responses):
-            nc, nf = len(self.sites[k].child_joints), self.sites[k].riding
-            sensor_rot[:, k] = r.rot[:, nc + nf : nc + nf + ns]
-            tip_disp[:, k] = r.disp[:, -1]
-            tip_rotvec[:, k] = r.rot[:, -1]
+        if nl:
+            tip_disp = np.stack([r.disp[:, -1] for r in ev.responses], axis=1)
+            tip_rotvec = np.stack([r.rot[:, -1] for r in ev.responses], axis=1)
+        else:
+            tip_disp, tip_rotvec = np.zeros((n, 0, 3)), np.zeros((n, 0, 3))
+        if ns and nl:
+            sensor_rot = np.stack(
+                [r.rot[:, a : a + ns] for a, r in zip(self._sensor_at, ev.responses, strict=True)],
+                axis=1,
+            )
+        else:
+            sensor_rot = np.zeros((n, nl, ns, 3))
         end = self.frame_id if ev.all_frames else 0
         # The own tip rotation about the joint axis: (jRb r) · a = r · (jRbᵀ a).
         tip_rotation = (tip_rotvec * self._axis_in_beam).sum(-1)
         force, length, stroke, turns, lever, codes = self.drive.report(ev)
-        return BatchState(
+        return BatchState.trusted(
             q=q,
             endpoint_rigid=oMf_r[:, end, :3, 3],
             endpoint_deflected=oMf_d[:, end, :3, 3],
@@ -659,34 +665,40 @@ class Engine:
         if state.oMf_rigid is None or state.oMf_deflected is None:
             raise ValueError("pose_state needs a state evaluated with all_frames=True")
         oMi_r, oMi_d = state.oMi_rigid[i], state.oMi_deflected[i]
+        # One pose evaluated alone: its loads are the state's, not a selection of them.
+        keep = None if state.q.shape[0] == 1 else np.array([i])
+        spans, tip_rotation = state.spans[i].tolist(), state.tip_rotation[i].tolist()
+        tip_u, tip_r = state.tip_displacement[i], state.tip_rotation_vector[i]
         links = []
         for k, t in enumerate(self.tables):
             link = t.link
             j = link.joint_id
-            u_tip = link.jRb @ state.tip_displacement[i, k]
-            r_tip = link.jRb @ state.tip_rotation_vector[i, k]
-            tip_local = link.axis * state.spans[i, k]
-            rot = oMi_r[j, :3, :3]
-            stress = link_stress(link, state.loads[k].select(np.array([i])))
+            u_tip = link.jRb @ tip_u[k]
+            r_tip = link.jRb @ tip_r[k]
+            tip_local = link.axis * spans[k]
+            place_r, place_d = oMi_r[j], oMi_d[j]
+            rot = place_r[:3, :3]
+            loads = state.loads[k]
+            stress = link_stress(link, loads if keep is None else loads.select(keep))
             links.append(
-                LinkDeflection(
+                LinkDeflection.trusted(
                     name=link.name,
                     joint=link.joint_name,
                     joint_id=j,
-                    length=float(state.spans[i, k]),
-                    load=state.loads[k].at(i),
+                    length=spans[k],
+                    load=loads.at(i),
                     stiffness=t.stiffness,
-                    tip_rigid=rot @ tip_local + oMi_r[j, :3, 3],
-                    tip_deflected=oMi_d[j, :3, :3] @ (tip_local + u_tip) + oMi_d[j, :3, 3],
+                    tip_rigid=rot @ tip_local + place_r[:3, 3],
+                    tip_deflected=place_d[:3, :3] @ (tip_local + u_tip) + place_d[:3, 3],
                     elastic_tip_displacement=rot @ u_tip,
                     elastic_tip_rotation=rot @ r_tip,
-                    tip_rotation=float(state.tip_rotation[i, k]),
+                    tip_rotation=tip_rotation[k],
                     max_stress=_known(stress.max_stress),
                     max_stress_at=_known(stress.max_stress_at),
                     utilisation=_known(stress.utilisation),
                 )
             )
-        return PoseState(
+        return PoseState.trusted(
             q=state.q[i].copy(),
             joint_names=joint_names,
             frame=frame,

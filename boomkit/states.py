@@ -6,7 +6,9 @@ accurate; :mod:`boomkit.deflection` computes them.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -60,6 +62,27 @@ def check_shapes(result: object, shapes: dict[str, tuple[int, ...]]) -> None:
         got = np.shape(getattr(result, name))
         if got != shape:
             raise ValueError(f"{type(result).__name__}.{name} has shape {got}, expected {shape}")
+
+
+def _trusted(cls: type, fields: dict[str, object]) -> object:
+    """An instance of a frozen results dataclass from fields the engine has made.
+
+    The constructor's checks are for results a user builds; the engine's arrays have
+    their shapes by construction, and the checks cost more than one pose's physics.
+    Fields not given take their defaults.
+    """
+    defaults = _DEFAULTS.get(cls)
+    if defaults is None:
+        defaults = _DEFAULTS[cls] = {
+            f.name: f.default for f in dataclasses.fields(cls) if f.default is not dataclasses.MISSING
+        }
+    out = object.__new__(cls)
+    out.__dict__.update(defaults)
+    out.__dict__.update(fields)  # frozen: not through __setattr__
+    return out
+
+
+_DEFAULTS: dict[type, dict[str, object]] = {}
 
 
 @dataclass(frozen=True)
@@ -168,12 +191,19 @@ class BatchState:
         }
         check_shapes(self, checks)
 
+    @classmethod
+    def trusted(cls, **fields: object) -> BatchState:
+        """A state of the engine's own arrays, every optional array given: unchecked."""
+        return _trusted(cls, fields)  # type: ignore[return-value]
+
     @property
     def deviation_vector(self) -> np.ndarray:
         """Deflected − rigid endpoint, base frame [m], (n, 3)."""
         return self.endpoint_deflected - self.endpoint_rigid
 
-    @property
+    # The refusal of implausible poses and the warnings both read these: computed once
+    # (a state's arrays are results, not changed after it is made).
+    @cached_property
     def deviation(self) -> np.ndarray:
         """|deflected − rigid| endpoint [m], (n,)."""
         return np.linalg.norm(self.endpoint_deflected - self.endpoint_rigid, axis=1)
@@ -190,7 +220,7 @@ class BatchState:
             return np.full(self.q.shape[0], np.inf)
         return self.spans.sum(axis=1)
 
-    @property
+    @cached_property
     def largest_rotation(self) -> np.ndarray:
         """Largest own tip rotation of any flexible link [rad], (n,)."""
         if not self.loads:
@@ -274,7 +304,7 @@ class BatchState:
             elif name not in ("theory", "link_names") and value is not None:
                 value = value[keep]
             fields[name] = value
-        return BatchState(**fields)
+        return BatchState.trusted(**fields)
 
 
 @dataclass(frozen=True)
@@ -319,6 +349,11 @@ class LinkDeflection:
     def __post_init__(self) -> None:
         names = ("tip_rigid", "tip_deflected", "elastic_tip_displacement", "elastic_tip_rotation")
         check_shapes(self, dict.fromkeys(names, (3,)))
+
+    @classmethod
+    def trusted(cls, **fields: object) -> LinkDeflection:
+        """A link's deflection of the engine's own arrays: unchecked."""
+        return _trusted(cls, fields)  # type: ignore[return-value]
 
     @property
     def tip_deflection(self) -> np.ndarray:
@@ -450,6 +485,11 @@ class PoseState:
             "oMf_deflected": np.shape(self.oMf_rigid),
         }
         check_shapes(self, checks)
+
+    @classmethod
+    def trusted(cls, **fields: object) -> PoseState:
+        """A pose state of the engine's own arrays: unchecked."""
+        return _trusted(cls, fields)  # type: ignore[return-value]
 
     @property
     def deviation_vector(self) -> np.ndarray:
