@@ -42,13 +42,20 @@ __all__ = [
 #: The identity placement (numpy's eye() costs microseconds a call).
 EYE4 = np.eye(4)
 EYE4.flags.writeable = False
+EYE3 = np.eye(3)
+EYE3.flags.writeable = False
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross products of 3-vectors (..., 3), broadcasting (cheaper than ``np.cross``)."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+    # Written into one array: np.stack costs more than the products for small stacks.
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
 
 
 def exp3(r: np.ndarray) -> np.ndarray:
@@ -258,6 +265,8 @@ class VectorKinematics:
         for i in range(1, self.nj):
             a = self.subspace[i, 3:]
             self._skew[i] = [[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]]
+        # Rodrigues' constant terms, once: [a]×² of each joint.
+        self._skew2 = self._skew @ self._skew
 
     def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``liMi`` and ``oMi``, (n, njoints, 4, 4)."""
@@ -273,10 +282,10 @@ class VectorKinematics:
                 k = self._skew[i]
                 s, c = np.sin(value), np.cos(value)
                 motion[:, :3, :3] = (
-                    np.eye(3) + s[:, None, None] * k + (1.0 - c)[:, None, None] * (k @ k)
+                    EYE3 + s[:, None, None] * k + (1.0 - c)[:, None, None] * self._skew2[i]
                 )
             else:
-                motion[:, :3, :3] = np.eye(3)
+                motion[:, :3, :3] = EYE3
                 motion[:, :3, 3] = value[:, None] * self.subspace[i, :3]
             liMi[:, i] = self.placement0[i] @ motion
             oMi[:, i] = oMi[:, self.parents[i]] @ liMi[:, i]

@@ -366,8 +366,12 @@ class LoadCase:
 
     @property
     def gravity(self) -> np.ndarray:
-        """Gravity acceleration in the base frame in [m/s²], (3,)."""
-        return np.array(self.model.gravity.linear)
+        """Gravity acceleration in the base frame in [m/s²], (3,), read-only."""
+        gravity = self.__dict__.get("_gravity")
+        if gravity is None:
+            gravity = self.__dict__["_gravity"] = np.array(self.model.gravity.linear)
+            gravity.flags.writeable = False
+        return gravity
 
 
 @dataclass(frozen=True)
@@ -418,9 +422,20 @@ class LinkLoads:
                 f"{self.forces.shape}, moments {self.moments.shape}"
             )
 
+    @classmethod
+    def trusted(cls, **fields: np.ndarray) -> LinkLoads:
+        """Loads of the engine's own arrays, shaped by construction: unchecked.
+
+        The constructor's checks are for loads a user builds; ``ramps`` and
+        ``ramp_positions`` must be given.
+        """
+        out = object.__new__(cls)
+        out.__dict__.update(fields)  # frozen: not through __setattr__
+        return out
+
     def select(self, keep: np.ndarray) -> LinkLoads:
         """The poses ``keep`` (indices or a mask) of these loads."""
-        return LinkLoads(
+        return LinkLoads.trusted(
             length=self.length[keep],
             q_root=self.q_root[keep],
             q_tip=self.q_tip[keep],
@@ -833,7 +848,7 @@ class _Tabulated:
         u = inputs @ self.matrix
         r = self.ramp_positions.size
         end = 6 + 6 * k
-        return LinkLoads(
+        return LinkLoads.trusted(
             length=L,
             q_root=u[:, 0:3],
             q_tip=u[:, 3:6],
@@ -891,8 +906,8 @@ def beam_loads(
             if c in driven and drives is not None:
                 # Through the pin: what the cylinder does not carry.
                 through = through - drives.wrench[:, driven[c]]
-            child[:, i, :3] = -(rot @ through[:, :3, None])[..., 0]
-            child[:, i, 3:] = -(rot @ through[:, 3:, None])[..., 0]
+            # Force and moment alike: one product for both.
+            child[:, i] = -(rot[:, None] @ through.reshape(n, 2, 3, 1)).reshape(n, 6)
         inputs[:, layout.child] = child.reshape(n, -1)
         if t.drives and drives is not None:
             pushes = inputs[:, layout.drive].reshape(n, layout.drives, 3)
