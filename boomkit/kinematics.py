@@ -267,6 +267,8 @@ class VectorKinematics:
             self._skew[i] = [[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]]
         # Rodrigues' constant terms, once: [a]×² of each joint.
         self._skew2 = self._skew @ self._skew
+        #: The prismatic joints, counted from joint 1.
+        self._prismatic = np.flatnonzero(~self.revolute[1:])
 
     def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``liMi`` and ``oMi``, (n, njoints, 4, 4)."""
@@ -274,20 +276,24 @@ class VectorKinematics:
         liMi = np.empty((n, self.nj, 4, 4))
         oMi = np.empty((n, self.nj, 4, 4))
         liMi[:, 0] = oMi[:, 0] = EYE4
+        if self.nj == 1:
+            return liMi, oMi
+        # Every joint's motion at once (a prismatic joint's [a]× is zero: no rotation).
+        value = q[:, self.column[1:]]
+        s, c = np.sin(value), np.cos(value)
+        motion = np.zeros((n, self.nj - 1, 4, 4))
+        motion[..., 3, 3] = 1.0
+        motion[..., :3, :3] = (
+            EYE3
+            + s[..., None, None] * self._skew[1:]
+            + (1.0 - c)[..., None, None] * self._skew2[1:]
+        )
+        slide = self._prismatic
+        if slide.size:
+            shift = motion[..., :3, 3]  # a view
+            shift[:, slide] = value[:, slide, None] * self.subspace[1 + slide, :3]
+        liMi[:, 1:] = self.placement0[1:] @ motion
         for i in range(1, self.nj):
-            value = q[:, self.column[i]]
-            motion = np.zeros((n, 4, 4))
-            motion[:, 3, 3] = 1.0
-            if self.revolute[i]:
-                k = self._skew[i]
-                s, c = np.sin(value), np.cos(value)
-                motion[:, :3, :3] = (
-                    EYE3 + s[:, None, None] * k + (1.0 - c)[:, None, None] * self._skew2[i]
-                )
-            else:
-                motion[:, :3, :3] = EYE3
-                motion[:, :3, 3] = value[:, None] * self.subspace[i, :3]
-            liMi[:, i] = self.placement0[i] @ motion
             oMi[:, i] = oMi[:, self.parents[i]] @ liMi[:, i]
         return liMi, oMi
 
