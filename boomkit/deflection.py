@@ -164,6 +164,8 @@ class Engine:
         self._frame_eyes = np.tile(EYE4, (1, len(model.frames), 1, 1))
         self.flex_index = {t.link.joint_id: k for k, t in enumerate(self.case.tables)}
         self._link_axes = np.array([t.link.axis for t in self.case.tables]).reshape(-1, 3)
+        self._link_jRb = np.array([t.link.jRb for t in self.case.tables]).reshape(-1, 3, 3)
+        self._link_joints = np.array([t.link.joint_id for t in self.case.tables], dtype=int)
         self._axis_in_beam = np.array(
             [t.link.jRb.T @ t.link.joint_axis for t in self.case.tables]
         ).reshape(-1, 3)
@@ -321,10 +323,14 @@ class Engine:
             shape = None if shapes is None else shapes[k]
             L = spans[:, k]
             if shape is None and k in self._fixed:
-                parts = [ld.q_root, ld.q_tip, ld.forces.reshape(n, -1), ld.moments.reshape(n, -1)]
-                if ld.ramps.shape[1]:
-                    parts.append(ld.ramps.reshape(n, -1))
-                u = np.concatenate(parts, axis=1)
+                # Loads straight from the load case's table come packed already.
+                u = ld.__dict__.get("_packed")
+                if u is None:
+                    parts = [ld.q_root, ld.q_tip, ld.forces.reshape(n, -1)]
+                    parts.append(ld.moments.reshape(n, -1))
+                    if ld.ramps.shape[1]:
+                        parts.append(ld.ramps.reshape(n, -1))
+                    u = np.concatenate(parts, axis=1)
                 flat = u @ self.influence(k, key)
                 half = flat.shape[1] // 2
                 x = self._sections(k, key)[None].repeat(n, 0)
@@ -668,30 +674,34 @@ class Engine:
         # One pose evaluated alone: its loads are the state's, not a selection of them.
         keep = None if state.q.shape[0] == 1 else np.array([i])
         spans, tip_rotation = state.spans[i].tolist(), state.tip_rotation[i].tolist()
-        tip_u, tip_r = state.tip_displacement[i], state.tip_rotation_vector[i]
+        # Every link's tip at once: the same 3 × 3 products as link by link.
+        ids = self._link_joints
+        jRb = self._link_jRb
+        u_tip = (jRb @ state.tip_displacement[i][..., None])[..., 0]
+        r_tip = (jRb @ state.tip_rotation_vector[i][..., None])[..., 0]
+        tip_local = self._link_axes * state.spans[i][:, None]
+        rot, rot_d = oMi_r[ids, :3, :3], oMi_d[ids, :3, :3]
+        tip_rigid = (rot @ tip_local[..., None])[..., 0] + oMi_r[ids, :3, 3]
+        tip_bent = (rot_d @ (tip_local + u_tip)[..., None])[..., 0] + oMi_d[ids, :3, 3]
+        elastic_u = (rot @ u_tip[..., None])[..., 0]
+        elastic_r = (rot @ r_tip[..., None])[..., 0]
         links = []
         for k, t in enumerate(self.tables):
             link = t.link
-            j = link.joint_id
-            u_tip = link.jRb @ tip_u[k]
-            r_tip = link.jRb @ tip_r[k]
-            tip_local = link.axis * spans[k]
-            place_r, place_d = oMi_r[j], oMi_d[j]
-            rot = place_r[:3, :3]
             loads = state.loads[k]
             stress = link_stress(link, loads if keep is None else loads.select(keep))
             links.append(
                 LinkDeflection.trusted(
                     name=link.name,
                     joint=link.joint_name,
-                    joint_id=j,
+                    joint_id=link.joint_id,
                     length=spans[k],
                     load=loads.at(i),
                     stiffness=t.stiffness,
-                    tip_rigid=rot @ tip_local + place_r[:3, 3],
-                    tip_deflected=place_d[:3, :3] @ (tip_local + u_tip) + place_d[:3, 3],
-                    elastic_tip_displacement=rot @ u_tip,
-                    elastic_tip_rotation=rot @ r_tip,
+                    tip_rigid=tip_rigid[k],
+                    tip_deflected=tip_bent[k],
+                    elastic_tip_displacement=elastic_u[k],
+                    elastic_tip_rotation=elastic_r[k],
                     tip_rotation=tip_rotation[k],
                     max_stress=_known(stress.max_stress),
                     max_stress_at=_known(stress.max_stress_at),

@@ -848,7 +848,7 @@ class _Tabulated:
         u = inputs @ self.matrix
         r = self.ramp_positions.size
         end = 6 + 6 * k
-        return LinkLoads.trusted(
+        out = LinkLoads.trusted(
             length=L,
             q_root=u[:, 0:3],
             q_tip=u[:, 3:6],
@@ -858,6 +858,10 @@ class _Tabulated:
             ramps=u[:, end:].reshape(n, r, 3),
             ramp_positions=self.ramp_positions[None].repeat(n, 0),
         )
+        # The same numbers packed as the engine's influence matrices take them (q_root,
+        # q_tip, forces, moments, ramps): it need not pack them again.
+        out.__dict__["_packed"] = u
+        return out
 
 
 def beam_loads(
