@@ -141,9 +141,10 @@ def motion_subspaces(model: pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarr
 def act_force(placement: np.ndarray, wrench: np.ndarray) -> np.ndarray:
     """Wrenches (..., 6) = (force, moment) moved by placements (..., 4, 4) to the parent frame."""
     rot, trans = placement[..., :3, :3], placement[..., :3, 3]
-    force = np.einsum("...ij,...j->...i", rot, wrench[..., :3])
-    moment = np.einsum("...ij,...j->...i", rot, wrench[..., 3:]) + cross3(trans, force)
-    return np.concatenate([force, moment], axis=-1)
+    # Force and moment turned in one call, (..., 2, 3).
+    out = np.einsum("...ij,...kj->...ki", rot, wrench.reshape(wrench.shape[:-1] + (2, 3)))
+    out[..., 1, :] += cross3(trans, out[..., 0, :])
+    return out.reshape(out.shape[:-2] + (6,))
 
 
 class Kinematics(Protocol):
