@@ -388,9 +388,7 @@ class Engine:
             axes = self._link_axes[[k for k, _ in ride_key]]
             index = {key: i for i, key in enumerate(ride_key)}
             frame_on = np.array(list(self._frame_site), dtype=int)
-            frame_from = np.array(
-                [index.get(at, 0) for at in self._frame_site.values()], dtype=int
-            )
+            frame_from = np.array([index.get(at, 0) for at in self._frame_site.values()], dtype=int)
             plan = self._plans[all_frames] = (ride, ride_key, axes, frame_on, frame_from)
         return plan
 

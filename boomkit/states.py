@@ -73,10 +73,10 @@ def _trusted(cls: type, fields: dict[str, object]) -> object:
     """
     defaults = _DEFAULTS.get(cls)
     if defaults is None:
-        defaults = _DEFAULTS[cls] = {
-            f.name: f.default for f in dataclasses.fields(cls) if f.default is not dataclasses.MISSING
-        }
-    out = object.__new__(cls)
+        given = dataclasses.fields(cls)
+        defaults = {f.name: f.default for f in given if f.default is not dataclasses.MISSING}
+        _DEFAULTS[cls] = defaults
+    out: object = object.__new__(cls)
     out.__dict__.update(defaults)
     out.__dict__.update(fields)  # frozen: not through __setattr__
     return out
