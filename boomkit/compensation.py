@@ -330,8 +330,9 @@ def _evaluate(
 ) -> BatchState:
     shapes = None if source is None else source.shapes(engine, q, index)
     # The iterates of a compensation lie mdeg from its target pose, which is probed for
-    # buckling already (Engine.evaluate's check_buckling): not each of them again.
-    return engine.evaluate(q, shapes=shapes, check_buckling=False)
+    # buckling already (Engine.evaluate's check_buckling): not each of them again; and
+    # only their endpoints and joint placements are read, not the Euler ratios.
+    return engine.evaluate(q, shapes=shapes, check_buckling=False, ratios=False)
 
 
 def _paper_dq(engine: Engine, target: BatchState, source: ShapeSource | None) -> np.ndarray:

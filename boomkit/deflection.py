@@ -501,6 +501,7 @@ class Engine:
         all_frames: bool = False,
         skip_implausible: bool = True,
         check_buckling: bool = True,
+        ratios: bool = True,
     ) -> BatchState:
         """Rigid and deflected results at joint values ``q`` (n, nv).
 
@@ -521,6 +522,10 @@ class Engine:
             check_buckling: in second order, probe every converged pose for buckling
                 its loads do not excite (:meth:`~boomkit.theories.SecondOrder.solve`);
                 a solver's intermediate iterates may skip it when its answer is checked.
+            ratios: also compute each link's compression over its Euler load
+                (:attr:`BatchState.euler_ratio`, which the accuracy warnings read); a
+                solver's intermediate iterates, whose ratios nobody reads, may leave
+                them out (``None``: unknown).
 
         Raises:
             BoomkitError: second-order statics do not converge.
@@ -529,7 +534,7 @@ class Engine:
         # (not a finite deflection), so numpy's own warnings would only add noise.
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             return self._evaluate(
-                q, sensor_fractions, shapes, all_frames, skip_implausible, check_buckling
+                q, sensor_fractions, shapes, all_frames, skip_implausible, check_buckling, ratios
             )
 
     def _evaluate(
@@ -540,6 +545,7 @@ class Engine:
         all_frames: bool,
         skip_implausible: bool,
         check_buckling: bool = True,
+        ratios: bool = True,
     ) -> BatchState:
         if q.ndim != 2 or q.shape[1] != self.nv:
             raise PoseError(f"expected poses of {self.nv} joint values, got shape {q.shape}")
@@ -581,10 +587,15 @@ class Engine:
         )
         # Given shapes are the answer in any theory.
         done = first if shapes is not None else self.physics.solve(self, first, skip_implausible)
-        return self.batch_state(done)
+        return self.batch_state(done, ratios)
 
-    def batch_state(self, ev: Evaluation) -> BatchState:
-        """The results of an evaluation as a :class:`BatchState`."""
+    def batch_state(self, ev: Evaluation, ratios: bool = True) -> BatchState:
+        """The results of an evaluation as a :class:`BatchState`.
+
+        Args:
+            ev: the evaluation.
+            ratios: also the links' Euler ratios (``None`` without).
+        """
         q = ev.q
         n = q.shape[0]
         _, oD, oMf_r, oMf_d = ev.chain
@@ -606,6 +617,9 @@ class Engine:
         # The own tip rotation about the joint axis: (jRb r) · a = r · (jRbᵀ a).
         tip_rotation = (tip_rotvec * self._axis_in_beam).sum(-1)
         force, length, stroke, turns, lever, codes = self.drive.report(ev)
+        euler = None
+        if ratios:
+            euler = euler_ratios(self.tables, ev.loads) if self.tables else np.zeros((n, 0))
         return BatchState.trusted(
             q=q,
             endpoint_rigid=oMf_r[:, end, :3, 3],
@@ -634,7 +648,7 @@ class Engine:
             joint_turn=turns,
             cylinder_lever=lever,
             cylinder_refusal=codes,
-            euler_ratio=euler_ratios(self.tables, ev.loads) if self.tables else np.zeros((n, 0)),
+            euler_ratio=euler,
             link_names=tuple(t.link.name for t in self.tables),
         )
 

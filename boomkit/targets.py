@@ -368,7 +368,7 @@ def solve(
     q_prev = q.copy()
     active = np.arange(n)
     for _ in range(max_iterations):
-        state = engine.evaluate(q[active], check_buckling=False)
+        state = engine.evaluate(q[active], check_buckling=False, ratios=False)
         e, a, _, _ = task(active, state)
         e, a = e / length, a / length
         offset = (q[active] - q_ref[active]) * np.sqrt(w)
@@ -407,7 +407,7 @@ def solve(
     if tally is not None:
         tally.finish(active.size)  # those the iterations ran out on
     # Phase 2: the task alone, steps of least W-norm (from where phase 1 came close).
-    state = engine.evaluate(q, check_buckling=False)
+    state = engine.evaluate(q, check_buckling=False, ratios=False)
     e, a, endpoint, now_pitch = task(np.arange(n), state)
     active = np.flatnonzero(np.linalg.norm(e, axis=1) < POLISH_FROM)
     for _ in range(POLISH_ITERATIONS):
@@ -421,7 +421,7 @@ def solve(
             dq = _task_step(a_a, e_a, 1.0 / w, ~held)
         q[active] = np.clip(q[active] + dq, lower, upper)
         iterations[active] += 1
-        sub_state = engine.evaluate(q[active], check_buckling=False)
+        sub_state = engine.evaluate(q[active], check_buckling=False, ratios=False)
         e_s, a_s, p_s, pitch_s = task(active, sub_state)
         e[active], a[active], endpoint[active], now_pitch[active] = e_s, a_s, p_s, pitch_s
     position_error = np.linalg.norm(e[:, :3], axis=1)
