@@ -262,15 +262,17 @@ def _min_norm(a: np.ndarray, b: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray
         x (n, nv), and the projector onto the null space of each a, (n, nv, nv).
     """
     n, _, nv = a.shape
-    gram = a @ np.swapaxes(a, 1, 2)
+    a_t = a.transpose(0, 2, 1)
+    gram = a @ a_t
     w, u = np.linalg.eigh(gram)
     top = w[:, -1:]
+    floor = tol[:, None] ** 2
     # eigh resolves eigenvalues to about 1e-15 of the largest: below that, use an SVD.
-    unsure = np.any((w > 0) & (w < 1e-12 * top) & (w > 0.01 * tol[:, None] ** 2), axis=1)
-    keep = w > tol[:, None] ** 2
+    unsure = ((w > 0) & (w < 1e-12 * top) & (w > 0.01 * floor)).any(axis=1)
+    keep = w > floor
     inv = np.where(keep, 1.0 / np.where(keep, w, 1.0), 0.0)
     # Pseudo-inverse aᵀ (a aᵀ)⁺ = aᵀ U diag(1/w) Uᵀ.
-    pinv = np.swapaxes(a, 1, 2) @ (u * inv[:, None, :]) @ np.swapaxes(u, 1, 2)
+    pinv = a_t @ (u * inv[:, None, :]) @ u.transpose(0, 2, 1)
     x = np.einsum("nij,nj->ni", pinv, b)
     null = np.eye(nv) - pinv @ a
     if unsure.any():
@@ -533,7 +535,7 @@ def compensate_batch(
     check_method(method)
     q_t = np.asarray(q, dtype=float)
     if target is None:
-        target = engine.evaluate(q_t)
+        target = engine.evaluate(q_t, ratios=False)  # only its endpoints are read
     n, nv = q_t.shape
     free = np.ones((n, nv), dtype=bool)
     limited = np.zeros((n, nv), dtype=bool)
@@ -550,12 +552,12 @@ def compensate_batch(
             limited,
         )
         iterations[:] = 1
-        final = engine.evaluate(q_c)
+        final = engine.evaluate(q_c, ratios=False)
         p_c, r_c = final.endpoint_deflected, final.rotation_deflected
     else:
         q_c, iterations, p_c, r_c = _exact(engine, target, source, free, limited)
         if source is not None:
-            final = engine.evaluate(q_c)
+            final = engine.evaluate(q_c, ratios=False)
             p_c, r_c = final.endpoint_deflected, final.rotation_deflected
     p_t, r_t = target.endpoint_rigid, target.rotation_rigid
     orientation = np.linalg.norm(log3(r_t @ np.swapaxes(r_c, 1, 2)), axis=1)
@@ -629,7 +631,8 @@ def compensate(
         )
     q_t = boom.check_q(q, allow_outside_limits)
     engine = boom.engine(load, frame, "pinocchio", theory)
-    target = engine.evaluate(q_t[None], skip_implausible=not allow_large_deflection)
+    # Its endpoints, refusals and plausibility are read, not its Euler ratios.
+    target = engine.evaluate(q_t[None], skip_implausible=not allow_large_deflection, ratios=False)
     engine.drive.refuse(target)  # a cylinder at dead centre: one line naming it
     bad = target.implausible()
     if bad[0] and not allow_large_deflection:
