@@ -142,10 +142,9 @@ def motion_subspaces(model: pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarr
 def act_force(placement: np.ndarray, wrench: np.ndarray) -> np.ndarray:
     """Wrenches (..., 6) = (force, moment) moved by placements (..., 4, 4) to the parent frame."""
     rot, trans = placement[..., :3, :3], placement[..., :3, 3]
-    # Force and moment turned in one call, (..., 2, 3).
-    out = np.einsum("...ij,...kj->...ki", rot, wrench.reshape(wrench.shape[:-1] + (2, 3)))
-    out[..., 1, :] += cross3(trans, out[..., 0, :])
-    return out.reshape(out.shape[:-2] + (6,))
+    force = np.einsum("...ij,...j->...i", rot, wrench[..., :3])
+    moment = np.einsum("...ij,...j->...i", rot, wrench[..., 3:]) + cross3(trans, force)
+    return np.concatenate([force, moment], axis=-1)
 
 
 class Kinematics(Protocol):
@@ -269,8 +268,6 @@ class VectorKinematics:
             self._skew[i] = [[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]]
         # Rodrigues' constant terms, once: [a]×² of each joint.
         self._skew2 = self._skew @ self._skew
-        #: The prismatic joints, counted from joint 1.
-        self._prismatic = np.flatnonzero(~self.revolute[1:])
 
     def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``liMi`` and ``oMi``, (n, njoints, 4, 4)."""
@@ -278,24 +275,24 @@ class VectorKinematics:
         liMi = np.empty((n, self.nj, 4, 4))
         oMi = np.empty((n, self.nj, 4, 4))
         liMi[:, 0] = oMi[:, 0] = EYE4
-        if self.nj == 1:
-            return liMi, oMi
-        # Every joint's motion at once (a prismatic joint's [a]× is zero: no rotation).
+        # sin and cos of every joint at once; each joint's motion then on its own (a
+        # stack of every joint's would cost a large batch more in memory than it saves).
         value = q[:, self.column[1:]]
-        s, c = np.sin(value), np.cos(value)
-        motion = np.zeros((n, self.nj - 1, 4, 4))
-        motion[..., 3, 3] = 1.0
-        motion[..., :3, :3] = (
-            EYE3
-            + s[..., None, None] * self._skew[1:]
-            + (1.0 - c)[..., None, None] * self._skew2[1:]
-        )
-        slide = self._prismatic
-        if slide.size:
-            shift = motion[..., :3, 3]  # a view
-            shift[:, slide] = value[:, slide, None] * self.subspace[1 + slide, :3]
-        liMi[:, 1:] = self.placement0[1:] @ motion
+        sin, cos = np.sin(value), np.cos(value)
         for i in range(1, self.nj):
+            motion = np.zeros((n, 4, 4))
+            motion[:, 3, 3] = 1.0
+            if self.revolute[i]:
+                s, c = sin[:, i - 1], cos[:, i - 1]
+                motion[:, :3, :3] = (
+                    EYE3
+                    + s[:, None, None] * self._skew[i]
+                    + (1.0 - c)[:, None, None] * self._skew2[i]
+                )
+            else:
+                motion[:, :3, :3] = EYE3
+                motion[:, :3, 3] = value[:, i - 1, None] * self.subspace[i, :3]
+            liMi[:, i] = self.placement0[i] @ motion
             oMi[:, i] = oMi[:, self.parents[i]] @ liMi[:, i]
         return liMi, oMi
 
