@@ -159,6 +159,19 @@ class Engine:
         self.nj, self.nv = model.njoints, model.nv
         self.parents = [int(p) for p in model.parents]
         self.revolute, self.subspace, self.column = motion_subspaces(model)
+        #: The revolute then the prismatic joints for :meth:`jacobian`: their ids, their
+        #: columns in q and their axes (angular, then linear), (k, 3, 1).
+        self._jacobian_plan = tuple(
+            (
+                np.flatnonzero(kind),
+                self.column[kind],
+                self.subspace[kind][:, part, None],
+            )
+            for kind, part in (
+                (self.revolute & (np.arange(self.nj) > 0), slice(3, 6)),
+                (~self.revolute & (np.arange(self.nj) > 0), slice(0, 3)),
+            )
+        )
         self.frame_placements = np.array([f.placement.homogeneous for f in model.frames])
         self.frame_joints = np.array([f.parentJoint for f in model.frames], dtype=int)
         self._frame_eyes = np.tile(EYE4, (1, len(model.frames), 1, 1))
@@ -665,15 +678,17 @@ class Engine:
         jac = np.zeros((n, 6, self.nv))
         p_e = state.endpoint_deflected if deflected else state.endpoint_rigid
         oMi = state.oMi_deflected if deflected else state.oMi_rigid
-        for i in range(1, self.nj):
-            col = self.column[i]
-            rot = oMi[:, i, :3, :3]
-            if self.revolute[i]:
-                axis = rot @ self.subspace[i, 3:]
-                jac[:, :3, col] = cross3(axis, p_e - oMi[:, i, :3, 3])
-                jac[:, 3:, col] = axis
-            else:
-                jac[:, :3, col] = rot @ self.subspace[i, :3]
+        # Every joint at once: the same 3 × 3 products as joint by joint.
+        turning, sliding = self._jacobian_plan
+        if turning[0].size:
+            joints, cols, axes = turning
+            axis = (oMi[:, joints, :3, :3] @ axes)[..., 0]  # (n, k, 3)
+            lever = p_e[:, None] - oMi[:, joints][..., :3, 3]
+            jac[:, :3, cols] = cross3(axis, lever).transpose(0, 2, 1)
+            jac[:, 3:, cols] = axis.transpose(0, 2, 1)
+        if sliding[0].size:
+            joints, cols, axes = sliding
+            jac[:, :3, cols] = (oMi[:, joints, :3, :3] @ axes)[..., 0].transpose(0, 2, 1)
         return jac
 
     def pose_state(

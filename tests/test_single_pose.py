@@ -177,3 +177,48 @@ def test_vector_placements_with_prismatic_joints_are_pinocchios():
         for i in range(1, model.njoints):
             np.testing.assert_allclose(oMi[k, i], data.oMi[i].homogeneous, atol=1e-12)
             np.testing.assert_allclose(liMi[k, i], data.liMi[i].homogeneous, atol=1e-12)
+
+
+TELESCOPIC = """
+  <link name="base"/>
+  <joint name="slew" type="revolute">
+    <parent link="base"/><child link="turret"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/>
+  </joint>
+  <link name="turret">
+    <inertial><mass value="50"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/>
+    </inertial>
+  </link>
+  <joint name="luff" type="revolute">
+    <parent link="turret"/><child link="arm"/><origin xyz="0.2 0 1"/><axis xyz="0 -1 0"/>
+    <limit lower="-1.5" upper="1.5" effort="1" velocity="1"/>
+  </joint>
+  <link name="arm">
+    <inertial><origin xyz="1.7 0 0"/><mass value="120"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+    <beam EI="2e7" EA="4e9"/>
+  </link>
+  <joint name="ext" type="prismatic">
+    <parent link="arm"/><child link="tele"/><origin xyz="3 0 0"/><axis xyz="1 0 0"/>
+    <limit lower="0" upper="2" effort="1" velocity="1"/>
+  </joint>
+  <link name="tele">
+    <inertial><origin xyz="0.5 0 0"/><mass value="80"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+  </link>
+"""
+
+
+@pytest.mark.parametrize("backend", ["vector", "pinocchio"])
+def test_rigid_jacobian_with_a_prismatic_joint_is_pinocchios(write_urdf, backend):
+    """Every joint's column at once, revolute and prismatic, as Pinocchio's frame Jacobian."""
+    boom = boomkit.load(write_urdf(TELESCOPIC, "tele.urdf"))
+    q = np.array([[0.3, 0.2, 0.0], [-1.0, 0.9, 1.5], [2.0, -0.4, 0.7]])
+    engine = boom.engine(None, None, backend)
+    jac = engine.jacobian(engine.evaluate(q), deflected=False)
+    fid = boom.boom_model.frame_id(boom.default_frame)
+    model = boom.model
+    data = model.createData()
+    for k, qk in enumerate(q):
+        ref = pin.computeFrameJacobian(model, data, qk, fid, pin.LOCAL_WORLD_ALIGNED)
+        np.testing.assert_allclose(jac[k], ref, atol=1e-12)
