@@ -42,7 +42,7 @@ from boomkit.statics import (
     euler_ratios,
     external_wrenches,
 )
-from boomkit.stress import link_stress
+from boomkit.stress import link_stress, stressed
 from boomkit.theories import DEFAULT_THEORY, Chain, Evaluation, Response, Theory, theory_named
 
 __all__ = ["Engine", "Shape", "section_placements"]
@@ -716,7 +716,12 @@ class Engine:
         for k, t in enumerate(self.tables):
             link = t.link
             loads = state.loads[k]
-            stress = link_stress(link, loads if keep is None else loads.select(keep))
+            known: tuple[float | None, ...] = (None, None, None)  # no W: no stress
+            if stressed(link.spec):
+                stress = link_stress(link, loads if keep is None else loads.select(keep))
+                known = tuple(
+                    _known(v) for v in (stress.max_stress, stress.max_stress_at, stress.utilisation)
+                )
             links.append(
                 LinkDeflection.trusted(
                     name=link.name,
@@ -730,9 +735,9 @@ class Engine:
                     elastic_tip_displacement=elastic_u[k],
                     elastic_tip_rotation=elastic_r[k],
                     tip_rotation=tip_rotation[k],
-                    max_stress=_known(stress.max_stress),
-                    max_stress_at=_known(stress.max_stress_at),
-                    utilisation=_known(stress.utilisation),
+                    max_stress=known[0],
+                    max_stress_at=known[1],
+                    utilisation=known[2],
                 )
             )
         return PoseState.trusted(

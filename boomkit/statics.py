@@ -903,7 +903,7 @@ def beam_loads(
         inputs = np.zeros((n, layout.size))
         inputs[:, layout.gravity] = case.gravity @ rot_j
         # The distal subtree of each child joint pushes on this link with −f[c].
-        child = inputs[:, layout.child].reshape(n, layout.children, 6)
+        start = layout.child.start
         for i, c in enumerate(t.child_joints):
             rot = liMi[:, c, :3, :3]
             through = wrench[:, c]
@@ -911,8 +911,8 @@ def beam_loads(
                 # Through the pin: what the cylinder does not carry.
                 through = through - drives.wrench[:, driven[c]]
             # Force and moment alike: one product for both.
-            child[:, i] = -(rot[:, None] @ through.reshape(n, 2, 3, 1)).reshape(n, 6)
-        inputs[:, layout.child] = child.reshape(n, -1)
+            turned = rot[:, None] @ through.reshape(n, 2, 3, 1)
+            inputs[:, start + 6 * i : start + 6 * i + 6] = -turned.reshape(n, 6)
         if t.drives and drives is not None:
             pushes = inputs[:, layout.drive].reshape(n, layout.drives, 3)
             for i, (c, rod_end) in enumerate(t.drives):
