@@ -614,21 +614,21 @@ def euler_ratios(tables: Sequence[LinkTable], loads: Sequence[LinkLoads]) -> np.
     the root at a from it over π²EI/4a², plus the axial self-weight over 7.84 EI/L²
     (the critical total weight of a uniform cantilever), EI the smaller of its two.
     """
-    out = []
-    for t, ld in zip(tables, loads, strict=True):
+    out = np.empty((loads[0].length.shape[0] if loads else 0, len(loads)))
+    for k, (t, ld) in enumerate(zip(tables, loads, strict=True)):
         EI = min(t.stiffness.EI, t.stiffness.EI_lateral)
         L = ld.length
         push = np.maximum(-ld.forces[..., 0], 0.0)
         a = ld.positions
-        point = (push * 4.0 * a * a).sum(axis=1) / (np.pi**2 * EI)
+        point = np.add.reduce(push * 4.0 * a * a, axis=1) / (np.pi**2 * EI)
         # The axial part of the distributed load's resultant (its ramps' too).
         axial = L * (ld.q_root[:, 0] + ld.q_tip[:, 0]) / 2.0
         if ld.ramps.shape[1]:
             span = L[:, None] - ld.ramp_positions
-            axial = axial + (ld.ramps[..., 0] * span * span).sum(axis=1) / 2.0
+            axial = axial + np.add.reduce(ld.ramps[..., 0] * span * span, axis=1) / 2.0
         weight = np.maximum(-axial, 0.0)
-        out.append(point + weight * L * L / (_SELF_WEIGHT_CRITICAL * EI))
-    return np.stack(out, axis=1)
+        out[:, k] = point + weight * L * L / (_SELF_WEIGHT_CRITICAL * EI)
+    return out
 
 
 def current_spans(case: LoadCase, liMi: np.ndarray) -> np.ndarray:
