@@ -39,7 +39,7 @@ import numpy as np
 from boomkit import arguments
 from boomkit.deflection import Engine, Shape
 from boomkit.errors import ArgumentError, BoomkitError, ImplausibleDeflection
-from boomkit.kinematics import log3
+from boomkit.kinematics import lengths, log3
 from boomkit.model import BoomModel, Load
 from boomkit.states import DEFAULT_THEORY, BatchState, check_shapes
 
@@ -154,7 +154,7 @@ class BatchCompensation:
     @property
     def residual(self) -> np.ndarray:
         """|compensated − target| [m], (n,)."""
-        return np.linalg.norm(self.endpoint_compensated - self.endpoint_target, axis=1)
+        return lengths(self.endpoint_compensated - self.endpoint_target, axis=1)
 
 
 @dataclass(frozen=True)
@@ -473,10 +473,10 @@ def _exact(
 
     for iteration in range(1, MAX_ITERATIONS + 1):
         e_p = p_t[active] - state.endpoint_deflected
-        err = np.linalg.norm(e_p, axis=1)
+        err = lengths(e_p, axis=1)
         remember(active, err, state)
         e_o = log3(r_t[active] @ np.swapaxes(state.rotation_deflected, 1, 2))
-        norm_o = np.linalg.norm(e_o, axis=1)
+        norm_o = lengths(e_o, axis=1)
         done = (err < POSITION_TOL) & (
             (norm_o < ORIENTATION_TOL) | (np.abs(previous[active] - norm_o) < 1e-12)
         )
@@ -500,7 +500,7 @@ def _exact(
         state = _evaluate(engine, q[active], source, active)
     final_p[active] = state.endpoint_deflected
     final_r[active] = state.rotation_deflected
-    err = np.linalg.norm(p_t[active] - state.endpoint_deflected, axis=1)
+    err = lengths(p_t[active] - state.endpoint_deflected, axis=1)
     remember(active, err, state)
     settle(active, err)
     return q, iterations, final_p, final_r
@@ -560,8 +560,8 @@ def compensate_batch(
             final = engine.evaluate(q_c, ratios=False)
             p_c, r_c = final.endpoint_deflected, final.rotation_deflected
     p_t, r_t = target.endpoint_rigid, target.rotation_rigid
-    orientation = np.linalg.norm(log3(r_t @ np.swapaxes(r_c, 1, 2)), axis=1)
-    position = np.linalg.norm(p_c - p_t, axis=1)
+    orientation = lengths(log3(r_t @ np.swapaxes(r_c, 1, 2)), axis=1)
+    position = lengths(p_c - p_t, axis=1)
     exact = method == "exact"
     return BatchCompensation(
         method=method,

@@ -614,11 +614,11 @@ class Engine:
         _, oD, oMf_r, oMf_d = ev.chain
         ns = len(ev.key)
         nl = len(self.tables)
-        if nl:
-            tip_disp = np.stack([r.disp[:, -1] for r in ev.responses], axis=1)
-            tip_rotvec = np.stack([r.rot[:, -1] for r in ev.responses], axis=1)
-        else:
-            tip_disp, tip_rotvec = np.zeros((n, 0, 3)), np.zeros((n, 0, 3))
+        tip_disp = np.empty((n, nl, 3))
+        tip_rotvec = np.empty((n, nl, 3))
+        for k, r in enumerate(ev.responses):
+            tip_disp[:, k] = r.disp[:, -1]
+            tip_rotvec[:, k] = r.rot[:, -1]
         if ns and nl:
             sensor_rot = np.stack(
                 [r.rot[:, a : a + ns] for a, r in zip(self._sensor_at, ev.responses, strict=True)],

@@ -34,6 +34,7 @@ __all__ = [
     "act_force",
     "cross3",
     "exp3",
+    "lengths",
     "log3",
     "motion_subspaces",
 ]
@@ -57,6 +58,16 @@ def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     out[..., 1] = a2 * b0 - a0 * b2
     out[..., 2] = a0 * b1 - a1 * b0
     return out
+
+
+def lengths(v: np.ndarray, axis: int = -1) -> np.ndarray:
+    """Euclidean lengths of vectors along ``axis``.
+
+    ``np.linalg.norm``'s own formula (the square root of the summed squares, the same
+    numbers bit for bit) without its argument handling, which costs more than the sum
+    for one pose.
+    """
+    return np.sqrt(np.add.reduce(v * v, axis=axis))
 
 
 def exp3(r: np.ndarray) -> np.ndarray:

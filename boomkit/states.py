@@ -13,6 +13,7 @@ from functools import cached_property
 import numpy as np
 
 from boomkit.beam import BeamStiffness, CantileverLoad
+from boomkit.kinematics import lengths
 from boomkit.model import Load
 from boomkit.statics import LinkLoads
 from boomkit.theories import DEFAULT_THEORY, THEORIES
@@ -206,14 +207,14 @@ class BatchState:
     @cached_property
     def deviation(self) -> np.ndarray:
         """|deflected − rigid| endpoint [m], (n,)."""
-        return np.linalg.norm(self.endpoint_deflected - self.endpoint_rigid, axis=1)
+        return lengths(self.endpoint_deflected - self.endpoint_rigid, 1)
 
     @property
     def slopes(self) -> np.ndarray:
         """Own luffing slopes v′ at the sensor fractions [rad], (n, nlinks, k)."""
         return self.sensor_rotation[..., 2]
 
-    @property
+    @cached_property
     def boom_length(self) -> np.ndarray:
         """The flexible links' spans added up [m], (n,): the scale deflections are judged by."""
         if not self.loads:
@@ -225,7 +226,7 @@ class BatchState:
         """Largest own tip rotation of any flexible link [rad], (n,)."""
         if not self.loads:
             return np.zeros(self.q.shape[0])
-        return np.linalg.norm(self.tip_rotation_vector, axis=2).max(axis=1)
+        return lengths(self.tip_rotation_vector, 2).max(axis=1)
 
     @property
     def dead_centre(self) -> np.ndarray:

@@ -15,7 +15,7 @@ import pytest
 from conftest import ROOT
 
 import boomkit
-from boomkit.kinematics import VectorKinematics, act_force, cross3
+from boomkit.kinematics import VectorKinematics, act_force, cross3, lengths
 from boomkit.states import BatchState, LinkDeflection, PoseState
 from boomkit.statics import LinkLoads, euler_ratios
 
@@ -150,6 +150,15 @@ def test_cross3_and_act_force_are_numpy_and_pinocchio():
     got = act_force(np.array([m.homogeneous for m in placements]), wrench)
     want = [m.act(pin.Force(w)).vector for m, w in zip(placements, wrench, strict=True)]
     np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
+
+
+def test_lengths_are_numpys_norms_bit_for_bit():
+    """lengths() is np.linalg.norm along an axis, the same numbers exactly."""
+    rng = np.random.default_rng(6)
+    for scale in (1e-9, 1.0, 1e6):
+        v = rng.normal(size=(50, 4, 3)) * scale
+        np.testing.assert_array_equal(lengths(v, 2), np.linalg.norm(v, axis=2))
+        np.testing.assert_array_equal(lengths(v[:, 0], 1), np.linalg.norm(v[:, 0], axis=1))
 
 
 def test_vector_placements_with_prismatic_joints_are_pinocchios():
