@@ -614,18 +614,14 @@ class Engine:
         _, oD, oMf_r, oMf_d = ev.chain
         ns = len(ev.key)
         nl = len(self.tables)
+        sensor_rot = np.zeros((n, nl, ns, 3))
         tip_disp = np.empty((n, nl, 3))
         tip_rotvec = np.empty((n, nl, 3))
-        for k, r in enumerate(ev.responses):
+        for k, (at, r) in enumerate(zip(self._sensor_at, ev.responses, strict=True)):
+            if ns:
+                sensor_rot[:, k] = r.rot[:, at : at + ns]
             tip_disp[:, k] = r.disp[:, -1]
             tip_rotvec[:, k] = r.rot[:, -1]
-        if ns and nl:
-            sensor_rot = np.stack(
-                [r.rot[:, a : a + ns] for a, r in zip(self._sensor_at, ev.responses, strict=True)],
-                axis=1,
-            )
-        else:
-            sensor_rot = np.zeros((n, nl, ns, 3))
         end = self.frame_id if ev.all_frames else 0
         # The own tip rotation about the joint axis: (jRb r) · a = r · (jRbᵀ a).
         tip_rotation = (tip_rotvec * self._axis_in_beam).sum(-1)
