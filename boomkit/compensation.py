@@ -39,7 +39,7 @@ import numpy as np
 from boomkit import arguments
 from boomkit.deflection import Engine, Shape
 from boomkit.errors import ArgumentError, BoomkitError, ImplausibleDeflection
-from boomkit.kinematics import log3
+from boomkit.kinematics import lengths, log3
 from boomkit.model import BoomModel, Load
 from boomkit.states import DEFAULT_THEORY, BatchState, check_shapes
 
@@ -157,7 +157,7 @@ class BatchCompensation:
     @property
     def residual(self) -> np.ndarray:
         """|compensated − target| [m], (n,)."""
-        return np.linalg.norm(self.endpoint_compensated - self.endpoint_target, axis=1)
+        return lengths(self.endpoint_compensated - self.endpoint_target, axis=1)
 
 
 @dataclass(frozen=True)
@@ -265,15 +265,17 @@ def _min_norm(a: np.ndarray, b: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray
         x (n, nv), and the projector onto the null space of each a, (n, nv, nv).
     """
     n, _, nv = a.shape
-    gram = a @ np.swapaxes(a, 1, 2)
+    a_t = a.transpose(0, 2, 1)
+    gram = a @ a_t
     w, u = np.linalg.eigh(gram)
     top = w[:, -1:]
+    floor = tol[:, None] ** 2
     # eigh resolves eigenvalues to about 1e-15 of the largest: below that, use an SVD.
-    unsure = np.any((w > 0) & (w < 1e-12 * top) & (w > 0.01 * tol[:, None] ** 2), axis=1)
-    keep = w > tol[:, None] ** 2
+    unsure = ((w > 0) & (w < 1e-12 * top) & (w > 0.01 * floor)).any(axis=1)
+    keep = w > floor
     inv = np.where(keep, 1.0 / np.where(keep, w, 1.0), 0.0)
     # Pseudo-inverse aᵀ (a aᵀ)⁺ = aᵀ U diag(1/w) Uᵀ.
-    pinv = np.swapaxes(a, 1, 2) @ (u * inv[:, None, :]) @ np.swapaxes(u, 1, 2)
+    pinv = a_t @ (u * inv[:, None, :]) @ u.transpose(0, 2, 1)
     x = np.einsum("nij,nj->ni", pinv, b)
     null = np.eye(nv) - pinv @ a
     if unsure.any():
@@ -354,8 +356,9 @@ def _evaluate(
 ) -> BatchState:
     shapes = None if source is None else source.shapes(engine, q, index)
     # The iterates of a compensation lie mdeg from its target pose, which is probed for
-    # buckling already (Engine.evaluate's check_buckling): not each of them again.
-    return engine.evaluate(q, shapes=shapes, check_buckling=False)
+    # buckling already (Engine.evaluate's check_buckling): not each of them again; and
+    # only their endpoints and joint placements are read, not the Euler ratios.
+    return engine.evaluate(q, shapes=shapes, check_buckling=False, ratios=False)
 
 
 def _paper_dq(engine: Engine, target: BatchState, source: ShapeSource | None) -> np.ndarray:
@@ -532,10 +535,10 @@ def exact_newton(
 
     for iteration in range(1, max_iterations + 1):
         e_p = p_t[active] - state.endpoint_deflected
-        err = np.linalg.norm(e_p, axis=1)
+        err = lengths(e_p, axis=1)
         remember(active, err, state)
         e_o = log3(r_t[active] @ np.swapaxes(state.rotation_deflected, 1, 2))
-        norm_o = np.linalg.norm(e_o, axis=1)
+        norm_o = lengths(e_o, axis=1)
         done = (err < POSITION_TOL) & (
             (norm_o < ORIENTATION_TOL) | (np.abs(previous[active] - norm_o) < 1e-12)
         )
@@ -559,7 +562,7 @@ def exact_newton(
         state = _evaluate(engine, q[active], source, active)
     final_p[active] = state.endpoint_deflected
     final_r[active] = state.rotation_deflected
-    err = np.linalg.norm(p_t[active] - state.endpoint_deflected, axis=1)
+    err = lengths(p_t[active] - state.endpoint_deflected, axis=1)
     remember(active, err, state)
     settle(active, err)
     return q, iterations, final_p, final_r, _whole(state, n, q, active)
@@ -599,7 +602,7 @@ def compensate_batch(
     check_method(method)
     q_t = np.asarray(q, dtype=float)
     if target is None:
-        target = engine.evaluate(q_t)
+        target = engine.evaluate(q_t, ratios=False)  # only its endpoints are read
     n, nv = q_t.shape
     free = np.ones((n, nv), dtype=bool)
     limited = np.zeros((n, nv), dtype=bool)
@@ -616,12 +619,12 @@ def compensate_batch(
             limited,
         )
         iterations[:] = 1
-        final = engine.evaluate(q_c)
+        final = engine.evaluate(q_c, ratios=False)
         p_c, r_c = final.endpoint_deflected, final.rotation_deflected
     else:
         q_c, iterations, p_c, r_c = _exact(engine, target, source, free, limited)
         if source is not None:
-            final = engine.evaluate(q_c)
+            final = engine.evaluate(q_c, ratios=False)
             p_c, r_c = final.endpoint_deflected, final.rotation_deflected
     return compensation_result(
         method, q_t, target.endpoint_rigid, target.rotation_rigid, q_c, p_c, r_c, iterations,
@@ -645,8 +648,8 @@ def compensation_result(
     ``p_t``, ``r_t`` are the rigid target endpoint frames, ``p_c``, ``r_c`` the
     deflected ones at the commands.
     """
-    orientation = np.linalg.norm(log3(r_t @ np.swapaxes(r_c, 1, 2)), axis=1)
-    position = np.linalg.norm(p_c - p_t, axis=1)
+    orientation = lengths(log3(r_t @ np.swapaxes(r_c, 1, 2)), axis=1)
+    position = lengths(p_c - p_t, axis=1)
     exact = method == "exact"
     return BatchCompensation(
         method=method,
@@ -716,7 +719,8 @@ def compensate(
         )
     q_t = boom.check_q(q, allow_outside_limits)
     engine = boom.engine(load, frame, "pinocchio", theory)
-    target = engine.evaluate(q_t[None], skip_implausible=not allow_large_deflection)
+    # Its endpoints, refusals and plausibility are read, not its Euler ratios.
+    target = engine.evaluate(q_t[None], skip_implausible=not allow_large_deflection, ratios=False)
     engine.drive.refuse(target)  # a cylinder at dead centre: one line naming it
     bad = target.implausible()
     if bad[0] and not allow_large_deflection:

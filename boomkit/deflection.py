@@ -42,7 +42,7 @@ from boomkit.statics import (
     euler_ratios,
     external_wrenches,
 )
-from boomkit.stress import link_stress
+from boomkit.stress import link_stress, stressed
 from boomkit.theories import DEFAULT_THEORY, Chain, Evaluation, Response, Theory, theory_named
 
 __all__ = ["Engine", "Shape", "section_placements"]
@@ -159,11 +159,26 @@ class Engine:
         self.nj, self.nv = model.njoints, model.nv
         self.parents = [int(p) for p in model.parents]
         self.revolute, self.subspace, self.column = motion_subspaces(model)
+        #: The revolute then the prismatic joints for :meth:`jacobian`: their ids, their
+        #: columns in q and their axes (angular, then linear), (k, 3, 1).
+        self._jacobian_plan = tuple(
+            (
+                np.flatnonzero(kind),
+                self.column[kind],
+                self.subspace[kind][:, part, None],
+            )
+            for kind, part in (
+                (self.revolute & (np.arange(self.nj) > 0), slice(3, 6)),
+                (~self.revolute & (np.arange(self.nj) > 0), slice(0, 3)),
+            )
+        )
         self.frame_placements = np.array([f.placement.homogeneous for f in model.frames])
         self.frame_joints = np.array([f.parentJoint for f in model.frames], dtype=int)
         self._frame_eyes = np.tile(EYE4, (1, len(model.frames), 1, 1))
         self.flex_index = {t.link.joint_id: k for k, t in enumerate(self.case.tables)}
         self._link_axes = np.array([t.link.axis for t in self.case.tables]).reshape(-1, 3)
+        self._link_jRb = np.array([t.link.jRb for t in self.case.tables]).reshape(-1, 3, 3)
+        self._link_joints = np.array([t.link.joint_id for t in self.case.tables], dtype=int)
         self._axis_in_beam = np.array(
             [t.link.jRb.T @ t.link.joint_axis for t in self.case.tables]
         ).reshape(-1, 3)
@@ -195,6 +210,9 @@ class Engine:
             self._fixed[k] = np.concatenate([tab.positions, extra])
         self._influence: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
         self._section_x: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
+        self._plans: dict[bool, tuple] = {}
+        # Where each link's sensor sections start: after its child joints and riders.
+        self._sensor_at = [len(s.child_joints) + s.riding for s in self.sites]
 
     @property
     def tables(self):
@@ -318,10 +336,14 @@ class Engine:
             shape = None if shapes is None else shapes[k]
             L = spans[:, k]
             if shape is None and k in self._fixed:
-                parts = [ld.q_root, ld.q_tip, ld.forces.reshape(n, -1), ld.moments.reshape(n, -1)]
-                if ld.ramps.shape[1]:
-                    parts.append(ld.ramps.reshape(n, -1))
-                u = np.concatenate(parts, axis=1)
+                # Loads straight from the load case's table come packed already.
+                u = ld.__dict__.get("_packed")
+                if u is None:
+                    parts = [ld.q_root, ld.q_tip, ld.forces.reshape(n, -1)]
+                    parts.append(ld.moments.reshape(n, -1))
+                    if ld.ramps.shape[1]:
+                        parts.append(ld.ramps.reshape(n, -1))
+                    u = np.concatenate(parts, axis=1)
                 flat = u @ self.influence(k, key)
                 half = flat.shape[1] // 2
                 x = self._sections(k, key)[None].repeat(n, 0)
@@ -353,6 +375,36 @@ class Engine:
             out.append(Response(x, disp, rot))
         return out
 
+    def _ride_plan(self, all_frames: bool) -> tuple:
+        """What :meth:`compose` takes from the responses, worked out once per engine.
+
+        Returns:
+            per link with something riding (link index, its sites — a slice where they
+            are the first ones —, jRbᵀ, how many); the (link, site) keys of the section
+            transforms, in that order; their links' span axes, (s, 3); and, with every
+            frame, the frames riding on a link and their indices among the transforms.
+        """
+        plan = self._plans.get(all_frames)
+        if plan is None:
+            ride: list[tuple[int, slice | np.ndarray, np.ndarray, int]] = []
+            ride_key: list[tuple[int, int]] = []
+            for k, (t, site) in enumerate(zip(self.tables, self.sites, strict=True)):
+                nc = len(site.child_joints)
+                wanted = list(range(nc)) + [
+                    nc + i for i, f in enumerate(site.frames) if all_frames or f == self.frame_id
+                ]
+                if wanted:
+                    m = len(wanted)
+                    w = slice(0, m) if wanted == list(range(m)) else np.array(wanted)
+                    ride.append((k, w, t.link.jRb.T, m))
+                    ride_key.extend((k, i) for i in wanted)
+            axes = self._link_axes[[k for k, _ in ride_key]]
+            index = {key: i for i, key in enumerate(ride_key)}
+            frame_on = np.array(list(self._frame_site), dtype=int)
+            frame_from = np.array([index.get(at, 0) for at in self._frame_site.values()], dtype=int)
+            plan = self._plans[all_frames] = (ride, ride_key, axes, frame_on, frame_from)
+        return plan
+
     def compose(
         self,
         responses: Sequence[Response],
@@ -376,28 +428,25 @@ class Engine:
                 turns.
         """
         n = liMi.shape[0]
-        ride_x: list[np.ndarray] = []
-        ride_u: list[np.ndarray] = []
-        ride_r: list[np.ndarray] = []
-        ride_key: list[tuple[int, int]] = []
-        for k, (t, site, r) in enumerate(zip(self.tables, self.sites, responses, strict=True)):
-            nc = len(site.child_joints)
-            wanted = list(range(nc)) + [
-                nc + i for i, f in enumerate(site.frames) if all_frames or f == self.frame_id
-            ]
-            if wanted:
-                jRb = t.link.jRb
-                m = len(wanted)
-                ride_x.append(r.x[:, wanted])
-                ride_u.append((r.disp[:, wanted].reshape(-1, 3) @ jRb.T).reshape(n, m, 3))
-                ride_r.append((r.rot[:, wanted].reshape(-1, 3) @ jRb.T).reshape(n, m, 3))
-                ride_key.extend((k, w) for w in wanted)
+        ride, ride_key, axes, frame_on, frame_from = self._ride_plan(all_frames)
         placed = (
             section_placements(
-                self._link_axes[[k_ for k_, _ in ride_key]],
-                np.concatenate(ride_x, axis=1),
-                np.concatenate(ride_u, axis=1),
-                np.concatenate(ride_r, axis=1),
+                axes,
+                np.concatenate([responses[k].x[:, w] for k, w, _, _ in ride], axis=1),
+                np.concatenate(
+                    [
+                        (responses[k].disp[:, w].reshape(-1, 3) @ jRbT).reshape(n, m, 3)
+                        for k, w, jRbT, m in ride
+                    ],
+                    axis=1,
+                ),
+                np.concatenate(
+                    [
+                        (responses[k].rot[:, w].reshape(-1, 3) @ jRbT).reshape(n, m, 3)
+                        for k, w, jRbT, m in ride
+                    ],
+                    axis=1,
+                ),
             )
             if ride_key
             else np.zeros((n, 0, 4, 4))
@@ -418,8 +467,7 @@ class Engine:
                 turn_joint(oD[:, i], self.subspace[i], turn)
         if all_frames:
             on = np.repeat(self._frame_eyes, n, axis=0)
-            for f, at in self._frame_site.items():
-                on[:, f] = transforms[at]
+            on[:, frame_on] = placed[:, frame_from]
             placements = self.frame_placements
             oMf_r = oMi[:, self.frame_joints] @ placements
             oMf_d = oD[:, self.frame_joints] @ on @ placements
@@ -466,6 +514,7 @@ class Engine:
         all_frames: bool = False,
         skip_implausible: bool = True,
         check_buckling: bool = True,
+        ratios: bool = True,
     ) -> BatchState:
         """Rigid and deflected results at joint values ``q`` (n, nv).
 
@@ -486,6 +535,10 @@ class Engine:
             check_buckling: in second order, probe every converged pose for buckling
                 its loads do not excite (:meth:`~boomkit.theories.SecondOrder.solve`);
                 a solver's intermediate iterates may skip it when its answer is checked.
+            ratios: also compute each link's compression over its Euler load
+                (:attr:`BatchState.euler_ratio`, which the accuracy warnings read); a
+                solver's intermediate iterates, whose ratios nobody reads, may leave
+                them out (``None``: unknown).
 
         Raises:
             BoomkitError: second-order statics do not converge.
@@ -494,7 +547,7 @@ class Engine:
         # (not a finite deflection), so numpy's own warnings would only add noise.
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             return self._evaluate(
-                q, sensor_fractions, shapes, all_frames, skip_implausible, check_buckling
+                q, sensor_fractions, shapes, all_frames, skip_implausible, check_buckling, ratios
             )
 
     def _evaluate(
@@ -505,6 +558,7 @@ class Engine:
         all_frames: bool,
         skip_implausible: bool,
         check_buckling: bool = True,
+        ratios: bool = True,
     ) -> BatchState:
         if q.ndim != 2 or q.shape[1] != self.nv:
             raise PoseError(f"expected poses of {self.nv} joint values, got shape {q.shape}")
@@ -546,28 +600,36 @@ class Engine:
         )
         # Given shapes are the answer in any theory.
         done = first if shapes is not None else self.physics.solve(self, first, skip_implausible)
-        return self.batch_state(done)
+        return self.batch_state(done, ratios)
 
-    def batch_state(self, ev: Evaluation) -> BatchState:
-        """The results of an evaluation as a :class:`BatchState`."""
+    def batch_state(self, ev: Evaluation, ratios: bool = True) -> BatchState:
+        """The results of an evaluation as a :class:`BatchState`.
+
+        Args:
+            ev: the evaluation.
+            ratios: also the links' Euler ratios (``None`` without).
+        """
         q = ev.q
         n = q.shape[0]
         _, oD, oMf_r, oMf_d = ev.chain
         ns = len(ev.key)
         nl = len(self.tables)
         sensor_rot = np.zeros((n, nl, ns, 3))
-        tip_disp = np.zeros((n, nl, 3))
-        tip_rotvec = np.zeros((n, nl, 3))
-        for k, r in enumerate(ev.responses):
-            nc, nf = len(self.sites[k].child_joints), self.sites[k].riding
-            sensor_rot[:, k] = r.rot[:, nc + nf : nc + nf + ns]
+        tip_disp = np.empty((n, nl, 3))
+        tip_rotvec = np.empty((n, nl, 3))
+        for k, (at, r) in enumerate(zip(self._sensor_at, ev.responses, strict=True)):
+            if ns:
+                sensor_rot[:, k] = r.rot[:, at : at + ns]
             tip_disp[:, k] = r.disp[:, -1]
             tip_rotvec[:, k] = r.rot[:, -1]
         end = self.frame_id if ev.all_frames else 0
         # The own tip rotation about the joint axis: (jRb r) · a = r · (jRbᵀ a).
         tip_rotation = (tip_rotvec * self._axis_in_beam).sum(-1)
         force, length, stroke, turns, lever, codes = self.drive.report(ev)
-        return BatchState(
+        euler = None
+        if ratios:
+            euler = euler_ratios(self.tables, ev.loads) if self.tables else np.zeros((n, 0))
+        return BatchState.trusted(
             q=q,
             endpoint_rigid=oMf_r[:, end, :3, 3],
             endpoint_deflected=oMf_d[:, end, :3, 3],
@@ -595,7 +657,7 @@ class Engine:
             joint_turn=turns,
             cylinder_lever=lever,
             cylinder_refusal=codes,
-            euler_ratio=euler_ratios(self.tables, ev.loads) if self.tables else np.zeros((n, 0)),
+            euler_ratio=euler,
             link_names=tuple(t.link.name for t in self.tables),
         )
 
@@ -612,15 +674,17 @@ class Engine:
         jac = np.zeros((n, 6, self.nv))
         p_e = state.endpoint_deflected if deflected else state.endpoint_rigid
         oMi = state.oMi_deflected if deflected else state.oMi_rigid
-        for i in range(1, self.nj):
-            col = self.column[i]
-            rot = oMi[:, i, :3, :3]
-            if self.revolute[i]:
-                axis = rot @ self.subspace[i, 3:]
-                jac[:, :3, col] = cross3(axis, p_e - oMi[:, i, :3, 3])
-                jac[:, 3:, col] = axis
-            else:
-                jac[:, :3, col] = rot @ self.subspace[i, :3]
+        # Every joint at once: the same 3 × 3 products as joint by joint.
+        turning, sliding = self._jacobian_plan
+        if turning[0].size:
+            joints, cols, axes = turning
+            axis = (oMi[:, joints, :3, :3] @ axes)[..., 0]  # (n, k, 3)
+            lever = p_e[:, None] - oMi[:, joints][..., :3, 3]
+            jac[:, :3, cols] = cross3(axis, lever).transpose(0, 2, 1)
+            jac[:, 3:, cols] = axis.transpose(0, 2, 1)
+        if sliding[0].size:
+            joints, cols, axes = sliding
+            jac[:, :3, cols] = (oMi[:, joints, :3, :3] @ axes)[..., 0].transpose(0, 2, 1)
         return jac
 
     def pose_state(
@@ -630,34 +694,49 @@ class Engine:
         if state.oMf_rigid is None or state.oMf_deflected is None:
             raise ValueError("pose_state needs a state evaluated with all_frames=True")
         oMi_r, oMi_d = state.oMi_rigid[i], state.oMi_deflected[i]
+        # One pose evaluated alone: its loads are the state's, not a selection of them.
+        keep = None if state.q.shape[0] == 1 else np.array([i])
+        spans, tip_rotation = state.spans[i].tolist(), state.tip_rotation[i].tolist()
+        # Every link's tip at once: the same 3 × 3 products as link by link.
+        ids = self._link_joints
+        jRb = self._link_jRb
+        u_tip = (jRb @ state.tip_displacement[i][..., None])[..., 0]
+        r_tip = (jRb @ state.tip_rotation_vector[i][..., None])[..., 0]
+        tip_local = self._link_axes * state.spans[i][:, None]
+        rot, rot_d = oMi_r[ids, :3, :3], oMi_d[ids, :3, :3]
+        tip_rigid = (rot @ tip_local[..., None])[..., 0] + oMi_r[ids, :3, 3]
+        tip_bent = (rot_d @ (tip_local + u_tip)[..., None])[..., 0] + oMi_d[ids, :3, 3]
+        elastic_u = (rot @ u_tip[..., None])[..., 0]
+        elastic_r = (rot @ r_tip[..., None])[..., 0]
         links = []
         for k, t in enumerate(self.tables):
             link = t.link
-            j = link.joint_id
-            u_tip = link.jRb @ state.tip_displacement[i, k]
-            r_tip = link.jRb @ state.tip_rotation_vector[i, k]
-            tip_local = link.axis * state.spans[i, k]
-            rot = oMi_r[j, :3, :3]
-            stress = link_stress(link, state.loads[k].select(np.array([i])))
+            loads = state.loads[k]
+            known: tuple[float | None, ...] = (None, None, None)  # no W: no stress
+            if stressed(link.spec):
+                stress = link_stress(link, loads if keep is None else loads.select(keep))
+                known = tuple(
+                    _known(v) for v in (stress.max_stress, stress.max_stress_at, stress.utilisation)
+                )
             links.append(
-                LinkDeflection(
+                LinkDeflection.trusted(
                     name=link.name,
                     joint=link.joint_name,
-                    joint_id=j,
-                    length=float(state.spans[i, k]),
-                    load=state.loads[k].at(i),
+                    joint_id=link.joint_id,
+                    length=spans[k],
+                    load=loads.at(i),
                     stiffness=t.stiffness,
-                    tip_rigid=rot @ tip_local + oMi_r[j, :3, 3],
-                    tip_deflected=oMi_d[j, :3, :3] @ (tip_local + u_tip) + oMi_d[j, :3, 3],
-                    elastic_tip_displacement=rot @ u_tip,
-                    elastic_tip_rotation=rot @ r_tip,
-                    tip_rotation=float(state.tip_rotation[i, k]),
-                    max_stress=_known(stress.max_stress),
-                    max_stress_at=_known(stress.max_stress_at),
-                    utilisation=_known(stress.utilisation),
+                    tip_rigid=tip_rigid[k],
+                    tip_deflected=tip_bent[k],
+                    elastic_tip_displacement=elastic_u[k],
+                    elastic_tip_rotation=elastic_r[k],
+                    tip_rotation=tip_rotation[k],
+                    max_stress=known[0],
+                    max_stress_at=known[1],
+                    utilisation=known[2],
                 )
             )
-        return PoseState(
+        return PoseState.trusted(
             q=state.q[i].copy(),
             joint_names=joint_names,
             frame=frame,

@@ -34,6 +34,7 @@ __all__ = [
     "act_force",
     "cross3",
     "exp3",
+    "lengths",
     "log3",
     "motion_subspaces",
 ]
@@ -42,13 +43,31 @@ __all__ = [
 #: The identity placement (numpy's eye() costs microseconds a call).
 EYE4 = np.eye(4)
 EYE4.flags.writeable = False
+EYE3 = np.eye(3)
+EYE3.flags.writeable = False
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross products of 3-vectors (..., 3), broadcasting (cheaper than ``np.cross``)."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+    # Written into one array: np.stack costs more than the products for small stacks.
+    first = a1 * b2 - a2 * b1
+    out = np.empty(first.shape + (3,))
+    out[..., 0] = first
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
+
+
+def lengths(v: np.ndarray, axis: int = -1) -> np.ndarray:
+    """Euclidean lengths of vectors along ``axis``.
+
+    ``np.linalg.norm``'s own formula (the square root of the summed squares, the same
+    numbers bit for bit) without its argument handling, which costs more than the sum
+    for one pose.
+    """
+    return np.sqrt(np.add.reduce(v * v, axis=axis))
 
 
 def exp3(r: np.ndarray) -> np.ndarray:
@@ -258,6 +277,8 @@ class VectorKinematics:
         for i in range(1, self.nj):
             a = self.subspace[i, 3:]
             self._skew[i] = [[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]]
+        # Rodrigues' constant terms, once: [a]×² of each joint.
+        self._skew2 = self._skew @ self._skew
 
     def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``liMi`` and ``oMi``, (n, njoints, 4, 4)."""
@@ -265,19 +286,23 @@ class VectorKinematics:
         liMi = np.empty((n, self.nj, 4, 4))
         oMi = np.empty((n, self.nj, 4, 4))
         liMi[:, 0] = oMi[:, 0] = EYE4
+        # sin and cos of every joint at once; each joint's motion then on its own (a
+        # stack of every joint's would cost a large batch more in memory than it saves).
+        value = q[:, self.column[1:]]
+        sin, cos = np.sin(value), np.cos(value)
         for i in range(1, self.nj):
-            value = q[:, self.column[i]]
             motion = np.zeros((n, 4, 4))
             motion[:, 3, 3] = 1.0
             if self.revolute[i]:
-                k = self._skew[i]
-                s, c = np.sin(value), np.cos(value)
+                s, c = sin[:, i - 1], cos[:, i - 1]
                 motion[:, :3, :3] = (
-                    np.eye(3) + s[:, None, None] * k + (1.0 - c)[:, None, None] * (k @ k)
+                    EYE3
+                    + s[:, None, None] * self._skew[i]
+                    + (1.0 - c)[:, None, None] * self._skew2[i]
                 )
             else:
-                motion[:, :3, :3] = np.eye(3)
-                motion[:, :3, 3] = value[:, None] * self.subspace[i, :3]
+                motion[:, :3, :3] = EYE3
+                motion[:, :3, 3] = value[:, i - 1, None] * self.subspace[i, :3]
             liMi[:, i] = self.placement0[i] @ motion
             oMi[:, i] = oMi[:, self.parents[i]] @ liMi[:, i]
         return liMi, oMi

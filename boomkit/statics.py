@@ -366,8 +366,12 @@ class LoadCase:
 
     @property
     def gravity(self) -> np.ndarray:
-        """Gravity acceleration in the base frame in [m/s²], (3,)."""
-        return np.array(self.model.gravity.linear)
+        """Gravity acceleration in the base frame in [m/s²], (3,), read-only."""
+        gravity = self.__dict__.get("_gravity")
+        if gravity is None:
+            gravity = self.__dict__["_gravity"] = np.array(self.model.gravity.linear)
+            gravity.flags.writeable = False
+        return gravity
 
 
 @dataclass(frozen=True)
@@ -418,9 +422,20 @@ class LinkLoads:
                 f"{self.forces.shape}, moments {self.moments.shape}"
             )
 
+    @classmethod
+    def trusted(cls, **fields: np.ndarray) -> LinkLoads:
+        """Loads of the engine's own arrays, shaped by construction: unchecked.
+
+        The constructor's checks are for loads a user builds; ``ramps`` and
+        ``ramp_positions`` must be given.
+        """
+        out = object.__new__(cls)
+        out.__dict__.update(fields)  # frozen: not through __setattr__
+        return out
+
     def select(self, keep: np.ndarray) -> LinkLoads:
         """The poses ``keep`` (indices or a mask) of these loads."""
-        return LinkLoads(
+        return LinkLoads.trusted(
             length=self.length[keep],
             q_root=self.q_root[keep],
             q_tip=self.q_tip[keep],
@@ -599,21 +614,21 @@ def euler_ratios(tables: Sequence[LinkTable], loads: Sequence[LinkLoads]) -> np.
     the root at a from it over π²EI/4a², plus the axial self-weight over 7.84 EI/L²
     (the critical total weight of a uniform cantilever), EI the smaller of its two.
     """
-    out = []
-    for t, ld in zip(tables, loads, strict=True):
+    out = np.empty((loads[0].length.shape[0] if loads else 0, len(loads)))
+    for k, (t, ld) in enumerate(zip(tables, loads, strict=True)):
         EI = min(t.stiffness.EI, t.stiffness.EI_lateral)
         L = ld.length
         push = np.maximum(-ld.forces[..., 0], 0.0)
         a = ld.positions
-        point = (push * 4.0 * a * a).sum(axis=1) / (np.pi**2 * EI)
+        point = np.add.reduce(push * 4.0 * a * a, axis=1) / (np.pi**2 * EI)
         # The axial part of the distributed load's resultant (its ramps' too).
         axial = L * (ld.q_root[:, 0] + ld.q_tip[:, 0]) / 2.0
         if ld.ramps.shape[1]:
             span = L[:, None] - ld.ramp_positions
-            axial = axial + (ld.ramps[..., 0] * span * span).sum(axis=1) / 2.0
+            axial = axial + np.add.reduce(ld.ramps[..., 0] * span * span, axis=1) / 2.0
         weight = np.maximum(-axial, 0.0)
-        out.append(point + weight * L * L / (_SELF_WEIGHT_CRITICAL * EI))
-    return np.stack(out, axis=1)
+        out[:, k] = point + weight * L * L / (_SELF_WEIGHT_CRITICAL * EI)
+    return out
 
 
 def current_spans(case: LoadCase, liMi: np.ndarray) -> np.ndarray:
@@ -833,7 +848,7 @@ class _Tabulated:
         u = inputs @ self.matrix
         r = self.ramp_positions.size
         end = 6 + 6 * k
-        return LinkLoads(
+        out = LinkLoads.trusted(
             length=L,
             q_root=u[:, 0:3],
             q_tip=u[:, 3:6],
@@ -843,6 +858,10 @@ class _Tabulated:
             ramps=u[:, end:].reshape(n, r, 3),
             ramp_positions=self.ramp_positions[None].repeat(n, 0),
         )
+        # The same numbers packed as the engine's influence matrices take them (q_root,
+        # q_tip, forces, moments, ramps): it need not pack them again.
+        out.__dict__["_packed"] = u
+        return out
 
 
 def beam_loads(
@@ -884,16 +903,16 @@ def beam_loads(
         inputs = np.zeros((n, layout.size))
         inputs[:, layout.gravity] = case.gravity @ rot_j
         # The distal subtree of each child joint pushes on this link with −f[c].
-        child = inputs[:, layout.child].reshape(n, layout.children, 6)
+        start = layout.child.start
         for i, c in enumerate(t.child_joints):
             rot = liMi[:, c, :3, :3]
             through = wrench[:, c]
             if c in driven and drives is not None:
                 # Through the pin: what the cylinder does not carry.
                 through = through - drives.wrench[:, driven[c]]
-            child[:, i, :3] = -(rot @ through[:, :3, None])[..., 0]
-            child[:, i, 3:] = -(rot @ through[:, 3:, None])[..., 0]
-        inputs[:, layout.child] = child.reshape(n, -1)
+            # Force and moment alike: one product for both.
+            turned = rot[:, None] @ through.reshape(n, 2, 3, 1)
+            inputs[:, start + 6 * i : start + 6 * i + 6] = -turned.reshape(n, 6)
         if t.drives and drives is not None:
             pushes = inputs[:, layout.drive].reshape(n, layout.drives, 3)
             for i, (c, rod_end) in enumerate(t.drives):
