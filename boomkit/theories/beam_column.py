@@ -260,38 +260,45 @@ def beam_column_response(
         return _tapered_response(where, L, coef, terms)
     # The slope has no axial part: a × w = (a_y w_z − a_z w_y, a_z w_x, −a_y w_x); the
     # bending takes the axial force only, the twist the lateral ones. Each component of
-    # I1 then I2 (rows) at every pose (columns), (2 s, n).
+    # I1 then I2 (columns) at every pose (rows), (n, 2 s).
     if where.ndim == 2:
-        # One map for every pose: one matrix product over all of them.
-        columns = np.concatenate([coef[..., 1].T, coef[..., 2].T], axis=1)  # (8, 2 n)
-        a = (where @ columns).reshape(m, -1, 2, n)
-        ay, az = a[:, :, 0], a[:, :, 1]  # (m, 2 s, n)
-        w = terms.transpose(2, 1, 0)[:, :, None, :]  # (3, m, 1, n)
-        bending_y = (az * w[0]).sum(axis=0)
-        bending_z = -(ay * w[0]).sum(axis=0)
-        twist = (ay * w[2] - az * w[1]).sum(axis=0) if np.isfinite(stiffness.GJ) else None
+        # One map for every pose: the products of the slope's coefficients and the load
+        # terms first (m × 8 per pose), then one matrix product over all of them.
+        flat = where.reshape(m, -1, _P.size).transpose(0, 2, 1).reshape(m * _P.size, -1)
+        cy, cz = coef[:, None, :, 1], coef[:, None, :, 2]  # (n, 1, 8)
+        w = terms[..., None]  # (n, m, 3, 1)
+        twisted = np.isfinite(stiffness.GJ)
+        paired = np.empty((3 if twisted else 2, n, m, _P.size))
+        np.multiply(w[:, :, 0], cz, out=paired[0])
+        np.multiply(w[:, :, 0], cy, out=paired[1])
+        if twisted:
+            np.subtract(w[:, :, 2] * cy, w[:, :, 1] * cz, out=paired[2])
+        both = paired.reshape(-1, m * _P.size) @ flat  # (3 n, 2 s)
+        bending_y, bending_z = both[:n], -both[n : 2 * n]
+        twist = both[2 * n :] if twisted else None
     else:
         a = (where @ coef[..., 1:]).reshape(n, m, -1, 2)
         ay, az = a[..., 0], a[..., 1]  # (n, m, 2 s)
-        bending_y = np.einsum("nms,nm->sn", az, terms[..., 0])
-        bending_z = -np.einsum("nms,nm->sn", ay, terms[..., 0])
+        bending_y = np.einsum("nms,nm->ns", az, terms[..., 0])
+        bending_z = -np.einsum("nms,nm->ns", ay, terms[..., 0])
         twist = None
         if np.isfinite(stiffness.GJ):
-            twist = np.einsum("nms,nm->sn", ay, terms[..., 2])
-            twist = twist - np.einsum("nms,nm->sn", az, terms[..., 1])
-    s = bending_y.shape[0] // 2
+            twist = np.einsum("nms,nm->ns", ay, terms[..., 2])
+            twist = twist - np.einsum("nms,nm->ns", az, terms[..., 1])
+    s = bending_y.shape[1] // 2
     # Rotation ∫₀ˣ ΔM/K = L I1/K per component (twist with GJ, the lateral and luffing
     # bending with EI_lateral and EI); deflection v = ∫ rot_z, w = −∫ rot_y.
     rot = np.zeros((n, s, 3))
     disp = np.zeros((n, s, 3))
+    L1, L2 = L[:, None], (L * L)[:, None]
     if twist is not None:
-        rot[..., 0] = (L * twist[:s] / stiffness.GJ).T
+        rot[..., 0] = L1 * twist[:, :s] / stiffness.GJ
     if np.isfinite(stiffness.EI_lateral):
-        rot[..., 1] = (L * bending_y[:s] / stiffness.EI_lateral).T
-        disp[..., 2] = -(L * L * bending_y[s:] / stiffness.EI_lateral).T
+        rot[..., 1] = L1 * bending_y[:, :s] / stiffness.EI_lateral
+        disp[..., 2] = -(L2 * bending_y[:, s:] / stiffness.EI_lateral)
     if np.isfinite(stiffness.EI):
-        rot[..., 2] = (L * bending_z[:s] / stiffness.EI).T
-        disp[..., 1] = (L * L * bending_z[s:] / stiffness.EI).T
+        rot[..., 2] = L1 * bending_z[:, :s] / stiffness.EI
+        disp[..., 1] = L2 * bending_z[:, s:] / stiffness.EI
     return disp, rot
 
 

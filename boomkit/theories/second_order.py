@@ -57,14 +57,19 @@ __all__ = ["SECOND_ORDER_ITERATIONS", "SECOND_ORDER_TOL", "SecondOrder"]
 
 _GAUSS_F, _GAUSS_W, _GAUSS_FIT = GAUSS_F, GAUSS_W, GAUSS_FIT
 _POWERS = np.add.outer(np.arange(_GAUSS_F.size), np.arange(_GAUSS_F.size)).reshape(-1) + 1
-#: Second-order iteration: a pose has converged when no link's tip and not the endpoint
-#: moves by more than this in an iteration [m] …
+#: Second-order iteration: a pose has converged when what is left of the error of its
+#: links' tips and endpoint (about ρ/(1 − ρ) times their last move, ρ the plain
+#: iteration's contraction) is below this [m] …
 SECOND_ORDER_TOL = 1e-7
 #: … within this many iterations, or the pose is refused (Anderson's converges in 2 to 4
 #: on the bundled booms, in under 10 up to 0.99 of a column's buckling load).
 SECOND_ORDER_ITERATIONS = 60
 #: Anderson's memory: the last this many iterates are mixed.
 _MEMORY = 3
+#: … and their last move below the tolerance over this (the error left is taken as at
+#: least this fraction of the last move, whatever ρ: a contraction underestimated from
+#: one step cannot accept a move far beyond the tolerance).
+_LEAST_LEFT = 0.1
 #: The sideways disturbance of the buckling probe: every link's tip by this fraction of
 #: its span (small enough to stay linear, far above the tolerance).
 _PROBE = 1e-4
@@ -302,9 +307,10 @@ class SecondOrder(Theory):
 
         The state iterated is every section's displacement and rotation (from which the
         chain and the loads follow). Each iteration maps the poses still moving
-        (:meth:`_map`); a pose whose tips and endpoint the map moves by less than
-        :data:`SECOND_ORDER_TOL` has converged (its answer is that mapped state, as a
-        plain iteration's would be) and leaves the iteration. The others go on from
+        (:meth:`_map`); a pose whose error left after the map (about ρ/(1 − ρ) times
+        the move of its tips and endpoint, and at least :data:`_LEAST_LEFT` of it) is
+        below :data:`SECOND_ORDER_TOL` has converged (its answer is that mapped state,
+        as a plain iteration's would be) and leaves the iteration. The others go on from
         Anderson's mix of their last iterates, restarted (a plain step) wherever the
         residual grew.
 
@@ -348,9 +354,11 @@ class SecondOrder(Theory):
             if iteration == 2:
                 # The plain iteration's contraction ρ (its second step is plain): what is
                 # left of the error is about ρ/(1 − ρ) times the last change, which the
-                # tolerance bounds near buckling too (ρ → 1), not only where ρ ≪ 1.
+                # tolerance bounds near buckling (ρ → 1) and far from it (ρ ≪ 1: a move
+                # of a few tolerances leaves a small fraction of one, and converges an
+                # iteration earlier), never below a tenth of the move.
                 rho = np.clip(np.nan_to_num(ratio), 0.0, 0.999)
-                left = np.maximum(1.0, rho / (1.0 - rho))
+                left = np.maximum(_LEAST_LEFT, rho / (1.0 - rho))
             done = change * left < SECOND_ORDER_TOL
             if done.any():
                 answer.put(
