@@ -64,7 +64,8 @@ def test_second_order_study_has_its_iterations_and_counts_refusals(tmp_path, cap
     code, _, err = run(capsys, *argv, "--theory", "second-order", "-o", str(out))
     lines = out.read_text().splitlines()
     assert code == 0 and lines[0].endswith("second_order_iterations")
-    assert len(lines) == 2 and int(lines[1].split(",")[-1]) >= 3
+    # Iterated beyond the first map (far from buckling it stops at the second: issue 20).
+    assert len(lines) == 2 and int(lines[1].split(",")[-1]) >= 2
     assert "1 pose(s) left out, deflecting beyond a quarter of the boom's length" in err
 
 
