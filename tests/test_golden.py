@@ -52,13 +52,13 @@ Deliberate changes since:
   tolerance, not its move (a boom far from buckling stops an iteration earlier), and the
   beam-column response of a uniform link sums its terms in another order.
   ``second_order_iterations`` fell from 3.00 to 2.95 and from 3.40 to 2.90 on average
-  (3 and 16 rows); the deflected endpoint moved by at most 4.3e-9 m (2.5e-7 of the
+  (3 and 20 rows); the deflected endpoint moved by at most 4.3e-9 m (2.5e-7 of the
   deviation) and 1.5e-8 m (3.9e-7), ``LINK_w_m`` by 3.3e-9 and 1.5e-9 m, ``exact_dq*``
   by 4.2e-10 and 4.4e-10 rad, the static torques by 5.3e-3 and 6.1e-2 N·m, utilisations
   by 4.2e-9, ``exact_residual_m`` by 1.1e-14 and 6.6e-13 m. Against the fixed point
-  converged to 1e-13 m the endpoints that moved are 4.1e-9 m and 1.4e-8 m off (6.7e-10
-  and 9.5e-9 m before; the files' ten digits resolve 1e-9 to 1e-8 m); against the
-  corotational OpenSees FE (slew 0, 32/64 and 96/192 elements per link, Richardson-
+  converged to 1e-13 m the endpoints that moved (3 and 16 rows) are 4.1e-9 m and 1.4e-8 m
+  off (6.7e-10 and 9.5e-9 m before; the files' ten digits resolve 1e-9 to 1e-8 m); against
+  the corotational OpenSees FE (slew 0, 32/64 and 96/192 elements per link, Richardson-
   extrapolated) they are as close as before, 1.4e-6 and 1.2e-7 m at the median (the moves
   are below what is left beyond second order).
 """
