@@ -23,6 +23,7 @@ from functools import partial
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 import boomkit
 
@@ -40,6 +41,22 @@ def best(func, repeat: int) -> float:
     return min(times)
 
 
+def anchor(boom: boomkit.Boom) -> float:
+    """One rigid-statics call of the boom (Pinocchio FK + RNEA at rest) [s], as scripts/bench.py."""
+    model = boom.model
+    data = model.createData()
+    q = boom.mid_range_pose()
+    v0 = np.zeros(model.nv)
+
+    def calls(count: int = 2000) -> None:
+        for _ in range(count):
+            pin.forwardKinematics(model, data, q)
+            pin.rnea(model, data, q, v0, v0)
+
+    calls(200)
+    return best(calls, 7) / 2000
+
+
 def main() -> int:
     """Print the ratios of second order to first order."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -48,6 +65,8 @@ def main() -> int:
     args = parser.parse_args()
     for name in ("boom_24m_3r", "boom_52m_5rz"):
         boom = boomkit.load(ROOT / "urdf" / f"{name}.urdf")
+        rigid = anchor(boom)
+        print(f"{name}: one rigid-statics call (the anchor) {rigid * 1e6:.2f} µs", flush=True)
         rng = np.random.default_rng(0)
         lo, hi = np.maximum(boom.lower, -np.pi), np.minimum(boom.upper, np.pi)
         for n in args.poses:
@@ -59,8 +78,9 @@ def main() -> int:
                 )
                 label = methods[0] if methods else "deflection"
                 print(
-                    f"{name} {n} poses, {label}: first {first / n * 1e6:.1f} µs/pose, "
-                    f"second {second / n * 1e6:.1f} µs/pose: {second / first:.1f}×",
+                    f"{name} {n} poses, {label}: first {first / n * 1e6:.1f} µs/pose "
+                    f"({first / n / rigid:.1f} anchors), second {second / n * 1e6:.1f} µs/pose "
+                    f"({second / n / rigid:.1f} anchors): {second / first:.1f}×",
                     flush=True,
                 )
             engine = boom.engine(theory=SECOND)
@@ -79,7 +99,8 @@ def main() -> int:
         first = best(partial(boom.pose, q), 200)
         second = best(partial(boom.pose, q, theory=SECOND), 100)
         print(
-            f"{name} one Boom.pose: first {first * 1e6:.0f} µs, second {second * 1e6:.0f} µs: "
+            f"{name} one Boom.pose: first {first * 1e6:.0f} µs ({first / rigid:.0f} anchors), "
+            f"second {second * 1e6:.0f} µs ({second / rigid:.0f} anchors): "
             f"{second / first:.1f}× (target ≤ 3×)",
             flush=True,
         )
