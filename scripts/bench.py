@@ -89,6 +89,23 @@ def best(func, repeat: int) -> float:
     return min(times)
 
 
+def process_and_imports(
+    command: list[str], imports: list[str], env: dict[str, str], runs: int = 7
+) -> tuple[float, float]:
+    """Shortest wall times of a command and of the imports alone [s], runs interleaved.
+
+    Interleaved, so that the machine's load moves both alike; the first run of each
+    fills the bytecode cache where there is one.
+    """
+    times: tuple[list[float], list[float]] = ([], [])
+    for _ in range(runs + 1):
+        for out, argv in zip(times, (command, imports), strict=True):
+            start = time.perf_counter()
+            subprocess.run(argv, check=True, capture_output=True, env=env)
+            out.append(time.perf_counter() - start)
+    return min(times[0][1:]), min(times[1][1:])
+
+
 def verdict(name: str, value: float) -> str:
     """The target and the earlier figure for a result, and whether it is met."""
     target, unit, before = TARGETS[name]
@@ -171,7 +188,15 @@ def main() -> int:
     }
     exe = Path(sys.executable).with_name("boomkit")
     command = [str(exe), "pose", str(urdf), "--q", "0", "5", "-5", "35"]
-    process = best(lambda: subprocess.run(command, check=True, capture_output=True), 5)
+    imports = [sys.executable, "-c", "import numpy, pinocchio"]
+    with tempfile.TemporaryDirectory() as cache:
+        # As installed: boomkit's bytecode cached (as pip leaves it), not compiled at
+        # every start as it is where PYTHONDONTWRITEBYTECODE is set; that figure too.
+        installed = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        installed["PYTHONPYCACHEPREFIX"] = cache
+        process, import_s = process_and_imports(command, imports, installed)
+    compiling = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+    process_compiling, import_compiling = process_and_imports(command, imports, compiling)
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "x.csv"
         study_cmd = [
@@ -199,8 +224,6 @@ def main() -> int:
 
     statics_calls(200)
     anchor_us = best(statics_calls, 7) / 2000 * 1e6
-    imports = [sys.executable, "-c", "import numpy, pinocchio"]
-    import_s = best(lambda: subprocess.run(imports, check=True, capture_output=True), 5)
     second_one = (
         best(lambda: [boom.pose(q1, theory="second-order") for _ in range(50)], 5) / 50 * 1e6
     )
@@ -217,6 +240,10 @@ def main() -> int:
     results["anchors"] = {"rigid statics call [µs]": anchor_us, "imports [s]": import_s}
     results["second order, one pose [µs]"] = second_one
     results["boomkit pose, whole process"] = process
+    results["boomkit pose, whole process, compiling boomkit at every start"] = {
+        "pose [s]": process_compiling, "imports [s]": import_compiling,
+        "ratio": process_compiling / import_compiling,
+    }  # fmt: skip
     ratios["boomkit pose, whole process"] = process / import_s
     # The compensators in a 1 kHz loop, measured as examples/control_loop.py measures
     # them (each call's latency, the first, cold one apart), each against one
@@ -275,7 +302,9 @@ def main() -> int:
         print(f"{name:<38} {value:>12,.0f} µs   {mark}")
     print(
         f"{'boomkit pose, whole process':<38} {process:>12.2f} s    "
-        f"{verdict('boomkit pose, whole process', process)}"
+        f"{verdict('boomkit pose, whole process', process)} (bytecode cached, as installed; "
+        f"compiling boomkit at every start, PYTHONDONTWRITEBYTECODE: {process_compiling:.2f} s, "
+        f"{process_compiling / import_compiling:.2f}× the imports)"
     )
     print(
         f"{f'boomkit study --random {args.study_rows} --method none':<38} "
