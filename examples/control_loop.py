@@ -54,6 +54,9 @@ def rigid_statics_us(boom: boomkit.Boom, q: np.ndarray, calls: int = 2000) -> fl
     model = boom.model
     data = model.createData()
     v0 = np.zeros(model.nv)
+    for _ in range(200):  # warm: the first calls fill the caches
+        pin.forwardKinematics(model, data, q)
+        pin.rnea(model, data, q, v0, v0)
     best = np.inf
     for _ in range(7):
         start = time.perf_counter()

@@ -34,6 +34,7 @@ from control_loop import BOOMS as LOOP_BOOMS  # noqa: E402
 from control_loop import measure as measure_loop  # noqa: E402
 from fe_model import ELEMENTS_PER_LINK, fe_endpoint_displacement  # noqa: E402
 from fe_opensees import opensees_endpoint_displacement  # noqa: E402
+from timing import best, rigid_statics_us  # noqa: E402
 
 import boomkit  # noqa: E402
 from boomkit.compensation import compensate  # noqa: E402
@@ -77,16 +78,6 @@ RATIO_TARGETS: dict[str, tuple[float | None, str]] = {
     "target compensator, 1 kHz loop p99, 24 m": (None, "rigid statics call of the boom"),
     "target compensator, 1 kHz loop p99, 52 m": (None, "rigid statics call of the boom"),
 }
-
-
-def best(func, repeat: int) -> float:
-    """Shortest wall time of ``func()`` over ``repeat`` runs [s]."""
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def process_and_imports(
@@ -215,15 +206,7 @@ def main() -> int:
     single["Boom.path, per sample"] = best(lambda: boom.path(line, step=0.1), 3) / samples * 1e6
     results["single"] = single
     # The anchors of the ratios (issue 20): one rigid-statics call, and the imports alone.
-    v0 = np.zeros(model.nv)
-
-    def statics_calls(count: int = 2000) -> None:
-        for _ in range(count):
-            pin.forwardKinematics(model, data, q1)
-            pin.rnea(model, data, q1, v0, v0)
-
-    statics_calls(200)
-    anchor_us = best(statics_calls, 7) / 2000 * 1e6
+    anchor_us = rigid_statics_us(boom, q1)
     second_one = (
         best(lambda: [boom.pose(q1, theory="second-order") for _ in range(50)], 5) / 50 * 1e6
     )

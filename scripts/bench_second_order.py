@@ -18,43 +18,24 @@ products) slows far more than first order. ``OPENBLAS_NUM_THREADS=1`` takes that
 from __future__ import annotations
 
 import argparse
-import time
+import sys
 from functools import partial
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 
 import boomkit
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "scripts"))
+from timing import best, rigid_statics_us  # noqa: E402
+
 SECOND = "second-order"
 
 
-def best(func, repeat: int) -> float:
-    """Shortest wall time of ``func()`` over ``repeat`` runs [s]."""
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - start)
-    return min(times)
-
-
 def anchor(boom: boomkit.Boom) -> float:
-    """One rigid-statics call of the boom (Pinocchio FK + RNEA at rest) [s], as scripts/bench.py."""
-    model = boom.model
-    data = model.createData()
-    q = boom.mid_range_pose()
-    v0 = np.zeros(model.nv)
-
-    def calls(count: int = 2000) -> None:
-        for _ in range(count):
-            pin.forwardKinematics(model, data, q)
-            pin.rnea(model, data, q, v0, v0)
-
-    calls(200)
-    return best(calls, 7) / 2000
+    """One rigid-statics call of the boom at its mid-range pose [s] (:mod:`timing`)."""
+    return rigid_statics_us(boom, boom.mid_range_pose()) * 1e-6
 
 
 def main() -> int:
