@@ -428,25 +428,32 @@ def _bounded_step(
     """
     jp, jo = jac[:, :3], jac[:, 3:]
     moved = np.zeros_like(q)
+    dq = np.empty_like(q)
+    # The poses whose step is (re)solved: all, then those a joint of which stopped (the
+    # others' steps would come out the same again: their joints and errors are as before).
+    todo = np.arange(q.shape[0])
     for _ in range(q.shape[1]):
-        mask = free[rows]
-        left_p = e_p - np.einsum("nij,nj->ni", jp, moved)
-        left_o = e_o - np.einsum("nij,nj->ni", jo, moved)
-        dq = prioritised_step(jp * mask[:, None, :], jo * mask[:, None, :], left_p, left_o)
-        dq = dq * mask
-        stepped = q + moved + dq
+        mask = free[rows[todo]]
+        t_jp, t_jo, t_moved, t_q = jp[todo], jo[todo], moved[todo], q[todo]
+        left_p = e_p[todo] - np.einsum("nij,nj->ni", t_jp, t_moved)
+        left_o = e_o[todo] - np.einsum("nij,nj->ni", t_jo, t_moved)
+        step = prioritised_step(t_jp * mask[:, None, :], t_jo * mask[:, None, :], left_p, left_o)
+        step = step * mask
+        dq[todo] = step
+        stepped = t_q + t_moved + step
         out = ((stepped < lower) | (stepped > upper)) & mask
         if not out.any():
             break
         # Only the joint the step meets its limit first stops (one per pose and pass):
         # the others' steps were solved with it moving on, and are solved again.
         bound = np.where(stepped < lower, lower, upper)
-        reach = np.where(out, (bound - q - moved) / np.where(dq == 0.0, 1.0, dq), np.inf)
+        reach = np.where(out, (bound - t_q - t_moved) / np.where(step == 0.0, 1.0, step), np.inf)
         r = np.flatnonzero(out.any(axis=1))
         c = np.argmin(reach[r], axis=1)
-        moved[r, c] = bound[r, c] - q[r, c]
-        free[rows[r], c] = False
-        limited[rows[r], c] = True
+        todo = todo[r]
+        moved[todo, c] = bound[r, c] - q[todo, c]
+        free[rows[todo], c] = False
+        limited[rows[todo], c] = True
     return np.clip(q + moved + dq, lower, upper)
 
 

@@ -670,16 +670,27 @@ class Engine:
         For 1-DoF joints this is Pinocchio's LOCAL_WORLD_ALIGNED frame Jacobian of the
         deflected model; the tests compare the two.
         """
-        n = state.q.shape[0]
-        jac = np.zeros((n, 6, self.nv))
-        p_e = state.endpoint_deflected if deflected else state.endpoint_rigid
-        oMi = state.oMi_deflected if deflected else state.oMi_rigid
+        if deflected:
+            return self.chain_jacobian(state.endpoint_deflected, state.oMi_deflected)
+        return self.chain_jacobian(state.endpoint_rigid, state.oMi_rigid)
+
+    def chain_jacobian(self, p_e: np.ndarray, oMi: np.ndarray) -> np.ndarray:
+        """The endpoint frame Jacobian (n, 6, nv) of a chain of joint placements.
+
+        :meth:`jacobian` of a state's arrays, for a solver that keeps only those of its
+        poses still iterating rather than a whole state of them.
+
+        Args:
+            p_e: the endpoints [m], (n, 3).
+            oMi: the joint placements, (n, njoints, 4, 4).
+        """
+        jac = np.zeros((p_e.shape[0], 6, self.nv))
         # Every joint at once: the same 3 × 3 products as joint by joint.
         turning, sliding = self._jacobian_plan
         if turning[0].size:
             joints, cols, axes = turning
             axis = (oMi[:, joints, :3, :3] @ axes)[..., 0]  # (n, k, 3)
-            lever = p_e[:, None] - oMi[:, joints][..., :3, 3]
+            lever = p_e[:, None] - oMi[..., :3, 3][:, joints]
             jac[:, :3, cols] = cross3(axis, lever).transpose(0, 2, 1)
             jac[:, 3:, cols] = axis.transpose(0, 2, 1)
         if sliding[0].size:
