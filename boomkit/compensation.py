@@ -523,13 +523,13 @@ def exact_newton(
     best_err = np.full(n, np.inf)
     best_q, best_p, best_r = q.copy(), np.empty((n, 3)), np.empty((n, 3, 3))
 
-    def remember(rows: np.ndarray, err: np.ndarray, now: BatchState) -> None:
+    def remember(rows: np.ndarray, err: np.ndarray, p_d: np.ndarray, r_d: np.ndarray) -> None:
         better = err < best_err[rows]
         where = rows[better]
         best_err[where] = err[better]
         best_q[where] = q[where]
-        best_p[where] = now.endpoint_deflected[better]
-        best_r[where] = now.rotation_deflected[better]
+        best_p[where] = p_d[better]
+        best_r[where] = r_d[better]
 
     def settle(rows: np.ndarray, err: np.ndarray) -> None:
         worse = rows[err > best_err[rows] + POSITION_TOL]
@@ -540,11 +540,15 @@ def exact_newton(
         at_limit = (best_q[worse] <= lower) | (best_q[worse] >= upper)
         limited[worse] &= at_limit
 
+    whole: BatchState | None = state
+    # Only the endpoint frames and the joint placements of the state are read: those of
+    # the poses still iterating are kept, not a selection of the whole state.
+    p_d, r_d, oMi_d = state.endpoint_deflected, state.rotation_deflected, state.oMi_deflected
     for iteration in range(1, max_iterations + 1):
-        e_p = p_t[active] - state.endpoint_deflected
+        e_p = p_t[active] - p_d
         err = lengths(e_p, axis=1)
-        remember(active, err, state)
-        e_o = log3(r_t[active] @ np.swapaxes(state.rotation_deflected, 1, 2))
+        remember(active, err, p_d, r_d)
+        e_o = log3(r_t[active] @ np.swapaxes(r_d, 1, 2))
         norm_o = lengths(e_o, axis=1)
         done = (err < POSITION_TOL) & (
             (norm_o < ORIENTATION_TOL) | (np.abs(previous[active] - norm_o) < 1e-12)
@@ -552,32 +556,38 @@ def exact_newton(
         done |= ~free[active].any(axis=1)
         finished = active[done]
         iterations[finished] = iteration - 1
-        final_p[finished] = state.endpoint_deflected[done]
-        final_r[finished] = state.rotation_deflected[done]
+        final_p[finished] = p_d[done]
+        final_r[finished] = r_d[done]
         settle(finished, err[done])
         keep = ~done
         if not keep.any():
-            return q, iterations, final_p, final_r, _whole(state, n, q, active)
+            return q, iterations, final_p, final_r, _whole(whole, n, q, active)
         if not keep.all():
             active, e_p, e_o = active[keep], e_p[keep], e_o[keep]
-            state = state.select(keep)
+            p_d, oMi_d = p_d[keep], oMi_d[keep]
             norm_o = norm_o[keep]
         previous[active] = norm_o
         q[active] = _bounded_step(
-            engine.jacobian(state), e_p, e_o, q[active], active, free, limited, lower, upper
-        )
-        state = _evaluate(engine, q[active], source, active)
-    final_p[active] = state.endpoint_deflected
-    final_r[active] = state.rotation_deflected
-    err = lengths(p_t[active] - state.endpoint_deflected, axis=1)
-    remember(active, err, state)
+            engine.chain_jacobian(p_d, oMi_d), e_p, e_o, q[active], active, free, limited,
+            lower, upper,
+        )  # fmt: skip
+        whole = _evaluate(engine, q[active], source, active)
+        p_d, r_d, oMi_d = whole.endpoint_deflected, whole.rotation_deflected, whole.oMi_deflected
+    final_p[active] = p_d
+    final_r[active] = r_d
+    err = lengths(p_t[active] - p_d, axis=1)
+    remember(active, err, p_d, r_d)
     settle(active, err)
-    return q, iterations, final_p, final_r, _whole(state, n, q, active)
+    return q, iterations, final_p, final_r, _whole(whole, n, q, active)
 
 
-def _whole(state: BatchState, n: int, q: np.ndarray, active: np.ndarray) -> BatchState | None:
+def _whole(
+    state: BatchState | None, n: int, q: np.ndarray, active: np.ndarray
+) -> BatchState | None:
     """``state`` when it is of all n poses and at their answers ``q``, else ``None``."""
-    return state if active.size == n and np.array_equal(state.q, q) else None
+    if state is None or active.size != n:
+        return None
+    return state if np.array_equal(state.q, q) else None
 
 
 def check_method(method: object) -> None:
