@@ -32,7 +32,7 @@ answer does not depend on the poses that share its batch.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Literal, Protocol, overload
 
 import numpy as np
 
@@ -253,7 +253,21 @@ def slewing_joints(boom: BoomModel) -> np.ndarray:
     return out
 
 
-def _min_norm(a: np.ndarray, b: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+@overload
+def _min_norm(
+    a: np.ndarray, b: np.ndarray, tol: np.ndarray, null_space: Literal[True] = ...
+) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+@overload
+def _min_norm(
+    a: np.ndarray, b: np.ndarray, tol: np.ndarray, null_space: Literal[False]
+) -> tuple[np.ndarray, None]: ...
+
+
+def _min_norm(
+    a: np.ndarray, b: np.ndarray, tol: np.ndarray, null_space: bool = True
+) -> tuple[np.ndarray, np.ndarray | None]:
     """Minimum-norm least-squares solutions of a x = b for stacks, and each null space.
 
     Singular values of a (n, 3, nv) at or below ``tol`` (n,) count as zero. Through the
@@ -262,7 +276,8 @@ def _min_norm(a: np.ndarray, b: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray
     ``tol``, those poses alone take an SVD of a.
 
     Returns:
-        x (n, nv), and the projector onto the null space of each a, (n, nv, nv).
+        x (n, nv), and the projector onto the null space of each a, (n, nv, nv), or
+        ``None`` with ``null_space=False`` (a caller that does not read it).
     """
     n, _, nv = a.shape
     a_t = a.transpose(0, 2, 1)
@@ -277,7 +292,7 @@ def _min_norm(a: np.ndarray, b: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray
     # Pseudo-inverse aᵀ (a aᵀ)⁺ = aᵀ U diag(1/w) Uᵀ.
     pinv = a_t @ (u * inv[:, None, :]) @ u.transpose(0, 2, 1)
     x = np.einsum("nij,nj->ni", pinv, b)
-    null = np.eye(nv) - pinv @ a
+    null = np.eye(nv) - pinv @ a if null_space else None
     if unsure.any():
         sub = np.flatnonzero(unsure)
         us, sv, vt = np.linalg.svd(a[sub], full_matrices=True)
@@ -288,7 +303,8 @@ def _min_norm(a: np.ndarray, b: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray
         )
         x[sub] = np.einsum("nk,nkj->nj", coef, vt[:, :k])
         rows = vt[:, :k] * good[..., None]
-        null[sub] = np.eye(nv) - np.einsum("nki,nkj->nij", rows, rows)
+        if null is not None:
+            null[sub] = np.eye(nv) - np.einsum("nki,nkj->nij", rows, rows)
     return x, null
 
 
@@ -313,7 +329,7 @@ def prioritised_step(
     scale = np.maximum(np.abs(jp).max(axis=(1, 2), initial=0.0), 1.0)
     dq, null = _min_norm(jp, e_p, POSITION_RCOND * scale)
     residual = e_o - np.einsum("nij,nj->ni", jo, dq)
-    z, _ = _min_norm(jo @ null, residual, np.full(jp.shape[0], ORIENTATION_FLOOR))
+    z, _ = _min_norm(jo @ null, residual, np.full(jp.shape[0], ORIENTATION_FLOOR), False)
     step = dq + np.einsum("nij,nj->ni", null, z)
     largest = np.abs(step).max(axis=1, keepdims=True)
     return step * np.minimum(1.0, MAX_STEP / np.maximum(largest, 1e-300))
