@@ -104,6 +104,37 @@ class _Sites:
         return len(self.frames) + self.drive_x.size
 
 
+_XYZ = np.arange(3)[None, :]
+
+
+def _coordinate_axes(axes: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Which coordinate axis each of ``axes`` (k, 3) is and its sign, if all are one."""
+    which = np.argmax(np.abs(axes), axis=1)
+    sign = axes[np.arange(axes.shape[0]), which]
+    unit = np.zeros_like(axes)
+    unit[np.arange(axes.shape[0]), which] = sign
+    return (which, sign) if np.array_equal(unit, axes) and np.all(np.abs(sign) == 1) else None
+
+
+def _axes_in_base(
+    oMi: np.ndarray,
+    joints: np.ndarray,
+    axes: np.ndarray,
+    coordinate: tuple[np.ndarray, np.ndarray] | None,
+) -> np.ndarray:
+    """The joints' axes ``axes`` (k, 3, 1) in base-frame axes, (n, k, 3): R a.
+
+    A coordinate axis ± e_j picks ± the column j of R: the product's own bits (its
+    other terms are zeros), including the +0 its sum gives where that entry is ±0.
+    """
+    if coordinate is None:
+        return (oMi[:, joints, :3, :3] @ axes)[..., 0]
+    which, sign = coordinate
+    out = oMi[:, joints[:, None], _XYZ, which[:, None]] * sign[:, None]
+    out += 0.0  # −0 → +0, as the sum of the product's terms
+    return out
+
+
 class Engine:
     """The physics of one boom under one load case, for n poses at once.
 
@@ -160,12 +191,14 @@ class Engine:
         self.parents = [int(p) for p in model.parents]
         self.revolute, self.subspace, self.column = motion_subspaces(model)
         #: The revolute then the prismatic joints for :meth:`jacobian`: their ids, their
-        #: columns in q and their axes (angular, then linear), (k, 3, 1).
+        #: columns in q, their axes (angular, then linear), (k, 3, 1), and where every
+        #: axis is ± a coordinate axis, which (k,) and its sign (k,).
         self._jacobian_plan = tuple(
             (
                 np.flatnonzero(kind),
                 self.column[kind],
                 self.subspace[kind][:, part, None],
+                _coordinate_axes(self.subspace[kind][:, part]),
             )
             for kind, part in (
                 (self.revolute & (np.arange(self.nj) > 0), slice(3, 6)),
@@ -688,14 +721,14 @@ class Engine:
         # Every joint at once: the same 3 × 3 products as joint by joint.
         turning, sliding = self._jacobian_plan
         if turning[0].size:
-            joints, cols, axes = turning
-            axis = (oMi[:, joints, :3, :3] @ axes)[..., 0]  # (n, k, 3)
+            joints, cols, axes, coordinate = turning
+            axis = _axes_in_base(oMi, joints, axes, coordinate)  # (n, k, 3)
             lever = p_e[:, None] - oMi[..., :3, 3][:, joints]
             jac[:, :3, cols] = cross3(axis, lever).transpose(0, 2, 1)
             jac[:, 3:, cols] = axis.transpose(0, 2, 1)
         if sliding[0].size:
-            joints, cols, axes = sliding
-            jac[:, :3, cols] = (oMi[:, joints, :3, :3] @ axes)[..., 0].transpose(0, 2, 1)
+            joints, cols, axes, coordinate = sliding
+            jac[:, :3, cols] = _axes_in_base(oMi, joints, axes, coordinate).transpose(0, 2, 1)
         return jac
 
     def pose_state(
