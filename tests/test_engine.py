@@ -92,6 +92,64 @@ def test_jacobian_equals_pinocchio_on_the_deflected_model(boom):
         np.testing.assert_allclose(jac[k], ref, atol=1e-11)
 
 
+@pytest.mark.parametrize("backend", ["vector", "pinocchio"])
+def test_jacobian_of_coordinate_axes_has_the_bits_of_the_axis_product(boom, backend):
+    """Picking ± a column of each joint's rotation is R a to the bit, zeros' signs included."""
+    engine = boom.engine(boomkit.Load(wind_pressure=250.0), None, backend)
+    state = engine.evaluate(_poses(boom, 40, seed=31))
+    plan = engine._jacobian_plan
+    assert all(part[3] is not None for part in plan if part[0].size)  # the picking path
+    picked = engine.jacobian(state), engine.jacobian(state, deflected=False)
+    engine._jacobian_plan = tuple((j, c, a, None) for j, c, a, _ in plan)  # R a as a product
+    product = engine.jacobian(state), engine.jacobian(state, deflected=False)
+    for a, b in zip(picked, product, strict=True):
+        assert np.array_equal(a.view(np.int64), b.view(np.int64))
+
+
+OBLIQUE = """
+  <link name="base"/>
+  <joint name="slew" type="revolute">
+    <parent link="base"/><child link="turret"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/>
+  </joint>
+  <link name="turret">
+    <inertial><mass value="50"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/>
+    </inertial>
+  </link>
+  <joint name="luff" type="revolute">
+    <parent link="turret"/><child link="arm"/><origin xyz="0.2 0 1"/><axis xyz="0 -0.6 0.8"/>
+    <limit lower="-1.5" upper="1.5" effort="1" velocity="1"/>
+  </joint>
+  <link name="arm">
+    <inertial><origin xyz="1.7 0 0"/><mass value="120"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+  </link>
+  <joint name="ext" type="prismatic">
+    <parent link="arm"/><child link="tele"/><origin xyz="3 0 0"/><axis xyz="0.8 0.6 0"/>
+    <limit lower="0" upper="2" effort="1" velocity="1"/>
+  </joint>
+  <link name="tele">
+    <inertial><origin xyz="0.5 0 0"/><mass value="80"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+  </link>
+"""
+
+
+@pytest.mark.parametrize("backend", ["vector", "pinocchio"])
+def test_jacobian_of_oblique_axes_is_pinocchios(write_urdf, backend):
+    """Axes off the coordinate axes (the product path), revolute and prismatic: Pinocchio's."""
+    boom = boomkit.load(write_urdf(OBLIQUE, "oblique.urdf"))
+    engine = boom.engine(None, None, backend)
+    assert engine._jacobian_plan[0][3] is None and engine._jacobian_plan[1][3] is None
+    q = np.array([[0.3, 0.2, 0.0], [-1.0, 0.9, 1.5], [2.0, -0.4, 0.7]])
+    jac = engine.jacobian(engine.evaluate(q), deflected=False)
+    fid = boom.boom_model.frame_id(boom.default_frame)
+    data = boom.model.createData()
+    for k, qk in enumerate(q):
+        ref = pin.computeFrameJacobian(boom.model, data, qk, fid, pin.LOCAL_WORLD_ALIGNED)
+        np.testing.assert_allclose(jac[k], ref, atol=1e-12)
+
+
 @pytest.mark.parametrize("method", ["paper", "exact", "none"])
 def test_batch_compensation_equals_per_pose(boom, method):
     """Batched commands equal compensate()'s, including a pose clamped at a joint limit."""
