@@ -448,11 +448,11 @@ def _bounded_step(
     # The poses whose step is (re)solved: all, then those a joint of which stopped (the
     # others' steps would come out the same again: their joints and errors are as before).
     todo = np.arange(q.shape[0])
+    t_jp, t_jo, t_moved, t_q, t_ep, t_eo = jp, jo, moved, q, e_p, e_o
     for _ in range(q.shape[1]):
         mask = free[rows[todo]]
-        t_jp, t_jo, t_moved, t_q = jp[todo], jo[todo], moved[todo], q[todo]
-        left_p = e_p[todo] - np.einsum("nij,nj->ni", t_jp, t_moved)
-        left_o = e_o[todo] - np.einsum("nij,nj->ni", t_jo, t_moved)
+        left_p = t_ep - np.einsum("nij,nj->ni", t_jp, t_moved)
+        left_o = t_eo - np.einsum("nij,nj->ni", t_jo, t_moved)
         step = prioritised_step(t_jp * mask[:, None, :], t_jo * mask[:, None, :], left_p, left_o)
         step = step * mask
         dq[todo] = step
@@ -470,6 +470,8 @@ def _bounded_step(
         moved[todo, c] = bound[r, c] - q[todo, c]
         free[rows[todo], c] = False
         limited[rows[todo], c] = True
+        t_jp, t_jo, t_moved, t_q = jp[todo], jo[todo], moved[todo], q[todo]
+        t_ep, t_eo = e_p[todo], e_o[todo]
     return np.clip(q + moved + dq, lower, upper)
 
 
