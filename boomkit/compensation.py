@@ -558,7 +558,7 @@ def exact_newton(
         at_limit = (best_q[worse] <= lower) | (best_q[worse] >= upper)
         limited[worse] &= at_limit
 
-    whole: BatchState | None = state
+    whole = state  # the last evaluation (of the poses then iterating)
     # Only the endpoint frames and the joint placements of the state are read: those of
     # the poses still iterating are kept, not a selection of the whole state.
     p_d, r_d, oMi_d = state.endpoint_deflected, state.rotation_deflected, state.oMi_deflected
@@ -599,13 +599,9 @@ def exact_newton(
     return q, iterations, final_p, final_r, _whole(whole, n, q, active)
 
 
-def _whole(
-    state: BatchState | None, n: int, q: np.ndarray, active: np.ndarray
-) -> BatchState | None:
+def _whole(state: BatchState, n: int, q: np.ndarray, active: np.ndarray) -> BatchState | None:
     """``state`` when it is of all n poses and at their answers ``q``, else ``None``."""
-    if state is None or active.size != n:
-        return None
-    return state if np.array_equal(state.q, q) else None
+    return state if active.size == n and np.array_equal(state.q, q) else None
 
 
 def check_method(method: object) -> None:
