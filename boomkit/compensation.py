@@ -32,7 +32,7 @@ answer does not depend on the poses that share its batch.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Literal, Protocol, overload
 
 import numpy as np
 
@@ -253,7 +253,21 @@ def slewing_joints(boom: BoomModel) -> np.ndarray:
     return out
 
 
-def _min_norm(a: np.ndarray, b: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+@overload
+def _min_norm(
+    a: np.ndarray, b: np.ndarray, tol: np.ndarray, null_space: Literal[True] = ...
+) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+@overload
+def _min_norm(
+    a: np.ndarray, b: np.ndarray, tol: np.ndarray, null_space: Literal[False]
+) -> tuple[np.ndarray, None]: ...
+
+
+def _min_norm(
+    a: np.ndarray, b: np.ndarray, tol: np.ndarray, null_space: bool = True
+) -> tuple[np.ndarray, np.ndarray | None]:
     """Minimum-norm least-squares solutions of a x = b for stacks, and each null space.
 
     Singular values of a (n, 3, nv) at or below ``tol`` (n,) count as zero. Through the
@@ -262,7 +276,8 @@ def _min_norm(a: np.ndarray, b: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray
     ``tol``, those poses alone take an SVD of a.
 
     Returns:
-        x (n, nv), and the projector onto the null space of each a, (n, nv, nv).
+        x (n, nv), and the projector onto the null space of each a, (n, nv, nv), or
+        ``None`` with ``null_space=False`` (a caller that does not read it).
     """
     n, _, nv = a.shape
     a_t = a.transpose(0, 2, 1)
@@ -277,7 +292,7 @@ def _min_norm(a: np.ndarray, b: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray
     # Pseudo-inverse aᵀ (a aᵀ)⁺ = aᵀ U diag(1/w) Uᵀ.
     pinv = a_t @ (u * inv[:, None, :]) @ u.transpose(0, 2, 1)
     x = np.einsum("nij,nj->ni", pinv, b)
-    null = np.eye(nv) - pinv @ a
+    null = np.eye(nv) - pinv @ a if null_space else None
     if unsure.any():
         sub = np.flatnonzero(unsure)
         us, sv, vt = np.linalg.svd(a[sub], full_matrices=True)
@@ -288,7 +303,8 @@ def _min_norm(a: np.ndarray, b: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray
         )
         x[sub] = np.einsum("nk,nkj->nj", coef, vt[:, :k])
         rows = vt[:, :k] * good[..., None]
-        null[sub] = np.eye(nv) - np.einsum("nki,nkj->nij", rows, rows)
+        if null is not None:
+            null[sub] = np.eye(nv) - np.einsum("nki,nkj->nij", rows, rows)
     return x, null
 
 
@@ -313,7 +329,7 @@ def prioritised_step(
     scale = np.maximum(np.abs(jp).max(axis=(1, 2), initial=0.0), 1.0)
     dq, null = _min_norm(jp, e_p, POSITION_RCOND * scale)
     residual = e_o - np.einsum("nij,nj->ni", jo, dq)
-    z, _ = _min_norm(jo @ null, residual, np.full(jp.shape[0], ORIENTATION_FLOOR))
+    z, _ = _min_norm(jo @ null, residual, np.full(jp.shape[0], ORIENTATION_FLOOR), False)
     step = dq + np.einsum("nij,nj->ni", null, z)
     largest = np.abs(step).max(axis=1, keepdims=True)
     return step * np.minimum(1.0, MAX_STEP / np.maximum(largest, 1e-300))
@@ -428,25 +444,34 @@ def _bounded_step(
     """
     jp, jo = jac[:, :3], jac[:, 3:]
     moved = np.zeros_like(q)
+    dq = np.empty_like(q)
+    # The poses whose step is (re)solved: all, then those a joint of which stopped (the
+    # others' steps would come out the same again: their joints and errors are as before).
+    todo = np.arange(q.shape[0])
+    t_jp, t_jo, t_moved, t_q, t_ep, t_eo = jp, jo, moved, q, e_p, e_o
     for _ in range(q.shape[1]):
-        mask = free[rows]
-        left_p = e_p - np.einsum("nij,nj->ni", jp, moved)
-        left_o = e_o - np.einsum("nij,nj->ni", jo, moved)
-        dq = prioritised_step(jp * mask[:, None, :], jo * mask[:, None, :], left_p, left_o)
-        dq = dq * mask
-        stepped = q + moved + dq
+        mask = free[rows[todo]]
+        left_p = t_ep - np.einsum("nij,nj->ni", t_jp, t_moved)
+        left_o = t_eo - np.einsum("nij,nj->ni", t_jo, t_moved)
+        step = prioritised_step(t_jp * mask[:, None, :], t_jo * mask[:, None, :], left_p, left_o)
+        step = step * mask
+        dq[todo] = step
+        stepped = t_q + t_moved + step
         out = ((stepped < lower) | (stepped > upper)) & mask
         if not out.any():
             break
         # Only the joint the step meets its limit first stops (one per pose and pass):
         # the others' steps were solved with it moving on, and are solved again.
         bound = np.where(stepped < lower, lower, upper)
-        reach = np.where(out, (bound - q - moved) / np.where(dq == 0.0, 1.0, dq), np.inf)
+        reach = np.where(out, (bound - t_q - t_moved) / np.where(step == 0.0, 1.0, step), np.inf)
         r = np.flatnonzero(out.any(axis=1))
         c = np.argmin(reach[r], axis=1)
-        moved[r, c] = bound[r, c] - q[r, c]
-        free[rows[r], c] = False
-        limited[rows[r], c] = True
+        todo = todo[r]
+        moved[todo, c] = bound[r, c] - q[todo, c]
+        free[rows[todo], c] = False
+        limited[rows[todo], c] = True
+        t_jp, t_jo, t_moved, t_q = jp[todo], jo[todo], moved[todo], q[todo]
+        t_ep, t_eo = e_p[todo], e_o[todo]
     return np.clip(q + moved + dq, lower, upper)
 
 
@@ -516,13 +541,13 @@ def exact_newton(
     best_err = np.full(n, np.inf)
     best_q, best_p, best_r = q.copy(), np.empty((n, 3)), np.empty((n, 3, 3))
 
-    def remember(rows: np.ndarray, err: np.ndarray, now: BatchState) -> None:
+    def remember(rows: np.ndarray, err: np.ndarray, p_d: np.ndarray, r_d: np.ndarray) -> None:
         better = err < best_err[rows]
         where = rows[better]
         best_err[where] = err[better]
         best_q[where] = q[where]
-        best_p[where] = now.endpoint_deflected[better]
-        best_r[where] = now.rotation_deflected[better]
+        best_p[where] = p_d[better]
+        best_r[where] = r_d[better]
 
     def settle(rows: np.ndarray, err: np.ndarray) -> None:
         worse = rows[err > best_err[rows] + POSITION_TOL]
@@ -533,11 +558,15 @@ def exact_newton(
         at_limit = (best_q[worse] <= lower) | (best_q[worse] >= upper)
         limited[worse] &= at_limit
 
+    whole = state  # the last evaluation (of the poses then iterating)
+    # Only the endpoint frames and the joint placements of the state are read: those of
+    # the poses still iterating are kept, not a selection of the whole state.
+    p_d, r_d, oMi_d = state.endpoint_deflected, state.rotation_deflected, state.oMi_deflected
     for iteration in range(1, max_iterations + 1):
-        e_p = p_t[active] - state.endpoint_deflected
+        e_p = p_t[active] - p_d
         err = lengths(e_p, axis=1)
-        remember(active, err, state)
-        e_o = log3(r_t[active] @ np.swapaxes(state.rotation_deflected, 1, 2))
+        remember(active, err, p_d, r_d)
+        e_o = log3(r_t[active] @ np.swapaxes(r_d, 1, 2))
         norm_o = lengths(e_o, axis=1)
         done = (err < POSITION_TOL) & (
             (norm_o < ORIENTATION_TOL) | (np.abs(previous[active] - norm_o) < 1e-12)
@@ -545,27 +574,29 @@ def exact_newton(
         done |= ~free[active].any(axis=1)
         finished = active[done]
         iterations[finished] = iteration - 1
-        final_p[finished] = state.endpoint_deflected[done]
-        final_r[finished] = state.rotation_deflected[done]
+        final_p[finished] = p_d[done]
+        final_r[finished] = r_d[done]
         settle(finished, err[done])
         keep = ~done
         if not keep.any():
-            return q, iterations, final_p, final_r, _whole(state, n, q, active)
+            return q, iterations, final_p, final_r, _whole(whole, n, q, active)
         if not keep.all():
             active, e_p, e_o = active[keep], e_p[keep], e_o[keep]
-            state = state.select(keep)
+            p_d, oMi_d = p_d[keep], oMi_d[keep]
             norm_o = norm_o[keep]
         previous[active] = norm_o
         q[active] = _bounded_step(
-            engine.jacobian(state), e_p, e_o, q[active], active, free, limited, lower, upper
-        )
-        state = _evaluate(engine, q[active], source, active)
-    final_p[active] = state.endpoint_deflected
-    final_r[active] = state.rotation_deflected
-    err = lengths(p_t[active] - state.endpoint_deflected, axis=1)
-    remember(active, err, state)
+            engine.chain_jacobian(p_d, oMi_d), e_p, e_o, q[active], active, free, limited,
+            lower, upper,
+        )  # fmt: skip
+        whole = _evaluate(engine, q[active], source, active)
+        p_d, r_d, oMi_d = whole.endpoint_deflected, whole.rotation_deflected, whole.oMi_deflected
+    final_p[active] = p_d
+    final_r[active] = r_d
+    err = lengths(p_t[active] - p_d, axis=1)
+    remember(active, err, p_d, r_d)
     settle(active, err)
-    return q, iterations, final_p, final_r, _whole(state, n, q, active)
+    return q, iterations, final_p, final_r, _whole(whole, n, q, active)
 
 
 def _whole(state: BatchState, n: int, q: np.ndarray, active: np.ndarray) -> BatchState | None:
