@@ -28,8 +28,10 @@ from boomkit.kinematics import (
     PinocchioKinematics,
     VectorKinematics,
     cross3,
+    dot3,
     exp3,
     motion_subspaces,
+    then_fixed,
 )
 from boomkit.model import BoomModel, Load
 from boomkit.states import BatchState, LinkDeflection, PoseState
@@ -69,9 +71,8 @@ def section_placements(
     Returns:
         Homogeneous transforms, (n, s, 4, 4).
     """
-    rot = exp3(rotation)
-    out = np.zeros(rot.shape[:-2] + (4, 4))
-    out[..., :3, :3] = rot
+    out = np.zeros(rotation.shape[:-1] + (4, 4))
+    rot = exp3(rotation, out[..., :3, :3])
     turned = rot[..., 0] * axis[:, None, 0] + rot[..., 1] * axis[:, None, 1]
     turned += rot[..., 2] * axis[:, None, 2]
     out[..., :3, 3] = x[..., None] * (axis - turned) + displacement
@@ -474,10 +475,10 @@ class Engine:
         else:
             j = self.frame_joints[self.frame_id]
             placement = self.frame_placements[self.frame_id]
-            oMf_r = (oMi[:, j] @ placement)[:, None]
+            oMf_r = then_fixed(oMi[:, j], placement)[:, None]
             at = self._frame_site.get(self.frame_id)
             carried = oD[:, j] if at is None else oD[:, j] @ transforms[at]
-            oMf_d = (carried @ placement)[:, None]
+            oMf_d = then_fixed(carried, placement)[:, None]
         return transforms, oD, oMf_r, oMf_d
 
     def bent_placements(self, chain: Chain, liMi: np.ndarray) -> np.ndarray:
@@ -624,7 +625,7 @@ class Engine:
             tip_rotvec[:, k] = r.rot[:, -1]
         end = self.frame_id if ev.all_frames else 0
         # The own tip rotation about the joint axis: (jRb r) · a = r · (jRbᵀ a).
-        tip_rotation = (tip_rotvec * self._axis_in_beam).sum(-1)
+        tip_rotation = dot3(tip_rotvec, self._axis_in_beam)
         force, length, stroke, turns, lever, codes = self.drive.report(ev)
         euler = None
         if ratios:

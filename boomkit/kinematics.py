@@ -33,9 +33,11 @@ __all__ = [
     "VectorKinematics",
     "act_force",
     "cross3",
+    "dot3",
     "exp3",
     "lengths",
     "log3",
+    "then_fixed",
     "motion_subspaces",
 ]
 
@@ -45,6 +47,11 @@ EYE4 = np.eye(4)
 EYE4.flags.writeable = False
 EYE3 = np.eye(3)
 EYE3.flags.writeable = False
+
+
+#: Elements from which a batch's sums of three are cheaper as additions across poses than
+#: as numpy's reduction of three numbers per pose (for a few poses the reverse).
+_MANY = 192
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -65,25 +72,64 @@ def lengths(v: np.ndarray, axis: int = -1) -> np.ndarray:
 
     ``np.linalg.norm``'s own formula (the square root of the summed squares, the same
     numbers bit for bit) without its argument handling, which costs more than the sum
-    for one pose.
+    for one pose. Vectors of three are summed as numpy's reduction sums them (left to
+    right; squares have no −0 to lose), in two additions across the poses rather than a
+    reduction of three numbers per pose, which costs several times more.
     """
+    if v.shape[axis] == 3 and v.size >= _MANY:
+        lead = (slice(None),) * (axis % v.ndim)
+        a, b, c = v[(*lead, 0)], v[(*lead, 1)], v[(*lead, 2)]
+        return np.sqrt((a * a + b * b) + c * c)
     return np.sqrt(np.add.reduce(v * v, axis=axis))
 
 
-def exp3(r: np.ndarray) -> np.ndarray:
+def dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``(a * b).sum(-1)`` of 3-vectors (..., 3), broadcasting: the same numbers bit for bit.
+
+    numpy's reduction adds the three products left to right onto +0 (so a sum of −0s is
+    +0, as here).
+    """
+    if a.size < _MANY:
+        return (a * b).sum(-1)
+    return ((a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]) + a[..., 2] * b[..., 2]) + 0.0
+
+
+def then_fixed(stack: np.ndarray, fixed: np.ndarray) -> np.ndarray:
+    """``stack @ fixed`` of placements (n, 4, 4) times one (4, 4): the same numbers bit for bit.
+
+    For many poses as one (4n, 4) @ (4, 4) product rather than n small ones, which
+    cost several times more (each is its own BLAS call).
+    """
+    if stack.shape[0] < _MANY // 12:
+        return stack @ fixed
+    return (np.ascontiguousarray(stack).reshape(-1, 4) @ fixed).reshape(stack.shape)
+
+
+def exp3(r: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Rotation matrices exp([r]×) of rotation vectors r (..., 3) (Rodrigues).
 
     R = cos θ I + (sin θ/θ) [r]× + ((1 − cos θ)/θ²) r rᵀ, written entry by entry: for
     stacks of small matrices that is faster than any matrix product.
+
+    Args:
+        r: rotation vectors [rad], (..., 3).
+        out: where to write the matrices, (..., 3, 3) (a view into larger placements
+            saves their copy); a new array when ``None``.
     """
     x, y, z = r[..., 0], r[..., 1], r[..., 2]
     theta2 = x * x + y * y + z * z
     small = theta2 < 1e-16
-    theta = np.sqrt(np.where(small, 1.0, theta2))
-    a = np.where(small, 1.0 - theta2 / 6.0, np.sin(theta) / theta)
-    b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(theta)) / (theta * theta))
+    if small.any():
+        theta = np.sqrt(np.where(small, 1.0, theta2))
+        a = np.where(small, 1.0 - theta2 / 6.0, np.sin(theta) / theta)
+        b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(theta)) / (theta * theta))
+    else:  # the same numbers without the series nobody takes
+        theta = np.sqrt(theta2)
+        a = np.sin(theta) / theta
+        b = (1.0 - np.cos(theta)) / (theta * theta)
     c = 1.0 - b * theta2
-    out = np.empty(r.shape[:-1] + (3, 3))
+    if out is None:
+        out = np.empty(r.shape[:-1] + (3, 3))
     bx, by, bz = b * x, b * y, b * z
     ax, ay, az = a * x, a * y, a * z
     out[..., 0, 0] = c + bx * x
@@ -279,6 +325,10 @@ class VectorKinematics:
             self._skew[i] = [[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]]
         # Rodrigues' constant terms, once: [a]×² of each joint.
         self._skew2 = self._skew @ self._skew
+        # The same, transposed, for the transposed motions of placements().
+        self._skew_t = np.ascontiguousarray(self._skew.transpose(0, 2, 1))
+        self._skew2_t = np.ascontiguousarray(self._skew2.transpose(0, 2, 1))
+        self._placement0_t = np.ascontiguousarray(self.placement0.transpose(0, 2, 1))
 
     def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``liMi`` and ``oMi``, (n, njoints, 4, 4)."""
@@ -290,6 +340,9 @@ class VectorKinematics:
         # stack of every joint's would cost a large batch more in memory than it saves).
         value = q[:, self.column[1:]]
         sin, cos = np.sin(value), np.cos(value)
+        # Each joint's motion is built transposed (column by column), so that its fixed
+        # placement multiplies all n at once: one (4n, 4) @ (4, 4) product, Mᵀ Pᵀ = (P M)ᵀ,
+        # rather than n of (4, 4) @ (4, 4), the same sums of products bit for bit.
         for i in range(1, self.nj):
             motion = np.zeros((n, 4, 4))
             motion[:, 3, 3] = 1.0
@@ -297,13 +350,14 @@ class VectorKinematics:
                 s, c = sin[:, i - 1], cos[:, i - 1]
                 motion[:, :3, :3] = (
                     EYE3
-                    + s[:, None, None] * self._skew[i]
-                    + (1.0 - c)[:, None, None] * self._skew2[i]
+                    + s[:, None, None] * self._skew_t[i]
+                    + (1.0 - c)[:, None, None] * self._skew2_t[i]
                 )
             else:
                 motion[:, :3, :3] = EYE3
-                motion[:, :3, 3] = value[:, i - 1, None] * self.subspace[i, :3]
-            liMi[:, i] = self.placement0[i] @ motion
+                motion[:, 3, :3] = value[:, i - 1, None] * self.subspace[i, :3]
+            placed = motion.reshape(4 * n, 4) @ self._placement0_t[i]
+            liMi[:, i] = placed.reshape(n, 4, 4).transpose(0, 2, 1)
             oMi[:, i] = oMi[:, self.parents[i]] @ liMi[:, i]
         return liMi, oMi
 

@@ -222,7 +222,9 @@ class ChunkArrays:
             or when the plan keeps the arrays instead.
         clamped: rows where some method clamped a joint.
         refused: pose indices left out as implausible deflections, (r,) int64.
-        inaccurate: rows outside the accuracy of the study's theory.
+        inaccurate: rows outside the accuracy of the study's theory (not counted, 0,
+            when the plan keeps the arrays instead: :meth:`boomkit.Boom.study` reads no
+            count of them).
         refusal: the error of the first refused pose (``None`` when none was refused).
         arrays: the engine's numbers of the rows, when the plan keeps them.
         compensations: each method's compensation of the rows, when the plan keeps them.
@@ -340,7 +342,11 @@ def compute_chunk(
     fractions = plan.fractions if plan.sensors is None else plan.sensors.fractions
     engine = boom.engine(load_case, plan.frame, theory=plan.theory)
     check = not plan.allow_large_deflection
-    state = engine.evaluate(q, sensor_fractions=fractions, skip_implausible=check)
+    # The accuracy counts (the Euler ratios they read) are for the rows a study writes:
+    # the arrays a plan keeps (Boom.study) carry neither.
+    state = engine.evaluate(
+        q, sensor_fractions=fractions, skip_implausible=check, ratios=not plan.keep
+    )
     index = start + np.arange(q.shape[0], dtype=np.int64)
     refused = index[:0]
     refusal = None
@@ -362,19 +368,19 @@ def compute_chunk(
     n = q.shape[0]
     if not n:
         return ChunkArrays(case, index, {}, 0, refused, 0, refusal, dead_centre=dead)
+    inaccurate = 0
     if plan.keep and unheld.any():
         held = ~unheld
         live = state.select(held)
-        inaccurate = int(live.inaccurate().sum())
         comps = {
             m: _spread(compensate_batch(engine, q[held], m, target=live), held, q)
             for m in plan.methods
         }
     else:
-        inaccurate = int(state.inaccurate().sum())
+        if not plan.keep:
+            inaccurate = int(state.inaccurate().sum())
         comps = {m: compensate_batch(engine, q, m, target=state) for m in plan.methods}
     clamped = int(np.any([c.limited.any(axis=1) for c in comps.values()], axis=0).sum())
-    stressed = [k for k, f in enumerate(boom.flex_links) if utilised(f.spec)]
     if plan.keep:
         arrays = StudyArrays.of(state, utilisations(engine, state) if plan.utilisation else None)
         return ChunkArrays(
@@ -392,6 +398,7 @@ def compute_chunk(
         state.gravity_torque,
         state.static_torque,
     ]
+    stressed = [k for k, f in enumerate(boom.flex_links) if utilised(f.spec)]
     if stressed:
         blocks.append(utilisations(engine, state, stressed))
     for c in comps.values():
