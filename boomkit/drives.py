@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from boomkit.errors import LoadError
-from boomkit.kinematics import EYE4, cross3
+from boomkit.kinematics import EYE4, cross3, dot3
 from boomkit.states import BatchState, CompliantJoint, CylinderState
 from boomkit.statics import DriveForces, drive_forces, rigid_cylinders, rigid_drive_forces
 
@@ -152,7 +152,7 @@ class Drives:
         u, w, x = (np.concatenate(a, axis=1) for a in (us, ws, xs))
         v = np.broadcast_to(self._beam_points, u.shape).copy()
         v[..., 0] -= x  # the offset from the section, beam frame (x along the span)
-        theta2 = (w * w).sum(-1, keepdims=True)
+        theta2 = dot3(w, w)[..., None]
         small = theta2 < 1e-16
         theta = np.sqrt(np.where(small, 1.0, theta2))
         a = np.where(small, 1.0 - theta2 / 6.0, np.sin(theta) / theta)
@@ -210,12 +210,12 @@ class Drives:
         # The rod end turned by θ about the axis (Rodrigues): along + cos θ · normal +
         # sin θ · a × normal; the chord from the base is fixed + cos θ · normal + sin θ ·
         # side with normal ⊥ side and |normal| = |side|, so ℓ² = C + P cos θ + Q sin θ.
-        along = (rod * axis).sum(-1, keepdims=True) * axis
+        along = dot3(rod, axis)[..., None] * axis
         parts = place[..., :3, :3] @ np.stack([rod - along, cross3(axis, rod), along], axis=-1)
         normal, side = parts[..., 0], parts[..., 1]
         fixed = parts[..., 2] + place[..., :3, 3] - base
-        big_c = (fixed * fixed).sum(-1) + (normal * normal).sum(-1)
-        p, q = 2.0 * (fixed * normal).sum(-1), 2.0 * (fixed * side).sum(-1)
+        big_c = dot3(fixed, fixed) + dot3(normal, normal)
+        p, q = 2.0 * dot3(fixed, normal), 2.0 * dot3(fixed, side)
         phi = np.arctan2(q, p)
         # Of the two roots φ ± α, the one near θ = 0 (ℓ(0) is within the bending of the
         # required length).
@@ -304,7 +304,7 @@ class Drives:
             rel = _relative(oD, cyl.joint_id, cyl.parent_joint)
             local = np.einsum("nij,nj->ni", rel[:, :3, :3], bases[:, c]) + rel[:, :3, 3]
             chord = rods[:, c] - local
-            direction[:, c] = chord / np.sqrt((chord * chord).sum(-1))[:, None]
+            direction[:, c] = chord / np.sqrt(dot3(chord, chord))[:, None]
         return drive_forces(case, wrench, direction, rods, rigid_cylinders(case, liMi)[1])
 
     def report(self, ev: Evaluation) -> tuple[np.ndarray, ...]:

@@ -196,12 +196,25 @@ def motion_subspaces(model: pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return revolute, subspace, column
 
 
-def act_force(placement: np.ndarray, wrench: np.ndarray) -> np.ndarray:
-    """Wrenches (..., 6) = (force, moment) moved by placements (..., 4, 4) to the parent frame."""
+def act_force(
+    placement: np.ndarray, wrench: np.ndarray, into: np.ndarray | None = None
+) -> np.ndarray:
+    """Wrenches (..., 6) = (force, moment) moved by placements (..., 4, 4) to the parent frame.
+
+    Args:
+        placement: the placements, (..., 4, 4).
+        wrench: the wrenches, (..., 6).
+        into: wrenches (..., 6) to add the moved ones to (and return), in place of a
+            new array.
+    """
     rot, trans = placement[..., :3, :3], placement[..., :3, 3]
     force = np.einsum("...ij,...j->...i", rot, wrench[..., :3])
     moment = np.einsum("...ij,...j->...i", rot, wrench[..., 3:]) + cross3(trans, force)
-    return np.concatenate([force, moment], axis=-1)
+    if into is None:
+        return np.concatenate([force, moment], axis=-1)
+    into[..., :3] += force
+    into[..., 3:] += moment
+    return into
 
 
 class Kinematics(Protocol):
@@ -343,10 +356,14 @@ class VectorKinematics:
         # Each joint's motion is built transposed (column by column), so that its fixed
         # placement multiplies all n at once: one (4n, 4) @ (4, 4) product, Mᵀ Pᵀ = (P M)ᵀ,
         # rather than n of (4, 4) @ (4, 4), the same sums of products bit for bit.
+        motion = np.zeros((n, 4, 4))
+        motion[:, 3, 3] = 1.0
+        slid = False  # the motion holds a prismatic joint's translation
         for i in range(1, self.nj):
-            motion = np.zeros((n, 4, 4))
-            motion[:, 3, 3] = 1.0
             if self.revolute[i]:
+                if slid:
+                    motion[:, 3, :3] = 0.0
+                    slid = False
                 s, c = sin[:, i - 1], cos[:, i - 1]
                 motion[:, :3, :3] = (
                     EYE3
@@ -356,6 +373,7 @@ class VectorKinematics:
             else:
                 motion[:, :3, :3] = EYE3
                 motion[:, 3, :3] = value[:, i - 1, None] * self.subspace[i, :3]
+                slid = True
             placed = motion.reshape(4 * n, 4) @ self._placement0_t[i]
             liMi[:, i] = placed.reshape(n, 4, 4).transpose(0, 2, 1)
             oMi[:, i] = oMi[:, self.parents[i]] @ liMi[:, i]
@@ -367,7 +385,7 @@ class VectorKinematics:
         for i in range(self.nj - 1, 0, -1):
             parent = self.parents[i]
             if parent > 0:
-                out[:, parent] += act_force(liMi[:, i], out[:, i])
+                act_force(liMi[:, i], out[:, i], into=out[:, parent])
         return out
 
     def statics(

@@ -23,7 +23,7 @@ import pinocchio as pin
 
 from boomkit.beam import BeamStiffness, CantileverLoad
 from boomkit.errors import LoadError
-from boomkit.kinematics import cross3, motion_subspaces
+from boomkit.kinematics import cross3, dot3, motion_subspaces
 from boomkit.loads import (
     Context,
     ForcePerLength,
@@ -555,10 +555,10 @@ def drive_forces(
     n = wrench.shape[0]
     m = len(case.cylinders)
     ids = [c.joint_id for c in case.cylinders]
-    lever = (direction * cross3(case.cylinder_axes[None], rod)).sum(-1)
+    lever = dot3(direction, cross3(case.cylinder_axes[None], rod))
     # NaN too: a cylinder whose two ends meet has no direction.
     weak = ~(np.abs(lever) >= _DEAD_CENTRE * rigid_length)
-    torque = (wrench[:, ids, 3:] * case.cylinder_axes[None]).sum(-1)
+    torque = dot3(wrench[:, ids, 3:], case.cylinder_axes[None])
     # One pose at dead centre is refused on its own (finite placeholders), not the batch.
     force = np.where(weak, 0.0, torque / np.where(weak, 1.0, lever))
     push = force[..., None] * direction
@@ -594,7 +594,7 @@ def rigid_cylinders(case: LoadCase, liMi: np.ndarray) -> tuple[np.ndarray, np.nd
     # Column by column (cheaper than einsum for 3 × 3): R · rod, then Rᵀ d.
     chord = rot[..., 0] * rods[:, 0:1] + rot[..., 1] * rods[:, 1:2] + rot[..., 2] * rods[:, 2:3]
     chord += place[..., :3, 3] - bases
-    length = np.sqrt((chord * chord).sum(-1))
+    length = np.sqrt(dot3(chord, chord))
     unit = chord / length[..., None]
     # Back into the driven joint's frame: d_c = Rᵀ d_p.
     direction = rot[..., 0, :] * unit[..., 0:1] + rot[..., 1, :] * unit[..., 1:2]
