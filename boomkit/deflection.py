@@ -202,6 +202,16 @@ class Engine:
                 self._frame_site[f] = (k, len(s.child_joints) + i)
         #: The joints' drives: where the cylinders ride, how the joints turn.
         self.drive = Drives(self)
+        # Joints nothing bends or turns below (from the base): on the vector backend
+        # their deflected placement is their rigid one, the same products bit for bit.
+        rigid: set[int] = set()
+        if backend == "vector":
+            for i in range(1, self.nj):
+                p = self.parents[i]
+                if (p == 0 or p in rigid) and i not in self.joint_site:
+                    if i not in self.drive.giving:
+                        rigid.add(i)
+        self._unbent = frozenset(rigid)
         # Links whose loads act at pose-independent points (see LoadCase.tabulated)
         # respond through a constant influence matrix: the beam responses are linear
         # in the loads. Their loads also carry the theory's couples at its nodes.
@@ -456,10 +466,13 @@ class Engine:
         oD = np.empty_like(oMi)
         oD[:, 0] = EYE4
         turns = {} if drives is None else self.drive.turns(responses, liMi, transforms, drives)
+        unbent = self._unbent
         for i in range(1, self.nj):
             parent = self.parents[i]
             at = self.joint_site.get(i)
-            if at is None:
+            if i in unbent:
+                oD[:, i] = oMi[:, i]
+            elif at is None:
                 oD[:, i] = oD[:, parent] @ liMi[:, i]
             else:
                 oD[:, i] = oD[:, parent] @ transforms[at] @ liMi[:, i]

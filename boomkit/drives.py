@@ -154,9 +154,14 @@ class Drives:
         v[..., 0] -= x  # the offset from the section, beam frame (x along the span)
         theta2 = dot3(w, w)[..., None]
         small = theta2 < 1e-16
-        theta = np.sqrt(np.where(small, 1.0, theta2))
-        a = np.where(small, 1.0 - theta2 / 6.0, np.sin(theta) / theta)
-        b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(theta)) / (theta * theta))
+        if small.any():
+            theta = np.sqrt(np.where(small, 1.0, theta2))
+            a = np.where(small, 1.0 - theta2 / 6.0, np.sin(theta) / theta)
+            b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(theta)) / (theta * theta))
+        else:  # the same numbers without the series nobody takes
+            theta = np.sqrt(theta2)
+            a = np.sin(theta) / theta
+            b = (1.0 - np.cos(theta)) / (theta * theta)
         wv = cross3(w, v)
         moved = u + a * wv + b * cross3(w, wv)  # beam frame
         # jRb · moved, column by column (cheaper than einsum for 3 × 3).
