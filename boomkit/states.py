@@ -226,7 +226,15 @@ class BatchState:
         """Largest own tip rotation of any flexible link [rad], (n,)."""
         if not self.loads:
             return np.zeros(self.q.shape[0])
-        return lengths(self.tip_rotation_vector, 2).max(axis=1)
+        rotations = lengths(self.tip_rotation_vector, 2)
+        if rotations.shape[0] < 64:
+            return rotations.max(axis=1)
+        # Link by link across the poses: the same maxima (no −0 among lengths), without
+        # a reduction of a few numbers per pose.
+        largest = rotations[:, 0]
+        for k in range(1, rotations.shape[1]):
+            largest = np.maximum(largest, rotations[:, k])
+        return largest
 
     @property
     def dead_centre(self) -> np.ndarray:
