@@ -77,8 +77,7 @@ def lengths(v: np.ndarray, axis: int = -1) -> np.ndarray:
     reduction of three numbers per pose, which costs several times more.
     """
     if v.shape[axis] == 3 and v.size >= _MANY:
-        lead = (slice(None),) * (axis % v.ndim)
-        a, b, c = v[(*lead, 0)], v[(*lead, 1)], v[(*lead, 2)]
+        a, b, c = np.moveaxis(v, axis, 0)  # views
         return np.sqrt((a * a + b * b) + c * c)
     return np.sqrt(np.add.reduce(v * v, axis=axis))
 

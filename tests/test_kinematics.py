@@ -103,3 +103,62 @@ def test_exp3_and_log3_are_pinocchios(angle):
     for v, rot in zip(vectors, rotations, strict=True):
         np.testing.assert_allclose(rot, pin.exp3(v), atol=1e-15)
         np.testing.assert_allclose(log3(rot[None])[0], pin.log3(rot), atol=1e-12)
+
+
+def test_batch_helpers_are_numpys_own_numbers_bit_for_bit():
+    """The batch forms of sums of three, norms, fixed products and Rodrigues change no bit.
+
+    Each is held to the numpy expression it replaces, on batches large enough to take
+    the batch form, with signed zeros among the inputs (a sum of −0s is +0 in numpy's
+    reduction).
+    """
+    from boomkit.kinematics import dot3, lengths, then_fixed
+
+    rng = np.random.default_rng(20)
+    a = rng.normal(size=(700, 3, 3)) * np.exp(rng.normal(size=(700, 3, 3)) * 4)
+    a[::5] = -0.0
+    a[1::7, :, 2] = 0.0
+    b = rng.normal(size=(3, 3))
+    b[1, 1] = -0.0
+    bits = np.uint64
+    np.testing.assert_array_equal(dot3(a, b).view(bits), (a * b).sum(-1).view(bits))
+    for v, axis in ((a, 2), (a[:, 0], 1), (a[:, :, 0], -1), (a.transpose(1, 0, 2)[..., 0], 0)):
+        np.testing.assert_array_equal(
+            lengths(v, axis).view(bits), np.linalg.norm(v, axis=axis).view(bits)
+        )
+    stack = rng.normal(size=(700, 5, 4, 4))[:, 2]  # a strided view, as oMi[:, j]
+    fixed = rng.normal(size=(4, 4))
+    np.testing.assert_array_equal(then_fixed(stack, fixed).view(bits), (stack @ fixed).view(bits))
+    r = rng.normal(size=(700, 3)) * 0.01
+    r[::9] *= 1e-9  # below the series' threshold: the whole batch takes the series branch
+    big = r[1::9]
+    np.testing.assert_array_equal(exp3(big).view(bits), exp3(r)[1::9].view(bits))
+
+
+@pytest.mark.parametrize("path", BUNDLED)
+def test_vector_placements_are_the_chain_of_products_bit_for_bit(path):
+    """Each joint's fixed placement times its motion, then its parent's: the per-pose products.
+
+    The batch multiplies the fixed placement into every pose's motion in one product;
+    this holds it to the n products of (4, 4) matrices it replaces, bit for bit.
+    """
+    from conftest import ROOT
+
+    model = pin.buildModelFromUrdf(str(ROOT / path))
+    kin = VectorKinematics(model)
+    rng = np.random.default_rng(3)
+    q = rng.uniform(-3.0, 3.0, size=(600, model.nv))
+    q[::4] = 0.0
+    liMi, oMi = kin.placements(q)
+    value = q[:, kin.column[1:]]
+    for i in range(1, kin.nj):
+        s, c = np.sin(value[:, i - 1]), np.cos(value[:, i - 1])
+        motion = np.zeros((q.shape[0], 4, 4))
+        motion[:, 3, 3] = 1.0
+        motion[:, :3, :3] = (
+            np.eye(3) + s[:, None, None] * kin._skew[i] + (1.0 - c)[:, None, None] * kin._skew2[i]
+        )
+        want = kin.placement0[i] @ motion
+        np.testing.assert_array_equal(liMi[:, i].view(np.uint64), want.view(np.uint64))
+        chain = oMi[:, kin.parents[i]] @ liMi[:, i]
+        np.testing.assert_array_equal(oMi[:, i].view(np.uint64), chain.view(np.uint64))
