@@ -51,7 +51,7 @@ EYE3.flags.writeable = False
 
 #: Elements from which a batch's sums of three are cheaper as additions across poses than
 #: as numpy's reduction of three numbers per pose (for a few poses the reverse).
-_MANY = 192
+_MANY = 512
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -77,7 +77,10 @@ def lengths(v: np.ndarray, axis: int = -1) -> np.ndarray:
     reduction of three numbers per pose, which costs several times more.
     """
     if v.shape[axis] == 3 and v.size >= _MANY:
-        a, b, c = np.moveaxis(v, axis, 0)  # views
+        if axis in (-1, v.ndim - 1):
+            a, b, c = v[..., 0], v[..., 1], v[..., 2]
+        else:
+            a, b, c = np.moveaxis(v, axis, 0)  # views
         return np.sqrt((a * a + b * b) + c * c)
     return np.sqrt(np.add.reduce(v * v, axis=axis))
 
@@ -99,7 +102,7 @@ def then_fixed(stack: np.ndarray, fixed: np.ndarray) -> np.ndarray:
     For many poses as one (4n, 4) @ (4, 4) product rather than n small ones, which
     cost several times more (each is its own BLAS call).
     """
-    if stack.shape[0] < _MANY // 12:
+    if stack.shape[0] < 64:
         return stack @ fixed
     return (np.ascontiguousarray(stack).reshape(-1, 4) @ fixed).reshape(stack.shape)
 
