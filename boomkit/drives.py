@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from boomkit.errors import LoadError
-from boomkit.kinematics import EYE4, cross3, dot3
+from boomkit.kinematics import EYE4, cross3, dot3, rodrigues_terms
 from boomkit.states import BatchState, CompliantJoint, CylinderState
 from boomkit.statics import DriveForces, drive_forces, rigid_cylinders, rigid_drive_forces
 
@@ -152,16 +152,7 @@ class Drives:
         u, w, x = (np.concatenate(a, axis=1) for a in (us, ws, xs))
         v = np.broadcast_to(self._beam_points, u.shape).copy()
         v[..., 0] -= x  # the offset from the section, beam frame (x along the span)
-        theta2 = dot3(w, w)[..., None]
-        small = theta2 < 1e-16
-        if small.any():
-            theta = np.sqrt(np.where(small, 1.0, theta2))
-            a = np.where(small, 1.0 - theta2 / 6.0, np.sin(theta) / theta)
-            b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(theta)) / (theta * theta))
-        else:  # the same numbers without the series nobody takes
-            theta = np.sqrt(theta2)
-            a = np.sin(theta) / theta
-            b = (1.0 - np.cos(theta)) / (theta * theta)
+        a, b = rodrigues_terms(dot3(w, w)[..., None])
         wv = cross3(w, v)
         moved = u + a * wv + b * cross3(w, wv)  # beam frame
         # jRb · moved, column by column (cheaper than einsum for 3 × 3).

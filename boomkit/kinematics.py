@@ -107,6 +107,23 @@ def then_fixed(stack: np.ndarray, fixed: np.ndarray) -> np.ndarray:
     return (np.ascontiguousarray(stack).reshape(-1, 4) @ fixed).reshape(stack.shape)
 
 
+def rodrigues_terms(theta2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rodrigues' coefficients sin θ / θ and (1 − cos θ) / θ² of squared angles θ² [rad²].
+
+    Their series below θ = 1e-8 rad, where the quotients lose their digits.
+    """
+    small = theta2 < 1e-16
+    if small.any():
+        theta = np.sqrt(np.where(small, 1.0, theta2))
+        a = np.where(small, 1.0 - theta2 / 6.0, np.sin(theta) / theta)
+        b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(theta)) / (theta * theta))
+    else:  # the same numbers without the series nobody takes
+        theta = np.sqrt(theta2)
+        a = np.sin(theta) / theta
+        b = (1.0 - np.cos(theta)) / (theta * theta)
+    return a, b
+
+
 def exp3(r: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Rotation matrices exp([r]×) of rotation vectors r (..., 3) (Rodrigues).
 
@@ -120,15 +137,7 @@ def exp3(r: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """
     x, y, z = r[..., 0], r[..., 1], r[..., 2]
     theta2 = x * x + y * y + z * z
-    small = theta2 < 1e-16
-    if small.any():
-        theta = np.sqrt(np.where(small, 1.0, theta2))
-        a = np.where(small, 1.0 - theta2 / 6.0, np.sin(theta) / theta)
-        b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(theta)) / (theta * theta))
-    else:  # the same numbers without the series nobody takes
-        theta = np.sqrt(theta2)
-        a = np.sin(theta) / theta
-        b = (1.0 - np.cos(theta)) / (theta * theta)
+    a, b = rodrigues_terms(theta2)
     c = 1.0 - b * theta2
     if out is None:
         out = np.empty(r.shape[:-1] + (3, 3))
