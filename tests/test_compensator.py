@@ -178,6 +178,7 @@ def test_paper_method_is_compensates(boom):
 
 
 def test_the_step_is_frozen_and_serialisable(boom):
+    """A ControlStep cannot be changed, and to_dict gives its JSON form."""
     step = boom.compensator(load=CONCRETE)(np.radians([0, 40, -60, 10]))
     with pytest.raises(AttributeError):
         step.residual = 0.0  # type: ignore[misc]
@@ -226,6 +227,7 @@ def test_nothing_grows_over_a_thousand_calls(boom, which):
 
 
 def test_bad_input_is_one_line(boom):
+    """A wrong length, NaN, words or a value past a limit: one line naming what is wrong."""
     comp = boom.compensator()
     cases = [
         ([0.1, 0.2], PoseError, "expected 4 joint values"),
