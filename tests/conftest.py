@@ -93,6 +93,47 @@ def cantilever_urdf() -> Callable[..., str]:
     return _cantilever_urdf
 
 
+@pytest.fixture
+def slewing_arm_urdf() -> Callable[..., str]:
+    """Factory of inline URDF bodies: slew, luff, telescope (see ``_slewing_arm_urdf``)."""
+    return _slewing_arm_urdf
+
+
+def _slewing_arm_urdf(luff_axis: str = "0 -1 0", extend_axis: str = "1 0 0") -> str:
+    """A turret slewing about z, an arm luffing, a tube it extends (prismatic).
+
+    The arm turns about ``luff_axis``, the tube slides along ``extend_axis``; every link
+    has a mass off its joint.
+    """
+    return f"""
+  <link name="base"/>
+  <joint name="slew" type="revolute">
+    <parent link="base"/><child link="turret"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/>
+  </joint>
+  <link name="turret">
+    <inertial><mass value="50"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/>
+    </inertial>
+  </link>
+  <joint name="luff" type="revolute">
+    <parent link="turret"/><child link="arm"/><origin xyz="0.2 0 1"/><axis xyz="{luff_axis}"/>
+    <limit lower="-1.5" upper="1.5" effort="1" velocity="1"/>
+  </joint>
+  <link name="arm">
+    <inertial><origin xyz="1.7 0 0"/><mass value="120"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+  </link>
+  <joint name="ext" type="prismatic">
+    <parent link="arm"/><child link="tele"/><origin xyz="3 0 0"/><axis xyz="{extend_axis}"/>
+    <limit lower="0" upper="2" effort="1" velocity="1"/>
+  </joint>
+  <link name="tele">
+    <inertial><origin xyz="0.5 0 0"/><mass value="80"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+  </link>
+"""
+
+
 def _cantilever_urdf(
     beam: str = 'EI="1e6"',
     mass: float = 10.0,

@@ -106,41 +106,22 @@ def test_jacobian_of_coordinate_axes_has_the_bits_of_the_axis_product(boom, back
         assert np.array_equal(a.view(np.int64), b.view(np.int64))
 
 
-OBLIQUE = """
-  <link name="base"/>
-  <joint name="slew" type="revolute">
-    <parent link="base"/><child link="turret"/><axis xyz="0 0 1"/>
-    <limit lower="-3" upper="3" effort="1" velocity="1"/>
-  </joint>
-  <link name="turret">
-    <inertial><mass value="50"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/>
-    </inertial>
-  </link>
-  <joint name="luff" type="revolute">
-    <parent link="turret"/><child link="arm"/><origin xyz="0.2 0 1"/><axis xyz="0 -0.6 0.8"/>
-    <limit lower="-1.5" upper="1.5" effort="1" velocity="1"/>
-  </joint>
-  <link name="arm">
-    <inertial><origin xyz="1.7 0 0"/><mass value="120"/>
-      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
-  </link>
-  <joint name="ext" type="prismatic">
-    <parent link="arm"/><child link="tele"/><origin xyz="3 0 0"/><axis xyz="0.8 0.6 0"/>
-    <limit lower="0" upper="2" effort="1" velocity="1"/>
-  </joint>
-  <link name="tele">
-    <inertial><origin xyz="0.5 0 0"/><mass value="80"/>
-      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
-  </link>
-"""
-
-
 @pytest.mark.parametrize("backend", ["vector", "pinocchio"])
-def test_jacobian_of_oblique_axes_is_pinocchios(write_urdf, backend):
-    """Axes off the coordinate axes (the product path), revolute and prismatic: Pinocchio's."""
-    boom = boomkit.load(write_urdf(OBLIQUE, "oblique.urdf"))
+@pytest.mark.parametrize(
+    ("luff", "extend", "picked"),
+    [("0 -1 0", "1 0 0", True), ("0 -0.6 0.8", "0.8 0.6 0", False)],
+    ids=["coordinate-axes", "oblique-axes"],
+)
+def test_rigid_jacobian_with_a_prismatic_joint_is_pinocchios(
+    slewing_arm_urdf, write_urdf, backend, luff, extend, picked
+):
+    """Every joint's column, revolute and prismatic, picked or a product: Pinocchio's."""
+    boom = boomkit.load(write_urdf(slewing_arm_urdf(luff, extend), "arm.urdf"))
     engine = boom.engine(None, None, backend)
-    assert engine._jacobian_plan[0][3] is None and engine._jacobian_plan[1][3] is None
+    if picked:
+        assert all(part[3] is not None for part in engine._jacobian_plan if part[0].size)
+    else:  # the oblique axes take the product
+        assert engine._jacobian_plan[0][3] is None and engine._jacobian_plan[1][3] is None
     q = np.array([[0.3, 0.2, 0.0], [-1.0, 0.9, 1.5], [2.0, -0.4, 0.7]])
     jac = engine.jacobian(engine.evaluate(q), deflected=False)
     fid = boom.boom_model.frame_id(boom.default_frame)
