@@ -32,7 +32,7 @@ answer does not depend on the poses that share its batch.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal, Protocol, overload
+from typing import Protocol
 
 import numpy as np
 
@@ -40,6 +40,7 @@ from boomkit import arguments
 from boomkit.deflection import Engine, Shape
 from boomkit.errors import ArgumentError, BoomkitError, ImplausibleDeflection
 from boomkit.kinematics import lengths, log3
+from boomkit.min_norm import min_norm
 from boomkit.model import BoomModel, Load
 from boomkit.states import DEFAULT_THEORY, BatchState, check_shapes
 
@@ -253,61 +254,6 @@ def slewing_joints(boom: BoomModel) -> np.ndarray:
     return out
 
 
-@overload
-def _min_norm(
-    a: np.ndarray, b: np.ndarray, tol: np.ndarray, null_space: Literal[True] = ...
-) -> tuple[np.ndarray, np.ndarray]: ...
-
-
-@overload
-def _min_norm(
-    a: np.ndarray, b: np.ndarray, tol: np.ndarray, null_space: Literal[False]
-) -> tuple[np.ndarray, None]: ...
-
-
-def _min_norm(
-    a: np.ndarray, b: np.ndarray, tol: np.ndarray, null_space: bool = True
-) -> tuple[np.ndarray, np.ndarray | None]:
-    """Minimum-norm least-squares solutions of a x = b for stacks, and each null space.
-
-    Singular values of a (n, 3, nv) at or below ``tol`` (n,) count as zero. Through the
-    3 × 3 normal equations: an eigen-decomposition of a aᵀ, whose eigenvalues are the
-    squared singular values. Where a aᵀ is too ill-conditioned for that to resolve
-    ``tol``, those poses alone take an SVD of a.
-
-    Returns:
-        x (n, nv), and the projector onto the null space of each a, (n, nv, nv), or
-        ``None`` with ``null_space=False`` (a caller that does not read it).
-    """
-    n, _, nv = a.shape
-    a_t = a.transpose(0, 2, 1)
-    gram = a @ a_t
-    w, u = np.linalg.eigh(gram)
-    top = w[:, -1:]
-    floor = tol[:, None] ** 2
-    # eigh resolves eigenvalues to about 1e-15 of the largest: below that, use an SVD.
-    unsure = ((w > 0) & (w < 1e-12 * top) & (w > 0.01 * floor)).any(axis=1)
-    keep = w > floor
-    inv = np.where(keep, 1.0 / np.where(keep, w, 1.0), 0.0)
-    # Pseudo-inverse aᵀ (a aᵀ)⁺ = aᵀ U diag(1/w) Uᵀ.
-    pinv = a_t @ (u * inv[:, None, :]) @ u.transpose(0, 2, 1)
-    x = np.einsum("nij,nj->ni", pinv, b)
-    null = np.eye(nv) - pinv @ a if null_space else None
-    if unsure.any():
-        sub = np.flatnonzero(unsure)
-        us, sv, vt = np.linalg.svd(a[sub], full_matrices=True)
-        k = sv.shape[1]
-        good = sv > tol[sub, None]
-        coef = np.where(
-            good, np.einsum("nij,ni->nj", us[..., :k], b[sub]) / np.where(good, sv, 1.0), 0.0
-        )
-        x[sub] = np.einsum("nk,nkj->nj", coef, vt[:, :k])
-        rows = vt[:, :k] * good[..., None]
-        if null is not None:
-            null[sub] = np.eye(nv) - np.einsum("nki,nkj->nij", rows, rows)
-    return x, null
-
-
 def prioritised_step(
     jp: np.ndarray, jo: np.ndarray, e_p: np.ndarray, e_o: np.ndarray
 ) -> np.ndarray:
@@ -326,11 +272,29 @@ def prioritised_step(
     Returns:
         Joint steps (n, nv) [rad].
     """
+    n, _, nv = jp.shape
     scale = np.maximum(np.abs(jp).max(axis=(1, 2), initial=0.0), 1.0)
-    dq, null = _min_norm(jp, e_p, POSITION_RCOND * scale)
-    residual = e_o - np.einsum("nij,nj->ni", jo, dq)
-    z, _ = _min_norm(jo @ null, residual, np.full(jp.shape[0], ORIENTATION_FLOOR), False)
-    step = dq + np.einsum("nij,nj->ni", null, z)
+    dq, null, full = min_norm(jp, e_p, POSITION_RCOND * scale)
+    residual = e_o - (jo @ dq[..., None])[..., 0]
+    block = jo @ null
+    floor = np.full(n, ORIENTATION_FLOOR)
+    if nv == 4:
+        # One joint motion beyond the position's three (a slew and three luffing joints):
+        # where the position has full rank the null space is a line, jo·null of rank one
+        # with the one singular value |jo·null| (Frobenius), and its pseudo-inverse
+        # (jo·null)ᵀ/|jo·null|², already in the null space.
+        sigma2 = np.einsum("nij,nij->n", block, block)
+        keep = sigma2 > ORIENTATION_FLOOR**2
+        coef = np.where(keep, 1.0 / np.where(keep, sigma2, 1.0), 0.0)
+        z = (residual[:, None, :] @ block)[:, 0] * coef[:, None]
+        if not full.all():
+            bad = np.flatnonzero(~full)
+            z_bad, _, _ = min_norm(block[bad], residual[bad], floor[bad], False)
+            z[bad] = (null[bad] @ z_bad[..., None])[..., 0]
+        step = dq + z
+    else:
+        z, _, _ = min_norm(block, residual, floor, False)
+        step = dq + (null @ z[..., None])[..., 0]
     largest = np.abs(step).max(axis=1, keepdims=True)
     return step * np.minimum(1.0, MAX_STEP / np.maximum(largest, 1e-300))
 
@@ -349,8 +313,8 @@ def free_directions(jac: np.ndarray) -> np.ndarray:
     n = jac.shape[0]
     scale = np.maximum(np.abs(jp).max(axis=(1, 2), initial=0.0), 1.0)
     zero = np.zeros((n, 3))
-    _, null = _min_norm(jp, zero, POSITION_RCOND * scale)
-    _, left = _min_norm(jo @ null, zero, np.full(n, ORIENTATION_FLOOR))
+    _, null, _ = min_norm(jp, zero, POSITION_RCOND * scale)
+    _, left, _ = min_norm(jo @ null, zero, np.full(n, ORIENTATION_FLOOR))
     # ``left`` keeps the position's row space as well: the free motions are its part in
     # the position's null space.
     return null @ left @ null
