@@ -156,21 +156,26 @@ def exp3(r: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
 
 
 def log3(rot: np.ndarray) -> np.ndarray:
-    """Rotation vectors of rotation matrices (..., 3, 3), angles below π."""
-    cos = np.clip((np.trace(rot, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
+    """Rotation vectors of rotation matrices (..., 3, 3), angles below π.
+
+    Written entry by entry (``np.trace``, ``np.clip`` and ``np.stack`` cost more than the
+    arithmetic for a few matrices): the trace summed left to right, as numpy's reduction
+    sums it, the same numbers bit for bit.
+    """
+    trace = (rot[..., 0, 0] + rot[..., 1, 1]) + rot[..., 2, 2]
+    cos = np.minimum(np.maximum((trace - 1.0) / 2.0, -1.0), 1.0)
     theta = np.arccos(cos)
-    vee = np.stack(
-        [
-            rot[..., 2, 1] - rot[..., 1, 2],
-            rot[..., 0, 2] - rot[..., 2, 0],
-            rot[..., 1, 0] - rot[..., 0, 1],
-        ],
-        axis=-1,
-    )
+    vee = np.empty(rot.shape[:-1])
+    vee[..., 0] = rot[..., 2, 1] - rot[..., 1, 2]
+    vee[..., 1] = rot[..., 0, 2] - rot[..., 2, 0]
+    vee[..., 2] = rot[..., 1, 0] - rot[..., 0, 1]
     small = theta < 1e-8
-    factor = np.where(
-        small, 0.5 + theta**2 / 12.0, theta / (2.0 * np.sin(np.where(small, 1.0, theta)))
-    )
+    if small.any():
+        factor = np.where(
+            small, 0.5 + theta**2 / 12.0, theta / (2.0 * np.sin(np.where(small, 1.0, theta)))
+        )
+    else:  # the same numbers without the series nobody takes
+        factor = theta / (2.0 * np.sin(theta))
     return factor[..., None] * vee
 
 

@@ -135,6 +135,38 @@ def test_batch_helpers_are_numpys_own_numbers_bit_for_bit():
     np.testing.assert_array_equal(exp3(big).view(bits), exp3(r)[1::9].view(bits))
 
 
+def test_log3_is_numpys_trace_clip_and_stack_bit_for_bit():
+    """log3 written entry by entry changes no bit of the numpy expression it replaced.
+
+    For one matrix and batches, angles from 1e-12 rad (the series) to 3 rad, matrices that
+    are no rotations (every number a path), signed zeros, strided views.
+    """
+
+    def numpys(rot: np.ndarray) -> np.ndarray:
+        cos = np.clip((np.trace(rot, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
+        theta = np.arccos(cos)
+        vee = np.stack(
+            [rot[..., 2, 1] - rot[..., 1, 2], rot[..., 0, 2] - rot[..., 2, 0],
+             rot[..., 1, 0] - rot[..., 0, 1]],
+            axis=-1,
+        )  # fmt: skip
+        small = theta < 1e-8
+        factor = np.where(
+            small, 0.5 + theta**2 / 12.0, theta / (2.0 * np.sin(np.where(small, 1.0, theta)))
+        )
+        return factor[..., None] * vee
+
+    rng = np.random.default_rng(21)
+    bits = np.uint64
+    for n in (1, 2, 5, 9, 700):
+        for scale in (1e-12, 1e-6, 1e-3, 1.0, 3.0):
+            rot = exp3(rng.normal(size=(n, 3)) * scale)
+            other = rot + rng.normal(size=rot.shape) * 1e-3
+            other[::3] = -0.0
+            for x in (rot, other, rot.transpose(0, 2, 1), np.stack([rot, other], axis=1)):
+                np.testing.assert_array_equal(log3(x).view(bits), numpys(x).view(bits))
+
+
 @pytest.mark.parametrize("path", BUNDLED)
 def test_vector_placements_are_the_chain_of_products_bit_for_bit(path):
     """Each joint's fixed placement times its motion, then its parent's: the per-pose products.
