@@ -526,28 +526,31 @@ def exact_newton(
     # Only the endpoint frames and the joint placements of the state are read: those of
     # the poses still iterating are kept, not a selection of the whole state.
     p_d, r_d, oMi_d = state.endpoint_deflected, state.rotation_deflected, state.oMi_deflected
+    # The targets of the poses still iterating (a copy, as each selection of them is).
+    p_ta, r_ta = p_t, r_t[active]
     for iteration in range(1, max_iterations + 1):
-        e_p = p_t[active] - p_d
+        e_p = p_ta - p_d
         err = lengths(e_p, axis=1)
         remember(active, err, p_d, r_d)
-        e_o = log3(r_t[active] @ np.swapaxes(r_d, 1, 2))
+        e_o = log3(r_ta @ np.swapaxes(r_d, 1, 2))
         norm_o = lengths(e_o, axis=1)
         done = (err < POSITION_TOL) & (
             (norm_o < ORIENTATION_TOL) | (np.abs(previous[active] - norm_o) < 1e-12)
         )
         done |= ~free[active].any(axis=1)
-        finished = active[done]
-        iterations[finished] = iteration - 1
-        final_p[finished] = p_d[done]
-        final_r[finished] = r_d[done]
-        settle(finished, err[done])
-        keep = ~done
-        if not keep.any():
-            return q, iterations, final_p, final_r, _whole(whole, n, q, active)
-        if not keep.all():
+        if done.any():
+            finished = active[done]
+            iterations[finished] = iteration - 1
+            final_p[finished] = p_d[done]
+            final_r[finished] = r_d[done]
+            settle(finished, err[done])
+            keep = ~done
+            if not keep.any():
+                return q, iterations, final_p, final_r, _whole(whole, n, q, active)
             active, e_p, e_o = active[keep], e_p[keep], e_o[keep]
             p_d, oMi_d = p_d[keep], oMi_d[keep]
             norm_o = norm_o[keep]
+            p_ta, r_ta = p_ta[keep], r_ta[keep]
         previous[active] = norm_o
         q[active] = _bounded_step(
             engine.chain_jacobian(p_d, oMi_d), e_p, e_o, q[active], active, free, limited,
@@ -557,7 +560,7 @@ def exact_newton(
         p_d, r_d, oMi_d = whole.endpoint_deflected, whole.rotation_deflected, whole.oMi_deflected
     final_p[active] = p_d
     final_r[active] = r_d
-    err = lengths(p_t[active] - p_d, axis=1)
+    err = lengths(p_ta - p_d, axis=1)
     remember(active, err, p_d, r_d)
     settle(active, err)
     return q, iterations, final_p, final_r, _whole(whole, n, q, active)

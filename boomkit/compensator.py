@@ -204,7 +204,8 @@ class Compensator:
         engine, large = self.engine, self.allow_large_deflection
         if self.method == "paper" or self._state is None or not self.warm:
             # Cold, as boomkit.compensate: the target evaluated, Newton from it.
-            target = engine.evaluate(q_t, skip_implausible=not large)
+            # Its endpoints and refusals are read, not its Euler ratios (as compensate).
+            target = engine.evaluate(q_t, skip_implausible=not large, ratios=False)
             _refuse(engine, target, large)
             if self.method == "paper":
                 result = compensate_batch(engine, q_t, "paper", target=target)
@@ -223,14 +224,14 @@ class Compensator:
             # the Newton steps (in the task's row space) keep, not a history that drifts.
             predicted = predicted - np.einsum("nij,nj->ni", self._free, predicted)
             q_0 = np.clip(q_t + predicted, self._lower, self._upper)
-            state = engine.evaluate(q_0, skip_implausible=not large)
+            state = engine.evaluate(q_0, skip_implausible=not large, ratios=False)
         free = np.ones(q_t.shape, dtype=bool)
         limited = np.zeros(q_t.shape, dtype=bool)
         q_c, steps, p_c, r_c, last = exact_newton(
             engine, p_t, r_t, q_0, state, None, free, limited, self.max_steps
         )
         if last is None:
-            last = engine.evaluate(q_c)
+            last = engine.evaluate(q_c, ratios=False)
         # The answer's deflection is checked as compensate checks the target's.
         _refuse(engine, last, large)
         if self._limited.size:
