@@ -43,6 +43,7 @@ from boomkit.kinematics import lengths, log3
 from boomkit.min_norm import min_norm
 from boomkit.model import BoomModel, Load
 from boomkit.states import DEFAULT_THEORY, BatchState, check_shapes
+from boomkit.theories import Evaluation
 
 __all__ = [
     "METHODS",
@@ -333,12 +334,12 @@ def _clamp(
 
 def _evaluate(
     engine: Engine, q: np.ndarray, source: ShapeSource | None, index: np.ndarray
-) -> BatchState:
+) -> Evaluation:
     shapes = None if source is None else source.shapes(engine, q, index)
     # The iterates of a compensation lie mdeg from its target pose, which is probed for
     # buckling already (Engine.evaluate's check_buckling): not each of them again; and
-    # only their endpoints and joint placements are read, not the Euler ratios.
-    return engine.evaluate(q, shapes=shapes, check_buckling=False, ratios=False)
+    # only their deflected chains are read (Engine.deflected_endpoint), not a BatchState.
+    return engine.evaluation(q, shapes=shapes, check_buckling=False)
 
 
 def _paper_dq(engine: Engine, target: BatchState, source: ShapeSource | None) -> np.ndarray:
@@ -448,10 +449,13 @@ def _exact(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Newton on the deflected chain from the target; see :func:`exact_newton`."""
     q = target.q.copy()
-    state = target if source is None else _evaluate(engine, q, source, np.arange(q.shape[0]))
+    state = target
+    if source is not None:
+        state = engine.batch_state(_evaluate(engine, q, source, np.arange(q.shape[0])), False)
     q, iterations, final_p, final_r, _ = exact_newton(
-        engine, target.endpoint_rigid, target.rotation_rigid, q, state, source, free, limited
-    )
+        engine, target.endpoint_rigid, target.rotation_rigid, q, state, source, free, limited,
+        keep_state=False,
+    )  # fmt: skip
     return q, iterations, final_p, final_r
 
 
@@ -465,6 +469,7 @@ def exact_newton(
     free: np.ndarray,
     limited: np.ndarray,
     max_iterations: int = MAX_ITERATIONS,
+    keep_state: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, BatchState | None]:
     """Newton on the deflected chain from ``q``.
 
@@ -488,6 +493,8 @@ def exact_newton(
         limited: the joints stopped at a limit, (n, nv) bool, updated.
         max_iterations: the most Newton steps; a pose still short of the tolerances
             after them reports that many.
+        keep_state: return the state at q (when there is one); ``False``: ``None``,
+            for a caller that does not read it.
 
     Returns:
         The commands q (n, nv), the Newton steps taken (n,), the deflected endpoint
@@ -522,7 +529,13 @@ def exact_newton(
         at_limit = (best_q[worse] <= lower) | (best_q[worse] >= upper)
         limited[worse] &= at_limit
 
-    whole = state  # the last evaluation (of the poses then iterating)
+    def wanted(last: BatchState | Evaluation) -> BatchState | None:
+        """The state at q: the last evaluation when it is of all n poses at q."""
+        if not keep_state or active.size != n or not np.array_equal(last.q, q):
+            return None
+        return last if isinstance(last, BatchState) else engine.batch_state(last, False)
+
+    whole: BatchState | Evaluation = state  # the last evaluation (of the poses iterating)
     # Only the endpoint frames and the joint placements of the state are read: those of
     # the poses still iterating are kept, not a selection of the whole state.
     p_d, r_d, oMi_d = state.endpoint_deflected, state.rotation_deflected, state.oMi_deflected
@@ -546,7 +559,7 @@ def exact_newton(
             settle(finished, err[done])
             keep = ~done
             if not keep.any():
-                return q, iterations, final_p, final_r, _whole(whole, n, q, active)
+                return q, iterations, final_p, final_r, wanted(whole)
             active, e_p, e_o = active[keep], e_p[keep], e_o[keep]
             p_d, oMi_d = p_d[keep], oMi_d[keep]
             norm_o = norm_o[keep]
@@ -557,18 +570,13 @@ def exact_newton(
             lower, upper,
         )  # fmt: skip
         whole = _evaluate(engine, q[active], source, active)
-        p_d, r_d, oMi_d = whole.endpoint_deflected, whole.rotation_deflected, whole.oMi_deflected
+        p_d, r_d, oMi_d = engine.deflected_endpoint(whole)
     final_p[active] = p_d
     final_r[active] = r_d
     err = lengths(p_ta - p_d, axis=1)
     remember(active, err, p_d, r_d)
     settle(active, err)
-    return q, iterations, final_p, final_r, _whole(whole, n, q, active)
-
-
-def _whole(state: BatchState, n: int, q: np.ndarray, active: np.ndarray) -> BatchState | None:
-    """``state`` when it is of all n poses and at their answers ``q``, else ``None``."""
-    return state if active.size == n and np.array_equal(state.q, q) else None
+    return q, iterations, final_p, final_r, wanted(whole)
 
 
 def check_method(method: object) -> None:

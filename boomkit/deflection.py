@@ -597,6 +597,33 @@ class Engine:
                 q, sensor_fractions, shapes, all_frames, skip_implausible, check_buckling, ratios
             )
 
+    def evaluation(
+        self,
+        q: np.ndarray,
+        shapes: Sequence[Shape | None] | None = None,
+        check_buckling: bool = True,
+    ) -> Evaluation:
+        """:meth:`evaluate` of the endpoint's chain, before it becomes a :class:`BatchState`.
+
+        For a solver's iterates, of which only the deflected chain is read
+        (:attr:`Evaluation.chain`: the endpoint frames and the joint placements);
+        :meth:`batch_state` makes the state of the one it keeps. Arguments as
+        :meth:`evaluate`'s.
+        """
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            return self._evaluation(q, (), shapes, False, True, check_buckling)
+
+    def deflected_endpoint(self, ev: Evaluation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What a solver reads of an :meth:`evaluation`: its deflected chain's arrays.
+
+        Returns:
+            The deflected endpoints [m] (n, 3) and their rotations (n, 3, 3) (those of
+            :meth:`batch_state`), and the deflected joint placements (n, joints, 4, 4).
+        """
+        _, oD, _, oMf_d = ev.chain
+        end = self.frame_id if ev.all_frames else 0
+        return oMf_d[:, end, :3, 3], oMf_d[:, end, :3, :3], oD
+
     def _evaluate(
         self,
         q: np.ndarray,
@@ -607,6 +634,20 @@ class Engine:
         check_buckling: bool = True,
         ratios: bool = True,
     ) -> BatchState:
+        done = self._evaluation(
+            q, sensor_fractions, shapes, all_frames, skip_implausible, check_buckling
+        )
+        return self.batch_state(done, ratios)
+
+    def _evaluation(
+        self,
+        q: np.ndarray,
+        sensor_fractions: Sequence[float],
+        shapes: Sequence[Shape | None] | None,
+        all_frames: bool,
+        skip_implausible: bool,
+        check_buckling: bool,
+    ) -> Evaluation:
         if q.ndim != 2 or q.shape[1] != self.nv:
             raise PoseError(f"expected poses of {self.nv} joint values, got shape {q.shape}")
         if not np.isfinite(q).all():
@@ -646,8 +687,7 @@ class Engine:
             drives=drives,
         )
         # Given shapes are the answer in any theory.
-        done = first if shapes is not None else self.physics.solve(self, first, skip_implausible)
-        return self.batch_state(done, ratios)
+        return first if shapes is not None else self.physics.solve(self, first, skip_implausible)
 
     def batch_state(self, ev: Evaluation, ratios: bool = True) -> BatchState:
         """The results of an evaluation as a :class:`BatchState`.
