@@ -464,7 +464,7 @@ def exact_newton(
     p_t: np.ndarray,
     r_t: np.ndarray,
     q: np.ndarray,
-    state: BatchState,
+    state: BatchState | Evaluation,
     source: ShapeSource | None,
     free: np.ndarray,
     limited: np.ndarray,
@@ -487,7 +487,9 @@ def exact_newton(
         p_t: the rigid target endpoints [m], (n, 3).
         r_t: the rigid target endpoint rotations, (n, 3, 3).
         q: where the iterations start [rad], (n, nv), within the ranges; updated.
-        state: ``q`` evaluated (with the shapes of ``source``, if any).
+        state: ``q`` evaluated (with the shapes of ``source``, if any): a state, or
+            :meth:`~boomkit.deflection.Engine.evaluation`'s chain (made a state only
+            when returned).
         source: where the deflection comes from; the beam model when ``None``.
         free: the joints free to move, (n, nv) bool, updated.
         limited: the joints stopped at a limit, (n, nv) bool, updated.
@@ -522,6 +524,8 @@ def exact_newton(
 
     def settle(rows: np.ndarray, err: np.ndarray) -> None:
         worse = rows[err > best_err[rows] + POSITION_TOL]
+        if not worse.size:
+            return
         q[worse] = best_q[worse]
         final_p[worse] = best_p[worse]
         final_r[worse] = best_r[worse]
@@ -538,7 +542,10 @@ def exact_newton(
     whole: BatchState | Evaluation = state  # the last evaluation (of the poses iterating)
     # Only the endpoint frames and the joint placements of the state are read: those of
     # the poses still iterating are kept, not a selection of the whole state.
-    p_d, r_d, oMi_d = state.endpoint_deflected, state.rotation_deflected, state.oMi_deflected
+    if isinstance(state, BatchState):
+        p_d, r_d, oMi_d = state.endpoint_deflected, state.rotation_deflected, state.oMi_deflected
+    else:
+        p_d, r_d, oMi_d = engine.deflected_endpoint(state)
     # The targets of the poses still iterating (a copy, as each selection of them is).
     p_ta, r_ta = p_t, r_t[active]
     for iteration in range(1, max_iterations + 1):

@@ -37,6 +37,7 @@ from boomkit.errors import ImplausibleDeflection
 from boomkit.model import Load
 from boomkit.states import DEFAULT_THEORY, BatchState
 from boomkit.targets import reach_batch, solve
+from boomkit.theories import Evaluation
 
 if TYPE_CHECKING:
     from boomkit.boom import Boom
@@ -202,6 +203,7 @@ class Compensator:
         """
         q_t = self._boom.check_q(q_desired, self.allow_outside_limits)[None]
         engine, large = self.engine, self.allow_large_deflection
+        state: BatchState | Evaluation  # where Newton starts, evaluated
         if self.method == "paper" or self._state is None or not self.warm:
             # Cold, as boomkit.compensate: the target evaluated, Newton from it.
             # Its endpoints and refusals are read, not its Euler ratios (as compensate).
@@ -224,7 +226,9 @@ class Compensator:
             # the Newton steps (in the task's row space) keep, not a history that drifts.
             predicted = predicted - np.einsum("nij,nj->ni", self._free, predicted)
             q_0 = np.clip(q_t + predicted, self._lower, self._upper)
-            state = engine.evaluate(q_0, skip_implausible=not large, ratios=False)
+            # Its deflected chain is what Newton reads; a state of it only if it is the
+            # answer (exact_newton makes it).
+            state = engine.evaluation(q_0, skip_implausible=not large)
         free = np.ones(q_t.shape, dtype=bool)
         limited = np.zeros(q_t.shape, dtype=bool)
         q_c, steps, p_c, r_c, last = exact_newton(

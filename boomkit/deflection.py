@@ -602,16 +602,17 @@ class Engine:
         q: np.ndarray,
         shapes: Sequence[Shape | None] | None = None,
         check_buckling: bool = True,
+        skip_implausible: bool = True,
     ) -> Evaluation:
         """:meth:`evaluate` of the endpoint's chain, before it becomes a :class:`BatchState`.
 
         For a solver's iterates, of which only the deflected chain is read
-        (:attr:`Evaluation.chain`: the endpoint frames and the joint placements);
+        (:meth:`deflected_endpoint`: the endpoint frames and the joint placements);
         :meth:`batch_state` makes the state of the one it keeps. Arguments as
         :meth:`evaluate`'s.
         """
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            return self._evaluation(q, (), shapes, False, True, check_buckling)
+            return self._evaluation(q, (), shapes, False, skip_implausible, check_buckling)
 
     def deflected_endpoint(self, ev: Evaluation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """What a solver reads of an :meth:`evaluation`: its deflected chain's arrays.

@@ -28,8 +28,9 @@ _CONDITION = 1e-8
 _I = np.arange(3)
 _P, _Q = (_I[:, None] + 1) % 3, (_I[:, None] + 2) % 3
 _R, _S = (_I[None, :] + 1) % 3, (_I[None, :] + 2) % 3
-_PR, _QS = (3 * _P + _R).ravel(), (3 * _Q + _S).ravel()
-_PS, _QR = (3 * _P + _S).ravel(), (3 * _Q + _R).ravel()
+# The four factors' indices in one array: one gather of them all, (4, 9).
+_FACTORS = np.stack([(3 * _P + _R).ravel(), (3 * _Q + _S).ravel(),
+                     (3 * _P + _S).ravel(), (3 * _Q + _R).ravel()])  # fmt: skip
 
 
 def well_conditioned(gram: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -51,7 +52,8 @@ def well_conditioned(gram: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray, np.
     """
     n = gram.shape[0]
     g = gram.reshape(n, 9)
-    adj = (g[:, _PR] * g[:, _QS] - g[:, _PS] * g[:, _QR]).reshape(n, 3, 3)
+    f = g[:, _FACTORS]
+    adj = (f[:, 0] * f[:, 1] - f[:, 2] * f[:, 3]).reshape(n, 3, 3)
     # Sums of three written out: einsum's order of summation depends on the batch's size,
     # and a pose's digits must not.
     det = g[:, 0] * adj[:, 0, 0] + g[:, 1] * adj[:, 0, 1] + g[:, 2] * adj[:, 0, 2]
