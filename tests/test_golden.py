@@ -61,6 +61,14 @@ Deliberate changes since:
   the corotational OpenSees FE (slew 0, 32/64 and 96/192 elements per link, Richardson-
   extrapolated) they are as close as before, 1.4e-6 and 1.2e-7 m at the median (the moves
   are below what is left beyond second order).
+* Every file with exact compensation, issue 20: the Newton step's 3 × 3 min-norm solve in
+  closed form (adjugate over determinant) where the Gram matrix is well-conditioned,
+  ``eigh``/SVD elsewhere (``boomkit/min_norm.py``). The commands move by at most 1e-14
+  rad, which flips the tenth digit of 5 cells of ``exact_dq*`` (3 in ``paper_24m``, 2 in
+  ``wind_52m``, by one unit: at most 1e-11 rad); the leftover ``exact_residual_m``
+  (1e-10 to 1e-8 m, rounding noise of the solve) moves in its last digits in 385 cells,
+  by at most 2.9e-14 m. Iterations, clamped joints and unmet flags are unchanged; no
+  other column moves.
 """
 
 from __future__ import annotations
