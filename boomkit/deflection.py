@@ -46,6 +46,7 @@ from boomkit.statics import (
 )
 from boomkit.stress import link_stress, stressed
 from boomkit.theories import DEFAULT_THEORY, Chain, Evaluation, Response, Theory, theory_named
+from boomkit.threads import one_blas_thread
 
 __all__ = ["Engine", "Shape", "section_placements"]
 
@@ -592,7 +593,11 @@ class Engine:
         """
         # A link absurdly soft overflows; the result is then refused as implausible
         # (not a finite deflection), so numpy's own warnings would only add noise.
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        # A batch's small products run on one BLAS thread (boomkit.threads).
+        with (
+            one_blas_thread(q.shape[0] if q.ndim else 0),
+            np.errstate(over="ignore", invalid="ignore", divide="ignore"),
+        ):
             return self._evaluate(
                 q, sensor_fractions, shapes, all_frames, skip_implausible, check_buckling, ratios
             )
