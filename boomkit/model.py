@@ -143,6 +143,12 @@ class BeamSpec:
     f_y: float | None = None
     stations: tuple[Station, ...] = ()
 
+    def __getstate__(self) -> dict[str, object]:
+        """The fields, for pickling (a Dask worker's copy): not the profiles' cache."""
+        state = dict(self.__dict__)
+        state.pop("_profiles", None)
+        return state
+
     def uniform_value(self, key: str) -> float | None:
         """The ``<beam>`` attribute ``key`` itself (``None`` when absent)."""
         return getattr(self, key)
@@ -151,12 +157,24 @@ class BeamSpec:
         """The stations that give ``key``: their fractions and values, or ``None``.
 
         ``None`` means the property is uniform (its attribute, which may be ``None``).
+        The arrays are read-only: worked out once per spec and key, since the stress of
+        every pose reads them (for a tapered link that had cost more than its physics).
         """
-        points = [(s.at, v) for s in self.stations if (v := s.get(key)) is not None]
-        if not points:
-            return None
-        arr = np.array(points, dtype=float)
-        return arr[:, 0], arr[:, 1]
+        cache: dict[str, tuple[np.ndarray, np.ndarray] | None] | None
+        cache = self.__dict__.get("_profiles")
+        if cache is None:
+            cache = {}
+            object.__setattr__(self, "_profiles", cache)  # frozen: a cache, not a field
+        if key not in cache:
+            points = [(s.at, v) for s in self.stations if (v := s.get(key)) is not None]
+            prof = None
+            if points:
+                arr = np.array(points, dtype=float)
+                prof = arr[:, 0].copy(), arr[:, 1].copy()
+                for a in prof:
+                    a.setflags(write=False)
+            cache[key] = prof
+        return cache[key]
 
     def tapered(self, key: str) -> bool:
         """Whether ``key`` varies along the span (two or more stations give it)."""

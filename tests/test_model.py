@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -199,3 +200,28 @@ def test_a_cylinder_base_on_a_bracket_is_read_in_its_joint_frame(write_urdf):
     assert np.allclose(cyl.parent_point, [4.0, 0.0, 0.8])  # bracket origin + point
     assert np.allclose(cyl.child_point, [-0.5, 0.0, 0.4]) and cyl.stiffness == 3e7
     assert (comp.joint, comp.k) == ("j1", 2e8)
+
+
+def test_a_station_profile_is_read_once_and_cannot_be_changed():
+    """BeamSpec.profile gives the stations' values, the same read-only arrays every time."""
+    from dataclasses import replace
+
+    from boomkit.model import BeamSpec, Station
+
+    stations = (Station(0.0, (("W", 2e-3), ("EI", 5e8))), Station(1.0, (("W", 1e-3),)))
+    spec = BeamSpec(EI=4e8, EI_lateral=4e8, stations=stations)
+    at, values = spec.profile("W")
+    assert at.tolist() == [0.0, 1.0] and values.tolist() == [2e-3, 1e-3]
+    again = spec.profile("W")
+    assert again[0] is at and again[1] is values
+    with pytest.raises(ValueError):
+        values[0] = 0.0
+    assert spec.profile("EI")[1].tolist() == [5e8]
+    assert spec.profile("A") is None
+    other = replace(spec, stations=(Station(0.5, (("W", 7e-3),)),))
+    assert other.profile("W")[1].tolist() == [7e-3]
+    assert spec.profile("W")[1].tolist() == [2e-3, 1e-3]
+    assert other == replace(other) and hash(spec) == hash(replace(spec))
+    copy = pickle.loads(pickle.dumps(spec))
+    assert copy == spec and "_profiles" not in copy.__dict__
+    assert copy.profile("W")[1].tolist() == [2e-3, 1e-3]
