@@ -433,8 +433,8 @@ class LinkLoads:
         out.__dict__.update(fields)  # frozen: not through __setattr__
         return out
 
-    def select(self, keep: np.ndarray) -> LinkLoads:
-        """The poses ``keep`` (indices or a mask) of these loads."""
+    def select(self, keep: np.ndarray | slice) -> LinkLoads:
+        """The poses ``keep`` (indices, a mask or a slice) of these loads."""
         return LinkLoads.trusted(
             length=self.length[keep],
             q_root=self.q_root[keep],

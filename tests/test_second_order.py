@@ -229,6 +229,41 @@ def test_a_column_past_buckling_is_refused(write_urdf, kind):
     assert state.deviation < 1e-9
 
 
+def _buckling_outcome(boom, load, q):
+    """The first pose refused as past buckling in a batch (``None``: all stand)."""
+    try:
+        boom.engine(load, theory="second-order").evaluate(q)
+    except boomkit.BoomkitError as error:
+        assert "past buckling" in str(error)
+        return int(str(error).split()[1])
+    return None
+
+
+@pytest.mark.parametrize("kind", ["tip", "weight"])
+@pytest.mark.parametrize("lateral", [LATERAL, 0.0])
+def test_the_probe_mapped_along_the_iteration_refuses_what_the_probe_of_the_answer_does(
+    write_urdf, monkeypatch, kind, lateral
+):
+    """Mapped with the iterates or after them from the answer: the same poses refused.
+
+    Around the critical load (0.98 stands, 1.02 does not), upright and tilted (bent by
+    its weight), in one batch with a hanging pose (in tension: never probed).
+    """
+    from boomkit.theories.second_order import SecondOrder
+
+    q = np.array([[-np.pi / 2], [np.pi / 2 - 0.01], [np.pi / 2], [np.pi / 2 - 0.002]])
+    for ratio, refused in ((0.98, None), (1.02, 1)):
+        boom, load = _compressed(write_urdf, kind, ratio, lateral)
+        along = _buckling_outcome(boom, load, q)
+        with monkeypatch.context() as patch:
+            # No disturbance mapped along: every pose probed from its answer.
+            patch.setattr(SecondOrder, "_disturbance", lambda *args: None)
+            answer = _buckling_outcome(boom, load, q)
+        assert along == answer == refused
+        # Alone, the upright pose is judged alike.
+        assert _buckling_outcome(boom, load, q[2:3]) == (None if refused is None else 0)
+
+
 def test_the_batch_near_buckling_equals_the_single_pose(write_urdf):
     """Each pose iterates until it has converged: alone or in a batch, the same answer."""
     boom, load = _compressed(write_urdf, "tip", 0.9)

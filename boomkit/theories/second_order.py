@@ -73,6 +73,13 @@ _LEAST_LEFT = 0.1
 #: The sideways disturbance of the buckling probe: every link's tip by this fraction of
 #: its span (small enough to stay linear, far above the tolerance).
 _PROBE = 1e-4
+#: A disturbance growing by at least this per iteration while its pose still iterates
+#: goes on being mapped (its growth judged nearer the answer, where the loads it grows
+#: under are the answer's); below it, its second step's growth stands (a few per cent
+#: of the loads cannot bring it to 1).
+_NEAR = 0.5
+#: Up to this many poses and their disturbed states are mapped in one call.
+_STACKED = 16
 #: Poses per chunk of a moving link's tapered beam-column map (:meth:`SecondOrder._tapered_basis`).
 _CHUNK = 64
 
@@ -83,14 +90,20 @@ def _flatten(responses: Sequence[Response], n: int) -> np.ndarray:
     return np.concatenate([np.zeros((n, 0)), *parts], axis=1)
 
 
-def _unflatten(state: np.ndarray, like: Sequence[Response]) -> list[Response]:
-    """Responses of the sections of ``like`` holding the state ``state`` (:func:`_flatten`)."""
+def _unflatten(
+    state: np.ndarray, like: Sequence[Response], rows: np.ndarray | None = None
+) -> list[Response]:
+    """Responses of the sections of ``like`` (its poses ``rows``) holding the state ``state``.
+
+    The inverse of :func:`_flatten`.
+    """
     out, at = [], 0
+    n = state.shape[0]
     for r in like:
         size = r.disp[0].size
-        disp = state[:, at : at + size].reshape(r.disp.shape)
-        rot = state[:, at + size : at + 2 * size].reshape(r.rot.shape)
-        out.append(Response(r.x, disp, rot))
+        disp = state[:, at : at + size].reshape(n, *r.disp.shape[1:])
+        rot = state[:, at + size : at + 2 * size].reshape(n, *r.rot.shape[1:])
+        out.append(Response(r.x if rows is None else r.x[rows], disp, rot))
         at += 2 * size
     return out
 
@@ -125,7 +138,7 @@ def _take_chain(chain: Chain, keep: np.ndarray) -> Chain:
     return {k: v[keep] for k, v in transforms.items()}, oD[keep], oMf_r[keep], oMf_d[keep]
 
 
-def _take_drives(drives: DriveForces | None, keep: np.ndarray) -> DriveForces | None:
+def _take_drives(drives: DriveForces | None, keep: np.ndarray | slice) -> DriveForces | None:
     """The poses ``keep`` of the drives' forces."""
     if drives is None:
         return None
@@ -149,6 +162,92 @@ def _take(first: Evaluation, keep: np.ndarray) -> Evaluation:
         iterations=first.iterations[keep],
         drives=_take_drives(first.drives, keep),
     )
+
+
+def _rows(responses: Sequence[Response], rows: np.ndarray | slice) -> list[Response]:
+    """The poses ``rows`` of every link's responses."""
+    return [Response(r.x[rows], r.disp[rows], r.rot[rows]) for r in responses]
+
+
+def _cat_loads(a: Sequence[LinkLoads], b: Sequence[LinkLoads]) -> list[LinkLoads]:
+    """Every link's loads of the poses of ``a`` then those of ``b``."""
+    names = ("length", "q_root", "q_tip", "forces", "moments", "positions", "ramps")
+    return [
+        LinkLoads.trusted(
+            **{f: np.concatenate([getattr(x, f), getattr(y, f)]) for f in names},
+            ramp_positions=np.concatenate([x.ramp_positions, y.ramp_positions]),
+        )
+        for x, y in zip(a, b, strict=True)
+    ]
+
+
+def _cat_responses(a: Sequence[Response], b: Sequence[Response]) -> list[Response]:
+    """Every link's responses of the poses of ``a`` then those of ``b``."""
+    return [
+        Response(*(np.concatenate([u, v]) for u, v in zip(x, y, strict=True)))
+        for x, y in zip(a, b, strict=True)
+    ]
+
+
+def _cat_chain(a: Chain, b: Chain) -> Chain:
+    """The chains of the poses of ``a`` then those of ``b``."""
+    transforms = {k: np.concatenate([v, b[0][k]]) for k, v in a[0].items()}
+    return transforms, *(np.concatenate([u, v]) for u, v in zip(a[1:], b[1:], strict=True))  # type: ignore[return-value]
+
+
+def _cat_drives(a: DriveForces | None, b: DriveForces | None) -> DriveForces | None:
+    """The drives' forces of the poses of ``a`` then those of ``b``."""
+    if a is None or b is None:
+        return None
+    return DriveForces(
+        *(np.concatenate([getattr(a, f.name), getattr(b, f.name)]) for f in fields(a))
+    )
+
+
+def _rigid(first: Evaluation, keep: np.ndarray) -> Evaluation:
+    """The poses ``keep`` of an evaluation's rigid geometry (what a map reads of it)."""
+    return replace(
+        first, q=first.q[keep], liMi=first.liMi[keep], oMi=first.oMi[keep], spans=first.spans[keep]
+    )
+
+
+class _Disturbance:
+    """The buckling probe's sideways disturbances, mapped along with their iterates.
+
+    Row i disturbs the active pose ``rows[i]``: its state is that pose's iterate x plus
+    ``delta[i]``, mapped in the same call as x; the next disturbance is the difference
+    of the two maps, G(x + δ) − G(x) (two plain steps of the disturbance, as
+    :meth:`SecondOrder._probe` takes from the converged answer).
+    """
+
+    def __init__(self, rows: np.ndarray, delta: list[Response]) -> None:
+        self.rows = rows
+        self.delta = delta
+        #: Their loads and drives' forces from their last map (``None``: none yet, the
+        #: iterate's serve).
+        self.loads: list[LinkLoads] | None = None
+        self.drives: DriveForces | None = None
+        #: The steps taken, and the size of the first mapped disturbance [m].
+        self.steps = 0
+        self.first = np.zeros(rows.size)
+        #: The rigid geometry their maps read (:meth:`SecondOrder._map_along`), while
+        #: the poses iterated and disturbed stay the same.
+        self.geometry: Evaluation | None = None
+        #: The growth of each over its last step (``NaN`` before its second).
+        self.growth = np.full(rows.size, np.nan)
+
+    def keep(self, keep: np.ndarray) -> None:
+        """Only the rows ``keep`` (a mask) go on."""
+        self.rows, self.delta, self.first = (
+            self.rows[keep],
+            _rows(self.delta, keep),
+            self.first[keep],
+        )
+        self.growth = self.growth[keep]
+        if self.loads is not None:
+            self.loads = [ld.select(keep) for ld in self.loads]
+        self.drives = _take_drives(self.drives, keep)
+        self.geometry = None
 
 
 class _Answer:
@@ -286,7 +385,10 @@ class SecondOrder(Theory):
         # placeholders); implausible ones unless asked for.
         linear = engine.batch_state(first)
         skip = linear.implausible() if skip_implausible else linear.dead_centre
-        answer, iterations = self._iterate(engine, first, skip)
+        ratios = linear.euler_ratio
+        if ratios is None:
+            ratios = euler_ratios(engine.tables, first.loads)
+        answer, iterations = self._iterate(engine, first, skip, ratios)
         self._report_couples(engine, first, answer)
         return replace(
             first,
@@ -301,9 +403,11 @@ class SecondOrder(Theory):
         )
 
     def _iterate(
-        self, engine: Engine, first: Evaluation, skip: np.ndarray
+        self, engine: Engine, first: Evaluation, skip: np.ndarray, ratios: np.ndarray
     ) -> tuple[_Answer, np.ndarray]:
         """The iteration of every pose not skipped, until each has converged.
+
+        ``ratios`` are the links' Euler ratios of the first-order loads, (n, links).
 
         The state iterated is every section's displacement and rotation (from which the
         chain and the loads follow). Each iteration maps the poses still moving
@@ -313,6 +417,10 @@ class SecondOrder(Theory):
         as a plain iteration's would be) and leaves the iteration. The others go on from
         Anderson's mix of their last iterates, restarted (a plain step) wherever the
         residual grew.
+
+        The buckling probe's sideways disturbance of every pose with a link in
+        compression rides along (:class:`_Disturbance`): mapped in the same calls as the
+        iterates, it costs the single pose no call of its own.
 
         Returns:
             The answer and each pose's iterations.
@@ -329,6 +437,11 @@ class SecondOrder(Theory):
         loads, state, chain, drives = sub.loads, sub.responses, sub.chain, sub.drives
         x = _flatten(state, active.size)
         watch = self._watch(engine, state, chain)
+        # Each pose's growth of the disturbance per iteration (NaN: not probed along).
+        growth = np.full(n, np.nan)
+        probe = None
+        if first.check_buckling:
+            probe = self._disturbance(engine, sub, loads, ratios[active])
         last_norm = np.full(active.size, np.inf)
         growing = np.zeros(active.size, dtype=int)
         ratio = np.zeros(active.size)
@@ -342,7 +455,14 @@ class SecondOrder(Theory):
         for iteration in range(1, SECOND_ORDER_ITERATIONS + 1):
             if not active.size:
                 break
-            loads, mapped_r, static, wrench, drives = self._map(engine, sub, loads, state, chain)
+            if probe is not None and probe.rows.size:
+                loads, mapped_r, static, wrench, drives, d_mapped_r = self._map_along(
+                    engine, sub, probe, loads, state, chain, drives, x
+                )
+            else:
+                loads, mapped_r, static, wrench, drives = self._map(
+                    engine, sub, loads, state, chain
+                )
             mapped_chain = engine.compose(mapped_r, sub.liMi, sub.oMi, sub.all_frames, drives)
             mapped_watch = self._watch(engine, mapped_r, mapped_chain)
             change = np.abs(mapped_watch - watch).max(axis=1)
@@ -360,6 +480,12 @@ class SecondOrder(Theory):
                 rho = np.clip(np.nan_to_num(ratio), 0.0, 0.999)
                 left = np.maximum(_LEAST_LEFT, rho / (1.0 - rho))
             done = change * left < SECOND_ORDER_TOL
+            if probe is not None and probe.rows.size:
+                going = self._disturbed(probe, mapped_r, d_mapped_r, done)
+                finished = ~going
+                growth[active[probe.rows[finished]]] = probe.growth[finished]
+                if not going.all():
+                    probe.keep(going)
             if done.any():
                 answer.put(
                     active[done],
@@ -400,6 +526,10 @@ class SecondOrder(Theory):
                 mapped, residual, norm = mapped[keep], residual[keep], norm[keep]
                 d_mapped, d_residual, history = d_mapped[keep], d_residual[keep], history[keep]
                 growing, ratio, left = growing[keep], ratio[keep], left[keep]
+                if probe is not None:
+                    # The disturbed rows of poses gone have gone with them.
+                    probe.rows = (np.cumsum(keep) - 1)[probe.rows]
+                    probe.geometry = None
             prev_mapped, prev_residual, last_norm = mapped, residual, norm
             mixing = history > 0
             if not mixing.any():
@@ -427,8 +557,79 @@ class SecondOrder(Theory):
                 "use --theory linear"
             )
         if first.check_buckling:
-            self._probe(engine, first, skip, answer)
+            self._refuse_buckled(engine, first, skip, answer, growth)
         return answer, iterations
+
+    def _map_along(
+        self,
+        engine: Engine,
+        sub: Evaluation,
+        probe: _Disturbance,
+        loads: Sequence[LinkLoads],
+        state: Sequence[Response],
+        chain: Chain,
+        drives: DriveForces | None,
+        x: np.ndarray,
+    ) -> tuple[
+        list[LinkLoads], list[Response], np.ndarray, np.ndarray, DriveForces | None, list[Response]
+    ]:
+        """:meth:`_map` of the iterates and of their disturbed states (:class:`_Disturbance`).
+
+        A few poses are mapped in one call (its cost is the calls', not the poses'),
+        many in two (the same work without copying the iterates into one stack).
+
+        Returns:
+            :meth:`_map`'s results of the iterates, and the disturbed states' responses.
+        """
+        rows, na = probe.rows, sub.q.shape[0]
+        stacked = na + rows.size <= _STACKED
+        # Every pose disturbed (the usual case): no copies of their iterates' arrays.
+        every = rows.size == na
+        if probe.geometry is None:
+            if stacked:
+                probe.geometry = _rigid(sub, np.concatenate([np.arange(na), rows]))
+            else:
+                probe.geometry = sub if every else _rigid(sub, rows)
+        geometry = probe.geometry
+        # Each link's arrays their own (contiguous), as the iterates' maps have them.
+        d_state = [
+            Response(r.x, r.disp + d.disp, r.rot + d.rot)
+            for r, d in zip(state if every else _rows(state, rows), probe.delta, strict=True)
+        ]
+        d_loads = probe.loads
+        if d_loads is None:
+            d_loads = list(loads) if every else [ld.select(rows) for ld in loads]
+        d_drives = probe.drives
+        if not probe.steps:
+            d_drives = drives if every else _take_drives(drives, rows)
+        at = slice(na, None) if stacked else slice(None)
+        d_chain = engine.compose(
+            d_state, geometry.liMi[at], geometry.oMi[at], sub.all_frames, d_drives
+        )
+        if not stacked:
+            out = self._map(engine, sub, loads, state, chain)
+            d_out = self._map(engine, geometry, d_loads, d_state, d_chain)
+            probe.loads, probe.drives = d_out[0], d_out[4]
+            return (*out, d_out[1])
+        out = self._map(
+            engine,
+            geometry,
+            _cat_loads(loads, d_loads),
+            _cat_responses(state, d_state),
+            _cat_chain(chain, d_chain),
+        )
+        # Views, not copies: the iterates first, the disturbed rows after them.
+        head, tail = slice(0, na), slice(na, None)
+        probe.loads = [ld.select(tail) for ld in out[0]]
+        probe.drives = _take_drives(out[4], tail)
+        return (
+            [ld.select(head) for ld in out[0]],
+            _rows(out[1], head),
+            out[2][head],
+            out[3][head],
+            _take_drives(out[4], head),
+            _rows(out[1], tail),
+        )
 
     def _map(
         self,
@@ -614,33 +815,102 @@ class SecondOrder(Theory):
         ]
         return TaperedBasis(np.concatenate([p.maps for p in parts]))
 
-    def _probe(self, engine: Engine, first: Evaluation, skip: np.ndarray, answer: _Answer) -> None:
-        """Refuse an equilibrium past buckling, whatever the loads excite.
+    def _disturbance(
+        self, engine: Engine, sub: Evaluation, loads: Sequence[LinkLoads], ratios: np.ndarray
+    ) -> _Disturbance | None:
+        """The sideways disturbance of every pose with a link in compression, to map along.
 
-        The iteration only sees the instability its loads excite: a column exactly
-        vertical, or any boom sideways out of the plane its loads act in, has no lateral
-        load, and its unstable straight equilibrium converges at once (and an
-        accelerated iteration may converge to an unstable equilibrium even where the
-        loads excite it). So every converged pose with a link in compression is disturbed
-        sideways in both bending directions (the response to a lateral load bending every
-        tip by :data:`_PROBE` of its span added to its deflection), and the disturbance
-        followed for two plain iterations: it shrinks by the factor ρ per iteration (the
-        compression over the critical load, for the mode it excites most) while the
-        equilibrium is stable, and grows when ρ ≥ 1.
+        ``ratios`` are its links' Euler ratios of ``loads`` (first order's), (n, links).
+
+        ``None`` where no pose has one (their answers' loads are judged again at the
+        end: :meth:`_refuse_buckled`).
+        """
+        rows = np.flatnonzero((ratios > 0.0).any(axis=1))
+        if not rows.size:
+            return None
+        some = rows.size < sub.q.shape[0]
+        part = _rigid(sub, rows) if some else sub
+        lateral = self._lateral(engine, part, [ld.select(rows) for ld in loads] if some else loads)
+        return _Disturbance(rows, lateral)
+
+    def _disturbed(
+        self,
+        probe: _Disturbance,
+        mapped_r: Sequence[Response],
+        d_mapped_r: Sequence[Response],
+        done: np.ndarray,
+    ) -> np.ndarray:
+        """One step of the disturbances (:class:`_Disturbance`): which of them go on.
+
+        Their growth over the second step (the size of each link's own tip's
+        disturbance, as :meth:`_probe` measures it) is the probe's ρ; a pose whose
+        iterate has converged at the first map gets none (``NaN``: :meth:`_probe`
+        takes it from its answer). A pose still iterating whose ρ is at least
+        :data:`_NEAR` goes on being disturbed (its last step, nearest its answer,
+        judges it), the disturbance scaled back to its first size.
+        """
+        rows = probe.rows
+        mine = mapped_r if rows.size == len(done) else _rows(mapped_r, rows)
+        size = np.abs(self._tips(d_mapped_r) - self._tips(mine)).max(axis=1)
+        probe.steps += 1
+        if probe.steps == 1:
+            going = ~done[rows]
+            probe.growth = np.full(rows.size, np.nan)
+            probe.first = scale = size
+        else:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                growth = size / probe.first
+                scale = probe.first / size
+            probe.growth = np.where(np.isfinite(growth), growth, np.inf)
+            going = ~done[rows] & (probe.growth >= _NEAR)
+        if going.any():
+            # The next disturbance, of its first size (most end at their second step).
+            if probe.steps == 1:
+                probe.delta = [
+                    Response(d.x, d.disp - m.disp, d.rot - m.rot)
+                    for d, m in zip(d_mapped_r, mine, strict=True)
+                ]
+            else:
+                c = scale[:, None, None]
+                probe.delta = [
+                    Response(d.x, (d.disp - m.disp) * c, (d.rot - m.rot) * c)
+                    for d, m in zip(d_mapped_r, mine, strict=True)
+                ]
+        return going
+
+    def _refuse_buckled(
+        self,
+        engine: Engine,
+        first: Evaluation,
+        skip: np.ndarray,
+        answer: _Answer,
+        growth: np.ndarray,
+    ) -> None:
+        """Refuse an equilibrium past buckling (:meth:`_probe`), whatever the loads excite.
+
+        Every converged pose with a link in compression is judged: by the growth of the
+        disturbance mapped along its iteration, or where it has none, by :meth:`_probe`.
 
         Raises:
-            BoomkitError: a pose past buckling (ρ ≥ 1).
+            BoomkitError: a pose past buckling (ρ ≥ 1), the first of them.
         """
-        loads = answer.loads
-        at = np.flatnonzero((euler_ratios(engine.tables, loads) > 0.0).any(axis=1) & ~skip)
-        if not at.size:
-            return
-        responses: Sequence[Response] = answer.responses
-        sub = first
-        if at.size < first.q.shape[0]:
-            sub = _take(first, at)
-            loads = [ld.select(at) for ld in loads]
-            responses = [Response(r.x[at], r.disp[at], r.rot[at]) for r in responses]
+        compressed = (euler_ratios(engine.tables, answer.loads) > 0.0).any(axis=1) & ~skip
+        rho = np.where(compressed, growth, np.nan)
+        rest = compressed & np.isnan(growth)
+        if rest.any():
+            rho[rest] = self._probe(engine, first, np.flatnonzero(rest), answer)
+        past = np.flatnonzero(rho >= 1.0)
+        if past.size:
+            i = int(past[0])
+            raise BoomkitError(self._buckled(engine, answer.loads, i, i, float(rho[i])))
+
+    def _lateral(
+        self, engine: Engine, sub: Evaluation, loads: Sequence[LinkLoads]
+    ) -> list[Response]:
+        """The probe's disturbance, in both bending directions.
+
+        The response to a lateral load bending every tip by :data:`_PROBE` of its span.
+        """
         spans = sub.spans
         lateral_loads = []
         for k, (t, ld) in enumerate(zip(engine.tables, loads, strict=True)):
@@ -665,9 +935,36 @@ class SecondOrder(Theory):
         # in 1e-4, is left out).
         self._deferred = True
         try:
-            bent = engine.responses(lateral_loads, sub.points, spans, sub.liMi, sub.key, None)
+            return engine.responses(lateral_loads, sub.points, spans, sub.liMi, sub.key, None)
         finally:
             self._deferred = False
+
+    def _probe(
+        self, engine: Engine, first: Evaluation, at: np.ndarray, answer: _Answer
+    ) -> np.ndarray:
+        """The growth ρ of a sideways disturbance of the answers of the poses ``at``, (m,).
+
+        The iteration only sees the instability its loads excite: a column exactly
+        vertical, or any boom sideways out of the plane its loads act in, has no lateral
+        load, and its unstable straight equilibrium converges at once (and an
+        accelerated iteration may converge to an unstable equilibrium even where the
+        loads excite it). So every converged pose with a link in compression is disturbed
+        sideways in both bending directions (:meth:`_lateral`), and the disturbance
+        followed for two plain iterations: it shrinks by the factor ρ per iteration (the
+        compression over the critical load, for the mode it excites most) while the
+        equilibrium is stable, and grows when ρ ≥ 1 (``inf`` where it is not finite).
+        The iteration maps this disturbance along with its iterates
+        (:class:`_Disturbance`); this takes it from the answer where it could not (a
+        pose converged at its first map, or compressed only in its answer).
+        """
+        loads: Sequence[LinkLoads] = answer.loads
+        responses: Sequence[Response] = answer.responses
+        sub = first
+        if at.size < first.q.shape[0]:
+            sub = _take(first, at)
+            loads = [ld.select(at) for ld in loads]
+            responses = _rows(responses, at)
+        bent = self._lateral(engine, sub, loads)
         # Judged on the links' own tips (the endpoint moves with them): no chain of the
         # last map is needed.
         start = self._tips(responses)
@@ -685,11 +982,7 @@ class SecondOrder(Theory):
         sizes.append(np.abs(self._tips(s_responses) - start).max(axis=1))
         with np.errstate(divide="ignore", invalid="ignore"):
             rho = sizes[1] / sizes[0]
-        rho = np.where(np.isfinite(rho), rho, np.inf)
-        past = np.flatnonzero(rho >= 1.0)
-        if past.size:
-            i = int(past[0])
-            raise BoomkitError(self._buckled(engine, loads, i, int(at[i]), float(rho[i])))
+        return np.where(np.isfinite(rho), rho, np.inf)
 
     @staticmethod
     def _buckled(
