@@ -247,7 +247,9 @@ def test_the_probe_mapped_along_the_iteration_refuses_what_the_probe_of_the_answ
     """Mapped with the iterates or after them from the answer: the same poses refused.
 
     Around the critical load (0.98 stands, 1.02 does not), upright and tilted (bent by
-    its weight), in one batch with a hanging pose (in tension: never probed).
+    its weight), in one batch with a hanging pose (in tension: never probed). Upright
+    without a lateral load the iterate converges at its first map and is probed from its
+    answer; bent, its disturbance rides along the iteration.
     """
     from boomkit.theories.second_order import SecondOrder
 
@@ -260,8 +262,11 @@ def test_the_probe_mapped_along_the_iteration_refuses_what_the_probe_of_the_answ
             patch.setattr(SecondOrder, "_disturbance", lambda *args: None)
             answer = _buckling_outcome(boom, load, q)
         assert along == answer == refused
-        # Alone, the upright pose is judged alike.
+        # Alone, the upright pose is judged alike; and in a batch too large to map its
+        # disturbed states in the iterates' call (each pose five times over).
         assert _buckling_outcome(boom, load, q[2:3]) == (None if refused is None else 0)
+        many = _buckling_outcome(boom, load, np.repeat(q, 5, axis=0))
+        assert many == (None if refused is None else 5)
 
 
 def test_the_batch_near_buckling_equals_the_single_pose(write_urdf):
