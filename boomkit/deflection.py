@@ -255,6 +255,7 @@ class Engine:
         self._influence: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
         self._section_x: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
         self._plans: dict[bool, tuple] = {}
+        self._counts: dict[tuple[int, tuple[float, ...], int], tuple[int, int, int, int, int]] = {}
         # Where each link's sensor sections start: after its child joints and riders.
         self._sensor_at = [len(s.child_joints) + s.riding for s in self.sites]
 
@@ -273,9 +274,14 @@ class Engine:
 
         In this order along the sections (:meth:`responses`), the tip last.
         """
-        site = self.sites[k]
-        nc = len(site.child_joints)
-        return (nc, site.riding, len(fractions), *self.physics.counts(nc, points))
+        key = (k, fractions, points)
+        counts = self._counts.get(key)
+        if counts is None:
+            site = self.sites[k]
+            nc = len(site.child_joints)
+            counts = (nc, site.riding, len(fractions), *self.physics.counts(nc, points))
+            self._counts[key] = counts
+        return counts
 
     def _sections(self, k: int, fractions: tuple[float, ...]) -> np.ndarray:
         """Section positions of a fixed-geometry link (see :meth:`_site_x`)."""

@@ -147,15 +147,15 @@ class Theory:
             couples: the couples, beam frame, (n, nodes, 3).
         """
         n = L.shape[0]
-        nodes = self.nodes.size
-        if couples is None:
-            couples = np.zeros((n, nodes, 3))
-        return LinkLoads(
+        zero = np.zeros((n, self.nodes.size, 3))
+        # The engine's own arrays, shaped by construction (second order builds these
+        # every iteration: no checks).
+        return LinkLoads.trusted(
             length=loads.length,
             q_root=loads.q_root,
             q_tip=loads.q_tip,
-            forces=np.concatenate([loads.forces, np.zeros((n, nodes, 3))], axis=1),
-            moments=np.concatenate([loads.moments, couples], axis=1),
+            forces=np.concatenate([loads.forces, zero], axis=1),
+            moments=np.concatenate([loads.moments, zero if couples is None else couples], axis=1),
             positions=np.concatenate([loads.positions, L[:, None] * self.nodes], axis=1),
             ramps=loads.ramps,
             ramp_positions=loads.ramp_positions,

@@ -233,6 +233,9 @@ class _Disturbance:
         #: The rigid geometry their maps read (:meth:`SecondOrder._map_along`), while
         #: the poses iterated and disturbed stay the same.
         self.geometry: Evaluation | None = None
+        #: … and, mapped in one call, the loads of the last map of them all (the
+        #: iterates' then theirs, as the next map takes them).
+        self.stacked: list[LinkLoads] | None = None
         #: The growth of each over its last step (``NaN`` before its second).
         self.growth = np.full(rows.size, np.nan)
 
@@ -247,7 +250,7 @@ class _Disturbance:
         if self.loads is not None:
             self.loads = [ld.select(keep) for ld in self.loads]
         self.drives = _take_drives(self.drives, keep)
-        self.geometry = None
+        self.geometry = self.stacked = None
 
 
 class _Answer:
@@ -529,7 +532,7 @@ class SecondOrder(Theory):
                 if probe is not None:
                     # The disturbed rows of poses gone have gone with them.
                     probe.rows = (np.cumsum(keep) - 1)[probe.rows]
-                    probe.geometry = None
+                    probe.geometry = probe.stacked = None
             prev_mapped, prev_residual, last_norm = mapped, residual, norm
             mixing = history > 0
             if not mixing.any():
@@ -614,12 +617,13 @@ class SecondOrder(Theory):
         out = self._map(
             engine,
             geometry,
-            _cat_loads(loads, d_loads),
+            probe.stacked or _cat_loads(loads, d_loads),
             _cat_responses(state, d_state),
             _cat_chain(chain, d_chain),
         )
         # Views, not copies: the iterates first, the disturbed rows after them.
         head, tail = slice(0, na), slice(na, None)
+        probe.stacked = out[0]
         probe.loads = [ld.select(tail) for ld in out[0]]
         probe.drives = _take_drives(out[4], tail)
         return (
