@@ -9,7 +9,7 @@ its outboard loads V gain from the deflection u — the beam-column effect, by w
 compressed raised link bends more — integrated exactly along the span
 (:mod:`boomkit.theories.beam_column`). Plain iteration shrinks the change by the
 compression over the critical load per step (0.95 near buckling: hundreds of steps);
-Anderson's mixing of the last few iterates (:func:`_anderson`) converges in under ten
+Anderson's mixing of the last few iterates (:func:`anderson`) converges in under ten
 there (up to 0.99 of the buckling load) and in as few as plain iteration elsewhere.
 Each pose is iterated until it has converged, and no further. A converged equilibrium is
 then probed for buckling with a sideways disturbance (:meth:`SecondOrder._probe`): the
@@ -18,7 +18,7 @@ loads alone excite no instability where they have no lateral component.
 
 from __future__ import annotations
 
-from dataclasses import fields, replace
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -45,6 +45,21 @@ from boomkit.theories.beam_column import (
     beam_column_response,
     slope_polynomial,
     tapered_basis,
+)
+from boomkit.theories.iterates import (
+    Answer,
+    Disturbance,
+    anderson,
+    cat_chain,
+    cat_loads,
+    cat_responses,
+    flatten,
+    rigid,
+    take,
+    take_chain,
+    take_drives,
+    take_rows,
+    unflatten,
 )
 
 if TYPE_CHECKING:
@@ -82,215 +97,6 @@ _NEAR = 0.5
 _STACKED = 16
 #: Poses per chunk of a moving link's tapered beam-column map (:meth:`SecondOrder._tapered_basis`).
 _CHUNK = 64
-
-
-def _flatten(responses: Sequence[Response], n: int) -> np.ndarray:
-    """The iterated state of n poses: every section's displacement and rotation, (n, D)."""
-    parts = [a.reshape(n, a[0].size if n else a.size) for r in responses for a in (r.disp, r.rot)]
-    return np.concatenate([np.zeros((n, 0)), *parts], axis=1)
-
-
-def _unflatten(
-    state: np.ndarray, like: Sequence[Response], rows: np.ndarray | None = None
-) -> list[Response]:
-    """Responses of the sections of ``like`` (its poses ``rows``) holding the state ``state``.
-
-    The inverse of :func:`_flatten`.
-    """
-    out, at = [], 0
-    n = state.shape[0]
-    for r in like:
-        size = r.disp[0].size
-        disp = state[:, at : at + size].reshape(n, *r.disp.shape[1:])
-        rot = state[:, at + size : at + 2 * size].reshape(n, *r.rot.shape[1:])
-        out.append(Response(r.x if rows is None else r.x[rows], disp, rot))
-        at += 2 * size
-    return out
-
-
-def _anderson(
-    mapped: np.ndarray, residual: np.ndarray, d_mapped: np.ndarray, d_residual: np.ndarray
-) -> np.ndarray:
-    """Anderson's next iterate (type II) of each pose from its last few, (n, D).
-
-    The combination of the last iterates whose residual (mapped − iterate) is least in
-    the least-squares sense: x = G − ΔG γ, γ minimising |F − ΔF γ|. Empty columns of
-    the history (all zero) get γ = 0.
-
-    Args:
-        mapped: G(x) of the current iterates, (n, D).
-        residual: F = G(x) − x, (n, D).
-        d_mapped: differences of successive G, (n, m, D).
-        d_residual: differences of successive F, (n, m, D).
-    """
-    gram = d_residual @ d_residual.transpose(0, 2, 1)
-    rhs = (d_residual @ residual[..., None])[..., 0]
-    scale = np.trace(gram, axis1=1, axis2=2)
-    # Regularised (by 1e-10 of the trace): nearly parallel differences give no
-    # large γ; empty columns none at all.
-    gram = gram + (1e-10 * scale + 1e-300)[:, None, None] * np.eye(gram.shape[1])
-    gamma = np.linalg.solve(gram, rhs[..., None])[..., 0]
-    return mapped - (gamma[:, None, :] @ d_mapped)[:, 0]
-
-
-def _take_chain(chain: Chain, keep: np.ndarray) -> Chain:
-    transforms, oD, oMf_r, oMf_d = chain
-    return {k: v[keep] for k, v in transforms.items()}, oD[keep], oMf_r[keep], oMf_d[keep]
-
-
-def _take_drives(drives: DriveForces | None, keep: np.ndarray | slice) -> DriveForces | None:
-    """The poses ``keep`` of the drives' forces."""
-    if drives is None:
-        return None
-    return DriveForces(*(getattr(drives, f.name)[keep] for f in fields(drives)))
-
-
-def _take(first: Evaluation, keep: np.ndarray) -> Evaluation:
-    """The poses ``keep`` of an evaluation (what an iteration reads of it)."""
-    return replace(
-        first,
-        q=first.q[keep],
-        liMi=first.liMi[keep],
-        oMi=first.oMi[keep],
-        spans=first.spans[keep],
-        gravity=first.gravity[keep],
-        static=first.static[keep],
-        wrench=first.wrench[keep],
-        loads=[ld.select(keep) for ld in first.loads],
-        responses=[Response(r.x[keep], r.disp[keep], r.rot[keep]) for r in first.responses],
-        chain=_take_chain(first.chain, keep),
-        iterations=first.iterations[keep],
-        drives=_take_drives(first.drives, keep),
-    )
-
-
-def _rows(responses: Sequence[Response], rows: np.ndarray | slice) -> list[Response]:
-    """The poses ``rows`` of every link's responses."""
-    return [Response(r.x[rows], r.disp[rows], r.rot[rows]) for r in responses]
-
-
-def _cat_loads(a: Sequence[LinkLoads], b: Sequence[LinkLoads]) -> list[LinkLoads]:
-    """Every link's loads of the poses of ``a`` then those of ``b``."""
-    names = ("length", "q_root", "q_tip", "forces", "moments", "positions", "ramps")
-    return [
-        LinkLoads.trusted(
-            **{f: np.concatenate([getattr(x, f), getattr(y, f)]) for f in names},
-            ramp_positions=np.concatenate([x.ramp_positions, y.ramp_positions]),
-        )
-        for x, y in zip(a, b, strict=True)
-    ]
-
-
-def _cat_responses(a: Sequence[Response], b: Sequence[Response]) -> list[Response]:
-    """Every link's responses of the poses of ``a`` then those of ``b``."""
-    return [
-        Response(*(np.concatenate([u, v]) for u, v in zip(x, y, strict=True)))
-        for x, y in zip(a, b, strict=True)
-    ]
-
-
-def _cat_chain(a: Chain, b: Chain) -> Chain:
-    """The chains of the poses of ``a`` then those of ``b``."""
-    transforms = {k: np.concatenate([v, b[0][k]]) for k, v in a[0].items()}
-    return transforms, *(np.concatenate([u, v]) for u, v in zip(a[1:], b[1:], strict=True))  # type: ignore[return-value]
-
-
-def _cat_drives(a: DriveForces | None, b: DriveForces | None) -> DriveForces | None:
-    """The drives' forces of the poses of ``a`` then those of ``b``."""
-    if a is None or b is None:
-        return None
-    return DriveForces(
-        *(np.concatenate([getattr(a, f.name), getattr(b, f.name)]) for f in fields(a))
-    )
-
-
-def _rigid(first: Evaluation, keep: np.ndarray) -> Evaluation:
-    """The poses ``keep`` of an evaluation's rigid geometry (what a map reads of it)."""
-    return replace(
-        first, q=first.q[keep], liMi=first.liMi[keep], oMi=first.oMi[keep], spans=first.spans[keep]
-    )
-
-
-class _Disturbance:
-    """The buckling probe's sideways disturbances, mapped along with their iterates.
-
-    Row i disturbs the active pose ``rows[i]``: its state is that pose's iterate x plus
-    ``delta[i]``, mapped in the same call as x; the next disturbance is the difference
-    of the two maps, G(x + δ) − G(x) (two plain steps of the disturbance, as
-    :meth:`SecondOrder._probe` takes from the converged answer).
-    """
-
-    def __init__(self, rows: np.ndarray, delta: list[Response]) -> None:
-        self.rows = rows
-        self.delta = delta
-        #: Their loads and drives' forces from their last map (``None``: none yet, the
-        #: iterate's serve).
-        self.loads: list[LinkLoads] | None = None
-        self.drives: DriveForces | None = None
-        #: The steps taken, and the size of the first mapped disturbance [m].
-        self.steps = 0
-        self.first = np.zeros(rows.size)
-        #: The rigid geometry their maps read (:meth:`SecondOrder._map_along`), while
-        #: the poses iterated and disturbed stay the same.
-        self.geometry: Evaluation | None = None
-        #: … and, mapped in one call, the loads of the last map of them all (the
-        #: iterates' then theirs, as the next map takes them).
-        self.stacked: list[LinkLoads] | None = None
-        #: The growth of each over its last step (``NaN`` before its second).
-        self.growth = np.full(rows.size, np.nan)
-
-    def keep(self, keep: np.ndarray) -> None:
-        """Only the rows ``keep`` (a mask) go on."""
-        self.rows, self.delta, self.first = (
-            self.rows[keep],
-            _rows(self.delta, keep),
-            self.first[keep],
-        )
-        self.growth = self.growth[keep]
-        if self.loads is not None:
-            self.loads = [ld.select(keep) for ld in self.loads]
-        self.drives = _take_drives(self.drives, keep)
-        self.geometry = self.stacked = None
-
-
-class _Answer:
-    """The converged results of all n poses, filled in as poses converge."""
-
-    def __init__(self, first: Evaluation) -> None:
-        self.loads = [ld.select(np.arange(ld.length.shape[0])) for ld in first.loads]
-        self.responses = [Response(r.x, r.disp.copy(), r.rot.copy()) for r in first.responses]
-        transforms, oD, oMf_r, oMf_d = first.chain
-        self.chain: Chain = (
-            {k: v.copy() for k, v in transforms.items()},
-            oD.copy(),
-            oMf_r,
-            oMf_d.copy(),
-        )
-        self.static = first.static.copy()
-        self.wrench = first.wrench.copy()
-
-    def put(
-        self,
-        at: np.ndarray,
-        loads: Sequence[LinkLoads],
-        responses: Sequence[Response],
-        chain: Chain,
-        static: np.ndarray,
-        wrench: np.ndarray,
-    ) -> None:
-        """Store the results of the poses ``at`` (indices into all n)."""
-        for full, part in zip(self.loads, loads, strict=True):
-            for name in ("q_root", "q_tip", "forces", "moments", "ramps", "ramp_positions"):
-                getattr(full, name)[at] = getattr(part, name)
-        for full_r, part_r in zip(self.responses, responses, strict=True):
-            full_r.disp[at] = part_r.disp
-            full_r.rot[at] = part_r.rot
-        for key, value in chain[0].items():
-            self.chain[0][key][at] = value
-        self.chain[1][at] = chain[1]
-        self.chain[3][at] = chain[3]
-        self.static[at] = static
-        self.wrench[at] = wrench
 
 
 @register_theory
@@ -407,7 +213,7 @@ class SecondOrder(Theory):
 
     def _iterate(
         self, engine: Engine, first: Evaluation, skip: np.ndarray, ratios: np.ndarray
-    ) -> tuple[_Answer, np.ndarray]:
+    ) -> tuple[Answer, np.ndarray]:
         """The iteration of every pose not skipped, until each has converged.
 
         ``ratios`` are the links' Euler ratios of the first-order loads, (n, links).
@@ -422,7 +228,7 @@ class SecondOrder(Theory):
         residual grew.
 
         The buckling probe's sideways disturbance of every pose with a link in
-        compression rides along (:class:`_Disturbance`): mapped in the same calls as the
+        compression rides along (:class:`Disturbance`): mapped in the same calls as the
         iterates, it costs the single pose no call of its own.
 
         Returns:
@@ -433,12 +239,12 @@ class SecondOrder(Theory):
                 buckling (:meth:`_probe`).
         """
         n = first.q.shape[0]
-        answer = _Answer(first)
+        answer = Answer(first)
         iterations = np.zeros(n, dtype=int)
         active = np.flatnonzero(~skip)
-        sub = first if active.size == n else _take(first, active)
+        sub = first if active.size == n else take(first, active)
         loads, state, chain, drives = sub.loads, sub.responses, sub.chain, sub.drives
-        x = _flatten(state, active.size)
+        x = flatten(state, active.size)
         watch = self._watch(engine, state, chain)
         # Each pose's growth of the disturbance per iteration (NaN: not probed along).
         growth = np.full(n, np.nan)
@@ -469,7 +275,7 @@ class SecondOrder(Theory):
             mapped_chain = engine.compose(mapped_r, sub.liMi, sub.oMi, sub.all_frames, drives)
             mapped_watch = self._watch(engine, mapped_r, mapped_chain)
             change = np.abs(mapped_watch - watch).max(axis=1)
-            mapped = _flatten(mapped_r, active.size)
+            mapped = flatten(mapped_r, active.size)
             residual = mapped - x
             norm = np.sqrt((residual * residual).sum(axis=1))
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -494,7 +300,7 @@ class SecondOrder(Theory):
                     active[done],
                     [ld.select(done) for ld in loads],
                     [Response(r.x, r.disp[done], r.rot[done]) for r in mapped_r],
-                    _take_chain(mapped_chain, done),
+                    take_chain(mapped_chain, done),
                     static[done],
                     wrench[done],
                 )
@@ -521,11 +327,11 @@ class SecondOrder(Theory):
                 history[grew] = 0
             if done.any():
                 keep = ~done
-                active, sub = active[keep], _take(sub, keep)
+                active, sub = active[keep], take(sub, keep)
                 loads = [ld.select(keep) for ld in loads]
                 mapped_r = [Response(r.x[keep], r.disp[keep], r.rot[keep]) for r in mapped_r]
-                mapped_chain, mapped_watch = _take_chain(mapped_chain, keep), mapped_watch[keep]
-                drives = _take_drives(drives, keep)
+                mapped_chain, mapped_watch = take_chain(mapped_chain, keep), mapped_watch[keep]
+                drives = take_drives(drives, keep)
                 mapped, residual, norm = mapped[keep], residual[keep], norm[keep]
                 d_mapped, d_residual, history = d_mapped[keep], d_residual[keep], history[keep]
                 growing, ratio, left = growing[keep], ratio[keep], left[keep]
@@ -539,13 +345,13 @@ class SecondOrder(Theory):
                 x, state, chain, watch = mapped, mapped_r, mapped_chain, mapped_watch
                 continue
             if mixing.all():
-                x = _anderson(mapped, residual, d_mapped, d_residual)
+                x = anderson(mapped, residual, d_mapped, d_residual)
             else:
                 x = mapped.copy()
-                x[mixing] = _anderson(
+                x[mixing] = anderson(
                     mapped[mixing], residual[mixing], d_mapped[mixing], d_residual[mixing]
                 )
-            state = _unflatten(x, mapped_r)
+            state = unflatten(x, mapped_r)
             chain = engine.compose(state, sub.liMi, sub.oMi, sub.all_frames, drives)
             watch = self._watch(engine, state, chain)
         if active.size:
@@ -567,7 +373,7 @@ class SecondOrder(Theory):
         self,
         engine: Engine,
         sub: Evaluation,
-        probe: _Disturbance,
+        probe: Disturbance,
         loads: Sequence[LinkLoads],
         state: Sequence[Response],
         chain: Chain,
@@ -576,7 +382,7 @@ class SecondOrder(Theory):
     ) -> tuple[
         list[LinkLoads], list[Response], np.ndarray, np.ndarray, DriveForces | None, list[Response]
     ]:
-        """:meth:`_map` of the iterates and of their disturbed states (:class:`_Disturbance`).
+        """:meth:`_map` of the iterates and of their disturbed states (:class:`Disturbance`).
 
         A few poses are mapped in one call (its cost is the calls', not the poses'),
         many in two (the same work without copying the iterates into one stack).
@@ -590,21 +396,21 @@ class SecondOrder(Theory):
         every = rows.size == na
         if probe.geometry is None:
             if stacked:
-                probe.geometry = _rigid(sub, np.concatenate([np.arange(na), rows]))
+                probe.geometry = rigid(sub, np.concatenate([np.arange(na), rows]))
             else:
-                probe.geometry = sub if every else _rigid(sub, rows)
+                probe.geometry = sub if every else rigid(sub, rows)
         geometry = probe.geometry
         # Each link's arrays their own (contiguous), as the iterates' maps have them.
         d_state = [
             Response(r.x, r.disp + d.disp, r.rot + d.rot)
-            for r, d in zip(state if every else _rows(state, rows), probe.delta, strict=True)
+            for r, d in zip(state if every else take_rows(state, rows), probe.delta, strict=True)
         ]
         d_loads = probe.loads
         if d_loads is None:
             d_loads = list(loads) if every else [ld.select(rows) for ld in loads]
         d_drives = probe.drives
         if not probe.steps:
-            d_drives = drives if every else _take_drives(drives, rows)
+            d_drives = drives if every else take_drives(drives, rows)
         at = slice(na, None) if stacked else slice(None)
         d_chain = engine.compose(
             d_state, geometry.liMi[at], geometry.oMi[at], sub.all_frames, d_drives
@@ -617,22 +423,22 @@ class SecondOrder(Theory):
         out = self._map(
             engine,
             geometry,
-            probe.stacked or _cat_loads(loads, d_loads),
-            _cat_responses(state, d_state),
-            _cat_chain(chain, d_chain),
+            probe.stacked or cat_loads(loads, d_loads),
+            cat_responses(state, d_state),
+            cat_chain(chain, d_chain),
         )
         # Views, not copies: the iterates first, the disturbed rows after them.
         head, tail = slice(0, na), slice(na, None)
         probe.stacked = out[0]
         probe.loads = [ld.select(tail) for ld in out[0]]
-        probe.drives = _take_drives(out[4], tail)
+        probe.drives = take_drives(out[4], tail)
         return (
             [ld.select(head) for ld in out[0]],
-            _rows(out[1], head),
+            take_rows(out[1], head),
             out[2][head],
             out[3][head],
-            _take_drives(out[4], head),
-            _rows(out[1], tail),
+            take_drives(out[4], head),
+            take_rows(out[1], tail),
         )
 
     def _map(
@@ -702,7 +508,7 @@ class SecondOrder(Theory):
         ]
         return new_loads, new_responses, static, wrench, drives
 
-    def _report_couples(self, engine: Engine, first: Evaluation, answer: _Answer) -> None:
+    def _report_couples(self, engine: Engine, first: Evaluation, answer: Answer) -> None:
         """The beam-column moment as couples at the nodes of the answer's loads.
 
         Their loads carry zero couples while iterating (the response integrates the
@@ -821,7 +627,7 @@ class SecondOrder(Theory):
 
     def _disturbance(
         self, engine: Engine, sub: Evaluation, loads: Sequence[LinkLoads], ratios: np.ndarray
-    ) -> _Disturbance | None:
+    ) -> Disturbance | None:
         """The sideways disturbance of every pose with a link in compression, to map along.
 
         ``ratios`` are its links' Euler ratios of ``loads`` (first order's), (n, links).
@@ -833,18 +639,18 @@ class SecondOrder(Theory):
         if not rows.size:
             return None
         some = rows.size < sub.q.shape[0]
-        part = _rigid(sub, rows) if some else sub
+        part = rigid(sub, rows) if some else sub
         lateral = self._lateral(engine, part, [ld.select(rows) for ld in loads] if some else loads)
-        return _Disturbance(rows, lateral)
+        return Disturbance(rows, lateral)
 
     def _disturbed(
         self,
-        probe: _Disturbance,
+        probe: Disturbance,
         mapped_r: Sequence[Response],
         d_mapped_r: Sequence[Response],
         done: np.ndarray,
     ) -> np.ndarray:
-        """One step of the disturbances (:class:`_Disturbance`): which of them go on.
+        """One step of the disturbances (:class:`Disturbance`): which of them go on.
 
         Their growth over the second step (the size of each link's own tip's
         disturbance, as :meth:`_probe` measures it) is the probe's ρ; a pose whose
@@ -854,7 +660,7 @@ class SecondOrder(Theory):
         judges it), the disturbance scaled back to its first size.
         """
         rows = probe.rows
-        mine = mapped_r if rows.size == len(done) else _rows(mapped_r, rows)
+        mine = mapped_r if rows.size == len(done) else take_rows(mapped_r, rows)
         size = np.abs(self._tips(d_mapped_r) - self._tips(mine)).max(axis=1)
         probe.steps += 1
         if probe.steps == 1:
@@ -887,7 +693,7 @@ class SecondOrder(Theory):
         engine: Engine,
         first: Evaluation,
         skip: np.ndarray,
-        answer: _Answer,
+        answer: Answer,
         growth: np.ndarray,
     ) -> None:
         """Refuse an equilibrium past buckling (:meth:`_probe`), whatever the loads excite.
@@ -944,7 +750,7 @@ class SecondOrder(Theory):
             self._deferred = False
 
     def _probe(
-        self, engine: Engine, first: Evaluation, at: np.ndarray, answer: _Answer
+        self, engine: Engine, first: Evaluation, at: np.ndarray, answer: Answer
     ) -> np.ndarray:
         """The growth ρ of a sideways disturbance of the answers of the poses ``at``, (m,).
 
@@ -958,16 +764,16 @@ class SecondOrder(Theory):
         compression over the critical load, for the mode it excites most) while the
         equilibrium is stable, and grows when ρ ≥ 1 (``inf`` where it is not finite).
         The iteration maps this disturbance along with its iterates
-        (:class:`_Disturbance`); this takes it from the answer where it could not (a
+        (:class:`Disturbance`); this takes it from the answer where it could not (a
         pose converged at its first map, or compressed only in its answer).
         """
         loads: Sequence[LinkLoads] = answer.loads
         responses: Sequence[Response] = answer.responses
         sub = first
         if at.size < first.q.shape[0]:
-            sub = _take(first, at)
+            sub = take(first, at)
             loads = [ld.select(at) for ld in loads]
-            responses = _rows(responses, at)
+            responses = take_rows(responses, at)
         bent = self._lateral(engine, sub, loads)
         # Judged on the links' own tips (the endpoint moves with them): no chain of the
         # last map is needed.
@@ -976,7 +782,7 @@ class SecondOrder(Theory):
             Response(r.x, r.disp + b.disp, r.rot + b.rot)
             for r, b in zip(responses, bent, strict=True)
         ]
-        chain = answer.chain if at.size == first.q.shape[0] else _take_chain(answer.chain, at)
+        chain = answer.chain if at.size == first.q.shape[0] else take_chain(answer.chain, at)
         drives = engine.drives(answer.wrench[at], sub.liMi, chain, responses)
         s_chain = engine.compose(s_responses, sub.liMi, sub.oMi, sub.all_frames, drives)
         s_loads, s_responses, _, _, drives = self._map(engine, sub, loads, s_responses, s_chain)

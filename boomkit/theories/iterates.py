@@ -1,0 +1,237 @@
+"""The iterates of second order: their state, the poses' bookkeeping, Anderson's mixing.
+
+What :class:`~boomkit.theories.second_order.SecondOrder`'s iteration does with its poses
+besides mapping them: flatten their responses into the state iterated and back, take the
+poses still iterating (or stack them with their disturbed states, for one map call), mix
+the last iterates (Anderson's), and gather the converged answers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import fields, replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from boomkit.statics import DriveForces, LinkLoads
+from boomkit.theories.base import Chain, Evaluation, Response
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+__all__ = [
+    "Answer",
+    "Disturbance",
+    "anderson",
+    "cat_chain",
+    "cat_loads",
+    "cat_responses",
+    "flatten",
+    "rigid",
+    "take_rows",
+    "take",
+    "take_chain",
+    "take_drives",
+    "unflatten",
+]
+
+
+def flatten(responses: Sequence[Response], n: int) -> np.ndarray:
+    """The iterated state of n poses: every section's displacement and rotation, (n, D)."""
+    parts = [a.reshape(n, a[0].size if n else a.size) for r in responses for a in (r.disp, r.rot)]
+    return np.concatenate([np.zeros((n, 0)), *parts], axis=1)
+
+
+def unflatten(
+    state: np.ndarray, like: Sequence[Response], rows: np.ndarray | None = None
+) -> list[Response]:
+    """Responses of the sections of ``like`` (its poses ``rows``) holding the state ``state``.
+
+    The inverse of :func:`flatten`.
+    """
+    out, at = [], 0
+    n = state.shape[0]
+    for r in like:
+        size = r.disp[0].size
+        disp = state[:, at : at + size].reshape(n, *r.disp.shape[1:])
+        rot = state[:, at + size : at + 2 * size].reshape(n, *r.rot.shape[1:])
+        out.append(Response(r.x if rows is None else r.x[rows], disp, rot))
+        at += 2 * size
+    return out
+
+
+def anderson(
+    mapped: np.ndarray, residual: np.ndarray, d_mapped: np.ndarray, d_residual: np.ndarray
+) -> np.ndarray:
+    """Anderson's next iterate (type II) of each pose from its last few, (n, D).
+
+    The combination of the last iterates whose residual (mapped − iterate) is least in
+    the least-squares sense: x = G − ΔG γ, γ minimising |F − ΔF γ|. Empty columns of
+    the history (all zero) get γ = 0.
+
+    Args:
+        mapped: G(x) of the current iterates, (n, D).
+        residual: F = G(x) − x, (n, D).
+        d_mapped: differences of successive G, (n, m, D).
+        d_residual: differences of successive F, (n, m, D).
+    """
+    gram = d_residual @ d_residual.transpose(0, 2, 1)
+    rhs = (d_residual @ residual[..., None])[..., 0]
+    scale = np.trace(gram, axis1=1, axis2=2)
+    # Regularised (by 1e-10 of the trace): nearly parallel differences give no
+    # large γ; empty columns none at all.
+    gram = gram + (1e-10 * scale + 1e-300)[:, None, None] * np.eye(gram.shape[1])
+    gamma = np.linalg.solve(gram, rhs[..., None])[..., 0]
+    return mapped - (gamma[:, None, :] @ d_mapped)[:, 0]
+
+
+def take_chain(chain: Chain, keep: np.ndarray) -> Chain:
+    """The poses ``keep`` of a deflected chain."""
+    transforms, oD, oMf_r, oMf_d = chain
+    return {k: v[keep] for k, v in transforms.items()}, oD[keep], oMf_r[keep], oMf_d[keep]
+
+
+def take_drives(drives: DriveForces | None, keep: np.ndarray | slice) -> DriveForces | None:
+    """The poses ``keep`` of the drives' forces."""
+    if drives is None:
+        return None
+    return DriveForces(*(getattr(drives, f.name)[keep] for f in fields(drives)))
+
+
+def take(first: Evaluation, keep: np.ndarray) -> Evaluation:
+    """The poses ``keep`` of an evaluation (what an iteration reads of it)."""
+    return replace(
+        first,
+        q=first.q[keep],
+        liMi=first.liMi[keep],
+        oMi=first.oMi[keep],
+        spans=first.spans[keep],
+        gravity=first.gravity[keep],
+        static=first.static[keep],
+        wrench=first.wrench[keep],
+        loads=[ld.select(keep) for ld in first.loads],
+        responses=[Response(r.x[keep], r.disp[keep], r.rot[keep]) for r in first.responses],
+        chain=take_chain(first.chain, keep),
+        iterations=first.iterations[keep],
+        drives=take_drives(first.drives, keep),
+    )
+
+
+def take_rows(responses: Sequence[Response], rows: np.ndarray | slice) -> list[Response]:
+    """The poses ``rows`` of every link's responses."""
+    return [Response(r.x[rows], r.disp[rows], r.rot[rows]) for r in responses]
+
+
+def cat_loads(a: Sequence[LinkLoads], b: Sequence[LinkLoads]) -> list[LinkLoads]:
+    """Every link's loads of the poses of ``a`` then those of ``b``."""
+    names = ("length", "q_root", "q_tip", "forces", "moments", "positions", "ramps")
+    return [
+        LinkLoads.trusted(
+            **{f: np.concatenate([getattr(x, f), getattr(y, f)]) for f in names},
+            ramp_positions=np.concatenate([x.ramp_positions, y.ramp_positions]),
+        )
+        for x, y in zip(a, b, strict=True)
+    ]
+
+
+def cat_responses(a: Sequence[Response], b: Sequence[Response]) -> list[Response]:
+    """Every link's responses of the poses of ``a`` then those of ``b``."""
+    return [
+        Response(*(np.concatenate([u, v]) for u, v in zip(x, y, strict=True)))
+        for x, y in zip(a, b, strict=True)
+    ]
+
+
+def cat_chain(a: Chain, b: Chain) -> Chain:
+    """The chains of the poses of ``a`` then those of ``b``."""
+    transforms = {k: np.concatenate([v, b[0][k]]) for k, v in a[0].items()}
+    return transforms, *(np.concatenate([u, v]) for u, v in zip(a[1:], b[1:], strict=True))  # type: ignore[return-value]
+
+
+def rigid(first: Evaluation, keep: np.ndarray) -> Evaluation:
+    """The poses ``keep`` of an evaluation's rigid geometry (what a map reads of it)."""
+    return replace(
+        first, q=first.q[keep], liMi=first.liMi[keep], oMi=first.oMi[keep], spans=first.spans[keep]
+    )
+
+
+class Disturbance:
+    """The buckling probe's sideways disturbances, mapped along with their iterates.
+
+    Row i disturbs the active pose ``rows[i]``: its state is that pose's iterate x plus
+    ``delta[i]``, mapped in the same call as x; the next disturbance is the difference
+    of the two maps, G(x + δ) − G(x) (two plain steps of the disturbance, as
+    :meth:`~boomkit.theories.second_order.SecondOrder._probe` takes from the converged answer).
+    """
+
+    def __init__(self, rows: np.ndarray, delta: list[Response]) -> None:
+        self.rows = rows
+        self.delta = delta
+        #: Their loads and drives' forces from their last map (``None``: none yet, the
+        #: iterate's serve).
+        self.loads: list[LinkLoads] | None = None
+        self.drives: DriveForces | None = None
+        #: The steps taken, and the size of the first mapped disturbance [m].
+        self.steps = 0
+        self.first = np.zeros(rows.size)
+        #: The rigid geometry their maps read (``SecondOrder._map_along``), while the
+        #: poses iterated and disturbed stay the same.
+        self.geometry: Evaluation | None = None
+        #: … and, mapped in one call, the loads of the last map of them all (the
+        #: iterates' then theirs, as the next map takes them).
+        self.stacked: list[LinkLoads] | None = None
+        #: The growth of each over its last step (``NaN`` before its second).
+        self.growth = np.full(rows.size, np.nan)
+
+    def keep(self, keep: np.ndarray) -> None:
+        """Only the rows ``keep`` (a mask) go on."""
+        self.rows, self.delta, self.first = (
+            self.rows[keep],
+            take_rows(self.delta, keep),
+            self.first[keep],
+        )
+        self.growth = self.growth[keep]
+        if self.loads is not None:
+            self.loads = [ld.select(keep) for ld in self.loads]
+        self.drives = take_drives(self.drives, keep)
+        self.geometry = self.stacked = None
+
+
+class Answer:
+    """The converged results of all n poses, filled in as poses converge."""
+
+    def __init__(self, first: Evaluation) -> None:
+        self.loads = [ld.select(np.arange(ld.length.shape[0])) for ld in first.loads]
+        self.responses = [Response(r.x, r.disp.copy(), r.rot.copy()) for r in first.responses]
+        transforms, oD, oMf_r, oMf_d = first.chain
+        self.chain: Chain = (
+            {k: v.copy() for k, v in transforms.items()},
+            oD.copy(),
+            oMf_r,
+            oMf_d.copy(),
+        )
+        self.static = first.static.copy()
+        self.wrench = first.wrench.copy()
+
+    def put(
+        self,
+        at: np.ndarray,
+        loads: Sequence[LinkLoads],
+        responses: Sequence[Response],
+        chain: Chain,
+        static: np.ndarray,
+        wrench: np.ndarray,
+    ) -> None:
+        """Store the results of the poses ``at`` (indices into all n)."""
+        for full, part in zip(self.loads, loads, strict=True):
+            for name in ("q_root", "q_tip", "forces", "moments", "ramps", "ramp_positions"):
+                getattr(full, name)[at] = getattr(part, name)
+        for full_r, part_r in zip(self.responses, responses, strict=True):
+            full_r.disp[at] = part_r.disp
+            full_r.rot[at] = part_r.rot
+        for key, value in chain[0].items():
+            self.chain[0][key][at] = value
+        self.chain[1][at] = chain[1]
+        self.chain[3][at] = chain[3]
+        self.static[at] = static
+        self.wrench[at] = wrench
