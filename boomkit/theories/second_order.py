@@ -9,7 +9,7 @@ its outboard loads V gain from the deflection u — the beam-column effect, by w
 compressed raised link bends more — integrated exactly along the span
 (:mod:`boomkit.theories.beam_column`). Plain iteration shrinks the change by the
 compression over the critical load per step (0.95 near buckling: hundreds of steps);
-Anderson's mixing of the last few iterates (:func:`_anderson`) converges in under ten
+Anderson's mixing of the last few iterates (:func:`anderson`) converges in under ten
 there (up to 0.99 of the buckling load) and in as few as plain iteration elsewhere.
 Each pose is iterated until it has converged, and no further. A converged equilibrium is
 then probed for buckling with a sideways disturbance (:meth:`SecondOrder._probe`): the
@@ -18,7 +18,7 @@ loads alone excite no instability where they have no lateral component.
 
 from __future__ import annotations
 
-from dataclasses import fields, replace
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -45,6 +45,21 @@ from boomkit.theories.beam_column import (
     beam_column_response,
     slope_polynomial,
     tapered_basis,
+)
+from boomkit.theories.iterates import (
+    Answer,
+    Disturbance,
+    anderson,
+    cat_chain,
+    cat_loads,
+    cat_responses,
+    flatten,
+    rigid,
+    take,
+    take_chain,
+    take_drives,
+    take_rows,
+    unflatten,
 )
 
 if TYPE_CHECKING:
@@ -73,122 +88,15 @@ _LEAST_LEFT = 0.1
 #: The sideways disturbance of the buckling probe: every link's tip by this fraction of
 #: its span (small enough to stay linear, far above the tolerance).
 _PROBE = 1e-4
+#: A disturbance growing by at least this per iteration while its pose still iterates
+#: goes on being mapped (its growth judged nearer the answer, where the loads it grows
+#: under are the answer's); below it, its second step's growth stands (a few per cent
+#: of the loads cannot bring it to 1).
+_NEAR = 0.5
+#: Up to this many poses and their disturbed states are mapped in one call.
+_STACKED = 16
 #: Poses per chunk of a moving link's tapered beam-column map (:meth:`SecondOrder._tapered_basis`).
 _CHUNK = 64
-
-
-def _flatten(responses: Sequence[Response], n: int) -> np.ndarray:
-    """The iterated state of n poses: every section's displacement and rotation, (n, D)."""
-    parts = [a.reshape(n, a[0].size if n else a.size) for r in responses for a in (r.disp, r.rot)]
-    return np.concatenate([np.zeros((n, 0)), *parts], axis=1)
-
-
-def _unflatten(state: np.ndarray, like: Sequence[Response]) -> list[Response]:
-    """Responses of the sections of ``like`` holding the state ``state`` (:func:`_flatten`)."""
-    out, at = [], 0
-    for r in like:
-        size = r.disp[0].size
-        disp = state[:, at : at + size].reshape(r.disp.shape)
-        rot = state[:, at + size : at + 2 * size].reshape(r.rot.shape)
-        out.append(Response(r.x, disp, rot))
-        at += 2 * size
-    return out
-
-
-def _anderson(
-    mapped: np.ndarray, residual: np.ndarray, d_mapped: np.ndarray, d_residual: np.ndarray
-) -> np.ndarray:
-    """Anderson's next iterate (type II) of each pose from its last few, (n, D).
-
-    The combination of the last iterates whose residual (mapped − iterate) is least in
-    the least-squares sense: x = G − ΔG γ, γ minimising |F − ΔF γ|. Empty columns of
-    the history (all zero) get γ = 0.
-
-    Args:
-        mapped: G(x) of the current iterates, (n, D).
-        residual: F = G(x) − x, (n, D).
-        d_mapped: differences of successive G, (n, m, D).
-        d_residual: differences of successive F, (n, m, D).
-    """
-    gram = d_residual @ d_residual.transpose(0, 2, 1)
-    rhs = (d_residual @ residual[..., None])[..., 0]
-    scale = np.trace(gram, axis1=1, axis2=2)
-    # Regularised (by 1e-10 of the trace): nearly parallel differences give no
-    # large γ; empty columns none at all.
-    gram = gram + (1e-10 * scale + 1e-300)[:, None, None] * np.eye(gram.shape[1])
-    gamma = np.linalg.solve(gram, rhs[..., None])[..., 0]
-    return mapped - (gamma[:, None, :] @ d_mapped)[:, 0]
-
-
-def _take_chain(chain: Chain, keep: np.ndarray) -> Chain:
-    transforms, oD, oMf_r, oMf_d = chain
-    return {k: v[keep] for k, v in transforms.items()}, oD[keep], oMf_r[keep], oMf_d[keep]
-
-
-def _take_drives(drives: DriveForces | None, keep: np.ndarray) -> DriveForces | None:
-    """The poses ``keep`` of the drives' forces."""
-    if drives is None:
-        return None
-    return DriveForces(*(getattr(drives, f.name)[keep] for f in fields(drives)))
-
-
-def _take(first: Evaluation, keep: np.ndarray) -> Evaluation:
-    """The poses ``keep`` of an evaluation (what an iteration reads of it)."""
-    return replace(
-        first,
-        q=first.q[keep],
-        liMi=first.liMi[keep],
-        oMi=first.oMi[keep],
-        spans=first.spans[keep],
-        gravity=first.gravity[keep],
-        static=first.static[keep],
-        wrench=first.wrench[keep],
-        loads=[ld.select(keep) for ld in first.loads],
-        responses=[Response(r.x[keep], r.disp[keep], r.rot[keep]) for r in first.responses],
-        chain=_take_chain(first.chain, keep),
-        iterations=first.iterations[keep],
-        drives=_take_drives(first.drives, keep),
-    )
-
-
-class _Answer:
-    """The converged results of all n poses, filled in as poses converge."""
-
-    def __init__(self, first: Evaluation) -> None:
-        self.loads = [ld.select(np.arange(ld.length.shape[0])) for ld in first.loads]
-        self.responses = [Response(r.x, r.disp.copy(), r.rot.copy()) for r in first.responses]
-        transforms, oD, oMf_r, oMf_d = first.chain
-        self.chain: Chain = (
-            {k: v.copy() for k, v in transforms.items()},
-            oD.copy(),
-            oMf_r,
-            oMf_d.copy(),
-        )
-        self.static = first.static.copy()
-        self.wrench = first.wrench.copy()
-
-    def put(
-        self,
-        at: np.ndarray,
-        loads: Sequence[LinkLoads],
-        responses: Sequence[Response],
-        chain: Chain,
-        static: np.ndarray,
-        wrench: np.ndarray,
-    ) -> None:
-        """Store the results of the poses ``at`` (indices into all n)."""
-        for full, part in zip(self.loads, loads, strict=True):
-            for name in ("q_root", "q_tip", "forces", "moments", "ramps", "ramp_positions"):
-                getattr(full, name)[at] = getattr(part, name)
-        for full_r, part_r in zip(self.responses, responses, strict=True):
-            full_r.disp[at] = part_r.disp
-            full_r.rot[at] = part_r.rot
-        for key, value in chain[0].items():
-            self.chain[0][key][at] = value
-        self.chain[1][at] = chain[1]
-        self.chain[3][at] = chain[3]
-        self.static[at] = static
-        self.wrench[at] = wrench
 
 
 @register_theory
@@ -286,7 +194,10 @@ class SecondOrder(Theory):
         # placeholders); implausible ones unless asked for.
         linear = engine.batch_state(first)
         skip = linear.implausible() if skip_implausible else linear.dead_centre
-        answer, iterations = self._iterate(engine, first, skip)
+        ratios = linear.euler_ratio
+        if ratios is None:
+            ratios = euler_ratios(engine.tables, first.loads)
+        answer, iterations = self._iterate(engine, first, skip, ratios)
         self._report_couples(engine, first, answer)
         return replace(
             first,
@@ -301,9 +212,11 @@ class SecondOrder(Theory):
         )
 
     def _iterate(
-        self, engine: Engine, first: Evaluation, skip: np.ndarray
-    ) -> tuple[_Answer, np.ndarray]:
+        self, engine: Engine, first: Evaluation, skip: np.ndarray, ratios: np.ndarray
+    ) -> tuple[Answer, np.ndarray]:
         """The iteration of every pose not skipped, until each has converged.
+
+        ``ratios`` are the links' Euler ratios of the first-order loads, (n, links).
 
         The state iterated is every section's displacement and rotation (from which the
         chain and the loads follow). Each iteration maps the poses still moving
@@ -314,6 +227,10 @@ class SecondOrder(Theory):
         Anderson's mix of their last iterates, restarted (a plain step) wherever the
         residual grew.
 
+        The buckling probe's sideways disturbance of every pose with a link in
+        compression rides along (:class:`Disturbance`): mapped in the same calls as the
+        iterates, it costs the single pose no call of its own.
+
         Returns:
             The answer and each pose's iterations.
 
@@ -322,13 +239,18 @@ class SecondOrder(Theory):
                 buckling (:meth:`_probe`).
         """
         n = first.q.shape[0]
-        answer = _Answer(first)
+        answer = Answer(first)
         iterations = np.zeros(n, dtype=int)
         active = np.flatnonzero(~skip)
-        sub = first if active.size == n else _take(first, active)
+        sub = first if active.size == n else take(first, active)
         loads, state, chain, drives = sub.loads, sub.responses, sub.chain, sub.drives
-        x = _flatten(state, active.size)
+        x = flatten(state, active.size)
         watch = self._watch(engine, state, chain)
+        # Each pose's growth of the disturbance per iteration (NaN: not probed along).
+        growth = np.full(n, np.nan)
+        probe = None
+        if first.check_buckling:
+            probe = self._disturbance(engine, sub, loads, ratios[active])
         last_norm = np.full(active.size, np.inf)
         growing = np.zeros(active.size, dtype=int)
         ratio = np.zeros(active.size)
@@ -342,11 +264,18 @@ class SecondOrder(Theory):
         for iteration in range(1, SECOND_ORDER_ITERATIONS + 1):
             if not active.size:
                 break
-            loads, mapped_r, static, wrench, drives = self._map(engine, sub, loads, state, chain)
+            if probe is not None and probe.rows.size:
+                loads, mapped_r, static, wrench, drives, d_mapped_r = self._map_along(
+                    engine, sub, probe, loads, state, chain, drives, x
+                )
+            else:
+                loads, mapped_r, static, wrench, drives = self._map(
+                    engine, sub, loads, state, chain
+                )
             mapped_chain = engine.compose(mapped_r, sub.liMi, sub.oMi, sub.all_frames, drives)
             mapped_watch = self._watch(engine, mapped_r, mapped_chain)
             change = np.abs(mapped_watch - watch).max(axis=1)
-            mapped = _flatten(mapped_r, active.size)
+            mapped = flatten(mapped_r, active.size)
             residual = mapped - x
             norm = np.sqrt((residual * residual).sum(axis=1))
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -360,12 +289,18 @@ class SecondOrder(Theory):
                 rho = np.clip(np.nan_to_num(ratio), 0.0, 0.999)
                 left = np.maximum(_LEAST_LEFT, rho / (1.0 - rho))
             done = change * left < SECOND_ORDER_TOL
+            if probe is not None and probe.rows.size:
+                going = self._disturbed(probe, mapped_r, d_mapped_r, done)
+                finished = ~going
+                growth[active[probe.rows[finished]]] = probe.growth[finished]
+                if not going.all():
+                    probe.keep(going)
             if done.any():
                 answer.put(
                     active[done],
                     [ld.select(done) for ld in loads],
                     [Response(r.x, r.disp[done], r.rot[done]) for r in mapped_r],
-                    _take_chain(mapped_chain, done),
+                    take_chain(mapped_chain, done),
                     static[done],
                     wrench[done],
                 )
@@ -392,27 +327,31 @@ class SecondOrder(Theory):
                 history[grew] = 0
             if done.any():
                 keep = ~done
-                active, sub = active[keep], _take(sub, keep)
+                active, sub = active[keep], take(sub, keep)
                 loads = [ld.select(keep) for ld in loads]
                 mapped_r = [Response(r.x[keep], r.disp[keep], r.rot[keep]) for r in mapped_r]
-                mapped_chain, mapped_watch = _take_chain(mapped_chain, keep), mapped_watch[keep]
-                drives = _take_drives(drives, keep)
+                mapped_chain, mapped_watch = take_chain(mapped_chain, keep), mapped_watch[keep]
+                drives = take_drives(drives, keep)
                 mapped, residual, norm = mapped[keep], residual[keep], norm[keep]
                 d_mapped, d_residual, history = d_mapped[keep], d_residual[keep], history[keep]
                 growing, ratio, left = growing[keep], ratio[keep], left[keep]
+                if probe is not None:
+                    # The disturbed rows of poses gone have gone with them.
+                    probe.rows = (np.cumsum(keep) - 1)[probe.rows]
+                    probe.geometry = probe.stacked = None
             prev_mapped, prev_residual, last_norm = mapped, residual, norm
             mixing = history > 0
             if not mixing.any():
                 x, state, chain, watch = mapped, mapped_r, mapped_chain, mapped_watch
                 continue
             if mixing.all():
-                x = _anderson(mapped, residual, d_mapped, d_residual)
+                x = anderson(mapped, residual, d_mapped, d_residual)
             else:
                 x = mapped.copy()
-                x[mixing] = _anderson(
+                x[mixing] = anderson(
                     mapped[mixing], residual[mixing], d_mapped[mixing], d_residual[mixing]
                 )
-            state = _unflatten(x, mapped_r)
+            state = unflatten(x, mapped_r)
             chain = engine.compose(state, sub.liMi, sub.oMi, sub.all_frames, drives)
             watch = self._watch(engine, state, chain)
         if active.size:
@@ -427,8 +366,80 @@ class SecondOrder(Theory):
                 "use --theory linear"
             )
         if first.check_buckling:
-            self._probe(engine, first, skip, answer)
+            self._refuse_buckled(engine, first, skip, answer, growth)
         return answer, iterations
+
+    def _map_along(
+        self,
+        engine: Engine,
+        sub: Evaluation,
+        probe: Disturbance,
+        loads: Sequence[LinkLoads],
+        state: Sequence[Response],
+        chain: Chain,
+        drives: DriveForces | None,
+        x: np.ndarray,
+    ) -> tuple[
+        list[LinkLoads], list[Response], np.ndarray, np.ndarray, DriveForces | None, list[Response]
+    ]:
+        """:meth:`_map` of the iterates and of their disturbed states (:class:`Disturbance`).
+
+        A few poses are mapped in one call (its cost is the calls', not the poses'),
+        many in two (the same work without copying the iterates into one stack).
+
+        Returns:
+            :meth:`_map`'s results of the iterates, and the disturbed states' responses.
+        """
+        rows, na = probe.rows, sub.q.shape[0]
+        stacked = na + rows.size <= _STACKED
+        # Every pose disturbed (the usual case): no copies of their iterates' arrays.
+        every = rows.size == na
+        if probe.geometry is None:
+            if stacked:
+                probe.geometry = rigid(sub, np.concatenate([np.arange(na), rows]))
+            else:
+                probe.geometry = sub if every else rigid(sub, rows)
+        geometry = probe.geometry
+        # Each link's arrays their own (contiguous), as the iterates' maps have them.
+        d_state = [
+            Response(r.x, r.disp + d.disp, r.rot + d.rot)
+            for r, d in zip(state if every else take_rows(state, rows), probe.delta, strict=True)
+        ]
+        d_loads = probe.loads
+        if d_loads is None:
+            d_loads = list(loads) if every else [ld.select(rows) for ld in loads]
+        d_drives = probe.drives
+        if not probe.steps:
+            d_drives = drives if every else take_drives(drives, rows)
+        at = slice(na, None) if stacked else slice(None)
+        d_chain = engine.compose(
+            d_state, geometry.liMi[at], geometry.oMi[at], sub.all_frames, d_drives
+        )
+        if not stacked:
+            out = self._map(engine, sub, loads, state, chain)
+            d_out = self._map(engine, geometry, d_loads, d_state, d_chain)
+            probe.loads, probe.drives = d_out[0], d_out[4]
+            return (*out, d_out[1])
+        out = self._map(
+            engine,
+            geometry,
+            probe.stacked or cat_loads(loads, d_loads),
+            cat_responses(state, d_state),
+            cat_chain(chain, d_chain),
+        )
+        # Views, not copies: the iterates first, the disturbed rows after them.
+        head, tail = slice(0, na), slice(na, None)
+        probe.stacked = out[0]
+        probe.loads = [ld.select(tail) for ld in out[0]]
+        probe.drives = take_drives(out[4], tail)
+        return (
+            [ld.select(head) for ld in out[0]],
+            take_rows(out[1], head),
+            out[2][head],
+            out[3][head],
+            take_drives(out[4], head),
+            take_rows(out[1], tail),
+        )
 
     def _map(
         self,
@@ -497,7 +508,7 @@ class SecondOrder(Theory):
         ]
         return new_loads, new_responses, static, wrench, drives
 
-    def _report_couples(self, engine: Engine, first: Evaluation, answer: _Answer) -> None:
+    def _report_couples(self, engine: Engine, first: Evaluation, answer: Answer) -> None:
         """The beam-column moment as couples at the nodes of the answer's loads.
 
         Their loads carry zero couples while iterating (the response integrates the
@@ -614,33 +625,102 @@ class SecondOrder(Theory):
         ]
         return TaperedBasis(np.concatenate([p.maps for p in parts]))
 
-    def _probe(self, engine: Engine, first: Evaluation, skip: np.ndarray, answer: _Answer) -> None:
-        """Refuse an equilibrium past buckling, whatever the loads excite.
+    def _disturbance(
+        self, engine: Engine, sub: Evaluation, loads: Sequence[LinkLoads], ratios: np.ndarray
+    ) -> Disturbance | None:
+        """The sideways disturbance of every pose with a link in compression, to map along.
 
-        The iteration only sees the instability its loads excite: a column exactly
-        vertical, or any boom sideways out of the plane its loads act in, has no lateral
-        load, and its unstable straight equilibrium converges at once (and an
-        accelerated iteration may converge to an unstable equilibrium even where the
-        loads excite it). So every converged pose with a link in compression is disturbed
-        sideways in both bending directions (the response to a lateral load bending every
-        tip by :data:`_PROBE` of its span added to its deflection), and the disturbance
-        followed for two plain iterations: it shrinks by the factor ρ per iteration (the
-        compression over the critical load, for the mode it excites most) while the
-        equilibrium is stable, and grows when ρ ≥ 1.
+        ``ratios`` are its links' Euler ratios of ``loads`` (first order's), (n, links).
+
+        ``None`` where no pose has one (their answers' loads are judged again at the
+        end: :meth:`_refuse_buckled`).
+        """
+        rows = np.flatnonzero((ratios > 0.0).any(axis=1))
+        if not rows.size:
+            return None
+        some = rows.size < sub.q.shape[0]
+        part = rigid(sub, rows) if some else sub
+        lateral = self._lateral(engine, part, [ld.select(rows) for ld in loads] if some else loads)
+        return Disturbance(rows, lateral)
+
+    def _disturbed(
+        self,
+        probe: Disturbance,
+        mapped_r: Sequence[Response],
+        d_mapped_r: Sequence[Response],
+        done: np.ndarray,
+    ) -> np.ndarray:
+        """One step of the disturbances (:class:`Disturbance`): which of them go on.
+
+        Their growth over the second step (the size of each link's own tip's
+        disturbance, as :meth:`_probe` measures it) is the probe's ρ; a pose whose
+        iterate has converged at the first map gets none (``NaN``: :meth:`_probe`
+        takes it from its answer). A pose still iterating whose ρ is at least
+        :data:`_NEAR` goes on being disturbed (its last step, nearest its answer,
+        judges it), the disturbance scaled back to its first size.
+        """
+        rows = probe.rows
+        mine = mapped_r if rows.size == len(done) else take_rows(mapped_r, rows)
+        size = np.abs(self._tips(d_mapped_r) - self._tips(mine)).max(axis=1)
+        probe.steps += 1
+        if probe.steps == 1:
+            going = ~done[rows]
+            probe.growth = np.full(rows.size, np.nan)
+            probe.first = scale = size
+        else:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                growth = size / probe.first
+                scale = probe.first / size
+            probe.growth = np.where(np.isfinite(growth), growth, np.inf)
+            going = ~done[rows] & (probe.growth >= _NEAR)
+        if going.any():
+            # The next disturbance, of its first size (most end at their second step).
+            if probe.steps == 1:
+                probe.delta = [
+                    Response(d.x, d.disp - m.disp, d.rot - m.rot)
+                    for d, m in zip(d_mapped_r, mine, strict=True)
+                ]
+            else:
+                c = scale[:, None, None]
+                probe.delta = [
+                    Response(d.x, (d.disp - m.disp) * c, (d.rot - m.rot) * c)
+                    for d, m in zip(d_mapped_r, mine, strict=True)
+                ]
+        return going
+
+    def _refuse_buckled(
+        self,
+        engine: Engine,
+        first: Evaluation,
+        skip: np.ndarray,
+        answer: Answer,
+        growth: np.ndarray,
+    ) -> None:
+        """Refuse an equilibrium past buckling (:meth:`_probe`), whatever the loads excite.
+
+        Every converged pose with a link in compression is judged: by the growth of the
+        disturbance mapped along its iteration, or where it has none, by :meth:`_probe`.
 
         Raises:
-            BoomkitError: a pose past buckling (ρ ≥ 1).
+            BoomkitError: a pose past buckling (ρ ≥ 1), the first of them.
         """
-        loads = answer.loads
-        at = np.flatnonzero((euler_ratios(engine.tables, loads) > 0.0).any(axis=1) & ~skip)
-        if not at.size:
-            return
-        responses: Sequence[Response] = answer.responses
-        sub = first
-        if at.size < first.q.shape[0]:
-            sub = _take(first, at)
-            loads = [ld.select(at) for ld in loads]
-            responses = [Response(r.x[at], r.disp[at], r.rot[at]) for r in responses]
+        compressed = (euler_ratios(engine.tables, answer.loads) > 0.0).any(axis=1) & ~skip
+        rho = np.where(compressed, growth, np.nan)
+        rest = compressed & np.isnan(growth)
+        if rest.any():
+            rho[rest] = self._probe(engine, first, np.flatnonzero(rest), answer)
+        past = np.flatnonzero(rho >= 1.0)
+        if past.size:
+            i = int(past[0])
+            raise BoomkitError(self._buckled(engine, answer.loads, i, i, float(rho[i])))
+
+    def _lateral(
+        self, engine: Engine, sub: Evaluation, loads: Sequence[LinkLoads]
+    ) -> list[Response]:
+        """The probe's disturbance, in both bending directions.
+
+        The response to a lateral load bending every tip by :data:`_PROBE` of its span.
+        """
         spans = sub.spans
         lateral_loads = []
         for k, (t, ld) in enumerate(zip(engine.tables, loads, strict=True)):
@@ -665,9 +745,36 @@ class SecondOrder(Theory):
         # in 1e-4, is left out).
         self._deferred = True
         try:
-            bent = engine.responses(lateral_loads, sub.points, spans, sub.liMi, sub.key, None)
+            return engine.responses(lateral_loads, sub.points, spans, sub.liMi, sub.key, None)
         finally:
             self._deferred = False
+
+    def _probe(
+        self, engine: Engine, first: Evaluation, at: np.ndarray, answer: Answer
+    ) -> np.ndarray:
+        """The growth ρ of a sideways disturbance of the answers of the poses ``at``, (m,).
+
+        The iteration only sees the instability its loads excite: a column exactly
+        vertical, or any boom sideways out of the plane its loads act in, has no lateral
+        load, and its unstable straight equilibrium converges at once (and an
+        accelerated iteration may converge to an unstable equilibrium even where the
+        loads excite it). So every converged pose with a link in compression is disturbed
+        sideways in both bending directions (:meth:`_lateral`), and the disturbance
+        followed for two plain iterations: it shrinks by the factor ρ per iteration (the
+        compression over the critical load, for the mode it excites most) while the
+        equilibrium is stable, and grows when ρ ≥ 1 (``inf`` where it is not finite).
+        The iteration maps this disturbance along with its iterates
+        (:class:`Disturbance`); this takes it from the answer where it could not (a
+        pose converged at its first map, or compressed only in its answer).
+        """
+        loads: Sequence[LinkLoads] = answer.loads
+        responses: Sequence[Response] = answer.responses
+        sub = first
+        if at.size < first.q.shape[0]:
+            sub = take(first, at)
+            loads = [ld.select(at) for ld in loads]
+            responses = take_rows(responses, at)
+        bent = self._lateral(engine, sub, loads)
         # Judged on the links' own tips (the endpoint moves with them): no chain of the
         # last map is needed.
         start = self._tips(responses)
@@ -675,7 +782,7 @@ class SecondOrder(Theory):
             Response(r.x, r.disp + b.disp, r.rot + b.rot)
             for r, b in zip(responses, bent, strict=True)
         ]
-        chain = answer.chain if at.size == first.q.shape[0] else _take_chain(answer.chain, at)
+        chain = answer.chain if at.size == first.q.shape[0] else take_chain(answer.chain, at)
         drives = engine.drives(answer.wrench[at], sub.liMi, chain, responses)
         s_chain = engine.compose(s_responses, sub.liMi, sub.oMi, sub.all_frames, drives)
         s_loads, s_responses, _, _, drives = self._map(engine, sub, loads, s_responses, s_chain)
@@ -685,11 +792,7 @@ class SecondOrder(Theory):
         sizes.append(np.abs(self._tips(s_responses) - start).max(axis=1))
         with np.errstate(divide="ignore", invalid="ignore"):
             rho = sizes[1] / sizes[0]
-        rho = np.where(np.isfinite(rho), rho, np.inf)
-        past = np.flatnonzero(rho >= 1.0)
-        if past.size:
-            i = int(past[0])
-            raise BoomkitError(self._buckled(engine, loads, i, int(at[i]), float(rho[i])))
+        return np.where(np.isfinite(rho), rho, np.inf)
 
     @staticmethod
     def _buckled(
