@@ -14,7 +14,8 @@ top of that (:meth:`Engine.compose`).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -135,6 +136,21 @@ def _axes_in_base(
     out = oMi[:, joints[:, None], _XYZ, which[:, None]] * sign[:, None]
     out += 0.0  # −0 → +0, as the sum of the product's terms
     return out
+
+
+@contextmanager
+def _evaluating(q: np.ndarray) -> Iterator[None]:
+    """What every evaluation of poses ``q`` runs under.
+
+    A link absurdly soft overflows; the result is then refused as implausible (not a
+    finite deflection), so numpy's own warnings would only add noise. A batch's small
+    products run on one BLAS thread (:mod:`boomkit.threads`).
+    """
+    with (
+        one_blas_thread(q.shape[0] if q.ndim else 0),
+        np.errstate(over="ignore", invalid="ignore", divide="ignore"),
+    ):
+        yield
 
 
 class Engine:
@@ -597,13 +613,7 @@ class Engine:
         Raises:
             BoomkitError: second-order statics do not converge.
         """
-        # A link absurdly soft overflows; the result is then refused as implausible
-        # (not a finite deflection), so numpy's own warnings would only add noise.
-        # A batch's small products run on one BLAS thread (boomkit.threads).
-        with (
-            one_blas_thread(q.shape[0] if q.ndim else 0),
-            np.errstate(over="ignore", invalid="ignore", divide="ignore"),
-        ):
+        with _evaluating(q):
             return self._evaluate(
                 q, sensor_fractions, shapes, all_frames, skip_implausible, check_buckling, ratios
             )
@@ -622,7 +632,7 @@ class Engine:
         :meth:`batch_state` makes the state of the one it keeps. Arguments as
         :meth:`evaluate`'s.
         """
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        with _evaluating(q):
             return self._evaluation(q, (), shapes, False, skip_implausible, check_buckling)
 
     def deflected_endpoint(self, ev: Evaluation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

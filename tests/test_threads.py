@@ -85,7 +85,7 @@ def test_the_setting_comes_back_when_the_batch_raises(two_threads):
 
 
 def test_the_engine_evaluates_a_batch_on_one_thread(boom, monkeypatch, two_threads):
-    """Engine.evaluate of a batch computes its responses with one BLAS thread."""
+    """Engine.evaluate and .evaluation of a batch compute their responses on one BLAS thread."""
     seen: list[list[int]] = []
     responses = Engine.responses
 
@@ -96,7 +96,9 @@ def test_the_engine_evaluates_a_batch_on_one_thread(boom, monkeypatch, two_threa
     monkeypatch.setattr(Engine, "responses", spy)
     boom.engine().evaluate(_poses(boom, BATCH))
     boom.engine().evaluate(_poses(boom, 1))
-    assert [set(s) for s in seen] == [{1}, {2}]
+    boom.engine().evaluation(_poses(boom, BATCH))  # a solver's iterates
+    boom.engine().evaluation(_poses(boom, 1))
+    assert [set(s) for s in seen] == [{1}, {2}, {1}, {2}]
 
 
 @pytest.mark.parametrize("theory", ["linear", "second-order"])
