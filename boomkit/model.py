@@ -144,10 +144,8 @@ class BeamSpec:
     stations: tuple[Station, ...] = ()
 
     def __getstate__(self) -> dict[str, object]:
-        """The fields, for pickling (a Dask worker's copy): not the profiles' cache."""
-        state = dict(self.__dict__)
-        state.pop("_profiles", None)
-        return state
+        """The fields, for pickling (a Dask worker's copy): not the caches (``_profiles``, …)."""
+        return {k: v for k, v in self.__dict__.items() if not k.startswith("_")}
 
     def uniform_value(self, key: str) -> float | None:
         """The ``<beam>`` attribute ``key`` itself (``None`` when absent)."""

@@ -137,6 +137,59 @@ def _given(spec: BeamSpec, key: str) -> bool:
     return spec.uniform_value(key) is not None or spec.profile(key) is not None
 
 
+try:  # what np.interp calls for real data, without its per-call checks (same bits)
+    from numpy._core.multiarray import interp as _interp
+except ImportError:  # pragma: no cover - numpy 1.x
+    _interp = np.interp
+
+
+#: A section property as the stress reads it: absent (``None``), one number, or its
+#: stations' fractions and values.
+_Property = float | tuple[np.ndarray, np.ndarray] | None
+
+
+class _Terms(NamedTuple):
+    """What the stress of a spec reads, worked out once per spec (:func:`_terms`).
+
+    Attributes:
+        stations: the stations' span fractions, sorted and distinct, (s,).
+        W: ``W`` (:data:`_Property`).
+        W_lateral: ``W_lateral``.
+        A: ``A``.
+    """
+
+    stations: np.ndarray
+    W: _Property
+    W_lateral: _Property
+    A: _Property
+
+
+def _terms(spec: BeamSpec) -> _Terms:
+    """The spec's :class:`_Terms`, cached on it (every pose of every study reads them)."""
+    terms: _Terms | None = spec.__dict__.get("_stress_terms")
+    if terms is None:
+
+        def read(key: str) -> _Property:
+            if not _given(spec, key):
+                return None
+            prof = spec.profile(key)
+            return float(spec.value_at(key, 0.0)) if prof is None else prof
+
+        stations = np.array(sorted({s.at for s in spec.stations}), dtype=float)
+        stations.setflags(write=False)
+        terms = _Terms(stations, read("W"), read("W_lateral"), read("A"))
+        object.__setattr__(spec, "_stress_terms", terms)  # frozen: a cache, not a field
+    return terms
+
+
+def _value(prop: _Property, fractions: np.ndarray) -> np.ndarray | float:
+    """A given property at ``fractions``: one number where it is uniform (no array to fill)."""
+    if isinstance(prop, tuple):
+        return _interp(fractions, prop[0], prop[1])
+    assert prop is not None
+    return prop
+
+
 def stress_at(spec: BeamSpec, forces: SectionForces, fractions: np.ndarray) -> np.ndarray:
     """σ = |N|/A + |M|/W + |M_lateral|/W_lateral [Pa] of sections at span ``fractions``.
 
@@ -145,51 +198,53 @@ def stress_at(spec: BeamSpec, forces: SectionForces, fractions: np.ndarray) -> n
     Raises:
         ValueError: ``W`` is not given.
     """
-    return _sigma(spec, forces.N, forces.M, forces.M_lateral, fractions)
-
-
-def _property(spec: BeamSpec, key: str, fractions: np.ndarray) -> np.ndarray | float:
-    """``key`` at ``fractions``: one number where it is uniform (no array to fill)."""
-    if spec.profile(key) is None:
-        return float(spec.value_at(key, 0.0))
-    return spec.value_at(key, fractions)
+    if _terms(spec).W is None:
+        raise ValueError("beam property W is not given")
+    f = np.asarray(fractions, dtype=float)
+    return _sigma(_terms(spec), np.abs(forces.N), np.abs(forces.M), np.abs(forces.M_lateral), f)
 
 
 def _sigma(
-    spec: BeamSpec, N: np.ndarray, M: np.ndarray, M_lateral: np.ndarray, fractions: np.ndarray
+    terms: _Terms, N: np.ndarray, M: np.ndarray, M_lateral: np.ndarray, fractions: np.ndarray
 ) -> np.ndarray:
-    """The stress formula (:func:`stress_at`), of the three internal forces."""
-    sigma = np.abs(M) / _property(spec, "W", fractions)
-    if _given(spec, "W_lateral"):
-        sigma += np.abs(M_lateral) / _property(spec, "W_lateral", fractions)
-    if _given(spec, "A"):
-        sigma += np.abs(N) / _property(spec, "A", fractions)
+    """The stress formula (:func:`stress_at`), of the three internal forces' magnitudes."""
+    sigma = M / _value(terms.W, fractions)
+    if terms.W_lateral is not None:
+        sigma += M_lateral / _value(terms.W_lateral, fractions)
+    if terms.A is not None:
+        sigma += N / _value(terms.A, fractions)
     return sigma
 
 
-class _Coefficients(NamedTuple):
-    """N, M and M_lateral of intervals in powers of x, (n, intervals, powers) each."""
+#: The samples of an interval and of a zoom, as fractions of it.
+_SAMPLES = np.linspace(0.0, 1.0, PER_INTERVAL + 1)
+_ZOOM = np.linspace(0.0, 1.0, ZOOM_POINTS)
+_SAMPLES.setflags(write=False)
+_ZOOM.setflags(write=False)
 
-    N: np.ndarray
-    M: np.ndarray
-    M_lateral: np.ndarray
 
-    @classmethod
-    def of(cls, p: ForcePolynomials) -> _Coefficients:
-        return cls(p.force[..., 0], p.moment[..., 2], p.moment[..., 1])
+def _coefficients(p: ForcePolynomials) -> np.ndarray:
+    """N, M and M_lateral of intervals in powers of x, (powers, 3, n, intervals, 1).
 
-    def pick(self, rows: np.ndarray, columns: np.ndarray) -> _Coefficients:
-        """Interval ``columns[i]`` of pose ``rows[i]``, as one interval per pose."""
-        return _Coefficients(*(c[rows, columns][:, None] for c in self))
+    N is quadratic; its x³ coefficient is 0, which leaves every Horner step of its
+    value unchanged (0·x + c₂ = c₂ exactly; only the sign of a zero may differ, and the
+    stress takes magnitudes), so the three go through one Horner's rule.
+    """
+    n, intervals = p.moment.shape[:2]
+    c = np.zeros((4, 3, n, intervals, 1))
+    c[:3, 0, ..., 0] = np.moveaxis(p.force[..., 0], -1, 0)
+    c[:, 1:, ..., 0] = np.moveaxis(p.moment[..., 2:0:-1], (-2, -1), (0, 1))
+    return c
 
 
 def _horner(c: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Σ c_k x^k of intervals' polynomials c (n, I, P) at their samples x (n, I, S)."""
-    out = c[..., -1, None] * x
-    for k in range(c.shape[-1] - 2, 0, -1):
-        out += c[..., k, None]
+    """Σ c_k x^k of polynomials c (powers, ...) at x (broadcasting against c[k])."""
+    out = c[-1] * x
+    for k in range(c.shape[0] - 2, 0, -1):
+        out += c[k]
         out *= x
-    return out + c[..., 0, None]
+    out += c[0]
+    return out
 
 
 def span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndarray]:
@@ -202,25 +257,28 @@ def span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndarr
     Returns:
         The largest σ [Pa] and its distance from the joint [m], both (n,).
     """
+    terms = _terms(spec)
     L = loads.length
     n = L.shape[0]
-    stations = np.array(sorted({s.at for s in spec.stations}), dtype=float)
+    Lc = L[:, None]
     cuts = [
         np.zeros((n, 1)),
-        L[:, None] * stations,
+        Lc * terms.stations,
         loads.force_positions,
         loads.moment_positions,
         loads.ramp_positions,
-        L[:, None],
+        Lc,
     ]
-    breaks = np.sort(np.concatenate(cuts, axis=1), axis=1)
+    breaks = np.concatenate(cuts, axis=1)
+    breaks.sort(axis=1)
     lo, hi = breaks[:, :-1], breaks[:, 1:]
+    lo3 = lo[..., None]
     # Which point loads are outboard of the inside of each interval (none lies inside).
     sums = outboard_sums(
-        loads.force_positions[:, None, :] > lo[..., None],
+        loads.force_positions[:, None, :] > lo3,
         loads.forces,
         loads.force_positions,
-        loads.moment_positions[:, None, :] > lo[..., None],
+        loads.moment_positions[:, None, :] > lo3,
         loads.moments,
     )
     q_root, q_tip = loads.q_root, loads.q_tip
@@ -229,38 +287,49 @@ def span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndarr
         q_root, q_tip, sums = fold_ramps(
             L, q_root, q_tip, sums, loads.ramps, loads.ramp_positions, lo
         )
-    coefficients = _Coefficients.of(force_polynomials(L, q_root, q_tip, sums))
-    t = np.linspace(0.0, 1.0, PER_INTERVAL + 1)
-    x = lo[..., None] + (hi - lo)[..., None] * t  # (n, intervals, samples)
-    sigma = _stress(spec, coefficients, x, L)
-    flat = sigma.reshape(n, -1).argmax(axis=1)
+    coefficients = _coefficients(force_polynomials(L, q_root, q_tip, sums))
+    x = (hi - lo)[..., None] * _SAMPLES
+    x += lo3  # (n, intervals, samples)
+    sigma = _stress(terms, coefficients, x, L[:, None, None]).reshape(n, -1)
+    flat = sigma.argmax(axis=1)
     rows = np.arange(n)
-    interval, sample = np.divmod(flat, t.size)
-    best = sigma.reshape(n, -1)[rows, flat]
+    interval, sample = np.divmod(flat, _SAMPLES.size)
+    best = sigma[rows, flat]
     where = x.reshape(n, -1)[rows, flat]
-    mine = coefficients.pick(rows, interval)
+    mine = coefficients[:, :, rows, interval]  # (powers, 3, n, 1): one interval a pose
     a, b = lo[rows, interval], hi[rows, interval]
+    a, span, Lz = a[:, None], (b - a)[:, None], L[:, None]
     step: float | np.ndarray = 1.0 / PER_INTERVAL
-    centre = t[sample]
+    centre = _SAMPLES[sample]
     for _ in range(ZOOMS):
-        low = np.clip(centre - step, 0.0, 1.0)
-        high = np.clip(centre + step, 0.0, 1.0)
-        u = low[:, None] + (high - low)[:, None] * np.linspace(0.0, 1.0, ZOOM_POINTS)
-        xz = (a + (b - a) * u.T).T[:, None, :]
-        sz = _stress(spec, mine, xz, L)[:, 0]
+        # centre ∈ [0, 1] and step > 0: each end is clipped on one side only.
+        low = np.maximum(centre - step, 0.0)
+        high = np.minimum(centre + step, 1.0)
+        width = high - low
+        u = width[:, None] * _ZOOM
+        u += low[:, None]
+        xz = span * u
+        xz += a  # (n, zoom points)
+        sz = _stress(terms, mine, xz, Lz)
         k = sz.argmax(axis=1)
-        better = sz[rows, k] > best
-        best = np.where(better, sz[rows, k], best)
-        where = np.where(better, xz[rows, 0, k], where)
+        top = sz[rows, k]
+        better = top > best
+        best = np.where(better, top, best)
+        where = np.where(better, xz[rows, k], where)
         centre = u[rows, k]
-        step = (high - low) / (ZOOM_POINTS - 1)
+        step = width / (ZOOM_POINTS - 1)
     return best, where
 
 
-def _stress(spec: BeamSpec, c: _Coefficients, x: np.ndarray, L: np.ndarray) -> np.ndarray:
-    """σ at sections x (n, intervals, samples) of intervals whose polynomials are ``c``."""
-    fractions = x / L[:, None, None]
-    return _sigma(spec, _horner(c.N, x), _horner(c.M, x), _horner(c.M_lateral, x), fractions)
+def _stress(terms: _Terms, c: np.ndarray, x: np.ndarray, L: np.ndarray) -> np.ndarray:
+    """σ at sections x of intervals whose polynomials are ``c`` (:func:`_coefficients`).
+
+    Either x is (n, intervals, samples) and L (n, 1, 1), or x (n, samples), c one
+    interval a pose and L (n, 1).
+    """
+    forces = _horner(c, x)
+    np.abs(forces, out=forces)
+    return _sigma(terms, forces[0], forces[1], forces[2], x / L)
 
 
 @dataclass(frozen=True)
