@@ -414,12 +414,11 @@ class OutboardSums(NamedTuple):
     moment: np.ndarray
 
 
-def _along_x(v: np.ndarray) -> np.ndarray:
-    """e_x × v, (..., 3)."""
-    out = np.zeros_like(v)
-    out[..., 1] = -v[..., 2]
+def _along_x(v: np.ndarray, out: np.ndarray) -> None:
+    """e_x × v into ``out`` (v broadcast to its shape), (..., 3)."""
+    out[..., 0] = 0.0
+    np.negative(v[..., 2], out=out[..., 1])
     out[..., 2] = v[..., 1]
-    return out
 
 
 def outboard_sums(
@@ -489,18 +488,21 @@ def force_polynomials(
     per_section = q_root.ndim == sums.force.ndim
     q0 = q_root if per_section else q_root[..., None, :]
     dq = (q_tip if per_section else q_tip[..., None, :]) - q0
-    force = [sums.force + q0 * L + dq * (L / 2.0), -q0, -dq / (2.0 * L)]
-    lever = [
-        sums.first_moment + q0 * (L * L / 2.0) + dq * (L * L / 3.0),
-        -sums.force - q0 * L - dq * (L / 2.0),
-        q0 / 2.0,
-        dq / (6.0 * L),
-    ]
-    lever[0] = _along_x(lever[0]) + sums.moment
-    lever[1:] = [_along_x(c) for c in lever[1:]]
-    return ForcePolynomials(
-        np.stack(np.broadcast_arrays(*force), -2), np.stack(np.broadcast_arrays(*lever), -2)
-    )
+    qL, dqL = q0 * L, dq * (L / 2.0)
+    parts = (sums.force, sums.first_moment, sums.moment, q0, L)
+    shape = np.broadcast_shapes(*(part.shape for part in parts))
+    # Written into place: the same elementwise arithmetic as stacking the terms.
+    force = np.empty((*shape[:-1], 3, 3))
+    force[..., 0, :] = sums.force + qL + dqL
+    np.negative(q0, out=force[..., 1, :])
+    force[..., 2, :] = -dq / (2.0 * L)
+    moment = np.empty((*shape[:-1], 4, 3))
+    _along_x(sums.first_moment + q0 * (L * L / 2.0) + dq * (L * L / 3.0), moment[..., 0, :])
+    moment[..., 0, :] += sums.moment
+    _along_x(-sums.force - qL - dqL, moment[..., 1, :])
+    _along_x(q0 / 2.0, moment[..., 2, :])
+    _along_x(dq / (6.0 * L), moment[..., 3, :])
+    return ForcePolynomials(force, moment)
 
 
 def fold_ramps(

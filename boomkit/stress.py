@@ -232,8 +232,8 @@ def _coefficients(p: ForcePolynomials) -> np.ndarray:
     """
     n, intervals = p.moment.shape[:2]
     c = np.zeros((4, 3, n, intervals, 1))
-    c[:3, 0, ..., 0] = np.moveaxis(p.force[..., 0], -1, 0)
-    c[:, 1:, ..., 0] = np.moveaxis(p.moment[..., 2:0:-1], (-2, -1), (0, 1))
+    c[:3, 0, ..., 0] = p.force[..., 0].transpose(2, 0, 1)
+    c[:, 1:, ..., 0] = p.moment[..., 2:0:-1].transpose(2, 3, 0, 1)
     return c
 
 
