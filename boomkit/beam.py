@@ -489,8 +489,7 @@ def force_polynomials(
     q0 = q_root if per_section else q_root[..., None, :]
     dq = (q_tip if per_section else q_tip[..., None, :]) - q0
     qL, dqL = q0 * L, dq * (L / 2.0)
-    parts = (sums.force, sums.first_moment, sums.moment, q0, L)
-    shape = np.broadcast_shapes(*(part.shape for part in parts))
+    shape = np.broadcast(sums.force, sums.first_moment, sums.moment, q0, L).shape
     # Written into place: the same elementwise arithmetic as stacking the terms.
     force = np.empty((*shape[:-1], 3, 3))
     force[..., 0, :] = sums.force + qL + dqL
@@ -538,11 +537,12 @@ def fold_ramps(
     L = np.asarray(length, dtype=float)[..., None, None]
     r = ramp_positions[..., None, :]  # (..., 1, r)
     started = (r <= np.asarray(x)[..., :, None]).astype(float)  # (..., s, r)
-    q0 = q_root[..., None, :] + started @ (-ramp_positions[..., :, None] * ramps)
-    q1 = q_tip[..., None, :] + started @ ((L[..., 0] - ramp_positions)[..., :, None] * ramps)
-    span = (L[..., 0] - ramp_positions)[..., :, None]  # (..., r, 1)
+    starts = ramp_positions[..., :, None]  # (..., r, 1)
+    span = L[..., 0, None] - starts  # (..., r, 1)
+    q0 = q_root[..., None, :] + started @ (-starts * ramps)
+    q1 = q_tip[..., None, :] + started @ (span * ramps)
     resultant = ramps * span * span / 2.0
-    centre = ramp_positions[..., :, None] + 2.0 * span / 3.0
+    centre = starts + 2.0 * span / 3.0
     ahead = 1.0 - started
     return (
         q0,

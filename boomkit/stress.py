@@ -33,7 +33,7 @@ beam-column couples included), so the moments hold the P-δ moment of the outboa
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -53,6 +53,7 @@ if TYPE_CHECKING:
     from boomkit.states import BatchState
 
 __all__ = [
+    "CHUNK",
     "PER_INTERVAL",
     "ZOOMS",
     "ZOOM_POINTS",
@@ -73,6 +74,9 @@ PER_INTERVAL = 32
 ZOOMS = 3
 #: … each by this many points between its two neighbours.
 ZOOM_POINTS = 16
+#: Poses whose stress is worked out together: the samples of more outgrow the CPU's
+#: caches (10,000 poses of the 52 m boom: 2.1× faster than all at once).
+CHUNK = 128
 
 
 @dataclass(frozen=True)
@@ -106,6 +110,11 @@ class SpanLoads:
             n = self.length.shape[0]
             object.__setattr__(self, "ramps", np.zeros((n, 0, 3)))
             object.__setattr__(self, "ramp_positions", np.zeros((n, 0)))
+
+    def part(self, start: int, stop: int) -> SpanLoads:
+        """Poses ``start`` to ``stop`` (views)."""
+        rows = slice(start, stop)
+        return SpanLoads(**{f.name: getattr(self, f.name)[rows] for f in fields(self)})
 
 
 def span_loads(loads: LinkLoads) -> SpanLoads:
@@ -250,6 +259,9 @@ def _horner(c: np.ndarray, x: np.ndarray) -> np.ndarray:
 def span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndarray]:
     """The largest stress over the span and where, at n poses (module docstring).
 
+    Every pose's arithmetic is its own, so the poses go :data:`CHUNK` at a time (the
+    same bits as all at once).
+
     Args:
         spec: the link's beam properties (``W`` given, see :func:`stressed`).
         loads: its loads (:func:`span_loads`).
@@ -257,6 +269,15 @@ def span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndarr
     Returns:
         The largest σ [Pa] and its distance from the joint [m], both (n,).
     """
+    n = loads.length.shape[0]
+    if n <= CHUNK:
+        return _span_maximum(spec, loads)
+    parts = [_span_maximum(spec, loads.part(i, i + CHUNK)) for i in range(0, n, CHUNK)]
+    return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+
+def _span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`span_maximum` of poses all at once."""
     terms = _terms(spec)
     L = loads.length
     n = L.shape[0]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,14 @@ from stressed_boom import F_Y, stressed_urdf
 import boomkit
 from boomkit.beam import internal_forces
 from boomkit.model import BeamSpec, Station
-from boomkit.stress import SpanLoads, link_stress, span_maximum, stress_at, utilisations
+from boomkit.stress import (
+    CHUNK,
+    SpanLoads,
+    link_stress,
+    span_maximum,
+    stress_at,
+    utilisations,
+)
 
 L = 6.0  # [m]
 
@@ -172,6 +180,44 @@ def test_batch_utilisation_is_the_poses_own(tmp_path: Path):
         np.testing.assert_allclose(u[i], [x.utilisation for x in one.links], rtol=1e-12)
     ls = link_stress(engine.tables[0].link, state.loads[0])
     np.testing.assert_allclose(ls.utilisation, ls.max_stress / F_Y, rtol=1e-14)
+
+
+@pytest.mark.parametrize("spec", [_spec(), TAPERED], ids=["uniform", "tapered"])
+def test_poses_beyond_a_chunk_are_each_their_own(spec: BeamSpec):
+    """More poses than one chunk: every pose's maximum to the bit what it is alone."""
+    rng = np.random.default_rng(8)
+    n = 2 * CHUNK + 5
+    loads = _random_loads(rng, n)
+    sigma, at = span_maximum(spec, loads)
+    assert sigma.shape == at.shape == (n,)
+    for i in (0, CHUNK - 1, CHUNK, 2 * CHUNK + 4):
+        one_sigma, one_at = span_maximum(spec, loads.part(i, i + 1))
+        assert one_sigma[0] == sigma[i] and one_at[0] == at[i]
+    head_sigma, head_at = span_maximum(spec, loads.part(0, CHUNK))
+    assert np.array_equal(head_sigma, sigma[:CHUNK]) and np.array_equal(head_at, at[:CHUNK])
+
+
+def test_the_section_properties_are_read_once_per_spec():
+    """The stress caches what it reads of a spec on it; a pickled copy works it out again."""
+    import pickle
+
+    spec = replace(TAPERED)
+    rng = np.random.default_rng(9)
+    loads = _random_loads(rng, 3)
+    first = span_maximum(spec, loads)
+    cached = spec.__dict__["_stress_terms"]
+    assert cached.stations.tolist() == [0.0, 0.45, 1.0]
+    assert cached.W is spec.profile("W") and cached.A is spec.profile("A")
+    again = span_maximum(spec, loads)
+    assert spec.__dict__["_stress_terms"] is cached
+    assert np.array_equal(first[0], again[0]) and np.array_equal(first[1], again[1])
+    copy = pickle.loads(pickle.dumps(spec))
+    assert copy == spec and "_stress_terms" not in copy.__dict__
+    assert np.array_equal(span_maximum(copy, loads)[0], first[0])
+    uniform = _spec(A=None)
+    span_maximum(uniform, loads)
+    terms = uniform.__dict__["_stress_terms"]
+    assert (terms.W, terms.W_lateral, terms.A) == (2e-3, 1.5e-3, None)
 
 
 #: Extended, raised and folded poses of the 24 m boom [deg], light and heavy.
