@@ -44,7 +44,7 @@ from boomkit.statics import (
     euler_ratios,
     external_wrenches,
 )
-from boomkit.stress import link_stress, stressed
+from boomkit.stress import links_stress, stressed
 from boomkit.theories import DEFAULT_THEORY, Chain, Evaluation, Response, Theory, theory_named
 from boomkit.threads import one_blas_thread
 
@@ -819,12 +819,19 @@ class Engine:
         elastic_u = (rot @ u_tip[..., None])[..., 0]
         elastic_r = (rot @ r_tip[..., None])[..., 0]
         links = []
+        # Every link's stress at once: their spans searched together (the same bits).
+        known_ids = [k for k, t in enumerate(self.tables) if stressed(t.link.spec)]
+        chosen = [
+            state.loads[k] if keep is None else state.loads[k].select(keep) for k in known_ids
+        ]
+        found = links_stress([self.tables[k].link for k in known_ids], chosen) if known_ids else []
+        stresses = dict(zip(known_ids, found, strict=True))
         for k, t in enumerate(self.tables):
             link = t.link
             loads = state.loads[k]
             known: tuple[float | None, ...] = (None, None, None)  # no W: no stress
-            if stressed(link.spec):
-                stress = link_stress(link, loads if keep is None else loads.select(keep))
+            stress = stresses.get(k)
+            if stress is not None:
                 known = tuple(
                     _known(v) for v in (stress.max_stress, stress.max_stress_at, stress.utilisation)
                 )

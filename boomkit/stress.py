@@ -60,7 +60,9 @@ __all__ = [
     "LinkStress",
     "SpanLoads",
     "link_stress",
+    "links_stress",
     "span_loads",
+    "span_maxima",
     "span_maximum",
     "stress_at",
     "stressed",
@@ -173,6 +175,10 @@ class _Terms(NamedTuple):
     A: _Property
 
 
+#: The rows of a search that are one link's: its terms and where its rows are.
+_Block = tuple[_Terms, slice]
+
+
 def _terms(spec: BeamSpec) -> _Terms:
     """The spec's :class:`_Terms`, cached on it (every pose of every study reads them)."""
     terms: _Terms | None = spec.__dict__.get("_stress_terms")
@@ -199,6 +205,16 @@ def _value(prop: _Property, fractions: np.ndarray) -> np.ndarray | float:
     return prop
 
 
+def _values(blocks: list[_Block], key: str, fractions: np.ndarray) -> np.ndarray | float:
+    """Property ``key`` at ``fractions`` (rows first), each block's rows its link's."""
+    if len(blocks) == 1:
+        return _value(getattr(blocks[0][0], key), fractions)
+    out = np.empty_like(fractions)
+    for terms, rows in blocks:
+        out[rows] = _value(getattr(terms, key), fractions[rows])
+    return out
+
+
 def stress_at(spec: BeamSpec, forces: SectionForces, fractions: np.ndarray) -> np.ndarray:
     """σ = |N|/A + |M|/W + |M_lateral|/W_lateral [Pa] of sections at span ``fractions``.
 
@@ -210,18 +226,23 @@ def stress_at(spec: BeamSpec, forces: SectionForces, fractions: np.ndarray) -> n
     if _terms(spec).W is None:
         raise ValueError("beam property W is not given")
     f = np.asarray(fractions, dtype=float)
-    return _sigma(_terms(spec), np.abs(forces.N), np.abs(forces.M), np.abs(forces.M_lateral), f)
+    N, M, M_lateral = np.abs(forces.N), np.abs(forces.M), np.abs(forces.M_lateral)
+    return _sigma([(_terms(spec), slice(None))], N, M, M_lateral, f)
 
 
 def _sigma(
-    terms: _Terms, N: np.ndarray, M: np.ndarray, M_lateral: np.ndarray, fractions: np.ndarray
+    blocks: list[_Block], N: np.ndarray, M: np.ndarray, M_lateral: np.ndarray, fractions: np.ndarray
 ) -> np.ndarray:
-    """The stress formula (:func:`stress_at`), of the three internal forces' magnitudes."""
-    sigma = M / _value(terms.W, fractions)
+    """The stress formula (:func:`stress_at`), of the three internal forces' magnitudes.
+
+    Every block's terms give the same properties (:func:`span_maxima` groups them so).
+    """
+    terms = blocks[0][0]
+    sigma = M / _values(blocks, "W", fractions)
     if terms.W_lateral is not None:
-        sigma += M_lateral / _value(terms.W_lateral, fractions)
+        sigma += M_lateral / _values(blocks, "W_lateral", fractions)
     if terms.A is not None:
-        sigma += N / _value(terms.A, fractions)
+        sigma += N / _values(blocks, "A", fractions)
     return sigma
 
 
@@ -232,15 +253,15 @@ _SAMPLES.setflags(write=False)
 _ZOOM.setflags(write=False)
 
 
-def _coefficients(p: ForcePolynomials) -> np.ndarray:
+def _coefficients(p: ForcePolynomials, out: np.ndarray | None = None) -> np.ndarray:
     """N, M and M_lateral of intervals in powers of x, (powers, 3, n, intervals, 1).
 
     N is quadratic; its x³ coefficient is 0, which leaves every Horner step of its
     value unchanged (0·x + c₂ = c₂ exactly; only the sign of a zero may differ, and the
-    stress takes magnitudes), so the three go through one Horner's rule.
+    stress takes magnitudes), so the three go through one Horner's rule. ``out``: where to
+    write them, zero-filled.
     """
-    n, intervals = p.moment.shape[:2]
-    c = np.zeros((4, 3, n, intervals, 1))
+    c = np.zeros((4, 3, *p.moment.shape[:2], 1)) if out is None else out  # out: zeros
     c[:3, 0, ..., 0] = p.force[..., 0].transpose(2, 0, 1)
     c[:, 1:, ..., 0] = p.moment[..., 2:0:-1].transpose(2, 3, 0, 1)
     return c
@@ -279,6 +300,53 @@ def span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndarr
 def _span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndarray]:
     """:func:`span_maximum` of poses all at once."""
     terms = _terms(spec)
+    lo, hi, forces = _intervals(terms, loads)
+    return _search([(terms, slice(None))], lo, hi, _coefficients(forces), loads.length)
+
+
+def span_maxima(
+    specs: Sequence[BeamSpec], loads: Sequence[SpanLoads]
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """:func:`span_maximum` of several links, searched together (one pose's links).
+
+    Each link's intervals and polynomials are its own; the search of them is
+    elementwise, so links whose stress has the same terms go through it as one, their
+    intervals padded by empty ones at the tip (zero polynomials: σ = 0 there, which no
+    interval's maximum is below, and a tie keeps the first). The same bits as link by
+    link.
+    """
+    out: list[tuple[np.ndarray, np.ndarray] | None] = [None] * len(specs)
+    groups: dict[tuple[bool, bool], list[int]] = {}
+    for j, spec in enumerate(specs):
+        terms = _terms(spec)
+        if loads[j].length.shape[0] > CHUNK:
+            out[j] = span_maximum(spec, loads[j])
+        else:
+            groups.setdefault((terms.W_lateral is None, terms.A is None), []).append(j)
+    for chosen in groups.values():
+        prepared = [(_terms(specs[j]), _intervals(_terms(specs[j]), loads[j])) for j in chosen]
+        sizes = [lo.shape for _, (lo, _, _) in prepared]
+        total, widest = sum(n for n, _ in sizes), max(i for _, i in sizes)
+        lo_all, hi_all = np.empty((total, widest)), np.empty((total, widest))
+        c = np.zeros((4, 3, total, widest, 1))
+        L = np.concatenate([loads[j].length for j in chosen])
+        blocks: list[_Block] = []
+        start = 0
+        for (terms, (lo, hi, forces)), (n, i) in zip(prepared, sizes, strict=True):
+            rows = slice(start, start + n)
+            lo_all[rows, :i], hi_all[rows, :i] = lo, hi
+            lo_all[rows, i:] = hi_all[rows, i:] = L[rows, None]
+            _coefficients(forces, c[:, :, rows, :i])
+            blocks.append((terms, rows))
+            start += n
+        best, where = _search(blocks, lo_all, hi_all, c, L)
+        for j, (_, rows) in zip(chosen, blocks, strict=True):
+            out[j] = best[rows], where[rows]
+    return [o for o in out if o is not None]
+
+
+def _intervals(terms: _Terms, loads: SpanLoads) -> tuple[np.ndarray, np.ndarray, ForcePolynomials]:
+    """The intervals between breakpoints, (n, intervals) each end, and their polynomials."""
     L = loads.length
     n = L.shape[0]
     Lc = L[:, None]
@@ -308,16 +376,23 @@ def _span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndar
         q_root, q_tip, sums = fold_ramps(
             L, q_root, q_tip, sums, loads.ramps, loads.ramp_positions, lo
         )
-    coefficients = _coefficients(force_polynomials(L, q_root, q_tip, sums))
+    return lo, hi, force_polynomials(L, q_root, q_tip, sums)
+
+
+def _search(
+    blocks: list[_Block], lo: np.ndarray, hi: np.ndarray, c: np.ndarray, L: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The largest σ of rows of intervals ``lo``–``hi`` and where (module docstring)."""
+    n = L.shape[0]
     x = (hi - lo)[..., None] * _SAMPLES
-    x += lo3  # (n, intervals, samples)
-    sigma = _stress(terms, coefficients, x, L[:, None, None]).reshape(n, -1)
+    x += lo[..., None]  # (n, intervals, samples)
+    sigma = _stress(blocks, c, x, L[:, None, None]).reshape(n, -1)
     flat = sigma.argmax(axis=1)
     rows = np.arange(n)
     interval, sample = np.divmod(flat, _SAMPLES.size)
     best = sigma[rows, flat]
     where = x.reshape(n, -1)[rows, flat]
-    mine = coefficients[:, :, rows, interval]  # (powers, 3, n, 1): one interval a pose
+    mine = c[:, :, rows, interval]  # (powers, 3, n, 1): one interval a pose
     a, b = lo[rows, interval], hi[rows, interval]
     a, span, Lz = a[:, None], (b - a)[:, None], L[:, None]
     step: float | np.ndarray = 1.0 / PER_INTERVAL
@@ -331,7 +406,7 @@ def _span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndar
         u += low[:, None]
         xz = span * u
         xz += a  # (n, zoom points)
-        sz = _stress(terms, mine, xz, Lz)
+        sz = _stress(blocks, mine, xz, Lz)
         k = sz.argmax(axis=1)
         top = sz[rows, k]
         better = top > best
@@ -342,7 +417,7 @@ def _span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndar
     return best, where
 
 
-def _stress(terms: _Terms, c: np.ndarray, x: np.ndarray, L: np.ndarray) -> np.ndarray:
+def _stress(blocks: list[_Block], c: np.ndarray, x: np.ndarray, L: np.ndarray) -> np.ndarray:
     """σ at sections x of intervals whose polynomials are ``c`` (:func:`_coefficients`).
 
     Either x is (n, intervals, samples) and L (n, 1, 1), or x (n, samples), c one
@@ -350,7 +425,7 @@ def _stress(terms: _Terms, c: np.ndarray, x: np.ndarray, L: np.ndarray) -> np.nd
     """
     forces = _horner(c, x)
     np.abs(forces, out=forces)
-    return _sigma(terms, forces[0], forces[1], forces[2], x / L)
+    return _sigma(blocks, forces[0], forces[1], forces[2], x / L)
 
 
 @dataclass(frozen=True)
@@ -370,15 +445,33 @@ class LinkStress:
 
 def link_stress(link: FlexLink, loads: LinkLoads) -> LinkStress:
     """The largest stress of a link over its span, and its utilisation, at n poses."""
-    spec = link.spec
-    n = loads.length.shape[0]
-    if not stressed(spec):
-        nan = np.full(n, np.nan)
-        return LinkStress(nan, nan, nan)
-    sigma, at = span_maximum(spec, span_loads(loads))
-    f_y = spec.f_y
-    utilisation = sigma / f_y if f_y is not None else np.full(n, np.nan)
-    return LinkStress(sigma, at, utilisation)
+    return links_stress([link], [loads])[0]
+
+
+def links_stress(links: Sequence[FlexLink], loads: Sequence[LinkLoads]) -> list[LinkStress]:
+    """:func:`link_stress` of several links (a pose's), their spans searched together.
+
+    The same bits as link by link (:func:`span_maxima`).
+    """
+    known = [k for k, link in enumerate(links) if stressed(link.spec)]
+    if len(known) == 1:
+        k = known[0]
+        found = [span_maximum(links[k].spec, span_loads(loads[k]))]
+    else:
+        found = span_maxima([links[k].spec for k in known], [span_loads(loads[k]) for k in known])
+    maxima = dict(zip(known, found, strict=True))
+    out = []
+    for k, link in enumerate(links):
+        n = loads[k].length.shape[0]
+        if k not in maxima:
+            nan = np.full(n, np.nan)
+            out.append(LinkStress(nan, nan, nan))
+            continue
+        sigma, at = maxima[k]
+        f_y = link.spec.f_y
+        utilisation = sigma / f_y if f_y is not None else np.full(n, np.nan)
+        out.append(LinkStress(sigma, at, utilisation))
+    return out
 
 
 def utilisations(

@@ -16,6 +16,7 @@ from boomkit.stress import (
     CHUNK,
     SpanLoads,
     link_stress,
+    span_maxima,
     span_maximum,
     stress_at,
     utilisations,
@@ -195,6 +196,28 @@ def test_poses_beyond_a_chunk_are_each_their_own(spec: BeamSpec):
         assert one_sigma[0] == sigma[i] and one_at[0] == at[i]
     head_sigma, head_at = span_maximum(spec, loads.part(0, CHUNK))
     assert np.array_equal(head_sigma, sigma[:CHUNK]) and np.array_equal(head_at, at[:CHUNK])
+
+
+def test_links_searched_together_are_each_their_own():
+    """span_maxima of links of other terms, intervals and point loads: each link's own bits."""
+    rng = np.random.default_rng(10)
+    specs = [TAPERED, _spec(), _spec(A=None, W_lateral=None), _spec(W_lateral=None), TAPERED]
+    loads = [_random_loads(rng, 1, k) for k in (5, 1, 3, 2, 8)]
+    ramped = _random_loads(rng, 1, 2)
+    loads[4] = SpanLoads(
+        **{f: getattr(ramped, f) for f in ("length", "q_root", "q_tip", "forces")},
+        force_positions=ramped.force_positions,
+        moments=ramped.moments,
+        moment_positions=ramped.moment_positions,
+        ramps=rng.normal(0, 2e3, (1, 3, 3)),
+        ramp_positions=np.array([[0.5, 2.0, 4.5]]),
+    )
+    together = span_maxima(specs, loads)
+    assert len(together) == len(specs)
+    for spec, load, (sigma, at) in zip(specs, loads, together, strict=True):
+        alone = span_maximum(spec, load)
+        assert sigma[0] == alone[0][0] and at[0] == alone[1][0]
+    assert span_maxima([], []) == []
 
 
 def test_the_section_properties_are_read_once_per_spec():
