@@ -40,6 +40,7 @@ import numpy as np
 
 from boomkit.beam import (
     ForcePolynomials,
+    OutboardSums,
     SectionForces,
     fold_ramps,
     force_polynomials,
@@ -300,8 +301,9 @@ def span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndarr
 def _span_maximum(spec: BeamSpec, loads: SpanLoads) -> tuple[np.ndarray, np.ndarray]:
     """:func:`span_maximum` of poses all at once."""
     terms = _terms(spec)
-    lo, hi, forces = _intervals(terms, loads)
-    return _search([(terms, slice(None))], lo, hi, _coefficients(forces), loads.length)
+    part = _intervals(terms, loads)
+    c = _coefficients(force_polynomials(loads.length, part.q_root, part.q_tip, part.sums))
+    return _search([(terms, slice(None))], part.lo, part.hi, c, loads.length)
 
 
 def span_maxima(
@@ -310,10 +312,10 @@ def span_maxima(
     """:func:`span_maximum` of several links, searched together (one pose's links).
 
     Each link's intervals and polynomials are its own; the search of them is
-    elementwise, so links whose stress has the same terms go through it as one, their
-    intervals padded by empty ones at the tip (zero polynomials: σ = 0 there, which no
-    interval's maximum is below, and a tie keeps the first). The same bits as link by
-    link.
+    elementwise (and so are the polynomials of their loads), so links whose stress has
+    the same terms go through it as one, their intervals padded by empty, unloaded ones
+    at the tip (zero polynomials: σ = 0 there, which no interval's maximum is below, and a
+    tie keeps the first). The same bits as link by link.
     """
     out: list[tuple[np.ndarray, np.ndarray] | None] = [None] * len(specs)
     groups: dict[tuple[bool, bool], list[int]] = {}
@@ -324,29 +326,55 @@ def span_maxima(
         else:
             groups.setdefault((terms.W_lateral is None, terms.A is None), []).append(j)
     for chosen in groups.values():
-        prepared = [(_terms(specs[j]), _intervals(_terms(specs[j]), loads[j])) for j in chosen]
-        sizes = [lo.shape for _, (lo, _, _) in prepared]
+        prepared = [_intervals(_terms(specs[j]), loads[j]) for j in chosen]
+        sizes = [part.lo.shape for part in prepared]
         total, widest = sum(n for n, _ in sizes), max(i for _, i in sizes)
-        lo_all, hi_all = np.empty((total, widest)), np.empty((total, widest))
-        c = np.zeros((4, 3, total, widest, 1))
+        # Every link's intervals in one set of rows, the padding empty and unloaded.
+        lo, hi = np.empty((total, widest)), np.empty((total, widest))
+        q_root, q_tip = np.zeros((total, widest, 3)), np.zeros((total, widest, 3))
+        sums = OutboardSums(*(np.zeros((total, widest, 3)) for _ in range(3)))
         L = np.concatenate([loads[j].length for j in chosen])
         blocks: list[_Block] = []
         start = 0
-        for (terms, (lo, hi, forces)), (n, i) in zip(prepared, sizes, strict=True):
+        for j, part, (n, i) in zip(chosen, prepared, sizes, strict=True):
             rows = slice(start, start + n)
-            lo_all[rows, :i], hi_all[rows, :i] = lo, hi
-            lo_all[rows, i:] = hi_all[rows, i:] = L[rows, None]
-            _coefficients(forces, c[:, :, rows, :i])
-            blocks.append((terms, rows))
+            lo[rows, :i], hi[rows, :i] = part.lo, part.hi
+            lo[rows, i:] = hi[rows, i:] = L[rows, None]
+            per_section = part.q_root.ndim == 3  # else one line load a span
+            q_root[rows, :i] = part.q_root if per_section else part.q_root[:, None]
+            q_tip[rows, :i] = part.q_tip if per_section else part.q_tip[:, None]
+            for whole, own in zip(sums, part.sums, strict=True):
+                whole[rows, :i] = own
+            blocks.append((_terms(specs[j]), rows))
             start += n
-        best, where = _search(blocks, lo_all, hi_all, c, L)
+        c = _coefficients(force_polynomials(L, q_root, q_tip, sums))
+        best, where = _search(blocks, lo, hi, c, L)
         for j, (_, rows) in zip(chosen, blocks, strict=True):
             out[j] = best[rows], where[rows]
     return [o for o in out if o is not None]
 
 
-def _intervals(terms: _Terms, loads: SpanLoads) -> tuple[np.ndarray, np.ndarray, ForcePolynomials]:
-    """The intervals between breakpoints, (n, intervals) each end, and their polynomials."""
+class _Intervals(NamedTuple):
+    """One link's intervals between breakpoints at n poses, and their loads.
+
+    Attributes:
+        lo: where each starts [m], (n, intervals).
+        hi: where it ends [m], (n, intervals).
+        q_root: the line load at the root [N/m], (n, 3), or each interval's (n, intervals,
+            3) with the ramps folded in (:func:`~boomkit.beam.fold_ramps`).
+        q_tip: at the tip, likewise.
+        sums: the point loads outboard of each interval, (n, intervals, 3) each.
+    """
+
+    lo: np.ndarray
+    hi: np.ndarray
+    q_root: np.ndarray
+    q_tip: np.ndarray
+    sums: OutboardSums
+
+
+def _intervals(terms: _Terms, loads: SpanLoads) -> _Intervals:
+    """A link's :class:`_Intervals`."""
     L = loads.length
     n = L.shape[0]
     Lc = L[:, None]
@@ -376,7 +404,7 @@ def _intervals(terms: _Terms, loads: SpanLoads) -> tuple[np.ndarray, np.ndarray,
         q_root, q_tip, sums = fold_ramps(
             L, q_root, q_tip, sums, loads.ramps, loads.ramp_positions, lo
         )
-    return lo, hi, force_polynomials(L, q_root, q_tip, sums)
+    return _Intervals(lo, hi, q_root, q_tip, sums)
 
 
 def _search(
