@@ -821,11 +821,13 @@ class Engine:
         links = []
         # Every link's stress at once: their spans searched together (the same bits).
         known_ids = [k for k, t in enumerate(self.tables) if stressed(t.link.spec)]
-        chosen = [
-            state.loads[k] if keep is None else state.loads[k].select(keep) for k in known_ids
-        ]
-        found = links_stress([self.tables[k].link for k in known_ids], chosen) if known_ids else []
-        stresses = dict(zip(known_ids, found, strict=True))
+        stresses = {}
+        if known_ids:
+            chosen = [
+                state.loads[k] if keep is None else state.loads[k].select(keep) for k in known_ids
+            ]
+            found = links_stress([self.tables[k].link for k in known_ids], chosen)
+            stresses = dict(zip(known_ids, found, strict=True))
         for k, t in enumerate(self.tables):
             link = t.link
             loads = state.loads[k]
