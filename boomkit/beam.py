@@ -414,12 +414,11 @@ class OutboardSums(NamedTuple):
     moment: np.ndarray
 
 
-def _along_x(v: np.ndarray) -> np.ndarray:
-    """e_x × v, (..., 3)."""
-    out = np.zeros_like(v)
-    out[..., 1] = -v[..., 2]
+def _along_x(v: np.ndarray, out: np.ndarray) -> None:
+    """e_x × v into ``out`` (v broadcast to its shape), (..., 3)."""
+    out[..., 0] = 0.0
+    np.negative(v[..., 2], out=out[..., 1])
     out[..., 2] = v[..., 1]
-    return out
 
 
 def outboard_sums(
@@ -489,18 +488,20 @@ def force_polynomials(
     per_section = q_root.ndim == sums.force.ndim
     q0 = q_root if per_section else q_root[..., None, :]
     dq = (q_tip if per_section else q_tip[..., None, :]) - q0
-    force = [sums.force + q0 * L + dq * (L / 2.0), -q0, -dq / (2.0 * L)]
-    lever = [
-        sums.first_moment + q0 * (L * L / 2.0) + dq * (L * L / 3.0),
-        -sums.force - q0 * L - dq * (L / 2.0),
-        q0 / 2.0,
-        dq / (6.0 * L),
-    ]
-    lever[0] = _along_x(lever[0]) + sums.moment
-    lever[1:] = [_along_x(c) for c in lever[1:]]
-    return ForcePolynomials(
-        np.stack(np.broadcast_arrays(*force), -2), np.stack(np.broadcast_arrays(*lever), -2)
-    )
+    qL, dqL = q0 * L, dq * (L / 2.0)
+    shape = np.broadcast(sums.force, sums.first_moment, sums.moment, q0, L).shape
+    # Written into place: the same elementwise arithmetic as stacking the terms.
+    force = np.empty((*shape[:-1], 3, 3))
+    force[..., 0, :] = sums.force + qL + dqL
+    np.negative(q0, out=force[..., 1, :])
+    force[..., 2, :] = -dq / (2.0 * L)
+    moment = np.empty((*shape[:-1], 4, 3))
+    _along_x(sums.first_moment + q0 * (L * L / 2.0) + dq * (L * L / 3.0), moment[..., 0, :])
+    moment[..., 0, :] += sums.moment
+    _along_x(-sums.force - qL - dqL, moment[..., 1, :])
+    _along_x(q0 / 2.0, moment[..., 2, :])
+    _along_x(dq / (6.0 * L), moment[..., 3, :])
+    return ForcePolynomials(force, moment)
 
 
 def fold_ramps(
@@ -536,11 +537,12 @@ def fold_ramps(
     L = np.asarray(length, dtype=float)[..., None, None]
     r = ramp_positions[..., None, :]  # (..., 1, r)
     started = (r <= np.asarray(x)[..., :, None]).astype(float)  # (..., s, r)
-    q0 = q_root[..., None, :] + started @ (-ramp_positions[..., :, None] * ramps)
-    q1 = q_tip[..., None, :] + started @ ((L[..., 0] - ramp_positions)[..., :, None] * ramps)
-    span = (L[..., 0] - ramp_positions)[..., :, None]  # (..., r, 1)
+    starts = ramp_positions[..., :, None]  # (..., r, 1)
+    span = L[..., 0, None] - starts  # (..., r, 1)
+    q0 = q_root[..., None, :] + started @ (-starts * ramps)
+    q1 = q_tip[..., None, :] + started @ (span * ramps)
     resultant = ramps * span * span / 2.0
-    centre = ramp_positions[..., :, None] + 2.0 * span / 3.0
+    centre = starts + 2.0 * span / 3.0
     ahead = 1.0 - started
     return (
         q0,
