@@ -32,7 +32,7 @@ beam-column couples included), so the moments hold the P-δ moment of the outboa
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -149,10 +149,25 @@ def _given(spec: BeamSpec, key: str) -> bool:
     return spec.uniform_value(key) is not None or spec.profile(key) is not None
 
 
-try:  # what np.interp calls for real data, without its per-call checks (same bits)
-    from numpy._core.multiarray import interp as _interp
-except ImportError:  # pragma: no cover - numpy 1.x
-    _interp = np.interp
+def _compiled_interp() -> Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+    """What ``np.interp`` calls for real data, without its per-call checks (same bits).
+
+    numpy's private name, so taken only where it answers as ``np.interp`` does (numpy
+    1.x has no ``numpy._core``; a later numpy may change it): ``np.interp`` otherwise.
+    """
+    try:
+        from numpy._core.multiarray import interp
+    except ImportError:  # pragma: no cover - numpy 1.x
+        return np.interp
+    x, xp, fp = np.array([0.25, 1.5]), np.array([0.0, 1.0]), np.array([2.0, 4.0])
+    try:
+        same = np.array_equal(interp(x, xp, fp), np.interp(x, xp, fp))
+    except Exception:  # pragma: no cover - a numpy whose private function differs
+        return np.interp
+    return interp if same else np.interp
+
+
+_interp = _compiled_interp()
 
 
 #: A section property as the stress reads it: absent (``None``), one number, or its
