@@ -614,9 +614,10 @@ class Engine:
             BoomkitError: second-order statics do not converge.
         """
         with _evaluating(q):
-            return self._evaluate(
-                q, sensor_fractions, shapes, all_frames, skip_implausible, check_buckling, ratios
+            done = self._evaluation(
+                q, sensor_fractions, shapes, all_frames, skip_implausible, check_buckling
             )
+            return self.batch_state(done, ratios)
 
     def evaluation(
         self,
@@ -645,21 +646,6 @@ class Engine:
         _, oD, _, oMf_d = ev.chain
         end = self.frame_id if ev.all_frames else 0
         return oMf_d[:, end, :3, 3], oMf_d[:, end, :3, :3], oD
-
-    def _evaluate(
-        self,
-        q: np.ndarray,
-        sensor_fractions: Sequence[float],
-        shapes: Sequence[Shape | None] | None,
-        all_frames: bool,
-        skip_implausible: bool,
-        check_buckling: bool = True,
-        ratios: bool = True,
-    ) -> BatchState:
-        done = self._evaluation(
-            q, sensor_fractions, shapes, all_frames, skip_implausible, check_buckling
-        )
-        return self.batch_state(done, ratios)
 
     def _evaluation(
         self,
