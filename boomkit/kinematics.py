@@ -25,6 +25,7 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 
+from boomkit.kernels import kernels as _kernels
 from boomkit.errors import BoomkitError
 
 __all__ = [
@@ -348,85 +349,52 @@ class VectorKinematics:
         self.mass = np.array([model.inertias[i].mass for i in range(self.nj)])
         self.com = np.array([model.inertias[i].lever for i in range(self.nj)])
         self.revolute, self.subspace, self.column = motion_subspaces(model)
-        self._skew = np.zeros((self.nj, 3, 3))
-        for i in range(1, self.nj):
-            a = self.subspace[i, 3:]
-            self._skew[i] = [[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]]
-        # Rodrigues' constant terms, once: [a]×² of each joint.
-        self._skew2 = self._skew @ self._skew
-        # The same, transposed, for the transposed motions of placements().
-        self._skew_t = np.ascontiguousarray(self._skew.transpose(0, 2, 1))
-        self._skew2_t = np.ascontiguousarray(self._skew2.transpose(0, 2, 1))
-        self._placement0_t = np.ascontiguousarray(self.placement0.transpose(0, 2, 1))
+        # What the kernels read (boomkit/_kernels.c): int64 indices, each joint's axis
+        # (angular for a revolute joint, linear for a prismatic one).
+        self._parents = np.array(self.parents, dtype=np.int64)
+        self._column = self.column.astype(np.int64)
+        self._revolute = self.revolute.astype(np.int64)
+        self._axis = np.ascontiguousarray(
+            np.where(self.revolute[:, None], self.subspace[:, 3:], self.subspace[:, :3])
+        )
 
     def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``liMi`` and ``oMi``, (n, njoints, 4, 4)."""
         n = q.shape[0]
         liMi = np.empty((n, self.nj, 4, 4))
         oMi = np.empty((n, self.nj, 4, 4))
-        liMi[:, 0] = oMi[:, 0] = EYE4
-        # sin and cos of every joint at once; each joint's motion then on its own (a
-        # stack of every joint's would cost a large batch more in memory than it saves).
-        value = q[:, self.column[1:]]
-        sin, cos = np.sin(value), np.cos(value)
-        # Each joint's motion is built transposed (column by column), so that its fixed
-        # placement multiplies all n at once: one (4n, 4) @ (4, 4) product, Mᵀ Pᵀ = (P M)ᵀ,
-        # rather than n of (4, 4) @ (4, 4), the same sums of products bit for bit.
-        motion = np.zeros((n, 4, 4))
-        motion[:, 3, 3] = 1.0
-        slid = False  # the motion holds a prismatic joint's translation
-        for i in range(1, self.nj):
-            if self.revolute[i]:
-                if slid:
-                    motion[:, 3, :3] = 0.0
-                    slid = False
-                s, c = sin[:, i - 1], cos[:, i - 1]
-                motion[:, :3, :3] = (
-                    EYE3
-                    + s[:, None, None] * self._skew_t[i]
-                    + (1.0 - c)[:, None, None] * self._skew2_t[i]
-                )
-            else:
-                motion[:, :3, :3] = EYE3
-                motion[:, 3, :3] = value[:, i - 1, None] * self.subspace[i, :3]
-                slid = True
-            placed = motion.reshape(4 * n, 4) @ self._placement0_t[i]
-            liMi[:, i] = placed.reshape(n, 4, 4).transpose(0, 2, 1)
-            oMi[:, i] = oMi[:, self.parents[i]] @ liMi[:, i]
+        _kernels.placements(
+            np.ascontiguousarray(q, dtype=float),
+            self._column,
+            self._revolute,
+            self._axis,
+            self.placement0,
+            self._parents,
+            liMi,
+            oMi,
+        )
         return liMi, oMi
-
-    def _backward(self, wrench: np.ndarray, liMi: np.ndarray) -> np.ndarray:
-        """Accumulate body wrenches (n, nj, 6) from the leaves to the root."""
-        out = wrench.copy()
-        for i in range(self.nj - 1, 0, -1):
-            parent = self.parents[i]
-            if parent > 0:
-                act_force(liMi[:, i], out[:, i], into=out[:, parent])
-        return out
 
     def statics(
         self, q: np.ndarray, liMi: np.ndarray, oMi: np.ndarray, fext: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """g(q), static torques and joint wrenches (see :class:`Kinematics`)."""
         n = q.shape[0]
-        # At rest every body "accelerates" upwards at −g (Pinocchio's RNEA convention):
-        # its wrench is (m a, m c × a) with a = −Rᵀ g in its own frame.
-        up = -np.einsum("nji,j->ni", oMi[:, :, :3, :3].reshape(-1, 3, 3), self.gravity)
-        up = up.reshape(n, self.nj, 3)
-        body = np.zeros((n, self.nj, 6))
-        body[..., :3] = self.mass[None, :, None] * up
-        body[..., 3:] = cross3(self.com[None], body[..., :3])
-        body[:, 0] = 0.0
-        wrench_g = self._backward(body, liMi)
-        gravity = np.zeros((n, self.nv))
-        for i in range(1, self.nj):
-            gravity[:, self.column[i]] = wrench_g[:, i] @ self.subspace[i]
-        if fext is None:
-            return gravity, gravity.copy(), wrench_g
-        applied = np.array(fext, dtype=float, copy=True)
-        applied[:, 0] = 0.0
-        wrench = wrench_g - self._backward(applied, liMi)
-        static = np.zeros((n, self.nv))
-        for i in range(1, self.nj):
-            static[:, self.column[i]] = wrench[:, i] @ self.subspace[i]
+        gravity = np.empty((n, self.nv))
+        static = np.empty((n, self.nv))
+        wrench = np.empty((n, self.nj, 6))
+        _kernels.statics(
+            np.ascontiguousarray(liMi),
+            np.ascontiguousarray(oMi),
+            self.gravity,
+            self.mass,
+            self.com,
+            self.subspace,
+            self._column,
+            self._parents,
+            None if fext is None else np.ascontiguousarray(fext, dtype=float),
+            gravity,
+            static,
+            wrench,
+        )
         return gravity, static, wrench

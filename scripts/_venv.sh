@@ -1,5 +1,5 @@
 # Sourced by demo.sh and test.sh: create .venv with Python ≥ 3.11 if needed and
-# (re)install boomkit into it when pyproject.toml changed. Usage: _venv_ready EXTRAS ("" for none)
+# (re)install boomkit into it when pyproject.toml, setup.py or the compiled kernels changed. Usage: _venv_ready EXTRAS ("" for none)
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="$ROOT/.venv"
@@ -27,7 +27,8 @@ _venv_ready() {
     fi
     local stamp="$VENV/.boomkit-installed-${extras:-core}"
     local want
-    want="$(cat "$ROOT/pyproject.toml" | sha256sum | cut -d' ' -f1)"
+    # What the install builds from: the project's metadata and the compiled kernels.
+    want="$(cat "$ROOT/pyproject.toml" "$ROOT/setup.py" "$ROOT"/boomkit/_kernels.c | sha256sum | cut -d' ' -f1)"
     if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
         echo "installing boomkit[$extras] into $VENV" >&2
         "$VENV/bin/python" -m pip install --quiet --upgrade pip

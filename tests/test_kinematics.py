@@ -167,12 +167,26 @@ def test_log3_is_numpys_trace_clip_and_stack_bit_for_bit():
                 np.testing.assert_array_equal(log3(x).view(bits), numpys(x).view(bits))
 
 
+def _products(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Placements a b (..., 4, 4), each entry's three products summed left to right."""
+    out = np.zeros(np.broadcast_shapes(a.shape, b.shape))
+    for r in range(3):
+        for c in range(4):
+            out[..., r, c] = (a[..., r, 0] * b[..., 0, c] + a[..., r, 1] * b[..., 1, c]) + a[
+                ..., r, 2
+            ] * b[..., 2, c]
+        out[..., r, 3] += a[..., r, 3]
+    out[..., 3, 3] = 1.0
+    return out
+
+
 @pytest.mark.parametrize("path", BUNDLED)
 def test_vector_placements_are_the_chain_of_products_bit_for_bit(path):
-    """Each joint's fixed placement times its motion, then its parent's: the per-pose products.
+    """Each joint's fixed placement times its motion, then its parent's: the kernel's sums.
 
-    The batch multiplies the fixed placement into every pose's motion in one product;
-    this holds it to the n products of (4, 4) matrices it replaces, bit for bit.
+    The compiled kernel (``boomkit/_kernels.c``) sums every product left to right, with
+    no fused multiply-add; this holds it to those sums written out in numpy, bit for
+    bit, one pose and a batch alike.
     """
     from conftest import ROOT
 
@@ -184,13 +198,21 @@ def test_vector_placements_are_the_chain_of_products_bit_for_bit(path):
     liMi, oMi = kin.placements(q)
     value = q[:, kin.column[1:]]
     for i in range(1, kin.nj):
-        s, c = np.sin(value[:, i - 1]), np.cos(value[:, i - 1])
+        a = kin.subspace[i, 3:]
+        skew = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+        skew2 = np.zeros((3, 3))
+        for r in range(3):
+            for c in range(3):
+                skew2[r, c] = (skew[r, 0] * skew[0, c] + skew[r, 1] * skew[1, c]) + skew[
+                    r, 2
+                ] * skew[2, c]
+        s, c1 = np.sin(value[:, i - 1]), 1.0 - np.cos(value[:, i - 1])
         motion = np.zeros((q.shape[0], 4, 4))
         motion[:, 3, 3] = 1.0
-        motion[:, :3, :3] = (
-            np.eye(3) + s[:, None, None] * kin._skew[i] + (1.0 - c)[:, None, None] * kin._skew2[i]
-        )
-        want = kin.placement0[i] @ motion
+        motion[:, :3, :3] = (np.eye(3) + s[:, None, None] * skew) + c1[:, None, None] * skew2
+        want = _products(kin.placement0[i], motion)
         np.testing.assert_array_equal(liMi[:, i].view(np.uint64), want.view(np.uint64))
-        chain = oMi[:, kin.parents[i]] @ liMi[:, i]
+        chain = _products(oMi[:, kin.parents[i]], liMi[:, i])
         np.testing.assert_array_equal(oMi[:, i].view(np.uint64), chain.view(np.uint64))
+    one = np.concatenate([kin.placements(q[k : k + 1])[1] for k in (0, 1, 599)])
+    np.testing.assert_array_equal(one.view(np.uint64), oMi[[0, 1, 599]].view(np.uint64))

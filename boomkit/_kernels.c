@@ -1,0 +1,316 @@
+/* boomkit's compiled kernels: the per-joint loops of the engine, for n poses at once.
+ *
+ * Each function takes numpy arrays through the buffer protocol (C-contiguous float64,
+ * or int64 for indices), writes its results into arrays the caller allocated, and
+ * loops over the poses outermost, so that one pose and a million are the same code and
+ * a pose's numbers never depend on its batch. The Python side (boomkit.kinematics,
+ * boomkit.deflection) owns the model's constants and says what every array is; here
+ * are only the sums. Every sum is written in one order, and setup.py builds with
+ * floating-point contraction off: the same bits on every machine.
+ *
+ * Placements are 4 x 4 homogeneous matrices, row-major; wrenches are (force, moment).
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <string.h>
+
+/* -- buffers ------------------------------------------------------------------------ */
+
+typedef struct {
+    Py_buffer view;
+    int held;
+} Buf;
+
+/* Take obj as a C-contiguous buffer of 8-byte items: 'd' (float) or an int64 ('l'/'q').
+ * count: the number of items expected, or -1 for any. */
+static int take(PyObject *obj, Buf *b, int integer, int writable, Py_ssize_t count,
+                const char *name) {
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    b->held = 0;
+    if (PyObject_GetBuffer(obj, &b->view, flags) < 0) {
+        PyErr_Format(PyExc_TypeError, "%s: expected a C-contiguous%s array", name,
+                     writable ? " writable" : "");
+        return -1;
+    }
+    b->held = 1;
+    const char *f = b->view.format ? b->view.format : "B";
+    if (*f == '<' || *f == '=' || *f == '@') f++;
+    int ok = b->view.itemsize == 8 &&
+             (integer ? (strcmp(f, "l") == 0 || strcmp(f, "q") == 0) : strcmp(f, "d") == 0);
+    if (!ok) {
+        PyErr_Format(PyExc_TypeError, "%s: expected %s items, got format '%s'", name,
+                     integer ? "int64" : "float64", f);
+        return -1;
+    }
+    if (count >= 0 && b->view.len / 8 != count) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %zd items, got %zd", name, count,
+                     b->view.len / 8);
+        return -1;
+    }
+    return 0;
+}
+
+static void release(Buf *bufs, int count) {
+    for (int i = 0; i < count; i++)
+        if (bufs[i].held) PyBuffer_Release(&bufs[i].view);
+}
+
+#define D(b) ((double *)(b).view.buf)
+#define L(b) ((const long long *)(b).view.buf)
+#define ITEMS(b) ((b).view.len / 8)
+
+/* -- small products ----------------------------------------------------------------- */
+
+/* out = a b of placements (4 x 4, the last row 0 0 0 1); out may not alias a or b. */
+static inline void compose44(const double *a, const double *b, double *out) {
+    for (int r = 0; r < 3; r++) {
+        const double *ar = a + 4 * r;
+        for (int c = 0; c < 4; c++)
+            out[4 * r + c] = ((ar[0] * b[c] + ar[1] * b[4 + c]) + ar[2] * b[8 + c]);
+        out[4 * r + 3] += ar[3];
+    }
+    out[12] = 0.0;
+    out[13] = 0.0;
+    out[14] = 0.0;
+    out[15] = 1.0;
+}
+
+/* The wrench w (6) in a child frame, moved by the child's placement m to its parent's
+ * frame and added to acc (6): f' = R f, n' = R n + t x f'. */
+static inline void add_moved(const double *m, const double *w, double *acc) {
+    double f[3], n[3];
+    for (int r = 0; r < 3; r++) {
+        const double *mr = m + 4 * r;
+        f[r] = (mr[0] * w[0] + mr[1] * w[1]) + mr[2] * w[2];
+        n[r] = (mr[0] * w[3] + mr[1] * w[4]) + mr[2] * w[5];
+    }
+    const double tx = m[3], ty = m[7], tz = m[11];
+    acc[0] += f[0];
+    acc[1] += f[1];
+    acc[2] += f[2];
+    acc[3] += n[0] + (ty * f[2] - tz * f[1]);
+    acc[4] += n[1] + (tz * f[0] - tx * f[2]);
+    acc[5] += n[2] + (tx * f[1] - ty * f[0]);
+}
+
+/* -- rigid kinematics --------------------------------------------------------------- */
+
+/* placements(q, column, revolute, axis, placement0, parents, liMi, oMi)
+ *
+ * q (n, nv); column, revolute, parents (nj,) int64; axis (nj, 3) the joint's unit axis
+ * (angular for a revolute joint, linear for a prismatic one); placement0 (nj, 4, 4)
+ * Pinocchio's jointPlacements; liMi, oMi (n, nj, 4, 4), written (the universe's too).
+ * liMi[i] = placement0[i] M(q_i) with M = exp(q [a]x) or the translation q a;
+ * oMi[i] = oMi[parent] liMi[i]. */
+static PyObject *placements(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError, "placements takes 8 arrays");
+        return NULL;
+    }
+    Buf b[8] = {{0}};
+    PyObject *result = NULL;
+    if (take(args[5], &b[5], 1, 0, -1, "parents") < 0) goto done;
+    const Py_ssize_t nj = ITEMS(b[5]);
+    if (take(args[1], &b[1], 1, 0, nj, "column") < 0 ||
+        take(args[2], &b[2], 1, 0, nj, "revolute") < 0 ||
+        take(args[3], &b[3], 0, 0, 3 * nj, "axis") < 0 ||
+        take(args[4], &b[4], 0, 0, 16 * nj, "placement0") < 0 ||
+        take(args[0], &b[0], 0, 0, -1, "q") < 0)
+        goto done;
+    const Py_ssize_t nv = b[0].view.ndim == 2 ? b[0].view.shape[1] : -1;
+    if (nv < 0) {
+        PyErr_SetString(PyExc_ValueError, "q: expected an (n, nv) array");
+        goto done;
+    }
+    const Py_ssize_t n = b[0].view.shape[0];
+    if (take(args[6], &b[6], 0, 1, n * nj * 16, "liMi") < 0 ||
+        take(args[7], &b[7], 0, 1, n * nj * 16, "oMi") < 0)
+        goto done;
+    const long long *column = L(b[1]), *revolute = L(b[2]), *parents = L(b[5]);
+    for (Py_ssize_t i = 1; i < nj; i++)
+        if (column[i] < 0 || column[i] >= nv || parents[i] < 0 || parents[i] >= i) {
+            PyErr_SetString(PyExc_ValueError, "column or parents out of range");
+            goto done;
+        }
+    const double *q = D(b[0]), *axis = D(b[3]), *p0 = D(b[4]);
+    double *liMi = D(b[6]), *oMi = D(b[7]);
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t k = 0; k < n; k++) {
+        double *li = liMi + k * nj * 16, *oi = oMi + k * nj * 16;
+        const double *qk = q + k * nv;
+        memset(li, 0, 16 * sizeof(double));
+        li[0] = li[5] = li[10] = li[15] = 1.0;
+        memcpy(oi, li, 16 * sizeof(double));
+        for (Py_ssize_t i = 1; i < nj; i++) {
+            const double *a = axis + 3 * i;
+            const double v = qk[column[i]];
+            double m[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+            if (revolute[i]) {
+                /* Rodrigues: I + sin q [a]x + (1 - cos q) [a]x^2. */
+                const double s = sin(v), c1 = 1.0 - cos(v);
+                const double K[9] = {0, -a[2], a[1], a[2], 0, -a[0], -a[1], a[0], 0};
+                for (int r = 0; r < 3; r++)
+                    for (int c = 0; c < 3; c++) {
+                        const double k2 = (K[3 * r] * K[c] + K[3 * r + 1] * K[3 + c]) +
+                                          K[3 * r + 2] * K[6 + c];
+                        m[4 * r + c] = ((r == c ? 1.0 : 0.0) + s * K[3 * r + c]) + c1 * k2;
+                    }
+            } else {
+                m[3] = v * a[0];
+                m[7] = v * a[1];
+                m[11] = v * a[2];
+            }
+            compose44(p0 + 16 * i, m, li + 16 * i);
+            compose44(oi + 16 * parents[i], li + 16 * i, oi + 16 * i);
+        }
+    }
+    Py_END_ALLOW_THREADS
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    release(b, 8);
+    return result;
+}
+
+/* -- rigid statics ------------------------------------------------------------------ */
+
+/* statics(liMi, oMi, gravity, mass, com, subspace, column, parents, fext,
+ *         gravity_torque, static_torque, wrench)
+ *
+ * Pinocchio's RNEA at rest: every body "accelerates" at -g, its wrench (m a, m c x a)
+ * with a = -R^T g in its own frame; the wrenches summed from the leaves to the root.
+ * liMi, oMi (n, nj, 4, 4); gravity (3,); mass (nj,); com (nj, 3); subspace (nj, 6);
+ * column, parents (nj,) int64; fext (n, nj, 6) the external wrenches on each body in
+ * its frame, or None. Written: gravity_torque and static_torque (n, nv), wrench (n, nj,
+ * 6), the wrench each joint transmits (the gravity's less the external one's; the
+ * universe's zero). Without fext, static_torque is gravity_torque. */
+static PyObject *statics(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 12) {
+        PyErr_SetString(PyExc_TypeError, "statics takes 12 arguments");
+        return NULL;
+    }
+    Buf b[12] = {{0}};
+    PyObject *result = NULL;
+    double *scratch = NULL;
+    if (take(args[7], &b[7], 1, 0, -1, "parents") < 0) goto done;
+    const Py_ssize_t nj = ITEMS(b[7]);
+    if (take(args[0], &b[0], 0, 0, -1, "liMi") < 0) goto done;
+    const Py_ssize_t n = ITEMS(b[0]) / (16 * nj);
+    if (n * 16 * nj != ITEMS(b[0])) {
+        PyErr_SetString(PyExc_ValueError, "liMi: expected (n, njoints, 4, 4)");
+        goto done;
+    }
+    const int external = args[8] != Py_None;
+    if (take(args[1], &b[1], 0, 0, n * nj * 16, "oMi") < 0 ||
+        take(args[2], &b[2], 0, 0, 3, "gravity") < 0 ||
+        take(args[3], &b[3], 0, 0, nj, "mass") < 0 ||
+        take(args[4], &b[4], 0, 0, 3 * nj, "com") < 0 ||
+        take(args[5], &b[5], 0, 0, 6 * nj, "subspace") < 0 ||
+        take(args[6], &b[6], 1, 0, nj, "column") < 0 ||
+        (external && take(args[8], &b[8], 0, 0, n * nj * 6, "fext") < 0) ||
+        take(args[9], &b[9], 0, 1, -1, "gravity_torque") < 0)
+        goto done;
+    const Py_ssize_t nv = n ? ITEMS(b[9]) / n : 0;
+    if (nv * n != ITEMS(b[9]) ||
+        take(args[10], &b[10], 0, 1, n * nv, "static_torque") < 0 ||
+        take(args[11], &b[11], 0, 1, n * nj * 6, "wrench") < 0)
+        goto done;
+    const long long *column = L(b[6]), *parents = L(b[7]);
+    for (Py_ssize_t i = 1; i < nj; i++)
+        if (column[i] < 0 || column[i] >= nv || parents[i] < 0 || parents[i] >= i) {
+            PyErr_SetString(PyExc_ValueError, "column or parents out of range");
+            goto done;
+        }
+    scratch = PyMem_Malloc(sizeof(double) * 6 * (nj > 0 ? nj : 1));
+    if (!scratch) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    const double *liMi = D(b[0]), *oMi = D(b[1]), *g = D(b[2]), *mass = D(b[3]);
+    const double *com = D(b[4]), *sub = D(b[5]);
+    const double *fext = external ? D(b[8]) : NULL;
+    double *gt = D(b[9]), *st = D(b[10]), *wrench = D(b[11]);
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t k = 0; k < n; k++) {
+        const double *li = liMi + k * nj * 16, *oi = oMi + k * nj * 16;
+        double *w = wrench + k * nj * 6;
+        memset(w, 0, 6 * sizeof(double));
+        for (Py_ssize_t i = 1; i < nj; i++) {
+            const double *R = oi + 16 * i, *c = com + 3 * i;
+            double *wi = w + 6 * i;
+            for (int r = 0; r < 3; r++) {
+                const double up = -((R[r] * g[0] + R[4 + r] * g[1]) + R[8 + r] * g[2]);
+                wi[r] = mass[i] * up;
+            }
+            wi[3] = c[1] * wi[2] - c[2] * wi[1];
+            wi[4] = c[2] * wi[0] - c[0] * wi[2];
+            wi[5] = c[0] * wi[1] - c[1] * wi[0];
+        }
+        for (Py_ssize_t i = nj - 1; i > 0; i--)
+            if (parents[i] > 0) add_moved(li + 16 * i, w + 6 * i, w + 6 * parents[i]);
+        double *gk = gt + k * nv, *sk = st + k * nv;
+        for (Py_ssize_t i = 1; i < nj; i++) {
+            const double *s = sub + 6 * i, *wi = w + 6 * i;
+            gk[column[i]] = ((((s[0] * wi[0] + s[1] * wi[1]) + s[2] * wi[2]) + s[3] * wi[3]) +
+                             s[4] * wi[4]) +
+                            s[5] * wi[5];
+        }
+        if (!external) {
+            memcpy(sk, gk, nv * sizeof(double));
+            continue;
+        }
+        const double *fk = fext + k * nj * 6;
+        memset(scratch, 0, 6 * sizeof(double));
+        memcpy(scratch + 6, fk + 6, 6 * (nj - 1) * sizeof(double));
+        for (Py_ssize_t i = nj - 1; i > 0; i--)
+            if (parents[i] > 0) add_moved(li + 16 * i, scratch + 6 * i, scratch + 6 * parents[i]);
+        for (Py_ssize_t i = 1; i < nj; i++) {
+            const double *s = sub + 6 * i;
+            double *wi = w + 6 * i;
+            for (int j = 0; j < 6; j++) wi[j] -= scratch[6 * i + j];
+            sk[column[i]] = ((((s[0] * wi[0] + s[1] * wi[1]) + s[2] * wi[2]) + s[3] * wi[3]) +
+                             s[4] * wi[4]) +
+                            s[5] * wi[5];
+        }
+    }
+    Py_END_ALLOW_THREADS
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    PyMem_Free(scratch);
+    release(b, 12);
+    return result;
+}
+
+/* -- module ------------------------------------------------------------------------- */
+
+static PyMethodDef methods[] = {
+    {"placements", (PyCFunction)(void (*)(void))placements, METH_FASTCALL,
+     "placements(q, column, revolute, axis, placement0, parents, liMi, oMi): the joints' "
+     "placements in their parents' frames and in the base's, written into liMi and oMi."},
+    {"statics", (PyCFunction)(void (*)(void))statics, METH_FASTCALL,
+     "statics(liMi, oMi, gravity, mass, com, subspace, column, parents, fext, "
+     "gravity_torque, static_torque, wrench): RNEA at rest, written into the last three."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "boomkit._kernels",
+    "boomkit's compiled kernels (see boomkit/_kernels.c).", -1, methods,
+};
+
+#ifndef BOOMKIT_KERNELS_DIGEST
+#define BOOMKIT_KERNELS_DIGEST "unknown"
+#endif
+
+PyMODINIT_FUNC PyInit__kernels(void) {
+    PyObject *m = PyModule_Create(&module);
+    if (m && PyModule_AddStringConstant(m, "DIGEST", BOOMKIT_KERNELS_DIGEST) < 0) {
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}
