@@ -109,7 +109,8 @@ static PyObject *placements(PyObject *self, PyObject *const *args, Py_ssize_t na
         PyErr_SetString(PyExc_TypeError, "placements takes 8 arrays");
         return NULL;
     }
-    Buf b[8] = {{0}};
+    Buf b[8];
+    memset(b, 0, sizeof b);
     PyObject *result = NULL;
     if (take(args[5], &b[5], 1, 0, -1, "parents") < 0) goto done;
     const Py_ssize_t nj = ITEMS(b[5]);
@@ -192,7 +193,8 @@ static PyObject *statics(PyObject *self, PyObject *const *args, Py_ssize_t nargs
         PyErr_SetString(PyExc_TypeError, "statics takes 12 arguments");
         return NULL;
     }
-    Buf b[12] = {{0}};
+    Buf b[12];
+    memset(b, 0, sizeof b);
     PyObject *result = NULL;
     double *scratch = NULL;
     if (take(args[7], &b[7], 1, 0, -1, "parents") < 0) goto done;

@@ -25,8 +25,8 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 
-from boomkit.kernels import kernels as _kernels
 from boomkit.errors import BoomkitError
+from boomkit.kernels import kernels as _kernels
 
 __all__ = [
     "Kinematics",
