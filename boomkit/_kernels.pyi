@@ -1,0 +1,29 @@
+# Signatures of the C extension boomkit/_kernels.c (see its comments for each array).
+import numpy as np
+
+DIGEST: str
+
+def placements(
+    q: np.ndarray,
+    column: np.ndarray,
+    revolute: np.ndarray,
+    axis: np.ndarray,
+    placement0: np.ndarray,
+    parents: np.ndarray,
+    liMi: np.ndarray,
+    oMi: np.ndarray,
+) -> None: ...
+def statics(
+    liMi: np.ndarray,
+    oMi: np.ndarray,
+    gravity: np.ndarray,
+    mass: np.ndarray,
+    com: np.ndarray,
+    subspace: np.ndarray,
+    column: np.ndarray,
+    parents: np.ndarray,
+    fext: np.ndarray | None,
+    gravity_torque: np.ndarray,
+    static_torque: np.ndarray,
+    wrench: np.ndarray,
+) -> None: ...
