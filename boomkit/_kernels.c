@@ -1,98 +1,7 @@
-/* boomkit's compiled kernels: the per-joint loops of the engine, for n poses at once.
- *
- * Each function takes numpy arrays through the buffer protocol (C-contiguous float64,
- * or int64 for indices), writes its results into arrays the caller allocated, and
- * loops over the poses outermost, so that one pose and a million are the same code and
- * a pose's numbers never depend on its batch. The Python side (boomkit.kinematics,
- * boomkit.deflection) owns the model's constants and says what every array is; here
- * are only the sums. Every sum is written in one order, and setup.py builds with
- * floating-point contraction off: the same bits on every machine.
- *
- * Placements are 4 x 4 homogeneous matrices, row-major; wrenches are (force, moment).
+/* The rigid kinematics and statics of a Pinocchio model's joints, for n poses at once
+ * (boomkit.kinematics.VectorKinematics reads the model and calls these).
  */
-#define PY_SSIZE_T_CLEAN
-#include <Python.h>
-#include <math.h>
-#include <string.h>
-
-/* -- buffers ------------------------------------------------------------------------ */
-
-typedef struct {
-    Py_buffer view;
-    int held;
-} Buf;
-
-/* Take obj as a C-contiguous buffer of 8-byte items: 'd' (float) or an int64 ('l'/'q').
- * count: the number of items expected, or -1 for any. */
-static int take(PyObject *obj, Buf *b, int integer, int writable, Py_ssize_t count,
-                const char *name) {
-    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
-    b->held = 0;
-    if (PyObject_GetBuffer(obj, &b->view, flags) < 0) {
-        PyErr_Format(PyExc_TypeError, "%s: expected a C-contiguous%s array", name,
-                     writable ? " writable" : "");
-        return -1;
-    }
-    b->held = 1;
-    const char *f = b->view.format ? b->view.format : "B";
-    if (*f == '<' || *f == '=' || *f == '@') f++;
-    int ok = b->view.itemsize == 8 &&
-             (integer ? (strcmp(f, "l") == 0 || strcmp(f, "q") == 0) : strcmp(f, "d") == 0);
-    if (!ok) {
-        PyErr_Format(PyExc_TypeError, "%s: expected %s items, got format '%s'", name,
-                     integer ? "int64" : "float64", f);
-        return -1;
-    }
-    if (count >= 0 && b->view.len / 8 != count) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %zd items, got %zd", name, count,
-                     b->view.len / 8);
-        return -1;
-    }
-    return 0;
-}
-
-static void release(Buf *bufs, int count) {
-    for (int i = 0; i < count; i++)
-        if (bufs[i].held) PyBuffer_Release(&bufs[i].view);
-}
-
-#define D(b) ((double *)(b).view.buf)
-#define L(b) ((const long long *)(b).view.buf)
-#define ITEMS(b) ((b).view.len / 8)
-
-/* -- small products ----------------------------------------------------------------- */
-
-/* out = a b of placements (4 x 4, the last row 0 0 0 1); out may not alias a or b. */
-static inline void compose44(const double *a, const double *b, double *out) {
-    for (int r = 0; r < 3; r++) {
-        const double *ar = a + 4 * r;
-        for (int c = 0; c < 4; c++)
-            out[4 * r + c] = ((ar[0] * b[c] + ar[1] * b[4 + c]) + ar[2] * b[8 + c]);
-        out[4 * r + 3] += ar[3];
-    }
-    out[12] = 0.0;
-    out[13] = 0.0;
-    out[14] = 0.0;
-    out[15] = 1.0;
-}
-
-/* The wrench w (6) in a child frame, moved by the child's placement m to its parent's
- * frame and added to acc (6): f' = R f, n' = R n + t x f'. */
-static inline void add_moved(const double *m, const double *w, double *acc) {
-    double f[3], n[3];
-    for (int r = 0; r < 3; r++) {
-        const double *mr = m + 4 * r;
-        f[r] = (mr[0] * w[0] + mr[1] * w[1]) + mr[2] * w[2];
-        n[r] = (mr[0] * w[3] + mr[1] * w[4]) + mr[2] * w[5];
-    }
-    const double tx = m[3], ty = m[7], tz = m[11];
-    acc[0] += f[0];
-    acc[1] += f[1];
-    acc[2] += f[2];
-    acc[3] += n[0] + (ty * f[2] - tz * f[1]);
-    acc[4] += n[1] + (tz * f[0] - tx * f[2]);
-    acc[5] += n[2] + (tx * f[1] - ty * f[0]);
-}
+#include "_kernels.h"
 
 /* -- rigid kinematics --------------------------------------------------------------- */
 
@@ -304,15 +213,4 @@ static struct PyModuleDef module = {
     "boomkit's compiled kernels (see boomkit/_kernels.c).", -1, methods,
 };
 
-#ifndef BOOMKIT_KERNELS_DIGEST
-#define BOOMKIT_KERNELS_DIGEST "unknown"
-#endif
-
-PyMODINIT_FUNC PyInit__kernels(void) {
-    PyObject *m = PyModule_Create(&module);
-    if (m && PyModule_AddStringConstant(m, "DIGEST", BOOMKIT_KERNELS_DIGEST) < 0) {
-        Py_DECREF(m);
-        return NULL;
-    }
-    return m;
-}
+PyMODINIT_FUNC PyInit__kernels(void) { return boomkit_module(&module); }

@@ -25,8 +25,11 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 
+from boomkit import _kernels
 from boomkit.errors import BoomkitError
-from boomkit.kernels import kernels as _kernels
+from boomkit.kernels import checked
+
+checked("_kernels")  # built, and from this source
 
 __all__ = [
     "Kinematics",

@@ -28,7 +28,7 @@ _venv_ready() {
     local stamp="$VENV/.boomkit-installed-${extras:-core}"
     local want
     # What the install builds from: the project's metadata and the compiled kernels.
-    want="$(cat "$ROOT/pyproject.toml" "$ROOT/setup.py" "$ROOT"/boomkit/_kernels.c | sha256sum | cut -d' ' -f1)"
+    want="$(cat "$ROOT/pyproject.toml" "$ROOT/setup.py" "$ROOT"/boomkit/_*.c "$ROOT"/boomkit/_*.h | sha256sum | cut -d' ' -f1)"
     if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
         echo "installing boomkit[$extras] into $VENV" >&2
         "$VENV/bin/python" -m pip install --quiet --upgrade pip
