@@ -309,8 +309,9 @@ class Boom:
         Args:
             load: the load case; URDF masses when ``None``.
             frame: the endpoint frame; :attr:`default_frame` when ``None``.
-            backend: ``vector`` (numpy across poses, for studies) or ``pinocchio``
-                (Pinocchio pose by pose: the reference, used by :meth:`pose`).
+            backend: ``vector`` (the compiled kinematics across poses: every study and
+                every single pose) or ``pinocchio`` (Pinocchio pose by pose: the
+                reference the tests hold the other to).
             theory: ``linear`` (first order) or ``second-order`` (equilibrium on the
                 bent boom); see :class:`~boomkit.deflection.Engine`.
         """
@@ -353,7 +354,7 @@ class Boom:
         theory: str = DEFAULT_THEORY,
         allow_large_deflection: bool = False,
     ) -> PoseState:
-        """Rigid statics and deflection at one pose, with Pinocchio's kinematics.
+        """Rigid statics and deflection at one pose: the batch engine's code and numbers.
 
         Args:
             q: joint values, one per joint of :attr:`joint_names`, in [rad] ([m] for
@@ -379,7 +380,7 @@ class Boom:
         )
         frame = frame or self.default_frame
         q = self.check_q(q, allow_outside_limits)
-        engine = self.engine(load, frame, "pinocchio", theory)
+        engine = self.engine(load, frame, theory=theory)
         state = engine.evaluate(
             q[None], all_frames=True, skip_implausible=not allow_large_deflection
         )

@@ -709,7 +709,7 @@ def compensate(
             refusing it (:class:`~boomkit.ImplausibleDeflection`).
 
     Returns:
-        The compensation, computed on the Pinocchio backend.
+        The compensation, computed by the batch engine's code (one pose of it).
 
     Raises:
         ArgumentError: an argument of the wrong type (each named).
@@ -731,7 +731,7 @@ def compensate(
             "source", source, "None or a shape source (e.g. boomkit.sensors.SensorSource)", where
         )
     q_t = boom.check_q(q, allow_outside_limits)
-    engine = boom.engine(load, frame, "pinocchio", theory)
+    engine = boom.engine(load, frame, theory=theory)
     # Its endpoints, refusals and plausibility are read, not its Euler ratios.
     target = engine.evaluate(q_t[None], skip_implausible=not allow_large_deflection, ratios=False)
     engine.drive.refuse(target)  # a cylinder at dead centre: one line naming it

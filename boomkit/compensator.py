@@ -172,8 +172,8 @@ class Compensator:
             allow_large_deflection, "allow_large_deflection", where
         )
         self._boom = boom
-        # The Pinocchio backend, as boomkit.compensate: the same engine, the same answer.
-        self.engine = boom.engine(load, frame, "pinocchio", theory)
+        # The engine boomkit.compensate takes: the same code, the same answer.
+        self.engine = boom.engine(load, frame, theory=theory)
         self._names = boom.boom_model.joint_names
         self._lower, self._upper = self.engine.boom.lower, self.engine.boom.upper
         self._orientation = exact_orientation_task(len(self._names))

@@ -286,7 +286,7 @@ def read(
     Raises:
         BoomkitError: a link's joint axis is not horizontal.
     """
-    engine = boom.engine(state.load, state.frame, "pinocchio", state.theory)
+    engine = boom.engine(state.load, state.frame, theory=state.theory)
     batch = engine.evaluate(state.q[None], sensor_fractions=sensors.fractions)
     reference, angles, tip = inclinations(engine, batch, errors)
     fractions = np.asarray(sensors.fractions)
