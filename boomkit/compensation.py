@@ -36,7 +36,7 @@ from typing import Protocol
 
 import numpy as np
 
-from boomkit import arguments
+from boomkit import _newton, arguments
 from boomkit.deflection import Engine, Shape
 from boomkit.errors import ArgumentError, BoomkitError, ImplausibleDeflection
 from boomkit.kinematics import lengths, log3
@@ -263,6 +263,11 @@ def prioritised_step(
     Directions that barely move the orientation (singular values of the null-space
     block under :data:`ORIENTATION_FLOOR`) are left out. Each step is capped at
     :data:`MAX_STEP` per joint, a trust region for the frozen-deflection Jacobian.
+    With one joint motion beyond the position's three (a slew and three luffing
+    joints), where the position has full rank, the orientation block in its null space
+    is of rank one: its pseudo-inverse is its transpose over its squared Frobenius norm.
+    Compiled (``boomkit/_newton.c``), pose by pose; the solves are
+    :func:`~boomkit.min_norm.min_norm`'s.
 
     Args:
         jp: position Jacobians (n, 3, nv) [m/rad].
@@ -274,30 +279,18 @@ def prioritised_step(
         Joint steps (n, nv) [rad].
     """
     n, _, nv = jp.shape
-    scale = np.maximum(np.abs(jp).max(axis=(1, 2), initial=0.0), 1.0)
-    dq, null, full = min_norm(jp, e_p, POSITION_RCOND * scale)
-    residual = e_o - (jo @ dq[..., None])[..., 0]
-    block = jo @ null
-    floor = np.full(n, ORIENTATION_FLOOR)
-    if nv == 4:
-        # One joint motion beyond the position's three (a slew and three luffing joints):
-        # where the position has full rank the null space is a line, jo·null of rank one
-        # with the one singular value |jo·null| (Frobenius), and its pseudo-inverse
-        # (jo·null)ᵀ/|jo·null|², already in the null space.
-        sigma2 = np.einsum("nij,nij->n", block, block)
-        keep = sigma2 > ORIENTATION_FLOOR**2
-        coef = np.where(keep, 1.0 / np.where(keep, sigma2, 1.0), 0.0)
-        z = (residual[:, None, :] @ block)[:, 0] * coef[:, None]
-        if not full.all():
-            bad = np.flatnonzero(~full)
-            z_bad, _, _ = min_norm(block[bad], residual[bad], floor[bad], False)
-            z[bad] = (null[bad] @ z_bad[..., None])[..., 0]
-        step = dq + z
-    else:
-        z, _, _ = min_norm(block, residual, floor, False)
-        step = dq + (null @ z[..., None])[..., 0]
-    largest = np.abs(step).max(axis=1, keepdims=True)
-    return step * np.minimum(1.0, MAX_STEP / np.maximum(largest, 1e-300))
+    step = np.empty((n, nv))
+    _newton.prioritised_step(
+        np.ascontiguousarray(jp, dtype=float),
+        np.ascontiguousarray(jo, dtype=float),
+        np.ascontiguousarray(e_p, dtype=float),
+        np.ascontiguousarray(e_o, dtype=float),
+        POSITION_RCOND,
+        ORIENTATION_FLOOR,
+        MAX_STEP,
+        step,
+    )
+    return step
 
 
 def free_directions(jac: np.ndarray) -> np.ndarray:
@@ -391,7 +384,8 @@ def _bounded_step(
     A joint that the step would take past a limit is moved to the limit and frozen
     (``free`` and ``limited`` updated at ``rows``), and the step of the others is solved
     again for what is left of the error once it has moved — not the step computed as if
-    it had gone on. At most one pass per joint.
+    it had gone on. At most one pass per joint. Compiled (``boomkit/_newton.c``), pose
+    by pose, with :func:`prioritised_step`'s steps.
 
     Args:
         jac: the endpoint Jacobians (k, 6, nv) at ``q``.
@@ -407,37 +401,24 @@ def _bounded_step(
     Returns:
         The new joint values (k, nv), within the ranges.
     """
-    jp, jo = jac[:, :3], jac[:, 3:]
-    moved = np.zeros_like(q)
-    dq = np.empty_like(q)
-    # The poses whose step is (re)solved: all, then those a joint of which stopped (the
-    # others' steps would come out the same again: their joints and errors are as before).
-    todo = np.arange(q.shape[0])
-    t_jp, t_jo, t_moved, t_q, t_ep, t_eo = jp, jo, moved, q, e_p, e_o
-    for _ in range(q.shape[1]):
-        mask = free[rows[todo]]
-        left_p = t_ep - np.einsum("nij,nj->ni", t_jp, t_moved)
-        left_o = t_eo - np.einsum("nij,nj->ni", t_jo, t_moved)
-        step = prioritised_step(t_jp * mask[:, None, :], t_jo * mask[:, None, :], left_p, left_o)
-        step = step * mask
-        dq[todo] = step
-        stepped = t_q + t_moved + step
-        out = ((stepped < lower) | (stepped > upper)) & mask
-        if not out.any():
-            break
-        # Only the joint the step meets its limit first stops (one per pose and pass):
-        # the others' steps were solved with it moving on, and are solved again.
-        bound = np.where(stepped < lower, lower, upper)
-        reach = np.where(out, (bound - t_q - t_moved) / np.where(step == 0.0, 1.0, step), np.inf)
-        r = np.flatnonzero(out.any(axis=1))
-        c = np.argmin(reach[r], axis=1)
-        todo = todo[r]
-        moved[todo, c] = bound[r, c] - q[todo, c]
-        free[rows[todo], c] = False
-        limited[rows[todo], c] = True
-        t_jp, t_jo, t_moved, t_q = jp[todo], jo[todo], moved[todo], q[todo]
-        t_ep, t_eo = e_p[todo], e_o[todo]
-    return np.clip(q + moved + dq, lower, upper)
+    free_rows, limited_rows = free[rows], limited[rows]
+    out = np.empty_like(q)
+    _newton.bounded_step(
+        np.ascontiguousarray(jac),
+        np.ascontiguousarray(e_p),
+        np.ascontiguousarray(e_o),
+        np.ascontiguousarray(q),
+        free_rows,
+        limited_rows,
+        np.ascontiguousarray(lower, dtype=float),
+        np.ascontiguousarray(upper, dtype=float),
+        POSITION_RCOND,
+        ORIENTATION_FLOOR,
+        MAX_STEP,
+        out,
+    )
+    free[rows], limited[rows] = free_rows, limited_rows
+    return out
 
 
 def _exact(

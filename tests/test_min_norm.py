@@ -1,4 +1,4 @@
-"""The Newton steps' minimum-norm solves: the closed form equals the SVD's truncated solution."""
+"""The Newton steps' compiled minimum-norm solves: both routes are the SVD's truncated solution."""
 
 from __future__ import annotations
 
@@ -7,8 +7,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from boomkit.compensation import MAX_STEP, ORIENTATION_FLOOR, POSITION_RCOND, prioritised_step
-from boomkit.min_norm import _eigh, min_norm, well_conditioned
+from boomkit import _newton
+from boomkit.compensation import (
+    MAX_STEP,
+    ORIENTATION_FLOOR,
+    POSITION_RCOND,
+    _bounded_step,
+    prioritised_step,
+)
+from boomkit.min_norm import CONDITION, min_norm
 
 
 def svd_min_norm(a: np.ndarray, b: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
@@ -30,16 +37,13 @@ def stack(rng: np.random.Generator, singular: np.ndarray, nv: int) -> np.ndarray
 def check(a: np.ndarray, b: np.ndarray, tol: np.ndarray, rtol: float) -> np.ndarray:
     """min_norm against the SVD reference pose by pose; returns which poses were closed-form."""
     x, null, full = min_norm(a, b, tol)
-    x_eigh, null_eigh = _eigh(a, b, tol, True)
-    assert null is not None and null_eigh is not None
+    x_only, none, full_too = min_norm(a, b, tol, False)
+    assert none is None and np.array_equal(x_only, x) and np.array_equal(full_too, full)
     for i in range(a.shape[0]):
         x_ref, null_ref = svd_min_norm(a[i], b[i], tol[i])
         scale = np.abs(x_ref).max(initial=1.0)
         np.testing.assert_allclose(x[i], x_ref, rtol=0, atol=rtol * scale)
         np.testing.assert_allclose(null[i], null_ref, rtol=0, atol=rtol)
-        # Where the closed form answered, the eigen-decomposition's answer is the same.
-        np.testing.assert_allclose(x[i], x_eigh[i], rtol=0, atol=rtol * scale)
-        np.testing.assert_allclose(null[i], null_eigh[i], rtol=0, atol=rtol)
     return full
 
 
@@ -54,7 +58,7 @@ def test_well_conditioned_stacks_are_solved_in_closed_form_as_the_svd_solves_the
     assert full.all()
 
 
-def test_rank_deficient_and_ill_conditioned_poses_take_the_eigen_decomposition():
+def test_rank_deficient_and_ill_conditioned_poses_take_the_jacobi_svd():
     """Ranks 0–2, singular values at the tolerance, condition beyond 1e4: none closed-form."""
     rng = np.random.default_rng(21)
     tol = 1e-3
@@ -70,8 +74,8 @@ def test_rank_deficient_and_ill_conditioned_poses_take_the_eigen_decomposition()
     )
     a = stack(rng, singular, 4)
     b = rng.normal(size=(6, 3))
-    # The last pose's a aᵀ has a condition of 1e9: the eigen-decomposition has its ulps × 1e9.
-    full = check(a, b, np.array([tol] * 5 + [1e-6]), 1e-6)
+    # The last pose's a aᵀ has a condition of 1e9; the Jacobi SVD of a resolves it as LAPACK's.
+    full = check(a, b, np.array([tol] * 5 + [1e-6]), 1e-11)
     assert not full.any()
 
 
@@ -100,21 +104,29 @@ def test_a_mixed_stack_answers_each_pose_as_alone():
 def test_the_closed_form_is_taken_only_where_no_singular_value_is_dropped(
     exponents, tol_exponent, seed
 ):
-    """Where well_conditioned holds, no singular value is dropped: the inverse is the pinv.
+    """Where the closed form answers, every singular value is above the tolerance and kept.
 
-    Every singular value is above the tolerance and the smallest eigenvalue of a aᵀ at
-    least 1e-8 of its trace.
+    And the smallest eigenvalue of a aᵀ is at least CONDITION of its trace; either route's
+    answer is the SVD's.
     """
     rng = np.random.default_rng(seed)
     singular = np.sort(10.0 ** np.array(exponents))[::-1][None]
     a = stack(rng, singular, 4)
     tol = np.array([10.0**tol_exponent])
-    gram = a @ a.transpose(0, 2, 1)
-    inverse, good = well_conditioned(gram, tol)
-    if good[0]:
-        s = singular[0]
-        assert s[-1] > tol[0] and s[-1] ** 2 >= 1e-8 * (s**2).sum() * (1 - 1e-6)
-        np.testing.assert_allclose(inverse[0] @ gram[0], np.eye(3), atol=1e-7)
+    b = rng.normal(size=(1, 3))
+    x, null, full = min_norm(a, b, tol)
+    s = singular[0]
+    if full[0]:
+        assert s[-1] > tol[0] and s[-1] ** 2 >= CONDITION * (s**2).sum() * (1 - 1e-6)
+    # Singular values within rounding of the tolerance may be taken either way; the SVD's
+    # own error grows with the condition of what it keeps (compared where that is small).
+    kept = s[s > tol[0]]
+    rtol = 1e-12 * (kept.max() / kept.min()) ** 2 if kept.size else 1e-12
+    if np.all(np.abs(s / tol[0] - 1.0) > 1e-6) and rtol <= 1e-6:
+        x_ref, null_ref = svd_min_norm(a[0], b[0], tol[0])
+        scale = np.abs(x_ref).max(initial=1.0)
+        np.testing.assert_allclose(x[0], x_ref, rtol=0, atol=rtol * scale)
+        np.testing.assert_allclose(null[0], null_ref, rtol=0, atol=rtol)
 
 
 def reference_step(jp: np.ndarray, jo: np.ndarray, e_p: np.ndarray, e_o: np.ndarray) -> np.ndarray:
@@ -151,3 +163,82 @@ def test_prioritised_step_is_the_svd_solution(nv):
         # A pose's step is its own, bit for bit, whatever its batch.
         one = slice(i, i + 1)
         assert np.array_equal(prioritised_step(jp[one], jo[one], e_p[one], e_o[one])[0], step[i])
+
+
+def reference_bounded(jac, e_p, e_o, q, free, limited, lower, upper):
+    """The step within the joint ranges as documented, one pose, on :func:`reference_step`."""
+    jp, jo = jac[:3], jac[3:]
+    moved = np.zeros_like(q)
+    dq = np.zeros_like(q)
+    for _ in range(q.size):
+        mask = free.astype(float)
+        step = reference_step(jp * mask, jo * mask, e_p - jp @ moved, e_o - jo @ moved) * mask
+        dq = step
+        stepped = q + moved + step
+        out = ((stepped < lower) | (stepped > upper)) & free
+        if not out.any():
+            break
+        bound = np.where(stepped < lower, lower, upper)
+        reach = np.where(out, (bound - q - moved) / np.where(step == 0.0, 1.0, step), np.inf)
+        c = int(np.argmin(reach))
+        moved[c] = bound[c] - q[c]
+        free[c], limited[c] = False, True
+    return np.clip(q + moved + dq, lower, upper)
+
+
+@pytest.mark.parametrize("nv", [4, 6])
+def test_bounded_step_stops_the_joint_that_meets_its_limit_first(nv):
+    """Joints that the step would take past a limit stop there, the first first; the rest re-solve.
+
+    Held to the rule written out with SVDs, pose by pose: the commands, which joints stop,
+    and each pose's answer whatever its batch.
+    """
+    rng = np.random.default_rng(31 + nv)
+    n = 80
+    jac = rng.normal(scale=5.0, size=(n, 6, nv))
+    e_p = rng.normal(scale=0.3, size=(n, 3))
+    e_o = rng.normal(scale=0.05, size=(n, 3))
+    lower, upper = np.full(nv, -0.5), np.full(nv, 0.5)
+    q = rng.uniform(-0.5, 0.5, size=(n, nv))
+    q[::4, 0] = 0.499  # a joint at its limit's edge
+    free = rng.uniform(size=(n, nv)) > 0.1
+    limited = ~free & (rng.uniform(size=(n, nv)) > 0.5)
+    rows = np.arange(n)
+    f, lim = free.copy(), limited.copy()
+    got = _bounded_step(jac, e_p, e_o, q, rows, f, lim, lower, upper)
+    stopped = 0
+    for i in range(n):
+        fi, li = free[i].copy(), limited[i].copy()
+        want = reference_bounded(jac[i], e_p[i], e_o[i], q[i], fi, li, lower, upper)
+        np.testing.assert_allclose(got[i], want, rtol=0, atol=1e-12)
+        assert np.array_equal(f[i], fi) and np.array_equal(lim[i], li)
+        stopped += int((fi != free[i]).sum())
+        one = slice(i, i + 1)
+        f1, l1 = free[one].copy(), limited[one].copy()
+        alone = _bounded_step(
+            jac[one], e_p[one], e_o[one], q[one], np.arange(1), f1, l1, lower, upper
+        )
+        assert np.array_equal(alone[0], got[i])
+    assert stopped > n // 4  # the limits were met, often
+
+
+def test_the_kernels_refuse_arrays_of_the_wrong_kind():
+    """Wrong shapes, dtypes or read-only outputs: a TypeError or ValueError, never a crash."""
+    a, b, tol = np.zeros((2, 3, 4)), np.zeros((2, 3)), np.ones(2)
+    x, null, full = np.empty((2, 4)), np.empty((2, 4, 4)), np.empty(2, dtype=bool)
+    with pytest.raises(ValueError, match="b: expected 6 items"):
+        _newton.min_norm(a, np.zeros((2, 2)), tol, x, null, full)
+    with pytest.raises(TypeError, match="float64"):
+        _newton.min_norm(a.astype(np.float32), b, tol, x, null, full)
+    with pytest.raises(TypeError, match="bool"):
+        _newton.min_norm(a, b, tol, x, null, np.empty(2))
+    with pytest.raises(ValueError, match="nv at most 64"):
+        _newton.min_norm(np.zeros((1, 3, 65)), np.zeros((1, 3)), np.ones(1), x, None, full)
+    frozen = np.empty((2, 4))
+    frozen.flags.writeable = False
+    with pytest.raises(TypeError, match="writable"):
+        _newton.min_norm(a, b, tol, frozen, None, full)
+    with pytest.raises(TypeError, match="12 arguments"):
+        _newton.bounded_step(a)
+    with pytest.raises(TypeError):
+        _newton.prioritised_step(a, a, b, b, "x", 1.0, 1.0, x)

@@ -1,0 +1,37 @@
+# Signatures of the C extension boomkit/_newton.c (see its comments for each array).
+import numpy as np
+
+DIGEST: str
+
+def min_norm(
+    a: np.ndarray,
+    b: np.ndarray,
+    tol: np.ndarray,
+    x: np.ndarray,
+    null: np.ndarray | None,
+    full: np.ndarray,
+) -> None: ...
+def prioritised_step(
+    jp: np.ndarray,
+    jo: np.ndarray,
+    e_p: np.ndarray,
+    e_o: np.ndarray,
+    rcond: float,
+    floor: float,
+    max_step: float,
+    step: np.ndarray,
+) -> None: ...
+def bounded_step(
+    jac: np.ndarray,
+    e_p: np.ndarray,
+    e_o: np.ndarray,
+    q: np.ndarray,
+    free: np.ndarray,
+    limited: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    rcond: float,
+    floor: float,
+    max_step: float,
+    out: np.ndarray,
+) -> None: ...
