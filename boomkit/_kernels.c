@@ -1,5 +1,6 @@
 /* The rigid kinematics and statics of a Pinocchio model's joints, for n poses at once
- * (boomkit.kinematics.VectorKinematics reads the model and calls these).
+ * (boomkit.kinematics.VectorKinematics reads the model and calls these), and the errors
+ * of frames from their targets (boomkit.kinematics.log3, frame_errors).
  */
 #include "_kernels.h"
 
@@ -196,6 +197,96 @@ done:
     return result;
 }
 
+/* -- frame errors ------------------------------------------------------------------- */
+
+/* The rotation vector of a rotation matrix (row-major 3 x 3), angles below pi: the trace
+ * summed left to right, the series 1/2 + theta^2/12 below theta = 1e-8. NaN stays NaN. */
+static inline void log3_one(const double *r, double *out) {
+    const double trace = (r[0] + r[4]) + r[8];
+    double c = (trace - 1.0) / 2.0;
+    c = c < -1.0 ? -1.0 : c;
+    c = c > 1.0 ? 1.0 : c;
+    const double theta = acos(c);
+    const double factor = theta < 1e-8 ? 0.5 + theta * theta / 12.0 : theta / (2.0 * sin(theta));
+    out[0] = factor * (r[7] - r[5]);
+    out[1] = factor * (r[2] - r[6]);
+    out[2] = factor * (r[3] - r[1]);
+}
+
+/* log3(rot, out): rot (n, 3, 3); written out (n, 3). */
+static PyObject *log3(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 2) {
+        PyErr_SetString(PyExc_TypeError, "log3 takes 2 arrays");
+        return NULL;
+    }
+    Buf b[2];
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    if (take(args[0], &b[0], 0, 0, -1, "rot") < 0) goto done;
+    const Py_ssize_t n = ITEMS(b[0]) / 9;
+    if (n * 9 != ITEMS(b[0]) || take(args[1], &b[1], 0, 1, 3 * n, "out") < 0) goto done;
+    {
+        const double *rot = D(b[0]);
+        double *out = D(b[1]);
+        Py_BEGIN_ALLOW_THREADS
+        for (Py_ssize_t k = 0; k < n; k++) log3_one(rot + 9 * k, out + 3 * k);
+        Py_END_ALLOW_THREADS
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    release(b, 2);
+    return result;
+}
+
+/* frame_errors(p_t, r_t, p, r, e_p, e_p_norm, e_o, e_o_norm): positions (n, 3) and
+ * rotations (n, 3, 3) of targets and of frames; written the position errors e_p = p_t - p
+ * (n, 3), the orientation errors e_o = log3(r_t r^T) (n, 3) and their lengths (n,). */
+static PyObject *frame_errors(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError, "frame_errors takes 8 arrays");
+        return NULL;
+    }
+    Buf b[8];
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    if (take(args[0], &b[0], 0, 0, -1, "p_t") < 0) goto done;
+    const Py_ssize_t n = ITEMS(b[0]) / 3;
+    if (n * 3 != ITEMS(b[0]) || take(args[1], &b[1], 0, 0, 9 * n, "r_t") < 0 ||
+        take(args[2], &b[2], 0, 0, 3 * n, "p") < 0 || take(args[3], &b[3], 0, 0, 9 * n, "r") < 0 ||
+        take(args[4], &b[4], 0, 1, 3 * n, "e_p") < 0 ||
+        take(args[5], &b[5], 0, 1, n, "e_p_norm") < 0 ||
+        take(args[6], &b[6], 0, 1, 3 * n, "e_o") < 0 ||
+        take(args[7], &b[7], 0, 1, n, "e_o_norm") < 0)
+        goto done;
+    {
+        const double *pt = D(b[0]), *rt = D(b[1]), *p = D(b[2]), *r = D(b[3]);
+        double *ep = D(b[4]), *epn = D(b[5]), *eo = D(b[6]), *eon = D(b[7]);
+        Py_BEGIN_ALLOW_THREADS
+        for (Py_ssize_t k = 0; k < n; k++) {
+            const double *a = rt + 9 * k, *c = r + 9 * k;
+            double *e = ep + 3 * k, *o = eo + 3 * k, rel[9];
+            for (int i = 0; i < 3; i++) e[i] = pt[3 * k + i] - p[3 * k + i];
+            epn[k] = sqrt((e[0] * e[0] + e[1] * e[1]) + e[2] * e[2]);
+            /* r_t r^T: row i of r_t with row j of r. */
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++)
+                    rel[3 * i + j] =
+                        (a[3 * i] * c[3 * j] + a[3 * i + 1] * c[3 * j + 1]) + a[3 * i + 2] * c[3 * j + 2];
+            log3_one(rel, o);
+            eon[k] = sqrt((o[0] * o[0] + o[1] * o[1]) + o[2] * o[2]);
+        }
+        Py_END_ALLOW_THREADS
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    release(b, 8);
+    return result;
+}
+
 /* -- module ------------------------------------------------------------------------- */
 
 static PyMethodDef methods[] = {
@@ -205,6 +296,11 @@ static PyMethodDef methods[] = {
     {"statics", (PyCFunction)(void (*)(void))statics, METH_FASTCALL,
      "statics(liMi, oMi, gravity, mass, com, subspace, column, parents, fext, "
      "gravity_torque, static_torque, wrench): RNEA at rest, written into the last three."},
+    {"log3", (PyCFunction)(void (*)(void))log3, METH_FASTCALL,
+     "log3(rot, out): rotation vectors of rotation matrices, written into out."},
+    {"frame_errors", (PyCFunction)(void (*)(void))frame_errors, METH_FASTCALL,
+     "frame_errors(p_t, r_t, p, r, e_p, e_p_norm, e_o, e_o_norm): the position and "
+     "orientation errors of frames from their targets, and their lengths."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -27,3 +27,14 @@ def statics(
     static_torque: np.ndarray,
     wrench: np.ndarray,
 ) -> None: ...
+def log3(rot: np.ndarray, out: np.ndarray) -> None: ...
+def frame_errors(
+    p_t: np.ndarray,
+    r_t: np.ndarray,
+    p: np.ndarray,
+    r: np.ndarray,
+    e_p: np.ndarray,
+    e_p_norm: np.ndarray,
+    e_o: np.ndarray,
+    e_o_norm: np.ndarray,
+) -> None: ...

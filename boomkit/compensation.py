@@ -39,7 +39,7 @@ import numpy as np
 from boomkit import _newton, arguments
 from boomkit.deflection import Engine, Shape
 from boomkit.errors import ArgumentError, BoomkitError, ImplausibleDeflection
-from boomkit.kinematics import lengths, log3
+from boomkit.kinematics import frame_errors, lengths
 from boomkit.min_norm import min_norm
 from boomkit.model import BoomModel, Load
 from boomkit.states import DEFAULT_THEORY, BatchState, check_shapes
@@ -530,11 +530,8 @@ def exact_newton(
     # The targets of the poses still iterating (a copy, as each selection of them is).
     p_ta, r_ta = p_t, r_t[active]
     for iteration in range(1, max_iterations + 1):
-        e_p = p_ta - p_d
-        err = lengths(e_p, axis=1)
+        e_p, err, e_o, norm_o = frame_errors(p_ta, r_ta, p_d, r_d)
         remember(active, err, p_d, r_d)
-        e_o = log3(r_ta @ np.swapaxes(r_d, 1, 2))
-        norm_o = lengths(e_o, axis=1)
         done = (err < POSITION_TOL) & (
             (norm_o < ORIENTATION_TOL) | (np.abs(previous[active] - norm_o) < 1e-12)
         )
@@ -642,8 +639,7 @@ def compensation_result(
     ``p_t``, ``r_t`` are the rigid target endpoint frames, ``p_c``, ``r_c`` the
     deflected ones at the commands.
     """
-    orientation = lengths(log3(r_t @ np.swapaxes(r_c, 1, 2)), axis=1)
-    position = lengths(p_c - p_t, axis=1)
+    _, position, _, orientation = frame_errors(p_t, r_t, p_c, r_c)
     exact = method == "exact"
     return BatchCompensation(
         method=method,

@@ -39,6 +39,7 @@ __all__ = [
     "cross3",
     "dot3",
     "exp3",
+    "frame_errors",
     "lengths",
     "log3",
     "then_fixed",
@@ -162,25 +163,44 @@ def exp3(r: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
 def log3(rot: np.ndarray) -> np.ndarray:
     """Rotation vectors of rotation matrices (..., 3, 3), angles below π.
 
-    Written entry by entry (``np.trace``, ``np.clip`` and ``np.stack`` cost more than the
-    arithmetic for a few matrices): the trace summed left to right, as numpy's reduction
-    sums it, the same numbers bit for bit.
+    θ = arccos((trace − 1)/2) (the trace summed left to right, the cosine clipped to
+    [−1, 1]) times the skew part's vector over 2 sin θ; the series 1/2 + θ²/12 below
+    θ = 1e-8 rad. Compiled (``boomkit/_kernels.c``), matrix by matrix.
     """
-    trace = (rot[..., 0, 0] + rot[..., 1, 1]) + rot[..., 2, 2]
-    cos = np.minimum(np.maximum((trace - 1.0) / 2.0, -1.0), 1.0)
-    theta = np.arccos(cos)
-    vee = np.empty(rot.shape[:-1])
-    vee[..., 0] = rot[..., 2, 1] - rot[..., 1, 2]
-    vee[..., 1] = rot[..., 0, 2] - rot[..., 2, 0]
-    vee[..., 2] = rot[..., 1, 0] - rot[..., 0, 1]
-    small = theta < 1e-8
-    if small.any():
-        factor = np.where(
-            small, 0.5 + theta**2 / 12.0, theta / (2.0 * np.sin(np.where(small, 1.0, theta)))
-        )
-    else:  # the same numbers without the series nobody takes
-        factor = theta / (2.0 * np.sin(theta))
-    return factor[..., None] * vee
+    out = np.empty(rot.shape[:-1])
+    _kernels.log3(np.ascontiguousarray(rot, dtype=float), out)
+    return out
+
+
+def frame_errors(
+    p_t: np.ndarray, r_t: np.ndarray, p: np.ndarray, r: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """How far frames are from their targets: position and orientation errors, and lengths.
+
+    Args:
+        p_t: target positions [m], (n, 3).
+        r_t: target rotations, (n, 3, 3).
+        p: the frames' positions [m], (n, 3).
+        r: their rotations, (n, 3, 3).
+
+    Returns:
+        e_p = p_t − p [m] (n, 3) and its lengths (n,); e_o = log3(r_t rᵀ) [rad] (n, 3),
+        the rotation taking the frame onto its target in base axes, and its lengths (n,).
+    """
+    n = p_t.shape[0]
+    e_p, e_o = np.empty((n, 3)), np.empty((n, 3))
+    e_p_norm, e_o_norm = np.empty(n), np.empty(n)
+    _kernels.frame_errors(
+        np.ascontiguousarray(p_t, dtype=float),
+        np.ascontiguousarray(r_t, dtype=float),
+        np.ascontiguousarray(p, dtype=float),
+        np.ascontiguousarray(r, dtype=float),
+        e_p,
+        e_p_norm,
+        e_o,
+        e_o_norm,
+    )
+    return e_p, e_p_norm, e_o, e_o_norm
 
 
 def motion_subspaces(model: pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -135,36 +137,37 @@ def test_batch_helpers_are_numpys_own_numbers_bit_for_bit():
     np.testing.assert_array_equal(exp3(big).view(bits), exp3(r)[1::9].view(bits))
 
 
-def test_log3_is_numpys_trace_clip_and_stack_bit_for_bit():
-    """log3 written entry by entry changes no bit of the numpy expression it replaced.
+def test_log3_is_its_formula_bit_for_bit():
+    """The compiled log3 is its documented formula, the C library's arccos and sin, bit for bit.
 
     For one matrix and batches, angles from 1e-12 rad (the series) to 3 rad, matrices that
-    are no rotations (every number a path), signed zeros, strided views.
+    are no rotations (every number a path), signed zeros, strided views; and it gives back
+    the rotation vector that exp3 turned into the matrix.
     """
 
-    def numpys(rot: np.ndarray) -> np.ndarray:
-        cos = np.clip((np.trace(rot, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
-        theta = np.arccos(cos)
-        vee = np.stack(
-            [rot[..., 2, 1] - rot[..., 1, 2], rot[..., 0, 2] - rot[..., 2, 0],
-             rot[..., 1, 0] - rot[..., 0, 1]],
-            axis=-1,
-        )  # fmt: skip
-        small = theta < 1e-8
-        factor = np.where(
-            small, 0.5 + theta**2 / 12.0, theta / (2.0 * np.sin(np.where(small, 1.0, theta)))
-        )
-        return factor[..., None] * vee
+    def formula(r: np.ndarray) -> np.ndarray:
+        trace = (r[0, 0] + r[1, 1]) + r[2, 2]
+        cos = min(max((trace - 1.0) / 2.0, -1.0), 1.0)
+        theta = math.acos(cos)  # the C library's, as the kernel's
+        factor = 0.5 + theta * theta / 12.0 if theta < 1e-8 else theta / (2.0 * math.sin(theta))
+        vee = (r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1])
+        return np.array([factor * v for v in vee])
 
     rng = np.random.default_rng(21)
     bits = np.uint64
     for n in (1, 2, 5, 9, 700):
         for scale in (1e-12, 1e-6, 1e-3, 1.0, 3.0):
-            rot = exp3(rng.normal(size=(n, 3)) * scale)
+            vectors = rng.normal(size=(n, 3)) * scale
+            rot = exp3(vectors)
+            # Angles of a radian or so, below π: the rotation vector itself (small angles
+            # lose digits to arccos near 1, this formula's known limit).
+            turn = (np.linalg.norm(vectors, axis=1) < 3.0) & (scale == 1.0)
+            np.testing.assert_allclose(log3(rot[turn]), vectors[turn], rtol=1e-9, atol=1e-15)
             other = rot + rng.normal(size=rot.shape) * 1e-3
             other[::3] = -0.0
             for x in (rot, other, rot.transpose(0, 2, 1), np.stack([rot, other], axis=1)):
-                np.testing.assert_array_equal(log3(x).view(bits), numpys(x).view(bits))
+                want = np.array([formula(m) for m in x.reshape(-1, 3, 3)]).reshape(x.shape[:-1])
+                np.testing.assert_array_equal(log3(x).view(bits), want.view(bits))
 
 
 def _products(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -216,3 +219,51 @@ def test_vector_placements_are_the_chain_of_products_bit_for_bit(path):
         np.testing.assert_array_equal(oMi[:, i].view(np.uint64), chain.view(np.uint64))
     one = np.concatenate([kin.placements(q[k : k + 1])[1] for k in (0, 1, 599)])
     np.testing.assert_array_equal(one.view(np.uint64), oMi[[0, 1, 599]].view(np.uint64))
+
+
+def test_frame_errors_are_the_differences_and_the_relative_rotation():
+    """e_p = p_t − p and e_o = log3(r_t rᵀ), with their lengths, pose by pose as in a batch."""
+    from boomkit.kinematics import frame_errors
+
+    rng = np.random.default_rng(8)
+    n = 50
+    r_t, r = exp3(rng.normal(size=(n, 3))), exp3(rng.normal(size=(n, 3)) * 0.3)
+    p_t, p = rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
+    e_p, e_p_norm, e_o, e_o_norm = frame_errors(p_t, r_t, p, r)
+    np.testing.assert_array_equal(e_p, p_t - p)
+    np.testing.assert_allclose(e_p_norm, np.linalg.norm(p_t - p, axis=1), rtol=1e-15)
+    np.testing.assert_allclose(e_o, log3(r_t @ r.transpose(0, 2, 1)), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(exp3(e_o) @ r, r_t, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(e_o_norm, np.linalg.norm(e_o, axis=1), rtol=1e-15)
+    one = frame_errors(p_t[7:8], r_t[7:8], p[7:8], r[7:8])
+    assert all(np.array_equal(a[0], b[7]) for a, b in zip(one, (e_p, e_p_norm, e_o, e_o_norm)))
+
+
+def test_the_kinematics_kernels_refuse_arrays_of_the_wrong_kind(boom):
+    """Wrong shapes, dtypes, read-only outputs, bad indices: TypeError or ValueError, no crash."""
+    from boomkit import _kernels
+
+    kin = VectorKinematics(boom.model)
+    n, nj = 2, kin.nj
+    q = np.zeros((n, kin.nv))
+    li, o = np.empty((n, nj, 4, 4)), np.empty((n, nj, 4, 4))
+    args = [q, kin._column, kin._revolute, kin._axis, kin.placement0, kin._parents, li, o]
+    _kernels.placements(*args)
+    with pytest.raises(TypeError, match="float64"):
+        _kernels.placements(q.astype(np.float32), *args[1:])
+    with pytest.raises(TypeError, match="int64"):
+        _kernels.placements(q, kin._column.astype(np.int32), *args[2:])
+    with pytest.raises(ValueError, match="liMi: expected"):
+        _kernels.placements(*args[:6], np.empty((n, nj, 4, 3)), o)
+    with pytest.raises(ValueError, match="out of range"):
+        _kernels.placements(q, kin._column + 100, *args[2:])
+    frozen = np.empty((n, nj, 4, 4))
+    frozen.flags.writeable = False
+    with pytest.raises(TypeError, match="writable"):
+        _kernels.placements(*args[:7], frozen)
+    with pytest.raises(TypeError, match="C-contiguous"):
+        _kernels.log3(np.zeros((4, 3, 3))[::2], np.empty((2, 3)))
+    with pytest.raises(TypeError, match="8 arrays"):
+        _kernels.placements(q)
+    with pytest.raises(ValueError, match="expected"):
+        _kernels.frame_errors(*[np.zeros((2, 3))] * 8)
