@@ -236,7 +236,8 @@ def test_frame_errors_are_the_differences_and_the_relative_rotation():
     np.testing.assert_allclose(exp3(e_o) @ r, r_t, rtol=0, atol=1e-12)
     np.testing.assert_allclose(e_o_norm, np.linalg.norm(e_o, axis=1), rtol=1e-15)
     one = frame_errors(p_t[7:8], r_t[7:8], p[7:8], r[7:8])
-    assert all(np.array_equal(a[0], b[7]) for a, b in zip(one, (e_p, e_p_norm, e_o, e_o_norm)))
+    whole = (e_p, e_p_norm, e_o, e_o_norm)
+    assert all(np.array_equal(a[0], b[7]) for a, b in zip(one, whole, strict=True))
 
 
 def test_the_kinematics_kernels_refuse_arrays_of_the_wrong_kind(boom):
