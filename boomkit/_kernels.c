@@ -125,8 +125,8 @@ static PyObject *statics(PyObject *self, PyObject *const *args, Py_ssize_t nargs
         (external && take(args[8], &b[8], 0, 0, n * nj * 6, "fext") < 0) ||
         take(args[9], &b[9], 0, 1, -1, "gravity_torque") < 0)
         goto done;
-    const Py_ssize_t nv = n ? ITEMS(b[9]) / n : 0;
-    if (nv * n != ITEMS(b[9]) ||
+    const Py_ssize_t nv = b[9].view.ndim == 2 ? b[9].view.shape[1] : -1;
+    if (nv < 0 || nv * n != ITEMS(b[9]) ||
         take(args[10], &b[10], 0, 1, n * nv, "static_torque") < 0 ||
         take(args[11], &b[11], 0, 1, n * nj * 6, "wrench") < 0)
         goto done;

@@ -268,3 +268,13 @@ def test_the_kinematics_kernels_refuse_arrays_of_the_wrong_kind(boom):
         _kernels.placements(q)
     with pytest.raises(ValueError, match="expected"):
         _kernels.frame_errors(*[np.zeros((2, 3))] * 8)
+
+
+def test_an_empty_batch_gives_empty_results(boom):
+    """No poses: placements and statics of shape (0, …), not an error."""
+    kin = VectorKinematics(boom.model)
+    q = np.zeros((0, kin.nv))
+    liMi, oMi = kin.placements(q)
+    gravity, static, wrench = kin.statics(q, liMi, oMi, np.zeros((0, kin.nj, 6)))
+    assert liMi.shape == oMi.shape == (0, kin.nj, 4, 4)
+    assert gravity.shape == static.shape == (0, kin.nv) and wrench.shape == (0, kin.nj, 6)
