@@ -21,18 +21,17 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from boomkit.drives import Drives, turn_joint
+from boomkit import _chain
+from boomkit.drives import Drives
 from boomkit.errors import PoseError
+from boomkit.kernels import checked
 from boomkit.kinematics import (
-    EYE4,
+    EYE3,
     Kinematics,
     PinocchioKinematics,
     VectorKinematics,
-    cross3,
     dot3,
-    exp3,
     motion_subspaces,
-    then_fixed,
 )
 from boomkit.model import BoomModel, Load
 from boomkit.states import BatchState, LinkDeflection, PoseState
@@ -49,6 +48,8 @@ from boomkit.stress import links_stress, stressed
 from boomkit.theories import DEFAULT_THEORY, Chain, Evaluation, Response, Theory, theory_named
 from boomkit.threads import one_blas_thread
 
+checked("_chain")  # built, and from this source
+
 __all__ = ["Engine", "Shape", "section_placements"]
 
 #: A deflected shape replacing the beam model on one link: section positions (n, s) [m]
@@ -62,7 +63,8 @@ def section_placements(
     """Rigid motions, in the joint frame, of the material attached to sections of links.
 
     A point p attached to the section at s maps to R (p − s·e) + s·e + u, with u and
-    R = exp(r) the section's displacement and rotation, e the span axis.
+    R = exp(r) the section's displacement and rotation, e the span axis: the engine's
+    section transforms (:func:`boomkit._chain.sections`, the same kernel).
 
     Args:
         axis: the span axis e of each section's link, in its joint frame, (s, 3).
@@ -73,12 +75,17 @@ def section_placements(
     Returns:
         Homogeneous transforms, (n, s, 4, 4).
     """
-    out = np.zeros(rotation.shape[:-1] + (4, 4))
-    rot = exp3(rotation, out[..., :3, :3])
-    turned = rot[..., 0] * axis[:, None, 0] + rot[..., 1] * axis[:, None, 1]
-    turned += rot[..., 2] * axis[:, None, 2]
-    out[..., :3, 3] = x[..., None] * (axis - turned) + displacement
-    out[..., 3, 3] = 1.0
+    s = x.shape[-1]
+    out = np.empty(x.shape + (4, 4))
+    # Already in the joint frame: the kernel's rotation into it is the identity.
+    _chain.sections(
+        [(x, displacement, rotation)],
+        np.zeros(s, dtype=np.int64),
+        np.arange(s, dtype=np.int64),
+        np.broadcast_to(EYE3, (s, 3, 3)).copy(),
+        np.ascontiguousarray(np.broadcast_to(axis, (s, 3)), dtype=float),
+        out,
+    )
     return out
 
 
@@ -107,35 +114,30 @@ class _Sites:
         return len(self.frames) + self.drive_x.size
 
 
-_XYZ = np.arange(3)[None, :]
+@dataclass(frozen=True)
+class _RidePlan:
+    """What :meth:`Engine.compose` reads of the responses, and which frames it composes.
 
-
-def _coordinate_axes(axes: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """Which coordinate axis each of ``axes`` (k, 3) is and its sign, if all are one."""
-    which = np.argmax(np.abs(axes), axis=1)
-    sign = axes[np.arange(axes.shape[0]), which]
-    unit = np.zeros_like(axes)
-    unit[np.arange(axes.shape[0]), which] = sign
-    return (which, sign) if np.array_equal(unit, axes) and np.all(np.abs(sign) == 1) else None
-
-
-def _axes_in_base(
-    oMi: np.ndarray,
-    joints: np.ndarray,
-    axes: np.ndarray,
-    coordinate: tuple[np.ndarray, np.ndarray] | None,
-) -> np.ndarray:
-    """The joints' axes ``axes`` (k, 3, 1) in base-frame axes, (n, k, 3): R a.
-
-    A coordinate axis ± e_j picks ± the column j of R: the product's own bits (its
-    other terms are zeros), including the +0 its sum gives where that entry is ±0.
+    Attributes:
+        keys: the (link, site) of every section transform, in order.
+        link, site: the same as int64 arrays, (m,).
+        jRb: each transform's link's beam frame in its joint's, (m, 3, 3).
+        axes: each transform's link's span axis in its joint frame, (m, 3).
+        joint_at: the transform each joint rides on, -1 for none, (joints,).
+        frame_joints: the composed frames' joints, (f,): every frame or the endpoint's.
+        frame_placements: their placements in their joints' frames, (f, 4, 4).
+        frame_at: the transform each rides on, -1 for none, (f,).
     """
-    if coordinate is None:
-        return (oMi[:, joints, :3, :3] @ axes)[..., 0]
-    which, sign = coordinate
-    out = oMi[:, joints[:, None], _XYZ, which[:, None]] * sign[:, None]
-    out += 0.0  # −0 → +0, as the sum of the product's terms
-    return out
+
+    keys: tuple[tuple[int, int], ...]
+    link: np.ndarray
+    site: np.ndarray
+    jRb: np.ndarray
+    axes: np.ndarray
+    joint_at: np.ndarray
+    frame_joints: np.ndarray
+    frame_placements: np.ndarray
+    frame_at: np.ndarray
 
 
 @contextmanager
@@ -208,24 +210,26 @@ class Engine:
         self.nj, self.nv = model.njoints, model.nv
         self.parents = [int(p) for p in model.parents]
         self.revolute, self.subspace, self.column = motion_subspaces(model)
-        #: The revolute then the prismatic joints for :meth:`jacobian`: their ids, their
-        #: columns in q, their axes (angular, then linear), (k, 3, 1), and where every
-        #: axis is ± a coordinate axis, which (k,) and its sign (k,).
-        self._jacobian_plan = tuple(
-            (
-                np.flatnonzero(kind),
-                self.column[kind],
-                self.subspace[kind][:, part, None],
-                _coordinate_axes(self.subspace[kind][:, part]),
-            )
-            for kind, part in (
-                (self.revolute & (np.arange(self.nj) > 0), slice(3, 6)),
-                (~self.revolute & (np.arange(self.nj) > 0), slice(0, 3)),
-            )
+        # What the chain kernels read (boomkit/_chain.c): int64 indices, C-contiguous.
+        moving = np.arange(1, self.nj)
+        self._parents = np.array(self.parents, dtype=np.int64)
+        self._subspace = np.ascontiguousarray(self.subspace, dtype=float)
+        #: The moving joints for :meth:`chain_jacobian`: ids, columns in q, 1 where
+        #: revolute, and their axes (angular for a revolute joint, linear else), (k, 3).
+        self._jacobian_plan = (
+            moving.astype(np.int64),
+            self.column[moving].astype(np.int64),
+            self.revolute[moving].astype(np.int64),
+            np.ascontiguousarray(
+                np.where(
+                    self.revolute[moving, None],
+                    self.subspace[moving, 3:],
+                    self.subspace[moving, :3],
+                )
+            ),
         )
         self.frame_placements = np.array([f.placement.homogeneous for f in model.frames])
         self.frame_joints = np.array([f.parentJoint for f in model.frames], dtype=int)
-        self._frame_eyes = np.tile(EYE4, (1, len(model.frames), 1, 1))
         self.flex_index = {t.link.joint_id: k for k, t in enumerate(self.case.tables)}
         self._link_axes = np.array([t.link.axis for t in self.case.tables]).reshape(-1, 3)
         self._link_jRb = np.array([t.link.jRb for t in self.case.tables]).reshape(-1, 3, 3)
@@ -262,6 +266,15 @@ class Engine:
                     if i not in self.drive.giving:
                         rigid.add(i)
         self._unbent = frozenset(rigid)
+        self._unbent_flags = np.isin(np.arange(self.nj), list(rigid)).astype(np.int64)
+        # Each joint's column in the turns compose passes the chain kernel (-1: none).
+        self._turn_of = np.full(self.nj, -1, dtype=np.int64)
+        self._turn_of[list(self.drive.giving)] = np.arange(len(self.drive.giving))
+        # For bent_placements: the section each riding joint is on, and who turns.
+        self._bent_keys = tuple(self.joint_site.values())
+        self._riding = np.full(self.nj, -1, dtype=np.int64)
+        self._riding[list(self.joint_site)] = np.arange(len(self.joint_site))
+        self._giving = np.isin(np.arange(self.nj), list(self.drive.giving)).astype(np.int64)
         # Links whose loads act at pose-independent points (see LoadCase.tabulated)
         # respond through a constant influence matrix: the beam responses are linear
         # in the loads. Their loads also carry the theory's couples at its nodes.
@@ -271,7 +284,7 @@ class Engine:
             self._fixed[k] = np.concatenate([tab.positions, extra])
         self._influence: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
         self._section_x: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
-        self._plans: dict[bool, tuple] = {}
+        self._plans: dict[bool, _RidePlan] = {}
         self._counts: dict[tuple[int, tuple[float, ...], int], tuple[int, int, int, int, int]] = {}
         # Where each link's sensor sections start: after its child joints and riders.
         self._sensor_at = [len(s.child_joints) + s.riding for s in self.sites]
@@ -442,34 +455,39 @@ class Engine:
             out.append(Response(x, disp, rot))
         return out
 
-    def _ride_plan(self, all_frames: bool) -> tuple:
-        """What :meth:`compose` takes from the responses, worked out once per engine.
-
-        Returns:
-            per link with something riding (link index, its sites — a slice where they
-            are the first ones —, jRbᵀ, how many); the (link, site) keys of the section
-            transforms, in that order; their links' span axes, (s, 3); and, with every
-            frame, the frames riding on a link and their indices among the transforms.
-        """
+    def _ride_plan(self, all_frames: bool) -> _RidePlan:
+        """What :meth:`compose` takes from the responses, worked out once per engine."""
         plan = self._plans.get(all_frames)
         if plan is None:
-            ride: list[tuple[int, slice | np.ndarray, np.ndarray, int]] = []
-            ride_key: list[tuple[int, int]] = []
-            for k, (t, site) in enumerate(zip(self.tables, self.sites, strict=True)):
+            keys: list[tuple[int, int]] = []
+            for k, site in enumerate(self.sites):
                 nc = len(site.child_joints)
-                wanted = list(range(nc)) + [
-                    nc + i for i, f in enumerate(site.frames) if all_frames or f == self.frame_id
-                ]
-                if wanted:
-                    m = len(wanted)
-                    w = slice(0, m) if wanted == list(range(m)) else np.array(wanted)
-                    ride.append((k, w, t.link.jRb.T, m))
-                    ride_key.extend((k, i) for i in wanted)
-            axes = self._link_axes[[k for k, _ in ride_key]]
-            index = {key: i for i, key in enumerate(ride_key)}
-            frame_on = np.array(list(self._frame_site), dtype=int)
-            frame_from = np.array([index.get(at, 0) for at in self._frame_site.values()], dtype=int)
-            plan = self._plans[all_frames] = (ride, ride_key, axes, frame_on, frame_from)
+                keys.extend((k, i) for i in range(nc))
+                keys.extend(
+                    (k, nc + i)
+                    for i, f in enumerate(site.frames)
+                    if all_frames or f == self.frame_id
+                )
+            index = {key: i for i, key in enumerate(keys)}
+            links = [k for k, _ in keys]
+            frames = np.arange(len(self.model.frames)) if all_frames else np.array([self.frame_id])
+            joint_at = np.full(self.nj, -1, dtype=np.int64)
+            for i, at in self.joint_site.items():
+                joint_at[i] = index[at]
+            plan = self._plans[all_frames] = _RidePlan(
+                keys=tuple(keys),
+                link=np.array(links, dtype=np.int64),
+                site=np.array([i for _, i in keys], dtype=np.int64),
+                jRb=np.ascontiguousarray(self._link_jRb[links].reshape(-1, 3, 3)),
+                axes=np.ascontiguousarray(self._link_axes[links].reshape(-1, 3)),
+                joint_at=joint_at,
+                frame_joints=self.frame_joints[frames].astype(np.int64),
+                frame_placements=np.ascontiguousarray(self.frame_placements[frames]),
+                frame_at=np.array(
+                    [index.get(self._frame_site.get(int(f), (-1, -1)), -1) for f in frames],
+                    dtype=np.int64,
+                ),
+            )
         return plan
 
     def compose(
@@ -484,7 +502,9 @@ class Engine:
 
         Every link is a cantilever clamped at its joint; a joint that gives turns on top
         of that (:meth:`boomkit.drives.Drives.turns`): oD[i] = oD[parent] · section ·
-        liMi[i] · turn(δθ).
+        liMi[i] · turn(δθ). Two kernels (:mod:`boomkit._chain`): the section transforms
+        (``sections``), which the drives' turns read, then the chain and its frames
+        (``chain``).
 
         Args:
             responses: every link's sections and response.
@@ -495,75 +515,48 @@ class Engine:
                 turns.
         """
         n = liMi.shape[0]
-        ride, ride_key, axes, frame_on, frame_from = self._ride_plan(all_frames)
-        placed = (
-            section_placements(
-                axes,
-                np.concatenate([responses[k].x[:, w] for k, w, _, _ in ride], axis=1),
-                np.concatenate(
-                    [
-                        (responses[k].disp[:, w].reshape(-1, 3) @ jRbT).reshape(n, m, 3)
-                        for k, w, jRbT, m in ride
-                    ],
-                    axis=1,
-                ),
-                np.concatenate(
-                    [
-                        (responses[k].rot[:, w].reshape(-1, 3) @ jRbT).reshape(n, m, 3)
-                        for k, w, jRbT, m in ride
-                    ],
-                    axis=1,
-                ),
-            )
-            if ride_key
-            else np.zeros((n, 0, 4, 4))
+        plan = self._ride_plan(all_frames)
+        placed = np.empty((n, plan.link.size, 4, 4))
+        _chain.sections(responses, plan.link, plan.site, plan.jRb, plan.axes, placed)
+        # Views into placed, one per (link, site): iterating the swapped axes is cheapest.
+        transforms = dict(zip(plan.keys, placed.transpose(1, 0, 2, 3), strict=True))
+        turns = None
+        if drives is not None:
+            turned = self.drive.turns(responses, liMi, transforms, drives)
+            turns = [turned[i] for i in self.drive.giving]
+        frames = plan.frame_at.size
+        oD = np.empty((n, self.nj, 4, 4))
+        oMf_r = np.empty((n, frames, 4, 4))
+        oMf_d = np.empty((n, frames, 4, 4))
+        _chain.chain(
+            liMi,
+            oMi,
+            placed,
+            self._parents,
+            plan.joint_at,
+            self._unbent_flags,
+            self._turn_of,
+            turns,
+            self._subspace,
+            plan.frame_joints,
+            plan.frame_placements,
+            plan.frame_at,
+            oD,
+            oMf_r,
+            oMf_d,
         )
-        transforms = {key_: placed[:, i] for i, key_ in enumerate(ride_key)}
-        oD = np.empty_like(oMi)
-        oD[:, 0] = EYE4
-        turns = {} if drives is None else self.drive.turns(responses, liMi, transforms, drives)
-        unbent = self._unbent
-        for i in range(1, self.nj):
-            parent = self.parents[i]
-            at = self.joint_site.get(i)
-            if i in unbent:
-                oD[:, i] = oMi[:, i]
-            elif at is None:
-                oD[:, i] = oD[:, parent] @ liMi[:, i]
-            else:
-                oD[:, i] = oD[:, parent] @ transforms[at] @ liMi[:, i]
-            turn = turns.get(i)
-            if turn is not None:
-                turn_joint(oD[:, i], self.subspace[i], turn)
-        if all_frames:
-            on = np.repeat(self._frame_eyes, n, axis=0)
-            on[:, frame_on] = placed[:, frame_from]
-            placements = self.frame_placements
-            oMf_r = oMi[:, self.frame_joints] @ placements
-            oMf_d = oD[:, self.frame_joints] @ on @ placements
-        else:
-            j = self.frame_joints[self.frame_id]
-            placement = self.frame_placements[self.frame_id]
-            oMf_r = then_fixed(oMi[:, j], placement)[:, None]
-            at = self._frame_site.get(self.frame_id)
-            carried = oD[:, j] if at is None else oD[:, j] @ transforms[at]
-            oMf_d = then_fixed(carried, placement)[:, None]
         return transforms, oD, oMf_r, oMf_d
 
     def bent_placements(self, chain: Chain, liMi: np.ndarray) -> np.ndarray:
         """Each joint's deflected placement in its parent's, (n, joints, 4, 4).
 
-        The section it rides on times its rigid placement, and its turn where it gives.
+        The section it rides on times its rigid placement, and its turn where it gives
+        (:func:`boomkit._chain.bent`).
         """
         transforms, oD = chain[0], chain[1]
-        bent = liMi.copy()
-        for i, at in self.joint_site.items():
-            bent[:, i] = transforms[at] @ liMi[:, i]
-        for i in self.drive.giving:
-            parent = oD[:, self.parents[i]]
-            rot = np.swapaxes(parent[:, :3, :3], 1, 2)
-            bent[:, i, :3, :3] = rot @ oD[:, i, :3, :3]
-            bent[:, i, :3, 3] = (rot @ (oD[:, i, :3, 3] - parent[:, :3, 3])[..., None])[..., 0]
+        bent = np.empty(liMi.shape)
+        riding = [transforms[at] for at in self._bent_keys]
+        _chain.bent(liMi, oD, self._parents, self._riding, self._giving, riding, bent)
         return bent
 
     def drives(
@@ -779,18 +772,8 @@ class Engine:
             p_e: the endpoints [m], (n, 3).
             oMi: the joint placements, (n, njoints, 4, 4).
         """
-        jac = np.zeros((p_e.shape[0], 6, self.nv))
-        # Every joint at once: the same 3 × 3 products as joint by joint.
-        turning, sliding = self._jacobian_plan
-        if turning[0].size:
-            joints, cols, axes, coordinate = turning
-            axis = _axes_in_base(oMi, joints, axes, coordinate)  # (n, k, 3)
-            lever = p_e[:, None] - oMi[..., :3, 3][:, joints]
-            jac[:, :3, cols] = cross3(axis, lever).transpose(0, 2, 1)
-            jac[:, 3:, cols] = axis.transpose(0, 2, 1)
-        if sliding[0].size:
-            joints, cols, axes, coordinate = sliding
-            jac[:, :3, cols] = _axes_in_base(oMi, joints, axes, coordinate).transpose(0, 2, 1)
+        jac = np.empty((p_e.shape[0], 6, self.nv))
+        _chain.jacobian(p_e, oMi, *self._jacobian_plan, jac)
         return jac
 
     def pose_state(

@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     from boomkit.deflection import Engine
     from boomkit.theories.base import Chain, Evaluation, Response
 
-__all__ = ["DEAD_CENTRE", "HELD", "LOST", "OUT_OF_REACH", "TURN", "Drives", "turn_joint"]
+__all__ = ["DEAD_CENTRE", "HELD", "LOST", "OUT_OF_REACH", "TURN", "Drives"]
 
 #: The key of a cylinder-driven joint's turn δθ [rad], (n,), in a chain's transforms:
 #: (TURN, joint id).
@@ -41,39 +41,6 @@ TURN = -1
 LOST = -2
 #: Why a pose's cylinder cannot hold it (:attr:`boomkit.states.BatchState.cylinder_refusal`).
 HELD, DEAD_CENTRE, OUT_OF_REACH = 0, 1, 2
-
-
-def turn_joint(place: np.ndarray, subspace: np.ndarray, turn: np.ndarray) -> None:
-    """Move joint placements (n, 4, 4) in place by ``turn`` (n,) along their motion.
-
-    A revolute joint (``subspace`` = (0, a)) turns by θ about a: R · (I + sin θ K +
-    (1 − cos θ) K²), K the axis's cross-product matrix; a prismatic one shifts along
-    its axis.
-    """
-    axis = subspace[3:]
-    if not axis.any():
-        place[:, :3, 3] += np.einsum("nij,j->ni", place[:, :3, :3], subspace[:3]) * turn[:, None]
-        return
-    along = np.flatnonzero(np.abs(axis) == 1.0)
-    if along.size:
-        # About a frame axis e_k (the usual joint): two columns mix.
-        e = int(along[0])
-        i, j = (e + 1) % 3, (e + 2) % 3
-        cos, sin = np.cos(turn)[:, None], np.sin(turn)[:, None] * axis[e]
-        col_i, col_j = place[:, :3, i].copy(), place[:, :3, j]
-        place[:, :3, i] = cos * col_i + sin * col_j
-        place[:, :3, j] = cos * col_j - sin * col_i
-        return
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    n = turn.shape[0]
-    rot = place[:, :3, :3]
-    # R K and R K² in one product of the stacked rows.
-    both = (rot.reshape(-1, 3) @ np.concatenate([k, k @ k], axis=1)).reshape(n, 3, 6)
-    place[:, :3, :3] = (
-        rot
-        + np.sin(turn)[:, None, None] * both[..., :3]
-        + (1.0 - np.cos(turn))[:, None, None] * both[..., 3:]
-    )
 
 
 def _relative(oD: np.ndarray, i: int, j: int) -> np.ndarray:

@@ -92,36 +92,50 @@ def test_jacobian_equals_pinocchio_on_the_deflected_model(boom):
         np.testing.assert_allclose(jac[k], ref, atol=1e-11)
 
 
+def _jacobian_sums(p_e: np.ndarray, oMi: np.ndarray, engine) -> np.ndarray:
+    """The sums boomkit/_chain.c's jacobian documents, in numpy elementwise."""
+    jac = np.zeros((p_e.shape[0], 6, engine.nv))
+    for i in range(1, engine.nj):
+        rot, col = oMi[:, i, :3, :3], engine.column[i]
+        a = engine.subspace[i, 3:] if engine.revolute[i] else engine.subspace[i, :3]
+        w = (rot[..., 0] * a[0] + rot[..., 1] * a[1]) + rot[..., 2] * a[2]
+        if not engine.revolute[i]:
+            jac[:, :3, col] = w
+            continue
+        lever = p_e - oMi[:, i, :3, 3]
+        jac[:, 0, col] = w[:, 1] * lever[:, 2] - w[:, 2] * lever[:, 1]
+        jac[:, 1, col] = w[:, 2] * lever[:, 0] - w[:, 0] * lever[:, 2]
+        jac[:, 2, col] = w[:, 0] * lever[:, 1] - w[:, 1] * lever[:, 0]
+        jac[:, 3:, col] = w
+    return jac
+
+
 @pytest.mark.parametrize("backend", ["vector", "pinocchio"])
-def test_jacobian_of_coordinate_axes_has_the_bits_of_the_axis_product(boom, backend):
-    """Picking ± a column of each joint's rotation is R a to the bit, zeros' signs included."""
+def test_jacobian_is_the_kernels_documented_sums_bit_for_bit(boom, backend):
+    """The endpoint Jacobian is w = R a, (w × (p − t), w), summed as documented, to the bit."""
     engine = boom.engine(boomkit.Load(wind_pressure=250.0), None, backend)
     state = engine.evaluate(_poses(boom, 40, seed=31))
-    plan = engine._jacobian_plan
-    assert all(part[3] is not None for part in plan if part[0].size)  # the picking path
-    picked = engine.jacobian(state), engine.jacobian(state, deflected=False)
-    engine._jacobian_plan = tuple((j, c, a, None) for j, c, a, _ in plan)  # R a as a product
-    product = engine.jacobian(state), engine.jacobian(state, deflected=False)
-    for a, b in zip(picked, product, strict=True):
-        assert np.array_equal(a.view(np.int64), b.view(np.int64))
+    for p_e, oMi in (
+        (state.endpoint_deflected, state.oMi_deflected),
+        (state.endpoint_rigid, state.oMi_rigid),
+    ):
+        got = engine.chain_jacobian(p_e, oMi)
+        want = _jacobian_sums(p_e, oMi, engine)
+        assert np.array_equal(got.view(np.int64), want.view(np.int64))
 
 
 @pytest.mark.parametrize("backend", ["vector", "pinocchio"])
 @pytest.mark.parametrize(
-    ("luff", "extend", "picked"),
-    [("0 -1 0", "1 0 0", True), ("0 -0.6 0.8", "0.8 0.6 0", False)],
+    ("luff", "extend"),
+    [("0 -1 0", "1 0 0"), ("0 -0.6 0.8", "0.8 0.6 0")],
     ids=["coordinate-axes", "oblique-axes"],
 )
 def test_rigid_jacobian_with_a_prismatic_joint_is_pinocchios(
-    slewing_arm_urdf, write_urdf, backend, luff, extend, picked
+    slewing_arm_urdf, write_urdf, backend, luff, extend
 ):
-    """Every joint's column, revolute and prismatic, picked or a product: Pinocchio's."""
+    """Every joint's column, revolute and prismatic, on coordinate or oblique axes: Pinocchio's."""
     boom = boomkit.load(write_urdf(slewing_arm_urdf(luff, extend), "arm.urdf"))
     engine = boom.engine(None, None, backend)
-    if picked:
-        assert all(part[3] is not None for part in engine._jacobian_plan if part[0].size)
-    else:  # the oblique axes take the product
-        assert engine._jacobian_plan[0][3] is None and engine._jacobian_plan[1][3] is None
     q = np.array([[0.3, 0.2, 0.0], [-1.0, 0.9, 1.5], [2.0, -0.4, 0.7]])
     jac = engine.jacobian(engine.evaluate(q), deflected=False)
     fid = boom.boom_model.frame_id(boom.default_frame)
