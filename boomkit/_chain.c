@@ -266,29 +266,30 @@ done:
 
 /* -- the chain ---------------------------------------------------------------------- */
 
-/* chain(liMi, oMi, placed, parents, joint_at, unbent, turn_of, turns, subspace,
- *       frame_joints, frame_placements, frame_at, oD, oMf_r, oMf_d)
+/* chain(liMi, oMi, placed, parents, joint_at, turn_of, turns, subspace, frame_joints,
+ *       frame_placements, frame_at, oD, oMf_r, oMf_d)
  *
  * liMi, oMi (n, nj, 4, 4): the rigid joint placements in their parents' and the base's;
- * placed (n, m, 4, 4): the section transforms (sections); parents, joint_at, unbent,
- * turn_of (nj,) int64: each joint's parent, the transform it rides on (-1: none), 1
- * where its deflected placement is its rigid one (nothing bends or turns below it), and
- * its column in turns (-1: it does not turn); turns: the joints' turns [rad] or [m], an
+ * placed (n, m, 4, 4): the section transforms (sections); parents, joint_at, turn_of
+ * (nj,) int64: each joint's parent, the transform it rides on (-1: none) and its column
+ * in turns (-1: it does not turn); turns: the joints' turns [rad] or [m], an
  * (n, g) array or a sequence of g (n,) arrays, or None (no turns); subspace (nj, 6) the
  * joints' motion subspaces; frame_joints (f,) int64, frame_placements (f, 4, 4) and
  * frame_at (f,) int64: the frames wanted, their joints, placements and the transforms
  * they ride on (-1: none). Written: oD (n, nj, 4, 4) the deflected joint placements,
- * oD[i] = oD[parent] section liMi[i] turn_i (oMi[i] where unbent), and oMf_r, oMf_d
- * (n, f, 4, 4) the rigid and deflected frame placements, oD[joint] section placement. */
+ * oD[i] = oD[parent] section liMi[i] turn_i (where nothing bends or turns above a joint,
+ * the products of its rigid placement in oMi, bit for bit: compose44's, as
+ * _kernels.c's placements), and oMf_r, oMf_d (n, f, 4, 4) the rigid and deflected frame
+ * placements, oMi[joint] placement and oD[joint] section placement. */
 static PyObject *chain(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 15) {
-        PyErr_SetString(PyExc_TypeError, "chain takes 15 arguments");
+    if (nargs != 14) {
+        PyErr_SetString(PyExc_TypeError, "chain takes 14 arguments");
         return NULL;
     }
-    enum { NB = 11 };
-    Buf b[NB]; /* parents, joint_at, unbent, turn_of, subspace, frame_joints,
-                  frame_placements, frame_at, oD, oMf_r, oMf_d */
+    enum { NB = 10 };
+    Buf b[NB]; /* parents, joint_at, turn_of, subspace, frame_joints, frame_placements,
+                  frame_at, oD, oMf_r, oMf_d */
     memset(b, 0, sizeof b);
     View v[3]; /* liMi, oMi, placed */
     memset(v, 0, sizeof v);
@@ -299,14 +300,13 @@ static PyObject *chain(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
     if (take(args[3], &b[0], 1, 0, -1, "parents") < 0) goto done;
     const Py_ssize_t nj = ITEMS(b[0]);
     if (take(args[4], &b[1], 1, 0, nj, "joint_at") < 0 ||
-        take(args[5], &b[2], 1, 0, nj, "unbent") < 0 ||
-        take(args[6], &b[3], 1, 0, nj, "turn_of") < 0 ||
-        take(args[8], &b[4], 0, 0, 6 * nj, "subspace") < 0 ||
-        take(args[9], &b[5], 1, 0, -1, "frame_joints") < 0)
+        take(args[5], &b[2], 1, 0, nj, "turn_of") < 0 ||
+        take(args[7], &b[3], 0, 0, 6 * nj, "subspace") < 0 ||
+        take(args[8], &b[4], 1, 0, -1, "frame_joints") < 0)
         goto done;
-    const Py_ssize_t nf = ITEMS(b[5]);
-    if (take(args[10], &b[6], 0, 0, 16 * nf, "frame_placements") < 0 ||
-        take(args[11], &b[7], 1, 0, nf, "frame_at") < 0)
+    const Py_ssize_t nf = ITEMS(b[4]);
+    if (take(args[9], &b[5], 0, 0, 16 * nf, "frame_placements") < 0 ||
+        take(args[10], &b[6], 1, 0, nf, "frame_at") < 0)
         goto done;
     const Py_ssize_t s4[4] = {-1, nj, 4, 4};
     if (take_view(args[0], &v[0], 4, s4, "liMi") < 0) goto done;
@@ -314,13 +314,13 @@ static PyObject *chain(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
     const Py_ssize_t s4n[4] = {n, nj, 4, 4}, sp[4] = {n, -1, 4, 4};
     if (take_view(args[1], &v[1], 4, s4n, "oMi") < 0 ||
         take_view(args[2], &v[2], 4, sp, "placed") < 0 ||
-        take(args[12], &b[8], 0, 1, n * nj * 16, "oD") < 0 ||
-        take(args[13], &b[9], 0, 1, n * nf * 16, "oMf_r") < 0 ||
-        take(args[14], &b[10], 0, 1, n * nf * 16, "oMf_d") < 0)
+        take(args[11], &b[7], 0, 1, n * nj * 16, "oD") < 0 ||
+        take(args[12], &b[8], 0, 1, n * nf * 16, "oMf_r") < 0 ||
+        take(args[13], &b[9], 0, 1, n * nf * 16, "oMf_d") < 0)
         goto done;
     const Py_ssize_t m = v[2].view.shape[1];
     /* The turns: g columns, each a strided (n,) view. */
-    PyObject *turns = args[7];
+    PyObject *turns = args[6];
     if (turns == Py_None) {
         g = 0;
     } else if (PyList_Check(turns) || PyTuple_Check(turns)) {
@@ -348,8 +348,8 @@ static PyObject *chain(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
         g = tv[0].view.shape[1];
         columns = 1;
     }
-    const long long *parents = L(b[0]), *joint_at = L(b[1]), *unbent = L(b[2]);
-    const long long *turn_of = L(b[3]), *frame_joints = L(b[5]), *frame_at = L(b[7]);
+    const long long *parents = L(b[0]), *joint_at = L(b[1]), *turn_of = L(b[2]);
+    const long long *frame_joints = L(b[4]), *frame_at = L(b[6]);
     for (Py_ssize_t i = 1; i < nj; i++)
         if (parents[i] < 0 || parents[i] >= i || joint_at[i] < -1 || joint_at[i] >= m ||
             turn_of[i] < -1 || turn_of[i] >= (turns == Py_None ? nj : g)) {
@@ -362,8 +362,8 @@ static PyObject *chain(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
             PyErr_SetString(PyExc_ValueError, "frame_joints or frame_at out of range");
             goto done;
         }
-    const double *subspace = D(b[4]), *fp = D(b[6]);
-    double *oD = D(b[8]), *oMf_r = D(b[9]), *oMf_d = D(b[10]);
+    const double *subspace = D(b[3]), *fp = D(b[5]);
+    double *oD = D(b[7]), *oMf_r = D(b[8]), *oMf_d = D(b[9]);
     const int turning = turns != Py_None;
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t k = 0; k < n; k++) {
@@ -373,9 +373,7 @@ static PyObject *chain(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
         double li[16], sec[16], tmp[16];
         for (Py_ssize_t i = 1; i < nj; i++) {
             double *oi = od + 16 * i;
-            if (unbent[i]) {
-                load44(&v[1], k, i, oi);
-            } else if (joint_at[i] < 0) {
+            if (joint_at[i] < 0) {
                 load44(&v[0], k, i, li);
                 compose44(od + 16 * parents[i], li, oi);
             } else {
@@ -620,9 +618,9 @@ static PyMethodDef methods[] = {
     {"sections", (PyCFunction)(void (*)(void))sections, METH_FASTCALL,
      "sections(responses, link, site, jRb, axis, out): the section transforms, into out."},
     {"chain", (PyCFunction)(void (*)(void))chain, METH_FASTCALL,
-     "chain(liMi, oMi, placed, parents, joint_at, unbent, turn_of, turns, subspace, "
-     "frame_joints, frame_placements, frame_at, oD, oMf_r, oMf_d): the deflected joints "
-     "and frames, into the last three."},
+     "chain(liMi, oMi, placed, parents, joint_at, turn_of, turns, subspace, frame_joints, "
+     "frame_placements, frame_at, oD, oMf_r, oMf_d): the deflected joints and frames, "
+     "into the last three."},
     {"bent", (PyCFunction)(void (*)(void))bent, METH_FASTCALL,
      "bent(liMi, oD, parents, riding, giving, transforms, out): each joint's deflected "
      "placement in its parent's, into out."},

@@ -19,7 +19,6 @@ def chain(
     placed: np.ndarray,
     parents: np.ndarray,
     joint_at: np.ndarray,
-    unbent: np.ndarray,
     turn_of: np.ndarray,
     turns: np.ndarray | Sequence[np.ndarray] | None,
     subspace: np.ndarray,

@@ -256,17 +256,6 @@ class Engine:
                 self._frame_site[f] = (k, len(s.child_joints) + i)
         #: The joints' drives: where the cylinders ride, how the joints turn.
         self.drive = Drives(self)
-        # Joints nothing bends or turns below (from the base): on the vector backend
-        # their deflected placement is their rigid one, the same products bit for bit.
-        rigid: set[int] = set()
-        if backend == "vector":
-            for i in range(1, self.nj):
-                p = self.parents[i]
-                if (p == 0 or p in rigid) and i not in self.joint_site:
-                    if i not in self.drive.giving:
-                        rigid.add(i)
-        self._unbent = frozenset(rigid)
-        self._unbent_flags = np.isin(np.arange(self.nj), list(rigid)).astype(np.int64)
         # Each joint's column in the turns compose passes the chain kernel (-1: none).
         self._turn_of = np.full(self.nj, -1, dtype=np.int64)
         self._turn_of[list(self.drive.giving)] = np.arange(len(self.drive.giving))
@@ -534,7 +523,6 @@ class Engine:
             placed,
             self._parents,
             plan.joint_at,
-            self._unbent_flags,
             self._turn_of,
             turns,
             self._subspace,

@@ -244,7 +244,6 @@ def _tree(rng: np.random.Generator, n: int):
         oMi[:, i] = _compose(oMi[:, parents[i]], liMi[:, i])
     placed = _placements(rng, (n, 4))
     joint_at = _i64([-1, -1, 0, 1, -1, 2, 3])
-    unbent = _i64([0, 1, 0, 0, 0, 0, 0])
     subspace = np.array([np.zeros(6), *SUBSPACES.values(), SUBSPACES["about z"], np.zeros(6)])
     subspace[6] = SUBSPACES["about -y"]
     turn_of = _i64([-1, -1, 0, 3, 1, 2, -1])  # every kind of motion turns
@@ -258,7 +257,6 @@ def _tree(rng: np.random.Generator, n: int):
         placed,
         parents,
         joint_at,
-        unbent,
         turn_of,
         turns,
         subspace,
@@ -269,14 +267,12 @@ def _tree(rng: np.random.Generator, n: int):
 
 
 def _chain_sums(case):
-    (liMi, oMi, placed, parents, joint_at, unbent, turn_of, turns, subspace, fj, fp, fa) = case
+    (liMi, oMi, placed, parents, joint_at, turn_of, turns, subspace, fj, fp, fa) = case
     n, nj = liMi.shape[:2]
     oD = np.empty_like(liMi)
     oD[:, 0] = np.eye(4)
     for i in range(1, nj):
-        if unbent[i]:
-            oD[:, i] = oMi[:, i]
-        elif joint_at[i] < 0:
+        if joint_at[i] < 0:
             oD[:, i] = _compose(oD[:, parents[i]], liMi[:, i])
         else:
             oD[:, i] = _compose(_compose(oD[:, parents[i]], placed[:, joint_at[i]]), liMi[:, i])
@@ -293,11 +289,11 @@ def _chain_sums(case):
 def _run_chain(case, turns=None):
     liMi = case[0]
     n, nj = liMi.shape[:2]
-    nf = case[9].size
+    nf = case[8].size
     outs = np.empty((n, nj, 4, 4)), np.empty((n, nf, 4, 4)), np.empty((n, nf, 4, 4))
     args = list(case)
     if turns is not None:
-        args[7] = turns
+        args[6] = turns
     _chain.chain(*args, *outs)
     return outs
 
@@ -313,11 +309,11 @@ def test_chain_takes_the_turns_as_columns_or_arrays_or_none():
     """The turns as an (n, g) array, as g (n,) views, or none at all: the same bits."""
     case = _tree(np.random.default_rng(46), 5)
     columns = _run_chain(case)
-    views = _run_chain(case, [case[7][:, c] for c in range(case[7].shape[1])])
+    views = _run_chain(case, [case[6][:, c] for c in range(case[6].shape[1])])
     for a, b in zip(columns, views, strict=True):
         _same(a, b)
     unturned = list(case)
-    unturned[7] = None
+    unturned[6] = None
     for got, want in zip(_run_chain(tuple(unturned)), _chain_sums(tuple(unturned)), strict=True):
         _same(got, want)
 
@@ -327,7 +323,7 @@ def test_chain_of_one_pose_is_the_batchs():
     case = _tree(np.random.default_rng(47), 6)
     batch = _run_chain(case)
     for p in range(6):
-        alone = tuple(a[p : p + 1] if k in (0, 1, 2, 7) else a for k, a in enumerate(case))
+        alone = tuple(a[p : p + 1] if k in (0, 1, 2, 6) else a for k, a in enumerate(case))
         for got, want in zip(_run_chain(alone), batch, strict=True):
             _same(got[0], want[p])
 
@@ -428,11 +424,11 @@ def test_bad_input_is_a_clear_error():
     with pytest.raises(ValueError):
         _run_chain(tuple(bad))
     bad = list(case)
-    bad[7] = case[7][:, :1]  # fewer turns than turn_of names
+    bad[6] = case[6][:, :1]  # fewer turns than turn_of names
     with pytest.raises(ValueError):
         _run_chain(tuple(bad))
     bad = list(case)
-    bad[7] = "turns"
+    bad[6] = "turns"
     with pytest.raises(TypeError):
         _run_chain(tuple(bad))
     with pytest.raises(TypeError):
@@ -459,3 +455,19 @@ def test_bad_input_is_a_clear_error():
         )
     with pytest.raises(ValueError):
         _chain.turn_joint(np.empty((2, 4, 4)), np.zeros(6), np.zeros(3))
+
+
+def test_joints_nothing_bends_above_keep_their_rigid_placements_bit_for_bit():
+    """The 24 m boom's slew and first luffing joints: oD is the vector backend's oMi."""
+    boom = boomkit.load(ROOT / "urdf" / "boom_24m_3r.urdf")
+    engine = boom.engine(boomkit.Load(payload=200.0))
+    unmoved = [
+        i
+        for i in range(1, engine.nj)
+        if engine.parents[i] == 0 and i not in engine.joint_site and i not in engine.drive.giving
+    ]
+    assert unmoved
+    rng = np.random.default_rng(51)
+    lo, hi = np.maximum(boom.lower, -np.pi), np.minimum(boom.upper, np.pi)
+    state = engine.evaluate(lo + (hi - lo) * rng.uniform(size=(9, lo.size)))
+    _same(state.oMi_deflected[:, unmoved], state.oMi_rigid[:, unmoved])
