@@ -440,7 +440,8 @@ class Engine:
                 if shortening is not None:
                     disp[..., 0] -= shortening
             else:
-                disp, rot = shape(x)
+                # A caller's shape as float arrays, which the chain's kernels read.
+                disp, rot = (np.asarray(a, dtype=float) for a in shape(x))
             out.append(Response(x, disp, rot))
         return out
 
