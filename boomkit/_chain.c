@@ -59,9 +59,9 @@ static void release_views(View *views, Py_ssize_t count) {
 #define AT(v, off) (*(const double *)((const char *)(v).view.buf + (off)))
 #define ST(v, d) ((v).view.strides[d])
 
-/* Placement [k, i] of an (n, j, 4, 4) view, into m (16, row-major). */
-static inline void load44(const View *v, Py_ssize_t k, Py_ssize_t i, double *m) {
-    const Py_ssize_t base = k * ST(*v, 0) + i * ST(*v, 1);
+/* Placement [a, b] of an (A, B, 4, 4) view, into m (16, row-major). */
+static inline void load44(const View *v, Py_ssize_t a, Py_ssize_t b, double *m) {
+    const Py_ssize_t base = a * ST(*v, 0) + b * ST(*v, 1);
     for (int r = 0; r < 4; r++)
         for (int c = 0; c < 4; c++) m[4 * r + c] = AT(*v, base + r * ST(*v, 2) + c * ST(*v, 3));
 }
@@ -162,7 +162,8 @@ static PyObject *sequence(PyObject *obj, const char *name) {
  * positions [m], displacements [m] and rotation vectors [rad] in its beam frame (a
  * Response, or any sequence of the three); link, site (m,) int64: the link and the
  * section of every transform; jRb (m, 3, 3): the beam frame of its link in the joint's;
- * axis (m, 3): its link's span axis e in the joint frame; out (n, m, 4, 4), written.
+ * axis (m, 3): its link's span axis e in the joint frame; out (m, n, 4, 4), written
+ * (transform by transform: each one's poses contiguous).
  * With u = jRb u_b, r = jRb r_b, R = exp(r): a point p of the section at x moves to
  * R (p - x e) + x e + u, the placement (R, x (e - R e) + u). */
 static PyObject *sections(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
@@ -185,7 +186,7 @@ static PyObject *sections(PyObject *self, PyObject *const *args, Py_ssize_t narg
         goto done;
     const Py_ssize_t n = m ? ITEMS(b[5]) / (16 * m) : 0;
     if (m && n * 16 * m != ITEMS(b[5])) {
-        PyErr_SetString(PyExc_ValueError, "out: expected (n, transforms, 4, 4)");
+        PyErr_SetString(PyExc_ValueError, "out: expected (transforms, n, 4, 4)");
         goto done;
     }
     if (!(links = sequence(args[0], "responses"))) goto done;
@@ -242,7 +243,7 @@ static PyObject *sections(PyObject *self, PyObject *const *args, Py_ssize_t narg
             }
             rotate3(jRb + 9 * i, ub, u);
             rotate3(jRb + 9 * i, rb, r);
-            double *p = out + 16 * (k * m + i);
+            double *p = out + 16 * (i * n + k);
             exp3_into(r, p);
             const double *e = axis + 3 * i;
             for (int row = 0; row < 3; row++) {
@@ -270,7 +271,7 @@ done:
  *       frame_placements, frame_at, oD, oMf_r, oMf_d)
  *
  * liMi, oMi (n, nj, 4, 4): the rigid joint placements in their parents' and the base's;
- * placed (n, m, 4, 4): the section transforms (sections); parents, joint_at, turn_of
+ * placed (m, n, 4, 4): the section transforms (sections); parents, joint_at, turn_of
  * (nj,) int64: each joint's parent, the transform it rides on (-1: none) and its column
  * in turns (-1: it does not turn); turns: the joints' turns [rad] or [m], an
  * (n, g) array or a sequence of g (n,) arrays, or None (no turns); subspace (nj, 6) the
@@ -311,14 +312,14 @@ static PyObject *chain(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
     const Py_ssize_t s4[4] = {-1, nj, 4, 4};
     if (take_view(args[0], &v[0], 4, s4, "liMi") < 0) goto done;
     const Py_ssize_t n = v[0].view.shape[0];
-    const Py_ssize_t s4n[4] = {n, nj, 4, 4}, sp[4] = {n, -1, 4, 4};
+    const Py_ssize_t s4n[4] = {n, nj, 4, 4}, sp[4] = {-1, n, 4, 4};
     if (take_view(args[1], &v[1], 4, s4n, "oMi") < 0 ||
         take_view(args[2], &v[2], 4, sp, "placed") < 0 ||
         take(args[11], &b[7], 0, 1, n * nj * 16, "oD") < 0 ||
         take(args[12], &b[8], 0, 1, n * nf * 16, "oMf_r") < 0 ||
         take(args[13], &b[9], 0, 1, n * nf * 16, "oMf_d") < 0)
         goto done;
-    const Py_ssize_t m = v[2].view.shape[1];
+    const Py_ssize_t m = v[2].view.shape[0];
     /* The turns: g columns, each a strided (n,) view. */
     PyObject *turns = args[6];
     if (turns == Py_None) {
@@ -378,7 +379,7 @@ static PyObject *chain(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
                 compose44(od + 16 * parents[i], li, oi);
             } else {
                 load44(&v[0], k, i, li);
-                load44(&v[2], k, joint_at[i], sec);
+                load44(&v[2], joint_at[i], k, sec);
                 compose44(od + 16 * parents[i], sec, tmp);
                 compose44(tmp, li, oi);
             }
@@ -397,7 +398,7 @@ static PyObject *chain(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
             if (frame_at[f] < 0) {
                 compose44(od + 16 * j, fp + 16 * f, fd);
             } else {
-                load44(&v[2], k, frame_at[f], sec);
+                load44(&v[2], frame_at[f], k, sec);
                 compose44(od + 16 * j, sec, tmp);
                 compose44(tmp, fp + 16 * f, fd);
             }

@@ -75,8 +75,8 @@ def section_placements(
     Returns:
         Homogeneous transforms, (n, s, 4, 4).
     """
-    s = x.shape[-1]
-    out = np.empty(x.shape + (4, 4))
+    n, s = x.shape
+    out = np.empty((s, n, 4, 4))
     # Already in the joint frame: the kernel's rotation into it is the identity.
     _chain.sections(
         [(x, displacement, rotation)],
@@ -86,7 +86,7 @@ def section_placements(
         np.ascontiguousarray(np.broadcast_to(axis, (s, 3)), dtype=float),
         out,
     )
-    return out
+    return np.ascontiguousarray(out.transpose(1, 0, 2, 3))
 
 
 def _known(value: np.ndarray) -> float | None:
@@ -506,10 +506,12 @@ class Engine:
         """
         n = liMi.shape[0]
         plan = self._ride_plan(all_frames)
-        placed = np.empty((n, plan.link.size, 4, 4))
+        # Transform by transform, (m, n, 4, 4): each one's poses a C-contiguous view.
+        placed = np.empty((plan.link.size, n, 4, 4))
         _chain.sections(responses, plan.link, plan.site, plan.jRb, plan.axes, placed)
-        # Views into placed, one per (link, site): iterating the swapped axes is cheapest.
-        transforms = dict(zip(plan.keys, placed.transpose(1, 0, 2, 3), strict=True))
+        # Without zip's strict check, which costs more than the rest for one pose: the
+        # keys and the transforms come from one plan.
+        transforms = {key: view for key, view in zip(plan.keys, placed)}  # noqa: B905
         turns = None
         if drives is not None:
             turned = self.drive.turns(responses, liMi, transforms, drives)

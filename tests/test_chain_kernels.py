@@ -158,17 +158,18 @@ def test_sections_are_their_documented_sums_bit_for_bit():
     """Every transform: u = jRb u_b, R = exp(jRb r_b), t = x (e − R e) + u, to the bit."""
     rng = np.random.default_rng(40)
     case = _section_case(rng, 7)
-    out = np.empty((7, case[1].size, 4, 4))
+    out = np.empty((case[1].size, 7, 4, 4))  # transform by transform
     _chain.sections(*case, out)
-    _same(out, _sections_sums(*case))
+    _same(out.transpose(1, 0, 2, 3), _sections_sums(*case))
 
 
 def test_sections_are_pinocchios_rigid_motion_of_the_section():
     """R is Pinocchio's exp3 of the rotation; the section's own point moves by u alone."""
     rng = np.random.default_rng(41)
     responses, link, site, jRb, axis = _section_case(rng, 5)
-    out = np.empty((5, link.size, 4, 4))
+    out = np.empty((link.size, 5, 4, 4))
     _chain.sections(responses, link, site, jRb, axis, out)
+    out = out.transpose(1, 0, 2, 3)
     for i, (k, s) in enumerate(zip(link, site, strict=True)):
         x, ub, rb = (a[:, s] for a in responses[k])
         for p in range(5):
@@ -199,13 +200,13 @@ def test_sections_of_one_pose_are_the_batchs():
     """A pose alone gives the batch's transforms bit for bit."""
     rng = np.random.default_rng(43)
     responses, link, site, jRb, axis = _section_case(rng, 6)
-    batch = np.empty((6, link.size, 4, 4))
+    batch = np.empty((link.size, 6, 4, 4))
     _chain.sections(responses, link, site, jRb, axis, batch)
     for p in range(6):
-        one = np.empty((1, link.size, 4, 4))
+        one = np.empty((link.size, 1, 4, 4))
         alone = [tuple(a[p : p + 1] for a in three) for three in responses]
         _chain.sections(alone, link, site, jRb, axis, one)
-        _same(one[0], batch[p])
+        _same(one[:, 0], batch[:, p])
 
 
 # -- turns and the chain -------------------------------------------------------------------
@@ -242,7 +243,7 @@ def _tree(rng: np.random.Generator, n: int):
     oMi[:, 0] = np.eye(4)
     for i in range(1, nj):
         oMi[:, i] = _compose(oMi[:, parents[i]], liMi[:, i])
-    placed = _placements(rng, (n, 4))
+    placed = _placements(rng, (4, n))  # transform by transform
     joint_at = _i64([-1, -1, 0, 1, -1, 2, 3])
     subspace = np.array([np.zeros(6), *SUBSPACES.values(), SUBSPACES["about z"], np.zeros(6)])
     subspace[6] = SUBSPACES["about -y"]
@@ -275,14 +276,14 @@ def _chain_sums(case):
         if joint_at[i] < 0:
             oD[:, i] = _compose(oD[:, parents[i]], liMi[:, i])
         else:
-            oD[:, i] = _compose(_compose(oD[:, parents[i]], placed[:, joint_at[i]]), liMi[:, i])
+            oD[:, i] = _compose(_compose(oD[:, parents[i]], placed[joint_at[i]]), liMi[:, i])
         if turns is not None and turn_of[i] >= 0:
             oD[:, i] = _turn(oD[:, i], subspace[i], turns[:, turn_of[i]])
     oMf_r = _compose(oMi[:, fj], fp)
     carried = oD[:, fj].copy()
     for f, at in enumerate(fa):
         if at >= 0:
-            carried[:, f] = _compose(oD[:, fj[f]], placed[:, at])
+            carried[:, f] = _compose(oD[:, fj[f]], placed[at])
     return oD, oMf_r, _compose(carried, fp)
 
 
@@ -323,7 +324,10 @@ def test_chain_of_one_pose_is_the_batchs():
     case = _tree(np.random.default_rng(47), 6)
     batch = _run_chain(case)
     for p in range(6):
-        alone = tuple(a[p : p + 1] if k in (0, 1, 2, 6) else a for k, a in enumerate(case))
+        alone = tuple(
+            a[p : p + 1] if k in (0, 1, 6) else a[:, p : p + 1] if k == 2 else a
+            for k, a in enumerate(case)
+        )
         for got, want in zip(_run_chain(alone), batch, strict=True):
             _same(got[0], want[p])
 
@@ -390,7 +394,7 @@ def test_bad_input_is_a_clear_error():
     """Wrong types, shapes, dtypes and indices raise TypeError or ValueError, never crash."""
     rng = np.random.default_rng(50)
     responses, link, site, jRb, axis = _section_case(rng, 3)
-    out = np.empty((3, link.size, 4, 4))
+    out = np.empty((link.size, 3, 4, 4))
     with pytest.raises(TypeError):
         _chain.sections(responses, link, site, jRb, axis)  # too few
     with pytest.raises(TypeError):
