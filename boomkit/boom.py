@@ -241,17 +241,31 @@ class Boom:
             raise PoseError(
                 f"expected {n} joint values ({', '.join(self.joint_names)}), got {arr.size}"
             )
-        bad = [name for name, v in zip(self.joint_names, arr, strict=True) if not math.isfinite(v)]
-        if bad:
+        # Python floats: a control loop calls this every cycle, and numpy's scalars cost
+        # several times more to compare.
+        values = arr.tolist()
+        if not all(map(math.isfinite, values)):
+            bad = [name for name, v in zip(self.joint_names, values, strict=True)
+                   if not math.isfinite(v)]  # fmt: skip
             raise PoseError(
                 f"joint value of {', '.join(bad)} is not a finite number; give every joint a "
                 "finite angle"
             )
         if not allow_outside_limits:
-            for name, v, lo, hi in zip(self.joint_names, arr, self.lower, self.upper, strict=True):
-                if v < lo - LIMIT_SLACK or v > hi + LIMIT_SLACK:
-                    raise JointLimitError(name, float(v), float(lo), float(hi))
+            for i, (v, lo, hi) in enumerate(zip(values, *self._ranges(), strict=True)):
+                if v < lo or v > hi:
+                    raise JointLimitError(
+                        self.joint_names[i], v, float(self.lower[i]), float(self.upper[i])
+                    )
         return arr
+
+    def _ranges(self) -> tuple[list[float], list[float]]:
+        """The joint ranges with their slack (:data:`LIMIT_SLACK`), as Python floats."""
+        ranges = self.__dict__.get("_ranges_cache")
+        if ranges is None:
+            ranges = ((self.lower - LIMIT_SLACK).tolist(), (self.upper + LIMIT_SLACK).tolist())
+            self.__dict__["_ranges_cache"] = ranges
+        return ranges
 
     def check_poses(self, q: object, allow_outside_limits: bool = False) -> np.ndarray:
         """Validate an (n, nv) array of joint values and return it as floats.
