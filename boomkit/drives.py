@@ -22,10 +22,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from boomkit import _drives
 from boomkit.errors import LoadError
-from boomkit.kinematics import EYE4, cross3, dot3, rodrigues_terms
 from boomkit.states import BatchState, CompliantJoint, CylinderState
-from boomkit.statics import DriveForces, drive_forces, rigid_cylinders, rigid_drive_forces
+from boomkit.statics import _DEAD_CENTRE, DriveForces, _drive_table, rigid_drive_forces
 
 if TYPE_CHECKING:
     from boomkit.deflection import Engine
@@ -76,15 +76,6 @@ def turn_joint(place: np.ndarray, subspace: np.ndarray, turn: np.ndarray) -> Non
     )
 
 
-def _relative(oD: np.ndarray, i: int, j: int) -> np.ndarray:
-    """Placements of joint j's frame in joint i's, (n, 4, 4)."""
-    rot = np.swapaxes(oD[:, i, :3, :3], 1, 2)
-    out = np.repeat(EYE4[None], oD.shape[0], axis=0)
-    out[:, :3, :3] = rot @ oD[:, j, :3, :3]
-    out[:, :3, 3] = np.einsum("nij,nj->ni", rot, oD[:, j, :3, 3] - oD[:, i, :3, 3])
-    return out
-
-
 class Drives:
     """The drives of one engine's boom: where the cylinders ride, the turns, the report.
 
@@ -106,64 +97,45 @@ class Drives:
             *(c.joint_id for c in case.cylinders),
             *(c.joint_id for c in case.compliances),
         )
-        self._stiffness = np.array([c.stiffness for c in case.cylinders])
-        self._rod_points = np.array([c.child_point for c in case.cylinders]).reshape(-1, 3)
-        self._base_points = np.array([c.parent_point for c in case.cylinders]).reshape(-1, 3)
-        # Every attachment on a bending link, in link order (as points() gathers them):
-        # its link's jRb, its point, its cylinder, rod end or base.
-        flat = [
-            (t.link.jRb, point, c, rod_end)
-            for t in engine.tables
-            for (c, rod_end), point in zip(t.drives, t.drive_points, strict=True)
-        ]
-        #: (indices into the attachments, cylinders) of the rod ends and of the bases.
-        self._slots = tuple(
-            np.array([(i, f[2]) for i, f in enumerate(flat) if f[3] == end], dtype=int)
-            .reshape(-1, 2)
-            .T
-            for end in (True, False)
+        table = _drive_table(case)
+        self._table = table
+        self._stiffness = np.array([c.stiffness for c in case.cylinders], dtype=float)
+        self._k = np.array([c.k for c in case.compliances], dtype=float)
+        # Every attachment on a bending link, in link order: (its link, its site among
+        # the link's sections, its cylinder, 1 for a rod end and 0 for a base), and (its
+        # point in the beam frame, in the joint frame, the link's jRb) (boomkit/_drives.c).
+        slots, geometry = [], []
+        for k, (t, site) in enumerate(zip(engine.tables, engine.sites, strict=True)):
+            first = len(site.child_joints) + len(site.frames)
+            for i, ((c, rod_end), point) in enumerate(zip(t.drives, t.drive_points, strict=True)):
+                slots.append((k, first + i, c, int(rod_end)))
+                jRb = t.link.jRb
+                geometry.append(np.concatenate([jRb.T @ point, point, jRb.ravel()]))
+        self._slots = np.array(slots, dtype=np.int64).reshape(-1, 4)
+        self._geometry = np.array(geometry, dtype=float).reshape(-1, 15)
+        column = engine.column
+        self._cylinder_column = np.array(
+            [column[c.joint_id] for c in case.cylinders], dtype=np.int64
         )
-        self._joint_points = np.array([f[1] for f in flat]).reshape(-1, 3)
-        self._beam_points = np.array([f[0].T @ f[1] for f in flat]).reshape(-1, 3)
-        self._jRb = np.array([f[0] for f in flat]).reshape(-1, 3, 3)
+        self._compliant_column = np.array(
+            [column[c.joint_id] for c in case.compliances], dtype=np.int64
+        )
 
     def points(self, responses: Sequence[Response]) -> tuple[np.ndarray, np.ndarray]:
         """The cylinders' attachments carried by the sections they ride on, (n, m, 3) each.
 
         The rod ends in their driven joints' frames, the bases in their parent joints'.
-        A point p on the section at s moves to p + u + (R − I)(p − s e), R = exp(r)
-        (Rodrigues on the offset, in the beam frames, every attachment at once).
+        A point p on the section at s moves to p + jRb (u + (R − I) v), v = jRbᵀ p − s e
+        its offset from the section in the beam frame, R = exp(r) (Rodrigues), u and r the
+        section's displacement and rotation: one kernel call (boomkit/_drives.c
+        ``points``) for every attachment and pose.
         """
-        engine = self.engine
         m = len(self.case.cylinders)
         n = responses[0].x.shape[0] if responses else 0
-        rod = np.broadcast_to(self._rod_points, (n, m, 3)).copy()
-        base = np.broadcast_to(self._base_points, (n, m, 3)).copy()
-        us, ws, xs = [], [], []
-        for t, site, r in zip(engine.tables, engine.sites, responses, strict=True):
-            if t.drives:
-                first = len(site.child_joints) + len(site.frames)
-                block = slice(first, first + len(t.drives))
-                us.append(r.disp[:, block])
-                ws.append(r.rot[:, block])
-                xs.append(r.x[:, block])
-        if not xs:
-            return rod, base
-        u, w, x = (np.concatenate(a, axis=1) for a in (us, ws, xs))
-        v = np.broadcast_to(self._beam_points, u.shape).copy()
-        v[..., 0] -= x  # the offset from the section, beam frame (x along the span)
-        a, b = rodrigues_terms(dot3(w, w)[..., None])
-        wv = cross3(w, v)
-        moved = u + a * wv + b * cross3(w, wv)  # beam frame
-        # jRb · moved, column by column (cheaper than einsum for 3 × 3).
-        jRb = self._jRb
-        carried = self._joint_points + jRb[:, :, 0] * moved[..., 0:1]
-        carried += jRb[:, :, 1] * moved[..., 1:2] + jRb[:, :, 2] * moved[..., 2:3]
-        rods, bases = self._slots
-        if rods[0].size:
-            rod[:, rods[1]] = carried[:, rods[0]]
-        if bases[0].size:
-            base[:, bases[1]] = carried[:, bases[0]]
+        rod, base = np.empty((n, m, 3)), np.empty((n, m, 3))
+        _drives.points(
+            _contiguous(responses), self._slots, self._geometry, self._table.fixed, rod, base
+        )
         return rod, base
 
     def turns(
@@ -185,47 +157,40 @@ class Drives:
         arm all but gone) under (:data:`LOST`, joint): that pose's turn is a placeholder
         zero and the pose is refused, not the batch.
         """
-        case = self.case
-        out = {c.joint_id: -forces.torque[:, k] / c.k for k, c in enumerate(case.compliances)}
-        if not case.cylinders:
-            return out
-        rod, base = self.points(responses)
+        case, table = self.case, self._table
+        n, m = liMi.shape[0], table.m
+        theta, lost = np.empty((m, n)), np.empty((m, n), dtype=bool)
+        compliant = np.empty((table.mc, n))
         sites = self.engine.joint_site
-        # The driven joint's frame in its parent's, on the bent parent link, (n, m, 4, 4).
-        place = np.stack(
+        _drives.turns(
+            _contiguous(responses),
+            self._slots,
+            self._geometry,
+            table.fixed,
+            np.ascontiguousarray(liMi, dtype=float),
+            table.joints,
             [
-                liMi[:, c.joint_id]
+                None
                 if c.joint_id not in sites
-                else transforms[sites[c.joint_id]] @ liMi[:, c.joint_id]
+                else np.ascontiguousarray(transforms[sites[c.joint_id]])
                 for c in case.cylinders
             ],
-            axis=1,
+            table.axes,
+            np.ascontiguousarray(forces.force, dtype=float),
+            np.ascontiguousarray(forces.rigid_length, dtype=float),
+            np.ascontiguousarray(forces.dead, dtype=bool),
+            self._stiffness,
+            np.ascontiguousarray(forces.torque, dtype=float),
+            self._k,
+            theta,
+            lost,
+            compliant,
         )
-        required = forces.rigid_length - forces.force / self._stiffness
-        axis = case.cylinder_axes
-        # The rod end turned by θ about the axis (Rodrigues): along + cos θ · normal +
-        # sin θ · a × normal; the chord from the base is fixed + cos θ · normal + sin θ ·
-        # side with normal ⊥ side and |normal| = |side|, so ℓ² = C + P cos θ + Q sin θ.
-        along = dot3(rod, axis)[..., None] * axis
-        parts = place[..., :3, :3] @ np.stack([rod - along, cross3(axis, rod), along], axis=-1)
-        normal, side = parts[..., 0], parts[..., 1]
-        fixed = parts[..., 2] + place[..., :3, 3] - base
-        big_c = dot3(fixed, fixed) + dot3(normal, normal)
-        p, q = 2.0 * dot3(fixed, normal), 2.0 * dot3(fixed, side)
-        phi = np.arctan2(q, p)
-        # Of the two roots φ ± α, the one near θ = 0 (ℓ(0) is within the bending of the
-        # required length).
-        alpha = np.arccos((required * required - big_c) / np.hypot(p, q))
-        theta = phi - np.where(phi >= 0.0, alpha, -alpha)
-        # Out of reach where all is finite: a force so large the cylinder cannot give
-        # that far. Non-finite bending is refused later, as no finite deflection.
-        lost = np.isnan(theta) & np.isfinite(big_c) & np.isfinite(required)
-        # A cylinder at dead centre or out of reach holds nothing: its pose is refused.
-        theta = np.where(lost | forces.dead, 0.0, theta)
+        out = {c.joint_id: compliant[k] for k, c in enumerate(case.compliances)}
         for k, c in enumerate(case.cylinders):
-            out[c.joint_id] = theta[:, k]
-            transforms[(TURN, c.joint_id)] = theta[:, k]
-            transforms[(LOST, c.joint_id)] = lost[:, k]
+            out[c.joint_id] = theta[k]
+            transforms[(TURN, c.joint_id)] = theta[k]
+            transforms[(LOST, c.joint_id)] = lost[k]
         return out
 
     def refusal(self, state: BatchState, i: int, pose: int) -> LoadError | None:
@@ -287,21 +252,34 @@ class Drives:
                 bent child); ``None``: on the rigid boom.
             responses: the links' responses the chain was composed from.
         """
-        case = self.case
+        case, table = self.case, self._table
         if not (case.cylinders or case.compliances):
             return None
         if chain is None:
             return rigid_drive_forces(case, liMi, wrench)
-        oD = chain[1]
-        rods, bases = self.points(responses)
-        direction = np.zeros(rods.shape)
-        for c, cyl in enumerate(case.cylinders):
-            # The base in the driven joint's frame: through the parent joint's.
-            rel = _relative(oD, cyl.joint_id, cyl.parent_joint)
-            local = np.einsum("nij,nj->ni", rel[:, :3, :3], bases[:, c]) + rel[:, :3, 3]
-            chord = rods[:, c] - local
-            direction[:, c] = chord / np.sqrt(dot3(chord, chord))[:, None]
-        return drive_forces(case, wrench, direction, rods, rigid_cylinders(case, liMi)[1])
+        n, m = wrench.shape[0], table.m
+        direction, rod, length = np.empty((n, m, 3)), np.empty((n, m, 3)), np.empty((n, m))
+        out = table.outputs(n)
+        _drives.bent(
+            np.ascontiguousarray(wrench, dtype=float),
+            table.axes,
+            table.joints,
+            table.compliant,
+            table.subspaces,
+            _DEAD_CENTRE,
+            _contiguous(responses),
+            self._slots,
+            self._geometry,
+            table.fixed,
+            np.ascontiguousarray(chain[1], dtype=float),
+            table.parents,
+            np.ascontiguousarray(liMi, dtype=float),
+            direction,
+            rod,
+            length,
+            *out,
+        )
+        return table.forces(direction, rod, length, out)
 
     def report(self, ev: Evaluation) -> tuple[np.ndarray, ...]:
         """Cylinder forces, deflected lengths and stroke changes (n, m), joint turns (n, nv).
@@ -314,24 +292,32 @@ class Drives:
         engine = self.engine
         n = ev.q.shape[0]
         m = len(self.case.cylinders)
-        turns = np.zeros((n, engine.nv))
-        codes = np.zeros((n, m), dtype=np.int8)
         if ev.drives is None:
             zero = np.zeros((n, m))
-            return zero, zero, zero, turns, zero, codes
+            codes = np.full((n, m), HELD, dtype=np.int8)
+            return zero, zero, zero, np.zeros((n, engine.nv)), zero, codes
+        turns = np.empty((n, engine.nv))
+        codes = np.empty((n, m), dtype=np.int8)
+        drives = ev.drives
         transforms = ev.chain[0]
-        for c, cyl in enumerate(self.case.cylinders):
-            lost = transforms.get((LOST, cyl.joint_id))
-            if lost is not None:
-                codes[:, c] = np.where(lost, OUT_OF_REACH, HELD)
-        codes[ev.drives.dead] = DEAD_CENTRE
-        stroke = -ev.drives.force / self._stiffness
-        length = ev.drives.rigid_length + stroke
-        for c, comp in enumerate(self.case.compliances):
-            turns[:, engine.column[comp.joint_id]] = -ev.drives.torque[:, c] / comp.k
-        for cyl in self.case.cylinders:
-            turns[:, engine.column[cyl.joint_id]] = ev.chain[0][(TURN, cyl.joint_id)]
-        return ev.drives.force, length, stroke, turns, ev.drives.lever, codes
+        length, stroke = np.empty((n, m)), np.empty((n, m))
+        _drives.report(
+            np.ascontiguousarray(drives.force, dtype=float),
+            np.ascontiguousarray(drives.rigid_length, dtype=float),
+            np.ascontiguousarray(drives.dead, dtype=bool),
+            self._stiffness,
+            [np.ascontiguousarray(transforms[(TURN, c.joint_id)]) for c in self.case.cylinders],
+            [_flags(transforms.get((LOST, c.joint_id))) for c in self.case.cylinders],
+            np.ascontiguousarray(drives.torque, dtype=float),
+            self._k,
+            self._cylinder_column,
+            self._compliant_column,
+            length,
+            stroke,
+            turns,
+            codes,
+        )
+        return drives.force, length, stroke, turns, drives.lever, codes
 
     def cylinder_states(self, state: BatchState, i: int) -> tuple[CylinderState, ...]:
         """Pose ``i``'s cylinders."""
@@ -361,3 +347,20 @@ class Drives:
             )
             for c in self.case.compliances
         )
+
+
+def _contiguous(responses: Sequence[Response]) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """The links' responses as the kernels read them: C-contiguous float arrays."""
+    return [
+        (
+            np.ascontiguousarray(r.x, dtype=float),
+            np.ascontiguousarray(r.disp, dtype=float),
+            np.ascontiguousarray(r.rot, dtype=float),
+        )
+        for r in responses
+    ]
+
+
+def _flags(lost: np.ndarray | None) -> np.ndarray | None:
+    """Where a cylinder is out of reach, as the kernels read it (``None``: nowhere)."""
+    return None if lost is None else np.ascontiguousarray(lost, dtype=bool)

@@ -21,9 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from boomkit import _drives
 from boomkit.beam import BeamStiffness, CantileverLoad
 from boomkit.errors import LoadError
-from boomkit.kinematics import cross3, dot3, motion_subspaces
+from boomkit.kernels import checked
+from boomkit.kinematics import cross3, motion_subspaces
 from boomkit.loads import (
     Context,
     ForcePerLength,
@@ -35,6 +37,8 @@ from boomkit.loads import (
 )
 from boomkit.model import BeamSpec, BoomModel, FlexLink, inertia_of
 from boomkit.sections import section_model
+
+checked("_drives")  # built, and from this source
 
 __all__ = [
     "DriveForces",
@@ -530,6 +534,61 @@ class DriveForces:
     dead: np.ndarray
 
 
+def _drive_table(case: LoadCase) -> _DriveTable:
+    """What the drive kernels read of ``case`` (worked out once, kept on the case)."""
+    table = case.__dict__.get("_drive_table")
+    if table is None:
+        table = case.__dict__["_drive_table"] = _DriveTable(case)
+    return table
+
+
+class _DriveTable:
+    """The drives' constants as the kernels (boomkit/_drives.c) read them."""
+
+    def __init__(self, case: LoadCase) -> None:
+        cylinders, compliances = case.cylinders, case.compliances
+        self.m, self.mc = len(cylinders), len(compliances)
+        self.axes = np.ascontiguousarray(case.cylinder_axes, dtype=float)
+        self.joints = np.array([c.joint_id for c in cylinders], dtype=np.int64)
+        self.parents = np.array([c.parent_joint for c in cylinders], dtype=np.int64)
+        self.compliant = np.array([c.joint_id for c in compliances], dtype=np.int64)
+        self.subspaces = np.ascontiguousarray(case.compliance_subspaces, dtype=float)
+        #: The rod ends (in the driven joints' frames) and bases (in their parents'), (2, m, 3).
+        self.fixed = np.array(
+            [
+                np.array([c.child_point for c in cylinders], dtype=float).reshape(-1, 3),
+                np.array([c.parent_point for c in cylinders], dtype=float).reshape(-1, 3),
+            ]
+        )
+
+    def outputs(self, n: int) -> tuple[np.ndarray, ...]:
+        """Empty force, lever (n, m), held (n, m, 6), torque (n, mc), dead (n, m) bool."""
+        m = self.m
+        return (
+            np.empty((n, m)),
+            np.empty((n, m)),
+            np.empty((n, m, 6)),
+            np.empty((n, self.mc)),
+            np.empty((n, m), dtype=bool),
+        )
+
+    def forces(
+        self, direction: np.ndarray, rod: np.ndarray, length: np.ndarray, out: tuple
+    ) -> DriveForces:
+        """The :class:`DriveForces` of the geometry and the kernel's outputs ``out``."""
+        force, lever, held, torque, dead = out
+        return DriveForces(
+            force=force,
+            direction=direction,
+            rod=rod,
+            lever=lever,
+            wrench=held,
+            torque=torque,
+            rigid_length=length,
+            dead=dead,
+        )
+
+
 def drive_forces(
     case: LoadCase,
     wrench: np.ndarray,
@@ -538,6 +597,12 @@ def drive_forces(
     rigid_length: np.ndarray,
 ) -> DriveForces:
     """The drives' forces from the joint wrenches and the cylinders' geometry.
+
+    For every cylinder (axis a, rod end B, direction d) the lever arm is
+    d · (a × B) [m] and F = (a · n_j) / lever, n_j the moment of its joint's wrench; it
+    pushes its joint's subtree with (F d, B × F d). A compliant joint holds S · w, S its
+    motion subspace and w its joint's wrench. One kernel call (boomkit/_drives.c
+    ``forces``) for every pose.
 
     Args:
         case: the load case.
@@ -548,57 +613,70 @@ def drive_forces(
         rod: its rod end in that frame [m], (n, m, 3).
         rigid_length: its length on the rigid boom [m], (n, m) (carried along).
 
-    A cylinder with no lever arm at a pose (it points through its joint) carries a
-    placeholder zero force there and is flagged in :attr:`DriveForces.dead`: the pose
-    is refused, not the batch.
+    A cylinder with no lever arm at a pose (|lever| < 1e-3 of its length, or NaN: it
+    points through its joint) carries a placeholder zero force there and is flagged in
+    :attr:`DriveForces.dead`: the pose is refused, not the batch.
     """
-    n = wrench.shape[0]
-    m = len(case.cylinders)
-    ids = [c.joint_id for c in case.cylinders]
-    lever = dot3(direction, cross3(case.cylinder_axes[None], rod))
-    # NaN too: a cylinder whose two ends meet has no direction.
-    weak = ~(np.abs(lever) >= _DEAD_CENTRE * rigid_length)
-    torque = dot3(wrench[:, ids, 3:], case.cylinder_axes[None])
-    # One pose at dead centre is refused on its own (finite placeholders), not the batch.
-    force = np.where(weak, 0.0, torque / np.where(weak, 1.0, lever))
-    push = force[..., None] * direction
-    held = np.concatenate([push, cross3(rod, push)], axis=-1).reshape(n, m, 6)
-    cids = [c.joint_id for c in case.compliances]
-    return DriveForces(
-        force=force,
-        direction=direction,
-        rod=rod,
-        lever=lever,
-        wrench=held,
-        torque=(wrench[:, cids] * case.compliance_subspaces[None]).sum(-1),
-        rigid_length=rigid_length,
-        dead=weak,
+    table = _drive_table(case)
+    direction = np.ascontiguousarray(direction, dtype=float)
+    rod = np.ascontiguousarray(rod, dtype=float)
+    rigid_length = np.ascontiguousarray(rigid_length, dtype=float)
+    out = table.outputs(wrench.shape[0])
+    _drives.forces(
+        np.ascontiguousarray(wrench, dtype=float),
+        table.axes,
+        table.joints,
+        table.compliant,
+        table.subspaces,
+        _DEAD_CENTRE,
+        direction,
+        rod,
+        rigid_length,
+        *out,
     )
+    return table.forces(direction, rod, rigid_length, out)
 
 
 def rigid_drive_forces(case: LoadCase, liMi: np.ndarray, wrench: np.ndarray) -> DriveForces:
-    """:func:`drive_forces` with the cylinders on the rigid geometry ``liMi``."""
-    direction, length = rigid_cylinders(case, liMi)
-    rod = np.broadcast_to(
-        np.array([c.child_point for c in case.cylinders]).reshape(-1, 3), direction.shape
+    """:func:`drive_forces` with the cylinders on the rigid geometry ``liMi``.
+
+    :func:`rigid_cylinders` and :func:`drive_forces` in one kernel call
+    (boomkit/_drives.c ``rigid``).
+    """
+    table = _drive_table(case)
+    n, m = wrench.shape[0], table.m
+    direction, rod, length = np.empty((n, m, 3)), np.empty((n, m, 3)), np.empty((n, m))
+    out = table.outputs(n)
+    _drives.rigid(
+        np.ascontiguousarray(wrench, dtype=float),
+        table.axes,
+        table.joints,
+        table.compliant,
+        table.subspaces,
+        _DEAD_CENTRE,
+        np.ascontiguousarray(liMi, dtype=float),
+        table.fixed,
+        direction,
+        rod,
+        length,
+        *out,
     )
-    return drive_forces(case, wrench, direction, rod, length)
+    return table.forces(direction, rod, length, out)
 
 
 def rigid_cylinders(case: LoadCase, liMi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Each cylinder's direction in its joint's frame (n, m, 3) and length [m] (n, m), rigid."""
-    place = liMi[:, [c.joint_id for c in case.cylinders]]
-    rods = np.array([c.child_point for c in case.cylinders]).reshape(-1, 3)
-    bases = np.array([c.parent_point for c in case.cylinders]).reshape(-1, 3)
-    rot = place[..., :3, :3]
-    # Column by column (cheaper than einsum for 3 × 3): R · rod, then Rᵀ d.
-    chord = rot[..., 0] * rods[:, 0:1] + rot[..., 1] * rods[:, 1:2] + rot[..., 2] * rods[:, 2:3]
-    chord += place[..., :3, 3] - bases
-    length = np.sqrt(dot3(chord, chord))
-    unit = chord / length[..., None]
-    # Back into the driven joint's frame: d_c = Rᵀ d_p.
-    direction = rot[..., 0, :] * unit[..., 0:1] + rot[..., 1, :] * unit[..., 1:2]
-    direction += rot[..., 2, :] * unit[..., 2:3]
+    """Each cylinder's direction in its joint's frame (n, m, 3) and length [m] (n, m), rigid.
+
+    The chord from the base A (parent joint's frame) to the rod end B placed by the
+    driven joint's liMi = (R, t): c = R B + t − A, ℓ = |c|, d = Rᵀ c / ℓ (one kernel
+    call, boomkit/_drives.c ``cylinders``).
+    """
+    table = _drive_table(case)
+    n = liMi.shape[0]
+    direction, length = np.empty((n, table.m, 3)), np.empty((n, table.m))
+    _drives.cylinders(
+        np.ascontiguousarray(liMi, dtype=float), table.joints, table.fixed, direction, length
+    )
     return direction, length
 
 
