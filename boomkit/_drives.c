@@ -13,7 +13,8 @@
  *       and the link's jRb (3 x 3, row-major);
  *   fixed (2, m, 3): every cylinder's rod end (in its driven joint's frame) and base (in
  *       its parent joint's) on the rigid links, where no attachment rides.
- * A response is the (x (n, s), disp (n, s, 3), rot (n, s, 3)) of one link, beam frame.
+ * A response is the (x (n, s), disp (n, s, 3), rot (n, s, 3)) of one link, beam frame,
+ * float64 with any strides (they are views into the theory's arrays).
  */
 #include "_kernels.h"
 
@@ -52,6 +53,39 @@ static Py_ssize_t leading(const Buf *b, int ndim, const char *name) {
         return -1;
     }
     return b->view.shape[0];
+}
+
+/* Take obj as a strided buffer of float64 with ndim dimensions (any strides: the
+ * links' responses and section transforms are views into larger arrays). */
+static int take_strided(PyObject *obj, Buf *b, int ndim, const char *name) {
+    b->held = 0;
+    if (PyObject_GetBuffer(obj, &b->view, PyBUF_STRIDED_RO | PyBUF_FORMAT) < 0) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_TypeError, "%s: expected a float64 array", name);
+        return -1;
+    }
+    b->held = 1;
+    const char *f = b->view.format ? b->view.format : "B";
+    if (*f == '<' || *f == '=' || *f == '@') f++;
+    if (b->view.itemsize != 8 || strcmp(f, "d") != 0) {
+        PyErr_Format(PyExc_TypeError, "%s: expected float64 items, got format '%s'", name, f);
+        return -1;
+    }
+    if (b->view.ndim != ndim) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %d dimensions, got %d", name, ndim,
+                     b->view.ndim);
+        return -1;
+    }
+    return 0;
+}
+
+/* The item at index (i, j, k) of a strided buffer (unused trailing indices 0). */
+static inline double at3(const Buf *b, Py_ssize_t i, Py_ssize_t j, Py_ssize_t k) {
+    const Py_ssize_t *st = b->view.strides;
+    Py_ssize_t off = i * st[0];
+    if (b->view.ndim > 1) off += j * st[1];
+    if (b->view.ndim > 2) off += k * st[2];
+    return *(const double *)((const char *)b->view.buf + off);
 }
 
 /* -- small sums --------------------------------------------------------------------- */
@@ -383,16 +417,17 @@ static int take_riding(PyObject *responses, PyObject *slots, PyObject *geometry,
         if (!lb[0].held) {
             PyObject *resp = PySequence_Fast_GET_ITEM(seq, s[0]);
             static const char *names[3] = {"response x", "response disp", "response rot"};
+            static const int dims[3] = {2, 3, 3};
             for (int j = 0; j < 3; j++) {
                 PyObject *item = PySequence_GetItem(resp, j);
                 if (!item) goto done;
-                const int bad = take(item, &lb[j], 0, 0, -1, names[j]);
+                const int bad = take_strided(item, &lb[j], dims[j], names[j]);
                 Py_DECREF(item);
                 if (bad < 0) goto done;
             }
-            if (leading(&lb[0], 2, "response x") < 0) goto done;
-            if (lb[0].view.shape[0] != n || ITEMS(lb[1]) != 3 * ITEMS(lb[0]) ||
-                ITEMS(lb[2]) != 3 * ITEMS(lb[0])) {
+            const Py_ssize_t *x = lb[0].view.shape, *u = lb[1].view.shape, *w = lb[2].view.shape;
+            if (x[0] != n || u[0] != n || w[0] != n || u[1] != x[1] || w[1] != x[1] || u[2] != 3 ||
+                w[2] != 3) {
                 PyErr_SetString(PyExc_ValueError,
                                 "responses: expected x (n, s), disp and rot (n, s, 3)");
                 goto done;
@@ -422,8 +457,12 @@ static void carry(const Riding *r, Py_ssize_t i, double *rod, double *base) {
     for (Py_ssize_t a = 0; a < r->count; a++) {
         const long long *s = r->slots + 4 * a;
         const Buf *lb = r->bufs + 3 * s[0];
-        const Py_ssize_t at = i * r->sites[s[0]] + s[1];
-        const double x = D(lb[0])[at], *u = D(lb[1]) + 3 * at, *w = D(lb[2]) + 3 * at;
+        const Py_ssize_t site = s[1];
+        const double x = at3(&lb[0], i, site, 0);
+        const double u[3] = {at3(&lb[1], i, site, 0), at3(&lb[1], i, site, 1),
+                             at3(&lb[1], i, site, 2)};
+        const double w[3] = {at3(&lb[2], i, site, 0), at3(&lb[2], i, site, 1),
+                             at3(&lb[2], i, site, 2)};
         const double *g = r->geometry + 15 * a, *jp = g + 3, *jRb = g + 6;
         const double v[3] = {g[0] - x, g[1], g[2]};
         const double t2 = dot3(w, w);
@@ -552,7 +591,14 @@ static PyObject *turns(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
     }
     for (; taken_sections < m; taken_sections++) {
         PyObject *item = PySequence_Fast_GET_ITEM(seq, taken_sections);
-        if (item != Py_None && take(item, &sb[taken_sections], 0, 0, 16 * n, "sections") < 0) {
+        if (item == Py_None) continue;
+        Buf *t = &sb[taken_sections];
+        if (take_strided(item, t, 3, "sections") < 0) {
+            taken_sections++;
+            goto done;
+        }
+        if (t->view.shape[0] != n || t->view.shape[1] != 4 || t->view.shape[2] != 4) {
+            PyErr_SetString(PyExc_ValueError, "sections: expected (n, 4, 4) transforms");
             taken_sections++;
             goto done;
         }
@@ -575,9 +621,11 @@ static PyObject *turns(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
         for (Py_ssize_t c = 0; c < m; c++) {
             const double *li = liMi + (i * nj + joints[c]) * 16, *a = axes + 3 * c;
             double place[16];
-            if (sb[c].held)
-                compose44(D(sb[c]) + 16 * i, li, place);
-            else
+            if (sb[c].held) {
+                double section[16];
+                for (int e = 0; e < 16; e++) section[e] = at3(&sb[c], i, e / 4, e % 4);
+                compose44(section, li, place);
+            } else
                 memcpy(place, li, sizeof place);
             const double *B = rod + 3 * c, *A = base + 3 * c;
             const double ab = dot3(B, a);

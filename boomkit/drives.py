@@ -133,9 +133,7 @@ class Drives:
         m = len(self.case.cylinders)
         n = responses[0].x.shape[0] if responses else 0
         rod, base = np.empty((n, m, 3)), np.empty((n, m, 3))
-        _drives.points(
-            _contiguous(responses), self._slots, self._geometry, self._table.fixed, rod, base
-        )
+        _drives.points(responses, self._slots, self._geometry, self._table.fixed, rod, base)
         return rod, base
 
     def turns(
@@ -163,16 +161,14 @@ class Drives:
         compliant = np.empty((table.mc, n))
         sites = self.engine.joint_site
         _drives.turns(
-            _contiguous(responses),
+            responses,
             self._slots,
             self._geometry,
             table.fixed,
             np.ascontiguousarray(liMi, dtype=float),
             table.joints,
             [
-                None
-                if c.joint_id not in sites
-                else np.ascontiguousarray(transforms[sites[c.joint_id]])
+                None if c.joint_id not in sites else transforms[sites[c.joint_id]]
                 for c in case.cylinders
             ],
             table.axes,
@@ -188,8 +184,7 @@ class Drives:
         )
         out = {c.joint_id: compliant[k] for k, c in enumerate(case.compliances)}
         for k, c in enumerate(case.cylinders):
-            out[c.joint_id] = theta[k]
-            transforms[(TURN, c.joint_id)] = theta[k]
+            out[c.joint_id] = transforms[(TURN, c.joint_id)] = theta[k]
             transforms[(LOST, c.joint_id)] = lost[k]
         return out
 
@@ -267,7 +262,7 @@ class Drives:
             table.compliant,
             table.subspaces,
             _DEAD_CENTRE,
-            _contiguous(responses),
+            responses,
             self._slots,
             self._geometry,
             table.fixed,
@@ -347,18 +342,6 @@ class Drives:
             )
             for c in self.case.compliances
         )
-
-
-def _contiguous(responses: Sequence[Response]) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """The links' responses as the kernels read them: C-contiguous float arrays."""
-    return [
-        (
-            np.ascontiguousarray(r.x, dtype=float),
-            np.ascontiguousarray(r.disp, dtype=float),
-            np.ascontiguousarray(r.rot, dtype=float),
-        )
-        for r in responses
-    ]
 
 
 def _flags(lost: np.ndarray | None) -> np.ndarray | None:

@@ -577,7 +577,9 @@ class _DriveTable:
     ) -> DriveForces:
         """The :class:`DriveForces` of the geometry and the kernel's outputs ``out``."""
         force, lever, held, torque, dead = out
-        return DriveForces(
+        drives = object.__new__(DriveForces)
+        # Frozen, and shaped by construction: filled without __init__'s eight __setattr__s.
+        drives.__dict__.update(
             force=force,
             direction=direction,
             rod=rod,
@@ -587,6 +589,7 @@ class _DriveTable:
             rigid_length=length,
             dead=dead,
         )
+        return drives
 
 
 def drive_forces(
