@@ -7,7 +7,8 @@ loaded onto both links by :func:`~boomkit.statics.beam_loads`), and the joint tu
 until the cylinder, from its base riding on the bent parent link to its rod end riding
 on the bent child link, is as long as its force leaves it: ℓ₀ − F/K (K = ∞ for a rigid
 cylinder). A ``<compliance>`` turns its joint by −τ/k. :class:`Drives` holds what one
-engine needs for that: where every attachment rides, the turns, what is reported.
+engine needs for that: where every attachment rides, the turns, what is reported. The
+sums are compiled (boomkit/_drives.c), one kernel call per stage for any number of poses.
 
 Signs: F is compression positive (a compressed cylinder pushes its rod end away from
 its base, along d = (B − A)/|B − A|); τ is the holding torque about the joint axis a
@@ -153,7 +154,9 @@ class Drives:
         frame. The cylinders' turns are also kept in ``transforms`` under (:data:`TURN`,
         joint), and where a cylinder cannot reach the length its force needs (its lever
         arm all but gone) under (:data:`LOST`, joint): that pose's turn is a placeholder
-        zero and the pose is refused, not the batch.
+        zero and the pose is refused, not the batch. One kernel call (boomkit/_drives.c
+        ``turns``) carries the attachments and solves every joint and pose; each joint's
+        turns are a contiguous (n,) row.
         """
         case, table = self.case, self._table
         n, m = liMi.shape[0], table.m
@@ -239,6 +242,11 @@ class Drives:
     ) -> DriveForces | None:
         """The drives' forces from the joint wrenches; ``None`` for a boom without drives.
 
+        On a chain, one kernel call (boomkit/_drives.c ``bent``): the attachments carried,
+        the base brought into the driven joint's frame through the deflected joints
+        (oD_i⁻¹ oD_p), the direction of the chord, and the forces as
+        :func:`~boomkit.statics.drive_forces` with the rigid lengths.
+
         Args:
             wrench: the joint wrenches (RNEA), (n, joints, 6).
             liMi: the rigid joint placements, (n, joints, 4, 4).
@@ -282,7 +290,7 @@ class Drives:
         The length is ℓ₀ − F/K: the joint turned until the cylinder between the bent
         links is that long (:meth:`turns`, exactly). Then the cylinders' lever arms [m]
         and why each cannot hold its pose (:data:`HELD`, :data:`DEAD_CENTRE`,
-        :data:`OUT_OF_REACH`), (n, m).
+        :data:`OUT_OF_REACH`), (n, m). One kernel call (boomkit/_drives.c ``report``).
         """
         engine = self.engine
         n = ev.q.shape[0]
