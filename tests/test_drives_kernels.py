@@ -459,3 +459,19 @@ def test_bad_input_raises_type_or_value_errors(setup):
         j = engine.case.cylinders[0].joint_id
         changed[(TURN, j)] = changed[(TURN, j)].astype(np.float32)
         drive.report(type(ev)(**{**ev.__dict__, "chain": (changed, *ev.chain[1:])}))
+
+
+def test_no_poses_give_empty_answers(setup):
+    _, engine, ev = setup
+    none = slice(0, 0)
+    liMi, wrench = ev.liMi[none], ev.wrench[none]
+    responses = [type(r)(*(a[none] for a in r)) for r in ev.responses]
+    m, mc = len(engine.case.cylinders), len(engine.case.compliances)
+    rigid = engine.drive.forces(wrench, liMi)
+    assert rigid.force.shape == (0, m) and rigid.torque.shape == (0, mc)
+    chain = (dict(ev.chain[0]), ev.chain[1][none], *ev.chain[2:])
+    assert engine.drive.forces(wrench, liMi, chain, responses).direction.shape == (0, m, 3)
+    assert engine.drive.points(responses)[0].shape == (0, m, 3)
+    transforms = {k: v[none] for k, v in ev.chain[0].items()}
+    turns = engine.drive.turns(responses, liMi, transforms, rigid)
+    assert all(t.shape == (0,) for t in turns.values()) and len(turns) == m + mc
