@@ -15,7 +15,7 @@ top of that (:meth:`Engine.compose`).
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,7 +46,7 @@ from boomkit.statics import (
 )
 from boomkit.stress import links_stress, stressed
 from boomkit.theories import DEFAULT_THEORY, Chain, Evaluation, Response, Theory, theory_named
-from boomkit.threads import one_blas_thread
+from boomkit.threads import BATCH, one_blas_thread
 
 checked("_chain")  # built, and from this source
 
@@ -141,18 +141,24 @@ class _RidePlan:
 
 
 @contextmanager
-def _evaluating(q: np.ndarray) -> Iterator[None]:
+def _batch_guard(poses: int) -> Iterator[None]:
+    """:func:`_evaluating` of a batch: numpy's warnings off, and one BLAS thread."""
+    with one_blas_thread(poses), np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        yield
+
+
+def _evaluating(q: np.ndarray) -> AbstractContextManager[object]:
     """What every evaluation of poses ``q`` runs under.
 
     A link absurdly soft overflows; the result is then refused as implausible (not a
     finite deflection), so numpy's own warnings would only add noise. A batch's small
-    products run on one BLAS thread (:mod:`boomkit.threads`).
+    products run on one BLAS thread (:mod:`boomkit.threads`); a few poses never need
+    that, and take numpy's guard alone (a control loop's cycle, cheaper by microseconds).
     """
-    with (
-        one_blas_thread(q.shape[0] if q.ndim else 0),
-        np.errstate(over="ignore", invalid="ignore", divide="ignore"),
-    ):
-        yield
+    poses = q.shape[0] if q.ndim else 0
+    if poses < BATCH:
+        return np.errstate(over="ignore", invalid="ignore", divide="ignore")
+    return _batch_guard(poses)
 
 
 class Engine:
