@@ -38,3 +38,12 @@ def frame_errors(
     e_o: np.ndarray,
     e_o_norm: np.ndarray,
 ) -> None: ...
+def measures(
+    endpoint_rigid: np.ndarray,
+    endpoint_deflected: np.ndarray,
+    tip_rotation_vector: np.ndarray,
+    spans: np.ndarray,
+    deviation: np.ndarray,
+    largest_rotation: np.ndarray,
+    boom_length: np.ndarray,
+) -> None: ...

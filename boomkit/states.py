@@ -12,8 +12,8 @@ from functools import cached_property
 
 import numpy as np
 
+from boomkit import _kernels
 from boomkit.beam import BeamStiffness, CantileverLoad
-from boomkit.kinematics import lengths
 from boomkit.model import Load
 from boomkit.statics import LinkLoads
 from boomkit.theories import DEFAULT_THEORY, THEORIES
@@ -202,39 +202,46 @@ class BatchState:
         """Deflected − rigid endpoint, base frame [m], (n, 3)."""
         return self.endpoint_deflected - self.endpoint_rigid
 
-    # The refusal of implausible poses and the warnings both read these: computed once
-    # (a state's arrays are results, not changed after it is made).
+    # The refusal of implausible poses and the warnings both read these: computed once,
+    # all three in one kernel call (a state's arrays are results, not changed after it
+    # is made).
     @cached_property
+    def _measures(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        n = self.q.shape[0]
+        deviation, rotation, length = np.empty(n), np.empty(n), np.empty(n)
+        _kernels.measures(
+            np.ascontiguousarray(self.endpoint_rigid, dtype=float),
+            np.ascontiguousarray(self.endpoint_deflected, dtype=float),
+            np.ascontiguousarray(self.tip_rotation_vector, dtype=float),
+            np.ascontiguousarray(self.spans, dtype=float),
+            deviation,
+            rotation,
+            length,
+        )
+        return deviation, rotation, length
+
+    @property
     def deviation(self) -> np.ndarray:
         """|deflected − rigid| endpoint [m], (n,)."""
-        return lengths(self.endpoint_deflected - self.endpoint_rigid, 1)
+        return self._measures[0]
 
     @property
     def slopes(self) -> np.ndarray:
         """Own luffing slopes v′ at the sensor fractions [rad], (n, nlinks, k)."""
         return self.sensor_rotation[..., 2]
 
-    @cached_property
+    @property
     def boom_length(self) -> np.ndarray:
-        """The flexible links' spans added up [m], (n,): the scale deflections are judged by."""
-        if not self.loads:
-            return np.full(self.q.shape[0], np.inf)
-        return self.spans.sum(axis=1)
+        """The flexible links' spans added up [m], (n,): the scale deflections are judged by.
 
-    @cached_property
+        Infinite for a boom with no flexible link (nothing is implausible then).
+        """
+        return self._measures[2]
+
+    @property
     def largest_rotation(self) -> np.ndarray:
-        """Largest own tip rotation of any flexible link [rad], (n,)."""
-        if not self.loads:
-            return np.zeros(self.q.shape[0])
-        rotations = lengths(self.tip_rotation_vector, 2)
-        if rotations.shape[0] < 64:
-            return rotations.max(axis=1)
-        # Link by link across the poses: the same maxima (no −0 among lengths), without
-        # a reduction of a few numbers per pose.
-        largest = rotations[:, 0]
-        for k in range(1, rotations.shape[1]):
-            largest = np.maximum(largest, rotations[:, k])
-        return largest
+        """Largest own tip rotation of any flexible link [rad], (n,); 0 with none."""
+        return self._measures[1]
 
     @property
     def dead_centre(self) -> np.ndarray:

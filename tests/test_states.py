@@ -1,0 +1,51 @@
+"""A state's measures: its deviations, largest own tip rotations and boom lengths."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from boomkit import _kernels
+
+
+def numpys(er, ed, rv, spans):
+    """The measures as numpy's norm, max and sum give them."""
+    deviation = np.sqrt(np.add.reduce((ed - er) ** 2, axis=1))
+    if rv.shape[1] == 0:
+        return deviation, np.zeros(er.shape[0]), np.full(er.shape[0], np.inf)
+    rotation = np.sqrt(np.add.reduce(rv * rv, axis=2)).max(axis=1)
+    return deviation, rotation, spans.sum(axis=1)
+
+
+def measures(er, ed, rv, spans):
+    n = er.shape[0]
+    out = np.empty(n), np.empty(n), np.empty(n)
+    _kernels.measures(er, ed, rv, spans, *out)
+    return out
+
+
+def test_measures_are_numpys_norms_maxima_and_sums_bit_for_bit():
+    """For 0–6 links and batches of 1–700 poses, NaN where a rotation is NaN."""
+    rng = np.random.default_rng(12)
+    for links in (0, 1, 3, 6):
+        for n in (1, 5, 700):
+            er, ed = rng.normal(size=(n, 3)) * 20, rng.normal(size=(n, 3)) * 20
+            rv = rng.normal(size=(n, links, 3)) * 1e-2
+            spans = rng.uniform(1.0, 12.0, (n, links))
+            if links:
+                rv[::7, -1, 1] = np.nan
+            got, want = measures(er, ed, rv, spans), numpys(er, ed, rv, spans)
+            for a, b in zip(got, want, strict=True):
+                np.testing.assert_array_equal(a.view(np.uint64), b.view(np.uint64))
+
+
+def test_the_state_reads_its_measures_from_the_kernel(boom):
+    """A state's deviation, largest rotation and boom length, as numpy computes them."""
+    rng = np.random.default_rng(13)
+    q = rng.uniform(np.maximum(boom.lower, -1.0), np.minimum(boom.upper, 1.0), (50, 4))
+    state = boom.engine().evaluate(q)
+    want = numpys(
+        state.endpoint_rigid, state.endpoint_deflected, state.tip_rotation_vector, state.spans
+    )
+    got = (state.deviation, state.largest_rotation, state.boom_length)
+    for a, b in zip(got, want, strict=True):
+        np.testing.assert_array_equal(a, b)
