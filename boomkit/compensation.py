@@ -32,6 +32,7 @@ answer does not depend on the poses that share its batch.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Protocol
 
 import numpy as np
@@ -156,10 +157,24 @@ class BatchCompensation:
         """Commanded − target [rad], (n, nv)."""
         return self.q_command - self.q_target
 
-    @property
+    @cached_property
     def residual(self) -> np.ndarray:
         """|compensated − target| [m], (n,)."""
         return lengths(self.endpoint_compensated - self.endpoint_target, axis=1)
+
+    @classmethod
+    def trusted(cls, residual: np.ndarray | None = None, **fields: object) -> BatchCompensation:
+        """Commands the compensation has made, shaped by construction: unchecked.
+
+        Args:
+            residual: :attr:`residual`, where the caller has it already.
+            **fields: every field.
+        """
+        out = object.__new__(cls)
+        out.__dict__.update(fields)  # frozen: not through __setattr__
+        if residual is not None:
+            out.__dict__["residual"] = residual
+        return out
 
 
 @dataclass(frozen=True)
@@ -641,7 +656,8 @@ def compensation_result(
     """
     _, position, _, orientation = frame_errors(p_t, r_t, p_c, r_c)
     exact = method == "exact"
-    return BatchCompensation(
+    return BatchCompensation.trusted(
+        residual=position,  # |p_t − p_c|: the bits of |p_c − p_t|
         method=method,
         q_target=q_t,
         q_command=q_c,
