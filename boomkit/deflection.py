@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from boomkit import _loads
 from boomkit.drives import Drives, turn_joint
 from boomkit.errors import PoseError
 from boomkit.kinematics import (
@@ -44,6 +45,7 @@ from boomkit.statics import (
     current_spans,
     euler_ratios,
     external_wrenches,
+    load_points,
 )
 from boomkit.stress import links_stress, stressed
 from boomkit.theories import DEFAULT_THEORY, Chain, Evaluation, Response, Theory, theory_named
@@ -269,7 +271,11 @@ class Engine:
         for k, tab in self.case.tabulated.items():
             extra = self.physics.nodes * self.tables[k].link.length
             self._fixed[k] = np.concatenate([tab.positions, extra])
+        self._fixed_links = tuple(self._fixed)
+        # A theory that keeps the base's shortening hook shortens nothing (None).
+        self._shortens = type(self.physics).shortening is not Theory.shortening
         self._influence: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
+        self._response_plans: dict[tuple[tuple[float, ...], tuple[int, ...]], tuple] = {}
         self._section_x: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
         self._plans: dict[bool, tuple] = {}
         self._counts: dict[tuple[int, tuple[float, ...], int], tuple[int, int, int, int, int]] = {}
@@ -377,6 +383,95 @@ class Engine:
         return matrix
 
     # -- the steps of an evaluation ------------------------------------------------------
+    def _response_plan(self, key: tuple[float, ...], links: tuple[int, ...]) -> tuple:
+        """What the responses kernel reads for fixed-geometry ``links``, built once.
+
+        Returns:
+            the kernel's plan (links, 6) int64 with the packed loads' columns of the
+            loads kernel's block (``responses`` in boomkit/_loads.c); its values, the
+            influence matrices then the section positions, flat; the sections in all;
+            per link the index of its sections among them; and whether the block holds
+            every link's packed loads as its matrix takes them.
+        """
+        plan = self._response_plans.get((key, links))
+        if plan is None:
+            rows: list[list[int]] = []
+            matrices: list[np.ndarray] = []
+            where: list[tuple[slice, slice]] = []
+            at = 0
+            packings = self.case.kernel.packings
+            xs = [self._sections(k, key) for k in links]
+            # The section positions follow every matrix in the values.
+            x_at = sum(self.influence(k, key).size for k in links)
+            for k, x in zip(links, xs, strict=True):
+                matrix = self.influence(k, key)
+                # Where the loads kernel's block holds what the matrix takes (a theory's
+                # couples at its nodes are not in it).
+                packing = packings[k]
+                direct = packing is not None and packing.packed[1] == matrix.shape[0]
+                u_at = packing.packed[0] if packing is not None and direct else -1
+                sizes = sum(m.size for m in matrices)
+                rows.append([u_at, matrix.shape[0], sizes, at, x.size, x_at + at])
+                matrices.append(matrix.ravel())
+                where.append((slice(None), slice(at, at + x.size)))
+                at += x.size
+            table = np.array(rows, dtype=np.int64).reshape(-1, 6)
+            plan = (
+                table,
+                np.concatenate([np.zeros(0), *matrices, *xs]),
+                at,
+                where,
+                bool(np.all(table[:, 0] >= 0)),
+            )
+            self._response_plans[(key, links)] = plan
+        return plan
+
+    def _fixed_responses(
+        self, loads: Sequence[LinkLoads], links: tuple[int, ...], key: tuple[float, ...]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[tuple[slice, slice]]]:
+        """The sections and responses of fixed-geometry ``links``: one kernel call.
+
+        Each link's packed loads (q_root, q_tip, forces, moments, ramps) times its
+        influence matrix (:meth:`influence`), taken straight from the loads kernel's
+        block where all of them are the load case's (:func:`~boomkit.statics.beam_loads`),
+        else packed here.
+
+        Returns:
+            The section positions (n, S) [m], displacements (n, S, 3) [m] and rotation
+            vectors (n, S, 3) [rad] of every link's sections, and per link the index of
+            its sections.
+        """
+        plan, values, count, where, direct = self._response_plan(key, links)
+        packed = [loads[k].__dict__.get("_packed") for k in links]
+        block = packed[0][0] if packed and packed[0] is not None else None
+        if direct and block is not None and all(p is not None and p[0] is block for p in packed):
+            u = block
+        else:
+            parts: list[np.ndarray] = []
+            columns: list[int] = []
+            for k, row in zip(links, plan, strict=True):
+                ld = loads[k]
+                n = ld.q_root.shape[0]
+                pieces = [ld.q_root, ld.q_tip, ld.forces.reshape(n, -1)]
+                pieces += [ld.moments.reshape(n, -1), ld.ramps.reshape(n, -1)]
+                size = sum(p.shape[1] for p in pieces)
+                if size != row[1]:
+                    raise ValueError(
+                        f"the loads of link '{self.tables[k].link.name}' have {size} packed "
+                        f"values; its influence matrix takes {row[1]}"
+                    )
+                columns.append(sum(p.shape[1] for p in parts))
+                parts += pieces
+            u = np.concatenate(parts, axis=1)
+            plan = plan.copy()
+            plan[:, 0] = columns
+        n = u.shape[0]
+        x = np.empty((n, count))
+        disp = np.empty((n, count, 3))
+        rot = np.empty((n, count, 3))
+        _loads.responses(u, plan, values, disp, rot, x)
+        return x, disp, rot, where
+
     def responses(
         self,
         loads: Sequence[LinkLoads],
@@ -388,6 +483,9 @@ class Engine:
     ) -> list[Response]:
         """Every link's sections and responses under its loads (or its given shape).
 
+        The links of fixed geometry respond through their influence matrices, all in one
+        kernel call (:meth:`_fixed_responses`); their responses are views of its arrays.
+
         Args:
             loads: every link's loads (the theory's couples included).
             points: how many point loads of every link the load case gives.
@@ -396,30 +494,30 @@ class Engine:
             key: the sensor fractions.
             shapes: optional per-link replacements of the beam model.
         """
-        n = spans.shape[0]
         fractions = np.asarray(key)
+        links = self._fixed_links
+        if shapes is not None:
+            links = tuple(k for k in links if shapes[k] is None)
+        if links:
+            x_all, disp_all, rot_all, where = self._fixed_responses(loads, links, key)
+            fixed = dict(zip(links, where, strict=True))
+        else:
+            fixed = {}
         out = []
+        shortens = self._shortens
         for k, (t, ld) in enumerate(zip(self.tables, loads, strict=True)):
-            shape = None if shapes is None else shapes[k]
-            L = spans[:, k]
-            if shape is None and k in self._fixed:
-                # Loads straight from the load case's table come packed already.
-                u = ld.__dict__.get("_packed")
-                if u is None:
-                    parts = [ld.q_root, ld.q_tip, ld.forces.reshape(n, -1)]
-                    parts.append(ld.moments.reshape(n, -1))
-                    if ld.ramps.shape[1]:
-                        parts.append(ld.ramps.reshape(n, -1))
-                    u = np.concatenate(parts, axis=1)
-                flat = u @ self.influence(k, key)
-                half = flat.shape[1] // 2
-                x = self._sections(k, key)[None].repeat(n, 0)
-                disp, rot = flat[:, :half].reshape(n, -1, 3), flat[:, half:].reshape(n, -1, 3)
-                shortening = self.physics.shortening(self, k, key, x, L, rot, fixed=True)
-                if shortening is not None:
-                    disp[..., 0] -= shortening
+            at = fixed.get(k)
+            if at is not None:
+                x, disp, rot = x_all[at], disp_all[at], rot_all[at]
+                if shortens:
+                    L = spans[:, k]
+                    shortening = self.physics.shortening(self, k, key, x, L, rot, fixed=True)
+                    if shortening is not None:
+                        disp[..., 0] -= shortening
                 out.append(Response(x, disp, rot))
                 continue
+            L = spans[:, k]
+            shape = None if shapes is None else shapes[k]
             x = self._site_x(k, liMi, L, fractions, ld.positions[:, : points[k]])
             if shape is None:
                 disp, rot = t.stiffness.response_batch(
@@ -669,10 +767,7 @@ class Engine:
         drives = self.drives(wrench, liMi)
         loads: Sequence[LinkLoads] = beam_loads(case, liMi, oMi, wrench, spans, drives)
         # The point loads the load case gives: the cylinders' forces come after them.
-        points = [
-            ld.positions.shape[1] - t.inputs.drives
-            for ld, t in zip(loads, case.tables, strict=True)
-        ]
+        points = load_points(case, loads)
         key = tuple(float(f) for f in sensor_fractions)
         loads = self.physics.prepare(loads, spans)
         responses = self.responses(loads, points, spans, liMi, key, shapes)

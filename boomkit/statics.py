@@ -21,8 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from boomkit import _loads
 from boomkit.beam import BeamStiffness, CantileverLoad
 from boomkit.errors import LoadError
+from boomkit.kernels import checked
 from boomkit.kinematics import cross3, dot3, motion_subspaces
 from boomkit.loads import (
     Context,
@@ -36,6 +38,8 @@ from boomkit.loads import (
 from boomkit.model import BeamSpec, BoomModel, FlexLink, inertia_of
 from boomkit.sections import section_model
 
+checked("_loads")  # built, and from this source
+
 __all__ = [
     "DriveForces",
     "LinkLoads",
@@ -47,8 +51,9 @@ __all__ = [
     "drive_forces",
     "external_wrenches",
     "line_load",
+    "load_inputs",
+    "load_points",
     "outboard",
-    "per_length",
     "rigid_cylinders",
     "rigid_drive_forces",
 ]
@@ -363,6 +368,13 @@ class LoadCase:
             if t.link.telescopic is None and not prismatic & set(t.child_joints):
                 origins = [np.array(model.jointPlacements[c].translation) for c in t.child_joints]
                 self.tabulated[k] = _Tabulated(t, np.array(origins).reshape(-1, 3))
+        #: What the loads kernels (boomkit/_loads.c) read of this case.
+        self.kernel = _KernelTables(self)
+        #: Every link's span when fixed (the telescopic ones' are replaced per pose) [m].
+        self.fixed_spans = np.array([t.link.length for t in self.tables], dtype=float)
+        self.telescopic = tuple(
+            (k, t.link) for k, t in enumerate(self.tables) if t.link.telescopic is not None
+        )
 
     @property
     def gravity(self) -> np.ndarray:
@@ -639,13 +651,9 @@ def current_spans(case: LoadCase, liMi: np.ndarray) -> np.ndarray:
     Raises:
         LoadError: a telescopic span collapses.
     """
-    n = liMi.shape[0]
-    out = np.empty((n, len(case.tables)))
-    for k, t in enumerate(case.tables):
-        link = t.link
-        if link.telescopic is None:
-            out[:, k] = link.length
-            continue
+    out = np.empty((liMi.shape[0], case.fixed_spans.size))
+    out[:] = case.fixed_spans
+    for k, link in case.telescopic:
         span = liMi[:, link.telescopic, :3, 3] @ link.axis
         if np.any(span <= 1e-6):
             raise LoadError(
@@ -656,51 +664,32 @@ def current_spans(case: LoadCase, liMi: np.ndarray) -> np.ndarray:
     return out
 
 
-def per_length(table: LinkTable, rotation: np.ndarray, force: ForcePerLength) -> np.ndarray:
-    """A force per length on a link [N/m] in its joint frame, (n, 3).
+def _line_row(link: FlexLink, force: ForcePerLength) -> list[float]:
+    """A force per length as the kernels read it (``LINE`` in boomkit/_loads.c).
 
-    ``rotation`` is the link joint's orientation (n, 3, 3). A ``normal`` force (a
-    pressure on the link's side) acts with its part normal to the span only.
+    The base-frame vector v, the span axis e in the joint frame, whether only the part
+    of v normal to the span acts, and the scale s: in the joint frame (rotation R) it
+    is s Rᵀ v, or s Rᵀ (v − (a·v) a) with a = R e for a normal one (a pressure on the
+    link's side) [N/m].
     """
-    v = np.asarray(force.vector, dtype=float)
-    if force.normal:
-        axis = rotation @ table.link.axis
-        v = v - (axis @ v)[:, None] * axis
-    else:
-        v = np.broadcast_to(v, (rotation.shape[0], 3))
-    return np.einsum("nki,nk->ni", rotation, v) * force.scale
-
-
-def _line_force(table: LinkTable, rotation: np.ndarray) -> np.ndarray:
-    """The sum of a link's forces per length [N/m], joint frame, (n, 3)."""
-    out = np.zeros((rotation.shape[0], 3))
-    for i, force in enumerate(table.line_forces):
-        q = per_length(table, rotation, force)
-        out = q if i == 0 else out + q
-    return out
+    return [*np.asarray(force.vector, dtype=float), *link.axis, float(force.normal), force.scale]
 
 
 def external_wrenches(case: LoadCase, oMi: np.ndarray) -> np.ndarray | None:
     """External wrenches (forces per length, point forces) on each joint's body, joint frame.
 
-    (n, njoints, 6); ``None`` when the load case has none.
+    Each force per length q (:func:`_line_row`) as its resultant q·L at the span's
+    centre, each point force Rᵀ f at its point (``external`` in boomkit/_loads.c).
+
+    Returns:
+        (n, njoints, 6), force then moment about the joint origin [N, N·m]; ``None``
+        when the load case has none.
     """
-    if not (case.line_forces or case.point_forces):
+    tables = case.kernel.external
+    if tables is None:
         return None
-    n = oMi.shape[0]
-    fext = np.zeros((n, case.model.njoints, 6))
-    for f in case.line_forces:
-        t = case.tables[f.link]
-        j = t.link.joint_id
-        force = per_length(t, oMi[:, j, :3, :3], f) * t.link.length
-        centre = t.link.axis * t.link.length / 2.0
-        fext[:, j, :3] += force
-        fext[:, j, 3:] += cross3(centre, force)
-    for p in case.point_forces:
-        j = p.joint
-        force = np.einsum("nki,k->ni", oMi[:, j, :3, :3], p.force)
-        fext[:, j, :3] += force
-        fext[:, j, 3:] += cross3(np.asarray(p.point, dtype=float), force)
+    fext = np.empty((oMi.shape[0], case.model.njoints, 6))
+    _loads.external(np.ascontiguousarray(oMi), tables[0], tables[1], fext)
     return fext
 
 
@@ -818,8 +807,10 @@ class _Tabulated:
     """The loads of a link of fixed geometry as one constant linear map of its inputs.
 
     Inputs, per pose, in the link's layout (:attr:`LinkTable.inputs`); outputs: q_root,
-    q_tip (3 each), the point forces and moments (3 each per point), beam frame. Built by
-    feeding unit inputs through :func:`_assemble`, so the formula stays in one place.
+    q_tip (3 each), the point forces and moments (3 each per point), then the own
+    weight's ramps (3 each), beam frame. Built by feeding unit inputs through
+    :func:`_assemble`, so the formula stays in one place; the loads kernel
+    (:func:`beam_loads`) applies it.
     """
 
     def __init__(self, t: LinkTable, points: np.ndarray) -> None:
@@ -843,25 +834,234 @@ class _Tabulated:
             axis=1,
         )
 
-    def loads(self, L: np.ndarray, inputs: np.ndarray) -> LinkLoads:
-        n, k = inputs.shape[0], self.count
-        u = inputs @ self.matrix
-        r = self.ramp_positions.size
-        end = 6 + 6 * k
-        out = LinkLoads.trusted(
-            length=L,
-            q_root=u[:, 0:3],
-            q_tip=u[:, 3:6],
-            forces=u[:, 6 : 6 + 3 * k].reshape(n, k, 3),
-            moments=u[:, 6 + 3 * k : end].reshape(n, k, 3),
-            positions=self.positions[None].repeat(n, 0),
-            ramps=u[:, end:].reshape(n, r, 3),
-            ramp_positions=self.ramp_positions[None].repeat(n, 0),
-        )
-        # The same numbers packed as the engine's influence matrices take them (q_root,
-        # q_tip, forces, moments, ramps): it need not pack them again.
-        out.__dict__["_packed"] = u
+
+class _Packing:
+    """Where a fixed-geometry link's loads sit in a row of the loads kernel's block.
+
+    From ``at``: the span, the packed loads (q_root, q_tip, the k forces, the k moments,
+    the r ramps: what its influence matrix takes), the k positions, the r ramp starts.
+    """
+
+    def __init__(self, at: int, k: int, r: int) -> None:
+        self.at, self.k, self.r = at, k, r
+        #: Where the packed loads start and how many there are.
+        self.packed = (at + 1, 6 + 6 * k + 3 * r)
+        edges = np.cumsum([at, 1, 3, 3, 3 * k, 3 * k, 3 * r, k, r]).tolist()
+        names = ("length", "q_root", "q_tip", "forces", "moments", "ramps", "positions")
+        shapes = {"forces": (k, 3), "moments": (k, 3), "ramps": (r, 3)}
+        self.columns: dict[str, tuple[int | slice, tuple[int, ...] | None]] = {
+            name: (slice(a, b), shapes.get(name))
+            for name, a, b in zip((*names, "ramp_positions"), edges[:-1], edges[1:], strict=True)
+        }
+        self.columns["length"] = (at, None)
+
+    def view(self, name: str, block: np.ndarray) -> np.ndarray:
+        """The field ``name`` of the loads in ``block`` (n, width): a view of it."""
+        columns, shape = self.columns[name]
+        out = block[:, columns]
+        return out if shape is None else out.reshape(block.shape[0], *shape)
+
+
+class _View:
+    """A field of kernel-built loads (:class:`_PackedLoads`): its view, made when first read."""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj: LinkLoads | None, owner: type | None = None) -> np.ndarray:
+        if obj is None:
+            return self  # type: ignore[return-value]
+        block, packing = obj.__dict__["_packed"]
+        value = obj.__dict__[self.name] = packing.view(self.name, block)
+        return value
+
+
+class _PackedLoads(LinkLoads):
+    """A fixed-geometry link's loads as the kernel wrote them, in one block of all links.
+
+    Its fields are views of the block, each made when first read (and kept): a solver's
+    iterates, of which only the responses are read (straight from the block, see
+    ``_packed``), make none. Otherwise :class:`LinkLoads` (what :meth:`replace` and
+    :meth:`LinkLoads.select` give is a plain one).
+    """
+
+    length = _View()  # type: ignore[assignment]
+    q_root = _View()  # type: ignore[assignment]
+    q_tip = _View()  # type: ignore[assignment]
+    forces = _View()  # type: ignore[assignment]
+    moments = _View()  # type: ignore[assignment]
+    positions = _View()  # type: ignore[assignment]
+    ramps = _View()  # type: ignore[assignment]
+    ramp_positions = _View()  # type: ignore[assignment]
+
+    @classmethod
+    def of(cls, block: np.ndarray, packing: _Packing) -> _PackedLoads:
+        """The loads ``packing`` places in ``block``."""
+        out = object.__new__(cls)
+        # The block and where the loads sit in it: the engine's influence matrices take
+        # the packed loads straight from it.
+        out.__dict__["_packed"] = (block, packing)
         return out
+
+
+#: The columns of a link's row in the loads kernel's table (``LINK`` in boomkit/_loads.c).
+_LINK = 17
+
+
+class _KernelTables:
+    """What the loads kernels (boomkit/_loads.c) read of a load case, built once.
+
+    Attributes:
+        index: the int64 table ``loads`` takes: the counts, then every link's row
+            (``LINK`` columns), its children's and its cylinder attachments' rows.
+        values: the float64 one: gravity, the forces per length, the point forces,
+            then the tabulated links' matrices and constants.
+        inputs: per link, its columns in a row of every link's inputs.
+        total: the width of that row.
+        width: the width of a row of the packed loads' block.
+        packings: per link, where its packed loads sit in the block; ``None`` for a
+            link that is not tabulated (:attr:`LoadCase.tabulated`), whose loads are
+            assembled from its inputs per pose (:func:`_assemble`).
+        external: the index and values ``external`` takes (the counts and joints;
+            the forces per length's rows and the point forces'), ``None`` without
+            forces.
+    """
+
+    def __init__(self, case: LoadCase) -> None:
+        links: list[list[int]] = []
+        children: list[tuple[int, int]] = []
+        drives: list[tuple[int, int, int]] = []
+        lines: list[list[float]] = []
+        points: list[np.ndarray] = []
+        matrices: list[np.ndarray] = []
+        constants: list[np.ndarray] = [np.zeros(0)]
+        driven = {c.joint_id: i for i, c in enumerate(case.cylinders)}
+        self.inputs: list[slice] = []
+        self.packings: list[_Packing | None] = []
+        total = width = matrix_at = constant_at = 0
+        for k, t in enumerate(case.tables):
+            size = t.inputs.size
+            row = [t.link.joint_id, total, size, len(t.child_joints), len(children)]
+            row += [len(t.line_forces), len(lines), len(t.point_forces), len(points)]
+            row += [len(t.drives), len(drives)]
+            children += [(c, driven.get(c, -1)) for c in t.child_joints]
+            lines += [_line_row(t.link, f) for f in t.line_forces]
+            points += [np.asarray(p.force, dtype=float) for p in t.point_forces]
+            drives += [(c, int(rod), case.cylinders[c].joint_id) for c, rod in t.drives]
+            self.inputs.append(slice(total, total + size))
+            total += size
+            tab = case.tabulated.get(k)
+            if tab is None:
+                row += [-1, 0, 0, 0, 0, 0]
+                self.packings.append(None)
+            else:
+                count, ramps = tab.count, tab.ramp_positions.size
+                packed = tab.matrix.shape[1]
+                row += [matrix_at, packed, count, ramps, width, constant_at]
+                matrices.append(tab.matrix.ravel())
+                constants += [tab.positions, tab.ramp_positions]
+                matrix_at += tab.matrix.size
+                constant_at += count + ramps
+                self.packings.append(_Packing(width, count, ramps))
+                width += 1 + packed + count + ramps
+            links.append(row)
+        self.total, self.width = total, width
+        # The matrices and constants follow gravity, the forces per length and the
+        # point forces in the values: their offsets there.
+        head = 3 + 8 * len(lines) + 3 * len(points)
+        table = np.array(links, dtype=np.int64).reshape(-1, _LINK)
+        table[:, 11] += np.where(table[:, 11] >= 0, head, 0)  # MATRIX_AT
+        table[:, 16] += head + matrix_at  # CONST_AT, after every matrix
+        counts = [len(links), len(children), len(drives), len(lines), len(points)]
+        self.index = np.concatenate(
+            [
+                np.array(counts, dtype=np.int64),
+                table.ravel(),
+                np.array(children, dtype=np.int64).ravel(),
+                np.array(drives, dtype=np.int64).ravel(),
+            ]
+        )
+        self.values = np.concatenate(
+            [
+                case.gravity,
+                np.array(lines, dtype=float).ravel(),
+                np.array(points, dtype=float).ravel(),
+                *matrices,
+                *constants,
+            ]
+        )
+        self.external: tuple[np.ndarray, np.ndarray] | None = None
+        if case.line_forces or case.point_forces:
+            line_joints, line_rows = [], []
+            for f in case.line_forces:
+                link = case.tables[f.link].link
+                line_joints.append(link.joint_id)
+                centre = link.axis * link.length / 2.0
+                line_rows.append([*_line_row(link, f), link.length, *centre])
+            counts = [len(case.line_forces), len(case.point_forces)]
+            point_joints = [p.joint for p in case.point_forces]
+            self.external = (
+                np.array([*counts, *line_joints, *point_joints], dtype=np.int64),
+                np.concatenate(
+                    [
+                        np.array(line_rows, dtype=float).ravel(),
+                        np.array([[*p.point, *p.force] for p in case.point_forces]).ravel(),
+                    ]
+                ),
+            )
+
+
+def load_inputs(
+    case: LoadCase,
+    liMi: np.ndarray,
+    oMi: np.ndarray,
+    wrench: np.ndarray,
+    spans: np.ndarray,
+    drives: DriveForces | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every link's load inputs, and the packed loads of those of fixed geometry.
+
+    One call of the loads kernel (``loads`` in boomkit/_loads.c) for every link and pose.
+    Arguments as :func:`beam_loads`'s, with ``drives`` given where the case has
+    cylinders.
+
+    Returns:
+        The inputs (n, total), each link's row at its columns
+        (:attr:`_KernelTables.inputs`) in its layout (:attr:`LinkTable.inputs`); the
+        block (n, width) of the fixed-geometry links' loads (:class:`_Packing`).
+    """
+    n = liMi.shape[0]
+    kernel = case.kernel
+    inputs = np.empty((n, kernel.total))
+    block = np.empty((n, kernel.width))
+    force = direction = held = None
+    if drives is not None:
+        force = np.ascontiguousarray(drives.force)
+        direction = np.ascontiguousarray(drives.direction)
+        held = np.ascontiguousarray(drives.wrench)
+    _loads.loads(
+        np.ascontiguousarray(liMi),
+        np.ascontiguousarray(oMi),
+        np.ascontiguousarray(wrench),
+        np.ascontiguousarray(spans),
+        force,
+        direction,
+        held,
+        kernel.index,
+        kernel.values,
+        inputs,
+        block,
+    )
+    return inputs, block
+
+
+def load_points(case: LoadCase, loads: Sequence[LinkLoads]) -> list[int]:
+    """How many point loads of every link the load case gives (the cylinders' after them)."""
+    out = []
+    for t, packing, ld in zip(case.tables, case.kernel.packings, loads, strict=True):
+        count = ld.positions.shape[1] if packing is None else packing.k
+        out.append(count - t.inputs.drives)
+    return out
 
 
 def beam_loads(
@@ -879,6 +1079,11 @@ def beam_loads(
     base; the driven link takes the cylinder's push at its rod end (:class:`DriveForces`).
     Each cylinder force is the last point load of its link (after the load case's).
 
+    Every link's inputs, and the loads of the links of fixed geometry (their inputs times
+    their constant map, :class:`_Tabulated`), come from one kernel call
+    (:func:`load_inputs`); the other links' loads are assembled from their inputs
+    (:func:`_assemble`).
+
     Args:
         case: the load case.
         liMi: joint placements relative to their parents, (n, njoints, 4, 4).
@@ -891,47 +1096,15 @@ def beam_loads(
     Returns:
         Per flexible link, its loads in its beam frame.
     """
-    n = liMi.shape[0]
     if case.cylinders and drives is None:
         drives = rigid_drive_forces(case, liMi, wrench)
-    driven = {c.joint_id: i for i, c in enumerate(case.cylinders)}
-    out = []
-    for k, t in enumerate(case.tables):
-        j = t.link.joint_id
-        rot_j = oMi[:, j, :3, :3]
-        layout = t.inputs
-        inputs = np.zeros((n, layout.size))
-        inputs[:, layout.gravity] = case.gravity @ rot_j
-        # The distal subtree of each child joint pushes on this link with −f[c].
-        start = layout.child.start
-        for i, c in enumerate(t.child_joints):
-            rot = liMi[:, c, :3, :3]
-            through = wrench[:, c]
-            if c in driven and drives is not None:
-                # Through the pin: what the cylinder does not carry.
-                through = through - drives.wrench[:, driven[c]]
-            # Force and moment alike: one product for both.
-            turned = rot[:, None] @ through.reshape(n, 2, 3, 1)
-            inputs[:, start + 6 * i : start + 6 * i + 6] = -turned.reshape(n, 6)
-        if t.drives and drives is not None:
-            pushes = inputs[:, layout.drive].reshape(n, layout.drives, 3)
-            for i, (c, rod_end) in enumerate(t.drives):
-                push = drives.force[:, c, None] * drives.direction[:, c]
-                if rod_end:
-                    pushes[:, i] = push
-                else:
-                    # The base, in the parent joint's frame, pushed the other way.
-                    rot = liMi[:, case.cylinders[c].joint_id, :3, :3]
-                    pushes[:, i] = -(rot @ push[..., None])[..., 0]
-            inputs[:, layout.drive] = pushes.reshape(n, -1)
-        if t.line_forces:
-            inputs[:, layout.line] = _line_force(t, rot_j)
-        for i, p in enumerate(t.point_forces):
-            inputs[:, layout.point][:, 3 * i : 3 * i + 3] = p.force @ rot_j
-        table = case.tabulated.get(k)
-        if table is None:
+    inputs, block = load_inputs(case, liMi, oMi, wrench, spans, drives)
+    kernel = case.kernel
+    out: list[LinkLoads] = []
+    for k, (t, packing) in enumerate(zip(case.tables, kernel.packings, strict=True)):
+        if packing is None:
             points = liMi[:, list(t.child_joints)][..., :3, 3]
-            out.append(_assemble(t, spans[:, k], inputs, points))
+            out.append(_assemble(t, spans[:, k], inputs[:, kernel.inputs[k]], points))
         else:
-            out.append(table.loads(spans[:, k], inputs))
+            out.append(_PackedLoads.of(block, packing))
     return tuple(out)

@@ -1,0 +1,27 @@
+# Signatures of the C extension boomkit/_loads.c (see its comments for each array).
+import numpy as np
+
+DIGEST: str
+
+def external(oMi: np.ndarray, index: np.ndarray, values: np.ndarray, fext: np.ndarray) -> None: ...
+def loads(
+    liMi: np.ndarray,
+    oMi: np.ndarray,
+    wrench: np.ndarray,
+    spans: np.ndarray,
+    force: np.ndarray | None,
+    direction: np.ndarray | None,
+    held: np.ndarray | None,
+    index: np.ndarray,
+    values: np.ndarray,
+    inputs: np.ndarray,
+    block: np.ndarray,
+) -> None: ...
+def responses(
+    u: np.ndarray,
+    plan: np.ndarray,
+    values: np.ndarray,
+    disp: np.ndarray,
+    rot: np.ndarray,
+    x: np.ndarray,
+) -> None: ...
