@@ -55,14 +55,29 @@ static inline void product(const double *restrict in, Py_ssize_t rows, const dou
     Py_ssize_t j = 0;
     for (; j + 8 <= width; j += 8) {
         const double *m = M + j;
-        double s[8];
-        for (int c = 0; c < 8; c++) s[c] = a0 * m[c];
+        /* Named, so that they stay in registers. */
+        double s0 = a0 * m[0], s1 = a0 * m[1], s2 = a0 * m[2], s3 = a0 * m[3];
+        double s4 = a0 * m[4], s5 = a0 * m[5], s6 = a0 * m[6], s7 = a0 * m[7];
         for (Py_ssize_t i = 1; i < rows; i++) {
             const double a = in[i];
             m += ld;
-            for (int c = 0; c < 8; c++) s[c] += a * m[c];
+            s0 += a * m[0];
+            s1 += a * m[1];
+            s2 += a * m[2];
+            s3 += a * m[3];
+            s4 += a * m[4];
+            s5 += a * m[5];
+            s6 += a * m[6];
+            s7 += a * m[7];
         }
-        for (int c = 0; c < 8; c++) out[j + c] = s[c];
+        out[j] = s0;
+        out[j + 1] = s1;
+        out[j + 2] = s2;
+        out[j + 3] = s3;
+        out[j + 4] = s4;
+        out[j + 5] = s5;
+        out[j + 6] = s6;
+        out[j + 7] = s7;
     }
     for (; j < width; j++) {
         double s = a0 * M[j];
