@@ -494,22 +494,24 @@ class Engine:
             key: the sensor fractions.
             shapes: optional per-link replacements of the beam model.
         """
-        fractions = np.asarray(key)
         links = self._fixed_links
         if shapes is not None:
             links = tuple(k for k in links if shapes[k] is None)
+        fixed = {}
         if links:
             x_all, disp_all, rot_all, where = self._fixed_responses(loads, links, key)
+            shortens = self._shortens
+            if len(links) == len(self.tables) and not shortens:
+                # Every link of fixed geometry: their views are the answer.
+                return [Response(x_all[at], disp_all[at], rot_all[at]) for at in where]
             fixed = dict(zip(links, where, strict=True))
-        else:
-            fixed = {}
+        fractions = np.asarray(key)
         out = []
-        shortens = self._shortens
         for k, (t, ld) in enumerate(zip(self.tables, loads, strict=True)):
             at = fixed.get(k)
             if at is not None:
                 x, disp, rot = x_all[at], disp_all[at], rot_all[at]
-                if shortens:
+                if self._shortens:
                     L = spans[:, k]
                     shortening = self.physics.shortening(self, k, key, x, L, rot, fixed=True)
                     if shortening is not None:

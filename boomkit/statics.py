@@ -881,8 +881,8 @@ class _PackedLoads(LinkLoads):
 
     Its fields are views of the block, each made when first read (and kept): a solver's
     iterates, of which only the responses are read (straight from the block, see
-    ``_packed``), make none. Otherwise :class:`LinkLoads` (what :meth:`replace` and
-    :meth:`LinkLoads.select` give is a plain one).
+    ``_packed``), make none. Otherwise a :class:`LinkLoads`: ``dataclasses.replace``
+    gives one holding its own fields, :meth:`LinkLoads.select` a plain one.
     """
 
     length = _View()  # type: ignore[assignment]
@@ -894,14 +894,8 @@ class _PackedLoads(LinkLoads):
     ramps = _View()  # type: ignore[assignment]
     ramp_positions = _View()  # type: ignore[assignment]
 
-    @classmethod
-    def of(cls, block: np.ndarray, packing: _Packing) -> _PackedLoads:
-        """The loads ``packing`` places in ``block``."""
-        out = object.__new__(cls)
-        # The block and where the loads sit in it: the engine's influence matrices take
-        # the packed loads straight from it.
-        out.__dict__["_packed"] = (block, packing)
-        return out
+
+_new = object.__new__
 
 
 #: The columns of a link's row in the loads kernel's table (``LINK`` in boomkit/_loads.c).
@@ -966,6 +960,14 @@ class _KernelTables:
                 width += 1 + packed + count + ramps
             links.append(row)
         self.total, self.width = total, width
+        #: Every link's point loads from the load case (:func:`load_points`) where every
+        #: link is tabulated, else ``None`` (a telescopic link's vary with its span).
+        self.points: tuple[int, ...] | None = None
+        if all(p is not None for p in self.packings):
+            self.points = tuple(
+                p.k - t.inputs.drives  # type: ignore[union-attr]
+                for p, t in zip(self.packings, case.tables, strict=True)
+            )
         # The matrices and constants follow gravity, the forces per length and the
         # point forces in the values: their offsets there.
         head = 3 + 8 * len(lines) + 3 * len(points)
@@ -1057,6 +1059,9 @@ def load_inputs(
 
 def load_points(case: LoadCase, loads: Sequence[LinkLoads]) -> list[int]:
     """How many point loads of every link the load case gives (the cylinders' after them)."""
+    points = case.kernel.points
+    if points is not None:
+        return list(points)
     out = []
     for t, packing, ld in zip(case.tables, case.kernel.packings, loads, strict=True):
         count = ld.positions.shape[1] if packing is None else packing.k
@@ -1106,5 +1111,9 @@ def beam_loads(
             points = liMi[:, list(t.child_joints)][..., :3, 3]
             out.append(_assemble(t, spans[:, k], inputs[:, kernel.inputs[k]], points))
         else:
-            out.append(_PackedLoads.of(block, packing))
+            ld = _new(_PackedLoads)
+            # The block and where the loads sit in it: the engine's influence matrices
+            # take the packed loads straight from it.
+            ld.__dict__["_packed"] = (block, packing)
+            out.append(ld)
     return tuple(out)
