@@ -88,7 +88,8 @@ static inline void product(const double *restrict in, Py_ssize_t rows, const dou
 
 /* Whether [start, start + count) lies in [0, size). */
 static inline int inside(long long start, long long count, Py_ssize_t size) {
-    return start >= 0 && count >= 0 && start + count <= (long long)size;
+    return start >= 0 && count >= 0 && start <= (long long)size &&
+           count <= (long long)size - start;
 }
 
 /* The placements' (n, joints, 4, 4) shape: n and joints, or -1 (a ValueError set). */
@@ -135,8 +136,8 @@ static PyObject *external(PyObject *self, PyObject *const *args, Py_ssize_t narg
         goto done;
     const long long *index = L(b[1]);
     const Py_ssize_t ni = ITEMS(b[1]);
-    if (ni < 2 || index[0] < 0 || index[1] < 0 || ni != 2 + index[0] + index[1] ||
-        ITEMS(b[2]) != EXT_LINE * index[0] + 6 * index[1]) {
+    if (ni < 2 || !inside(0, index[0], ni) || !inside(0, index[1], ni) ||
+        ni != 2 + index[0] + index[1] || ITEMS(b[2]) != EXT_LINE * index[0] + 6 * index[1]) {
         PyErr_SetString(PyExc_ValueError, "index and values: not the sizes their counts say");
         goto done;
     }
@@ -301,14 +302,16 @@ static PyObject *loads(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
     /* Every index in range, every piece inside its array: a bad table is refused here. */
     for (Py_ssize_t l = 0; l < nl; l++) {
         const long long *k = links + LINK * l;
-        int ok = k[JOINT] >= 1 && k[JOINT] < nj &&
-                 k[IN_SIZE] == 6 + 6 * k[CHILDREN] + 3 * k[POINTS] + 3 * k[DRIVES] &&
-                 inside(k[IN_AT], k[IN_SIZE], total) && inside(k[CHILD_AT], k[CHILDREN], nc) &&
-                 inside(k[LINE_AT], k[LINES], ne) && inside(k[POINT_AT], k[POINTS], nf) &&
-                 inside(k[DRIVE_AT], k[DRIVES], nd);
+        /* Counts bounded by their tables before any sum or product of them. */
+        int ok = k[JOINT] >= 1 && k[JOINT] < nj && inside(k[IN_AT], k[IN_SIZE], total) &&
+                 inside(k[CHILD_AT], k[CHILDREN], nc) && inside(k[LINE_AT], k[LINES], ne) &&
+                 inside(k[POINT_AT], k[POINTS], nf) && inside(k[DRIVE_AT], k[DRIVES], nd) &&
+                 k[IN_SIZE] == 6 + 6 * k[CHILDREN] + 3 * k[POINTS] + 3 * k[DRIVES];
         if (ok && k[MATRIX_AT] >= 0)
-            ok = k[WIDTH] == 6 + 6 * k[LOADS_K] + 3 * k[RAMPS_R] && k[LOADS_K] >= 0 &&
-                 k[RAMPS_R] >= 0 && inside(k[MATRIX_AT], k[IN_SIZE] * k[WIDTH], nv) &&
+            ok = inside(0, k[WIDTH], width) && inside(0, k[LOADS_K], width) &&
+                 inside(0, k[RAMPS_R], width) &&
+                 k[WIDTH] == 6 + 6 * k[LOADS_K] + 3 * k[RAMPS_R] &&
+                 inside(k[MATRIX_AT], k[IN_SIZE] * k[WIDTH], nv) &&
                  inside(k[BLOCK_AT], 1 + k[WIDTH] + k[LOADS_K] + k[RAMPS_R], width) &&
                  inside(k[CONST_AT], k[LOADS_K] + k[RAMPS_R], nv);
         for (long long i = 0; ok && i < k[CHILDREN]; i++) {
@@ -440,7 +443,7 @@ static PyObject *responses(PyObject *self, PyObject *const *args, Py_ssize_t nar
     const long long *plan = L(b[1]);
     for (Py_ssize_t l = 0; l < nl; l++) {
         const long long *k = plan + RESPONSE * l;
-        if (!(inside(k[U_AT], k[U_ROWS], w) && k[SECTIONS] >= 0 &&
+        if (!(inside(k[U_AT], k[U_ROWS], w) && inside(0, k[SECTIONS], S) &&
               inside(k[INFLUENCE_AT], k[U_ROWS] * 6 * k[SECTIONS], nv) &&
               inside(k[SECTION_AT], k[SECTIONS], S) && inside(k[X_AT], k[SECTIONS], nv))) {
             PyErr_Format(PyExc_ValueError, "plan: link %zd out of range of the arrays", l);
