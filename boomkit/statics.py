@@ -898,10 +898,6 @@ class _PackedLoads(LinkLoads):
 _new = object.__new__
 
 
-#: The columns of a link's row in the loads kernel's table (``LINK`` in boomkit/_loads.c).
-_LINK = 17
-
-
 class _KernelTables:
     """What the loads kernels (boomkit/_loads.c) read of a load case, built once.
 
@@ -932,7 +928,11 @@ class _KernelTables:
         driven = {c.joint_id: i for i, c in enumerate(case.cylinders)}
         self.inputs: list[slice] = []
         self.packings: list[_Packing | None] = []
-        total = width = matrix_at = constant_at = 0
+        # In the values, gravity, the forces per length and the point forces, then every
+        # matrix, then every link's constants: where the matrices and constants start.
+        matrix_at = 3 + sum(8 * len(t.line_forces) + 3 * len(t.point_forces) for t in case.tables)
+        constant_at = matrix_at + sum(tab.matrix.size for tab in case.tabulated.values())
+        total = width = 0
         for k, t in enumerate(case.tables):
             size = t.inputs.size
             row = [t.link.joint_id, total, size, len(t.child_joints), len(children)]
@@ -968,17 +968,11 @@ class _KernelTables:
                 p.k - t.inputs.drives  # type: ignore[union-attr]
                 for p, t in zip(self.packings, case.tables, strict=True)
             )
-        # The matrices and constants follow gravity, the forces per length and the
-        # point forces in the values: their offsets there.
-        head = 3 + 8 * len(lines) + 3 * len(points)
-        table = np.array(links, dtype=np.int64).reshape(-1, _LINK)
-        table[:, 11] += np.where(table[:, 11] >= 0, head, 0)  # MATRIX_AT
-        table[:, 16] += head + matrix_at  # CONST_AT, after every matrix
         counts = [len(links), len(children), len(drives), len(lines), len(points)]
         self.index = np.concatenate(
             [
                 np.array(counts, dtype=np.int64),
-                table.ravel(),
+                np.array(links, dtype=np.int64).ravel(),
                 np.array(children, dtype=np.int64).ravel(),
                 np.array(drives, dtype=np.int64).ravel(),
             ]
