@@ -43,8 +43,9 @@ static inline void per_length(const double *m, const double *line, double *out) 
 
 /* out[j] = sum_i in[i] M[i ld + j] (j < width), summed in i order from its first term;
  * zero for no rows. Every term is added, zeros too (0 x inf is NaN, as it should be).
- * Eight columns at a time, their sums held apart (the compiler pairs them into vector
- * registers; each column's sum is still the same sum in the same order). */
+ * Eight columns at a time (then four, two, one), their sums held apart (the compiler
+ * pairs them into vector registers; each column's sum is still the same sum in the same
+ * order). */
 static inline void product(const double *restrict in, Py_ssize_t rows, const double *restrict M,
                            Py_ssize_t ld, Py_ssize_t width, double *restrict out) {
     if (rows == 0) {
@@ -79,7 +80,37 @@ static inline void product(const double *restrict in, Py_ssize_t rows, const dou
         out[j + 6] = s6;
         out[j + 7] = s7;
     }
-    for (; j < width; j++) {
+    if (j + 4 <= width) {
+        const double *m = M + j;
+        double s0 = a0 * m[0], s1 = a0 * m[1], s2 = a0 * m[2], s3 = a0 * m[3];
+        for (Py_ssize_t i = 1; i < rows; i++) {
+            const double a = in[i];
+            m += ld;
+            s0 += a * m[0];
+            s1 += a * m[1];
+            s2 += a * m[2];
+            s3 += a * m[3];
+        }
+        out[j] = s0;
+        out[j + 1] = s1;
+        out[j + 2] = s2;
+        out[j + 3] = s3;
+        j += 4;
+    }
+    if (j + 2 <= width) {
+        const double *m = M + j;
+        double s0 = a0 * m[0], s1 = a0 * m[1];
+        for (Py_ssize_t i = 1; i < rows; i++) {
+            const double a = in[i];
+            m += ld;
+            s0 += a * m[0];
+            s1 += a * m[1];
+        }
+        out[j] = s0;
+        out[j + 1] = s1;
+        j += 2;
+    }
+    if (j < width) {
         double s = a0 * M[j];
         for (Py_ssize_t i = 1; i < rows; i++) s += in[i] * M[i * ld + j];
         out[j] = s;
