@@ -871,8 +871,10 @@ class _View:
     def __get__(self, obj: LinkLoads | None, owner: type | None = None) -> np.ndarray:
         if obj is None:
             return self  # type: ignore[return-value]
-        block, packing = obj.__dict__["_packed"]
-        value = obj.__dict__[self.name] = packing.view(self.name, block)
+        packed = obj.__dict__.get("_packed")
+        if packed is None:
+            raise AttributeError(self.name)
+        value = obj.__dict__[self.name] = packed[1].view(self.name, packed[0])
         return value
 
 
