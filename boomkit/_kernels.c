@@ -199,20 +199,6 @@ done:
 
 /* -- frame errors ------------------------------------------------------------------- */
 
-/* The rotation vector of a rotation matrix (row-major 3 x 3), angles below pi: the trace
- * summed left to right, the series 1/2 + theta^2/12 below theta = 1e-8. NaN stays NaN. */
-static inline void log3_one(const double *r, double *out) {
-    const double trace = (r[0] + r[4]) + r[8];
-    double c = (trace - 1.0) / 2.0;
-    c = c < -1.0 ? -1.0 : c;
-    c = c > 1.0 ? 1.0 : c;
-    const double theta = acos(c);
-    const double factor = theta < 1e-8 ? 0.5 + theta * theta / 12.0 : theta / (2.0 * sin(theta));
-    out[0] = factor * (r[7] - r[5]);
-    out[1] = factor * (r[2] - r[6]);
-    out[2] = factor * (r[3] - r[1]);
-}
-
 /* log3(rot, out): rot (n, 3, 3); written out (n, 3). */
 static PyObject *log3(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
@@ -266,17 +252,8 @@ static PyObject *frame_errors(PyObject *self, PyObject *const *args, Py_ssize_t 
         double *ep = D(b[4]), *epn = D(b[5]), *eo = D(b[6]), *eon = D(b[7]);
         Py_BEGIN_ALLOW_THREADS
         for (Py_ssize_t k = 0; k < n; k++) {
-            const double *a = rt + 9 * k, *c = r + 9 * k;
-            double *e = ep + 3 * k, *o = eo + 3 * k, rel[9];
-            for (int i = 0; i < 3; i++) e[i] = pt[3 * k + i] - p[3 * k + i];
-            epn[k] = sqrt((e[0] * e[0] + e[1] * e[1]) + e[2] * e[2]);
-            /* r_t r^T: row i of r_t with row j of r. */
-            for (int i = 0; i < 3; i++)
-                for (int j = 0; j < 3; j++)
-                    rel[3 * i + j] =
-                        (a[3 * i] * c[3 * j] + a[3 * i + 1] * c[3 * j + 1]) + a[3 * i + 2] * c[3 * j + 2];
-            log3_one(rel, o);
-            eon[k] = sqrt((o[0] * o[0] + o[1] * o[1]) + o[2] * o[2]);
+            frame_error(pt + 3 * k, rt + 9 * k, p + 3 * k, r + 9 * k, ep + 3 * k, epn + k,
+                        eo + 3 * k, eon + k);
         }
         Py_END_ALLOW_THREADS
     }

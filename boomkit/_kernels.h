@@ -95,6 +95,37 @@ static inline void add_moved(const double *m, const double *w, double *acc) {
     acc[5] += n[2] + (tx * f[1] - ty * f[0]);
 }
 
+/* The rotation vector of a rotation matrix (row-major 3 x 3), angles below pi: the trace
+ * summed left to right, the series 1/2 + theta^2/12 below theta = 1e-8. NaN stays NaN. */
+static inline void log3_one(const double *r, double *out) {
+    const double trace = (r[0] + r[4]) + r[8];
+    double c = (trace - 1.0) / 2.0;
+    c = c < -1.0 ? -1.0 : c;
+    c = c > 1.0 ? 1.0 : c;
+    const double theta = acos(c);
+    const double factor = theta < 1e-8 ? 0.5 + theta * theta / 12.0 : theta / (2.0 * sin(theta));
+    out[0] = factor * (r[7] - r[5]);
+    out[1] = factor * (r[2] - r[6]);
+    out[2] = factor * (r[3] - r[1]);
+}
+
+/* A frame's errors from its target: e = p_t - p and its length, o = log3(r_t r^T) and its
+ * length (positions (3), rotations row-major 3 x 3). */
+static inline void frame_error(const double *pt, const double *rt, const double *p,
+                               const double *r, double *e, double *e_norm, double *o,
+                               double *o_norm) {
+    double rel[9];
+    for (int i = 0; i < 3; i++) e[i] = pt[i] - p[i];
+    *e_norm = sqrt((e[0] * e[0] + e[1] * e[1]) + e[2] * e[2]);
+    /* r_t r^T: row i of r_t with row j of r. */
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            rel[3 * i + j] =
+                (rt[3 * i] * r[3 * j] + rt[3 * i + 1] * r[3 * j + 1]) + rt[3 * i + 2] * r[3 * j + 2];
+    log3_one(rel, o);
+    *o_norm = sqrt((o[0] * o[0] + o[1] * o[1]) + o[2] * o[2]);
+}
+
 #ifndef BOOMKIT_KERNELS_DIGEST
 #define BOOMKIT_KERNELS_DIGEST "unknown"
 #endif

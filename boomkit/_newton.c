@@ -381,6 +381,85 @@ done:
     return result;
 }
 
+/* judge(p_t, r_t, p, r, rows, q, free, previous, best_err, best_q, best_p, best_r,
+ *       tol_p, tol_o, e_p, err, e_o, norm_o, done)
+ *
+ * One Newton iterate of k poses judged (boomkit.compensation.exact_newton): the frames
+ * p (k, 3), r (k, 3, 3) against their targets p_t, r_t (k, ...) -> e_p, err, e_o, norm_o
+ * as frame_errors; the iterate remembered where it is the nearest yet (best_err, best_q,
+ * best_p, best_r at the pose's row of the n poses, q (n, nv) its joints); done (k,) where
+ * the position is within tol_p and the orientation within tol_o or no longer moving
+ * (|previous - norm_o| < 1e-12), or no joint is free (free (n, nv)); previous (n,) then
+ * set to norm_o. rows (k,) int64: each pose's row. */
+static PyObject *py_judge(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 19) {
+        PyErr_SetString(PyExc_TypeError, "judge takes 19 arguments");
+        return NULL;
+    }
+    Buf b[17];
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    const double tol_p = PyFloat_AsDouble(args[12]), tol_o = PyFloat_AsDouble(args[13]);
+    if (PyErr_Occurred()) return NULL;
+    if (take(args[4], &b[4], 1, 0, -1, "rows") < 0) goto done;
+    const Py_ssize_t k = ITEMS(b[4]);
+    if (take(args[7], &b[7], 0, 1, -1, "previous") < 0) goto done;
+    const Py_ssize_t n = ITEMS(b[7]);
+    if (take(args[5], &b[5], 0, 0, -1, "q") < 0) goto done;
+    const Py_ssize_t nv = n ? ITEMS(b[5]) / n : 0;
+    if (nv * n != ITEMS(b[5]) || take(args[0], &b[0], 0, 0, 3 * k, "p_t") < 0 ||
+        take(args[1], &b[1], 0, 0, 9 * k, "r_t") < 0 || take(args[2], &b[2], 0, 0, 3 * k, "p") < 0 ||
+        take(args[3], &b[3], 0, 0, 9 * k, "r") < 0 ||
+        take_flags(args[6], &b[6], n * nv, "free") < 0 ||
+        take(args[8], &b[8], 0, 1, n, "best_err") < 0 ||
+        take(args[9], &b[9], 0, 1, n * nv, "best_q") < 0 ||
+        take(args[10], &b[10], 0, 1, 3 * n, "best_p") < 0 ||
+        take(args[11], &b[11], 0, 1, 9 * n, "best_r") < 0 ||
+        take(args[14], &b[12], 0, 1, 3 * k, "e_p") < 0 ||
+        take(args[15], &b[13], 0, 1, k, "err") < 0 ||
+        take(args[16], &b[14], 0, 1, 3 * k, "e_o") < 0 ||
+        take(args[17], &b[15], 0, 1, k, "norm_o") < 0 ||
+        take_flags(args[18], &b[16], k, "done") < 0)
+        goto done;
+    {
+        const long long *rows = L(b[4]);
+        for (Py_ssize_t i = 0; i < k; i++)
+            if (rows[i] < 0 || rows[i] >= n) {
+                PyErr_SetString(PyExc_ValueError, "rows: out of range");
+                goto done;
+            }
+        const double *pt = D(b[0]), *rt = D(b[1]), *p = D(b[2]), *r = D(b[3]), *q = D(b[5]);
+        const unsigned char *free_ = (const unsigned char *)b[6].view.buf;
+        double *previous = D(b[7]), *best_err = D(b[8]), *best_q = D(b[9]), *best_p = D(b[10]);
+        double *best_r = D(b[11]), *ep = D(b[12]), *err = D(b[13]), *eo = D(b[14]);
+        double *norm_o = D(b[15]);
+        unsigned char *finished = (unsigned char *)b[16].view.buf;
+        for (Py_ssize_t i = 0; i < k; i++) {
+            const Py_ssize_t row = (Py_ssize_t)rows[i];
+            frame_error(pt + 3 * i, rt + 9 * i, p + 3 * i, r + 9 * i, ep + 3 * i, err + i,
+                        eo + 3 * i, norm_o + i);
+            if (err[i] < best_err[row]) {
+                best_err[row] = err[i];
+                memcpy(best_q + nv * row, q + nv * row, nv * sizeof(double));
+                memcpy(best_p + 3 * row, p + 3 * i, 3 * sizeof(double));
+                memcpy(best_r + 9 * row, r + 9 * i, 9 * sizeof(double));
+            }
+            int any_free = 0;
+            for (Py_ssize_t j = 0; j < nv; j++) any_free |= free_[nv * row + j];
+            const int still = fabs(previous[row] - norm_o[i]) < 1e-12;
+            finished[i] = (unsigned char)(((err[i] < tol_p) && ((norm_o[i] < tol_o) || still)) ||
+                                          !any_free);
+            previous[row] = norm_o[i];
+        }
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    release(b, 17);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"min_norm", (PyCFunction)(void (*)(void))py_min_norm, METH_FASTCALL,
      "min_norm(a, b, tol, x, null, full): minimum-norm least squares of 3-row systems."},
@@ -389,6 +468,9 @@ static PyMethodDef methods[] = {
     {"bounded_step", (PyCFunction)(void (*)(void))py_bounded, METH_FASTCALL,
      "bounded_step(jac, e_p, e_o, q, free, limited, lower, upper, rcond, floor, max_step, "
      "out): Newton steps within the joint ranges."},
+    {"judge", (PyCFunction)(void (*)(void))py_judge, METH_FASTCALL,
+     "judge(p_t, r_t, p, r, rows, q, free, previous, best_err, best_q, best_p, best_r, tol_p, "
+     "tol_o, e_p, err, e_o, norm_o, done): a Newton iterate judged and remembered."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -501,6 +501,7 @@ def exact_newton(
         ``None`` otherwise).
     """
     lower, upper = engine.boom.lower, engine.boom.upper
+    q = np.ascontiguousarray(q, dtype=float)  # the kernels update it in place
     n = p_t.shape[0]
     iterations = np.full(n, max_iterations)
     final_p = np.empty((n, 3))
@@ -545,12 +546,17 @@ def exact_newton(
     # The targets of the poses still iterating (a copy, as each selection of them is).
     p_ta, r_ta = p_t, r_t[active]
     for iteration in range(1, max_iterations + 1):
-        e_p, err, e_o, norm_o = frame_errors(p_ta, r_ta, p_d, r_d)
-        remember(active, err, p_d, r_d)
-        done = (err < POSITION_TOL) & (
-            (norm_o < ORIENTATION_TOL) | (np.abs(previous[active] - norm_o) < 1e-12)
-        )
-        done |= ~free[active].any(axis=1)
+        # The iterate judged (done: the position within POSITION_TOL and the orientation
+        # within ORIENTATION_TOL or no longer moving, or no joint free) and remembered
+        # where it is the nearest yet; `previous` takes its orientation error. One call.
+        k = active.size
+        e_p, err, e_o, norm_o = np.empty((k, 3)), np.empty(k), np.empty((k, 3)), np.empty(k)
+        done = np.empty(k, dtype=bool)
+        _newton.judge(
+            np.ascontiguousarray(p_ta), np.ascontiguousarray(r_ta), np.ascontiguousarray(p_d),
+            np.ascontiguousarray(r_d), active, q, free, previous, best_err, best_q, best_p,
+            best_r, POSITION_TOL, ORIENTATION_TOL, e_p, err, e_o, norm_o, done,
+        )  # fmt: skip
         if done.any():
             finished = active[done]
             iterations[finished] = iteration - 1
@@ -562,9 +568,7 @@ def exact_newton(
                 return q, iterations, final_p, final_r, wanted(whole)
             active, e_p, e_o = active[keep], e_p[keep], e_o[keep]
             p_d, oMi_d = p_d[keep], oMi_d[keep]
-            norm_o = norm_o[keep]
             p_ta, r_ta = p_ta[keep], r_ta[keep]
-        previous[active] = norm_o
         q[active] = _bounded_step(
             engine.chain_jacobian(p_d, oMi_d), e_p, e_o, q[active], active, free, limited,
             lower, upper,

@@ -242,3 +242,54 @@ def test_the_kernels_refuse_arrays_of_the_wrong_kind():
         _newton.bounded_step(a)
     with pytest.raises(TypeError):
         _newton.prioritised_step(a, a, b, b, "x", 1.0, 1.0, x)
+
+
+def test_judge_is_the_iterates_rule_written_out():
+    """Errors, the nearest iterate remembered, done where within the tolerances or stuck."""
+    from boomkit.compensation import ORIENTATION_TOL, POSITION_TOL
+    from boomkit.kinematics import exp3, frame_errors
+
+    rng = np.random.default_rng(41)
+    n, nv = 30, 5
+    rows = np.sort(rng.choice(n, 20, replace=False)).astype(np.int64)
+    k = rows.size
+    p_t = rng.normal(size=(k, 3))
+    r_t = exp3(rng.normal(size=(k, 3)))
+    p = p_t + rng.normal(size=(k, 3)) * 10.0 ** rng.uniform(-9, -5, (k, 1))
+    r = exp3(rng.normal(size=(k, 3)) * 10.0 ** rng.uniform(-11, -7, (k, 1))) @ r_t
+    q = rng.normal(size=(n, nv))
+    free = rng.uniform(size=(n, nv)) > 0.2
+    free[rows[:3]] = False  # nothing free: done whatever the error
+    previous = np.full(n, np.inf)
+    previous[rows[3:6]] = 0.0  # the orientation error barely moved (set below)
+    best_err = rng.uniform(0.0, 2e-7, n)
+    best_q, best_p, best_r = rng.normal(size=(n, nv)), np.zeros((n, 3)), np.zeros((n, 3, 3))
+    want = [a.copy() for a in (previous, best_err, best_q, best_p, best_r)]
+    e_p, err, e_o, norm_o = frame_errors(p_t, r_t, p, r)
+    previous[rows[3:6]] = want[0][rows[3:6]] = norm_o[3:6] + 1e-13
+    # The rule, as exact_newton wrote it in numpy.
+    better = err < want[1][rows]
+    where = rows[better]
+    want[1][where], want[2][where] = err[better], q[where]
+    want[3][where], want[4][where] = p[better], r[better]
+    done_want = (err < POSITION_TOL) & (
+        (norm_o < ORIENTATION_TOL) | (np.abs(want[0][rows] - norm_o) < 1e-12)
+    )
+    done_want |= ~free[rows].any(axis=1)
+    want[0][rows] = norm_o
+    out = np.empty((k, 3)), np.empty(k), np.empty((k, 3)), np.empty(k), np.empty(k, dtype=bool)
+    _newton.judge(
+        p_t, r_t, p, r, rows, q, free, previous, best_err, best_q, best_p, best_r,
+        POSITION_TOL, ORIENTATION_TOL, *out,
+    )  # fmt: skip
+    for got, expected in zip(out[:4], (e_p, err, e_o, norm_o), strict=True):
+        np.testing.assert_array_equal(got, expected)
+    np.testing.assert_array_equal(out[4], done_want)
+    assert done_want.any() and not done_want.all() and better.any() and not better.all()
+    for got, expected in zip((previous, best_err, best_q, best_p, best_r), want, strict=True):
+        np.testing.assert_array_equal(got, expected)
+    with pytest.raises(ValueError, match="rows: out of range"):
+        _newton.judge(
+            p_t, r_t, p, r, rows + n, q, free, previous, best_err, best_q, best_p, best_r,
+            POSITION_TOL, ORIENTATION_TOL, *out,
+        )  # fmt: skip
