@@ -16,51 +16,12 @@
 
 /* -- strided views ------------------------------------------------------------------ */
 
-typedef struct {
-    Py_buffer view;
-    int held;
-} View;
-
-/* Take obj as a float64 array of ndim dimensions, any strides; shape[d] < 0: any size. */
-static int take_view(PyObject *obj, View *v, int ndim, const Py_ssize_t *shape,
-                     const char *name) {
-    v->held = 0;
-    if (PyObject_GetBuffer(obj, &v->view, PyBUF_STRIDES | PyBUF_FORMAT) < 0) {
-        PyErr_Format(PyExc_TypeError, "%s: expected a float64 array", name);
-        return -1;
-    }
-    v->held = 1;
-    const char *f = v->view.format ? v->view.format : "B";
-    if (*f == '<' || *f == '=' || *f == '@') f++;
-    if (v->view.itemsize != 8 || strcmp(f, "d") != 0) {
-        PyErr_Format(PyExc_TypeError, "%s: expected float64 items, got format '%s'", name, f);
-        return -1;
-    }
-    if (v->view.ndim != ndim) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %d dimensions, got %d", name, ndim,
-                     v->view.ndim);
-        return -1;
-    }
-    for (int d = 0; d < ndim; d++)
-        if (shape[d] >= 0 && v->view.shape[d] != shape[d]) {
-            PyErr_Format(PyExc_ValueError, "%s: expected %zd along axis %d, got %zd", name,
-                         shape[d], d, v->view.shape[d]);
-            return -1;
-        }
-    return 0;
-}
-
-static void release_views(View *views, Py_ssize_t count) {
-    for (Py_ssize_t i = 0; i < count; i++)
-        if (views[i].held) PyBuffer_Release(&views[i].view);
-}
-
 /* The item at byte offset off of a view. */
 #define AT(v, off) (*(const double *)((const char *)(v).view.buf + (off)))
 #define ST(v, d) ((v).view.strides[d])
 
 /* Placement [a, b] of an (A, B, 4, 4) view, into m (16, row-major). */
-static inline void load44(const View *v, Py_ssize_t a, Py_ssize_t b, double *m) {
+static inline void load44(const Buf *v, Py_ssize_t a, Py_ssize_t b, double *m) {
     const Py_ssize_t base = a * ST(*v, 0) + b * ST(*v, 1);
     for (int r = 0; r < 4; r++)
         for (int c = 0; c < 4; c++) m[4 * r + c] = AT(*v, base + r * ST(*v, 2) + c * ST(*v, 3));
@@ -174,7 +135,7 @@ static PyObject *sections(PyObject *self, PyObject *const *args, Py_ssize_t narg
     }
     Buf b[6];
     memset(b, 0, sizeof b);
-    View *views = NULL;
+    Buf *views = NULL;
     PyObject *links = NULL, *result = NULL;
     Py_ssize_t nl = 0;
     if (take(args[1], &b[1], 1, 0, -1, "link") < 0) goto done;
@@ -191,7 +152,7 @@ static PyObject *sections(PyObject *self, PyObject *const *args, Py_ssize_t narg
     }
     if (!(links = sequence(args[0], "responses"))) goto done;
     nl = PySequence_Fast_GET_SIZE(links);
-    views = PyMem_Calloc(3 * (nl > 0 ? nl : 1), sizeof(View));
+    views = PyMem_Calloc(3 * (nl > 0 ? nl : 1), sizeof(Buf));
     if (!views) {
         PyErr_NoMemory();
         goto done;
@@ -212,12 +173,12 @@ static PyObject *sections(PyObject *self, PyObject *const *args, Py_ssize_t narg
             goto done;
         }
         const Py_ssize_t xs[2] = {n, -1};
-        int bad = take_view(PySequence_Fast_GET_ITEM(three, 0), &views[3 * k], 2, xs, "x");
+        int bad = take_strided(PySequence_Fast_GET_ITEM(three, 0), &views[3 * k], 2, xs, "x");
         if (!bad) {
             const Py_ssize_t s3[3] = {n, views[3 * k].view.shape[1], 3};
-            bad = take_view(PySequence_Fast_GET_ITEM(three, 1), &views[3 * k + 1], 3, s3,
+            bad = take_strided(PySequence_Fast_GET_ITEM(three, 1), &views[3 * k + 1], 3, s3,
                             "disp") < 0 ||
-                  take_view(PySequence_Fast_GET_ITEM(three, 2), &views[3 * k + 2], 3, s3,
+                  take_strided(PySequence_Fast_GET_ITEM(three, 2), &views[3 * k + 2], 3, s3,
                             "rot") < 0;
         }
         Py_DECREF(three);
@@ -233,7 +194,7 @@ static PyObject *sections(PyObject *self, PyObject *const *args, Py_ssize_t narg
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t k = 0; k < n; k++)
         for (Py_ssize_t i = 0; i < m; i++) {
-            const View *xv = &views[3 * link[i]], *dv = xv + 1, *rv = xv + 2;
+            const Buf *xv = &views[3 * link[i]], *dv = xv + 1, *rv = xv + 2;
             const Py_ssize_t s = site[i];
             const double x = AT(*xv, k * ST(*xv, 0) + s * ST(*xv, 1));
             double ub[3], rb[3], u[3], r[3];
@@ -258,7 +219,7 @@ static PyObject *sections(PyObject *self, PyObject *const *args, Py_ssize_t narg
     Py_INCREF(Py_None);
     result = Py_None;
 done:
-    if (views) release_views(views, 3 * nl);
+    if (views) release(views, 3 * nl);
     PyMem_Free(views);
     Py_XDECREF(links);
     release(b, 6);
@@ -292,9 +253,9 @@ static PyObject *chain(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
     Buf b[NB]; /* parents, joint_at, turn_of, subspace, frame_joints, frame_placements,
                   frame_at, oD, oMf_r, oMf_d */
     memset(b, 0, sizeof b);
-    View v[3]; /* liMi, oMi, placed */
+    Buf v[3]; /* liMi, oMi, placed */
     memset(v, 0, sizeof v);
-    View *tv = NULL;
+    Buf *tv = NULL;
     Py_ssize_t g = 0, ntv = 0;
     int columns = 0; /* turns is one (n, g) array */
     PyObject *seq = NULL, *result = NULL;
@@ -310,11 +271,11 @@ static PyObject *chain(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
         take(args[10], &b[6], 1, 0, nf, "frame_at") < 0)
         goto done;
     const Py_ssize_t s4[4] = {-1, nj, 4, 4};
-    if (take_view(args[0], &v[0], 4, s4, "liMi") < 0) goto done;
+    if (take_strided(args[0], &v[0], 4, s4, "liMi") < 0) goto done;
     const Py_ssize_t n = v[0].view.shape[0];
     const Py_ssize_t s4n[4] = {n, nj, 4, 4}, sp[4] = {-1, n, 4, 4};
-    if (take_view(args[1], &v[1], 4, s4n, "oMi") < 0 ||
-        take_view(args[2], &v[2], 4, sp, "placed") < 0 ||
+    if (take_strided(args[1], &v[1], 4, s4n, "oMi") < 0 ||
+        take_strided(args[2], &v[2], 4, sp, "placed") < 0 ||
         take(args[11], &b[7], 0, 1, n * nj * 16, "oD") < 0 ||
         take(args[12], &b[8], 0, 1, n * nf * 16, "oMf_r") < 0 ||
         take(args[13], &b[9], 0, 1, n * nf * 16, "oMf_d") < 0)
@@ -328,24 +289,24 @@ static PyObject *chain(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
         if (!(seq = sequence(turns, "turns"))) goto done;
         g = PySequence_Fast_GET_SIZE(seq);
         ntv = g;
-        tv = PyMem_Calloc(g > 0 ? g : 1, sizeof(View));
+        tv = PyMem_Calloc(g > 0 ? g : 1, sizeof(Buf));
         if (!tv) {
             PyErr_NoMemory();
             goto done;
         }
         const Py_ssize_t s1[1] = {n};
         for (Py_ssize_t c = 0; c < g; c++)
-            if (take_view(PySequence_Fast_GET_ITEM(seq, c), &tv[c], 1, s1, "turns[j]") < 0)
+            if (take_strided(PySequence_Fast_GET_ITEM(seq, c), &tv[c], 1, s1, "turns[j]") < 0)
                 goto done;
     } else {
         ntv = 1;
-        tv = PyMem_Calloc(1, sizeof(View));
+        tv = PyMem_Calloc(1, sizeof(Buf));
         if (!tv) {
             PyErr_NoMemory();
             goto done;
         }
         const Py_ssize_t s2[2] = {n, -1};
-        if (take_view(turns, &tv[0], 2, s2, "turns") < 0) goto done;
+        if (take_strided(turns, &tv[0], 2, s2, "turns") < 0) goto done;
         g = tv[0].view.shape[1];
         columns = 1;
     }
@@ -408,10 +369,10 @@ static PyObject *chain(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
     Py_INCREF(Py_None);
     result = Py_None;
 done:
-    if (tv) release_views(tv, ntv);
+    if (tv) release(tv, ntv);
     PyMem_Free(tv);
     Py_XDECREF(seq);
-    release_views(v, 3);
+    release(v, 3);
     release(b, NB);
     return result;
 }
@@ -434,9 +395,9 @@ static PyObject *bent(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     }
     Buf b[4]; /* parents, riding, giving, out */
     memset(b, 0, sizeof b);
-    View v[2]; /* liMi, oD */
+    Buf v[2]; /* liMi, oD */
     memset(v, 0, sizeof v);
-    View *tv = NULL;
+    Buf *tv = NULL;
     Py_ssize_t g = 0;
     PyObject *seq = NULL, *result = NULL;
     if (take(args[2], &b[0], 1, 0, -1, "parents") < 0) goto done;
@@ -444,22 +405,22 @@ static PyObject *bent(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     const Py_ssize_t s4[4] = {-1, nj, 4, 4};
     if (take(args[3], &b[1], 1, 0, nj, "riding") < 0 ||
         take(args[4], &b[2], 1, 0, nj, "giving") < 0 ||
-        take_view(args[0], &v[0], 4, s4, "liMi") < 0)
+        take_strided(args[0], &v[0], 4, s4, "liMi") < 0)
         goto done;
     const Py_ssize_t n = v[0].view.shape[0];
     const Py_ssize_t s4n[4] = {n, nj, 4, 4}, s3[3] = {n, 4, 4};
-    if (take_view(args[1], &v[1], 4, s4n, "oD") < 0 ||
+    if (take_strided(args[1], &v[1], 4, s4n, "oD") < 0 ||
         take(args[6], &b[3], 0, 1, n * nj * 16, "out") < 0 ||
         !(seq = sequence(args[5], "transforms")))
         goto done;
     g = PySequence_Fast_GET_SIZE(seq);
-    tv = PyMem_Calloc(g > 0 ? g : 1, sizeof(View));
+    tv = PyMem_Calloc(g > 0 ? g : 1, sizeof(Buf));
     if (!tv) {
         PyErr_NoMemory();
         goto done;
     }
     for (Py_ssize_t c = 0; c < g; c++)
-        if (take_view(PySequence_Fast_GET_ITEM(seq, c), &tv[c], 3, s3, "transforms[j]") < 0)
+        if (take_strided(PySequence_Fast_GET_ITEM(seq, c), &tv[c], 3, s3, "transforms[j]") < 0)
             goto done;
     const long long *parents = L(b[0]), *riding = L(b[1]), *giving = L(b[2]);
     for (Py_ssize_t i = 1; i < nj; i++)
@@ -475,7 +436,7 @@ static PyObject *bent(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
             double *o = out + 16 * (k * nj + i);
             load44(&v[0], k, i, li);
             if (i > 0 && riding[i] >= 0) {
-                const View *t = &tv[riding[i]];
+                const Buf *t = &tv[riding[i]];
                 for (int r = 0; r < 4; r++)
                     for (int c = 0; c < 4; c++)
                         sec[4 * r + c] = AT(*t, k * ST(*t, 0) + r * ST(*t, 1) + c * ST(*t, 2));
@@ -498,10 +459,10 @@ static PyObject *bent(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     Py_INCREF(Py_None);
     result = Py_None;
 done:
-    if (tv) release_views(tv, g);
+    if (tv) release(tv, g);
     PyMem_Free(tv);
     Py_XDECREF(seq);
-    release_views(v, 2);
+    release(v, 2);
     release(b, 4);
     return result;
 }
@@ -523,7 +484,7 @@ static PyObject *jacobian(PyObject *self, PyObject *const *args, Py_ssize_t narg
     }
     Buf b[5]; /* joints, columns, revolute, axes, out */
     memset(b, 0, sizeof b);
-    View v[2]; /* p_e, oMi */
+    Buf v[2]; /* p_e, oMi */
     memset(v, 0, sizeof v);
     PyObject *result = NULL;
     if (take(args[2], &b[0], 1, 0, -1, "joints") < 0) goto done;
@@ -532,11 +493,11 @@ static PyObject *jacobian(PyObject *self, PyObject *const *args, Py_ssize_t narg
     if (take(args[3], &b[1], 1, 0, nk, "columns") < 0 ||
         take(args[4], &b[2], 1, 0, nk, "revolute") < 0 ||
         take(args[5], &b[3], 0, 0, 3 * nk, "axes") < 0 ||
-        take_view(args[0], &v[0], 2, sp, "p_e") < 0)
+        take_strided(args[0], &v[0], 2, sp, "p_e") < 0)
         goto done;
     const Py_ssize_t n = v[0].view.shape[0];
     const Py_ssize_t s4[4] = {n, -1, 4, 4};
-    if (take_view(args[1], &v[1], 4, s4, "oMi") < 0 || take(args[6], &b[4], 0, 1, -1, "out") < 0)
+    if (take_strided(args[1], &v[1], 4, s4, "oMi") < 0 || take(args[6], &b[4], 0, 1, -1, "out") < 0)
         goto done;
     const Py_ssize_t nj = v[1].view.shape[1];
     const Py_ssize_t nv = n ? ITEMS(b[4]) / (6 * n) : 0;
@@ -580,7 +541,7 @@ static PyObject *jacobian(PyObject *self, PyObject *const *args, Py_ssize_t narg
     Py_INCREF(Py_None);
     result = Py_None;
 done:
-    release_views(v, 2);
+    release(v, 2);
     release(b, 5);
     return result;
 }

@@ -18,33 +18,6 @@
  */
 #include "_kernels.h"
 
-/* -- buffers of one-byte items (the flags) ------------------------------------------ */
-
-/* Take obj as a C-contiguous buffer of one-byte items: bool ('?') or int8 ('b'). */
-static int take_flags(PyObject *obj, Buf *b, int writable, Py_ssize_t count, const char *name) {
-    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
-    b->held = 0;
-    if (PyObject_GetBuffer(obj, &b->view, flags) < 0) {
-        PyErr_Format(PyExc_TypeError, "%s: expected a C-contiguous%s array", name,
-                     writable ? " writable" : "");
-        return -1;
-    }
-    b->held = 1;
-    const char *f = b->view.format ? b->view.format : "B";
-    if (*f == '<' || *f == '=' || *f == '@' || *f == '|') f++;
-    if (b->view.itemsize != 1 || (strcmp(f, "?") != 0 && strcmp(f, "b") != 0)) {
-        PyErr_Format(PyExc_TypeError, "%s: expected bool or int8 items, got format '%s'", name,
-                     f);
-        return -1;
-    }
-    if (count >= 0 && b->view.len != count) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %zd items, got %zd", name, count,
-                     b->view.len);
-        return -1;
-    }
-    return 0;
-}
-
 /* The leading dimension of a buffer taken as (n, ...) with ndim dimensions, or -1. */
 static Py_ssize_t leading(const Buf *b, int ndim, const char *name) {
     if (b->view.ndim != ndim || b->view.shape == NULL) {
@@ -53,30 +26,6 @@ static Py_ssize_t leading(const Buf *b, int ndim, const char *name) {
         return -1;
     }
     return b->view.shape[0];
-}
-
-/* Take obj as a strided buffer of float64 with ndim dimensions (any strides: the
- * links' responses and section transforms are views into larger arrays). */
-static int take_strided(PyObject *obj, Buf *b, int ndim, const char *name) {
-    b->held = 0;
-    if (PyObject_GetBuffer(obj, &b->view, PyBUF_STRIDED_RO | PyBUF_FORMAT) < 0) {
-        PyErr_Clear();
-        PyErr_Format(PyExc_TypeError, "%s: expected a float64 array", name);
-        return -1;
-    }
-    b->held = 1;
-    const char *f = b->view.format ? b->view.format : "B";
-    if (*f == '<' || *f == '=' || *f == '@') f++;
-    if (b->view.itemsize != 8 || strcmp(f, "d") != 0) {
-        PyErr_Format(PyExc_TypeError, "%s: expected float64 items, got format '%s'", name, f);
-        return -1;
-    }
-    if (b->view.ndim != ndim) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %d dimensions, got %d", name, ndim,
-                     b->view.ndim);
-        return -1;
-    }
-    return 0;
 }
 
 /* The item at index (i, j, k) of a strided buffer (unused trailing indices 0). */
@@ -421,7 +370,7 @@ static int take_riding(PyObject *responses, PyObject *slots, PyObject *geometry,
             for (int j = 0; j < 3; j++) {
                 PyObject *item = PySequence_GetItem(resp, j);
                 if (!item) goto done;
-                const int bad = take_strided(item, &lb[j], dims[j], names[j]);
+                const int bad = take_strided(item, &lb[j], dims[j], NULL, names[j]);
                 Py_DECREF(item);
                 if (bad < 0) goto done;
             }
@@ -593,7 +542,7 @@ static PyObject *turns(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
         PyObject *item = PySequence_Fast_GET_ITEM(seq, taken_sections);
         if (item == Py_None) continue;
         Buf *t = &sb[taken_sections];
-        if (take_strided(item, t, 3, "sections") < 0) {
+        if (take_strided(item, t, 3, NULL, "sections") < 0) {
             taken_sections++;
             goto done;
         }
@@ -885,7 +834,8 @@ static PyMethodDef methods[] = {
 
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "boomkit._drives",
-    "The joints' drives' compiled kernels (see boomkit/_drives.c).", -1, methods,
+    "The joints' drives' compiled kernels (see boomkit/_drives.c).", -1,
+    methods, NULL, NULL, NULL, NULL,
 };
 
 PyMODINIT_FUNC PyInit__drives(void) { return boomkit_module(&module); }

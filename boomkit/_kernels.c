@@ -341,7 +341,8 @@ static PyMethodDef methods[] = {
 
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "boomkit._kernels",
-    "boomkit's compiled kernels (see boomkit/_kernels.c).", -1, methods,
+    "boomkit's compiled kernels (see boomkit/_kernels.c).", -1,
+    methods, NULL, NULL, NULL, NULL,
 };
 
 PyMODINIT_FUNC PyInit__kernels(void) { return boomkit_module(&module); }

@@ -57,6 +57,65 @@ static inline void release(Buf *bufs, int count) {
         if (bufs[i].held) PyBuffer_Release(&bufs[i].view);
 }
 
+/* Take obj as a C-contiguous buffer of one-byte items: bool ('?'), int8 ('b') or uint8
+ * ('B'); count: the number of items expected, or -1 for any. */
+static inline int take_flags(PyObject *obj, Buf *b, int writable, Py_ssize_t count,
+                             const char *name) {
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    b->held = 0;
+    if (PyObject_GetBuffer(obj, &b->view, flags) < 0) {
+        PyErr_Format(PyExc_TypeError, "%s: expected a C-contiguous%s bool array", name,
+                     writable ? " writable" : "");
+        return -1;
+    }
+    b->held = 1;
+    const char *f = b->view.format ? b->view.format : "B";
+    if (*f == '<' || *f == '=' || *f == '@' || *f == '|') f++;
+    if (b->view.itemsize != 1 ||
+        (strcmp(f, "?") != 0 && strcmp(f, "b") != 0 && strcmp(f, "B") != 0)) {
+        PyErr_Format(PyExc_TypeError, "%s: expected bool items, got format '%s'", name, f);
+        return -1;
+    }
+    if (count >= 0 && b->view.len != count) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %zd items, got %zd", name, count,
+                     b->view.len);
+        return -1;
+    }
+    return 0;
+}
+
+/* Take obj as a float64 array of ndim dimensions with any strides (views into larger
+ * arrays are read in place); shape: the size wanted along each axis (< 0: any), or NULL. */
+static inline int take_strided(PyObject *obj, Buf *b, int ndim, const Py_ssize_t *shape,
+                               const char *name) {
+    b->held = 0;
+    if (PyObject_GetBuffer(obj, &b->view, PyBUF_STRIDED_RO | PyBUF_FORMAT) < 0) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_TypeError, "%s: expected a float64 array", name);
+        return -1;
+    }
+    b->held = 1;
+    const char *f = b->view.format ? b->view.format : "B";
+    if (*f == '<' || *f == '=' || *f == '@') f++;
+    if (b->view.itemsize != 8 || strcmp(f, "d") != 0) {
+        PyErr_Format(PyExc_TypeError, "%s: expected float64 items, got format '%s'", name, f);
+        return -1;
+    }
+    if (b->view.ndim != ndim) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %d dimensions, got %d", name, ndim,
+                     b->view.ndim);
+        return -1;
+    }
+    if (shape)
+        for (int d = 0; d < ndim; d++)
+            if (shape[d] >= 0 && b->view.shape[d] != shape[d]) {
+                PyErr_Format(PyExc_ValueError, "%s: expected %zd along axis %d, got %zd", name,
+                             shape[d], d, b->view.shape[d]);
+                return -1;
+            }
+    return 0;
+}
+
 #define D(b) ((double *)(b).view.buf)
 #define L(b) ((const long long *)(b).view.buf)
 #define ITEMS(b) ((b).view.len / 8)

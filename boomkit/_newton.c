@@ -13,28 +13,6 @@
 
 #define MAXNV 64
 
-/* Bool arrays (numpy's '?') or uint8, C-contiguous, count items. */
-static int take_flags(PyObject *obj, Buf *b, Py_ssize_t count, const char *name) {
-    b->held = 0;
-    if (PyObject_GetBuffer(obj, &b->view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) <
-        0) {
-        PyErr_Format(PyExc_TypeError, "%s: expected a C-contiguous writable bool array", name);
-        return -1;
-    }
-    b->held = 1;
-    const char *f = b->view.format ? b->view.format : "B";
-    if (b->view.itemsize != 1 || !(strcmp(f, "?") == 0 || strcmp(f, "B") == 0)) {
-        PyErr_Format(PyExc_TypeError, "%s: expected bool items, got format '%s'", name, f);
-        return -1;
-    }
-    if (b->view.len != count) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %zd items, got %zd", name, count,
-                     b->view.len);
-        return -1;
-    }
-    return 0;
-}
-
 /* -- one system --------------------------------------------------------------------- */
 
 /* The SVD a = V S U^T of a (3 x nv) by one-sided Jacobi on the columns of a^T: sigma (3),
@@ -217,7 +195,7 @@ static PyObject *py_min_norm(PyObject *self, PyObject *const *args, Py_ssize_t n
     if (take(args[1], &b[1], 0, 0, 3 * n, "b") < 0 ||
         take(args[3], &b[3], 0, 1, n * nv, "x") < 0 ||
         (with_null && take(args[4], &b[4], 0, 1, n * nv * nv, "null") < 0) ||
-        take_flags(args[5], &b[5], n, "full") < 0)
+        take_flags(args[5], &b[5], 1, n, "full") < 0)
         goto done;
     {
         const double *a = D(b[0]), *rhs = D(b[1]), *tol = D(b[2]);
@@ -315,8 +293,8 @@ static PyObject *py_bounded(PyObject *self, PyObject *const *args, Py_ssize_t na
     if (n * nv != ITEMS(b[3]) || take(args[0], &b[0], 0, 0, 6 * n * nv, "jac") < 0 ||
         take(args[1], &b[1], 0, 0, 3 * n, "e_p") < 0 ||
         take(args[2], &b[2], 0, 0, 3 * n, "e_o") < 0 ||
-        take_flags(args[4], &b[4], n * nv, "free") < 0 ||
-        take_flags(args[5], &b[5], n * nv, "limited") < 0 ||
+        take_flags(args[4], &b[4], 1, n * nv, "free") < 0 ||
+        take_flags(args[5], &b[5], 1, n * nv, "limited") < 0 ||
         take(args[7], &b[7], 0, 0, nv, "upper") < 0 ||
         take(args[11], &b[8], 0, 1, n * nv, "out") < 0)
         goto done;
@@ -411,7 +389,7 @@ static PyObject *py_judge(PyObject *self, PyObject *const *args, Py_ssize_t narg
     if (nv * n != ITEMS(b[5]) || take(args[0], &b[0], 0, 0, 3 * k, "p_t") < 0 ||
         take(args[1], &b[1], 0, 0, 9 * k, "r_t") < 0 || take(args[2], &b[2], 0, 0, 3 * k, "p") < 0 ||
         take(args[3], &b[3], 0, 0, 9 * k, "r") < 0 ||
-        take_flags(args[6], &b[6], n * nv, "free") < 0 ||
+        take_flags(args[6], &b[6], 1, n * nv, "free") < 0 ||
         take(args[8], &b[8], 0, 1, n, "best_err") < 0 ||
         take(args[9], &b[9], 0, 1, n * nv, "best_q") < 0 ||
         take(args[10], &b[10], 0, 1, 3 * n, "best_p") < 0 ||
@@ -420,7 +398,7 @@ static PyObject *py_judge(PyObject *self, PyObject *const *args, Py_ssize_t narg
         take(args[15], &b[13], 0, 1, k, "err") < 0 ||
         take(args[16], &b[14], 0, 1, 3 * k, "e_o") < 0 ||
         take(args[17], &b[15], 0, 1, k, "norm_o") < 0 ||
-        take_flags(args[18], &b[16], k, "done") < 0)
+        take_flags(args[18], &b[16], 1, k, "done") < 0)
         goto done;
     {
         const long long *rows = L(b[4]);
@@ -477,6 +455,7 @@ static PyMethodDef methods[] = {
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "boomkit._newton",
     "The exact compensation's Newton steps (see boomkit/_newton.c).", -1, methods,
+    NULL, NULL, NULL, NULL,
 };
 
 PyMODINIT_FUNC PyInit__newton(void) { return boomkit_module(&module); }
