@@ -503,6 +503,205 @@ done:
     return result;
 }
 
+/* -- Euler ratios -------------------------------------------------------------------- */
+
+/* Strided item (i, j, c) of a view of up to three dimensions. */
+static inline double item3(const Buf *b, Py_ssize_t i, Py_ssize_t j, Py_ssize_t c) {
+    const Py_ssize_t *st = b->view.strides;
+    Py_ssize_t off = i * st[0];
+    if (b->view.ndim > 1) off += j * st[1];
+    if (b->view.ndim > 2) off += c * st[2];
+    return *(const double *)((const char *)b->view.buf + off);
+}
+
+/* max(v, 0), NaN kept (numpy's maximum). */
+static inline double positive(double v) { return v < 0.0 ? 0.0 : v; }
+
+/* The ratios (n, l) into o from each link's seven views (length, q_root, q_tip, forces,
+ * positions, ramps, ramp_positions): the formula of euler() below, written once. */
+static void euler_rows(const Buf *views, Py_ssize_t nl, Py_ssize_t n, const double *EI,
+                       double critical, double *o) {
+    const double pi2 = Py_MATH_PI * Py_MATH_PI;
+    for (Py_ssize_t i = 0; i < n; i++)
+        for (Py_ssize_t k = 0; k < nl; k++) {
+            const Buf *v = &views[7 * k];
+            const double L = item3(&v[0], i, 0, 0);
+            double point = 0.0;
+            for (Py_ssize_t j = 0; j < v[3].view.shape[1]; j++) {
+                const double a = item3(&v[4], i, j, 0);
+                point += ((positive(-item3(&v[3], i, j, 0)) * 4.0) * a) * a;
+            }
+            point /= pi2 * EI[k];
+            double axial = (L * (item3(&v[1], i, 0, 0) + item3(&v[2], i, 0, 0))) / 2.0;
+            const Py_ssize_t r = v[5].view.shape[1];
+            if (r) {
+                double sum = 0.0;
+                for (Py_ssize_t j = 0; j < r; j++) {
+                    const double span = L - item3(&v[6], i, j, 0);
+                    sum += (item3(&v[5], i, j, 0) * span) * span;
+                }
+                axial = axial + sum / 2.0;
+            }
+            o[i * nl + k] = point + ((positive(-axial) * L) * L) / (critical * EI[k]);
+        }
+}
+
+/* euler(ei, critical, loads, out): each link's compression over its Euler load.
+ *
+ * ei (l,) [N m^2], the smaller of each link's two; critical: the critical total weight of
+ * a uniform cantilever over EI/L^2 (7.837); loads: per link the tuple (length (n,),
+ * q_root (n, 3), q_tip (n, 3), forces (n, k, 3), positions (n, k), ramps (n, r, 3),
+ * ramp_positions (n, r)), beam frame, any strides; written out (n, l):
+ *   sum_j max(-F_j,x, 0) 4 a_j^2 / (pi^2 EI) + max(-A, 0) L^2 / (critical EI),
+ * A = L (q_root,x + q_tip,x) / 2 + sum_i ramp_i,x (L - s_i)^2 / 2 the axial part of the
+ * distributed load's resultant (boomkit.statics.euler_ratios). */
+static PyObject *euler(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "euler takes 4 arguments");
+        return NULL;
+    }
+    Buf ei = {0}, out = {0};
+    Buf *views = NULL;
+    PyObject *seq = NULL, *result = NULL;
+    Py_ssize_t nl = 0, taken = 0;
+    const double critical = PyFloat_AsDouble(args[1]);
+    if (critical == -1.0 && PyErr_Occurred()) return NULL;
+    if (take(args[0], &ei, 0, 0, -1, "ei") < 0) goto done;
+    nl = ITEMS(ei);
+    seq = PySequence_Fast(args[2], "loads: expected a sequence of tuples");
+    if (!seq) goto done;
+    if (PySequence_Fast_GET_SIZE(seq) != nl) {
+        PyErr_SetString(PyExc_ValueError, "loads: expected one tuple per link of ei");
+        goto done;
+    }
+    if (take(args[3], &out, 0, 1, -1, "out") < 0) goto done;
+    const Py_ssize_t n = out.view.ndim == 2 ? out.view.shape[0] : -1;
+    if (n < 0 || out.view.shape[1] != nl) {
+        PyErr_SetString(PyExc_ValueError, "out: expected (n, links)");
+        goto done;
+    }
+    views = PyMem_Calloc(7 * (nl ? nl : 1), sizeof(Buf));
+    if (!views) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    static const int dims[7] = {1, 2, 2, 3, 2, 3, 2};
+    static const char *names[7] = {"length", "q_root", "q_tip", "forces", "positions", "ramps",
+                                   "ramp_positions"};
+    for (Py_ssize_t k = 0; k < nl; k++) {
+        PyObject *tuple = PySequence_Fast_GET_ITEM(seq, k);
+        if (!PyTuple_Check(tuple) || PyTuple_GET_SIZE(tuple) != 7) {
+            PyErr_SetString(PyExc_TypeError, "loads: expected tuples of 7 arrays");
+            goto done;
+        }
+        for (int j = 0; j < 7; j++) {
+            Buf *v = &views[7 * k + j];
+            const Py_ssize_t shape3[3] = {n, -1, 3};
+            const Py_ssize_t shape2[2] = {n, j == 1 || j == 2 ? 3 : -1};
+            const Py_ssize_t shape1[1] = {n};
+            const Py_ssize_t *shape = dims[j] == 3 ? shape3 : dims[j] == 2 ? shape2 : shape1;
+            if (take_strided(PyTuple_GET_ITEM(tuple, j), v, dims[j], shape, names[j]) < 0) goto done;
+            taken = 7 * k + j + 1;
+        }
+        const Py_ssize_t points = views[7 * k + 3].view.shape[1];
+        const Py_ssize_t ramps = views[7 * k + 5].view.shape[1];
+        if (views[7 * k + 4].view.shape[1] != points || views[7 * k + 6].view.shape[1] != ramps) {
+            PyErr_SetString(PyExc_ValueError, "loads: positions and forces, or ramps and their "
+                                              "positions, differ in count");
+            goto done;
+        }
+    }
+    euler_rows(views, nl, n, D(ei), critical, D(out));
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    if (views) {
+        release(views, (int)taken);
+        PyMem_Free(views);
+    }
+    Py_XDECREF(seq);
+    release(&ei, 1);
+    release(&out, 1);
+    return result;
+}
+
+/* euler_block(ei, critical, block, table, out): euler() of loads the loads kernel packed
+ * in block (n, width): per link table (l, 3) int64 (at, k, r), its span at column at, then
+ * q_root (3), q_tip (3), the k forces (3 k), the k moments (3 k), the r ramps (3 r), the k
+ * positions and the r ramp starts (boomkit.statics._Packing). The fields are read as the
+ * views of euler() would (the same formula, euler_rows), without making any. */
+static PyObject *euler_block(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "euler_block takes 5 arguments");
+        return NULL;
+    }
+    Buf b[4];
+    memset(b, 0, sizeof b);
+    Buf *views = NULL;
+    Py_ssize_t *dims = NULL;
+    PyObject *result = NULL;
+    const double critical = PyFloat_AsDouble(args[1]);
+    if (critical == -1.0 && PyErr_Occurred()) return NULL;
+    if (take(args[0], &b[0], 0, 0, -1, "ei") < 0) goto done;
+    const Py_ssize_t nl = ITEMS(b[0]);
+    if (take(args[2], &b[1], 0, 0, -1, "block") < 0 ||
+        take(args[3], &b[2], 1, 0, 3 * nl, "table") < 0 || take(args[4], &b[3], 0, 1, -1, "out") < 0)
+        goto done;
+    if (b[1].view.ndim != 2 || b[3].view.ndim != 2 || b[3].view.shape[1] != nl ||
+        b[3].view.shape[0] != b[1].view.shape[0]) {
+        PyErr_SetString(PyExc_ValueError, "block, out: expected (n, width) and (n, links)");
+        goto done;
+    }
+    const Py_ssize_t n = b[1].view.shape[0], width = b[1].view.shape[1];
+    const long long *table = L(b[2]);
+    views = PyMem_Calloc(7 * (nl ? nl : 1), sizeof(Buf));
+    dims = PyMem_Calloc(7 * 6 * (nl ? nl : 1), sizeof(Py_ssize_t));
+    if (!views || !dims) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    for (Py_ssize_t k = 0; k < nl; k++) {
+        const long long at = table[3 * k], pk = table[3 * k + 1], pr = table[3 * k + 2];
+        if (at < 0 || pk < 0 || pr < 0 || at + 7 + 7 * pk + 4 * pr > width) {
+            PyErr_SetString(PyExc_ValueError, "table: a link's loads lie outside the block");
+            goto done;
+        }
+        /* Column of each field and its trailing shape (count, 3) or (count,). */
+        const long long col[7] = {at, at + 1, at + 4, at + 7, at + 7 + 6 * pk + 3 * pr,
+                                  at + 7 + 6 * pk, at + 7 + 7 * pk + 3 * pr};
+        const long long count[7] = {0, 0, 0, pk, pk, pr, pr};
+        const int ndim[7] = {1, 2, 2, 3, 2, 3, 2};
+        for (int j = 0; j < 7; j++) {
+            Buf *v = &views[7 * k + j];
+            Py_ssize_t *shape = dims + 6 * (7 * k + j), *strides = shape + 3;
+            v->view.buf = (char *)b[1].view.buf + col[j] * (Py_ssize_t)sizeof(double);
+            v->view.ndim = ndim[j];
+            v->view.shape = shape;
+            v->view.strides = strides;
+            shape[0] = n;
+            strides[0] = width * (Py_ssize_t)sizeof(double);
+            if (ndim[j] >= 2) {
+                shape[1] = (j == 1 || j == 2) ? 3 : (Py_ssize_t)count[j];
+                strides[1] = (ndim[j] == 3 ? 3 : 1) * (Py_ssize_t)sizeof(double);
+            }
+            if (ndim[j] == 3) {
+                shape[2] = 3;
+                strides[2] = sizeof(double);
+            }
+        }
+    }
+    euler_rows(views, nl, n, D(b[0]), critical, D(b[3]));
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    PyMem_Free(views);
+    PyMem_Free(dims);
+    release(b, 4);
+    return result;
+}
+
 /* -- module ------------------------------------------------------------------------- */
 
 static PyMethodDef methods[] = {
@@ -516,6 +715,10 @@ static PyMethodDef methods[] = {
     {"responses", (PyCFunction)(void (*)(void))responses, METH_FASTCALL,
      "responses(u, plan, values, disp, rot, x): the responses of links of "
      "fixed geometry to their packed loads, written into the last three."},
+    {"euler", (PyCFunction)(void (*)(void))euler, METH_FASTCALL,
+     "euler(ei, critical, loads, out): each link's compression over its Euler load."},
+    {"euler_block", (PyCFunction)(void (*)(void))euler_block, METH_FASTCALL,
+     "euler_block(ei, critical, block, table, out): euler() of loads packed in a block."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -1,4 +1,6 @@
 # Signatures of the C extension boomkit/_loads.c (see its comments for each array).
+from collections.abc import Sequence
+
 import numpy as np
 
 DIGEST: str
@@ -24,4 +26,13 @@ def responses(
     disp: np.ndarray,
     rot: np.ndarray,
     x: np.ndarray,
+) -> None: ...
+def euler(
+    ei: np.ndarray,
+    critical: float,
+    loads: Sequence[tuple[np.ndarray, ...]],
+    out: np.ndarray,
+) -> None: ...
+def euler_block(
+    ei: np.ndarray, critical: float, block: np.ndarray, table: np.ndarray, out: np.ndarray
 ) -> None: ...

@@ -703,21 +703,30 @@ def euler_ratios(tables: Sequence[LinkTable], loads: Sequence[LinkLoads]) -> np.
     of the critical load, within a few per cent): every point force pushing towards
     the root at a from it over π²EI/4a², plus the axial self-weight over 7.84 EI/L²
     (the critical total weight of a uniform cantilever), EI the smaller of its two.
+
+    The ratio of link k is Σⱼ max(−Fⱼ,ₓ, 0) 4aⱼ² / (π² EI) + max(−A, 0) L² / (7.837 EI),
+    A = L (q_root,ₓ + q_tip,ₓ) / 2 + Σᵢ rampᵢ,ₓ (L − sᵢ)² / 2 the axial part of the
+    distributed load's resultant (its ramps' too); one kernel call for every link
+    (``boomkit/_loads.c``), read straight from the loads kernel's block where the loads
+    are all of it.
     """
+    ei = np.array([min(t.stiffness.EI, t.stiffness.EI_lateral) for t in tables], dtype=float)
+    ei = ei.reshape(len(loads))
+    packed = [ld.__dict__.get("_packed") for ld in loads]
+    first = packed[0] if packed else None
+    if first is not None and all(p is not None and p[0] is first[0] for p in packed):
+        # Straight from the loads kernel's block: no view of it made.
+        block = first[0]
+        out = np.empty((block.shape[0], len(loads)))
+        table = np.array([(p[1].at, p[1].k, p[1].r) for p in packed if p], dtype=np.int64)
+        _loads.euler_block(ei, _SELF_WEIGHT_CRITICAL, block, table, out)
+        return out
     out = np.empty((loads[0].length.shape[0] if loads else 0, len(loads)))
-    for k, (t, ld) in enumerate(zip(tables, loads, strict=True)):
-        EI = min(t.stiffness.EI, t.stiffness.EI_lateral)
-        L = ld.length
-        push = np.maximum(-ld.forces[..., 0], 0.0)
-        a = ld.positions
-        point = np.add.reduce(push * 4.0 * a * a, axis=1) / (np.pi**2 * EI)
-        # The axial part of the distributed load's resultant (its ramps' too).
-        axial = L * (ld.q_root[:, 0] + ld.q_tip[:, 0]) / 2.0
-        if ld.ramps.shape[1]:
-            span = L[:, None] - ld.ramp_positions
-            axial = axial + np.add.reduce(ld.ramps[..., 0] * span * span, axis=1) / 2.0
-        weight = np.maximum(-axial, 0.0)
-        out[:, k] = point + weight * L * L / (_SELF_WEIGHT_CRITICAL * EI)
+    parts = [
+        (ld.length, ld.q_root, ld.q_tip, ld.forces, ld.positions, ld.ramps, ld.ramp_positions)
+        for ld in loads
+    ]
+    _loads.euler(ei, _SELF_WEIGHT_CRITICAL, parts, out)
     return out
 
 

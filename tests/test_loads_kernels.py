@@ -455,3 +455,52 @@ def test_beam_loads_take_any_layout_of_their_arrays(drive_boom):
         statics.external_wrenches(case, np.asfortranarray(oMi)),
         statics.external_wrenches(case, oMi),
     )
+
+
+def _euler_written_out(tables, loads):
+    """Each link's Euler ratio as its docstring writes it, sums left to right, pose by pose."""
+    n = loads[0].length.shape[0]
+    out = np.empty((n, len(loads)))
+    for k, (t, ld) in enumerate(zip(tables, loads, strict=True)):
+        ei = min(t.stiffness.EI, t.stiffness.EI_lateral)
+        for i in range(n):
+            L = float(ld.length[i])
+            point = 0.0
+            for f, a in zip(ld.forces[i, :, 0], ld.positions[i], strict=True):
+                point += ((max(-float(f), 0.0) * 4.0) * float(a)) * float(a)
+            point /= np.pi**2 * ei
+            axial = (L * (float(ld.q_root[i, 0]) + float(ld.q_tip[i, 0]))) / 2.0
+            if ld.ramps.shape[1]:
+                total = 0.0
+                for r, s in zip(ld.ramps[i, :, 0], ld.ramp_positions[i], strict=True):
+                    total += (float(r) * (L - float(s))) * (L - float(s))
+                axial = axial + total / 2.0
+            out[i, k] = point + ((max(-axial, 0.0) * L) * L) / (7.837 * ei)
+    return out
+
+
+@pytest.mark.parametrize("name", ["boom_24m_3r", "boom_36m_4r", "boom_52m_5rz"])
+def test_euler_ratios_are_their_formula_bit_for_bit(name):
+    """The kernel's ratios are the formula summed left to right, every bundled boom, any pose."""
+    import boomkit
+    from boomkit.statics import euler_ratios
+
+    boom = boomkit.load(ROOT / "urdf" / f"{name}.urdf")
+    engine = boom.engine(boomkit.Load(line_mass=29.5, payload=300.0))
+    rng = np.random.default_rng(17)
+    q = rng.uniform(np.maximum(boom.lower, -1.5), np.minimum(boom.upper, 1.5), (40, boom.model.nv))
+    ev = engine.evaluation(q)
+    got = euler_ratios(engine.tables, ev.loads)  # from the kernel's block, no view made
+    assert all("forces" not in ld.__dict__ for ld in ev.loads)
+    np.testing.assert_array_equal(got, _euler_written_out(engine.tables, ev.loads))
+    # The same loads as plain arrays take the other route: the same numbers.
+    plain = [dataclasses.replace(ld) for ld in ev.loads]
+    np.testing.assert_array_equal(euler_ratios(engine.tables, plain), got)
+    assert (got > 0).any()
+    one = euler_ratios(engine.tables, [ld.select(slice(7, 8)) for ld in ev.loads])
+    np.testing.assert_array_equal(one[0], got[7])
+    with pytest.raises(ValueError, match="one tuple per link"):
+        _loads.euler(np.ones(2), 7.837, [], np.empty((1, 2)))
+    with pytest.raises(ValueError, match="outside the block"):
+        table = np.array([[0, 99, 0]], dtype=np.int64)
+        _loads.euler_block(np.ones(1), 7.837, np.zeros((1, 10)), table, np.empty((1, 1)))
