@@ -702,6 +702,100 @@ done:
     return result;
 }
 
+/* -- what a state reads of the responses --------------------------------------------- */
+
+/* tips(responses, sensor_at, axis, tip_disp, tip_rotvec, tip_rotation, sensor_rot): per
+ * link its response (x (n, s), disp (n, s, 3), rot (n, s, 3), any strides) and where its
+ * sensor sections start (l,) int64, its joint axis in its beam frame (l, 3); written the
+ * tips' displacements and rotation vectors (n, l, 3) (the last section's), their rotation
+ * about the joint axis r . a (n, l) (left to right onto +0, as numpy's reduction), and the
+ * sensors' rotation vectors (n, l, k, 3), k from its shape. */
+static PyObject *tips(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 7) {
+        PyErr_SetString(PyExc_TypeError, "tips takes 7 arguments");
+        return NULL;
+    }
+    Buf b[6];
+    memset(b, 0, sizeof b);
+    Buf *views = NULL;
+    Py_ssize_t taken = 0;
+    PyObject *seq = NULL, *result = NULL;
+    if (take(args[1], &b[0], 1, 0, -1, "sensor_at") < 0) goto done;
+    const Py_ssize_t nl = ITEMS(b[0]);
+    if (take(args[2], &b[1], 0, 0, 3 * nl, "axis") < 0 ||
+        take(args[3], &b[2], 0, 1, -1, "tip_disp") < 0 ||
+        take(args[6], &b[5], 0, 1, -1, "sensor_rot") < 0)
+        goto done;
+    if (b[2].view.ndim != 3 || b[2].view.shape[1] != nl || b[5].view.ndim != 4 ||
+        b[5].view.shape[1] != nl || b[5].view.shape[0] != b[2].view.shape[0]) {
+        PyErr_SetString(PyExc_ValueError, "tip_disp, sensor_rot: expected (n, l, 3), (n, l, k, 3)");
+        goto done;
+    }
+    const Py_ssize_t n = b[2].view.shape[0], ns = b[5].view.shape[2];
+    if (take(args[4], &b[3], 0, 1, 3 * n * nl, "tip_rotvec") < 0 ||
+        take(args[5], &b[4], 0, 1, n * nl, "tip_rotation") < 0)
+        goto done;
+    seq = PySequence_Fast(args[0], "responses: expected a sequence");
+    if (!seq) goto done;
+    if (PySequence_Fast_GET_SIZE(seq) != nl) {
+        PyErr_SetString(PyExc_ValueError, "responses: expected one per link");
+        goto done;
+    }
+    views = PyMem_Calloc(2 * (nl ? nl : 1), sizeof(Buf));
+    if (!views) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    const long long *at = L(b[0]);
+    for (Py_ssize_t k = 0; k < nl; k++) {
+        PyObject *r = PySequence_Fast_GET_ITEM(seq, k);
+        if (!PyTuple_Check(r) || PyTuple_GET_SIZE(r) != 3) {
+            PyErr_SetString(PyExc_TypeError, "responses: expected (x, disp, rot) tuples");
+            goto done;
+        }
+        const Py_ssize_t shape[3] = {n, -1, 3};
+        if (take_strided(PyTuple_GET_ITEM(r, 1), &views[2 * k], 3, shape, "disp") < 0) goto done;
+        taken = 2 * k + 1;
+        if (take_strided(PyTuple_GET_ITEM(r, 2), &views[2 * k + 1], 3, shape, "rot") < 0) goto done;
+        taken = 2 * k + 2;
+        const Py_ssize_t s = views[2 * k].view.shape[1];
+        if (s < 1 || views[2 * k + 1].view.shape[1] != s || at[k] < 0 || at[k] + ns > s) {
+            PyErr_SetString(PyExc_ValueError, "responses: sections out of range");
+            goto done;
+        }
+    }
+    {
+        const double *axis = D(b[1]);
+        double *td = D(b[2]), *tr = D(b[3]), *trot = D(b[4]), *sr = D(b[5]);
+        for (Py_ssize_t i = 0; i < n; i++)
+            for (Py_ssize_t k = 0; k < nl; k++) {
+                const Buf *disp = &views[2 * k], *rot = &views[2 * k + 1];
+                const Py_ssize_t last = disp->view.shape[1] - 1;
+                double *d = td + 3 * (i * nl + k), *r = tr + 3 * (i * nl + k);
+                for (int c = 0; c < 3; c++) {
+                    d[c] = item3(disp, i, last, c);
+                    r[c] = item3(rot, i, last, c);
+                }
+                const double *a = axis + 3 * k;
+                trot[i * nl + k] = ((r[0] * a[0] + r[1] * a[1]) + r[2] * a[2]) + 0.0;
+                for (Py_ssize_t j = 0; j < ns; j++)
+                    for (int c = 0; c < 3; c++)
+                        sr[((i * nl + k) * ns + j) * 3 + c] = item3(rot, i, at[k] + j, c);
+            }
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    if (views) {
+        release(views, (int)taken);
+        PyMem_Free(views);
+    }
+    Py_XDECREF(seq);
+    release(b, 6);
+    return result;
+}
+
 /* -- module ------------------------------------------------------------------------- */
 
 static PyMethodDef methods[] = {
@@ -719,6 +813,9 @@ static PyMethodDef methods[] = {
      "euler(ei, critical, loads, out): each link's compression over its Euler load."},
     {"euler_block", (PyCFunction)(void (*)(void))euler_block, METH_FASTCALL,
      "euler_block(ei, critical, block, table, out): euler() of loads packed in a block."},
+    {"tips", (PyCFunction)(void (*)(void))tips, METH_FASTCALL,
+     "tips(responses, sensor_at, axis, tip_disp, tip_rotvec, tip_rotation, sensor_rot): "
+     "what a state reads of the links' responses."},
     {NULL, NULL, 0, NULL},
 };
 

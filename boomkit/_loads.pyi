@@ -36,3 +36,12 @@ def euler(
 def euler_block(
     ei: np.ndarray, critical: float, block: np.ndarray, table: np.ndarray, out: np.ndarray
 ) -> None: ...
+def tips(
+    responses: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]],
+    sensor_at: np.ndarray,
+    axis: np.ndarray,
+    tip_disp: np.ndarray,
+    tip_rotvec: np.ndarray,
+    tip_rotation: np.ndarray,
+    sensor_rot: np.ndarray,
+) -> None: ...

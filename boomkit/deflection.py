@@ -30,7 +30,6 @@ from boomkit.kinematics import (
     Kinematics,
     PinocchioKinematics,
     VectorKinematics,
-    dot3,
     motion_subspaces,
 )
 from boomkit.model import BoomModel, Load
@@ -288,6 +287,8 @@ class Engine:
         self._counts: dict[tuple[int, tuple[float, ...], int], tuple[int, int, int, int, int]] = {}
         # Where each link's sensor sections start: after its child joints and riders.
         self._sensor_at = [len(s.child_joints) + s.riding for s in self.sites]
+        self._sensor_at_array = np.array(self._sensor_at, dtype=np.int64)
+        self._link_names = tuple(t.link.name for t in self.tables)
 
     @property
     def tables(self):
@@ -795,17 +796,17 @@ class Engine:
         _, oD, oMf_r, oMf_d = ev.chain
         ns = len(ev.key)
         nl = len(self.tables)
-        sensor_rot = np.zeros((n, nl, ns, 3))
+        sensor_rot = np.empty((n, nl, ns, 3))
         tip_disp = np.empty((n, nl, 3))
         tip_rotvec = np.empty((n, nl, 3))
-        for k, (at, r) in enumerate(zip(self._sensor_at, ev.responses, strict=True)):
-            if ns:
-                sensor_rot[:, k] = r.rot[:, at : at + ns]
-            tip_disp[:, k] = r.disp[:, -1]
-            tip_rotvec[:, k] = r.rot[:, -1]
+        # The tips (the last sections), the sensors' sections, and the own tip rotation
+        # about the joint axis, (jRb r) · a = r · (jRbᵀ a): one kernel call.
+        tip_rotation = np.empty((n, nl))
+        _loads.tips(
+            ev.responses, self._sensor_at_array, self._axis_in_beam, tip_disp, tip_rotvec,
+            tip_rotation, sensor_rot,
+        )  # fmt: skip
         end = self.frame_id if ev.all_frames else 0
-        # The own tip rotation about the joint axis: (jRb r) · a = r · (jRbᵀ a).
-        tip_rotation = dot3(tip_rotvec, self._axis_in_beam)
         force, length, stroke, turns, lever, codes = self.drive.report(ev)
         euler = None
         if ratios:
@@ -839,7 +840,7 @@ class Engine:
             cylinder_lever=lever,
             cylinder_refusal=codes,
             euler_ratio=euler,
-            link_names=tuple(t.link.name for t in self.tables),
+            link_names=self._link_names,
         )
 
     def jacobian(self, state: BatchState, deflected: bool = True) -> np.ndarray:

@@ -504,3 +504,29 @@ def test_euler_ratios_are_their_formula_bit_for_bit(name):
     with pytest.raises(ValueError, match="outside the block"):
         table = np.array([[0, 99, 0]], dtype=np.int64)
         _loads.euler_block(np.ones(1), 7.837, np.zeros((1, 10)), table, np.empty((1, 1)))
+
+
+def test_tips_are_the_last_sections_and_the_sensors_bit_for_bit():
+    """A state's tips, own tip rotations and sensor rotations: the responses' own numbers."""
+    from boomkit.kinematics import dot3
+
+    boom = boomkit.load(ROOT / "urdf" / "boom_36m_4r.urdf")
+    engine = boom.engine()
+    rng = np.random.default_rng(19)
+    q = rng.uniform(np.maximum(boom.lower, -1.0), np.minimum(boom.upper, 1.0), (30, boom.model.nv))
+    fractions = (0.25, 0.5, 1.0)
+    state = engine.evaluate(q, sensor_fractions=fractions)
+    ev = engine.evaluation(q)
+    responses = engine.responses(ev.loads, ev.points, ev.spans, ev.liMi, fractions, None)
+    for k, (at, r) in enumerate(zip(engine._sensor_at, responses, strict=True)):
+        np.testing.assert_array_equal(state.tip_displacement[:, k], r.disp[:, -1])
+        np.testing.assert_array_equal(state.tip_rotation_vector[:, k], r.rot[:, -1])
+        np.testing.assert_array_equal(state.sensor_rotation[:, k], r.rot[:, at : at + 3])
+    want = dot3(state.tip_rotation_vector, engine._axis_in_beam)
+    np.testing.assert_array_equal(state.tip_rotation.view(np.uint64), want.view(np.uint64))
+    n, nl = q.shape[0], len(engine.tables)
+    outs = np.empty((n, nl, 3)), np.empty((n, nl, 3)), np.empty((n, nl)), np.empty((n, nl, 3, 3))
+    with pytest.raises(ValueError, match="sections out of range"):
+        _loads.tips(responses, engine._sensor_at_array + 999, engine._axis_in_beam, *outs)
+    with pytest.raises(ValueError, match="one per link"):
+        _loads.tips(responses[:1], engine._sensor_at_array, engine._axis_in_beam, *outs)
