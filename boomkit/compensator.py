@@ -221,11 +221,14 @@ class Compensator:
             # or after one step).
             p_t, r_t = rigid_frame(engine, q_t)
             predicted = 2 * self._dq - self._dq_before
-            # Where the joints leave motions free (more luffing joints than the task
-            # takes), the correction has none of them: a function of q_desired, which
-            # the Newton steps (in the task's row space) keep, not a history that drifts.
-            predicted = predicted - np.einsum("nij,nj->ni", self._free, predicted)
-            q_0 = np.clip(q_t + predicted, self._lower, self._upper)
+            if self._redundant:
+                # Where the joints leave motions free (more luffing joints than the task
+                # takes), the correction has none of them: a function of q_desired,
+                # which the Newton steps (in the task's row space) keep, not a history
+                # that drifts.
+                predicted = predicted - np.einsum("nij,nj->ni", self._free, predicted)
+            # Clipped to the ranges (np.clip's own argument handling costs more here).
+            q_0 = np.minimum(np.maximum(q_t + predicted, self._lower), self._upper)
             # Its deflected chain is what Newton reads; a state of it only if it is the
             # answer (exact_newton makes it).
             state = engine.evaluation(q_0, skip_implausible=not large)
