@@ -983,6 +983,36 @@ class _PackedLoads(LinkLoads):
     ramps = _View()  # type: ignore[assignment]
     ramp_positions = _View()  # type: ignore[assignment]
 
+    def at(self, i: int) -> CantileverLoad:
+        """:meth:`LinkLoads.at` read from the block's row ``i``: the same numbers.
+
+        No view of the whole block is made (a single pose's state reads every link's).
+        """
+        packed = self.__dict__.get("_packed")
+        if packed is None:
+            return super().at(i)
+        block, packing = packed
+        row = block[i]
+        k, r = packing.k, packing.r
+        c = packing.columns
+
+        def field(name: str, shape: tuple[int, ...] | None) -> np.ndarray:
+            part = row[c[name][0]]
+            return part if shape is None else part.reshape(shape)
+
+        positions = field("positions", None)
+        return CantileverLoad.trusted(
+            length=float(row[packing.at]),
+            q_root=field("q_root", None),
+            q_tip=field("q_tip", None),
+            forces=field("forces", (k, 3)),
+            force_positions=positions,
+            moments=field("moments", (k, 3)),
+            moment_positions=positions,
+            ramps=field("ramps", (r, 3)),
+            ramp_positions=field("ramp_positions", None),
+        )
+
 
 _new = object.__new__
 

@@ -530,3 +530,19 @@ def test_tips_are_the_last_sections_and_the_sensors_bit_for_bit():
         _loads.tips(responses, engine._sensor_at_array + 999, engine._axis_in_beam, *outs)
     with pytest.raises(ValueError, match="one per link"):
         _loads.tips(responses[:1], engine._sensor_at_array, engine._axis_in_beam, *outs)
+
+
+def test_a_packed_links_pose_is_its_loads_pose():
+    """``at(i)`` of kernel-built loads reads the block's row: the fields of ``at`` of the views."""
+    boom = boomkit.load(ROOT / "urdf" / "boom_52m_5rz.urdf")
+    engine = boom.engine(boomkit.Load(line_mass=29.5))
+    rng = np.random.default_rng(23)
+    q = rng.uniform(np.maximum(boom.lower, -1.0), np.minimum(boom.upper, 1.0), (5, boom.model.nv))
+    for ld in engine.evaluation(q).loads:
+        plain = dataclasses.replace(ld)  # its own arrays, LinkLoads.at
+        for i in (0, 4):
+            got, want = ld.at(i), plain.at(i)
+            assert got.length == want.length
+            for name in ("q_root", "q_tip", "forces", "force_positions", "moments",
+                         "moment_positions", "ramps", "ramp_positions"):  # fmt: skip
+                np.testing.assert_array_equal(getattr(got, name), getattr(want, name))
