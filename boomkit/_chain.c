@@ -576,6 +576,74 @@ done:
 
 /* -- module ------------------------------------------------------------------------- */
 
+/* link_tips(oMi_r, oMi_d, joints, jRb, axes, spans, tip_disp, tip_rotvec, tip_rigid,
+ *           tip_deflected, elastic_u, elastic_r)
+ *
+ * One pose's flexible links' tips (boomkit.deflection.Engine.pose_state): the joints'
+ * rigid and deflected placements (nj, 4, 4), each link's joint (l,) int64, jRb (l, 3, 3),
+ * span axis in its joint frame (l, 3), span (l,), its tip's displacement and rotation
+ * vector in its beam frame (l, 3). With R, R_d the joint's rigid and deflected rotations,
+ * u = jRb d and a tip at s = L e: written (l, 3) each the rigid tip R s + t, the deflected
+ * one R_d (s + u) + t_d, and the elastic displacement R u and rotation R (jRb r), in base
+ * axes. Products summed left to right. */
+static PyObject *link_tips(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 12) {
+        PyErr_SetString(PyExc_TypeError, "link_tips takes 12 arrays");
+        return NULL;
+    }
+    Buf b[12];
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    if (take(args[2], &b[2], 1, 0, -1, "joints") < 0) goto done;
+    const Py_ssize_t nl = ITEMS(b[2]);
+    if (take(args[0], &b[0], 0, 0, -1, "oMi_r") < 0) goto done;
+    const Py_ssize_t nj = ITEMS(b[0]) / 16;
+    if (nj * 16 != ITEMS(b[0]) || take(args[1], &b[1], 0, 0, 16 * nj, "oMi_d") < 0 ||
+        take(args[3], &b[3], 0, 0, 9 * nl, "jRb") < 0 ||
+        take(args[4], &b[4], 0, 0, 3 * nl, "axes") < 0 ||
+        take(args[5], &b[5], 0, 0, nl, "spans") < 0 ||
+        take(args[6], &b[6], 0, 0, 3 * nl, "tip_disp") < 0 ||
+        take(args[7], &b[7], 0, 0, 3 * nl, "tip_rotvec") < 0)
+        goto done;
+    for (int j = 8; j < 12; j++)
+        if (take(args[j], &b[j], 0, 1, 3 * nl, "out") < 0) goto done;
+    {
+        const long long *joints = L(b[2]);
+        for (Py_ssize_t k = 0; k < nl; k++)
+            if (joints[k] < 0 || joints[k] >= nj) {
+                PyErr_SetString(PyExc_ValueError, "joints: out of range");
+                goto done;
+            }
+        const double *Mr = D(b[0]), *Md = D(b[1]), *jRb = D(b[3]), *axes = D(b[4]);
+        const double *spans = D(b[5]), *d = D(b[6]), *rv = D(b[7]);
+        double *rigid = D(b[8]), *bent = D(b[9]), *eu = D(b[10]), *er = D(b[11]);
+        for (Py_ssize_t k = 0; k < nl; k++) {
+            const double *R = Mr + 16 * joints[k], *Rd = Md + 16 * joints[k], *J = jRb + 9 * k;
+            double u[3], r[3], tip[3], along[3];
+            for (int i = 0; i < 3; i++) {
+                u[i] = (J[3 * i] * d[3 * k] + J[3 * i + 1] * d[3 * k + 1]) + J[3 * i + 2] * d[3 * k + 2];
+                r[i] = (J[3 * i] * rv[3 * k] + J[3 * i + 1] * rv[3 * k + 1]) + J[3 * i + 2] * rv[3 * k + 2];
+                tip[i] = axes[3 * k + i] * spans[k];
+            }
+            for (int i = 0; i < 3; i++) along[i] = tip[i] + u[i];
+            for (int i = 0; i < 3; i++) {
+                const double *row = R + 4 * i, *row_d = Rd + 4 * i;
+                rigid[3 * k + i] = ((row[0] * tip[0] + row[1] * tip[1]) + row[2] * tip[2]) + row[3];
+                bent[3 * k + i] =
+                    ((row_d[0] * along[0] + row_d[1] * along[1]) + row_d[2] * along[2]) + row_d[3];
+                eu[3 * k + i] = (row[0] * u[0] + row[1] * u[1]) + row[2] * u[2];
+                er[3 * k + i] = (row[0] * r[0] + row[1] * r[1]) + row[2] * r[2];
+            }
+        }
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    release(b, 12);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"sections", (PyCFunction)(void (*)(void))sections, METH_FASTCALL,
      "sections(responses, link, site, jRb, axis, out): the section transforms, into out."},
@@ -592,6 +660,9 @@ static PyMethodDef methods[] = {
     {"turn_joint", (PyCFunction)(void (*)(void))turn_joint, METH_FASTCALL,
      "turn_joint(place, subspace, turn): placements turned along a joint's motion, in "
      "place."},
+    {"link_tips", (PyCFunction)(void (*)(void))link_tips, METH_FASTCALL,
+     "link_tips(oMi_r, oMi_d, joints, jRb, axes, spans, tip_disp, tip_rotvec, tip_rigid, "
+     "tip_deflected, elastic_u, elastic_r): one pose's links' tips in base axes."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -48,3 +48,17 @@ def jacobian(
     out: np.ndarray,
 ) -> None: ...
 def turn_joint(place: np.ndarray, subspace: np.ndarray, turn: np.ndarray) -> None: ...
+def link_tips(
+    oMi_r: np.ndarray,
+    oMi_d: np.ndarray,
+    joints: np.ndarray,
+    jRb: np.ndarray,
+    axes: np.ndarray,
+    spans: np.ndarray,
+    tip_disp: np.ndarray,
+    tip_rotvec: np.ndarray,
+    tip_rigid: np.ndarray,
+    tip_deflected: np.ndarray,
+    elastic_u: np.ndarray,
+    elastic_r: np.ndarray,
+) -> None: ...

@@ -240,6 +240,7 @@ class Engine:
         self._link_axes = np.array([t.link.axis for t in self.case.tables]).reshape(-1, 3)
         self._link_jRb = np.array([t.link.jRb for t in self.case.tables]).reshape(-1, 3, 3)
         self._link_joints = np.array([t.link.joint_id for t in self.case.tables], dtype=int)
+        self._link_joints_i64 = self._link_joints.astype(np.int64)
         self._axis_in_beam = np.array(
             [t.link.jRb.T @ t.link.joint_axis for t in self.case.tables]
         ).reshape(-1, 3)
@@ -880,17 +881,18 @@ class Engine:
         # One pose evaluated alone: its loads are the state's, not a selection of them.
         keep = None if state.q.shape[0] == 1 else np.array([i])
         spans, tip_rotation = state.spans[i].tolist(), state.tip_rotation[i].tolist()
-        # Every link's tip at once: the same 3 × 3 products as link by link.
-        ids = self._link_joints
-        jRb = self._link_jRb
-        u_tip = (jRb @ state.tip_displacement[i][..., None])[..., 0]
-        r_tip = (jRb @ state.tip_rotation_vector[i][..., None])[..., 0]
-        tip_local = self._link_axes * state.spans[i][:, None]
-        rot, rot_d = oMi_r[ids, :3, :3], oMi_d[ids, :3, :3]
-        tip_rigid = (rot @ tip_local[..., None])[..., 0] + oMi_r[ids, :3, 3]
-        tip_bent = (rot_d @ (tip_local + u_tip)[..., None])[..., 0] + oMi_d[ids, :3, 3]
-        elastic_u = (rot @ u_tip[..., None])[..., 0]
-        elastic_r = (rot @ r_tip[..., None])[..., 0]
+        # Every link's tip, rigid and deflected, and its elastic displacement and rotation
+        # in base axes: one kernel call (the products written out in boomkit/_chain.c).
+        nl = len(self.tables)
+        tip_rigid, tip_bent = np.empty((nl, 3)), np.empty((nl, 3))
+        elastic_u, elastic_r = np.empty((nl, 3)), np.empty((nl, 3))
+        _chain.link_tips(
+            np.ascontiguousarray(oMi_r), np.ascontiguousarray(oMi_d), self._link_joints_i64,
+            self._link_jRb, self._link_axes, np.ascontiguousarray(state.spans[i]),
+            np.ascontiguousarray(state.tip_displacement[i]),
+            np.ascontiguousarray(state.tip_rotation_vector[i]),
+            tip_rigid, tip_bent, elastic_u, elastic_r,
+        )  # fmt: skip
         links = []
         # Every link's stress at once: their spans searched together (the same bits).
         known_ids = [k for k, t in enumerate(self.tables) if stressed(t.link.spec)]

@@ -475,3 +475,42 @@ def test_joints_nothing_bends_above_keep_their_rigid_placements_bit_for_bit():
     lo, hi = np.maximum(boom.lower, -np.pi), np.minimum(boom.upper, np.pi)
     state = engine.evaluate(lo + (hi - lo) * rng.uniform(size=(9, lo.size)))
     _same(state.oMi_deflected[:, unmoved], state.oMi_rigid[:, unmoved])
+
+
+def test_link_tips_are_their_sums_and_the_tips_of_the_pose():
+    """One pose's links' tips: the products written out, and the placements' own arithmetic."""
+    from conftest import ROOT
+
+    import boomkit
+
+    boom = boomkit.load(ROOT / "urdf" / "boom_52m_5rz.urdf")
+    rng = np.random.default_rng(29)
+    q = rng.uniform(np.maximum(boom.lower, -1.0), np.minimum(boom.upper, 1.0))
+    state = boom.pose(q, load=boomkit.Load(line_mass=29.5))
+    engine = boom.engine(boomkit.Load(line_mass=29.5))
+    batch = engine.evaluate(q[None], all_frames=True)
+    for k, (t, link) in enumerate(zip(engine.tables, state.links, strict=True)):
+        j, jRb, axis = t.link.joint_id, t.link.jRb, t.link.axis
+        r, r_d = batch.oMi_rigid[0, j], batch.oMi_deflected[0, j]
+        d, rv, span = (
+            batch.tip_displacement[0, k],
+            batch.tip_rotation_vector[0, k],
+            batch.spans[0, k],
+        )
+
+        def rot(m, v):
+            return np.array([(m[i, 0] * v[0] + m[i, 1] * v[1]) + m[i, 2] * v[2] for i in range(3)])
+
+        u, tip = rot(jRb, d), axis * span
+        assert np.array_equal(link.tip_rigid, rot(r, tip) + r[:3, 3])
+        assert np.array_equal(link.tip_deflected, rot(r_d, tip + u) + r_d[:3, 3])
+        assert np.array_equal(link.elastic_tip_displacement, rot(r, u))
+        assert np.array_equal(link.elastic_tip_rotation, rot(r, rot(jRb, rv)))
+        # And what they are: the tip's point carried by the rigid and the bent chain.
+        np.testing.assert_allclose(link.tip_rigid, r[:3, :3] @ tip + r[:3, 3], atol=1e-12)
+    with pytest.raises(ValueError, match="joints: out of range"):
+        z = np.zeros((1, 3))
+        _chain.link_tips(
+            np.zeros((2, 4, 4)), np.zeros((2, 4, 4)), np.array([5]), np.zeros((1, 3, 3)), z,
+            np.zeros(1), z, z, *(np.empty((1, 3)) for _ in range(4)),
+        )  # fmt: skip
