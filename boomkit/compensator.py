@@ -275,7 +275,9 @@ class Compensator:
             residual=residual,
             steps=steps,
             converged=bool(met),
-            limited=tuple(n for n, hit in zip(self._names, result.limited[0], strict=True) if hit),
+            limited=tuple(
+                n for n, hit in zip(self._names, result.limited[0].tolist(), strict=True) if hit
+            ),
             orientation_residual=orientation,
         )
         dq = result.dq
