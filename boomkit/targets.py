@@ -39,11 +39,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from boomkit import _targets
 from boomkit.deflection import Engine
 from boomkit.errors import BoomkitError, FileError
 from boomkit.files import read_table, table_numbers
 from boomkit.loads import Load, file_load_columns, study_columns
+from boomkit.kernels import checked
 from boomkit.states import BatchState, check_shapes
+
+checked("_targets")  # built, and from this source
 
 __all__ = [
     "ORIGIN_COLUMNS",
@@ -87,6 +91,11 @@ ETA2 = 1e-6
 DAMPING_MIN = 1e-12
 DAMPING_START = 1e-9
 DAMPING_MAX = 1e8
+#: The damping's factor after a step that made the merit worse, its divisor after a better one.
+DAMPING_UP = 10.0
+DAMPING_DOWN = 3.0
+#: A joint this close to a limit is on it [rad] ([m] for prismatic joints).
+AT_LIMIT = 1e-12
 #: The task-only second phase starts below this error [m] and takes at most this many steps.
 POLISH_FROM = 1e-2
 POLISH_ITERATIONS = 30
@@ -201,81 +210,58 @@ class Solution:
         return Solution(**{name: getattr(self, name)[keep] for name in self.__dataclass_fields__})
 
 
-def _task(
-    engine: Engine,
-    state: BatchState,
-    deflected: np.ndarray,
-    position: np.ndarray,
-    pitch: np.ndarray | None,
-    length: float,
-    axis: np.ndarray | None,
-    up: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Task errors (n, m) and Jacobians (n, m, nv), the endpoint and the pitch.
+#: The solver's constants as the kernels read them (boomkit/_targets.c's settings).
+_SETTINGS = np.array(
+    [
+        ETA2,
+        DAMPING_MIN,
+        DAMPING_MAX,
+        DAMPING_UP,
+        DAMPING_DOWN,
+        MAX_STEP,
+        STEP_TOL,
+        AT_LIMIT,
+        POSITION_TOL,
+        PITCH_TOL,
+    ]
+)
 
-    ``axis`` is :func:`pitch_axis` (``None`` when none exists: then there is no pitch
-    task and the pitch is NaN), ``up`` the unit vector against gravity.
+
+class _Chains:
+    """The endpoint frames and frame Jacobians of a solver's iterates, rigid or deflected.
+
+    The solver reads only the endpoint's chain: a deflected row its deflected frame and
+    joint placements (:meth:`~boomkit.deflection.Engine.evaluation`, not made a
+    :class:`BatchState`), a rigid row the rigid ones, for which the rigid kinematics
+    alone is evaluated when no row of the batch is deflected. The Jacobian holds the
+    section transforms fixed (:meth:`~boomkit.deflection.Engine.chain_jacobian`).
     """
-    d3 = deflected[:, None]
-    endpoint = np.where(d3, state.endpoint_deflected, state.endpoint_rigid)
-    rotation = np.where(d3[..., None], state.rotation_deflected, state.rotation_rigid)
-    if deflected.all() or not deflected.any():
-        jac = engine.jacobian(state, deflected=bool(deflected.all()))
-    else:
-        bent, rigid = engine.jacobian(state), engine.jacobian(state, deflected=False)
-        jac = np.where(d3[..., None], bent, rigid)
-    e = position - endpoint
-    a = jac[:, :3]
-    if axis is None:
-        return e, a, endpoint, np.full(endpoint.shape[0], np.nan)
-    d = rotation @ axis
-    sin = np.clip(d @ up, -1.0, 1.0)
-    now = np.arcsin(sin)
-    if pitch is not None:
-        # d(sin pitch)/dt = up · (ω × d) = ω · (d × up).
-        cos = np.maximum(np.sqrt(1.0 - sin**2), 1e-9)
-        row = np.einsum("ni,nij->nj", np.cross(d, up) / cos[:, None], jac[:, 3:])
-        e = np.concatenate([e, length * (pitch - now)[:, None]], axis=1)
-        a = np.concatenate([a, length * row[:, None]], axis=1)
-    return e, a, endpoint, now
 
+    def __init__(self, engine: Engine, flags: np.ndarray) -> None:
+        self.engine = engine
+        self.flags = flags
+        self.every, self.some = bool(flags.all()), bool(flags.any())
+        self.joint = int(engine.frame_joints[engine.frame_id])
+        self.placement = np.ascontiguousarray(engine.frame_placements[engine.frame_id])
 
-def _task_step(a: np.ndarray, e: np.ndarray, w_inv: np.ndarray, free: np.ndarray) -> np.ndarray:
-    """The least-W-norm joint step that meets the linearised task, (n, nv)."""
-    af = a * free[:, None, :]
-    aw = af * (w_inv * free)[:, None, :]
-    gram = aw @ np.swapaxes(af, 1, 2)
-    m = gram.shape[1]
-    scale = np.trace(gram, axis1=1, axis2=2)[:, None, None] / m + 1e-300
-    lam = np.linalg.solve(gram + 1e-12 * scale * np.eye(m), e[..., None])[..., 0]
-    return np.einsum("nmi,nm->ni", aw, lam)
-
-
-def _lm_step(
-    a: np.ndarray,
-    e: np.ndarray,
-    offset: np.ndarray,
-    w: np.ndarray,
-    free: np.ndarray,
-    damping: np.ndarray,
-) -> np.ndarray:
-    """Levenberg–Marquardt step on ‖e‖²/L² + η²‖q − q_from‖²_W (e, a already over L), (n, nv)."""
-    nv = a.shape[2]
-    af = a * free[:, None, :]
-    h = np.swapaxes(af, 1, 2) @ af + ETA2 * w * np.eye(nv)
-    g = np.einsum("nmi,nm->ni", af, e) - ETA2 * w * offset
-    diag = np.einsum("nii->ni", h)
-    h = h + damping[:, None, None] * (diag[:, :, None] * np.eye(nv))
-    # A held joint keeps its row and column out of the system.
-    held = ~free
-    h = np.where(held[:, :, None] | held[:, None, :], 0.0, h) + held[:, :, None] * np.eye(nv)
-    g = np.where(held, 0.0, g)
-    return np.linalg.solve(h, g[..., None])[..., 0]
-
-
-def _held(q: np.ndarray, dq: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """Joints on a limit whose step points outward, (n, nv)."""
-    return ((q <= lower + 1e-12) & (dq < 0)) | ((q >= upper - 1e-12) & (dq > 0))
+    def at(self, q: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, int, np.ndarray]:
+        """The frames (k, f, 4, 4), the endpoint's index among them, the Jacobians (k, 6, nv)."""
+        engine = self.engine
+        mine = None if self.every or not self.some else self.flags[rows]
+        if not self.some or (mine is not None and not mine.any()):
+            _, oMi = engine.kinematics.placements(q)
+            placements = np.ascontiguousarray(oMi)
+            frames = np.empty((q.shape[0], 1, 4, 4))
+            _targets.frame(placements, self.joint, self.placement, frames)
+        else:
+            ev = engine.evaluation(q, check_buckling=False)
+            _, oD, oMf_r, oMf_d = ev.chain
+            frames, placements = oMf_d, oD
+            if mine is not None and not mine.all():
+                frames = np.where(mine[:, None, None, None], oMf_d, oMf_r)
+                placements = np.where(mine[:, None, None, None], oD, ev.oMi)
+        end = engine.frame_id if frames.shape[1] > 1 else 0
+        return frames, end, engine.chain_jacobian(frames[:, end, :3, 3], placements)
 
 
 class Tally:
@@ -341,109 +327,78 @@ def solve(
         evaluates the answer it keeps.
     """
     boom = engine.boom
-    lower, upper = boom.lower, boom.upper
-    position = np.asarray(position, dtype=float)
+    lower = np.ascontiguousarray(boom.lower, dtype=float)
+    upper = np.ascontiguousarray(boom.upper, dtype=float)
+    position = np.ascontiguousarray(position, dtype=float)
     n, nv = position.shape[0], engine.nv
     flags = np.broadcast_to(np.asarray(deflected, dtype=bool), (n,)).copy()
     w = default_weights(lower, upper) if weights is None else np.asarray(weights, dtype=float)
+    w = np.ascontiguousarray(w, dtype=float)
     length = _length(engine)
-    q = np.clip(np.asarray(q_start, dtype=float), lower, upper).copy()
-    q_ref = np.broadcast_to(np.asarray(q_from, dtype=float), (n, nv))
+    q = np.ascontiguousarray(np.clip(np.asarray(q_start, dtype=float), lower, upper))
+    q_ref = np.ascontiguousarray(np.broadcast_to(np.asarray(q_from, dtype=float), (n, nv)))
+    aim = None if pitch is None else np.ascontiguousarray(pitch, dtype=float)
 
     # Once: they cross into Pinocchio. Without a pitch task the pitch is only reported,
     # and a frame with no direction of its last link (on its joint's axis) has none.
     axis = pitch_axis(engine) if pitch is not None else _pitch_axis_or_none(engine)
-    up = _up(engine)
+    axis = None if axis is None else np.ascontiguousarray(axis, dtype=float)
+    up = np.ascontiguousarray(_up(engine), dtype=float)
+    chains = _Chains(engine, flags)
 
-    def task(rows: np.ndarray, state: BatchState) -> tuple[np.ndarray, ...]:
-        return _task(
-            engine, state, flags[rows], position[rows], None if pitch is None else pitch[rows],
-            length, axis, up,
-        )  # fmt: skip
-
-    # Phase 1: Levenberg–Marquardt with a merit of task error and distance.
-    iterations = np.zeros(n, dtype=int)
+    # Phase 1: Levenberg–Marquardt with a merit of task error and distance, one kernel
+    # call an iteration (boomkit/_targets.c's lm_iteration) besides the evaluation.
+    iterations = np.zeros(n, dtype=np.int64)
     damping = np.full(n, DAMPING_START)
     merit = np.full(n, np.inf)
     q_prev = q.copy()
-    active = np.arange(n)
+    active = np.arange(n, dtype=np.int64)
     for _ in range(max_iterations):
-        state = engine.evaluate(q[active], check_buckling=False, ratios=False)
-        e, a, _, _ = task(active, state)
-        e, a = e / length, a / length
-        offset = (q[active] - q_ref[active]) * np.sqrt(w)
-        now = np.einsum("ni,ni->n", e, e) + ETA2 * np.einsum("ni,ni->n", offset, offset)
-        worse = now > merit[active]
-        # A worse step is undone and retried more damped; its start is evaluated again.
-        rows = active[worse]
-        q[rows] = q_prev[rows]
-        damping[rows] *= 10.0
-        good = ~worse
-        sub = active[good]
-        damping[sub] = np.maximum(damping[sub] / 3.0, DAMPING_MIN)
-        merit[sub] = now[good]
-        iterations[active] += 1
-        e, a = e[good], a[good]
-        offset = q[sub] - q_ref[sub]
-        free = np.ones((sub.size, nv), dtype=bool)
-        dq = _lm_step(a, e, offset, w, free, damping[sub])
-        held = _held(q[sub], dq, lower, upper)
-        if held.any():
-            dq = _lm_step(a, e, offset, w, ~held, damping[sub])
-        largest = np.abs(dq).max(axis=1)
-        dq *= np.minimum(1.0, MAX_STEP / np.maximum(largest, 1e-300))[:, None]
-        stepped = np.clip(q[sub] + dq, lower, upper)
-        moved = np.abs(stepped - q[sub]).max(axis=1)
-        # Stationary: nothing left to gain, or no step small enough to gain it.
-        go = (moved > STEP_TOL) & (damping[sub] < DAMPING_MAX)
-        q_prev[sub] = q[sub]
-        q[sub[go]] = stepped[go]
-        before = active.size
-        active = np.concatenate([sub[go], rows[damping[rows] < DAMPING_MAX]])
+        frames, end, jac = chains.at(q[active], active)
+        following = np.empty(active.size, dtype=np.int64)
+        count = _targets.lm_iteration(
+            frames, end, jac, active, position, aim, length, axis, up, q, q_prev, q_ref, w,
+            damping, merit, iterations, lower, upper, _SETTINGS, following,
+        )  # fmt: skip
         if tally is not None:
-            tally.finish(before - active.size)
-        if not active.size:
+            tally.finish(active.size - count)
+        active = following[:count]
+        if not count:
             break
     if tally is not None:
         tally.finish(active.size)  # those the iterations ran out on
     # Phase 2: the task alone, steps of least W-norm (from where phase 1 came close).
-    state = engine.evaluate(q, check_buckling=False, ratios=False)
-    e, a, endpoint, now_pitch = task(np.arange(n), state)
-    active = np.flatnonzero(np.linalg.norm(e, axis=1) < POLISH_FROM)
+    m = 3 if pitch is None else 4
+    e, a = np.empty((n, m)), np.empty((n, m, nv))
+    endpoint, now_pitch = np.empty((n, 3)), np.empty(n)
+    every = np.arange(n, dtype=np.int64)
+    frames, end, jac = chains.at(q, every)
+    _targets.task(frames, end, jac, every, position, aim, length, axis, up, e, a, endpoint, now_pitch)
+    active = np.flatnonzero(np.linalg.norm(e, axis=1) < POLISH_FROM).astype(np.int64)
     for _ in range(POLISH_ITERATIONS):
-        active = active[~_errors(e[active], length, pitch is not None)]
-        if not active.size:
+        following = np.empty(active.size, dtype=np.int64)
+        count = _targets.polish(
+            e, a, active, q, w, lower, upper, iterations, length, _SETTINGS, following
+        )
+        active = following[:count]
+        if not count:
             break
-        e_a, a_a = e[active], a[active]
-        dq = _task_step(a_a, e_a, 1.0 / w, np.ones((active.size, nv), dtype=bool))
-        held = _held(q[active], dq, lower, upper)
-        if held.any():
-            dq = _task_step(a_a, e_a, 1.0 / w, ~held)
-        q[active] = np.clip(q[active] + dq, lower, upper)
-        iterations[active] += 1
-        sub_state = engine.evaluate(q[active], check_buckling=False, ratios=False)
-        e_s, a_s, p_s, pitch_s = task(active, sub_state)
-        e[active], a[active], endpoint[active], now_pitch[active] = e_s, a_s, p_s, pitch_s
-    position_error = np.linalg.norm(e[:, :3], axis=1)
-    pitch_error = np.zeros(n) if pitch is None else np.abs(e[:, 3]) / length
+        frames, end, jac = chains.at(q[active], active)
+        _targets.task(
+            frames, end, jac, active, position, aim, length, axis, up, e, a, endpoint, now_pitch
+        )
+    position_error, pitch_error, met = np.empty(n), np.empty(n), np.empty(n, dtype=bool)
+    _targets.errors(e, length, _SETTINGS, position_error, pitch_error, met)
     return Solution(
         q=q,
         endpoint=endpoint,
         pitch=now_pitch,
         position_error=position_error,
         pitch_error=pitch_error,
-        met=_errors(e, length, pitch is not None),
+        met=met,
         iterations=iterations,
-        at_limit=(q <= lower + 1e-12) | (q >= upper - 1e-12),
+        at_limit=(q <= lower + AT_LIMIT) | (q >= upper - AT_LIMIT),
     )
-
-
-def _errors(e: np.ndarray, length: float, with_pitch: bool) -> np.ndarray:
-    """Whether task errors (n, m) are within :data:`POSITION_TOL` and :data:`PITCH_TOL`."""
-    met = np.linalg.norm(e[:, :3], axis=1) < POSITION_TOL
-    if with_pitch:
-        met &= np.abs(e[:, 3]) / length < PITCH_TOL
-    return met
 
 
 def start_poses(lower: np.ndarray, upper: np.ndarray, count: int) -> np.ndarray:
