@@ -428,7 +428,8 @@ done:
 }
 
 /* lm_iteration(frames, end, jac, rows, position, pitch, length, axis, up, q, q_prev,
- * q_ref, w, damping, merit, iterations, lower, upper, settings, next) -> count
+ * q_ref, w, damping, merit, iterations, lower, upper, settings, next, e, a, endpoint, now,
+ * final) -> count
  *
  * One least-squares iteration of the k rows just evaluated (see take_chain) of n targets:
  * q, q_prev, q_ref (n, nv); w, lower, upper (nv,); damping, merit (n,) and iterations (n,)
@@ -437,16 +438,21 @@ done:
  * Levenberg-Marquardt step, held joints out, at most MAX_STEP, within the ranges). Written
  * next (k,) int64: the rows to evaluate next, those that stepped and then those undone,
  * each in the order of rows; returns their count. A row stops when its step moves no
- * joint more than STEP_TOL or its damping reaches DAMPING_MAX. */
+ * joint more than STEP_TOL or its damping reaches DAMPING_MAX.
+ *
+ * Each row's task at the pose just evaluated is written at its target's row of e (n, m),
+ * a (n, m, nv), endpoint (n, 3) and now (n,) (as task writes them), and final (n,) bool
+ * says whether that pose is the row's last: it stopped there, so the task-only phase
+ * starts from what was evaluated rather than evaluating it again. */
 static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 20) {
-        PyErr_SetString(PyExc_TypeError, "lm_iteration takes 20 arguments");
+    if (nargs != 25) {
+        PyErr_SetString(PyExc_TypeError, "lm_iteration takes 25 arguments");
         return NULL;
     }
     Chain c;
-    Buf b[12]; /* rows, q, q_prev, q_ref, w, damping, merit, iterations, lower, upper,
-                  settings, next */
+    Buf b[17]; /* rows, q, q_prev, q_ref, w, damping, merit, iterations, lower, upper,
+                  settings, next, e, a, endpoint, now, final */
     memset(b, 0, sizeof b);
     memset(c.bufs, 0, sizeof c.bufs);
     PyObject *result = NULL;
@@ -462,7 +468,11 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
         take(args[15], &b[7], 1, 1, n, "iterations") < 0 ||
         take(args[16], &b[8], 0, 0, nv, "lower") < 0 ||
         take(args[17], &b[9], 0, 0, nv, "upper") < 0 || take_settings(args[18], &b[10]) < 0 ||
-        take_chain(args, &c, &b[0], n, nv) < 0 || take(args[19], &b[11], 1, 1, c.k, "next") < 0)
+        take_chain(args, &c, &b[0], n, nv) < 0 || take(args[19], &b[11], 1, 1, c.k, "next") < 0 ||
+        take(args[20], &b[12], 0, 1, n * c.m, "e") < 0 ||
+        take(args[21], &b[13], 0, 1, n * c.m * nv, "a") < 0 ||
+        take(args[22], &b[14], 0, 1, 3 * n, "endpoint") < 0 ||
+        take(args[23], &b[15], 0, 1, n, "now") < 0 || take_flags(args[24], &b[16], n, 1, "final") < 0)
         goto done;
     worse = PyMem_Malloc(c.k ? (size_t)c.k : 1);
     if (!worse) {
@@ -476,6 +486,8 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
         const double *q_ref = D(b[3]), *w = D(b[4]), *lower = D(b[8]), *upper = D(b[9]);
         const double *s = D(b[10]);
         long long *iterations = (long long *)b[7].view.buf, *next = (long long *)b[11].view.buf;
+        double *e_out = D(b[12]), *a_out = D(b[13]), *endpoint = D(b[14]), *now_out = D(b[15]);
+        unsigned char *final = (unsigned char *)b[16].view.buf;
         const int m = (int)c.m, nvi = (int)nv;
         const double length = c.length;
         Py_BEGIN_ALLOW_THREADS
@@ -485,7 +497,12 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
             unsigned char held[MAXNV];
             double *qg = q + nvi * g;
             const double *rg = q_ref + nvi * g;
-            chain_task(&c, i, g, e, a);
+            now_out[g] = chain_task(&c, i, g, e, a);
+            memcpy(e_out + m * g, e, m * sizeof(double));
+            memcpy(a_out + m * nvi * g, a, m * nvi * sizeof(double));
+            const double *fr = c.frames + 16 * (i * c.nf + c.end);
+            for (int r = 0; r < 3; r++) endpoint[3 * g + r] = fr[4 * r + 3];
+            final[g] = 0;
             double ee = 0.0, oo = 0.0;
             for (int r = 0; r < m; r++) {
                 e[r] /= length;
@@ -526,6 +543,8 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
             if (go) {
                 memcpy(qg, stepped, nvi * sizeof(double));
                 next[count++] = g;
+            } else {
+                final[g] = 1;
             }
         }
         for (Py_ssize_t i = 0; i < c.k; i++)
@@ -536,7 +555,7 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
 done:
     PyMem_Free(worse);
     release(c.bufs, 8);
-    release(b, 12);
+    release(b, 17);
     return result;
 }
 
@@ -781,8 +800,8 @@ static PyMethodDef methods[] = {
          "task errors and Jacobian rows."),
     FAST("lm_iteration", py_lm_iteration,
          "lm_iteration(frames, end, jac, rows, position, pitch, length, axis, up, q, q_prev, "
-         "q_ref, w, damping, merit, iterations, lower, upper, settings, next) -> count: one "
-         "least-squares iteration."),
+         "q_ref, w, damping, merit, iterations, lower, upper, settings, next, e, a, endpoint, "
+         "now, final) -> count: one least-squares iteration."),
     FAST("polish", py_polish,
          "polish(e, a, rows, q, w, lower, upper, iterations, length, settings, next) -> count: "
          "one task-only step."),

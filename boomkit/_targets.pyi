@@ -40,6 +40,11 @@ def lm_iteration(
     upper: np.ndarray,
     settings: np.ndarray,
     next: np.ndarray,
+    e: np.ndarray,
+    a: np.ndarray,
+    endpoint: np.ndarray,
+    now: np.ndarray,
+    final: np.ndarray,
 ) -> int: ...
 def polish(
     e: np.ndarray,

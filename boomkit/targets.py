@@ -34,6 +34,7 @@ import math
 import pathlib
 import re
 import warnings
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -235,20 +236,40 @@ class _Chains:
     :class:`BatchState`), a rigid row the rigid ones, for which the rigid kinematics
     alone is evaluated when no row of the batch is deflected. The Jacobian holds the
     section transforms fixed (:meth:`~boomkit.deflection.Engine.chain_jacobian`).
+
+    Made once per engine (:func:`_chains`), with what the kernels read of it: the boom's
+    length, the pitch axis (``None`` where no direction defines one), the unit vector
+    against gravity and the joint ranges.
     """
 
-    def __init__(self, engine: Engine, flags: np.ndarray) -> None:
+    def __init__(self, engine: Engine) -> None:
         self.engine = engine
-        self.flags = flags
-        self.every, self.some = bool(flags.all()), bool(flags.any())
         self.joint = int(engine.frame_joints[engine.frame_id])
         self.placement = np.ascontiguousarray(engine.frame_placements[engine.frame_id])
+        self.length = _length(engine)
+        axis = _pitch_axis_or_none(engine)
+        self.axis = None if axis is None else np.ascontiguousarray(axis, dtype=float)
+        self.up = np.ascontiguousarray(_up(engine), dtype=float)
+        self.lower = np.ascontiguousarray(engine.boom.lower, dtype=float)
+        self.upper = np.ascontiguousarray(engine.boom.upper, dtype=float)
+        self.weights = default_weights(self.lower, self.upper)
 
-    def at(self, q: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, int, np.ndarray]:
-        """The frames (k, f, 4, 4), the endpoint's index among them, the Jacobians (k, 6, nv)."""
+    def at(
+        self, q: np.ndarray, bent: np.ndarray | bool
+    ) -> tuple[np.ndarray, int, np.ndarray]:
+        """The frames (k, f, 4, 4), the endpoint's index among them, the Jacobians (k, 6, nv).
+
+        Args:
+            q: the iterates, (k, nv), C-contiguous.
+            bent: which of them are on the deflected boom, (k,), or whether all are.
+        """
         engine = self.engine
-        mine = None if self.every or not self.some else self.flags[rows]
-        if not self.some or (mine is not None and not mine.any()):
+        mask = None
+        if not isinstance(bent, bool):
+            some = bool(bent.any())
+            mask = bent if some and not bent.all() else None
+            bent = some
+        if not bent:
             _, oMi = engine.kinematics.placements(q)
             placements = np.ascontiguousarray(oMi)
             frames = np.empty((q.shape[0], 1, 4, 4))
@@ -257,11 +278,23 @@ class _Chains:
             ev = engine.evaluation(q, check_buckling=False)
             _, oD, oMf_r, oMf_d = ev.chain
             frames, placements = oMf_d, oD
-            if mine is not None and not mine.all():
-                frames = np.where(mine[:, None, None, None], oMf_d, oMf_r)
-                placements = np.where(mine[:, None, None, None], oD, ev.oMi)
+            if mask is not None:
+                mine = mask[:, None, None, None]
+                frames = np.where(mine, oMf_d, oMf_r)
+                placements = np.where(mine, oD, ev.oMi)
         end = engine.frame_id if frames.shape[1] > 1 else 0
         return frames, end, engine.chain_jacobian(frames[:, end, :3, 3], placements)
+
+
+#: Each engine's :class:`_Chains`, made at its first solve.
+_CHAINS: weakref.WeakKeyDictionary[Engine, _Chains] = weakref.WeakKeyDictionary()
+
+
+def _chains(engine: Engine) -> _Chains:
+    chains = _CHAINS.get(engine)
+    if chains is None:
+        chains = _CHAINS[engine] = _Chains(engine)
+    return chains
 
 
 class Tally:
@@ -326,39 +359,44 @@ def solve(
         Its poses are not probed for buckling (``check_buckling``): the caller
         evaluates the answer it keeps.
     """
-    boom = engine.boom
-    lower = np.ascontiguousarray(boom.lower, dtype=float)
-    upper = np.ascontiguousarray(boom.upper, dtype=float)
+    chains = _chains(engine)
+    lower, upper, length, axis, up = (
+        chains.lower, chains.upper, chains.length, chains.axis, chains.up
+    )
     position = np.ascontiguousarray(position, dtype=float)
     n, nv = position.shape[0], engine.nv
     flags = np.broadcast_to(np.asarray(deflected, dtype=bool), (n,)).copy()
-    w = default_weights(lower, upper) if weights is None else np.asarray(weights, dtype=float)
-    w = np.ascontiguousarray(w, dtype=float)
-    length = _length(engine)
+    # The same for every row (the batch's common case): no per-row selection.
+    bent: np.ndarray | bool = bool(flags[0]) if n and (flags == flags[0]).all() else flags
+    w = chains.weights if weights is None else np.ascontiguousarray(weights, dtype=float)
     q = np.ascontiguousarray(np.clip(np.asarray(q_start, dtype=float), lower, upper))
     q_ref = np.ascontiguousarray(np.broadcast_to(np.asarray(q_from, dtype=float), (n, nv)))
     aim = None if pitch is None else np.ascontiguousarray(pitch, dtype=float)
+    if pitch is not None and axis is None:
+        pitch_axis(engine)  # raises: no direction of the last link defines a pitch
 
-    # Once: they cross into Pinocchio. Without a pitch task the pitch is only reported,
-    # and a frame with no direction of its last link (on its joint's axis) has none.
-    axis = pitch_axis(engine) if pitch is not None else _pitch_axis_or_none(engine)
-    axis = None if axis is None else np.ascontiguousarray(axis, dtype=float)
-    up = np.ascontiguousarray(_up(engine), dtype=float)
-    chains = _Chains(engine, flags)
+    def rows_bent(rows: np.ndarray) -> np.ndarray | bool:
+        return bent if isinstance(bent, bool) else bent[rows]
 
     # Phase 1: Levenberg–Marquardt with a merit of task error and distance, one kernel
-    # call an iteration (boomkit/_targets.c's lm_iteration) besides the evaluation.
+    # call an iteration (boomkit/_targets.c's lm_iteration) besides the evaluation. It
+    # leaves the task at each row's last evaluated pose, and whether that is its answer.
+    m = 3 if pitch is None else 4
+    e, a = np.empty((n, m)), np.empty((n, m, nv))
+    endpoint, now_pitch = np.empty((n, 3)), np.empty(n)
+    final = np.zeros(n, dtype=bool)
     iterations = np.zeros(n, dtype=np.int64)
     damping = np.full(n, DAMPING_START)
     merit = np.full(n, np.inf)
     q_prev = q.copy()
     active = np.arange(n, dtype=np.int64)
     for _ in range(max_iterations):
-        frames, end, jac = chains.at(q[active], active)
+        frames, end, jac = chains.at(q[active], rows_bent(active))
         following = np.empty(active.size, dtype=np.int64)
         count = _targets.lm_iteration(
             frames, end, jac, active, position, aim, length, axis, up, q, q_prev, q_ref, w,
-            damping, merit, iterations, lower, upper, _SETTINGS, following,
+            damping, merit, iterations, lower, upper, _SETTINGS, following, e, a, endpoint,
+            now_pitch, final,
         )  # fmt: skip
         if tally is not None:
             tally.finish(active.size - count)
@@ -367,14 +405,15 @@ def solve(
             break
     if tally is not None:
         tally.finish(active.size)  # those the iterations ran out on
-    # Phase 2: the task alone, steps of least W-norm (from where phase 1 came close).
-    m = 3 if pitch is None else 4
-    e, a = np.empty((n, m)), np.empty((n, m, nv))
-    endpoint, now_pitch = np.empty((n, 3)), np.empty(n)
-    every = np.arange(n, dtype=np.int64)
-    frames, end, jac = chains.at(q, every)
-    _targets.task(frames, end, jac, every, position, aim, length, axis, up, e, a, endpoint, now_pitch)
-    active = np.flatnonzero(np.linalg.norm(e, axis=1) < POLISH_FROM).astype(np.int64)
+    # Phase 2: the task alone, steps of least W-norm (from where phase 1 came close),
+    # after evaluating the rows whose answer phase 1 did not evaluate (undone or cut off).
+    stale = np.flatnonzero(~final)
+    if stale.size:
+        frames, end, jac = chains.at(q[stale], rows_bent(stale))
+        _targets.task(
+            frames, end, jac, stale, position, aim, length, axis, up, e, a, endpoint, now_pitch
+        )
+    active = np.flatnonzero(np.linalg.norm(e, axis=1) < POLISH_FROM)
     for _ in range(POLISH_ITERATIONS):
         following = np.empty(active.size, dtype=np.int64)
         count = _targets.polish(
@@ -383,7 +422,7 @@ def solve(
         active = following[:count]
         if not count:
             break
-        frames, end, jac = chains.at(q[active], active)
+        frames, end, jac = chains.at(q[active], rows_bent(active))
         _targets.task(
             frames, end, jac, active, position, aim, length, axis, up, e, a, endpoint, now_pitch
         )

@@ -277,7 +277,9 @@ def _lm_iteration_numpy(e, a, q, q_prev, q_ref, w, damping, merit, lower, upper)
     q_prev[rows] = q[rows]
     q[rows[go]] = stepped[go]
     following = np.concatenate([rows[go], np.flatnonzero(worse & (damping < DAMPING_MAX))])
-    return q, q_prev, damping, merit, following, bool(held_g.any())
+    final = np.zeros(q.shape[0], dtype=bool)
+    final[rows[~go]] = True  # stopped where it was evaluated
+    return q, q_prev, damping, merit, following, bool(held_g.any()), final
 
 
 def _iteration_inputs(setup):
@@ -315,11 +317,20 @@ def test_lm_iteration_is_the_documented_iteration(setup, with_pitch):
     got = [x.copy() for x in (q, q_prev, damping, merit)]
     iterations = np.zeros(n, dtype=np.int64)
     following = np.empty(n, dtype=np.int64)
+    m = e.shape[1]
+    task = [np.empty((n, m)), np.empty((n, m, nv)), np.empty((n, 3)), np.empty(n)]
+    final = np.ones(n, dtype=bool)
     count = _targets.lm_iteration(
         frames, 0, jac, rows, position, pitch, length, axis, up, *got[:2], q_ref, w, *got[2:],
-        iterations, lower, upper, _SETTINGS, following,
+        iterations, lower, upper, _SETTINGS, following, *task, final,
     )  # fmt: skip
     np.testing.assert_array_equal(following[:count], ref[4])
+    np.testing.assert_array_equal(final, ref[6])
+    # The task at the poses evaluated, as the task kernel writes it.
+    np.testing.assert_array_equal(task[0], e)
+    np.testing.assert_array_equal(task[1], a)
+    np.testing.assert_array_equal(task[2], frames[:, 0, :3, 3])
+    np.testing.assert_array_equal(task[3], _run_task(engine, frames, jac, rows, position, pitch, axis)[3])
     np.testing.assert_array_equal(iterations, np.ones(n))
     np.testing.assert_array_equal(got[2], ref[2])  # the damping: the same rule, exactly
     np.testing.assert_allclose(got[3], ref[3], rtol=1e-13)  # merits: sums in their order
@@ -361,11 +372,13 @@ def test_one_target_is_the_batch_bit_for_bit(setup):
 
     def iterate(rows):
         state = [x.copy() for x in (q, q, damping, merit)]
+        state += [np.zeros((n, 4)), np.zeros((n, 4, nv)), np.zeros((n, 3)), np.zeros(n)]
+        state += [np.zeros(n, dtype=bool)]
         iterations, following = np.zeros(n, dtype=np.int64), np.empty(rows.size, dtype=np.int64)
         count = _targets.lm_iteration(
             np.ascontiguousarray(frames[rows]), 0, np.ascontiguousarray(jac[rows]), rows,
-            position, pitch, length, axis, up, *state[:2], q_ref, w, *state[2:], iterations,
-            lower, upper, _SETTINGS, following,
+            position, pitch, length, axis, up, *state[:2], q_ref, w, *state[2:4], iterations,
+            lower, upper, _SETTINGS, following, *state[4:],
         )  # fmt: skip
         return state, iterations, following[:count]
 
@@ -455,9 +468,14 @@ def test_bad_input_raises_type_or_value_errors(setup):
     with pytest.raises(TypeError):
         _targets.polish(e, a, rows, common["q"], w, lower, upper, np.zeros(n), 24.0, _SETTINGS,
                         np.empty(n, dtype=np.int64))  # fmt: skip
-    with pytest.raises(ValueError):
-        _targets.lm_iteration(
-            frames, 0, jac, rows, position, None, 24.0, axis, up, q.copy(), q.copy(), q, w,
-            np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64), lower, upper, _SETTINGS,
-            np.empty(n - 1, dtype=np.int64),
-        )  # fmt: skip
+    outputs = [np.empty((n, 3)), np.empty((n, 3, nv)), np.empty((n, 3)), np.empty(n)]
+    for following, final in (
+        (np.empty(n - 1, dtype=np.int64), np.empty(n, dtype=bool)),
+        (np.empty(n, dtype=np.int64), np.empty(n - 1, dtype=bool)),
+    ):
+        with pytest.raises(ValueError):
+            _targets.lm_iteration(
+                frames, 0, jac, rows, position, None, 24.0, axis, up, q.copy(), q.copy(), q,
+                w, np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64), lower, upper,
+                _SETTINGS, following, *outputs, final,
+            )  # fmt: skip
