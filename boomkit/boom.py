@@ -807,7 +807,8 @@ class Boom:
                 points[0], bent.endpoint[0], float(bent.position_error[0]),
                 float(bent.pitch_error[0]),
             )  # fmt: skip
-        at_rigid = engine.evaluate(rigid.q).endpoint_deflected[0]
+        # Only its deflected endpoint is read: the chain, not a whole state.
+        at_rigid = engine.deflected_endpoint(engine.evaluation(rigid.q))[0][0]
         return Reach(
             joint_names=self.joint_names,
             theory=engine.theory,
@@ -938,7 +939,7 @@ class Boom:
                 q=bent.q,
                 endpoint=bent.endpoint,
                 rigid_q=rigid.q,
-                rigid_endpoint_deflected=engine.evaluate(rigid.q).endpoint_deflected,
+                rigid_endpoint_deflected=engine.deflected_endpoint(engine.evaluation(rigid.q))[0],
                 planned=planned,
                 load=load or _NO_LOAD,
                 boom=str(self.model.name),

@@ -44,9 +44,9 @@ from boomkit import _targets
 from boomkit.deflection import Engine
 from boomkit.errors import BoomkitError, FileError
 from boomkit.files import read_table, table_numbers
-from boomkit.loads import Load, file_load_columns, study_columns
 from boomkit.kernels import checked
-from boomkit.states import BatchState, check_shapes
+from boomkit.loads import Load, file_load_columns, study_columns
+from boomkit.states import check_shapes
 
 checked("_targets")  # built, and from this source
 
@@ -233,8 +233,8 @@ class _Chains:
 
     The solver reads only the endpoint's chain: a deflected row its deflected frame and
     joint placements (:meth:`~boomkit.deflection.Engine.evaluation`, not made a
-    :class:`BatchState`), a rigid row the rigid ones, for which the rigid kinematics
-    alone is evaluated when no row of the batch is deflected. The Jacobian holds the
+    :class:`~boomkit.states.BatchState`), a rigid row the rigid ones, for which the rigid
+    kinematics alone is evaluated when no row of the batch is deflected. The Jacobian holds the
     section transforms fixed (:meth:`~boomkit.deflection.Engine.chain_jacobian`).
 
     Made once per engine (:func:`_chains`), with what the kernels read of it: the boom's
@@ -254,9 +254,7 @@ class _Chains:
         self.upper = np.ascontiguousarray(engine.boom.upper, dtype=float)
         self.weights = default_weights(self.lower, self.upper)
 
-    def at(
-        self, q: np.ndarray, bent: np.ndarray | bool
-    ) -> tuple[np.ndarray, int, np.ndarray]:
+    def at(self, q: np.ndarray, bent: np.ndarray | bool) -> tuple[np.ndarray, int, np.ndarray]:
         """The frames (k, f, 4, 4), the endpoint's index among them, the Jacobians (k, 6, nv).
 
         Args:
@@ -361,7 +359,11 @@ def solve(
     """
     chains = _chains(engine)
     lower, upper, length, axis, up = (
-        chains.lower, chains.upper, chains.length, chains.axis, chains.up
+        chains.lower,
+        chains.upper,
+        chains.length,
+        chains.axis,
+        chains.up,
     )
     position = np.ascontiguousarray(position, dtype=float)
     n, nv = position.shape[0], engine.nv

@@ -330,7 +330,9 @@ def test_lm_iteration_is_the_documented_iteration(setup, with_pitch):
     np.testing.assert_array_equal(task[0], e)
     np.testing.assert_array_equal(task[1], a)
     np.testing.assert_array_equal(task[2], frames[:, 0, :3, 3])
-    np.testing.assert_array_equal(task[3], _run_task(engine, frames, jac, rows, position, pitch, axis)[3])
+    np.testing.assert_array_equal(
+        task[3], _run_task(engine, frames, jac, rows, position, pitch, axis)[3]
+    )
     np.testing.assert_array_equal(iterations, np.ones(n))
     np.testing.assert_array_equal(got[2], ref[2])  # the damping: the same rule, exactly
     np.testing.assert_allclose(got[3], ref[3], rtol=1e-13)  # merits: sums in their order
@@ -358,7 +360,9 @@ def test_polish_is_the_documented_step(setup):
         free = np.ones(nv, dtype=bool)
         dq = np.empty((1, nv))
         _targets.task_step(a[k : k + 1], e[k : k + 1], w, ~free[None], dq)
-        held = ((q[k] <= lower + AT_LIMIT) & (dq[0] < 0)) | ((q[k] >= upper - AT_LIMIT) & (dq[0] > 0))
+        held = ((q[k] <= lower + AT_LIMIT) & (dq[0] < 0)) | (
+            (q[k] >= upper - AT_LIMIT) & (dq[0] > 0)
+        )
         _targets.task_step(a[k : k + 1], e[k : k + 1], w, held[None], dq)
         np.testing.assert_array_equal(got[k], np.clip(q[k] + dq[0], lower, upper))
 
