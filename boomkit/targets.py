@@ -23,7 +23,10 @@ local; :func:`reach_batch` starts from ``q_from`` and from poses spread over the
 A joint at its limit whose step points outward is held there for that step (an active
 set re-decided at every iterate), so a solution can lie on a limit.
 
-Everything works on n targets at once through :class:`~boomkit.deflection.Engine`.
+Everything works on n targets at once through :class:`~boomkit.deflection.Engine`. The
+iterations are compiled (``boomkit/_targets.c``): one kernel call an iteration besides
+the evaluation of the iterates' endpoint chain (the rigid kinematics alone for the rigid
+boom), target by target, so that a target's digits never depend on its batch.
 """
 
 from __future__ import annotations
@@ -684,7 +687,7 @@ def follow(
             np.array([True, False]),
             weights,
         )
-        b, r = sol.select([0]), sol.select([1])
+        b, r = sol.select(slice(0, 1)), sol.select(slice(1, 2))
         if not b.met[0]:
             reason = _miss_reason(k, b, position)
             break
