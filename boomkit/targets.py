@@ -267,9 +267,9 @@ class _Chains:
         engine = self.engine
         mask = None
         if not isinstance(bent, bool):
-            some = bool(bent.any())
-            mask = bent if some and not bent.all() else None
-            bent = some
+            count = int(np.count_nonzero(bent))
+            mask = bent if 0 < count < bent.size else None
+            bent = count > 0
         if not bent:
             _, oMi = engine.kinematics.placements(q)
             placements = np.ascontiguousarray(oMi)
@@ -370,12 +370,19 @@ def solve(
     )
     position = np.ascontiguousarray(position, dtype=float)
     n, nv = position.shape[0], engine.nv
-    flags = np.broadcast_to(np.asarray(deflected, dtype=bool), (n,)).copy()
     # The same for every row (the batch's common case): no per-row selection.
-    bent: np.ndarray | bool = bool(flags[0]) if n and (flags == flags[0]).all() else flags
+    bent: np.ndarray | bool
+    if isinstance(deflected, (bool, np.bool_)):
+        bent = bool(deflected)
+    else:
+        flags = np.broadcast_to(np.asarray(deflected, dtype=bool), (n,))
+        bent = bool(flags[0]) if n and (flags == flags[0]).all() else flags.copy()
     w = chains.weights if weights is None else np.ascontiguousarray(weights, dtype=float)
     q = np.ascontiguousarray(np.clip(np.asarray(q_start, dtype=float), lower, upper))
-    q_ref = np.ascontiguousarray(np.broadcast_to(np.asarray(q_from, dtype=float), (n, nv)))
+    q_ref = np.asarray(q_from, dtype=float)
+    if q_ref.shape != (n, nv):
+        q_ref = np.broadcast_to(q_ref, (n, nv))
+    q_ref = np.ascontiguousarray(q_ref)
     aim = None if pitch is None else np.ascontiguousarray(pitch, dtype=float)
     if pitch is not None and axis is None:
         pitch_axis(engine)  # raises: no direction of the last link defines a pitch
@@ -396,6 +403,8 @@ def solve(
     q_prev = q.copy()
     active = np.arange(n, dtype=np.int64)
     for _ in range(max_iterations):
+        if not active.size:
+            break
         frames, end, jac = chains.at(q[active], rows_bent(active))
         following = np.empty(active.size, dtype=np.int64)
         count = _targets.lm_iteration(
@@ -406,8 +415,6 @@ def solve(
         if tally is not None:
             tally.finish(active.size - count)
         active = following[:count]
-        if not count:
-            break
     if tally is not None:
         tally.finish(active.size)  # those the iterations ran out on
     # Phase 2: the task alone, steps of least W-norm (from where phase 1 came close),
