@@ -483,3 +483,16 @@ def test_bad_input_raises_type_or_value_errors(setup):
                 w, np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64), lower, upper,
                 _SETTINGS, following, *outputs, final,
             )  # fmt: skip
+
+
+def test_polish_stops_a_row_no_free_joint_can_move():
+    """Every joint on its limit, the step pointing out: no finite step; the row stops."""
+    lower, upper = np.zeros(3), np.ones(3)
+    a = np.eye(3)[None].copy()
+    e = np.full((1, 3), -1.0)  # towards every lower limit
+    q, iterations = lower[None].copy(), np.zeros(1, dtype=np.int64)
+    following = np.empty(1, dtype=np.int64)
+    count = _targets.polish(e, a, np.zeros(1, dtype=np.int64), q, np.ones(3), lower, upper,
+                            iterations, 24.0, _SETTINGS, following)  # fmt: skip
+    assert count == 0 and iterations[0] == 0
+    np.testing.assert_array_equal(q, lower[None])
