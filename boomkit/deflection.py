@@ -1,15 +1,16 @@
 """The engine: rigid statics, beam loads, beam responses and the deflected chain.
 
 One implementation for one pose and a million alike: every array has a leading pose
-axis. :class:`Engine` takes the rigid-body results of a kinematic backend
-(:mod:`boomkit.kinematics`: Pinocchio pose by pose, or the vectorised evaluation of the
-same model), turns them into each flexible link's cantilever loads
-(:mod:`boomkit.statics`), bends every link (:mod:`boomkit.beam`) and composes the
-deflected chain: every joint and frame that rides on a flexible link is carried by the
-section it sits at (its projection onto the span), so each distal link is carried by
-the bent proximal ones, for any tree. A joint whose drive gives (a ``<cylinder>`` that
-must keep its length between the bent links, a ``<compliance>``) turns about its axis on
-top of that (:meth:`Engine.compose`).
+axis, and every stage's loops over the poses and joints are compiled kernels
+(``boomkit/_*.c``) the Python here feeds the model's constants. :class:`Engine` takes
+the rigid-body results of a kinematic backend (:mod:`boomkit.kinematics`: the compiled
+evaluation of the model, or Pinocchio pose by pose, the reference), turns them into
+each flexible link's cantilever loads (:mod:`boomkit.statics`), bends every link
+(:mod:`boomkit.beam`) and composes the deflected chain: every joint and frame that
+rides on a flexible link is carried by the section it sits at (its projection onto the
+span), so each distal link is carried by the bent proximal ones, for any tree. A joint
+whose drive gives (a ``<cylinder>`` that must keep its length between the bent links, a
+``<compliance>``) turns about its axis on top of that (:meth:`Engine.compose`).
 """
 
 from __future__ import annotations
@@ -178,7 +179,7 @@ class Engine:
         boom: the loaded boom model.
         load: the load case.
         frame_id: Pinocchio id of the endpoint frame (the payload and tip force act there).
-        backend: ``vector`` (numpy across poses) or ``pinocchio`` (pose by pose, the
+        backend: ``vector`` (compiled, across poses) or ``pinocchio`` (pose by pose, the
             reference) for the rigid kinematics and statics.
         theory: the name of a registered theory: ``linear`` or ``second-order``.
 

@@ -5,12 +5,12 @@ Two backends answer the same questions — each joint's placement relative to it
 wrench every joint transmits to its subtree — for an (n, nv) array of joint values:
 
 * :class:`PinocchioKinematics` calls Pinocchio pose by pose (forward kinematics and
-  RNEA at zero velocity and acceleration). It is the reference, and what the single-pose
-  API uses.
+  RNEA at zero velocity and acceleration). It is the reference the tests hold the other
+  to.
 * :class:`VectorKinematics` reads the *same* ``pin.Model`` once — joint placements,
-  parents, motion subspaces, inertias, gravity — and evaluates it in numpy across all
-  poses at once, with no per-pose Python loop. Revolute, continuous and prismatic joints
-  on chains and trees.
+  parents, motion subspaces, inertias, gravity — and evaluates it in compiled kernels
+  (``boomkit/_kernels.c``), the poses looped in C: what the engine runs, for one pose
+  and a million alike. Revolute, continuous and prismatic joints on chains and trees.
 
 The tests check that both agree to 1e-10 on every bundled boom and the example-robot-data
 robots. Neither keeps state between calls except Pinocchio's scratch ``Data``, one per
@@ -353,7 +353,7 @@ class PinocchioKinematics:
 
 
 class VectorKinematics:
-    """The same model evaluated in numpy across poses (see the module docstring).
+    """The same model evaluated by compiled kernels across poses (see the module docstring).
 
     Args:
         model: the model, read once (never modified).
