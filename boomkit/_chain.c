@@ -37,14 +37,7 @@ static inline void exp3_into(const double *r, double *out) {
     const double x = r[0], y = r[1], z = r[2];
     const double t2 = (x * x + y * y) + z * z;
     double a, b;
-    if (t2 < 1e-16) {
-        a = 1.0 - t2 / 6.0;
-        b = 0.5 - t2 / 24.0;
-    } else {
-        const double t = sqrt(t2);
-        a = sin(t) / t;
-        b = (1.0 - cos(t)) / (t * t);
-    }
+    rodrigues_terms(t2, &a, &b);
     const double c = 1.0 - b * t2;
     const double bx = b * x, by = b * y, bz = b * z, ax = a * x, ay = a * y, az = a * z;
     out[0] = c + bx * x;
@@ -56,12 +49,6 @@ static inline void exp3_into(const double *r, double *out) {
     out[8] = bx * z - ay;
     out[6] = by * z - ax;
     out[9] = by * z + ax;
-}
-
-/* out = R v, R (3 x 3, row-major, stride 3), summed left to right. */
-static inline void rotate3(const double *R, const double *v, double *out) {
-    for (int r = 0; r < 3; r++)
-        out[r] = (R[3 * r] * v[0] + R[3 * r + 1] * v[1]) + R[3 * r + 2] * v[2];
 }
 
 /* Turn the placement p (4 x 4) by t along its joint's motion, subspace s (linear,

@@ -28,38 +28,6 @@ static Py_ssize_t leading(const Buf *b, int ndim, const char *name) {
     return b->view.shape[0];
 }
 
-/* The item at index (i, j, k) of a strided buffer (unused trailing indices 0). */
-static inline double at3(const Buf *b, Py_ssize_t i, Py_ssize_t j, Py_ssize_t k) {
-    const Py_ssize_t *st = b->view.strides;
-    Py_ssize_t off = i * st[0];
-    if (b->view.ndim > 1) off += j * st[1];
-    if (b->view.ndim > 2) off += k * st[2];
-    return *(const double *)((const char *)b->view.buf + off);
-}
-
-/* -- small sums --------------------------------------------------------------------- */
-
-/* a . b of 3-vectors, left to right onto +0 (numpy's reduction: a sum of -0s is +0). */
-static inline double dot3(const double *a, const double *b) {
-    return ((a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]) + 0.0;
-}
-
-static inline void cross3(const double *a, const double *b, double *out) {
-    out[0] = a[1] * b[2] - a[2] * b[1];
-    out[1] = a[2] * b[0] - a[0] * b[2];
-    out[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-/* out = R v, R the rotation of a placement (4 x 4, row-major). */
-static inline void rotate(const double *m, const double *v, double *out) {
-    for (int r = 0; r < 3; r++) out[r] = (m[4 * r] * v[0] + m[4 * r + 1] * v[1]) + m[4 * r + 2] * v[2];
-}
-
-/* out = R^T v. */
-static inline void rotate_back(const double *m, const double *v, double *out) {
-    for (int c = 0; c < 3; c++) out[c] = (m[c] * v[0] + m[4 + c] * v[1]) + m[8 + c] * v[2];
-}
-
 /* -- the drives' forces ------------------------------------------------------------- */
 
 /* A rigid cylinder: its direction in its driven joint's frame (3) and its length, from
@@ -416,14 +384,7 @@ static void carry(const Riding *r, Py_ssize_t i, double *rod, double *base) {
         const double v[3] = {g[0] - x, g[1], g[2]};
         const double t2 = dot3(w, w);
         double A, B;
-        if (t2 < 1e-16) {
-            A = 1.0 - t2 / 6.0;
-            B = 0.5 - t2 / 24.0;
-        } else {
-            const double t = sqrt(t2);
-            A = sin(t) / t;
-            B = (1.0 - cos(t)) / (t * t);
-        }
+        rodrigues_terms(t2, &A, &B);
         double wv[3], wwv[3], moved[3];
         cross3(w, v, wv);
         cross3(w, wv, wwv);

@@ -120,6 +120,66 @@ static inline int take_strided(PyObject *obj, Buf *b, int ndim, const Py_ssize_t
 #define L(b) ((const long long *)(b).view.buf)
 #define ITEMS(b) ((b).view.len / 8)
 
+/* -- small sums every kernel shares (each written once, in one order) ------------------- */
+
+/* The item at index (i, j, k) of a strided buffer of up to three dimensions (unused
+ * trailing indices 0). */
+static inline double at3(const Buf *b, Py_ssize_t i, Py_ssize_t j, Py_ssize_t k) {
+    const Py_ssize_t *st = b->view.strides;
+    Py_ssize_t off = i * st[0];
+    if (b->view.ndim > 1) off += j * st[1];
+    if (b->view.ndim > 2) off += k * st[2];
+    return *(const double *)((const char *)b->view.buf + off);
+}
+
+/* x clipped to [lo, hi] as numpy's clip: NaN stays NaN. */
+static inline double clip(double x, double lo, double hi) {
+    const double y = x < lo ? lo : x;
+    return y > hi ? hi : y;
+}
+
+/* a . b of 3-vectors, left to right onto +0 (numpy's reduction: a sum of -0s is +0). */
+static inline double dot3(const double *a, const double *b) {
+    return ((a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]) + 0.0;
+}
+
+static inline void cross3(const double *a, const double *b, double *out) {
+    out[0] = a[1] * b[2] - a[2] * b[1];
+    out[1] = a[2] * b[0] - a[0] * b[2];
+    out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* out = R v, R the rotation of a placement m (4 x 4, row-major). */
+static inline void rotate(const double *m, const double *v, double *out) {
+    for (int r = 0; r < 3; r++)
+        out[r] = (m[4 * r] * v[0] + m[4 * r + 1] * v[1]) + m[4 * r + 2] * v[2];
+}
+
+/* out = R^T v: a parent-frame vector in the frame of the placement m. */
+static inline void rotate_back(const double *m, const double *v, double *out) {
+    for (int c = 0; c < 3; c++) out[c] = (m[c] * v[0] + m[4 + c] * v[1]) + m[8 + c] * v[2];
+}
+
+/* out = R v, R (3 x 3, row-major), summed left to right. */
+static inline void rotate3(const double *R, const double *v, double *out) {
+    for (int r = 0; r < 3; r++)
+        out[r] = (R[3 * r] * v[0] + R[3 * r + 1] * v[1]) + R[3 * r + 2] * v[2];
+}
+
+/* Rodrigues' coefficients sin t / t and (1 - cos t) / t^2 of a squared angle t2 [rad^2],
+ * their series below t = 1e-8 rad, where the quotients lose their digits
+ * (boomkit.kinematics.rodrigues_terms). */
+static inline void rodrigues_terms(double t2, double *a, double *b) {
+    if (t2 < 1e-16) {
+        *a = 1.0 - t2 / 6.0;
+        *b = 0.5 - t2 / 24.0;
+    } else {
+        const double t = sqrt(t2);
+        *a = sin(t) / t;
+        *b = (1.0 - cos(t)) / (t * t);
+    }
+}
+
 /* -- small products ----------------------------------------------------------------- */
 
 /* out = a b of placements (4 x 4, the last row 0 0 0 1); out may not alias a or b. */

@@ -10,19 +10,6 @@
  */
 #include "_kernels.h"
 
-/* -- small sums --------------------------------------------------------------------- */
-
-/* R v, R the rotation of the placement m (4 x 4, row-major). */
-static inline void rotate(const double *m, const double *v, double *out) {
-    for (int r = 0; r < 3; r++)
-        out[r] = (m[4 * r] * v[0] + m[4 * r + 1] * v[1]) + m[4 * r + 2] * v[2];
-}
-
-/* R^T v: a base-frame (or parent-frame) vector in the frame of the placement m. */
-static inline void rotate_back(const double *m, const double *v, double *out) {
-    for (int c = 0; c < 3; c++) out[c] = (m[c] * v[0] + m[4 + c] * v[1]) + m[8 + c] * v[2];
-}
-
 /* The LINE columns of a force per length: its base-frame vector (3), the link's span axis
  * in its joint frame (3), whether only its part normal to the span acts (0/1), its scale. */
 #define LINE 8
@@ -505,15 +492,6 @@ done:
 
 /* -- Euler ratios -------------------------------------------------------------------- */
 
-/* Strided item (i, j, c) of a view of up to three dimensions. */
-static inline double item3(const Buf *b, Py_ssize_t i, Py_ssize_t j, Py_ssize_t c) {
-    const Py_ssize_t *st = b->view.strides;
-    Py_ssize_t off = i * st[0];
-    if (b->view.ndim > 1) off += j * st[1];
-    if (b->view.ndim > 2) off += c * st[2];
-    return *(const double *)((const char *)b->view.buf + off);
-}
-
 /* max(v, 0), NaN kept (numpy's maximum). */
 static inline double positive(double v) { return v < 0.0 ? 0.0 : v; }
 
@@ -525,20 +503,20 @@ static void euler_rows(const Buf *views, Py_ssize_t nl, Py_ssize_t n, const doub
     for (Py_ssize_t i = 0; i < n; i++)
         for (Py_ssize_t k = 0; k < nl; k++) {
             const Buf *v = &views[7 * k];
-            const double L = item3(&v[0], i, 0, 0);
+            const double L = at3(&v[0], i, 0, 0);
             double point = 0.0;
             for (Py_ssize_t j = 0; j < v[3].view.shape[1]; j++) {
-                const double a = item3(&v[4], i, j, 0);
-                point += ((positive(-item3(&v[3], i, j, 0)) * 4.0) * a) * a;
+                const double a = at3(&v[4], i, j, 0);
+                point += ((positive(-at3(&v[3], i, j, 0)) * 4.0) * a) * a;
             }
             point /= pi2 * EI[k];
-            double axial = (L * (item3(&v[1], i, 0, 0) + item3(&v[2], i, 0, 0))) / 2.0;
+            double axial = (L * (at3(&v[1], i, 0, 0) + at3(&v[2], i, 0, 0))) / 2.0;
             const Py_ssize_t r = v[5].view.shape[1];
             if (r) {
                 double sum = 0.0;
                 for (Py_ssize_t j = 0; j < r; j++) {
-                    const double span = L - item3(&v[6], i, j, 0);
-                    sum += (item3(&v[5], i, j, 0) * span) * span;
+                    const double span = L - at3(&v[6], i, j, 0);
+                    sum += (at3(&v[5], i, j, 0) * span) * span;
                 }
                 axial = axial + sum / 2.0;
             }
@@ -774,14 +752,14 @@ static PyObject *tips(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
                 const Py_ssize_t last = disp->view.shape[1] - 1;
                 double *d = td + 3 * (i * nl + k), *r = tr + 3 * (i * nl + k);
                 for (int c = 0; c < 3; c++) {
-                    d[c] = item3(disp, i, last, c);
-                    r[c] = item3(rot, i, last, c);
+                    d[c] = at3(disp, i, last, c);
+                    r[c] = at3(rot, i, last, c);
                 }
                 const double *a = axis + 3 * k;
                 trot[i * nl + k] = ((r[0] * a[0] + r[1] * a[1]) + r[2] * a[2]) + 0.0;
                 for (Py_ssize_t j = 0; j < ns; j++)
                     for (int c = 0; c < 3; c++)
-                        sr[((i * nl + k) * ns + j) * 3 + c] = item3(rot, i, at[k] + j, c);
+                        sr[((i * nl + k) * ns + j) * 3 + c] = at3(rot, i, at[k] + j, c);
             }
     }
     Py_INCREF(Py_None);

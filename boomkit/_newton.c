@@ -165,11 +165,6 @@ static void prioritised(const double *jp, const double *jo, const double *e_p, c
     for (int k = 0; k < nv; k++) step[k] *= factor;
 }
 
-static inline double clip(double x, double lo, double hi) {
-    const double y = x < lo ? lo : x;
-    return y > hi ? hi : y;
-}
-
 /* -- the module's functions --------------------------------------------------------- */
 
 /* min_norm(a, b, tol, x, null, full): a (n, 3, nv), b (n, 3), tol (n,); written x (n,

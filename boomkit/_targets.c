@@ -73,11 +73,6 @@ static int task_rows(const Buf *e, Py_ssize_t n, Py_ssize_t *m) {
     return 0;
 }
 
-static inline double clip(double x, double lo, double hi) {
-    const double y = x < lo ? lo : x;
-    return y > hi ? hi : y;
-}
-
 /* The largest |x[i]|, NaN if any is NaN (numpy's max). */
 static inline double largest_abs(const double *x, int n) {
     double out = 0.0;
@@ -793,6 +788,7 @@ static PyMethodDef methods[] = {
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "boomkit._targets",
     "The endpoint-target solver's iterations (see boomkit/_targets.c).", -1, methods,
+    NULL, NULL, NULL, NULL,
 };
 
 PyMODINIT_FUNC PyInit__targets(void) { return boomkit_module(&module); }
