@@ -9,6 +9,19 @@ import boomkit
 from boomkit.beam import response, root_reaction
 
 
+def compose_sums(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """compose44 of boomkit/_kernels.h: placements a b (..., 4, 4), sums left to right."""
+    out = np.zeros(np.broadcast_shapes(a.shape, b.shape))
+    for r in range(3):
+        for c in range(4):
+            out[..., r, c] = (a[..., r, 0] * b[..., 0, c] + a[..., r, 1] * b[..., 1, c]) + a[
+                ..., r, 2
+            ] * b[..., 2, c]
+        out[..., r, 3] += a[..., r, 3]
+    out[..., 3, 3] = 1.0
+    return out
+
+
 def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
     """``boomkit ARGV`` in this process: its exit status, stdout and stderr."""
     from boomkit.cli import main

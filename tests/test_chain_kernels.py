@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from checks import compose_sums
 from conftest import ROOT
 
 import boomkit
@@ -58,17 +59,7 @@ def _exp3(r: np.ndarray) -> np.ndarray:
     return out
 
 
-def _compose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """compose44 of _kernels.h: a b of placements (..., 4, 4), summed left to right."""
-    out = np.zeros(np.broadcast_shapes(a.shape, b.shape))
-    for r in range(3):
-        for c in range(4):
-            out[..., r, c] = (a[..., r, 0] * b[..., 0, c] + a[..., r, 1] * b[..., 1, c]) + a[
-                ..., r, 2
-            ] * b[..., 2, c]
-        out[..., r, 3] += a[..., r, 3]
-    out[..., 3, 3] = 1.0
-    return out
+_compose = compose_sums  # compose44 of _kernels.h
 
 
 def _turn(p: np.ndarray, s: np.ndarray, t: np.ndarray) -> np.ndarray:

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from checks import compose_sums
 
 from boomkit.kinematics import PinocchioKinematics, VectorKinematics, exp3, log3
 
@@ -170,17 +171,7 @@ def test_log3_is_its_formula_bit_for_bit():
                 np.testing.assert_array_equal(log3(x).view(bits), want.view(bits))
 
 
-def _products(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Placements a b (..., 4, 4), each entry's three products summed left to right."""
-    out = np.zeros(np.broadcast_shapes(a.shape, b.shape))
-    for r in range(3):
-        for c in range(4):
-            out[..., r, c] = (a[..., r, 0] * b[..., 0, c] + a[..., r, 1] * b[..., 1, c]) + a[
-                ..., r, 2
-            ] * b[..., 2, c]
-        out[..., r, 3] += a[..., r, 3]
-    out[..., 3, 3] = 1.0
-    return out
+_products = compose_sums  # compose44 of _kernels.h
 
 
 @pytest.mark.parametrize("path", BUNDLED)
