@@ -96,6 +96,21 @@ def test_a_smooth_path_takes_at_most_two_steps_a_call(booms, name):
     assert max(steps[1:]) <= 2
 
 
+@pytest.mark.parametrize("name", ["boom_24m_3r", "boom_52m_5rz"])
+def test_the_warm_start_meets_the_tolerances_at_once_along_a_smooth_path(booms, name):
+    """Extrapolated from refined corrections, nearly every warm call takes no Newton step.
+
+    The start is the parabola through the last three corrections, each refined by one
+    unevaluated step from its answer; without the refinement about half the calls of the
+    24 m boom took a step (the answers' tolerance-sized errors carried on).
+    """
+    boom = booms[name]
+    comp = boom.compensator(load=CONCRETE)
+    steps = np.array([comp(q).steps for q in _smooth_path(boom, 400)])
+    assert (steps[1:] == 0).mean() >= 0.95
+    assert comp.last is not None and comp.last.converged
+
+
 def test_warm_steps_along_a_path_equal_compensate_on_the_24m_boom(boom):
     """Warm-started on a path, each command is compensate's to 1e-9 rad (the answer is unique)."""
     comp = boom.compensator(load=CONCRETE)
