@@ -15,7 +15,7 @@ per gap between them — and its response (rotation ∫₀ˣ ΔM/EI, deflection 
 integrated in closed form: no quadrature error, no kink at the nodes (as point couples
 lumped at them had: 1 % at 0.7 of a column's Euler load).
 
-Pure numpy. For a uniform section (one ``EI``, ``EI_lateral``, ``GJ`` along the span)
+For a uniform section (one ``EI``, ``EI_lateral``, ``GJ`` along the span)
 under a linear distributed load the response is in closed form (:func:`basis`). A tapered
 section (:class:`~boomkit.sections.TaperedStiffness`) or ramp loads (an own weight
 following a tapered area: q += c (ξ − r)₊, which adds c L³ [(1 − ρ)² − (max(t, ρ) − ρ)²]/2
@@ -33,15 +33,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from boomkit import _second_order
 from boomkit.beam import BeamStiffness
+from boomkit.kernels import checked
 from boomkit.kinematics import cross3
 from boomkit.sections import TaperedStiffness
+
+checked("_second_order")  # built, and from this source
 
 __all__ = [
     "GAUSS_F",
     "GAUSS_W",
     "TaperedBasis",
     "basis",
+    "kernel_map",
     "beam_column_moment",
     "beam_column_response",
     "moment_basis",
@@ -222,6 +227,18 @@ def beam_column_response(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The response of a cantilever to the moment ΔM(x) of the module docstring.
 
+    I1(f) = ∫₀ᶠ ΔM dt and I2(f) = ∫₀ᶠ I1 dt (t the span fraction) are, as vectors, the sum
+    over the load terms w_m of a_m × w_m, a_m the map ``where`` applied to the slope's
+    coefficients: the distributed resultant V(t) = L (d0 + d1 t + d2 t²) gives the terms
+    L² (q0 + Δq/2), −L² q0, −L² Δq/2; a point force F the term L F; a ramp c the term
+    L³ c. The slope has no axial part, so a × w = (a_y w_z − a_z w_y, a_z w_x, −a_y w_x):
+    the bending takes the axial force only, the twist the lateral ones. The rotation is
+    L I1/K per component (twist with GJ, the lateral and luffing bending with EI_lateral
+    and EI; a rigid one none), the deflection v = L² I2/EI, w = −L² I2/EI_lateral; with a
+    :class:`TaperedBasis` the compliance is inside the maps (GJ, EI_lateral, EI in turn).
+    One call of the compiled kernel (``boomkit/_second_order.c``, ``bend``), which the
+    theory also calls with first order's response and the shortening fused in.
+
     Args:
         stiffness: the section stiffnesses (uniform).
         L: the span [m], (n,).
@@ -239,107 +256,39 @@ def beam_column_response(
         added to first order's.
     """
     n, k = coef.shape[0], forces.shape[1]
+    maps, stiff = kernel_map(stiffness, where)
     if ramps is None:
         ramps = np.zeros((n, 0, 3))
-    m = 3 + k + ramps.shape[1]
-    # I1(f) = ∫₀ᶠ ΔM dt and I2(f) = ∫₀ᶠ I1 dt (t the span fraction), as vectors: the sum
-    # over the load terms w_m of a_m × w_m, a_m the map of the slope's coefficients. The
-    # distributed part: V(t) = L [q0 (1 − t) + Δq (1 − t²)/2] = L (d0 + d1 t + d2 t²), so
-    # u′ × V = L Σ c_p × d_j t^(p+j) and ΔM(t) = L ∫ₜ¹ of it (the terms L² d_j); a point
-    # force F: ΔM = (u(α) − u(t)) × F inboard of it, none beyond (the term L F).
-    dq = q_tip - q_root
-    terms = np.concatenate(
-        [
-            (L * L)[:, None, None] * np.stack([q_root + dq / 2.0, -q_root, -dq / 2.0], axis=1),
-            L[:, None, None] * forces,
-            (L * L * L)[:, None, None] * ramps,
-        ],
-        axis=1,
-    )  # (n, m, 3)
-    if isinstance(where, TaperedBasis):
-        return _tapered_response(where, L, coef, terms)
-    # The slope has no axial part: a × w = (a_y w_z − a_z w_y, a_z w_x, −a_y w_x); the
-    # bending takes the axial force only, the twist the lateral ones. Each component of
-    # I1 then I2 (columns) at every pose (rows), (n, 2 s).
-    if where.ndim == 2:
-        # One map for every pose: the products of the slope's coefficients and the load
-        # terms first (m × 8 per pose), then one matrix product over all of them.
-        flat = where.reshape(m, -1, _P.size).transpose(0, 2, 1).reshape(m * _P.size, -1)
-        cy, cz = coef[:, None, :, 1], coef[:, None, :, 2]  # (n, 1, 8)
-        w = terms[..., None]  # (n, m, 3, 1)
-        twisted = np.isfinite(stiffness.GJ)
-        paired = np.empty((3 if twisted else 2, n, m, _P.size))
-        np.multiply(w[:, :, 0], cz, out=paired[0])
-        np.multiply(w[:, :, 0], cy, out=paired[1])
-        if twisted:
-            np.subtract(w[:, :, 2] * cy, w[:, :, 1] * cz, out=paired[2])
-        both = paired.reshape(-1, m * _P.size) @ flat  # (3 n, 2 s)
-        bending_y, bending_z = both[:n], -both[n : 2 * n]
-        twist = both[2 * n :] if twisted else None
-    else:
-        a = (where @ coef[..., 1:]).reshape(n, m, -1, 2)
-        ay, az = a[..., 0], a[..., 1]  # (n, m, 2 s)
-        bending_y = np.einsum("nms,nm->ns", az, terms[..., 0])
-        bending_z = -np.einsum("nms,nm->ns", ay, terms[..., 0])
-        twist = None
-        if np.isfinite(stiffness.GJ):
-            twist = np.einsum("nms,nm->ns", ay, terms[..., 2])
-            twist = twist - np.einsum("nms,nm->ns", az, terms[..., 1])
-    s = bending_y.shape[1] // 2
-    # Rotation ∫₀ˣ ΔM/K = L I1/K per component (twist with GJ, the lateral and luffing
-    # bending with EI_lateral and EI); deflection v = ∫ rot_z, w = −∫ rot_y.
-    rot = np.zeros((n, s, 3))
-    disp = np.zeros((n, s, 3))
-    L1, L2 = L[:, None], (L * L)[:, None]
-    if twist is not None:
-        rot[..., 0] = L1 * twist[:, :s] / stiffness.GJ
-    if np.isfinite(stiffness.EI_lateral):
-        rot[..., 1] = L1 * bending_y[:, :s] / stiffness.EI_lateral
-        disp[..., 2] = -(L2 * bending_y[:, s:] / stiffness.EI_lateral)
-    if np.isfinite(stiffness.EI):
-        rot[..., 2] = L1 * bending_z[:, :s] / stiffness.EI
-        disp[..., 1] = L2 * bending_z[:, s:] / stiffness.EI
+    s = maps.shape[-2] // (2 * (3 + k + ramps.shape[1]))
+    disp, rot = np.empty((n, s, 3)), np.empty((n, s, 3))
+    zero = np.zeros((n, s, 3))
+    _second_order.bend(
+        np.asarray(coef, dtype=float), None, np.asarray(L, dtype=float),
+        q_root, q_tip, forces, k, ramps, maps, stiff, GAUSS_FIT, zero, zero,
+        np.zeros((n, s)), _NONE, _EMPTY, _EMPTY, disp, rot,
+    )  # fmt: skip
     return disp, rot
 
 
-def _tapered_response(
-    where: TaperedBasis, L: np.ndarray, coef: np.ndarray, terms: np.ndarray
+def kernel_map(
+    stiffness: BeamStiffness, where: np.ndarray | TaperedBasis
 ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`beam_column_response` through a map with the compliance inside."""
-    n, m = coef.shape[0], terms.shape[1]
-    maps = where.maps
-    if maps.ndim == 3:
-        # One map for every pose: the products of the slope's coefficients and the load
-        # terms first (m × 8 per pose), then one matrix product per stiffness.
-        flat = maps.reshape(3, m, -1, _P.size).transpose(0, 2, 1, 3).reshape(3, -1, m * _P.size)
-        # C-ordered operands: a strided one would take numpy's slow matmul loop.
-        cy = np.ascontiguousarray(coef[..., 1].T)[None]  # (1, 8, n)
-        cz = np.ascontiguousarray(coef[..., 2].T)[None]
-        w = np.ascontiguousarray(terms.transpose(2, 1, 0))[:, :, None, :]  # (3, m, 1, n)
+    """The map and stiffnesses as the ``bend`` kernel takes them.
 
-        def paired(wi: np.ndarray, c: np.ndarray) -> np.ndarray:
-            return np.multiply(wi, c, order="C").reshape(m * _P.size, n)
+    A :func:`basis` map gets an axis of one map, and the section's GJ, EI_lateral, EI;
+    a :class:`TaperedBasis` its three maps as they are, and stiffnesses of one (the
+    compliance is inside).
+    """
+    if isinstance(where, TaperedBasis):
+        return where.maps, _ONES
+    maps = where[None] if where.ndim == 2 else where[:, None]
+    stiff = np.array([stiffness.GJ, stiffness.EI_lateral, stiffness.EI], dtype=float)
+    return maps, stiff
 
-        twist = flat[0] @ (paired(w[2], cy) - paired(w[1], cz))
-        bending_y = flat[1] @ paired(w[0], cz)
-        bending_z = -(flat[2] @ paired(w[0], cy))
-    else:
-        a = (maps @ coef[:, None, :, 1:]).reshape(n, 3, m, -1, 2)
-        ay, az = a[..., 0], a[..., 1]  # (n, 3, m, 2 s)
-        twist = np.einsum("nms,nm->sn", ay[:, 0], terms[..., 2])
-        twist = twist - np.einsum("nms,nm->sn", az[:, 0], terms[..., 1])
-        bending_y = np.einsum("nms,nm->sn", az[:, 1], terms[..., 0])
-        bending_z = -np.einsum("nms,nm->sn", ay[:, 2], terms[..., 0])
-    s = bending_y.shape[0] // 2
-    # Rotation L ∫₀ᶠ ΔM/K, deflection L² ∫₀ᶠ (f − t) ΔM/K (v = ∫ rot_z, w = −∫ rot_y).
-    rot = np.zeros((n, s, 3))
-    disp = np.zeros((n, s, 3))
-    rot[..., 0] = (L * twist[:s]).T
-    rot[..., 1] = (L * bending_y[:s]).T
-    disp[..., 2] = -(L * L * bending_y[s:]).T
-    rot[..., 2] = (L * bending_z[:s]).T
-    disp[..., 1] = (L * L * bending_z[s:]).T
-    return disp, rot
+
+_NONE = np.zeros(0, dtype=np.int64)
+_EMPTY = np.zeros(0)
+_ONES = np.ones(3)
 
 
 def beam_column_moment(

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from boomkit import _second_order
 from boomkit.statics import DriveForces, LinkLoads
 from boomkit.theories.base import Chain, Evaluation, Response
 
@@ -61,28 +62,42 @@ def unflatten(
 
 
 def anderson(
-    mapped: np.ndarray, residual: np.ndarray, d_mapped: np.ndarray, d_residual: np.ndarray
+    mapped: np.ndarray,
+    residual: np.ndarray,
+    d_mapped: np.ndarray,
+    d_residual: np.ndarray,
+    history: np.ndarray | None = None,
 ) -> np.ndarray:
     """Anderson's next iterate (type II) of each pose from its last few, (n, D).
 
     The combination of the last iterates whose residual (mapped − iterate) is least in
-    the least-squares sense: x = G − ΔG γ, γ minimising |F − ΔF γ|. Empty columns of
-    the history (all zero) get γ = 0.
+    the least-squares sense: x = G − ΔG γ, γ minimising |F − ΔF γ|, by the normal
+    equations (ΔF ΔFᵀ + ε I) γ = ΔF F regularised by ε = 1e-10 of the trace (+1e-300):
+    nearly parallel differences give no large γ, empty columns of the history (all
+    zero) γ = 0. Solved by Gaussian elimination with partial pivoting, one compiled
+    kernel call (``boomkit/_second_order.c``, ``anderson``).
 
     Args:
         mapped: G(x) of the current iterates, (n, D).
         residual: F = G(x) − x, (n, D).
         d_mapped: differences of successive G, (n, m, D).
         d_residual: differences of successive F, (n, m, D).
+        history: each pose's filled columns, (n,); where 0, the plain step G (all mixed
+            when ``None``).
     """
-    gram = d_residual @ d_residual.transpose(0, 2, 1)
-    rhs = (d_residual @ residual[..., None])[..., 0]
-    scale = np.trace(gram, axis1=1, axis2=2)
-    # Regularised (by 1e-10 of the trace): nearly parallel differences give no
-    # large γ; empty columns none at all.
-    gram = gram + (1e-10 * scale + 1e-300)[:, None, None] * np.eye(gram.shape[1])
-    gamma = np.linalg.solve(gram, rhs[..., None])[..., 0]
-    return mapped - (gamma[:, None, :] @ d_mapped)[:, 0]
+    n = mapped.shape[0]
+    if history is None:
+        history = np.ones(n, dtype=np.int64)
+    out = np.empty(mapped.shape)
+    _second_order.anderson(
+        np.ascontiguousarray(mapped, dtype=float),
+        np.ascontiguousarray(residual, dtype=float),
+        np.ascontiguousarray(d_mapped, dtype=float),
+        np.ascontiguousarray(d_residual, dtype=float),
+        np.ascontiguousarray(history, dtype=np.int64),
+        out,
+    )
+    return out
 
 
 def take_chain(chain: Chain, keep: np.ndarray) -> Chain:

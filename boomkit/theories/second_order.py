@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from boomkit import _second_order
 from boomkit.errors import BoomkitError
 from boomkit.kinematics import cross3
 from boomkit.sections import TaperedStiffness
@@ -32,7 +33,6 @@ from boomkit.statics import (
     beam_loads,
     euler_ratios,
     external_wrenches,
-    line_load,
     outboard,
 )
 from boomkit.theories.base import Chain, Evaluation, Response, Theory, register_theory
@@ -42,8 +42,7 @@ from boomkit.theories.beam_column import (
     GAUSS_W,
     TaperedBasis,
     basis,
-    beam_column_response,
-    slope_polynomial,
+    kernel_map,
     tapered_basis,
 )
 from boomkit.theories.iterates import (
@@ -117,7 +116,8 @@ class SecondOrder(Theory):
         #: Per (link, sensor fractions): the map from the node slopes of a fixed-geometry
         #: link to the slopes at its wanted sections' nodes, and the quadrature weights.
         self._shortening_basis: dict[
-            tuple[int, tuple[float, ...]], tuple[np.ndarray, np.ndarray]
+            tuple[int, tuple[float, ...], int, bool],
+            tuple[int, np.ndarray, np.ndarray, np.ndarray],
         ] = {}
         #: While set, the engine's responses leave the shortening to the theory (which
         #: adds it once the beam-column response is in).
@@ -148,37 +148,44 @@ class SecondOrder(Theory):
         """
         if self._deferred:
             return None
-        nc, nf, ns, ng, _ = engine.counts(k, key, 0)
-        g0 = nc + nf + ns
-        nodes = rot[:, g0 : g0 + ng]
-        slopes = np.concatenate([nodes[..., 2], -nodes[..., 1]], axis=0)  # (2n, 8)
-        n = x.shape[0]
-        wanted = [*range(nc + nf), x.shape[1] - 1]
+        g0, wanted, values, weights = self._layout(engine, k, key, x, L, fixed)
         out = np.zeros(x.shape)
-        if fixed:
-            # Gauss quadrature on [0, f] of each wanted section, through a constant map
-            # from the slopes at the span's nodes to the slopes at that section's nodes.
-            cached = self._shortening_basis.get((k, key))
-            if cached is None:
-                f = x[0, wanted] / L[0]
-                mapped = (f[:, None] * _GAUSS_F).reshape(-1)
-                values = np.vander(mapped, _GAUSS_F.size, increasing=True) @ _GAUSS_FIT
-                # Each section's quadrature weights in a block column: a matrix product sums.
-                weights = np.zeros((mapped.size, f.size))
-                for i in range(f.size):
-                    weights[i * _GAUSS_F.size : (i + 1) * _GAUSS_F.size, i] = f[i] * _GAUSS_W
-                cached = self._shortening_basis[(k, key)] = (values.T.copy(), weights)
-            values_t, weights = cached
-            at = slopes @ values_t  # the slopes at every wanted section's nodes, (2n, s × 8)
-            squared = (at * at) @ weights
-            out[:, wanted] = 0.5 * L[:, None] * (squared[:n] + squared[n:])
-            return out
-        coef = slopes @ _GAUSS_FIT.T  # powers of the span fraction
-        products = coef[:n, :, None] * coef[:n, None, :] + coef[n:, :, None] * coef[n:, None, :]
-        f = x[:, wanted] / L[:, None]
-        basis = f[..., None] ** _POWERS / _POWERS
-        out[:, wanted] = 0.5 * L[:, None] * np.einsum("nsm,nm->ns", basis, products.reshape(n, -1))
+        _second_order.shortening(rot, g0, L, x, _GAUSS_FIT, wanted, values, weights, out)
         return out
+
+    def _layout(
+        self,
+        engine: Engine,
+        k: int,
+        key: tuple[float, ...],
+        x: np.ndarray,
+        L: np.ndarray,
+        fixed: bool,
+    ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+        """Where link ``k``'s shortening reads and writes (:meth:`shortening`), cached.
+
+        Its first Gauss node's section, the sections that carry something (children,
+        frames) and the tip, and for a fixed-geometry link the constant map from the
+        slopes at the span's nodes to the slopes at each wanted section's nodes (Gauss
+        quadrature on [0, f] of each) and its quadrature weights f W_j; a moving link's
+        slopes are integrated in closed form (empty map).
+        """
+        cache_key = (k, key, x.shape[1], fixed)
+        cached = self._shortening_basis.get(cache_key)
+        if cached is not None:
+            return cached
+        nc, nf, ns, _, _ = engine.counts(k, key, 0)
+        wanted = np.array([*range(nc + nf), x.shape[1] - 1], dtype=np.int64)
+        values = weights = np.zeros(0)
+        if fixed:
+            f = x[0, wanted] / L[0]
+            mapped = (f[:, None] * _GAUSS_F).reshape(-1)
+            values = np.ascontiguousarray(
+                (np.vander(mapped, _GAUSS_F.size, increasing=True) @ _GAUSS_FIT).T
+            )
+            weights = (f[:, None] * _GAUSS_W).reshape(-1)
+        cached = self._shortening_basis[cache_key] = (nc + nf + ns, wanted, values, weights)
+        return cached
 
     def solve(self, engine: Engine, first: Evaluation, skip_implausible: bool) -> Evaluation:
         """Iterate the loads on the deflected geometry to equilibrium (module docstring).
@@ -344,13 +351,8 @@ class SecondOrder(Theory):
             if not mixing.any():
                 x, state, chain, watch = mapped, mapped_r, mapped_chain, mapped_watch
                 continue
-            if mixing.all():
-                x = anderson(mapped, residual, d_mapped, d_residual)
-            else:
-                x = mapped.copy()
-                x[mixing] = anderson(
-                    mapped[mixing], residual[mixing], d_mapped[mixing], d_residual[mixing]
-                )
+            # Anderson's mix where the history has columns, a plain step elsewhere.
+            x = anderson(mapped, residual, d_mapped, d_residual, history)
             state = unflatten(x, mapped_r)
             chain = engine.compose(state, sub.liMi, sub.oMi, sub.all_frames, drives)
             watch = self._watch(engine, state, chain)
@@ -475,17 +477,14 @@ class SecondOrder(Theory):
         # as a moment at its joint; the children's displacement is in `bent`.
         extra = np.zeros((n, engine.nj, 6))
         for k, (t, ld, r) in enumerate(zip(engine.tables, loads, responses, strict=True)):
-            nc, nf, ns, ng, npt = engine.counts(k, key, points[k])
-            g0 = nc + nf + ns
-            L = spans[:, k]
-            u_g = r.disp[:, g0 : g0 + ng]
-            q_g = line_load(ld, L[:, None] * _GAUSS_F)
-            weight = (_GAUSS_W * L[:, None])[..., None]
-            moment = (weight * cross3(u_g, q_g)).sum(1)
-            if npt:
-                u_p = r.disp[:, g0 + ng : g0 + ng + npt]
-                moment = moment + cross3(u_p, ld.forces[:, nc : points[k]]).sum(1)
-            extra[:, t.link.joint_id, 3:] = moment @ t.link.jRb.T
+            nc, nf, ns, _, npt = engine.counts(k, key, points[k])
+            # Σⱼ Wⱼ L u(xⱼ) × q(xⱼ) over the Gauss nodes, plus Σₐ uₐ × Fₐ of the point
+            # loads (the child joints' forces excluded: `bent` has them), turned by jRb.
+            _second_order.displaced(
+                r.disp, nc + nf + ns, spans[:, k], ld.q_root, ld.q_tip, ld.ramps,
+                ld.ramp_positions, ld.forces, nc, npt, _GAUSS_F, _GAUSS_W, t.link.jRb,
+                t.link.joint_id, extra,
+            )  # fmt: skip
         fext = external_wrenches(case, oD)
         fext = extra if fext is None else fext + extra
         _, static, wrench = engine.vector.statics(q, bent, oD, fext)
@@ -571,7 +570,6 @@ class SecondOrder(Theory):
         fixed = k in engine.case.tabulated
         nc, nf, ns, ng, _ = engine.counts(k, key, points)
         g0 = nc + nf + ns
-        coef = slope_polynomial(deflected.rot[:, g0 : g0 + ng])
         # The load case's point loads and the cylinders' forces (also displaced).
         loaded = points + engine.tables[k].inputs.drives
         stiffness = engine.tables[k].stiffness
@@ -593,21 +591,16 @@ class SecondOrder(Theory):
                 where = basis(f[0], alpha[0]) if fixed else basis(f, alpha)
             if fixed:
                 self._basis[(k, key)] = where
-        disp, rot = beam_column_response(
-            stiffness,
-            L,
-            coef,
-            loads.q_root,
-            loads.q_tip,
-            loads.forces[:, :loaded],
-            where,
-            loads.ramps if tapered else None,
-        )
-        disp += linear.disp
-        rot += linear.rot
-        shortening = self.shortening(engine, k, key, linear.x, L, rot, fixed=fixed)
-        if shortening is not None:
-            disp[..., 0] -= shortening
+        maps, stiff = kernel_map(stiffness, where)
+        _, wanted, values, weights = self._layout(engine, k, key, linear.x, L, fixed)
+        n, sections = linear.disp.shape[:2]
+        disp, rot = np.empty((n, sections, 3)), np.empty((n, sections, 3))
+        # The beam-column response added to first order's, then shortened: one call.
+        _second_order.bend(
+            deflected.rot, g0, L, loads.q_root, loads.q_tip, loads.forces, loaded,
+            loads.ramps, maps, stiff, _GAUSS_FIT,  # no ramps but where tapered
+            linear.disp, linear.rot, linear.x, wanted, values, weights, disp, rot,
+        )  # fmt: skip
         return Response(linear.x, disp, rot)
 
     @staticmethod

@@ -1,0 +1,635 @@
+/* The second-order iteration's per-iteration sums, for n poses at once (boomkit.theories
+ * second_order, beam_column and iterates call these; their docstrings give the formulas).
+ *
+ * bend: a link's beam-column response added to its first-order one, shortened;
+ * displaced: the displaced weight and point loads of a link as a moment at its joint;
+ * anderson: Anderson's next iterate of each pose from its last few.
+ *
+ * Arrays a theory passes as views (responses, loads) are read with any strides; the
+ * constants and outputs are C-contiguous. Poses are looped outermost: one pose and a
+ * batch are the same code and the same bits.
+ */
+#include "_kernels.h"
+
+/* -- strided views ------------------------------------------------------------------ */
+
+typedef struct {
+    Py_buffer view;
+    int held;
+} View;
+
+/* Take obj as a float64 array of ndim dimensions with any strides; the dimensions in
+ * shape that are not -1 must match. */
+static int take_view(PyObject *obj, View *v, int ndim, const Py_ssize_t *shape,
+                     const char *name) {
+    v->held = 0;
+    if (PyObject_GetBuffer(obj, &v->view, PyBUF_STRIDED_RO | PyBUF_FORMAT) < 0) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_TypeError, "%s: expected a float64 array", name);
+        return -1;
+    }
+    v->held = 1;
+    const char *f = v->view.format ? v->view.format : "B";
+    if (*f == '<' || *f == '=' || *f == '@') f++;
+    if (v->view.itemsize != 8 || strcmp(f, "d") != 0) {
+        PyErr_Format(PyExc_TypeError, "%s: expected float64 items, got format '%s'", name, f);
+        return -1;
+    }
+    if (v->view.ndim != ndim) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %d dimensions, got %d", name, ndim,
+                     v->view.ndim);
+        return -1;
+    }
+    for (int d = 0; d < ndim; d++)
+        if (shape[d] >= 0 && v->view.shape[d] != shape[d]) {
+            PyErr_Format(PyExc_ValueError, "%s: expected %zd along axis %d, got %zd", name,
+                         shape[d], d, v->view.shape[d]);
+            return -1;
+        }
+    return 0;
+}
+
+static void release_views(View *v, int count) {
+    for (int i = 0; i < count; i++)
+        if (v[i].held) PyBuffer_Release(&v[i].view);
+}
+
+/* The item (i, j, k) of a view (trailing indices beyond its dimensions ignored). */
+static inline double get(const View *v, Py_ssize_t i, Py_ssize_t j, Py_ssize_t k) {
+    const Py_ssize_t *st = v->view.strides;
+    Py_ssize_t off = i * st[0];
+    if (v->view.ndim > 1) off += j * st[1];
+    if (v->view.ndim > 2) off += k * st[2];
+    return *(const double *)((const char *)v->view.buf + off);
+}
+
+static int index_arg(PyObject *obj, Py_ssize_t *out, const char *name) {
+    *out = PyLong_AsSsize_t(obj);
+    if (*out == -1 && PyErr_Occurred()) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_TypeError, "%s: expected an int", name);
+        return -1;
+    }
+    if (*out < 0) {
+        PyErr_Format(PyExc_ValueError, "%s: expected a non-negative int", name);
+        return -1;
+    }
+    return 0;
+}
+
+#define NODES 8
+
+static inline void cross(const double *a, const double *b, double *out) {
+    out[0] = a[1] * b[2] - a[2] * b[1];
+    out[1] = a[2] * b[0] - a[0] * b[2];
+    out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* -- the shortening ----------------------------------------------------------------- */
+
+/* How far W sections move back along the span [m], into back (W): 1/2 L int_0^f
+ * (v'^2 + w'^2) of the slopes sv = v', sw = w' at the 8 Gauss nodes. A fixed-geometry
+ * link (values not NULL): Gauss quadrature on [0, f] of each section through values
+ * (8, W 8), the map of the node slopes to its nodes' slopes, and weights (W 8), f W_j.
+ * A moving one: the slopes' polynomials (fit @ the node values, coefficients c_p)
+ * integrated in closed form, sum_pq f^(p+q+1)/(p+q+1) (c_p c_q), f = fw. */
+static void shorten(const double *sv, const double *sw, double Li, const double *fw,
+                    Py_ssize_t W, const double *values, const double *weights,
+                    const double *fit, double *back) {
+    if (values) {
+        for (Py_ssize_t w = 0; w < W; w++) {
+            double qv = 0.0, qw = 0.0;
+            for (int j = 0; j < NODES; j++) {
+                const Py_ssize_t col = NODES * w + j;
+                double av = 0.0, aw = 0.0;
+                for (int mm = 0; mm < NODES; mm++) {
+                    av += sv[mm] * values[mm * NODES * W + col];
+                    aw += sw[mm] * values[mm * NODES * W + col];
+                }
+                qv += av * av * weights[col];
+                qw += aw * aw * weights[col];
+            }
+            back[w] = 0.5 * Li * (qv + qw);
+        }
+        return;
+    }
+    double cv[NODES], cw[NODES], prod[NODES * NODES];
+    for (int p = 0; p < NODES; p++) {
+        double a = 0.0, c = 0.0;
+        for (int j = 0; j < NODES; j++) {
+            a += sv[j] * fit[NODES * p + j];
+            c += sw[j] * fit[NODES * p + j];
+        }
+        cv[p] = a;
+        cw[p] = c;
+    }
+    for (int p = 0; p < NODES; p++)
+        for (int q = 0; q < NODES; q++) prod[NODES * p + q] = cv[p] * cv[q] + cw[p] * cw[q];
+    for (Py_ssize_t w = 0; w < W; w++) {
+        double sum = 0.0;
+        for (int p = 0; p < NODES; p++)
+            for (int q = 0; q < NODES; q++) {
+                const double e = (double)(p + q + 1);
+                sum += pow(fw[w], e) / e * prod[NODES * p + q];
+            }
+        back[w] = 0.5 * Li * sum;
+    }
+}
+
+/* shortening(rot, g0, L, x, fit, wanted, values, weights, out)
+ *
+ * The shortening (shorten) of a link's sections wanted (W,) int64, from its rotations
+ * rot (n, S, 3) [rad] (nodes at g0 … g0 + 7), its span L (n,) and sections x (n, S) [m];
+ * fit, values, weights as bend takes them. Written: out (n, S) at the wanted sections
+ * (the others left as they are). */
+static PyObject *shortening(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 9) {
+        PyErr_SetString(PyExc_TypeError, "shortening takes 9 arguments");
+        return NULL;
+    }
+    View v[3];
+    Buf b[5];
+    memset(v, 0, sizeof v);
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    double *work = NULL;
+    Py_ssize_t g0;
+    if (index_arg(args[1], &g0, "g0") < 0) return NULL;
+    if (take(args[8], &b[4], 0, 1, -1, "out") < 0) goto done;
+    if (b[4].view.ndim != 2) {
+        PyErr_SetString(PyExc_ValueError, "out: expected (n, s)");
+        goto done;
+    }
+    const Py_ssize_t n = b[4].view.shape[0], s = b[4].view.shape[1];
+    const Py_ssize_t ns3[3] = {n, s, 3}, n1[1] = {n}, nx[2] = {n, s};
+    if (take_view(args[0], &v[0], 3, ns3, "rot") < 0 ||
+        take_view(args[2], &v[1], 1, n1, "L") < 0 ||
+        take_view(args[3], &v[2], 2, nx, "x") < 0 ||
+        take(args[4], &b[0], 0, 0, NODES * NODES, "fit") < 0 ||
+        take(args[5], &b[1], 1, 0, -1, "wanted") < 0 ||
+        take(args[6], &b[2], 0, 0, -1, "values") < 0)
+        goto done;
+    const Py_ssize_t W = ITEMS(b[1]);
+    const long long *wanted = L(b[1]);
+    const int fixed = ITEMS(b[2]) > 0;
+    if (g0 + NODES > s) {
+        PyErr_SetString(PyExc_ValueError, "g0: the nodes beyond the sections");
+        goto done;
+    }
+    for (Py_ssize_t w = 0; w < W; w++)
+        if (wanted[w] < 0 || wanted[w] >= s) {
+            PyErr_SetString(PyExc_ValueError, "wanted: a section out of range");
+            goto done;
+        }
+    if ((fixed && ITEMS(b[2]) != NODES * NODES * W) ||
+        take(args[7], &b[3], 0, 0, fixed ? NODES * W : 0, "weights") < 0) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "values: expected (8, W 8)");
+        goto done;
+    }
+    if (!(work = PyMem_Malloc(sizeof(double) * (2 * W + 1)))) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    const double *fit = D(b[0]), *values = D(b[2]), *weights = D(b[3]);
+    double *out = D(b[4]);
+    Py_BEGIN_ALLOW_THREADS
+    double *fw = work, *back = work + W;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double sv[NODES], sw[NODES];
+        for (int j = 0; j < NODES; j++) {
+            sv[j] = get(&v[0], i, g0 + j, 2);
+            sw[j] = -get(&v[0], i, g0 + j, 1);
+        }
+        const double Li = get(&v[1], i, 0, 0);
+        for (Py_ssize_t w = 0; w < W; w++) fw[w] = get(&v[2], i, wanted[w], 0) / Li;
+        shorten(sv, sw, Li, fw, W, fixed ? values : NULL, weights, fit, back);
+        for (Py_ssize_t w = 0; w < W; w++) out[i * s + wanted[w]] = back[w];
+    }
+    Py_END_ALLOW_THREADS
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    PyMem_Free(work);
+    release_views(v, 3);
+    release(b, 5);
+    return result;
+}
+
+/* -- the beam-column response ------------------------------------------------------- */
+
+/* bend(rot_d, g0, L, q_root, q_tip, forces, loaded, ramps, where, stiff, fit, base_disp,
+ *      base_rot, x, wanted, values, weights, disp, rot)
+ *
+ * rot_d (n, S, 3): the rotations of the deflection the loads act through, its Gauss
+ * nodes the sections g0 … g0 + 7 (g0 None: rot_d is (n, 8, 3), the slope polynomial
+ * itself, beam_column.slope_polynomial's); L (n,) the span [m]; q_root, q_tip (n, 3) [N/m];
+ * forces (n, K, 3) [N], the first `loaded` displaced; ramps (n, r, 3) [N/m^2] (r = 0
+ * but with a tapered map); where: the map of beam_column.basis, (1, R, 8) for all poses
+ * or (n, 1, R, 8) per pose, or of tapered_basis, (3, R, 8) or (n, 3, R, 8), R = m 2 s,
+ * m = 3 + loaded + r; stiff (3,): GJ, EI_lateral, EI with a one-map basis (inf: rigid,
+ * no response), 1 with a tapered one (the compliance is inside); fit (8, 8): GAUSS_FIT;
+ * base_disp, base_rot (n, s, 3): first order's response, added; x (n, s) the sections
+ * [m]. Shortened (wanted (W,) int64 the sections, none: not shortened): values (8, W 8)
+ * and weights (W 8) the fixed-geometry link's map of the node slopes to its sections'
+ * quadrature nodes and their weights, or empty for a link whose geometry moves (the
+ * polynomial integrated in closed form). Written: disp, rot (n, s, 3). */
+static PyObject *bend(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 19) {
+        PyErr_SetString(PyExc_TypeError, "bend takes 19 arguments");
+        return NULL;
+    }
+    View v[9];
+    Buf b[8];
+    memset(v, 0, sizeof v);
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    double *work = NULL;
+    Py_ssize_t g0 = 0, loaded;
+    const int given = args[1] == Py_None; /* rot_d is the slope polynomial itself */
+    if ((!given && index_arg(args[1], &g0, "g0") < 0) ||
+        index_arg(args[6], &loaded, "loaded") < 0)
+        return NULL;
+    if (take(args[17], &b[5], 0, 1, -1, "disp") < 0) goto done;
+    if (b[5].view.ndim != 3 || b[5].view.shape[2] != 3) {
+        PyErr_SetString(PyExc_ValueError, "disp: expected (n, s, 3)");
+        goto done;
+    }
+    const Py_ssize_t n = b[5].view.shape[0], s = b[5].view.shape[1];
+    const Py_ssize_t ns3[3] = {n, s, 3}, n3[2] = {n, 3}, n1[1] = {n}, nx[2] = {n, s};
+    const Py_ssize_t rs[3] = {n, -1, 3};
+    if (take(args[18], &b[6], 0, 1, n * s * 3, "rot") < 0 ||
+        take_view(args[0], &v[0], 3, rs, "rot_d") < 0 ||
+        take_view(args[2], &v[1], 1, n1, "L") < 0 ||
+        take_view(args[3], &v[2], 2, n3, "q_root") < 0 ||
+        take_view(args[4], &v[3], 2, n3, "q_tip") < 0 ||
+        take_view(args[5], &v[4], 3, rs, "forces") < 0 ||
+        take_view(args[7], &v[5], 3, rs, "ramps") < 0 ||
+        take_view(args[11], &v[6], 3, ns3, "base_disp") < 0 ||
+        take_view(args[12], &v[7], 3, ns3, "base_rot") < 0 ||
+        take_view(args[13], &v[8], 2, nx, "x") < 0)
+        goto done;
+    if (g0 + NODES > v[0].view.shape[1]) {
+        PyErr_SetString(PyExc_ValueError, "g0: the nodes beyond rot_d's sections");
+        goto done;
+    }
+    if (loaded > v[4].view.shape[1]) {
+        PyErr_SetString(PyExc_ValueError, "loaded: more than the forces");
+        goto done;
+    }
+    const Py_ssize_t nr = v[5].view.shape[1], m = 3 + loaded + nr, R = 2 * s * m;
+    if (take(args[8], &b[0], 0, 0, -1, "where") < 0 ||
+        take(args[9], &b[1], 0, 0, 3, "stiff") < 0 ||
+        take(args[10], &b[2], 0, 0, NODES * NODES, "fit") < 0 ||
+        take(args[14], &b[3], 1, 0, -1, "wanted") < 0)
+        goto done;
+    const int nd = b[0].view.ndim;
+    const int per_pose = nd == 4;
+    const Py_ssize_t maps = (nd == 3 || nd == 4) ? b[0].view.shape[nd - 3] : 0;
+    if ((maps != 1 && maps != 3) || b[0].view.shape[nd - 2] != R ||
+        b[0].view.shape[nd - 1] != NODES || (per_pose && b[0].view.shape[0] != n)) {
+        PyErr_SetString(PyExc_ValueError,
+                        "where: expected (1 or 3, R, 8) or (n, 1 or 3, R, 8), R = 2 s (3 + "
+                        "loaded + ramps)");
+        goto done;
+    }
+    const Py_ssize_t W = ITEMS(b[3]);
+    const long long *wanted = L(b[3]);
+    for (Py_ssize_t w = 0; w < W; w++)
+        if (wanted[w] < 0 || wanted[w] >= s) {
+            PyErr_SetString(PyExc_ValueError, "wanted: a section out of range");
+            goto done;
+        }
+    if (take(args[15], &b[4], 0, 0, -1, "values") < 0) goto done;
+    const int fixed = ITEMS(b[4]) > 0;
+    if (fixed && ITEMS(b[4]) != NODES * NODES * W) {
+        PyErr_SetString(PyExc_ValueError, "values: expected (8, wanted 8)");
+        goto done;
+    }
+    if (take(args[16], &b[7], 0, 0, fixed ? NODES * W : 0, "weights") < 0) goto done;
+    const double *weights = D(b[7]);
+    if (!(work = PyMem_Malloc(sizeof(double) * (3 * 2 * s + 3 * m + 2 * W + 1)))) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    const double *where = D(b[0]), *stiff = D(b[1]), *fit = D(b[2]), *values = D(b[4]);
+    double *disp = D(b[5]), *rot = D(b[6]);
+    const int twisted = isfinite(stiff[0]), lateral = isfinite(stiff[1]),
+              luffing = isfinite(stiff[2]);
+    Py_BEGIN_ALLOW_THREADS
+    double *tw = work, *by = work + 2 * s, *bz = work + 4 * s, *terms = work + 6 * s;
+    double *fw = terms + 3 * m, *back = fw + W;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        /* The slope u' = (0, v', w') in powers of the span fraction: fit @ node values. */
+        double cy[NODES], cz[NODES];
+        for (int p = 0; p < NODES && given; p++) {
+            cy[p] = get(&v[0], i, p, 1);
+            cz[p] = get(&v[0], i, p, 2);
+        }
+        for (int p = 0; p < NODES && !given; p++) {
+            double sy = 0.0, sz = 0.0;
+            for (int j = 0; j < NODES; j++) {
+                sy += fit[NODES * p + j] * get(&v[0], i, g0 + j, 2);
+                sz += fit[NODES * p + j] * -get(&v[0], i, g0 + j, 1);
+            }
+            cy[p] = sy;
+            cz[p] = sz;
+        }
+        /* The load terms: L^2 d_j of the distributed resultant, L F, L^3 c of a ramp. */
+        const double Li = get(&v[1], i, 0, 0), L2 = Li * Li, L3 = L2 * Li;
+        for (int c = 0; c < 3; c++) {
+            const double q0 = get(&v[2], i, c, 0), dq = get(&v[3], i, c, 0) - q0;
+            terms[c] = L2 * (q0 + dq / 2.0);
+            terms[3 + c] = L2 * -q0;
+            terms[6 + c] = L2 * (-dq / 2.0);
+            for (Py_ssize_t k = 0; k < loaded; k++)
+                terms[3 * (3 + k) + c] = Li * get(&v[4], i, k, c);
+            for (Py_ssize_t k = 0; k < nr; k++)
+                terms[3 * (3 + loaded + k) + c] = L3 * get(&v[5], i, k, c);
+        }
+        /* I1 then I2 of each component: sum over the terms of (map @ coef) x w. */
+        const double *base = where + (per_pose ? i * maps * R * NODES : 0);
+        for (Py_ssize_t r = 0; r < 2 * s; r++) tw[r] = by[r] = bz[r] = 0.0;
+        for (Py_ssize_t t = 0; t < m; t++) {
+            const double wx = terms[3 * t], wy = terms[3 * t + 1], wz = terms[3 * t + 2];
+            for (Py_ssize_t r = 0; r < 2 * s; r++) {
+                for (Py_ssize_t c = 0; c < maps; c++) {
+                    const double *row = base + (c * R + t * 2 * s + r) * NODES;
+                    double ay = 0.0, az = 0.0;
+                    for (int p = 0; p < NODES; p++) {
+                        ay += row[p] * cy[p];
+                        az += row[p] * cz[p];
+                    }
+                    /* a x w = (a_y w_z - a_z w_y, a_z w_x, -a_y w_x): the twist (map 0),
+                     * the lateral (map 1) and the luffing bending (map 2). */
+                    if (maps == 1 || c == 0) tw[r] += ay * wz - az * wy;
+                    if (maps == 1 || c == 1) by[r] += az * wx;
+                    if (maps == 1 || c == 2) bz[r] -= ay * wx;
+                }
+            }
+        }
+        double *di = disp + 3 * s * i, *ri = rot + 3 * s * i;
+        for (Py_ssize_t q = 0; q < s; q++) {
+            double bc_r[3] = {0.0, 0.0, 0.0}, bc_d[3] = {0.0, 0.0, 0.0};
+            if (twisted) bc_r[0] = Li * tw[q] / stiff[0];
+            if (lateral) {
+                bc_r[1] = Li * by[q] / stiff[1];
+                bc_d[2] = -(L2 * by[s + q] / stiff[1]);
+            }
+            if (luffing) {
+                bc_r[2] = Li * bz[q] / stiff[2];
+                bc_d[1] = L2 * bz[s + q] / stiff[2];
+            }
+            for (int c = 0; c < 3; c++) {
+                di[3 * q + c] = bc_d[c] + get(&v[6], i, q, c);
+                ri[3 * q + c] = bc_r[c] + get(&v[7], i, q, c);
+            }
+        }
+        if (!W) continue;
+        /* The shortening 1/2 int_0^x (v'^2 + w'^2), of the new slopes at the nodes. */
+        double sv[NODES], sw[NODES];
+        for (int j = 0; j < NODES; j++) {
+            sv[j] = ri[3 * (g0 + j) + 2];
+            sw[j] = -ri[3 * (g0 + j) + 1];
+        }
+        for (Py_ssize_t w = 0; w < W; w++) fw[w] = get(&v[8], i, wanted[w], 0) / Li;
+        shorten(sv, sw, Li, fw, W, fixed ? values : NULL, weights, fit, back);
+        for (Py_ssize_t w = 0; w < W; w++) di[3 * wanted[w]] -= back[w];
+    }
+    Py_END_ALLOW_THREADS
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    PyMem_Free(work);
+    release_views(v, 9);
+    release(b, 8);
+    return result;
+}
+
+/* -- the displaced weight ----------------------------------------------------------- */
+
+/* displaced(disp, g0, L, q_root, q_tip, ramps, ramp_positions, forces, first, points,
+ *           nodes, weights, jRb, joint, extra)
+ *
+ * disp (n, S, 3): a link's deflection [m], its Gauss nodes the sections g0 … g0 + 7 and
+ * its point loads' sections the `points` after them; L (n,); q_root, q_tip (n, 3)
+ * [N/m]; ramps (n, r, 3) [N/m^2] from ramp_positions (n, r) [m]; forces (n, K, 3) [N],
+ * the point loads those from `first` on; nodes, weights (8,): GAUSS_F, GAUSS_W; jRb
+ * (3, 3) the beam frame in the joint's. Written: extra[:, joint, 3:] (extra (n, nj, 6))
+ * = jRb (sum_j W_j L u(x_j) x q(x_j) + sum_a u_a x F_a), the moment of the displaced
+ * loads about the joint [N m]. */
+static PyObject *displaced(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 15) {
+        PyErr_SetString(PyExc_TypeError, "displaced takes 15 arguments");
+        return NULL;
+    }
+    View v[7];
+    Buf b[4];
+    memset(v, 0, sizeof v);
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    Py_ssize_t g0, first, points, joint;
+    if (index_arg(args[1], &g0, "g0") < 0 || index_arg(args[8], &first, "first") < 0 ||
+        index_arg(args[9], &points, "points") < 0 || index_arg(args[13], &joint, "joint") < 0)
+        return NULL;
+    if (take(args[14], &b[3], 0, 1, -1, "extra") < 0) goto done;
+    if (b[3].view.ndim != 3 || b[3].view.shape[2] != 6 || joint >= b[3].view.shape[1]) {
+        PyErr_SetString(PyExc_ValueError, "extra: expected (n, joints, 6), joint in range");
+        goto done;
+    }
+    const Py_ssize_t n = b[3].view.shape[0], nj = b[3].view.shape[1];
+    const Py_ssize_t rs[3] = {n, -1, 3}, n3[2] = {n, 3}, n1[1] = {n}, nr2[2] = {n, -1};
+    if (take_view(args[0], &v[0], 3, rs, "disp") < 0 ||
+        take_view(args[2], &v[1], 1, n1, "L") < 0 ||
+        take_view(args[3], &v[2], 2, n3, "q_root") < 0 ||
+        take_view(args[4], &v[3], 2, n3, "q_tip") < 0 ||
+        take_view(args[5], &v[4], 3, rs, "ramps") < 0 ||
+        take_view(args[6], &v[5], 2, nr2, "ramp_positions") < 0 ||
+        take_view(args[7], &v[6], 3, rs, "forces") < 0 ||
+        take(args[10], &b[0], 0, 0, NODES, "nodes") < 0 ||
+        take(args[11], &b[1], 0, 0, NODES, "weights") < 0 ||
+        take(args[12], &b[2], 0, 0, 9, "jRb") < 0)
+        goto done;
+    const Py_ssize_t nr = v[4].view.shape[1];
+    if (v[5].view.shape[1] != nr) {
+        PyErr_SetString(PyExc_ValueError, "ramp_positions: one per ramp");
+        goto done;
+    }
+    if (g0 + NODES + points > v[0].view.shape[1] || first + points > v[6].view.shape[1]) {
+        PyErr_SetString(PyExc_ValueError, "g0, first, points: beyond the sections or forces");
+        goto done;
+    }
+    const double *F = D(b[0]), *Wt = D(b[1]), *jRb = D(b[2]);
+    double *extra = D(b[3]);
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double Li = get(&v[1], i, 0, 0);
+        double moment[3] = {0.0, 0.0, 0.0};
+        for (int j = 0; j < NODES; j++) {
+            const double x = Li * F[j], f = x / Li;
+            double u[3], q[3], c[3];
+            for (int k = 0; k < 3; k++) {
+                const double q0 = get(&v[2], i, k, 0);
+                q[k] = q0 + (get(&v[3], i, k, 0) - q0) * f;
+                u[k] = get(&v[0], i, g0 + j, k);
+            }
+            for (Py_ssize_t r = 0; r < nr; r++) {
+                const double lever = fmax(x - get(&v[5], i, r, 0), 0.0);
+                for (int k = 0; k < 3; k++) q[k] += lever * get(&v[4], i, r, k);
+            }
+            cross(u, q, c);
+            const double w = Wt[j] * Li;
+            for (int k = 0; k < 3; k++) moment[k] += w * c[k];
+        }
+        for (Py_ssize_t a = 0; a < points; a++) {
+            double u[3], f[3], c[3];
+            for (int k = 0; k < 3; k++) {
+                u[k] = get(&v[0], i, g0 + NODES + a, k);
+                f[k] = get(&v[6], i, first + a, k);
+            }
+            cross(u, f, c);
+            for (int k = 0; k < 3; k++) moment[k] += c[k];
+        }
+        double *e = extra + 6 * (i * nj + joint) + 3;
+        for (int r = 0; r < 3; r++)
+            e[r] = (jRb[3 * r] * moment[0] + jRb[3 * r + 1] * moment[1]) +
+                   jRb[3 * r + 2] * moment[2];
+    }
+    Py_END_ALLOW_THREADS
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    release_views(v, 7);
+    release(b, 4);
+    return result;
+}
+
+/* -- Anderson's mixing -------------------------------------------------------------- */
+
+/* anderson(mapped, residual, d_mapped, d_residual, history, out)
+ *
+ * mapped, residual (n, D): G(x) and F = G(x) - x; d_mapped, d_residual (n, m, D) the
+ * differences of successive G and F; history (n,) int64: the columns filled (0: a plain
+ * step, out = G). Written: out (n, D) = G - dG gamma, gamma solving
+ * (dF dF^T + (1e-10 tr + 1e-300) I) gamma = dF F by Gaussian elimination with partial
+ * pivoting (LAPACK's gesv). */
+static PyObject *anderson(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError, "anderson takes 6 arguments");
+        return NULL;
+    }
+    Buf b[6];
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    if (take(args[0], &b[0], 0, 0, -1, "mapped") < 0) goto done;
+    if (b[0].view.ndim != 2) {
+        PyErr_SetString(PyExc_ValueError, "mapped: expected (n, D)");
+        goto done;
+    }
+    const Py_ssize_t n = b[0].view.shape[0], D = b[0].view.shape[1];
+    if (take(args[2], &b[2], 0, 0, -1, "d_mapped") < 0) goto done;
+    const Py_ssize_t m = (b[2].view.ndim == 3 && b[2].view.shape[0] == n &&
+                          b[2].view.shape[2] == D)
+                             ? b[2].view.shape[1]
+                             : -1;
+    if (m < 1 || m > 8) {
+        PyErr_SetString(PyExc_ValueError, "d_mapped: expected (n, m, D), 1 <= m <= 8");
+        goto done;
+    }
+    if (take(args[1], &b[1], 0, 0, n * D, "residual") < 0 ||
+        take(args[3], &b[3], 0, 0, n * m * D, "d_residual") < 0 ||
+        take(args[4], &b[4], 1, 0, n, "history") < 0 ||
+        take(args[5], &b[5], 0, 1, n * D, "out") < 0)
+        goto done;
+    const double *G = D(b[0]), *F = D(b[1]), *dG = D(b[2]), *dF = D(b[3]);
+    const long long *history = L(b[4]);
+    double *out = D(b[5]);
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double *g = G + i * D, *f = F + i * D, *dg = dG + i * m * D, *df = dF + i * m * D;
+        double *o = out + i * D;
+        if (history[i] <= 0) {
+            memcpy(o, g, sizeof(double) * D);
+            continue;
+        }
+        double a[8][9], gamma[8];
+        double trace = 0.0;
+        for (Py_ssize_t r = 0; r < m; r++) {
+            for (Py_ssize_t c = 0; c <= r; c++) {
+                double sum = 0.0;
+                for (Py_ssize_t d = 0; d < D; d++) sum += df[r * D + d] * df[c * D + d];
+                a[r][c] = a[c][r] = sum;
+            }
+            double sum = 0.0;
+            for (Py_ssize_t d = 0; d < D; d++) sum += df[r * D + d] * f[d];
+            a[r][m] = sum;
+            trace += a[r][r];
+        }
+        /* Regularised: nearly parallel differences give no large gamma, empty columns
+         * none at all. */
+        const double ridge = 1e-10 * trace + 1e-300;
+        for (Py_ssize_t r = 0; r < m; r++) a[r][r] += ridge;
+        for (Py_ssize_t c = 0; c < m; c++) {
+            Py_ssize_t piv = c;
+            for (Py_ssize_t r = c + 1; r < m; r++)
+                if (fabs(a[r][c]) > fabs(a[piv][c])) piv = r;
+            if (piv != c)
+                for (Py_ssize_t k = 0; k <= m; k++) {
+                    const double t = a[c][k];
+                    a[c][k] = a[piv][k];
+                    a[piv][k] = t;
+                }
+            for (Py_ssize_t r = c + 1; r < m; r++) {
+                const double l = a[r][c] / a[c][c];
+                for (Py_ssize_t k = c; k <= m; k++) a[r][k] -= l * a[c][k];
+            }
+        }
+        for (Py_ssize_t r = m - 1; r >= 0; r--) {
+            double sum = a[r][m];
+            for (Py_ssize_t k = r + 1; k < m; k++) sum -= a[r][k] * gamma[k];
+            gamma[r] = sum / a[r][r];
+        }
+        for (Py_ssize_t d = 0; d < D; d++) {
+            double mix = 0.0;
+            for (Py_ssize_t r = 0; r < m; r++) mix += gamma[r] * dg[r * D + d];
+            o[d] = g[d] - mix;
+        }
+    }
+    Py_END_ALLOW_THREADS
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    release(b, 6);
+    return result;
+}
+
+/* -- module ------------------------------------------------------------------------- */
+
+static PyMethodDef methods[] = {
+    {"bend", (PyCFunction)(void (*)(void))bend, METH_FASTCALL,
+     "bend(rot_d, g0, L, q_root, q_tip, forces, loaded, ramps, where, stiff, fit, "
+     "base_disp, base_rot, x, wanted, values, weights, disp, rot): a link's beam-column "
+     "response plus its first-order one, shortened, into disp and rot."},
+    {"shortening", (PyCFunction)(void (*)(void))shortening, METH_FASTCALL,
+     "shortening(rot, g0, L, x, fit, wanted, values, weights, out): the sections' "
+     "shortening, into out."},
+    {"displaced", (PyCFunction)(void (*)(void))displaced, METH_FASTCALL,
+     "displaced(disp, g0, L, q_root, q_tip, ramps, ramp_positions, forces, first, points, "
+     "nodes, weights, jRb, joint, extra): the moment of a link's displaced loads at its "
+     "joint, into extra[:, joint, 3:]."},
+    {"anderson", (PyCFunction)(void (*)(void))anderson, METH_FASTCALL,
+     "anderson(mapped, residual, d_mapped, d_residual, history, out): Anderson's next "
+     "iterates, into out."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "boomkit._second_order",
+    "The second-order iteration's sums (see boomkit/_second_order.c).", -1, methods,
+    NULL, NULL, NULL, NULL,
+};
+
+PyMODINIT_FUNC PyInit__second_order(void) { return boomkit_module(&module); }
