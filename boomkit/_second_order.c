@@ -78,6 +78,8 @@ static int index_arg(PyObject *obj, Py_ssize_t *out, const char *name) {
 }
 
 #define NODES 8
+/* Poses per block of the beam-column sums. */
+#define BLOCK 8
 
 static inline void cross(const double *a, const double *b, double *out) {
     out[0] = a[1] * b[2] - a[2] * b[1];
@@ -216,6 +218,51 @@ done:
     return result;
 }
 
+/* acc[b] = sum over the terms t and powers p of row[t stride + p] pc[(t 8 + p) BLOCK + b],
+ * in that order for every b: a block of poses sharing one map (each pose's sum the one
+ * it has alone). Vectorised across the block: lanes of the same IEEE products and sums
+ * (no contraction: -ffp-contract=off), so the AVX2 build, where the CPU has it, gives
+ * the bits of the SSE2 one. */
+#define BLOCK_ROW_BODY                                                                  \
+    double a[BLOCK];                                                                    \
+    for (int b = 0; b < BLOCK; b++) a[b] = 0.0;                                         \
+    for (Py_ssize_t t = 0; t < m; t++) {                                                \
+        const double *rt = row + t * stride, *pt = pc + t * NODES * BLOCK;              \
+        for (int p = 0; p < NODES; p++) {                                               \
+            const double e = rt[p];                                                     \
+            for (int b = 0; b < BLOCK; b++) a[b] += e * pt[p * BLOCK + b];              \
+        }                                                                               \
+    }                                                                                   \
+    for (int b = 0; b < BLOCK; b++) acc[b] = a[b];
+
+__attribute__((optimize("tree-vectorize"))) static void block_row_sse2(
+    const double *restrict row, Py_ssize_t stride, const double *restrict pc, Py_ssize_t m,
+    double *restrict acc) {
+    BLOCK_ROW_BODY
+}
+
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+__attribute__((optimize("tree-vectorize"), target("avx2"))) static void block_row_avx2(
+    const double *restrict row, Py_ssize_t stride, const double *restrict pc, Py_ssize_t m,
+    double *restrict acc) {
+    BLOCK_ROW_BODY
+}
+#define HAVE_AVX2_CLONE 1
+/* Whether the CPU has AVX2, read once when the module is imported. */
+static int avx2 = 0;
+#endif
+
+static void block_row(const double *row, Py_ssize_t stride, const double *pc, Py_ssize_t m,
+                      double *acc) {
+#ifdef HAVE_AVX2_CLONE
+    if (avx2) {
+        block_row_avx2(row, stride, pc, m, acc);
+        return;
+    }
+#endif
+    block_row_sse2(row, stride, pc, m, acc);
+}
+
 /* -- the beam-column response ------------------------------------------------------- */
 
 /* bend(rot_d, g0, L, q_root, q_tip, forces, loaded, ramps, where, stiff, fit, base_disp,
@@ -309,7 +356,11 @@ static PyObject *bend(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     }
     if (take(args[16], &b[7], 0, 0, fixed ? NODES * W : 0, "weights") < 0) goto done;
     const double *weights = D(b[7]);
-    if (!(work = PyMem_Malloc(sizeof(double) * (3 * 2 * s + 3 * m + 2 * W + 1)))) {
+    /* Poses in blocks sharing one map: each output row's sums run over the block's
+     * poses at once (the same order for every pose, whatever the block). */
+    const Py_ssize_t B = per_pose ? 1 : BLOCK, tp = m * NODES;
+    if (!(work = PyMem_Malloc(sizeof(double) * (3 * tp * B + 3 * 2 * s * B + 3 * m + 2 * W +
+                                                 B + 1)))) {
         PyErr_NoMemory();
         goto done;
     }
@@ -318,57 +369,80 @@ static PyObject *bend(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     const int twisted = isfinite(stiff[0]), lateral = isfinite(stiff[1]),
               luffing = isfinite(stiff[2]);
     Py_BEGIN_ALLOW_THREADS
-    double *tw = work, *by = work + 2 * s, *bz = work + 4 * s, *terms = work + 6 * s;
-    double *fw = terms + 3 * m, *back = fw + W;
-    for (Py_ssize_t i = 0; i < n; i++) {
-        /* The slope u' = (0, v', w') in powers of the span fraction: fit @ node values. */
-        double cy[NODES], cz[NODES];
-        for (int p = 0; p < NODES && given; p++) {
-            cy[p] = get(&v[0], i, p, 1);
-            cz[p] = get(&v[0], i, p, 2);
-        }
-        for (int p = 0; p < NODES && !given; p++) {
-            double sy = 0.0, sz = 0.0;
-            for (int j = 0; j < NODES; j++) {
-                sy += fit[NODES * p + j] * get(&v[0], i, g0 + j, 2);
-                sz += fit[NODES * p + j] * -get(&v[0], i, g0 + j, 1);
+    double *paired = work, *sums = paired + 3 * tp * B, *terms = sums + 3 * 2 * s * B;
+    double *fw = terms + 3 * m, *back = fw + W, *span = back + W;
+    for (Py_ssize_t i0 = 0; i0 < n; i0 += B) {
+        const Py_ssize_t nb = n - i0 < B ? n - i0 : B;
+        for (Py_ssize_t bb = 0; bb < nb; bb++) {
+            const Py_ssize_t i = i0 + bb;
+            /* The slope u' = (0, v', w') in powers of the span fraction: fit @ node
+             * values. */
+            double cy[NODES], cz[NODES];
+            for (int p = 0; p < NODES && given; p++) {
+                cy[p] = get(&v[0], i, p, 1);
+                cz[p] = get(&v[0], i, p, 2);
             }
-            cy[p] = sy;
-            cz[p] = sz;
-        }
-        /* The load terms: L^2 d_j of the distributed resultant, L F, L^3 c of a ramp. */
-        const double Li = get(&v[1], i, 0, 0), L2 = Li * Li, L3 = L2 * Li;
-        for (int c = 0; c < 3; c++) {
-            const double q0 = get(&v[2], i, c, 0), dq = get(&v[3], i, c, 0) - q0;
-            terms[c] = L2 * (q0 + dq / 2.0);
-            terms[3 + c] = L2 * -q0;
-            terms[6 + c] = L2 * (-dq / 2.0);
-            for (Py_ssize_t k = 0; k < loaded; k++)
-                terms[3 * (3 + k) + c] = Li * get(&v[4], i, k, c);
-            for (Py_ssize_t k = 0; k < nr; k++)
-                terms[3 * (3 + loaded + k) + c] = L3 * get(&v[5], i, k, c);
-        }
-        /* I1 then I2 of each component: sum over the terms of (map @ coef) x w. */
-        const double *base = where + (per_pose ? i * maps * R * NODES : 0);
-        for (Py_ssize_t r = 0; r < 2 * s; r++) tw[r] = by[r] = bz[r] = 0.0;
-        for (Py_ssize_t t = 0; t < m; t++) {
-            const double wx = terms[3 * t], wy = terms[3 * t + 1], wz = terms[3 * t + 2];
-            for (Py_ssize_t r = 0; r < 2 * s; r++) {
-                for (Py_ssize_t c = 0; c < maps; c++) {
-                    const double *row = base + (c * R + t * 2 * s + r) * NODES;
-                    double ay = 0.0, az = 0.0;
-                    for (int p = 0; p < NODES; p++) {
-                        ay += row[p] * cy[p];
-                        az += row[p] * cz[p];
-                    }
-                    /* a x w = (a_y w_z - a_z w_y, a_z w_x, -a_y w_x): the twist (map 0),
-                     * the lateral (map 1) and the luffing bending (map 2). */
-                    if (maps == 1 || c == 0) tw[r] += ay * wz - az * wy;
-                    if (maps == 1 || c == 1) by[r] += az * wx;
-                    if (maps == 1 || c == 2) bz[r] -= ay * wx;
+            for (int p = 0; p < NODES && !given; p++) {
+                double sy = 0.0, sz = 0.0;
+                for (int j = 0; j < NODES; j++) {
+                    sy += fit[NODES * p + j] * get(&v[0], i, g0 + j, 2);
+                    sz += fit[NODES * p + j] * -get(&v[0], i, g0 + j, 1);
+                }
+                cy[p] = sy;
+                cz[p] = sz;
+            }
+            /* The load terms: L^2 d_j of the distributed resultant, L F, L^3 c of a
+             * ramp. */
+            const double Li = get(&v[1], i, 0, 0), L2 = Li * Li, L3 = L2 * Li;
+            span[bb] = Li;
+            for (int c = 0; c < 3; c++) {
+                const double q0 = get(&v[2], i, c, 0), dq = get(&v[3], i, c, 0) - q0;
+                terms[c] = L2 * (q0 + dq / 2.0);
+                terms[3 + c] = L2 * -q0;
+                terms[6 + c] = L2 * (-dq / 2.0);
+                for (Py_ssize_t k = 0; k < loaded; k++)
+                    terms[3 * (3 + k) + c] = Li * get(&v[4], i, k, c);
+                for (Py_ssize_t k = 0; k < nr; k++)
+                    terms[3 * (3 + loaded + k) + c] = L3 * get(&v[5], i, k, c);
+            }
+            /* a x w = (a_y w_z - a_z w_y, a_z w_x, -a_y w_x), a = map @ coef: the slope's
+             * coefficients paired with each term, for the twist, the lateral and the
+             * luffing bending (the last negated below). */
+            for (Py_ssize_t t = 0; t < m; t++) {
+                const double wx = terms[3 * t], wy = terms[3 * t + 1], wz = terms[3 * t + 2];
+                for (int p = 0; p < NODES; p++) {
+                    const Py_ssize_t at = (t * NODES + p) * B + bb;
+                    paired[at] = wz * cy[p] - wy * cz[p];
+                    paired[tp * B + at] = wx * cz[p];
+                    paired[2 * tp * B + at] = wx * cy[p];
                 }
             }
         }
+        /* I1 then I2 of each component (rows r of 2 s): the map's row times the pairs,
+         * the twist through map 0, the lateral bending map 1, the luffing map 2 (one map:
+         * all three). */
+        const double *base = where + (per_pose ? i0 * maps * R * NODES : 0);
+        for (int comp = 0; comp < 3; comp++) {
+            const double *map = base + (maps == 1 ? 0 : comp) * R * NODES;
+            const double *pc = paired + comp * tp * B;
+            for (Py_ssize_t r = 0; r < 2 * s; r++) {
+                double acc[BLOCK] = {0.0};
+                if (B == BLOCK)
+                    block_row(map + r * NODES, 2 * s * NODES, pc, m, acc);
+                else
+                    for (Py_ssize_t t = 0; t < m; t++) {
+                        const double *row = map + (t * 2 * s + r) * NODES;
+                        for (int p = 0; p < NODES; p++) acc[0] += row[p] * pc[t * NODES + p];
+                    }
+                for (Py_ssize_t bb = 0; bb < nb; bb++)
+                    sums[(comp * B + bb) * 2 * s + r] = comp == 2 ? -acc[bb] : acc[bb];
+            }
+        }
+        for (Py_ssize_t bb = 0; bb < nb; bb++) {
+        const Py_ssize_t i = i0 + bb;
+        const double Li = span[bb], L2 = Li * Li;
+        const double *tw = sums + bb * 2 * s, *by = sums + (B + bb) * 2 * s,
+                     *bz = sums + (2 * B + bb) * 2 * s;
         double *di = disp + 3 * s * i, *ri = rot + 3 * s * i;
         for (Py_ssize_t q = 0; q < s; q++) {
             double bc_r[3] = {0.0, 0.0, 0.0}, bc_d[3] = {0.0, 0.0, 0.0};
@@ -396,6 +470,7 @@ static PyObject *bend(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
         for (Py_ssize_t w = 0; w < W; w++) fw[w] = get(&v[8], i, wanted[w], 0) / Li;
         shorten(sv, sw, Li, fw, W, fixed ? values : NULL, weights, fit, back);
         for (Py_ssize_t w = 0; w < W; w++) di[3 * wanted[w]] -= back[w];
+        }
     }
     Py_END_ALLOW_THREADS
     Py_INCREF(Py_None);
@@ -632,4 +707,9 @@ static struct PyModuleDef module = {
     NULL, NULL, NULL, NULL,
 };
 
-PyMODINIT_FUNC PyInit__second_order(void) { return boomkit_module(&module); }
+PyMODINIT_FUNC PyInit__second_order(void) {
+#ifdef HAVE_AVX2_CLONE
+    avx2 = __builtin_cpu_supports("avx2") ? 1 : 0;
+#endif
+    return boomkit_module(&module);
+}
