@@ -373,6 +373,7 @@ static PyObject *bend(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     double *fw = terms + 3 * m, *back = fw + W, *span = back + W;
     for (Py_ssize_t i0 = 0; i0 < n; i0 += B) {
         const Py_ssize_t nb = n - i0 < B ? n - i0 : B;
+        if (nb < B) memset(paired, 0, sizeof(double) * 3 * tp * B); /* lanes unused */
         for (Py_ssize_t bb = 0; bb < nb; bb++) {
             const Py_ssize_t i = i0 + bb;
             /* The slope u' = (0, v', w') in powers of the span fraction: fit @ node
