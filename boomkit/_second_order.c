@@ -3,6 +3,7 @@
  *
  * bend: a link's beam-column response added to its first-order one, shortened;
  * displaced: the displaced weight and point loads of a link as a moment at its joint;
+ * couples: the beam-column moment as couples at a link's nodes, for what reads the loads;
  * anderson: Anderson's next iterate of each pose from its last few.
  *
  * Arrays a theory passes as views (responses, loads) are read with any strides; the
@@ -582,6 +583,98 @@ done:
     return result;
 }
 
+/* -- the beam-column couples ------------------------------------------------------- */
+
+/* couples(rot, g0, L, length, q_root, q_tip, ramps, ramp_positions, forces, positions,
+ *         nodes, weights, moments)
+ *
+ * The beam-column moment as point couples at a link's Gauss nodes x_j = L nodes_j:
+ * W_j L u'(x_j) x V(x_j), u' = (0, v', w') = (0, rot_z, -rot_y) of rot (n, S, 3) at the
+ * sections g0 … g0 + 7, V(x) the resultant of the loads beyond x: q_root (L - x) +
+ * (q_tip - q_root)(L^2 - x^2)/(2 L) (L its loads' length (n,)), each ramp c (n, r, 3)
+ * from r (n, r) its c ((L - r)^2 - max(x - r, 0)^2)/2, and every point force (n, K, 3)
+ * whose position (n, K) is beyond x. L (n,) is the span the nodes sit on. Written: the
+ * last 8 of moments (n, K, 3). */
+static PyObject *couples(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 13) {
+        PyErr_SetString(PyExc_TypeError, "couples takes 13 arguments");
+        return NULL;
+    }
+    View v[10];
+    Buf b[3];
+    memset(v, 0, sizeof v);
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    Py_ssize_t g0;
+    if (index_arg(args[1], &g0, "g0") < 0) return NULL;
+    if (take(args[12], &b[2], 0, 1, -1, "moments") < 0) goto done;
+    if (b[2].view.ndim != 3 || b[2].view.shape[2] != 3 || b[2].view.shape[1] < NODES) {
+        PyErr_SetString(PyExc_ValueError, "moments: expected (n, K >= 8, 3)");
+        goto done;
+    }
+    const Py_ssize_t n = b[2].view.shape[0], K = b[2].view.shape[1];
+    const Py_ssize_t rs[3] = {n, -1, 3}, n3[2] = {n, 3}, n1[1] = {n}, nr2[2] = {n, -1};
+    const Py_ssize_t nk3[3] = {n, K, 3}, nk[2] = {n, K};
+    if (take_view(args[0], &v[0], 3, rs, "rot") < 0 ||
+        take_view(args[2], &v[1], 1, n1, "L") < 0 ||
+        take_view(args[3], &v[2], 1, n1, "length") < 0 ||
+        take_view(args[4], &v[3], 2, n3, "q_root") < 0 ||
+        take_view(args[5], &v[4], 2, n3, "q_tip") < 0 ||
+        take_view(args[6], &v[5], 3, rs, "ramps") < 0 ||
+        take_view(args[7], &v[6], 2, nr2, "ramp_positions") < 0 ||
+        take_view(args[8], &v[7], 3, nk3, "forces") < 0 ||
+        take_view(args[9], &v[8], 2, nk, "positions") < 0 ||
+        take(args[10], &b[0], 0, 0, NODES, "nodes") < 0 ||
+        take(args[11], &b[1], 0, 0, NODES, "weights") < 0)
+        goto done;
+    const Py_ssize_t nr = v[5].view.shape[1];
+    if (v[6].view.shape[1] != nr) {
+        PyErr_SetString(PyExc_ValueError, "ramp_positions: one per ramp");
+        goto done;
+    }
+    if (g0 + NODES > v[0].view.shape[1]) {
+        PyErr_SetString(PyExc_ValueError, "g0: the nodes beyond the sections");
+        goto done;
+    }
+    const double *F = D(b[0]), *Wt = D(b[1]);
+    double *moments = D(b[2]);
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double Li = get(&v[1], i, 0, 0), ln = get(&v[2], i, 0, 0);
+        for (int j = 0; j < NODES; j++) {
+            const double x = Li * F[j];
+            double V[3], slope[3], c[3];
+            for (int k = 0; k < 3; k++) {
+                const double q0 = get(&v[3], i, k, 0), dq = get(&v[4], i, k, 0) - q0;
+                V[k] = q0 * (ln - x) + dq * (ln * ln - x * x) / (2.0 * ln);
+            }
+            for (Py_ssize_t r = 0; r < nr; r++) {
+                const double rp = get(&v[6], i, r, 0), inner = fmax(x - rp, 0.0);
+                const double share = ((ln - rp) * (ln - rp) - inner * inner) / 2.0;
+                for (int k = 0; k < 3; k++) V[k] += share * get(&v[5], i, r, k);
+            }
+            for (Py_ssize_t a = 0; a < K; a++)
+                if (get(&v[8], i, a, 0) > x)
+                    for (int k = 0; k < 3; k++) V[k] += get(&v[7], i, a, k);
+            slope[0] = 0.0;
+            slope[1] = get(&v[0], i, g0 + j, 2);
+            slope[2] = -get(&v[0], i, g0 + j, 1);
+            cross(slope, V, c);
+            const double w = Wt[j] * Li;
+            double *out = moments + 3 * (i * K + K - NODES + j);
+            for (int k = 0; k < 3; k++) out[k] = w * c[k];
+        }
+    }
+    Py_END_ALLOW_THREADS
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    release_views(v, 10);
+    release(b, 3);
+    return result;
+}
+
 /* -- Anderson's mixing -------------------------------------------------------------- */
 
 /* anderson(mapped, residual, d_mapped, d_residual, history, out)
@@ -696,6 +789,9 @@ static PyMethodDef methods[] = {
      "displaced(disp, g0, L, q_root, q_tip, ramps, ramp_positions, forces, first, points, "
      "nodes, weights, jRb, joint, extra): the moment of a link's displaced loads at its "
      "joint, into extra[:, joint, 3:]."},
+    {"couples", (PyCFunction)(void (*)(void))couples, METH_FASTCALL,
+     "couples(rot, g0, L, length, q_root, q_tip, ramps, ramp_positions, forces, positions, "
+     "nodes, weights, moments): the beam-column couples at the nodes, into moments' last 8."},
     {"anderson", (PyCFunction)(void (*)(void))anderson, METH_FASTCALL,
      "anderson(mapped, residual, d_mapped, d_residual, history, out): Anderson's next "
      "iterates, into out."},

@@ -52,6 +52,21 @@ def displaced(
     joint: int,
     extra: np.ndarray,
 ) -> None: ...
+def couples(
+    rot: np.ndarray,
+    g0: int,
+    L: np.ndarray,
+    length: np.ndarray,
+    q_root: np.ndarray,
+    q_tip: np.ndarray,
+    ramps: np.ndarray,
+    ramp_positions: np.ndarray,
+    forces: np.ndarray,
+    positions: np.ndarray,
+    nodes: np.ndarray,
+    weights: np.ndarray,
+    moments: np.ndarray,
+) -> None: ...
 def anderson(
     mapped: np.ndarray,
     residual: np.ndarray,

@@ -375,3 +375,51 @@ def test_bad_input_raises_type_or_value_errors():
         _second_order.shortening(
             rot3, 0, L, x, GAUSS_FIT, np.array([1.0]), np.zeros(0), np.zeros(0), sh
         )
+
+
+def test_couples_are_their_sums_written_out():
+    """W L u′ × V at the nodes into the last 8 moments: bit for bit, and V is outboard's."""
+    from boomkit.statics import LinkLoads, outboard
+
+    rng = np.random.default_rng(12)
+    n, g0, K = 7, 3, 4 + NODES
+    rot = rng.normal(size=(n, g0 + NODES + 2, 3)) * 1e-2
+    L = rng.uniform(5.0, 12.0, n)
+    q0, q1 = rng.normal(size=(2, n, 3)) * 1e3
+    ramps = rng.normal(size=(n, 2, 3)) * 1e2
+    rpos = L[:, None] * np.array([0.3, 0.6])
+    forces = rng.normal(size=(n, K, 3)) * 1e4
+    positions = L[:, None] * np.concatenate([rng.uniform(0.0, 1.0, K - NODES), GAUSS_F])
+    moments = rng.normal(size=(n, K, 3))
+    before = moments.copy()
+    _second_order.couples(
+        rot, g0, L, L, q0, q1, ramps, rpos, forces, positions, GAUSS_F, GAUSS_W, moments
+    )
+    np.testing.assert_array_equal(moments[:, :-NODES], before[:, :-NODES])
+    loads = LinkLoads.trusted(
+        length=L, q_root=q0, q_tip=q1, forces=forces, moments=moments, positions=positions,
+        ramps=ramps, ramp_positions=rpos,
+    )  # fmt: skip
+    V_ref = outboard(loads, L[:, None] * GAUSS_F)
+    for j in range(NODES):
+        x = L * GAUSS_F[j]
+        dq = q1 - q0
+        V = q0 * (L - x)[:, None] + dq * (L * L - x * x)[:, None] / (2.0 * L)[:, None]
+        for r in range(2):
+            inner = np.maximum(x - rpos[:, r], 0.0)
+            V = V + (((L - rpos[:, r]) ** 2 - inner * inner) / 2.0)[:, None] * ramps[:, r]
+        for a in range(K):
+            V = V + np.where((positions[:, a] > x)[:, None], forces[:, a], 0.0)
+        np.testing.assert_allclose(V, V_ref[:, j], rtol=1e-13, atol=1e-9)
+        slope = np.stack([np.zeros(n), rot[:, g0 + j, 2], -rot[:, g0 + j, 1]], axis=1)
+        want = (GAUSS_W[j] * L)[:, None] * _cross(slope, V)
+        np.testing.assert_array_equal(moments[:, K - NODES + j], want)
+    with pytest.raises(ValueError):
+        _second_order.couples(
+            rot, g0, L, L, q0, q1, ramps, rpos, forces, positions, GAUSS_F, GAUSS_W,
+            np.zeros((n, 5, 3)),  # fewer moments than nodes
+        )  # fmt: skip
+    with pytest.raises(TypeError):
+        _second_order.couples(
+            rot, g0, L, L, q0, q1, ramps, rpos, forces, positions, GAUSS_F, GAUSS_W, moments.T
+        )

@@ -25,7 +25,6 @@ import numpy as np
 
 from boomkit import _second_order
 from boomkit.errors import BoomkitError
-from boomkit.kinematics import cross3
 from boomkit.sections import TaperedStiffness
 from boomkit.statics import (
     DriveForces,
@@ -33,7 +32,6 @@ from boomkit.statics import (
     beam_loads,
     euler_ratios,
     external_wrenches,
-    outboard,
 )
 from boomkit.theories.base import Chain, Evaluation, Response, Theory, register_theory
 from boomkit.theories.beam_column import (
@@ -512,37 +510,19 @@ class SecondOrder(Theory):
 
         Their loads carry zero couples while iterating (the response integrates the
         moment): what reads the loads — the stresses, the reported loads — sees the
-        beam-column moment as its quadrature at the nodes (:meth:`_couples`).
+        beam-column moment as its quadrature at the nodes, w L u′(ξ) × V(ξ) in the beam
+        frame, V(ξ) the resultant of the loads outboard of ξ (ramps included: the point
+        forces beyond it and the distributed load from ξ to L), u′ = (0, v′, w′) the
+        slope of the deflection; the response integrates the moment itself
+        (:meth:`_bend`). One kernel call a link, written into its loads' last moments.
         """
-        ng = self.nodes.size
         for k, (ld, r) in enumerate(zip(answer.loads, answer.responses, strict=True)):
-            L = first.spans[:, k]
-            ld.moments[:, -ng:] = self._couples(engine, k, ld, r, L, first.key)
-
-    def _couples(
-        self,
-        engine: Engine,
-        k: int,
-        loads: LinkLoads,
-        response: Response,
-        L: np.ndarray,
-        key: tuple[float, ...],
-    ) -> np.ndarray:
-        """Beam-column couples at the Gauss nodes: w L u′(ξ) × V(ξ), beam frame, (n, nodes, 3).
-
-        V(ξ) is the resultant of the loads outboard of ξ (ramps included): the point
-        forces beyond it and the distributed load from ξ to L; u′ = (0, v′, w′) the slope
-        of the deflection. The quadrature of the beam-column moment by point couples,
-        for what reads the loads (:meth:`_report_couples`); the response integrates the
-        moment itself (:meth:`_bend`).
-        """
-        nc, nf, ns, ng, _ = engine.counts(k, key, loads.positions.shape[1])
-        g0 = nc + nf + ns
-        xi = L[:, None] * _GAUSS_F  # (n, nodes)
-        rot = response.rot[:, g0 : g0 + ng]
-        slope = np.stack([np.zeros_like(xi), rot[..., 2], -rot[..., 1]], axis=-1)
-        weight = (_GAUSS_W * L[:, None])[..., None]
-        return weight * cross3(slope, outboard(loads, xi))
+            nc, nf, ns, _, _ = engine.counts(k, first.key, ld.positions.shape[1])
+            _second_order.couples(
+                r.rot, nc + nf + ns, first.spans[:, k], ld.length, ld.q_root, ld.q_tip,
+                ld.ramps, ld.ramp_positions, ld.forces, ld.positions, _GAUSS_F, _GAUSS_W,
+                ld.moments,
+            )  # fmt: skip
 
     def _bend(
         self,
