@@ -95,7 +95,8 @@ static inline void cross(const double *a, const double *b, double *out) {
  * link (values not NULL): Gauss quadrature on [0, f] of each section through values
  * (8, W 8), the map of the node slopes to its nodes' slopes, and weights (W 8), f W_j.
  * A moving one: the slopes' polynomials (fit @ the node values, coefficients c_p)
- * integrated in closed form, sum_pq f^(p+q+1)/(p+q+1) (c_p c_q), f = fw. */
+ * integrated in closed form, sum_pq f^(p+q+1)/(p+q+1) (c_p c_q), f = fw (its powers
+ * by repeated products). */
 static void shorten(const double *sv, const double *sw, double Li, const double *fw,
                     Py_ssize_t W, const double *values, const double *weights,
                     const double *fit, double *back) {
@@ -129,11 +130,15 @@ static void shorten(const double *sv, const double *sw, double Li, const double 
     for (int p = 0; p < NODES; p++)
         for (int q = 0; q < NODES; q++) prod[NODES * p + q] = cv[p] * cv[q] + cw[p] * cw[q];
     for (Py_ssize_t w = 0; w < W; w++) {
+        /* f^e by repeated products (no pow: a few ulps apart, a tenth of the time). */
+        double power[2 * NODES];
+        power[0] = 1.0;
+        for (int e = 1; e < 2 * NODES; e++) power[e] = power[e - 1] * fw[w];
         double sum = 0.0;
         for (int p = 0; p < NODES; p++)
             for (int q = 0; q < NODES; q++) {
                 const double e = (double)(p + q + 1);
-                sum += pow(fw[w], e) / e * prod[NODES * p + q];
+                sum += power[p + q + 1] / e * prod[NODES * p + q];
             }
         back[w] = 0.5 * Li * sum;
     }
@@ -224,6 +229,28 @@ done:
  * it has alone). Vectorised across the block: lanes of the same IEEE products and sums
  * (no contraction: -ffp-contract=off), so the AVX2 build, where the CPU has it, gives
  * the bits of the SSE2 one. */
+#define BLOCK_ROW3_BODY                                                                 \
+    double a0[BLOCK], a1[BLOCK], a2[BLOCK];                                             \
+    for (int b = 0; b < BLOCK; b++) a0[b] = a1[b] = a2[b] = 0.0;                        \
+    for (Py_ssize_t t = 0; t < m; t++) {                                                \
+        const double *rt = row + t * stride;                                            \
+        const Py_ssize_t at = t * NODES * BLOCK;                                        \
+        for (int p = 0; p < NODES; p++) {                                               \
+            const double e = rt[p];                                                     \
+            const Py_ssize_t o = at + p * BLOCK;                                        \
+            for (int b = 0; b < BLOCK; b++) {                                           \
+                a0[b] += e * pc0[o + b];                                                \
+                a1[b] += e * pc1[o + b];                                                \
+                a2[b] += e * pc2[o + b];                                                \
+            }                                                                           \
+        }                                                                               \
+    }                                                                                   \
+    for (int b = 0; b < BLOCK; b++) {                                                   \
+        acc[b] = a0[b];                                                                 \
+        acc[BLOCK + b] = a1[b];                                                         \
+        acc[2 * BLOCK + b] = a2[b];                                                     \
+    }
+
 #define BLOCK_ROW_BODY                                                                  \
     double a[BLOCK];                                                                    \
     for (int b = 0; b < BLOCK; b++) a[b] = 0.0;                                         \
@@ -236,6 +263,15 @@ done:
     }                                                                                   \
     for (int b = 0; b < BLOCK; b++) acc[b] = a[b];
 
+/* block_row of one map row for the three components at once (pc0, pc1, pc2 their
+ * pairs; acc (3 BLOCK)): each sum in the same order as block_row's. */
+__attribute__((optimize("tree-vectorize"))) static void block_row3_sse2(
+    const double *restrict row, Py_ssize_t stride, const double *restrict pc0,
+    const double *restrict pc1, const double *restrict pc2, Py_ssize_t m,
+    double *restrict acc) {
+    BLOCK_ROW3_BODY
+}
+
 __attribute__((optimize("tree-vectorize"))) static void block_row_sse2(
     const double *restrict row, Py_ssize_t stride, const double *restrict pc, Py_ssize_t m,
     double *restrict acc) {
@@ -247,6 +283,12 @@ __attribute__((optimize("tree-vectorize"), target("avx2"))) static void block_ro
     const double *restrict row, Py_ssize_t stride, const double *restrict pc, Py_ssize_t m,
     double *restrict acc) {
     BLOCK_ROW_BODY
+}
+__attribute__((optimize("tree-vectorize"), target("avx2"))) static void block_row3_avx2(
+    const double *restrict row, Py_ssize_t stride, const double *restrict pc0,
+    const double *restrict pc1, const double *restrict pc2, Py_ssize_t m,
+    double *restrict acc) {
+    BLOCK_ROW3_BODY
 }
 #define HAVE_AVX2_CLONE 1
 /* Whether the CPU has AVX2, read once when the module is imported. */
@@ -262,6 +304,17 @@ static void block_row(const double *row, Py_ssize_t stride, const double *pc, Py
     }
 #endif
     block_row_sse2(row, stride, pc, m, acc);
+}
+
+static void block_row3(const double *row, Py_ssize_t stride, const double *pc0,
+                       const double *pc1, const double *pc2, Py_ssize_t m, double *acc) {
+#ifdef HAVE_AVX2_CLONE
+    if (avx2) {
+        block_row3_avx2(row, stride, pc0, pc1, pc2, m, acc);
+        return;
+    }
+#endif
+    block_row3_sse2(row, stride, pc0, pc1, pc2, m, acc);
 }
 
 /* -- the beam-column response ------------------------------------------------------- */
@@ -424,7 +477,19 @@ static PyObject *bend(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
          * the twist through map 0, the lateral bending map 1, the luffing map 2 (one map:
          * all three). */
         const double *base = where + (per_pose ? i0 * maps * R * NODES : 0);
-        for (int comp = 0; comp < 3; comp++) {
+        if (maps == 1 && B == BLOCK) {
+            /* One map for the three components: read once. */
+            for (Py_ssize_t r = 0; r < 2 * s; r++) {
+                double acc[3 * BLOCK];
+                block_row3(base + r * NODES, 2 * s * NODES, paired, paired + tp * B,
+                           paired + 2 * tp * B, m, acc);
+                for (int comp = 0; comp < 3; comp++)
+                    for (Py_ssize_t bb = 0; bb < nb; bb++)
+                        sums[(comp * B + bb) * 2 * s + r] =
+                            comp == 2 ? -acc[comp * BLOCK + bb] : acc[comp * BLOCK + bb];
+            }
+        }
+        for (int comp = 0; comp < 3 && !(maps == 1 && B == BLOCK); comp++) {
             const double *map = base + (maps == 1 ? 0 : comp) * R * NODES;
             const double *pc = paired + comp * tp * B;
             for (Py_ssize_t r = 0; r < 2 * s; r++) {
