@@ -68,7 +68,6 @@ if TYPE_CHECKING:
 __all__ = ["SECOND_ORDER_ITERATIONS", "SECOND_ORDER_TOL", "SecondOrder"]
 
 _GAUSS_F, _GAUSS_W, _GAUSS_FIT = GAUSS_F, GAUSS_W, GAUSS_FIT
-_POWERS = np.add.outer(np.arange(_GAUSS_F.size), np.arange(_GAUSS_F.size)).reshape(-1) + 1
 #: Second-order iteration: a pose has converged when what is left of the error of its
 #: links' tips and endpoint (about ρ/(1 − ρ) times their last move, ρ the plain
 #: iteration's contraction) is below this [m] …
