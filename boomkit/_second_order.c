@@ -402,6 +402,10 @@ static PyObject *bend(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
             PyErr_SetString(PyExc_ValueError, "wanted: a section out of range");
             goto done;
         }
+    if (W && g0 + NODES > s) {
+        PyErr_SetString(PyExc_ValueError, "g0: the shortening's nodes beyond the sections");
+        goto done;
+    }
     if (take(args[15], &b[4], 0, 0, -1, "values") < 0) goto done;
     const int fixed = ITEMS(b[4]) > 0;
     if (fixed && ITEMS(b[4]) != NODES * NODES * W) {

@@ -316,6 +316,8 @@ def test_bad_input_raises_type_or_value_errors():
         _call_bend(*args[:8], maps[:, :-1], *args[9:])
     with pytest.raises(ValueError):
         _call_bend(*args, np.array([0, 99]))  # wanted out of range
+    with pytest.raises(ValueError):  # the shortening's nodes beyond the output's sections
+        _call_bend(rot_d, f.size - 4, *args[2:], np.array([0]))
     with pytest.raises(TypeError):
         _second_order.bend(*args[:5])
     extra = np.zeros((3, 2, 6))
