@@ -703,14 +703,17 @@ class SecondOrder(Theory):
                 [np.zeros_like(L), scale * t.stiffness.EI, scale * t.stiffness.EI_lateral], axis=1
             )
             zero = np.zeros_like(ld.forces)
+            # The engine's own shapes: no checks.
             lateral_loads.append(
-                replace(
-                    ld,
+                LinkLoads.trusted(
+                    length=ld.length,
                     q_root=lateral,
                     q_tip=lateral,
                     forces=zero,
                     moments=zero,
+                    positions=ld.positions,
                     ramps=np.zeros_like(ld.ramps),
+                    ramp_positions=ld.ramp_positions,
                 )
             )
         # The disturbance's response is linear in it (its shortening, of second order
