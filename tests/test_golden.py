@@ -69,6 +69,19 @@ Deliberate changes since:
   (1e-10 to 1e-8 m, rounding noise of the solve) moves in its last digits in 385 cells,
   by at most 2.9e-14 m. Iterations, clamped joints and unmet flags are unchanged; no
   other column moves.
+* Every file, issue 20: the engine's stages compiled (``boomkit/_*.c``: the rigid
+  kinematics and statics, the loads and responses, the drives, the chain, the Newton
+  steps, second order's sums), each sum in its own written order; the min-norm solves
+  off the closed form by a Jacobi SVD instead of eigh. What moved is in the tenth digit
+  by one unit, where a value sat on a rounding boundary: ``exact_dq*`` in 9 cells (at
+  most 1e-13 rad), ``exact_residual_m`` (1e-10 to 1e-8 m, the solve's rounding noise) in
+  1,442 cells by at most 3.8e-14 m (one 1e-12 m leftover became 0), ``static_tau0_Nm`` of
+  ``second_52m`` in 39 cells (a slew torque of zero: ±1e-10 N·m of rounding beside torques
+  of 1e6 N·m), and in ``sensors_36m`` 2 cells of ``*_fit_dtheta_rad`` (at most 1e-13 rad)
+  and 5 of ``*_fit_error`` (the fit's relative error (model − fit)/model, whose
+  cancellation makes a 1e-16 change of the fit a 1e-10 one: at most 1e-10). Iterations,
+  clamped joints, refusals and every deflection, endpoint, torque and utilisation column
+  are unchanged.
 """
 
 from __future__ import annotations
