@@ -22,6 +22,18 @@ def compose_sums(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
+def cross_sums(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """cross3 of boomkit/_kernels.h: a × b of 3-vectors (..., 3), each entry's two products."""
+    return np.stack(
+        [
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ],
+        axis=-1,
+    )
+
+
 def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
     """``boomkit ARGV`` in this process: its exit status, stdout and stderr."""
     from boomkit.cli import main

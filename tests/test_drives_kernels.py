@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from checks import cross_sums
 from test_drives import COMPLIANT, MIXED, boom_urdf
 
 import boomkit
@@ -51,15 +52,7 @@ def _dot(a, b):
     return ((a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]) + a[..., 2] * b[..., 2]) + 0.0
 
 
-def _cross(a, b):
-    return np.stack(
-        [
-            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
-        ],
-        axis=-1,
-    )
+_cross = cross_sums  # cross3 of _kernels.h
 
 
 def _rotate(rot, v):

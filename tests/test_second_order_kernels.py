@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from checks import cross_sums
 
 from boomkit import _second_order
 from boomkit.beam import BeamStiffness
@@ -220,15 +221,7 @@ def test_shortening_is_the_closed_form_of_polynomial_slopes(fixed):
     np.testing.assert_array_equal(one[0, wanted], out[2, wanted])
 
 
-def _cross(a, b):
-    return np.stack(
-        [
-            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
-        ],
-        axis=-1,
-    )
+_cross = cross_sums  # cross3 of _kernels.h
 
 
 def test_displaced_is_its_sums_written_out():
