@@ -124,7 +124,8 @@ class Compensator:
     call's correction is kept refined by one more Newton step from its answer, not
     evaluated (the answer met the tolerances, but carries errors up to them into the
     next start): along a smooth path at 1 kHz the start then meets the tolerances
-    already (9,997 calls in 10,000 on the bundled 24 m and 52 m booms). The first call
+    already (all but 2 and 3 of 9,999 warm calls on the bundled 24 m and 52 m booms,
+    ``examples/control_loop.py``'s path). The first call
     (and the first after :meth:`reset`) starts from ``q_desired``, as compensate does:
     its very numbers.
 
