@@ -35,14 +35,11 @@ __all__ = [
     "Kinematics",
     "PinocchioKinematics",
     "VectorKinematics",
-    "act_force",
     "cross3",
-    "dot3",
     "exp3",
     "frame_errors",
     "lengths",
     "log3",
-    "then_fixed",
     "motion_subspaces",
 ]
 
@@ -88,28 +85,6 @@ def lengths(v: np.ndarray, axis: int = -1) -> np.ndarray:
             a, b, c = np.moveaxis(v, axis, 0)  # views
         return np.sqrt((a * a + b * b) + c * c)
     return np.sqrt(np.add.reduce(v * v, axis=axis))
-
-
-def dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``(a * b).sum(-1)`` of 3-vectors (..., 3), broadcasting: the same numbers bit for bit.
-
-    numpy's reduction adds the three products left to right onto +0 (so a sum of −0s is
-    +0, as here).
-    """
-    if a.size < _MANY:
-        return (a * b).sum(-1)
-    return ((a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]) + a[..., 2] * b[..., 2]) + 0.0
-
-
-def then_fixed(stack: np.ndarray, fixed: np.ndarray) -> np.ndarray:
-    """``stack @ fixed`` of placements (n, 4, 4) times one (4, 4): the same numbers bit for bit.
-
-    For many poses as one (4n, 4) @ (4, 4) product rather than n small ones, which
-    cost several times more (each is its own BLAS call).
-    """
-    if stack.shape[0] < 64:
-        return stack @ fixed
-    return (np.ascontiguousarray(stack).reshape(-1, 4) @ fixed).reshape(stack.shape)
 
 
 def rodrigues_terms(theta2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -234,27 +209,6 @@ def motion_subspaces(model: pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarr
         subspace[i] = s
         column[i] = col
     return revolute, subspace, column
-
-
-def act_force(
-    placement: np.ndarray, wrench: np.ndarray, into: np.ndarray | None = None
-) -> np.ndarray:
-    """Wrenches (..., 6) = (force, moment) moved by placements (..., 4, 4) to the parent frame.
-
-    Args:
-        placement: the placements, (..., 4, 4).
-        wrench: the wrenches, (..., 6).
-        into: wrenches (..., 6) to add the moved ones to (and return), in place of a
-            new array.
-    """
-    rot, trans = placement[..., :3, :3], placement[..., :3, 3]
-    force = np.einsum("...ij,...j->...i", rot, wrench[..., :3])
-    moment = np.einsum("...ij,...j->...i", rot, wrench[..., 3:]) + cross3(trans, force)
-    if into is None:
-        return np.concatenate([force, moment], axis=-1)
-    into[..., :3] += force
-    into[..., 3:] += moment
-    return into
 
 
 class Kinematics(Protocol):

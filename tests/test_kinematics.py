@@ -109,13 +109,13 @@ def test_exp3_and_log3_are_pinocchios(angle):
 
 
 def test_batch_helpers_are_numpys_own_numbers_bit_for_bit():
-    """The batch forms of sums of three, norms, fixed products and Rodrigues change no bit.
+    """The batch forms of norms and Rodrigues change no bit.
 
     Each is held to the numpy expression it replaces, on batches large enough to take
     the batch form, with signed zeros among the inputs (a sum of −0s is +0 in numpy's
     reduction).
     """
-    from boomkit.kinematics import dot3, lengths, then_fixed
+    from boomkit.kinematics import lengths
 
     rng = np.random.default_rng(20)
     a = rng.normal(size=(700, 3, 3)) * np.exp(rng.normal(size=(700, 3, 3)) * 4)
@@ -124,14 +124,10 @@ def test_batch_helpers_are_numpys_own_numbers_bit_for_bit():
     b = rng.normal(size=(3, 3))
     b[1, 1] = -0.0
     bits = np.uint64
-    np.testing.assert_array_equal(dot3(a, b).view(bits), (a * b).sum(-1).view(bits))
     for v, axis in ((a, 2), (a[:, 0], 1), (a[:, :, 0], -1), (a.transpose(1, 0, 2)[..., 0], 0)):
         np.testing.assert_array_equal(
             lengths(v, axis).view(bits), np.linalg.norm(v, axis=axis).view(bits)
         )
-    stack = rng.normal(size=(700, 5, 4, 4))[:, 2]  # a strided view, as oMi[:, j]
-    fixed = rng.normal(size=(4, 4))
-    np.testing.assert_array_equal(then_fixed(stack, fixed).view(bits), (stack @ fixed).view(bits))
     r = rng.normal(size=(700, 3)) * 0.01
     r[::9] *= 1e-9  # below the series' threshold: the whole batch takes the series branch
     big = r[1::9]

@@ -508,8 +508,6 @@ def test_euler_ratios_are_their_formula_bit_for_bit(name):
 
 def test_tips_are_the_last_sections_and_the_sensors_bit_for_bit():
     """A state's tips, own tip rotations and sensor rotations: the responses' own numbers."""
-    from boomkit.kinematics import dot3
-
     boom = boomkit.load(ROOT / "urdf" / "boom_36m_4r.urdf")
     engine = boom.engine()
     rng = np.random.default_rng(19)
@@ -522,7 +520,9 @@ def test_tips_are_the_last_sections_and_the_sensors_bit_for_bit():
         np.testing.assert_array_equal(state.tip_displacement[:, k], r.disp[:, -1])
         np.testing.assert_array_equal(state.tip_rotation_vector[:, k], r.rot[:, -1])
         np.testing.assert_array_equal(state.sensor_rotation[:, k], r.rot[:, at : at + 3])
-    want = dot3(state.tip_rotation_vector, engine._axis_in_beam)
+    r, a = state.tip_rotation_vector, engine._axis_in_beam
+    # numpy's reduction of three: left to right onto +0.
+    want = ((r[..., 0] * a[:, 0] + r[..., 1] * a[:, 1]) + r[..., 2] * a[:, 2]) + 0.0
     np.testing.assert_array_equal(state.tip_rotation.view(np.uint64), want.view(np.uint64))
     n, nl = q.shape[0], len(engine.tables)
     outs = np.empty((n, nl, 3)), np.empty((n, nl, 3)), np.empty((n, nl)), np.empty((n, nl, 3, 3))

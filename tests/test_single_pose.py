@@ -15,7 +15,7 @@ import pytest
 from conftest import ROOT
 
 import boomkit
-from boomkit.kinematics import VectorKinematics, act_force, cross3, lengths
+from boomkit.kinematics import VectorKinematics, cross3, lengths
 from boomkit.states import BatchState, LinkDeflection, PoseState
 from boomkit.statics import LinkLoads, euler_ratios
 
@@ -140,16 +140,11 @@ def test_link_loads_trusted_is_the_checked_constructor():
     assert LinkLoads.trusted(**fields) == LinkLoads(**fields)
 
 
-def test_cross3_and_act_force_are_numpy_and_pinocchio():
-    """cross3 is np.cross exactly; act_force is Pinocchio's SE3 action on a force."""
+def test_cross3_is_numpys():
+    """cross3 is np.cross exactly."""
     rng = np.random.default_rng(5)
     a, b = rng.normal(size=(7, 4, 3)), rng.normal(size=(4, 3))
     np.testing.assert_array_equal(cross3(a, b), np.cross(a, b))
-    placements = [pin.SE3.Random() for _ in range(5)]
-    wrench = rng.normal(size=(5, 6))
-    got = act_force(np.array([m.homogeneous for m in placements]), wrench)
-    want = [m.act(pin.Force(w)).vector for m, w in zip(placements, wrench, strict=True)]
-    np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
 
 
 def test_lengths_are_numpys_norms_bit_for_bit():
