@@ -12,6 +12,9 @@
 #include "_kernels.h"
 
 #define MAXNV 64
+/* The closed form where the Gram matrix's smallest eigenvalue is provably at least this
+ * fraction of its trace (boomkit.min_norm.CONDITION reads it from the module). */
+#define CONDITION 1e-8
 
 /* -- one system --------------------------------------------------------------------- */
 
@@ -79,7 +82,7 @@ static int min_norm3(const double *a, int nv, const double *b, double tol, doubl
         }
     const double det = (g[0] * adj[0] + g[1] * adj[1]) + g[2] * adj[2];
     const double trace = (g[0] + g[4]) + g[8];
-    const double floor2 = 2.0 * tol * tol, relative = 1e-8 * trace;
+    const double floor2 = 2.0 * tol * tol, relative = CONDITION * trace;
     const int good = det > trace * trace * (floor2 >= relative ? floor2 : relative);
     double pinv[3 * MAXNV]; /* nv x 3 */
     if (good) {
@@ -453,4 +456,11 @@ static struct PyModuleDef module = {
     NULL, NULL, NULL, NULL,
 };
 
-PyMODINIT_FUNC PyInit__newton(void) { return boomkit_module(&module); }
+PyMODINIT_FUNC PyInit__newton(void) {
+    PyObject *m = boomkit_module(&module);
+    if (m && PyModule_AddObject(m, "CONDITION", PyFloat_FromDouble(CONDITION)) < 0) {
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}

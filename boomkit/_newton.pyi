@@ -2,6 +2,7 @@
 import numpy as np
 
 DIGEST: str
+CONDITION: float
 
 def min_norm(
     a: np.ndarray,

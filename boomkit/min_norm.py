@@ -25,8 +25,8 @@ __all__ = ["CONDITION", "min_norm"]
 #: The closed form where the Gram matrix's smallest eigenvalue is provably at least this
 #: fraction of its trace (det / trace², a lower bound of it; condition number ≤ 1e8, the
 #: singular values' ratio ≤ 1e4) and above twice the tolerance squared (no singular value
-#: is dropped): there it loses no more digits than the SVD. (Written in the kernel.)
-CONDITION = 1e-8
+#: is dropped): there it loses no more digits than the SVD. Defined in the kernel.
+CONDITION: float = _newton.CONDITION
 
 
 @overload
