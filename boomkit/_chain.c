@@ -29,28 +29,6 @@ static inline void load44(const Buf *v, Py_ssize_t a, Py_ssize_t b, double *m) {
 
 /* -- sums every kernel below writes out once ---------------------------------------- */
 
-/* R exp of the rotation vector r (Rodrigues): R = c I + a [r]x + b r r^T with a = sin t / t,
- * b = (1 - cos t) / t^2, c = 1 - b t^2, t = |r|; their series below t = 1e-8 rad, where
- * the quotients lose their digits (boomkit.kinematics.rodrigues_terms). Written into the
- * rotation block of the placement out (4 x 4). */
-static inline void exp3_into(const double *r, double *out) {
-    const double x = r[0], y = r[1], z = r[2];
-    const double t2 = (x * x + y * y) + z * z;
-    double a, b;
-    rodrigues_terms(t2, &a, &b);
-    const double c = 1.0 - b * t2;
-    const double bx = b * x, by = b * y, bz = b * z, ax = a * x, ay = a * y, az = a * z;
-    out[0] = c + bx * x;
-    out[5] = c + by * y;
-    out[10] = c + bz * z;
-    out[1] = bx * y - az;
-    out[4] = bx * y + az;
-    out[2] = bx * z + ay;
-    out[8] = bx * z - ay;
-    out[6] = by * z - ax;
-    out[9] = by * z + ax;
-}
-
 /* Turn the placement p (4 x 4) by t along its joint's motion, subspace s (linear,
  * angular; a unit axis in one half). Prismatic: the origin moves by t R s_lin. Revolute
  * about a frame axis +-e_e (the usual joint): the other two columns of R mix, cos t and
@@ -192,7 +170,7 @@ static PyObject *sections(PyObject *self, PyObject *const *args, Py_ssize_t narg
             rotate3(jRb + 9 * i, ub, u);
             rotate3(jRb + 9 * i, rb, r);
             double *p = out + 16 * (i * n + k);
-            exp3_into(r, p);
+            exp3_into(r, p, 4);
             const double *e = axis + 3 * i;
             for (int row = 0; row < 3; row++) {
                 const double *R = p + 4 * row;

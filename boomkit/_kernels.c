@@ -197,6 +197,35 @@ done:
     return result;
 }
 
+/* -- rotations ---------------------------------------------------------------------- */
+
+/* exp3(r, out): rotation vectors r (n, 3) [rad]; written their rotations (n, 3, 3). */
+static PyObject *exp3(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 2) {
+        PyErr_SetString(PyExc_TypeError, "exp3 takes 2 arrays");
+        return NULL;
+    }
+    Buf b[2];
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    if (take(args[0], &b[0], 0, 0, -1, "r") < 0) goto done;
+    const Py_ssize_t n = ITEMS(b[0]) / 3;
+    if (n * 3 != ITEMS(b[0]) || take(args[1], &b[1], 0, 1, 9 * n, "out") < 0) goto done;
+    {
+        const double *r = D(b[0]);
+        double *out = D(b[1]);
+        Py_BEGIN_ALLOW_THREADS
+        for (Py_ssize_t k = 0; k < n; k++) exp3_into(r + 3 * k, out + 9 * k, 3);
+        Py_END_ALLOW_THREADS
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    release(b, 2);
+    return result;
+}
+
 /* -- frame errors ------------------------------------------------------------------- */
 
 /* log3(rot, out): rot (n, 3, 3); written out (n, 3). */
@@ -327,6 +356,8 @@ static PyMethodDef methods[] = {
     {"statics", (PyCFunction)(void (*)(void))statics, METH_FASTCALL,
      "statics(liMi, oMi, gravity, mass, com, subspace, column, parents, fext, "
      "gravity_torque, static_torque, wrench): RNEA at rest, written into the last three."},
+    {"exp3", (PyCFunction)(void (*)(void))exp3, METH_FASTCALL,
+     "exp3(r, out): rotations of rotation vectors, written into out."},
     {"log3", (PyCFunction)(void (*)(void))log3, METH_FASTCALL,
      "log3(rot, out): rotation vectors of rotation matrices, written into out."},
     {"frame_errors", (PyCFunction)(void (*)(void))frame_errors, METH_FASTCALL,

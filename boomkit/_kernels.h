@@ -168,7 +168,7 @@ static inline void rotate3(const double *R, const double *v, double *out) {
 
 /* Rodrigues' coefficients sin t / t and (1 - cos t) / t^2 of a squared angle t2 [rad^2],
  * their series below t = 1e-8 rad, where the quotients lose their digits
- * (boomkit.kinematics.rodrigues_terms). */
+ * (the one Rodrigues of the package: boomkit.kinematics.exp3 calls exp3_into below). */
 static inline void rodrigues_terms(double t2, double *a, double *b) {
     if (t2 < 1e-16) {
         *a = 1.0 - t2 / 6.0;
@@ -178,6 +178,28 @@ static inline void rodrigues_terms(double t2, double *a, double *b) {
         *a = sin(t) / t;
         *b = (1.0 - cos(t)) / (t * t);
     }
+}
+
+/* R = exp([r]x) of the rotation vector r (Rodrigues): R = c I + a [r]x + b r r^T with
+ * a = sin t / t, b = (1 - cos t) / t^2, c = 1 - b t^2, t = |r| (their series below t = 1e-8
+ * rad, rodrigues_terms), entry by entry, into the 3 x 3 block of out whose rows are rs
+ * apart (3: a rotation matrix; 4: the rotation of a placement). */
+static inline void exp3_into(const double *r, double *out, int rs) {
+    const double x = r[0], y = r[1], z = r[2];
+    const double t2 = (x * x + y * y) + z * z;
+    double a, b;
+    rodrigues_terms(t2, &a, &b);
+    const double c = 1.0 - b * t2;
+    const double bx = b * x, by = b * y, bz = b * z, ax = a * x, ay = a * y, az = a * z;
+    out[0] = c + bx * x;
+    out[rs + 1] = c + by * y;
+    out[2 * rs + 2] = c + bz * z;
+    out[1] = bx * y - az;
+    out[rs] = bx * y + az;
+    out[2] = bx * z + ay;
+    out[2 * rs] = bx * z - ay;
+    out[rs + 2] = by * z - ax;
+    out[2 * rs + 1] = by * z + ax;
 }
 
 /* -- small products ----------------------------------------------------------------- */

@@ -87,51 +87,16 @@ def lengths(v: np.ndarray, axis: int = -1) -> np.ndarray:
     return np.sqrt(np.add.reduce(v * v, axis=axis))
 
 
-def rodrigues_terms(theta2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rodrigues' coefficients sin θ / θ and (1 − cos θ) / θ² of squared angles θ² [rad²].
+def exp3(r: np.ndarray) -> np.ndarray:
+    """Rotation matrices exp([r]×) of rotation vectors r (..., 3) [rad] (Rodrigues).
 
-    Their series below θ = 1e-8 rad, where the quotients lose their digits.
+    R = cos θ I + (sin θ/θ) [r]× + ((1 − cos θ)/θ²) r rᵀ, written entry by entry, the
+    coefficients' series below θ = 1e-8 rad where the quotients lose their digits.
+    Compiled (``boomkit/_kernels.h``, the engine's own), vector by vector.
     """
-    small = theta2 < 1e-16
-    if small.any():
-        theta = np.sqrt(np.where(small, 1.0, theta2))
-        a = np.where(small, 1.0 - theta2 / 6.0, np.sin(theta) / theta)
-        b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(theta)) / (theta * theta))
-    else:  # the same numbers without the series nobody takes
-        theta = np.sqrt(theta2)
-        a = np.sin(theta) / theta
-        b = (1.0 - np.cos(theta)) / (theta * theta)
-    return a, b
-
-
-def exp3(r: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-    """Rotation matrices exp([r]×) of rotation vectors r (..., 3) (Rodrigues).
-
-    R = cos θ I + (sin θ/θ) [r]× + ((1 − cos θ)/θ²) r rᵀ, written entry by entry: for
-    stacks of small matrices that is faster than any matrix product.
-
-    Args:
-        r: rotation vectors [rad], (..., 3).
-        out: where to write the matrices, (..., 3, 3) (a view into larger placements
-            saves their copy); a new array when ``None``.
-    """
-    x, y, z = r[..., 0], r[..., 1], r[..., 2]
-    theta2 = x * x + y * y + z * z
-    a, b = rodrigues_terms(theta2)
-    c = 1.0 - b * theta2
-    if out is None:
-        out = np.empty(r.shape[:-1] + (3, 3))
-    bx, by, bz = b * x, b * y, b * z
-    ax, ay, az = a * x, a * y, a * z
-    out[..., 0, 0] = c + bx * x
-    out[..., 1, 1] = c + by * y
-    out[..., 2, 2] = c + bz * z
-    out[..., 0, 1] = bx * y - az
-    out[..., 1, 0] = bx * y + az
-    out[..., 0, 2] = bx * z + ay
-    out[..., 2, 0] = bx * z - ay
-    out[..., 1, 2] = by * z - ax
-    out[..., 2, 1] = by * z + ax
+    r = np.asarray(r, dtype=float)
+    out = np.empty(r.shape[:-1] + (3, 3))
+    _kernels.exp3(np.ascontiguousarray(r), out)
     return out
 
 

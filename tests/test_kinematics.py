@@ -96,6 +96,18 @@ def test_continuous_joints_take_one_angle(write_urdf):
     )
 
 
+def test_exp3_is_the_chains_rodrigues_bit_for_bit():
+    """kinematics.exp3 is the engine's own Rodrigues: the section transforms' rotations."""
+    from boomkit.deflection import section_placements
+
+    rng = np.random.default_rng(43)
+    r = rng.normal(size=(1, 400, 3)) * 10.0 ** rng.uniform(-10, 0.5, (1, 400, 1))
+    placed = section_placements(np.tile([1.0, 0.0, 0.0], (400, 1)), np.zeros((1, 400)), 0 * r, r)
+    got = exp3(r[0])
+    np.testing.assert_array_equal(got.view(np.uint64), placed[0, :, :3, :3].view(np.uint64))
+    np.testing.assert_array_equal(exp3(r[0, :1])[0], got[0])  # one as among many
+
+
 @pytest.mark.parametrize("angle", [0.0, 1e-9, 1e-3, 1.0, 3.0])
 def test_exp3_and_log3_are_pinocchios(angle):
     """The batched rotation maps equal Pinocchio's exp3 and log3."""
