@@ -199,24 +199,28 @@ done:
 
 /* -- rotations ---------------------------------------------------------------------- */
 
-/* exp3(r, out): rotation vectors r (n, 3) [rad]; written their rotations (n, 3, 3). */
-static PyObject *exp3(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
-    (void)self;
+/* One map of fixed-size items, (n, in) -> (n, out), applied item by item: the wrapper
+ * exp3 and log3 share (name: the function's, for its errors). */
+typedef void (*ItemMap)(const double *in, double *out);
+
+static PyObject *map_items(PyObject *const *args, Py_ssize_t nargs, const char *name,
+                           Py_ssize_t in_size, Py_ssize_t out_size, ItemMap map) {
     if (nargs != 2) {
-        PyErr_SetString(PyExc_TypeError, "exp3 takes 2 arrays");
+        PyErr_Format(PyExc_TypeError, "%s takes 2 arrays", name);
         return NULL;
     }
     Buf b[2];
     memset(b, 0, sizeof b);
     PyObject *result = NULL;
-    if (take(args[0], &b[0], 0, 0, -1, "r") < 0) goto done;
-    const Py_ssize_t n = ITEMS(b[0]) / 3;
-    if (n * 3 != ITEMS(b[0]) || take(args[1], &b[1], 0, 1, 9 * n, "out") < 0) goto done;
+    if (take(args[0], &b[0], 0, 0, -1, "in") < 0) goto done;
+    const Py_ssize_t n = ITEMS(b[0]) / in_size;
+    if (n * in_size != ITEMS(b[0]) || take(args[1], &b[1], 0, 1, out_size * n, "out") < 0)
+        goto done;
     {
-        const double *r = D(b[0]);
+        const double *in = D(b[0]);
         double *out = D(b[1]);
         Py_BEGIN_ALLOW_THREADS
-        for (Py_ssize_t k = 0; k < n; k++) exp3_into(r + 3 * k, out + 9 * k, 3);
+        for (Py_ssize_t k = 0; k < n; k++) map(in + in_size * k, out + out_size * k);
         Py_END_ALLOW_THREADS
     }
     Py_INCREF(Py_None);
@@ -226,33 +230,20 @@ done:
     return result;
 }
 
+static void exp3_item(const double *r, double *out) { exp3_into(r, out, 3); }
+
+/* exp3(r, out): rotation vectors r (n, 3) [rad]; written their rotations (n, 3, 3). */
+static PyObject *exp3(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    return map_items(args, nargs, "exp3", 3, 9, exp3_item);
+}
+
 /* -- frame errors ------------------------------------------------------------------- */
 
 /* log3(rot, out): rot (n, 3, 3); written out (n, 3). */
 static PyObject *log3(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 2) {
-        PyErr_SetString(PyExc_TypeError, "log3 takes 2 arrays");
-        return NULL;
-    }
-    Buf b[2];
-    memset(b, 0, sizeof b);
-    PyObject *result = NULL;
-    if (take(args[0], &b[0], 0, 0, -1, "rot") < 0) goto done;
-    const Py_ssize_t n = ITEMS(b[0]) / 9;
-    if (n * 9 != ITEMS(b[0]) || take(args[1], &b[1], 0, 1, 3 * n, "out") < 0) goto done;
-    {
-        const double *rot = D(b[0]);
-        double *out = D(b[1]);
-        Py_BEGIN_ALLOW_THREADS
-        for (Py_ssize_t k = 0; k < n; k++) log3_one(rot + 9 * k, out + 3 * k);
-        Py_END_ALLOW_THREADS
-    }
-    Py_INCREF(Py_None);
-    result = Py_None;
-done:
-    release(b, 2);
-    return result;
+    return map_items(args, nargs, "log3", 9, 3, log3_one);
 }
 
 /* frame_errors(p_t, r_t, p, r, e_p, e_p_norm, e_o, e_o_norm): positions (n, 3) and
