@@ -286,20 +286,26 @@ done:
 
 /* -- a state's measures --------------------------------------------------------------- */
 
-/* measures(endpoint_rigid, endpoint_deflected, tip_rotation_vector, spans, deviation,
- * largest_rotation, boom_length): endpoints (n, 3), the links' own tip rotation vectors
- * (n, l, 3) and spans (n, l); written |deflected - rigid| (n,), the largest |rotation
- * vector| (n,; 0 without links) and the spans added up (n,; infinity without links).
+/* measures(endpoint_rigid, endpoint_deflected, tip_rotation_vector, spans, fraction,
+ *          rotation_limit, deviation, largest_rotation, boom_length, implausible)
+ *
+ * Endpoints (n, 3), the links' own tip rotation vectors (n, l, 3) and spans (n, l);
+ * written |deflected - rigid| (n,), the largest |rotation vector| (n,; 0 without
+ * links), the spans added up (n,; infinity without links), and the rule of an
+ * implausible deflection (n,) bool: a deviation beyond fraction x the boom's length, a
+ * rotation beyond rotation_limit [rad], or either not finite (boomkit.states).
  * Sums left to right, as numpy's reductions of so few numbers; NaN propagates. */
 static PyObject *measures(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 7) {
-        PyErr_SetString(PyExc_TypeError, "measures takes 7 arrays");
+    if (nargs != 10) {
+        PyErr_SetString(PyExc_TypeError, "measures takes 10 arguments");
         return NULL;
     }
-    Buf b[7];
+    Buf b[8];
     memset(b, 0, sizeof b);
     PyObject *result = NULL;
+    const double fraction = PyFloat_AsDouble(args[4]), limit = PyFloat_AsDouble(args[5]);
+    if (PyErr_Occurred()) return NULL;
     if (take(args[0], &b[0], 0, 0, -1, "endpoint_rigid") < 0) goto done;
     const Py_ssize_t n = ITEMS(b[0]) / 3;
     if (take(args[3], &b[3], 0, 0, -1, "spans") < 0) goto done;
@@ -307,13 +313,15 @@ static PyObject *measures(PyObject *self, PyObject *const *args, Py_ssize_t narg
     if (n * 3 != ITEMS(b[0]) || l * n != ITEMS(b[3]) ||
         take(args[1], &b[1], 0, 0, 3 * n, "endpoint_deflected") < 0 ||
         take(args[2], &b[2], 0, 0, 3 * n * l, "tip_rotation_vector") < 0 ||
-        take(args[4], &b[4], 0, 1, n, "deviation") < 0 ||
-        take(args[5], &b[5], 0, 1, n, "largest_rotation") < 0 ||
-        take(args[6], &b[6], 0, 1, n, "boom_length") < 0)
+        take(args[6], &b[4], 0, 1, n, "deviation") < 0 ||
+        take(args[7], &b[5], 0, 1, n, "largest_rotation") < 0 ||
+        take(args[8], &b[6], 0, 1, n, "boom_length") < 0 ||
+        take_flags(args[9], &b[7], 1, n, "implausible") < 0)
         goto done;
     {
         const double *er = D(b[0]), *ed = D(b[1]), *rv = D(b[2]), *sp = D(b[3]);
         double *dev = D(b[4]), *rot = D(b[5]), *len = D(b[6]);
+        unsigned char *bad = (unsigned char *)b[7].view.buf;
         Py_BEGIN_ALLOW_THREADS
         for (Py_ssize_t k = 0; k < n; k++) {
             const double x = ed[3 * k] - er[3 * k], y = ed[3 * k + 1] - er[3 * k + 1],
@@ -328,13 +336,15 @@ static PyObject *measures(PyObject *self, PyObject *const *args, Py_ssize_t narg
             }
             rot[k] = largest;
             len[k] = total;
+            bad[k] = (unsigned char)(dev[k] > fraction * total || largest > limit ||
+                                     !isfinite(dev[k]) || !isfinite(largest));
         }
         Py_END_ALLOW_THREADS
     }
     Py_INCREF(Py_None);
     result = Py_None;
 done:
-    release(b, 7);
+    release(b, 8);
     return result;
 }
 
@@ -355,9 +365,9 @@ static PyMethodDef methods[] = {
      "frame_errors(p_t, r_t, p, r, e_p, e_p_norm, e_o, e_o_norm): the position and "
      "orientation errors of frames from their targets, and their lengths."},
     {"measures", (PyCFunction)(void (*)(void))measures, METH_FASTCALL,
-     "measures(endpoint_rigid, endpoint_deflected, tip_rotation_vector, spans, deviation, "
-     "largest_rotation, boom_length): a state's deviations, largest own tip rotations and "
-     "boom lengths."},
+     "measures(endpoint_rigid, endpoint_deflected, tip_rotation_vector, spans, fraction, "
+     "rotation_limit, deviation, largest_rotation, boom_length, implausible): a state's "
+     "deviations, largest own tip rotations, boom lengths and implausible poses."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -43,8 +43,11 @@ def measures(
     endpoint_deflected: np.ndarray,
     tip_rotation_vector: np.ndarray,
     spans: np.ndarray,
+    fraction: float,
+    rotation_limit: float,
     deviation: np.ndarray,
     largest_rotation: np.ndarray,
     boom_length: np.ndarray,
+    implausible: np.ndarray,
 ) -> None: ...
 def exp3(r: np.ndarray, out: np.ndarray) -> None: ...

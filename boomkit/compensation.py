@@ -388,7 +388,7 @@ def _bounded_step(
     e_p: np.ndarray,
     e_o: np.ndarray,
     q: np.ndarray,
-    rows: np.ndarray,
+    rows: np.ndarray | None,
     free: np.ndarray,
     limited: np.ndarray,
     lower: np.ndarray,
@@ -407,7 +407,8 @@ def _bounded_step(
         e_p: position errors (k, 3) [m].
         e_o: orientation errors (k, 3) [rad].
         q: the current joint values (k, nv) [rad].
-        rows: which poses of ``free`` and ``limited`` these are, (k,).
+        rows: which poses of ``free`` and ``limited`` these are, (k,); ``None``: all
+            of them, in order (k = n).
         free: the joints still free to move, (n, nv) bool, updated.
         limited: the joints stopped at a limit, (n, nv) bool, updated.
         lower: the joint ranges' lower ends (nv,) [rad].
@@ -416,7 +417,7 @@ def _bounded_step(
     Returns:
         The new joint values (k, nv), within the ranges.
     """
-    free_rows, limited_rows = free[rows], limited[rows]
+    free_rows, limited_rows = (free, limited) if rows is None else (free[rows], limited[rows])
     out = np.empty_like(q)
     _newton.bounded_step(
         np.ascontiguousarray(jac),
@@ -432,7 +433,8 @@ def _bounded_step(
         MAX_STEP,
         out,
     )
-    free[rows], limited[rows] = free_rows, limited_rows
+    if rows is not None:
+        free[rows], limited[rows] = free_rows, limited_rows
     return out
 
 
@@ -466,7 +468,8 @@ def exact_newton(
     limited: np.ndarray,
     max_iterations: int = MAX_ITERATIONS,
     keep_state: bool = True,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, BatchState | None]:
+    as_evaluation: bool = False,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, BatchState | Evaluation | None]:
     """Newton on the deflected chain from ``q``.
 
     :func:`compensate_batch` starts it from the target; a control loop's
@@ -493,6 +496,10 @@ def exact_newton(
             after them reports that many.
         keep_state: return the state at q (when there is one); ``False``: ``None``,
             for a caller that does not read it.
+        as_evaluation: return the state at q as it was evaluated (an
+            :class:`~boomkit.theories.Evaluation` when ``state`` or an iterate is one),
+            not made a :class:`~boomkit.states.BatchState`: for a caller that reads
+            only its deflected chain (a control loop's cycle).
 
     Returns:
         The commands q (n, nv), the Newton steps taken (n,), the deflected endpoint
@@ -503,12 +510,16 @@ def exact_newton(
     lower, upper = engine.boom.lower, engine.boom.upper
     q = np.ascontiguousarray(q, dtype=float)  # the kernels update it in place
     n = p_t.shape[0]
-    iterations = np.full(n, max_iterations)
+    # Filled in place rather than by np.full, whose argument handling costs a control
+    # loop's cycle more than the filling.
+    iterations = np.empty(n, dtype=np.int64)
+    iterations.fill(max_iterations)
     final_p = np.empty((n, 3))
     final_r = np.empty((n, 3, 3))
-    previous = np.full(n, np.inf)
+    previous = np.empty(n)
+    previous.fill(np.inf)
     active = np.arange(n)
-    best_err = np.full(n, np.inf)
+    best_err = previous.copy()
     best_q, best_p, best_r = q.copy(), np.empty((n, 3)), np.empty((n, 3, 3))
 
     def remember(rows: np.ndarray, err: np.ndarray, p_d: np.ndarray, r_d: np.ndarray) -> None:
@@ -530,11 +541,15 @@ def exact_newton(
         at_limit = (best_q[worse] <= lower) | (best_q[worse] >= upper)
         limited[worse] &= at_limit
 
-    def wanted(last: BatchState | Evaluation) -> BatchState | None:
+    def wanted(last: BatchState | Evaluation) -> BatchState | Evaluation | None:
         """The state at q: the last evaluation when it is of all n poses at q."""
-        if not keep_state or active.size != n or not np.array_equal(last.q, q):
+        if not keep_state or active.size != n:
             return None
-        return last if isinstance(last, BatchState) else engine.batch_state(last, False)
+        if last.q is not q and not np.array_equal(last.q, q):
+            return None
+        if as_evaluation or isinstance(last, BatchState):
+            return last
+        return engine.batch_state(last, False)
 
     whole: BatchState | Evaluation = state  # the last evaluation (of the poses iterating)
     # Only the endpoint frames and the joint placements of the state are read: those of
@@ -557,6 +572,11 @@ def exact_newton(
             np.ascontiguousarray(r_d), active, q, free, previous, best_err, best_q, best_p,
             best_r, POSITION_TOL, ORIENTATION_TOL, e_p, err, e_o, norm_o, done,
         )  # fmt: skip
+        if iteration == 1 and done.all():
+            # Every start meets the tolerances (a warm-started control cycle, as a rule):
+            # it is the answer, its own nearest iterate; nothing else to keep.
+            iterations.fill(0)
+            return q, iterations, p_d, r_d, wanted(whole)
         if done.any():
             finished = active[done]
             iterations[finished] = iteration - 1
@@ -652,13 +672,17 @@ def compensation_result(
     r_c: np.ndarray,
     iterations: np.ndarray,
     limited: np.ndarray,
+    errors: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> BatchCompensation:
     """The commands ``q_c`` (n, nv) for targets ``q_t``, judged: residuals, unmet tasks.
 
     ``p_t``, ``r_t`` are the rigid target endpoint frames, ``p_c``, ``r_c`` the
-    deflected ones at the commands.
+    deflected ones at the commands; ``errors`` their
+    :func:`~boomkit.kinematics.frame_errors` when the caller has them.
     """
-    _, position, _, orientation = frame_errors(p_t, r_t, p_c, r_c)
+    if errors is None:
+        errors = frame_errors(p_t, r_t, p_c, r_c)
+    _, position, _, orientation = errors
     exact = method == "exact"
     return BatchCompensation.trusted(
         residual=position,  # |p_t − p_c|: the bits of |p_c − p_t|

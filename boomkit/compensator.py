@@ -46,8 +46,6 @@ if TYPE_CHECKING:
 
 __all__ = ["CONTROL_METHODS", "Compensator", "ControlStep", "TargetCompensator"]
 
-#: The one pose a compensator's arrays hold, as row indices.
-_ROW = np.zeros(1, dtype=np.int64)
 #: The methods of :class:`Compensator`: Newton to the target, or the paper's one shot.
 CONTROL_METHODS = ("exact", "paper")
 
@@ -198,7 +196,7 @@ class Compensator:
         self._history = 0
         # The motions the task leaves free at the last command (none: zeros), (1, nv, nv).
         self._free = np.zeros((1, nv, nv))
-        self._state: BatchState | None = None
+        self._state: BatchState | Evaluation | None = None
         self._limited = np.zeros(0, dtype=bool)
         # Whether the task leaves joint motions free (None: not known before an answer).
         self._redundant: bool | None = None
@@ -252,27 +250,41 @@ class Compensator:
             state = engine.evaluation(q_0, skip_implausible=not large)
         free = np.ones(q_t.shape, dtype=bool)
         limited = np.zeros(q_t.shape, dtype=bool)
+        # The answer as evaluated: only its deflected chain is read here, and a state of
+        # it is made only to name why it is refused.
         q_c, steps, p_c, r_c, last = exact_newton(
-            engine, p_t, r_t, q_0, state, None, free, limited, self.max_steps
-        )
+            engine, p_t, r_t, q_0, state, None, free, limited, self.max_steps,
+            as_evaluation=True,
+        )  # fmt: skip
         if last is None:
-            last = engine.evaluate(q_c, ratios=False)
+            last = engine.evaluation(q_c, skip_implausible=not large)
         # The answer's deflection is checked as compensate checks the target's.
-        _refuse(engine, last, large)
+        if isinstance(last, BatchState):
+            _refuse(engine, last, large)
+        elif engine.implausible(last)[0]:
+            _refuse(engine, engine.batch_state(last, False), large)
         if self._limited.size:
             # A joint the last command held at its limit, still there, is still held.
             at = (q_c[0] <= self._lower) | (q_c[0] >= self._upper)
             limited[0] |= self._limited & at
-        result = compensation_result("exact", q_t, p_t, r_t, q_c, p_c, r_c, steps, limited)
-        jac = engine.jacobian(last)
+        # The answer's errors, read by its result and by the refinement alike.
+        errors = frame_errors(p_t, r_t, p_c, r_c)
+        result = compensation_result(
+            "exact", q_t, p_t, r_t, q_c, p_c, r_c, steps, limited, errors=errors
+        )
+        p_d, _, oMi_d = (
+            (last.endpoint_deflected, None, last.oMi_deflected)
+            if isinstance(last, BatchState)
+            else engine.deflected_endpoint(last)
+        )
+        jac = engine.chain_jacobian(p_d, oMi_d)
         correction = None
         if self.warm:
             # The correction the next start extrapolates from: the answer's, one more
             # Newton step on (not evaluated), within the ranges.
-            e_p, _, e_o, _ = frame_errors(p_t, r_t, p_c, r_c)
             every = np.ones(q_t.shape, dtype=bool)
             refined = _bounded_step(
-                jac, e_p, e_o, q_c, _ROW, every, np.zeros(q_t.shape, dtype=bool),
+                jac, errors[0], errors[2], q_c, None, every, np.zeros(q_t.shape, dtype=bool),
                 self._lower, self._upper,
             )  # fmt: skip
             correction = refined - q_t
@@ -287,7 +299,7 @@ class Compensator:
     def _keep(
         self,
         result: BatchCompensation,
-        state: BatchState | None,
+        state: BatchState | Evaluation | None,
         limited: np.ndarray,
         correction: np.ndarray | None = None,
     ) -> ControlStep:

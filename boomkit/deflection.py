@@ -34,7 +34,14 @@ from boomkit.kinematics import (
     motion_subspaces,
 )
 from boomkit.model import BoomModel, Load
-from boomkit.states import BatchState, LinkDeflection, PoseState
+from boomkit.states import (
+    BatchState,
+    LinkDeflection,
+    PoseState,
+    _trusted,
+    implausible_poses,
+    measures,
+)
 from boomkit.statics import (
     DriveForces,
     LinkLoads,
@@ -452,9 +459,17 @@ class Engine:
             its sections.
         """
         plan, values, count, where, direct = self._response_plan(key, links)
-        packed = [loads[k].__dict__.get("_packed") for k in links]
-        block = packed[0][0] if packed and packed[0] is not None else None
-        if direct and block is not None and all(p is not None and p[0] is block for p in packed):
+        # The loads kernel's block, when every link's packed loads are in it (the
+        # engine's own loads; a theory's or a caller's are packed below).
+        block = None
+        if direct:
+            for k in links:
+                packed = loads[k].__dict__.get("_packed")
+                if packed is None or (block is not None and packed[0] is not block):
+                    block = None
+                    break
+                block = packed[0]
+        if block is not None:
             u = block
         else:
             parts: list[np.ndarray] = []
@@ -762,27 +777,34 @@ class Engine:
         loads: Sequence[LinkLoads] = beam_loads(case, liMi, oMi, wrench, spans, drives)
         # The point loads the load case gives: the cylinders' forces come after them.
         points = load_points(case, loads)
-        key = tuple(float(f) for f in sensor_fractions)
+        key = tuple(map(float, sensor_fractions)) if sensor_fractions else ()
         loads = self.physics.prepare(loads, spans)
         responses = self.responses(loads, points, spans, liMi, key, shapes)
-        first = Evaluation(
-            q=q,
-            liMi=liMi,
-            oMi=oMi,
-            spans=spans,
-            key=key,
-            points=points,
-            all_frames=all_frames,
-            gravity=gravity,
-            static=static,
-            wrench=wrench,
-            loads=loads,
-            responses=responses,
-            chain=self.compose(responses, liMi, oMi, all_frames, drives),
-            iterations=np.zeros(n, dtype=int),
-            check_buckling=check_buckling,
-            drives=drives,
-        )
+        # Built as the engine's own results are (unchecked: the arrays have their shapes
+        # by construction), for the frozen dataclass's constructor costs a control loop's
+        # cycle more than several kernels.
+        first: Evaluation = _trusted(
+            Evaluation,
+            dict(
+                q=q,
+                liMi=liMi,
+                oMi=oMi,
+                spans=spans,
+                key=key,
+                points=points,
+                all_frames=all_frames,
+                gravity=gravity,
+                static=static,
+                wrench=wrench,
+                loads=loads,
+                responses=responses,
+                chain=self.compose(responses, liMi, oMi, all_frames, drives),
+                iterations=np.zeros(n, dtype=int),
+                check_buckling=check_buckling,
+                drives=drives,
+                refused=None,
+            ),
+        )  # type: ignore[assignment]
         # Given shapes are the answer in any theory.
         return first if shapes is not None else self.physics.solve(self, first, skip_implausible)
 
@@ -844,6 +866,31 @@ class Engine:
             euler_ratio=euler,
             link_names=self._link_names,
         )
+
+    def implausible(self, ev: Evaluation) -> np.ndarray:
+        """:meth:`BatchState.implausible` of an evaluation, without making its state.
+
+        For a solver's answer that is checked before (or instead of) becoming a state:
+        the same measures (one kernel call, as a state's) and the same rule
+        (:func:`boomkit.states.implausible_poses`), from the evaluation's own arrays.
+        """
+        n = ev.q.shape[0]
+        nl = len(self.tables)
+        _, _, oMf_r, oMf_d = ev.chain
+        end = self.frame_id if ev.all_frames else 0
+        # The tips' rotation vectors, as batch_state's (its sensors' sections: none).
+        tip_disp, tip_rotvec, tip_rotation = (
+            np.empty((n, nl, 3)), np.empty((n, nl, 3)), np.empty((n, nl))
+        )  # fmt: skip
+        _loads.tips(
+            ev.responses, self._sensor_at_array, self._axis_in_beam, tip_disp, tip_rotvec,
+            tip_rotation, np.empty((n, nl, len(ev.key), 3)),
+        )  # fmt: skip
+        beyond = measures(oMf_r[:, end, :3, 3], oMf_d[:, end, :3, 3], tip_rotvec, ev.spans)[3]
+        # A cylinder at dead centre or out of its reach (the report's codes, as a state's;
+        # none without drives).
+        dead = None if ev.drives is None else np.any(self.drive.report(ev)[5], axis=1)
+        return implausible_poses(beyond, dead, ev.refused)
 
     def jacobian(self, state: BatchState, deflected: bool = True) -> np.ndarray:
         """Endpoint frame Jacobian of the deflected chain, section transforms held fixed.

@@ -22,6 +22,8 @@ __all__ = [
     "DEFAULT_THEORY",
     "IMPLAUSIBLE_FRACTION",
     "IMPLAUSIBLE_ROTATION",
+    "implausible_poses",
+    "measures",
     "LINEAR_EULER_LIMIT",
     "LINEAR_FRACTION_LIMIT",
     "SECOND_ORDER_ROTATION_LIMIT",
@@ -84,6 +86,66 @@ def _trusted(cls: type, fields: dict[str, object]) -> object:
 
 
 _DEFAULTS: dict[type, dict[str, object]] = {}
+
+
+def measures(
+    endpoint_rigid: np.ndarray,
+    endpoint_deflected: np.ndarray,
+    tip_rotation_vector: np.ndarray,
+    spans: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """What the refusal of implausible poses and the warnings read: one kernel call.
+
+    Args:
+        endpoint_rigid: rigid endpoints [m], (n, 3).
+        endpoint_deflected: deflected endpoints [m], (n, 3).
+        tip_rotation_vector: the flexible links' own tip rotation vectors [rad], (n, l, 3).
+        spans: their spans [m], (n, l).
+
+    Returns:
+        The deviations |deflected − rigid| [m], the largest own tip rotations [rad] (0
+        without links) and the boom lengths (the spans added up; infinite without
+        links) [m], (n,) each; and the poses whose deflection is far beyond any boom,
+        (n,) bool: a deviation beyond :data:`IMPLAUSIBLE_FRACTION` of the boom's length
+        or a rotation beyond :data:`IMPLAUSIBLE_ROTATION`, or either not finite (the
+        rule, written once in ``measures`` of boomkit/_kernels.c).
+    """
+    n = endpoint_rigid.shape[0]
+    deviation, rotation, length = np.empty(n), np.empty(n), np.empty(n)
+    beyond = np.empty(n, dtype=bool)
+    _kernels.measures(
+        np.ascontiguousarray(endpoint_rigid, dtype=float),
+        np.ascontiguousarray(endpoint_deflected, dtype=float),
+        np.ascontiguousarray(tip_rotation_vector, dtype=float),
+        np.ascontiguousarray(spans, dtype=float),
+        IMPLAUSIBLE_FRACTION,
+        IMPLAUSIBLE_ROTATION,
+        deviation,
+        rotation,
+        length,
+        beyond,
+    )
+    return deviation, rotation, length, beyond
+
+
+def implausible_poses(
+    beyond: np.ndarray, dead_centre: np.ndarray | None, refused: np.ndarray | None
+) -> np.ndarray:
+    """Poses refused as implausible, (n,) bool: the one rule.
+
+    :meth:`BatchState.implausible` of a state; a solver's answer judged before any
+    state of it is made (:meth:`boomkit.deflection.Engine.implausible`) the same way.
+
+    Args:
+        beyond: poses whose deflection is far beyond any boom (:func:`measures`).
+        dead_centre: poses a cylinder cannot hold, (n,) bool; ``None``: no cylinders.
+        refused: poses the theory refused to solve, (n,) bool, or ``None``.
+
+    Returns:
+        A new array (``beyond`` itself where there is nothing to add to it).
+    """
+    out = beyond if dead_centre is None else beyond | dead_centre
+    return out if refused is None else out | refused
 
 
 @dataclass(frozen=True)
@@ -203,22 +265,13 @@ class BatchState:
         return self.endpoint_deflected - self.endpoint_rigid
 
     # The refusal of implausible poses and the warnings both read these: computed once,
-    # all three in one kernel call (a state's arrays are results, not changed after it
+    # all four in one kernel call (a state's arrays are results, not changed after it
     # is made).
     @cached_property
-    def _measures(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        n = self.q.shape[0]
-        deviation, rotation, length = np.empty(n), np.empty(n), np.empty(n)
-        _kernels.measures(
-            np.ascontiguousarray(self.endpoint_rigid, dtype=float),
-            np.ascontiguousarray(self.endpoint_deflected, dtype=float),
-            np.ascontiguousarray(self.tip_rotation_vector, dtype=float),
-            np.ascontiguousarray(self.spans, dtype=float),
-            deviation,
-            rotation,
-            length,
+    def _measures(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return measures(
+            self.endpoint_rigid, self.endpoint_deflected, self.tip_rotation_vector, self.spans
         )
-        return deviation, rotation, length
 
     @property
     def deviation(self) -> np.ndarray:
@@ -259,15 +312,7 @@ class BatchState:
 
         Poses a cylinder cannot hold (:attr:`dead_centre`) are among them.
         """
-        deviation, rotation = self.deviation, self.largest_rotation
-        out = (
-            (deviation > IMPLAUSIBLE_FRACTION * self.boom_length)
-            | (rotation > IMPLAUSIBLE_ROTATION)
-            | ~np.isfinite(deviation)
-            | ~np.isfinite(rotation)
-            | self.dead_centre
-        )
-        return out if self.refused is None else out | self.refused
+        return implausible_poses(self._measures[3], self.dead_centre, self.refused)
 
     def inaccurate(self) -> np.ndarray:
         """Poses outside the accuracy of their theory (module constants), (n,) bool."""

@@ -685,3 +685,14 @@ def test_worst_does_not_climb_into_dead_centre(tmp_path, monkeypatch):
     state = boom.engine(boomkit.Load()).evaluate(q)
     held = ~state.dead_centre
     assert state.deviation[held].max() <= worst.value * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("theory", ["linear", "second-order"])
+def test_an_evaluation_through_dead_centre_is_judged_as_its_state(tmp_path, theory):
+    """Engine.implausible of an evaluation flags the dead-centre poses its state does."""
+    boom = _through_dead_centre(tmp_path)
+    engine = boom.engine(boomkit.Load(), theory=theory)
+    ev = engine.evaluation(_dead_poses())
+    want = engine.batch_state(ev, False).implausible()
+    assert want.any() and not want.all()
+    assert np.array_equal(engine.implausible(ev), want)

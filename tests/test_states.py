@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
+import boomkit
 from boomkit import _kernels
 
 
@@ -19,7 +22,7 @@ def numpys(er, ed, rv, spans):
 def measures(er, ed, rv, spans):
     n = er.shape[0]
     out = np.empty(n), np.empty(n), np.empty(n)
-    _kernels.measures(er, ed, rv, spans, *out)
+    _kernels.measures(er, ed, rv, spans, 0.25, 0.3, *out, np.empty(n, dtype=bool))
     return out
 
 
@@ -49,3 +52,48 @@ def test_the_state_reads_its_measures_from_the_kernel(boom):
     got = (state.deviation, state.largest_rotation, state.boom_length)
     for a, b in zip(got, want, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def numpys_rule(deviation, rotation, length, fraction, limit):
+    """The implausible-deflection rule written out in numpy."""
+    return (
+        (deviation > fraction * length)
+        | (rotation > limit)
+        | ~np.isfinite(deviation)
+        | ~np.isfinite(rotation)
+    )
+
+
+def test_the_kernels_implausible_poses_are_the_rule_written_out():
+    """Beyond the fraction or the rotation, or not finite: on both sides of each limit."""
+    rng = np.random.default_rng(14)
+    for links in (0, 1, 3):
+        n = 400
+        er = rng.normal(size=(n, 3))
+        ed = er + rng.normal(size=(n, 3)) * rng.choice([0.1, 3.0, 30.0], (n, 1))
+        rv = rng.normal(size=(n, links, 3)) * rng.choice([0.01, 0.2, 0.5], (n, 1, 1))
+        spans = rng.uniform(1.0, 12.0, (n, links))
+        if links:
+            rv[::9, 0, 2] = np.nan
+            rv[4::11, -1, 0] = np.inf
+        ed[5::13, 1] = np.inf
+        ed[6::17, 2] = np.nan
+        out = np.empty(n), np.empty(n), np.empty(n)
+        beyond = np.empty(n, dtype=bool)
+        _kernels.measures(er, ed, rv, spans, 0.25, 0.3, *out, beyond)
+        want = numpys_rule(*out, 0.25, 0.3)
+        assert want.any() and not want.all()
+        np.testing.assert_array_equal(beyond, want)
+
+
+def test_an_evaluations_implausible_poses_are_its_states(boom):
+    """Engine.implausible of an evaluation: the state's own, soft links and cylinders too."""
+    rng = np.random.default_rng(15)
+    bundled_36m = boomkit.load(Path(__file__).parents[1] / "urdf" / "boom_36m_4r.urdf")
+    for b, load in ((boom, boomkit.Load(density=7.0e5)), (bundled_36m, None)):
+        engine = b.engine(load)
+        q = rng.uniform(b.lower, b.upper, (60, len(b.joint_names)))
+        ev = engine.evaluation(q)
+        want = engine.batch_state(ev, False).implausible()
+        np.testing.assert_array_equal(engine.implausible(ev), want)
+    assert want.dtype == bool
