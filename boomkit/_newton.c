@@ -115,9 +115,9 @@ static int min_norm3(const double *a, int nv, const double *b, double tol, doubl
     return good;
 }
 
-/* The prioritised step (boomkit.compensation.prioritised_step) of one pose. */
-static void prioritised(const double *jp, const double *jo, const double *e_p, const double *e_o,
-                        int nv, double rcond, double floor, double max_step, double *step) {
+/* The scale of the position Jacobian jp (3 x nv) its rcond is relative to: its largest
+ * |entry|, at least 1 (NaN kept). */
+static double position_scale(const double *jp, int nv) {
     double scale = 0.0;
     for (int i = 0; i < 3 * nv; i++) {
         const double v = fabs(jp[i]);
@@ -125,6 +125,23 @@ static void prioritised(const double *jp, const double *jo, const double *e_p, c
         if (isnan(scale)) break;
     }
     if (!(scale >= 1.0) && !isnan(scale)) scale = 1.0;
+    return scale;
+}
+
+/* block (3 x nv) = jo null: the orientation's motions in the position's null space. */
+static void in_null(const double *jo, const double *null, int nv, double *block) {
+    for (int i = 0; i < 3; i++)
+        for (int l = 0; l < nv; l++) {
+            double sum = 0.0;
+            for (int k = 0; k < nv; k++) sum += jo[i * nv + k] * null[k * nv + l];
+            block[i * nv + l] = sum;
+        }
+}
+
+/* The prioritised step (boomkit.compensation.prioritised_step) of one pose. */
+static void prioritised(const double *jp, const double *jo, const double *e_p, const double *e_o,
+                        int nv, double rcond, double floor, double max_step, double *step) {
+    const double scale = position_scale(jp, nv);
     double dq[MAXNV], null[MAXNV * MAXNV], residual[3], block[3 * MAXNV], z[MAXNV];
     const int full = min_norm3(jp, nv, e_p, rcond * scale, dq, null);
     for (int i = 0; i < 3; i++) {
@@ -132,12 +149,7 @@ static void prioritised(const double *jp, const double *jo, const double *e_p, c
         for (int k = 0; k < nv; k++) sum += jo[i * nv + k] * dq[k];
         residual[i] = e_o[i] - sum;
     }
-    for (int i = 0; i < 3; i++)
-        for (int l = 0; l < nv; l++) {
-            double sum = 0.0;
-            for (int k = 0; k < nv; k++) sum += jo[i * nv + k] * null[k * nv + l];
-            block[i * nv + l] = sum;
-        }
+    in_null(jo, null, nv, block);
     if (nv == 4 && full) {
         /* One motion beyond the position's three: jo null is of rank one, its one singular
          * value |jo null| (Frobenius), its pseudo-inverse (jo null)^T / |jo null|^2. */
@@ -166,6 +178,32 @@ static void prioritised(const double *jp, const double *jo, const double *e_p, c
     const double cap = max_step / (largest > 1e-300 ? largest : 1e-300);
     const double factor = cap < 1.0 ? cap : 1.0;
     for (int k = 0; k < nv; k++) step[k] *= factor;
+}
+
+/* The projector out (nv x nv) onto the joint motions the prioritised step leaves free
+ * (boomkit.compensation.free_directions) of one pose: N L N, N the projector onto the
+ * null space of jp (its singular values at or below rcond x position_scale dropped), L
+ * that of jo N (those at or below floor dropped), each product summed in k order. */
+static void free_motions(const double *jp, const double *jo, int nv, double rcond,
+                         double floor, double *out) {
+    static const double zero[3] = {0.0, 0.0, 0.0};
+    double x[MAXNV], null[MAXNV * MAXNV], left[MAXNV * MAXNV], block[3 * MAXNV];
+    double nl[MAXNV * MAXNV];
+    min_norm3(jp, nv, zero, rcond * position_scale(jp, nv), x, null);
+    in_null(jo, null, nv, block);
+    min_norm3(block, nv, zero, floor, x, left);
+    for (int i = 0; i < nv; i++)
+        for (int j = 0; j < nv; j++) {
+            double sum = 0.0;
+            for (int k = 0; k < nv; k++) sum += null[i * nv + k] * left[k * nv + j];
+            nl[i * nv + j] = sum;
+        }
+    for (int i = 0; i < nv; i++)
+        for (int j = 0; j < nv; j++) {
+            double sum = 0.0;
+            for (int k = 0; k < nv; k++) sum += nl[i * nv + k] * null[k * nv + j];
+            out[i * nv + j] = sum;
+        }
 }
 
 /* -- the module's functions --------------------------------------------------------- */
@@ -210,6 +248,44 @@ static PyObject *py_min_norm(PyObject *self, PyObject *const *args, Py_ssize_t n
     result = Py_None;
 done:
     release(b, 6);
+    return result;
+}
+
+/* free_directions(jac, rcond, floor, out): jac (n, 6, nv), position rows then
+ * orientation rows; written out (n, nv, nv), free_motions of each pose. */
+static PyObject *py_free_directions(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "free_directions takes 4 arguments");
+        return NULL;
+    }
+    const double rcond = PyFloat_AsDouble(args[1]), floor = PyFloat_AsDouble(args[2]);
+    if (PyErr_Occurred()) return NULL;
+    Buf b[2];
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    if (take(args[0], &b[0], 0, 0, -1, "jac") < 0) goto done;
+    const Py_buffer *view = &b[0].view;
+    if (view->ndim != 3 || view->shape[1] != 6 || view->shape[2] > MAXNV) {
+        PyErr_SetString(PyExc_ValueError, "jac: expected (n, 6, nv), nv at most 64");
+        goto done;
+    }
+    const Py_ssize_t n = view->shape[0];
+    const int nv = (int)view->shape[2];
+    if (take(args[3], &b[1], 0, 1, n * nv * nv, "out") < 0) goto done;
+    {
+        const double *jac = D(b[0]);
+        double *out = D(b[1]);
+        Py_BEGIN_ALLOW_THREADS
+        for (Py_ssize_t k = 0; k < n; k++)
+            free_motions(jac + 6 * nv * k, jac + 6 * nv * k + 3 * nv, nv, rcond, floor,
+                         out + nv * nv * k);
+        Py_END_ALLOW_THREADS
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    release(b, 2);
     return result;
 }
 
@@ -444,6 +520,9 @@ static PyMethodDef methods[] = {
     {"bounded_step", (PyCFunction)(void (*)(void))py_bounded, METH_FASTCALL,
      "bounded_step(jac, e_p, e_o, q, free, limited, lower, upper, rcond, floor, max_step, "
      "out): Newton steps within the joint ranges."},
+    {"free_directions", (PyCFunction)(void (*)(void))py_free_directions, METH_FASTCALL,
+     "free_directions(jac, rcond, floor, out): projectors onto the joint motions the "
+     "prioritised step leaves free."},
     {"judge", (PyCFunction)(void (*)(void))py_judge, METH_FASTCALL,
      "judge(p_t, r_t, p, r, rows, q, free, previous, best_err, best_q, best_p, best_r, tol_p, "
      "tol_o, e_p, err, e_o, norm_o, done): a Newton iterate judged and remembered."},

@@ -36,6 +36,7 @@ def bounded_step(
     max_step: float,
     out: np.ndarray,
 ) -> None: ...
+def free_directions(jac: np.ndarray, rcond: float, floor: float, out: np.ndarray) -> None: ...
 def judge(
     p_t: np.ndarray,
     r_t: np.ndarray,

@@ -315,18 +315,21 @@ def free_directions(jac: np.ndarray) -> np.ndarray:
     orientation: the redundancy of a boom with more luffing joints than the position
     and the pitch of its last link take (none for a slew and three luffing joints).
 
+    The projector N L N, N onto the null space of the position rows (as
+    :func:`prioritised_step` drops their singular values) and L onto that of the
+    orientation rows in it: ``L`` keeps the position's row space as well, so the free
+    motions are its part in the position's null space. One kernel call
+    (``free_directions`` in boomkit/_newton.c), pose by pose.
+
     Args:
         jac: the endpoint Jacobians (n, 6, nv).
     """
-    jp, jo = jac[:, :3], jac[:, 3:]
-    n = jac.shape[0]
-    scale = np.maximum(np.abs(jp).max(axis=(1, 2), initial=0.0), 1.0)
-    zero = np.zeros((n, 3))
-    _, null, _ = min_norm(jp, zero, POSITION_RCOND * scale)
-    _, left, _ = min_norm(jo @ null, zero, np.full(n, ORIENTATION_FLOOR))
-    # ``left`` keeps the position's row space as well: the free motions are its part in
-    # the position's null space.
-    return null @ left @ null
+    n, _, nv = jac.shape
+    out = np.empty((n, nv, nv))
+    _newton.free_directions(
+        np.ascontiguousarray(jac, dtype=float), POSITION_RCOND, ORIENTATION_FLOOR, out
+    )
+    return out
 
 
 def _clamp(

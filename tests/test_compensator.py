@@ -335,3 +335,30 @@ def test_free_directions_are_the_motions_the_task_leaves(booms, name, free):
         np.testing.assert_allclose(p[k] @ p[k], p[k], atol=1e-12)
         np.testing.assert_allclose(p[k], p[k].T, atol=1e-12)
         np.testing.assert_allclose(jac[k] @ p[k], 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["boom_24m_3r", "boom_36m_4r", "boom_52m_5rz"])
+def test_the_free_directions_kernel_is_the_null_spaces_composed(booms, name):
+    """N L N from boomkit.min_norm's null spaces, to rounding (products in another order)."""
+    from boomkit.compensation import ORIENTATION_FLOOR, POSITION_RCOND, free_directions
+    from boomkit.min_norm import min_norm
+
+    boom = booms[name]
+    engine = boom.engine(CONCRETE)
+    jac = engine.jacobian(engine.evaluate(_random_poses(boom, 20, seed=8)))
+    jp, jo = jac[:, :3], jac[:, 3:]
+    n = jac.shape[0]
+    scale = np.maximum(np.abs(jp).max(axis=(1, 2), initial=0.0), 1.0)
+    _, null, _ = min_norm(jp, np.zeros((n, 3)), POSITION_RCOND * scale)
+    _, left, _ = min_norm(jo @ null, np.zeros((n, 3)), np.full(n, ORIENTATION_FLOOR))
+    np.testing.assert_allclose(free_directions(jac), null @ left @ null, rtol=0, atol=1e-14)
+
+
+def test_the_free_directions_kernel_refuses_a_jacobian_of_another_shape():
+    """Not (n, 6, nv): a ValueError naming the array, no crash."""
+    from boomkit import _newton
+
+    with pytest.raises(ValueError, match="jac"):
+        _newton.free_directions(np.zeros((2, 5, 4)), 1e-10, 1e-3, np.empty((2, 4, 4)))
+    with pytest.raises(ValueError, match="out"):
+        _newton.free_directions(np.zeros((2, 6, 4)), 1e-10, 1e-3, np.empty((2, 4, 3)))
