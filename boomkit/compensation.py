@@ -41,7 +41,6 @@ from boomkit import _newton, arguments
 from boomkit.deflection import Engine, Shape
 from boomkit.errors import ArgumentError, BoomkitError, ImplausibleDeflection
 from boomkit.kinematics import frame_errors, lengths
-from boomkit.min_norm import min_norm
 from boomkit.model import BoomModel, Load
 from boomkit.states import DEFAULT_THEORY, BatchState, check_shapes
 from boomkit.theories import Evaluation
