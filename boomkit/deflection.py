@@ -961,12 +961,13 @@ class Engine:
                     _known(v) for v in (stress.max_stress, stress.max_stress_at, stress.utilisation)
                 )
             links.append(
-                LinkDeflection.trusted(
+                LinkDeflection.of_pose(
+                    loads,
+                    i,
                     name=link.name,
                     joint=link.joint_name,
                     joint_id=link.joint_id,
                     length=spans[k],
-                    load=loads.at(i),
                     stiffness=t.stiffness,
                     tip_rigid=tip_rigid[k],
                     tip_deflected=tip_bent[k],

@@ -416,6 +416,15 @@ class LinkDeflection:
         """A link's deflection of the engine's own arrays: unchecked."""
         return _trusted(cls, fields)  # type: ignore[return-value]
 
+    @classmethod
+    def of_pose(cls, loads: LinkLoads, i: int, **fields: object) -> LinkDeflection:
+        """:meth:`trusted`, its ``load`` pose ``i`` of ``loads``, made when first read.
+
+        A pose's state holds every link's; a control loop or a study of a few poses
+        reads none of their loads (each a :class:`CantileverLoad` of a dozen arrays).
+        """
+        return _trusted(_PoseLinkDeflection, {**fields, "_load_at": (loads, i)})  # type: ignore[return-value]
+
     @property
     def tip_deflection(self) -> np.ndarray:
         """Tip displacement from its rigid position, base frame, in [m], (3,)."""
@@ -434,6 +443,35 @@ class LinkDeflection:
             "max_stress_at": self.max_stress_at,
             "utilisation": self.utilisation,
         }
+
+
+class _LoadAt:
+    """:attr:`LinkDeflection.load` of a pose's link: its loads at the pose, when first read."""
+
+    def __get__(self, obj: LinkDeflection | None, owner: type | None = None) -> CantileverLoad:
+        if obj is None:
+            return self  # type: ignore[return-value]
+        loads, i = obj.__dict__["_load_at"]
+        value: CantileverLoad = loads.at(i)
+        obj.__dict__["load"] = value  # kept: frozen, so not through __setattr__
+        return value
+
+
+class _PoseLinkDeflection(LinkDeflection):
+    """A :class:`LinkDeflection` whose load is read from its pose's loads when first asked."""
+
+    load = _LoadAt()  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        # What it is to its reader: a link's deflection.
+        return "LinkDeflection" + LinkDeflection.__repr__(self)[len(type(self).__qualname__) :]
+
+    def __getstate__(self) -> dict[str, object]:
+        # Pickled with its load, not the loads of its whole batch.
+        state = dict(self.__dict__)
+        state["load"] = self.load
+        state.pop("_load_at", None)
+        return state
 
 
 @dataclass(frozen=True)

@@ -97,3 +97,24 @@ def test_an_evaluations_implausible_poses_are_its_states(boom):
         want = engine.batch_state(ev, False).implausible()
         np.testing.assert_array_equal(engine.implausible(ev), want)
     assert want.dtype == bool
+
+
+def test_a_pose_states_link_loads_are_read_when_asked_and_survive_a_pickle(boom):
+    """Each link's load is its batch's pose load (at), made on first read, kept in pickles."""
+    import pickle
+
+    q = boom.mid_range_pose()
+    pose = boom.pose(q)
+    state = boom.engine().evaluate(q[None], all_frames=True)
+    for k, link in enumerate(pose.links):
+        assert "load" not in link.__dict__
+        want = state.loads[k].at(0)
+        for name in ("q_root", "q_tip", "forces", "force_positions", "moments", "ramps"):
+            np.testing.assert_array_equal(getattr(link.load, name), getattr(want, name))
+        assert link.load is link.load  # made once
+        assert repr(link).startswith("LinkDeflection(name=")
+    fresh = boom.pose(q)
+    again = pickle.loads(pickle.dumps(fresh))
+    for k, link in enumerate(again.links):
+        np.testing.assert_array_equal(link.load.forces, pose.links[k].load.forces)
+        assert "_load_at" not in link.__dict__
