@@ -18,6 +18,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
@@ -919,6 +920,11 @@ class Engine:
         _chain.jacobian(p_e, oMi, *self._jacobian_plan, jac)
         return jac
 
+    @cached_property
+    def _stressed_links(self) -> list[int]:
+        """The links whose stresses are known (their sections' W given), in order."""
+        return [k for k, t in enumerate(self.tables) if stressed(t.link.spec)]
+
     def pose_state(
         self, state: BatchState, i: int, joint_names: tuple[str, ...], frame: str
     ) -> PoseState:
@@ -943,7 +949,7 @@ class Engine:
         )  # fmt: skip
         links = []
         # Every link's stress at once: their spans searched together (the same bits).
-        known_ids = [k for k, t in enumerate(self.tables) if stressed(t.link.spec)]
+        known_ids = self._stressed_links
         stresses = {}
         if known_ids:
             chosen = [
