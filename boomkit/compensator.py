@@ -263,7 +263,7 @@ class Compensator:
             _refuse(engine, last, large)
         elif engine.implausible(last)[0]:
             _refuse(engine, engine.batch_state(last, False), large)
-        if self._limited.size:
+        if self._limited.any():
             # A joint the last command held at its limit, still there, is still held.
             at = (q_c[0] <= self._lower) | (q_c[0] >= self._upper)
             limited[0] |= self._limited & at
@@ -327,7 +327,9 @@ class Compensator:
             converged=bool(met),
             limited=tuple(
                 n for n, hit in zip(self._names, result.limited[0].tolist(), strict=True) if hit
-            ),
+            )
+            if result.limited[0].any()
+            else (),
             orientation_residual=orientation,
         )
         dq = result.dq if correction is None else correction
