@@ -67,17 +67,26 @@ def rigid_statics_us(boom: boomkit.Boom, q: np.ndarray, calls: int = 2000) -> fl
     return best / calls * 1e6
 
 
-def run_loop(call: Callable[[Any], Any], inputs: np.ndarray) -> dict[str, Any]:
+def run_loop(call: Callable[[Any], Any], inputs: np.ndarray, paced: bool = False) -> dict[str, Any]:
     """Each input in turn through ``call``: latencies [µs], steps, convergence.
 
-    The first call is the cold start (no previous answer) and is reported apart.
+    The first call is the cold start (no previous answer) and is reported apart. With
+    ``paced``, each call starts on its 1/RATE tick, the loop sleeping in between as a
+    controller's would (the latency is still the call's alone).
     """
     n = inputs.shape[0]
     latency = np.empty(n)
     steps = np.empty(n, dtype=int)
     converged = np.empty(n, dtype=bool)
     clock = time.perf_counter_ns
+    period = int(1e9 / RATE)
+    tick = clock()
     for k in range(n):
+        if paced:
+            tick += period
+            wait = tick - clock()
+            if wait > 0:
+                time.sleep(wait / 1e9)
         start = clock()
         step = call(inputs[k])
         latency[k] = (clock() - start) / 1000.0
@@ -148,8 +157,12 @@ def measure(
     which: str,
     memory_calls: int = 1000,
     load: boomkit.Load = CONCRETE,
+    paced: bool = False,
 ) -> dict[str, Any]:
-    """One row of the table: the compensator (``which="compensator"``) or the target one."""
+    """One row of the table: the compensator (``which="compensator"``) or the target one.
+
+    ``paced``: the calls on the loop's ticks, sleeping between them (:func:`run_loop`).
+    """
     path = joint_path(centre, amplitude, steps)
     if which == "compensator":
         make: Callable[[], Any] = lambda: boom.compensator(load=load)  # noqa: E731
@@ -157,7 +170,7 @@ def measure(
     else:
         make = lambda: boom.target_compensator(load=load, q_from=path[0])  # noqa: E731
         inputs = boom.engine(load).evaluate(path).endpoint_rigid
-    row = run_loop(make(), inputs)
+    row = run_loop(make(), inputs, paced)
     row["anchor_us"] = rigid_statics_us(boom, path[0])
     mem = make()
     row["retained_b"], row["owned_b"], row["peak_b"] = memory(

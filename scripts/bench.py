@@ -238,6 +238,11 @@ def main() -> int:
             row = measure_loop(loop_boom, centre, amplitude, args.loop_steps, which, 200)
             loops[f"{label}, {size}"] = row
             ratios[f"{label}, 1 kHz loop p99, {size}"] = row["p99_us"] / row["anchor_us"]
+        # Not judged: the same compensator with the loop sleeping to each 1 ms tick, as a
+        # controller's does, which wakes it to caches others have used meanwhile.
+        loops[f"compensator, {size}, paced (sleeping)"] = measure_loop(
+            loop_boom, centre, amplitude, args.loop_steps, "compensator", 200, paced=True
+        )
     results["control loops"] = loops
     results["ratios"] = ratios
     results["boomkit study --method none"] = rows / seconds

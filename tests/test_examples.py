@@ -6,6 +6,7 @@ import os
 import re
 import subprocess
 import sys
+import time
 
 import pytest
 from conftest import ROOT
@@ -137,3 +138,30 @@ def test_the_manual_shows_the_example_and_its_run(name):
     page = (ROOT / "docs" / "examples.md").read_text(encoding="utf-8")
     assert f'--8<-- "{name}.py"' in page
     assert f'--8<-- "{name}.txt"' in page
+
+
+def test_a_paced_control_loop_sleeps_to_its_ticks_and_reports_the_calls():
+    """Paced, the loop's calls start on 1 ms ticks; the row has the unpaced row's form."""
+    sys.path.insert(0, str(EXAMPLES))
+    try:
+        import control_loop
+    finally:
+        sys.path.remove(str(EXAMPLES))
+    import boomkit
+
+    urdf, centre, amplitude = control_loop.BOOMS["24 m"]
+    boom = boomkit.load(ROOT / urdf)
+    starts = []
+    comp = boom.compensator(load=control_loop.CONCRETE)
+
+    def call(q):
+        starts.append(time.perf_counter_ns())
+        return comp(q)
+
+    before = time.perf_counter_ns()
+    row = control_loop.run_loop(call, control_loop.joint_path(centre, amplitude, 20), paced=True)
+    assert row["calls"] == 20 and row["converged"] == 20
+    assert 0 < row["p50_us"] <= row["p99_us"] <= row["max_us"]
+    # Call k waits for its tick, k + 1 periods after the loop began (or later, never sooner).
+    period = 1e9 / control_loop.RATE
+    assert all(t - before >= (k + 1) * period for k, t in enumerate(starts))
