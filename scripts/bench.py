@@ -34,7 +34,7 @@ from control_loop import BOOMS as LOOP_BOOMS  # noqa: E402
 from control_loop import measure as measure_loop  # noqa: E402
 from fe_model import ELEMENTS_PER_LINK, fe_endpoint_displacement  # noqa: E402
 from fe_opensees import opensees_endpoint_displacement  # noqa: E402
-from timing import best, rigid_statics_us  # noqa: E402
+from timing import best, rigid_statics_us, stalls  # noqa: E402
 
 import boomkit  # noqa: E402
 from boomkit.compensation import compensate  # noqa: E402
@@ -232,6 +232,8 @@ def main() -> int:
     # them (each call's latency, the first, cold one apart), each against one
     # rigid-statics call of its own boom measured beside it.
     loops = {}
+    # What the loops' p99 rides on: how often this machine stops a busy loop, and how long.
+    results["stalls"] = stalls(2.0)
     for size, (loop_urdf, centre, amplitude) in LOOP_BOOMS.items():
         loop_boom = boomkit.load(ROOT / loop_urdf)
         for which, label in (("compensator", "compensator"), ("target", "target compensator")):
@@ -312,6 +314,11 @@ def main() -> int:
         print(f"{name:<44} {ratio:>10,.1f}×  target ≤ {limit:,g}× the {anchor}: {met}")
     print()
     print(f"1 kHz loops, {args.loop_steps} cycles of a smooth path (examples/control_loop.py):")
+    found = results["stalls"]
+    print(
+        f"  (this machine stopped a busy loop {found['per_s']:.0f} times a second for more than "
+        f"20 µs: median {found['median_us']:.0f} µs, p90 {found['p90_us']:.0f} µs)"
+    )
     for name, row in loops.items():
         print(
             f"{name:<30} p50 {row['p50_us']:>8,.0f} µs  p99 {row['p99_us']:>8,.0f} µs  "
