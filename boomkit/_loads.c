@@ -607,7 +607,7 @@ done:
 /* euler_block(ei, critical, block, table, out): euler() of loads the loads kernel packed
  * in block (n, width): per link table (l, 3) int64 (at, k, r), its span at column at, then
  * q_root (3), q_tip (3), the k forces (3 k), the k moments (3 k), the r ramps (3 r), the k
- * positions and the r ramp starts (boomkit.statics._Packing). The fields are read as the
+ * positions and the r ramp starts (boomkit.link_loads._Packing). The fields are read as the
  * views of euler() would (the same formula, euler_rows), without making any. */
 static PyObject *euler_block(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;

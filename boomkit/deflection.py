@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from boomkit import _chain, _loads
+from boomkit.drive_forces import DriveForces
 from boomkit.drives import Drives
 from boomkit.errors import PoseError
 from boomkit.kernels import checked
@@ -34,6 +35,7 @@ from boomkit.kinematics import (
     VectorKinematics,
     motion_subspaces,
 )
+from boomkit.link_loads import LinkLoads
 from boomkit.model import BoomModel, Load
 from boomkit.states import (
     BatchState,
@@ -44,8 +46,6 @@ from boomkit.states import (
     measures,
 )
 from boomkit.statics import (
-    DriveForces,
-    LinkLoads,
     LoadCase,
     beam_loads,
     current_spans,

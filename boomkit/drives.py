@@ -2,7 +2,7 @@
 
 The engine (:mod:`boomkit.deflection`) models every flexible link as a cantilever
 clamped at its joint. A joint driven by a ``<cylinder>`` is not clamped: its holding
-torque is carried by the cylinder's axial force (:class:`~boomkit.statics.DriveForces`,
+torque is carried by the cylinder's axial force (:class:`~boomkit.drive_forces.DriveForces`,
 loaded onto both links by :func:`~boomkit.statics.beam_loads`), and the joint turns
 until the cylinder, from its base riding on the bent parent link to its rod end riding
 on the bent child link, is as long as its force leaves it: ℓ₀ − F/K (K = ∞ for a rigid
@@ -24,9 +24,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from boomkit import _drives
+from boomkit.drive_forces import _DEAD_CENTRE, DriveForces, _drive_table, rigid_drive_forces
 from boomkit.errors import LoadError
 from boomkit.states import BatchState, CompliantJoint, CylinderState
-from boomkit.statics import _DEAD_CENTRE, DriveForces, _drive_table, rigid_drive_forces
 
 if TYPE_CHECKING:
     from boomkit.deflection import Engine
@@ -212,7 +212,7 @@ class Drives:
         On a chain, one kernel call (boomkit/_drives.c ``bent``): the attachments carried,
         the base brought into the driven joint's frame through the deflected joints
         (oD_i⁻¹ oD_p), the direction of the chord, and the forces as
-        :func:`~boomkit.statics.drive_forces` with the rigid lengths.
+        :func:`~boomkit.drive_forces.drive_forces` with the rigid lengths.
 
         Args:
             wrench: the joint wrenches (RNEA), (n, joints, 6).

@@ -28,7 +28,7 @@ all their digits to cancellation as the taper vanishes.
 
 A ramp load is c·(ξ − r)₊ per length [N/m per m] from r to the tip: with the linear
 load q_root → q_tip it represents any piecewise-linear distributed load (an own weight
-following a piecewise-linear area, :func:`boomkit.statics.line_load`).
+following a piecewise-linear area, :func:`boomkit.link_loads.line_load`).
 """
 
 from __future__ import annotations

@@ -14,8 +14,8 @@ import numpy as np
 
 from boomkit import _kernels
 from boomkit.beam import BeamStiffness, CantileverLoad
+from boomkit.link_loads import LinkLoads
 from boomkit.model import Load
-from boomkit.statics import LinkLoads
 from boomkit.theories import DEFAULT_THEORY, THEORIES
 
 __all__ = [

@@ -21,11 +21,18 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from boomkit import _drives, _loads
-from boomkit.beam import BeamStiffness, CantileverLoad
+from boomkit import _loads
+from boomkit.beam import BeamStiffness
+from boomkit.drive_forces import (
+    DriveForces,
+    drive_forces,
+    rigid_cylinders,
+    rigid_drive_forces,
+)
 from boomkit.errors import LoadError
 from boomkit.kernels import checked
 from boomkit.kinematics import cross3, motion_subspaces
+from boomkit.link_loads import LinkLoads, _PackedLoads, _Packing, line_load, outboard
 from boomkit.loads import (
     Context,
     ForcePerLength,
@@ -38,7 +45,6 @@ from boomkit.loads import (
 from boomkit.model import BeamSpec, BoomModel, FlexLink, inertia_of
 from boomkit.sections import section_model
 
-checked("_drives")  # built, and from this source
 checked("_loads")  # built, and from this source
 
 __all__ = [
@@ -196,11 +202,6 @@ class _Inputs:
     def drive(self) -> slice:
         """The cylinder forces at their attachments [N]."""
         return slice(6 + 6 * self.children + 3 * self.points, self.size)
-
-
-#: A cylinder whose lever arm about its joint is below this fraction of its length cannot
-#: hold it (a thousandth: a force a hundred times a designed cylinder's).
-_DEAD_CENTRE = 1e-3
 
 
 def _rod_inertia(mass: float, link: FlexLink) -> pin.Inertia:
@@ -385,311 +386,6 @@ class LoadCase:
             gravity = self.__dict__["_gravity"] = np.array(self.model.gravity.linear)
             gravity.flags.writeable = False
         return gravity
-
-
-@dataclass(frozen=True)
-class LinkLoads:
-    """The cantilever loads on one flexible link at n poses, in its beam frame.
-
-    Point forces and moments share their positions (a force moved onto the span axis
-    brings its transfer moment along).
-
-    Attributes:
-        length: current span L [m], (n,).
-        q_root: distributed load per length at x = 0 [N/m], (n, 3).
-        q_tip: distributed load per length at x = L [N/m], (n, 3); linear in between.
-        forces: point forces [N], (n, k, 3).
-        moments: point moments [N·m], (n, k, 3).
-        positions: where they act, in [0, L] [m], (n, k).
-        ramps: ramp loads c·(x − r)₊ per length [N/m²] added to the linear load from
-            their starts r to the tip, (n, r, 3); none by default. With q_root and
-            q_tip they make any piecewise-linear distributed load (the own weight
-            following a tapered area A(x)).
-        ramp_positions: their starts r, in [0, L] [m], (n, r).
-    """
-
-    length: np.ndarray
-    q_root: np.ndarray
-    q_tip: np.ndarray
-    forces: np.ndarray
-    moments: np.ndarray
-    positions: np.ndarray
-    ramps: np.ndarray = None  # type: ignore[assignment]
-    ramp_positions: np.ndarray = None  # type: ignore[assignment]
-
-    def __post_init__(self) -> None:
-        n, k = self.positions.shape
-        if self.ramps is None or self.ramp_positions is None:
-            object.__setattr__(self, "ramps", np.zeros((n, 0, 3)))
-            object.__setattr__(self, "ramp_positions", np.zeros((n, 0)))
-        if (
-            self.length.shape != (n,)
-            or self.q_root.shape != (n, 3)
-            or self.q_tip.shape != (n, 3)
-            or self.forces.shape != (n, k, 3)
-            or self.moments.shape != (n, k, 3)
-        ):
-            raise ValueError(
-                f"LinkLoads: {n} poses and {k} point loads, but length {self.length.shape}, "
-                f"q_root {self.q_root.shape}, q_tip {self.q_tip.shape}, forces "
-                f"{self.forces.shape}, moments {self.moments.shape}"
-            )
-
-    @classmethod
-    def trusted(cls, **fields: np.ndarray) -> LinkLoads:
-        """Loads of the engine's own arrays, shaped by construction: unchecked.
-
-        The constructor's checks are for loads a user builds; ``ramps`` and
-        ``ramp_positions`` must be given.
-        """
-        out = object.__new__(cls)
-        out.__dict__.update(fields)  # frozen: not through __setattr__
-        return out
-
-    def select(self, keep: np.ndarray | slice) -> LinkLoads:
-        """The poses ``keep`` (indices, a mask or a slice) of these loads."""
-        return LinkLoads.trusted(
-            length=self.length[keep],
-            q_root=self.q_root[keep],
-            q_tip=self.q_tip[keep],
-            forces=self.forces[keep],
-            moments=self.moments[keep],
-            positions=self.positions[keep],
-            ramps=self.ramps[keep],
-            ramp_positions=self.ramp_positions[keep],
-        )
-
-    def at(self, i: int) -> CantileverLoad:
-        """The loads of pose ``i`` as a :class:`~boomkit.beam.CantileverLoad`."""
-        return CantileverLoad.trusted(
-            length=float(self.length[i]),
-            q_root=self.q_root[i],
-            q_tip=self.q_tip[i],
-            forces=self.forces[i],
-            force_positions=self.positions[i],
-            moments=self.moments[i],
-            moment_positions=self.positions[i],
-            ramps=self.ramps[i],
-            ramp_positions=self.ramp_positions[i],
-        )
-
-
-def line_load(loads: LinkLoads, x: np.ndarray) -> np.ndarray:
-    """The distributed load per length at sections ``x`` (n, s) [m]: (n, s, 3) [N/m]."""
-    f = (x / loads.length[:, None])[..., None]
-    q = loads.q_root[:, None] + (loads.q_tip - loads.q_root)[:, None] * f
-    if loads.ramps.shape[1]:
-        lever = np.maximum(x[..., None] - loads.ramp_positions[:, None], 0.0)  # (n, s, r)
-        q = q + np.einsum("nsr,nri->nsi", lever, loads.ramps)
-    return q
-
-
-def outboard(loads: LinkLoads, x: np.ndarray, points: bool = True) -> np.ndarray:
-    """The resultant of the loads outboard of sections ``x`` (n, s) [m]: (n, s, 3) [N].
-
-    The distributed load from x to the tip (ramps included) and, with ``points``, the
-    point forces beyond x.
-    """
-    L = loads.length[:, None, None]
-    x3 = x[..., None]
-    dq = loads.q_tip - loads.q_root
-    out = loads.q_root[:, None] * (L - x3) + dq[:, None] * (L * L - x3 * x3) / (2.0 * L)
-    if loads.ramps.shape[1]:
-        # A ramp c·(ξ − r)₊ carries c [(L − r)² − (max(x, r) − r)²]/2 beyond x.
-        r = loads.ramp_positions[:, None]
-        inner = np.maximum(x[..., None] - r, 0.0)
-        share = ((L[..., 0, None] - r) ** 2 - inner * inner) / 2.0  # (n, s, r)
-        out = out + np.einsum("nsr,nri->nsi", share, loads.ramps)
-    if points:
-        beyond = (loads.positions[:, None, :] > x3).astype(float)
-        out = out + np.einsum("nsk,nki->nsi", beyond, loads.forces)
-    return out
-
-
-@dataclass(frozen=True)
-class DriveForces:
-    """What the joints' drives carry at n poses: cylinder forces, compliant torques.
-
-    A cylinder pushes its rod end B with F·d and its base A with −F·d, d the unit vector
-    from A to B and F its axial force, compression positive. Holding the driven joint's
-    subtree, F·d·(a × (B − J)) = τ, the joint's holding torque (a its axis, J its
-    origin): F = τ / (dℓ/dθ), the lever arm dℓ/dθ = d·(a × (B − J)) being the rate at
-    which the cylinder lengthens as the joint turns. The pin then carries the rest of the
-    joint's wrench: forces, and moments normal to the joint axis (which a cylinder
-    cannot carry), but none about it.
-
-    Attributes:
-        force: each cylinder's axial force F [N], compression positive, (n, m).
-        direction: its direction d in the driven joint's frame, (n, m, 3).
-        rod: its rod end B in the driven joint's frame [m], (n, m, 3) (on the bent
-            link in second order).
-        lever: dℓ/dθ [m], (n, m).
-        wrench: its wrench on the driven joint's subtree about the joint origin, joint
-            frame, (force [N], moment [N·m]), (n, m, 6).
-        torque: each compliant joint's holding torque [N·m] ([N] if prismatic), (n, mc).
-        rigid_length: each cylinder's length on the rigid boom [m], (n, m).
-        dead: where a cylinder is at dead centre (no lever arm: it cannot hold its
-            joint), (n, m) bool; its force there is a placeholder zero and its pose is
-            refused (:attr:`boomkit.states.BatchState.dead_centre`).
-    """
-
-    force: np.ndarray
-    direction: np.ndarray
-    rod: np.ndarray
-    lever: np.ndarray
-    wrench: np.ndarray
-    torque: np.ndarray
-    rigid_length: np.ndarray
-    dead: np.ndarray
-
-
-def _drive_table(case: LoadCase) -> _DriveTable:
-    """What the drive kernels read of ``case`` (worked out once, kept on the case)."""
-    table = case.__dict__.get("_drive_table")
-    if table is None:
-        table = case.__dict__["_drive_table"] = _DriveTable(case)
-    return table
-
-
-class _DriveTable:
-    """The drives' constants as the kernels (boomkit/_drives.c) read them."""
-
-    def __init__(self, case: LoadCase) -> None:
-        cylinders, compliances = case.cylinders, case.compliances
-        self.m, self.mc = len(cylinders), len(compliances)
-        self.axes = np.ascontiguousarray(case.cylinder_axes, dtype=float)
-        self.joints = np.array([c.joint_id for c in cylinders], dtype=np.int64)
-        self.parents = np.array([c.parent_joint for c in cylinders], dtype=np.int64)
-        self.compliant = np.array([c.joint_id for c in compliances], dtype=np.int64)
-        self.subspaces = np.ascontiguousarray(case.compliance_subspaces, dtype=float)
-        #: The rod ends (in the driven joints' frames) and bases (in their parents'), (2, m, 3).
-        self.fixed = np.array(
-            [
-                np.array([c.child_point for c in cylinders], dtype=float).reshape(-1, 3),
-                np.array([c.parent_point for c in cylinders], dtype=float).reshape(-1, 3),
-            ]
-        )
-
-    def outputs(self, n: int) -> tuple[np.ndarray, ...]:
-        """Empty force, lever (n, m), held (n, m, 6), torque (n, mc), dead (n, m) bool."""
-        m = self.m
-        return (
-            np.empty((n, m)),
-            np.empty((n, m)),
-            np.empty((n, m, 6)),
-            np.empty((n, self.mc)),
-            np.empty((n, m), dtype=bool),
-        )
-
-    def forces(
-        self, direction: np.ndarray, rod: np.ndarray, length: np.ndarray, out: tuple
-    ) -> DriveForces:
-        """The :class:`DriveForces` of the geometry and the kernel's outputs ``out``."""
-        force, lever, held, torque, dead = out
-        drives = object.__new__(DriveForces)
-        # Frozen, and shaped by construction: filled without __init__'s eight __setattr__s.
-        drives.__dict__.update(
-            force=force,
-            direction=direction,
-            rod=rod,
-            lever=lever,
-            wrench=held,
-            torque=torque,
-            rigid_length=length,
-            dead=dead,
-        )
-        return drives
-
-
-def drive_forces(
-    case: LoadCase,
-    wrench: np.ndarray,
-    direction: np.ndarray,
-    rod: np.ndarray,
-    rigid_length: np.ndarray,
-) -> DriveForces:
-    """The drives' forces from the joint wrenches and the cylinders' geometry.
-
-    For every cylinder (axis a, rod end B, direction d) the lever arm is
-    d · (a × B) [m] and F = (a · n_j) / lever, n_j the moment of its joint's wrench; it
-    pushes its joint's subtree with (F d, B × F d). A compliant joint holds S · w, S its
-    motion subspace and w its joint's wrench. One kernel call (boomkit/_drives.c
-    ``forces``) for every pose.
-
-    Args:
-        case: the load case.
-        wrench: the wrench each joint transmits to its subtree, joint frame, (n,
-            njoints, 6), from RNEA.
-        direction: each cylinder's unit direction (base to rod end) in its joint's frame,
-            (n, m, 3).
-        rod: its rod end in that frame [m], (n, m, 3).
-        rigid_length: its length on the rigid boom [m], (n, m) (carried along).
-
-    A cylinder with no lever arm at a pose (|lever| < 1e-3 of its length, or NaN: it
-    points through its joint) carries a placeholder zero force there and is flagged in
-    :attr:`DriveForces.dead`: the pose is refused, not the batch.
-    """
-    table = _drive_table(case)
-    direction = np.ascontiguousarray(direction, dtype=float)
-    rod = np.ascontiguousarray(rod, dtype=float)
-    rigid_length = np.ascontiguousarray(rigid_length, dtype=float)
-    out = table.outputs(wrench.shape[0])
-    _drives.forces(
-        np.ascontiguousarray(wrench, dtype=float),
-        table.axes,
-        table.joints,
-        table.compliant,
-        table.subspaces,
-        _DEAD_CENTRE,
-        direction,
-        rod,
-        rigid_length,
-        *out,
-    )
-    return table.forces(direction, rod, rigid_length, out)
-
-
-def rigid_drive_forces(case: LoadCase, liMi: np.ndarray, wrench: np.ndarray) -> DriveForces:
-    """:func:`drive_forces` with the cylinders on the rigid geometry ``liMi``.
-
-    :func:`rigid_cylinders` and :func:`drive_forces` in one kernel call
-    (boomkit/_drives.c ``rigid``).
-    """
-    table = _drive_table(case)
-    n, m = wrench.shape[0], table.m
-    direction, rod, length = np.empty((n, m, 3)), np.empty((n, m, 3)), np.empty((n, m))
-    out = table.outputs(n)
-    _drives.rigid(
-        np.ascontiguousarray(wrench, dtype=float),
-        table.axes,
-        table.joints,
-        table.compliant,
-        table.subspaces,
-        _DEAD_CENTRE,
-        np.ascontiguousarray(liMi, dtype=float),
-        table.fixed,
-        direction,
-        rod,
-        length,
-        *out,
-    )
-    return table.forces(direction, rod, length, out)
-
-
-def rigid_cylinders(case: LoadCase, liMi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Each cylinder's direction in its joint's frame (n, m, 3) and length [m] (n, m), rigid.
-
-    The chord from the base A (parent joint's frame) to the rod end B placed by the
-    driven joint's liMi = (R, t): c = R B + t − A, ℓ = |c|, d = Rᵀ c / ℓ (one kernel
-    call, boomkit/_drives.c ``cylinders``).
-    """
-    table = _drive_table(case)
-    n = liMi.shape[0]
-    direction, length = np.empty((n, table.m, 3)), np.empty((n, table.m))
-    _drives.cylinders(
-        np.ascontiguousarray(liMi, dtype=float), table.joints, table.fixed, direction, length
-    )
-    return direction, length
 
 
 #: The critical total weight of a uniform cantilever column is this many EI/L².
@@ -919,98 +615,6 @@ class _Tabulated:
                 loads.ramps.reshape(size, -1),
             ],
             axis=1,
-        )
-
-
-class _Packing:
-    """Where a fixed-geometry link's loads sit in a row of the loads kernel's block.
-
-    From ``at``: the span, the packed loads (q_root, q_tip, the k forces, the k moments,
-    the r ramps: what its influence matrix takes), the k positions, the r ramp starts.
-    """
-
-    def __init__(self, at: int, k: int, r: int) -> None:
-        self.at, self.k, self.r = at, k, r
-        #: Where the packed loads start and how many there are.
-        self.packed = (at + 1, 6 + 6 * k + 3 * r)
-        edges = np.cumsum([at, 1, 3, 3, 3 * k, 3 * k, 3 * r, k, r]).tolist()
-        names = ("length", "q_root", "q_tip", "forces", "moments", "ramps", "positions")
-        shapes = {"forces": (k, 3), "moments": (k, 3), "ramps": (r, 3)}
-        self.columns: dict[str, tuple[int | slice, tuple[int, ...] | None]] = {
-            name: (slice(a, b), shapes.get(name))
-            for name, a, b in zip((*names, "ramp_positions"), edges[:-1], edges[1:], strict=True)
-        }
-        self.columns["length"] = (at, None)
-
-    def view(self, name: str, block: np.ndarray) -> np.ndarray:
-        """The field ``name`` of the loads in ``block`` (n, width): a view of it."""
-        columns, shape = self.columns[name]
-        out = block[:, columns]
-        return out if shape is None else out.reshape(block.shape[0], *shape)
-
-
-class _View:
-    """A field of kernel-built loads (:class:`_PackedLoads`): its view, made when first read."""
-
-    def __set_name__(self, owner: type, name: str) -> None:
-        self.name = name
-
-    def __get__(self, obj: LinkLoads | None, owner: type | None = None) -> np.ndarray:
-        if obj is None:
-            return self  # type: ignore[return-value]
-        packed = obj.__dict__.get("_packed")
-        if packed is None:
-            raise AttributeError(self.name)
-        value = obj.__dict__[self.name] = packed[1].view(self.name, packed[0])
-        return value
-
-
-class _PackedLoads(LinkLoads):
-    """A fixed-geometry link's loads as the kernel wrote them, in one block of all links.
-
-    Its fields are views of the block, each made when first read (and kept): a solver's
-    iterates, of which only the responses are read (straight from the block, see
-    ``_packed``), make none. Otherwise a :class:`LinkLoads`: ``dataclasses.replace``
-    gives one holding its own fields, :meth:`LinkLoads.select` a plain one.
-    """
-
-    length = _View()  # type: ignore[assignment]
-    q_root = _View()  # type: ignore[assignment]
-    q_tip = _View()  # type: ignore[assignment]
-    forces = _View()  # type: ignore[assignment]
-    moments = _View()  # type: ignore[assignment]
-    positions = _View()  # type: ignore[assignment]
-    ramps = _View()  # type: ignore[assignment]
-    ramp_positions = _View()  # type: ignore[assignment]
-
-    def at(self, i: int) -> CantileverLoad:
-        """:meth:`LinkLoads.at` read from the block's row ``i``: the same numbers.
-
-        No view of the whole block is made (a single pose's state reads every link's).
-        """
-        packed = self.__dict__.get("_packed")
-        if packed is None:
-            return super().at(i)
-        block, packing = packed
-        row = block[i]
-        k, r = packing.k, packing.r
-        c = packing.columns
-
-        def field(name: str, shape: tuple[int, ...] | None) -> np.ndarray:
-            part = row[c[name][0]]
-            return part if shape is None else part.reshape(shape)
-
-        positions = field("positions", None)
-        return CantileverLoad.trusted(
-            length=float(row[packing.at]),
-            q_root=field("q_root", None),
-            q_tip=field("q_tip", None),
-            forces=field("forces", (k, 3)),
-            force_positions=positions,
-            moments=field("moments", (k, 3)),
-            moment_positions=positions,
-            ramps=field("ramps", (r, 3)),
-            ramp_positions=field("ramp_positions", None),
         )
 
 

@@ -46,8 +46,8 @@ from boomkit.beam import (
     force_polynomials,
     outboard_sums,
 )
+from boomkit.link_loads import LinkLoads
 from boomkit.model import BeamSpec, FlexLink
-from boomkit.statics import LinkLoads
 
 if TYPE_CHECKING:
     from boomkit.deflection import Engine

@@ -18,8 +18,8 @@ from test_drives import COMPLIANT, MIXED, boom_urdf
 
 import boomkit
 from boomkit import _chain, _drives
+from boomkit.drive_forces import _DEAD_CENTRE, _drive_table, drive_forces, rigid_cylinders
 from boomkit.drives import LOST, TURN
-from boomkit.statics import _DEAD_CENTRE, _drive_table, drive_forces, rigid_cylinders
 
 #: The bundled booms with drives (one cylinder on the turret, compliant joints), and
 #: test_drives' boom whose cylinders ride on bending links at both ends (three, or two
