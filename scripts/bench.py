@@ -321,7 +321,7 @@ def main() -> int:
     )
     for name, row in loops.items():
         print(
-            f"{name:<30} p50 {row['p50_us']:>8,.0f} µs  p99 {row['p99_us']:>8,.0f} µs  "
+            f"{name:<36} p50 {row['p50_us']:>8,.0f} µs  p99 {row['p99_us']:>8,.0f} µs  "
             f"max {row['max_us']:>8,.0f} µs  ({row['p50_us'] / row['anchor_us']:,.0f}× / "
             f"{row['p99_us'] / row['anchor_us']:,.0f}× / {row['max_us'] / row['anchor_us']:,.0f}× "
             f"{row['anchor_us']:.2f} µs); {row['mean_steps']:.2f} steps a call, "
