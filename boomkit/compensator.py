@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from boomkit import arguments
+from boomkit import _newton, arguments
 from boomkit.compensation import (
     MAX_ITERATIONS,
     ORIENTATION_TOL,
@@ -46,6 +46,8 @@ if TYPE_CHECKING:
 
 __all__ = ["CONTROL_METHODS", "Compensator", "ControlStep", "TargetCompensator"]
 
+#: The one pose a compensator's arrays hold, as row indices.
+_ROW = np.zeros(1, dtype=np.int64)
 #: The methods of :class:`Compensator`: Newton to the target, or the paper's one shot.
 CONTROL_METHODS = ("exact", "paper")
 
@@ -98,6 +100,29 @@ class ControlStep:
                 None if math.isnan(self.orientation_residual) else self.orientation_residual
             ),
         }
+
+
+class _Judged:
+    """A compensator's buffers for judging its warm start (``judge`` in boomkit/_newton.c).
+
+    One pose's: its errors, whether it is done, and the judge's memory of the nearest
+    iterate, which a start alone does not need but the kernel writes. Reused call after
+    call; nothing of them outlives the call.
+    """
+
+    def __init__(self, nv: int) -> None:
+        self.free = np.ones((1, nv), dtype=bool)
+        self.previous, self.best_err = np.empty(1), np.empty(1)
+        self.best_q, self.best_p, self.best_r = (
+            np.empty((1, nv)),
+            np.empty((1, 3)),
+            np.empty((1, 3, 3)),
+        )
+        self.e_p, self.err = np.empty((1, 3)), np.empty(1)
+        self.e_o, self.norm_o = np.empty((1, 3)), np.empty(1)
+        self.done = np.empty(1, dtype=bool)
+        #: The steps of an answer that is its start.
+        self.no_steps = np.zeros(1, dtype=np.int64)
 
 
 def _refuse(engine: Engine, state: BatchState, allow_large_deflection: bool) -> None:
@@ -200,6 +225,7 @@ class Compensator:
         self._limited = np.zeros(0, dtype=bool)
         # Whether the task leaves joint motions free (None: not known before an answer).
         self._redundant: bool | None = None
+        self._judged = _Judged(nv)
         self.last = None
 
     def __call__(self, q_desired: object) -> ControlStep:
@@ -248,14 +274,35 @@ class Compensator:
             # Its deflected chain is what Newton reads; a state of it only if it is the
             # answer (exact_newton makes it).
             state = engine.evaluation(q_0, skip_implausible=not large)
-        free = np.ones(q_t.shape, dtype=bool)
         limited = np.zeros(q_t.shape, dtype=bool)
-        # The answer as evaluated: only its deflected chain is read here, and a state of
-        # it is made only to name why it is refused.
-        q_c, steps, p_c, r_c, last = exact_newton(
-            engine, p_t, r_t, q_0, state, None, free, limited, self.max_steps,
-            as_evaluation=True,
-        )  # fmt: skip
+        errors = None
+        last: BatchState | Evaluation | None
+        if isinstance(state, Evaluation):
+            # The warm start judged as exact_newton judges its first iterate (the same
+            # kernel, into this compensator's own buffers, nothing kept of them past
+            # the call): where it meets the tolerances (as a rule, along a smooth path)
+            # it is the answer, with those errors, and Newton is not entered.
+            p_d, r_d, _ = engine.deflected_endpoint(state)
+            j = self._judged
+            j.previous.fill(np.inf)
+            j.best_err.fill(np.inf)
+            _newton.judge(
+                np.ascontiguousarray(p_t), np.ascontiguousarray(r_t), np.ascontiguousarray(p_d),
+                np.ascontiguousarray(r_d), _ROW, q_0, j.free, j.previous, j.best_err, j.best_q,
+                j.best_p, j.best_r, POSITION_TOL, ORIENTATION_TOL, j.e_p, j.err, j.e_o,
+                j.norm_o, j.done,
+            )  # fmt: skip
+            if j.done[0]:
+                errors = (j.e_p, j.err, j.e_o, j.norm_o)
+        if errors is not None:
+            q_c, steps, p_c, r_c, last = q_0, j.no_steps, p_d, r_d, state
+        else:
+            # The answer as evaluated: only its deflected chain is read here, and a
+            # state of it is made only to name why it is refused.
+            q_c, steps, p_c, r_c, last = exact_newton(
+                engine, p_t, r_t, q_0, state, None, np.ones(q_t.shape, dtype=bool), limited,
+                self.max_steps, as_evaluation=True,
+            )  # fmt: skip
         if last is None:
             last = engine.evaluation(q_c, skip_implausible=not large)
         # The answer's deflection is checked as compensate checks the target's.
@@ -268,7 +315,8 @@ class Compensator:
             at = (q_c[0] <= self._lower) | (q_c[0] >= self._upper)
             limited[0] |= self._limited & at
         # The answer's errors, read by its result and by the refinement alike.
-        errors = frame_errors(p_t, r_t, p_c, r_c)
+        if errors is None:
+            errors = frame_errors(p_t, r_t, p_c, r_c)
         result = compensation_result(
             "exact", q_t, p_t, r_t, q_c, p_c, r_c, steps, limited, errors=errors
         )
