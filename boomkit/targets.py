@@ -49,7 +49,7 @@ from boomkit.errors import BoomkitError, FileError
 from boomkit.files import read_table, table_numbers
 from boomkit.kernels import checked
 from boomkit.loads import Load, file_load_columns, study_columns
-from boomkit.states import check_shapes
+from boomkit.states import _trusted, check_shapes
 
 checked("_targets")  # built, and from this source
 
@@ -209,10 +209,18 @@ class Solution:
             },
         )
 
+    @classmethod
+    def trusted(cls, **fields: np.ndarray) -> Solution:
+        """A solution of the solver's own arrays, every field given: unchecked."""
+        return _trusted(cls, fields)  # type: ignore[return-value]
+
     def select(self, keep: np.ndarray | slice | list[int]) -> Solution:
         """The targets ``keep`` (indices or a mask)."""
-        return Solution(**{name: getattr(self, name)[keep] for name in self.__dataclass_fields__})
+        return Solution.trusted(**{name: getattr(self, name)[keep] for name in _FIELDS})
 
+
+#: The fields of a :class:`Solution`, in order.
+_FIELDS = tuple(Solution.__dataclass_fields__)
 
 #: The solver's constants as the kernels read them (boomkit/_targets.c's settings).
 _SETTINGS = np.array(
@@ -256,14 +264,26 @@ class _Chains:
         self.lower = np.ascontiguousarray(engine.boom.lower, dtype=float)
         self.upper = np.ascontiguousarray(engine.boom.upper, dtype=float)
         self.weights = default_weights(self.lower, self.upper)
+        #: The last :meth:`at`'s iterates (their bytes and which are bent) and answer.
+        self._last: tuple[tuple[bytes, bytes | bool], tuple[np.ndarray, int, np.ndarray]] | None = (
+            None
+        )
 
     def at(self, q: np.ndarray, bent: np.ndarray | bool) -> tuple[np.ndarray, int, np.ndarray]:
         """The frames (k, f, 4, 4), the endpoint's index among them, the Jacobians (k, 6, nv).
+
+        The last call's answer is kept: a solve that starts where the last one ended (the
+        next sample of a path, the next cycle of a control loop) finds its first
+        iterates' chains already evaluated, the same bits.
 
         Args:
             q: the iterates, (k, nv), C-contiguous.
             bent: which of them are on the deflected boom, (k,), or whether all are.
         """
+        key = (q.tobytes(), bent if isinstance(bent, bool) else bent.tobytes())
+        last = self._last
+        if last is not None and last[0] == key:
+            return last[1]
         engine = self.engine
         mask = None
         if not isinstance(bent, bool):
@@ -284,7 +304,9 @@ class _Chains:
                 frames = np.where(mine, oMf_d, oMf_r)
                 placements = np.where(mine, oD, ev.oMi)
         end = engine.frame_id if frames.shape[1] > 1 else 0
-        return frames, end, engine.chain_jacobian(frames[:, end, :3, 3], placements)
+        out = frames, end, engine.chain_jacobian(frames[:, end, :3, 3], placements)
+        self._last = (key, out)
+        return out
 
 
 #: Each engine's :class:`_Chains`, made at its first solve.
@@ -683,15 +705,20 @@ def follow(
     if on_sample is not None:
         on_sample(0, bent, rigid)
     reason = ""
+    # Each sample a batch of two rows, the deflected boom's then the rigid one's: their
+    # targets, pitches and flags made once, and each sample's answers the next one's start.
+    pairs = np.repeat(position, 2, axis=0)
+    pair_pitch = None if pitch is None else np.repeat(pitch, 2)
+    flags = np.array([True, False])
+    previous = np.stack([bent.q[0], rigid.q[0]])
     for k in range(1, k_all):
-        previous = np.stack([bents[-1].q[0], rigids[-1].q[0]])
         sol = solve(
             engine,
-            np.repeat(position[k : k + 1], 2, axis=0),
+            pairs[2 * k : 2 * k + 2],
             previous,
             previous,
-            None if pitch is None else np.repeat(pitch[k : k + 1], 2),
-            np.array([True, False]),
+            None if pair_pitch is None else pair_pitch[2 * k : 2 * k + 2],
+            flags,
             weights,
         )
         b, r = sol.select(slice(0, 1)), sol.select(slice(1, 2))
@@ -710,6 +737,7 @@ def follow(
             break
         bents.append(b)
         rigids.append(r)
+        previous = sol.q
         if on_sample is not None:
             on_sample(k, b, r)
     return stack(bents), stack(rigids), reason
@@ -728,11 +756,8 @@ def _miss_reason(k: int, sol: Solution, position: np.ndarray) -> str:
 
 def stack(parts: list[Solution]) -> Solution:
     """The solutions ``parts`` one after another."""
-    return Solution(
-        **{
-            name: np.concatenate([getattr(p, name) for p in parts])
-            for name in Solution.__dataclass_fields__
-        }
+    return Solution.trusted(
+        **{name: np.concatenate([getattr(p, name) for p in parts]) for name in _FIELDS}
     )
 
 
