@@ -7,7 +7,7 @@
  * lm_iteration: one iteration of the least-squares phase: the merit, the damping, the
  *       step accepted or undone, the next rows to evaluate;
  * polish: one step of least W-norm on the task alone;
- * errors: the position and pitch errors and whether the task is met;
+ * errors: the position and pitch errors, whether the task is met, the joints on a limit;
  * frame: rigid endpoint frames from the joint placements;
  * lm_step, task_step: the two steps alone (what the iterations solve).
  *
@@ -408,9 +408,9 @@ done:
  * int64, updated. A row whose merit |e/L|^2 + eta2 |q - q_ref|^2_W is worse than its last
  * goes back to its last pose, damped more; a better one is damped less and steps (the
  * Levenberg-Marquardt step, held joints out, at most MAX_STEP, within the ranges). Written
- * next (k,) int64: the rows to evaluate next, those that stepped and then those undone,
- * each in the order of rows; returns their count. A row stops when its step moves no
- * joint more than STEP_TOL or its damping reaches DAMPING_MAX.
+ * next (k,) int64: the rows to evaluate next, those that stepped or were undone, in the
+ * order of rows (all of them, in order, when count is k); returns their count. A row stops
+ * when its step moves no joint more than STEP_TOL or its damping reaches DAMPING_MAX.
  *
  * Each row's task at the pose just evaluated is written at its target's row of e (n, m),
  * a (n, m, nv), endpoint (n, 3) and now (n,) (as task writes them), and final (n,) bool
@@ -428,7 +428,6 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
     memset(b, 0, sizeof b);
     memset(c.bufs, 0, sizeof c.bufs);
     PyObject *result = NULL;
-    unsigned char *worse = NULL;
     if (take(args[12], &b[4], 0, 0, -1, "w") < 0) goto done;
     const Py_ssize_t nv = ITEMS(b[4]);
     if (check_nv(nv) < 0 || take(args[13], &b[5], 0, 1, -1, "damping") < 0) goto done;
@@ -446,11 +445,6 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
         take(args[22], &b[14], 0, 1, 3 * n, "endpoint") < 0 ||
         take(args[23], &b[15], 0, 1, n, "now") < 0 || take_flags(args[24], &b[16], 1, n, "final") < 0)
         goto done;
-    worse = PyMem_Malloc(c.k ? (size_t)c.k : 1);
-    if (!worse) {
-        PyErr_NoMemory();
-        goto done;
-    }
     Py_ssize_t count = 0;
     {
         const long long *rows = L(b[0]);
@@ -487,11 +481,12 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
             }
             const double now = ee + s[S_ETA2] * oo;
             iterations[g] += 1;
-            worse[i] = now > merit[g];
-            if (worse[i]) {
-                /* Undone and retried more damped; its start is evaluated again. */
+            if (now > merit[g]) {
+                /* Undone and retried more damped (its start evaluated again), unless
+                 * damped so much that it is stationary. */
                 memcpy(qg, q_prev + nvi * g, nvi * sizeof(double));
                 damping[g] *= s[S_DAMPING_UP];
+                if (damping[g] < s[S_DAMPING_MAX]) next[count++] = g;
                 continue;
             }
             const double d = damping[g] / s[S_DAMPING_DOWN];
@@ -519,29 +514,27 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
                 final[g] = 1;
             }
         }
-        for (Py_ssize_t i = 0; i < c.k; i++)
-            if (worse[i] && damping[rows[i]] < s[S_DAMPING_MAX]) next[count++] = rows[i];
         Py_END_ALLOW_THREADS
     }
     result = PyLong_FromSsize_t(count);
 done:
-    PyMem_Free(worse);
     release(c.bufs, 8);
     release(b, 17);
     return result;
 }
 
-/* polish(e, a, rows, q, w, lower, upper, iterations, length, settings, next) -> count
+/* polish(e, a, rows, q, w, lower, upper, iterations, length, settings, near, next) -> count
  *
  * One step of the task-only phase for the rows (k,) int64 of n targets whose task e (n, m)
- * is not met: the step of least W-norm meeting a (n, m, nv) dq = e, held joints out,
- * clipped to the ranges; q (n, nv) and iterations (n,) int64 updated. Written next (k,)
- * int64: the rows stepped, in order; returns their count. A row whose step is not finite
- * (a task no free joint can move) stops where it is. */
+ * is not met and within near of it (|e| < near, the task's whole error [m]; inf: every
+ * row): the step of least W-norm meeting a (n, m, nv) dq = e, held joints out, clipped to
+ * the ranges; q (n, nv) and iterations (n,) int64 updated. Written next (k,) int64: the
+ * rows stepped, in order; returns their count. A row whose step is not finite (a task no
+ * free joint can move) stops where it is. */
 static PyObject *py_polish(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 11) {
-        PyErr_SetString(PyExc_TypeError, "polish takes 11 arguments");
+    if (nargs != 12) {
+        PyErr_SetString(PyExc_TypeError, "polish takes 12 arguments");
         return NULL;
     }
     Buf b[10]; /* e, a, rows, q, w, lower, upper, iterations, settings, next */
@@ -549,6 +542,8 @@ static PyObject *py_polish(PyObject *self, PyObject *const *args, Py_ssize_t nar
     PyObject *result = NULL;
     const double length = PyFloat_AsDouble(args[8]);
     if (length == -1.0 && PyErr_Occurred()) return NULL;
+    const double near = PyFloat_AsDouble(args[10]);
+    if (near == -1.0 && PyErr_Occurred()) return NULL;
     if (take(args[4], &b[4], 0, 0, -1, "w") < 0) goto done;
     const Py_ssize_t nv = ITEMS(b[4]);
     if (check_nv(nv) < 0 || take(args[7], &b[7], 1, 1, -1, "iterations") < 0) goto done;
@@ -559,7 +554,7 @@ static PyObject *py_polish(PyObject *self, PyObject *const *args, Py_ssize_t nar
         take(args[3], &b[3], 0, 1, n * nv, "q") < 0 ||
         take(args[5], &b[5], 0, 0, nv, "lower") < 0 ||
         take(args[6], &b[6], 0, 0, nv, "upper") < 0 || take_settings(args[9], &b[8]) < 0 ||
-        take(args[10], &b[9], 1, 1, ITEMS(b[2]), "next") < 0)
+        take(args[11], &b[9], 1, 1, ITEMS(b[2]), "next") < 0)
         goto done;
     if (!(length > 0.0)) {
         PyErr_SetString(PyExc_ValueError, "length: expected a length > 0 [m]");
@@ -581,6 +576,9 @@ static PyObject *py_polish(PyObject *self, PyObject *const *args, Py_ssize_t nar
             double *qg = q + nvi * g, dq[MAXNV], position, pitch;
             unsigned char held[MAXNV];
             if (met_row(eg, mi, length, s, &position, &pitch)) continue;
+            double ee = 0.0;
+            for (int r = 0; r < mi; r++) ee += eg[r] * eg[r];
+            if (!(sqrt(ee) < near)) continue;
             task_solve(ag, eg, mi, nvi, w, NULL, dq);
             if (held_joints(qg, dq, lower, upper, nvi, s[S_AT_LIMIT], held))
                 task_solve(ag, eg, mi, nvi, w, held, dq);
@@ -599,26 +597,31 @@ done:
     return result;
 }
 
-/* errors(e, length, settings, position, pitch, met): e (n, m); written position (n,)
- * |e[:3]| [m], pitch (n,) |e[3]| / length [rad] (0 without a pitch task) and met (n,)
- * bool: both within the tolerances. */
+/* errors(e, q, lower, upper, length, settings, position, pitch, met, at_limit): e (n, m),
+ * q (n, nv), lower, upper (nv,); written position (n,) |e[:3]| [m], pitch (n,) |e[3]| /
+ * length [rad] (0 without a pitch task), met (n,) bool: both within the tolerances, and
+ * at_limit (n, nv) bool: the joints within AT_LIMIT of a limit. */
 static PyObject *py_errors(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 6) {
-        PyErr_SetString(PyExc_TypeError, "errors takes 6 arguments");
+    if (nargs != 10) {
+        PyErr_SetString(PyExc_TypeError, "errors takes 10 arguments");
         return NULL;
     }
-    Buf b[5]; /* e, settings, position, pitch, met */
+    Buf b[9]; /* e, settings, position, pitch, met, q, lower, upper, at_limit */
     memset(b, 0, sizeof b);
     PyObject *result = NULL;
-    const double length = PyFloat_AsDouble(args[1]);
+    const double length = PyFloat_AsDouble(args[4]);
     if (length == -1.0 && PyErr_Occurred()) return NULL;
-    if (take(args[3], &b[2], 0, 1, -1, "position") < 0) goto done;
+    if (take(args[6], &b[2], 0, 1, -1, "position") < 0) goto done;
     const Py_ssize_t n = ITEMS(b[2]);
     Py_ssize_t m;
-    if (take(args[0], &b[0], 0, 0, -1, "e") < 0 || task_rows(&b[0], n, &m) < 0 ||
-        take_settings(args[2], &b[1]) < 0 || take(args[4], &b[3], 0, 1, n, "pitch") < 0 ||
-        take_flags(args[5], &b[4], 1, n, "met") < 0)
+    if (take(args[2], &b[6], 0, 0, -1, "lower") < 0) goto done;
+    const Py_ssize_t nv = ITEMS(b[6]);
+    if (check_nv(nv) < 0 || take(args[0], &b[0], 0, 0, -1, "e") < 0 ||
+        task_rows(&b[0], n, &m) < 0 || take(args[1], &b[5], 0, 0, n * nv, "q") < 0 ||
+        take(args[3], &b[7], 0, 0, nv, "upper") < 0 || take_settings(args[5], &b[1]) < 0 ||
+        take(args[7], &b[3], 0, 1, n, "pitch") < 0 || take_flags(args[8], &b[4], 1, n, "met") < 0 ||
+        take_flags(args[9], &b[8], 1, n * nv, "at_limit") < 0)
         goto done;
     if (!(length > 0.0)) {
         PyErr_SetString(PyExc_ValueError, "length: expected a length > 0 [m]");
@@ -627,15 +630,22 @@ static PyObject *py_errors(PyObject *self, PyObject *const *args, Py_ssize_t nar
     {
         const double *e = D(b[0]), *s = D(b[1]);
         double *position = D(b[2]), *pitch = D(b[3]);
-        unsigned char *met = (unsigned char *)b[4].view.buf;
-        const int mi = (int)m;
-        for (Py_ssize_t g = 0; g < n; g++)
+        const double *q = D(b[5]), *lower = D(b[6]), *upper = D(b[7]);
+        unsigned char *met = (unsigned char *)b[4].view.buf, *at_limit = (unsigned char *)b[8].view.buf;
+        const int mi = (int)m, nvi = (int)nv;
+        for (Py_ssize_t g = 0; g < n; g++) {
             met[g] = (unsigned char)met_row(e + mi * g, mi, length, s, position + g, pitch + g);
+            for (int j = 0; j < nvi; j++) {
+                const double v = q[nvi * g + j];
+                at_limit[nvi * g + j] = (unsigned char)(v <= lower[j] + s[S_AT_LIMIT] ||
+                                                        v >= upper[j] - s[S_AT_LIMIT]);
+            }
+        }
     }
     Py_INCREF(Py_None);
     result = Py_None;
 done:
-    release(b, 5);
+    release(b, 9);
     return result;
 }
 
@@ -775,9 +785,11 @@ static PyMethodDef methods[] = {
          "q_ref, w, damping, merit, iterations, lower, upper, settings, next, e, a, endpoint, "
          "now, final) -> count: one least-squares iteration."),
     FAST("polish", py_polish,
-         "polish(e, a, rows, q, w, lower, upper, iterations, length, settings, next) -> count: "
-         "one task-only step."),
-    FAST("errors", py_errors, "errors(e, length, settings, position, pitch, met): task errors."),
+         "polish(e, a, rows, q, w, lower, upper, iterations, length, settings, near, next) -> "
+         "count: one task-only step."),
+    FAST("errors", py_errors,
+         "errors(e, q, lower, upper, length, settings, position, pitch, met, at_limit): task "
+         "errors, and the joints on a limit."),
     FAST("lm_step", py_lm_step,
          "lm_step(a, e, offset, w, held, damping, eta2, out): Levenberg-Marquardt steps."),
     FAST("task_step", py_task_step, "task_step(a, e, w, held, out): least W-norm task steps."),

@@ -57,15 +57,20 @@ def polish(
     iterations: np.ndarray,
     length: float,
     settings: np.ndarray,
+    near: float,
     next: np.ndarray,
 ) -> int: ...
 def errors(
     e: np.ndarray,
+    q: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
     length: float,
     settings: np.ndarray,
     position: np.ndarray,
     pitch: np.ndarray,
     met: np.ndarray,
+    at_limit: np.ndarray,
 ) -> None: ...
 def lm_step(
     a: np.ndarray,

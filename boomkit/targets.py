@@ -210,7 +210,7 @@ class Solution:
         )
 
     @classmethod
-    def trusted(cls, **fields: np.ndarray) -> Solution:
+    def trusted(cls, **fields: object) -> Solution:
         """A solution of the solver's own arrays, every field given: unchecked."""
         return _trusted(cls, fields)  # type: ignore[return-value]
 
@@ -397,10 +397,13 @@ def solve(
     if isinstance(deflected, (bool, np.bool_)):
         bent = bool(deflected)
     else:
-        flags = np.broadcast_to(np.asarray(deflected, dtype=bool), (n,))
-        bent = bool(flags[0]) if n and (flags == flags[0]).all() else flags.copy()
+        flags = np.asarray(deflected, dtype=bool)
+        if flags.shape != (n,):
+            flags = np.broadcast_to(flags, (n,))
+        count = int(np.count_nonzero(flags))
+        bent = flags.copy() if 0 < count < n else count > 0
     w = chains.weights if weights is None else np.ascontiguousarray(weights, dtype=float)
-    q = np.ascontiguousarray(np.clip(np.asarray(q_start, dtype=float), lower, upper))
+    q = np.ascontiguousarray(np.minimum(np.maximum(np.asarray(q_start, dtype=float), lower), upper))
     q_ref = np.asarray(q_from, dtype=float)
     if q_ref.shape != (n, nv):
         q_ref = np.broadcast_to(q_ref, (n, nv))
@@ -409,8 +412,11 @@ def solve(
     if pitch is not None and axis is None:
         pitch_axis(engine)  # raises: no direction of the last link defines a pitch
 
-    def rows_bent(rows: np.ndarray) -> np.ndarray | bool:
-        return bent if isinstance(bent, bool) else bent[rows]
+    def chain(rows: np.ndarray) -> tuple[np.ndarray, int, np.ndarray]:
+        # The rows are always in order (the kernels keep it), so n of them are all.
+        if rows.size == n:
+            return chains.at(q, bent)
+        return chains.at(q[rows], bent if isinstance(bent, bool) else bent[rows])
 
     # Phase 1: Levenberg–Marquardt with a merit of task error and distance, one kernel
     # call an iteration (boomkit/_targets.c's lm_iteration) besides the evaluation. It
@@ -420,14 +426,16 @@ def solve(
     endpoint, now_pitch = np.empty((n, 3)), np.empty(n)
     final = np.zeros(n, dtype=bool)
     iterations = np.zeros(n, dtype=np.int64)
-    damping = np.full(n, DAMPING_START)
-    merit = np.full(n, np.inf)
+    damping, merit = np.empty(n), np.empty(n)
+    damping.fill(DAMPING_START)
+    merit.fill(np.inf)
     q_prev = q.copy()
-    active = np.arange(n, dtype=np.int64)
+    every = np.arange(n, dtype=np.int64)
+    active = every
     for _ in range(max_iterations):
         if not active.size:
             break
-        frames, end, jac = chains.at(q[active], rows_bent(active))
+        frames, end, jac = chain(active)
         following = np.empty(active.size, dtype=np.int64)
         count = _targets.lm_iteration(
             frames, end, jac, active, position, aim, length, axis, up, q, q_prev, q_ref, w,
@@ -441,28 +449,33 @@ def solve(
         tally.finish(active.size)  # those the iterations ran out on
     # Phase 2: the task alone, steps of least W-norm (from where phase 1 came close),
     # after evaluating the rows whose answer phase 1 did not evaluate (undone or cut off).
-    stale = np.flatnonzero(~final)
-    if stale.size:
-        frames, end, jac = chains.at(q[stale], rows_bent(stale))
+    if not final.all():
+        stale = np.flatnonzero(~final)
+        frames, end, jac = chain(stale)
         _targets.task(
             frames, end, jac, stale, position, aim, length, axis, up, e, a, endpoint, now_pitch
         )
-    active = np.flatnonzero(np.linalg.norm(e, axis=1) < POLISH_FROM)
+    # The rows polished: those phase 1 left within POLISH_FROM of their task, then those
+    # that stepped.
+    active, near = every, POLISH_FROM
     for _ in range(POLISH_ITERATIONS):
         following = np.empty(active.size, dtype=np.int64)
         count = _targets.polish(
-            e, a, active, q, w, lower, upper, iterations, length, _SETTINGS, following
+            e, a, active, q, w, lower, upper, iterations, length, _SETTINGS, near, following
         )
-        active = following[:count]
+        active, near = following[:count], math.inf
         if not count:
             break
-        frames, end, jac = chains.at(q[active], rows_bent(active))
+        frames, end, jac = chain(active)
         _targets.task(
             frames, end, jac, active, position, aim, length, axis, up, e, a, endpoint, now_pitch
         )
     position_error, pitch_error, met = np.empty(n), np.empty(n), np.empty(n, dtype=bool)
-    _targets.errors(e, length, _SETTINGS, position_error, pitch_error, met)
-    return Solution(
+    at_limit = np.empty((n, nv), dtype=bool)
+    _targets.errors(
+        e, q, lower, upper, length, _SETTINGS, position_error, pitch_error, met, at_limit
+    )
+    return Solution.trusted(
         q=q,
         endpoint=endpoint,
         pitch=now_pitch,
@@ -470,7 +483,7 @@ def solve(
         pitch_error=pitch_error,
         met=met,
         iterations=iterations,
-        at_limit=(q <= lower + AT_LIMIT) | (q >= upper - AT_LIMIT),
+        at_limit=at_limit,
     )
 
 

@@ -243,8 +243,16 @@ def test_errors_are_the_norms_and_tolerances(m):
     rng = np.random.default_rng(5)
     e = rng.normal(size=(60, m)) * 10.0 ** rng.integers(-12, 0, (60, 1))
     length = 24.0
+    lower, upper = np.array([-1.0, 0.0, -2.0, 0.5]), np.array([1.0, 2.0, 0.0, 3.0])
+    q = rng.uniform(lower - 0.1, upper + 0.1, (60, 4))
+    q[:10] = lower  # on a limit, and just within AT_LIMIT of one and just beyond it
+    q[10:20] = upper - AT_LIMIT
+    q[20:30] = lower + 2 * AT_LIMIT
     position, pitch, met = np.empty(60), np.empty(60), np.empty(60, dtype=bool)
-    _targets.errors(e, length, _SETTINGS, position, pitch, met)
+    at_limit = np.empty((60, 4), dtype=bool)
+    _targets.errors(e, q, lower, upper, length, _SETTINGS, position, pitch, met, at_limit)
+    np.testing.assert_array_equal(at_limit, (q <= lower + AT_LIMIT) | (q >= upper - AT_LIMIT))
+    assert at_limit[:20].all() and not at_limit[20:30].any()
     ref_p = np.sqrt((e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1]) + e[:, 2] * e[:, 2])
     np.testing.assert_array_equal(position, ref_p)
     np.testing.assert_array_equal(position, np.linalg.norm(e[:, :3], axis=1))
@@ -276,7 +284,10 @@ def _lm_iteration_numpy(e, a, q, q_prev, q_ref, w, damping, merit, lower, upper)
     rows = np.flatnonzero(good)
     q_prev[rows] = q[rows]
     q[rows[go]] = stepped[go]
-    following = np.concatenate([rows[go], np.flatnonzero(worse & (damping < DAMPING_MAX))])
+    # Those that step and those undone to be retried, in the order of rows.
+    stepping = np.zeros(q.shape[0], dtype=bool)
+    stepping[rows[go]] = True
+    following = np.flatnonzero(stepping | (worse & (damping < DAMPING_MAX)))
     final = np.zeros(q.shape[0], dtype=bool)
     final[rows[~go]] = True  # stopped where it was evaluated
     return q, q_prev, damping, merit, following, bool(held_g.any()), final
@@ -352,7 +363,7 @@ def test_polish_is_the_documented_step(setup):
     got, iterations = q.copy(), np.zeros(n, dtype=np.int64)
     following = np.empty(n, dtype=np.int64)
     count = _targets.polish(e, a, rows, got, w, lower, upper, iterations, length, _SETTINGS,
-                            following)  # fmt: skip
+                            math.inf, following)  # fmt: skip
     np.testing.assert_array_equal(following[:count], rows[rows >= 3])
     np.testing.assert_array_equal(iterations, (np.arange(n) >= 3).astype(int))
     np.testing.assert_array_equal(got[:3], q[:3])
@@ -365,6 +376,16 @@ def test_polish_is_the_documented_step(setup):
         )
         _targets.task_step(a[k : k + 1], e[k : k + 1], w, held[None], dq)
         np.testing.assert_array_equal(got[k], np.clip(q[k] + dq[0], lower, upper))
+    # Only the rows within near of their task: |e| < near, the norm numpy's (bit for bit).
+    near = float(np.median(np.linalg.norm(e[3:], axis=1)))
+    close, iterations = q.copy(), np.zeros(n, dtype=np.int64)
+    count = _targets.polish(e, a, rows, close, w, lower, upper, iterations, length, _SETTINGS,
+                            near, following)  # fmt: skip
+    within = (np.linalg.norm(e, axis=1) < near) & (np.arange(n) >= 3)
+    np.testing.assert_array_equal(following[:count], rows[within[rows]])
+    np.testing.assert_array_equal(close[within], got[within])
+    np.testing.assert_array_equal(close[~within], q[~within])
+    assert 0 < count < n - 3
 
 
 def test_one_target_is_the_batch_bit_for_bit(setup):
@@ -393,7 +414,7 @@ def test_one_target_is_the_batch_bit_for_bit(setup):
     _targets.task(frames, 0, jac, every, position, pitch, length, axis, up, e, a, endpoint, now)
     polished = q.copy()
     _targets.polish(e, a, every, polished, w, lower, upper, np.zeros(n, dtype=np.int64),
-                    length, _SETTINGS, np.empty(n, dtype=np.int64))  # fmt: skip
+                    length, _SETTINGS, math.inf, np.empty(n, dtype=np.int64))  # fmt: skip
     for k in range(n):
         one, _, _ = iterate(np.array([k], dtype=np.int64))
         for got, want in zip(one, batch, strict=True):
@@ -406,7 +427,7 @@ def test_one_target_is_the_batch_bit_for_bit(setup):
         np.testing.assert_array_equal(a1[k], a[k])
         alone = q.copy()
         _targets.polish(e, a, rows, alone, w, lower, upper, np.zeros(n, dtype=np.int64), length,
-                        _SETTINGS, np.empty(1, dtype=np.int64))  # fmt: skip
+                        _SETTINGS, math.inf, np.empty(1, dtype=np.int64))  # fmt: skip
         np.testing.assert_array_equal(alone[k], polished[k])
 
 
@@ -460,18 +481,26 @@ def test_bad_input_raises_type_or_value_errors(setup):
         _targets.held(np.zeros((2, 4)), np.zeros((2, 3)), np.zeros(4), np.ones(4), 0.0,
                       np.empty((2, 4), bool))  # fmt: skip
     with pytest.raises(ValueError):
-        _targets.errors(np.zeros((2, 3)), 1.0, _SETTINGS[:3], np.empty(2), np.empty(2),
-                        np.empty(2, bool))  # fmt: skip
+        _targets.errors(np.zeros((2, 3)), np.zeros((2, 4)), lower, upper, 1.0, _SETTINGS[:3],
+                        np.empty(2), np.empty(2), np.empty(2, bool),
+                        np.empty((2, 4), bool))  # fmt: skip
+    with pytest.raises(ValueError):
+        _targets.errors(np.zeros((2, 3)), np.zeros((2, 4)), lower, upper, 1.0, _SETTINGS,
+                        np.empty(2), np.empty(2), np.empty(2, bool),
+                        np.empty((2, 3), bool))  # fmt: skip
     with pytest.raises(ValueError):
         _targets.frame(np.zeros((2, 3, 4, 4)), 3, np.eye(4), np.empty((2, 1, 4, 4)))
     common = dict(q=q.copy(), w=w, lower=lower, upper=upper)
     with pytest.raises(ValueError):
         _targets.polish(e, a, np.array([-1], dtype=np.int64), common["q"], w, lower, upper,
-                        np.zeros(n, dtype=np.int64), 24.0, _SETTINGS,
+                        np.zeros(n, dtype=np.int64), 24.0, _SETTINGS, math.inf,
                         np.empty(1, dtype=np.int64))  # fmt: skip
     with pytest.raises(TypeError):
         _targets.polish(e, a, rows, common["q"], w, lower, upper, np.zeros(n), 24.0, _SETTINGS,
-                        np.empty(n, dtype=np.int64))  # fmt: skip
+                        math.inf, np.empty(n, dtype=np.int64))  # fmt: skip
+    with pytest.raises(TypeError):
+        _targets.polish(e, a, rows, common["q"], w, lower, upper, np.zeros(n, dtype=np.int64),
+                        24.0, _SETTINGS, "near", np.empty(n, dtype=np.int64))  # fmt: skip
     outputs = [np.empty((n, 3)), np.empty((n, 3, nv)), np.empty((n, 3)), np.empty(n)]
     for following, final in (
         (np.empty(n - 1, dtype=np.int64), np.empty(n, dtype=bool)),
@@ -493,6 +522,6 @@ def test_polish_stops_a_row_no_free_joint_can_move():
     q, iterations = lower[None].copy(), np.zeros(1, dtype=np.int64)
     following = np.empty(1, dtype=np.int64)
     count = _targets.polish(e, a, np.zeros(1, dtype=np.int64), q, np.ones(3), lower, upper,
-                            iterations, 24.0, _SETTINGS, following)  # fmt: skip
+                            iterations, 24.0, _SETTINGS, math.inf, following)  # fmt: skip
     assert count == 0 and iterations[0] == 0
     np.testing.assert_array_equal(q, lower[None])
