@@ -302,6 +302,18 @@ static inline double chain_task(const Chain *c, Py_ssize_t i, long long g, doubl
                     c->up, e, a);
 }
 
+/* Compacted row i's endpoint, endpoint frame and frame Jacobian, kept at its target's row g
+ * of endpoint (n, 3), frame (n, 4, 4) and jac (n, 6, nv): the chain at each target's last
+ * evaluated pose, which a solve starting there reads instead of evaluating it again. */
+static inline void keep_row(const Chain *c, Py_ssize_t i, long long g, double *endpoint,
+                            double *frame, double *jac) {
+    const double *fr = c->frames + 16 * (i * c->nf + c->end);
+    const Py_ssize_t size = 6 * c->nv;
+    for (int r = 0; r < 3; r++) endpoint[3 * g + r] = fr[4 * r + 3];
+    memcpy(frame + 16 * g, fr, 16 * sizeof(double));
+    memcpy(jac + size * g, c->jac + size * i, (size_t)size * sizeof(double));
+}
+
 static int take_settings(PyObject *obj, Buf *b) {
     return take(obj, b, 0, 0, S_COUNT, "settings");
 }
@@ -346,17 +358,18 @@ done:
     return result;
 }
 
-/* task(frames, end, jac, rows, position, pitch, length, axis, up, e, a, endpoint, now):
- * the task of k rows (see take_chain), written at their targets' rows of e (n, m),
- * a (n, m, nv), endpoint (n, 3) and now (n,) (the last link's inclination [rad]). */
+/* task(frames, end, jac, rows, position, pitch, length, axis, up, e, a, endpoint, now,
+ * frame, jac_out): the task of k rows (see take_chain), written at their targets' rows of
+ * e (n, m), a (n, m, nv), endpoint (n, 3) and now (n,) (the last link's inclination
+ * [rad]), and their chain at frame (n, 4, 4) and jac_out (n, 6, nv) (see keep_row). */
 static PyObject *py_task(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 13) {
-        PyErr_SetString(PyExc_TypeError, "task takes 13 arguments");
+    if (nargs != 15) {
+        PyErr_SetString(PyExc_TypeError, "task takes 15 arguments");
         return NULL;
     }
     Chain c;
-    Buf b[5]; /* rows, e, a, endpoint, now */
+    Buf b[7]; /* rows, e, a, endpoint, now, frame, jac_out */
     memset(b, 0, sizeof b);
     memset(c.bufs, 0, sizeof c.bufs);
     PyObject *result = NULL;
@@ -372,6 +385,8 @@ static PyObject *py_task(PyObject *self, PyObject *const *args, Py_ssize_t nargs
         goto done;
     }
     if (take(args[11], &b[3], 0, 1, 3 * n, "endpoint") < 0 ||
+        take(args[13], &b[5], 0, 1, 16 * n, "frame") < 0 ||
+        take(args[14], &b[6], 0, 1, 6 * nv * n, "jac_out") < 0 ||
         take_chain(args, &c, &b[0], n, nv) < 0)
         goto done;
     if (n && c.m != m) {
@@ -381,13 +396,13 @@ static PyObject *py_task(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     {
         const long long *rows = L(b[0]);
         double *e = D(b[1]), *a = D(b[2]), *endpoint = D(b[3]), *now = D(b[4]);
+        double *frame = D(b[5]), *jac_out = D(b[6]);
         const int mi = (int)m, nvi = (int)nv;
         Py_BEGIN_ALLOW_THREADS
         for (Py_ssize_t i = 0; i < c.k; i++) {
             const long long g = rows[i];
             now[g] = chain_task(&c, i, g, e + mi * g, a + mi * nvi * g);
-            const double *fr = c.frames + 16 * (i * c.nf + c.end);
-            for (int r = 0; r < 3; r++) endpoint[3 * g + r] = fr[4 * r + 3];
+            keep_row(&c, i, g, endpoint, frame, jac_out);
         }
         Py_END_ALLOW_THREADS
     }
@@ -395,13 +410,13 @@ static PyObject *py_task(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     result = Py_None;
 done:
     release(c.bufs, 8);
-    release(b, 5);
+    release(b, 7);
     return result;
 }
 
 /* lm_iteration(frames, end, jac, rows, position, pitch, length, axis, up, q, q_prev,
  * q_ref, w, damping, merit, iterations, lower, upper, settings, next, e, a, endpoint, now,
- * final) -> count
+ * final, frame, jac_out) -> count
  *
  * One least-squares iteration of the k rows just evaluated (see take_chain) of n targets:
  * q, q_prev, q_ref (n, nv); w, lower, upper (nv,); damping, merit (n,) and iterations (n,)
@@ -413,18 +428,19 @@ done:
  * when its step moves no joint more than STEP_TOL or its damping reaches DAMPING_MAX.
  *
  * Each row's task at the pose just evaluated is written at its target's row of e (n, m),
- * a (n, m, nv), endpoint (n, 3) and now (n,) (as task writes them), and final (n,) bool
+ * a (n, m, nv), endpoint (n, 3), now (n,), frame (n, 4, 4) and jac_out (n, 6, nv) (as task
+ * writes them), and final (n,) bool
  * says whether that pose is the row's last: it stopped there, so the task-only phase
  * starts from what was evaluated rather than evaluating it again. */
 static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 25) {
-        PyErr_SetString(PyExc_TypeError, "lm_iteration takes 25 arguments");
+    if (nargs != 27) {
+        PyErr_SetString(PyExc_TypeError, "lm_iteration takes 27 arguments");
         return NULL;
     }
     Chain c;
-    Buf b[17]; /* rows, q, q_prev, q_ref, w, damping, merit, iterations, lower, upper,
-                  settings, next, e, a, endpoint, now, final */
+    Buf b[19]; /* rows, q, q_prev, q_ref, w, damping, merit, iterations, lower, upper,
+                  settings, next, e, a, endpoint, now, final, frame, jac_out */
     memset(b, 0, sizeof b);
     memset(c.bufs, 0, sizeof c.bufs);
     PyObject *result = NULL;
@@ -443,7 +459,9 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
         take(args[20], &b[12], 0, 1, n * c.m, "e") < 0 ||
         take(args[21], &b[13], 0, 1, n * c.m * nv, "a") < 0 ||
         take(args[22], &b[14], 0, 1, 3 * n, "endpoint") < 0 ||
-        take(args[23], &b[15], 0, 1, n, "now") < 0 || take_flags(args[24], &b[16], 1, n, "final") < 0)
+        take(args[23], &b[15], 0, 1, n, "now") < 0 || take_flags(args[24], &b[16], 1, n, "final") < 0 ||
+        take(args[25], &b[17], 0, 1, 16 * n, "frame") < 0 ||
+        take(args[26], &b[18], 0, 1, 6 * nv * n, "jac_out") < 0)
         goto done;
     Py_ssize_t count = 0;
     {
@@ -453,6 +471,7 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
         const double *s = D(b[10]);
         long long *iterations = (long long *)b[7].view.buf, *next = (long long *)b[11].view.buf;
         double *e_out = D(b[12]), *a_out = D(b[13]), *endpoint = D(b[14]), *now_out = D(b[15]);
+        double *frame = D(b[17]), *jac_out = D(b[18]);
         unsigned char *final = (unsigned char *)b[16].view.buf;
         const int m = (int)c.m, nvi = (int)nv;
         const double length = c.length;
@@ -466,8 +485,7 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
             now_out[g] = chain_task(&c, i, g, e, a);
             memcpy(e_out + m * g, e, m * sizeof(double));
             memcpy(a_out + m * nvi * g, a, m * nvi * sizeof(double));
-            const double *fr = c.frames + 16 * (i * c.nf + c.end);
-            for (int r = 0; r < 3; r++) endpoint[3 * g + r] = fr[4 * r + 3];
+            keep_row(&c, i, g, endpoint, frame, jac_out);
             final[g] = 0;
             double ee = 0.0, oo = 0.0;
             for (int r = 0; r < m; r++) {
@@ -519,7 +537,7 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
     result = PyLong_FromSsize_t(count);
 done:
     release(c.bufs, 8);
-    release(b, 17);
+    release(b, 19);
     return result;
 }
 
@@ -778,12 +796,12 @@ done:
 static PyMethodDef methods[] = {
     FAST("frame", py_frame, "frame(oMi, joint, placement, out): rigid endpoint frames."),
     FAST("task", py_task,
-         "task(frames, end, jac, rows, position, pitch, length, axis, up, e, a, endpoint, now): "
-         "task errors and Jacobian rows."),
+         "task(frames, end, jac, rows, position, pitch, length, axis, up, e, a, endpoint, now, "
+         "frame, jac_out): task errors and Jacobian rows."),
     FAST("lm_iteration", py_lm_iteration,
          "lm_iteration(frames, end, jac, rows, position, pitch, length, axis, up, q, q_prev, "
          "q_ref, w, damping, merit, iterations, lower, upper, settings, next, e, a, endpoint, "
-         "now, final) -> count: one least-squares iteration."),
+         "now, final, frame, jac_out) -> count: one least-squares iteration."),
     FAST("polish", py_polish,
          "polish(e, a, rows, q, w, lower, upper, iterations, length, settings, near, next) -> "
          "count: one task-only step."),

@@ -18,6 +18,8 @@ def task(
     a: np.ndarray,
     endpoint: np.ndarray,
     now: np.ndarray,
+    frame: np.ndarray,
+    jac_out: np.ndarray,
 ) -> None: ...
 def lm_iteration(
     frames: np.ndarray,
@@ -45,6 +47,8 @@ def lm_iteration(
     endpoint: np.ndarray,
     now: np.ndarray,
     final: np.ndarray,
+    frame: np.ndarray,
+    jac_out: np.ndarray,
 ) -> int: ...
 def polish(
     e: np.ndarray,

@@ -239,6 +239,11 @@ _SETTINGS = np.array(
 )
 
 
+#: What the kernels read of the iterates' chains: the frames (k, f, 4, 4), the endpoint's
+#: index among them, the frame Jacobians (k, 6, nv).
+_Chain = tuple[np.ndarray, int, np.ndarray]
+
+
 class _Chains:
     """The endpoint frames and frame Jacobians of a solver's iterates, rigid or deflected.
 
@@ -264,25 +269,22 @@ class _Chains:
         self.lower = np.ascontiguousarray(engine.boom.lower, dtype=float)
         self.upper = np.ascontiguousarray(engine.boom.upper, dtype=float)
         self.weights = default_weights(self.lower, self.upper)
-        #: The last :meth:`at`'s iterates (their bytes and which are bent) and answer.
-        self._last: tuple[tuple[bytes, bytes | bool], tuple[np.ndarray, int, np.ndarray]] | None = (
-            None
-        )
+        #: The last solve's answers (their bytes and which are bent) and their chain.
+        self._last: tuple[tuple[bytes, bytes | bool], _Chain] | None = None
 
-    def at(self, q: np.ndarray, bent: np.ndarray | bool) -> tuple[np.ndarray, int, np.ndarray]:
+    def at(self, q: np.ndarray, bent: np.ndarray | bool) -> _Chain:
         """The frames (k, f, 4, 4), the endpoint's index among them, the Jacobians (k, 6, nv).
 
-        The last call's answer is kept: a solve that starts where the last one ended (the
-        next sample of a path, the next cycle of a control loop) finds its first
-        iterates' chains already evaluated, the same bits.
+        The chain of the last solve's answers is kept (:meth:`keep`): a solve that starts
+        where the last one ended (the next sample of a path, the next cycle of a control
+        loop) finds its first iterates' chain already evaluated, the same bits.
 
         Args:
             q: the iterates, (k, nv), C-contiguous.
             bent: which of them are on the deflected boom, (k,), or whether all are.
         """
-        key = (q.tobytes(), bent if isinstance(bent, bool) else bent.tobytes())
         last = self._last
-        if last is not None and last[0] == key:
+        if last is not None and last[0] == self._key(q, bent):
             return last[1]
         engine = self.engine
         mask = None
@@ -304,9 +306,19 @@ class _Chains:
                 frames = np.where(mine, oMf_d, oMf_r)
                 placements = np.where(mine, oD, ev.oMi)
         end = engine.frame_id if frames.shape[1] > 1 else 0
-        out = frames, end, engine.chain_jacobian(frames[:, end, :3, 3], placements)
-        self._last = (key, out)
-        return out
+        return frames, end, engine.chain_jacobian(frames[:, end, :3, 3], placements)
+
+    def keep(self, q: np.ndarray, bent: np.ndarray | bool, chain: _Chain) -> None:
+        """Keep the chain of a solve's answers ``q`` (k, nv) for the next :meth:`at`.
+
+        One solve's, replaced by the next (a few kB that do not grow); read where the
+        next solve starts at exactly these poses, with the same flags.
+        """
+        self._last = (self._key(q, bent), chain)
+
+    @staticmethod
+    def _key(q: np.ndarray, bent: np.ndarray | bool) -> tuple[bytes, bytes | bool]:
+        return q.tobytes(), bent if isinstance(bent, bool) else bent.tobytes()
 
 
 #: Each engine's :class:`_Chains`, made at its first solve.
@@ -412,7 +424,7 @@ def solve(
     if pitch is not None and axis is None:
         pitch_axis(engine)  # raises: no direction of the last link defines a pitch
 
-    def chain(rows: np.ndarray) -> tuple[np.ndarray, int, np.ndarray]:
+    def chain(rows: np.ndarray) -> _Chain:
         # The rows are always in order (the kernels keep it), so n of them are all.
         if rows.size == n:
             return chains.at(q, bent)
@@ -424,6 +436,8 @@ def solve(
     m = 3 if pitch is None else 4
     e, a = np.empty((n, m)), np.empty((n, m, nv))
     endpoint, now_pitch = np.empty((n, 3)), np.empty(n)
+    # Each row's chain at its last evaluated pose: at the end, that of its answer.
+    kept_frame, kept_jac = np.empty((n, 1, 4, 4)), np.empty((n, 6, nv))
     final = np.zeros(n, dtype=bool)
     iterations = np.zeros(n, dtype=np.int64)
     damping, merit = np.empty(n), np.empty(n)
@@ -440,7 +454,7 @@ def solve(
         count = _targets.lm_iteration(
             frames, end, jac, active, position, aim, length, axis, up, q, q_prev, q_ref, w,
             damping, merit, iterations, lower, upper, _SETTINGS, following, e, a, endpoint,
-            now_pitch, final,
+            now_pitch, final, kept_frame, kept_jac,
         )  # fmt: skip
         if tally is not None:
             tally.finish(active.size - count)
@@ -453,8 +467,9 @@ def solve(
         stale = np.flatnonzero(~final)
         frames, end, jac = chain(stale)
         _targets.task(
-            frames, end, jac, stale, position, aim, length, axis, up, e, a, endpoint, now_pitch
-        )
+            frames, end, jac, stale, position, aim, length, axis, up, e, a, endpoint, now_pitch,
+            kept_frame, kept_jac,
+        )  # fmt: skip
     # The rows polished: those phase 1 left within POLISH_FROM of their task, then those
     # that stepped.
     active, near = every, POLISH_FROM
@@ -468,13 +483,16 @@ def solve(
             break
         frames, end, jac = chain(active)
         _targets.task(
-            frames, end, jac, active, position, aim, length, axis, up, e, a, endpoint, now_pitch
-        )
+            frames, end, jac, active, position, aim, length, axis, up, e, a, endpoint, now_pitch,
+            kept_frame, kept_jac,
+        )  # fmt: skip
     position_error, pitch_error, met = np.empty(n), np.empty(n), np.empty(n, dtype=bool)
     at_limit = np.empty((n, nv), dtype=bool)
     _targets.errors(
         e, q, lower, upper, length, _SETTINGS, position_error, pitch_error, met, at_limit
     )
+    if n:
+        chains.keep(q, bent, (kept_frame, 0, kept_jac))
     return Solution.trusted(
         q=q,
         endpoint=endpoint,

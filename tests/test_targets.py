@@ -16,9 +16,17 @@ from hypothesis import strategies as st
 from processes import BOOMKIT, Command, open_in
 
 import boomkit
+from boomkit.deflection import Engine
 from boomkit.errors import FileError, UnreachableTarget
 from boomkit.model import Load
-from boomkit.targets import default_weights, read_waypoints, sample_polyline
+from boomkit.targets import (
+    Solution,
+    _chains,
+    default_weights,
+    read_waypoints,
+    sample_polyline,
+    solve,
+)
 
 BOOM = str(BOOM_URDF)
 TARGET = np.array([15.0, 2.0, 8.0])
@@ -541,3 +549,62 @@ def test_a_target_only_the_bent_boom_reaches(boom):
     assert result.residual < 1e-8
     assert not result.rigid_reaches
     assert result.rigid_miss > 0.1
+
+
+def _solve_fields(sol):
+    return {name: getattr(sol, name) for name in Solution.__dataclass_fields__}
+
+
+@pytest.mark.parametrize("rows", [1, 2])
+def test_a_solve_from_the_last_answer_reuses_its_evaluation_bit_for_bit(boom, monkeypatch, rows):
+    """A solve that starts where the last ended evaluates once less, to the same bits.
+
+    One bent row (the target compensator's next cycle), or a bent and a rigid one (a
+    path's next sample, the two ending in different iterations): the answer, iterations
+    and flags are those of the same solve with nothing kept.
+    """
+    engine = boom.engine(CONCRETE)
+    calls = []
+    evaluation = Engine.evaluation
+
+    def counted(self, q, *args, **kwargs):
+        calls.append(q.copy())
+        return evaluation(self, q, *args, **kwargs)
+
+    flags = np.array([True, False])[:rows]
+    line = boom.path([[15.0, -1.0, 8.0], [15.0, 1.0, 8.0]], step=0.5, load=CONCRETE)
+    start = np.stack([line.q[1], line.rigid_q[1]])[:rows]
+    targets = np.repeat(line.target[2:4], 2, axis=0).reshape(2, 2, 3)[:, :rows]
+    monkeypatch.setattr(Engine, "evaluation", counted)
+    first = solve(engine, targets[0], start, start, None, flags)
+    assert first.met.all()
+    # The two rows end in different iterations: what is kept is each one's last.
+    assert rows == 1 or first.iterations[0] != first.iterations[1]
+    calls.clear()
+    warm = solve(engine, targets[1], first.q, first.q, None, flags)
+    warm_calls = len(calls)
+    _chains(engine)._last = None  # nothing kept
+    calls.clear()
+    cold = solve(engine, targets[1], first.q, first.q, None, flags)
+    assert warm_calls == len(calls) - 1
+    np.testing.assert_array_equal(calls[0], first.q)  # the one the warm solve skipped
+    for name, value in _solve_fields(cold).items():
+        np.testing.assert_array_equal(getattr(warm, name), value, err_msg=name)
+    assert warm.met.all() and (warm.iterations > 1).all()
+
+
+def test_a_path_is_its_samples_solved_one_by_one(boom):
+    """Each sample of a path is the solve of it from the last sample's answers, alone."""
+    points = np.array([[15.0, -1.0, 8.0], [15.0, 1.0, 8.0]])
+    result = boom.path(points, step=0.5, load=CONCRETE)
+    engine = boom.engine(CONCRETE)
+    assert not result.stopped and result.q.shape[0] == 5
+    flags = np.array([True, False])
+    for k in range(1, result.q.shape[0]):
+        previous = np.stack([result.q[k - 1], result.rigid_q[k - 1]])
+        _chains(engine)._last = None
+        one = solve(engine, np.repeat(result.target[k : k + 1], 2, axis=0), previous,
+                    previous, None, flags, default_weights(boom.lower, boom.upper))  # fmt: skip
+        np.testing.assert_array_equal(one.q[0], result.q[k])
+        np.testing.assert_array_equal(one.q[1], result.rigid_q[k])
+        np.testing.assert_array_equal(one.endpoint[0], result.endpoint[k])

@@ -75,13 +75,16 @@ def _task_numpy(frames, jac, position, pitch, length, axis, up):
     return e, a, now
 
 
-def _run_task(engine, frames, jac, rows, position, pitch, axis):
+def _run_task(engine, frames, jac, rows, position, pitch, axis, kept=None):
+    """The task kernel's e, a, endpoint and now; the chain it keeps written to ``kept``."""
     n, m = position.shape[0], 3 if pitch is None else 4
     e, a = np.full((n, m), np.nan), np.full((n, m, engine.nv), np.nan)
     endpoint, now = np.full((n, 3), np.nan), np.full(n, np.nan)
+    if kept is None:
+        kept = np.empty((n, 1, 4, 4)), np.empty((n, 6, engine.nv))
     length = _length(engine)
     _targets.task(frames, 0, jac, rows, position, pitch, length, axis, _up(engine), e, a,
-                  endpoint, now)  # fmt: skip
+                  endpoint, now, *kept)  # fmt: skip
     return e, a, endpoint, now
 
 
@@ -94,12 +97,16 @@ def test_task_is_its_formula_bit_for_bit(setup, with_pitch):
     pitch = rng.uniform(-1, 1, n) if with_pitch else None
     axis, up, length = pitch_axis(engine), _up(engine), _length(engine)
     rows = np.arange(n, dtype=np.int64)
-    e, a, endpoint, now = _run_task(engine, frames, jac, rows, position, pitch, axis)
+    kept = np.full((n, 1, 4, 4), np.nan), np.full((n, 6, engine.nv), np.nan)
+    e, a, endpoint, now = _run_task(engine, frames, jac, rows, position, pitch, axis, kept)
     e_np, a_np, now_np = _task_numpy(frames, jac, position, pitch, length, axis, up)
     np.testing.assert_array_equal(e, e_np)
     np.testing.assert_array_equal(a, a_np)
     np.testing.assert_array_equal(now, now_np)
     np.testing.assert_array_equal(endpoint, frames[:, 0, :3, 3])
+    # The chain kept at each target's row: the endpoint frame and Jacobian it was given.
+    np.testing.assert_array_equal(kept[0], frames[:, :1])
+    np.testing.assert_array_equal(kept[1], jac)
     # Without an axis no pitch is defined: NaN.
     _, _, _, none = _run_task(engine, frames, jac, rows, position, None, None)
     assert np.isnan(none).all()
@@ -331,10 +338,14 @@ def test_lm_iteration_is_the_documented_iteration(setup, with_pitch):
     m = e.shape[1]
     task = [np.empty((n, m)), np.empty((n, m, nv)), np.empty((n, 3)), np.empty(n)]
     final = np.ones(n, dtype=bool)
+    kept = np.full((n, 1, 4, 4), np.nan), np.full((n, 6, nv), np.nan)
     count = _targets.lm_iteration(
         frames, 0, jac, rows, position, pitch, length, axis, up, *got[:2], q_ref, w, *got[2:],
-        iterations, lower, upper, _SETTINGS, following, *task, final,
+        iterations, lower, upper, _SETTINGS, following, *task, final, *kept,
     )  # fmt: skip
+    # Every row's chain kept, undone or not: the one evaluated.
+    np.testing.assert_array_equal(kept[0], frames[:, :1])
+    np.testing.assert_array_equal(kept[1], jac)
     np.testing.assert_array_equal(following[:count], ref[4])
     np.testing.assert_array_equal(final, ref[6])
     # The task at the poses evaluated, as the task kernel writes it.
@@ -398,7 +409,7 @@ def test_one_target_is_the_batch_bit_for_bit(setup):
     def iterate(rows):
         state = [x.copy() for x in (q, q, damping, merit)]
         state += [np.zeros((n, 4)), np.zeros((n, 4, nv)), np.zeros((n, 3)), np.zeros(n)]
-        state += [np.zeros(n, dtype=bool)]
+        state += [np.zeros(n, dtype=bool), np.zeros((n, 1, 4, 4)), np.zeros((n, 6, nv))]
         iterations, following = np.zeros(n, dtype=np.int64), np.empty(rows.size, dtype=np.int64)
         count = _targets.lm_iteration(
             np.ascontiguousarray(frames[rows]), 0, np.ascontiguousarray(jac[rows]), rows,
@@ -411,7 +422,8 @@ def test_one_target_is_the_batch_bit_for_bit(setup):
     e, a = np.empty((n, 4)), np.empty((n, 4, nv))
     endpoint, now = np.empty((n, 3)), np.empty(n)
     every = np.arange(n, dtype=np.int64)
-    _targets.task(frames, 0, jac, every, position, pitch, length, axis, up, e, a, endpoint, now)
+    _targets.task(frames, 0, jac, every, position, pitch, length, axis, up, e, a, endpoint, now,
+                  np.empty((n, 1, 4, 4)), np.empty((n, 6, nv)))  # fmt: skip
     polished = q.copy()
     _targets.polish(e, a, every, polished, w, lower, upper, np.zeros(n, dtype=np.int64),
                     length, _SETTINGS, math.inf, np.empty(n, dtype=np.int64))  # fmt: skip
@@ -422,7 +434,8 @@ def test_one_target_is_the_batch_bit_for_bit(setup):
         e1, a1 = np.empty((n, 4)), np.empty((n, 4, nv))
         rows = np.array([k], dtype=np.int64)
         _targets.task(frames[k : k + 1].copy(), 0, jac[k : k + 1].copy(), rows, position, pitch,
-                      length, axis, up, e1, a1, np.empty((n, 3)), np.empty(n))  # fmt: skip
+                      length, axis, up, e1, a1, np.empty((n, 3)), np.empty(n),
+                      np.empty((n, 1, 4, 4)), np.empty((n, 6, nv)))  # fmt: skip
         np.testing.assert_array_equal(e1[k], e[k])
         np.testing.assert_array_equal(a1[k], a[k])
         alone = q.copy()
@@ -443,7 +456,8 @@ def test_bad_input_raises_type_or_value_errors(setup):
     def task(**kw):
         args = dict(frames=frames, end=0, jac=jac, rows=rows, position=position, pitch=None,
                     length=24.0, axis=axis, up=up, e=e, a=a, endpoint=np.empty((n, 3)),
-                    now=np.empty(n))  # fmt: skip
+                    now=np.empty(n), frame=np.empty((n, 1, 4, 4)),
+                    jac_out=np.empty((n, 6, nv)))  # fmt: skip
         args.update(kw)
         _targets.task(*args.values())
 
@@ -465,6 +479,12 @@ def test_bad_input_raises_type_or_value_errors(setup):
         task(length=0.0)
     with pytest.raises(TypeError):
         task(rows=rows.astype(float))
+    with pytest.raises(ValueError):
+        task(frame=np.empty((n, 4, 3)))
+    with pytest.raises(ValueError):
+        task(jac_out=np.empty((n, 3, nv)))
+    with pytest.raises(TypeError):
+        task(jac_out=np.empty((n, 6, nv), dtype=np.float32))
     with pytest.raises(TypeError):
         _targets.task(frames)
     with pytest.raises(ValueError):
@@ -502,15 +522,17 @@ def test_bad_input_raises_type_or_value_errors(setup):
         _targets.polish(e, a, rows, common["q"], w, lower, upper, np.zeros(n, dtype=np.int64),
                         24.0, _SETTINGS, "near", np.empty(n, dtype=np.int64))  # fmt: skip
     outputs = [np.empty((n, 3)), np.empty((n, 3, nv)), np.empty((n, 3)), np.empty(n)]
-    for following, final in (
-        (np.empty(n - 1, dtype=np.int64), np.empty(n, dtype=bool)),
-        (np.empty(n, dtype=np.int64), np.empty(n - 1, dtype=bool)),
+    kept = [np.empty((n, 1, 4, 4)), np.empty((n, 6, nv))]
+    for following, final, chain in (
+        (np.empty(n - 1, dtype=np.int64), np.empty(n, dtype=bool), kept),
+        (np.empty(n, dtype=np.int64), np.empty(n - 1, dtype=bool), kept),
+        (np.empty(n, dtype=np.int64), np.empty(n, dtype=bool), [kept[0], kept[1][:-1]]),
     ):
         with pytest.raises(ValueError):
             _targets.lm_iteration(
                 frames, 0, jac, rows, position, None, 24.0, axis, up, q.copy(), q.copy(), q,
                 w, np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64), lower, upper,
-                _SETTINGS, following, *outputs, final,
+                _SETTINGS, following, *outputs, final, *chain,
             )  # fmt: skip
 
 
