@@ -275,17 +275,10 @@ class _Chains:
     def at(self, q: np.ndarray, bent: np.ndarray | bool) -> _Chain:
         """The frames (k, f, 4, 4), the endpoint's index among them, the Jacobians (k, 6, nv).
 
-        The chain of the last solve's answers is kept (:meth:`keep`): a solve that starts
-        where the last one ended (the next sample of a path, the next cycle of a control
-        loop) finds its first iterates' chain already evaluated, the same bits.
-
         Args:
             q: the iterates, (k, nv), C-contiguous.
             bent: which of them are on the deflected boom, (k,), or whether all are.
         """
-        last = self._last
-        if last is not None and last[0] == self._key(q, bent):
-            return last[1]
         engine = self.engine
         mask = None
         if not isinstance(bent, bool):
@@ -309,12 +302,21 @@ class _Chains:
         return frames, end, engine.chain_jacobian(frames[:, end, :3, 3], placements)
 
     def keep(self, q: np.ndarray, bent: np.ndarray | bool, chain: _Chain) -> None:
-        """Keep the chain of a solve's answers ``q`` (k, nv) for the next :meth:`at`.
+        """Keep the chain of a solve's answers ``q`` (k, nv) for the next solve (:meth:`kept`).
 
-        One solve's, replaced by the next (a few kB that do not grow); read where the
-        next solve starts at exactly these poses, with the same flags.
+        One solve's, replaced by the next (a few kB that do not grow).
         """
         self._last = (self._key(q, bent), chain)
+
+    def kept(self, q: np.ndarray, bent: np.ndarray | bool) -> _Chain | None:
+        """The chain :meth:`at` would give, where the last solve ended at exactly ``q``.
+
+        A solve that starts where the last one ended (the next sample of a path, the
+        next cycle of a control loop) finds its first iterates' chain already evaluated,
+        the same bits (with the same flags); ``None`` anywhere else.
+        """
+        last = self._last
+        return last[1] if last is not None and last[0] == self._key(q, bent) else None
 
     @staticmethod
     def _key(q: np.ndarray, bent: np.ndarray | bool) -> tuple[bytes, bytes | bool]:
@@ -446,10 +448,14 @@ def solve(
     q_prev = q.copy()
     every = np.arange(n, dtype=np.int64)
     active = every
+    known = chains.kept(q, bent)  # the first iterates are where the last solve ended
     for _ in range(max_iterations):
         if not active.size:
             break
-        frames, end, jac = chain(active)
+        if known is None:
+            frames, end, jac = chain(active)
+        else:
+            (frames, end, jac), known = known, None
         following = np.empty(active.size, dtype=np.int64)
         count = _targets.lm_iteration(
             frames, end, jac, active, position, aim, length, axis, up, q, q_prev, q_ref, w,
