@@ -9,6 +9,7 @@
  * polish: one step of least W-norm on the task alone;
  * errors: the position and pitch errors, whether the task is met, the joints on a limit;
  * frame: rigid endpoint frames from the joint placements;
+ * pick: each row's deflected or rigid chain, of a batch with both;
  * lm_step, task_step: the two steps alone (what the iterations solve).
  *
  * The damped normal equations (symmetric positive definite: eta^2 W on the diagonal) and
@@ -355,6 +356,55 @@ static PyObject *py_frame(PyObject *self, PyObject *const *args, Py_ssize_t narg
     result = Py_None;
 done:
     release(b, 3);
+    return result;
+}
+
+/* pick(bent, frames_d, frames_r, end, oD, oMi, frames, placements): of k rows' deflected
+ * and rigid chains (frames_d, frames_r (k, f, 4, 4), oD, oMi (k, nj, 4, 4)), row i's
+ * deflected ones where bent[i] (k,) bool, else its rigid ones, copied: written frames
+ * (k, 1, 4, 4) (the endpoint's, index end among the f) and placements (k, nj, 4, 4). */
+static PyObject *py_pick(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError, "pick takes 8 arguments");
+        return NULL;
+    }
+    Buf b[7]; /* bent, frames_d, frames_r, oD, oMi, frames, placements */
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    const Py_ssize_t end = PyLong_AsSsize_t(args[3]);
+    if (end == -1 && PyErr_Occurred()) return NULL;
+    if (take(args[6], &b[5], 0, 1, -1, "frames") < 0) goto done;
+    const Py_ssize_t k = ITEMS(b[5]) / 16;
+    if (take_flags(args[0], &b[0], 0, k, "bent") < 0 ||
+        take(args[1], &b[1], 0, 0, -1, "frames_d") < 0 ||
+        take(args[2], &b[2], 0, 0, ITEMS(b[1]), "frames_r") < 0 ||
+        take(args[7], &b[6], 0, 1, -1, "placements") < 0 ||
+        take(args[4], &b[3], 0, 0, ITEMS(b[6]), "oD") < 0 ||
+        take(args[5], &b[4], 0, 0, ITEMS(b[6]), "oMi") < 0)
+        goto done;
+    const Py_ssize_t nf = k ? ITEMS(b[1]) / (16 * k) : 1, nj = k ? ITEMS(b[6]) / (16 * k) : 1;
+    if (k * 16 != ITEMS(b[5]) || (k && (nf * 16 * k != ITEMS(b[1]) || nj * 16 * k != ITEMS(b[6]))) ||
+        end < 0 || end >= nf) {
+        PyErr_SetString(PyExc_ValueError,
+                        "expected frames_d, frames_r (k, f, 4, 4), oD, oMi and placements "
+                        "(k, nj, 4, 4), frames (k, 1, 4, 4) and end < f");
+        goto done;
+    }
+    {
+        const unsigned char *bent = (const unsigned char *)b[0].view.buf;
+        const double *fd = D(b[1]), *fr = D(b[2]), *od = D(b[3]), *om = D(b[4]);
+        double *frames = D(b[5]), *placements = D(b[6]);
+        const size_t chain = (size_t)(16 * nj);
+        for (Py_ssize_t i = 0; i < k; i++) {
+            memcpy(frames + 16 * i, (bent[i] ? fd : fr) + 16 * (i * nf + end), 16 * sizeof(double));
+            memcpy(placements + chain * i, (bent[i] ? od : om) + chain * i, chain * sizeof(double));
+        }
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    release(b, 7);
     return result;
 }
 
@@ -795,6 +845,9 @@ done:
 
 static PyMethodDef methods[] = {
     FAST("frame", py_frame, "frame(oMi, joint, placement, out): rigid endpoint frames."),
+    FAST("pick", py_pick,
+         "pick(bent, frames_d, frames_r, end, oD, oMi, frames, placements): each row's "
+         "deflected or rigid chain."),
     FAST("task", py_task,
          "task(frames, end, jac, rows, position, pitch, length, axis, up, e, a, endpoint, now, "
          "frame, jac_out): task errors and Jacobian rows."),

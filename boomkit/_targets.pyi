@@ -4,6 +4,16 @@ import numpy as np
 DIGEST: str
 
 def frame(oMi: np.ndarray, joint: int, placement: np.ndarray, out: np.ndarray) -> None: ...
+def pick(
+    bent: np.ndarray,
+    frames_d: np.ndarray,
+    frames_r: np.ndarray,
+    end: int,
+    oD: np.ndarray,
+    oMi: np.ndarray,
+    frames: np.ndarray,
+    placements: np.ndarray,
+) -> None: ...
 def task(
     frames: np.ndarray,
     end: int,

@@ -292,12 +292,14 @@ class _Chains:
             _targets.frame(placements, self.joint, self.placement, frames)
         else:
             ev = engine.evaluation(q, check_buckling=False)
-            _, oD, oMf_r, oMf_d = ev.chain
-            frames, placements = oMf_d, oD
+            _, placements, oMf_r, frames = ev.chain
             if mask is not None:
-                mine = mask[:, None, None, None]
-                frames = np.where(mine, oMf_d, oMf_r)
-                placements = np.where(mine, oD, ev.oMi)
+                # Each row's own chain, deflected or rigid (its endpoint frame alone).
+                end = engine.frame_id if frames.shape[1] > 1 else 0
+                oMf_d, frames = frames, np.empty((q.shape[0], 1, 4, 4))
+                oD, placements = placements, np.empty(placements.shape)
+                oMi = np.ascontiguousarray(ev.oMi)
+                _targets.pick(mask, oMf_d, oMf_r, end, oD, oMi, frames, placements)
         end = engine.frame_id if frames.shape[1] > 1 else 0
         return frames, end, engine.chain_jacobian(frames[:, end, :3, 3], placements)
 

@@ -547,3 +547,33 @@ def test_polish_stops_a_row_no_free_joint_can_move():
                             iterations, 24.0, _SETTINGS, math.inf, following)  # fmt: skip
     assert count == 0 and iterations[0] == 0
     np.testing.assert_array_equal(q, lower[None])
+
+
+def test_pick_is_each_rows_chain_bit_for_bit(setup):
+    """Each row's deflected chain where it is bent, else its rigid one: numpy's where."""
+    boom, engine, q, _, _ = setup
+    n = q.shape[0]
+    ev = engine.evaluate(q, all_frames=True)
+    frames_d, frames_r = ev.oMf_deflected, ev.oMf_rigid
+    oD, oMi = np.ascontiguousarray(ev.oMi_deflected), np.ascontiguousarray(ev.oMi_rigid)
+    bent = np.random.default_rng(3).random(n) < 0.5
+    assert bent.any() and not bent.all()
+    end = engine.frame_id
+    frames, placements = np.full((n, 1, 4, 4), np.nan), np.full(oD.shape, np.nan)
+    _targets.pick(bent, frames_d, frames_r, end, oD, oMi, frames, placements)
+    mine = bent[:, None, None, None]
+    np.testing.assert_array_equal(frames, np.where(mine, frames_d, frames_r)[:, end : end + 1])
+    np.testing.assert_array_equal(placements, np.where(mine, oD, oMi))
+    # Bad input: a mask of another length, an end beyond the frames, mismatched shapes.
+    for args in (
+        (bent[:-1], frames_d, frames_r, end, oD, oMi),
+        (bent, frames_d, frames_r, frames_d.shape[1], oD, oMi),
+        (bent, frames_d, frames_r[:-1], end, oD, oMi),
+        (bent, frames_d, frames_r, end, oD, oMi[:, :-1].copy()),
+    ):
+        with pytest.raises(ValueError):
+            _targets.pick(*args, frames, placements)
+    with pytest.raises(TypeError):
+        _targets.pick(bent.astype(float), frames_d, frames_r, end, oD, oMi, frames, placements)
+    with pytest.raises(TypeError):
+        _targets.pick(bent, frames_d, frames_r, end, oD, oMi, frames, placements[..., ::2])
