@@ -26,7 +26,9 @@ set re-decided at every iterate), so a solution can lie on a limit.
 Everything works on n targets at once through :class:`~boomkit.deflection.Engine`. The
 iterations are compiled (``boomkit/_targets.c``): one kernel call an iteration besides
 the evaluation of the iterates' endpoint chain (the rigid kinematics alone for the rigid
-boom), target by target, so that a target's digits never depend on its batch.
+boom), target by target, so that a target's digits never depend on its batch. A solve
+keeps the chain of its answers, so that the next one starting from them (a path's next
+sample, a control loop's next cycle) does not evaluate it again.
 """
 
 from __future__ import annotations
@@ -255,7 +257,8 @@ class _Chains:
 
     Made once per engine (:func:`_chains`), with what the kernels read of it: the boom's
     length, the pitch axis (``None`` where no direction defines one), the unit vector
-    against gravity and the joint ranges.
+    against gravity and the joint ranges; and the chain of the last solve's answers
+    (:meth:`keep`, :meth:`kept`).
     """
 
     def __init__(self, engine: Engine) -> None:
