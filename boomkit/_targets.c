@@ -7,8 +7,9 @@
  * lm_iteration: one iteration of the least-squares phase: the merit, the damping, the
  *       step accepted or undone, the next rows to evaluate;
  * polish: one step of least W-norm on the task alone;
- * errors: the position and pitch errors and whether the task is met;
+ * errors: the position and pitch errors, whether the task is met, the joints on a limit;
  * frame: rigid endpoint frames from the joint placements;
+ * pick: each row's deflected or rigid chain, of a batch with both;
  * lm_step, task_step: the two steps alone (what the iterations solve).
  *
  * The damped normal equations (symmetric positive definite: eta^2 W on the diagonal) and
@@ -302,6 +303,18 @@ static inline double chain_task(const Chain *c, Py_ssize_t i, long long g, doubl
                     c->up, e, a);
 }
 
+/* Compacted row i's endpoint, endpoint frame and frame Jacobian, kept at its target's row g
+ * of endpoint (n, 3), frame (n, 4, 4) and jac (n, 6, nv): the chain at each target's last
+ * evaluated pose, which a solve starting there reads instead of evaluating it again. */
+static inline void keep_row(const Chain *c, Py_ssize_t i, long long g, double *endpoint,
+                            double *frame, double *jac) {
+    const double *fr = c->frames + 16 * (i * c->nf + c->end);
+    const Py_ssize_t size = 6 * c->nv;
+    for (int r = 0; r < 3; r++) endpoint[3 * g + r] = fr[4 * r + 3];
+    memcpy(frame + 16 * g, fr, 16 * sizeof(double));
+    memcpy(jac + size * g, c->jac + size * i, (size_t)size * sizeof(double));
+}
+
 static int take_settings(PyObject *obj, Buf *b) {
     return take(obj, b, 0, 0, S_COUNT, "settings");
 }
@@ -346,17 +359,67 @@ done:
     return result;
 }
 
-/* task(frames, end, jac, rows, position, pitch, length, axis, up, e, a, endpoint, now):
- * the task of k rows (see take_chain), written at their targets' rows of e (n, m),
- * a (n, m, nv), endpoint (n, 3) and now (n,) (the last link's inclination [rad]). */
+/* pick(bent, frames_d, frames_r, end, oD, oMi, frames, placements): of k rows' deflected
+ * and rigid chains (frames_d, frames_r (k, f, 4, 4), oD, oMi (k, nj, 4, 4)), row i's
+ * deflected ones where bent[i] (k,) bool, else its rigid ones, copied: written frames
+ * (k, 1, 4, 4) (the endpoint's, index end among the f) and placements (k, nj, 4, 4). */
+static PyObject *py_pick(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError, "pick takes 8 arguments");
+        return NULL;
+    }
+    Buf b[7]; /* bent, frames_d, frames_r, oD, oMi, frames, placements */
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    const Py_ssize_t end = PyLong_AsSsize_t(args[3]);
+    if (end == -1 && PyErr_Occurred()) return NULL;
+    if (take(args[6], &b[5], 0, 1, -1, "frames") < 0) goto done;
+    const Py_ssize_t k = ITEMS(b[5]) / 16;
+    if (take_flags(args[0], &b[0], 0, k, "bent") < 0 ||
+        take(args[1], &b[1], 0, 0, -1, "frames_d") < 0 ||
+        take(args[2], &b[2], 0, 0, ITEMS(b[1]), "frames_r") < 0 ||
+        take(args[7], &b[6], 0, 1, -1, "placements") < 0 ||
+        take(args[4], &b[3], 0, 0, ITEMS(b[6]), "oD") < 0 ||
+        take(args[5], &b[4], 0, 0, ITEMS(b[6]), "oMi") < 0)
+        goto done;
+    const Py_ssize_t nf = k ? ITEMS(b[1]) / (16 * k) : 1, nj = k ? ITEMS(b[6]) / (16 * k) : 1;
+    if (k * 16 != ITEMS(b[5]) || (k && (nf * 16 * k != ITEMS(b[1]) || nj * 16 * k != ITEMS(b[6]))) ||
+        end < 0 || end >= nf) {
+        PyErr_SetString(PyExc_ValueError,
+                        "expected frames_d, frames_r (k, f, 4, 4), oD, oMi and placements "
+                        "(k, nj, 4, 4), frames (k, 1, 4, 4) and end < f");
+        goto done;
+    }
+    {
+        const unsigned char *bent = (const unsigned char *)b[0].view.buf;
+        const double *fd = D(b[1]), *fr = D(b[2]), *od = D(b[3]), *om = D(b[4]);
+        double *frames = D(b[5]), *placements = D(b[6]);
+        const size_t chain = (size_t)(16 * nj);
+        for (Py_ssize_t i = 0; i < k; i++) {
+            memcpy(frames + 16 * i, (bent[i] ? fd : fr) + 16 * (i * nf + end), 16 * sizeof(double));
+            memcpy(placements + chain * i, (bent[i] ? od : om) + chain * i, chain * sizeof(double));
+        }
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    release(b, 7);
+    return result;
+}
+
+/* task(frames, end, jac, rows, position, pitch, length, axis, up, e, a, endpoint, now,
+ * frame, jac_out): the task of k rows (see take_chain), written at their targets' rows of
+ * e (n, m), a (n, m, nv), endpoint (n, 3) and now (n,) (the last link's inclination
+ * [rad]), and their chain at frame (n, 4, 4) and jac_out (n, 6, nv) (see keep_row). */
 static PyObject *py_task(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 13) {
-        PyErr_SetString(PyExc_TypeError, "task takes 13 arguments");
+    if (nargs != 15) {
+        PyErr_SetString(PyExc_TypeError, "task takes 15 arguments");
         return NULL;
     }
     Chain c;
-    Buf b[5]; /* rows, e, a, endpoint, now */
+    Buf b[7]; /* rows, e, a, endpoint, now, frame, jac_out */
     memset(b, 0, sizeof b);
     memset(c.bufs, 0, sizeof c.bufs);
     PyObject *result = NULL;
@@ -372,6 +435,8 @@ static PyObject *py_task(PyObject *self, PyObject *const *args, Py_ssize_t nargs
         goto done;
     }
     if (take(args[11], &b[3], 0, 1, 3 * n, "endpoint") < 0 ||
+        take(args[13], &b[5], 0, 1, 16 * n, "frame") < 0 ||
+        take(args[14], &b[6], 0, 1, 6 * nv * n, "jac_out") < 0 ||
         take_chain(args, &c, &b[0], n, nv) < 0)
         goto done;
     if (n && c.m != m) {
@@ -381,13 +446,13 @@ static PyObject *py_task(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     {
         const long long *rows = L(b[0]);
         double *e = D(b[1]), *a = D(b[2]), *endpoint = D(b[3]), *now = D(b[4]);
+        double *frame = D(b[5]), *jac_out = D(b[6]);
         const int mi = (int)m, nvi = (int)nv;
         Py_BEGIN_ALLOW_THREADS
         for (Py_ssize_t i = 0; i < c.k; i++) {
             const long long g = rows[i];
             now[g] = chain_task(&c, i, g, e + mi * g, a + mi * nvi * g);
-            const double *fr = c.frames + 16 * (i * c.nf + c.end);
-            for (int r = 0; r < 3; r++) endpoint[3 * g + r] = fr[4 * r + 3];
+            keep_row(&c, i, g, endpoint, frame, jac_out);
         }
         Py_END_ALLOW_THREADS
     }
@@ -395,40 +460,40 @@ static PyObject *py_task(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     result = Py_None;
 done:
     release(c.bufs, 8);
-    release(b, 5);
+    release(b, 7);
     return result;
 }
 
 /* lm_iteration(frames, end, jac, rows, position, pitch, length, axis, up, q, q_prev,
  * q_ref, w, damping, merit, iterations, lower, upper, settings, next, e, a, endpoint, now,
- * final) -> count
+ * final, frame, jac_out) -> count
  *
  * One least-squares iteration of the k rows just evaluated (see take_chain) of n targets:
  * q, q_prev, q_ref (n, nv); w, lower, upper (nv,); damping, merit (n,) and iterations (n,)
  * int64, updated. A row whose merit |e/L|^2 + eta2 |q - q_ref|^2_W is worse than its last
  * goes back to its last pose, damped more; a better one is damped less and steps (the
  * Levenberg-Marquardt step, held joints out, at most MAX_STEP, within the ranges). Written
- * next (k,) int64: the rows to evaluate next, those that stepped and then those undone,
- * each in the order of rows; returns their count. A row stops when its step moves no
- * joint more than STEP_TOL or its damping reaches DAMPING_MAX.
+ * next (k,) int64: the rows to evaluate next, those that stepped or were undone, in the
+ * order of rows (all of them, in order, when count is k); returns their count. A row stops
+ * when its step moves no joint more than STEP_TOL or its damping reaches DAMPING_MAX.
  *
  * Each row's task at the pose just evaluated is written at its target's row of e (n, m),
- * a (n, m, nv), endpoint (n, 3) and now (n,) (as task writes them), and final (n,) bool
+ * a (n, m, nv), endpoint (n, 3), now (n,), frame (n, 4, 4) and jac_out (n, 6, nv) (as task
+ * writes them), and final (n,) bool
  * says whether that pose is the row's last: it stopped there, so the task-only phase
  * starts from what was evaluated rather than evaluating it again. */
 static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 25) {
-        PyErr_SetString(PyExc_TypeError, "lm_iteration takes 25 arguments");
+    if (nargs != 27) {
+        PyErr_SetString(PyExc_TypeError, "lm_iteration takes 27 arguments");
         return NULL;
     }
     Chain c;
-    Buf b[17]; /* rows, q, q_prev, q_ref, w, damping, merit, iterations, lower, upper,
-                  settings, next, e, a, endpoint, now, final */
+    Buf b[19]; /* rows, q, q_prev, q_ref, w, damping, merit, iterations, lower, upper,
+                  settings, next, e, a, endpoint, now, final, frame, jac_out */
     memset(b, 0, sizeof b);
     memset(c.bufs, 0, sizeof c.bufs);
     PyObject *result = NULL;
-    unsigned char *worse = NULL;
     if (take(args[12], &b[4], 0, 0, -1, "w") < 0) goto done;
     const Py_ssize_t nv = ITEMS(b[4]);
     if (check_nv(nv) < 0 || take(args[13], &b[5], 0, 1, -1, "damping") < 0) goto done;
@@ -444,13 +509,10 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
         take(args[20], &b[12], 0, 1, n * c.m, "e") < 0 ||
         take(args[21], &b[13], 0, 1, n * c.m * nv, "a") < 0 ||
         take(args[22], &b[14], 0, 1, 3 * n, "endpoint") < 0 ||
-        take(args[23], &b[15], 0, 1, n, "now") < 0 || take_flags(args[24], &b[16], 1, n, "final") < 0)
+        take(args[23], &b[15], 0, 1, n, "now") < 0 || take_flags(args[24], &b[16], 1, n, "final") < 0 ||
+        take(args[25], &b[17], 0, 1, 16 * n, "frame") < 0 ||
+        take(args[26], &b[18], 0, 1, 6 * nv * n, "jac_out") < 0)
         goto done;
-    worse = PyMem_Malloc(c.k ? (size_t)c.k : 1);
-    if (!worse) {
-        PyErr_NoMemory();
-        goto done;
-    }
     Py_ssize_t count = 0;
     {
         const long long *rows = L(b[0]);
@@ -459,6 +521,7 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
         const double *s = D(b[10]);
         long long *iterations = (long long *)b[7].view.buf, *next = (long long *)b[11].view.buf;
         double *e_out = D(b[12]), *a_out = D(b[13]), *endpoint = D(b[14]), *now_out = D(b[15]);
+        double *frame = D(b[17]), *jac_out = D(b[18]);
         unsigned char *final = (unsigned char *)b[16].view.buf;
         const int m = (int)c.m, nvi = (int)nv;
         const double length = c.length;
@@ -472,8 +535,7 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
             now_out[g] = chain_task(&c, i, g, e, a);
             memcpy(e_out + m * g, e, m * sizeof(double));
             memcpy(a_out + m * nvi * g, a, m * nvi * sizeof(double));
-            const double *fr = c.frames + 16 * (i * c.nf + c.end);
-            for (int r = 0; r < 3; r++) endpoint[3 * g + r] = fr[4 * r + 3];
+            keep_row(&c, i, g, endpoint, frame, jac_out);
             final[g] = 0;
             double ee = 0.0, oo = 0.0;
             for (int r = 0; r < m; r++) {
@@ -487,11 +549,12 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
             }
             const double now = ee + s[S_ETA2] * oo;
             iterations[g] += 1;
-            worse[i] = now > merit[g];
-            if (worse[i]) {
-                /* Undone and retried more damped; its start is evaluated again. */
+            if (now > merit[g]) {
+                /* Undone and retried more damped (its start evaluated again), unless
+                 * damped so much that it is stationary. */
                 memcpy(qg, q_prev + nvi * g, nvi * sizeof(double));
                 damping[g] *= s[S_DAMPING_UP];
+                if (damping[g] < s[S_DAMPING_MAX]) next[count++] = g;
                 continue;
             }
             const double d = damping[g] / s[S_DAMPING_DOWN];
@@ -519,29 +582,27 @@ static PyObject *py_lm_iteration(PyObject *self, PyObject *const *args, Py_ssize
                 final[g] = 1;
             }
         }
-        for (Py_ssize_t i = 0; i < c.k; i++)
-            if (worse[i] && damping[rows[i]] < s[S_DAMPING_MAX]) next[count++] = rows[i];
         Py_END_ALLOW_THREADS
     }
     result = PyLong_FromSsize_t(count);
 done:
-    PyMem_Free(worse);
     release(c.bufs, 8);
-    release(b, 17);
+    release(b, 19);
     return result;
 }
 
-/* polish(e, a, rows, q, w, lower, upper, iterations, length, settings, next) -> count
+/* polish(e, a, rows, q, w, lower, upper, iterations, length, settings, near, next) -> count
  *
  * One step of the task-only phase for the rows (k,) int64 of n targets whose task e (n, m)
- * is not met: the step of least W-norm meeting a (n, m, nv) dq = e, held joints out,
- * clipped to the ranges; q (n, nv) and iterations (n,) int64 updated. Written next (k,)
- * int64: the rows stepped, in order; returns their count. A row whose step is not finite
- * (a task no free joint can move) stops where it is. */
+ * is not met and within near of it (|e| < near, the task's whole error [m]; inf: every
+ * row): the step of least W-norm meeting a (n, m, nv) dq = e, held joints out, clipped to
+ * the ranges; q (n, nv) and iterations (n,) int64 updated. Written next (k,) int64: the
+ * rows stepped, in order; returns their count. A row whose step is not finite (a task no
+ * free joint can move) stops where it is. */
 static PyObject *py_polish(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 11) {
-        PyErr_SetString(PyExc_TypeError, "polish takes 11 arguments");
+    if (nargs != 12) {
+        PyErr_SetString(PyExc_TypeError, "polish takes 12 arguments");
         return NULL;
     }
     Buf b[10]; /* e, a, rows, q, w, lower, upper, iterations, settings, next */
@@ -549,6 +610,8 @@ static PyObject *py_polish(PyObject *self, PyObject *const *args, Py_ssize_t nar
     PyObject *result = NULL;
     const double length = PyFloat_AsDouble(args[8]);
     if (length == -1.0 && PyErr_Occurred()) return NULL;
+    const double near = PyFloat_AsDouble(args[10]);
+    if (near == -1.0 && PyErr_Occurred()) return NULL;
     if (take(args[4], &b[4], 0, 0, -1, "w") < 0) goto done;
     const Py_ssize_t nv = ITEMS(b[4]);
     if (check_nv(nv) < 0 || take(args[7], &b[7], 1, 1, -1, "iterations") < 0) goto done;
@@ -559,7 +622,7 @@ static PyObject *py_polish(PyObject *self, PyObject *const *args, Py_ssize_t nar
         take(args[3], &b[3], 0, 1, n * nv, "q") < 0 ||
         take(args[5], &b[5], 0, 0, nv, "lower") < 0 ||
         take(args[6], &b[6], 0, 0, nv, "upper") < 0 || take_settings(args[9], &b[8]) < 0 ||
-        take(args[10], &b[9], 1, 1, ITEMS(b[2]), "next") < 0)
+        take(args[11], &b[9], 1, 1, ITEMS(b[2]), "next") < 0)
         goto done;
     if (!(length > 0.0)) {
         PyErr_SetString(PyExc_ValueError, "length: expected a length > 0 [m]");
@@ -581,6 +644,9 @@ static PyObject *py_polish(PyObject *self, PyObject *const *args, Py_ssize_t nar
             double *qg = q + nvi * g, dq[MAXNV], position, pitch;
             unsigned char held[MAXNV];
             if (met_row(eg, mi, length, s, &position, &pitch)) continue;
+            double ee = 0.0;
+            for (int r = 0; r < mi; r++) ee += eg[r] * eg[r];
+            if (!(sqrt(ee) < near)) continue;
             task_solve(ag, eg, mi, nvi, w, NULL, dq);
             if (held_joints(qg, dq, lower, upper, nvi, s[S_AT_LIMIT], held))
                 task_solve(ag, eg, mi, nvi, w, held, dq);
@@ -599,26 +665,31 @@ done:
     return result;
 }
 
-/* errors(e, length, settings, position, pitch, met): e (n, m); written position (n,)
- * |e[:3]| [m], pitch (n,) |e[3]| / length [rad] (0 without a pitch task) and met (n,)
- * bool: both within the tolerances. */
+/* errors(e, q, lower, upper, length, settings, position, pitch, met, at_limit): e (n, m),
+ * q (n, nv), lower, upper (nv,); written position (n,) |e[:3]| [m], pitch (n,) |e[3]| /
+ * length [rad] (0 without a pitch task), met (n,) bool: both within the tolerances, and
+ * at_limit (n, nv) bool: the joints within AT_LIMIT of a limit. */
 static PyObject *py_errors(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 6) {
-        PyErr_SetString(PyExc_TypeError, "errors takes 6 arguments");
+    if (nargs != 10) {
+        PyErr_SetString(PyExc_TypeError, "errors takes 10 arguments");
         return NULL;
     }
-    Buf b[5]; /* e, settings, position, pitch, met */
+    Buf b[9]; /* e, settings, position, pitch, met, q, lower, upper, at_limit */
     memset(b, 0, sizeof b);
     PyObject *result = NULL;
-    const double length = PyFloat_AsDouble(args[1]);
+    const double length = PyFloat_AsDouble(args[4]);
     if (length == -1.0 && PyErr_Occurred()) return NULL;
-    if (take(args[3], &b[2], 0, 1, -1, "position") < 0) goto done;
+    if (take(args[6], &b[2], 0, 1, -1, "position") < 0) goto done;
     const Py_ssize_t n = ITEMS(b[2]);
     Py_ssize_t m;
-    if (take(args[0], &b[0], 0, 0, -1, "e") < 0 || task_rows(&b[0], n, &m) < 0 ||
-        take_settings(args[2], &b[1]) < 0 || take(args[4], &b[3], 0, 1, n, "pitch") < 0 ||
-        take_flags(args[5], &b[4], 1, n, "met") < 0)
+    if (take(args[2], &b[6], 0, 0, -1, "lower") < 0) goto done;
+    const Py_ssize_t nv = ITEMS(b[6]);
+    if (check_nv(nv) < 0 || take(args[0], &b[0], 0, 0, -1, "e") < 0 ||
+        task_rows(&b[0], n, &m) < 0 || take(args[1], &b[5], 0, 0, n * nv, "q") < 0 ||
+        take(args[3], &b[7], 0, 0, nv, "upper") < 0 || take_settings(args[5], &b[1]) < 0 ||
+        take(args[7], &b[3], 0, 1, n, "pitch") < 0 || take_flags(args[8], &b[4], 1, n, "met") < 0 ||
+        take_flags(args[9], &b[8], 1, n * nv, "at_limit") < 0)
         goto done;
     if (!(length > 0.0)) {
         PyErr_SetString(PyExc_ValueError, "length: expected a length > 0 [m]");
@@ -627,15 +698,22 @@ static PyObject *py_errors(PyObject *self, PyObject *const *args, Py_ssize_t nar
     {
         const double *e = D(b[0]), *s = D(b[1]);
         double *position = D(b[2]), *pitch = D(b[3]);
-        unsigned char *met = (unsigned char *)b[4].view.buf;
-        const int mi = (int)m;
-        for (Py_ssize_t g = 0; g < n; g++)
+        const double *q = D(b[5]), *lower = D(b[6]), *upper = D(b[7]);
+        unsigned char *met = (unsigned char *)b[4].view.buf, *at_limit = (unsigned char *)b[8].view.buf;
+        const int mi = (int)m, nvi = (int)nv;
+        for (Py_ssize_t g = 0; g < n; g++) {
             met[g] = (unsigned char)met_row(e + mi * g, mi, length, s, position + g, pitch + g);
+            for (int j = 0; j < nvi; j++) {
+                const double v = q[nvi * g + j];
+                at_limit[nvi * g + j] = (unsigned char)(v <= lower[j] + s[S_AT_LIMIT] ||
+                                                        v >= upper[j] - s[S_AT_LIMIT]);
+            }
+        }
     }
     Py_INCREF(Py_None);
     result = Py_None;
 done:
-    release(b, 5);
+    release(b, 9);
     return result;
 }
 
@@ -767,17 +845,22 @@ done:
 
 static PyMethodDef methods[] = {
     FAST("frame", py_frame, "frame(oMi, joint, placement, out): rigid endpoint frames."),
+    FAST("pick", py_pick,
+         "pick(bent, frames_d, frames_r, end, oD, oMi, frames, placements): each row's "
+         "deflected or rigid chain."),
     FAST("task", py_task,
-         "task(frames, end, jac, rows, position, pitch, length, axis, up, e, a, endpoint, now): "
-         "task errors and Jacobian rows."),
+         "task(frames, end, jac, rows, position, pitch, length, axis, up, e, a, endpoint, now, "
+         "frame, jac_out): task errors and Jacobian rows."),
     FAST("lm_iteration", py_lm_iteration,
          "lm_iteration(frames, end, jac, rows, position, pitch, length, axis, up, q, q_prev, "
          "q_ref, w, damping, merit, iterations, lower, upper, settings, next, e, a, endpoint, "
-         "now, final) -> count: one least-squares iteration."),
+         "now, final, frame, jac_out) -> count: one least-squares iteration."),
     FAST("polish", py_polish,
-         "polish(e, a, rows, q, w, lower, upper, iterations, length, settings, next) -> count: "
-         "one task-only step."),
-    FAST("errors", py_errors, "errors(e, length, settings, position, pitch, met): task errors."),
+         "polish(e, a, rows, q, w, lower, upper, iterations, length, settings, near, next) -> "
+         "count: one task-only step."),
+    FAST("errors", py_errors,
+         "errors(e, q, lower, upper, length, settings, position, pitch, met, at_limit): task "
+         "errors, and the joints on a limit."),
     FAST("lm_step", py_lm_step,
          "lm_step(a, e, offset, w, held, damping, eta2, out): Levenberg-Marquardt steps."),
     FAST("task_step", py_task_step, "task_step(a, e, w, held, out): least W-norm task steps."),

@@ -4,6 +4,16 @@ import numpy as np
 DIGEST: str
 
 def frame(oMi: np.ndarray, joint: int, placement: np.ndarray, out: np.ndarray) -> None: ...
+def pick(
+    bent: np.ndarray,
+    frames_d: np.ndarray,
+    frames_r: np.ndarray,
+    end: int,
+    oD: np.ndarray,
+    oMi: np.ndarray,
+    frames: np.ndarray,
+    placements: np.ndarray,
+) -> None: ...
 def task(
     frames: np.ndarray,
     end: int,
@@ -18,6 +28,8 @@ def task(
     a: np.ndarray,
     endpoint: np.ndarray,
     now: np.ndarray,
+    frame: np.ndarray,
+    jac_out: np.ndarray,
 ) -> None: ...
 def lm_iteration(
     frames: np.ndarray,
@@ -45,6 +57,8 @@ def lm_iteration(
     endpoint: np.ndarray,
     now: np.ndarray,
     final: np.ndarray,
+    frame: np.ndarray,
+    jac_out: np.ndarray,
 ) -> int: ...
 def polish(
     e: np.ndarray,
@@ -57,15 +71,20 @@ def polish(
     iterations: np.ndarray,
     length: float,
     settings: np.ndarray,
+    near: float,
     next: np.ndarray,
 ) -> int: ...
 def errors(
     e: np.ndarray,
+    q: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
     length: float,
     settings: np.ndarray,
     position: np.ndarray,
     pitch: np.ndarray,
     met: np.ndarray,
+    at_limit: np.ndarray,
 ) -> None: ...
 def lm_step(
     a: np.ndarray,

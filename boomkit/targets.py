@@ -26,7 +26,9 @@ set re-decided at every iterate), so a solution can lie on a limit.
 Everything works on n targets at once through :class:`~boomkit.deflection.Engine`. The
 iterations are compiled (``boomkit/_targets.c``): one kernel call an iteration besides
 the evaluation of the iterates' endpoint chain (the rigid kinematics alone for the rigid
-boom), target by target, so that a target's digits never depend on its batch.
+boom), target by target, so that a target's digits never depend on its batch. A solve
+keeps the chain of its answers, so that the next one starting from them (a path's next
+sample, a control loop's next cycle) does not evaluate it again.
 """
 
 from __future__ import annotations
@@ -49,7 +51,7 @@ from boomkit.errors import BoomkitError, FileError
 from boomkit.files import read_table, table_numbers
 from boomkit.kernels import checked
 from boomkit.loads import Load, file_load_columns, study_columns
-from boomkit.states import check_shapes
+from boomkit.states import _trusted, check_shapes
 
 checked("_targets")  # built, and from this source
 
@@ -209,10 +211,18 @@ class Solution:
             },
         )
 
+    @classmethod
+    def trusted(cls, **fields: object) -> Solution:
+        """A solution of the solver's own arrays, every field given: unchecked."""
+        return _trusted(cls, fields)  # type: ignore[return-value]
+
     def select(self, keep: np.ndarray | slice | list[int]) -> Solution:
         """The targets ``keep`` (indices or a mask)."""
-        return Solution(**{name: getattr(self, name)[keep] for name in self.__dataclass_fields__})
+        return Solution.trusted(**{name: getattr(self, name)[keep] for name in _FIELDS})
 
+
+#: The fields of a :class:`Solution`, in order.
+_FIELDS = tuple(Solution.__dataclass_fields__)
 
 #: The solver's constants as the kernels read them (boomkit/_targets.c's settings).
 _SETTINGS = np.array(
@@ -231,6 +241,11 @@ _SETTINGS = np.array(
 )
 
 
+#: What the kernels read of the iterates' chains: the frames (k, f, 4, 4), the endpoint's
+#: index among them, the frame Jacobians (k, 6, nv).
+_Chain = tuple[np.ndarray, int, np.ndarray]
+
+
 class _Chains:
     """The endpoint frames and frame Jacobians of a solver's iterates, rigid or deflected.
 
@@ -242,7 +257,8 @@ class _Chains:
 
     Made once per engine (:func:`_chains`), with what the kernels read of it: the boom's
     length, the pitch axis (``None`` where no direction defines one), the unit vector
-    against gravity and the joint ranges.
+    against gravity and the joint ranges; and the chain of the last solve's answers
+    (:meth:`keep`, :meth:`kept`).
     """
 
     def __init__(self, engine: Engine) -> None:
@@ -256,8 +272,10 @@ class _Chains:
         self.lower = np.ascontiguousarray(engine.boom.lower, dtype=float)
         self.upper = np.ascontiguousarray(engine.boom.upper, dtype=float)
         self.weights = default_weights(self.lower, self.upper)
+        #: The last solve's answers (their bytes and which are bent) and their chain.
+        self._last: tuple[tuple[bytes, bytes | bool], _Chain] | None = None
 
-    def at(self, q: np.ndarray, bent: np.ndarray | bool) -> tuple[np.ndarray, int, np.ndarray]:
+    def at(self, q: np.ndarray, bent: np.ndarray | bool) -> _Chain:
         """The frames (k, f, 4, 4), the endpoint's index among them, the Jacobians (k, 6, nv).
 
         Args:
@@ -277,14 +295,37 @@ class _Chains:
             _targets.frame(placements, self.joint, self.placement, frames)
         else:
             ev = engine.evaluation(q, check_buckling=False)
-            _, oD, oMf_r, oMf_d = ev.chain
-            frames, placements = oMf_d, oD
+            _, placements, oMf_r, frames = ev.chain
             if mask is not None:
-                mine = mask[:, None, None, None]
-                frames = np.where(mine, oMf_d, oMf_r)
-                placements = np.where(mine, oD, ev.oMi)
+                # Each row's own chain, deflected or rigid (its endpoint frame alone).
+                end = engine.frame_id if frames.shape[1] > 1 else 0
+                oMf_d, frames = frames, np.empty((q.shape[0], 1, 4, 4))
+                oD, placements = placements, np.empty(placements.shape)
+                oMi = np.ascontiguousarray(ev.oMi)
+                _targets.pick(mask, oMf_d, oMf_r, end, oD, oMi, frames, placements)
         end = engine.frame_id if frames.shape[1] > 1 else 0
         return frames, end, engine.chain_jacobian(frames[:, end, :3, 3], placements)
+
+    def keep(self, q: np.ndarray, bent: np.ndarray | bool, chain: _Chain) -> None:
+        """Keep the chain of a solve's answers ``q`` (k, nv) for the next solve (:meth:`kept`).
+
+        One solve's, replaced by the next (a few kB that do not grow).
+        """
+        self._last = (self._key(q, bent), chain)
+
+    def kept(self, q: np.ndarray, bent: np.ndarray | bool) -> _Chain | None:
+        """The chain :meth:`at` would give, where the last solve ended at exactly ``q``.
+
+        A solve that starts where the last one ended (the next sample of a path, the
+        next cycle of a control loop) finds its first iterates' chain already evaluated,
+        the same bits (with the same flags); ``None`` anywhere else.
+        """
+        last = self._last
+        return last[1] if last is not None and last[0] == self._key(q, bent) else None
+
+    @staticmethod
+    def _key(q: np.ndarray, bent: np.ndarray | bool) -> tuple[bytes, bytes | bool]:
+        return q.tobytes(), bent if isinstance(bent, bool) else bent.tobytes()
 
 
 #: Each engine's :class:`_Chains`, made at its first solve.
@@ -375,10 +416,13 @@ def solve(
     if isinstance(deflected, (bool, np.bool_)):
         bent = bool(deflected)
     else:
-        flags = np.broadcast_to(np.asarray(deflected, dtype=bool), (n,))
-        bent = bool(flags[0]) if n and (flags == flags[0]).all() else flags.copy()
+        flags = np.asarray(deflected, dtype=bool)
+        if flags.shape != (n,):
+            flags = np.broadcast_to(flags, (n,))
+        count = int(np.count_nonzero(flags))
+        bent = flags.copy() if 0 < count < n else count > 0
     w = chains.weights if weights is None else np.ascontiguousarray(weights, dtype=float)
-    q = np.ascontiguousarray(np.clip(np.asarray(q_start, dtype=float), lower, upper))
+    q = np.ascontiguousarray(np.minimum(np.maximum(np.asarray(q_start, dtype=float), lower), upper))
     q_ref = np.asarray(q_from, dtype=float)
     if q_ref.shape != (n, nv):
         q_ref = np.broadcast_to(q_ref, (n, nv))
@@ -387,8 +431,11 @@ def solve(
     if pitch is not None and axis is None:
         pitch_axis(engine)  # raises: no direction of the last link defines a pitch
 
-    def rows_bent(rows: np.ndarray) -> np.ndarray | bool:
-        return bent if isinstance(bent, bool) else bent[rows]
+    def chain(rows: np.ndarray) -> _Chain:
+        # The rows are always in order (the kernels keep it), so n of them are all.
+        if rows.size == n:
+            return chains.at(q, bent)
+        return chains.at(q[rows], bent if isinstance(bent, bool) else bent[rows])
 
     # Phase 1: Levenberg–Marquardt with a merit of task error and distance, one kernel
     # call an iteration (boomkit/_targets.c's lm_iteration) besides the evaluation. It
@@ -396,21 +443,29 @@ def solve(
     m = 3 if pitch is None else 4
     e, a = np.empty((n, m)), np.empty((n, m, nv))
     endpoint, now_pitch = np.empty((n, 3)), np.empty(n)
+    # Each row's chain at its last evaluated pose: at the end, that of its answer.
+    kept_frame, kept_jac = np.empty((n, 1, 4, 4)), np.empty((n, 6, nv))
     final = np.zeros(n, dtype=bool)
     iterations = np.zeros(n, dtype=np.int64)
-    damping = np.full(n, DAMPING_START)
-    merit = np.full(n, np.inf)
+    damping, merit = np.empty(n), np.empty(n)
+    damping.fill(DAMPING_START)
+    merit.fill(np.inf)
     q_prev = q.copy()
-    active = np.arange(n, dtype=np.int64)
+    every = np.arange(n, dtype=np.int64)
+    active = every
+    known = chains.kept(q, bent)  # the first iterates are where the last solve ended
     for _ in range(max_iterations):
         if not active.size:
             break
-        frames, end, jac = chains.at(q[active], rows_bent(active))
+        if known is None:
+            frames, end, jac = chain(active)
+        else:
+            (frames, end, jac), known = known, None
         following = np.empty(active.size, dtype=np.int64)
         count = _targets.lm_iteration(
             frames, end, jac, active, position, aim, length, axis, up, q, q_prev, q_ref, w,
             damping, merit, iterations, lower, upper, _SETTINGS, following, e, a, endpoint,
-            now_pitch, final,
+            now_pitch, final, kept_frame, kept_jac,
         )  # fmt: skip
         if tally is not None:
             tally.finish(active.size - count)
@@ -419,28 +474,37 @@ def solve(
         tally.finish(active.size)  # those the iterations ran out on
     # Phase 2: the task alone, steps of least W-norm (from where phase 1 came close),
     # after evaluating the rows whose answer phase 1 did not evaluate (undone or cut off).
-    stale = np.flatnonzero(~final)
-    if stale.size:
-        frames, end, jac = chains.at(q[stale], rows_bent(stale))
+    if not final.all():
+        stale = np.flatnonzero(~final)
+        frames, end, jac = chain(stale)
         _targets.task(
-            frames, end, jac, stale, position, aim, length, axis, up, e, a, endpoint, now_pitch
-        )
-    active = np.flatnonzero(np.linalg.norm(e, axis=1) < POLISH_FROM)
+            frames, end, jac, stale, position, aim, length, axis, up, e, a, endpoint, now_pitch,
+            kept_frame, kept_jac,
+        )  # fmt: skip
+    # The rows polished: those phase 1 left within POLISH_FROM of their task, then those
+    # that stepped.
+    active, near = every, POLISH_FROM
     for _ in range(POLISH_ITERATIONS):
         following = np.empty(active.size, dtype=np.int64)
         count = _targets.polish(
-            e, a, active, q, w, lower, upper, iterations, length, _SETTINGS, following
+            e, a, active, q, w, lower, upper, iterations, length, _SETTINGS, near, following
         )
-        active = following[:count]
+        active, near = following[:count], math.inf
         if not count:
             break
-        frames, end, jac = chains.at(q[active], rows_bent(active))
+        frames, end, jac = chain(active)
         _targets.task(
-            frames, end, jac, active, position, aim, length, axis, up, e, a, endpoint, now_pitch
-        )
+            frames, end, jac, active, position, aim, length, axis, up, e, a, endpoint, now_pitch,
+            kept_frame, kept_jac,
+        )  # fmt: skip
     position_error, pitch_error, met = np.empty(n), np.empty(n), np.empty(n, dtype=bool)
-    _targets.errors(e, length, _SETTINGS, position_error, pitch_error, met)
-    return Solution(
+    at_limit = np.empty((n, nv), dtype=bool)
+    _targets.errors(
+        e, q, lower, upper, length, _SETTINGS, position_error, pitch_error, met, at_limit
+    )
+    if n:
+        chains.keep(q, bent, (kept_frame, 0, kept_jac))
+    return Solution.trusted(
         q=q,
         endpoint=endpoint,
         pitch=now_pitch,
@@ -448,7 +512,7 @@ def solve(
         pitch_error=pitch_error,
         met=met,
         iterations=iterations,
-        at_limit=(q <= lower + AT_LIMIT) | (q >= upper - AT_LIMIT),
+        at_limit=at_limit,
     )
 
 
@@ -683,15 +747,20 @@ def follow(
     if on_sample is not None:
         on_sample(0, bent, rigid)
     reason = ""
+    # Each sample a batch of two rows, the deflected boom's then the rigid one's: their
+    # targets, pitches and flags made once, and each sample's answers the next one's start.
+    pairs = np.repeat(position, 2, axis=0)
+    pair_pitch = None if pitch is None else np.repeat(pitch, 2)
+    flags = np.array([True, False])
+    previous = np.stack([bent.q[0], rigid.q[0]])
     for k in range(1, k_all):
-        previous = np.stack([bents[-1].q[0], rigids[-1].q[0]])
         sol = solve(
             engine,
-            np.repeat(position[k : k + 1], 2, axis=0),
+            pairs[2 * k : 2 * k + 2],
             previous,
             previous,
-            None if pitch is None else np.repeat(pitch[k : k + 1], 2),
-            np.array([True, False]),
+            None if pair_pitch is None else pair_pitch[2 * k : 2 * k + 2],
+            flags,
             weights,
         )
         b, r = sol.select(slice(0, 1)), sol.select(slice(1, 2))
@@ -710,6 +779,7 @@ def follow(
             break
         bents.append(b)
         rigids.append(r)
+        previous = sol.q
         if on_sample is not None:
             on_sample(k, b, r)
     return stack(bents), stack(rigids), reason
@@ -728,11 +798,8 @@ def _miss_reason(k: int, sol: Solution, position: np.ndarray) -> str:
 
 def stack(parts: list[Solution]) -> Solution:
     """The solutions ``parts`` one after another."""
-    return Solution(
-        **{
-            name: np.concatenate([getattr(p, name) for p in parts])
-            for name in Solution.__dataclass_fields__
-        }
+    return Solution.trusted(
+        **{name: np.concatenate([getattr(p, name) for p in parts]) for name in _FIELDS}
     )
 
 

@@ -75,13 +75,16 @@ def _task_numpy(frames, jac, position, pitch, length, axis, up):
     return e, a, now
 
 
-def _run_task(engine, frames, jac, rows, position, pitch, axis):
+def _run_task(engine, frames, jac, rows, position, pitch, axis, kept=None):
+    """The task kernel's e, a, endpoint and now; the chain it keeps written to ``kept``."""
     n, m = position.shape[0], 3 if pitch is None else 4
     e, a = np.full((n, m), np.nan), np.full((n, m, engine.nv), np.nan)
     endpoint, now = np.full((n, 3), np.nan), np.full(n, np.nan)
+    if kept is None:
+        kept = np.empty((n, 1, 4, 4)), np.empty((n, 6, engine.nv))
     length = _length(engine)
     _targets.task(frames, 0, jac, rows, position, pitch, length, axis, _up(engine), e, a,
-                  endpoint, now)  # fmt: skip
+                  endpoint, now, *kept)  # fmt: skip
     return e, a, endpoint, now
 
 
@@ -94,12 +97,16 @@ def test_task_is_its_formula_bit_for_bit(setup, with_pitch):
     pitch = rng.uniform(-1, 1, n) if with_pitch else None
     axis, up, length = pitch_axis(engine), _up(engine), _length(engine)
     rows = np.arange(n, dtype=np.int64)
-    e, a, endpoint, now = _run_task(engine, frames, jac, rows, position, pitch, axis)
+    kept = np.full((n, 1, 4, 4), np.nan), np.full((n, 6, engine.nv), np.nan)
+    e, a, endpoint, now = _run_task(engine, frames, jac, rows, position, pitch, axis, kept)
     e_np, a_np, now_np = _task_numpy(frames, jac, position, pitch, length, axis, up)
     np.testing.assert_array_equal(e, e_np)
     np.testing.assert_array_equal(a, a_np)
     np.testing.assert_array_equal(now, now_np)
     np.testing.assert_array_equal(endpoint, frames[:, 0, :3, 3])
+    # The chain kept at each target's row: the endpoint frame and Jacobian it was given.
+    np.testing.assert_array_equal(kept[0], frames[:, :1])
+    np.testing.assert_array_equal(kept[1], jac)
     # Without an axis no pitch is defined: NaN.
     _, _, _, none = _run_task(engine, frames, jac, rows, position, None, None)
     assert np.isnan(none).all()
@@ -243,8 +250,16 @@ def test_errors_are_the_norms_and_tolerances(m):
     rng = np.random.default_rng(5)
     e = rng.normal(size=(60, m)) * 10.0 ** rng.integers(-12, 0, (60, 1))
     length = 24.0
+    lower, upper = np.array([-1.0, 0.0, -2.0, 0.5]), np.array([1.0, 2.0, 0.0, 3.0])
+    q = rng.uniform(lower - 0.1, upper + 0.1, (60, 4))
+    q[:10] = lower  # on a limit, and just within AT_LIMIT of one and just beyond it
+    q[10:20] = upper - AT_LIMIT
+    q[20:30] = lower + 2 * AT_LIMIT
     position, pitch, met = np.empty(60), np.empty(60), np.empty(60, dtype=bool)
-    _targets.errors(e, length, _SETTINGS, position, pitch, met)
+    at_limit = np.empty((60, 4), dtype=bool)
+    _targets.errors(e, q, lower, upper, length, _SETTINGS, position, pitch, met, at_limit)
+    np.testing.assert_array_equal(at_limit, (q <= lower + AT_LIMIT) | (q >= upper - AT_LIMIT))
+    assert at_limit[:20].all() and not at_limit[20:30].any()
     ref_p = np.sqrt((e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1]) + e[:, 2] * e[:, 2])
     np.testing.assert_array_equal(position, ref_p)
     np.testing.assert_array_equal(position, np.linalg.norm(e[:, :3], axis=1))
@@ -276,7 +291,10 @@ def _lm_iteration_numpy(e, a, q, q_prev, q_ref, w, damping, merit, lower, upper)
     rows = np.flatnonzero(good)
     q_prev[rows] = q[rows]
     q[rows[go]] = stepped[go]
-    following = np.concatenate([rows[go], np.flatnonzero(worse & (damping < DAMPING_MAX))])
+    # Those that step and those undone to be retried, in the order of rows.
+    stepping = np.zeros(q.shape[0], dtype=bool)
+    stepping[rows[go]] = True
+    following = np.flatnonzero(stepping | (worse & (damping < DAMPING_MAX)))
     final = np.zeros(q.shape[0], dtype=bool)
     final[rows[~go]] = True  # stopped where it was evaluated
     return q, q_prev, damping, merit, following, bool(held_g.any()), final
@@ -320,10 +338,14 @@ def test_lm_iteration_is_the_documented_iteration(setup, with_pitch):
     m = e.shape[1]
     task = [np.empty((n, m)), np.empty((n, m, nv)), np.empty((n, 3)), np.empty(n)]
     final = np.ones(n, dtype=bool)
+    kept = np.full((n, 1, 4, 4), np.nan), np.full((n, 6, nv), np.nan)
     count = _targets.lm_iteration(
         frames, 0, jac, rows, position, pitch, length, axis, up, *got[:2], q_ref, w, *got[2:],
-        iterations, lower, upper, _SETTINGS, following, *task, final,
+        iterations, lower, upper, _SETTINGS, following, *task, final, *kept,
     )  # fmt: skip
+    # Every row's chain kept, undone or not: the one evaluated.
+    np.testing.assert_array_equal(kept[0], frames[:, :1])
+    np.testing.assert_array_equal(kept[1], jac)
     np.testing.assert_array_equal(following[:count], ref[4])
     np.testing.assert_array_equal(final, ref[6])
     # The task at the poses evaluated, as the task kernel writes it.
@@ -352,7 +374,7 @@ def test_polish_is_the_documented_step(setup):
     got, iterations = q.copy(), np.zeros(n, dtype=np.int64)
     following = np.empty(n, dtype=np.int64)
     count = _targets.polish(e, a, rows, got, w, lower, upper, iterations, length, _SETTINGS,
-                            following)  # fmt: skip
+                            math.inf, following)  # fmt: skip
     np.testing.assert_array_equal(following[:count], rows[rows >= 3])
     np.testing.assert_array_equal(iterations, (np.arange(n) >= 3).astype(int))
     np.testing.assert_array_equal(got[:3], q[:3])
@@ -365,6 +387,16 @@ def test_polish_is_the_documented_step(setup):
         )
         _targets.task_step(a[k : k + 1], e[k : k + 1], w, held[None], dq)
         np.testing.assert_array_equal(got[k], np.clip(q[k] + dq[0], lower, upper))
+    # Only the rows within near of their task: |e| < near, the norm numpy's (bit for bit).
+    near = float(np.median(np.linalg.norm(e[3:], axis=1)))
+    close, iterations = q.copy(), np.zeros(n, dtype=np.int64)
+    count = _targets.polish(e, a, rows, close, w, lower, upper, iterations, length, _SETTINGS,
+                            near, following)  # fmt: skip
+    within = (np.linalg.norm(e, axis=1) < near) & (np.arange(n) >= 3)
+    np.testing.assert_array_equal(following[:count], rows[within[rows]])
+    np.testing.assert_array_equal(close[within], got[within])
+    np.testing.assert_array_equal(close[~within], q[~within])
+    assert 0 < count < n - 3
 
 
 def test_one_target_is_the_batch_bit_for_bit(setup):
@@ -377,7 +409,7 @@ def test_one_target_is_the_batch_bit_for_bit(setup):
     def iterate(rows):
         state = [x.copy() for x in (q, q, damping, merit)]
         state += [np.zeros((n, 4)), np.zeros((n, 4, nv)), np.zeros((n, 3)), np.zeros(n)]
-        state += [np.zeros(n, dtype=bool)]
+        state += [np.zeros(n, dtype=bool), np.zeros((n, 1, 4, 4)), np.zeros((n, 6, nv))]
         iterations, following = np.zeros(n, dtype=np.int64), np.empty(rows.size, dtype=np.int64)
         count = _targets.lm_iteration(
             np.ascontiguousarray(frames[rows]), 0, np.ascontiguousarray(jac[rows]), rows,
@@ -390,10 +422,11 @@ def test_one_target_is_the_batch_bit_for_bit(setup):
     e, a = np.empty((n, 4)), np.empty((n, 4, nv))
     endpoint, now = np.empty((n, 3)), np.empty(n)
     every = np.arange(n, dtype=np.int64)
-    _targets.task(frames, 0, jac, every, position, pitch, length, axis, up, e, a, endpoint, now)
+    _targets.task(frames, 0, jac, every, position, pitch, length, axis, up, e, a, endpoint, now,
+                  np.empty((n, 1, 4, 4)), np.empty((n, 6, nv)))  # fmt: skip
     polished = q.copy()
     _targets.polish(e, a, every, polished, w, lower, upper, np.zeros(n, dtype=np.int64),
-                    length, _SETTINGS, np.empty(n, dtype=np.int64))  # fmt: skip
+                    length, _SETTINGS, math.inf, np.empty(n, dtype=np.int64))  # fmt: skip
     for k in range(n):
         one, _, _ = iterate(np.array([k], dtype=np.int64))
         for got, want in zip(one, batch, strict=True):
@@ -401,12 +434,13 @@ def test_one_target_is_the_batch_bit_for_bit(setup):
         e1, a1 = np.empty((n, 4)), np.empty((n, 4, nv))
         rows = np.array([k], dtype=np.int64)
         _targets.task(frames[k : k + 1].copy(), 0, jac[k : k + 1].copy(), rows, position, pitch,
-                      length, axis, up, e1, a1, np.empty((n, 3)), np.empty(n))  # fmt: skip
+                      length, axis, up, e1, a1, np.empty((n, 3)), np.empty(n),
+                      np.empty((n, 1, 4, 4)), np.empty((n, 6, nv)))  # fmt: skip
         np.testing.assert_array_equal(e1[k], e[k])
         np.testing.assert_array_equal(a1[k], a[k])
         alone = q.copy()
         _targets.polish(e, a, rows, alone, w, lower, upper, np.zeros(n, dtype=np.int64), length,
-                        _SETTINGS, np.empty(1, dtype=np.int64))  # fmt: skip
+                        _SETTINGS, math.inf, np.empty(1, dtype=np.int64))  # fmt: skip
         np.testing.assert_array_equal(alone[k], polished[k])
 
 
@@ -422,7 +456,8 @@ def test_bad_input_raises_type_or_value_errors(setup):
     def task(**kw):
         args = dict(frames=frames, end=0, jac=jac, rows=rows, position=position, pitch=None,
                     length=24.0, axis=axis, up=up, e=e, a=a, endpoint=np.empty((n, 3)),
-                    now=np.empty(n))  # fmt: skip
+                    now=np.empty(n), frame=np.empty((n, 1, 4, 4)),
+                    jac_out=np.empty((n, 6, nv)))  # fmt: skip
         args.update(kw)
         _targets.task(*args.values())
 
@@ -444,6 +479,12 @@ def test_bad_input_raises_type_or_value_errors(setup):
         task(length=0.0)
     with pytest.raises(TypeError):
         task(rows=rows.astype(float))
+    with pytest.raises(ValueError):
+        task(frame=np.empty((n, 4, 3)))
+    with pytest.raises(ValueError):
+        task(jac_out=np.empty((n, 3, nv)))
+    with pytest.raises(TypeError):
+        task(jac_out=np.empty((n, 6, nv), dtype=np.float32))
     with pytest.raises(TypeError):
         _targets.task(frames)
     with pytest.raises(ValueError):
@@ -460,28 +501,38 @@ def test_bad_input_raises_type_or_value_errors(setup):
         _targets.held(np.zeros((2, 4)), np.zeros((2, 3)), np.zeros(4), np.ones(4), 0.0,
                       np.empty((2, 4), bool))  # fmt: skip
     with pytest.raises(ValueError):
-        _targets.errors(np.zeros((2, 3)), 1.0, _SETTINGS[:3], np.empty(2), np.empty(2),
-                        np.empty(2, bool))  # fmt: skip
+        _targets.errors(np.zeros((2, 3)), np.zeros((2, 4)), lower, upper, 1.0, _SETTINGS[:3],
+                        np.empty(2), np.empty(2), np.empty(2, bool),
+                        np.empty((2, 4), bool))  # fmt: skip
+    with pytest.raises(ValueError):
+        _targets.errors(np.zeros((2, 3)), np.zeros((2, 4)), lower, upper, 1.0, _SETTINGS,
+                        np.empty(2), np.empty(2), np.empty(2, bool),
+                        np.empty((2, 3), bool))  # fmt: skip
     with pytest.raises(ValueError):
         _targets.frame(np.zeros((2, 3, 4, 4)), 3, np.eye(4), np.empty((2, 1, 4, 4)))
     common = dict(q=q.copy(), w=w, lower=lower, upper=upper)
     with pytest.raises(ValueError):
         _targets.polish(e, a, np.array([-1], dtype=np.int64), common["q"], w, lower, upper,
-                        np.zeros(n, dtype=np.int64), 24.0, _SETTINGS,
+                        np.zeros(n, dtype=np.int64), 24.0, _SETTINGS, math.inf,
                         np.empty(1, dtype=np.int64))  # fmt: skip
     with pytest.raises(TypeError):
         _targets.polish(e, a, rows, common["q"], w, lower, upper, np.zeros(n), 24.0, _SETTINGS,
-                        np.empty(n, dtype=np.int64))  # fmt: skip
+                        math.inf, np.empty(n, dtype=np.int64))  # fmt: skip
+    with pytest.raises(TypeError):
+        _targets.polish(e, a, rows, common["q"], w, lower, upper, np.zeros(n, dtype=np.int64),
+                        24.0, _SETTINGS, "near", np.empty(n, dtype=np.int64))  # fmt: skip
     outputs = [np.empty((n, 3)), np.empty((n, 3, nv)), np.empty((n, 3)), np.empty(n)]
-    for following, final in (
-        (np.empty(n - 1, dtype=np.int64), np.empty(n, dtype=bool)),
-        (np.empty(n, dtype=np.int64), np.empty(n - 1, dtype=bool)),
+    kept = [np.empty((n, 1, 4, 4)), np.empty((n, 6, nv))]
+    for following, final, chain in (
+        (np.empty(n - 1, dtype=np.int64), np.empty(n, dtype=bool), kept),
+        (np.empty(n, dtype=np.int64), np.empty(n - 1, dtype=bool), kept),
+        (np.empty(n, dtype=np.int64), np.empty(n, dtype=bool), [kept[0], kept[1][:-1]]),
     ):
         with pytest.raises(ValueError):
             _targets.lm_iteration(
                 frames, 0, jac, rows, position, None, 24.0, axis, up, q.copy(), q.copy(), q,
                 w, np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64), lower, upper,
-                _SETTINGS, following, *outputs, final,
+                _SETTINGS, following, *outputs, final, *chain,
             )  # fmt: skip
 
 
@@ -493,6 +544,36 @@ def test_polish_stops_a_row_no_free_joint_can_move():
     q, iterations = lower[None].copy(), np.zeros(1, dtype=np.int64)
     following = np.empty(1, dtype=np.int64)
     count = _targets.polish(e, a, np.zeros(1, dtype=np.int64), q, np.ones(3), lower, upper,
-                            iterations, 24.0, _SETTINGS, following)  # fmt: skip
+                            iterations, 24.0, _SETTINGS, math.inf, following)  # fmt: skip
     assert count == 0 and iterations[0] == 0
     np.testing.assert_array_equal(q, lower[None])
+
+
+def test_pick_is_each_rows_chain_bit_for_bit(setup):
+    """Each row's deflected chain where it is bent, else its rigid one: numpy's where."""
+    boom, engine, q, _, _ = setup
+    n = q.shape[0]
+    ev = engine.evaluate(q, all_frames=True)
+    frames_d, frames_r = ev.oMf_deflected, ev.oMf_rigid
+    oD, oMi = np.ascontiguousarray(ev.oMi_deflected), np.ascontiguousarray(ev.oMi_rigid)
+    bent = np.random.default_rng(3).random(n) < 0.5
+    assert bent.any() and not bent.all()
+    end = engine.frame_id
+    frames, placements = np.full((n, 1, 4, 4), np.nan), np.full(oD.shape, np.nan)
+    _targets.pick(bent, frames_d, frames_r, end, oD, oMi, frames, placements)
+    mine = bent[:, None, None, None]
+    np.testing.assert_array_equal(frames, np.where(mine, frames_d, frames_r)[:, end : end + 1])
+    np.testing.assert_array_equal(placements, np.where(mine, oD, oMi))
+    # Bad input: a mask of another length, an end beyond the frames, mismatched shapes.
+    for args in (
+        (bent[:-1], frames_d, frames_r, end, oD, oMi),
+        (bent, frames_d, frames_r, frames_d.shape[1], oD, oMi),
+        (bent, frames_d, frames_r[:-1], end, oD, oMi),
+        (bent, frames_d, frames_r, end, oD, oMi[:, :-1].copy()),
+    ):
+        with pytest.raises(ValueError):
+            _targets.pick(*args, frames, placements)
+    with pytest.raises(TypeError):
+        _targets.pick(bent.astype(float), frames_d, frames_r, end, oD, oMi, frames, placements)
+    with pytest.raises(TypeError):
+        _targets.pick(bent, frames_d, frames_r, end, oD, oMi, frames, placements[..., ::2])
