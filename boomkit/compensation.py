@@ -58,6 +58,7 @@ __all__ = [
     "free_directions",
     "prioritised_step",
     "slewing_joints",
+    "unmet_tasks",
 ]
 
 METHODS = ("exact", "paper", "none")
@@ -685,7 +686,7 @@ def compensation_result(
     if errors is None:
         errors = frame_errors(p_t, r_t, p_c, r_c)
     _, position, _, orientation = errors
-    exact = method == "exact"
+    unmet_position, unmet_orientation = unmet_tasks(method, position, orientation, q_t.shape[1])
     return BatchCompensation.trusted(
         residual=position,  # |p_t − p_c|: the bits of |p_c − p_t|
         method=method,
@@ -696,10 +697,32 @@ def compensation_result(
         orientation_residual=orientation,
         iterations=iterations,
         limited=limited,
-        unmet_position=exact & (position > 10 * POSITION_TOL),
-        # With three joints or fewer the position takes them all: the orientation is no
-        # task then, and cannot be "unmet".
-        unmet_orientation=exact & (orientation > 1e-6) & exact_orientation_task(q_t.shape[1]),
+        unmet_position=unmet_position,
+        unmet_orientation=unmet_orientation,
+    )
+
+
+def unmet_tasks(
+    method: str, position: np.ndarray | float, orientation: np.ndarray | float, nv: int
+) -> tuple[np.ndarray | bool, np.ndarray | bool]:
+    """Whether a command's position and orientation tasks are unmet: the one rule.
+
+    ``exact`` only (the other methods set no task): the position beyond ten times
+    :data:`POSITION_TOL`, the orientation beyond 1e-6 rad where it is a task. Arrays
+    (n,) or one pose's floats alike.
+
+    Args:
+        method: the compensation method.
+        position: |p_t − p_c| [m].
+        orientation: the orientation residual [rad].
+        nv: the joints.
+    """
+    exact = method == "exact"
+    # With three joints or fewer the position takes them all: the orientation is no task
+    # then, and cannot be "unmet".
+    return (
+        exact & (position > 10 * POSITION_TOL),
+        exact & (orientation > 1e-6) & exact_orientation_task(nv),
     )
 
 

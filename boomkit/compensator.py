@@ -20,18 +20,17 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from boomkit import _newton, arguments
+from boomkit import _newton, _targets, arguments
 from boomkit.compensation import (
     MAX_ITERATIONS,
     ORIENTATION_TOL,
     POSITION_TOL,
-    BatchCompensation,
     _bounded_step,
     compensate_batch,
-    compensation_result,
     exact_newton,
     exact_orientation_task,
     free_directions,
+    unmet_tasks,
 )
 from boomkit.deflection import Engine
 from boomkit.errors import ImplausibleDeflection
@@ -246,7 +245,14 @@ class Compensator:
             _refuse(engine, target, large)
             if self.method == "paper":
                 result = compensate_batch(engine, q_t, "paper", target=target)
-                return self._keep(result, None, np.zeros(0, dtype=bool))
+                return self._keep(
+                    result.q_command[0], result.endpoint_target[0],
+                    result.endpoint_compensated[0], float(result.residual[0]),
+                    float(result.orientation_residual[0]), int(result.iterations[0]),
+                    result.limited[0],
+                    bool(result.unmet_position[0] or result.unmet_orientation[0]), None,
+                    result.dq,
+                )  # fmt: skip
             p_t, r_t = target.endpoint_rigid, target.rotation_rigid
             q_0, state = q_t.copy(), target
         else:
@@ -317,9 +323,8 @@ class Compensator:
         # The answer's errors, read by its result and by the refinement alike.
         if errors is None:
             errors = frame_errors(p_t, r_t, p_c, r_c)
-        result = compensation_result(
-            "exact", q_t, p_t, r_t, q_c, p_c, r_c, steps, limited, errors=errors
-        )
+        residual, orientation = float(errors[1][0]), float(errors[3][0])
+        unmet = unmet_tasks("exact", residual, orientation, q_t.shape[1])
         p_d, _, oMi_d = (
             (last.endpoint_deflected, None, last.oMi_deflected)
             if isinstance(last, BatchState)
@@ -342,24 +347,39 @@ class Compensator:
             self._free = free_directions(jac)
             if self._redundant is None:
                 self._redundant = bool(np.trace(self._free[0]) > 0.5)
-        return self._keep(result, last, limited[0], correction)
+        return self._keep(
+            q_c[0], p_t[0], p_c[0], residual, orientation, int(steps[0]), limited[0],
+            bool(unmet[0] or unmet[1]), last, correction if correction is not None else q_c - q_t,
+        )  # fmt: skip
 
     def _keep(
         self,
-        result: BatchCompensation,
-        state: BatchState | Evaluation | None,
+        q_command: np.ndarray,
+        target: np.ndarray,
+        endpoint: np.ndarray,
+        residual: float,
+        orientation: float,
+        steps: int,
         limited: np.ndarray,
-        correction: np.ndarray | None = None,
+        unmet: bool,
+        state: BatchState | Evaluation | None,
+        correction: np.ndarray,
     ) -> ControlStep:
-        """The step of ``result`` (one pose), kept as the warm start with its state.
+        """One pose's step, kept as the warm start with its state.
 
-        ``correction``: what the next start extrapolates from, (1, nv); ``result``'s own
-        (command − desired) when ``None``.
+        Args:
+            q_command: the command [rad] ([m] for prismatic joints), (nv,).
+            target: the target endpoint [m], (3,).
+            endpoint: the deflected endpoint at the command [m], (3,).
+            residual: |target − endpoint| [m].
+            orientation: the orientation residual [rad].
+            steps: the solver's steps.
+            limited: the joints held at a limit, (nv,) bool.
+            unmet: a task unmet (:func:`~boomkit.compensation.unmet_tasks`).
+            state: the command evaluated (``None``: not kept).
+            correction: what the next start extrapolates from, (1, nv).
         """
-        residual = float(result.residual[0])
-        orientation = float(result.orientation_residual[0])
-        steps = int(result.iterations[0])
-        met = not (result.unmet_position[0] or result.unmet_orientation[0])
+        met = not unmet
         if self.method == "exact":
             # Out of steps, the last iterate may still be within the tolerances.
             tight = residual < POSITION_TOL and (
@@ -367,20 +387,18 @@ class Compensator:
             )
             met = met and (steps < self.max_steps or tight)
         step = ControlStep(
-            q_command=result.q_command[0],
-            target=result.endpoint_target[0],
-            endpoint=result.endpoint_compensated[0],
+            q_command=q_command,
+            target=target,
+            endpoint=endpoint,
             residual=residual,
             steps=steps,
             converged=bool(met),
-            limited=tuple(
-                n for n, hit in zip(self._names, result.limited[0].tolist(), strict=True) if hit
-            )
-            if result.limited[0].any()
+            limited=tuple(n for n, hit in zip(self._names, limited.tolist(), strict=True) if hit)
+            if limited.any()
             else (),
             orientation_residual=orientation,
         )
-        dq = result.dq if correction is None else correction
+        dq = correction
         if self._state is None:  # no history: this correction alone
             self._history = 0
         self._dq_before2, self._dq_before = self._dq_before, self._dq
@@ -393,13 +411,15 @@ class Compensator:
 def rigid_frame(engine: Engine, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The rigid endpoint frame at ``q`` (n, nv): positions (n, 3) [m], rotations (n, 3, 3).
 
-    The rigid kinematics alone, as :meth:`~boomkit.deflection.Engine.compose` places
-    the rigid frame (``oMi[parent] · placement``), without the statics and deflection.
+    The rigid kinematics alone, composed as :meth:`~boomkit.deflection.Engine.compose`
+    places the rigid frame (``oMi[parent] · placement``, one kernel call: the same
+    bits), without the statics and deflection.
     """
     _, oMi = engine.kinematics.placements(q)
-    frame = engine.frame_placements[engine.frame_id]
-    oMf = oMi[:, engine.frame_joints[engine.frame_id]] @ frame
-    return oMf[:, :3, 3], oMf[:, :3, :3]
+    oMf = np.empty((q.shape[0], 1, 4, 4))
+    frame = engine.frame_id
+    _targets.frame(oMi, int(engine.frame_joints[frame]), engine.frame_placements[frame], oMf)
+    return oMf[:, 0, :3, 3], oMf[:, 0, :3, :3]
 
 
 class TargetCompensator:
