@@ -667,6 +667,10 @@ done:
 
 /* -- the report --------------------------------------------------------------------- */
 
+/* Why a cylinder cannot hold its pose: 0 held, 1 at dead centre, 2 out of its reach
+ * (boomkit.drives HELD, DEAD_CENTRE, OUT_OF_REACH): the report's codes and unheld's. */
+static inline signed char refusal_code(int dead, int out) { return dead ? 1 : (out ? 2 : 0); }
+
 /* report(force, length, dead, stiffness, turn, lost, torque, k, cylinder_column,
  *        compliant_column, deflected, stroke, turns, codes)
  *
@@ -752,7 +756,7 @@ static PyObject *report(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
             deflected[at] = length[at] + s;
             ti[ccol[c]] = D(tb[2 * c])[i];
             const int out = tb[2 * c + 1].held && ((const unsigned char *)tb[2 * c + 1].view.buf)[i];
-            codes[at] = dead[at] ? 1 : (out ? 2 : 0);
+            codes[at] = refusal_code(dead[at], out);
         }
     }
     Py_END_ALLOW_THREADS
@@ -767,9 +771,74 @@ done:
     return result;
 }
 
+/* unheld(dead, lost, out): dead (n, m) bool, lost a sequence of m (n,) bool arrays or
+ * None (as report's); written out (n,) bool: the poses a cylinder cannot hold (a code
+ * of report's that is not 0), without the rest of the report. */
+static PyObject *unheld(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "unheld takes 3 arguments");
+        return NULL;
+    }
+    Buf b[2];
+    memset(b, 0, sizeof b);
+    Buf *lb = NULL;
+    Py_ssize_t taken = 0;
+    PyObject *lseq = NULL, *result = NULL;
+    if (take_flags(args[2], &b[1], 1, -1, "out") < 0) goto done;
+    const Py_ssize_t n = b[1].view.len;
+    if (take_flags(args[0], &b[0], 0, -1, "dead") < 0) goto done;
+    const Py_ssize_t m = n ? b[0].view.len / n : 0;
+    if (m * n != b[0].view.len) {
+        PyErr_SetString(PyExc_ValueError, "dead: expected (n, m) flags");
+        goto done;
+    }
+    lseq = PySequence_Fast(args[1], "lost: expected a sequence");
+    if (!lseq) goto done;
+    if (n && PySequence_Fast_GET_SIZE(lseq) != m) {
+        PyErr_SetString(PyExc_ValueError, "lost: expected one per cylinder");
+        goto done;
+    }
+    const Py_ssize_t ml = PySequence_Fast_GET_SIZE(lseq);
+    lb = PyMem_Calloc((size_t)(ml ? ml : 1), sizeof(Buf));
+    if (!lb) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    for (; taken < ml; taken++) {
+        PyObject *lost = PySequence_Fast_GET_ITEM(lseq, taken);
+        if (lost != Py_None && take_flags(lost, &lb[taken], 0, n, "lost") < 0) {
+            taken++;
+            goto done;
+        }
+    }
+    {
+        const unsigned char *dead = (const unsigned char *)b[0].view.buf;
+        unsigned char *o = (unsigned char *)b[1].view.buf;
+        for (Py_ssize_t i = 0; i < n; i++) {
+            int any = 0;
+            for (Py_ssize_t c = 0; c < m; c++) {
+                const int out = lb[c].held && ((const unsigned char *)lb[c].view.buf)[i];
+                any |= refusal_code(dead[i * m + c], out) != 0;
+            }
+            o[i] = (unsigned char)any;
+        }
+    }
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    if (lb) release(lb, (int)taken);
+    PyMem_Free(lb);
+    Py_XDECREF(lseq);
+    release(b, 2);
+    return result;
+}
+
 /* -- module ------------------------------------------------------------------------- */
 
 static PyMethodDef methods[] = {
+    {"unheld", (PyCFunction)(void (*)(void))unheld, METH_FASTCALL,
+     "unheld(dead, lost, out): the poses a cylinder cannot hold (report's codes not 0)."},
     {"cylinders", (PyCFunction)(void (*)(void))cylinders, METH_FASTCALL,
      "cylinders(liMi, joints, fixed, direction, length): the rigid cylinders."},
     {"forces", (PyCFunction)(void (*)(void))forces, METH_FASTCALL,

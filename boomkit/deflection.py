@@ -890,8 +890,7 @@ class Engine:
         beyond = measures(oMf_r[:, end, :3, 3], oMf_d[:, end, :3, 3], tip_rotvec, ev.spans)[3]
         # A cylinder at dead centre or out of its reach (the report's codes, as a state's;
         # none without drives).
-        dead = None if ev.drives is None else np.any(self.drive.report(ev)[5], axis=1)
-        return implausible_poses(beyond, dead, ev.refused)
+        return implausible_poses(beyond, self.drive.unheld(ev), ev.refused)
 
     def jacobian(self, state: BatchState, deflected: bool = True) -> np.ndarray:
         """Endpoint frame Jacobian of the deflected chain, section transforms held fixed.

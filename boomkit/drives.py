@@ -289,6 +289,24 @@ class Drives:
         )
         return drives.force, length, stroke, turns, drives.lever, codes
 
+    def unheld(self, ev: Evaluation) -> np.ndarray | None:
+        """The poses of an evaluation a cylinder cannot hold, (n,) bool; ``None`` without drives.
+
+        Where :meth:`report`'s codes are not :data:`HELD` (the same rule, in one kernel
+        call: boomkit/_drives.c ``unheld``), without the rest of the report: what a
+        solver's answer is judged by before any state of it is made.
+        """
+        if ev.drives is None:
+            return None
+        out = np.empty(ev.q.shape[0], dtype=bool)
+        transforms = ev.chain[0]
+        _drives.unheld(
+            np.ascontiguousarray(ev.drives.dead, dtype=bool),
+            [_flags(transforms.get((LOST, c.joint_id))) for c in self.case.cylinders],
+            out,
+        )
+        return out
+
     def cylinder_states(self, state: BatchState, i: int) -> tuple[CylinderState, ...]:
         """Pose ``i``'s cylinders."""
         assert state.cylinder_force is not None and state.cylinder_length is not None

@@ -696,3 +696,31 @@ def test_an_evaluation_through_dead_centre_is_judged_as_its_state(tmp_path, theo
     want = engine.batch_state(ev, False).implausible()
     assert want.any() and not want.all()
     assert np.array_equal(engine.implausible(ev), want)
+
+
+@pytest.mark.parametrize("theory", ["linear", "second-order"])
+def test_unheld_poses_are_where_the_report_has_a_code(tmp_path, theory):
+    """Drives.unheld: a pose whose report codes are not all HELD, dead centre and reach alike."""
+    from boomkit.drives import HELD
+
+    boom = _through_dead_centre(tmp_path)
+    engine = boom.engine(boomkit.Load(), theory=theory)
+    ev = engine.evaluation(_dead_poses())
+    codes = engine.drive.report(ev)[5]
+    assert (codes == HELD).any() and (codes != HELD).any()
+    np.testing.assert_array_equal(engine.drive.unheld(ev), (codes != HELD).any(axis=1))
+
+
+def test_the_unheld_kernel_refuses_flags_of_other_sizes():
+    """Flags that do not fit: a ValueError naming them, no crash."""
+    from boomkit import _drives
+
+    with pytest.raises(ValueError, match="dead"):
+        _drives.unheld(np.zeros(5, dtype=bool), [None, None], np.empty(2, dtype=bool))
+    with pytest.raises(ValueError, match="lost"):
+        _drives.unheld(np.zeros((2, 2), dtype=bool), [None], np.empty(2, dtype=bool))
+    with pytest.raises(ValueError, match="lost"):
+        lost = [np.zeros(3, dtype=bool), None]
+        _drives.unheld(np.zeros((2, 2), dtype=bool), lost, np.empty(2, dtype=bool))
+    with pytest.raises(TypeError, match="out"):
+        _drives.unheld(np.zeros((2, 2), dtype=bool), [None, None], np.empty(2))
