@@ -274,7 +274,7 @@ class Compensator:
                 # takes), the correction has none of them: a function of q_desired,
                 # which the Newton steps (in the task's row space) keep, not a history
                 # that drifts.
-                predicted = predicted - np.einsum("nij,nj->ni", self._free, predicted)
+                predicted = predicted - self._free[0] @ predicted[0]
             # Clipped to the ranges (np.clip's own argument handling costs more here).
             q_0 = np.minimum(np.maximum(q_t + predicted, self._lower), self._upper)
             # Its deflected chain is what Newton reads; a state of it only if it is the
