@@ -4,7 +4,9 @@ A smooth joint path sampled at 1 kHz is fed to ``boom.compensator()`` (desired j
 in, compensated command out), and the rigid endpoints of that path, as Cartesian
 targets, to ``boom.target_compensator()``, on the 24 m and 52 m booms. The loop runs
 each cycle as soon as the last is done (no sleeping: the figure wanted is the latency
-of a call) and prints p50, p99 and the largest latency, in µs and as ratios to one
+of a call; ``run_loop(..., paced=True)`` sleeps to each 1 ms tick instead, as a
+controller's loop does, and ``scripts/bench.py`` reports that too) and prints p50, p99
+and the largest latency, in µs and as ratios to one
 Pinocchio rigid-statics call (``forwardKinematics`` + ``rnea``) measured in the same
 run, the Newton steps per call, and the memory: what N calls (1000) leave allocated, in
 all and of boomkit's own (nothing of its should grow), and the most one call
