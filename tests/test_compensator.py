@@ -111,6 +111,45 @@ def test_the_warm_start_meets_the_tolerances_at_once_along_a_smooth_path(booms, 
     assert comp.last is not None and comp.last.converged
 
 
+@pytest.mark.parametrize("name", ["boom_24m_3r", "boom_52m_5rz"])
+def test_a_start_judged_met_is_exact_newtons_own_answer_bit_for_bit(booms, name, monkeypatch):
+    """The cycle's own judgement of its start gives what Newton gives from it, every bit.
+
+    A second compensator is made to find every start short (its shortcut's judge reports
+    none done), so that exact_newton judges and answers it; both see the same path.
+    """
+    import boomkit.compensator as module
+
+    boom = booms[name]
+    path = _smooth_path(boom, 60)
+    fast = boom.compensator(load=CONCRETE)
+    want = [fast(q) for q in path]
+    real = module._newton
+
+    class ShortOfIt:
+        def __getattr__(self, name):
+            return getattr(real, name)
+
+        @staticmethod
+        def judge(*args):
+            real.judge(*args)
+            args[-1][:] = False  # done: never, so exact_newton is entered
+
+    monkeypatch.setattr(module, "_newton", ShortOfIt())
+    slow = boom.compensator(load=CONCRETE)
+    for q, a in zip(path, want, strict=True):
+        b = slow(q)
+        for field in ("q_command", "target", "endpoint"):
+            np.testing.assert_array_equal(getattr(b, field), getattr(a, field))
+        assert (b.residual, b.steps, b.converged, b.limited) == (
+            a.residual, a.steps, a.converged, a.limited,
+        )  # fmt: skip
+        assert b.orientation_residual == a.orientation_residual or (
+            np.isnan(b.orientation_residual) and np.isnan(a.orientation_residual)
+        )
+    assert sum(a.steps == 0 for a in want[1:]) >= 50  # the shortcut was taken
+
+
 def test_warm_steps_along_a_path_equal_compensate_on_the_24m_boom(boom):
     """Warm-started on a path, each command is compensate's to 1e-9 rad (the answer is unique)."""
     comp = boom.compensator(load=CONCRETE)
