@@ -213,40 +213,77 @@ class Disturbance:
 
 
 class Answer:
-    """The converged results of all n poses, filled in as poses converge."""
+    """The converged results of all n poses, gathered as poses converge.
+
+    Each :meth:`put` keeps its arrays as they are; :meth:`finish` assembles them. Where
+    one put holds every pose in order (every pose converged at the same iteration, as
+    one pose always does), its arrays are the answer, no copies; otherwise the first
+    evaluation's are copied (the poses never iterated keep theirs) and the parts written
+    into them.
+    """
 
     def __init__(self, first: Evaluation) -> None:
-        self.loads = [ld.select(np.arange(ld.length.shape[0])) for ld in first.loads]
-        self.responses = [Response(r.x, r.disp.copy(), r.rot.copy()) for r in first.responses]
-        transforms, oD, oMf_r, oMf_d = first.chain
-        self.chain: Chain = (
-            {k: v.copy() for k, v in transforms.items()},
-            oD.copy(),
-            oMf_r,
-            oMf_d.copy(),
-        )
-        self.static = first.static.copy()
-        self.wrench = first.wrench.copy()
+        self.first = first
+        self._parts: list[
+            tuple[np.ndarray, np.ndarray, Sequence[LinkLoads], Sequence[Response], Chain,
+                  np.ndarray, np.ndarray]
+        ] = []  # fmt: skip
+        self.loads: list[LinkLoads] = []
+        self.responses: list[Response] = []
+        self.chain: Chain = first.chain
+        self.static = first.static
+        self.wrench = first.wrench
 
     def put(
         self,
         at: np.ndarray,
+        done: np.ndarray,
         loads: Sequence[LinkLoads],
         responses: Sequence[Response],
         chain: Chain,
         static: np.ndarray,
         wrench: np.ndarray,
     ) -> None:
-        """Store the results of the poses ``at`` (indices into all n)."""
-        for full, part in zip(self.loads, loads, strict=True):
-            for name in ("q_root", "q_tip", "forces", "moments", "ramps", "ramp_positions"):
-                getattr(full, name)[at] = getattr(part, name)
-        for full_r, part_r in zip(self.responses, responses, strict=True):
-            full_r.disp[at] = part_r.disp
-            full_r.rot[at] = part_r.rot
-        for key, value in chain[0].items():
-            self.chain[0][key][at] = value
-        self.chain[1][at] = chain[1]
-        self.chain[3][at] = chain[3]
-        self.static[at] = static
-        self.wrench[at] = wrench
+        """Keep the results of the poses ``at`` (indices into all n): rows ``done`` (a mask) of the arrays given."""
+        self._parts.append((at, done, loads, responses, chain, static, wrench))
+
+    def finish(self) -> None:
+        """Assemble the answer of all n poses from what was put."""
+        first, parts = self.first, self._parts
+        n = first.q.shape[0]
+        if len(parts) == 1 and parts[0][1].all() and np.array_equal(parts[0][0], np.arange(n)):
+            _, _, loads, responses, chain, static, wrench = parts[0]
+            # The first evaluation's sections and load positions, as the copies keep.
+            self.loads = [
+                LinkLoads.trusted(
+                    length=f.length, q_root=p.q_root, q_tip=p.q_tip, forces=p.forces,
+                    moments=p.moments, positions=f.positions, ramps=p.ramps,
+                    ramp_positions=p.ramp_positions,
+                )
+                for f, p in zip(first.loads, loads, strict=True)
+            ]  # fmt: skip
+            self.responses = [
+                Response(f.x, p.disp, p.rot) for f, p in zip(first.responses, responses, strict=True)
+            ]
+            self.chain = (chain[0], chain[1], first.chain[2], chain[3])
+            self.static, self.wrench = static, wrench
+            return
+        self.loads = [ld.select(np.arange(ld.length.shape[0])) for ld in first.loads]
+        self.responses = [Response(r.x, r.disp.copy(), r.rot.copy()) for r in first.responses]
+        transforms, oD, oMf_r, oMf_d = first.chain
+        self.chain = ({k: v.copy() for k, v in transforms.items()}, oD.copy(), oMf_r, oMf_d.copy())
+        self.static = first.static.copy()
+        self.wrench = first.wrench.copy()
+        for at, done, loads, responses, chain, static, wrench in parts:
+            for full, part in zip(self.loads, loads, strict=True):
+                for name in ("q_root", "q_tip", "forces", "moments", "ramps", "ramp_positions"):
+                    getattr(full, name)[at] = getattr(part, name)[done]
+            for full_r, part_r in zip(self.responses, responses, strict=True):
+                full_r.disp[at] = part_r.disp[done]
+                full_r.rot[at] = part_r.rot[done]
+            for key, value in chain[0].items():
+                self.chain[0][key][at] = value[done]
+            self.chain[1][at] = chain[1][done]
+            self.chain[3][at] = chain[3][done]
+            self.static[at] = static[done]
+            self.wrench[at] = wrench[done]

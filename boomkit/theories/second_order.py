@@ -300,14 +300,7 @@ class SecondOrder(Theory):
                 if not going.all():
                     probe.keep(going)
             if done.any():
-                answer.put(
-                    active[done],
-                    [ld.select(done) for ld in loads],
-                    [Response(r.x, r.disp[done], r.rot[done]) for r in mapped_r],
-                    take_chain(mapped_chain, done),
-                    static[done],
-                    wrench[done],
-                )
+                answer.put(active[done], done, loads, mapped_r, mapped_chain, static, wrench)
                 iterations[active[done]] = iteration
             if not np.all(np.isfinite(change)):
                 break
@@ -364,6 +357,7 @@ class SecondOrder(Theory):
                 "soft for its loads, or near buckling; check the EI values and the loads, or "
                 "use --theory linear"
             )
+        answer.finish()
         if first.check_buckling:
             self._refuse_buckled(engine, first, skip, answer, growth)
         return answer, iterations
