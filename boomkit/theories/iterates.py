@@ -24,9 +24,8 @@ __all__ = [
     "Answer",
     "Disturbance",
     "anderson",
-    "cat_chain",
+    "cat_drives",
     "cat_loads",
-    "cat_responses",
     "flatten",
     "rigid",
     "take_rows",
@@ -149,18 +148,11 @@ def cat_loads(a: Sequence[LinkLoads], b: Sequence[LinkLoads]) -> list[LinkLoads]
     ]
 
 
-def cat_responses(a: Sequence[Response], b: Sequence[Response]) -> list[Response]:
-    """Every link's responses of the poses of ``a`` then those of ``b``."""
-    return [
-        Response(*(np.concatenate([u, v]) for u, v in zip(x, y, strict=True)))
-        for x, y in zip(a, b, strict=True)
-    ]
-
-
-def cat_chain(a: Chain, b: Chain) -> Chain:
-    """The chains of the poses of ``a`` then those of ``b``."""
-    transforms = {k: np.concatenate([v, b[0][k]]) for k, v in a[0].items()}
-    return transforms, *(np.concatenate([u, v]) for u, v in zip(a[1:], b[1:], strict=True))  # type: ignore[return-value]
+def cat_drives(a: DriveForces | None, b: DriveForces | None) -> DriveForces | None:
+    """The drives' forces of the poses of ``a`` then those of ``b``."""
+    if a is None or b is None:
+        return None
+    return DriveForces(*(np.concatenate([getattr(a, f.name), getattr(b, f.name)]) for f in fields(a)))
 
 
 def rigid(first: Evaluation, keep: np.ndarray) -> Evaluation:
@@ -174,42 +166,75 @@ class Disturbance:
     """The buckling probe's sideways disturbances, mapped along with their iterates.
 
     Row i disturbs the active pose ``rows[i]``: its state is that pose's iterate x plus
-    ``delta[i]``, mapped in the same call as x; the next disturbance is the difference
-    of the two maps, G(x + δ) − G(x) (two plain steps of the disturbance, as
-    :meth:`~boomkit.theories.second_order.SecondOrder._probe` takes from the converged answer).
+    ``delta[i]`` (flat, as :func:`flatten` lays out a state), mapped in the same call as
+    x; the next disturbance is the difference of the two maps, G(x + δ) − G(x) (two
+    plain steps of the disturbance, as
+    :meth:`~boomkit.theories.second_order.SecondOrder._probe` takes from the converged
+    answer).
     """
 
-    def __init__(self, rows: np.ndarray, delta: list[Response]) -> None:
+    def __init__(self, rows: np.ndarray, delta: np.ndarray) -> None:
         self.rows = rows
         self.delta = delta
         #: Their loads and drives' forces from their last map (``None``: none yet, the
-        #: iterate's serve).
+        #: iterate's serve), where they are mapped apart from the iterates.
         self.loads: list[LinkLoads] | None = None
         self.drives: DriveForces | None = None
         #: The steps taken, and the size of the first mapped disturbance [m].
         self.steps = 0
         self.first = np.zeros(rows.size)
-        #: The rigid geometry their maps read (``SecondOrder._map_along``), while the
-        #: poses iterated and disturbed stay the same.
+        #: The rigid geometry their maps read (``SecondOrder._map_along``), and the
+        #: section positions of its rows, while the poses iterated and disturbed stay
+        #: the same.
         self.geometry: Evaluation | None = None
-        #: … and, mapped in one call, the loads of the last map of them all (the
-        #: iterates' then theirs, as the next map takes them).
+        self.like: list[Response] = []
+        #: … and, mapped in one call, the loads and drives' forces of the last map of
+        #: them all (the ``na`` iterates' then theirs, as the next map takes them).
         self.stacked: list[LinkLoads] | None = None
+        self.stacked_drives: DriveForces | None = None
+        self.na = 0
         #: The growth of each over its last step (``NaN`` before its second).
         self.growth = np.full(rows.size, np.nan)
 
+    def own(
+        self, loads: Sequence[LinkLoads], drives: DriveForces | None, every: bool
+    ) -> tuple[list[LinkLoads], DriveForces | None]:
+        """Their loads and drives' forces of their last map; before one, their iterates'.
+
+        ``loads`` and ``drives`` are the iterates'; ``every``: every iterate is disturbed.
+        """
+        if self.stacked is not None:
+            tail = slice(self.na, None)
+            return [ld.select(tail) for ld in self.stacked], take_drives(self.stacked_drives, tail)
+        if self.loads is not None:
+            return self.loads, self.drives
+        if every:
+            return list(loads), drives
+        return [ld.select(self.rows) for ld in loads], take_drives(drives, self.rows)
+
+    def _unstack(self) -> None:
+        """Their own loads out of the stacked ones, before the rows change."""
+        if self.stacked is not None:
+            self.loads, self.drives = self.own([], None, False)
+        self.geometry, self.stacked, self.stacked_drives, self.like = None, None, None, []
+
+    def renumber(self, rows: np.ndarray) -> None:
+        """The same disturbances, of the iterates now numbered ``rows``."""
+        self._unstack()
+        self.rows = rows
+
     def keep(self, keep: np.ndarray) -> None:
         """Only the rows ``keep`` (a mask) go on."""
-        self.rows, self.delta, self.first = (
-            self.rows[keep],
-            take_rows(self.delta, keep),
-            self.first[keep],
-        )
+        if not keep.any():
+            # The usual end (every disturbance judged): nothing more to map.
+            self.rows = self.rows[:0]
+            return
+        self._unstack()
+        self.rows, self.delta, self.first = self.rows[keep], self.delta[keep], self.first[keep]
         self.growth = self.growth[keep]
         if self.loads is not None:
             self.loads = [ld.select(keep) for ld in self.loads]
         self.drives = take_drives(self.drives, keep)
-        self.geometry = self.stacked = None
 
 
 class Answer:

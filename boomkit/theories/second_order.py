@@ -47,9 +47,8 @@ from boomkit.theories.iterates import (
     Answer,
     Disturbance,
     anderson,
-    cat_chain,
+    cat_drives,
     cat_loads,
-    cat_responses,
     flatten,
     rigid,
     take,
@@ -249,7 +248,8 @@ class SecondOrder(Theory):
         sub = first if active.size == n else take(first, active)
         loads, state, chain, drives = sub.loads, sub.responses, sub.chain, sub.drives
         x = flatten(state, active.size)
-        watch = self._watch(engine, state, chain)
+        tips = self._tip_columns(state)
+        watch = self._watch(engine, x, tips, chain)
         # Each pose's growth of the disturbance per iteration (NaN: not probed along).
         growth = np.full(n, np.nan)
         probe = None
@@ -268,18 +268,20 @@ class SecondOrder(Theory):
         for iteration in range(1, SECOND_ORDER_ITERATIONS + 1):
             if not active.size:
                 break
-            if probe is not None and probe.rows.size:
-                loads, mapped_r, static, wrench, drives, d_mapped_r = self._map_along(
-                    engine, sub, probe, loads, state, chain, drives, x
+            along = probe is not None and probe.rows.size
+            if along:
+                assert probe is not None
+                loads, mapped_r, mapped, static, wrench, drives, disturbed = self._map_along(
+                    engine, sub, probe, loads, x, state, chain, drives
                 )
             else:
                 loads, mapped_r, static, wrench, drives = self._map(
                     engine, sub, loads, state, chain
                 )
+                mapped = flatten(mapped_r, active.size)
             mapped_chain = engine.compose(mapped_r, sub.liMi, sub.oMi, sub.all_frames, drives)
-            mapped_watch = self._watch(engine, mapped_r, mapped_chain)
+            mapped_watch = self._watch(engine, mapped, tips, mapped_chain)
             change = np.abs(mapped_watch - watch).max(axis=1)
-            mapped = flatten(mapped_r, active.size)
             residual = mapped - x
             norm = np.sqrt((residual * residual).sum(axis=1))
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -289,26 +291,29 @@ class SecondOrder(Theory):
                 # left of the error is about ρ/(1 − ρ) times the last change, which the
                 # tolerance bounds near buckling (ρ → 1) and far from it (ρ ≪ 1: a move
                 # of a few tolerances leaves a small fraction of one, and converges an
-                # iteration earlier), never below a tenth of the move.
-                rho = np.clip(np.nan_to_num(ratio), 0.0, 0.999)
+                # iteration earlier), never below a tenth of the move. (NaN counts as 0,
+                # as ``inf`` as 0.999.)
+                rho = np.minimum(np.where(ratio > 0.0, ratio, 0.0), 0.999)
                 left = np.maximum(_LEAST_LEFT, rho / (1.0 - rho))
             done = change * left < SECOND_ORDER_TOL
-            if probe is not None and probe.rows.size:
-                going = self._disturbed(probe, mapped_r, d_mapped_r, done)
+            if along:
+                assert probe is not None
+                going = self._disturbed(probe, mapped, disturbed, tips, done)
                 finished = ~going
                 growth[active[probe.rows[finished]]] = probe.growth[finished]
                 if not going.all():
                     probe.keep(going)
-            if done.any():
+            any_done = bool(done.any())
+            if any_done:
                 answer.put(active[done], done, loads, mapped_r, mapped_chain, static, wrench)
                 iterations[active[done]] = iteration
-            if not np.all(np.isfinite(change)):
+            if not np.isfinite(change).all():
                 break
             grew = norm > last_norm
             growing = np.where(grew, growing + 1, 0)
-            if np.any(growing[~done] >= 3):
+            if (growing[~done] >= 3).any():
                 break
-            if done.all():
+            if any_done and done.all():
                 active = active[:0]
                 break
             # Anderson's history: the differences of successive maps and residuals,
@@ -322,7 +327,7 @@ class SecondOrder(Theory):
                 d_mapped[grew] = 0.0
                 d_residual[grew] = 0.0
                 history[grew] = 0
-            if done.any():
+            if any_done:
                 keep = ~done
                 active, sub = active[keep], take(sub, keep)
                 loads = [ld.select(keep) for ld in loads]
@@ -334,8 +339,7 @@ class SecondOrder(Theory):
                 growing, ratio, left = growing[keep], ratio[keep], left[keep]
                 if probe is not None:
                     # The disturbed rows of poses gone have gone with them.
-                    probe.rows = (np.cumsum(keep) - 1)[probe.rows]
-                    probe.geometry = probe.stacked = None
+                    probe.renumber((np.cumsum(keep) - 1)[probe.rows])
             prev_mapped, prev_residual, last_norm = mapped, residual, norm
             mixing = history > 0
             if not mixing.any():
@@ -345,7 +349,7 @@ class SecondOrder(Theory):
             x = anderson(mapped, residual, d_mapped, d_residual, history)
             state = unflatten(x, mapped_r)
             chain = engine.compose(state, sub.liMi, sub.oMi, sub.all_frames, drives)
-            watch = self._watch(engine, state, chain)
+            watch = self._watch(engine, x, tips, chain)
         if active.size:
             bad = int(np.argmax(np.where(np.isfinite(change), change, np.inf)))
             pose = int(active[bad])
@@ -368,70 +372,74 @@ class SecondOrder(Theory):
         sub: Evaluation,
         probe: Disturbance,
         loads: Sequence[LinkLoads],
+        x: np.ndarray,
         state: Sequence[Response],
         chain: Chain,
         drives: DriveForces | None,
-        x: np.ndarray,
     ) -> tuple[
-        list[LinkLoads], list[Response], np.ndarray, np.ndarray, DriveForces | None, list[Response]
+        list[LinkLoads],
+        list[Response],
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        DriveForces | None,
+        np.ndarray,
     ]:
         """:meth:`_map` of the iterates and of their disturbed states (:class:`Disturbance`).
 
-        A few poses are mapped in one call (its cost is the calls', not the poses'),
-        many in two (the same work without copying the iterates into one stack).
+        A few poses are mapped in one call (its cost is the calls', not the poses'):
+        the iterates' state ``x`` and the disturbed ones stacked into one flat state,
+        their loads and drives' forces those of the last such call; many in two (the
+        same work without copying the iterates into one stack).
 
         Returns:
-            :meth:`_map`'s results of the iterates, and the disturbed states' responses.
+            :meth:`_map`'s results of the iterates (their mapped state also flat, after
+            the responses), and the disturbed states' mapped state, flat.
         """
         rows, na = probe.rows, sub.q.shape[0]
         stacked = na + rows.size <= _STACKED
-        # Every pose disturbed (the usual case): no copies of their iterates' arrays.
+        # Every pose disturbed (the usual case): no copies of their iterates' rows.
         every = rows.size == na
+        d_x = (x if every else x[rows]) + probe.delta
         if probe.geometry is None:
-            if stacked:
-                probe.geometry = rigid(sub, np.concatenate([np.arange(na), rows]))
-            else:
-                probe.geometry = sub if every else rigid(sub, rows)
+            at = np.concatenate([np.arange(na), rows]) if stacked else rows
+            probe.geometry = sub if not stacked and every else rigid(sub, at)
+            # The section positions of the rows mapped (the state's layout).
+            probe.like = [Response(r.x[at], r.disp, r.rot) for r in state]
         geometry = probe.geometry
-        # Each link's arrays their own (contiguous), as the iterates' maps have them.
-        d_state = [
-            Response(r.x, r.disp + d.disp, r.rot + d.rot)
-            for r, d in zip(state if every else take_rows(state, rows), probe.delta, strict=True)
-        ]
-        d_loads = probe.loads
-        if d_loads is None:
-            d_loads = list(loads) if every else [ld.select(rows) for ld in loads]
-        d_drives = probe.drives
-        if not probe.steps:
-            d_drives = drives if every else take_drives(drives, rows)
-        at = slice(na, None) if stacked else slice(None)
-        d_chain = engine.compose(
-            d_state, geometry.liMi[at], geometry.oMi[at], sub.all_frames, d_drives
-        )
         if not stacked:
+            d_state = unflatten(d_x, probe.like)
+            d_loads, d_drives = probe.own(loads, drives, every)
+            d_chain = engine.compose(
+                d_state, geometry.liMi, geometry.oMi, sub.all_frames, d_drives
+            )
             out = self._map(engine, sub, loads, state, chain)
             d_out = self._map(engine, geometry, d_loads, d_state, d_chain)
             probe.loads, probe.drives = d_out[0], d_out[4]
-            return (*out, d_out[1])
-        out = self._map(
-            engine,
-            geometry,
-            probe.stacked or cat_loads(loads, d_loads),
-            cat_responses(state, d_state),
-            cat_chain(chain, d_chain),
+            return (
+                *out[:2], flatten(out[1], na), *out[2:], flatten(d_out[1], rows.size)
+            )  # fmt: skip
+        s_state = unflatten(np.concatenate([x, d_x]), probe.like)
+        s_loads, s_drives = probe.stacked, probe.stacked_drives
+        if s_loads is None:
+            d_loads, d_drives = probe.own(loads, drives, every)
+            s_loads, s_drives = cat_loads(loads, d_loads), cat_drives(drives, d_drives)
+        s_chain = engine.compose(
+            s_state, geometry.liMi, geometry.oMi, sub.all_frames, s_drives
         )
+        out = self._map(engine, geometry, s_loads, s_state, s_chain)
+        probe.stacked, probe.stacked_drives, probe.na = out[0], out[4], na
+        mapped = flatten(out[1], na + rows.size)
         # Views, not copies: the iterates first, the disturbed rows after them.
-        head, tail = slice(0, na), slice(na, None)
-        probe.stacked = out[0]
-        probe.loads = [ld.select(tail) for ld in out[0]]
-        probe.drives = take_drives(out[4], tail)
+        head = slice(0, na)
         return (
             [ld.select(head) for ld in out[0]],
             take_rows(out[1], head),
+            mapped[head],
             out[2][head],
             out[3][head],
             take_drives(out[4], head),
-            take_rows(out[1], tail),
+            mapped[na:],
         )
 
     def _map(
@@ -607,16 +615,20 @@ class SecondOrder(Theory):
         some = rows.size < sub.q.shape[0]
         part = rigid(sub, rows) if some else sub
         lateral = self._lateral(engine, part, [ld.select(rows) for ld in loads] if some else loads)
-        return Disturbance(rows, lateral)
+        return Disturbance(rows, flatten(lateral, rows.size))
 
     def _disturbed(
         self,
         probe: Disturbance,
-        mapped_r: Sequence[Response],
-        d_mapped_r: Sequence[Response],
+        mapped: np.ndarray,
+        disturbed: np.ndarray,
+        tips: np.ndarray,
         done: np.ndarray,
     ) -> np.ndarray:
         """One step of the disturbances (:class:`Disturbance`): which of them go on.
+
+        ``mapped`` and ``disturbed`` are the mapped states of the iterates and of the
+        disturbed ones, flat; ``tips`` the columns of the links' own tips.
 
         Their growth over the second step (the size of each link's own tip's
         disturbance, as :meth:`_probe` measures it) is the probe's ρ; a pose whose
@@ -626,8 +638,8 @@ class SecondOrder(Theory):
         judges it), the disturbance scaled back to its first size.
         """
         rows = probe.rows
-        mine = mapped_r if rows.size == len(done) else take_rows(mapped_r, rows)
-        size = np.abs(self._tips(d_mapped_r) - self._tips(mine)).max(axis=1)
+        delta = disturbed - (mapped if rows.size == len(done) else mapped[rows])
+        size = np.abs(delta[:, tips]).max(axis=1)
         probe.steps += 1
         if probe.steps == 1:
             going = ~done[rows]
@@ -641,17 +653,7 @@ class SecondOrder(Theory):
             going = ~done[rows] & (probe.growth >= _NEAR)
         if going.any():
             # The next disturbance, of its first size (most end at their second step).
-            if probe.steps == 1:
-                probe.delta = [
-                    Response(d.x, d.disp - m.disp, d.rot - m.rot)
-                    for d, m in zip(d_mapped_r, mine, strict=True)
-                ]
-            else:
-                c = scale[:, None, None]
-                probe.delta = [
-                    Response(d.x, (d.disp - m.disp) * c, (d.rot - m.rot) * c)
-                    for d, m in zip(d_mapped_r, mine, strict=True)
-                ]
+            probe.delta = delta if probe.steps == 1 else delta * scale[:, None]
         return going
 
     def _refuse_buckled(
@@ -784,8 +786,21 @@ class SecondOrder(Theory):
         """Every link's own tip displacement, (n, 3 l)."""
         return np.concatenate([r.disp[:, -1] for r in responses], axis=1)
 
-    def _watch(self, engine: Engine, responses: Sequence[Response], chain: Chain) -> np.ndarray:
-        """What convergence is judged on: every link's tip and the endpoint, (n, 3 (l + 1))."""
+    @staticmethod
+    def _tip_columns(responses: Sequence[Response]) -> np.ndarray:
+        """Where :meth:`_tips` sits in the flat state (:func:`flatten`), (3 l,)."""
+        columns, at = [], 0
+        for r in responses:
+            size = r.disp[0].size
+            columns.extend(range(at + size - 3, at + size))
+            at += 2 * size
+        return np.array(columns, dtype=np.int64)
+
+    def _watch(self, engine: Engine, x: np.ndarray, tips: np.ndarray, chain: Chain) -> np.ndarray:
+        """What convergence is judged on: every link's tip and the endpoint, (n, 3 (l + 1)).
+
+        ``x`` is the state (:func:`flatten`), ``tips`` the columns of the tips in it.
+        """
         frames = chain[3]
         end = frames[:, 0] if frames.shape[1] == 1 else frames[:, engine.frame_id]
-        return np.concatenate([self._tips(responses), end[:, :3, 3]], axis=1)
+        return np.concatenate([x[:, tips], end[:, :3, 3]], axis=1)
