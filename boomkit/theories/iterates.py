@@ -38,7 +38,7 @@ __all__ = [
 
 def flatten(responses: Sequence[Response], n: int) -> np.ndarray:
     """The iterated state of n poses: every section's displacement and rotation, (n, D)."""
-    parts = [a.reshape(n, a[0].size if n else a.size) for r in responses for a in (r.disp, r.rot)]
+    parts = [a.reshape(n, a.shape[1] * a.shape[2]) for r in responses for a in (r.disp, r.rot)]
     return np.concatenate([np.zeros((n, 0)), *parts], axis=1)
 
 
@@ -152,7 +152,9 @@ def cat_drives(a: DriveForces | None, b: DriveForces | None) -> DriveForces | No
     """The drives' forces of the poses of ``a`` then those of ``b``."""
     if a is None or b is None:
         return None
-    return DriveForces(*(np.concatenate([getattr(a, f.name), getattr(b, f.name)]) for f in fields(a)))
+    return DriveForces(
+        *(np.concatenate([getattr(a, f.name), getattr(b, f.name)]) for f in fields(a))
+    )
 
 
 def rigid(first: Evaluation, keep: np.ndarray) -> Evaluation:
@@ -269,14 +271,19 @@ class Answer:
         static: np.ndarray,
         wrench: np.ndarray,
     ) -> None:
-        """Keep the results of the poses ``at`` (indices into all n): rows ``done`` (a mask) of the arrays given."""
+        """Keep the results of the poses ``at`` (indices into all n).
+
+        They are the rows ``done`` (a mask of the first ``len(done)`` rows) of the arrays
+        given (their loads, responses, chain, static torques and joint wrenches).
+        """
         self._parts.append((at, done, loads, responses, chain, static, wrench))
 
     def finish(self) -> None:
         """Assemble the answer of all n poses from what was put."""
         first, parts = self.first, self._parts
         n = first.q.shape[0]
-        if len(parts) == 1 and parts[0][1].all() and np.array_equal(parts[0][0], np.arange(n)):
+        # (``at`` is sorted and distinct: n of them are every pose in order.)
+        if len(parts) == 1 and parts[0][0].size == n and parts[0][1].all():
             _, _, loads, responses, chain, static, wrench = parts[0]
             # The first evaluation's sections and load positions, as the copies keep.
             self.loads = [
@@ -288,7 +295,8 @@ class Answer:
                 for f, p in zip(first.loads, loads, strict=True)
             ]  # fmt: skip
             self.responses = [
-                Response(f.x, p.disp, p.rot) for f, p in zip(first.responses, responses, strict=True)
+                Response(f.x, p.disp, p.rot)
+                for f, p in zip(first.responses, responses, strict=True)
             ]
             self.chain = (chain[0], chain[1], first.chain[2], chain[3])
             self.static, self.wrench = static, wrench

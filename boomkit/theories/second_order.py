@@ -410,9 +410,7 @@ class SecondOrder(Theory):
         if not stacked:
             d_state = unflatten(d_x, probe.like)
             d_loads, d_drives = probe.own(loads, drives, every)
-            d_chain = engine.compose(
-                d_state, geometry.liMi, geometry.oMi, sub.all_frames, d_drives
-            )
+            d_chain = engine.compose(d_state, geometry.liMi, geometry.oMi, sub.all_frames, d_drives)
             out = self._map(engine, sub, loads, state, chain)
             d_out = self._map(engine, geometry, d_loads, d_state, d_chain)
             probe.loads, probe.drives = d_out[0], d_out[4]
@@ -424,9 +422,7 @@ class SecondOrder(Theory):
         if s_loads is None:
             d_loads, d_drives = probe.own(loads, drives, every)
             s_loads, s_drives = cat_loads(loads, d_loads), cat_drives(drives, d_drives)
-        s_chain = engine.compose(
-            s_state, geometry.liMi, geometry.oMi, sub.all_frames, s_drives
-        )
+        s_chain = engine.compose(s_state, geometry.liMi, geometry.oMi, sub.all_frames, s_drives)
         out = self._map(engine, geometry, s_loads, s_state, s_chain)
         probe.stacked, probe.stacked_drives, probe.na = out[0], out[4], na
         mapped = flatten(out[1], na + rows.size)
@@ -692,12 +688,10 @@ class SecondOrder(Theory):
         spans = sub.spans
         lateral_loads = []
         for k, (t, ld) in enumerate(zip(engine.tables, loads, strict=True)):
-            L = spans[:, k]
-            # The uniform load q that bends a cantilever's tip by δ is 8 EI δ / L⁴.
-            scale = 8.0 * _PROBE / L**3
-            lateral = np.stack(
-                [np.zeros_like(L), scale * t.stiffness.EI, scale * t.stiffness.EI_lateral], axis=1
-            )
+            # The uniform load q that bends a cantilever's tip by δ is 8 EI δ / L⁴ (none
+            # along the span: 0 times the positive scale).
+            stiffness = np.array([0.0, t.stiffness.EI, t.stiffness.EI_lateral])
+            lateral = (8.0 * _PROBE / spans[:, k] ** 3)[:, None] * stiffness
             zero = np.zeros_like(ld.forces)
             # The engine's own shapes: no checks.
             lateral_loads.append(
@@ -789,9 +783,10 @@ class SecondOrder(Theory):
     @staticmethod
     def _tip_columns(responses: Sequence[Response]) -> np.ndarray:
         """Where :meth:`_tips` sits in the flat state (:func:`flatten`), (3 l,)."""
-        columns, at = [], 0
+        columns: list[int] = []
+        at = 0
         for r in responses:
-            size = r.disp[0].size
+            size = r.disp.shape[1] * r.disp.shape[2]
             columns.extend(range(at + size - 3, at + size))
             at += 2 * size
         return np.array(columns, dtype=np.int64)
