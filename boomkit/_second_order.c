@@ -4,6 +4,7 @@
  * bend: a link's beam-column response added to its first-order one, shortened;
  * displaced: the displaced weight and point loads of a link as a moment at its joint;
  * couples: the beam-column moment as couples at a link's nodes, for what reads the loads;
+ * nodes: a link's point loads with the theory's nodes (zero forces, couples) after them;
  * anderson: Anderson's next iterate of each pose from its last few.
  *
  * Arrays a theory passes as views (responses, loads) are read with any strides; the
@@ -786,6 +787,74 @@ done:
     return result;
 }
 
+/* -- the theory's nodes among a link's point loads --------------------------------- */
+
+/* nodes(forces, moments, couples, positions, L, fractions, out_forces, out_moments,
+ *       out_positions)
+ *
+ * A link's point loads with the theory's nodes after them: forces, moments (n, k, 3)
+ * [N, N m] at positions (n, k) [m] (any strides); couples (n, m, 3) [N m] at the nodes,
+ * or None (zero); L (n,) the span [m]; fractions (m,) the nodes' span fractions.
+ * Written: out_forces, out_moments (n, k + m, 3), the k loads then zero forces and the
+ * couples at the nodes; out_positions (n, k + m), the k positions then L f_j. */
+static PyObject *nodes(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 9) {
+        PyErr_SetString(PyExc_TypeError, "nodes takes 9 arguments");
+        return NULL;
+    }
+    Buf v[5];
+    Buf b[4];
+    memset(v, 0, sizeof v);
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    const Py_ssize_t any3[3] = {-1, -1, 3};
+    if (take_strided(args[0], &v[0], 3, any3, "forces") < 0) goto done;
+    const Py_ssize_t n = v[0].view.shape[0], k = v[0].view.shape[1];
+    const Py_ssize_t nk3[3] = {n, k, 3}, nk[2] = {n, k}, n1[1] = {n};
+    if (take_strided(args[1], &v[1], 3, nk3, "moments") < 0 ||
+        take_strided(args[3], &v[3], 2, nk, "positions") < 0 ||
+        take_strided(args[4], &v[4], 1, n1, "L") < 0 ||
+        take(args[5], &b[0], 0, 0, -1, "fractions") < 0)
+        goto done;
+    const Py_ssize_t m = ITEMS(b[0]);
+    const int given = args[2] != Py_None;
+    const Py_ssize_t nm3[3] = {n, m, 3};
+    if (given && take_strided(args[2], &v[2], 3, nm3, "couples") < 0) goto done;
+    if (take(args[6], &b[1], 0, 1, n * (k + m) * 3, "out_forces") < 0 ||
+        take(args[7], &b[2], 0, 1, n * (k + m) * 3, "out_moments") < 0 ||
+        take(args[8], &b[3], 0, 1, n * (k + m), "out_positions") < 0)
+        goto done;
+    const double *f = D(b[0]);
+    double *of = D(b[1]), *om = D(b[2]), *op = D(b[3]);
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double *fi = of + i * (k + m) * 3, *mi = om + i * (k + m) * 3, *pi = op + i * (k + m);
+        for (Py_ssize_t a = 0; a < k; a++) {
+            for (int c = 0; c < 3; c++) {
+                fi[3 * a + c] = at3(&v[0], i, a, c);
+                mi[3 * a + c] = at3(&v[1], i, a, c);
+            }
+            pi[a] = at3(&v[3], i, a, 0);
+        }
+        const double Li = at3(&v[4], i, 0, 0);
+        for (Py_ssize_t j = 0; j < m; j++) {
+            for (int c = 0; c < 3; c++) {
+                fi[3 * (k + j) + c] = 0.0;
+                mi[3 * (k + j) + c] = given ? at3(&v[2], i, j, c) : 0.0;
+            }
+            pi[k + j] = Li * f[j];
+        }
+    }
+    Py_END_ALLOW_THREADS
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    release(v, 5);
+    release(b, 4);
+    return result;
+}
+
 /* -- module ------------------------------------------------------------------------- */
 
 static PyMethodDef methods[] = {
@@ -803,6 +872,10 @@ static PyMethodDef methods[] = {
     {"couples", (PyCFunction)(void (*)(void))couples, METH_FASTCALL,
      "couples(rot, g0, L, length, q_root, q_tip, ramps, ramp_positions, forces, positions, "
      "nodes, weights, moments): the beam-column couples at the nodes, into moments' last 8."},
+    {"nodes", (PyCFunction)(void (*)(void))nodes, METH_FASTCALL,
+     "nodes(forces, moments, couples, positions, L, fractions, out_forces, out_moments, "
+     "out_positions): a link's point loads with the theory's nodes after them, into the "
+     "outs."},
     {"anderson", (PyCFunction)(void (*)(void))anderson, METH_FASTCALL,
      "anderson(mapped, residual, d_mapped, d_residual, history, out): Anderson's next "
      "iterates, into out."},

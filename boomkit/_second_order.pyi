@@ -67,6 +67,17 @@ def couples(
     weights: np.ndarray,
     moments: np.ndarray,
 ) -> None: ...
+def nodes(
+    forces: np.ndarray,
+    moments: np.ndarray,
+    couples: np.ndarray | None,
+    positions: np.ndarray,
+    L: np.ndarray,
+    fractions: np.ndarray,
+    out_forces: np.ndarray,
+    out_moments: np.ndarray,
+    out_positions: np.ndarray,
+) -> None: ...
 def anderson(
     mapped: np.ndarray,
     residual: np.ndarray,

@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, ClassVar, NamedTuple, TypeVar
 
 import numpy as np
 
+from boomkit import _second_order
 from boomkit.errors import ArgumentError, BoomkitError
 from boomkit.statics import DriveForces, LinkLoads
 
@@ -146,17 +147,24 @@ class Theory:
             L: its current span [m], (n,).
             couples: the couples, beam frame, (n, nodes, 3).
         """
-        n = L.shape[0]
-        zero = np.zeros((n, self.nodes.size, 3))
-        # The engine's own arrays, shaped by construction (second order builds these
-        # every iteration: no checks).
+        n, m = L.shape[0], self.nodes.size
+        source = loads.forces
+        k = source.shape[1]
+        forces, moments = np.empty((n, k + m, 3)), np.empty((n, k + m, 3))
+        positions = np.empty((n, k + m))
+        # One kernel call: the loads then the nodes (second order builds these every
+        # iteration). The engine's own arrays, shaped by construction: no checks.
+        _second_order.nodes(
+            source, loads.moments, couples, loads.positions, L, self.nodes,
+            forces, moments, positions,
+        )  # fmt: skip
         return LinkLoads.trusted(
             length=loads.length,
             q_root=loads.q_root,
             q_tip=loads.q_tip,
-            forces=np.concatenate([loads.forces, zero], axis=1),
-            moments=np.concatenate([loads.moments, zero if couples is None else couples], axis=1),
-            positions=np.concatenate([loads.positions, L[:, None] * self.nodes], axis=1),
+            forces=forces,
+            moments=moments,
+            positions=positions,
             ramps=loads.ramps,
             ramp_positions=loads.ramp_positions,
         )

@@ -118,8 +118,12 @@ class SecondOrder(Theory):
         #: While set, the engine's responses leave the shortening to the theory (which
         #: adds it once the beam-column response is in).
         self._deferred = False
-        #: Per (link, sensor fractions) of a fixed-geometry link: its beam-column basis.
-        self._basis: dict[tuple[int, tuple[float, ...]], np.ndarray | TaperedBasis] = {}
+        #: Per (link, sensor fractions, point loads) of a fixed-geometry link: what its
+        #: beam-column response passes the kernel besides the loads (:meth:`_bend_plan`).
+        self._plans: dict[
+            tuple[int, tuple[float, ...], int],
+            tuple[int, int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+        ] = {}
 
     def shortening(
         self,
@@ -545,31 +549,12 @@ class SecondOrder(Theory):
             points: its point loads from the load case (the child joints first).
         """
         fixed = k in engine.case.tabulated
-        nc, nf, ns, ng, _ = engine.counts(k, key, points)
-        g0 = nc + nf + ns
-        # The load case's point loads and the cylinders' forces (also displaced).
-        loaded = points + engine.tables[k].inputs.drives
-        stiffness = engine.tables[k].stiffness
-        # A tapered section or a load following a tapered area: the map with the
-        # compliance inside, by quadrature (:func:`tapered_basis`).
-        tapered = isinstance(stiffness, TaperedStiffness) or bool(loads.ramps.shape[1])
-        where = self._basis.get((k, key)) if fixed else None
-        if where is None:
-            # A fixed-geometry link's sections and loads sit where they sit in every pose.
-            f, alpha = linear.x / L[:, None], loads.positions[:, :loaded] / L[:, None]
-            rho = loads.ramp_positions / L[:, None]
-            if tapered:
-                where = (
-                    tapered_basis(stiffness, f[0], alpha[0], rho[0])
-                    if fixed
-                    else self._tapered_basis(stiffness, f, alpha, rho)
-                )
-            else:
-                where = basis(f[0], alpha[0]) if fixed else basis(f, alpha)
+        plan = self._plans.get((k, key, points)) if fixed else None
+        if plan is None:
+            plan = self._bend_plan(engine, k, key, loads, linear, L, points, fixed)
             if fixed:
-                self._basis[(k, key)] = where
-        maps, stiff = kernel_map(stiffness, where)
-        _, wanted, values, weights = self._layout(engine, k, key, linear.x, L, fixed)
+                self._plans[(k, key, points)] = plan
+        g0, loaded, maps, stiff, wanted, values, weights = plan
         n, sections = linear.disp.shape[:2]
         disp, rot = np.empty((n, sections, 3)), np.empty((n, sections, 3))
         # The beam-column response added to first order's, then shortened: one call.
@@ -579,6 +564,46 @@ class SecondOrder(Theory):
             linear.disp, linear.rot, linear.x, wanted, values, weights, disp, rot,
         )  # fmt: skip
         return Response(linear.x, disp, rot)
+
+    def _bend_plan(
+        self,
+        engine: Engine,
+        k: int,
+        key: tuple[float, ...],
+        loads: LinkLoads,
+        linear: Response,
+        L: np.ndarray,
+        points: int,
+        fixed: bool,
+    ) -> tuple[int, int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """What :meth:`_bend` passes the kernel besides the loads and responses.
+
+        The first node's section, the point loads displaced, the beam-column map and
+        its stiffnesses, the shortening's layout (:meth:`_layout`); a fixed-geometry
+        link's the same in every pose (:meth:`_bend` keeps them).
+        """
+        nc, nf, ns, _, _ = engine.counts(k, key, points)
+        # The load case's point loads and the cylinders' forces (also displaced).
+        loaded = points + engine.tables[k].inputs.drives
+        stiffness = engine.tables[k].stiffness
+        # A tapered section or a load following a tapered area: the map with the
+        # compliance inside, by quadrature (:func:`tapered_basis`).
+        tapered = isinstance(stiffness, TaperedStiffness) or bool(loads.ramps.shape[1])
+        # A fixed-geometry link's sections and loads sit where they sit in every pose.
+        f, alpha = linear.x / L[:, None], loads.positions[:, :loaded] / L[:, None]
+        rho = loads.ramp_positions / L[:, None]
+        where: np.ndarray | TaperedBasis
+        if tapered:
+            where = (
+                tapered_basis(stiffness, f[0], alpha[0], rho[0])
+                if fixed
+                else self._tapered_basis(stiffness, f, alpha, rho)
+            )
+        else:
+            where = basis(f[0], alpha[0]) if fixed else basis(f, alpha)
+        maps, stiff = kernel_map(stiffness, where)
+        _, wanted, values, weights = self._layout(engine, k, key, linear.x, L, fixed)
+        return nc + nf + ns, loaded, maps, stiff, wanted, values, weights
 
     @staticmethod
     def _tapered_basis(
