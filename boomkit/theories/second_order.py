@@ -118,6 +118,9 @@ class SecondOrder(Theory):
         #: While set, the engine's responses leave the shortening to the theory (which
         #: adds it once the beam-column response is in).
         self._deferred = False
+        #: Per sensor fractions, where every link's geometry is fixed: the probe's
+        #: disturbance (:meth:`_lateral`), the same in every pose, flat.
+        self._lateral_rows: dict[tuple[float, ...], np.ndarray] = {}
         #: Per (link, sensor fractions, point loads) of a fixed-geometry link: what its
         #: beam-column response passes the kernel besides the loads (:meth:`_bend_plan`).
         self._plans: dict[
@@ -633,10 +636,19 @@ class SecondOrder(Theory):
         rows = np.flatnonzero((ratios > 0.0).any(axis=1))
         if not rows.size:
             return None
+        # Every link of fixed geometry: the disturbance, a response to loads set by the
+        # spans and stiffnesses alone, is the same in every pose (kept per sensor key).
+        fixed = all(k in engine.case.tabulated for k in range(len(engine.tables)))
+        row = self._lateral_rows.get(sub.key) if fixed else None
+        if row is not None:
+            return Disturbance(rows, np.broadcast_to(row, (rows.size, row.size)))
         some = rows.size < sub.q.shape[0]
         part = rigid(sub, rows) if some else sub
         lateral = self._lateral(engine, part, [ld.select(rows) for ld in loads] if some else loads)
-        return Disturbance(rows, flatten(lateral, rows.size))
+        delta = flatten(lateral, rows.size)
+        if fixed:
+            self._lateral_rows[sub.key] = delta[0].copy()
+        return Disturbance(rows, delta)
 
     def _disturbed(
         self,
