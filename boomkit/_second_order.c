@@ -172,27 +172,29 @@ done:
  * it has alone). Vectorised across the block: lanes of the same IEEE products and sums
  * (no contraction: -ffp-contract=off), so the AVX2 build, where the CPU has it, gives
  * the bits of the SSE2 one. */
-#define BLOCK_ROW3_BODY                                                                 \
-    double a0[BLOCK], a1[BLOCK], a2[BLOCK];                                             \
-    for (int b = 0; b < BLOCK; b++) a0[b] = a1[b] = a2[b] = 0.0;                        \
+#define BLOCK_ROW3_BODY_N(NB)                                                                \
+    double a0[NB], a1[NB], a2[NB];                                             \
+    for (int b = 0; b < NB; b++) a0[b] = a1[b] = a2[b] = 0.0;                        \
     for (Py_ssize_t t = 0; t < m; t++) {                                                \
         const double *rt = row + t * stride;                                            \
-        const Py_ssize_t at = t * NODES * BLOCK;                                        \
+        const Py_ssize_t at = t * NODES * NB;                                        \
         for (int p = 0; p < NODES; p++) {                                               \
             const double e = rt[p];                                                     \
-            const Py_ssize_t o = at + p * BLOCK;                                        \
-            for (int b = 0; b < BLOCK; b++) {                                           \
+            const Py_ssize_t o = at + p * NB;                                        \
+            for (int b = 0; b < NB; b++) {                                           \
                 a0[b] += e * pc0[o + b];                                                \
                 a1[b] += e * pc1[o + b];                                                \
                 a2[b] += e * pc2[o + b];                                                \
             }                                                                           \
         }                                                                               \
     }                                                                                   \
-    for (int b = 0; b < BLOCK; b++) {                                                   \
+    for (int b = 0; b < NB; b++) {                                                   \
         acc[b] = a0[b];                                                                 \
-        acc[BLOCK + b] = a1[b];                                                         \
-        acc[2 * BLOCK + b] = a2[b];                                                     \
+        acc[NB + b] = a1[b];                                                         \
+        acc[2 * NB + b] = a2[b];                                                     \
     }
+
+#define BLOCK_ROW3_BODY BLOCK_ROW3_BODY_N(BLOCK)
 
 #define BLOCK_ROW_BODY                                                                  \
     double a[BLOCK];                                                                    \
@@ -221,6 +223,22 @@ __attribute__((optimize("tree-vectorize"))) static void block_row_sse2(
     BLOCK_ROW_BODY
 }
 
+/* block_row3 of a block of 2 or 4 poses (the last of a batch, or a pose and its
+ * disturbed state): the same sums in the same order, in fewer lanes. */
+__attribute__((optimize("tree-vectorize"))) static void block_row3_2(
+    const double *restrict row, Py_ssize_t stride, const double *restrict pc0,
+    const double *restrict pc1, const double *restrict pc2, Py_ssize_t m,
+    double *restrict acc) {
+    BLOCK_ROW3_BODY_N(2)
+}
+
+__attribute__((optimize("tree-vectorize"))) static void block_row3_4_sse2(
+    const double *restrict row, Py_ssize_t stride, const double *restrict pc0,
+    const double *restrict pc1, const double *restrict pc2, Py_ssize_t m,
+    double *restrict acc) {
+    BLOCK_ROW3_BODY_N(4)
+}
+
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
 __attribute__((optimize("tree-vectorize"), target("avx2"))) static void block_row_avx2(
     const double *restrict row, Py_ssize_t stride, const double *restrict pc, Py_ssize_t m,
@@ -232,6 +250,12 @@ __attribute__((optimize("tree-vectorize"), target("avx2"))) static void block_ro
     const double *restrict pc1, const double *restrict pc2, Py_ssize_t m,
     double *restrict acc) {
     BLOCK_ROW3_BODY
+}
+__attribute__((optimize("tree-vectorize"), target("avx2"))) static void block_row3_4_avx2(
+    const double *restrict row, Py_ssize_t stride, const double *restrict pc0,
+    const double *restrict pc1, const double *restrict pc2, Py_ssize_t m,
+    double *restrict acc) {
+    BLOCK_ROW3_BODY_N(4)
 }
 #define HAVE_AVX2_CLONE 1
 /* Whether the CPU has AVX2, read once when the module is imported. */
@@ -249,15 +273,27 @@ static void block_row(const double *row, Py_ssize_t stride, const double *pc, Py
     block_row_sse2(row, stride, pc, m, acc);
 }
 
+/* block_row3 of a block of `lanes` poses (2, 4 or BLOCK; acc (3 lanes)). */
 static void block_row3(const double *row, Py_ssize_t stride, const double *pc0,
-                       const double *pc1, const double *pc2, Py_ssize_t m, double *acc) {
+                       const double *pc1, const double *pc2, Py_ssize_t m, Py_ssize_t lanes,
+                       double *acc) {
+    if (lanes == 2) {
+        block_row3_2(row, stride, pc0, pc1, pc2, m, acc);
+        return;
+    }
 #ifdef HAVE_AVX2_CLONE
     if (avx2) {
-        block_row3_avx2(row, stride, pc0, pc1, pc2, m, acc);
+        if (lanes == 4)
+            block_row3_4_avx2(row, stride, pc0, pc1, pc2, m, acc);
+        else
+            block_row3_avx2(row, stride, pc0, pc1, pc2, m, acc);
         return;
     }
 #endif
-    block_row3_sse2(row, stride, pc0, pc1, pc2, m, acc);
+    if (lanes == 4)
+        block_row3_4_sse2(row, stride, pc0, pc1, pc2, m, acc);
+    else
+        block_row3_sse2(row, stride, pc0, pc1, pc2, m, acc);
 }
 
 /* -- the beam-column response ------------------------------------------------------- */
@@ -359,9 +395,9 @@ static PyObject *bend(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     const double *weights = D(b[7]);
     /* Poses in blocks sharing one map: each output row's sums run over the block's
      * poses at once (the same order for every pose, whatever the block). */
-    const Py_ssize_t B = per_pose ? 1 : BLOCK, tp = m * NODES;
-    if (!(work = PyMem_Malloc(sizeof(double) * (3 * tp * B + 3 * 2 * s * B + 3 * m + 2 * W +
-                                                 B + 1)))) {
+    const Py_ssize_t most = per_pose ? 1 : BLOCK, tp = m * NODES;
+    if (!(work = PyMem_Malloc(sizeof(double) * (3 * tp * most + 3 * 2 * s * most + 3 * m +
+                                                 2 * W + most + 1)))) {
         PyErr_NoMemory();
         goto done;
     }
@@ -370,10 +406,12 @@ static PyObject *bend(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     const int twisted = isfinite(stiff[0]), lateral = isfinite(stiff[1]),
               luffing = isfinite(stiff[2]);
     Py_BEGIN_ALLOW_THREADS
-    double *paired = work, *sums = paired + 3 * tp * B, *terms = sums + 3 * 2 * s * B;
+    double *paired = work, *sums = paired + 3 * tp * most, *terms = sums + 3 * 2 * s * most;
     double *fw = terms + 3 * m, *back = fw + W, *span = back + W;
-    for (Py_ssize_t i0 = 0; i0 < n; i0 += B) {
-        const Py_ssize_t nb = n - i0 < B ? n - i0 : B;
+    for (Py_ssize_t i0 = 0; i0 < n; i0 += most) {
+        const Py_ssize_t nb = n - i0 < most ? n - i0 : most;
+        /* The lanes of this block: fewer for a short one with one map (the same sums). */
+        const Py_ssize_t B = most == 1 || maps != 1 ? most : nb <= 2 ? 2 : nb <= 4 ? 4 : BLOCK;
         if (nb < B) memset(paired, 0, sizeof(double) * 3 * tp * B); /* lanes unused */
         for (Py_ssize_t bb = 0; bb < nb; bb++) {
             const Py_ssize_t i = i0 + bb;
@@ -424,19 +462,19 @@ static PyObject *bend(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
          * the twist through map 0, the lateral bending map 1, the luffing map 2 (one map:
          * all three). */
         const double *base = where + (per_pose ? i0 * maps * R * NODES : 0);
-        if (maps == 1 && B == BLOCK) {
+        if (maps == 1 && B > 1) {
             /* One map for the three components: read once. */
             for (Py_ssize_t r = 0; r < 2 * s; r++) {
                 double acc[3 * BLOCK];
                 block_row3(base + r * NODES, 2 * s * NODES, paired, paired + tp * B,
-                           paired + 2 * tp * B, m, acc);
+                           paired + 2 * tp * B, m, B, acc);
                 for (int comp = 0; comp < 3; comp++)
                     for (Py_ssize_t bb = 0; bb < nb; bb++)
                         sums[(comp * B + bb) * 2 * s + r] =
-                            comp == 2 ? -acc[comp * BLOCK + bb] : acc[comp * BLOCK + bb];
+                            comp == 2 ? -acc[comp * B + bb] : acc[comp * B + bb];
             }
         }
-        for (int comp = 0; comp < 3 && !(maps == 1 && B == BLOCK); comp++) {
+        for (int comp = 0; comp < 3 && !(maps == 1 && B > 1); comp++) {
             const double *map = base + (maps == 1 ? 0 : comp) * R * NODES;
             const double *pc = paired + comp * tp * B;
             for (Py_ssize_t r = 0; r < 2 * s; r++) {

@@ -162,6 +162,53 @@ def test_bend_of_one_pose_is_its_row_of_the_batch(per_pose):
         np.testing.assert_array_equal(one[1], batch[1][i : i + 1])
 
 
+@pytest.mark.parametrize("n", range(1, BLOCK + 2))
+def test_bend_of_a_short_batch_is_its_poses_alone(n):
+    """A block of fewer poses sums in fewer lanes (2, 4 or 8): each pose's bits the same."""
+    rot_d, L, q0, q1, forces, ramps, bd, br, x, f, alpha = _beam(6, n=n)
+    maps, stiff = kernel_map(BeamStiffness(EI=3e6, EI_lateral=5e6, GJ=2e6), basis(f, alpha))
+    args = (rot_d, 2, L, q0, q1, forces, 2, ramps, maps, stiff, bd, br)
+    batch = _call_bend(*args, x)
+    np.testing.assert_array_equal(batch[0], _bend_by_hand(*args)[0])
+    for i in range(n):
+        one = _call_bend(
+            rot_d[i : i + 1], 2, L[i : i + 1], q0[i : i + 1], q1[i : i + 1], forces[i : i + 1],
+            2, ramps[i : i + 1], maps, stiff, bd[i : i + 1], br[i : i + 1], x[i : i + 1],
+        )  # fmt: skip
+        np.testing.assert_array_equal(one[0], batch[0][i : i + 1])
+        np.testing.assert_array_equal(one[1], batch[1][i : i + 1])
+
+
+def test_nodes_are_the_loads_then_the_nodes():
+    """The point loads, then zero forces and the couples (zero when None) at L f_j."""
+    rng = np.random.default_rng(9)
+    n, k = 3, 4
+    block = rng.normal(size=(n, 7 * k + 5))  # fields read as views, with strides
+    forces = block[:, : 3 * k].reshape(n, k, 3)
+    moments = block[:, 3 * k : 6 * k].reshape(n, k, 3)
+    positions, L = block[:, 6 * k : 7 * k], block[:, -1]
+    couples = rng.normal(size=(n, NODES, 3))
+    for given in (None, couples):
+        out = np.empty((n, k + NODES, 3)), np.empty((n, k + NODES, 3)), np.empty((n, k + NODES))
+        _second_order.nodes(forces, moments, given, positions, L, GAUSS_F, *out)
+        zero = np.zeros((n, NODES, 3))
+        np.testing.assert_array_equal(out[0], np.concatenate([forces, zero], axis=1))
+        want = np.concatenate([moments, zero if given is None else given], axis=1)
+        np.testing.assert_array_equal(out[1], want)
+        np.testing.assert_array_equal(
+            out[2], np.concatenate([positions, L[:, None] * GAUSS_F], axis=1)
+        )
+    with pytest.raises(TypeError):
+        _second_order.nodes(forces.astype(np.float32), moments, None, positions, L, GAUSS_F, *out)
+    with pytest.raises(ValueError):
+        _second_order.nodes(forces, moments[:, :-1], None, positions, L, GAUSS_F, *out)
+    with pytest.raises(ValueError):
+        short = np.empty((n, k + NODES - 1, 3))
+        _second_order.nodes(forces, moments, None, positions, L, GAUSS_F, short, *out[1:])
+    with pytest.raises(TypeError):
+        _second_order.nodes(forces, moments, None, positions, L)
+
+
 def _polynomial_slopes(seed: int, n: int):
     """Node rotations of polynomial slopes, and the closed form of their shortening.
 
