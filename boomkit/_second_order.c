@@ -5,6 +5,7 @@
  * displaced: the displaced weight and point loads of a link as a moment at its joint;
  * couples: the beam-column moment as couples at a link's nodes, for what reads the loads;
  * nodes: a link's point loads with the theory's nodes (zero forces, couples) after them;
+ * judge: one step of the iteration judged (the moves, the contraction, converged);
  * anderson: Anderson's next iterate of each pose from its last few.
  *
  * Arrays a theory passes as views (responses, loads) are read with any strides; the
@@ -893,6 +894,117 @@ done:
     return result;
 }
 
+/* -- judging the iterates ------------------------------------------------------------ */
+
+/* judge(mapped, x, tips, mframes, frames, frame, norm, last_norm, second, left, growing,
+ *       change, ratio, done, grew) -> (done, finite, stalled)
+ *
+ * One step of the second-order iteration judged, for n poses (SecondOrder._iterate says
+ * why): mapped, x (n, D) the mapped state and the state mapped; tips (T,) int64 the
+ * columns of the links' tips in them; mframes, frames (n, F, 4, 4) their chains' frames,
+ * the endpoint's `frame`; norm (n,) |mapped - x|, last_norm (n,) the last one (inf at
+ * first); second: whether this is the second step (left from its contraction).
+ * Written: change (n,), the largest move of a tip or the endpoint (NaN where one is
+ * NaN); ratio (n,) norm / last_norm where last_norm is finite, else 0; left (n,), at the
+ * second step, max(0.1, rho / (1 - rho)), rho = min(ratio where > 0 else 0, 0.999);
+ * done (n,) bool, change left < tol; and where every change is finite, grew (n,) bool,
+ * norm > last_norm, and growing (n,) int64, the steps it has grown in a row. Returns the
+ * poses done, whether every change is finite, and whether a pose not done has grown
+ * three steps in a row. */
+static PyObject *judge(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 16) {
+        PyErr_SetString(PyExc_TypeError, "judge takes 16 arguments");
+        return NULL;
+    }
+    Buf v[2];
+    Buf b[12];
+    memset(v, 0, sizeof v);
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    Py_ssize_t frame;
+    if (index_arg(args[5], &frame, "frame") < 0) return NULL;
+    const int second = PyObject_IsTrue(args[8]);
+    if (second < 0) return NULL;
+    const double tol = PyFloat_AsDouble(args[15]);
+    if (tol == -1.0 && PyErr_Occurred()) return NULL;
+    const Py_ssize_t any2[2] = {-1, -1};
+    if (take_strided(args[0], &v[0], 2, any2, "mapped") < 0) goto done;
+    const Py_ssize_t n = v[0].view.shape[0], D = v[0].view.shape[1];
+    const Py_ssize_t nd[2] = {n, D};
+    if (take_strided(args[1], &v[1], 2, nd, "x") < 0 ||
+        take(args[2], &b[0], 1, 0, -1, "tips") < 0 ||
+        take(args[3], &b[1], 0, 0, -1, "mframes") < 0)
+        goto done;
+    const Py_ssize_t T = ITEMS(b[0]);
+    const long long *tips = L(b[0]);
+    for (Py_ssize_t t = 0; t < T; t++)
+        if (tips[t] < 0 || tips[t] >= D) {
+            PyErr_SetString(PyExc_ValueError, "tips: a column out of range");
+            goto done;
+        }
+    if (b[1].view.ndim != 4 || b[1].view.shape[0] != n || b[1].view.shape[2] != 4 ||
+        b[1].view.shape[3] != 4 || frame >= b[1].view.shape[1]) {
+        PyErr_SetString(PyExc_ValueError, "mframes: expected (n, F, 4, 4), frame < F");
+        goto done;
+    }
+    const Py_ssize_t F = b[1].view.shape[1];
+    if (take(args[4], &b[2], 0, 0, n * F * 16, "frames") < 0 ||
+        take(args[6], &b[3], 0, 0, n, "norm") < 0 ||
+        take(args[7], &b[4], 0, 0, n, "last_norm") < 0 ||
+        take(args[9], &b[5], 0, 1, n, "left") < 0 ||
+        take(args[10], &b[6], 1, 1, n, "growing") < 0 ||
+        take(args[11], &b[7], 0, 1, n, "change") < 0 ||
+        take(args[12], &b[8], 0, 1, n, "ratio") < 0 ||
+        take_flags(args[13], &b[9], 1, n, "done") < 0 ||
+        take_flags(args[14], &b[10], 1, n, "grew") < 0)
+        goto done;
+    const double *mf = D(b[1]), *fr = D(b[2]), *norm = D(b[3]), *last = D(b[4]);
+    double *left = D(b[5]), *change = D(b[7]), *ratio = D(b[8]);
+    long long *growing = (long long *)b[6].view.buf;
+    unsigned char *isdone = (unsigned char *)b[9].view.buf;
+    unsigned char *grew = (unsigned char *)b[10].view.buf;
+    Py_ssize_t count = 0;
+    int finite = 1, stalled = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        /* The largest move, NaN where any is (as numpy's max). */
+        double c = 0.0;
+        int nan = 0;
+        for (Py_ssize_t t = 0; t < T; t++) {
+            const double d = fabs(at3(&v[0], i, tips[t], 0) - at3(&v[1], i, tips[t], 0));
+            if (d != d) nan = 1;
+            else if (d > c) c = d;
+        }
+        const double *a = mf + (i * F + frame) * 16, *e = fr + (i * F + frame) * 16;
+        for (int r = 0; r < 3; r++) {
+            const double d = fabs(a[4 * r + 3] - e[4 * r + 3]);
+            if (d != d) nan = 1;
+            else if (d > c) c = d;
+        }
+        change[i] = nan ? NAN : c;
+        if (!isfinite(change[i])) finite = 0;
+        ratio[i] = isfinite(last[i]) ? norm[i] / last[i] : 0.0;
+        if (second) {
+            double rho = ratio[i] > 0.0 ? ratio[i] : 0.0;
+            rho = rho < 0.999 ? rho : 0.999;
+            const double l = rho / (1.0 - rho);
+            left[i] = l > 0.1 ? l : 0.1;
+        }
+        isdone[i] = change[i] * left[i] < tol;
+        count += isdone[i];
+    }
+    for (Py_ssize_t i = 0; i < n && finite; i++) {
+        grew[i] = norm[i] > last[i];
+        growing[i] = grew[i] ? growing[i] + 1 : 0;
+        if (growing[i] >= 3 && !isdone[i]) stalled = 1;
+    }
+    result = Py_BuildValue("(nNN)", count, PyBool_FromLong(finite), PyBool_FromLong(stalled));
+done:
+    release(v, 2);
+    release(b, 12);
+    return result;
+}
+
 /* -- module ------------------------------------------------------------------------- */
 
 static PyMethodDef methods[] = {
@@ -914,6 +1026,10 @@ static PyMethodDef methods[] = {
      "nodes(forces, moments, couples, positions, L, fractions, out_forces, out_moments, "
      "out_positions): a link's point loads with the theory's nodes after them, into the "
      "outs."},
+    {"judge", (PyCFunction)(void (*)(void))judge, METH_FASTCALL,
+     "judge(mapped, x, tips, mframes, frames, frame, norm, last_norm, second, left, "
+     "growing, change, ratio, done, grew, tol) -> (done, finite, stalled): one step of "
+     "the iteration judged, into the outs."},
     {"anderson", (PyCFunction)(void (*)(void))anderson, METH_FASTCALL,
      "anderson(mapped, residual, d_mapped, d_residual, history, out): Anderson's next "
      "iterates, into out."},

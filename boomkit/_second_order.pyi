@@ -78,6 +78,24 @@ def nodes(
     out_moments: np.ndarray,
     out_positions: np.ndarray,
 ) -> None: ...
+def judge(
+    mapped: np.ndarray,
+    x: np.ndarray,
+    tips: np.ndarray,
+    mframes: np.ndarray,
+    frames: np.ndarray,
+    frame: int,
+    norm: np.ndarray,
+    last_norm: np.ndarray,
+    second: bool,
+    left: np.ndarray,
+    growing: np.ndarray,
+    change: np.ndarray,
+    ratio: np.ndarray,
+    done: np.ndarray,
+    grew: np.ndarray,
+    tol: float,
+) -> tuple[int, bool, bool]: ...
 def anderson(
     mapped: np.ndarray,
     residual: np.ndarray,

@@ -209,6 +209,67 @@ def test_nodes_are_the_loads_then_the_nodes():
         _second_order.nodes(forces, moments, None, positions, L)
 
 
+@pytest.mark.parametrize("second", [False, True])
+def test_judge_is_the_iterations_judgement_in_numpy(second):
+    """The moves, ratios, contraction, converged and grown poses: numpy's, bit for bit."""
+    rng = np.random.default_rng(11)
+    n, D, F, frame = 9, 20, 3, 1
+    x = rng.normal(size=(n, D))
+    mapped = x + rng.normal(size=(n, D)) * np.logspace(-12, -2, n)[:, None]
+    tips = np.array([2, 3, 4, 17, 18, 19], dtype=np.int64)
+    frames = rng.normal(size=(n, F, 4, 4))
+    mframes = frames + rng.normal(size=(n, F, 4, 4)) * np.logspace(-12, -2, n)[:, None, None, None]
+    mapped[4, 3] = np.nan  # a NaN move: not finite, never done
+    residual = mapped - x
+    norm = np.sqrt((residual * residual).sum(axis=1))
+    last_norm = norm * rng.uniform(0.5, 1.5, n)
+    last_norm[0], last_norm[1] = np.inf, 0.0  # the first step; a residual of zero
+    left, growing = rng.uniform(0.1, 3.0, n), rng.integers(0, 3, n).astype(np.int64)
+    growing_in, left_in = growing.copy(), left.copy()
+    out = np.empty(n), np.empty(n), np.empty(n, dtype=bool), np.empty(n, dtype=bool)
+    got = _second_order.judge(
+        mapped, x, tips, mframes, frames, frame, norm, last_norm, second, left, growing,
+        *out, 1e-7,
+    )  # fmt: skip
+    change, ratio, done, grew = out
+    watch = np.concatenate([x[:, tips], frames[:, frame, :3, 3]], axis=1)
+    moved = np.concatenate([mapped[:, tips], mframes[:, frame, :3, 3]], axis=1)
+    want_change = np.abs(moved - watch).max(axis=1)
+    np.testing.assert_array_equal(change, want_change)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        want_ratio = np.where(np.isfinite(last_norm), norm / last_norm, 0.0)
+    np.testing.assert_array_equal(ratio, want_ratio)
+    want_left = left_in
+    if second:
+        rho = np.clip(np.nan_to_num(want_ratio), 0.0, 0.999)
+        want_left = np.maximum(0.1, rho / (1.0 - rho))
+    np.testing.assert_array_equal(left, want_left)
+    want_done = want_change * want_left < 1e-7
+    np.testing.assert_array_equal(done, want_done)
+    # A NaN move: not finite, growth left as it was.
+    assert got == (int(want_done.sum()), False, False)
+    np.testing.assert_array_equal(growing, growing_in)
+    mapped[4, 3] = x[4, 3]
+    got = _second_order.judge(
+        mapped, x, tips, mframes, frames, frame, norm, last_norm, second, left, growing,
+        *out, 1e-7,
+    )  # fmt: skip
+    np.testing.assert_array_equal(grew, norm > last_norm)
+    want_growing = np.where(norm > last_norm, growing_in + 1, 0)
+    np.testing.assert_array_equal(growing, want_growing)
+    assert got[1:] == (True, bool(np.any(want_growing[~done] >= 3)))
+    with pytest.raises(ValueError):
+        _second_order.judge(
+            mapped, x, tips + D, mframes, frames, frame, norm, last_norm, second, left,
+            growing, *out, 1e-7,
+        )  # fmt: skip
+    with pytest.raises(TypeError):
+        _second_order.judge(
+            mapped, x, tips, mframes, frames, frame, norm, last_norm, second, left,
+            growing.astype(float), *out, 1e-7,
+        )  # fmt: skip
+
+
 def _polynomial_slopes(seed: int, n: int):
     """Node rotations of polynomial slopes, and the closed form of their shortening.
 

@@ -256,14 +256,16 @@ class SecondOrder(Theory):
         loads, state, chain, drives = sub.loads, sub.responses, sub.chain, sub.drives
         x = flatten(state, active.size)
         tips = self._tip_columns(state)
-        watch = self._watch(engine, x, tips, chain)
+        # The endpoint's frame among the chain's (what convergence is judged on besides
+        # the links' tips).
+        frame = 0 if chain[3].shape[1] == 1 else engine.frame_id
         # Each pose's growth of the disturbance per iteration (NaN: not probed along).
         growth = np.full(n, np.nan)
         probe = None
         if first.check_buckling:
             probe = self._disturbance(engine, sub, loads, ratios[active])
         last_norm = np.full(active.size, np.inf)
-        growing = np.zeros(active.size, dtype=int)
+        growing = np.zeros(active.size, dtype=np.int64)
         ratio = np.zeros(active.size)
         left = np.ones(active.size)  # the error left over the last change (see below)
         d_mapped = np.zeros((active.size, _MEMORY, x.shape[1]))
@@ -287,22 +289,22 @@ class SecondOrder(Theory):
                 )
                 mapped = flatten(mapped_r, active.size)
             mapped_chain = engine.compose(mapped_r, sub.liMi, sub.oMi, sub.all_frames, drives)
-            mapped_watch = self._watch(engine, mapped, tips, mapped_chain)
-            change = np.abs(mapped_watch - watch).max(axis=1)
             residual = mapped - x
             norm = np.sqrt((residual * residual).sum(axis=1))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ratio = np.where(np.isfinite(last_norm), norm / last_norm, 0.0)
-            if iteration == 2:
-                # The plain iteration's contraction ρ (its second step is plain): what is
-                # left of the error is about ρ/(1 − ρ) times the last change, which the
-                # tolerance bounds near buckling (ρ → 1) and far from it (ρ ≪ 1: a move
-                # of a few tolerances leaves a small fraction of one, and converges an
-                # iteration earlier), never below a tenth of the move. (NaN counts as 0,
-                # as ``inf`` as 0.999.)
-                rho = np.minimum(np.where(ratio > 0.0, ratio, 0.0), 0.999)
-                left = np.maximum(_LEAST_LEFT, rho / (1.0 - rho))
-            done = change * left < SECOND_ORDER_TOL
+            # Judged in one kernel call: the change of the tips and the endpoint; the
+            # residual's ratio to the last one; at the second step (plain) the plain
+            # iteration's contraction ρ, from which what is left of the error is about
+            # ρ/(1 − ρ) times the last change, which the tolerance bounds near buckling
+            # (ρ → 1) and far from it (ρ ≪ 1: a move of a few tolerances leaves a small
+            # fraction of one, and converges an iteration earlier), never below a tenth
+            # of the move; the poses done; the steps each residual has grown in a row.
+            n_active = active.size
+            change, ratio = np.empty(n_active), np.empty(n_active)
+            done, grew = np.empty(n_active, dtype=bool), np.empty(n_active, dtype=bool)
+            n_done, finite, stalled = _second_order.judge(
+                mapped, x, tips, mapped_chain[3], chain[3], frame, norm, last_norm,
+                iteration == 2, left, growing, change, ratio, done, grew, SECOND_ORDER_TOL,
+            )  # fmt: skip
             if along:
                 assert probe is not None
                 going = self._disturbed(probe, mapped, disturbed, tips, done)
@@ -310,17 +312,12 @@ class SecondOrder(Theory):
                 growth[active[probe.rows[finished]]] = probe.growth[finished]
                 if not going.all():
                     probe.keep(going)
-            any_done = bool(done.any())
-            if any_done:
+            if n_done:
                 answer.put(active[done], done, loads, mapped_r, mapped_chain, static, wrench)
                 iterations[active[done]] = iteration
-            if not np.isfinite(change).all():
+            if not finite or stalled:
                 break
-            grew = norm > last_norm
-            growing = np.where(grew, growing + 1, 0)
-            if (growing[~done] >= 3).any():
-                break
-            if any_done and done.all():
+            if n_done == n_active:
                 active = active[:0]
                 break
             # Anderson's history: the differences of successive maps and residuals,
@@ -334,12 +331,12 @@ class SecondOrder(Theory):
                 d_mapped[grew] = 0.0
                 d_residual[grew] = 0.0
                 history[grew] = 0
-            if any_done:
+            if n_done:
                 keep = ~done
                 active, sub = active[keep], take(sub, keep)
                 loads = [ld.select(keep) for ld in loads]
                 mapped_r = [Response(r.x[keep], r.disp[keep], r.rot[keep]) for r in mapped_r]
-                mapped_chain, mapped_watch = take_chain(mapped_chain, keep), mapped_watch[keep]
+                mapped_chain = take_chain(mapped_chain, keep)
                 drives = take_drives(drives, keep)
                 mapped, residual, norm = mapped[keep], residual[keep], norm[keep]
                 d_mapped, d_residual, history = d_mapped[keep], d_residual[keep], history[keep]
@@ -350,13 +347,12 @@ class SecondOrder(Theory):
             prev_mapped, prev_residual, last_norm = mapped, residual, norm
             mixing = history > 0
             if not mixing.any():
-                x, state, chain, watch = mapped, mapped_r, mapped_chain, mapped_watch
+                x, state, chain = mapped, mapped_r, mapped_chain
                 continue
             # Anderson's mix where the history has columns, a plain step elsewhere.
             x = anderson(mapped, residual, d_mapped, d_residual, history)
             state = unflatten(x, mapped_r)
             chain = engine.compose(state, sub.liMi, sub.oMi, sub.all_frames, drives)
-            watch = self._watch(engine, x, tips, chain)
         if active.size:
             bad = int(np.argmax(np.where(np.isfinite(change), change, np.inf)))
             pose = int(active[bad])
@@ -827,12 +823,3 @@ class SecondOrder(Theory):
             columns.extend(range(at + size - 3, at + size))
             at += 2 * size
         return np.array(columns, dtype=np.int64)
-
-    def _watch(self, engine: Engine, x: np.ndarray, tips: np.ndarray, chain: Chain) -> np.ndarray:
-        """What convergence is judged on: every link's tip and the endpoint, (n, 3 (l + 1)).
-
-        ``x`` is the state (:func:`flatten`), ``tips`` the columns of the tips in it.
-        """
-        frames = chain[3]
-        end = frames[:, 0] if frames.shape[1] == 1 else frames[:, engine.frame_id]
-        return np.concatenate([x[:, tips], end[:, :3, 3]], axis=1)
