@@ -6,6 +6,7 @@
  * couples: the beam-column moment as couples at a link's nodes, for what reads the loads;
  * nodes: a link's point loads with the theory's nodes (zero forces, couples) after them;
  * judge: one step of the iteration judged (the moves, the contraction, converged);
+ * probe_step: one step of the buckling probe's disturbances (their growth, which go on);
  * anderson: Anderson's next iterate of each pose from its last few.
  *
  * Arrays a theory passes as views (responses, loads) are read with any strides; the
@@ -1005,6 +1006,97 @@ done:
     return result;
 }
 
+/* -- the buckling probe's step ----------------------------------------------------- */
+
+/* probe_step(disturbed, mapped, rows, tips, first, done, step, near, delta, size, growth,
+ *            going) -> going count
+ *
+ * One step of the probe's disturbances (SecondOrder._disturbed says why): disturbed
+ * (m, D) the disturbed states mapped, of the iterates rows (m,) int64 of mapped (n, D);
+ * tips (T,) int64 the columns of the links' tips; first (m,) the size of each first
+ * mapped disturbance (read from the second step on); done (n,) bool the iterates
+ * converged; step: 1 at the first step. Written: delta (m, D) the mapped disturbance,
+ * disturbed - mapped[rows], from the second step scaled by first / size; size (m,) its
+ * largest tip move (NaN where one is); growth (m,) NaN at the first step, then size /
+ * first (inf where not finite); going (m,) bool: not done, and from the second step
+ * growing by at least near. */
+static PyObject *probe_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 12) {
+        PyErr_SetString(PyExc_TypeError, "probe_step takes 12 arguments");
+        return NULL;
+    }
+    Buf v[2];
+    Buf b[9];
+    memset(v, 0, sizeof v);
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    Py_ssize_t step;
+    if (index_arg(args[6], &step, "step") < 0) return NULL;
+    const double near = PyFloat_AsDouble(args[7]);
+    if (near == -1.0 && PyErr_Occurred()) return NULL;
+    const Py_ssize_t any2[2] = {-1, -1};
+    if (take_strided(args[0], &v[0], 2, any2, "disturbed") < 0) goto done;
+    const Py_ssize_t m = v[0].view.shape[0], D = v[0].view.shape[1];
+    const Py_ssize_t anyD[2] = {-1, D};
+    if (take_strided(args[1], &v[1], 2, anyD, "mapped") < 0 ||
+        take(args[2], &b[0], 1, 0, m, "rows") < 0 ||
+        take(args[3], &b[1], 1, 0, -1, "tips") < 0 ||
+        take(args[4], &b[2], 0, 0, m, "first") < 0)
+        goto done;
+    const Py_ssize_t n = v[1].view.shape[0], T = ITEMS(b[1]);
+    const long long *rows = L(b[0]), *tips = L(b[1]);
+    for (Py_ssize_t r = 0; r < m; r++)
+        if (rows[r] < 0 || rows[r] >= n) {
+            PyErr_SetString(PyExc_ValueError, "rows: a pose out of range");
+            goto done;
+        }
+    for (Py_ssize_t t = 0; t < T; t++)
+        if (tips[t] < 0 || tips[t] >= D) {
+            PyErr_SetString(PyExc_ValueError, "tips: a column out of range");
+            goto done;
+        }
+    if (take_flags(args[5], &b[3], 0, n, "done") < 0 ||
+        take(args[8], &b[4], 0, 1, m * D, "delta") < 0 ||
+        take(args[9], &b[5], 0, 1, m, "size") < 0 ||
+        take(args[10], &b[6], 0, 1, m, "growth") < 0 ||
+        take_flags(args[11], &b[7], 1, m, "going") < 0)
+        goto done;
+    const double *first = D(b[2]);
+    const unsigned char *isdone = (const unsigned char *)b[3].view.buf;
+    double *delta = D(b[4]), *size = D(b[5]), *growth = D(b[6]);
+    unsigned char *going = (unsigned char *)b[7].view.buf;
+    Py_ssize_t count = 0;
+    for (Py_ssize_t r = 0; r < m; r++) {
+        double *d = delta + r * D;
+        for (Py_ssize_t c = 0; c < D; c++)
+            d[c] = at3(&v[0], r, c, 0) - at3(&v[1], rows[r], c, 0);
+        double big = 0.0;
+        int nan = 0;
+        for (Py_ssize_t t = 0; t < T; t++) {
+            const double a = fabs(d[tips[t]]);
+            if (a != a) nan = 1;
+            else if (a > big) big = a;
+        }
+        size[r] = nan ? NAN : big;
+        if (step <= 1) {
+            growth[r] = NAN;
+            going[r] = !isdone[rows[r]];
+        } else {
+            const double g = size[r] / first[r], scale = first[r] / size[r];
+            growth[r] = isfinite(g) ? g : INFINITY;
+            going[r] = !isdone[rows[r]] && growth[r] >= near;
+            for (Py_ssize_t c = 0; c < D; c++) d[c] = d[c] * scale;
+        }
+        count += going[r];
+    }
+    result = PyLong_FromSsize_t(count);
+done:
+    release(v, 2);
+    release(b, 9);
+    return result;
+}
+
 /* -- module ------------------------------------------------------------------------- */
 
 static PyMethodDef methods[] = {
@@ -1030,6 +1122,9 @@ static PyMethodDef methods[] = {
      "judge(mapped, x, tips, mframes, frames, frame, norm, last_norm, second, left, "
      "growing, change, ratio, done, grew, tol) -> (done, finite, stalled): one step of "
      "the iteration judged, into the outs."},
+    {"probe_step", (PyCFunction)(void (*)(void))probe_step, METH_FASTCALL,
+     "probe_step(disturbed, mapped, rows, tips, first, done, step, near, delta, size, "
+     "growth, going) -> going: one step of the probe's disturbances, into the outs."},
     {"anderson", (PyCFunction)(void (*)(void))anderson, METH_FASTCALL,
      "anderson(mapped, residual, d_mapped, d_residual, history, out): Anderson's next "
      "iterates, into out."},

@@ -96,6 +96,20 @@ def judge(
     grew: np.ndarray,
     tol: float,
 ) -> tuple[int, bool, bool]: ...
+def probe_step(
+    disturbed: np.ndarray,
+    mapped: np.ndarray,
+    rows: np.ndarray,
+    tips: np.ndarray,
+    first: np.ndarray,
+    done: np.ndarray,
+    step: int,
+    near: float,
+    delta: np.ndarray,
+    size: np.ndarray,
+    growth: np.ndarray,
+    going: np.ndarray,
+) -> int: ...
 def anderson(
     mapped: np.ndarray,
     residual: np.ndarray,

@@ -270,6 +270,52 @@ def test_judge_is_the_iterations_judgement_in_numpy(second):
         )  # fmt: skip
 
 
+@pytest.mark.parametrize("step", [1, 2])
+def test_probe_step_is_the_disturbances_step_in_numpy(step):
+    """The mapped disturbance, its size, growth and which go on: numpy's, bit for bit."""
+    rng = np.random.default_rng(12)
+    n, D, near = 7, 15, 0.5
+    rows = np.array([0, 2, 3, 5, 6], dtype=np.int64)
+    mapped = rng.normal(size=(n, D))
+    disturbed = mapped[rows] + rng.normal(size=(rows.size, D)) * 1e-4
+    disturbed[3, 4] = np.nan  # a NaN move
+    tips = np.array([1, 4, 9, 14], dtype=np.int64)
+    first = rng.uniform(0.0, 2e-4, rows.size)
+    first[1] = 0.0  # no first move: its growth is not finite
+    done = rng.uniform(size=n) < 0.4
+    delta, size, growth = np.empty((rows.size, D)), np.empty(rows.size), np.empty(rows.size)
+    going = np.empty(rows.size, dtype=bool)
+    got = _second_order.probe_step(
+        disturbed, mapped, rows, tips, first, done, step, near, delta, size, growth, going
+    )
+    want_delta = disturbed - mapped[rows]
+    want_size = np.abs(want_delta[:, tips]).max(axis=1)
+    np.testing.assert_array_equal(size, want_size)
+    if step == 1:
+        want_growth = np.full(rows.size, np.nan)
+        want_going = ~done[rows]
+    else:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio, scale = want_size / first, first / want_size
+        want_growth = np.where(np.isfinite(ratio), ratio, np.inf)
+        want_going = ~done[rows] & (want_growth >= near)
+        want_delta = want_delta * scale[:, None]
+    np.testing.assert_array_equal(delta, want_delta)
+    np.testing.assert_array_equal(growth, want_growth)
+    np.testing.assert_array_equal(going, want_going)
+    assert got == int(want_going.sum())
+    with pytest.raises(ValueError):
+        _second_order.probe_step(
+            disturbed, mapped, rows + n, tips, first, done, step, near, delta, size, growth,
+            going,
+        )  # fmt: skip
+    with pytest.raises(TypeError):
+        _second_order.probe_step(
+            disturbed, mapped, rows, tips, first, done.astype(float), step, near, delta, size,
+            growth, going,
+        )  # fmt: skip
+
+
 def _polynomial_slopes(seed: int, n: int):
     """Node rotations of polynomial slopes, and the closed form of their shortening.
 

@@ -666,23 +666,21 @@ class SecondOrder(Theory):
         :data:`_NEAR` goes on being disturbed (its last step, nearest its answer,
         judges it), the disturbance scaled back to its first size.
         """
-        rows = probe.rows
-        delta = disturbed - (mapped if rows.size == len(done) else mapped[rows])
-        size = np.abs(delta[:, tips]).max(axis=1)
+        rows, m = probe.rows, probe.rows.size
+        delta, size, growth = np.empty(disturbed.shape), np.empty(m), np.empty(m)
+        going = np.empty(m, dtype=bool)
         probe.steps += 1
+        # One kernel call: the mapped disturbance, its tips' largest move, its growth,
+        # which go on; from the second step scaled back to the first size.
+        if _second_order.probe_step(
+            disturbed, mapped, rows, tips, probe.first, done, probe.steps, _NEAR,
+            delta, size, growth, going,
+        ):  # fmt: skip
+            # The next disturbance (most end at their second step).
+            probe.delta = delta
         if probe.steps == 1:
-            going = ~done[rows]
-            probe.growth = np.full(rows.size, np.nan)
-            probe.first = scale = size
-        else:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                growth = size / probe.first
-                scale = probe.first / size
-            probe.growth = np.where(np.isfinite(growth), growth, np.inf)
-            going = ~done[rows] & (probe.growth >= _NEAR)
-        if going.any():
-            # The next disturbance, of its first size (most end at their second step).
-            probe.delta = delta if probe.steps == 1 else delta * scale[:, None]
+            probe.first = size
+        probe.growth = growth
         return going
 
     def _refuse_buckled(
