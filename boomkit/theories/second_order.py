@@ -637,7 +637,7 @@ class SecondOrder(Theory):
         fixed = all(k in engine.case.tabulated for k in range(len(engine.tables)))
         row = self._lateral_rows.get(sub.key) if fixed else None
         if row is not None:
-            return Disturbance(rows, np.broadcast_to(row, (rows.size, row.size)))
+            return Disturbance(rows, row[None].repeat(rows.size, axis=0))
         some = rows.size < sub.q.shape[0]
         part = rigid(sub, rows) if some else sub
         lateral = self._lateral(engine, part, [ld.select(rows) for ld in loads] if some else loads)
@@ -699,6 +699,11 @@ class SecondOrder(Theory):
         Raises:
             BoomkitError: a pose past buckling (ρ ≥ 1), the first of them.
         """
+        judged = growth[~skip]
+        if not (judged >= 1.0).any() and not np.isnan(judged).any():
+            # Every pose iterated has a growth below one: none is past buckling,
+            # whatever its answer's compression (the usual case: no loads to judge).
+            return
         compressed = (euler_ratios(engine.tables, answer.loads) > 0.0).any(axis=1) & ~skip
         rho = np.where(compressed, growth, np.nan)
         rest = compressed & np.isnan(growth)
