@@ -9,7 +9,7 @@ the last iterates (Anderson's), and gather the converged answers.
 from __future__ import annotations
 
 from dataclasses import fields, replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -23,6 +23,7 @@ if TYPE_CHECKING:
 __all__ = [
     "Answer",
     "Disturbance",
+    "Geometry",
     "anderson",
     "cat_drives",
     "cat_loads",
@@ -157,11 +158,24 @@ def cat_drives(a: DriveForces | None, b: DriveForces | None) -> DriveForces | No
     )
 
 
-def rigid(first: Evaluation, keep: np.ndarray) -> Evaluation:
+class Geometry(NamedTuple):
+    """The rigid geometry of some poses: what a map reads of their evaluation."""
+
+    q: np.ndarray
+    liMi: np.ndarray
+    oMi: np.ndarray
+    spans: np.ndarray
+    key: tuple[float, ...]
+    points: Sequence[int]
+    all_frames: bool
+
+
+def rigid(first: Evaluation, keep: np.ndarray) -> Geometry:
     """The poses ``keep`` of an evaluation's rigid geometry (what a map reads of it)."""
-    return replace(
-        first, q=first.q[keep], liMi=first.liMi[keep], oMi=first.oMi[keep], spans=first.spans[keep]
-    )
+    return Geometry(
+        first.q[keep], first.liMi[keep], first.oMi[keep], first.spans[keep], first.key,
+        first.points, first.all_frames,
+    )  # fmt: skip
 
 
 class Disturbance:
@@ -188,7 +202,7 @@ class Disturbance:
         #: The rigid geometry their maps read (``SecondOrder._map_along``), and the
         #: section positions of its rows, while the poses iterated and disturbed stay
         #: the same.
-        self.geometry: Evaluation | None = None
+        self.geometry: Evaluation | Geometry | None = None
         self.like: list[Response] = []
         #: … and, mapped in one call, the loads and drives' forces of the last map of
         #: them all (the ``na`` iterates' then theirs, as the next map takes them).

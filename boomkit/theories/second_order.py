@@ -46,6 +46,7 @@ from boomkit.theories.beam_column import (
 from boomkit.theories.iterates import (
     Answer,
     Disturbance,
+    Geometry,
     anderson,
     cat_drives,
     cat_loads,
@@ -444,7 +445,7 @@ class SecondOrder(Theory):
     def _map(
         self,
         engine: Engine,
-        first: Evaluation,
+        first: Evaluation | Geometry,
         loads: Sequence[LinkLoads],
         responses: Sequence[Response],
         chain: Chain,
@@ -453,7 +454,7 @@ class SecondOrder(Theory):
 
         Args:
             engine: the engine.
-            first: the poses' evaluation (their rigid geometry).
+            first: the poses' evaluation, or their rigid geometry.
             loads: the loads of the last iteration (their displaced weight and
                 point loads give the extra moments at the joints).
             responses: the deflection to load.
@@ -715,7 +716,7 @@ class SecondOrder(Theory):
             raise BoomkitError(self._buckled(engine, answer.loads, i, i, float(rho[i])))
 
     def _lateral(
-        self, engine: Engine, sub: Evaluation, loads: Sequence[LinkLoads]
+        self, engine: Engine, sub: Evaluation | Geometry, loads: Sequence[LinkLoads]
     ) -> list[Response]:
         """The probe's disturbance, in both bending directions.
 
