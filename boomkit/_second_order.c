@@ -898,7 +898,7 @@ done:
 /* -- judging the iterates ------------------------------------------------------------ */
 
 /* judge(mapped, x, tips, mframes, frames, frame, norm, last_norm, second, left, growing,
- *       change, ratio, done, grew) -> (done, finite, stalled)
+ *       change, ratio, done, grew, tol, least) -> (done, finite, stalled)
  *
  * One step of the second-order iteration judged, for n poses (SecondOrder._iterate says
  * why): mapped, x (n, D) the mapped state and the state mapped; tips (T,) int64 the
@@ -907,15 +907,15 @@ done:
  * first); second: whether this is the second step (left from its contraction).
  * Written: change (n,), the largest move of a tip or the endpoint (NaN where one is
  * NaN); ratio (n,) norm / last_norm where last_norm is finite, else 0; left (n,), at the
- * second step, max(0.1, rho / (1 - rho)), rho = min(ratio where > 0 else 0, 0.999);
+ * second step, max(least, rho / (1 - rho)), rho = min(ratio where > 0 else 0, 0.999);
  * done (n,) bool, change left < tol; and where every change is finite, grew (n,) bool,
  * norm > last_norm, and growing (n,) int64, the steps it has grown in a row. Returns the
  * poses done, whether every change is finite, and whether a pose not done has grown
  * three steps in a row. */
 static PyObject *judge(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 16) {
-        PyErr_SetString(PyExc_TypeError, "judge takes 16 arguments");
+    if (nargs != 17) {
+        PyErr_SetString(PyExc_TypeError, "judge takes 17 arguments");
         return NULL;
     }
     Buf v[2];
@@ -929,6 +929,8 @@ static PyObject *judge(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
     if (second < 0) return NULL;
     const double tol = PyFloat_AsDouble(args[15]);
     if (tol == -1.0 && PyErr_Occurred()) return NULL;
+    const double least = PyFloat_AsDouble(args[16]);
+    if (least == -1.0 && PyErr_Occurred()) return NULL;
     const Py_ssize_t any2[2] = {-1, -1};
     if (take_strided(args[0], &v[0], 2, any2, "mapped") < 0) goto done;
     const Py_ssize_t n = v[0].view.shape[0], D = v[0].view.shape[1];
@@ -989,7 +991,7 @@ static PyObject *judge(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
             double rho = ratio[i] > 0.0 ? ratio[i] : 0.0;
             rho = rho < 0.999 ? rho : 0.999;
             const double l = rho / (1.0 - rho);
-            left[i] = l > 0.1 ? l : 0.1;
+            left[i] = l > least ? l : least;
         }
         isdone[i] = change[i] * left[i] < tol;
         count += isdone[i];
@@ -1120,8 +1122,8 @@ static PyMethodDef methods[] = {
      "outs."},
     {"judge", (PyCFunction)(void (*)(void))judge, METH_FASTCALL,
      "judge(mapped, x, tips, mframes, frames, frame, norm, last_norm, second, left, "
-     "growing, change, ratio, done, grew, tol) -> (done, finite, stalled): one step of "
-     "the iteration judged, into the outs."},
+     "growing, change, ratio, done, grew, tol, least) -> (done, finite, stalled): one "
+     "step of the iteration judged, into the outs."},
     {"probe_step", (PyCFunction)(void (*)(void))probe_step, METH_FASTCALL,
      "probe_step(disturbed, mapped, rows, tips, first, done, step, near, delta, size, "
      "growth, going) -> going: one step of the probe's disturbances, into the outs."},

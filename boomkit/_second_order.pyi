@@ -95,6 +95,7 @@ def judge(
     done: np.ndarray,
     grew: np.ndarray,
     tol: float,
+    least: float,
 ) -> tuple[int, bool, bool]: ...
 def probe_step(
     disturbed: np.ndarray,

@@ -229,7 +229,7 @@ def test_judge_is_the_iterations_judgement_in_numpy(second):
     out = np.empty(n), np.empty(n), np.empty(n, dtype=bool), np.empty(n, dtype=bool)
     got = _second_order.judge(
         mapped, x, tips, mframes, frames, frame, norm, last_norm, second, left, growing,
-        *out, 1e-7,
+        *out, 1e-7, 0.1,
     )  # fmt: skip
     change, ratio, done, grew = out
     watch = np.concatenate([x[:, tips], frames[:, frame, :3, 3]], axis=1)
@@ -252,7 +252,7 @@ def test_judge_is_the_iterations_judgement_in_numpy(second):
     mapped[4, 3] = x[4, 3]
     got = _second_order.judge(
         mapped, x, tips, mframes, frames, frame, norm, last_norm, second, left, growing,
-        *out, 1e-7,
+        *out, 1e-7, 0.1,
     )  # fmt: skip
     np.testing.assert_array_equal(grew, norm > last_norm)
     want_growing = np.where(norm > last_norm, growing_in + 1, 0)
@@ -261,12 +261,12 @@ def test_judge_is_the_iterations_judgement_in_numpy(second):
     with pytest.raises(ValueError):
         _second_order.judge(
             mapped, x, tips + D, mframes, frames, frame, norm, last_norm, second, left,
-            growing, *out, 1e-7,
+            growing, *out, 1e-7, 0.1,
         )  # fmt: skip
     with pytest.raises(TypeError):
         _second_order.judge(
             mapped, x, tips, mframes, frames, frame, norm, last_norm, second, left,
-            growing.astype(float), *out, 1e-7,
+            growing.astype(float), *out, 1e-7, 0.1,
         )  # fmt: skip
 
 

@@ -305,6 +305,7 @@ class SecondOrder(Theory):
             n_done, finite, stalled = _second_order.judge(
                 mapped, x, tips, mapped_chain[3], chain[3], frame, norm, last_norm,
                 iteration == 2, left, growing, change, ratio, done, grew, SECOND_ORDER_TOL,
+                _LEAST_LEFT,
             )  # fmt: skip
             if along:
                 assert probe is not None
