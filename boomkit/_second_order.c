@@ -547,15 +547,16 @@ done:
  * the point loads those from `first` on; nodes, weights (8,): GAUSS_F, GAUSS_W; jRb
  * (3, 3) the beam frame in the joint's. Written: extra[:, joint, 3:] (extra (n, nj, 6))
  * = jRb (sum_j W_j L u(x_j) x q(x_j) + sum_a u_a x F_a), the moment of the displaced
- * loads about the joint [N m]. */
+ * loads about the joint [N m]. With rows (n,) int64 (a 16th argument, or None), pose i's
+ * loads (q_root … forces, of any rows) are their row rows[i]. */
 static PyObject *displaced(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 15) {
-        PyErr_SetString(PyExc_TypeError, "displaced takes 15 arguments");
+    if (nargs != 15 && nargs != 16) {
+        PyErr_SetString(PyExc_TypeError, "displaced takes 15 or 16 arguments");
         return NULL;
     }
     Buf v[7];
-    Buf b[4];
+    Buf b[5];
     memset(v, 0, sizeof v);
     memset(b, 0, sizeof b);
     PyObject *result = NULL;
@@ -569,14 +570,19 @@ static PyObject *displaced(PyObject *self, PyObject *const *args, Py_ssize_t nar
         goto done;
     }
     const Py_ssize_t n = b[3].view.shape[0], nj = b[3].view.shape[1];
-    const Py_ssize_t rs[3] = {n, -1, 3}, n3[2] = {n, 3}, n1[1] = {n}, nr2[2] = {n, -1};
+    /* The loads of pose i at their row rows[i] (given), else i. */
+    const int indexed = nargs == 16 && args[15] != Py_None;
+    if (indexed && take(args[15], &b[4], 1, 0, n, "rows") < 0) goto done;
+    const Py_ssize_t rows_n = indexed ? -1 : n;
+    const Py_ssize_t rs[3] = {n, -1, 3}, n1[1] = {n};
+    const Py_ssize_t ls[3] = {rows_n, -1, 3}, l3[2] = {rows_n, 3}, lr2[2] = {rows_n, -1};
     if (take_strided(args[0], &v[0], 3, rs, "disp") < 0 ||
         take_strided(args[2], &v[1], 1, n1, "L") < 0 ||
-        take_strided(args[3], &v[2], 2, n3, "q_root") < 0 ||
-        take_strided(args[4], &v[3], 2, n3, "q_tip") < 0 ||
-        take_strided(args[5], &v[4], 3, rs, "ramps") < 0 ||
-        take_strided(args[6], &v[5], 2, nr2, "ramp_positions") < 0 ||
-        take_strided(args[7], &v[6], 3, rs, "forces") < 0 ||
+        take_strided(args[3], &v[2], 2, l3, "q_root") < 0 ||
+        take_strided(args[4], &v[3], 2, l3, "q_tip") < 0 ||
+        take_strided(args[5], &v[4], 3, ls, "ramps") < 0 ||
+        take_strided(args[6], &v[5], 2, lr2, "ramp_positions") < 0 ||
+        take_strided(args[7], &v[6], 3, ls, "forces") < 0 ||
         take(args[10], &b[0], 0, 0, NODES, "nodes") < 0 ||
         take(args[11], &b[1], 0, 0, NODES, "weights") < 0 ||
         take(args[12], &b[2], 0, 0, 9, "jRb") < 0)
@@ -590,23 +596,36 @@ static PyObject *displaced(PyObject *self, PyObject *const *args, Py_ssize_t nar
         PyErr_SetString(PyExc_ValueError, "g0, first, points: beyond the sections or forces");
         goto done;
     }
+    const long long *rows = indexed ? L(b[4]) : NULL;
+    const Py_ssize_t m = v[2].view.shape[0];
+    for (int a = 3; a < 7; a++)
+        if (v[a].view.shape[0] != m) {
+            PyErr_SetString(PyExc_ValueError, "the loads: as many rows each");
+            goto done;
+        }
+    for (Py_ssize_t i = 0; i < n && rows; i++)
+        if (rows[i] < 0 || rows[i] >= m) {
+            PyErr_SetString(PyExc_ValueError, "rows: a row beyond the loads");
+            goto done;
+        }
     const double *F = D(b[0]), *Wt = D(b[1]), *jRb = D(b[2]);
     double *extra = D(b[3]);
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t i = 0; i < n; i++) {
         const double Li = at3(&v[1], i, 0, 0);
+        const Py_ssize_t l = rows ? rows[i] : i; /* the loads' row */
         double moment[3] = {0.0, 0.0, 0.0};
         for (int j = 0; j < NODES; j++) {
             const double x = Li * F[j], f = x / Li;
             double u[3], q[3], c[3];
             for (int k = 0; k < 3; k++) {
-                const double q0 = at3(&v[2], i, k, 0);
-                q[k] = q0 + (at3(&v[3], i, k, 0) - q0) * f;
+                const double q0 = at3(&v[2], l, k, 0);
+                q[k] = q0 + (at3(&v[3], l, k, 0) - q0) * f;
                 u[k] = at3(&v[0], i, g0 + j, k);
             }
             for (Py_ssize_t r = 0; r < nr; r++) {
-                const double lever = fmax(x - at3(&v[5], i, r, 0), 0.0);
-                for (int k = 0; k < 3; k++) q[k] += lever * at3(&v[4], i, r, k);
+                const double lever = fmax(x - at3(&v[5], l, r, 0), 0.0);
+                for (int k = 0; k < 3; k++) q[k] += lever * at3(&v[4], l, r, k);
             }
             cross3(u, q, c);
             const double w = Wt[j] * Li;
@@ -616,7 +635,7 @@ static PyObject *displaced(PyObject *self, PyObject *const *args, Py_ssize_t nar
             double u[3], f[3], c[3];
             for (int k = 0; k < 3; k++) {
                 u[k] = at3(&v[0], i, g0 + NODES + a, k);
-                f[k] = at3(&v[6], i, first + a, k);
+                f[k] = at3(&v[6], l, first + a, k);
             }
             cross3(u, f, c);
             for (int k = 0; k < 3; k++) moment[k] += c[k];
@@ -631,7 +650,7 @@ static PyObject *displaced(PyObject *self, PyObject *const *args, Py_ssize_t nar
     result = Py_None;
 done:
     release(v, 7);
-    release(b, 4);
+    release(b, 5);
     return result;
 }
 
@@ -1111,8 +1130,8 @@ static PyMethodDef methods[] = {
      "shortening, into out."},
     {"displaced", (PyCFunction)(void (*)(void))displaced, METH_FASTCALL,
      "displaced(disp, g0, L, q_root, q_tip, ramps, ramp_positions, forces, first, points, "
-     "nodes, weights, jRb, joint, extra): the moment of a link's displaced loads at its "
-     "joint, into extra[:, joint, 3:]."},
+     "nodes, weights, jRb, joint, extra, rows=None): the moment of a link's displaced "
+     "loads at its joint, into extra[:, joint, 3:]."},
     {"couples", (PyCFunction)(void (*)(void))couples, METH_FASTCALL,
      "couples(rot, g0, L, length, q_root, q_tip, ramps, ramp_positions, forces, positions, "
      "nodes, weights, moments): the beam-column couples at the nodes, into moments' last 8."},

@@ -51,6 +51,7 @@ def displaced(
     jRb: np.ndarray,
     joint: int,
     extra: np.ndarray,
+    rows: np.ndarray | None = None,
 ) -> None: ...
 def couples(
     rot: np.ndarray,

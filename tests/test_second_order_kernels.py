@@ -414,6 +414,28 @@ def test_displaced_is_its_sums_written_out():
         first, npt, GAUSS_F, GAUSS_W, jRb, 2, one,
     )  # fmt: skip
     np.testing.assert_array_equal(one[0], extra[4])
+    # The loads read at given rows (of five poses' loads): those rows' loads, in place.
+    rows = np.array([4, 4, 0, 3, 2, 2, 1, 0, 3], dtype=np.int64)
+    read, gathered = np.zeros((n, 4, 6)), np.zeros((n, 4, 6))
+    _second_order.displaced(
+        disp, g0, L, q0[:5], q1[:5], ramps[:5], rpos[:5], forces[:5], first, npt, GAUSS_F,
+        GAUSS_W, jRb, 2, read, rows,
+    )  # fmt: skip
+    _second_order.displaced(
+        disp, g0, L, q0[rows], q1[rows], ramps[rows], rpos[rows], forces[rows], first, npt,
+        GAUSS_F, GAUSS_W, jRb, 2, gathered,
+    )  # fmt: skip
+    np.testing.assert_array_equal(read, gathered)
+    with pytest.raises(ValueError):  # the loads' rows disagree (forces have 9)
+        _second_order.displaced(
+            disp, g0, L, q0[:5], q1[:5], ramps[:5], rpos[:5], forces, first, npt, GAUSS_F,
+            GAUSS_W, jRb, 2, read, rows,
+        )  # fmt: skip
+    with pytest.raises(ValueError):  # a row beyond the loads
+        _second_order.displaced(
+            disp, g0, L, q0, q1, ramps, rpos, forces, first, npt, GAUSS_F, GAUSS_W, jRb, 2,
+            read, rows + n,
+        )  # fmt: skip
 
 
 def test_anderson_is_the_regularised_least_squares_mix():

@@ -203,6 +203,7 @@ class Disturbance:
         #: section positions of its rows, while the poses iterated and disturbed stay
         #: the same.
         self.geometry: Evaluation | Geometry | None = None
+        self.at = np.zeros(0, dtype=np.int64)  # its rows of the iterates'
         self.like: list[Response] = []
         #: … and, mapped in one call, the loads and drives' forces of the last map of
         #: them all (the ``na`` iterates' then theirs, as the next map takes them).

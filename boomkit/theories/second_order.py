@@ -407,7 +407,7 @@ class SecondOrder(Theory):
         every = rows.size == na
         d_x = (x if every else x[rows]) + probe.delta
         if probe.geometry is None:
-            at = np.concatenate([np.arange(na), rows]) if stacked else rows
+            at = probe.at = np.concatenate([np.arange(na), rows]) if stacked else rows
             probe.geometry = sub if not stacked and every else rigid(sub, at)
             # The section positions of the rows mapped (the state's layout).
             probe.like = [Response(r.x[at], r.disp, r.rot) for r in state]
@@ -423,12 +423,21 @@ class SecondOrder(Theory):
                 *out[:2], flatten(out[1], na), *out[2:], flatten(d_out[1], rows.size)
             )  # fmt: skip
         s_state = unflatten(np.concatenate([x, d_x]), probe.like)
-        s_loads, s_drives = probe.stacked, probe.stacked_drives
+        s_loads: Sequence[LinkLoads] | None = probe.stacked
+        s_drives, s_rows = probe.stacked_drives, None
         if s_loads is None:
-            d_loads, d_drives = probe.own(loads, drives, every)
-            s_loads, s_drives = cat_loads(loads, d_loads), cat_drives(drives, d_drives)
+            if probe.loads is None:
+                # Before their first map, the disturbed states' loads are their
+                # iterates': read in place (their rows of the iterates' loads).
+                s_loads, s_rows = loads, probe.at
+                d_drives = drives if every else take_drives(drives, rows)
+            else:
+                d_loads, d_drives = probe.own(loads, drives, every)
+                s_loads = cat_loads(loads, d_loads)
+            s_drives = cat_drives(drives, d_drives)
         s_chain = engine.compose(s_state, geometry.liMi, geometry.oMi, sub.all_frames, s_drives)
-        out = self._map(engine, geometry, s_loads, s_state, s_chain)
+        assert s_loads is not None
+        out = self._map(engine, geometry, s_loads, s_state, s_chain, s_rows)
         probe.stacked, probe.stacked_drives, probe.na = out[0], out[4], na
         mapped = flatten(out[1], na + rows.size)
         # Views, not copies: the iterates first, the disturbed rows after them.
@@ -450,6 +459,7 @@ class SecondOrder(Theory):
         loads: Sequence[LinkLoads],
         responses: Sequence[Response],
         chain: Chain,
+        rows: np.ndarray | None = None,
     ) -> tuple[list[LinkLoads], list[Response], np.ndarray, np.ndarray, DriveForces | None]:
         """One iteration: the loads on the geometry of ``responses`` (and its ``chain``).
 
@@ -460,6 +470,7 @@ class SecondOrder(Theory):
                 point loads give the extra moments at the joints).
             responses: the deflection to load.
             chain: its deflected chain.
+            rows: each pose's row of ``loads``, (n,) int64; ``None``: its own.
 
         Returns:
             The loads, their responses (the beam-column effect of ``responses``
@@ -483,7 +494,7 @@ class SecondOrder(Theory):
             _second_order.displaced(
                 r.disp, nc + nf + ns, spans[:, k], ld.q_root, ld.q_tip, ld.ramps,
                 ld.ramp_positions, ld.forces, nc, npt, _GAUSS_F, _GAUSS_W, t.link.jRb,
-                t.link.joint_id, extra,
+                t.link.joint_id, extra, rows,
             )  # fmt: skip
         fext = external_wrenches(case, oD)
         fext = extra if fext is None else fext + extra
