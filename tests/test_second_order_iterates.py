@@ -18,7 +18,7 @@ def _fields(state, k):
     return out
 
 
-@pytest.mark.parametrize("name", ["boom_24m_3r", "boom_52m_5rz"])
+@pytest.mark.parametrize("name", ["boom_24m_3r", "boom_36m_4r", "boom_52m_5rz"])
 @pytest.mark.parametrize("n", [3, 12])
 def test_each_pose_of_a_batch_is_the_single_pose_bit_for_bit(name, n):
     """Alone or in a batch, the same bits, whichever poses converge first.

@@ -205,6 +205,7 @@ class Disturbance:
         self.geometry: Evaluation | Geometry | None = None
         self.at = np.zeros(0, dtype=np.int64)  # its rows of the iterates'
         self.like: list[Response] = []
+        self.buffer = np.zeros((0, 0))
         #: … and, mapped in one call, the loads and drives' forces of the last map of
         #: them all (the ``na`` iterates' then theirs, as the next map takes them).
         self.stacked: list[LinkLoads] | None = None

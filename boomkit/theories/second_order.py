@@ -405,15 +405,18 @@ class SecondOrder(Theory):
         stacked = na + rows.size <= _STACKED
         # Every pose disturbed (the usual case): no copies of their iterates' rows.
         every = rows.size == na
-        d_x = (x if every else x[rows]) + probe.delta
         if probe.geometry is None:
             at = probe.at = np.concatenate([np.arange(na), rows]) if stacked else rows
             probe.geometry = sub if not stacked and every else rigid(sub, at)
-            # The section positions of the rows mapped (the state's layout).
+            # The section positions of the rows mapped (the state's layout); stacked,
+            # their state a buffer they are views of, written at each map.
             probe.like = [Response(r.x[at], r.disp, r.rot) for r in state]
+            if stacked:
+                probe.buffer = np.empty((at.size, x.shape[1]))
+                probe.like = unflatten(probe.buffer, probe.like)
         geometry = probe.geometry
         if not stacked:
-            d_state = unflatten(d_x, probe.like)
+            d_state = unflatten((x if every else x[rows]) + probe.delta, probe.like)
             d_loads, d_drives = probe.own(loads, drives, every)
             d_chain = engine.compose(d_state, geometry.liMi, geometry.oMi, sub.all_frames, d_drives)
             out = self._map(engine, sub, loads, state, chain)
@@ -422,7 +425,10 @@ class SecondOrder(Theory):
             return (
                 *out[:2], flatten(out[1], na), *out[2:], flatten(d_out[1], rows.size)
             )  # fmt: skip
-        s_state = unflatten(np.concatenate([x, d_x]), probe.like)
+        # The iterates, then the disturbed states, into the buffer their views read.
+        buffer, s_state = probe.buffer, probe.like
+        buffer[:na] = x
+        np.add(x if every else x[rows], probe.delta, out=buffer[na:])
         s_loads: Sequence[LinkLoads] | None = probe.stacked
         s_drives, s_rows = probe.stacked_drives, None
         if s_loads is None:
