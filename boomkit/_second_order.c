@@ -4,6 +4,9 @@
  * bend: a link's beam-column response added to its first-order one, shortened;
  * displaced: the displaced weight and point loads of a link as a moment at its joint;
  * couples: the beam-column moment as couples at a link's nodes, for what reads the loads;
+ * nodes: a link's point loads with the theory's nodes (zero forces, couples) after them;
+ * judge: one step of the iteration judged (the moves, the contraction, converged);
+ * probe_step: one step of the buckling probe's disturbances (their growth, which go on);
  * anderson: Anderson's next iterate of each pose from its last few.
  *
  * Arrays a theory passes as views (responses, loads) are read with any strides; the
@@ -171,27 +174,29 @@ done:
  * it has alone). Vectorised across the block: lanes of the same IEEE products and sums
  * (no contraction: -ffp-contract=off), so the AVX2 build, where the CPU has it, gives
  * the bits of the SSE2 one. */
-#define BLOCK_ROW3_BODY                                                                 \
-    double a0[BLOCK], a1[BLOCK], a2[BLOCK];                                             \
-    for (int b = 0; b < BLOCK; b++) a0[b] = a1[b] = a2[b] = 0.0;                        \
+#define BLOCK_ROW3_BODY_N(NB)                                                                \
+    double a0[NB], a1[NB], a2[NB];                                             \
+    for (int b = 0; b < NB; b++) a0[b] = a1[b] = a2[b] = 0.0;                        \
     for (Py_ssize_t t = 0; t < m; t++) {                                                \
         const double *rt = row + t * stride;                                            \
-        const Py_ssize_t at = t * NODES * BLOCK;                                        \
+        const Py_ssize_t at = t * NODES * NB;                                        \
         for (int p = 0; p < NODES; p++) {                                               \
             const double e = rt[p];                                                     \
-            const Py_ssize_t o = at + p * BLOCK;                                        \
-            for (int b = 0; b < BLOCK; b++) {                                           \
+            const Py_ssize_t o = at + p * NB;                                        \
+            for (int b = 0; b < NB; b++) {                                           \
                 a0[b] += e * pc0[o + b];                                                \
                 a1[b] += e * pc1[o + b];                                                \
                 a2[b] += e * pc2[o + b];                                                \
             }                                                                           \
         }                                                                               \
     }                                                                                   \
-    for (int b = 0; b < BLOCK; b++) {                                                   \
+    for (int b = 0; b < NB; b++) {                                                   \
         acc[b] = a0[b];                                                                 \
-        acc[BLOCK + b] = a1[b];                                                         \
-        acc[2 * BLOCK + b] = a2[b];                                                     \
+        acc[NB + b] = a1[b];                                                         \
+        acc[2 * NB + b] = a2[b];                                                     \
     }
+
+#define BLOCK_ROW3_BODY BLOCK_ROW3_BODY_N(BLOCK)
 
 #define BLOCK_ROW_BODY                                                                  \
     double a[BLOCK];                                                                    \
@@ -220,6 +225,22 @@ __attribute__((optimize("tree-vectorize"))) static void block_row_sse2(
     BLOCK_ROW_BODY
 }
 
+/* block_row3 of a block of 2 or 4 poses (the last of a batch, or a pose and its
+ * disturbed state): the same sums in the same order, in fewer lanes. */
+__attribute__((optimize("tree-vectorize"))) static void block_row3_2(
+    const double *restrict row, Py_ssize_t stride, const double *restrict pc0,
+    const double *restrict pc1, const double *restrict pc2, Py_ssize_t m,
+    double *restrict acc) {
+    BLOCK_ROW3_BODY_N(2)
+}
+
+__attribute__((optimize("tree-vectorize"))) static void block_row3_4_sse2(
+    const double *restrict row, Py_ssize_t stride, const double *restrict pc0,
+    const double *restrict pc1, const double *restrict pc2, Py_ssize_t m,
+    double *restrict acc) {
+    BLOCK_ROW3_BODY_N(4)
+}
+
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
 __attribute__((optimize("tree-vectorize"), target("avx2"))) static void block_row_avx2(
     const double *restrict row, Py_ssize_t stride, const double *restrict pc, Py_ssize_t m,
@@ -231,6 +252,12 @@ __attribute__((optimize("tree-vectorize"), target("avx2"))) static void block_ro
     const double *restrict pc1, const double *restrict pc2, Py_ssize_t m,
     double *restrict acc) {
     BLOCK_ROW3_BODY
+}
+__attribute__((optimize("tree-vectorize"), target("avx2"))) static void block_row3_4_avx2(
+    const double *restrict row, Py_ssize_t stride, const double *restrict pc0,
+    const double *restrict pc1, const double *restrict pc2, Py_ssize_t m,
+    double *restrict acc) {
+    BLOCK_ROW3_BODY_N(4)
 }
 #define HAVE_AVX2_CLONE 1
 /* Whether the CPU has AVX2, read once when the module is imported. */
@@ -248,15 +275,27 @@ static void block_row(const double *row, Py_ssize_t stride, const double *pc, Py
     block_row_sse2(row, stride, pc, m, acc);
 }
 
+/* block_row3 of a block of `lanes` poses (2, 4 or BLOCK; acc (3 lanes)). */
 static void block_row3(const double *row, Py_ssize_t stride, const double *pc0,
-                       const double *pc1, const double *pc2, Py_ssize_t m, double *acc) {
+                       const double *pc1, const double *pc2, Py_ssize_t m, Py_ssize_t lanes,
+                       double *acc) {
+    if (lanes == 2) {
+        block_row3_2(row, stride, pc0, pc1, pc2, m, acc);
+        return;
+    }
 #ifdef HAVE_AVX2_CLONE
     if (avx2) {
-        block_row3_avx2(row, stride, pc0, pc1, pc2, m, acc);
+        if (lanes == 4)
+            block_row3_4_avx2(row, stride, pc0, pc1, pc2, m, acc);
+        else
+            block_row3_avx2(row, stride, pc0, pc1, pc2, m, acc);
         return;
     }
 #endif
-    block_row3_sse2(row, stride, pc0, pc1, pc2, m, acc);
+    if (lanes == 4)
+        block_row3_4_sse2(row, stride, pc0, pc1, pc2, m, acc);
+    else
+        block_row3_sse2(row, stride, pc0, pc1, pc2, m, acc);
 }
 
 /* -- the beam-column response ------------------------------------------------------- */
@@ -358,9 +397,9 @@ static PyObject *bend(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     const double *weights = D(b[7]);
     /* Poses in blocks sharing one map: each output row's sums run over the block's
      * poses at once (the same order for every pose, whatever the block). */
-    const Py_ssize_t B = per_pose ? 1 : BLOCK, tp = m * NODES;
-    if (!(work = PyMem_Malloc(sizeof(double) * (3 * tp * B + 3 * 2 * s * B + 3 * m + 2 * W +
-                                                 B + 1)))) {
+    const Py_ssize_t most = per_pose ? 1 : BLOCK, tp = m * NODES;
+    if (!(work = PyMem_Malloc(sizeof(double) * (3 * tp * most + 3 * 2 * s * most + 3 * m +
+                                                 2 * W + most + 1)))) {
         PyErr_NoMemory();
         goto done;
     }
@@ -369,10 +408,12 @@ static PyObject *bend(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     const int twisted = isfinite(stiff[0]), lateral = isfinite(stiff[1]),
               luffing = isfinite(stiff[2]);
     Py_BEGIN_ALLOW_THREADS
-    double *paired = work, *sums = paired + 3 * tp * B, *terms = sums + 3 * 2 * s * B;
+    double *paired = work, *sums = paired + 3 * tp * most, *terms = sums + 3 * 2 * s * most;
     double *fw = terms + 3 * m, *back = fw + W, *span = back + W;
-    for (Py_ssize_t i0 = 0; i0 < n; i0 += B) {
-        const Py_ssize_t nb = n - i0 < B ? n - i0 : B;
+    for (Py_ssize_t i0 = 0; i0 < n; i0 += most) {
+        const Py_ssize_t nb = n - i0 < most ? n - i0 : most;
+        /* The lanes of this block: fewer for a short one with one map (the same sums). */
+        const Py_ssize_t B = most == 1 || maps != 1 ? most : nb <= 2 ? 2 : nb <= 4 ? 4 : BLOCK;
         if (nb < B) memset(paired, 0, sizeof(double) * 3 * tp * B); /* lanes unused */
         for (Py_ssize_t bb = 0; bb < nb; bb++) {
             const Py_ssize_t i = i0 + bb;
@@ -423,19 +464,19 @@ static PyObject *bend(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
          * the twist through map 0, the lateral bending map 1, the luffing map 2 (one map:
          * all three). */
         const double *base = where + (per_pose ? i0 * maps * R * NODES : 0);
-        if (maps == 1 && B == BLOCK) {
+        if (maps == 1 && B > 1) {
             /* One map for the three components: read once. */
             for (Py_ssize_t r = 0; r < 2 * s; r++) {
                 double acc[3 * BLOCK];
                 block_row3(base + r * NODES, 2 * s * NODES, paired, paired + tp * B,
-                           paired + 2 * tp * B, m, acc);
+                           paired + 2 * tp * B, m, B, acc);
                 for (int comp = 0; comp < 3; comp++)
                     for (Py_ssize_t bb = 0; bb < nb; bb++)
                         sums[(comp * B + bb) * 2 * s + r] =
-                            comp == 2 ? -acc[comp * BLOCK + bb] : acc[comp * BLOCK + bb];
+                            comp == 2 ? -acc[comp * B + bb] : acc[comp * B + bb];
             }
         }
-        for (int comp = 0; comp < 3 && !(maps == 1 && B == BLOCK); comp++) {
+        for (int comp = 0; comp < 3 && !(maps == 1 && B > 1); comp++) {
             const double *map = base + (maps == 1 ? 0 : comp) * R * NODES;
             const double *pc = paired + comp * tp * B;
             for (Py_ssize_t r = 0; r < 2 * s; r++) {
@@ -506,15 +547,16 @@ done:
  * the point loads those from `first` on; nodes, weights (8,): GAUSS_F, GAUSS_W; jRb
  * (3, 3) the beam frame in the joint's. Written: extra[:, joint, 3:] (extra (n, nj, 6))
  * = jRb (sum_j W_j L u(x_j) x q(x_j) + sum_a u_a x F_a), the moment of the displaced
- * loads about the joint [N m]. */
+ * loads about the joint [N m]. With rows (n,) int64 (a 16th argument, or None), pose i's
+ * loads (q_root … forces, of any rows) are their row rows[i]. */
 static PyObject *displaced(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 15) {
-        PyErr_SetString(PyExc_TypeError, "displaced takes 15 arguments");
+    if (nargs != 15 && nargs != 16) {
+        PyErr_SetString(PyExc_TypeError, "displaced takes 15 or 16 arguments");
         return NULL;
     }
     Buf v[7];
-    Buf b[4];
+    Buf b[5];
     memset(v, 0, sizeof v);
     memset(b, 0, sizeof b);
     PyObject *result = NULL;
@@ -528,14 +570,19 @@ static PyObject *displaced(PyObject *self, PyObject *const *args, Py_ssize_t nar
         goto done;
     }
     const Py_ssize_t n = b[3].view.shape[0], nj = b[3].view.shape[1];
-    const Py_ssize_t rs[3] = {n, -1, 3}, n3[2] = {n, 3}, n1[1] = {n}, nr2[2] = {n, -1};
+    /* The loads of pose i at their row rows[i] (given), else i. */
+    const int indexed = nargs == 16 && args[15] != Py_None;
+    if (indexed && take(args[15], &b[4], 1, 0, n, "rows") < 0) goto done;
+    const Py_ssize_t rows_n = indexed ? -1 : n;
+    const Py_ssize_t rs[3] = {n, -1, 3}, n1[1] = {n};
+    const Py_ssize_t ls[3] = {rows_n, -1, 3}, l3[2] = {rows_n, 3}, lr2[2] = {rows_n, -1};
     if (take_strided(args[0], &v[0], 3, rs, "disp") < 0 ||
         take_strided(args[2], &v[1], 1, n1, "L") < 0 ||
-        take_strided(args[3], &v[2], 2, n3, "q_root") < 0 ||
-        take_strided(args[4], &v[3], 2, n3, "q_tip") < 0 ||
-        take_strided(args[5], &v[4], 3, rs, "ramps") < 0 ||
-        take_strided(args[6], &v[5], 2, nr2, "ramp_positions") < 0 ||
-        take_strided(args[7], &v[6], 3, rs, "forces") < 0 ||
+        take_strided(args[3], &v[2], 2, l3, "q_root") < 0 ||
+        take_strided(args[4], &v[3], 2, l3, "q_tip") < 0 ||
+        take_strided(args[5], &v[4], 3, ls, "ramps") < 0 ||
+        take_strided(args[6], &v[5], 2, lr2, "ramp_positions") < 0 ||
+        take_strided(args[7], &v[6], 3, ls, "forces") < 0 ||
         take(args[10], &b[0], 0, 0, NODES, "nodes") < 0 ||
         take(args[11], &b[1], 0, 0, NODES, "weights") < 0 ||
         take(args[12], &b[2], 0, 0, 9, "jRb") < 0)
@@ -549,23 +596,36 @@ static PyObject *displaced(PyObject *self, PyObject *const *args, Py_ssize_t nar
         PyErr_SetString(PyExc_ValueError, "g0, first, points: beyond the sections or forces");
         goto done;
     }
+    const long long *rows = indexed ? L(b[4]) : NULL;
+    const Py_ssize_t m = v[2].view.shape[0];
+    for (int a = 3; a < 7; a++)
+        if (v[a].view.shape[0] != m) {
+            PyErr_SetString(PyExc_ValueError, "the loads: as many rows each");
+            goto done;
+        }
+    for (Py_ssize_t i = 0; i < n && rows; i++)
+        if (rows[i] < 0 || rows[i] >= m) {
+            PyErr_SetString(PyExc_ValueError, "rows: a row beyond the loads");
+            goto done;
+        }
     const double *F = D(b[0]), *Wt = D(b[1]), *jRb = D(b[2]);
     double *extra = D(b[3]);
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t i = 0; i < n; i++) {
         const double Li = at3(&v[1], i, 0, 0);
+        const Py_ssize_t l = rows ? rows[i] : i; /* the loads' row */
         double moment[3] = {0.0, 0.0, 0.0};
         for (int j = 0; j < NODES; j++) {
             const double x = Li * F[j], f = x / Li;
             double u[3], q[3], c[3];
             for (int k = 0; k < 3; k++) {
-                const double q0 = at3(&v[2], i, k, 0);
-                q[k] = q0 + (at3(&v[3], i, k, 0) - q0) * f;
+                const double q0 = at3(&v[2], l, k, 0);
+                q[k] = q0 + (at3(&v[3], l, k, 0) - q0) * f;
                 u[k] = at3(&v[0], i, g0 + j, k);
             }
             for (Py_ssize_t r = 0; r < nr; r++) {
-                const double lever = fmax(x - at3(&v[5], i, r, 0), 0.0);
-                for (int k = 0; k < 3; k++) q[k] += lever * at3(&v[4], i, r, k);
+                const double lever = fmax(x - at3(&v[5], l, r, 0), 0.0);
+                for (int k = 0; k < 3; k++) q[k] += lever * at3(&v[4], l, r, k);
             }
             cross3(u, q, c);
             const double w = Wt[j] * Li;
@@ -575,7 +635,7 @@ static PyObject *displaced(PyObject *self, PyObject *const *args, Py_ssize_t nar
             double u[3], f[3], c[3];
             for (int k = 0; k < 3; k++) {
                 u[k] = at3(&v[0], i, g0 + NODES + a, k);
-                f[k] = at3(&v[6], i, first + a, k);
+                f[k] = at3(&v[6], l, first + a, k);
             }
             cross3(u, f, c);
             for (int k = 0; k < 3; k++) moment[k] += c[k];
@@ -590,7 +650,7 @@ static PyObject *displaced(PyObject *self, PyObject *const *args, Py_ssize_t nar
     result = Py_None;
 done:
     release(v, 7);
-    release(b, 4);
+    release(b, 5);
     return result;
 }
 
@@ -786,6 +846,278 @@ done:
     return result;
 }
 
+/* -- the theory's nodes among a link's point loads --------------------------------- */
+
+/* nodes(forces, moments, couples, positions, L, fractions, out_forces, out_moments,
+ *       out_positions)
+ *
+ * A link's point loads with the theory's nodes after them: forces, moments (n, k, 3)
+ * [N, N m] at positions (n, k) [m] (any strides); couples (n, m, 3) [N m] at the nodes,
+ * or None (zero); L (n,) the span [m]; fractions (m,) the nodes' span fractions.
+ * Written: out_forces, out_moments (n, k + m, 3), the k loads then zero forces and the
+ * couples at the nodes; out_positions (n, k + m), the k positions then L f_j. */
+static PyObject *nodes(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 9) {
+        PyErr_SetString(PyExc_TypeError, "nodes takes 9 arguments");
+        return NULL;
+    }
+    Buf v[5];
+    Buf b[4];
+    memset(v, 0, sizeof v);
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    const Py_ssize_t any3[3] = {-1, -1, 3};
+    if (take_strided(args[0], &v[0], 3, any3, "forces") < 0) goto done;
+    const Py_ssize_t n = v[0].view.shape[0], k = v[0].view.shape[1];
+    const Py_ssize_t nk3[3] = {n, k, 3}, nk[2] = {n, k}, n1[1] = {n};
+    if (take_strided(args[1], &v[1], 3, nk3, "moments") < 0 ||
+        take_strided(args[3], &v[3], 2, nk, "positions") < 0 ||
+        take_strided(args[4], &v[4], 1, n1, "L") < 0 ||
+        take(args[5], &b[0], 0, 0, -1, "fractions") < 0)
+        goto done;
+    const Py_ssize_t m = ITEMS(b[0]);
+    const int given = args[2] != Py_None;
+    const Py_ssize_t nm3[3] = {n, m, 3};
+    if (given && take_strided(args[2], &v[2], 3, nm3, "couples") < 0) goto done;
+    if (take(args[6], &b[1], 0, 1, n * (k + m) * 3, "out_forces") < 0 ||
+        take(args[7], &b[2], 0, 1, n * (k + m) * 3, "out_moments") < 0 ||
+        take(args[8], &b[3], 0, 1, n * (k + m), "out_positions") < 0)
+        goto done;
+    const double *f = D(b[0]);
+    double *of = D(b[1]), *om = D(b[2]), *op = D(b[3]);
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double *fi = of + i * (k + m) * 3, *mi = om + i * (k + m) * 3, *pi = op + i * (k + m);
+        for (Py_ssize_t a = 0; a < k; a++) {
+            for (int c = 0; c < 3; c++) {
+                fi[3 * a + c] = at3(&v[0], i, a, c);
+                mi[3 * a + c] = at3(&v[1], i, a, c);
+            }
+            pi[a] = at3(&v[3], i, a, 0);
+        }
+        const double Li = at3(&v[4], i, 0, 0);
+        for (Py_ssize_t j = 0; j < m; j++) {
+            for (int c = 0; c < 3; c++) {
+                fi[3 * (k + j) + c] = 0.0;
+                mi[3 * (k + j) + c] = given ? at3(&v[2], i, j, c) : 0.0;
+            }
+            pi[k + j] = Li * f[j];
+        }
+    }
+    Py_END_ALLOW_THREADS
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    release(v, 5);
+    release(b, 4);
+    return result;
+}
+
+/* -- judging the iterates ------------------------------------------------------------ */
+
+/* judge(mapped, x, tips, mframes, frames, frame, norm, last_norm, second, left, growing,
+ *       change, ratio, done, grew, tol, least) -> (done, finite, stalled)
+ *
+ * One step of the second-order iteration judged, for n poses (SecondOrder._iterate says
+ * why): mapped, x (n, D) the mapped state and the state mapped; tips (T,) int64 the
+ * columns of the links' tips in them; mframes, frames (n, F, 4, 4) their chains' frames,
+ * the endpoint's `frame`; norm (n,) |mapped - x|, last_norm (n,) the last one (inf at
+ * first); second: whether this is the second step (left from its contraction).
+ * Written: change (n,), the largest move of a tip or the endpoint (NaN where one is
+ * NaN); ratio (n,) norm / last_norm where last_norm is finite, else 0; left (n,), at the
+ * second step, max(least, rho / (1 - rho)), rho = min(ratio where > 0 else 0, 0.999);
+ * done (n,) bool, change left < tol; and where every change is finite, grew (n,) bool,
+ * norm > last_norm, and growing (n,) int64, the steps it has grown in a row. Returns the
+ * poses done, whether every change is finite, and whether a pose not done has grown
+ * three steps in a row. */
+static PyObject *judge(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 17) {
+        PyErr_SetString(PyExc_TypeError, "judge takes 17 arguments");
+        return NULL;
+    }
+    Buf v[2];
+    Buf b[12];
+    memset(v, 0, sizeof v);
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    Py_ssize_t frame;
+    if (index_arg(args[5], &frame, "frame") < 0) return NULL;
+    const int second = PyObject_IsTrue(args[8]);
+    if (second < 0) return NULL;
+    const double tol = PyFloat_AsDouble(args[15]);
+    if (tol == -1.0 && PyErr_Occurred()) return NULL;
+    const double least = PyFloat_AsDouble(args[16]);
+    if (least == -1.0 && PyErr_Occurred()) return NULL;
+    const Py_ssize_t any2[2] = {-1, -1};
+    if (take_strided(args[0], &v[0], 2, any2, "mapped") < 0) goto done;
+    const Py_ssize_t n = v[0].view.shape[0], D = v[0].view.shape[1];
+    const Py_ssize_t nd[2] = {n, D};
+    if (take_strided(args[1], &v[1], 2, nd, "x") < 0 ||
+        take(args[2], &b[0], 1, 0, -1, "tips") < 0 ||
+        take(args[3], &b[1], 0, 0, -1, "mframes") < 0)
+        goto done;
+    const Py_ssize_t T = ITEMS(b[0]);
+    const long long *tips = L(b[0]);
+    for (Py_ssize_t t = 0; t < T; t++)
+        if (tips[t] < 0 || tips[t] >= D) {
+            PyErr_SetString(PyExc_ValueError, "tips: a column out of range");
+            goto done;
+        }
+    if (b[1].view.ndim != 4 || b[1].view.shape[0] != n || b[1].view.shape[2] != 4 ||
+        b[1].view.shape[3] != 4 || frame >= b[1].view.shape[1]) {
+        PyErr_SetString(PyExc_ValueError, "mframes: expected (n, F, 4, 4), frame < F");
+        goto done;
+    }
+    const Py_ssize_t F = b[1].view.shape[1];
+    if (take(args[4], &b[2], 0, 0, n * F * 16, "frames") < 0 ||
+        take(args[6], &b[3], 0, 0, n, "norm") < 0 ||
+        take(args[7], &b[4], 0, 0, n, "last_norm") < 0 ||
+        take(args[9], &b[5], 0, 1, n, "left") < 0 ||
+        take(args[10], &b[6], 1, 1, n, "growing") < 0 ||
+        take(args[11], &b[7], 0, 1, n, "change") < 0 ||
+        take(args[12], &b[8], 0, 1, n, "ratio") < 0 ||
+        take_flags(args[13], &b[9], 1, n, "done") < 0 ||
+        take_flags(args[14], &b[10], 1, n, "grew") < 0)
+        goto done;
+    const double *mf = D(b[1]), *fr = D(b[2]), *norm = D(b[3]), *last = D(b[4]);
+    double *left = D(b[5]), *change = D(b[7]), *ratio = D(b[8]);
+    long long *growing = (long long *)b[6].view.buf;
+    unsigned char *isdone = (unsigned char *)b[9].view.buf;
+    unsigned char *grew = (unsigned char *)b[10].view.buf;
+    Py_ssize_t count = 0;
+    int finite = 1, stalled = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        /* The largest move, NaN where any is (as numpy's max). */
+        double c = 0.0;
+        int nan = 0;
+        for (Py_ssize_t t = 0; t < T; t++) {
+            const double d = fabs(at3(&v[0], i, tips[t], 0) - at3(&v[1], i, tips[t], 0));
+            if (d != d) nan = 1;
+            else if (d > c) c = d;
+        }
+        const double *a = mf + (i * F + frame) * 16, *e = fr + (i * F + frame) * 16;
+        for (int r = 0; r < 3; r++) {
+            const double d = fabs(a[4 * r + 3] - e[4 * r + 3]);
+            if (d != d) nan = 1;
+            else if (d > c) c = d;
+        }
+        change[i] = nan ? NAN : c;
+        if (!isfinite(change[i])) finite = 0;
+        ratio[i] = isfinite(last[i]) ? norm[i] / last[i] : 0.0;
+        if (second) {
+            double rho = ratio[i] > 0.0 ? ratio[i] : 0.0;
+            rho = rho < 0.999 ? rho : 0.999;
+            const double l = rho / (1.0 - rho);
+            left[i] = l > least ? l : least;
+        }
+        isdone[i] = change[i] * left[i] < tol;
+        count += isdone[i];
+    }
+    for (Py_ssize_t i = 0; i < n && finite; i++) {
+        grew[i] = norm[i] > last[i];
+        growing[i] = grew[i] ? growing[i] + 1 : 0;
+        if (growing[i] >= 3 && !isdone[i]) stalled = 1;
+    }
+    result = Py_BuildValue("(nNN)", count, PyBool_FromLong(finite), PyBool_FromLong(stalled));
+done:
+    release(v, 2);
+    release(b, 12);
+    return result;
+}
+
+/* -- the buckling probe's step ----------------------------------------------------- */
+
+/* probe_step(disturbed, mapped, rows, tips, first, done, step, near, delta, size, growth,
+ *            going) -> going count
+ *
+ * One step of the probe's disturbances (SecondOrder._disturbed says why): disturbed
+ * (m, D) the disturbed states mapped, of the iterates rows (m,) int64 of mapped (n, D);
+ * tips (T,) int64 the columns of the links' tips; first (m,) the size of each first
+ * mapped disturbance (read from the second step on); done (n,) bool the iterates
+ * converged; step: 1 at the first step. Written: delta (m, D) the mapped disturbance,
+ * disturbed - mapped[rows], from the second step scaled by first / size; size (m,) its
+ * largest tip move (NaN where one is); growth (m,) NaN at the first step, then size /
+ * first (inf where not finite); going (m,) bool: not done, and from the second step
+ * growing by at least near. */
+static PyObject *probe_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 12) {
+        PyErr_SetString(PyExc_TypeError, "probe_step takes 12 arguments");
+        return NULL;
+    }
+    Buf v[2];
+    Buf b[9];
+    memset(v, 0, sizeof v);
+    memset(b, 0, sizeof b);
+    PyObject *result = NULL;
+    Py_ssize_t step;
+    if (index_arg(args[6], &step, "step") < 0) return NULL;
+    const double near = PyFloat_AsDouble(args[7]);
+    if (near == -1.0 && PyErr_Occurred()) return NULL;
+    const Py_ssize_t any2[2] = {-1, -1};
+    if (take_strided(args[0], &v[0], 2, any2, "disturbed") < 0) goto done;
+    const Py_ssize_t m = v[0].view.shape[0], D = v[0].view.shape[1];
+    const Py_ssize_t anyD[2] = {-1, D};
+    if (take_strided(args[1], &v[1], 2, anyD, "mapped") < 0 ||
+        take(args[2], &b[0], 1, 0, m, "rows") < 0 ||
+        take(args[3], &b[1], 1, 0, -1, "tips") < 0 ||
+        take(args[4], &b[2], 0, 0, m, "first") < 0)
+        goto done;
+    const Py_ssize_t n = v[1].view.shape[0], T = ITEMS(b[1]);
+    const long long *rows = L(b[0]), *tips = L(b[1]);
+    for (Py_ssize_t r = 0; r < m; r++)
+        if (rows[r] < 0 || rows[r] >= n) {
+            PyErr_SetString(PyExc_ValueError, "rows: a pose out of range");
+            goto done;
+        }
+    for (Py_ssize_t t = 0; t < T; t++)
+        if (tips[t] < 0 || tips[t] >= D) {
+            PyErr_SetString(PyExc_ValueError, "tips: a column out of range");
+            goto done;
+        }
+    if (take_flags(args[5], &b[3], 0, n, "done") < 0 ||
+        take(args[8], &b[4], 0, 1, m * D, "delta") < 0 ||
+        take(args[9], &b[5], 0, 1, m, "size") < 0 ||
+        take(args[10], &b[6], 0, 1, m, "growth") < 0 ||
+        take_flags(args[11], &b[7], 1, m, "going") < 0)
+        goto done;
+    const double *first = D(b[2]);
+    const unsigned char *isdone = (const unsigned char *)b[3].view.buf;
+    double *delta = D(b[4]), *size = D(b[5]), *growth = D(b[6]);
+    unsigned char *going = (unsigned char *)b[7].view.buf;
+    Py_ssize_t count = 0;
+    for (Py_ssize_t r = 0; r < m; r++) {
+        double *d = delta + r * D;
+        for (Py_ssize_t c = 0; c < D; c++)
+            d[c] = at3(&v[0], r, c, 0) - at3(&v[1], rows[r], c, 0);
+        double big = 0.0;
+        int nan = 0;
+        for (Py_ssize_t t = 0; t < T; t++) {
+            const double a = fabs(d[tips[t]]);
+            if (a != a) nan = 1;
+            else if (a > big) big = a;
+        }
+        size[r] = nan ? NAN : big;
+        if (step <= 1) {
+            growth[r] = NAN;
+            going[r] = !isdone[rows[r]];
+        } else {
+            const double g = size[r] / first[r], scale = first[r] / size[r];
+            growth[r] = isfinite(g) ? g : INFINITY;
+            going[r] = !isdone[rows[r]] && growth[r] >= near;
+            for (Py_ssize_t c = 0; c < D; c++) d[c] = d[c] * scale;
+        }
+        count += going[r];
+    }
+    result = PyLong_FromSsize_t(count);
+done:
+    release(v, 2);
+    release(b, 9);
+    return result;
+}
+
 /* -- module ------------------------------------------------------------------------- */
 
 static PyMethodDef methods[] = {
@@ -798,11 +1130,22 @@ static PyMethodDef methods[] = {
      "shortening, into out."},
     {"displaced", (PyCFunction)(void (*)(void))displaced, METH_FASTCALL,
      "displaced(disp, g0, L, q_root, q_tip, ramps, ramp_positions, forces, first, points, "
-     "nodes, weights, jRb, joint, extra): the moment of a link's displaced loads at its "
-     "joint, into extra[:, joint, 3:]."},
+     "nodes, weights, jRb, joint, extra, rows=None): the moment of a link's displaced "
+     "loads at its joint, into extra[:, joint, 3:]."},
     {"couples", (PyCFunction)(void (*)(void))couples, METH_FASTCALL,
      "couples(rot, g0, L, length, q_root, q_tip, ramps, ramp_positions, forces, positions, "
      "nodes, weights, moments): the beam-column couples at the nodes, into moments' last 8."},
+    {"nodes", (PyCFunction)(void (*)(void))nodes, METH_FASTCALL,
+     "nodes(forces, moments, couples, positions, L, fractions, out_forces, out_moments, "
+     "out_positions): a link's point loads with the theory's nodes after them, into the "
+     "outs."},
+    {"judge", (PyCFunction)(void (*)(void))judge, METH_FASTCALL,
+     "judge(mapped, x, tips, mframes, frames, frame, norm, last_norm, second, left, "
+     "growing, change, ratio, done, grew, tol, least) -> (done, finite, stalled): one "
+     "step of the iteration judged, into the outs."},
+    {"probe_step", (PyCFunction)(void (*)(void))probe_step, METH_FASTCALL,
+     "probe_step(disturbed, mapped, rows, tips, first, done, step, near, delta, size, "
+     "growth, going) -> going: one step of the probe's disturbances, into the outs."},
     {"anderson", (PyCFunction)(void (*)(void))anderson, METH_FASTCALL,
      "anderson(mapped, residual, d_mapped, d_residual, history, out): Anderson's next "
      "iterates, into out."},

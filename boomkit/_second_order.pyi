@@ -51,6 +51,7 @@ def displaced(
     jRb: np.ndarray,
     joint: int,
     extra: np.ndarray,
+    rows: np.ndarray | None = None,
 ) -> None: ...
 def couples(
     rot: np.ndarray,
@@ -67,6 +68,50 @@ def couples(
     weights: np.ndarray,
     moments: np.ndarray,
 ) -> None: ...
+def nodes(
+    forces: np.ndarray,
+    moments: np.ndarray,
+    couples: np.ndarray | None,
+    positions: np.ndarray,
+    L: np.ndarray,
+    fractions: np.ndarray,
+    out_forces: np.ndarray,
+    out_moments: np.ndarray,
+    out_positions: np.ndarray,
+) -> None: ...
+def judge(
+    mapped: np.ndarray,
+    x: np.ndarray,
+    tips: np.ndarray,
+    mframes: np.ndarray,
+    frames: np.ndarray,
+    frame: int,
+    norm: np.ndarray,
+    last_norm: np.ndarray,
+    second: bool,
+    left: np.ndarray,
+    growing: np.ndarray,
+    change: np.ndarray,
+    ratio: np.ndarray,
+    done: np.ndarray,
+    grew: np.ndarray,
+    tol: float,
+    least: float,
+) -> tuple[int, bool, bool]: ...
+def probe_step(
+    disturbed: np.ndarray,
+    mapped: np.ndarray,
+    rows: np.ndarray,
+    tips: np.ndarray,
+    first: np.ndarray,
+    done: np.ndarray,
+    step: int,
+    near: float,
+    delta: np.ndarray,
+    size: np.ndarray,
+    growth: np.ndarray,
+    going: np.ndarray,
+) -> int: ...
 def anderson(
     mapped: np.ndarray,
     residual: np.ndarray,

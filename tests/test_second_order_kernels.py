@@ -162,6 +162,160 @@ def test_bend_of_one_pose_is_its_row_of_the_batch(per_pose):
         np.testing.assert_array_equal(one[1], batch[1][i : i + 1])
 
 
+@pytest.mark.parametrize("n", range(1, BLOCK + 2))
+def test_bend_of_a_short_batch_is_its_poses_alone(n):
+    """A block of fewer poses sums in fewer lanes (2, 4 or 8): each pose's bits the same."""
+    rot_d, L, q0, q1, forces, ramps, bd, br, x, f, alpha = _beam(6, n=n)
+    maps, stiff = kernel_map(BeamStiffness(EI=3e6, EI_lateral=5e6, GJ=2e6), basis(f, alpha))
+    args = (rot_d, 2, L, q0, q1, forces, 2, ramps, maps, stiff, bd, br)
+    batch = _call_bend(*args, x)
+    np.testing.assert_array_equal(batch[0], _bend_by_hand(*args)[0])
+    for i in range(n):
+        one = _call_bend(
+            rot_d[i : i + 1], 2, L[i : i + 1], q0[i : i + 1], q1[i : i + 1], forces[i : i + 1],
+            2, ramps[i : i + 1], maps, stiff, bd[i : i + 1], br[i : i + 1], x[i : i + 1],
+        )  # fmt: skip
+        np.testing.assert_array_equal(one[0], batch[0][i : i + 1])
+        np.testing.assert_array_equal(one[1], batch[1][i : i + 1])
+
+
+def test_nodes_are_the_loads_then_the_nodes():
+    """The point loads, then zero forces and the couples (zero when None) at L f_j."""
+    rng = np.random.default_rng(9)
+    n, k = 3, 4
+    block = rng.normal(size=(n, 7 * k + 5))  # fields read as views, with strides
+    forces = block[:, : 3 * k].reshape(n, k, 3)
+    moments = block[:, 3 * k : 6 * k].reshape(n, k, 3)
+    positions, L = block[:, 6 * k : 7 * k], block[:, -1]
+    couples = rng.normal(size=(n, NODES, 3))
+    for given in (None, couples):
+        out = np.empty((n, k + NODES, 3)), np.empty((n, k + NODES, 3)), np.empty((n, k + NODES))
+        _second_order.nodes(forces, moments, given, positions, L, GAUSS_F, *out)
+        zero = np.zeros((n, NODES, 3))
+        np.testing.assert_array_equal(out[0], np.concatenate([forces, zero], axis=1))
+        want = np.concatenate([moments, zero if given is None else given], axis=1)
+        np.testing.assert_array_equal(out[1], want)
+        np.testing.assert_array_equal(
+            out[2], np.concatenate([positions, L[:, None] * GAUSS_F], axis=1)
+        )
+    with pytest.raises(TypeError):
+        _second_order.nodes(forces.astype(np.float32), moments, None, positions, L, GAUSS_F, *out)
+    with pytest.raises(ValueError):
+        _second_order.nodes(forces, moments[:, :-1], None, positions, L, GAUSS_F, *out)
+    with pytest.raises(ValueError):
+        short = np.empty((n, k + NODES - 1, 3))
+        _second_order.nodes(forces, moments, None, positions, L, GAUSS_F, short, *out[1:])
+    with pytest.raises(TypeError):
+        _second_order.nodes(forces, moments, None, positions, L)
+
+
+@pytest.mark.parametrize("second", [False, True])
+def test_judge_is_the_iterations_judgement_in_numpy(second):
+    """The moves, ratios, contraction, converged and grown poses: numpy's, bit for bit."""
+    rng = np.random.default_rng(11)
+    n, D, F, frame = 9, 20, 3, 1
+    x = rng.normal(size=(n, D))
+    mapped = x + rng.normal(size=(n, D)) * np.logspace(-12, -2, n)[:, None]
+    tips = np.array([2, 3, 4, 17, 18, 19], dtype=np.int64)
+    frames = rng.normal(size=(n, F, 4, 4))
+    mframes = frames + rng.normal(size=(n, F, 4, 4)) * np.logspace(-12, -2, n)[:, None, None, None]
+    mapped[4, 3] = np.nan  # a NaN move: not finite, never done
+    residual = mapped - x
+    norm = np.sqrt((residual * residual).sum(axis=1))
+    last_norm = norm * rng.uniform(0.5, 1.5, n)
+    last_norm[0], last_norm[1] = np.inf, 0.0  # the first step; a residual of zero
+    left, growing = rng.uniform(0.1, 3.0, n), rng.integers(0, 3, n).astype(np.int64)
+    growing_in, left_in = growing.copy(), left.copy()
+    out = np.empty(n), np.empty(n), np.empty(n, dtype=bool), np.empty(n, dtype=bool)
+    got = _second_order.judge(
+        mapped, x, tips, mframes, frames, frame, norm, last_norm, second, left, growing,
+        *out, 1e-7, 0.1,
+    )  # fmt: skip
+    change, ratio, done, grew = out
+    watch = np.concatenate([x[:, tips], frames[:, frame, :3, 3]], axis=1)
+    moved = np.concatenate([mapped[:, tips], mframes[:, frame, :3, 3]], axis=1)
+    want_change = np.abs(moved - watch).max(axis=1)
+    np.testing.assert_array_equal(change, want_change)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        want_ratio = np.where(np.isfinite(last_norm), norm / last_norm, 0.0)
+    np.testing.assert_array_equal(ratio, want_ratio)
+    want_left = left_in
+    if second:
+        rho = np.clip(np.nan_to_num(want_ratio), 0.0, 0.999)
+        want_left = np.maximum(0.1, rho / (1.0 - rho))
+    np.testing.assert_array_equal(left, want_left)
+    want_done = want_change * want_left < 1e-7
+    np.testing.assert_array_equal(done, want_done)
+    # A NaN move: not finite, growth left as it was.
+    assert got == (int(want_done.sum()), False, False)
+    np.testing.assert_array_equal(growing, growing_in)
+    mapped[4, 3] = x[4, 3]
+    got = _second_order.judge(
+        mapped, x, tips, mframes, frames, frame, norm, last_norm, second, left, growing,
+        *out, 1e-7, 0.1,
+    )  # fmt: skip
+    np.testing.assert_array_equal(grew, norm > last_norm)
+    want_growing = np.where(norm > last_norm, growing_in + 1, 0)
+    np.testing.assert_array_equal(growing, want_growing)
+    assert got[1:] == (True, bool(np.any(want_growing[~done] >= 3)))
+    with pytest.raises(ValueError):
+        _second_order.judge(
+            mapped, x, tips + D, mframes, frames, frame, norm, last_norm, second, left,
+            growing, *out, 1e-7, 0.1,
+        )  # fmt: skip
+    with pytest.raises(TypeError):
+        _second_order.judge(
+            mapped, x, tips, mframes, frames, frame, norm, last_norm, second, left,
+            growing.astype(float), *out, 1e-7, 0.1,
+        )  # fmt: skip
+
+
+@pytest.mark.parametrize("step", [1, 2])
+def test_probe_step_is_the_disturbances_step_in_numpy(step):
+    """The mapped disturbance, its size, growth and which go on: numpy's, bit for bit."""
+    rng = np.random.default_rng(12)
+    n, D, near = 7, 15, 0.5
+    rows = np.array([0, 2, 3, 5, 6], dtype=np.int64)
+    mapped = rng.normal(size=(n, D))
+    disturbed = mapped[rows] + rng.normal(size=(rows.size, D)) * 1e-4
+    disturbed[3, 4] = np.nan  # a NaN move
+    tips = np.array([1, 4, 9, 14], dtype=np.int64)
+    first = rng.uniform(0.0, 2e-4, rows.size)
+    first[1] = 0.0  # no first move: its growth is not finite
+    done = rng.uniform(size=n) < 0.4
+    delta, size, growth = np.empty((rows.size, D)), np.empty(rows.size), np.empty(rows.size)
+    going = np.empty(rows.size, dtype=bool)
+    got = _second_order.probe_step(
+        disturbed, mapped, rows, tips, first, done, step, near, delta, size, growth, going
+    )
+    want_delta = disturbed - mapped[rows]
+    want_size = np.abs(want_delta[:, tips]).max(axis=1)
+    np.testing.assert_array_equal(size, want_size)
+    if step == 1:
+        want_growth = np.full(rows.size, np.nan)
+        want_going = ~done[rows]
+    else:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio, scale = want_size / first, first / want_size
+        want_growth = np.where(np.isfinite(ratio), ratio, np.inf)
+        want_going = ~done[rows] & (want_growth >= near)
+        want_delta = want_delta * scale[:, None]
+    np.testing.assert_array_equal(delta, want_delta)
+    np.testing.assert_array_equal(growth, want_growth)
+    np.testing.assert_array_equal(going, want_going)
+    assert got == int(want_going.sum())
+    with pytest.raises(ValueError):
+        _second_order.probe_step(
+            disturbed, mapped, rows + n, tips, first, done, step, near, delta, size, growth,
+            going,
+        )  # fmt: skip
+    with pytest.raises(TypeError):
+        _second_order.probe_step(
+            disturbed, mapped, rows, tips, first, done.astype(float), step, near, delta, size,
+            growth, going,
+        )  # fmt: skip
+
+
 def _polynomial_slopes(seed: int, n: int):
     """Node rotations of polynomial slopes, and the closed form of their shortening.
 
@@ -260,6 +414,28 @@ def test_displaced_is_its_sums_written_out():
         first, npt, GAUSS_F, GAUSS_W, jRb, 2, one,
     )  # fmt: skip
     np.testing.assert_array_equal(one[0], extra[4])
+    # The loads read at given rows (of five poses' loads): those rows' loads, in place.
+    rows = np.array([4, 4, 0, 3, 2, 2, 1, 0, 3], dtype=np.int64)
+    read, gathered = np.zeros((n, 4, 6)), np.zeros((n, 4, 6))
+    _second_order.displaced(
+        disp, g0, L, q0[:5], q1[:5], ramps[:5], rpos[:5], forces[:5], first, npt, GAUSS_F,
+        GAUSS_W, jRb, 2, read, rows,
+    )  # fmt: skip
+    _second_order.displaced(
+        disp, g0, L, q0[rows], q1[rows], ramps[rows], rpos[rows], forces[rows], first, npt,
+        GAUSS_F, GAUSS_W, jRb, 2, gathered,
+    )  # fmt: skip
+    np.testing.assert_array_equal(read, gathered)
+    with pytest.raises(ValueError):  # the loads' rows disagree (forces have 9)
+        _second_order.displaced(
+            disp, g0, L, q0[:5], q1[:5], ramps[:5], rpos[:5], forces, first, npt, GAUSS_F,
+            GAUSS_W, jRb, 2, read, rows,
+        )  # fmt: skip
+    with pytest.raises(ValueError):  # a row beyond the loads
+        _second_order.displaced(
+            disp, g0, L, q0, q1, ramps, rpos, forces, first, npt, GAUSS_F, GAUSS_W, jRb, 2,
+            read, rows + n,
+        )  # fmt: skip
 
 
 def test_anderson_is_the_regularised_least_squares_mix():

@@ -46,10 +46,10 @@ from boomkit.theories.beam_column import (
 from boomkit.theories.iterates import (
     Answer,
     Disturbance,
+    Geometry,
     anderson,
-    cat_chain,
+    cat_drives,
     cat_loads,
-    cat_responses,
     flatten,
     rigid,
     take,
@@ -119,8 +119,15 @@ class SecondOrder(Theory):
         #: While set, the engine's responses leave the shortening to the theory (which
         #: adds it once the beam-column response is in).
         self._deferred = False
-        #: Per (link, sensor fractions) of a fixed-geometry link: its beam-column basis.
-        self._basis: dict[tuple[int, tuple[float, ...]], np.ndarray | TaperedBasis] = {}
+        #: Per sensor fractions, where every link's geometry is fixed: the probe's
+        #: disturbance (:meth:`_lateral`), the same in every pose, flat.
+        self._lateral_rows: dict[tuple[float, ...], np.ndarray] = {}
+        #: Per (link, sensor fractions, point loads) of a fixed-geometry link: what its
+        #: beam-column response passes the kernel besides the loads (:meth:`_bend_plan`).
+        self._plans: dict[
+            tuple[int, tuple[float, ...], int],
+            tuple[int, int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+        ] = {}
 
     def shortening(
         self,
@@ -249,14 +256,17 @@ class SecondOrder(Theory):
         sub = first if active.size == n else take(first, active)
         loads, state, chain, drives = sub.loads, sub.responses, sub.chain, sub.drives
         x = flatten(state, active.size)
-        watch = self._watch(engine, state, chain)
+        tips = self._tip_columns(state)
+        # The endpoint's frame among the chain's (what convergence is judged on besides
+        # the links' tips).
+        frame = 0 if chain[3].shape[1] == 1 else engine.frame_id
         # Each pose's growth of the disturbance per iteration (NaN: not probed along).
         growth = np.full(n, np.nan)
         probe = None
         if first.check_buckling:
             probe = self._disturbance(engine, sub, loads, ratios[active])
         last_norm = np.full(active.size, np.inf)
-        growing = np.zeros(active.size, dtype=int)
+        growing = np.zeros(active.size, dtype=np.int64)
         ratio = np.zeros(active.size)
         left = np.ones(active.size)  # the error left over the last change (see below)
         d_mapped = np.zeros((active.size, _MEMORY, x.shape[1]))
@@ -268,54 +278,48 @@ class SecondOrder(Theory):
         for iteration in range(1, SECOND_ORDER_ITERATIONS + 1):
             if not active.size:
                 break
-            if probe is not None and probe.rows.size:
-                loads, mapped_r, static, wrench, drives, d_mapped_r = self._map_along(
-                    engine, sub, probe, loads, state, chain, drives, x
+            along = probe is not None and probe.rows.size
+            if along:
+                assert probe is not None
+                loads, mapped_r, mapped, static, wrench, drives, disturbed = self._map_along(
+                    engine, sub, probe, loads, x, state, chain, drives
                 )
             else:
                 loads, mapped_r, static, wrench, drives = self._map(
                     engine, sub, loads, state, chain
                 )
+                mapped = flatten(mapped_r, active.size)
             mapped_chain = engine.compose(mapped_r, sub.liMi, sub.oMi, sub.all_frames, drives)
-            mapped_watch = self._watch(engine, mapped_r, mapped_chain)
-            change = np.abs(mapped_watch - watch).max(axis=1)
-            mapped = flatten(mapped_r, active.size)
             residual = mapped - x
             norm = np.sqrt((residual * residual).sum(axis=1))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ratio = np.where(np.isfinite(last_norm), norm / last_norm, 0.0)
-            if iteration == 2:
-                # The plain iteration's contraction ρ (its second step is plain): what is
-                # left of the error is about ρ/(1 − ρ) times the last change, which the
-                # tolerance bounds near buckling (ρ → 1) and far from it (ρ ≪ 1: a move
-                # of a few tolerances leaves a small fraction of one, and converges an
-                # iteration earlier), never below a tenth of the move.
-                rho = np.clip(np.nan_to_num(ratio), 0.0, 0.999)
-                left = np.maximum(_LEAST_LEFT, rho / (1.0 - rho))
-            done = change * left < SECOND_ORDER_TOL
-            if probe is not None and probe.rows.size:
-                going = self._disturbed(probe, mapped_r, d_mapped_r, done)
+            # Judged in one kernel call: the change of the tips and the endpoint; the
+            # residual's ratio to the last one; at the second step (plain) the plain
+            # iteration's contraction ρ, from which what is left of the error is about
+            # ρ/(1 − ρ) times the last change, which the tolerance bounds near buckling
+            # (ρ → 1) and far from it (ρ ≪ 1: a move of a few tolerances leaves a small
+            # fraction of one, and converges an iteration earlier), never below a tenth
+            # of the move; the poses done; the steps each residual has grown in a row.
+            n_active = active.size
+            change, ratio = np.empty(n_active), np.empty(n_active)
+            done, grew = np.empty(n_active, dtype=bool), np.empty(n_active, dtype=bool)
+            n_done, finite, stalled = _second_order.judge(
+                mapped, x, tips, mapped_chain[3], chain[3], frame, norm, last_norm,
+                iteration == 2, left, growing, change, ratio, done, grew, SECOND_ORDER_TOL,
+                _LEAST_LEFT,
+            )  # fmt: skip
+            if along:
+                assert probe is not None
+                going = self._disturbed(probe, mapped, disturbed, tips, done)
                 finished = ~going
                 growth[active[probe.rows[finished]]] = probe.growth[finished]
                 if not going.all():
                     probe.keep(going)
-            if done.any():
-                answer.put(
-                    active[done],
-                    [ld.select(done) for ld in loads],
-                    [Response(r.x, r.disp[done], r.rot[done]) for r in mapped_r],
-                    take_chain(mapped_chain, done),
-                    static[done],
-                    wrench[done],
-                )
+            if n_done:
+                answer.put(active[done], done, loads, mapped_r, mapped_chain, static, wrench)
                 iterations[active[done]] = iteration
-            if not np.all(np.isfinite(change)):
+            if not finite or stalled:
                 break
-            grew = norm > last_norm
-            growing = np.where(grew, growing + 1, 0)
-            if np.any(growing[~done] >= 3):
-                break
-            if done.all():
+            if n_done == n_active:
                 active = active[:0]
                 break
             # Anderson's history: the differences of successive maps and residuals,
@@ -329,30 +333,28 @@ class SecondOrder(Theory):
                 d_mapped[grew] = 0.0
                 d_residual[grew] = 0.0
                 history[grew] = 0
-            if done.any():
+            if n_done:
                 keep = ~done
                 active, sub = active[keep], take(sub, keep)
                 loads = [ld.select(keep) for ld in loads]
                 mapped_r = [Response(r.x[keep], r.disp[keep], r.rot[keep]) for r in mapped_r]
-                mapped_chain, mapped_watch = take_chain(mapped_chain, keep), mapped_watch[keep]
+                mapped_chain = take_chain(mapped_chain, keep)
                 drives = take_drives(drives, keep)
                 mapped, residual, norm = mapped[keep], residual[keep], norm[keep]
                 d_mapped, d_residual, history = d_mapped[keep], d_residual[keep], history[keep]
                 growing, ratio, left = growing[keep], ratio[keep], left[keep]
                 if probe is not None:
                     # The disturbed rows of poses gone have gone with them.
-                    probe.rows = (np.cumsum(keep) - 1)[probe.rows]
-                    probe.geometry = probe.stacked = None
+                    probe.renumber((np.cumsum(keep) - 1)[probe.rows])
             prev_mapped, prev_residual, last_norm = mapped, residual, norm
             mixing = history > 0
             if not mixing.any():
-                x, state, chain, watch = mapped, mapped_r, mapped_chain, mapped_watch
+                x, state, chain = mapped, mapped_r, mapped_chain
                 continue
             # Anderson's mix where the history has columns, a plain step elsewhere.
             x = anderson(mapped, residual, d_mapped, d_residual, history)
             state = unflatten(x, mapped_r)
             chain = engine.compose(state, sub.liMi, sub.oMi, sub.all_frames, drives)
-            watch = self._watch(engine, state, chain)
         if active.size:
             bad = int(np.argmax(np.where(np.isfinite(change), change, np.inf)))
             pose = int(active[bad])
@@ -364,6 +366,7 @@ class SecondOrder(Theory):
                 "soft for its loads, or near buckling; check the EI values and the loads, or "
                 "use --theory linear"
             )
+        answer.finish()
         if first.check_buckling:
             self._refuse_buckled(engine, first, skip, answer, growth)
         return answer, iterations
@@ -374,89 +377,106 @@ class SecondOrder(Theory):
         sub: Evaluation,
         probe: Disturbance,
         loads: Sequence[LinkLoads],
+        x: np.ndarray,
         state: Sequence[Response],
         chain: Chain,
         drives: DriveForces | None,
-        x: np.ndarray,
     ) -> tuple[
-        list[LinkLoads], list[Response], np.ndarray, np.ndarray, DriveForces | None, list[Response]
+        list[LinkLoads],
+        list[Response],
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        DriveForces | None,
+        np.ndarray,
     ]:
         """:meth:`_map` of the iterates and of their disturbed states (:class:`Disturbance`).
 
-        A few poses are mapped in one call (its cost is the calls', not the poses'),
-        many in two (the same work without copying the iterates into one stack).
+        A few poses are mapped in one call (its cost is the calls', not the poses'):
+        the iterates' state ``x`` and the disturbed ones stacked into one flat state,
+        their loads and drives' forces those of the last such call; many in two (the
+        same work without copying the iterates into one stack).
 
         Returns:
-            :meth:`_map`'s results of the iterates, and the disturbed states' responses.
+            :meth:`_map`'s results of the iterates (their mapped state also flat, after
+            the responses), and the disturbed states' mapped state, flat.
         """
         rows, na = probe.rows, sub.q.shape[0]
         stacked = na + rows.size <= _STACKED
-        # Every pose disturbed (the usual case): no copies of their iterates' arrays.
+        # Every pose disturbed (the usual case): no copies of their iterates' rows.
         every = rows.size == na
         if probe.geometry is None:
+            at = probe.at = np.concatenate([np.arange(na), rows]) if stacked else rows
+            probe.geometry = sub if not stacked and every else rigid(sub, at)
+            # The section positions of the rows mapped (the state's layout); stacked,
+            # their state a buffer they are views of, written at each map.
+            probe.like = [Response(r.x[at], r.disp, r.rot) for r in state]
             if stacked:
-                probe.geometry = rigid(sub, np.concatenate([np.arange(na), rows]))
-            else:
-                probe.geometry = sub if every else rigid(sub, rows)
+                probe.buffer = np.empty((at.size, x.shape[1]))
+                probe.like = unflatten(probe.buffer, probe.like)
         geometry = probe.geometry
-        # Each link's arrays their own (contiguous), as the iterates' maps have them.
-        d_state = [
-            Response(r.x, r.disp + d.disp, r.rot + d.rot)
-            for r, d in zip(state if every else take_rows(state, rows), probe.delta, strict=True)
-        ]
-        d_loads = probe.loads
-        if d_loads is None:
-            d_loads = list(loads) if every else [ld.select(rows) for ld in loads]
-        d_drives = probe.drives
-        if not probe.steps:
-            d_drives = drives if every else take_drives(drives, rows)
-        at = slice(na, None) if stacked else slice(None)
-        d_chain = engine.compose(
-            d_state, geometry.liMi[at], geometry.oMi[at], sub.all_frames, d_drives
-        )
         if not stacked:
+            d_state = unflatten((x if every else x[rows]) + probe.delta, probe.like)
+            d_loads, d_drives = probe.own(loads, drives, every)
+            d_chain = engine.compose(d_state, geometry.liMi, geometry.oMi, sub.all_frames, d_drives)
             out = self._map(engine, sub, loads, state, chain)
             d_out = self._map(engine, geometry, d_loads, d_state, d_chain)
             probe.loads, probe.drives = d_out[0], d_out[4]
-            return (*out, d_out[1])
-        out = self._map(
-            engine,
-            geometry,
-            probe.stacked or cat_loads(loads, d_loads),
-            cat_responses(state, d_state),
-            cat_chain(chain, d_chain),
-        )
+            return (
+                *out[:2], flatten(out[1], na), *out[2:], flatten(d_out[1], rows.size)
+            )  # fmt: skip
+        # The iterates, then the disturbed states, into the buffer their views read.
+        buffer, s_state = probe.buffer, probe.like
+        buffer[:na] = x
+        np.add(x if every else x[rows], probe.delta, out=buffer[na:])
+        s_loads: Sequence[LinkLoads] | None = probe.stacked
+        s_drives, s_rows = probe.stacked_drives, None
+        if s_loads is None:
+            if probe.loads is None:
+                # Before their first map, the disturbed states' loads are their
+                # iterates': read in place (their rows of the iterates' loads).
+                s_loads, s_rows = loads, probe.at
+                d_drives = drives if every else take_drives(drives, rows)
+            else:
+                d_loads, d_drives = probe.own(loads, drives, every)
+                s_loads = cat_loads(loads, d_loads)
+            s_drives = cat_drives(drives, d_drives)
+        s_chain = engine.compose(s_state, geometry.liMi, geometry.oMi, sub.all_frames, s_drives)
+        assert s_loads is not None
+        out = self._map(engine, geometry, s_loads, s_state, s_chain, s_rows)
+        probe.stacked, probe.stacked_drives, probe.na = out[0], out[4], na
+        mapped = flatten(out[1], na + rows.size)
         # Views, not copies: the iterates first, the disturbed rows after them.
-        head, tail = slice(0, na), slice(na, None)
-        probe.stacked = out[0]
-        probe.loads = [ld.select(tail) for ld in out[0]]
-        probe.drives = take_drives(out[4], tail)
+        head = slice(0, na)
         return (
             [ld.select(head) for ld in out[0]],
             take_rows(out[1], head),
+            mapped[head],
             out[2][head],
             out[3][head],
             take_drives(out[4], head),
-            take_rows(out[1], tail),
+            mapped[na:],
         )
 
     def _map(
         self,
         engine: Engine,
-        first: Evaluation,
+        first: Evaluation | Geometry,
         loads: Sequence[LinkLoads],
         responses: Sequence[Response],
         chain: Chain,
+        rows: np.ndarray | None = None,
     ) -> tuple[list[LinkLoads], list[Response], np.ndarray, np.ndarray, DriveForces | None]:
         """One iteration: the loads on the geometry of ``responses`` (and its ``chain``).
 
         Args:
             engine: the engine.
-            first: the poses' evaluation (their rigid geometry).
+            first: the poses' evaluation, or their rigid geometry.
             loads: the loads of the last iteration (their displaced weight and
                 point loads give the extra moments at the joints).
             responses: the deflection to load.
             chain: its deflected chain.
+            rows: each pose's row of ``loads``, (n,) int64; ``None``: its own.
 
         Returns:
             The loads, their responses (the beam-column effect of ``responses``
@@ -480,7 +500,7 @@ class SecondOrder(Theory):
             _second_order.displaced(
                 r.disp, nc + nf + ns, spans[:, k], ld.q_root, ld.q_tip, ld.ramps,
                 ld.ramp_positions, ld.forces, nc, npt, _GAUSS_F, _GAUSS_W, t.link.jRb,
-                t.link.joint_id, extra,
+                t.link.joint_id, extra, rows,
             )  # fmt: skip
         fext = external_wrenches(case, oD)
         fext = extra if fext is None else fext + extra
@@ -547,31 +567,12 @@ class SecondOrder(Theory):
             points: its point loads from the load case (the child joints first).
         """
         fixed = k in engine.case.tabulated
-        nc, nf, ns, ng, _ = engine.counts(k, key, points)
-        g0 = nc + nf + ns
-        # The load case's point loads and the cylinders' forces (also displaced).
-        loaded = points + engine.tables[k].inputs.drives
-        stiffness = engine.tables[k].stiffness
-        # A tapered section or a load following a tapered area: the map with the
-        # compliance inside, by quadrature (:func:`tapered_basis`).
-        tapered = isinstance(stiffness, TaperedStiffness) or bool(loads.ramps.shape[1])
-        where = self._basis.get((k, key)) if fixed else None
-        if where is None:
-            # A fixed-geometry link's sections and loads sit where they sit in every pose.
-            f, alpha = linear.x / L[:, None], loads.positions[:, :loaded] / L[:, None]
-            rho = loads.ramp_positions / L[:, None]
-            if tapered:
-                where = (
-                    tapered_basis(stiffness, f[0], alpha[0], rho[0])
-                    if fixed
-                    else self._tapered_basis(stiffness, f, alpha, rho)
-                )
-            else:
-                where = basis(f[0], alpha[0]) if fixed else basis(f, alpha)
+        plan = self._plans.get((k, key, points)) if fixed else None
+        if plan is None:
+            plan = self._bend_plan(engine, k, key, loads, linear, L, points, fixed)
             if fixed:
-                self._basis[(k, key)] = where
-        maps, stiff = kernel_map(stiffness, where)
-        _, wanted, values, weights = self._layout(engine, k, key, linear.x, L, fixed)
+                self._plans[(k, key, points)] = plan
+        g0, loaded, maps, stiff, wanted, values, weights = plan
         n, sections = linear.disp.shape[:2]
         disp, rot = np.empty((n, sections, 3)), np.empty((n, sections, 3))
         # The beam-column response added to first order's, then shortened: one call.
@@ -581,6 +582,46 @@ class SecondOrder(Theory):
             linear.disp, linear.rot, linear.x, wanted, values, weights, disp, rot,
         )  # fmt: skip
         return Response(linear.x, disp, rot)
+
+    def _bend_plan(
+        self,
+        engine: Engine,
+        k: int,
+        key: tuple[float, ...],
+        loads: LinkLoads,
+        linear: Response,
+        L: np.ndarray,
+        points: int,
+        fixed: bool,
+    ) -> tuple[int, int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """What :meth:`_bend` passes the kernel besides the loads and responses.
+
+        The first node's section, the point loads displaced, the beam-column map and
+        its stiffnesses, the shortening's layout (:meth:`_layout`); a fixed-geometry
+        link's the same in every pose (:meth:`_bend` keeps them).
+        """
+        nc, nf, ns, _, _ = engine.counts(k, key, points)
+        # The load case's point loads and the cylinders' forces (also displaced).
+        loaded = points + engine.tables[k].inputs.drives
+        stiffness = engine.tables[k].stiffness
+        # A tapered section or a load following a tapered area: the map with the
+        # compliance inside, by quadrature (:func:`tapered_basis`).
+        tapered = isinstance(stiffness, TaperedStiffness) or bool(loads.ramps.shape[1])
+        # A fixed-geometry link's sections and loads sit where they sit in every pose.
+        f, alpha = linear.x / L[:, None], loads.positions[:, :loaded] / L[:, None]
+        rho = loads.ramp_positions / L[:, None]
+        where: np.ndarray | TaperedBasis
+        if tapered:
+            where = (
+                tapered_basis(stiffness, f[0], alpha[0], rho[0])
+                if fixed
+                else self._tapered_basis(stiffness, f, alpha, rho)
+            )
+        else:
+            where = basis(f[0], alpha[0]) if fixed else basis(f, alpha)
+        maps, stiff = kernel_map(stiffness, where)
+        _, wanted, values, weights = self._layout(engine, k, key, linear.x, L, fixed)
+        return nc + nf + ns, loaded, maps, stiff, wanted, values, weights
 
     @staticmethod
     def _tapered_basis(
@@ -610,19 +651,32 @@ class SecondOrder(Theory):
         rows = np.flatnonzero((ratios > 0.0).any(axis=1))
         if not rows.size:
             return None
+        # Every link of fixed geometry: the disturbance, a response to loads set by the
+        # spans and stiffnesses alone, is the same in every pose (kept per sensor key).
+        fixed = all(k in engine.case.tabulated for k in range(len(engine.tables)))
+        row = self._lateral_rows.get(sub.key) if fixed else None
+        if row is not None:
+            return Disturbance(rows, row[None].repeat(rows.size, axis=0))
         some = rows.size < sub.q.shape[0]
         part = rigid(sub, rows) if some else sub
         lateral = self._lateral(engine, part, [ld.select(rows) for ld in loads] if some else loads)
-        return Disturbance(rows, lateral)
+        delta = flatten(lateral, rows.size)
+        if fixed:
+            self._lateral_rows[sub.key] = delta[0].copy()
+        return Disturbance(rows, delta)
 
     def _disturbed(
         self,
         probe: Disturbance,
-        mapped_r: Sequence[Response],
-        d_mapped_r: Sequence[Response],
+        mapped: np.ndarray,
+        disturbed: np.ndarray,
+        tips: np.ndarray,
         done: np.ndarray,
     ) -> np.ndarray:
         """One step of the disturbances (:class:`Disturbance`): which of them go on.
+
+        ``mapped`` and ``disturbed`` are the mapped states of the iterates and of the
+        disturbed ones, flat; ``tips`` the columns of the links' own tips.
 
         Their growth over the second step (the size of each link's own tip's
         disturbance, as :meth:`_probe` measures it) is the probe's ρ; a pose whose
@@ -631,33 +685,21 @@ class SecondOrder(Theory):
         :data:`_NEAR` goes on being disturbed (its last step, nearest its answer,
         judges it), the disturbance scaled back to its first size.
         """
-        rows = probe.rows
-        mine = mapped_r if rows.size == len(done) else take_rows(mapped_r, rows)
-        size = np.abs(self._tips(d_mapped_r) - self._tips(mine)).max(axis=1)
+        rows, m = probe.rows, probe.rows.size
+        delta, size, growth = np.empty(disturbed.shape), np.empty(m), np.empty(m)
+        going = np.empty(m, dtype=bool)
         probe.steps += 1
+        # One kernel call: the mapped disturbance, its tips' largest move, its growth,
+        # which go on; from the second step scaled back to the first size.
+        if _second_order.probe_step(
+            disturbed, mapped, rows, tips, probe.first, done, probe.steps, _NEAR,
+            delta, size, growth, going,
+        ):  # fmt: skip
+            # The next disturbance (most end at their second step).
+            probe.delta = delta
         if probe.steps == 1:
-            going = ~done[rows]
-            probe.growth = np.full(rows.size, np.nan)
-            probe.first = scale = size
-        else:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                growth = size / probe.first
-                scale = probe.first / size
-            probe.growth = np.where(np.isfinite(growth), growth, np.inf)
-            going = ~done[rows] & (probe.growth >= _NEAR)
-        if going.any():
-            # The next disturbance, of its first size (most end at their second step).
-            if probe.steps == 1:
-                probe.delta = [
-                    Response(d.x, d.disp - m.disp, d.rot - m.rot)
-                    for d, m in zip(d_mapped_r, mine, strict=True)
-                ]
-            else:
-                c = scale[:, None, None]
-                probe.delta = [
-                    Response(d.x, (d.disp - m.disp) * c, (d.rot - m.rot) * c)
-                    for d, m in zip(d_mapped_r, mine, strict=True)
-                ]
+            probe.first = size
+        probe.growth = growth
         return going
 
     def _refuse_buckled(
@@ -676,6 +718,11 @@ class SecondOrder(Theory):
         Raises:
             BoomkitError: a pose past buckling (ρ ≥ 1), the first of them.
         """
+        judged = growth[~skip]
+        if not (judged >= 1.0).any() and not np.isnan(judged).any():
+            # Every pose iterated has a growth below one: none is past buckling,
+            # whatever its answer's compression (the usual case: no loads to judge).
+            return
         compressed = (euler_ratios(engine.tables, answer.loads) > 0.0).any(axis=1) & ~skip
         rho = np.where(compressed, growth, np.nan)
         rest = compressed & np.isnan(growth)
@@ -687,7 +734,7 @@ class SecondOrder(Theory):
             raise BoomkitError(self._buckled(engine, answer.loads, i, i, float(rho[i])))
 
     def _lateral(
-        self, engine: Engine, sub: Evaluation, loads: Sequence[LinkLoads]
+        self, engine: Engine, sub: Evaluation | Geometry, loads: Sequence[LinkLoads]
     ) -> list[Response]:
         """The probe's disturbance, in both bending directions.
 
@@ -696,12 +743,10 @@ class SecondOrder(Theory):
         spans = sub.spans
         lateral_loads = []
         for k, (t, ld) in enumerate(zip(engine.tables, loads, strict=True)):
-            L = spans[:, k]
-            # The uniform load q that bends a cantilever's tip by δ is 8 EI δ / L⁴.
-            scale = 8.0 * _PROBE / L**3
-            lateral = np.stack(
-                [np.zeros_like(L), scale * t.stiffness.EI, scale * t.stiffness.EI_lateral], axis=1
-            )
+            # The uniform load q that bends a cantilever's tip by δ is 8 EI δ / L⁴ (none
+            # along the span: 0 times the positive scale).
+            stiffness = np.array([0.0, t.stiffness.EI, t.stiffness.EI_lateral])
+            lateral = (8.0 * _PROBE / spans[:, k] ** 3)[:, None] * stiffness
             zero = np.zeros_like(ld.forces)
             # The engine's own shapes: no checks.
             lateral_loads.append(
@@ -790,8 +835,13 @@ class SecondOrder(Theory):
         """Every link's own tip displacement, (n, 3 l)."""
         return np.concatenate([r.disp[:, -1] for r in responses], axis=1)
 
-    def _watch(self, engine: Engine, responses: Sequence[Response], chain: Chain) -> np.ndarray:
-        """What convergence is judged on: every link's tip and the endpoint, (n, 3 (l + 1))."""
-        frames = chain[3]
-        end = frames[:, 0] if frames.shape[1] == 1 else frames[:, engine.frame_id]
-        return np.concatenate([self._tips(responses), end[:, :3, 3]], axis=1)
+    @staticmethod
+    def _tip_columns(responses: Sequence[Response]) -> np.ndarray:
+        """Where :meth:`_tips` sits in the flat state (:func:`flatten`), (3 l,)."""
+        columns: list[int] = []
+        at = 0
+        for r in responses:
+            size = r.disp.shape[1] * r.disp.shape[2]
+            columns.extend(range(at + size - 3, at + size))
+            at += 2 * size
+        return np.array(columns, dtype=np.int64)
