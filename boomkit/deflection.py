@@ -475,18 +475,20 @@ class Engine:
         else:
             parts: list[np.ndarray] = []
             columns: list[int] = []
+            width = 0  # the columns of the parts so far
             for k, row in zip(links, plan, strict=True):
                 ld = loads[k]
                 n = ld.q_root.shape[0]
                 pieces = [ld.q_root, ld.q_tip, ld.forces.reshape(n, -1)]
                 pieces += [ld.moments.reshape(n, -1), ld.ramps.reshape(n, -1)]
-                size = sum(p.shape[1] for p in pieces)
+                size = 6 + pieces[2].shape[1] + pieces[3].shape[1] + pieces[4].shape[1]
                 if size != row[1]:
                     raise ValueError(
                         f"the loads of link '{self.tables[k].link.name}' have {size} packed "
                         f"values; its influence matrix takes {row[1]}"
                     )
-                columns.append(sum(p.shape[1] for p in parts))
+                columns.append(width)
+                width += size
                 parts += pieces
             u = np.concatenate(parts, axis=1)
             plan = plan.copy()
