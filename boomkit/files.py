@@ -22,7 +22,9 @@ import contextlib
 import io
 import math
 import os
+import signal
 import stat
+import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, Any, TypeVar
@@ -234,6 +236,57 @@ def write_atomically(path: str | Path, text: str | bytes, what: str = "the file"
         staged.write(data)
 
 
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back (in the main thread) until the block is done.
+
+    The handlers are swapped for ones that note the signal, which is raised again once
+    the block is done. (Blocking the signals in the main thread would not do: Arrow's
+    threads do not block them, and a signal one of them receives still runs its Python
+    handler in the main thread, in the middle of the block.)
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+
+    def hold(signum: int, frame: object) -> None:
+        caught.append(signum)
+
+    previous = {s: signal.signal(s, hold) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        for noted in dict.fromkeys(caught):
+            signal.raise_signal(noted)  # to the handler that was in place
+
+
+@contextlib.contextmanager
+def scratch_folder(prefix: str, parent: str | Path | None = None) -> Iterator[Path]:
+    """A temporary folder for the block, removed after it however the block ends.
+
+    Made and removed with SIGINT and SIGTERM held back (:func:`signals_deferred`): a
+    Ctrl-C (or a SIGTERM, which the command line turns into one) landing inside
+    :class:`tempfile.TemporaryDirectory`'s own bookkeeping — after the folder is made but
+    before its removal is arranged, or while it is being removed — would leave it behind.
+
+    Args:
+        prefix: the start of the folder's name (``boomkit-…-``).
+        parent: where to make it; the system's temporary folder when ``None``.
+    """
+    import tempfile
+
+    with signals_deferred():
+        scratch = tempfile.TemporaryDirectory(prefix=prefix, dir=parent)
+    try:
+        yield Path(scratch.name)
+    finally:
+        with signals_deferred():
+            scratch.cleanup()
+
+
 def write_checked(
     path: str | Path, text: str, check: Callable[[Path], T], what: str = "the file"
 ) -> T:
@@ -256,11 +309,9 @@ def write_checked(
         BoomkitError: what ``check`` raised (naming ``path``), or the file cannot be
             written.
     """
-    import tempfile
-
     path = Path(path)
-    with tempfile.TemporaryDirectory(prefix="boomkit-check-") as folder:
-        scratch = Path(folder) / (path.name or "file")
+    with scratch_folder("boomkit-check-") as folder:
+        scratch = folder / (path.name or "file")
         scratch.write_text(text, encoding="utf-8")
         try:
             result = check(scratch)

@@ -14,9 +14,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import signal
-import threading
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +21,7 @@ import numpy as np
 
 from boomkit.errors import BoomkitError
 from boomkit.extras import need
-from boomkit.files import ScratchFile
+from boomkit.files import ScratchFile, signals_deferred
 from boomkit.pipeline import ChunkArrays
 from boomkit.rows import Layout, as_written, load_as_written
 
@@ -57,33 +54,6 @@ def column_type(name: str) -> str:
     if name.endswith("_limited"):
         return "string"
     return "float64"
-
-
-@contextlib.contextmanager
-def _signals_deferred() -> Iterator[None]:
-    """Hold SIGINT and SIGTERM back (in the main thread) until the block is done.
-
-    The handlers are swapped for ones that note the signal, which is raised again once
-    the block is done. (Blocking the signals in the main thread would not do: Arrow's
-    threads do not block them, and a signal one of them receives still runs its Python
-    handler in the main thread, in the middle of the block.)
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught: list[int] = []
-
-    def hold(signum: int, frame: object) -> None:
-        caught.append(signum)
-
-    previous = {s: signal.signal(s, hold) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
-        for noted in dict.fromkeys(caught):
-            signal.raise_signal(noted)  # to the handler that was in place
 
 
 class ParquetRows:
@@ -157,7 +127,7 @@ class ParquetRows:
         if not chunk.rows:
             return
         table = self.table(chunk)
-        with _signals_deferred():  # the rows are taken, and counted, together
+        with signals_deferred():  # the rows are taken, and counted, together
             self.pending.append(table)
             self.pending_rows += table.num_rows
             self.rows += table.num_rows
@@ -170,7 +140,7 @@ class ParquetRows:
         # A row group is written whole or not at all: Ctrl-C waits until it is out (a
         # KeyboardInterrupt between writing it and forgetting it would write it twice,
         # one between forgetting it and writing it would lose it).
-        with _signals_deferred():
+        with signals_deferred():
             tables, self.pending, self.pending_rows = self.pending, [], 0
             try:
                 if self.writer is None:

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from boomkit.errors import BoomkitError
 from boomkit.extras import need
+from boomkit.files import scratch_folder
 
 __all__ = ["render_allowance", "render_png"]
 
@@ -167,7 +168,7 @@ def render_png(
     def left_ms() -> float:
         return max(1.0, 1000.0 * (allowed - (time.monotonic() - started)))
 
-    with tempfile.TemporaryDirectory(prefix="boomkit-png-", dir=_scratch_parent()) as scratch:
+    with scratch_folder("boomkit-png-", _scratch_parent()) as scratch:
         page_file = Path(scratch) / "scene.html"
         page_file.write_text(html, encoding="utf-8")
         try:
@@ -181,7 +182,7 @@ def render_png(
                     timeout=LAUNCH_TIMEOUT_MS,
                     # Chromium's own temporary files go into the scratch folder too, so
                     # that one removal takes all, however Chromium was stopped.
-                    env={**os.environ, "TMPDIR": scratch},
+                    env={**os.environ, "TMPDIR": str(scratch)},
                 )
                 try:
                     # The allowance is for the page, not for Chromium's start.

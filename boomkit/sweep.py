@@ -26,7 +26,6 @@ import io
 import itertools
 import math
 import re
-import tempfile
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -37,6 +36,7 @@ import numpy as np
 
 from boomkit.boom import Boom, load
 from boomkit.errors import BoomkitError, ImplausibleDeflection, SpecError
+from boomkit.files import scratch_folder
 from boomkit.generator import numeric_keys, spec_from_data, urdf_text
 from boomkit.model import Load
 from boomkit.numbers import decimal
@@ -295,8 +295,8 @@ def design_boom(data: dict, where: str) -> tuple[Any, Boom]:
         SpecError: the generator refuses the spec.
     """
     spec = spec_from_data(copy.deepcopy(data), where)
-    with tempfile.TemporaryDirectory(prefix="boomkit-design-") as folder:
-        path = Path(folder) / f"{spec.name}.urdf"
+    with scratch_folder("boomkit-design-") as folder:
+        path = folder / f"{spec.name}.urdf"
         path.write_text(urdf_text(spec), encoding="utf-8")
         return spec, load(path)
 

@@ -203,3 +203,74 @@ def test_a_stream_written_as_it_comes_appears_whole_or_not_at_all(tmp_path):
         s.write("a,b\n")
         s.write("1,2\n")
     assert out.read_text() == "a,b\n1,2\n" and sorted(tmp_path.iterdir()) == [out]
+
+
+class _Stop(Exception):
+    """What the test's SIGTERM handler raises (as the command line raises KeyboardInterrupt)."""
+
+
+@pytest.fixture
+def sigterm_stops():
+    """SIGTERM raises _Stop in the main thread for the test, as the CLI's handler does."""
+    import signal
+
+    def stop(signum, frame):
+        raise _Stop
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def test_a_signal_while_the_scratch_folder_is_removed_still_removes_it(
+    tmp_path, monkeypatch, sigterm_stops
+):
+    """SIGTERM inside the removal is held until the folder is gone, then raised."""
+    import signal
+    import tempfile
+
+    from boomkit.files import scratch_folder
+
+    real = tempfile.TemporaryDirectory._rmtree
+
+    def interrupted(cls, name, **kwargs):
+        signal.raise_signal(signal.SIGTERM)  # lands in the middle of the removal
+        real(name, **kwargs)
+
+    monkeypatch.setattr(tempfile.TemporaryDirectory, "_rmtree", classmethod(interrupted))
+    with pytest.raises(_Stop):
+        with scratch_folder("boomkit-test-", tmp_path) as folder:
+            (folder / "x").write_text("x")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_signal_while_the_scratch_folder_is_made_leaves_nothing(
+    tmp_path, monkeypatch, sigterm_stops
+):
+    """SIGTERM inside the making is held until the removal is arranged: nothing stays."""
+    import gc
+    import signal
+    import tempfile
+
+    from boomkit.files import scratch_folder
+
+    real = tempfile.mkdtemp
+
+    def interrupted(*args, **kwargs):
+        made = real(*args, **kwargs)
+        signal.raise_signal(signal.SIGTERM)  # after the folder exists, before its removal is
+        return made
+
+    monkeypatch.setattr(tempfile, "mkdtemp", interrupted)
+    reached = []
+    try:
+        with scratch_folder("boomkit-test-", tmp_path):
+            reached.append(True)
+    except _Stop:
+        pass
+    else:
+        raise AssertionError("the held SIGTERM was not raised")
+    gc.collect()  # the half-made folder's own finalizer removes it
+    assert reached == [] and list(tmp_path.iterdir()) == []

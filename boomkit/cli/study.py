@@ -145,8 +145,12 @@ def cmd_study(args: argparse.Namespace) -> int:
         import atexit
         import shutil
 
-        scratch = tempfile.mkdtemp(prefix="boomkit-study-")
-        atexit.register(shutil.rmtree, scratch, True)  # however the command ends
+        from boomkit.files import signals_deferred
+
+        # Made and its removal arranged with Ctrl-C held back: in between, it would stay.
+        with signals_deferred():
+            scratch = tempfile.mkdtemp(prefix="boomkit-study-")
+            atexit.register(shutil.rmtree, scratch, True)  # however the command ends
         target = Path(scratch) / "study.csv"
     summary = write_study(
         study,
