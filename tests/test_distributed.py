@@ -254,7 +254,7 @@ def test_a_row_group_is_not_cut_by_a_signal_another_thread_receives():
     """
     import threading
 
-    from boomkit.parquet import _signals_deferred
+    from boomkit.files import signals_deferred as _signals_deferred
 
     finished = []
     with pytest.raises(KeyboardInterrupt):
