@@ -12,7 +12,7 @@
  * (angular for a revolute joint, linear for a prismatic one); placement0 (nj, 4, 4)
  * Pinocchio's jointPlacements; liMi, oMi (n, nj, 4, 4), written (the universe's too).
  * liMi[i] = placement0[i] M(q_i) with M = exp(q [a]x) or the translation q a;
- * oMi[i] = oMi[parent] liMi[i]. */
+ * oMi[i] = oMi[parent] liMi[i]. Returns whether every value of q is finite. */
 static PyObject *placements(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
     if (nargs != 8) {
@@ -78,8 +78,12 @@ static PyObject *placements(PyObject *self, PyObject *const *args, Py_ssize_t na
         }
     }
     Py_END_ALLOW_THREADS
-    Py_INCREF(Py_None);
-    result = Py_None;
+    {
+        /* Whether every joint value is a finite number (the engine refuses the rest). */
+        int finite = 1;
+        for (Py_ssize_t i = 0; i < n * nv; i++) finite &= isfinite(q[i]) != 0;
+        result = PyBool_FromLong(finite);
+    }
 done:
     release(b, 8);
     return result;
@@ -353,7 +357,8 @@ done:
 static PyMethodDef methods[] = {
     {"placements", (PyCFunction)(void (*)(void))placements, METH_FASTCALL,
      "placements(q, column, revolute, axis, placement0, parents, liMi, oMi): the joints' "
-     "placements in their parents' frames and in the base's, written into liMi and oMi."},
+     "placements in their parents' frames and in the base's, written into liMi and oMi; "
+     "whether q is finite."},
     {"statics", (PyCFunction)(void (*)(void))statics, METH_FASTCALL,
      "statics(liMi, oMi, gravity, mass, com, subspace, column, parents, fext, "
      "gravity_torque, static_torque, wrench): RNEA at rest, written into the last three."},

@@ -12,7 +12,7 @@ def placements(
     parents: np.ndarray,
     liMi: np.ndarray,
     oMi: np.ndarray,
-) -> None: ...
+) -> bool: ...
 def statics(
     liMi: np.ndarray,
     oMi: np.ndarray,

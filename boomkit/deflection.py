@@ -768,11 +768,10 @@ class Engine:
     ) -> Evaluation:
         if q.ndim != 2 or q.shape[1] != self.nv:
             raise PoseError(f"expected poses of {self.nv} joint values, got shape {q.shape}")
-        if not np.isfinite(q).all():
-            raise PoseError("joint values must be finite numbers; got NaN or infinity")
         n = q.shape[0]
         kin, case = self.kinematics, self.case
-        liMi, oMi = kin.placements(q)
+        # Refused (PoseError) where a joint value is not a finite number.
+        liMi, oMi = kin.placements(q, check=True)
         fext = external_wrenches(case, oMi)
         gravity, static, wrench = kin.statics(q, liMi, oMi, fext)
         spans = current_spans(case, liMi)

@@ -26,10 +26,15 @@ import numpy as np
 import pinocchio as pin
 
 from boomkit import _kernels
-from boomkit.errors import BoomkitError
+from boomkit.errors import BoomkitError, PoseError
 from boomkit.kernels import checked
 
-checked("_kernels")  # built, and from this source
+checked("_kernels")
+
+#: What a pose with a joint value that is not a finite number is refused with.
+NOT_FINITE = (
+    "joint values must be finite numbers; got NaN or infinity"  # built, and from this source
+)
 
 __all__ = [
     "Kinematics",
@@ -181,8 +186,12 @@ class Kinematics(Protocol):
 
     model: pin.Model
 
-    def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``liMi`` and ``oMi`` of every joint (universe first), both (n, njoints, 4, 4)."""
+    def placements(self, q: np.ndarray, check: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """``liMi`` and ``oMi`` of every joint (universe first), both (n, njoints, 4, 4).
+
+        With ``check``, a joint value that is not a finite number raises
+        :class:`~boomkit.errors.PoseError` (:data:`NOT_FINITE`).
+        """
         ...
 
     def statics(
@@ -234,8 +243,10 @@ class PinocchioKinematics:
             return pin.integrate(self.model, self._neutral, q)
         return np.asarray(q, dtype=float)
 
-    def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``liMi`` and ``oMi``, (n, njoints, 4, 4)."""
+    def placements(self, q: np.ndarray, check: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """``liMi`` and ``oMi``, (n, njoints, 4, 4); ``check`` as :class:`Kinematics`'."""
+        if check and not np.isfinite(q).all():
+            raise PoseError(NOT_FINITE)
         model, data = self.model, self.data
         n, nj = q.shape[0], model.njoints
         liMi = np.empty((n, nj, 4, 4))
@@ -300,12 +311,16 @@ class VectorKinematics:
             np.where(self.revolute[:, None], self.subspace[:, 3:], self.subspace[:, :3])
         )
 
-    def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``liMi`` and ``oMi``, (n, njoints, 4, 4)."""
+    def placements(self, q: np.ndarray, check: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """``liMi`` and ``oMi``, (n, njoints, 4, 4); ``check`` as :class:`Kinematics`'.
+
+        The kernel says whether q is finite as it reads it: the check costs no pass of
+        its own.
+        """
         n = q.shape[0]
         liMi = np.empty((n, self.nj, 4, 4))
         oMi = np.empty((n, self.nj, 4, 4))
-        _kernels.placements(
+        finite = _kernels.placements(
             np.ascontiguousarray(q, dtype=float),
             self._column,
             self._revolute,
@@ -315,6 +330,8 @@ class VectorKinematics:
             liMi,
             oMi,
         )
+        if check and not finite:
+            raise PoseError(NOT_FINITE)
         return liMi, oMi
 
     def statics(

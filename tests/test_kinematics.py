@@ -277,3 +277,23 @@ def test_an_empty_batch_gives_empty_results(boom):
     gravity, static, wrench = kin.statics(q, liMi, oMi, np.zeros((0, kin.nj, 6)))
     assert liMi.shape == oMi.shape == (0, kin.nj, 4, 4)
     assert gravity.shape == static.shape == (0, kin.nv) and wrench.shape == (0, kin.nj, 6)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_placements_checked_refuse_a_joint_value_that_is_not_finite(boom, bad):
+    """Both backends, asked to check, refuse NaN and ±inf alike; unchecked, they compute."""
+    from boomkit.errors import PoseError
+    from boomkit.kinematics import NOT_FINITE, PinocchioKinematics, VectorKinematics
+
+    q = np.tile(boom.mid_range_pose(), (3, 1))
+    q[1, 2] = bad
+    for kin in (VectorKinematics(boom.model), PinocchioKinematics(boom.model)):
+        with pytest.raises(PoseError, match="finite numbers"):
+            kin.placements(q, check=True)
+        fine = kin.placements(q[[0, 2]], check=True)[1]
+        np.testing.assert_array_equal(fine[0], fine[1])
+    with pytest.raises(PoseError) as refused:
+        VectorKinematics(boom.model).placements(q, check=True)
+    assert str(refused.value) == NOT_FINITE
+    # Unchecked, the finite poses are computed all the same (a solver's iterates).
+    assert np.isfinite(VectorKinematics(boom.model).placements(q)[1][[0, 2]]).all()
