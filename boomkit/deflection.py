@@ -15,6 +15,7 @@ whose drive gives (a ``<cylinder>`` that must keep its length between the bent l
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass
@@ -156,18 +157,26 @@ def _batch_guard(poses: int) -> Iterator[None]:
         yield
 
 
-def _evaluating(q: np.ndarray) -> AbstractContextManager[object]:
+def _evaluating(q: np.ndarray, numpy: bool = True) -> AbstractContextManager[object]:
     """What every evaluation of poses ``q`` runs under.
 
     A link absurdly soft overflows; the result is then refused as implausible (not a
     finite deflection), so numpy's own warnings would only add noise. A batch's small
     products run on one BLAS thread (:mod:`boomkit.threads`); a few poses never need
-    that, and take numpy's guard alone (a control loop's cycle, cheaper by microseconds).
+    that, and take numpy's guard alone (a control loop's cycle, cheaper by microseconds),
+    or nothing where the evaluation does no arithmetic in numpy at all (``numpy``
+    false: :attr:`Engine.compiled`).
     """
     poses = q.shape[0] if q.ndim else 0
     if poses < BATCH:
+        if not numpy:
+            return _NOTHING
         return np.errstate(over="ignore", invalid="ignore", divide="ignore")
     return _batch_guard(poses)
+
+
+#: No guard (a context that does nothing, made once).
+_NOTHING = contextlib.nullcontext()
 
 
 class Engine:
@@ -290,6 +299,14 @@ class Engine:
         self._fixed_links = tuple(self._fixed)
         # A theory that keeps the base's shortening hook shortens nothing (None).
         self._shortens = type(self.physics).shortening is not Theory.shortening
+        hooks = ("prepare", "shortening", "solve")
+        #: Whether an evaluation is the compiled kernels' alone, with no arithmetic in
+        #: numpy: every link of fixed geometry (its responses the influence matrices')
+        #: and a theory that keeps the base's hooks (the linear one). There numpy's error
+        #: guard has nothing to guard (tests/test_engine_evaluation.py holds that).
+        self.compiled = len(self._fixed_links) == len(self.tables) and all(
+            getattr(type(self.physics), h) is getattr(Theory, h) for h in hooks
+        )
         self._influence: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
         self._response_plans: dict[tuple[tuple[float, ...], tuple[int, ...]], tuple] = {}
         self._section_x: dict[tuple[int, tuple[float, ...]], np.ndarray] = {}
@@ -723,7 +740,7 @@ class Engine:
         Raises:
             BoomkitError: second-order statics do not converge.
         """
-        with _evaluating(q):
+        with _evaluating(q, not self.compiled or shapes is not None):
             done = self._evaluation(
                 q, sensor_fractions, shapes, all_frames, skip_implausible, check_buckling
             )
@@ -743,7 +760,7 @@ class Engine:
         :meth:`batch_state` makes the state of the one it keeps. Arguments as
         :meth:`evaluate`'s.
         """
-        with _evaluating(q):
+        with _evaluating(q, not self.compiled or shapes is not None):
             return self._evaluation(q, (), shapes, False, skip_implausible, check_buckling)
 
     def deflected_endpoint(self, ev: Evaluation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

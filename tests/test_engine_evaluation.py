@@ -46,3 +46,28 @@ def test_evaluation_is_evaluate_before_its_batch_state(urdf, theory):
                 (again.static_torque, state.static_torque),
             ):
                 np.testing.assert_array_equal(mine.view(bits), theirs.view(bits))
+
+
+@pytest.mark.parametrize("urdf", ["boom_24m_3r", "boom_52m_5rz", "boom_36m_4r"])
+def test_a_compiled_evaluation_does_no_arithmetic_in_numpy(urdf):
+    """Where Engine.compiled, overflowing loads raise nothing under numpy's strictest errors.
+
+    Such an engine runs its small batches without numpy's error guard: it is to have
+    nothing to guard. The heaviest loads taken (far beyond any boom) bend it beyond
+    plausibility in the kernels alone, and the poses are refused as implausible, as ever.
+    """
+    import boomkit
+
+    boom = boomkit.load(Path(__file__).parents[1] / "urdf" / f"{urdf}.urdf")
+    rng = np.random.default_rng(16)
+    q = rng.uniform(np.maximum(boom.lower, -1.0), np.minimum(boom.upper, 1.0), (5, len(boom.lower)))
+    for load in (boomkit.Load(), boomkit.Load(density=1e7)):
+        engine = boom.engine(load)
+        assert engine.compiled
+        with np.errstate(all="raise"):
+            state = engine.evaluate(q, sensor_fractions=(0.5,))
+            ev = engine.evaluation(q[:1])
+            refused = engine.implausible(ev)
+        assert state.implausible().all() == (load != boomkit.Load())
+        assert refused.shape == (1,)
+    assert not boom.engine(theory="second-order").compiled
