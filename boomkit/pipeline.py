@@ -40,6 +40,7 @@ from boomkit.compensation import METHODS, BatchCompensation, compensate_batch
 from boomkit.deflection import Engine
 from boomkit.errors import BoomkitError, ImplausibleDeflection
 from boomkit.extras import need
+from boomkit.files import signals_deferred
 from boomkit.model import FlexLink, Load
 from boomkit.sensors import Inclinometers, fit_coefficients, fit_dtheta, inclinations
 from boomkit.states import DEFAULT_THEORY, THEORIES, BatchState, check_shapes
@@ -507,6 +508,10 @@ _WORKER: list[ChunkSource] = []
 PR_SET_PDEATHSIG = 1
 #: How often a worker without PR_SET_PDEATHSIG looks whether its parent is alive [s].
 WATCH_PARENT = 0.5
+#: The longest a parallel study's wait for its next chunk holds a Ctrl-C back [s].
+WAIT_CHUNK = 0.05
+#: The longest an interrupted parallel study waits for its pool to stop [s].
+STOP_POOL = 5.0
 
 
 def _die_with_parent(parent: int) -> None:
@@ -614,11 +619,39 @@ def chunk_results(
     )
     finished = False
     try:
-        yield from pool.imap(_work, items)
+        results = pool.imap(_work, items)
+        while True:
+            # Each wait for a chunk with Ctrl-C and SIGTERM held back, and raised between
+            # the waits (at most WAIT_CHUNK later): raised inside the pool's own locks, they
+            # could leave one held, and terminate() below would wait on it for ever.
+            with signals_deferred():
+                try:
+                    chunk = results.next(timeout=WAIT_CHUNK)
+                except multiprocessing.TimeoutError:
+                    continue
+                except StopIteration:
+                    break
+            yield chunk
         finished = True
     finally:
-        if finished:
-            pool.close()
-        else:
-            pool.terminate()
-        pool.join()
+        # The pool stopped before a second signal is taken.
+        with signals_deferred():
+            if finished:
+                pool.close()
+                pool.join()
+            else:
+                _stop_pool(pool)
+
+
+def _stop_pool(pool: Any) -> None:
+    """Stop a pool now (Ctrl-C, SIGTERM, a failed write), waiting :data:`STOP_POOL` s at most.
+
+    ``Pool.terminate`` sends its workers SIGTERM and then joins each of them; a worker
+    whose exit stalls would hold the command for ever (seen once in about thirty SIGTERMs
+    of ``test_sigterm_ends_a_parallel_study_with_whole_rows_and_no_workers_left`` on the
+    development machine: both workers already zombies, the join still waiting; the cause
+    was not found). The workers die with this process in any case (``PR_SET_PDEATHSIG``).
+    """
+    stopping = threading.Thread(target=pool.terminate, name="boomkit-stop-pool", daemon=True)
+    stopping.start()
+    stopping.join(STOP_POOL)

@@ -291,15 +291,23 @@ def test_a_one_joint_grid_gets_lines_and_the_load_plot_one_curve_per_payload(tmp
 
 
 def _a_row_written(path: Path) -> bool:
-    """Whether the study's CSV holds a row after its header.
+    """Whether the study's CSV holds its first chunk of rows for good, after its header.
 
-    The header is written before the study's signal handling is in place, the rows after.
+    The header is written before the study's signal handling is in place, the rows after,
+    a chunk (:data:`boomkit.study.CHUNK` rows) at a time: a signal in the middle of a chunk
+    cuts the file back to the chunks before it, so a row seen on disk (the file's buffer
+    flushed part of the first chunk, or all of it while its write is still returning) may
+    yet be taken back. A row of the second chunk on disk means the first one's write is
+    done: that chunk stays.
     """
+    from boomkit.study import CHUNK
+
     try:
         with path.open() as handle:
-            return handle.readline().endswith("\n") and handle.readline().endswith("\n")
+            lines = handle.read().split("\n")
     except FileNotFoundError:
         return False
+    return len(lines) - 2 > CHUNK  # the header, then whole rows, then after the last \n
 
 
 def test_interrupted_study_leaves_a_valid_csv(tmp_path):
@@ -308,7 +316,7 @@ def test_interrupted_study_leaves_a_valid_csv(tmp_path):
     # A minute of work or more: it ends by the signal (or, if the test fails, the kill).
     argv = [*BOOMKIT, "study", BOOM, "--random", "2000000", "--method", "exact", "-o", str(out)]
     with Command(argv) as proc:
-        proc.wait_until(lambda: _a_row_written(out), "a first row in the CSV")
+        proc.wait_until(lambda: _a_row_written(out), "a first chunk of rows in the CSV")
         proc.send(signal.SIGINT)
         code = proc.finish()
         err = proc.text()
@@ -349,7 +357,7 @@ def test_sigterm_ends_a_parallel_study_with_whole_rows_and_no_workers_left(tmp_p
     argv = [*BOOMKIT, "study", BOOM, "--random", "2000000", "--jobs", "2", "-o", str(out)]
     with Command(argv) as proc:
         # A row comes from a worker: the pool is up, and SIGTERM is the study's to handle.
-        proc.wait_until(lambda: _a_row_written(out), "a first row in the CSV")
+        proc.wait_until(lambda: _a_row_written(out), "a first chunk of rows in the CSV")
         workers = psutil.Process(proc.pid).children(recursive=True)
         assert workers
         proc.send(signal.SIGTERM)
@@ -370,7 +378,7 @@ def test_a_killed_parallel_study_leaves_no_process_behind(tmp_path):
     argv = [*BOOMKIT, "study", BOOM, "--random", "2000000", "--jobs", "2", "-o", str(out)]
     with Command(argv) as proc:
         # A row comes from a worker: the pool is up, with its workers and helpers.
-        proc.wait_until(lambda: _a_row_written(out), "a first row in the CSV")
+        proc.wait_until(lambda: _a_row_written(out), "a first chunk of rows in the CSV")
         assert len(group_alive(proc.pid)) >= 3  # the command, two workers (and a tracker)
         os.kill(proc.pid, signal.SIGKILL)  # the command alone: no handler, no finally
         deadline = time.monotonic() + 10.0
