@@ -634,12 +634,12 @@ def chunk_results(
             yield chunk
         finished = True
     finally:
-        # The pool stopped before a second signal is taken.
-        with signals_deferred():
-            if finished:
-                pool.close()
-                pool.join()
-            else:
+        if finished:
+            pool.close()
+            pool.join()
+        else:
+            # Stopped (5 s at most) before a second signal is taken.
+            with signals_deferred():
                 _stop_pool(pool)
 
 
